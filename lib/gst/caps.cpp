@@ -1,0 +1,92 @@
+#include "caps.h"
+
+#include "calibration_string.h"
+#include "core/error.h"
+#include "media_types.h"
+
+namespace ti::gst {
+
+namespace {
+
+const GstStructure* single_structure(const GstCaps* caps) {
+  if (!caps || gst_caps_get_size(caps) != 1)
+    throw core::Error("caps: expected exactly one structure");
+  if (!gst_caps_is_fixed(caps)) throw core::Error("caps: not fixed");
+  return gst_caps_get_structure(caps, 0);
+}
+
+int get_int(const GstStructure* s, const char* field) {
+  int v = 0;
+  if (!gst_structure_has_field(s, field))
+    throw core::Error(std::string("caps field '") + field + "': missing");
+  if (!gst_structure_get_int(s, field, &v))
+    throw core::Error(std::string("caps field '") + field + "': expected an int");
+  return v;
+}
+
+Framerate framerate_of(const GstStructure* s) {
+  if (!gst_structure_has_field(s, "framerate")) return {};
+  Framerate f;
+  if (!gst_structure_get_fraction(s, "framerate", &f.num, &f.den) || f.den <= 0 || f.num < 0)
+    throw core::Error("caps field 'framerate': expected a non-negative fraction");
+  return f;
+}
+
+}  // namespace
+
+std::string calibration_field(core::CameraRole role) {
+  return std::string(kFieldCalibPrefix) + std::string(core::role_name(role));
+}
+
+GstCaps* make_cluster_caps(const char* media_type, const ClusterStreamInfo& info) {
+  GstCaps* caps = gst_caps_new_simple(media_type, "width", G_TYPE_INT, info.width, "height",
+                                      G_TYPE_INT, info.height, "framerate", GST_TYPE_FRACTION,
+                                      info.framerate.num, info.framerate.den, kFieldCluster,
+                                      G_TYPE_INT, info.cluster.id, nullptr);
+  GstStructure* s = gst_caps_get_structure(caps, 0);
+  for (core::CameraRole role : core::kCameraRoles) {
+    const std::string text = format_calibration(info.cluster.camera(role));
+    gst_structure_set(s, calibration_field(role).c_str(), G_TYPE_STRING, text.c_str(), nullptr);
+  }
+  return caps;
+}
+
+ClusterStreamInfo parse_cluster_caps(const GstCaps* caps) {
+  const GstStructure* s = single_structure(caps);
+  ClusterStreamInfo info;
+  info.width = get_int(s, "width");
+  info.height = get_int(s, "height");
+  if (info.width <= 0 || info.height <= 0) throw core::Error("caps: width and height must be positive");
+  info.framerate = framerate_of(s);
+  info.cluster.id = get_int(s, kFieldCluster);
+  if (info.cluster.id < 0 || info.cluster.id > 255)
+    throw core::Error("caps field 'cluster': out of range [0, 255]");
+  for (core::CameraRole role : core::kCameraRoles) {
+    const std::string field = calibration_field(role);
+    const char* text = gst_structure_get_string(s, field.c_str());
+    if (!text) {
+      throw core::Error("caps field '" + field + "': " +
+                        (gst_structure_has_field(s, field.c_str()) ? "expected a string" : "missing"));
+    }
+    try {
+      core::Camera cam = parse_calibration(text);
+      if (cam.width != info.width || cam.height != info.height)
+        throw core::Error("calibrated for " + std::to_string(cam.width) + "x" +
+                          std::to_string(cam.height) + " but the stream is " +
+                          std::to_string(info.width) + "x" + std::to_string(info.height));
+      info.cluster.camera(role) = cam;
+    } catch (const core::Error& e) {
+      throw core::Error("caps field '" + field + "': " + e.what());
+    }
+  }
+  return info;
+}
+
+GstCaps* make_framed_caps(const char* media_type, Framerate framerate) {
+  return gst_caps_new_simple(media_type, "framerate", GST_TYPE_FRACTION, framerate.num,
+                             framerate.den, nullptr);
+}
+
+Framerate parse_framerate(const GstCaps* caps) { return framerate_of(single_structure(caps)); }
+
+}  // namespace ti::gst

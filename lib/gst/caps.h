@@ -1,0 +1,45 @@
+// Caps for the project's media types, built from and parsed into plain structs.
+//
+// The cluster-shaped types (video/x-ti-cluster, video/x-ti-rgbd, video/x-ti-rgbd-rlez) carry the
+// image size, frame rate, cluster id and the calibration of the cluster's four cameras as string
+// fields (calibration_string.h), so nothing downstream needs the rig file. Parsing throws
+// core::Error naming the field at fault.
+//
+// Thread-safety: free functions without shared state.
+#pragma once
+
+#include <gst/gst.h>
+
+#include <string>
+
+#include "core/rig.h"
+
+namespace ti::gst {
+
+struct Framerate {
+  int num = 0, den = 1;  // 0/1 = variable or unknown
+  friend bool operator==(const Framerate&, const Framerate&) = default;
+};
+
+struct ClusterStreamInfo {
+  int width = 0, height = 0;
+  Framerate framerate;
+  // Cluster id and the four cameras' calibration. GUIDs and trigger settings stay in the rig file.
+  core::Cluster cluster;
+};
+
+// `media_type` is kClusterMediaType, kRgbdMediaType or kRgbdRlezMediaType.
+GstCaps* make_cluster_caps(const char* media_type, const ClusterStreamInfo& info);
+// Throws core::Error when a field is missing, has the wrong type, or when a camera's calibrated
+// image size disagrees with width x height.
+ClusterStreamInfo parse_cluster_caps(const GstCaps* caps);
+
+// Caps that carry only a frame rate: application/x-ti-cloud, application/x-ti-skel.
+GstCaps* make_framed_caps(const char* media_type, Framerate framerate);
+// Framerate of fixed caps; 0/1 when the field is absent. Throws core::Error on a wrong type.
+Framerate parse_framerate(const GstCaps* caps);
+
+// Name of the calibration field of a role: "calib-reference", ...
+std::string calibration_field(core::CameraRole role);
+
+}  // namespace ti::gst

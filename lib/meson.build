@@ -1,0 +1,25 @@
+# Plain C++ libraries (no GStreamer), then lib/gst, the only one that uses GStreamer.
+lib_inc = include_directories('.')
+
+ti_core_lib = static_library('ti_core',
+  'core/point_cloud.cpp',
+  'core/rgbd_frame.cpp',
+  'core/camera.cpp',
+  'core/rig.cpp',
+  'core/ply.cpp',
+  include_directories: lib_inc,
+  dependencies: [eigen_dep, opencv_dep],
+  pic: true)
+ti_core_dep = declare_dependency(link_with: ti_core_lib, include_directories: lib_inc,
+  dependencies: [eigen_dep, opencv_dep])
+
+ti_gst_lib = static_library('ti_gst',
+  'gst/calibration_string.cpp',
+  'gst/caps.cpp',
+  'gst/cloud_layout.cpp',
+  'gst/cloud_buffer.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep, gst_dep],
+  pic: true)
+ti_gst_dep = declare_dependency(link_with: ti_gst_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep, gst_dep])

@@ -1,0 +1,12 @@
+// Registration declarations of every element of the teleimmersion plugin.
+#pragma once
+
+#include <gst/gst.h>
+
+G_BEGIN_DECLS
+
+GST_ELEMENT_REGISTER_DECLARE(tiplyenc);
+GST_ELEMENT_REGISTER_DECLARE(tiplydec);
+GST_TYPE_FIND_REGISTER_DECLARE(ply);
+
+G_END_DECLS

@@ -1,0 +1,22 @@
+# The teleimmersion GStreamer plugin: thin elements around lib/.
+ti_enums = gnome.mkenums_simple('ti-enums', sources: ['ply/tiplyformat.h'])
+
+plugin_args = [
+  '-DTI_VERSION="@0@"'.format(meson.project_version()),
+  '-DTI_ORIGIN="@0@"'.format(get_option('package-origin')),
+  '-DPACKAGE="teleimmersion"',
+]
+
+gstteleimmersion = shared_module('gstteleimmersion',
+  'plugin.cpp',
+  'ply/gsttiplyenc.cpp',
+  'ply/gsttiplydec.cpp',
+  'ply/plytypefind.cpp',
+  ti_enums,
+  cpp_args: plugin_args,
+  include_directories: include_directories('.', 'ply'),
+  dependencies: [ti_gst_dep, gst_dep, gst_base_dep],
+  install: true,
+  install_dir: plugin_install_dir)
+
+plugin_build_dir = meson.current_build_dir()

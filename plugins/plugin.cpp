@@ -1,0 +1,16 @@
+// The teleimmersion plugin: registers every element. Nothing here touches hardware.
+#include <gst/gst.h>
+
+#include "elements.h"
+
+static gboolean plugin_init(GstPlugin* plugin) {
+  gboolean ok = FALSE;
+  ok |= GST_ELEMENT_REGISTER(tiplyenc, plugin);
+  ok |= GST_ELEMENT_REGISTER(tiplydec, plugin);
+  ok |= GST_TYPE_FIND_REGISTER(ply, plugin);
+  return ok;
+}
+
+GST_PLUGIN_DEFINE(GST_VERSION_MAJOR, GST_VERSION_MINOR, teleimmersion,
+                  "Tele-immersion capture, skeleton-based point cloud compression and streaming",
+                  plugin_init, TI_VERSION, "LGPL", "teleimmersion", TI_ORIGIN)
