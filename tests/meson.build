@@ -1,0 +1,44 @@
+# Tests: unit tests per lib folder (GoogleTest), element tests (GstHarness), plugin inspection and
+# gst-launch pipeline tests. All run with G_DEBUG=fatal-criticals against the build tree's plugin
+# and a private registry.
+test_env = environment()
+test_env.set('GST_PLUGIN_PATH', plugin_build_dir)
+test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
+test_env.set('GST_REGISTRY_FORK', 'no')
+test_env.set('G_DEBUG', 'fatal-criticals')
+test_env.set('TI_SOURCE_ROOT', meson.project_source_root())
+
+gtest_main_dep = dependency('gtest', main: true)
+
+test_core = executable('test_core',
+  'core/test_point_cloud.cpp',
+  'core/test_camera.cpp',
+  'core/test_rig.cpp',
+  'core/test_ply.cpp',
+  dependencies: [ti_core_dep, gtest_main_dep])
+test('core', test_core, env: test_env, suite: 'unit', protocol: 'gtest')
+
+test_gst = executable('test_gst',
+  'gst_test_main.cpp',
+  'gst/test_caps.cpp',
+  'gst/test_cloud_layout.cpp',
+  dependencies: [ti_gst_dep, gtest_dep])
+test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
+
+test_elements = executable('test_elements',
+  'gst_test_main.cpp',
+  'elements/test_ply_elements.cpp',
+  dependencies: [ti_gst_dep, gst_check_dep, gtest_dep])
+test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
+  depends: gstteleimmersion)
+
+test_pcl_interop = executable('test_pcl_interop',
+  'elements/test_pcl_interop.cpp',
+  dependencies: [gst_dep, pcl_io_dep, gtest_dep])
+test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol: 'gtest',
+  depends: gstteleimmersion)
+
+test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec'],
+  env: test_env, suite: 'elements', depends: gstteleimmersion)
+test('bad-ply', find_program('pipelines/bad_ply.sh'), env: test_env, suite: 'pipelines',
+  depends: gstteleimmersion, timeout: 300)

@@ -379,6 +379,8 @@ class BodyReader {
     if (p < last && *p == '+') ++p;
     auto [q, ec] = std::from_chars(p, last, out);
     if (ec != std::errc() || q != last) {
+      // A value cut off by the end of the data reads as a truncation, not as a bad value.
+      if (end == data_.size()) return Got::kShort;
       bad_.assign(first, std::min<std::size_t>(last - first, 40));
       return Got::kBad;
     }

@@ -175,8 +175,11 @@ const Cluster* Rig::find(int id) const {
 Rig parse_rig(const std::string& yaml_text, std::string_view name) {
   const FieldReader rd(name);
   cv::FileStorage fs;
+  // OpenCV recognises YAML text in memory only by its directive; hand-written files may lack it.
+  const std::string text =
+      yaml_text.rfind("%YAML", 0) == 0 ? yaml_text : "%YAML:1.0\n" + yaml_text;
   try {
-    if (!fs.open(yaml_text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
       throw Error(std::string(name) + ": cannot parse the rig file");
   } catch (const cv::Exception& e) {
     throw Error(std::string(name) + ": not a valid YAML rig file: " + e.msg);

@@ -26,9 +26,9 @@ inline constexpr const char* kRgbdRlezTemplateCaps =
     "video/x-ti-rgbd-rlez, width=(int)[1, 65535], height=(int)[1, 65535], "
     "framerate=(fraction)[0/1, 2147483647/1], cluster=(int)[0, 255]";
 inline constexpr const char* kCloudTemplateCaps =
-    "application/x-ti-cloud, framerate=(fraction)[0/1, 2147483647/1]";
+    "application/x-ti-cloud";  // optional framerate field
 inline constexpr const char* kSkelTemplateCaps =
-    "application/x-ti-skel, framerate=(fraction)[0/1, 2147483647/1]";
+    "application/x-ti-skel";  // optional framerate field
 inline constexpr const char* kPlyTemplateCaps = "application/x-ply";
 
 }  // namespace ti::gst

@@ -204,10 +204,13 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
     const auto* data = static_cast<const std::uint8_t*>(gst_adapter_map(impl->adapter, avail));
     ti::core::PlyReadResult r = ti::core::read_ply({data, avail}, end_of_stream);
     gst_adapter_unmap(impl->adapter);
+    GST_DEBUG_OBJECT(self, "parsed %zu buffered bytes: status %d, consumed %zu, at least %zu", avail,
+                     static_cast<int>(r.status), r.consumed, r.min_bytes);
     switch (r.status) {
       case ti::core::PlyStatus::kNeedMore:
-        // Geometric growth keeps the re-parsing of a slowly arriving file linear overall.
-        impl->stream.next_attempt = std::max(r.min_bytes, 2 * avail);
+        // Wait for the declared size when the header tells it (exact for fixed-size binary
+        // elements); otherwise grow geometrically, which keeps re-parsing linear overall.
+        impl->stream.next_attempt = r.min_bytes > avail ? r.min_bytes : 2 * avail;
         return GST_FLOW_OK;
       case ti::core::PlyStatus::kError:
         ti_ply_dec_post_error(self, r.error);

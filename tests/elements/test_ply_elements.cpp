@@ -1,0 +1,239 @@
+// tiplyenc / tiplydec through GstHarness. The plugin is found through GST_PLUGIN_PATH (set by
+// meson test to the build tree).
+#include <gst/check/gstharness.h>
+#include <gst/gst.h>
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include "core/ply.h"
+#include "gst/cloud_buffer.h"
+
+using ti::core::PointCloud;
+
+namespace {
+
+PointCloud test_cloud(std::size_t n, unsigned seed, bool with_cluster = true) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> pos(-2.0f, 2.0f);
+  PointCloud c;
+  c.set_has_cluster(with_cluster);
+  for (std::size_t i = 0; i < n; ++i)
+    c.push_back({pos(rng), pos(rng) + 1.0f, pos(rng)},
+                {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng())},
+                static_cast<std::uint8_t>(rng() % 12));
+  return c;
+}
+
+GstBuffer* bytes_buffer(const std::vector<std::uint8_t>& bytes, std::size_t from = 0, std::size_t n = SIZE_MAX) {
+  n = std::min(n, bytes.size() - from);
+  return gst_buffer_new_memdup(bytes.data() + from, n);
+}
+
+std::vector<std::uint8_t> buffer_bytes(GstBuffer* b) {
+  std::vector<std::uint8_t> v(gst_buffer_get_size(b));
+  gst_buffer_extract(b, 0, v.data(), v.size());
+  return v;
+}
+
+// The text of the first error message on `bus`, or "" when there is none.
+std::string error_text(GstBus* bus) {
+  GstMessage* msg = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+  if (!msg) return "";
+  GError* err = nullptr;
+  gst_message_parse_error(msg, &err, nullptr);
+  std::string text = err->message;
+  g_error_free(err);
+  gst_message_unref(msg);
+  return text;
+}
+
+class Harness {
+ public:
+  explicit Harness(const char* element) : h_(gst_harness_new(element)), bus_(gst_bus_new()) {
+    gst_element_set_bus(h_->element, bus_);
+  }
+  ~Harness() {
+    gst_harness_teardown(h_);
+    gst_object_unref(bus_);
+  }
+  GstHarness* operator->() { return h_; }
+  GstHarness* get() { return h_; }
+  GstBus* bus() { return bus_; }
+
+ private:
+  GstHarness* h_;
+  GstBus* bus_;
+};
+
+}  // namespace
+
+TEST(TiPlyEnc, WritesEveryFormatReadableBackExactly) {
+  for (const char* format : {"ascii", "binary-little-endian", "binary-big-endian"}) {
+    Harness h("tiplyenc");
+    gst_util_set_object_arg(G_OBJECT(h->element), "format", format);
+    gst_harness_set_src_caps_str(h.get(), "application/x-ti-cloud, framerate=15/1");
+    const PointCloud cloud = test_cloud(300, 1);
+    GstBuffer* in = ti::gst::cloud_to_buffer(cloud);
+    GST_BUFFER_PTS(in) = 5 * GST_SECOND;
+    ASSERT_EQ(gst_harness_push(h.get(), in), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h.get());
+    ASSERT_NE(out, nullptr);
+    EXPECT_EQ(GST_BUFFER_PTS(out), 5 * GST_SECOND);
+    const auto bytes = buffer_bytes(out);
+    const auto r = ti::core::read_ply(bytes, true);
+    ASSERT_EQ(r.status, ti::core::PlyStatus::kComplete) << r.error;
+    EXPECT_EQ(r.cloud, cloud) << format;
+    const std::string head(bytes.begin(), bytes.begin() + 40);
+    EXPECT_NE(head.find(std::string("format ") + (format[0] == 'a' ? "ascii" : format[7] == 'l' ? "binary_little_endian" : "binary_big_endian")),
+              std::string::npos) << head;
+    gst_buffer_unref(out);
+    GstCaps* caps = gst_pad_get_current_caps(h->sinkpad);
+    ASSERT_NE(caps, nullptr);
+    EXPECT_TRUE(gst_caps_is_equal(caps, gst_caps_from_string("application/x-ply, framerate=15/1")));
+    gst_caps_unref(caps);
+  }
+}
+
+TEST(TiPlyEnc, WriteClusterFalseDropsTheProperty) {
+  Harness h("tiplyenc");
+  g_object_set(h->element, "write-cluster", FALSE, nullptr);
+  gst_harness_set_src_caps_str(h.get(), "application/x-ti-cloud");
+  ASSERT_EQ(gst_harness_push(h.get(), ti::gst::cloud_to_buffer(test_cloud(10, 2))), GST_FLOW_OK);
+  GstBuffer* out = gst_harness_pull(h.get());
+  const auto r = ti::core::read_ply(buffer_bytes(out), true);
+  gst_buffer_unref(out);
+  ASSERT_EQ(r.status, ti::core::PlyStatus::kComplete);
+  EXPECT_FALSE(r.cloud.has_cluster());
+}
+
+TEST(TiPlyEnc, InvalidCloudBufferIsAStreamError) {
+  Harness h("tiplyenc");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ti-cloud");
+  GstBuffer* in = ti::gst::cloud_to_buffer(test_cloud(10, 3));
+  gst_buffer_set_size(in, 100);
+  EXPECT_EQ(gst_harness_push(h.get(), in), GST_FLOW_ERROR);
+  EXPECT_EQ(error_text(h.bus()),
+            "Invalid point cloud buffer: cloud buffer of 100 bytes disagrees with its header (10 points "
+            "with cluster index need 192 bytes)");
+}
+
+TEST(TiPlyDec, DecodesOneFilePerBufferKeepingTimestamps) {
+  Harness h("tiplydec");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+  for (int i = 0; i < 3; ++i) {
+    const PointCloud cloud = test_cloud(100 + i, 10 + i, i != 1);
+    GstBuffer* in = bytes_buffer(ti::core::write_ply(cloud, {ti::core::PlyFormat::kAscii, true, ""}));
+    GST_BUFFER_PTS(in) = i * 100 * GST_MSECOND;
+    GST_BUFFER_DURATION(in) = 100 * GST_MSECOND;
+    ASSERT_EQ(gst_harness_push(h.get(), in), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h.get());
+    EXPECT_EQ(GST_BUFFER_PTS(out), i * 100 * GST_MSECOND);
+    EXPECT_EQ(GST_BUFFER_DURATION(out), 100 * GST_MSECOND);
+    EXPECT_EQ(ti::gst::cloud_from_buffer(out), cloud);
+    gst_buffer_unref(out);
+  }
+  GstStructure* stats = nullptr;
+  g_object_get(h->element, "stats", &stats, nullptr);
+  guint64 files = 0, points = 0;
+  gst_structure_get_uint64(stats, "files", &files);
+  gst_structure_get_uint64(stats, "points", &points);
+  EXPECT_EQ(files, 3u);
+  EXPECT_EQ(points, 303u);
+  gst_structure_free(stats);
+}
+
+TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
+  Harness h("tiplydec");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply, framerate=(fraction)25/1");
+  const auto bytes = ti::core::write_ply(test_cloud(5, 4), {});
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes)), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h.get());
+    EXPECT_EQ(GST_BUFFER_PTS(out), i * 40 * GST_MSECOND);
+    EXPECT_EQ(GST_BUFFER_DURATION(out), 40 * GST_MSECOND);
+    gst_buffer_unref(out);
+  }
+  GstCaps* caps = gst_pad_get_current_caps(h->sinkpad);
+  EXPECT_TRUE(gst_caps_is_equal(caps, gst_caps_from_string("application/x-ti-cloud, framerate=25/1")));
+  gst_caps_unref(caps);
+}
+
+TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
+  const auto good = ti::core::write_ply(test_cloud(50, 5), {});
+  {
+    Harness h("tiplydec");
+    gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+    EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(good, 0, good.size() - 7)), GST_FLOW_ERROR);
+    const std::string err = error_text(h.bus());
+    EXPECT_EQ(err.rfind("Cannot decode PLY file 0: truncated: the header declares 50 vertex", 0), 0u) << err;
+  }
+  {
+    // Declares fewer points than the file holds.
+    std::string text(good.begin(), good.end());
+    text.replace(text.find("vertex 50"), 9, "vertex 40");
+    Harness h("tiplydec");
+    gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+    EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())), GST_FLOW_ERROR);
+    EXPECT_EQ(error_text(h.bus()),
+              "Cannot decode PLY file 0: 160 bytes follow the data the header declares (a wrong count?)");
+  }
+  {
+    Harness h("tiplydec");
+    gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+    const std::string junk = "this is not a point cloud";
+    EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(junk.data(), junk.size())), GST_FLOW_ERROR);
+    EXPECT_EQ(error_text(h.bus()), "Cannot decode PLY file 0: not a PLY file (it does not start with 'ply')");
+  }
+}
+
+TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
+  Harness h("tiplydec");
+  g_object_set(h->element, "frame-per-buffer", FALSE, nullptr);
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+  const PointCloud a = test_cloud(250, 7, false), b = test_cloud(400, 6);
+  std::vector<std::uint8_t> stream = ti::core::write_ply(a, {ti::core::PlyFormat::kBinaryBigEndian, true, ""});
+  const auto text = ti::core::write_ply(b, {ti::core::PlyFormat::kAscii, true, ""});
+  stream.insert(stream.end(), text.begin(), text.end());
+  for (std::size_t off = 0; off < stream.size(); off += 1000)
+    ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(stream, off, 1000)), GST_FLOW_OK);
+  // A fixed-size binary file is out as soon as its last byte is in; the ASCII one may wait for
+  // more data, here for the end of the stream.
+  ASSERT_GE(gst_harness_buffers_in_queue(h.get()), 1u);
+  EXPECT_TRUE(gst_harness_push_event(h.get(), gst_event_new_eos()));
+  EXPECT_EQ(error_text(h.bus()), "");
+  ASSERT_EQ(gst_harness_buffers_in_queue(h.get()), 2u);
+  GstBuffer* out = gst_harness_pull(h.get());
+  EXPECT_EQ(ti::gst::cloud_from_buffer(out), a);
+  gst_buffer_unref(out);
+  out = gst_harness_pull(h.get());
+  EXPECT_EQ(ti::gst::cloud_from_buffer(out), b);
+  gst_buffer_unref(out);
+}
+
+TEST(TiPlyDec, ByteStreamEndingMidFileIsAnError) {
+  Harness h("tiplydec");
+  g_object_set(h->element, "frame-per-buffer", FALSE, nullptr);
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+  const auto bytes = ti::core::write_ply(test_cloud(100, 8), {});
+  ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes, 0, bytes.size() / 2)), GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
+  EXPECT_FALSE(gst_harness_push_event(h.get(), gst_event_new_eos()));
+  const std::string err = error_text(h.bus());
+  EXPECT_EQ(err.rfind("Cannot decode PLY file 0: truncated", 0), 0u) << err;
+}
+
+TEST(TiPlyEncDec, ChainRoundTripsEveryFormat) {
+  for (const char* format : {"ascii", "binary-little-endian", "binary-big-endian"}) {
+    const std::string desc = std::string("tiplyenc format=") + format + " ! tiplydec";
+    GstHarness* h = gst_harness_new_parse(desc.c_str());
+    gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=30/1");
+    const PointCloud cloud = test_cloud(1000, 9);
+    ASSERT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h);
+    EXPECT_EQ(ti::gst::cloud_from_buffer(out), cloud) << format;
+    gst_buffer_unref(out);
+    gst_harness_teardown(h);
+  }
+}

@@ -1,0 +1,151 @@
+#include <gst/gst.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "core/error.h"
+#include "gst/calibration_string.h"
+#include "gst/caps.h"
+#include "gst/media_types.h"
+
+using ti::core::CameraRole;
+
+namespace {
+
+ti::core::Camera awkward_camera(int k) {
+  ti::core::Camera c;
+  c.width = 320;
+  c.height = 240;
+  c.intrinsics = {1.0 / 3.0 + 250 + k, 250.1, 159.5 + 1e-13, 0.1 + 0.2 + 119};
+  c.distortion = {-0.2771, 1e-300, 5e-324, -0.0, 0.1};
+  c.extrinsics.rotation =
+      Eigen::AngleAxisd(2.0 * k + 0.3, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
+  c.extrinsics.translation_m = {-1.7320508075688772, 1.6, 2.0 / 7.0};
+  return c;
+}
+
+ti::gst::ClusterStreamInfo cluster_info() {
+  ti::gst::ClusterStreamInfo info;
+  info.width = 320;
+  info.height = 240;
+  info.framerate = {15, 1};
+  info.cluster.id = 11;
+  for (CameraRole role : ti::core::kCameraRoles) info.cluster.camera(role) = awkward_camera(static_cast<int>(role));
+  return info;
+}
+
+std::string parse_error(const std::string& caps_text) {
+  GstCaps* caps = gst_caps_from_string(caps_text.c_str());
+  if (!caps) return "(unparsable caps)";
+  std::string err = "(accepted)";
+  try {
+    ti::gst::parse_cluster_caps(caps);
+  } catch (const ti::core::Error& e) {
+    err = e.what();
+  }
+  gst_caps_unref(caps);
+  return err;
+}
+
+}  // namespace
+
+TEST(CalibrationString, RoundTripsBitExactly) {
+  for (int k = 0; k < 4; ++k) {
+    const ti::core::Camera c = awkward_camera(k);
+    const std::string text = ti::gst::format_calibration(c);
+    EXPECT_EQ(text.rfind("model=pinhole-radtan;size=320x240;K=", 0), 0u) << text;
+    EXPECT_EQ(ti::gst::parse_calibration(text), c) << text;
+  }
+}
+
+TEST(CalibrationString, RejectsBrokenText) {
+  auto err = [](const std::string& s) {
+    try {
+      ti::gst::parse_calibration(s);
+    } catch (const ti::core::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  const std::string good = ti::gst::format_calibration(awkward_camera(0));
+  EXPECT_EQ(err(good), "(accepted)");
+  EXPECT_EQ(err(good.substr(0, good.find(";t="))), "calibration: missing field 't'");
+  EXPECT_EQ(err(good + ";t=1,2,3"), "calibration: duplicate field 't'");
+  EXPECT_EQ(err(good + ";q=1"), "calibration: unknown field 'q'");
+  std::string s = good;
+  s.replace(s.find("pinhole-radtan"), 14, "fisheye");
+  EXPECT_EQ(err(s), "calibration field 'model': unknown camera model 'fisheye' (expected pinhole-radtan)");
+  s = good;
+  s.replace(s.find(";D="), 3, ";D=1,");
+  EXPECT_EQ(err(s), "calibration field 'D': expected 5 numbers, found 6");
+  s = good;
+  s.replace(s.find(";R=") + 3, 1, "9");
+  EXPECT_EQ(err(s), "calibration field 'R': not a rotation matrix");
+  s = good;
+  s.replace(s.find(";t=") + 3, 0, "nan,");
+  s.erase(s.rfind(','));
+  EXPECT_EQ(err(s), "calibration field 't': 'nan' is not a finite number");
+}
+
+TEST(ClusterCaps, RoundTripThroughCapsStringIsExact) {
+  const auto info = cluster_info();
+  for (const char* type : {ti::gst::kClusterMediaType, ti::gst::kRgbdMediaType, ti::gst::kRgbdRlezMediaType}) {
+    GstCaps* caps = ti::gst::make_cluster_caps(type, info);
+    gchar* text = gst_caps_to_string(caps);
+    GstCaps* back = gst_caps_from_string(text);
+    ASSERT_NE(back, nullptr) << text;
+    EXPECT_TRUE(gst_caps_is_equal(caps, back));
+    const auto parsed = ti::gst::parse_cluster_caps(back);
+    EXPECT_EQ(parsed.width, 320);
+    EXPECT_EQ(parsed.height, 240);
+    EXPECT_EQ(parsed.framerate, (ti::gst::Framerate{15, 1}));
+    EXPECT_EQ(parsed.cluster, info.cluster);
+    // Template caps accept what we make.
+    GstCaps* templ = gst_caps_from_string(std::string(type) == ti::gst::kClusterMediaType
+                                              ? ti::gst::kClusterTemplateCaps
+                                          : std::string(type) == ti::gst::kRgbdMediaType
+                                              ? ti::gst::kRgbdTemplateCaps
+                                              : ti::gst::kRgbdRlezTemplateCaps);
+    EXPECT_TRUE(gst_caps_is_subset(caps, templ));
+    gst_caps_unref(templ);
+    gst_caps_unref(back);
+    g_free(text);
+    gst_caps_unref(caps);
+  }
+}
+
+TEST(ClusterCaps, BrokenCapsNameTheField) {
+  GstCaps* caps = ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, cluster_info());
+  gchar* t = gst_caps_to_string(caps);
+  const std::string good = t;
+  g_free(t);
+  gst_caps_unref(caps);
+  EXPECT_EQ(parse_error(good), "(accepted)");
+  EXPECT_EQ(parse_error("video/x-ti-cluster, width=320, height=240, cluster=1"),
+            "caps field 'calib-reference': missing");
+  EXPECT_EQ(parse_error("video/x-ti-cluster, width=320, height=240"), "caps field 'cluster': missing");
+  EXPECT_EQ(parse_error("video/x-ti-cluster, width=(string)a, height=240, cluster=1"),
+            "caps field 'width': expected an int");
+  EXPECT_EQ(parse_error("video/x-ti-cluster, width=320, height=240, cluster=1, calib-reference=(int)3"),
+            "caps field 'calib-reference': expected a string");
+  std::string other_size = good;
+  other_size.replace(other_size.find("width=(int)320"), 14, "width=(int)640");
+  EXPECT_EQ(parse_error(other_size),
+            "caps field 'calib-reference': calibrated for 320x240 but the stream is 640x240");
+  EXPECT_EQ(parse_error("video/x-ti-cluster, width=[1, 5], height=240, cluster=1"), "caps: not fixed");
+}
+
+TEST(FramedCaps, FramerateIsOptional) {
+  GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {30000, 1001});
+  EXPECT_EQ(ti::gst::parse_framerate(caps), (ti::gst::Framerate{30000, 1001}));
+  GstCaps* templ = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
+  EXPECT_TRUE(gst_caps_is_subset(caps, templ));
+  gst_caps_unref(templ);
+  gst_caps_unref(caps);
+  caps = gst_caps_new_empty_simple(ti::gst::kSkelMediaType);
+  EXPECT_EQ(ti::gst::parse_framerate(caps), (ti::gst::Framerate{0, 1}));
+  gst_caps_unref(caps);
+  caps = gst_caps_from_string("application/x-ti-cloud, framerate=(string)fast");
+  EXPECT_THROW(ti::gst::parse_framerate(caps), ti::core::Error);
+  gst_caps_unref(caps);
+}
