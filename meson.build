@@ -37,6 +37,7 @@ plugin_install_dir = get_option('libdir') / 'gstreamer-1.0'
 
 subdir('lib')
 subdir('plugins')
+subdir('pipelines')
 if get_option('tests').allowed()
   subdir('tests')
 endif

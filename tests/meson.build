@@ -42,3 +42,9 @@ test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplyde
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 test('bad-ply', find_program('pipelines/bad_ply.sh'), env: test_env, suite: 'pipelines',
   depends: gstteleimmersion, timeout: 300)
+
+clang_format = find_program('clang-format', required: false)
+if clang_format.found()
+  test('format', find_program('check_format.sh'), args: [meson.project_source_root()],
+    suite: 'lint')
+endif

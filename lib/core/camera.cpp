@@ -9,8 +9,10 @@
 namespace ti::core {
 
 bool is_rotation(const Eigen::Matrix3d& r, double tolerance) {
-  if (!r.allFinite()) return false;
-  const double orthogonality = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (!r.allFinite())
+    return false;
+  const double orthogonality =
+      (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   return orthogonality <= tolerance && std::abs(r.determinant() - 1.0) <= tolerance;
 }
 
@@ -40,22 +42,25 @@ Eigen::Vector2d Camera::distort_normalised(const Eigen::Vector2d& xy) const {
 
 std::optional<Eigen::Vector2d> Camera::project(const Eigen::Vector3d& world_m) const {
   const Eigen::Vector3d c = world_to_camera(world_m);
-  if (!(c.z() > 0)) return std::nullopt;
+  if (!(c.z() > 0))
+    return std::nullopt;
   const Eigen::Vector2d d = distort_normalised({c.x() / c.z(), c.y() / c.z()});
-  return Eigen::Vector2d(intrinsics.fx * d.x() + intrinsics.cx, intrinsics.fy * d.y() + intrinsics.cy);
+  return Eigen::Vector2d(intrinsics.fx * d.x() + intrinsics.cx,
+                         intrinsics.fy * d.y() + intrinsics.cy);
 }
 
 Eigen::Vector2d Camera::undistort(const Eigen::Vector2d& pixel) const {
-  if (distortion.is_zero()) return pixel;
+  if (distortion.is_zero())
+    return pixel;
   const cv::Matx33d k(intrinsics.fx, 0, intrinsics.cx, 0, intrinsics.fy, intrinsics.cy, 0, 0, 1);
   const auto coeffs = distortion.coefficients();
   const std::vector<cv::Point2d> src{{pixel.x(), pixel.y()}};
   std::vector<cv::Point2d> dst;
   // OpenCV's default stops after 5 iterations, which leaves sub-pixel errors near the corners;
   // iterate to convergence instead.
-  cv::undistortPoints(src, dst, k, cv::Mat(1, 5, CV_64F, const_cast<double*>(coeffs.data())),
-                      cv::noArray(), k,
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
+  cv::undistortPoints(
+      src, dst, k, cv::Mat(1, 5, CV_64F, const_cast<double*>(coeffs.data())), cv::noArray(), k,
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
   return {dst[0].x, dst[0].y};
 }
 

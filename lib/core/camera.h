@@ -31,8 +31,8 @@ struct Distortion {
 };
 
 struct Extrinsics {
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();         // camera -> world
-  Eigen::Vector3d translation_m = Eigen::Vector3d::Zero();        // camera centre, world frame
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();   // camera -> world
+  Eigen::Vector3d translation_m = Eigen::Vector3d::Zero();  // camera centre, world frame
   friend bool operator==(const Extrinsics& a, const Extrinsics& b) {
     return a.rotation == b.rotation && a.translation_m == b.translation_m;
   }

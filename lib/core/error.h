@@ -1,7 +1,7 @@
 // The error type thrown by the project's libraries.
 //
-// Every function in lib/ that can fail on bad input throws ti::core::Error with a message a user can
-// act on: it names the file, field or value at fault. GStreamer elements catch it at the vfunc
+// Every function in lib/ that can fail on bad input throws ti::core::Error with a message a user
+// can act on: it names the file, field or value at fault. GStreamer elements catch it at the vfunc
 // boundary and turn it into GST_ELEMENT_ERROR.
 #pragma once
 

@@ -12,7 +12,8 @@ namespace ti::core {
 
 namespace {
 
-static_assert(std::endian::native == std::endian::little, "this PLY code assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little,
+              "this PLY code assumes a little-endian host");
 
 // Longest header we accept; real headers are a few hundred bytes.
 constexpr std::size_t kMaxHeaderBytes = 1 << 20;
@@ -37,17 +38,27 @@ std::size_t scalar_size(Scalar s) {
   return 0;
 }
 
-bool is_integer(Scalar s) { return s != Scalar::kFloat32 && s != Scalar::kFloat64; }
+bool is_integer(Scalar s) {
+  return s != Scalar::kFloat32 && s != Scalar::kFloat64;
+}
 
 std::optional<Scalar> scalar_from_name(std::string_view n) {
-  if (n == "char" || n == "int8") return Scalar::kInt8;
-  if (n == "uchar" || n == "uint8") return Scalar::kUint8;
-  if (n == "short" || n == "int16") return Scalar::kInt16;
-  if (n == "ushort" || n == "uint16") return Scalar::kUint16;
-  if (n == "int" || n == "int32") return Scalar::kInt32;
-  if (n == "uint" || n == "uint32") return Scalar::kUint32;
-  if (n == "float" || n == "float32") return Scalar::kFloat32;
-  if (n == "double" || n == "float64") return Scalar::kFloat64;
+  if (n == "char" || n == "int8")
+    return Scalar::kInt8;
+  if (n == "uchar" || n == "uint8")
+    return Scalar::kUint8;
+  if (n == "short" || n == "int16")
+    return Scalar::kInt16;
+  if (n == "ushort" || n == "uint16")
+    return Scalar::kUint16;
+  if (n == "int" || n == "int32")
+    return Scalar::kInt32;
+  if (n == "uint" || n == "uint32")
+    return Scalar::kUint32;
+  if (n == "float" || n == "float32")
+    return Scalar::kFloat32;
+  if (n == "double" || n == "float64")
+    return Scalar::kFloat64;
   return std::nullopt;
 }
 
@@ -94,10 +105,13 @@ std::vector<std::string_view> split(std::string_view line) {
   std::vector<std::string_view> out;
   std::size_t i = 0;
   while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t'))
+      ++i;
     std::size_t j = i;
-    while (j < line.size() && line[j] != ' ' && line[j] != '\t') ++j;
-    if (j > i) out.push_back(line.substr(i, j - i));
+    while (j < line.size() && line[j] != ' ' && line[j] != '\t')
+      ++j;
+    if (j > i)
+      out.push_back(line.substr(i, j - i));
     i = j;
   }
   return out;
@@ -105,9 +119,11 @@ std::vector<std::string_view> split(std::string_view line) {
 
 std::optional<std::uint64_t> parse_count(std::string_view s) {
   std::uint64_t v = 0;
-  if (s.empty()) return std::nullopt;
+  if (s.empty())
+    return std::nullopt;
   auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
+  if (ec != std::errc() || p != s.data() + s.size())
+    return std::nullopt;
   return v;
 }
 
@@ -133,8 +149,8 @@ std::optional<Header> parse_header(std::string_view text, bool end_of_data, PlyR
     if (text.substr(0, n) != kMagic.substr(0, n)) {
       result = make_error("not a PLY file (it does not start with 'ply')");
     } else {
-      result = end_of_data ? make_error("truncated: the file ends inside the PLY header")
-                           : need_more();
+      result =
+          end_of_data ? make_error("truncated: the file ends inside the PLY header") : need_more();
     }
     return std::nullopt;
   }
@@ -160,22 +176,28 @@ std::optional<Header> parse_header(std::string_view text, bool end_of_data, PlyR
       return std::nullopt;
     }
     if (nl > kMaxHeaderBytes) {
-      result = make_error("no 'end_header' in the first " + std::to_string(kMaxHeaderBytes) + " bytes");
+      result =
+          make_error("no 'end_header' in the first " + std::to_string(kMaxHeaderBytes) + " bytes");
       return std::nullopt;
     }
     std::string_view line = text.substr(pos, nl - pos);
     pos = nl + 1;
     ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (!line.empty() && line.back() == '\r')
+      line.remove_suffix(1);
     const auto tok = split(line);
     const std::string where = "header line " + std::to_string(line_no) + ": ";
-    if (line_no == 1) continue;  // "ply"
-    if (tok.empty()) continue;
+    if (line_no == 1)
+      continue;  // "ply"
+    if (tok.empty())
+      continue;
     const std::string_view kw = tok[0];
-    if (kw == "comment" || kw == "obj_info") continue;
+    if (kw == "comment" || kw == "obj_info")
+      continue;
     if (kw == "format") {
       if (tok.size() != 3) {
-        result = make_error(where + "expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
+        result = make_error(where +
+                            "expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
         return std::nullopt;
       }
       if (tok[1] == "ascii")
@@ -223,7 +245,9 @@ std::optional<Header> parse_header(std::string_view text, bool end_of_data, PlyR
         }
         p = {std::string(tok[2]), *t, false, Scalar::kUint8};
       } else {
-        result = make_error(where + "expected 'property <type> <name>' or 'property list <count type> <item type> <name>'");
+        result = make_error(
+            where +
+            "expected 'property <type> <name>' or 'property list <count type> <item type> <name>'");
         return std::nullopt;
       }
       h.elements.back().props.push_back(std::move(p));
@@ -271,7 +295,8 @@ std::size_t min_file_bytes(const Header& h) {
     total += static_cast<std::size_t>(e.count) * item;
   }
   // The last ASCII value needs no separator after it.
-  if (h.format == PlyFormat::kAscii && total > h.size) --total;
+  if (h.format == PlyFormat::kAscii && total > h.size)
+    --total;
   return total;
 }
 
@@ -286,7 +311,8 @@ struct VertexMapping {
 int find_scalar(const Element& e, std::initializer_list<std::string_view> names) {
   for (std::string_view n : names)
     for (std::size_t i = 0; i < e.props.size(); ++i)
-      if (!e.props[i].is_list && e.props[i].name == n) return static_cast<int>(i);
+      if (!e.props[i].is_list && e.props[i].name == n)
+        return static_cast<int>(i);
   return -1;
 }
 
@@ -299,7 +325,8 @@ std::uint8_t colour_byte(double v, Scalar type) {
       return static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> 8);
     case Scalar::kFloat32:
     case Scalar::kFloat64: {
-      if (std::isnan(v)) return 0;
+      if (std::isnan(v))
+        return 0;
       return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255.0));
     }
     default:
@@ -323,13 +350,16 @@ Rgb8 unpack_rgb(double v, Scalar type) {
 // Reads the body item by item, from binary bytes or ASCII tokens.
 class BodyReader {
  public:
-  BodyReader(std::span<const std::uint8_t> data, std::size_t pos, PlyFormat format, bool end_of_data)
+  BodyReader(std::span<const std::uint8_t> data, std::size_t pos, PlyFormat format,
+             bool end_of_data)
       : data_(data), pos_(pos), format_(format), end_of_data_(end_of_data) {}
 
   enum class Got { kValue, kShort, kBad };
 
   // Reads one value of type `t` into `out`.
-  Got read(Scalar t, double& out) { return format_ == PlyFormat::kAscii ? read_ascii(t, out) : read_binary(t, out); }
+  Got read(Scalar t, double& out) {
+    return format_ == PlyFormat::kAscii ? read_ascii(t, out) : read_binary(t, out);
+  }
 
   std::size_t pos() const { return pos_; }
   std::size_t remaining() const { return data_.size() - pos_; }
@@ -337,29 +367,68 @@ class BodyReader {
 
   // After the last element: ASCII files end their last line with a newline; take it too.
   void finish() {
-    if (format_ != PlyFormat::kAscii) return;
-    while (pos_ < data_.size() && (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\r'))
+    if (format_ != PlyFormat::kAscii)
+      return;
+    while (pos_ < data_.size() &&
+           (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\r'))
       ++pos_;
-    if (pos_ < data_.size() && data_[pos_] == '\n') ++pos_;
+    if (pos_ < data_.size() && data_[pos_] == '\n')
+      ++pos_;
   }
 
  private:
   Got read_binary(Scalar t, double& out) {
     const std::size_t n = scalar_size(t);
-    if (remaining() < n) return Got::kShort;
+    if (remaining() < n)
+      return Got::kShort;
     std::uint8_t b[8];
     std::memcpy(b, data_.data() + pos_, n);
     pos_ += n;
-    if (format_ == PlyFormat::kBinaryBigEndian) std::reverse(b, b + n);
+    if (format_ == PlyFormat::kBinaryBigEndian)
+      std::reverse(b, b + n);
     switch (t) {
-      case Scalar::kInt8: out = static_cast<std::int8_t>(b[0]); break;
-      case Scalar::kUint8: out = b[0]; break;
-      case Scalar::kInt16: { std::int16_t v; std::memcpy(&v, b, 2); out = v; break; }
-      case Scalar::kUint16: { std::uint16_t v; std::memcpy(&v, b, 2); out = v; break; }
-      case Scalar::kInt32: { std::int32_t v; std::memcpy(&v, b, 4); out = v; break; }
-      case Scalar::kUint32: { std::uint32_t v; std::memcpy(&v, b, 4); out = v; break; }
-      case Scalar::kFloat32: { float v; std::memcpy(&v, b, 4); out = v; break; }
-      case Scalar::kFloat64: { double v; std::memcpy(&v, b, 8); out = v; break; }
+      case Scalar::kInt8:
+        out = static_cast<std::int8_t>(b[0]);
+        break;
+      case Scalar::kUint8:
+        out = b[0];
+        break;
+      case Scalar::kInt16: {
+        std::int16_t v;
+        std::memcpy(&v, b, 2);
+        out = v;
+        break;
+      }
+      case Scalar::kUint16: {
+        std::uint16_t v;
+        std::memcpy(&v, b, 2);
+        out = v;
+        break;
+      }
+      case Scalar::kInt32: {
+        std::int32_t v;
+        std::memcpy(&v, b, 4);
+        out = v;
+        break;
+      }
+      case Scalar::kUint32: {
+        std::uint32_t v;
+        std::memcpy(&v, b, 4);
+        out = v;
+        break;
+      }
+      case Scalar::kFloat32: {
+        float v;
+        std::memcpy(&v, b, 4);
+        out = v;
+        break;
+      }
+      case Scalar::kFloat64: {
+        double v;
+        std::memcpy(&v, b, 8);
+        out = v;
+        break;
+      }
     }
     return Got::kValue;
   }
@@ -367,20 +436,26 @@ class BodyReader {
   static bool is_space(std::uint8_t c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 
   Got read_ascii(Scalar t, double& out) {
-    while (pos_ < data_.size() && is_space(data_[pos_])) ++pos_;
+    while (pos_ < data_.size() && is_space(data_[pos_]))
+      ++pos_;
     std::size_t end = pos_;
-    while (end < data_.size() && !is_space(data_[end])) ++end;
-    if (end == pos_) return Got::kShort;
+    while (end < data_.size() && !is_space(data_[end]))
+      ++end;
+    if (end == pos_)
+      return Got::kShort;
     // A token that touches the end of a partial stream may continue in the next chunk.
-    if (end == data_.size() && !end_of_data_) return Got::kShort;
+    if (end == data_.size() && !end_of_data_)
+      return Got::kShort;
     const char* first = reinterpret_cast<const char*>(data_.data() + pos_);
     const char* last = reinterpret_cast<const char*>(data_.data() + end);
     const char* p = first;
-    if (p < last && *p == '+') ++p;
+    if (p < last && *p == '+')
+      ++p;
     auto [q, ec] = std::from_chars(p, last, out);
     if (ec != std::errc() || q != last) {
       // A value cut off by the end of the data reads as a truncation, not as a bad value.
-      if (end == data_.size()) return Got::kShort;
+      if (end == data_.size())
+        return Got::kShort;
       bad_.assign(first, std::min<std::size_t>(last - first, 40));
       return Got::kBad;
     }
@@ -404,9 +479,12 @@ class BodyReader {
 
 std::string format_name(PlyFormat f) {
   switch (f) {
-    case PlyFormat::kAscii: return "ascii";
-    case PlyFormat::kBinaryLittleEndian: return "binary_little_endian";
-    case PlyFormat::kBinaryBigEndian: return "binary_big_endian";
+    case PlyFormat::kAscii:
+      return "ascii";
+    case PlyFormat::kBinaryLittleEndian:
+      return "binary_little_endian";
+    case PlyFormat::kBinaryBigEndian:
+      return "binary_big_endian";
   }
   return "?";
 }
@@ -418,7 +496,8 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
   const std::string_view text(reinterpret_cast<const char*>(data.data()),
                               std::min(data.size(), kMaxHeaderBytes + 1));
   const std::optional<Header> header = parse_header(text, end_of_data, result);
-  if (!header) return result;
+  if (!header)
+    return result;
   const Header& h = *header;
 
   const Element* vertex = nullptr;
@@ -427,17 +506,22 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
       vertex = &e;
       break;
     }
-  if (!vertex) return make_error("the PLY file has no 'vertex' element");
+  if (!vertex)
+    return make_error("the PLY file has no 'vertex' element");
   VertexMapping m;
   m.x = find_scalar(*vertex, {"x"});
   m.y = find_scalar(*vertex, {"y"});
   m.z = find_scalar(*vertex, {"z"});
   if (m.x < 0 || m.y < 0 || m.z < 0)
     return make_error("the 'vertex' element lacks a scalar '" +
-                      std::string(m.x < 0 ? "x" : m.y < 0 ? "y" : "z") + "' property");
-  for (auto names : {std::array<std::string_view, 3>{"red", "green", "blue"},
-                     std::array<std::string_view, 3>{"r", "g", "b"},
-                     std::array<std::string_view, 3>{"diffuse_red", "diffuse_green", "diffuse_blue"}}) {
+                      std::string(m.x < 0   ? "x"
+                                  : m.y < 0 ? "y"
+                                            : "z") +
+                      "' property");
+  for (auto names :
+       {std::array<std::string_view, 3>{"red", "green", "blue"},
+        std::array<std::string_view, 3>{"r", "g", "b"},
+        std::array<std::string_view, 3>{"diffuse_red", "diffuse_green", "diffuse_blue"}}) {
     const int r = find_scalar(*vertex, {names[0]}), g = find_scalar(*vertex, {names[1]}),
               b = find_scalar(*vertex, {names[2]});
     if (r >= 0 && g >= 0 && b >= 0) {
@@ -445,7 +529,8 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
       break;
     }
   }
-  if (m.r < 0) m.packed = find_scalar(*vertex, {"rgb", "rgba"});
+  if (m.r < 0)
+    m.packed = find_scalar(*vertex, {"rgb", "rgba"});
   m.cluster = find_scalar(*vertex, {"cluster"});
   if (m.cluster >= 0 && !is_integer(vertex->props[m.cluster].type))
     return make_error("the 'cluster' property must have an integer type");
@@ -454,10 +539,12 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
   // lying header never causes a large allocation or a long loop.
   const std::size_t min_bytes = min_file_bytes(h);
   if (data.size() < min_bytes) {
-    if (!end_of_data) return need_more(min_bytes);
+    if (!end_of_data)
+      return need_more(min_bytes);
     std::string declared;
     for (const Element& e : h.elements)
-      declared += (declared.empty() ? "" : ", ") + std::to_string(e.count) + " " + e.name;
+      declared += (declared.empty() ? "'" : ", '") + ("element " + e.name + " ") +
+                  std::to_string(e.count) + "'";
     return make_error("truncated: the header declares " + declared + " (at least " +
                       std::to_string(min_bytes - h.size) + " bytes of " + format_name(h.format) +
                       " data) but only " + std::to_string(data.size() - h.size) +
@@ -480,37 +567,44 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
         const Property& p = e.props[pi];
         auto fail = [&](BodyReader::Got got, const char* what) -> PlyReadResult {
           if (got == BodyReader::Got::kShort) {
-            if (!end_of_data) return need_more(min_bytes);
+            if (!end_of_data)
+              return need_more(min_bytes);
             return make_error("truncated: the data ends in element '" + e.name + "' item " +
                               std::to_string(item) + " of " + std::to_string(e.count));
           }
-          return make_error("element '" + e.name + "' item " + std::to_string(item) + ", property '" +
-                            p.name + "': " + what + " '" + rd.bad_token() + "'");
+          return make_error("element '" + e.name + "' item " + std::to_string(item) +
+                            ", property '" + p.name + "': " + what + " '" + rd.bad_token() + "'");
         };
         double v = 0;
         if (p.is_list) {
           auto got = rd.read(p.count_type, v);
-          if (got != BodyReader::Got::kValue) return fail(got, "bad list count");
-          if (v < 0) return fail(BodyReader::Got::kBad, "negative list count");
+          if (got != BodyReader::Got::kValue)
+            return fail(got, "bad list count");
+          if (v < 0)
+            return fail(BodyReader::Got::kBad, "negative list count");
           const std::size_t n = static_cast<std::size_t>(v);
           const std::size_t item_min = h.format == PlyFormat::kAscii ? 2 : scalar_size(p.type);
           if (n > rd.remaining() / item_min + 1) {
-            if (!end_of_data) return need_more(min_bytes);
+            if (!end_of_data)
+              return need_more(min_bytes);
             return make_error("truncated: element '" + e.name + "' item " + std::to_string(item) +
                               " declares a list of " + std::to_string(n) +
                               " values, more than the data holds");
           }
           for (std::size_t k = 0; k < n; ++k) {
             got = rd.read(p.type, v);
-            if (got != BodyReader::Got::kValue) return fail(got, "bad list value");
+            if (got != BodyReader::Got::kValue)
+              return fail(got, "bad list value");
           }
           continue;
         }
         const auto got = rd.read(p.type, v);
-        if (got != BodyReader::Got::kValue) return fail(got, "bad value");
+        if (got != BodyReader::Got::kValue)
+          return fail(got, "bad value");
         values[pi] = v;
       }
-      if (!is_vertex) continue;
+      if (!is_vertex)
+        continue;
       const Eigen::Vector3f pos(static_cast<float>(values[m.x]), static_cast<float>(values[m.y]),
                                 static_cast<float>(values[m.z]));
       Rgb8 c{255, 255, 255};
@@ -526,7 +620,8 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
         const double cv = values[m.cluster];
         if (cv < 0 || cv > 255)
           return make_error("element 'vertex' item " + std::to_string(item) + ": cluster index " +
-                            std::to_string(static_cast<long long>(cv)) + " is out of range [0, 255]");
+                            std::to_string(static_cast<long long>(cv)) +
+                            " is out of range [0, 255]");
         cluster = static_cast<std::uint8_t>(cv);
       }
       cloud.push_back(pos, c, cluster);
@@ -546,11 +641,14 @@ template <typename T>
 void put(std::vector<std::uint8_t>& out, T v, bool big_endian) {
   std::uint8_t b[sizeof(T)];
   std::memcpy(b, &v, sizeof(T));
-  if (big_endian) std::reverse(b, b + sizeof(T));
+  if (big_endian)
+    std::reverse(b, b + sizeof(T));
   out.insert(out.end(), b, b + sizeof(T));
 }
 
-void put_text(std::vector<std::uint8_t>& out, std::string_view s) { out.insert(out.end(), s.begin(), s.end()); }
+void put_text(std::vector<std::uint8_t>& out, std::string_view s) {
+  out.insert(out.end(), s.begin(), s.end());
+}
 
 }  // namespace
 
@@ -566,7 +664,8 @@ std::vector<std::uint8_t> write_ply(const PointCloud& cloud, const PlyWriteOptio
   header += "element vertex " + std::to_string(cloud.size()) + "\n";
   header += "property float x\nproperty float y\nproperty float z\n";
   header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  if (with_cluster) header += "property uchar cluster\n";
+  if (with_cluster)
+    header += "property uchar cluster\n";
   header += "end_header\n";
 
   std::vector<std::uint8_t> out;
@@ -601,9 +700,11 @@ std::vector<std::uint8_t> write_ply(const PointCloud& cloud, const PlyWriteOptio
   out.reserve(header.size() + n * (with_cluster ? 16 : 15));
   put_text(out, header);
   for (std::size_t i = 0; i < n; ++i) {
-    for (int k = 0; k < 3; ++k) put(out, xyz[3 * i + k], big);
+    for (int k = 0; k < 3; ++k)
+      put(out, xyz[3 * i + k], big);
     out.insert(out.end(), rgb.begin() + 3 * i, rgb.begin() + 3 * i + 3);
-    if (with_cluster) out.push_back(cl[i]);
+    if (with_cluster)
+      out.push_back(cl[i]);
   }
   return out;
 }

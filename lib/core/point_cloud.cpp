@@ -7,19 +7,22 @@ namespace ti::core {
 
 PointCloud::PointCloud(std::size_t n, bool with_cluster)
     : xyz_(3 * n, 0.0f), rgb_(3 * n, 0), has_cluster_(with_cluster) {
-  if (with_cluster) cluster_.assign(n, 0);
+  if (with_cluster)
+    cluster_.assign(n, 0);
 }
 
 void PointCloud::reserve(std::size_t n) {
   xyz_.reserve(3 * n);
   rgb_.reserve(3 * n);
-  if (has_cluster_) cluster_.reserve(n);
+  if (has_cluster_)
+    cluster_.reserve(n);
 }
 
 void PointCloud::resize(std::size_t n) {
   xyz_.resize(3 * n, 0.0f);
   rgb_.resize(3 * n, 0);
-  if (has_cluster_) cluster_.resize(n, 0);
+  if (has_cluster_)
+    cluster_.resize(n, 0);
 }
 
 void PointCloud::clear() {
@@ -39,7 +42,8 @@ void PointCloud::set_has_cluster(bool has_cluster) {
 void PointCloud::push_back(const Eigen::Vector3f& position_m, Rgb8 colour, std::uint8_t cluster) {
   xyz_.insert(xyz_.end(), {position_m.x(), position_m.y(), position_m.z()});
   rgb_.insert(rgb_.end(), {colour.r, colour.g, colour.b});
-  if (has_cluster_) cluster_.push_back(cluster);
+  if (has_cluster_)
+    cluster_.push_back(cluster);
 }
 
 void PointCloud::set_position(std::size_t i, const Eigen::Vector3f& p) {
@@ -60,12 +64,14 @@ BoundingBox PointCloud::bounds() const {
   bool any = false;
   for (std::size_t i = 0; i < size(); ++i) {
     const Eigen::Vector3f p = position(i);
-    if (!p.allFinite()) continue;
+    if (!p.allFinite())
+      continue;
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
     any = true;
   }
-  if (!any) return {};
+  if (!any)
+    return {};
   return {lo, hi};
 }
 

@@ -10,7 +10,9 @@ RgbdFrame::RgbdFrame(int width, int height)
     : depth_mm(height, width, CV_16UC1, cv::Scalar(0)),
       colour(height, width, CV_8UC3, cv::Scalar(0, 0, 0)) {}
 
-int RgbdFrame::valid_pixels() const { return depth_mm.empty() ? 0 : cv::countNonZero(depth_mm); }
+int RgbdFrame::valid_pixels() const {
+  return depth_mm.empty() ? 0 : cv::countNonZero(depth_mm);
+}
 
 void RgbdFrame::validate() const {
   if (depth_mm.type() != CV_16UC1)

@@ -17,11 +17,16 @@ constexpr std::array<std::string_view, kCamerasPerCluster> kRoleNames = {"refere
                                                                          "third", "colour"};
 
 std::string type_name(const cv::FileNode& n) {
-  if (n.isInt()) return "an integer";
-  if (n.isReal()) return "a number";
-  if (n.isString()) return "a string";
-  if (n.isSeq()) return "a sequence";
-  if (n.isMap()) return "a map";
+  if (n.isInt())
+    return "an integer";
+  if (n.isReal())
+    return "a number";
+  if (n.isString())
+    return "a string";
+  if (n.isSeq())
+    return "a sequence";
+  if (n.isMap())
+    return "a map";
   return "empty";
 }
 
@@ -36,14 +41,16 @@ class FieldReader {
 
   cv::FileNode require(const cv::FileNode& parent, const char* key, const std::string& path) const {
     cv::FileNode n = parent[key];
-    if (n.empty() || n.isNone()) fail(path, "missing");
+    if (n.empty() || n.isNone())
+      fail(path, "missing");
     return n;
   }
 
   int integer(const cv::FileNode& parent, const char* key, const std::string& path, int min,
               int max) const {
     cv::FileNode n = require(parent, key, path);
-    if (!n.isInt()) fail(path, "expected an integer, found " + type_name(n));
+    if (!n.isInt())
+      fail(path, "expected an integer, found " + type_name(n));
     const int v = static_cast<int>(n);
     if (v < min || v > max)
       fail(path, std::to_string(v) + " is out of range [" + std::to_string(min) + ", " +
@@ -52,9 +59,11 @@ class FieldReader {
   }
 
   double number(const cv::FileNode& n, const std::string& path) const {
-    if (!n.isInt() && !n.isReal()) fail(path, "expected a number, found " + type_name(n));
+    if (!n.isInt() && !n.isReal())
+      fail(path, "expected a number, found " + type_name(n));
     const double v = static_cast<double>(n);
-    if (!std::isfinite(v)) fail(path, "not a finite number");
+    if (!std::isfinite(v))
+      fail(path, "not a finite number");
     return v;
   }
 
@@ -65,7 +74,8 @@ class FieldReader {
   std::vector<double> numbers(const cv::FileNode& parent, const char* key, const std::string& path,
                               std::size_t count, const char* what) const {
     cv::FileNode n = require(parent, key, path);
-    if (!n.isSeq()) fail(path, "expected a sequence of " + std::string(what) + ", found " + type_name(n));
+    if (!n.isSeq())
+      fail(path, "expected a sequence of " + std::string(what) + ", found " + type_name(n));
     if (n.size() != count)
       fail(path, "expected " + std::to_string(count) + " numbers (" + what + "), found " +
                      std::to_string(n.size()));
@@ -77,7 +87,8 @@ class FieldReader {
 
   std::string string(const cv::FileNode& parent, const char* key, const std::string& path) const {
     cv::FileNode n = require(parent, key, path);
-    if (!n.isString()) fail(path, "expected a string, found " + type_name(n));
+    if (!n.isString())
+      fail(path, "expected a string, found " + type_name(n));
     return static_cast<std::string>(n);
   }
 
@@ -95,8 +106,10 @@ Camera read_camera(const FieldReader& rd, const cv::FileNode& node, const std::s
   cam.intrinsics.fy = rd.number(node, "fy", path + ".fy");
   cam.intrinsics.cx = rd.number(node, "cx", path + ".cx");
   cam.intrinsics.cy = rd.number(node, "cy", path + ".cy");
-  if (cam.intrinsics.fx <= 0) rd.fail(path + ".fx", "focal length must be positive");
-  if (cam.intrinsics.fy <= 0) rd.fail(path + ".fy", "focal length must be positive");
+  if (cam.intrinsics.fx <= 0)
+    rd.fail(path + ".fx", "focal length must be positive");
+  if (cam.intrinsics.fy <= 0)
+    rd.fail(path + ".fy", "focal length must be positive");
   const auto d = rd.numbers(node, "distortion", path + ".distortion", 5, "k1 k2 p1 p2 k3");
   cam.distortion = {d[0], d[1], d[2], d[3], d[4]};
   const auto r = rd.numbers(node, "rotation", path + ".rotation", 9, "3x3 row-major");
@@ -115,18 +128,21 @@ Camera read_camera(const FieldReader& rd, const cv::FileNode& node, const std::s
 }
 
 Cluster read_cluster(const FieldReader& rd, const cv::FileNode& node, const std::string& path) {
-  if (!node.isMap()) rd.fail(path, "expected a map, found " + type_name(node));
+  if (!node.isMap())
+    rd.fail(path, "expected a map, found " + type_name(node));
   Cluster cl;
   cl.id = rd.integer(node, "id", path + ".id", 0, 255);
   const cv::FileNode trig = node["trigger"];
   if (!trig.empty() && !trig.isNone()) {
-    if (!trig.isMap()) rd.fail(path + ".trigger", "expected a map, found " + type_name(trig));
+    if (!trig.isMap())
+      rd.fail(path + ".trigger", "expected a map, found " + type_name(trig));
     cl.trigger = Trigger{rd.integer(trig, "mode", path + ".trigger.mode", 0, 15),
                          rd.integer(trig, "source", path + ".trigger.source", 0, 3)};
   }
   const std::string cams_path = path + ".cameras";
   const cv::FileNode cams = rd.require(node, "cameras", cams_path);
-  if (!cams.isSeq()) rd.fail(cams_path, "expected a sequence, found " + type_name(cams));
+  if (!cams.isSeq())
+    rd.fail(cams_path, "expected a sequence, found " + type_name(cams));
   if (cams.size() != kCamerasPerCluster)
     rd.fail(cams_path, "expected 4 cameras (reference, second, third, colour), found " +
                            std::to_string(cams.size()));
@@ -134,41 +150,49 @@ Cluster read_cluster(const FieldReader& rd, const cv::FileNode& node, const std:
   for (int i = 0; i < kCamerasPerCluster; ++i) {
     const std::string cpath = cams_path + "[" + std::to_string(i) + "]";
     const cv::FileNode cn = cams[i];
-    if (!cn.isMap()) rd.fail(cpath, "expected a map, found " + type_name(cn));
+    if (!cn.isMap())
+      rd.fail(cpath, "expected a map, found " + type_name(cn));
     const std::string role_str = rd.string(cn, "role", cpath + ".role");
     const auto role = role_from_name(role_str);
     if (!role)
       rd.fail(cpath + ".role",
               "unknown role '" + role_str + "' (expected reference, second, third or colour)");
     const int r = static_cast<int>(*role);
-    if (seen[r]) rd.fail(cpath + ".role", "duplicate role '" + role_str + "'");
+    if (seen[r])
+      rd.fail(cpath + ".role", "duplicate role '" + role_str + "'");
     seen[r] = true;
     cl.cameras[r] = read_camera(rd, cn, cpath);
     const cv::FileNode guid = cn["guid"];
-    if (!guid.empty() && !guid.isNone()) cl.guids[r] = rd.string(cn, "guid", cpath + ".guid");
+    if (!guid.empty() && !guid.isNone())
+      cl.guids[r] = rd.string(cn, "guid", cpath + ".guid");
   }
   return cl;
 }
 
 void write_numbers(cv::FileStorage& fs, const char* key, const double* v, int n) {
   fs << key << "[:";
-  for (int i = 0; i < n; ++i) fs << v[i];
+  for (int i = 0; i < n; ++i)
+    fs << v[i];
   fs << "]";
 }
 
 }  // namespace
 
-std::string_view role_name(CameraRole role) { return kRoleNames[static_cast<int>(role)]; }
+std::string_view role_name(CameraRole role) {
+  return kRoleNames[static_cast<int>(role)];
+}
 
 std::optional<CameraRole> role_from_name(std::string_view name) {
   for (int i = 0; i < kCamerasPerCluster; ++i)
-    if (kRoleNames[i] == name) return static_cast<CameraRole>(i);
+    if (kRoleNames[i] == name)
+      return static_cast<CameraRole>(i);
   return std::nullopt;
 }
 
 const Cluster* Rig::find(int id) const {
   for (const Cluster& c : clusters)
-    if (c.id == id) return &c;
+    if (c.id == id)
+      return &c;
   return nullptr;
 }
 
@@ -176,8 +200,7 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
   const FieldReader rd(name);
   cv::FileStorage fs;
   // OpenCV recognises YAML text in memory only by its directive; hand-written files may lack it.
-  const std::string text =
-      yaml_text.rfind("%YAML", 0) == 0 ? yaml_text : "%YAML:1.0\n" + yaml_text;
+  const std::string text = yaml_text.rfind("%YAML", 0) == 0 ? yaml_text : "%YAML:1.0\n" + yaml_text;
   try {
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
       throw Error(std::string(name) + ": cannot parse the rig file");
@@ -187,11 +210,13 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
   const cv::FileNode root = fs.root();
   const int version = rd.integer(root, "rig_version", "rig_version", 0, 1 << 20);
   if (version != kRigFileVersion)
-    rd.fail("rig_version", "unsupported version " + std::to_string(version) + " (this build reads " +
-                               std::to_string(kRigFileVersion) + ")");
+    rd.fail("rig_version", "unsupported version " + std::to_string(version) +
+                               " (this build reads " + std::to_string(kRigFileVersion) + ")");
   const cv::FileNode clusters = rd.require(root, "clusters", "clusters");
-  if (!clusters.isSeq()) rd.fail("clusters", "expected a sequence, found " + type_name(clusters));
-  if (clusters.size() == 0) rd.fail("clusters", "the rig has no cluster");
+  if (!clusters.isSeq())
+    rd.fail("clusters", "expected a sequence, found " + type_name(clusters));
+  if (clusters.size() == 0)
+    rd.fail("clusters", "the rig has no cluster");
   Rig rig;
   std::set<int> ids;
   for (int i = 0; i < static_cast<int>(clusters.size()); ++i) {
@@ -206,29 +231,36 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
 
 Rig load_rig(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string() + ": cannot open the rig file");
+  if (!in)
+    throw Error(path.string() + ": cannot open the rig file");
   std::ostringstream text;
   text << in.rdbuf();
-  if (in.bad()) throw Error(path.string() + ": read error");
+  if (in.bad())
+    throw Error(path.string() + ": read error");
   return parse_rig(text.str(), path.string());
 }
 
 void validate_rig(const Rig& rig, std::string_view name) {
   const FieldReader rd(name);
-  if (rig.clusters.empty()) rd.fail("clusters", "the rig has no cluster");
+  if (rig.clusters.empty())
+    rd.fail("clusters", "the rig has no cluster");
   std::set<int> ids;
   for (std::size_t i = 0; i < rig.clusters.size(); ++i) {
     const Cluster& cl = rig.clusters[i];
     const std::string path = "clusters[" + std::to_string(i) + "]";
-    if (cl.id < 0 || cl.id > 255) rd.fail(path + ".id", "out of range [0, 255]");
-    if (!ids.insert(cl.id).second) rd.fail(path + ".id", "duplicate cluster id " + std::to_string(cl.id));
+    if (cl.id < 0 || cl.id > 255)
+      rd.fail(path + ".id", "out of range [0, 255]");
+    if (!ids.insert(cl.id).second)
+      rd.fail(path + ".id", "duplicate cluster id " + std::to_string(cl.id));
     for (int r = 0; r < kCamerasPerCluster; ++r) {
       const Camera& cam = cl.cameras[r];
       const std::string cpath = path + ".cameras[" + std::to_string(r) + "]";
-      if (cam.width <= 0 || cam.height <= 0) rd.fail(cpath, "image size must be positive");
+      if (cam.width <= 0 || cam.height <= 0)
+        rd.fail(cpath, "image size must be positive");
       if (!(cam.intrinsics.fx > 0) || !(cam.intrinsics.fy > 0))
         rd.fail(cpath, "focal lengths must be positive");
-      if (!is_rotation(cam.extrinsics.rotation)) rd.fail(cpath + ".rotation", "not a rotation");
+      if (!is_rotation(cam.extrinsics.rotation))
+        rd.fail(cpath + ".rotation", "not a rotation");
       if (!cam.extrinsics.translation_m.allFinite())
         rd.fail(cpath + ".translation", "not a finite number");
     }
@@ -237,19 +269,27 @@ void validate_rig(const Rig& rig, std::string_view name) {
 
 std::string rig_to_yaml(const Rig& rig) {
   validate_rig(rig, "rig");
-  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
-                                  cv::FileStorage::FORMAT_YAML);
+  cv::FileStorage fs(
+      ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   fs << "rig_version" << kRigFileVersion;
-  fs << "clusters" << "[";
+  fs << "clusters"
+     << "[";
   for (const Cluster& cl : rig.clusters) {
-    fs << "{" << "id" << cl.id;
-    if (cl.trigger) fs << "trigger" << "{" << "mode" << cl.trigger->mode << "source" << cl.trigger->source << "}";
-    fs << "cameras" << "[";
+    fs << "{"
+       << "id" << cl.id;
+    if (cl.trigger)
+      fs << "trigger"
+         << "{"
+         << "mode" << cl.trigger->mode << "source" << cl.trigger->source << "}";
+    fs << "cameras"
+       << "[";
     for (CameraRole role : kCameraRoles) {
       const Camera& cam = cl.camera(role);
-      fs << "{" << "role" << std::string(role_name(role));
+      fs << "{"
+         << "role" << std::string(role_name(role));
       const std::string& guid = cl.guids[static_cast<int>(role)];
-      if (!guid.empty()) fs << "guid" << guid;
+      if (!guid.empty())
+        fs << "guid" << guid;
       fs << "width" << cam.width << "height" << cam.height;
       fs << "fx" << cam.intrinsics.fx << "fy" << cam.intrinsics.fy;
       fs << "cx" << cam.intrinsics.cx << "cy" << cam.intrinsics.cy;
@@ -260,7 +300,8 @@ std::string rig_to_yaml(const Rig& rig) {
       write_numbers(fs, "translation", cam.extrinsics.translation_m.data(), 3);
       fs << "}";
     }
-    fs << "]" << "}";
+    fs << "]"
+       << "}";
   }
   fs << "]";
   return fs.releaseAndGetString();
@@ -273,14 +314,17 @@ void save_rig(const Rig& rig, const std::filesystem::path& path) {
   tmp += ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(path.string() + ": cannot write the rig file");
+    if (!out)
+      throw Error(path.string() + ": cannot write the rig file");
     out << text;
     out.flush();
-    if (!out) throw Error(path.string() + ": write error");
+    if (!out)
+      throw Error(path.string() + ": write error");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error(path.string() + ": cannot write the rig file: " + ec.message());
+  if (ec)
+    throw Error(path.string() + ": cannot write the rig file: " + ec.message());
 }
 
 }  // namespace ti::core

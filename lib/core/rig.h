@@ -37,7 +37,7 @@ struct Trigger {
 
 struct Cluster {
   int id = 0;
-  std::array<Camera, kCamerasPerCluster> cameras;  // indexed by CameraRole
+  std::array<Camera, kCamerasPerCluster> cameras;     // indexed by CameraRole
   std::array<std::string, kCamerasPerCluster> guids;  // hardware GUIDs; empty for virtual cameras
   std::optional<Trigger> trigger;
 
@@ -58,7 +58,8 @@ inline constexpr int kRigFileVersion = 1;
 
 // Reads and validates a rig file. Throws Error naming `path` and the field.
 Rig load_rig(const std::filesystem::path& path);
-// Writes `rig` (validated first). Throws Error when the rig is invalid or the file cannot be written.
+// Writes `rig` (validated first). Throws Error when the rig is invalid or the file cannot be
+// written.
 void save_rig(const Rig& rig, const std::filesystem::path& path);
 
 // The same from and to text; `name` stands for the file name in error messages.

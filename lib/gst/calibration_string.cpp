@@ -15,7 +15,8 @@ namespace {
 void append_numbers(std::string& out, const double* v, int n) {
   char buf[32];
   for (int i = 0; i < n; ++i) {
-    if (i) out += ',';
+    if (i)
+      out += ',';
     auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v[i]);
     out.append(buf, p);
   }
@@ -84,7 +85,8 @@ core::Camera parse_calibration(std::string_view text) {
   }
   auto need = [&](const char* key) -> const std::string& {
     auto it = fields.find(key);
-    if (it == fields.end()) throw core::Error(std::string("calibration: missing field '") + key + "'");
+    if (it == fields.end())
+      throw core::Error(std::string("calibration: missing field '") + key + "'");
     return it->second;
   };
   if (need("model") != kCameraModelName)
@@ -93,12 +95,14 @@ core::Camera parse_calibration(std::string_view text) {
   core::Camera c;
   const std::string& size = need("size");
   const std::size_t x = size.find('x');
-  if (x == std::string::npos) throw core::Error("calibration field 'size': expected WIDTHxHEIGHT");
+  if (x == std::string::npos)
+    throw core::Error("calibration field 'size': expected WIDTHxHEIGHT");
   c.width = parse_int("size", std::string_view(size).substr(0, x));
   c.height = parse_int("size", std::string_view(size).substr(x + 1));
   const auto k = parse_numbers("K", need("K"), 4);
   c.intrinsics = {k[0], k[1], k[2], k[3]};
-  if (!(k[0] > 0 && k[1] > 0)) throw core::Error("calibration field 'K': focal lengths must be positive");
+  if (!(k[0] > 0 && k[1] > 0))
+    throw core::Error("calibration field 'K': focal lengths must be positive");
   const auto d = parse_numbers("D", need("D"), 5);
   c.distortion = {d[0], d[1], d[2], d[3], d[4]};
   const auto r = parse_numbers("R", need("R"), 9);

@@ -11,7 +11,8 @@ namespace {
 const GstStructure* single_structure(const GstCaps* caps) {
   if (!caps || gst_caps_get_size(caps) != 1)
     throw core::Error("caps: expected exactly one structure");
-  if (!gst_caps_is_fixed(caps)) throw core::Error("caps: not fixed");
+  if (!gst_caps_is_fixed(caps))
+    throw core::Error("caps: not fixed");
   return gst_caps_get_structure(caps, 0);
 }
 
@@ -25,7 +26,8 @@ int get_int(const GstStructure* s, const char* field) {
 }
 
 Framerate framerate_of(const GstStructure* s) {
-  if (!gst_structure_has_field(s, "framerate")) return {};
+  if (!gst_structure_has_field(s, "framerate"))
+    return {};
   Framerate f;
   if (!gst_structure_get_fraction(s, "framerate", &f.num, &f.den) || f.den <= 0 || f.num < 0)
     throw core::Error("caps field 'framerate': expected a non-negative fraction");
@@ -39,10 +41,10 @@ std::string calibration_field(core::CameraRole role) {
 }
 
 GstCaps* make_cluster_caps(const char* media_type, const ClusterStreamInfo& info) {
-  GstCaps* caps = gst_caps_new_simple(media_type, "width", G_TYPE_INT, info.width, "height",
-                                      G_TYPE_INT, info.height, "framerate", GST_TYPE_FRACTION,
-                                      info.framerate.num, info.framerate.den, kFieldCluster,
-                                      G_TYPE_INT, info.cluster.id, nullptr);
+  GstCaps* caps =
+      gst_caps_new_simple(media_type, "width", G_TYPE_INT, info.width, "height", G_TYPE_INT,
+                          info.height, "framerate", GST_TYPE_FRACTION, info.framerate.num,
+                          info.framerate.den, kFieldCluster, G_TYPE_INT, info.cluster.id, nullptr);
   GstStructure* s = gst_caps_get_structure(caps, 0);
   for (core::CameraRole role : core::kCameraRoles) {
     const std::string text = format_calibration(info.cluster.camera(role));
@@ -56,7 +58,8 @@ ClusterStreamInfo parse_cluster_caps(const GstCaps* caps) {
   ClusterStreamInfo info;
   info.width = get_int(s, "width");
   info.height = get_int(s, "height");
-  if (info.width <= 0 || info.height <= 0) throw core::Error("caps: width and height must be positive");
+  if (info.width <= 0 || info.height <= 0)
+    throw core::Error("caps: width and height must be positive");
   info.framerate = framerate_of(s);
   info.cluster.id = get_int(s, kFieldCluster);
   if (info.cluster.id < 0 || info.cluster.id > 255)
@@ -65,8 +68,9 @@ ClusterStreamInfo parse_cluster_caps(const GstCaps* caps) {
     const std::string field = calibration_field(role);
     const char* text = gst_structure_get_string(s, field.c_str());
     if (!text) {
-      throw core::Error("caps field '" + field + "': " +
-                        (gst_structure_has_field(s, field.c_str()) ? "expected a string" : "missing"));
+      throw core::Error(
+          "caps field '" + field +
+          "': " + (gst_structure_has_field(s, field.c_str()) ? "expected a string" : "missing"));
     }
     try {
       core::Camera cam = parse_calibration(text);
@@ -87,6 +91,8 @@ GstCaps* make_framed_caps(const char* media_type, Framerate framerate) {
                              framerate.den, nullptr);
 }
 
-Framerate parse_framerate(const GstCaps* caps) { return framerate_of(single_structure(caps)); }
+Framerate parse_framerate(const GstCaps* caps) {
+  return framerate_of(single_structure(caps));
+}
 
 }  // namespace ti::gst

@@ -9,7 +9,8 @@ namespace ti::gst {
 GstBuffer* cloud_to_buffer(const core::PointCloud& cloud) {
   const std::size_t size = cloud_layout_bytes(cloud.size(), cloud.has_cluster());
   GstBuffer* buffer = gst_buffer_new_allocate(nullptr, size, nullptr);
-  if (!buffer) throw core::Error("cannot allocate a cloud buffer of " + std::to_string(size) + " bytes");
+  if (!buffer)
+    throw core::Error("cannot allocate a cloud buffer of " + std::to_string(size) + " bytes");
   GstMapInfo map;
   if (!gst_buffer_map(buffer, &map, GST_MAP_WRITE)) {
     gst_buffer_unref(buffer);
@@ -27,7 +28,8 @@ GstBuffer* cloud_to_buffer(const core::PointCloud& cloud) {
 }
 
 MappedCloud::MappedCloud(GstBuffer* buffer) : buffer_(buffer) {
-  if (!gst_buffer_map(buffer_, &map_, GST_MAP_READ)) throw core::Error("cannot map the cloud buffer");
+  if (!gst_buffer_map(buffer_, &map_, GST_MAP_READ))
+    throw core::Error("cannot map the cloud buffer");
   std::string error;
   const auto view = parse_cloud_layout({map_.data, map_.size}, &error);
   if (!view) {
@@ -37,8 +39,12 @@ MappedCloud::MappedCloud(GstBuffer* buffer) : buffer_(buffer) {
   view_ = *view;
 }
 
-MappedCloud::~MappedCloud() { gst_buffer_unmap(buffer_, &map_); }
+MappedCloud::~MappedCloud() {
+  gst_buffer_unmap(buffer_, &map_);
+}
 
-core::PointCloud cloud_from_buffer(GstBuffer* buffer) { return MappedCloud(buffer).view().to_cloud(); }
+core::PointCloud cloud_from_buffer(GstBuffer* buffer) {
+  return MappedCloud(buffer).view().to_cloud();
+}
 
 }  // namespace ti::gst

@@ -36,7 +36,8 @@ core::PointCloud CloudView::to_cloud() const {
   core::PointCloud cloud(count, has_cluster());
   std::memcpy(cloud.xyz().data(), xyz, 12 * count);
   std::memcpy(cloud.rgb().data(), rgb, 3 * count);
-  if (has_cluster()) std::memcpy(cloud.clusters().data(), cluster, count);
+  if (has_cluster())
+    std::memcpy(cloud.clusters().data(), cluster, count);
   return cloud;
 }
 
@@ -60,19 +61,23 @@ void write_cloud_layout(const core::PointCloud& cloud, std::span<std::uint8_t> o
   p += kCloudHeaderBytes;
   std::memcpy(p, cloud.xyz().data(), 12 * n);
   std::memcpy(p + 12 * n, cloud.rgb().data(), 3 * n);
-  if (cloud.has_cluster()) std::memcpy(p + 15 * n, cloud.clusters().data(), n);
+  if (cloud.has_cluster())
+    std::memcpy(p + 15 * n, cloud.clusters().data(), n);
 }
 
-std::optional<CloudView> parse_cloud_layout(std::span<const std::uint8_t> bytes, std::string* error) {
+std::optional<CloudView> parse_cloud_layout(std::span<const std::uint8_t> bytes,
+                                            std::string* error) {
   auto fail = [&](std::string msg) -> std::optional<CloudView> {
-    if (error) *error = std::move(msg);
+    if (error)
+      *error = std::move(msg);
     return std::nullopt;
   };
   if (bytes.size() < 16)
     return fail("cloud buffer of " + std::to_string(bytes.size()) +
                 " bytes is shorter than the header");
   const std::uint8_t* p = bytes.data();
-  if (std::memcmp(p, kCloudMagic.data(), 4) != 0) return fail("cloud buffer: bad magic (not TICL)");
+  if (std::memcmp(p, kCloudMagic.data(), 4) != 0)
+    return fail("cloud buffer: bad magic (not TICL)");
   const auto version = load<std::uint16_t>(p + 4);
   if (version != kCloudVersion)
     return fail("cloud buffer: unsupported version " + std::to_string(version));
@@ -84,15 +89,17 @@ std::optional<CloudView> parse_cloud_layout(std::span<const std::uint8_t> bytes,
     return fail("cloud buffer of " + std::to_string(bytes.size()) + " bytes is shorter than its " +
                 std::to_string(header) + "-byte header");
   const auto flags = load<std::uint32_t>(p + 8);
-  if (flags & ~kCloudKnownFlags) return fail("cloud buffer: unknown flags " + std::to_string(flags));
+  if (flags & ~kCloudKnownFlags)
+    return fail("cloud buffer: unknown flags " + std::to_string(flags));
   const std::size_t n = load<std::uint32_t>(p + 12);
   const bool has_cluster = flags & kCloudFlagCluster;
   // n < 2^32, so this cannot overflow a 64-bit size_t.
   const std::size_t expected = header + n * (has_cluster ? 16 : 15);
   if (bytes.size() != expected)
-    return fail("cloud buffer of " + std::to_string(bytes.size()) + " bytes disagrees with its header (" +
-                std::to_string(n) + " points" + (has_cluster ? " with cluster index" : "") +
-                " need " + std::to_string(expected) + " bytes)");
+    return fail("cloud buffer of " + std::to_string(bytes.size()) +
+                " bytes disagrees with its header (" + std::to_string(n) + " points" +
+                (has_cluster ? " with cluster index" : "") + " need " + std::to_string(expected) +
+                " bytes)");
   CloudView v;
   v.count = n;
   v.flags = flags;

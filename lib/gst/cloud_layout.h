@@ -58,6 +58,7 @@ std::size_t cloud_layout_bytes(std::size_t count, bool has_cluster);
 void write_cloud_layout(const core::PointCloud& cloud, std::span<std::uint8_t> out);
 
 // Validates `bytes`; on failure returns nullopt and says why in `error`.
-std::optional<CloudView> parse_cloud_layout(std::span<const std::uint8_t> bytes, std::string* error);
+std::optional<CloudView> parse_cloud_layout(std::span<const std::uint8_t> bytes,
+                                            std::string* error);
 
 }  // namespace ti::gst

@@ -76,7 +76,8 @@ struct Impl {
 };
 
 bool is_blank(const std::uint8_t* p, std::size_t n) {
-  return std::all_of(p, p + n, [](std::uint8_t c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; });
+  return std::all_of(
+      p, p + n, [](std::uint8_t c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; });
 }
 
 }  // namespace
@@ -105,7 +106,8 @@ static void ti_ply_dec_reset(TiPlyDec* self) {
 
 static void ti_ply_dec_ensure_caps(TiPlyDec* self) {
   Stream& st = self->impl->stream;
-  if (st.caps_sent) return;
+  if (st.caps_sent)
+    return;
   g_autoptr(GstCaps) caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, st.framerate);
   gst_pad_push_event(self->srcpad, gst_event_new_caps(caps));
   st.caps_sent = true;
@@ -149,8 +151,8 @@ static GstFlowReturn ti_ply_dec_push(TiPlyDec* self, ti::core::PointCloud&& clou
 
 static void ti_ply_dec_post_error(TiPlyDec* self, const std::string& what) {
   GST_ELEMENT_ERROR(self, STREAM, DECODE,
-                    ("Cannot decode PLY file %" G_GUINT64_FORMAT ": %s", self->impl->stream.frames_out,
-                     what.c_str()),
+                    ("Cannot decode PLY file %" G_GUINT64_FORMAT ": %s",
+                     self->impl->stream.frames_out, what.c_str()),
                     (nullptr));
 }
 
@@ -176,7 +178,8 @@ static GstFlowReturn ti_ply_dec_decode_buffer(TiPlyDec* self, GstBuffer* in) {
                                     " bytes follow the data the header declares (a wrong count?)");
     return GST_FLOW_ERROR;
   }
-  return ti_ply_dec_push(self, std::move(r.cloud), GST_BUFFER_PTS(in), GST_BUFFER_DURATION(in), size);
+  return ti_ply_dec_push(self, std::move(r.cloud), GST_BUFFER_PTS(in), GST_BUFFER_DURATION(in),
+                         size);
 }
 
 // Byte stream: decode every complete file in the adapter. At end of stream the rest must be a
@@ -190,22 +193,27 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
       const std::size_t n = std::min<std::size_t>(avail, 4096);
       const auto* p = static_cast<const std::uint8_t*>(gst_adapter_map(impl->adapter, n));
       std::size_t blank = 0;
-      while (blank < n && is_blank(p + blank, 1)) ++blank;
+      while (blank < n && is_blank(p + blank, 1))
+        ++blank;
       gst_adapter_unmap(impl->adapter);
-      if (blank == 0) break;
+      if (blank == 0)
+        break;
       gst_adapter_flush(impl->adapter, blank);
       avail -= blank;
-      if (blank < n) break;
+      if (blank < n)
+        break;
     }
-    if (avail == 0) return GST_FLOW_OK;
-    if (!end_of_stream && avail < impl->stream.next_attempt) return GST_FLOW_OK;
+    if (avail == 0)
+      return GST_FLOW_OK;
+    if (!end_of_stream && avail < impl->stream.next_attempt)
+      return GST_FLOW_OK;
 
     const GstClockTime pts = gst_adapter_prev_pts(impl->adapter, nullptr);
     const auto* data = static_cast<const std::uint8_t*>(gst_adapter_map(impl->adapter, avail));
     ti::core::PlyReadResult r = ti::core::read_ply({data, avail}, end_of_stream);
     gst_adapter_unmap(impl->adapter);
-    GST_DEBUG_OBJECT(self, "parsed %zu buffered bytes: status %d, consumed %zu, at least %zu", avail,
-                     static_cast<int>(r.status), r.consumed, r.min_bytes);
+    GST_DEBUG_OBJECT(self, "parsed %zu buffered bytes: status %d, consumed %zu, at least %zu",
+                     avail, static_cast<int>(r.status), r.consumed, r.min_bytes);
     switch (r.status) {
       case ti::core::PlyStatus::kNeedMore:
         // Wait for the declared size when the header tells it (exact for fixed-size binary
@@ -220,7 +228,8 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
         impl->stream.next_attempt = 0;
         const GstFlowReturn ret =
             ti_ply_dec_push(self, std::move(r.cloud), pts, GST_CLOCK_TIME_NONE, r.consumed);
-        if (ret != GST_FLOW_OK) return ret;
+        if (ret != GST_FLOW_OK)
+          return ret;
         break;
       }
     }
@@ -283,7 +292,8 @@ static gboolean ti_ply_dec_sink_event(GstPad* pad, GstObject* parent, GstEvent* 
         try {
           ret = ti_ply_dec_drain_adapter(self, true);
         } catch (const std::exception& e) {
-          GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("PLY decoding failed: %s", e.what()), (nullptr));
+          GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("PLY decoding failed: %s", e.what()),
+                            (nullptr));
           ret = GST_FLOW_ERROR;
         }
         if (ret == GST_FLOW_ERROR) {
@@ -297,7 +307,8 @@ static gboolean ti_ply_dec_sink_event(GstPad* pad, GstObject* parent, GstEvent* 
   }
 }
 
-static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element, GstStateChange transition) {
+static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element,
+                                                    GstStateChange transition) {
   TiPlyDec* self = TI_PLY_DEC(element);
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     ti_ply_dec_reset(self);
@@ -306,12 +317,15 @@ static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element, GstStat
     self->impl->stats = {};
     GST_OBJECT_UNLOCK(self);
   }
-  GstStateChangeReturn ret = GST_ELEMENT_CLASS(ti_ply_dec_parent_class)->change_state(element, transition);
-  if (transition == GST_STATE_CHANGE_PAUSED_TO_READY) ti_ply_dec_reset(self);
+  GstStateChangeReturn ret =
+      GST_ELEMENT_CLASS(ti_ply_dec_parent_class)->change_state(element, transition);
+  if (transition == GST_STATE_CHANGE_PAUSED_TO_READY)
+    ti_ply_dec_reset(self);
   return ret;
 }
 
-static void ti_ply_dec_set_property(GObject* object, guint id, const GValue* value, GParamSpec* pspec) {
+static void ti_ply_dec_set_property(GObject* object, guint id, const GValue* value,
+                                    GParamSpec* pspec) {
   TiPlyDec* self = TI_PLY_DEC(object);
   GST_OBJECT_LOCK(self);
   switch (id) {
@@ -333,10 +347,10 @@ static void ti_ply_dec_get_property(GObject* object, guint id, GValue* value, GP
       break;
     case PROP_STATS: {
       const Stats& s = self->impl->stats;
-      g_value_take_boxed(value, gst_structure_new("application/x-ti-ply-dec-stats", "files",
-                                                  G_TYPE_UINT64, s.files, "points", G_TYPE_UINT64,
-                                                  s.points, "bytes-in", G_TYPE_UINT64, s.bytes_in,
-                                                  nullptr));
+      g_value_take_boxed(value,
+                         gst_structure_new("application/x-ti-ply-dec-stats", "files", G_TYPE_UINT64,
+                                           s.files, "points", G_TYPE_UINT64, s.points, "bytes-in",
+                                           G_TYPE_UINT64, s.bytes_in, nullptr));
       break;
     }
     default:
@@ -360,34 +374,35 @@ static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
 
   g_object_class_install_property(
       gobject_class, PROP_FRAME_PER_BUFFER,
-      g_param_spec_boolean("frame-per-buffer", "Frame per buffer",
-                           "Each input buffer is one whole PLY file (as from multifilesrc); "
-                           "false: the input is a byte stream of files (as from filesrc)",
-                           kDefaultFramePerBuffer,
-                           (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-                                         GST_PARAM_MUTABLE_READY)));
+      g_param_spec_boolean(
+          "frame-per-buffer", "Frame per buffer",
+          "Each input buffer is one whole PLY file (as from multifilesrc); "
+          "false: the input is a byte stream of files (as from filesrc)",
+          kDefaultFramePerBuffer,
+          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
-      g_param_spec_boxed("stats", "Statistics",
-                         "Counters since the last READY->PAUSED: files, points, bytes-in",
-                         GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+      g_param_spec_boxed(
+          "stats", "Statistics", "Counters since the last READY->PAUSED: files, points, bytes-in",
+          GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
   g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kPlyTemplateCaps);
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
-  gst_element_class_add_pad_template(element_class,
-                                     gst_pad_template_new("sink", GST_PAD_SINK, GST_PAD_ALWAYS, sink_caps));
-  gst_element_class_add_pad_template(element_class,
-                                     gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
-  gst_element_class_set_static_metadata(
-      element_class, "PLY point cloud decoder", "Codec/Decoder",
-      "Reads PLY files (ASCII or binary) into point clouds", "teleimmersion project");
+  gst_element_class_add_pad_template(
+      element_class, gst_pad_template_new("sink", GST_PAD_SINK, GST_PAD_ALWAYS, sink_caps));
+  gst_element_class_add_pad_template(
+      element_class, gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
+  gst_element_class_set_static_metadata(element_class, "PLY point cloud decoder", "Codec/Decoder",
+                                        "Reads PLY files (ASCII or binary) into point clouds",
+                                        "teleimmersion project");
   GST_DEBUG_CATEGORY_INIT(ti_ply_dec_debug, "tiplydec", 0, "PLY point cloud decoder");
 }
 
 static void ti_ply_dec_init(TiPlyDec* self) {
   self->impl = new Impl();
   GstElementClass* klass = GST_ELEMENT_GET_CLASS(self);
-  self->sinkpad = gst_pad_new_from_template(gst_element_class_get_pad_template(klass, "sink"), "sink");
+  self->sinkpad =
+      gst_pad_new_from_template(gst_element_class_get_pad_template(klass, "sink"), "sink");
   gst_pad_set_chain_function(self->sinkpad, ti_ply_dec_chain);
   gst_pad_set_event_function(self->sinkpad, ti_ply_dec_sink_event);
   gst_element_add_pad(GST_ELEMENT(self), self->sinkpad);

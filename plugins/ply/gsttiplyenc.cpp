@@ -3,8 +3,8 @@
  * @title: tiplyenc
  *
  * Writes each point cloud (application/x-ti-cloud) as one PLY file (application/x-ply): float
- * x, y, z, uchar red, green, blue and, when the cloud has cluster indices and #tiplyenc:write-cluster
- * is set, uchar cluster. ASCII output reads back to the same floats.
+ * x, y, z, uchar red, green, blue and, when the cloud has cluster indices and
+ * #tiplyenc:write-cluster is set, uchar cluster. ASCII output reads back to the same floats.
  *
  * ## Example pipeline
  * |[
@@ -80,7 +80,8 @@ GST_ELEMENT_REGISTER_DEFINE(tiplyenc, "tiplyenc", GST_RANK_NONE, TI_TYPE_PLY_ENC
 
 static gboolean ti_ply_enc_sink_event(GstPad* pad, GstObject* parent, GstEvent* event) {
   TiPlyEnc* self = TI_PLY_ENC(parent);
-  if (GST_EVENT_TYPE(event) != GST_EVENT_CAPS) return gst_pad_event_default(pad, parent, event);
+  if (GST_EVENT_TYPE(event) != GST_EVENT_CAPS)
+    return gst_pad_event_default(pad, parent, event);
   GstCaps* caps = nullptr;
   gst_event_parse_caps(event, &caps);
   ti::gst::Framerate fps;
@@ -98,7 +99,9 @@ static gboolean ti_ply_enc_sink_event(GstPad* pad, GstObject* parent, GstEvent* 
   return gst_pad_push_event(self->srcpad, gst_event_new_caps(out));
 }
 
-static void free_bytes(gpointer data) { delete static_cast<std::vector<std::uint8_t>*>(data); }
+static void free_bytes(gpointer data) {
+  delete static_cast<std::vector<std::uint8_t>*>(data);
+}
 
 static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuffer* in) {
   TiPlyEnc* self = TI_PLY_ENC(parent);
@@ -123,7 +126,8 @@ static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuf
     out = gst_buffer_new_wrapped_full(GST_MEMORY_FLAG_READONLY, bytes->data(), bytes->size(), 0,
                                       bytes->size(), bytes, free_bytes);
   } catch (const ti::core::Error& e) {
-    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Invalid point cloud buffer: %s", e.what()), (nullptr));
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Invalid point cloud buffer: %s", e.what()),
+                      (nullptr));
     gst_buffer_unref(in);
     return GST_FLOW_ERROR;
   } catch (const std::exception& e) {
@@ -131,7 +135,8 @@ static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuf
     gst_buffer_unref(in);
     return GST_FLOW_ERROR;
   }
-  gst_buffer_copy_into(out, in, (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0, -1);
+  gst_buffer_copy_into(
+      out, in, (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0, -1);
   gst_buffer_unref(in);
 
   GST_OBJECT_LOCK(self);
@@ -143,7 +148,8 @@ static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuf
   return gst_pad_push(self->srcpad, out);
 }
 
-static GstStateChangeReturn ti_ply_enc_change_state(GstElement* element, GstStateChange transition) {
+static GstStateChangeReturn ti_ply_enc_change_state(GstElement* element,
+                                                    GstStateChange transition) {
   TiPlyEnc* self = TI_PLY_ENC(element);
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     GST_OBJECT_LOCK(self);
@@ -153,7 +159,8 @@ static GstStateChangeReturn ti_ply_enc_change_state(GstElement* element, GstStat
   return GST_ELEMENT_CLASS(ti_ply_enc_parent_class)->change_state(element, transition);
 }
 
-static void ti_ply_enc_set_property(GObject* object, guint id, const GValue* value, GParamSpec* pspec) {
+static void ti_ply_enc_set_property(GObject* object, guint id, const GValue* value,
+                                    GParamSpec* pspec) {
   TiPlyEnc* self = TI_PLY_ENC(object);
   GST_OBJECT_LOCK(self);
   switch (id) {
@@ -181,10 +188,10 @@ static void ti_ply_enc_get_property(GObject* object, guint id, GValue* value, GP
       break;
     case PROP_STATS: {
       const Stats& s = self->impl->stats;
-      g_value_take_boxed(value, gst_structure_new("application/x-ti-ply-enc-stats", "frames",
-                                                  G_TYPE_UINT64, s.frames, "points", G_TYPE_UINT64,
-                                                  s.points, "bytes-out", G_TYPE_UINT64,
-                                                  s.bytes_out, nullptr));
+      g_value_take_boxed(
+          value, gst_structure_new("application/x-ti-ply-enc-stats", "frames", G_TYPE_UINT64,
+                                   s.frames, "points", G_TYPE_UINT64, s.points, "bytes-out",
+                                   G_TYPE_UINT64, s.bytes_out, nullptr));
       break;
     }
     default:
@@ -208,34 +215,34 @@ static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
 
   g_object_class_install_property(
       gobject_class, PROP_FORMAT,
-      g_param_spec_enum("format", "Format",
-                        "PLY encoding: ascii (text), binary-little-endian or binary-big-endian",
-                        TI_TYPE_PLY_FORMAT, kDefaultFormat,
-                        (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-                                      GST_PARAM_MUTABLE_PLAYING)));
+      g_param_spec_enum(
+          "format", "Format",
+          "PLY encoding: ascii (text), binary-little-endian or binary-big-endian",
+          TI_TYPE_PLY_FORMAT, kDefaultFormat,
+          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
   g_object_class_install_property(
       gobject_class, PROP_WRITE_CLUSTER,
-      g_param_spec_boolean("write-cluster", "Write cluster",
-                           "Write each point's camera-cluster index as 'property uchar cluster' "
-                           "when the cloud carries one",
-                           kDefaultWriteCluster,
-                           (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-                                         GST_PARAM_MUTABLE_PLAYING)));
+      g_param_spec_boolean(
+          "write-cluster", "Write cluster",
+          "Write each point's camera-cluster index as 'property uchar cluster' "
+          "when the cloud carries one",
+          kDefaultWriteCluster,
+          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
-      g_param_spec_boxed("stats", "Statistics",
-                         "Counters since the last READY->PAUSED: frames, points, bytes-out",
-                         GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+      g_param_spec_boxed(
+          "stats", "Statistics", "Counters since the last READY->PAUSED: frames, points, bytes-out",
+          GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
   g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kPlyTemplateCaps);
-  gst_element_class_add_pad_template(element_class,
-                                     gst_pad_template_new("sink", GST_PAD_SINK, GST_PAD_ALWAYS, sink_caps));
-  gst_element_class_add_pad_template(element_class,
-                                     gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
-  gst_element_class_set_static_metadata(
-      element_class, "PLY point cloud encoder", "Codec/Encoder",
-      "Writes each point cloud as a PLY file (ASCII or binary)", "teleimmersion project");
+  gst_element_class_add_pad_template(
+      element_class, gst_pad_template_new("sink", GST_PAD_SINK, GST_PAD_ALWAYS, sink_caps));
+  gst_element_class_add_pad_template(
+      element_class, gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
+  gst_element_class_set_static_metadata(element_class, "PLY point cloud encoder", "Codec/Encoder",
+                                        "Writes each point cloud as a PLY file (ASCII or binary)",
+                                        "teleimmersion project");
   gst_type_mark_as_plugin_api(TI_TYPE_PLY_FORMAT, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_ply_enc_debug, "tiplyenc", 0, "PLY point cloud encoder");
 }
@@ -243,7 +250,8 @@ static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
 static void ti_ply_enc_init(TiPlyEnc* self) {
   self->impl = new Impl();
   GstElementClass* klass = GST_ELEMENT_GET_CLASS(self);
-  self->sinkpad = gst_pad_new_from_template(gst_element_class_get_pad_template(klass, "sink"), "sink");
+  self->sinkpad =
+      gst_pad_new_from_template(gst_element_class_get_pad_template(klass, "sink"), "sink");
   gst_pad_set_chain_function(self->sinkpad, ti_ply_enc_chain);
   gst_pad_set_event_function(self->sinkpad, ti_ply_enc_sink_event);
   gst_element_add_pad(GST_ELEMENT(self), self->sinkpad);

@@ -15,9 +15,9 @@ Camera test_camera() {
   c.intrinsics = {260.0, 262.0, 161.5, 118.0};
   c.distortion = {-0.21, 0.05, 0.001, -0.0005, -0.004};
   // Looking from (2, 1.5, 0) towards the origin region, tilted.
-  c.extrinsics.rotation =
-      (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()))
-          .toRotationMatrix();
+  c.extrinsics.rotation = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) *
+                           Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()))
+                              .toRotationMatrix();
   c.extrinsics.translation_m = {2.0, 1.5, -0.3};
   return c;
 }

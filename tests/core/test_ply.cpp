@@ -40,7 +40,8 @@ template <typename T>
 void put_be(std::string& s, T v) {
   std::uint8_t b[sizeof(T)];
   std::memcpy(b, &v, sizeof v);
-  for (int i = sizeof(T) - 1; i >= 0; --i) s.push_back(static_cast<char>(b[i]));
+  for (int i = sizeof(T) - 1; i >= 0; --i)
+    s.push_back(static_cast<char>(b[i]));
 }
 
 }  // namespace
@@ -68,7 +69,8 @@ INSTANTIATE_TEST_SUITE_P(AllFormats, PlyRoundTrip,
 
 TEST(Ply, ClusterCanBeLeftOut) {
   const PointCloud cloud = random_cloud(10, true);
-  const auto r = ti::core::read_ply(ti::core::write_ply(cloud, {PlyFormat::kAscii, false, ""}), true);
+  const auto r =
+      ti::core::read_ply(ti::core::write_ply(cloud, {PlyFormat::kAscii, false, ""}), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete);
   EXPECT_FALSE(r.cloud.has_cluster());
   EXPECT_EQ(r.cloud.rgb().size(), cloud.rgb().size());
@@ -101,7 +103,8 @@ TEST(Ply, ReadsBigEndianDoublesWithListsInTheVertexElement) {
   for (int i = 0; i < 2; ++i) {
     put_be<double>(s, 1.5 + i);
     s.push_back(static_cast<char>(i + 1));  // list of i + 1 floats
-    for (int k = 0; k <= i; ++k) put_be<float>(s, 9.0f);
+    for (int k = 0; k <= i; ++k)
+      put_be<float>(s, 9.0f);
     put_be<double>(s, -2.0);
     put_be<double>(s, 0.25);
     put_be<std::uint16_t>(s, 65535);
@@ -130,7 +133,8 @@ TEST(Ply, ReadsPclPackedRgbAndFloatColours) {
   EXPECT_EQ(r.cloud.colour(0), (ti::core::Rgb8{0x10, 0x20, 0x30}));
 
   const std::string floats =
-      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float "
+      "z\n"
       "property float red\nproperty float green\nproperty float blue\nend_header\n0 0 0 1 0.5 -3\n";
   r = ti::core::read_ply(bytes_of(floats), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
@@ -139,7 +143,8 @@ TEST(Ply, ReadsPclPackedRgbAndFloatColours) {
 
 TEST(Ply, PointsWithoutColourAreWhite) {
   const std::string s =
-      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float "
+      "z\n"
       "end_header\n1 2 3";  // no final newline
   const auto r = ti::core::read_ply(bytes_of(s), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
@@ -147,7 +152,8 @@ TEST(Ply, PointsWithoutColourAreWhite) {
 }
 
 TEST(Ply, EveryPrefixIsNeedMoreOrTruncated) {
-  for (PlyFormat format : {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
+  for (PlyFormat format :
+       {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
     const auto bytes = ti::core::write_ply(random_cloud(20, true), {format, true, ""});
     for (std::size_t n = 0; n < bytes.size(); ++n) {
       const std::span<const std::uint8_t> prefix(bytes.data(), n);
@@ -173,11 +179,13 @@ TEST(Ply, EveryPrefixIsNeedMoreOrTruncated) {
 
 TEST(Ply, AbsurdCountIsRefusedWithoutAllocating) {
   const std::string s =
-      "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\nproperty float x\n"
+      "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\nproperty float "
+      "x\n"
       "property float y\nproperty float z\nend_header\n0123456789ab";
   const auto r = ti::core::read_ply(bytes_of(s), true);
   ASSERT_EQ(r.status, PlyStatus::kError);
-  EXPECT_NE(r.error.find("truncated: the header declares 18446744073709551615 vertex"), std::string::npos)
+  EXPECT_NE(r.error.find("truncated: the header declares 'element vertex 18446744073709551615'"),
+            std::string::npos)
       << r.error;
   const auto streaming = ti::core::read_ply(bytes_of(s), false);
   EXPECT_EQ(streaming.status, PlyStatus::kNeedMore);
@@ -192,7 +200,8 @@ TEST(Ply, AbsurdCountIsRefusedWithoutAllocating) {
 }
 
 TEST(Ply, MinBytesBoundsTheWholeFile) {
-  const auto bytes = ti::core::write_ply(random_cloud(100, false), {PlyFormat::kBinaryLittleEndian, true, ""});
+  const auto bytes =
+      ti::core::write_ply(random_cloud(100, false), {PlyFormat::kBinaryLittleEndian, true, ""});
   const auto r = ti::core::read_ply(std::span<const std::uint8_t>(bytes.data(), 300), false);
   ASSERT_EQ(r.status, PlyStatus::kNeedMore);
   EXPECT_EQ(r.min_bytes, bytes.size());  // fixed-size binary: exact
@@ -210,10 +219,13 @@ TEST(Ply, MalformedHeadersAreNamed) {
   EXPECT_EQ(err("ply\nformat ascii 1.0\nelement vertex -1\nend_header\n"),
             "header line 3: expected 'element <name> <count>'");
   EXPECT_EQ(err("ply\nformat ascii 2.0\n"), "header line 2: unsupported PLY version '2.0'");
-  EXPECT_EQ(err("ply\nformat ascii 1.0\nbogus\nend_header\n"), "header line 3: unknown header keyword 'bogus'");
-  EXPECT_EQ(err("ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int i\nend_header\n1 0\n"),
-            "the PLY file has no 'vertex' element");
-  EXPECT_EQ(err("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n"),
+  EXPECT_EQ(err("ply\nformat ascii 1.0\nbogus\nend_header\n"),
+            "header line 3: unknown header keyword 'bogus'");
+  EXPECT_EQ(
+      err("ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int i\nend_header\n1 0\n"),
+      "the PLY file has no 'vertex' element");
+  EXPECT_EQ(err("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float "
+                "y\nend_header\n1 2\n"),
             "the 'vertex' element lacks a scalar 'z' property");
   EXPECT_EQ(err("ply\nformat ascii 1.0\nelement vertex 5\nend_header\n"),
             "element 'vertex' declares 5 items but no property");
@@ -225,31 +237,41 @@ TEST(Ply, MalformedHeadersAreNamed) {
 
 TEST(Ply, BadAsciiValuesAreNamed) {
   const std::string head =
-      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float "
+      "z\n"
       "property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n";
-  auto err = [&](const std::string& body) { return ti::core::read_ply(bytes_of(head + body), true).error; };
-  EXPECT_EQ(err("0 0 0 1 2 3\n0 0 zero 1 2 3\n"), "element 'vertex' item 1, property 'z': bad value 'zero'");
-  EXPECT_EQ(err("0 0 0 1 2 300\n0 0 0 1 2 3\n"), "element 'vertex' item 0, property 'blue': bad value '300'");
-  EXPECT_EQ(err("0 0 0 1 2 3\n"), "truncated: the header declares 2 vertex (at least 23 bytes of ascii data) but only 12 bytes follow the header");
+  auto err = [&](const std::string& body) {
+    return ti::core::read_ply(bytes_of(head + body), true).error;
+  };
+  EXPECT_EQ(err("0 0 0 1 2 3\n0 0 zero 1 2 3\n"),
+            "element 'vertex' item 1, property 'z': bad value 'zero'");
+  EXPECT_EQ(err("0 0 0 1 2 300\n0 0 0 1 2 3\n"),
+            "element 'vertex' item 0, property 'blue': bad value '300'");
+  EXPECT_EQ(err("0 0 0 1 2 3\n"),
+            "truncated: the header declares 'element vertex 2' (at least 23 bytes of ascii data) "
+            "but only 12 bytes follow the header");
 }
 
 TEST(Ply, ConcatenatedFilesAreReadOneByOne) {
   const auto a = ti::core::write_ply(random_cloud(7, false, 1), {PlyFormat::kAscii, true, ""});
-  const auto b = ti::core::write_ply(random_cloud(9, false, 2), {PlyFormat::kBinaryLittleEndian, true, ""});
+  const auto b =
+      ti::core::write_ply(random_cloud(9, false, 2), {PlyFormat::kBinaryLittleEndian, true, ""});
   std::vector<std::uint8_t> both(a);
   both.insert(both.end(), b.begin(), b.end());
   const auto r1 = ti::core::read_ply(both, false);
   ASSERT_EQ(r1.status, PlyStatus::kComplete);
   EXPECT_EQ(r1.consumed, a.size());
   EXPECT_EQ(r1.cloud.size(), 7u);
-  const auto r2 = ti::core::read_ply(std::span<const std::uint8_t>(both).subspan(r1.consumed), false);
+  const auto r2 =
+      ti::core::read_ply(std::span<const std::uint8_t>(both).subspan(r1.consumed), false);
   ASSERT_EQ(r2.status, PlyStatus::kComplete);
   EXPECT_EQ(r2.cloud.size(), 9u);
 }
 
 TEST(Ply, RandomCorruptionNeverCrashes) {
   std::mt19937 rng(42);
-  for (PlyFormat format : {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
+  for (PlyFormat format :
+       {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
     const auto good = ti::core::write_ply(random_cloud(30, true), {format, true, ""});
     for (int trial = 0; trial < 1500; ++trial) {
       auto bad = good;
@@ -259,7 +281,8 @@ TEST(Ply, RandomCorruptionNeverCrashes) {
         const std::size_t limit = (trial & 1) ? 200 : bad.size();
         bad[rng() % std::min(limit, bad.size())] = static_cast<std::uint8_t>(rng());
       }
-      if (trial % 5 == 0) bad.resize(rng() % bad.size());
+      if (trial % 5 == 0)
+        bad.resize(rng() % bad.size());
       const auto r = ti::core::read_ply(bad, trial % 3 != 0);
       if (r.status == PlyStatus::kComplete) {
         EXPECT_LE(r.consumed, bad.size());

@@ -2,9 +2,9 @@
 
 #include <cmath>
 
+#include "core/error.h"
 #include "core/point_cloud.h"
 #include "core/rgbd_frame.h"
-#include "core/error.h"
 
 using ti::core::PointCloud;
 using ti::core::Rgb8;

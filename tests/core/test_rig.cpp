@@ -26,7 +26,8 @@ Rig two_cluster_rig() {
       c.extrinsics.rotation = Eigen::AngleAxisd(0.1 * id + 0.01 * static_cast<int>(role),
                                                 Eigen::Vector3d(0.3, 1, 0.2).normalized())
                                   .toRotationMatrix();
-      c.extrinsics.translation_m = {std::cos(id) * 2.0, 1.6, std::sin(id) * 2.0 + 0.1 * static_cast<int>(role)};
+      c.extrinsics.translation_m = {std::cos(id) * 2.0, 1.6,
+                                    std::sin(id) * 2.0 + 0.1 * static_cast<int>(role)};
     }
     rig.clusters.push_back(cl);
   }
@@ -43,7 +44,8 @@ std::string replace_once(std::string text, const std::string& from, const std::s
   EXPECT_NE(start, std::string::npos) << after;
   const std::size_t pos = text.find(from, start);
   EXPECT_NE(pos, std::string::npos) << from;
-  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  if (pos != std::string::npos)
+    text.replace(pos, from.size(), to);
   return text;
 }
 
@@ -73,8 +75,8 @@ TEST(Rig, RoundTripsExactlyThroughAFile) {
 
 TEST(Rig, TextNamesRolesAndFields) {
   const std::string yaml = ti::core::rig_to_yaml(two_cluster_rig());
-  for (const char* key : {"rig_version", "clusters", "role: reference", "role: colour", "fx:", "distortion:",
-                          "rotation:", "translation:", "trigger:"})
+  for (const char* key : {"rig_version", "clusters", "role: reference", "role: colour",
+                          "fx:", "distortion:", "rotation:", "translation:", "trigger:"})
     EXPECT_NE(yaml.find(key), std::string::npos) << key;
 }
 
@@ -90,7 +92,8 @@ TEST(Rig, MissingFieldIsNamed) {
 TEST(Rig, WrongTypeIsNamed) {
   const std::string yaml =
       replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "width: 320", "width: wide", "id: 7");
-  EXPECT_EQ(error_of(yaml), "bad.yaml: clusters[1].cameras[0].width: expected an integer, found a string");
+  EXPECT_EQ(error_of(yaml),
+            "bad.yaml: clusters[1].cameras[0].width: expected an integer, found a string");
 }
 
 TEST(Rig, WrongSizeIsNamed) {
@@ -98,8 +101,9 @@ TEST(Rig, WrongSizeIsNamed) {
   const std::size_t d = yaml.find("translation: [", yaml.find("role: third"));
   const std::size_t comma = yaml.find(',', d);
   yaml.erase(comma, yaml.find(',', comma + 1) - comma);  // drop one number
-  EXPECT_EQ(error_of(yaml),
-            "bad.yaml: clusters[0].cameras[2].translation: expected 3 numbers (x y z metres), found 2");
+  EXPECT_EQ(
+      error_of(yaml),
+      "bad.yaml: clusters[0].cameras[2].translation: expected 3 numbers (x y z metres), found 2");
 }
 
 TEST(Rig, NonRotationIsRefused) {
@@ -125,18 +129,23 @@ TEST(Rig, DuplicateClusterIdIsRefused) {
 }
 
 TEST(Rig, DuplicateOrUnknownRoleIsRefused) {
-  const std::string dup = replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "role: third", "role: second");
+  const std::string dup =
+      replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "role: third", "role: second");
   EXPECT_EQ(error_of(dup), "bad.yaml: clusters[0].cameras[2].role: duplicate role 'second'");
-  const std::string unknown = replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "role: third", "role: fourth");
-  EXPECT_NE(error_of(unknown).find("clusters[0].cameras[2].role: unknown role 'fourth'"), std::string::npos);
+  const std::string unknown =
+      replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "role: third", "role: fourth");
+  EXPECT_NE(error_of(unknown).find("clusters[0].cameras[2].role: unknown role 'fourth'"),
+            std::string::npos);
 }
 
 TEST(Rig, BrokenFilesAreRefusedWithTheirName) {
-  EXPECT_NE(error_of("rig_version: 1\nclusters: [ {id: 0, cameras: [ }\n").find("bad.yaml: "), std::string::npos);
+  EXPECT_NE(error_of("rig_version: 1\nclusters: [ {id: 0, cameras: [ }\n").find("bad.yaml: "),
+            std::string::npos);
   EXPECT_EQ(error_of("rig_version: 1\n"), "bad.yaml: clusters: missing");
   EXPECT_EQ(error_of("rig_version: 2\nclusters: []\n"),
             "bad.yaml: rig_version: unsupported version 2 (this build reads 1)");
-  EXPECT_EQ(error_of("rig_version: 1\nclusters: []\n"), "bad.yaml: clusters: the rig has no cluster");
+  EXPECT_EQ(error_of("rig_version: 1\nclusters: []\n"),
+            "bad.yaml: clusters: the rig has no cluster");
   try {
     ti::core::load_rig("/nonexistent/rig.yaml");
     FAIL() << "loaded a missing file";

@@ -37,13 +37,14 @@ pcl::PointCloud<pcl::PointXYZRGB> load(const fs::path& path) {
   return c;
 }
 
-void expect_same(const pcl::PointCloud<pcl::PointXYZRGB>& a, const pcl::PointCloud<pcl::PointXYZRGB>& b,
-                 const std::string& what) {
+void expect_same(const pcl::PointCloud<pcl::PointXYZRGB>& a,
+                 const pcl::PointCloud<pcl::PointXYZRGB>& b, const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
   std::size_t bad = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const auto &p = a[i], &q = b[i];
-    if (p.x != q.x || p.y != q.y || p.z != q.z || p.r != q.r || p.g != q.g || p.b != q.b) ++bad;
+    if (p.x != q.x || p.y != q.y || p.z != q.z || p.r != q.r || p.g != q.g || p.b != q.b)
+      ++bad;
   }
   EXPECT_EQ(bad, 0u) << what << ": points that differ";
 }
@@ -59,8 +60,8 @@ std::string run(const std::string& description) {
   }
   gst_element_set_state(pipeline, GST_STATE_PLAYING);
   GstBus* bus = gst_element_get_bus(pipeline);
-  GstMessage* msg = gst_bus_timed_pop_filtered(bus, 60 * GST_SECOND,
-                                               (GstMessageType)(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
+  GstMessage* msg = gst_bus_timed_pop_filtered(
+      bus, 60 * GST_SECOND, (GstMessageType)(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
   std::string result = msg ? "" : "timeout";
   if (msg && GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR) {
     GError* e = nullptr;
@@ -68,7 +69,8 @@ std::string run(const std::string& description) {
     result = e->message;
     g_error_free(e);
   }
-  if (msg) gst_message_unref(msg);
+  if (msg)
+    gst_message_unref(msg);
   gst_object_unref(bus);
   gst_element_set_state(pipeline, GST_STATE_NULL);
   gst_object_unref(pipeline);
@@ -91,9 +93,10 @@ TEST_P(PclInterop, PclFilesDecodeAndReencodeToTheSamePoints) {
   const auto original = pcl_cloud(2000);
   ASSERT_EQ(pcl::io::savePLYFileASCII((dir_ / "in00000.ply").string(), original), 0);
   ASSERT_EQ(pcl::io::savePLYFileBinary((dir_ / "in00001.ply").string(), original), 0);
-  const std::string desc = "multifilesrc location=" + (dir_ / "in%05d.ply").string() +
-                           " stop-index=1 caps=application/x-ply ! tiplydec ! tiplyenc format=" + GetParam() +
-                           " ! multifilesink location=" + (dir_ / "out%05d.ply").string();
+  const std::string desc =
+      "multifilesrc location=" + (dir_ / "in%05d.ply").string() +
+      " stop-index=1 caps=application/x-ply ! tiplydec ! tiplyenc format=" + GetParam() +
+      " ! multifilesink location=" + (dir_ / "out%05d.ply").string();
   ASSERT_EQ(run(desc), "");
   // PCL's ASCII writer may round; compare with what PCL reads back from its own file.
   expect_same(load(dir_ / "out00000.ply"), load(dir_ / "in00000.ply"), "from PCL ASCII");

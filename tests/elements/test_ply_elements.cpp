@@ -21,12 +21,14 @@ PointCloud test_cloud(std::size_t n, unsigned seed, bool with_cluster = true) {
   c.set_has_cluster(with_cluster);
   for (std::size_t i = 0; i < n; ++i)
     c.push_back({pos(rng), pos(rng) + 1.0f, pos(rng)},
-                {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng())},
+                {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()),
+                 static_cast<std::uint8_t>(rng())},
                 static_cast<std::uint8_t>(rng() % 12));
   return c;
 }
 
-GstBuffer* bytes_buffer(const std::vector<std::uint8_t>& bytes, std::size_t from = 0, std::size_t n = SIZE_MAX) {
+GstBuffer* bytes_buffer(const std::vector<std::uint8_t>& bytes, std::size_t from = 0,
+                        std::size_t n = SIZE_MAX) {
   n = std::min(n, bytes.size() - from);
   return gst_buffer_new_memdup(bytes.data() + from, n);
 }
@@ -40,7 +42,8 @@ std::vector<std::uint8_t> buffer_bytes(GstBuffer* b) {
 // The text of the first error message on `bus`, or "" when there is none.
 std::string error_text(GstBus* bus) {
   GstMessage* msg = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
-  if (!msg) return "";
+  if (!msg)
+    return "";
   GError* err = nullptr;
   gst_message_parse_error(msg, &err, nullptr);
   std::string text = err->message;
@@ -86,8 +89,11 @@ TEST(TiPlyEnc, WritesEveryFormatReadableBackExactly) {
     ASSERT_EQ(r.status, ti::core::PlyStatus::kComplete) << r.error;
     EXPECT_EQ(r.cloud, cloud) << format;
     const std::string head(bytes.begin(), bytes.begin() + 40);
-    EXPECT_NE(head.find(std::string("format ") + (format[0] == 'a' ? "ascii" : format[7] == 'l' ? "binary_little_endian" : "binary_big_endian")),
-              std::string::npos) << head;
+    EXPECT_NE(head.find(std::string("format ") + (format[0] == 'a'   ? "ascii"
+                                                  : format[7] == 'l' ? "binary_little_endian"
+                                                                     : "binary_big_endian")),
+              std::string::npos)
+        << head;
     gst_buffer_unref(out);
     GstCaps* caps = gst_pad_get_current_caps(h->sinkpad);
     ASSERT_NE(caps, nullptr);
@@ -114,9 +120,10 @@ TEST(TiPlyEnc, InvalidCloudBufferIsAStreamError) {
   GstBuffer* in = ti::gst::cloud_to_buffer(test_cloud(10, 3));
   gst_buffer_set_size(in, 100);
   EXPECT_EQ(gst_harness_push(h.get(), in), GST_FLOW_ERROR);
-  EXPECT_EQ(error_text(h.bus()),
-            "Invalid point cloud buffer: cloud buffer of 100 bytes disagrees with its header (10 points "
-            "with cluster index need 192 bytes)");
+  EXPECT_EQ(
+      error_text(h.bus()),
+      "Invalid point cloud buffer: cloud buffer of 100 bytes disagrees with its header (10 points "
+      "with cluster index need 192 bytes)");
 }
 
 TEST(TiPlyDec, DecodesOneFilePerBufferKeepingTimestamps) {
@@ -124,7 +131,8 @@ TEST(TiPlyDec, DecodesOneFilePerBufferKeepingTimestamps) {
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   for (int i = 0; i < 3; ++i) {
     const PointCloud cloud = test_cloud(100 + i, 10 + i, i != 1);
-    GstBuffer* in = bytes_buffer(ti::core::write_ply(cloud, {ti::core::PlyFormat::kAscii, true, ""}));
+    GstBuffer* in =
+        bytes_buffer(ti::core::write_ply(cloud, {ti::core::PlyFormat::kAscii, true, ""}));
     GST_BUFFER_PTS(in) = i * 100 * GST_MSECOND;
     GST_BUFFER_DURATION(in) = 100 * GST_MSECOND;
     ASSERT_EQ(gst_harness_push(h.get(), in), GST_FLOW_OK);
@@ -156,7 +164,8 @@ TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
     gst_buffer_unref(out);
   }
   GstCaps* caps = gst_pad_get_current_caps(h->sinkpad);
-  EXPECT_TRUE(gst_caps_is_equal(caps, gst_caps_from_string("application/x-ti-cloud, framerate=25/1")));
+  EXPECT_TRUE(
+      gst_caps_is_equal(caps, gst_caps_from_string("application/x-ti-cloud, framerate=25/1")));
   gst_caps_unref(caps);
 }
 
@@ -167,7 +176,11 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
     EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(good, 0, good.size() - 7)), GST_FLOW_ERROR);
     const std::string err = error_text(h.bus());
-    EXPECT_EQ(err.rfind("Cannot decode PLY file 0: truncated: the header declares 50 vertex", 0), 0u) << err;
+    EXPECT_EQ(
+        err.rfind("Cannot decode PLY file 0: truncated: the header declares 'element vertex 50'",
+                  0),
+        0u)
+        << err;
   }
   {
     // Declares fewer points than the file holds.
@@ -175,16 +188,20 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
     text.replace(text.find("vertex 50"), 9, "vertex 40");
     Harness h("tiplydec");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-    EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())), GST_FLOW_ERROR);
-    EXPECT_EQ(error_text(h.bus()),
-              "Cannot decode PLY file 0: 160 bytes follow the data the header declares (a wrong count?)");
+    EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())),
+              GST_FLOW_ERROR);
+    EXPECT_EQ(
+        error_text(h.bus()),
+        "Cannot decode PLY file 0: 160 bytes follow the data the header declares (a wrong count?)");
   }
   {
     Harness h("tiplydec");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
     const std::string junk = "this is not a point cloud";
-    EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(junk.data(), junk.size())), GST_FLOW_ERROR);
-    EXPECT_EQ(error_text(h.bus()), "Cannot decode PLY file 0: not a PLY file (it does not start with 'ply')");
+    EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(junk.data(), junk.size())),
+              GST_FLOW_ERROR);
+    EXPECT_EQ(error_text(h.bus()),
+              "Cannot decode PLY file 0: not a PLY file (it does not start with 'ply')");
   }
 }
 
@@ -193,7 +210,8 @@ TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
   g_object_set(h->element, "frame-per-buffer", FALSE, nullptr);
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   const PointCloud a = test_cloud(250, 7, false), b = test_cloud(400, 6);
-  std::vector<std::uint8_t> stream = ti::core::write_ply(a, {ti::core::PlyFormat::kBinaryBigEndian, true, ""});
+  std::vector<std::uint8_t> stream =
+      ti::core::write_ply(a, {ti::core::PlyFormat::kBinaryBigEndian, true, ""});
   const auto text = ti::core::write_ply(b, {ti::core::PlyFormat::kAscii, true, ""});
   stream.insert(stream.end(), text.begin(), text.end());
   for (std::size_t off = 0; off < stream.size(); off += 1000)

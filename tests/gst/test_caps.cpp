@@ -30,13 +30,15 @@ ti::gst::ClusterStreamInfo cluster_info() {
   info.height = 240;
   info.framerate = {15, 1};
   info.cluster.id = 11;
-  for (CameraRole role : ti::core::kCameraRoles) info.cluster.camera(role) = awkward_camera(static_cast<int>(role));
+  for (CameraRole role : ti::core::kCameraRoles)
+    info.cluster.camera(role) = awkward_camera(static_cast<int>(role));
   return info;
 }
 
 std::string parse_error(const std::string& caps_text) {
   GstCaps* caps = gst_caps_from_string(caps_text.c_str());
-  if (!caps) return "(unparsable caps)";
+  if (!caps)
+    return "(unparsable caps)";
   std::string err = "(accepted)";
   try {
     ti::gst::parse_cluster_caps(caps);
@@ -74,7 +76,8 @@ TEST(CalibrationString, RejectsBrokenText) {
   EXPECT_EQ(err(good + ";q=1"), "calibration: unknown field 'q'");
   std::string s = good;
   s.replace(s.find("pinhole-radtan"), 14, "fisheye");
-  EXPECT_EQ(err(s), "calibration field 'model': unknown camera model 'fisheye' (expected pinhole-radtan)");
+  EXPECT_EQ(err(s),
+            "calibration field 'model': unknown camera model 'fisheye' (expected pinhole-radtan)");
   s = good;
   s.replace(s.find(";D="), 3, ";D=1,");
   EXPECT_EQ(err(s), "calibration field 'D': expected 5 numbers, found 6");
@@ -89,7 +92,8 @@ TEST(CalibrationString, RejectsBrokenText) {
 
 TEST(ClusterCaps, RoundTripThroughCapsStringIsExact) {
   const auto info = cluster_info();
-  for (const char* type : {ti::gst::kClusterMediaType, ti::gst::kRgbdMediaType, ti::gst::kRgbdRlezMediaType}) {
+  for (const char* type :
+       {ti::gst::kClusterMediaType, ti::gst::kRgbdMediaType, ti::gst::kRgbdRlezMediaType}) {
     GstCaps* caps = ti::gst::make_cluster_caps(type, info);
     gchar* text = gst_caps_to_string(caps);
     GstCaps* back = gst_caps_from_string(text);
@@ -101,11 +105,10 @@ TEST(ClusterCaps, RoundTripThroughCapsStringIsExact) {
     EXPECT_EQ(parsed.framerate, (ti::gst::Framerate{15, 1}));
     EXPECT_EQ(parsed.cluster, info.cluster);
     // Template caps accept what we make.
-    GstCaps* templ = gst_caps_from_string(std::string(type) == ti::gst::kClusterMediaType
-                                              ? ti::gst::kClusterTemplateCaps
-                                          : std::string(type) == ti::gst::kRgbdMediaType
-                                              ? ti::gst::kRgbdTemplateCaps
-                                              : ti::gst::kRgbdRlezTemplateCaps);
+    GstCaps* templ = gst_caps_from_string(
+        std::string(type) == ti::gst::kClusterMediaType ? ti::gst::kClusterTemplateCaps
+        : std::string(type) == ti::gst::kRgbdMediaType  ? ti::gst::kRgbdTemplateCaps
+                                                        : ti::gst::kRgbdRlezTemplateCaps);
     EXPECT_TRUE(gst_caps_is_subset(caps, templ));
     gst_caps_unref(templ);
     gst_caps_unref(back);
@@ -123,16 +126,19 @@ TEST(ClusterCaps, BrokenCapsNameTheField) {
   EXPECT_EQ(parse_error(good), "(accepted)");
   EXPECT_EQ(parse_error("video/x-ti-cluster, width=320, height=240, cluster=1"),
             "caps field 'calib-reference': missing");
-  EXPECT_EQ(parse_error("video/x-ti-cluster, width=320, height=240"), "caps field 'cluster': missing");
+  EXPECT_EQ(parse_error("video/x-ti-cluster, width=320, height=240"),
+            "caps field 'cluster': missing");
   EXPECT_EQ(parse_error("video/x-ti-cluster, width=(string)a, height=240, cluster=1"),
             "caps field 'width': expected an int");
-  EXPECT_EQ(parse_error("video/x-ti-cluster, width=320, height=240, cluster=1, calib-reference=(int)3"),
-            "caps field 'calib-reference': expected a string");
+  EXPECT_EQ(
+      parse_error("video/x-ti-cluster, width=320, height=240, cluster=1, calib-reference=(int)3"),
+      "caps field 'calib-reference': expected a string");
   std::string other_size = good;
   other_size.replace(other_size.find("width=(int)320"), 14, "width=(int)640");
   EXPECT_EQ(parse_error(other_size),
             "caps field 'calib-reference': calibrated for 320x240 but the stream is 640x240");
-  EXPECT_EQ(parse_error("video/x-ti-cluster, width=[1, 5], height=240, cluster=1"), "caps: not fixed");
+  EXPECT_EQ(parse_error("video/x-ti-cluster, width=[1, 5], height=240, cluster=1"),
+            "caps: not fixed");
 }
 
 TEST(FramedCaps, FramerateIsOptional) {

@@ -16,7 +16,8 @@ PointCloud small_cloud(bool with_cluster) {
   c.set_has_cluster(with_cluster);
   for (int i = 0; i < 5; ++i)
     c.push_back({0.1f * i, 1.0f + i, -0.5f * i},
-                {static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(50 + i), static_cast<std::uint8_t>(200 - i)},
+                {static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(50 + i),
+                 static_cast<std::uint8_t>(200 - i)},
                 static_cast<std::uint8_t>(i + 3));
   return c;
 }
@@ -33,10 +34,10 @@ TEST(CloudLayout, HeaderFieldsAreWhereTheDocsSay) {
   const auto bytes = layout_of(small_cloud(true));
   ASSERT_EQ(bytes.size(), 32u + 5 * 16);
   EXPECT_EQ(std::memcmp(bytes.data(), "TICL", 4), 0);
-  EXPECT_EQ(bytes[4] | bytes[5] << 8, 1);    // version
-  EXPECT_EQ(bytes[6] | bytes[7] << 8, 32);   // header size
-  EXPECT_EQ(bytes[8], 1);                    // flags: cluster
-  EXPECT_EQ(bytes[12], 5);                   // count
+  EXPECT_EQ(bytes[4] | bytes[5] << 8, 1);   // version
+  EXPECT_EQ(bytes[6] | bytes[7] << 8, 32);  // header size
+  EXPECT_EQ(bytes[8], 1);                   // flags: cluster
+  EXPECT_EQ(bytes[12], 5);                  // count
   float x1;
   std::memcpy(&x1, bytes.data() + 32 + 12, 4);
   EXPECT_EQ(x1, 0.1f);
@@ -63,7 +64,8 @@ TEST(CloudLayout, RoundTrips) {
 TEST(CloudLayout, SizeThatDisagreesWithTheHeaderIsAnError) {
   const auto good = layout_of(small_cloud(true));
   for (std::size_t n = 0; n < good.size() + 20; ++n) {
-    if (n == good.size()) continue;
+    if (n == good.size())
+      continue;
     std::vector<std::uint8_t> bytes(good.begin(), good.begin() + std::min(n, good.size()));
     bytes.resize(n, 0);
     std::string err;
@@ -74,7 +76,9 @@ TEST(CloudLayout, SizeThatDisagreesWithTheHeaderIsAnError) {
   auto lying = good;
   lying[12] = 0xff, lying[13] = 0xff, lying[14] = 0xff, lying[15] = 0xff;  // 4 billion points
   EXPECT_FALSE(ti::gst::parse_cloud_layout(lying, &err));
-  EXPECT_EQ(err, "cloud buffer of 112 bytes disagrees with its header (4294967295 points with cluster index need 68719476752 bytes)");
+  EXPECT_EQ(err,
+            "cloud buffer of 112 bytes disagrees with its header (4294967295 points with cluster "
+            "index need 68719476752 bytes)");
 }
 
 TEST(CloudLayout, BadMagicVersionFlagsAreErrors) {

@@ -33,7 +33,7 @@ check() {  # name expected-substring gst-launch-args...
   elif ! grep -qF -- "$want" "$tmp/$name.log"; then
     echo "FAIL: $name: no '$want' in the output"; sed 's/^/    /' "$tmp/$name.log"; fail=1
   else
-    echo "ok: $name: $(grep -m1 -F -- "$want" "$tmp/$name.log" | sed 's/^ERROR: from element [^:]*: //')"
+    echo "ok: $name: $(grep -m1 -F -- "$want" "$tmp/$name.log" | sed 's/^ERROR: from element .*tiplydec[0-9]*: //')"
   fi
 }
 
@@ -41,10 +41,10 @@ files() { echo multifilesrc location="$tmp/$1" stop-index=0 caps=application/x-p
 
 # shellcheck disable=SC2046
 {
-check truncated-bin "truncated: the header declares 3 vertex" $(files truncated-bin.ply) ! tiplydec ! fakesink
+check truncated-bin "truncated: the header declares 'element vertex 3'" $(files truncated-bin.ply) ! tiplydec ! fakesink
 check truncated-ascii "truncated" $(files truncated-ascii.ply) ! tiplydec ! fakesink
 check truncated-header "truncated: the file ends inside the PLY header" $(files truncated-header.ply) ! tiplydec ! fakesink
-check absurd-count "declares 4000000000 vertex" $(files absurd-count.ply) ! tiplydec ! fakesink
+check absurd-count "declares 'element vertex 4000000000'" $(files absurd-count.ply) ! tiplydec ! fakesink
 check short-count "bytes follow the data the header declares" $(files short-count.ply) ! tiplydec ! fakesink
 check no-z "lacks a scalar 'z' property" $(files no-z.ply) ! tiplydec ! fakesink
 check garbage "not a PLY file" $(files garbage.ply) ! tiplydec ! fakesink
