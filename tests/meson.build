@@ -48,3 +48,14 @@ if clang_format.found()
   test('format', find_program('check_format.sh'), args: [meson.project_source_root()],
     suite: 'lint')
 endif
+
+test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion)
+
+# Benchmarks time things, so they are not tests: run them with `meson test -C build --benchmark`
+# or directly (tests/bench/*.cpp say how).
+if benchmark_dep.found()
+  bench_ply = executable('bench_ply', 'bench/bench_ply.cpp',
+    dependencies: [ti_gst_dep, benchmark_dep])
+  benchmark('ply', bench_ply, args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
+endif

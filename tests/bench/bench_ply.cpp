@@ -1,0 +1,74 @@
+// Speed of PLY writing/reading and of the cloud buffer layout at the size of one fused frame of a
+// person (75,000 points). Run:
+//   build/tests/bench_ply --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// and quote the medians (docs/benchmarks.md).
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "core/ply.h"
+#include "gst/cloud_layout.h"
+
+namespace {
+
+constexpr std::size_t kPoints = 75000;
+
+const ti::core::PointCloud& frame() {
+  static const ti::core::PointCloud cloud = [] {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> pos(-1.0f, 1.0f);
+    ti::core::PointCloud c;
+    c.set_has_cluster(true);
+    for (std::size_t i = 0; i < kPoints; ++i)
+      c.push_back({pos(rng), pos(rng) + 1.0f, pos(rng)},
+                  {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()),
+                   static_cast<std::uint8_t>(rng())},
+                  static_cast<std::uint8_t>(rng() % 12));
+    return c;
+  }();
+  return cloud;
+}
+
+void BM_WritePly(benchmark::State& state) {
+  const auto format = static_cast<ti::core::PlyFormat>(state.range(0));
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    const auto out = ti::core::write_ply(frame(), {format, true, ""});
+    bytes = out.size();
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPoints);
+  state.SetBytesProcessed(state.iterations() * bytes);
+}
+
+void BM_ReadPly(benchmark::State& state) {
+  const auto format = static_cast<ti::core::PlyFormat>(state.range(0));
+  const auto bytes = ti::core::write_ply(frame(), {format, true, ""});
+  for (auto _ : state) {
+    auto r = ti::core::read_ply(bytes, true);
+    if (r.status != ti::core::PlyStatus::kComplete) state.SkipWithError(r.error.c_str());
+    benchmark::DoNotOptimize(r.cloud.xyz().data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPoints);
+  state.SetBytesProcessed(state.iterations() * bytes.size());
+}
+
+void BM_CloudLayoutWriteAndParse(benchmark::State& state) {
+  std::vector<std::uint8_t> bytes(ti::gst::cloud_layout_bytes(kPoints, true));
+  for (auto _ : state) {
+    ti::gst::write_cloud_layout(frame(), bytes);
+    auto cloud = ti::gst::parse_cloud_layout(bytes, nullptr)->to_cloud();
+    benchmark::DoNotOptimize(cloud.xyz().data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPoints);
+  state.SetBytesProcessed(state.iterations() * bytes.size());
+}
+
+}  // namespace
+
+// 0 = ASCII, 1 = binary little-endian, 2 = binary big-endian (ti::core::PlyFormat).
+BENCHMARK(BM_WritePly)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ReadPly)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CloudLayoutWriteAndParse)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
