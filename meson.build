@@ -41,3 +41,6 @@ subdir('pipelines')
 if get_option('tests').allowed()
   subdir('tests')
 endif
+if get_option('fuzzing')
+  subdir('tests/fuzz')
+endif

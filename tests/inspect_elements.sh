@@ -35,7 +35,6 @@ for e in $elements; do
   for field in "Long-name" "Klass" "Description" "Author"; do
     grep -qE "^  $field +[^ ]" "$out" || problem "$e: no $field"
   done
-  grep -q "Example pipeline" "$out" && true
   # Every property line "  name : blurb" needs a real description.
   awk '/^Element Properties:/{p=1; next} /^[A-Z]/{p=0}
        p && /^  [a-z][a-z0-9-]* +: / {

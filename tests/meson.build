@@ -28,7 +28,7 @@ test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 test_elements = executable('test_elements',
   'gst_test_main.cpp',
   'elements/test_ply_elements.cpp',
-  dependencies: [ti_gst_dep, gst_check_dep, gtest_dep])
+  dependencies: [ti_gst_dep, gst_base_dep, gst_check_dep, gtest_dep])
 test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion)
 

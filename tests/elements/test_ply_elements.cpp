@@ -1,5 +1,6 @@
 // tiplyenc / tiplydec through GstHarness. The plugin is found through GST_PLUGIN_PATH (set by
 // meson test to the build tree).
+#include <gst/base/gsttypefindhelper.h>
 #include <gst/check/gstharness.h>
 #include <gst/gst.h>
 #include <gtest/gtest.h>
@@ -37,6 +38,14 @@ std::vector<std::uint8_t> buffer_bytes(GstBuffer* b) {
   std::vector<std::uint8_t> v(gst_buffer_get_size(b));
   gst_buffer_extract(b, 0, v.data(), v.size());
   return v;
+}
+
+// True when `caps` equals the caps described by `text`.
+bool caps_is(GstCaps* caps, const char* text) {
+  GstCaps* want = gst_caps_from_string(text);
+  const bool same = gst_caps_is_equal(caps, want);
+  gst_caps_unref(want);
+  return same;
 }
 
 // The text of the first error message on `bus`, or "" when there is none.
@@ -97,7 +106,7 @@ TEST(TiPlyEnc, WritesEveryFormatReadableBackExactly) {
     gst_buffer_unref(out);
     GstCaps* caps = gst_pad_get_current_caps(h->sinkpad);
     ASSERT_NE(caps, nullptr);
-    EXPECT_TRUE(gst_caps_is_equal(caps, gst_caps_from_string("application/x-ply, framerate=15/1")));
+    EXPECT_TRUE(caps_is(caps, "application/x-ply, framerate=15/1"));
     gst_caps_unref(caps);
   }
 }
@@ -164,8 +173,7 @@ TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
     gst_buffer_unref(out);
   }
   GstCaps* caps = gst_pad_get_current_caps(h->sinkpad);
-  EXPECT_TRUE(
-      gst_caps_is_equal(caps, gst_caps_from_string("application/x-ti-cloud, framerate=25/1")));
+  EXPECT_TRUE(caps_is(caps, "application/x-ti-cloud, framerate=25/1"));
   gst_caps_unref(caps);
 }
 
@@ -253,5 +261,28 @@ TEST(TiPlyEncDec, ChainRoundTripsEveryFormat) {
     EXPECT_EQ(ti::gst::cloud_from_buffer(out), cloud) << format;
     gst_buffer_unref(out);
     gst_harness_teardown(h);
+  }
+}
+
+TEST(PlyTypeFind, RecognisesPlyAndNothingElse) {
+  const auto bytes = ti::core::write_ply(test_cloud(3, 11), {});
+  GstTypeFindProbability prob = GST_TYPE_FIND_NONE;
+  GstCaps* caps = gst_type_find_helper_for_data(nullptr, bytes.data(), bytes.size(), &prob);
+  ASSERT_NE(caps, nullptr);
+  EXPECT_TRUE(caps_is(caps, "application/x-ply"));
+  EXPECT_EQ(prob, GST_TYPE_FIND_MAXIMUM);
+  gst_caps_unref(caps);
+  const std::string crlf = "ply\r\nformat ascii 1.0\r\nelement vertex 0\r\nend_header\r\n";
+  caps = gst_type_find_helper_for_data(nullptr, reinterpret_cast<const guint8*>(crlf.data()),
+                                       crlf.size(), &prob);
+  ASSERT_NE(caps, nullptr);
+  EXPECT_TRUE(caps_is(caps, "application/x-ply"));
+  gst_caps_unref(caps);
+  const std::string other = "plywood is not a point cloud";
+  caps = gst_type_find_helper_for_data(nullptr, reinterpret_cast<const guint8*>(other.data()),
+                                       other.size(), &prob);
+  if (caps) {
+    EXPECT_FALSE(caps_is(caps, "application/x-ply"));
+    gst_caps_unref(caps);
   }
 }
