@@ -19,7 +19,7 @@ ti_gst_lib = static_library('ti_gst',
   'gst/cloud_layout.cpp',
   'gst/cloud_buffer.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep, gst_dep],
+  dependencies: [ti_core_dep, gst_dep, gst_base_dep],
   pic: true)
 ti_gst_dep = declare_dependency(link_with: ti_gst_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep, gst_dep])
+  dependencies: [ti_core_dep, gst_dep, gst_base_dep])

@@ -40,8 +40,10 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
+# Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
+# (see the script).
 test('bad-ply', find_program('pipelines/bad_ply.sh'), env: test_env, suite: 'pipelines',
-  depends: gstteleimmersion, timeout: 300)
+  depends: gstteleimmersion, timeout: 600, is_parallel: false)
 
 clang_format = find_program('clang-format', required: false)
 if clang_format.found()

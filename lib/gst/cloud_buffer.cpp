@@ -27,20 +27,14 @@ GstBuffer* cloud_to_buffer(const core::PointCloud& cloud) {
   return buffer;
 }
 
-MappedCloud::MappedCloud(GstBuffer* buffer) : buffer_(buffer) {
-  if (!gst_buffer_map(buffer_, &map_, GST_MAP_READ))
+MappedCloud::MappedCloud(GstBuffer* buffer) : map_(buffer) {
+  if (!map_.ok())
     throw core::Error("cannot map the cloud buffer");
   std::string error;
-  const auto view = parse_cloud_layout({map_.data, map_.size}, &error);
-  if (!view) {
-    gst_buffer_unmap(buffer_, &map_);
+  const auto view = parse_cloud_layout(map_.bytes(), &error);
+  if (!view)
     throw core::Error(error);
-  }
   view_ = *view;
-}
-
-MappedCloud::~MappedCloud() {
-  gst_buffer_unmap(buffer_, &map_);
 }
 
 core::PointCloud cloud_from_buffer(GstBuffer* buffer) {

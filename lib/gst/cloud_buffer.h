@@ -6,6 +6,7 @@
 
 #include "cloud_layout.h"
 #include "core/point_cloud.h"
+#include "scoped_map.h"
 
 namespace ti::gst {
 
@@ -16,15 +17,13 @@ GstBuffer* cloud_to_buffer(const core::PointCloud& cloud);
 class MappedCloud {
  public:
   explicit MappedCloud(GstBuffer* buffer);
-  ~MappedCloud();
   MappedCloud(const MappedCloud&) = delete;
   MappedCloud& operator=(const MappedCloud&) = delete;
 
   const CloudView& view() const { return view_; }
 
  private:
-  GstBuffer* buffer_;
-  GstMapInfo map_{};
+  ScopedBufferMap map_;
   CloudView view_;
 };
 

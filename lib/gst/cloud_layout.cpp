@@ -34,7 +34,8 @@ Eigen::Vector3f CloudView::position(std::size_t i) const {
 
 core::PointCloud CloudView::to_cloud() const {
   core::PointCloud cloud(count, has_cluster());
-  if (count == 0) return cloud;
+  if (count == 0)
+    return cloud;
   std::memcpy(cloud.xyz().data(), xyz, 12 * count);
   std::memcpy(cloud.rgb().data(), rgb, 3 * count);
   if (has_cluster())
@@ -59,7 +60,8 @@ void write_cloud_layout(const core::PointCloud& cloud, std::span<std::uint8_t> o
   store<std::uint16_t>(p + 6, kCloudHeaderBytes);
   store<std::uint32_t>(p + 8, cloud.has_cluster() ? kCloudFlagCluster : 0u);
   store<std::uint32_t>(p + 12, static_cast<std::uint32_t>(n));
-  if (n == 0) return;  // memcpy from an empty vector's null data is undefined
+  if (n == 0)
+    return;  // memcpy from an empty vector's null data is undefined
   p += kCloudHeaderBytes;
   std::memcpy(p, cloud.xyz().data(), 12 * n);
   std::memcpy(p + 12 * n, cloud.rgb().data(), 3 * n);

@@ -36,6 +36,7 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/scoped_map.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_ply_dec_debug);
 #define GST_CAT_DEFAULT ti_ply_dec_debug
@@ -158,17 +159,21 @@ static void ti_ply_dec_post_error(TiPlyDec* self, const std::string& what) {
 
 // One buffer = one file.
 static GstFlowReturn ti_ply_dec_decode_buffer(TiPlyDec* self, GstBuffer* in) {
-  GstMapInfo map;
-  if (!gst_buffer_map(in, &map, GST_MAP_READ)) {
-    GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Cannot map the input buffer"), (nullptr));
-    return GST_FLOW_ERROR;
-  }
-  ti::core::PlyReadResult r = ti::core::read_ply({map.data, map.size}, true);
-  const std::size_t size = map.size;
+  ti::core::PlyReadResult r;
+  std::size_t size = 0;
   bool trailing = false;
-  if (r.status == ti::core::PlyStatus::kComplete)
-    trailing = !is_blank(map.data + r.consumed, map.size - r.consumed);
-  gst_buffer_unmap(in, &map);
+  {
+    const ti::gst::ScopedBufferMap map(in);
+    if (!map.ok()) {
+      GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Cannot map the input buffer"), (nullptr));
+      return GST_FLOW_ERROR;
+    }
+    const auto bytes = map.bytes();
+    size = bytes.size();
+    r = ti::core::read_ply(bytes, true);
+    if (r.status == ti::core::PlyStatus::kComplete)
+      trailing = !is_blank(bytes.data() + r.consumed, size - r.consumed);
+  }
   if (r.status != ti::core::PlyStatus::kComplete) {
     ti_ply_dec_post_error(self, r.error);
     return GST_FLOW_ERROR;
@@ -182,36 +187,46 @@ static GstFlowReturn ti_ply_dec_decode_buffer(TiPlyDec* self, GstBuffer* in) {
                          size);
 }
 
+// Drops blank bytes (between files in a byte stream) from the front of the adapter; returns
+// the bytes left.
+static std::size_t ti_ply_dec_skip_blanks(GstAdapter* adapter) {
+  std::size_t avail = gst_adapter_available(adapter);
+  while (avail > 0) {
+    std::size_t blank = 0;
+    const std::size_t n = std::min<std::size_t>(avail, 4096);
+    {
+      const ti::gst::ScopedAdapterMap map(adapter, n);
+      const auto bytes = map.bytes();
+      while (blank < bytes.size() && is_blank(bytes.data() + blank, 1))
+        ++blank;
+    }
+    if (blank == 0)
+      break;
+    gst_adapter_flush(adapter, blank);
+    avail -= blank;
+    if (blank < n)
+      break;
+  }
+  return avail;
+}
+
 // Byte stream: decode every complete file in the adapter. At end of stream the rest must be a
 // complete file too.
 static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream) {
   Impl* impl = self->impl;
   while (true) {
-    // Skip blank bytes between files.
-    std::size_t avail = gst_adapter_available(impl->adapter);
-    while (avail > 0) {
-      const std::size_t n = std::min<std::size_t>(avail, 4096);
-      const auto* p = static_cast<const std::uint8_t*>(gst_adapter_map(impl->adapter, n));
-      std::size_t blank = 0;
-      while (blank < n && is_blank(p + blank, 1))
-        ++blank;
-      gst_adapter_unmap(impl->adapter);
-      if (blank == 0)
-        break;
-      gst_adapter_flush(impl->adapter, blank);
-      avail -= blank;
-      if (blank < n)
-        break;
-    }
+    const std::size_t avail = ti_ply_dec_skip_blanks(impl->adapter);
     if (avail == 0)
       return GST_FLOW_OK;
     if (!end_of_stream && avail < impl->stream.next_attempt)
       return GST_FLOW_OK;
 
     const GstClockTime pts = gst_adapter_prev_pts(impl->adapter, nullptr);
-    const auto* data = static_cast<const std::uint8_t*>(gst_adapter_map(impl->adapter, avail));
-    ti::core::PlyReadResult r = ti::core::read_ply({data, avail}, end_of_stream);
-    gst_adapter_unmap(impl->adapter);
+    ti::core::PlyReadResult r;
+    {
+      const ti::gst::ScopedAdapterMap map(impl->adapter, avail);
+      r = ti::core::read_ply(map.bytes(), end_of_stream);
+    }
     GST_DEBUG_OBJECT(self, "parsed %zu buffered bytes: status %d, consumed %zu, at least %zu",
                      avail, static_cast<int>(r.status), r.consumed, r.min_bytes);
     switch (r.status) {
@@ -238,18 +253,21 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
 
 static GstFlowReturn ti_ply_dec_chain(GstPad* /*pad*/, GstObject* parent, GstBuffer* in) {
   TiPlyDec* self = TI_PLY_DEC(parent);
-  try {
-    if (ti_ply_dec_frame_per_buffer(self)) {
-      const GstFlowReturn ret = ti_ply_dec_decode_buffer(self, in);
-      gst_buffer_unref(in);
-      return ret;
-    }
+  const bool frame_per_buffer = ti_ply_dec_frame_per_buffer(self);
+  // In byte-stream mode the adapter owns the buffer from here on.
+  if (!frame_per_buffer)
     gst_adapter_push(self->impl->adapter, in);
-    return ti_ply_dec_drain_adapter(self, false);
+  GstFlowReturn ret;
+  try {
+    ret = frame_per_buffer ? ti_ply_dec_decode_buffer(self, in)
+                           : ti_ply_dec_drain_adapter(self, false);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("PLY decoding failed: %s", e.what()), (nullptr));
-    return GST_FLOW_ERROR;
+    ret = GST_FLOW_ERROR;
   }
+  if (frame_per_buffer)
+    gst_buffer_unref(in);
+  return ret;
 }
 
 static gboolean ti_ply_dec_sink_event(GstPad* pad, GstObject* parent, GstEvent* event) {

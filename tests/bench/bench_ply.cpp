@@ -46,7 +46,9 @@ void BM_ReadPly(benchmark::State& state) {
   const auto bytes = ti::core::write_ply(frame(), {format, true, ""});
   for (auto _ : state) {
     auto r = ti::core::read_ply(bytes, true);
-    if (r.status != ti::core::PlyStatus::kComplete) state.SkipWithError(r.error.c_str());
+    if (r.status != ti::core::PlyStatus::kComplete) {
+      state.SkipWithError(r.error.c_str());
+    }
     benchmark::DoNotOptimize(r.cloud.xyz().data());
   }
   state.SetItemsProcessed(state.iterations() * kPoints);

@@ -23,11 +23,23 @@ sed 's/property float z/property float w/' "$tmp/good.ply" >"$tmp/no-z.ply"
 printf 'GIF89a not a ply at all' >"$tmp/garbage.ply"
 printf "${header}0 0 0 255 0 0\n1 0 0 0 999 0\n0 1 0 0 0 255\n" >"$tmp/bad-value.ply"
 
+# gst-launch-1.0 (1.22 and later) can hang after printing an error that arrives before its main
+# loop starts: its bus sync handler calls g_main_loop_quit() before g_main_loop_run(), and the
+# quit is lost. That is a race in the tool, not in the element (which has posted its error), and
+# it shows up only on a loaded machine, so a hang *after* the expected message is retried.
 check() {  # name expected-substring gst-launch-args...
   local name=$1 want=$2
   shift 2
-  timeout 60 gst-launch-1.0 "$@" >"$tmp/$name.log" 2>&1
-  local rc=$?
+  local rc attempt
+  for attempt in 1 2 3 4 5; do
+    timeout 15 gst-launch-1.0 "$@" >"$tmp/$name.log" 2>&1
+    rc=$?
+    if [ "$rc" -eq 124 ] && grep -qF -- "$want" "$tmp/$name.log"; then
+      echo "note: $name: gst-launch-1.0 hung after the error message (attempt $attempt); retrying"
+      continue
+    fi
+    break
+  done
   if [ "$rc" -ne 1 ]; then
     echo "FAIL: $name: exit code $rc (want 1)"; sed 's/^/    /' "$tmp/$name.log"; fail=1
   elif ! grep -qF -- "$want" "$tmp/$name.log"; then
