@@ -158,6 +158,10 @@ std::optional<Header> parse_header(std::string_view text, bool end_of_data, PlyR
     result = make_error("not a PLY file (it does not start with 'ply')");
     return std::nullopt;
   }
+  if (text[3] == '\r' && text.size() > 4 && text[4] != '\n') {
+    result = make_error("the PLY header uses CR-only line ends; PLY needs LF or CR LF");
+    return std::nullopt;
+  }
   Header h;
   bool have_format = false;
   std::size_t pos = 0;
@@ -195,6 +199,10 @@ std::optional<Header> parse_header(std::string_view text, bool end_of_data, PlyR
     if (kw == "comment" || kw == "obj_info")
       continue;
     if (kw == "format") {
+      if (have_format) {
+        result = make_error(where + "a second 'format' line");
+        return std::nullopt;
+      }
       if (tok.size() != 3) {
         result = make_error(where +
                             "expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
@@ -252,6 +260,10 @@ std::optional<Header> parse_header(std::string_view text, bool end_of_data, PlyR
       }
       h.elements.back().props.push_back(std::move(p));
     } else if (kw == "end_header") {
+      if (tok.size() != 1) {
+        result = make_error(where + "unexpected text after 'end_header'");
+        return std::nullopt;
+      }
       h.size = pos;
       break;
     } else {
@@ -319,8 +331,7 @@ int find_scalar(const Element& e, std::initializer_list<std::string_view> names)
 std::uint8_t colour_byte(double v, Scalar type) {
   switch (type) {
     case Scalar::kUint8:
-    case Scalar::kInt8:
-      return static_cast<std::uint8_t>(static_cast<std::int64_t>(v) & 0xff);
+      return static_cast<std::uint8_t>(v);
     case Scalar::kUint16:
       return static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> 8);
     case Scalar::kFloat32:
@@ -449,7 +460,7 @@ class BodyReader {
     const char* first = reinterpret_cast<const char*>(data_.data() + pos_);
     const char* last = reinterpret_cast<const char*>(data_.data() + end);
     const char* p = first;
-    if (p < last && *p == '+')
+    if (p + 1 < last && *p == '+' && p[1] != '-')
       ++p;
     auto [q, ec] = std::from_chars(p, last, out);
     if (ec != std::errc() || q != last) {
@@ -538,13 +549,15 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
   // Refuse (or wait for) a body that cannot hold the declared counts before touching it, so a
   // lying header never causes a large allocation or a long loop.
   const std::size_t min_bytes = min_file_bytes(h);
+  std::string declared;
+  for (const Element& e : h.elements)
+    declared += (declared.empty() ? "'" : ", '") + ("element " + e.name + " ") +
+                std::to_string(e.count) + "'";
+  if (min_bytes == std::numeric_limits<std::size_t>::max())
+    return make_error("the header declares " + declared + ", more data than any file can hold");
   if (data.size() < min_bytes) {
     if (!end_of_data)
       return need_more(min_bytes);
-    std::string declared;
-    for (const Element& e : h.elements)
-      declared += (declared.empty() ? "'" : ", '") + ("element " + e.name + " ") +
-                  std::to_string(e.count) + "'";
     return make_error("truncated: the header declares " + declared + " (at least " +
                       std::to_string(min_bytes - h.size) + " bytes of " + format_name(h.format) +
                       " data) but only " + std::to_string(data.size() - h.size) +
@@ -581,7 +594,9 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
           if (got != BodyReader::Got::kValue)
             return fail(got, "bad list count");
           if (v < 0)
-            return fail(BodyReader::Got::kBad, "negative list count");
+            return make_error("element '" + e.name + "' item " + std::to_string(item) +
+                              ", property '" + p.name + "': negative list count " +
+                              std::to_string(static_cast<long long>(v)));
           const std::size_t n = static_cast<std::size_t>(v);
           const std::size_t item_min = h.format == PlyFormat::kAscii ? 2 : scalar_size(p.type);
           if (n > rd.remaining() / item_min + 1) {

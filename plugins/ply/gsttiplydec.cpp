@@ -6,15 +6,17 @@
  * binary little- and big-endian PLY; x, y, z of any numeric type; colour as red/green/blue (or
  * r/g/b) uchar, ushort or float in [0, 1], or PCL's packed rgb; an optional integer `cluster`
  * property. Other properties and elements (faces, PCL's camera element) are skipped. Points
- * without colour are white.
+ * without colour are white. The accepted dialect in full: docs/ply.md.
  *
  * By default every input buffer is one whole file, as multifilesrc delivers them; with
  * #tiplydec:frame-per-buffer=false the input is a byte stream (for example from filesrc) holding
- * one or more files back to back. A truncated file, a count that the data cannot hold, missing
- * x/y/z or bytes after the declared data are a stream error naming the problem.
+ * one or more files back to back, and #tiplydec:max-file-size bounds what is buffered. A
+ * truncated file, a count that the data cannot hold, missing x/y/z or bytes after the declared
+ * data are a stream error naming the problem.
  *
- * Output buffers keep the input timestamps; when the input has none and the caps carry a frame
- * rate, timestamps are counted from 0 at that rate.
+ * Output buffers keep the input timestamps. When the input has none and the caps carry a frame
+ * rate, timestamps are counted from 0 at that rate and every buffer lasts one frame. The first
+ * buffer after start or a flush is marked DISCONT.
  *
  * ## Example pipelines
  * |[
@@ -30,7 +32,6 @@
 #include <exception>
 #include <string>
 
-#include "core/error.h"
 #include "core/ply.h"
 #include "elements.h"
 #include "gst/caps.h"
@@ -47,24 +48,31 @@ G_DECLARE_FINAL_TYPE(TiPlyDec, ti_ply_dec, TI, PLY_DEC, GstElement)
 namespace {
 
 constexpr gboolean kDefaultFramePerBuffer = TRUE;
+constexpr guint64 kDefaultMaxFileSize = guint64{1} << 30;
 
-enum { PROP_0, PROP_FRAME_PER_BUFFER, PROP_STATS };
+enum { PROP_0, PROP_FRAME_PER_BUFFER, PROP_MAX_FILE_SIZE, PROP_STATS };
 
 struct Settings {
   bool frame_per_buffer = kDefaultFramePerBuffer;
+  guint64 max_file_size = kDefaultMaxFileSize;
 };
 
 struct Stats {
   guint64 files = 0, points = 0, bytes_in = 0;
 };
 
-// Streaming state; touched only from the streaming thread (chain and serialized events).
+// Streaming state, reset on READY->PAUSED; touched only from the streaming thread (chain and
+// serialized events).
 struct Stream {
+  Settings settings;  // snapshot taken when streaming starts
   ti::gst::Framerate framerate;
   bool caps_sent = false;
   bool segment_sent = false;
-  guint64 frames_out = 0;
-  // Accumulating mode: do not parse again before the adapter holds this many bytes.
+  guint32 segment_seqnum = GST_SEQNUM_INVALID;
+  bool discont = true;
+  GstClockTime next_pts = 0;  // for counted timestamps
+  guint64 files_out = 0;
+  // Byte-stream mode: do not parse again before the adapter holds this many bytes.
   std::size_t next_attempt = 0;
 };
 
@@ -76,9 +84,8 @@ struct Impl {
   ~Impl() { g_object_unref(adapter); }
 };
 
-bool is_blank(const std::uint8_t* p, std::size_t n) {
-  return std::all_of(
-      p, p + n, [](std::uint8_t c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; });
+bool is_blank(std::uint8_t c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n';
 }
 
 }  // namespace
@@ -91,69 +98,88 @@ struct _TiPlyDec {
 };
 
 G_DEFINE_TYPE(TiPlyDec, ti_ply_dec, GST_TYPE_ELEMENT)
-GST_ELEMENT_REGISTER_DEFINE(tiplydec, "tiplydec", GST_RANK_PRIMARY, TI_TYPE_PLY_DEC)
+// Rank NONE: the decoder needs whole files per buffer unless told otherwise, so it must not be
+// auto-plugged after sources that cut files into blocks.
+GST_ELEMENT_REGISTER_DEFINE(tiplydec, "tiplydec", GST_RANK_NONE, TI_TYPE_PLY_DEC)
 
-static bool ti_ply_dec_frame_per_buffer(TiPlyDec* self) {
-  GST_OBJECT_LOCK(self);
-  const bool v = self->impl->settings.frame_per_buffer;
-  GST_OBJECT_UNLOCK(self);
-  return v;
-}
-
-static void ti_ply_dec_reset(TiPlyDec* self) {
+static void ti_ply_dec_flush(TiPlyDec* self) {
+  Stream& st = self->impl->stream;
   gst_adapter_clear(self->impl->adapter);
-  self->impl->stream.next_attempt = 0;
+  st.next_attempt = 0;
+  st.next_pts = 0;
+  st.discont = true;
 }
 
-static void ti_ply_dec_ensure_caps(TiPlyDec* self) {
+static bool ti_ply_dec_ensure_caps(TiPlyDec* self) {
   Stream& st = self->impl->stream;
   if (st.caps_sent)
-    return;
+    return true;
   g_autoptr(GstCaps) caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, st.framerate);
-  gst_pad_push_event(self->srcpad, gst_event_new_caps(caps));
-  st.caps_sent = true;
+  st.caps_sent = gst_pad_push_event(self->srcpad, gst_event_new_caps(caps));
+  return st.caps_sent;
 }
 
-// Sends a TIME segment before the first cloud when upstream's segment was not in TIME.
+// Sends a TIME segment before the first cloud when upstream's segment was not in TIME (PLY
+// comes from byte-oriented sources; clouds are timed).
 static void ti_ply_dec_ensure_segment(TiPlyDec* self) {
   Stream& st = self->impl->stream;
-  if (!st.segment_sent) {
-    GstSegment segment;
-    gst_segment_init(&segment, GST_FORMAT_TIME);
-    gst_pad_push_event(self->srcpad, gst_event_new_segment(&segment));
-    st.segment_sent = true;
-  }
+  if (st.segment_sent)
+    return;
+  GstSegment segment;
+  gst_segment_init(&segment, GST_FORMAT_TIME);
+  GstEvent* event = gst_event_new_segment(&segment);
+  if (st.segment_seqnum != GST_SEQNUM_INVALID)
+    gst_event_set_seqnum(event, st.segment_seqnum);
+  gst_pad_push_event(self->srcpad, event);
+  st.segment_sent = true;
+}
+
+// Input timestamps when there are any; otherwise counted at the frame rate.
+static void ti_ply_dec_timestamp(Stream& st, GstClockTime& pts, GstClockTime& duration) {
+  if (!GST_CLOCK_TIME_IS_VALID(duration) && st.framerate.num > 0)
+    duration = gst_util_uint64_scale(GST_SECOND, st.framerate.den, st.framerate.num);
+  if (!GST_CLOCK_TIME_IS_VALID(pts) && GST_CLOCK_TIME_IS_VALID(duration))
+    pts = st.next_pts;
+  st.next_pts = GST_CLOCK_TIME_IS_VALID(pts) && GST_CLOCK_TIME_IS_VALID(duration)
+                    ? pts + duration
+                    : GST_CLOCK_TIME_NONE;
 }
 
 // Wraps a decoded cloud in a buffer, timestamps it and pushes it.
 static GstFlowReturn ti_ply_dec_push(TiPlyDec* self, ti::core::PointCloud&& cloud, GstClockTime pts,
                                      GstClockTime duration, std::size_t bytes) {
   Stream& st = self->impl->stream;
-  ti_ply_dec_ensure_caps(self);
+  if (!ti_ply_dec_ensure_caps(self)) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Downstream refused application/x-ti-cloud caps"),
+                      (nullptr));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
   ti_ply_dec_ensure_segment(self);
   GstBuffer* out = ti::gst::cloud_to_buffer(cloud);
-  if (!GST_CLOCK_TIME_IS_VALID(pts) && st.framerate.num > 0) {
-    pts = gst_util_uint64_scale(st.frames_out, GST_SECOND * st.framerate.den, st.framerate.num);
-    duration = gst_util_uint64_scale(GST_SECOND, st.framerate.den, st.framerate.num);
-  }
+  ti_ply_dec_timestamp(st, pts, duration);
   GST_BUFFER_PTS(out) = pts;
   GST_BUFFER_DURATION(out) = duration;
-  GST_BUFFER_OFFSET(out) = st.frames_out;
-  st.frames_out++;
+  GST_BUFFER_OFFSET(out) = st.files_out;
+  if (st.discont) {
+    GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_DISCONT);
+    st.discont = false;
+  }
+  st.files_out++;
   GST_OBJECT_LOCK(self);
   self->impl->stats.files++;
   self->impl->stats.points += cloud.size();
   self->impl->stats.bytes_in += bytes;
   GST_OBJECT_UNLOCK(self);
-  GST_LOG_OBJECT(self, "file %" G_GUINT64_FORMAT ": %zu points from %zu bytes", st.frames_out - 1,
-                 cloud.size(), bytes);
+  GST_LOG_OBJECT(self,
+                 "file %" G_GUINT64_FORMAT ": %zu points from %zu bytes, pts %" GST_TIME_FORMAT,
+                 st.files_out - 1, cloud.size(), bytes, GST_TIME_ARGS(pts));
   return gst_pad_push(self->srcpad, out);
 }
 
 static void ti_ply_dec_post_error(TiPlyDec* self, const std::string& what) {
   GST_ELEMENT_ERROR(self, STREAM, DECODE,
                     ("Cannot decode PLY file %" G_GUINT64_FORMAT ": %s",
-                     self->impl->stream.frames_out, what.c_str()),
+                     self->impl->stream.files_out, what.c_str()),
                     (nullptr));
 }
 
@@ -172,9 +198,13 @@ static GstFlowReturn ti_ply_dec_decode_buffer(TiPlyDec* self, GstBuffer* in) {
     size = bytes.size();
     r = ti::core::read_ply(bytes, true);
     if (r.status == ti::core::PlyStatus::kComplete)
-      trailing = !is_blank(bytes.data() + r.consumed, size - r.consumed);
+      trailing = !std::all_of(bytes.begin() + r.consumed, bytes.end(), is_blank);
   }
   if (r.status != ti::core::PlyStatus::kComplete) {
+    if (r.error.rfind("truncated", 0) == 0)
+      r.error +=
+          " (each input buffer must hold one whole file, as from multifilesrc; for a byte "
+          "stream, as from filesrc, set frame-per-buffer=false)";
     ti_ply_dec_post_error(self, r.error);
     return GST_FLOW_ERROR;
   }
@@ -197,7 +227,7 @@ static std::size_t ti_ply_dec_skip_blanks(GstAdapter* adapter) {
     {
       const ti::gst::ScopedAdapterMap map(adapter, n);
       const auto bytes = map.bytes();
-      while (blank < bytes.size() && is_blank(bytes.data() + blank, 1))
+      while (blank < bytes.size() && is_blank(bytes[blank]))
         ++blank;
     }
     if (blank == 0)
@@ -214,14 +244,19 @@ static std::size_t ti_ply_dec_skip_blanks(GstAdapter* adapter) {
 // complete file too.
 static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream) {
   Impl* impl = self->impl;
+  Stream& st = impl->stream;
+  const guint64 max_size = st.settings.max_file_size;
   while (true) {
     const std::size_t avail = ti_ply_dec_skip_blanks(impl->adapter);
     if (avail == 0)
       return GST_FLOW_OK;
-    if (!end_of_stream && avail < impl->stream.next_attempt)
+    if (!end_of_stream && avail < st.next_attempt)
       return GST_FLOW_OK;
 
-    const GstClockTime pts = gst_adapter_prev_pts(impl->adapter, nullptr);
+    guint64 distance = 0;
+    GstClockTime pts = gst_adapter_prev_pts(impl->adapter, &distance);
+    if (distance != 0)
+      pts = GST_CLOCK_TIME_NONE;  // the file starts inside an input buffer
     ti::core::PlyReadResult r;
     {
       const ti::gst::ScopedAdapterMap map(impl->adapter, avail);
@@ -231,16 +266,28 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
                      avail, static_cast<int>(r.status), r.consumed, r.min_bytes);
     switch (r.status) {
       case ti::core::PlyStatus::kNeedMore:
+        if (max_size > 0 && r.min_bytes > max_size) {
+          ti_ply_dec_post_error(
+              self, "the header declares at least " + std::to_string(r.min_bytes) +
+                        " bytes, more than max-file-size (" + std::to_string(max_size) + ")");
+          return GST_FLOW_ERROR;
+        }
+        if (max_size > 0 && avail > max_size) {
+          ti_ply_dec_post_error(self, "no complete PLY file in " + std::to_string(avail) +
+                                          " bytes, more than max-file-size (" +
+                                          std::to_string(max_size) + ")");
+          return GST_FLOW_ERROR;
+        }
         // Wait for the declared size when the header tells it (exact for fixed-size binary
         // elements); otherwise grow geometrically, which keeps re-parsing linear overall.
-        impl->stream.next_attempt = r.min_bytes > avail ? r.min_bytes : 2 * avail;
+        st.next_attempt = r.min_bytes > avail ? r.min_bytes : 2 * avail;
         return GST_FLOW_OK;
       case ti::core::PlyStatus::kError:
         ti_ply_dec_post_error(self, r.error);
         return GST_FLOW_ERROR;
       case ti::core::PlyStatus::kComplete: {
         gst_adapter_flush(impl->adapter, r.consumed);
-        impl->stream.next_attempt = 0;
+        st.next_attempt = 0;
         const GstFlowReturn ret =
             ti_ply_dec_push(self, std::move(r.cloud), pts, GST_CLOCK_TIME_NONE, r.consumed);
         if (ret != GST_FLOW_OK)
@@ -253,7 +300,14 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
 
 static GstFlowReturn ti_ply_dec_chain(GstPad* /*pad*/, GstObject* parent, GstBuffer* in) {
   TiPlyDec* self = TI_PLY_DEC(parent);
-  const bool frame_per_buffer = ti_ply_dec_frame_per_buffer(self);
+  Stream& st = self->impl->stream;
+  const bool frame_per_buffer = st.settings.frame_per_buffer;
+  if (GST_BUFFER_IS_DISCONT(in) && !frame_per_buffer &&
+      gst_adapter_available(self->impl->adapter) > 0) {
+    GST_WARNING_OBJECT(self, "discontinuity inside a file: dropping %zu buffered bytes",
+                       gst_adapter_available(self->impl->adapter));
+    ti_ply_dec_flush(self);
+  }
   // In byte-stream mode the adapter owns the buffer from here on.
   if (!frame_per_buffer)
     gst_adapter_push(self->impl->adapter, in);
@@ -279,15 +333,14 @@ static gboolean ti_ply_dec_sink_event(GstPad* pad, GstObject* parent, GstEvent* 
       gst_event_parse_caps(event, &caps);
       try {
         st.framerate = ti::gst::parse_framerate(caps);
-      } catch (const ti::core::Error& e) {
+      } catch (const std::exception& e) {
         GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Unusable input caps: %s", e.what()), (nullptr));
         gst_event_unref(event);
         return FALSE;
       }
       gst_event_unref(event);
       st.caps_sent = false;
-      ti_ply_dec_ensure_caps(self);
-      return TRUE;
+      return ti_ply_dec_ensure_caps(self);
     }
     case GST_EVENT_SEGMENT: {
       const GstSegment* segment;
@@ -296,16 +349,16 @@ static gboolean ti_ply_dec_sink_event(GstPad* pad, GstObject* parent, GstEvent* 
         st.segment_sent = true;
         return gst_pad_event_default(pad, parent, event);
       }
-      // PLY files come from byte-oriented sources; clouds are timed.
-      gst_event_unref(event);
+      st.segment_seqnum = gst_event_get_seqnum(event);
       st.segment_sent = false;
+      gst_event_unref(event);
       return TRUE;
     }
     case GST_EVENT_FLUSH_STOP:
-      ti_ply_dec_reset(self);
+      ti_ply_dec_flush(self);
       return gst_pad_event_default(pad, parent, event);
     case GST_EVENT_EOS:
-      if (!ti_ply_dec_frame_per_buffer(self)) {
+      if (!st.settings.frame_per_buffer) {
         GstFlowReturn ret;
         try {
           ret = ti_ply_dec_drain_adapter(self, true);
@@ -329,16 +382,17 @@ static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element,
                                                     GstStateChange transition) {
   TiPlyDec* self = TI_PLY_DEC(element);
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
-    ti_ply_dec_reset(self);
+    gst_adapter_clear(self->impl->adapter);
     self->impl->stream = Stream();
     GST_OBJECT_LOCK(self);
+    self->impl->stream.settings = self->impl->settings;
     self->impl->stats = {};
     GST_OBJECT_UNLOCK(self);
   }
-  GstStateChangeReturn ret =
+  const GstStateChangeReturn ret =
       GST_ELEMENT_CLASS(ti_ply_dec_parent_class)->change_state(element, transition);
   if (transition == GST_STATE_CHANGE_PAUSED_TO_READY)
-    ti_ply_dec_reset(self);
+    gst_adapter_clear(self->impl->adapter);
   return ret;
 }
 
@@ -349,6 +403,9 @@ static void ti_ply_dec_set_property(GObject* object, guint id, const GValue* val
   switch (id) {
     case PROP_FRAME_PER_BUFFER:
       self->impl->settings.frame_per_buffer = g_value_get_boolean(value);
+      break;
+    case PROP_MAX_FILE_SIZE:
+      self->impl->settings.max_file_size = g_value_get_uint64(value);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
@@ -362,6 +419,9 @@ static void ti_ply_dec_get_property(GObject* object, guint id, GValue* value, GP
   switch (id) {
     case PROP_FRAME_PER_BUFFER:
       g_value_set_boolean(value, self->impl->settings.frame_per_buffer);
+      break;
+    case PROP_MAX_FILE_SIZE:
+      g_value_set_uint64(value, self->impl->settings.max_file_size);
       break;
     case PROP_STATS: {
       const Stats& s = self->impl->stats;
@@ -395,8 +455,18 @@ static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
       g_param_spec_boolean(
           "frame-per-buffer", "Frame per buffer",
           "Each input buffer is one whole PLY file (as from multifilesrc); "
-          "false: the input is a byte stream of files (as from filesrc)",
+          "false: the input is a byte stream of files (as from filesrc). "
+          "Read when streaming starts",
           kDefaultFramePerBuffer,
+          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
+  g_object_class_install_property(
+      gobject_class, PROP_MAX_FILE_SIZE,
+      g_param_spec_uint64(
+          "max-file-size", "Maximum file size",
+          "Byte-stream mode: the most bytes buffered for one file; a larger file "
+          "or a header declaring more is an error (0 = no limit). Read when "
+          "streaming starts",
+          0, G_MAXUINT64, kDefaultMaxFileSize,
           (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
@@ -412,7 +482,7 @@ static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
       element_class, gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
   gst_element_class_set_static_metadata(element_class, "PLY point cloud decoder", "Codec/Decoder",
                                         "Reads PLY files (ASCII or binary) into point clouds",
-                                        "teleimmersion project");
+                                        "The teleimmersion developers");
   GST_DEBUG_CATEGORY_INIT(ti_ply_dec_debug, "tiplydec", 0, "PLY point cloud decoder");
 }
 

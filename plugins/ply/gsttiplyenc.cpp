@@ -242,7 +242,7 @@ static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
       element_class, gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
   gst_element_class_set_static_metadata(element_class, "PLY point cloud encoder", "Codec/Encoder",
                                         "Writes each point cloud as a PLY file (ASCII or binary)",
-                                        "teleimmersion project");
+                                        "The teleimmersion developers");
   gst_type_mark_as_plugin_api(TI_TYPE_PLY_FORMAT, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_ply_enc_debug, "tiplyenc", 0, "PLY point cloud encoder");
 }

@@ -182,13 +182,27 @@ TEST(Ply, AbsurdCountIsRefusedWithoutAllocating) {
       "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\nproperty float "
       "x\n"
       "property float y\nproperty float z\nend_header\n0123456789ab";
-  const auto r = ti::core::read_ply(bytes_of(s), true);
+  // More than any file can hold: an error at once, even for a stream that may grow.
+  for (bool end_of_data : {true, false}) {
+    const auto r = ti::core::read_ply(bytes_of(s), end_of_data);
+    ASSERT_EQ(r.status, PlyStatus::kError);
+    EXPECT_EQ(r.error,
+              "the header declares 'element vertex 18446744073709551615', more data than any file "
+              "can hold");
+  }
+  // Large but possible: truncated at the end of the data, otherwise wait for it.
+  std::string big = s;
+  big.replace(big.find("18446744073709551615"), 20, "4000000000");
+  const auto r = ti::core::read_ply(bytes_of(big), true);
   ASSERT_EQ(r.status, PlyStatus::kError);
-  EXPECT_NE(r.error.find("truncated: the header declares 'element vertex 18446744073709551615'"),
-            std::string::npos)
+  EXPECT_EQ(r.error.rfind("truncated: the header declares 'element vertex 4000000000' (at least "
+                          "48000000000 bytes",
+                          0),
+            0u)
       << r.error;
-  const auto streaming = ti::core::read_ply(bytes_of(s), false);
+  const auto streaming = ti::core::read_ply(bytes_of(big), false);
   EXPECT_EQ(streaming.status, PlyStatus::kNeedMore);
+  EXPECT_EQ(streaming.min_bytes, 48000000000u + big.find("0123"));
 
   using namespace std::string_literals;
   const std::string lying_list =

@@ -5,6 +5,7 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -63,7 +64,11 @@ std::string error_text(GstBus* bus) {
 
 class Harness {
  public:
-  explicit Harness(const char* element) : h_(gst_harness_new(element)), bus_(gst_bus_new()) {
+  // `element` is an element name or, with spaces, a launch line such as
+  // "tiplydec frame-per-buffer=false" (properties read at start must be set this way).
+  explicit Harness(const char* element)
+      : h_(std::strchr(element, ' ') ? gst_harness_new_parse(element) : gst_harness_new(element)),
+        bus_(gst_bus_new()) {
     gst_element_set_bus(h_->element, bus_);
   }
   ~Harness() {
@@ -214,8 +219,7 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
 }
 
 TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
-  Harness h("tiplydec");
-  g_object_set(h->element, "frame-per-buffer", FALSE, nullptr);
+  Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   const PointCloud a = test_cloud(250, 7, false), b = test_cloud(400, 6);
   std::vector<std::uint8_t> stream =
@@ -239,8 +243,7 @@ TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
 }
 
 TEST(TiPlyDec, ByteStreamEndingMidFileIsAnError) {
-  Harness h("tiplydec");
-  g_object_set(h->element, "frame-per-buffer", FALSE, nullptr);
+  Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   const auto bytes = ti::core::write_ply(test_cloud(100, 8), {});
   ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes, 0, bytes.size() / 2)), GST_FLOW_OK);
