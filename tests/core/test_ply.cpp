@@ -307,3 +307,31 @@ TEST(Ply, RandomCorruptionNeverCrashes) {
     }
   }
 }
+
+TEST(Ply, StrictAboutTheHeaderLines) {
+  auto err = [](const std::string& s) { return ti::core::read_ply(bytes_of(s), true).error; };
+  const std::string body =
+      "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n";
+  EXPECT_EQ(err("ply\rformat ascii 1.0\r" + body),
+            "the PLY header uses CR-only line ends; PLY needs LF or CR LF");
+  EXPECT_EQ(err("ply\nformat ascii 1.0\nformat binary_little_endian 1.0\n" + body),
+            "header line 3: a second 'format' line");
+  EXPECT_EQ(err("ply\nformat ascii 1.0\n" + body + "end_header now\n1 2 3\n"),
+            "header line 7: unexpected text after 'end_header'");
+  EXPECT_EQ(err("ply\nformat ascii 1.0\n" + body + "end_header\n1 +-2 3\n"),
+            "element 'vertex' item 0, property 'y': bad value '+-2'");
+  EXPECT_EQ(err("ply\nformat ascii 1.0\n" + body +
+                "property list char int junk\nend_header\n1 2 3 -4 0 0 0 0\n"),
+            "element 'vertex' item 0, property 'junk': negative list count -4");
+}
+
+TEST(Ply, IntegerColourTypesOtherThanUcharAndUshortAreClamped) {
+  const std::string s =
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nproperty char red\nproperty int green\nproperty uint blue\n"
+      "end_header\n0 0 0 -1 300 7\n0 0 0 100 -5 4000000000\n";
+  const auto r = ti::core::read_ply(bytes_of(s), true);
+  ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
+  EXPECT_EQ(r.cloud.colour(0), (ti::core::Rgb8{0, 255, 7}));
+  EXPECT_EQ(r.cloud.colour(1), (ti::core::Rgb8{100, 0, 255}));
+}

@@ -289,3 +289,106 @@ TEST(PlyTypeFind, RecognisesPlyAndNothingElse) {
     gst_caps_unref(caps);
   }
 }
+
+TEST(TiPlyDec, ByteSegmentsBecomeTimeAndTheFirstBufferIsDiscont) {
+  Harness h("tiplydec");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply, framerate=10/1");
+  // Replace the harness's TIME segment by the BYTES segment real sources send.
+  GstSegment bytes;
+  gst_segment_init(&bytes, GST_FORMAT_BYTES);
+  GstEvent* seg = gst_event_new_segment(&bytes);
+  const guint32 seqnum = gst_event_get_seqnum(seg);
+  ASSERT_TRUE(gst_harness_push_event(h.get(), seg));
+  const auto ply = ti::core::write_ply(test_cloud(4, 12), {});
+  for (int i = 0; i < 2; ++i)
+    ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(ply)), GST_FLOW_OK);
+  GstEvent* ev;
+  GstEvent* out_seg = nullptr;
+  while ((ev = gst_harness_try_pull_event(h.get()))) {
+    if (GST_EVENT_TYPE(ev) == GST_EVENT_SEGMENT)
+      gst_event_replace(&out_seg, ev);
+    gst_event_unref(ev);
+  }
+  ASSERT_NE(out_seg, nullptr);
+  const GstSegment* s;
+  gst_event_parse_segment(out_seg, &s);
+  EXPECT_EQ(s->format, GST_FORMAT_TIME);
+  EXPECT_EQ(gst_event_get_seqnum(out_seg), seqnum);
+  gst_event_unref(out_seg);
+  GstBuffer* first = gst_harness_pull(h.get());
+  GstBuffer* second = gst_harness_pull(h.get());
+  EXPECT_TRUE(GST_BUFFER_IS_DISCONT(first));
+  EXPECT_FALSE(GST_BUFFER_IS_DISCONT(second));
+  EXPECT_EQ(GST_BUFFER_PTS(second), 100 * GST_MSECOND);
+  gst_buffer_unref(first);
+  gst_buffer_unref(second);
+}
+
+TEST(TiPlyDec, ByteStreamTimestampsFilesThatStartInsideABuffer) {
+  Harness h("tiplydec frame-per-buffer=false");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply, framerate=4/1");
+  std::vector<std::uint8_t> two = ti::core::write_ply(test_cloud(3, 13), {});
+  const auto second = ti::core::write_ply(test_cloud(5, 14), {});
+  two.insert(two.end(), second.begin(), second.end());
+  GstBuffer* in = bytes_buffer(two);
+  GST_BUFFER_PTS(in) = 2 * GST_SECOND;
+  ASSERT_EQ(gst_harness_push(h.get(), in), GST_FLOW_OK);
+  ASSERT_EQ(gst_harness_buffers_in_queue(h.get()), 2u);
+  GstBuffer* a = gst_harness_pull(h.get());
+  GstBuffer* b = gst_harness_pull(h.get());
+  // The first file starts the input buffer and takes its time; the second follows one frame on.
+  EXPECT_EQ(GST_BUFFER_PTS(a), 2 * GST_SECOND);
+  EXPECT_EQ(GST_BUFFER_DURATION(a), 250 * GST_MSECOND);
+  EXPECT_EQ(GST_BUFFER_PTS(b), 2250 * GST_MSECOND);
+  EXPECT_EQ(ti::gst::cloud_from_buffer(b).size(), 5u);
+  gst_buffer_unref(a);
+  gst_buffer_unref(b);
+}
+
+TEST(TiPlyDec, FlushDropsAPartialFile) {
+  Harness h("tiplydec frame-per-buffer=false");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+  const auto ply = ti::core::write_ply(test_cloud(50, 15), {});
+  ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 300)), GST_FLOW_OK);
+  ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_flush_start()));
+  ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_flush_stop(TRUE)));
+  GstSegment seg;
+  gst_segment_init(&seg, GST_FORMAT_BYTES);
+  ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_segment(&seg)));
+  // Without the flush, these bytes would continue the first file and fail.
+  ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(ply)), GST_FLOW_OK);
+  GstBuffer* out = gst_harness_pull(h.get());
+  EXPECT_EQ(ti::gst::cloud_from_buffer(out).size(), 50u);
+  EXPECT_TRUE(GST_BUFFER_IS_DISCONT(out));
+  gst_buffer_unref(out);
+}
+
+TEST(TiPlyDec, MaxFileSizeBoundsWhatIsBuffered) {
+  Harness h("tiplydec frame-per-buffer=false max-file-size=10000");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+  auto ply = ti::core::write_ply(test_cloud(10, 16), {});
+  std::string text(ply.begin(), ply.end());
+  text.replace(text.find("vertex 10"), 9, "vertex 100000");
+  EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())),
+            GST_FLOW_ERROR);
+  const std::string err = error_text(h.bus());
+  EXPECT_NE(err.find("bytes, more than max-file-size (10000)"), std::string::npos) << err;
+}
+
+TEST(TiPlyDec, RefusedCapsMeanNotNegotiated) {
+  Harness h("tiplydec");
+  gst_harness_set_sink_caps_str(h.get(), "application/x-something-else");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+  const auto ply = ti::core::write_ply(test_cloud(3, 17), {});
+  EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply)), GST_FLOW_NOT_NEGOTIATED);
+  EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
+}
+
+TEST(TiPlyDec, TruncationInFramePerBufferModeSaysHowToReadAStream) {
+  Harness h("tiplydec");
+  gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+  const auto ply = ti::core::write_ply(test_cloud(1000, 18), {});
+  EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 4096)), GST_FLOW_ERROR);
+  const std::string err = error_text(h.bus());
+  EXPECT_NE(err.find("set frame-per-buffer=false"), std::string::npos) << err;
+}
