@@ -1,9 +1,11 @@
 #include "rig.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <opencv2/core.hpp>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -98,10 +100,52 @@ class FieldReader {
   std::string file_;
 };
 
+// Refuses keys that the format does not define (a misspelt `triger:` would otherwise vanish)
+// and keys given twice (OpenCV keeps both and reads the first).
+void check_keys(const FieldReader& rd, const cv::FileNode& map, const std::string& path,
+                std::initializer_list<std::string_view> allowed) {
+  std::set<std::string> seen;
+  for (const std::string& key : map.keys()) {
+    const std::string where = path.empty() ? key : path + "." + key;
+    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
+      rd.fail(where, "unknown field");
+    if (!seen.insert(key).second)
+      rd.fail(where, "given twice");
+  }
+}
+
+// OpenCV's parser silently wraps integers that do not fit 32 bits (4294967616 reads as 320);
+// find such values in the text first. Returns the first offending line, or 0.
+int find_oversized_integer(const std::string& text, std::string* key) {
+  static const std::regex line_re(
+      R"(^\s*(?:-\s*)?([A-Za-z_][A-Za-z0-9_]*)\s*:\s*([-+]?\d+)\s*(?:#.*)?$)");
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    std::smatch m;
+    if (!std::regex_match(line, m, line_re))
+      continue;
+    const std::string digits = m[2].str();
+    const std::size_t first = digits.find_first_not_of("+-0");
+    if (first != std::string::npos && digits.size() - first > 9) {
+      const long double v = std::stold(digits);
+      if (v > 2147483647.0L || v < -2147483648.0L) {
+        *key = m[1].str();
+        return line_no;
+      }
+    }
+  }
+  return 0;
+}
+
 Camera read_camera(const FieldReader& rd, const cv::FileNode& node, const std::string& path) {
   Camera cam;
-  cam.width = rd.integer(node, "width", path + ".width", 1, 1 << 16);
-  cam.height = rd.integer(node, "height", path + ".height", 1, 1 << 16);
+  cam.width = rd.integer(node, "width", path + ".width", 1, 65535);
+  cam.height = rd.integer(node, "height", path + ".height", 1, 65535);
   cam.intrinsics.fx = rd.number(node, "fx", path + ".fx");
   cam.intrinsics.fy = rd.number(node, "fy", path + ".fy");
   cam.intrinsics.cx = rd.number(node, "cx", path + ".cx");
@@ -130,12 +174,14 @@ Camera read_camera(const FieldReader& rd, const cv::FileNode& node, const std::s
 Cluster read_cluster(const FieldReader& rd, const cv::FileNode& node, const std::string& path) {
   if (!node.isMap())
     rd.fail(path, "expected a map, found " + type_name(node));
+  check_keys(rd, node, path, {"id", "trigger", "cameras"});
   Cluster cl;
   cl.id = rd.integer(node, "id", path + ".id", 0, 255);
   const cv::FileNode trig = node["trigger"];
   if (!trig.empty() && !trig.isNone()) {
     if (!trig.isMap())
       rd.fail(path + ".trigger", "expected a map, found " + type_name(trig));
+    check_keys(rd, trig, path + ".trigger", {"mode", "source"});
     cl.trigger = Trigger{rd.integer(trig, "mode", path + ".trigger.mode", 0, 15),
                          rd.integer(trig, "source", path + ".trigger.source", 0, 3)};
   }
@@ -152,6 +198,9 @@ Cluster read_cluster(const FieldReader& rd, const cv::FileNode& node, const std:
     const cv::FileNode cn = cams[i];
     if (!cn.isMap())
       rd.fail(cpath, "expected a map, found " + type_name(cn));
+    check_keys(rd, cn, cpath,
+               {"role", "guid", "width", "height", "fx", "fy", "cx", "cy", "distortion", "rotation",
+                "translation"});
     const std::string role_str = rd.string(cn, "role", cpath + ".role");
     const auto role = role_from_name(role_str);
     if (!role)
@@ -198,38 +247,48 @@ const Cluster* Rig::find(int id) const {
 
 Rig parse_rig(const std::string& yaml_text, std::string_view name) {
   const FieldReader rd(name);
-  cv::FileStorage fs;
+  std::string key;
+  if (const int line = find_oversized_integer(yaml_text, &key))
+    throw Error(std::string(name) + ": line " + std::to_string(line) + ": " + key +
+                ": integer out of range");
   // OpenCV recognises YAML text in memory only by its directive; hand-written files may lack it.
   const std::string text = yaml_text.rfind("%YAML", 0) == 0 ? yaml_text : "%YAML:1.0\n" + yaml_text;
   try {
+    cv::FileStorage fs;
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
       throw Error(std::string(name) + ": cannot parse the rig file");
+    const cv::FileNode root = fs.root();
+    if (!root.isMap())
+      throw Error(std::string(name) + ": the rig file must be a map of rig_version and clusters");
+    check_keys(rd, root, "", {"rig_version", "clusters"});
+    const int version = rd.integer(root, "rig_version", "rig_version", 0, 1 << 20);
+    if (version != kRigFileVersion)
+      rd.fail("rig_version", "unsupported version " + std::to_string(version) +
+                                 " (this build reads " + std::to_string(kRigFileVersion) + ")");
+    const cv::FileNode clusters = rd.require(root, "clusters", "clusters");
+    if (!clusters.isSeq())
+      rd.fail("clusters", "expected a sequence, found " + type_name(clusters));
+    if (clusters.size() == 0)
+      rd.fail("clusters", "the rig has no cluster");
+    Rig rig;
+    std::set<int> ids;
+    for (int i = 0; i < static_cast<int>(clusters.size()); ++i) {
+      const std::string path = "clusters[" + std::to_string(i) + "]";
+      Cluster cl = read_cluster(rd, clusters[i], path);
+      if (!ids.insert(cl.id).second)
+        rd.fail(path + ".id", "duplicate cluster id " + std::to_string(cl.id));
+      rig.clusters.push_back(std::move(cl));
+    }
+    return rig;
   } catch (const cv::Exception& e) {
     throw Error(std::string(name) + ": not a valid YAML rig file: " + e.msg);
   }
-  const cv::FileNode root = fs.root();
-  const int version = rd.integer(root, "rig_version", "rig_version", 0, 1 << 20);
-  if (version != kRigFileVersion)
-    rd.fail("rig_version", "unsupported version " + std::to_string(version) +
-                               " (this build reads " + std::to_string(kRigFileVersion) + ")");
-  const cv::FileNode clusters = rd.require(root, "clusters", "clusters");
-  if (!clusters.isSeq())
-    rd.fail("clusters", "expected a sequence, found " + type_name(clusters));
-  if (clusters.size() == 0)
-    rd.fail("clusters", "the rig has no cluster");
-  Rig rig;
-  std::set<int> ids;
-  for (int i = 0; i < static_cast<int>(clusters.size()); ++i) {
-    const std::string path = "clusters[" + std::to_string(i) + "]";
-    Cluster cl = read_cluster(rd, clusters[i], path);
-    if (!ids.insert(cl.id).second)
-      rd.fail(path + ".id", "duplicate cluster id " + std::to_string(cl.id));
-    rig.clusters.push_back(std::move(cl));
-  }
-  return rig;
 }
 
 Rig load_rig(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    throw Error(path.string() + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw Error(path.string() + ": cannot open the rig file");
@@ -240,35 +299,10 @@ Rig load_rig(const std::filesystem::path& path) {
   return parse_rig(text.str(), path.string());
 }
 
-void validate_rig(const Rig& rig, std::string_view name) {
-  const FieldReader rd(name);
-  if (rig.clusters.empty())
-    rd.fail("clusters", "the rig has no cluster");
-  std::set<int> ids;
-  for (std::size_t i = 0; i < rig.clusters.size(); ++i) {
-    const Cluster& cl = rig.clusters[i];
-    const std::string path = "clusters[" + std::to_string(i) + "]";
-    if (cl.id < 0 || cl.id > 255)
-      rd.fail(path + ".id", "out of range [0, 255]");
-    if (!ids.insert(cl.id).second)
-      rd.fail(path + ".id", "duplicate cluster id " + std::to_string(cl.id));
-    for (int r = 0; r < kCamerasPerCluster; ++r) {
-      const Camera& cam = cl.cameras[r];
-      const std::string cpath = path + ".cameras[" + std::to_string(r) + "]";
-      if (cam.width <= 0 || cam.height <= 0)
-        rd.fail(cpath, "image size must be positive");
-      if (!(cam.intrinsics.fx > 0) || !(cam.intrinsics.fy > 0))
-        rd.fail(cpath, "focal lengths must be positive");
-      if (!is_rotation(cam.extrinsics.rotation))
-        rd.fail(cpath + ".rotation", "not a rotation");
-      if (!cam.extrinsics.translation_m.allFinite())
-        rd.fail(cpath + ".translation", "not a finite number");
-    }
-  }
-}
+namespace {
 
-std::string rig_to_yaml(const Rig& rig) {
-  validate_rig(rig, "rig");
+// Writes the rig without checking it.
+std::string write_yaml(const Rig& rig) {
   cv::FileStorage fs(
       ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   fs << "rig_version" << kRigFileVersion;
@@ -307,24 +341,42 @@ std::string rig_to_yaml(const Rig& rig) {
   return fs.releaseAndGetString();
 }
 
+}  // namespace
+
+// One rule set: a rig is valid exactly when the file it makes loads.
+void validate_rig(const Rig& rig, std::string_view name) {
+  parse_rig(write_yaml(rig), name);
+}
+
+std::string rig_to_yaml(const Rig& rig) {
+  std::string text = write_yaml(rig);
+  parse_rig(text, "rig");
+  return text;
+}
+
 void save_rig(const Rig& rig, const std::filesystem::path& path) {
   const std::string text = rig_to_yaml(rig);
   // Write next to the target and rename, so a failure never leaves a half-written rig file.
   std::filesystem::path tmp = path;
   tmp += ".tmp";
+  std::error_code ec;
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out)
       throw Error(path.string() + ": cannot write the rig file");
     out << text;
-    out.flush();
-    if (!out)
+    out.close();
+    if (!out) {
+      std::filesystem::remove(tmp, ec);
       throw Error(path.string() + ": write error");
+    }
   }
-  std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec)
-    throw Error(path.string() + ": cannot write the rig file: " + ec.message());
+  if (ec) {
+    const std::string why = ec.message();
+    std::filesystem::remove(tmp, ec);
+    throw Error(path.string() + ": cannot write the rig file: " + why);
+  }
 }
 
 }  // namespace ti::core

@@ -109,7 +109,7 @@ TEST(Rig, WrongSizeIsNamed) {
 TEST(Rig, NonRotationIsRefused) {
   Rig rig = two_cluster_rig();
   std::string yaml = ti::core::rig_to_yaml(rig);
-  // Scale the whole rotation of cluster 7's colour camera: orthogonal directions, wrong length.
+  // Shift the elements of cluster 7's colour camera rotation by one place: no longer a rotation.
   const std::size_t r = yaml.find("rotation: [", yaml.find("role: colour", yaml.find("id: 7")));
   yaml.insert(yaml.find('[', r) + 1, "2.0e+00, ");
   const std::size_t end = yaml.find(']', r);
@@ -168,4 +168,63 @@ TEST(Rig, RoleNames) {
   for (CameraRole role : ti::core::kCameraRoles)
     EXPECT_EQ(ti::core::role_from_name(ti::core::role_name(role)), role);
   EXPECT_FALSE(ti::core::role_from_name("color").has_value());
+}
+
+TEST(Rig, UnknownAndRepeatedFieldsAreRefused) {
+  const std::string yaml = ti::core::rig_to_yaml(two_cluster_rig());
+  EXPECT_EQ(error_of(replace_once(yaml, "trigger:", "triger:")),
+            "bad.yaml: clusters[1].triger: unknown field");
+  EXPECT_EQ(error_of(replace_once(yaml, "role: colour", "role: colour\n            fxx: 1.")),
+            "bad.yaml: clusters[0].cameras[3].fxx: unknown field");
+  EXPECT_EQ(error_of(replace_once(yaml, "id: 7", "id: 7\n      id: 8")),
+            "bad.yaml: clusters[1].id: given twice");
+  EXPECT_EQ(error_of("rig_version: 1\nclusters: []\nextra: 1\n"), "bad.yaml: extra: unknown field");
+}
+
+TEST(Rig, IntegersBeyond32BitsAreRefusedNotWrapped) {
+  const std::string yaml =
+      replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "width: 320", "width: 4294967616");
+  EXPECT_EQ(error_of(yaml), "bad.yaml: line 11: width: integer out of range");
+  const std::string wide =
+      replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "width: 320", "width: 65536");
+  EXPECT_EQ(error_of(wide),
+            "bad.yaml: clusters[0].cameras[0].width: 65536 is out of range [1, 65535]");
+}
+
+TEST(Rig, TopLevelThatIsNotAMapIsAnError) {
+  EXPECT_EQ(error_of("- 1\n- 2\n"),
+            "bad.yaml: the rig file must be a map of rig_version and clusters");
+}
+
+TEST(Rig, WhatSaveAcceptsLoadAccepts) {
+  auto save_error = [](const Rig& rig) {
+    try {
+      ti::core::rig_to_yaml(rig);
+    } catch (const ti::core::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  Rig rig = two_cluster_rig();
+  rig.clusters[0].camera(CameraRole::kSecond).distortion.k2 = NAN;
+  EXPECT_EQ(save_error(rig), "rig: clusters[0].cameras[1].distortion[1]: not a finite number");
+  rig = two_cluster_rig();
+  rig.clusters[1].camera(CameraRole::kReference).width = 100000;
+  EXPECT_EQ(save_error(rig),
+            "rig: clusters[1].cameras[0].width: 100000 is out of range [1, 65535]");
+  rig = two_cluster_rig();
+  rig.clusters[1].trigger->mode = 42;
+  EXPECT_EQ(save_error(rig), "rig: clusters[1].trigger.mode: 42 is out of range [0, 15]");
+  rig = two_cluster_rig();
+  rig.clusters[0].camera(CameraRole::kColour).intrinsics.fx = INFINITY;
+  EXPECT_EQ(save_error(rig), "rig: clusters[0].cameras[3].fx: not a finite number");
+}
+
+TEST(Rig, ADirectoryIsNotARigFile) {
+  try {
+    ti::core::load_rig(std::filesystem::temp_directory_path());
+    FAIL() << "loaded a directory";
+  } catch (const ti::core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(": not a regular file"), std::string::npos) << e.what();
+  }
 }
