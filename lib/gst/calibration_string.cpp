@@ -1,5 +1,6 @@
 #include "calibration_string.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -54,6 +55,13 @@ int parse_int(std::string_view key, std::string_view tok) {
 }  // namespace
 
 std::string format_calibration(const core::Camera& c) {
+  const bool finite =
+      std::isfinite(c.intrinsics.fx) && std::isfinite(c.intrinsics.fy) &&
+      std::isfinite(c.intrinsics.cx) && std::isfinite(c.intrinsics.cy) &&
+      std::ranges::all_of(c.distortion.coefficients(), [](double v) { return std::isfinite(v); }) &&
+      c.extrinsics.rotation.allFinite() && c.extrinsics.translation_m.allFinite();
+  if (!finite)
+    throw core::Error("calibration: the camera has a non-finite parameter");
   std::string s = std::string("model=") + kCameraModelName + ";size=" + std::to_string(c.width) +
                   "x" + std::to_string(c.height) + ";K=";
   const std::array<double, 4> k = {c.intrinsics.fx, c.intrinsics.fy, c.intrinsics.cx,
@@ -83,6 +91,9 @@ core::Camera parse_calibration(std::string_view text) {
       throw core::Error("calibration: duplicate field '" + std::string(item.substr(0, eq)) + "'");
     pos = semi + 1;
   }
+  for (const auto& [key, value] : fields)
+    if (key != "model" && key != "size" && key != "K" && key != "D" && key != "R" && key != "t")
+      throw core::Error("calibration: unknown field '" + key + "'");
   auto need = [&](const char* key) -> const std::string& {
     auto it = fields.find(key);
     if (it == fields.end())
@@ -111,11 +122,6 @@ core::Camera parse_calibration(std::string_view text) {
     throw core::Error("calibration field 'R': not a rotation matrix");
   const auto t = parse_numbers("t", need("t"), 3);
   c.extrinsics.translation_m = {t[0], t[1], t[2]};
-  if (fields.size() != 6) {
-    for (const auto& [key, value] : fields)
-      if (key != "model" && key != "size" && key != "K" && key != "D" && key != "R" && key != "t")
-        throw core::Error("calibration: unknown field '" + key + "'");
-  }
   return c;
 }
 

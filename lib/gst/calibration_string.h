@@ -16,6 +16,7 @@ namespace ti::gst {
 
 inline constexpr const char* kCameraModelName = "pinhole-radtan";
 
+// Throws core::Error when a parameter is not finite (no parser would accept the text).
 std::string format_calibration(const core::Camera& camera);
 // Throws core::Error naming the key at fault.
 core::Camera parse_calibration(std::string_view text);

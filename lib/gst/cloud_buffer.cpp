@@ -7,6 +7,9 @@
 namespace ti::gst {
 
 GstBuffer* cloud_to_buffer(const core::PointCloud& cloud) {
+  if (cloud.size() > kCloudMaxPoints)
+    throw core::Error("cloud: " + std::to_string(cloud.size()) +
+                      " points is more than a buffer can hold");
   const std::size_t size = cloud_layout_bytes(cloud.size(), cloud.has_cluster());
   GstBuffer* buffer = gst_buffer_new_allocate(nullptr, size, nullptr);
   if (!buffer)

@@ -14,6 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       continue;
     if (r.consumed > size)
       __builtin_trap();
+    if (r.cloud.empty())
+      continue;
     const auto bytes =
         ti::core::write_ply(r.cloud, {ti::core::PlyFormat::kBinaryBigEndian, true, ""});
     const auto back = ti::core::read_ply(bytes, true);

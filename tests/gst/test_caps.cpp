@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cstring>
+#include <vector>
 
 #include "core/error.h"
 #include "gst/calibration_string.h"
@@ -22,6 +24,21 @@ ti::core::Camera awkward_camera(int k) {
       Eigen::AngleAxisd(2.0 * k + 0.3, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
   c.extrinsics.translation_m = {-1.7320508075688772, 1.6, 2.0 / 7.0};
   return c;
+}
+
+// Every double of the camera, compared bit for bit (so that -0 and +0 differ).
+bool same_bits(const ti::core::Camera& a, const ti::core::Camera& b) {
+  auto bits = [](const ti::core::Camera& c) {
+    std::vector<double> v = {c.intrinsics.fx, c.intrinsics.fy, c.intrinsics.cx, c.intrinsics.cy};
+    for (double d : c.distortion.coefficients())
+      v.push_back(d);
+    v.insert(v.end(), c.extrinsics.rotation.data(), c.extrinsics.rotation.data() + 9);
+    v.insert(v.end(), c.extrinsics.translation_m.data(), c.extrinsics.translation_m.data() + 3);
+    return v;
+  };
+  const auto va = bits(a), vb = bits(b);
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(va.data(), vb.data(), va.size() * sizeof(double)) == 0;
 }
 
 ti::gst::ClusterStreamInfo cluster_info() {
@@ -56,7 +73,7 @@ TEST(CalibrationString, RoundTripsBitExactly) {
     const ti::core::Camera c = awkward_camera(k);
     const std::string text = ti::gst::format_calibration(c);
     EXPECT_EQ(text.rfind("model=pinhole-radtan;size=320x240;K=", 0), 0u) << text;
-    EXPECT_EQ(ti::gst::parse_calibration(text), c) << text;
+    EXPECT_TRUE(same_bits(ti::gst::parse_calibration(text), c)) << text;
   }
 }
 
@@ -74,6 +91,12 @@ TEST(CalibrationString, RejectsBrokenText) {
   EXPECT_EQ(err(good.substr(0, good.find(";t="))), "calibration: missing field 't'");
   EXPECT_EQ(err(good + ";t=1,2,3"), "calibration: duplicate field 't'");
   EXPECT_EQ(err(good + ";q=1"), "calibration: unknown field 'q'");
+  std::string misspelt = good;
+  misspelt.replace(misspelt.find(";K="), 3, ";k=");
+  EXPECT_EQ(err(misspelt), "calibration: unknown field 'k'");
+  ti::core::Camera nan_cam = awkward_camera(1);
+  nan_cam.distortion.k2 = NAN;
+  EXPECT_THROW(ti::gst::format_calibration(nan_cam), ti::core::Error);
   std::string s = good;
   s.replace(s.find("pinhole-radtan"), 14, "fisheye");
   EXPECT_EQ(err(s),
@@ -103,7 +126,9 @@ TEST(ClusterCaps, RoundTripThroughCapsStringIsExact) {
     EXPECT_EQ(parsed.width, 320);
     EXPECT_EQ(parsed.height, 240);
     EXPECT_EQ(parsed.framerate, (ti::gst::Framerate{15, 1}));
-    EXPECT_EQ(parsed.cluster, info.cluster);
+    EXPECT_EQ(parsed.cluster.id, info.cluster.id);
+    for (int r = 0; r < ti::core::kCamerasPerCluster; ++r)
+      EXPECT_TRUE(same_bits(parsed.cluster.cameras[r], info.cluster.cameras[r])) << r;
     // Template caps accept what we make.
     GstCaps* templ = gst_caps_from_string(
         std::string(type) == ti::gst::kClusterMediaType ? ti::gst::kClusterTemplateCaps

@@ -10,7 +10,7 @@ header='ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty floa
 printf "${header}0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n" >"$tmp/good.ply"
 
 # Binary copy of the good file, made by the elements under test.
-gst-launch-1.0 -q multifilesrc location="$tmp/good.ply" stop-index=0 caps=application/x-ply ! \
+timeout 60 gst-launch-1.0 -q multifilesrc location="$tmp/good.ply" stop-index=0 caps=application/x-ply ! \
   tiplydec ! tiplyenc format=binary-little-endian ! multifilesink location="$tmp/good-bin.ply" || {
   echo "FAIL: could not make the binary reference file"; exit 1; }
 
