@@ -301,6 +301,15 @@ TEST(Ply, RandomCorruptionNeverCrashes) {
       if (r.status == PlyStatus::kComplete) {
         EXPECT_LE(r.consumed, bad.size());
         EXPECT_LE(r.cloud.size(), bad.size());
+        // Whatever was accepted survives a write/read round trip (bytes, so NaN compares).
+        const auto again = ti::core::read_ply(ti::core::write_ply(r.cloud, {}), true);
+        ASSERT_EQ(again.status, PlyStatus::kComplete);
+        ASSERT_EQ(again.cloud.size(), r.cloud.size());
+        if (!r.cloud.empty()) {
+          EXPECT_EQ(std::memcmp(again.cloud.xyz().data(), r.cloud.xyz().data(),
+                                r.cloud.xyz().size_bytes()),
+                    0);
+        }
       } else if (r.status == PlyStatus::kError) {
         EXPECT_FALSE(r.error.empty());
       }
