@@ -61,3 +61,8 @@ if benchmark_dep.found()
     dependencies: [ti_gst_dep, benchmark_dep])
   benchmark('ply', bench_ply, args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
 endif
+
+# The main job itself, small: every frame must come back bit-exact in every PLY format.
+test('demo', ti_demo,
+  args: ['--frames', '3', '--points', '5000', '--out', meson.current_build_dir() / 'demo-test'],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion)
