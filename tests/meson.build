@@ -4,7 +4,9 @@
 test_env = environment()
 test_env.set('GST_PLUGIN_PATH', plugin_build_dir)
 test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
-test_env.set('GST_REGISTRY_FORK', 'no')
+# The registry is scanned in a child process (GStreamer's default). Scanning in-process loads
+# every plugin into the test, and a plugin built with -ffast-math switches the FPU to
+# flush-to-zero, which turns the subnormal test values of the calibration round trip into 0.
 test_env.set('G_DEBUG', 'fatal-criticals')
 test_env.set('TI_SOURCE_ROOT', meson.project_source_root())
 
