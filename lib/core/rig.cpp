@@ -115,26 +115,31 @@ void check_keys(const FieldReader& rd, const cv::FileNode& map, const std::strin
 }
 
 // OpenCV's parser silently wraps integers that do not fit 32 bits (4294967616 reads as 320);
-// find such values in the text first. Returns the first offending line, or 0.
+// find such values in the text first, in block (`width: 1`) and flow (`{ mode: 1 }`) style,
+// outside comments. Returns the first offending line, or 0.
 int find_oversized_integer(const std::string& text, std::string* key) {
-  static const std::regex line_re(
-      R"(^\s*(?:-\s*)?([A-Za-z_][A-Za-z0-9_]*)\s*:\s*([-+]?\d+)\s*(?:#.*)?$)");
+  static const std::regex value_re(
+      R"(([A-Za-z_][A-Za-z0-9_]*)\s*:\s*([-+]?\d+)(?=\s*(?:[,}\]]|$)))");
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
+    if (const std::size_t hash = line.find(" #"); hash != std::string::npos)
+      line.erase(hash);
+    if (!line.empty() && line[0] == '#')
+      continue;
     if (!line.empty() && line.back() == '\r')
       line.pop_back();
-    std::smatch m;
-    if (!std::regex_match(line, m, line_re))
-      continue;
-    const std::string digits = m[2].str();
-    const std::size_t first = digits.find_first_not_of("+-0");
-    if (first != std::string::npos && digits.size() - first > 9) {
+    for (auto it = std::sregex_iterator(line.begin(), line.end(), value_re);
+         it != std::sregex_iterator(); ++it) {
+      const std::string digits = (*it)[2].str();
+      const std::size_t first = digits.find_first_not_of("+-0");
+      if (first == std::string::npos || digits.size() - first <= 9)
+        continue;
       const long double v = std::stold(digits);
       if (v > 2147483647.0L || v < -2147483648.0L) {
-        *key = m[1].str();
+        *key = (*it)[1].str();
         return line_no;
       }
     }

@@ -187,6 +187,12 @@ TEST(Rig, IntegersBeyond32BitsAreRefusedNotWrapped) {
   EXPECT_EQ(error_of(yaml), "bad.yaml: line 11: width: integer out of range");
   const std::string wide =
       replace_once(ti::core::rig_to_yaml(two_cluster_rig()), "width: 320", "width: 65536");
+  EXPECT_EQ(
+      error_of(
+          "rig_version: 1\nclusters:\n  - { id: 0, trigger: { mode: 0, source: 4294967296 } }\n"),
+      "bad.yaml: line 3: source: integer out of range");
+  EXPECT_EQ(error_of("# width: 99999999999 in a comment is fine\nrig_version: 1\nclusters: []\n"),
+            "bad.yaml: clusters: the rig has no cluster");
   EXPECT_EQ(error_of(wide),
             "bad.yaml: clusters[0].cameras[0].width: 65536 is out of range [1, 65535]");
 }
