@@ -11,12 +11,14 @@ test_env.set('G_DEBUG', 'fatal-criticals')
 test_env.set('TI_SOURCE_ROOT', meson.project_source_root())
 
 gtest_main_dep = dependency('gtest', main: true)
+tests_inc = include_directories('.')
 
 test_core = executable('test_core',
   'core/test_point_cloud.cpp',
   'core/test_camera.cpp',
   'core/test_rig.cpp',
   'core/test_ply.cpp',
+  include_directories: tests_inc,
   dependencies: [ti_core_dep, gtest_main_dep])
 test('core', test_core, env: test_env, suite: 'unit', protocol: 'gtest')
 
@@ -30,6 +32,7 @@ test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 test_elements = executable('test_elements',
   'gst_test_main.cpp',
   'elements/test_ply_elements.cpp',
+  include_directories: tests_inc,
   dependencies: [ti_gst_dep, gst_base_dep, gst_check_dep, gtest_dep])
 test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion)
@@ -60,6 +63,7 @@ test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project
 # or directly (tests/bench/*.cpp say how).
 if benchmark_dep.found()
   bench_ply = executable('bench_ply', 'bench/bench_ply.cpp',
+    include_directories: tests_inc,
     dependencies: [ti_gst_dep, benchmark_dep])
   benchmark('ply', bench_ply, args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
 endif

@@ -4,8 +4,7 @@
 // and quote the medians (docs/benchmarks.md).
 #include <benchmark/benchmark.h>
 
-#include <random>
-
+#include "common/random_cloud.h"
 #include "core/ply.h"
 #include "gst/cloud_layout.h"
 
@@ -14,18 +13,7 @@ namespace {
 constexpr std::size_t kPoints = 75000;
 
 const ti::core::PointCloud& frame() {
-  static const ti::core::PointCloud cloud = [] {
-    std::mt19937 rng(3);
-    std::uniform_real_distribution<float> pos(-1.0f, 1.0f);
-    ti::core::PointCloud c;
-    c.set_has_cluster(true);
-    for (std::size_t i = 0; i < kPoints; ++i)
-      c.push_back({pos(rng), pos(rng) + 1.0f, pos(rng)},
-                  {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()),
-                   static_cast<std::uint8_t>(rng())},
-                  static_cast<std::uint8_t>(rng() % 12));
-    return c;
-  }();
+  static const ti::core::PointCloud cloud = ti::test::random_cloud(kPoints, 3);
   return cloud;
 }
 

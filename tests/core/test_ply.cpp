@@ -5,6 +5,7 @@
 #include <random>
 #include <string>
 
+#include "common/random_cloud.h"
 #include "core/ply.h"
 
 using ti::core::PlyFormat;
@@ -17,18 +18,9 @@ std::span<const std::uint8_t> bytes_of(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
 }
 
-PointCloud random_cloud(std::size_t n, bool with_cluster, unsigned seed = 1) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> pos(-3.0f, 3.0f);
-  std::uniform_int_distribution<int> byte(0, 255);
-  PointCloud c;
-  c.set_has_cluster(with_cluster);
-  for (std::size_t i = 0; i < n; ++i)
-    c.push_back({pos(rng), pos(rng), pos(rng)},
-                {static_cast<std::uint8_t>(byte(rng)), static_cast<std::uint8_t>(byte(rng)),
-                 static_cast<std::uint8_t>(byte(rng))},
-                static_cast<std::uint8_t>(byte(rng) % 12));
-  // Awkward floats: tiny, huge, negative zero.
+// A random cloud whose first points hold awkward floats: tiny, huge, negative zero.
+PointCloud awkward_cloud(std::size_t n, bool with_cluster, unsigned seed = 1) {
+  PointCloud c = ti::test::random_cloud(n, seed, with_cluster);
   if (n >= 3) {
     c.set_position(0, {1e-38f, -0.0f, 3.4e38f});
     c.set_position(1, {0.1f, 1.0f / 3.0f, -123456.789f});
@@ -50,7 +42,7 @@ class PlyRoundTrip : public ::testing::TestWithParam<std::tuple<PlyFormat, bool>
 
 TEST_P(PlyRoundTrip, IsExact) {
   const auto [format, with_cluster] = GetParam();
-  const PointCloud cloud = random_cloud(500, with_cluster);
+  const PointCloud cloud = awkward_cloud(500, with_cluster);
   const auto bytes = ti::core::write_ply(cloud, {format, true, "round trip"});
   const auto r = ti::core::read_ply(bytes, true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
@@ -68,7 +60,7 @@ INSTANTIATE_TEST_SUITE_P(AllFormats, PlyRoundTrip,
                                             ::testing::Bool()));
 
 TEST(Ply, ClusterCanBeLeftOut) {
-  const PointCloud cloud = random_cloud(10, true);
+  const PointCloud cloud = awkward_cloud(10, true);
   const auto r =
       ti::core::read_ply(ti::core::write_ply(cloud, {PlyFormat::kAscii, false, ""}), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete);
@@ -154,7 +146,7 @@ TEST(Ply, PointsWithoutColourAreWhite) {
 TEST(Ply, EveryPrefixIsNeedMoreOrTruncated) {
   for (PlyFormat format :
        {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
-    const auto bytes = ti::core::write_ply(random_cloud(20, true), {format, true, ""});
+    const auto bytes = ti::core::write_ply(awkward_cloud(20, true), {format, true, ""});
     for (std::size_t n = 0; n < bytes.size(); ++n) {
       const std::span<const std::uint8_t> prefix(bytes.data(), n);
       const auto partial = ti::core::read_ply(prefix, false);
@@ -215,7 +207,7 @@ TEST(Ply, AbsurdCountIsRefusedWithoutAllocating) {
 
 TEST(Ply, MinBytesBoundsTheWholeFile) {
   const auto bytes =
-      ti::core::write_ply(random_cloud(100, false), {PlyFormat::kBinaryLittleEndian, true, ""});
+      ti::core::write_ply(awkward_cloud(100, false), {PlyFormat::kBinaryLittleEndian, true, ""});
   const auto r = ti::core::read_ply(std::span<const std::uint8_t>(bytes.data(), 300), false);
   ASSERT_EQ(r.status, PlyStatus::kNeedMore);
   EXPECT_EQ(r.min_bytes, bytes.size());  // fixed-size binary: exact
@@ -267,9 +259,9 @@ TEST(Ply, BadAsciiValuesAreNamed) {
 }
 
 TEST(Ply, ConcatenatedFilesAreReadOneByOne) {
-  const auto a = ti::core::write_ply(random_cloud(7, false, 1), {PlyFormat::kAscii, true, ""});
+  const auto a = ti::core::write_ply(awkward_cloud(7, false, 1), {PlyFormat::kAscii, true, ""});
   const auto b =
-      ti::core::write_ply(random_cloud(9, false, 2), {PlyFormat::kBinaryLittleEndian, true, ""});
+      ti::core::write_ply(awkward_cloud(9, false, 2), {PlyFormat::kBinaryLittleEndian, true, ""});
   std::vector<std::uint8_t> both(a);
   both.insert(both.end(), b.begin(), b.end());
   const auto r1 = ti::core::read_ply(both, false);
@@ -286,7 +278,7 @@ TEST(Ply, RandomCorruptionNeverCrashes) {
   std::mt19937 rng(42);
   for (PlyFormat format :
        {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
-    const auto good = ti::core::write_ply(random_cloud(30, true), {format, true, ""});
+    const auto good = ti::core::write_ply(awkward_cloud(30, true), {format, true, ""});
     for (int trial = 0; trial < 1500; ++trial) {
       auto bad = good;
       const int edits = 1 + trial % 4;

@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "common/random_cloud.h"
 #include "core/ply.h"
 #include "gst/cloud_buffer.h"
 
@@ -16,18 +17,7 @@ using ti::core::PointCloud;
 
 namespace {
 
-PointCloud test_cloud(std::size_t n, unsigned seed, bool with_cluster = true) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> pos(-2.0f, 2.0f);
-  PointCloud c;
-  c.set_has_cluster(with_cluster);
-  for (std::size_t i = 0; i < n; ++i)
-    c.push_back({pos(rng), pos(rng) + 1.0f, pos(rng)},
-                {static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()),
-                 static_cast<std::uint8_t>(rng())},
-                static_cast<std::uint8_t>(rng() % 12));
-  return c;
-}
+using ti::test::random_cloud;
 
 GstBuffer* bytes_buffer(const std::vector<std::uint8_t>& bytes, std::size_t from = 0,
                         std::size_t n = SIZE_MAX) {
@@ -91,7 +81,7 @@ TEST(TiPlyEnc, WritesEveryFormatReadableBackExactly) {
     Harness h("tiplyenc");
     gst_util_set_object_arg(G_OBJECT(h->element), "format", format);
     gst_harness_set_src_caps_str(h.get(), "application/x-ti-cloud, framerate=15/1");
-    const PointCloud cloud = test_cloud(300, 1);
+    const PointCloud cloud = random_cloud(300, 1);
     GstBuffer* in = ti::gst::cloud_to_buffer(cloud);
     GST_BUFFER_PTS(in) = 5 * GST_SECOND;
     ASSERT_EQ(gst_harness_push(h.get(), in), GST_FLOW_OK);
@@ -120,7 +110,7 @@ TEST(TiPlyEnc, WriteClusterFalseDropsTheProperty) {
   Harness h("tiplyenc");
   g_object_set(h->element, "write-cluster", FALSE, nullptr);
   gst_harness_set_src_caps_str(h.get(), "application/x-ti-cloud");
-  ASSERT_EQ(gst_harness_push(h.get(), ti::gst::cloud_to_buffer(test_cloud(10, 2))), GST_FLOW_OK);
+  ASSERT_EQ(gst_harness_push(h.get(), ti::gst::cloud_to_buffer(random_cloud(10, 2))), GST_FLOW_OK);
   GstBuffer* out = gst_harness_pull(h.get());
   const auto r = ti::core::read_ply(buffer_bytes(out), true);
   gst_buffer_unref(out);
@@ -131,7 +121,7 @@ TEST(TiPlyEnc, WriteClusterFalseDropsTheProperty) {
 TEST(TiPlyEnc, InvalidCloudBufferIsAStreamError) {
   Harness h("tiplyenc");
   gst_harness_set_src_caps_str(h.get(), "application/x-ti-cloud");
-  GstBuffer* in = ti::gst::cloud_to_buffer(test_cloud(10, 3));
+  GstBuffer* in = ti::gst::cloud_to_buffer(random_cloud(10, 3));
   gst_buffer_set_size(in, 100);
   EXPECT_EQ(gst_harness_push(h.get(), in), GST_FLOW_ERROR);
   EXPECT_EQ(
@@ -144,7 +134,7 @@ TEST(TiPlyDec, DecodesOneFilePerBufferKeepingTimestamps) {
   Harness h("tiplydec");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   for (int i = 0; i < 3; ++i) {
-    const PointCloud cloud = test_cloud(100 + i, 10 + i, i != 1);
+    const PointCloud cloud = random_cloud(100 + i, 10 + i, i != 1);
     GstBuffer* in =
         bytes_buffer(ti::core::write_ply(cloud, {ti::core::PlyFormat::kAscii, true, ""}));
     GST_BUFFER_PTS(in) = i * 100 * GST_MSECOND;
@@ -169,7 +159,7 @@ TEST(TiPlyDec, DecodesOneFilePerBufferKeepingTimestamps) {
 TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
   Harness h("tiplydec");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply, framerate=(fraction)25/1");
-  const auto bytes = ti::core::write_ply(test_cloud(5, 4), {});
+  const auto bytes = ti::core::write_ply(random_cloud(5, 4), {});
   for (int i = 0; i < 3; ++i) {
     ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes)), GST_FLOW_OK);
     GstBuffer* out = gst_harness_pull(h.get());
@@ -183,7 +173,7 @@ TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
 }
 
 TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
-  const auto good = ti::core::write_ply(test_cloud(50, 5), {});
+  const auto good = ti::core::write_ply(random_cloud(50, 5), {});
   {
     Harness h("tiplydec");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
@@ -221,7 +211,7 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
 TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
   Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const PointCloud a = test_cloud(250, 7, false), b = test_cloud(400, 6);
+  const PointCloud a = random_cloud(250, 7, false), b = random_cloud(400, 6);
   std::vector<std::uint8_t> stream =
       ti::core::write_ply(a, {ti::core::PlyFormat::kBinaryBigEndian, true, ""});
   const auto text = ti::core::write_ply(b, {ti::core::PlyFormat::kAscii, true, ""});
@@ -245,7 +235,7 @@ TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
 TEST(TiPlyDec, ByteStreamEndingMidFileIsAnError) {
   Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto bytes = ti::core::write_ply(test_cloud(100, 8), {});
+  const auto bytes = ti::core::write_ply(random_cloud(100, 8), {});
   ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes, 0, bytes.size() / 2)), GST_FLOW_OK);
   EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
   EXPECT_FALSE(gst_harness_push_event(h.get(), gst_event_new_eos()));
@@ -258,7 +248,7 @@ TEST(TiPlyEncDec, ChainRoundTripsEveryFormat) {
     const std::string desc = std::string("tiplyenc format=") + format + " ! tiplydec";
     GstHarness* h = gst_harness_new_parse(desc.c_str());
     gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=30/1");
-    const PointCloud cloud = test_cloud(1000, 9);
+    const PointCloud cloud = random_cloud(1000, 9);
     ASSERT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK);
     GstBuffer* out = gst_harness_pull(h);
     EXPECT_EQ(ti::gst::cloud_from_buffer(out), cloud) << format;
@@ -268,7 +258,7 @@ TEST(TiPlyEncDec, ChainRoundTripsEveryFormat) {
 }
 
 TEST(PlyTypeFind, RecognisesPlyAndNothingElse) {
-  const auto bytes = ti::core::write_ply(test_cloud(3, 11), {});
+  const auto bytes = ti::core::write_ply(random_cloud(3, 11), {});
   GstTypeFindProbability prob = GST_TYPE_FIND_NONE;
   GstCaps* caps = gst_type_find_helper_for_data(nullptr, bytes.data(), bytes.size(), &prob);
   ASSERT_NE(caps, nullptr);
@@ -299,7 +289,7 @@ TEST(TiPlyDec, ByteSegmentsBecomeTimeAndTheFirstBufferIsDiscont) {
   GstEvent* seg = gst_event_new_segment(&bytes);
   const guint32 seqnum = gst_event_get_seqnum(seg);
   ASSERT_TRUE(gst_harness_push_event(h.get(), seg));
-  const auto ply = ti::core::write_ply(test_cloud(4, 12), {});
+  const auto ply = ti::core::write_ply(random_cloud(4, 12), {});
   for (int i = 0; i < 2; ++i)
     ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(ply)), GST_FLOW_OK);
   GstEvent* ev;
@@ -327,8 +317,8 @@ TEST(TiPlyDec, ByteSegmentsBecomeTimeAndTheFirstBufferIsDiscont) {
 TEST(TiPlyDec, ByteStreamTimestampsFilesThatStartInsideABuffer) {
   Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply, framerate=4/1");
-  std::vector<std::uint8_t> two = ti::core::write_ply(test_cloud(3, 13), {});
-  const auto second = ti::core::write_ply(test_cloud(5, 14), {});
+  std::vector<std::uint8_t> two = ti::core::write_ply(random_cloud(3, 13), {});
+  const auto second = ti::core::write_ply(random_cloud(5, 14), {});
   two.insert(two.end(), second.begin(), second.end());
   GstBuffer* in = bytes_buffer(two);
   GST_BUFFER_PTS(in) = 2 * GST_SECOND;
@@ -348,7 +338,7 @@ TEST(TiPlyDec, ByteStreamTimestampsFilesThatStartInsideABuffer) {
 TEST(TiPlyDec, FlushDropsAPartialFile) {
   Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto ply = ti::core::write_ply(test_cloud(50, 15), {});
+  const auto ply = ti::core::write_ply(random_cloud(50, 15), {});
   ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 300)), GST_FLOW_OK);
   ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_flush_start()));
   ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_flush_stop(TRUE)));
@@ -366,7 +356,7 @@ TEST(TiPlyDec, FlushDropsAPartialFile) {
 TEST(TiPlyDec, MaxFileSizeBoundsWhatIsBuffered) {
   Harness h("tiplydec frame-per-buffer=false max-file-size=10000");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  auto ply = ti::core::write_ply(test_cloud(10, 16), {});
+  auto ply = ti::core::write_ply(random_cloud(10, 16), {});
   std::string text(ply.begin(), ply.end());
   text.replace(text.find("vertex 10"), 9, "vertex 100000");
   EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())),
@@ -379,7 +369,7 @@ TEST(TiPlyDec, RefusedCapsMeanNotNegotiated) {
   Harness h("tiplydec");
   gst_harness_set_sink_caps_str(h.get(), "application/x-something-else");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto ply = ti::core::write_ply(test_cloud(3, 17), {});
+  const auto ply = ti::core::write_ply(random_cloud(3, 17), {});
   EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply)), GST_FLOW_NOT_NEGOTIATED);
   EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
 }
@@ -387,7 +377,7 @@ TEST(TiPlyDec, RefusedCapsMeanNotNegotiated) {
 TEST(TiPlyDec, TruncationInFramePerBufferModeSaysHowToReadAStream) {
   Harness h("tiplydec");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto ply = ti::core::write_ply(test_cloud(1000, 18), {});
+  const auto ply = ti::core::write_ply(random_cloud(1000, 18), {});
   EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 4096)), GST_FLOW_ERROR);
   const std::string err = error_text(h.bus());
   EXPECT_NE(err.find("set frame-per-buffer=false"), std::string::npos) << err;
