@@ -37,6 +37,7 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_ply_dec_debug);
@@ -474,12 +475,10 @@ static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
           "stats", "Statistics", "Counters since the last READY->PAUSED: files, points, bytes-in",
           GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
-  g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kPlyTemplateCaps);
-  g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new("sink", GST_PAD_SINK, GST_PAD_ALWAYS, sink_caps));
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            ti::gst::kPlyTemplateCaps);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kCloudTemplateCaps);
   gst_element_class_set_static_metadata(element_class, "PLY point cloud decoder", "Codec/Decoder",
                                         "Reads PLY files (ASCII or binary) into point clouds",
                                         "The teleimmersion developers");

@@ -23,6 +23,7 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/pad_template.h"
 #include "ti-enums.h"
 #include "tiplyformat.h"
 
@@ -234,12 +235,10 @@ static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
           "stats", "Statistics", "Counters since the last READY->PAUSED: frames, points, bytes-out",
           GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
-  g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
-  g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kPlyTemplateCaps);
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new("sink", GST_PAD_SINK, GST_PAD_ALWAYS, sink_caps));
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            ti::gst::kCloudTemplateCaps);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kPlyTemplateCaps);
   gst_element_class_set_static_metadata(element_class, "PLY point cloud encoder", "Codec/Encoder",
                                         "Writes each point cloud as a PLY file (ASCII or binary)",
                                         "The teleimmersion developers");

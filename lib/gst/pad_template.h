@@ -1,0 +1,17 @@
+// Pad templates from the caps strings of media_types.h, for class_init functions.
+// Thread-safety: call from class_init only, as GStreamer requires.
+#pragma once
+
+#include <gst/gst.h>
+
+namespace ti::gst {
+
+// Adds a pad template named `name` whose caps are parsed from `caps`.
+inline void add_pad_template(GstElementClass* klass, const char* name, GstPadDirection direction,
+                             GstPadPresence presence, const char* caps) {
+  g_autoptr(GstCaps) parsed = gst_caps_from_string(caps);
+  gst_element_class_add_pad_template(klass,
+                                     gst_pad_template_new(name, direction, presence, parsed));
+}
+
+}  // namespace ti::gst
