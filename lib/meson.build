@@ -7,11 +7,21 @@ ti_core_lib = static_library('ti_core',
   'core/camera.cpp',
   'core/rig.cpp',
   'core/ply.cpp',
+  'core/skeleton.cpp',
   include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep],
   pic: true)
 ti_core_dep = declare_dependency(link_with: ti_core_lib, include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep])
+
+ti_studio_lib = static_library('ti_studio',
+  'studio/performer_skeleton.cpp',
+  'studio/bvh.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep],
+  pic: true)
+ti_studio_dep = declare_dependency(link_with: ti_studio_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
 
 ti_gst_lib = static_library('ti_gst',
   'gst/calibration_string.cpp',

@@ -22,6 +22,12 @@ test_core = executable('test_core',
   dependencies: [ti_core_dep, gtest_main_dep])
 test('core', test_core, env: test_env, suite: 'unit', protocol: 'gtest')
 
+test_bvh = executable('test_bvh',
+  'studio/test_bvh.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_studio_dep, gtest_main_dep])
+test('bvh', test_bvh, env: test_env, suite: 'unit', protocol: 'gtest')
+
 test_gst = executable('test_gst',
   'gst_test_main.cpp',
   'gst/test_caps.cpp',
