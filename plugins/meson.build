@@ -1,5 +1,5 @@
 # The teleimmersion GStreamer plugin: thin elements around lib/.
-ti_enums = gnome.mkenums_simple('ti-enums', sources: ['ply/tiplyformat.h'])
+ti_enums = gnome.mkenums_simple('ti-enums', sources: ['ply/tiplyformat.h', 'studio/tistudioenums.h'])
 
 plugin_args = [
   '-DTI_VERSION="@0@"'.format(meson.project_version()),
@@ -12,10 +12,11 @@ gstteleimmersion = shared_module('gstteleimmersion',
   'ply/gsttiplyenc.cpp',
   'ply/gsttiplydec.cpp',
   'ply/plytypefind.cpp',
+  'studio/gsttistudiosrc.cpp',
   ti_enums,
   cpp_args: plugin_args,
-  include_directories: include_directories('.', 'ply'),
-  dependencies: [ti_gst_dep, gst_dep, gst_base_dep],
+  include_directories: include_directories('.', 'ply', 'studio'),
+  dependencies: [ti_gst_dep, ti_studio_dep, gst_dep, gst_base_dep, gst_video_dep],
   install: true,
   install_dir: plugin_install_dir)
 

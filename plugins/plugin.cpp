@@ -7,6 +7,7 @@ static gboolean plugin_init(GstPlugin* plugin) {
   gboolean ok = FALSE;
   ok |= GST_ELEMENT_REGISTER(tiplyenc, plugin);
   ok |= GST_ELEMENT_REGISTER(tiplydec, plugin);
+  ok |= GST_ELEMENT_REGISTER(tistudiosrc, plugin);
   ok |= GST_TYPE_FIND_REGISTER(ply, plugin);
   return ok;
 }

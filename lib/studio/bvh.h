@@ -45,6 +45,7 @@ struct BvhJoint {
 };
 
 struct BvhClip {
+  std::string name;  // the name given to parse_bvh(), for messages
   std::vector<BvhJoint> joints;
   int channel_count = 0;
   int frame_count = 0;
@@ -82,6 +83,11 @@ struct BvhOptions {
   Eigen::Vector2d start_xz_m = Eigen::Vector2d::Zero();
 };
 
+// A joint name as the naming schemes compare it: lower case, without a namespace
+// ("mixamorig:Hips" -> "hips"), a "mixamorig" or "Bip01 " prefix, and separators (space, '_', '-',
+// ':', '.'); "Bip01 L UpperArm" -> "lupperarm".
+std::string normalize_joint_name(std::string_view name);
+
 class BvhMotion final : public Motion {
  public:
   // Throws core::Error when a target link required for the body (pelvis, thighs, shins, upper
@@ -108,8 +114,8 @@ class BvhMotion final : public Motion {
   int first_frame_ = 0;
   std::string scheme_;
   std::vector<int> mapping_;
-  std::vector<int> tip_joint_;  // BVH joint giving each mapped link's rest direction
   std::vector<Eigen::Quaterniond> alignment_;  // per target link: target rest -> BVH rest
+  Eigen::Quaterniond facing_ = Eigen::Quaterniond::Identity();  // BVH forward -> +z, about y
   std::vector<Eigen::Quaterniond> frame_globals_;  // frame-major, per target link
   std::vector<Eigen::Vector3d> frame_root_;        // per frame, world root position
 };

@@ -1,0 +1,87 @@
+// Renders what one cluster of the virtual rig sees: three GRAY8 images, one RGB image, and the
+// ground truth (the reference camera's true depth, and the true colour seen from the reference
+// camera).
+//
+// Image formation per camera: the performer (z-buffered, per-vertex Lambertian shading under
+// the studio lights) over the pre-rendered static room, times the lens's vignetting and the
+// sensor's gain (cameras differ a little, and the light level drifts slowly), plus Gaussian
+// sensor noise (sigma in grey levels) from a counter-based hash of (seed, cluster, camera,
+// frame key, pixel): the same inputs give the same bytes, in any order and on any thread.
+// Monochrome cameras see the luminance of the colour (Rec. 601 weights).
+//
+// Ground truth: depth in millimetres along the reference camera's z where the performer is
+// (0 elsewhere: the room is background); truth colour is the noise-free colour the reference
+// camera would see, room included.
+//
+// Thread-safety: construction is expensive (the room is ray-traced once per camera); render()
+// uses per-instance scratch buffers, so one instance must not render on two threads at once.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "body.h"
+#include "core/rgbd_frame.h"
+#include "core/rig.h"
+#include "performer.h"
+#include "rasterizer.h"
+#include "room.h"
+
+namespace ti::studio {
+
+struct NoiseOptions {
+  double gray_sigma = 2.0;    // grey levels
+  double colour_sigma = 2.5;  // per channel
+  bool enabled = true;
+};
+
+// Per-vertex lit colour of a posed body, shared by every camera that renders the same moment.
+struct LitBody {
+  std::vector<std::array<float, 3>> rgb;  // 0..255 (may exceed before clamping)
+  std::vector<std::array<float, 1>> gray;
+};
+LitBody light_body(const BodyMesh& body, const PosedBody& posed, const Lighting& lighting);
+
+struct ClusterImages {
+  std::array<cv::Mat, 3> gray;  // reference, second, third: CV_8UC1
+  cv::Mat colour;               // CV_8UC3, RGB
+  cv::Mat true_depth_mm;        // CV_16UC1, reference camera; empty unless asked for
+};
+
+class ClusterRenderer {
+ public:
+  ClusterRenderer(const core::Cluster& cluster, Lighting lighting, std::uint64_t seed,
+                  NoiseOptions noise = {});
+
+  const core::Cluster& cluster() const { return cluster_; }
+
+  // The four camera images at the moment `posed` (lit as `lit`), with sensor noise keyed by
+  // `frame_key` (e.g. the timestamp in nanoseconds).
+  ClusterImages render(const BodyMesh& body, const PosedBody& posed, const LitBody& lit,
+                       std::uint64_t frame_key, bool with_true_depth);
+
+  // Ground truth registered to the reference camera: true depth (performer only) and
+  // noise-free colour.
+  core::RgbdFrame render_truth(const BodyMesh& body, const PosedBody& posed, const LitBody& lit);
+
+ private:
+  struct CameraState {
+    Projector projector;
+    std::vector<std::array<float, 3>> background_rgb;  // lit room, 0..255
+    std::vector<float> background_gray;
+    std::vector<float> vignette;
+    std::array<float, 3> gain;  // per channel (monochrome: all equal)
+  };
+  core::Cluster cluster_;
+  Lighting lighting_;
+  std::uint64_t seed_;
+  NoiseOptions noise_;
+  std::vector<CameraState> cameras_;
+  Projected projected_;
+  RasterTarget<1> gray_target_;
+  RasterTarget<3> rgb_target_;
+};
+
+}  // namespace ti::studio

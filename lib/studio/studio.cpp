@@ -1,0 +1,75 @@
+#include "studio.h"
+
+#include <cstdio>
+#include <system_error>
+#include <unistd.h>
+
+#include "core/error.h"
+#include "performer_skeleton.h"
+#include "tai_chi.h"
+
+namespace ti::studio {
+
+std::optional<core::Rig> load_rig_if_present(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return std::nullopt;
+  return core::load_rig(path);
+}
+
+void write_rig_atomically(const core::Rig& rig, const std::filesystem::path& path) {
+  std::filesystem::path tmp = path;
+  tmp += ".tmp-" + std::to_string(::getpid()) + "-" +
+         std::to_string(reinterpret_cast<std::uintptr_t>(&rig));
+  core::save_rig(rig, tmp);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw core::Error(path.string() + ": cannot write the rig file: " + ec.message());
+  }
+}
+
+Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
+  const core::Cluster* cluster = rig.find(settings.cluster);
+  if (!cluster) {
+    std::string ids;
+    for (const core::Cluster& c : rig.clusters) ids += (ids.empty() ? "" : ", ") + std::to_string(c.id);
+    throw core::Error("cluster " + std::to_string(settings.cluster) +
+                      " is not in the rig (clusters: " + ids + ")");
+  }
+  core::Skeleton skeleton = performer_skeleton();
+  std::shared_ptr<const Motion> motion;
+  if (settings.motion_path.empty()) {
+    motion = std::make_shared<TaiChiMotion>(skeleton);
+    motion_description_ = "procedural tai-chi form";
+  } else {
+    BvhOptions options;
+    options.unit = settings.bvh_unit;
+    auto bvh = std::make_shared<BvhMotion>(load_bvh(settings.motion_path), skeleton, options);
+    char buf[256];
+    std::snprintf(buf, sizeof buf, ": %d frames at %.4g fps, naming scheme %s, unit %s%s",
+                  bvh->clip().frame_count, 1.0 / bvh->clip().frame_time_s, bvh->scheme().c_str(),
+                  std::string(unit_name(bvh->unit())).c_str(),
+                  bvh->skipped_t_pose() ? ", T-pose frame 0 skipped" : "");
+    motion_description_ = settings.motion_path + buf;
+    motion = bvh;
+  }
+  auto body = std::make_shared<const BodyMesh>(make_procedural_body(skeleton, settings.body));
+  performer_ = std::make_shared<const Performer>(skeleton, body, motion);
+  renderer_ = std::make_unique<ClusterRenderer>(*cluster, Lighting::studio(), settings.seed,
+                                                settings.noise);
+}
+
+StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput output) {
+  StudioFrame f;
+  f.posed = performer_->pose(t_s);
+  const LitBody lit = light_body(performer_->body(), f.posed, Lighting::studio());
+  if (output == StudioOutput::kRgbd)
+    f.truth = renderer_->render_truth(performer_->body(), f.posed, lit);
+  else
+    f.images = renderer_->render(performer_->body(), f.posed, lit, frame_key,
+                                 output == StudioOutput::kCluster);
+  return f;
+}
+
+}  // namespace ti::studio

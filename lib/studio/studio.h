@@ -1,0 +1,74 @@
+// The synthetic studio as one object: the performer (body + motion) seen by one cluster of the
+// virtual rig, rendered at any time. This is what the tistudiosrc element wraps.
+//
+// A frame at time t depends only on (settings, rig, t, frame key): every instance with the same
+// settings renders the same pose for the same t, and the same bytes for the same frame key.
+//
+// Thread-safety: construction is expensive (builds the body mesh and ray-traces the room);
+// render() is not reentrant on one instance (scratch buffers); separate instances are
+// independent.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "body.h"
+#include "bvh.h"
+#include "cluster_renderer.h"
+#include "core/rgbd_frame.h"
+#include "core/rig.h"
+#include "performer.h"
+#include "studio_rig.h"
+
+namespace ti::studio {
+
+struct StudioSettings {
+  int cluster = 0;
+  std::string motion_path;  // empty: the procedural tai-chi form; else a BVH file
+  BvhUnit bvh_unit = BvhUnit::kAuto;
+  BodyOptions body;
+  std::uint64_t seed = 0;
+  NoiseOptions noise;
+};
+
+enum class StudioOutput { kCluster, kRgbd, kColour };
+
+struct StudioFrame {
+  PosedBody posed;            // the true pose (and posed mesh)
+  ClusterImages images;       // kCluster (with true depth) and kColour (colour only is used)
+  core::RgbdFrame truth;      // kRgbd
+};
+
+// The rig from `path` when the file exists, otherwise nullopt. Throws core::Error for a file
+// that exists but is broken.
+std::optional<core::Rig> load_rig_if_present(const std::filesystem::path& path);
+
+// Writes `rig` to `path` atomically (a temporary file renamed over it), so that several sources
+// that start together and all write the same rig never leave a partial file.
+void write_rig_atomically(const core::Rig& rig, const std::filesystem::path& path);
+
+class Studio {
+ public:
+  // Throws core::Error when the cluster is not in the rig, the motion file is broken, etc.
+  Studio(const StudioSettings& settings, const core::Rig& rig);
+
+  const core::Cluster& cluster() const { return renderer_->cluster(); }
+  const Performer& performer() const { return *performer_; }
+  // Length of the performance; nullopt for the endless procedural form.
+  std::optional<double> duration_s() const { return performer_->motion().duration_s(); }
+  // Describes the motion, e.g. "procedural tai-chi form" or "walk.bvh: 994 frames at 120 fps,
+  // scheme cmu-cgspeed, unit cmu".
+  const std::string& motion_description() const { return motion_description_; }
+
+  StudioFrame render(double t_s, std::uint64_t frame_key, StudioOutput output);
+
+ private:
+  std::shared_ptr<const Performer> performer_;
+  std::unique_ptr<ClusterRenderer> renderer_;
+  std::string motion_description_;
+};
+
+}  // namespace ti::studio

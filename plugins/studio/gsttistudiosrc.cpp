@@ -1,0 +1,648 @@
+/**
+ * SECTION:element-tistudiosrc
+ * @title: tistudiosrc
+ *
+ * The synthetic studio: renders what one camera cluster of a virtual 12-cluster rig sees of a
+ * moving, textured performer in a furnished room. One instance per cluster (#tistudiosrc:cluster),
+ * so the whole rig is twelve sources in one pipeline; every instance renders the same pose for the
+ * same timestamp, and the same bytes for the same #tistudiosrc:seed.
+ *
+ * Outputs (#tistudiosrc:output):
+ * - `cluster`: `video/x-ti-cluster`, the reference, second and third monochrome images and the
+ *   colour image, with the cluster's calibration in the caps;
+ * - `rgbd`: ground truth `video/x-ti-rgbd`: the true depth of the performer (millimetres, 0 =
+ *   background) and the noise-free colour, both as seen by the reference camera;
+ * - `colour`: the colour camera as plain `video/x-raw,format=RGB`, for viewing.
+ *
+ * Image size and frame rate come from the caps (default 320x240 at 15/1) unless
+ * #tistudiosrc:rig names an existing rig file, whose image size is then used. When the rig
+ * file does not exist, the studio's rig is written there. Every buffer carries the true pose as
+ * a TiPoseMeta (lib/gst/pose_meta.h).
+ *
+ * ## Example pipelines
+ * |[
+ * gst-launch-1.0 tistudiosrc cluster=3 output=colour num-buffers=30 ! videoconvert ! autovideosink
+ * gst-launch-1.0 tistudiosrc rig=studio.yaml ! video/x-ti-cluster,width=640,height=480 ! fakesink
+ * gst-launch-1.0 tistudiosrc output=rgbd motion=walk.bvh ! fakesink
+ * ]|
+ */
+#include <gst/base/gstpushsrc.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+
+#include <chrono>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/error.h"
+#include "elements.h"
+#include "gst/caps.h"
+#include "gst/media_types.h"
+#include "gst/pad_template.h"
+#include "gst/pose_meta.h"
+#include "studio/bvh.h"
+#include "studio/performer_skeleton.h"
+#include "studio/studio.h"
+#include "ti-enums.h"
+#include "tistudioenums.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_studio_src_debug);
+#define GST_CAT_DEFAULT ti_studio_src_debug
+
+#define TI_TYPE_STUDIO_SRC (ti_studio_src_get_type())
+G_DECLARE_FINAL_TYPE(TiStudioSrc, ti_studio_src, TI, STUDIO_SRC, GstPushSrc)
+
+namespace {
+
+constexpr int kDefaultCluster = 0;
+constexpr TiStudioOutput kDefaultOutput = TI_STUDIO_OUTPUT_CLUSTER;
+constexpr TiStudioBody kDefaultBody = TI_STUDIO_BODY_PROCEDURAL;
+constexpr TiBvhUnit kDefaultUnit = TI_BVH_UNIT_AUTO;
+constexpr guint64 kDefaultSeed = 0;
+constexpr gboolean kDefaultNoise = TRUE;
+constexpr gboolean kDefaultIsLive = FALSE;
+constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
+
+enum {
+  PROP_0,
+  PROP_CLUSTER,
+  PROP_RIG,
+  PROP_MOTION,
+  PROP_BVH_UNIT,
+  PROP_BODY,
+  PROP_SEED,
+  PROP_NOISE,
+  PROP_OUTPUT,
+  PROP_IS_LIVE,
+  PROP_STATS,
+};
+
+struct Settings {
+  int cluster = kDefaultCluster;
+  std::string rig;
+  std::string motion;
+  TiBvhUnit bvh_unit = kDefaultUnit;
+  TiStudioBody body = kDefaultBody;
+  guint64 seed = kDefaultSeed;
+  bool noise = kDefaultNoise;
+  TiStudioOutput output = kDefaultOutput;
+  bool is_live = kDefaultIsLive;
+};
+
+struct Stats {
+  guint64 frames = 0;
+  double render_ms_total = 0;
+};
+
+// Running state, from start() to stop().
+struct State {
+  Settings settings;
+  std::optional<ti::core::Rig> file_rig;  // loaded from settings.rig
+  std::optional<ti::core::Rig> rig;       // the rig in use, once the size is known
+  std::unique_ptr<ti::studio::Studio> studio;
+  std::shared_ptr<const ti::core::Skeleton> skeleton;
+  int width = 0, height = 0, fps_n = 0, fps_d = 1;
+  guint64 next_frame = 0;
+};
+
+struct Impl {
+  Settings settings;  // guarded by the object lock
+  Stats stats;        // guarded by the object lock
+  std::optional<State> state;  // streaming thread and state changes
+};
+
+ti::studio::BvhUnit to_unit(TiBvhUnit u) {
+  using ti::studio::BvhUnit;
+  switch (u) {
+    case TI_BVH_UNIT_M:
+      return BvhUnit::kMetre;
+    case TI_BVH_UNIT_CM:
+      return BvhUnit::kCentimetre;
+    case TI_BVH_UNIT_MM:
+      return BvhUnit::kMillimetre;
+    case TI_BVH_UNIT_INCH:
+      return BvhUnit::kInch;
+    case TI_BVH_UNIT_FOOT:
+      return BvhUnit::kFoot;
+    case TI_BVH_UNIT_CMU:
+      return BvhUnit::kCmu;
+    case TI_BVH_UNIT_AUTO:
+    default:
+      return BvhUnit::kAuto;
+  }
+}
+
+ti::studio::StudioOutput to_output(TiStudioOutput o) {
+  switch (o) {
+    case TI_STUDIO_OUTPUT_RGBD:
+      return ti::studio::StudioOutput::kRgbd;
+    case TI_STUDIO_OUTPUT_COLOUR:
+      return ti::studio::StudioOutput::kColour;
+    case TI_STUDIO_OUTPUT_CLUSTER:
+    default:
+      return ti::studio::StudioOutput::kCluster;
+  }
+}
+
+const char* media_type(TiStudioOutput o) {
+  return o == TI_STUDIO_OUTPUT_RGBD ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType;
+}
+
+}  // namespace
+
+struct _TiStudioSrc {
+  GstPushSrc parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiStudioSrc, ti_studio_src, GST_TYPE_PUSH_SRC)
+GST_ELEMENT_REGISTER_DEFINE(tistudiosrc, "tistudiosrc", GST_RANK_NONE, TI_TYPE_STUDIO_SRC)
+
+static gboolean ti_studio_src_start(GstBaseSrc* src) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  State st;
+  GST_OBJECT_LOCK(self);
+  st.settings = self->impl->settings;
+  self->impl->stats = {};
+  GST_OBJECT_UNLOCK(self);
+  try {
+    if (!st.settings.rig.empty()) {
+      st.file_rig = ti::studio::load_rig_if_present(st.settings.rig);
+      if (st.file_rig) {
+        const ti::core::Cluster* c = st.file_rig->find(st.settings.cluster);
+        if (!c)
+          throw ti::core::Error(st.settings.rig + ": cluster " +
+                                std::to_string(st.settings.cluster) + " is not in the rig");
+        for (const ti::core::Camera& cam : c->cameras)
+          if (cam.width != c->cameras[0].width || cam.height != c->cameras[0].height)
+            throw ti::core::Error(st.settings.rig + ": cluster " +
+                                  std::to_string(st.settings.cluster) +
+                                  ": the studio needs one image size for all four cameras");
+        GST_INFO_OBJECT(self, "using rig file %s", st.settings.rig.c_str());
+      }
+    }
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
+                      (nullptr));
+    return FALSE;
+  }
+  try {
+    if (!st.settings.motion.empty()) {
+      // Parse now so that a broken file fails the state change with a clear message.
+      ti::studio::BvhOptions options;
+      options.unit = to_unit(st.settings.bvh_unit);
+      ti::studio::BvhMotion m(ti::studio::load_bvh(st.settings.motion),
+                              ti::studio::performer_skeleton(), options);
+      GST_INFO_OBJECT(self, "motion %s: %d frames, scheme %s, unit %s",
+                      st.settings.motion.c_str(), m.clip().frame_count, m.scheme().c_str(),
+                      std::string(ti::studio::unit_name(m.unit())).c_str());
+    }
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the motion file: %s", e.what()),
+                      (nullptr));
+    return FALSE;
+  }
+  gst_base_src_set_live(src, st.settings.is_live);
+  self->impl->state = std::move(st);
+  return TRUE;
+}
+
+static gboolean ti_studio_src_stop(GstBaseSrc* src) {
+  TI_STUDIO_SRC(src)->impl->state.reset();
+  return TRUE;
+}
+
+static GstCaps* ti_studio_src_get_caps(GstBaseSrc* src, GstCaps* filter) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  Settings s;
+  GST_OBJECT_LOCK(self);
+  s = self->impl->settings;
+  GST_OBJECT_UNLOCK(self);
+  int w = -1, h = -1;
+  const State* st = self->impl->state ? &*self->impl->state : nullptr;
+  if (st) s = st->settings;
+  if (st && st->file_rig) {
+    const ti::core::Camera& cam = st->file_rig->find(s.cluster)->cameras[0];
+    w = cam.width;
+    h = cam.height;
+  }
+  GstCaps* caps;
+  if (s.output == TI_STUDIO_OUTPUT_COLOUR)
+    caps = gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING, "RGB", nullptr);
+  else
+    caps = gst_caps_new_simple(media_type(s.output), "cluster", G_TYPE_INT, s.cluster, nullptr);
+  GstStructure* st0 = gst_caps_get_structure(caps, 0);
+  if (w > 0) {
+    gst_structure_set(st0, "width", G_TYPE_INT, w, "height", G_TYPE_INT, h, nullptr);
+  } else {
+    gst_structure_set(st0, "width", GST_TYPE_INT_RANGE, 16, 4096, "height", GST_TYPE_INT_RANGE,
+                      16, 4096, nullptr);
+  }
+  gst_structure_set(st0, "framerate", GST_TYPE_FRACTION_RANGE, 1, 1000, 1000, 1, nullptr);
+  if (filter) {
+    GstCaps* tmp = gst_caps_intersect_full(filter, caps, GST_CAPS_INTERSECT_FIRST);
+    gst_caps_unref(caps);
+    caps = tmp;
+  }
+  return caps;
+}
+
+static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  caps = gst_caps_truncate(gst_caps_make_writable(caps));
+  GstStructure* s = gst_caps_get_structure(caps, 0);
+  gst_structure_fixate_field_nearest_int(s, "width", kDefaultWidth);
+  gst_structure_fixate_field_nearest_int(s, "height", kDefaultHeight);
+  gst_structure_fixate_field_nearest_fraction(s, "framerate", kDefaultFpsN, kDefaultFpsD);
+  caps = GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->fixate(src, caps);
+  State* st = self->impl->state ? &*self->impl->state : nullptr;
+  if (!st || st->settings.output == TI_STUDIO_OUTPUT_COLOUR) return caps;
+  // The cluster types carry the calibration: add it for the rig at this size.
+  int w = 0, h = 0, fn = 0, fd = 1;
+  s = gst_caps_get_structure(caps, 0);
+  gst_structure_get_int(s, "width", &w);
+  gst_structure_get_int(s, "height", &h);
+  gst_structure_get_fraction(s, "framerate", &fn, &fd);
+  try {
+    ti::core::Rig rig = st->file_rig ? *st->file_rig
+                                     : ti::studio::make_studio_rig({.width = w, .height = h});
+    const ti::core::Cluster* c = rig.find(st->settings.cluster);
+    if (!c) return caps;  // set_caps reports it
+    ti::gst::ClusterStreamInfo info{w, h, {fn, fd}, *c};
+    gst_caps_unref(caps);
+    return ti::gst::make_cluster_caps(media_type(st->settings.output), info);
+  } catch (const std::exception& e) {
+    GST_WARNING_OBJECT(self, "cannot build the calibration for %dx%d: %s", w, h, e.what());
+    return caps;
+  }
+}
+
+static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  if (!self->impl->state) return FALSE;
+  State& st = *self->impl->state;
+  const GstStructure* s = gst_caps_get_structure(caps, 0);
+  int w = 0, h = 0, fn = 0, fd = 1;
+  if (!gst_structure_get_int(s, "width", &w) || !gst_structure_get_int(s, "height", &h) ||
+      !gst_structure_get_fraction(s, "framerate", &fn, &fd) || fn <= 0 || fd <= 0) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Unusable caps (need a size and a frame rate > 0)"),
+                      ("%" GST_PTR_FORMAT, caps));
+    return FALSE;
+  }
+  try {
+    const bool same = st.studio && st.width == w && st.height == h;
+    st.fps_n = fn;
+    st.fps_d = fd;
+    if (same) return TRUE;
+    auto t0 = std::chrono::steady_clock::now();
+    ti::core::Rig rig = st.file_rig ? *st.file_rig
+                                    : ti::studio::make_studio_rig({.width = w, .height = h});
+    if (!st.file_rig && !st.settings.rig.empty()) {
+      ti::studio::write_rig_atomically(rig, st.settings.rig);
+      GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
+    }
+    ti::studio::StudioSettings ss;
+    ss.cluster = st.settings.cluster;
+    ss.motion_path = st.settings.motion;
+    ss.bvh_unit = to_unit(st.settings.bvh_unit);
+    ss.body.voxel_m = st.settings.body == TI_STUDIO_BODY_PROCEDURAL_FINE ? 0.006 : 0.011;
+    ss.seed = st.settings.seed;
+    ss.noise.enabled = st.settings.noise;
+    st.studio = std::make_unique<ti::studio::Studio>(ss, rig);
+    st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
+    st.rig = std::move(rig);
+    st.width = w;
+    st.height = h;
+    GST_INFO_OBJECT(self, "cluster %d at %dx%d, %d/%d fps, %s, body of %zu triangles, ready in %.0f ms",
+                    st.settings.cluster, w, h, fn, fd, st.studio->motion_description().c_str(),
+                    st.studio->performer().body().triangles.size(),
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count());
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot set up the studio: %s", e.what()),
+                      (nullptr));
+    return FALSE;
+  }
+  return TRUE;
+}
+
+static GstMemory* memory_from(const cv::Mat& m) {
+  const gsize size = m.total() * m.elemSize();
+  GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
+  GstMapInfo map;
+  if (!gst_memory_map(mem, &map, GST_MAP_WRITE)) {
+    gst_memory_unref(mem);
+    return nullptr;
+  }
+  if (m.isContinuous()) {
+    std::memcpy(map.data, m.data, size);
+  } else {
+    const gsize row = m.cols * m.elemSize();
+    for (int y = 0; y < m.rows; ++y) std::memcpy(map.data + y * row, m.ptr(y), row);
+  }
+  gst_memory_unmap(mem, &map);
+  return mem;
+}
+
+static GstClockTime frame_time(const State& st, guint64 n) {
+  return gst_util_uint64_scale(n, GST_SECOND * st.fps_d, st.fps_n);
+}
+
+static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  if (!self->impl->state || !self->impl->state->studio) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Not negotiated"), (nullptr));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  State& st = *self->impl->state;
+  const guint64 n = st.next_frame;
+  const GstClockTime pts = frame_time(st, n);
+  const GstClockTime next = frame_time(st, n + 1);
+  const double t_s = double(pts) / GST_SECOND;
+  if (const auto d = st.studio->duration_s(); d && t_s > *d + 1e-9) {
+    GST_INFO_OBJECT(self, "the motion ended at %.3f s", *d);
+    return GST_FLOW_EOS;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  GstBuffer* buf = gst_buffer_new();
+  try {
+    ti::studio::StudioFrame f = st.studio->render(t_s, pts, to_output(st.settings.output));
+    std::vector<const cv::Mat*> planes;
+    switch (st.settings.output) {
+      case TI_STUDIO_OUTPUT_CLUSTER:
+        planes = {&f.images.gray[0], &f.images.gray[1], &f.images.gray[2], &f.images.colour};
+        break;
+      case TI_STUDIO_OUTPUT_RGBD:
+        planes = {&f.truth.depth_mm, &f.truth.colour};
+        break;
+      case TI_STUDIO_OUTPUT_COLOUR:
+        planes = {&f.images.colour};
+        break;
+    }
+    for (const cv::Mat* m : planes) {
+      GstMemory* mem = memory_from(*m);
+      if (!mem) throw ti::core::Error("cannot map an output memory");
+      gst_buffer_append_memory(buf, mem);
+    }
+    ti::gst::PoseSample pose;
+    pose.t_s = t_s;
+    pose.skeleton = st.skeleton;
+    pose.pose = std::move(f.posed.pose);
+    pose.link_transforms = std::move(f.posed.link_transforms);
+    pose.joint_positions_m = std::move(f.posed.joint_positions_m);
+    ti::gst::add_pose_meta(buf, std::move(pose));
+  } catch (const std::exception& e) {
+    gst_buffer_unref(buf);
+    GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Cannot render frame %" G_GUINT64_FORMAT ": %s", n,
+                                              e.what()),
+                      (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  GST_BUFFER_PTS(buf) = pts;
+  GST_BUFFER_DTS(buf) = GST_CLOCK_TIME_NONE;
+  GST_BUFFER_DURATION(buf) = next - pts;
+  GST_BUFFER_OFFSET(buf) = n;
+  GST_BUFFER_OFFSET_END(buf) = n + 1;
+  if (n == 0) GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
+  st.next_frame = n + 1;
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  GST_OBJECT_LOCK(self);
+  self->impl->stats.frames++;
+  self->impl->stats.render_ms_total += ms;
+  GST_OBJECT_UNLOCK(self);
+  GST_LOG_OBJECT(self, "frame %" G_GUINT64_FORMAT " at %.3f s rendered in %.2f ms", n, t_s, ms);
+  *out = buf;
+  return GST_FLOW_OK;
+}
+
+static void ti_studio_src_get_times(GstBaseSrc* src, GstBuffer* buffer, GstClockTime* start,
+                                    GstClockTime* end) {
+  // Live: wait until the frame's time on the clock (as a real camera would deliver it).
+  if (gst_base_src_is_live(src)) {
+    *start = GST_BUFFER_PTS(buffer);
+    *end = *start + GST_BUFFER_DURATION(buffer);
+  } else {
+    *start = *end = GST_CLOCK_TIME_NONE;
+  }
+}
+
+static gboolean ti_studio_src_is_seekable(GstBaseSrc*) { return TRUE; }
+
+static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  if (!self->impl->state) return FALSE;
+  State& st = *self->impl->state;
+  segment->time = segment->start;
+  if (st.fps_n > 0) {
+    // First frame whose timestamp is at or after the segment start.
+    st.next_frame = gst_util_uint64_scale_ceil(segment->start, st.fps_n, GST_SECOND * st.fps_d);
+  } else {
+    st.next_frame = 0;
+  }
+  return TRUE;
+}
+
+static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  if (GST_QUERY_TYPE(query) == GST_QUERY_LATENCY && self->impl->state &&
+      self->impl->state->fps_n > 0) {
+    const State& st = *self->impl->state;
+    const GstClockTime frame = gst_util_uint64_scale(GST_SECOND, st.fps_d, st.fps_n);
+    gst_query_set_latency(query, gst_base_src_is_live(src), frame, frame);
+    return TRUE;
+  }
+  return GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->query(src, query);
+}
+
+static void ti_studio_src_set_property(GObject* object, guint id, const GValue* value,
+                                       GParamSpec* pspec) {
+  TiStudioSrc* self = TI_STUDIO_SRC(object);
+  GST_OBJECT_LOCK(self);
+  Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_CLUSTER:
+      s.cluster = g_value_get_int(value);
+      break;
+    case PROP_RIG:
+      s.rig = g_value_get_string(value) ? g_value_get_string(value) : "";
+      break;
+    case PROP_MOTION:
+      s.motion = g_value_get_string(value) ? g_value_get_string(value) : "";
+      break;
+    case PROP_BVH_UNIT:
+      s.bvh_unit = static_cast<TiBvhUnit>(g_value_get_enum(value));
+      break;
+    case PROP_BODY:
+      s.body = static_cast<TiStudioBody>(g_value_get_enum(value));
+      break;
+    case PROP_SEED:
+      s.seed = g_value_get_uint64(value);
+      break;
+    case PROP_NOISE:
+      s.noise = g_value_get_boolean(value);
+      break;
+    case PROP_OUTPUT:
+      s.output = static_cast<TiStudioOutput>(g_value_get_enum(value));
+      break;
+    case PROP_IS_LIVE:
+      s.is_live = g_value_get_boolean(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
+                                       GParamSpec* pspec) {
+  TiStudioSrc* self = TI_STUDIO_SRC(object);
+  GST_OBJECT_LOCK(self);
+  const Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_CLUSTER:
+      g_value_set_int(value, s.cluster);
+      break;
+    case PROP_RIG:
+      g_value_set_string(value, s.rig.empty() ? nullptr : s.rig.c_str());
+      break;
+    case PROP_MOTION:
+      g_value_set_string(value, s.motion.c_str());
+      break;
+    case PROP_BVH_UNIT:
+      g_value_set_enum(value, s.bvh_unit);
+      break;
+    case PROP_BODY:
+      g_value_set_enum(value, s.body);
+      break;
+    case PROP_SEED:
+      g_value_set_uint64(value, s.seed);
+      break;
+    case PROP_NOISE:
+      g_value_set_boolean(value, s.noise);
+      break;
+    case PROP_OUTPUT:
+      g_value_set_enum(value, s.output);
+      break;
+    case PROP_IS_LIVE:
+      g_value_set_boolean(value, s.is_live);
+      break;
+    case PROP_STATS: {
+      const Stats& st = self->impl->stats;
+      g_value_take_boxed(
+          value, gst_structure_new("application/x-ti-studio-stats", "frames", G_TYPE_UINT64,
+                                   st.frames, "mean-render-ms", G_TYPE_DOUBLE,
+                                   st.frames ? st.render_ms_total / st.frames : 0.0, nullptr));
+      break;
+    }
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_studio_src_finalize(GObject* object) {
+  delete TI_STUDIO_SRC(object)->impl;
+  G_OBJECT_CLASS(ti_studio_src_parent_class)->finalize(object);
+}
+
+static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstBaseSrcClass* base_class = GST_BASE_SRC_CLASS(klass);
+  GstPushSrcClass* push_class = GST_PUSH_SRC_CLASS(klass);
+  gobject_class->set_property = ti_studio_src_set_property;
+  gobject_class->get_property = ti_studio_src_get_property;
+  gobject_class->finalize = ti_studio_src_finalize;
+  base_class->start = ti_studio_src_start;
+  base_class->stop = ti_studio_src_stop;
+  base_class->get_caps = ti_studio_src_get_caps;
+  base_class->fixate = ti_studio_src_fixate;
+  base_class->set_caps = ti_studio_src_set_caps;
+  base_class->get_times = ti_studio_src_get_times;
+  base_class->is_seekable = ti_studio_src_is_seekable;
+  base_class->do_seek = ti_studio_src_do_seek;
+  base_class->query = ti_studio_src_query;
+  push_class->create = ti_studio_src_create;
+
+  const auto ready_only =
+      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  g_object_class_install_property(
+      gobject_class, PROP_CLUSTER,
+      g_param_spec_int("cluster", "Cluster", "Which cluster of the rig to render (its id)", 0, 255,
+                       kDefaultCluster, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_RIG,
+      g_param_spec_string("rig", "Rig file",
+                          "Rig file (YAML) to render with; when it does not exist, the studio's "
+                          "own rig is written there. Unset: the studio's rig, not written",
+                          nullptr, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_MOTION,
+      g_param_spec_string("motion", "Motion",
+                          "Empty: the procedural tai-chi form (endless); else a BVH file, played "
+                          "at the stream's frame rate, EOS at its end",
+                          "", ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_BVH_UNIT,
+      g_param_spec_enum("bvh-unit", "BVH unit",
+                        "Length unit of the BVH file (auto: guessed from the skeleton's height)",
+                        TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_BODY,
+      g_param_spec_enum("body", "Body",
+                        "The performer's body: procedural (about 46,000 triangles) or "
+                        "procedural-fine (about 150,000, slower)",
+                        TI_TYPE_STUDIO_BODY, kDefaultBody, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_SEED,
+      g_param_spec_uint64("seed", "Seed", "Seed of the sensor noise (same seed, same bytes)", 0,
+                          G_MAXUINT64, kDefaultSeed, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_NOISE,
+      g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images",
+                           kDefaultNoise, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_OUTPUT,
+      g_param_spec_enum("output", "Output",
+                        "cluster: the four images (video/x-ti-cluster); rgbd: ground-truth depth "
+                        "and colour (video/x-ti-rgbd); colour: the colour camera (video/x-raw)",
+                        TI_TYPE_STUDIO_OUTPUT, kDefaultOutput, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_IS_LIVE,
+      g_param_spec_boolean("is-live", "Is live",
+                           "Act as a live source: deliver each frame at its time on the clock",
+                           kDefaultIsLive, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last start: frames rendered and mean render time per frame",
+                         GST_TYPE_STRUCTURE,
+                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+
+  static const char* kSrcCaps =
+      "video/x-ti-cluster, width=(int)[16, 4096], height=(int)[16, 4096], "
+      "framerate=(fraction)[1/1000, 1000/1], cluster=(int)[0, 255]; "
+      "video/x-ti-rgbd, width=(int)[16, 4096], height=(int)[16, 4096], "
+      "framerate=(fraction)[1/1000, 1000/1], cluster=(int)[0, 255]; "
+      "video/x-raw, format=(string)RGB, width=(int)[16, 4096], height=(int)[16, 4096], "
+      "framerate=(fraction)[1/1000, 1000/1]";
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS, kSrcCaps);
+  gst_element_class_set_static_metadata(
+      element_class, "Synthetic tele-immersion studio", "Source/Video",
+      "Renders one camera cluster's view of a moving, textured performer, with ground truth",
+      "The teleimmersion developers");
+  gst_type_mark_as_plugin_api(TI_TYPE_STUDIO_OUTPUT, (GstPluginAPIFlags)0);
+  gst_type_mark_as_plugin_api(TI_TYPE_STUDIO_BODY, (GstPluginAPIFlags)0);
+  gst_type_mark_as_plugin_api(TI_TYPE_BVH_UNIT, (GstPluginAPIFlags)0);
+  GST_DEBUG_CATEGORY_INIT(ti_studio_src_debug, "tistudiosrc", 0, "Synthetic studio source");
+}
+
+static void ti_studio_src_init(TiStudioSrc* self) {
+  self->impl = new Impl();
+  gst_base_src_set_format(GST_BASE_SRC(self), GST_FORMAT_TIME);
+  gst_base_src_set_live(GST_BASE_SRC(self), kDefaultIsLive);
+}
