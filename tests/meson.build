@@ -28,6 +28,12 @@ test_bvh = executable('test_bvh',
   dependencies: [ti_studio_dep, gtest_main_dep])
 test('bvh', test_bvh, env: test_env, suite: 'unit', protocol: 'gtest')
 
+test_studio = executable('test_studio',
+  'studio/test_studio.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_studio_dep, gtest_main_dep])
+test('studio', test_studio, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
+
 test_gst = executable('test_gst',
   'gst_test_main.cpp',
   'gst/test_caps.cpp',

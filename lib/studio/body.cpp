@@ -215,8 +215,8 @@ std::vector<Primitive> primitives(const core::Skeleton& sk) {
                        0.02));
   }
   // The tunic: a flared skirt from the waist to mid-thigh, slightly flattened front to back.
-  Primitive tunic = cone(pelvis, Part::kTunic, pj + V3(0, 0.11, 0), pj + V3(0, -0.33, 0), 0.15,
-                        0.245, 0.004, 0.85);
+  Primitive tunic = cone(pelvis, Part::kTunic, pj + V3(0, 0.11, 0), pj + V3(0, -0.33, 0), 0.168,
+                        0.25, 0.004, 0.85);
   tunic.flat_ends = true;
   tunic.rounding_m = 0.012;
   out.push_back(tunic);
@@ -255,7 +255,7 @@ V3 albedo(Material m, const V3& p, const V3& n, const V3& hc) {
     }
     case Material::kLeggings: {
       V3 c(52, 56, 72);
-      if (std::abs(n.x()) > 0.92 && p.y() > 0.12) c = V3(196, 198, 204);  // side stripe
+      if (std::abs(n.x()) > 0.92 && p.y() > 0.12 && p.y() < 0.6) c = V3(196, 198, 204);  // side stripe
       c *= 0.75 + 0.5 * noise(V3(p.x() * 90, p.y() * 30, p.z() * 90));
       return c;
     }

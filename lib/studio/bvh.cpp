@@ -5,7 +5,6 @@
 #include <climits>
 #include <cmath>
 #include <fstream>
-#include <iterator>
 #include <limits>
 #include <numbers>
 #include <unordered_map>
@@ -29,13 +28,19 @@ constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 bool is_space(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
 }
-bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
-char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
+bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\v' || c == '\f';
+}
+char lower(char c) {
+  return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
+}
 
 bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
+  if (a.size() != b.size())
+    return false;
   for (size_t i = 0; i < a.size(); ++i)
-    if (lower(a[i]) != lower(b[i])) return false;
+    if (lower(a[i]) != lower(b[i]))
+      return false;
   return true;
 }
 
@@ -44,8 +49,10 @@ bool istarts_with(std::string_view s, std::string_view prefix) {
 }
 
 std::string_view trim(std::string_view s) {
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
+  while (!s.empty() && is_space(s.front()))
+    s.remove_prefix(1);
+  while (!s.empty() && is_space(s.back()))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -53,10 +60,13 @@ std::vector<std::string_view> split(std::string_view s) {
   std::vector<std::string_view> out;
   size_t i = 0;
   while (i < s.size()) {
-    while (i < s.size() && is_space(s[i])) ++i;
+    while (i < s.size() && is_space(s[i]))
+      ++i;
     const size_t b = i;
-    while (i < s.size() && !is_space(s[i])) ++i;
-    if (i > b) out.push_back(s.substr(b, i - b));
+    while (i < s.size() && !is_space(s[i]))
+      ++i;
+    if (i > b)
+      out.push_back(s.substr(b, i - b));
   }
   return out;
 }
@@ -68,7 +78,8 @@ std::string quote(std::string_view s) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
     out += (c >= 0x20 && c < 0x7f) ? static_cast<char>(c) : '?';
   }
-  if (s.size() > 40) out += "...";
+  if (s.size() > 40)
+    out += "...";
   return out + "'";
 }
 
@@ -76,14 +87,17 @@ std::string quote(std::string_view s) {
 // magnitude is below 1 (so it underflowed rather than overflowed).
 bool underflows(std::string_view s) {
   size_t i = 0;
-  if (i < s.size() && s[i] == '-') ++i;
+  if (i < s.size() && s[i] == '-')
+    ++i;
   long long int_digits = 0, leading_fraction_zeros = 0;
   bool nonzero = false;
   for (; i < s.size() && s[i] >= '0' && s[i] <= '9'; ++i)
-    if (nonzero || s[i] != '0') nonzero = true, ++int_digits;
+    if (nonzero || s[i] != '0')
+      nonzero = true, ++int_digits;
   if (i < s.size() && s[i] == '.') {
     for (++i; i < s.size() && s[i] >= '0' && s[i] <= '9'; ++i) {
-      if (nonzero) continue;
+      if (nonzero)
+        continue;
       if (s[i] == '0')
         ++leading_fraction_zeros;
       else
@@ -94,10 +108,13 @@ bool underflows(std::string_view s) {
   if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
     ++i;
     const bool negative = i < s.size() && s[i] == '-';
-    if (i < s.size() && (s[i] == '-' || s[i] == '+')) ++i;
+    if (i < s.size() && (s[i] == '-' || s[i] == '+'))
+      ++i;
     const auto r = std::from_chars(s.data() + i, s.data() + s.size(), exponent);
-    if (r.ec == std::errc::result_out_of_range) exponent = LLONG_MAX / 4;
-    if (negative) exponent = -exponent;
+    if (r.ec == std::errc::result_out_of_range)
+      exponent = LLONG_MAX / 4;
+    if (negative)
+      exponent = -exponent;
   }
   const long long magnitude =
       (int_digits > 0 ? int_digits - 1 : -(leading_fraction_zeros + 1)) + exponent;
@@ -111,28 +128,36 @@ const char* parse_double(std::string_view s, double& out) {
   const char* e = b + s.size();
   if (b != e && *b == '+') {
     ++b;
-    if (b != e && (*b == '+' || *b == '-')) return " is not a number";
+    if (b != e && (*b == '+' || *b == '-'))
+      return " is not a number";
   }
-  if (b == e) return " is not a number";
+  if (b == e)
+    return " is not a number";
   const auto r = std::from_chars(b, e, out, std::chars_format::general);
-  if (r.ec == std::errc::invalid_argument || r.ptr != e) return " is not a number";
+  if (r.ec == std::errc::invalid_argument || r.ptr != e)
+    return " is not a number";
   if (r.ec == std::errc::result_out_of_range) {
     if (!underflows(std::string_view(b, static_cast<size_t>(e - b))))
       return " is out of range";
     out = 0;  // below the smallest double: zero
   }
-  if (!std::isfinite(out)) return " is not finite";
+  if (!std::isfinite(out))
+    return " is not finite";
   return nullptr;
 }
 
 const char* parse_int(std::string_view s, long long& out) {
   const char* b = s.data();
   const char* e = b + s.size();
-  if (b != e && *b == '+') ++b;
-  if (b == e) return " is not a whole number";
+  if (b != e && *b == '+')
+    ++b;
+  if (b == e)
+    return " is not a whole number";
   const auto r = std::from_chars(b, e, out);
-  if (r.ec == std::errc::invalid_argument || r.ptr != e) return " is not a whole number";
-  if (r.ec == std::errc::result_out_of_range) return " is out of range";
+  if (r.ec == std::errc::invalid_argument || r.ptr != e)
+    return " is not a whole number";
+  if (r.ec == std::errc::result_out_of_range)
+    return " is out of range";
   return nullptr;
 }
 
@@ -147,7 +172,8 @@ class Lexer {
   };
 
   explicit Lexer(std::string_view text) : text_(text) {
-    if (text_.starts_with("\xEF\xBB\xBF")) pos_ = 3;  // UTF-8 byte order mark
+    if (text_.starts_with("\xEF\xBB\xBF"))
+      pos_ = 3;  // UTF-8 byte order mark
   }
 
   Token next() {
@@ -161,27 +187,33 @@ class Lexer {
     Token t;
     t.line = line_;
     const size_t b = pos_;
-    while (pos_ < text_.size() && !is_space(text_[pos_])) ++pos_;
+    while (pos_ < text_.size() && !is_space(text_[pos_]))
+      ++pos_;
     t.text = text_.substr(b, pos_ - b);
-    if (!t.text.empty()) last_line_ = line_;
+    if (!t.text.empty())
+      last_line_ = line_;
     return t;
   }
 
   // The rest of the current line, trimmed; stops before the line end.
   std::string_view rest_of_line() {
     const size_t b = pos_;
-    while (pos_ < text_.size() && !at_eol()) ++pos_;
+    while (pos_ < text_.size() && !at_eol())
+      ++pos_;
     const std::string_view rest = trim(text_.substr(b, pos_ - b));
-    if (!rest.empty()) last_line_ = line_;
+    if (!rest.empty())
+      last_line_ = line_;
     return rest;
   }
 
   // Consumes one line end (LF, CR LF or CR) if there is one here.
   void consume_eol() {
-    if (pos_ >= text_.size()) return;
+    if (pos_ >= text_.size())
+      return;
     if (text_[pos_] == '\r') {
       ++pos_;
-      if (pos_ < text_.size() && text_[pos_] == '\n') ++pos_;
+      if (pos_ < text_.size() && text_[pos_] == '\n')
+        ++pos_;
       ++line_;
     } else if (text_[pos_] == '\n') {
       ++pos_;
@@ -191,10 +223,12 @@ class Lexer {
 
   // The next line (without its end) and its number; false at the end of the text.
   bool next_line(std::string_view& line, int& number) {
-    if (pos_ >= text_.size()) return false;
+    if (pos_ >= text_.size())
+      return false;
     number = line_;
     const size_t b = pos_;
-    while (pos_ < text_.size() && !at_eol()) ++pos_;
+    while (pos_ < text_.size() && !at_eol())
+      ++pos_;
     line = text_.substr(b, pos_ - b);
     consume_eol();
     return true;
@@ -203,7 +237,8 @@ class Lexer {
   // Whether only whitespace is left.
   bool only_space_left() const {
     for (size_t i = pos_; i < text_.size(); ++i)
-      if (!is_space(text_[i])) return false;
+      if (!is_space(text_[i]))
+        return false;
     return true;
   }
 
@@ -242,11 +277,13 @@ class Parser {
 
   // The '{' opening a block, unless it ended the header line.
   void expect_open(bool brace_on_line, const std::string& what) {
-    if (brace_on_line) return;
+    if (brace_on_line)
+      return;
     const Lexer::Token b = lex_.next();
     if (b.text.empty())
       fail(lex_.last_line(), "the file ends after " + what + " (expected '{')");
-    if (b.text != "{") fail(b.line, "expected '{' after " + what + ", found " + quote(b.text));
+    if (b.text != "{")
+      fail(b.line, "expected '{' after " + what + ", found " + quote(b.text));
   }
 
   // ROOT or JOINT: the name is the rest of the line (it may contain spaces: "Bip01 L Thigh").
@@ -259,7 +296,8 @@ class Parser {
     }
     if (name.empty() && lex_.only_space_left())
       fail(line, "the file ends after " + std::string(keyword) + " (it is truncated)");
-    if (name.empty()) fail(line, std::string(keyword) + " without a name");
+    if (name.empty())
+      fail(line, std::string(keyword) + " without a name");
     if (name.find_first_of("{}") != std::string_view::npos)
       fail(line, std::string(keyword) + " name " + quote(name) + " contains a brace");
     const auto [it, inserted] = name_lines_.emplace(std::string(name), line);
@@ -278,8 +316,7 @@ class Parser {
   Vector3d parse_offset(int line, const std::string& where) {
     const std::vector<std::string_view> v = split(lex_.rest_of_line());
     if (v.size() != 3)
-      fail(line, "OFFSET of " + where + " has " + std::to_string(v.size()) +
-                     " values, expected 3");
+      fail(line, "OFFSET of " + where + " has " + std::to_string(v.size()) + " values, expected 3");
     Vector3d out;
     for (int i = 0; i < 3; ++i)
       if (const char* err = parse_double(v[i], out[i]))
@@ -290,11 +327,13 @@ class Parser {
   void parse_channels(BvhClip& clip, BvhJoint& joint, int line) {
     const std::vector<std::string_view> v = split(lex_.rest_of_line());
     const std::string where = "joint " + quote(joint.name);
-    if (v.empty()) fail(line, "CHANNELS of " + where + " without a count");
+    if (v.empty())
+      fail(line, "CHANNELS of " + where + " without a count");
     long long count = 0;
     if (const char* err = parse_int(v[0], count))
       fail(line, "CHANNELS count of " + where + " " + quote(v[0]) + err);
-    if (count < 0) fail(line, "CHANNELS count of " + where + " is negative");
+    if (count < 0)
+      fail(line, "CHANNELS count of " + where + " is negative");
     if (count != static_cast<long long>(v.size()) - 1)
       fail(line, "CHANNELS of " + where + " declares " + std::to_string(count) +
                      " channels but lists " + std::to_string(v.size() - 1));
@@ -318,12 +357,15 @@ class Parser {
 
   void parse_hierarchy(BvhClip& clip) {
     Lexer::Token t = lex_.next();
-    if (t.text.empty()) fail(1, "empty file (expected HIERARCHY)");
-    if (!iequals(t.text, "HIERARCHY")) fail(t.line, "expected HIERARCHY, found " + quote(t.text));
+    if (t.text.empty())
+      fail(1, "empty file (expected HIERARCHY)");
+    if (!iequals(t.text, "HIERARCHY"))
+      fail(t.line, "expected HIERARCHY, found " + quote(t.text));
     t = lex_.next();
     if (t.text.empty() || iequals(t.text, "MOTION"))
       fail(t.text.empty() ? lex_.last_line() : t.line, "the HIERARCHY has no ROOT (no joints)");
-    if (!iequals(t.text, "ROOT")) fail(t.line, "expected ROOT, found " + quote(t.text));
+    if (!iequals(t.text, "ROOT"))
+      fail(t.line, "expected ROOT, found " + quote(t.text));
 
     struct Open {
       int joint;
@@ -343,10 +385,12 @@ class Parser {
         fail(lex_.last_line(),
              "the file ends inside " + where + " (unbalanced braces: a '}' is missing)");
       if (t.text == "}") {
-        if (!top.has_offset) fail(t.line, where + " has no OFFSET");
+        if (!top.has_offset)
+          fail(t.line, where + " has no OFFSET");
         stack.pop_back();
       } else if (iequals(t.text, "OFFSET")) {
-        if (top.has_offset) fail(t.line, "a second OFFSET in " + where);
+        if (top.has_offset)
+          fail(t.line, "a second OFFSET in " + where);
         const Vector3d offset = parse_offset(t.line, where);
         top.has_offset = true;
         if (!top.end_site)
@@ -354,23 +398,28 @@ class Parser {
         else if (!joint.end_site)
           joint.end_site = offset;  // several End Sites: the first counts
       } else if (iequals(t.text, "CHANNELS")) {
-        if (top.end_site) fail(t.line, "CHANNELS in " + where + " (an End Site has none)");
-        if (top.has_channels) fail(t.line, "a second CHANNELS in " + where);
+        if (top.end_site)
+          fail(t.line, "CHANNELS in " + where + " (an End Site has none)");
+        if (top.has_channels)
+          fail(t.line, "a second CHANNELS in " + where);
         top.has_channels = true;
         parse_channels(clip, joint, t.line);
       } else if (iequals(t.text, "JOINT")) {
-        if (top.end_site) fail(t.line, "JOINT inside " + where);
+        if (top.end_site)
+          fail(t.line, "JOINT inside " + where);
         const int parent = top.joint;
         const int j = open_joint(clip, parent, t.line, "JOINT");
         stack.push_back({j, false});  // `top` and `joint` are invalid from here
       } else if (iequals(t.text, "End")) {
-        if (top.end_site) fail(t.line, "End Site inside " + where);
+        if (top.end_site)
+          fail(t.line, "End Site inside " + where);
         const int line = t.line;
         const int j = top.joint;
         std::vector<std::string_view> rest = split(lex_.rest_of_line());
         if (rest.empty()) {
           const Lexer::Token s = lex_.next();
-          if (!s.text.empty()) rest.push_back(s.text);
+          if (!s.text.empty())
+            rest.push_back(s.text);
         }
         bool brace = false;
         if (!rest.empty() && rest.back() != "{" && rest.back().ends_with('{') &&
@@ -398,8 +447,10 @@ class Parser {
     }
 
     t = lex_.next();
-    if (t.text.empty()) fail(lex_.last_line(), "no MOTION section after the HIERARCHY");
-    if (t.text == "}") fail(t.line, "unbalanced braces: a '}' after the end of the ROOT joint");
+    if (t.text.empty())
+      fail(lex_.last_line(), "no MOTION section after the HIERARCHY");
+    if (t.text == "}")
+      fail(t.line, "unbalanced braces: a '}' after the end of the ROOT joint");
     if (iequals(t.text, "ROOT"))
       fail(t.line, "a second ROOT: files with several skeletons are not supported");
     if (!iequals(t.text, "MOTION"))
@@ -412,18 +463,21 @@ class Parser {
                            std::string_view& value) {
     for (std::string_view w : words) {
       line = trim(line);
-      if (!istarts_with(line, w)) return false;
+      if (!istarts_with(line, w))
+        return false;
       line.remove_prefix(w.size());
     }
     line = trim(line);
-    if (line.empty() || line.front() != ':') return false;
+    if (line.empty() || line.front() != ':')
+      return false;
     value = trim(line.substr(1));
     return true;
   }
 
   void parse_motion(BvhClip& clip) {
     const std::string_view after = lex_.rest_of_line();
-    if (!after.empty()) fail(motion_line_, "unexpected " + quote(after) + " after MOTION");
+    if (!after.empty())
+      fail(motion_line_, "unexpected " + quote(after) + " after MOTION");
     lex_.consume_eol();
 
     std::string_view line;
@@ -440,16 +494,21 @@ class Parser {
     };
 
     std::string_view value;
-    if (!next_nonempty()) fail(lex_.last_line(), "MOTION without a 'Frames:' line");
+    if (!next_nonempty())
+      fail(lex_.last_line(), "MOTION without a 'Frames:' line");
     if (!match_header(line, {"Frames"}, value))
       fail(number, "expected 'Frames: <count>', found " + quote(line));
     long long frames = 0;
-    if (const char* err = parse_int(value, frames)) fail(number, "Frames: " + quote(value) + err);
-    if (frames < 0) fail(number, "Frames: " + std::to_string(frames) + " is negative");
-    if (frames > INT_MAX) fail(number, "Frames: " + std::to_string(frames) + " is too large");
+    if (const char* err = parse_int(value, frames))
+      fail(number, "Frames: " + quote(value) + err);
+    if (frames < 0)
+      fail(number, "Frames: " + std::to_string(frames) + " is negative");
+    if (frames > INT_MAX)
+      fail(number, "Frames: " + std::to_string(frames) + " is too large");
     const int frames_line = number;
 
-    if (!next_nonempty()) fail(lex_.last_line(), "MOTION without a 'Frame Time:' line");
+    if (!next_nonempty())
+      fail(lex_.last_line(), "MOTION without a 'Frame Time:' line");
     if (!match_header(line, {"Frame", "Time"}, value))
       fail(number, "expected 'Frame Time: <seconds>', found " + quote(line));
     double frame_time = 0;
@@ -474,16 +533,19 @@ class Parser {
     int found = 0;
     while (next_nonempty()) {
       if (found == frames)
-        fail(number, "more frame lines than the " + std::to_string(frames) +
-                         " declared by 'Frames:'");
+        fail(number,
+             "more frame lines than the " + std::to_string(frames) + " declared by 'Frames:'");
       const char* p = line.data();
       const char* e = p + line.size();
       int n = 0;
       while (true) {
-        while (p < e && is_blank(*p)) ++p;
-        if (p == e) break;
+        while (p < e && is_blank(*p))
+          ++p;
+        if (p == e)
+          break;
         const char* b = p;
-        while (p < e && !is_blank(*p)) ++p;
+        while (p < e && !is_blank(*p))
+          ++p;
         if (n < channels) {
           const std::string_view token(b, static_cast<size_t>(p - b));
           double v = 0;
@@ -521,7 +583,8 @@ class Parser {
 
 void check_clip(const BvhClip& clip) {
   const std::string what = "BVH clip " + quote(clip.name) + ": ";
-  if (clip.joints.empty()) throw Error(what + "no joints");
+  if (clip.joints.empty())
+    throw Error(what + "no joints");
   if (clip.channel_count < 0 || clip.frame_count < 0)
     throw Error(what + "negative channel or frame count");
   for (size_t i = 0; i < clip.joints.size(); ++i) {
@@ -580,8 +643,7 @@ std::vector<Eigen::Isometry3d> transforms(const BvhClip& clip, const double* val
 }
 
 bool is_rotation(BvhChannel c) {
-  return c == BvhChannel::kXrotation || c == BvhChannel::kYrotation ||
-         c == BvhChannel::kZrotation;
+  return c == BvhChannel::kXrotation || c == BvhChannel::kYrotation || c == BvhChannel::kZrotation;
 }
 
 // Rest height (max y - min y over joints and end sites) and lowest point, in file units.
@@ -705,8 +767,8 @@ const std::vector<Scheme>& schemes() {
           "<Side>Elbow", "<s>Elbow"}},
         {"hand", {"<Side>Hand", "Hand_<s>", "<s>Hand", "<Side>Wrist", "<s>Wrist"}},
         {"thigh",
-         {"<Side>UpLeg", "<Side>UpperLeg", "<Side>Thigh", "Thigh_<s>", "UpperLeg_<s>",
-          "<s>Thigh", "<Side>Hip", "<s>Hip"}},
+         {"<Side>UpLeg", "<Side>UpperLeg", "<Side>Thigh", "Thigh_<s>", "UpperLeg_<s>", "<s>Thigh",
+          "<Side>Hip", "<s>Hip"}},
         {"shin",
          {"<Side>Leg", "<Side>LowerLeg", "<Side>Shin", "<Side>Calf", "Calf_<s>", "Shin_<s>",
           "LowerLeg_<s>", "<s>Shin", "<s>Calf", "<Side>Knee", "<s>Knee"}},
@@ -736,12 +798,14 @@ std::vector<std::string> candidates(const Scheme& scheme, std::string_view link)
     left = link.ends_with("_l");
   }
   for (const SchemeLink& l : scheme.links) {
-    if (base != l.link) continue;
+    if (base != l.link)
+      continue;
     const bool sided = base != link;
     std::vector<std::string> out;
     for (const char* n : l.names) {
       const bool templated = std::string_view(n).find('<') != std::string_view::npos;
-      if (templated != sided) continue;
+      if (templated != sided)
+        continue;
       out.push_back(expand(n, left));
     }
     return out;
@@ -755,18 +819,24 @@ std::vector<std::string> candidates(const Scheme& scheme, std::string_view link)
 // prefix, and separators (space, '_', '-', ':', '.').
 std::string normalize_joint_name(std::string_view raw) {
   const size_t colon = raw.rfind(':');
-  if (colon != std::string_view::npos && colon + 1 < raw.size()) raw.remove_prefix(colon + 1);
+  if (colon != std::string_view::npos && colon + 1 < raw.size())
+    raw.remove_prefix(colon + 1);
   std::string s;
-  for (char c : raw) s += lower(c);
-  if (s.starts_with("mixamorig") && s.size() > 9) s.erase(0, 9);
+  for (char c : raw)
+    s += lower(c);
+  if (s.starts_with("mixamorig") && s.size() > 9)
+    s.erase(0, 9);
   if (s.starts_with("bip")) {
     size_t i = 3;
-    while (i < s.size() && s[i] >= '0' && s[i] <= '9') ++i;
-    if (i > 3 && i + 1 < s.size() && (s[i] == ' ' || s[i] == '_' || s[i] == '-')) s.erase(0, i + 1);
+    while (i < s.size() && s[i] >= '0' && s[i] <= '9')
+      ++i;
+    if (i > 3 && i + 1 < s.size() && (s[i] == ' ' || s[i] == '_' || s[i] == '-'))
+      s.erase(0, i + 1);
   }
   std::string out;
   for (char c : s)
-    if (c != ' ' && c != '_' && c != '-' && c != ':' && c != '.' && !is_space(c)) out += c;
+    if (c != ' ' && c != '_' && c != '-' && c != ':' && c != '.' && !is_space(c))
+      out += c;
   return out;
 }
 
@@ -775,7 +845,8 @@ std::string normalize_joint_name(std::string_view raw) {
 
 int BvhClip::find(std::string_view joint_name) const {
   for (size_t i = 0; i < joints.size(); ++i)
-    if (joints[i].name == joint_name) return static_cast<int>(i);
+    if (joints[i].name == joint_name)
+      return static_cast<int>(i);
   return -1;
 }
 
@@ -798,9 +869,18 @@ BvhClip parse_bvh(std::string_view text, std::string_view name) {
 
 BvhClip load_bvh(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string() + ": cannot open the BVH file");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw Error(path.string() + ": cannot read the BVH file");
+  if (!in)
+    throw Error(path.string() + ": cannot open the BVH file");
+  std::string text;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec)
+    text.reserve(static_cast<size_t>(size));
+  std::string chunk(1 << 20, '\0');
+  while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0)
+    text.append(chunk.data(), static_cast<size_t>(in.gcount()));
+  if (in.bad())
+    throw Error(path.string() + ": cannot read the BVH file");
   return parse_bvh(text, path.string());
 }
 
@@ -850,12 +930,12 @@ std::string_view unit_name(BvhUnit unit) {
 BvhUnit detect_unit(const BvhClip& clip) {
   check_clip(clip);
   const double height = rest_height_and_lowest(clip).first;
-  static constexpr BvhUnit kOrder[] = {BvhUnit::kMetre, BvhUnit::kCentimetre,
-                                       BvhUnit::kMillimetre, BvhUnit::kInch,
-                                       BvhUnit::kCmu, BvhUnit::kFoot};
+  static constexpr BvhUnit kOrder[] = {BvhUnit::kMetre, BvhUnit::kCentimetre, BvhUnit::kMillimetre,
+                                       BvhUnit::kInch,  BvhUnit::kCmu,        BvhUnit::kFoot};
   for (BvhUnit u : kOrder) {
     const double m = height * metres_per_unit(u);
-    if (m >= 1.2 && m <= 2.2) return u;
+    if (m >= 1.2 && m <= 2.2)
+      return u;
   }
   throw Error("BVH clip " + quote(clip.name) + ": the rest pose is " + std::to_string(height) +
               " file units tall, which is not an adult's height (1.2 to 2.2 m) in m, cm, mm, "
@@ -879,7 +959,8 @@ Matrix3d gram_schmidt(const Vector3d& primary, const Vector3d& secondary) {
 
 bool is_descendant(const BvhClip& clip, int k, int j) {
   for (; k >= 0; k = clip.joints[k].parent)
-    if (k == j) return true;
+    if (k == j)
+      return true;
   return false;
 }
 
@@ -890,7 +971,8 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
   target_.validate();
   check_clip(clip_);
   const std::string what = clip_.name.empty() ? std::string("BVH") : clip_.name;
-  if (clip_.frame_count < 1) throw Error(what + ": the clip has no frames");
+  if (clip_.frame_count < 1)
+    throw Error(what + ": the clip has no frames");
   if (!(clip_.frame_time_s > 0) || !std::isfinite(clip_.frame_time_s))
     throw Error(what + ": the frame time is not positive");
   unit_ = options_.unit == BvhUnit::kAuto ? detect_unit(clip_) : options_.unit;
@@ -900,7 +982,8 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
 
   // --- Name mapping
   std::unordered_map<std::string, int> by_name;
-  for (int j = 0; j < nj; ++j) by_name.emplace(normalize_joint_name(clip_.joints[j].name), j);
+  for (int j = 0; j < nj; ++j)
+    by_name.emplace(normalize_joint_name(clip_.joints[j].name), j);
   auto has = [&](const char* n) { return by_name.count(normalize_joint_name(n)) > 0; };
   static constexpr const char* kRequired[] = {"pelvis",      "thigh_l",   "thigh_r",
                                               "shin_l",      "shin_r",    "upper_arm_l",
@@ -912,7 +995,8 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
       const std::string& n = target_.links[l].name;
       const bool required =
           l == 0 || std::find(std::begin(kRequired), std::end(kRequired), n) != std::end(kRequired);
-      if (required && m[l] < 0) missing.push_back(n);
+      if (required && m[l] < 0)
+        missing.push_back(n);
     }
     const int head = target_.find("head"), neck = target_.find("neck");
     if ((head >= 0 || neck >= 0) && (head < 0 || m[head] < 0) && (neck < 0 || m[neck] < 0))
@@ -922,7 +1006,8 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
   std::vector<std::string> best_missing;
   bool found = false;
   for (const Scheme& scheme : schemes()) {
-    if (!std::all_of(scheme.all_of.begin(), scheme.all_of.end(), has)) continue;
+    if (!std::all_of(scheme.all_of.begin(), scheme.all_of.end(), has))
+      continue;
     if (!scheme.any_of.empty() && std::none_of(scheme.any_of.begin(), scheme.any_of.end(), has))
       continue;
     std::vector<int> m(nl, -1);
@@ -953,41 +1038,52 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
       const std::string& link = best_missing[i];
       message += (i ? "; " : "") + link + " (tried ";
       std::vector<std::string> tried;
-      const std::vector<std::string> links =
-          link == "head or neck" ? std::vector<std::string>{"head", "neck"}
-                                 : std::vector<std::string>{link};
+      const std::vector<std::string> links = link == "head or neck"
+                                                 ? std::vector<std::string>{"head", "neck"}
+                                                 : std::vector<std::string>{link};
       for (const std::string& l : links)
         for (const Scheme& s : schemes())
           for (const std::string& c : candidates(s, l))
-            if (std::find(tried.begin(), tried.end(), c) == tried.end()) tried.push_back(c);
-      for (size_t k = 0; k < tried.size(); ++k) message += (k ? ", " : "") + tried[k];
+            if (std::find(tried.begin(), tried.end(), c) == tried.end())
+              tried.push_back(c);
+      for (size_t k = 0; k < tried.size(); ++k)
+        message += (k ? ", " : "") + tried[k];
       message += ")";
     }
     message += ". The file's joints are: ";
-    for (int j = 0; j < nj; ++j) message += (j ? ", " : "") + clip_.joints[j].name;
+    for (int j = 0; j < nj; ++j)
+      message += (j ? ", " : "") + clip_.joints[j].name;
     message += " (known naming schemes: docs/bvh.md)";
     throw Error(message);
   }
 
   // --- Rest pose of the BVH skeleton (rest global rotations are the identity)
   const std::vector<Eigen::Isometry3d> rest = transforms(clip_, nullptr);
-  const auto [rest_height, rest_lowest] = rest_height_and_lowest(clip_);
+  const double rest_height = rest_height_and_lowest(clip_).first;
   const double eps = 1e-4 * std::max(rest_height, 1e-12);
   std::vector<int> first_child(nj, -1);
-  for (int j = nj - 1; j > 0; --j) first_child[clip_.joints[j].parent] = j;
+  for (int j = nj - 1; j > 0; --j)
+    first_child[clip_.joints[j].parent] = j;
   auto position = [&](int j) -> Vector3d { return rest[j].translation(); };
+  // A link's tip in the BVH: joint `joint`, or its End Site.
+  struct Tip {
+    int joint = -1;
+    bool end_site = false;
+    Vector3d at(const BvhClip& c, const std::vector<Eigen::Isometry3d>& g) const {
+      return end_site ? Vector3d(g[joint] * *c.joints[joint].end_site) : g[joint].translation();
+    }
+  };
   // From joint k down its first children: the first point far enough from joint j.
-  auto tip_from = [&](int k, int j) -> std::optional<Vector3d> {
+  auto tip_from = [&](int k, int j) -> std::optional<Tip> {
     while (true) {
-      if ((position(k) - position(j)).norm() > eps) return position(k);
+      if ((position(k) - position(j)).norm() > eps)
+        return Tip{k, false};
       if (first_child[k] >= 0) {
         k = first_child[k];
         continue;
       }
-      if (clip_.joints[k].end_site) {
-        const Vector3d e = rest[k] * *clip_.joints[k].end_site;
-        if ((e - position(j)).norm() > eps) return e;
-      }
+      if (clip_.joints[k].end_site && (Tip{k, true}.at(clip_, rest) - position(j)).norm() > eps)
+        return Tip{k, true};
       return std::nullopt;
     }
   };
@@ -996,13 +1092,15 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
   const Vector3d up = Vector3d::UnitY(), forward = Vector3d::UnitZ();
   Vector3d bvh_forward = forward;
   static constexpr std::pair<const char*, const char*> kSides[] = {{"thigh_l", "thigh_r"},
-                                                                  {"upper_arm_l", "upper_arm_r"}};
+                                                                   {"upper_arm_l", "upper_arm_r"}};
   for (const auto& [left, right] : kSides) {
     const int l = target_.find(left), r = target_.find(right);
-    if (l < 0 || r < 0 || mapping_[l] < 0 || mapping_[r] < 0) continue;
+    if (l < 0 || r < 0 || mapping_[l] < 0 || mapping_[r] < 0)
+      continue;
     Vector3d lateral = position(mapping_[l]) - position(mapping_[r]);
     lateral.y() = 0;
-    if (lateral.norm() <= eps) continue;
+    if (lateral.norm() <= eps)
+      continue;
     bvh_forward = lateral.normalized().cross(up).normalized();
     break;
   }
@@ -1010,21 +1108,25 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
 
   // --- Rest alignment per mapped link
   alignment_.assign(nl, Quaterniond::Identity());
+  std::vector<std::optional<Tip>> tips(nl);
   for (int l = 0; l < nl; ++l) {
     const int j = mapping_[l];
-    if (j < 0) continue;
-    std::optional<Vector3d> tip;
+    if (j < 0)
+      continue;
+    std::optional<Tip>& tip = tips[l];
     for (int c = l + 1; c < nl && !tip; ++c) {
       const int k = mapping_[c];
-      if (target_.links[c].parent != l || k < 0 || k == j || !is_descendant(clip_, k, j)) continue;
+      if (target_.links[c].parent != l || k < 0 || k == j || !is_descendant(clip_, k, j))
+        continue;
       tip = tip_from(k, j);
     }
-    if (!tip) tip = tip_from(j, j);
+    if (!tip)
+      tip = tip_from(j, j);
     if (!tip) {
       alignment_[l] = facing_.conjugate();  // no direction: keep the target's rest orientation
       continue;
     }
-    const Vector3d bvh_axis = (*tip - position(j)).normalized();
+    const Vector3d bvh_axis = (tip->at(clip_, rest) - position(j)).normalized();
     const Vector3d target_axis = target_.links[l].axis_rest();
     const bool along_forward =
         std::abs(target_axis.dot(forward)) > 0.9 || std::abs(bvh_axis.dot(bvh_forward)) > 0.9;
@@ -1042,8 +1144,9 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
         if (is_rotation(clip_.joints[j].channels[k]))
           rotation_channels.push_back(clip_.joints[j].first_channel + static_cast<int>(k));
     const double* f0 = clip_.values.data();
-    const bool zero = std::all_of(rotation_channels.begin(), rotation_channels.end(),
-                                  [&](int c) { return std::abs(std::remainder(f0[c], 360.0)) <= 1; });
+    const bool zero = std::all_of(rotation_channels.begin(), rotation_channels.end(), [&](int c) {
+      return std::abs(std::remainder(f0[c], 360.0)) <= 1;
+    });
     bool moves = false;
     for (int f = 1; f < clip_.frame_count && zero && !moves; ++f) {
       const double* v = f0 + static_cast<size_t>(f) * clip_.channel_count;
@@ -1053,7 +1156,8 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
           break;
         }
     }
-    if (!rotation_channels.empty() && zero && moves) first_frame_ = 1;
+    if (!rotation_channels.empty() && zero && moves)
+      first_frame_ = 1;
   }
 
   // --- Per-frame globals and root positions
@@ -1062,7 +1166,19 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
   frame_globals_.resize(static_cast<size_t>(nf) * nl);
   frame_root_.resize(nf);
   std::vector<Vector3d> bvh_root(nf);
-  double floor = std::numeric_limits<double>::infinity();
+  // The lowest of the BVH points the target follows (mapped joints and their tips), file units.
+  auto bvh_low_of = [&](const std::vector<Eigen::Isometry3d>& g) {
+    double low = std::numeric_limits<double>::infinity();
+    for (int l = 0; l < nl; ++l) {
+      if (mapping_[l] < 0)
+        continue;
+      low = std::min(low, g[mapping_[l]].translation().y());
+      if (tips[l])
+        low = std::min(low, tips[l]->at(clip_, g).y());
+    }
+    return low;
+  };
+  std::vector<double> bvh_low(nf);
   for (int f = 0; f < nf; ++f) {
     const std::vector<Eigen::Isometry3d> g =
         transforms(clip_, clip_.values.data() + static_cast<size_t>(f) * clip_.channel_count);
@@ -1073,23 +1189,47 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
                       : out[target_.links[l].parent];
     }
     bvh_root[f] = g[root_joint].translation();
-    if (f < first_frame_) continue;
-    for (int j = 0; j < nj; ++j) {
-      floor = std::min(floor, g[j].translation().y());
-      if (clip_.joints[j].end_site) floor = std::min(floor, (g[j] * *clip_.joints[j].end_site).y());
-    }
+    bvh_low[f] = bvh_low_of(g);
   }
-  // Vertical: the BVH root's height above the floor (the lowest point reached over the clip),
-  // scaled so that the rest pose's root height becomes the target's.
-  const double rest_root_height = position(root_joint).y() - rest_lowest;
-  const double scale =
-      rest_root_height > eps ? target_.links[0].joint_rest_m.y() / rest_root_height : metres;
+  // The BVH floor: the height those points are at or below in a tenth of the frames (T-pose
+  // excluded). A low percentile rather than the minimum, so that a toe dipping in a few frames
+  // does not lift the whole clip; robust to jumps (most frames have a foot down).
+  std::vector<double> lows(bvh_low.begin() + first_frame_, bvh_low.end());
+  const auto tenth = lows.begin() + static_cast<std::ptrdiff_t>(lows.size() / 10);
+  std::nth_element(lows.begin(), tenth, lows.end());
+  const double floor = *tenth;
+  // The target's lowest point (joints and tips) relative to its root, for a pose.
+  const Vector3d target_root_rest = target_.links[0].joint_rest_m;
+  auto target_low = [&](const std::vector<Quaterniond>& global) {
+    core::Pose pose;
+    pose.root_position_m = target_root_rest;
+    pose.local_rotations = core::local_from_global(target_, global);
+    const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(target_, pose);
+    double low = std::numeric_limits<double>::infinity();
+    for (int l = 0; l < nl; ++l)
+      low = std::min({low, (t[l] * target_.links[l].joint_rest_m).y(),
+                      (t[l] * target_.links[l].tip_rest_m).y()});
+    return low - target_root_rest.y();
+  };
+  const double target_rest_low =
+      target_root_rest.y() + target_low(std::vector<Quaterniond>(nl, Quaterniond::Identity()));
+  // Heights above the floor scale with the root's rest height above the lowest rest point.
+  const double rest_root_height = position(root_joint).y() - bvh_low_of(rest);
+  const double target_root_height = target_root_rest.y() - target_rest_low;
+  const double scale = rest_root_height > eps && target_root_height > 0
+                           ? target_root_height / rest_root_height
+                           : metres;
+  std::vector<Quaterniond> global(nl);
   for (int f = 0; f < nf; ++f) {
     Vector3d d = (bvh_root[f] - bvh_root[first_frame_]) * metres;
     d.y() = 0;
     d = facing_ * d;
-    frame_root_[f] = Vector3d(d.x() + options_.start_xz_m.x(), (bvh_root[f].y() - floor) * scale,
-                              d.z() + options_.start_xz_m.y());
+    const Quaterniond* q = frame_globals_.data() + static_cast<size_t>(f) * nl;
+    global.assign(q, q + nl);
+    // The target's lowest point is as high above its floor (its rest lowest point) as the BVH
+    // skeleton's is above the BVH floor, scaled: feet on the floor stay on the floor.
+    const double y = target_rest_low + (bvh_low[f] - floor) * scale - target_low(global);
+    frame_root_[f] = Vector3d(d.x() + options_.start_xz_m.x(), y, d.z() + options_.start_xz_m.y());
   }
 }
 
@@ -1104,7 +1244,8 @@ core::Pose BvhMotion::pose_at(double t_s) const {
   std::vector<Quaterniond> global(nl);
   const Quaterniond* a = frame_globals_.data() + static_cast<size_t>(i0) * nl;
   const Quaterniond* b = frame_globals_.data() + static_cast<size_t>(i1) * nl;
-  for (int l = 0; l < nl; ++l) global[l] = w == 0 ? a[l] : a[l].slerp(w, b[l]).normalized();
+  for (int l = 0; l < nl; ++l)
+    global[l] = w == 0 ? a[l] : a[l].slerp(w, b[l]).normalized();
   core::Pose pose;
   pose.local_rotations = core::local_from_global(target_, global);
   pose.root_position_m = (1 - w) * frame_root_[i0] + w * frame_root_[i1];

@@ -40,7 +40,7 @@ struct BvhJoint {
   int parent = -1;  // index into BvhClip::joints; parents precede children; -1 for the root
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // file units
   std::vector<BvhChannel> channels;
-  int first_channel = 0;                   // index of its first value in a frame's values
+  int first_channel = 0;                    // index of its first value in a frame's values
   std::optional<Eigen::Vector3d> end_site;  // End Site offset, file units
 };
 
@@ -116,8 +116,8 @@ class BvhMotion final : public Motion {
   std::vector<int> mapping_;
   std::vector<Eigen::Quaterniond> alignment_;  // per target link: target rest -> BVH rest
   Eigen::Quaterniond facing_ = Eigen::Quaterniond::Identity();  // BVH forward -> +z, about y
-  std::vector<Eigen::Quaterniond> frame_globals_;  // frame-major, per target link
-  std::vector<Eigen::Vector3d> frame_root_;        // per frame, world root position
+  std::vector<Eigen::Quaterniond> frame_globals_;               // frame-major, per target link
+  std::vector<Eigen::Vector3d> frame_root_;                     // per frame, world root position
 };
 
 }  // namespace ti::studio

@@ -39,10 +39,6 @@ struct ArmTarget {
   V3 upper, fore;  // directions in the chest frame (rest axes), performer's own side = +x
 };
 
-ArmTarget blend(const ArmTarget& a, const ArmTarget& b, double t) {
-  return {(a.upper + (b.upper - a.upper) * t).normalized(), (a.fore + (b.fore - a.fore) * t).normalized()};
-}
-
 }  // namespace
 
 TaiChiMotion::TaiChiMotion(core::Skeleton skeleton, TaiChiOptions options)
@@ -69,15 +65,21 @@ TaiChiMotion::TaiChiMotion(core::Skeleton skeleton, TaiChiOptions options)
 
 core::Pose TaiChiMotion::pose_at(double t_s) const {
   const double t = std::max(0.0, t_s) * options_.speed;
-  const double form = std::fmod(t, 24.0);  // position in the 24 s form
+  // The form is laid out on a 24-unit timeline played over 30 s.
+  const double form = std::fmod(t * 0.8, 24.0);
   const auto& L = skeleton_.links;
   std::vector<Q> global(L.size(), Q::Identity());
 
-  // Phases: commencement 0..8 s, cloud hands 7..21 s, single whip 20..24 s (and wrapping).
-  const double w_c = std::max(window(form, -1, 8, 1.5), window(form, 23, 33, 1.0));
-  const double w_h = window(form, 7, 21, 1.5);
-  const double w_w = std::max(0.0, 1.0 - w_c - w_h);
-  const double cloud = 2 * kPi * (form - 7.0) / 7.0;  // two cloud-hand cycles
+  // Phases, as windows over the 24 s form (periodic): commencement, cloud hands, single whip,
+  // cross hands; weights are the windows normalised to sum 1, so every blend is continuous.
+  auto periodic = [&](double a, double b, double r) {
+    return window(form, a, b, r) + window(form + 24, a, b, r) + window(form - 24, a, b, r);
+  };
+  const double p_c = periodic(-1.5, 8.5, 1.5), p_h = periodic(7, 19, 1.5);
+  const double p_w = periodic(17, 21.5, 2.0), p_x = periodic(19.5, 24.5, 2.0);
+  const double p_sum = p_c + p_h + p_w + p_x;
+  const double w_c = p_c / p_sum, w_h = p_h / p_sum, w_w = p_w / p_sum, w_x = p_x / p_sum;
+  const double cloud = 2 * kPi * (form - 7.0) / 6.0;  // two cloud-hand cycles
 
   // Whole-body turn, waist turn, weight shift and knee bend.
   const double body_yaw = 2 * kPi * t / options_.turn_period_s;
@@ -104,11 +106,18 @@ core::Pose TaiChiMotion::pose_at(double t_s) const {
     const double c = std::sin(cloud + (s == 0 ? 0.0 : kPi));
     const double across = 0.5 + 0.5 * c;  // 1 = swept across to the other side
     const double high = 0.5 + 0.5 * std::cos(cloud + (s == 0 ? 0.0 : kPi) - kPi / 2);
-    const ArmTarget clouds{V3(sx * (0.55 - 0.75 * across), -0.55 + 0.4 * high, 0.65),
-                           V3(sx * (0.35 - 1.1 * across), -0.15 + 0.45 * high, 0.55)};
+    const ArmTarget clouds{V3(sx * (0.5 - 0.65 * across), -0.55 + 0.4 * high, 0.65),
+                           V3(sx * (0.3 - 0.95 * across), -0.15 + 0.45 * high, 0.55)};
     const ArmTarget whip{V3(sx * 0.95, -0.25, 0.25), V3(sx * 0.9, -0.05, 0.4)};
-    const double sum = w_c + w_h + w_w;
-    arm[s] = blend(blend(commence, clouds, w_h / std::max(1e-9, w_c + w_h)), whip, w_w / sum);
+    // Cross hands: forearms cross at the wrists in front of the chest, left in front.
+    const ArmTarget cross{V3(0.0, -0.45, 0.89), V3(-sx * 0.92, 0.25, s == 0 ? 0.42 : 0.15)};
+    arm[s] = {(w_c * commence.upper + w_h * clouds.upper + w_w * whip.upper + w_x * cross.upper)
+                  .normalized(),
+              // Between the whip and cross hands the forearms swing through the front (their
+              // directions there are nearly opposite, so a plain average would pass zero).
+              (w_c * commence.fore + w_h * clouds.fore + w_w * whip.fore + w_x * cross.fore +
+               V3(0, 0.3, 1.2) * (4 * w_w * w_x))
+                  .normalized()};
     const int ua = ix_.upper_arm[s], fa = ix_.forearm[s], ha = ix_.hand[s];
     const Q& chest = global[ix_.chest];
     global[ua] = chest * arc(L[ua].axis_rest(), arm[s].upper);

@@ -1,6 +1,6 @@
 // The procedural default performance: a slow, tai-chi-like form using the whole body.
 //
-// A 24-second form repeats: "commencement" (both arms float up to shoulder height and sink),
+// A 30-second form repeats: "commencement" (both arms float up to shoulder height and sink),
 // "cloud hands" (the arms sweep across in front of the torso in turn, crossing, while the waist
 // turns and the weight shifts from leg to leg) and "single whip" (arms open to the sides). The
 // knees bend and straighten, the pelvis sways over planted feet (two-bone leg IK keeps the feet on

@@ -280,6 +280,22 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   }
 }
 
+static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  if (GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->negotiate(src)) return TRUE;
+  // Say why, when the rig file fixes the size and downstream wants another one.
+  const State* st = self->impl->state ? &*self->impl->state : nullptr;
+  if (st && st->file_rig && !st->studio) {
+    const ti::core::Camera& cam = st->file_rig->find(st->settings.cluster)->cameras[0];
+    g_autoptr(GstCaps) peer = gst_pad_peer_query_caps(GST_BASE_SRC_PAD(src), nullptr);
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
+                      ("The rig file %s has %dx%d images, which downstream does not accept",
+                       st->settings.rig.c_str(), cam.width, cam.height),
+                      ("downstream accepts %" GST_PTR_FORMAT, peer));
+  }
+  return FALSE;
+}
+
 static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (!self->impl->state) return FALSE;
@@ -562,6 +578,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   base_class->get_caps = ti_studio_src_get_caps;
   base_class->fixate = ti_studio_src_fixate;
   base_class->set_caps = ti_studio_src_set_caps;
+  base_class->negotiate = ti_studio_src_negotiate;
   base_class->get_times = ti_studio_src_get_times;
   base_class->is_seekable = ti_studio_src_is_seekable;
   base_class->do_seek = ti_studio_src_do_seek;
