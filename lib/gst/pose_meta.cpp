@@ -33,7 +33,10 @@ GType pose_meta_api_get_type() {
   static GType type = 0;
   static const gchar* tags[] = {nullptr};
   if (g_once_init_enter(&type)) {
-    GType t = gst_meta_api_type_register("TiPoseMetaAPI", tags);
+    // The plugin and a program that uses it may each link this library: register once per
+    // process, and let a second copy find the first one's registration.
+    GType t = g_type_from_name("TiPoseMetaAPI");
+    if (!t) t = gst_meta_api_type_register("TiPoseMetaAPI", tags);
     g_once_init_leave(&type, t);
   }
   return type;
@@ -42,7 +45,9 @@ GType pose_meta_api_get_type() {
 const GstMetaInfo* pose_meta_get_info() {
   static const GstMetaInfo* info = nullptr;
   if (g_once_init_enter(&info)) {
-    const GstMetaInfo* i = gst_meta_register(pose_meta_api_get_type(), "TiPoseMeta",
+    const GstMetaInfo* i = gst_meta_get_info("TiPoseMeta");
+    if (!i)
+      i = gst_meta_register(pose_meta_api_get_type(), "TiPoseMeta",
                                              sizeof(TiPoseMeta), pose_meta_init, pose_meta_free,
                                              pose_meta_transform);
     g_once_init_leave(&info, i);

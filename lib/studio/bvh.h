@@ -3,8 +3,8 @@
 // parse_bvh() reads any standard BVH file: a HIERARCHY of ROOT/JOINT nodes with OFFSET and
 // CHANNELS (any number and order of X/Y/Zposition and X/Y/Zrotation channels per joint, typically
 // 6 on the root and 3 elsewhere), End Site blocks, then MOTION with "Frames:" and "Frame Time:"
-// and one line of channel values per frame. LF or CRLF line endings, tabs or spaces. Rotations are
-// in degrees and are applied in the order the CHANNELS line lists them (intrinsic: the local
+// and one line of channel values per frame. LF, CRLF or CR line endings, tabs or spaces. Rotations
+// are in degrees and are applied in the order the CHANNELS line lists them (intrinsic: the local
 // rotation is R = R_c1 * R_c2 * R_c3 for channels c1 c2 c3), after the joint's translation
 // (OFFSET plus any position channels). Angles may wrap past 360 degrees.
 //
@@ -14,8 +14,10 @@
 // BvhMotion retargets a clip onto a target skeleton (normally performer_skeleton()): every target
 // link is mapped by name to a BVH joint (known naming schemes: docs/bvh.md), the link takes the
 // joint's global rotation relative to the BVH rest pose, corrected for the difference between
-// the two rest poses, and the root moves with the BVH root. Frames are interpolated (slerp) to
-// any time.
+// the two rest poses and turned so that the BVH rest pose's front faces +z. The root moves with
+// the BVH root horizontally (in metres); vertically it is placed so that the body's lowest point
+// is as high above the floor as the BVH skeleton's (scaled), which keeps the feet on the floor.
+// Frames are interpolated (slerp) to any time.
 //
 // Thread-safety: BvhClip is a value type; BvhMotion is immutable after construction.
 #pragma once

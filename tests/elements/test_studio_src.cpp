@@ -1,0 +1,262 @@
+// tistudiosrc through GstHarness and small pipelines. The plugin is found through
+// GST_PLUGIN_PATH (set by meson test to the build tree).
+#include <gst/check/gstharness.h>
+#include <gst/gst.h>
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/rig.h"
+#include "gst/caps.h"
+#include "gst/pose_meta.h"
+#include "studio/studio_rig.h"
+
+namespace {
+
+std::vector<std::uint8_t> memory_bytes(GstBuffer* b, guint i) {
+  GstMemory* m = gst_buffer_peek_memory(b, i);
+  GstMapInfo map;
+  EXPECT_TRUE(gst_memory_map(m, &map, GST_MAP_READ));
+  std::vector<std::uint8_t> v(map.data, map.data + map.size);
+  gst_memory_unmap(m, &map);
+  return v;
+}
+
+std::vector<std::uint8_t> buffer_bytes(GstBuffer* b) {
+  std::vector<std::uint8_t> v(gst_buffer_get_size(b));
+  gst_buffer_extract(b, 0, v.data(), v.size());
+  return v;
+}
+
+class Studio {
+ public:
+  explicit Studio(const std::string& launch) : h_(gst_harness_new_parse(launch.c_str())) {}
+  ~Studio() { gst_harness_teardown(h_); }
+  GstHarness* get() { return h_; }
+  GstHarness* operator->() { return h_; }
+  GstBuffer* pull() {
+    gst_harness_play(h_);
+    return gst_harness_pull(h_);
+  }
+
+ private:
+  GstHarness* h_;
+};
+
+// Runs `launch` to PAUSED and returns the first error message on its bus ("" when none).
+std::string pipeline_error(const std::string& launch) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(launch.c_str(), &err);
+  EXPECT_EQ(err, nullptr);
+  if (err) {
+    g_error_free(err);
+    return "(launch failed)";
+  }
+  gst_element_set_state(p, GST_STATE_PAUSED);
+  gst_element_get_state(p, nullptr, nullptr, 30 * GST_SECOND);
+  GstBus* bus = gst_element_get_bus(p);
+  std::string text;
+  if (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
+    GError* e = nullptr;
+    gst_message_parse_error(m, &e, nullptr);
+    text = e->message;
+    g_error_free(e);
+    gst_message_unref(m);
+  }
+  gst_object_unref(bus);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(p);
+  return text;
+}
+
+std::filesystem::path temp_path(const char* name) {
+  return std::filesystem::temp_directory_path() /
+         (std::string("ti-test-") + std::to_string(::getpid()) + "-" + name);
+}
+
+}  // namespace
+
+TEST(TiStudioSrc, DefaultsToFourImagesWithCalibrationInCapsAndThePoseMeta) {
+  Studio h("tistudiosrc cluster=5");
+  GstBuffer* b0 = h.pull();
+  GstBuffer* b1 = gst_harness_pull(h.get());
+  ASSERT_TRUE(b0 && b1);
+  g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+  const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
+  EXPECT_EQ(info.width, 320);
+  EXPECT_EQ(info.height, 240);
+  EXPECT_EQ(info.framerate, (ti::gst::Framerate{15, 1}));
+  EXPECT_EQ(info.cluster.id, 5);
+  // The calibration in the caps is the studio rig's, exactly.
+  const ti::core::Cluster expected = ti::studio::make_studio_rig().clusters[5];
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(info.cluster.cameras[i], expected.cameras[i]);
+
+  ASSERT_EQ(gst_buffer_n_memory(b0), 4u);
+  for (guint i = 0; i < 3; ++i) EXPECT_EQ(gst_buffer_peek_memory(b0, i)->size, 320u * 240);
+  EXPECT_EQ(gst_buffer_peek_memory(b0, 3)->size, 3u * 320 * 240);
+  EXPECT_EQ(GST_BUFFER_PTS(b0), 0u);
+  EXPECT_EQ(GST_BUFFER_DURATION(b0), GST_SECOND / 15);
+  EXPECT_TRUE(GST_BUFFER_FLAG_IS_SET(b0, GST_BUFFER_FLAG_DISCONT));
+  EXPECT_EQ(GST_BUFFER_PTS(b1), GST_SECOND / 15);
+  EXPECT_FALSE(GST_BUFFER_FLAG_IS_SET(b1, GST_BUFFER_FLAG_DISCONT));
+
+  const ti::gst::PoseSample* p0 = ti::gst::get_pose_meta(b0);
+  const ti::gst::PoseSample* p1 = ti::gst::get_pose_meta(b1);
+  ASSERT_TRUE(p0 && p1);
+  ASSERT_TRUE(p0->skeleton);
+  EXPECT_EQ(p0->skeleton->size(), 17);
+  EXPECT_EQ(p0->skeleton->links[4].name, "head");
+  EXPECT_EQ(p0->joint_positions_m.size(), 17u);
+  EXPECT_EQ(p0->link_transforms.size(), 17u);
+  EXPECT_DOUBLE_EQ(p1->t_s, double(GST_BUFFER_PTS(b1)) / GST_SECOND);
+  EXPECT_GT(p0->joint_positions_m[4].y(), 1.4);  // the head is up
+  // The performer moves between frames.
+  EXPECT_GT((p1->joint_positions_m[7] - p0->joint_positions_m[7]).norm(), 1e-4);
+  // A copy keeps the meta.
+  GstBuffer* copy = gst_buffer_copy(b1);
+  ASSERT_NE(ti::gst::get_pose_meta(copy), nullptr);
+  EXPECT_EQ(ti::gst::get_pose_meta(copy)->joint_positions_m, p1->joint_positions_m);
+  gst_buffer_unref(copy);
+  gst_buffer_unref(b0);
+  gst_buffer_unref(b1);
+}
+
+TEST(TiStudioSrc, SizeFromCapsAndTheRigIsWrittenWhenAbsent) {
+  const auto rig_path = temp_path("rig.yaml");
+  std::filesystem::remove(rig_path);
+  {
+    Studio h("tistudiosrc rig=" + rig_path.string() +
+             " ! capsfilter caps=video/x-ti-cluster,width=640,height=480,framerate=30/1");
+    GstBuffer* b = h.pull();
+    ASSERT_TRUE(b);
+    EXPECT_EQ(gst_buffer_peek_memory(b, 0)->size, 640u * 480);
+    EXPECT_EQ(GST_BUFFER_DURATION(b), GST_SECOND / 30);
+    gst_buffer_unref(b);
+  }
+  ASSERT_TRUE(std::filesystem::exists(rig_path));
+  EXPECT_EQ(ti::core::load_rig(rig_path), ti::studio::make_studio_rig({.width = 640, .height = 480}));
+  // Read back: the file's size is used without any caps filter.
+  {
+    Studio h("tistudiosrc cluster=11 rig=" + rig_path.string());
+    GstBuffer* b = h.pull();
+    ASSERT_TRUE(b);
+    g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+    EXPECT_EQ(ti::gst::parse_cluster_caps(caps).width, 640);
+    gst_buffer_unref(b);
+  }
+  // And a caps filter that disagrees with the file is a negotiation error that says why.
+  const std::string e = pipeline_error("tistudiosrc rig=" + rig_path.string() +
+                                       " ! video/x-ti-cluster,width=320 ! fakesink");
+  EXPECT_NE(e.find("has 640x480 images"), std::string::npos) << e;
+  std::filesystem::remove(rig_path);
+}
+
+TEST(TiStudioSrc, GroundTruthRgbdAndPlainColourOutputs) {
+  {
+    Studio h("tistudiosrc output=rgbd cluster=2");
+    GstBuffer* b = h.pull();
+    ASSERT_TRUE(b);
+    g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+    EXPECT_STREQ(gst_structure_get_name(gst_caps_get_structure(caps, 0)), "video/x-ti-rgbd");
+    EXPECT_EQ(ti::gst::parse_cluster_caps(caps).cluster.id, 2);
+    ASSERT_EQ(gst_buffer_n_memory(b), 2u);
+    const auto depth = memory_bytes(b, 0);
+    ASSERT_EQ(depth.size(), 2u * 320 * 240);
+    EXPECT_EQ(gst_buffer_peek_memory(b, 1)->size, 3u * 320 * 240);
+    int filled = 0;
+    for (std::size_t i = 0; i < depth.size(); i += 2) {
+      std::uint16_t mm;
+      std::memcpy(&mm, &depth[i], 2);
+      if (mm) {
+        ++filled;
+        EXPECT_GT(mm, 800);   // the performer is 1-3 m from a cluster
+        EXPECT_LT(mm, 3500);
+      }
+    }
+    EXPECT_GT(filled, 2000);
+    EXPECT_NE(ti::gst::get_pose_meta(b), nullptr);
+    gst_buffer_unref(b);
+  }
+  {
+    Studio h("tistudiosrc output=colour");
+    GstBuffer* b = h.pull();
+    ASSERT_TRUE(b);
+    g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+    g_autoptr(GstCaps) want = gst_caps_from_string(
+        "video/x-raw,format=RGB,width=320,height=240,framerate=15/1");
+    EXPECT_TRUE(gst_caps_is_subset(caps, want)) << gst_caps_to_string(caps);
+    EXPECT_EQ(gst_buffer_get_size(b), 3u * 320 * 240);
+    gst_buffer_unref(b);
+  }
+}
+
+TEST(TiStudioSrc, SameSeedSameBytesAndEveryClusterRendersTheSamePose) {
+  Studio a("tistudiosrc cluster=2 seed=5"), b("tistudiosrc cluster=2 seed=5"),
+      c("tistudiosrc cluster=9 seed=5"), d("tistudiosrc cluster=2 seed=6");
+  gst_harness_play(a.get());
+  gst_harness_play(b.get());
+  gst_harness_play(c.get());
+  gst_harness_play(d.get());
+  for (int i = 0; i < 3; ++i) {
+    GstBuffer* ba = gst_harness_pull(a.get());
+    GstBuffer* bb = gst_harness_pull(b.get());
+    GstBuffer* bc = gst_harness_pull(c.get());
+    GstBuffer* bd = gst_harness_pull(d.get());
+    EXPECT_EQ(buffer_bytes(ba), buffer_bytes(bb)) << "frame " << i;
+    EXPECT_NE(buffer_bytes(ba), buffer_bytes(bd)) << "frame " << i;  // other noise
+    EXPECT_EQ(GST_BUFFER_PTS(ba), GST_BUFFER_PTS(bc));
+    EXPECT_EQ(ti::gst::get_pose_meta(ba)->joint_positions_m,
+              ti::gst::get_pose_meta(bc)->joint_positions_m);
+    for (GstBuffer* x : {ba, bb, bc, bd}) gst_buffer_unref(x);
+  }
+}
+
+TEST(TiStudioSrc, SeekingRendersThePoseOfTheNewTime) {
+  Studio h("tistudiosrc");
+  GstBuffer* first = h.pull();
+  gst_buffer_unref(first);
+  ASSERT_TRUE(gst_harness_push_upstream_event(
+      h.get(), gst_event_new_seek(1.0, GST_FORMAT_TIME, GST_SEEK_FLAG_FLUSH, GST_SEEK_TYPE_SET,
+                                  2 * GST_SECOND, GST_SEEK_TYPE_NONE, 0)));
+  GstBuffer* b = nullptr;
+  // Skip what was queued before the flush.
+  for (int i = 0; i < 10; ++i) {
+    b = gst_harness_pull(h.get());
+    if (GST_BUFFER_PTS(b) >= 2 * GST_SECOND) break;
+    gst_buffer_unref(b);
+    b = nullptr;
+  }
+  ASSERT_TRUE(b);
+  EXPECT_EQ(GST_BUFFER_PTS(b), 2 * GST_SECOND);
+  EXPECT_DOUBLE_EQ(ti::gst::get_pose_meta(b)->t_s, 2.0);
+  gst_buffer_unref(b);
+}
+
+TEST(TiStudioSrc, BrokenInputIsAClearError) {
+  const auto bad_rig = temp_path("bad-rig.yaml");
+  std::ofstream(bad_rig) << "%YAML:1.0\n---\nrig_version: 1\nclusters:\n  - { id: 0 }\n";
+  std::string e = pipeline_error("tistudiosrc rig=" + bad_rig.string() + " ! fakesink");
+  EXPECT_NE(e.find("Cannot use the rig file"), std::string::npos) << e;
+  EXPECT_NE(e.find(bad_rig.filename().string()), std::string::npos) << e;
+  std::filesystem::remove(bad_rig);
+
+  e = pipeline_error("tistudiosrc cluster=12 ! fakesink");
+  EXPECT_NE(e.find("cluster 12 is not in the rig"), std::string::npos) << e;
+
+  const auto bad_bvh = temp_path("bad.bvh");
+  std::ofstream(bad_bvh) << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n"
+                            "  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation "
+                            "Xrotation\n  End Site\n  {\n    OFFSET 0 1 0\n  }\n}\nMOTION\n"
+                            "Frames: 2\nFrame Time: 0.1\n0 0 0 0 0 0\n0 0 0 0 0\n";
+  e = pipeline_error("tistudiosrc motion=" + bad_bvh.string() + " ! fakesink");
+  EXPECT_NE(e.find("Cannot use the motion file"), std::string::npos) << e;
+  EXPECT_NE(e.find(bad_bvh.filename().string()), std::string::npos) << e;
+  std::filesystem::remove(bad_bvh);
+
+  e = pipeline_error("tistudiosrc motion=/nonexistent/walk.bvh ! fakesink");
+  EXPECT_NE(e.find("walk.bvh"), std::string::npos) << e;
+}
