@@ -83,5 +83,5 @@ endif
 
 # The main job itself, small: every frame must come back bit-exact in every PLY format.
 test('demo', ti_demo,
-  args: ['--frames', '3', '--points', '5000', '--out', meson.current_build_dir() / 'demo-test'],
+  args: ['--frames', '3', '--out', meson.current_build_dir() / 'demo-test'],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion)

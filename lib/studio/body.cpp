@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <mutex>
 #include <numbers>
 
 #include "core/error.h"
+#include "performer_skeleton.h"
 #include "procedural.h"
 #include "surface_nets.h"
 
@@ -460,6 +463,17 @@ BodyMesh make_procedural_body(const core::Skeleton& skeleton, const BodyOptions&
                                    (0.5 + 0.5 * std::max(0.0, normal.z())))
                            : 0.0f;
   }
+  return body;
+}
+
+std::shared_ptr<const BodyMesh> shared_performer_body(const BodyOptions& options) {
+  static std::mutex mutex;
+  static std::map<double, std::weak_ptr<const BodyMesh>> cache;
+  const std::lock_guard<std::mutex> lock(mutex);
+  std::weak_ptr<const BodyMesh>& slot = cache[options.voxel_m];
+  if (auto body = slot.lock()) return body;
+  auto body = std::make_shared<const BodyMesh>(make_procedural_body(performer_skeleton(), options));
+  slot = body;
   return body;
 }
 

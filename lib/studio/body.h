@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/skeleton.h"
@@ -46,5 +47,10 @@ struct BodyMesh {
 double body_distance(const core::Skeleton& skeleton, const Eigen::Vector3d& p);
 
 BodyMesh make_procedural_body(const core::Skeleton& skeleton, const BodyOptions& options = {});
+
+// The procedural body of performer_skeleton(), built once per process and options and shared
+// (it is immutable): twelve sources in one pipeline need one body, not twelve. Thread-safe;
+// concurrent callers wait for the first one's build.
+std::shared_ptr<const BodyMesh> shared_performer_body(const BodyOptions& options = {});
 
 }  // namespace ti::studio

@@ -84,10 +84,11 @@ ClusterRenderer::ClusterRenderer(const core::Cluster& cluster, Lighting lighting
 
 ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& posed,
                                       const LitBody& lit, std::uint64_t frame_key,
-                                      bool with_true_depth) {
+                                      bool with_true_depth, bool colour_only) {
   ClusterImages out;
   for (int ri = 0; ri < core::kCamerasPerCluster; ++ri) {
     const core::CameraRole role = core::kCameraRoles[ri];
+    if (colour_only && role != core::CameraRole::kColour) continue;
     CameraState& s = cameras_[ri];
     const int w = s.projector.camera().width, h = s.projector.camera().height;
     const std::size_t npx = std::size_t(w) * h;

@@ -57,10 +57,11 @@ class ClusterRenderer {
 
   const core::Cluster& cluster() const { return cluster_; }
 
-  // The four camera images at the moment `posed` (lit as `lit`), with sensor noise keyed by
-  // `frame_key` (e.g. the timestamp in nanoseconds).
+  // The camera images at the moment `posed` (lit as `lit`), with sensor noise keyed by
+  // `frame_key` (e.g. the timestamp in nanoseconds). `colour_only` renders just the colour
+  // camera (the grey images stay empty).
   ClusterImages render(const BodyMesh& body, const PosedBody& posed, const LitBody& lit,
-                       std::uint64_t frame_key, bool with_true_depth);
+                       std::uint64_t frame_key, bool with_true_depth, bool colour_only = false);
 
   // Ground truth registered to the reference camera: true depth (performer only) and
   // noise-free colour.

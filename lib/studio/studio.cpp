@@ -54,7 +54,7 @@ Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
     motion_description_ = settings.motion_path + buf;
     motion = bvh;
   }
-  auto body = std::make_shared<const BodyMesh>(make_procedural_body(skeleton, settings.body));
+  auto body = shared_performer_body(settings.body);
   performer_ = std::make_shared<const Performer>(skeleton, body, motion);
   renderer_ = std::make_unique<ClusterRenderer>(*cluster, Lighting::studio(), settings.seed,
                                                 settings.noise);
@@ -68,7 +68,8 @@ StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput out
     f.truth = renderer_->render_truth(performer_->body(), f.posed, lit);
   else
     f.images = renderer_->render(performer_->body(), f.posed, lit, frame_key,
-                                 output == StudioOutput::kCluster);
+                                 output == StudioOutput::kCluster,
+                                 output == StudioOutput::kColour);
   return f;
 }
 

@@ -31,6 +31,7 @@
 #include <gst/video/video.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstring>
 #include <exception>
 #include <memory>
@@ -382,7 +383,10 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     GST_INFO_OBJECT(self, "the motion ended at %.3f s", *d);
     return GST_FLOW_EOS;
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  // CPU time of this streaming thread: with twelve sources on two cores, wall time would
+  // mostly measure waiting.
+  timespec c0{}, c1{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
   GstBuffer* buf = gst_buffer_new();
   try {
     ti::studio::StudioFrame f = st.studio->render(t_s, pts, to_output(st.settings.output));
@@ -424,8 +428,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   GST_BUFFER_OFFSET_END(buf) = n + 1;
   if (n == 0) GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
   st.next_frame = n + 1;
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+  const double ms = (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) / 1e6;
   GST_OBJECT_LOCK(self);
   self->impl->stats.frames++;
   self->impl->stats.render_ms_total += ms;
@@ -636,7 +640,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",
-                         "Since the last start: frames rendered and mean render time per frame",
+                         "Since the last start: frames rendered and mean-render-ms, the mean CPU time to render one frame",
                          GST_TYPE_STRUCTURE,
                          (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
