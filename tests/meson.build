@@ -79,6 +79,10 @@ if benchmark_dep.found()
     include_directories: tests_inc,
     dependencies: [ti_gst_dep, benchmark_dep])
   benchmark('ply', bench_ply, args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
+  bench_studio = executable('bench_studio', 'bench/bench_studio.cpp',
+    dependencies: [ti_studio_dep, gst_dep, benchmark_dep])
+  benchmark('studio', bench_studio, env: test_env, depends: gstteleimmersion,
+    args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
 endif
 
 # The main job itself, small: every frame must come back bit-exact in every PLY format.

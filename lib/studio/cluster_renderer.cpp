@@ -11,7 +11,13 @@ namespace ti::studio {
 namespace {
 
 inline std::uint8_t to_u8(float v) {
-  return std::uint8_t(std::clamp(int(std::lround(v)), 0, 255));
+  v = v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v);
+  return std::uint8_t(int(v + 0.5f));  // round half up; v >= 0
+}
+
+inline std::uint16_t depth_mm(float inv_z) {
+  const float mm = 1000.0f / inv_z;
+  return mm >= 65535.0f ? 65535 : std::uint16_t(int(mm + 0.5f));
 }
 
 // Approximately N(0, 1) from the four bytes of a 32-bit word (Irwin-Hall, n = 4).
@@ -117,7 +123,7 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
         std::uint16_t* dp = depth.ptr<std::uint16_t>();
         for (std::size_t i = 0; i < npx; ++i) {
           const float iz = gray_target_.inv_z[i];
-          dp[i] = iz > 0 ? std::uint16_t(std::min(65535l, std::lround(1000.0f / iz))) : 0;
+          dp[i] = iz > 0 ? depth_mm(iz) : 0;
         }
         out.true_depth_mm = depth;
       }
@@ -158,7 +164,7 @@ core::RgbdFrame ClusterRenderer::render_truth(const BodyMesh& body, const PosedB
   for (std::size_t i = 0; i < std::size_t(w) * h; ++i) {
     const float iz = rgb_target_.inv_z[i];
     const auto& v = iz > 0 ? rgb_target_.attributes[i] : s.background_rgb[i];
-    dp[i] = iz > 0 ? std::uint16_t(std::min(65535l, std::lround(1000.0f / iz))) : 0;
+    dp[i] = iz > 0 ? depth_mm(iz) : 0;
     for (int ch = 0; ch < 3; ++ch) cp[3 * i + ch] = to_u8(v[ch]);
   }
   return f;
