@@ -85,14 +85,16 @@ bool parse(int argc, char** argv, Options& o) {
 int main(int argc, char** argv) {
   gst_init(&argc, &argv);
   Options o;
-  if (!parse(argc, argv, o)) return 2;
+  if (!parse(argc, argv, o))
+    return 2;
   const int w = o.width, h = o.width * 3 / 4;
   const fs::path tiles = o.out / "tiles";
   const fs::path rig = o.out / "rig.yaml";
   std::error_code ec;
   fs::create_directories(tiles, ec);
   for (const auto& e : fs::directory_iterator(tiles, ec))
-    if (e.path().extension() == ".png") fs::remove(e.path(), ec);
+    if (e.path().extension() == ".png")
+      fs::remove(e.path(), ec);
   fs::remove(rig, ec);  // the studio writes the rig it renders with
 
   // 4 x 3 tiles; cluster i at column i % 4, row i / 4.
@@ -105,9 +107,10 @@ int main(int argc, char** argv) {
             (tiles / "frame-%04d.png").string() + "\"";
   for (int i = 0; i < kClusters; ++i) {
     launch += " tistudiosrc name=studio" + std::to_string(i) + " cluster=" + std::to_string(i) +
-              " output=colour num-buffers=" + std::to_string(o.frames) + " seed=" +
-              std::to_string(o.seed) + " rig=\"" + rig.string() + "\"";
-    if (!o.motion.empty()) launch += " motion=\"" + o.motion + "\"";
+              " output=colour num-buffers=" + std::to_string(o.frames) +
+              " seed=" + std::to_string(o.seed) + " rig=\"" + rig.string() + "\"";
+    if (!o.motion.empty())
+      launch += " motion=\"" + o.motion + "\"";
     launch += " ! video/x-raw,width=" + std::to_string(w) + ",height=" + std::to_string(h) +
               ",framerate=15/1 ! mix.sink_" + std::to_string(i);
   }
@@ -118,7 +121,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("ti-demo: synthetic studio, %d clusters at %dx%d, %d frames at 15 fps, motion: %s\n",
-              kClusters, w, h, o.frames, o.motion.empty() ? "procedural tai-chi form" : o.motion.c_str());
+              kClusters, w, h, o.frames,
+              o.motion.empty() ? "procedural tai-chi form" : o.motion.c_str());
   Progress progress{0, o.frames, std::chrono::steady_clock::now()};
   GstElement* sink = gst_bin_get_by_name(GST_BIN(pipeline), "sink");
   GstPad* pad = gst_element_get_static_pad(sink, "sink");
@@ -158,7 +162,8 @@ int main(int argc, char** argv) {
   }
   gst_element_set_state(pipeline, GST_STATE_NULL);
   gst_object_unref(pipeline);
-  if (!ok) return 1;
+  if (!ok)
+    return 1;
 
   // Check what was written: one picture per frame, the right size, not blank; and the rig.
   int pictures = 0;
@@ -167,15 +172,18 @@ int main(int argc, char** argv) {
     char name[32];
     std::snprintf(name, sizeof name, "frame-%04d.png", f);
     const cv::Mat img = cv::imread((tiles / name).string(), cv::IMREAD_COLOR);
-    if (img.empty()) continue;
+    if (img.empty())
+      continue;
     ++pictures;
     last = img;
   }
   cv::Scalar mean, stddev;
-  if (!last.empty()) cv::meanStdDev(last, mean, stddev);
-  std::printf("summary: %d frames x %d clusters in %.2f s (%.1f rig frames/s, mean %.2f ms to "
-              "render one cluster frame, CPU)\n",
-              progress.frames, kClusters, seconds, progress.frames / seconds, render_ms);
+  if (!last.empty())
+    cv::meanStdDev(last, mean, stddev);
+  std::printf(
+      "summary: %d frames x %d clusters in %.2f s (%.1f rig frames/s, mean %.2f ms to "
+      "render one cluster frame, CPU)\n",
+      progress.frames, kClusters, seconds, progress.frames / seconds, render_ms);
   std::printf("  tiled colour views: %s/frame-0000.png .. frame-%04d.png (%d pictures, %dx%d)\n",
               tiles.string().c_str(), o.frames - 1, pictures, last.cols, last.rows);
   std::printf("  rig file: %s (%s)\n", rig.string().c_str(),

@@ -9,32 +9,38 @@ namespace ti::core {
 
 int Skeleton::find(std::string_view name) const {
   for (int i = 0; i < size(); ++i)
-    if (links[i].name == name) return i;
+    if (links[i].name == name)
+      return i;
   return -1;
 }
 
 void Skeleton::validate() const {
-  if (links.empty()) throw Error("skeleton: no links");
+  if (links.empty())
+    throw Error("skeleton: no links");
   std::set<std::string, std::less<>> names;
   for (int i = 0; i < size(); ++i) {
     const Link& l = links[i];
     const std::string what = "skeleton: link " + std::to_string(i) + " '" + l.name + "'";
-    if (l.name.empty()) throw Error("skeleton: link " + std::to_string(i) + " has no name");
-    if (!names.insert(l.name).second) throw Error(what + ": the name repeats");
+    if (l.name.empty())
+      throw Error("skeleton: link " + std::to_string(i) + " has no name");
+    if (!names.insert(l.name).second)
+      throw Error(what + ": the name repeats");
     if (i == 0 ? l.parent != -1 : (l.parent < 0 || l.parent >= i))
       throw Error(what + ": parent " + std::to_string(l.parent) +
                   (i == 0 ? " (the root must have parent -1)" : " does not precede it"));
     if (!l.joint_rest_m.allFinite() || !l.tip_rest_m.allFinite() || !std::isfinite(l.radius_m))
       throw Error(what + ": a value is not finite");
-    if (!(l.length_m() > 0)) throw Error(what + ": zero length");
-    if (l.radius_m < 0) throw Error(what + ": negative radius");
+    if (!(l.length_m() > 0))
+      throw Error(what + ": zero length");
+    if (l.radius_m < 0)
+      throw Error(what + ": negative radius");
   }
 }
 
 Pose Pose::rest(const Skeleton& skeleton) {
   Pose p;
-  p.root_position_m = skeleton.links.empty() ? Eigen::Vector3d::Zero()
-                                             : skeleton.links[0].joint_rest_m;
+  p.root_position_m =
+      skeleton.links.empty() ? Eigen::Vector3d::Zero() : skeleton.links[0].joint_rest_m;
   p.local_rotations.assign(skeleton.links.size(), Eigen::Quaterniond::Identity());
   return p;
 }
@@ -46,7 +52,8 @@ std::vector<Eigen::Quaterniond> global_rotations(const Skeleton& skeleton, const
   std::vector<Eigen::Quaterniond> global(skeleton.links.size());
   for (int i = 0; i < skeleton.size(); ++i) {
     const int p = skeleton.links[i].parent;
-    global[i] = (p < 0 ? pose.local_rotations[i] : global[p] * pose.local_rotations[i]).normalized();
+    global[i] =
+        (p < 0 ? pose.local_rotations[i] : global[p] * pose.local_rotations[i]).normalized();
   }
   return global;
 }
@@ -83,7 +90,8 @@ std::vector<Eigen::Isometry3d> forward_kinematics(const Skeleton& skeleton, cons
 std::vector<Eigen::Vector3d> joint_positions(const Skeleton& skeleton,
                                              const std::vector<Eigen::Isometry3d>& transforms) {
   std::vector<Eigen::Vector3d> j(skeleton.links.size());
-  for (int i = 0; i < skeleton.size(); ++i) j[i] = transforms[i] * skeleton.links[i].joint_rest_m;
+  for (int i = 0; i < skeleton.size(); ++i)
+    j[i] = transforms[i] * skeleton.links[i].joint_rest_m;
   return j;
 }
 

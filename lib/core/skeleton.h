@@ -10,8 +10,10 @@
 //   world), and the root joint's position. The global rotation of link l is
 //   R_l = R_parent(l) * local_rotations[l], and its joint sits at
 //   joint_l = joint_parent + R_parent * (joint_rest_l - joint_rest_parent).
-// - forward_kinematics() returns, per link, the rigid transform T_l that carries a point attached to
-//   the link from its rest position to its posed position: T_l(p) = R_l (p - joint_rest_l) + joint_l.
+// - forward_kinematics() returns, per link, the rigid transform T_l that carries a point attached
+// to
+//   the link from its rest position to its posed position: T_l(p) = R_l (p - joint_rest_l) +
+//   joint_l.
 //
 // Thread-safety: value types and free functions without shared state.
 #pragma once

@@ -22,7 +22,8 @@ void pose_meta_free(GstMeta* meta, GstBuffer*) {
 
 gboolean pose_meta_transform(GstBuffer* dest, GstMeta* meta, GstBuffer*, GQuark type, gpointer) {
   auto* m = reinterpret_cast<TiPoseMeta*>(meta);
-  if (!GST_META_TRANSFORM_IS_COPY(type) || !m->sample) return FALSE;
+  if (!GST_META_TRANSFORM_IS_COPY(type) || !m->sample)
+    return FALSE;
   add_pose_meta(dest, *m->sample);
   return TRUE;
 }
@@ -36,7 +37,8 @@ GType pose_meta_api_get_type() {
     // The plugin and a program that uses it may each link this library: register once per
     // process, and let a second copy find the first one's registration.
     GType t = g_type_from_name("TiPoseMetaAPI");
-    if (!t) t = gst_meta_api_type_register("TiPoseMetaAPI", tags);
+    if (!t)
+      t = gst_meta_api_type_register("TiPoseMetaAPI", tags);
     g_once_init_leave(&type, t);
   }
   return type;
@@ -47,17 +49,18 @@ const GstMetaInfo* pose_meta_get_info() {
   if (g_once_init_enter(&info)) {
     const GstMetaInfo* i = gst_meta_get_info("TiPoseMeta");
     if (!i)
-      i = gst_meta_register(pose_meta_api_get_type(), "TiPoseMeta",
-                                             sizeof(TiPoseMeta), pose_meta_init, pose_meta_free,
-                                             pose_meta_transform);
+      i = gst_meta_register(pose_meta_api_get_type(), "TiPoseMeta", sizeof(TiPoseMeta),
+                            pose_meta_init, pose_meta_free, pose_meta_transform);
     g_once_init_leave(&info, i);
   }
   return info;
 }
 
 void add_pose_meta(GstBuffer* buffer, PoseSample sample) {
-  auto* m = reinterpret_cast<TiPoseMeta*>(gst_buffer_add_meta(buffer, pose_meta_get_info(), nullptr));
-  if (m) m->sample = new PoseSample(std::move(sample));
+  auto* m =
+      reinterpret_cast<TiPoseMeta*>(gst_buffer_add_meta(buffer, pose_meta_get_info(), nullptr));
+  if (m)
+    m->sample = new PoseSample(std::move(sample));
 }
 
 const PoseSample* get_pose_meta(GstBuffer* buffer) {

@@ -37,7 +37,7 @@ struct Primitive {
   bool ellipsoid = false;
   bool flat_ends = false;  // a capped cone (flat ends) rounded by `rounding_m`
   double rounding_m = 0;
-  V3 a, b;       // cone ends, or ellipsoid centre (a) and radii (b)
+  V3 a, b;  // cone ends, or ellipsoid centre (a) and radii (b)
   double ra = 0, rb = 0;
   double z_scale = 1;
   double blend_m = 0.025;  // smooth-minimum radius with what came before
@@ -62,8 +62,10 @@ double sd_round_cone(const V3& p, const V3& a, const V3& b, double ra, double rb
   const double y2 = y * y * l2;
   const double z2 = z * z * l2;
   const double k = (rr > 0 ? 1.0 : rr < 0 ? -1.0 : 0.0) * rr * rr * x2;
-  if ((z > 0 ? 1.0 : -1.0) * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - rb;
-  if ((y > 0 ? 1.0 : -1.0) * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - ra;
+  if ((z > 0 ? 1.0 : -1.0) * a2 * z2 > k)
+    return std::sqrt(x2 + z2) * il2 - rb;
+  if ((y > 0 ? 1.0 : -1.0) * a2 * y2 < k)
+    return std::sqrt(x2 + y2) * il2 - ra;
   return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - ra;
 }
 
@@ -98,16 +100,17 @@ double evaluate(const Primitive& s, const V3& p) {
     const V3 c = s.ellipsoid ? s.a : 0.5 * (s.a + s.b);
     q.z() = c.z() + (p.z() - c.z()) / s.z_scale;
   }
-  const double d = s.ellipsoid    ? sd_ellipsoid(q, s.a, s.b)
-                   : s.flat_ends ? sd_capped_cone(q, s.a, s.b, s.ra - s.rounding_m,
-                                                  s.rb - s.rounding_m) -
-                                       s.rounding_m
-                                 : sd_round_cone(q, s.a, s.b, s.ra, s.rb);
+  const double d =
+      s.ellipsoid ? sd_ellipsoid(q, s.a, s.b)
+      : s.flat_ends
+          ? sd_capped_cone(q, s.a, s.b, s.ra - s.rounding_m, s.rb - s.rounding_m) - s.rounding_m
+          : sd_round_cone(q, s.a, s.b, s.ra, s.rb);
   return s.z_scale < 1 ? d * s.z_scale : d;
 }
 
 double smin(double a, double b, double k) {
-  if (k <= 0) return std::min(a, b);
+  if (k <= 0)
+    return std::min(a, b);
   const double h = std::max(k - std::abs(a - b), 0.0) / k;
   return std::min(a, b) - h * h * k * 0.25;
 }
@@ -157,7 +160,8 @@ Primitive ellipsoid(int link, Part part, V3 c, V3 r, double blend = 0.025) {
 
 int need(const core::Skeleton& sk, const char* name) {
   const int i = sk.find(name);
-  if (i < 0) throw core::Error(std::string("procedural body: the skeleton has no link '") + name + "'");
+  if (i < 0)
+    throw core::Error(std::string("procedural body: the skeleton has no link '") + name + "'");
   return i;
 }
 
@@ -176,8 +180,8 @@ std::vector<Primitive> primitives(const core::Skeleton& sk) {
   out.push_back(cone(chest, Part::kTorso, cj + V3(-0.15, 0.18, -0.01), cj + V3(0.15, 0.18, -0.01),
                      0.06, 0.06, 0.03));
   // Neck and head.
-  out.push_back(cone(neck, Part::kNeck, nj + V3(0, -0.04, -0.01), nj + V3(0, 0.13, 0.0), 0.05,
-                     0.046, 0.02));
+  out.push_back(
+      cone(neck, Part::kNeck, nj + V3(0, -0.04, -0.01), nj + V3(0, 0.13, 0.0), 0.05, 0.046, 0.02));
   const V3 hc = hj + V3(0, 0.095, 0.005);
   out.push_back(ellipsoid(head, Part::kHead, hc, V3(0.077, 0.1, 0.094), 0.02));
   out.push_back(ellipsoid(head, Part::kHead, hc + V3(0, -0.06, 0.03), V3(0.056, 0.042, 0.062),
@@ -187,8 +191,8 @@ std::vector<Primitive> primitives(const core::Skeleton& sk) {
   for (double sx : {1.0, -1.0})
     out.push_back(ellipsoid(head, Part::kHead, hc + V3(sx * 0.077, 0.0, -0.005),
                             V3(0.012, 0.03, 0.02), 0.006));  // ears
-  out.push_back(ellipsoid(head, Part::kHair, hc + V3(0, 0.02, -0.012), V3(0.084, 0.097, 0.1),
-                          0.006));
+  out.push_back(
+      ellipsoid(head, Part::kHair, hc + V3(0, 0.02, -0.012), V3(0.084, 0.097, 0.1), 0.006));
   // Arms and legs.
   for (const char* side : {"_l", "_r"}) {
     const std::string s = side;
@@ -207,27 +211,27 @@ std::vector<Primitive> primitives(const core::Skeleton& sk) {
     const core::Link& t = sk.links[th];
     const core::Link& n = sk.links[sh];
     const core::Link& fo = sk.links[ft];
-    out.push_back(cone(th, Part::kLeg, t.joint_rest_m + V3(0, 0.03, 0), t.tip_rest_m, 0.085,
-                       0.055, 0.02));
+    out.push_back(
+        cone(th, Part::kLeg, t.joint_rest_m + V3(0, 0.03, 0), t.tip_rest_m, 0.085, 0.055, 0.02));
     out.push_back(cone(sh, Part::kLeg, n.joint_rest_m, n.tip_rest_m, 0.052, 0.036, 0.02));
     out.push_back(ellipsoid(sh, Part::kLeg, n.joint_rest_m + V3(0, -0.13, -0.018),
                             V3(0.05, 0.11, 0.05), 0.03));  // calf
     const V3 a = fo.joint_rest_m;
     out.push_back(cone(ft, Part::kFoot, V3(a.x(), 0.045, a.z() - 0.04),
-                       V3(fo.tip_rest_m.x(), 0.034, fo.tip_rest_m.z() + 0.01), 0.045, 0.034,
-                       0.02));
+                       V3(fo.tip_rest_m.x(), 0.034, fo.tip_rest_m.z() + 0.01), 0.045, 0.034, 0.02));
   }
   // The tunic: a flared skirt from the waist to mid-thigh, slightly flattened front to back.
   Primitive tunic = cone(pelvis, Part::kTunic, pj + V3(0, 0.11, 0), pj + V3(0, -0.33, 0), 0.168,
-                        0.25, 0.004, 0.85);
+                         0.25, 0.004, 0.85);
   tunic.flat_ends = true;
   tunic.rounding_m = 0.012;
   out.push_back(tunic);
   return out;
 }
 
-double noise(const V3& p) { return value_noise(p); }
-
+double noise(const V3& p) {
+  return value_noise(p);
+}
 
 // Albedo in 0..255 of a material at rest position p (normal n, head centre hc).
 V3 albedo(Material m, const V3& p, const V3& n, const V3& hc) {
@@ -236,9 +240,12 @@ V3 albedo(Material m, const V3& p, const V3& n, const V3& hc) {
       // Navy plaid with red bands, thin yellow lines, fabric grain and fold shading.
       V3 c(38, 62, 128);
       const double a = fract(p.x() * 9.0 + 0.3), b = fract(p.y() * 9.0 + 0.1);
-      if (a < 0.22 || b < 0.22) c = V3(160, 42, 44);
-      if (a < 0.22 && b < 0.22) c = V3(205, 195, 182);
-      if (std::abs(a - 0.6) < 0.05 || std::abs(b - 0.6) < 0.05) c = V3(206, 182, 70);
+      if (a < 0.22 || b < 0.22)
+        c = V3(160, 42, 44);
+      if (a < 0.22 && b < 0.22)
+        c = V3(205, 195, 182);
+      if (std::abs(a - 0.6) < 0.05 || std::abs(b - 0.6) < 0.05)
+        c = V3(206, 182, 70);
       c *= 0.82 + 0.36 * noise(p * 140.0);
       c *= 0.78 + 0.22 * noise(V3(p.x() * 14, p.y() * 30, p.z() * 14));
       return c;
@@ -250,21 +257,25 @@ V3 albedo(Material m, const V3& p, const V3& n, const V3& hc) {
       const double fs = fract(s + (int(std::floor(v)) % 2 ? 0.5 : 0.0)) - 0.5, fv = fract(v) - 0.5;
       const double r = std::sqrt(fs * fs + fv * fv);
       V3 c(178, 88, 46);
-      if (r < 0.28) c = V3(232, 212, 160);
-      else if (r < 0.38) c = V3(44, 96, 58);
+      if (r < 0.28)
+        c = V3(232, 212, 160);
+      else if (r < 0.38)
+        c = V3(44, 96, 58);
       c *= 0.84 + 0.16 * std::sin(theta * 24.0);
       c *= 0.85 + 0.3 * noise(p * 120.0);
       return c;
     }
     case Material::kLeggings: {
       V3 c(52, 56, 72);
-      if (std::abs(n.x()) > 0.92 && p.y() > 0.12 && p.y() < 0.6) c = V3(196, 198, 204);  // side stripe
+      if (std::abs(n.x()) > 0.92 && p.y() > 0.12 && p.y() < 0.6)
+        c = V3(196, 198, 204);  // side stripe
       c *= 0.75 + 0.5 * noise(V3(p.x() * 90, p.y() * 30, p.z() * 90));
       return c;
     }
     case Material::kShoes: {
       V3 c = p.y() < 0.016 ? V3(222, 220, 214) : V3(34, 32, 38);
-      if (p.y() > 0.05 && p.z() > 0.0 && fract(p.z() * 40) < 0.35) c = V3(235, 235, 235);  // laces
+      if (p.y() > 0.05 && p.z() > 0.0 && fract(p.z() * 40) < 0.35)
+        c = V3(235, 235, 235);  // laces
       return c * (0.85 + 0.3 * noise(p * 100.0));
     }
     case Material::kHair: {
@@ -276,19 +287,24 @@ V3 albedo(Material m, const V3& p, const V3& n, const V3& hc) {
   }
   V3 c(222, 170, 136);
   c *= 0.9 + 0.14 * noise(p * 18.0);
-  if (noise(p * 110.0) > 0.78) c *= 0.86;  // freckles
+  if (noise(p * 110.0) > 0.78)
+    c *= 0.86;  // freckles
   // Face, on the front of the head (face coordinates relative to the head centre).
   const V3 q = p - hc;
   if (q.z() > 0.04 && q.y() > -0.1) {
     for (double sx : {1.0, -1.0}) {
       const double ex = q.x() - sx * 0.034, ey = q.y() - 0.012;
       const double e = std::sqrt(ex * ex + ey * ey * 2.2);
-      if (e < 0.009) return V3(48, 34, 26);  // iris
-      if (e < 0.017) return V3(236, 232, 226);
+      if (e < 0.009)
+        return V3(48, 34, 26);  // iris
+      if (e < 0.017)
+        return V3(236, 232, 226);
       const double bx = q.x() - sx * 0.036, by = q.y() - 0.034;
-      if (std::abs(by + 0.06 * bx * bx * 40) < 0.005 && std::abs(bx) < 0.022) return V3(70, 46, 30);
+      if (std::abs(by + 0.06 * bx * bx * 40) < 0.005 && std::abs(bx) < 0.022)
+        return V3(70, 46, 30);
     }
-    if (std::abs(q.y() + 0.05) < 0.007 && std::abs(q.x()) < 0.024) return V3(168, 70, 72);  // lips
+    if (std::abs(q.y() + 0.05) < 0.007 && std::abs(q.x()) < 0.024)
+      return V3(168, 70, 72);  // lips
   }
   return c;
 }
@@ -340,7 +356,8 @@ Evaluation evaluate_all(const std::vector<Primitive>& prims, const V3& p,
         dominant = int(i);
       }
     }
-    if (per_primitive) (*per_primitive)[i] = di;
+    if (per_primitive)
+      (*per_primitive)[i] = di;
   }
   return {d, dominant};
 }
@@ -374,7 +391,8 @@ BodyMesh make_procedural_body(const core::Skeleton& skeleton, const BodyOptions&
     for (int j = 0; j < grid.ny; ++j)
       for (int i = 0; i < grid.nx; ++i) {
         const V3 p = lo + grid.step_m * V3(i, j, k);
-        values[(std::size_t(k) * grid.ny + j) * grid.nx + i] = float(evaluate_all(prims, p).distance);
+        values[(std::size_t(k) * grid.ny + j) * grid.nx + i] =
+            float(evaluate_all(prims, p).distance);
       }
   TriangleMesh tm = surface_nets(grid, values);
 
@@ -407,11 +425,12 @@ BodyMesh make_procedural_body(const core::Skeleton& skeleton, const BodyOptions&
       for (int a = 0; a < 3; ++a) {
         V3 e = V3::Zero();
         e[a] = h;
-        grad[a] = (evaluate_all(prims, p + e).distance - evaluate_all(prims, p - e).distance) /
-                  (2 * h);
+        grad[a] =
+            (evaluate_all(prims, p + e).distance - evaluate_all(prims, p - e).distance) / (2 * h);
       }
       const double g2 = grad.squaredNorm();
-      if (it < 2 && g2 > 1e-12) p -= std::clamp(d, -grid.step_m, grid.step_m) * grad / g2;
+      if (it < 2 && g2 > 1e-12)
+        p -= std::clamp(d, -grid.step_m, grid.step_m) * grad / g2;
     }
     const V3 normal = grad.norm() > 1e-12 ? grad.normalized() : V3::UnitY();
     const Evaluation e = evaluate_all(prims, p, &per);
@@ -426,22 +445,26 @@ BodyMesh make_procedural_body(const core::Skeleton& skeleton, const BodyOptions&
     std::vector<std::pair<double, int>> cand;
     for (int l = 0; l < skeleton.size(); ++l) {
       const double x = link_distance[l] - dmin;
-      if (x < 0.04) cand.push_back({std::exp(-x / 0.01), l});
+      if (x < 0.04)
+        cand.push_back({std::exp(-x / 0.01), l});
     }
     float hem = 0;
     if (m == Material::kTunic) {
       // The tunic hangs from the hips and is pushed by the thighs towards the hem.
       hem = float(std::pow(std::clamp((waist_y - p.y()) / (waist_y - hem_y), 0.0, 1.0), 1.5));
       const double side = 1.0 / (1.0 + std::exp(-p.x() / 0.03));  // 1 on the left (+x)
-      cand = {{1.0 - 0.5 * hem, pelvis}, {0.5 * hem * side, thigh_l},
+      cand = {{1.0 - 0.5 * hem, pelvis},
+              {0.5 * hem * side, thigh_l},
               {0.5 * hem * (1 - side), thigh_r}};
     }
     std::sort(cand.begin(), cand.end(), [](auto& a, auto& b) {
       return a.first != b.first ? a.first > b.first : a.second < b.second;
     });
-    if (cand.size() > BodyMesh::kMaxInfluences) cand.resize(BodyMesh::kMaxInfluences);
+    if (cand.size() > BodyMesh::kMaxInfluences)
+      cand.resize(BodyMesh::kMaxInfluences);
     double sum = 0;
-    for (auto& c : cand) sum += c.first;
+    for (auto& c : cand)
+      sum += c.first;
     for (int i = 0; i < BodyMesh::kMaxInfluences; ++i) {
       const bool used = i < int(cand.size()) && cand[i].first > 0;
       body.weight_links[v][i] = std::uint8_t(used ? cand[i].second : cand.front().second);
@@ -471,7 +494,8 @@ std::shared_ptr<const BodyMesh> shared_performer_body(const BodyOptions& options
   static std::map<double, std::weak_ptr<const BodyMesh>> cache;
   const std::lock_guard<std::mutex> lock(mutex);
   std::weak_ptr<const BodyMesh>& slot = cache[options.voxel_m];
-  if (auto body = slot.lock()) return body;
+  if (auto body = slot.lock())
+    return body;
   auto body = std::make_shared<const BodyMesh>(make_procedural_body(performer_skeleton(), options));
   slot = body;
   return body;

@@ -22,7 +22,8 @@ inline std::uint16_t depth_mm(float inv_z) {
 
 // Approximately N(0, 1) from the four bytes of a 32-bit word (Irwin-Hall, n = 4).
 inline float gauss_from(std::uint32_t bits) {
-  const int s = int(bits & 255) + int((bits >> 8) & 255) + int((bits >> 16) & 255) + int(bits >> 24);
+  const int s =
+      int(bits & 255) + int((bits >> 8) & 255) + int((bits >> 16) & 255) + int(bits >> 24);
   return float(s - 510) * (1.0f / 147.8f);
 }
 
@@ -54,14 +55,15 @@ ClusterRenderer::ClusterRenderer(const core::Cluster& cluster, Lighting lighting
     std::vector<cv::Point2f> pixels;
     pixels.reserve(std::size_t(w) * h);
     for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) pixels.emplace_back(float(x), float(y));
+      for (int x = 0; x < w; ++x)
+        pixels.emplace_back(float(x), float(y));
     const cv::Matx33d k(cam.intrinsics.fx, 0, cam.intrinsics.cx, 0, cam.intrinsics.fy,
                         cam.intrinsics.cy, 0, 0, 1);
     const auto d = cam.distortion.coefficients();
     std::vector<cv::Point2f> normalised;
-    cv::undistortPoints(pixels, normalised, k, std::vector<double>(d.begin(), d.end()),
-                        cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
+    cv::undistortPoints(
+        pixels, normalised, k, std::vector<double>(d.begin(), d.end()), cv::noArray(),
+        cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
     s.background_rgb.resize(pixels.size());
     s.background_gray.resize(pixels.size());
     s.vignette.resize(pixels.size());
@@ -82,8 +84,9 @@ ClusterRenderer::ClusterRenderer(const core::Cluster& cluster, Lighting lighting
     // own white balance.
     const int ri = static_cast<int>(role);
     static constexpr float kGray[3] = {1.0f, 1.04f, 0.97f};
-    s.gain = role == core::CameraRole::kColour ? std::array<float, 3>{0.97f, 0.94f, 0.9f}
-                                               : std::array<float, 3>{kGray[ri], kGray[ri], kGray[ri]};
+    s.gain = role == core::CameraRole::kColour
+                 ? std::array<float, 3>{0.97f, 0.94f, 0.9f}
+                 : std::array<float, 3>{kGray[ri], kGray[ri], kGray[ri]};
     cameras_.push_back(std::move(s));
   }
 }
@@ -94,7 +97,8 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
   ClusterImages out;
   for (int ri = 0; ri < core::kCamerasPerCluster; ++ri) {
     const core::CameraRole role = core::kCameraRoles[ri];
-    if (colour_only && role != core::CameraRole::kColour) continue;
+    if (colour_only && role != core::CameraRole::kColour)
+      continue;
     CameraState& s = cameras_[ri];
     const int w = s.projector.camera().width, h = s.projector.camera().height;
     const std::size_t npx = std::size_t(w) * h;
@@ -111,10 +115,11 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
       const float sigma = float(noise_.gray_sigma);
       const float gain = s.gain[0];  // the light drift is already in the lit colours
       for (std::size_t i = 0; i < npx; ++i) {
-        const float v = gray_target_.inv_z[i] > 0 ? gray_target_.attributes[i][0]
-                                                  : s.background_gray[i];
+        const float v =
+            gray_target_.inv_z[i] > 0 ? gray_target_.attributes[i][0] : s.background_gray[i];
         float val = v * s.vignette[i] * gain;
-        if (noisy) val += sigma * gauss_from(std::uint32_t(mix64(base + i)));
+        if (noisy)
+          val += sigma * gauss_from(std::uint32_t(mix64(base + i)));
         dst[i] = to_u8(val);
       }
       out.gray[ri] = img;
@@ -165,7 +170,8 @@ core::RgbdFrame ClusterRenderer::render_truth(const BodyMesh& body, const PosedB
     const float iz = rgb_target_.inv_z[i];
     const auto& v = iz > 0 ? rgb_target_.attributes[i] : s.background_rgb[i];
     dp[i] = iz > 0 ? depth_mm(iz) : 0;
-    for (int ch = 0; ch < 3; ++ch) cp[3 * i + ch] = to_u8(v[ch]);
+    for (int ch = 0; ch < 3; ++ch)
+      cp[3 * i + ch] = to_u8(v[ch]);
   }
   return f;
 }

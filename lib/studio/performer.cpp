@@ -15,7 +15,8 @@ Performer::Performer(core::Skeleton skeleton, std::shared_ptr<const BodyMesh> bo
       motion_(std::move(motion)),
       options_(options) {
   skeleton_.validate();
-  if (!body_ || !motion_) throw core::Error("performer: no body or no motion");
+  if (!body_ || !motion_)
+    throw core::Error("performer: no body or no motion");
   for (const auto& links : body_->weight_links)
     for (auto l : links)
       if (l >= skeleton_.links.size())
@@ -52,11 +53,13 @@ PosedBody Performer::pose(double t_s) const {
   for (std::size_t v = 0; v < n; ++v) {
     Eigen::Vector3f p = b.rest_positions[v];
     const Eigen::Vector3f& nr = b.rest_normals[v];
-    if (b.breath[v] > 0) p += nr * (breath * b.breath[v]);
+    if (b.breath[v] > 0)
+      p += nr * (breath * b.breath[v]);
     Eigen::Vector3f q = Eigen::Vector3f::Zero(), nq = Eigen::Vector3f::Zero();
     for (int i = 0; i < BodyMesh::kMaxInfluences; ++i) {
       const float w = b.weights[v][i];
-      if (w == 0) continue;
+      if (w == 0)
+        continue;
       const int l = b.weight_links[v][i];
       q += w * (rot[l] * p + trans[l]);
       nq += w * (rot[l] * nr);

@@ -22,7 +22,7 @@ struct PerformerOptions {
   double breath_amplitude_m = 0.007;
   double breath_period_s = 4.2;
   double hem_lag_s = 0.35;
-  double hem_follow = 0.6;       // 0 = rigid tunic, 1 = the hem follows only the lagged hips
+  double hem_follow = 0.6;  // 0 = rigid tunic, 1 = the hem follows only the lagged hips
   double hem_ripple_m = 0.012;
 };
 

@@ -21,9 +21,9 @@ inline std::uint64_t mix64(std::uint64_t h) {
 
 // Uniform in [0, 1) for a lattice point.
 inline double hash01(std::int64_t x, std::int64_t y, std::int64_t z) {
-  const std::uint64_t h = mix64(std::uint64_t(x) * 0x9E3779B97F4A7C15ull ^
-                                std::uint64_t(y) * 0xC2B2AE3D27D4EB4Full ^
-                                std::uint64_t(z) * 0x165667B19E3779F9ull);
+  const std::uint64_t h =
+      mix64(std::uint64_t(x) * 0x9E3779B97F4A7C15ull ^ std::uint64_t(y) * 0xC2B2AE3D27D4EB4Full ^
+            std::uint64_t(z) * 0x165667B19E3779F9ull);
   return double(h >> 11) * (1.0 / 9007199254740992.0);
 }
 
@@ -43,7 +43,9 @@ inline double value_noise(const Eigen::Vector3d& p) {
   return r;
 }
 
-inline double fract(double x) { return x - std::floor(x); }
+inline double fract(double x) {
+  return x - std::floor(x);
+}
 
 inline double smoothstep(double e0, double e1, double x) {
   const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);

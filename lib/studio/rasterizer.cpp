@@ -57,12 +57,14 @@ void rasterize(const Projected& pr, std::span<const std::array<int, 3>> triangle
   const int w = t.width, h = t.height;
   for (const auto& tri : triangles) {
     int a = tri[0], b = tri[1], c = tri[2];
-    if (pr.inv_z[a] == 0 || pr.inv_z[b] == 0 || pr.inv_z[c] == 0) continue;
+    if (pr.inv_z[a] == 0 || pr.inv_z[b] == 0 || pr.inv_z[c] == 0)
+      continue;
     float ax = pr.u[a], ay = pr.v[a], bx = pr.u[b], by = pr.v[b], cx = pr.u[c], cy = pr.v[c];
     float area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
     // Outward counter-clockwise triangles facing the camera have negative area in image
     // coordinates (y down).
-    if (area >= 0) continue;
+    if (area >= 0)
+      continue;
     std::swap(b, c);
     std::swap(bx, cx);
     std::swap(by, cy);
@@ -71,7 +73,8 @@ void rasterize(const Projected& pr, std::span<const std::array<int, 3>> triangle
     const int x1 = std::min(w - 1, int(std::floor(std::max({ax, bx, cx}))));
     const int y0 = std::max(0, int(std::ceil(std::min({ay, by, cy}))));
     const int y1 = std::min(h - 1, int(std::floor(std::max({ay, by, cy}))));
-    if (x0 > x1 || y0 > y1) continue;
+    if (x0 > x1 || y0 > y1)
+      continue;
     const float inv_area = 1.0f / area;
     const float za = pr.inv_z[a], zb = pr.inv_z[b], zc = pr.inv_z[c];
     const auto& fa = attr[a];
@@ -94,7 +97,8 @@ void rasterize(const Projected& pr, std::span<const std::array<int, 3>> triangle
           if (iz > t.inv_z[idx]) {
             t.inv_z[idx] = iz;
             auto& out = t.attributes[idx];
-            for (int k = 0; k < C; ++k) out[k] = wa * fa[k] + wb * fb[k] + wc * fc[k];
+            for (int k = 0; k < C; ++k)
+              out[k] = wa * fa[k] + wb * fb[k] + wc * fc[k];
           }
         }
         e_bc += dbc_x;

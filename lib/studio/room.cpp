@@ -10,9 +10,9 @@ namespace ti::studio {
 namespace {
 
 using V3 = Eigen::Vector3d;
-constexpr double kHalf = 3.0;     // room half width (x and z)
-constexpr double kCeiling = 3.0;  // ceiling height
-constexpr double kPostHalf = 2.0; // frame posts at (+-2, +-2)
+constexpr double kHalf = 3.0;      // room half width (x and z)
+constexpr double kCeiling = 3.0;   // ceiling height
+constexpr double kPostHalf = 2.0;  // frame posts at (+-2, +-2)
 constexpr double kPostRadius = 0.05;
 constexpr double kPostHeight = 2.6;
 
@@ -37,7 +37,8 @@ V3 wall_albedo(const V3& p, int wall) {
     const double shade = 0.85 + 0.3 * hash01(std::int64_t(plank), wall, 3);
     const double grain = 0.8 + 0.4 * value_noise(V3(u * 8, p.y() * 90, plank));
     V3 c = V3(150, 104, 62) * shade * grain;
-    if (fract(u / 0.14) < 0.04) c *= 0.55;  // gaps
+    if (fract(u / 0.14) < 0.04)
+      c *= 0.55;  // gaps
     return c;
   }
   static const V3 paint[4] = {V3(176, 190, 170), V3(200, 184, 160), V3(168, 180, 198),
@@ -70,9 +71,9 @@ Lighting Lighting::studio() {
   Lighting l;
   l.ambient = 0.32f;
   l.lights = {
-      {Eigen::Vector3f(0.55f, 0.65f, 0.52f).normalized(), 0.55f},    // key
-      {Eigen::Vector3f(-0.7f, 0.35f, -0.45f).normalized(), 0.28f},   // fill
-      {Eigen::Vector3f(0.0f, 1.0f, -0.25f).normalized(), 0.22f},     // top
+      {Eigen::Vector3f(0.55f, 0.65f, 0.52f).normalized(), 0.55f},   // key
+      {Eigen::Vector3f(-0.7f, 0.35f, -0.45f).normalized(), 0.28f},  // fill
+      {Eigen::Vector3f(0.0f, 1.0f, -0.25f).normalized(), 0.22f},    // top
   };
   return l;
 }
@@ -85,14 +86,18 @@ std::optional<RoomHit> trace_room(const V3& o, const V3& d, const Lighting& ligh
   double best = 1e30;
   V3 albedo, normal;
   auto consider_plane = [&](int axis, double value, const V3& n, int wall) {
-    if (std::abs(d[axis]) < 1e-12) return;
+    if (std::abs(d[axis]) < 1e-12)
+      return;
     const double s = (value - o[axis]) / d[axis];
-    if (s <= 1e-6 || s >= best) return;
+    if (s <= 1e-6 || s >= best)
+      return;
     const V3 p = o + s * d;
     for (int a = 0; a < 3; ++a) {
-      if (a == axis) continue;
+      if (a == axis)
+        continue;
       const double lim = a == 1 ? kCeiling : kHalf;
-      if (p[a] < (a == 1 ? 0.0 : -lim) - 1e-9 || p[a] > lim + 1e-9) return;
+      if (p[a] < (a == 1 ? 0.0 : -lim) - 1e-9 || p[a] > lim + 1e-9)
+        return;
     }
     best = s;
     normal = n;
@@ -109,21 +114,27 @@ std::optional<RoomHit> trace_room(const V3& o, const V3& d, const Lighting& ligh
     const double px = (k & 1) ? kPostHalf : -kPostHalf, pz = (k & 2) ? kPostHalf : -kPostHalf;
     const double ox = o.x() - px, oz = o.z() - pz;
     const double a = d.x() * d.x() + d.z() * d.z();
-    if (a < 1e-12) continue;
+    if (a < 1e-12)
+      continue;
     const double b = 2 * (ox * d.x() + oz * d.z());
     const double c = ox * ox + oz * oz - kPostRadius * kPostRadius;
     const double disc = b * b - 4 * a * c;
-    if (disc < 0) continue;
+    if (disc < 0)
+      continue;
     const double s = (-b - std::sqrt(disc)) / (2 * a);
-    if (s <= 1e-6 || s >= best) continue;
+    if (s <= 1e-6 || s >= best)
+      continue;
     const V3 p = o + s * d;
-    if (p.y() < 0 || p.y() > kPostHeight) continue;
+    if (p.y() < 0 || p.y() > kPostHeight)
+      continue;
     best = s;
     normal = V3(p.x() - px, 0, p.z() - pz).normalized();
     albedo = V3(40, 40, 44) * (0.8 + 0.4 * value_noise(p * 30.0));
-    if (fract(p.y() / 0.3) < 0.08) albedo = V3(200, 60, 40);  // markings
+    if (fract(p.y() / 0.3) < 0.08)
+      albedo = V3(200, 60, 40);  // markings
   }
-  if (best >= 1e29) return std::nullopt;
+  if (best >= 1e29)
+    return std::nullopt;
   const float e = lighting.irradiance(normal.cast<float>());
   return RoomHit{best, albedo * double(e)};
 }

@@ -30,14 +30,15 @@ struct Lighting {
   // Irradiance factor for a surface with unit normal n (ambient + sum of lights).
   float irradiance(const Eigen::Vector3f& n) const {
     float e = ambient;
-    for (const DirectionalLight& l : lights) e += l.intensity * std::max(0.0f, n.dot(l.towards_light));
+    for (const DirectionalLight& l : lights)
+      e += l.intensity * std::max(0.0f, n.dot(l.towards_light));
     return e;
   }
 };
 
 struct RoomHit {
-  double distance_m;         // along the unit ray
-  Eigen::Vector3d rgb;       // lit colour, 0..255 (may exceed 255 before clamping)
+  double distance_m;    // along the unit ray
+  Eigen::Vector3d rgb;  // lit colour, 0..255 (may exceed 255 before clamping)
 };
 
 // First intersection of the ray origin + s * direction (unit) with the room, lit.

@@ -1,8 +1,8 @@
 #include "studio.h"
 
+#include <unistd.h>
 #include <cstdio>
 #include <system_error>
-#include <unistd.h>
 
 #include "core/error.h"
 #include "performer_skeleton.h"
@@ -12,7 +12,8 @@ namespace ti::studio {
 
 std::optional<core::Rig> load_rig_if_present(const std::filesystem::path& path) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return std::nullopt;
+  if (!std::filesystem::exists(path, ec))
+    return std::nullopt;
   return core::load_rig(path);
 }
 
@@ -33,7 +34,8 @@ Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
   const core::Cluster* cluster = rig.find(settings.cluster);
   if (!cluster) {
     std::string ids;
-    for (const core::Cluster& c : rig.clusters) ids += (ids.empty() ? "" : ", ") + std::to_string(c.id);
+    for (const core::Cluster& c : rig.clusters)
+      ids += (ids.empty() ? "" : ", ") + std::to_string(c.id);
     throw core::Error("cluster " + std::to_string(settings.cluster) +
                       " is not in the rig (clusters: " + ids + ")");
   }
@@ -68,8 +70,7 @@ StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput out
     f.truth = renderer_->render_truth(performer_->body(), f.posed, lit);
   else
     f.images = renderer_->render(performer_->body(), f.posed, lit, frame_key,
-                                 output == StudioOutput::kCluster,
-                                 output == StudioOutput::kColour);
+                                 output == StudioOutput::kCluster, output == StudioOutput::kColour);
   return f;
 }
 

@@ -37,9 +37,9 @@ struct StudioSettings {
 enum class StudioOutput { kCluster, kRgbd, kColour };
 
 struct StudioFrame {
-  PosedBody posed;            // the true pose (and posed mesh)
-  ClusterImages images;       // kCluster (with true depth) and kColour (colour only is used)
-  core::RgbdFrame truth;      // kRgbd
+  PosedBody posed;        // the true pose (and posed mesh)
+  ClusterImages images;   // kCluster (with true depth) and kColour (colour only is used)
+  core::RgbdFrame truth;  // kRgbd
 };
 
 // The rig from `path` when the file exists, otherwise nullopt. Throws core::Error for a file

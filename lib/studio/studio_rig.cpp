@@ -58,9 +58,12 @@ core::Rig make_studio_rig(const StudioRigOptions& o) {
       cam.distortion.p1 = 0.0004 * jitter(i, ri, 5);
       cam.distortion.p2 = 0.0004 * jitter(i, ri, 6);
       Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-      if (role == core::CameraRole::kSecond) offset = kHorizontalBaselineM * x;
-      if (role == core::CameraRole::kThird) offset = kVerticalBaselineM * y;
-      if (role == core::CameraRole::kColour) offset = -kColourOffsetM * x;
+      if (role == core::CameraRole::kSecond)
+        offset = kHorizontalBaselineM * x;
+      if (role == core::CameraRole::kThird)
+        offset = kVerticalBaselineM * y;
+      if (role == core::CameraRole::kColour)
+        offset = -kColourOffsetM * x;
       const double deg = std::numbers::pi / 180;
       const Eigen::Matrix3d mount =
           (Eigen::AngleAxisd(0.3 * deg * jitter(i, ri, 7), Eigen::Vector3d::UnitX()) *

@@ -7,7 +7,8 @@ namespace ti::studio {
 TriangleMesh surface_nets(const Grid& g, const std::vector<float>& f) {
   TriangleMesh mesh;
   const int nx = g.nx, ny = g.ny, nz = g.nz;
-  if (nx < 2 || ny < 2 || nz < 2 || f.size() != std::size_t(nx) * ny * nz) return mesh;
+  if (nx < 2 || ny < 2 || nz < 2 || f.size() != std::size_t(nx) * ny * nz)
+    return mesh;
   auto at = [&](int i, int j, int k) { return f[(std::size_t(k) * ny + j) * nx + i]; };
   const int cx = nx - 1, cy = ny - 1, cz = nz - 1;
   std::vector<std::int32_t> cell_vertex(std::size_t(cx) * cy * cz, -1);
@@ -25,12 +26,14 @@ TriangleMesh surface_nets(const Grid& g, const std::vector<float>& f) {
           v[c] = at(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
           inside += v[c] < 0;
         }
-        if (inside == 0 || inside == 8) continue;
+        if (inside == 0 || inside == 8)
+          continue;
         Eigen::Vector3f sum = Eigen::Vector3f::Zero();
         int n = 0;
         for (const auto& e : kEdges) {
           const float a = v[e[0]], b = v[e[1]];
-          if ((a < 0) == (b < 0)) continue;
+          if ((a < 0) == (b < 0))
+            continue;
           const float t = a / (a - b);
           Eigen::Vector3f pa((e[0] & 1), (e[0] >> 1) & 1, (e[0] >> 2) & 1);
           Eigen::Vector3f pb((e[1] & 1), (e[1] >> 1) & 1, (e[1] >> 2) & 1);
@@ -48,7 +51,8 @@ TriangleMesh surface_nets(const Grid& g, const std::vector<float>& f) {
   // One quad per crossed grid edge, from the four cells around it. For the edge along axis d
   // starting at corner (i, j, k), the other two axes u, v form a right-handed (d, u, v) frame.
   auto emit = [&](int a, int b, int c, int d, bool flip) {
-    if (a < 0 || b < 0 || c < 0 || d < 0) return;
+    if (a < 0 || b < 0 || c < 0 || d < 0)
+      return;
     if (!flip) {
       mesh.triangles.push_back({a, b, c});
       mesh.triangles.push_back({a, c, d});
@@ -58,7 +62,8 @@ TriangleMesh surface_nets(const Grid& g, const std::vector<float>& f) {
     }
   };
   auto vertex = [&](int i, int j, int k) -> int {
-    if (i < 0 || j < 0 || k < 0 || i >= cx || j >= cy || k >= cz) return -1;
+    if (i < 0 || j < 0 || k < 0 || i >= cx || j >= cy || k >= cz)
+      return -1;
     return cell_vertex[cell_index(i, j, k)];
   };
   for (int k = 0; k < nz; ++k)

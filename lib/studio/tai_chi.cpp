@@ -16,24 +16,36 @@ constexpr double kPi = std::numbers::pi;
 
 int need(const core::Skeleton& s, const char* name) {
   const int i = s.find(name);
-  if (i < 0) throw core::Error(std::string("tai-chi motion: the skeleton has no link '") + name + "'");
+  if (i < 0)
+    throw core::Error(std::string("tai-chi motion: the skeleton has no link '") + name + "'");
   return i;
 }
 
-Q yaw(double a) { return Q(Eigen::AngleAxisd(a, V3::UnitY())); }
-Q pitch(double a) { return Q(Eigen::AngleAxisd(a, V3::UnitX())); }
-Q roll(double a) { return Q(Eigen::AngleAxisd(a, V3::UnitZ())); }
+Q yaw(double a) {
+  return Q(Eigen::AngleAxisd(a, V3::UnitY()));
+}
+Q pitch(double a) {
+  return Q(Eigen::AngleAxisd(a, V3::UnitX()));
+}
+Q roll(double a) {
+  return Q(Eigen::AngleAxisd(a, V3::UnitZ()));
+}
 
 // Smooth window: 0 outside [a, b], 1 inside [a + r, b - r], cosine ramps of length r.
 double window(double x, double a, double b, double r) {
-  if (x <= a || x >= b) return 0;
-  if (x < a + r) return 0.5 - 0.5 * std::cos(kPi * (x - a) / r);
-  if (x > b - r) return 0.5 - 0.5 * std::cos(kPi * (b - x) / r);
+  if (x <= a || x >= b)
+    return 0;
+  if (x < a + r)
+    return 0.5 - 0.5 * std::cos(kPi * (x - a) / r);
+  if (x > b - r)
+    return 0.5 - 0.5 * std::cos(kPi * (b - x) / r);
   return 1;
 }
 
 // Rotation that takes unit vector `from` to unit vector `to` (the shortest arc).
-Q arc(const V3& from, const V3& to) { return Q::FromTwoVectors(from, to.normalized()); }
+Q arc(const V3& from, const V3& to) {
+  return Q::FromTwoVectors(from, to.normalized());
+}
 
 struct ArmTarget {
   V3 upper, fore;  // directions in the chest frame (rest axes), performer's own side = +x
@@ -92,13 +104,15 @@ core::Pose TaiChiMotion::pose_at(double t_s) const {
 
   global[ix_.pelvis] = facing * yaw(0.35 * waist) * roll(-1.2 * shift);
   global[ix_.spine] = global[ix_.pelvis] * yaw(0.35 * waist) * pitch(0.06) * roll(0.8 * shift);
-  global[ix_.chest] = global[ix_.spine] * yaw(0.3 * waist) * pitch(0.04 * std::sin(2 * kPi * t / 4.5));
+  global[ix_.chest] =
+      global[ix_.spine] * yaw(0.3 * waist) * pitch(0.04 * std::sin(2 * kPi * t / 4.5));
 
   // Arms: directions in the chest frame for each phase, blended.
   ArmTarget arm[2];
   for (int s = 0; s < 2; ++s) {
     const double sx = s == 0 ? 1.0 : -1.0;
-    const double rise = 0.25 + 1.2 * (0.5 - 0.5 * std::cos(2 * kPi * std::fmod(form + 24, 24) / 8.0));
+    const double rise =
+        0.25 + 1.2 * (0.5 - 0.5 * std::cos(2 * kPi * std::fmod(form + 24, 24) / 8.0));
     const ArmTarget commence{V3(sx * 0.22, -std::cos(rise), std::sin(rise)),
                              V3(sx * 0.12, -std::cos(rise + 0.35), std::sin(rise + 0.35))};
     // Cloud hands: this arm leads when sin() > 0 for the left arm; the right arm is half a cycle

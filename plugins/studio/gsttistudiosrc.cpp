@@ -31,8 +31,8 @@
 #include <gst/video/video.h>
 
 #include <chrono>
-#include <ctime>
 #include <cstring>
+#include <ctime>
 #include <exception>
 #include <memory>
 #include <optional>
@@ -110,8 +110,8 @@ struct State {
 };
 
 struct Impl {
-  Settings settings;  // guarded by the object lock
-  Stats stats;        // guarded by the object lock
+  Settings settings;           // guarded by the object lock
+  Stats stats;                 // guarded by the object lock
   std::optional<State> state;  // streaming thread and state changes
 };
 
@@ -197,8 +197,8 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
       options.unit = to_unit(st.settings.bvh_unit);
       ti::studio::BvhMotion m(ti::studio::load_bvh(st.settings.motion),
                               ti::studio::performer_skeleton(), options);
-      GST_INFO_OBJECT(self, "motion %s: %d frames, scheme %s, unit %s",
-                      st.settings.motion.c_str(), m.clip().frame_count, m.scheme().c_str(),
+      GST_INFO_OBJECT(self, "motion %s: %d frames, scheme %s, unit %s", st.settings.motion.c_str(),
+                      m.clip().frame_count, m.scheme().c_str(),
                       std::string(ti::studio::unit_name(m.unit())).c_str());
     }
   } catch (const std::exception& e) {
@@ -224,7 +224,8 @@ static GstCaps* ti_studio_src_get_caps(GstBaseSrc* src, GstCaps* filter) {
   GST_OBJECT_UNLOCK(self);
   int w = -1, h = -1;
   const State* st = self->impl->state ? &*self->impl->state : nullptr;
-  if (st) s = st->settings;
+  if (st)
+    s = st->settings;
   if (st && st->file_rig) {
     const ti::core::Camera& cam = st->file_rig->find(s.cluster)->cameras[0];
     w = cam.width;
@@ -239,8 +240,8 @@ static GstCaps* ti_studio_src_get_caps(GstBaseSrc* src, GstCaps* filter) {
   if (w > 0) {
     gst_structure_set(st0, "width", G_TYPE_INT, w, "height", G_TYPE_INT, h, nullptr);
   } else {
-    gst_structure_set(st0, "width", GST_TYPE_INT_RANGE, 16, 4096, "height", GST_TYPE_INT_RANGE,
-                      16, 4096, nullptr);
+    gst_structure_set(st0, "width", GST_TYPE_INT_RANGE, 16, 4096, "height", GST_TYPE_INT_RANGE, 16,
+                      4096, nullptr);
   }
   gst_structure_set(st0, "framerate", GST_TYPE_FRACTION_RANGE, 1, 1000, 1000, 1, nullptr);
   if (filter) {
@@ -260,7 +261,8 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   gst_structure_fixate_field_nearest_fraction(s, "framerate", kDefaultFpsN, kDefaultFpsD);
   caps = GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->fixate(src, caps);
   State* st = self->impl->state ? &*self->impl->state : nullptr;
-  if (!st || st->settings.output == TI_STUDIO_OUTPUT_COLOUR) return caps;
+  if (!st || st->settings.output == TI_STUDIO_OUTPUT_COLOUR)
+    return caps;
   // The cluster types carry the calibration: add it for the rig at this size.
   int w = 0, h = 0, fn = 0, fd = 1;
   s = gst_caps_get_structure(caps, 0);
@@ -268,10 +270,11 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   gst_structure_get_int(s, "height", &h);
   gst_structure_get_fraction(s, "framerate", &fn, &fd);
   try {
-    ti::core::Rig rig = st->file_rig ? *st->file_rig
-                                     : ti::studio::make_studio_rig({.width = w, .height = h});
+    ti::core::Rig rig =
+        st->file_rig ? *st->file_rig : ti::studio::make_studio_rig({.width = w, .height = h});
     const ti::core::Cluster* c = rig.find(st->settings.cluster);
-    if (!c) return caps;  // set_caps reports it
+    if (!c)
+      return caps;  // set_caps reports it
     ti::gst::ClusterStreamInfo info{w, h, {fn, fd}, *c};
     gst_caps_unref(caps);
     return ti::gst::make_cluster_caps(media_type(st->settings.output), info);
@@ -283,7 +286,8 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
 
 static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
-  if (GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->negotiate(src)) return TRUE;
+  if (GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->negotiate(src))
+    return TRUE;
   // Say why, when the rig file fixes the size and downstream wants another one.
   const State* st = self->impl->state ? &*self->impl->state : nullptr;
   if (st && st->file_rig && !st->studio) {
@@ -299,7 +303,8 @@ static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
 
 static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
-  if (!self->impl->state) return FALSE;
+  if (!self->impl->state)
+    return FALSE;
   State& st = *self->impl->state;
   const GstStructure* s = gst_caps_get_structure(caps, 0);
   int w = 0, h = 0, fn = 0, fd = 1;
@@ -313,10 +318,11 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     const bool same = st.studio && st.width == w && st.height == h;
     st.fps_n = fn;
     st.fps_d = fd;
-    if (same) return TRUE;
+    if (same)
+      return TRUE;
     auto t0 = std::chrono::steady_clock::now();
-    ti::core::Rig rig = st.file_rig ? *st.file_rig
-                                    : ti::studio::make_studio_rig({.width = w, .height = h});
+    ti::core::Rig rig =
+        st.file_rig ? *st.file_rig : ti::studio::make_studio_rig({.width = w, .height = h});
     if (!st.file_rig && !st.settings.rig.empty()) {
       ti::studio::write_rig_atomically(rig, st.settings.rig);
       GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
@@ -333,11 +339,11 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     st.rig = std::move(rig);
     st.width = w;
     st.height = h;
-    GST_INFO_OBJECT(self, "cluster %d at %dx%d, %d/%d fps, %s, body of %zu triangles, ready in %.0f ms",
-                    st.settings.cluster, w, h, fn, fd, st.studio->motion_description().c_str(),
-                    st.studio->performer().body().triangles.size(),
-                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                        .count());
+    GST_INFO_OBJECT(
+        self, "cluster %d at %dx%d, %d/%d fps, %s, body of %zu triangles, ready in %.0f ms",
+        st.settings.cluster, w, h, fn, fd, st.studio->motion_description().c_str(),
+        st.studio->performer().body().triangles.size(),
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot set up the studio: %s", e.what()),
                       (nullptr));
@@ -358,7 +364,8 @@ static GstMemory* memory_from(const cv::Mat& m) {
     std::memcpy(map.data, m.data, size);
   } else {
     const gsize row = m.cols * m.elemSize();
-    for (int y = 0; y < m.rows; ++y) std::memcpy(map.data + y * row, m.ptr(y), row);
+    for (int y = 0; y < m.rows; ++y)
+      std::memcpy(map.data + y * row, m.ptr(y), row);
   }
   gst_memory_unmap(mem, &map);
   return mem;
@@ -404,7 +411,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     }
     for (const cv::Mat* m : planes) {
       GstMemory* mem = memory_from(*m);
-      if (!mem) throw ti::core::Error("cannot map an output memory");
+      if (!mem)
+        throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
     }
     ti::gst::PoseSample pose;
@@ -416,9 +424,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     ti::gst::add_pose_meta(buf, std::move(pose));
   } catch (const std::exception& e) {
     gst_buffer_unref(buf);
-    GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Cannot render frame %" G_GUINT64_FORMAT ": %s", n,
-                                              e.what()),
-                      (nullptr));
+    GST_ELEMENT_ERROR(self, LIBRARY, FAILED,
+                      ("Cannot render frame %" G_GUINT64_FORMAT ": %s", n, e.what()), (nullptr));
     return GST_FLOW_ERROR;
   }
   GST_BUFFER_PTS(buf) = pts;
@@ -426,7 +433,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   GST_BUFFER_DURATION(buf) = next - pts;
   GST_BUFFER_OFFSET(buf) = n;
   GST_BUFFER_OFFSET_END(buf) = n + 1;
-  if (n == 0) GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
+  if (n == 0)
+    GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
   st.next_frame = n + 1;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
   const double ms = (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) / 1e6;
@@ -450,11 +458,14 @@ static void ti_studio_src_get_times(GstBaseSrc* src, GstBuffer* buffer, GstClock
   }
 }
 
-static gboolean ti_studio_src_is_seekable(GstBaseSrc*) { return TRUE; }
+static gboolean ti_studio_src_is_seekable(GstBaseSrc*) {
+  return TRUE;
+}
 
 static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
-  if (!self->impl->state) return FALSE;
+  if (!self->impl->state)
+    return FALSE;
   State& st = *self->impl->state;
   segment->time = segment->start;
   if (st.fps_n > 0) {
@@ -624,8 +635,8 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
                           G_MAXUINT64, kDefaultSeed, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_NOISE,
-      g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images",
-                           kDefaultNoise, ready_only));
+      g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images", kDefaultNoise,
+                           ready_only));
   g_object_class_install_property(
       gobject_class, PROP_OUTPUT,
       g_param_spec_enum("output", "Output",
@@ -640,7 +651,8 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",
-                         "Since the last start: frames rendered and mean-render-ms, the mean CPU time to render one frame",
+                         "Since the last start: frames rendered and mean-render-ms, the mean CPU "
+                         "time to render one frame",
                          GST_TYPE_STRUCTURE,
                          (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 

@@ -28,7 +28,8 @@ void BM_ClusterFrame(benchmark::State& state) {
   const int w = int(state.range(0));
   ti::studio::StudioSettings settings;
   settings.cluster = 0;
-  ti::studio::Studio studio(settings, ti::studio::make_studio_rig({.width = w, .height = w * 3 / 4}));
+  ti::studio::Studio studio(settings,
+                            ti::studio::make_studio_rig({.width = w, .height = w * 3 / 4}));
   std::uint64_t n = 0;
   for (auto _ : state) {
     const double t = double(n) / 15;
@@ -59,7 +60,8 @@ struct Counter {
   bool have_first = false, have_last = false;
   int min() const {
     int m = counts[0];
-    for (int c : counts) m = std::min(m, c);
+    for (int c : counts)
+      m = std::min(m, c);
     return m;
   }
 };

@@ -93,10 +93,12 @@ TEST(TiStudioSrc, DefaultsToFourImagesWithCalibrationInCapsAndThePoseMeta) {
   EXPECT_EQ(info.cluster.id, 5);
   // The calibration in the caps is the studio rig's, exactly.
   const ti::core::Cluster expected = ti::studio::make_studio_rig().clusters[5];
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(info.cluster.cameras[i], expected.cameras[i]);
+  for (int i = 0; i < 4; ++i)
+    EXPECT_EQ(info.cluster.cameras[i], expected.cameras[i]);
 
   ASSERT_EQ(gst_buffer_n_memory(b0), 4u);
-  for (guint i = 0; i < 3; ++i) EXPECT_EQ(gst_buffer_peek_memory(b0, i)->size, 320u * 240);
+  for (guint i = 0; i < 3; ++i)
+    EXPECT_EQ(gst_buffer_peek_memory(b0, i)->size, 320u * 240);
   EXPECT_EQ(gst_buffer_peek_memory(b0, 3)->size, 3u * 320 * 240);
   EXPECT_EQ(GST_BUFFER_PTS(b0), 0u);
   EXPECT_EQ(GST_BUFFER_DURATION(b0), GST_SECOND / 15);
@@ -138,7 +140,8 @@ TEST(TiStudioSrc, SizeFromCapsAndTheRigIsWrittenWhenAbsent) {
     gst_buffer_unref(b);
   }
   ASSERT_TRUE(std::filesystem::exists(rig_path));
-  EXPECT_EQ(ti::core::load_rig(rig_path), ti::studio::make_studio_rig({.width = 640, .height = 480}));
+  EXPECT_EQ(ti::core::load_rig(rig_path),
+            ti::studio::make_studio_rig({.width = 640, .height = 480}));
   // Read back: the file's size is used without any caps filter.
   {
     Studio h("tistudiosrc cluster=11 rig=" + rig_path.string());
@@ -173,7 +176,7 @@ TEST(TiStudioSrc, GroundTruthRgbdAndPlainColourOutputs) {
       std::memcpy(&mm, &depth[i], 2);
       if (mm) {
         ++filled;
-        EXPECT_GT(mm, 800);   // the performer is 1-3 m from a cluster
+        EXPECT_GT(mm, 800);  // the performer is 1-3 m from a cluster
         EXPECT_LT(mm, 3500);
       }
     }
@@ -186,8 +189,8 @@ TEST(TiStudioSrc, GroundTruthRgbdAndPlainColourOutputs) {
     GstBuffer* b = h.pull();
     ASSERT_TRUE(b);
     g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
-    g_autoptr(GstCaps) want = gst_caps_from_string(
-        "video/x-raw,format=RGB,width=320,height=240,framerate=15/1");
+    g_autoptr(GstCaps) want =
+        gst_caps_from_string("video/x-raw,format=RGB,width=320,height=240,framerate=15/1");
     EXPECT_TRUE(gst_caps_is_subset(caps, want)) << gst_caps_to_string(caps);
     EXPECT_EQ(gst_buffer_get_size(b), 3u * 320 * 240);
     gst_buffer_unref(b);
@@ -211,7 +214,8 @@ TEST(TiStudioSrc, SameSeedSameBytesAndEveryClusterRendersTheSamePose) {
     EXPECT_EQ(GST_BUFFER_PTS(ba), GST_BUFFER_PTS(bc));
     EXPECT_EQ(ti::gst::get_pose_meta(ba)->joint_positions_m,
               ti::gst::get_pose_meta(bc)->joint_positions_m);
-    for (GstBuffer* x : {ba, bb, bc, bd}) gst_buffer_unref(x);
+    for (GstBuffer* x : {ba, bb, bc, bd})
+      gst_buffer_unref(x);
   }
 }
 
@@ -226,7 +230,8 @@ TEST(TiStudioSrc, SeekingRendersThePoseOfTheNewTime) {
   // Skip what was queued before the flush.
   for (int i = 0; i < 10; ++i) {
     b = gst_harness_pull(h.get());
-    if (GST_BUFFER_PTS(b) >= 2 * GST_SECOND) break;
+    if (GST_BUFFER_PTS(b) >= 2 * GST_SECOND)
+      break;
     gst_buffer_unref(b);
     b = nullptr;
   }

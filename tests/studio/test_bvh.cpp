@@ -266,6 +266,10 @@ struct CmuCase {
   int frames;
 };
 
+void PrintTo(const CmuCase& c, std::ostream* os) {
+  *os << c.file;
+}
+
 class CmuTest : public ::testing::TestWithParam<CmuCase> {};
 
 TEST_P(CmuTest, ParsesLikeAnIndependentReader) {

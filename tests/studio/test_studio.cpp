@@ -79,8 +79,8 @@ TEST(StudioRig, LShapedTripletAndColourCameraAsDesigned) {
     const auto& ref = c.camera(CameraRole::kReference);
     const Eigen::Matrix3d r = ref.extrinsics.rotation;
     auto offset = [&](CameraRole role) {
-      return Eigen::Vector3d(r.transpose() *
-                             (c.camera(role).extrinsics.translation_m - ref.extrinsics.translation_m));
+      return Eigen::Vector3d(
+          r.transpose() * (c.camera(role).extrinsics.translation_m - ref.extrinsics.translation_m));
     };
     // Second: 12 cm along the reference camera's x (right); third: 12 cm along y (down).
     const Eigen::Vector3d s = offset(CameraRole::kSecond), t = offset(CameraRole::kThird);
@@ -122,7 +122,8 @@ TEST(Skeleton, ForwardKinematicsKeepsJointsConnected) {
   sk.validate();
   ti::core::Pose pose = ti::core::Pose::rest(sk);
   const auto rest = ti::core::forward_kinematics(sk, pose);
-  for (const auto& t : rest) EXPECT_TRUE(t.isApprox(Eigen::Isometry3d::Identity()));
+  for (const auto& t : rest)
+    EXPECT_TRUE(t.isApprox(Eigen::Isometry3d::Identity()));
   pose.root_position_m += Eigen::Vector3d(0.3, -0.1, 0.2);
   for (auto& q : pose.local_rotations)
     q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
@@ -151,7 +152,8 @@ TEST(Body, ClosedOutwardAdultSizedAndFullyBound) {
     volume += p0.dot(p1.cross(p2)) / 6;
   }
   std::size_t open = 0;
-  for (const auto& e : edges) open += e.second != 2;
+  for (const auto& e : edges)
+    open += e.second != 2;
   EXPECT_LT(double(open) / edges.size(), 1e-3) << open << " of " << edges.size();
   EXPECT_GT(volume, 0.06);  // positive: triangles face outwards; an adult in a tunic
   EXPECT_LT(volume, 0.12);
@@ -168,12 +170,14 @@ TEST(Body, ClosedOutwardAdultSizedAndFullyBound) {
     float sum = 0;
     for (int i = 0; i < BodyMesh::kMaxInfluences; ++i) {
       sum += b.weights[v][i];
-      if (b.weights[v][i] > 0.5f) used[b.weight_links[v][i]]++;
+      if (b.weights[v][i] > 0.5f)
+        used[b.weight_links[v][i]]++;
     }
     EXPECT_NEAR(sum, 1.0f, 1e-5f);
     materials[b.material[v]]++;
   }
-  for (int l = 0; l < 17; ++l) EXPECT_GT(used[l], 20) << performer_skeleton().links[l].name;
+  for (int l = 0; l < 17; ++l)
+    EXPECT_GT(used[l], 20) << performer_skeleton().links[l].name;
   EXPECT_EQ(materials.size(), 6u);
 }
 
@@ -190,7 +194,8 @@ TEST(TaiChi, SmoothPlantedTurningAndCrossing) {
     const auto pose = m.pose_at(t);
     const auto tf = ti::core::forward_kinematics(sk, pose);
     const auto j = ti::core::joint_positions(sk, tf);
-    for (int l = 0; l < sk.size(); ++l) ASSERT_TRUE(j[l].allFinite());
+    for (int l = 0; l < sk.size(); ++l)
+      ASSERT_TRUE(j[l].allFinite());
     if (!prev.empty()) {
       for (int l = 0; l < sk.size(); ++l)
         EXPECT_LT((j[l] - prev[l]).norm(), 0.05) << sk.links[l].name << " at " << t;  // slow
@@ -202,10 +207,12 @@ TEST(TaiChi, SmoothPlantedTurningAndCrossing) {
     // Hands in the pelvis frame: crossing = the left hand (+x side) passes to the right of
     // the right hand, in front of the torso.
     const Eigen::Vector3d l = tf[0].inverse() * j[hl], r = tf[0].inverse() * j[hr];
-    if (l.x() < r.x() && l.z() > 0.1 && r.z() > 0.1) crossed = true;
+    if (l.x() < r.x() && l.z() > 0.1 && r.z() > 0.1)
+      crossed = true;
     const Eigen::Vector3d fwd = tf[0].linear() * Eigen::Vector3d::UnitZ();
     const double yaw = std::atan2(fwd.x(), fwd.z());
-    if (f > 0) turned += std::remainder(yaw - last_yaw, 2 * std::numbers::pi);
+    if (f > 0)
+      turned += std::remainder(yaw - last_yaw, 2 * std::numbers::pi);
     last_yaw = yaw;
   }
   EXPECT_TRUE(crossed);
@@ -218,26 +225,28 @@ TEST(Performer, NonRigidMotionThatLinksCannotExplain) {
   double hem_residual = 0, chest_range_lo = 1e9, chest_range_hi = -1e9;
   std::size_t chest_vertex = 0;
   for (std::size_t v = 0; v < b.breath.size(); ++v)
-    if (b.breath[v] > b.breath[chest_vertex]) chest_vertex = v;
+    if (b.breath[v] > b.breath[chest_vertex])
+      chest_vertex = v;
   ASSERT_GT(b.breath[chest_vertex], 0.5f);
   for (int f = 0; f < 60; ++f) {
     const PosedBody posed = p.pose(10.0 + f / 15.0);
     // Hem vertices versus the best rigid explanation by their own links (the skinning transforms
     // without the lag): the lag and the ripple move them by more than a centimetre.
     for (std::size_t v = 0; v < b.hem.size(); ++v) {
-      if (b.hem[v] < 0.9f) continue;
+      if (b.hem[v] < 0.9f)
+        continue;
       Eigen::Vector3d rigid = Eigen::Vector3d::Zero();
       for (int i = 0; i < BodyMesh::kMaxInfluences; ++i)
-        rigid += b.weights[v][i] * (posed.link_transforms[b.weight_links[v][i]] *
-                                    b.rest_positions[v].cast<double>());
+        rigid += b.weights[v][i] *
+                 (posed.link_transforms[b.weight_links[v][i]] * b.rest_positions[v].cast<double>());
       hem_residual = std::max(hem_residual, (rigid - posed.positions[v].cast<double>()).norm());
     }
     // Breathing: the chest vertex, in its link's frame, moves.
     const int link = b.weight_links[chest_vertex][0];
-    const double d = (posed.link_transforms[link].inverse() *
-                      posed.positions[chest_vertex].cast<double>() -
-                      b.rest_positions[chest_vertex].cast<double>())
-                         .dot(b.rest_normals[chest_vertex].cast<double>());
+    const double d =
+        (posed.link_transforms[link].inverse() * posed.positions[chest_vertex].cast<double>() -
+         b.rest_positions[chest_vertex].cast<double>())
+            .dot(b.rest_normals[chest_vertex].cast<double>());
     chest_range_lo = std::min(chest_range_lo, d);
     chest_range_hi = std::max(chest_range_hi, d);
   }
@@ -252,13 +261,16 @@ double ray_triangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Ei
                     const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   const Eigen::Vector3d e1 = b - a, e2 = c - a, p = d.cross(e2);
   const double det = e1.dot(p);
-  if (std::abs(det) < 1e-15) return INFINITY;
+  if (std::abs(det) < 1e-15)
+    return INFINITY;
   const Eigen::Vector3d s = o - a;
   const double u = s.dot(p) / det;
-  if (u < 0 || u > 1) return INFINITY;
+  if (u < 0 || u > 1)
+    return INFINITY;
   const Eigen::Vector3d q = s.cross(e1);
   const double v = d.dot(q) / det;
-  if (v < 0 || u + v > 1) return INFINITY;
+  if (v < 0 || u + v > 1)
+    return INFINITY;
   const double t = e2.dot(q) / det;
   return t > 0 ? t : INFINITY;
 }
@@ -322,15 +334,17 @@ TEST(Renderer, ImagesAgreeWithTheTrueDepth) {
       for (int y = 0; y < ref.height; ++y)
         for (int x = 0; x < ref.width; ++x) {
           const std::uint16_t mm = im.true_depth_mm.at<std::uint16_t>(y, x);
-          if (!mm) continue;
+          if (!mm)
+            continue;
           const auto q =
               cam.project(ref.unproject(Eigen::Vector2d(x, y), mm / 1000.0 + depth_offset_m));
-          if (!q || !cam.in_image(*q)) continue;
+          if (!q || !cam.in_image(*q))
+            continue;
           const int qx = int(std::lround(q->x())), qy = int(std::lround(q->y()));
           // Gains differ per camera (1.0 / 1.04 / 0.97): compare after undoing them.
           const double gain = other == CameraRole::kSecond ? 1.04 : 0.97;
-          err.push_back(std::abs(img.at<std::uint8_t>(qy, qx) / gain -
-                                 im.gray[0].at<std::uint8_t>(y, x)));
+          err.push_back(
+              std::abs(img.at<std::uint8_t>(qy, qx) / gain - im.gray[0].at<std::uint8_t>(y, x)));
         }
       std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
       return err[err.size() / 2];
@@ -350,7 +364,8 @@ TEST(Studio, DeterministicSamePoseForEveryClusterAndSeededNoise) {
   Studio s1(a, rig), s2(a, rig);
   const StudioFrame f1 = s1.render(2.0, 2000000000, StudioOutput::kCluster);
   const StudioFrame f2 = s2.render(2.0, 2000000000, StudioOutput::kCluster);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(cv::norm(f1.images.gray[i], f2.images.gray[i], cv::NORM_INF), 0);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(cv::norm(f1.images.gray[i], f2.images.gray[i], cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(f1.images.colour, f2.images.colour, cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(f1.images.true_depth_mm, f2.images.true_depth_mm, cv::NORM_INF), 0);
   // Another seed: other noise, same scene.
