@@ -38,7 +38,8 @@ for e in $elements; do
   # Every property line "  name : blurb" needs a real description.
   awk '/^Element Properties:/{p=1; next} /^[A-Z]/{p=0}
        p && /^  [a-z][a-z0-9-]* +: / {
-         split($0, a, ": "); if (length(a[2]) < 12) print "  " $1 }' "$out" >"$tmp/$e.undoc"
+         name = $1; sub(/^  [a-z][a-z0-9-]* +: /, ""); if (length($0) < 12) print "  " name }' \
+    "$out" >"$tmp/$e.undoc"
   [ -s "$tmp/$e.undoc" ] && problem "$e: properties without a description:$(tr '\n' ' ' <"$tmp/$e.undoc")"
   echo "ok: $e"
 done

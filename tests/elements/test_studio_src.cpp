@@ -265,3 +265,71 @@ TEST(TiStudioSrc, BrokenInputIsAClearError) {
   e = pipeline_error("tistudiosrc motion=/nonexistent/walk.bvh ! fakesink");
   EXPECT_NE(e.find("walk.bvh"), std::string::npos) << e;
 }
+
+TEST(TiStudioSrc, PlaysABvhFileAtTheStreamRateAndEndsWithIt) {
+  // A small CMU-style file in centimetres (not one of the data files): the left arm rises from
+  // 20 to 80 degrees over three frames 0.1 s apart.
+  const auto bvh = temp_path("raise.bvh");
+  {
+    std::ofstream f(bvh);
+    auto chain = [&](const char* a, const char* b, const char* c, double x, double y1, double y2,
+                     double end_x, double end_y) {
+      f << "JOINT " << a << "\n{\nOFFSET " << x << " " << y1 << " 0\nCHANNELS 3 Zrotation "
+        << "Yrotation Xrotation\nJOINT " << b << "\n{\nOFFSET 0 " << y2 << " 0\nCHANNELS 3 "
+        << "Zrotation Yrotation Xrotation\nJOINT " << c << "\n{\nOFFSET 0 " << y2 << " 0\n"
+        << "CHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET " << end_x << " " << end_y
+        << " 0\n}\n}\n}\n}\n";
+    };
+    f << "HIERARCHY\nROOT Hips\n{\nOFFSET 0 95 0\n"
+         "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n";
+    chain("LeftUpLeg", "LeftLeg", "LeftFoot", 9, -3, -43, 0, -8);
+    chain("RightUpLeg", "RightLeg", "RightFoot", -9, -3, -43, 0, -8);
+    f << "JOINT Spine\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "JOINT Neck\n{\nOFFSET 0 40 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "JOINT Head\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "End Site\n{\nOFFSET 0 20 0\n}\n}\n}\n";
+    // Arms along +-x (a T-pose rest), children of the spine.
+    f << "JOINT LeftArm\n{\nOFFSET 19 37 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "JOINT LeftForeArm\n{\nOFFSET 29 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "JOINT LeftHand\n{\nOFFSET 26 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "End Site\n{\nOFFSET 18 0 0\n}\n}\n}\n}\n"
+         "JOINT RightArm\n{\nOFFSET -19 37 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "JOINT RightForeArm\n{\nOFFSET -29 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "JOINT RightHand\n{\nOFFSET -26 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n"
+         "End Site\n{\nOFFSET -18 0 0\n}\n}\n}\n}\n}\n}\n";
+    f << "MOTION\nFrames: 3\nFrame Time: 0.1\n";
+    // Channels: root 6, legs 2 x 9, spine/neck/head 9, arms 2 x 9 = 51.
+    for (double angle : {20.0, 50.0, 80.0}) {
+      f << "0 95 0 0 0 0";
+      for (int i = 0; i < 18 + 9; ++i)
+        f << " 0";
+      f << " " << -angle << " 0 0";  // LeftArm: negative Z rotation = below the horizontal
+      for (int i = 0; i < 6 + 9; ++i)
+        f << " 0";
+      f << "\n";
+    }
+  }
+  Studio h("tistudiosrc output=rgbd motion=" + bvh.string());
+  gst_harness_play(h.get());
+  std::vector<double> hand_y, times;
+  GstBuffer* b = nullptr;
+  while (gst_harness_pull_until_eos(h.get(), &b) && b) {
+    const ti::gst::PoseSample* p = ti::gst::get_pose_meta(b);
+    ASSERT_NE(p, nullptr);
+    hand_y.push_back(p->joint_positions_m[p->skeleton->find("hand_l")].y() -
+                     p->joint_positions_m[p->skeleton->find("upper_arm_l")].y());
+    times.push_back(p->t_s);
+    gst_buffer_unref(b);
+    b = nullptr;
+  }
+  // 0.2 s of motion at 15 frames/s: frames at 0, 1/15, 2/15 and 3/15 s, then EOS.
+  ASSERT_EQ(times.size(), 4u);
+  EXPECT_DOUBLE_EQ(times.back(), double(gst_util_uint64_scale(3, GST_SECOND, 15)) / GST_SECOND);
+  // The wrist (0.55 m from the shoulder) follows the arm's angle below the horizontal: -20, -50,
+  // -80 degrees at 0, 0.1, 0.2 s, interpolated in between.
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    const double angle = (20 + 60 * times[i] / 0.2) * 3.14159265358979 / 180;
+    EXPECT_NEAR(hand_y[i], -0.55 * std::sin(angle), 0.02) << "t " << times[i];
+  }
+  std::filesystem::remove(bvh);
+}
