@@ -1231,6 +1231,18 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
     const double y = target_rest_low + (bvh_low[f] - floor) * scale - target_low(global);
     frame_root_[f] = Vector3d(d.x() + options_.start_xz_m.x(), y, d.z() + options_.start_xz_m.y());
   }
+  if (options_.centre_path && nf > first_frame_) {
+    Vector3d lo = frame_root_[first_frame_], hi = lo;
+    for (int f = first_frame_; f < nf; ++f) {
+      lo = lo.cwiseMin(frame_root_[f]);
+      hi = hi.cwiseMax(frame_root_[f]);
+    }
+    Vector3d shift =
+        -0.5 * (lo + hi) + Vector3d(options_.start_xz_m.x(), 0, options_.start_xz_m.y());
+    shift.y() = 0;
+    for (Vector3d& r : frame_root_)
+      r += shift;
+  }
 }
 
 core::Pose BvhMotion::pose_at(double t_s) const {

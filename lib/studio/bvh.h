@@ -80,9 +80,11 @@ struct BvhOptions {
   // Skip frame 0 when it is a calibration T-pose (every non-root rotation channel near zero while
   // later frames are not).
   bool skip_t_pose = true;
-  // Where the root starts, horizontally (x, z), in the world; the clip's own start position is
-  // subtracted.
+  // Where the root goes horizontally (x, z), in the world: with centre_path, the middle of the
+  // root's horizontal path over the clip (the centre of its bounding box), so that a walk stays
+  // in the middle of the studio; without, where the clip starts.
   Eigen::Vector2d start_xz_m = Eigen::Vector2d::Zero();
+  bool centre_path = true;
 };
 
 // A joint name as the naming schemes compare it: lower case, without a namespace

@@ -374,10 +374,11 @@ TEST_P(CmuTest, RetargetsOntoThePerformer) {
 
   // The clip is start, walk, stop: the root travels.
   double travelled = 0;
+  const Vector3d start = motion.pose_at(0).root_position_m;
   for (double t = 0; t <= *motion.duration_s(); t += 0.1) {
     const Vector3d r = motion.pose_at(t).root_position_m;
     ASSERT_TRUE(r.allFinite());
-    travelled = std::max(travelled, Vector3d(r.x(), 0, r.z()).norm());
+    travelled = std::max(travelled, Vector3d(r.x() - start.x(), 0, r.z() - start.z()).norm());
     const std::vector<Vector3d> j = joints_at(motion, s, t);
     // Feet on the floor: the lowest point (a toe) near the performer's rest toe height, give
     // or take the steps' heel-toe roll; no sinking in, no floating (the clip has no jumps).
@@ -790,7 +791,9 @@ TEST(BvhCmuInch, SkipsTPoseAndInterpolates) {
   const core::Skeleton s = performer_skeleton();
   const BvhClip clip = parse_bvh(cmu_inch_file(), "inch.bvh");
   EXPECT_EQ(detect_unit(clip), BvhUnit::kInch);
-  const BvhMotion motion(clip, s);
+  BvhOptions from_start;
+  from_start.centre_path = false;  // root positions below are relative to the start
+  const BvhMotion motion(clip, s, from_start);
   EXPECT_EQ(motion.scheme(), "cmu");
   EXPECT_EQ(motion.unit(), BvhUnit::kInch);
   EXPECT_TRUE(motion.skipped_t_pose());
@@ -829,6 +832,7 @@ TEST(BvhCmuInch, SkipsTPoseAndInterpolates) {
   BvhOptions keep;
   keep.skip_t_pose = false;
   keep.start_xz_m = Eigen::Vector2d(2, -3);
+  keep.centre_path = false;  // the start, not the middle of the path, goes to start_xz_m
   const BvhMotion all(clip, s, keep);
   EXPECT_FALSE(all.skipped_t_pose());
   EXPECT_NEAR(*all.duration_s(), 3 * kCmuFrameTime, 1e-12);
@@ -1018,7 +1022,9 @@ TEST(BvhFacing, RestFacingPlusXPlaysFacingPlusZ) {
   frames[1].root = Vector3d(1, 0, 0);  // one metre forward, in the file's frame
   const BvhClip clip = parse_bvh(with_motion(kFacingXHierarchy, frames, 0.04), "facing-x.bvh");
   EXPECT_EQ(detect_unit(clip), BvhUnit::kMetre);
-  const BvhMotion motion(clip, s);
+  BvhOptions from_start;
+  from_start.centre_path = false;
+  const BvhMotion motion(clip, s, from_start);
   EXPECT_EQ(motion.scheme(), "generic");
   EXPECT_FALSE(motion.skipped_t_pose());
   const std::vector<Vector3d> j = joints_at(motion, s, 0);
