@@ -47,7 +47,8 @@ class Studio {
   GstHarness* h_;
 };
 
-// Runs `launch` to PAUSED and returns the first error message on its bus ("" when none).
+// Sets `launch` to PAUSED and returns the first error message on its bus ("" when none comes
+// within 30 s).
 std::string pipeline_error(const std::string& launch) {
   GError* err = nullptr;
   GstElement* p = gst_parse_launch(launch.c_str(), &err);
@@ -56,11 +57,12 @@ std::string pipeline_error(const std::string& launch) {
     g_error_free(err);
     return "(launch failed)";
   }
+  // Errors from negotiation are posted by the streaming thread, after the state change may
+  // already have returned: wait for the message itself.
   gst_element_set_state(p, GST_STATE_PAUSED);
-  gst_element_get_state(p, nullptr, nullptr, 30 * GST_SECOND);
   GstBus* bus = gst_element_get_bus(p);
   std::string text;
-  if (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
+  if (GstMessage* m = gst_bus_timed_pop_filtered(bus, 30 * GST_SECOND, GST_MESSAGE_ERROR)) {
     GError* e = nullptr;
     gst_message_parse_error(m, &e, nullptr);
     text = e->message;
