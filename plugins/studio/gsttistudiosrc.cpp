@@ -627,7 +627,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       gobject_class, PROP_BODY,
       g_param_spec_enum("body", "Body",
                         "The performer's body: procedural (about 46,000 triangles) or "
-                        "procedural-fine (about 150,000, slower)",
+                        "procedural-fine (about 157,000, slower)",
                         TI_TYPE_STUDIO_BODY, kDefaultBody, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_SEED,

@@ -335,3 +335,18 @@ TEST(TiStudioSrc, PlaysABvhFileAtTheStreamRateAndEndsWithIt) {
   }
   std::filesystem::remove(bvh);
 }
+
+TEST(TiStudioSrc, LiveModeDeliversFramesOnTheClockWithOneFrameOfLatency) {
+  Studio h("tistudiosrc is-live=true");
+  gst_harness_use_testclock(h.get());
+  gst_harness_play(h.get());
+  for (guint64 n = 0; n < 3; ++n) {
+    // Each frame waits for its time on the clock.
+    ASSERT_TRUE(gst_harness_crank_single_clock_wait(h.get()));
+    GstBuffer* b = gst_harness_pull(h.get());
+    ASSERT_TRUE(b);
+    EXPECT_EQ(GST_BUFFER_PTS(b), gst_util_uint64_scale(n, GST_SECOND, 15));
+    gst_buffer_unref(b);
+  }
+  EXPECT_EQ(gst_harness_query_latency(h.get()), GST_SECOND / 15);
+}
