@@ -95,6 +95,8 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
                                       const LitBody& lit, std::uint64_t frame_key,
                                       bool with_true_depth, bool colour_only) {
   ClusterImages out;
+  // The light level drifts for the room as for the performer (whose lit colours include it).
+  const float drift = Lighting::drift(posed.t_s);
   for (int ri = 0; ri < core::kCamerasPerCluster; ++ri) {
     const core::CameraRole role = core::kCameraRoles[ri];
     if (colour_only && role != core::CameraRole::kColour)
@@ -115,8 +117,8 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
       const float sigma = float(noise_.gray_sigma);
       const float gain = s.gain[0];  // the light drift is already in the lit colours
       for (std::size_t i = 0; i < npx; ++i) {
-        const float v =
-            gray_target_.inv_z[i] > 0 ? gray_target_.attributes[i][0] : s.background_gray[i];
+        const float v = gray_target_.inv_z[i] > 0 ? gray_target_.attributes[i][0]
+                                                  : s.background_gray[i] * drift;
         float val = v * s.vignette[i] * gain;
         if (noisy)
           val += sigma * gauss_from(std::uint32_t(mix64(base + i)));
@@ -139,7 +141,9 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
       std::uint8_t* dst = img.ptr<std::uint8_t>();
       const float sigma = float(noise_.colour_sigma);
       for (std::size_t i = 0; i < npx; ++i) {
-        const auto& v = rgb_target_.inv_z[i] > 0 ? rgb_target_.attributes[i] : s.background_rgb[i];
+        const bool fg = rgb_target_.inv_z[i] > 0;
+        const auto& v = fg ? rgb_target_.attributes[i] : s.background_rgb[i];
+        const float k = fg ? 1.0f : drift;
         float n[3] = {0, 0, 0};
         if (noisy) {
           const std::uint64_t b1 = mix64(base + i), b2 = mix64(~base + i);
@@ -148,7 +152,7 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
           n[2] = sigma * gauss_from(std::uint32_t(b2));
         }
         for (int ch = 0; ch < 3; ++ch)
-          dst[3 * i + ch] = to_u8(v[ch] * s.vignette[i] * s.gain[ch] + n[ch]);
+          dst[3 * i + ch] = to_u8(v[ch] * k * s.vignette[i] * s.gain[ch] + n[ch]);
       }
       out.colour = img;
     }
@@ -164,14 +168,16 @@ core::RgbdFrame ClusterRenderer::render_truth(const BodyMesh& body, const PosedB
   rgb_target_.reset(w, h);
   rasterize<3>(projected_, body.triangles, lit.rgb, rgb_target_);
   core::RgbdFrame f(w, h);
+  const float drift = Lighting::drift(posed.t_s);
   std::uint16_t* dp = f.depth_mm.ptr<std::uint16_t>();
   std::uint8_t* cp = f.colour.ptr<std::uint8_t>();
   for (std::size_t i = 0; i < std::size_t(w) * h; ++i) {
     const float iz = rgb_target_.inv_z[i];
     const auto& v = iz > 0 ? rgb_target_.attributes[i] : s.background_rgb[i];
     dp[i] = iz > 0 ? depth_mm(iz) : 0;
+    const float k = iz > 0 ? 1.0f : drift;
     for (int ch = 0; ch < 3; ++ch)
-      cp[3 * i + ch] = to_u8(v[ch]);
+      cp[3 * i + ch] = to_u8(v[ch] * k);
   }
   return f;
 }

@@ -17,6 +17,20 @@ Projector::Projector(const core::Camera& camera) : camera_(camera) {
   k3_ = float(camera.distortion.k3);
   p1_ = float(camera.distortion.p1);
   p2_ = float(camera.distortion.p2);
+  // The radial model r_d = r (1 + k1 r^2 + k2 r^4 + k3 r^6) folds back where its derivative
+  // 1 + 3 k1 r^2 + 5 k2 r^4 + 7 k3 r^6 first reaches zero: points beyond that radius would land
+  // inside the image as ghosts. Project only up to 98 % of it (and at most r = 3, 72 degrees off
+  // axis, beyond any of the rig's fields of view).
+  const auto& d = camera.distortion;
+  double limit = 3.0;
+  for (double r = 0.001; r < 3.0; r += 0.001) {
+    const double r2 = r * r;
+    if (1 + r2 * (3 * d.k1 + r2 * (5 * d.k2 + r2 * 7 * d.k3)) <= 0) {
+      limit = 0.98 * r;
+      break;
+    }
+  }
+  max_r2_ = float(limit * limit);
 }
 
 void Projector::project(std::span<const Eigen::Vector3f> world, Projected& out) const {
@@ -24,9 +38,6 @@ void Projector::project(std::span<const Eigen::Vector3f> world, Projected& out) 
   out.u.resize(n);
   out.v.resize(n);
   out.inv_z.resize(n);
-  // Normalised coordinates beyond this are outside any of the rig's fields of view, where the
-  // distortion polynomial stops being monotonic.
-  constexpr float kLimit = 1.2f;
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3f c = world_to_camera_ * (world[i] - centre_);
     if (c.z() < 0.05f) {
@@ -36,12 +47,12 @@ void Projector::project(std::span<const Eigen::Vector3f> world, Projected& out) 
     }
     const float iz = 1.0f / c.z();
     const float x = c.x() * iz, y = c.y() * iz;
-    if (std::abs(x) > kLimit || std::abs(y) > kLimit) {
+    const float r2 = x * x + y * y;
+    if (r2 > max_r2_) {
       out.inv_z[i] = 0;
       out.u[i] = out.v[i] = 0;
       continue;
     }
-    const float r2 = x * x + y * y;
     const float radial = 1 + r2 * (k1_ + r2 * (k2_ + r2 * k3_));
     const float xd = x * radial + 2 * p1_ * x * y + p2_ * (r2 + 2 * x * x);
     const float yd = y * radial + p1_ * (r2 + 2 * y * y) + 2 * p2_ * x * y;

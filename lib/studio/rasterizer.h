@@ -2,11 +2,12 @@
 // distortion), back-face culling, z-buffered triangle filling with interpolated per-vertex
 // attributes.
 //
-// Projection applies the distortion to each vertex exactly and fills straight edges between
-// them; the body's triangles are about a centimetre across, so the error of not bending edges is
-// far below a pixel. Depth is interpolated as 1/z (perspective-correct), attributes linearly.
-// Pixel (0, 0) is the centre of the top-left pixel; a pixel is covered when its centre lies inside
-// or on a triangle's edge.
+// Projection applies the distortion to each vertex exactly (vertices beyond the radius where the
+// radial distortion folds back are not drawn) and fills straight edges between them; the body's
+// triangles are about a centimetre across, so the error of not bending edges is far below a pixel.
+// Depth is interpolated as 1/z (perspective-correct), attributes linearly. Pixel (0, 0) is the
+// centre of the top-left pixel; a pixel is covered when its centre lies inside or on a triangle's
+// edge.
 //
 // Thread-safety: Projector is immutable; rasterize() writes only to its arguments.
 #pragma once
@@ -36,6 +37,7 @@ class Projector {
   Eigen::Matrix3f world_to_camera_;
   Eigen::Vector3f centre_;
   float fx_, fy_, cx_, cy_, k1_, k2_, k3_, p1_, p2_;
+  float max_r2_;  // squared normalised radius up to which the distortion is monotonic
 };
 
 // Target of rasterize(): width x height, inv_z = 0 where nothing was drawn.

@@ -62,7 +62,8 @@ Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
                                                 settings.noise);
 }
 
-StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput output) {
+StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput output,
+                           bool with_true_depth) {
   StudioFrame f;
   f.posed = performer_->pose(t_s);
   const LitBody lit = light_body(performer_->body(), f.posed, Lighting::studio());
@@ -70,7 +71,8 @@ StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput out
     f.truth = renderer_->render_truth(performer_->body(), f.posed, lit);
   else
     f.images = renderer_->render(performer_->body(), f.posed, lit, frame_key,
-                                 output == StudioOutput::kCluster, output == StudioOutput::kColour);
+                                 with_true_depth && output == StudioOutput::kCluster,
+                                 output == StudioOutput::kColour);
   return f;
 }
 

@@ -63,7 +63,10 @@ class Studio {
   // scheme cmu-cgspeed, unit cmu".
   const std::string& motion_description() const { return motion_description_; }
 
-  StudioFrame render(double t_s, std::uint64_t frame_key, StudioOutput output);
+  // `with_true_depth` (kCluster only): also the reference camera's true depth in
+  // images.true_depth_mm.
+  StudioFrame render(double t_s, std::uint64_t frame_key, StudioOutput output,
+                     bool with_true_depth = false);
 
  private:
   std::shared_ptr<const Performer> performer_;

@@ -31,6 +31,7 @@
 #include <gst/video/video.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <exception>
@@ -106,13 +107,31 @@ struct State {
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   int width = 0, height = 0, fps_n = 0, fps_d = 1;
-  guint64 next_frame = 0;
+  GstVideoInfo video_info;  // output=colour: the RGB layout (rows padded to 4 bytes)
+  // Frame n has PTS base_pts + (n - base_frame) / framerate: a frame-rate change mid-stream
+  // rebases the count so that time keeps going forwards.
+  guint64 next_frame = 0, base_frame = 0;
+  GstClockTime base_pts = 0;
+  GstClockTime pending_seek_start = GST_CLOCK_TIME_NONE;  // a seek before the rate was known
+};
+
+// What caps and latency/duration queries (from any thread) need to know about the running
+// state: a copy kept under the object lock.
+struct Snapshot {
+  bool started = false;
+  TiStudioOutput output = kDefaultOutput;
+  int cluster = kDefaultCluster;
+  int fixed_width = 0, fixed_height = 0;  // from an existing rig file; 0 = free
+  int fps_n = 0, fps_d = 1;               // once negotiated
+  double duration_s = -1;                 // of a BVH motion; < 0 = endless
 };
 
 struct Impl {
-  Settings settings;           // guarded by the object lock
-  Stats stats;                 // guarded by the object lock
-  std::optional<State> state;  // streaming thread and state changes
+  Settings settings;  // guarded by the object lock
+  Stats stats;        // guarded by the object lock
+  Snapshot snapshot;  // guarded by the object lock
+  // Touched only with streaming stopped (start, stop, seeks) or from the streaming thread.
+  std::optional<State> state;
 };
 
 ti::studio::BvhUnit to_unit(TiBvhUnit u) {
@@ -165,6 +184,7 @@ GST_ELEMENT_REGISTER_DEFINE(tistudiosrc, "tistudiosrc", GST_RANK_NONE, TI_TYPE_S
 static gboolean ti_studio_src_start(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   State st;
+  double duration_s = -1;
   GST_OBJECT_LOCK(self);
   st.settings = self->impl->settings;
   self->impl->stats = {};
@@ -197,6 +217,7 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
       options.unit = to_unit(st.settings.bvh_unit);
       ti::studio::BvhMotion m(ti::studio::load_bvh(st.settings.motion),
                               ti::studio::performer_skeleton(), options);
+      duration_s = m.duration_s().value_or(-1);
       GST_INFO_OBJECT(self, "motion %s: %d frames, scheme %s, unit %s", st.settings.motion.c_str(),
                       m.clip().frame_count, m.scheme().c_str(),
                       std::string(ti::studio::unit_name(m.unit())).c_str());
@@ -206,31 +227,46 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
                       (nullptr));
     return FALSE;
   }
-  gst_base_src_set_live(src, st.settings.is_live);
+  Snapshot snap;
+  snap.started = true;
+  snap.output = st.settings.output;
+  snap.cluster = st.settings.cluster;
+  if (st.file_rig) {
+    const ti::core::Camera& cam = st.file_rig->find(st.settings.cluster)->cameras[0];
+    snap.fixed_width = cam.width;
+    snap.fixed_height = cam.height;
+  }
+  snap.duration_s = duration_s;
+  gst_video_info_init(&st.video_info);
   self->impl->state = std::move(st);
+  GST_OBJECT_LOCK(self);
+  self->impl->snapshot = snap;
+  GST_OBJECT_UNLOCK(self);
   return TRUE;
 }
 
 static gboolean ti_studio_src_stop(GstBaseSrc* src) {
-  TI_STUDIO_SRC(src)->impl->state.reset();
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  GST_OBJECT_LOCK(self);
+  self->impl->snapshot = {};
+  GST_OBJECT_UNLOCK(self);
+  self->impl->state.reset();
   return TRUE;
 }
 
 static GstCaps* ti_studio_src_get_caps(GstBaseSrc* src, GstCaps* filter) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
-  Settings s;
+  // Any thread: read the settings, or once started the running configuration, under the lock.
   GST_OBJECT_LOCK(self);
-  s = self->impl->settings;
+  const Snapshot snap = self->impl->snapshot;
+  Settings s = self->impl->settings;
   GST_OBJECT_UNLOCK(self);
-  int w = -1, h = -1;
-  const State* st = self->impl->state ? &*self->impl->state : nullptr;
-  if (st)
-    s = st->settings;
-  if (st && st->file_rig) {
-    const ti::core::Camera& cam = st->file_rig->find(s.cluster)->cameras[0];
-    w = cam.width;
-    h = cam.height;
+  if (snap.started) {
+    s.output = snap.output;
+    s.cluster = snap.cluster;
   }
+  const int w = snap.started && snap.fixed_width > 0 ? snap.fixed_width : -1;
+  const int h = snap.fixed_height;
   GstCaps* caps;
   if (s.output == TI_STUDIO_OUTPUT_COLOUR)
     caps = gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING, "RGB", nullptr);
@@ -284,6 +320,11 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   }
 }
 
+// PTS of frame n (see State).
+static GstClockTime frame_time(const State& st, guint64 n) {
+  return st.base_pts + gst_util_uint64_scale(n - st.base_frame, GST_SECOND * st.fps_d, st.fps_n);
+}
+
 static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->negotiate(src))
@@ -314,11 +355,29 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
                       ("%" GST_PTR_FORMAT, caps));
     return FALSE;
   }
+  if (st.settings.output == TI_STUDIO_OUTPUT_COLOUR &&
+      !gst_video_info_from_caps(&st.video_info, caps)) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Unusable caps for the colour output"),
+                      ("%" GST_PTR_FORMAT, caps));
+    return FALSE;
+  }
+  // A new frame rate mid-stream: the next frame keeps the time it would have had.
+  if (st.fps_n > 0 && (st.fps_n != fn || st.fps_d != fd)) {
+    st.base_pts = frame_time(st, st.next_frame);
+    st.base_frame = st.next_frame;
+  }
+  st.fps_n = fn;
+  st.fps_d = fd;
+  if (GST_CLOCK_TIME_IS_VALID(st.pending_seek_start)) {
+    st.next_frame = gst_util_uint64_scale_ceil(st.pending_seek_start, fn, GST_SECOND * fd);
+    st.pending_seek_start = GST_CLOCK_TIME_NONE;
+  }
+  GST_OBJECT_LOCK(self);
+  self->impl->snapshot.fps_n = fn;
+  self->impl->snapshot.fps_d = fd;
+  GST_OBJECT_UNLOCK(self);
   try {
-    const bool same = st.studio && st.width == w && st.height == h;
-    st.fps_n = fn;
-    st.fps_d = fd;
-    if (same)
+    if (st.studio && st.width == w && st.height == h)
       return TRUE;
     auto t0 = std::chrono::steady_clock::now();
     ti::core::Rig rig =
@@ -352,27 +411,28 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
   return TRUE;
 }
 
-static GstMemory* memory_from(const cv::Mat& m) {
-  const gsize size = m.total() * m.elemSize();
+// Copies `m` into a new memory whose rows are `stride` bytes apart (0: tightly packed).
+static GstMemory* memory_from(const cv::Mat& m, gsize stride = 0) {
+  const gsize row = m.cols * m.elemSize();
+  if (stride == 0)
+    stride = row;
+  const gsize size = stride * m.rows;
   GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
   GstMapInfo map;
   if (!gst_memory_map(mem, &map, GST_MAP_WRITE)) {
     gst_memory_unref(mem);
     return nullptr;
   }
-  if (m.isContinuous()) {
+  if (m.isContinuous() && stride == row) {
     std::memcpy(map.data, m.data, size);
   } else {
-    const gsize row = m.cols * m.elemSize();
-    for (int y = 0; y < m.rows; ++y)
-      std::memcpy(map.data + y * row, m.ptr(y), row);
+    for (int y = 0; y < m.rows; ++y) {
+      std::memcpy(map.data + y * stride, m.ptr(y), row);
+      std::memset(map.data + y * stride + row, 0, stride - row);
+    }
   }
   gst_memory_unmap(mem, &map);
   return mem;
-}
-
-static GstClockTime frame_time(const State& st, guint64 n) {
-  return gst_util_uint64_scale(n, GST_SECOND * st.fps_d, st.fps_n);
 }
 
 static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
@@ -410,7 +470,12 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         break;
     }
     for (const cv::Mat* m : planes) {
-      GstMemory* mem = memory_from(*m);
+      // Raw video rows follow GStreamer's default strides (RGB rows padded to 4 bytes); the
+      // project's own cluster types are tightly packed (docs/media-types.md).
+      const gsize stride = st.settings.output == TI_STUDIO_OUTPUT_COLOUR
+                               ? GST_VIDEO_INFO_PLANE_STRIDE(&st.video_info, 0)
+                               : 0;
+      GstMemory* mem = memory_from(*m, stride);
       if (!mem)
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
@@ -466,25 +531,52 @@ static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (!self->impl->state)
     return FALSE;
+  if (segment->rate < 0) {
+    GST_WARNING_OBJECT(self, "reverse playback is not supported");
+    return FALSE;
+  }
   State& st = *self->impl->state;
   segment->time = segment->start;
-  if (st.fps_n > 0) {
-    // First frame whose timestamp is at or after the segment start.
-    st.next_frame = gst_util_uint64_scale_ceil(segment->start, st.fps_n, GST_SECOND * st.fps_d);
-  } else {
-    st.next_frame = 0;
-  }
+  st.base_frame = 0;
+  st.base_pts = 0;
+  // First frame whose timestamp is at or after the segment start (counted from 0 when the
+  // frame rate is not known yet: set_caps then keeps it).
+  st.next_frame = st.fps_n > 0
+                      ? gst_util_uint64_scale_ceil(segment->start, st.fps_n, GST_SECOND * st.fps_d)
+                      : 0;
+  st.pending_seek_start = st.fps_n > 0 ? GST_CLOCK_TIME_NONE : segment->start;
   return TRUE;
 }
 
 static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
-  if (GST_QUERY_TYPE(query) == GST_QUERY_LATENCY && self->impl->state &&
-      self->impl->state->fps_n > 0) {
-    const State& st = *self->impl->state;
-    const GstClockTime frame = gst_util_uint64_scale(GST_SECOND, st.fps_d, st.fps_n);
-    gst_query_set_latency(query, gst_base_src_is_live(src), frame, frame);
-    return TRUE;
+  // Any thread: answer from the snapshot.
+  GST_OBJECT_LOCK(self);
+  const Snapshot snap = self->impl->snapshot;
+  GST_OBJECT_UNLOCK(self);
+  switch (GST_QUERY_TYPE(query)) {
+    case GST_QUERY_LATENCY:
+      if (snap.fps_n > 0) {
+        const GstClockTime frame = gst_util_uint64_scale(GST_SECOND, snap.fps_d, snap.fps_n);
+        gst_query_set_latency(query, gst_base_src_is_live(src), frame, frame);
+        return TRUE;
+      }
+      break;
+    case GST_QUERY_DURATION: {
+      GstFormat format;
+      gst_query_parse_duration(query, &format, nullptr);
+      if (format == GST_FORMAT_TIME && snap.started) {
+        // A BVH motion ends; the procedural form does not (-1).
+        gst_query_set_duration(query, GST_FORMAT_TIME,
+                               snap.duration_s >= 0
+                                   ? GstClockTime(std::llround(snap.duration_s * GST_SECOND))
+                                   : GST_CLOCK_TIME_NONE);
+        return TRUE;
+      }
+      break;
+    }
+    default:
+      break;
   }
   return GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->query(src, query);
 }
@@ -526,6 +618,9 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
   GST_OBJECT_UNLOCK(self);
+  // GstBaseSrc decides about prerolling before start(): tell it now (it takes the lock itself).
+  if (id == PROP_IS_LIVE)
+    gst_base_src_set_live(GST_BASE_SRC(self), g_value_get_boolean(value));
 }
 
 static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,

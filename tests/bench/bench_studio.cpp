@@ -33,7 +33,7 @@ void BM_ClusterFrame(benchmark::State& state) {
   std::uint64_t n = 0;
   for (auto _ : state) {
     const double t = double(n) / 15;
-    auto f = studio.render(t, n++, ti::studio::StudioOutput::kCluster);
+    auto f = studio.render(t, n++, ti::studio::StudioOutput::kCluster, true);
     benchmark::DoNotOptimize(f.images.gray[0].data);
   }
   state.SetItemsProcessed(state.iterations());

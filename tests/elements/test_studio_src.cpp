@@ -313,6 +313,9 @@ TEST(TiStudioSrc, PlaysABvhFileAtTheStreamRateAndEndsWithIt) {
   }
   Studio h("tistudiosrc output=rgbd motion=" + bvh.string());
   gst_harness_play(h.get());
+  gint64 duration = 0;
+  ASSERT_TRUE(gst_element_query_duration(h->element, GST_FORMAT_TIME, &duration));
+  EXPECT_EQ(duration, gint64(GST_SECOND / 5));  // two frame times of 0.1 s
   std::vector<double> hand_y, times;
   GstBuffer* b = nullptr;
   while (gst_harness_pull_until_eos(h.get(), &b) && b) {
@@ -349,4 +352,71 @@ TEST(TiStudioSrc, LiveModeDeliversFramesOnTheClockWithOneFrameOfLatency) {
     gst_buffer_unref(b);
   }
   EXPECT_EQ(gst_harness_query_latency(h.get()), GST_SECOND / 15);
+}
+
+TEST(TiStudioSrc, ColourRowsFollowTheRawVideoStride) {
+  // 322 x 3 = 966 bytes of pixels per row, padded to 968.
+  Studio h("tistudiosrc output=colour ! capsfilter caps=video/x-raw,width=322,height=240");
+  GstBuffer* b = h.pull();
+  ASSERT_TRUE(b);
+  EXPECT_EQ(gst_buffer_get_size(b), 968u * 240);
+  gst_buffer_unref(b);
+}
+
+TEST(TiStudioSrc, IsLiveIsKnownBeforeTheFirstStateChange) {
+  // A live source does not preroll: READY -> PAUSED must say NO_PREROLL, or a sink would wait.
+  GstElement* p = gst_parse_launch("tistudiosrc is-live=true num-buffers=3 ! fakesink", nullptr);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(gst_element_set_state(p, GST_STATE_PAUSED), GST_STATE_CHANGE_NO_PREROLL);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(p);
+}
+
+TEST(TiStudioSrc, ANewFrameRateMidStreamKeepsTimeGoingForwards) {
+  Studio h("tistudiosrc ! capsfilter name=f caps=video/x-ti-cluster,framerate=10/1");
+  GstBuffer* b = h.pull();
+  GstClockTime last = GST_BUFFER_PTS(b);
+  gst_buffer_unref(b);
+  for (int i = 0; i < 10; ++i) {  // 1.0 s at 10 frames/s
+    b = gst_harness_pull(h.get());
+    EXPECT_GT(GST_BUFFER_PTS(b), last);
+    last = GST_BUFFER_PTS(b);
+    gst_buffer_unref(b);
+  }
+  GstElement* filter = gst_bin_get_by_name(GST_BIN(h->element), "f");
+  ASSERT_TRUE(filter);
+  gst_util_set_object_arg(G_OBJECT(filter), "caps", "video/x-ti-cluster,framerate=30/1");
+  gst_object_unref(filter);
+  int fast = 0;
+  for (int i = 0; i < 20; ++i) {
+    b = gst_harness_pull(h.get());
+    ASSERT_TRUE(b);
+    EXPECT_GT(GST_BUFFER_PTS(b), last) << "frame " << i << " after the change";
+    if (GST_BUFFER_DURATION(b) == gst_util_uint64_scale(1, GST_SECOND, 30) ||
+        GST_BUFFER_DURATION(b) == gst_util_uint64_scale(1, GST_SECOND, 30) + 1)
+      ++fast;
+    last = GST_BUFFER_PTS(b);
+    gst_buffer_unref(b);
+  }
+  EXPECT_GT(fast, 10);  // the new rate took effect
+}
+
+TEST(TiStudioSrc, DurationOfABvhMotionAndNoReversePlayback) {
+  Studio endless("tistudiosrc");
+  gst_buffer_unref(endless.pull());
+  gint64 d = 0;
+  ASSERT_TRUE(gst_element_query_duration(endless->element, GST_FORMAT_TIME, &d));
+  EXPECT_EQ(d, -1);  // the procedural form never ends
+  EXPECT_FALSE(gst_harness_push_upstream_event(
+      endless.get(), gst_event_new_seek(-1.0, GST_FORMAT_TIME, GST_SEEK_FLAG_FLUSH,
+                                        GST_SEEK_TYPE_SET, 0, GST_SEEK_TYPE_SET, GST_SECOND)));
+
+  const auto bvh = temp_path("short.bvh");
+  std::ofstream(bvh) << "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition "
+                        "Zposition Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n"
+                        "MOTION\nFrames: 2\nFrame Time: 0.5\n0 0 0 0 0 0\n0 0 0 0 0 0\n";
+  // One joint cannot drive a body: a clear error, not a duration.
+  const std::string e = pipeline_error("tistudiosrc motion=" + bvh.string() + " ! fakesink");
+  EXPECT_NE(e.find("Cannot use the motion file"), std::string::npos) << e;
+  std::filesystem::remove(bvh);
 }

@@ -13,6 +13,7 @@
 #include "studio/cluster_renderer.h"
 #include "studio/performer.h"
 #include "studio/performer_skeleton.h"
+#include "studio/rasterizer.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
 #include "studio/tai_chi.h"
@@ -362,8 +363,8 @@ TEST(Studio, DeterministicSamePoseForEveryClusterAndSeededNoise) {
   a.cluster = 3;
   a.seed = 42;
   Studio s1(a, rig), s2(a, rig);
-  const StudioFrame f1 = s1.render(2.0, 2000000000, StudioOutput::kCluster);
-  const StudioFrame f2 = s2.render(2.0, 2000000000, StudioOutput::kCluster);
+  const StudioFrame f1 = s1.render(2.0, 2000000000, StudioOutput::kCluster, true);
+  const StudioFrame f2 = s2.render(2.0, 2000000000, StudioOutput::kCluster, true);
   for (int i = 0; i < 3; ++i)
     EXPECT_EQ(cv::norm(f1.images.gray[i], f2.images.gray[i], cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(f1.images.colour, f2.images.colour, cv::NORM_INF), 0);
@@ -372,7 +373,7 @@ TEST(Studio, DeterministicSamePoseForEveryClusterAndSeededNoise) {
   StudioSettings b = a;
   b.seed = 43;
   Studio s3(b, rig);
-  const StudioFrame f3 = s3.render(2.0, 2000000000, StudioOutput::kCluster);
+  const StudioFrame f3 = s3.render(2.0, 2000000000, StudioOutput::kCluster, true);
   EXPECT_GT(cv::norm(f1.images.gray[0], f3.images.gray[0], cv::NORM_L1), 0);
   EXPECT_LT(cv::norm(f1.images.gray[0], f3.images.gray[0], cv::NORM_L1) / f1.images.gray[0].total(),
             5.0);
@@ -397,4 +398,23 @@ TEST(Studio, RefusesAClusterThatIsNotInTheRig) {
     EXPECT_NE(std::string(e.what()).find("cluster 12 is not in the rig"), std::string::npos)
         << e.what();
   }
+}
+
+TEST(Rasterizer, DoesNotProjectBeyondWhereTheLensModelFoldsBack) {
+  ti::core::Camera cam;
+  cam.width = 320;
+  cam.height = 240;
+  cam.intrinsics = {250, 250, 159.5, 119.5};
+  cam.distortion.k1 = -0.3;  // r_d = r (1 - 0.3 r^2) peaks at r = 1.054
+  const Projector p(cam);
+  Projected out;
+  const std::vector<Eigen::Vector3f> points = {
+      {0.5f, 0, 1}, {1.0f, 0, 1}, {1.2f, 0, 1}, {0, 0, -1}};
+  p.project(points, out);
+  EXPECT_GT(out.inv_z[0], 0);
+  EXPECT_GT(out.inv_z[1], 0);
+  EXPECT_EQ(out.inv_z[2], 0);  // would land at r_d = 0.68, inside the image, as a ghost
+  EXPECT_EQ(out.inv_z[3], 0);  // behind the camera
+  // Projected points agree with the camera model.
+  EXPECT_NEAR(out.u[0], cam.project(Eigen::Vector3d(0.5, 0, 1))->x(), 1e-3);
 }
