@@ -26,6 +26,7 @@ ti_studio_lib = static_library('ti_studio',
   'studio/rasterizer.cpp',
   'studio/cluster_renderer.cpp',
   'studio/studio.cpp',
+  'studio/makehuman.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)

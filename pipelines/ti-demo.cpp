@@ -6,7 +6,7 @@
 // while it runs and a summary at the end, and checks what it wrote. Later stages (depth, fusion,
 // compression, rendering) join this job as they are built.
 //
-// Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--seed S]
+// Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--body B] [--seed S]
 #include <gst/gst.h>
 
 #include <chrono>
@@ -29,6 +29,7 @@ struct Options {
   fs::path out = "demo-output";
   int width = 320;
   std::string motion;
+  std::string body;
   unsigned long long seed = 0;
 };
 
@@ -64,12 +65,14 @@ bool parse(int argc, char** argv, Options& o) {
       o.width = std::atoi(v);
     } else if (a == "--motion" && (v = value())) {
       o.motion = v;
+    } else if (a == "--body" && (v = value())) {
+      o.body = v;
     } else if (a == "--seed" && (v = value())) {
       o.seed = std::strtoull(v, nullptr, 10);
     } else {
       std::fprintf(stderr,
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
-                   "[--seed S]\n");
+                   "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S]\n");
       return false;
     }
   }

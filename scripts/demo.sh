@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's first command: set up everything, build, and run the main job on the embedded
 # default input (the synthetic studio). Extra arguments go to ti-demo (--frames N, --width W,
-# --motion FILE.bvh, --seed S, --out DIR).
+# --motion FILE.bvh, --body DIR, --seed S, --out DIR).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build="$root/build"

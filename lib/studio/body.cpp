@@ -501,4 +501,48 @@ std::shared_ptr<const BodyMesh> shared_performer_body(const BodyOptions& options
   return body;
 }
 
+void dress_body(const core::Skeleton& skeleton, BodyMesh& body) {
+  const std::size_t n = body.rest_positions.size();
+  body.albedo.resize(n);
+  body.material.resize(n);
+  body.hem.assign(n, 0.0f);
+  body.breath.assign(n, 0.0f);
+  const int head = need(skeleton, "head");
+  const core::Link& hl = skeleton.links[head];
+  const V3 head_centre = 0.5 * (hl.joint_rest_m + hl.tip_rest_m);
+  const double chest_y = skeleton.links[need(skeleton, "chest")].joint_rest_m.y();
+  const double waist_y = skeleton.links[need(skeleton, "spine")].joint_rest_m.y();
+  for (std::size_t v = 0; v < n; ++v) {
+    const V3 p = body.rest_positions[v].cast<double>();
+    const V3 nrm = body.rest_normals[v].cast<double>();
+    const std::string& link = skeleton.links[body.weight_links[v][0]].name;
+    Material m = Material::kSkin;
+    auto starts = [&](const char* prefix) { return link.rfind(prefix, 0) == 0; };
+    if (starts("spine") || starts("chest") || starts("upper_arm")) {
+      m = Material::kShirt;
+    } else if (starts("pelvis") || starts("thigh") || starts("shin")) {
+      m = Material::kLeggings;
+    } else if (starts("foot")) {
+      m = Material::kShoes;
+    } else if (starts("forearm")) {
+      const core::Link& l = skeleton.links[body.weight_links[v][0]];
+      const double t = (p - l.joint_rest_m).dot(l.axis_rest()) / l.length_m();
+      m = t < 0.45 ? Material::kShirt : Material::kSkin;
+    } else if (starts("head")) {
+      const V3 q = p - head_centre;  // hair on the top and the back of the head
+      if (q.y() > 0.03 || (q.z() < 0.0 && q.y() > -0.06) ||
+          (std::abs(q.x()) > 0.055 && q.y() > -0.005 && q.z() < 0.05))
+        m = Material::kHair;
+    }
+    const V3 c = albedo(m, p, nrm, head_centre);
+    for (int ch = 0; ch < 3; ++ch)
+      body.albedo[v][ch] = std::uint8_t(std::clamp(std::lround(c[ch]), 0l, 255l));
+    body.material[v] = m;
+    if (m == Material::kShirt && !starts("upper_arm") && !starts("forearm"))
+      body.breath[v] = float(smoothstep(waist_y, chest_y, p.y()) *
+                             (1 - smoothstep(chest_y + 0.12, chest_y + 0.22, p.y())) *
+                             (0.5 + 0.5 * std::max(0.0, nrm.z())));
+  }
+}
+
 }  // namespace ti::studio

@@ -43,6 +43,13 @@ struct BodyMesh {
   std::vector<float> breath;  // 0..1
 };
 
+// Gives a bound mesh (rest positions, normals, triangles and weights set) the studio's clothes:
+// per vertex a material from the link that moves it most and its position (shirt on the torso
+// and upper arms, sleeves rolled up on the forearms, leggings from the hips down, shoes, skin,
+// hair on the back and top of the head), the albedo of that material's pattern, and breathing
+// on the chest and belly. No tunic: hem stays 0. Used for bodies that are not procedural.
+void dress_body(const core::Skeleton& skeleton, BodyMesh& body);
+
 // Signed distance (metres, negative inside) of the procedural body at its rest pose.
 double body_distance(const core::Skeleton& skeleton, const Eigen::Vector3d& p);
 

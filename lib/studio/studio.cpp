@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 #include <cstdio>
+#include <map>
+#include <mutex>
 #include <system_error>
 
 #include "core/error.h"
@@ -15,6 +17,30 @@ std::optional<core::Rig> load_rig_if_present(const std::filesystem::path& path) 
   if (!std::filesystem::exists(path, ec))
     return std::nullopt;
   return core::load_rig(path);
+}
+
+SharedBody shared_body(const std::string& body) {
+  if (body == "procedural" || body.empty())
+    return {std::make_shared<const core::Skeleton>(performer_skeleton()),
+            shared_performer_body({.voxel_m = 0.011})};
+  if (body == "procedural-fine")
+    return {std::make_shared<const core::Skeleton>(performer_skeleton()),
+            shared_performer_body({.voxel_m = 0.006})};
+  static std::mutex mutex;
+  static std::map<std::string, SharedBody> cache;  // few distinct values per process
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto it = cache.find(body);
+  if (it != cache.end())
+    return it->second;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(body, ec))
+    throw core::Error("body '" + body +
+                      "': not 'procedural', 'procedural-fine' or a MakeHuman directory");
+  LoadedBody loaded = load_makehuman(body);
+  SharedBody shared{std::make_shared<const core::Skeleton>(std::move(loaded.skeleton)),
+                    std::make_shared<const BodyMesh>(std::move(loaded.body))};
+  cache[body] = shared;
+  return shared;
 }
 
 void write_rig_atomically(const core::Rig& rig, const std::filesystem::path& path) {
@@ -39,7 +65,8 @@ Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
     throw core::Error("cluster " + std::to_string(settings.cluster) +
                       " is not in the rig (clusters: " + ids + ")");
   }
-  core::Skeleton skeleton = performer_skeleton();
+  const SharedBody body = shared_body(settings.body);
+  const core::Skeleton& skeleton = *body.skeleton;
   std::shared_ptr<const Motion> motion;
   if (settings.motion_path.empty()) {
     motion = std::make_shared<TaiChiMotion>(skeleton);
@@ -56,8 +83,7 @@ Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
     motion_description_ = settings.motion_path + buf;
     motion = bvh;
   }
-  auto body = shared_performer_body(settings.body);
-  performer_ = std::make_shared<const Performer>(skeleton, body, motion);
+  performer_ = std::make_shared<const Performer>(skeleton, body.body, motion);
   renderer_ = std::make_unique<ClusterRenderer>(*cluster, Lighting::studio(), settings.seed,
                                                 settings.noise);
 }

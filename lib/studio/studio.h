@@ -20,6 +20,7 @@
 #include "cluster_renderer.h"
 #include "core/rgbd_frame.h"
 #include "core/rig.h"
+#include "makehuman.h"
 #include "performer.h"
 #include "studio_rig.h"
 
@@ -29,7 +30,9 @@ struct StudioSettings {
   int cluster = 0;
   std::string motion_path;  // empty: the procedural tai-chi form; else a BVH file
   BvhUnit bvh_unit = BvhUnit::kAuto;
-  BodyOptions body;
+  // "procedural" (11 mm mesh), "procedural-fine" (6 mm), or a MakeHuman asset directory
+  // (makehuman.h), e.g. ../shared/data/body/makehuman.
+  std::string body = "procedural";
   std::uint64_t seed = 0;
   NoiseOptions noise;
 };
@@ -45,6 +48,14 @@ struct StudioFrame {
 // The rig from `path` when the file exists, otherwise nullopt. Throws core::Error for a file
 // that exists but is broken.
 std::optional<core::Rig> load_rig_if_present(const std::filesystem::path& path);
+
+// The body and its skeleton for StudioSettings::body, built once per process and value and
+// shared (thread-safe). Throws core::Error for an unknown value or a broken MakeHuman directory.
+struct SharedBody {
+  std::shared_ptr<const core::Skeleton> skeleton;
+  std::shared_ptr<const BodyMesh> body;
+};
+SharedBody shared_body(const std::string& body);
 
 // Writes `rig` to `path` atomically (a temporary file renamed over it), so that several sources
 // that start together and all write the same rig never leave a partial file.

@@ -61,7 +61,7 @@ namespace {
 
 constexpr int kDefaultCluster = 0;
 constexpr TiStudioOutput kDefaultOutput = TI_STUDIO_OUTPUT_CLUSTER;
-constexpr TiStudioBody kDefaultBody = TI_STUDIO_BODY_PROCEDURAL;
+constexpr const char* kDefaultBody = "procedural";
 constexpr TiBvhUnit kDefaultUnit = TI_BVH_UNIT_AUTO;
 constexpr guint64 kDefaultSeed = 0;
 constexpr gboolean kDefaultNoise = TRUE;
@@ -87,7 +87,7 @@ struct Settings {
   std::string rig;
   std::string motion;
   TiBvhUnit bvh_unit = kDefaultUnit;
-  TiStudioBody body = kDefaultBody;
+  std::string body = kDefaultBody;
   guint64 seed = kDefaultSeed;
   bool noise = kDefaultNoise;
   TiStudioOutput output = kDefaultOutput;
@@ -208,6 +208,13 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
                       (nullptr));
+    return FALSE;
+  }
+  try {
+    // Build (or find) the body now: a broken MakeHuman directory fails the state change.
+    ti::studio::shared_body(st.settings.body);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the body: %s", e.what()), (nullptr));
     return FALSE;
   }
   try {
@@ -390,7 +397,7 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     ss.cluster = st.settings.cluster;
     ss.motion_path = st.settings.motion;
     ss.bvh_unit = to_unit(st.settings.bvh_unit);
-    ss.body.voxel_m = st.settings.body == TI_STUDIO_BODY_PROCEDURAL_FINE ? 0.006 : 0.011;
+    ss.body = st.settings.body;
     ss.seed = st.settings.seed;
     ss.noise.enabled = st.settings.noise;
     st.studio = std::make_unique<ti::studio::Studio>(ss, rig);
@@ -600,7 +607,8 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
       s.bvh_unit = static_cast<TiBvhUnit>(g_value_get_enum(value));
       break;
     case PROP_BODY:
-      s.body = static_cast<TiStudioBody>(g_value_get_enum(value));
+      s.body = g_value_get_string(value) && *g_value_get_string(value) ? g_value_get_string(value)
+                                                                       : kDefaultBody;
       break;
     case PROP_SEED:
       s.seed = g_value_get_uint64(value);
@@ -642,7 +650,7 @@ static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
       g_value_set_enum(value, s.bvh_unit);
       break;
     case PROP_BODY:
-      g_value_set_enum(value, s.body);
+      g_value_set_string(value, s.body.c_str());
       break;
     case PROP_SEED:
       g_value_set_uint64(value, s.seed);
@@ -720,10 +728,11 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
                         TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_BODY,
-      g_param_spec_enum("body", "Body",
-                        "The performer's body: procedural (about 46,000 triangles) or "
-                        "procedural-fine (about 157,000, slower)",
-                        TI_TYPE_STUDIO_BODY, kDefaultBody, ready_only));
+      g_param_spec_string("body", "Body",
+                          "The performer's body: procedural (about 46,000 triangles), "
+                          "procedural-fine (about 157,000, slower), or the path of a MakeHuman "
+                          "asset directory (base.obj, default.mhskel, default_weights.mhw)",
+                          kDefaultBody, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_SEED,
       g_param_spec_uint64("seed", "Seed", "Seed of the sensor noise (same seed, same bytes)", 0,
@@ -764,7 +773,6 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       "Renders one camera cluster's view of a moving, textured performer, with ground truth",
       "The teleimmersion developers");
   gst_type_mark_as_plugin_api(TI_TYPE_STUDIO_OUTPUT, (GstPluginAPIFlags)0);
-  gst_type_mark_as_plugin_api(TI_TYPE_STUDIO_BODY, (GstPluginAPIFlags)0);
   gst_type_mark_as_plugin_api(TI_TYPE_BVH_UNIT, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_studio_src_debug, "tistudiosrc", 0, "Synthetic studio source");
 }

@@ -12,11 +12,6 @@ typedef enum {
 } TiStudioOutput;
 
 typedef enum {
-  TI_STUDIO_BODY_PROCEDURAL,      /*< nick=procedural >*/
-  TI_STUDIO_BODY_PROCEDURAL_FINE, /*< nick=procedural-fine >*/
-} TiStudioBody;
-
-typedef enum {
   TI_BVH_UNIT_AUTO, /*< nick=auto >*/
   TI_BVH_UNIT_M,    /*< nick=m >*/
   TI_BVH_UNIT_CM,   /*< nick=cm >*/

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/shared_data.h"
 #include "core/error.h"
 #include "studio/bvh.h"
 #include "studio/performer_skeleton.h"
@@ -26,39 +27,11 @@ constexpr double kPi = std::numbers::pi;
 // ---------------------------------------------------------------------------------------------
 // Helpers
 
-// The project root: $TI_SOURCE_ROOT (set by `meson test`), else from this file's path. __FILE__
-// may be relative to the build directory, the parent of this executable's directory.
-std::filesystem::path source_root() {
-  if (const char* env = std::getenv("TI_SOURCE_ROOT"); env && *env)
-    return env;
-  const std::filesystem::path file = __FILE__;  // <root>/tests/studio/test_bvh.cpp
-  std::vector<std::filesystem::path> bases = {std::filesystem::current_path()};
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec)
-    bases.push_back(exe.parent_path().parent_path());
-  for (const std::filesystem::path& base : bases) {
-    const std::filesystem::path p = file.is_absolute() ? file : base / file;
-    if (std::filesystem::exists(p))
-      return p.parent_path().parent_path().parent_path();
-  }
-  return std::filesystem::current_path();
-}
-
 std::filesystem::path cmu_dir() {
-  return (source_root() / ".." / "shared" / "data" / "mocap" / "cmu").lexically_normal();
+  return ti::test::shared_data("mocap/cmu");
 }
 
-// Skips the test, or fails it on CI, when the CMU files are missing.
-#define REQUIRE_CMU_FILE(path)                         \
-  do {                                                 \
-    if (!std::filesystem::exists(path)) {              \
-      const char* ci = std::getenv("CI");              \
-      if (ci && std::string(ci) == "true")             \
-        FAIL() << "missing test data: " << (path);     \
-      GTEST_SKIP() << "missing test data: " << (path); \
-    }                                                  \
-  } while (0)
+#define REQUIRE_CMU_FILE(path) TI_REQUIRE_SHARED_DATA(path)
 
 std::string read_text(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
