@@ -123,9 +123,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ti-demo: cannot build the pipeline: %s\n", err ? err->message : "?");
     return 1;
   }
-  std::printf("ti-demo: synthetic studio, %d clusters at %dx%d, %d frames at 15 fps, motion: %s\n",
-              kClusters, w, h, o.frames,
-              o.motion.empty() ? "procedural tai-chi form" : o.motion.c_str());
+  std::printf(
+      "ti-demo: synthetic studio, %d clusters at %dx%d, %d frames at 15 fps, motion: %s, body: "
+      "%s\n",
+      kClusters, w, h, o.frames, o.motion.empty() ? "procedural tai-chi form" : o.motion.c_str(),
+      o.body.empty() ? "procedural" : o.body.c_str());
   Progress progress{0, o.frames, std::chrono::steady_clock::now()};
   GstElement* sink = gst_bin_get_by_name(GST_BIN(pipeline), "sink");
   GstPad* pad = gst_element_get_static_pad(sink, "sink");
