@@ -27,23 +27,69 @@ std::string read_text(const std::filesystem::path& path) {
   return s.str();
 }
 
-// OpenCV's JSON reader has no `null`: replace bare nulls (outside strings) by "".
-std::string without_nulls(const std::string& json) {
+void append_utf8(std::string& out, unsigned cp) {
+  if (cp < 0x80) {
+    out += char(cp);
+  } else if (cp < 0x800) {
+    out += char(0xC0 | (cp >> 6));
+    out += char(0x80 | (cp & 0x3F));
+  } else {
+    out += char(0xE0 | (cp >> 12));
+    out += char(0x80 | ((cp >> 6) & 0x3F));
+    out += char(0x80 | (cp & 0x3F));
+  }
+}
+
+// Prepares JSON text for OpenCV's reader, which has no `null`, no \uXXXX escapes, recurses once
+// per nesting level and reads integers into 32 bits: bare nulls become "", \u escapes become
+// UTF-8 (surrogate halves '?'), and nesting deeper than 32 or integers of more than 9 digits
+// are refused.
+std::string prepare_json(const std::string& json, const std::filesystem::path& path) {
   std::string out;
   out.reserve(json.size());
   bool in_string = false;
+  int depth = 0;
   for (std::size_t i = 0; i < json.size(); ++i) {
     const char c = json[i];
     if (in_string) {
-      out += c;
-      if (c == '\\' && i + 1 < json.size())
+      if (c == '\\' && i + 1 < json.size()) {
+        if (json[i + 1] == 'u' && i + 5 < json.size()) {
+          unsigned cp = 0;
+          auto r = std::from_chars(json.data() + i + 2, json.data() + i + 6, cp, 16);
+          if (r.ec != std::errc() || r.ptr != json.data() + i + 6)
+            throw core::Error(path.string() + ": a bad \\u escape in a string");
+          append_utf8(out, cp >= 0xD800 && cp < 0xE000 ? unsigned('?') : cp);
+          i += 5;
+          continue;
+        }
+        out += c;
         out += json[++i];
-      else if (c == '"')
+        continue;
+      }
+      if (c == '"')
         in_string = false;
+      out += c;
       continue;
     }
     if (c == '"')
       in_string = true;
+    if (c == '[' || c == '{') {
+      if (++depth > 32)
+        throw core::Error(path.string() + ": JSON nested deeper than 32 levels");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    } else if (c >= '0' && c <= '9') {
+      std::size_t j = i;
+      while (j < json.size() && json[j] >= '0' && json[j] <= '9')
+        ++j;
+      const bool integer = j >= json.size() || (json[j] != '.' && json[j] != 'e' && json[j] != 'E');
+      if (integer && j - i > 9)
+        throw core::Error(path.string() + ": the integer " + json.substr(i, j - i) +
+                          " is too large");
+      out.append(json, i, j - i);
+      i = j - 1;
+      continue;
+    }
     if (json.compare(i, 4, "null") == 0) {
       out += "\"\"";
       i += 3;
@@ -56,12 +102,24 @@ std::string without_nulls(const std::string& json) {
 
 cv::FileStorage open_json(const std::filesystem::path& path) {
   try {
-    return cv::FileStorage(without_nulls(read_text(path)), cv::FileStorage::READ |
-                                                               cv::FileStorage::MEMORY |
-                                                               cv::FileStorage::FORMAT_JSON);
+    return cv::FileStorage(prepare_json(read_text(path), path), cv::FileStorage::READ |
+                                                                    cv::FileStorage::MEMORY |
+                                                                    cv::FileStorage::FORMAT_JSON);
   } catch (const cv::Exception& e) {
     throw core::Error(path.string() + ": not valid JSON: " + e.err);
   }
+}
+
+// Throws core::Error naming `path` unless `n` is an integer node in [0, size).
+int index_node(const cv::FileNode& n, int size, const std::filesystem::path& path,
+               const std::string& what) {
+  if (!n.isInt())
+    throw core::Error(path.string() + ": " + what + ": a vertex index must be an integer");
+  const int v = int(n);
+  if (v < 0 || v >= size)
+    throw core::Error(path.string() + ": " + what + " lists vertex " + std::to_string(v) +
+                      ", which base.obj does not have");
+  return v;
 }
 
 struct Obj {
@@ -88,7 +146,9 @@ Obj read_obj(const std::filesystem::path& path) {
       line.remove_suffix(1);
     if (line.size() < 2)
       continue;
-    if (line.starts_with("v ")) {
+    // Any blank after the keyword.
+    const bool blank = line.size() > 1 && (line[1] == ' ' || line[1] == '\t');
+    if (line[0] == 'v' && blank) {
       V3 v;
       const char* p = line.data() + 2;
       const char* e = line.data() + line.size();
@@ -171,32 +231,42 @@ LoadedBody load_makehuman(const std::filesystem::path& dir) {
   constexpr double kMetresPerUnit = 0.1;  // MakeHuman works in decimetres
 
   // Joints and bones.
-  cv::FileStorage skel = open_json(skel_path);
-  std::unordered_map<std::string, V3> joints;
-  for (const cv::FileNode& j : skel["joints"]) {
-    V3 sum = V3::Zero();
-    int n = 0;
-    for (const cv::FileNode& i : j) {
-      const int v = int(i);
-      if (v < 0 || v >= int(obj.positions.size()))
-        throw core::Error(skel_path.string() + ": joint '" + j.name() + "' lists vertex " +
-                          std::to_string(v) + ", which base.obj does not have");
-      sum += obj.positions[v];
-      ++n;
-    }
-    if (n)
-      joints[j.name()] = sum / n * kMetresPerUnit;
-  }
   struct Bone {
     std::string parent;
     V3 head, tail;
   };
+  std::unordered_map<std::string, V3> joints;
   std::unordered_map<std::string, Bone> bones;
-  for (const cv::FileNode& b : skel["bones"]) {
-    const std::string h = b["head"], t = b["tail"];
-    if (!joints.count(h) || !joints.count(t))
-      throw core::Error(skel_path.string() + ": bone '" + b.name() + "' has an unknown joint");
-    bones[b.name()] = {std::string(b["parent"]), joints[h], joints[t]};
+  try {
+    cv::FileStorage skel = open_json(skel_path);
+    const cv::FileNode joint_map = skel["joints"], bone_map = skel["bones"];
+    if (!joint_map.isMap() || !bone_map.isMap())
+      throw core::Error(skel_path.string() + ": needs the maps 'joints' and 'bones'");
+    for (const cv::FileNode& j : joint_map) {
+      if (!j.isSeq())
+        throw core::Error(skel_path.string() + ": joint '" + j.name() + "' is not a list");
+      V3 sum = V3::Zero();
+      int n = 0;
+      for (const cv::FileNode& i : j) {
+        sum += obj.positions[index_node(i, int(obj.positions.size()), skel_path,
+                                        "joint '" + j.name() + "'")];
+        ++n;
+      }
+      if (n)
+        joints[j.name()] = sum / n * kMetresPerUnit;
+    }
+    for (const cv::FileNode& b : bone_map) {
+      if (!b.isMap() || !b["head"].isString() || !b["tail"].isString())
+        throw core::Error(skel_path.string() + ": bone '" + b.name() +
+                          "' needs string fields head and tail");
+      const std::string h = b["head"], t = b["tail"];
+      if (!joints.count(h) || !joints.count(t))
+        throw core::Error(skel_path.string() + ": bone '" + b.name() + "' has an unknown joint");
+      const std::string parent = b["parent"].isString() ? std::string(b["parent"]) : "";
+      bones[b.name()] = {parent, joints[h], joints[t]};
+    }
+  } catch (const cv::Exception& e) {
+    throw core::Error(skel_path.string() + ": unexpected structure: " + e.err);
   }
   auto bone = [&](const std::string& name) -> const Bone& {
     auto it = bones.find(name);
@@ -252,7 +322,11 @@ LoadedBody load_makehuman(const std::filesystem::path& dir) {
     add(left ? "foot_l" : "foot_r", sh, bone("foot." + side).head, bone("toe3-3." + side).tail,
         0.04);
   }
-  out.skeleton.validate();
+  try {
+    out.skeleton.validate();
+  } catch (const core::Error& e) {
+    throw core::Error(skel_path.string() + ": " + e.what());
+  }
 
   // Bone -> link through the nearest mapped ancestor.
   auto link_of_bone = [&](std::string name) {
@@ -289,21 +363,36 @@ LoadedBody load_makehuman(const std::filesystem::path& dir) {
   std::vector<std::array<float, 17>> w(n);
   for (auto& a : w)
     a.fill(0.0f);
-  cv::FileStorage wf = open_json(weights_path);
-  for (const cv::FileNode& b : wf["weights"]) {
-    const int link = link_of_bone(b.name());
-    if (link < 0)
-      continue;
-    for (const cv::FileNode& pair : b) {
-      if (pair.size() != 2)
-        throw core::Error(weights_path.string() + ": bad weight entry");
-      const int v = int(pair[0]);
-      if (v < 0 || v >= int(remap.size()))
-        throw core::Error(weights_path.string() + ": vertex " + std::to_string(v) +
-                          " is not in base.obj");
-      if (remap[v] >= 0)
-        w[remap[v]][link] += float(double(pair[1]));
+  try {
+    cv::FileStorage wf = open_json(weights_path);
+    const cv::FileNode weight_map = wf["weights"];
+    if (!weight_map.isMap() || weight_map.empty())
+      throw core::Error(weights_path.string() + ": needs a non-empty map 'weights'");
+    for (const cv::FileNode& b : weight_map) {
+      const int link = link_of_bone(b.name());
+      if (link < 0)
+        continue;
+      if (!b.isSeq())
+        throw core::Error(weights_path.string() + ": bone '" + b.name() + "' is not a list");
+      for (const cv::FileNode& pair : b) {
+        if (!pair.isSeq() || pair.size() != 2)
+          throw core::Error(weights_path.string() + ": bone '" + b.name() +
+                            "': a weight entry must be [vertex, weight]");
+        const int v =
+            index_node(pair[0], int(remap.size()), weights_path, "bone '" + b.name() + "'");
+        if (!pair[1].isReal() && !pair[1].isInt())
+          throw core::Error(weights_path.string() + ": bone '" + b.name() +
+                            "': a weight must be a number");
+        const double weight = double(pair[1]);
+        if (!(weight >= 0 && weight <= 1))
+          throw core::Error(weights_path.string() + ": bone '" + b.name() + "': weight " +
+                            std::to_string(weight) + " is outside 0..1");
+        if (remap[v] >= 0)
+          w[remap[v]][link] += float(weight);
+      }
     }
+  } catch (const cv::Exception& e) {
+    throw core::Error(weights_path.string() + ": unexpected structure: " + e.err);
   }
   body.weight_links.resize(n);
   body.weights.resize(n);
@@ -328,9 +417,10 @@ LoadedBody load_makehuman(const std::filesystem::path& dir) {
         if (d < best_d)
           best_d = d, best = l;
       }
-      order[0] = best;
-      w[v][best] = 1;
-      sum = 1;
+      // One influence; the other three have weight 0 (and the same link).
+      body.weight_links[v].fill(std::uint8_t(best));
+      body.weights[v] = {1.0f, 0.0f, 0.0f, 0.0f};
+      continue;
     }
     for (int i = 0; i < BodyMesh::kMaxInfluences; ++i) {
       body.weight_links[v][i] = std::uint8_t(order[i]);

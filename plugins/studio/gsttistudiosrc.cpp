@@ -543,15 +543,17 @@ static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
     return FALSE;
   }
   State& st = *self->impl->state;
+  // Continue from the segment's position: the new start after a seek that sets one, the
+  // current position after a seek that only changes the stop.
   segment->time = segment->start;
+  const GstClockTime from = segment->position;
   st.base_frame = 0;
   st.base_pts = 0;
-  // First frame whose timestamp is at or after the segment start (counted from 0 when the
-  // frame rate is not known yet: set_caps then keeps it).
-  st.next_frame = st.fps_n > 0
-                      ? gst_util_uint64_scale_ceil(segment->start, st.fps_n, GST_SECOND * st.fps_d)
-                      : 0;
-  st.pending_seek_start = st.fps_n > 0 ? GST_CLOCK_TIME_NONE : segment->start;
+  // First frame whose timestamp is at or after `from` (counted once the frame rate is known
+  // when the seek comes before negotiation).
+  st.next_frame =
+      st.fps_n > 0 ? gst_util_uint64_scale_ceil(from, st.fps_n, GST_SECOND * st.fps_d) : 0;
+  st.pending_seek_start = st.fps_n > 0 ? GST_CLOCK_TIME_NONE : from;
   return TRUE;
 }
 

@@ -420,3 +420,24 @@ TEST(TiStudioSrc, DurationOfABvhMotionAndNoReversePlayback) {
   EXPECT_NE(e.find("Cannot use the motion file"), std::string::npos) << e;
   std::filesystem::remove(bvh);
 }
+
+TEST(TiStudioSrc, ASeekThatOnlySetsTheStopContinuesFromThePosition) {
+  Studio h("tistudiosrc");
+  gst_harness_play(h.get());
+  GstClockTime last = 0;
+  for (int i = 0; i < 10; ++i) {
+    GstBuffer* b = gst_harness_pull(h.get());
+    last = GST_BUFFER_PTS(b);
+    gst_buffer_unref(b);
+  }
+  ASSERT_TRUE(gst_harness_push_upstream_event(
+      h.get(), gst_event_new_seek(1.0, GST_FORMAT_TIME, GST_SEEK_FLAG_FLUSH, GST_SEEK_TYPE_NONE, 0,
+                                  GST_SEEK_TYPE_SET, 100 * GST_SECOND)));
+  // Whatever was queued before the flush, nothing goes back to the start.
+  for (int i = 0; i < 5; ++i) {
+    GstBuffer* b = gst_harness_pull(h.get());
+    ASSERT_TRUE(b);
+    EXPECT_GE(GST_BUFFER_PTS(b) + GST_SECOND / 15 * 3, last) << "frame " << i << " after the seek";
+    gst_buffer_unref(b);
+  }
+}

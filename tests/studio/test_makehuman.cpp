@@ -1,6 +1,8 @@
 // The MakeHuman body (../shared/data/body/makehuman, CC0) as the performer.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <map>
 
@@ -84,8 +86,41 @@ TEST(MakeHuman, RendersAsTheStudioBody) {
               sk.links[sk.find("foot_l")].joint_rest_m.y(), 0.01);
 }
 
+TEST(MakeHuman, VerticesWithoutWeightsFollowTheNearestLinkOnly) {
+  TI_REQUIRE_SHARED_DATA(makehuman_dir() / "base.obj");
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("ti-test-makehuman-weights-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"base.obj", "default.mhskel"})
+    std::filesystem::copy_file(makehuman_dir() / f, dir / f,
+                               std::filesystem::copy_options::overwrite_existing);
+  // Weights for the head only: every other vertex falls back to its nearest link.
+  std::ofstream(dir / "default_weights.mhw") << "{ \"weights\": { \"head\": [[0, 1.0]] } }";
+  const LoadedBody mh = load_makehuman(dir);
+  for (std::size_t v = 0; v < mh.body.weights.size(); ++v) {
+    float sum = 0;
+    for (float w : mh.body.weights[v])
+      sum += w;
+    ASSERT_NEAR(sum, 1.0f, 1e-6f) << "vertex " << v;
+  }
+  std::ofstream(dir / "default_weights.mhw") << "{ \"weights\": { \"head\": [[0, \"x\"]] } }";
+  EXPECT_THROW(load_makehuman(dir), ti::core::Error);
+  std::ofstream(dir / "default_weights.mhw") << "{ \"weights\": { \"head\": [[0, 1e300]] } }";
+  EXPECT_THROW(load_makehuman(dir), ti::core::Error);
+  std::ofstream(dir / "default_weights.mhw") << "{ \"version\": 110 }";
+  try {
+    load_makehuman(dir);
+    ADD_FAILURE() << "accepted";
+  } catch (const ti::core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs a non-empty map 'weights'"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(MakeHuman, BrokenDirectoriesAreClearErrors) {
-  const auto dir = std::filesystem::temp_directory_path() / "ti-test-makehuman";
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("ti-test-makehuman-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   auto error_of = [&] {
     try {
@@ -108,6 +143,20 @@ TEST(MakeHuman, BrokenDirectoriesAreClearErrors) {
   EXPECT_NE(error_of().find("lists vertex 7"), std::string::npos) << error_of();
   std::ofstream(dir / "default.mhskel") << "{ \"joints\": { \"a\": [0] }, \"bones\": {} }";
   EXPECT_NE(error_of().find("no bone 'upperleg01."), std::string::npos) << error_of();
+  // What OpenCV's JSON reader cannot take is refused before it, with the file's name.
+  std::ofstream(dir / "default.mhskel")
+      << "{ \"joints\": " << std::string(100000, '[') << std::string(100000, ']') << " }";
+  EXPECT_NE(error_of().find("default.mhskel: JSON nested deeper than 32 levels"), std::string::npos)
+      << error_of();
+  std::ofstream(dir / "default.mhskel") << "{ \"joints\": { \"a\": [4294968695] } }";
+  EXPECT_NE(error_of().find("the integer 4294968695 is too large"), std::string::npos)
+      << error_of();
+  std::ofstream(dir / "default.mhskel") << "{ \"joints\": { \"a\": [\"0\"] }, \"bones\": {} }";
+  EXPECT_NE(error_of().find("a vertex index must be an integer"), std::string::npos) << error_of();
+  std::ofstream(dir / "default.mhskel")
+      << "{ \"name\": \"caf\\u00e9\", \"joints\": {}, \"bones\": { \"b\": 3 } }";
+  EXPECT_NE(error_of().find("bone 'b' needs string fields head and tail"), std::string::npos)
+      << error_of();
   std::filesystem::remove_all(dir);
   // The studio names the accepted values.
   StudioSettings s;
