@@ -14,8 +14,11 @@
 //   four links per vertex at most.
 // The mesh is then dressed with the studio's clothes (dress_body() in body.h).
 //
-// Errors (missing file, broken JSON or OBJ, a bone or joint the mapping needs) throw
-// core::Error naming the file.
+// Errors (missing file, broken JSON or OBJ, a bone or joint the mapping needs, a weight that is
+// not a number in 0..1) throw core::Error naming the file. The JSON files are read with OpenCV's
+// reader after a pass that turns `null` into "" and \uXXXX escapes into UTF-8, and refuses
+// nesting deeper than 32 levels and integers of more than 9 digits (which that reader cannot
+// handle safely).
 //
 // Thread-safety: pure functions.
 #pragma once
