@@ -8,6 +8,7 @@ ti_core_lib = static_library('ti_core',
   'core/rig.cpp',
   'core/ply.cpp',
   'core/skeleton.cpp',
+  'core/file.cpp',
   include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep],
   pic: true)

@@ -1,5 +1,7 @@
 #include "rig.h"
 
+#include "file.h"
+
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -291,17 +293,7 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
 }
 
 Rig load_rig(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
-    throw Error(path.string() + ": not a regular file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw Error(path.string() + ": cannot open the rig file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad())
-    throw Error(path.string() + ": read error");
-  return parse_rig(text.str(), path.string());
+  return parse_rig(read_file(path, "rig file"), path.string());
 }
 
 namespace {

@@ -14,6 +14,13 @@ int Skeleton::find(std::string_view name) const {
   return -1;
 }
 
+int Skeleton::require(std::string_view name, std::string_view who) const {
+  const int i = find(name);
+  if (i < 0)
+    throw Error(std::string(who) + ": the skeleton has no link '" + std::string(name) + "'");
+  return i;
+}
+
 void Skeleton::validate() const {
   if (links.empty())
     throw Error("skeleton: no links");

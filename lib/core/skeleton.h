@@ -45,6 +45,8 @@ struct Skeleton {
   int size() const { return static_cast<int>(links.size()); }
   // Index of the link called `name`, or -1.
   int find(std::string_view name) const;
+  // Index of the link called `name`; throws Error "<who>: the skeleton has no link '<name>'".
+  int require(std::string_view name, std::string_view who) const;
   // Throws Error when the links are not a tree stored parents first, a name repeats or is empty,
   // a length is zero or a value is not finite.
   void validate() const;

@@ -158,11 +158,8 @@ Primitive ellipsoid(int link, Part part, V3 c, V3 r, double blend = 0.025) {
   return s;
 }
 
-int need(const core::Skeleton& sk, const char* name) {
-  const int i = sk.find(name);
-  if (i < 0)
-    throw core::Error(std::string("procedural body: the skeleton has no link '") + name + "'");
-  return i;
+int need(const core::Skeleton& s, const std::string& name) {
+  return s.require(name, "procedural body");
 }
 
 std::vector<Primitive> primitives(const core::Skeleton& sk) {

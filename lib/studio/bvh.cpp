@@ -1,5 +1,7 @@
 #include "bvh.h"
 
+#include "core/file.h"
+
 #include <algorithm>
 #include <charconv>
 #include <climits>
@@ -868,20 +870,7 @@ BvhClip parse_bvh(std::string_view text, std::string_view name) {
 }
 
 BvhClip load_bvh(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw Error(path.string() + ": cannot open the BVH file");
-  std::string text;
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec)
-    text.reserve(static_cast<size_t>(size));
-  std::string chunk(1 << 20, '\0');
-  while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0)
-    text.append(chunk.data(), static_cast<size_t>(in.gcount()));
-  if (in.bad())
-    throw Error(path.string() + ": cannot read the BVH file");
-  return parse_bvh(text, path.string());
+  return parse_bvh(core::read_file(path, "BVH file"), path.string());
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/file.h"
 
 namespace ti::studio {
 
@@ -19,12 +20,7 @@ namespace {
 using V3 = Eigen::Vector3d;
 
 std::string read_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw core::Error(path.string() + ": cannot open");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return core::read_file(path, "MakeHuman file");
 }
 
 void append_utf8(std::string& out, unsigned cp) {

@@ -14,11 +14,8 @@ using V3 = Eigen::Vector3d;
 using Q = Eigen::Quaterniond;
 constexpr double kPi = std::numbers::pi;
 
-int need(const core::Skeleton& s, const char* name) {
-  const int i = s.find(name);
-  if (i < 0)
-    throw core::Error(std::string("tai-chi motion: the skeleton has no link '") + name + "'");
-  return i;
+int need(const core::Skeleton& s, const std::string& name) {
+  return s.require(name, "tai-chi motion");
 }
 
 Q yaw(double a) {
