@@ -56,7 +56,27 @@ void write_rig_atomically(const core::Rig& rig, const std::filesystem::path& pat
   }
 }
 
-Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
+Performance make_performance(const StudioSettings& settings, const core::Skeleton& skeleton) {
+  Performance p;
+  if (settings.motion_path.empty()) {
+    p.motion = std::make_shared<TaiChiMotion>(skeleton);
+    p.description = "procedural tai-chi form";
+  } else {
+    BvhOptions options;
+    options.unit = settings.bvh_unit;
+    auto bvh = std::make_shared<BvhMotion>(load_bvh(settings.motion_path), skeleton, options);
+    char buf[256];
+    std::snprintf(buf, sizeof buf, ": %d frames at %.4g fps, naming scheme %s, unit %s%s",
+                  bvh->clip().frame_count, 1.0 / bvh->clip().frame_time_s, bvh->scheme().c_str(),
+                  std::string(unit_name(bvh->unit())).c_str(),
+                  bvh->skipped_t_pose() ? ", T-pose frame 0 skipped" : "");
+    p.description = settings.motion_path + buf;
+    p.motion = bvh;
+  }
+  return p;
+}
+
+Studio::Studio(const StudioSettings& settings, const core::Rig& rig, Performance performance) {
   const core::Cluster* cluster = rig.find(settings.cluster);
   if (!cluster) {
     std::string ids;
@@ -67,22 +87,10 @@ Studio::Studio(const StudioSettings& settings, const core::Rig& rig) {
   }
   const SharedBody body = shared_body(settings.body);
   const core::Skeleton& skeleton = *body.skeleton;
-  std::shared_ptr<const Motion> motion;
-  if (settings.motion_path.empty()) {
-    motion = std::make_shared<TaiChiMotion>(skeleton);
-    motion_description_ = "procedural tai-chi form";
-  } else {
-    BvhOptions options;
-    options.unit = settings.bvh_unit;
-    auto bvh = std::make_shared<BvhMotion>(load_bvh(settings.motion_path), skeleton, options);
-    char buf[256];
-    std::snprintf(buf, sizeof buf, ": %d frames at %.4g fps, naming scheme %s, unit %s%s",
-                  bvh->clip().frame_count, 1.0 / bvh->clip().frame_time_s, bvh->scheme().c_str(),
-                  std::string(unit_name(bvh->unit())).c_str(),
-                  bvh->skipped_t_pose() ? ", T-pose frame 0 skipped" : "");
-    motion_description_ = settings.motion_path + buf;
-    motion = bvh;
-  }
+  if (!performance.motion)
+    performance = make_performance(settings, skeleton);
+  const std::shared_ptr<const Motion> motion = performance.motion;
+  motion_description_ = performance.description;
   performer_ = std::make_shared<const Performer>(skeleton, body.body, motion);
   renderer_ = std::make_unique<ClusterRenderer>(*cluster, Lighting::studio(), settings.seed,
                                                 settings.noise);

@@ -61,17 +61,27 @@ SharedBody shared_body(const std::string& body);
 // that start together and all write the same rig never leave a partial file.
 void write_rig_atomically(const core::Rig& rig, const std::filesystem::path& path);
 
+// The motion of StudioSettings (the tai-chi form, or the BVH file retargeted onto `skeleton`)
+// and a description of it, e.g. "walk.bvh: 994 frames at 120 fps, naming scheme cmu-cgspeed,
+// unit cmu". Throws core::Error for a broken or unusable motion file.
+struct Performance {
+  std::shared_ptr<const Motion> motion;
+  std::string description;
+};
+Performance make_performance(const StudioSettings& settings, const core::Skeleton& skeleton);
+
 class Studio {
  public:
   // Throws core::Error when the cluster is not in the rig, the motion file is broken, etc.
-  Studio(const StudioSettings& settings, const core::Rig& rig);
+  // `performance`, when given, must have been made for these settings' body (it saves parsing
+  // the motion file again).
+  Studio(const StudioSettings& settings, const core::Rig& rig, Performance performance = {});
 
   const core::Cluster& cluster() const { return renderer_->cluster(); }
   const Performer& performer() const { return *performer_; }
   // Length of the performance; nullopt for the endless procedural form.
   std::optional<double> duration_s() const { return performer_->motion().duration_s(); }
-  // Describes the motion, e.g. "procedural tai-chi form" or "walk.bvh: 994 frames at 120 fps,
-  // scheme cmu-cgspeed, unit cmu".
+  // Describes the motion (see Performance).
   const std::string& motion_description() const { return motion_description_; }
 
   // `with_true_depth` (kCluster only): also the reference camera's true depth in

@@ -45,8 +45,6 @@
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
-#include "studio/bvh.h"
-#include "studio/performer_skeleton.h"
 #include "studio/studio.h"
 #include "ti-enums.h"
 #include "tistudioenums.h"
@@ -104,6 +102,7 @@ struct State {
   Settings settings;
   std::optional<ti::core::Rig> file_rig;  // loaded from settings.rig
   std::optional<ti::core::Rig> rig;       // the rig in use, once the size is known
+  ti::studio::Performance performance;    // the motion, made in start()
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   int width = 0, height = 0, fps_n = 0, fps_d = 1;
@@ -167,6 +166,17 @@ ti::studio::StudioOutput to_output(TiStudioOutput o) {
   }
 }
 
+ti::studio::StudioSettings studio_settings(const Settings& s) {
+  ti::studio::StudioSettings ss;
+  ss.cluster = s.cluster;
+  ss.motion_path = s.motion;
+  ss.bvh_unit = to_unit(s.bvh_unit);
+  ss.body = s.body;
+  ss.seed = s.seed;
+  ss.noise.enabled = s.noise;
+  return ss;
+}
+
 const char* media_type(TiStudioOutput o) {
   return o == TI_STUDIO_OUTPUT_RGBD ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType;
 }
@@ -210,25 +220,19 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
                       (nullptr));
     return FALSE;
   }
+  // Build (or find) the body and the motion now: a broken MakeHuman directory or motion file
+  // fails the state change with a clear message, and set_caps() reuses both.
+  ti::studio::SharedBody body;
   try {
-    // Build (or find) the body now: a broken MakeHuman directory fails the state change.
-    ti::studio::shared_body(st.settings.body);
+    body = ti::studio::shared_body(st.settings.body);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the body: %s", e.what()), (nullptr));
     return FALSE;
   }
   try {
-    if (!st.settings.motion.empty()) {
-      // Parse now so that a broken file fails the state change with a clear message.
-      ti::studio::BvhOptions options;
-      options.unit = to_unit(st.settings.bvh_unit);
-      ti::studio::BvhMotion m(ti::studio::load_bvh(st.settings.motion),
-                              ti::studio::performer_skeleton(), options);
-      duration_s = m.duration_s().value_or(-1);
-      GST_INFO_OBJECT(self, "motion %s: %d frames, scheme %s, unit %s", st.settings.motion.c_str(),
-                      m.clip().frame_count, m.scheme().c_str(),
-                      std::string(ti::studio::unit_name(m.unit())).c_str());
-    }
+    st.performance = ti::studio::make_performance(studio_settings(st.settings), *body.skeleton);
+    duration_s = st.performance.motion->duration_s().value_or(-1);
+    GST_INFO_OBJECT(self, "motion: %s", st.performance.description.c_str());
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the motion file: %s", e.what()),
                       (nullptr));
@@ -393,14 +397,8 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
       ti::studio::write_rig_atomically(rig, st.settings.rig);
       GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
     }
-    ti::studio::StudioSettings ss;
-    ss.cluster = st.settings.cluster;
-    ss.motion_path = st.settings.motion;
-    ss.bvh_unit = to_unit(st.settings.bvh_unit);
-    ss.body = st.settings.body;
-    ss.seed = st.settings.seed;
-    ss.noise.enabled = st.settings.noise;
-    st.studio = std::make_unique<ti::studio::Studio>(ss, rig);
+    st.studio =
+        std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig, st.performance);
     st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
     st.rig = std::move(rig);
     st.width = w;
