@@ -34,6 +34,25 @@ ti_studio_lib = static_library('ti_studio',
 ti_studio_dep = declare_dependency(link_with: ti_studio_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
+# Stereo matching is the hot loop of every cluster: optimise it fully even in debug builds, and
+# use the popcount instruction (every x86-64 processor since 2008 has it) for census costs.
+stereo_args = ['-O3']
+if host_machine.cpu_family() == 'x86_64' and cxx.has_argument('-mpopcnt')
+  stereo_args += ['-mpopcnt']
+endif
+ti_stereo_lib = static_library('ti_stereo',
+  'stereo/rectification.cpp',
+  'stereo/background.cpp',
+  'stereo/matcher.cpp',
+  'stereo/trinocular.cpp',
+  'stereo/depth_accuracy.cpp',
+  cpp_args: stereo_args,
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep],
+  pic: true)
+ti_stereo_dep = declare_dependency(link_with: ti_stereo_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
+
 ti_gst_lib = static_library('ti_gst',
   'gst/calibration_string.cpp',
   'gst/caps.cpp',

@@ -35,6 +35,12 @@ test_studio = executable('test_studio',
   dependencies: [ti_studio_dep, gtest_main_dep])
 test('studio', test_studio, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
+test_stereo = executable('test_stereo',
+  'stereo/test_stereo.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_stereo_dep, ti_studio_dep, gtest_main_dep])
+test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
+
 test_gst = executable('test_gst',
   'gst_test_main.cpp',
   'gst/test_caps.cpp',

@@ -94,9 +94,20 @@ ClusterRenderer::ClusterRenderer(const core::Cluster& cluster, Lighting lighting
 ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& posed,
                                       const LitBody& lit, std::uint64_t frame_key,
                                       bool with_true_depth, bool colour_only) {
+  return compose(&body, posed, lit, posed.t_s, frame_key, with_true_depth, colour_only);
+}
+
+ClusterImages ClusterRenderer::render_empty(double t_s, std::uint64_t frame_key,
+                                            bool with_true_depth) {
+  return compose(nullptr, PosedBody{}, LitBody{}, t_s, frame_key, with_true_depth, false);
+}
+
+ClusterImages ClusterRenderer::compose(const BodyMesh* body, const PosedBody& posed,
+                                       const LitBody& lit, double t_s, std::uint64_t frame_key,
+                                       bool with_true_depth, bool colour_only) {
   ClusterImages out;
   // The light level drifts for the room as for the performer (whose lit colours include it).
-  const float drift = Lighting::drift(posed.t_s);
+  const float drift = Lighting::drift(t_s);
   for (int ri = 0; ri < core::kCamerasPerCluster; ++ri) {
     const core::CameraRole role = core::kCameraRoles[ri];
     if (colour_only && role != core::CameraRole::kColour)
@@ -104,14 +115,16 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
     CameraState& s = cameras_[ri];
     const int w = s.projector.camera().width, h = s.projector.camera().height;
     const std::size_t npx = std::size_t(w) * h;
-    s.projector.project(posed.positions, projected_);
+    if (body)
+      s.projector.project(posed.positions, projected_);
     const std::uint64_t base =
         mix64(seed_ ^ mix64(std::uint64_t(cluster_.id) * 8 + std::uint64_t(ri) + 1) ^
               mix64(frame_key + 0x632BE59BD9B4E019ull));
     const bool noisy = noise_.enabled;
     if (role != core::CameraRole::kColour) {
       gray_target_.reset(w, h);
-      rasterize<1>(projected_, body.triangles, lit.gray, gray_target_);
+      if (body)
+        rasterize<1>(projected_, body->triangles, lit.gray, gray_target_);
       cv::Mat img(h, w, CV_8UC1);
       std::uint8_t* dst = img.ptr<std::uint8_t>();
       const float sigma = float(noise_.gray_sigma);
@@ -136,7 +149,8 @@ ClusterImages ClusterRenderer::render(const BodyMesh& body, const PosedBody& pos
       }
     } else {
       rgb_target_.reset(w, h);
-      rasterize<3>(projected_, body.triangles, lit.rgb, rgb_target_);
+      if (body)
+        rasterize<3>(projected_, body->triangles, lit.rgb, rgb_target_);
       cv::Mat img(h, w, CV_8UC3);
       std::uint8_t* dst = img.ptr<std::uint8_t>();
       const float sigma = float(noise_.colour_sigma);

@@ -63,11 +63,21 @@ class ClusterRenderer {
   ClusterImages render(const BodyMesh& body, const PosedBody& posed, const LitBody& lit,
                        std::uint64_t frame_key, bool with_true_depth, bool colour_only = false);
 
+  // The same cameras at time `t_s` with nobody in the studio: a background plate (the room,
+  // lights, vignetting, gains and sensor noise as in render()). True depth, when asked for, is
+  // all 0.
+  ClusterImages render_empty(double t_s, std::uint64_t frame_key, bool with_true_depth);
+
   // Ground truth registered to the reference camera: true depth (performer only) and
   // noise-free colour.
   core::RgbdFrame render_truth(const BodyMesh& body, const PosedBody& posed, const LitBody& lit);
 
  private:
+  // render() and render_empty(): `body` null = no performer.
+  ClusterImages compose(const BodyMesh* body, const PosedBody& posed, const LitBody& lit,
+                        double t_s, std::uint64_t frame_key, bool with_true_depth,
+                        bool colour_only);
+
   struct CameraState {
     Projector projector;
     std::vector<std::array<float, 3>> background_rgb;  // lit room, 0..255

@@ -110,4 +110,11 @@ StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput out
   return f;
 }
 
+StudioFrame Studio::render_empty(double t_s, std::uint64_t frame_key, bool with_true_depth) {
+  StudioFrame f;
+  f.posed.t_s = t_s;
+  f.images = renderer_->render_empty(t_s, frame_key, with_true_depth);
+  return f;
+}
+
 }  // namespace ti::studio

@@ -88,6 +88,9 @@ class Studio {
   // images.true_depth_mm.
   StudioFrame render(double t_s, std::uint64_t frame_key, StudioOutput output,
                      bool with_true_depth = false);
+  // The cluster's cameras at time `t_s` with nobody in the studio (a background plate; only
+  // `images` is filled, true depth all 0 when asked for).
+  StudioFrame render_empty(double t_s, std::uint64_t frame_key, bool with_true_depth = false);
 
  private:
   std::shared_ptr<const Performer> performer_;

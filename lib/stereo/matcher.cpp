@@ -1,0 +1,387 @@
+#include "matcher.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "core/error.h"
+
+namespace ti::stereo {
+
+namespace {
+
+constexpr int kCensusBits = 48;
+constexpr std::int16_t kInf = 0x3FFF;    // larger than any path cost; kInf + p2 fits int16
+constexpr std::int16_t kPadCost = 1000;  // cost of the padding hypotheses
+constexpr int kMaxHypotheses = 512;
+
+inline std::uint64_t* census_row(cv::Mat& m, int y) {
+  return reinterpret_cast<std::uint64_t*>(m.ptr<double>(y));
+}
+inline const std::uint64_t* census_row(const cv::Mat& m, int y) {
+  return reinterpret_cast<const std::uint64_t*>(m.ptr<double>(y));
+}
+
+// One step of a semi-global path: L = C + min(Lp[d], Lp[d-1] + p1, Lp[d+1] + p1, min Lp + p2)
+// - min Lp. `prev` holds Lp with a kInf sentinel on each side (prev[0], prev[n + 1]).
+inline std::int16_t path_step(const std::int16_t* cost, const std::int16_t* prev,
+                              std::int16_t prev_min, int n, std::int16_t p1, std::int16_t p2,
+                              std::int16_t* out, std::int16_t* sum) {
+  const std::int16_t jump = std::int16_t(prev_min + p2);
+  std::int16_t m = kInf;
+  for (int d = 0; d < n; ++d) {
+    const std::int16_t a = prev[d + 1];
+    const std::int16_t b = std::int16_t(std::min(prev[d], prev[d + 2]) + p1);
+    const std::int16_t l = std::int16_t(cost[d] + std::min(std::min(a, b), jump) - prev_min);
+    out[d + 1] = l;
+    sum[d] = std::int16_t(sum[d] + l);
+    m = std::min(m, l);
+  }
+  return m;
+}
+
+inline std::int16_t path_start(const std::int16_t* cost, int n, std::int16_t* out,
+                               std::int16_t* sum) {
+  std::int16_t m = kInf;
+  for (int d = 0; d < n; ++d) {
+    out[d + 1] = cost[d];
+    sum[d] = std::int16_t(sum[d] + cost[d]);
+    m = std::min(m, cost[d]);
+  }
+  return m;
+}
+
+}  // namespace
+
+void census_7x7(const cv::Mat& gray, cv::Mat& out) {
+  CV_Assert(gray.type() == CV_8U);
+  out.create(gray.size(), CV_64F);
+  out.setTo(0);
+  const int w = gray.cols, h = gray.rows;
+  if (w < 7 || h < 7)
+    return;
+  for (int y = 3; y < h - 3; ++y) {
+    std::uint64_t* o = census_row(out, y);
+    const std::uint8_t* c = gray.ptr<std::uint8_t>(y);
+    for (int dy = -3; dy <= 3; ++dy) {
+      const std::uint8_t* r = gray.ptr<std::uint8_t>(y + dy);
+      for (int dx = -3; dx <= 3; ++dx) {
+        if (dx == 0 && dy == 0)
+          continue;
+        const std::uint8_t* n = r + dx;
+        for (int x = 3; x < w - 3; ++x)
+          o[x] = (o[x] << 1) | std::uint64_t(n[x] < c[x]);
+      }
+    }
+  }
+}
+
+TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
+                                     const MatcherOptions& options)
+    : geometry_(geometry), options_(options) {
+  const MatcherOptions& o = options_;
+  if (!(o.min_depth_m > 0) || !(o.max_depth_m > o.min_depth_m))
+    throw core::Error("depth range: need 0 < min-depth < max-depth (have " +
+                      std::to_string(o.min_depth_m) + " and " + std::to_string(o.max_depth_m) +
+                      " m)");
+  if (!(o.step_px > 0.05 && o.step_px <= 4))
+    throw core::Error("hypothesis step must be within (0.05, 4] pixels");
+  if (o.p1 < 0 || o.p2 < o.p1 || o.p2 > 2000)
+    throw core::Error("SGM penalties: need 0 <= p1 <= p2 <= 2000");
+  const double b = geometry_.max_baseline_px_m();
+  if (!(b > 0))
+    throw core::Error("the triplet has no baseline");
+  dw_ = o.step_px / b;
+  // Start on a hypothesis where the longest baseline's shift is a whole number of steps, so
+  // that camera's samples are exact.
+  w0_ = std::floor(b / o.max_depth_m / o.step_px) * o.step_px / b;
+  const double w1 = 1.0 / o.min_depth_m;
+  const int n = int(std::ceil((w1 - w0_) / dw_)) + 1;
+  if (n > kMaxHypotheses)
+    throw core::Error("the depth range " + std::to_string(o.min_depth_m) + " to " +
+                      std::to_string(o.max_depth_m) + " m needs " + std::to_string(n) +
+                      " hypotheses for this baseline (at most " + std::to_string(kMaxHypotheses) +
+                      "): raise min-depth or the step");
+  inverse_depths_.resize(n);
+  for (int k = 0; k < n; ++k)
+    inverse_depths_[k] = w0_ + k * dw_;
+  padded_ = (n + 15) / 16 * 16;
+  for (int j = 1; j < kTripletSize; ++j) {
+    shifts_[j].resize(n);
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector2d s = geometry_.shift_px(j, inverse_depths_[k]);
+      shifts_[j][k] = cv::Point(int(std::lround(s.x())), int(std::lround(s.y())));
+    }
+  }
+}
+
+void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& foreground,
+                                      const std::array<cv::Mat, kTripletSize>& valid) {
+  const int n = hypotheses(), np = padded_;
+  const int w = census_[0].cols, h = census_[0].rows;
+  const std::int16_t half = kCensusBits / 2;
+  const std::int16_t bg = std::int16_t(options_.background_penalty);
+  cost_.resize(std::size_t(box_.area()) * np);
+  for (int y = box_.y; y < box_.br().y; ++y) {
+    const std::uint8_t* m = mask_.ptr<std::uint8_t>(y);
+    const std::uint64_t* c0 = census_row(census_[0], y);
+    for (int x = box_.x; x < box_.br().x; ++x) {
+      if (!m[x])
+        continue;
+      std::int16_t* c = &cost_[(std::size_t(y - box_.y) * box_.width + (x - box_.x)) * np];
+      for (int k = 0; k < n; ++k)
+        c[k] = 0;
+      for (int k = n; k < np; ++k)
+        c[k] = kPadCost;
+      for (int j = 1; j < kTripletSize; ++j) {
+        const cv::Mat& cj = census_[j];
+        const cv::Mat& fj = foreground[j];
+        const cv::Mat& vj = valid[j];
+        for (int k = 0; k < n; ++k) {
+          const int qx = x + shifts_[j][k].x, qy = y + shifts_[j][k].y;
+          std::int16_t v = half;
+          if (qx >= 3 && qy >= 3 && qx < w - 3 && qy < h - 3 && vj.at<std::uint8_t>(qy, qx)) {
+            v = std::int16_t(std::popcount(c0[x] ^ census_row(cj, qy)[qx]));
+            if (!fj.at<std::uint8_t>(qy, qx))
+              v = std::int16_t(v + bg);
+          }
+          c[k] = std::int16_t(c[k] + v);
+        }
+      }
+    }
+  }
+}
+
+void TrinocularMatcher::aggregate(const cv::Mat& reference) {
+  const int np = padded_;
+  const int bw = box_.width, bh = box_.height;
+  sum_.assign(std::size_t(box_.area()) * np, 0);
+  path_.resize(std::size_t(np + 2) * 2);
+  const std::int16_t p1 = std::int16_t(options_.p1);
+  const int p2base = options_.p2;
+  auto p2_for = [&](int a, int b) {
+    const int diff = std::abs(a - b);
+    return std::int16_t(std::max(options_.p1 + 1, p2base * 16 / (16 + diff)));
+  };
+  // Runs one path over the pixels (x0 + i dx, y0 + i dy), i = 0..count-1.
+  auto run = [&](int x0, int y0, int dx, int dy, int count) {
+    std::int16_t* bufs[2] = {path_.data(), path_.data() + np + 2};
+    for (std::int16_t* b : bufs) {
+      b[0] = kInf;
+      b[np + 1] = kInf;
+    }
+    bool have = false;
+    std::int16_t prev_min = 0;
+    int prev_intensity = 0;
+    int cur = 0;
+    for (int i = 0; i < count; ++i) {
+      const int x = x0 + i * dx, y = y0 + i * dy;
+      if (!mask_.at<std::uint8_t>(y, x)) {
+        have = false;
+        continue;
+      }
+      const std::size_t idx = (std::size_t(y - box_.y) * bw + (x - box_.x)) * np;
+      const int intensity = reference.at<std::uint8_t>(y, x);
+      std::int16_t* out = bufs[cur ^ 1];
+      if (have)
+        prev_min = path_step(&cost_[idx], bufs[cur], prev_min, np, p1,
+                             p2_for(intensity, prev_intensity), out, &sum_[idx]);
+      else
+        prev_min = path_start(&cost_[idx], np, out, &sum_[idx]);
+      cur ^= 1;
+      have = true;
+      prev_intensity = intensity;
+    }
+  };
+  for (int y = box_.y; y < box_.br().y; ++y) {
+    run(box_.x, y, 1, 0, bw);
+    run(box_.br().x - 1, y, -1, 0, bw);
+  }
+  for (int x = box_.x; x < box_.br().x; ++x) {
+    run(x, box_.y, 0, 1, bh);
+    run(x, box_.br().y - 1, 0, -1, bh);
+  }
+}
+
+MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& images,
+                                    const std::array<cv::Mat, kTripletSize>& foreground,
+                                    const std::array<cv::Mat, kTripletSize>& valid,
+                                    cv::Mat& result) {
+  const int w = geometry_.width, h = geometry_.height;
+  for (int j = 0; j < kTripletSize; ++j) {
+    CV_Assert(images[j].type() == CV_8U && images[j].cols == w && images[j].rows == h);
+    CV_Assert(foreground[j].type() == CV_8U && foreground[j].size() == images[j].size());
+    CV_Assert(valid[j].type() == CV_8U && valid[j].size() == images[j].size());
+  }
+  MatchStats stats;
+  stats.hypotheses = hypotheses();
+  result.create(h, w, CV_32F);
+  result.setTo(0);
+
+  // Reference pixels to search: foreground, seen, and away from the census border.
+  cv::bitwise_and(foreground[0], valid[0], mask_);
+  if (w > 6 && h > 6) {
+    mask_.rowRange(0, 3).setTo(0);
+    mask_.rowRange(h - 3, h).setTo(0);
+    mask_.colRange(0, 3).setTo(0);
+    mask_.colRange(w - 3, w).setTo(0);
+  } else {
+    mask_.setTo(0);
+  }
+  stats.foreground = cv::countNonZero(mask_);
+  if (stats.foreground == 0)
+    return stats;
+  box_ = cv::boundingRect(mask_);
+
+  for (int j = 0; j < kTripletSize; ++j)
+    census_7x7(images[j], census_[j]);
+  compute_costs(foreground, valid);
+  aggregate(images[0]);
+
+  const int n = hypotheses(), np = padded_;
+  const int bw = box_.width;
+  // Winner takes all, uniqueness, sub-pixel.
+  cv::Mat hyp(box_.size(), CV_16S, cv::Scalar(-16));  // 16 x hypothesis, -16 = none
+  std::vector<float> subpixel(std::size_t(box_.area()), 0.0f);
+  std::vector<std::int16_t> winner(std::size_t(box_.area()), -1);
+  for (int y = box_.y; y < box_.br().y; ++y)
+    for (int x = box_.x; x < box_.br().x; ++x) {
+      if (!mask_.at<std::uint8_t>(y, x))
+        continue;
+      const std::size_t i = std::size_t(y - box_.y) * bw + (x - box_.x);
+      const std::int16_t* s = &sum_[i * np];
+      int best = 0;
+      for (int k = 1; k < n; ++k)
+        if (s[k] < s[best])
+          best = k;
+      int second = std::numeric_limits<int>::max();
+      for (int k = 0; k < n; ++k)
+        if (k < best - 1 || k > best + 1)
+          second = std::min(second, int(s[k]));
+      if (second != std::numeric_limits<int>::max() &&
+          second * 100 <= int(s[best]) * (100 + options_.uniqueness_percent)) {
+        ++stats.not_unique;
+        continue;
+      }
+      float delta = 0;
+      if (best > 0 && best < n - 1) {
+        const float a = s[best - 1], b = s[best], c = s[best + 1];
+        const float den = a - 2 * b + c;
+        if (den > 0)
+          delta = std::clamp(0.5f * (a - c) / den, -0.5f, 0.5f);
+      }
+      winner[i] = std::int16_t(best);
+      subpixel[i] = delta;
+    }
+
+  // Cross check from the second and third cameras' points of view.
+  if (options_.cross_check) {
+    std::array<std::vector<std::int16_t>, kTripletSize> back;
+    for (int j = 1; j < kTripletSize; ++j) {
+      best_cost_.assign(std::size_t(box_.area()), std::numeric_limits<std::int16_t>::max());
+      back[j].assign(std::size_t(box_.area()), -1);
+      for (int y = box_.y; y < box_.br().y; ++y)
+        for (int x = box_.x; x < box_.br().x; ++x) {
+          if (!mask_.at<std::uint8_t>(y, x))
+            continue;
+          const std::int16_t* s = &sum_[(std::size_t(y - box_.y) * bw + (x - box_.x)) * np];
+          for (int k = 0; k < n; ++k) {
+            const int qx = x + shifts_[j][k].x - box_.x, qy = y + shifts_[j][k].y - box_.y;
+            if (qx < 0 || qy < 0 || qx >= bw || qy >= box_.height)
+              continue;
+            const std::size_t q = std::size_t(qy) * bw + qx;
+            if (s[k] < best_cost_[q]) {
+              best_cost_[q] = s[k];
+              back[j][q] = std::int16_t(k);
+            }
+          }
+        }
+    }
+    for (int y = 0; y < box_.height; ++y)
+      for (int x = 0; x < bw; ++x) {
+        const std::size_t i = std::size_t(y) * bw + x;
+        const int k = winner[i];
+        if (k < 0)
+          continue;
+        bool checked = false, agrees = false;
+        for (int j = 1; j < kTripletSize; ++j) {
+          const int qx = x + shifts_[j][k].x, qy = y + shifts_[j][k].y;
+          if (qx < 0 || qy < 0 || qx >= bw || qy >= box_.height)
+            continue;
+          checked = true;
+          const int kb = back[j][std::size_t(qy) * bw + qx];
+          if (kb >= 0 && std::abs(kb - k) <= 1)
+            agrees = true;
+        }
+        if (checked && !agrees) {
+          winner[i] = -1;
+          ++stats.inconsistent;
+        }
+      }
+  }
+
+  int before = 0;
+  for (int y = 0; y < box_.height; ++y)
+    for (int x = 0; x < bw; ++x) {
+      const std::size_t i = std::size_t(y) * bw + x;
+      if (winner[i] >= 0) {
+        hyp.at<std::int16_t>(y, x) = std::int16_t(std::lround((winner[i] + subpixel[i]) * 16));
+        ++before;
+      }
+    }
+  if (options_.speckle_size > 0) {
+    const double area_scale = double(w) * h / (320.0 * 240.0);
+    const int size = std::max(1, int(std::lround(options_.speckle_size * area_scale)));
+    cv::filterSpeckles(hyp, -16, size, 2 * 16);
+  }
+
+  for (int y = 0; y < box_.height; ++y) {
+    std::int16_t* hr = hyp.ptr<std::int16_t>(y);
+    const std::uint8_t* m = mask_.ptr<std::uint8_t>(y + box_.y) + box_.x;
+    if (options_.fill_holes) {
+      // Background-side fill: each rejected pixel takes the smaller of the nearest valid
+      // hypotheses to its left and right within the searched region.
+      std::vector<std::int16_t> left(std::size_t(bw), -16);
+      std::int16_t last = -16;
+      for (int x = 0; x < bw; ++x) {
+        if (!m[x])
+          last = -16;
+        else if (hr[x] >= 0)
+          last = hr[x];
+        left[x] = last;
+      }
+      last = -16;
+      for (int x = bw - 1; x >= 0; --x) {
+        if (!m[x]) {
+          last = -16;
+          continue;
+        }
+        if (hr[x] >= 0) {
+          last = hr[x];
+          continue;
+        }
+        const std::int16_t l = left[x];
+        const std::int16_t v = l < 0 ? last : (last < 0 ? l : std::min(l, last));
+        if (v >= 0) {
+          hr[x] = v;
+          ++stats.filled;
+        }
+      }
+    }
+    float* out = result.ptr<float>(y + box_.y) + box_.x;
+    for (int x = 0; x < bw; ++x)
+      if (hr[x] >= 0) {
+        out[x] = float(inverse_depth(hr[x] / 16.0));
+        ++stats.matched;
+      }
+  }
+  stats.speckles = before + stats.filled - stats.matched;
+  return stats;
+}
+
+}  // namespace ti::stereo
