@@ -15,7 +15,6 @@ namespace ti::stereo {
 
 namespace {
 
-constexpr int kCensusBits = 48;
 constexpr std::int16_t kInf = 0x3FFF;    // larger than any path cost; kInf + p2 fits int16
 constexpr std::int16_t kPadCost = 1000;  // cost of the padding hypotheses
 constexpr int kMaxHypotheses = 512;
@@ -58,23 +57,23 @@ inline std::int16_t path_start(const std::int16_t* cost, int n, std::int16_t* ou
 
 }  // namespace
 
-void census_7x7(const cv::Mat& gray, cv::Mat& out) {
-  CV_Assert(gray.type() == CV_8U);
+void census_transform(const cv::Mat& gray, int width, int height, cv::Mat& out) {
+  CV_Assert(gray.type() == CV_8U && width % 2 == 1 && height % 2 == 1 && width * height <= 65);
   out.create(gray.size(), CV_64F);
   out.setTo(0);
-  const int w = gray.cols, h = gray.rows;
-  if (w < 7 || h < 7)
+  const int w = gray.cols, h = gray.rows, rx = width / 2, ry = height / 2;
+  if (w < width || h < height)
     return;
-  for (int y = 3; y < h - 3; ++y) {
+  for (int y = ry; y < h - ry; ++y) {
     std::uint64_t* o = census_row(out, y);
     const std::uint8_t* c = gray.ptr<std::uint8_t>(y);
-    for (int dy = -3; dy <= 3; ++dy) {
+    for (int dy = -ry; dy <= ry; ++dy) {
       const std::uint8_t* r = gray.ptr<std::uint8_t>(y + dy);
-      for (int dx = -3; dx <= 3; ++dx) {
+      for (int dx = -rx; dx <= rx; ++dx) {
         if (dx == 0 && dy == 0)
           continue;
         const std::uint8_t* n = r + dx;
-        for (int x = 3; x < w - 3; ++x)
+        for (int x = rx; x < w - rx; ++x)
           o[x] = (o[x] << 1) | std::uint64_t(n[x] < c[x]);
       }
     }
@@ -91,6 +90,9 @@ TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
                       " m)");
   if (!(o.step_px > 0.05 && o.step_px <= 4))
     throw core::Error("hypothesis step must be within (0.05, 4] pixels");
+  if (o.census_width < 3 || o.census_height < 3 || o.census_width % 2 == 0 ||
+      o.census_height % 2 == 0 || o.census_width * o.census_height > 65)
+    throw core::Error("census window: odd width and height of at least 3, at most 65 pixels");
   if (o.p1 < 0 || o.p2 < o.p1 || o.p2 > 2000)
     throw core::Error("SGM penalties: need 0 <= p1 <= p2 <= 2000");
   const double b = geometry_.max_baseline_px_m();
@@ -110,7 +112,7 @@ TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
   inverse_depths_.resize(n);
   for (int k = 0; k < n; ++k)
     inverse_depths_[k] = w0_ + k * dw_;
-  padded_ = (n + 15) / 16 * 16;
+  padded_ = (n + 7) / 8 * 8;
   for (int j = 1; j < kTripletSize; ++j) {
     shifts_[j].resize(n);
     for (int k = 0; k < n; ++k) {
@@ -124,35 +126,73 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
                                       const std::array<cv::Mat, kTripletSize>& valid) {
   const int n = hypotheses(), np = padded_;
   const int w = census_[0].cols, h = census_[0].rows;
-  const std::int16_t half = kCensusBits / 2;
+  const std::int16_t half = std::int16_t(census_bits() / 2);
   const std::int16_t bg = std::int16_t(options_.background_penalty);
+  const int trunc = options_.occlusion_truncation;
+  const int ad_weight = options_.intensity_weight, ad_limit = options_.intensity_limit;
+  // Per camera: 0 = no information (outside the view or the census border), else the census
+  // cost added on top (0 foreground, bg for background).
+  for (int j = 1; j < kTripletSize; ++j) {
+    labels_[j].create(h, w, CV_16S);
+    labels_[j].setTo(-1);
+    const int rx = options_.census_width / 2, ry = options_.census_height / 2;
+    for (int y = ry; y < h - ry; ++y) {
+      const std::uint8_t* f = foreground[j].ptr<std::uint8_t>(y);
+      const std::uint8_t* v = valid[j].ptr<std::uint8_t>(y);
+      std::int16_t* l = labels_[j].ptr<std::int16_t>(y);
+      for (int x = rx; x < w - rx; ++x)
+        l[x] = v[x] ? (f[x] ? 0 : bg) : -1;
+    }
+  }
   cost_.resize(std::size_t(box_.area()) * np);
+  std::array<std::vector<std::int16_t>, kTripletSize> pair;
+  for (int j = 1; j < kTripletSize; ++j)
+    pair[j].resize(std::size_t(n));
   for (int y = box_.y; y < box_.br().y; ++y) {
     const std::uint8_t* m = mask_.ptr<std::uint8_t>(y);
     const std::uint64_t* c0 = census_row(census_[0], y);
     for (int x = box_.x; x < box_.br().x; ++x) {
       if (!m[x])
         continue;
-      std::int16_t* c = &cost_[(std::size_t(y - box_.y) * box_.width + (x - box_.x)) * np];
-      for (int k = 0; k < n; ++k)
-        c[k] = 0;
-      for (int k = n; k < np; ++k)
-        c[k] = kPadCost;
+      const std::uint64_t centre = c0[x];
+      const int i0 = (*images_)[0].ptr<std::uint8_t>(y)[x];
       for (int j = 1; j < kTripletSize; ++j) {
         const cv::Mat& cj = census_[j];
-        const cv::Mat& fj = foreground[j];
-        const cv::Mat& vj = valid[j];
+        const cv::Mat& lj = labels_[j];
+        std::int16_t* out = pair[j].data();
+        const cv::Point* shift = shifts_[j].data();
         for (int k = 0; k < n; ++k) {
-          const int qx = x + shifts_[j][k].x, qy = y + shifts_[j][k].y;
+          const int qx = x + shift[k].x, qy = y + shift[k].y;
           std::int16_t v = half;
-          if (qx >= 3 && qy >= 3 && qx < w - 3 && qy < h - 3 && vj.at<std::uint8_t>(qy, qx)) {
-            v = std::int16_t(std::popcount(c0[x] ^ census_row(cj, qy)[qx]));
-            if (!fj.at<std::uint8_t>(qy, qx))
-              v = std::int16_t(v + bg);
+          if (unsigned(qx) < unsigned(w) && unsigned(qy) < unsigned(h)) {
+            const std::int16_t l = lj.ptr<std::int16_t>(qy)[qx];
+            if (l >= 0) {
+              v = std::int16_t(std::popcount(centre ^ census_row(cj, qy)[qx]) + l);
+              if (ad_weight > 0) {
+                const int diff = std::abs(i0 - int((*images_)[j].ptr<std::uint8_t>(qy)[qx]));
+                v = std::int16_t(v + (std::min(diff, ad_limit) * ad_weight >> 4));
+              }
+            }
           }
-          c[k] = std::int16_t(c[k] + v);
+          out[k] = v;
         }
       }
+      std::int16_t* c = &cost_[(std::size_t(y - box_.y) * box_.width + (x - box_.x)) * np];
+      const std::int16_t* a = pair[1].data();
+      const std::int16_t* b = pair[2].data();
+      if (trunc > 0) {
+        // A camera that sees something else (an occluder) costs at most `trunc` more than the
+        // camera that sees the point.
+        for (int k = 0; k < n; ++k) {
+          const int lo = std::min(a[k], b[k]), hi = std::max(a[k], b[k]);
+          c[k] = std::int16_t(lo + std::min(hi, lo + trunc));
+        }
+      } else {
+        for (int k = 0; k < n; ++k)
+          c[k] = std::int16_t(a[k] + b[k]);
+      }
+      for (int k = n; k < np; ++k)
+        c[k] = kPadCost;
     }
   }
 }
@@ -206,6 +246,22 @@ void TrinocularMatcher::aggregate(const cv::Mat& reference) {
     run(x, box_.y, 0, 1, bh);
     run(x, box_.br().y - 1, 0, -1, bh);
   }
+  if (options_.paths < 8)
+    return;
+  // Diagonals: each starts on the top or bottom row, or on the left or right column.
+  const int x0 = box_.x, y0 = box_.y, x1 = box_.br().x - 1, y1 = box_.br().y - 1;
+  for (int dx : {1, -1}) {
+    const int xs = dx > 0 ? x0 : x1;
+    for (int x = x0; x <= x1; ++x) {
+      const int reach = dx > 0 ? x1 - x + 1 : x - x0 + 1;
+      run(x, y0, dx, 1, std::min(reach, bh));   // down from the top row
+      run(x, y1, dx, -1, std::min(reach, bh));  // up from the bottom row
+    }
+    for (int y = y0 + 1; y <= y1; ++y)  // down from the side column
+      run(xs, y, dx, 1, std::min(bw, y1 - y + 1));
+    for (int y = y0; y < y1; ++y)  // up from the side column
+      run(xs, y, dx, -1, std::min(bw, y - y0 + 1));
+  }
 }
 
 MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& images,
@@ -225,11 +281,12 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
 
   // Reference pixels to search: foreground, seen, and away from the census border.
   cv::bitwise_and(foreground[0], valid[0], mask_);
-  if (w > 6 && h > 6) {
-    mask_.rowRange(0, 3).setTo(0);
-    mask_.rowRange(h - 3, h).setTo(0);
-    mask_.colRange(0, 3).setTo(0);
-    mask_.colRange(w - 3, w).setTo(0);
+  const int rx = options_.census_width / 2, ry = options_.census_height / 2;
+  if (w > 2 * rx && h > 2 * ry) {
+    mask_.rowRange(0, ry).setTo(0);
+    mask_.rowRange(h - ry, h).setTo(0);
+    mask_.colRange(0, rx).setTo(0);
+    mask_.colRange(w - rx, w).setTo(0);
   } else {
     mask_.setTo(0);
   }
@@ -239,7 +296,8 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
   box_ = cv::boundingRect(mask_);
 
   for (int j = 0; j < kTripletSize; ++j)
-    census_7x7(images[j], census_[j]);
+    census_transform(images[j], options_.census_width, options_.census_height, census_[j]);
+  images_ = &images;
   compute_costs(foreground, valid);
   aggregate(images[0]);
 
@@ -373,6 +431,22 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
         }
       }
     }
+  }
+  if (options_.median) {
+    // 3 x 3 median of the hypotheses where the pixel has one (no data counts as farthest).
+    cv::Mat shifted, filtered;
+    hyp.convertTo(shifted, CV_16U, 1, 16);
+    cv::medianBlur(shifted, filtered, 3);
+    for (int y = 0; y < box_.height; ++y) {
+      std::int16_t* hr = hyp.ptr<std::int16_t>(y);
+      const std::uint16_t* f = filtered.ptr<std::uint16_t>(y);
+      for (int x = 0; x < bw; ++x)
+        if (hr[x] >= 0 && f[x] >= 16)
+          hr[x] = std::int16_t(f[x] - 16);
+    }
+  }
+  for (int y = 0; y < box_.height; ++y) {
+    const std::int16_t* hr = hyp.ptr<std::int16_t>(y);
     float* out = result.ptr<float>(y + box_.y) + box_.x;
     for (int x = 0; x < bw; ++x)
       if (hr[x] >= 0) {

@@ -44,13 +44,21 @@ struct MatcherOptions {
   double min_depth_m = 0.8;  // nearest depth searched, rectified z
   double max_depth_m = 4.0;  // farthest
   double step_px = 1.0;      // image shift of the longest baseline between hypotheses
-  int p1 = 8;                // SGM penalty for one step (census bits)
-  int p2 = 48;               // SGM penalty for a larger jump
+  int census_width = 5, census_height = 5;
+  int p1 = 20;    // SGM penalty for one step (census bits)
+  int p2 = 160;   // SGM penalty for a larger jump
+  int paths = 8;  // SGM paths: 4 (rows and columns) or 8 (and diagonals)
   int background_penalty = 24;
+  // When > 0, the worse of the two cameras' costs counts at most this much more than the better
+  // one (census bits), so that a point hidden from one camera is matched by the other.
+  int occlusion_truncation = 8;
+  // Absolute intensity difference added to the census cost: min(|a - b|, limit) * weight / 16.
+  int intensity_weight = 8, intensity_limit = 30;
   int uniqueness_percent = 5;
   bool cross_check = true;
   int speckle_size = 30;  // pixels at 320 x 240; scaled with the image area; 0 = off
   bool fill_holes = false;
+  bool median = true;  // 3 x 3 median of the result
 };
 
 struct MatchStats {
@@ -70,6 +78,7 @@ class TrinocularMatcher {
 
   const MatcherOptions& options() const { return options_; }
   int hypotheses() const { return int(inverse_depths_.size()); }
+  int census_bits() const { return options_.census_width * options_.census_height - 1; }
   double inverse_depth(double hypothesis) const { return w0_ + hypothesis * dw_; }
 
   // images, foreground, valid: CV_8U, rectified size. inverse_depth: CV_32F, 0 = no match.
@@ -82,16 +91,18 @@ class TrinocularMatcher {
                      const std::array<cv::Mat, kTripletSize>& valid);
   void aggregate(const cv::Mat& reference);
 
+  const std::array<cv::Mat, kTripletSize>* images_ = nullptr;  // during match()
   RectifiedGeometry geometry_;
   MatcherOptions options_;
   double w0_ = 0, dw_ = 0;
   std::vector<double> inverse_depths_;
-  int padded_ = 0;  // hypotheses rounded up to a multiple of 16
+  int padded_ = 0;  // hypotheses rounded up to a multiple of 8
   // Integer shift of cameras 1 and 2 per hypothesis.
   std::array<std::vector<cv::Point>, kTripletSize> shifts_;
 
   // Scratch, reused between frames.
   std::array<cv::Mat, kTripletSize> census_;  // CV_64F storage holding uint64 census words
+  std::array<cv::Mat, kTripletSize> labels_;  // CV_16S: -1 no information, else cost offset
   cv::Mat mask_;                              // CV_8U, reference pixels searched
   cv::Rect box_;                              // bounding box of mask_
   std::vector<std::int16_t> cost_, sum_, path_, row_;
@@ -99,9 +110,9 @@ class TrinocularMatcher {
   std::vector<std::int16_t> best_hyp_;
 };
 
-// Census transform with a 7 x 7 window: bit i is set when the i-th neighbour (row-major, centre
-// skipped) is darker than the centre. Pixels within 3 of the border get 0. `out` is CV_64F
-// storage of uint64 words.
-void census_7x7(const cv::Mat& gray, cv::Mat& out);
+// Census transform with a width x height window (odd sizes, at most 65 pixels): bit i is set
+// when the i-th neighbour (row-major, centre skipped) is darker than the centre. Pixels closer
+// to the border than half the window get 0. `out` is CV_64F storage of uint64 words.
+void census_transform(const cv::Mat& gray, int width, int height, cv::Mat& out);
 
 }  // namespace ti::stereo
