@@ -44,6 +44,14 @@ inline std::int16_t path_step(const std::int16_t* cost, const std::int16_t* prev
   return m;
 }
 
+// Minimum of s[begin, end) (kInf when empty), in a form the compiler vectorises.
+inline std::int16_t min_of(const std::int16_t* s, int begin, int end) {
+  std::int16_t m = kInf;
+  for (int k = std::max(begin, 0); k < end; ++k)
+    m = std::min(m, s[k]);
+  return m;
+}
+
 inline std::int16_t path_start(const std::int16_t* cost, int n, std::int16_t* out,
                                std::int16_t* sum) {
   std::int16_t m = kInf;
@@ -58,13 +66,19 @@ inline std::int16_t path_start(const std::int16_t* cost, int n, std::int16_t* ou
 }  // namespace
 
 void census_transform(const cv::Mat& gray, int width, int height, cv::Mat& out) {
+  census_transform(gray, width, height, cv::Rect(0, 0, gray.cols, gray.rows), out);
+}
+
+void census_transform(const cv::Mat& gray, int width, int height, const cv::Rect& roi,
+                      cv::Mat& out) {
   CV_Assert(gray.type() == CV_8U && width % 2 == 1 && height % 2 == 1 && width * height <= 65);
   out.create(gray.size(), CV_64F);
   out.setTo(0);
   const int w = gray.cols, h = gray.rows, rx = width / 2, ry = height / 2;
   if (w < width || h < height)
     return;
-  for (int y = ry; y < h - ry; ++y) {
+  const int x0 = std::max(rx, roi.x), x1 = std::min(w - rx, roi.br().x);
+  for (int y = std::max(ry, roi.y); y < std::min(h - ry, roi.br().y); ++y) {
     std::uint64_t* o = census_row(out, y);
     const std::uint8_t* c = gray.ptr<std::uint8_t>(y);
     for (int dy = -ry; dy <= ry; ++dy) {
@@ -73,7 +87,7 @@ void census_transform(const cv::Mat& gray, int width, int height, cv::Mat& out) 
         if (dx == 0 && dy == 0)
           continue;
         const std::uint8_t* n = r + dx;
-        for (int x = rx; x < w - rx; ++x)
+        for (int x = x0; x < x1; ++x)
           o[x] = (o[x] << 1) | std::uint64_t(n[x] < c[x]);
       }
     }
@@ -118,6 +132,7 @@ TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
     for (int k = 0; k < n; ++k) {
       const Eigen::Vector2d s = geometry_.shift_px(j, inverse_depths_[k]);
       shifts_[j][k] = cv::Point(int(std::lround(s.x())), int(std::lround(s.y())));
+      margin_ = std::max({margin_, std::abs(shifts_[j][k].x), std::abs(shifts_[j][k].y)});
     }
   }
 }
@@ -130,51 +145,59 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
   const std::int16_t bg = std::int16_t(options_.background_penalty);
   const int trunc = options_.occlusion_truncation;
   const int ad_weight = options_.intensity_weight, ad_limit = options_.intensity_limit;
-  // Per camera: 0 = no information (outside the view or the census border), else the census
-  // cost added on top (0 foreground, bg for background).
+  // Cameras 1 and 2 as flat arrays with a margin as wide as the largest shift, so that every
+  // target is addressable without bounds checks: census word, cost offset (-1 = no information:
+  // outside the view or the census border; else 0 on the foreground, `bg` on the background)
+  // and intensity.
+  const int m = margin_, wp = w + 2 * m, hp = h + 2 * m;
+  const int rx = options_.census_width / 2, ry = options_.census_height / 2;
+  std::array<std::vector<std::ptrdiff_t>, kTripletSize> offsets;
   for (int j = 1; j < kTripletSize; ++j) {
-    labels_[j].create(h, w, CV_16S);
-    labels_[j].setTo(-1);
-    const int rx = options_.census_width / 2, ry = options_.census_height / 2;
+    padded_census_[j].assign(std::size_t(wp) * hp, 0);
+    padded_label_[j].assign(std::size_t(wp) * hp, -1);
+    padded_image_[j].assign(std::size_t(wp) * hp, 0);
     for (int y = ry; y < h - ry; ++y) {
       const std::uint8_t* f = foreground[j].ptr<std::uint8_t>(y);
       const std::uint8_t* v = valid[j].ptr<std::uint8_t>(y);
-      std::int16_t* l = labels_[j].ptr<std::int16_t>(y);
-      for (int x = rx; x < w - rx; ++x)
-        l[x] = v[x] ? (f[x] ? 0 : bg) : -1;
+      const std::uint8_t* im = (*images_)[j].ptr<std::uint8_t>(y);
+      const std::uint64_t* c = census_row(census_[j], y);
+      const std::size_t row = std::size_t(y + m) * wp + m;
+      for (int x = rx; x < w - rx; ++x) {
+        padded_label_[j][row + x] = v[x] ? (f[x] ? 0 : bg) : -1;
+        padded_census_[j][row + x] = c[x];
+        padded_image_[j][row + x] = im[x];
+      }
     }
+    offsets[j].resize(std::size_t(n));
+    for (int k = 0; k < n; ++k)
+      offsets[j][k] = std::ptrdiff_t(shifts_[j][k].y) * wp + shifts_[j][k].x;
   }
   cost_.resize(std::size_t(box_.area()) * np);
   std::array<std::vector<std::int16_t>, kTripletSize> pair;
   for (int j = 1; j < kTripletSize; ++j)
     pair[j].resize(std::size_t(n));
   for (int y = box_.y; y < box_.br().y; ++y) {
-    const std::uint8_t* m = mask_.ptr<std::uint8_t>(y);
+    const std::uint8_t* mk = mask_.ptr<std::uint8_t>(y);
     const std::uint64_t* c0 = census_row(census_[0], y);
+    const std::uint8_t* i0row = (*images_)[0].ptr<std::uint8_t>(y);
     for (int x = box_.x; x < box_.br().x; ++x) {
-      if (!m[x])
+      if (!mk[x])
         continue;
       const std::uint64_t centre = c0[x];
-      const int i0 = (*images_)[0].ptr<std::uint8_t>(y)[x];
+      const int i0 = i0row[x];
+      const std::size_t base = std::size_t(y + m) * wp + std::size_t(x + m);
       for (int j = 1; j < kTripletSize; ++j) {
-        const cv::Mat& cj = census_[j];
-        const cv::Mat& lj = labels_[j];
+        const std::uint64_t* cen = padded_census_[j].data() + base;
+        const std::int16_t* lab = padded_label_[j].data() + base;
+        const std::uint8_t* img = padded_image_[j].data() + base;
+        const std::ptrdiff_t* off = offsets[j].data();
         std::int16_t* out = pair[j].data();
-        const cv::Point* shift = shifts_[j].data();
         for (int k = 0; k < n; ++k) {
-          const int qx = x + shift[k].x, qy = y + shift[k].y;
-          std::int16_t v = half;
-          if (unsigned(qx) < unsigned(w) && unsigned(qy) < unsigned(h)) {
-            const std::int16_t l = lj.ptr<std::int16_t>(qy)[qx];
-            if (l >= 0) {
-              v = std::int16_t(std::popcount(centre ^ census_row(cj, qy)[qx]) + l);
-              if (ad_weight > 0) {
-                const int diff = std::abs(i0 - int((*images_)[j].ptr<std::uint8_t>(qy)[qx]));
-                v = std::int16_t(v + (std::min(diff, ad_limit) * ad_weight >> 4));
-              }
-            }
-          }
-          out[k] = v;
+          const std::ptrdiff_t q = off[k];
+          const int l = lab[q];
+          const int ad = std::min(std::abs(i0 - int(img[q])), ad_limit) * ad_weight >> 4;
+          const int v = std::popcount(centre ^ cen[q]) + l + ad;
+          out[k] = std::int16_t(l < 0 ? half : v);
         }
       }
       std::int16_t* c = &cost_[(std::size_t(y - box_.y) * box_.width + (x - box_.x)) * np];
@@ -295,8 +318,14 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
     return stats;
   box_ = cv::boundingRect(mask_);
 
+  // Census words where they are read: the searched box, and for cameras 1 and 2 that box grown
+  // by the largest shift.
+  const cv::Rect all(0, 0, w, h);
+  const cv::Rect grown(box_.x - margin_, box_.y - margin_, box_.width + 2 * margin_,
+                       box_.height + 2 * margin_);
   for (int j = 0; j < kTripletSize; ++j)
-    census_transform(images[j], options_.census_width, options_.census_height, census_[j]);
+    census_transform(images[j], options_.census_width, options_.census_height,
+                     (j == 0 ? box_ : grown) & all, census_[j]);
   images_ = &images;
   compute_costs(foreground, valid);
   aggregate(images[0]);
@@ -313,16 +342,10 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
         continue;
       const std::size_t i = std::size_t(y - box_.y) * bw + (x - box_.x);
       const std::int16_t* s = &sum_[i * np];
-      int best = 0;
-      for (int k = 1; k < n; ++k)
-        if (s[k] < s[best])
-          best = k;
-      int second = std::numeric_limits<int>::max();
-      for (int k = 0; k < n; ++k)
-        if (k < best - 1 || k > best + 1)
-          second = std::min(second, int(s[k]));
-      if (second != std::numeric_limits<int>::max() &&
-          second * 100 <= int(s[best]) * (100 + options_.uniqueness_percent)) {
+      const std::int16_t lowest = min_of(s, 0, n);
+      const int best = int(std::find(s, s + n, lowest) - s);
+      const int second = std::min(int(min_of(s, 0, best - 1)), int(min_of(s, best + 2, n)));
+      if (second < kInf && second * 100 <= int(lowest) * (100 + options_.uniqueness_percent)) {
         ++stats.not_unique;
         continue;
       }
@@ -337,44 +360,37 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
       subpixel[i] = delta;
     }
 
-  // Cross check from the second and third cameras' points of view.
+  // Cross check from the second and third cameras' points of view: the pixel q that camera j
+  // sees p at, matched back over all hypotheses (the reference pixels q - shift_j(k')), must
+  // land on p's hypothesis to within one step.
   if (options_.cross_check) {
-    std::array<std::vector<std::int16_t>, kTripletSize> back;
-    for (int j = 1; j < kTripletSize; ++j) {
-      best_cost_.assign(std::size_t(box_.area()), std::numeric_limits<std::int16_t>::max());
-      back[j].assign(std::size_t(box_.area()), -1);
-      for (int y = box_.y; y < box_.br().y; ++y)
-        for (int x = box_.x; x < box_.br().x; ++x) {
-          if (!mask_.at<std::uint8_t>(y, x))
-            continue;
-          const std::int16_t* s = &sum_[(std::size_t(y - box_.y) * bw + (x - box_.x)) * np];
-          for (int k = 0; k < n; ++k) {
-            const int qx = x + shifts_[j][k].x - box_.x, qy = y + shifts_[j][k].y - box_.y;
-            if (qx < 0 || qy < 0 || qx >= bw || qy >= box_.height)
-              continue;
-            const std::size_t q = std::size_t(qy) * bw + qx;
-            if (s[k] < best_cost_[q]) {
-              best_cost_[q] = s[k];
-              back[j][q] = std::int16_t(k);
-            }
-          }
-        }
-    }
-    for (int y = 0; y < box_.height; ++y)
+    const int bh = box_.height;
+    for (int y = 0; y < bh; ++y)
       for (int x = 0; x < bw; ++x) {
         const std::size_t i = std::size_t(y) * bw + x;
         const int k = winner[i];
         if (k < 0)
           continue;
         bool checked = false, agrees = false;
-        for (int j = 1; j < kTripletSize; ++j) {
-          const int qx = x + shifts_[j][k].x, qy = y + shifts_[j][k].y;
-          if (qx < 0 || qy < 0 || qx >= bw || qy >= box_.height)
+        for (int j = 1; j < kTripletSize && !agrees; ++j) {
+          const cv::Point* shift = shifts_[j].data();
+          const int qx = x + shift[k].x, qy = y + shift[k].y;
+          if (qx < 0 || qy < 0 || qx >= bw || qy >= bh)
             continue;
           checked = true;
-          const int kb = back[j][std::size_t(qy) * bw + qx];
-          if (kb >= 0 && std::abs(kb - k) <= 1)
-            agrees = true;
+          int best = k, best_cost = sum_[i * np + k];
+          for (int kk = 0; kk < n; ++kk) {
+            const int px = qx - shift[kk].x, py = qy - shift[kk].y;
+            if (px < 0 || py < 0 || px >= bw || py >= bh ||
+                !mask_.ptr<std::uint8_t>(py + box_.y)[px + box_.x])
+              continue;
+            const int c = sum_[(std::size_t(py) * bw + px) * np + kk];
+            if (c < best_cost) {
+              best_cost = c;
+              best = kk;
+            }
+          }
+          agrees = std::abs(best - k) <= 1;
         }
         if (checked && !agrees) {
           winner[i] = -1;

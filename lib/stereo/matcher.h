@@ -102,17 +102,21 @@ class TrinocularMatcher {
 
   // Scratch, reused between frames.
   std::array<cv::Mat, kTripletSize> census_;  // CV_64F storage holding uint64 census words
-  std::array<cv::Mat, kTripletSize> labels_;  // CV_16S: -1 no information, else cost offset
-  cv::Mat mask_;                              // CV_8U, reference pixels searched
-  cv::Rect box_;                              // bounding box of mask_
+  int margin_ = 0;                            // the largest shift, pixels
+  std::array<std::vector<std::uint64_t>, kTripletSize> padded_census_;
+  std::array<std::vector<std::int16_t>, kTripletSize> padded_label_;
+  std::array<std::vector<std::uint8_t>, kTripletSize> padded_image_;
+  cv::Mat mask_;  // CV_8U, reference pixels searched
+  cv::Rect box_;  // bounding box of mask_
   std::vector<std::int16_t> cost_, sum_, path_, row_;
-  std::vector<std::int16_t> best_cost_;
-  std::vector<std::int16_t> best_hyp_;
 };
 
 // Census transform with a width x height window (odd sizes, at most 65 pixels): bit i is set
 // when the i-th neighbour (row-major, centre skipped) is darker than the centre. Pixels closer
 // to the border than half the window get 0. `out` is CV_64F storage of uint64 words.
 void census_transform(const cv::Mat& gray, int width, int height, cv::Mat& out);
+// The same, computing only the pixels inside `roi` (the others get 0).
+void census_transform(const cv::Mat& gray, int width, int height, const cv::Rect& roi,
+                      cv::Mat& out);
 
 }  // namespace ti::stereo
