@@ -8,6 +8,8 @@ static gboolean plugin_init(GstPlugin* plugin) {
   ok |= GST_ELEMENT_REGISTER(tiplyenc, plugin);
   ok |= GST_ELEMENT_REGISTER(tiplydec, plugin);
   ok |= GST_ELEMENT_REGISTER(tistudiosrc, plugin);
+  ok |= GST_ELEMENT_REGISTER(titrinocular, plugin);
+  ok |= GST_ELEMENT_REGISTER(tirgbdview, plugin);
   ok |= GST_TYPE_FIND_REGISTER(ply, plugin);
   return ok;
 }

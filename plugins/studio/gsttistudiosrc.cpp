@@ -14,6 +14,9 @@
  *   background) and the noise-free colour, both as seen by the reference camera;
  * - `colour`: the colour camera as plain `video/x-raw,format=RGB`, for viewing.
  *
+ * With #tistudiosrc:empty-frames, the stream begins with that many frames of the empty studio
+ * (no pose meta, no true depth), from which a depth element learns the background.
+ *
  * Image size and frame rate come from the caps (default 320x240 at 15/1) unless
  * #tistudiosrc:rig names an existing rig file, whose image size is then used. When the rig
  * file does not exist, the studio's rig is written there. Every buffer carries the true pose as
@@ -63,6 +66,7 @@ constexpr const char* kDefaultBody = "procedural";
 constexpr TiBvhUnit kDefaultUnit = TI_BVH_UNIT_AUTO;
 constexpr guint64 kDefaultSeed = 0;
 constexpr gboolean kDefaultNoise = TRUE;
+constexpr int kDefaultEmptyFrames = 0;
 constexpr gboolean kDefaultIsLive = FALSE;
 constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
 
@@ -75,6 +79,7 @@ enum {
   PROP_BODY,
   PROP_SEED,
   PROP_NOISE,
+  PROP_EMPTY_FRAMES,
   PROP_OUTPUT,
   PROP_IS_LIVE,
   PROP_STATS,
@@ -88,6 +93,7 @@ struct Settings {
   std::string body = kDefaultBody;
   guint64 seed = kDefaultSeed;
   bool noise = kDefaultNoise;
+  int empty_frames = kDefaultEmptyFrames;
   TiStudioOutput output = kDefaultOutput;
   bool is_live = kDefaultIsLive;
 };
@@ -123,6 +129,7 @@ struct Snapshot {
   int fixed_width = 0, fixed_height = 0;  // from an existing rig file; 0 = free
   int fps_n = 0, fps_d = 1;               // once negotiated
   double duration_s = -1;                 // of a BVH motion; < 0 = endless
+  int empty_frames = 0;
 };
 
 struct Impl {
@@ -248,6 +255,7 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
     snap.fixed_height = cam.height;
   }
   snap.duration_s = duration_s;
+  snap.empty_frames = st.settings.empty_frames;
   gst_video_info_init(&st.video_info);
   self->impl->state = std::move(st);
   GST_OBJECT_LOCK(self);
@@ -450,8 +458,13 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   const guint64 n = st.next_frame;
   const GstClockTime pts = frame_time(st, n);
   const GstClockTime next = frame_time(st, n + 1);
+  // The first empty-frames frames show the empty studio; the performance starts after them.
+  const GstClockTime empty_ns =
+      gst_util_uint64_scale(guint64(st.settings.empty_frames), GST_SECOND * st.fps_d, st.fps_n);
+  const bool empty = pts < empty_ns;
   const double t_s = double(pts) / GST_SECOND;
-  if (const auto d = st.studio->duration_s(); d && t_s > *d + 1e-9) {
+  const double performance_s = double(pts - std::min(pts, empty_ns)) / GST_SECOND;
+  if (const auto d = st.studio->duration_s(); d && performance_s > *d + 1e-9) {
     GST_INFO_OBJECT(self, "the motion ended at %.3f s", *d);
     return GST_FLOW_EOS;
   }
@@ -461,7 +474,13 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
   GstBuffer* buf = gst_buffer_new();
   try {
-    ti::studio::StudioFrame f = st.studio->render(t_s, pts, to_output(st.settings.output));
+    ti::studio::StudioFrame f =
+        empty ? st.studio->render_empty(t_s, pts)
+              : st.studio->render(performance_s, pts, to_output(st.settings.output));
+    if (empty && st.settings.output == TI_STUDIO_OUTPUT_RGBD) {
+      const ti::core::Camera& ref = st.studio->cluster().camera(ti::core::CameraRole::kReference);
+      f.truth = ti::core::RgbdFrame(ref.width, ref.height);  // nobody: no depth
+    }
     std::vector<const cv::Mat*> planes;
     switch (st.settings.output) {
       case TI_STUDIO_OUTPUT_CLUSTER:
@@ -485,13 +504,15 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
     }
-    ti::gst::PoseSample pose;
-    pose.t_s = t_s;
-    pose.skeleton = st.skeleton;
-    pose.pose = std::move(f.posed.pose);
-    pose.link_transforms = std::move(f.posed.link_transforms);
-    pose.joint_positions_m = std::move(f.posed.joint_positions_m);
-    ti::gst::add_pose_meta(buf, std::move(pose));
+    if (!empty) {
+      ti::gst::PoseSample pose;
+      pose.t_s = performance_s;
+      pose.skeleton = st.skeleton;
+      pose.pose = std::move(f.posed.pose);
+      pose.link_transforms = std::move(f.posed.link_transforms);
+      pose.joint_positions_m = std::move(f.posed.joint_positions_m);
+      ti::gst::add_pose_meta(buf, std::move(pose));
+    }
   } catch (const std::exception& e) {
     gst_buffer_unref(buf);
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED,
@@ -574,10 +595,15 @@ static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
       gst_query_parse_duration(query, &format, nullptr);
       if (format == GST_FORMAT_TIME && snap.started) {
         // A BVH motion ends; the procedural form does not (-1).
-        gst_query_set_duration(query, GST_FORMAT_TIME,
-                               snap.duration_s >= 0
-                                   ? GstClockTime(std::llround(snap.duration_s * GST_SECOND))
-                                   : GST_CLOCK_TIME_NONE);
+        const GstClockTime empty_ns =
+            snap.fps_n > 0 ? gst_util_uint64_scale(guint64(snap.empty_frames),
+                                                   GST_SECOND * snap.fps_d, snap.fps_n)
+                           : 0;
+        gst_query_set_duration(
+            query, GST_FORMAT_TIME,
+            snap.duration_s >= 0
+                ? GstClockTime(std::llround(snap.duration_s * GST_SECOND)) + empty_ns
+                : GST_CLOCK_TIME_NONE);
         return TRUE;
       }
       break;
@@ -615,6 +641,9 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
       break;
     case PROP_NOISE:
       s.noise = g_value_get_boolean(value);
+      break;
+    case PROP_EMPTY_FRAMES:
+      s.empty_frames = g_value_get_int(value);
       break;
     case PROP_OUTPUT:
       s.output = static_cast<TiStudioOutput>(g_value_get_enum(value));
@@ -657,6 +686,9 @@ static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_NOISE:
       g_value_set_boolean(value, s.noise);
+      break;
+    case PROP_EMPTY_FRAMES:
+      g_value_set_int(value, s.empty_frames);
       break;
     case PROP_OUTPUT:
       g_value_set_enum(value, s.output);
@@ -741,6 +773,13 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       gobject_class, PROP_NOISE,
       g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images", kDefaultNoise,
                            ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_EMPTY_FRAMES,
+      g_param_spec_int("empty-frames", "Empty frames",
+                       "Frames of the empty studio before the performer appears (a background "
+                       "plate for background subtraction, as a real session records the room "
+                       "before the person steps in); the performance starts after them",
+                       0, G_MAXINT, kDefaultEmptyFrames, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_OUTPUT,
       g_param_spec_enum("output", "Output",

@@ -1,0 +1,292 @@
+/**
+ * SECTION:element-tirgbdview
+ * @title: tirgbdview
+ *
+ * Makes a `video/x-ti-rgbd` stream (depth + registered colour of one cluster) viewable as plain
+ * RGB video: the depth through a colour map (red near, blue far, black where there is no depth,
+ * scaled between #tirgbdview:near and #tirgbdview:far), the registered colour, or both side by
+ * side (#tirgbdview:mode).
+ *
+ * ## Example pipelines
+ * |[
+ * gst-launch-1.0 tistudiosrc empty-frames=10 num-buffers=40 ! titrinocular ! tirgbdview ! \
+ *     videoconvert ! autovideosink
+ * gst-launch-1.0 tistudiosrc output=rgbd num-buffers=1 ! tirgbdview mode=depth ! pngenc ! \
+ *     filesink location=true-depth.png
+ * ]|
+ */
+#include <gst/base/gstbasetransform.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+
+#include <exception>
+#include <optional>
+
+#include "elements.h"
+#include "gst/media_types.h"
+#include "gst/pad_template.h"
+#include "stereo/depth_view.h"
+#include "ti-enums.h"
+#include "titrinocularenums.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_rgbd_view_debug);
+#define GST_CAT_DEFAULT ti_rgbd_view_debug
+
+#define TI_TYPE_RGBD_VIEW (ti_rgbd_view_get_type())
+G_DECLARE_FINAL_TYPE(TiRgbdView, ti_rgbd_view, TI, RGBD_VIEW, GstBaseTransform)
+
+namespace {
+
+constexpr TiDepthViewMode kDefaultMode = TI_DEPTH_VIEW_SIDE_BY_SIDE;
+const ti::stereo::DepthViewOptions kDefaults{};
+
+enum { PROP_0, PROP_MODE, PROP_NEAR, PROP_FAR };
+
+struct Settings {
+  TiDepthViewMode mode = kDefaultMode;
+  double near_m = kDefaults.near_m, far_m = kDefaults.far_m;
+};
+
+ti::stereo::DepthViewMode to_mode(TiDepthViewMode m) {
+  switch (m) {
+    case TI_DEPTH_VIEW_DEPTH:
+      return ti::stereo::DepthViewMode::kDepth;
+    case TI_DEPTH_VIEW_COLOUR:
+      return ti::stereo::DepthViewMode::kColour;
+    case TI_DEPTH_VIEW_SIDE_BY_SIDE:
+    default:
+      return ti::stereo::DepthViewMode::kSideBySide;
+  }
+}
+
+struct State {
+  int width = 0, height = 0;  // of the rgbd frames
+  GstVideoInfo out_info;
+  ti::stereo::DepthViewMode mode = ti::stereo::DepthViewMode::kSideBySide;
+};
+
+struct Impl {
+  Settings settings;  // guarded by the object lock
+  std::optional<State> state;
+};
+
+}  // namespace
+
+struct _TiRgbdView {
+  GstBaseTransform parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiRgbdView, ti_rgbd_view, GST_TYPE_BASE_TRANSFORM)
+GST_ELEMENT_REGISTER_DEFINE(tirgbdview, "tirgbdview", GST_RANK_NONE, TI_TYPE_RGBD_VIEW)
+
+static GstCaps* ti_rgbd_view_transform_caps(GstBaseTransform* trans, GstPadDirection direction,
+                                            GstCaps* caps, GstCaps* filter) {
+  TiRgbdView* self = TI_RGBD_VIEW(trans);
+  GST_OBJECT_LOCK(self);
+  const ti::stereo::DepthViewMode mode = to_mode(self->impl->settings.mode);
+  GST_OBJECT_UNLOCK(self);
+  const int factor = ti::stereo::depth_view_width(1, mode);
+  GstCaps* out = gst_caps_new_empty();
+  for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
+    const GstStructure* in = gst_caps_get_structure(caps, i);
+    GstStructure* s = direction == GST_PAD_SINK ? gst_structure_new("video/x-raw", "format",
+                                                                    G_TYPE_STRING, "RGB", nullptr)
+                                                : gst_structure_new_empty(ti::gst::kRgbdMediaType);
+    for (const char* field : {"height", "framerate"})
+      if (const GValue* v = gst_structure_get_value(in, field))
+        gst_structure_set_value(s, field, v);
+    int w = 0;
+    if (gst_structure_get_int(in, "width", &w)) {
+      if (direction == GST_PAD_SINK)
+        gst_structure_set(s, "width", G_TYPE_INT, w * factor, nullptr);
+      else if (w % factor == 0)
+        gst_structure_set(s, "width", G_TYPE_INT, w / factor, nullptr);
+      else {
+        gst_structure_free(s);
+        continue;
+      }
+    } else {
+      gst_structure_set(s, "width", GST_TYPE_INT_RANGE, 1, 65535, nullptr);
+    }
+    gst_caps_append_structure(out, s);
+  }
+  if (filter) {
+    GstCaps* tmp = gst_caps_intersect_full(filter, out, GST_CAPS_INTERSECT_FIRST);
+    gst_caps_unref(out);
+    out = tmp;
+  }
+  return out;
+}
+
+static gboolean ti_rgbd_view_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps* outcaps) {
+  TiRgbdView* self = TI_RGBD_VIEW(trans);
+  State st;
+  const GstStructure* s = gst_caps_get_structure(incaps, 0);
+  if (!gst_structure_get_int(s, "width", &st.width) ||
+      !gst_structure_get_int(s, "height", &st.height) ||
+      !gst_video_info_from_caps(&st.out_info, outcaps)) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Cannot use caps %" GST_PTR_FORMAT, incaps),
+                      (nullptr));
+    return FALSE;
+  }
+  GST_OBJECT_LOCK(self);
+  st.mode = to_mode(self->impl->settings.mode);
+  GST_OBJECT_UNLOCK(self);
+  self->impl->state = st;
+  return TRUE;
+}
+
+static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* inbuf,
+                                            GstBuffer* outbuf) {
+  TiRgbdView* self = TI_RGBD_VIEW(trans);
+  if (!self->impl->state) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Not negotiated"), (nullptr));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  const State& st = *self->impl->state;
+  const gsize pixels = gsize(st.width) * st.height;
+  if (gst_buffer_n_memory(inbuf) != 2 ||
+      gst_memory_get_sizes(gst_buffer_peek_memory(inbuf, 0), nullptr, nullptr) != 2 * pixels ||
+      gst_memory_get_sizes(gst_buffer_peek_memory(inbuf, 1), nullptr, nullptr) != 3 * pixels) {
+    GST_ELEMENT_ERROR(
+        self, STREAM, FORMAT,
+        ("A %dx%d video/x-ti-rgbd buffer has 2 memories of %" G_GSIZE_FORMAT " and %" G_GSIZE_FORMAT
+         " bytes; this one has %u memories, %" G_GSIZE_FORMAT " bytes",
+         st.width, st.height, 2 * pixels, 3 * pixels, gst_buffer_n_memory(inbuf),
+         gst_buffer_get_size(inbuf)),
+        (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  GST_OBJECT_LOCK(self);
+  ti::stereo::DepthViewOptions options;
+  options.mode = st.mode;
+  options.near_m = self->impl->settings.near_m;
+  options.far_m = self->impl->settings.far_m;
+  GST_OBJECT_UNLOCK(self);
+  GstMapInfo depth{}, colour{};
+  GstMemory* md = gst_buffer_peek_memory(inbuf, 0);
+  GstMemory* mc = gst_buffer_peek_memory(inbuf, 1);
+  if (!gst_memory_map(md, &depth, GST_MAP_READ))
+    return GST_FLOW_ERROR;
+  if (!gst_memory_map(mc, &colour, GST_MAP_READ)) {
+    gst_memory_unmap(md, &depth);
+    return GST_FLOW_ERROR;
+  }
+  GstVideoFrame frame;
+  GstFlowReturn ret = GST_FLOW_OK;
+  if (gst_video_frame_map(&frame, const_cast<GstVideoInfo*>(&st.out_info), outbuf, GST_MAP_WRITE)) {
+    try {
+      ti::core::RgbdFrame f;
+      f.depth_mm = cv::Mat(st.height, st.width, CV_16UC1, depth.data);
+      f.colour = cv::Mat(st.height, st.width, CV_8UC3, colour.data);
+      cv::Mat out(st.height, GST_VIDEO_FRAME_WIDTH(&frame), CV_8UC3,
+                  GST_VIDEO_FRAME_PLANE_DATA(&frame, 0),
+                  std::size_t(GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0)));
+      ti::stereo::draw_depth_view(f, options, out);
+    } catch (const std::exception& e) {
+      GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Cannot draw the depth view: %s", e.what()),
+                        (nullptr));
+      ret = GST_FLOW_ERROR;
+    }
+    gst_video_frame_unmap(&frame);
+  } else {
+    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output frame"), (nullptr));
+    ret = GST_FLOW_ERROR;
+  }
+  gst_memory_unmap(mc, &colour);
+  gst_memory_unmap(md, &depth);
+  return ret;
+}
+
+static void ti_rgbd_view_set_property(GObject* object, guint id, const GValue* value,
+                                      GParamSpec* pspec) {
+  TiRgbdView* self = TI_RGBD_VIEW(object);
+  GST_OBJECT_LOCK(self);
+  Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_MODE:
+      s.mode = static_cast<TiDepthViewMode>(g_value_get_enum(value));
+      break;
+    case PROP_NEAR:
+      s.near_m = g_value_get_double(value);
+      break;
+    case PROP_FAR:
+      s.far_m = g_value_get_double(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_rgbd_view_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+  TiRgbdView* self = TI_RGBD_VIEW(object);
+  GST_OBJECT_LOCK(self);
+  const Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_MODE:
+      g_value_set_enum(value, s.mode);
+      break;
+    case PROP_NEAR:
+      g_value_set_double(value, s.near_m);
+      break;
+    case PROP_FAR:
+      g_value_set_double(value, s.far_m);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_rgbd_view_finalize(GObject* object) {
+  delete TI_RGBD_VIEW(object)->impl;
+  G_OBJECT_CLASS(ti_rgbd_view_parent_class)->finalize(object);
+}
+
+static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
+  gobject_class->set_property = ti_rgbd_view_set_property;
+  gobject_class->get_property = ti_rgbd_view_get_property;
+  gobject_class->finalize = ti_rgbd_view_finalize;
+  trans_class->transform_caps = ti_rgbd_view_transform_caps;
+  trans_class->set_caps = ti_rgbd_view_set_caps;
+  trans_class->transform = ti_rgbd_view_transform;
+  trans_class->passthrough_on_same_caps = FALSE;
+
+  const auto ready_only =
+      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  const auto playing =
+      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
+  g_object_class_install_property(
+      gobject_class, PROP_MODE,
+      g_param_spec_enum("mode", "Mode",
+                        "depth: the depth colour-mapped; colour: the registered colour; "
+                        "side-by-side: both, twice as wide",
+                        TI_TYPE_DEPTH_VIEW_MODE, kDefaultMode, ready_only));
+  g_object_class_install_property(gobject_class, PROP_NEAR,
+                                  g_param_spec_double("near", "Near", "Depth drawn red, metres",
+                                                      0.0, 1000.0, kDefaults.near_m, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_FAR,
+      g_param_spec_double("far", "Far", "Depth drawn blue, metres (more than near)", 0.001, 10000.0,
+                          kDefaults.far_m, playing));
+
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            ti::gst::kRgbdTemplateCaps);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            "video/x-raw, format=(string)RGB, width=(int)[1, 131070], "
+                            "height=(int)[1, 65535], framerate=(fraction)[0/1, 2147483647/1]");
+  gst_element_class_set_static_metadata(element_class, "Depth view", "Filter/Converter/Video",
+                                        "Draws depth and registered colour as RGB video",
+                                        "teleimmersion project");
+  gst_type_mark_as_plugin_api(TI_TYPE_DEPTH_VIEW_MODE, (GstPluginAPIFlags)0);
+  GST_DEBUG_CATEGORY_INIT(ti_rgbd_view_debug, "tirgbdview", 0, "depth view");
+}
+
+static void ti_rgbd_view_init(TiRgbdView* self) {
+  self->impl = new Impl();
+}

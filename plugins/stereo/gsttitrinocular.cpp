@@ -1,0 +1,617 @@
+/**
+ * SECTION:element-titrinocular
+ * @title: titrinocular
+ *
+ * Depth and registered colour from one camera cluster (`video/x-ti-cluster`: three monochrome
+ * images and a colour image, the calibration in the caps) to `video/x-ti-rgbd`: depth in
+ * millimetres along the reference camera's axis (0 = no data) and colour from the colour
+ * camera, both on the reference camera's pixel grid. The output caps carry the same calibration.
+ *
+ * Per frame (lib/stereo, docs/stereo.md): undistortion and common rectification of the triplet;
+ * background subtraction per camera (running Gaussian average per pixel, learnt from the first
+ * #titrinocular:learn-frames frames, then from background pixels only); multi-baseline matching
+ * of both pairs in the reference camera's inverse-depth space (census and intensity costs,
+ * semi-global aggregation, sub-pixel refinement, uniqueness, cross and speckle checks); colour
+ * from the colour camera with a visibility test.
+ *
+ * While the background is being learnt the output has no depth. The element posts an element
+ * message `ti-background-learnt` (field `frames`) when learning ends, and #titrinocular:stats
+ * reports the time per stage.
+ *
+ * ## Example pipelines
+ * |[
+ * gst-launch-1.0 tistudiosrc empty-frames=10 num-buffers=40 ! titrinocular ! fakesink
+ * gst-launch-1.0 tistudiosrc cluster=1 empty-frames=10 num-buffers=40 ! titrinocular ! \
+ *     tirgbdview ! videoconvert ! pngenc ! multifilesink location=depth-%04d.png
+ * gst-launch-1.0 ticlustermux name=m rig=tsukuba.yaml ! titrinocular background-mode=none \
+ *     min-depth=3 max-depth=20 fill-holes=true ! fakesink  ...
+ * ]|
+ */
+#include <gst/base/gstbasetransform.h>
+#include <gst/gst.h>
+
+#include <array>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/error.h"
+#include "elements.h"
+#include "gst/caps.h"
+#include "gst/media_types.h"
+#include "gst/pad_template.h"
+#include "stereo/trinocular.h"
+#include "ti-enums.h"
+#include "titrinocularenums.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_trinocular_debug);
+#define GST_CAT_DEFAULT ti_trinocular_debug
+
+#define TI_TYPE_TRINOCULAR (ti_trinocular_get_type())
+G_DECLARE_FINAL_TYPE(TiTrinocular, ti_trinocular, TI, TRINOCULAR, GstBaseTransform)
+
+namespace {
+
+const ti::stereo::TrinocularOptions kDefaults{};
+
+enum {
+  PROP_0,
+  PROP_BACKGROUND_MODE,
+  PROP_LEARN_FRAMES,
+  PROP_LEARNING_RATE,
+  PROP_THRESHOLD,
+  PROP_TAKE_PLATE,
+  PROP_MIN_DEPTH,
+  PROP_MAX_DEPTH,
+  PROP_P1,
+  PROP_P2,
+  PROP_UNIQUENESS,
+  PROP_CROSS_CHECK,
+  PROP_SPECKLE_SIZE,
+  PROP_FILL_HOLES,
+  PROP_STATS,
+};
+
+struct Settings {
+  TiBackgroundMode background_mode = TI_BACKGROUND_ADAPTIVE;
+  ti::stereo::BackgroundOptions background = kDefaults.background;
+  ti::stereo::MatcherOptions matcher = kDefaults.matcher;
+  unsigned plate_requests = 0;  // take-plate=TRUE counts up
+};
+
+struct Stats {
+  guint64 frames = 0, learning_frames = 0;
+  double rectify_ms = 0, background_ms = 0, match_ms = 0, output_ms = 0;  // totals
+  int hypotheses = 0, foreground = 0, depth_pixels = 0;                   // last frame
+  bool learning = false;
+};
+
+struct State {
+  std::unique_ptr<ti::stereo::TrinocularDepth> depth;
+  ti::gst::ClusterStreamInfo info;
+  unsigned plate_requests_seen = 0;
+  ti::stereo::BackgroundOptions background;  // applied to depth
+  bool was_learning = false;
+  guint64 learnt_frames = 0;
+};
+
+struct Impl {
+  Settings settings;  // guarded by the object lock
+  Stats stats;        // guarded by the object lock
+  // Touched only with streaming stopped (start, stop) or from the streaming thread.
+  std::optional<State> state;
+};
+
+ti::stereo::BackgroundMode to_mode(TiBackgroundMode m) {
+  switch (m) {
+    case TI_BACKGROUND_PLATE:
+      return ti::stereo::BackgroundMode::kPlate;
+    case TI_BACKGROUND_NONE:
+      return ti::stereo::BackgroundMode::kNone;
+    case TI_BACKGROUND_ADAPTIVE:
+    default:
+      return ti::stereo::BackgroundMode::kAdaptive;
+  }
+}
+
+bool same_background(const ti::stereo::BackgroundOptions& a,
+                     const ti::stereo::BackgroundOptions& b) {
+  return a.mode == b.mode && a.learn_frames == b.learn_frames &&
+         a.learning_rate == b.learning_rate && a.threshold == b.threshold &&
+         a.min_sigma == b.min_sigma;
+}
+
+// A read or write mapping of one memory block, unmapped on scope exit.
+class MemoryMap {
+ public:
+  MemoryMap(GstMemory* mem, GstMapFlags flags) : mem_(mem) {
+    ok_ = gst_memory_map(mem_, &info_, flags);
+  }
+  ~MemoryMap() {
+    if (ok_)
+      gst_memory_unmap(mem_, &info_);
+  }
+  MemoryMap(const MemoryMap&) = delete;
+  MemoryMap& operator=(const MemoryMap&) = delete;
+  bool ok() const { return ok_; }
+  guint8* data() const { return info_.data; }
+  gsize size() const { return ok_ ? info_.size : 0; }
+
+ private:
+  GstMemory* mem_;
+  GstMapInfo info_{};
+  bool ok_ = false;
+};
+
+}  // namespace
+
+struct _TiTrinocular {
+  GstBaseTransform parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiTrinocular, ti_trinocular, GST_TYPE_BASE_TRANSFORM)
+GST_ELEMENT_REGISTER_DEFINE(titrinocular, "titrinocular", GST_RANK_NONE, TI_TYPE_TRINOCULAR)
+
+static gboolean ti_trinocular_start(GstBaseTransform* trans) {
+  TiTrinocular* self = TI_TRINOCULAR(trans);
+  self->impl->state.emplace();
+  GST_OBJECT_LOCK(self);
+  self->impl->stats = {};
+  self->impl->state->plate_requests_seen = self->impl->settings.plate_requests;
+  GST_OBJECT_UNLOCK(self);
+  return TRUE;
+}
+
+static gboolean ti_trinocular_stop(GstBaseTransform* trans) {
+  TI_TRINOCULAR(trans)->impl->state.reset();
+  return TRUE;
+}
+
+static GstCaps* ti_trinocular_transform_caps(GstBaseTransform*, GstPadDirection direction,
+                                             GstCaps* caps, GstCaps* filter) {
+  // Same fields (size, rate, cluster, calibration), the other media type.
+  const char* name =
+      direction == GST_PAD_SINK ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType;
+  GstCaps* out = gst_caps_new_empty();
+  for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
+    GstStructure* s = gst_structure_copy(gst_caps_get_structure(caps, i));
+    gst_structure_set_name(s, name);
+    gst_caps_append_structure(out, s);
+  }
+  if (filter) {
+    GstCaps* tmp = gst_caps_intersect_full(filter, out, GST_CAPS_INTERSECT_FIRST);
+    gst_caps_unref(out);
+    out = tmp;
+  }
+  return out;
+}
+
+static gboolean ti_trinocular_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {
+  TiTrinocular* self = TI_TRINOCULAR(trans);
+  if (!self->impl->state)
+    self->impl->state.emplace();
+  State& st = *self->impl->state;
+  GST_OBJECT_LOCK(self);
+  const Settings s = self->impl->settings;
+  GST_OBJECT_UNLOCK(self);
+  ti::gst::ClusterStreamInfo info;
+  try {
+    info = ti::gst::parse_cluster_caps(incaps);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Bad cluster caps: %s", e.what()), (nullptr));
+    return FALSE;
+  }
+  const ti::core::Camera& colour = info.cluster.camera(ti::core::CameraRole::kColour);
+  if (colour.width != info.width || colour.height != info.height) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT,
+                      ("The colour camera is calibrated for %dx%d but the stream is %dx%d",
+                       colour.width, colour.height, info.width, info.height),
+                      (nullptr));
+    return FALSE;
+  }
+  // The same camera cluster again (a new frame rate, say): keep the learnt background.
+  if (st.depth && st.info.cluster == info.cluster && st.info.width == info.width &&
+      st.info.height == info.height) {
+    st.info = info;
+    return TRUE;
+  }
+  ti::stereo::TrinocularOptions options;
+  options.background = s.background;
+  options.background.mode = to_mode(s.background_mode);
+  options.matcher = s.matcher;
+  try {
+    st.depth = std::make_unique<ti::stereo::TrinocularDepth>(info.cluster, options);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS,
+                      ("Cannot compute depth for cluster %d: %s", info.cluster.id, e.what()),
+                      (nullptr));
+    st.depth.reset();
+    return FALSE;
+  }
+  st.info = info;
+  st.background = options.background;
+  st.was_learning = false;
+  st.learnt_frames = 0;
+  const ti::stereo::RectifiedGeometry& g = st.depth->geometry();
+  GST_INFO_OBJECT(self,
+                  "cluster %d, %dx%d: rectified %dx%d, f %.1f px, %d hypotheses from %.2f to "
+                  "%.2f m",
+                  info.cluster.id, info.width, info.height, g.width, g.height, g.f,
+                  st.depth->hypotheses(), s.matcher.min_depth_m, s.matcher.max_depth_m);
+  GST_OBJECT_LOCK(self);
+  self->impl->stats.hypotheses = st.depth->hypotheses();
+  GST_OBJECT_UNLOCK(self);
+  return TRUE;
+}
+
+static GstFlowReturn ti_trinocular_prepare_output_buffer(GstBaseTransform* trans, GstBuffer* input,
+                                                         GstBuffer** outbuf) {
+  TiTrinocular* self = TI_TRINOCULAR(trans);
+  if (!self->impl->state || !self->impl->state->depth) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Not negotiated"), (nullptr));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  const gsize pixels = gsize(self->impl->state->info.width) * self->impl->state->info.height;
+  *outbuf = gst_buffer_new();
+  gst_buffer_append_memory(*outbuf, gst_allocator_alloc(nullptr, 2 * pixels, nullptr));
+  gst_buffer_append_memory(*outbuf, gst_allocator_alloc(nullptr, 3 * pixels, nullptr));
+  // Timestamps, flags and metas (the studio's true pose, for instance) go along.
+  GST_BASE_TRANSFORM_GET_CLASS(trans)->copy_metadata(trans, input, *outbuf);
+  return GST_FLOW_OK;
+}
+
+static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer* inbuf,
+                                             GstBuffer* outbuf) {
+  TiTrinocular* self = TI_TRINOCULAR(trans);
+  State& st = *self->impl->state;
+  const int w = st.info.width, h = st.info.height;
+  const gsize pixels = gsize(w) * h;
+  const guint n = gst_buffer_n_memory(inbuf);
+  if (n != 4) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT,
+                      ("A video/x-ti-cluster buffer has 4 memories (3 x GRAY8, RGB); this one "
+                       "has %u",
+                       n),
+                      (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  std::array<std::unique_ptr<MemoryMap>, 4> in;
+  for (guint i = 0; i < 4; ++i) {
+    in[i] = std::make_unique<MemoryMap>(gst_buffer_peek_memory(inbuf, i), GST_MAP_READ);
+    const gsize want = i < 3 ? pixels : 3 * pixels;
+    if (!in[i]->ok() || in[i]->size() != want) {
+      GST_ELEMENT_ERROR(self, STREAM, FORMAT,
+                        ("Memory %u of the cluster buffer has %" G_GSIZE_FORMAT
+                         " bytes; %dx%d %s needs %" G_GSIZE_FORMAT,
+                         i, in[i]->size(), w, h, i < 3 ? "GRAY8" : "RGB", want),
+                        (nullptr));
+      return GST_FLOW_ERROR;
+    }
+  }
+  MemoryMap out_depth(gst_buffer_peek_memory(outbuf, 0), GST_MAP_WRITE);
+  MemoryMap out_colour(gst_buffer_peek_memory(outbuf, 1), GST_MAP_WRITE);
+  if (!out_depth.ok() || !out_colour.ok()) {
+    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output buffer"), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+
+  // Property changes that apply between frames.
+  GST_OBJECT_LOCK(self);
+  ti::stereo::BackgroundOptions background = self->impl->settings.background;
+  background.mode = to_mode(self->impl->settings.background_mode);
+  const unsigned plate_requests = self->impl->settings.plate_requests;
+  GST_OBJECT_UNLOCK(self);
+  if (!same_background(background, st.background)) {
+    st.depth->set_background_options(background);
+    st.background = background;
+  }
+  if (plate_requests != st.plate_requests_seen) {
+    st.plate_requests_seen = plate_requests;
+    st.depth->restart_background();
+    GST_INFO_OBJECT(self, "taking a new background plate");
+  }
+
+  ti::core::RgbdFrame frame;
+  ti::stereo::TrinocularStats fs;
+  try {
+    const std::array<cv::Mat, 3> gray = {cv::Mat(h, w, CV_8UC1, in[0]->data()),
+                                         cv::Mat(h, w, CV_8UC1, in[1]->data()),
+                                         cv::Mat(h, w, CV_8UC1, in[2]->data())};
+    const cv::Mat colour(h, w, CV_8UC3, in[3]->data());
+    // The output memories, as images.
+    frame.depth_mm = cv::Mat(h, w, CV_16UC1, out_depth.data());
+    frame.colour = cv::Mat(h, w, CV_8UC3, out_colour.data());
+    ti::core::RgbdFrame result;
+    fs = st.depth->process(gray, colour, result);
+    result.depth_mm.copyTo(frame.depth_mm);
+    result.colour.copyTo(frame.colour);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Depth computation failed: %s", e.what()), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+
+  if (fs.learning)
+    ++st.learnt_frames;
+  const bool learnt_now = st.was_learning && !fs.learning;
+  st.was_learning = fs.learning;
+  GST_OBJECT_LOCK(self);
+  Stats& s = self->impl->stats;
+  s.frames++;
+  s.learning_frames += fs.learning;
+  s.rectify_ms += fs.rectify_ms;
+  s.background_ms += fs.background_ms;
+  s.match_ms += fs.match_ms;
+  s.output_ms += fs.output_ms;
+  s.foreground = fs.match.foreground;
+  s.depth_pixels = fs.depth_pixels;
+  s.learning = fs.learning;
+  GST_OBJECT_UNLOCK(self);
+  GST_LOG_OBJECT(self,
+                 "frame %" GST_TIME_FORMAT
+                 ": %d foreground px, %d with depth, %.2f ms (match "
+                 "%.2f)",
+                 GST_TIME_ARGS(GST_BUFFER_PTS(inbuf)), fs.match.foreground, fs.depth_pixels,
+                 fs.rectify_ms + fs.background_ms + fs.match_ms + fs.output_ms, fs.match_ms);
+  if (learnt_now) {
+    GST_INFO_OBJECT(self, "background learnt from %" G_GUINT64_FORMAT " frames", st.learnt_frames);
+    gst_element_post_message(
+        GST_ELEMENT(self),
+        gst_message_new_element(GST_OBJECT(self),
+                                gst_structure_new("ti-background-learnt", "frames", G_TYPE_UINT64,
+                                                  st.learnt_frames, nullptr)));
+    st.learnt_frames = 0;
+  }
+  return GST_FLOW_OK;
+}
+
+static void ti_trinocular_set_property(GObject* object, guint id, const GValue* value,
+                                       GParamSpec* pspec) {
+  TiTrinocular* self = TI_TRINOCULAR(object);
+  GST_OBJECT_LOCK(self);
+  Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_BACKGROUND_MODE:
+      s.background_mode = static_cast<TiBackgroundMode>(g_value_get_enum(value));
+      break;
+    case PROP_LEARN_FRAMES:
+      s.background.learn_frames = g_value_get_int(value);
+      break;
+    case PROP_LEARNING_RATE:
+      s.background.learning_rate = g_value_get_double(value);
+      break;
+    case PROP_THRESHOLD:
+      s.background.threshold = g_value_get_double(value);
+      break;
+    case PROP_TAKE_PLATE:
+      if (g_value_get_boolean(value))
+        s.plate_requests++;
+      break;
+    case PROP_MIN_DEPTH:
+      s.matcher.min_depth_m = g_value_get_double(value);
+      break;
+    case PROP_MAX_DEPTH:
+      s.matcher.max_depth_m = g_value_get_double(value);
+      break;
+    case PROP_P1:
+      s.matcher.p1 = g_value_get_int(value);
+      break;
+    case PROP_P2:
+      s.matcher.p2 = g_value_get_int(value);
+      break;
+    case PROP_UNIQUENESS:
+      s.matcher.uniqueness_percent = g_value_get_int(value);
+      break;
+    case PROP_CROSS_CHECK:
+      s.matcher.cross_check = g_value_get_boolean(value);
+      break;
+    case PROP_SPECKLE_SIZE:
+      s.matcher.speckle_size = g_value_get_int(value);
+      break;
+    case PROP_FILL_HOLES:
+      s.matcher.fill_holes = g_value_get_boolean(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_trinocular_get_property(GObject* object, guint id, GValue* value,
+                                       GParamSpec* pspec) {
+  TiTrinocular* self = TI_TRINOCULAR(object);
+  GST_OBJECT_LOCK(self);
+  const Settings& s = self->impl->settings;
+  const Stats& st = self->impl->stats;
+  switch (id) {
+    case PROP_BACKGROUND_MODE:
+      g_value_set_enum(value, s.background_mode);
+      break;
+    case PROP_LEARN_FRAMES:
+      g_value_set_int(value, s.background.learn_frames);
+      break;
+    case PROP_LEARNING_RATE:
+      g_value_set_double(value, s.background.learning_rate);
+      break;
+    case PROP_THRESHOLD:
+      g_value_set_double(value, s.background.threshold);
+      break;
+    case PROP_TAKE_PLATE:
+      g_value_set_boolean(value, st.learning);
+      break;
+    case PROP_MIN_DEPTH:
+      g_value_set_double(value, s.matcher.min_depth_m);
+      break;
+    case PROP_MAX_DEPTH:
+      g_value_set_double(value, s.matcher.max_depth_m);
+      break;
+    case PROP_P1:
+      g_value_set_int(value, s.matcher.p1);
+      break;
+    case PROP_P2:
+      g_value_set_int(value, s.matcher.p2);
+      break;
+    case PROP_UNIQUENESS:
+      g_value_set_int(value, s.matcher.uniqueness_percent);
+      break;
+    case PROP_CROSS_CHECK:
+      g_value_set_boolean(value, s.matcher.cross_check);
+      break;
+    case PROP_SPECKLE_SIZE:
+      g_value_set_int(value, s.matcher.speckle_size);
+      break;
+    case PROP_FILL_HOLES:
+      g_value_set_boolean(value, s.matcher.fill_holes);
+      break;
+    case PROP_STATS: {
+      const double k = st.frames ? 1.0 / double(st.frames) : 0.0;
+      g_value_take_boxed(
+          value,
+          gst_structure_new(
+              "application/x-ti-trinocular-stats", "frames", G_TYPE_UINT64, st.frames,
+              "learning-frames", G_TYPE_UINT64, st.learning_frames, "learning", G_TYPE_BOOLEAN,
+              st.learning, "hypotheses", G_TYPE_INT, st.hypotheses, "foreground-pixels", G_TYPE_INT,
+              st.foreground, "depth-pixels", G_TYPE_INT, st.depth_pixels, "mean-ms", G_TYPE_DOUBLE,
+              (st.rectify_ms + st.background_ms + st.match_ms + st.output_ms) * k,
+              "mean-rectify-ms", G_TYPE_DOUBLE, st.rectify_ms * k, "mean-background-ms",
+              G_TYPE_DOUBLE, st.background_ms * k, "mean-match-ms", G_TYPE_DOUBLE, st.match_ms * k,
+              "mean-output-ms", G_TYPE_DOUBLE, st.output_ms * k, nullptr));
+      break;
+    }
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_trinocular_finalize(GObject* object) {
+  delete TI_TRINOCULAR(object)->impl;
+  G_OBJECT_CLASS(ti_trinocular_parent_class)->finalize(object);
+}
+
+static void ti_trinocular_class_init(TiTrinocularClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
+  gobject_class->set_property = ti_trinocular_set_property;
+  gobject_class->get_property = ti_trinocular_get_property;
+  gobject_class->finalize = ti_trinocular_finalize;
+  trans_class->start = ti_trinocular_start;
+  trans_class->stop = ti_trinocular_stop;
+  trans_class->transform_caps = ti_trinocular_transform_caps;
+  trans_class->set_caps = ti_trinocular_set_caps;
+  trans_class->prepare_output_buffer = ti_trinocular_prepare_output_buffer;
+  trans_class->transform = ti_trinocular_transform;
+  trans_class->passthrough_on_same_caps = FALSE;
+
+  const auto playing =
+      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
+  const auto ready_only =
+      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  const ti::stereo::BackgroundOptions& b = kDefaults.background;
+  const ti::stereo::MatcherOptions& m = kDefaults.matcher;
+  g_object_class_install_property(
+      gobject_class, PROP_BACKGROUND_MODE,
+      g_param_spec_enum("background-mode", "Background mode",
+                        "adaptive: learn the first frames as the background plate, then keep "
+                        "learning from background pixels; plate: learn, then keep the plate "
+                        "fixed; none: no subtraction, match every pixel (changing it restarts "
+                        "learning)",
+                        TI_TYPE_BACKGROUND_MODE, TI_BACKGROUND_ADAPTIVE, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_LEARN_FRAMES,
+      g_param_spec_int("learn-frames", "Learn frames",
+                       "Frames averaged into the background plate before depth is computed "
+                       "(they show the empty scene; changing it restarts learning)",
+                       1, 100000, b.learn_frames, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_LEARNING_RATE,
+      g_param_spec_double("learning-rate", "Learning rate",
+                          "Adaptive mode: weight of a new frame in each background pixel's "
+                          "running mean and variance (0 = never update)",
+                          0.0, 1.0, b.learning_rate, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_THRESHOLD,
+      g_param_spec_double("threshold", "Threshold",
+                          "A pixel is foreground when it differs from the background mean by "
+                          "more than this many standard deviations",
+                          0.5, 100.0, b.threshold, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_TAKE_PLATE,
+      g_param_spec_boolean("take-plate", "Take plate",
+                           "Set to TRUE to learn a new background plate from the next "
+                           "learn-frames frames (the scene must be empty); reads TRUE while a "
+                           "plate is being learnt",
+                           FALSE, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_MIN_DEPTH,
+      g_param_spec_double("min-depth", "Minimum depth",
+                          "Nearest depth searched, metres along the rectified reference axis", 0.05,
+                          1000.0, m.min_depth_m, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_MAX_DEPTH,
+      g_param_spec_double("max-depth", "Maximum depth", "Farthest depth searched, metres", 0.1,
+                          10000.0, m.max_depth_m, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_P1,
+      g_param_spec_int("p1", "P1",
+                       "Semi-global matching penalty for a change of one depth step between "
+                       "neighbours (cost units: census bits)",
+                       0, 2000, m.p1, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_P2,
+      g_param_spec_int("p2", "P2",
+                       "Semi-global matching penalty for a larger depth jump (at least p1; "
+                       "lowered across intensity edges)",
+                       0, 2000, m.p2, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_UNIQUENESS,
+      g_param_spec_int("uniqueness", "Uniqueness",
+                       "Percent by which the best depth's cost must beat every depth more than "
+                       "one step away; 0 = no test",
+                       0, 100, m.uniqueness_percent, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_CROSS_CHECK,
+      g_param_spec_boolean("cross-check", "Cross check",
+                           "Keep a depth only when matching back from the second or the third "
+                           "camera agrees to within one step",
+                           m.cross_check, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_SPECKLE_SIZE,
+      g_param_spec_int("speckle-size", "Speckle size",
+                       "Remove connected depth regions smaller than this many pixels (at "
+                       "320x240; scaled with the image area); 0 = keep all",
+                       0, 1000000, m.speckle_size, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_FILL_HOLES,
+      g_param_spec_boolean("fill-holes", "Fill holes",
+                           "Give rejected foreground pixels the farther of their row "
+                           "neighbours' depths (dense output, e.g. for evaluations)",
+                           m.fill_holes, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "frames, learning-frames, learning, hypotheses, foreground-pixels and "
+                         "depth-pixels (last frame), mean-ms and per stage mean-rectify-ms, "
+                         "mean-background-ms, mean-match-ms, mean-output-ms (CPU time of the "
+                         "streaming thread)",
+                         GST_TYPE_STRUCTURE,
+                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            ti::gst::kClusterTemplateCaps);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kRgbdTemplateCaps);
+  gst_element_class_set_static_metadata(
+      element_class, "Trinocular depth", "Filter/Converter/Video/Depth",
+      "Depth and registered colour from a camera cluster: rectification, background "
+      "subtraction and multi-baseline trinocular matching",
+      "teleimmersion project");
+  gst_type_mark_as_plugin_api(TI_TYPE_BACKGROUND_MODE, (GstPluginAPIFlags)0);
+  GST_DEBUG_CATEGORY_INIT(ti_trinocular_debug, "titrinocular", 0, "trinocular depth");
+}
+
+static void ti_trinocular_init(TiTrinocular* self) {
+  self->impl = new Impl();
+}
