@@ -52,8 +52,10 @@ test_elements = executable('test_elements',
   'gst_test_main.cpp',
   'elements/test_ply_elements.cpp',
   'elements/test_studio_src.cpp',
+  'elements/test_trinocular.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_gst_dep, ti_studio_dep, gst_base_dep, gst_check_dep, gtest_dep])
+  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, gst_base_dep, gst_video_dep, gst_app_dep,
+    gst_check_dep, gtest_dep])
 test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion, timeout: 300)
 
@@ -63,7 +65,8 @@ test_pcl_interop = executable('test_pcl_interop',
 test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion)
 
-test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc'],
+test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc', 'titrinocular',
+    'tirgbdview'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

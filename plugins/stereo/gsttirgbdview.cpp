@@ -137,6 +137,16 @@ static gboolean ti_rgbd_view_set_caps(GstBaseTransform* trans, GstCaps* incaps, 
   return TRUE;
 }
 
+static gboolean ti_rgbd_view_transform_size(GstBaseTransform*, GstPadDirection direction, GstCaps*,
+                                            gsize, GstCaps* othercaps, gsize* othersize) {
+  // One picture per frame, whatever the input size: the size of the video frame.
+  GstVideoInfo info;
+  if (direction != GST_PAD_SINK || !gst_video_info_from_caps(&info, othercaps))
+    return FALSE;
+  *othersize = GST_VIDEO_INFO_SIZE(&info);
+  return TRUE;
+}
+
 static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* inbuf,
                                             GstBuffer* outbuf) {
   TiRgbdView* self = TI_RGBD_VIEW(trans);
@@ -254,6 +264,7 @@ static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
   gobject_class->finalize = ti_rgbd_view_finalize;
   trans_class->transform_caps = ti_rgbd_view_transform_caps;
   trans_class->set_caps = ti_rgbd_view_set_caps;
+  trans_class->transform_size = ti_rgbd_view_transform_size;
   trans_class->transform = ti_rgbd_view_transform;
   trans_class->passthrough_on_same_caps = FALSE;
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/gst_helpers.h"
 #include "core/rig.h"
 #include "gst/caps.h"
 #include "gst/pose_meta.h"
@@ -17,20 +18,10 @@
 
 namespace {
 
-std::vector<std::uint8_t> memory_bytes(GstBuffer* b, guint i) {
-  GstMemory* m = gst_buffer_peek_memory(b, i);
-  GstMapInfo map;
-  EXPECT_TRUE(gst_memory_map(m, &map, GST_MAP_READ));
-  std::vector<std::uint8_t> v(map.data, map.data + map.size);
-  gst_memory_unmap(m, &map);
-  return v;
-}
-
-std::vector<std::uint8_t> buffer_bytes(GstBuffer* b) {
-  std::vector<std::uint8_t> v(gst_buffer_get_size(b));
-  gst_buffer_extract(b, 0, v.data(), v.size());
-  return v;
-}
+using ti::test::buffer_bytes;
+using ti::test::memory_bytes;
+using ti::test::pipeline_error;
+using ti::test::temp_path;
 
 class Studio {
  public:
@@ -46,39 +37,6 @@ class Studio {
  private:
   GstHarness* h_;
 };
-
-// Sets `launch` to PAUSED and returns the first error message on its bus ("" when none comes
-// within 30 s).
-std::string pipeline_error(const std::string& launch) {
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(launch.c_str(), &err);
-  EXPECT_EQ(err, nullptr);
-  if (err) {
-    g_error_free(err);
-    return "(launch failed)";
-  }
-  // Errors from negotiation are posted by the streaming thread, after the state change may
-  // already have returned: wait for the message itself.
-  gst_element_set_state(p, GST_STATE_PAUSED);
-  GstBus* bus = gst_element_get_bus(p);
-  std::string text;
-  if (GstMessage* m = gst_bus_timed_pop_filtered(bus, 30 * GST_SECOND, GST_MESSAGE_ERROR)) {
-    GError* e = nullptr;
-    gst_message_parse_error(m, &e, nullptr);
-    text = e->message;
-    g_error_free(e);
-    gst_message_unref(m);
-  }
-  gst_object_unref(bus);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(p);
-  return text;
-}
-
-std::filesystem::path temp_path(const char* name) {
-  return std::filesystem::temp_directory_path() /
-         (std::string("ti-test-") + std::to_string(::getpid()) + "-" + name);
-}
 
 }  // namespace
 

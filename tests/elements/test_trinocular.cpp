@@ -1,0 +1,244 @@
+// titrinocular and tirgbdview in pipelines: the studio through depth against the studio's own
+// ground truth, the background plate, property changes, and malformed input.
+#include <gst/app/gstappsink.h>
+#include <gst/app/gstappsrc.h>
+#include <gst/check/gstharness.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/gst_helpers.h"
+#include "core/rig.h"
+#include "gst/caps.h"
+#include "gst/media_types.h"
+#include "gst/pose_meta.h"
+#include "stereo/depth_accuracy.h"
+#include "studio/studio_rig.h"
+
+namespace {
+
+using ti::test::memory_bytes;
+using ti::test::pipeline_error;
+
+GstElement* launch(const std::string& description) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(description.c_str(), &err);
+  EXPECT_EQ(err, nullptr) << (err ? err->message : "");
+  if (err)
+    g_error_free(err);
+  return p;
+}
+
+GstElement* by_name(GstElement* bin, const char* name) {
+  return gst_bin_get_by_name(GST_BIN(bin), name);  // transfer full
+}
+
+cv::Mat depth_of(GstBuffer* b, int w, int h) {
+  const std::vector<std::uint8_t> bytes = memory_bytes(b, 0);
+  EXPECT_EQ(bytes.size(), std::size_t(2 * w * h));
+  cv::Mat m(h, w, CV_16UC1);
+  std::memcpy(m.data, bytes.data(), std::min(bytes.size(), std::size_t(2 * w * h)));
+  return m;
+}
+
+}  // namespace
+
+// The studio's cluster 1 seen through titrinocular, against the studio's true depth of the same
+// frames: the accuracy targets, the learning frames, caps and metadata.
+TEST(TiTrinocular, StudioThroughDepthMeetsTheAccuracyTargets) {
+  constexpr int kEmpty = 10, kFrames = 18;
+  const std::string src = "tistudiosrc cluster=1 empty-frames=" + std::to_string(kEmpty) +
+                          " num-buffers=" + std::to_string(kFrames);
+  GstElement* p = launch(src + " ! titrinocular name=depth ! appsink name=measured sync=false " +
+                         src + " output=rgbd ! appsink name=truth sync=false");
+  ASSERT_TRUE(p);
+  GstElement* measured = by_name(p, "measured");
+  GstElement* truth = by_name(p, "truth");
+  GstBus* bus = gst_element_get_bus(p);
+  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+  ti::stereo::DepthAccuracyPool pool;
+  int learning_outputs_with_depth = 0;
+  for (int i = 0; i < kFrames; ++i) {
+    GstSample* a = gst_app_sink_pull_sample(GST_APP_SINK(measured));
+    GstSample* b = gst_app_sink_pull_sample(GST_APP_SINK(truth));
+    ASSERT_TRUE(a && b) << "frame " << i;
+    GstBuffer* ba = gst_sample_get_buffer(a);
+    GstBuffer* bb = gst_sample_get_buffer(b);
+    EXPECT_EQ(GST_BUFFER_PTS(ba), GST_BUFFER_PTS(bb));
+    const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(gst_sample_get_caps(a));
+    if (i == 0) {
+      // The output keeps the calibration: it is the studio's cluster 1.
+      const GstStructure* s = gst_caps_get_structure(gst_sample_get_caps(a), 0);
+      EXPECT_STREQ(gst_structure_get_name(s), ti::gst::kRgbdMediaType);
+      EXPECT_EQ(info.cluster, ti::studio::make_studio_rig().clusters[1]) << "calibration";
+      EXPECT_EQ(gst_buffer_n_memory(ba), 2u);
+    }
+    const cv::Mat d = depth_of(ba, info.width, info.height);
+    if (i < kEmpty) {
+      learning_outputs_with_depth += cv::countNonZero(d) > 0;
+      EXPECT_EQ(ti::gst::get_pose_meta(ba), nullptr);  // nobody there
+    } else {
+      // The true pose of the studio goes through.
+      EXPECT_NE(ti::gst::get_pose_meta(ba), nullptr);
+      pool.add(d, depth_of(bb, info.width, info.height));
+    }
+    gst_sample_unref(a);
+    gst_sample_unref(b);
+  }
+  EXPECT_EQ(learning_outputs_with_depth, 0);
+  const ti::stereo::DepthAccuracy acc = pool.result();
+  std::printf("titrinocular, studio cluster 1, %d frames: %s\n", kFrames - kEmpty,
+              acc.summary().c_str());
+  EXPECT_GE(acc.coverage, 0.85);
+  EXPECT_LE(acc.median_rel_error, 0.02);
+  EXPECT_LE(acc.wrong_10_percent, 0.02);
+
+  // The element said when the plate was learnt, and counts its frames.
+  GstMessage* m = gst_bus_timed_pop_filtered(bus, 5 * GST_SECOND, GST_MESSAGE_ELEMENT);
+  ASSERT_TRUE(m);
+  const GstStructure* ms = gst_message_get_structure(m);
+  EXPECT_TRUE(gst_structure_has_name(ms, "ti-background-learnt"));
+  guint64 frames = 0;
+  EXPECT_TRUE(gst_structure_get_uint64(ms, "frames", &frames));
+  EXPECT_EQ(frames, guint64(kEmpty));
+  gst_message_unref(m);
+  GstElement* depth = by_name(p, "depth");
+  GstStructure* stats = nullptr;
+  g_object_get(depth, "stats", &stats, nullptr);
+  ASSERT_TRUE(stats);
+  guint64 n = 0, learning = 0;
+  double mean_ms = 0;
+  EXPECT_TRUE(gst_structure_get_uint64(stats, "frames", &n));
+  EXPECT_TRUE(gst_structure_get_uint64(stats, "learning-frames", &learning));
+  EXPECT_TRUE(gst_structure_get_double(stats, "mean-ms", &mean_ms));
+  EXPECT_EQ(n, guint64(kFrames));
+  EXPECT_EQ(learning, guint64(kEmpty));
+  EXPECT_GT(mean_ms, 0);
+  gst_structure_free(stats);
+  gst_object_unref(depth);
+
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(bus);
+  gst_object_unref(measured);
+  gst_object_unref(truth);
+  gst_object_unref(p);
+}
+
+// take-plate while running: the next learn-frames frames become the plate again (no depth), and
+// with the performer in view the learnt "background" hides them afterwards.
+TEST(TiTrinocular, TakePlateRelearnsTheBackground) {
+  GstElement* p = launch(
+      "tistudiosrc cluster=0 empty-frames=3 num-buffers=14 ! titrinocular name=depth "
+      "learn-frames=3 background-mode=plate ! appsink name=out sync=false");
+  ASSERT_TRUE(p);
+  GstElement* out = by_name(p, "out");
+  GstElement* depth = by_name(p, "depth");
+  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+  std::vector<int> with_depth;
+  for (int i = 0; i < 14; ++i) {
+    GstSample* s = gst_app_sink_pull_sample(GST_APP_SINK(out));
+    ASSERT_TRUE(s);
+    with_depth.push_back(cv::countNonZero(depth_of(gst_sample_get_buffer(s), 320, 240)));
+    gst_sample_unref(s);
+    if (i == 5)  // frames 6-8 (the performer) become the new plate
+      g_object_set(depth, "take-plate", TRUE, nullptr);
+  }
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(with_depth[i], 0) << "frame " << i;
+  for (int i = 3; i <= 5; ++i)
+    EXPECT_GT(with_depth[i], 3000) << "frame " << i;
+  // Buffers already in flight when the property changed may still be matched; at most one.
+  int relearnt = 0;
+  for (int i = 6; i <= 9; ++i)
+    relearnt += with_depth[i] == 0;
+  EXPECT_GE(relearnt, 3);
+  // The performer moves slowly: most of them is now part of the plate.
+  EXPECT_LT(with_depth[13], with_depth[5] / 2);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(out);
+  gst_object_unref(depth);
+  gst_object_unref(p);
+}
+
+TEST(TiTrinocular, MalformedBuffersAreStreamErrorsNamingTheProblem) {
+  const ti::core::Cluster cluster =
+      ti::studio::make_studio_rig({.width = 64, .height = 48}).clusters[0];
+  GstHarness* h = gst_harness_new("titrinocular");
+  g_autoptr(GstCaps) caps =
+      ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, {64, 48, {15, 1}, cluster});
+  gst_harness_set_src_caps(h, gst_caps_ref(caps));
+  // Three memories instead of four.
+  GstBuffer* b = gst_buffer_new();
+  for (int i = 0; i < 3; ++i)
+    gst_buffer_append_memory(b, gst_allocator_alloc(nullptr, 64 * 48, nullptr));
+  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
+  gst_harness_teardown(h);
+
+  // A short colour memory, via a pipeline to read the message.
+  GstElement* p = launch("appsrc name=src ! titrinocular ! fakesink");
+  GstElement* src = by_name(p, "src");
+  g_object_set(src, "caps", caps, "format", GST_FORMAT_TIME, nullptr);
+  GstBus* bus = gst_element_get_bus(p);
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  GstBuffer* bad = gst_buffer_new();
+  for (int i = 0; i < 3; ++i)
+    gst_buffer_append_memory(bad, gst_allocator_alloc(nullptr, 64 * 48, nullptr));
+  gst_buffer_append_memory(bad, gst_allocator_alloc(nullptr, 64 * 48, nullptr));  // not x3
+  GST_BUFFER_PTS(bad) = 0;
+  gst_app_src_push_buffer(GST_APP_SRC(src), bad);
+  GstMessage* err = gst_bus_timed_pop_filtered(bus, 10 * GST_SECOND, GST_MESSAGE_ERROR);
+  ASSERT_TRUE(err);
+  GError* e = nullptr;
+  gst_message_parse_error(err, &e, nullptr);
+  EXPECT_NE(std::string(e->message).find("Memory 3"), std::string::npos) << e->message;
+  EXPECT_NE(std::string(e->message).find("RGB"), std::string::npos) << e->message;
+  g_error_free(e);
+  gst_message_unref(err);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(bus);
+  gst_object_unref(src);
+  gst_object_unref(p);
+}
+
+TEST(TiTrinocular, UnusableCalibrationOrDepthRangeIsAnError) {
+  // A depth range the baseline cannot search.
+  std::string text = pipeline_error(
+      "tistudiosrc num-buffers=1 ! titrinocular min-depth=0.05 max-depth=100 ! fakesink");
+  EXPECT_NE(text.find("hypotheses"), std::string::npos) << text;
+  text =
+      pipeline_error("tistudiosrc num-buffers=1 ! titrinocular min-depth=3 max-depth=2 ! fakesink");
+  EXPECT_NE(text.find("min-depth"), std::string::npos) << text;
+}
+
+TEST(TiRgbdView, DrawsDepthAndColourSideBySide) {
+  GstHarness* h = gst_harness_new_parse(
+      "tistudiosrc output=rgbd cluster=2 ! tirgbdview near=1 far=3.5 ! "
+      "capsfilter caps=video/x-raw,format=RGB");
+  gst_harness_play(h);
+  GstBuffer* b = gst_harness_pull(h);
+  ASSERT_TRUE(b);
+  g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+  GstVideoInfo info;
+  ASSERT_TRUE(gst_video_info_from_caps(&info, caps));
+  EXPECT_EQ(GST_VIDEO_INFO_WIDTH(&info), 640);
+  EXPECT_EQ(GST_VIDEO_INFO_HEIGHT(&info), 240);
+  const std::vector<std::uint8_t> px = ti::test::buffer_bytes(b);
+  const int stride = GST_VIDEO_INFO_PLANE_STRIDE(&info, 0);
+  // The top-left corner is room (no depth): black on the left, the room's colour on the right.
+  EXPECT_EQ(px[0] + px[1] + px[2], 0);
+  EXPECT_GT(px[320 * 3] + px[320 * 3 + 1] + px[320 * 3 + 2], 0);
+  // The performer's middle has depth: coloured on the left.
+  const int y = 120;
+  int coloured = 0;
+  for (int x = 100; x < 220; ++x)
+    coloured +=
+        px[y * stride + 3 * x] + px[y * stride + 3 * x + 1] + px[y * stride + 3 * x + 2] > 0;
+  EXPECT_GT(coloured, 10);
+  gst_buffer_unref(b);
+  gst_harness_teardown(h);
+}
