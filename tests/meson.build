@@ -94,6 +94,11 @@ if benchmark_dep.found()
   benchmark('ply', bench_ply, args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   bench_studio = executable('bench_studio', 'bench/bench_studio.cpp',
     dependencies: [ti_studio_dep, gst_dep, benchmark_dep])
+  bench_stereo = executable('bench_stereo', 'bench/bench_stereo.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_stereo_dep, ti_studio_dep, benchmark_dep])
+  benchmark('stereo', bench_stereo, env: test_env,
+    args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   benchmark('studio', bench_studio, env: test_env, depends: gstteleimmersion,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
 endif

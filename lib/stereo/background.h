@@ -30,8 +30,8 @@ struct BackgroundOptions {
   BackgroundMode mode = BackgroundMode::kAdaptive;
   int learn_frames = 10;
   double learning_rate = 0.02;  // weight of a new frame for background pixels, adaptive mode
-  double threshold = 4.0;       // in standard deviations
-  double min_sigma = 3.0;       // grey levels
+  double threshold = 3.0;       // in standard deviations
+  double min_sigma = 2.0;       // grey levels
 };
 
 class BackgroundModel {

@@ -16,7 +16,7 @@ namespace ti::stereo {
 namespace {
 
 constexpr std::int16_t kInf = 0x3FFF;    // larger than any path cost; kInf + p2 fits int16
-constexpr std::int16_t kPadCost = 1000;  // cost of the padding hypotheses
+constexpr std::uint8_t kPadCost = 255;  // cost of the padding hypotheses, above any real one
 constexpr int kMaxHypotheses = 512;
 
 inline std::uint64_t* census_row(cv::Mat& m, int y) {
@@ -28,7 +28,7 @@ inline const std::uint64_t* census_row(const cv::Mat& m, int y) {
 
 // One step of a semi-global path: L = C + min(Lp[d], Lp[d-1] + p1, Lp[d+1] + p1, min Lp + p2)
 // - min Lp. `prev` holds Lp with a kInf sentinel on each side (prev[0], prev[n + 1]).
-inline std::int16_t path_step(const std::int16_t* cost, const std::int16_t* prev,
+inline std::int16_t path_step(const std::uint8_t* cost, const std::int16_t* prev,
                               std::int16_t prev_min, int n, std::int16_t p1, std::int16_t p2,
                               std::int16_t* out, std::int16_t* sum) {
   const std::int16_t jump = std::int16_t(prev_min + p2);
@@ -52,13 +52,14 @@ inline std::int16_t min_of(const std::int16_t* s, int begin, int end) {
   return m;
 }
 
-inline std::int16_t path_start(const std::int16_t* cost, int n, std::int16_t* out,
+inline std::int16_t path_start(const std::uint8_t* cost, int n, std::int16_t* out,
                                std::int16_t* sum) {
   std::int16_t m = kInf;
   for (int d = 0; d < n; ++d) {
-    out[d + 1] = cost[d];
-    sum[d] = std::int16_t(sum[d] + cost[d]);
-    m = std::min(m, cost[d]);
+    const std::int16_t c = cost[d];
+    out[d + 1] = c;
+    sum[d] = std::int16_t(sum[d] + c);
+    m = std::min(m, c);
   }
   return m;
 }
@@ -200,7 +201,7 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
           out[k] = std::int16_t(l < 0 ? half : v);
         }
       }
-      std::int16_t* c = &cost_[(std::size_t(y - box_.y) * box_.width + (x - box_.x)) * np];
+      std::uint8_t* c = &cost_[(std::size_t(y - box_.y) * box_.width + (x - box_.x)) * np];
       const std::int16_t* a = pair[1].data();
       const std::int16_t* b = pair[2].data();
       if (trunc > 0) {
@@ -208,11 +209,11 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
         // camera that sees the point.
         for (int k = 0; k < n; ++k) {
           const int lo = std::min(a[k], b[k]), hi = std::max(a[k], b[k]);
-          c[k] = std::int16_t(lo + std::min(hi, lo + trunc));
+          c[k] = std::uint8_t(std::min(254, lo + std::min(hi, lo + trunc)));
         }
       } else {
         for (int k = 0; k < n; ++k)
-          c[k] = std::int16_t(a[k] + b[k]);
+          c[k] = std::uint8_t(std::min(254, a[k] + b[k]));
       }
       for (int k = n; k < np; ++k)
         c[k] = kPadCost;
@@ -333,9 +334,13 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
   const int n = hypotheses(), np = padded_;
   const int bw = box_.width;
   // Winner takes all, uniqueness, sub-pixel.
-  cv::Mat hyp(box_.size(), CV_16S, cv::Scalar(-16));  // 16 x hypothesis, -16 = none
-  std::vector<float> subpixel(std::size_t(box_.area()), 0.0f);
-  std::vector<std::int16_t> winner(std::size_t(box_.area()), -1);
+  cv::Mat& hyp = hypothesis_map_;  // 16 x hypothesis, -16 = none
+  hyp.create(box_.size(), CV_16S);
+  hyp.setTo(-16);
+  std::vector<float>& subpixel = subpixel_;
+  subpixel.assign(std::size_t(box_.area()), 0.0f);
+  std::vector<std::int16_t>& winner = winner_;
+  winner.assign(std::size_t(box_.area()), -1);
   for (int y = box_.y; y < box_.br().y; ++y)
     for (int x = box_.x; x < box_.br().x; ++x) {
       if (!mask_.at<std::uint8_t>(y, x))

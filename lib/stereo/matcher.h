@@ -108,7 +108,11 @@ class TrinocularMatcher {
   std::array<std::vector<std::uint8_t>, kTripletSize> padded_image_;
   cv::Mat mask_;  // CV_8U, reference pixels searched
   cv::Rect box_;  // bounding box of mask_
-  std::vector<std::int16_t> cost_, sum_, path_, row_;
+  std::vector<std::uint8_t> cost_;  // per box pixel and hypothesis (costs stay below 255)
+  std::vector<std::int16_t> sum_, path_;
+  std::vector<std::int16_t> winner_;  // best hypothesis per box pixel, -1 = none
+  std::vector<float> subpixel_;
+  cv::Mat hypothesis_map_;
 };
 
 // Census transform with a width x height window (odd sizes, at most 65 pixels): bit i is set

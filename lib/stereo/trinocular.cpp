@@ -104,7 +104,12 @@ void TrinocularDepth::make_output(const cv::Mat& colour, core::RgbdFrame& out,
   const core::Camera& ref = cluster_.camera(core::CameraRole::kReference);
   const core::Camera& cc = cluster_.camera(core::CameraRole::kColour);
   const int w = ref.width, h = ref.height;
-  out = core::RgbdFrame(w, h);
+  // Into the caller's images when they have the right size and type (they may wrap memory the
+  // caller owns), else new ones.
+  out.depth_mm.create(h, w, CV_16UC1);
+  out.colour.create(h, w, CV_8UC3);
+  out.depth_mm.setTo(0);
+  out.colour.setTo(cv::Scalar::all(0));
   const cv::Mat& id = inverse_depth_;
   const float tol = float(2 * matcher_.inverse_depth(1) - 2 * matcher_.inverse_depth(0));
 
@@ -143,7 +148,9 @@ void TrinocularDepth::make_output(const cv::Mat& colour, core::RgbdFrame& out,
   const Eigen::Matrix3d a = cc.extrinsics.rotation.transpose() * ref.extrinsics.rotation;
   const Eigen::Vector3d b = cc.extrinsics.rotation.transpose() *
                             (ref.extrinsics.translation_m - cc.extrinsics.translation_m);
-  cv::Mat proj(h, w, CV_32FC3, cv::Scalar(-1, -1, 0));  // colour pixel x, y and depth
+  cv::Mat& proj = projected_;  // colour pixel x, y and depth
+  proj.create(h, w, CV_32FC3);
+  proj.setTo(cv::Scalar(-1, -1, 0));
   colour_depth_.create(cc.height, cc.width, CV_32F);
   colour_depth_.setTo(1e9f);
   for (int y = 0; y < h; ++y) {
@@ -177,7 +184,8 @@ void TrinocularDepth::make_output(const cv::Mat& colour, core::RgbdFrame& out,
     const cv::Vec3f* pr = proj.ptr<cv::Vec3f>(y);
     const std::uint16_t* dp = out.depth_mm.ptr<std::uint16_t>(y);
     cv::Vec3b* dst = out.colour.ptr<cv::Vec3b>(y);
-    std::vector<char> hidden(std::size_t(w), 0);
+    std::vector<char>& hidden = hidden_;
+    hidden.assign(std::size_t(w), 0);
     for (int x = 0; x < w; ++x) {
       if (!dp[x])
         continue;

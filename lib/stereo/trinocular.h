@@ -17,6 +17,7 @@
 
 #include <array>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "background.h"
 #include "core/rgbd_frame.h"
@@ -57,8 +58,10 @@ class TrinocularDepth {
   // Learn the background again from the next frames (take a new plate).
   void restart_background();
 
-  // gray: reference, second, third (CV_8U, calibrated sizes); colour: CV_8UC3 RGB.
-  // Throws core::Error on a size or type mismatch.
+  // gray: reference, second, third (CV_8U, calibrated sizes); colour: CV_8UC3 RGB. `out` is
+  // written in place when its images already have the reference camera's size and the right
+  // types (e.g. wrapping an output buffer), else allocated. Throws core::Error on a size or type
+  // mismatch of the inputs.
   TrinocularStats process(const std::array<cv::Mat, kTripletSize>& gray, const cv::Mat& colour,
                           core::RgbdFrame& out);
 
@@ -80,6 +83,8 @@ class TrinocularDepth {
   cv::Mat inverse_depth_;
   cv::Mat reference_rays_;  // CV_32FC2: undistorted normalised ray of each reference pixel
   cv::Mat colour_depth_;    // CV_32F z-buffer in the colour camera
+  cv::Mat projected_;       // CV_32FC3 scratch: colour camera pixel and depth per point
+  std::vector<char> hidden_;
 };
 
 }  // namespace ti::stereo

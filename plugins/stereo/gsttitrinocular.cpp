@@ -320,13 +320,10 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
                                          cv::Mat(h, w, CV_8UC1, in[1]->data()),
                                          cv::Mat(h, w, CV_8UC1, in[2]->data())};
     const cv::Mat colour(h, w, CV_8UC3, in[3]->data());
-    // The output memories, as images.
+    // The output memories, as images: process() writes into them.
     frame.depth_mm = cv::Mat(h, w, CV_16UC1, out_depth.data());
     frame.colour = cv::Mat(h, w, CV_8UC3, out_colour.data());
-    ti::core::RgbdFrame result;
-    fs = st.depth->process(gray, colour, result);
-    result.depth_mm.copyTo(frame.depth_mm);
-    result.colour.copyTo(frame.colour);
+    fs = st.depth->process(gray, colour, frame);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Depth computation failed: %s", e.what()), (nullptr));
     return GST_FLOW_ERROR;

@@ -256,6 +256,43 @@ TEST(Trinocular, StudioAccuracyTargets) {
   EXPECT_LE(a.false_depth_rate, 0.01);
 }
 
+// The studio's lenses distort (k1 = -0.14 on the wide ones): with the distortion in the
+// calibration depth is right; the same images matched as if the lenses were ideal are not.
+TEST(Trinocular, LensDistortionIsCorrected) {
+  const ti::core::Rig rig = ti::studio::make_studio_rig();
+  const int id = 2;
+  ti::core::Cluster ideal = rig.clusters[id];
+  for (ti::core::Camera& c : ideal.cameras)
+    c.distortion = {};
+  ti::studio::StudioSettings settings;
+  settings.cluster = id;
+  ti::studio::Studio studio(settings, rig);
+  TrinocularDepth right(rig.clusters[id]), wrong(ideal);
+  DepthAccuracyPool right_pool, wrong_pool;
+  std::uint64_t key = 1;
+  for (int i = 0; i < 10; ++i) {
+    const ti::studio::StudioFrame f = studio.render_empty(i / 15.0, key++);
+    ti::core::RgbdFrame out;
+    right.process({f.images.gray[0], f.images.gray[1], f.images.gray[2]}, f.images.colour, out);
+    wrong.process({f.images.gray[0], f.images.gray[1], f.images.gray[2]}, f.images.colour, out);
+  }
+  for (double t : {2.0, 7.0, 11.0}) {
+    const ti::studio::StudioFrame f =
+        studio.render(t, key++, ti::studio::StudioOutput::kCluster, true);
+    ti::core::RgbdFrame a, b;
+    right.process({f.images.gray[0], f.images.gray[1], f.images.gray[2]}, f.images.colour, a);
+    wrong.process({f.images.gray[0], f.images.gray[1], f.images.gray[2]}, f.images.colour, b);
+    right_pool.add(a.depth_mm, f.images.true_depth_mm);
+    wrong_pool.add(b.depth_mm, f.images.true_depth_mm);
+  }
+  const DepthAccuracy r = right_pool.result(), w = wrong_pool.result();
+  std::printf("with distortion: %s\nwithout: %s\n", r.summary().c_str(), w.summary().c_str());
+  EXPECT_LE(r.median_rel_error, 0.02);
+  EXPECT_LE(r.wrong_10_percent, 0.02);
+  EXPECT_GT(w.median_rel_error, 1.5 * r.median_rel_error);
+  EXPECT_GT(w.p95_rel_error, 2 * r.p95_rel_error);
+}
+
 // The accuracy target on real images: Tsukuba, centre view against its ground truth.
 TEST(Trinocular, TsukubaWithinOnePixel) {
   TI_REQUIRE_SHARED_DATA(ti::test::tsukuba_dir());
