@@ -82,6 +82,9 @@ endif
 test('studio-tiles', find_program('pipelines/studio_tiles.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
+test('depth-view', find_program('pipelines/depth_view.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+
 test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion)
 
