@@ -15,7 +15,8 @@ namespace ti::stereo {
 
 namespace {
 
-constexpr std::int16_t kInf = 0x3FFF;    // larger than any path cost; kInf + p2 fits int16
+constexpr std::int16_t kInf = 0x3FFF;  // larger than any path cost; kInf + p2 fits int16
+constexpr std::uint64_t kCensusMask = (std::uint64_t(1) << 48) - 1;  // census bits of a word
 constexpr std::uint8_t kPadCost = 255;  // cost of the padding hypotheses, above any real one
 constexpr int kMaxHypotheses = 512;
 
@@ -106,8 +107,8 @@ TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
   if (!(o.step_px > 0.05 && o.step_px <= 4))
     throw core::Error("hypothesis step must be within (0.05, 4] pixels");
   if (o.census_width < 3 || o.census_height < 3 || o.census_width % 2 == 0 ||
-      o.census_height % 2 == 0 || o.census_width * o.census_height > 65)
-    throw core::Error("census window: odd width and height of at least 3, at most 65 pixels");
+      o.census_height % 2 == 0 || o.census_width * o.census_height > 49)
+    throw core::Error("census window: odd width and height of at least 3, at most 49 pixels");
   if (o.p1 < 0 || o.p2 < o.p1 || o.p2 > 2000)
     throw core::Error("SGM penalties: need 0 <= p1 <= p2 <= 2000");
   const double b = geometry_.max_baseline_px_m();
@@ -146,27 +147,25 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
   const std::int16_t bg = std::int16_t(options_.background_penalty);
   const int trunc = options_.occlusion_truncation;
   const int ad_weight = options_.intensity_weight, ad_limit = options_.intensity_limit;
-  // Cameras 1 and 2 as flat arrays with a margin as wide as the largest shift, so that every
-  // target is addressable without bounds checks: census word, cost offset (-1 = no information:
-  // outside the view or the census border; else 0 on the foreground, `bg` on the background)
-  // and intensity.
+  // Cameras 1 and 2 as flat arrays of packed words with a margin as wide as the largest shift,
+  // so that every target is one load without bounds checks: census in bits 0-47, intensity in
+  // bits 48-55, and in bits 56-57 what the pixel is: 0 foreground, 1 background, 2 no
+  // information (outside the view or the census border, and the margin).
   const int m = margin_, wp = w + 2 * m, hp = h + 2 * m;
   const int rx = options_.census_width / 2, ry = options_.census_height / 2;
+  constexpr std::uint64_t kNone = std::uint64_t(2) << 56;
   std::array<std::vector<std::ptrdiff_t>, kTripletSize> offsets;
   for (int j = 1; j < kTripletSize; ++j) {
-    padded_census_[j].assign(std::size_t(wp) * hp, 0);
-    padded_label_[j].assign(std::size_t(wp) * hp, -1);
-    padded_image_[j].assign(std::size_t(wp) * hp, 0);
+    targets_[j].assign(std::size_t(wp) * hp, kNone);
     for (int y = ry; y < h - ry; ++y) {
       const std::uint8_t* f = foreground[j].ptr<std::uint8_t>(y);
       const std::uint8_t* v = valid[j].ptr<std::uint8_t>(y);
       const std::uint8_t* im = (*images_)[j].ptr<std::uint8_t>(y);
       const std::uint64_t* c = census_row(census_[j], y);
-      const std::size_t row = std::size_t(y + m) * wp + m;
+      std::uint64_t* row = targets_[j].data() + std::size_t(y + m) * wp + m;
       for (int x = rx; x < w - rx; ++x) {
-        padded_label_[j][row + x] = v[x] ? (f[x] ? 0 : bg) : -1;
-        padded_census_[j][row + x] = c[x];
-        padded_image_[j][row + x] = im[x];
+        const std::uint64_t what = v[x] ? (f[x] ? 0 : 1) : 2;
+        row[x] = c[x] | (std::uint64_t(im[x]) << 48) | (what << 56);
       }
     }
     offsets[j].resize(std::size_t(n));
@@ -188,17 +187,15 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
       const int i0 = i0row[x];
       const std::size_t base = std::size_t(y + m) * wp + std::size_t(x + m);
       for (int j = 1; j < kTripletSize; ++j) {
-        const std::uint64_t* cen = padded_census_[j].data() + base;
-        const std::int16_t* lab = padded_label_[j].data() + base;
-        const std::uint8_t* img = padded_image_[j].data() + base;
+        const std::uint64_t* word = targets_[j].data() + base;
         const std::ptrdiff_t* off = offsets[j].data();
         std::int16_t* out = pair[j].data();
         for (int k = 0; k < n; ++k) {
-          const std::ptrdiff_t q = off[k];
-          const int l = lab[q];
-          const int ad = std::min(std::abs(i0 - int(img[q])), ad_limit) * ad_weight >> 4;
-          const int v = std::popcount(centre ^ cen[q]) + l + ad;
-          out[k] = std::int16_t(l < 0 ? half : v);
+          const std::uint64_t t = word[off[k]];
+          const int what = int(t >> 56);
+          const int ad = std::min(std::abs(i0 - int((t >> 48) & 255)), ad_limit) * ad_weight >> 4;
+          const int v = std::popcount((centre ^ t) & kCensusMask) + (what == 1 ? bg : 0) + ad;
+          out[k] = std::int16_t(what == 2 ? half : v);
         }
       }
       std::uint8_t* c = &cost_[(std::size_t(y - box_.y) * box_.width + (x - box_.x)) * np];
@@ -349,6 +346,12 @@ MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& ima
       const std::int16_t* s = &sum_[i * np];
       const std::int16_t lowest = min_of(s, 0, n);
       const int best = int(std::find(s, s + n, lowest) - s);
+      if (best == 0 || best == n - 1) {
+        // The nearest or farthest hypothesis wins when the surface lies beyond the range: say
+        // nothing rather than something wrong.
+        ++stats.out_of_range;
+        continue;
+      }
       const int second = std::min(int(min_of(s, 0, best - 1)), int(min_of(s, best + 2, n)));
       if (second < kInf && second * 100 <= int(lowest) * (100 + options_.uniqueness_percent)) {
         ++stats.not_unique;

@@ -18,6 +18,8 @@
 //    afresh at the edge of the foreground, so the background never smooths into the person.
 // 4. Winner takes all, sub-pixel refinement by a parabola through the three costs around the
 //    minimum, then consistency checks:
+//    - range: a minimum at the nearest or farthest hypothesis means the surface lies outside
+//      the depth range; the pixel gets no depth;
 //    - uniqueness: the best cost must beat every hypothesis more than one step away by
 //      `uniqueness_percent`;
 //    - cross check: seen from camera j, the best hypothesis of the target pixel must agree with
@@ -44,10 +46,10 @@ struct MatcherOptions {
   double min_depth_m = 0.8;  // nearest depth searched, rectified z
   double max_depth_m = 4.0;  // farthest
   double step_px = 1.0;      // image shift of the longest baseline between hypotheses
-  int census_width = 5, census_height = 5;
-  int p1 = 20;    // SGM penalty for one step (census bits)
-  int p2 = 160;   // SGM penalty for a larger jump
-  int paths = 8;  // SGM paths: 4 (rows and columns) or 8 (and diagonals)
+  int census_width = 5, census_height = 5;  // odd, at most 49 pixels (48 bits)
+  int p1 = 20;                              // SGM penalty for one step (census bits)
+  int p2 = 160;                             // SGM penalty for a larger jump
+  int paths = 8;                            // SGM paths: 4 (rows and columns) or 8 (and diagonals)
   int background_penalty = 24;
   // When > 0, the worse of the two cameras' costs counts at most this much more than the better
   // one (census bits), so that a point hidden from one camera is matched by the other.
@@ -65,6 +67,7 @@ struct MatchStats {
   int hypotheses = 0;
   int foreground = 0;    // reference pixels searched
   int matched = 0;       // with an inverse depth in the end
+  int out_of_range = 0;  // best at the nearest or farthest hypothesis: outside the range
   int not_unique = 0;    // rejected by the uniqueness test
   int inconsistent = 0;  // rejected by the cross check
   int speckles = 0;      // removed as speckles
@@ -103,11 +106,9 @@ class TrinocularMatcher {
   // Scratch, reused between frames.
   std::array<cv::Mat, kTripletSize> census_;  // CV_64F storage holding uint64 census words
   int margin_ = 0;                            // the largest shift, pixels
-  std::array<std::vector<std::uint64_t>, kTripletSize> padded_census_;
-  std::array<std::vector<std::int16_t>, kTripletSize> padded_label_;
-  std::array<std::vector<std::uint8_t>, kTripletSize> padded_image_;
-  cv::Mat mask_;  // CV_8U, reference pixels searched
-  cv::Rect box_;  // bounding box of mask_
+  std::array<std::vector<std::uint64_t>, kTripletSize> targets_;  // packed target words
+  cv::Mat mask_;                    // CV_8U, reference pixels searched
+  cv::Rect box_;                    // bounding box of mask_
   std::vector<std::uint8_t> cost_;  // per box pixel and hypothesis (costs stay below 255)
   std::vector<std::int16_t> sum_, path_;
   std::vector<std::int16_t> winner_;  // best hypothesis per box pixel, -1 = none
