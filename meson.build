@@ -26,6 +26,8 @@ pcl_io_dep = dependency('pcl_io', include_type: 'system')
 zlib_dep = dependency('zlib')
 turbojpeg_dep = dependency('libturbojpeg')
 png_dep = dependency('libpng')
+# IIDC (IEEE 1394) cameras: the bus check and trigger set-up of tidragonflysrc.
+dc1394_dep = dependency('libdc1394-2', include_type: 'system')
 gtest_dep = dependency('gtest', main: false, required: get_option('tests'))
 gmock_dep = dependency('gmock', required: get_option('tests'))
 benchmark_dep = dependency('benchmark', required: get_option('benchmarks'))

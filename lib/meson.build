@@ -54,12 +54,25 @@ ti_stereo_lib = static_library('ti_stereo',
 ti_stereo_dep = declare_dependency(link_with: ti_stereo_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
+# Cluster capture: frame matching by time, plane repacking, IIDC GUIDs/trigger and the 1394 bus.
+ti_capture_lib = static_library('ti_capture',
+  'capture/frame_matching.cpp',
+  'capture/plane.cpp',
+  'capture/iidc_config.cpp',
+  'capture/iidc_bus.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep, dc1394_dep],
+  pic: true)
+ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
+
 ti_gst_lib = static_library('ti_gst',
   'gst/calibration_string.cpp',
   'gst/caps.cpp',
   'gst/cloud_layout.cpp',
   'gst/cloud_buffer.cpp',
   'gst/pose_meta.cpp',
+  'gst/meta_copy.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep, gst_dep, gst_base_dep],
   pic: true)

@@ -10,6 +10,9 @@ static gboolean plugin_init(GstPlugin* plugin) {
   ok |= GST_ELEMENT_REGISTER(tistudiosrc, plugin);
   ok |= GST_ELEMENT_REGISTER(titrinocular, plugin);
   ok |= GST_ELEMENT_REGISTER(tirgbdview, plugin);
+  ok |= GST_ELEMENT_REGISTER(ticlustermux, plugin);
+  ok |= GST_ELEMENT_REGISTER(ticlusterdemux, plugin);
+  ok |= GST_ELEMENT_REGISTER(tidragonflysrc, plugin);
   ok |= GST_TYPE_FIND_REGISTER(ply, plugin);
   return ok;
 }

@@ -41,6 +41,14 @@ test_stereo = executable('test_stereo',
   dependencies: [ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
+test_capture = executable('test_capture',
+  'capture/test_frame_matching.cpp',
+  'capture/test_plane.cpp',
+  'capture/test_iidc_config.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_capture_dep, gtest_main_dep])
+test('capture', test_capture, env: test_env, suite: 'unit', protocol: 'gtest')
+
 test_gst = executable('test_gst',
   'gst_test_main.cpp',
   'gst/test_caps.cpp',
@@ -48,11 +56,15 @@ test_gst = executable('test_gst',
   dependencies: [ti_gst_dep, gtest_dep])
 test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 
+gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req)
 test_elements = executable('test_elements',
   'gst_test_main.cpp',
   'elements/test_ply_elements.cpp',
   'elements/test_studio_src.cpp',
   'elements/test_trinocular.cpp',
+  'elements/test_cluster_mux.cpp',
+  'elements/test_cluster_demux.cpp',
+  'elements/test_dragonfly_src.cpp',
   include_directories: tests_inc,
   dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, gst_base_dep, gst_video_dep, gst_app_dep,
     gst_check_dep, gtest_dep])
@@ -65,8 +77,8 @@ test_pcl_interop = executable('test_pcl_interop',
 test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion)
 
-test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc', 'titrinocular',
-    'tirgbdview'],
+test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
+    'titrinocular', 'tirgbdview', 'ticlustermux', 'ticlusterdemux', 'tidragonflysrc'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

@@ -16,7 +16,10 @@ namespace ti::test {
 inline std::vector<std::uint8_t> memory_bytes(GstBuffer* b, guint i) {
   GstMemory* m = gst_buffer_peek_memory(b, i);
   GstMapInfo map;
-  EXPECT_TRUE(gst_memory_map(m, &map, GST_MAP_READ));
+  if (!gst_memory_map(m, &map, GST_MAP_READ)) {
+    ADD_FAILURE() << "cannot map memory " << i;
+    return {};
+  }
   std::vector<std::uint8_t> v(map.data, map.data + map.size);
   gst_memory_unmap(m, &map);
   return v;

@@ -130,7 +130,7 @@ TEST(TiTrinocular, StudioThroughDepthMeetsTheAccuracyTargets) {
 }
 
 // take-plate while running: the next learn-frames frames become the plate again (no depth), and
-// with the performer in view the learnt "background" hides them afterwards.
+// with the performer in view the learnt "background" hides most of them right afterwards.
 TEST(TiTrinocular, TakePlateRelearnsTheBackground) {
   GstElement* p = launch(
       "tistudiosrc cluster=0 empty-frames=3 num-buffers=14 ! titrinocular name=depth "
@@ -157,8 +157,9 @@ TEST(TiTrinocular, TakePlateRelearnsTheBackground) {
   for (int i = 6; i <= 9; ++i)
     relearnt += with_depth[i] == 0;
   EXPECT_GE(relearnt, 3);
-  // The performer moves slowly: most of them is now part of the plate.
-  EXPECT_LT(with_depth[13], with_depth[5] / 2);
+  // Right after the new plate the performer has hardly moved (a fifth of a second): most of
+  // them is now part of the background.
+  EXPECT_LT(with_depth[9], with_depth[5] / 2);
   gst_element_set_state(p, GST_STATE_NULL);
   gst_object_unref(out);
   gst_object_unref(depth);

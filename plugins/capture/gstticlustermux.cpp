@@ -1,0 +1,955 @@
+/**
+ * SECTION:element-ticlustermux
+ * @title: ticlustermux
+ *
+ * Assembles one camera cluster's stream from four raw video streams: the reference, second and
+ * third monochrome cameras (`sink_ref`, `sink_second`, `sink_third`, `video/x-raw,format=GRAY8`)
+ * and the colour camera (`sink_colour`, `video/x-raw,format=RGB`). The output is
+ * `video/x-ti-cluster` (docs/media-types.md): one buffer per reference frame holding four
+ * tightly packed memories (reference, second, third, colour), with the calibration of cluster
+ * #ticlustermux:cluster of the rig file #ticlustermux:rig in the caps. Every input must have the
+ * size its camera is calibrated for in the rig; the frame rate is the reference input's.
+ *
+ * Matching: for every reference frame, each other camera contributes the frame whose running
+ * time (in that input's segment) is nearest to the reference frame's, if it lies within
+ * #ticlustermux:tolerance; older frames are dropped. When a camera has no frame within the
+ * tolerance, the reference frame is dropped (not output) and counted in #ticlustermux:stats;
+ * the first drop posts a warning. An output buffer has the reference frame's PTS and duration.
+ *
+ * Live pipelines: the element waits for a late camera until the reference frame's running time
+ * plus the upstream latency, the tolerance and #GstAggregator:latency; then it drops the frame,
+ * so a stalled camera never stalls the cluster. Without live sources it waits for every input,
+ * and drops nothing when the inputs are complete. The stream ends when the reference input does.
+ *
+ * ## Example pipelines
+ * |[
+ * gst-launch-1.0 ticlustermux name=m rig=rig.yaml cluster=0 ! ticlusterdemux name=d \
+ *   d.src_colour ! queue ! videoconvert ! autovideosink \
+ *   v4l2src device=/dev/video0 ! videoconvert ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_ref
+ * \
+ *   v4l2src device=/dev/video1 ! videoconvert ! videoscale ! video/x-raw,format=GRAY8 !
+ * m.sink_second \
+ *   v4l2src device=/dev/video2 ! videoconvert ! videoscale ! video/x-raw,format=GRAY8 !
+ * m.sink_third \ v4l2src device=/dev/video3 ! videoconvert ! videoscale ! video/x-raw,format=RGB !
+ * m.sink_colour
+ * gst-launch-1.0 tistudiosrc rig=rig.yaml num-buffers=30 ! ticlusterdemux name=d \
+ *   ticlustermux name=m rig=rig.yaml ! fakesink \
+ *   d.src_ref ! queue ! m.sink_ref  d.src_second ! queue ! m.sink_second \
+ *   d.src_third ! queue ! m.sink_third  d.src_colour ! queue ! m.sink_colour
+ * ]|
+ */
+#include <gst/base/gstaggregator.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+
+#include <array>
+#include <atomic>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "capture/frame_matching.h"
+#include "capture/plane.h"
+#include "cluster_roles.h"
+#include "core/error.h"
+#include "core/rig.h"
+#include "elements.h"
+#include "gst/caps.h"
+#include "gst/media_types.h"
+#include "gst/meta_copy.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
+#define GST_CAT_DEFAULT ti_cluster_mux_debug
+
+#define TI_TYPE_CLUSTER_MUX (ti_cluster_mux_get_type())
+G_DECLARE_FINAL_TYPE(TiClusterMux, ti_cluster_mux, TI, CLUSTER_MUX, GstAggregator)
+
+namespace {
+
+using ti::capture_elements::bytes_per_pixel;
+using ti::capture_elements::kPadSuffix;
+using ti::capture_elements::kRoles;
+using ti::capture_elements::raw_format;
+using ti::capture_elements::raw_format_name;
+using ti::capture_elements::role_text;
+
+constexpr int kRef = static_cast<int>(ti::core::CameraRole::kReference);
+constexpr int kDefaultCluster = 0;
+constexpr guint64 kDefaultTolerance = 10 * GST_MSECOND;
+// Until the reference input's frame rate is known, a live timeout without a reference frame
+// moves the deadline on by this much.
+constexpr GstClockTime kFallbackPeriod = 100 * GST_MSECOND;
+
+enum {
+  PROP_0,
+  PROP_RIG,
+  PROP_CLUSTER,
+  PROP_TOLERANCE,
+  PROP_STATS,
+};
+
+struct Settings {
+  std::string rig;
+  int cluster = kDefaultCluster;
+  guint64 tolerance = kDefaultTolerance;  // 0: half a frame of the reference input
+};
+
+struct Stats {
+  guint64 frames_out = 0, frames_dropped = 0;
+  std::array<guint64, kRoles> missing{};
+};
+
+struct BufferUnref {
+  void operator()(GstBuffer* b) const { gst_buffer_unref(b); }
+};
+using BufferPtr = std::unique_ptr<GstBuffer, BufferUnref>;
+
+// A frame of an input (at its queue's head or in its slot), with its running time.
+struct Held {
+  BufferPtr buffer;
+  GstClockTime running_time = 0;
+  std::optional<GstClockTime> duration;  // in running time, when known
+  GstSegment segment;                    // the input's segment when the frame was taken
+};
+
+struct PadState {
+  GstVideoInfo info;
+  bool has_info = false;
+  std::optional<Held> held;  // the slot: a frame taken out of the queue (see aggregate_frames)
+};
+
+// Running state, from start() to stop(). Touched by the aggregator's thread, and by start(),
+// stop() and flush(), which run while that thread is stopped.
+struct State {
+  Settings settings;
+  ti::core::Cluster cluster;  // calibration only (no GUIDs or trigger)
+  int width = 0, height = 0;
+  std::array<PadState, kRoles> pads;
+  GstClockTime tolerance = kDefaultTolerance;
+  int fps_n = 0, fps_d = 1;  // of the reference input
+  bool negotiated = false;
+  bool seen_reference = false;
+  bool warned = false;
+  bool discont = true;
+  std::optional<GstSegment> output_segment;  // the last segment given to the base class
+};
+
+// What the inputs' streaming threads need (caps checks and queries), set by start().
+struct Snapshot {
+  bool started = false;
+  std::string rig;
+  int cluster = 0;
+  std::array<int, kRoles> widths{}, heights{};
+};
+
+struct Impl {
+  Settings settings;  // guarded by the object lock
+  Stats stats;        // guarded by the object lock
+  Snapshot snapshot;  // guarded by the object lock
+  std::optional<State> state;
+  std::array<GstAggregatorPad*, kRoles> pads{};  // owned by the element
+  // Set by a FLUSH_STOP on one input; the aggregator's thread then drops what it holds of it.
+  std::array<std::atomic<bool>, kRoles> flushed{};
+};
+
+std::string pad_name(int role) {
+  return std::string("sink_") + kPadSuffix[role];
+}
+
+GstClockTime frame_period(int fps_n, int fps_d) {
+  return fps_n > 0 && fps_d > 0 ? gst_util_uint64_scale(GST_SECOND, fps_d, fps_n)
+                                : GST_CLOCK_TIME_NONE;
+}
+
+bool same_segment(const GstSegment& a, const GstSegment& b) {
+  return a.format == b.format && a.flags == b.flags && a.rate == b.rate &&
+         a.applied_rate == b.applied_rate && a.base == b.base && a.offset == b.offset &&
+         a.start == b.start && a.stop == b.stop && a.time == b.time;
+}
+
+std::string clock_text(GstClockTime t) {
+  if (!GST_CLOCK_TIME_IS_VALID(t))
+    return "none";
+  g_autofree char* s = g_strdup_printf("%" GST_TIME_FORMAT, GST_TIME_ARGS(t));
+  return s;
+}
+
+}  // namespace
+
+struct _TiClusterMux {
+  GstAggregator parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiClusterMux, ti_cluster_mux, GST_TYPE_AGGREGATOR)
+GST_ELEMENT_REGISTER_DEFINE(ticlustermux, "ticlustermux", GST_RANK_NONE, TI_TYPE_CLUSTER_MUX)
+
+static int role_of(TiClusterMux* self, GstAggregatorPad* pad) {
+  for (int r = 0; r < kRoles; ++r)
+    if (self->impl->pads[r] == pad)
+      return r;
+  return -1;
+}
+
+static gboolean ti_cluster_mux_start(GstAggregator* agg) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  State st;
+  GST_OBJECT_LOCK(self);
+  st.settings = self->impl->settings;
+  self->impl->stats = {};
+  GST_OBJECT_UNLOCK(self);
+  if (st.settings.rig.empty()) {
+    GST_ELEMENT_ERROR(self, RESOURCE, NOT_FOUND,
+                      ("No rig file: set the rig property to the cluster's rig file (YAML)"),
+                      (nullptr));
+    return FALSE;
+  }
+  ti::core::Rig rig;
+  try {
+    rig = ti::core::load_rig(st.settings.rig);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
+                      (nullptr));
+    return FALSE;
+  }
+  const ti::core::Cluster* c = rig.find(st.settings.cluster);
+  if (!c) {
+    std::string ids;
+    for (const ti::core::Cluster& k : rig.clusters)
+      ids += (ids.empty() ? "" : ", ") + std::to_string(k.id);
+    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS,
+                      ("%s: cluster %d is not in the rig (its clusters: %s)",
+                       st.settings.rig.c_str(), st.settings.cluster, ids.c_str()),
+                      (nullptr));
+    return FALSE;
+  }
+  const ti::core::Camera& ref = c->camera(ti::core::CameraRole::kReference);
+  for (int r = 0; r < kRoles; ++r) {
+    const ti::core::Camera& cam = c->cameras[r];
+    if (cam.width != ref.width || cam.height != ref.height) {
+      GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS,
+                        ("%s: cluster %d: a cluster stream has one image size, but the reference "
+                         "camera is calibrated for %dx%d and the %s camera for %dx%d",
+                         st.settings.rig.c_str(), c->id, ref.width, ref.height,
+                         role_text(r).c_str(), cam.width, cam.height),
+                        (nullptr));
+      return FALSE;
+    }
+  }
+  st.cluster = *c;
+  st.cluster.guids = {};
+  st.cluster.trigger.reset();
+  st.width = ref.width;
+  st.height = ref.height;
+  st.tolerance = st.settings.tolerance > 0 ? st.settings.tolerance : kDefaultTolerance;
+  for (PadState& p : st.pads)
+    gst_video_info_init(&p.info);
+  Snapshot snap;
+  snap.started = true;
+  snap.rig = st.settings.rig;
+  snap.cluster = c->id;
+  for (int r = 0; r < kRoles; ++r) {
+    snap.widths[r] = c->cameras[r].width;
+    snap.heights[r] = c->cameras[r].height;
+  }
+  const GstClockTime tolerance = st.tolerance;
+  self->impl->state = std::move(st);
+  for (auto& f : self->impl->flushed)
+    f = false;
+  GST_OBJECT_LOCK(self);
+  self->impl->snapshot = snap;
+  GST_OBJECT_UNLOCK(self);
+  // A frame may come up to the tolerance after its reference frame: that is latency.
+  gst_aggregator_set_latency(agg, tolerance, tolerance);
+  GST_INFO_OBJECT(self, "cluster %d of %s, %dx%d", snap.cluster, snap.rig.c_str(), snap.widths[0],
+                  snap.heights[0]);
+  return TRUE;
+}
+
+static gboolean ti_cluster_mux_stop(GstAggregator* agg) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  GST_OBJECT_LOCK(self);
+  self->impl->snapshot = {};
+  GST_OBJECT_UNLOCK(self);
+  self->impl->state.reset();
+  return TRUE;
+}
+
+static GstFlowReturn ti_cluster_mux_flush(GstAggregator* agg) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  if (State* st = self->impl->state ? &*self->impl->state : nullptr) {
+    for (PadState& p : st->pads)
+      p.held.reset();
+    st->output_segment.reset();
+    st->discont = true;
+  }
+  for (auto& f : self->impl->flushed)
+    f = false;
+  return GST_FLOW_OK;
+}
+
+// "" when `caps` suit input `role`; else what is wrong (any thread).
+static std::string check_input_caps(TiClusterMux* self, int role, GstCaps* caps) {
+  GstVideoInfo info;
+  if (!gst_video_info_from_caps(&info, caps) || GST_VIDEO_INFO_FORMAT(&info) != raw_format(role))
+    return pad_name(role) + ": expected video/x-raw,format=" + raw_format_name(role);
+  GST_OBJECT_LOCK(self);
+  const Snapshot snap = self->impl->snapshot;
+  GST_OBJECT_UNLOCK(self);
+  if (!snap.started)
+    return pad_name(role) + ": caps before the element started";
+  const int w = GST_VIDEO_INFO_WIDTH(&info), h = GST_VIDEO_INFO_HEIGHT(&info);
+  if (w != snap.widths[role] || h != snap.heights[role])
+    return pad_name(role) + ": " + std::to_string(w) + "x" + std::to_string(h) + " but cluster " +
+           std::to_string(snap.cluster) + "'s " + role_text(role) + " camera is calibrated for " +
+           std::to_string(snap.widths[role]) + "x" + std::to_string(snap.heights[role]) +
+           " (rig file " + snap.rig + ")";
+  return "";
+}
+
+static GstFlowReturn ti_cluster_mux_sink_event_pre_queue(GstAggregator* agg, GstAggregatorPad* pad,
+                                                         GstEvent* event) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  const int role = role_of(self, pad);
+  if (role >= 0 && GST_EVENT_TYPE(event) == GST_EVENT_CAPS) {
+    GstCaps* caps = nullptr;
+    gst_event_parse_caps(event, &caps);
+    const std::string problem = check_input_caps(self, role, caps);
+    if (!problem.empty()) {
+      GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("%s", problem.c_str()),
+                        ("refused caps %" GST_PTR_FORMAT, caps));
+      gst_event_unref(event);
+      return GST_FLOW_NOT_NEGOTIATED;
+    }
+  }
+  if (role >= 0 && GST_EVENT_TYPE(event) == GST_EVENT_FLUSH_STOP)
+    self->impl->flushed[role] = true;
+  return GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event_pre_queue(agg, pad, event);
+}
+
+// Tells the base class about the output segment (the reference input's).
+static void use_output_segment(TiClusterMux* self, State& st, const GstSegment& segment) {
+  if (st.output_segment && same_segment(*st.output_segment, segment))
+    return;
+  GstSegment s = segment;
+  GST_OBJECT_LOCK(self);
+  s.position = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment.position;
+  GST_OBJECT_UNLOCK(self);
+  if (GST_CLOCK_TIME_IS_VALID(s.position) && s.position < s.start)
+    s.position = s.start;
+  gst_aggregator_update_segment(GST_AGGREGATOR(self), &s);
+  st.output_segment = segment;
+}
+
+// Serialized events, on the aggregator's thread.
+static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* pad,
+                                          GstEvent* event) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  const int role = role_of(self, pad);
+  State* st = self->impl->state ? &*self->impl->state : nullptr;
+  const GstEventType type = GST_EVENT_TYPE(event);
+  if (st && role >= 0 && type == GST_EVENT_CAPS) {
+    GstCaps* caps = nullptr;
+    gst_event_parse_caps(event, &caps);
+    PadState& p = st->pads[role];
+    p.has_info = gst_video_info_from_caps(&p.info, caps);
+    if (role == kRef && p.has_info) {
+      st->fps_n = GST_VIDEO_INFO_FPS_N(&p.info);
+      st->fps_d = GST_VIDEO_INFO_FPS_D(&p.info);
+      const GstClockTime period = frame_period(st->fps_n, st->fps_d);
+      if (st->settings.tolerance == 0) {
+        st->tolerance = GST_CLOCK_TIME_IS_VALID(period) ? period / 2 : kDefaultTolerance;
+        gst_aggregator_set_latency(agg, st->tolerance, st->tolerance);
+      }
+      GST_DEBUG_OBJECT(self, "reference at %d/%d, tolerance %" GST_TIME_FORMAT, st->fps_n,
+                       st->fps_d, GST_TIME_ARGS(st->tolerance));
+      gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
+    }
+  }
+  const gboolean ret =
+      GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event(agg, pad, event);
+  if (st && role == kRef && type == GST_EVENT_SEGMENT && !st->pads[kRef].held) {
+    GstSegment segment;
+    GST_OBJECT_LOCK(pad);
+    segment = pad->segment;
+    GST_OBJECT_UNLOCK(pad);
+    if (segment.format == GST_FORMAT_TIME)
+      use_output_segment(self, *st, segment);
+  }
+  return ret;
+}
+
+static gboolean ti_cluster_mux_sink_query(GstAggregator* agg, GstAggregatorPad* pad,
+                                          GstQuery* query) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  const int role = role_of(self, pad);
+  if (role >= 0 && GST_QUERY_TYPE(query) == GST_QUERY_CAPS) {
+    // The rig's size first, so that an upstream videoscale picks it; any size after it, so that
+    // a wrong size reaches the caps event and its clear error.
+    GstCaps* filter = nullptr;
+    gst_query_parse_caps(query, &filter);
+    GstCaps* caps = gst_pad_get_pad_template_caps(GST_PAD(pad));
+    GST_OBJECT_LOCK(self);
+    const Snapshot snap = self->impl->snapshot;
+    GST_OBJECT_UNLOCK(self);
+    if (snap.started) {
+      GstCaps* preferred = gst_caps_copy(caps);
+      gst_caps_set_simple(preferred, "width", G_TYPE_INT, snap.widths[role], "height", G_TYPE_INT,
+                          snap.heights[role], nullptr);
+      caps = gst_caps_merge(preferred, caps);
+    }
+    if (filter) {
+      GstCaps* tmp = gst_caps_intersect_full(filter, caps, GST_CAPS_INTERSECT_FIRST);
+      gst_caps_unref(caps);
+      caps = tmp;
+    }
+    gst_query_set_caps_result(query, caps);
+    gst_caps_unref(caps);
+    return TRUE;
+  }
+  return GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_query(agg, pad, query);
+}
+
+static gboolean ti_cluster_mux_propose_allocation(GstAggregator*, GstAggregatorPad*, GstQuery*,
+                                                  GstQuery* query) {
+  // Frames are read through GstVideoFrame, which honours a GstVideoMeta's strides.
+  gst_query_add_allocation_meta(query, GST_VIDEO_META_API_TYPE, nullptr);
+  return TRUE;
+}
+
+static GstFlowReturn ti_cluster_mux_update_src_caps(GstAggregator* agg, GstCaps* downstream,
+                                                    GstCaps** ret) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  *ret = nullptr;
+  State* st = self->impl->state ? &*self->impl->state : nullptr;
+  if (!st || !st->pads[kRef].has_info)
+    return GST_AGGREGATOR_FLOW_NEED_DATA;  // the frame rate comes with the reference's caps
+  GstCaps* caps = nullptr;
+  try {
+    const ti::gst::ClusterStreamInfo info{
+        st->width, st->height, {st->fps_n, st->fps_d}, st->cluster};
+    caps = ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, info);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
+                      ("Cannot describe cluster %d: %s", st->cluster.id, e.what()), (nullptr));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
+  gst_caps_unref(caps);
+  if (gst_caps_is_empty(result)) {
+    gst_caps_unref(result);
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
+                      ("Downstream does not accept cluster %d's stream (%dx%d at %d/%d)",
+                       st->cluster.id, st->width, st->height, st->fps_n, st->fps_d),
+                      ("downstream accepts %" GST_PTR_FORMAT, downstream));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  *ret = result;
+  return GST_FLOW_OK;
+}
+
+static gboolean ti_cluster_mux_negotiated_src_caps(GstAggregator* agg, GstCaps* caps) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  GST_DEBUG_OBJECT(self, "output caps %" GST_PTR_FORMAT, caps);
+  if (self->impl->state)
+    self->impl->state->negotiated = true;
+  return TRUE;
+}
+
+// Running time and duration of `buffer` in `segment`. nullopt when it lies outside the segment.
+// Throws for a buffer that cannot be placed in time at all.
+static std::optional<std::pair<GstClockTime, std::optional<GstClockTime>>> timing(
+    int role, const GstSegment& segment, GstBuffer* buffer, int fps_n, int fps_d) {
+  if (segment.format != GST_FORMAT_TIME)
+    throw ti::core::Error(pad_name(role) + ": needs a TIME segment to match frames by time");
+  const GstClockTime pts = GST_BUFFER_PTS(buffer);
+  if (!GST_CLOCK_TIME_IS_VALID(pts))
+    throw ti::core::Error(pad_name(role) +
+                          ": a buffer without a timestamp (frames are matched by time)");
+  const GstClockTime rt = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts);
+  if (!GST_CLOCK_TIME_IS_VALID(rt))
+    return std::nullopt;
+  GstClockTime duration = GST_BUFFER_DURATION(buffer);
+  if (!GST_CLOCK_TIME_IS_VALID(duration))
+    duration = frame_period(fps_n, fps_d);
+  std::optional<GstClockTime> rt_duration;
+  if (GST_CLOCK_TIME_IS_VALID(duration)) {
+    const GstClockTime end = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts + duration);
+    rt_duration = GST_CLOCK_TIME_IS_VALID(end) && end >= rt ? end - rt : duration;
+  }
+  return std::make_pair(rt, rt_duration);
+}
+
+// The base class turns GAP events into empty buffers flagged GAP.
+static bool is_gap(GstBuffer* buffer) {
+  return GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) && gst_buffer_get_size(buffer) == 0;
+}
+
+static GstSegment pad_segment(GstAggregatorPad* pad) {
+  GST_OBJECT_LOCK(pad);
+  GstSegment segment = pad->segment;
+  GST_OBJECT_UNLOCK(pad);
+  return segment;
+}
+
+static std::pair<int, int> pad_rate(const PadState& p) {
+  return p.has_info ? std::make_pair(GST_VIDEO_INFO_FPS_N(&p.info), GST_VIDEO_INFO_FPS_D(&p.info))
+                    : std::make_pair(0, 1);
+}
+
+// The frame at the head of the input's queue, left there (the Held owns one more reference).
+// GAP buffers and frames outside the segment are dropped on the way.
+static std::optional<Held> peek_head(TiClusterMux* self, State& st, int role) {
+  GstAggregatorPad* pad = self->impl->pads[role];
+  const auto [fn, fd] = pad_rate(st.pads[role]);
+  for (;;) {
+    BufferPtr buffer(gst_aggregator_pad_peek_buffer(pad));
+    if (!buffer)
+      return std::nullopt;
+    if (!is_gap(buffer.get())) {  // a GAP event: this camera has no frame for that time
+      const GstSegment segment = pad_segment(pad);
+      if (const auto t = timing(role, segment, buffer.get(), fn, fd))
+        return Held{std::move(buffer), t->first, t->second, segment};
+      GST_DEBUG_OBJECT(pad, "dropping a frame outside the segment");
+    }
+    gst_aggregator_pad_drop_buffer(pad);
+  }
+}
+
+static ti::capture::TimedFrame timed(const Held& h) {
+  return {h.running_time, h.duration};
+}
+
+// Where the frame chosen for a reference frame is: the input's slot or its queue's head.
+enum class Where { kNone, kSlot, kHead };
+
+// Uses up the chosen frame of input `role`.
+static void consume(TiClusterMux* self, State& st, int role, Where where) {
+  if (where == Where::kSlot)
+    st.pads[role].held.reset();
+  else if (where == Where::kHead)
+    gst_aggregator_pad_drop_buffer(self->impl->pads[role]);
+}
+
+// One tightly packed memory holding the frame of input `role`: the input's own memory when its
+// rows are already tight, else a repacked copy.
+static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
+  const PadState& p = st.pads[role];
+  if (!p.has_info)
+    throw ti::core::Error(pad_name(role) + ": a frame before the caps");
+  const gsize row = gsize(bytes_per_pixel(role)) * st.width;
+  const gsize size = row * st.height;
+  GstVideoInfo info = p.info;
+  GstVideoFrame frame;
+  if (!gst_video_frame_map(&frame, &info, buffer, GST_MAP_READ))
+    throw ti::core::Error(pad_name(role) + ": cannot read a " + std::to_string(st.width) + "x" +
+                          std::to_string(st.height) + " " + raw_format_name(role) +
+                          " frame from a buffer of " + std::to_string(gst_buffer_get_size(buffer)) +
+                          " bytes");
+  const gsize stride = GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0);
+  const gsize offset = GST_VIDEO_INFO_PLANE_OFFSET(&frame.info, 0);
+  if (stride == row) {
+    gst_video_frame_unmap(&frame);
+    GstBuffer* region = gst_buffer_copy_region(buffer, GST_BUFFER_COPY_MEMORY, offset, size);
+    GstMemory* mem = region ? gst_buffer_get_all_memory(region) : nullptr;
+    if (region)
+      gst_buffer_unref(region);
+    if (mem && gst_memory_get_sizes(mem, nullptr, nullptr) == size)
+      return mem;
+    if (mem)
+      gst_memory_unref(mem);
+    if (!gst_video_frame_map(&frame, &info, buffer, GST_MAP_READ))
+      throw ti::core::Error(pad_name(role) + ": cannot read a frame");
+  }
+  GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
+  GstMapInfo map;
+  if (!mem || !gst_memory_map(mem, &map, GST_MAP_WRITE)) {
+    if (mem)
+      gst_memory_unref(mem);
+    gst_video_frame_unmap(&frame);
+    throw ti::core::Error("cannot allocate an output memory");
+  }
+  try {
+    const auto* src = static_cast<const std::uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&frame, 0));
+    ti::capture::copy_plane(std::span(src, ti::capture::plane_bytes(stride, row, st.height)),
+                            stride, std::span(map.data, map.size), row, row, st.height);
+  } catch (...) {
+    gst_memory_unmap(mem, &map);
+    gst_memory_unref(mem);
+    gst_video_frame_unmap(&frame);
+    throw;
+  }
+  gst_memory_unmap(mem, &map);
+  gst_video_frame_unmap(&frame);
+  return mem;
+}
+
+static void advance_position(TiClusterMux* self, GstClockTime end) {
+  GST_OBJECT_LOCK(self);
+  GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
+  if (!GST_CLOCK_TIME_IS_VALID(seg.position) || end > seg.position)
+    seg.position = end;
+  GST_OBJECT_UNLOCK(self);
+}
+
+// Frames stay in the inputs' queues while they are looked at, so that the base class sees which
+// inputs have data. A frame moves to the input's slot only to look at the frame after it, or
+// while the element waits for another input (so that upstream can push on).
+static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
+  GstAggregator* agg = GST_AGGREGATOR(self);
+  if (!self->impl->state)
+    return GST_FLOW_FLUSHING;
+  State& st = *self->impl->state;
+  for (int r = 0; r < kRoles; ++r)
+    if (self->impl->flushed[r].exchange(false))
+      st.pads[r].held.reset();
+
+  // The reference frame.
+  std::array<std::optional<Held>, kRoles> heads;
+  std::array<Where, kRoles> where{};
+  PadState& ref = st.pads[kRef];
+  if (ref.held) {
+    where[kRef] = Where::kSlot;
+  } else if ((heads[kRef] = peek_head(self, st, kRef))) {
+    where[kRef] = Where::kHead;
+  } else {
+    if (gst_aggregator_pad_is_eos(self->impl->pads[kRef])) {
+      GST_INFO_OBJECT(self, "the reference input ended");
+      return GST_FLOW_EOS;
+    }
+    if (!timeout)
+      return GST_AGGREGATOR_FLOW_NEED_DATA;
+    // Live, and no reference frame by the deadline: move the deadline on by a frame.
+    GstClockTime period = frame_period(st.fps_n, st.fps_d);
+    if (!GST_CLOCK_TIME_IS_VALID(period))
+      period = kFallbackPeriod;
+    GstClockTime position;
+    GST_OBJECT_LOCK(self);
+    const GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
+    position = GST_CLOCK_TIME_IS_VALID(seg.position) ? seg.position : seg.start;
+    if (st.seen_reference)
+      self->impl->stats.missing[kRef]++;
+    GST_OBJECT_UNLOCK(self);
+    GST_DEBUG_OBJECT(self, "timeout without a reference frame at %" GST_TIME_FORMAT,
+                     GST_TIME_ARGS(position));
+    advance_position(self, position + period);
+    return GST_FLOW_OK;
+  }
+  st.seen_reference = true;
+  const Held& reference = where[kRef] == Where::kSlot ? *ref.held : *heads[kRef];
+  const GstClockTime ref_time = reference.running_time;
+  if (timeout && ref_time > gst_aggregator_simple_get_next_time(agg)) {
+    // The deadline that passed was for an earlier frame, which the reference camera skipped:
+    // this frame gets its own deadline before its cameras are given up.
+    GST_OBJECT_LOCK(self);
+    self->impl->stats.missing[kRef]++;
+    GST_OBJECT_UNLOCK(self);
+    use_output_segment(self, st, reference.segment);
+    advance_position(self, GST_BUFFER_PTS(reference.buffer.get()));
+    return GST_FLOW_OK;
+  }
+
+  // The other cameras.
+  bool wait = false;
+  for (int r = 0; r < kRoles; ++r) {
+    if (r == kRef)
+      continue;
+    PadState& p = st.pads[r];
+    const bool more = !timeout && !gst_aggregator_pad_is_eos(self->impl->pads[r]);
+    for (bool decided = false; !decided;) {
+      std::optional<Held> head = peek_head(self, st, r);
+      using ti::capture::MatchStep;
+      if (p.held) {
+        std::optional<ti::capture::TimedFrame> next;
+        if (head)
+          next = timed(*head);
+        switch (ti::capture::choose_step(ref_time, st.tolerance, timed(*p.held), next, more)) {
+          case MatchStep::kDropHeld:
+            GST_LOG_OBJECT(self->impl->pads[r], "dropping the frame at %" GST_TIME_FORMAT,
+                           GST_TIME_ARGS(p.held->running_time));
+            p.held.reset();
+            break;
+          case MatchStep::kMatch:
+            where[r] = Where::kSlot;
+            decided = true;
+            break;
+          case MatchStep::kWait:
+            wait = true;
+            decided = true;
+            break;
+          case MatchStep::kTakeNext:
+          case MatchStep::kNoMatch:
+            decided = true;
+            break;
+        }
+        continue;
+      }
+      if (!head) {
+        wait = wait || more;
+        break;
+      }
+      switch (ti::capture::choose_step(ref_time, st.tolerance, timed(*head), std::nullopt, more)) {
+        case MatchStep::kDropHeld:
+          GST_LOG_OBJECT(self->impl->pads[r], "dropping the frame at %" GST_TIME_FORMAT,
+                         GST_TIME_ARGS(head->running_time));
+          gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
+          break;
+        case MatchStep::kMatch:
+          heads[r] = std::move(head);
+          where[r] = Where::kHead;
+          decided = true;
+          break;
+        case MatchStep::kWait:
+          // Earlier than the reference frame: the camera's next frame may be nearer. Look at it.
+          p.held = std::move(head);
+          gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
+          break;
+        case MatchStep::kTakeNext:
+        case MatchStep::kNoMatch:
+          decided = true;
+          break;
+      }
+    }
+  }
+  if (wait) {
+    // Free the queues of what is decided, so that upstream can push the frames still needed
+    // (several inputs may be fed by one thread).
+    for (int r = 0; r < kRoles; ++r)
+      if (where[r] == Where::kHead) {
+        st.pads[r].held = std::move(heads[r]);
+        gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
+      }
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  }
+
+  auto chosen = [&](int r) -> GstBuffer* {
+    return (where[r] == Where::kSlot ? *st.pads[r].held : *heads[r]).buffer.get();
+  };
+  BufferPtr ref_buffer(gst_buffer_ref(chosen(kRef)));
+  const GstSegment ref_segment = reference.segment;
+  const GstClockTime pts = GST_BUFFER_PTS(ref_buffer.get());
+  GstClockTime duration = GST_BUFFER_DURATION(ref_buffer.get());
+  if (!GST_CLOCK_TIME_IS_VALID(duration))
+    duration = frame_period(st.fps_n, st.fps_d);
+  use_output_segment(self, st, ref_segment);
+
+  bool complete = true;
+  for (int r = 0; r < kRoles; ++r)
+    complete = complete && where[r] != Where::kNone;
+  GstFlowReturn ret = GST_FLOW_OK;
+  if (complete) {
+    GstBuffer* out = gst_buffer_new();
+    try {
+      for (int r = 0; r < kRoles; ++r)
+        gst_buffer_append_memory(out, packed_memory(st, r, chosen(r)));
+    } catch (...) {
+      gst_buffer_unref(out);
+      throw;
+    }
+    ti::gst::copy_tagless_metas(ref_buffer.get(), out);
+    GST_BUFFER_PTS(out) = pts;
+    GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
+    GST_BUFFER_DURATION(out) = duration;
+    if (st.discont || GST_BUFFER_FLAG_IS_SET(ref_buffer.get(), GST_BUFFER_FLAG_DISCONT))
+      GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_DISCONT);
+    st.discont = false;
+    for (int r = 0; r < kRoles; ++r)
+      consume(self, st, r, where[r]);
+    if (!st.negotiated && !gst_aggregator_negotiate(agg)) {
+      gst_buffer_unref(out);
+      return GST_FLOW_NOT_NEGOTIATED;
+    }
+    gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, duration, nullptr);
+    GST_OBJECT_LOCK(self);
+    self->impl->stats.frames_out++;
+    GST_OBJECT_UNLOCK(self);
+    GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(pts));
+    ret = gst_aggregator_finish_buffer(agg, out);
+  } else {
+    std::string missing;
+    GST_OBJECT_LOCK(self);
+    self->impl->stats.frames_dropped++;
+    for (int r = 0; r < kRoles; ++r)
+      if (where[r] == Where::kNone) {
+        self->impl->stats.missing[r]++;
+        missing += (missing.empty() ? "" : ", ") + role_text(r);
+      }
+    GST_OBJECT_UNLOCK(self);
+    // The reference frame and what matched it are used up.
+    for (int r = 0; r < kRoles; ++r)
+      consume(self, st, r, where[r]);
+    st.discont = true;
+    GST_DEBUG_OBJECT(self, "dropping the frame at %" GST_TIME_FORMAT " (no %s frame)",
+                     GST_TIME_ARGS(pts), missing.c_str());
+    if (!st.warned) {
+      st.warned = true;
+      const std::string tolerance = clock_text(st.tolerance);
+      const std::string at = clock_text(pts);
+      GST_ELEMENT_WARNING(self, STREAM, FAILED,
+                          ("Dropping cluster frames: no frame from the %s camera within %s of the "
+                           "reference frame at %s",
+                           missing.c_str(), tolerance.c_str(), at.c_str()),
+                          ("frames are dropped whenever a camera misses one; the stats property "
+                           "counts them"));
+    }
+  }
+  advance_position(self, GST_CLOCK_TIME_IS_VALID(duration) ? pts + duration : pts);
+  return ret;
+}
+
+static GstFlowReturn ti_cluster_mux_aggregate(GstAggregator* agg, gboolean timeout) {
+  TiClusterMux* self = TI_CLUSTER_MUX(agg);
+  try {
+    return aggregate_frames(self, timeout);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot assemble the cluster frame: %s", e.what()),
+                      (nullptr));
+    return GST_FLOW_ERROR;
+  }
+}
+
+static void ti_cluster_mux_set_property(GObject* object, guint id, const GValue* value,
+                                        GParamSpec* pspec) {
+  TiClusterMux* self = TI_CLUSTER_MUX(object);
+  GST_OBJECT_LOCK(self);
+  Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_RIG:
+      s.rig = g_value_get_string(value) ? g_value_get_string(value) : "";
+      break;
+    case PROP_CLUSTER:
+      s.cluster = g_value_get_int(value);
+      break;
+    case PROP_TOLERANCE:
+      s.tolerance = g_value_get_uint64(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_cluster_mux_get_property(GObject* object, guint id, GValue* value,
+                                        GParamSpec* pspec) {
+  TiClusterMux* self = TI_CLUSTER_MUX(object);
+  GST_OBJECT_LOCK(self);
+  const Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_RIG:
+      g_value_set_string(value, s.rig.empty() ? nullptr : s.rig.c_str());
+      break;
+    case PROP_CLUSTER:
+      g_value_set_int(value, s.cluster);
+      break;
+    case PROP_TOLERANCE:
+      g_value_set_uint64(value, s.tolerance);
+      break;
+    case PROP_STATS: {
+      const Stats& st = self->impl->stats;
+      GstStructure* stats = gst_structure_new("application/x-ti-cluster-mux-stats", "frames-out",
+                                              G_TYPE_UINT64, st.frames_out, "frames-dropped",
+                                              G_TYPE_UINT64, st.frames_dropped, nullptr);
+      for (int r = 0; r < kRoles; ++r) {
+        const std::string field = "missing-" + role_text(r);
+        gst_structure_set(stats, field.c_str(), G_TYPE_UINT64, st.missing[r], nullptr);
+      }
+      g_value_take_boxed(value, stats);
+      break;
+    }
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_cluster_mux_finalize(GObject* object) {
+  delete TI_CLUSTER_MUX(object)->impl;
+  G_OBJECT_CLASS(ti_cluster_mux_parent_class)->finalize(object);
+}
+
+static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
+  gobject_class->set_property = ti_cluster_mux_set_property;
+  gobject_class->get_property = ti_cluster_mux_get_property;
+  gobject_class->finalize = ti_cluster_mux_finalize;
+  agg_class->start = ti_cluster_mux_start;
+  agg_class->stop = ti_cluster_mux_stop;
+  agg_class->flush = ti_cluster_mux_flush;
+  agg_class->sink_event_pre_queue = ti_cluster_mux_sink_event_pre_queue;
+  agg_class->sink_event = ti_cluster_mux_sink_event;
+  agg_class->sink_query = ti_cluster_mux_sink_query;
+  agg_class->propose_allocation = ti_cluster_mux_propose_allocation;
+  agg_class->update_src_caps = ti_cluster_mux_update_src_caps;
+  agg_class->negotiated_src_caps = ti_cluster_mux_negotiated_src_caps;
+  agg_class->aggregate = ti_cluster_mux_aggregate;
+  agg_class->get_next_time = gst_aggregator_simple_get_next_time;
+
+  const auto ready_only =
+      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  g_object_class_install_property(
+      gobject_class, PROP_RIG,
+      g_param_spec_string("rig", "Rig file",
+                          "Rig file (YAML, docs/rig-file.md) with the cluster's calibration; read "
+                          "when the element starts",
+                          nullptr, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_CLUSTER,
+      g_param_spec_int("cluster", "Cluster", "Id of the cluster in the rig file", 0, 255,
+                       kDefaultCluster, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_TOLERANCE,
+      g_param_spec_uint64("tolerance", "Tolerance",
+                          "Largest difference in running time (ns) between a reference frame and "
+                          "the frames matched with it; 0 = half a frame of the reference input. "
+                          "Added to the latency",
+                          0, G_MAXUINT64, kDefaultTolerance, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last start: frames-out, frames-dropped (reference frames not "
+                         "output), and per camera missing-reference (live timeouts without a "
+                         "reference frame), missing-second, missing-third, missing-colour "
+                         "(reference frames without a frame of that camera)",
+                         GST_TYPE_STRUCTURE,
+                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+
+  for (int r = 0; r < kRoles; ++r) {
+    g_autofree char* caps_text = g_strdup_printf(
+        "video/x-raw, format=(string)%s, width=(int)[1, 65535], height=(int)[1, 65535], "
+        "framerate=(fraction)[0/1, 2147483647/1]",
+        raw_format_name(r));
+    g_autoptr(GstCaps) caps = gst_caps_from_string(caps_text);
+    const std::string name = pad_name(r);
+    gst_element_class_add_pad_template(
+        element_class, gst_pad_template_new_with_gtype(name.c_str(), GST_PAD_SINK, GST_PAD_ALWAYS,
+                                                       caps, GST_TYPE_AGGREGATOR_PAD));
+  }
+  g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
+  gst_element_class_add_pad_template(
+      element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
+                                                     GST_TYPE_AGGREGATOR_PAD));
+  gst_element_class_set_static_metadata(
+      element_class, "Camera cluster muxer", "Codec/Muxer/Video",
+      "Assembles the three monochrome and the colour camera of a cluster into one "
+      "video/x-ti-cluster stream, matching frames by time, with the rig's calibration in the caps",
+      "The teleimmersion developers");
+  GST_DEBUG_CATEGORY_INIT(ti_cluster_mux_debug, "ticlustermux", 0, "Camera cluster muxer");
+}
+
+static void ti_cluster_mux_init(TiClusterMux* self) {
+  self->impl = new Impl();
+  GstElementClass* klass = GST_ELEMENT_GET_CLASS(self);
+  for (int r = 0; r < kRoles; ++r) {
+    const std::string name = pad_name(r);
+    GstPadTemplate* templ = gst_element_class_get_pad_template(klass, name.c_str());
+    auto* pad =
+        GST_AGGREGATOR_PAD(g_object_new(GST_TYPE_AGGREGATOR_PAD, "name", name.c_str(), "direction",
+                                        GST_PAD_SINK, "template", templ, nullptr));
+    self->impl->pads[r] = pad;
+    gst_element_add_pad(GST_ELEMENT(self), GST_PAD(pad));
+  }
+}
