@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/gst_helpers.h"
+#include "common/middlebury.h"
 #include "core/rig.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
@@ -214,6 +215,49 @@ TEST(TiTrinocular, UnusableCalibrationOrDepthRangeIsAnError) {
   text =
       pipeline_error("tistudiosrc num-buffers=1 ! titrinocular min-depth=3 max-depth=2 ! fakesink");
   EXPECT_NE(text.find("min-depth"), std::string::npos) << text;
+}
+
+// Real images through the capture path: Middlebury's Tsukuba views as four image files into
+// ticlustermux with a rig file describing that collinear rig, then titrinocular.
+TEST(TiTrinocular, TsukubaThroughClusterMux) {
+  TI_REQUIRE_SHARED_DATA(ti::test::tsukuba_dir());
+  const cv::Mat truth = ti::test::read_gray(ti::test::tsukuba_dir() / "truedisp.row3.col3.pgm");
+  ASSERT_FALSE(truth.empty());
+  for (auto [second, third] : {std::pair{4, 2}, std::pair{5, 1}}) {
+    const std::filesystem::path rig_path = ti::test::temp_path("tsukuba-rig.yaml");
+    ti::core::save_rig({{ti::test::tsukuba_cluster(second, third, 7)}}, rig_path);
+    auto view = [](int column, const char* format, const char* pad) {
+      return "filesrc location=" + ti::test::tsukuba_view(column).string() +
+             " ! pnmdec ! videoconvert ! video/x-raw,format=" + format +
+             " ! imagefreeze num-buffers=1 ! m." + pad + " ";
+    };
+    GstElement* p =
+        launch("ticlustermux name=m cluster=7 rig=" + rig_path.string() +
+               " ! titrinocular background-mode=none min-depth=3 max-depth=20 fill-holes=true "
+               "! appsink name=out sync=false " +
+               view(3, "GRAY8", "sink_ref") + view(second, "GRAY8", "sink_second") +
+               view(third, "GRAY8", "sink_third") + view(3, "RGB", "sink_colour"));
+    ASSERT_TRUE(p);
+    GstElement* out = by_name(p, "out");
+    ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+    GstSample* sample = gst_app_sink_pull_sample(GST_APP_SINK(out));
+    ASSERT_TRUE(sample);
+    const ti::gst::ClusterStreamInfo info =
+        ti::gst::parse_cluster_caps(gst_sample_get_caps(sample));
+    EXPECT_EQ(info.cluster, ti::test::tsukuba_cluster(second, third, 7));
+    const cv::Mat depth = depth_of(gst_sample_get_buffer(sample), 384, 288);
+    const ti::test::DisparityScore score = ti::test::score_tsukuba(depth, truth);
+    std::printf(
+        "Tsukuba through ticlustermux ! titrinocular, col3 + col%d/col%d: %.2f %% of %d "
+        "known pixels off by more than 1 px\n",
+        second, third, 100 * score.bad_rate(), score.known);
+    EXPECT_LE(score.bad_rate(), 0.05);
+    gst_sample_unref(sample);
+    gst_element_set_state(p, GST_STATE_NULL);
+    gst_object_unref(out);
+    gst_object_unref(p);
+    std::filesystem::remove(rig_path);
+  }
 }
 
 TEST(TiRgbdView, DrawsDepthAndColourSideBySide) {
