@@ -112,19 +112,22 @@ TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
   if (o.p1 < 0 || o.p2 < o.p1 || o.p2 > 2000)
     throw core::Error("SGM penalties: need 0 <= p1 <= p2 <= 2000");
   const double b = geometry_.max_baseline_px_m();
-  if (!(b > 0))
-    throw core::Error("the triplet has no baseline");
+  if (!(b > 0) || !std::isfinite(b))
+    throw core::Error("the triplet has no usable baseline");
   dw_ = o.step_px / b;
   // Start on a hypothesis where the longest baseline's shift is a whole number of steps, so
   // that camera's samples are exact.
   w0_ = std::floor(b / o.max_depth_m / o.step_px) * o.step_px / b;
   const double w1 = 1.0 / o.min_depth_m;
-  const int n = int(std::ceil((w1 - w0_) / dw_)) + 1;
-  if (n > kMaxHypotheses)
+  // Checked before the conversion to int: a long enough baseline needs more than an int holds.
+  const double count = std::ceil((w1 - w0_) / dw_) + 1;
+  if (!(count <= kMaxHypotheses))
     throw core::Error("the depth range " + std::to_string(o.min_depth_m) + " to " +
-                      std::to_string(o.max_depth_m) + " m needs " + std::to_string(n) +
+                      std::to_string(o.max_depth_m) + " m needs " +
+                      std::to_string(std::llround(std::min(count, 1e15))) +
                       " hypotheses for this baseline (at most " + std::to_string(kMaxHypotheses) +
                       "): raise min-depth or the step");
+  const int n = int(count);
   inverse_depths_.resize(n);
   for (int k = 0; k < n; ++k)
     inverse_depths_[k] = w0_ + k * dw_;

@@ -4,8 +4,8 @@
 // (background.h) and the rectified pixels that see anything. Output: inverse depth per rectified
 // reference pixel.
 //
-// 1. Census transform (7 x 7 window, 48 bits) of each image: robust to the gain and vignetting
-//    differences between cameras.
+// 1. Census transform (5 x 5 window by default, at most 7 x 7 = 48 bits) of each image: robust
+//    to the gain and vignetting differences between cameras.
 // 2. Hypotheses uniform in inverse depth w between 1/max_depth and 1/min_depth, one step moving
 //    the longest baseline's image point by `step_px`. For every foreground reference pixel p and
 //    hypothesis w, the cost is the sum over the second and third cameras of the Hamming distance
@@ -13,9 +13,10 @@
 //    same depth space. A target that falls on that camera's background adds
 //    `background_penalty` (a person's point cannot be seen as background); a target outside the
 //    image costs half of the census bits (no information).
-// 3. Semi-global aggregation along 4 paths (left, right, up, down) with penalties p1 for a step
-//    of one hypothesis and p2 for larger jumps (p2 lowered across intensity edges); paths start
-//    afresh at the edge of the foreground, so the background never smooths into the person.
+// 3. Semi-global aggregation along 8 paths (rows, columns and diagonals; 4 with paths = 4) with
+//    penalties p1 for a step of one hypothesis and p2 for larger jumps (p2 lowered across
+//    intensity edges); paths start afresh at the edge of the foreground, so the background never
+//    smooths into the person.
 // 4. Winner takes all, sub-pixel refinement by a parabola through the three costs around the
 //    minimum, then consistency checks:
 //    - range: a minimum at the nearest or farthest hypothesis means the surface lies outside

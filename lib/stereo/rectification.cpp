@@ -110,12 +110,18 @@ RectifiedGeometry make_rectified_geometry(const core::Cluster& cluster) {
     ymin = std::min(ymin, r.y() / r.z());
     ymax = std::max(ymax, r.y() / r.z());
   }
-  g.width = int(std::ceil(g.f * (xmax - xmin) - 1e-6)) + 1;
-  g.height = int(std::ceil(g.f * (ymax - ymin) - 1e-6)) + 1;
-  if (g.width > 2 * ref.width || g.height > 2 * ref.height)
-    throw core::Error(who + "rectification would more than double the image size (" +
-                      std::to_string(g.width) + "x" + std::to_string(g.height) +
-                      "): the lens distortion or the camera rotations are too large");
+  // Checked before the conversion to int: extreme focal lengths make sizes no int holds.
+  const double width = std::ceil(g.f * (xmax - xmin) - 1e-6) + 1;
+  const double height = std::ceil(g.f * (ymax - ymin) - 1e-6) + 1;
+  if (!(width <= 2.0 * ref.width && height <= 2.0 * ref.height)) {
+    auto text = [](double v) { return std::to_string(std::llround(std::min(v, 1e15))); };
+    throw core::Error(who + "rectification would more than double the image size (" + text(width) +
+                      "x" + text(height) +
+                      "): the lens distortion, the camera rotations or the focal lengths differ "
+                      "too much");
+  }
+  g.width = int(width);
+  g.height = int(height);
   g.cx = -g.f * xmin;
   g.cy = -g.f * ymin;
   return g;

@@ -121,9 +121,11 @@ void TrinocularDepth::make_output(const cv::Mat& colour, core::RgbdFrame& out,
     std::uint16_t* dst = out.depth_mm.ptr<std::uint16_t>(y);
     for (int x = 0; x < w; ++x) {
       const float u = uv[x][0], v = uv[x][1];
-      const int u0 = int(std::floor(u)), v0 = int(std::floor(v));
-      if (u0 < 0 || v0 < 0 || u0 + 1 >= id.cols || v0 + 1 >= id.rows)
+      // Tested before the conversion to int (u, v may be huge or NaN for rays behind the
+      // rectified plane).
+      if (!(u >= 0 && v >= 0 && u < float(id.cols - 1) && v < float(id.rows - 1)))
         continue;
+      const int u0 = int(u), v0 = int(v);
       const float a = id.at<float>(v0, u0), b = id.at<float>(v0, u0 + 1);
       const float c = id.at<float>(v0 + 1, u0), d = id.at<float>(v0 + 1, u0 + 1);
       float inv = 0;

@@ -25,13 +25,14 @@
  * |[
  * gst-launch-1.0 ticlustermux name=m rig=rig.yaml cluster=0 ! ticlusterdemux name=d \
  *   d.src_colour ! queue ! videoconvert ! autovideosink \
- *   v4l2src device=/dev/video0 ! videoconvert ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_ref
- * \
- *   v4l2src device=/dev/video1 ! videoconvert ! videoscale ! video/x-raw,format=GRAY8 !
- * m.sink_second \
- *   v4l2src device=/dev/video2 ! videoconvert ! videoscale ! video/x-raw,format=GRAY8 !
- * m.sink_third \ v4l2src device=/dev/video3 ! videoconvert ! videoscale ! video/x-raw,format=RGB !
- * m.sink_colour
+ *   v4l2src device=/dev/video0 ! videoconvert ! videoscale ! \
+ *     video/x-raw,format=GRAY8 ! m.sink_ref \
+ *   v4l2src device=/dev/video1 ! videoconvert ! videoscale ! \
+ *     video/x-raw,format=GRAY8 ! m.sink_second \
+ *   v4l2src device=/dev/video2 ! videoconvert ! videoscale ! \
+ *     video/x-raw,format=GRAY8 ! m.sink_third \
+ *   v4l2src device=/dev/video3 ! videoconvert ! videoscale ! \
+ *     video/x-raw,format=RGB ! m.sink_colour
  * gst-launch-1.0 tistudiosrc rig=rig.yaml num-buffers=30 ! ticlusterdemux name=d \
  *   ticlustermux name=m rig=rig.yaml ! fakesink \
  *   d.src_ref ! queue ! m.sink_ref  d.src_second ! queue ! m.sink_second \

@@ -177,10 +177,15 @@ static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* 
   GstMapInfo depth{}, colour{};
   GstMemory* md = gst_buffer_peek_memory(inbuf, 0);
   GstMemory* mc = gst_buffer_peek_memory(inbuf, 1);
-  if (!gst_memory_map(md, &depth, GST_MAP_READ))
+  if (!gst_memory_map(md, &depth, GST_MAP_READ)) {
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot read the depth memory of the buffer"),
+                      (nullptr));
     return GST_FLOW_ERROR;
+  }
   if (!gst_memory_map(mc, &colour, GST_MAP_READ)) {
     gst_memory_unmap(md, &depth);
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot read the colour memory of the buffer"),
+                      (nullptr));
     return GST_FLOW_ERROR;
   }
   GstVideoFrame frame;

@@ -304,12 +304,17 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
   const unsigned plate_requests = self->impl->settings.plate_requests;
   GST_OBJECT_UNLOCK(self);
   if (!same_background(background, st.background)) {
+    // A new mode or learning length starts learning again (BackgroundModel::set_options).
+    if (background.mode != st.background.mode ||
+        background.learn_frames != st.background.learn_frames)
+      st.learnt_frames = 0;
     st.depth->set_background_options(background);
     st.background = background;
   }
   if (plate_requests != st.plate_requests_seen) {
     st.plate_requests_seen = plate_requests;
     st.depth->restart_background();
+    st.learnt_frames = 0;  // the plate counts from here, also when it was being learnt
     GST_INFO_OBJECT(self, "taking a new background plate");
   }
 
@@ -331,7 +336,9 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
 
   if (fs.learning)
     ++st.learnt_frames;
-  const bool learnt_now = st.was_learning && !fs.learning;
+  // Switching to background-mode=none ends learning without a plate: nothing to announce.
+  const bool learnt_now =
+      st.was_learning && !fs.learning && background.mode != ti::stereo::BackgroundMode::kNone;
   st.was_learning = fs.learning;
   GST_OBJECT_LOCK(self);
   Stats& s = self->impl->stats;
@@ -566,7 +573,7 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
       gobject_class, PROP_UNIQUENESS,
       g_param_spec_int("uniqueness", "Uniqueness",
                        "Percent by which the best depth's cost must beat every depth more than "
-                       "one step away; 0 = no test",
+                       "one step away; 0 = only ties are rejected",
                        0, 100, m.uniqueness_percent, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_CROSS_CHECK,

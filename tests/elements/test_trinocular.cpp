@@ -7,9 +7,11 @@
 #include <gst/video/video.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstring>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/gst_helpers.h"
@@ -215,6 +217,182 @@ TEST(TiTrinocular, UnusableCalibrationOrDepthRangeIsAnError) {
   text =
       pipeline_error("tistudiosrc num-buffers=1 ! titrinocular min-depth=3 max-depth=2 ! fakesink");
   EXPECT_NE(text.find("min-depth"), std::string::npos) << text;
+}
+
+namespace {
+
+GstMemory* memory_of(const std::vector<std::uint8_t>& bytes) {
+  void* data = g_memdup2(bytes.data(), bytes.size());
+  return gst_memory_new_wrapped(GstMemoryFlags(0), data, bytes.size(), 0, bytes.size(), data,
+                                g_free);
+}
+
+// A cluster buffer of `w` x `h` tight memories: three GRAY8 images of a textured plane 10 px of
+// disparity away (Tsukuba's geometry: 6 m) and an RGB image.
+GstBuffer* plane_buffer(int w, int h, int frame) {
+  std::vector<std::uint8_t> wide(std::size_t(w + 40) * h);
+  for (std::size_t i = 0; i < wide.size(); ++i)
+    wide[i] = std::uint8_t((i * 2654435761u + std::size_t(frame) * 97) >> 13);
+  GstBuffer* b = gst_buffer_new();
+  for (int j = 0; j < 3; ++j) {
+    const int x0 = j == 0 ? 20 : (j == 1 ? 30 : 10);
+    std::vector<std::uint8_t> img(std::size_t(w) * h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        img[std::size_t(y) * w + x] = wide[std::size_t(y) * (w + 40) + x0 + x];
+    gst_buffer_append_memory(b, memory_of(img));
+  }
+  const std::vector<std::uint8_t> colour(std::size_t(3) * w * h, 0x80);
+  gst_buffer_append_memory(b, memory_of(colour));
+  GST_BUFFER_PTS(b) = GstClockTime(frame) * GST_SECOND / 15;
+  GST_BUFFER_DURATION(b) = GST_SECOND / 15;
+  return b;
+}
+
+GstCaps* tsukuba_caps(int w, int h, const ti::core::Cluster& cluster) {
+  return ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, {w, h, {15, 1}, cluster});
+}
+
+ti::core::Cluster tsukuba_cluster_of_size(int w, int h) {
+  ti::core::Cluster cl;
+  cl.camera(ti::core::CameraRole::kReference) = ti::test::tsukuba_camera(3, w, h);
+  cl.camera(ti::core::CameraRole::kSecond) = ti::test::tsukuba_camera(4, w, h);
+  cl.camera(ti::core::CameraRole::kThird) = ti::test::tsukuba_camera(2, w, h);
+  cl.camera(ti::core::CameraRole::kColour) = ti::test::tsukuba_camera(3, w, h);
+  return cl;
+}
+
+// The text of the first error on `bus` ("" when there is none).
+std::string bus_error(GstBus* bus) {
+  std::string text;
+  if (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
+    GError* e = nullptr;
+    gst_message_parse_error(m, &e, nullptr);
+    text = e->message;
+    g_error_free(e);
+    gst_message_unref(m);
+  }
+  return text;
+}
+
+}  // namespace
+
+// The caps allow any size from 1x1, and the size may change mid-stream: every output has the
+// size of the caps in force, and depth comes back for the plane once the size allows it.
+TEST(TiTrinocular, TinyFramesAndANewSizeMidStream) {
+  GstHarness* h = gst_harness_new("titrinocular");
+  g_object_set(h->element, "background-mode", 2 /* none */, "min-depth", 3.0, "max-depth", 20.0,
+               nullptr);
+  for (auto [w, hh] : {std::pair{1, 1}, std::pair{8, 6}, std::pair{3, 2}, std::pair{64, 48}}) {
+    gst_harness_set_src_caps(h, tsukuba_caps(w, hh, tsukuba_cluster_of_size(w, hh)));
+    for (int frame = 0; frame < 2; ++frame) {
+      ASSERT_EQ(gst_harness_push(h, plane_buffer(w, hh, frame)), GST_FLOW_OK) << w << "x" << hh;
+      GstBuffer* out = gst_harness_pull(h);
+      ASSERT_TRUE(out);
+      ASSERT_EQ(gst_buffer_n_memory(out), 2u);
+      const cv::Mat d = depth_of(out, w, hh);
+      EXPECT_EQ(memory_bytes(out, 1).size(), std::size_t(3 * w * hh));
+      g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+      const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
+      EXPECT_EQ(info.width, w);
+      EXPECT_EQ(info.height, hh);
+      int right = 0;
+      for (int y = 0; y < hh; ++y)
+        for (int x = 0; x < w; ++x)
+          right += std::abs(d.at<std::uint16_t>(y, x) - 6000) < 60;
+      if (w < 5 || hh < 5) {
+        EXPECT_EQ(cv::countNonZero(d), 0) << w << "x" << hh;
+      } else if (w >= 64) {
+        EXPECT_GT(right, w * hh / 2) << w << "x" << hh;
+      }
+      gst_buffer_unref(out);
+    }
+  }
+  // A buffer of the old size after the new caps is an error, not a read past its end.
+  gst_harness_set_src_caps(h, tsukuba_caps(80, 60, tsukuba_cluster_of_size(80, 60)));
+  EXPECT_EQ(gst_harness_push(h, plane_buffer(64, 48, 0)), GST_FLOW_ERROR);
+  gst_harness_teardown(h);
+}
+
+// A calibration the caps parser accepts but that cannot be rectified (the third camera at the
+// reference camera's centre) refuses the caps with an error that says why.
+TEST(TiTrinocular, CapsThatCannotBeRectifiedAreRefused) {
+  GstHarness* h = gst_harness_new("titrinocular");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  ti::core::Cluster cl = tsukuba_cluster_of_size(16, 12);
+  cl.id = 3;
+  cl.camera(ti::core::CameraRole::kThird).extrinsics.translation_m = Eigen::Vector3d::Zero();
+  gst_harness_set_src_caps(h, tsukuba_caps(16, 12, cl));
+  EXPECT_EQ(gst_harness_push(h, plane_buffer(16, 12, 0)), GST_FLOW_NOT_NEGOTIATED);
+  const std::string text = bus_error(bus);
+  EXPECT_NE(text.find("cluster 3"), std::string::npos) << text;
+  EXPECT_NE(text.find("centre"), std::string::npos) << text;
+  // Usable caps afterwards work.
+  gst_harness_set_src_caps(h, tsukuba_caps(16, 12, tsukuba_cluster_of_size(16, 12)));
+  EXPECT_EQ(gst_harness_push(h, plane_buffer(16, 12, 0)), GST_FLOW_OK);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+// Background properties changed and the stats read from another thread while frames stream.
+// take-plate during learning starts the count of plate frames again.
+TEST(TiTrinocular, PropertiesChangeWhileStreaming) {
+  constexpr int kW = 24, kH = 18, kFrames = 40;
+  GstHarness* h = gst_harness_new("titrinocular");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  g_object_set(h->element, "learn-frames", 4, "min-depth", 3.0, "max-depth", 20.0, nullptr);
+  gst_harness_set_src_caps(h, tsukuba_caps(kW, kH, tsukuba_cluster_of_size(kW, kH)));
+  for (int frame = 0; frame < 2; ++frame) {
+    ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, 0)), GST_FLOW_OK);
+    gst_buffer_unref(gst_harness_pull(h));
+  }
+  g_object_set(h->element, "take-plate", TRUE, nullptr);
+  for (int frame = 0; frame < 5; ++frame) {
+    ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, 0)), GST_FLOW_OK);
+    gst_buffer_unref(gst_harness_pull(h));
+  }
+  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT);
+  ASSERT_TRUE(m);
+  guint64 learnt = 0;
+  EXPECT_TRUE(gst_structure_get_uint64(gst_message_get_structure(m), "frames", &learnt));
+  EXPECT_EQ(learnt, 4u);  // the plate requested, not the frames before the request
+  gst_message_unref(m);
+
+  std::atomic<bool> done{false};
+  std::thread changer([&] {
+    for (int i = 0; !done; ++i) {
+      g_object_set(h->element, "background-mode", i % 3, "threshold", 2.0 + i % 5, "learn-frames",
+                   1 + i % 3, "learning-rate", 0.01 * (i % 7), nullptr);
+      if (i % 4 == 0)
+        g_object_set(h->element, "take-plate", TRUE, nullptr);
+      GstStructure* stats = nullptr;
+      g_object_get(h->element, "stats", &stats, nullptr);
+      gst_structure_free(stats);
+      g_usleep(100);
+    }
+  });
+  for (int frame = 0; frame < kFrames; ++frame) {
+    ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, frame)), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h);
+    ASSERT_TRUE(out);
+    EXPECT_EQ(memory_bytes(out, 0).size(), std::size_t(2 * kW * kH));
+    gst_buffer_unref(out);
+  }
+  done = true;
+  changer.join();
+  GstStructure* stats = nullptr;
+  g_object_get(h->element, "stats", &stats, nullptr);
+  guint64 frames = 0;
+  EXPECT_TRUE(gst_structure_get_uint64(stats, "frames", &frames));
+  EXPECT_EQ(frames, guint64(2 + 5 + kFrames));
+  gst_structure_free(stats);
+  EXPECT_EQ(bus_error(bus), "");
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
 }
 
 // Real images through the capture path: Middlebury's Tsukuba views as four image files into

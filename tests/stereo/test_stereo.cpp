@@ -318,3 +318,184 @@ TEST(Trinocular, TsukubaWithinOnePixel) {
     EXPECT_LE(score.bad_rate(), 0.05);
   }
 }
+
+namespace {
+
+// A Tsukuba-like collinear cluster at any image size, with the colour camera of its own size and
+// place (so that its projections fall near and beyond its borders).
+// With `k1`, the focal length is twice the width, so that the distortion bends the small image.
+ti::core::Cluster small_cluster(int w, int h, int colour_w, int colour_h, double k1 = 0) {
+  ti::core::Cluster cl;
+  cl.camera(CameraRole::kReference) = ti::test::tsukuba_camera(3, w, h);
+  cl.camera(CameraRole::kSecond) = ti::test::tsukuba_camera(4, w, h);
+  cl.camera(CameraRole::kThird) = ti::test::tsukuba_camera(2, w, h);
+  cl.camera(CameraRole::kColour) = ti::test::tsukuba_camera(3, colour_w, colour_h);
+  cl.camera(CameraRole::kColour).extrinsics.translation_m = Eigen::Vector3d(0.03, 0.02, 0);
+  if (k1 != 0)
+    for (ti::core::Camera& c : cl.cameras) {
+      c.distortion.k1 = k1;
+      c.intrinsics.fx = c.intrinsics.fy = 2.0 * w;
+    }
+  return cl;
+}
+
+// What every output must satisfy, whatever the input: the reference camera's size, depth only
+// inside the searched range, colour only where there is depth, and counts that add up.
+void expect_sane_output(const TrinocularDepth& depth, const TrinocularStats& s,
+                        const ti::core::RgbdFrame& out, const std::string& what) {
+  const ti::core::Camera& ref = depth.cluster().camera(CameraRole::kReference);
+  ASSERT_EQ(out.depth_mm.type(), CV_16UC1) << what;
+  ASSERT_EQ(out.colour.type(), CV_8UC3) << what;
+  ASSERT_EQ(out.depth_mm.size(), cv::Size(ref.width, ref.height)) << what;
+  ASSERT_EQ(out.colour.size(), cv::Size(ref.width, ref.height)) << what;
+  const TrinocularMatcher m(depth.geometry(), depth.options().matcher);
+  // Hypotheses 1 to n - 2 can win, refined by at most half a step (the last one may lie a little
+  // beyond min-depth).
+  // The reference camera's z is the rectified z times the depth factor of the pixel.
+  const double lo = 1000 / m.inverse_depth(m.hypotheses() - 1.5);
+  const double hi = 1000 / m.inverse_depth(0.5);
+  const cv::Mat factor = make_rectification_maps(depth.cluster(), depth.geometry()).depth_factor;
+  int with_depth = 0;
+  for (int y = 0; y < out.depth_mm.rows; ++y)
+    for (int x = 0; x < out.depth_mm.cols; ++x) {
+      const int mm = out.depth_mm.at<std::uint16_t>(y, x);
+      const double k = factor.at<float>(y, x);
+      if (mm) {
+        ++with_depth;
+        EXPECT_TRUE(mm >= k * lo - 1 && mm <= k * hi + 1)
+            << what << ": " << mm << " mm at " << x << "," << y;
+      } else {
+        EXPECT_EQ(out.colour.at<cv::Vec3b>(y, x), cv::Vec3b(0, 0, 0)) << what;
+      }
+    }
+  EXPECT_EQ(s.depth_pixels, with_depth) << what;
+  EXPECT_LE(s.colour_hidden, s.depth_pixels) << what;
+  const MatchStats& ms = s.match;
+  EXPECT_EQ(ms.foreground, ms.out_of_range + ms.not_unique + ms.inconsistent + ms.matched +
+                               ms.speckles - ms.filled)
+      << what;
+}
+
+}  // namespace
+
+// Tiny images (the caps allow 1x1), odd sizes, distortion, shifts wider than the image, every
+// pixel foreground (the mask touching the border), a single searched pixel, and no foreground.
+TEST(Trinocular, TinyAndDegenerateImages) {
+  cv::RNG rng(7);
+  for (auto [w, h] :
+       {std::pair{1, 1}, std::pair{2, 3}, std::pair{4, 4}, std::pair{5, 5}, std::pair{6, 5},
+        std::pair{8, 6}, std::pair{9, 7}, std::pair{17, 11}, std::pair{41, 29}})
+    for (double k1 : {0.0, -0.2})
+      for (bool fill : {false, true}) {
+        const std::string what = std::to_string(w) + "x" + std::to_string(h) +
+                                 " k1=" + std::to_string(k1) + (fill ? " fill" : "");
+        const ti::core::Cluster cl = small_cluster(w, h, std::max(1, w / 2 + 1), h + 1, k1);
+        TrinocularOptions o;
+        o.background = {.mode = BackgroundMode::kNone};
+        o.matcher = {.min_depth_m = 3, .max_depth_m = 20, .fill_holes = fill};
+        TrinocularDepth depth(cl, o);
+        // A textured fronto-parallel plane at 6 m: 10 px of disparity, more than some images
+        // are wide.
+        constexpr int kDisparity = 10, kPad = 2 * kDisparity;
+        cv::Mat wide(h, w + 2 * kPad, CV_8U);
+        rng.fill(wide, cv::RNG::UNIFORM, 0, 256);
+        cv::GaussianBlur(wide, wide, {0, 0}, 1.2);
+        const std::array<cv::Mat, 3> gray = {
+            wide.colRange(kPad, kPad + w).clone(),
+            wide.colRange(kPad + kDisparity, kPad + kDisparity + w).clone(),
+            wide.colRange(kPad - kDisparity, kPad - kDisparity + w).clone()};
+        const ti::core::Camera& cc = cl.camera(CameraRole::kColour);
+        cv::Mat colour(cc.height, cc.width, CV_8UC3);
+        rng.fill(colour, cv::RNG::UNIFORM, 0, 256);
+        ti::core::RgbdFrame out;
+        const TrinocularStats s = depth.process(gray, colour, out);
+        expect_sane_output(depth, s, out, what);
+        const RectifiedGeometry& g = depth.geometry();
+        if (k1 == 0) {
+          // Parallel ideal cameras: the rectified grid is the image, all of it seen, and every
+          // pixel off the 5 x 5 census border is searched.
+          EXPECT_EQ(g.width, w) << what;
+          EXPECT_EQ(g.height, h) << what;
+          EXPECT_EQ(s.match.foreground, std::max(0, w - 4) * std::max(0, h - 4)) << what;
+        }
+        if (k1 == 0 && w >= 41) {
+          int right = 0;
+          for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+              right += std::abs(out.depth_mm.at<std::uint16_t>(y, x) - 6000) < 60;
+          EXPECT_GT(right, s.match.foreground / 2) << what;
+        }
+        if (w < 5 || h < 5) {
+          EXPECT_EQ(s.depth_pixels, 0) << what;
+        }
+      }
+
+  // The studio's L-shaped triplets (vertical shifts, rotated cameras, distortion) at its smallest
+  // sizes.
+  for (auto [w, h] : {std::pair{16, 16}, std::pair{17, 19}, std::pair{33, 25}})
+    for (int id : {0, 6}) {
+      const std::string what = "studio cluster " + std::to_string(id) + " " + std::to_string(w) +
+                               "x" + std::to_string(h);
+      const ti::core::Cluster cl =
+          ti::studio::make_studio_rig({.width = w, .height = h}).clusters[id];
+      TrinocularOptions o;
+      o.background.mode = BackgroundMode::kNone;
+      TrinocularDepth depth(cl, o);
+      std::array<cv::Mat, 3> gray;
+      for (cv::Mat& g : gray) {
+        g.create(h, w, CV_8U);
+        rng.fill(g, cv::RNG::UNIFORM, 0, 256);
+      }
+      cv::Mat colour(h, w, CV_8UC3);
+      rng.fill(colour, cv::RNG::UNIFORM, 0, 256);
+      ti::core::RgbdFrame out;
+      const TrinocularStats s = depth.process(gray, colour, out);
+      expect_sane_output(depth, s, out, what);
+    }
+
+  // Background subtraction on small images: a flat plate, then the plate again (no foreground),
+  // then texture everywhere (everything foreground, up to the borders), twice.
+  for (auto [w, h] : {std::pair{1, 1}, std::pair{5, 5}, std::pair{8, 6}, std::pair{23, 17}}) {
+    const std::string what = "background " + std::to_string(w) + "x" + std::to_string(h);
+    const ti::core::Cluster cl = small_cluster(w, h, w, h);
+    TrinocularOptions o;
+    o.background = {.mode = BackgroundMode::kAdaptive, .learn_frames = 2};
+    o.matcher = {.min_depth_m = 3, .max_depth_m = 20};
+    TrinocularDepth depth(cl, o);
+    const cv::Mat flat(h, w, CV_8U, cv::Scalar(100));
+    const cv::Mat flat_rgb(h, w, CV_8UC3, cv::Scalar(100, 100, 100));
+    ti::core::RgbdFrame out;
+    for (int i = 0; i < 2; ++i) {
+      const TrinocularStats s = depth.process({flat, flat, flat}, flat_rgb, out);
+      EXPECT_TRUE(s.learning) << what;
+      EXPECT_EQ(out.valid_pixels(), 0) << what;
+    }
+    TrinocularStats s = depth.process({flat, flat, flat}, flat_rgb, out);
+    EXPECT_FALSE(s.learning) << what;
+    EXPECT_EQ(s.match.foreground, 0) << what;
+    EXPECT_EQ(out.valid_pixels(), 0) << what;
+    expect_sane_output(depth, s, out, what + " empty");
+    for (int i = 0; i < 2; ++i) {
+      std::array<cv::Mat, 3> gray;
+      for (cv::Mat& g : gray) {
+        g.create(h, w, CV_8U);
+        rng.fill(g, cv::RNG::UNIFORM, 0, 60);  // far below the plate: foreground
+      }
+      s = depth.process(gray, flat_rgb, out);
+      EXPECT_EQ(s.match.foreground, std::max(0, w - 4) * std::max(0, h - 4)) << what;
+      expect_sane_output(depth, s, out, what + " full");
+    }
+  }
+}
+
+// Calibrations that parse but cannot be matched are errors, not undefined behaviour: focal
+// lengths or baselines so large that the image size or the number of hypotheses overflow.
+TEST(Trinocular, ExtremeCalibrationsAreErrors) {
+  ti::core::Cluster cl = small_cluster(8, 6, 8, 6);
+  cl.camera(CameraRole::kSecond).intrinsics.fx = 1e15;
+  cl.camera(CameraRole::kSecond).intrinsics.fy = 1e15;
+  EXPECT_THROW(TrinocularDepth{cl}, ti::core::Error);
+  cl = small_cluster(8, 6, 8, 6);
+  cl.camera(CameraRole::kSecond).extrinsics.translation_m = Eigen::Vector3d(1e12, 0, 0);
+  EXPECT_THROW(TrinocularDepth{cl}, ti::core::Error);
+}
