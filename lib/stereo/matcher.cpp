@@ -154,7 +154,9 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
   // so that every target is one load without bounds checks: census in bits 0-47, intensity in
   // bits 48-55, and in bits 56-57 what the pixel is: 0 foreground, 1 background, 2 no
   // information (outside the view or the census border, and the margin).
-  const int m = margin_, wp = w + 2 * m, hp = h + 2 * m;
+  // A shift longer than the image lands outside it from every pixel, as does the same shift cut
+  // to one pixel more than the image: the margin need not exceed that.
+  const int m = std::min(margin_, std::max(w, h) + 1), wp = w + 2 * m, hp = h + 2 * m;
   const int rx = options_.census_width / 2, ry = options_.census_height / 2;
   constexpr std::uint64_t kNone = std::uint64_t(2) << 56;
   std::array<std::vector<std::ptrdiff_t>, kTripletSize> offsets;
@@ -173,7 +175,8 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
     }
     offsets[j].resize(std::size_t(n));
     for (int k = 0; k < n; ++k)
-      offsets[j][k] = std::ptrdiff_t(shifts_[j][k].y) * wp + shifts_[j][k].x;
+      offsets[j][k] = std::ptrdiff_t(std::clamp(shifts_[j][k].y, -m, m)) * wp +
+                      std::clamp(shifts_[j][k].x, -m, m);
   }
   cost_.resize(std::size_t(box_.area()) * np);
   std::array<std::vector<std::int16_t>, kTripletSize> pair;

@@ -176,13 +176,24 @@ ClusterImages ClusterRenderer::compose(const BodyMesh* body, const PosedBody& po
 
 core::RgbdFrame ClusterRenderer::render_truth(const BodyMesh& body, const PosedBody& posed,
                                               const LitBody& lit) {
+  return compose_truth(&body, posed, lit, posed.t_s);
+}
+
+core::RgbdFrame ClusterRenderer::render_truth_empty(double t_s) {
+  return compose_truth(nullptr, PosedBody{}, LitBody{}, t_s);
+}
+
+core::RgbdFrame ClusterRenderer::compose_truth(const BodyMesh* body, const PosedBody& posed,
+                                               const LitBody& lit, double t_s) {
   CameraState& s = cameras_[0];
   const int w = s.projector.camera().width, h = s.projector.camera().height;
-  s.projector.project(posed.positions, projected_);
   rgb_target_.reset(w, h);
-  rasterize<3>(projected_, body.triangles, lit.rgb, rgb_target_);
+  if (body) {
+    s.projector.project(posed.positions, projected_);
+    rasterize<3>(projected_, body->triangles, lit.rgb, rgb_target_);
+  }
   core::RgbdFrame f(w, h);
-  const float drift = Lighting::drift(posed.t_s);
+  const float drift = Lighting::drift(t_s);
   std::uint16_t* dp = f.depth_mm.ptr<std::uint16_t>();
   std::uint8_t* cp = f.colour.ptr<std::uint8_t>();
   for (std::size_t i = 0; i < std::size_t(w) * h; ++i) {

@@ -71,12 +71,17 @@ class ClusterRenderer {
   // Ground truth registered to the reference camera: true depth (performer only) and
   // noise-free colour.
   core::RgbdFrame render_truth(const BodyMesh& body, const PosedBody& posed, const LitBody& lit);
+  // The same with nobody in the studio at time `t_s`: no depth, the noise-free room.
+  core::RgbdFrame render_truth_empty(double t_s);
 
  private:
   // render() and render_empty(): `body` null = no performer.
   ClusterImages compose(const BodyMesh* body, const PosedBody& posed, const LitBody& lit,
                         double t_s, std::uint64_t frame_key, bool with_true_depth,
                         bool colour_only);
+
+  core::RgbdFrame compose_truth(const BodyMesh* body, const PosedBody& posed, const LitBody& lit,
+                                double t_s);
 
   struct CameraState {
     Projector projector;

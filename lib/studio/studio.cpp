@@ -117,4 +117,11 @@ StudioFrame Studio::render_empty(double t_s, std::uint64_t frame_key, bool with_
   return f;
 }
 
+StudioFrame Studio::render_empty_truth(double t_s) {
+  StudioFrame f;
+  f.posed.t_s = t_s;
+  f.truth = renderer_->render_truth_empty(t_s);
+  return f;
+}
+
 }  // namespace ti::studio

@@ -91,6 +91,8 @@ class Studio {
   // The cluster's cameras at time `t_s` with nobody in the studio (a background plate; only
   // `images` is filled, true depth all 0 when asked for).
   StudioFrame render_empty(double t_s, std::uint64_t frame_key, bool with_true_depth = false);
+  // Ground truth of the empty studio (only `truth` is filled: no depth, the noise-free room).
+  StudioFrame render_empty_truth(double t_s);
 
  private:
   std::shared_ptr<const Performer> performer_;

@@ -906,8 +906,8 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
       g_param_spec_uint64("tolerance", "Tolerance",
                           "Largest difference in running time (ns) between a reference frame and "
                           "the frames matched with it; 0 = half a frame of the reference input. "
-                          "Added to the latency",
-                          0, G_MAXUINT64, kDefaultTolerance, ready_only));
+                          "Added to the latency; at most 10 s",
+                          0, 10 * GST_SECOND, kDefaultTolerance, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",

@@ -497,14 +497,15 @@ static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
       gobject_class, PROP_TOLERANCE,
       g_param_spec_uint64("tolerance", "Tolerance",
                           "ticlustermux's tolerance: largest difference in capture time (ns) "
-                          "between the frames of one cluster frame",
-                          0, G_MAXUINT64, kDefaultTolerance, ready_only));
+                          "between the frames of one cluster frame; at most 10 s",
+                          0, 10 * GST_SECOND, kDefaultTolerance, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_LATENCY,
-      g_param_spec_uint64("latency", "Latency",
-                          "ticlustermux's latency: how much longer (ns) than the tolerance it "
-                          "waits for a camera's frame, for the time the conversions take",
-                          0, G_MAXUINT64, kDefaultLatency, ready_only));
+      g_param_spec_uint64(
+          "latency", "Latency",
+          "ticlustermux's latency: how much longer (ns) than the tolerance it "
+          "waits for a camera's frame, for the time the conversions take; at most 10 s",
+          0, 10 * GST_SECOND, kDefaultLatency, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",

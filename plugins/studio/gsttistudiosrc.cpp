@@ -475,12 +475,9 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   GstBuffer* buf = gst_buffer_new();
   try {
     ti::studio::StudioFrame f =
-        empty ? st.studio->render_empty(t_s, pts)
-              : st.studio->render(performance_s, pts, to_output(st.settings.output));
-    if (empty && st.settings.output == TI_STUDIO_OUTPUT_RGBD) {
-      const ti::core::Camera& ref = st.studio->cluster().camera(ti::core::CameraRole::kReference);
-      f.truth = ti::core::RgbdFrame(ref.width, ref.height);  // nobody: no depth
-    }
+        !empty ? st.studio->render(performance_s, pts, to_output(st.settings.output))
+        : st.settings.output == TI_STUDIO_OUTPUT_RGBD ? st.studio->render_empty_truth(t_s)
+                                                      : st.studio->render_empty(t_s, pts);
     std::vector<const cv::Mat*> planes;
     switch (st.settings.output) {
       case TI_STUDIO_OUTPUT_CLUSTER:

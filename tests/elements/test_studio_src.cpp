@@ -4,6 +4,7 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -398,4 +399,32 @@ TEST(TiStudioSrc, ASeekThatOnlySetsTheStopContinuesFromThePosition) {
     EXPECT_GE(GST_BUFFER_PTS(b) + GST_SECOND / 15 * 3, last) << "frame " << i << " after the seek";
     gst_buffer_unref(b);
   }
+}
+
+TEST(TiStudioSrc, EmptyFramesShowTheRoomThenThePerformanceStarts) {
+  // Ground truth: no depth and the noise-free room while empty; the performer afterwards, at the
+  // pose of t = 0 (the performance starts after the empty frames).
+  Studio rgbd("tistudiosrc output=rgbd empty-frames=2");
+  Studio plain("tistudiosrc output=rgbd");
+  GstBuffer* e0 = rgbd.pull();
+  GstBuffer* e1 = gst_harness_pull(rgbd.get());
+  GstBuffer* p0 = gst_harness_pull(rgbd.get());
+  GstBuffer* reference = plain.pull();
+  ASSERT_TRUE(e0 && e1 && p0 && reference);
+  for (GstBuffer* e : {e0, e1}) {
+    const std::vector<std::uint8_t> depth = memory_bytes(e, 0);
+    EXPECT_TRUE(std::all_of(depth.begin(), depth.end(), [](std::uint8_t v) { return v == 0; }));
+    const std::vector<std::uint8_t> colour = memory_bytes(e, 1);
+    EXPECT_GT(std::count_if(colour.begin(), colour.end(), [](std::uint8_t v) { return v > 20; }),
+              std::ptrdiff_t(colour.size() / 2));  // the lit room
+    EXPECT_EQ(ti::gst::get_pose_meta(e), nullptr);
+  }
+  EXPECT_EQ(GST_BUFFER_PTS(p0), 2 * GST_SECOND / 15);
+  const ti::gst::PoseSample* pose = ti::gst::get_pose_meta(p0);
+  ASSERT_NE(pose, nullptr);
+  EXPECT_DOUBLE_EQ(pose->t_s, 0.0);
+  // The same pose, so the same true depth, as a stream without empty frames shows first.
+  EXPECT_EQ(memory_bytes(p0, 0), memory_bytes(reference, 0));
+  for (GstBuffer* b : {e0, e1, p0, reference})
+    gst_buffer_unref(b);
 }
