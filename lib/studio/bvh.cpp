@@ -1226,11 +1226,18 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
       lo = lo.cwiseMin(frame_root_[f]);
       hi = hi.cwiseMax(frame_root_[f]);
     }
-    Vector3d shift =
-        -0.5 * (lo + hi) + Vector3d(options_.start_xz_m.x(), 0, options_.start_xz_m.y());
-    shift.y() = 0;
-    for (Vector3d& r : frame_root_)
-      r += shift;
+    Vector3d centre = 0.5 * (lo + hi);
+    centre.y() = 0;
+    const Vector3d target(options_.start_xz_m.x(), 0, options_.start_xz_m.y());
+    // A walk longer than the capture area is shortened about its middle, so that the
+    // performer stays inside the workspace instead of walking into a camera.
+    const double extent = std::max(hi.x() - lo.x(), hi.z() - lo.z());
+    path_scale_ =
+        options_.max_path_m > 0 && extent > options_.max_path_m ? options_.max_path_m / extent : 1;
+    for (Vector3d& r : frame_root_) {
+      const Vector3d d = r - centre;
+      r = Vector3d(target.x() + d.x() * path_scale_, r.y(), target.z() + d.z() * path_scale_);
+    }
   }
 }
 

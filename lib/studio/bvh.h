@@ -85,6 +85,11 @@ struct BvhOptions {
   // in the middle of the studio; without, where the clip starts.
   Eigen::Vector2d start_xz_m = Eigen::Vector2d::Zero();
   bool centre_path = true;
+  // With centre_path: the largest horizontal extent (x or z) of the root's path. A longer walk
+  // is shortened about its middle by the same factor in x and z, so that the performer stays
+  // inside the studio's 2 x 2 m workspace (1.3 m leaves room for the arms and the stride; the
+  // feet then slide a little). 0 = keep the path's length.
+  double max_path_m = 1.3;
 };
 
 // A joint name as the naming schemes compare it: lower case, without a namespace
@@ -105,6 +110,8 @@ class BvhMotion final : public Motion {
   const BvhClip& clip() const { return clip_; }
   BvhUnit unit() const { return unit_; }
   bool skipped_t_pose() const { return first_frame_ > 0; }
+  // The factor the root's horizontal path was shortened by (BvhOptions::max_path_m); 1 = not.
+  double path_scale() const { return path_scale_; }
   // For each target link, the BVH joint it follows (-1: follows its parent).
   const std::vector<int>& mapping() const { return mapping_; }
   // Name of the naming scheme that matched, e.g. "cmu-cgspeed", "cmu", "daz", "mixamo".
@@ -122,6 +129,7 @@ class BvhMotion final : public Motion {
   Eigen::Quaterniond facing_ = Eigen::Quaterniond::Identity();  // BVH forward -> +z, about y
   std::vector<Eigen::Quaterniond> frame_globals_;               // frame-major, per target link
   std::vector<Eigen::Vector3d> frame_root_;                     // per frame, world root position
+  double path_scale_ = 1;
 };
 
 }  // namespace ti::studio

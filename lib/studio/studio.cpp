@@ -66,10 +66,14 @@ Performance make_performance(const StudioSettings& settings, const core::Skeleto
     options.unit = settings.bvh_unit;
     auto bvh = std::make_shared<BvhMotion>(load_bvh(settings.motion_path), skeleton, options);
     char buf[256];
-    std::snprintf(buf, sizeof buf, ": %d frames at %.4g fps, naming scheme %s, unit %s%s",
+    char scaled[64] = "";
+    if (bvh->path_scale() < 1)
+      std::snprintf(scaled, sizeof scaled, ", walk shortened to %.0f %% to stay in the workspace",
+                    100 * bvh->path_scale());
+    std::snprintf(buf, sizeof buf, ": %d frames at %.4g fps, naming scheme %s, unit %s%s%s",
                   bvh->clip().frame_count, 1.0 / bvh->clip().frame_time_s, bvh->scheme().c_str(),
                   std::string(unit_name(bvh->unit())).c_str(),
-                  bvh->skipped_t_pose() ? ", T-pose frame 0 skipped" : "");
+                  bvh->skipped_t_pose() ? ", T-pose frame 0 skipped" : "", scaled);
     p.description = settings.motion_path + buf;
     p.motion = bvh;
   }

@@ -11,7 +11,8 @@
 //   rendered beforehand, 24 frames cycled): rectification, background, matching, output.
 //   Counters: the time per stage.
 // - BM_Tsukuba: the 384x288 Middlebury images with col2 and col4, no background subtraction.
-// - BM_TwelveClustersTwoCores: all 12 clusters' frames on two threads (6 clusters each);
+// - BM_TwelveClustersTwoCores: all 12 clusters' frames on two threads (6 clusters each, 3 wide
+//   and 3 narrow);
 //   items = cluster frames; clusters_at_15fps = cluster frames per second / 15.
 #include <benchmark/benchmark.h>
 
@@ -20,6 +21,7 @@
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -126,10 +128,12 @@ void BM_TwelveClustersTwoCores(benchmark::State& state) {
     depth.push_back(learnt_depth(c, 320));
   constexpr int kFrames = 8;
   for (auto _ : state) {
+    // Each thread takes three wide and three narrow clusters (0, 1, 4, 5, 8, 9 and the others),
+    // so that both have the same work.
     auto work = [&](int first) {
       ti::core::RgbdFrame out;
       for (int f = 0; f < kFrames; ++f)
-        for (int c = first; c < 12; c += 2) {
+        for (int c = 2 * first; c < 12; c += (c % 2 == 0 ? 1 : 3)) {
           const auto& im = recorded(c, 320).frames[std::size_t(f)];
           depth[std::size_t(c)]->process({im.gray[0], im.gray[1], im.gray[2]}, im.colour, out);
         }
@@ -169,6 +173,53 @@ void print_accuracy() {
       "%-8s %-5s %8.1f%% %9.2f%% %7.2f%% %9.2f%% %11.2f%%   (goals: >= 85, <= 2, -, <= 2)\n", "all",
       "", 100 * a.coverage, 100 * a.median_rel_error, 100 * a.p95_rel_error,
       100 * a.wrong_10_percent, 100 * a.false_depth_rate);
+  // The CMU motion files: the same, pooled over the 12 clusters, 12 frames each.
+  const std::filesystem::path cmu = ti::test::shared_data("mocap/cmu");
+  if (std::filesystem::is_directory(cmu)) {
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(cmu))
+      if (e.path().extension() == ".bvh")
+        files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    const ti::core::Rig rig = ti::studio::make_studio_rig();
+    for (const auto& file : files) {
+      ti::stereo::DepthAccuracyPool pool;
+      std::string worst;
+      double worst_coverage = 2;
+      for (int c = 0; c < 12; ++c) {
+        ti::studio::StudioSettings settings;
+        settings.cluster = c;
+        settings.motion_path = file.string();
+        ti::studio::Studio studio(settings, rig);
+        TrinocularDepth depth(rig.clusters[std::size_t(c)]);
+        ti::stereo::DepthAccuracyPool cluster_pool;
+        ti::core::RgbdFrame out;
+        std::uint64_t key = 1;
+        for (int i = 0; i < 10; ++i) {
+          const auto im = studio.render_empty(i / 15.0, key++).images;
+          depth.process({im.gray[0], im.gray[1], im.gray[2]}, im.colour, out);
+        }
+        for (int i = 0; i < 12; ++i) {
+          const double t = 1.0 + i * (studio.duration_s().value_or(10) - 1.0) / 12;
+          const auto im = studio.render(t, key++, ti::studio::StudioOutput::kCluster, true).images;
+          depth.process({im.gray[0], im.gray[1], im.gray[2]}, im.colour, out);
+          pool.add(out.depth_mm, im.true_depth_mm);
+          cluster_pool.add(out.depth_mm, im.true_depth_mm);
+        }
+        const double cov = cluster_pool.result().coverage;
+        if (cov < worst_coverage) {
+          worst_coverage = cov;
+          worst = "cluster " + std::to_string(c);
+        }
+      }
+      const ti::stereo::DepthAccuracy a = pool.result();
+      std::printf(
+          "%s, 12 clusters x 12 frames: coverage %.1f %%, median %.2f %%, 95th %.2f %%, "
+          "off by >10 %% %.2f %%; lowest coverage %.1f %% (%s)\n",
+          file.filename().c_str(), 100 * a.coverage, 100 * a.median_rel_error,
+          100 * a.p95_rel_error, 100 * a.wrong_10_percent, 100 * worst_coverage, worst.c_str());
+    }
+  }
   if (!std::filesystem::exists(ti::test::tsukuba_dir())) {
     std::printf("Tsukuba: missing %s\n", ti::test::tsukuba_dir().c_str());
     return;

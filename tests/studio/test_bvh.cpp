@@ -366,6 +366,40 @@ TEST_P(CmuTest, RetargetsOntoThePerformer) {
   EXPECT_TRUE(end.root_position_m.isApprox(after.root_position_m, 1e-12));
 }
 
+// A walk longer than the workspace allows is shortened about its middle; max_path_m = 0 keeps it.
+TEST_P(CmuTest, LongWalksStayInsideTheWorkspace) {
+  const std::filesystem::path path = cmu_dir() / GetParam().file;
+  REQUIRE_CMU_FILE(path);
+  const core::Skeleton s = performer_skeleton();
+  const BvhClip clip = load_bvh(path);
+  BvhOptions keep;
+  keep.max_path_m = 0;
+  const BvhMotion fitted(clip, s), original(clip, s, keep);
+  auto extent = [](const BvhMotion& m) {
+    Vector3d lo = m.pose_at(0).root_position_m, hi = lo;
+    for (double t = 0; t <= *m.duration_s(); t += 0.05) {
+      lo = lo.cwiseMin(m.pose_at(t).root_position_m);
+      hi = hi.cwiseMax(m.pose_at(t).root_position_m);
+    }
+    return std::pair{std::max(hi.x() - lo.x(), hi.z() - lo.z()), Vector3d(0.5 * (lo + hi))};
+  };
+  const auto [fitted_extent, fitted_centre] = extent(fitted);
+  const auto [original_extent, original_centre] = extent(original);
+  EXPECT_LE(fitted_extent, BvhOptions{}.max_path_m + 1e-6);
+  EXPECT_NEAR(fitted_extent, std::min(original_extent, BvhOptions{}.max_path_m), 0.02);
+  EXPECT_NEAR(fitted.path_scale(), std::min(1.0, BvhOptions{}.max_path_m / original_extent), 0.02);
+  EXPECT_EQ(original.path_scale(), 1.0);
+  // Still centred; heights and rotations untouched.
+  EXPECT_NEAR(fitted_centre.x(), 0, 0.005);  // sampled every 0.05 s
+  EXPECT_NEAR(fitted_centre.z(), 0, 0.005);
+  for (double t : {0.5, 2.0, 4.0}) {
+    EXPECT_NEAR(fitted.pose_at(t).root_position_m.y(), original.pose_at(t).root_position_m.y(),
+                1e-12);
+    EXPECT_TRUE(fitted.pose_at(t).local_rotations[3].isApprox(
+        original.pose_at(t).local_rotations[3], 1e-12));
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Cmu, CmuTest,
                          ::testing::Values(CmuCase{"131_01.bvh", 994}, CmuCase{"131_02.bvh", 1247}),
                          [](const auto& info) {
