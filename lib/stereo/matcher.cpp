@@ -109,6 +109,8 @@ TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
   if (o.census_width < 3 || o.census_height < 3 || o.census_width % 2 == 0 ||
       o.census_height % 2 == 0 || o.census_width * o.census_height > 49)
     throw core::Error("census window: odd width and height of at least 3, at most 49 pixels");
+  if (o.paths != 4 && o.paths != 8)
+    throw core::Error("SGM paths: 4 or 8");
   if (o.p1 < 0 || o.p2 < o.p1 || o.p2 > 2000)
     throw core::Error("SGM penalties: need 0 <= p1 <= p2 <= 2000");
   const double b = geometry_.max_baseline_px_m();

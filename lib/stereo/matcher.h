@@ -13,7 +13,7 @@
 //    same depth space. A target that falls on that camera's background adds
 //    `background_penalty` (a person's point cannot be seen as background); a target outside the
 //    image costs half of the census bits (no information).
-// 3. Semi-global aggregation along 8 paths (rows, columns and diagonals; 4 with paths = 4) with
+// 3. Semi-global aggregation along 4 paths (rows and columns; 8 with the diagonals) with
 //    penalties p1 for a step of one hypothesis and p2 for larger jumps (p2 lowered across
 //    intensity edges); paths start afresh at the edge of the foreground, so the background never
 //    smooths into the person.
@@ -50,7 +50,7 @@ struct MatcherOptions {
   int census_width = 5, census_height = 5;  // odd, at most 49 pixels (48 bits)
   int p1 = 20;                              // SGM penalty for one step (census bits)
   int p2 = 160;                             // SGM penalty for a larger jump
-  int paths = 8;                            // SGM paths: 4 (rows and columns) or 8 (and diagonals)
+  int paths = 4;                            // SGM paths: 4 (rows and columns) or 8 (and diagonals)
   int background_penalty = 24;
   // When > 0, the worse of the two cameras' costs counts at most this much more than the better
   // one (census bits), so that a point hidden from one camera is matched by the other.

@@ -66,6 +66,7 @@ enum {
   PROP_MAX_DEPTH,
   PROP_P1,
   PROP_P2,
+  PROP_PATHS,
   PROP_UNIQUENESS,
   PROP_CROSS_CHECK,
   PROP_SPECKLE_SIZE,
@@ -404,6 +405,9 @@ static void ti_trinocular_set_property(GObject* object, guint id, const GValue* 
     case PROP_P2:
       s.matcher.p2 = g_value_get_int(value);
       break;
+    case PROP_PATHS:
+      s.matcher.paths = g_value_get_int(value) >= 8 ? 8 : 4;
+      break;
     case PROP_UNIQUENESS:
       s.matcher.uniqueness_percent = g_value_get_int(value);
       break;
@@ -455,6 +459,9 @@ static void ti_trinocular_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_P2:
       g_value_set_int(value, s.matcher.p2);
+      break;
+    case PROP_PATHS:
+      g_value_set_int(value, s.matcher.paths);
       break;
     case PROP_UNIQUENESS:
       g_value_set_int(value, s.matcher.uniqueness_percent);
@@ -569,6 +576,13 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
                        "Semi-global matching penalty for a larger depth jump (at least p1; "
                        "lowered across intensity edges)",
                        0, 2000, m.p2, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_PATHS,
+      g_param_spec_int("paths", "Paths",
+                       "Semi-global matching paths: 4 (rows and columns) or 8 (and the "
+                       "diagonals: a little more robust on cluttered scenes, 1.4 times the "
+                       "matching time); other values are rounded to one of them",
+                       4, 8, m.paths, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_UNIQUENESS,
       g_param_spec_int("uniqueness", "Uniqueness",
