@@ -9,10 +9,13 @@
 // 2. Hypotheses uniform in inverse depth w between 1/max_depth and 1/min_depth, one step moving
 //    the longest baseline's image point by `step_px`. For every foreground reference pixel p and
 //    hypothesis w, the cost is the sum over the second and third cameras of the Hamming distance
-//    between p's census and the census at p + shift_j(w) (nearest pixel): both pairs vote in the
-//    same depth space. A target that falls on that camera's background adds
-//    `background_penalty` (a person's point cannot be seen as background); a target outside the
-//    image costs half of the census bits (no information).
+//    between p's census and the census at p + shift_j(w) (nearest pixel), plus the absolute
+//    intensity difference truncated at `intensity_limit`, times `intensity_weight` / 16: both
+//    pairs vote in the same depth space, the worse one counting at most `occlusion_truncation`
+//    more than the better one (a point hidden from one camera is matched by the other). A target
+//    that falls on that camera's background adds `background_penalty` (a person's point cannot
+//    be seen as background); a target outside the image costs half of the census bits (no
+//    information).
 // 3. Semi-global aggregation along 4 paths (rows and columns; 8 with the diagonals) with
 //    penalties p1 for a step of one hypothesis and p2 for larger jumps (p2 lowered across
 //    intensity edges); paths start afresh at the edge of the foreground, so the background never
@@ -27,9 +30,10 @@
 //      p's within one step, for at least one of the two cameras (a point occluded in one camera
 //      is still checked by the other);
 //    - speckle removal: connected regions smaller than `speckle_size` pixels whose hypotheses
-//      differ by at most two steps are dropped (cv::filterSpeckles).
+//      differ by at most two steps are dropped (cv::filterSpeckles);
 //    - `fill_holes` (off by default): rejected pixels inside the foreground take the farther of
-//      the nearest valid values on their row (background-side fill, for dense evaluations).
+//      the nearest valid values on their row (background-side fill, for dense evaluations);
+//    - `median` (on by default): a 3 x 3 median of the result.
 //
 // Thread-safety: match() is not reentrant per instance (scratch buffers).
 #pragma once

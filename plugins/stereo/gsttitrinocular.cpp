@@ -23,8 +23,17 @@
  * gst-launch-1.0 tistudiosrc empty-frames=10 num-buffers=40 ! titrinocular ! fakesink
  * gst-launch-1.0 tistudiosrc cluster=1 empty-frames=10 num-buffers=40 ! titrinocular ! \
  *     tirgbdview ! videoconvert ! pngenc ! multifilesink location=depth-%04d.png
- * gst-launch-1.0 ticlustermux name=m rig=tsukuba.yaml ! titrinocular background-mode=none \
- *     min-depth=3 max-depth=20 fill-holes=true ! fakesink  ...
+ * gst-launch-1.0 ticlustermux name=m rig=tsukuba.yaml cluster=0 ! \
+ *     titrinocular background-mode=none min-depth=3 max-depth=20 fill-holes=true ! \
+ *     tirgbdview mode=depth near=3 far=12 ! videoconvert ! pngenc ! filesink location=d.png \
+ *   filesrc location=col3.ppm ! pnmdec ! videoconvert ! video/x-raw,format=GRAY8 ! \
+ *     imagefreeze num-buffers=1 ! m.sink_ref \
+ *   filesrc location=col4.ppm ! pnmdec ! videoconvert ! video/x-raw,format=GRAY8 ! \
+ *     imagefreeze num-buffers=1 ! m.sink_second \
+ *   filesrc location=col2.ppm ! pnmdec ! videoconvert ! video/x-raw,format=GRAY8 ! \
+ *     imagefreeze num-buffers=1 ! m.sink_third \
+ *   filesrc location=col3.ppm ! pnmdec ! videoconvert ! video/x-raw,format=RGB ! \
+ *     imagefreeze num-buffers=1 ! m.sink_colour
  * ]|
  */
 #include <gst/base/gstbasetransform.h>

@@ -499,3 +499,11 @@ TEST(Trinocular, ExtremeCalibrationsAreErrors) {
   cl.camera(CameraRole::kSecond).extrinsics.translation_m = Eigen::Vector3d(1e12, 0, 0);
   EXPECT_THROW(TrinocularDepth{cl}, ti::core::Error);
 }
+
+// The rig file of docs/stereo.md's example pipeline is the calibration the Tsukuba tests use.
+TEST(Trinocular, TsukubaExampleRigFileDescribesTheImages) {
+  const ti::core::Rig rig =
+      ti::core::load_rig(ti::test::source_root() / "docs/examples/tsukuba.yaml");
+  ASSERT_EQ(rig.clusters.size(), 1u);
+  EXPECT_EQ(rig.clusters[0], ti::test::tsukuba_cluster(4, 2, 0));
+}
