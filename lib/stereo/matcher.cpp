@@ -152,25 +152,29 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
   const std::int16_t bg = std::int16_t(options_.background_penalty);
   const int trunc = options_.occlusion_truncation;
   const int ad_weight = options_.intensity_weight, ad_limit = options_.intensity_limit;
-  // Cameras 1 and 2 as flat arrays of packed words with a margin as wide as the largest shift,
-  // so that every target is one load without bounds checks: census in bits 0-47, intensity in
-  // bits 48-55, and in bits 56-57 what the pixel is: 0 foreground, 1 background, 2 no
-  // information (outside the view or the census border, and the margin).
+  // Cameras 1 and 2 as flat arrays of packed words covering the searched box grown by the
+  // largest shift, so that every target is one load without bounds checks: census in bits 0-47,
+  // intensity in bits 48-55, and in bits 56-57 what the pixel is: 0 foreground, 1 background,
+  // 2 no information (outside the view, the census border or the image).
   // A shift longer than the image lands outside it from every pixel, as does the same shift cut
   // to one pixel more than the image: the margin need not exceed that.
-  const int m = std::min(margin_, std::max(w, h) + 1), wp = w + 2 * m, hp = h + 2 * m;
+  const int m = std::min(margin_, std::max(w, h) + 1);
+  const int ox = box_.x - m, oy = box_.y - m;  // image position of the array's first word
+  const int wp = box_.width + 2 * m, hp = box_.height + 2 * m;
   const int rx = options_.census_width / 2, ry = options_.census_height / 2;
   constexpr std::uint64_t kNone = std::uint64_t(2) << 56;
   std::array<std::vector<std::ptrdiff_t>, kTripletSize> offsets;
+  const int y0 = std::max(ry, oy), y1 = std::min(h - ry, oy + hp);
+  const int x0 = std::max(rx, ox), x1 = std::min(w - rx, ox + wp);
   for (int j = 1; j < kTripletSize; ++j) {
     targets_[j].assign(std::size_t(wp) * hp, kNone);
-    for (int y = ry; y < h - ry; ++y) {
+    for (int y = y0; y < y1; ++y) {
       const std::uint8_t* f = foreground[j].ptr<std::uint8_t>(y);
       const std::uint8_t* v = valid[j].ptr<std::uint8_t>(y);
       const std::uint8_t* im = (*images_)[j].ptr<std::uint8_t>(y);
       const std::uint64_t* c = census_row(census_[j], y);
-      std::uint64_t* row = targets_[j].data() + std::size_t(y + m) * wp + m;
-      for (int x = rx; x < w - rx; ++x) {
+      std::uint64_t* row = targets_[j].data() + std::size_t(y - oy) * wp - ox;
+      for (int x = x0; x < x1; ++x) {
         const std::uint64_t what = v[x] ? (f[x] ? 0 : 1) : 2;
         row[x] = c[x] | (std::uint64_t(im[x]) << 48) | (what << 56);
       }
@@ -193,7 +197,7 @@ void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& f
         continue;
       const std::uint64_t centre = c0[x];
       const int i0 = i0row[x];
-      const std::size_t base = std::size_t(y + m) * wp + std::size_t(x + m);
+      const std::size_t base = std::size_t(y - oy) * wp + std::size_t(x - ox);
       for (int j = 1; j < kTripletSize; ++j) {
         const std::uint64_t* word = targets_[j].data() + base;
         const std::ptrdiff_t* off = offsets[j].data();
