@@ -1,5 +1,5 @@
-// Scoped read mappings of a GstBuffer or the front of a GstAdapter, so that an exception between
-// map and unmap cannot leave memory mapped.
+// Scoped mappings of a GstBuffer (read), one GstMemory (read or write) or the front of a
+// GstAdapter, so that an exception between map and unmap cannot leave memory mapped.
 // Thread-safety: as the mapped object; one instance belongs to one thread.
 #pragma once
 
@@ -32,6 +32,30 @@ class ScopedBufferMap {
 
  private:
   GstBuffer* buffer_;
+  GstMapInfo map_{};
+  bool ok_ = false;
+};
+
+// Maps one memory block for reading or writing (flags GST_MAP_READ / GST_MAP_WRITE).
+class ScopedMemoryMap {
+ public:
+  ScopedMemoryMap(GstMemory* memory, GstMapFlags flags) : memory_(memory) {
+    ok_ = memory_ && gst_memory_map(memory_, &map_, flags);
+  }
+  ~ScopedMemoryMap() {
+    if (ok_)
+      gst_memory_unmap(memory_, &map_);
+  }
+  ScopedMemoryMap(const ScopedMemoryMap&) = delete;
+  ScopedMemoryMap& operator=(const ScopedMemoryMap&) = delete;
+
+  bool ok() const { return ok_; }
+  std::uint8_t* data() const { return ok_ ? map_.data : nullptr; }
+  std::size_t size() const { return ok_ ? map_.size : 0; }
+  std::span<std::uint8_t> bytes() const { return {data(), size()}; }
+
+ private:
+  GstMemory* memory_;
   GstMapInfo map_{};
   bool ok_ = false;
 };

@@ -47,6 +47,7 @@
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/scoped_map.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_demux_debug);
 #define GST_CAT_DEFAULT ti_cluster_demux_debug
@@ -212,28 +213,21 @@ static GstBuffer* output_buffer(TiClusterDemux* self, int role, Output& out, Gst
     }
   } else {
     buf = gst_buffer_new_allocate(nullptr, GST_VIDEO_INFO_SIZE(&out.info), nullptr);
-    GstMapInfo src, dst;
-    if (!buf || !gst_memory_map(mem, &src, GST_MAP_READ)) {
-      if (buf)
-        gst_buffer_unref(buf);
-      throw ti::core::Error("cannot read memory " + std::to_string(role));
-    }
-    if (!gst_buffer_map(buf, &dst, GST_MAP_WRITE)) {
-      gst_memory_unmap(mem, &src);
-      gst_buffer_unref(buf);
+    if (!buf)
       throw ti::core::Error("cannot allocate an output buffer");
-    }
     try {
-      ti::capture::copy_plane(std::span(src.data, src.size), out.row, std::span(dst.data, dst.size),
+      const ti::gst::ScopedMemoryMap src(mem, GST_MAP_READ);
+      const ti::gst::ScopedMemoryMap dst(gst_buffer_peek_memory(buf, 0), GST_MAP_WRITE);
+      if (!src.ok())
+        throw ti::core::Error("cannot read memory " + std::to_string(role));
+      if (!dst.ok())
+        throw ti::core::Error("cannot write an output buffer");
+      ti::capture::copy_plane(src.bytes(), out.row, dst.bytes(),
                               GST_VIDEO_INFO_PLANE_STRIDE(&out.info, 0), out.row, h);
     } catch (...) {
-      gst_buffer_unmap(buf, &dst);
-      gst_memory_unmap(mem, &src);
       gst_buffer_unref(buf);
       throw;
     }
-    gst_buffer_unmap(buf, &dst);
-    gst_memory_unmap(mem, &src);
     GST_OBJECT_LOCK(self);
     self->impl->stats.copies++;
     GST_OBJECT_UNLOCK(self);

@@ -60,6 +60,7 @@
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/scoped_map.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
 #define GST_CAT_DEFAULT ti_cluster_mux_debug
@@ -565,24 +566,19 @@ static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
       throw ti::core::Error(pad_name(role) + ": cannot read a frame");
   }
   GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
-  GstMapInfo map;
-  if (!mem || !gst_memory_map(mem, &map, GST_MAP_WRITE)) {
+  try {
+    const ti::gst::ScopedMemoryMap map(mem, GST_MAP_WRITE);
+    if (!map.ok())
+      throw ti::core::Error("cannot allocate an output memory");
+    const auto* src = static_cast<const std::uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&frame, 0));
+    ti::capture::copy_plane(std::span(src, ti::capture::plane_bytes(stride, row, st.height)),
+                            stride, map.bytes(), row, row, st.height);
+  } catch (...) {
     if (mem)
       gst_memory_unref(mem);
     gst_video_frame_unmap(&frame);
-    throw ti::core::Error("cannot allocate an output memory");
-  }
-  try {
-    const auto* src = static_cast<const std::uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&frame, 0));
-    ti::capture::copy_plane(std::span(src, ti::capture::plane_bytes(stride, row, st.height)),
-                            stride, std::span(map.data, map.size), row, row, st.height);
-  } catch (...) {
-    gst_memory_unmap(mem, &map);
-    gst_memory_unref(mem);
-    gst_video_frame_unmap(&frame);
     throw;
   }
-  gst_memory_unmap(mem, &map);
   gst_video_frame_unmap(&frame);
   return mem;
 }

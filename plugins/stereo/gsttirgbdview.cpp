@@ -25,6 +25,7 @@
 #include "elements.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
+#include "gst/scoped_map.h"
 #include "stereo/depth_view.h"
 #include "ti-enums.h"
 #include "titrinocularenums.h"
@@ -174,43 +175,35 @@ static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* 
   options.near_m = self->impl->settings.near_m;
   options.far_m = self->impl->settings.far_m;
   GST_OBJECT_UNLOCK(self);
-  GstMapInfo depth{}, colour{};
-  GstMemory* md = gst_buffer_peek_memory(inbuf, 0);
-  GstMemory* mc = gst_buffer_peek_memory(inbuf, 1);
-  if (!gst_memory_map(md, &depth, GST_MAP_READ)) {
-    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot read the depth memory of the buffer"),
-                      (nullptr));
-    return GST_FLOW_ERROR;
-  }
-  if (!gst_memory_map(mc, &colour, GST_MAP_READ)) {
-    gst_memory_unmap(md, &depth);
-    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot read the colour memory of the buffer"),
+  const ti::gst::ScopedMemoryMap depth(gst_buffer_peek_memory(inbuf, 0), GST_MAP_READ);
+  const ti::gst::ScopedMemoryMap colour(gst_buffer_peek_memory(inbuf, 1), GST_MAP_READ);
+  if (!depth.ok() || !colour.ok()) {
+    GST_ELEMENT_ERROR(self, STREAM, FAILED,
+                      ("Cannot read the %s memory of the buffer", depth.ok() ? "colour" : "depth"),
                       (nullptr));
     return GST_FLOW_ERROR;
   }
   GstVideoFrame frame;
-  GstFlowReturn ret = GST_FLOW_OK;
-  if (gst_video_frame_map(&frame, const_cast<GstVideoInfo*>(&st.out_info), outbuf, GST_MAP_WRITE)) {
-    try {
-      ti::core::RgbdFrame f;
-      f.depth_mm = cv::Mat(st.height, st.width, CV_16UC1, depth.data);
-      f.colour = cv::Mat(st.height, st.width, CV_8UC3, colour.data);
-      cv::Mat out(st.height, GST_VIDEO_FRAME_WIDTH(&frame), CV_8UC3,
-                  GST_VIDEO_FRAME_PLANE_DATA(&frame, 0),
-                  std::size_t(GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0)));
-      ti::stereo::draw_depth_view(f, options, out);
-    } catch (const std::exception& e) {
-      GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Cannot draw the depth view: %s", e.what()),
-                        (nullptr));
-      ret = GST_FLOW_ERROR;
-    }
-    gst_video_frame_unmap(&frame);
-  } else {
+  if (!gst_video_frame_map(&frame, const_cast<GstVideoInfo*>(&st.out_info), outbuf,
+                           GST_MAP_WRITE)) {
     GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output frame"), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  GstFlowReturn ret = GST_FLOW_OK;
+  try {
+    ti::core::RgbdFrame f;
+    f.depth_mm = cv::Mat(st.height, st.width, CV_16UC1, depth.data());
+    f.colour = cv::Mat(st.height, st.width, CV_8UC3, colour.data());
+    cv::Mat out(st.height, GST_VIDEO_FRAME_WIDTH(&frame), CV_8UC3,
+                GST_VIDEO_FRAME_PLANE_DATA(&frame, 0),
+                std::size_t(GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0)));
+    ti::stereo::draw_depth_view(f, options, out);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Cannot draw the depth view: %s", e.what()),
+                      (nullptr));
     ret = GST_FLOW_ERROR;
   }
-  gst_memory_unmap(mc, &colour);
-  gst_memory_unmap(md, &depth);
+  gst_video_frame_unmap(&frame);
   return ret;
 }
 

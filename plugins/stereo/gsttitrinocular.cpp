@@ -50,6 +50,7 @@
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
+#include "gst/scoped_map.h"
 #include "stereo/trinocular.h"
 #include "ti-enums.h"
 #include "titrinocularenums.h"
@@ -131,28 +132,6 @@ bool same_background(const ti::stereo::BackgroundOptions& a,
          a.learning_rate == b.learning_rate && a.threshold == b.threshold &&
          a.min_sigma == b.min_sigma;
 }
-
-// A read or write mapping of one memory block, unmapped on scope exit.
-class MemoryMap {
- public:
-  MemoryMap(GstMemory* mem, GstMapFlags flags) : mem_(mem) {
-    ok_ = gst_memory_map(mem_, &info_, flags);
-  }
-  ~MemoryMap() {
-    if (ok_)
-      gst_memory_unmap(mem_, &info_);
-  }
-  MemoryMap(const MemoryMap&) = delete;
-  MemoryMap& operator=(const MemoryMap&) = delete;
-  bool ok() const { return ok_; }
-  guint8* data() const { return info_.data; }
-  gsize size() const { return ok_ ? info_.size : 0; }
-
- private:
-  GstMemory* mem_;
-  GstMapInfo info_{};
-  bool ok_ = false;
-};
 
 }  // namespace
 
@@ -287,9 +266,10 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
                       (nullptr));
     return GST_FLOW_ERROR;
   }
-  std::array<std::unique_ptr<MemoryMap>, 4> in;
+  std::array<std::unique_ptr<ti::gst::ScopedMemoryMap>, 4> in;
   for (guint i = 0; i < 4; ++i) {
-    in[i] = std::make_unique<MemoryMap>(gst_buffer_peek_memory(inbuf, i), GST_MAP_READ);
+    in[i] =
+        std::make_unique<ti::gst::ScopedMemoryMap>(gst_buffer_peek_memory(inbuf, i), GST_MAP_READ);
     const gsize want = i < 3 ? pixels : 3 * pixels;
     if (!in[i]->ok() || in[i]->size() != want) {
       GST_ELEMENT_ERROR(self, STREAM, FORMAT,
@@ -300,8 +280,8 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
       return GST_FLOW_ERROR;
     }
   }
-  MemoryMap out_depth(gst_buffer_peek_memory(outbuf, 0), GST_MAP_WRITE);
-  MemoryMap out_colour(gst_buffer_peek_memory(outbuf, 1), GST_MAP_WRITE);
+  ti::gst::ScopedMemoryMap out_depth(gst_buffer_peek_memory(outbuf, 0), GST_MAP_WRITE);
+  ti::gst::ScopedMemoryMap out_colour(gst_buffer_peek_memory(outbuf, 1), GST_MAP_WRITE);
   if (!out_depth.ok() || !out_colour.ok()) {
     GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output buffer"), (nullptr));
     return GST_FLOW_ERROR;
