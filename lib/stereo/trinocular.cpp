@@ -1,7 +1,5 @@
 #include "trinocular.h"
 
-#include <time.h>
-
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -9,17 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "core/cpu_time.h"
 #include "core/error.h"
 
 namespace ti::stereo {
 
 namespace {
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
 
 void check_image(const cv::Mat& m, int type, const core::Camera& cam, core::CameraRole role) {
   if (m.type() != type || m.cols != cam.width || m.rows != cam.height)
@@ -78,9 +71,9 @@ TrinocularStats TrinocularDepth::process(const std::array<cv::Mat, kTripletSize>
   check_image(colour, CV_8UC3, cluster_.camera(core::CameraRole::kColour),
               core::CameraRole::kColour);
   TrinocularStats stats;
-  double t = thread_cpu_ms();
+  double t = core::thread_cpu_ms();
   auto lap = [&t](double& into) {
-    const double now = thread_cpu_ms();
+    const double now = core::thread_cpu_ms();
     into = now - t;
     t = now;
   };

@@ -36,12 +36,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <ctime>
 #include <exception>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "core/cpu_time.h"
 #include "core/error.h"
 #include "elements.h"
 #include "gst/caps.h"
@@ -470,8 +470,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   }
   // CPU time of this streaming thread: with twelve sources on two cores, wall time would
   // mostly measure waiting.
-  timespec c0{}, c1{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+  const double c0 = ti::core::thread_cpu_ms();
   GstBuffer* buf = gst_buffer_new();
   try {
     ti::studio::StudioFrame f =
@@ -524,8 +523,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   if (n == 0)
     GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
   st.next_frame = n + 1;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
-  const double ms = (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) / 1e6;
+  const double ms = ti::core::thread_cpu_ms() - c0;
   GST_OBJECT_LOCK(self);
   self->impl->stats.frames++;
   self->impl->stats.render_ms_total += ms;
