@@ -48,6 +48,7 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/scoped_map.h"
+#include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_demux_debug);
 #define GST_CAT_DEFAULT ti_cluster_demux_debug
@@ -374,8 +375,7 @@ static void ti_cluster_demux_class_init(TiClusterDemuxClass* klass) {
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames split, and copies (output buffers whose "
                          "rows were repacked because downstream does not read GstVideoMeta)",
-                         GST_TYPE_STRUCTURE,
-                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
   gst_element_class_add_pad_template(

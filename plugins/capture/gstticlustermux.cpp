@@ -61,6 +61,7 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/scoped_map.h"
+#include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
 #define GST_CAT_DEFAULT ti_cluster_mux_debug
@@ -885,8 +886,7 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
   agg_class->aggregate = ti_cluster_mux_aggregate;
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
-  const auto ready_only =
-      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  const auto ready_only = ti::plugin::kReadyOnly;
   g_object_class_install_property(
       gobject_class, PROP_RIG,
       g_param_spec_string("rig", "Rig file",
@@ -911,8 +911,7 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
                          "output), and per camera missing-reference (live timeouts without a "
                          "reference frame), missing-second, missing-third, missing-colour "
                          "(reference frames without a frame of that camera)",
-                         GST_TYPE_STRUCTURE,
-                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   for (int r = 0; r < kRoles; ++r) {
     g_autofree char* caps_text = g_strdup_printf(

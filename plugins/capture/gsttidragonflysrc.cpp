@@ -53,6 +53,7 @@
 #include "core/rig.h"
 #include "elements.h"
 #include "gst/media_types.h"
+#include "param_flags.h"
 #include "ti-enums.h"
 #include "ticaptureenums.h"
 
@@ -457,8 +458,7 @@ static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
   gobject_class->finalize = ti_dragonfly_src_finalize;
   element_class->change_state = ti_dragonfly_src_change_state;
 
-  const auto ready_only =
-      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  const auto ready_only = ti::plugin::kReadyOnly;
   g_object_class_install_property(
       gobject_class, PROP_RIG,
       g_param_spec_string("rig", "Rig file",
@@ -511,8 +511,7 @@ static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
       g_param_spec_boxed("stats", "Statistics",
                          "The internal ticlustermux's stats (frames-out, frames-dropped, "
                          "missing-<camera>); unset before the element was first made READY",
-                         GST_TYPE_STRUCTURE,
-                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
   gst_element_class_add_pad_template(

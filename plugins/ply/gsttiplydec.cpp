@@ -39,6 +39,7 @@
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_ply_dec_debug);
 #define GST_CAT_DEFAULT ti_ply_dec_debug
@@ -453,27 +454,23 @@ static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
 
   g_object_class_install_property(
       gobject_class, PROP_FRAME_PER_BUFFER,
-      g_param_spec_boolean(
-          "frame-per-buffer", "Frame per buffer",
-          "Each input buffer is one whole PLY file (as from multifilesrc); "
-          "false: the input is a byte stream of files (as from filesrc). "
-          "Read when streaming starts",
-          kDefaultFramePerBuffer,
-          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
+      g_param_spec_boolean("frame-per-buffer", "Frame per buffer",
+                           "Each input buffer is one whole PLY file (as from multifilesrc); "
+                           "false: the input is a byte stream of files (as from filesrc). "
+                           "Read when streaming starts",
+                           kDefaultFramePerBuffer, ti::plugin::kReadyOnly));
   g_object_class_install_property(
       gobject_class, PROP_MAX_FILE_SIZE,
-      g_param_spec_uint64(
-          "max-file-size", "Maximum file size",
-          "Byte-stream mode: the most bytes buffered for one file; a larger file "
-          "or a header declaring more is an error (0 = no limit). Read when "
-          "streaming starts",
-          0, G_MAXUINT64, kDefaultMaxFileSize,
-          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
+      g_param_spec_uint64("max-file-size", "Maximum file size",
+                          "Byte-stream mode: the most bytes buffered for one file; a larger file "
+                          "or a header declaring more is an error (0 = no limit). Read when "
+                          "streaming starts",
+                          0, G_MAXUINT64, kDefaultMaxFileSize, ti::plugin::kReadyOnly));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
-      g_param_spec_boxed(
-          "stats", "Statistics", "Counters since the last READY->PAUSED: files, points, bytes-in",
-          GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+      g_param_spec_boxed("stats", "Statistics",
+                         "Counters since the last READY->PAUSED: files, points, bytes-in",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kPlyTemplateCaps);

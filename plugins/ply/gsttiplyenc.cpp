@@ -24,6 +24,7 @@
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
+#include "param_flags.h"
 #include "ti-enums.h"
 #include "tiplyformat.h"
 
@@ -216,24 +217,20 @@ static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
 
   g_object_class_install_property(
       gobject_class, PROP_FORMAT,
-      g_param_spec_enum(
-          "format", "Format",
-          "PLY encoding: ascii (text), binary-little-endian or binary-big-endian",
-          TI_TYPE_PLY_FORMAT, kDefaultFormat,
-          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
+      g_param_spec_enum("format", "Format",
+                        "PLY encoding: ascii (text), binary-little-endian or binary-big-endian",
+                        TI_TYPE_PLY_FORMAT, kDefaultFormat, ti::plugin::kPlaying));
   g_object_class_install_property(
       gobject_class, PROP_WRITE_CLUSTER,
-      g_param_spec_boolean(
-          "write-cluster", "Write cluster",
-          "Write each point's camera-cluster index as 'property uchar cluster' "
-          "when the cloud carries one",
-          kDefaultWriteCluster,
-          (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
+      g_param_spec_boolean("write-cluster", "Write cluster",
+                           "Write each point's camera-cluster index as 'property uchar cluster' "
+                           "when the cloud carries one",
+                           kDefaultWriteCluster, ti::plugin::kPlaying));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
-      g_param_spec_boxed(
-          "stats", "Statistics", "Counters since the last READY->PAUSED: frames, points, bytes-out",
-          GST_TYPE_STRUCTURE, (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+      g_param_spec_boxed("stats", "Statistics",
+                         "Counters since the last READY->PAUSED: frames, points, bytes-out",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kCloudTemplateCaps);

@@ -26,6 +26,7 @@
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "param_flags.h"
 #include "stereo/depth_view.h"
 #include "ti-enums.h"
 #include "titrinocularenums.h"
@@ -266,10 +267,8 @@ static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
   trans_class->transform = ti_rgbd_view_transform;
   trans_class->passthrough_on_same_caps = FALSE;
 
-  const auto ready_only =
-      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
-  const auto playing =
-      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
+  const auto ready_only = ti::plugin::kReadyOnly;
+  const auto playing = ti::plugin::kPlaying;
   g_object_class_install_property(
       gobject_class, PROP_MODE,
       g_param_spec_enum("mode", "Mode",

@@ -51,6 +51,7 @@
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "param_flags.h"
 #include "stereo/trinocular.h"
 #include "ti-enums.h"
 #include "titrinocularenums.h"
@@ -505,10 +506,8 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   trans_class->transform = ti_trinocular_transform;
   trans_class->passthrough_on_same_caps = FALSE;
 
-  const auto playing =
-      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
-  const auto ready_only =
-      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  const auto playing = ti::plugin::kPlaying;
+  const auto ready_only = ti::plugin::kReadyOnly;
   const ti::stereo::BackgroundOptions& b = kDefaults.background;
   const ti::stereo::MatcherOptions& m = kDefaults.matcher;
   g_object_class_install_property(
@@ -603,8 +602,7 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
                          "depth-pixels (last frame), mean-ms and per stage mean-rectify-ms, "
                          "mean-background-ms, mean-match-ms, mean-output-ms (CPU time of the "
                          "streaming thread)",
-                         GST_TYPE_STRUCTURE,
-                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kClusterTemplateCaps);

@@ -48,6 +48,7 @@
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
+#include "param_flags.h"
 #include "studio/studio.h"
 #include "ti-enums.h"
 #include "tistudioenums.h"
@@ -730,8 +731,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   base_class->query = ti_studio_src_query;
   push_class->create = ti_studio_src_create;
 
-  const auto ready_only =
-      (GParamFlags)(G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+  const auto ready_only = ti::plugin::kReadyOnly;
   g_object_class_install_property(
       gobject_class, PROP_CLUSTER,
       g_param_spec_int("cluster", "Cluster", "Which cluster of the rig to render (its id)", 0, 255,
@@ -791,8 +791,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames rendered and mean-render-ms, the mean CPU "
                          "time to render one frame",
-                         GST_TYPE_STRUCTURE,
-                         (GParamFlags)(G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   static const char* kSrcCaps =
       "video/x-ti-cluster, width=(int)[16, 4096], height=(int)[16, 4096], "
