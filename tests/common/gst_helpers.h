@@ -31,6 +31,22 @@ inline std::vector<std::uint8_t> buffer_bytes(GstBuffer* b) {
   return v;
 }
 
+// The text of an error message, which it takes (unrefs).
+inline std::string error_text(GstMessage* m) {
+  GError* e = nullptr;
+  gst_message_parse_error(m, &e, nullptr);
+  std::string text = e->message;
+  g_error_free(e);
+  gst_message_unref(m);
+  return text;
+}
+
+// The text of the first error message waiting on `bus` ("" when there is none).
+inline std::string bus_error(GstBus* bus) {
+  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+  return m ? error_text(m) : std::string();
+}
+
 // Sets `launch` to PAUSED and returns the first error message on its bus ("" when none comes
 // within 30 s).
 inline std::string pipeline_error(const std::string& launch) {
@@ -46,13 +62,8 @@ inline std::string pipeline_error(const std::string& launch) {
   gst_element_set_state(p, GST_STATE_PAUSED);
   GstBus* bus = gst_element_get_bus(p);
   std::string text;
-  if (GstMessage* m = gst_bus_timed_pop_filtered(bus, 30 * GST_SECOND, GST_MESSAGE_ERROR)) {
-    GError* e = nullptr;
-    gst_message_parse_error(m, &e, nullptr);
-    text = e->message;
-    g_error_free(e);
-    gst_message_unref(m);
-  }
+  if (GstMessage* m = gst_bus_timed_pop_filtered(bus, 30 * GST_SECOND, GST_MESSAGE_ERROR))
+    text = error_text(m);
   gst_object_unref(bus);
   gst_element_set_state(p, GST_STATE_NULL);
   gst_object_unref(p);

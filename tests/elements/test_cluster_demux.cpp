@@ -80,17 +80,7 @@ class DemuxHarness {
   }
   GstHarness* in() { return in_; }
   GstHarness* out(int role) { return out_[role]; }
-  std::string error() {
-    std::string text;
-    if (GstMessage* m = gst_bus_pop_filtered(bus_, GST_MESSAGE_ERROR)) {
-      GError* e = nullptr;
-      gst_message_parse_error(m, &e, nullptr);
-      text = e->message;
-      g_error_free(e);
-      gst_message_unref(m);
-    }
-    return text;
-  }
+  std::string error() { return ti::test::bus_error(bus_); }
   guint64 stat(const char* field) {
     GstStructure* s = nullptr;
     g_object_get(element_, "stats", &s, nullptr);

@@ -46,19 +46,6 @@ std::string guid_of(int cluster, int role) {
   return guid;
 }
 
-// The text of the first error on the element's bus.
-std::string first_error(GstBus* bus) {
-  std::string text;
-  if (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
-    GError* e = nullptr;
-    gst_message_parse_error(m, &e, nullptr);
-    text = e->message;
-    g_error_free(e);
-    gst_message_unref(m);
-  }
-  return text;
-}
-
 class DragonflySrc : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -102,7 +89,7 @@ class DragonflySrc : public ::testing::Test {
 TEST_F(DragonflySrc, TheBinIsBuiltFromTheRigWithoutTouchingHardware) {
   g_object_set(src_, "rig", rig_path_.c_str(), "cluster", 2, nullptr);
   ASSERT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_SUCCESS)
-      << first_error(bus_);
+      << ti::test::bus_error(bus_);
   for (int r = 0; r < 4; ++r) {
     GstElement* cam = child(std::string("src_") + kRoles[r]);
     ASSERT_TRUE(cam) << kRoles[r];
@@ -167,7 +154,7 @@ TEST_F(DragonflySrc, WithoutTheCamerasPausedFailsNamingTheGuidsClusterAndRoles) 
   g_object_set(src_, "rig", rig_path_.c_str(), "cluster", 2, nullptr);
   ASSERT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_SUCCESS);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_PAUSED), GST_STATE_CHANGE_FAILURE);
-  const std::string e = first_error(bus_);
+  const std::string e = ti::test::bus_error(bus_);
   EXPECT_EQ(e.rfind("cluster 2: IIDC cameras " + guid_of(2, 0) + " (reference), " + guid_of(2, 1) +
                         " (second), " + guid_of(2, 2) + " (third), " + guid_of(2, 3) +
                         " (colour) not found on the IEEE 1394 bus (",
@@ -195,10 +182,11 @@ TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   ti::core::save_rig(ti::studio::make_studio_rig(), studio);
   g_object_set(src_, "rig", studio.c_str(), "cluster", 4, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_EQ(first_error(bus_), studio.string() +
-                                   ": cluster 4: no IEEE 1394 GUID for the reference, second, "
-                                   "third and colour cameras in the rig file (a real cluster "
-                                   "needs the GUID of every camera)");
+  EXPECT_EQ(ti::test::bus_error(bus_),
+            studio.string() +
+                ": cluster 4: no IEEE 1394 GUID for the reference, second, "
+                "third and colour cameras in the rig file (a real cluster "
+                "needs the GUID of every camera)");
 
   ti::core::Rig rig = rig_with_guids();
   rig.clusters[1].guids[3] = "";
@@ -206,17 +194,17 @@ TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   ti::core::save_rig(rig, studio);
   g_object_set(src_, "cluster", 1, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(first_error(bus_).find("cluster 1: no IEEE 1394 GUID for the colour camera"),
+  EXPECT_NE(ti::test::bus_error(bus_).find("cluster 1: no IEEE 1394 GUID for the colour camera"),
             std::string::npos);
   g_object_set(src_, "cluster", 3, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(first_error(bus_).find("cluster 3: trigger mode 9 is not an IIDC trigger mode"),
+  EXPECT_NE(ti::test::bus_error(bus_).find("cluster 3: trigger mode 9 is not an IIDC trigger mode"),
             std::string::npos);
   g_object_set(src_, "cluster", 12, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(first_error(bus_).find("cluster 12 is not in the rig"), std::string::npos);
+  EXPECT_NE(ti::test::bus_error(bus_).find("cluster 12 is not in the rig"), std::string::npos);
   g_object_set(src_, "rig", "/nonexistent/lab.yaml", nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(first_error(bus_).find("/nonexistent/lab.yaml"), std::string::npos);
+  EXPECT_NE(ti::test::bus_error(bus_).find("/nonexistent/lab.yaml"), std::string::npos);
   std::filesystem::remove(studio);
 }

@@ -25,6 +25,7 @@
 
 namespace {
 
+using ti::test::bus_error;
 using ti::test::memory_bytes;
 using ti::test::pipeline_error;
 
@@ -197,12 +198,9 @@ TEST(TiTrinocular, MalformedBuffersAreStreamErrorsNamingTheProblem) {
   gst_app_src_push_buffer(GST_APP_SRC(src), bad);
   GstMessage* err = gst_bus_timed_pop_filtered(bus, 10 * GST_SECOND, GST_MESSAGE_ERROR);
   ASSERT_TRUE(err);
-  GError* e = nullptr;
-  gst_message_parse_error(err, &e, nullptr);
-  EXPECT_NE(std::string(e->message).find("Memory 3"), std::string::npos) << e->message;
-  EXPECT_NE(std::string(e->message).find("RGB"), std::string::npos) << e->message;
-  g_error_free(e);
-  gst_message_unref(err);
+  const std::string text = ti::test::error_text(err);
+  EXPECT_NE(text.find("Memory 3"), std::string::npos) << text;
+  EXPECT_NE(text.find("RGB"), std::string::npos) << text;
   gst_element_set_state(p, GST_STATE_NULL);
   gst_object_unref(bus);
   gst_object_unref(src);
@@ -260,19 +258,6 @@ ti::core::Cluster tsukuba_cluster_of_size(int w, int h) {
   cl.camera(ti::core::CameraRole::kThird) = ti::test::tsukuba_camera(2, w, h);
   cl.camera(ti::core::CameraRole::kColour) = ti::test::tsukuba_camera(3, w, h);
   return cl;
-}
-
-// The text of the first error on `bus` ("" when there is none).
-std::string bus_error(GstBus* bus) {
-  std::string text;
-  if (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
-    GError* e = nullptr;
-    gst_message_parse_error(m, &e, nullptr);
-    text = e->message;
-    g_error_free(e);
-    gst_message_unref(m);
-  }
-  return text;
 }
 
 }  // namespace
