@@ -67,10 +67,6 @@ inline std::int16_t path_start(const std::uint8_t* cost, int n, std::int16_t* ou
 
 }  // namespace
 
-void census_transform(const cv::Mat& gray, int width, int height, cv::Mat& out) {
-  census_transform(gray, width, height, cv::Rect(0, 0, gray.cols, gray.rows), out);
-}
-
 void census_transform(const cv::Mat& gray, int width, int height, const cv::Rect& roi,
                       cv::Mat& out) {
   CV_Assert(gray.type() == CV_8U && width % 2 == 1 && height % 2 == 1 && width * height <= 65);

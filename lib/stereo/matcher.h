@@ -121,11 +121,10 @@ class TrinocularMatcher {
   cv::Mat hypothesis_map_;
 };
 
-// Census transform with a width x height window (odd sizes, at most 65 pixels): bit i is set
-// when the i-th neighbour (row-major, centre skipped) is darker than the centre. Pixels closer
-// to the border than half the window get 0. `out` is CV_64F storage of uint64 words.
-void census_transform(const cv::Mat& gray, int width, int height, cv::Mat& out);
-// The same, computing only the pixels inside `roi` (the others get 0).
+// Census transform with a width x height window (odd sizes, at most 49 pixels) of the pixels
+// inside `roi`: bit i (counted from the last neighbour) is set when the i-th neighbour
+// (row-major, centre skipped) is darker than the centre. Pixels outside `roi` or closer to the
+// border than half the window get 0. `out` is CV_64F storage of uint64 words.
 void census_transform(const cv::Mat& gray, int width, int height, const cv::Rect& roi,
                       cv::Mat& out);
 

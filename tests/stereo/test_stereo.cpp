@@ -176,6 +176,27 @@ TEST(Background, RestartLearnsANewPlateAndNoneSeesEverything) {
   EXPECT_EQ(cv::countNonZero(fg), 900);
 }
 
+TEST(Matcher, CensusBitsAreTheDarkerNeighbours) {
+  // 3 x 3 window: neighbours in row-major order, the first one ends up in the highest bit.
+  const cv::Mat g = (cv::Mat_<std::uint8_t>(3, 4) << 9, 1, 5, 0,  //
+                     2, 5, 7, 0,                                  //
+                     5, 6, 3, 0);
+  cv::Mat out;
+  census_transform(g, 3, 3, cv::Rect(0, 0, 4, 3), out);
+  const auto word = [&](int y, int x) {
+    return reinterpret_cast<const std::uint64_t*>(out.ptr<double>(y))[x];
+  };
+  // Centre (1, 1) = 5: neighbours 9 1 5 / 2 . 7 / 5 6 3 -> darker: 1, 2, 3 -> 0b01010001.
+  EXPECT_EQ(word(1, 1), 0b01010001u);
+  // Centre (1, 2) = 7: neighbours 1 5 0 / 5 . 0 / 6 3 0 -> all darker.
+  EXPECT_EQ(word(1, 2), 0b11111111u);
+  // The border and pixels outside the region get 0.
+  EXPECT_EQ(word(0, 1), 0u);
+  census_transform(g, 3, 3, cv::Rect(2, 0, 2, 3), out);
+  EXPECT_EQ(word(1, 1), 0u);
+  EXPECT_EQ(word(1, 2), 0b11111111u);
+}
+
 TEST(Matcher, RefusesUnworkableOptions) {
   const RectifiedGeometry g = make_rectified_geometry(ti::test::tsukuba_cluster(4, 2));
   EXPECT_THROW(TrinocularMatcher(g, {.min_depth_m = 2, .max_depth_m = 1}), ti::core::Error);
