@@ -66,6 +66,32 @@ ti_capture_lib = static_library('ti_capture',
 ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
+# Fusion of the clusters' depth maps into one cloud. PCL (statistical outlier removal) is used in
+# outliers.cpp only. Optimised fully even in debug builds: it runs on every fused frame.
+pcl_filters_dep = dependency('pcl_filters', include_type: 'system')
+ti_fusion_lib = static_library('ti_fusion',
+  'fusion/back_projection.cpp',
+  'fusion/voxel_merge.cpp',
+  'fusion/outliers.cpp',
+  'fusion/fusion.cpp',
+  'fusion/frame_selection.cpp',
+  cpp_args: ['-O3'],
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep, pcl_filters_dep],
+  pic: true)
+ti_fusion_dep = declare_dependency(link_with: ti_fusion_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep, pcl_filters_dep])
+
+# Measurements against ground truth (distance to the true surface, ...).
+ti_metrics_lib = static_library('ti_metrics',
+  'metrics/surface_distance.cpp',
+  cpp_args: ['-O3'],
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep],
+  pic: true)
+ti_metrics_dep = declare_dependency(link_with: ti_metrics_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
+
 ti_gst_lib = static_library('ti_gst',
   'gst/calibration_string.cpp',
   'gst/caps.cpp',

@@ -41,6 +41,12 @@ test_stereo = executable('test_stereo',
   dependencies: [ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
+test_fusion = executable('test_fusion',
+  'fusion/test_fusion.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_fusion_dep, ti_metrics_dep, ti_studio_dep, gtest_main_dep])
+test('fusion', test_fusion, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
+
 test_capture = executable('test_capture',
   'capture/test_frame_matching.cpp',
   'capture/test_plane.cpp',
@@ -78,7 +84,7 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
   depends: gstteleimmersion)
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
-    'titrinocular', 'tirgbdview', 'ticlustermux', 'ticlusterdemux', 'tidragonflysrc'],
+    'titrinocular', 'tirgbdview', 'ticlustermux', 'ticlusterdemux', 'tidragonflysrc', 'tifuse'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

@@ -1,0 +1,123 @@
+#include "fusion.h"
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <utility>
+
+#include "core/cpu_time.h"
+#include "core/error.h"
+
+namespace ti::fusion {
+
+void validate(const FusionSettings& s) {
+  if (!(s.voxel_m >= 0) || !std::isfinite(s.voxel_m))
+    throw core::Error("fusion: the voxel size must be 0 (no merge) or a positive number of metres");
+  if (s.crop) {
+    if (!s.crop->min_m.allFinite() || !s.crop->max_m.allFinite())
+      throw core::Error("fusion: the crop box has a coordinate that is not a finite number");
+    if (!(s.crop->min_m.array() < s.crop->max_m.array()).all())
+      throw core::Error("fusion: the crop box's minimum must be below its maximum on every axis");
+  }
+  if (s.outliers.neighbours < 1)
+    throw core::Error("fusion: outlier removal needs at least 1 neighbour");
+  if (!(s.outliers.stddev_mult > 0) || !std::isfinite(s.outliers.stddev_mult))
+    throw core::Error("fusion: the outlier threshold must be a positive number of deviations");
+}
+
+std::optional<CropBox> parse_crop_box(const std::string& text) {
+  if (text.find_first_not_of(" \t") == std::string::npos)
+    return std::nullopt;
+  std::array<float, 6> v{};
+  std::size_t pos = 0;
+  for (int i = 0; i < 6; ++i) {
+    while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t'))
+      ++pos;
+    const char* begin = text.c_str() + pos;
+    char* end = nullptr;
+    errno = 0;
+    const double x = std::strtod(begin, &end);
+    if (end == begin || errno == ERANGE || !std::isfinite(x))
+      throw core::Error("crop box '" + text + "': number " + std::to_string(i + 1) +
+                        " of six (xmin,ymin,zmin,xmax,ymax,zmax in metres) is missing or not a "
+                        "finite number");
+    v[i] = float(x);
+    pos = std::size_t(end - text.c_str());
+    while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t'))
+      ++pos;
+    if (i < 5) {
+      if (pos >= text.size() || text[pos] != ',')
+        throw core::Error("crop box '" + text +
+                          "': needs six comma-separated numbers (xmin,ymin,zmin,xmax,ymax,zmax)");
+      ++pos;
+    }
+  }
+  if (pos != text.size())
+    throw core::Error("crop box '" + text + "': unexpected text after the sixth number");
+  CropBox box{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
+  if (!(box.min_m.array() < box.max_m.array()).all())
+    throw core::Error("crop box '" + text + "': each minimum must be below its maximum");
+  return box;
+}
+
+std::string format_crop_box(const std::optional<CropBox>& box) {
+  if (!box)
+    return "";
+  std::string s;
+  const std::array<float, 6> v{box->min_m.x(), box->min_m.y(), box->min_m.z(),
+                               box->max_m.x(), box->max_m.y(), box->max_m.z()};
+  for (int i = 0; i < 6; ++i) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", double(v[i]));
+    if (i)
+      s += ',';
+    s += buf;
+  }
+  return s;
+}
+
+Fuser::Fuser(FusionSettings settings) : settings_(std::move(settings)) {
+  validate(settings_);
+}
+
+void Fuser::set_settings(FusionSettings settings) {
+  validate(settings);
+  settings_ = std::move(settings);
+}
+
+void Fuser::fuse(std::span<const ClusterView> views, core::PointCloud& out, FusionStats* stats) {
+  FusionStats st;
+  st.clusters = views.size();
+  double t0 = core::thread_cpu_ms();
+  core::PointCloud& all = settings_.voxel_m > 0 ? all_ : out;
+  all.set_has_cluster(true);
+  all.resize(0);
+  for (const ClusterView& v : views) {
+    if (!v.projection || !v.frame)
+      throw core::Error("fusion: a cluster view without a frame or calibration");
+    const BackProjectionCounts c = v.projection->append(*v.frame, v.cluster, settings_.crop, all);
+    st.depth_pixels += c.depth_pixels;
+    st.cropped += c.cropped;
+  }
+  double t1 = core::thread_cpu_ms();
+  st.back_projection_ms = t1 - t0;
+  if (settings_.voxel_m > 0)
+    merger_.merge(all, settings_.voxel_m, out);
+  st.merged = out.size();
+  double t2 = core::thread_cpu_ms();
+  st.merge_ms = t2 - t1;
+  if (settings_.remove_outliers) {
+    const std::vector<std::uint32_t> kept = statistical_inliers(out, settings_.outliers);
+    st.outliers = out.size() - kept.size();
+    keep_points(out, kept);
+  }
+  st.outlier_ms = core::thread_cpu_ms() - t2;
+  st.points = out.size();
+  if (stats)
+    *stats = st;
+}
+
+}  // namespace ti::fusion

@@ -1,0 +1,170 @@
+#include "voxel_merge.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/error.h"
+
+namespace ti::fusion {
+
+namespace {
+
+constexpr int kMaxAxisBits = 21;
+constexpr int kDigitBits = 11;
+
+int bits_for(std::int64_t range) {
+  int b = 0;
+  while (b < 63 && (std::int64_t(1) << b) <= range)
+    ++b;
+  return b;
+}
+
+}  // namespace
+
+void VoxelMerger::merge(const core::PointCloud& in, double voxel_m, core::PointCloud& out) {
+  if (!(voxel_m > 0) || !std::isfinite(voxel_m))
+    throw core::Error("voxel merge: the voxel size must be a positive number of metres, not " +
+                      std::to_string(voxel_m));
+  const std::size_t n = in.size();
+  const bool has_cluster = in.has_cluster();
+  if (n > std::numeric_limits<std::uint32_t>::max())
+    throw core::Error("voxel merge: more than 2^32 points");
+  const std::span<const float> xyz = in.xyz();
+  const double inv = 1.0 / voxel_m;
+
+  // Voxel coordinates of the finite points, and their range.
+  cells_.resize(3 * n);
+  order_.clear();
+  order_.reserve(n);
+  std::array<std::int64_t, 3> lo{std::numeric_limits<std::int64_t>::max(),
+                                 std::numeric_limits<std::int64_t>::max(),
+                                 std::numeric_limits<std::int64_t>::max()};
+  std::array<std::int64_t, 3> hi{std::numeric_limits<std::int64_t>::min(),
+                                 std::numeric_limits<std::int64_t>::min(),
+                                 std::numeric_limits<std::int64_t>::min()};
+  constexpr double kLimit = double(1 << 30);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::array<double, 3> c;
+    bool ok = true;
+    for (int a = 0; a < 3; ++a) {
+      c[a] = std::floor(double(xyz[3 * i + a]) * inv);
+      ok = ok && std::abs(c[a]) < kLimit;  // also false for NaN
+    }
+    if (!ok)
+      continue;
+    for (int a = 0; a < 3; ++a) {
+      const std::int32_t v = std::int32_t(c[a]);
+      cells_[3 * i + a] = v;
+      lo[a] = std::min<std::int64_t>(lo[a], v);
+      hi[a] = std::max<std::int64_t>(hi[a], v);
+    }
+    order_.push_back(std::uint32_t(i));
+  }
+  const std::size_t m = order_.size();
+  out.set_has_cluster(has_cluster);
+  if (m == 0) {
+    out.resize(0);
+    return;
+  }
+
+  // Key: y major, then z, then x.
+  std::array<int, 3> bits{};
+  for (int a = 0; a < 3; ++a) {
+    bits[a] = bits_for(hi[a] - lo[a]);
+    if (bits[a] > kMaxAxisBits)
+      throw core::Error("voxel merge: the cloud spans " + std::to_string(hi[a] - lo[a] + 1) +
+                        " voxels of " + std::to_string(voxel_m) + " m along an axis (at most " +
+                        std::to_string(1 << kMaxAxisBits) + ")");
+  }
+  const int shift_z = bits[0], shift_y = bits[0] + bits[2];
+  const int total_bits = bits[0] + bits[1] + bits[2];
+  keys_.resize(m);
+  for (std::size_t j = 0; j < m; ++j) {
+    const std::int32_t* c = &cells_[3 * std::size_t(order_[j])];
+    keys_[j] = std::uint64_t(c[0] - lo[0]) | (std::uint64_t(c[2] - lo[2]) << shift_z) |
+               (std::uint64_t(c[1] - lo[1]) << shift_y);
+  }
+
+  // Stable LSD radix sort of (key, point index).
+  keys_tmp_.resize(m);
+  order_tmp_.resize(m);
+  std::vector<std::uint32_t> count(std::size_t(1) << kDigitBits);
+  for (int shift = 0; shift < total_bits; shift += kDigitBits) {
+    const std::uint64_t mask = (std::uint64_t(1) << kDigitBits) - 1;
+    std::fill(count.begin(), count.end(), 0u);
+    for (std::size_t j = 0; j < m; ++j)
+      ++count[(keys_[j] >> shift) & mask];
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t t = c;
+      c = sum;
+      sum += t;
+    }
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::uint32_t slot = count[(keys_[j] >> shift) & mask]++;
+      keys_tmp_[slot] = keys_[j];
+      order_tmp_[slot] = order_[j];
+    }
+    keys_.swap(keys_tmp_);
+    order_.swap(order_tmp_);
+  }
+
+  // One point per run of equal keys.
+  std::size_t voxels = 1;
+  for (std::size_t j = 1; j < m; ++j)
+    voxels += keys_[j] != keys_[j - 1];
+  out.resize(voxels);
+  float* oxyz = out.xyz().data();
+  std::uint8_t* orgb = out.rgb().data();
+  std::uint8_t* olabel = has_cluster ? out.clusters().data() : nullptr;
+  const std::span<const std::uint8_t> rgb = in.rgb();
+  const std::span<const std::uint8_t> labels = in.clusters();
+  std::size_t v = 0;
+  for (std::size_t j = 0; j < m;) {
+    std::size_t e = j + 1;
+    while (e < m && keys_[e] == keys_[j])
+      ++e;
+    double sx = 0, sy = 0, sz = 0;
+    std::uint32_t sr = 0, sg = 0, sb = 0;
+    std::uint8_t best = 0, run_label = 0;
+    std::size_t best_count = 0, run_count = 0;
+    for (std::size_t q = j; q < e; ++q) {
+      const std::size_t i = order_[q];
+      sx += xyz[3 * i];
+      sy += xyz[3 * i + 1];
+      sz += xyz[3 * i + 2];
+      sr += rgb[3 * i];
+      sg += rgb[3 * i + 1];
+      sb += rgb[3 * i + 2];
+      if (has_cluster) {
+        // Points keep their input order within a voxel, and the input holds each cluster's points
+        // together, so counting runs counts clusters.
+        const std::uint8_t l = labels[i];
+        run_count = (q == j || l != run_label) ? 1 : run_count + 1;
+        run_label = l;
+        if (run_count > best_count) {
+          best_count = run_count;
+          best = l;
+        }
+      }
+    }
+    const std::size_t k = e - j;
+    const double inv_k = 1.0 / double(k);
+    oxyz[3 * v] = float(sx * inv_k);
+    oxyz[3 * v + 1] = float(sy * inv_k);
+    oxyz[3 * v + 2] = float(sz * inv_k);
+    const std::uint32_t half = std::uint32_t(k / 2);
+    orgb[3 * v] = std::uint8_t((sr + half) / k);
+    orgb[3 * v + 1] = std::uint8_t((sg + half) / k);
+    orgb[3 * v + 2] = std::uint8_t((sb + half) / k);
+    if (olabel)
+      olabel[v] = best;
+    ++v;
+    j = e;
+  }
+}
+
+}  // namespace ti::fusion

@@ -1,0 +1,751 @@
+/**
+ * SECTION:element-tifuse
+ * @title: tifuse
+ *
+ * Fuses the depth and colour maps of camera clusters (`video/x-ti-rgbd`, one cluster per
+ * request pad `sink_%u`, calibration in the caps) into one coloured point cloud per frame
+ * (`application/x-ti-cloud` with the cluster index of every point, docs/media-types.md), as the
+ * fusion machine of the original tele-immersion system did: every pixel with depth is
+ * back-projected with its cluster's calibration, points outside #tifuse:crop-box are dropped,
+ * points of overlapping clusters are merged on a voxel grid of #tifuse:voxel-size, and
+ * optionally statistical outliers are removed (docs/fusion.md).
+ *
+ * Frames: a fused frame is the earliest queued cluster frame together with every other
+ * cluster's frame within #tifuse:tolerance after it (running time); its PTS is that running
+ * time. A cluster frame that comes after its fused frame was output is late and dropped.
+ *
+ * Live pipelines: the element outputs at the frame rate with whatever clusters arrived by the
+ * deadline (the frame's running time plus the upstream latency, the tolerance and
+ * #GstAggregator:latency); a missing or late cluster never stalls it. Missing frames are counted
+ * in #tifuse:stats and the first one of each input posts a warning. Pads may be requested and
+ * released while playing. Without live sources it waits for every input.
+ *
+ * ## Example pipelines
+ * |[
+ * gst-launch-1.0 tifuse name=f ! tiplyenc ! multifilesink location=cloud-%04d.ply \
+ *   tistudiosrc cluster=0 output=rgbd num-buffers=30 ! f.sink_0 \
+ *   tistudiosrc cluster=1 output=rgbd num-buffers=30 ! f.sink_1 \
+ *   tistudiosrc cluster=2 output=rgbd num-buffers=30 ! f.sink_2
+ * gst-launch-1.0 tifuse name=f voxel-size=0.006 outlier-removal=true ! fakesink \
+ *   tistudiosrc cluster=0 empty-frames=10 ! titrinocular ! queue ! f.sink_0 \
+ *   tistudiosrc cluster=6 empty-frames=10 ! titrinocular ! queue ! f.sink_1
+ * ]|
+ */
+#include <gst/base/gstaggregator.h>
+#include <gst/gst.h>
+
+#include <algorithm>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/rgbd_frame.h"
+#include "elements.h"
+#include "fusion/frame_selection.h"
+#include "fusion/fusion.h"
+#include "gst/caps.h"
+#include "gst/cloud_buffer.h"
+#include "gst/media_types.h"
+#include "gst/meta_copy.h"
+#include "gst/scoped_map.h"
+#include "param_flags.h"
+#include "studio/studio_rig.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_fuse_debug);
+#define GST_CAT_DEFAULT ti_fuse_debug
+
+// ---------------------------------------------------------------------------------------------
+// The input pad: one cluster's stream.
+
+#define TI_TYPE_FUSE_PAD (ti_fuse_pad_get_type())
+G_DECLARE_FINAL_TYPE(TiFusePad, ti_fuse_pad, TI, FUSE_PAD, GstAggregatorPad)
+
+namespace {
+
+struct PadState {
+  // Set on the aggregator's thread by the caps event (serialized: it applies to the buffers
+  // queued after it).
+  std::optional<ti::gst::ClusterStreamInfo> info;
+  std::shared_ptr<const ti::fusion::BackProjection> projection;
+  bool seen = false;    // has given a frame since the start
+  bool warned = false;  // has posted its missing-frame warning
+  // Guarded by the pad's object lock (read by the stats property).
+  guint64 frames = 0, missing = 0, late = 0;
+};
+
+}  // namespace
+
+struct _TiFusePad {
+  GstAggregatorPad parent;
+  PadState* state;
+};
+
+G_DEFINE_TYPE(TiFusePad, ti_fuse_pad, GST_TYPE_AGGREGATOR_PAD)
+
+static void ti_fuse_pad_finalize(GObject* object) {
+  delete TI_FUSE_PAD(object)->state;
+  G_OBJECT_CLASS(ti_fuse_pad_parent_class)->finalize(object);
+}
+
+static void ti_fuse_pad_class_init(TiFusePadClass* klass) {
+  G_OBJECT_CLASS(klass)->finalize = ti_fuse_pad_finalize;
+}
+
+static void ti_fuse_pad_init(TiFusePad* pad) {
+  pad->state = new PadState();
+}
+
+// ---------------------------------------------------------------------------------------------
+// The element.
+
+#define TI_TYPE_FUSE (ti_fuse_get_type())
+G_DECLARE_FINAL_TYPE(TiFuse, ti_fuse, TI, FUSE, GstAggregator)
+
+namespace {
+
+constexpr double kDefaultVoxel = 0.004;
+constexpr gboolean kDefaultOutlierRemoval = FALSE;
+constexpr int kDefaultOutlierNeighbours = 8;
+constexpr double kDefaultOutlierStddev = 2.0;
+constexpr guint64 kDefaultTolerance = 0;  // half a frame
+// Without a known frame rate: the tolerance, and how far a live timeout without any frame moves
+// the deadline on.
+constexpr GstClockTime kFallbackTolerance = 10 * GST_MSECOND;
+constexpr GstClockTime kFallbackPeriod = 100 * GST_MSECOND;
+
+enum {
+  PROP_0,
+  PROP_VOXEL_SIZE,
+  PROP_CROP_BOX,
+  PROP_OUTLIER_REMOVAL,
+  PROP_OUTLIER_NEIGHBOURS,
+  PROP_OUTLIER_STDDEV,
+  PROP_TOLERANCE,
+  PROP_STATS,
+};
+
+// The studio's workspace (studio_rig.h), the embedded default.
+std::optional<ti::fusion::CropBox> default_crop_box() {
+  return ti::fusion::CropBox{ti::studio::kWorkspaceMin.cast<float>(),
+                             ti::studio::kWorkspaceMax.cast<float>()};
+}
+
+struct Stats {
+  guint64 frames = 0;
+  guint64 points = 0, depth_pixels = 0, cropped = 0, outliers = 0, clusters = 0;
+  guint64 last_points = 0;
+  double cpu_ms = 0;  // fusion only (back-projection, merge, outliers)
+};
+
+struct BufferUnref {
+  void operator()(GstBuffer* b) const { gst_buffer_unref(b); }
+};
+using BufferPtr = std::unique_ptr<GstBuffer, BufferUnref>;
+
+struct PadRef {
+  TiFusePad* pad;
+  explicit PadRef(TiFusePad* p) : pad(TI_FUSE_PAD(gst_object_ref(p))) {}
+  PadRef(const PadRef& o) : pad(TI_FUSE_PAD(gst_object_ref(o.pad))) {}
+  PadRef& operator=(const PadRef&) = delete;
+  ~PadRef() { gst_object_unref(pad); }
+  GstAggregatorPad* agg() const { return GST_AGGREGATOR_PAD(pad); }
+  PadState& state() const { return *pad->state; }
+};
+
+// Running state from start() to stop(), used by the aggregator's thread only.
+struct State {
+  explicit State(const ti::fusion::FusionSettings& settings) : fuser(settings) {}
+  ti::fusion::Fuser fuser;
+  int fps_n = 0, fps_d = 1;              // of the first input that has a frame rate
+  std::optional<GstClockTime> last_out;  // running time of the last fused frame
+  bool discont = true;
+  bool caps_set = false;
+  int caps_fps_n = -1, caps_fps_d = 1;
+  ti::core::PointCloud cloud;
+};
+
+struct Impl {
+  ti::fusion::FusionSettings settings;  // guarded by the object lock
+  guint64 tolerance = kDefaultTolerance;
+  Stats stats;  // guarded by the object lock
+  std::optional<State> state;
+};
+
+GstClockTime frame_period(int fps_n, int fps_d) {
+  return fps_n > 0 && fps_d > 0 ? gst_util_uint64_scale(GST_SECOND, fps_d, fps_n)
+                                : GST_CLOCK_TIME_NONE;
+}
+
+std::string clock_text(GstClockTime t) {
+  if (!GST_CLOCK_TIME_IS_VALID(t))
+    return "none";
+  g_autofree char* s = g_strdup_printf("%" GST_TIME_FORMAT, GST_TIME_ARGS(t));
+  return s;
+}
+
+std::string pad_text(GstAggregatorPad* pad) {
+  g_autofree char* name = gst_pad_get_name(GST_PAD(pad));
+  return name;
+}
+
+}  // namespace
+
+struct _TiFuse {
+  GstAggregator parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiFuse, ti_fuse, GST_TYPE_AGGREGATOR)
+GST_ELEMENT_REGISTER_DEFINE(tifuse, "tifuse", GST_RANK_NONE, TI_TYPE_FUSE)
+
+static GstClockTime tolerance_of(TiFuse* self, const State& st) {
+  GST_OBJECT_LOCK(self);
+  const guint64 t = self->impl->tolerance;
+  GST_OBJECT_UNLOCK(self);
+  if (t > 0)
+    return t;
+  const GstClockTime period = frame_period(st.fps_n, st.fps_d);
+  return GST_CLOCK_TIME_IS_VALID(period) ? period / 2 : kFallbackTolerance;
+}
+
+static gboolean ti_fuse_start(GstAggregator* agg) {
+  TiFuse* self = TI_FUSE(agg);
+  GST_OBJECT_LOCK(self);
+  const ti::fusion::FusionSettings settings = self->impl->settings;
+  self->impl->stats = {};
+  GST_OBJECT_UNLOCK(self);
+  try {
+    self->impl->state.emplace(settings);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("%s", e.what()), (nullptr));
+    return FALSE;
+  }
+  GST_OBJECT_LOCK(self);
+  for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
+    PadState& p = *TI_FUSE_PAD(l->data)->state;
+    p.seen = p.warned = false;
+    p.frames = p.missing = p.late = 0;
+  }
+  GST_OBJECT_UNLOCK(self);
+  gst_aggregator_set_latency(agg, tolerance_of(self, *self->impl->state),
+                             tolerance_of(self, *self->impl->state));
+  return TRUE;
+}
+
+static gboolean ti_fuse_stop(GstAggregator* agg) {
+  TI_FUSE(agg)->impl->state.reset();
+  return TRUE;
+}
+
+static GstFlowReturn ti_fuse_flush(GstAggregator* agg) {
+  TiFuse* self = TI_FUSE(agg);
+  if (self->impl->state) {
+    self->impl->state->last_out.reset();
+    self->impl->state->discont = true;
+  }
+  return GST_FLOW_OK;
+}
+
+// The caps an input may take: checked on its streaming thread, so that a wrong one fails at once.
+static GstFlowReturn ti_fuse_sink_event_pre_queue(GstAggregator* agg, GstAggregatorPad* pad,
+                                                  GstEvent* event) {
+  TiFuse* self = TI_FUSE(agg);
+  if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS) {
+    GstCaps* caps = nullptr;
+    gst_event_parse_caps(event, &caps);
+    try {
+      ti::gst::parse_cluster_caps(caps);
+    } catch (const std::exception& e) {
+      const std::string name = pad_text(pad);
+      GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("%s: %s", name.c_str(), e.what()),
+                        ("refused caps %" GST_PTR_FORMAT, caps));
+      gst_event_unref(event);
+      return GST_FLOW_NOT_NEGOTIATED;
+    }
+  }
+  return GST_AGGREGATOR_CLASS(ti_fuse_parent_class)->sink_event_pre_queue(agg, pad, event);
+}
+
+// Serialized events, on the aggregator's thread, in order with the buffers.
+static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, GstEvent* event) {
+  TiFuse* self = TI_FUSE(agg);
+  if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS && self->impl->state) {
+    GstCaps* caps = nullptr;
+    gst_event_parse_caps(event, &caps);
+    PadState& p = *TI_FUSE_PAD(pad)->state;
+    try {
+      ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
+      const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
+      if (!p.projection || !(p.projection->camera() == ref))
+        p.projection = std::make_shared<const ti::fusion::BackProjection>(ref);
+      State& st = *self->impl->state;
+      if (st.fps_n == 0 && info.framerate.num > 0) {
+        st.fps_n = info.framerate.num;
+        st.fps_d = info.framerate.den;
+        const GstClockTime tol = tolerance_of(self, st);
+        gst_aggregator_set_latency(agg, tol, tol);
+      }
+      GST_DEBUG_OBJECT(pad, "cluster %d, %dx%d", info.cluster.id, info.width, info.height);
+      p.info = std::move(info);
+    } catch (const std::exception& e) {
+      GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("%s: %s", pad_text(pad).c_str(), e.what()),
+                        (nullptr));
+      gst_event_unref(event);
+      return FALSE;
+    }
+  }
+  return GST_AGGREGATOR_CLASS(ti_fuse_parent_class)->sink_event(agg, pad, event);
+}
+
+// The sink pads, referenced, so that a pad released meanwhile stays valid.
+static std::vector<PadRef> sink_pads(TiFuse* self) {
+  std::vector<PadRef> pads;
+  GST_OBJECT_LOCK(self);
+  for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next)
+    pads.emplace_back(TI_FUSE_PAD(l->data));
+  GST_OBJECT_UNLOCK(self);
+  return pads;
+}
+
+// The base class turns GAP events into empty buffers flagged GAP.
+static bool is_gap(GstBuffer* buffer) {
+  return GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) && gst_buffer_get_size(buffer) == 0;
+}
+
+struct Head {
+  BufferPtr buffer;
+  GstClockTime running_time = 0;
+};
+
+// The frame at the head of the input's queue (left there). GAP buffers, frames outside the
+// segment and late frames (at or before the last fused frame plus the tolerance) are dropped.
+static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockTime tolerance) {
+  GstAggregatorPad* pad = p.agg();
+  for (;;) {
+    BufferPtr buffer(gst_aggregator_pad_peek_buffer(pad));
+    if (!buffer)
+      return std::nullopt;
+    if (!is_gap(buffer.get())) {
+      GST_OBJECT_LOCK(pad);
+      const GstSegment segment = pad->segment;
+      GST_OBJECT_UNLOCK(pad);
+      if (segment.format != GST_FORMAT_TIME)
+        throw ti::core::Error(pad_text(pad) + ": needs a TIME segment to fuse frames by time");
+      const GstClockTime pts = GST_BUFFER_PTS(buffer.get());
+      if (!GST_CLOCK_TIME_IS_VALID(pts))
+        throw ti::core::Error(pad_text(pad) +
+                              ": a buffer without a timestamp (frames are fused by time)");
+      const GstClockTime rt = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts);
+      if (!GST_CLOCK_TIME_IS_VALID(rt)) {
+        GST_DEBUG_OBJECT(pad, "dropping a frame outside the segment");
+      } else if (st.last_out && rt <= *st.last_out + tolerance) {
+        GST_DEBUG_OBJECT(pad, "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
+        GST_OBJECT_LOCK(pad);
+        p.state().late++;
+        GST_OBJECT_UNLOCK(pad);
+      } else {
+        return Head{std::move(buffer), rt};
+      }
+    }
+    gst_aggregator_pad_drop_buffer(pad);
+  }
+}
+
+static void advance_position(TiFuse* self, GstClockTime end) {
+  GST_OBJECT_LOCK(self);
+  GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
+  if (!GST_CLOCK_TIME_IS_VALID(seg.position) || end > seg.position)
+    seg.position = end;
+  GST_OBJECT_UNLOCK(self);
+}
+
+static GstClockTime position_of(TiFuse* self) {
+  GST_OBJECT_LOCK(self);
+  const GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
+  const GstClockTime p = GST_CLOCK_TIME_IS_VALID(seg.position) ? seg.position : seg.start;
+  GST_OBJECT_UNLOCK(self);
+  return p;
+}
+
+// A cluster frame's two memories as an RgbdFrame (no copy; valid while the maps are).
+struct MappedRgbd {
+  ti::gst::ScopedMemoryMap depth, colour;
+  ti::core::RgbdFrame frame;
+  MappedRgbd(GstAggregatorPad* pad, GstBuffer* buffer, const ti::gst::ClusterStreamInfo& info)
+      : depth(gst_buffer_n_memory(buffer) == 2 ? gst_buffer_peek_memory(buffer, 0) : nullptr,
+              GST_MAP_READ),
+        colour(gst_buffer_n_memory(buffer) == 2 ? gst_buffer_peek_memory(buffer, 1) : nullptr,
+               GST_MAP_READ) {
+    const std::size_t pixels = std::size_t(info.width) * std::size_t(info.height);
+    if (gst_buffer_n_memory(buffer) != 2 || !depth.ok() || !colour.ok() ||
+        depth.size() != 2 * pixels || colour.size() != 3 * pixels)
+      throw ti::core::Error(pad_text(pad) + ": a video/x-ti-rgbd buffer of " +
+                            std::to_string(info.width) + "x" + std::to_string(info.height) +
+                            " needs two memories of " + std::to_string(2 * pixels) + " and " +
+                            std::to_string(3 * pixels) + " bytes, not " +
+                            std::to_string(gst_buffer_n_memory(buffer)) + " memories of " +
+                            std::to_string(gst_buffer_get_size(buffer)) + " bytes in all");
+    frame.depth_mm = cv::Mat(info.height, info.width, CV_16UC1, depth.data());
+    frame.colour = cv::Mat(info.height, info.width, CV_8UC3, colour.data());
+  }
+};
+
+static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClockTime tolerance) {
+  PadState& s = p.state();
+  GST_OBJECT_LOCK(p.pad);
+  s.missing++;
+  GST_OBJECT_UNLOCK(p.pad);
+  if (s.warned)
+    return;
+  s.warned = true;
+  const std::string name = pad_text(p.agg());
+  const int cluster = s.info ? s.info->cluster.id : -1;
+  GST_ELEMENT_WARNING(
+      self, STREAM, FAILED,
+      ("Fusing without cluster %d (%s): no frame within %s of the frame at %s", cluster,
+       name.c_str(), clock_text(tolerance).c_str(), clock_text(at).c_str()),
+      ("frames are fused without an input whenever it misses one; the stats "
+       "property counts them per input"));
+}
+
+static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
+  GstAggregator* agg = GST_AGGREGATOR(self);
+  if (!self->impl->state)
+    return GST_FLOW_FLUSHING;
+  State& st = *self->impl->state;
+  const GstClockTime tolerance = tolerance_of(self, st);
+  const std::vector<PadRef> pads = sink_pads(self);
+
+  std::vector<std::optional<Head>> heads(pads.size());
+  std::vector<std::optional<std::uint64_t>> times(pads.size());
+  bool all_eos = true, waiting = false;
+  for (std::size_t i = 0; i < pads.size(); ++i) {
+    heads[i] = peek_head(pads[i], st, tolerance);
+    if (heads[i])
+      times[i] = heads[i]->running_time;
+    const bool eos = !heads[i] && gst_aggregator_pad_is_eos(pads[i].agg());
+    all_eos = all_eos && eos;
+    waiting = waiting || (!heads[i] && !eos);
+  }
+  const std::optional<ti::fusion::FrameSelection> sel = ti::fusion::select_frame(times, tolerance);
+  if (!sel) {
+    if (!pads.empty() && all_eos)
+      return GST_FLOW_EOS;
+    if (!timeout)
+      return GST_AGGREGATOR_FLOW_NEED_DATA;
+    // Live, and no frame by the deadline: move the deadline on by a frame.
+    GstClockTime period = frame_period(st.fps_n, st.fps_d);
+    if (!GST_CLOCK_TIME_IS_VALID(period))
+      period = kFallbackPeriod;
+    const GstClockTime position = position_of(self);
+    GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT,
+                     GST_TIME_ARGS(position));
+    for (const PadRef& p : pads)
+      if (p.state().seen && !gst_aggregator_pad_is_eos(p.agg()))
+        count_missing(self, p, position, tolerance);
+    advance_position(self, position + period);
+    return GST_FLOW_OK;
+  }
+  // Without a deadline, wait for every input that may still deliver this frame.
+  if (!timeout && waiting)
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  if (timeout && sel->time_ns > gst_aggregator_simple_get_next_time(agg) + tolerance) {
+    // The deadline that passed was for an earlier frame that no input had: this frame gets its
+    // own deadline before any input is given up.
+    advance_position(self, sel->time_ns);
+    return GST_FLOW_OK;
+  }
+
+  GstClockTime period = frame_period(st.fps_n, st.fps_d);
+  // Map the members' frames and fuse them.
+  std::vector<std::unique_ptr<MappedRgbd>> maps;
+  std::vector<ti::fusion::ClusterView> views;
+  std::vector<std::size_t> members;
+  for (std::size_t i = 0; i < pads.size(); ++i) {
+    if (!sel->members[i])
+      continue;
+    const PadState& s = pads[i].state();
+    if (!s.info || !s.projection)
+      throw ti::core::Error(pad_text(pads[i].agg()) + ": a frame before caps");
+    maps.push_back(std::make_unique<MappedRgbd>(pads[i].agg(), heads[i]->buffer.get(), *s.info));
+    views.push_back({s.projection.get(), &maps.back()->frame, std::uint8_t(s.info->cluster.id)});
+    members.push_back(i);
+    if (!GST_CLOCK_TIME_IS_VALID(period)) {
+      const GstClockTime d = GST_BUFFER_DURATION(heads[i]->buffer.get());
+      if (GST_CLOCK_TIME_IS_VALID(d) && d > 0)
+        period = d;
+    }
+  }
+  GST_OBJECT_LOCK(self);
+  const ti::fusion::FusionSettings settings = self->impl->settings;
+  GST_OBJECT_UNLOCK(self);
+  if (!(settings == st.fuser.settings()))
+    st.fuser.set_settings(settings);
+  ti::fusion::FusionStats fs;
+  st.fuser.fuse(views, st.cloud, &fs);
+
+  GstBuffer* out = ti::gst::cloud_to_buffer(st.cloud);
+  GstBuffer* first = heads[members.front()]->buffer.get();
+  ti::gst::copy_tagless_metas(first, out);
+  GST_BUFFER_PTS(out) = sel->time_ns;
+  GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
+  GST_BUFFER_DURATION(out) = period;
+  bool discont = st.discont;
+  for (const std::size_t i : members)
+    discont = discont || GST_BUFFER_FLAG_IS_SET(heads[i]->buffer.get(), GST_BUFFER_FLAG_DISCONT);
+  if (discont)
+    GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_DISCONT);
+  st.discont = false;
+  maps.clear();
+
+  // Use up the members' frames; count the inputs that had none.
+  for (std::size_t i = 0; i < pads.size(); ++i) {
+    PadState& s = pads[i].state();
+    if (sel->members[i]) {
+      gst_aggregator_pad_drop_buffer(pads[i].agg());
+      s.seen = true;
+      GST_OBJECT_LOCK(pads[i].pad);
+      s.frames++;
+      GST_OBJECT_UNLOCK(pads[i].pad);
+    } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i].agg()) && !heads[i])) {
+      count_missing(self, pads[i], sel->time_ns, tolerance);
+    }
+  }
+  st.last_out = sel->time_ns;
+
+  if (!st.caps_set || st.caps_fps_n != st.fps_n || st.caps_fps_d != st.fps_d) {
+    GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {st.fps_n, st.fps_d});
+    gst_aggregator_set_src_caps(agg, caps);
+    gst_caps_unref(caps);
+    st.caps_set = true;
+    st.caps_fps_n = st.fps_n;
+    st.caps_fps_d = st.fps_d;
+  }
+  GST_OBJECT_LOCK(self);
+  Stats& stats = self->impl->stats;
+  stats.frames++;
+  stats.points += fs.points;
+  stats.last_points = fs.points;
+  stats.depth_pixels += fs.depth_pixels;
+  stats.cropped += fs.cropped;
+  stats.outliers += fs.outliers;
+  stats.clusters += fs.clusters;
+  stats.cpu_ms += fs.back_projection_ms + fs.merge_ms + fs.outlier_ms;
+  GST_OBJECT_UNLOCK(self);
+  GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT ": %zu clusters, %zu points",
+                 GST_TIME_ARGS(sel->time_ns), fs.clusters, fs.points);
+  gst_aggregator_selected_samples(agg, sel->time_ns, GST_CLOCK_TIME_NONE, period, nullptr);
+  advance_position(
+      self, GST_CLOCK_TIME_IS_VALID(period) ? sel->time_ns + period : sel->time_ns + tolerance);
+  return gst_aggregator_finish_buffer(agg, out);
+}
+
+static GstFlowReturn ti_fuse_aggregate(GstAggregator* agg, gboolean timeout) {
+  TiFuse* self = TI_FUSE(agg);
+  try {
+    return fuse_frame(self, timeout);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Cannot fuse the cluster frames: %s", e.what()),
+                      (nullptr));
+    return GST_FLOW_ERROR;
+  }
+}
+
+static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
+                                 GParamSpec* pspec) {
+  TiFuse* self = TI_FUSE(object);
+  ti::fusion::FusionSettings s;
+  GST_OBJECT_LOCK(self);
+  s = self->impl->settings;
+  GST_OBJECT_UNLOCK(self);
+  guint64 tolerance = 0;
+  switch (id) {
+    case PROP_VOXEL_SIZE:
+      s.voxel_m = g_value_get_double(value);
+      break;
+    case PROP_CROP_BOX: {
+      const char* text = g_value_get_string(value);
+      try {
+        s.crop = ti::fusion::parse_crop_box(text ? text : "");
+      } catch (const std::exception& e) {
+        g_warning("tifuse: %s; keeping %s", e.what(), ti::fusion::format_crop_box(s.crop).c_str());
+        return;
+      }
+      break;
+    }
+    case PROP_OUTLIER_REMOVAL:
+      s.remove_outliers = g_value_get_boolean(value);
+      break;
+    case PROP_OUTLIER_NEIGHBOURS:
+      s.outliers.neighbours = g_value_get_int(value);
+      break;
+    case PROP_OUTLIER_STDDEV:
+      s.outliers.stddev_mult = g_value_get_double(value);
+      break;
+    case PROP_TOLERANCE:
+      tolerance = g_value_get_uint64(value);
+      GST_OBJECT_LOCK(self);
+      self->impl->tolerance = tolerance;
+      GST_OBJECT_UNLOCK(self);
+      return;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+      return;
+  }
+  GST_OBJECT_LOCK(self);
+  self->impl->settings = s;
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_fuse_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+  TiFuse* self = TI_FUSE(object);
+  GST_OBJECT_LOCK(self);
+  const ti::fusion::FusionSettings s = self->impl->settings;
+  const guint64 tolerance = self->impl->tolerance;
+  const Stats st = self->impl->stats;
+  GST_OBJECT_UNLOCK(self);
+  switch (id) {
+    case PROP_VOXEL_SIZE:
+      g_value_set_double(value, s.voxel_m);
+      break;
+    case PROP_CROP_BOX:
+      g_value_set_string(value, ti::fusion::format_crop_box(s.crop).c_str());
+      break;
+    case PROP_OUTLIER_REMOVAL:
+      g_value_set_boolean(value, s.remove_outliers);
+      break;
+    case PROP_OUTLIER_NEIGHBOURS:
+      g_value_set_int(value, s.outliers.neighbours);
+      break;
+    case PROP_OUTLIER_STDDEV:
+      g_value_set_double(value, s.outliers.stddev_mult);
+      break;
+    case PROP_TOLERANCE:
+      g_value_set_uint64(value, tolerance);
+      break;
+    case PROP_STATS: {
+      const double n = st.frames ? double(st.frames) : 1.0;
+      GstStructure* stats = gst_structure_new(
+          "application/x-ti-fuse-stats", "frames", G_TYPE_UINT64, st.frames, "points-last",
+          G_TYPE_UINT64, st.last_points, "points-mean", G_TYPE_DOUBLE, double(st.points) / n,
+          "clusters-mean", G_TYPE_DOUBLE, double(st.clusters) / n, "depth-pixels-mean",
+          G_TYPE_DOUBLE, double(st.depth_pixels) / n, "cropped-mean", G_TYPE_DOUBLE,
+          double(st.cropped) / n, "outliers-mean", G_TYPE_DOUBLE, double(st.outliers) / n,
+          "cpu-ms-mean", G_TYPE_DOUBLE, st.cpu_ms / n, nullptr);
+      guint64 missing = 0, late = 0;
+      for (const PadRef& p : sink_pads(self)) {
+        GST_OBJECT_LOCK(p.pad);
+        const guint64 m = p.state().missing, l = p.state().late, f = p.state().frames;
+        GST_OBJECT_UNLOCK(p.pad);
+        missing += m;
+        late += l;
+        const std::string name = pad_text(p.agg());
+        gst_structure_set(stats, ("frames-" + name).c_str(), G_TYPE_UINT64, f,
+                          ("missing-" + name).c_str(), G_TYPE_UINT64, m, ("late-" + name).c_str(),
+                          G_TYPE_UINT64, l, nullptr);
+      }
+      gst_structure_set(stats, "missing", G_TYPE_UINT64, missing, "late", G_TYPE_UINT64, late,
+                        nullptr);
+      g_value_take_boxed(value, stats);
+      break;
+    }
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+}
+
+static void ti_fuse_finalize(GObject* object) {
+  delete TI_FUSE(object)->impl;
+  G_OBJECT_CLASS(ti_fuse_parent_class)->finalize(object);
+}
+
+static void ti_fuse_class_init(TiFuseClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
+  gobject_class->set_property = ti_fuse_set_property;
+  gobject_class->get_property = ti_fuse_get_property;
+  gobject_class->finalize = ti_fuse_finalize;
+  agg_class->start = ti_fuse_start;
+  agg_class->stop = ti_fuse_stop;
+  agg_class->flush = ti_fuse_flush;
+  agg_class->sink_event_pre_queue = ti_fuse_sink_event_pre_queue;
+  agg_class->sink_event = ti_fuse_sink_event;
+  agg_class->aggregate = ti_fuse_aggregate;
+  agg_class->get_next_time = gst_aggregator_simple_get_next_time;
+
+  const auto playing = ti::plugin::kPlaying;
+  g_object_class_install_property(
+      gobject_class, PROP_VOXEL_SIZE,
+      g_param_spec_double("voxel-size", "Voxel size",
+                          "Edge of the merge voxel in metres: the points of all clusters in one "
+                          "voxel become one point (mean position and colour); 0 keeps every point",
+                          0.0, 1.0, kDefaultVoxel, playing));
+  const std::string crop = ti::fusion::format_crop_box(default_crop_box());
+  g_object_class_install_property(
+      gobject_class, PROP_CROP_BOX,
+      g_param_spec_string("crop-box", "Crop box",
+                          "Workspace box in the world frame, metres: "
+                          "\"xmin,ymin,zmin,xmax,ymax,zmax\"; points outside it are dropped; "
+                          "\"\" keeps everything. Default: the synthetic studio's workspace",
+                          crop.c_str(), playing));
+  g_object_class_install_property(
+      gobject_class, PROP_OUTLIER_REMOVAL,
+      g_param_spec_boolean("outlier-removal", "Outlier removal",
+                           "Remove statistical outliers after the merge (PCL's "
+                           "StatisticalOutlierRemoval; costs several ms per frame)",
+                           kDefaultOutlierRemoval, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_OUTLIER_NEIGHBOURS,
+      g_param_spec_int("outlier-neighbours", "Outlier neighbours",
+                       "Neighbours whose mean distance is compared (outlier-removal)", 1, 100,
+                       kDefaultOutlierNeighbours, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_OUTLIER_STDDEV,
+      g_param_spec_double("outlier-stddev", "Outlier threshold",
+                          "A point is an outlier when its mean neighbour distance exceeds the "
+                          "cloud's mean by this many standard deviations (outlier-removal)",
+                          0.01, 100.0, kDefaultOutlierStddev, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_TOLERANCE,
+      g_param_spec_uint64("tolerance", "Tolerance",
+                          "Largest difference in running time (ns) between the earliest cluster "
+                          "frame of a fused frame and the others; 0 = half a frame (10 ms while "
+                          "the frame rate is unknown). Added to the latency; at most 10 s",
+                          0, 10 * GST_SECOND, kDefaultTolerance, ti::plugin::kReadyOnly));
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last start: frames, points-last, points-mean, clusters-mean, "
+                         "depth-pixels-mean, cropped-mean, outliers-mean, cpu-ms-mean (fusion "
+                         "CPU time per frame), missing and late (cluster frames, all inputs), "
+                         "and per input frames-sink_N, missing-sink_N, late-sink_N",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+
+  g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kRgbdTemplateCaps);
+  gst_element_class_add_pad_template(
+      element_class, gst_pad_template_new_with_gtype("sink_%u", GST_PAD_SINK, GST_PAD_REQUEST,
+                                                     sink_caps, TI_TYPE_FUSE_PAD));
+  g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
+  gst_element_class_add_pad_template(
+      element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
+                                                     GST_TYPE_AGGREGATOR_PAD));
+  gst_element_class_set_static_metadata(
+      element_class, "Point cloud fusion", "Filter/Converter/Video",
+      "Fuses the depth and colour maps of camera clusters into one coloured point cloud: "
+      "back-projection with the calibration in the caps, workspace crop, voxel merge of "
+      "overlapping clusters and optional outlier removal",
+      "The teleimmersion developers");
+  GST_DEBUG_CATEGORY_INIT(ti_fuse_debug, "tifuse", 0, "Point cloud fusion");
+}
+
+static void ti_fuse_init(TiFuse* self) {
+  self->impl = new Impl();
+  self->impl->settings.voxel_m = kDefaultVoxel;
+  self->impl->settings.crop = default_crop_box();
+  self->impl->settings.remove_outliers = kDefaultOutlierRemoval;
+  self->impl->settings.outliers = {kDefaultOutlierNeighbours, kDefaultOutlierStddev};
+}
