@@ -44,7 +44,7 @@ test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', tim
 test_fusion = executable('test_fusion',
   'fusion/test_fusion.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_fusion_dep, ti_metrics_dep, ti_studio_dep, gtest_main_dep])
+  dependencies: [ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('fusion', test_fusion, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
 test_capture = executable('test_capture',
