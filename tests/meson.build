@@ -71,6 +71,7 @@ test_elements = executable('test_elements',
   'elements/test_cluster_mux.cpp',
   'elements/test_cluster_demux.cpp',
   'elements/test_dragonfly_src.cpp',
+  'elements/test_fuse.cpp',
   include_directories: tests_inc,
   dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, gst_base_dep, gst_video_dep, gst_app_dep,
     gst_check_dep, gtest_dep])

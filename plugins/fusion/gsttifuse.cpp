@@ -70,8 +70,9 @@ struct PadState {
   // queued after it).
   std::optional<ti::gst::ClusterStreamInfo> info;
   std::shared_ptr<const ti::fusion::BackProjection> projection;
-  bool seen = false;    // has given a frame since the start
-  bool warned = false;  // has posted its missing-frame warning
+  bool seen = false;     // has given a frame since the start
+  bool warned = false;   // has posted its missing-frame warning
+  bool in_last = false;  // took part in the last fused frame
   // Guarded by the pad's object lock (read by the stats property).
   guint64 frames = 0, missing = 0, late = 0;
 };
@@ -226,7 +227,7 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
   GST_OBJECT_LOCK(self);
   for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
     PadState& p = *TI_FUSE_PAD(l->data)->state;
-    p.seen = p.warned = false;
+    p.seen = p.warned = p.in_last = false;
     p.frames = p.missing = p.late = 0;
   }
   GST_OBJECT_UNLOCK(self);
@@ -321,7 +322,8 @@ struct Head {
 };
 
 // The frame at the head of the input's queue (left there). GAP buffers, frames outside the
-// segment and late frames (at or before the last fused frame plus the tolerance) are dropped.
+// segment and late frames are dropped: those at or before the last fused frame, and, from an
+// input that was not part of it, those within the tolerance after it (they belonged to it).
 static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockTime tolerance) {
   GstAggregatorPad* pad = p.agg();
   for (;;) {
@@ -341,7 +343,8 @@ static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockT
       const GstClockTime rt = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts);
       if (!GST_CLOCK_TIME_IS_VALID(rt)) {
         GST_DEBUG_OBJECT(pad, "dropping a frame outside the segment");
-      } else if (st.last_out && rt <= *st.last_out + tolerance) {
+      } else if (st.last_out &&
+                 (rt <= *st.last_out || (!p.state().in_last && rt <= *st.last_out + tolerance))) {
         GST_DEBUG_OBJECT(pad, "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
         GST_OBJECT_LOCK(pad);
         p.state().late++;
@@ -504,6 +507,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   // Use up the members' frames; count the inputs that had none.
   for (std::size_t i = 0; i < pads.size(); ++i) {
     PadState& s = pads[i].state();
+    s.in_last = sel->members[i];
     if (sel->members[i]) {
       gst_aggregator_pad_drop_buffer(pads[i].agg());
       s.seen = true;

@@ -1,0 +1,431 @@
+// tifuse through GstHarness (one harness per input, the test clock for live timeouts) and a
+// pipeline of studio sources.
+#include <gst/check/gstharness.h>
+#include <gst/gst.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstring>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/gst_helpers.h"
+#include "core/rig.h"
+#include "gst/caps.h"
+#include "gst/cloud_buffer.h"
+#include "gst/media_types.h"
+#include "studio/studio_rig.h"
+
+namespace {
+
+constexpr int kWidth = 32, kHeight = 24;
+
+GstClockTime frame_time(int n) {
+  return gst_util_uint64_scale(n, GST_SECOND, 15);
+}
+
+const ti::core::Rig& small_rig() {
+  static const ti::core::Rig rig = ti::studio::make_studio_rig({kWidth, kHeight, 12, 2.0});
+  return rig;
+}
+
+std::string rgbd_caps(int cluster) {
+  ti::gst::ClusterStreamInfo info;
+  info.width = kWidth;
+  info.height = kHeight;
+  info.framerate = {15, 1};
+  info.cluster = small_rig().clusters[cluster];
+  GstCaps* caps = ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, info);
+  g_autofree char* text = gst_caps_to_string(caps);
+  gst_caps_unref(caps);
+  return text;
+}
+
+// Depth 2 m (the workspace centre, seen from the rig's circle) on `valid` pixels, colour from
+// the cluster id.
+GstBuffer* rgbd_buffer(int cluster, GstClockTime pts, int valid = kWidth * kHeight) {
+  const std::size_t pixels = std::size_t(kWidth) * kHeight;
+  std::vector<std::uint16_t> depth(pixels, 0);
+  for (int i = 0; i < valid && std::size_t(i) < pixels; ++i)
+    depth[i] = 2000;
+  std::vector<std::uint8_t> colour(3 * pixels, std::uint8_t(10 * cluster));
+  GstBuffer* b = gst_buffer_new();
+  gst_buffer_append_memory(
+      b, gst_memory_new_wrapped(GST_MEMORY_FLAG_READONLY, g_memdup2(depth.data(), 2 * pixels),
+                                2 * pixels, 0, 2 * pixels, nullptr, g_free));
+  gst_buffer_append_memory(
+      b, gst_memory_new_wrapped(GST_MEMORY_FLAG_READONLY, g_memdup2(colour.data(), 3 * pixels),
+                                3 * pixels, 0, 3 * pixels, nullptr, g_free));
+  GST_BUFFER_PTS(b) = pts;
+  GST_BUFFER_DURATION(b) = frame_time(1);
+  return b;
+}
+
+// A tifuse with a harness per input; input 0's harness also receives the output.
+class FuseHarness {
+ public:
+  FuseHarness(int inputs, bool live, const std::string& extra = "voxel-size=0 crop-box=\"\"") {
+    const std::string desc = "tifuse " + extra;
+    element_ = gst_parse_launch(desc.c_str(), nullptr);
+    EXPECT_TRUE(element_);
+    bus_ = gst_bus_new();
+    gst_element_set_bus(element_, bus_);
+    for (int i = 0; i < inputs; ++i)
+      add_input(i, live);
+  }
+  ~FuseHarness() {
+    for (GstHarness* h : h_)
+      if (h)
+        gst_harness_teardown(h);
+    gst_element_set_bus(element_, nullptr);
+    gst_object_unref(bus_);
+    gst_object_unref(element_);
+  }
+
+  // A new input (request pad) for `cluster`, playing.
+  void add_input(int cluster, bool live) {
+    GstHarness* h = gst_harness_new_with_element(element_, "sink_%u", h_.empty() ? "src" : nullptr);
+    if (h_.empty()) {
+      GstTestClock* clock = gst_harness_get_testclock(h);
+      gst_element_set_clock(element_, GST_CLOCK(clock));
+      gst_object_unref(clock);
+    }
+    gst_harness_set_live(h, live);
+    gst_harness_play(h);
+    gst_harness_set_src_caps_str(h, rgbd_caps(cluster).c_str());
+    h_.push_back(h);
+    clusters_.push_back(cluster);
+  }
+  // Releases input i's pad (i > 0: input 0's harness receives the output). Tearing a harness
+  // down releases the request pad it made.
+  void release_input(std::size_t i) {
+    ASSERT_GT(i, 0u);
+    const guint pads = GST_ELEMENT(element_)->numsinkpads;
+    gst_harness_teardown(h_[i]);
+    h_[i] = nullptr;
+    EXPECT_EQ(GST_ELEMENT(element_)->numsinkpads, pads - 1);
+  }
+
+  GstHarness* out() { return h_[0]; }
+  GstHarness* in(std::size_t i) { return h_[i]; }
+  GstElement* element() { return element_; }
+  GstFlowReturn push(std::size_t i, int n, GstClockTime offset = 0) {
+    return gst_harness_push(h_[i], rgbd_buffer(clusters_[i], frame_time(n) + offset));
+  }
+  void push_all(int n) {
+    for (std::size_t i = 0; i < h_.size(); ++i) {
+      if (h_[i]) {
+        ASSERT_EQ(push(i, n), GST_FLOW_OK);
+      }
+    }
+  }
+  guint64 stat(const std::string& field) {
+    GstStructure* s = nullptr;
+    g_object_get(element_, "stats", &s, nullptr);
+    guint64 v = G_MAXUINT64;
+    EXPECT_TRUE(s && gst_structure_get_uint64(s, field.c_str(), &v)) << field;
+    if (s)
+      gst_structure_free(s);
+    return v;
+  }
+  bool wait_stat(const std::string& field, guint64 value) {
+    for (int i = 0; i < 1000; ++i) {
+      if (stat(field) == value)
+        return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+  std::vector<std::string> warnings() {
+    std::vector<std::string> v;
+    while (GstMessage* m = gst_bus_pop_filtered(bus_, GST_MESSAGE_WARNING)) {
+      GError* e = nullptr;
+      gst_message_parse_warning(m, &e, nullptr);
+      v.push_back(e->message);
+      g_error_free(e);
+      gst_message_unref(m);
+    }
+    return v;
+  }
+  // The first error (waits up to 10 s: the aggregator's thread posts it).
+  std::string error() {
+    GstMessage* m = gst_bus_timed_pop_filtered(bus_, 10 * GST_SECOND, GST_MESSAGE_ERROR);
+    return m ? ti::test::error_text(m) : std::string();
+  }
+
+ private:
+  GstElement* element_ = nullptr;
+  std::vector<GstHarness*> h_;
+  std::vector<int> clusters_;
+  GstBus* bus_ = nullptr;
+};
+
+// Clusters present in a fused cloud, and its point count.
+std::multiset<int> clusters_of(GstBuffer* cloud, std::size_t* points = nullptr) {
+  const ti::core::PointCloud c = ti::gst::cloud_from_buffer(cloud);
+  EXPECT_TRUE(c.has_cluster());
+  std::multiset<int> ids;
+  std::set<int> seen;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (seen.insert(c.cluster(i)).second)
+      ids.insert(c.cluster(i));
+  if (points)
+    *points = c.size();
+  return ids;
+}
+
+}  // namespace
+
+TEST(Fuse, EveryClustersPixelsBecomePointsLabelledWithTheCluster) {
+  FuseHarness f(3, false);
+  for (int n = 0; n < 3; ++n)
+    f.push_all(n);
+  for (int n = 0; n < 3; ++n) {
+    GstBuffer* out = gst_harness_pull(f.out());
+    ASSERT_TRUE(out);
+    EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(n));
+    EXPECT_EQ(GST_BUFFER_DURATION(out), frame_time(1));
+    EXPECT_EQ(GST_BUFFER_FLAG_IS_SET(out, GST_BUFFER_FLAG_DISCONT), n == 0);
+    std::size_t points = 0;
+    EXPECT_EQ(clusters_of(out, &points), (std::multiset<int>{0, 1, 2}));
+    EXPECT_EQ(points, 3u * kWidth * kHeight);
+    gst_buffer_unref(out);
+  }
+  GstCaps* caps = gst_pad_get_current_caps(f.out()->sinkpad);
+  g_autofree char* text = gst_caps_to_string(caps);
+  EXPECT_STREQ(text, "application/x-ti-cloud, framerate=(fraction)15/1");
+  gst_caps_unref(caps);
+  EXPECT_EQ(f.stat("frames"), 3u);
+  EXPECT_EQ(f.stat("missing"), 0u);
+  EXPECT_EQ(f.stat("frames-sink_1"), 3u);
+}
+
+TEST(Fuse, TheVoxelMergeAndTheCropBoxApply) {
+  const std::size_t all = 3 * kWidth * kHeight;
+  FuseHarness merged(3, false, "voxel-size=0.1 crop-box=\"\"");
+  merged.push_all(0);
+  GstBuffer* out = gst_harness_pull(merged.out());
+  std::size_t points = 0;
+  clusters_of(out, &points);
+  gst_buffer_unref(out);
+  EXPECT_GT(points, 0u);
+  EXPECT_LT(points, all * 2 / 3);
+
+  FuseHarness boxed(3, false, "voxel-size=0 crop-box=\"-0.5,0,-0.5,0.5,2.5,0.5\"");
+  boxed.push_all(0);
+  out = gst_harness_pull(boxed.out());
+  const ti::core::PointCloud c = ti::gst::cloud_from_buffer(out);
+  gst_buffer_unref(out);
+  EXPECT_GT(c.size(), 0u);
+  EXPECT_LT(c.size(), all);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Vector3f q = c.position(i);
+    ASSERT_TRUE(std::abs(q.x()) <= 0.5f && std::abs(q.z()) <= 0.5f && q.y() >= 0 && q.y() <= 2.5f);
+  }
+
+  FuseHarness away(3, false, "voxel-size=0 crop-box=\"10,10,10,11,11,11\"");
+  away.push_all(0);
+  out = gst_harness_pull(away.out());
+  EXPECT_EQ(gst_buffer_get_size(out), ti::gst::cloud_layout_bytes(0, true));
+  gst_buffer_unref(out);
+  EXPECT_EQ(away.stat("frames"), 1u);
+}
+
+TEST(Fuse, FramesMatchWithinTheToleranceOthersMakeTheirOwnFrame) {
+  // The tolerance is half a frame at 15 fps: 33 ms.
+  FuseHarness f(2, false);
+  f.push_all(0);
+  ASSERT_EQ(f.push(0, 1), GST_FLOW_OK);
+  ASSERT_EQ(f.push(1, 1, 20 * GST_MSECOND), GST_FLOW_OK);  // 20 ms late: the same frame
+  for (int n = 0; n < 2; ++n) {
+    GstBuffer* out = gst_harness_pull(f.out());
+    EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(n));
+    EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1}));
+    gst_buffer_unref(out);
+  }
+  // 40 ms late: input 1 misses frame 2 and its frame is fused on its own.
+  ASSERT_EQ(f.push(0, 2), GST_FLOW_OK);
+  ASSERT_EQ(f.push(1, 2, 40 * GST_MSECOND), GST_FLOW_OK);
+  ASSERT_TRUE(gst_harness_push_event(f.in(0), gst_event_new_eos()));
+  GstBuffer* out = gst_harness_pull(f.out());
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(2));
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0}));
+  gst_buffer_unref(out);
+  out = gst_harness_pull(f.out());
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(2) + 40 * GST_MSECOND);
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{1}));
+  gst_buffer_unref(out);
+  EXPECT_EQ(f.stat("missing-sink_1"), 1u);
+  EXPECT_EQ(f.stat("missing-sink_0"), 0u);  // it had ended
+}
+
+TEST(Fuse, LiveAStalledClusterNeverStallsTheOthers) {
+  FuseHarness f(3, true, "voxel-size=0 crop-box=\"\" latency=5000000");
+  f.push_all(0);
+  GstBuffer* out = gst_harness_pull(f.out());
+  // Latency: upstream's (0) + the tolerance (half a frame, once the caps gave the frame rate)
+  // + the latency property.
+  EXPECT_EQ(gst_harness_query_latency(f.out()), frame_time(1) / 2 + 5 * GST_MSECOND);
+  ASSERT_TRUE(out);
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1, 2}));
+  gst_buffer_unref(out);
+  // Input 2 stops without an EOS (its sender died): every frame waits until its deadline, then
+  // goes out with clusters 0 and 1.
+  for (int n = 1; n < 5; ++n) {
+    ASSERT_EQ(f.push(0, n), GST_FLOW_OK);
+    ASSERT_EQ(f.push(1, n), GST_FLOW_OK);
+    ASSERT_TRUE(gst_harness_crank_single_clock_wait(f.out()));
+    out = gst_harness_pull(f.out());
+    ASSERT_TRUE(out);
+    EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(n));
+    EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1}));
+    gst_buffer_unref(out);
+  }
+  EXPECT_EQ(f.stat("missing-sink_2"), 4u);
+  EXPECT_EQ(f.stat("missing-sink_0"), 0u);
+  const std::vector<std::string> w = f.warnings();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("cluster 2 (sink_2)"), std::string::npos) << w[0];
+  // It comes back: a frame older than the last fused one is late and dropped; a current one
+  // joins.
+  ASSERT_EQ(f.push(2, 3), GST_FLOW_OK);
+  f.push_all(5);
+  out = gst_harness_pull(f.out());
+  ASSERT_TRUE(out);
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(5));
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1, 2}));
+  gst_buffer_unref(out);
+  EXPECT_EQ(f.stat("late-sink_2"), 1u);
+}
+
+TEST(Fuse, LiveNoFrameAtAllMovesTheDeadlineOn) {
+  FuseHarness f(2, true);
+  f.push_all(0);
+  GstBuffer* out = gst_harness_pull(f.out());
+  ASSERT_TRUE(out);
+  gst_buffer_unref(out);
+  for (int i = 1; i <= 3; ++i) {
+    ASSERT_TRUE(gst_harness_crank_single_clock_wait(f.out()));
+    ASSERT_TRUE(f.wait_stat("missing-sink_1", guint64(i)));
+  }
+  EXPECT_EQ(gst_harness_buffers_in_queue(f.out()), 0u);
+  f.push_all(4);
+  out = gst_harness_pull(f.out());
+  ASSERT_TRUE(out);
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(4));
+  gst_buffer_unref(out);
+}
+
+TEST(Fuse, LivePadsAddedAndReleasedWhilePlaying) {
+  FuseHarness f(2, true);
+  f.push_all(0);
+  GstBuffer* out = gst_harness_pull(f.out());
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1}));
+  gst_buffer_unref(out);
+  // A third cluster joins.
+  f.add_input(7, true);
+  f.push_all(1);
+  out = gst_harness_pull(f.out());
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1, 7}));
+  gst_buffer_unref(out);
+  // The second leaves: not missing, simply gone.
+  f.release_input(1);
+  f.push_all(2);
+  out = gst_harness_pull(f.out());
+  ASSERT_TRUE(out);
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(2));
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 7}));
+  gst_buffer_unref(out);
+  EXPECT_EQ(f.stat("missing"), 0u);
+  EXPECT_TRUE(f.warnings().empty());
+}
+
+TEST(Fuse, AllInputsEndedEndsTheStream) {
+  FuseHarness f(2, false);
+  f.push_all(0);
+  gst_buffer_unref(gst_harness_pull(f.out()));
+  // Input 1 ends first: input 0's frames go on alone, and nothing is missing.
+  ASSERT_TRUE(gst_harness_push_event(f.in(1), gst_event_new_eos()));
+  ASSERT_EQ(f.push(0, 1), GST_FLOW_OK);
+  GstBuffer* out = gst_harness_pull(f.out());
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0}));
+  gst_buffer_unref(out);
+  ASSERT_TRUE(gst_harness_push_event(f.in(0), gst_event_new_eos()));
+  bool eos = false;
+  for (int i = 0; i < 20 && !eos; ++i) {
+    GstEvent* e = gst_harness_pull_event(f.out());
+    if (!e)
+      break;
+    eos = GST_EVENT_TYPE(e) == GST_EVENT_EOS;
+    gst_event_unref(e);
+  }
+  EXPECT_TRUE(eos);
+  EXPECT_EQ(f.stat("frames"), 2u);
+  EXPECT_EQ(f.stat("missing"), 0u);
+}
+
+TEST(Fuse, WrongCapsOrABrokenBufferIsAnErrorNamingThePad) {
+  {
+    FuseHarness f(1, false);
+    GstHarness* h = f.out();
+    gst_harness_set_src_caps_str(h,
+                                 "video/x-ti-rgbd, width=(int)32, height=(int)24, "
+                                 "framerate=(fraction)15/1, cluster=(int)0");
+    EXPECT_NE(f.error().find("sink_0"), std::string::npos);
+  }
+  {
+    FuseHarness f(1, false);
+    GstBuffer* b = gst_buffer_new_allocate(nullptr, 100, nullptr);
+    GST_BUFFER_PTS(b) = 0;
+    gst_harness_push(f.out(), b);  // queued: the error comes from the aggregator's thread
+    const std::string e = f.error();
+    EXPECT_NE(e.find("sink_0: a video/x-ti-rgbd buffer of 32x24 needs two memories"),
+              std::string::npos)
+        << e;
+  }
+}
+
+// Twelve studio sources of ground truth through tifuse's defaults: about 75,000 points from all
+// twelve clusters, inside the workspace.
+TEST(Fuse, TwelveStudioClustersOfGroundTruth) {
+  std::string desc = "tifuse name=f ! appsink name=out sync=false";
+  for (int i = 0; i < 12; ++i)
+    desc += " tistudiosrc cluster=" + std::to_string(i) +
+            " output=rgbd num-buffers=2 ! queue ! "
+            "f.sink_" +
+            std::to_string(i);
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(desc.c_str(), &err);
+  ASSERT_EQ(err, nullptr);
+  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "out");
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  int frames = 0;
+  for (;;) {
+    GstSample* sample = nullptr;
+    g_signal_emit_by_name(sink, "pull-sample", &sample);
+    if (!sample)
+      break;
+    const ti::core::PointCloud c = ti::gst::cloud_from_buffer(gst_sample_get_buffer(sample));
+    EXPECT_GT(c.size(), 65000u);
+    EXPECT_LT(c.size(), 90000u);
+    std::set<int> ids;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      ids.insert(c.cluster(i));
+      const Eigen::Vector3f q = c.position(i);
+      ASSERT_TRUE(q.x() >= -1 && q.x() <= 1 && q.y() >= 0 && q.y() <= 2.5 && q.z() >= -1 &&
+                  q.z() <= 1);
+    }
+    EXPECT_EQ(ids.size(), 12u);
+    ++frames;
+    gst_sample_unref(sample);
+  }
+  EXPECT_EQ(frames, 2);
+  GstBus* bus = gst_element_get_bus(p);
+  EXPECT_EQ(ti::test::bus_error(bus), "");
+  gst_object_unref(bus);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(sink);
+  gst_object_unref(p);
+}
