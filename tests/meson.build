@@ -119,6 +119,11 @@ if benchmark_dep.found()
   bench_stereo = executable('bench_stereo', 'bench/bench_stereo.cpp',
     include_directories: tests_inc,
     dependencies: [ti_stereo_dep, ti_studio_dep, benchmark_dep])
+  bench_fusion = executable('bench_fusion', 'bench/bench_fusion.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, benchmark_dep])
+  benchmark('fusion', bench_fusion, env: test_env,
+    args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   benchmark('stereo', bench_stereo, env: test_env,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   benchmark('studio', bench_studio, env: test_env, depends: gstteleimmersion,

@@ -7,13 +7,13 @@
 #include <set>
 #include <tuple>
 
+#include "common/studio_views.h"
 #include "core/error.h"
 #include "fusion/frame_selection.h"
 #include "fusion/fusion.h"
 #include "fusion/voxel_merge.h"
 #include "metrics/surface_distance.h"
 #include "stereo/trinocular.h"
-#include "studio_views.h"
 
 namespace {
 
