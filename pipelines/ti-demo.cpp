@@ -1,28 +1,42 @@
 // ti-demo: the project's main job, run by the README's first command.
 //
 // It films the synthetic studio's performer with all 12 clusters of the virtual rig
-// (12 x tistudiosrc), tiles the 12 colour views into one picture per frame with `compositor`
-// and writes them as PNG files, writes the rig file the studio rendered with, prints progress
-// while it runs and a summary at the end, and checks what it wrote. Later stages (depth, fusion,
-// compression, rendering) join this job as they are built.
+// (12 x tistudiosrc), computes every cluster's depth and registered colour (12 x titrinocular,
+// which first learn the empty studio from 10 frames), fuses the clusters into one point cloud
+// per frame (tifuse) and writes the clouds as PLY files (tiplyenc). It prints progress while it
+// runs and, at the end, what it made: clouds, points, time per stage, and how far the fused
+// points lie from the performer's true surface (the studio knows it). Then it reads the files
+// back to check them. Later stages (compression, rendering) join this job as they are built.
 //
 // Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--body B] [--seed S]
+//                [--truth]
 #include <gst/gst.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "core/error.h"
+#include "core/file.h"
+#include "core/ply.h"
+#include "gst/cloud_buffer.h"
+#include "gst/pose_meta.h"
+#include "metrics/surface_distance.h"
+#include "studio/performer.h"
+#include "studio/studio.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
 constexpr int kClusters = 12;
+constexpr int kEmptyFrames = 10;  // the empty studio, for the background model
+constexpr std::size_t kDistanceStride = 7;
 
 struct Options {
   int frames = 30;
@@ -31,22 +45,47 @@ struct Options {
   std::string motion;
   std::string body;
   unsigned long long seed = 0;
+  bool truth = false;
 };
 
+// What the probe on the fused clouds sees (streaming thread; read after the pipeline stopped).
 struct Progress {
-  int frames = 0;
   int total = 0;
+  int clouds = 0;
+  std::size_t points = 0;
   std::chrono::steady_clock::time_point start;
+  std::unique_ptr<ti::studio::Performer> performer;
+  std::vector<double> distances_m;  // of every fused point to the true surface
+  std::string problem;
 };
 
-GstPadProbeReturn count_frame(GstPad*, GstPadProbeInfo*, gpointer data) {
+// Learning frames (the empty studio) carry no pose: they are not written. Every other cloud is
+// measured against the true surface of its pose.
+GstPadProbeReturn on_cloud(GstPad*, GstPadProbeInfo* info, gpointer data) {
   auto* p = static_cast<Progress*>(data);
-  ++p->frames;
+  GstBuffer* buffer = GST_PAD_PROBE_INFO_BUFFER(info);
+  const ti::gst::PoseSample* pose = ti::gst::get_pose_meta(buffer);
+  if (!pose)
+    return GST_PAD_PROBE_DROP;
+  try {
+    const ti::gst::MappedCloud cloud(buffer);
+    const ti::studio::PosedBody posed = p->performer->pose(pose->t_s);
+    const ti::metrics::SurfaceDistance surface(posed.positions, p->performer->body().triangles);
+    const ti::gst::CloudView& v = cloud.view();
+    // A sample of 1 in kDistanceStride points spread over the cloud is plenty for the
+    // distribution (the fusion tests and benchmark measure every point).
+    for (std::size_t i = 0; i < v.count; i += kDistanceStride)
+      p->distances_m.push_back(surface.distance(v.position(i), 0.05));
+    p->points += v.count;
+  } catch (const std::exception& e) {
+    p->problem = e.what();
+  }
+  ++p->clouds;
   const double s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - p->start).count();
   // One line per second of stream (every 15 frames) and at the end.
-  if (p->frames % 15 == 0 || p->frames == p->total) {
-    std::printf("  frame %d/%d  %.1f s\n", p->frames, p->total, s);
+  if (p->clouds % 15 == 0 || p->clouds == p->total) {
+    std::printf("  cloud %d/%d  %.1f s\n", p->clouds, p->total, s);
     std::fflush(stdout);
   }
   return GST_PAD_PROBE_OK;
@@ -69,10 +108,12 @@ bool parse(int argc, char** argv, Options& o) {
       o.body = v;
     } else if (a == "--seed" && (v = value())) {
       o.seed = std::strtoull(v, nullptr, 10);
+    } else if (a == "--truth") {
+      o.truth = true;
     } else {
       std::fprintf(stderr,
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
-                   "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S]\n");
+                   "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth]\n");
       return false;
     }
   }
@@ -83,6 +124,21 @@ bool parse(int argc, char** argv, Options& o) {
   return true;
 }
 
+double stat_double(GstElement* e, const char* field) {
+  GstStructure* stats = nullptr;
+  g_object_get(e, "stats", &stats, nullptr);
+  double v = 0;
+  if (stats) {
+    gst_structure_get_double(stats, field, &v);
+    gst_structure_free(stats);
+  }
+  return v;
+}
+
+std::string quote_arg(const std::string& s) {
+  return "\"" + s + "\"";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -91,31 +147,59 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, o))
     return 2;
   const int w = o.width, h = o.width * 3 / 4;
-  const fs::path tiles = o.out / "tiles";
+  const fs::path clouds = o.out / "clouds";
   const fs::path rig = o.out / "rig.yaml";
   std::error_code ec;
-  fs::create_directories(tiles, ec);
-  for (const auto& e : fs::directory_iterator(tiles, ec))
-    if (e.path().extension() == ".png")
+  fs::create_directories(clouds, ec);
+  for (const auto& e : fs::directory_iterator(clouds, ec))
+    if (e.path().extension() == ".ply")
       fs::remove(e.path(), ec);
   fs::remove(rig, ec);  // the studio writes the rig it renders with
 
-  // 4 x 3 tiles; cluster i at column i % 4, row i / 4.
-  std::string launch = "compositor name=mix background=black";
-  for (int i = 0; i < kClusters; ++i)
-    launch += " sink_" + std::to_string(i) + "::xpos=" + std::to_string((i % 4) * w) + " sink_" +
-              std::to_string(i) + "::ypos=" + std::to_string((i / 4) * h);
-  launch += " ! video/x-raw,width=" + std::to_string(4 * w) + ",height=" + std::to_string(3 * h) +
-            " ! videoconvert ! pngenc compression-level=1 ! multifilesink name=sink location=\"" +
-            (tiles / "frame-%04d.png").string() + "\"";
+  // The performer as the studio animates it, for the true surface of every frame.
+  Progress progress;
+  progress.total = o.frames;
+  try {
+    ti::studio::StudioSettings settings;
+    settings.motion_path = o.motion;
+    if (!o.body.empty())
+      settings.body = o.body;
+    const ti::studio::SharedBody body = ti::studio::shared_body(settings.body);
+    const ti::studio::Performance performance =
+        ti::studio::make_performance(settings, *body.skeleton);
+    progress.performer =
+        std::make_unique<ti::studio::Performer>(*body.skeleton, body.body, performance.motion);
+    std::printf(
+        "ti-demo: synthetic studio, %d clusters at %dx%d, %d frames at 15 fps after %d "
+        "of the empty studio\n  motion: %s\n  body: %s\n  depth: %s\n",
+        kClusters, w, h, o.frames, kEmptyFrames, performance.description.c_str(),
+        settings.body.c_str(),
+        o.truth ? "the studio's ground truth" : "titrinocular (trinocular stereo)");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ti-demo: %s\n", e.what());
+    return 1;
+  }
+
+  std::string launch = "tifuse name=fuse ! tiplyenc name=ply ! multifilesink location=" +
+                       quote_arg((clouds / "cloud-%04d.ply").string());
   for (int i = 0; i < kClusters; ++i) {
-    launch += " tistudiosrc name=studio" + std::to_string(i) + " cluster=" + std::to_string(i) +
-              " output=colour num-buffers=" + std::to_string(o.frames) +
-              " seed=" + std::to_string(o.seed) + " rig=\"" + rig.string() + "\"";
+    const std::string n = std::to_string(i);
+    launch += " tistudiosrc name=studio" + n + " cluster=" + n +
+              " empty-frames=" + std::to_string(kEmptyFrames) +
+              " num-buffers=" + std::to_string(o.frames + kEmptyFrames) +
+              " seed=" + std::to_string(o.seed) + " rig=" + quote_arg(rig.string());
     if (!o.motion.empty())
-      launch += " motion=\"" + o.motion + "\"";
-    launch += " ! video/x-raw,width=" + std::to_string(w) + ",height=" + std::to_string(h) +
-              ",framerate=15/1 ! mix.sink_" + std::to_string(i);
+      launch += " motion=" + quote_arg(o.motion);
+    if (!o.body.empty())
+      launch += " body=" + quote_arg(o.body);
+    if (o.truth)
+      launch += " output=rgbd ! video/x-ti-rgbd";
+    else
+      launch += " ! video/x-ti-cluster";
+    launch += ",width=" + std::to_string(w) + ",height=" + std::to_string(h);
+    if (!o.truth)
+      launch += " ! titrinocular name=depth" + n + " learn-frames=" + std::to_string(kEmptyFrames);
+    launch += " ! queue ! fuse.sink_" + n;
   }
   GError* err = nullptr;
   GstElement* pipeline = gst_parse_launch(launch.c_str(), &err);
@@ -123,18 +207,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ti-demo: cannot build the pipeline: %s\n", err ? err->message : "?");
     return 1;
   }
-  std::printf(
-      "ti-demo: synthetic studio, %d clusters at %dx%d, %d frames at 15 fps, motion: %s, body: "
-      "%s\n",
-      kClusters, w, h, o.frames, o.motion.empty() ? "procedural tai-chi form" : o.motion.c_str(),
-      o.body.empty() ? "procedural" : o.body.c_str());
-  Progress progress{0, o.frames, std::chrono::steady_clock::now()};
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(pipeline), "sink");
-  GstPad* pad = gst_element_get_static_pad(sink, "sink");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, count_frame, &progress, nullptr);
+  GstElement* ply = gst_bin_get_by_name(GST_BIN(pipeline), "ply");
+  GstPad* pad = gst_element_get_static_pad(ply, "sink");
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, on_cloud, &progress, nullptr);
   gst_object_unref(pad);
-  gst_object_unref(sink);
+  gst_object_unref(ply);
 
+  progress.start = std::chrono::steady_clock::now();
   gst_element_set_state(pipeline, GST_STATE_PLAYING);
   GstBus* bus = gst_element_get_bus(pipeline);
   GstMessage* msg = gst_bus_timed_pop_filtered(
@@ -154,50 +233,86 @@ int main(int argc, char** argv) {
   gst_object_unref(bus);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - progress.start).count();
-  double render_ms = 0;
+  double render_ms = 0, depth_ms = 0;
   for (int i = 0; i < kClusters && ok; ++i) {
-    GstElement* s = gst_bin_get_by_name(GST_BIN(pipeline), ("studio" + std::to_string(i)).c_str());
-    GstStructure* stats = nullptr;
-    g_object_get(s, "stats", &stats, nullptr);
-    double ms = 0;
-    gst_structure_get_double(stats, "mean-render-ms", &ms);
-    render_ms += ms / kClusters;
-    gst_structure_free(stats);
+    const std::string n = std::to_string(i);
+    GstElement* s = gst_bin_get_by_name(GST_BIN(pipeline), ("studio" + n).c_str());
+    render_ms += stat_double(s, "mean-render-ms") / kClusters;
     gst_object_unref(s);
+    if (GstElement* d = gst_bin_get_by_name(GST_BIN(pipeline), ("depth" + n).c_str())) {
+      depth_ms += stat_double(d, "mean-ms") / kClusters;
+      gst_object_unref(d);
+    }
   }
+  GstElement* fuse = gst_bin_get_by_name(GST_BIN(pipeline), "fuse");
+  const double fuse_ms = stat_double(fuse, "cpu-ms-mean");
+  const double clusters_mean = stat_double(fuse, "clusters-mean");
+  gst_object_unref(fuse);
   gst_element_set_state(pipeline, GST_STATE_NULL);
   gst_object_unref(pipeline);
   if (!ok)
     return 1;
+  if (!progress.problem.empty()) {
+    std::fprintf(stderr, "ti-demo: cannot measure a cloud: %s\n", progress.problem.c_str());
+    return 1;
+  }
 
-  // Check what was written: one picture per frame, the right size, not blank; and the rig.
-  int pictures = 0;
-  cv::Mat last;
+  // Read the files back: one per performer frame, each a valid PLY with the cluster of every
+  // point, as many points as were fused.
+  int files = 0;
+  std::size_t file_points = 0, min_clusters = kClusters;
   for (int f = 0; f < o.frames; ++f) {
     char name[32];
-    std::snprintf(name, sizeof name, "frame-%04d.png", f);
-    const cv::Mat img = cv::imread((tiles / name).string(), cv::IMREAD_COLOR);
-    if (img.empty())
-      continue;
-    ++pictures;
-    last = img;
+    std::snprintf(name, sizeof name, "cloud-%04d.ply", f);
+    try {
+      const std::string bytes = ti::core::read_file(clouds / name, "cloud");
+      const ti::core::PlyReadResult r = ti::core::read_ply(
+          {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, true);
+      if (r.status != ti::core::PlyStatus::kComplete || !r.cloud.has_cluster())
+        continue;
+      ++files;
+      file_points += r.cloud.size();
+      std::vector<bool> seen(256);
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < r.cloud.size(); ++i)
+        if (!seen[r.cloud.cluster(i)]) {
+          seen[r.cloud.cluster(i)] = true;
+          ++n;
+        }
+      min_clusters = std::min(min_clusters, n);
+    } catch (const ti::core::Error&) {
+    }
   }
-  cv::Scalar mean, stddev;
-  if (!last.empty())
-    cv::meanStdDev(last, mean, stddev);
+  const ti::metrics::DistanceSummary d = ti::metrics::summarise_distances(progress.distances_m);
+  const double per_cloud = progress.clouds ? double(progress.points) / progress.clouds : 0.0;
   std::printf(
-      "summary: %d frames x %d clusters in %.2f s (%.1f rig frames/s, mean %.2f ms to "
-      "render one cluster frame, CPU)\n",
-      progress.frames, kClusters, seconds, progress.frames / seconds, render_ms);
-  std::printf("  tiled colour views: %s/frame-0000.png .. frame-%04d.png (%d pictures, %dx%d)\n",
-              tiles.string().c_str(), o.frames - 1, pictures, last.cols, last.rows);
+      "summary: %d clouds from %d clusters in %.2f s (%.1f frames/s including the %d "
+      "learning frames)\n",
+      progress.clouds, kClusters, seconds, (progress.clouds + kEmptyFrames) / seconds,
+      kEmptyFrames);
+  std::printf("  points per cloud: %.0f on average (%.1f clusters per fused frame)\n", per_cloud,
+              clusters_mean);
+  std::printf(
+      "  CPU per frame: render %.2f ms per cluster, depth %.2f ms per cluster, fusion "
+      "%.2f ms for all clusters\n",
+      render_ms, depth_ms, fuse_ms);
+  std::printf(
+      "  distance to the true surface (1 in %zu points): median %.1f mm, mean %.1f "
+      "mm, 95th percentile %.1f mm; %.1f %% of the points within 1 cm\n",
+      kDistanceStride, d.median_m * 1e3, d.mean_m * 1e3, d.p95_m * 1e3,
+      d.count ? 100.0 * double(d.count - d.above_1cm) / double(d.count) : 0.0);
+  std::printf("  point clouds: %s/cloud-0000.ply .. cloud-%04d.ply (%d files, %zu points)\n",
+              clouds.string().c_str(), o.frames - 1, files, file_points);
   std::printf("  rig file: %s (%s)\n", rig.string().c_str(),
               fs::exists(rig) ? "written by the studio" : "MISSING");
-  const bool good = pictures == o.frames && last.cols == 4 * w && last.rows == 3 * h &&
-                    stddev[0] > 10 && fs::exists(rig);
+  const bool good = files == o.frames && progress.clouds == o.frames &&
+                    file_points == progress.points && per_cloud > 1000 &&
+                    min_clusters == std::size_t(kClusters) && fs::exists(rig);
   if (!good) {
-    std::fprintf(stderr, "ti-demo: the output is incomplete or blank (%d of %d pictures)\n",
-                 pictures, o.frames);
+    std::fprintf(stderr,
+                 "ti-demo: the output is incomplete (%d of %d files, %zu of %zu points, at "
+                 "least %zu clusters per cloud)\n",
+                 files, o.frames, file_points, progress.points, min_clusters);
     return 1;
   }
   std::printf("ok\n");

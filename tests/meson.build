@@ -130,7 +130,7 @@ if benchmark_dep.found()
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
 endif
 
-# The main job itself, small: every frame must come back bit-exact in every PLY format.
+# The main job itself, small: studio -> depth -> fusion -> PLY files, read back and checked.
 test('demo', ti_demo,
   args: ['--frames', '3', '--out', meson.current_build_dir() / 'demo-test'],
-  env: test_env, suite: 'pipelines', depends: gstteleimmersion)
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)

@@ -57,11 +57,6 @@ double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& 
   return (p - (a + v * ab + w * ac)).norm();
 }
 
-std::int64_t SurfaceDistance::key(std::int64_t i, std::int64_t j, std::int64_t k) const {
-  constexpr std::int64_t kBias = 1 << 20;
-  return ((i + kBias) << 42) | ((j + kBias) << 21) | (k + kBias);
-}
-
 SurfaceDistance::SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
                                  std::span<const std::array<int, 3>> triangles, double cell_m)
     : triangles_(triangles.begin(), triangles.end()), cell_m_(cell_m) {
@@ -75,6 +70,9 @@ SurfaceDistance::SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
       throw core::Error("surface distance: a vertex is not finite or farther than 10 km");
     vertices_.push_back(v.cast<double>());
   }
+  // Bounding spheres and cell ranges of the triangles; the grid spans them all.
+  std::vector<std::array<std::int64_t, 6>> ranges(triangles_.size());
+  Eigen::Vector3d lo_all = Eigen::Vector3d::Constant(1e300), hi_all = -lo_all;
   for (std::size_t t = 0; t < triangles_.size(); ++t) {
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
     for (const int i : triangles_[t]) {
@@ -84,39 +82,102 @@ SurfaceDistance::SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
       lo = lo.cwiseMin(vertices_[i]);
       hi = hi.cwiseMax(vertices_[i]);
     }
-    const Eigen::Vector3d a = (lo / cell_m_).array().floor(), b = (hi / cell_m_).array().floor();
-    for (std::int64_t i = std::int64_t(a.x()); i <= std::int64_t(b.x()); ++i)
-      for (std::int64_t j = std::int64_t(a.y()); j <= std::int64_t(b.y()); ++j)
-        for (std::int64_t k = std::int64_t(a.z()); k <= std::int64_t(b.z()); ++k)
-          cells_[key(i, j, k)].push_back(std::uint32_t(t));
+    const Eigen::Vector3d centre = 0.5 * (lo + hi);
+    double radius = 0;
+    for (const int i : triangles_[t])
+      radius = std::max(radius, (vertices_[i] - centre).norm());
+    spheres_.emplace_back(centre.x(), centre.y(), centre.z(), radius);
+    lo_all = lo_all.cwiseMin(lo);
+    hi_all = hi_all.cwiseMax(hi);
   }
+  origin_ = lo_all;
+  std::int64_t cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    dims_[a] = std::int64_t(std::floor((hi_all[a] - lo_all[a]) / cell_m_)) + 1;
+    cells *= dims_[a];
+  }
+  if (cells > (std::int64_t(1) << 28))
+    throw core::Error("surface distance: the mesh spans too many cells (" + std::to_string(cells) +
+                      "); use larger cells");
+  auto cell_of = [&](const Eigen::Vector3d& p, int a) {
+    return std::clamp(std::int64_t(std::floor((p[a] - origin_[a]) / cell_m_)), std::int64_t(0),
+                      dims_[a] - 1);
+  };
+  for (std::size_t t = 0; t < triangles_.size(); ++t) {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    for (const int i : triangles_[t]) {
+      lo = lo.cwiseMin(vertices_[i]);
+      hi = hi.cwiseMax(vertices_[i]);
+    }
+    for (int a = 0; a < 3; ++a) {
+      ranges[t][a] = cell_of(lo, a);
+      ranges[t][3 + a] = cell_of(hi, a);
+    }
+  }
+  // Two passes: count per cell, then fill (compressed sparse rows).
+  start_.assign(std::size_t(cells) + 1, 0);
+  auto for_cells = [&](const std::array<std::int64_t, 6>& r, auto&& f) {
+    for (std::int64_t k = r[2]; k <= r[5]; ++k)
+      for (std::int64_t j = r[1]; j <= r[4]; ++j)
+        for (std::int64_t i = r[0]; i <= r[3]; ++i)
+          f(std::size_t((k * dims_[1] + j) * dims_[0] + i));
+  };
+  for (const auto& r : ranges)
+    for_cells(r, [&](std::size_t c) { ++start_[c + 1]; });
+  for (std::size_t c = 0; c < std::size_t(cells); ++c)
+    start_[c + 1] += start_[c];
+  entries_.resize(start_.back());
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t t = 0; t < ranges.size(); ++t)
+    for_cells(ranges[t], [&](std::size_t c) { entries_[fill[c]++] = std::uint32_t(t); });
 }
 
 double SurfaceDistance::distance(const Eigen::Vector3f& pf, double cap_m) const {
   const Eigen::Vector3d p = pf.cast<double>();
   if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e4)
     return cap_m;
-  const Eigen::Vector3d c = (p / cell_m_).array().floor();
-  const std::int64_t ci = std::int64_t(c.x()), cj = std::int64_t(c.y()), ck = std::int64_t(c.z());
+  std::array<std::int64_t, 3> c{};
+  for (int a = 0; a < 3; ++a)
+    c[a] = std::int64_t(std::floor((p[a] - origin_[a]) / cell_m_));
   double best = cap_m;
-  // Ring r covers the cells at Chebyshev distance r from p's cell; after it every triangle
+  auto visit = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    if (i < 0 || j < 0 || k < 0 || i >= dims_[0] || j >= dims_[1] || k >= dims_[2])
+      return;
+    const std::size_t cell = std::size_t((k * dims_[1] + j) * dims_[0] + i);
+    for (std::uint32_t e = start_[cell]; e < start_[cell + 1]; ++e) {
+      const std::uint32_t t = entries_[e];
+      const Eigen::Vector4d& sphere = spheres_[t];
+      if ((p - sphere.head<3>()).norm() - sphere.w() >= best)
+        continue;
+      const auto& tri = triangles_[t];
+      best = std::min(best, point_triangle_distance(p, vertices_[tri[0]], vertices_[tri[1]],
+                                                    vertices_[tri[2]]));
+    }
+  };
+  // The distance from p to the grid's box: cells nearer than that do not exist.
+  double outside = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double lo = origin_[a], hi = origin_[a] + double(dims_[a]) * cell_m_;
+    const double d = p[a] < lo ? lo - p[a] : (p[a] > hi ? p[a] - hi : 0.0);
+    outside = std::max(outside, d);
+  }
+  if (outside >= cap_m)
+    return cap_m;
+  // Ring r holds the cells at Chebyshev distance r from p's cell; after it every triangle
   // nearer than r cells (r * cell_m) has been seen.
   const std::int64_t max_ring = std::int64_t(std::ceil(cap_m / cell_m_)) + 1;
   for (std::int64_t r = 0; r <= max_ring; ++r) {
-    for (std::int64_t i = ci - r; i <= ci + r; ++i)
-      for (std::int64_t j = cj - r; j <= cj + r; ++j)
-        for (std::int64_t k = ck - r; k <= ck + r; ++k) {
-          if (std::max({std::abs(i - ci), std::abs(j - cj), std::abs(k - ck)}) != r)
-            continue;
-          const auto it = cells_.find(key(i, j, k));
-          if (it == cells_.end())
-            continue;
-          for (const std::uint32_t t : it->second) {
-            const auto& tri = triangles_[t];
-            best = std::min(best, point_triangle_distance(p, vertices_[tri[0]], vertices_[tri[1]],
-                                                          vertices_[tri[2]]));
-          }
+    for (std::int64_t k = c[2] - r; k <= c[2] + r; ++k)
+      for (std::int64_t j = c[1] - r; j <= c[1] + r; ++j) {
+        if (std::abs(k - c[2]) == r || std::abs(j - c[1]) == r) {
+          for (std::int64_t i = c[0] - r; i <= c[0] + r; ++i)
+            visit(i, j, k);
+        } else {
+          visit(c[0] - r, j, k);
+          if (r > 0)
+            visit(c[0] + r, j, k);
         }
+      }
     if (best <= double(r) * cell_m_)
       break;
   }

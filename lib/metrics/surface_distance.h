@@ -1,8 +1,9 @@
 // Distance from points to a triangle mesh: how far a measured point lies from the true surface.
 //
-// The triangles are bucketed on a uniform grid; a query looks at the cells within a growing
-// radius until the nearest triangle found is provably the nearest one (or the radius passes the
-// cap), so a point on the surface costs a few exact point-triangle distances.
+// The triangles are bucketed on a dense uniform grid over the mesh's bounding box; a query looks at
+// the cells within a growing radius until the nearest triangle found is provably the nearest one
+// (or the radius passes the cap), and skips triangles whose bounding sphere is farther than the
+// best so far, so a point near the surface costs a few exact point-triangle distances.
 //
 // Thread-safety: immutable after construction; distance() is reentrant.
 #pragma once
@@ -12,7 +13,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
 namespace ti::metrics {
@@ -26,18 +26,21 @@ class SurfaceDistance {
   // `cell_m`: grid cell edge (about the triangle size suits). Throws core::Error for indices out
   // of range, an empty mesh, or a cell size that is not positive.
   SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
-                  std::span<const std::array<int, 3>> triangles, double cell_m = 0.02);
+                  std::span<const std::array<int, 3>> triangles, double cell_m = 0.01);
 
   // Distance from p to the nearest triangle, or `cap_m` when none is nearer than that.
   double distance(const Eigen::Vector3f& p, double cap_m = 0.1) const;
 
  private:
-  std::int64_t key(std::int64_t i, std::int64_t j, std::int64_t k) const;
-
   std::vector<Eigen::Vector3d> vertices_;
   std::vector<std::array<int, 3>> triangles_;
+  // Per triangle a bounding sphere (centre, radius): a cheap lower bound of the distance.
+  std::vector<Eigen::Vector4d> spheres_;
   double cell_m_;
-  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> cells_;
+  Eigen::Vector3d origin_;              // corner of cell (0, 0, 0)
+  std::array<std::int64_t, 3> dims_{};  // cells per axis
+  std::vector<std::uint32_t> start_;    // per cell, its first entry in entries_ (CSR)
+  std::vector<std::uint32_t> entries_;  // triangle indices
 };
 
 // Summary of a set of distances.

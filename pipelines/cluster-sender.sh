@@ -1,0 +1,52 @@
+#!/bin/sh
+# One cluster computer of the distributed capture: the synthetic studio's cluster CLUSTER ->
+# titrinocular (depth and registered colour) -> tirgbdenc (lossless RLE + zlib) -> gdppay ->
+# TCP to the fusion receiver (pipelines/fusion-receiver.sh), which listens on BASE_PORT + CLUSTER.
+#
+# Usage: pipelines/cluster-sender.sh CLUSTER [options]
+#   --host H        the receiver (default 127.0.0.1)
+#   --base-port P   the receiver's first port (default 5100); this cluster sends to P + CLUSTER
+#   --frames N      performer frames (default 150, 10 s at 15 frames/s); before them come 10
+#                   frames of the empty studio, from which titrinocular learns the background
+#   --truth         send the studio's ground-truth depth instead of titrinocular's
+#   --live          deliver frames at 15 frames/s as cameras would (default: as fast as the
+#                   link takes them)
+#   --rig FILE      write the studio's rig (calibration) to FILE
+# GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
+#
+# Why GDP over TCP: the link must be lossless (a zlib frame cannot be decoded in part) and must
+# keep each frame's timestamp, by which the receiver fuses the frames of one instant; gdppay
+# carries caps (with the calibration), timestamps and events. docs/fusion.md has the details.
+set -eu
+usage() { sed -n '5,16p' "$0" >&2; exit 2; }
+[ $# -ge 1 ] || usage
+cluster=$1
+shift
+host=127.0.0.1
+base=5100
+frames=150
+truth=false
+live=false
+rig=
+while [ $# -gt 0 ]; do
+  case $1 in
+    --host) host=$2; shift 2 ;;
+    --base-port) base=$2; shift 2 ;;
+    --frames) frames=$2; shift 2 ;;
+    --truth) truth=true; shift ;;
+    --live) live=true; shift ;;
+    --rig) rig="rig=$2"; shift 2 ;;
+    *) usage ;;
+  esac
+done
+case $cluster in ''|*[!0-9]*) echo "cluster-sender: CLUSTER must be a number, not '$cluster'" >&2; exit 2 ;; esac
+empty=10
+port=$((base + cluster))
+src="tistudiosrc cluster=$cluster empty-frames=$empty num-buffers=$((frames + empty)) is-live=$live $rig"
+if [ "$truth" = true ]; then
+  depth="$src output=rgbd"
+else
+  depth="$src ! titrinocular learn-frames=$empty"
+fi
+# shellcheck disable=SC2086  # $depth is a list of words
+exec gst-launch-1.0 -q $depth ! tirgbdenc ! gdppay ! tcpclientsink host="$host" port="$port"

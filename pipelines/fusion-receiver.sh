@@ -1,0 +1,62 @@
+#!/bin/sh
+# The fusion machine of the distributed capture: listens for CLUSTERS cluster senders
+# (pipelines/cluster-sender.sh) on TCP ports BASE_PORT .. BASE_PORT + CLUSTERS - 1, decodes their
+# RLE + zlib depth and colour (tirgbddec), fuses them into one point cloud per frame (tifuse) and
+# writes the clouds as PLY files, then prints what it wrote.
+#
+# Usage: pipelines/fusion-receiver.sh [options] [-- TIFUSE_PROPERTIES...]
+#   --clusters N    how many senders (default 12)
+#   --host H        the address to listen on (default 127.0.0.1)
+#   --base-port P   the first port (default 5100); the sender of cluster C connects to P + C
+#   --out DIR       where the clouds go, as cloud-00000.ply, ... (default fusion-out)
+# e.g. pipelines/fusion-receiver.sh --out clouds -- voxel-size=0.006 outlier-removal=true
+# GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
+#
+# The receiver fuses frames by their timestamps, which the senders' frames keep over the link;
+# a sender that dies closes its connection, which ends its input, and fusion goes on without it.
+# It ends when every sender has ended.
+set -eu
+usage() { sed -n '7,13p' "$0" >&2; exit 2; }
+clusters=12
+host=127.0.0.1
+base=5100
+out=fusion-out
+while [ $# -gt 0 ]; do
+  case $1 in
+    --clusters) clusters=$2; shift 2 ;;
+    --host) host=$2; shift 2 ;;
+    --base-port) base=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --) shift; break ;;
+    *) usage ;;
+  esac
+done
+case $clusters in ''|*[!0-9]*) usage ;; esac
+mkdir -p "$out"
+inputs=
+i=0
+while [ "$i" -lt "$clusters" ]; do
+  inputs="$inputs tcpserversrc host=$host port=$((base + i)) ! gdpdepay ! tirgbddec ! queue ! f.sink_$i"
+  i=$((i + 1))
+done
+start=$(date +%s)
+# shellcheck disable=SC2086  # $inputs and "$@" are lists of words
+gst-launch-1.0 -q tifuse name=f "$@" ! tiplyenc ! multifilesink location="$out/cloud-%05d.ply" \
+  $inputs
+end=$(date +%s)
+# Summary: clouds written and their size (the PLY headers say how many points).
+n=0
+points=0
+for f in "$out"/cloud-*.ply; do
+  [ -e "$f" ] || continue
+  v=$(head -c 400 "$f" | sed -n 's/^element vertex \([0-9]*\).*/\1/p' | head -n 1)
+  n=$((n + 1))
+  points=$((points + ${v:-0}))
+done
+if [ "$n" -gt 0 ]; then
+  echo "fusion-receiver: $n clouds from $clusters clusters in $out, $((points / n)) points per" \
+    "cloud on average, $((end - start)) s"
+else
+  echo "fusion-receiver: no clouds written to $out" >&2
+  exit 1
+fi
