@@ -66,13 +66,15 @@ ti_capture_lib = static_library('ti_capture',
 ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
-# Fusion of the clusters' depth maps into one cloud. PCL (statistical outlier removal) is used in
-# outliers.cpp only. Optimised fully even in debug builds: it runs on every fused frame.
+# Fusion of the clusters' depth maps into one cloud. PCL (the reference statistical outlier removal)
+# is used in outliers_pcl.cpp only. Optimised fully even in debug builds: it runs on every fused frame.
 pcl_filters_dep = dependency('pcl_filters', include_type: 'system')
 ti_fusion_lib = static_library('ti_fusion',
   'fusion/back_projection.cpp',
+  'fusion/radix_sort.cpp',
   'fusion/voxel_merge.cpp',
   'fusion/outliers.cpp',
+  'fusion/outliers_pcl.cpp',
   'fusion/fusion.cpp',
   'fusion/frame_selection.cpp',
   cpp_args: ['-O3'],

@@ -13,7 +13,6 @@ namespace ti::fusion {
 namespace {
 
 constexpr int kMaxAxisBits = 21;
-constexpr int kDigitBits = 11;
 
 int bits_for(std::int64_t range) {
   int b = 0;
@@ -88,29 +87,8 @@ void VoxelMerger::merge(const core::PointCloud& in, double voxel_m, core::PointC
                (std::uint64_t(c[1] - lo[1]) << shift_y);
   }
 
-  // Stable LSD radix sort of (key, point index).
-  keys_tmp_.resize(m);
-  order_tmp_.resize(m);
-  std::vector<std::uint32_t> count(std::size_t(1) << kDigitBits);
-  for (int shift = 0; shift < total_bits; shift += kDigitBits) {
-    const std::uint64_t mask = (std::uint64_t(1) << kDigitBits) - 1;
-    std::fill(count.begin(), count.end(), 0u);
-    for (std::size_t j = 0; j < m; ++j)
-      ++count[(keys_[j] >> shift) & mask];
-    std::uint32_t sum = 0;
-    for (auto& c : count) {
-      const std::uint32_t t = c;
-      c = sum;
-      sum += t;
-    }
-    for (std::size_t j = 0; j < m; ++j) {
-      const std::uint32_t slot = count[(keys_[j] >> shift) & mask]++;
-      keys_tmp_[slot] = keys_[j];
-      order_tmp_[slot] = order_[j];
-    }
-    keys_.swap(keys_tmp_);
-    order_.swap(order_tmp_);
-  }
+  // Stable radix sort of (key, point index).
+  sorter_.sort(keys_, order_, total_bits);
 
   // One point per run of equal keys.
   std::size_t voxels = 1;

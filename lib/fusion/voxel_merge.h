@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/point_cloud.h"
+#include "radix_sort.h"
 
 namespace ti::fusion {
 
@@ -27,8 +28,9 @@ class VoxelMerger {
   void merge(const core::PointCloud& in, double voxel_m, core::PointCloud& out);
 
  private:
-  std::vector<std::uint64_t> keys_, keys_tmp_;
-  std::vector<std::uint32_t> order_, order_tmp_;
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint32_t> order_;
+  KeySorter sorter_;
   std::vector<std::int32_t> cells_;  // 3 per point
 };
 

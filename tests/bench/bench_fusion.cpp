@@ -9,7 +9,9 @@
 // - BM_Fuse12/V: the 12 clusters' ground-truth depth of one studio frame (8 frames cycled),
 //   voxel size V mm (0 = no merge), the studio's crop box. Counters: points, the time per stage.
 // - BM_Fuse12Stereo: the same from titrinocular's depth (noisier, fewer merges), with and without
-//   statistical outlier removal (PCL).
+//   statistical outlier removal (k = 8, 2 deviations; the project's grid search).
+// - BM_OutliersPcl/BM_OutliersGrid: statistical outlier removal alone on one fused stereo cloud,
+//   PCL's filter (k-d tree) against the project's (the same points kept).
 // - BM_PclVoxelGrid: PCL's VoxelGrid filter on the same points at 4 mm, for comparison with the
 //   project's sort-based merge (which is what BM_Fuse12 uses).
 #include <benchmark/benchmark.h>
@@ -160,6 +162,30 @@ void BM_Fuse12Stereo(benchmark::State& state) {
   fuse_loop(state, true, studio_settings(0.004, state.range(0) != 0));
 }
 BENCHMARK(BM_Fuse12Stereo)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+const ti::core::PointCloud& stereo_cloud() {
+  static const ti::core::PointCloud cloud = [] {
+    Fuser fuser(studio_settings(0.004));
+    ti::core::PointCloud c;
+    fuser.fuse(recorded().studio->views(recorded().stereo[0]), c);
+    return c;
+  }();
+  return cloud;
+}
+
+void BM_OutliersPcl(benchmark::State& state) {
+  for (auto _ : state)
+    benchmark::DoNotOptimize(ti::fusion::statistical_inliers_pcl(stereo_cloud(), {8, 2.0}));
+  state.counters["points"] = double(stereo_cloud().size());
+}
+BENCHMARK(BM_OutliersPcl)->Unit(benchmark::kMillisecond);
+
+void BM_OutliersGrid(benchmark::State& state) {
+  for (auto _ : state)
+    benchmark::DoNotOptimize(ti::fusion::statistical_inliers(stereo_cloud(), {8, 2.0}));
+  state.counters["points"] = double(stereo_cloud().size());
+}
+BENCHMARK(BM_OutliersGrid)->Unit(benchmark::kMillisecond);
 
 void BM_PclVoxelGrid(benchmark::State& state) {
   const Recorded& r = recorded();

@@ -234,6 +234,34 @@ TEST(Outliers, RemovesAStrayPointAndKeepsAPlane) {
   EXPECT_EQ(ti::fusion::statistical_inliers(few, {8, 2.0}).size(), 1u);
 }
 
+// The grid search finds exactly PCL's neighbours: the same points are kept, on a clean surface
+// with strays near and far, duplicates, and a clump.
+TEST(Outliers, AgreesWithPcl) {
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 0.002f);
+  std::uniform_real_distribution<float> anywhere(-1.0f, 1.0f);
+  PointCloud cloud;
+  for (int i = 0; i < 120; ++i)
+    for (int j = 0; j < 90; ++j) {
+      const float a = i * 0.05f, y = j * 0.006f;
+      cloud.push_back({0.3f * std::cos(a), y + noise(rng), 0.3f * std::sin(a) + noise(rng)}, {});
+    }
+  for (int i = 0; i < 60; ++i)  // strays, some far from everything
+    cloud.push_back({anywhere(rng), anywhere(rng) + 1.0f, anywhere(rng)}, {});
+  for (int i = 0; i < 5; ++i)  // duplicates
+    cloud.push_back(cloud.position(100), {});
+  for (int i = 0; i < 12; ++i)  // a clump in mid-air
+    cloud.push_back(Eigen::Vector3f(0.8f, 0.8f, 0.8f) + Eigen::Vector3f::Constant(0.001f * i), {});
+  for (const ti::fusion::OutlierOptions o :
+       {ti::fusion::OutlierOptions{8, 2.0}, ti::fusion::OutlierOptions{1, 1.0},
+        ti::fusion::OutlierOptions{20, 0.5}}) {
+    const auto ours = ti::fusion::statistical_inliers(cloud, o);
+    const auto pcl = ti::fusion::statistical_inliers_pcl(cloud, o);
+    EXPECT_LT(ours.size(), cloud.size());
+    EXPECT_EQ(ours, pcl) << "k " << o.neighbours << " threshold " << o.stddev_mult;
+  }
+}
+
 TEST(SurfaceDistance, PointTriangleByHand) {
   using V = Eigen::Vector3d;
   const V a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
