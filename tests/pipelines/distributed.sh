@@ -1,0 +1,116 @@
+#!/bin/sh
+# Distributed capture on 127.0.0.1: the fusion receiver and 12 cluster senders as separate
+# processes (pipelines/fusion-receiver.sh, pipelines/cluster-sender.sh, ground-truth depth),
+# one sender killed mid-stream. Checks:
+# - the receiver ends by itself and writes one cloud per frame;
+# - clouds with all 12 clusters equal, byte for byte, those of the same fusion in one process;
+# - after the kill, clouds come from the 11 others only (fusion did not stall).
+set -eu
+root=$1
+frames=${2:-40}
+killed=5
+base=$((20000 + $$ % 20000))  # a port range of this run
+out=$(mktemp -d)
+pids=
+cleanup() {
+  for p in $pids; do kill -9 "$p" 2>/dev/null || true; done
+  rm -rf "$out"
+}
+trap cleanup EXIT
+
+# The reference: the same 12 sources and fusion in one process.
+ref="tifuse name=f ! tiplyenc ! multifilesink location=$out/ref/cloud-%05d.ply"
+for c in $(seq 0 11); do
+  ref="$ref tistudiosrc cluster=$c output=rgbd empty-frames=10 num-buffers=$((frames + 10)) ! queue ! f.sink_$c"
+done
+mkdir -p "$out/ref"
+# shellcheck disable=SC2086
+gst-launch-1.0 -q $ref
+
+# The receiver, then the senders once it listens on every port (/proc/net/tcp: state 0A).
+"$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" >"$out/receiver.log" 2>&1 &
+receiver=$!
+pids="$receiver"
+listening() {
+  n=0
+  for c in $(seq 0 11); do
+    hex=$(printf '%04X' $((base + c)))
+    grep -q ":$hex 00000000:0000 0A" /proc/net/tcp && n=$((n + 1))
+  done
+  [ "$n" -eq 12 ]
+}
+i=0
+until listening; do
+  i=$((i + 1))
+  [ "$i" -lt 300 ] || { echo "the receiver does not listen on ports $base.."; cat "$out/receiver.log"; exit 1; }
+  sleep 0.1
+done
+for c in $(seq 0 11); do
+  n=$frames
+  [ "$c" -eq "$killed" ] && n=100000  # endless: it dies mid-stream
+  "$root/pipelines/cluster-sender.sh" "$c" --truth --frames "$n" --base-port "$base" \
+    >"$out/sender-$c.log" 2>&1 &
+  pids="$pids $!"
+  [ "$c" -eq "$killed" ] && victim=$!
+done
+# Kill the victim once the receiver has written a third of the performer's frames (after the 10
+# of the empty studio).
+i=0
+while [ "$(ls "$out/dist" 2>/dev/null | wc -l)" -lt $((10 + frames / 3)) ]; do
+  i=$((i + 1))
+  [ "$i" -lt 1200 ] || { echo "the receiver writes no clouds"; cat "$out/receiver.log"; exit 1; }
+  sleep 0.1
+done
+kill -9 "$victim"
+# The receiver must end by itself (every sender ended or died).
+i=0
+while kill -0 "$receiver" 2>/dev/null; do
+  i=$((i + 1))
+  [ "$i" -lt 1200 ] || { echo "the receiver did not end: fusion stalled"; cat "$out/receiver.log"; exit 1; }
+  sleep 0.1
+done
+wait "$receiver" || { echo "the receiver failed"; cat "$out/receiver.log"; exit 1; }
+cat "$out/receiver.log"
+
+python3 - "$out" "$frames" "$killed" <<'PY'
+import os, struct, sys
+out, frames, killed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+
+def clusters(path):
+    data = open(path, 'rb').read()
+    end = data.index(b'end_header\n') + len(b'end_header\n')
+    header = data[:end].decode()
+    n = int(header.split('element vertex ')[1].split()[0])
+    assert 'property uchar cluster' in header, path
+    body = data[end:]
+    assert len(body) == 16 * n, (path, len(body), n)
+    return set(body[15::16]), data
+
+total = frames + 10
+dist = sorted(os.listdir(os.path.join(out, 'dist')))
+ref = sorted(os.listdir(os.path.join(out, 'ref')))
+assert len(ref) == total, ('reference', len(ref))
+assert len(dist) == total, 'the receiver wrote %d clouds, not %d' % (len(dist), total)
+full = without = 0
+for name in dist:
+    got, data = clusters(os.path.join(out, 'dist', name))
+    want, ref_data = clusters(os.path.join(out, 'ref', name))
+    if not want:
+        continue  # an empty-studio frame
+    if got == want:
+        assert data == ref_data, name + ' differs from the one-process fusion'
+        full += 1
+    else:
+        assert got == want - {killed}, (name, sorted(got))
+        without += 1
+assert full >= frames // 3 and without > 0, (full, without)
+# Once gone, the killed cluster does not come back.
+seen_gap = False
+for name in dist:
+    got, _ = clusters(os.path.join(out, 'dist', name))
+    if got and killed not in got:
+        seen_gap = True
+    assert not (seen_gap and killed in got), name
+print('ok: %d clouds; %d with all 12 clusters, identical to one-process fusion; %d after the '
+      'kill without cluster %d' % (len(dist), full, without, killed))
+PY
