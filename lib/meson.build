@@ -94,6 +94,15 @@ ti_metrics_lib = static_library('ti_metrics',
 ti_metrics_dep = declare_dependency(link_with: ti_metrics_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
+# Codecs: the lossless RLE + zlib coding of a cluster's depth and colour (the cluster link).
+ti_codec_lib = static_library('ti_codec',
+  'codec/rgbd_rlez.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep, zlib_dep],
+  pic: true)
+ti_codec_dep = declare_dependency(link_with: ti_codec_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
+
 ti_gst_lib = static_library('ti_gst',
   'gst/calibration_string.cpp',
   'gst/caps.cpp',

@@ -1,6 +1,6 @@
 # The teleimmersion GStreamer plugin: thin elements around lib/.
 ti_enums = gnome.mkenums_simple('ti-enums', sources: ['ply/tiplyformat.h', 'studio/tistudioenums.h',
-  'stereo/titrinocularenums.h', 'capture/ticaptureenums.h'])
+  'stereo/titrinocularenums.h', 'capture/ticaptureenums.h', 'codec/ticodecenums.h'])
 
 plugin_args = [
   '-DTI_VERSION="@0@"'.format(meson.project_version()),
@@ -20,11 +20,13 @@ gstteleimmersion = shared_module('gstteleimmersion',
   'capture/gstticlusterdemux.cpp',
   'capture/gsttidragonflysrc.cpp',
   'fusion/gsttifuse.cpp',
+  'codec/gsttirgbdenc.cpp',
+  'codec/gsttirgbddec.cpp',
   ti_enums,
   cpp_args: plugin_args,
-  include_directories: include_directories('.', 'ply', 'studio', 'stereo', 'capture'),
-  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_capture_dep, ti_fusion_dep, gst_dep, gst_base_dep,
-    gst_video_dep],
+  include_directories: include_directories('.', 'ply', 'studio', 'stereo', 'capture', 'codec'),
+  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_capture_dep, ti_fusion_dep, ti_codec_dep,
+    gst_dep, gst_base_dep, gst_video_dep],
   install: true,
   install_dir: plugin_install_dir)
 

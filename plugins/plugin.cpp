@@ -10,6 +10,8 @@ static gboolean plugin_init(GstPlugin* plugin) {
   ok |= GST_ELEMENT_REGISTER(tistudiosrc, plugin);
   ok |= GST_ELEMENT_REGISTER(titrinocular, plugin);
   ok |= GST_ELEMENT_REGISTER(tirgbdview, plugin);
+  ok |= GST_ELEMENT_REGISTER(tirgbdenc, plugin);
+  ok |= GST_ELEMENT_REGISTER(tirgbddec, plugin);
   ok |= GST_ELEMENT_REGISTER(ticlustermux, plugin);
   ok |= GST_ELEMENT_REGISTER(ticlusterdemux, plugin);
   ok |= GST_ELEMENT_REGISTER(tidragonflysrc, plugin);

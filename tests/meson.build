@@ -46,6 +46,11 @@ test_fusion = executable('test_fusion',
   include_directories: tests_inc,
   dependencies: [ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('fusion', test_fusion, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
+test_codec = executable('test_codec',
+  'codec/test_rgbd_rlez.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_codec_dep, ti_stereo_dep, ti_studio_dep, zlib_dep, gtest_main_dep])
+test('codec', test_codec, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
 test_capture = executable('test_capture',
   'capture/test_frame_matching.cpp',
@@ -72,8 +77,9 @@ test_elements = executable('test_elements',
   'elements/test_cluster_demux.cpp',
   'elements/test_dragonfly_src.cpp',
   'elements/test_fuse.cpp',
+  'elements/test_rgbd_codec.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, gst_base_dep, gst_video_dep, gst_app_dep,
+  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, gst_base_dep, gst_video_dep, gst_app_dep,
     gst_check_dep, gtest_dep])
 test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion, timeout: 300)
@@ -85,7 +91,8 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
   depends: gstteleimmersion)
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
-    'titrinocular', 'tirgbdview', 'ticlustermux', 'ticlusterdemux', 'tidragonflysrc', 'tifuse'],
+    'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
+    'tidragonflysrc', 'tifuse'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).
@@ -123,6 +130,11 @@ if benchmark_dep.found()
     include_directories: tests_inc,
     dependencies: [ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, benchmark_dep])
   benchmark('fusion', bench_fusion, env: test_env,
+    args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
+  bench_codec = executable('bench_codec', 'bench/bench_codec.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_codec_dep, ti_stereo_dep, ti_studio_dep, zlib_dep, benchmark_dep])
+  benchmark('codec', bench_codec, env: test_env,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   benchmark('stereo', bench_stereo, env: test_env,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])

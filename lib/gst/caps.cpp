@@ -86,6 +86,21 @@ ClusterStreamInfo parse_cluster_caps(const GstCaps* caps) {
   return info;
 }
 
+GstCaps* cluster_caps_as(const GstCaps* caps, const char* media_type, GstCaps* filter) {
+  GstCaps* out = gst_caps_new_empty();
+  for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
+    GstStructure* s = gst_structure_copy(gst_caps_get_structure(caps, i));
+    gst_structure_set_name(s, media_type);
+    gst_caps_append_structure(out, s);
+  }
+  if (filter) {
+    GstCaps* tmp = gst_caps_intersect_full(filter, out, GST_CAPS_INTERSECT_FIRST);
+    gst_caps_unref(out);
+    out = tmp;
+  }
+  return out;
+}
+
 GstCaps* make_framed_caps(const char* media_type, Framerate framerate) {
   return gst_caps_new_simple(media_type, "framerate", GST_TYPE_FRACTION, framerate.num,
                              framerate.den, nullptr);

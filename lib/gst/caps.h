@@ -34,6 +34,10 @@ GstCaps* make_cluster_caps(const char* media_type, const ClusterStreamInfo& info
 // image size disagrees with width x height.
 ClusterStreamInfo parse_cluster_caps(const GstCaps* caps);
 
+// `caps` with every structure renamed to `media_type` and all fields kept, intersected with
+// `filter` when given: the transform_caps of an element between two cluster-shaped types.
+GstCaps* cluster_caps_as(const GstCaps* caps, const char* media_type, GstCaps* filter);
+
 // Caps that carry only a frame rate: application/x-ti-cloud, application/x-ti-skel.
 GstCaps* make_framed_caps(const char* media_type, Framerate framerate);
 // Framerate of fixed caps; 0/1 when the field is absent. Throws core::Error on a wrong type.

@@ -166,6 +166,25 @@ TEST(ClusterCaps, BrokenCapsNameTheField) {
             "caps: not fixed");
 }
 
+// What tirgbdenc / tirgbddec do to caps: the other media type with every field, filtered.
+TEST(ClusterCaps, RenamedCapsKeepEveryFieldAndHonourTheFilter) {
+  g_autoptr(GstCaps) rgbd = ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, cluster_info());
+  g_autoptr(GstCaps) rlez = ti::gst::cluster_caps_as(rgbd, ti::gst::kRgbdRlezMediaType, nullptr);
+  g_autoptr(GstCaps) expected =
+      ti::gst::make_cluster_caps(ti::gst::kRgbdRlezMediaType, cluster_info());
+  EXPECT_TRUE(gst_caps_is_equal(rlez, expected));
+  g_autoptr(GstCaps) back = ti::gst::cluster_caps_as(rlez, ti::gst::kRgbdMediaType, nullptr);
+  EXPECT_TRUE(gst_caps_is_equal(back, rgbd));
+  // Several structures and a filter: only what the filter allows, in the filter's order.
+  g_autoptr(GstCaps) ranges =
+      gst_caps_from_string("video/x-ti-rgbd, width=[1, 100]; video/x-ti-rgbd, width=640");
+  g_autoptr(GstCaps) filter = gst_caps_from_string("video/x-ti-rgbd-rlez, width=640");
+  g_autoptr(GstCaps) filtered =
+      ti::gst::cluster_caps_as(ranges, ti::gst::kRgbdRlezMediaType, filter);
+  g_autoptr(GstCaps) want = gst_caps_from_string("video/x-ti-rgbd-rlez, width=640");
+  EXPECT_TRUE(gst_caps_is_equal(filtered, want));
+}
+
 TEST(FramedCaps, FramerateIsOptional) {
   GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {30000, 1001});
   EXPECT_EQ(ti::gst::parse_framerate(caps), (ti::gst::Framerate{30000, 1001}));

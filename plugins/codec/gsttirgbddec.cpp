@@ -1,0 +1,249 @@
+/**
+ * SECTION:element-tirgbddec
+ * @title: tirgbddec
+ *
+ * Decodes `video/x-ti-rgbd-rlez` (from #tirgbdenc; payload: docs/rgbd-rlez.md) back into
+ * `video/x-ti-rgbd`, bit for bit: depth in millimetres and registered colour of one cluster,
+ * with the caps fields (size, frame rate, cluster, calibration), timestamps, flags and metas
+ * without tags of the input. Every buffer is decoded on its own.
+ *
+ * A payload that is truncated, corrupt, of another frame size than the caps or whose header
+ * lies is a stream error (`GST_STREAM_ERROR_DECODE`) naming the problem, for example
+ * `Cannot decode rgbd-rlez frame 3: rgbd-rlez: the payload holds a 640x480 frame, the stream is
+ * 320x240`; the decoder never reads outside the payload and allocates no more than the
+ * caps' frame size allows. #tirgbddec:stats counts frames, bytes and time.
+ *
+ * ## Example pipelines
+ * |[
+ * gst-launch-1.0 tistudiosrc output=rgbd num-buffers=30 ! tirgbdenc ! tirgbddec ! \
+ *     tirgbdview ! videoconvert ! autovideosink
+ * gst-launch-1.0 udpsrc port=5003 caps=application/x-rtp,media=application,clock-rate=90000,\
+ *     encoding-name=X-GST ! rtpgstdepay ! tirgbddec ! tirgbdview ! videoconvert ! autovideosink
+ * ]|
+ */
+#include <gst/base/gstbasetransform.h>
+#include <gst/gst.h>
+
+#include <exception>
+#include <optional>
+
+#include "codec/rgbd_rlez.h"
+#include "core/cpu_time.h"
+#include "elements.h"
+#include "gst/caps.h"
+#include "gst/media_types.h"
+#include "gst/meta_copy.h"
+#include "gst/pad_template.h"
+#include "gst/scoped_map.h"
+#include "param_flags.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_rgbd_dec_debug);
+#define GST_CAT_DEFAULT ti_rgbd_dec_debug
+
+#define TI_TYPE_RGBD_DEC (ti_rgbd_dec_get_type())
+G_DECLARE_FINAL_TYPE(TiRgbdDec, ti_rgbd_dec, TI, RGBD_DEC, GstBaseTransform)
+
+namespace {
+
+enum { PROP_0, PROP_STATS };
+
+struct Stats {
+  guint64 frames = 0, bytes_in = 0, bytes_out = 0;
+  double decode_ms = 0;  // total
+};
+
+struct State {
+  ti::gst::ClusterStreamInfo info;
+  bool negotiated = false;
+  guint64 frame = 0;  // frames seen, for messages
+  ti::codec::RgbdRlezDecoder decoder;
+};
+
+struct Impl {
+  Stats stats;  // guarded by the object lock
+  // Touched only with streaming stopped (start, stop) or from the streaming thread.
+  std::optional<State> state;
+};
+
+}  // namespace
+
+struct _TiRgbdDec {
+  GstBaseTransform parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiRgbdDec, ti_rgbd_dec, GST_TYPE_BASE_TRANSFORM)
+GST_ELEMENT_REGISTER_DEFINE(tirgbddec, "tirgbddec", GST_RANK_NONE, TI_TYPE_RGBD_DEC)
+
+static gboolean ti_rgbd_dec_start(GstBaseTransform* trans) {
+  TiRgbdDec* self = TI_RGBD_DEC(trans);
+  GST_OBJECT_LOCK(self);
+  self->impl->stats = {};
+  GST_OBJECT_UNLOCK(self);
+  self->impl->state.emplace();
+  return TRUE;
+}
+
+static gboolean ti_rgbd_dec_stop(GstBaseTransform* trans) {
+  TI_RGBD_DEC(trans)->impl->state.reset();
+  return TRUE;
+}
+
+static gboolean ti_rgbd_dec_sink_event(GstBaseTransform* trans, GstEvent* event) {
+  TiRgbdDec* self = TI_RGBD_DEC(trans);
+  if (GST_EVENT_TYPE(event) == GST_EVENT_EOS) {
+    GST_OBJECT_LOCK(self);
+    const Stats s = self->impl->stats;
+    GST_OBJECT_UNLOCK(self);
+    GST_INFO_OBJECT(self,
+                    "%" G_GUINT64_FORMAT " frames, %" G_GUINT64_FORMAT " -> %" G_GUINT64_FORMAT
+                    " bytes, %.3f ms per frame",
+                    s.frames, s.bytes_in, s.bytes_out,
+                    s.frames ? s.decode_ms / double(s.frames) : 0.0);
+  }
+  return GST_BASE_TRANSFORM_CLASS(ti_rgbd_dec_parent_class)->sink_event(trans, event);
+}
+
+static GstCaps* ti_rgbd_dec_transform_caps(GstBaseTransform*, GstPadDirection direction,
+                                           GstCaps* caps, GstCaps* filter) {
+  return ti::gst::cluster_caps_as(
+      caps, direction == GST_PAD_SINK ? ti::gst::kRgbdMediaType : ti::gst::kRgbdRlezMediaType,
+      filter);
+}
+
+static gboolean ti_rgbd_dec_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {
+  TiRgbdDec* self = TI_RGBD_DEC(trans);
+  if (!self->impl->state)
+    self->impl->state.emplace();
+  State& st = *self->impl->state;
+  try {
+    st.info = ti::gst::parse_cluster_caps(incaps);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("Bad rgbd-rlez caps: %s", e.what()), (nullptr));
+    st.negotiated = false;
+    return FALSE;
+  }
+  st.negotiated = true;
+  GST_INFO_OBJECT(self, "cluster %d, %dx%d", st.info.cluster.id, st.info.width, st.info.height);
+  return TRUE;
+}
+
+static GstFlowReturn ti_rgbd_dec_prepare_output_buffer(GstBaseTransform* trans, GstBuffer* input,
+                                                       GstBuffer** outbuf) {
+  TiRgbdDec* self = TI_RGBD_DEC(trans);
+  if (!self->impl->state || !self->impl->state->negotiated) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Not negotiated"), (nullptr));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  const State& st = *self->impl->state;
+  const gsize pixels = gsize(st.info.width) * st.info.height;
+  *outbuf = gst_buffer_new();
+  gst_buffer_append_memory(*outbuf, gst_allocator_alloc(nullptr, 2 * pixels, nullptr));
+  gst_buffer_append_memory(*outbuf, gst_allocator_alloc(nullptr, 3 * pixels, nullptr));
+  gst_buffer_copy_into(*outbuf, input,
+                       (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
+                       static_cast<gsize>(-1));
+  ti::gst::copy_tagless_metas(input, *outbuf);
+  GST_BUFFER_FLAG_UNSET(*outbuf, GST_BUFFER_FLAG_DELTA_UNIT);
+  return GST_FLOW_OK;
+}
+
+static GstFlowReturn ti_rgbd_dec_transform(GstBaseTransform* trans, GstBuffer* inbuf,
+                                           GstBuffer* outbuf) {
+  TiRgbdDec* self = TI_RGBD_DEC(trans);
+  State& st = *self->impl->state;
+  const int w = st.info.width, h = st.info.height;
+  const guint64 frame_number = st.frame++;
+  const ti::gst::ScopedBufferMap in(inbuf);
+  ti::gst::ScopedMemoryMap depth(gst_buffer_peek_memory(outbuf, 0), GST_MAP_WRITE);
+  ti::gst::ScopedMemoryMap colour(gst_buffer_peek_memory(outbuf, 1), GST_MAP_WRITE);
+  if (!in.ok() || !depth.ok() || !colour.ok()) {
+    GST_ELEMENT_ERROR(self, CORE, FAILED,
+                      ("Cannot map the %s buffer", in.ok() ? "output" : "input"), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  const double t0 = ti::core::thread_cpu_ms();
+  try {
+    ti::core::RgbdFrame frame;
+    frame.depth_mm = cv::Mat(h, w, CV_16UC1, depth.data());
+    frame.colour = cv::Mat(h, w, CV_8UC3, colour.data());
+    st.decoder.decode(in.bytes(), w, h, frame);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(
+        self, STREAM, DECODE,
+        ("Cannot decode rgbd-rlez frame %" G_GUINT64_FORMAT ": %s", frame_number, e.what()),
+        ("%" G_GSIZE_FORMAT " bytes at %" GST_TIME_FORMAT ", caps %dx%d", in.bytes().size(),
+         GST_TIME_ARGS(GST_BUFFER_PTS(inbuf)), w, h));
+    return GST_FLOW_ERROR;
+  }
+  const double ms = ti::core::thread_cpu_ms() - t0;
+  GST_OBJECT_LOCK(self);
+  Stats& s = self->impl->stats;
+  s.frames++;
+  s.bytes_in += in.bytes().size();
+  s.bytes_out += 5 * gsize(w) * h;
+  s.decode_ms += ms;
+  GST_OBJECT_UNLOCK(self);
+  GST_LOG_OBJECT(self, "frame %" GST_TIME_FORMAT ": %" G_GSIZE_FORMAT " bytes, %.3f ms",
+                 GST_TIME_ARGS(GST_BUFFER_PTS(inbuf)), in.bytes().size(), ms);
+  return GST_FLOW_OK;
+}
+
+static void ti_rgbd_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+  TiRgbdDec* self = TI_RGBD_DEC(object);
+  GST_OBJECT_LOCK(self);
+  const Stats& st = self->impl->stats;
+  switch (id) {
+    case PROP_STATS:
+      g_value_take_boxed(
+          value, gst_structure_new("application/x-ti-rgbd-dec-stats", "frames", G_TYPE_UINT64,
+                                   st.frames, "bytes-in", G_TYPE_UINT64, st.bytes_in, "bytes-out",
+                                   G_TYPE_UINT64, st.bytes_out, "mean-ms", G_TYPE_DOUBLE,
+                                   st.frames ? st.decode_ms / double(st.frames) : 0.0, nullptr));
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_rgbd_dec_finalize(GObject* object) {
+  delete TI_RGBD_DEC(object)->impl;
+  G_OBJECT_CLASS(ti_rgbd_dec_parent_class)->finalize(object);
+}
+
+static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
+  gobject_class->get_property = ti_rgbd_dec_get_property;
+  gobject_class->finalize = ti_rgbd_dec_finalize;
+  trans_class->start = ti_rgbd_dec_start;
+  trans_class->stop = ti_rgbd_dec_stop;
+  trans_class->sink_event = ti_rgbd_dec_sink_event;
+  trans_class->transform_caps = ti_rgbd_dec_transform_caps;
+  trans_class->set_caps = ti_rgbd_dec_set_caps;
+  trans_class->prepare_output_buffer = ti_rgbd_dec_prepare_output_buffer;
+  trans_class->transform = ti_rgbd_dec_transform;
+  trans_class->passthrough_on_same_caps = FALSE;
+
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last READY->PAUSED: frames, bytes-in, bytes-out (5 bytes per "
+                         "pixel), mean-ms (CPU time of the streaming thread per frame)",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            ti::gst::kRgbdRlezTemplateCaps);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kRgbdTemplateCaps);
+  gst_element_class_set_static_metadata(
+      element_class, "RGBD RLE + zlib decoder", "Codec/Decoder/Video",
+      "Decodes a cluster's losslessly coded depth and colour", "teleimmersion project");
+  GST_DEBUG_CATEGORY_INIT(ti_rgbd_dec_debug, "tirgbddec", 0, "RGBD RLE + zlib decoder");
+}
+
+static void ti_rgbd_dec_init(TiRgbdDec* self) {
+  self->impl = new Impl();
+}
