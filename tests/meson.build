@@ -111,6 +111,10 @@ test('studio-tiles', find_program('pipelines/studio_tiles.sh'), args: [meson.pro
 test('depth-view', find_program('pipelines/depth_view.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
+# 13 processes on 127.0.0.1: 12 cluster senders and the fusion receiver, one sender killed.
+test('distributed', find_program('pipelines/distributed.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+
 test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion)
 
