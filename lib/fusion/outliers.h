@@ -6,7 +6,7 @@
 //
 // statistical_inliers() finds the neighbours exactly on a uniform grid of cells (the points
 // sorted by cell, the cells found by hashing) and takes about half the time of PCL's filter with
-// its k-d tree (some 240 against 480 ms on a fused stereo frame of 113,000 points,
+// its k-d tree (some 270 against 540 ms on a fused stereo frame of 113,000 points,
 // tests/bench/bench_fusion.cpp): still far too slow for every frame of a live stream, which is
 // why the removal is optional;
 // statistical_inliers_pcl() is PCL's filter itself, the reference the tests compare with. PCL
