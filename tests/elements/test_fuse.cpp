@@ -373,7 +373,8 @@ TEST(Fuse, WrongCapsOrABrokenBufferIsAnErrorNamingThePad) {
     gst_harness_set_src_caps_str(h,
                                  "video/x-ti-rgbd, width=(int)32, height=(int)24, "
                                  "framerate=(fraction)15/1, cluster=(int)0");
-    EXPECT_NE(f.error().find("sink_0"), std::string::npos);
+    const std::string e = f.error();
+    EXPECT_NE(e.find("sink_0: caps field 'calib-reference': missing"), std::string::npos) << e;
   }
   {
     FuseHarness f(1, false);
