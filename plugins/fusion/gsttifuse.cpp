@@ -170,6 +170,9 @@ struct State {
 
 struct Impl {
   ti::fusion::FusionSettings settings;  // guarded by the object lock
+  // Why the last crop-box value was refused ("" when it was not); guarded by the object lock.
+  std::string crop_error;
+  bool started = false;  // between start() and stop(); guarded by the object lock
   guint64 tolerance = kDefaultTolerance;
   Stats stats;  // guarded by the object lock
   std::optional<State> state;
@@ -216,8 +219,13 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
   TiFuse* self = TI_FUSE(agg);
   GST_OBJECT_LOCK(self);
   const ti::fusion::FusionSettings settings = self->impl->settings;
+  const std::string crop_error = self->impl->crop_error;
   self->impl->stats = {};
   GST_OBJECT_UNLOCK(self);
+  if (!crop_error.empty()) {
+    GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("%s", crop_error.c_str()), (nullptr));
+    return FALSE;
+  }
   try {
     self->impl->state.emplace(settings);
   } catch (const std::exception& e) {
@@ -225,6 +233,7 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     return FALSE;
   }
   GST_OBJECT_LOCK(self);
+  self->impl->started = true;
   for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
     PadState& p = *TI_FUSE_PAD(l->data)->state;
     p.seen = p.warned = p.in_last = false;
@@ -237,7 +246,11 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
 }
 
 static gboolean ti_fuse_stop(GstAggregator* agg) {
-  TI_FUSE(agg)->impl->state.reset();
+  TiFuse* self = TI_FUSE(agg);
+  GST_OBJECT_LOCK(self);
+  self->impl->started = false;
+  GST_OBJECT_UNLOCK(self);
+  self->impl->state.reset();
   return TRUE;
 }
 
@@ -572,13 +585,23 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
       break;
     case PROP_CROP_BOX: {
       const char* text = g_value_get_string(value);
+      std::string error;
       try {
         s.crop = ti::fusion::parse_crop_box(text ? text : "");
       } catch (const std::exception& e) {
-        g_warning("tifuse: %s; keeping %s", e.what(), ti::fusion::format_crop_box(s.crop).c_str());
-        return;
+        error = e.what();
       }
-      break;
+      GST_OBJECT_LOCK(self);
+      self->impl->crop_error = error;
+      if (error.empty())
+        self->impl->settings.crop = s.crop;
+      const bool running = self->impl->started;
+      GST_OBJECT_UNLOCK(self);
+      // Refused: starting fails with this error; while running the old box stays.
+      if (!error.empty() && running)
+        GST_ELEMENT_WARNING(self, LIBRARY, SETTINGS,
+                            ("%s; keeping the crop box as it was", error.c_str()), (nullptr));
+      return;
     }
     case PROP_OUTLIER_REMOVAL:
       s.remove_outliers = g_value_get_boolean(value);

@@ -388,6 +388,23 @@ TEST(Fuse, WrongCapsOrABrokenBufferIsAnErrorNamingThePad) {
   }
 }
 
+TEST(Fuse, ABadCropBoxFailsTheStartNamingTheProblem) {
+  const std::string e =
+      ti::test::pipeline_error("tistudiosrc output=rgbd ! tifuse crop-box=\"1,2,3\" ! fakesink");
+  EXPECT_NE(e.find("crop box '1,2,3': needs six comma-separated numbers"), std::string::npos) << e;
+  // A good value after a bad one is used.
+  GstElement* f = gst_element_factory_make("tifuse", nullptr);
+  g_object_set(f, "crop-box", "0,0", nullptr);
+  g_object_set(f, "crop-box", "0,0,0,1,1,1", nullptr);
+  gchar* text = nullptr;
+  g_object_get(f, "crop-box", &text, nullptr);
+  EXPECT_STREQ(text, "0,0,0,1,1,1");
+  g_free(text);
+  EXPECT_EQ(gst_element_set_state(f, GST_STATE_PAUSED), GST_STATE_CHANGE_SUCCESS);
+  gst_element_set_state(f, GST_STATE_NULL);
+  gst_object_unref(f);
+}
+
 // Twelve studio sources of ground truth through tifuse's defaults: about 75,000 points from all
 // twelve clusters, inside the workspace.
 TEST(Fuse, TwelveStudioClustersOfGroundTruth) {
