@@ -1,10 +1,8 @@
 #include "fusion.h"
 
 #include <array>
-#include <cerrno>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <utility>
 
@@ -31,31 +29,35 @@ void validate(const FusionSettings& s) {
 std::optional<CropBox> parse_crop_box(const std::string& text) {
   if (text.find_first_not_of(" \t") == std::string::npos)
     return std::nullopt;
+  // std::from_chars / to_chars: the same text in every locale (a comma is the separator).
   std::array<float, 6> v{};
-  std::size_t pos = 0;
+  const char* pos = text.data();
+  const char* const end = text.data() + text.size();
+  auto skip_blanks = [&] {
+    while (pos < end && (*pos == ' ' || *pos == '\t'))
+      ++pos;
+  };
   for (int i = 0; i < 6; ++i) {
-    while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t'))
+    skip_blanks();
+    if (pos < end && *pos == '+')
       ++pos;
-    const char* begin = text.c_str() + pos;
-    char* end = nullptr;
-    errno = 0;
-    const double x = std::strtod(begin, &end);
-    if (end == begin || errno == ERANGE || !std::isfinite(x))
+    double x = 0;
+    const auto [next, ec] = std::from_chars(pos, end, x);
+    if (ec != std::errc() || !std::isfinite(x) || std::abs(x) > 1e6)
       throw core::Error("crop box '" + text + "': number " + std::to_string(i + 1) +
-                        " of six (xmin,ymin,zmin,xmax,ymax,zmax in metres) is missing or not a "
-                        "finite number");
+                        " of six (xmin,ymin,zmin,xmax,ymax,zmax in metres) is missing, not a "
+                        "finite number, or beyond 1000 km");
     v[i] = float(x);
-    pos = std::size_t(end - text.c_str());
-    while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t'))
-      ++pos;
+    pos = next;
+    skip_blanks();
     if (i < 5) {
-      if (pos >= text.size() || text[pos] != ',')
+      if (pos >= end || *pos != ',')
         throw core::Error("crop box '" + text +
                           "': needs six comma-separated numbers (xmin,ymin,zmin,xmax,ymax,zmax)");
       ++pos;
     }
   }
-  if (pos != text.size())
+  if (pos != end)
     throw core::Error("crop box '" + text + "': unexpected text after the sixth number");
   CropBox box{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
   if (!(box.min_m.array() < box.max_m.array()).all())
@@ -71,10 +73,11 @@ std::string format_crop_box(const std::optional<CropBox>& box) {
                                box->max_m.x(), box->max_m.y(), box->max_m.z()};
   for (int i = 0; i < 6; ++i) {
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", double(v[i]));
+    // The shortest text that reads back to the same float.
+    const auto [last, ec] = std::to_chars(buf, buf + sizeof buf, v[i]);
     if (i)
       s += ',';
-    s += buf;
+    s.append(buf, ec == std::errc() ? last : buf);
   }
   return s;
 }

@@ -19,6 +19,9 @@ constexpr std::uint64_t kEmpty = std::numeric_limits<std::uint64_t>::max();
 // Rings searched cell by cell; a point whose neighbours are farther (a stray point) is finished
 // by scanning the list of occupied cells instead, which costs the same at any distance.
 constexpr std::int64_t kMaxRing = 6;
+// Bounds computed in double are compared with squared distances computed in float: a cell or
+// ring is only given up when its bound exceeds the k-th distance by more than float rounding.
+constexpr double kSlack = 1.0 - 1e-5;
 
 void check(const OutlierOptions& options) {
   if (options.neighbours < 1)
@@ -146,8 +149,8 @@ std::vector<std::uint32_t> statistical_inliers(const core::PointCloud& cloud,
   const std::int64_t max_ring = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
 
   // Per point (in sorted order) the mean distance to its k nearest other points.
-  std::vector<float> mean_distance(order.size());
-  std::vector<float> heap;  // the k smallest squared distances so far, max-heap
+  std::vector<float> mean_distance(n);  // by point index
+  std::vector<float> heap;              // the k smallest squared distances so far, max-heap
   heap.reserve(k);
   for (std::size_t q = 0; q < order.size(); ++q) {
     const float px = sorted_xyz[3 * q], py = sorted_xyz[3 * q + 1], pz = sorted_xyz[3 * q + 2];
@@ -183,7 +186,7 @@ std::vector<std::uint32_t> statistical_inliers(const core::PointCloud& cloud,
       if (heap.size() == k) {
         // Skip a cell that cannot hold a nearer point, before looking it up.
         const double dx = gap(gx, i), dy = gap(gy, j), dz = gap(gz, kk);
-        if ((dx * dx + dy * dy + dz * dz) * kCellM * kCellM >= double(heap.front()))
+        if ((dx * dx + dy * dy + dz * dz) * kCellM * kCellM * kSlack >= double(heap.front()))
           return;
       }
       scan(table.find(pack(i, j, kk)));
@@ -207,7 +210,7 @@ std::vector<std::uint32_t> statistical_inliers(const core::PointCloud& cloud,
           std::min({gx - double(ci - r), double(ci + r + 1) - gx, gy - double(cj - r),
                     double(cj + r + 1) - gy, gz - double(ck - r), double(ck + r + 1) - gz}) *
           kCellM;
-      done = heap.size() == k && double(heap.front()) <= reach * reach;
+      done = heap.size() == k && double(heap.front()) <= reach * reach * kSlack;
     }
     if (!done) {
       // The occupied cells beyond the rings, each skipped when it cannot hold a nearer point.
@@ -217,33 +220,36 @@ std::vector<std::uint32_t> statistical_inliers(const core::PointCloud& cloud,
         if (ring <= kMaxRing)
           continue;
         const double bound = double(ring - 1) * kCellM;
-        if (heap.size() == k && bound * bound >= double(heap.front()))
+        if (heap.size() == k && bound * bound * kSlack >= double(heap.front()))
           continue;
         scan(cell_entry.run);
       }
     }
+    // As PCL sums them: float square roots, nearest first, into a double.
+    std::sort_heap(heap.begin(), heap.end());
     double sum = 0;
     for (const float d2 : heap)
-      sum += std::sqrt(double(d2));
-    mean_distance[q] = float(sum / double(k));
+      sum += std::sqrt(d2);
+    mean_distance[order[q]] = float(sum / double(k));
   }
 
-  // As PCL: mean and sample standard deviation of the mean distances; keep those within.
+  // As PCL: mean and sample standard deviation of the mean distances, summed in the points'
+  // order (the squares in float, as PCL computes them); keep the points within the threshold.
   double sum = 0, sq_sum = 0;
-  for (const float d : mean_distance) {
+  for (const std::uint32_t i : finite) {
+    const float d = mean_distance[i];
     sum += d;
-    sq_sum += double(d) * double(d);
+    sq_sum += d * d;
   }
-  const double count = double(mean_distance.size());
+  const double count = double(finite.size());
   const double mean = sum / count;
   const double variance = (sq_sum - sum * sum / count) / (count - 1);
-  const double threshold = mean + options.stddev_mult * std::sqrt(std::max(0.0, variance));
+  const double threshold = mean + options.stddev_mult * std::sqrt(variance);
   std::vector<std::uint32_t> kept;
-  kept.reserve(order.size());
-  for (std::size_t q = 0; q < order.size(); ++q)
-    if (!(mean_distance[q] > threshold))
-      kept.push_back(order[q]);
-  std::sort(kept.begin(), kept.end());
+  kept.reserve(finite.size());
+  for (const std::uint32_t i : finite)
+    if (!(mean_distance[i] > threshold))
+      kept.push_back(i);
   return kept;
 }
 

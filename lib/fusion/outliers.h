@@ -29,11 +29,13 @@ struct OutlierOptions {
 };
 
 // Indices of the points of `cloud` that are kept, ascending. Throws core::Error for
-// neighbours < 1 or a threshold that is not finite. A cloud of at most `neighbours` points is
-// kept whole (there is nothing to compare with). Non-finite points are removed.
+// neighbours < 1 or a threshold that is not finite. Non-finite points (and points beyond 10 km)
+// are removed; when at most `neighbours` points remain, they are all kept (there is nothing to
+// compare with). The sums are formed in PCL's order and precision, so that the same points are
+// kept.
 std::vector<std::uint32_t> statistical_inliers(const core::PointCloud& cloud,
                                                const OutlierOptions& options);
-// The same through pcl::StatisticalOutlierRemoval.
+// The same through pcl::StatisticalOutlierRemoval (non-finite points dropped first).
 std::vector<std::uint32_t> statistical_inliers_pcl(const core::PointCloud& cloud,
                                                    const OutlierOptions& options);
 

@@ -18,20 +18,20 @@ std::vector<std::uint32_t> statistical_inliers_pcl(const core::PointCloud& cloud
                       std::to_string(options.neighbours));
   if (!std::isfinite(options.stddev_mult))
     throw core::Error("outlier removal: the threshold must be a finite number of deviations");
-  std::vector<std::uint32_t> kept;
-  const std::size_t n = cloud.size();
-  if (n <= std::size_t(options.neighbours)) {
-    // Too few points to say what is normal: keep them all.
-    kept.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-      kept[i] = std::uint32_t(i);
-    return kept;
-  }
-  auto pcl_cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  pcl_cloud->resize(n);
+  // Non-finite points are dropped first, as statistical_inliers() drops them.
   const std::span<const float> xyz = cloud.xyz();
-  for (std::size_t i = 0; i < n; ++i)
-    (*pcl_cloud)[i] = pcl::PointXYZ(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  std::vector<std::uint32_t> finite;
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (std::isfinite(xyz[3 * i]) && std::isfinite(xyz[3 * i + 1]) && std::isfinite(xyz[3 * i + 2]))
+      finite.push_back(std::uint32_t(i));
+  if (finite.size() <= std::size_t(options.neighbours))
+    return finite;  // too few points to say what is normal
+  auto pcl_cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  pcl_cloud->resize(finite.size());
+  for (std::size_t j = 0; j < finite.size(); ++j) {
+    const std::size_t i = finite[j];
+    (*pcl_cloud)[j] = pcl::PointXYZ(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  }
   pcl::StatisticalOutlierRemoval<pcl::PointXYZ> filter;
   filter.setInputCloud(pcl_cloud);
   filter.setMeanK(options.neighbours);
@@ -39,9 +39,10 @@ std::vector<std::uint32_t> statistical_inliers_pcl(const core::PointCloud& cloud
   pcl::Indices indices;
   filter.filter(indices);
   std::sort(indices.begin(), indices.end());
+  std::vector<std::uint32_t> kept;
   kept.reserve(indices.size());
-  for (const auto i : indices)
-    kept.push_back(std::uint32_t(i));
+  for (const auto j : indices)
+    kept.push_back(finite[std::size_t(j)]);
   return kept;
 }
 

@@ -91,14 +91,17 @@ SurfaceDistance::SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
     hi_all = hi_all.cwiseMax(hi);
   }
   origin_ = lo_all;
+  double cells_d = 1;
+  for (int a = 0; a < 3; ++a)
+    cells_d *= std::floor((hi_all[a] - lo_all[a]) / cell_m_) + 1;
+  if (cells_d > double(1 << 28))
+    throw core::Error("surface distance: the mesh spans too many cells (" +
+                      std::to_string(cells_d) + "); use larger cells");
   std::int64_t cells = 1;
   for (int a = 0; a < 3; ++a) {
     dims_[a] = std::int64_t(std::floor((hi_all[a] - lo_all[a]) / cell_m_)) + 1;
     cells *= dims_[a];
   }
-  if (cells > (std::int64_t(1) << 28))
-    throw core::Error("surface distance: the mesh spans too many cells (" + std::to_string(cells) +
-                      "); use larger cells");
   auto cell_of = [&](const Eigen::Vector3d& p, int a) {
     return std::clamp(std::int64_t(std::floor((p[a] - origin_[a]) / cell_m_)), std::int64_t(0),
                       dims_[a] - 1);
@@ -122,6 +125,13 @@ SurfaceDistance::SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
         for (std::int64_t i = r[0]; i <= r[3]; ++i)
           f(std::size_t((k * dims_[1] + j) * dims_[0] + i));
   };
+  std::uint64_t entries = 0;
+  for (const auto& r : ranges)
+    entries += std::uint64_t(r[3] - r[0] + 1) * std::uint64_t(r[4] - r[1] + 1) *
+               std::uint64_t(r[5] - r[2] + 1);
+  if (entries >= (std::uint64_t(1) << 31))
+    throw core::Error("surface distance: the triangles cover too many cells (" +
+                      std::to_string(entries) + " entries); use larger cells");
   for (const auto& r : ranges)
     for_cells(r, [&](std::size_t c) { ++start_[c + 1]; });
   for (std::size_t c = 0; c < std::size_t(cells); ++c)
@@ -133,6 +143,8 @@ SurfaceDistance::SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
 }
 
 double SurfaceDistance::distance(const Eigen::Vector3f& pf, double cap_m) const {
+  if (!(cap_m > 0) || !std::isfinite(cap_m))
+    throw core::Error("surface distance: the cap must be a positive number of metres");
   const Eigen::Vector3d p = pf.cast<double>();
   if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e4)
     return cap_m;

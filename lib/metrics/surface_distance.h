@@ -24,11 +24,13 @@ double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& 
 class SurfaceDistance {
  public:
   // `cell_m`: grid cell edge (about the triangle size suits). Throws core::Error for indices out
-  // of range, an empty mesh, or a cell size that is not positive.
+  // of range, an empty mesh, a cell size that is not positive, or cells so small that the grid
+  // would exceed 2^28 cells or 2^31 entries.
   SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
                   std::span<const std::array<int, 3>> triangles, double cell_m = 0.01);
 
-  // Distance from p to the nearest triangle, or `cap_m` when none is nearer than that.
+  // Distance from p to the nearest triangle, or `cap_m` when none is nearer than that. Throws
+  // core::Error for a cap that is not a positive finite number.
   double distance(const Eigen::Vector3f& p, double cap_m = 0.1) const;
 
  private:

@@ -70,6 +70,10 @@ struct PadState {
   // queued after it).
   std::optional<ti::gst::ClusterStreamInfo> info;
   std::shared_ptr<const ti::fusion::BackProjection> projection;
+  // Built on the input's streaming thread when its caps arrive (undistorting every pixel takes
+  // a while), taken over by the aggregator's thread with the caps event. Guarded by the pad's
+  // object lock.
+  std::shared_ptr<const ti::fusion::BackProjection> prepared;
   bool seen = false;     // has given a frame since the start
   bool warned = false;   // has posted its missing-frame warning
   bool in_last = false;  // took part in the last fused frame
@@ -158,13 +162,14 @@ struct PadRef {
 
 // Running state from start() to stop(), used by the aggregator's thread only.
 struct State {
-  explicit State(const ti::fusion::FusionSettings& settings) : fuser(settings) {}
+  State(const ti::fusion::FusionSettings& settings, guint64 tolerance)
+      : fuser(settings), tolerance_setting(tolerance) {}
   ti::fusion::Fuser fuser;
+  guint64 tolerance_setting;             // the property when the element started
+  bool have_input_caps = false;          // some input has given its caps
   int fps_n = 0, fps_d = 1;              // of the first input that has a frame rate
   std::optional<GstClockTime> last_out;  // running time of the last fused frame
   bool discont = true;
-  bool caps_set = false;
-  int caps_fps_n = -1, caps_fps_d = 1;
   ti::core::PointCloud cloud;
 };
 
@@ -205,12 +210,9 @@ struct _TiFuse {
 G_DEFINE_TYPE(TiFuse, ti_fuse, GST_TYPE_AGGREGATOR)
 GST_ELEMENT_REGISTER_DEFINE(tifuse, "tifuse", GST_RANK_NONE, TI_TYPE_FUSE)
 
-static GstClockTime tolerance_of(TiFuse* self, const State& st) {
-  GST_OBJECT_LOCK(self);
-  const guint64 t = self->impl->tolerance;
-  GST_OBJECT_UNLOCK(self);
-  if (t > 0)
-    return t;
+static GstClockTime tolerance_of(const State& st) {
+  if (st.tolerance_setting > 0)
+    return st.tolerance_setting;
   const GstClockTime period = frame_period(st.fps_n, st.fps_d);
   return GST_CLOCK_TIME_IS_VALID(period) ? period / 2 : kFallbackTolerance;
 }
@@ -220,6 +222,7 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
   GST_OBJECT_LOCK(self);
   const ti::fusion::FusionSettings settings = self->impl->settings;
   const std::string crop_error = self->impl->crop_error;
+  const guint64 tolerance = self->impl->tolerance;
   self->impl->stats = {};
   GST_OBJECT_UNLOCK(self);
   if (!crop_error.empty()) {
@@ -227,7 +230,7 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     return FALSE;
   }
   try {
-    self->impl->state.emplace(settings);
+    self->impl->state.emplace(settings, tolerance);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("%s", e.what()), (nullptr));
     return FALSE;
@@ -240,8 +243,8 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     p.frames = p.missing = p.late = 0;
   }
   GST_OBJECT_UNLOCK(self);
-  gst_aggregator_set_latency(agg, tolerance_of(self, *self->impl->state),
-                             tolerance_of(self, *self->impl->state));
+  gst_aggregator_set_latency(agg, tolerance_of(*self->impl->state),
+                             tolerance_of(*self->impl->state));
   return TRUE;
 }
 
@@ -260,6 +263,9 @@ static GstFlowReturn ti_fuse_flush(GstAggregator* agg) {
     self->impl->state->last_out.reset();
     self->impl->state->discont = true;
   }
+  GST_OBJECT_LOCK(self);
+  GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment.position = GST_CLOCK_TIME_NONE;
+  GST_OBJECT_UNLOCK(self);
   return GST_FLOW_OK;
 }
 
@@ -271,7 +277,18 @@ static GstFlowReturn ti_fuse_sink_event_pre_queue(GstAggregator* agg, GstAggrega
     GstCaps* caps = nullptr;
     gst_event_parse_caps(event, &caps);
     try {
-      ti::gst::parse_cluster_caps(caps);
+      const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
+      const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
+      PadState& p = *TI_FUSE_PAD(pad)->state;
+      GST_OBJECT_LOCK(pad);
+      const bool have = p.prepared && p.prepared->camera() == ref;
+      GST_OBJECT_UNLOCK(pad);
+      if (!have) {
+        auto projection = std::make_shared<const ti::fusion::BackProjection>(ref);
+        GST_OBJECT_LOCK(pad);
+        p.prepared = std::move(projection);
+        GST_OBJECT_UNLOCK(pad);
+      }
     } catch (const std::exception& e) {
       const std::string name = pad_text(pad);
       GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("%s: %s", name.c_str(), e.what()),
@@ -293,15 +310,27 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
     try {
       ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
-      if (!p.projection || !(p.projection->camera() == ref))
-        p.projection = std::make_shared<const ti::fusion::BackProjection>(ref);
+      if (!p.projection || !(p.projection->camera() == ref)) {
+        GST_OBJECT_LOCK(pad);
+        std::shared_ptr<const ti::fusion::BackProjection> prepared = p.prepared;
+        GST_OBJECT_UNLOCK(pad);
+        p.projection = prepared && prepared->camera() == ref
+                           ? std::move(prepared)
+                           : std::make_shared<const ti::fusion::BackProjection>(ref);
+      }
       State& st = *self->impl->state;
+      bool reconfigure = !st.have_input_caps;
+      st.have_input_caps = true;
       if (st.fps_n == 0 && info.framerate.num > 0) {
         st.fps_n = info.framerate.num;
         st.fps_d = info.framerate.den;
-        const GstClockTime tol = tolerance_of(self, st);
+        const GstClockTime tol = tolerance_of(st);
         gst_aggregator_set_latency(agg, tol, tol);
+        reconfigure = true;
       }
+      // The output caps (update_src_caps) carry the frame rate.
+      if (reconfigure)
+        gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
       GST_DEBUG_OBJECT(pad, "cluster %d, %dx%d", info.cluster.id, info.width, info.height);
       p.info = std::move(info);
     } catch (const std::exception& e) {
@@ -312,6 +341,30 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
     }
   }
   return GST_AGGREGATOR_CLASS(ti_fuse_parent_class)->sink_event(agg, pad, event);
+}
+
+// application/x-ti-cloud with the frame rate of the first input that has one, once some input
+// has given its caps.
+static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downstream,
+                                             GstCaps** ret) {
+  TiFuse* self = TI_FUSE(agg);
+  *ret = nullptr;
+  State* st = self->impl->state ? &*self->impl->state : nullptr;
+  if (!st || !st->have_input_caps)
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {st->fps_n, st->fps_d});
+  GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
+  gst_caps_unref(caps);
+  if (gst_caps_is_empty(result)) {
+    gst_caps_unref(result);
+    GST_ELEMENT_ERROR(
+        self, CORE, NEGOTIATION,
+        ("Downstream does not accept application/x-ti-cloud at %d/%d", st->fps_n, st->fps_d),
+        ("downstream accepts %" GST_PTR_FORMAT, downstream));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  *ret = result;
+  return GST_FLOW_OK;
 }
 
 // The sink pads, referenced, so that a pad released meanwhile stays valid.
@@ -370,20 +423,37 @@ static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockT
   }
 }
 
-static void advance_position(TiFuse* self, GstClockTime end) {
+// Frames are placed by running time; the output segment (the base class's, which a seek moves)
+// holds positions in its own time. These convert.
+static void advance_position(TiFuse* self, GstClockTime end_running_time) {
   GST_OBJECT_LOCK(self);
   GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
-  if (!GST_CLOCK_TIME_IS_VALID(seg.position) || end > seg.position)
+  const GstClockTime end =
+      gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, end_running_time);
+  if (GST_CLOCK_TIME_IS_VALID(end) &&
+      (!GST_CLOCK_TIME_IS_VALID(seg.position) || end > seg.position))
     seg.position = end;
   GST_OBJECT_UNLOCK(self);
 }
 
+// The running time the output has reached.
 static GstClockTime position_of(TiFuse* self) {
   GST_OBJECT_LOCK(self);
   const GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
   const GstClockTime p = GST_CLOCK_TIME_IS_VALID(seg.position) ? seg.position : seg.start;
+  const GstClockTime rt = gst_segment_to_running_time(&seg, GST_FORMAT_TIME, p);
   GST_OBJECT_UNLOCK(self);
-  return p;
+  return GST_CLOCK_TIME_IS_VALID(rt) ? rt : 0;
+}
+
+// The output segment's time of a running time.
+static GstClockTime output_time(TiFuse* self, GstClockTime running_time) {
+  GST_OBJECT_LOCK(self);
+  const GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
+  const GstClockTime t =
+      gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, running_time);
+  GST_OBJECT_UNLOCK(self);
+  return t;
 }
 
 // A cluster frame's two memories as an RgbdFrame (no copy; valid while the maps are).
@@ -432,7 +502,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   if (!self->impl->state)
     return GST_FLOW_FLUSHING;
   State& st = *self->impl->state;
-  const GstClockTime tolerance = tolerance_of(self, st);
+  const GstClockTime tolerance = tolerance_of(st);
   const std::vector<PadRef> pads = sink_pads(self);
 
   std::vector<std::optional<Head>> heads(pads.size());
@@ -506,7 +576,8 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   GstBuffer* out = ti::gst::cloud_to_buffer(st.cloud);
   GstBuffer* first = heads[members.front()]->buffer.get();
   ti::gst::copy_tagless_metas(first, out);
-  GST_BUFFER_PTS(out) = sel->time_ns;
+  const GstClockTime pts = output_time(self, sel->time_ns);
+  GST_BUFFER_PTS(out) = pts;
   GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
   GST_BUFFER_DURATION(out) = period;
   bool discont = st.discont;
@@ -533,13 +604,12 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   }
   st.last_out = sel->time_ns;
 
-  if (!st.caps_set || st.caps_fps_n != st.fps_n || st.caps_fps_d != st.fps_d) {
-    GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {st.fps_n, st.fps_d});
-    gst_aggregator_set_src_caps(agg, caps);
-    gst_caps_unref(caps);
-    st.caps_set = true;
-    st.caps_fps_n = st.fps_n;
-    st.caps_fps_d = st.fps_d;
+  if (gst_pad_check_reconfigure(GST_AGGREGATOR_SRC_PAD(agg))) {
+    gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
+    if (!gst_aggregator_negotiate(agg)) {
+      gst_buffer_unref(out);
+      return GST_FLOW_NOT_NEGOTIATED;
+    }
   }
   GST_OBJECT_LOCK(self);
   Stats& stats = self->impl->stats;
@@ -554,7 +624,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   GST_OBJECT_UNLOCK(self);
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT ": %zu clusters, %zu points",
                  GST_TIME_ARGS(sel->time_ns), fs.clusters, fs.points);
-  gst_aggregator_selected_samples(agg, sel->time_ns, GST_CLOCK_TIME_NONE, period, nullptr);
+  gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, period, nullptr);
   advance_position(
       self, GST_CLOCK_TIME_IS_VALID(period) ? sel->time_ns + period : sel->time_ns + tolerance);
   return gst_aggregator_finish_buffer(agg, out);
@@ -574,35 +644,41 @@ static GstFlowReturn ti_fuse_aggregate(GstAggregator* agg, gboolean timeout) {
 static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
                                  GParamSpec* pspec) {
   TiFuse* self = TI_FUSE(object);
-  ti::fusion::FusionSettings s;
+  // Parsed outside the lock; the settings are read, changed and stored under one lock.
+  std::optional<ti::fusion::CropBox> crop;
+  std::string crop_error;
+  if (id == PROP_CROP_BOX) {
+    const char* text = g_value_get_string(value);
+    try {
+      crop = ti::fusion::parse_crop_box(text ? text : "");
+    } catch (const std::exception& e) {
+      crop_error = e.what();
+    }
+  }
+  std::string refused;
   GST_OBJECT_LOCK(self);
-  s = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
-  guint64 tolerance = 0;
+  ti::fusion::FusionSettings s = self->impl->settings;
+  const bool running = self->impl->started;
   switch (id) {
     case PROP_VOXEL_SIZE:
       s.voxel_m = g_value_get_double(value);
       break;
-    case PROP_CROP_BOX: {
-      const char* text = g_value_get_string(value);
-      std::string error;
-      try {
-        s.crop = ti::fusion::parse_crop_box(text ? text : "");
-      } catch (const std::exception& e) {
-        error = e.what();
+    case PROP_CROP_BOX:
+      // Refused before the start: the start fails with the reason. While running: a warning,
+      // and the old box stays.
+      if (!crop_error.empty()) {
+        if (running)
+          refused = crop_error + "; keeping the crop box as it was";
+        else
+          self->impl->crop_error = crop_error;
+        GST_OBJECT_UNLOCK(self);
+        if (!refused.empty())
+          GST_ELEMENT_WARNING(self, LIBRARY, SETTINGS, ("%s", refused.c_str()), (nullptr));
+        return;
       }
-      GST_OBJECT_LOCK(self);
-      self->impl->crop_error = error;
-      if (error.empty())
-        self->impl->settings.crop = s.crop;
-      const bool running = self->impl->started;
-      GST_OBJECT_UNLOCK(self);
-      // Refused: starting fails with this error; while running the old box stays.
-      if (!error.empty() && running)
-        GST_ELEMENT_WARNING(self, LIBRARY, SETTINGS,
-                            ("%s; keeping the crop box as it was", error.c_str()), (nullptr));
-      return;
-    }
+      self->impl->crop_error.clear();
+      s.crop = crop;
+      break;
     case PROP_OUTLIER_REMOVAL:
       s.remove_outliers = g_value_get_boolean(value);
       break;
@@ -613,18 +689,23 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
       s.outliers.stddev_mult = g_value_get_double(value);
       break;
     case PROP_TOLERANCE:
-      tolerance = g_value_get_uint64(value);
-      GST_OBJECT_LOCK(self);
-      self->impl->tolerance = tolerance;
+      self->impl->tolerance = g_value_get_uint64(value);
       GST_OBJECT_UNLOCK(self);
       return;
     default:
+      GST_OBJECT_UNLOCK(self);
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
       return;
   }
-  GST_OBJECT_LOCK(self);
-  self->impl->settings = s;
+  try {
+    ti::fusion::validate(s);
+    self->impl->settings = s;
+  } catch (const std::exception& e) {
+    refused = std::string(e.what()) + "; keeping the settings as they were";
+  }
   GST_OBJECT_UNLOCK(self);
+  if (!refused.empty())
+    GST_ELEMENT_WARNING(self, LIBRARY, SETTINGS, ("%s", refused.c_str()), (nullptr));
 }
 
 static void ti_fuse_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
@@ -701,6 +782,7 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   agg_class->flush = ti_fuse_flush;
   agg_class->sink_event_pre_queue = ti_fuse_sink_event_pre_queue;
   agg_class->sink_event = ti_fuse_sink_event;
+  agg_class->update_src_caps = ti_fuse_update_src_caps;
   agg_class->aggregate = ti_fuse_aggregate;
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 

@@ -192,10 +192,12 @@ TEST(CropBoxText, RoundTripAndErrors) {
   EXPECT_EQ(b->min_m, Eigen::Vector3f(-1, 0, -1.5f));
   EXPECT_EQ(b->max_m, Eigen::Vector3f(1, 2.5f, 1));
   EXPECT_EQ(ti::fusion::format_crop_box(b), "-1,0,-1.5,1,2.5,1");
+  EXPECT_EQ(ti::fusion::parse_crop_box("+0.5,0,0,1,1,1")->min_m.x(), 0.5f);
   const CropBox odd{{0.1f, -0.3f, 1e-7f}, {0.7f, 3.3f, 12345.678f}};
   EXPECT_EQ(ti::fusion::parse_crop_box(ti::fusion::format_crop_box(odd)), odd);
   for (const char* bad : {"1,2,3", "1,2,3,4,5,6,7", "a,0,0,1,1,1", "0,0,0,1,1,1x", "1,0,0,0,1,1",
-                          "0,0,0,1,nan,1", "0,0,0,1,inf,1", "0;0;0;1;1;1", "0,0,0,0,1,1"})
+                          "0,0,0,1,nan,1", "0,0,0,1,inf,1", "0;0;0;1;1;1", "0,0,0,0,1,1",
+                          "0,0,0,1e39,1,1", "0,0,0,2e6,1,1", "0,0,0,1,1,", ",0,0,1,1,1"})
     EXPECT_THROW(ti::fusion::parse_crop_box(bad), ti::core::Error) << bad;
 }
 
@@ -210,6 +212,7 @@ TEST(FusionSettingsCheck, RefusesUnusableSettings) {
   s.outliers.neighbours = 0;
   EXPECT_THROW(Fuser{s}, ti::core::Error);
   Fuser ok;
+  s = {};
   s.outliers.stddev_mult = 0;
   EXPECT_THROW(ok.set_settings(s), ti::core::Error);
   EXPECT_EQ(ok.settings(), FusionSettings{});
@@ -333,7 +336,7 @@ TEST(FusionStudio, GroundTruthPointsLieOnTheSurface) {
         t, st.depth_pixels, st.cropped, st.points, sum.median_m * 1e3, sum.p95_m * 1e3,
         sum.max_m * 1e3, st.back_projection_ms, st.merge_ms);
     EXPECT_EQ(sum.above_1cm, 0u);
-    EXPECT_LT(sum.max_m, 0.005);
+    EXPECT_LT(sum.max_m, 0.002);
     EXPECT_GT(st.points, 65000u);
     EXPECT_LT(st.points, 90000u);
     EXPECT_EQ(st.clusters, 12u);
@@ -402,8 +405,16 @@ TEST(FusionStudio, StereoPointsNearTheSurface) {
       ++key;
       const auto surface = studio.surface(posed);
       PointCloud cloud;
-      fuser.fuse(studio.views(frames), cloud);
+      FusionStats st;
+      fuser.fuse(studio.views(frames), cloud, &st);
       points += cloud.size();
+      if (outliers) {
+        EXPECT_GT(st.outliers, 100u);
+      } else if (t == 3.0) {
+        // A real fused cloud: the grid search keeps exactly the points PCL's filter keeps.
+        EXPECT_EQ(ti::fusion::statistical_inliers(cloud, {8, 2.0}),
+                  ti::fusion::statistical_inliers_pcl(cloud, {8, 2.0}));
+      }
       for (std::size_t i = 0; i < cloud.size(); ++i)
         d.push_back(surface.distance(cloud.position(i)));
     }
