@@ -11,7 +11,8 @@
 #   --truth         send the studio's ground-truth depth instead of titrinocular's
 #   --live          deliver frames at 15 frames/s as cameras would (default: as fast as the
 #                   link takes them)
-#   --rig FILE      write the studio's rig (calibration) to FILE
+#   --rig FILE      the studio's rig (calibration): read from FILE when it exists, else
+#                   written to it (no spaces in the path)
 # GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
 #
 # Why GDP over TCP: the link must be lossless (a zlib frame cannot be decoded in part) and must
@@ -35,11 +36,13 @@ while [ $# -gt 0 ]; do
     --frames) frames=$2; shift 2 ;;
     --truth) truth=true; shift ;;
     --live) live=true; shift ;;
-    --rig) rig="rig=$2"; shift 2 ;;
+    --rig) case $2 in *' '*) echo "cluster-sender: no spaces in the rig path, please" >&2; exit 2 ;; esac
+           rig="rig=$2"; shift 2 ;;
     *) usage ;;
   esac
 done
 case $cluster in ''|*[!0-9]*) echo "cluster-sender: CLUSTER must be a number, not '$cluster'" >&2; exit 2 ;; esac
+cluster=$(echo "$cluster" | sed 's/^0*\([0-9]\)/\1/')  # 08 is 8, not an octal error
 empty=10
 port=$((base + cluster))
 src="tistudiosrc cluster=$cluster empty-frames=$empty num-buffers=$((frames + empty)) is-live=$live $rig"

@@ -8,13 +8,15 @@
 #   --clusters N    how many senders (default 12)
 #   --host H        the address to listen on (default 127.0.0.1)
 #   --base-port P   the first port (default 5100); the sender of cluster C connects to P + C
-#   --out DIR       where the clouds go, as cloud-00000.ply, ... (default fusion-out)
+#   --out DIR       where the clouds go, as cloud-00000.ply, ... (default fusion-out); clouds
+#                   of an earlier run there are removed first
 # e.g. pipelines/fusion-receiver.sh --out clouds -- voxel-size=0.006 outlier-removal=true
 # GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
 #
 # The receiver fuses frames by their timestamps, which the senders' frames keep over the link;
 # a sender that dies closes its connection, which ends its input, and fusion goes on without it.
-# It ends when every sender has ended.
+# It ends when every sender has ended. It waits for every connected sender (it is not live): a
+# sender that hangs without closing its connection holds fusion up until it goes.
 set -eu
 usage() { sed -n '7,13p' "$0" >&2; exit 2; }
 clusters=12
@@ -32,17 +34,29 @@ while [ $# -gt 0 ]; do
   esac
 done
 case $clusters in ''|*[!0-9]*) usage ;; esac
+[ "$clusters" -ge 1 ] || usage
 mkdir -p "$out"
+rm -f "$out"/cloud-*.ply
 inputs=
 i=0
 while [ "$i" -lt "$clusters" ]; do
-  inputs="$inputs tcpserversrc host=$host port=$((base + i)) ! gdpdepay ! tirgbddec ! queue ! f.sink_$i"
+  inputs="$inputs tcpserversrc host=$host port=$((base + i)) ! gdpdepay ! tirgbddec ! queue max-size-buffers=4 ! f.sink_$i"
   i=$((i + 1))
 done
 start=$(date +%s)
+# gst-launch-1.0 runs as a child, so that the summary can follow: pass signals on to it.
 # shellcheck disable=SC2086  # $inputs and "$@" are lists of words
 gst-launch-1.0 -q tifuse name=f "$@" ! tiplyenc ! multifilesink location="$out/cloud-%05d.ply" \
-  $inputs
+  $inputs &
+child=$!
+trap 'kill -TERM "$child" 2>/dev/null' TERM
+trap 'kill -INT "$child" 2>/dev/null' INT
+trap 'kill -HUP "$child" 2>/dev/null' HUP
+status=0
+wait "$child" || status=$?
+# A signal interrupts the first wait; wait again for the child to finish.
+while kill -0 "$child" 2>/dev/null; do wait "$child" || status=$?; done
+[ "$status" -eq 0 ] || { echo "fusion-receiver: gst-launch-1.0 failed ($status)" >&2; exit "$status"; }
 end=$(date +%s)
 # Summary: clouds written and their size (the PLY headers say how many points).
 n=0

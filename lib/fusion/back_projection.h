@@ -44,8 +44,8 @@ class BackProjection {
   const core::Camera& camera() const { return camera_; }
 
   // Appends the points of every pixel with depth (inside `crop`, when given) to `out`, coloured
-  // from frame.colour and labelled `cluster` (out must have its cluster array when `label`).
-  // Throws core::Error when the frame's size is not the camera's.
+  // from frame.colour, and labelled `cluster` when `out` has a cluster array. Throws core::Error
+  // when the frame's size is not the camera's.
   BackProjectionCounts append(const core::RgbdFrame& frame, std::uint8_t cluster,
                               const std::optional<CropBox>& crop, core::PointCloud& out) const;
 

@@ -11,8 +11,8 @@ namespace ti::fusion {
 
 class KeySorter {
  public:
-  // Sorts keys[] ascending (stably) and applies the same permutation to values[]; only the low
-  // `bits` bits of the keys are looked at.
+  // Sorts keys[] ascending (stably) and applies the same permutation to values[]. Keys must be
+  // below 2^bits; the sort makes one pass per 11 bits.
   void sort(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& values, int bits);
 
  private:

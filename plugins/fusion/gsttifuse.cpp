@@ -35,6 +35,8 @@
 #include <gst/gst.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <exception>
 #include <memory>
 #include <optional>
@@ -475,6 +477,12 @@ struct MappedRgbd {
                             std::to_string(gst_buffer_n_memory(buffer)) + " memories of " +
                             std::to_string(gst_buffer_get_size(buffer)) + " bytes in all");
     frame.depth_mm = cv::Mat(info.height, info.width, CV_16UC1, depth.data());
+    // uint16 values need 2-byte alignment; a memory that does not have it is copied.
+    if (reinterpret_cast<std::uintptr_t>(depth.data()) % alignof(std::uint16_t) != 0) {
+      cv::Mat aligned(info.height, info.width, CV_16UC1);
+      std::memcpy(aligned.data, depth.data(), 2 * pixels);
+      frame.depth_mm = aligned;
+    }
     frame.colour = cv::Mat(info.height, info.width, CV_8UC3, colour.data());
   }
 };

@@ -405,6 +405,46 @@ TEST(Fuse, ABadCropBoxFailsTheStartNamingTheProblem) {
   gst_object_unref(f);
 }
 
+// A flushing seek: the clouds after it carry the new positions and reach the sink (the output
+// segment starts at the seek position).
+TEST(Fuse, AFlushingSeekGoesOnFromTheNewPosition) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(
+      "tifuse name=f ! appsink name=out sync=false "
+      "tistudiosrc cluster=0 output=rgbd num-buffers=60 ! queue ! f.sink_0 "
+      "tistudiosrc cluster=6 output=rgbd num-buffers=60 ! queue ! f.sink_1",
+      &err);
+  ASSERT_EQ(err, nullptr);
+  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "out");
+  gst_element_set_state(p, GST_STATE_PAUSED);
+  ASSERT_EQ(gst_element_get_state(p, nullptr, nullptr, 30 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
+  ASSERT_TRUE(gst_element_seek_simple(p, GST_FORMAT_TIME,
+                                      GstSeekFlags(GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_ACCURATE),
+                                      2 * GST_SECOND));
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  int n = 0;
+  for (; n < 5; ++n) {
+    GstSample* sample = nullptr;
+    g_signal_emit_by_name(sink, "pull-sample", &sample);
+    ASSERT_TRUE(sample) << "sample " << n;
+    GstBuffer* b = gst_sample_get_buffer(sample);
+    const GstSegment* seg = gst_sample_get_segment(sample);
+    EXPECT_GE(GST_BUFFER_PTS(b), 2 * GST_SECOND) << n;
+    EXPECT_LT(GST_BUFFER_PTS(b), 3 * GST_SECOND) << n;
+    EXPECT_EQ(seg->start, 2 * GST_SECOND);
+    EXPECT_TRUE(gst_segment_clip(seg, GST_FORMAT_TIME, GST_BUFFER_PTS(b), GST_BUFFER_PTS(b) + 1,
+                                 nullptr, nullptr));
+    EXPECT_EQ(clusters_of(b), (std::multiset<int>{0, 6}));
+    gst_sample_unref(sample);
+  }
+  GstBus* bus = gst_element_get_bus(p);
+  EXPECT_EQ(ti::test::bus_error(bus), "");
+  gst_object_unref(bus);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(sink);
+  gst_object_unref(p);
+}
+
 // Twelve studio sources of ground truth through tifuse's defaults: about 75,000 points from all
 // twelve clusters, inside the workspace.
 TEST(Fuse, TwelveStudioClustersOfGroundTruth) {

@@ -7,16 +7,20 @@
 # - after the kill, clouds come from the 11 others only (fusion did not stall).
 set -eu
 root=$1
-frames=${2:-40}
+frames=${2:-100}
 killed=5
 base=$((20000 + $$ % 20000))  # a port range of this run
 out=$(mktemp -d)
 pids=
+groups=
+# Every process runs in a session (and process group) of its own (setsid), so that cleanup can
+# kill the receiver's gst-launch-1.0 child along with it.
 cleanup() {
-  for p in $pids; do kill -9 "$p" 2>/dev/null || true; done
+  for g in $groups; do kill -9 -- "-$g" 2>/dev/null || true; done
   rm -rf "$out"
 }
 trap cleanup EXIT
+trap 'exit 1' INT TERM HUP
 
 # The reference: the same 12 sources and fusion in one process.
 ref="tifuse name=f ! tiplyenc ! multifilesink location=$out/ref/cloud-%05d.ply"
@@ -28,9 +32,10 @@ mkdir -p "$out/ref"
 gst-launch-1.0 -q $ref
 
 # The receiver, then the senders once it listens on every port (/proc/net/tcp: state 0A).
-"$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" >"$out/receiver.log" 2>&1 &
+setsid "$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" \
+  >"$out/receiver.log" 2>&1 &
 receiver=$!
-pids="$receiver"
+groups="$receiver"
 listening() {
   n=0
   for c in $(seq 0 11); do
@@ -46,17 +51,23 @@ until listening; do
   sleep 0.1
 done
 for c in $(seq 0 11); do
-  n=$frames
-  [ "$c" -eq "$killed" ] && n=100000  # endless: it dies mid-stream
-  "$root/pipelines/cluster-sender.sh" "$c" --truth --frames "$n" --base-port "$base" \
-    >"$out/sender-$c.log" 2>&1 &
-  pids="$pids $!"
-  [ "$c" -eq "$killed" ] && victim=$!
+  if [ "$c" -eq "$killed" ]; then
+    # Endless: it dies mid-stream.
+    setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames 100000 \
+      --base-port "$base" >"$out/sender-$c.log" 2>&1 &
+    victim=$!
+  else
+    setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames "$frames" --base-port "$base" \
+      >"$out/sender-$c.log" 2>&1 &
+  fi
+  groups="$groups $!"
 done
-# Kill the victim once the receiver has written a third of the performer's frames (after the 10
-# of the empty studio).
+# Kill the victim mid-stream: once the receiver has fused its first performer frame, so that it
+# has sent at least that much. It cannot be far ahead of the receiver: its sink paces it to the
+# frames' timestamps (15 frames/s) and the receiver's queues are short, so what it has sent by
+# then (the receiver's progress plus what the socket buffers hold) is well short of all frames.
 i=0
-while [ "$(ls "$out/dist" 2>/dev/null | wc -l)" -lt $((10 + frames / 3)) ]; do
+while [ "$(ls "$out/dist" 2>/dev/null | wc -l)" -lt 11 ]; do
   i=$((i + 1))
   [ "$i" -lt 1200 ] || { echo "the receiver writes no clouds"; cat "$out/receiver.log"; exit 1; }
   sleep 0.1
@@ -103,7 +114,7 @@ for name in dist:
     else:
         assert got == want - {killed}, (name, sorted(got))
         without += 1
-assert full >= frames // 3 and without > 0, (full, without)
+assert full >= 1 and without > 0, (full, without)
 # Once gone, the killed cluster does not come back.
 seen_gap = False
 for name in dist:
