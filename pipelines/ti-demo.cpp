@@ -292,10 +292,16 @@ int main(int argc, char** argv) {
       kEmptyFrames);
   std::printf("  points per cloud: %.0f on average (%.1f clusters per fused frame)\n", per_cloud,
               clusters_mean);
-  std::printf(
-      "  CPU per frame: render %.2f ms per cluster, depth %.2f ms per cluster, fusion "
-      "%.2f ms for all clusters\n",
-      render_ms, depth_ms, fuse_ms);
+  if (o.truth)
+    std::printf(
+        "  CPU per frame: render %.2f ms per cluster (true depth: no stereo), fusion %.2f "
+        "ms for all clusters\n",
+        render_ms, fuse_ms);
+  else
+    std::printf(
+        "  CPU per frame: render %.2f ms per cluster, depth %.2f ms per cluster, fusion "
+        "%.2f ms for all clusters\n",
+        render_ms, depth_ms, fuse_ms);
   std::printf(
       "  distance to the true surface (1 in %zu points): median %.1f mm, mean %.1f "
       "mm, 95th percentile %.1f mm; %.1f %% of the points within 1 cm\n",
