@@ -9,8 +9,10 @@
 #   --frames N      performer frames (default 150, 10 s at 15 frames/s); before them come 10
 #                   frames of the empty studio, from which titrinocular learns the background
 #   --truth         send the studio's ground-truth depth instead of titrinocular's
-#   --live          deliver frames at 15 frames/s as cameras would (default: as fast as the
-#                   link takes them)
+#   --live          a live source, as cameras are: frames stamped with their capture time in
+#                   this pipeline (the receiver can only fuse live senders whose pipelines share
+#                   a clock and base time: docs/fusion.md). Default: frame n stamped n / 15 s,
+#                   the same in every sender, paced to 15 frames/s by the sink
 #   --rig FILE      the studio's rig (calibration): read from FILE when it exists, else
 #                   written to it (no spaces in the path)
 # GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
@@ -19,7 +21,7 @@
 # keep each frame's timestamp, by which the receiver fuses the frames of one instant; gdppay
 # carries caps (with the calibration), timestamps and events. docs/fusion.md has the details.
 set -eu
-usage() { sed -n '5,16p' "$0" >&2; exit 2; }
+usage() { sed -n '6,18p' "$0" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 cluster=$1
 shift

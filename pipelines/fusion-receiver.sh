@@ -18,7 +18,7 @@
 # It ends when every sender has ended. It waits for every connected sender (it is not live): a
 # sender that hangs without closing its connection holds fusion up until it goes.
 set -eu
-usage() { sed -n '7,13p' "$0" >&2; exit 2; }
+usage() { sed -n '7,15p' "$0" >&2; exit 2; }
 clusters=12
 host=127.0.0.1
 base=5100
