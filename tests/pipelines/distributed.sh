@@ -11,7 +11,6 @@ frames=${2:-100}
 killed=5
 base=$((20000 + $$ % 20000))  # a port range of this run
 out=$(mktemp -d)
-pids=
 groups=
 # Every process runs in a session (and process group) of its own (setsid), so that cleanup can
 # kill the receiver's gst-launch-1.0 child along with it.
@@ -84,7 +83,7 @@ wait "$receiver" || { echo "the receiver failed"; cat "$out/receiver.log"; exit 
 cat "$out/receiver.log"
 
 python3 - "$out" "$frames" "$killed" <<'PY'
-import os, struct, sys
+import os, sys
 out, frames, killed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 
 def clusters(path):
