@@ -45,7 +45,11 @@ G_DECLARE_FINAL_TYPE(TiRgbdDec, ti_rgbd_dec, TI, RGBD_DEC, GstBaseTransform)
 
 namespace {
 
-enum { PROP_0, PROP_STATS };
+enum { PROP_0, PROP_MAX_PIXELS, PROP_STATS };
+
+// 4096 x 4096: far beyond any cluster camera, far below what a lying stream could make the
+// decoder allocate (65535 x 65535 x 5 bytes, 21 GB).
+constexpr guint64 kDefaultMaxPixels = guint64(4096) * 4096;
 
 struct Stats {
   guint64 frames = 0, bytes_in = 0, bytes_out = 0;
@@ -60,7 +64,8 @@ struct State {
 };
 
 struct Impl {
-  Stats stats;  // guarded by the object lock
+  guint64 max_pixels = kDefaultMaxPixels;  // guarded by the object lock
+  Stats stats;                             // guarded by the object lock
   // Touched only with streaming stopped (start, stop) or from the streaming thread.
   std::optional<State> state;
 };
@@ -123,6 +128,19 @@ static gboolean ti_rgbd_dec_set_caps(GstBaseTransform* trans, GstCaps* incaps, G
     st.negotiated = false;
     return FALSE;
   }
+  GST_OBJECT_LOCK(self);
+  const guint64 max_pixels = self->impl->max_pixels;
+  GST_OBJECT_UNLOCK(self);
+  const guint64 pixels = guint64(st.info.width) * guint64(st.info.height);
+  if (max_pixels > 0 && pixels > max_pixels) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT,
+                      ("Bad rgbd-rlez caps: %dx%d is %" G_GUINT64_FORMAT
+                       " pixels, more than max-pixels (%" G_GUINT64_FORMAT ")",
+                       st.info.width, st.info.height, pixels, max_pixels),
+                      (nullptr));
+    st.negotiated = false;
+    return FALSE;
+  }
   st.negotiated = true;
   GST_INFO_OBJECT(self, "cluster %d, %dx%d", st.info.cluster.id, st.info.width, st.info.height);
   return TRUE;
@@ -137,9 +155,20 @@ static GstFlowReturn ti_rgbd_dec_prepare_output_buffer(GstBaseTransform* trans, 
   }
   const State& st = *self->impl->state;
   const gsize pixels = gsize(st.info.width) * st.info.height;
+  GstMemory* depth = gst_allocator_alloc(nullptr, 2 * pixels, nullptr);
+  GstMemory* colour = gst_allocator_alloc(nullptr, 3 * pixels, nullptr);
+  if (!depth || !colour) {
+    if (depth)
+      gst_memory_unref(depth);
+    if (colour)
+      gst_memory_unref(colour);
+    GST_ELEMENT_ERROR(self, RESOURCE, NO_SPACE_LEFT,
+                      ("Cannot allocate a %dx%d frame", st.info.width, st.info.height), (nullptr));
+    return GST_FLOW_ERROR;
+  }
   *outbuf = gst_buffer_new();
-  gst_buffer_append_memory(*outbuf, gst_allocator_alloc(nullptr, 2 * pixels, nullptr));
-  gst_buffer_append_memory(*outbuf, gst_allocator_alloc(nullptr, 3 * pixels, nullptr));
+  gst_buffer_append_memory(*outbuf, depth);
+  gst_buffer_append_memory(*outbuf, colour);
   gst_buffer_copy_into(*outbuf, input,
                        (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
                        static_cast<gsize>(-1));
@@ -189,11 +218,28 @@ static GstFlowReturn ti_rgbd_dec_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
+static void ti_rgbd_dec_set_property(GObject* object, guint id, const GValue* value,
+                                     GParamSpec* pspec) {
+  TiRgbdDec* self = TI_RGBD_DEC(object);
+  switch (id) {
+    case PROP_MAX_PIXELS:
+      GST_OBJECT_LOCK(self);
+      self->impl->max_pixels = g_value_get_uint64(value);
+      GST_OBJECT_UNLOCK(self);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+}
+
 static void ti_rgbd_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiRgbdDec* self = TI_RGBD_DEC(object);
   GST_OBJECT_LOCK(self);
   const Stats& st = self->impl->stats;
   switch (id) {
+    case PROP_MAX_PIXELS:
+      g_value_set_uint64(value, self->impl->max_pixels);
+      break;
     case PROP_STATS:
       g_value_take_boxed(
           value, gst_structure_new("application/x-ti-rgbd-dec-stats", "frames", G_TYPE_UINT64,
@@ -216,6 +262,7 @@ static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
+  gobject_class->set_property = ti_rgbd_dec_set_property;
   gobject_class->get_property = ti_rgbd_dec_get_property;
   gobject_class->finalize = ti_rgbd_dec_finalize;
   trans_class->start = ti_rgbd_dec_start;
@@ -227,6 +274,12 @@ static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
   trans_class->transform = ti_rgbd_dec_transform;
   trans_class->passthrough_on_same_caps = FALSE;
 
+  g_object_class_install_property(
+      gobject_class, PROP_MAX_PIXELS,
+      g_param_spec_uint64("max-pixels", "Maximum pixels",
+                          "Largest frame (width x height) the caps may announce; larger caps are "
+                          "refused before anything is allocated. 0 = no limit",
+                          0, G_MAXUINT64, kDefaultMaxPixels, ti::plugin::kReadyOnly));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",

@@ -264,3 +264,37 @@ TEST(TiRgbdCodec, CorruptInputToTheDecoderIsAnErrorNamingTheProblem) {
     gst_harness_teardown(h);
   }
 }
+
+// Caps that announce a frame larger than max-pixels are refused before anything is allocated (a
+// lying stream must not make the decoder allocate gigabytes).
+TEST(TiRgbdCodec, TheDecoderRefusesCapsBeyondMaxPixels) {
+  for (const guint64 limit : {guint64(32 * 24 - 1), guint64(0), guint64(32 * 24)}) {
+    GstHarness* h = gst_harness_new("tirgbddec");
+    g_object_set(h->element, "max-pixels", limit, nullptr);
+    GstBus* bus = gst_bus_new();
+    gst_element_set_bus(h->element, bus);
+    gst_harness_set_src_caps(
+        h, ti::gst::make_cluster_caps(ti::gst::kRgbdRlezMediaType, studio_info(32, 24, 0)));
+    const std::vector<std::uint8_t> good = ti::codec::encode_rgbd_rlez(blob_frame(32, 24, 3));
+    GstBuffer* b = gst_buffer_new();
+    gst_buffer_append_memory(b, memory_of(good.data(), good.size()));
+    const GstFlowReturn ret = gst_harness_push(h, b);
+    GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+    if (limit == 32 * 24 - 1) {
+      EXPECT_NE(ret, GST_FLOW_OK);
+      ASSERT_TRUE(m);
+      const std::string text = ti::test::error_text(m);
+      EXPECT_NE(text.find("32x24 is 768 pixels, more than max-pixels (767)"), std::string::npos)
+          << text;
+    } else {  // 0 = no limit; or exactly the limit
+      EXPECT_EQ(ret, GST_FLOW_OK) << limit;
+      EXPECT_FALSE(m) << limit;
+      if (m)
+        gst_message_unref(m);
+      gst_buffer_unref(gst_harness_pull(h));
+    }
+    gst_element_set_bus(h->element, nullptr);
+    gst_object_unref(bus);
+    gst_harness_teardown(h);
+  }
+}
