@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "error.h"
+#include "field_reader.h"
 
 namespace ti::core {
 
@@ -19,102 +20,6 @@ namespace {
 
 constexpr std::array<std::string_view, kCamerasPerCluster> kRoleNames = {"reference", "second",
                                                                          "third", "colour"};
-
-std::string type_name(const cv::FileNode& n) {
-  if (n.isInt())
-    return "an integer";
-  if (n.isReal())
-    return "a number";
-  if (n.isString())
-    return "a string";
-  if (n.isSeq())
-    return "a sequence";
-  if (n.isMap())
-    return "a map";
-  return "empty";
-}
-
-// Reads typed fields and throws "<file>: <path>: <problem>".
-class FieldReader {
- public:
-  explicit FieldReader(std::string_view file) : file_(file) {}
-
-  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-    throw Error(file_ + ": " + path + ": " + what);
-  }
-
-  cv::FileNode require(const cv::FileNode& parent, const char* key, const std::string& path) const {
-    cv::FileNode n = parent[key];
-    if (n.empty() || n.isNone())
-      fail(path, "missing");
-    return n;
-  }
-
-  int integer(const cv::FileNode& parent, const char* key, const std::string& path, int min,
-              int max) const {
-    cv::FileNode n = require(parent, key, path);
-    if (!n.isInt())
-      fail(path, "expected an integer, found " + type_name(n));
-    const int v = static_cast<int>(n);
-    if (v < min || v > max)
-      fail(path, std::to_string(v) + " is out of range [" + std::to_string(min) + ", " +
-                     std::to_string(max) + "]");
-    return v;
-  }
-
-  double number(const cv::FileNode& n, const std::string& path) const {
-    if (!n.isInt() && !n.isReal())
-      fail(path, "expected a number, found " + type_name(n));
-    const double v = static_cast<double>(n);
-    if (!std::isfinite(v))
-      fail(path, "not a finite number");
-    return v;
-  }
-
-  double number(const cv::FileNode& parent, const char* key, const std::string& path) const {
-    return number(require(parent, key, path), path);
-  }
-
-  std::vector<double> numbers(const cv::FileNode& parent, const char* key, const std::string& path,
-                              std::size_t count, const char* what) const {
-    cv::FileNode n = require(parent, key, path);
-    if (!n.isSeq())
-      fail(path, "expected a sequence of " + std::string(what) + ", found " + type_name(n));
-    if (n.size() != count)
-      fail(path, "expected " + std::to_string(count) + " numbers (" + what + "), found " +
-                     std::to_string(n.size()));
-    std::vector<double> v(count);
-    for (std::size_t i = 0; i < count; ++i)
-      v[i] = number(n[static_cast<int>(i)], path + "[" + std::to_string(i) + "]");
-    return v;
-  }
-
-  std::string string(const cv::FileNode& parent, const char* key, const std::string& path) const {
-    cv::FileNode n = require(parent, key, path);
-    if (!n.isString())
-      fail(path, "expected a string, found " + type_name(n));
-    return static_cast<std::string>(n);
-  }
-
-  const std::string& file() const { return file_; }
-
- private:
-  std::string file_;
-};
-
-// Refuses keys that the format does not define (a misspelt `triger:` would otherwise vanish)
-// and keys given twice (OpenCV keeps both and reads the first).
-void check_keys(const FieldReader& rd, const cv::FileNode& map, const std::string& path,
-                std::initializer_list<std::string_view> allowed) {
-  std::set<std::string> seen;
-  for (const std::string& key : map.keys()) {
-    const std::string where = path.empty() ? key : path + "." + key;
-    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
-      rd.fail(where, "unknown field");
-    if (!seen.insert(key).second)
-      rd.fail(where, "given twice");
-  }
-}
 
 // OpenCV's parser silently wraps integers that do not fit 32 bits (4294967616 reads as 320);
 // find such values in the text first, in block (`width: 1`) and flow (`{ mode: 1 }`) style,
