@@ -67,6 +67,15 @@ ti_capture_lib = static_library('ti_capture',
 ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
+# Articulated skeletons for tracking: the JSON skeleton and pose files (docs/skeleton-file.md).
+ti_skeleton_lib = static_library('ti_skeleton',
+  'skeleton/skeleton_file.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep],
+  pic: true)
+ti_skeleton_dep = declare_dependency(link_with: ti_skeleton_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
+
 # Fusion of the clusters' depth maps into one cloud. PCL (the reference statistical outlier removal)
 # is used in outliers_pcl.cpp only. Optimised fully even in debug builds: it runs on every fused frame.
 pcl_filters_dep = dependency('pcl_filters', include_type: 'system')

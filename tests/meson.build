@@ -41,6 +41,12 @@ test_stereo = executable('test_stereo',
   dependencies: [ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
+test_skeleton = executable('test_skeleton',
+  'skeleton/test_skeleton_file.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_skeleton_dep, ti_studio_dep, gtest_main_dep])
+test('skeleton', test_skeleton, env: test_env, suite: 'unit', protocol: 'gtest')
+
 test_fusion = executable('test_fusion',
   'fusion/test_fusion.cpp',
   include_directories: tests_inc,

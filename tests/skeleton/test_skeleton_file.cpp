@@ -1,0 +1,128 @@
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include "core/error.h"
+#include "skeleton/skeleton_file.h"
+#include "studio/performer_skeleton.h"
+
+namespace {
+
+using ti::skeleton::parse_pose_json;
+using ti::skeleton::parse_skeleton_json;
+
+TEST(SkeletonFile, TheStudioSkeletonRoundTripsExactly) {
+  const ti::core::Skeleton s = ti::studio::performer_skeleton();
+  const std::string text = ti::skeleton::write_skeleton_json(s);
+  EXPECT_NE(text.find("\"skeleton_version\": 1"), std::string::npos) << text.substr(0, 200);
+  EXPECT_EQ(parse_skeleton_json(text, "studio.json"), s);
+}
+
+TEST(SkeletonFile, APoseRoundTrips) {
+  const ti::core::Skeleton s = ti::studio::performer_skeleton();
+  ti::core::Pose pose = ti::core::Pose::rest(s);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n;
+  for (auto& q : pose.local_rotations)
+    q = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
+  pose.root_position_m = {0.1, 0.95, -0.2};
+  const ti::core::Pose back =
+      parse_pose_json(ti::skeleton::write_pose_json(s, pose), "pose.json", s);
+  EXPECT_EQ(back.root_position_m, pose.root_position_m);
+  ASSERT_EQ(back.local_rotations.size(), pose.local_rotations.size());
+  for (std::size_t i = 0; i < pose.local_rotations.size(); ++i)
+    EXPECT_LT((back.local_rotations[i].coeffs() - pose.local_rotations[i].coeffs()).norm(), 1e-15);
+}
+
+TEST(SkeletonFile, AHandWrittenFile) {
+  const std::string text = R"({
+    "skeleton_version": 1,
+    "links": [
+      {"name": "pelvis", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15},
+      {"name": "chest", "parent": "pelvis", "joint": [0, 1.2, 0], "tip": [0, 1.5, 0],
+       "radius": 0.16},
+      {"name": "thigh_l", "parent": "pelvis", "joint": [0.1, 1, 0], "tip": [0.1, 0.55, 0],
+       "radius": 0.08}
+    ]
+  })";
+  const ti::core::Skeleton s = parse_skeleton_json(text, "hand.json");
+  ASSERT_EQ(s.size(), 3);
+  EXPECT_EQ(s.links[2].parent, 0);
+  EXPECT_DOUBLE_EQ(s.links[2].length_m(), 0.45);
+  // A pose naming one link; the others keep the rest rotation.
+  const ti::core::Pose p = parse_pose_json(
+      R"({"pose_version": 1, "root_position": [0, 1, 0.5],
+          "rotations": {"chest": [0.7071067811865476, 0.7071067811865476, 0, 0]}})",
+      "p.json", s);
+  EXPECT_EQ(p.root_position_m, Eigen::Vector3d(0, 1, 0.5));
+  EXPECT_TRUE(p.local_rotations[0].isApprox(Eigen::Quaterniond::Identity()));
+  EXPECT_NEAR(p.local_rotations[1].angularDistance(Eigen::Quaterniond::Identity()), M_PI / 2,
+              1e-12);
+}
+
+TEST(SkeletonFile, BrokenFilesNameTheFieldAtFault) {
+  const std::string pelvis =
+      R"({"name": "pelvis", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15})";
+  auto skeleton_error = [](const std::string& links, const std::string& extra = "") {
+    try {
+      parse_skeleton_json(R"({"skeleton_version": 1, )" + extra + R"("links": [)" + links + "]}",
+                          "a.json");
+    } catch (const ti::core::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {skeleton_error(pelvis + R"(, {"name": "leg", "parent": "hip", "joint": [0, 1, 0],
+                       "tip": [0, 0.5, 0], "radius": 0.1})"),
+       "a.json: links[1].parent: 'hip' is not an earlier link"},
+      {skeleton_error(pelvis + R"(, {"name": "pelvis", "parent": "pelvis", "joint": [0, 1, 0],
+                       "tip": [0, 0.5, 0], "radius": 0.1})"),
+       "a.json: links[1].name: 'pelvis' names an earlier link too"},
+      {skeleton_error(pelvis + R"(, {"name": "leg", "joint": [0, 1, 0], "tip": [0, 0.5, 0],
+                       "radius": 0.1})"),
+       "a.json: links[1].parent: missing: only the first link is the root"},
+      {skeleton_error(R"({"name": "pelvis", "joint": [0, 1], "tip": [0, 1.2, 0], "radius": 1})"),
+       "a.json: links[0].joint: expected 3 numbers"},
+      {skeleton_error(R"({"name": "pelvis", "joint": [0, 1, 0], "tip": [0, 1, 0], "radius": 1})"),
+       "a.json: links[0].tip: the tip is at the joint"},
+      {skeleton_error(R"({"name": "pelvis", "joint": [0, 1, 0], "tip": [0, 2, 0], "radius": 0})"),
+       "a.json: links[0].radius: must be positive"},
+      {skeleton_error(R"({"name": "pelvis", "joint": [0, 1, 0], "tip": [0, 2, 0], "radius": 1,
+                          "colour": 3})"),
+       "a.json: links[0].colour: unknown field"},
+      {skeleton_error(""), "a.json: links: expected a non-empty sequence"},
+      {skeleton_error(pelvis, R"("units": "m", )"), "a.json: units: unknown field"},
+  };
+  for (const auto& [got, want] : cases)
+    EXPECT_NE(got.find(want), std::string::npos) << got << "\n  wanted: " << want;
+  EXPECT_THROW(parse_skeleton_json(R"({"skeleton_version": 2, "links": [)" + pelvis + "]}", "v"),
+               ti::core::Error);
+  EXPECT_THROW(parse_skeleton_json("not json at all {", "garbage"), ti::core::Error);
+  EXPECT_THROW(parse_skeleton_json("[1, 2]", "array"), ti::core::Error);
+
+  const ti::core::Skeleton s =
+      parse_skeleton_json(R"({"skeleton_version": 1, "links": [)" + pelvis + "]}", "ok.json");
+  auto pose_error = [&](const std::string& text) {
+    try {
+      parse_pose_json(text, "p.json", s);
+    } catch (const ti::core::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(pose_error(R"({"pose_version": 1, "root_position": [0, 1, 0],
+                          "rotations": {"neck": [1, 0, 0, 0]}})")
+                .find("p.json: rotations.neck: the skeleton has no link 'neck'"),
+            std::string::npos);
+  EXPECT_NE(pose_error(R"({"pose_version": 1, "root_position": [0, 1, 0],
+                          "rotations": {"pelvis": [2, 0, 0, 0]}})")
+                .find("p.json: rotations.pelvis: not a unit quaternion"),
+            std::string::npos);
+  EXPECT_NE(
+      pose_error(R"({"pose_version": 1, "rotations": {}})").find("p.json: root_position: missing"),
+      std::string::npos);
+}
+
+}  // namespace
