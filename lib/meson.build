@@ -70,6 +70,7 @@ ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directori
 # Articulated skeletons for tracking: the JSON skeleton and pose files (docs/skeleton-file.md).
 ti_skeleton_lib = static_library('ti_skeleton',
   'skeleton/skeleton_file.cpp',
+  'skeleton/segmentation.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)
