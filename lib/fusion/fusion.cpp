@@ -96,8 +96,8 @@ void Fuser::fuse(std::span<const ClusterView> views, core::PointCloud& out, Fusi
   st.clusters = views.size();
   double t0 = core::thread_cpu_ms();
   core::PointCloud& all = settings_.voxel_m > 0 ? all_ : out;
+  all.resize(0);  // first: set_has_cluster() would zero a label array of the old size
   all.set_has_cluster(true);
-  all.resize(0);
   for (const ClusterView& v : views) {
     if (!v.projection || !v.frame)
       throw core::Error("fusion: a cluster view without a frame or calibration");

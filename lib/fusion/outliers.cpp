@@ -103,31 +103,12 @@ std::vector<std::uint32_t> statistical_inliers(const core::PointCloud& cloud,
   const std::size_t n = cloud.size();
   const std::span<const float> xyz = cloud.xyz();
   const std::size_t k = std::size_t(options.neighbours);
-  std::vector<std::uint32_t> finite;
-  finite.reserve(n);
-  std::array<std::int64_t, 3> lo{std::numeric_limits<std::int64_t>::max(),
-                                 std::numeric_limits<std::int64_t>::max(),
-                                 std::numeric_limits<std::int64_t>::max()};
-  std::array<std::int64_t, 3> hi{std::numeric_limits<std::int64_t>::min(),
-                                 std::numeric_limits<std::int64_t>::min(),
-                                 std::numeric_limits<std::int64_t>::min()};
-  std::vector<std::array<std::int32_t, 3>> cell(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    bool ok = true;
-    for (int a = 0; a < 3; ++a) {
-      const double c = std::floor(double(xyz[3 * i + a]) / kCellM);
-      ok = ok && std::abs(c) < double(1 << 20);  // false for NaN and far points
-      if (ok)
-        cell[i][a] = std::int32_t(c);
-    }
-    if (!ok)
-      continue;
-    finite.push_back(std::uint32_t(i));
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min<std::int64_t>(lo[a], cell[i][a]);
-      hi[a] = std::max<std::int64_t>(hi[a], cell[i][a]);
-    }
-  }
+  GridCells grid;
+  grid.compute(xyz, kCellM, double(1 << 20));
+  const std::vector<std::uint32_t>& finite = grid.points;
+  const std::vector<std::array<std::int32_t, 3>>& cell = grid.cell;
+  const std::array<std::int64_t, 3>& lo = grid.lo;
+  const std::array<std::int64_t, 3>& hi = grid.hi;
   if (finite.size() <= k)
     return finite;  // too few points to say what is normal
 

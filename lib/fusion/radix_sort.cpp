@@ -1,8 +1,36 @@
 #include "radix_sort.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace ti::fusion {
+
+void GridCells::compute(std::span<const float> xyz, double cell_m, double limit) {
+  const std::size_t n = xyz.size() / 3;
+  const double inv = 1.0 / cell_m;
+  cell.resize(n);
+  points.clear();
+  points.reserve(n);
+  lo.fill(std::numeric_limits<std::int64_t>::max());
+  hi.fill(std::numeric_limits<std::int64_t>::min());
+  for (std::size_t i = 0; i < n; ++i) {
+    std::array<double, 3> c;
+    bool ok = true;
+    for (int a = 0; a < 3; ++a) {
+      c[a] = std::floor(double(xyz[3 * i + a]) * inv);
+      ok = ok && std::abs(c[a]) < limit;  // also false for NaN
+    }
+    if (!ok)
+      continue;
+    for (int a = 0; a < 3; ++a) {
+      cell[i][a] = std::int32_t(c[a]);
+      lo[a] = std::min<std::int64_t>(lo[a], cell[i][a]);
+      hi[a] = std::max<std::int64_t>(hi[a], cell[i][a]);
+    }
+    points.push_back(std::uint32_t(i));
+  }
+}
 
 void KeySorter::sort(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& values,
                      int bits) {

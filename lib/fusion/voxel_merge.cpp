@@ -32,36 +32,12 @@ void VoxelMerger::merge(const core::PointCloud& in, double voxel_m, core::PointC
   if (n > std::numeric_limits<std::uint32_t>::max())
     throw core::Error("voxel merge: more than 2^32 points");
   const std::span<const float> xyz = in.xyz();
-  const double inv = 1.0 / voxel_m;
 
   // Voxel coordinates of the finite points, and their range.
-  cells_.resize(3 * n);
-  order_.clear();
-  order_.reserve(n);
-  std::array<std::int64_t, 3> lo{std::numeric_limits<std::int64_t>::max(),
-                                 std::numeric_limits<std::int64_t>::max(),
-                                 std::numeric_limits<std::int64_t>::max()};
-  std::array<std::int64_t, 3> hi{std::numeric_limits<std::int64_t>::min(),
-                                 std::numeric_limits<std::int64_t>::min(),
-                                 std::numeric_limits<std::int64_t>::min()};
-  constexpr double kLimit = double(1 << 30);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::array<double, 3> c;
-    bool ok = true;
-    for (int a = 0; a < 3; ++a) {
-      c[a] = std::floor(double(xyz[3 * i + a]) * inv);
-      ok = ok && std::abs(c[a]) < kLimit;  // also false for NaN
-    }
-    if (!ok)
-      continue;
-    for (int a = 0; a < 3; ++a) {
-      const std::int32_t v = std::int32_t(c[a]);
-      cells_[3 * i + a] = v;
-      lo[a] = std::min<std::int64_t>(lo[a], v);
-      hi[a] = std::max<std::int64_t>(hi[a], v);
-    }
-    order_.push_back(std::uint32_t(i));
-  }
+  grid_.compute(xyz, voxel_m, double(1 << 30));
+  order_ = grid_.points;
+  const std::array<std::int64_t, 3>& lo = grid_.lo;
+  const std::array<std::int64_t, 3>& hi = grid_.hi;
   const std::size_t m = order_.size();
   out.set_has_cluster(has_cluster);
   if (m == 0) {
@@ -82,7 +58,7 @@ void VoxelMerger::merge(const core::PointCloud& in, double voxel_m, core::PointC
   const int total_bits = bits[0] + bits[1] + bits[2];
   keys_.resize(m);
   for (std::size_t j = 0; j < m; ++j) {
-    const std::int32_t* c = &cells_[3 * std::size_t(order_[j])];
+    const std::array<std::int32_t, 3>& c = grid_.cell[order_[j]];
     keys_[j] = std::uint64_t(c[0] - lo[0]) | (std::uint64_t(c[2] - lo[2]) << shift_z) |
                (std::uint64_t(c[1] - lo[1]) << shift_y);
   }

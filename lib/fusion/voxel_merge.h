@@ -31,7 +31,7 @@ class VoxelMerger {
   std::vector<std::uint64_t> keys_;
   std::vector<std::uint32_t> order_;
   KeySorter sorter_;
-  std::vector<std::int32_t> cells_;  // 3 per point
+  GridCells grid_;
 };
 
 }  // namespace ti::fusion

@@ -61,6 +61,7 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/scoped_map.h"
+#include "gst/timing.h"
 #include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
@@ -70,6 +71,10 @@ GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
 G_DECLARE_FINAL_TYPE(TiClusterMux, ti_cluster_mux, TI, CLUSTER_MUX, GstAggregator)
 
 namespace {
+
+using ti::gst::BufferPtr;
+using ti::gst::clock_text;
+using ti::gst::frame_period;
 
 using ti::capture_elements::bytes_per_pixel;
 using ti::capture_elements::kPadSuffix;
@@ -103,11 +108,6 @@ struct Stats {
   guint64 frames_out = 0, frames_dropped = 0;
   std::array<guint64, kRoles> missing{};
 };
-
-struct BufferUnref {
-  void operator()(GstBuffer* b) const { gst_buffer_unref(b); }
-};
-using BufferPtr = std::unique_ptr<GstBuffer, BufferUnref>;
 
 // A frame of an input (at its queue's head or in its slot), with its running time.
 struct Held {
@@ -161,22 +161,10 @@ std::string pad_name(int role) {
   return std::string("sink_") + kPadSuffix[role];
 }
 
-GstClockTime frame_period(int fps_n, int fps_d) {
-  return fps_n > 0 && fps_d > 0 ? gst_util_uint64_scale(GST_SECOND, fps_d, fps_n)
-                                : GST_CLOCK_TIME_NONE;
-}
-
 bool same_segment(const GstSegment& a, const GstSegment& b) {
   return a.format == b.format && a.flags == b.flags && a.rate == b.rate &&
          a.applied_rate == b.applied_rate && a.base == b.base && a.offset == b.offset &&
          a.start == b.start && a.stop == b.stop && a.time == b.time;
-}
-
-std::string clock_text(GstClockTime t) {
-  if (!GST_CLOCK_TIME_IS_VALID(t))
-    return "none";
-  g_autofree char* s = g_strdup_printf("%" GST_TIME_FORMAT, GST_TIME_ARGS(t));
-  return s;
 }
 
 }  // namespace
@@ -485,11 +473,6 @@ static std::optional<std::pair<GstClockTime, std::optional<GstClockTime>>> timin
   return std::make_pair(rt, rt_duration);
 }
 
-// The base class turns GAP events into empty buffers flagged GAP.
-static bool is_gap(GstBuffer* buffer) {
-  return GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) && gst_buffer_get_size(buffer) == 0;
-}
-
 static GstSegment pad_segment(GstAggregatorPad* pad) {
   GST_OBJECT_LOCK(pad);
   GstSegment segment = pad->segment;
@@ -511,7 +494,8 @@ static std::optional<Held> peek_head(TiClusterMux* self, State& st, int role) {
     BufferPtr buffer(gst_aggregator_pad_peek_buffer(pad));
     if (!buffer)
       return std::nullopt;
-    if (!is_gap(buffer.get())) {  // a GAP event: this camera has no frame for that time
+    if (!ti::gst::is_gap_buffer(
+            buffer.get())) {  // a GAP event: this camera has no frame for that time
       const GstSegment segment = pad_segment(pad);
       if (const auto t = timing(role, segment, buffer.get(), fn, fd))
         return Held{std::move(buffer), t->first, t->second, segment};

@@ -53,6 +53,7 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/scoped_map.h"
+#include "gst/timing.h"
 #include "param_flags.h"
 #include "studio/studio_rig.h"
 
@@ -66,6 +67,10 @@ GST_DEBUG_CATEGORY_STATIC(ti_fuse_debug);
 G_DECLARE_FINAL_TYPE(TiFusePad, ti_fuse_pad, TI, FUSE_PAD, GstAggregatorPad)
 
 namespace {
+
+using ti::gst::BufferPtr;
+using ti::gst::clock_text;
+using ti::gst::frame_period;
 
 struct PadState {
   // Set on the aggregator's thread by the caps event (serialized: it applies to the buffers
@@ -147,11 +152,6 @@ struct Stats {
   double cpu_ms = 0;  // fusion only (back-projection, merge, outliers)
 };
 
-struct BufferUnref {
-  void operator()(GstBuffer* b) const { gst_buffer_unref(b); }
-};
-using BufferPtr = std::unique_ptr<GstBuffer, BufferUnref>;
-
 struct PadRef {
   TiFusePad* pad;
   explicit PadRef(TiFusePad* p) : pad(TI_FUSE_PAD(gst_object_ref(p))) {}
@@ -184,18 +184,6 @@ struct Impl {
   Stats stats;  // guarded by the object lock
   std::optional<State> state;
 };
-
-GstClockTime frame_period(int fps_n, int fps_d) {
-  return fps_n > 0 && fps_d > 0 ? gst_util_uint64_scale(GST_SECOND, fps_d, fps_n)
-                                : GST_CLOCK_TIME_NONE;
-}
-
-std::string clock_text(GstClockTime t) {
-  if (!GST_CLOCK_TIME_IS_VALID(t))
-    return "none";
-  g_autofree char* s = g_strdup_printf("%" GST_TIME_FORMAT, GST_TIME_ARGS(t));
-  return s;
-}
 
 std::string pad_text(GstAggregatorPad* pad) {
   g_autofree char* name = gst_pad_get_name(GST_PAD(pad));
@@ -379,11 +367,6 @@ static std::vector<PadRef> sink_pads(TiFuse* self) {
   return pads;
 }
 
-// The base class turns GAP events into empty buffers flagged GAP.
-static bool is_gap(GstBuffer* buffer) {
-  return GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) && gst_buffer_get_size(buffer) == 0;
-}
-
 struct Head {
   BufferPtr buffer;
   GstClockTime running_time = 0;
@@ -398,7 +381,7 @@ static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockT
     BufferPtr buffer(gst_aggregator_pad_peek_buffer(pad));
     if (!buffer)
       return std::nullopt;
-    if (!is_gap(buffer.get())) {
+    if (!ti::gst::is_gap_buffer(buffer.get())) {
       GST_OBJECT_LOCK(pad);
       const GstSegment segment = pad->segment;
       GST_OBJECT_UNLOCK(pad);

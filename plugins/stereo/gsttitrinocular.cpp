@@ -162,20 +162,9 @@ static gboolean ti_trinocular_stop(GstBaseTransform* trans) {
 static GstCaps* ti_trinocular_transform_caps(GstBaseTransform*, GstPadDirection direction,
                                              GstCaps* caps, GstCaps* filter) {
   // Same fields (size, rate, cluster, calibration), the other media type.
-  const char* name =
-      direction == GST_PAD_SINK ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType;
-  GstCaps* out = gst_caps_new_empty();
-  for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
-    GstStructure* s = gst_structure_copy(gst_caps_get_structure(caps, i));
-    gst_structure_set_name(s, name);
-    gst_caps_append_structure(out, s);
-  }
-  if (filter) {
-    GstCaps* tmp = gst_caps_intersect_full(filter, out, GST_CAPS_INTERSECT_FIRST);
-    gst_caps_unref(out);
-    out = tmp;
-  }
-  return out;
+  return ti::gst::cluster_caps_as(
+      caps, direction == GST_PAD_SINK ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType,
+      filter);
 }
 
 static gboolean ti_trinocular_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {

@@ -47,6 +47,21 @@ inline std::string bus_error(GstBus* bus) {
   return m ? error_text(m) : std::string();
 }
 
+// A pipeline from a gst-launch description (the test fails when it does not parse).
+inline GstElement* launch(const std::string& description) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(description.c_str(), &err);
+  EXPECT_EQ(err, nullptr) << (err ? err->message : "");
+  if (err)
+    g_error_free(err);
+  return p;
+}
+
+// The element called `name` in `bin` (transfer full).
+inline GstElement* by_name(GstElement* bin, const char* name) {
+  return gst_bin_get_by_name(GST_BIN(bin), name);
+}
+
 // Sets `launch` to PAUSED and returns the first error message on its bus ("" when none comes
 // within 30 s).
 inline std::string pipeline_error(const std::string& launch) {

@@ -176,6 +176,16 @@ std::multiset<int> clusters_of(GstBuffer* cloud, std::size_t* points = nullptr) 
   return ids;
 }
 
+// Expects no error on the pipeline's bus, then stops it and drops both references.
+void stop_without_error(GstElement* pipeline, GstElement* sink) {
+  GstBus* bus = gst_element_get_bus(pipeline);
+  EXPECT_EQ(ti::test::bus_error(bus), "");
+  gst_object_unref(bus);
+  gst_element_set_state(pipeline, GST_STATE_NULL);
+  gst_object_unref(sink);
+  gst_object_unref(pipeline);
+}
+
 }  // namespace
 
 TEST(Fuse, EveryClustersPixelsBecomePointsLabelledWithTheCluster) {
@@ -408,14 +418,12 @@ TEST(Fuse, ABadCropBoxFailsTheStartNamingTheProblem) {
 // A flushing seek: the clouds after it carry the new positions and reach the sink (the output
 // segment starts at the seek position).
 TEST(Fuse, AFlushingSeekGoesOnFromTheNewPosition) {
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(
+  GstElement* p = ti::test::launch(
       "tifuse name=f ! appsink name=out sync=false "
       "tistudiosrc cluster=0 output=rgbd num-buffers=60 ! queue ! f.sink_0 "
-      "tistudiosrc cluster=6 output=rgbd num-buffers=60 ! queue ! f.sink_1",
-      &err);
-  ASSERT_EQ(err, nullptr);
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "out");
+      "tistudiosrc cluster=6 output=rgbd num-buffers=60 ! queue ! f.sink_1");
+  ASSERT_TRUE(p);
+  GstElement* sink = ti::test::by_name(p, "out");
   gst_element_set_state(p, GST_STATE_PAUSED);
   ASSERT_EQ(gst_element_get_state(p, nullptr, nullptr, 30 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
   ASSERT_TRUE(gst_element_seek_simple(p, GST_FORMAT_TIME,
@@ -437,12 +445,7 @@ TEST(Fuse, AFlushingSeekGoesOnFromTheNewPosition) {
     EXPECT_EQ(clusters_of(b), (std::multiset<int>{0, 6}));
     gst_sample_unref(sample);
   }
-  GstBus* bus = gst_element_get_bus(p);
-  EXPECT_EQ(ti::test::bus_error(bus), "");
-  gst_object_unref(bus);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(sink);
-  gst_object_unref(p);
+  stop_without_error(p, sink);
 }
 
 // Twelve studio sources of ground truth through tifuse's defaults: about 75,000 points from all
@@ -454,10 +457,9 @@ TEST(Fuse, TwelveStudioClustersOfGroundTruth) {
             " output=rgbd num-buffers=2 ! queue ! "
             "f.sink_" +
             std::to_string(i);
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(desc.c_str(), &err);
-  ASSERT_EQ(err, nullptr);
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "out");
+  GstElement* p = ti::test::launch(desc);
+  ASSERT_TRUE(p);
+  GstElement* sink = ti::test::by_name(p, "out");
   gst_element_set_state(p, GST_STATE_PLAYING);
   int frames = 0;
   for (;;) {
@@ -480,10 +482,5 @@ TEST(Fuse, TwelveStudioClustersOfGroundTruth) {
     gst_sample_unref(sample);
   }
   EXPECT_EQ(frames, 2);
-  GstBus* bus = gst_element_get_bus(p);
-  EXPECT_EQ(ti::test::bus_error(bus), "");
-  gst_object_unref(bus);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(sink);
-  gst_object_unref(p);
+  stop_without_error(p, sink);
 }

@@ -22,20 +22,9 @@ namespace {
 
 using ti::test::buffer_bytes;
 using ti::test::bus_error;
+using ti::test::by_name;
+using ti::test::launch;
 using ti::test::memory_bytes;
-
-GstElement* launch(const std::string& description) {
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(description.c_str(), &err);
-  EXPECT_EQ(err, nullptr) << (err ? err->message : "");
-  if (err)
-    g_error_free(err);
-  return p;
-}
-
-GstElement* by_name(GstElement* bin, const char* name) {
-  return gst_bin_get_by_name(GST_BIN(bin), name);  // transfer full
-}
 
 GstMemory* memory_of(const void* data, gsize size) {
   void* copy = g_memdup2(data, size);
