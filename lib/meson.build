@@ -71,6 +71,10 @@ ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directori
 ti_skeleton_lib = static_library('ti_skeleton',
   'skeleton/skeleton_file.cpp',
   'skeleton/segmentation.cpp',
+  'skeleton/closest_point_map.cpp',
+  'skeleton/voxel_subsample.cpp',
+  'skeleton/tracking_model.cpp',
+  'skeleton/tracker.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)

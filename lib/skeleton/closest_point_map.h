@@ -1,0 +1,53 @@
+// The nearest model point to any query point in constant time: a dense grid over a small, fixed
+// point set (one link's model in its rest frame), each cell holding the index of the model point
+// nearest to the cell's centre. The tracker looks up every observed point in every link it might
+// belong to on every iteration, so the search must cost one memory access, not a k-d tree walk.
+//
+// The map covers the points' bounding box enlarged by `reach_m`; cells farther than `reach_m` from
+// every point hold -1. The point found is exact for the cell's centre, so for a query anywhere in
+// the cell it is within half a cell diagonal of the true nearest distance.
+//
+// Thread-safety: immutable after construction; queries are const and reentrant.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace ti::skeleton {
+
+class ClosestPointMap {
+ public:
+  ClosestPointMap() = default;
+  // Throws core::Error when the cell or reach is not positive or the map would exceed
+  // `max_cells` (the point set is too large for the cell size).
+  ClosestPointMap(std::span<const Eigen::Vector3f> points, double cell_m, double reach_m,
+                  std::size_t max_cells = std::size_t(1) << 26);
+
+  // Index of the point nearest to the centre of q's cell; -1 outside the map or beyond reach.
+  int nearest(const Eigen::Vector3f& q) const {
+    const Eigen::Vector3f c = (q - origin_) * inv_cell_;
+    if (!(c.x() >= 0 && c.y() >= 0 && c.z() >= 0))  // also rejects NaN
+      return -1;
+    const auto x = unsigned(c.x()), y = unsigned(c.y()), z = unsigned(c.z());
+    if (x >= nx_ || y >= ny_ || z >= nz_)
+      return -1;
+    return cells_[(std::size_t(z) * ny_ + y) * nx_ + x];
+  }
+
+  bool empty() const { return cells_.empty(); }
+  std::size_t cell_count() const { return cells_.size(); }
+  // Centre and radius of a sphere that holds the whole map (for a cheap rejection test).
+  const Eigen::Vector3f& centre() const { return centre_; }
+  float radius() const { return radius_; }
+
+ private:
+  Eigen::Vector3f origin_ = Eigen::Vector3f::Zero();
+  Eigen::Vector3f centre_ = Eigen::Vector3f::Zero();
+  float inv_cell_ = 1, radius_ = 0;
+  unsigned nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<std::int32_t> cells_;
+};
+
+}  // namespace ti::skeleton

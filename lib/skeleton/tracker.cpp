@@ -1,0 +1,450 @@
+#include "tracker.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "core/cpu_time.h"
+#include "core/error.h"
+
+namespace ti::skeleton {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+const char* state_name(TrackState state) {
+  switch (state) {
+    case TrackState::kTracking:
+      return "tracking";
+    case TrackState::kLost:
+      return "lost";
+    case TrackState::kRecovered:
+      return "recovered";
+  }
+  return "unknown";
+}
+
+// One correspondence pass at a pose: the objective E and, per link, the point-to-plane normal
+// equations in world coordinates, S = sum w v v^T and g = sum w r v with v = (y x n, n) for the
+// observed point y and the posed model normal n (the Jacobian of any joint's rotation follows
+// from v, see block()).
+struct ArticulatedTracker::Pass {
+  double error = 0;
+  std::size_t matched = 0;
+  double sum_r2 = 0;
+  std::vector<Matrix6d> S;
+  std::vector<Vector6d> g;
+  std::vector<Eigen::Vector3d> joints;  // posed joint positions
+  std::vector<std::int8_t> labels;      // per point of Q
+};
+
+namespace {
+
+// Rows of the Jacobian block of one parameter, as a map from v: a rotation about the joint j
+// moves the residual by -(c - j x n) = -[I, -[j]x] v; the root's translation by -n = -[0, I] v.
+Eigen::Matrix<double, 3, 6> block_of_rotation(const Eigen::Vector3d& j) {
+  Eigen::Matrix<double, 3, 6> a;
+  a.leftCols<3>().setIdentity();
+  Eigen::Matrix3d skew;
+  skew << 0, -j.z(), j.y(), j.z(), 0, -j.x(), -j.y(), j.x(), 0;
+  a.rightCols<3>() = -skew;
+  return a;
+}
+
+Eigen::Matrix<double, 3, 6> block_of_translation() {
+  Eigen::Matrix<double, 3, 6> a = Eigen::Matrix<double, 3, 6>::Zero();
+  a.rightCols<3>().setIdentity();
+  return a;
+}
+
+double huber(double r, double delta) {
+  const double a = std::abs(r);
+  return a <= delta ? 0.5 * r * r : delta * (a - 0.5 * delta);
+}
+
+// Solves (H + lambda diag(H) + mu I) x = b.
+Eigen::VectorXd solve_damped(const Eigen::MatrixXd& h, const Eigen::VectorXd& b, double lambda) {
+  Eigen::MatrixXd a = h;
+  const double mu = 1e-6 * std::max(h.trace() / double(h.rows()), 1e-12);
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    a(i, i) += lambda * h(i, i) + mu;
+  return a.ldlt().solve(b);
+}
+
+}  // namespace
+
+ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions options)
+    : skeleton_(std::move(skeleton)), options_(options) {
+  skeleton_.validate();
+  if (skeleton_.size() > 127)
+    throw core::Error("tracker: " + std::to_string(skeleton_.size()) +
+                      " links; at most 127 are supported");
+  if (!(options_.voxel_m > 0) || !(options_.huber_m > 0) || options_.hierarchical_iterations < 0 ||
+      options_.global_iterations < 0 || options_.recovery_turns < 1 ||
+      !(options_.min_matched_fraction >= 0 && options_.min_matched_fraction <= 1) ||
+      !(options_.max_rms_m > 0))
+    throw core::Error(
+        "tracker: invalid options (voxel, Huber and RMS limits must be positive, "
+        "iterations not negative, the matched fraction in [0, 1])");
+  const int n = skeleton_.size();
+  depth_.assign(std::size_t(n), 0);
+  chain_.resize(std::size_t(n));
+  for (int l = 0; l < n; ++l) {
+    const int p = skeleton_.links[l].parent;
+    if (p >= 0) {
+      depth_[l] = depth_[p] + 1;
+      chain_[l] = chain_[p];
+    }
+    chain_[l].push_back(l);
+    max_depth_ = std::max(max_depth_, depth_[l]);
+  }
+}
+
+void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::Pose& pose,
+                                    double t_s) {
+  const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(skeleton_, pose);
+  model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
+  good_ = {pose, t_s};
+  have_previous_ = false;
+  state_ = TrackState::kTracking;
+  q_labels_.clear();
+  subsampler_ = {};
+}
+
+void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumulate) {
+  const int links = skeleton_.size();
+  const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(skeleton_, pose);
+  out.joints = core::joint_positions(skeleton_, t);
+  out.error = 0;
+  out.matched = 0;
+  out.sum_r2 = 0;
+  out.S.assign(std::size_t(links), Matrix6d::Zero());
+  out.g.assign(std::size_t(links), Vector6d::Zero());
+  const std::vector<Eigen::Vector3f>& q = subsampler_.points();
+  out.labels.assign(q.size(), -1);
+
+  struct Active {
+    int link;
+    Eigen::Matrix3f r_inv;  // world -> rest
+    Eigen::Vector3f t_inv;
+    Eigen::Matrix3f r;  // rest -> world (normals)
+    Eigen::Vector3f centre;
+    float radius2;
+    const LinkSurface* surface;
+  };
+  std::vector<Active> active;
+  for (int l = 0; l < links; ++l) {
+    const LinkSurface& s = model_->links[l];
+    if (s.points.empty())
+      continue;
+    const Eigen::Isometry3f tf = t[l].cast<float>();
+    const Eigen::Matrix3f r_inv = tf.linear().transpose();
+    active.push_back({l, r_inv, -(r_inv * tf.translation()), tf.linear(), tf * s.map.centre(),
+                      s.map.radius() * s.map.radius(), &s});
+  }
+  const double reach = options_.model.reach_m;
+  const auto reach2 = float(reach * reach);
+  const double delta = options_.huber_m;
+  const double unmatched_cost = huber(reach, delta);
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const Eigen::Vector3f& y = q[i];
+    float best = reach2;
+    int best_a = -1, best_k = -1;
+    Eigen::Vector3f best_rest;
+    for (int a = 0; a < int(active.size()); ++a) {
+      const Active& ac = active[a];
+      if ((y - ac.centre).squaredNorm() > ac.radius2)
+        continue;
+      const Eigen::Vector3f rest = ac.r_inv * y + ac.t_inv;
+      const int k = ac.surface->map.nearest(rest);
+      if (k < 0)
+        continue;
+      const float d2 = (rest - ac.surface->points[k]).squaredNorm();
+      if (d2 < best) {
+        best = d2;
+        best_a = a;
+        best_k = k;
+        best_rest = rest;
+      }
+    }
+    if (best_a < 0) {
+      out.error += unmatched_cost;
+      continue;
+    }
+    const Active& ac = active[best_a];
+    const Eigen::Vector3f& n_rest = ac.surface->normals[best_k];
+    const double r = n_rest.dot(best_rest - ac.surface->points[best_k]);
+    out.error += huber(r, delta);
+    out.sum_r2 += r * r;
+    ++out.matched;
+    out.labels[i] = std::int8_t(ac.link);
+    if (!accumulate)
+      continue;
+    const double w = std::abs(r) <= delta ? 1.0 : delta / std::abs(r);
+    const Eigen::Vector3d n = (ac.r * n_rest).cast<double>();
+    const Eigen::Vector3d yd = y.cast<double>();
+    Vector6d v;
+    v.head<3>() = yd.cross(n);
+    v.tail<3>() = n;
+    out.S[ac.link].selfadjointView<Eigen::Upper>().rankUpdate(v, w);
+    out.g[ac.link] += (w * r) * v;
+  }
+  if (accumulate)
+    for (Matrix6d& s : out.S)
+      s.triangularView<Eigen::StrictlyLower>() = s.transpose();
+}
+
+core::Pose ArticulatedTracker::apply_step(const core::Pose& pose,
+                                          const Eigen::VectorXd& step) const {
+  const std::vector<Eigen::Quaterniond> global = core::global_rotations(skeleton_, pose);
+  core::Pose out = pose;
+  out.root_position_m += step.head<3>();
+  for (int l = 0; l < skeleton_.size(); ++l) {
+    Eigen::Vector3d w = step.segment<3>(3 + 3 * l);
+    const double angle = w.norm();
+    if (!(angle > 0))
+      continue;
+    if (angle > 0.5)  // Levenberg-Marquardt rejects what a linearisation cannot promise
+      w *= 0.5 / angle;
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(w.norm(), w.normalized()));
+    const int p = skeleton_.links[l].parent;
+    const Eigen::Quaterniond local_q = p < 0 ? q : global[p].conjugate() * q * global[p];
+    out.local_rotations[l] = (local_q * pose.local_rotations[l]).normalized();
+  }
+  return out;
+}
+
+void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, int global_iterations,
+                             bool hierarchical) {
+  const int links = skeleton_.size();
+  const int dims = 3 + 3 * links;
+  Pass trial;
+  auto try_step = [&](const Eigen::VectorXd& step) {
+    const core::Pose candidate = apply_step(pose, step);
+    const double t0 = core::thread_cpu_ms();
+    run_pass(candidate, trial, true);
+    stats.correspondence_ms += core::thread_cpu_ms() - t0;
+    ++stats.passes;
+    if (trial.error <= pass.error) {
+      const bool better = trial.error < pass.error;
+      pose = candidate;
+      std::swap(pass, trial);
+      stats.errors.push_back(pass.error);
+      return better;
+    }
+    ++stats.rejected_steps;
+    return false;
+  };
+
+  if (hierarchical) {
+    const double t0 = core::thread_cpu_ms();
+    std::vector<Matrix6d> sub_s(static_cast<std::size_t>(links));
+    std::vector<Vector6d> sub_g(static_cast<std::size_t>(links));
+    for (int level = 0; level <= max_depth_; ++level) {
+      for (int it = 0; it < options_.hierarchical_iterations; ++it) {
+        // Subtree sums: children follow their parents, so walk backwards.
+        for (int l = 0; l < links; ++l) {
+          sub_s[l] = pass.S[l];
+          sub_g[l] = pass.g[l];
+        }
+        for (int l = links - 1; l > 0; --l) {
+          sub_s[skeleton_.links[l].parent] += sub_s[l];
+          sub_g[skeleton_.links[l].parent] += sub_g[l];
+        }
+        Eigen::VectorXd step = Eigen::VectorXd::Zero(dims);
+        bool any = false;
+        for (int l = 0; l < links; ++l) {
+          if (depth_[l] != level || sub_s[l].trace() <= 0)
+            continue;
+          any = true;
+          const Eigen::Matrix<double, 3, 6> a = block_of_rotation(pass.joints[l]);
+          if (l == 0) {
+            Eigen::Matrix<double, 6, 6> a6;
+            a6.topRows<3>() = block_of_translation();
+            a6.bottomRows<3>() = a;
+            const Eigen::VectorXd x =
+                solve_damped(a6 * sub_s[l] * a6.transpose(), a6 * sub_g[l], 1e-3);
+            step.head<3>() = x.head<3>();
+            step.segment<3>(3) = x.tail<3>();
+          } else {
+            step.segment<3>(3 + 3 * l) =
+                solve_damped(a * sub_s[l] * a.transpose(), a * sub_g[l], 1e-3);
+          }
+        }
+        if (!any || !try_step(step))
+          break;
+      }
+    }
+    stats.hierarchical_ms += core::thread_cpu_ms() - t0;
+  }
+
+  const double t0 = core::thread_cpu_ms();
+  double lambda = 1e-4;
+  Eigen::MatrixXd h(dims, dims);
+  Eigen::VectorXd b(dims);
+  bool stale = true;
+  const Eigen::Matrix<double, 3, 6> at = block_of_translation();
+  for (int it = 0; it < global_iterations; ++it) {
+    if (stale) {
+      h.setZero();
+      b.setZero();
+      for (int l = 0; l < links; ++l) {
+        if (pass.S[l].trace() <= 0)
+          continue;
+        const std::vector<int>& chain = chain_[l];
+        // Parameter blocks that move link l: the translation and the rotations of its chain.
+        std::vector<std::pair<int, Eigen::Matrix<double, 3, 6>>> blocks;
+        blocks.emplace_back(0, at);
+        for (int a : chain)
+          blocks.emplace_back(3 + 3 * a, block_of_rotation(pass.joints[a]));
+        for (const auto& [ia, aa] : blocks) {
+          const Eigen::Matrix<double, 3, 6> as = aa * pass.S[l];
+          b.segment<3>(ia) += aa * pass.g[l];
+          for (const auto& [ib, ab] : blocks)
+            h.block<3, 3>(ia, ib) += as * ab.transpose();
+        }
+      }
+      stale = false;
+    }
+    const Eigen::VectorXd step = solve_damped(h, b, lambda);
+    if (!step.allFinite())
+      break;
+    const double before = pass.error;
+    if (try_step(step)) {
+      stale = true;
+      lambda = std::max(lambda / 3, 1e-7);
+      if (before - pass.error < 1e-6 * before)
+        break;
+    } else {
+      lambda *= 8;
+      if (lambda > 1e3)
+        break;
+    }
+  }
+  stats.global_ms += core::thread_cpu_ms() - t0;
+}
+
+core::Pose ArticulatedTracker::predict(double t_s) const {
+  if (!options_.predict || !have_previous_)
+    return good_.pose;
+  const double dt = good_.t_s - previous_good_.t_s;
+  if (!(dt > 0))
+    return good_.pose;
+  const double f = std::clamp((t_s - good_.t_s) / dt, 0.0, 3.0);
+  core::Pose p = good_.pose;
+  p.root_position_m += f * (good_.pose.root_position_m - previous_good_.pose.root_position_m);
+  for (std::size_t l = 0; l < p.local_rotations.size(); ++l) {
+    const Eigen::Quaterniond delta =
+        good_.pose.local_rotations[l] * previous_good_.pose.local_rotations[l].conjugate();
+    const Eigen::AngleAxisd aa(delta.normalized());
+    p.local_rotations[l] = (Eigen::Quaterniond(Eigen::AngleAxisd(f * aa.angle(), aa.axis())) *
+                            good_.pose.local_rotations[l])
+                               .normalized();
+  }
+  return p;
+}
+
+TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s) {
+  if (!model_)
+    throw core::Error("tracker: track() before initialise()");
+  const double t_start = core::thread_cpu_ms();
+  TrackResult result;
+  FrameStats& stats = result.stats;
+  stats.input_points = cloud.size();
+  subsampler_.run(cloud, options_.voxel_m);
+  stats.subsample_ms = core::thread_cpu_ms() - t_start;
+  const std::vector<Eigen::Vector3f>& q = subsampler_.points();
+  stats.fit_points = q.size();
+
+  auto quality_ok = [&](const Pass& p) {
+    const double fraction = q.empty() ? 0 : double(p.matched) / double(q.size());
+    const double rms = p.matched ? std::sqrt(p.sum_r2 / double(p.matched)) : 0;
+    return p.matched > 0 && fraction >= options_.min_matched_fraction && rms <= options_.max_rms_m;
+  };
+
+  core::Pose pose = state_ == TrackState::kLost ? good_.pose : predict(t_s);
+  Pass pass;
+  bool good = false;
+  if (!q.empty()) {
+    const double t0 = core::thread_cpu_ms();
+    run_pass(pose, pass, true);
+    stats.correspondence_ms += core::thread_cpu_ms() - t0;
+    ++stats.passes;
+    stats.errors.push_back(pass.error);
+    fit(pose, pass, stats, options_.global_iterations, true);
+    good = quality_ok(pass);
+
+    if (!good) {
+      // Search: the last good pose on the cloud's centre, turned about the vertical.
+      const double t_rec = core::thread_cpu_ms();
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const Eigen::Vector3f& p : q)
+        centre += p.cast<double>();
+      centre /= double(q.size());
+      for (int h = 0; h < options_.recovery_turns; ++h) {
+        core::Pose start = good_.pose;
+        start.root_position_m.x() = centre.x();
+        start.root_position_m.z() = centre.z();
+        const double angle = 2 * std::numbers::pi * h / options_.recovery_turns;
+        start.local_rotations[0] =
+            (Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY())) *
+             start.local_rotations[0])
+                .normalized();
+        FrameStats trial_stats;
+        Pass trial;
+        const double t0 = core::thread_cpu_ms();
+        run_pass(start, trial, true);
+        trial_stats.correspondence_ms += core::thread_cpu_ms() - t0;
+        trial_stats.errors.push_back(trial.error);
+        fit(start, trial, trial_stats, options_.global_iterations, true);
+        ++stats.hypotheses;
+        stats.passes += trial_stats.passes + 1;
+        stats.rejected_steps += trial_stats.rejected_steps;
+        stats.correspondence_ms += trial_stats.correspondence_ms;
+        if (trial.error < pass.error) {
+          pose = start;
+          std::swap(pass, trial);
+          stats.errors = trial_stats.errors;
+        }
+      }
+      good = quality_ok(pass);
+      stats.recovery_ms = core::thread_cpu_ms() - t_rec;
+    }
+  }
+
+  stats.matched_points = pass.matched;
+  stats.matched_fraction = q.empty() ? 0 : double(pass.matched) / double(q.size());
+  stats.rms_m = pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0;
+  if (good) {
+    if (state_ != TrackState::kLost) {
+      previous_good_ = good_;
+      have_previous_ = true;
+    } else {
+      have_previous_ = false;
+    }
+    good_ = {pose, t_s};
+    state_ = state_ == TrackState::kLost ? TrackState::kRecovered : TrackState::kTracking;
+    q_labels_ = std::move(pass.labels);
+  } else {
+    state_ = TrackState::kLost;
+    have_previous_ = false;
+    q_labels_.assign(q.size(), -1);
+  }
+  result.state = state_;
+  result.pose = good_.pose;
+  result.link_transforms = core::forward_kinematics(skeleton_, result.pose);
+  result.joint_positions_m = core::joint_positions(skeleton_, result.link_transforms);
+  stats.total_ms = core::thread_cpu_ms() - t_start;
+  return result;
+}
+
+void ArticulatedTracker::last_labels(std::vector<std::int8_t>& labels) const {
+  const std::vector<std::uint32_t>& voxel = subsampler_.voxel_of_point();
+  labels.resize(voxel.size());
+  for (std::size_t i = 0; i < voxel.size(); ++i)
+    labels[i] = voxel[i] < q_labels_.size() ? q_labels_[voxel[i]] : std::int8_t(-1);
+}
+
+}  // namespace ti::skeleton

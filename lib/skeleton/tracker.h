@@ -1,0 +1,142 @@
+// Articulated ICP (ARTICP): fits an articulated skeleton to every frame's point cloud.
+//
+// Given the skeleton's pose in the first frame, initialise() builds the tracking model (each
+// link's surface in its rest frame, tracking_model.h). track() then, for every new frame:
+// 1. predicts the pose from the two previous ones (constant angular and linear velocity, scaled to
+//    the time since the last frame);
+// 2. reduces the cloud to one point per `voxel_m` voxel ("cluster Q", voxel_subsample.h);
+// 3. hierarchical ICP from the root out: the root gets a full rigid motion, every other link a
+//    rotation about its joint with its parent (the articulation constraint), each fitted to the
+//    points of its subtree with the links below it carried along, one level of the tree at a time;
+// 4. a global fit: Levenberg-Marquardt over the root's translation and every link's rotation
+//    together;
+// 5. checks the fit: when too few points match or they match badly, the frame is reported lost,
+//    the pose stays where it was, and the next frames search for the performer again (the last
+//    good pose placed on the cloud and turned about the vertical in steps) until a fit is good.
+//
+// Correspondences: every point of Q is matched, in the rest frame of every link whose bounding
+// sphere holds it, to that link's nearest model point (closest_point_map.h), and keeps the
+// nearest of these if it lies within `reach_m`. The error is point-to-plane (the model point's
+// normal), with Huber weights beyond `huber_m`; unmatched points (clutter, parts the skeleton
+// does not model) cost a constant, so they neither pull links nor reward a link for leaving.
+//
+// The objective E is the sum of the robust costs of all points of Q. Each step (of a level of the
+// hierarchy, or of Levenberg-Marquardt) is kept only when E does not increase with the new
+// correspondences, so E never increases within a frame: FrameStats::errors lists E after the
+// prediction and after every kept step.
+//
+// Thread-safety: one tracker per stream; not reentrant (scratch buffers).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/skeleton.h"
+#include "tracking_model.h"
+#include "voxel_subsample.h"
+
+namespace ti::skeleton {
+
+struct TrackerOptions {
+  ModelOptions model;
+  double voxel_m = 0.02;            // cluster Q voxel
+  double huber_m = 0.01;            // point-to-plane residual beyond which weights fall as 1/r
+  int hierarchical_iterations = 1;  // steps per level of the tree
+  int global_iterations = 6;        // Levenberg-Marquardt steps (kept or not)
+  bool predict = true;              // constant-velocity prediction from the last two frames
+  // Loss of track: fewer than this fraction of Q matched, or matched points' RMS point-to-plane
+  // residual above max_rms_m.
+  double min_matched_fraction = 0.4;
+  double max_rms_m = 0.02;
+  int recovery_turns = 8;  // hypotheses per recovery attempt, turned 360/n degrees apart
+};
+
+enum class TrackState : std::uint8_t {
+  kTracking,   // the fit is good
+  kLost,       // this frame's fit was bad: the pose is the last good one
+  kRecovered,  // good again after lost frames
+};
+const char* state_name(TrackState state);  // "tracking", "lost", "recovered"
+
+struct FrameStats {
+  std::size_t input_points = 0;
+  std::size_t fit_points = 0;      // |Q|
+  std::size_t matched_points = 0;  // points of Q with a correspondence at the end
+  double matched_fraction = 0;
+  double rms_m = 0;            // RMS point-to-plane residual of the matched points
+  std::vector<double> errors;  // E after the prediction and after every kept step
+  int passes = 0;              // correspondence passes (one per step tried)
+  int rejected_steps = 0;
+  int hypotheses = 0;  // poses tried by a recovery search (0 when none)
+  // CPU time of the calling thread, milliseconds. correspondence_ms is the part of the others
+  // spent matching points (it is included in hierarchical_ms, global_ms and recovery_ms).
+  double subsample_ms = 0, correspondence_ms = 0, hierarchical_ms = 0, global_ms = 0,
+         recovery_ms = 0, segmentation_ms = 0, total_ms = 0;
+};
+
+struct TrackResult {
+  TrackState state = TrackState::kTracking;
+  core::Pose pose;
+  std::vector<Eigen::Isometry3d> link_transforms;  // rest -> posed
+  std::vector<Eigen::Vector3d> joint_positions_m;
+  FrameStats stats;
+};
+
+class ArticulatedTracker {
+ public:
+  // Throws core::Error for an invalid skeleton (or one of more than 127 links) or options.
+  explicit ArticulatedTracker(core::Skeleton skeleton, TrackerOptions options = {});
+
+  const core::Skeleton& skeleton() const { return skeleton_; }
+  const TrackerOptions& options() const { return options_; }
+  bool initialised() const { return model_.has_value(); }
+  const TrackingModel& model() const { return *model_; }
+
+  // Builds the model from the first frame, where the skeleton has `pose`, and makes it the last
+  // good pose at time t_s. Throws core::Error when the cloud gives no link a model.
+  void initialise(const core::PointCloud& cloud, const core::Pose& pose, double t_s = 0);
+
+  // Fits the skeleton to `cloud` taken at t_s (seconds, increasing; used for the prediction).
+  // Needs initialise() first (throws core::Error otherwise).
+  TrackResult track(const core::PointCloud& cloud, double t_s);
+
+  // Per point of the cloud last passed to track(), the link it was matched to through its voxel
+  // of Q (-1: none), when `labels` is not null.
+  void last_labels(std::vector<std::int8_t>& labels) const;
+
+  // The last good pose.
+  const core::Pose& pose() const { return good_.pose; }
+  TrackState state() const { return state_; }
+
+ private:
+  struct Pass;
+  struct Keyframe {
+    core::Pose pose;
+    double t_s = 0;
+  };
+
+  void run_pass(const core::Pose& pose, Pass& out, bool accumulate);
+  core::Pose predict(double t_s) const;
+  void fit(core::Pose& pose, Pass& pass, FrameStats& stats, int global_iterations,
+           bool hierarchical);
+  core::Pose apply_step(const core::Pose& pose, const Eigen::VectorXd& step) const;
+
+  core::Skeleton skeleton_;
+  TrackerOptions options_;
+  std::optional<TrackingModel> model_;
+  std::vector<int> depth_;               // per link
+  std::vector<std::vector<int>> chain_;  // per link: its ancestors and itself, root first
+  int max_depth_ = 0;
+  Keyframe good_, previous_good_;
+  bool have_previous_ = false;
+  TrackState state_ = TrackState::kTracking;
+  VoxelSubsampler subsampler_;
+  std::vector<std::int8_t> q_labels_;  // per point of Q, after the last pass with labels
+};
+
+}  // namespace ti::skeleton

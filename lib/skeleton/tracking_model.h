@@ -1,0 +1,54 @@
+// What the tracker knows of the performer's surface: per link, model points with outward normals
+// in the link's rest frame, and a closest-point map over them (closest_point_map.h). Built once,
+// from the first frame's cloud and the skeleton's pose in that frame (segmentation.h carries each
+// link's points back to the rest pose); it moves rigidly with its link afterwards, so the model
+// cannot drift.
+//
+// Normals come from the principal axes of each model point's neighbours within
+// `normal_radius_m` (the eigenvector of the smallest eigenvalue), turned to point away from the
+// link's axis.
+//
+// Thread-safety: build_tracking_model is a pure function; a TrackingModel is immutable.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <vector>
+
+#include "closest_point_map.h"
+#include "core/point_cloud.h"
+#include "core/skeleton.h"
+#include "segmentation.h"
+
+namespace ti::skeleton {
+
+struct ModelOptions {
+  SegmentationOptions segmentation;
+  double voxel_m = 0.01;          // spacing of the model points
+  double normal_radius_m = 0.03;  // neighbourhood of the normal estimate
+  double cell_m = 0.01;           // closest-point map cell
+  double reach_m = 0.06;          // farthest correspondence the map answers
+  std::size_t min_points = 8;     // a link with fewer model points has no model (never fitted)
+};
+
+struct LinkSurface {
+  std::vector<Eigen::Vector3f> points;   // rest frame, metres
+  std::vector<Eigen::Vector3f> normals;  // rest frame, unit, outwards
+  ClosestPointMap map;
+};
+
+struct TrackingModel {
+  std::vector<LinkSurface> links;  // one per skeleton link (empty: too few points)
+  std::size_t points = 0;          // model points, all links
+  std::size_t segmented = 0;       // cloud points given to a link
+  std::size_t unexplained = 0;     // cloud points of no link
+};
+
+// `transforms`: the skeleton's rest -> posed transforms in the cloud's frame. Throws core::Error
+// when no link gets a model.
+TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Skeleton& skeleton,
+                                   const std::vector<Eigen::Isometry3d>& transforms,
+                                   const ModelOptions& options = {});
+
+}  // namespace ti::skeleton
