@@ -9,16 +9,29 @@
 
 namespace ti::skeleton {
 
-ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points, double cell_m,
+ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points,
+                                 std::span<const std::uint32_t> subset, double cell_m,
                                  double reach_m, std::size_t max_cells) {
   if (!(cell_m > 0) || !(reach_m > 0))
     throw core::Error("closest-point map: cell " + std::to_string(cell_m) + " m and reach " +
                       std::to_string(reach_m) + " m must be positive");
+  std::vector<std::uint32_t> all;
+  if (subset.empty()) {
+    all.resize(points.size());
+    for (std::size_t i = 0; i < all.size(); ++i)
+      all[i] = std::uint32_t(i);
+    subset = all;
+  }
+  for (const std::uint32_t i : subset)
+    if (i >= points.size())
+      throw core::Error("closest-point map: subset index " + std::to_string(i) + " beyond " +
+                        std::to_string(points.size()) + " points");
   if (points.empty())
     return;
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
   Eigen::Vector3f hi = -lo;
-  for (const Eigen::Vector3f& p : points) {
+  for (const std::uint32_t i : subset) {
+    const Eigen::Vector3f& p = points[i];
     if (!p.allFinite())
       throw core::Error("closest-point map: a point is not finite");
     lo = lo.cwiseMin(p);
@@ -43,7 +56,7 @@ ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points, double
   cells_.assign(std::size_t(nx_) * ny_ * nz_, -1);
   std::vector<float> best(cells_.size(), reach * reach);
   const int r = int(std::ceil(reach / cell));
-  for (std::size_t i = 0; i < points.size(); ++i) {
+  for (const std::uint32_t i : subset) {
     const Eigen::Vector3f c = (points[i] - origin_) * inv_cell_;
     const int cx = int(c.x()), cy = int(c.y()), cz = int(c.z());
     for (int z = std::max(0, cz - r); z <= std::min(int(nz_) - 1, cz + r); ++z) {

@@ -23,7 +23,12 @@ class ClosestPointMap {
   // Throws core::Error when the cell or reach is not positive or the map would exceed
   // `max_cells` (the point set is too large for the cell size).
   ClosestPointMap(std::span<const Eigen::Vector3f> points, double cell_m, double reach_m,
-                  std::size_t max_cells = std::size_t(1) << 26);
+                  std::size_t max_cells = std::size_t(1) << 26)
+      : ClosestPointMap(points, {}, cell_m, reach_m, max_cells) {}
+  // Only the points listed in `subset` take part (indices still refer to `points`); an empty
+  // subset means all.
+  ClosestPointMap(std::span<const Eigen::Vector3f> points, std::span<const std::uint32_t> subset,
+                  double cell_m, double reach_m, std::size_t max_cells = std::size_t(1) << 26);
 
   // Index of the point nearest to the centre of q's cell; -1 outside the map or beyond reach.
   int nearest(const Eigen::Vector3f& q) const {

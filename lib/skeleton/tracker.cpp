@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <cstdio>
+#include <cstdlib>
 
 #include "core/cpu_time.h"
 #include "core/error.h"
@@ -100,17 +102,42 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
     chain_[l].push_back(l);
     max_depth_ = std::max(max_depth_, depth_[l]);
   }
+  subtree_.resize(std::size_t(n));
+  std::vector<int> children(std::size_t(n), 0);
+  for (int l = 0; l < n; ++l) {
+    for (int a : chain_[l])
+      subtree_[a].push_back(l);
+    if (skeleton_.links[l].parent >= 0)
+      ++children[skeleton_.links[l].parent];
+  }
+  // A limb: a link below a branching link whose subtree is a chain.
+  for (int l = 1; l < n; ++l) {
+    const int p = skeleton_.links[l].parent;
+    bool chain = true;
+    for (int d : subtree_[l])
+      chain = chain && children[d] <= 1;
+    if (children[p] >= 2 && chain)
+      for (int d : subtree_[l])
+        limbs_.push_back(d);  // the chain's links, top first
+  }
 }
 
 void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::Pose& pose,
                                     double t_s) {
   const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(skeleton_, pose);
   model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
+  // How many points of Q each link holds in the first frame (for the limb search).
+  subsampler_.run(cloud, options_.voxel_m);
+  Pass pass;
+  run_pass(pose, pass, false);
+  expected_.assign(std::size_t(skeleton_.size()), 0);
+  for (const std::int8_t l : pass.labels)
+    if (l >= 0)
+      expected_[l] += 1;
   good_ = {pose, t_s};
   have_previous_ = false;
   state_ = TrackState::kTracking;
   q_labels_.clear();
-  subsampler_ = {};
 }
 
 void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumulate) {
@@ -130,8 +157,8 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     Eigen::Matrix3f r_inv;  // world -> rest
     Eigen::Vector3f t_inv;
     Eigen::Matrix3f r;  // rest -> world (normals)
-    Eigen::Vector3f centre;
-    float radius2;
+    Eigen::Vector3f centre, coarse_centre;
+    float radius2, coarse_radius2;
     const LinkSurface* surface;
   };
   std::vector<Active> active;
@@ -142,9 +169,11 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     const Eigen::Isometry3f tf = t[l].cast<float>();
     const Eigen::Matrix3f r_inv = tf.linear().transpose();
     active.push_back({l, r_inv, -(r_inv * tf.translation()), tf.linear(), tf * s.map.centre(),
-                      s.map.radius() * s.map.radius(), &s});
+                      tf * s.coarse.centre(), s.map.radius() * s.map.radius(),
+                      s.coarse.radius() * s.coarse.radius(), &s});
   }
-  const double reach = options_.model.reach_m;
+  const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
+  const double reach = options_.model.coarse_reach_m;
   const auto reach2 = float(reach * reach);
   const double delta = options_.huber_m;
   const double unmatched_cost = huber(reach, delta);
@@ -153,22 +182,25 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     float best = reach2;
     int best_a = -1, best_k = -1;
     Eigen::Vector3f best_rest;
-    for (int a = 0; a < int(active.size()); ++a) {
-      const Active& ac = active[a];
-      if ((y - ac.centre).squaredNorm() > ac.radius2)
-        continue;
-      const Eigen::Vector3f rest = ac.r_inv * y + ac.t_inv;
-      const int k = ac.surface->map.nearest(rest);
-      if (k < 0)
-        continue;
-      const float d2 = (rest - ac.surface->points[k]).squaredNorm();
-      if (d2 < best) {
-        best = d2;
-        best_a = a;
-        best_k = k;
-        best_rest = rest;
+    // The fine maps first; the coarse ones only for a point no fine map answers.
+    for (int coarse = 0; coarse < 2 && best_a < 0; ++coarse)
+      for (int a = 0; a < int(active.size()); ++a) {
+        const Active& ac = active[a];
+        if ((y - (coarse ? ac.coarse_centre : ac.centre)).squaredNorm() >
+            (coarse ? ac.coarse_radius2 : ac.radius2))
+          continue;
+        const Eigen::Vector3f rest = ac.r_inv * y + ac.t_inv;
+        const int k = (coarse ? ac.surface->coarse : ac.surface->map).nearest(rest);
+        if (k < 0)
+          continue;
+        const float d2 = (rest - ac.surface->points[k]).squaredNorm();
+        if (d2 < best) {
+          best = d2;
+          best_a = a;
+          best_k = k;
+          best_rest = rest;
+        }
       }
-    }
     if (best_a < 0) {
       out.error += unmatched_cost;
       continue;
@@ -177,9 +209,11 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     const Eigen::Vector3f& n_rest = ac.surface->normals[best_k];
     const double r = n_rest.dot(best_rest - ac.surface->points[best_k]);
     out.error += huber(r, delta);
-    out.sum_r2 += r * r;
-    ++out.matched;
-    out.labels[i] = std::int8_t(ac.link);
+    if (best <= fine2) {
+      out.sum_r2 += r * r;
+      ++out.matched;
+      out.labels[i] = std::int8_t(ac.link);
+    }
     if (!accumulate)
       continue;
     const double w = std::abs(r) <= delta ? 1.0 : delta / std::abs(r);
@@ -326,6 +360,126 @@ void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, in
   stats.global_ms += core::thread_cpu_ms() - t0;
 }
 
+void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats) {
+  const double t_start = core::thread_cpu_ms();
+  const std::vector<Eigen::Vector3f>& q = subsampler_.points();
+  const float near2 = float(std::pow(std::min(0.03, options_.model.reach_m), 2));
+  std::vector<bool> searched(std::size_t(skeleton_.size()), false);
+  // Fibonacci directions on the sphere.
+  std::vector<Eigen::Vector3d> directions;
+  const int nd = options_.limb_directions;
+  for (int k = 0; k < nd; ++k) {
+    const double z = 1 - (2 * k + 1) / double(nd);
+    const double phi = k * std::numbers::pi * (3 - std::sqrt(5.0));
+    const double r = std::sqrt(std::max(0.0, 1 - z * z));
+    directions.emplace_back(r * std::cos(phi), z, r * std::sin(phi));
+  }
+
+  for (int limb : limbs_) {
+    if (skeleton_.links[limb].parent >= 0 && searched[skeleton_.links[limb].parent])
+      continue;  // its parent was searched for, it with it
+    const std::vector<int>& links = subtree_[limb];
+    std::vector<bool> in(std::size_t(skeleton_.size()), false);
+    for (int l : links)
+      in[l] = true;
+    double expected = 0, support = 0, reach = 0, radius = 0;
+    for (int l : links) {
+      expected += expected_[l];
+      reach += skeleton_.links[l].length_m();
+      radius = std::max(radius, skeleton_.links[l].radius_m);
+    }
+    for (const std::int8_t l : pass.labels)
+      support += l >= 0 && in[l];
+    if (std::getenv("TI_DEBUG_LIMBS"))
+      std::fprintf(stderr, "limb %s support %.0f / %.0f\n", skeleton_.links[limb].name.c_str(), support, expected);
+    if (expected < 20 || support >= options_.limb_support * expected)
+      continue;
+    // Points the limb may take: explained by no link or by this limb, within its reach.
+    const Eigen::Vector3f joint = pass.joints[limb].cast<float>();
+    const auto reach2 = float(std::pow(reach + radius + options_.model.reach_m, 2));
+    std::vector<Eigen::Vector3f> free;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      const int l = pass.labels[i];
+      if ((l < 0 || in[l]) && (q[i] - joint).squaredNorm() <= reach2)
+        free.push_back(q[i]);
+    }
+    if (double(free.size()) < 0.3 * expected)
+      continue;  // the limb is hidden or gone: nothing to find
+    ++stats.limbs_searched;
+    searched[limb] = true;
+
+    // Score of a pose: free points within `near` of the limb's model.
+    auto score = [&](const core::Pose& p) {
+      const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(skeleton_, p);
+      struct Link {
+        Eigen::Matrix3f r_inv;
+        Eigen::Vector3f t_inv;
+        const LinkSurface* s;
+      };
+      std::vector<Link> ls;
+      for (int l : links)
+        if (!model_->links[l].points.empty()) {
+          const Eigen::Isometry3f inv = t[l].inverse().cast<float>();
+          ls.push_back({inv.linear(), inv.translation(), &model_->links[l]});
+        }
+      int count = 0;
+      for (const Eigen::Vector3f& y : free)
+        for (const Link& l : ls) {
+          const Eigen::Vector3f rest = l.r_inv * y + l.t_inv;
+          const int k = l.s->map.nearest(rest);
+          if (k >= 0 && (rest - l.s->points[k]).squaredNorm() <= near2) {
+            ++count;
+            break;
+          }
+        }
+      return count;
+    };
+
+    const std::vector<Eigen::Quaterniond> global = core::global_rotations(skeleton_, pose);
+    const Eigen::Vector3d axis = global[limb] * skeleton_.links[limb].axis_rest();
+    const int parent = skeleton_.links[limb].parent;
+    const int child = subtree_[limb].size() > 1 ? subtree_[limb][1] : -1;
+    int best_score = score(pose);
+    const int current_score = best_score;
+    core::Pose best_pose = pose;
+    for (const Eigen::Vector3d& d : directions)
+      for (int variant = 0; variant < (child >= 0 ? 2 : 1); ++variant) {
+        core::Pose p = pose;
+        const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, d);
+        p.local_rotations[limb] =
+            (global[parent].conjugate() * swing * global[limb]).normalized();
+        if (variant == 1)
+          p.local_rotations[child] = Eigen::Quaterniond::Identity();
+        const int s = score(p);
+        if (s > best_score) {
+          best_score = s;
+          best_pose = p;
+        }
+      }
+    if (best_score <= current_score + std::max(5, current_score / 5))
+      continue;
+    // Refine from the best place and keep it only when the whole objective falls.
+    core::Pose candidate = best_pose;
+    Pass trial;
+    FrameStats trial_stats;
+    const double t0 = core::thread_cpu_ms();
+    run_pass(candidate, trial, true);
+    trial_stats.correspondence_ms += core::thread_cpu_ms() - t0;
+    trial_stats.errors.push_back(trial.error);
+    fit(candidate, trial, trial_stats, options_.global_iterations, true);
+    stats.passes += trial_stats.passes + 1;
+    stats.rejected_steps += trial_stats.rejected_steps;
+    stats.correspondence_ms += trial_stats.correspondence_ms;
+    if (trial.error < pass.error) {
+      ++stats.limbs_found;
+      pose = candidate;
+      std::swap(pass, trial);
+      stats.errors.push_back(pass.error);
+    }
+  }
+  stats.limb_search_ms += core::thread_cpu_ms() - t_start;
+}
+
 core::Pose ArticulatedTracker::predict(double t_s) const {
   if (!options_.predict || !have_previous_)
     return good_.pose;
@@ -374,6 +528,8 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
     ++stats.passes;
     stats.errors.push_back(pass.error);
     fit(pose, pass, stats, options_.global_iterations, true);
+    if (options_.limb_search)
+      search_limbs(pose, pass, stats);
     good = quality_ok(pass);
 
     if (!good) {

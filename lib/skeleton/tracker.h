@@ -54,6 +54,12 @@ struct TrackerOptions {
   double min_matched_fraction = 0.4;
   double max_rms_m = 0.02;
   int recovery_turns = 8;  // hypotheses per recovery attempt, turned 360/n degrees apart
+  // Limb search: a limb (a chain of links hanging from a branching link: legs, arms, the head)
+  // holding fewer than limb_support x the points it held in the first frame is searched for
+  // among the points no other link explains, over limb_directions directions of its first link.
+  bool limb_search = true;
+  double limb_support = 0.6;
+  int limb_directions = 48;
 };
 
 enum class TrackState : std::uint8_t {
@@ -73,10 +79,12 @@ struct FrameStats {
   int passes = 0;              // correspondence passes (one per step tried)
   int rejected_steps = 0;
   int hypotheses = 0;  // poses tried by a recovery search (0 when none)
+  int limbs_searched = 0;  // limbs that had lost their points and were searched for
+  int limbs_found = 0;     // of which a better place was found
   // CPU time of the calling thread, milliseconds. correspondence_ms is the part of the others
   // spent matching points (it is included in hierarchical_ms, global_ms and recovery_ms).
   double subsample_ms = 0, correspondence_ms = 0, hierarchical_ms = 0, global_ms = 0,
-         recovery_ms = 0, segmentation_ms = 0, total_ms = 0;
+         limb_search_ms = 0, recovery_ms = 0, segmentation_ms = 0, total_ms = 0;
 };
 
 struct TrackResult {
@@ -122,6 +130,7 @@ class ArticulatedTracker {
 
   void run_pass(const core::Pose& pose, Pass& out, bool accumulate);
   core::Pose predict(double t_s) const;
+  void search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats);
   void fit(core::Pose& pose, Pass& pass, FrameStats& stats, int global_iterations,
            bool hierarchical);
   core::Pose apply_step(const core::Pose& pose, const Eigen::VectorXd& step) const;
@@ -130,6 +139,9 @@ class ArticulatedTracker {
   TrackerOptions options_;
   std::optional<TrackingModel> model_;
   std::vector<int> depth_;               // per link
+  std::vector<int> limbs_;               // first links of limbs (see limb_search)
+  std::vector<std::vector<int>> subtree_;  // per link: itself and its descendants
+  std::vector<double> expected_;           // per link: points of Q in the first frame
   std::vector<std::vector<int>> chain_;  // per link: its ancestors and itself, root first
   int max_depth_ = 0;
   Keyframe good_, previous_good_;

@@ -95,8 +95,11 @@ Eigen::Vector3f away_from_axis(const Eigen::Vector3f& p, const Eigen::Vector3f& 
 TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Skeleton& skeleton,
                                    const std::vector<Eigen::Isometry3d>& transforms,
                                    const ModelOptions& options) {
-  if (!(options.voxel_m > 0) || !(options.normal_radius_m > 0))
-    throw core::Error("tracking model: the model voxel and normal radius must be positive");
+  if (!(options.voxel_m > 0) || !(options.normal_radius_m > 0) || !(options.coarse_voxel_m > 0) ||
+      !(options.coarse_reach_m >= options.reach_m))
+    throw core::Error(
+        "tracking model: the model voxels and normal radius must be positive and the coarse "
+        "reach at least the fine one");
   const Segmentation seg = segment_points(cloud, skeleton, transforms, options.segmentation);
   const std::vector<LinkModel> rest = link_models(cloud, seg, transforms);
   TrackingModel model;
@@ -142,6 +145,18 @@ TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Sk
       s.normals[i] = n.dot(out) < 0 ? Eigen::Vector3f(-n) : n;
     }
     s.map = ClosestPointMap(s.points, options.cell_m, options.reach_m);
+    // The coarse map: the first model point of every coarse voxel.
+    subsample.run(as_floats(s.points), options.coarse_voxel_m);
+    std::vector<std::uint32_t> subset;
+    std::vector<bool> taken(subsample.points().size(), false);
+    for (std::size_t i = 0; i < s.points.size(); ++i) {
+      const std::uint32_t v = subsample.voxel_of_point()[i];
+      if (v != VoxelSubsampler::kNone && !taken[v]) {
+        taken[v] = true;
+        subset.push_back(std::uint32_t(i));
+      }
+    }
+    s.coarse = ClosestPointMap(s.points, subset, options.coarse_cell_m, options.coarse_reach_m);
     model.points += s.points.size();
   }
   if (model.points == 0)

@@ -28,14 +28,19 @@ struct ModelOptions {
   double voxel_m = 0.01;          // spacing of the model points
   double normal_radius_m = 0.03;  // neighbourhood of the normal estimate
   double cell_m = 0.01;           // closest-point map cell
-  double reach_m = 0.06;          // farthest correspondence the map answers
+  double reach_m = 0.05;          // farthest correspondence the fine map answers
+  // A second, coarse map answers farther (fast limbs): one model point per coarse_voxel_m.
+  double coarse_voxel_m = 0.02;
+  double coarse_cell_m = 0.025;
+  double coarse_reach_m = 0.2;
   std::size_t min_points = 8;     // a link with fewer model points has no model (never fitted)
 };
 
 struct LinkSurface {
   std::vector<Eigen::Vector3f> points;   // rest frame, metres
   std::vector<Eigen::Vector3f> normals;  // rest frame, unit, outwards
-  ClosestPointMap map;
+  ClosestPointMap map;     // within ModelOptions::reach_m
+  ClosestPointMap coarse;  // within coarse_reach_m, from a subset of the points
 };
 
 struct TrackingModel {
