@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <cstdio>
@@ -40,6 +41,7 @@ struct ArticulatedTracker::Pass {
   std::vector<Vector6d> g;
   std::vector<Eigen::Vector3d> joints;  // posed joint positions
   std::vector<std::int8_t> labels;      // per point of Q
+  std::vector<float> distance2;         // per point of Q: squared distance to its match
 };
 
 namespace {
@@ -73,6 +75,71 @@ Eigen::VectorXd solve_damped(const Eigen::MatrixXd& h, const Eigen::VectorXd& b,
   for (Eigen::Index i = 0; i < a.rows(); ++i)
     a(i, i) += lambda * h(i, i) + mu;
   return a.ldlt().solve(b);
+}
+
+
+// A link's model placed at its pose, for matching world points to it.
+struct PosedLink {
+  int link;
+  Eigen::Matrix3f r_inv;  // world -> rest
+  Eigen::Vector3f t_inv;
+  Eigen::Matrix3f r;  // rest -> world (normals)
+  Eigen::Vector3f centre, coarse_centre;
+  float radius2, coarse_radius2;
+  const LinkSurface* surface;
+};
+
+// The links of `model` with a model, at transforms `t`; only those in `include` when given.
+std::vector<PosedLink> pose_links(const TrackingModel& model,
+                                  const std::vector<Eigen::Isometry3d>& t,
+                                  const std::vector<bool>* include = nullptr) {
+  std::vector<PosedLink> out;
+  for (std::size_t l = 0; l < model.links.size(); ++l) {
+    const LinkSurface& s = model.links[l];
+    if (s.points.empty() || (include && !(*include)[l]))
+      continue;
+    const Eigen::Isometry3f tf = t[l].cast<float>();
+    const Eigen::Matrix3f r_inv = tf.linear().transpose();
+    out.push_back({int(l), r_inv, -(r_inv * tf.translation()), tf.linear(), tf * s.map.centre(),
+                   tf * s.coarse.centre(), s.map.radius() * s.map.radius(),
+                   s.coarse.radius() * s.coarse.radius(), &s});
+  }
+  return out;
+}
+
+struct Match {
+  int a = -1;  // index into the posed links; -1: none within reach
+  int k = -1;  // model point
+  float d2 = 0;
+  Eigen::Vector3f rest = Eigen::Vector3f::Zero();  // the point in the link's rest frame
+};
+
+// The nearest model point to y: from the fine maps, else from the coarse ones, within reach.
+Match match_point(const Eigen::Vector3f& y, const std::vector<PosedLink>& links, float reach2) {
+  Match m;
+  m.d2 = reach2;
+  for (int coarse = 0; coarse < 2 && m.a < 0; ++coarse)
+    for (int a = 0; a < int(links.size()); ++a) {
+      const PosedLink& pl = links[a];
+      if ((y - (coarse ? pl.coarse_centre : pl.centre)).squaredNorm() >
+          (coarse ? pl.coarse_radius2 : pl.radius2))
+        continue;
+      const Eigen::Vector3f rest = pl.r_inv * y + pl.t_inv;
+      const int k = (coarse ? pl.surface->coarse : pl.surface->map).nearest(rest);
+      if (k < 0)
+        continue;
+      const float d2 = (rest - pl.surface->points[k]).squaredNorm();
+      if (d2 < m.d2) {
+        m = {a, k, d2, rest};
+      }
+    }
+  return m;
+}
+
+// Point-to-plane residual of a match.
+double residual(const Match& m, const std::vector<PosedLink>& links) {
+  const LinkSurface& s = *links[m.a].surface;
+  return s.normals[m.k].dot(m.rest - s.points[m.k]);
 }
 
 }  // namespace
@@ -151,27 +218,9 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   out.g.assign(std::size_t(links), Vector6d::Zero());
   const std::vector<Eigen::Vector3f>& q = subsampler_.points();
   out.labels.assign(q.size(), -1);
+  out.distance2.assign(q.size(), std::numeric_limits<float>::infinity());
 
-  struct Active {
-    int link;
-    Eigen::Matrix3f r_inv;  // world -> rest
-    Eigen::Vector3f t_inv;
-    Eigen::Matrix3f r;  // rest -> world (normals)
-    Eigen::Vector3f centre, coarse_centre;
-    float radius2, coarse_radius2;
-    const LinkSurface* surface;
-  };
-  std::vector<Active> active;
-  for (int l = 0; l < links; ++l) {
-    const LinkSurface& s = model_->links[l];
-    if (s.points.empty())
-      continue;
-    const Eigen::Isometry3f tf = t[l].cast<float>();
-    const Eigen::Matrix3f r_inv = tf.linear().transpose();
-    active.push_back({l, r_inv, -(r_inv * tf.translation()), tf.linear(), tf * s.map.centre(),
-                      tf * s.coarse.centre(), s.map.radius() * s.map.radius(),
-                      s.coarse.radius() * s.coarse.radius(), &s});
-  }
+  const std::vector<PosedLink> active = pose_links(*model_, t);
   const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
   const double reach = options_.model.coarse_reach_m;
   const auto reach2 = float(reach * reach);
@@ -179,37 +228,17 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   const double unmatched_cost = huber(reach, delta);
   for (std::size_t i = 0; i < q.size(); ++i) {
     const Eigen::Vector3f& y = q[i];
-    float best = reach2;
-    int best_a = -1, best_k = -1;
-    Eigen::Vector3f best_rest;
-    // The fine maps first; the coarse ones only for a point no fine map answers.
-    for (int coarse = 0; coarse < 2 && best_a < 0; ++coarse)
-      for (int a = 0; a < int(active.size()); ++a) {
-        const Active& ac = active[a];
-        if ((y - (coarse ? ac.coarse_centre : ac.centre)).squaredNorm() >
-            (coarse ? ac.coarse_radius2 : ac.radius2))
-          continue;
-        const Eigen::Vector3f rest = ac.r_inv * y + ac.t_inv;
-        const int k = (coarse ? ac.surface->coarse : ac.surface->map).nearest(rest);
-        if (k < 0)
-          continue;
-        const float d2 = (rest - ac.surface->points[k]).squaredNorm();
-        if (d2 < best) {
-          best = d2;
-          best_a = a;
-          best_k = k;
-          best_rest = rest;
-        }
-      }
-    if (best_a < 0) {
+    const Match m = match_point(y, active, reach2);
+    if (m.a < 0) {
       out.error += unmatched_cost;
       continue;
     }
-    const Active& ac = active[best_a];
-    const Eigen::Vector3f& n_rest = ac.surface->normals[best_k];
-    const double r = n_rest.dot(best_rest - ac.surface->points[best_k]);
+    const PosedLink& ac = active[m.a];
+    const Eigen::Vector3f& n_rest = ac.surface->normals[m.k];
+    const double r = residual(m, active);
     out.error += huber(r, delta);
-    if (best <= fine2) {
+    out.distance2[i] = m.d2;
+    if (m.d2 <= fine2) {
       out.sum_r2 += r * r;
       ++out.matched;
       out.labels[i] = std::int8_t(ac.link);
@@ -363,7 +392,9 @@ void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, in
 void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats) {
   const double t_start = core::thread_cpu_ms();
   const std::vector<Eigen::Vector3f>& q = subsampler_.points();
-  const float near2 = float(std::pow(std::min(0.03, options_.model.reach_m), 2));
+  const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
+  const double delta = options_.huber_m;
+  const double unmatched_cost = huber(options_.model.coarse_reach_m, delta);
   std::vector<bool> searched(std::size_t(skeleton_.size()), false);
   // Fibonacci directions on the sphere.
   std::vector<Eigen::Vector3d> directions;
@@ -394,54 +425,48 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
       std::fprintf(stderr, "limb %s support %.0f / %.0f\n", skeleton_.links[limb].name.c_str(), support, expected);
     if (expected < 20 || support >= options_.limb_support * expected)
       continue;
-    // Points the limb may take: explained by no link or by this limb, within its reach.
+    // The points within the limb's reach, and what each costs explained by the other links:
+    // the objective over them is what a place of the limb changes.
     const Eigen::Vector3f joint = pass.joints[limb].cast<float>();
-    const auto reach2 = float(std::pow(reach + radius + options_.model.reach_m, 2));
-    std::vector<Eigen::Vector3f> free;
+    const auto near2 = float(std::pow(reach + radius + options_.model.reach_m, 2));
+    const std::vector<Eigen::Isometry3d> t_now = core::forward_kinematics(skeleton_, pose);
+    std::vector<bool> out(in.size());
+    for (std::size_t l = 0; l < in.size(); ++l)
+      out[l] = !in[l];
+    const std::vector<PosedLink> others = pose_links(*model_, t_now, &out);
+    std::vector<std::uint32_t> local;
+    std::vector<double> other_cost;
+    std::size_t unexplained = 0;
     for (std::size_t i = 0; i < q.size(); ++i) {
-      const int l = pass.labels[i];
-      if ((l < 0 || in[l]) && (q[i] - joint).squaredNorm() <= reach2)
-        free.push_back(q[i]);
+      if ((q[i] - joint).squaredNorm() > near2)
+        continue;
+      const Match m = match_point(q[i], others, reach2);
+      local.push_back(std::uint32_t(i));
+      other_cost.push_back(m.a < 0 ? unmatched_cost : huber(residual(m, others), delta));
+      unexplained += pass.labels[i] < 0 || in[pass.labels[i]];
     }
-    if (double(free.size()) < 0.3 * expected)
+    if (double(unexplained) < 0.3 * expected)
       continue;  // the limb is hidden or gone: nothing to find
     ++stats.limbs_searched;
     searched[limb] = true;
-
-    // Score of a pose: free points within `near` of the limb's model.
-    auto score = [&](const core::Pose& p) {
-      const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(skeleton_, p);
-      struct Link {
-        Eigen::Matrix3f r_inv;
-        Eigen::Vector3f t_inv;
-        const LinkSurface* s;
-      };
-      std::vector<Link> ls;
-      for (int l : links)
-        if (!model_->links[l].points.empty()) {
-          const Eigen::Isometry3f inv = t[l].inverse().cast<float>();
-          ls.push_back({inv.linear(), inv.translation(), &model_->links[l]});
-        }
-      int count = 0;
-      for (const Eigen::Vector3f& y : free)
-        for (const Link& l : ls) {
-          const Eigen::Vector3f rest = l.r_inv * y + l.t_inv;
-          const int k = l.s->map.nearest(rest);
-          if (k >= 0 && (rest - l.s->points[k]).squaredNorm() <= near2) {
-            ++count;
-            break;
-          }
-        }
-      return count;
+    auto local_error = [&](const core::Pose& p) {
+      const std::vector<PosedLink> mine =
+          pose_links(*model_, core::forward_kinematics(skeleton_, p), &in);
+      double e = 0;
+      for (std::size_t j = 0; j < local.size(); ++j) {
+        const Match m = match_point(q[local[j]], mine, reach2);
+        e += std::min(other_cost[j], m.a < 0 ? unmatched_cost : huber(residual(m, mine), delta));
+      }
+      return e;
     };
 
     const std::vector<Eigen::Quaterniond> global = core::global_rotations(skeleton_, pose);
     const Eigen::Vector3d axis = global[limb] * skeleton_.links[limb].axis_rest();
     const int parent = skeleton_.links[limb].parent;
-    const int child = subtree_[limb].size() > 1 ? subtree_[limb][1] : -1;
-    int best_score = score(pose);
-    const int current_score = best_score;
-    core::Pose best_pose = pose;
+    const int child = links.size() > 1 ? links[1] : -1;
+    const double current = local_error(pose);
+    std::vector<std::pair<double, core::Pose>> best;  // the few lowest, ascending
+    constexpr std::size_t kKeep = 3;
     for (const Eigen::Vector3d& d : directions)
       for (int variant = 0; variant < (child >= 0 ? 2 : 1); ++variant) {
         core::Pose p = pose;
@@ -450,31 +475,33 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
             (global[parent].conjugate() * swing * global[limb]).normalized();
         if (variant == 1)
           p.local_rotations[child] = Eigen::Quaterniond::Identity();
-        const int s = score(p);
-        if (s > best_score) {
-          best_score = s;
-          best_pose = p;
-        }
+        const double e = local_error(p);
+        if (e >= current || (best.size() == kKeep && e >= best.back().first))
+          continue;
+        if (best.size() == kKeep)
+          best.pop_back();
+        best.insert(std::upper_bound(best.begin(), best.end(), e,
+                                     [](double v, const auto& b) { return v < b.first; }),
+                    {e, p});
       }
-    if (best_score <= current_score + std::max(5, current_score / 5))
-      continue;
-    // Refine from the best place and keep it only when the whole objective falls.
-    core::Pose candidate = best_pose;
-    Pass trial;
-    FrameStats trial_stats;
-    const double t0 = core::thread_cpu_ms();
-    run_pass(candidate, trial, true);
-    trial_stats.correspondence_ms += core::thread_cpu_ms() - t0;
-    trial_stats.errors.push_back(trial.error);
-    fit(candidate, trial, trial_stats, options_.global_iterations, true);
-    stats.passes += trial_stats.passes + 1;
-    stats.rejected_steps += trial_stats.rejected_steps;
-    stats.correspondence_ms += trial_stats.correspondence_ms;
-    if (trial.error < pass.error) {
-      ++stats.limbs_found;
-      pose = candidate;
-      std::swap(pass, trial);
-      stats.errors.push_back(pass.error);
+    // Refine the best places and keep one only when the whole objective falls.
+    for (auto& [e, candidate] : best) {
+      Pass trial;
+      FrameStats trial_stats;
+      const double t0 = core::thread_cpu_ms();
+      run_pass(candidate, trial, true);
+      trial_stats.correspondence_ms += core::thread_cpu_ms() - t0;
+      trial_stats.errors.push_back(trial.error);
+      fit(candidate, trial, trial_stats, options_.global_iterations, true);
+      stats.passes += trial_stats.passes + 1;
+      stats.rejected_steps += trial_stats.rejected_steps;
+      stats.correspondence_ms += trial_stats.correspondence_ms;
+      if (trial.error < pass.error) {
+        ++stats.limbs_found;
+        pose = candidate;
+        std::swap(pass, trial);
+        stats.errors.push_back(pass.error);
+      }
     }
   }
   stats.limb_search_ms += core::thread_cpu_ms() - t_start;

@@ -157,6 +157,7 @@ TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Sk
       }
     }
     s.coarse = ClosestPointMap(s.points, subset, options.coarse_cell_m, options.coarse_reach_m);
+    s.sample = std::move(subset);
     model.points += s.points.size();
   }
   if (model.points == 0)

@@ -41,6 +41,7 @@ struct LinkSurface {
   std::vector<Eigen::Vector3f> normals;  // rest frame, unit, outwards
   ClosestPointMap map;     // within ModelOptions::reach_m
   ClosestPointMap coarse;  // within coarse_reach_m, from a subset of the points
+  std::vector<std::uint32_t> sample;  // that subset: one point per coarse voxel
 };
 
 struct TrackingModel {

@@ -89,3 +89,4 @@ TEST(Tracker, FollowsCmuMotionFromBodySamples) {
 }
 
 }  // namespace
+
