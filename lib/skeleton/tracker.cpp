@@ -623,6 +623,14 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
   return result;
 }
 
+double ArticulatedTracker::objective(const core::Pose& pose) {
+  if (!model_)
+    throw core::Error("tracker: objective() before initialise()");
+  Pass pass;
+  run_pass(pose, pass, false);
+  return pass.error;
+}
+
 void ArticulatedTracker::last_labels(std::vector<std::int8_t>& labels) const {
   const std::vector<std::uint32_t>& voxel = subsampler_.voxel_of_point();
   labels.resize(voxel.size());

@@ -117,6 +117,9 @@ class ArticulatedTracker {
   // of Q (-1: none), when `labels` is not null.
   void last_labels(std::vector<std::int8_t>& labels) const;
 
+  // The objective E of `pose` against the cloud last passed to track() (see the file comment).
+  double objective(const core::Pose& pose);
+
   // The last good pose.
   const core::Pose& pose() const { return good_.pose; }
   TrackState state() const { return state_; }

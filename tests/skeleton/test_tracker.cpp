@@ -73,7 +73,7 @@ TEST(Tracker, FollowsCmuMotionFromBodySamples) {
           prev2 = prev1;
           prev1 = f.truth.joint_positions_m;
           std::printf("move %5.1f pred %5.1f ", 1e3 * move, 1e3 * pred);
-          std::printf("limbs %d/%d ", r.stats.limbs_searched, r.stats.limbs_found);
+          std::printf("limbs %d/%d Etrue %.3g ", r.stats.limbs_searched, r.stats.limbs_found, tracker.objective(f.truth.pose));
           std::printf("%3d %s mean %5.1f worst %-12s %6.1f mm matched %.2f rms %.1f mm E %.3g->%.3g\n", i,
                       ti::skeleton::state_name(r.state), 1e3 * sum / skeleton.size(),
                       skeleton.links[worst].name.c_str(), 1e3 * we, r.stats.matched_fraction,
