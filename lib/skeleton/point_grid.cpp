@@ -31,11 +31,10 @@ void PointGrid::build(std::span<const Eigen::Vector3f> points, float cell_m,
   std::vector<std::uint32_t> cell(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3f c = (points[i] - lo_) * inv_;
-    cell[i] = std::uint32_t(
-        (std::size_t(std::min(int(c.z()), n_[2] - 1)) * std::size_t(n_[1]) +
-         std::size_t(std::min(int(c.y()), n_[1] - 1))) *
-            std::size_t(n_[0]) +
-        std::size_t(std::min(int(c.x()), n_[0] - 1)));
+    cell[i] = std::uint32_t((std::size_t(std::min(int(c.z()), n_[2] - 1)) * std::size_t(n_[1]) +
+                             std::size_t(std::min(int(c.y()), n_[1] - 1))) *
+                                std::size_t(n_[0]) +
+                            std::size_t(std::min(int(c.x()), n_[0] - 1)));
     ++start_[cell[i] + 1];
   }
   for (std::size_t c = 1; c < start_.size(); ++c)

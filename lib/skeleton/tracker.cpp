@@ -3,11 +3,11 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <string>
-#include <cstdio>
-#include <cstdlib>
 
 #include "core/cpu_time.h"
 #include "core/error.h"
@@ -76,7 +76,6 @@ Eigen::VectorXd solve_damped(const Eigen::MatrixXd& h, const Eigen::VectorXd& b,
     a(i, i) += lambda * h(i, i) + mu;
   return a.ldlt().solve(b);
 }
-
 
 // A link's model placed at its pose, for matching world points to it.
 struct PosedLink {
@@ -422,7 +421,8 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     for (const std::int8_t l : pass.labels)
       support += l >= 0 && in[l];
     if (std::getenv("TI_DEBUG_LIMBS"))
-      std::fprintf(stderr, "limb %s support %.0f / %.0f\n", skeleton_.links[limb].name.c_str(), support, expected);
+      std::fprintf(stderr, "limb %s support %.0f / %.0f\n", skeleton_.links[limb].name.c_str(),
+                   support, expected);
     if (expected < 20 || support >= options_.limb_support * expected)
       continue;
     // The points within the limb's reach, and what each costs explained by the other links:
@@ -471,8 +471,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
       for (int variant = 0; variant < (child >= 0 ? 2 : 1); ++variant) {
         core::Pose p = pose;
         const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, d);
-        p.local_rotations[limb] =
-            (global[parent].conjugate() * swing * global[limb]).normalized();
+        p.local_rotations[limb] = (global[parent].conjugate() * swing * global[limb]).normalized();
         if (variant == 1)
           p.local_rotations[child] = Eigen::Quaterniond::Identity();
         const double e = local_error(p);

@@ -78,7 +78,7 @@ struct FrameStats {
   std::vector<double> errors;  // E after the prediction and after every kept step
   int passes = 0;              // correspondence passes (one per step tried)
   int rejected_steps = 0;
-  int hypotheses = 0;  // poses tried by a recovery search (0 when none)
+  int hypotheses = 0;      // poses tried by a recovery search (0 when none)
   int limbs_searched = 0;  // limbs that had lost their points and were searched for
   int limbs_found = 0;     // of which a better place was found
   // CPU time of the calling thread, milliseconds. correspondence_ms is the part of the others
@@ -141,11 +141,11 @@ class ArticulatedTracker {
   core::Skeleton skeleton_;
   TrackerOptions options_;
   std::optional<TrackingModel> model_;
-  std::vector<int> depth_;               // per link
-  std::vector<int> limbs_;               // first links of limbs (see limb_search)
+  std::vector<int> depth_;                 // per link
+  std::vector<int> limbs_;                 // first links of limbs (see limb_search)
   std::vector<std::vector<int>> subtree_;  // per link: itself and its descendants
   std::vector<double> expected_;           // per link: points of Q in the first frame
-  std::vector<std::vector<int>> chain_;  // per link: its ancestors and itself, root first
+  std::vector<std::vector<int>> chain_;    // per link: its ancestors and itself, root first
   int max_depth_ = 0;
   Keyframe good_, previous_good_;
   bool have_previous_ = false;

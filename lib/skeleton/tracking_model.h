@@ -33,15 +33,15 @@ struct ModelOptions {
   double coarse_voxel_m = 0.02;
   double coarse_cell_m = 0.025;
   double coarse_reach_m = 0.2;
-  std::size_t min_points = 8;     // a link with fewer model points has no model (never fitted)
+  std::size_t min_points = 8;  // a link with fewer model points has no model (never fitted)
 };
 
 struct LinkSurface {
   std::vector<Eigen::Vector3f> points;   // rest frame, metres
   std::vector<Eigen::Vector3f> normals;  // rest frame, unit, outwards
-  ClosestPointMap map;     // within ModelOptions::reach_m
-  ClosestPointMap coarse;  // within coarse_reach_m, from a subset of the points
-  std::vector<std::uint32_t> sample;  // that subset: one point per coarse voxel
+  ClosestPointMap map;                   // within ModelOptions::reach_m
+  ClosestPointMap coarse;                // within coarse_reach_m, from a subset of the points
+  std::vector<std::uint32_t> sample;     // that subset: one point per coarse voxel
 };
 
 struct TrackingModel {

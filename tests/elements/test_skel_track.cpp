@@ -1,0 +1,179 @@
+// tiskeltrack: the tracker as an element, on fused studio clouds.
+#include <gst/check/gstharness.h>
+#include <gst/gst.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+#include "common/gst_helpers.h"
+#include "gst/cloud_buffer.h"
+#include "gst/pose_meta.h"
+#include "gst/skeleton_meta.h"
+#include "skeleton/skeleton_file.h"
+#include "studio/performer_skeleton.h"
+
+namespace {
+
+std::string studio_pipeline(const std::string& track, int frames) {
+  std::string desc = "tifuse name=f ! " + track + " ! appsink name=out sync=false";
+  for (int i = 0; i < 12; ++i)
+    desc += " tistudiosrc cluster=" + std::to_string(i) +
+            " output=rgbd num-buffers=" + std::to_string(frames) + " ! queue ! f.sink_" +
+            std::to_string(i);
+  return desc;
+}
+
+struct TrackRun {
+  int frames = 0, with_labels = 0, messages = 0;
+  double error_sum = 0;
+  int joints = 0;
+  std::string error;
+};
+
+// Runs `desc` to the end: per buffer, the fitted joints against the studio's true ones.
+TrackRun run(const std::string& desc) {
+  TrackRun r;
+  GstElement* p = ti::test::launch(desc);
+  if (!p)
+    return r;
+  GstElement* sink = ti::test::by_name(p, "out");
+  GstBus* bus = gst_element_get_bus(p);
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  for (;;) {
+    GstSample* sample = nullptr;
+    g_signal_emit_by_name(sink, "pull-sample", &sample);
+    if (!sample)
+      break;
+    GstBuffer* b = gst_sample_get_buffer(sample);
+    const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(b);
+    const ti::gst::PoseSample* truth = ti::gst::get_pose_meta(b);
+    EXPECT_TRUE(fit);
+    EXPECT_TRUE(truth);
+    if (fit && truth) {
+      for (std::size_t j = 0; j < fit->joint_positions_m.size(); ++j) {
+        r.error_sum += (fit->joint_positions_m[j] - truth->joint_positions_m[j]).norm();
+        ++r.joints;
+      }
+      if (fit->labels) {
+        EXPECT_EQ(fit->labels->size(), ti::gst::cloud_from_buffer(b).size());
+        ++r.with_labels;
+      }
+    }
+    ++r.frames;
+    gst_sample_unref(sample);
+  }
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT)) {
+    const GstStructure* s = gst_message_get_structure(m);
+    if (gst_structure_has_name(s, "ti-skeleton")) {
+      ++r.messages;
+      const GValue* joints = gst_structure_get_value(s, "joint-positions");
+      const GValue* names = gst_structure_get_value(s, "link-names");
+      EXPECT_TRUE(joints && names);
+      if (joints && names) {
+        EXPECT_EQ(gst_value_array_get_size(joints), 3 * gst_value_array_get_size(names));
+      }
+      EXPECT_TRUE(gst_structure_has_field(s, "state"));
+    }
+    gst_message_unref(m);
+  }
+  r.error = ti::test::bus_error(bus);
+  gst_object_unref(bus);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(sink);
+  gst_object_unref(p);
+  return r;
+}
+
+}  // namespace
+
+// From the studio's pose meta: every cloud gets a fit within 3 cm of the true joints, a
+// segmentation of its points, and a message.
+TEST(SkelTrack, TracksFusedStudioCloudsFromThePoseMeta) {
+  const TrackRun r = run(studio_pipeline("tiskeltrack post-messages=true", 30));
+  EXPECT_EQ(r.error, "");
+  EXPECT_EQ(r.frames, 30);
+  EXPECT_EQ(r.messages, 30);
+  EXPECT_EQ(r.with_labels, 29);  // not the first frame, which initialises
+  ASSERT_GT(r.joints, 0);
+  const double mean = r.error_sum / r.joints;
+  std::printf("mean joint error %.1f mm over %d frames\n", 1e3 * mean, r.frames);
+  EXPECT_LT(mean, 0.03);
+}
+
+// From a skeleton file and a pose file instead (a real capture has no pose meta).
+TEST(SkelTrack, TracksFromSkeletonAndPoseFiles) {
+  const auto skeleton = ti::studio::performer_skeleton();
+  // The studio's first frame (t = 0) has the tai-chi form's first pose.
+  GstElement* probe = ti::test::launch("tistudiosrc output=rgbd num-buffers=1 ! appsink name=out");
+  ASSERT_TRUE(probe);
+  GstElement* sink = ti::test::by_name(probe, "out");
+  gst_element_set_state(probe, GST_STATE_PLAYING);
+  GstSample* sample = nullptr;
+  g_signal_emit_by_name(sink, "pull-sample", &sample);
+  ASSERT_TRUE(sample);
+  const ti::gst::PoseSample* truth = ti::gst::get_pose_meta(gst_sample_get_buffer(sample));
+  ASSERT_TRUE(truth);
+  const auto skel_path = ti::test::temp_path("skeleton.json");
+  const auto pose_path = ti::test::temp_path("pose.json");
+  std::ofstream(skel_path) << ti::skeleton::write_skeleton_json(skeleton);
+  std::ofstream(pose_path) << ti::skeleton::write_pose_json(skeleton, truth->pose);
+  gst_sample_unref(sample);
+  gst_element_set_state(probe, GST_STATE_NULL);
+  gst_object_unref(sink);
+  gst_object_unref(probe);
+
+  const TrackRun r = run(studio_pipeline(
+      "tiskeltrack skeleton=" + skel_path.string() + " initial-pose=" + pose_path.string(), 15));
+  std::filesystem::remove(skel_path);
+  std::filesystem::remove(pose_path);
+  EXPECT_EQ(r.error, "");
+  EXPECT_EQ(r.frames, 15);
+  ASSERT_GT(r.joints, 0);
+  EXPECT_LT(r.error_sum / r.joints, 0.03);
+}
+
+TEST(SkelTrack, ABrokenSkeletonFileIsAnErrorNamingIt) {
+  const auto path = ti::test::temp_path("broken.json");
+  std::ofstream(path) << "{\"skeleton_version\": 1, \"links\": [ {\"name\": \"a\"} ]}";
+  const std::string e = ti::test::pipeline_error(
+      "tistudiosrc output=rgbd num-buffers=1 ! tifuse ! tiskeltrack skeleton=" + path.string() +
+      " ! fakesink");
+  std::filesystem::remove(path);
+  EXPECT_NE(e.find("broken.json"), std::string::npos) << e;
+}
+
+TEST(SkelTrack, APoseFileWithoutASkeletonFileIsRefused) {
+  const std::string e = ti::test::pipeline_error(
+      "tistudiosrc output=rgbd num-buffers=1 ! tifuse ! tiskeltrack initial-pose=/nonexistent "
+      "! fakesink");
+  EXPECT_NE(e.find("needs its skeleton file"), std::string::npos) << e;
+}
+
+// Clouds without a pose meta and no files: an error that says what to set.
+TEST(SkelTrack, NoSkeletonIsAnErrorSayingWhatToSet) {
+  GstHarness* h = gst_harness_new("tiskeltrack");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  gst_harness_set_src_caps_str(h, "application/x-ti-cloud");
+  ti::core::PointCloud cloud;
+  cloud.push_back({0, 1, 0}, {1, 2, 3});
+  GstBuffer* b = ti::gst::cloud_to_buffer(cloud);
+  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
+  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+  ASSERT_TRUE(m);
+  const std::string text = ti::test::error_text(m);
+  EXPECT_NE(text.find("initial-pose"), std::string::npos) << text;
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+// A buffer that is not a cloud is an error, not a crash.
+TEST(SkelTrack, ABadCloudBufferIsAnError) {
+  GstHarness* h = gst_harness_new("tiskeltrack");
+  gst_harness_set_src_caps_str(h, "application/x-ti-cloud");
+  GstBuffer* b = gst_buffer_new_allocate(nullptr, 7, nullptr);
+  gst_buffer_memset(b, 0, 0xff, 7);
+  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
+  gst_harness_teardown(h);
+}
