@@ -46,7 +46,7 @@ test_skeleton = executable('test_skeleton',
   'skeleton/test_segmentation.cpp',
   'skeleton/test_tracker.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_studio_dep, gtest_main_dep])
+  dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('skeleton', test_skeleton, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
 test_fusion = executable('test_fusion',
@@ -149,6 +149,12 @@ if benchmark_dep.found()
     dependencies: [ti_codec_dep, ti_stereo_dep, ti_studio_dep, zlib_dep, benchmark_dep])
   benchmark('codec', bench_codec, env: test_env,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
+  bench_tracking = executable('bench_tracking', 'bench/bench_tracking.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep,
+      benchmark_dep])
+  benchmark('tracking', bench_tracking, env: test_env,
+    args: ['--benchmark_repetitions=3', '--benchmark_report_aggregates_only=true'])
   benchmark('stereo', bench_stereo, env: test_env,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   benchmark('studio', bench_studio, env: test_env, depends: gstteleimmersion,

@@ -152,7 +152,8 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
   if (!(options_.voxel_m > 0) || !(options_.huber_m > 0) || options_.hierarchical_iterations < 0 ||
       options_.global_iterations < 0 || options_.recovery_turns < 1 ||
       !(options_.min_matched_fraction >= 0 && options_.min_matched_fraction <= 1) ||
-      !(options_.max_rms_m > 0))
+      !(options_.relative_matched >= 0 && options_.relative_matched <= 1) ||
+      !(options_.max_rms_m > 0) || !(options_.relative_rms > 0) || !(options_.min_rms_m >= 0))
     throw core::Error(
         "tracker: invalid options (voxel, Huber and RMS limits must be positive, "
         "iterations not negative, the matched fraction in [0, 1])");
@@ -200,6 +201,9 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
   for (const std::int8_t l : pass.labels)
     if (l >= 0)
       expected_[l] += 1;
+  const std::size_t q_size = subsampler_.points().size();
+  matched_mean_ = q_size ? double(pass.matched) / double(q_size) : 1;
+  rms_mean_ = pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0;
   good_ = {pose, t_s};
   have_previous_ = false;
   state_ = TrackState::kTracking;
@@ -541,12 +545,14 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
   auto quality_ok = [&](const Pass& p) {
     const double fraction = q.empty() ? 0 : double(p.matched) / double(q.size());
     const double rms = p.matched ? std::sqrt(p.sum_r2 / double(p.matched)) : 0;
-    return p.matched > 0 && fraction >= options_.min_matched_fraction && rms <= options_.max_rms_m;
+    return p.matched > 0 && fraction >= options_.min_matched_fraction &&
+           fraction >= options_.relative_matched * matched_mean_ && rms <= options_.max_rms_m &&
+           rms <= std::max(options_.min_rms_m, options_.relative_rms * rms_mean_);
   };
 
   core::Pose pose = state_ == TrackState::kLost ? good_.pose : predict(t_s);
   Pass pass;
-  bool good = false;
+  bool good = false, searched = false;
   if (!q.empty()) {
     const double t0 = core::thread_cpu_ms();
     run_pass(pose, pass, true);
@@ -559,6 +565,7 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
     good = quality_ok(pass);
 
     if (!good) {
+      searched = true;
       // Search: the last good pose on the cloud's centre, turned about the vertical.
       const double t_rec = core::thread_cpu_ms();
       Eigen::Vector3d centre = Eigen::Vector3d::Zero();
@@ -591,6 +598,10 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
           stats.errors = trial_stats.errors;
         }
       }
+      // The best place, refined once more (a turned performer needs more steps than a frame).
+      fit(pose, pass, stats, options_.global_iterations, true);
+      if (options_.limb_search)
+        search_limbs(pose, pass, stats);
       good = quality_ok(pass);
       stats.recovery_ms = core::thread_cpu_ms() - t_rec;
     }
@@ -600,14 +611,18 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
   stats.matched_fraction = q.empty() ? 0 : double(pass.matched) / double(q.size());
   stats.rms_m = pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0;
   if (good) {
-    if (state_ != TrackState::kLost) {
+    // After a loss or a search the last two poses say nothing of the velocity.
+    const bool recovered = state_ == TrackState::kLost || searched;
+    if (!recovered) {
       previous_good_ = good_;
       have_previous_ = true;
     } else {
       have_previous_ = false;
     }
     good_ = {pose, t_s};
-    state_ = state_ == TrackState::kLost ? TrackState::kRecovered : TrackState::kTracking;
+    state_ = recovered ? TrackState::kRecovered : TrackState::kTracking;
+    matched_mean_ = 0.9 * matched_mean_ + 0.1 * stats.matched_fraction;
+    rms_mean_ = 0.9 * rms_mean_ + 0.1 * stats.rms_m;
     q_labels_ = std::move(pass.labels);
   } else {
     state_ = TrackState::kLost;

@@ -49,10 +49,16 @@ struct TrackerOptions {
   int hierarchical_iterations = 1;  // steps per level of the tree
   int global_iterations = 6;        // Levenberg-Marquardt steps (kept or not)
   bool predict = true;              // constant-velocity prediction from the last two frames
-  // Loss of track: fewer than this fraction of Q matched, or matched points' RMS point-to-plane
-  // residual above max_rms_m.
-  double min_matched_fraction = 0.4;
-  double max_rms_m = 0.02;
+  // Loss of track: the fraction of Q matched falls below min_matched_fraction, or below
+  // relative_matched x its running mean over the good frames (the first frame's fraction to
+  // start with: so clutter that never matches does not count), or the matched points' RMS
+  // point-to-plane residual exceeds max_rms_m or relative_rms x its running mean (but never
+  // counts as lost below min_rms_m, the depth noise of a good fit).
+  double min_matched_fraction = 0.25;
+  double relative_matched = 0.8;
+  double max_rms_m = 0.03;
+  double relative_rms = 2.0;
+  double min_rms_m = 0.008;
   int recovery_turns = 8;  // hypotheses per recovery attempt, turned 360/n degrees apart
   // Limb search: a limb (a chain of links hanging from a branching link: legs, arms, the head)
   // holding fewer than limb_support x the points it held in the first frame is searched for
@@ -65,7 +71,7 @@ struct TrackerOptions {
 enum class TrackState : std::uint8_t {
   kTracking,   // the fit is good
   kLost,       // this frame's fit was bad: the pose is the last good one
-  kRecovered,  // good again after lost frames
+  kRecovered,  // good again after lost frames, or found by a search after a jump
 };
 const char* state_name(TrackState state);  // "tracking", "lost", "recovered"
 
@@ -145,6 +151,8 @@ class ArticulatedTracker {
   std::vector<int> limbs_;                 // first links of limbs (see limb_search)
   std::vector<std::vector<int>> subtree_;  // per link: itself and its descendants
   std::vector<double> expected_;           // per link: points of Q in the first frame
+  double matched_mean_ = 1;                // running mean of the good frames' matched fraction
+  double rms_mean_ = 0;                    // ... and of their RMS residual
   std::vector<std::vector<int>> chain_;    // per link: its ancestors and itself, root first
   int max_depth_ = 0;
   Keyframe good_, previous_good_;

@@ -1,0 +1,136 @@
+// Accuracy and speed of articulated skeleton tracking (lib/skeleton/tracker.h). Run from the
+// project root:
+//   build/tests/bench_tracking --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+// It first prints the accuracy table (joint position error against the studio's true pose, per
+// sequence and input), then times one frame of tracking; docs/benchmarks.md quotes the medians.
+//
+// Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
+// more at 75,000 points on one core.
+//
+// - BM_Track/0: the procedural form from 75,000 body samples per frame (frames cycled over a
+//   recorded 2 s, the tracker carried on from frame to frame). Counters: points, fit points, the
+//   CPU time per stage (subsample, correspondence, hierarchical, global) in ms.
+// - BM_Track/1: the same from the fused titrinocular depth of 12 clusters (about 113,000 points).
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "common/shared_data.h"
+#include "common/tracking_sources.h"
+#include "skeleton/tracker.h"
+
+namespace {
+
+void print_accuracy() {
+  std::printf("Joint position error against the true pose (15 frames/s):\n");
+  const auto tai_chi = ti::test::make_performer({});
+  {
+    ti::skeleton::ArticulatedTracker tracker(tai_chi->skeleton());
+    ti::test::print_summary(
+        "tai chi, body samples (1000 frames)",
+        ti::test::run_tracking(tracker, ti::test::body_source(*tai_chi, 75000), 1000, 15, 0));
+  }
+  for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
+    ti::studio::StudioSettings s;
+    s.motion_path = ti::test::shared_data(std::filesystem::path("mocap/cmu") / name).string();
+    if (!std::filesystem::exists(s.motion_path)) {
+      std::printf("%s: missing, skipped\n", s.motion_path.c_str());
+      continue;
+    }
+    const auto performer = ti::test::make_performer(s);
+    const int frames = int(*performer->motion().duration_s() * 15);
+    ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+    ti::test::print_summary(
+        std::string(name) + ", body samples",
+        ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0));
+    ti::test::StudioViews views(s);
+    ti::skeleton::ArticulatedTracker fused(performer->skeleton());
+    ti::test::print_summary(
+        std::string(name) + ", fused true depth",
+        ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0));
+  }
+  {
+    ti::test::StudioViews views;
+    ti::skeleton::ArticulatedTracker tracker(tai_chi->skeleton());
+    ti::test::print_summary(
+        "tai chi, fused true depth (300 frames)",
+        ti::test::run_tracking(tracker, ti::test::fused_truth_source(views), 300, 15, 0));
+  }
+  {
+    ti::test::StudioViews views;
+    ti::skeleton::ArticulatedTracker tracker(tai_chi->skeleton());
+    ti::test::print_summary(
+        "tai chi, fused titrinocular depth (150 frames)",
+        ti::test::run_tracking(tracker, ti::test::fused_stereo_source(views), 150, 15, 0));
+  }
+  std::fflush(stdout);
+}
+
+constexpr int kFrames = 30;
+
+struct Recorded {
+  std::vector<ti::test::TrackingFrame> body, stereo;
+};
+
+const Recorded& recorded() {
+  static Recorded r = [] {
+    Recorded rec;
+    const auto performer = ti::test::make_performer({});
+    const auto body = ti::test::body_source(*performer, 75000);
+    ti::test::StudioViews views;
+    const auto stereo = ti::test::fused_stereo_source(views);
+    for (int i = 0; i < kFrames; ++i) {
+      rec.body.push_back(body(i, 4.0 + i / 15.0));
+      rec.stereo.push_back(stereo(i, 4.0 + i / 15.0));
+    }
+    return rec;
+  }();
+  return r;
+}
+
+void BM_Track(benchmark::State& state) {
+  const auto& frames = state.range(0) == 0 ? recorded().body : recorded().stereo;
+  ti::skeleton::ArticulatedTracker tracker(ti::studio::performer_skeleton());
+  tracker.initialise(frames[0].cloud, frames[0].truth.pose, 4.0);
+  // Forwards then backwards through the recording, so the motion stays continuous.
+  int i = 1, step = 1;
+  double t = 4.0;
+  ti::skeleton::FrameStats sum;
+  std::int64_t n = 0;
+  for (auto _ : state) {
+    t += 1 / 15.0;
+    const ti::skeleton::TrackResult r = tracker.track(frames[std::size_t(i)].cloud, t);
+    benchmark::DoNotOptimize(r.pose.root_position_m);
+    sum.subsample_ms += r.stats.subsample_ms;
+    sum.correspondence_ms += r.stats.correspondence_ms;
+    sum.hierarchical_ms += r.stats.hierarchical_ms;
+    sum.global_ms += r.stats.global_ms;
+    sum.limb_search_ms += r.stats.limb_search_ms;
+    sum.fit_points += r.stats.fit_points;
+    ++n;
+    if (i + step < 0 || i + step >= kFrames)
+      step = -step;
+    i += step;
+  }
+  const double k = n ? 1.0 / double(n) : 0;
+  state.counters["points"] = double(frames[0].cloud.size());
+  state.counters["fit_points"] = double(sum.fit_points) * k;
+  state.counters["subsample_ms"] = sum.subsample_ms * k;
+  state.counters["correspondence_ms"] = sum.correspondence_ms * k;
+  state.counters["hierarchical_ms"] = sum.hierarchical_ms * k;
+  state.counters["global_ms"] = sum.global_ms * k;
+  state.counters["limb_search_ms"] = sum.limb_search_ms * k;
+}
+BENCHMARK(BM_Track)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  print_accuracy();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
