@@ -1,22 +1,26 @@
-// Articulated ICP (ARTICP): fits an articulated skeleton to every frame's point cloud.
+// Articulated ICP (ARTICP): fits an articulated skeleton to every frame's point cloud
+// (docs/tracking.md).
 //
 // Given the skeleton's pose in the first frame, initialise() builds the tracking model (each
 // link's surface in its rest frame, tracking_model.h). track() then, for every new frame:
 // 1. predicts the pose from the two previous ones (constant angular and linear velocity, scaled to
-//    the time since the last frame);
+//    the time since the last frame), or keeps the last pose when that fits better;
 // 2. reduces the cloud to one point per `voxel_m` voxel ("cluster Q", voxel_subsample.h);
 // 3. hierarchical ICP from the root out: the root gets a full rigid motion, every other link a
 //    rotation about its joint with its parent (the articulation constraint), each fitted to the
 //    points of its subtree with the links below it carried along, one level of the tree at a time;
 // 4. a global fit: Levenberg-Marquardt over the root's translation and every link's rotation
 //    together;
-// 5. checks the fit: when too few points match or they match badly, the frame is reported lost,
-//    the pose stays where it was, and the next frames search for the performer again (the last
-//    good pose placed on the cloud and turned about the vertical in steps) until a fit is good.
+// 5. a limb search for limbs that lost their points (TrackerOptions::limb_search);
+// 6. checks the fit: when too few points match or they match badly, the performer is searched
+//    for (the last good pose placed on the cloud's centre and turned about the vertical in steps,
+//    each start fitted); when even the best start fits badly, the frame is reported lost, the
+//    pose stays where it was, and the next frame starts from there.
 //
 // Correspondences: every point of Q is matched, in the rest frame of every link whose bounding
-// sphere holds it, to that link's nearest model point (closest_point_map.h), and keeps the
-// nearest of these if it lies within `reach_m`. The error is point-to-plane (the model point's
+// sphere holds it, to that link's nearest model point (closest_point_map.h: the fine maps
+// within ModelOptions::reach_m first, the coarse ones within coarse_reach_m only for a point no
+// fine map answers), and keeps the nearest. The error is point-to-plane (the model point's
 // normal), with Huber weights beyond `huber_m`; unmatched points (clutter, parts the skeleton
 // does not model) cost a constant, so they neither pull links nor reward a link for leaving.
 //
@@ -119,8 +123,8 @@ class ArticulatedTracker {
   // Needs initialise() first (throws core::Error otherwise).
   TrackResult track(const core::PointCloud& cloud, double t_s);
 
-  // Per point of the cloud last passed to track(), the link it was matched to through its voxel
-  // of Q (-1: none), when `labels` is not null.
+  // Per point of the cloud last passed to track(), the link its voxel of Q was matched to within
+  // the fine reach (-1: none, and every point of a lost frame).
   void last_labels(std::vector<std::int8_t>& labels) const;
 
   // The objective E of `pose` against the cloud last passed to track() (see the file comment).
