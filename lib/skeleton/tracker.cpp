@@ -3,8 +3,6 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -41,7 +39,6 @@ struct ArticulatedTracker::Pass {
   std::vector<Vector6d> g;
   std::vector<Eigen::Vector3d> joints;  // posed joint positions
   std::vector<std::int8_t> labels;      // per point of Q
-  std::vector<float> distance2;         // per point of Q: squared distance to its match
 };
 
 namespace {
@@ -151,6 +148,7 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
                       " links; at most 127 are supported");
   if (!(options_.voxel_m > 0) || !(options_.huber_m > 0) || options_.hierarchical_iterations < 0 ||
       options_.global_iterations < 0 || options_.recovery_turns < 1 ||
+      options_.limb_directions < 1 ||
       !(options_.min_matched_fraction >= 0 && options_.min_matched_fraction <= 1) ||
       !(options_.relative_matched >= 0 && options_.relative_matched <= 1) ||
       !(options_.max_rms_m > 0) || !(options_.relative_rms > 0) || !(options_.min_rms_m >= 0))
@@ -187,6 +185,15 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
       for (int d : subtree_[l])
         limbs_.push_back(d);  // the chain's links, top first
   }
+
+  // Directions a limb is tried in: a Fibonacci lattice on the sphere.
+  const int nd = options_.limb_directions;
+  for (int k = 0; k < nd; ++k) {
+    const double z = 1 - (2 * k + 1) / double(nd);
+    const double phi = k * std::numbers::pi * (3 - std::sqrt(5.0));
+    const double r = std::sqrt(std::max(0.0, 1 - z * z));
+    directions_.emplace_back(r * std::cos(phi), z, r * std::sin(phi));
+  }
 }
 
 void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::Pose& pose,
@@ -221,7 +228,6 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   out.g.assign(std::size_t(links), Vector6d::Zero());
   const std::vector<Eigen::Vector3f>& q = subsampler_.points();
   out.labels.assign(q.size(), -1);
-  out.distance2.assign(q.size(), std::numeric_limits<float>::infinity());
 
   const std::vector<PosedLink> active = pose_links(*model_, t);
   const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
@@ -240,7 +246,6 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     const Eigen::Vector3f& n_rest = ac.surface->normals[m.k];
     const double r = residual(m, active);
     out.error += huber(r, delta);
-    out.distance2[i] = m.d2;
     if (m.d2 <= fine2) {
       out.sum_r2 += r * r;
       ++out.matched;
@@ -392,6 +397,19 @@ void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, in
   stats.global_ms += core::thread_cpu_ms() - t0;
 }
 
+std::vector<double> ArticulatedTracker::fit_from(core::Pose& pose, Pass& pass, FrameStats& stats) {
+  FrameStats own;
+  const double t0 = core::thread_cpu_ms();
+  run_pass(pose, pass, true);
+  own.correspondence_ms = core::thread_cpu_ms() - t0;
+  own.errors.push_back(pass.error);
+  fit(pose, pass, own, options_.global_iterations, true);
+  stats.passes += own.passes + 1;
+  stats.rejected_steps += own.rejected_steps;
+  stats.correspondence_ms += own.correspondence_ms;
+  return std::move(own.errors);
+}
+
 void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats) {
   const double t_start = core::thread_cpu_ms();
   const std::vector<Eigen::Vector3f>& q = subsampler_.points();
@@ -399,16 +417,6 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
   const double delta = options_.huber_m;
   const double unmatched_cost = huber(options_.model.coarse_reach_m, delta);
   std::vector<bool> searched(std::size_t(skeleton_.size()), false);
-  // Fibonacci directions on the sphere.
-  std::vector<Eigen::Vector3d> directions;
-  const int nd = options_.limb_directions;
-  for (int k = 0; k < nd; ++k) {
-    const double z = 1 - (2 * k + 1) / double(nd);
-    const double phi = k * std::numbers::pi * (3 - std::sqrt(5.0));
-    const double r = std::sqrt(std::max(0.0, 1 - z * z));
-    directions.emplace_back(r * std::cos(phi), z, r * std::sin(phi));
-  }
-
   for (int limb : limbs_) {
     if (skeleton_.links[limb].parent >= 0 && searched[skeleton_.links[limb].parent])
       continue;  // its parent was searched for, it with it
@@ -424,9 +432,6 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     }
     for (const std::int8_t l : pass.labels)
       support += l >= 0 && in[l];
-    if (std::getenv("TI_DEBUG_LIMBS"))
-      std::fprintf(stderr, "limb %s support %.0f / %.0f\n", skeleton_.links[limb].name.c_str(),
-                   support, expected);
     if (expected < 20 || support >= options_.limb_support * expected)
       continue;
     // The points within the limb's reach, and what each costs explained by the other links:
@@ -471,7 +476,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     const double current = local_error(pose);
     std::vector<std::pair<double, core::Pose>> best;  // the few lowest, ascending
     constexpr std::size_t kKeep = 3;
-    for (const Eigen::Vector3d& d : directions)
+    for (const Eigen::Vector3d& d : directions_)
       for (int variant = 0; variant < (child >= 0 ? 2 : 1); ++variant) {
         core::Pose p = pose;
         const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, d);
@@ -490,15 +495,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     // Refine the best places and keep one only when the whole objective falls.
     for (auto& [e, candidate] : best) {
       Pass trial;
-      FrameStats trial_stats;
-      const double t0 = core::thread_cpu_ms();
-      run_pass(candidate, trial, true);
-      trial_stats.correspondence_ms += core::thread_cpu_ms() - t0;
-      trial_stats.errors.push_back(trial.error);
-      fit(candidate, trial, trial_stats, options_.global_iterations, true);
-      stats.passes += trial_stats.passes + 1;
-      stats.rejected_steps += trial_stats.rejected_steps;
-      stats.correspondence_ms += trial_stats.correspondence_ms;
+      fit_from(candidate, trial, stats);
       if (trial.error < pass.error) {
         ++stats.limbs_found;
         pose = candidate;
@@ -581,21 +578,13 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
             (Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY())) *
              start.local_rotations[0])
                 .normalized();
-        FrameStats trial_stats;
         Pass trial;
-        const double t0 = core::thread_cpu_ms();
-        run_pass(start, trial, true);
-        trial_stats.correspondence_ms += core::thread_cpu_ms() - t0;
-        trial_stats.errors.push_back(trial.error);
-        fit(start, trial, trial_stats, options_.global_iterations, true);
+        std::vector<double> errors = fit_from(start, trial, stats);
         ++stats.hypotheses;
-        stats.passes += trial_stats.passes + 1;
-        stats.rejected_steps += trial_stats.rejected_steps;
-        stats.correspondence_ms += trial_stats.correspondence_ms;
         if (trial.error < pass.error) {
           pose = start;
           std::swap(pass, trial);
-          stats.errors = trial_stats.errors;
+          stats.errors = std::move(errors);
         }
       }
       // The best place, refined once more (a turned performer needs more steps than a frame).

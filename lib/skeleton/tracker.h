@@ -64,9 +64,11 @@ struct TrackerOptions {
   double relative_rms = 2.0;
   double min_rms_m = 0.008;
   int recovery_turns = 8;  // hypotheses per recovery attempt, turned 360/n degrees apart
-  // Limb search: a limb (a chain of links hanging from a branching link: legs, arms, the head)
-  // holding fewer than limb_support x the points it held in the first frame is searched for
-  // among the points no other link explains, over limb_directions directions of its first link.
+  // Limb search: when a link of a limb (a chain of links hanging from a branching link: legs,
+  // arms, the head) and the links below it hold fewer than limb_support x the points they held
+  // in the first frame, the link is tried in limb_directions directions about its joint (and
+  // with the next link straightened), each scored by the objective over the points within the
+  // limb's reach; the best three are refined and one is kept when the whole objective falls.
   bool limb_search = true;
   double limb_support = 0.6;
   int limb_directions = 48;
@@ -144,6 +146,9 @@ class ArticulatedTracker {
   void run_pass(const core::Pose& pose, Pass& out, bool accumulate);
   core::Pose predict(double t_s) const;
   void search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats);
+  // A fresh pass at `pose` and a fit from there; adds the passes, rejected steps and matching
+  // time to `stats` and returns the fit's sequence of E.
+  std::vector<double> fit_from(core::Pose& pose, Pass& pass, FrameStats& stats);
   void fit(core::Pose& pose, Pass& pass, FrameStats& stats, int global_iterations,
            bool hierarchical);
   core::Pose apply_step(const core::Pose& pose, const Eigen::VectorXd& step) const;
@@ -151,13 +156,14 @@ class ArticulatedTracker {
   core::Skeleton skeleton_;
   TrackerOptions options_;
   std::optional<TrackingModel> model_;
-  std::vector<int> depth_;                 // per link
-  std::vector<int> limbs_;                 // first links of limbs (see limb_search)
-  std::vector<std::vector<int>> subtree_;  // per link: itself and its descendants
-  std::vector<double> expected_;           // per link: points of Q in the first frame
-  double matched_mean_ = 1;                // running mean of the good frames' matched fraction
-  double rms_mean_ = 0;                    // ... and of their RMS residual
-  std::vector<std::vector<int>> chain_;    // per link: its ancestors and itself, root first
+  std::vector<int> depth_;                   // per link
+  std::vector<int> limbs_;                   // first links of limbs (see limb_search)
+  std::vector<std::vector<int>> subtree_;    // per link: itself and its descendants
+  std::vector<Eigen::Vector3d> directions_;  // of the limb search, unit
+  std::vector<double> expected_;             // per link: points of Q in the first frame
+  double matched_mean_ = 1;                  // running mean of the good frames' matched fraction
+  double rms_mean_ = 0;                      // ... and of their RMS residual
+  std::vector<std::vector<int>> chain_;      // per link: its ancestors and itself, root first
   int max_depth_ = 0;
   Keyframe good_, previous_good_;
   bool have_previous_ = false;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/point_cloud.h"
+#include "metrics/surface_distance.h"
 #include "skeleton/tracker.h"
 #include "studio/performer.h"
 
@@ -101,15 +102,10 @@ inline TrackingSummary run_tracking(
     }
     s.frame_errors_m.push_back(frame_sum / double(r.joint_positions_m.size()));
   }
-  const std::vector<double>& e = s.joint_errors_m;
-  if (!e.empty()) {
-    double sum = 0;
-    for (double v : e)
-      sum += v;
-    s.mean_m = sum / double(e.size());
-    s.p95_m = percentile(e, 0.95);
-    s.max_m = *std::max_element(e.begin(), e.end());
-  }
+  const metrics::DistanceSummary e = metrics::summarise_distances(s.joint_errors_m);
+  s.mean_m = e.mean_m;
+  s.p95_m = e.p95_m;
+  s.max_m = e.max_m;
   const std::size_t tail = std::min<std::size_t>(15, s.frame_errors_m.size());
   for (std::size_t k = s.frame_errors_m.size() - tail; k < s.frame_errors_m.size(); ++k)
     s.last_second_mean_m += s.frame_errors_m[k] / double(tail);

@@ -133,12 +133,6 @@ TEST(Tracker, DetectsCorruptedFramesAndRecovers) {
       tracker, source, 120, 15, 0.0, corrupt,
       [&](int i, const ti::skeleton::TrackResult& r, const ti::test::TrackingFrame& f) {
         states[i] = r.state;
-        if (std::getenv("TI_DEBUG_TRACK"))
-          std::printf("%d %s matched %.3f rms %.1f mm hyp %d err %.1f mm E %.3g\n", i,
-                      ti::skeleton::state_name(r.state), r.stats.matched_fraction,
-                      1e3 * r.stats.rms_m, r.stats.hypotheses,
-                      1e3 * ti::test::joint_error_m(r.joint_positions_m, f.truth.joint_positions_m),
-                      r.stats.errors.empty() ? 0.0 : r.stats.errors.back());
         errors[i] = ti::test::joint_error_m(r.joint_positions_m, f.truth.joint_positions_m);
       });
   ti::test::print_summary("tai chi with corrupted frames", s);
