@@ -15,6 +15,10 @@ ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points,
   if (!(cell_m > 0) || !(reach_m > 0))
     throw core::Error("closest-point map: cell " + std::to_string(cell_m) + " m and reach " +
                       std::to_string(reach_m) + " m must be positive");
+  if (points.size() > kMaxPoints)
+    throw core::Error("closest-point map: " + std::to_string(points.size()) +
+                      " points; at most " + std::to_string(kMaxPoints) +
+                      " (use a larger model voxel)");
   std::vector<std::uint32_t> all;
   if (subset.empty()) {
     all.resize(points.size());
@@ -53,7 +57,7 @@ ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points,
   radius_ = 0.5f * cell * Eigen::Vector3f(float(nx_), float(ny_), float(nz_)).norm();
 
   // Every point claims the cells whose centres lie within reach, keeping the nearest claim.
-  cells_.assign(std::size_t(nx_) * ny_ * nz_, -1);
+  cells_.assign(std::size_t(nx_) * ny_ * nz_, kNone);
   std::vector<float> best(cells_.size(), reach * reach);
   const int r = int(std::ceil(reach / cell));
   for (const std::uint32_t i : subset) {
@@ -72,7 +76,7 @@ ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points,
           const float d = dx * dx + dyz;
           if (d < best[row + std::size_t(x)]) {
             best[row + std::size_t(x)] = d;
-            cells_[row + std::size_t(x)] = std::int32_t(i);
+            cells_[row + std::size_t(x)] = std::uint16_t(i);
           }
         }
       }

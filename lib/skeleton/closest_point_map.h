@@ -19,9 +19,12 @@ namespace ti::skeleton {
 
 class ClosestPointMap {
  public:
+  static constexpr std::size_t kMaxPoints = 65535;
+
   ClosestPointMap() = default;
-  // Throws core::Error when the cell or reach is not positive or the map would exceed
-  // `max_cells` (the point set is too large for the cell size).
+  // Throws core::Error when the cell or reach is not positive, the map would exceed `max_cells`
+  // (the point set is too large for the cell size), or there are more than kMaxPoints points.
+  // Cells hold 16-bit indices: half the memory, so the maps of a whole skeleton stay in cache.
   ClosestPointMap(std::span<const Eigen::Vector3f> points, double cell_m, double reach_m,
                   std::size_t max_cells = std::size_t(1) << 26)
       : ClosestPointMap(points, {}, cell_m, reach_m, max_cells) {}
@@ -38,7 +41,8 @@ class ClosestPointMap {
     const auto x = unsigned(c.x()), y = unsigned(c.y()), z = unsigned(c.z());
     if (x >= nx_ || y >= ny_ || z >= nz_)
       return -1;
-    return cells_[(std::size_t(z) * ny_ + y) * nx_ + x];
+    const std::uint16_t i = cells_[(std::size_t(z) * ny_ + y) * nx_ + x];
+    return i == kNone ? -1 : int(i);
   }
 
   bool empty() const { return cells_.empty(); }
@@ -52,7 +56,8 @@ class ClosestPointMap {
   Eigen::Vector3f centre_ = Eigen::Vector3f::Zero();
   float inv_cell_ = 1, radius_ = 0;
   unsigned nx_ = 0, ny_ = 0, nz_ = 0;
-  std::vector<std::int32_t> cells_;
+  static constexpr std::uint16_t kNone = 0xffff;
+  std::vector<std::uint16_t> cells_;
 };
 
 }  // namespace ti::skeleton

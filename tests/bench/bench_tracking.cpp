@@ -2,7 +2,8 @@
 // project root:
 //   build/tests/bench_tracking --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 // It first prints the accuracy table (joint position error against the studio's true pose, per
-// sequence and input), then times one frame of tracking; docs/benchmarks.md quotes the medians.
+// sequence and input; --speed-only leaves it out), then times one frame of tracking;
+// docs/benchmarks.md quotes the medians.
 //
 // Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
 // more at 75,000 points on one core.
@@ -15,6 +16,7 @@
 
 #include <cstdio>
 #include <memory>
+#include <string_view>
 #include <vector>
 
 #include "common/shared_data.h"
@@ -129,7 +131,11 @@ BENCHMARK(BM_Track)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
-  print_accuracy();
+  bool accuracy = true;
+  for (int i = 1; i < argc; ++i)
+    accuracy = accuracy && std::string_view(argv[i]) != "--speed-only";
+  if (accuracy)
+    print_accuracy();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;
