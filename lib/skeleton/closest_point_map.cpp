@@ -16,9 +16,8 @@ ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points,
     throw core::Error("closest-point map: cell " + std::to_string(cell_m) + " m and reach " +
                       std::to_string(reach_m) + " m must be positive");
   if (points.size() > kMaxPoints)
-    throw core::Error("closest-point map: " + std::to_string(points.size()) +
-                      " points; at most " + std::to_string(kMaxPoints) +
-                      " (use a larger model voxel)");
+    throw core::Error("closest-point map: " + std::to_string(points.size()) + " points; at most " +
+                      std::to_string(kMaxPoints) + " (use a larger model voxel)");
   std::vector<std::uint32_t> all;
   if (subset.empty()) {
     all.resize(points.size());
