@@ -48,7 +48,7 @@ namespace ti::skeleton {
 
 struct TrackerOptions {
   ModelOptions model;
-  double voxel_m = 0.02;            // cluster Q voxel
+  double voxel_m = 0.025;           // cluster Q voxel
   double huber_m = 0.01;            // point-to-plane residual beyond which weights fall as 1/r
   int hierarchical_iterations = 1;  // steps per level of the tree
   int global_iterations = 6;        // Levenberg-Marquardt steps (kept or not)
