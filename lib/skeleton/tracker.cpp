@@ -149,12 +149,13 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
   if (!(options_.voxel_m > 0) || !(options_.huber_m > 0) || options_.hierarchical_iterations < 0 ||
       options_.global_iterations < 0 || options_.recovery_turns < 1 ||
       options_.limb_directions < 1 ||
+      !(options_.min_voxel_fraction >= 0 && options_.min_voxel_fraction < 1) ||
       !(options_.min_matched_fraction >= 0 && options_.min_matched_fraction <= 1) ||
       !(options_.relative_matched >= 0 && options_.relative_matched <= 1) ||
       !(options_.max_rms_m > 0) || !(options_.relative_rms > 0) || !(options_.min_rms_m >= 0))
     throw core::Error(
         "tracker: invalid options (voxel, Huber and RMS limits must be positive, "
-        "iterations not negative, the matched fraction in [0, 1])");
+        "iterations not negative, the fractions in [0, 1])");
   const int n = skeleton_.size();
   depth_.assign(std::size_t(n), 0);
   chain_.resize(std::size_t(n));
@@ -201,14 +202,14 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
   const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(skeleton_, pose);
   model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
   // How many points of Q each link holds in the first frame (for the limb search).
-  subsampler_.run(cloud, options_.voxel_m);
+  make_q(cloud);
   Pass pass;
   run_pass(pose, pass, false);
   expected_.assign(std::size_t(skeleton_.size()), 0);
   for (const std::int8_t l : pass.labels)
     if (l >= 0)
       expected_[l] += 1;
-  const std::size_t q_size = subsampler_.points().size();
+  const std::size_t q_size = q_.size();
   matched_mean_ = q_size ? double(pass.matched) / double(q_size) : 1;
   rms_mean_ = pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0;
   good_ = {pose, t_s};
@@ -226,7 +227,7 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   out.sum_r2 = 0;
   out.S.assign(std::size_t(links), Matrix6d::Zero());
   out.g.assign(std::size_t(links), Vector6d::Zero());
-  const std::vector<Eigen::Vector3f>& q = subsampler_.points();
+  const std::vector<Eigen::Vector3f>& q = q_;
   out.labels.assign(q.size(), -1);
 
   const std::vector<PosedLink> active = pose_links(*model_, t);
@@ -412,7 +413,7 @@ std::vector<double> ArticulatedTracker::fit_from(core::Pose& pose, Pass& pass, F
 
 void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats) {
   const double t_start = core::thread_cpu_ms();
-  const std::vector<Eigen::Vector3f>& q = subsampler_.points();
+  const std::vector<Eigen::Vector3f>& q = q_;
   const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
   const double delta = options_.huber_m;
   const double unmatched_cost = huber(options_.model.coarse_reach_m, delta);
@@ -527,6 +528,26 @@ core::Pose ArticulatedTracker::predict(double t_s) const {
   return p;
 }
 
+void ArticulatedTracker::make_q(const core::PointCloud& cloud) {
+  subsampler_.run(cloud, options_.voxel_m);
+  const std::vector<Eigen::Vector3f>& points = subsampler_.points();
+  const std::vector<float>& counts = subsampler_.counts();
+  q_.clear();
+  q_index_.assign(points.size(), -1);
+  float least = 0;
+  if (!counts.empty() && options_.min_voxel_fraction > 0) {
+    scratch_counts_ = counts;
+    auto mid = scratch_counts_.begin() + std::ptrdiff_t(scratch_counts_.size() / 2);
+    std::nth_element(scratch_counts_.begin(), mid, scratch_counts_.end());
+    least = float(options_.min_voxel_fraction) * *mid;
+  }
+  for (std::size_t v = 0; v < points.size(); ++v)
+    if (counts[v] >= least) {
+      q_index_[v] = std::int32_t(q_.size());
+      q_.push_back(points[v]);
+    }
+}
+
 TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s) {
   if (!model_)
     throw core::Error("tracker: track() before initialise()");
@@ -534,9 +555,9 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
   TrackResult result;
   FrameStats& stats = result.stats;
   stats.input_points = cloud.size();
-  subsampler_.run(cloud, options_.voxel_m);
+  make_q(cloud);
   stats.subsample_ms = core::thread_cpu_ms() - t_start;
-  const std::vector<Eigen::Vector3f>& q = subsampler_.points();
+  const std::vector<Eigen::Vector3f>& q = q_;
   stats.fit_points = q.size();
 
   auto quality_ok = [&](const Pass& p) {
@@ -638,7 +659,9 @@ void ArticulatedTracker::last_labels(std::vector<std::int8_t>& labels) const {
   const std::vector<std::uint32_t>& voxel = subsampler_.voxel_of_point();
   labels.resize(voxel.size());
   for (std::size_t i = 0; i < voxel.size(); ++i)
-    labels[i] = voxel[i] < q_labels_.size() ? q_labels_[voxel[i]] : std::int8_t(-1);
+    labels[i] = voxel[i] < q_index_.size() && q_index_[voxel[i]] >= 0
+                    ? q_labels_[std::size_t(q_index_[voxel[i]])]
+                    : std::int8_t(-1);
 }
 
 }  // namespace ti::skeleton

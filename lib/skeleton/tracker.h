@@ -48,7 +48,10 @@ namespace ti::skeleton {
 
 struct TrackerOptions {
   ModelOptions model;
-  double voxel_m = 0.025;           // cluster Q voxel
+  double voxel_m = 0.025;  // cluster Q voxel
+  // Voxels of Q holding fewer than this fraction of the median voxel's input points are left out
+  // (isolated depth noise; relative, so that the density of the input does not matter).
+  double min_voxel_fraction = 0.2;
   double huber_m = 0.01;            // point-to-plane residual beyond which weights fall as 1/r
   int hierarchical_iterations = 1;  // steps per level of the tree
   int global_iterations = 6;        // Levenberg-Marquardt steps (kept or not)
@@ -145,6 +148,7 @@ class ArticulatedTracker {
 
   void run_pass(const core::Pose& pose, Pass& out, bool accumulate);
   core::Pose predict(double t_s) const;
+  void make_q(const core::PointCloud& cloud);  // cluster Q of a cloud into q_
   void search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats);
   // A fresh pass at `pose` and a fit from there; adds the passes, rejected steps and matching
   // time to `stats` and returns the fit's sequence of E.
@@ -169,6 +173,9 @@ class ArticulatedTracker {
   bool have_previous_ = false;
   TrackState state_ = TrackState::kTracking;
   VoxelSubsampler subsampler_;
+  std::vector<Eigen::Vector3f> q_;     // cluster Q of the last cloud
+  std::vector<std::int32_t> q_index_;  // per voxel of the subsampler: its point in q_, or -1
+  std::vector<float> scratch_counts_;
   std::vector<std::int8_t> q_labels_;  // per point of Q, after the last pass with labels
 };
 

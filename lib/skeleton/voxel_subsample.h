@@ -27,6 +27,8 @@ class VoxelSubsampler {
   static constexpr std::uint32_t kNone = 0xffffffffu;
   // The representatives, in the order their voxels were first met.
   const std::vector<Eigen::Vector3f>& points() const { return points_; }
+  // Per representative, how many input points it stands for.
+  const std::vector<float>& counts() const { return counts_; }
   // Per input point, the index of its representative (or kNone).
   const std::vector<std::uint32_t>& voxel_of_point() const { return voxel_of_point_; }
 
