@@ -9,6 +9,7 @@ ti_core_lib = static_library('ti_core',
   'core/rig.cpp',
   'core/ply.cpp',
   'core/skeleton.cpp',
+  'core/bvh.cpp',
   'core/file.cpp',
   include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep],
@@ -67,9 +68,11 @@ ti_capture_lib = static_library('ti_capture',
 ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
-# Articulated skeletons for tracking: the JSON skeleton and pose files (docs/skeleton-file.md).
+# Articulated skeletons for tracking: the JSON skeleton and pose files, skeletons from BVH
+# hierarchies (docs/skeleton-file.md).
 ti_skeleton_lib = static_library('ti_skeleton',
   'skeleton/skeleton_file.cpp',
+  'skeleton/bvh_skeleton.cpp',
   'skeleton/segmentation.cpp',
   'skeleton/closest_point_map.cpp',
   'skeleton/voxel_subsample.cpp',

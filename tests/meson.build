@@ -44,6 +44,7 @@ test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', tim
 test_skeleton = executable('test_skeleton',
   'skeleton/test_skeleton_file.cpp',
   'skeleton/test_segmentation.cpp',
+  'skeleton/test_bvh_skeleton.cpp',
   'skeleton/test_tracker.cpp',
   include_directories: tests_inc,
   dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, gtest_main_dep])

@@ -1,15 +1,7 @@
-// BVH motion files: parsing, forward kinematics, and playback retargeted onto another skeleton.
+// BVH motion files played on the studio performer: retargeting onto another skeleton.
 //
-// parse_bvh() reads any standard BVH file: a HIERARCHY of ROOT/JOINT nodes with OFFSET and
-// CHANNELS (any number and order of X/Y/Zposition and X/Y/Zrotation channels per joint, typically
-// 6 on the root and 3 elsewhere), End Site blocks, then MOTION with "Frames:" and "Frame Time:"
-// and one line of channel values per frame. LF, CRLF or CR line endings, tabs or spaces. Rotations
-// are in degrees and are applied in the order the CHANNELS line lists them (intrinsic: the local
-// rotation is R = R_c1 * R_c2 * R_c3 for channels c1 c2 c3), after the joint's translation
-// (OFFSET plus any position channels). Angles may wrap past 360 degrees.
-//
-// Errors throw core::Error naming the file (`name`) and the line, e.g.
-// "walk.bvh:212: frame 3 has 93 values, the hierarchy declares 96 channels".
+// The file format (parse_bvh(), BvhClip, forward kinematics, units) lives in core/bvh.h; its names
+// are also declared here, in ti::studio, for the studio's users.
 //
 // BvhMotion retargets a clip onto a target skeleton (normally performer_skeleton()): every target
 // link is mapped by name to a BVH joint (known naming schemes: docs/bvh.md), the link takes the
@@ -19,61 +11,35 @@
 // is as high above the floor as the BVH skeleton's (scaled), which keeps the feet on the floor.
 // Frames are interpolated (slerp) to any time.
 //
-// Thread-safety: BvhClip is a value type; BvhMotion is immutable after construction.
+// Errors throw core::Error naming the clip, e.g. when the target's links have no matching joints.
+//
+// Thread-safety: BvhClip and BvhOptions are value types; BvhMotion is immutable after
+// construction.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "core/bvh.h"
 #include "core/skeleton.h"
 #include "motion.h"
 
 namespace ti::studio {
 
-enum class BvhChannel { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
-
-struct BvhJoint {
-  std::string name;
-  int parent = -1;  // index into BvhClip::joints; parents precede children; -1 for the root
-  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // file units
-  std::vector<BvhChannel> channels;
-  int first_channel = 0;                    // index of its first value in a frame's values
-  std::optional<Eigen::Vector3d> end_site;  // End Site offset, file units
-};
-
-struct BvhClip {
-  std::string name;  // the name given to parse_bvh(), for messages
-  std::vector<BvhJoint> joints;
-  int channel_count = 0;
-  int frame_count = 0;
-  double frame_time_s = 0;
-  std::vector<double> values;  // frame_count x channel_count, frame-major
-
-  int find(std::string_view joint_name) const;  // -1 when absent
-  // Global transform of every joint in file units at frame `frame` (0-based), the root's parent
-  // being the identity: G_j = G_parent * Translation(offset + position channels) * rotations.
-  std::vector<Eigen::Isometry3d> global_transforms(int frame) const;
-  // The same for the rest pose (all channels zero).
-  std::vector<Eigen::Isometry3d> rest_transforms() const;
-};
-
-BvhClip parse_bvh(std::string_view text, std::string_view name);
-// Reads and parses a file; throws core::Error when it cannot be read.
-BvhClip load_bvh(const std::filesystem::path& path);
-
-// Length units a BVH file may use.
-enum class BvhUnit { kAuto, kMetre, kCentimetre, kMillimetre, kInch, kFoot, kCmu };
-// Metres per file unit of a unit (kCmu: 0.0254 / 0.45 m, the CMU ASF unit).
-double metres_per_unit(BvhUnit unit);
-// Guesses the unit from the rest-pose height of the skeleton (assumed to be an adult of 1.2 to
-// 2.2 m). Throws core::Error when no unit gives a plausible height.
-BvhUnit detect_unit(const BvhClip& clip);
-std::string_view unit_name(BvhUnit unit);  // "m", "cm", "mm", "inch", "foot", "cmu", "auto"
+// The file format, from core/bvh.h.
+using core::BvhChannel;
+using core::BvhClip;
+using core::BvhJoint;
+using core::BvhUnit;
+using core::detect_unit;
+using core::load_bvh;
+using core::metres_per_unit;
+using core::parse_bvh;
+using core::unit_name;
 
 struct BvhOptions {
   BvhUnit unit = BvhUnit::kAuto;
