@@ -8,7 +8,8 @@
  * with #tiskeltrack:segmentation, the link of every point. The cloud passes unchanged.
  *
  * The skeleton and its pose in the first frame come from #tiskeltrack:skeleton and
- * #tiskeltrack:initial-pose (JSON files, docs/skeleton-file.md) or, when those are not set,
+ * #tiskeltrack:initial-pose (JSON files, docs/skeleton-file.md; the skeleton may also be a BVH
+ * file's hierarchy) or, when those are not set,
  * from the first buffer's TiPoseMeta (tistudiosrc's true pose, carried through titrinocular and
  * tifuse). Without either the element fails with an error saying so.
  *
@@ -30,10 +31,12 @@
 #include <gst/gst.h>
 
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "core/bvh.h"
 #include "core/error.h"
 #include "elements.h"
 #include "gst/cloud_buffer.h"
@@ -42,6 +45,7 @@
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
 #include "param_flags.h"
+#include "skeleton/bvh_skeleton.h"
 #include "skeleton/skeleton_file.h"
 #include "skeleton/tracker.h"
 
@@ -117,14 +121,22 @@ static Settings copy_settings(TiSkelTrack* self) {
   return s;
 }
 
+// A skeleton path naming a BVH file (by its extension, any case).
+static bool is_bvh(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return g_ascii_strcasecmp(ext.c_str(), ".bvh") == 0;
+}
+
 static gboolean ti_skel_track_start(GstBaseTransform* trans) {
   auto* self = TI_SKEL_TRACK(trans);
   const Settings s = copy_settings(self);
   State st;
   try {
     if (!s.skeleton_path.empty()) {
-      auto skeleton =
-          std::make_shared<ti::core::Skeleton>(ti::skeleton::load_skeleton(s.skeleton_path));
+      auto skeleton = std::make_shared<ti::core::Skeleton>(
+          is_bvh(s.skeleton_path)
+              ? ti::skeleton::skeleton_from_bvh(ti::core::load_bvh(s.skeleton_path))
+              : ti::skeleton::load_skeleton(s.skeleton_path));
       if (!s.pose_path.empty())
         st.file_pose = ti::skeleton::load_pose(s.pose_path, *skeleton);
       st.skeleton = std::move(skeleton);
@@ -404,8 +416,9 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
   g_object_class_install_property(
       gobject_class, PROP_SKELETON,
       g_param_spec_string("skeleton", "Skeleton",
-                          "JSON skeleton file (docs/skeleton-file.md); empty: the skeleton of "
-                          "the first buffer's pose meta",
+                          "JSON skeleton file, or a BVH file whose hierarchy becomes the "
+                          "skeleton (docs/skeleton-file.md); empty: the skeleton of the first "
+                          "buffer's pose meta",
                           "", ready_only));
   g_object_class_install_property(
       gobject_class, PROP_INITIAL_POSE,

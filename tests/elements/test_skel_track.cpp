@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/gst_helpers.h"
+#include "common/shared_data.h"
 #include "gst/cloud_buffer.h"
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
@@ -141,6 +142,24 @@ TEST(SkelTrack, ABrokenSkeletonFileIsAnErrorNamingIt) {
       " ! fakesink");
   std::filesystem::remove(path);
   EXPECT_NE(e.find("broken.json"), std::string::npos) << e;
+}
+
+// A BVH file's hierarchy is a skeleton: it loads (a broken one would fail at start), and since it
+// is not the studio performer's, the pose meta cannot give its first pose.
+TEST(SkelTrack, ABvhHierarchyIsASkeleton) {
+  const auto path = ti::test::shared_data("mocap/cmu/131_01.bvh");
+  TI_REQUIRE_SHARED_DATA(path);
+  const std::string e = ti::test::pipeline_error(
+      "tistudiosrc output=rgbd num-buffers=1 ! tifuse ! tiskeltrack skeleton=" + path.string() +
+      " ! fakesink");
+  EXPECT_NE(e.find("not the skeleton of the stream's pose meta"), std::string::npos) << e;
+  const auto broken = ti::test::temp_path("broken.bvh");
+  std::ofstream(broken) << "HIERARCHY\nROOT Hips\n{\n";
+  const std::string b = ti::test::pipeline_error(
+      "tistudiosrc output=rgbd num-buffers=1 ! tifuse ! tiskeltrack skeleton=" + broken.string() +
+      " ! fakesink");
+  std::filesystem::remove(broken);
+  EXPECT_NE(b.find("broken.bvh"), std::string::npos) << b;
 }
 
 TEST(SkelTrack, APoseFileWithoutASkeletonFileIsRefused) {
