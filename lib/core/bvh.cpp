@@ -620,7 +620,7 @@ void check_clip(const BvhClip& clip) {
                 std::to_string(clip.channel_count) + " channels");
 }
 
-std::vector<Eigen::Isometry3d> transforms(const BvhClip& clip, const double* values) {
+std::vector<Eigen::Isometry3d> bvh_transforms(const BvhClip& clip, const double* values) {
   std::vector<Eigen::Isometry3d> g(clip.joints.size());
   for (size_t i = 0; i < clip.joints.size(); ++i) {
     const BvhJoint& j = clip.joints[i];
@@ -649,7 +649,7 @@ bool is_rotation(BvhChannel c) {
 }
 
 std::pair<double, double> rest_height_and_lowest(const BvhClip& clip) {
-  const std::vector<Eigen::Isometry3d> rest = transforms(clip, nullptr);
+  const std::vector<Eigen::Isometry3d> rest = bvh_transforms(clip, nullptr);
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (size_t i = 0; i < rest.size(); ++i) {
     const double y = rest[i].translation().y();
@@ -679,12 +679,12 @@ std::vector<Eigen::Isometry3d> BvhClip::global_transforms(int frame) const {
   if (frame < 0 || frame >= frame_count)
     throw Error("BVH clip " + quote(name) + ": frame " + std::to_string(frame) +
                 " out of range [0, " + std::to_string(frame_count) + ")");
-  return transforms(*this, values.data() + static_cast<size_t>(frame) * channel_count);
+  return bvh_transforms(*this, values.data() + static_cast<size_t>(frame) * channel_count);
 }
 
 std::vector<Eigen::Isometry3d> BvhClip::rest_transforms() const {
   check_clip(*this);
-  return transforms(*this, nullptr);
+  return bvh_transforms(*this, nullptr);
 }
 
 BvhClip parse_bvh(std::string_view text, std::string_view name) {

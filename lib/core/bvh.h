@@ -81,7 +81,7 @@ std::string_view unit_name(BvhUnit unit);  // "m", "cm", "mm", "inch", "foot", "
 void check_clip(const BvhClip& clip);
 // Global transforms of a checked clip (check_clip(), not repeated here) for one frame's values
 // (`values` points at channel_count numbers), or for the rest pose when `values` is nullptr.
-std::vector<Eigen::Isometry3d> transforms(const BvhClip& clip, const double* values);
+std::vector<Eigen::Isometry3d> bvh_transforms(const BvhClip& clip, const double* values);
 bool is_rotation(BvhChannel c);  // X, Y or Zrotation
 // Height (highest minus lowest y over the joints and End Sites) and lowest y of the rest pose of
 // a checked clip, in file units.

@@ -309,7 +309,7 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
   }
 
   // --- Rest pose of the BVH skeleton (rest global rotations are the identity)
-  const std::vector<Eigen::Isometry3d> rest = core::transforms(clip_, nullptr);
+  const std::vector<Eigen::Isometry3d> rest = core::bvh_transforms(clip_, nullptr);
   const double rest_height = core::rest_height_and_lowest(clip_).first;
   const double eps = 1e-4 * std::max(rest_height, 1e-12);
   std::vector<int> first_child(nj, -1);
@@ -431,8 +431,8 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
   };
   std::vector<double> bvh_low(nf);
   for (int f = 0; f < nf; ++f) {
-    const std::vector<Eigen::Isometry3d> g =
-        core::transforms(clip_, clip_.values.data() + static_cast<size_t>(f) * clip_.channel_count);
+    const std::vector<Eigen::Isometry3d> g = core::bvh_transforms(
+        clip_, clip_.values.data() + static_cast<size_t>(f) * clip_.channel_count);
     Quaterniond* out = frame_globals_.data() + static_cast<size_t>(f) * nl;
     for (int l = 0; l < nl; ++l) {
       const int j = mapping_[l];
