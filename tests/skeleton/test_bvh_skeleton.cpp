@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/error_of.h"
 #include "common/shared_data.h"
 #include "core/bvh.h"
 #include "core/error.h"
@@ -123,22 +124,6 @@ void expect_links(const core::Skeleton& s, const std::vector<Expected>& expected
     EXPECT_NEAR(l.radius_m, e.radius, 1e-12);
   }
 }
-
-std::string error_of(const auto& f) {
-  try {
-    f();
-  } catch (const core::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-#define EXPECT_ERROR_HAS(statement, text)                                               \
-  do {                                                                                  \
-    const std::string message_ = error_of([&] { (void)(statement); });                  \
-    EXPECT_NE(message_.find(text), std::string::npos)                                   \
-        << "expected an error containing '" << (text) << "', got '" << message_ << "'"; \
-  } while (0)
 
 // Highest minus lowest y over the joints and tips.
 double height_m(const core::Skeleton& s) {

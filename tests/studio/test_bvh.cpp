@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/error_of.h"
 #include "common/shared_data.h"
 #include "core/error.h"
 #include "studio/bvh.h"
@@ -49,24 +50,6 @@ std::string crlf(const std::string& s) {
   }
   return out;
 }
-
-// The message of the core::Error that `f` throws ("" when it throws nothing).
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const core::Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-#define EXPECT_ERROR_HAS(statement, text)                                               \
-  do {                                                                                  \
-    const std::string message_ = error_of([&] { (void)(statement); });                  \
-    EXPECT_NE(message_.find(text), std::string::npos)                                   \
-        << "expected an error containing '" << (text) << "', got '" << message_ << "'"; \
-  } while (0)
 
 // One frame of a synthetic file: rotations (degrees, in the joint's channel order) per joint,
 // the root's position channels.
@@ -1262,7 +1245,7 @@ TEST(BvhMotionErrors, UnknownSkeletonNamesTheMissingLink) {
   text = replaced(text, "JOINT lThigh", "JOINT leg_a");
   text = replaced(text, "JOINT rThigh", "JOINT leg_b");
   const BvhClip clip = parse_bvh(text, "nothigh.bvh");
-  const std::string message = error_of([&] { BvhMotion m(clip, performer_skeleton()); });
+  const std::string message = ti::test::error_of([&] { BvhMotion m(clip, performer_skeleton()); });
   EXPECT_NE(message.find("nothigh.bvh"), std::string::npos) << message;
   EXPECT_NE(message.find("thigh_l"), std::string::npos) << message;
   EXPECT_NE(message.find("lThigh"), std::string::npos) << message;     // a name tried
