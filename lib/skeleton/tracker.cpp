@@ -37,8 +37,10 @@ struct ArticulatedTracker::Pass {
   double sum_r2 = 0;
   std::vector<Matrix6d> S;
   std::vector<Vector6d> g;
-  std::vector<Eigen::Vector3d> joints;  // posed joint positions
-  std::vector<std::int8_t> labels;      // per point of Q
+  std::vector<Eigen::Vector3d> joints;     // posed joint positions
+  std::vector<std::int8_t> labels;         // per point of Q
+  std::vector<std::uint16_t> model_point;  // per point of Q with a label: its model point
+  std::vector<float> residual;             // ... and its point-to-plane residual
 };
 
 namespace {
@@ -83,10 +85,12 @@ struct PosedLink {
   Eigen::Vector3f centre, coarse_centre;
   float radius2, coarse_radius2;
   const LinkSurface* surface;
+  const float* weight;  // per model point: its reliability weight
 };
 
 // The links of `model` with a model, at transforms `t`; only those in `include` when given.
 std::vector<PosedLink> pose_links(const TrackingModel& model,
+                                  const std::vector<std::vector<float>>& weights,
                                   const std::vector<Eigen::Isometry3d>& t,
                                   const std::vector<bool>* include = nullptr) {
   std::vector<PosedLink> out;
@@ -98,7 +102,7 @@ std::vector<PosedLink> pose_links(const TrackingModel& model,
     const Eigen::Matrix3f r_inv = tf.linear().transpose();
     out.push_back({int(l), r_inv, -(r_inv * tf.translation()), tf.linear(), tf * s.map.centre(),
                    tf * s.coarse.centre(), s.map.radius() * s.map.radius(),
-                   s.coarse.radius() * s.coarse.radius(), &s});
+                   s.coarse.radius() * s.coarse.radius(), &s, weights[l].data()});
   }
   return out;
 }
@@ -138,6 +142,25 @@ double residual(const Match& m, const std::vector<PosedLink>& links) {
   return s.normals[m.k].dot(m.rest - s.points[m.k]);
 }
 
+// The residual a match is charged for: the point-to-plane residual r, and the part of the
+// distance along the plane beyond `slack_m` (0: none), so that points past the edge of a model,
+// which a plane alone would explain for nothing, are not free.
+double charged(const Match& m, double r, double slack_m) {
+  if (!(slack_m > 0))
+    return r;
+  const double along = std::sqrt(std::max(0.0, double(m.d2) - r * r));
+  const double over = std::max(0.0, along - slack_m);
+  return std::sqrt(r * r + over * over);
+}
+
+// The cost of a match with residual r: a model point of reliability w explains the point by w,
+// the rest of it costs what an unexplained point does.
+double match_cost(const Match& m, const std::vector<PosedLink>& links, double r, double delta,
+                  double unmatched_cost) {
+  const double w = links[m.a].weight[m.k];
+  return w * huber(r, delta) + (1 - w) * unmatched_cost;
+}
+
 }  // namespace
 
 ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions options)
@@ -152,10 +175,18 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
       !(options_.min_voxel_fraction >= 0 && options_.min_voxel_fraction < 1) ||
       !(options_.min_matched_fraction >= 0 && options_.min_matched_fraction <= 1) ||
       !(options_.relative_matched >= 0 && options_.relative_matched <= 1) ||
-      !(options_.max_rms_m > 0) || !(options_.relative_rms > 0) || !(options_.min_rms_m >= 0))
+      !(options_.max_rms_m > 0) || !(options_.relative_rms > 0) || !(options_.min_rms_m >= 0) ||
+      !(options_.slack_m >= 0) || options_.limb_candidates < 1 ||
+      options_.limb_refine_iterations < 0 ||
+      !(options_.reliability_rate >= 0 && options_.reliability_rate <= 1) ||
+      !(options_.reliability_quantile >= 0 && options_.reliability_quantile <= 1) ||
+      !(options_.reliability_deadzone_m >= 0) || !(options_.reliability_scale_m > 0) ||
+      !(options_.reliability_support >= 0) ||
+      !(options_.torso_max_angle_deg >= 0 && options_.torso_max_angle_deg <= 180))
     throw core::Error(
-        "tracker: invalid options (voxel, Huber and RMS limits must be positive, "
-        "iterations not negative, the fractions in [0, 1])");
+        "tracker: invalid options (voxel, Huber, RMS limits and reliability scale must be "
+        "positive, slack, dead zone, iterations and counts not negative, the fractions and rates "
+        "in [0, 1], the torso limit in [0, 180] degrees)");
   const int n = skeleton_.size();
   depth_.assign(std::size_t(n), 0);
   chain_.resize(std::size_t(n));
@@ -186,6 +217,11 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
       for (int d : subtree_[l])
         limbs_.push_back(d);  // the chain's links, top first
   }
+  // The torso: links below the root that are in no limb (spine, chest).
+  for (int l = 1; l < n; ++l) {
+    if (std::find(limbs_.begin(), limbs_.end(), l) == limbs_.end())
+      torso_.push_back(l);
+  }
 
   // Directions a limb is tried in: a Fibonacci lattice on the sphere.
   const int nd = options_.limb_directions;
@@ -201,6 +237,12 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
                                     double t_s) {
   const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(skeleton_, pose);
   model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
+  weights_.resize(model_->links.size());
+  excess_.resize(model_->links.size());
+  for (std::size_t l = 0; l < model_->links.size(); ++l) {
+    weights_[l].assign(model_->links[l].points.size(), 1.0f);
+    excess_[l].assign(model_->links[l].points.size(), 0.0f);
+  }
   // How many points of Q each link holds in the first frame (for the limb search).
   make_q(cloud);
   Pass pass;
@@ -213,6 +255,7 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
   matched_mean_ = q_size ? double(pass.matched) / double(q_size) : 1;
   rms_mean_ = pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0;
   good_ = {pose, t_s};
+  reference_ = pose;
   have_previous_ = false;
   state_ = TrackState::kTracking;
   q_labels_.clear();
@@ -229,13 +272,16 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   out.g.assign(std::size_t(links), Vector6d::Zero());
   const std::vector<Eigen::Vector3f>& q = q_;
   out.labels.assign(q.size(), -1);
+  out.model_point.resize(q.size());
+  out.residual.resize(q.size());
 
-  const std::vector<PosedLink> active = pose_links(*model_, t);
+  const std::vector<PosedLink> active = pose_links(*model_, weights_, t);
   const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
   const double reach = options_.model.coarse_reach_m;
   const auto reach2 = float(reach * reach);
   const double delta = options_.huber_m;
   const double unmatched_cost = huber(reach, delta);
+  const double slack = options_.slack_m;
   for (std::size_t i = 0; i < q.size(); ++i) {
     const Eigen::Vector3f& y = q[i];
     const Match m = match_point(y, active, reach2);
@@ -246,15 +292,18 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     const PosedLink& ac = active[m.a];
     const Eigen::Vector3f& n_rest = ac.surface->normals[m.k];
     const double r = residual(m, active);
-    out.error += huber(r, delta);
+    const double rc = charged(m, r, slack);
+    out.error += match_cost(m, active, rc, delta, unmatched_cost);
     if (m.d2 <= fine2) {
       out.sum_r2 += r * r;
       ++out.matched;
       out.labels[i] = std::int8_t(ac.link);
+      out.model_point[i] = std::uint16_t(m.k);
+      out.residual[i] = float(r);
     }
     if (!accumulate)
       continue;
-    const double w = std::abs(r) <= delta ? 1.0 : delta / std::abs(r);
+    const double w = double(ac.weight[m.k]) * (rc <= delta ? 1.0 : delta / rc);
     const Eigen::Vector3d n = (ac.r * n_rest).cast<double>();
     const Eigen::Vector3d yd = y.cast<double>();
     Vector6d v;
@@ -285,7 +334,21 @@ core::Pose ArticulatedTracker::apply_step(const core::Pose& pose,
     const Eigen::Quaterniond local_q = p < 0 ? q : global[p].conjugate() * q * global[p];
     out.local_rotations[l] = (local_q * pose.local_rotations[l]).normalized();
   }
+  limit_torso(out);
   return out;
+}
+
+void ArticulatedTracker::limit_torso(core::Pose& pose) const {
+  if (!(options_.torso_max_angle_deg > 0) || reference_.local_rotations.empty())
+    return;
+  const double limit = options_.torso_max_angle_deg * std::numbers::pi / 180;
+  for (int l : torso_) {
+    const Eigen::Quaterniond& ref = reference_.local_rotations[l];
+    Eigen::Quaterniond& q = pose.local_rotations[l];
+    const double angle = ref.angularDistance(q);
+    if (angle > limit)
+      q = ref.slerp(limit / angle, q).normalized();
+  }
 }
 
 void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, int global_iterations,
@@ -417,6 +480,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
   const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
   const double delta = options_.huber_m;
   const double unmatched_cost = huber(options_.model.coarse_reach_m, delta);
+  const double slack = options_.slack_m;
   std::vector<bool> searched(std::size_t(skeleton_.size()), false);
   for (int limb : limbs_) {
     if (skeleton_.links[limb].parent >= 0 && searched[skeleton_.links[limb].parent])
@@ -433,17 +497,17 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     }
     for (const std::int8_t l : pass.labels)
       support += l >= 0 && in[l];
+    const Eigen::Vector3f joint = pass.joints[limb].cast<float>();
+    const auto near2 = float(std::pow(reach + radius + options_.model.reach_m, 2));
     if (expected < 20 || support >= options_.limb_support * expected)
       continue;
     // The points within the limb's reach, and what each costs explained by the other links:
     // the objective over them is what a place of the limb changes.
-    const Eigen::Vector3f joint = pass.joints[limb].cast<float>();
-    const auto near2 = float(std::pow(reach + radius + options_.model.reach_m, 2));
     const std::vector<Eigen::Isometry3d> t_now = core::forward_kinematics(skeleton_, pose);
     std::vector<bool> out(in.size());
     for (std::size_t l = 0; l < in.size(); ++l)
       out[l] = !in[l];
-    const std::vector<PosedLink> others = pose_links(*model_, t_now, &out);
+    const std::vector<PosedLink> others = pose_links(*model_, weights_, t_now, &out);
     std::vector<std::uint32_t> local;
     std::vector<double> other_cost;
     std::size_t unexplained = 0;
@@ -452,47 +516,149 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
         continue;
       const Match m = match_point(q[i], others, reach2);
       local.push_back(std::uint32_t(i));
-      other_cost.push_back(m.a < 0 ? unmatched_cost : huber(residual(m, others), delta));
+      other_cost.push_back(m.a < 0 ? unmatched_cost
+                                   : match_cost(m, others, charged(m, residual(m, others), slack),
+                                                delta, unmatched_cost));
       unexplained += pass.labels[i] < 0 || in[pass.labels[i]];
     }
     if (double(unexplained) < 0.3 * expected)
       continue;  // the limb is hidden or gone: nothing to find
     ++stats.limbs_searched;
     searched[limb] = true;
-    auto local_error = [&](const core::Pose& p) {
+    std::vector<bool> top_only(in.size(), false);
+    top_only[limb] = true;
+    auto local_error = [&](const core::Pose& p, const std::vector<bool>& which) {
       const std::vector<PosedLink> mine =
-          pose_links(*model_, core::forward_kinematics(skeleton_, p), &in);
+          pose_links(*model_, weights_, core::forward_kinematics(skeleton_, p), &which);
       double e = 0;
       for (std::size_t j = 0; j < local.size(); ++j) {
         const Match m = match_point(q[local[j]], mine, reach2);
-        e += std::min(other_cost[j], m.a < 0 ? unmatched_cost : huber(residual(m, mine), delta));
+        e += std::min(other_cost[j], m.a < 0
+                                         ? unmatched_cost
+                                         : match_cost(m, mine, charged(m, residual(m, mine), slack),
+                                                      delta, unmatched_cost));
       }
       return e;
     };
 
     const std::vector<Eigen::Quaterniond> global = core::global_rotations(skeleton_, pose);
-    const Eigen::Vector3d axis = global[limb] * skeleton_.links[limb].axis_rest();
-    const int parent = skeleton_.links[limb].parent;
     const int child = links.size() > 1 ? links[1] : -1;
-    const double current = local_error(pose);
-    std::vector<std::pair<double, core::Pose>> best;  // the few lowest, ascending
-    constexpr std::size_t kKeep = 3;
-    for (const Eigen::Vector3d& d : directions_)
-      for (int variant = 0; variant < (child >= 0 ? 2 : 1); ++variant) {
-        core::Pose p = pose;
-        const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, d);
-        p.local_rotations[limb] = (global[parent].conjugate() * swing * global[limb]).normalized();
-        if (variant == 1)
-          p.local_rotations[child] = Eigen::Quaterniond::Identity();
-        const double e = local_error(p);
-        if (e >= current || (best.size() == kKeep && e >= best.back().first))
-          continue;
-        if (best.size() == kKeep)
-          best.pop_back();
-        best.insert(std::upper_bound(best.begin(), best.end(), e,
-                                     [](double v, const auto& b) { return v < b.first; }),
-                    {e, p});
+    const double current = local_error(pose, in);
+    using Scored = std::vector<std::pair<double, core::Pose>>;  // the few lowest, ascending
+    const auto capacity = std::size_t(std::max(3, options_.limb_candidates));
+    auto keep = [&](Scored& list, double e, double limit, const core::Pose& p) {
+      if (e >= limit || (list.size() == capacity && e >= list.back().first))
+        return;
+      if (list.size() == capacity)
+        list.pop_back();
+      list.insert(std::upper_bound(list.begin(), list.end(), e,
+                                   [](double v, const auto& b) { return v < b.first; }),
+                  {e, p});
+    };
+    Scored best, best_top;
+    // The link swung to `d`, keeping its twist, in a pose whose global rotations are `g`.
+    auto swung = [&](const core::Pose& from, const std::vector<Eigen::Quaterniond>& g, int link,
+                     const Eigen::Vector3d& d) {
+      core::Pose p = from;
+      const Eigen::Vector3d a = g[link] * skeleton_.links[link].axis_rest();
+      const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(a, d);
+      const int up = skeleton_.links[link].parent;
+      p.local_rotations[link] = (g[up].conjugate() * swing * g[link]).normalized();
+      return p;
+    };
+    // Stage 1: the limb's first link in every direction, the rest of the limb as it is or
+    // straightened, scored over the whole limb; and scored by the first link alone (so that a
+    // wrongly bent knee or elbow does not hide the right direction).
+    for (const Eigen::Vector3d& d : directions_) {
+      core::Pose p = swung(pose, global, limb, d);
+      keep(best, local_error(p, in), current, p);
+      if (child < 0)
+        continue;
+      keep(best_top, local_error(p, top_only), std::numeric_limits<double>::infinity(), p);
+      p.local_rotations[child] = Eigen::Quaterniond::Identity();
+      keep(best, local_error(p, in), current, p);
+    }
+    if (child >= 0) {
+      // Stage 2: from each of the best places, the next link in every direction too.
+      Scored seeds = best;
+      seeds.insert(seeds.end(), best_top.begin(), best_top.end());
+      for (const auto& [e, p1] : seeds) {
+        const std::vector<Eigen::Quaterniond> g1 = core::global_rotations(skeleton_, p1);
+        for (const Eigen::Vector3d& d : directions_) {
+          const core::Pose p = swung(p1, g1, child, d);
+          keep(best, local_error(p, in), current, p);
+        }
       }
+    }
+    // Each place refined on its own: Gauss-Newton over the limb's rotations, from the points
+    // within its reach that it explains better than the other links do.
+    auto refine = [&](core::Pose& p, double& e) {
+      for (int it = 0; it < options_.limb_refine_iterations; ++it) {
+        const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(skeleton_, p);
+        const std::vector<Eigen::Vector3d> joints = core::joint_positions(skeleton_, t);
+        const std::vector<PosedLink> mine = pose_links(*model_, weights_, t, &in);
+        std::vector<Matrix6d> S(links.size(), Matrix6d::Zero());
+        std::vector<Vector6d> g(links.size(), Vector6d::Zero());
+        std::vector<int> slot(in.size(), -1);
+        for (std::size_t k = 0; k < links.size(); ++k)
+          slot[links[k]] = int(k);
+        for (std::size_t j = 0; j < local.size(); ++j) {
+          const Eigen::Vector3f& y = q[local[j]];
+          const Match m = match_point(y, mine, reach2);
+          if (m.a < 0)
+            continue;
+          const double r = residual(m, mine);
+          const double rc = charged(m, r, slack);
+          if (match_cost(m, mine, rc, delta, unmatched_cost) >= other_cost[j])
+            continue;
+          const PosedLink& pl = mine[m.a];
+          const double w = double(pl.weight[m.k]) * (rc <= delta ? 1.0 : delta / rc);
+          const Eigen::Vector3d n = (pl.r * pl.surface->normals[m.k]).cast<double>();
+          Vector6d v;
+          v.head<3>() = y.cast<double>().cross(n);
+          v.tail<3>() = n;
+          S[slot[pl.link]] += w * v * v.transpose();
+          g[slot[pl.link]] += (w * r) * v;
+        }
+        const int dims = 3 * int(links.size());
+        Eigen::MatrixXd h = Eigen::MatrixXd::Zero(dims, dims);
+        Eigen::VectorXd b = Eigen::VectorXd::Zero(dims);
+        for (std::size_t k = 0; k < links.size(); ++k) {
+          // The limb's links that move link k: its ancestors within the limb, and itself.
+          std::vector<std::pair<int, Eigen::Matrix<double, 3, 6>>> blocks;
+          for (int a : chain_[links[k]])
+            if (in[a])
+              blocks.emplace_back(3 * slot[a], block_of_rotation(joints[a]));
+          for (const auto& [ia, aa] : blocks) {
+            b.segment<3>(ia) += aa * g[k];
+            for (const auto& [ib, ab] : blocks)
+              h.block<3, 3>(ia, ib) += aa * S[k] * ab.transpose();
+          }
+        }
+        if (!(h.trace() > 0))
+          break;
+        const Eigen::VectorXd x = solve_damped(h, b, 1e-2);
+        Eigen::VectorXd step = Eigen::VectorXd::Zero(3 + 3 * skeleton_.size());
+        for (std::size_t k = 0; k < links.size(); ++k)
+          step.segment<3>(3 + 3 * links[k]) = x.segment<3>(3 * std::ptrdiff_t(k));
+        if (!step.allFinite())
+          break;
+        const core::Pose next = apply_step(p, step);
+        const double e_next = local_error(next, in);
+        if (!(e_next < e))
+          break;
+        p = next;
+        e = e_next;
+      }
+    };
+    if (options_.limb_refine_iterations > 0) {
+      for (auto& [e, p] : best)
+        refine(p, e);
+      std::sort(best.begin(), best.end(),
+                [](const auto& a, const auto& b) { return a.first < b.first; });
+    }
+    if (best.size() > 3)
+      best.resize(3);
     // Refine the best places and keep one only when the whole objective falls.
     for (auto& [e, candidate] : best) {
       Pass trial;
@@ -506,6 +672,41 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     }
   }
   stats.limb_search_ms += core::thread_cpu_ms() - t_start;
+}
+
+void ArticulatedTracker::update_reliability(const Pass& pass) {
+  const int links = skeleton_.size();
+  // Per link, the reference level of this frame's squared residuals: a low quantile, so that a
+  // link whose whole fit is off (all its residuals up) blames no point of its own.
+  std::vector<std::vector<float>> r2(static_cast<std::size_t>(links));
+  for (std::size_t i = 0; i < pass.labels.size(); ++i)
+    if (pass.labels[i] >= 0)
+      r2[pass.labels[i]].push_back(pass.residual[i] * pass.residual[i]);
+  std::vector<float> reference(std::size_t(links), 0);
+  for (int l = 0; l < links; ++l) {
+    std::vector<float>& v = r2[l];
+    if (v.size() < 8 || double(v.size()) < options_.reliability_support * expected_[l]) {
+      reference[l] = std::numeric_limits<float>::infinity();  // too few to judge
+      continue;
+    }
+    auto at = v.begin() + std::ptrdiff_t(double(v.size() - 1) * options_.reliability_quantile);
+    std::nth_element(v.begin(), at, v.end());
+    reference[l] = *at;
+  }
+  const auto rate = float(options_.reliability_rate);
+  const auto scale2 = float(options_.reliability_scale_m * options_.reliability_scale_m);
+  const auto deadzone = float(options_.reliability_deadzone_m);
+  for (std::size_t i = 0; i < pass.labels.size(); ++i) {
+    const int l = pass.labels[i];
+    if (l < 0 || !std::isfinite(reference[l]))
+      continue;
+    const std::uint16_t k = pass.model_point[i];
+    const float excess = std::pow(
+        std::max(0.0f, std::abs(pass.residual[i]) - std::sqrt(reference[l]) - deadzone), 2.0f);
+    float& e = excess_[l][k];
+    e += rate * (excess - e);
+    weights_[l][k] = 1 / (1 + e / scale2);
+  }
 }
 
 core::Pose ArticulatedTracker::predict(double t_s) const {
@@ -569,6 +770,7 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
   };
 
   core::Pose pose = state_ == TrackState::kLost ? good_.pose : predict(t_s);
+  limit_torso(pose);
   Pass pass;
   bool good = false, searched = false;
   if (!q.empty()) {
@@ -633,6 +835,8 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
     state_ = recovered ? TrackState::kRecovered : TrackState::kTracking;
     matched_mean_ = 0.9 * matched_mean_ + 0.1 * stats.matched_fraction;
     rms_mean_ = 0.9 * rms_mean_ + 0.1 * stats.rms_m;
+    if (options_.reliability_rate > 0)
+      update_reliability(pass);
     q_labels_ = std::move(pass.labels);
   } else {
     state_ = TrackState::kLost;

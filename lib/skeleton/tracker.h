@@ -52,7 +52,10 @@ struct TrackerOptions {
   // Voxels of Q holding fewer than this fraction of the median voxel's input points are left out
   // (isolated depth noise; relative, so that the density of the input does not matter).
   double min_voxel_fraction = 0.2;
-  double huber_m = 0.01;            // point-to-plane residual beyond which weights fall as 1/r
+  double huber_m = 0.01;  // residual beyond which weights fall as 1/r
+  // A match is charged its point-to-plane residual and, beyond slack_m, its distance along the
+  // plane (a point past the edge of a model is not explained for nothing; 0: plane only).
+  double slack_m = 0.015;
   int hierarchical_iterations = 1;  // steps per level of the tree
   int global_iterations = 6;        // Levenberg-Marquardt steps (kept or not)
   bool predict = true;              // constant-velocity prediction from the last two frames
@@ -69,12 +72,33 @@ struct TrackerOptions {
   int recovery_turns = 8;  // hypotheses per recovery attempt, turned 360/n degrees apart
   // Limb search: when a link of a limb (a chain of links hanging from a branching link: legs,
   // arms, the head) and the links below it hold fewer than limb_support x the points they held
-  // in the first frame, the link is tried in limb_directions directions about its joint (and
-  // with the next link straightened), each scored by the objective over the points within the
-  // limb's reach; the best three are refined and one is kept when the whole objective falls.
+  // in the first frame, the link is tried in limb_directions directions about its joint (with
+  // the next link as it was, or straightened), then the next link too from the best of those;
+  // each place is scored by the objective over the points within the limb's reach. The best
+  // limb_candidates are refined on their own (limb_refine_iterations Gauss-Newton steps over
+  // the limb's rotations), the best three of them with the whole skeleton, and one is kept when
+  // the whole objective falls.
   bool limb_search = true;
   double limb_support = 0.6;
   int limb_directions = 48;
+  int limb_candidates = 8;
+  int limb_refine_iterations = 4;
+  // Model reliability: per model point, a running mean (rate reliability_rate per good frame; 0
+  // turns it off) of the squared excess of the residuals matched to it over the
+  // reliability_quantile of its link's residuals in that frame plus reliability_deadzone_m.
+  // A point of weight 1 / (1 + mean / reliability_scale_m^2) explains a match by that fraction
+  // and leaves the rest of it unexplained, so parts that do not move with their link (a tunic
+  // over the thighs) stop pulling it. A link is judged only in frames where it holds at least
+  // reliability_support x its first frame's points (a link off its points blames no point).
+  double reliability_rate = 0.1;
+  double reliability_quantile = 0.25;
+  double reliability_deadzone_m = 0.01;
+  double reliability_scale_m = 0.01;
+  double reliability_support = 0.7;
+  // The torso's links (below the root, in no limb: spine, chest) turn at most this far from
+  // their first frame's rotation relative to their parent (a pelvis turned round with a spine
+  // twisted back is no pose; 0: no limit).
+  double torso_max_angle_deg = 60;
 };
 
 enum class TrackState : std::uint8_t {
@@ -150,18 +174,22 @@ class ArticulatedTracker {
   core::Pose predict(double t_s) const;
   void make_q(const core::PointCloud& cloud);  // cluster Q of a cloud into q_
   void search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats);
+  void update_reliability(const Pass& pass);
   // A fresh pass at `pose` and a fit from there; adds the passes, rejected steps and matching
   // time to `stats` and returns the fit's sequence of E.
   std::vector<double> fit_from(core::Pose& pose, Pass& pass, FrameStats& stats);
   void fit(core::Pose& pose, Pass& pass, FrameStats& stats, int global_iterations,
            bool hierarchical);
   core::Pose apply_step(const core::Pose& pose, const Eigen::VectorXd& step) const;
+  void limit_torso(core::Pose& pose) const;
 
   core::Skeleton skeleton_;
   TrackerOptions options_;
   std::optional<TrackingModel> model_;
   std::vector<int> depth_;                   // per link
   std::vector<int> limbs_;                   // first links of limbs (see limb_search)
+  std::vector<int> torso_;                   // links in no limb, but the root
+  core::Pose reference_;                     // the first frame's pose
   std::vector<std::vector<int>> subtree_;    // per link: itself and its descendants
   std::vector<Eigen::Vector3d> directions_;  // of the limb search, unit
   std::vector<double> expected_;             // per link: points of Q in the first frame
@@ -176,7 +204,9 @@ class ArticulatedTracker {
   std::vector<Eigen::Vector3f> q_;     // cluster Q of the last cloud
   std::vector<std::int32_t> q_index_;  // per voxel of the subsampler: its point in q_, or -1
   std::vector<float> scratch_counts_;
-  std::vector<std::int8_t> q_labels_;  // per point of Q, after the last pass with labels
+  std::vector<std::int8_t> q_labels_;        // per point of Q, after the last pass with labels
+  std::vector<std::vector<float>> weights_;  // per link, per model point: reliability weight
+  std::vector<std::vector<float>> excess_;   // ... and its running mean excess squared residual
 };
 
 }  // namespace ti::skeleton
