@@ -159,6 +159,10 @@ class ArticulatedTracker {
   // The objective E of `pose` against the cloud last passed to track() (see the file comment).
   double objective(const core::Pose& pose);
 
+  // Per model point of `link` (model().links[link].points), its reliability weight: 1 for a
+  // point that moves with its link, towards 0 for one that does not (TrackerOptions).
+  const std::vector<float>& reliability(int link) const { return weights_.at(std::size_t(link)); }
+
   // The last good pose.
   const core::Pose& pose() const { return good_.pose; }
   TrackState state() const { return state_; }

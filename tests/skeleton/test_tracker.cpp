@@ -2,6 +2,7 @@
 // The bounds: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 
@@ -40,27 +41,97 @@ TEST(Tracker, FollowsTheProceduralFormFor1000FramesWithoutDrift) {
   EXPECT_EQ(s.lost, 0);
 }
 
-// The CMU clips (a fast dance: feet move up to 36 cm between frames at 15 frames/s).
+// The CMU clips (subject 131 walking, starting and stopping, with fast leg swings and a deep
+// crouch: feet move up to 36 cm between frames at 15 frames/s).
 TEST(Tracker, FollowsCmuMotion) {
   struct Case {
     const char* name;
     double max_mean_m, max_p95_m;
   };
-  // 131_01 does not reach the 6 cm 95th percentile yet (a leg is lost for a few frames when it
-  // kicks): its bound guards what it reaches.
-  for (const Case& c : {Case{"131_02.bvh", 0.03, 0.06}, Case{"131_01.bvh", 0.03, 0.12}}) {
+  for (const Case& c : {Case{"131_02.bvh", 0.03, 0.06}, Case{"131_01.bvh", 0.03, 0.06}}) {
     const auto settings = cmu(c.name);
     TI_REQUIRE_SHARED_DATA(settings.motion_path);
     const auto performer = ti::test::make_performer(settings);
     ArticulatedTracker tracker(performer->skeleton());
     const int frames = int(*performer->motion().duration_s() * 15);
-    const auto s =
-        ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0);
+    // The torso never turns further from the first frame than the tracker's limit.
+    const int torso[] = {performer->skeleton().require("spine", "test"),
+                         performer->skeleton().require("chest", "test")};
+    const std::vector<Eigen::Quaterniond> first = performer->pose(0).pose.local_rotations;
+    const double limit = tracker.options().torso_max_angle_deg * M_PI / 180 + 1e-6;
+    double widest = 0;
+    const auto s = ti::test::run_tracking(
+        tracker, ti::test::body_source(*performer, 75000), frames, 15, 0, {},
+        [&](int, const ti::skeleton::TrackResult& r, const ti::test::TrackingFrame&) {
+          for (const int l : torso)
+            widest = std::max(widest, first[l].angularDistance(r.pose.local_rotations[l]));
+        });
     ti::test::print_summary(std::string(c.name) + ", body samples", s);
     EXPECT_LE(s.mean_m, c.max_mean_m) << c.name;
     EXPECT_LE(s.p95_m, c.max_p95_m) << c.name;
     EXPECT_TRUE(s.monotone) << c.name;
+    EXPECT_LE(widest, limit) << c.name;
   }
+}
+
+// The tunic lags the hips and swings as the performer walks: the thighs' model points it covers
+// lose reliability, while the links that move rigidly keep theirs.
+TEST(Tracker, ModelPointsThatDoNotFollowTheirLinkLoseReliability) {
+  const auto settings = cmu("131_02.bvh");
+  TI_REQUIRE_SHARED_DATA(settings.motion_path);
+  const auto performer = ti::test::make_performer(settings);
+  ArticulatedTracker tracker(performer->skeleton());
+  const int frames = int(*performer->motion().duration_s() * 15);
+  ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0);
+  // The fraction of a link's model points trusted less than half.
+  auto distrusted = [&](const char* name) {
+    const std::vector<float>& w = tracker.reliability(performer->skeleton().require(name, "test"));
+    const auto low = std::count_if(w.begin(), w.end(), [](float x) { return x < 0.5f; });
+    return w.empty() ? 0.0 : double(low) / double(w.size());
+  };
+  for (const char* name : {"thigh_l", "thigh_r"}) {
+    std::printf("%s: %.1f %% of the model distrusted\n", name, 100 * distrusted(name));
+    EXPECT_GT(distrusted(name), 0.05) << name;
+  }
+  for (const char* name : {"chest", "head", "upper_arm_l", "forearm_r", "shin_l"}) {
+    std::printf("%s: %.1f %% of the model distrusted\n", name, 100 * distrusted(name));
+    EXPECT_LT(distrusted(name), 0.02) << name;
+  }
+}
+
+// A point in the plane of a model point but past the model's edge is charged its distance along
+// the plane beyond the slack: a cylinder that grows 4 cm past its model's end costs more, and
+// with no slack (plane only) it costs next to nothing.
+TEST(Tracker, ChargesPointsPastTheEdgeOfAModel) {
+  ti::core::Skeleton bar;
+  bar.links.push_back({"bar", -1, {0, 0.5, 0}, {0, 0.8, 0}, 0.05});
+  auto cylinder = [](double top_m) {
+    ti::core::PointCloud c;
+    for (double y = 0.5; y <= top_m + 1e-9; y += 0.004)
+      for (int k = 0; k < 80; ++k) {
+        const double a = 2 * M_PI * k / 80;
+        c.push_back(Eigen::Vector3f(float(0.05 * std::cos(a)), float(y), float(0.05 * std::sin(a))),
+                    {128, 128, 128});
+      }
+    return c;
+  };
+  const ti::core::Pose rest = ti::core::Pose::rest(bar);
+  double added[2] = {0, 0};
+  for (int with_slack = 0; with_slack < 2; ++with_slack) {
+    ti::skeleton::TrackerOptions o;
+    o.slack_m = with_slack ? 0.015 : 0;
+    o.reliability_rate = 0;
+    ArticulatedTracker tracker(bar, o);
+    const ti::core::PointCloud model = cylinder(0.8), longer = cylinder(0.84);
+    tracker.initialise(model, rest, 0);
+    tracker.track(model, 1 / 15.0);
+    const double e_model = tracker.objective(rest);
+    tracker.track(longer, 2 / 15.0);
+    added[with_slack] = tracker.objective(rest) - e_model;
+  }
+  std::printf("4 cm past the end adds %.2e without slack, %.2e with\n", added[0], added[1]);
+  EXPECT_GT(added[1], 1e-3);
+  EXPECT_LT(added[0], 0.2 * added[1]);
 }
 
 // The 12 clusters' true depth fused as tifuse does (what the camera rig sees, not the whole
