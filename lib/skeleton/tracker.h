@@ -23,6 +23,11 @@
 // fine map answers), and keeps the nearest. The error is point-to-plane (the model point's
 // normal), with Huber weights beyond `huber_m`; unmatched points (clutter, parts the skeleton
 // does not model) cost a constant, so they neither pull links nor reward a link for leaving.
+// A match is charged its distance along the plane too, beyond a slack (TrackerOptions::slack_m),
+// and counts by its model point's reliability: a weight learnt from the residuals matched to the
+// point in past frames (TrackerOptions::reliability_rate), so that model parts that do not move
+// with their link stop pulling it. The torso's links turn only so far from the first frame
+// (TrackerOptions::torso_max_angle_deg).
 //
 // The objective E is the sum of the robust costs of all points of Q. Each step (of a level of the
 // hierarchy, or of Levenberg-Marquardt) is kept only when E does not increase with the new
@@ -156,7 +161,8 @@ class ArticulatedTracker {
   // the fine reach (-1: none, and every point of a lost frame).
   void last_labels(std::vector<std::int8_t>& labels) const;
 
-  // The objective E of `pose` against the cloud last passed to track() (see the file comment).
+  // The objective E of `pose` against the cloud last passed to track(), with the reliability
+  // weights as they are now (see the file comment).
   double objective(const core::Pose& pose);
 
   // Per model point of `link` (model().links[link].points), its reliability weight: 1 for a
