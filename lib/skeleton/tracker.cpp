@@ -81,7 +81,8 @@ struct PosedLink {
   int link;
   Eigen::Matrix3f r_inv;  // world -> rest
   Eigen::Vector3f t_inv;
-  Eigen::Matrix3f r;  // rest -> world (normals)
+  Eigen::Matrix3f r;  // rest -> world
+  Eigen::Vector3f t;
   Eigen::Vector3f centre, coarse_centre;
   float radius2, coarse_radius2;
   const LinkSurface* surface;
@@ -100,8 +101,8 @@ std::vector<PosedLink> pose_links(const TrackingModel& model,
       continue;
     const Eigen::Isometry3f tf = t[l].cast<float>();
     const Eigen::Matrix3f r_inv = tf.linear().transpose();
-    out.push_back({int(l), r_inv, -(r_inv * tf.translation()), tf.linear(), tf * s.map.centre(),
-                   tf * s.coarse.centre(), s.map.radius() * s.map.radius(),
+    out.push_back({int(l), r_inv, -(r_inv * tf.translation()), tf.linear(), tf.translation(),
+                   tf * s.map.centre(), tf * s.coarse.centre(), s.map.radius() * s.map.radius(),
                    s.coarse.radius() * s.coarse.radius(), &s, weights[l].data()});
   }
   return out;
@@ -161,6 +162,20 @@ double match_cost(const Match& m, const std::vector<PosedLink>& links, double r,
   return w * huber(r, delta) + (1 - w) * unmatched_cost;
 }
 
+// What the sampled model points of `links` that have no point of the cloud near them cost, each
+// `cost` times its reliability.
+double uncovered_cost(const std::vector<PosedLink>& links, const OccupancyGrid& occupied,
+                      double cost) {
+  if (!(cost > 0))
+    return 0;
+  double e = 0;
+  for (const PosedLink& pl : links)
+    for (const std::uint32_t k : pl.surface->sample)
+      if (!occupied.near(pl.r * pl.surface->points[k] + pl.t))
+        e += cost * double(pl.weight[k]);
+  return e;
+}
+
 }  // namespace
 
 ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions options)
@@ -182,7 +197,8 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
       !(options_.reliability_quantile >= 0 && options_.reliability_quantile <= 1) ||
       !(options_.reliability_deadzone_m >= 0) || !(options_.reliability_scale_m > 0) ||
       !(options_.reliability_support >= 0) ||
-      !(options_.torso_max_angle_deg >= 0 && options_.torso_max_angle_deg <= 180))
+      !(options_.torso_max_angle_deg >= 0 && options_.torso_max_angle_deg <= 180) ||
+      !(options_.uncovered_fraction >= 0 && options_.uncovered_fraction <= 1))
     throw core::Error(
         "tracker: invalid options (voxel, Huber, RMS limits and reliability scale must be "
         "positive, slack, dead zone, iterations and counts not negative, the fractions and rates "
@@ -253,7 +269,10 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
       expected_[l] += 1;
   const std::size_t q_size = q_.size();
   matched_mean_ = q_size ? double(pass.matched) / double(q_size) : 1;
-  rms_mean_ = pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0;
+  // The model was made from this very frame, so its residuals are lower than any later frame's
+  // can be: the running mean starts no lower than the depth noise of a good fit.
+  rms_mean_ = std::max(options_.min_rms_m,
+                       pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0);
   good_ = {pose, t_s};
   reference_ = pose;
   have_previous_ = false;
@@ -312,6 +331,7 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     out.S[ac.link].selfadjointView<Eigen::Upper>().rankUpdate(v, w);
     out.g[ac.link] += (w * r) * v;
   }
+  out.error += uncovered_cost(active, occupied_, options_.uncovered_fraction * unmatched_cost);
   if (accumulate)
     for (Matrix6d& s : out.S)
       s.triangularView<Eigen::StrictlyLower>() = s.transpose();
@@ -538,7 +558,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
                                          : match_cost(m, mine, charged(m, residual(m, mine), slack),
                                                       delta, unmatched_cost));
       }
-      return e;
+      return e + uncovered_cost(mine, occupied_, options_.uncovered_fraction * unmatched_cost);
     };
 
     const std::vector<Eigen::Quaterniond> global = core::global_rotations(skeleton_, pose);
@@ -747,6 +767,7 @@ void ArticulatedTracker::make_q(const core::PointCloud& cloud) {
       q_index_[v] = std::int32_t(q_.size());
       q_.push_back(points[v]);
     }
+  occupied_.build(q_, options_.voxel_m);
 }
 
 TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s) {

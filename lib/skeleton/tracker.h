@@ -46,6 +46,7 @@
 
 #include "core/point_cloud.h"
 #include "core/skeleton.h"
+#include "occupancy_grid.h"
 #include "tracking_model.h"
 #include "voxel_subsample.h"
 
@@ -103,7 +104,11 @@ struct TrackerOptions {
   // The torso's links (below the root, in no limb: spine, chest) turn at most this far from
   // their first frame's rotation relative to their parent (a pelvis turned round with a spine
   // twisted back is no pose; 0: no limit).
-  double torso_max_angle_deg = 60;
+  double torso_max_angle_deg = 40;
+  // Every sampled model point (one per ModelOptions::coarse_voxel_m) with no point of Q in its
+  // voxel of Q's grid or the 26 around it costs this fraction of an unexplained point, times its
+  // reliability: a limb placed where nothing was seen pays for it (0: free).
+  double uncovered_fraction = 0.1;
 };
 
 enum class TrackState : std::uint8_t {
@@ -211,6 +216,7 @@ class ArticulatedTracker {
   bool have_previous_ = false;
   TrackState state_ = TrackState::kTracking;
   VoxelSubsampler subsampler_;
+  OccupancyGrid occupied_;             // where Q has points
   std::vector<Eigen::Vector3f> q_;     // cluster Q of the last cloud
   std::vector<std::int32_t> q_index_;  // per voxel of the subsampler: its point in q_, or -1
   std::vector<float> scratch_counts_;

@@ -2,8 +2,9 @@
 // project root:
 //   build/tests/bench_tracking --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 // It first prints the accuracy table (joint position error against the studio's true pose, per
-// sequence and input; --speed-only leaves it out), then times one frame of tracking;
-// docs/benchmarks.md quotes the medians.
+// sequence and input; --speed-only leaves it out; --starts adds the CMU clips tracked from 6
+// starts each from body samples, --fused-starts from fused true depth too), then times one frame
+// of tracking; docs/benchmarks.md quotes the medians.
 //
 // Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
 // more at 75,000 points on one core.
@@ -14,6 +15,7 @@
 // - BM_Track/1: the same from the fused titrinocular depth of 12 clusters (about 113,000 points).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <string_view>
@@ -66,6 +68,51 @@ void print_accuracy() {
     ti::test::print_summary(
         "tai chi, fused titrinocular depth (150 frames)",
         ti::test::run_tracking(tracker, ti::test::fused_stereo_source(views), 150, 15, 0));
+  }
+  std::fflush(stdout);
+}
+
+// The CMU clips tracked from 6 starts each (0 to 3.5 s), a distribution rather than one run:
+// tracking is chaotic (a limb lost in one frame changes everything after it). `fused` adds the
+// 12 clusters' fused true depth (a few minutes).
+void print_starts(bool fused) {
+  std::printf("CMU clips from several starts (mean / 95th joint error, mm):\n");
+  for (int kind = 0; kind < (fused ? 2 : 1); ++kind) {
+    std::vector<double> means, p95s;
+    for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
+      ti::studio::StudioSettings s;
+      s.motion_path = ti::test::shared_data(std::filesystem::path("mocap/cmu") / name).string();
+      if (!std::filesystem::exists(s.motion_path)) {
+        std::printf("%s: missing, skipped\n", s.motion_path.c_str());
+        continue;
+      }
+      const auto performer = ti::test::make_performer(s);
+      std::unique_ptr<ti::test::StudioViews> views;
+      if (kind == 1)
+        views = std::make_unique<ti::test::StudioViews>(s);
+      const double duration = *performer->motion().duration_s();
+      std::printf("  %s, %s:", name, kind ? "fused true depth" : "body samples");
+      for (const double t0 : {0.0, 0.7, 1.4, 2.1, 2.8, 3.5}) {
+        ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+        const auto source =
+            kind ? ti::test::fused_truth_source(*views) : ti::test::body_source(*performer, 75000);
+        const auto r = ti::test::run_tracking(tracker, source, int((duration - t0) * 15), 15, t0);
+        std::printf("  %.1f s: %.1f / %.1f", t0, 1e3 * r.mean_m, 1e3 * r.p95_m);
+        std::fflush(stdout);
+        means.push_back(r.mean_m);
+        p95s.push_back(r.p95_m);
+      }
+      std::printf("\n");
+    }
+    if (means.empty())
+      continue;
+    std::size_t within = 0;
+    for (std::size_t i = 0; i < means.size(); ++i)
+      within += means[i] <= 0.03 && p95s[i] <= 0.06;
+    std::printf("  %s: median %.1f / %.1f, worst %.1f / %.1f; %zu of %zu runs within 30 / 60\n",
+                kind ? "fused true depth" : "body samples", 1e3 * ti::test::percentile(means, 0.5),
+                1e3 * ti::test::percentile(p95s, 0.5), 1e3 * ti::test::percentile(means, 1),
+                1e3 * ti::test::percentile(p95s, 1), within, means.size());
   }
   std::fflush(stdout);
 }
@@ -131,11 +178,16 @@ BENCHMARK(BM_Track)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
-  bool accuracy = true;
-  for (int i = 1; i < argc; ++i)
+  bool accuracy = true, starts = false, fused_starts = false;
+  for (int i = 1; i < argc; ++i) {
     accuracy = accuracy && std::string_view(argv[i]) != "--speed-only";
+    starts = starts || std::string_view(argv[i]) == "--starts";
+    fused_starts = fused_starts || std::string_view(argv[i]) == "--fused-starts";
+  }
   if (accuracy)
     print_accuracy();
+  if (accuracy && (starts || fused_starts))
+    print_starts(fused_starts);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -74,6 +74,23 @@ TEST(Tracker, FollowsCmuMotion) {
   }
 }
 
+// Started mid-clip, in a crouch: the first frame's residuals are those of the model it was made
+// from, far below any later frame's, and must not make every later frame count as lost.
+TEST(Tracker, FollowsCmuMotionFromAStartMidClip) {
+  const auto settings = cmu("131_01.bvh");
+  TI_REQUIRE_SHARED_DATA(settings.motion_path);
+  const auto performer = ti::test::make_performer(settings);
+  ArticulatedTracker tracker(performer->skeleton());
+  const double t0 = 2.8;
+  const int frames = int((*performer->motion().duration_s() - t0) * 15);
+  const auto s =
+      ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, t0);
+  ti::test::print_summary("131_01.bvh from 2.8 s, body samples", s);
+  EXPECT_LE(s.mean_m, 0.03);
+  EXPECT_LE(s.p95_m, 0.06);
+  EXPECT_LE(s.lost, 2);
+}
+
 // The tunic lags the hips and swings as the performer walks: the thighs' model points it covers
 // lose reliability, while the links that move rigidly keep theirs.
 TEST(Tracker, ModelPointsThatDoNotFollowTheirLinkLoseReliability) {
@@ -267,6 +284,48 @@ TEST(Tracker, LabelsEveryPointWithItsLink) {
               labels.size(), 100.0 * double(agree) / double(labels.size()));
   EXPECT_GT(double(labelled), 0.85 * double(labels.size()));
   EXPECT_GT(double(agree), 0.8 * double(labels.size()));
+}
+
+// A model part with nothing observed near it costs a fraction of an unexplained point per
+// sampled model point: the top half of the bar taken out of the cloud raises the objective at
+// the bar's true pose by about that, and by nothing when the fraction is 0.
+TEST(Tracker, ChargesModelPartsWithNothingObservedNearThem) {
+  ti::core::Skeleton bar;
+  bar.links.push_back({"bar", -1, {0, 0.5, 0}, {0, 0.8, 0}, 0.05});
+  auto cylinder = [](double bottom_m, double top_m) {
+    ti::core::PointCloud c;
+    for (double y = bottom_m; y <= top_m + 1e-9; y += 0.004)
+      for (int k = 0; k < 80; ++k) {
+        const double a = 2 * M_PI * k / 80;
+        c.push_back(Eigen::Vector3f(float(0.05 * std::cos(a)), float(y), float(0.05 * std::sin(a))),
+                    {128, 128, 128});
+      }
+    return c;
+  };
+  const ti::core::Pose rest = ti::core::Pose::rest(bar);
+  double rise[2] = {0, 0};
+  std::size_t samples = 0;
+  for (int charged = 0; charged < 2; ++charged) {
+    ti::skeleton::TrackerOptions o;
+    o.uncovered_fraction = charged ? 0.1 : 0;
+    o.reliability_rate = 0;
+    ArticulatedTracker tracker(bar, o);
+    const ti::core::PointCloud whole = cylinder(0.5, 0.8), half = cylinder(0.5, 0.65);
+    tracker.initialise(whole, rest, 0);
+    tracker.track(whole, 1 / 15.0);
+    const double e_whole = tracker.objective(rest);
+    tracker.track(half, 2 / 15.0);
+    rise[charged] = tracker.objective(rest) - e_whole;
+    samples = tracker.model().links[0].sample.size();
+  }
+  // The unexplained cost is the Huber cost of the coarse reach (20 cm, Huber 1 cm).
+  const double unexplained = 0.01 * (0.2 - 0.005);
+  std::printf("half the bar missing: E rises %.2e without the charge, %.2e with (%zu samples)\n",
+              rise[0], rise[1], samples);
+  EXPECT_LT(std::abs(rise[0]), 1e-4);
+  // Roughly the upper half of the samples, less those within a cell of the remaining points.
+  EXPECT_GT(rise[1], 0.2 * double(samples) * 0.1 * unexplained);
+  EXPECT_LT(rise[1], 0.6 * double(samples) * 0.1 * unexplained);
 }
 
 }  // namespace
