@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -26,6 +27,16 @@
 #include "skeleton/tracker.h"
 
 namespace {
+
+// A CMU clip of ../shared/data, or nothing (and a line saying so) when it is missing.
+std::optional<ti::studio::StudioSettings> cmu(const char* name) {
+  ti::studio::StudioSettings s;
+  s.motion_path = ti::test::shared_data(std::filesystem::path("mocap/cmu") / name).string();
+  if (std::filesystem::exists(s.motion_path))
+    return s;
+  std::printf("%s: missing, skipped\n", s.motion_path.c_str());
+  return std::nullopt;
+}
 
 void print_accuracy() {
   std::printf("Joint position error against the true pose (15 frames/s):\n");
@@ -37,12 +48,10 @@ void print_accuracy() {
         ti::test::run_tracking(tracker, ti::test::body_source(*tai_chi, 75000), 1000, 15, 0));
   }
   for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
-    ti::studio::StudioSettings s;
-    s.motion_path = ti::test::shared_data(std::filesystem::path("mocap/cmu") / name).string();
-    if (!std::filesystem::exists(s.motion_path)) {
-      std::printf("%s: missing, skipped\n", s.motion_path.c_str());
+    const auto settings = cmu(name);
+    if (!settings)
       continue;
-    }
+    const ti::studio::StudioSettings& s = *settings;
     const auto performer = ti::test::make_performer(s);
     const int frames = int(*performer->motion().duration_s() * 15);
     ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
@@ -80,12 +89,10 @@ void print_starts(bool fused) {
   for (int kind = 0; kind < (fused ? 2 : 1); ++kind) {
     std::vector<double> means, p95s;
     for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
-      ti::studio::StudioSettings s;
-      s.motion_path = ti::test::shared_data(std::filesystem::path("mocap/cmu") / name).string();
-      if (!std::filesystem::exists(s.motion_path)) {
-        std::printf("%s: missing, skipped\n", s.motion_path.c_str());
+      const auto settings = cmu(name);
+      if (!settings)
         continue;
-      }
+      const ti::studio::StudioSettings& s = *settings;
       const auto performer = ti::test::make_performer(s);
       std::unique_ptr<ti::test::StudioViews> views;
       if (kind == 1)

@@ -26,6 +26,25 @@ ti::studio::StudioSettings cmu(const char* name) {
   return s;
 }
 
+// One link, a bar from 0.5 to 0.8 m up the y axis, 5 cm thick; and its surface from bottom_m to
+// top_m, a point every 4 mm along and 80 around.
+ti::core::Skeleton bar_skeleton() {
+  ti::core::Skeleton bar;
+  bar.links.push_back({"bar", -1, {0, 0.5, 0}, {0, 0.8, 0}, 0.05});
+  return bar;
+}
+
+ti::core::PointCloud cylinder(double bottom_m, double top_m) {
+  ti::core::PointCloud c;
+  for (double y = bottom_m; y <= top_m + 1e-9; y += 0.004)
+    for (int k = 0; k < 80; ++k) {
+      const double a = 2 * M_PI * k / 80;
+      c.push_back(Eigen::Vector3f(float(0.05 * std::cos(a)), float(y), float(0.05 * std::sin(a))),
+                  {128, 128, 128});
+    }
+  return c;
+}
+
 // 1000 frames (67 s) of the procedural form: accurate throughout, never lost, and the error of
 // the last second is no larger than the first's: no drift. Every frame's objective only falls.
 TEST(Tracker, FollowsTheProceduralFormFor1000FramesWithoutDrift) {
@@ -120,18 +139,7 @@ TEST(Tracker, ModelPointsThatDoNotFollowTheirLinkLoseReliability) {
 // the plane beyond the slack: a cylinder that grows 4 cm past its model's end costs more, and
 // with no slack (plane only) it costs next to nothing.
 TEST(Tracker, ChargesPointsPastTheEdgeOfAModel) {
-  ti::core::Skeleton bar;
-  bar.links.push_back({"bar", -1, {0, 0.5, 0}, {0, 0.8, 0}, 0.05});
-  auto cylinder = [](double top_m) {
-    ti::core::PointCloud c;
-    for (double y = 0.5; y <= top_m + 1e-9; y += 0.004)
-      for (int k = 0; k < 80; ++k) {
-        const double a = 2 * M_PI * k / 80;
-        c.push_back(Eigen::Vector3f(float(0.05 * std::cos(a)), float(y), float(0.05 * std::sin(a))),
-                    {128, 128, 128});
-      }
-    return c;
-  };
+  const ti::core::Skeleton bar = bar_skeleton();
   const ti::core::Pose rest = ti::core::Pose::rest(bar);
   double added[2] = {0, 0};
   for (int with_slack = 0; with_slack < 2; ++with_slack) {
@@ -139,7 +147,7 @@ TEST(Tracker, ChargesPointsPastTheEdgeOfAModel) {
     o.slack_m = with_slack ? 0.015 : 0;
     o.reliability_rate = 0;
     ArticulatedTracker tracker(bar, o);
-    const ti::core::PointCloud model = cylinder(0.8), longer = cylinder(0.84);
+    const ti::core::PointCloud model = cylinder(0.5, 0.8), longer = cylinder(0.5, 0.84);
     tracker.initialise(model, rest, 0);
     tracker.track(model, 1 / 15.0);
     const double e_model = tracker.objective(rest);
@@ -290,18 +298,7 @@ TEST(Tracker, LabelsEveryPointWithItsLink) {
 // sampled model point: the top half of the bar taken out of the cloud raises the objective at
 // the bar's true pose by about that, and by nothing when the fraction is 0.
 TEST(Tracker, ChargesModelPartsWithNothingObservedNearThem) {
-  ti::core::Skeleton bar;
-  bar.links.push_back({"bar", -1, {0, 0.5, 0}, {0, 0.8, 0}, 0.05});
-  auto cylinder = [](double bottom_m, double top_m) {
-    ti::core::PointCloud c;
-    for (double y = bottom_m; y <= top_m + 1e-9; y += 0.004)
-      for (int k = 0; k < 80; ++k) {
-        const double a = 2 * M_PI * k / 80;
-        c.push_back(Eigen::Vector3f(float(0.05 * std::cos(a)), float(y), float(0.05 * std::sin(a))),
-                    {128, 128, 128});
-      }
-    return c;
-  };
+  const ti::core::Skeleton bar = bar_skeleton();
   const ti::core::Pose rest = ti::core::Pose::rest(bar);
   double rise[2] = {0, 0};
   std::size_t samples = 0;
