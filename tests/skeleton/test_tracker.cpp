@@ -45,6 +45,21 @@ ti::core::PointCloud cylinder(double bottom_m, double top_m) {
   return c;
 }
 
+// How much the objective at the bar's rest pose rises from the cloud `first` (the model's) to
+// `second`, with options `o` and the reliability weights off.
+double objective_rise(ti::skeleton::TrackerOptions o, const ti::core::PointCloud& first,
+                      const ti::core::PointCloud& second) {
+  o.reliability_rate = 0;
+  const ti::core::Skeleton bar = bar_skeleton();
+  const ti::core::Pose rest = ti::core::Pose::rest(bar);
+  ArticulatedTracker tracker(bar, o);
+  tracker.initialise(first, rest, 0);
+  tracker.track(first, 1 / 15.0);
+  const double before = tracker.objective(rest);
+  tracker.track(second, 2 / 15.0);
+  return tracker.objective(rest) - before;
+}
+
 // 1000 frames (67 s) of the procedural form: accurate throughout, never lost, and the error of
 // the last second is no larger than the first's: no drift. Every frame's objective only falls.
 TEST(Tracker, FollowsTheProceduralFormFor1000FramesWithoutDrift) {
@@ -139,20 +154,11 @@ TEST(Tracker, ModelPointsThatDoNotFollowTheirLinkLoseReliability) {
 // the plane beyond the slack: a cylinder that grows 4 cm past its model's end costs more, and
 // with no slack (plane only) it costs next to nothing.
 TEST(Tracker, ChargesPointsPastTheEdgeOfAModel) {
-  const ti::core::Skeleton bar = bar_skeleton();
-  const ti::core::Pose rest = ti::core::Pose::rest(bar);
   double added[2] = {0, 0};
   for (int with_slack = 0; with_slack < 2; ++with_slack) {
     ti::skeleton::TrackerOptions o;
     o.slack_m = with_slack ? 0.015 : 0;
-    o.reliability_rate = 0;
-    ArticulatedTracker tracker(bar, o);
-    const ti::core::PointCloud model = cylinder(0.5, 0.8), longer = cylinder(0.5, 0.84);
-    tracker.initialise(model, rest, 0);
-    tracker.track(model, 1 / 15.0);
-    const double e_model = tracker.objective(rest);
-    tracker.track(longer, 2 / 15.0);
-    added[with_slack] = tracker.objective(rest) - e_model;
+    added[with_slack] = objective_rise(o, cylinder(0.5, 0.8), cylinder(0.5, 0.84));
   }
   std::printf("4 cm past the end adds %.2e without slack, %.2e with\n", added[0], added[1]);
   EXPECT_GT(added[1], 1e-3);
@@ -298,23 +304,16 @@ TEST(Tracker, LabelsEveryPointWithItsLink) {
 // sampled model point: the top half of the bar taken out of the cloud raises the objective at
 // the bar's true pose by about that, and by nothing when the fraction is 0.
 TEST(Tracker, ChargesModelPartsWithNothingObservedNearThem) {
-  const ti::core::Skeleton bar = bar_skeleton();
-  const ti::core::Pose rest = ti::core::Pose::rest(bar);
   double rise[2] = {0, 0};
-  std::size_t samples = 0;
   for (int charged = 0; charged < 2; ++charged) {
     ti::skeleton::TrackerOptions o;
     o.uncovered_fraction = charged ? 0.1 : 0;
-    o.reliability_rate = 0;
-    ArticulatedTracker tracker(bar, o);
-    const ti::core::PointCloud whole = cylinder(0.5, 0.8), half = cylinder(0.5, 0.65);
-    tracker.initialise(whole, rest, 0);
-    tracker.track(whole, 1 / 15.0);
-    const double e_whole = tracker.objective(rest);
-    tracker.track(half, 2 / 15.0);
-    rise[charged] = tracker.objective(rest) - e_whole;
-    samples = tracker.model().links[0].sample.size();
+    rise[charged] = objective_rise(o, cylinder(0.5, 0.8), cylinder(0.5, 0.65));
   }
+  // One sampled model point per coarse voxel.
+  ArticulatedTracker tracker(bar_skeleton());
+  tracker.initialise(cylinder(0.5, 0.8), ti::core::Pose::rest(bar_skeleton()), 0);
+  const std::size_t samples = tracker.model().links[0].sample.size();
   // The unexplained cost is the Huber cost of the coarse reach (20 cm, Huber 1 cm).
   const double unexplained = 0.01 * (0.2 - 0.005);
   std::printf("half the bar missing: E rises %.2e without the charge, %.2e with (%zu samples)\n",
