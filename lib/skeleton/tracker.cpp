@@ -143,12 +143,12 @@ double residual(const Match& m, const std::vector<PosedLink>& links) {
   return s.normals[m.k].dot(m.rest - s.points[m.k]);
 }
 
-// The residual a match is charged for: the point-to-plane residual r, and the part of the
-// distance along the plane beyond `slack_m` (0: none), so that points past the edge of a model,
+// The residual a match is charged for (a magnitude): the point-to-plane residual r, and the part of
+// the distance along the plane beyond `slack_m` (0: none), so that points past the edge of a model,
 // which a plane alone would explain for nothing, are not free.
 double charged(const Match& m, double r, double slack_m) {
-  if (!(slack_m > 0))
-    return r;
+  if (!(slack_m > 0) || double(m.d2) <= slack_m * slack_m)
+    return std::abs(r);  // nothing along the plane beyond the slack
   const double along = std::sqrt(std::max(0.0, double(m.d2) - r * r));
   const double over = std::max(0.0, along - slack_m);
   return std::sqrt(r * r + over * over);
