@@ -171,7 +171,8 @@ class ArticulatedTracker {
   double objective(const core::Pose& pose);
 
   // Per model point of `link` (model().links[link].points), its reliability weight: 1 for a
-  // point that moves with its link, towards 0 for one that does not (TrackerOptions).
+  // point that moves with its link, towards 0 for one that does not (TrackerOptions). Throws
+  // std::out_of_range before initialise() or for a link the skeleton does not have.
   const std::vector<float>& reliability(int link) const { return weights_.at(std::size_t(link)); }
 
   // The last good pose.
