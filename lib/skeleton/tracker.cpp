@@ -154,12 +154,38 @@ double charged(const Match& m, double r, double slack_m) {
   return std::sqrt(r * r + over * over);
 }
 
-// The cost of a match with residual r: a model point of reliability w explains the point by w,
-// the rest of it costs what an unexplained point does.
-double match_cost(const Match& m, const std::vector<PosedLink>& links, double r, double delta,
-                  double unmatched_cost) {
-  const double w = links[m.a].weight[m.k];
-  return w * huber(r, delta) + (1 - w) * unmatched_cost;
+// The objective's prices, from the options: a match with charged residual rc costs its model
+// point's reliability w times its Huber cost, and the rest of it what an unexplained point costs
+// (the Huber cost of the coarse reach); a sampled model point with nothing observed near it
+// costs `uncovered`, times its reliability.
+struct Costs {
+  double delta, unmatched, slack, uncovered;
+  explicit Costs(const TrackerOptions& o)
+      : delta(o.huber_m),
+        unmatched(huber(o.model.coarse_reach_m, o.huber_m)),
+        slack(o.slack_m),
+        uncovered(o.uncovered_fraction * unmatched) {}
+
+  double charged_cost(const Match& m, const std::vector<PosedLink>& links, double rc) const {
+    const double w = links[m.a].weight[m.k];
+    return w * huber(rc, delta) + (1 - w) * unmatched;
+  }
+  // What the point matched by `m` costs (unexplained when m.a < 0).
+  double of(const Match& m, const std::vector<PosedLink>& links) const {
+    return m.a < 0 ? unmatched : charged_cost(m, links, charged(m, residual(m, links), slack));
+  }
+  // The weight of a match in the normal equations: reliability times the Huber weight.
+  double weight(const Match& m, const std::vector<PosedLink>& links, double rc) const {
+    return double(links[m.a].weight[m.k]) * (rc <= delta ? 1.0 : delta / rc);
+  }
+};
+
+// The row of a point-to-plane residual at world point y with world normal n: v = (y x n, n).
+Vector6d plane_row(const Eigen::Vector3f& y, const Eigen::Vector3d& n) {
+  Vector6d v;
+  v.head<3>() = y.cast<double>().cross(n);
+  v.tail<3>() = n;
+  return v;
 }
 
 // What the sampled model points of `links` that have no point of the cloud near them cost, each
@@ -296,23 +322,19 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
 
   const std::vector<PosedLink> active = pose_links(*model_, weights_, t);
   const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
-  const double reach = options_.model.coarse_reach_m;
-  const auto reach2 = float(reach * reach);
-  const double delta = options_.huber_m;
-  const double unmatched_cost = huber(reach, delta);
-  const double slack = options_.slack_m;
+  const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
+  const Costs costs(options_);
   for (std::size_t i = 0; i < q.size(); ++i) {
     const Eigen::Vector3f& y = q[i];
     const Match m = match_point(y, active, reach2);
     if (m.a < 0) {
-      out.error += unmatched_cost;
+      out.error += costs.unmatched;
       continue;
     }
     const PosedLink& ac = active[m.a];
-    const Eigen::Vector3f& n_rest = ac.surface->normals[m.k];
     const double r = residual(m, active);
-    const double rc = charged(m, r, slack);
-    out.error += match_cost(m, active, rc, delta, unmatched_cost);
+    const double rc = charged(m, r, costs.slack);
+    out.error += costs.charged_cost(m, active, rc);
     if (m.d2 <= fine2) {
       out.sum_r2 += r * r;
       ++out.matched;
@@ -322,16 +344,12 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     }
     if (!accumulate)
       continue;
-    const double w = double(ac.weight[m.k]) * (rc <= delta ? 1.0 : delta / rc);
-    const Eigen::Vector3d n = (ac.r * n_rest).cast<double>();
-    const Eigen::Vector3d yd = y.cast<double>();
-    Vector6d v;
-    v.head<3>() = yd.cross(n);
-    v.tail<3>() = n;
+    const double w = costs.weight(m, active, rc);
+    const Vector6d v = plane_row(y, (ac.r * ac.surface->normals[m.k]).cast<double>());
     out.S[ac.link].selfadjointView<Eigen::Upper>().rankUpdate(v, w);
     out.g[ac.link] += (w * r) * v;
   }
-  out.error += uncovered_cost(active, occupied_, options_.uncovered_fraction * unmatched_cost);
+  out.error += uncovered_cost(active, occupied_, costs.uncovered);
   if (accumulate)
     for (Matrix6d& s : out.S)
       s.triangularView<Eigen::StrictlyLower>() = s.transpose();
@@ -498,9 +516,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
   const double t_start = core::thread_cpu_ms();
   const std::vector<Eigen::Vector3f>& q = q_;
   const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
-  const double delta = options_.huber_m;
-  const double unmatched_cost = huber(options_.model.coarse_reach_m, delta);
-  const double slack = options_.slack_m;
+  const Costs costs(options_);
   std::vector<bool> searched(std::size_t(skeleton_.size()), false);
   for (int limb : limbs_) {
     if (skeleton_.links[limb].parent >= 0 && searched[skeleton_.links[limb].parent])
@@ -517,10 +533,10 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     }
     for (const std::int8_t l : pass.labels)
       support += l >= 0 && in[l];
-    const Eigen::Vector3f joint = pass.joints[limb].cast<float>();
-    const auto near2 = float(std::pow(reach + radius + options_.model.reach_m, 2));
     if (expected < 20 || support >= options_.limb_support * expected)
       continue;
+    const Eigen::Vector3f joint = pass.joints[limb].cast<float>();
+    const auto near2 = float(std::pow(reach + radius + options_.model.reach_m, 2));
     // The points within the limb's reach, and what each costs explained by the other links:
     // the objective over them is what a place of the limb changes.
     const std::vector<Eigen::Isometry3d> t_now = core::forward_kinematics(skeleton_, pose);
@@ -536,9 +552,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
         continue;
       const Match m = match_point(q[i], others, reach2);
       local.push_back(std::uint32_t(i));
-      other_cost.push_back(m.a < 0 ? unmatched_cost
-                                   : match_cost(m, others, charged(m, residual(m, others), slack),
-                                                delta, unmatched_cost));
+      other_cost.push_back(costs.of(m, others));
       unexplained += pass.labels[i] < 0 || in[pass.labels[i]];
     }
     if (double(unexplained) < 0.3 * expected)
@@ -553,12 +567,9 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
       double e = 0;
       for (std::size_t j = 0; j < local.size(); ++j) {
         const Match m = match_point(q[local[j]], mine, reach2);
-        e += std::min(other_cost[j], m.a < 0
-                                         ? unmatched_cost
-                                         : match_cost(m, mine, charged(m, residual(m, mine), slack),
-                                                      delta, unmatched_cost));
+        e += std::min(other_cost[j], costs.of(m, mine));
       }
-      return e + uncovered_cost(mine, occupied_, options_.uncovered_fraction * unmatched_cost);
+      return e + uncovered_cost(mine, occupied_, costs.uncovered);
     };
 
     const std::vector<Eigen::Quaterniond> global = core::global_rotations(skeleton_, pose);
@@ -612,6 +623,9 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
     }
     // Each place refined on its own: Gauss-Newton over the limb's rotations, from the points
     // within its reach that it explains better than the other links do.
+    std::vector<int> slot(in.size(), -1);  // per link: its place among the limb's
+    for (std::size_t k = 0; k < links.size(); ++k)
+      slot[links[k]] = int(k);
     auto refine = [&](core::Pose& p, double& e) {
       for (int it = 0; it < options_.limb_refine_iterations; ++it) {
         const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(skeleton_, p);
@@ -619,24 +633,18 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
         const std::vector<PosedLink> mine = pose_links(*model_, weights_, t, &in);
         std::vector<Matrix6d> S(links.size(), Matrix6d::Zero());
         std::vector<Vector6d> g(links.size(), Vector6d::Zero());
-        std::vector<int> slot(in.size(), -1);
-        for (std::size_t k = 0; k < links.size(); ++k)
-          slot[links[k]] = int(k);
         for (std::size_t j = 0; j < local.size(); ++j) {
           const Eigen::Vector3f& y = q[local[j]];
           const Match m = match_point(y, mine, reach2);
           if (m.a < 0)
             continue;
           const double r = residual(m, mine);
-          const double rc = charged(m, r, slack);
-          if (match_cost(m, mine, rc, delta, unmatched_cost) >= other_cost[j])
+          const double rc = charged(m, r, costs.slack);
+          if (costs.charged_cost(m, mine, rc) >= other_cost[j])
             continue;
           const PosedLink& pl = mine[m.a];
-          const double w = double(pl.weight[m.k]) * (rc <= delta ? 1.0 : delta / rc);
-          const Eigen::Vector3d n = (pl.r * pl.surface->normals[m.k]).cast<double>();
-          Vector6d v;
-          v.head<3>() = y.cast<double>().cross(n);
-          v.tail<3>() = n;
+          const double w = costs.weight(m, mine, rc);
+          const Vector6d v = plane_row(y, (pl.r * pl.surface->normals[m.k]).cast<double>());
           S[slot[pl.link]] += w * v * v.transpose();
           g[slot[pl.link]] += (w * r) * v;
         }
@@ -696,15 +704,15 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
 
 void ArticulatedTracker::update_reliability(const Pass& pass) {
   const int links = skeleton_.size();
-  // Per link, the reference level of this frame's squared residuals: a low quantile, so that a
-  // link whose whole fit is off (all its residuals up) blames no point of its own.
-  std::vector<std::vector<float>> r2(static_cast<std::size_t>(links));
+  // Per link, the reference level of this frame's residuals: a low quantile of their magnitudes,
+  // so that a link whose whole fit is off (all its residuals up) blames no point of its own.
+  std::vector<std::vector<float>> size(static_cast<std::size_t>(links));
   for (std::size_t i = 0; i < pass.labels.size(); ++i)
     if (pass.labels[i] >= 0)
-      r2[pass.labels[i]].push_back(pass.residual[i] * pass.residual[i]);
+      size[pass.labels[i]].push_back(std::abs(pass.residual[i]));
   std::vector<float> reference(std::size_t(links), 0);
   for (int l = 0; l < links; ++l) {
-    std::vector<float>& v = r2[l];
+    std::vector<float>& v = size[l];
     if (v.size() < 8 || double(v.size()) < options_.reliability_support * expected_[l]) {
       reference[l] = std::numeric_limits<float>::infinity();  // too few to judge
       continue;
@@ -721,8 +729,8 @@ void ArticulatedTracker::update_reliability(const Pass& pass) {
     if (l < 0 || !std::isfinite(reference[l]))
       continue;
     const std::uint16_t k = pass.model_point[i];
-    const float excess = std::pow(
-        std::max(0.0f, std::abs(pass.residual[i]) - std::sqrt(reference[l]) - deadzone), 2.0f);
+    const float over = std::max(0.0f, std::abs(pass.residual[i]) - reference[l] - deadzone);
+    const float excess = over * over;
     float& e = excess_[l][k];
     e += rate * (excess - e);
     weights_[l][k] = 1 / (1 + e / scale2);

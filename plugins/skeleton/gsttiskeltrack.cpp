@@ -243,6 +243,7 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
 
   ti::gst::SkeletonFit fit;
   ti::skeleton::FrameStats frame;
+  auto state = ti::skeleton::TrackState::kTracking;  // the first frame defines the pose
   try {
     if (!st.tracker) {
       if (!initialise(self, st, s, buf, cloud, t_s))
@@ -251,14 +252,13 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
       fit.pose = pose;
       fit.link_transforms = ti::core::forward_kinematics(*st.skeleton, pose);
       fit.joint_positions_m = ti::core::joint_positions(*st.skeleton, fit.link_transforms);
-      fit.state = "tracking";
       fit.matched_fraction = 1;
     } else {
       ti::skeleton::TrackResult r = st.tracker->track(cloud, t_s);
       fit.pose = std::move(r.pose);
       fit.link_transforms = std::move(r.link_transforms);
       fit.joint_positions_m = std::move(r.joint_positions_m);
-      fit.state = ti::skeleton::state_name(r.state);
+      state = r.state;
       fit.matched_fraction = r.stats.matched_fraction;
       fit.rms_m = r.stats.rms_m;
       frame = r.stats;
@@ -273,16 +273,18 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
     return GST_FLOW_ERROR;
   }
   fit.skeleton = st.skeleton;
-  if (fit.state == "lost")
+  fit.state = ti::skeleton::state_name(state);
+  const bool lost = state == ti::skeleton::TrackState::kLost;
+  if (lost)
     GST_DEBUG_OBJECT(self, "frame %" G_GUINT64_FORMAT " lost (%.0f %% matched, rms %.1f mm)",
                      st.frames, 100 * fit.matched_fraction, 1e3 * fit.rms_m);
 
   GST_OBJECT_LOCK(self);
   Stats& stats = self->impl->stats;
   ++stats.frames;
-  stats.tracked += fit.state != "lost";
-  stats.lost += fit.state == "lost";
-  stats.recovered += fit.state == "recovered";
+  stats.tracked += !lost;
+  stats.lost += lost;
+  stats.recovered += state == ti::skeleton::TrackState::kRecovered;
   stats.limbs_searched += guint64(frame.limbs_searched);
   stats.subsample_ms += frame.subsample_ms;
   stats.correspondence_ms += frame.correspondence_ms;
