@@ -133,7 +133,7 @@ struct FrameStats {
   // CPU time of the calling thread, milliseconds. correspondence_ms is the part of the others
   // spent matching points (it is included in hierarchical_ms, global_ms and recovery_ms).
   double subsample_ms = 0, correspondence_ms = 0, hierarchical_ms = 0, global_ms = 0,
-         limb_search_ms = 0, recovery_ms = 0, segmentation_ms = 0, total_ms = 0;
+         limb_search_ms = 0, recovery_ms = 0, total_ms = 0;
 };
 
 struct TrackResult {
