@@ -19,8 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   for (int f : {0, clip.frame_count - 1}) {
-    if (f < 0)
-      continue;
+    if (f < 0 || f >= clip.frame_count)
+      continue;  // a clip may have no frames (a hierarchy only)
     for (const auto& t : clip.global_transforms(f))
       if (!t.matrix().allFinite())
         __builtin_trap();
