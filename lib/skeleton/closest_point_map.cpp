@@ -55,8 +55,11 @@ ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points,
   centre_ = origin_ + 0.5f * cell * Eigen::Vector3f(float(nx_), float(ny_), float(nz_));
   radius_ = 0.5f * cell * Eigen::Vector3f(float(nx_), float(ny_), float(nz_)).norm();
 
+  bx_ = (nx_ + 3) / 4;
+  by_ = (ny_ + 3) / 4;
+
   // Every point claims the cells whose centres lie within reach, keeping the nearest claim.
-  cells_.assign(std::size_t(nx_) * ny_ * nz_, kNone);
+  cells_.assign(std::size_t(bx_) * by_ * ((nz_ + 3) / 4) * 64, kNone);
   std::vector<float> best(cells_.size(), reach * reach);
   const int r = int(std::ceil(reach / cell));
   for (const std::uint32_t i : subset) {
@@ -69,13 +72,13 @@ ClosestPointMap::ClosestPointMap(std::span<const Eigen::Vector3f> points,
         const float dyz = dy * dy + dz * dz;
         if (dyz > reach * reach)
           continue;
-        const std::size_t row = (std::size_t(z) * ny_ + std::size_t(y)) * nx_;
         for (int x = std::max(0, cx - r); x <= std::min(int(nx_) - 1, cx + r); ++x) {
           const float dx = (float(x) + 0.5f) * cell + origin_.x() - points[i].x();
           const float d = dx * dx + dyz;
-          if (d < best[row + std::size_t(x)]) {
-            best[row + std::size_t(x)] = d;
-            cells_[row + std::size_t(x)] = std::uint16_t(i);
+          const std::size_t k = index(unsigned(x), unsigned(y), unsigned(z));
+          if (d < best[k]) {
+            best[k] = d;
+            cells_[k] = std::uint16_t(i);
           }
         }
       }

@@ -41,12 +41,12 @@ class ClosestPointMap {
     const auto x = unsigned(c.x()), y = unsigned(c.y()), z = unsigned(c.z());
     if (x >= nx_ || y >= ny_ || z >= nz_)
       return -1;
-    const std::uint16_t i = cells_[(std::size_t(z) * ny_ + y) * nx_ + x];
+    const std::uint16_t i = cells_[index(x, y, z)];
     return i == kNone ? -1 : int(i);
   }
 
   bool empty() const { return cells_.empty(); }
-  std::size_t cell_count() const { return cells_.size(); }
+  std::size_t cell_count() const { return cells_.size(); }  // bricks padded to whole ones
   // Centre and radius of a sphere that holds the whole map (for a cheap rejection test).
   const Eigen::Vector3f& centre() const { return centre_; }
   float radius() const { return radius_; }
@@ -56,7 +56,14 @@ class ClosestPointMap {
   Eigen::Vector3f centre_ = Eigen::Vector3f::Zero();
   float inv_cell_ = 1, radius_ = 0;
   unsigned nx_ = 0, ny_ = 0, nz_ = 0;
+  unsigned bx_ = 0, by_ = 0;  // bricks along x and y
   static constexpr std::uint16_t kNone = 0xffff;
+  // Cells are stored in bricks of 4 x 4 x 4 (128 bytes), so that the cells near a query, which
+  // the next queries of a surface read, share a few cache lines.
+  std::size_t index(unsigned x, unsigned y, unsigned z) const {
+    const std::size_t brick = (std::size_t(z >> 2) * by_ + (y >> 2)) * bx_ + (x >> 2);
+    return brick * 64 + ((z & 3u) << 4 | (y & 3u) << 2 | (x & 3u));
+  }
   std::vector<std::uint16_t> cells_;
 };
 

@@ -9,6 +9,7 @@
 
 #include "core/cpu_time.h"
 #include "core/error.h"
+#include "morton.h"
 
 namespace ti::skeleton {
 
@@ -27,6 +28,18 @@ const char* state_name(TrackState state) {
   return "unknown";
 }
 
+namespace {
+
+// A point's correspondence: its nearest model point, if any.
+struct Match {
+  int a = -1;  // index into the posed links; -1: none within reach
+  int k = -1;  // model point
+  float d2 = 0;
+  Eigen::Vector3f rest = Eigen::Vector3f::Zero();  // the point in the link's rest frame
+};
+
+}  // namespace
+
 // One correspondence pass at a pose: the objective E and, per link, the point-to-plane normal
 // equations in world coordinates, S = sum w v v^T and g = sum w r v with v = (y x n, n) for the
 // observed point y and the posed model normal n (the Jacobian of any joint's rotation follows
@@ -41,6 +54,7 @@ struct ArticulatedTracker::Pass {
   std::vector<std::int8_t> labels;         // per point of Q
   std::vector<std::uint16_t> model_point;  // per point of Q with a label: its model point
   std::vector<float> residual;             // ... and its point-to-plane residual
+  std::vector<Match> matches;              // scratch: per point of Q
 };
 
 namespace {
@@ -107,13 +121,6 @@ std::vector<PosedLink> pose_links(const TrackingModel& model,
   }
   return out;
 }
-
-struct Match {
-  int a = -1;  // index into the posed links; -1: none within reach
-  int k = -1;  // model point
-  float d2 = 0;
-  Eigen::Vector3f rest = Eigen::Vector3f::Zero();  // the point in the link's rest frame
-};
 
 // The nearest model point to y: from the fine maps, else from the coarse ones, within reach.
 Match match_point(const Eigen::Vector3f& y, const std::vector<PosedLink>& links, float reach2) {
@@ -324,9 +331,14 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
   const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
   const Costs costs(options_);
+  // Matched in Morton order, for the caches (each match is independent of the others), then
+  // summed in the order of Q, so that the sums do not depend on the order of the matching.
+  out.matches.resize(q.size());
+  for (const std::uint32_t i : q_order_)
+    out.matches[i] = match_point(q[i], active, reach2);
   for (std::size_t i = 0; i < q.size(); ++i) {
     const Eigen::Vector3f& y = q[i];
-    const Match m = match_point(y, active, reach2);
+    const Match& m = out.matches[i];
     if (m.a < 0) {
       out.error += costs.unmatched;
       continue;
@@ -775,6 +787,7 @@ void ArticulatedTracker::make_q(const core::PointCloud& cloud) {
       q_index_[v] = std::int32_t(q_.size());
       q_.push_back(points[v]);
     }
+  q_order_ = morton_order(q_, options_.voxel_m);
   occupied_.build(q_, options_.voxel_m);
 }
 

@@ -217,9 +217,10 @@ class ArticulatedTracker {
   bool have_previous_ = false;
   TrackState state_ = TrackState::kTracking;
   VoxelSubsampler subsampler_;
-  OccupancyGrid occupied_;             // where Q has points
-  std::vector<Eigen::Vector3f> q_;     // cluster Q of the last cloud
-  std::vector<std::int32_t> q_index_;  // per voxel of the subsampler: its point in q_, or -1
+  OccupancyGrid occupied_;              // where Q has points
+  std::vector<Eigen::Vector3f> q_;      // cluster Q of the last cloud
+  std::vector<std::uint32_t> q_order_;  // Q's indices in the Morton order of its voxels
+  std::vector<std::int32_t> q_index_;   // per voxel of the subsampler: its point in q_, or -1
   std::vector<float> scratch_counts_;
   std::vector<std::int8_t> q_labels_;        // per point of Q, after the last pass with labels
   std::vector<std::vector<float>> weights_;  // per link, per model point: reliability weight
