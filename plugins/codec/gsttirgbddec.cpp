@@ -293,7 +293,7 @@ static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
                             ti::gst::kRgbdTemplateCaps);
   gst_element_class_set_static_metadata(
       element_class, "RGBD RLE + zlib decoder", "Codec/Decoder/Video",
-      "Decodes a cluster's losslessly coded depth and colour", "teleimmersion project");
+      "Decodes a cluster's losslessly coded depth and colour", "The teleimmersion developers");
   GST_DEBUG_CATEGORY_INIT(ti_rgbd_dec_debug, "tirgbddec", 0, "RGBD RLE + zlib decoder");
 }
 

@@ -330,7 +330,7 @@ static void ti_rgbd_enc_class_init(TiRgbdEncClass* klass) {
   gst_element_class_set_static_metadata(
       element_class, "RGBD RLE + zlib encoder", "Codec/Encoder/Video",
       "Lossless coding of a cluster's depth and colour: run lengths, prediction, zlib",
-      "teleimmersion project");
+      "The teleimmersion developers");
   gst_type_mark_as_plugin_api(TI_TYPE_RLEZ_STRATEGY, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_rgbd_enc_debug, "tirgbdenc", 0, "RGBD RLE + zlib encoder");
 }

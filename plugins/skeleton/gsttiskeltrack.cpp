@@ -483,7 +483,7 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
       element_class, "Skeleton tracker", "Filter/Analyzer/Video",
       "Fits an articulated skeleton to every point cloud (articulated ICP) and attaches it "
       "as metadata",
-      "teleimmersion project");
+      "The teleimmersion developers");
   GST_DEBUG_CATEGORY_INIT(ti_skel_track_debug, "tiskeltrack", 0, "skeleton tracking");
 }
 

@@ -290,7 +290,7 @@ static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
                             "height=(int)[1, 65535], framerate=(fraction)[0/1, 2147483647/1]");
   gst_element_class_set_static_metadata(element_class, "Depth view", "Filter/Converter/Video",
                                         "Draws depth and registered colour as RGB video",
-                                        "teleimmersion project");
+                                        "The teleimmersion developers");
   gst_type_mark_as_plugin_api(TI_TYPE_DEPTH_VIEW_MODE, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_rgbd_view_debug, "tirgbdview", 0, "depth view");
 }

@@ -601,7 +601,7 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
       element_class, "Trinocular depth", "Filter/Converter/Video/Depth",
       "Depth and registered colour from a camera cluster: rectification, background "
       "subtraction and multi-baseline trinocular matching",
-      "teleimmersion project");
+      "The teleimmersion developers");
   gst_type_mark_as_plugin_api(TI_TYPE_BACKGROUND_MODE, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_trinocular_debug, "titrinocular", 0, "trinocular depth");
 }
