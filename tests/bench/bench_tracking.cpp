@@ -63,6 +63,10 @@ void print_accuracy() {
     ti::test::print_summary(
         std::string(name) + ", fused true depth",
         ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0));
+    ti::skeleton::ArticulatedTracker stereo(performer->skeleton());
+    ti::test::print_summary(
+        std::string(name) + ", fused titrinocular depth",
+        ti::test::run_tracking(stereo, ti::test::fused_stereo_source(views), frames, 15, 0));
   }
   {
     ti::test::StudioViews views;
