@@ -3,8 +3,8 @@
 //
 // Given the skeleton's pose in the first frame, initialise() builds the tracking model (each
 // link's surface in its rest frame, tracking_model.h). track() then, for every new frame:
-// 1. predicts the pose from the two previous ones (constant angular and linear velocity, scaled to
-//    the time since the last frame), or keeps the last pose when that fits better;
+// 1. predicts the pose from the two previous good ones (constant angular and linear velocity,
+//    scaled to the time since the last frame; the last good pose after a lost frame or a search);
 // 2. reduces the cloud to one point per `voxel_m` voxel ("cluster Q", voxel_subsample.h);
 // 3. hierarchical ICP from the root out: the root gets a full rigid motion, every other link a
 //    rotation about its joint with its parent (the articulation constraint), each fitted to the

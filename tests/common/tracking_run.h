@@ -36,6 +36,9 @@ struct TrackingSummary {
   // Medians over frames, milliseconds of CPU time.
   double subsample_ms = 0, correspondence_ms = 0, hierarchical_ms = 0, global_ms = 0, total_ms = 0;
   double passes = 0;
+  // The whole frame's time, mean and 95th percentile: limb searches and recoveries run in few
+  // frames, so the median leaves them out.
+  double total_mean_ms = 0, total_p95_ms = 0;
 };
 
 inline double percentile(std::vector<double> v, double p) {
@@ -114,6 +117,9 @@ inline TrackingSummary run_tracking(
   s.hierarchical_ms = percentile(hie, 0.5);
   s.global_ms = percentile(glo, 0.5);
   s.total_ms = percentile(tot, 0.5);
+  s.total_p95_ms = percentile(tot, 0.95);
+  for (const double t : tot)
+    s.total_mean_ms += t / double(tot.size());
   s.passes = percentile(pas, 0.5);
   s.points = percentile(pts, 0.5);
   s.fit_points = percentile(fit, 0.5);
@@ -123,9 +129,11 @@ inline TrackingSummary run_tracking(
 inline void print_summary(const std::string& what, const TrackingSummary& s) {
   std::printf(
       "%-44s %4d frames %6.0f pts (Q %5.0f)  joint error mean %5.1f mm  95th %5.1f mm  max "
-      "%6.1f mm  last 1 s %5.1f mm  lost %d  monotone %s  %5.2f ms/frame (%.0f passes)\n",
+      "%6.1f mm  last 1 s %5.1f mm  lost %d  monotone %s  %5.2f ms/frame (%.0f passes; mean "
+      "%.1f, 95th %.1f ms)\n",
       what.c_str(), s.frames, s.points, s.fit_points, 1e3 * s.mean_m, 1e3 * s.p95_m, 1e3 * s.max_m,
-      1e3 * s.last_second_mean_m, s.lost, s.monotone ? "yes" : "NO", s.total_ms, s.passes);
+      1e3 * s.last_second_mean_m, s.lost, s.monotone ? "yes" : "NO", s.total_ms, s.passes,
+      s.total_mean_ms, s.total_p95_ms);
 }
 
 }  // namespace ti::test
