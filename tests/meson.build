@@ -44,6 +44,7 @@ test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', tim
 test_skeleton = executable('test_skeleton',
   'skeleton/test_skeleton_file.cpp',
   'skeleton/test_segmentation.cpp',
+  'skeleton/test_radii.cpp',
   'skeleton/test_bvh_skeleton.cpp',
   'skeleton/test_tracker.cpp',
   'skeleton/test_occupancy_grid.cpp',

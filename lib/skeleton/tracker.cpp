@@ -236,6 +236,8 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
         "tracker: invalid options (voxel, Huber, RMS limits and reliability scale must be "
         "positive, slack, dead zone, iterations and counts not negative, the fractions and rates "
         "in [0, 1], the torso limit in [0, 180] degrees)");
+  if (options_.measure_radii)
+    check_radius_options(options_.radii);
   const int n = skeleton_.size();
   depth_.assign(std::size_t(n), 0);
   chain_.resize(std::size_t(n));
@@ -285,6 +287,8 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
 void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::Pose& pose,
                                     double t_s) {
   const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(skeleton_, pose);
+  if (options_.measure_radii)
+    skeleton_ = measure_radii(cloud, skeleton_, transforms, options_.radii).skeleton;
   model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
   weights_.resize(model_->links.size());
   excess_.resize(model_->links.size());

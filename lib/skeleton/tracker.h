@@ -47,6 +47,7 @@
 #include "core/point_cloud.h"
 #include "core/skeleton.h"
 #include "occupancy_grid.h"
+#include "radii.h"
 #include "tracking_model.h"
 #include "voxel_subsample.h"
 
@@ -54,6 +55,10 @@ namespace ti::skeleton {
 
 struct TrackerOptions {
   ModelOptions model;
+  // Measure the links' radii from the first frame before building the model (radii.h): for a
+  // skeleton whose radii are guesses (a BVH hierarchy has none). skeleton() then has them.
+  bool measure_radii = false;
+  RadiusOptions radii;
   double voxel_m = 0.025;  // cluster Q voxel
   // Voxels of Q holding fewer than this fraction of the median voxel's input points are left out
   // (isolated depth noise; relative, so that the density of the input does not matter).
@@ -154,8 +159,9 @@ class ArticulatedTracker {
   bool initialised() const { return model_.has_value(); }
   const TrackingModel& model() const { return *model_; }
 
-  // Builds the model from the first frame, where the skeleton has `pose`, and makes it the last
-  // good pose at time t_s. Throws core::Error when the cloud gives no link a model.
+  // Builds the model from the first frame, where the skeleton has `pose` (measuring the radii
+  // first when TrackerOptions::measure_radii), and makes it the last good pose at time t_s.
+  // Throws core::Error when the cloud gives no link a model.
   void initialise(const core::PointCloud& cloud, const core::Pose& pose, double t_s = 0);
 
   // Fits the skeleton to `cloud` taken at t_s (seconds, increasing; used for the prediction).

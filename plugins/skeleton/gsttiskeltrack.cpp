@@ -59,6 +59,9 @@ namespace {
 
 const ti::skeleton::TrackerOptions kDefaults{};
 
+// Where the links' radii come from (property `radii`).
+enum Radii { kRadiiAuto, kRadiiSkeleton, kRadiiMeasure };
+
 enum {
   PROP_0,
   PROP_SKELETON,
@@ -67,6 +70,7 @@ enum {
   PROP_ITERATIONS,
   PROP_PREDICT,
   PROP_LIMB_SEARCH,
+  PROP_RADII,
   PROP_SEGMENTATION,
   PROP_POST_MESSAGES,
   PROP_STATS,
@@ -78,6 +82,7 @@ struct Settings {
   int iterations = kDefaults.global_iterations;
   bool predict = kDefaults.predict;
   bool limb_search = kDefaults.limb_search;
+  int radii = kRadiiAuto;
   bool segmentation = true;
   bool post_messages = false;
 };
@@ -112,6 +117,18 @@ struct _TiSkelTrack {
 };
 
 G_DEFINE_TYPE(TiSkelTrack, ti_skel_track, GST_TYPE_BASE_TRANSFORM)
+
+static GType ti_skel_track_radii_get_type() {
+  static gsize type = 0;
+  static const GEnumValue values[] = {
+      {kRadiiAuto, "Measured when the skeleton is a BVH file's, else the skeleton's", "auto"},
+      {kRadiiSkeleton, "The skeleton's", "skeleton"},
+      {kRadiiMeasure, "Measured from the first frame", "measure"},
+      {0, nullptr, nullptr}};
+  if (g_once_init_enter(&type))
+    g_once_init_leave(&type, g_enum_register_static("TiSkelTrackRadii", values));
+  return type;
+}
 GST_ELEMENT_REGISTER_DEFINE(tiskeltrack, "tiskeltrack", GST_RANK_NONE, TI_TYPE_SKEL_TRACK)
 
 static Settings copy_settings(TiSkelTrack* self) {
@@ -195,8 +212,17 @@ static bool initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuffe
   options.global_iterations = s.iterations;
   options.predict = s.predict;
   options.limb_search = s.limb_search;
+  options.measure_radii =
+      s.radii == kRadiiMeasure || (s.radii == kRadiiAuto && is_bvh(s.skeleton_path));
   st.tracker = std::make_unique<ti::skeleton::ArticulatedTracker>(*st.skeleton, options);
   st.tracker->initialise(cloud, pose, t_s);
+  if (options.measure_radii) {
+    // The meta carries the measured radii (the encoder's grids are sized by them).
+    st.skeleton = std::make_shared<const ti::core::Skeleton>(st.tracker->skeleton());
+    for (const ti::core::Link& link : st.skeleton->links)
+      GST_INFO_OBJECT(self, "radius of %s measured: %.1f mm", link.name.c_str(),
+                      1e3 * link.radius_m);
+  }
   GST_INFO_OBJECT(self, "tracking %d links; model of %zu points from %zu", st.skeleton->size(),
                   st.tracker->model().points, cloud.size());
   return true;
@@ -329,6 +355,9 @@ static void ti_skel_track_set_property(GObject* object, guint id, const GValue* 
     case PROP_LIMB_SEARCH:
       s.limb_search = g_value_get_boolean(value);
       break;
+    case PROP_RADII:
+      s.radii = g_value_get_enum(value);
+      break;
     case PROP_SEGMENTATION:
       s.segmentation = g_value_get_boolean(value);
       break;
@@ -365,6 +394,9 @@ static void ti_skel_track_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_LIMB_SEARCH:
       g_value_set_boolean(value, s.limb_search);
+      break;
+    case PROP_RADII:
+      g_value_set_enum(value, s.radii);
       break;
     case PROP_SEGMENTATION:
       g_value_set_boolean(value, s.segmentation);
@@ -444,8 +476,8 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
   g_object_class_install_property(
       gobject_class, PROP_PREDICT,
       g_param_spec_boolean("predict", "Predict",
-                           "Start each frame from the pose extrapolated from the last two "
-                           "(constant velocity), when it fits better than the last pose",
+                           "Start each frame from the pose extrapolated from the last two good "
+                           "ones (constant velocity); off: from the last good pose",
                            kDefaults.predict, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_LIMB_SEARCH,
@@ -453,6 +485,14 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
                            "Search for a limb that lost its points (a fast movement) in 48 "
                            "directions about its joint",
                            kDefaults.limb_search, ready_only));
+  gst_type_mark_as_plugin_api(ti_skel_track_radii_get_type(), GstPluginAPIFlags(0));
+  g_object_class_install_property(
+      gobject_class, PROP_RADII,
+      g_param_spec_enum("radii", "Radii",
+                        "Where the links' radii come from: the skeleton's, or measured from the "
+                        "first frame's cloud in the initial pose (docs/tracking.md); auto "
+                        "measures them for a BVH skeleton, which has none",
+                        ti_skel_track_radii_get_type(), kRadiiAuto, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_SEGMENTATION,
       g_param_spec_boolean("segmentation", "Segmentation",

@@ -30,6 +30,7 @@ struct TrackRun {
   double error_sum = 0;
   int joints = 0;
   std::string error;
+  std::vector<double> radii;  // of the last fit's skeleton
 };
 
 // Runs `desc` to the end: per buffer, the fitted joints against the studio's true ones.
@@ -55,6 +56,11 @@ TrackRun run(const std::string& desc) {
       for (std::size_t j = 0; j < fit->joint_positions_m.size(); ++j) {
         r.error_sum += (fit->joint_positions_m[j] - truth->joint_positions_m[j]).norm();
         ++r.joints;
+      }
+      if (fit->skeleton) {
+        r.radii.clear();
+        for (const ti::core::Link& l : fit->skeleton->links)
+          r.radii.push_back(l.radius_m);
       }
       if (fit->labels) {
         EXPECT_EQ(fit->labels->size(), ti::gst::cloud_from_buffer(b).size());
@@ -102,10 +108,9 @@ TEST(SkelTrack, TracksFusedStudioCloudsFromThePoseMeta) {
   EXPECT_LT(mean, 0.03);
 }
 
-// From a skeleton file and a pose file instead (a real capture has no pose meta).
-TEST(SkelTrack, TracksFromSkeletonAndPoseFiles) {
-  const auto skeleton = ti::studio::performer_skeleton();
-  // The studio's first frame (t = 0) has the tai-chi form's first pose.
+// Writes `skeleton` and the studio's first pose (t = 0, the tai-chi form's) to files.
+void write_files(const ti::core::Skeleton& skeleton, const std::filesystem::path& skel_path,
+                 const std::filesystem::path& pose_path) {
   GstElement* probe = ti::test::launch("tistudiosrc output=rgbd num-buffers=1 ! appsink name=out");
   ASSERT_TRUE(probe);
   GstElement* sink = ti::test::by_name(probe, "out");
@@ -115,15 +120,19 @@ TEST(SkelTrack, TracksFromSkeletonAndPoseFiles) {
   ASSERT_TRUE(sample);
   const ti::gst::PoseSample* truth = ti::gst::get_pose_meta(gst_sample_get_buffer(sample));
   ASSERT_TRUE(truth);
-  const auto skel_path = ti::test::temp_path("skeleton.json");
-  const auto pose_path = ti::test::temp_path("pose.json");
   std::ofstream(skel_path) << ti::skeleton::write_skeleton_json(skeleton);
   std::ofstream(pose_path) << ti::skeleton::write_pose_json(skeleton, truth->pose);
   gst_sample_unref(sample);
   gst_element_set_state(probe, GST_STATE_NULL);
   gst_object_unref(sink);
   gst_object_unref(probe);
+}
 
+// From a skeleton file and a pose file instead (a real capture has no pose meta).
+TEST(SkelTrack, TracksFromSkeletonAndPoseFiles) {
+  const auto skel_path = ti::test::temp_path("skeleton.json");
+  const auto pose_path = ti::test::temp_path("pose.json");
+  write_files(ti::studio::performer_skeleton(), skel_path, pose_path);
   const TrackRun r = run(studio_pipeline(
       "tiskeltrack skeleton=" + skel_path.string() + " initial-pose=" + pose_path.string(), 15));
   std::filesystem::remove(skel_path);
@@ -132,6 +141,37 @@ TEST(SkelTrack, TracksFromSkeletonAndPoseFiles) {
   EXPECT_EQ(r.frames, 15);
   ASSERT_GT(r.joints, 0);
   EXPECT_LT(r.error_sum / r.joints, 0.03);
+}
+
+// A skeleton file whose radii are all 5 cm: radii=measure measures them from the first frame,
+// and the meta carries the measured ones; radii=skeleton (and auto, for a JSON file) keeps 5 cm.
+TEST(SkelTrack, MeasuresTheRadiiWhenAsked) {
+  ti::core::Skeleton rough = ti::studio::performer_skeleton();
+  for (ti::core::Link& l : rough.links)
+    l.radius_m = 0.05;
+  const auto skel_path = ti::test::temp_path("rough.json");
+  const auto pose_path = ti::test::temp_path("rough-pose.json");
+  write_files(rough, skel_path, pose_path);
+  const std::string files =
+      " skeleton=" + skel_path.string() + " initial-pose=" + pose_path.string();
+  const TrackRun measured = run(studio_pipeline("tiskeltrack radii=measure" + files, 15));
+  const TrackRun kept = run(studio_pipeline("tiskeltrack" + files, 3));
+  std::filesystem::remove(skel_path);
+  std::filesystem::remove(pose_path);
+  EXPECT_EQ(measured.error, "");
+  ASSERT_GT(measured.joints, 0);
+  EXPECT_LT(measured.error_sum / measured.joints, 0.03);
+  const ti::core::Skeleton studio = ti::studio::performer_skeleton();
+  ASSERT_EQ(measured.radii.size(), studio.links.size());
+  for (const char* name : {"forearm_l", "shin_r"}) {
+    const int l = studio.require(name, "test");
+    EXPECT_NEAR(measured.radii[l], studio.links[l].radius_m, 0.15 * studio.links[l].radius_m)
+        << name;
+  }
+  EXPECT_EQ(kept.error, "");
+  ASSERT_EQ(kept.radii.size(), studio.links.size());
+  for (const double r : kept.radii)
+    EXPECT_EQ(r, 0.05);
 }
 
 TEST(SkelTrack, ABrokenSkeletonFileIsAnErrorNamingIt) {
