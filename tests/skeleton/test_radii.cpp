@@ -41,12 +41,18 @@ Skeleton three_links() {
   return s;
 }
 
+// The surfaces of three_links()'s torso and arm at their true radii, 15 and 4 cm.
+PointCloud torso_and_arm(int torso_points, int arm_points, std::mt19937& rng) {
+  PointCloud cloud;
+  add_cylinder(cloud, {0, 1.0, 0}, {0, 1.5, 0}, 0.15, torso_points, rng);
+  add_cylinder(cloud, {0.21, 1.45, 0}, {0.21, 1.0, 0}, 0.04, arm_points, rng);
+  return cloud;
+}
+
 TEST(Radii, CylindersOfKnownRadius) {
   const Skeleton s = three_links();
   std::mt19937 rng(7);
-  PointCloud cloud;
-  add_cylinder(cloud, {0, 1.0, 0}, {0, 1.5, 0}, 0.15, 20000, rng);
-  add_cylinder(cloud, {0.21, 1.45, 0}, {0.21, 1.0, 0}, 0.04, 5000, rng);
+  PointCloud cloud = torso_and_arm(20000, 5000, rng);
   add_cylinder(cloud, {0, 1.55, 0}, {0, 1.8, 0}, 0.09, 5000, rng);
   const std::vector<Eigen::Isometry3d> rest(3, Eigen::Isometry3d::Identity());
   const auto m = measure_radii(cloud, s, rest);
@@ -86,9 +92,7 @@ TEST(Radii, CylindersOfKnownRadius) {
 TEST(Radii, ALinkWithoutPointsKeepsItsRadius) {
   const Skeleton s = three_links();
   std::mt19937 rng(8);
-  PointCloud cloud;
-  add_cylinder(cloud, {0, 1.0, 0}, {0, 1.5, 0}, 0.15, 5000, rng);
-  add_cylinder(cloud, {0.21, 1.45, 0}, {0.21, 1.0, 0}, 0.04, 2000, rng);
+  PointCloud cloud = torso_and_arm(5000, 2000, rng);
   // No head; and points far from every axis (a wall 2 m away) belong to no link.
   for (int i = 0; i < 1000; ++i)
     cloud.push_back({2.0f, 1.0f + 0.001f * float(i), 0.0f}, {0, 0, 0});
