@@ -39,9 +39,9 @@ void check_radius_options(const RadiusOptions& options) {
                       " is not in [0, 1]");
   if (!(options.min_radius_m > 0) || !(options.max_radius_m >= options.min_radius_m) ||
       !std::isfinite(options.max_radius_m))
-    throw core::Error("radius measurement: the radius range [" +
-                      std::to_string(options.min_radius_m) + ", " +
-                      std::to_string(options.max_radius_m) + "] m must be positive and not empty");
+    throw core::Error(
+        "radius measurement: the radius range [" + std::to_string(options.min_radius_m) + ", " +
+        std::to_string(options.max_radius_m) + "] m must be positive, finite and not empty");
   if (options.refinements < 0)
     throw core::Error("radius measurement: " + std::to_string(options.refinements) +
                       " refinements; they must not be negative");
@@ -101,9 +101,11 @@ RadiusMeasurement measure_radii(const core::PointCloud& cloud, const core::Skele
     for (int l = 0; l < links; ++l) {
       out.points[l] = distances[l].size();
       out.measured[l] = distances[l].size() >= options.min_points && distances[l].size() > 0;
-      if (!out.measured[l])
-        continue;
       double& r = out.skeleton.links[l].radius_m;
+      if (!out.measured[l]) {
+        r = skeleton.links[l].radius_m;  // too few points (now): the input's
+        continue;
+      }
       const double next = std::clamp(quantile_of(distances[l], options.quantile),
                                      options.min_radius_m, options.max_radius_m);
       change = std::max(change, std::abs(next - r) / std::max(r, 1e-9));

@@ -287,9 +287,15 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
 void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::Pose& pose,
                                     double t_s) {
   const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(skeleton_, pose);
-  if (options_.measure_radii)
-    skeleton_ = measure_radii(cloud, skeleton_, transforms, options_.radii).skeleton;
-  model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
+  if (options_.measure_radii) {
+    RadiusOptions radii = options_.radii;
+    radii.segmentation = options_.model.segmentation;  // segmented as the model will be
+    core::Skeleton measured = measure_radii(cloud, skeleton_, transforms, radii).skeleton;
+    model_ = build_tracking_model(cloud, measured, transforms, options_.model);
+    skeleton_ = std::move(measured);  // only once the model could be built
+  } else {
+    model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
+  }
   weights_.resize(model_->links.size());
   excess_.resize(model_->links.size());
   for (std::size_t l = 0; l < model_->links.size(); ++l) {

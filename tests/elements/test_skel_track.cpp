@@ -155,7 +155,8 @@ TEST(SkelTrack, MeasuresTheRadiiWhenAsked) {
   const std::string files =
       " skeleton=" + skel_path.string() + " initial-pose=" + pose_path.string();
   const TrackRun measured = run(studio_pipeline("tiskeltrack radii=measure" + files, 15));
-  const TrackRun kept = run(studio_pipeline("tiskeltrack" + files, 3));
+  const TrackRun kept = run(studio_pipeline("tiskeltrack" + files, 3));  // auto, a JSON file
+  const TrackRun kept_too = run(studio_pipeline("tiskeltrack radii=skeleton" + files, 3));
   std::filesystem::remove(skel_path);
   std::filesystem::remove(pose_path);
   EXPECT_EQ(measured.error, "");
@@ -163,15 +164,17 @@ TEST(SkelTrack, MeasuresTheRadiiWhenAsked) {
   EXPECT_LT(measured.error_sum / measured.joints, 0.03);
   const ti::core::Skeleton studio = ti::studio::performer_skeleton();
   ASSERT_EQ(measured.radii.size(), studio.links.size());
-  for (const char* name : {"forearm_l", "shin_r"}) {
+  for (const char* name : {"pelvis", "forearm_l"}) {  // ranges that leave out 5 cm
     const int l = studio.require(name, "test");
     EXPECT_NEAR(measured.radii[l], studio.links[l].radius_m, 0.15 * studio.links[l].radius_m)
         << name;
   }
-  EXPECT_EQ(kept.error, "");
-  ASSERT_EQ(kept.radii.size(), studio.links.size());
-  for (const double r : kept.radii)
-    EXPECT_EQ(r, 0.05);
+  for (const TrackRun* k : {&kept, &kept_too}) {
+    EXPECT_EQ(k->error, "");
+    ASSERT_EQ(k->radii.size(), studio.links.size());
+    for (const double r : k->radii)
+      EXPECT_EQ(r, 0.05);
+  }
 }
 
 TEST(SkelTrack, ABrokenSkeletonFileIsAnErrorNamingIt) {

@@ -105,6 +105,17 @@ TEST(Radii, ALinkWithoutPointsKeepsItsRadius) {
   EXPECT_FALSE(m.measured[2]);
   EXPECT_EQ(m.skeleton.links[2].radius_m, 0.05);
   EXPECT_EQ(m.points[2], 0u);
+  // An unmeasured link's radius takes part in the refinements: still, from 2 cm or 30 cm the
+  // measured ones come out the same.
+  for (const double start : {0.02, 0.3}) {
+    Skeleton other = s;
+    for (Link& l : other.links)
+      l.radius_m = start;
+    const auto again = measure_radii(cloud, other, rest);
+    for (int l = 0; l < 2; ++l)
+      EXPECT_NEAR(again.skeleton.links[l].radius_m, m.skeleton.links[l].radius_m, 1e-3) << start;
+    EXPECT_EQ(again.skeleton.links[2].radius_m, start);
+  }
 
   // An empty cloud, or one of NaN only, changes nothing.
   PointCloud nan;
@@ -159,9 +170,9 @@ TEST(Radii, TrackingAPerformerWithMeasuredRadii) {
   ti::test::print_summary("131_02.bvh, 5 cm radii measured", with);
   EXPECT_LE(with.mean_m, 0.015);
   EXPECT_LE(with.p95_m, 0.04);
-  // Limbs in tight clothes measure within 15 % of the studio's radii (the thighs, under the
-  // tunic, and the flat hands do not).
-  for (const char* name : {"upper_arm_l", "forearm_r", "shin_l", "shin_r", "neck", "foot_l"}) {
+  // Links in tight clothes measure within 15 % of the studio's radii (the thighs, under the
+  // tunic, and the flat hands do not); these ones' ranges leave out the 5 cm guess.
+  for (const char* name : {"pelvis", "forearm_l", "forearm_r", "foot_l", "foot_r"}) {
     const int l = performer->skeleton().require(name, "test");
     EXPECT_NEAR(measured.skeleton().links[l].radius_m, performer->skeleton().links[l].radius_m,
                 0.15 * performer->skeleton().links[l].radius_m)
