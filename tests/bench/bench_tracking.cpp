@@ -3,8 +3,9 @@
 //   build/tests/bench_tracking --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 // It first prints the accuracy table (joint position error against the studio's true pose, per
 // sequence and input; --speed-only leaves it out; --starts adds the CMU clips tracked from 6
-// starts each from body samples, --fused-starts from fused true depth too), then times one frame
-// of tracking; docs/benchmarks.md quotes the medians.
+// starts each from body samples, --fused-starts from fused true depth too; the CMU clips also on
+// the MakeHuman body of ../shared/data), then times one frame of tracking; docs/benchmarks.md
+// quotes the medians.
 //
 // Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
 // more at 75,000 points on one core.
@@ -81,6 +82,34 @@ void print_accuracy() {
     ti::test::print_summary(
         "tai chi, fused titrinocular depth (150 frames)",
         ti::test::run_tracking(tracker, ti::test::fused_stereo_source(views), 150, 15, 0));
+  }
+  // Another body, which the tracker was not tuned on: MakeHuman's base mesh (its own skeleton and
+  // proportions, the same clothes).
+  const std::filesystem::path makehuman = ti::test::shared_data("body/makehuman");
+  if (!std::filesystem::exists(makehuman / "base.obj")) {
+    std::printf("%s: missing, skipped\n", makehuman.c_str());
+  } else {
+    for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
+      auto settings = cmu(name);
+      if (!settings)
+        continue;
+      settings->body = makehuman.string();
+      const auto performer = ti::test::make_performer(*settings);
+      const int frames = int(*performer->motion().duration_s() * 15);
+      ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+      ti::test::print_summary(
+          std::string(name) + ", MakeHuman, body samples",
+          ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0));
+      ti::test::StudioViews views(*settings);
+      ti::skeleton::ArticulatedTracker fused(performer->skeleton());
+      ti::test::print_summary(
+          std::string(name) + ", MakeHuman, fused true depth",
+          ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0));
+      ti::skeleton::ArticulatedTracker stereo(performer->skeleton());
+      ti::test::print_summary(
+          std::string(name) + ", MakeHuman, fused titrinocular",
+          ti::test::run_tracking(stereo, ti::test::fused_stereo_source(views), frames, 15, 0));
+    }
   }
   std::fflush(stdout);
 }

@@ -35,12 +35,12 @@ inline FrameSource body_source(const studio::Performer& performer, std::size_t p
   };
 }
 
-// The performer of `settings` (the tai-chi form, or a BVH file), shared by the sources.
+// The performer of `settings` (the tai-chi form or a BVH file, on the procedural or a MakeHuman
+// body), shared by the sources.
 inline std::shared_ptr<studio::Performer> make_performer(const studio::StudioSettings& settings) {
-  const core::Skeleton skeleton = studio::performer_skeleton();
-  const studio::Performance performance = studio::make_performance(settings, skeleton);
-  return std::make_shared<studio::Performer>(skeleton, studio::shared_performer_body(),
-                                             performance.motion);
+  const studio::SharedBody body = studio::shared_body(settings.body);
+  const studio::Performance performance = studio::make_performance(settings, *body.skeleton);
+  return std::make_shared<studio::Performer>(*body.skeleton, body.body, performance.motion);
 }
 
 // True depth of the 12 clusters, fused.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <random>
+#include <string_view>
 
 #include "common/shared_data.h"
 #include "common/tracking_sources.h"
@@ -105,6 +106,38 @@ TEST(Tracker, FollowsCmuMotion) {
     EXPECT_LE(s.p95_m, c.max_p95_m) << c.name;
     EXPECT_TRUE(s.monotone) << c.name;
     EXPECT_LE(widest, limit) << c.name;
+  }
+}
+
+// The same clips on another body, which the tracker was not tuned on: MakeHuman's base mesh
+// (../shared/data/body/makehuman, its own skeleton and proportions), from body samples and, for
+// 131_02, from the 12 clusters' fused true depth.
+TEST(Tracker, FollowsCmuMotionOnTheMakeHumanBody) {
+  const std::filesystem::path makehuman = ti::test::shared_data("body/makehuman");
+  TI_REQUIRE_SHARED_DATA(makehuman / "base.obj");
+  for (const char* name : {"131_02.bvh", "131_01.bvh"}) {
+    auto settings = cmu(name);
+    TI_REQUIRE_SHARED_DATA(settings.motion_path);
+    settings.body = makehuman.string();
+    const auto performer = ti::test::make_performer(settings);
+    const int frames = int(*performer->motion().duration_s() * 15);
+    ArticulatedTracker tracker(performer->skeleton());
+    const auto s =
+        ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0);
+    ti::test::print_summary(std::string(name) + ", MakeHuman, body samples", s);
+    EXPECT_LE(s.mean_m, 0.03) << name;
+    EXPECT_LE(s.p95_m, 0.06) << name;
+    EXPECT_TRUE(s.monotone) << name;
+    if (std::string_view(name) != "131_02.bvh")
+      continue;
+    ti::test::StudioViews views(settings);
+    ArticulatedTracker fused(performer->skeleton());
+    const auto f =
+        ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0);
+    ti::test::print_summary(std::string(name) + ", MakeHuman, fused true depth", f);
+    EXPECT_LE(f.mean_m, 0.03) << name;
+    EXPECT_LE(f.p95_m, 0.06) << name;
+    EXPECT_TRUE(f.monotone) << name;
   }
 }
 
