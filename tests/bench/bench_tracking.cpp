@@ -39,6 +39,25 @@ std::optional<ti::studio::StudioSettings> cmu(const char* name) {
   return std::nullopt;
 }
 
+// A clip of `settings` from body samples, fused true depth and fused titrinocular depth.
+void print_clip(const ti::studio::StudioSettings& settings, const std::string& label) {
+  const auto performer = ti::test::make_performer(settings);
+  const int frames = int(*performer->motion().duration_s() * 15);
+  ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+  ti::test::print_summary(
+      label + ", body samples",
+      ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0));
+  ti::test::StudioViews views(settings);
+  ti::skeleton::ArticulatedTracker fused(performer->skeleton());
+  ti::test::print_summary(
+      label + ", fused true depth",
+      ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0));
+  ti::skeleton::ArticulatedTracker stereo(performer->skeleton());
+  ti::test::print_summary(
+      label + ", fused titrinocular depth",
+      ti::test::run_tracking(stereo, ti::test::fused_stereo_source(views), frames, 15, 0));
+}
+
 void print_accuracy() {
   std::printf("Joint position error against the true pose (15 frames/s):\n");
   const auto tai_chi = ti::test::make_performer({});
@@ -48,27 +67,9 @@ void print_accuracy() {
         "tai chi, body samples (1000 frames)",
         ti::test::run_tracking(tracker, ti::test::body_source(*tai_chi, 75000), 1000, 15, 0));
   }
-  for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
-    const auto settings = cmu(name);
-    if (!settings)
-      continue;
-    const ti::studio::StudioSettings& s = *settings;
-    const auto performer = ti::test::make_performer(s);
-    const int frames = int(*performer->motion().duration_s() * 15);
-    ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
-    ti::test::print_summary(
-        std::string(name) + ", body samples",
-        ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0));
-    ti::test::StudioViews views(s);
-    ti::skeleton::ArticulatedTracker fused(performer->skeleton());
-    ti::test::print_summary(
-        std::string(name) + ", fused true depth",
-        ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0));
-    ti::skeleton::ArticulatedTracker stereo(performer->skeleton());
-    ti::test::print_summary(
-        std::string(name) + ", fused titrinocular depth",
-        ti::test::run_tracking(stereo, ti::test::fused_stereo_source(views), frames, 15, 0));
-  }
+  for (const char* name : {"131_01.bvh", "131_02.bvh"})
+    if (const auto settings = cmu(name))
+      print_clip(*settings, name);
   {
     ti::test::StudioViews views;
     ti::skeleton::ArticulatedTracker tracker(tai_chi->skeleton());
@@ -84,7 +85,7 @@ void print_accuracy() {
         ti::test::run_tracking(tracker, ti::test::fused_stereo_source(views), 150, 15, 0));
   }
   // Another body, which the tracker was not tuned on: MakeHuman's base mesh (its own skeleton and
-  // proportions, the same clothes).
+  // proportions; shirt and leggings, but no tunic).
   const std::filesystem::path makehuman = ti::test::shared_data("body/makehuman");
   if (!std::filesystem::exists(makehuman / "base.obj")) {
     std::printf("%s: missing, skipped\n", makehuman.c_str());
@@ -94,21 +95,7 @@ void print_accuracy() {
       if (!settings)
         continue;
       settings->body = makehuman.string();
-      const auto performer = ti::test::make_performer(*settings);
-      const int frames = int(*performer->motion().duration_s() * 15);
-      ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
-      ti::test::print_summary(
-          std::string(name) + ", MakeHuman, body samples",
-          ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0));
-      ti::test::StudioViews views(*settings);
-      ti::skeleton::ArticulatedTracker fused(performer->skeleton());
-      ti::test::print_summary(
-          std::string(name) + ", MakeHuman, fused true depth",
-          ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0));
-      ti::skeleton::ArticulatedTracker stereo(performer->skeleton());
-      ti::test::print_summary(
-          std::string(name) + ", MakeHuman, fused titrinocular",
-          ti::test::run_tracking(stereo, ti::test::fused_stereo_source(views), frames, 15, 0));
+      print_clip(*settings, std::string(name) + ", MakeHuman");
     }
   }
   std::fflush(stdout);

@@ -41,6 +41,13 @@ Skeleton three_links() {
   return s;
 }
 
+// `s` with every radius `start_m`.
+Skeleton with_radii(Skeleton s, double start_m) {
+  for (Link& l : s.links)
+    l.radius_m = start_m;
+  return s;
+}
+
 // The surfaces of three_links()'s torso and arm at their true radii, 15 and 4 cm.
 PointCloud torso_and_arm(int torso_points, int arm_points, std::mt19937& rng) {
   PointCloud cloud;
@@ -70,10 +77,7 @@ TEST(Radii, CylindersOfKnownRadius) {
 
   // The skeleton's radii do not matter: from 2 cm or 30 cm the result is the same.
   for (const double start : {0.02, 0.3}) {
-    Skeleton other = s;
-    for (Link& l : other.links)
-      l.radius_m = start;
-    const auto again = measure_radii(cloud, other, rest);
+    const auto again = measure_radii(cloud, with_radii(s, start), rest);
     for (int l = 0; l < 3; ++l)
       EXPECT_NEAR(again.skeleton.links[l].radius_m, m.skeleton.links[l].radius_m, 1e-9) << start;
   }
@@ -108,10 +112,7 @@ TEST(Radii, ALinkWithoutPointsKeepsItsRadius) {
   // An unmeasured link's radius takes part in the refinements: still, from 2 cm or 30 cm the
   // measured ones come out the same.
   for (const double start : {0.02, 0.3}) {
-    Skeleton other = s;
-    for (Link& l : other.links)
-      l.radius_m = start;
-    const auto again = measure_radii(cloud, other, rest);
+    const auto again = measure_radii(cloud, with_radii(s, start), rest);
     for (int l = 0; l < 2; ++l)
       EXPECT_NEAR(again.skeleton.links[l].radius_m, m.skeleton.links[l].radius_m, 1e-3) << start;
     EXPECT_EQ(again.skeleton.links[2].radius_m, start);
@@ -157,9 +158,7 @@ TEST(Radii, TrackingAPerformerWithMeasuredRadii) {
   settings.motion_path = ti::test::shared_data("mocap/cmu/131_02.bvh").string();
   TI_REQUIRE_SHARED_DATA(settings.motion_path);
   const auto performer = ti::test::make_performer(settings);
-  Skeleton guessed = performer->skeleton();
-  for (Link& l : guessed.links)
-    l.radius_m = 0.05;
+  const Skeleton guessed = with_radii(performer->skeleton(), 0.05);
   const int frames = int(*performer->motion().duration_s() * 15);
 
   ti::skeleton::TrackerOptions options;
