@@ -12,7 +12,7 @@ namespace {
 
 // The posed axis of a link.
 struct Axis {
-  Eigen::Vector3d a, u;  // joint, unit direction
+  Eigen::Vector3d a, b, u;  // joint, tip, unit direction
   double length;
 };
 
@@ -49,7 +49,8 @@ void check_radius_options(const RadiusOptions& options) {
 
 RadiusMeasurement measure_radii(const core::PointCloud& cloud, const core::Skeleton& skeleton,
                                 const std::vector<Eigen::Isometry3d>& transforms,
-                                const RadiusOptions& options) {
+                                const RadiusOptions& options,
+                                const SegmentationOptions& segmentation) {
   if (transforms.size() != skeleton.links.size())
     throw core::Error("radius measurement: " + std::to_string(transforms.size()) +
                       " link transforms for a skeleton of " +
@@ -60,9 +61,10 @@ RadiusMeasurement measure_radii(const core::PointCloud& cloud, const core::Skele
   for (int l = 0; l < links; ++l) {
     const core::Link& link = skeleton.links[l];
     const Eigen::Vector3d a = transforms[l] * link.joint_rest_m;
-    const Eigen::Vector3d d = transforms[l] * link.tip_rest_m - a;
-    const double length = d.norm();
-    axes[l] = {a, length > 0 ? Eigen::Vector3d(d / length) : Eigen::Vector3d::UnitY(), length};
+    const Eigen::Vector3d b = transforms[l] * link.tip_rest_m;
+    const double length = (b - a).norm();
+    axes[l] = {a, b, length > 0 ? Eigen::Vector3d((b - a) / length) : Eigen::Vector3d::UnitY(),
+               length};
   }
 
   RadiusMeasurement out;
@@ -77,7 +79,7 @@ RadiusMeasurement measure_radii(const core::PointCloud& cloud, const core::Skele
       continue;
     double best = options.max_radius_m;
     for (int l = 0; l < links; ++l) {
-      const double d = segment_distance(p, axes[l].a, axes[l].a + axes[l].length * axes[l].u);
+      const double d = segment_distance(p, axes[l].a, axes[l].b);
       if (d <= best) {
         best = d;
         label[i] = l;
@@ -115,7 +117,7 @@ RadiusMeasurement measure_radii(const core::PointCloud& cloud, const core::Skele
   };
   measure();
   for (int k = 0; k < options.refinements; ++k) {
-    const Segmentation seg = segment_points(cloud, out.skeleton, transforms, options.segmentation);
+    const Segmentation seg = segment_points(cloud, out.skeleton, transforms, segmentation);
     label = seg.link;
     ++out.refinements;
     if (!(measure() > 0.01))

@@ -14,8 +14,9 @@
 //    axis (their projection falls between joint and tip; the points beyond an end, a joint's
 //    rounded surface, say nothing of the radius), clamped to [min_radius_m, max_radius_m].
 // 3. Then, up to `refinements` times, the points are segmented as the tracker does
-//    (segment_points(): nearest cylinder surface, within `segmentation`'s allowance) with the
-//    radii so far, and step 2 runs again; it stops once no radius moved by more than 1 %.
+//    (segment_points() with `segmentation`, the tracker's ModelOptions::segmentation: nearest
+//    cylinder surface, within its allowance) with the radii so far, and step 2 runs again; it
+//    stops once no radius moved by more than 1 %.
 // A link with fewer than `min_points` points beside its axis keeps the skeleton's radius. The cloud
 // should show every link: a link with no points of its own, lying beside a thicker one, takes
 // that one's surface for its own.
@@ -39,7 +40,6 @@ struct RadiusOptions {
   double max_radius_m = 0.4;    // >= min_radius_m; also the farthest a point may be from an axis
   std::size_t min_points = 20;  // beside the axis, for a link to be measured
   int refinements = 3;          // >= 0
-  SegmentationOptions segmentation;
 };
 
 struct RadiusMeasurement {
@@ -56,6 +56,7 @@ void check_radius_options(const RadiusOptions& options);
 // core::Error when their number is not the skeleton's or the options are out of range.
 RadiusMeasurement measure_radii(const core::PointCloud& cloud, const core::Skeleton& skeleton,
                                 const std::vector<Eigen::Isometry3d>& transforms,
-                                const RadiusOptions& options = {});
+                                const RadiusOptions& options = {},
+                                const SegmentationOptions& segmentation = {});
 
 }  // namespace ti::skeleton

@@ -288,9 +288,10 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
                                     double t_s) {
   const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(skeleton_, pose);
   if (options_.measure_radii) {
-    RadiusOptions radii = options_.radii;
-    radii.segmentation = options_.model.segmentation;  // segmented as the model will be
-    core::Skeleton measured = measure_radii(cloud, skeleton_, transforms, radii).skeleton;
+    // Segmented as the model will be.
+    core::Skeleton measured =
+        measure_radii(cloud, skeleton_, transforms, options_.radii, options_.model.segmentation)
+            .skeleton;
     model_ = build_tracking_model(cloud, measured, transforms, options_.model);
     skeleton_ = std::move(measured);  // only once the model could be built
   } else {

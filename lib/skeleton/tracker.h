@@ -58,7 +58,7 @@ struct TrackerOptions {
   // Measure the links' radii from the first frame before building the model (radii.h): for a
   // skeleton whose radii are guesses (a BVH hierarchy has none). skeleton() then has them.
   bool measure_radii = false;
-  RadiusOptions radii;     // its segmentation is ignored: the model's (model.segmentation) is used
+  RadiusOptions radii;     // segmenting as model.segmentation does
   double voxel_m = 0.025;  // cluster Q voxel
   // Voxels of Q holding fewer than this fraction of the median voxel's input points are left out
   // (isolated depth noise; relative, so that the density of the input does not matter).
