@@ -4,8 +4,8 @@
 // It first prints the accuracy table (joint position error against the studio's true pose, per
 // sequence and input; --speed-only leaves it out; --starts adds the CMU clips tracked from 6
 // starts each from body samples, --fused-starts from fused true depth too; the CMU clips also on
-// the MakeHuman body of ../shared/data), then times one frame of tracking; docs/benchmarks.md
-// quotes the medians.
+// the MakeHuman body of ../shared/data; --stereo-noise prints instead what the titrinocular
+// depth's noise costs), then times one frame of tracking; docs/benchmarks.md quotes the medians.
 //
 // Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
 // more at 75,000 points on one core.
@@ -17,6 +17,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -25,6 +26,7 @@
 
 #include "common/shared_data.h"
 #include "common/tracking_sources.h"
+#include "skeleton/occupancy_grid.h"
 #include "skeleton/tracker.h"
 
 namespace {
@@ -144,6 +146,63 @@ void print_starts(bool fused) {
   std::fflush(stdout);
 }
 
+// What the titrinocular depth's noise costs: the CMU clips tracked from fused titrinocular
+// depth, from only those of its points within 1 cm of the true surface, from fused true depth, and
+// from fused true depth only where titrinocular depth has a point near (its coverage, about
+// 5-10 mm: a point in the same 5 mm cell or one of the 26 around it). The same frames for all four.
+void print_stereo_noise() {
+  std::printf("What stereo noise costs (the same frames from four inputs):\n");
+  for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
+    const auto settings = cmu(name);
+    if (!settings)
+      continue;
+    const auto performer = ti::test::make_performer(*settings);
+    const int frames = int(*performer->motion().duration_s() * 15);
+    ti::test::StudioViews views(*settings);
+    const auto stereo = ti::test::fused_stereo_source(views);
+    const auto truth = ti::test::fused_truth_source(views);
+    std::vector<std::array<ti::test::TrackingFrame, 4>> clip(static_cast<std::size_t>(frames));
+    double kept_near = 0, kept_covered = 0;
+    for (int i = 0; i < frames; ++i) {
+      auto& r = clip[std::size_t(i)];
+      r[0] = stereo(i, i / 15.0);
+      r[2] = truth(i, i / 15.0);
+      const ti::metrics::SurfaceDistance surface = views.surface(r[0].truth);
+      const ti::core::PointCloud& s = r[0].cloud;
+      std::vector<Eigen::Vector3f> near;
+      for (std::size_t k = 0; k < s.size(); ++k)
+        if (surface.distance(s.position(k)) <= 0.01) {
+          r[1].cloud.push_back(s.position(k), s.colour(k), s.cluster(k));
+          near.push_back(s.position(k));
+        }
+      ti::skeleton::OccupancyGrid grid;
+      grid.build(near, 0.005);
+      const ti::core::PointCloud& t = r[2].cloud;
+      for (std::size_t k = 0; k < t.size(); ++k)
+        if (grid.near(t.position(k)))
+          r[3].cloud.push_back(t.position(k), t.colour(k), t.cluster(k));
+      r[1].truth = r[3].truth = r[0].truth;
+      kept_near += double(r[1].cloud.size()) / double(std::max<std::size_t>(1, s.size()));
+      kept_covered += double(r[3].cloud.size()) / double(std::max<std::size_t>(1, t.size()));
+    }
+    std::printf(
+        "  %s: %.0f %% of the titrinocular points lie within 1 cm of the true surface; "
+        "%.0f %% of the true points have one of them near\n",
+        name, 100 * kept_near / frames, 100 * kept_covered / frames);
+    const char* inputs[4] = {"fused titrinocular depth", "titrinocular within 1 cm",
+                             "fused true depth", "true depth, titrinocular coverage"};
+    for (std::size_t v = 0; v < 4; ++v) {
+      ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+      const ti::test::FrameSource source = [&clip, v](int i, double) {
+        return clip[std::size_t(i)][v];
+      };
+      ti::test::print_summary(std::string(name) + ", " + inputs[v],
+                              ti::test::run_tracking(tracker, source, frames, 15, 0));
+      std::fflush(stdout);
+    }
+  }
+}
+
 constexpr int kFrames = 30;
 
 struct Recorded {
@@ -205,13 +264,16 @@ BENCHMARK(BM_Track)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
-  bool accuracy = true, starts = false, fused_starts = false;
+  bool accuracy = true, starts = false, fused_starts = false, stereo_noise = false;
   for (int i = 1; i < argc; ++i) {
     accuracy = accuracy && std::string_view(argv[i]) != "--speed-only";
     starts = starts || std::string_view(argv[i]) == "--starts";
     fused_starts = fused_starts || std::string_view(argv[i]) == "--fused-starts";
+    stereo_noise = stereo_noise || std::string_view(argv[i]) == "--stereo-noise";
   }
-  if (accuracy)
+  if (accuracy && stereo_noise)
+    print_stereo_noise();
+  else if (accuracy)
     print_accuracy();
   if (accuracy && (starts || fused_starts))
     print_starts(fused_starts);
