@@ -104,15 +104,30 @@ ti_fusion_lib = static_library('ti_fusion',
 ti_fusion_dep = declare_dependency(link_with: ti_fusion_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep, pcl_filters_dep])
 
-# Measurements against ground truth (distance to the true surface, ...).
-ti_metrics_lib = static_library('ti_metrics',
-  'metrics/surface_distance.cpp',
+# Point splatting with a z-buffer from a virtual camera (the remote site's view, and the
+# rendered-PSNR measure). Optimised fully even in debug builds: it runs on every shown frame.
+ti_render_lib = static_library('ti_render',
+  'render/view_camera.cpp',
+  'render/splat_renderer.cpp',
   cpp_args: ['-O3'],
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)
-ti_metrics_dep = declare_dependency(link_with: ti_metrics_lib, include_directories: lib_inc,
+ti_render_dep = declare_dependency(link_with: ti_render_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
+# Measurements: distance to the true surface, cloud quality (D1 and colour PSNR, nearest-neighbour
+# distances; nanoflann's k-d tree), rendered PSNR over six views.
+nanoflann_dep = dependency('nanoflann', include_type: 'system')
+ti_metrics_lib = static_library('ti_metrics',
+  'metrics/surface_distance.cpp',
+  'metrics/cloud_quality.cpp',
+  'metrics/rendered_quality.cpp',
+  cpp_args: ['-O3'],
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep, ti_render_dep, nanoflann_dep],
+  pic: true)
+ti_metrics_dep = declare_dependency(link_with: ti_metrics_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep, ti_render_dep])
 
 # Codecs: the lossless RLE + zlib coding of a cluster's depth and colour (the cluster link).
 ti_codec_lib = static_library('ti_codec',

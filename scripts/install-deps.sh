@@ -13,6 +13,8 @@ packages=(
   gstreamer1.0-plugins-bad gstreamer1.0-plugins-ugly gstreamer1.0-libav
   # libraries used by lib/
   libeigen3-dev libopencv-dev libpcl-dev zlib1g-dev libturbojpeg0-dev libpng-dev
+  # nearest-neighbour search (k-d tree) for the quality metrics
+  libnanoflann-dev
   # IIDC (IEEE 1394) cameras: tidragonflysrc's bus check and trigger set-up
   libdc1394-dev
   # tests and benchmarks

@@ -58,6 +58,18 @@ test_fusion = executable('test_fusion',
   include_directories: tests_inc,
   dependencies: [ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('fusion', test_fusion, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
+test_render = executable('test_render',
+  'render/test_render.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_render_dep, gtest_main_dep])
+test('render', test_render, env: test_env, suite: 'unit', protocol: 'gtest')
+
+test_metrics = executable('test_metrics',
+  'metrics/test_metrics.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_metrics_dep, gtest_main_dep])
+test('metrics', test_metrics, env: test_env, suite: 'unit', protocol: 'gtest')
+
 test_codec = executable('test_codec',
   'codec/test_rgbd_rlez.cpp',
   include_directories: tests_inc,

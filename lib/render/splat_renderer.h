@@ -1,0 +1,75 @@
+// Point splatting with a z-buffer: every point of a cloud is drawn as a square of pixels (its
+// splat), the nearest point wins each pixel. The splat's edge is the point spacing seen from the
+// camera (focal length x spacing / depth) times `splat_scale`, at least one pixel, so that a
+// surface sampled at that spacing renders closed at any distance and a far point stays small.
+//
+// The point spacing is given, or estimated from the cloud (estimate_point_spacing(): from how
+// many cells of a coarse grid the points fill, O(n)).
+//
+// An optional skeleton overlay draws line segments (bones) and dots (joints) over the image.
+//
+// Thread-safety: render() is reentrant; an Image is a plain value.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "view_camera.h"
+
+namespace ti::render {
+
+struct RenderSettings {
+  int width = 640, height = 480;
+  core::Rgb8 background{0, 0, 0};
+  double point_spacing_m = 0;  // 0: estimate_point_spacing() of each cloud
+  double splat_scale = 1.5;    // splat edge / projected spacing
+  int max_splat_px = 16;       // larger splats are clipped to this edge
+  friend bool operator==(const RenderSettings&, const RenderSettings&) = default;
+};
+
+// Throws core::Error naming the setting for a size that is not positive or beyond 16384, a
+// spacing that is negative or not finite, a scale that is not positive, or a splat limit below 1.
+void validate(const RenderSettings& settings);
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;  // 3 bytes per pixel, row-major, R G B
+  std::vector<float> depth_m;     // camera depth per pixel, +infinity where nothing was drawn
+  bool covered(std::size_t pixel) const {
+    return depth_m[pixel] != std::numeric_limits<float>::infinity();
+  }
+  std::size_t covered_pixels() const;
+};
+
+// The typical distance between neighbouring points of a surface sampled by `cloud`: with n
+// points filling k cells of a grid of edge c (much coarser than the spacing), a surface sampled
+// at spacing s has n = A / s^2 and k = A / c^2, so s = c sqrt(k / n). 0 for fewer than 8 finite
+// points.
+double estimate_point_spacing(const core::PointCloud& cloud);
+
+struct RenderStats {
+  std::size_t drawn = 0;       // points in front of the camera and inside the image
+  double spacing_m = 0;        // the point spacing used
+  int splat_px_at_target = 0;  // splat edge at the target's distance
+};
+
+// Renders `cloud` seen by `camera` into `out` (resized to the settings' size). Non-finite points
+// are skipped. Throws core::Error for invalid settings or camera (validate(), Projector).
+RenderStats render_cloud(const core::PointCloud& cloud, const ViewCamera& camera,
+                         const RenderSettings& settings, Image& out);
+
+// A bone of a skeleton overlay: two world points.
+struct Segment {
+  Eigen::Vector3d a, b;
+};
+
+// Draws `bones` (lines `line_px` wide) and their end points (dots twice as wide) over `image`,
+// in front of everything (no depth test), in `colour`. Parts behind the camera are left out.
+void draw_skeleton(std::span<const Segment> bones, const ViewCamera& camera, core::Rgb8 colour,
+                   int line_px, Image& image);
+
+}  // namespace ti::render

@@ -1,0 +1,158 @@
+// lib/metrics: image and rendered PSNR, D1 and colour PSNR, nearest-neighbour distances, against
+// cases worked out by hand.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
+
+#include "core/error.h"
+#include "metrics/cloud_quality.h"
+#include "metrics/rendered_quality.h"
+
+namespace {
+
+using ti::core::PointCloud;
+using ti::core::Rgb8;
+using namespace ti::metrics;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+TEST(ImageError, ByHand) {
+  // Two 2 x 1 images: pixel 0 background in both; pixel 1 covered in a only, colour (10, 20, 30)
+  // against b's (13, 16, 30): squared error 9 + 16 + 0 = 25.
+  ti::render::Image a, b;
+  a.width = b.width = 2;
+  a.height = b.height = 1;
+  a.rgb = {0, 0, 0, 10, 20, 30};
+  b.rgb = {0, 0, 0, 13, 16, 30};
+  const float inf = std::numeric_limits<float>::infinity();
+  a.depth_m = {inf, 1.0f};
+  b.depth_m = {inf, inf};
+  const ImageError e = image_error(a, b);
+  EXPECT_DOUBLE_EQ(e.sse, 25);
+  EXPECT_EQ(e.samples, 6u);
+  EXPECT_DOUBLE_EQ(e.mse(), 25.0 / 6);
+  EXPECT_EQ(e.foreground_samples, 3u);
+  EXPECT_DOUBLE_EQ(e.foreground_mse(), 25.0 / 3);
+  EXPECT_NEAR(psnr_db(e.mse(), 255), 10 * std::log10(255.0 * 255 * 6 / 25), 1e-12);
+  EXPECT_EQ(psnr_db(0, 255), kInf);
+  b.width = 1;
+  EXPECT_THROW(image_error(a, b), ti::core::Error);
+}
+
+TEST(CloudQuality, ByHand) {
+  // Reference (0,0,0) grey 100 and (1,0,0) black; test moves the first 0.1 m along z and makes
+  // it 10 redder. Both directions: squared distances 0.01 and 0, MSE 0.005. Peak = the largest
+  // box edge, 1 m: D1 PSNR = 10 log10(3 * 1 / 0.005) = 10 log10(600).
+  PointCloud ref, test;
+  ref.push_back({0, 0, 0}, {100, 100, 100});
+  ref.push_back({1, 0, 0}, {0, 0, 0});
+  test.push_back({0, 0, 0.1f}, {110, 100, 100});
+  test.push_back({1, 0, 0}, {0, 0, 0});
+  const CloudQuality q = cloud_quality(ref, test);
+  EXPECT_DOUBLE_EQ(q.peak_m, 1);
+  EXPECT_NEAR(q.test_to_reference.geometry_mse_m2, 0.005, 1e-8);
+  EXPECT_NEAR(q.reference_to_test.geometry_mse_m2, 0.005, 1e-8);
+  EXPECT_NEAR(q.d1_psnr_db, 10 * std::log10(600.0), 1e-5);
+  EXPECT_NEAR(q.test_to_reference.mean_distance_m, 0.05, 1e-7);
+  EXPECT_NEAR(q.test_to_reference.max_distance_m, 0.1, 1e-7);
+  EXPECT_NEAR(q.test_to_reference.p95_distance_m, 0.1, 1e-7);
+  // Colour: luma differs by 0.2126 * 10 in one of two points; R by 10, so RGB MSE = 100 / 3 / 2.
+  const double luma_mse = (2.126 * 2.126) / 2;
+  EXPECT_NEAR(q.test_to_reference.luma_mse, luma_mse, 1e-9);
+  EXPECT_NEAR(q.luma_psnr_db, 10 * std::log10(255.0 * 255 / luma_mse), 1e-9);
+  EXPECT_NEAR(q.rgb_psnr_db, 10 * std::log10(255.0 * 255 / (100.0 / 6)), 1e-9);
+  // A given peak.
+  EXPECT_NEAR(cloud_quality(ref, test, 2).d1_psnr_db, 10 * std::log10(3 * 4 / 0.005), 1e-5);
+}
+
+TEST(CloudQuality, TheSymmetricErrorIsTheWorseDirection) {
+  // The test lacks the point at (2, 0, 0): test -> reference is exact, reference -> test has
+  // squared distance 4 for one of two points.
+  PointCloud ref, test;
+  ref.push_back({0, 0, 0}, {0, 0, 0});
+  ref.push_back({2, 0, 0}, {0, 0, 0});
+  test.push_back({0, 0, 0}, {0, 0, 0});
+  const CloudQuality q = cloud_quality(ref, test);
+  EXPECT_EQ(q.test_to_reference.geometry_mse_m2, 0);
+  EXPECT_NEAR(q.reference_to_test.geometry_mse_m2, 2, 1e-9);
+  EXPECT_NEAR(q.d1_psnr_db, 10 * std::log10(3 * 4 / 2.0), 1e-6);  // peak 2 m
+}
+
+TEST(CloudQuality, IdenticalCloudsAreInfiniteAndBadInputIsAnError) {
+  PointCloud c;
+  for (int i = 0; i < 100; ++i)
+    c.push_back({0.01f * i, 0.02f * (i % 7), 0}, {std::uint8_t(i), 3, 4});
+  PointCloud with_nan = c;
+  with_nan.push_back({std::nanf(""), 0, 0}, {255, 255, 255});
+  const CloudQuality q = cloud_quality(c, with_nan);
+  EXPECT_EQ(q.d1_psnr_db, kInf);
+  EXPECT_EQ(q.luma_psnr_db, kInf);
+  EXPECT_EQ(q.test_to_reference.points, 100u);
+  EXPECT_THROW(cloud_quality(c, PointCloud()), ti::core::Error);
+  EXPECT_THROW(cloud_quality(PointCloud(), c), ti::core::Error);
+  EXPECT_THROW(cloud_quality(c, c, -1), ti::core::Error);
+}
+
+TEST(NearestNeighbours, AgreesWithBruteForce) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::vector<Eigen::Vector3f> pts(2000);
+  for (auto& p : pts)
+    p = {u(rng), u(rng), u(rng)};
+  const NearestNeighbours nn(pts);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3f q(u(rng), u(rng), u(rng));
+    float best = std::numeric_limits<float>::max();
+    for (const auto& p : pts)
+      best = std::min(best, (p - q).squaredNorm());
+    float d2 = 0;
+    const int i = nn.nearest(q, &d2);
+    ASSERT_GE(i, 0);
+    EXPECT_FLOAT_EQ(d2, best);
+    EXPECT_FLOAT_EQ((pts[std::size_t(i)] - q).squaredNorm(), best);
+  }
+  EXPECT_EQ(NearestNeighbours({}).nearest({0, 0, 0}), -1);
+}
+
+// A textured cylinder (radius 0.25 m, 1.6 m tall, stripes of colour around it) standing at the
+// origin, sampled every few millimetres.
+PointCloud striped_cylinder(const Eigen::Vector3f& offset) {
+  PointCloud c;
+  for (int i = 0; i < 400; ++i)
+    for (int j = 0; j < 320; ++j) {
+      const double a = 2 * std::numbers::pi * i / 400, y = 0.1 + 0.005 * j;
+      const bool stripe = (i / 20 + j / 20) % 2;
+      c.push_back(
+          Eigen::Vector3f(float(0.25 * std::cos(a)), float(y), float(0.25 * std::sin(a))) + offset,
+          stripe ? Rgb8{230, 60, 40} : Rgb8{30, 90, 200});
+    }
+  return c;
+}
+
+TEST(RenderedQuality, ACloudAgainstItselfIsInfiniteAndShiftsLowerIt) {
+  ti::render::RenderSettings s;
+  s.width = 160;
+  s.height = 120;
+  const PointCloud ref = striped_cylinder({0, 0, 0});
+  const RenderedQuality same = rendered_quality(ref, ref, s);
+  EXPECT_EQ(same.psnr_db, kInf);
+  EXPECT_EQ(same.foreground_psnr_db, kInf);
+  EXPECT_GT(same.foreground_pixels, 6u * 1000);
+  double last = kInf, last_fg = kInf;
+  for (const float shift : {0.005f, 0.02f, 0.08f}) {
+    const RenderedQuality q = rendered_quality(ref, striped_cylinder({shift, 0, 0}), s);
+    EXPECT_LT(q.psnr_db, last) << shift;
+    EXPECT_LT(q.foreground_psnr_db, last_fg) << shift;
+    // The foreground is a part of the image, so its error per pixel is larger.
+    EXPECT_LT(q.foreground_psnr_db, q.psnr_db);
+    for (int v = 0; v < 6; ++v)
+      EXPECT_LT(q.view_psnr_db[v], kInf);
+    last = q.psnr_db;
+    last_fg = q.foreground_psnr_db;
+  }
+  EXPECT_LT(last, 25);  // 8 cm off: far from the reference
+}
+
+}  // namespace
