@@ -1,6 +1,7 @@
 #include "splat_renderer.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <string>
 
@@ -172,6 +173,92 @@ void draw_skeleton(std::span<const Segment> bones, const ViewCamera& camera, cor
     if (s.b.allFinite() && proj.to_camera(s.b).z() > kNear)
       stamp(image, pb.x(), pb.y(), 2 * width, colour);
   }
+}
+
+std::vector<Segment> skeleton_bones(const core::Skeleton& skeleton,
+                                    std::span<const Eigen::Isometry3d> transforms) {
+  if (transforms.size() != skeleton.links.size())
+    throw core::Error("skeleton overlay: " + std::to_string(transforms.size()) +
+                      " transforms for " + std::to_string(skeleton.links.size()) + " links");
+  std::vector<Segment> bones;
+  bones.reserve(skeleton.links.size());
+  for (std::size_t l = 0; l < skeleton.links.size(); ++l)
+    bones.push_back({transforms[l] * skeleton.links[l].joint_rest_m,
+                     transforms[l] * skeleton.links[l].tip_rest_m});
+  return bones;
+}
+
+RenderStats render_tiled(const core::PointCloud& cloud, const ViewCamera& base,
+                         const RenderSettings& settings, Image& out,
+                         std::span<const Overlay> overlays, int line_px) {
+  validate(settings);
+  if (settings.width < 3 || settings.height < 2)
+    throw core::Error("render: six tiles need an image of at least 3x2 pixels, not " +
+                      std::to_string(settings.width) + "x" + std::to_string(settings.height));
+  out.width = settings.width;
+  out.height = settings.height;
+  const std::size_t pixels = std::size_t(out.width) * std::size_t(out.height);
+  out.rgb.resize(3 * pixels);
+  out.depth_m.assign(pixels, std::numeric_limits<float>::infinity());
+  const auto views = six_views(base);
+  const int tw = settings.width / 3, th = settings.height / 2;
+  RenderStats total;
+  Image tile;
+  for (int v = 0; v < 6; ++v) {
+    const int col = v % 3, row = v / 3;
+    RenderSettings s = settings;
+    s.width = col == 2 ? settings.width - 2 * tw : tw;
+    s.height = row == 1 ? settings.height - th : th;
+    if (s.point_spacing_m <= 0 && total.spacing_m > 0)
+      s.point_spacing_m = total.spacing_m;  // estimated once, for the first tile
+    const RenderStats st = render_cloud(cloud, views[v], s, tile);
+    for (const Overlay& o : overlays)
+      draw_skeleton(o.bones, views[v], o.colour, line_px, tile);
+    if (v == 0) {
+      total.spacing_m = st.spacing_m;
+      total.splat_px_at_target = st.splat_px_at_target;
+    }
+    total.drawn += st.drawn;
+    for (int y = 0; y < tile.height; ++y) {
+      const std::size_t src = std::size_t(y) * std::size_t(tile.width);
+      const std::size_t dst =
+          std::size_t(row * th + y) * std::size_t(out.width) + std::size_t(col * tw);
+      std::copy_n(&tile.rgb[3 * src], 3 * std::size_t(tile.width), &out.rgb[3 * dst]);
+      std::copy_n(&tile.depth_m[src], std::size_t(tile.width), &out.depth_m[dst]);
+    }
+  }
+  return total;
+}
+
+Eigen::Vector3d parse_point(const std::string& text) {
+  Eigen::Vector3d p;
+  const char* pos = text.data();
+  const char* const end = text.data() + text.size();
+  auto skip_blanks = [&] {
+    while (pos < end && (*pos == ' ' || *pos == '\t'))
+      ++pos;
+  };
+  for (int i = 0; i < 3; ++i) {
+    skip_blanks();
+    if (pos < end && *pos == '+')
+      ++pos;
+    double x = 0;
+    const auto [next, ec] = std::from_chars(pos, end, x);
+    if (ec != std::errc() || !std::isfinite(x))
+      throw core::Error("point '" + text + "': number " + std::to_string(i + 1) +
+                        " of three (x,y,z in metres) is missing or not a finite number");
+    p[i] = x;
+    pos = next;
+    skip_blanks();
+    if (i < 2) {
+      if (pos >= end || *pos != ',')
+        throw core::Error("point '" + text + "': needs three comma-separated numbers (x,y,z)");
+      ++pos;
+    }
+  }
+  if (pos != end)
+    throw core::Error("point '" + text + "': unexpected text after the third number");
+  return p;
 }
 
 }  // namespace ti::render

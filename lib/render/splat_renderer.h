@@ -17,7 +17,11 @@
 #include <span>
 #include <vector>
 
+#include <Eigen/Geometry>
+#include <string>
+
 #include "core/point_cloud.h"
+#include "core/skeleton.h"
 #include "view_camera.h"
 
 namespace ti::render {
@@ -67,9 +71,32 @@ struct Segment {
   Eigen::Vector3d a, b;
 };
 
+// The bones of a posed skeleton: every link from its joint to its tip, moved by its rest -> posed
+// transform. Throws core::Error when there is not one transform per link.
+std::vector<Segment> skeleton_bones(const core::Skeleton& skeleton,
+                                    std::span<const Eigen::Isometry3d> transforms);
+
 // Draws `bones` (lines `line_px` wide) and their end points (dots twice as wide) over `image`,
 // in front of everything (no depth test), in `colour`. Parts behind the camera are left out.
 void draw_skeleton(std::span<const Segment> bones, const ViewCamera& camera, core::Rgb8 colour,
                    int line_px, Image& image);
+
+// Bones drawn over a rendering in one colour.
+struct Overlay {
+  std::span<const Segment> bones;
+  core::Rgb8 colour;
+};
+
+// Six views 60 degrees apart (six_views(base)) in a grid of 3 columns and 2 rows filling the
+// settings' size (each tile a third of the width and half the height, the last column and row
+// taking what division leaves over); the overlays drawn in each tile, in order. Throws
+// core::Error for a size smaller than 3 x 2 or invalid settings.
+RenderStats render_tiled(const core::PointCloud& cloud, const ViewCamera& base,
+                         const RenderSettings& settings, Image& out,
+                         std::span<const Overlay> overlays = {}, int line_px = 1);
+
+// A point as text: three comma-separated numbers in metres ("0,0.9,0"; spaces allowed). Throws
+// core::Error naming what is wrong.
+Eigen::Vector3d parse_point(const std::string& text);
 
 }  // namespace ti::render
