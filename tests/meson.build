@@ -166,6 +166,11 @@ if benchmark_dep.found()
     dependencies: [ti_codec_dep, ti_stereo_dep, ti_studio_dep, zlib_dep, benchmark_dep])
   benchmark('codec', bench_codec, env: test_env,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
+  bench_render = executable('bench_render', 'bench/bench_render.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_metrics_dep, ti_render_dep, ti_studio_dep, benchmark_dep])
+  benchmark('render', bench_render, env: test_env,
+    args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   bench_tracking = executable('bench_tracking', 'bench/bench_tracking.cpp',
     include_directories: tests_inc,
     dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep,
