@@ -18,6 +18,7 @@ static gboolean plugin_init(GstPlugin* plugin) {
   ok |= GST_ELEMENT_REGISTER(tifuse, plugin);
   ok |= GST_ELEMENT_REGISTER(tiskeltrack, plugin);
   ok |= GST_ELEMENT_REGISTER(tirender, plugin);
+  ok |= GST_ELEMENT_REGISTER(ticompare, plugin);
   ok |= GST_TYPE_FIND_REGISTER(ply, plugin);
   return ok;
 }

@@ -104,8 +104,9 @@ test_elements = executable('test_elements',
   'elements/test_rgbd_codec.cpp',
   'elements/test_skel_track.cpp',
   'elements/test_render.cpp',
+  'elements/test_compare.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_skeleton_dep, gst_base_dep, gst_video_dep, gst_app_dep,
+  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_skeleton_dep, ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep,
     gst_check_dep, gtest_dep])
 test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion, timeout: 300)
@@ -118,7 +119,7 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
-    'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tirender'],
+    'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tirender', 'ticompare'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

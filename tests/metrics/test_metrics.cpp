@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "metrics/cloud_quality.h"
+#include "metrics/frame_quality.h"
 #include "metrics/rendered_quality.h"
 
 namespace {
@@ -153,6 +154,44 @@ TEST(RenderedQuality, ACloudAgainstItselfIsInfiniteAndShiftsLowerIt) {
     last_fg = q.foreground_psnr_db;
   }
   EXPECT_LT(last, 25);  // 8 cm off: far from the reference
+}
+
+TEST(FrameQuality, AFrameAndASummary) {
+  ti::render::RenderSettings small;
+  small.width = 120;
+  small.height = 90;
+  CompareOptions o;
+  o.render = small;
+  const PointCloud ref = striped_cylinder({0, 0, 0});
+  const FrameQuality same = compare_frame(ref, ref, o);
+  ASSERT_TRUE(same.rendered && same.geometry);
+  EXPECT_EQ(same.rendered->psnr_db, kInf);
+  EXPECT_EQ(same.reference_points, ref.size());
+  const FrameQuality moved = compare_frame(ref, striped_cylinder({0.01f, 0, 0}), o);
+  ASSERT_TRUE(moved.geometry);
+  // Every point moved 1 cm; its nearest neighbour in the reference is at most that far.
+  EXPECT_LE(moved.geometry->test_to_reference.max_distance_m, 0.0101);
+  // Nothing to match against an empty cloud: no geometry, but a rendering (of nothing).
+  const FrameQuality empty = compare_frame(ref, PointCloud(), o);
+  EXPECT_FALSE(empty.geometry);
+  ASSERT_TRUE(empty.rendered);
+  EXPECT_LT(empty.rendered->psnr_db, moved.rendered->psnr_db);
+  o.rendered = false;
+  EXPECT_FALSE(compare_frame(ref, ref, o).rendered);
+
+  QualitySummary sum;
+  sum.add(same);
+  sum.add(moved);
+  sum.add(empty);
+  EXPECT_EQ(sum.frames, 3u);
+  EXPECT_EQ(sum.psnr_db.frames, 3u);
+  EXPECT_EQ(sum.psnr_db.infinite, 1u);
+  EXPECT_NEAR(sum.psnr_db.mean, (moved.rendered->psnr_db + empty.rendered->psnr_db) / 2, 1e-9);
+  EXPECT_EQ(sum.psnr_db.min, empty.rendered->psnr_db);
+  EXPECT_EQ(sum.d1_psnr_db.frames, 2u);
+  EXPECT_EQ(sum.d1_psnr_db.infinite, 1u);
+  EXPECT_EQ(sum.d1_psnr_db.mean, moved.geometry->d1_psnr_db);
+  EXPECT_NEAR(sum.test_points_mean, 2.0 * ref.size() / 3, 1e-9);
 }
 
 }  // namespace

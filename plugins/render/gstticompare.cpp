@@ -1,0 +1,494 @@
+/**
+ * SECTION:element-ticompare
+ * @title: ticompare
+ *
+ * Measures a test cloud stream against a reference (docs/metrics.md): two sink pads,
+ * `reference` and `test` (application/x-ti-cloud), matched by running time. For every matched
+ * pair it posts an element message "ti-compare" with the quality figures, and at the end of the
+ * stream (or when the element stops) a "ti-compare-summary" message with their means. The test
+ * stream passes on through the source pad, so the element can sit in front of a renderer or a
+ * fakesink.
+ *
+ * A frame is matched when both pads' running times lie within #ticompare:tolerance of each other
+ * (0: half a frame at the test stream's frame rate, 10 ms without one); otherwise the earlier one
+ * is left unmatched and counted (unmatched-reference, unmatched-test; an unmatched test frame
+ * still passes on). When one input ends, the other's remaining frames are unmatched.
+ *
+ * "ti-compare" fields: timestamp (guint64, running time), reference-points and test-points
+ * (guint64); with #ticompare:rendered, psnr-db and foreground-psnr-db (the six-view rendered
+ * PSNR, full image and foreground); with #ticompare:geometry, d1-psnr-db, luma-psnr-db,
+ * rgb-psnr-db, peak-m (the D1 peak), mean-distance-mm and p95-distance-mm (test to reference)
+ * and reference-mean-distance-mm (reference to test). Identical frames give +infinity.
+ *
+ * "ti-compare-summary" fields: frames, unmatched-reference, unmatched-test, and for each PSNR
+ * its mean over the frames where it is finite (`-mean`), its minimum (`-min`) and the number of
+ * identical frames (`-identical`); mean-distance-mm-mean, p95-distance-mm-mean.
+ *
+ * ## Example pipeline
+ * |[
+ * gst-launch-1.0 -m ticompare name=c ! fakesink \
+ *     multifilesrc location=ref-%05d.ply caps=application/x-ply ! tiplydec ! c.reference \
+ *     multifilesrc location=dec-%05d.ply caps=application/x-ply ! tiplydec ! c.test
+ * ]|
+ */
+#include <gst/base/gstaggregator.h>
+#include <gst/gst.h>
+
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "elements.h"
+#include "gst/cloud_buffer.h"
+#include "gst/media_types.h"
+#include "gst/pad_template.h"
+#include "metrics/frame_quality.h"
+#include "param_flags.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_compare_debug);
+#define GST_CAT_DEFAULT ti_compare_debug
+
+#define TI_TYPE_COMPARE (ti_compare_get_type())
+G_DECLARE_FINAL_TYPE(TiCompare, ti_compare, TI, COMPARE, GstAggregator)
+
+namespace {
+
+enum {
+  PROP_0,
+  PROP_RENDERED,
+  PROP_GEOMETRY,
+  PROP_RENDER_WIDTH,
+  PROP_RENDER_HEIGHT,
+  PROP_PEAK,
+  PROP_TOLERANCE,
+  PROP_STATS,
+};
+
+struct Settings {
+  bool rendered = true, geometry = true;
+  int width = 640, height = 480;
+  double peak_m = 0;
+  guint64 tolerance = 0;
+};
+
+struct Impl {
+  Settings settings;                                    // guarded by the object lock
+  ti::metrics::QualitySummary summary;                  // guarded by the object lock
+  guint64 unmatched_reference = 0, unmatched_test = 0;  // guarded by the object lock
+  bool summary_posted = false;
+  GstAggregatorPad* reference = nullptr;  // owned by the element
+  GstAggregatorPad* test = nullptr;
+};
+
+}  // namespace
+
+struct _TiCompare {
+  GstAggregator parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiCompare, ti_compare, GST_TYPE_AGGREGATOR)
+GST_ELEMENT_REGISTER_DEFINE(ticompare, "ticompare", GST_RANK_NONE, TI_TYPE_COMPARE)
+
+// The running time of the buffer at the head of `pad` (left there), or nullopt when it has none
+// (no PTS, or outside the segment: such a frame cannot be matched).
+static std::optional<GstClockTime> head_time(GstAggregatorPad* pad, GstBuffer* buffer) {
+  if (!GST_BUFFER_PTS_IS_VALID(buffer) || pad->segment.format != GST_FORMAT_TIME)
+    return std::nullopt;
+  const GstClockTime rt =
+      gst_segment_to_running_time(&pad->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(buffer));
+  if (!GST_CLOCK_TIME_IS_VALID(rt))
+    return std::nullopt;
+  return rt;
+}
+
+static GstClockTime tolerance_of(TiCompare* self, guint64 tolerance) {
+  if (tolerance > 0)
+    return tolerance;
+  GstCaps* caps = gst_pad_get_current_caps(GST_PAD(self->impl->test));
+  GstClockTime t = 10 * GST_MSECOND;
+  if (caps) {
+    gint n = 0, d = 0;
+    if (gst_structure_get_fraction(gst_caps_get_structure(caps, 0), "framerate", &n, &d) && n > 0)
+      t = gst_util_uint64_scale(GST_SECOND, guint64(d), 2 * guint64(n));
+    gst_caps_unref(caps);
+  }
+  return t;
+}
+
+static void set_psnr(GstStructure* s, const char* name, double db) {
+  gst_structure_set(s, name, G_TYPE_DOUBLE, db, nullptr);
+}
+
+static void post_summary(TiCompare* self) {
+  GST_OBJECT_LOCK(self);
+  if (self->impl->summary_posted) {
+    GST_OBJECT_UNLOCK(self);
+    return;
+  }
+  self->impl->summary_posted = true;
+  const ti::metrics::QualitySummary sum = self->impl->summary;
+  const guint64 ur = self->impl->unmatched_reference, ut = self->impl->unmatched_test;
+  GST_OBJECT_UNLOCK(self);
+  GstStructure* s = gst_structure_new("ti-compare-summary", "frames", G_TYPE_UINT64,
+                                      guint64(sum.frames), "unmatched-reference", G_TYPE_UINT64, ur,
+                                      "unmatched-test", G_TYPE_UINT64, ut, nullptr);
+  const std::pair<const char*, const ti::metrics::QualitySummary::Figure*> figures[] = {
+      {"psnr-db", &sum.psnr_db},         {"foreground-psnr-db", &sum.foreground_psnr_db},
+      {"d1-psnr-db", &sum.d1_psnr_db},   {"luma-psnr-db", &sum.luma_psnr_db},
+      {"rgb-psnr-db", &sum.rgb_psnr_db},
+  };
+  for (const auto& [name, f] : figures) {
+    if (f->frames == 0)
+      continue;
+    const std::string n = name;
+    const bool all_identical = f->infinite == f->frames;
+    set_psnr(s, (n + "-mean").c_str(),
+             all_identical ? std::numeric_limits<double>::infinity() : f->mean);
+    set_psnr(s, (n + "-min").c_str(), f->min);
+    gst_structure_set(s, (n + "-identical").c_str(), G_TYPE_UINT64, guint64(f->infinite), nullptr);
+  }
+  if (sum.mean_distance_mm.frames > 0)
+    gst_structure_set(s, "mean-distance-mm-mean", G_TYPE_DOUBLE, sum.mean_distance_mm.mean,
+                      "p95-distance-mm-mean", G_TYPE_DOUBLE, sum.p95_distance_mm.mean, nullptr);
+  gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
+}
+
+// Compares one pair and posts its message. Throws core::Error for a bad cloud buffer.
+static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstClockTime rt) {
+  GST_OBJECT_LOCK(self);
+  const Settings st = self->impl->settings;
+  GST_OBJECT_UNLOCK(self);
+  ti::metrics::CompareOptions o;
+  o.rendered = st.rendered;
+  o.geometry = st.geometry;
+  o.render.width = st.width;
+  o.render.height = st.height;
+  o.peak_m = st.peak_m;
+  const ti::metrics::FrameQuality q = ti::metrics::compare_frame(
+      ti::gst::cloud_from_buffer(ref), ti::gst::cloud_from_buffer(test), o);
+  GstStructure* s = gst_structure_new(
+      "ti-compare", "timestamp", G_TYPE_UINT64, guint64(rt), "reference-points", G_TYPE_UINT64,
+      guint64(q.reference_points), "test-points", G_TYPE_UINT64, guint64(q.test_points), nullptr);
+  if (q.rendered) {
+    set_psnr(s, "psnr-db", q.rendered->psnr_db);
+    set_psnr(s, "foreground-psnr-db", q.rendered->foreground_psnr_db);
+  }
+  if (q.geometry) {
+    const ti::metrics::CloudQuality& g = *q.geometry;
+    set_psnr(s, "d1-psnr-db", g.d1_psnr_db);
+    set_psnr(s, "luma-psnr-db", g.luma_psnr_db);
+    set_psnr(s, "rgb-psnr-db", g.rgb_psnr_db);
+    gst_structure_set(s, "peak-m", G_TYPE_DOUBLE, g.peak_m, "mean-distance-mm", G_TYPE_DOUBLE,
+                      1e3 * g.test_to_reference.mean_distance_m, "p95-distance-mm", G_TYPE_DOUBLE,
+                      1e3 * g.test_to_reference.p95_distance_m, "reference-mean-distance-mm",
+                      G_TYPE_DOUBLE, 1e3 * g.reference_to_test.mean_distance_m, nullptr);
+  }
+  GST_OBJECT_LOCK(self);
+  self->impl->summary.add(q);
+  GST_OBJECT_UNLOCK(self);
+  gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
+}
+
+static GstFlowReturn ti_compare_update_src_caps(GstAggregator* agg, GstCaps* downstream,
+                                                GstCaps** ret) {
+  TiCompare* self = TI_COMPARE(agg);
+  *ret = nullptr;
+  GstCaps* caps = gst_pad_get_current_caps(GST_PAD(self->impl->test));
+  if (!caps)
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
+  gst_caps_unref(caps);
+  if (gst_caps_is_empty(result)) {
+    gst_caps_unref(result);
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
+                      ("Downstream does not accept the test stream's caps"),
+                      ("downstream accepts %" GST_PTR_FORMAT, downstream));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  *ret = result;
+  return GST_FLOW_OK;
+}
+
+// Passes the test stream's head buffer on (taking it).
+static GstFlowReturn forward_test(TiCompare* self, GstBuffer* test) {
+  GstAggregator* agg = GST_AGGREGATOR(self);
+  GstAggregatorPad* pad = self->impl->test;
+  GstBuffer* out = gst_aggregator_pad_pop_buffer(pad);
+  gst_buffer_unref(test);
+  if (!out)
+    return GST_FLOW_OK;
+  // Keep the test stream's timestamps: convert its running time to the output segment's time.
+  GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment;
+  if (GST_BUFFER_PTS_IS_VALID(out) && pad->segment.format == GST_FORMAT_TIME) {
+    const GstClockTime rt =
+        gst_segment_to_running_time(&pad->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(out));
+    out = gst_buffer_make_writable(out);
+    GST_BUFFER_PTS(out) = GST_CLOCK_TIME_IS_VALID(rt)
+                              ? gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, rt)
+                              : GST_CLOCK_TIME_NONE;
+    GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
+    if (GST_BUFFER_PTS_IS_VALID(out))
+      seg.position = GST_BUFFER_PTS(out);
+  }
+  return gst_aggregator_finish_buffer(agg, out);
+}
+
+static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) {
+  TiCompare* self = TI_COMPARE(agg);
+  Impl& impl = *self->impl;
+  GstBuffer* ref = gst_aggregator_pad_peek_buffer(impl.reference);
+  GstBuffer* test = gst_aggregator_pad_peek_buffer(impl.test);
+  const bool ref_eos = !ref && gst_aggregator_pad_is_eos(impl.reference);
+  const bool test_eos = !test && gst_aggregator_pad_is_eos(impl.test);
+  if (!ref && !test) {
+    if (ref_eos && test_eos) {
+      post_summary(self);
+      return GST_FLOW_EOS;
+    }
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  }
+  // One side is waiting for data (not ended): wait, unless a live timeout says go on.
+  if ((!ref && !ref_eos) || (!test && !test_eos)) {
+    if (!timeout) {
+      if (ref)
+        gst_buffer_unref(ref);
+      if (test)
+        gst_buffer_unref(test);
+      return GST_AGGREGATOR_FLOW_NEED_DATA;
+    }
+  }
+  GST_OBJECT_LOCK(self);
+  const guint64 tol_setting = impl.settings.tolerance;
+  GST_OBJECT_UNLOCK(self);
+  const GstClockTime tolerance = tolerance_of(self, tol_setting);
+  const std::optional<GstClockTime> rt_ref = ref ? head_time(impl.reference, ref) : std::nullopt;
+  const std::optional<GstClockTime> rt_test = test ? head_time(impl.test, test) : std::nullopt;
+  auto drop_reference = [&] {
+    gst_buffer_unref(ref);
+    gst_buffer_unref(gst_aggregator_pad_pop_buffer(impl.reference));
+    GST_OBJECT_LOCK(self);
+    ++impl.unmatched_reference;
+    GST_OBJECT_UNLOCK(self);
+  };
+  auto unmatched_test = [&] {
+    GST_OBJECT_LOCK(self);
+    ++impl.unmatched_test;
+    GST_OBJECT_UNLOCK(self);
+    return forward_test(self, test);
+  };
+  if (ref && (!test || !rt_ref)) {
+    drop_reference();
+    if (test)
+      gst_buffer_unref(test);
+    return GST_FLOW_OK;
+  }
+  if (test && (!ref || !rt_test)) {
+    if (ref)
+      gst_buffer_unref(ref);
+    return unmatched_test();
+  }
+  // Both present with running times.
+  const GstClockTime a = *rt_ref, b = *rt_test;
+  if (a + tolerance < b) {
+    drop_reference();
+    gst_buffer_unref(test);
+    return GST_FLOW_OK;
+  }
+  if (b + tolerance < a) {
+    gst_buffer_unref(ref);
+    return unmatched_test();
+  }
+  try {
+    compare_pair(self, ref, test, b);
+  } catch (const std::exception& e) {
+    gst_buffer_unref(ref);
+    gst_buffer_unref(test);
+    GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Cannot compare the clouds: %s", e.what()), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  gst_buffer_unref(ref);
+  gst_buffer_unref(gst_aggregator_pad_pop_buffer(impl.reference));
+  return forward_test(self, test);
+}
+
+static gboolean ti_compare_start(GstAggregator* agg) {
+  TiCompare* self = TI_COMPARE(agg);
+  GST_OBJECT_LOCK(self);
+  self->impl->summary = {};
+  self->impl->unmatched_reference = self->impl->unmatched_test = 0;
+  self->impl->summary_posted = false;
+  GST_OBJECT_UNLOCK(self);
+  return TRUE;
+}
+
+static gboolean ti_compare_stop(GstAggregator* agg) {
+  TiCompare* self = TI_COMPARE(agg);
+  // Stopped before the end (an error, or the application quit): the summary of what was seen.
+  GST_OBJECT_LOCK(self);
+  const bool any = self->impl->summary.frames > 0 || self->impl->unmatched_reference > 0 ||
+                   self->impl->unmatched_test > 0;
+  GST_OBJECT_UNLOCK(self);
+  if (any)
+    post_summary(self);
+  return TRUE;
+}
+
+static void ti_compare_set_property(GObject* object, guint id, const GValue* value,
+                                    GParamSpec* pspec) {
+  TiCompare* self = TI_COMPARE(object);
+  GST_OBJECT_LOCK(self);
+  Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_RENDERED:
+      s.rendered = g_value_get_boolean(value);
+      break;
+    case PROP_GEOMETRY:
+      s.geometry = g_value_get_boolean(value);
+      break;
+    case PROP_RENDER_WIDTH:
+      s.width = g_value_get_int(value);
+      break;
+    case PROP_RENDER_HEIGHT:
+      s.height = g_value_get_int(value);
+      break;
+    case PROP_PEAK:
+      s.peak_m = g_value_get_double(value);
+      break;
+    case PROP_TOLERANCE:
+      s.tolerance = g_value_get_uint64(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_compare_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+  TiCompare* self = TI_COMPARE(object);
+  GST_OBJECT_LOCK(self);
+  const Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_RENDERED:
+      g_value_set_boolean(value, s.rendered);
+      break;
+    case PROP_GEOMETRY:
+      g_value_set_boolean(value, s.geometry);
+      break;
+    case PROP_RENDER_WIDTH:
+      g_value_set_int(value, s.width);
+      break;
+    case PROP_RENDER_HEIGHT:
+      g_value_set_int(value, s.height);
+      break;
+    case PROP_PEAK:
+      g_value_set_double(value, s.peak_m);
+      break;
+    case PROP_TOLERANCE:
+      g_value_set_uint64(value, s.tolerance);
+      break;
+    case PROP_STATS: {
+      const ti::metrics::QualitySummary& q = self->impl->summary;
+      g_value_take_boxed(
+          value, gst_structure_new(
+                     "stats", "frames", G_TYPE_UINT64, guint64(q.frames), "unmatched-reference",
+                     G_TYPE_UINT64, self->impl->unmatched_reference, "unmatched-test",
+                     G_TYPE_UINT64, self->impl->unmatched_test, "psnr-db-mean", G_TYPE_DOUBLE,
+                     q.psnr_db.mean, "d1-psnr-db-mean", G_TYPE_DOUBLE, q.d1_psnr_db.mean, nullptr));
+      break;
+    }
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_compare_finalize(GObject* object) {
+  delete TI_COMPARE(object)->impl;
+  G_OBJECT_CLASS(ti_compare_parent_class)->finalize(object);
+}
+
+static GstStaticPadTemplate reference_template = GST_STATIC_PAD_TEMPLATE(
+    "reference", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
+static GstStaticPadTemplate test_template = GST_STATIC_PAD_TEMPLATE(
+    "test", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE(
+    "src", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
+
+static void ti_compare_class_init(TiCompareClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
+  gobject_class->set_property = ti_compare_set_property;
+  gobject_class->get_property = ti_compare_get_property;
+  gobject_class->finalize = ti_compare_finalize;
+  agg_class->aggregate = ti_compare_aggregate;
+  agg_class->update_src_caps = ti_compare_update_src_caps;
+  agg_class->start = ti_compare_start;
+  agg_class->stop = ti_compare_stop;
+
+  const auto playing = ti::plugin::kPlaying;
+  g_object_class_install_property(
+      gobject_class, PROP_RENDERED,
+      g_param_spec_boolean("rendered", "Rendered PSNR",
+                           "Measure the rendered PSNR over six views (the original method's "
+                           "measure)",
+                           TRUE, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_GEOMETRY,
+      g_param_spec_boolean("geometry", "Geometry",
+                           "Measure D1 and colour PSNR and the neighbour distances", TRUE,
+                           playing));
+  g_object_class_install_property(
+      gobject_class, PROP_RENDER_WIDTH,
+      g_param_spec_int("render-width", "Render width", "Width of the six views, pixels", 16, 16384,
+                       640, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_RENDER_HEIGHT,
+      g_param_spec_int("render-height", "Render height", "Height of the six views, pixels", 16,
+                       16384, 480, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_PEAK,
+      g_param_spec_double("peak", "Peak",
+                          "D1 PSNR peak, metres (0: the reference's largest bounding-box edge)", 0,
+                          1e6, 0, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_TOLERANCE,
+      g_param_spec_uint64("tolerance", "Tolerance",
+                          "Largest difference of running time of a matched pair, ns (0: half a "
+                          "frame of the test stream, 10 ms without a frame rate)",
+                          0, G_MAXUINT64, 0, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "frames, unmatched-reference, unmatched-test, psnr-db-mean, "
+                         "d1-psnr-db-mean",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+
+  gst_element_class_add_static_pad_template_with_gtype(element_class, &reference_template,
+                                                       GST_TYPE_AGGREGATOR_PAD);
+  gst_element_class_add_static_pad_template_with_gtype(element_class, &test_template,
+                                                       GST_TYPE_AGGREGATOR_PAD);
+  gst_element_class_add_static_pad_template_with_gtype(element_class, &src_template,
+                                                       GST_TYPE_AGGREGATOR_PAD);
+  gst_element_class_set_static_metadata(element_class, "Point cloud comparison", "Filter/Analyzer",
+                                        "Measures a cloud stream against a reference: rendered "
+                                        "PSNR, D1 and colour PSNR, neighbour distances",
+                                        "The teleimmersion developers");
+  GST_DEBUG_CATEGORY_INIT(ti_compare_debug, "ticompare", 0, "point cloud comparison");
+}
+
+static void ti_compare_init(TiCompare* self) {
+  self->impl = new Impl();
+  GstElementClass* klass = GST_ELEMENT_GET_CLASS(self);
+  for (const char* name : {"reference", "test"}) {
+    GstPadTemplate* templ = gst_element_class_get_pad_template(klass, name);
+    auto* pad = GST_AGGREGATOR_PAD(g_object_new(GST_TYPE_AGGREGATOR_PAD, "name", name, "direction",
+                                                GST_PAD_SINK, "template", templ, nullptr));
+    gst_element_add_pad(GST_ELEMENT(self), GST_PAD(pad));
+    (std::string(name) == "reference" ? self->impl->reference : self->impl->test) = pad;
+  }
+}

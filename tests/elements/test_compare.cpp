@@ -1,0 +1,190 @@
+// ticompare: frames matched by time, the figures posted per frame against lib/metrics, the
+// summary, unmatched frames, and bad input.
+#include <gst/app/gstappsink.h>
+#include <gst/app/gstappsrc.h>
+#include <gst/gst.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "common/gst_helpers.h"
+#include "gst/cloud_buffer.h"
+#include "metrics/cloud_quality.h"
+
+namespace {
+
+// A coloured box surface, 0.5 x 1.2 x 0.3 m around (0, 0.9, 0), sampled on a 1 cm grid.
+ti::core::PointCloud box(float dx = 0) {
+  ti::core::PointCloud c;
+  for (int i = 0; i <= 50; ++i)
+    for (int j = 0; j <= 120; ++j) {
+      const float x = -0.25f + 0.01f * i + dx, y = 0.3f + 0.01f * j;
+      const ti::core::Rgb8 col{std::uint8_t(100 + i), std::uint8_t(j), 60};
+      c.push_back({x, y, 0.15f}, col);
+      c.push_back({x, y, -0.15f}, col);
+    }
+  return c;
+}
+
+struct Outcome {
+  std::vector<GstStructure*> frames;  // ti-compare messages
+  GstStructure* summary = nullptr;
+  std::string error;
+  int passed = 0;  // buffers out of the source pad
+  ~Outcome() {
+    for (GstStructure* s : frames)
+      gst_structure_free(s);
+    if (summary)
+      gst_structure_free(summary);
+  }
+};
+
+GstBuffer* stamped(GstBuffer* b, int frame) {
+  GST_BUFFER_PTS(b) = gst_util_uint64_scale(GST_SECOND, guint64(frame), 15);
+  GST_BUFFER_DURATION(b) = GST_SECOND / 15;
+  return b;
+}
+
+// Runs reference frames `ref` (cloud, frame index) and test frames through ticompare.
+void run(const std::vector<std::pair<ti::core::PointCloud, int>>& ref,
+         const std::vector<std::pair<GstBuffer*, int>>& test, Outcome& out,
+         const std::string& props = "render-width=160 render-height=120") {
+  GstElement* p = ti::test::launch(
+      "appsrc name=r format=time caps=application/x-ti-cloud,framerate=15/1 ! c.reference "
+      "appsrc name=t format=time caps=application/x-ti-cloud,framerate=15/1 ! c.test "
+      "ticompare name=c " +
+      props + " ! appsink name=out sync=false emit-signals=false wait-on-eos=false");
+  ASSERT_TRUE(p);
+  GstElement* r = ti::test::by_name(p, "r");
+  GstElement* t = ti::test::by_name(p, "t");
+  GstElement* sink = ti::test::by_name(p, "out");
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  for (const auto& [cloud, frame] : ref)
+    gst_app_src_push_buffer(GST_APP_SRC(r), stamped(ti::gst::cloud_to_buffer(cloud), frame));
+  gst_app_src_end_of_stream(GST_APP_SRC(r));
+  for (const auto& [buffer, frame] : test)
+    gst_app_src_push_buffer(GST_APP_SRC(t), stamped(buffer, frame));
+  gst_app_src_end_of_stream(GST_APP_SRC(t));
+  GstBus* bus = gst_element_get_bus(p);
+  for (;;) {
+    GstMessage* m = gst_bus_timed_pop_filtered(
+        bus, 60 * GST_SECOND,
+        GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_ELEMENT));
+    if (!m) {
+      ADD_FAILURE() << "no end of stream within 60 s";
+      break;
+    }
+    if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ERROR) {
+      out.error = ti::test::error_text(m);
+      break;
+    }
+    if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_EOS) {
+      gst_message_unref(m);
+      break;
+    }
+    const GstStructure* s = gst_message_get_structure(m);
+    if (gst_structure_has_name(s, "ti-compare"))
+      out.frames.push_back(gst_structure_copy(s));
+    else if (gst_structure_has_name(s, "ti-compare-summary"))
+      out.summary = gst_structure_copy(s);
+    gst_message_unref(m);
+  }
+  while (GstSample* s = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 0)) {
+    ++out.passed;
+    gst_sample_unref(s);
+  }
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(bus);
+  gst_object_unref(r);
+  gst_object_unref(t);
+  gst_object_unref(sink);
+  gst_object_unref(p);
+}
+
+double field(const GstStructure* s, const char* name) {
+  double v = std::nan("");
+  EXPECT_TRUE(gst_structure_get_double(s, name, &v)) << name;
+  return v;
+}
+
+guint64 count(const GstStructure* s, const char* name) {
+  guint64 v = 0;
+  EXPECT_TRUE(gst_structure_get_uint64(s, name, &v)) << name;
+  return v;
+}
+
+TEST(Compare, IdenticalStreamsAreInfinite) {
+  Outcome r;
+  run({{box(), 0}, {box(), 1}, {box(), 2}},
+      {{ti::gst::cloud_to_buffer(box()), 0},
+       {ti::gst::cloud_to_buffer(box()), 1},
+       {ti::gst::cloud_to_buffer(box()), 2}},
+      r);
+  ASSERT_EQ(r.error, "");
+  ASSERT_EQ(r.frames.size(), 3u);
+  for (const GstStructure* s : r.frames) {
+    EXPECT_TRUE(std::isinf(field(s, "psnr-db")));
+    EXPECT_TRUE(std::isinf(field(s, "d1-psnr-db")));
+    EXPECT_EQ(field(s, "mean-distance-mm"), 0);
+  }
+  ASSERT_TRUE(r.summary);
+  EXPECT_EQ(count(r.summary, "frames"), 3u);
+  EXPECT_EQ(count(r.summary, "psnr-db-identical"), 3u);
+  EXPECT_EQ(count(r.summary, "unmatched-test"), 0u);
+  EXPECT_EQ(r.passed, 3);
+}
+
+TEST(Compare, TheFiguresAreLibMetricsOnes) {
+  Outcome r;
+  run({{box(), 0}, {box(), 1}},
+      {{ti::gst::cloud_to_buffer(box(0.002f)), 0}, {ti::gst::cloud_to_buffer(box(0.004f)), 1}}, r);
+  ASSERT_EQ(r.error, "");
+  ASSERT_EQ(r.frames.size(), 2u);
+  // Shifts below half the 1 cm grid: every point's nearest neighbour is its own original.
+  const auto near = ti::metrics::cloud_quality(box(), box(0.002f));
+  const auto far = ti::metrics::cloud_quality(box(), box(0.004f));
+  EXPECT_GT(near.d1_psnr_db, far.d1_psnr_db);
+  EXPECT_NEAR(field(r.frames[0], "d1-psnr-db"), near.d1_psnr_db, 1e-9);
+  EXPECT_NEAR(field(r.frames[1], "d1-psnr-db"), far.d1_psnr_db, 1e-9);
+  EXPECT_NEAR(field(r.frames[1], "mean-distance-mm"), 1e3 * far.test_to_reference.mean_distance_m,
+              1e-9);
+  EXPECT_NEAR(field(r.frames[0], "peak-m"), 1.2, 1e-5);
+  EXPECT_EQ(count(r.frames[1], "timestamp"), GST_SECOND / 15);
+  // Rendered: finite, and worse for the larger shift.
+  EXPECT_GT(field(r.frames[0], "psnr-db"), field(r.frames[1], "psnr-db"));
+  ASSERT_TRUE(r.summary);
+  EXPECT_NEAR(field(r.summary, "d1-psnr-db-mean"), (near.d1_psnr_db + far.d1_psnr_db) / 2, 1e-9);
+  EXPECT_NEAR(field(r.summary, "d1-psnr-db-min"), far.d1_psnr_db, 1e-9);
+}
+
+TEST(Compare, FramesWithoutAPartnerAreCountedAndTheTestStreamPassesOn) {
+  // Reference at frames 0, 1, 2; test at 0, 2, 3: 0 and 2 match, reference 1 and test 3 do not.
+  Outcome r;
+  run({{box(), 0}, {box(), 1}, {box(), 2}},
+      {{ti::gst::cloud_to_buffer(box()), 0},
+       {ti::gst::cloud_to_buffer(box()), 2},
+       {ti::gst::cloud_to_buffer(box()), 3}},
+      r, "rendered=false");
+  ASSERT_EQ(r.error, "");
+  ASSERT_EQ(r.frames.size(), 2u);
+  EXPECT_EQ(count(r.frames[0], "timestamp"), 0u);
+  EXPECT_EQ(count(r.frames[1], "timestamp"), gst_util_uint64_scale(GST_SECOND, 2, 15));
+  EXPECT_FALSE(gst_structure_has_field(r.frames[0], "psnr-db"));  // rendered=false
+  ASSERT_TRUE(r.summary);
+  EXPECT_EQ(count(r.summary, "unmatched-reference"), 1u);
+  EXPECT_EQ(count(r.summary, "unmatched-test"), 1u);
+  EXPECT_EQ(r.passed, 3);
+}
+
+TEST(Compare, ABadCloudBufferIsAnErrorNamingIt) {
+  GstBuffer* bad = gst_buffer_new_allocate(nullptr, 7, nullptr);
+  gst_buffer_memset(bad, 0, 0xff, 7);
+  Outcome r;
+  run({{box(), 0}}, {{bad, 0}}, r);
+  EXPECT_NE(r.error.find("Cannot compare the clouds"), std::string::npos) << r.error;
+}
+
+}  // namespace
