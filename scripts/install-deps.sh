@@ -17,8 +17,8 @@ packages=(
   libnanoflann-dev
   # IIDC (IEEE 1394) cameras: tidragonflysrc's bus check and trigger set-up
   libdc1394-dev
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks; Google Draco is a baseline of the codec benchmark
+  libgtest-dev libgmock-dev libbenchmark-dev libdraco-dev
 )
 
 missing=()

@@ -172,6 +172,16 @@ if benchmark_dep.found()
     dependencies: [ti_metrics_dep, ti_render_dep, ti_studio_dep, benchmark_dep])
   benchmark('render', bench_render, env: test_env,
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
+  # The codec benchmark: every codec on the same studio frames, one table and a plot
+  # (docs/benchmarks/); PCL's headers only in pcl_octree_codec.cpp.
+  draco_dep = dependency('draco', include_type: 'system')
+  pcl_io_compression_dep = dependency('pcl_io', include_type: 'system')
+  bench_codecs = executable('bench_codecs', 'bench/bench_codecs.cpp',
+    'bench/baselines/draco_codec.cpp', 'bench/baselines/pcl_octree_codec.cpp',
+    'bench/baselines/rgbd_rlez_codec.cpp',
+    include_directories: [tests_inc, include_directories('bench')],
+    dependencies: [ti_metrics_dep, ti_render_dep, ti_fusion_dep, ti_codec_dep, ti_stereo_dep,
+      ti_studio_dep, draco_dep, pcl_io_compression_dep, opencv_dep])
   bench_tracking = executable('bench_tracking', 'bench/bench_tracking.cpp',
     include_directories: tests_inc,
     dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep,

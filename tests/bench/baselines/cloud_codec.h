@@ -1,0 +1,50 @@
+// The codecs the codec benchmark puts side by side (tests/bench/bench_codecs.cpp), behind one
+// interface: a frame in (the fused cloud and the clusters' depth + colour maps it was fused
+// from), bytes out, and back to a cloud. Each is the real library: the project's cluster link
+// (RLE + zlib, then fusion at the receiver), Google Draco, PCL's octree compression.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/rgbd_frame.h"
+#include "fusion/fusion.h"
+
+namespace ti::bench {
+
+struct BenchFrame {
+  std::vector<core::RgbdFrame> clusters;  // one per cluster, the fused cloud's input
+  core::PointCloud cloud;                 // fused with the benchmark's fusion settings
+};
+
+class CloudCodec {
+ public:
+  virtual ~CloudCodec() = default;
+  virtual std::string name() const = 0;
+  virtual std::string setting() const = 0;
+  // Frames come in order; a codec may predict from earlier ones (its decoder then sees the same
+  // order).
+  virtual std::vector<std::uint8_t> encode(const BenchFrame& frame) = 0;
+  virtual core::PointCloud decode(std::span<const std::uint8_t> bytes) = 0;
+};
+
+// Google Draco's point cloud coding, positions quantised to `position_bits`, colour as 8-bit.
+std::unique_ptr<CloudCodec> make_draco(int position_bits, int speed = 5);
+
+// PCL's octree point cloud compression with one of its profiles: "low", "med" or "high"
+// resolution, online (with colour).
+std::unique_ptr<CloudCodec> make_pcl_octree(const std::string& resolution);
+
+// The original system's cluster link: every cluster's depth and colour maps coded losslessly
+// with runs and zlib (lib/codec/rgbd_rlez.h), fused again after decoding. `projections` and
+// `settings` are the receiver's (the same as the reference's fusion); the pointers must outlive
+// the codec.
+std::unique_ptr<CloudCodec> make_rgbd_rlez(std::vector<const fusion::BackProjection*> projections,
+                                           std::vector<std::uint8_t> cluster_ids,
+                                           fusion::FusionSettings settings, int level = 1);
+
+}  // namespace ti::bench

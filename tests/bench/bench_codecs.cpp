@@ -1,0 +1,318 @@
+// The codec benchmark: one studio sequence through every codec at several settings, one table.
+// Run from the project root:
+//   build/tests/bench_codecs [--input truth|stereo] [--frames N] [--start S] [--out DIR]
+// It prints the table and writes it to DIR (default docs/benchmarks) as codecs-<input>.csv and
+// codecs-<input>.md, with a rate-distortion plot codecs-<input>.png (rendered PSNR against bits
+// per point). docs/benchmarks.md explains the columns and quotes the table.
+//
+// The sequence: N consecutive frames at 15 frames/s (default 10 from 2 s) of the studio's
+// tai-chi form, the 12 clusters' true depth (truth; colour blacked out where there is no depth,
+// as a cluster that subtracted the background sends it) or titrinocular's depth (stereo), fused
+// with tifuse's defaults. That fused cloud is the reference every codec is measured against and the
+// raw size: 15 bytes per point (3 x float32 + 3 x uint8). Each codec is the real library, run
+// here frame after frame in order (codecs that predict from earlier frames do so):
+// - raw: the fused cloud itself;
+// - RLE + zlib: the original system's cluster link, every cluster's maps coded losslessly, fused
+//   again after decoding (lib/codec/rgbd_rlez.h);
+// - Draco (libdraco) at several position quantisations, colour 8-bit, speed 5;
+// - PCL's octree compression, its low, medium and high resolution online profiles with colour.
+//
+// Columns: bytes per frame, ratio (raw / compressed), bits per point (of the reference),
+// Mbit/s at 15 frames/s, rendered PSNR over six views (full image and foreground, docs/metrics.md),
+// D1 PSNR (peak: the reference's largest bounding-box edge), encode and decode CPU ms per frame
+// (one core; mean). PSNRs are means over the frames; "inf" is lossless.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "baselines/cloud_codec.h"
+#include "common/studio_views.h"
+#include "core/cpu_time.h"
+#include "metrics/frame_quality.h"
+#include "stereo/trinocular.h"
+
+namespace {
+
+using ti::bench::BenchFrame;
+using ti::bench::CloudCodec;
+
+struct Options {
+  std::string input = "truth";
+  int frames = 10;
+  double start_s = 2;
+  std::filesystem::path out = "docs/benchmarks";
+};
+
+ti::fusion::FusionSettings fusion_settings() {
+  ti::fusion::FusionSettings s;  // tifuse's defaults
+  s.voxel_m = 0.004;
+  s.crop = ti::fusion::CropBox{{-1, 0, -1}, {1, 2.5f, 1}};
+  return s;
+}
+
+std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options& o) {
+  ti::fusion::Fuser fuser(fusion_settings());
+  std::vector<BenchFrame> frames;
+  std::vector<ti::stereo::TrinocularDepth> depth;
+  std::uint64_t key = 1;
+  if (o.input == "stereo") {
+    for (const ti::core::Cluster& c : views.rig.clusters)
+      depth.emplace_back(c);
+    ti::core::RgbdFrame scratch;
+    for (int i = 0; i < depth[0].options().background.learn_frames; ++i, ++key)
+      for (std::size_t c = 0; c < depth.size(); ++c) {
+        const auto f = views.studios[c]->render_empty(i / 15.0, key);
+        depth[c].process({f.images.gray[0], f.images.gray[1], f.images.gray[2]}, f.images.colour,
+                         scratch);
+      }
+  }
+  for (int i = 0; i < o.frames; ++i, ++key) {
+    const double t = o.start_s + i / 15.0;
+    BenchFrame f;
+    if (o.input == "stereo") {
+      f.clusters.resize(depth.size());
+      for (std::size_t c = 0; c < depth.size(); ++c) {
+        auto sf = views.studios[c]->render(t, key, ti::studio::StudioOutput::kCluster, false);
+        depth[c].process({sf.images.gray[0], sf.images.gray[1], sf.images.gray[2]},
+                         sf.images.colour, f.clusters[c]);
+      }
+    } else {
+      // A cluster sends its foreground only: the studio's ground truth has the room's colour
+      // where there is no depth, which titrinocular (and a real cluster) leaves black.
+      f.clusters = views.truth(t, key).truth;
+      for (ti::core::RgbdFrame& c : f.clusters)
+        c.colour.setTo(cv::Scalar::all(0), c.depth_mm == 0);
+    }
+    fuser.fuse(views.views(f.clusters), f.cloud);
+    frames.push_back(std::move(f));
+    std::fprintf(stderr, "\rframe %d of %d: %zu points", i + 1, o.frames,
+                 frames.back().cloud.size());
+  }
+  std::fprintf(stderr, "\n");
+  return frames;
+}
+
+struct Row {
+  std::string codec, setting;
+  double raw_bytes = 0, bytes = 0, points = 0;
+  double encode_ms = 0, decode_ms = 0;
+  ti::metrics::QualitySummary quality;
+  double ratio() const { return raw_bytes / bytes; }
+  double bits_per_point() const { return 8 * bytes / points; }
+  double mbit_s() const { return 8 * bytes * 15 / 1e6; }
+};
+
+Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames) {
+  Row r;
+  r.codec = codec.name();
+  r.setting = codec.setting();
+  ti::metrics::CompareOptions q;
+  const double n = double(frames.size());
+  for (const BenchFrame& f : frames) {
+    const double t0 = ti::core::thread_cpu_ms();
+    const std::vector<std::uint8_t> bytes = codec.encode(f);
+    const double t1 = ti::core::thread_cpu_ms();
+    const ti::core::PointCloud decoded = codec.decode(bytes);
+    const double t2 = ti::core::thread_cpu_ms();
+    r.encode_ms += (t1 - t0) / n;
+    r.decode_ms += (t2 - t1) / n;
+    r.bytes += double(bytes.size()) / n;
+    r.raw_bytes += 15.0 * double(f.cloud.size()) / n;
+    r.points += double(f.cloud.size()) / n;
+    r.quality.add(ti::metrics::compare_frame(f.cloud, decoded, q));
+  }
+  std::fprintf(stderr, "%s, %s: %.0f bytes, %.1f dB\n", r.codec.c_str(), r.setting.c_str(), r.bytes,
+               r.quality.psnr_db.mean);
+  return r;
+}
+
+// A PSNR figure: the mean over finite frames, "inf" when every frame was identical.
+std::string db(const ti::metrics::QualitySummary::Figure& f) {
+  if (f.frames == 0)
+    return "-";
+  if (f.infinite == f.frames)
+    return "inf";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", f.mean);
+  return buf;
+}
+
+std::string num(double v, const char* fmt) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+void write_outputs(const std::vector<Row>& rows, const Options& o, const std::string& header) {
+  std::ostringstream md, csv;
+  md << header << "\n\n"
+     << "| codec | setting | bytes/frame | ratio | bits/point | Mbit/s at 15 fps | rendered PSNR "
+        "(dB) | foreground PSNR (dB) | D1 PSNR (dB) | encode ms | decode ms |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  csv << "codec,setting,raw_bytes,bytes,ratio,bits_per_point,mbit_s,psnr_db,foreground_psnr_db,"
+         "d1_psnr_db,encode_ms,decode_ms\n";
+  for (const Row& r : rows) {
+    md << "| " << r.codec << " | " << r.setting << " | " << num(r.bytes, "%.0f") << " | "
+       << num(r.ratio(), "%.1f") << " | " << num(r.bits_per_point(), "%.2f") << " | "
+       << num(r.mbit_s(), "%.2f") << " | " << db(r.quality.psnr_db) << " | "
+       << db(r.quality.foreground_psnr_db) << " | " << db(r.quality.d1_psnr_db) << " | "
+       << num(r.encode_ms, "%.1f") << " | " << num(r.decode_ms, "%.1f") << " |\n";
+    csv << '"' << r.codec << "\",\"" << r.setting << "\"," << num(r.raw_bytes, "%.0f") << ","
+        << num(r.bytes, "%.0f") << "," << num(r.ratio(), "%.3f") << ","
+        << num(r.bits_per_point(), "%.4f") << "," << num(r.mbit_s(), "%.4f") << ","
+        << db(r.quality.psnr_db) << "," << db(r.quality.foreground_psnr_db) << ","
+        << db(r.quality.d1_psnr_db) << "," << num(r.encode_ms, "%.2f") << ","
+        << num(r.decode_ms, "%.2f") << "\n";
+  }
+  std::printf("%s", md.str().c_str());
+  std::filesystem::create_directories(o.out);
+  const std::string base = (o.out / ("codecs-" + o.input)).string();
+  std::ofstream(base + ".md") << md.str();
+  std::ofstream(base + ".csv") << csv.str();
+
+  // The rate-distortion plot: rendered PSNR against bits per point (log scale).
+  const int w = 900, h = 560, left = 80, right = 230, top = 40, bottom = 60;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  double x0 = 1e9, x1 = 0, y0 = 1e9, y1 = 0;
+  for (const Row& r : rows) {
+    x0 = std::min(x0, r.bits_per_point());
+    x1 = std::max(x1, r.bits_per_point());
+    if (r.quality.psnr_db.infinite < r.quality.psnr_db.frames) {
+      y0 = std::min(y0, r.quality.psnr_db.mean);
+      y1 = std::max(y1, r.quality.psnr_db.mean);
+    }
+  }
+  const double lx0 = std::floor(std::log10(x0)), lx1 = std::ceil(std::log10(x1));
+  y0 = std::floor(y0 / 5) * 5;
+  y1 = std::ceil(y1 / 5) * 5 + 5;  // room for the lossless row at the top
+  auto px = [&](double bpp, double psnr) {
+    const double fx = (std::log10(bpp) - lx0) / std::max(1e-9, lx1 - lx0);
+    const double fy = (psnr - y0) / std::max(1e-9, y1 - y0);
+    return cv::Point(int(left + fx * (w - left - right)),
+                     int(h - bottom - fy * (h - top - bottom)));
+  };
+  const cv::Scalar grey(200, 200, 200), black(0, 0, 0);
+  for (double e = lx0; e <= lx1; ++e) {
+    const cv::Point a = px(std::pow(10, e), y0), b = px(std::pow(10, e), y1);
+    cv::line(img, a, b, grey);
+    cv::putText(img, num(std::pow(10, e), "%g"), a + cv::Point(-12, 20), cv::FONT_HERSHEY_SIMPLEX,
+                0.45, black);
+  }
+  for (double y = y0; y <= y1; y += 5) {
+    const cv::Point a = px(std::pow(10, lx0), y), b = px(std::pow(10, lx1), y);
+    cv::line(img, a, b, grey);
+    cv::putText(img, num(y, "%.0f"), a + cv::Point(-35, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
+  }
+  cv::putText(img, "bits per point", cv::Point(left + (w - left - right) / 2 - 50, h - 15),
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
+  cv::putText(img, "rendered PSNR, dB (" + o.input + ")", cv::Point(10, 25),
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
+  const cv::Scalar colours[] = {{200, 60, 30},  {30, 130, 220}, {40, 160, 40},
+                                {150, 50, 160}, {20, 20, 200},  {120, 120, 0}};
+  std::vector<std::string> codecs;
+  for (const Row& r : rows)
+    if (std::find(codecs.begin(), codecs.end(), r.codec) == codecs.end())
+      codecs.push_back(r.codec);
+  for (std::size_t k = 0; k < codecs.size(); ++k) {
+    const cv::Scalar c = colours[k % 6];
+    std::vector<cv::Point> pts;
+    for (const Row& r : rows)
+      if (r.codec == codecs[k]) {
+        const bool lossless = r.quality.psnr_db.infinite == r.quality.psnr_db.frames;
+        pts.push_back(px(r.bits_per_point(), lossless ? y1 : r.quality.psnr_db.mean));
+      }
+    std::sort(pts.begin(), pts.end(), [](auto& a, auto& b) { return a.x < b.x; });
+    for (std::size_t i = 0; i + 1 < pts.size(); ++i)
+      cv::line(img, pts[i], pts[i + 1], c, 2, cv::LINE_AA);
+    for (const cv::Point& p : pts)
+      cv::circle(img, p, 4, c, cv::FILLED, cv::LINE_AA);
+    const cv::Point legend(w - right + 15, top + 20 + 22 * int(k));
+    cv::circle(img, legend, 5, c, cv::FILLED, cv::LINE_AA);
+    cv::putText(img, codecs[k], legend + cv::Point(12, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
+  }
+  cv::putText(img, "top row: lossless",
+              cv::Point(w - right + 15, top + 20 + 22 * int(codecs.size())),
+              cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
+  cv::imwrite(base + ".png", img);
+  std::printf("\nwrote %s.md, %s.csv, %s.png\n", base.c_str(), base.c_str(), base.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--input" && has_value)
+      o.input = argv[++i];
+    else if (a == "--frames" && has_value)
+      o.frames = std::atoi(argv[++i]);
+    else if (a == "--start" && has_value)
+      o.start_s = std::atof(argv[++i]);
+    else if (a == "--out" && has_value)
+      o.out = argv[++i];
+    else {
+      std::fprintf(stderr,
+                   "usage: bench_codecs [--input truth|stereo] [--frames N] [--start S] "
+                   "[--out DIR]\n");
+      return 2;
+    }
+  }
+  if ((o.input != "truth" && o.input != "stereo") || o.frames < 1) {
+    std::fprintf(stderr, "bench_codecs: --input is truth or stereo, --frames at least 1\n");
+    return 2;
+  }
+  try {
+    ti::test::StudioViews views;
+    const std::vector<BenchFrame> frames = make_frames(views, o);
+    std::vector<const ti::fusion::BackProjection*> projections;
+    std::vector<std::uint8_t> ids;
+    for (std::size_t c = 0; c < views.projections.size(); ++c) {
+      projections.push_back(views.projections[c].get());
+      ids.push_back(std::uint8_t(views.rig.clusters[c].id));
+    }
+    std::vector<std::unique_ptr<CloudCodec>> codecs;
+    codecs.push_back(ti::bench::make_rgbd_rlez(projections, ids, fusion_settings()));
+    for (const int bits : {7, 8, 10, 12, 14})
+      codecs.push_back(ti::bench::make_draco(bits));
+    for (const char* r : {"low", "med", "high"})
+      codecs.push_back(ti::bench::make_pcl_octree(r));
+    std::vector<Row> rows;
+    {
+      Row raw;
+      raw.codec = "raw";
+      raw.setting = "15 bytes per point";
+      for (const BenchFrame& f : frames) {
+        raw.raw_bytes += 15.0 * double(f.cloud.size()) / double(frames.size());
+        raw.points += double(f.cloud.size()) / double(frames.size());
+        raw.quality.add(ti::metrics::compare_frame(f.cloud, f.cloud, {}));
+      }
+      raw.bytes = raw.raw_bytes;
+      rows.push_back(raw);
+    }
+    for (auto& c : codecs)
+      rows.push_back(run_codec(*c, frames));
+    char header[256];
+    std::snprintf(header, sizeof header,
+                  "Studio tai-chi form, %d frames from %.2f s, %s depth of 12 clusters fused "
+                  "(%.0f points per frame)",
+                  o.frames, o.start_s, o.input == "stereo" ? "titrinocular" : "true",
+                  rows[0].points);
+    write_outputs(rows, o, header);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_codecs: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
