@@ -15,12 +15,18 @@
 // - RLE + zlib: the original system's cluster link, every cluster's maps coded losslessly, fused
 //   again after decoding (lib/codec/rgbd_rlez.h);
 // - Draco (libdraco) at several position quantisations, colour 8-bit, speed 5;
-// - PCL's octree compression, its low, medium and high resolution online profiles with colour.
+// - PCL's octree compression, its low, medium and high resolution online profiles with colour;
+// - H.264 (x264enc, avdec_h264) on the 12 clusters' colour and depth maps tiled into two
+//   1280x720 videos, constant quantiser 18, 26, 34, depth as 8- or 10-bit inverse depth
+//   (baselines/h264_codec.cpp).
 //
 // Columns: bytes per frame, ratio (raw / compressed), bits per point (of the reference),
 // Mbit/s at 15 frames/s, rendered PSNR over six views (full image and foreground, docs/metrics.md),
 // D1 PSNR (peak: the reference's largest bounding-box edge), encode and decode CPU ms per frame
-// (one core; mean). PSNRs are means over the frames; "inf" is lossless.
+// (mean; CPU time of all the process's threads, as x264 uses several). PSNRs are means over the
+// frames; "inf" is lossless.
+#include <gst/gst.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -119,11 +125,12 @@ Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames) {
   ti::metrics::CompareOptions q;
   const double n = double(frames.size());
   for (const BenchFrame& f : frames) {
-    const double t0 = ti::core::thread_cpu_ms();
+    // Process CPU time: x264 and avdec_h264 work in GStreamer's threads.
+    const double t0 = ti::core::process_cpu_ms();
     const std::vector<std::uint8_t> bytes = codec.encode(f);
-    const double t1 = ti::core::thread_cpu_ms();
+    const double t1 = ti::core::process_cpu_ms();
     const ti::core::PointCloud decoded = codec.decode(bytes);
-    const double t2 = ti::core::thread_cpu_ms();
+    const double t2 = ti::core::process_cpu_ms();
     r.encode_ms += (t1 - t0) / n;
     r.decode_ms += (t2 - t1) / n;
     r.bytes += double(bytes.size()) / n;
@@ -250,6 +257,7 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
 }  // namespace
 
 int main(int argc, char** argv) {
+  gst_init(&argc, &argv);
   Options o;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
@@ -288,6 +296,9 @@ int main(int argc, char** argv) {
       codecs.push_back(ti::bench::make_draco(bits));
     for (const char* r : {"low", "med", "high"})
       codecs.push_back(ti::bench::make_pcl_octree(r));
+    for (const int bits : {8, 10})
+      for (const int q : {18, 26, 34})
+        codecs.push_back(ti::bench::make_h264(projections, ids, fusion_settings(), q, bits));
     std::vector<Row> rows;
     {
       Row raw;

@@ -1,7 +1,7 @@
 // The codecs the codec benchmark puts side by side (tests/bench/bench_codecs.cpp), behind one
 // interface: a frame in (the fused cloud and the clusters' depth + colour maps it was fused
 // from), bytes out, and back to a cloud. Each is the real library: the project's cluster link
-// (RLE + zlib, then fusion at the receiver), Google Draco, PCL's octree compression.
+// (RLE + zlib, then fusion at the receiver), Google Draco, PCL's octree compression, H.264.
 #pragma once
 
 #include <cstdint>
@@ -46,5 +46,13 @@ std::unique_ptr<CloudCodec> make_pcl_octree(const std::string& resolution);
 std::unique_ptr<CloudCodec> make_rgbd_rlez(std::vector<const fusion::BackProjection*> projections,
                                            std::vector<std::uint8_t> cluster_ids,
                                            fusion::FusionSettings settings, int level = 1);
+
+// H.264 (GStreamer's x264enc and avdec_h264) on the clusters' colour and depth maps, tiled into
+// two 1280x720 videos at a constant quantiser, depth as 8- or 10-bit inverse depth
+// (h264_codec.cpp says how); fused again after decoding. Needs gst_init().
+std::unique_ptr<CloudCodec> make_h264(std::vector<const fusion::BackProjection*> projections,
+                                      std::vector<std::uint8_t> cluster_ids,
+                                      fusion::FusionSettings settings, int quantiser,
+                                      int depth_bits);
 
 }  // namespace ti::bench
