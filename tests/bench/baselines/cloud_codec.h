@@ -32,6 +32,29 @@ class CloudCodec {
   virtual core::PointCloud decode(std::span<const std::uint8_t> bytes) = 0;
 };
 
+// The receiving end of the codecs that send the clusters' maps: fuses decoded maps as the
+// reference was fused. The projections must outlive it.
+class ReceiverFusion {
+ public:
+  ReceiverFusion(std::vector<const fusion::BackProjection*> projections,
+                 std::vector<std::uint8_t> cluster_ids, fusion::FusionSettings settings)
+      : projections_(std::move(projections)), ids_(std::move(cluster_ids)), fuser_(settings) {}
+  const std::vector<const fusion::BackProjection*>& projections() const { return projections_; }
+  core::PointCloud fuse(const std::vector<core::RgbdFrame>& frames) {
+    std::vector<fusion::ClusterView> views;
+    for (std::size_t c = 0; c < frames.size() && c < projections_.size(); ++c)
+      views.push_back({projections_[c], &frames[c], ids_[c]});
+    core::PointCloud out;
+    fuser_.fuse(views, out);
+    return out;
+  }
+
+ private:
+  std::vector<const fusion::BackProjection*> projections_;
+  std::vector<std::uint8_t> ids_;
+  fusion::Fuser fuser_;
+};
+
 // Google Draco's point cloud coding, positions quantised to `position_bits`, colour as 8-bit.
 std::unique_ptr<CloudCodec> make_draco(int position_bits, int speed = 5);
 

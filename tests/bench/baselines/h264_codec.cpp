@@ -97,14 +97,12 @@ class H264Codec : public CloudCodec {
  public:
   H264Codec(std::vector<const fusion::BackProjection*> projections, std::vector<std::uint8_t> ids,
             fusion::FusionSettings settings, int quantiser, int depth_bits)
-      : projections_(std::move(projections)),
-        ids_(std::move(ids)),
-        fuser_(settings),
+      : receiver_(std::move(projections), std::move(ids), settings),
         q_(quantiser),
         bits_(depth_bits) {
-    if (projections_.size() != std::size_t(kCols * kRows))
+    if (receiver_.projections().size() != std::size_t(kCols * kRows))
       throw std::invalid_argument("H.264 baseline: tiles 12 clusters");
-    for (const auto* p : projections_)
+    for (const auto* p : receiver_.projections())
       if (p->camera().width != kTileW || p->camera().height != kTileH)
         throw std::invalid_argument("H.264 baseline: tiles 320x240 maps");
     const std::string x264 = "x264enc pass=quant quantizer=" + std::to_string(q_) +
@@ -201,7 +199,7 @@ class H264Codec : public CloudCodec {
     const int cstride = GST_VIDEO_INFO_PLANE_STRIDE(&ci, 0);
     const int dstride = GST_VIDEO_INFO_PLANE_STRIDE(&di, 0);
     std::vector<core::RgbdFrame> frames;
-    for (std::size_t c = 0; c < projections_.size(); ++c) {
+    for (std::size_t c = 0; c < receiver_.projections().size(); ++c) {
       core::RgbdFrame f(kTileW, kTileH);
       const int x0 = int(c % kCols) * kTileW, y0 = int(c / kCols) * kTileH;
       for (int y = 0; y < kTileH; ++y)
@@ -225,18 +223,11 @@ class H264Codec : public CloudCodec {
         }
       frames.push_back(std::move(f));
     }
-    std::vector<fusion::ClusterView> views;
-    for (std::size_t c = 0; c < frames.size(); ++c)
-      views.push_back({projections_[c], &frames[c], ids_[c]});
-    core::PointCloud out;
-    fuser_.fuse(views, out);
-    return out;
+    return receiver_.fuse(frames);
   }
 
  private:
-  std::vector<const fusion::BackProjection*> projections_;
-  std::vector<std::uint8_t> ids_;
-  fusion::Fuser fuser_;
+  ReceiverFusion receiver_;
   int q_, bits_;
   std::unique_ptr<Pipe> colour_enc_, depth_enc_, colour_dec_, depth_dec_;
 };

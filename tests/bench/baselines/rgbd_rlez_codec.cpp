@@ -13,10 +13,7 @@ class RgbdRlezCodec : public CloudCodec {
  public:
   RgbdRlezCodec(std::vector<const fusion::BackProjection*> projections,
                 std::vector<std::uint8_t> ids, fusion::FusionSettings settings, int level)
-      : projections_(std::move(projections)),
-        ids_(std::move(ids)),
-        fuser_(settings),
-        level_(level) {}
+      : receiver_(std::move(projections), std::move(ids), settings), level_(level) {}
   std::string name() const override { return "RLE + zlib (cluster link)"; }
   std::string setting() const override { return "zlib level " + std::to_string(level_); }
 
@@ -38,7 +35,7 @@ class RgbdRlezCodec : public CloudCodec {
   core::PointCloud decode(std::span<const std::uint8_t> bytes) override {
     std::vector<core::RgbdFrame> frames;
     std::size_t at = 0;
-    for (std::size_t c = 0; c < projections_.size(); ++c) {
+    for (const fusion::BackProjection* projection : receiver_.projections()) {
       std::uint32_t n = 0;
       if (at + 4 > bytes.size())
         throw std::runtime_error("cluster link: truncated");
@@ -46,22 +43,15 @@ class RgbdRlezCodec : public CloudCodec {
       at += 4;
       if (at + n > bytes.size())
         throw std::runtime_error("cluster link: truncated");
-      const core::Camera& cam = projections_[c]->camera();
+      const core::Camera& cam = projection->camera();
       frames.push_back(codec::decode_rgbd_rlez(bytes.subspan(at, n), cam.width, cam.height));
       at += n;
     }
-    std::vector<fusion::ClusterView> views;
-    for (std::size_t c = 0; c < frames.size(); ++c)
-      views.push_back({projections_[c], &frames[c], ids_[c]});
-    core::PointCloud out;
-    fuser_.fuse(views, out);
-    return out;
+    return receiver_.fuse(frames);
   }
 
  private:
-  std::vector<const fusion::BackProjection*> projections_;
-  std::vector<std::uint8_t> ids_;
-  fusion::Fuser fuser_;
+  ReceiverFusion receiver_;
   int level_;
 };
 
