@@ -135,6 +135,9 @@ endif
 test('studio-tiles', find_program('pipelines/studio_tiles.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
+test('studio-views', find_program('pipelines/studio_views.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+
 test('depth-view', find_program('pipelines/depth_view.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
