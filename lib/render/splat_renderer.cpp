@@ -46,7 +46,37 @@ void stamp(Image& im, double u, double v, int side, core::Rgb8 c) {
       im.rgb[3 * i] = c.r;
       im.rgb[3 * i + 1] = c.g;
       im.rgb[3 * i + 2] = c.b;
+      im.depth_m[i] = 0;  // covered, in front of everything
     }
+}
+
+// Clips the segment a-b to the box [lo, hi] (Liang-Barsky); false when nothing of it is inside.
+bool clip_segment(Eigen::Vector2d& a, Eigen::Vector2d& b, const Eigen::Vector2d& lo,
+                  const Eigen::Vector2d& hi) {
+  double t0 = 0, t1 = 1;
+  const Eigen::Vector2d d = b - a;
+  for (int k = 0; k < 2; ++k) {
+    for (const double sign : {-1.0, 1.0}) {
+      const double p = sign * d[k];
+      const double q = sign > 0 ? hi[k] - a[k] : a[k] - lo[k];
+      if (p == 0) {
+        if (q < 0)
+          return false;
+        continue;
+      }
+      const double t = q / p;
+      if (p < 0)
+        t0 = std::max(t0, t);
+      else
+        t1 = std::min(t1, t);
+      if (t0 > t1)
+        return false;
+    }
+  }
+  const Eigen::Vector2d a0 = a;
+  a = a0 + t0 * d;
+  b = a0 + t1 * d;
+  return true;
 }
 
 }  // namespace
@@ -120,7 +150,7 @@ RenderStats render_cloud(const core::PointCloud& cloud, const ViewCamera& camera
   // Splat edge = size_px / z, in pixels, before rounding.
   const double size_px = settings.splat_scale * proj.focal_px() * st.spacing_m;
   st.splat_px_at_target =
-      std::clamp(int(std::lround(size_px / camera.distance_m)), 1, settings.max_splat_px);
+      int(std::lround(std::clamp(size_px / camera.distance_m, 1.0, double(settings.max_splat_px))));
   const std::span<const float> xyz = cloud.xyz();
   const std::span<const std::uint8_t> rgb = cloud.rgb();
   const double w = out.width, h = out.height;
@@ -132,7 +162,8 @@ RenderStats render_cloud(const core::PointCloud& cloud, const ViewCamera& camera
     if (!(c.z() > kNear))
       continue;
     const Eigen::Vector2d px = proj.to_pixel(c);
-    const int side = std::clamp(int(std::lround(size_px / c.z())), 1, settings.max_splat_px);
+    const int side =
+        int(std::lround(std::clamp(size_px / c.z(), 1.0, double(settings.max_splat_px))));
     const double half = 0.5 * side;
     if (px.x() + half <= 0 || px.y() + half <= 0 || px.x() - half >= w || px.y() - half >= h)
       continue;
@@ -157,21 +188,27 @@ void draw_skeleton(std::span<const Segment> bones, const ViewCamera& camera, cor
       a = b + (a - b) * ((b.z() - kNear) / (b.z() - a.z()));
     else if (b.z() <= kNear)
       b = a + (b - a) * ((a.z() - kNear) / (a.z() - b.z()));
-    const Eigen::Vector2d pa = proj.to_pixel(a), pb = proj.to_pixel(b);
-    // Far outside the image (a point just in front of the eye): only the part inside matters,
-    // and stepping through millions of pixels would not end soon.
-    const double limit = 4.0 * (image.width + image.height);
-    if ((pa.array().abs() > limit).any() || (pb.array().abs() > limit).any())
-      continue;
-    const int steps = std::max(1, int(std::ceil(2 * (pb - pa).norm())));
-    for (int k = 0; k <= steps; ++k) {
-      const Eigen::Vector2d q = pa + (pb - pa) * (double(k) / steps);
-      stamp(image, q.x(), q.y(), width, colour);
+    const Eigen::Vector2d ends[2] = {proj.to_pixel(a), proj.to_pixel(b)};
+    // Only the part within the image (and a margin for the line's width) is stepped through: a
+    // bone that reaches just in front of the eye projects millions of pixels away.
+    Eigen::Vector2d pa = ends[0], pb = ends[1];
+    const Eigen::Vector2d margin = Eigen::Vector2d::Constant(2.0 * width);
+    if (clip_segment(pa, pb, -margin, Eigen::Vector2d(image.width, image.height) + margin)) {
+      const int steps = std::max(1, int(std::ceil(2 * (pb - pa).norm())));
+      for (int k = 0; k <= steps; ++k) {
+        const Eigen::Vector2d q = pa + (pb - pa) * (double(k) / steps);
+        stamp(image, q.x(), q.y(), width, colour);
+      }
     }
-    if (s.a.allFinite() && proj.to_camera(s.a).z() > kNear)
-      stamp(image, pa.x(), pa.y(), 2 * width, colour);
-    if (s.b.allFinite() && proj.to_camera(s.b).z() > kNear)
-      stamp(image, pb.x(), pb.y(), 2 * width, colour);
+    // The joints, when they are in front of the camera and near the image.
+    for (int e = 0; e < 2; ++e) {
+      const Eigen::Vector3d& w = e ? s.b : s.a;
+      const Eigen::Vector2d& q = ends[e];
+      if (proj.to_camera(w).z() > kNear && q.x() > -margin.x() &&
+          q.x() < image.width + margin.x() && q.y() > -margin.y() &&
+          q.y() < image.height + margin.y())
+        stamp(image, q.x(), q.y(), 2 * width, colour);
+    }
   }
 }
 

@@ -51,8 +51,8 @@ struct Image {
 
 // The typical distance between neighbouring points of a surface sampled by `cloud`: with n
 // points filling k cells of a grid of edge c (much coarser than the spacing), a surface sampled
-// at spacing s has n = A / s^2 and k = A / c^2, so s = c sqrt(k / n). 0 for fewer than 8 finite
-// points.
+// at spacing s has n = A / s^2 and k = 1.5 A / c^2 (a plane cuts 1.5 times its area in cells on
+// average over its directions), so s = c sqrt(k / (1.5 n)). 0 for fewer than 8 finite points.
 double estimate_point_spacing(const core::PointCloud& cloud);
 
 struct RenderStats {
@@ -77,7 +77,8 @@ std::vector<Segment> skeleton_bones(const core::Skeleton& skeleton,
                                     std::span<const Eigen::Isometry3d> transforms);
 
 // Draws `bones` (lines `line_px` wide) and their end points (dots twice as wide) over `image`,
-// in front of everything (no depth test), in `colour`. Parts behind the camera are left out.
+// in front of everything (no depth test), in `colour`; the pixels drawn count as covered (depth
+// 0). Bones are clipped at the near plane and to the image.
 void draw_skeleton(std::span<const Segment> bones, const ViewCamera& camera, core::Rgb8 colour,
                    int line_px, Image& image);
 

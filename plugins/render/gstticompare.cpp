@@ -12,7 +12,8 @@
  * A frame is matched when both pads' running times lie within #ticompare:tolerance of each other
  * (0: half a frame at the test stream's frame rate, 10 ms without one); otherwise the earlier one
  * is left unmatched and counted (unmatched-reference, unmatched-test; an unmatched test frame
- * still passes on). When one input ends, the other's remaining frames are unmatched.
+ * still passes on). A gap (GAP event) is an unmatched frame too, and is not passed on. When one
+ * input ends, the other's remaining frames are unmatched.
  *
  * "ti-compare" fields: timestamp (guint64, running time), reference-points and test-points
  * (guint64); with #ticompare:rendered, psnr-db and foreground-psnr-db (the six-view rendered
@@ -94,8 +95,11 @@ G_DEFINE_TYPE(TiCompare, ti_compare, GST_TYPE_AGGREGATOR)
 GST_ELEMENT_REGISTER_DEFINE(ticompare, "ticompare", GST_RANK_NONE, TI_TYPE_COMPARE)
 
 // The running time of the buffer at the head of `pad` (left there), or nullopt when it has none
-// (no PTS, or outside the segment: such a frame cannot be matched).
+// (a gap, no PTS, or outside the segment: such a frame cannot be matched).
 static std::optional<GstClockTime> head_time(GstAggregatorPad* pad, GstBuffer* buffer) {
+  // A GAP (the base class turns GAP events into empty buffers flagged so) has no cloud.
+  if (GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(buffer) == 0)
+    return std::nullopt;
   if (!GST_BUFFER_PTS_IS_VALID(buffer) || pad->segment.format != GST_FORMAT_TIME)
     return std::nullopt;
   const GstClockTime rt =
@@ -222,17 +226,19 @@ static GstFlowReturn forward_test(TiCompare* self, GstBuffer* test) {
   if (!out)
     return GST_FLOW_OK;
   // Keep the test stream's timestamps: convert its running time to the output segment's time.
-  GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment;
   if (GST_BUFFER_PTS_IS_VALID(out) && pad->segment.format == GST_FORMAT_TIME) {
     const GstClockTime rt =
         gst_segment_to_running_time(&pad->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(out));
     out = gst_buffer_make_writable(out);
+    GST_OBJECT_LOCK(agg);
+    GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment;
     GST_BUFFER_PTS(out) = GST_CLOCK_TIME_IS_VALID(rt)
                               ? gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, rt)
                               : GST_CLOCK_TIME_NONE;
     GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
     if (GST_BUFFER_PTS_IS_VALID(out))
       seg.position = GST_BUFFER_PTS(out);
+    GST_OBJECT_UNLOCK(agg);
   }
   return gst_aggregator_finish_buffer(agg, out);
 }
@@ -269,7 +275,7 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
   const std::optional<GstClockTime> rt_test = test ? head_time(impl.test, test) : std::nullopt;
   auto drop_reference = [&] {
     gst_buffer_unref(ref);
-    gst_buffer_unref(gst_aggregator_pad_pop_buffer(impl.reference));
+    gst_aggregator_pad_drop_buffer(impl.reference);
     GST_OBJECT_LOCK(self);
     ++impl.unmatched_reference;
     GST_OBJECT_UNLOCK(self);
@@ -278,6 +284,12 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
     GST_OBJECT_LOCK(self);
     ++impl.unmatched_test;
     GST_OBJECT_UNLOCK(self);
+    // A gap has no cloud for downstream: dropped.
+    if (GST_BUFFER_FLAG_IS_SET(test, GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(test) == 0) {
+      gst_buffer_unref(test);
+      gst_aggregator_pad_drop_buffer(impl.test);
+      return GST_FLOW_OK;
+    }
     return forward_test(self, test);
   };
   if (ref && (!test || !rt_ref)) {
@@ -293,12 +305,12 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
   }
   // Both present with running times.
   const GstClockTime a = *rt_ref, b = *rt_test;
-  if (a + tolerance < b) {
+  if (b > a && b - a > tolerance) {
     drop_reference();
     gst_buffer_unref(test);
     return GST_FLOW_OK;
   }
-  if (b + tolerance < a) {
+  if (a > b && a - b > tolerance) {
     gst_buffer_unref(ref);
     return unmatched_test();
   }
@@ -311,18 +323,36 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
     return GST_FLOW_ERROR;
   }
   gst_buffer_unref(ref);
-  gst_buffer_unref(gst_aggregator_pad_pop_buffer(impl.reference));
+  gst_aggregator_pad_drop_buffer(impl.reference);
   return forward_test(self, test);
 }
 
-static gboolean ti_compare_start(GstAggregator* agg) {
-  TiCompare* self = TI_COMPARE(agg);
+// A new run of figures: at the start, and after a flushing seek.
+static void reset_figures(TiCompare* self) {
   GST_OBJECT_LOCK(self);
   self->impl->summary = {};
   self->impl->unmatched_reference = self->impl->unmatched_test = 0;
   self->impl->summary_posted = false;
   GST_OBJECT_UNLOCK(self);
+}
+
+static gboolean ti_compare_start(GstAggregator* agg) {
+  reset_figures(TI_COMPARE(agg));
   return TRUE;
+}
+
+static GstFlowReturn ti_compare_flush(GstAggregator* agg) {
+  reset_figures(TI_COMPARE(agg));
+  return GST_AGGREGATOR_CLASS(ti_compare_parent_class)->flush
+             ? GST_AGGREGATOR_CLASS(ti_compare_parent_class)->flush(agg)
+             : GST_FLOW_OK;
+}
+
+// A new caps on the test pad are the output's new caps.
+static gboolean ti_compare_sink_event(GstAggregator* agg, GstAggregatorPad* pad, GstEvent* event) {
+  if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS && pad == TI_COMPARE(agg)->impl->test)
+    gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
+  return GST_AGGREGATOR_CLASS(ti_compare_parent_class)->sink_event(agg, pad, event);
 }
 
 static gboolean ti_compare_stop(GstAggregator* agg) {
@@ -392,12 +422,17 @@ static void ti_compare_get_property(GObject* object, guint id, GValue* value, GP
       break;
     case PROP_STATS: {
       const ti::metrics::QualitySummary& q = self->impl->summary;
+      auto mean = [](const ti::metrics::QualitySummary::Figure& f) {
+        return f.frames > 0 && f.infinite == f.frames ? std::numeric_limits<double>::infinity()
+                                                      : f.mean;
+      };
       g_value_take_boxed(
-          value, gst_structure_new(
-                     "stats", "frames", G_TYPE_UINT64, guint64(q.frames), "unmatched-reference",
-                     G_TYPE_UINT64, self->impl->unmatched_reference, "unmatched-test",
-                     G_TYPE_UINT64, self->impl->unmatched_test, "psnr-db-mean", G_TYPE_DOUBLE,
-                     q.psnr_db.mean, "d1-psnr-db-mean", G_TYPE_DOUBLE, q.d1_psnr_db.mean, nullptr));
+          value,
+          gst_structure_new("stats", "frames", G_TYPE_UINT64, guint64(q.frames),
+                            "unmatched-reference", G_TYPE_UINT64, self->impl->unmatched_reference,
+                            "unmatched-test", G_TYPE_UINT64, self->impl->unmatched_test,
+                            "psnr-db-mean", G_TYPE_DOUBLE, mean(q.psnr_db), "d1-psnr-db-mean",
+                            G_TYPE_DOUBLE, mean(q.d1_psnr_db), nullptr));
       break;
     }
     default:
@@ -429,6 +464,10 @@ static void ti_compare_class_init(TiCompareClass* klass) {
   agg_class->update_src_caps = ti_compare_update_src_caps;
   agg_class->start = ti_compare_start;
   agg_class->stop = ti_compare_stop;
+  agg_class->flush = ti_compare_flush;
+  agg_class->sink_event = ti_compare_sink_event;
+  // Live: a frame waits for its partner until its time plus the latency, then goes on.
+  agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
   const auto playing = ti::plugin::kPlaying;
   g_object_class_install_property(

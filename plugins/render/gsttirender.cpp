@@ -16,8 +16,8 @@
  * (yellow), when the buffers carry them.
  *
  * The output is RGB, RGBA or BGRx at #tirender:width x #tirender:height, with the input's frame
- * rate (0/1 when the input has none). In RGBA, pixels no point covers have alpha 0 (and the
- * background colour), covered ones 255, for compositing.
+ * rate (0/1 when the input has none). In RGBA, pixels that no point and no overlay covers have
+ * alpha 0 (and the background colour), covered ones 255, for compositing.
  *
  * ## Example pipelines
  * |[
@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "core/cpu_time.h"
+#include "core/error.h"
 #include "elements.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
@@ -186,6 +187,8 @@ static gboolean ti_render_start(GstBaseTransform* trans) {
   try {
     s.camera.target_m = ti::render::parse_point(s.target);
     ti::render::Projector(s.camera, s.width, s.height);
+    if (s.tiled && (s.width < 3 || s.height < 2))
+      throw ti::core::Error("six tiles need at least 3x2 pixels");
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot render with these settings: %s", e.what()),
                       (nullptr));

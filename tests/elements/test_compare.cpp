@@ -179,6 +179,21 @@ TEST(Compare, FramesWithoutAPartnerAreCountedAndTheTestStreamPassesOn) {
   EXPECT_EQ(r.passed, 3);
 }
 
+TEST(Compare, AGapIsAnUnmatchedFrameNotAnError) {
+  // What the base class makes of a GAP event: an empty buffer flagged GAP.
+  GstBuffer* gap = gst_buffer_new();
+  GST_BUFFER_FLAG_SET(gap, GST_BUFFER_FLAG_GAP);
+  Outcome r;
+  run({{box(), 0}, {box(), 1}}, {{ti::gst::cloud_to_buffer(box()), 0}, {gap, 1}}, r,
+      "rendered=false");
+  ASSERT_EQ(r.error, "");
+  ASSERT_EQ(r.frames.size(), 1u);
+  ASSERT_TRUE(r.summary);
+  EXPECT_EQ(count(r.summary, "unmatched-test"), 1u);
+  EXPECT_EQ(count(r.summary, "unmatched-reference"), 1u);
+  EXPECT_EQ(r.passed, 1);  // the gap is not passed on
+}
+
 TEST(Compare, ABadCloudBufferIsAnErrorNamingIt) {
   GstBuffer* bad = gst_buffer_new_allocate(nullptr, 7, nullptr);
   gst_buffer_memset(bad, 0, 0xff, 7);

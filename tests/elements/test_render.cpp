@@ -182,6 +182,13 @@ TEST(Render, ABadCloudBufferIsAnError) {
   gst_harness_teardown(h);
 }
 
+TEST(Render, TiledNeedsRoomForSixViews) {
+  const std::string err = ti::test::pipeline_error(
+      "fakesrc num-buffers=0 ! application/x-ti-cloud ! tirender tiled=true width=2 height=2 ! "
+      "fakesink");
+  EXPECT_NE(err.find("six tiles need at least 3x2 pixels"), std::string::npos) << err;
+}
+
 TEST(Render, ABadTargetIsRefused) {
   GstElement* e = gst_element_factory_make("tirender", nullptr);
   ASSERT_TRUE(e);

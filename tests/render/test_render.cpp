@@ -198,6 +198,17 @@ TEST(SkeletonOverlay, DrawsBonesAndJointsOverTheImage) {
   EXPECT_EQ(pixel(im, 50, 45), (Rgb8{1, 2, 3}));
   // A joint dot is twice the line width.
   EXPECT_EQ(pixel(im, 40, 50), (Rgb8{0, 255, 0}));
+  // Overlay pixels count as covered (RGBA gives them alpha).
+  EXPECT_FALSE(im.covered(45 * 100 + 50));
+  EXPECT_TRUE(im.covered(49 * 100 + 50));
+  // A bone from the target to just in front of the eye, off to the side: clipped to the image,
+  // the part in view is drawn (it projects far outside the image at its near end).
+  Image near_eye;
+  render_cloud(PointCloud(), front(), small(0.01), near_eye);
+  const Segment reaching{{0, 1, 0}, {0.3, 1, 1.98}};
+  draw_skeleton({&reaching, 1}, front(), {0, 255, 0}, 1, near_eye);
+  EXPECT_GT(near_eye.covered_pixels(), 40u);
+  EXPECT_EQ(pixel(near_eye, 49, 49), (Rgb8{0, 255, 0}));  // the joint at the target
   // Wholly behind the eye: nothing.
   Image im2;
   render_cloud(PointCloud(), front(), small(0.01), im2);

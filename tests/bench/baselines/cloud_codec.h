@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -38,7 +39,10 @@ class ReceiverFusion {
  public:
   ReceiverFusion(std::vector<const fusion::BackProjection*> projections,
                  std::vector<std::uint8_t> cluster_ids, fusion::FusionSettings settings)
-      : projections_(std::move(projections)), ids_(std::move(cluster_ids)), fuser_(settings) {}
+      : projections_(std::move(projections)), ids_(std::move(cluster_ids)), fuser_(settings) {
+    if (ids_.size() != projections_.size())
+      throw std::invalid_argument("receiver fusion: one cluster id per projection");
+  }
   const std::vector<const fusion::BackProjection*>& projections() const { return projections_; }
   core::PointCloud fuse(const std::vector<core::RgbdFrame>& frames) {
     std::vector<fusion::ClusterView> views;

@@ -7,8 +7,9 @@
 // Depth to 8 or 10 bits: inverse depth between near 0.8 m and far 4 m (titrinocular's range),
 // linearly to the codes [G, 2^bits - 1] with a guard band G = 2^bits / 16 (16 or 64); code 0 is
 // no depth, and a decoded code below G / 2 is no depth again (the guard keeps coding noise around
-// the silhouettes from turning into points at 4 m). One code step is 1 / (4 * 254) of inverse
-// depth at 8 bits: about 25 mm at 2.5 m; at 10 bits about 6 mm. The chroma of the depth video is
+// the silhouettes from turning into points at 4 m). One code step is (1 / 0.8 - 1 / 4) /
+// (2^bits - 1 - G) of inverse depth, 1/239 per metre at 8 bits (about 26 mm at 2.5 m) and 1/959
+// at 10 bits (about 6.5 mm). The chroma of the depth video is
 // constant.
 #include <gst/app/gstappsink.h>
 #include <gst/app/gstappsrc.h>
@@ -128,6 +129,11 @@ class H264Codec : public CloudCodec {
 
   // The colour stream's bytes after a 4-byte length, then the depth stream's.
   std::vector<std::uint8_t> encode(const BenchFrame& frame) override {
+    if (frame.clusters.size() != std::size_t(kCols * kRows))
+      throw std::invalid_argument("H.264 baseline: tiles 12 clusters' maps");
+    for (const core::RgbdFrame& f : frame.clusters)
+      if (f.width() != kTileW || f.height() != kTileH)
+        throw std::invalid_argument("H.264 baseline: tiles 320x240 maps");
     std::vector<std::uint8_t> colour(std::size_t(kW) * kH * 3, 0);
     const int max = (1 << bits_) - 1, guard = (1 << bits_) / 16;
     const std::size_t bps = bits_ == 10 ? 2 : 1;
