@@ -11,6 +11,7 @@ ti_core_lib = static_library('ti_core',
   'core/skeleton.cpp',
   'core/bvh.cpp',
   'core/file.cpp',
+  'core/number_list.cpp',
   include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep],
   pic: true)

@@ -8,6 +8,7 @@
 
 #include "core/cpu_time.h"
 #include "core/error.h"
+#include "core/number_list.h"
 
 namespace ti::fusion {
 
@@ -29,37 +30,9 @@ void validate(const FusionSettings& s) {
 std::optional<CropBox> parse_crop_box(const std::string& text) {
   if (text.find_first_not_of(" \t") == std::string::npos)
     return std::nullopt;
-  // std::from_chars / to_chars: the same text in every locale (a comma is the separator).
-  std::array<float, 6> v{};
-  const char* pos = text.data();
-  const char* const end = text.data() + text.size();
-  auto skip_blanks = [&] {
-    while (pos < end && (*pos == ' ' || *pos == '\t'))
-      ++pos;
-  };
-  for (int i = 0; i < 6; ++i) {
-    skip_blanks();
-    if (pos < end && *pos == '+')
-      ++pos;
-    double x = 0;
-    const auto [next, ec] = std::from_chars(pos, end, x);
-    if (ec != std::errc() || !std::isfinite(x) || std::abs(x) > 1e6)
-      throw core::Error("crop box '" + text + "': number " + std::to_string(i + 1) +
-                        " of six (xmin,ymin,zmin,xmax,ymax,zmax in metres) is missing, not a "
-                        "finite number, or beyond 1000 km");
-    v[i] = float(x);
-    pos = next;
-    skip_blanks();
-    if (i < 5) {
-      if (pos >= end || *pos != ',')
-        throw core::Error("crop box '" + text +
-                          "': needs six comma-separated numbers (xmin,ymin,zmin,xmax,ymax,zmax)");
-      ++pos;
-    }
-  }
-  if (pos != end)
-    throw core::Error("crop box '" + text + "': unexpected text after the sixth number");
-  CropBox box{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
+  const std::vector<double> v = core::parse_number_list(
+      text, 6, "crop box", "xmin,ymin,zmin,xmax,ymax,zmax in metres", 1e6, "1000 km");
+  CropBox box{{float(v[0]), float(v[1]), float(v[2])}, {float(v[3]), float(v[4]), float(v[5])}};
   if (!(box.min_m.array() < box.max_m.array()).all())
     throw core::Error("crop box '" + text + "': each minimum must be below its maximum");
   return box;

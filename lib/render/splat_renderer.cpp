@@ -1,11 +1,11 @@
 #include "splat_renderer.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <string>
 
 #include "core/error.h"
+#include "core/number_list.h"
 
 namespace ti::render {
 namespace {
@@ -268,34 +268,8 @@ RenderStats render_tiled(const core::PointCloud& cloud, const ViewCamera& base,
 }
 
 Eigen::Vector3d parse_point(const std::string& text) {
-  Eigen::Vector3d p;
-  const char* pos = text.data();
-  const char* const end = text.data() + text.size();
-  auto skip_blanks = [&] {
-    while (pos < end && (*pos == ' ' || *pos == '\t'))
-      ++pos;
-  };
-  for (int i = 0; i < 3; ++i) {
-    skip_blanks();
-    if (pos < end && *pos == '+')
-      ++pos;
-    double x = 0;
-    const auto [next, ec] = std::from_chars(pos, end, x);
-    if (ec != std::errc() || !std::isfinite(x))
-      throw core::Error("point '" + text + "': number " + std::to_string(i + 1) +
-                        " of three (x,y,z in metres) is missing or not a finite number");
-    p[i] = x;
-    pos = next;
-    skip_blanks();
-    if (i < 2) {
-      if (pos >= end || *pos != ',')
-        throw core::Error("point '" + text + "': needs three comma-separated numbers (x,y,z)");
-      ++pos;
-    }
-  }
-  if (pos != end)
-    throw core::Error("point '" + text + "': unexpected text after the third number");
-  return p;
+  const std::vector<double> v = core::parse_number_list(text, 3, "point", "x,y,z in metres");
+  return {v[0], v[1], v[2]};
 }
 
 }  // namespace ti::render

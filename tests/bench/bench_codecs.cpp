@@ -36,16 +36,18 @@
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "baselines/cloud_codec.h"
+#include "common/studio_fusion.h"
+#include "common/studio_stereo.h"
 #include "common/studio_views.h"
 #include "core/cpu_time.h"
 #include "metrics/frame_quality.h"
-#include "stereo/trinocular.h"
 
 namespace {
 
@@ -59,39 +61,18 @@ struct Options {
   std::filesystem::path out = "docs/benchmarks";
 };
 
-ti::fusion::FusionSettings fusion_settings() {
-  ti::fusion::FusionSettings s;  // tifuse's defaults
-  s.voxel_m = 0.004;
-  s.crop = ti::fusion::CropBox{{-1, 0, -1}, {1, 2.5f, 1}};
-  return s;
-}
-
 std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options& o) {
-  ti::fusion::Fuser fuser(fusion_settings());
+  ti::fusion::Fuser fuser(ti::test::studio_fusion_settings());
   std::vector<BenchFrame> frames;
-  std::vector<ti::stereo::TrinocularDepth> depth;
+  std::optional<ti::test::StudioStereo> stereo;
+  if (o.input == "stereo")
+    stereo.emplace(views);
   std::uint64_t key = 1;
-  if (o.input == "stereo") {
-    for (const ti::core::Cluster& c : views.rig.clusters)
-      depth.emplace_back(c);
-    ti::core::RgbdFrame scratch;
-    for (int i = 0; i < depth[0].options().background.learn_frames; ++i, ++key)
-      for (std::size_t c = 0; c < depth.size(); ++c) {
-        const auto f = views.studios[c]->render_empty(i / 15.0, key);
-        depth[c].process({f.images.gray[0], f.images.gray[1], f.images.gray[2]}, f.images.colour,
-                         scratch);
-      }
-  }
   for (int i = 0; i < o.frames; ++i, ++key) {
     const double t = o.start_s + i / 15.0;
     BenchFrame f;
-    if (o.input == "stereo") {
-      f.clusters.resize(depth.size());
-      for (std::size_t c = 0; c < depth.size(); ++c) {
-        auto sf = views.studios[c]->render(t, key, ti::studio::StudioOutput::kCluster, false);
-        depth[c].process({sf.images.gray[0], sf.images.gray[1], sf.images.gray[2]},
-                         sf.images.colour, f.clusters[c]);
-      }
+    if (stereo) {
+      f.clusters = stereo->frames(t);
     } else {
       // A cluster sends its foreground only: the studio's ground truth has the room's colour
       // where there is no depth, which titrinocular (and a real cluster) leaves black.
@@ -291,14 +272,16 @@ int main(int argc, char** argv) {
       ids.push_back(std::uint8_t(views.rig.clusters[c].id));
     }
     std::vector<std::unique_ptr<CloudCodec>> codecs;
-    codecs.push_back(ti::bench::make_rgbd_rlez(projections, ids, fusion_settings()));
+    codecs.push_back(
+        ti::bench::make_rgbd_rlez(projections, ids, ti::test::studio_fusion_settings()));
     for (const int bits : {7, 8, 10, 12, 14})
       codecs.push_back(ti::bench::make_draco(bits));
     for (const char* r : {"low", "med", "high"})
       codecs.push_back(ti::bench::make_pcl_octree(r));
     for (const int bits : {8, 10})
       for (const int q : {18, 26, 34})
-        codecs.push_back(ti::bench::make_h264(projections, ids, fusion_settings(), q, bits));
+        codecs.push_back(
+            ti::bench::make_h264(projections, ids, ti::test::studio_fusion_settings(), q, bits));
     std::vector<Row> rows;
     {
       Row raw;

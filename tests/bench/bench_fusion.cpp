@@ -25,6 +25,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "common/studio_fusion.h"
 #include "common/studio_views.h"
 #include "fusion/fusion.h"
 #include "metrics/surface_distance.h"
@@ -81,9 +82,7 @@ const Recorded& recorded() {
 }
 
 FusionSettings studio_settings(double voxel_m, bool outliers = false) {
-  FusionSettings s;
-  s.voxel_m = voxel_m;
-  s.crop = CropBox{{-1, 0, -1}, {1, 2.5f, 1}};
+  FusionSettings s = ti::test::studio_fusion_settings(voxel_m);
   s.remove_outliers = outliers;
   return s;
 }

@@ -7,23 +7,16 @@
 #include <vector>
 
 #include "common/body_cloud.h"
+#include "common/studio_fusion.h"
+#include "common/studio_stereo.h"
 #include "common/studio_views.h"
 #include "common/tracking_run.h"
 #include "fusion/fusion.h"
-#include "stereo/trinocular.h"
 #include "studio/performer_skeleton.h"
 #include "studio/studio.h"
 #include "studio/tai_chi.h"
 
 namespace ti::test {
-
-// The fusion settings of tifuse's defaults.
-inline fusion::FusionSettings tracking_fusion_settings() {
-  fusion::FusionSettings s;
-  s.voxel_m = 0.004;
-  s.crop = fusion::CropBox{{-1, 0, -1}, {1, 2.5f, 1}};
-  return s;
-}
 
 // `points` samples of the posed body per frame (seed = frame).
 inline FrameSource body_source(const studio::Performer& performer, std::size_t points) {
@@ -45,7 +38,7 @@ inline std::shared_ptr<studio::Performer> make_performer(const studio::StudioSet
 
 // True depth of the 12 clusters, fused.
 inline FrameSource fused_truth_source(StudioViews& views) {
-  auto fuser = std::make_shared<fusion::Fuser>(tracking_fusion_settings());
+  auto fuser = std::make_shared<fusion::Fuser>(studio_fusion_settings());
   return [&views, fuser](int frame, double t) {
     StudioViews::Frame sf = views.truth(t, 1 + std::uint64_t(frame));
     TrackingFrame f;
@@ -58,31 +51,14 @@ inline FrameSource fused_truth_source(StudioViews& views) {
 // titrinocular's depth of the 12 clusters (after learning the empty studio), fused.
 inline FrameSource fused_stereo_source(StudioViews& views) {
   struct State {
-    std::vector<stereo::TrinocularDepth> depth;
-    fusion::Fuser fuser{tracking_fusion_settings()};
-    std::uint64_t key = 1;
+    explicit State(StudioViews& v) : stereo(v) {}
+    StudioStereo stereo;
+    fusion::Fuser fuser{studio_fusion_settings()};
   };
-  auto st = std::make_shared<State>();
-  for (const core::Cluster& c : views.rig.clusters)
-    st->depth.emplace_back(c);
-  core::RgbdFrame scratch;
-  for (int i = 0; i < st->depth[0].options().background.learn_frames; ++i, ++st->key)
-    for (std::size_t c = 0; c < st->depth.size(); ++c) {
-      const auto f = views.studios[c]->render_empty(i / 15.0, st->key);
-      st->depth[c].process({f.images.gray[0], f.images.gray[1], f.images.gray[2]}, f.images.colour,
-                           scratch);
-    }
+  auto st = std::make_shared<State>(views);
   return [&views, st](int, double t) {
-    std::vector<core::RgbdFrame> frames(st->depth.size());
     TrackingFrame f;
-    for (std::size_t c = 0; c < st->depth.size(); ++c) {
-      auto sf = views.studios[c]->render(t, st->key, studio::StudioOutput::kCluster, false);
-      st->depth[c].process({sf.images.gray[0], sf.images.gray[1], sf.images.gray[2]},
-                           sf.images.colour, frames[c]);
-      if (c == 0)
-        f.truth = std::move(sf.posed);
-    }
-    ++st->key;
+    const std::vector<core::RgbdFrame> frames = st->stereo.frames(t, &f.truth);
     st->fuser.fuse(views.views(frames), f.cloud);
     return f;
   };
