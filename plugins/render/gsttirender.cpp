@@ -185,7 +185,6 @@ static gboolean ti_render_start(GstBaseTransform* trans) {
   self->impl->stats = Stats{};
   GST_OBJECT_UNLOCK(self);
   try {
-    s.camera.target_m = ti::render::parse_point(s.target);
     ti::render::Projector(s.camera, s.width, s.height);
     if (s.tiled && (s.width < 3 || s.height < 2))
       throw ti::core::Error("six tiles need at least 3x2 pixels");
@@ -263,7 +262,6 @@ static GstFlowReturn ti_render_transform(GstBaseTransform* trans, GstBuffer* inb
   camera.azimuth_deg = std::fmod(camera.azimuth_deg + s.orbit_deg_s * t_s, 360.0);
   GstFlowReturn ret = GST_FLOW_OK;
   try {
-    camera.target_m = ti::render::parse_point(s.target);
     std::vector<ti::render::Segment> fitted, truth;
     if (s.show_skeleton)
       if (const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(inbuf); fit && fit->skeleton)
@@ -333,8 +331,8 @@ static void ti_render_set_property(GObject* object, guint id, const GValue* valu
       const char* text = g_value_get_string(value);
       const std::string t = text ? text : kDefaultTarget;
       try {
-        ti::render::parse_point(t);
-        s.target = t;
+        s.camera.target_m = ti::render::parse_point(t);
+        s.target = t;  // as given, for reading back
       } catch (const std::exception& e) {
         GST_OBJECT_UNLOCK(self);
         GST_ELEMENT_WARNING(self, RESOURCE, SETTINGS, ("Ignoring the target: %s", e.what()),

@@ -94,6 +94,10 @@ TEST(Render, DrawsTheCloudWhereTheCameraSeesIt) {
   EXPECT_EQ(
       at(render(props + " azimuth=180", "video/x-raw, format=RGB", red_square()), 100, 100)[0],
       220);
+  // Looking at a target 0.5 m to the right moves the square left: pixels 65 to 85.
+  const Frame moved = render(props + " target=0.5,0.9,0", "video/x-raw, format=RGB", red_square());
+  EXPECT_EQ(at(moved, 75, 100)[0], 220);
+  EXPECT_EQ(at(moved, 100, 100)[0], 0x10);
   int side = 0;
   const Frame s = render(props + " azimuth=90", "video/x-raw, format=RGB", red_square());
   for (int y = 0; y < 200; ++y)
