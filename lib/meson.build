@@ -132,13 +132,22 @@ ti_metrics_dep = declare_dependency(link_with: ti_metrics_lib, include_directori
   dependencies: [ti_core_dep, ti_render_dep])
 
 # Codecs: the lossless RLE + zlib coding of a cluster's depth and colour (the cluster link).
+# The skeleton codec (byte I/O, PNG and JPEG coding of the grid maps, the link grids and their
+# atlas, the bitstream, the encoder and decoder). Optimised fully even in debug builds: it runs on
+# every frame.
 ti_codec_lib = static_library('ti_codec',
   'codec/rgbd_rlez.cpp',
+  'codec/byte_io.cpp',
+  'codec/image_coding.cpp',
+  'codec/link_grid.cpp',
+  'codec/skel_bitstream.cpp',
+  'codec/skel_codec.cpp',
+  cpp_args: ['-O3'],
   include_directories: lib_inc,
-  dependencies: [ti_core_dep, zlib_dep],
+  dependencies: [ti_core_dep, ti_skeleton_dep, zlib_dep, turbojpeg_dep, png_dep],
   pic: true)
 ti_codec_dep = declare_dependency(link_with: ti_codec_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep])
+  dependencies: [ti_core_dep, ti_skeleton_dep])
 
 ti_gst_lib = static_library('ti_gst',
   'gst/calibration_string.cpp',

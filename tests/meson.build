@@ -186,6 +186,10 @@ if benchmark_dep.found()
     dependencies: [ti_metrics_dep, ti_render_dep, ti_fusion_dep, ti_codec_dep, ti_stereo_dep,
       ti_studio_dep, draco_dep, pcl_io_compression_dep, opencv_dep, gst_dep, gst_app_dep,
       gst_video_dep])
+  bench_skel_codec = executable('bench_skel_codec', 'bench/bench_skel_codec.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_codec_dep, ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep,
+      ti_studio_dep])
   bench_tracking = executable('bench_tracking', 'bench/bench_tracking.cpp',
     include_directories: tests_inc,
     dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep,

@@ -1,0 +1,173 @@
+#include "link_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace ti::codec {
+namespace {
+
+int round_up(int v, int to) { return (v + to - 1) / to * to; }
+
+}  // namespace
+
+LinkFrame link_frame(const core::Link& link) {
+  LinkFrame f;
+  f.origin_m = link.joint_rest_m.cast<float>();
+  f.axis = (link.tip_rest_m - link.joint_rest_m).normalized().cast<float>();
+  int best = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(f.axis[k]) < std::abs(f.axis[best]))
+      best = k;
+  const Eigen::Vector3f e = Eigen::Vector3f::Unit(best);
+  f.e1 = (e - e.dot(f.axis) * f.axis).normalized();
+  f.e2 = f.axis.cross(f.e1);
+  return f;
+}
+
+GridShape grid_shape(std::size_t points, double radius_m, float h_min_m, float h_max_m) {
+  GridShape g;
+  if (points == 0)
+    return g;
+  const double r = std::max(radius_m, 1e-3);
+  const double length = std::max(double(h_max_m) - double(h_min_m), 1e-3);
+  const double s = std::sqrt(double(points) / (M_PI * r * length));
+  g.width = std::clamp(int(std::lround(2 * M_PI * r * s)), 1, kMaxGridSide);
+  g.height = std::clamp(int(std::lround(length * s)), 1, kMaxGridSide);
+  g.h_min_m = h_min_m;
+  g.h_max_m = h_max_m;
+  return g;
+}
+
+int scaled_side(int side, int level) {
+  if (side <= 0)
+    return 0;
+  const double f = std::sqrt(std::clamp(level, 1, 100) / 100.0);
+  return std::clamp(int(std::lround(side * f)), 1, side);
+}
+
+AtlasLayout pack_atlas(std::span<const Eigen::Vector2i> sizes) {
+  AtlasLayout a;
+  a.boxes.resize(sizes.size());
+  std::vector<int> order;
+  long long area = 0;
+  int widest = 0;
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    if (sizes[i].x() <= 0 || sizes[i].y() <= 0)
+      continue;
+    order.push_back(int(i));
+    const int w = round_up(sizes[i].x(), kAtlasAlign), h = round_up(sizes[i].y(), kAtlasAlign);
+    area += (long long)w * h;
+    widest = std::max(widest, w);
+  }
+  if (order.empty())
+    return a;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int p, int q) { return sizes[std::size_t(p)].y() > sizes[std::size_t(q)].y(); });
+  // Boxes of the same rounded height sort by their exact height first; shelves use the rounded.
+  a.width = std::max(widest, round_up(int(std::ceil(std::sqrt(double(area)))), kAtlasAlign));
+  int x = 0, y = 0, shelf = 0;
+  for (const int i : order) {
+    const int w = round_up(sizes[std::size_t(i)].x(), kAtlasAlign);
+    const int h = round_up(sizes[std::size_t(i)].y(), kAtlasAlign);
+    if (x + w > a.width) {
+      y += shelf;
+      x = 0;
+      shelf = 0;
+    }
+    a.boxes[std::size_t(i)] = {x, y, sizes[std::size_t(i)].x(), sizes[std::size_t(i)].y()};
+    x += w;
+    shelf = std::max(shelf, h);
+  }
+  a.height = y + shelf;
+  return a;
+}
+
+template <typename T>
+void fill_empty_cells(const AtlasLayout& atlas, std::span<const std::uint8_t> mask,
+                      std::span<T> image, int channels, bool pad) {
+  const std::size_t stride = std::size_t(atlas.width);
+  const auto c = std::size_t(channels);
+  std::vector<int> left, right;
+  std::vector<std::uint8_t> row_filled;
+  for (const AtlasBox& b : atlas.boxes) {
+    if (b.width == 0)
+      continue;
+    const int w = b.width, h = b.height;
+    left.assign(std::size_t(w), -1);
+    right.assign(std::size_t(w), -1);
+    row_filled.assign(std::size_t(h), 0);
+    for (int j = 0; j < h; ++j) {
+      const std::size_t row = (std::size_t(b.y) + std::size_t(j)) * stride + std::size_t(b.x);
+      const std::uint8_t* m = mask.data() + row;
+      int first = -1;
+      for (int i = 0; i < w && first < 0; ++i)
+        if (m[i])
+          first = i;
+      if (first < 0)
+        continue;
+      row_filled[std::size_t(j)] = 1;
+      // Nearest filled cell to the left and to the right, cyclically.
+      int last = first;
+      for (int k = 1; k <= w; ++k) {
+        const int i = (first + k) % w;
+        if (m[i])
+          last = i;
+        left[std::size_t(i)] = last;
+      }
+      last = first;
+      for (int k = 1; k <= w; ++k) {
+        const int i = ((first - k) % w + w) % w;
+        if (m[i])
+          last = i;
+        right[std::size_t(i)] = last;
+      }
+      T* px = image.data() + row * c;
+      for (int i = 0; i < w; ++i) {
+        if (m[i])
+          continue;
+        const int l = left[std::size_t(i)], r = right[std::size_t(i)];
+        const int dl = ((i - l) % w + w) % w, dr = ((r - i) % w + w) % w;
+        const int src = dl <= dr ? l : r;
+        std::copy_n(px + std::size_t(src) * c, c, px + std::size_t(i) * c);
+      }
+    }
+    const bool any = std::any_of(row_filled.begin(), row_filled.end(), [](auto v) { return v; });
+    if (any) {
+      for (int j = 0; j < h; ++j) {
+        if (row_filled[std::size_t(j)])
+          continue;
+        int src = -1;
+        for (int d = 1; src < 0; ++d) {
+          if (j - d >= 0 && row_filled[std::size_t(j - d)])
+            src = j - d;
+          else if (j + d < h && row_filled[std::size_t(j + d)])
+            src = j + d;
+        }
+        T* base = image.data() + std::size_t(b.x) * c;
+        std::copy_n(base + (std::size_t(b.y) + std::size_t(src)) * stride * c, std::size_t(w) * c,
+                    base + (std::size_t(b.y) + std::size_t(j)) * stride * c);
+      }
+    }
+    if (!pad)
+      continue;
+    const int bw = std::min(round_up(w, kAtlasAlign), atlas.width - b.x);
+    const int bh = std::min(round_up(h, kAtlasAlign), atlas.height - b.y);
+    for (int j = 0; j < bh; ++j) {
+      T* px = image.data() + ((std::size_t(b.y) + std::size_t(std::min(j, h - 1))) * stride +
+                              std::size_t(b.x)) * c;
+      T* out = image.data() + ((std::size_t(b.y) + std::size_t(j)) * stride + std::size_t(b.x)) * c;
+      if (j >= h)
+        std::copy_n(px, std::size_t(w) * c, out);
+      for (int i = w; i < bw; ++i)
+        std::copy_n(out + std::size_t(w - 1) * c, c, out + std::size_t(i) * c);
+    }
+  }
+}
+
+template void fill_empty_cells<std::uint8_t>(const AtlasLayout&, std::span<const std::uint8_t>,
+                                             std::span<std::uint8_t>, int, bool);
+template void fill_empty_cells<std::uint16_t>(const AtlasLayout&, std::span<const std::uint8_t>,
+                                              std::span<std::uint16_t>, int, bool);
+
+}  // namespace ti::codec

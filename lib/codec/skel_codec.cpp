@@ -1,0 +1,794 @@
+#include "skel_codec.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/cpu_time.h"
+#include "core/error.h"
+
+namespace ti::codec {
+namespace {
+
+constexpr std::size_t kMaxAtlasPixels = 16u << 20;
+constexpr std::size_t kMaxNameBytes = 64;
+constexpr std::uint8_t kResidualZero = 128;
+// A link with fewer points in a key frame gets no grid; a delta frame in which such a link holds
+// kRefreshPoints points becomes a key frame.
+constexpr std::size_t kMinGridPoints = 20;
+constexpr std::size_t kRefreshPoints = 100;
+
+// Fine-to-coarse cell maps of the grids at one residual level, and the coarse grids' atlas.
+struct LevelMap {
+  int level = 0;
+  AtlasLayout atlas;
+  std::vector<std::vector<int>> cols, rows;  // per link: fine column / row -> coarse
+  std::size_t blocks = 0;                    // coarse cells of all links
+};
+
+LevelMap make_level_map(const SkelModel& m, int level) {
+  LevelMap map;
+  map.level = level;
+  std::vector<Eigen::Vector2i> sizes(m.shapes.size(), Eigen::Vector2i::Zero());
+  map.cols.resize(m.shapes.size());
+  map.rows.resize(m.shapes.size());
+  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+    const GridShape& g = m.shapes[l];
+    if (g.empty())
+      continue;
+    const int w = scaled_side(g.width, level), h = scaled_side(g.height, level);
+    sizes[l] = {w, h};
+    map.blocks += std::size_t(w) * std::size_t(h);
+    map.cols[l].resize(std::size_t(g.width));
+    for (int i = 0; i < g.width; ++i)
+      map.cols[l][std::size_t(i)] = int((long long)i * w / g.width);
+    map.rows[l].resize(std::size_t(g.height));
+    for (int j = 0; j < g.height; ++j)
+      map.rows[l][std::size_t(j)] = int((long long)j * h / g.height);
+  }
+  map.atlas = pack_atlas(sizes);
+  return map;
+}
+
+std::size_t pixel(const AtlasBox& b, int width, int i, int j) {
+  return (std::size_t(b.y) + std::size_t(j)) * std::size_t(width) + std::size_t(b.x) +
+         std::size_t(i);
+}
+
+// The model's occupancy and predictions from its radius and colour maps (both ends).
+void finish_model(SkelModel& m) {
+  m.occupied.assign(m.radius.size(), 0);
+  m.cells = 0;
+  for (std::size_t k = 0; k < m.radius.size(); ++k)
+    if (m.radius[k]) {
+      m.occupied[k] = 1;
+      ++m.cells;
+    }
+  m.predicted_radius = m.radius;
+  fill_empty_cells<std::uint16_t>(m.atlas, m.occupied, m.predicted_radius, 1, false);
+}
+
+void check_atlas(const AtlasLayout& a, ByteReader* r) {
+  if (a.pixels() > kMaxAtlasPixels) {
+    const std::string message = "the link grids need an atlas of " + std::to_string(a.width) +
+                                "x" + std::to_string(a.height) + " pixels, more than allowed";
+    if (r)
+      r->fail(message);
+    throw core::Error("tiskel: " + message);
+  }
+}
+
+void deflate_bits(const std::vector<std::uint8_t>& bits, std::vector<std::uint8_t>& out) {
+  uLongf size = compressBound(uLong(bits.size()));
+  out.resize(size);
+  if (compress2(out.data(), &size, bits.data(), uLong(bits.size()), 9) != Z_OK)
+    throw core::Error("tiskel: cannot deflate the occupancy mask");
+  out.resize(size);
+}
+
+}  // namespace
+
+void check_encoder_options(const SkelEncoderOptions& o) {
+  auto bad = [](const std::string& what) { throw core::Error("tiskelenc: " + what); };
+  if (o.residual_level < 0 || o.residual_level > 100)
+    bad("residual level " + std::to_string(o.residual_level) + " is not in 0..100");
+  if (o.jpeg_quality < 1 || o.jpeg_quality > 100)
+    bad("JPEG quality " + std::to_string(o.jpeg_quality) + " is not in 1..100");
+  if (o.model_jpeg_quality < 1 || o.model_jpeg_quality > 100)
+    bad("model JPEG quality " + std::to_string(o.model_jpeg_quality) + " is not in 1..100");
+  if (!(o.depth_step_mm >= 0.1 && o.depth_step_mm <= 25.5))
+    bad("depth step " + std::to_string(o.depth_step_mm) + " mm is not in 0.1..25.5");
+  if (o.occupancy_level < 1 || o.occupancy_level > 100)
+    bad("occupancy level " + std::to_string(o.occupancy_level) + " is not in 1..100");
+  if (!(o.nearest_reach_m >= 0))
+    bad("the nearest-link reach must be >= 0");
+  if (o.png.level < 0 || o.png.level > 9)
+    bad("PNG level " + std::to_string(o.png.level) + " is not in 0..9");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Encoder
+
+struct SkelEncoder::Scratch {
+  // Per point of the frame: link (-1: not coded), height, angle, radius.
+  std::vector<int> link;
+  std::vector<float> h, theta, r;
+  // Per fine atlas pixel: the frame's points.
+  std::vector<float> sum_r;
+  std::vector<std::uint32_t> sum_rgb, count;
+  std::vector<LevelMap> levels;  // cached for the model, by level (index level - 1)
+  std::vector<bool> have_level;
+  std::vector<std::uint8_t> image8, rgb, bits, section, best, trial;
+  std::vector<std::uint16_t> image16;
+  const LevelMap& level(const SkelModel& m, int level) {
+    if (have_level.size() != 100) {
+      levels.resize(100);
+      have_level.assign(100, false);
+    }
+    if (!have_level[std::size_t(level - 1)]) {
+      levels[std::size_t(level - 1)] = make_level_map(m, level);
+      have_level[std::size_t(level - 1)] = true;
+    }
+    return levels[std::size_t(level - 1)];
+  }
+};
+
+SkelEncoder::SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOptions& options)
+    : scratch_(std::make_unique<Scratch>()) {
+  skeleton.validate();
+  if (skeleton.size() > kMaxSkelLinks)
+    throw core::Error("tiskelenc: the skeleton has " + std::to_string(skeleton.size()) +
+                      " links; the bitstream holds at most " + std::to_string(kMaxSkelLinks));
+  for (const core::Link& l : skeleton.links)
+    if (l.name.size() > kMaxNameBytes)
+      throw core::Error("tiskelenc: link name '" + l.name + "' is longer than " +
+                        std::to_string(kMaxNameBytes) + " bytes");
+  // The decoder sees float32 coordinates: use exactly those.
+  auto s = std::make_shared<core::Skeleton>(skeleton);
+  for (core::Link& l : s->links) {
+    l.joint_rest_m = l.joint_rest_m.cast<float>().cast<double>();
+    l.tip_rest_m = l.tip_rest_m.cast<float>().cast<double>();
+    l.radius_m = double(float(l.radius_m));
+  }
+  s->validate();
+  skeleton_ = std::move(s);
+  set_options(options);
+}
+
+SkelEncoder::~SkelEncoder() = default;
+
+void SkelEncoder::set_options(const SkelEncoderOptions& options) {
+  check_encoder_options(options);
+  options_ = options;
+}
+
+void SkelEncoder::assign(const core::PointCloud& cloud,
+                         const std::vector<Eigen::Isometry3d>& transforms,
+                         SkelEncodeStats& stats) {
+  Scratch& s = *scratch_;
+  const core::Skeleton& skel = *skeleton_;
+  const std::size_t links = std::size_t(skel.size());
+  const skeleton::Segmentation seg =
+      skeleton::segment_points(cloud, skel, transforms, options_.segmentation);
+  const std::size_t n = cloud.size();
+  s.link.assign(seg.link.begin(), seg.link.end());
+  if (options_.unexplained == UnexplainedPoints::kNearestLink && seg.unexplained > 0) {
+    std::vector<Eigen::Vector3d> joint(links), tip(links);
+    for (std::size_t l = 0; l < links; ++l) {
+      joint[l] = transforms[l] * skel.links[l].joint_rest_m;
+      tip[l] = transforms[l] * skel.links[l].tip_rest_m;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (s.link[i] >= 0)
+        continue;
+      const Eigen::Vector3d p = cloud.position(i).cast<double>();
+      if (!p.allFinite())
+        continue;
+      int best = -1;
+      double best_d = options_.nearest_reach_m;
+      for (std::size_t l = 0; l < links; ++l) {
+        const double d =
+            skeleton::cylinder_outside(p, joint[l], tip[l], skel.links[l].radius_m);
+        if (d <= best_d) {
+          best_d = d;
+          best = int(l);
+        }
+      }
+      s.link[i] = best;
+    }
+  }
+  // Every coded point in its link's cylindrical coordinates: q = B^T (T^-1 p - o), B = [e1 e2 a].
+  std::vector<Eigen::Matrix<float, 3, 4>> to_link(links);
+  for (std::size_t l = 0; l < links; ++l) {
+    const LinkFrame f = link_frame(skel.links[l]);
+    const Eigen::Isometry3f inv = transforms[l].inverse().cast<float>();
+    Eigen::Matrix3f basis;
+    basis.row(0) = f.e1.transpose();
+    basis.row(1) = f.e2.transpose();
+    basis.row(2) = f.axis.transpose();
+    to_link[l].leftCols<3>() = basis * inv.linear();
+    to_link[l].col(3) = basis * (inv.translation() - f.origin_m);
+  }
+  s.h.resize(n);
+  s.theta.resize(n);
+  s.r.resize(n);
+  stats.coded_points = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int l = s.link[i];
+    if (l < 0)
+      continue;
+    const auto& m = to_link[std::size_t(l)];
+    const Eigen::Vector3f q = m.leftCols<3>() * cloud.position(i) + m.col(3);
+    s.h[i] = q.z();
+    float t = std::atan2(q.y(), q.x());
+    if (t < 0)
+      t += float(2 * M_PI);
+    s.theta[i] = t;
+    s.r[i] = std::sqrt(q.x() * q.x() + q.y() * q.y());
+    ++stats.coded_points;
+  }
+  stats.dropped_points = n - stats.coded_points;
+}
+
+namespace {
+
+int cell_column(float theta, int width) {
+  return std::clamp(int(theta * float(width / (2 * M_PI))), 0, width - 1);
+}
+
+int cell_row(float h, const GridShape& g) {
+  const float span = g.h_max_m - g.h_min_m;
+  if (!(span > 0))
+    return 0;
+  return std::clamp(int((h - g.h_min_m) / span * float(g.height)), 0, g.height - 1);
+}
+
+}  // namespace
+
+void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) {
+  Scratch& s = *scratch_;
+  const std::size_t pixels = m.atlas.pixels();
+  s.sum_r.assign(pixels, 0);
+  s.sum_rgb.assign(3 * pixels, 0);
+  s.count.assign(pixels, 0);
+  const std::uint8_t* rgb = cloud.rgb().data();
+  for (std::size_t i = 0; i < s.link.size(); ++i) {
+    const int l = s.link[i];
+    if (l < 0)
+      continue;
+    const GridShape& g = m.shapes[std::size_t(l)];
+    if (g.empty())
+      continue;
+    const std::size_t k = pixel(m.atlas.boxes[std::size_t(l)], m.atlas.width,
+                                cell_column(s.theta[i], g.width), cell_row(s.h[i], g));
+    s.sum_r[k] += s.r[i];
+    s.sum_rgb[3 * k] += rgb[3 * i];
+    s.sum_rgb[3 * k + 1] += rgb[3 * i + 1];
+    s.sum_rgb[3 * k + 2] += rgb[3 * i + 2];
+    ++s.count[k];
+  }
+}
+
+void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, bool key,
+                         std::vector<std::uint8_t>& out, SkelEncodeStats* stats_out) {
+  const double start_ms = core::thread_cpu_ms();
+  if (pose.local_rotations.size() != skeleton_->links.size())
+    throw core::Error("tiskelenc: the pose has " + std::to_string(pose.local_rotations.size()) +
+                      " rotations for a skeleton of " + std::to_string(skeleton_->size()) +
+                      " links");
+  SkelEncodeStats stats;
+  stats.input_points = cloud.size();
+  const QuantisedPose quantised = quantise_pose(pose);
+  pose_ = quantised;
+  const core::Pose decoded = dequantise_pose(pose_);
+  const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(*skeleton_, decoded);
+  assign(cloud, transforms, stats);
+  if (!model_)
+    key = true;
+  if (!key) {
+    // A link that holds many points now but had too few in the key frame has no grid: refresh.
+    std::vector<std::size_t> gridless(model_->shapes.size(), 0);
+    for (const int l : scratch_->link)
+      if (l >= 0 && model_->shapes[std::size_t(l)].empty() &&
+          ++gridless[std::size_t(l)] >= kRefreshPoints)
+        key = true;
+  }
+  stats.key = key;
+  stats.frame_number = next_frame_;
+  if (key)
+    encode_key(cloud, out, stats);
+  else {
+    accumulate(cloud, *model_);
+    encode_delta(out, stats);
+  }
+  decoded_pose_ = decoded;
+  ++next_frame_;
+  before_ = previous_;
+  previous_ = pose_;
+  poses_since_key_ = key ? 1 : poses_since_key_ + 1;
+  stats.bytes = out.size();
+  stats.model_cells = model_->cells;
+  stats.cpu_ms = core::thread_cpu_ms() - start_ms;
+  if (stats_out)
+    *stats_out = stats;
+}
+
+void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uint8_t>& out,
+                             SkelEncodeStats& stats) {
+  Scratch& s = *scratch_;
+  const core::Skeleton& skel = *skeleton_;
+  const std::size_t links = std::size_t(skel.size());
+  SkelModel m;
+  m.skeleton = skeleton_;
+  m.key_frame = next_frame_;
+  m.frames.resize(links);
+  for (std::size_t l = 0; l < links; ++l)
+    m.frames[l] = link_frame(skel.links[l]);
+  // Grid shapes from the points of each link.
+  std::vector<std::vector<float>> radii(links);
+  std::vector<float> h_min(links, std::numeric_limits<float>::infinity()),
+      h_max(links, -std::numeric_limits<float>::infinity());
+  for (std::size_t i = 0; i < s.link.size(); ++i) {
+    const int l = s.link[i];
+    if (l < 0)
+      continue;
+    radii[std::size_t(l)].push_back(s.r[i]);
+    h_min[std::size_t(l)] = std::min(h_min[std::size_t(l)], s.h[i]);
+    h_max[std::size_t(l)] = std::max(h_max[std::size_t(l)], s.h[i]);
+  }
+  m.shapes.resize(links);
+  std::vector<Eigen::Vector2i> sizes(links, Eigen::Vector2i::Zero());
+  for (std::size_t l = 0; l < links; ++l) {
+    auto& r = radii[l];
+    if (r.size() < kMinGridPoints)
+      continue;
+    std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
+    m.shapes[l] = grid_shape(r.size(), r[r.size() / 2], h_min[l], h_max[l]);
+    sizes[l] = {m.shapes[l].width, m.shapes[l].height};
+  }
+  m.atlas = pack_atlas(sizes);
+  check_atlas(m.atlas, nullptr);
+  const std::size_t pixels = m.atlas.pixels();
+  accumulate(cloud, m);
+  // Mean radius and colour per cell; the empty cells' colours filled for JPEG.
+  m.radius.assign(pixels, 0);
+  std::vector<std::uint8_t> mask(pixels, 0);
+  s.rgb.assign(3 * pixels, kResidualZero);
+  for (std::size_t k = 0; k < pixels; ++k) {
+    const std::uint32_t c = s.count[k];
+    if (!c)
+      continue;
+    m.radius[k] = std::uint16_t(std::clamp<long>(std::lround(s.sum_r[k] / float(c) / kRadiusStep), 1, 65535));
+    mask[k] = 1;
+    for (int ch = 0; ch < 3; ++ch)
+      s.rgb[3 * k + std::size_t(ch)] = std::uint8_t((s.sum_rgb[3 * k + std::size_t(ch)] + c / 2) / c);
+  }
+  fill_empty_cells<std::uint8_t>(m.atlas, mask, s.rgb, 3, true);
+
+  begin_frame(out, SkelFrameType::kKey, next_frame_);
+  ByteWriter w(out);
+  w.u8(std::uint8_t(links));
+  for (const core::Link& l : skel.links) {
+    w.u8(std::uint8_t(l.name.size()));
+    w.bytes({reinterpret_cast<const std::uint8_t*>(l.name.data()), l.name.size()});
+    w.u8(std::uint8_t(std::int8_t(l.parent)));
+    for (int k = 0; k < 3; ++k)
+      w.f32(float(l.joint_rest_m[k]));
+    for (int k = 0; k < 3; ++k)
+      w.f32(float(l.tip_rest_m[k]));
+    w.f32(float(l.radius_m));
+  }
+  std::size_t mark = w.size();
+  write_pose(w, pose_);
+  stats.pose_bytes = w.size() - mark;
+  for (const GridShape& g : m.shapes) {
+    w.u16(std::uint16_t(g.width));
+    w.u16(std::uint16_t(g.height));
+    w.f32(g.h_min_m);
+    w.f32(g.h_max_m);
+  }
+  if (pixels > 0) {
+    s.section.clear();
+    encode_png_gray16(m.radius, m.atlas.width, m.atlas.height, s.section, options_.png);
+    w.block(s.section);
+    stats.depth_bytes = s.section.size() + 4;
+    s.section.clear();
+    jpeg_.encode(s.rgb, m.atlas.width, m.atlas.height, options_.model_jpeg_quality, s.section);
+    w.block(s.section);
+    stats.colour_bytes = s.section.size() + 4;
+    // The decoder's colours, not ours.
+    m.colour.resize(3 * pixels);
+    jpeg_.decode(s.section, m.atlas.width, m.atlas.height, m.colour);
+  }
+  end_frame(out);
+  finish_model(m);
+  model_ = std::move(m);
+  s.have_level.clear();
+}
+
+void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& stats) {
+  Scratch& s = *scratch_;
+  const SkelModel& m = *model_;
+  const int level = options_.residual_level;
+  stats.residual_level = level;
+  begin_frame(out, SkelFrameType::kDelta, next_frame_);
+  ByteWriter w(out);
+  w.u32(m.key_frame);
+  // The pose: the prediction mode that costs fewer bytes.
+  std::uint8_t mode = 0;
+  s.best.clear();
+  {
+    ByteWriter b(s.best);
+    write_pose_delta(b, pose_, previous_, nullptr, 0);
+  }
+  if (poses_since_key_ >= 2) {
+    s.trial.clear();
+    ByteWriter t(s.trial);
+    write_pose_delta(t, pose_, previous_, &before_, 1);
+    if (s.trial.size() < s.best.size()) {
+      mode = 1;
+      s.best.swap(s.trial);
+    }
+  }
+  const std::size_t mark = w.size();
+  w.u8(mode);
+  w.bytes(s.best);
+  stats.pose_bytes = w.size() - mark;
+  w.u8(std::uint8_t(level));
+  if (level > 0 && m.atlas.pixels() > 0) {
+    const int occupancy_level = std::min(options_.occupancy_level, level);
+    const int step_units = int(std::lround(options_.depth_step_mm * 1e-3 / kRadiusStep));  // 0.1 mm
+    w.u8(std::uint8_t(occupancy_level));
+    w.u8(std::uint8_t(step_units));
+    const std::size_t shapes = m.shapes.size();
+    // Occupancy: per block, whether it holds points now, against whether the model's does.
+    {
+      const LevelMap& om = s.level(m, occupancy_level);
+      s.bits.assign((om.blocks + 7) / 8, 0);
+      std::size_t bit = 0;
+      std::vector<std::uint8_t> now, before;
+      for (std::size_t l = 0; l < shapes; ++l) {
+        const GridShape& g = m.shapes[l];
+        if (g.empty())
+          continue;
+        const int cw = scaled_side(g.width, occupancy_level), ch = scaled_side(g.height, occupancy_level);
+        now.assign(std::size_t(cw) * std::size_t(ch), 0);
+        before.assign(now.size(), 0);
+        const AtlasBox& box = m.atlas.boxes[l];
+        for (int j = 0; j < g.height; ++j)
+          for (int i = 0; i < g.width; ++i) {
+            const std::size_t k = pixel(box, m.atlas.width, i, j);
+            const std::size_t b = std::size_t(om.rows[l][std::size_t(j)]) * std::size_t(cw) +
+                                  std::size_t(om.cols[l][std::size_t(i)]);
+            now[b] |= s.count[k] > 0;
+            before[b] |= m.occupied[k];
+          }
+        for (std::size_t b = 0; b < now.size(); ++b, ++bit)
+          if (now[b] != before[b])
+            s.bits[bit / 8] |= std::uint8_t(1u << (bit % 8));
+      }
+      deflate_bits(s.bits, s.section);
+      w.block(s.section);
+      stats.occupancy_bytes = s.section.size() + 4;
+    }
+    // Residuals at the level's grid.
+    const LevelMap& lm = s.level(m, level);
+    const std::size_t coarse = lm.atlas.pixels();
+    std::vector<float> sum_r(coarse, 0), sum_c(3 * coarse, 0);
+    std::vector<std::uint32_t> n(coarse, 0);
+    for (std::size_t l = 0; l < shapes; ++l) {
+      const GridShape& g = m.shapes[l];
+      if (g.empty())
+        continue;
+      const AtlasBox& box = m.atlas.boxes[l];
+      const AtlasBox& cbox = lm.atlas.boxes[l];
+      for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+          const std::size_t k = pixel(box, m.atlas.width, i, j);
+          const std::uint32_t c = s.count[k];
+          if (!c)
+            continue;
+          const std::size_t b = pixel(cbox, lm.atlas.width, lm.cols[l][std::size_t(i)],
+                                      lm.rows[l][std::size_t(j)]);
+          sum_r[b] += s.sum_r[k] / float(c) / float(kRadiusStep) - float(m.predicted_radius[k]);
+          for (std::size_t ch = 0; ch < 3; ++ch)
+            sum_c[3 * b + ch] += float(s.sum_rgb[3 * k + ch]) / float(c) - float(m.colour[3 * k + ch]);
+          ++n[b];
+        }
+    }
+    s.image8.assign(coarse, kResidualZero);
+    s.rgb.assign(3 * coarse, kResidualZero);
+    std::vector<std::uint8_t> mask(coarse, 0);
+    for (std::size_t b = 0; b < coarse; ++b) {
+      if (!n[b])
+        continue;
+      mask[b] = 1;
+      const float inv = 1.0f / float(n[b]);
+      s.image8[b] = std::uint8_t(
+          std::clamp<long>(std::lround(sum_r[b] * inv / float(step_units)), -127, 127) + 128);
+      for (std::size_t ch = 0; ch < 3; ++ch)
+        s.rgb[3 * b + ch] =
+            std::uint8_t(std::clamp<long>(std::lround(sum_c[3 * b + ch] * inv), -128, 127) + 128);
+    }
+    fill_empty_cells<std::uint8_t>(lm.atlas, mask, s.rgb, 3, true);
+    s.section.clear();
+    encode_png_gray8(s.image8, lm.atlas.width, lm.atlas.height, s.section, options_.png);
+    w.block(s.section);
+    stats.depth_bytes = s.section.size() + 4;
+    s.section.clear();
+    jpeg_.encode(s.rgb, lm.atlas.width, lm.atlas.height, options_.jpeg_quality, s.section);
+    w.block(s.section);
+    stats.colour_bytes = s.section.size() + 4;
+  }
+  end_frame(out);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Decoder
+
+struct SkelDecoder::Scratch {
+  std::vector<LevelMap> levels;
+  std::vector<bool> have_level;
+  std::vector<std::uint8_t> bits, radius_residual, colour_residual;
+  std::vector<std::uint8_t> on;  // per fine atlas pixel: output
+  const LevelMap& level(const SkelModel& m, int level) {
+    if (have_level.size() != 100) {
+      levels.resize(100);
+      have_level.assign(100, false);
+    }
+    if (!have_level[std::size_t(level - 1)]) {
+      levels[std::size_t(level - 1)] = make_level_map(m, level);
+      have_level[std::size_t(level - 1)] = true;
+    }
+    return levels[std::size_t(level - 1)];
+  }
+};
+
+SkelDecoder::SkelDecoder() : scratch_(std::make_unique<Scratch>()) {}
+SkelDecoder::~SkelDecoder() = default;
+
+void SkelDecoder::reset() {
+  model_.reset();
+  chain_ok_ = false;
+  poses_since_key_ = 0;
+  scratch_->have_level.clear();
+}
+
+SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDecodedFrame& out) {
+  const SkelFrameHeader header = parse_frame_header(frame);
+  ByteReader r(frame_body(frame), "tiskel frame " + std::to_string(header.frame_number));
+  if (header.type == SkelFrameType::kDelta &&
+      (!model_ || !chain_ok_ || header.frame_number != last_frame_ + 1))
+    return SkelDecodeStatus::kNeedKeyFrame;
+  try {
+    // A key frame that fails ends the old model's deltas too; a delta that fails breaks the
+    // chain of poses.
+    if (header.type == SkelFrameType::kDelta)
+      decode_delta(r, header.frame_number, out);
+    else
+      decode_key(r, header.frame_number, out);
+  } catch (...) {
+    chain_ok_ = false;
+    throw;
+  }
+  last_frame_ = header.frame_number;
+  chain_ok_ = true;
+  out.frame_number = header.frame_number;
+  return SkelDecodeStatus::kDecoded;
+}
+
+void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out) {
+  const int links = r.u8("link count");
+  if (links < 1 || links > kMaxSkelLinks)
+    r.fail("link count " + std::to_string(links) + " is not in 1.." + std::to_string(kMaxSkelLinks));
+  auto skeleton = std::make_shared<core::Skeleton>();
+  skeleton->links.resize(std::size_t(links));
+  for (core::Link& l : skeleton->links) {
+    const std::size_t name = r.u8("link name length");
+    const auto bytes = r.bytes(name, "link name");
+    l.name.assign(bytes.begin(), bytes.end());
+    l.parent = std::int8_t(r.u8("link parent"));
+    for (int k = 0; k < 3; ++k)
+      l.joint_rest_m[k] = r.f32("joint");
+    for (int k = 0; k < 3; ++k)
+      l.tip_rest_m[k] = r.f32("tip");
+    l.radius_m = r.f32("radius");
+  }
+  try {
+    skeleton->validate();
+  } catch (const core::Error& e) {
+    r.fail(std::string("invalid skeleton: ") + e.what());
+  }
+  const QuantisedPose pose = read_pose(r, links);
+  SkelModel m;
+  m.skeleton = skeleton;
+  m.key_frame = frame_number;
+  m.frames.resize(std::size_t(links));
+  m.shapes.resize(std::size_t(links));
+  std::vector<Eigen::Vector2i> sizes(std::size_t(links), Eigen::Vector2i::Zero());
+  for (int l = 0; l < links; ++l) {
+    m.frames[std::size_t(l)] = link_frame(skeleton->links[std::size_t(l)]);
+    GridShape& g = m.shapes[std::size_t(l)];
+    g.width = r.u16("grid width");
+    g.height = r.u16("grid height");
+    g.h_min_m = r.f32("grid h_min");
+    g.h_max_m = r.f32("grid h_max");
+    if ((g.width == 0) != (g.height == 0) || g.width > kMaxGridSide || g.height > kMaxGridSide ||
+        !std::isfinite(g.h_min_m) || !std::isfinite(g.h_max_m) || g.h_max_m < g.h_min_m)
+      r.fail("link " + std::to_string(l) + " has an invalid grid (" + std::to_string(g.width) +
+             "x" + std::to_string(g.height) + ")");
+    sizes[std::size_t(l)] = {g.width, g.height};
+  }
+  m.atlas = pack_atlas(sizes);
+  check_atlas(m.atlas, &r);
+  const std::size_t pixels = m.atlas.pixels();
+  m.radius.assign(pixels, 0);
+  m.colour.assign(3 * pixels, kResidualZero);
+  if (pixels > 0) {
+    try {
+      decode_png_gray16(r.block("model radius"), m.atlas.width, m.atlas.height, m.radius);
+      jpeg_.decode(r.block("model colour"), m.atlas.width, m.atlas.height, m.colour);
+    } catch (const core::Error& e) {
+      r.fail(std::string("model maps: ") + e.what());
+    }
+  }
+  if (r.remaining() != 0)
+    r.fail(std::to_string(r.remaining()) + " bytes left after the key frame");
+  finish_model(m);
+  model_ = std::move(m);
+  scratch_->have_level.clear();
+  previous_ = pose;
+  poses_since_key_ = 1;
+  out.key = true;
+  out.residual_level = 0;
+  out.skeleton = skeleton;
+  out.pose = dequantise_pose(pose);
+  out.link_transforms = core::forward_kinematics(*skeleton, out.pose);
+  // A key frame shows the model as it is.
+  scratch_->on = model_->occupied;
+  reconstruct(out.link_transforms, 0, 0, out.cloud);
+}
+
+void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& out) {
+  Scratch& s = *scratch_;
+  const SkelModel& m = *model_;
+  const std::uint32_t key = r.u32("key frame number");
+  if (key != m.key_frame)
+    r.fail("the frame refers to key frame " + std::to_string(key) + ", the model is key frame " +
+           std::to_string(m.key_frame));
+  const std::uint8_t mode = r.u8("pose prediction");
+  if (mode > 1 || (mode == 1 && poses_since_key_ < 2))
+    r.fail("pose prediction mode " + std::to_string(mode) + " is not possible here");
+  const QuantisedPose pose = read_pose_delta(r, previous_, poses_since_key_ >= 2 ? &before_ : nullptr, mode);
+  const int level = r.u8("residual level");
+  if (level > 100)
+    r.fail("residual level " + std::to_string(level) + " is not in 0..100");
+  const std::size_t pixels = m.atlas.pixels();
+  int step_units = 0;
+  if (level > 0 && pixels > 0) {
+    const int occupancy_level = r.u8("occupancy level");
+    step_units = r.u8("depth step");
+    if (occupancy_level < 1 || occupancy_level > level || step_units < 1)
+      r.fail("occupancy level " + std::to_string(occupancy_level) + " or depth step " +
+             std::to_string(step_units) + " is out of range");
+    // Occupancy blocks.
+    const LevelMap& om = s.level(m, occupancy_level);
+    s.bits.assign((om.blocks + 7) / 8, 0);
+    const auto packed = r.block("occupancy");
+    uLongf size = uLongf(s.bits.size());
+    if (uncompress(s.bits.data(), &size, packed.data(), uLong(packed.size())) != Z_OK ||
+        size != s.bits.size())
+      r.fail("the occupancy mask does not inflate to " + std::to_string(s.bits.size()) + " bytes");
+    s.on.assign(pixels, 0);
+    std::size_t bit = 0;
+    std::vector<std::uint8_t> model_any, now;
+    for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+      const GridShape& g = m.shapes[l];
+      if (g.empty())
+        continue;
+      const int cw = scaled_side(g.width, occupancy_level), ch = scaled_side(g.height, occupancy_level);
+      model_any.assign(std::size_t(cw) * std::size_t(ch), 0);
+      const AtlasBox& box = m.atlas.boxes[l];
+      for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i)
+          model_any[std::size_t(om.rows[l][std::size_t(j)]) * std::size_t(cw) +
+                    std::size_t(om.cols[l][std::size_t(i)])] |= m.occupied[pixel(box, m.atlas.width, i, j)];
+      now.resize(model_any.size());
+      for (std::size_t b = 0; b < now.size(); ++b, ++bit)
+        now[b] = model_any[b] ^ ((s.bits[bit / 8] >> (bit % 8)) & 1);
+      for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+          const std::size_t b = std::size_t(om.rows[l][std::size_t(j)]) * std::size_t(cw) +
+                                std::size_t(om.cols[l][std::size_t(i)]);
+          const std::size_t k = pixel(box, m.atlas.width, i, j);
+          s.on[k] = now[b] && (m.occupied[k] || !model_any[b]);
+        }
+    }
+    const LevelMap& lm = s.level(m, level);
+    s.radius_residual.resize(lm.atlas.pixels());
+    s.colour_residual.resize(3 * lm.atlas.pixels());
+    try {
+      decode_png_gray8(r.block("radius residual"), lm.atlas.width, lm.atlas.height, s.radius_residual);
+      jpeg_.decode(r.block("colour residual"), lm.atlas.width, lm.atlas.height, s.colour_residual);
+    } catch (const core::Error& e) {
+      r.fail(std::string("residual maps: ") + e.what());
+    }
+  } else {
+    s.on = m.occupied;
+  }
+  if (r.remaining() != 0)
+    r.fail(std::to_string(r.remaining()) + " bytes left after the delta frame");
+  before_ = previous_;
+  previous_ = pose;
+  ++poses_since_key_;
+  out.key = false;
+  out.residual_level = level;
+  out.skeleton = m.skeleton;
+  out.pose = dequantise_pose(pose);
+  out.link_transforms = core::forward_kinematics(*m.skeleton, out.pose);
+  reconstruct(out.link_transforms, pixels > 0 ? level : 0, step_units, out.cloud);
+}
+
+void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms, int level,
+                              int step_units, core::PointCloud& cloud) {
+  Scratch& s = *scratch_;
+  const SkelModel& m = *model_;
+  std::size_t n = 0;
+  for (const std::uint8_t v : s.on)
+    n += v;
+  cloud.set_has_cluster(false);
+  cloud.resize(n);
+  float* xyz = cloud.xyz().data();
+  std::uint8_t* rgb = cloud.rgb().data();
+  const LevelMap* lm = level > 0 ? &s.level(m, level) : nullptr;
+  std::vector<Eigen::Vector3f> dirs;
+  std::size_t out = 0;
+  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+    const GridShape& g = m.shapes[l];
+    if (g.empty())
+      continue;
+    const LinkFrame& f = m.frames[l];
+    const Eigen::Matrix3f rot = transforms[l].linear().cast<float>();
+    const Eigen::Vector3f origin = (transforms[l] * f.origin_m.cast<double>()).cast<float>();
+    const Eigen::Vector3f axis = rot * f.axis, e1 = rot * f.e1, e2 = rot * f.e2;
+    dirs.resize(std::size_t(g.width));
+    for (int i = 0; i < g.width; ++i) {
+      const double t = 2 * M_PI * (i + 0.5) / g.width;
+      dirs[std::size_t(i)] = float(std::cos(t)) * e1 + float(std::sin(t)) * e2;
+    }
+    const float dh = (g.h_max_m - g.h_min_m) / float(g.height);
+    const AtlasBox& box = m.atlas.boxes[l];
+    for (int j = 0; j < g.height; ++j) {
+      const Eigen::Vector3f base = origin + (g.h_min_m + (float(j) + 0.5f) * dh) * axis;
+      const std::size_t row = pixel(box, m.atlas.width, 0, j);
+      std::size_t coarse_row = 0;
+      if (lm)
+        coarse_row = pixel(lm->atlas.boxes[l], lm->atlas.width, 0, lm->rows[l][std::size_t(j)]);
+      for (int i = 0; i < g.width; ++i) {
+        const std::size_t k = row + std::size_t(i);
+        if (!s.on[k])
+          continue;
+        int radius = m.predicted_radius[k];
+        int c[3] = {m.colour[3 * k], m.colour[3 * k + 1], m.colour[3 * k + 2]};
+        if (lm) {
+          const std::size_t b = coarse_row + std::size_t(lm->cols[l][std::size_t(i)]);
+          radius += (int(s.radius_residual[b]) - 128) * step_units;
+          for (int ch = 0; ch < 3; ++ch)
+            c[ch] = std::clamp(c[ch] + int(s.colour_residual[3 * b + std::size_t(ch)]) - 128, 0, 255);
+        }
+        const Eigen::Vector3f p = base + float(std::max(radius, 0) * kRadiusStep) * dirs[std::size_t(i)];
+        xyz[3 * out] = p.x();
+        xyz[3 * out + 1] = p.y();
+        xyz[3 * out + 2] = p.z();
+        for (int ch = 0; ch < 3; ++ch)
+          rgb[3 * out + std::size_t(ch)] = std::uint8_t(c[ch]);
+        ++out;
+      }
+    }
+  }
+}
+
+}  // namespace ti::codec

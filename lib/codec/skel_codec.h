@@ -1,0 +1,198 @@
+// The skeleton codec: a point cloud of a performer as the motion of an articulated skeleton plus
+// per-link residual maps (after Lien, Kurillo and Bajcsy). Bitstream: docs/bitstream.md; the
+// grids and their atlas: link_grid.h; the frame header and pose coding: skel_bitstream.h.
+//
+// Key frame (self-contained): the skeleton (topology, rest geometry, radii), the pose, and the
+// model: every link's points carried back to the rest pose (segmentation.h) and resampled on the
+// link's cylindrical grid, each cell holding the mean radius (PNG, 16 bits, 0.1 mm, 0 = empty)
+// and mean colour (JPEG) of its points.
+//
+// Delta frame: the pose, predicted from the frames before; and at residual level x > 0, the new
+// cloud resampled on the same grids (after undoing each link's motion), minus the model, at x %
+// of the cells: a coarse cell holds the mean radius residual (PNG, 8 bits, steps of depth_step,
+// offset 128) and mean colour residual (JPEG, offset 128) of the fine cells it covers that hold
+// new points, and a mask (deflated bits) says which occupancy blocks changed from the model's.
+// At level 0 a delta frame is the pose alone.
+//
+// The decoder's points are the cells it decides are filled, each placed at its centre angle and
+// height, at the model's radius plus the residual, and moved by its link's motion. The prediction
+// of an empty model cell is its nearest filled neighbour's (link_grid.h, fill_empty_cells), on
+// both sides, so newly seen surface costs residuals only.
+//
+// The encoder works closed-loop: it resamples each frame with the pose the decoder will rebuild
+// (quantised) against the model the decoder holds (the decoded JPEG), so errors never accumulate.
+//
+// Thread-safety: one SkelEncoder / SkelDecoder per stream; not reentrant.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/skeleton.h"
+#include "image_coding.h"
+#include "link_grid.h"
+#include "skel_bitstream.h"
+#include "skeleton/segmentation.h"
+
+namespace ti::codec {
+
+inline constexpr double kRadiusStep = 1e-4;  // metres per unit of a model radius
+
+// What becomes of points that no link explains (farther outside every link's cylinder than the
+// segmentation allows: loose clothes, hair, depth noise off the body, clutter).
+enum class UnexplainedPoints : std::uint8_t {
+  kNearestLink,  // coded on the link whose cylinder surface is nearest, when within nearest_reach_m
+  kDrop,         // not coded
+};
+
+struct SkelEncoderOptions {
+  int residual_level = 100;     // 0..100 % of the model grid's cells; 0: motion only
+  int jpeg_quality = 85;        // colour residuals, 1..100
+  int model_jpeg_quality = 90;  // the key frames' colour maps, 1..100
+  double depth_step_mm = 1.0;   // step of the radius residuals, 0.1..25.5
+  // Occupancy blocks are the cells of the grid at min(occupancy_level, residual_level) %.
+  int occupancy_level = 25;  // 1..100
+  UnexplainedPoints unexplained = UnexplainedPoints::kNearestLink;
+  double nearest_reach_m = 0.15;
+  skeleton::SegmentationOptions segmentation;
+  PngOptions png;
+};
+
+// Throws core::Error naming the option out of range.
+void check_encoder_options(const SkelEncoderOptions& options);
+
+struct SkelEncodeStats {
+  bool key = false;
+  std::uint32_t frame_number = 0;
+  int residual_level = 0;
+  std::size_t input_points = 0;
+  std::size_t coded_points = 0;    // given to a link and resampled
+  std::size_t dropped_points = 0;  // explained by no link (or not finite)
+  std::size_t bytes = 0;           // the whole frame
+  std::size_t pose_bytes = 0, occupancy_bytes = 0, depth_bytes = 0, colour_bytes = 0;
+  std::size_t model_cells = 0;  // filled cells of the model
+  double cpu_ms = 0;            // of the calling thread
+};
+
+// The model both ends hold after a key frame (built identically from the key frame's bytes).
+struct SkelModel {
+  std::shared_ptr<const core::Skeleton> skeleton;
+  std::uint32_t key_frame = 0;  // its frame number
+  std::vector<LinkFrame> frames;
+  std::vector<GridShape> shapes;
+  AtlasLayout atlas;
+  std::vector<std::uint16_t> radius;            // per atlas pixel, kRadiusStep units, 0 = empty
+  std::vector<std::uint16_t> predicted_radius;  // radius with the empty cells filled
+  std::vector<std::uint8_t> occupied;           // radius != 0
+  std::vector<std::uint8_t> colour;             // RGB per atlas pixel, as decoded
+  std::size_t cells = 0;                        // filled
+};
+
+class SkelEncoder {
+ public:
+  // Throws core::Error for an invalid skeleton (or one of more than kMaxSkelLinks links) or
+  // options.
+  explicit SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOptions& options = {});
+  ~SkelEncoder();
+  SkelEncoder(const SkelEncoder&) = delete;
+  SkelEncoder& operator=(const SkelEncoder&) = delete;
+
+  const SkelEncoderOptions& options() const { return options_; }
+  // Takes effect from the next frame (a new residual level needs no key frame).
+  void set_options(const SkelEncoderOptions& options);
+
+  // Codes `cloud`, in which the skeleton has `pose`, as one frame into `out`: a key frame when
+  // `key` is set, for the first frame, and when a frame would need a link the model lacks;
+  // otherwise a delta frame. Throws core::Error when the pose does not fit the skeleton or is
+  // not finite.
+  void encode(const core::PointCloud& cloud, const core::Pose& pose, bool key,
+              std::vector<std::uint8_t>& out, SkelEncodeStats* stats = nullptr);
+
+  // The pose the decoder rebuilds from the last frame (the quantised one).
+  const core::Pose& decoded_pose() const { return decoded_pose_; }
+  const core::Skeleton& skeleton() const { return *skeleton_; }
+  bool has_model() const { return model_.has_value(); }
+  const SkelModel& model() const { return *model_; }
+  std::uint32_t frames() const { return next_frame_; }
+
+ private:
+  struct Scratch;
+  void assign(const core::PointCloud& cloud, const std::vector<Eigen::Isometry3d>& transforms,
+              SkelEncodeStats& stats);
+  void accumulate(const core::PointCloud& cloud, const SkelModel& model);
+  void encode_key(const core::PointCloud& cloud, std::vector<std::uint8_t>& out,
+                  SkelEncodeStats& stats);
+  void encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& stats);
+
+  SkelEncoderOptions options_;
+  std::shared_ptr<const core::Skeleton> skeleton_;  // coordinates rounded to float32
+  std::optional<SkelModel> model_;
+  std::uint32_t next_frame_ = 0;
+  QuantisedPose pose_, previous_, before_;
+  int poses_since_key_ = 0;  // previous_ / before_ valid when >= 1 / >= 2
+  core::Pose decoded_pose_;
+  JpegCoder jpeg_;
+  std::unique_ptr<Scratch> scratch_;
+};
+
+enum class SkelDecodeStatus : std::uint8_t {
+  kDecoded,
+  kNeedKeyFrame,  // a delta frame without the frames it depends on: dropped
+};
+
+struct SkelDecodedFrame {
+  bool key = false;
+  std::uint32_t frame_number = 0;
+  int residual_level = 0;
+  std::shared_ptr<const core::Skeleton> skeleton;
+  core::Pose pose;
+  std::vector<Eigen::Isometry3d> link_transforms;  // rest -> posed
+  core::PointCloud cloud;
+};
+
+class SkelDecoder {
+ public:
+  SkelDecoder();
+  ~SkelDecoder();
+  SkelDecoder(const SkelDecoder&) = delete;
+  SkelDecoder& operator=(const SkelDecoder&) = delete;
+
+  // Decodes one frame into `out`. A delta frame that does not follow the last decoded frame of
+  // the same key frame (lost or refused frames between, or no key frame yet) returns
+  // kNeedKeyFrame and changes nothing. A malformed frame (truncated, corrupt, inconsistent)
+  // throws core::Error naming the problem; the decoder then needs a key frame (a lost delta
+  // breaks the chain of poses), unless the frame was a key frame whose bytes could not even be
+  // checked, in which case the old model stays.
+  SkelDecodeStatus decode(std::span<const std::uint8_t> frame, SkelDecodedFrame& out);
+
+  bool has_model() const { return model_.has_value(); }
+  const SkelModel& model() const { return *model_; }
+  // Forgets the model (a new stream).
+  void reset();
+
+ private:
+  struct Scratch;
+  void decode_key(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out);
+  void decode_delta(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out);
+  void reconstruct(const std::vector<Eigen::Isometry3d>& transforms, int level, int step_units,
+                   core::PointCloud& cloud);
+
+  std::optional<SkelModel> model_;
+  bool chain_ok_ = false;  // the next delta frame may follow
+  std::uint32_t last_frame_ = 0;
+  QuantisedPose previous_, before_;
+  int poses_since_key_ = 0;
+  JpegCoder jpeg_;
+  std::unique_ptr<Scratch> scratch_;
+};
+
+// The raw size of a cloud as the design counts it: 15 bytes per point (float32 x, y, z and
+// uint8 r, g, b).
+inline std::size_t raw_cloud_bytes(std::size_t points) { return 15 * points; }
+
+}  // namespace ti::codec

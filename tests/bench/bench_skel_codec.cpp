@@ -1,0 +1,209 @@
+// The skeleton codec on studio sequences: size, ratio and quality at several residual levels,
+// and the encoder's and decoder's speed. Run from the project root:
+//   build/tests/bench_skel_codec [--input body|truth|stereo] [--motion FILE.bvh] [--frames N]
+//       [--start S] [--levels 0,25,50,100] [--pose tracked|true] [--key-interval K]
+// The sequence: N frames at 15 frames/s from S seconds of the studio's performance (the tai-chi
+// form, or a BVH file's motion) on the procedural body, from body samples (75,000 per frame),
+// the 12 clusters' true depth fused, or titrinocular's depth fused. The skeleton is the
+// performer's; the tracker (lib/skeleton) starts from the true pose of the first frame and
+// tracks the rest (--pose true codes the true poses instead, to separate the codec's loss from
+// the tracker's). For every level the same frames go through tiskelenc's encoder and
+// tiskeldec's decoder: a key frame first and every K frames (default: only the first).
+//
+// Printed per level: the key frame's bytes, delta frames' mean bytes and ratio (raw 15 bytes per
+// input point / bytes), the stream's ratio with its key frames, rendered PSNR over six views
+// (full image and foreground) and D1 PSNR of the decoded clouds against the input clouds (means
+// over the delta frames), and CPU milliseconds per frame (medians): tracking, encoding, decoding.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "codec/skel_codec.h"
+#include "common/shared_data.h"
+#include "common/tracking_run.h"
+#include "common/tracking_sources.h"
+#include "core/cpu_time.h"
+#include "core/error.h"
+#include "metrics/frame_quality.h"
+#include "skeleton/tracker.h"
+
+namespace {
+
+struct Options {
+  std::string input = "truth";
+  std::string motion;
+  int frames = 30;
+  double start_s = 2;
+  std::vector<int> levels = {0, 25, 50, 100};
+  bool true_pose = false;
+  int key_interval = 0;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty())
+    return 0;
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+struct Poses {
+  std::vector<ti::core::Pose> poses;
+  std::vector<double> track_ms;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const bool v = i + 1 < argc;
+    if (a == "--input" && v)
+      o.input = argv[++i];
+    else if (a == "--motion" && v)
+      o.motion = argv[++i];
+    else if (a == "--frames" && v)
+      o.frames = std::atoi(argv[++i]);
+    else if (a == "--start" && v)
+      o.start_s = std::atof(argv[++i]);
+    else if (a == "--key-interval" && v)
+      o.key_interval = std::atoi(argv[++i]);
+    else if (a == "--pose" && v) {
+      const std::string_view p = argv[++i];
+      o.true_pose = p == "true";
+    } else if (a == "--levels" && v) {
+      o.levels.clear();
+      std::stringstream ss(argv[++i]);
+      std::string item;
+      while (std::getline(ss, item, ','))
+        o.levels.push_back(std::atoi(item.c_str()));
+    } else {
+      std::fprintf(stderr,
+                   "usage: bench_skel_codec [--input body|truth|stereo] [--motion FILE.bvh] "
+                   "[--frames N] [--start S] [--levels 0,25,50,100] [--pose tracked|true] "
+                   "[--key-interval K]\n");
+      return 2;
+    }
+  }
+  if (o.frames < 2 || (o.input != "body" && o.input != "truth" && o.input != "stereo")) {
+    std::fprintf(stderr, "bench_skel_codec: --input is body, truth or stereo; --frames >= 2\n");
+    return 2;
+  }
+  try {
+    ti::studio::StudioSettings settings;
+    settings.motion_path = o.motion;
+    auto performer = ti::test::make_performer(settings);
+    std::optional<ti::test::StudioViews> views;
+    ti::test::FrameSource source;
+    if (o.input == "body") {
+      source = ti::test::body_source(*performer, 75000);
+    } else {
+      views.emplace(settings);
+      source = o.input == "truth" ? ti::test::fused_truth_source(*views)
+                                  : ti::test::fused_stereo_source(*views);
+    }
+    std::vector<ti::test::TrackingFrame> frames;
+    for (int i = 0; i < o.frames; ++i) {
+      frames.push_back(source(i, o.start_s + i / 15.0));
+      std::fprintf(stderr, "\rframe %d of %d: %zu points", i + 1, o.frames,
+                   frames.back().cloud.size());
+    }
+    std::fprintf(stderr, "\n");
+    // Poses: tracked once, shared by every level.
+    Poses poses;
+    ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+    double joint_error = 0;
+    for (int i = 0; i < o.frames; ++i) {
+      const double t = o.start_s + i / 15.0;
+      if (i == 0 || o.true_pose) {
+        if (i == 0)
+          tracker.initialise(frames[0].cloud, frames[0].truth.pose, t);
+        poses.poses.push_back(frames[std::size_t(i)].truth.pose);
+        continue;
+      }
+      const ti::skeleton::TrackResult r = tracker.track(frames[std::size_t(i)].cloud, t);
+      poses.poses.push_back(r.pose);
+      poses.track_ms.push_back(r.stats.total_ms);
+      joint_error += ti::test::joint_error_m(r.joint_positions_m,
+                                             frames[std::size_t(i)].truth.joint_positions_m) /
+                     (o.frames - 1);
+    }
+    std::printf("# skeleton codec: %s, %s, %d frames from %.2f s, poses %s", o.input.c_str(),
+                o.motion.empty() ? "tai-chi form" : o.motion.c_str(), o.frames, o.start_s,
+                o.true_pose ? "true" : "tracked");
+    if (!o.true_pose)
+      std::printf(" (mean joint error %.1f mm, tracking %.2f ms)", joint_error * 1e3,
+                  median(poses.track_ms));
+    std::printf("\n| level | key bytes | delta bytes | delta ratio | stream ratio | PSNR dB | "
+                "fg PSNR dB | D1 dB | points out/in | encode ms | decode ms |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const int level : o.levels) {
+      ti::codec::SkelEncoderOptions eo;
+      eo.residual_level = level;
+      ti::codec::SkelEncoder encoder(tracker.skeleton(), eo);
+      ti::codec::SkelDecoder decoder;
+      std::vector<std::uint8_t> bytes;
+      ti::codec::SkelDecodedFrame decoded;
+      ti::metrics::QualitySummary quality;
+      double key_bytes = 0, delta_bytes = 0, all_bytes = 0, raw = 0, raw_delta = 0, out_points = 0,
+             in_points = 0;
+      int deltas = 0;
+      double occ = 0, dep = 0, col = 0, pose_b = 0;
+      ti::metrics::QualitySummary key_quality;
+      std::vector<double> enc_ms, dec_ms;
+      for (int i = 0; i < o.frames; ++i) {
+        const auto& f = frames[std::size_t(i)];
+        const bool key = o.key_interval > 0 && i % o.key_interval == 0;
+        ti::codec::SkelEncodeStats st;
+        encoder.encode(f.cloud, poses.poses[std::size_t(i)], key, bytes, &st);
+        const double t0 = ti::core::thread_cpu_ms();
+        if (decoder.decode(bytes, decoded) != ti::codec::SkelDecodeStatus::kDecoded)
+          throw ti::core::Error("the decoder refused frame " + std::to_string(i));
+        dec_ms.push_back(ti::core::thread_cpu_ms() - t0);
+        enc_ms.push_back(st.cpu_ms);
+        const double r = double(ti::codec::raw_cloud_bytes(f.cloud.size()));
+        raw += r;
+        all_bytes += double(bytes.size());
+        if (st.key) {
+          key_bytes = double(bytes.size());
+          key_quality.add(ti::metrics::compare_frame(f.cloud, decoded.cloud, {}));
+          continue;
+        }
+        occ += double(st.occupancy_bytes);
+        dep += double(st.depth_bytes);
+        col += double(st.colour_bytes);
+        pose_b += double(st.pose_bytes);
+        ++deltas;
+        raw_delta += r;
+        delta_bytes += double(bytes.size());
+        out_points += double(decoded.cloud.size());
+        in_points += double(f.cloud.size());
+        quality.add(ti::metrics::compare_frame(f.cloud, decoded.cloud, {}));
+      }
+      std::printf("| %d | %.0f | %.0f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
+                  level, key_bytes, deltas ? delta_bytes / deltas : 0,
+                  delta_bytes > 0 ? raw_delta / delta_bytes : 0, raw / all_bytes,
+                  quality.psnr_db.mean, quality.foreground_psnr_db.mean, quality.d1_psnr_db.mean,
+                  in_points > 0 ? out_points / in_points : 0, median(enc_ms), median(dec_ms));
+      if (deltas)
+        std::fprintf(stderr,
+                     "level %d: delta frames' pose %.0f, occupancy %.0f, depth %.0f, colour %.0f "
+                     "bytes; key frames %.2f dB\n",
+                     level, pose_b / deltas, occ / deltas, dep / deltas, col / deltas,
+                     key_quality.psnr_db.mean);
+      std::fflush(stdout);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_skel_codec: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
