@@ -53,7 +53,9 @@ std::span<const std::uint8_t> ByteReader::take(std::size_t n, const char* field)
   return s;
 }
 
-std::uint8_t ByteReader::u8(const char* field) { return take(1, field)[0]; }
+std::uint8_t ByteReader::u8(const char* field) {
+  return take(1, field)[0];
+}
 
 std::uint16_t ByteReader::u16(const char* field) {
   const auto b = take(2, field);

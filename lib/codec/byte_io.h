@@ -51,7 +51,8 @@ class ByteWriter {
 class ByteReader {
  public:
   // `what` names the data in error messages ("tiskel frame").
-  ByteReader(std::span<const std::uint8_t> data, std::string_view what) : data_(data), what_(what) {}
+  ByteReader(std::span<const std::uint8_t> data, std::string_view what)
+      : data_(data), what_(what) {}
 
   std::uint8_t u8(const char* field);
   std::uint16_t u16(const char* field);

@@ -17,8 +17,8 @@ namespace {
 // longjmp back into the calling function (which holds no object with a destructor across it).
 struct PngContext {
   char message[200] = "unknown error";
-  std::vector<std::uint8_t>* out = nullptr;         // writing
-  std::span<const std::uint8_t> in;                 // reading
+  std::vector<std::uint8_t>* out = nullptr;  // writing
+  std::span<const std::uint8_t> in;          // reading
   std::size_t position = 0;
 };
 
@@ -203,9 +203,8 @@ void JpegCoder::decode(std::span<const std::uint8_t> jpeg, int width, int height
     throw core::Error("jpeg: " + std::to_string(rgb.size()) + " bytes are not RGB samples");
   check_size(width, height, rgb.size() / 3, "jpeg");
   int w = 0, h = 0, subsampling = 0, colourspace = 0;
-  if (jpeg.empty() ||
-      tjDecompressHeader3(decompressor_, jpeg.data(), (unsigned long)jpeg.size(), &w, &h,
-                          &subsampling, &colourspace) != 0)
+  if (jpeg.empty() || tjDecompressHeader3(decompressor_, jpeg.data(), (unsigned long)jpeg.size(),
+                                          &w, &h, &subsampling, &colourspace) != 0)
     throw core::Error(std::string("jpeg: not a JPEG image: ") + tjGetErrorStr2(decompressor_));
   if (w != width || h != height)
     throw core::Error("jpeg: the image is " + std::to_string(w) + "x" + std::to_string(h) +

@@ -18,8 +18,8 @@
 namespace ti::codec {
 
 struct PngOptions {
-  int level = 3;         // zlib level, 0..9
-  bool paeth = false;    // also try the Paeth filter (smaller for smooth maps, slower)
+  int level = 3;       // zlib level, 0..9
+  bool paeth = false;  // also try the Paeth filter (smaller for smooth maps, slower)
 };
 
 // Appends to `out` a greyscale PNG of `width` x `height` samples, row after row. `bit_depth` 8:

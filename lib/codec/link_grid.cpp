@@ -7,7 +7,9 @@
 namespace ti::codec {
 namespace {
 
-int round_up(int v, int to) { return (v + to - 1) / to * to; }
+int round_up(int v, int to) {
+  return (v + to - 1) / to * to;
+}
 
 }  // namespace
 
@@ -62,8 +64,9 @@ AtlasLayout pack_atlas(std::span<const Eigen::Vector2i> sizes) {
   }
   if (order.empty())
     return a;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int p, int q) { return sizes[std::size_t(p)].y() > sizes[std::size_t(q)].y(); });
+  std::stable_sort(order.begin(), order.end(), [&](int p, int q) {
+    return sizes[std::size_t(p)].y() > sizes[std::size_t(q)].y();
+  });
   // Boxes of the same rounded height sort by their exact height first; shelves use the rounded.
   a.width = std::max(widest, round_up(int(std::ceil(std::sqrt(double(area)))), kAtlasAlign));
   int x = 0, y = 0, shelf = 0;
@@ -154,8 +157,9 @@ void fill_empty_cells(const AtlasLayout& atlas, std::span<const std::uint8_t> ma
     const int bw = std::min(round_up(w, kAtlasAlign), atlas.width - b.x);
     const int bh = std::min(round_up(h, kAtlasAlign), atlas.height - b.y);
     for (int j = 0; j < bh; ++j) {
-      T* px = image.data() + ((std::size_t(b.y) + std::size_t(std::min(j, h - 1))) * stride +
-                              std::size_t(b.x)) * c;
+      T* px =
+          image.data() +
+          ((std::size_t(b.y) + std::size_t(std::min(j, h - 1))) * stride + std::size_t(b.x)) * c;
       T* out = image.data() + ((std::size_t(b.y) + std::size_t(j)) * stride + std::size_t(b.x)) * c;
       if (j >= h)
         std::copy_n(px, std::size_t(w) * c, out);

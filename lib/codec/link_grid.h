@@ -65,7 +65,7 @@ struct AtlasBox {
 };
 
 struct AtlasLayout {
-  int width = 0, height = 0;  // of the atlas, multiples of kAtlasAlign (0 x 0 when empty)
+  int width = 0, height = 0;    // of the atlas, multiples of kAtlasAlign (0 x 0 when empty)
   std::vector<AtlasBox> boxes;  // per grid, in input order (0 x 0 boxes for empty grids)
   std::size_t pixels() const { return std::size_t(width) * std::size_t(height); }
 };

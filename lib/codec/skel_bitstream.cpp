@@ -153,13 +153,11 @@ QuantisedPose read_pose(ByteReader& r, int links) {
 void write_pose_delta(ByteWriter& w, const QuantisedPose& pose, const QuantisedPose& previous,
                       const QuantisedPose* before, std::uint8_t mode) {
   for (std::size_t k = 0; k < 3; ++k)
-    w.svarint(pose.root[k] -
-              predict(previous.root[k], before ? &before->root[k] : nullptr, mode));
+    w.svarint(pose.root[k] - predict(previous.root[k], before ? &before->root[k] : nullptr, mode));
   for (std::size_t l = 0; l < pose.rotations.size(); ++l)
     for (std::size_t k = 0; k < 4; ++k)
-      w.svarint(pose.rotations[l][k] -
-                predict(previous.rotations[l][k], before ? &before->rotations[l][k] : nullptr,
-                        mode));
+      w.svarint(pose.rotations[l][k] - predict(previous.rotations[l][k],
+                                               before ? &before->rotations[l][k] : nullptr, mode));
 }
 
 QuantisedPose read_pose_delta(ByteReader& r, const QuantisedPose& previous,

@@ -73,8 +73,8 @@ void finish_model(SkelModel& m) {
 
 void check_atlas(const AtlasLayout& a, ByteReader* r) {
   if (a.pixels() > kMaxAtlasPixels) {
-    const std::string message = "the link grids need an atlas of " + std::to_string(a.width) +
-                                "x" + std::to_string(a.height) + " pixels, more than allowed";
+    const std::string message = "the link grids need an atlas of " + std::to_string(a.width) + "x" +
+                                std::to_string(a.height) + " pixels, more than allowed";
     if (r)
       r->fail(message);
     throw core::Error("tiskel: " + message);
@@ -87,6 +87,17 @@ void deflate_bits(const std::vector<std::uint8_t>& bits, std::vector<std::uint8_
   if (compress2(out.data(), &size, bits.data(), uLong(bits.size()), 9) != Z_OK)
     throw core::Error("tiskel: cannot deflate the occupancy mask");
   out.resize(size);
+}
+
+// v rounded to float32 precision. Through a volatile: GCC 12.2 at -O3 with -fPIC vectorises
+// (double)(float) on pairs of doubles into nothing, leaving them unrounded.
+double as_float32(double v) {
+  volatile float f = float(v);
+  return double(f);
+}
+
+Eigen::Vector3d as_float32(const Eigen::Vector3d& v) {
+  return {as_float32(v.x()), as_float32(v.y()), as_float32(v.z())};
 }
 
 }  // namespace
@@ -147,11 +158,13 @@ SkelEncoder::SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOption
       throw core::Error("tiskelenc: link name '" + l.name + "' is longer than " +
                         std::to_string(kMaxNameBytes) + " bytes");
   // The decoder sees float32 coordinates: use exactly those.
-  auto s = std::make_shared<core::Skeleton>(skeleton);
-  for (core::Link& l : s->links) {
-    l.joint_rest_m = l.joint_rest_m.cast<float>().cast<double>();
-    l.tip_rest_m = l.tip_rest_m.cast<float>().cast<double>();
-    l.radius_m = double(float(l.radius_m));
+  auto s = std::make_shared<core::Skeleton>();
+  for (const core::Link& in : skeleton.links) {
+    core::Link l = in;
+    l.joint_rest_m = as_float32(in.joint_rest_m);
+    l.tip_rest_m = as_float32(in.tip_rest_m);
+    l.radius_m = as_float32(in.radius_m);
+    s->links.push_back(std::move(l));
   }
   s->validate();
   skeleton_ = std::move(s);
@@ -166,8 +179,7 @@ void SkelEncoder::set_options(const SkelEncoderOptions& options) {
 }
 
 void SkelEncoder::assign(const core::PointCloud& cloud,
-                         const std::vector<Eigen::Isometry3d>& transforms,
-                         SkelEncodeStats& stats) {
+                         const std::vector<Eigen::Isometry3d>& transforms, SkelEncodeStats& stats) {
   Scratch& s = *scratch_;
   const core::Skeleton& skel = *skeleton_;
   const std::size_t links = std::size_t(skel.size());
@@ -190,8 +202,7 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
       int best = -1;
       double best_d = options_.nearest_reach_m;
       for (std::size_t l = 0; l < links; ++l) {
-        const double d =
-            skeleton::cylinder_outside(p, joint[l], tip[l], skel.links[l].radius_m);
+        const double d = skeleton::cylinder_outside(p, joint[l], tip[l], skel.links[l].radius_m);
         if (d <= best_d) {
           best_d = d;
           best = int(l);
@@ -361,10 +372,12 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
     const std::uint32_t c = s.count[k];
     if (!c)
       continue;
-    m.radius[k] = std::uint16_t(std::clamp<long>(std::lround(s.sum_r[k] / float(c) / kRadiusStep), 1, 65535));
+    m.radius[k] =
+        std::uint16_t(std::clamp<long>(std::lround(s.sum_r[k] / float(c) / kRadiusStep), 1, 65535));
     mask[k] = 1;
     for (int ch = 0; ch < 3; ++ch)
-      s.rgb[3 * k + std::size_t(ch)] = std::uint8_t((s.sum_rgb[3 * k + std::size_t(ch)] + c / 2) / c);
+      s.rgb[3 * k + std::size_t(ch)] =
+          std::uint8_t((s.sum_rgb[3 * k + std::size_t(ch)] + c / 2) / c);
   }
   fill_empty_cells<std::uint8_t>(m.atlas, mask, s.rgb, 3, true);
 
@@ -454,7 +467,8 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
         const GridShape& g = m.shapes[l];
         if (g.empty())
           continue;
-        const int cw = scaled_side(g.width, occupancy_level), ch = scaled_side(g.height, occupancy_level);
+        const int cw = scaled_side(g.width, occupancy_level),
+                  ch = scaled_side(g.height, occupancy_level);
         now.assign(std::size_t(cw) * std::size_t(ch), 0);
         before.assign(now.size(), 0);
         const AtlasBox& box = m.atlas.boxes[l];
@@ -491,11 +505,12 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
           const std::uint32_t c = s.count[k];
           if (!c)
             continue;
-          const std::size_t b = pixel(cbox, lm.atlas.width, lm.cols[l][std::size_t(i)],
-                                      lm.rows[l][std::size_t(j)]);
+          const std::size_t b =
+              pixel(cbox, lm.atlas.width, lm.cols[l][std::size_t(i)], lm.rows[l][std::size_t(j)]);
           sum_r[b] += s.sum_r[k] / float(c) / float(kRadiusStep) - float(m.predicted_radius[k]);
           for (std::size_t ch = 0; ch < 3; ++ch)
-            sum_c[3 * b + ch] += float(s.sum_rgb[3 * k + ch]) / float(c) - float(m.colour[3 * k + ch]);
+            sum_c[3 * b + ch] +=
+                float(s.sum_rgb[3 * k + ch]) / float(c) - float(m.colour[3 * k + ch]);
           ++n[b];
         }
     }
@@ -583,7 +598,8 @@ SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDe
 void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out) {
   const int links = r.u8("link count");
   if (links < 1 || links > kMaxSkelLinks)
-    r.fail("link count " + std::to_string(links) + " is not in 1.." + std::to_string(kMaxSkelLinks));
+    r.fail("link count " + std::to_string(links) + " is not in 1.." +
+           std::to_string(kMaxSkelLinks));
   auto skeleton = std::make_shared<core::Skeleton>();
   skeleton->links.resize(std::size_t(links));
   for (core::Link& l : skeleton->links) {
@@ -662,7 +678,8 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
   const std::uint8_t mode = r.u8("pose prediction");
   if (mode > 1 || (mode == 1 && poses_since_key_ < 2))
     r.fail("pose prediction mode " + std::to_string(mode) + " is not possible here");
-  const QuantisedPose pose = read_pose_delta(r, previous_, poses_since_key_ >= 2 ? &before_ : nullptr, mode);
+  const QuantisedPose pose =
+      read_pose_delta(r, previous_, poses_since_key_ >= 2 ? &before_ : nullptr, mode);
   const int level = r.u8("residual level");
   if (level > 100)
     r.fail("residual level " + std::to_string(level) + " is not in 0..100");
@@ -689,13 +706,15 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
       const GridShape& g = m.shapes[l];
       if (g.empty())
         continue;
-      const int cw = scaled_side(g.width, occupancy_level), ch = scaled_side(g.height, occupancy_level);
+      const int cw = scaled_side(g.width, occupancy_level),
+                ch = scaled_side(g.height, occupancy_level);
       model_any.assign(std::size_t(cw) * std::size_t(ch), 0);
       const AtlasBox& box = m.atlas.boxes[l];
       for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i)
           model_any[std::size_t(om.rows[l][std::size_t(j)]) * std::size_t(cw) +
-                    std::size_t(om.cols[l][std::size_t(i)])] |= m.occupied[pixel(box, m.atlas.width, i, j)];
+                    std::size_t(om.cols[l][std::size_t(i)])] |=
+              m.occupied[pixel(box, m.atlas.width, i, j)];
       now.resize(model_any.size());
       for (std::size_t b = 0; b < now.size(); ++b, ++bit)
         now[b] = model_any[b] ^ ((s.bits[bit / 8] >> (bit % 8)) & 1);
@@ -711,7 +730,8 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
     s.radius_residual.resize(lm.atlas.pixels());
     s.colour_residual.resize(3 * lm.atlas.pixels());
     try {
-      decode_png_gray8(r.block("radius residual"), lm.atlas.width, lm.atlas.height, s.radius_residual);
+      decode_png_gray8(r.block("radius residual"), lm.atlas.width, lm.atlas.height,
+                       s.radius_residual);
       jpeg_.decode(r.block("colour residual"), lm.atlas.width, lm.atlas.height, s.colour_residual);
     } catch (const core::Error& e) {
       r.fail(std::string("residual maps: ") + e.what());
@@ -777,9 +797,11 @@ void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms, 
           const std::size_t b = coarse_row + std::size_t(lm->cols[l][std::size_t(i)]);
           radius += (int(s.radius_residual[b]) - 128) * step_units;
           for (int ch = 0; ch < 3; ++ch)
-            c[ch] = std::clamp(c[ch] + int(s.colour_residual[3 * b + std::size_t(ch)]) - 128, 0, 255);
+            c[ch] =
+                std::clamp(c[ch] + int(s.colour_residual[3 * b + std::size_t(ch)]) - 128, 0, 255);
         }
-        const Eigen::Vector3f p = base + float(std::max(radius, 0) * kRadiusStep) * dirs[std::size_t(i)];
+        const Eigen::Vector3f p =
+            base + float(std::max(radius, 0) * kRadiusStep) * dirs[std::size_t(i)];
         xyz[3 * out] = p.x();
         xyz[3 * out + 1] = p.y();
         xyz[3 * out + 2] = p.z();

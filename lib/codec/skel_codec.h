@@ -193,6 +193,8 @@ class SkelDecoder {
 
 // The raw size of a cloud as the design counts it: 15 bytes per point (float32 x, y, z and
 // uint8 r, g, b).
-inline std::size_t raw_cloud_bytes(std::size_t points) { return 15 * points; }
+inline std::size_t raw_cloud_bytes(std::size_t points) {
+  return 15 * points;
+}
 
 }  // namespace ti::codec

@@ -142,9 +142,10 @@ int main(int argc, char** argv) {
     if (!o.true_pose)
       std::printf(" (mean joint error %.1f mm, tracking %.2f ms)", joint_error * 1e3,
                   median(poses.track_ms));
-    std::printf("\n| level | key bytes | delta bytes | delta ratio | stream ratio | PSNR dB | "
-                "fg PSNR dB | D1 dB | points out/in | encode ms | decode ms |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "\n| level | key bytes | delta bytes | delta ratio | stream ratio | PSNR dB | "
+        "fg PSNR dB | D1 dB | points out/in | encode ms | decode ms |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const int level : o.levels) {
       ti::codec::SkelEncoderOptions eo;
       eo.residual_level = level;

@@ -1,0 +1,527 @@
+// lib/codec skeleton codec: byte I/O, PNG and JPEG coding, link grids and the atlas, pose
+// coding, encoder/decoder round trips on a synthetic two-link body (motion, residuals, levels),
+// and frames that are out of order, truncated, flipped or lying.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "codec/byte_io.h"
+#include "codec/image_coding.h"
+#include "codec/link_grid.h"
+#include "codec/skel_bitstream.h"
+#include "codec/skel_codec.h"
+#include "core/error.h"
+
+using namespace ti::codec;
+using ti::core::Error;
+using Bytes = std::vector<std::uint8_t>;
+
+namespace {
+
+TEST(ByteIo, RoundTripsEveryField) {
+  Bytes b;
+  ByteWriter w(b);
+  w.u8(0xab);
+  w.u16(0xbeef);
+  w.u32(0xdeadbeef);
+  w.i32(-123456789);
+  w.f32(-1.5f);
+  for (const std::uint32_t v : {0u, 127u, 128u, 16383u, 16384u, 0xffffffffu})
+    w.varint(v);
+  for (const std::int32_t v : {0, -1, 1, -64, 64, INT32_MIN, INT32_MAX})
+    w.svarint(v);
+  ByteReader r(b, "test");
+  EXPECT_EQ(r.u8("a"), 0xab);
+  EXPECT_EQ(r.u16("b"), 0xbeef);
+  EXPECT_EQ(r.u32("c"), 0xdeadbeefu);
+  EXPECT_EQ(r.i32("d"), -123456789);
+  EXPECT_EQ(r.f32("e"), -1.5f);
+  for (const std::uint32_t v : {0u, 127u, 128u, 16383u, 16384u, 0xffffffffu})
+    EXPECT_EQ(r.varint("v"), v);
+  for (const std::int32_t v : {0, -1, 1, -64, 64, INT32_MIN, INT32_MAX})
+    EXPECT_EQ(r.svarint("s"), v);
+  EXPECT_EQ(r.remaining(), 0u);
+  EXPECT_THROW(r.u8("past the end"), Error);
+}
+
+TEST(ByteIo, RefusesTruncatedAndOverlongFields) {
+  const Bytes three = {1, 2, 3};
+  ByteReader r(three, "test");
+  try {
+    r.u32("size");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated (size"), std::string::npos) << e.what();
+  }
+  const Bytes overlong = {0x80, 0x80, 0x80, 0x80, 0x80, 0x01};
+  ByteReader v(overlong, "test");
+  EXPECT_THROW(v.varint("v"), Error);
+  const Bytes block = {10, 0, 0, 0, 1, 2};
+  ByteReader k(block, "test");
+  EXPECT_THROW(k.block("b"), Error);
+}
+
+TEST(ImageCoding, PngRoundTripsExactly) {
+  std::mt19937 rng(3);
+  std::vector<std::uint8_t> g8(37 * 21);
+  std::vector<std::uint16_t> g16(37 * 21);
+  for (auto& v : g8)
+    v = std::uint8_t(rng());
+  for (auto& v : g16)
+    v = std::uint16_t(rng());
+  Bytes p8, p16;
+  encode_png_gray8(g8, 37, 21, p8);
+  encode_png_gray16(g16, 37, 21, p16, {6, true});
+  std::vector<std::uint8_t> d8(g8.size());
+  std::vector<std::uint16_t> d16(g16.size());
+  decode_png_gray8(p8, 37, 21, d8);
+  decode_png_gray16(p16, 37, 21, d16);
+  EXPECT_EQ(d8, g8);
+  EXPECT_EQ(d16, g16);
+  // The wrong size, the wrong depth, a truncated image, not a PNG.
+  EXPECT_THROW(decode_png_gray8(p8, 36, 21, std::span(d8).first(36 * 21)), Error);
+  EXPECT_THROW(decode_png_gray8(p16, 37, 21, d8), Error);
+  EXPECT_THROW(decode_png_gray8(std::span(p8).first(p8.size() / 2), 37, 21, d8), Error);
+  const Bytes junk(100, 7);
+  EXPECT_THROW(decode_png_gray8(junk, 37, 21, d8), Error);
+  EXPECT_THROW(encode_png_gray8(g8, 38, 21, p8), Error);
+}
+
+TEST(ImageCoding, JpegIsCloseAndRefusesBadData) {
+  const int w = 48, h = 32;
+  std::vector<std::uint8_t> rgb(std::size_t(w * h * 3));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c)
+        rgb[std::size_t((y * w + x) * 3 + c)] = std::uint8_t(60 + 2 * x + y + 30 * c);
+  JpegCoder jpeg;
+  Bytes j;
+  jpeg.encode(rgb, w, h, 95, j);
+  std::vector<std::uint8_t> back(rgb.size());
+  jpeg.decode(j, w, h, back);
+  double err = 0;
+  for (std::size_t k = 0; k < rgb.size(); ++k)
+    err += std::abs(int(rgb[k]) - int(back[k]));
+  EXPECT_LT(err / double(rgb.size()), 2.0);
+  std::vector<std::uint8_t> wider(std::size_t((w + 16) * h * 3));
+  EXPECT_THROW(jpeg.decode(j, w + 16, h, wider), Error);
+  EXPECT_THROW(jpeg.decode(std::span(j).first(j.size() / 2), w, h, back), Error);
+  EXPECT_THROW(jpeg.encode(rgb, w, h, 0, j), Error);
+}
+
+TEST(LinkGrid, ShapeHasTwiceThePointsInCells) {
+  for (const std::size_t points : {500u, 5000u, 20000u}) {
+    const GridShape g = grid_shape(points, 0.06, -0.05f, 0.35f);
+    const double cells = double(g.cells());
+    EXPECT_NEAR(cells / double(2 * points), 1.0, 0.08) << points;
+    // Square cells: the width covers the circumference at R, the height the length.
+    EXPECT_NEAR((2 * M_PI * 0.06 / g.width) / (0.4 / g.height), 1.0, 0.1);
+  }
+  EXPECT_TRUE(grid_shape(0, 0.06, 0, 0.3f).empty());
+  EXPECT_EQ(scaled_side(100, 25), 50);
+  EXPECT_EQ(scaled_side(100, 100), 100);
+  EXPECT_EQ(scaled_side(3, 1), 1);
+}
+
+TEST(LinkGrid, FrameIsOrthonormalAndFollowsTheAxis) {
+  ti::core::Link l;
+  l.joint_rest_m = {0.1, 1.0, 0.2};
+  l.tip_rest_m = {0.3, 0.7, 0.25};
+  const LinkFrame f = link_frame(l);
+  EXPECT_NEAR(f.axis.dot(f.e1), 0, 1e-6);
+  EXPECT_NEAR(f.axis.dot(f.e2), 0, 1e-6);
+  EXPECT_NEAR(f.e1.dot(f.e2), 0, 1e-6);
+  EXPECT_NEAR(f.e1.norm(), 1, 1e-6);
+  EXPECT_NEAR(f.axis.cross(f.e1).dot(f.e2), 1, 1e-6);
+  EXPECT_NEAR((f.axis - (l.tip_rest_m - l.joint_rest_m).normalized().cast<float>()).norm(), 0,
+              1e-6);
+}
+
+TEST(LinkGrid, AtlasBoxesAreAlignedAndDisjoint) {
+  const std::vector<Eigen::Vector2i> sizes = {{40, 70}, {0, 0},   {13, 5}, {100, 20},
+                                              {17, 17}, {64, 64}, {1, 1}};
+  const AtlasLayout a = pack_atlas(sizes);
+  EXPECT_EQ(a.width % kAtlasAlign, 0);
+  EXPECT_EQ(a.height % kAtlasAlign, 0);
+  auto up = [](int v) { return (v + kAtlasAlign - 1) / kAtlasAlign * kAtlasAlign; };
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    const AtlasBox& b = a.boxes[i];
+    EXPECT_EQ(b.width, sizes[i].x());
+    if (b.width == 0)
+      continue;
+    EXPECT_EQ(b.x % kAtlasAlign, 0);
+    EXPECT_EQ(b.y % kAtlasAlign, 0);
+    EXPECT_LE(b.x + up(b.width), a.width);
+    EXPECT_LE(b.y + up(b.height), a.height);
+    for (std::size_t k = 0; k < i; ++k) {
+      const AtlasBox& o = a.boxes[k];
+      if (o.width == 0)
+        continue;
+      const bool apart = b.x + up(b.width) <= o.x || o.x + up(o.width) <= b.x ||
+                         b.y + up(b.height) <= o.y || o.y + up(o.height) <= b.y;
+      EXPECT_TRUE(apart) << i << " overlaps " << k;
+    }
+  }
+  EXPECT_EQ(pack_atlas(std::vector<Eigen::Vector2i>{}).pixels(), 0u);
+}
+
+TEST(LinkGrid, FillsEmptyCellsFromTheNearestAlongRowsThenRows) {
+  const std::vector<Eigen::Vector2i> sizes = {{6, 3}};
+  const AtlasLayout a = pack_atlas(sizes);
+  std::vector<std::uint16_t> img(a.pixels(), 0);
+  std::vector<std::uint8_t> mask(a.pixels(), 0);
+  auto at = [&](int i, int j) { return std::size_t(j) * std::size_t(a.width) + std::size_t(i); };
+  // Row 0: filled at 1 (value 10) and 4 (value 40); rows 1-2 empty.
+  img[at(1, 0)] = 10;
+  img[at(4, 0)] = 40;
+  mask[at(1, 0)] = mask[at(4, 0)] = 1;
+  fill_empty_cells<std::uint16_t>(a, mask, img, 1, true);
+  // Column 0 is 1 from column 1 and, round the seam, 2 from column 4: 10. Column 2: 10 (tie
+  // to the left), 3: 40, 5: 40.
+  const std::vector<int> row0 = {10, 10, 10, 40, 40, 40};
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_EQ(img[at(i, j)], row0[std::size_t(i)]) << i << "," << j;
+  // The padding copies the last column and row.
+  EXPECT_EQ(img[at(10, 2)], 40);
+  EXPECT_EQ(img[at(3, 12)], 40);
+}
+
+TEST(PoseCoding, QuantisesFinelyAndDeltasRoundTrip) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  auto random_pose = [&](int links) {
+    ti::core::Pose p;
+    p.root_position_m = {n(rng), 1 + n(rng), n(rng)};
+    for (int l = 0; l < links; ++l)
+      p.local_rotations.push_back(Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized());
+    return p;
+  };
+  const ti::core::Pose a = random_pose(5);
+  const ti::core::Pose back = dequantise_pose(quantise_pose(a));
+  EXPECT_LT((back.root_position_m - a.root_position_m).cwiseAbs().maxCoeff(),
+            0.5 * kPositionStep + 1e-12);
+  for (int l = 0; l < 5; ++l)
+    EXPECT_LT(
+        back.local_rotations[std::size_t(l)].angularDistance(a.local_rotations[std::size_t(l)]),
+        3e-4);
+  const QuantisedPose q0 = quantise_pose(random_pose(5)), q1 = quantise_pose(random_pose(5)),
+                      q2 = quantise_pose(random_pose(5));
+  for (const std::uint8_t mode : {std::uint8_t(0), std::uint8_t(1)}) {
+    Bytes b;
+    ByteWriter w(b);
+    write_pose_delta(w, q2, q1, &q0, mode);
+    ByteReader r(b, "test");
+    EXPECT_EQ(read_pose_delta(r, q1, &q0, mode), q2);
+  }
+  ti::core::Pose bad = a;
+  bad.root_position_m.x() = NAN;
+  EXPECT_THROW(quantise_pose(bad), Error);
+}
+
+// A two-link body: a vertical trunk (radius 12 cm, 0.6 m) and an arm hanging from its top
+// (radius 5 cm, 0.5 m), sampled on a spiral lattice, coloured by height and angle.
+struct Body {
+  ti::core::Skeleton skeleton;
+  Body() {
+    ti::core::Link trunk;
+    trunk.name = "trunk";
+    trunk.joint_rest_m = {0, 1.0, 0};
+    trunk.tip_rest_m = {0, 1.6, 0};
+    trunk.radius_m = 0.12;
+    ti::core::Link arm;
+    arm.name = "arm";
+    arm.parent = 0;
+    arm.joint_rest_m = {0.3, 1.6, 0};
+    arm.tip_rest_m = {0.3, 1.1, 0};
+    arm.radius_m = 0.05;
+    skeleton.links = {trunk, arm};
+  }
+  // Surface points in the rest pose (the arm's radius grown by `bulge_m` on its front half).
+  ti::core::PointCloud rest(double bulge_m = 0, double spacing = 0.006) const {
+    ti::core::PointCloud c;
+    for (int l = 0; l < 2; ++l) {
+      const ti::core::Link& k = skeleton.links[std::size_t(l)];
+      const double len = k.length_m();
+      const int rows = int(len / spacing), cols = int(2 * M_PI * k.radius_m / spacing);
+      for (int j = 0; j < rows; ++j)
+        for (int i = 0; i < cols; ++i) {
+          const double t = 2 * M_PI * (i + 0.5 * (j % 2)) / cols, h = (j + 0.5) * len / rows;
+          double r = k.radius_m;
+          if (l == 1 && std::sin(t) > 0)
+            r += bulge_m;
+          const Eigen::Vector3d axis = k.axis_rest();
+          const Eigen::Vector3d p = k.joint_rest_m + h * axis +
+                                    r * (std::cos(t) * Eigen::Vector3d::UnitZ() +
+                                         std::sin(t) * axis.cross(Eigen::Vector3d::UnitZ()));
+          c.push_back(p.cast<float>(),
+                      {std::uint8_t(40 + 150 * h / len), std::uint8_t(128 + 100 * std::cos(t)),
+                       std::uint8_t(l ? 200 : 60)});
+        }
+    }
+    return c;
+  }
+  static ti::core::PointCloud move(const ti::core::PointCloud& rest,
+                                   const std::vector<Eigen::Isometry3d>& t,
+                                   std::size_t trunk_points) {
+    ti::core::PointCloud c = rest;
+    for (std::size_t i = 0; i < c.size(); ++i)
+      c.set_position(i,
+                     (t[i < trunk_points ? 0 : 1] * rest.position(i).cast<double>()).cast<float>());
+    return c;
+  }
+  std::size_t trunk_points(double spacing = 0.006) const {
+    const ti::core::Link& k = skeleton.links[0];
+    return std::size_t(int(k.length_m() / spacing)) *
+           std::size_t(int(2 * M_PI * k.radius_m / spacing));
+  }
+};
+
+// Mean distance from each point of `a` to the nearest of `b` (brute force; small clouds).
+double mean_nearest_mm(const ti::core::PointCloud& a, const ti::core::PointCloud& b) {
+  double sum = 0;
+  for (std::size_t i = 0; i < a.size(); i += 3) {
+    float best = 1e9f;
+    for (std::size_t k = 0; k < b.size(); ++k)
+      best = std::min(best, (a.position(i) - b.position(k)).squaredNorm());
+    sum += std::sqrt(best);
+  }
+  return 1e3 * sum / double((a.size() + 2) / 3);
+}
+
+ti::core::Pose moved_pose(const ti::core::Skeleton& s, double angle) {
+  ti::core::Pose p = ti::core::Pose::rest(s);
+  p.root_position_m += Eigen::Vector3d(0.05, 0, 0.02);
+  p.local_rotations[0] =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * angle, Eigen::Vector3d::UnitY()));
+  p.local_rotations[1] = Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
+  return p;
+}
+
+TEST(SkelCodec, KeyFrameRebuildsTheSurface) {
+  const Body body;
+  const ti::core::PointCloud cloud = body.rest();
+  SkelEncoder enc(body.skeleton);
+  Bytes frame;
+  SkelEncodeStats st;
+  enc.encode(cloud, ti::core::Pose::rest(body.skeleton), false, frame, &st);
+  EXPECT_TRUE(st.key);
+  EXPECT_EQ(st.coded_points, cloud.size());
+  EXPECT_EQ(st.bytes, frame.size());
+  SkelDecoder dec;
+  SkelDecodedFrame out;
+  ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+  EXPECT_TRUE(out.key);
+  EXPECT_EQ(*out.skeleton, enc.skeleton());
+  EXPECT_GT(out.cloud.size(), cloud.size() / 2);
+  EXPECT_LT(mean_nearest_mm(out.cloud, cloud), 3.0);
+  EXPECT_LT(mean_nearest_mm(cloud, out.cloud), 4.0);
+}
+
+TEST(SkelCodec, MotionOnlyFollowsTheSkeleton) {
+  const Body body;
+  const ti::core::PointCloud rest = body.rest();
+  SkelEncoderOptions o;
+  o.residual_level = 0;
+  SkelEncoder enc(body.skeleton, o);
+  SkelDecoder dec;
+  Bytes frame;
+  SkelDecodedFrame out;
+  enc.encode(rest, ti::core::Pose::rest(body.skeleton), false, frame);
+  ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+  for (int k = 1; k <= 4; ++k) {
+    const ti::core::Pose pose = moved_pose(body.skeleton, 0.2 * k);
+    const auto t = ti::core::forward_kinematics(body.skeleton, pose);
+    const ti::core::PointCloud moved = Body::move(rest, t, body.trunk_points());
+    SkelEncodeStats st;
+    enc.encode(moved, pose, false, frame, &st);
+    EXPECT_FALSE(st.key);
+    EXPECT_LT(frame.size(), 80u) << "a motion-only frame is the pose";
+    ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+    EXPECT_FALSE(out.key);
+    EXPECT_EQ(out.frame_number, std::uint32_t(k));
+    EXPECT_LT(mean_nearest_mm(out.cloud, moved), 3.0) << k;
+    for (int l = 0; l < 2; ++l)
+      EXPECT_LT(out.pose.local_rotations[std::size_t(l)].angularDistance(
+                    pose.local_rotations[std::size_t(l)]),
+                3e-4);
+  }
+}
+
+TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
+  const Body body;
+  SkelDecoder dec;
+  Bytes frame;
+  SkelDecodedFrame out;
+  double error[2];
+  std::size_t bytes[2];
+  const ti::core::Pose pose = moved_pose(body.skeleton, 0.3);
+  const auto t = ti::core::forward_kinematics(body.skeleton, pose);
+  const ti::core::PointCloud bulged = Body::move(body.rest(0.02), t, body.trunk_points());
+  int k = 0;
+  for (const int level : {0, 100}) {
+    SkelEncoderOptions o;
+    o.residual_level = level;
+    SkelEncoder enc(body.skeleton, o);
+    enc.encode(body.rest(), ti::core::Pose::rest(body.skeleton), false, frame);
+    dec.reset();
+    ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+    enc.encode(bulged, pose, false, frame);
+    ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+    EXPECT_EQ(out.residual_level, level);
+    error[k] = mean_nearest_mm(bulged, out.cloud);
+    bytes[k] = frame.size();
+    ++k;
+  }
+  // The arm's front grew by 2 cm: without residuals that surface is missing (the mean is over
+  // the whole body, the arm's front a sixth of it).
+  EXPECT_GT(error[0], 3.0);
+  EXPECT_LT(error[1], 0.5 * error[0]);
+  EXPECT_GT(bytes[1], bytes[0]);
+}
+
+TEST(SkelCodec, LowerLevelsAreSmaller) {
+  const Body body;
+  const ti::core::Pose pose = moved_pose(body.skeleton, 0.3);
+  const auto t = ti::core::forward_kinematics(body.skeleton, pose);
+  const ti::core::PointCloud next = Body::move(body.rest(0.01), t, body.trunk_points());
+  std::size_t last = 0;
+  for (const int level : {100, 50, 25, 10}) {
+    SkelEncoderOptions o;
+    o.residual_level = level;
+    SkelEncoder enc(body.skeleton, o);
+    Bytes key, delta;
+    enc.encode(body.rest(), ti::core::Pose::rest(body.skeleton), false, key);
+    enc.encode(next, pose, false, delta);
+    SkelDecoder dec;
+    SkelDecodedFrame out;
+    ASSERT_EQ(dec.decode(key, out), SkelDecodeStatus::kDecoded);
+    ASSERT_EQ(dec.decode(delta, out), SkelDecodeStatus::kDecoded);
+    if (last) {
+      EXPECT_LT(delta.size(), last) << level;
+    }
+    last = delta.size();
+  }
+}
+
+// A stream of a key frame and five delta frames at level 50.
+std::vector<Bytes> stream(int frames = 6) {
+  const Body body;
+  SkelEncoderOptions o;
+  o.residual_level = 50;
+  SkelEncoder enc(body.skeleton, o);
+  std::vector<Bytes> out;
+  for (int k = 0; k < frames; ++k) {
+    const ti::core::Pose pose = moved_pose(body.skeleton, 0.1 * k);
+    const auto t = ti::core::forward_kinematics(body.skeleton, pose);
+    Bytes f;
+    enc.encode(Body::move(body.rest(0.002 * k), t, body.trunk_points()), pose, false, f);
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+TEST(SkelDecoderInput, DeltaFramesWaitForTheirKeyFrame) {
+  const std::vector<Bytes> s = stream();
+  SkelDecoder dec;
+  SkelDecodedFrame out;
+  EXPECT_EQ(dec.decode(s[1], out), SkelDecodeStatus::kNeedKeyFrame);
+  ASSERT_EQ(dec.decode(s[0], out), SkelDecodeStatus::kDecoded);
+  ASSERT_EQ(dec.decode(s[1], out), SkelDecodeStatus::kDecoded);
+  // Frame 2 lost: 3 and later need a key frame.
+  EXPECT_EQ(dec.decode(s[3], out), SkelDecodeStatus::kNeedKeyFrame);
+  EXPECT_EQ(dec.decode(s[4], out), SkelDecodeStatus::kNeedKeyFrame);
+  // The same key frame again starts a new chain.
+  ASSERT_EQ(dec.decode(s[0], out), SkelDecodeStatus::kDecoded);
+  EXPECT_EQ(dec.decode(s[1], out), SkelDecodeStatus::kDecoded);
+}
+
+TEST(SkelDecoderInput, TruncatedAndFlippedFramesAreRefused) {
+  const std::vector<Bytes> s = stream(3);
+  for (const std::size_t f : {0u, 2u}) {
+    for (std::size_t n = 0; n < s[f].size(); n += std::max<std::size_t>(1, s[f].size() / 97)) {
+      SkelDecoder dec;
+      SkelDecodedFrame out;
+      if (f == 2) {
+        ASSERT_EQ(dec.decode(s[0], out), SkelDecodeStatus::kDecoded);
+        ASSERT_EQ(dec.decode(s[1], out), SkelDecodeStatus::kDecoded);
+      }
+      EXPECT_THROW(dec.decode(std::span(s[f]).first(n), out), Error) << f << " " << n;
+    }
+    std::mt19937 rng(9);
+    for (int k = 0; k < 50; ++k) {
+      Bytes b = s[f];
+      b[rng() % b.size()] ^= std::uint8_t(1u << (rng() % 8));
+      SkelDecoder dec;
+      SkelDecodedFrame out;
+      if (f == 2) {
+        ASSERT_EQ(dec.decode(s[0], out), SkelDecodeStatus::kDecoded);
+        ASSERT_EQ(dec.decode(s[1], out), SkelDecodeStatus::kDecoded);
+      }
+      try {
+        dec.decode(b, out);
+        ADD_FAILURE() << "a flipped bit passed";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("tiskel frame"), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+
+// Bodies altered after the CRC was made again (as a lying encoder would): never a crash, an
+// error or a frame.
+TEST(SkelDecoderInput, ResealedGarbageNeverCrashes) {
+  const std::vector<Bytes> s = stream(3);
+  std::mt19937 rng(11);
+  int decoded = 0, refused = 0;
+  for (int k = 0; k < 600; ++k) {
+    const std::size_t f = std::size_t(k % 3);
+    Bytes b(s[f].begin(), s[f].end() - kSkelTrailerBytes);
+    const int edits = 1 + int(rng() % 4);
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t at = kSkelHeaderBytes + rng() % (b.size() - kSkelHeaderBytes);
+      if (rng() % 3 == 0)
+        b.resize(at);
+      else
+        b[at] = std::uint8_t(rng());
+    }
+    end_frame(b);
+    SkelDecoder dec;
+    SkelDecodedFrame out;
+    try {
+      if (f > 0) {
+        dec.decode(s[0], out);
+        if (f > 1)
+          dec.decode(s[1], out);
+      }
+      if (dec.decode(b, out) == SkelDecodeStatus::kDecoded)
+        ++decoded;
+    } catch (const Error&) {
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, 100);
+  EXPECT_GT(decoded + refused, 500);
+}
+
+TEST(SkelEncoderInput, RefusesBadOptionsAndPoses) {
+  const Body body;
+  SkelEncoderOptions o;
+  o.residual_level = 101;
+  EXPECT_THROW(SkelEncoder(body.skeleton, o), Error);
+  o = {};
+  o.jpeg_quality = 0;
+  EXPECT_THROW(SkelEncoder(body.skeleton, o), Error);
+  o = {};
+  o.depth_step_mm = 30;
+  EXPECT_THROW(SkelEncoder(body.skeleton, o), Error);
+  SkelEncoder enc(body.skeleton);
+  Bytes f;
+  ti::core::Pose short_pose = ti::core::Pose::rest(body.skeleton);
+  short_pose.local_rotations.pop_back();
+  EXPECT_THROW(enc.encode(body.rest(), short_pose, false, f), Error);
+}
+
+}  // namespace
