@@ -157,8 +157,9 @@ ti_gst_lib = static_library('ti_gst',
   'gst/pose_meta.cpp',
   'gst/skeleton_meta.cpp',
   'gst/meta_copy.cpp',
+  'gst/skeleton_source.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep, gst_dep, gst_base_dep],
+  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep],
   pic: true)
 ti_gst_dep = declare_dependency(link_with: ti_gst_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep, gst_dep, gst_base_dep])
+  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep])

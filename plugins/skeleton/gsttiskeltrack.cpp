@@ -31,22 +31,18 @@
 #include <gst/gst.h>
 
 #include <exception>
-#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
 
-#include "core/bvh.h"
 #include "core/error.h"
 #include "elements.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
-#include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
+#include "gst/skeleton_source.h"
 #include "param_flags.h"
-#include "skeleton/bvh_skeleton.h"
-#include "skeleton/skeleton_file.h"
 #include "skeleton/tracker.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_skel_track_debug);
@@ -59,8 +55,9 @@ namespace {
 
 const ti::skeleton::TrackerOptions kDefaults{};
 
-// Where the links' radii come from (property `radii`).
+// Where the links' radii come from (property `radii`; the values of ti::gst::RadiiSource).
 enum Radii { kRadiiAuto, kRadiiSkeleton, kRadiiMeasure };
+static_assert(int(ti::gst::RadiiSource::kMeasure) == kRadiiMeasure);
 
 enum {
   PROP_0,
@@ -96,9 +93,9 @@ struct Stats {
 };
 
 struct State {
+  ti::gst::SkeletonFiles files;  // read at start
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;
-  std::optional<ti::core::Pose> file_pose;  // initial-pose, read at start
   guint64 frames = 0;
 };
 
@@ -138,32 +135,12 @@ static Settings copy_settings(TiSkelTrack* self) {
   return s;
 }
 
-// A skeleton path naming a BVH file (by its extension, any case).
-static bool is_bvh(const std::string& path) {
-  const std::string ext = std::filesystem::path(path).extension().string();
-  return g_ascii_strcasecmp(ext.c_str(), ".bvh") == 0;
-}
-
 static gboolean ti_skel_track_start(GstBaseTransform* trans) {
   auto* self = TI_SKEL_TRACK(trans);
   const Settings s = copy_settings(self);
   State st;
   try {
-    if (!s.skeleton_path.empty()) {
-      auto skeleton = std::make_shared<ti::core::Skeleton>(
-          is_bvh(s.skeleton_path)
-              ? ti::skeleton::skeleton_from_bvh(ti::core::load_bvh(s.skeleton_path))
-              : ti::skeleton::load_skeleton(s.skeleton_path));
-      if (!s.pose_path.empty())
-        st.file_pose = ti::skeleton::load_pose(s.pose_path, *skeleton);
-      st.skeleton = std::move(skeleton);
-    } else if (!s.pose_path.empty()) {
-      GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS,
-                        ("initial-pose is set but skeleton is not: a pose file needs its "
-                         "skeleton file"),
-                        (nullptr));
-      return FALSE;
-    }
+    st.files = ti::gst::load_skeleton_files(s.skeleton_path, s.pose_path);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, READ, ("%s", e.what()), (nullptr));
     return FALSE;
@@ -184,45 +161,25 @@ static gboolean ti_skel_track_stop(GstBaseTransform* trans) {
 // TiPoseMeta.
 static bool initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuffer* buf,
                        const ti::core::PointCloud& cloud, double t_s) {
-  const ti::gst::PoseSample* truth = ti::gst::get_pose_meta(buf);
-  ti::core::Pose pose;
-  if (st.skeleton && st.file_pose) {
-    pose = *st.file_pose;
-  } else if (truth && truth->skeleton) {
-    if (!st.skeleton)
-      st.skeleton = truth->skeleton;
-    if (*st.skeleton != *truth->skeleton) {
-      GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS,
-                        ("The skeleton file is not the skeleton of the stream's pose meta; "
-                         "set initial-pose as well"),
-                        (nullptr));
-      return false;
-    }
-    pose = truth->pose;
-  } else {
-    GST_ELEMENT_ERROR(self, STREAM, FAILED,
-                      ("No skeleton to track: set the skeleton and initial-pose properties "
-                       "(docs/skeleton-file.md), or feed clouds carrying the studio's pose "
-                       "meta (tistudiosrc)"),
-                      (nullptr));
-    return false;
-  }
   ti::skeleton::TrackerOptions options;
   options.voxel_m = s.voxel_m;
   options.global_iterations = s.iterations;
   options.predict = s.predict;
   options.limb_search = s.limb_search;
-  options.measure_radii =
-      s.radii == kRadiiMeasure || (s.radii == kRadiiAuto && is_bvh(s.skeleton_path));
-  st.tracker = std::make_unique<ti::skeleton::ArticulatedTracker>(*st.skeleton, options);
-  st.tracker->initialise(cloud, pose, t_s);
-  if (options.measure_radii) {
-    // The meta carries the measured radii (the encoder's grids are sized by them).
-    st.skeleton = std::make_shared<const ti::core::Skeleton>(st.tracker->skeleton());
+  ti::gst::FirstPose first;
+  try {
+    first = ti::gst::first_pose(st.files, buf);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("%s", e.what()), (nullptr));
+    return false;
+  }
+  st.tracker = ti::gst::start_tracker(first, cloud, t_s, options, ti::gst::RadiiSource(s.radii),
+                                      st.files.bvh);
+  st.skeleton = first.skeleton;
+  if (st.tracker->options().measure_radii)
     for (const ti::core::Link& link : st.skeleton->links)
       GST_INFO_OBJECT(self, "radius of %s measured: %.1f mm", link.name.c_str(),
                       1e3 * link.radius_m);
-  }
   GST_INFO_OBJECT(self, "tracking %d links; model of %zu points from %zu", st.skeleton->size(),
                   st.tracker->model().points, cloud.size());
   return true;

@@ -1,0 +1,74 @@
+#include "skeleton_source.h"
+
+#include <filesystem>
+
+#include "core/bvh.h"
+#include "core/error.h"
+#include "pose_meta.h"
+#include "skeleton/bvh_skeleton.h"
+#include "skeleton/skeleton_file.h"
+
+namespace ti::gst {
+namespace {
+
+// A skeleton path naming a BVH file (by its extension, any case).
+bool is_bvh(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return g_ascii_strcasecmp(ext.c_str(), ".bvh") == 0;
+}
+
+}  // namespace
+
+SkeletonFiles load_skeleton_files(const std::string& skeleton_path, const std::string& pose_path) {
+  SkeletonFiles f;
+  if (skeleton_path.empty()) {
+    if (!pose_path.empty())
+      throw core::Error(
+          "initial-pose is set but skeleton is not: a pose file needs its skeleton file");
+    return f;
+  }
+  f.bvh = is_bvh(skeleton_path);
+  auto skeleton = std::make_shared<core::Skeleton>(
+      f.bvh ? skeleton::skeleton_from_bvh(core::load_bvh(skeleton_path))
+            : skeleton::load_skeleton(skeleton_path));
+  if (!pose_path.empty())
+    f.pose = skeleton::load_pose(pose_path, *skeleton);
+  f.skeleton = std::move(skeleton);
+  return f;
+}
+
+FirstPose first_pose(const SkeletonFiles& files, GstBuffer* buffer) {
+  FirstPose first;
+  if (files.skeleton && files.pose) {
+    first.skeleton = files.skeleton;
+    first.pose = *files.pose;
+    return first;
+  }
+  const PoseSample* truth = get_pose_meta(buffer);
+  if (!truth || !truth->skeleton)
+    throw core::Error(
+        "No skeleton to start from: set the skeleton and initial-pose properties "
+        "(docs/skeleton-file.md), or feed clouds carrying the studio's pose meta (tistudiosrc)");
+  first.skeleton = files.skeleton ? files.skeleton : truth->skeleton;
+  if (*first.skeleton != *truth->skeleton)
+    throw core::Error(
+        "The skeleton file is not the skeleton of the stream's pose meta; set initial-pose as "
+        "well");
+  first.pose = truth->pose;
+  return first;
+}
+
+std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(FirstPose& first,
+                                                            const core::PointCloud& cloud,
+                                                            double t_s,
+                                                            skeleton::TrackerOptions options,
+                                                            RadiiSource radii, bool bvh) {
+  options.measure_radii = radii == RadiiSource::kMeasure || (radii == RadiiSource::kAuto && bvh);
+  auto tracker = std::make_unique<skeleton::ArticulatedTracker>(*first.skeleton, options);
+  tracker->initialise(cloud, first.pose, t_s);
+  if (options.measure_radii)
+    first.skeleton = std::make_shared<const core::Skeleton>(tracker->skeleton());
+  return tracker;
+}
+
+}  // namespace ti::gst

@@ -1,0 +1,51 @@
+// Where the skeleton elements (tiskeltrack, tiskelenc) get the skeleton and its pose in the first
+// frame: the skeleton and initial-pose files (docs/skeleton-file.md; the skeleton may be a BVH
+// file's hierarchy) or, when those are not set, the first buffer's TiPoseMeta (tistudiosrc's
+// true pose). Also the tracker they both build from that.
+// Thread-safety: free functions without shared state.
+#pragma once
+
+#include <gst/gst.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/skeleton.h"
+#include "skeleton/tracker.h"
+
+namespace ti::gst {
+
+struct SkeletonFiles {
+  std::shared_ptr<const core::Skeleton> skeleton;  // null when no skeleton file is set
+  std::optional<core::Pose> pose;                  // the initial-pose file's
+  bool bvh = false;                                // the skeleton came from a BVH file
+};
+
+// Reads the files (either path may be empty). Throws core::Error naming the file and the
+// problem, and when a pose file is given without its skeleton file.
+SkeletonFiles load_skeleton_files(const std::string& skeleton_path, const std::string& pose_path);
+
+struct FirstPose {
+  std::shared_ptr<const core::Skeleton> skeleton;
+  core::Pose pose;
+};
+
+// The skeleton and its pose in `buffer`, the first frame: from the files when both are set,
+// otherwise from the buffer's TiPoseMeta (whose skeleton must then be the file's, if one is
+// set). Throws core::Error with a message for the user when neither says.
+FirstPose first_pose(const SkeletonFiles& files, GstBuffer* buffer);
+
+// Where the links' radii come from.
+enum class RadiiSource { kAuto, kSkeleton, kMeasure };
+
+// A tracker for `first`, initialised on `cloud` at t_s, measuring the radii when asked (kAuto:
+// for a BVH skeleton, which has none). `first.skeleton` becomes the tracker's (with the measured
+// radii). Throws core::Error.
+std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(FirstPose& first,
+                                                            const core::PointCloud& cloud,
+                                                            double t_s,
+                                                            skeleton::TrackerOptions options,
+                                                            RadiiSource radii, bool bvh);
+
+}  // namespace ti::gst
