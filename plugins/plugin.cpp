@@ -17,6 +17,8 @@ static gboolean plugin_init(GstPlugin* plugin) {
   ok |= GST_ELEMENT_REGISTER(tidragonflysrc, plugin);
   ok |= GST_ELEMENT_REGISTER(tifuse, plugin);
   ok |= GST_ELEMENT_REGISTER(tiskeltrack, plugin);
+  ok |= GST_ELEMENT_REGISTER(tiskelenc, plugin);
+  ok |= GST_ELEMENT_REGISTER(tiskeldec, plugin);
   ok |= GST_ELEMENT_REGISTER(tirender, plugin);
   ok |= GST_ELEMENT_REGISTER(ticompare, plugin);
   ok |= GST_TYPE_FIND_REGISTER(ply, plugin);

@@ -1,0 +1,328 @@
+/**
+ * SECTION:element-tiskeldec
+ * @title: tiskeldec
+ *
+ * The skeleton codec's decoder (lib/codec/skel_codec.h; the bitstream: docs/bitstream.md):
+ * application/x-ti-skel frames from tiskelenc become point clouds (application/x-ti-cloud): each
+ * link's model cells, at the model's radius plus the frame's residual, moved by the decoded pose.
+ * Every cloud carries the decoded skeleton as a TiSkeletonMeta (skeleton, pose, link transforms,
+ * joint positions; state "decoded"), so that tirender can draw it.
+ *
+ * The decoder needs nothing but the stream, and it starts at a key frame: delta frames before the
+ * first key frame, or after a lost or refused frame (a gap in the frame numbers), are dropped,
+ * and an upstream force-key-unit event asks the encoder (or, through a depayloader and RTCP, the
+ * remote encoder) for a key frame. A truncated or corrupt frame (its CRC, or anything it says
+ * that does not hold) is dropped with a warning naming the problem; after #tiskeldec:max-errors
+ * such frames in a row the element stops with an error.
+ *
+ * With #tiskeldec:post-messages every decoded frame posts an element message "ti-skeldec" with
+ * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points and
+ * decode-ms (CPU time).
+ *
+ * ## Example pipeline
+ * |[
+ * gst-launch-1.0 filesrc location=session.tiskel ! ... ! tiskeldec ! tirender show-skeleton=true !
+ * \ videoconvert ! autovideosink
+ * ]|
+ */
+#include <gst/base/gstbasetransform.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+
+#include <exception>
+#include <optional>
+#include <string>
+
+#include "codec/skel_codec.h"
+#include "core/cpu_time.h"
+#include "elements.h"
+#include "gst/caps.h"
+#include "gst/cloud_buffer.h"
+#include "gst/media_types.h"
+#include "gst/pad_template.h"
+#include "gst/scoped_map.h"
+#include "gst/skeleton_meta.h"
+#include "param_flags.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_skel_dec_debug);
+#define GST_CAT_DEFAULT ti_skel_dec_debug
+
+#define TI_TYPE_SKEL_DEC (ti_skel_dec_get_type())
+G_DECLARE_FINAL_TYPE(TiSkelDec, ti_skel_dec, TI, SKEL_DEC, GstBaseTransform)
+
+namespace {
+
+constexpr int kDefaultMaxErrors = 10;
+
+enum { PROP_0, PROP_MAX_ERRORS, PROP_POST_MESSAGES, PROP_STATS };
+
+struct Settings {
+  int max_errors = kDefaultMaxErrors;
+  bool post_messages = false;
+};
+
+struct Stats {
+  guint64 frames = 0, key_frames = 0, waiting = 0, corrupt = 0, bytes = 0, points = 0;
+  double decode_ms = 0;
+};
+
+struct State {
+  ti::codec::SkelDecoder decoder;
+  ti::codec::SkelDecodedFrame frame;
+  int errors_in_row = 0;
+  bool asked_for_key = false;  // since the last decoded frame
+};
+
+struct Impl {
+  Settings settings;  // guarded by the object lock
+  Stats stats;        // guarded by the object lock
+  std::optional<State> state;
+};
+
+}  // namespace
+
+struct _TiSkelDec {
+  GstBaseTransform parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiSkelDec, ti_skel_dec, GST_TYPE_BASE_TRANSFORM)
+GST_ELEMENT_REGISTER_DEFINE(tiskeldec, "tiskeldec", GST_RANK_NONE, TI_TYPE_SKEL_DEC)
+
+static gboolean ti_skel_dec_start(GstBaseTransform* trans) {
+  auto* self = TI_SKEL_DEC(trans);
+  self->impl->state.emplace();
+  GST_OBJECT_LOCK(self);
+  self->impl->stats = Stats{};
+  GST_OBJECT_UNLOCK(self);
+  return TRUE;
+}
+
+static gboolean ti_skel_dec_stop(GstBaseTransform* trans) {
+  auto* self = TI_SKEL_DEC(trans);
+  GST_OBJECT_LOCK(self);
+  const Stats s = self->impl->stats;
+  GST_OBJECT_UNLOCK(self);
+  GST_INFO_OBJECT(self,
+                  "%" G_GUINT64_FORMAT " frames decoded (%" G_GUINT64_FORMAT
+                  " key), %" G_GUINT64_FORMAT " waiting for a key frame, %" G_GUINT64_FORMAT
+                  " corrupt",
+                  s.frames, s.key_frames, s.waiting, s.corrupt);
+  self->impl->state.reset();
+  return TRUE;
+}
+
+static gboolean ti_skel_dec_sink_event(GstBaseTransform* trans, GstEvent* event) {
+  auto* self = TI_SKEL_DEC(trans);
+  if (GST_EVENT_TYPE(event) == GST_EVENT_FLUSH_STOP && self->impl->state)
+    self->impl->state->decoder.reset();  // after a seek, start again at a key frame
+  return GST_BASE_TRANSFORM_CLASS(ti_skel_dec_parent_class)->sink_event(trans, event);
+}
+
+static GstCaps* ti_skel_dec_transform_caps(GstBaseTransform*, GstPadDirection direction,
+                                           GstCaps* caps, GstCaps* filter) {
+  return ti::gst::cluster_caps_as(
+      caps, direction == GST_PAD_SINK ? ti::gst::kCloudMediaType : ti::gst::kSkelMediaType, filter);
+}
+
+static GstFlowReturn ti_skel_dec_prepare_output_buffer(GstBaseTransform*, GstBuffer* input,
+                                                       GstBuffer** outbuf) {
+  // The cloud's memory is appended by transform() (a dropped frame leaves this one unused).
+  *outbuf = gst_buffer_new();
+  gst_buffer_copy_into(*outbuf, input,
+                       (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
+                       static_cast<gsize>(-1));
+  GST_BUFFER_FLAG_UNSET(*outbuf, GST_BUFFER_FLAG_DELTA_UNIT);  // every cloud stands alone
+  return GST_FLOW_OK;
+}
+
+static void ask_for_key_frame(TiSkelDec* self, State& st, const char* why) {
+  if (st.asked_for_key)
+    return;
+  st.asked_for_key = true;
+  GST_DEBUG_OBJECT(self, "asking upstream for a key frame: %s", why);
+  gst_pad_push_event(GST_BASE_TRANSFORM_SINK_PAD(self),
+                     gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
+}
+
+static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* inbuf,
+                                           GstBuffer* outbuf) {
+  auto* self = TI_SKEL_DEC(trans);
+  State& st = *self->impl->state;
+  GST_OBJECT_LOCK(self);
+  const Settings s = self->impl->settings;
+  GST_OBJECT_UNLOCK(self);
+
+  const ti::gst::ScopedBufferMap map(inbuf);
+  if (!map.ok()) {
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot read the frame buffer"), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  const double t0 = ti::core::thread_cpu_ms();
+  ti::codec::SkelDecodeStatus status;
+  try {
+    status = st.decoder.decode(map.bytes(), st.frame);
+  } catch (const std::exception& e) {
+    ++st.errors_in_row;
+    GST_OBJECT_LOCK(self);
+    ++self->impl->stats.corrupt;
+    GST_OBJECT_UNLOCK(self);
+    if (s.max_errors >= 0 && st.errors_in_row > s.max_errors) {
+      GST_ELEMENT_ERROR(self, STREAM, DECODE,
+                        ("%d corrupt frames in a row; the last: %s", st.errors_in_row, e.what()),
+                        (nullptr));
+      return GST_FLOW_ERROR;
+    }
+    GST_ELEMENT_WARNING(self, STREAM, DECODE, ("Dropped a corrupt frame: %s", e.what()), (nullptr));
+    ask_for_key_frame(self, st, "corrupt frame");
+    return GST_BASE_TRANSFORM_FLOW_DROPPED;
+  }
+  st.errors_in_row = 0;
+  if (status == ti::codec::SkelDecodeStatus::kNeedKeyFrame) {
+    GST_OBJECT_LOCK(self);
+    ++self->impl->stats.waiting;
+    GST_OBJECT_UNLOCK(self);
+    GST_DEBUG_OBJECT(self, "delta frame without its reference dropped");
+    ask_for_key_frame(self, st, "delta frame without its reference");
+    return GST_BASE_TRANSFORM_FLOW_DROPPED;
+  }
+  st.asked_for_key = false;
+  const double ms = ti::core::thread_cpu_ms() - t0;
+  const ti::codec::SkelDecodedFrame& f = st.frame;
+  try {
+    GstBuffer* cloud = ti::gst::cloud_to_buffer(f.cloud);
+    gst_buffer_append_memory(outbuf, gst_buffer_get_all_memory(cloud));
+    gst_buffer_unref(cloud);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot make the cloud buffer: %s", e.what()),
+                      (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  ti::gst::SkeletonFit fit;
+  fit.skeleton = f.skeleton;
+  fit.pose = f.pose;
+  fit.link_transforms = f.link_transforms;
+  fit.joint_positions_m = ti::core::joint_positions(*f.skeleton, f.link_transforms);
+  fit.state = "decoded";
+  fit.matched_fraction = 1;
+  ti::gst::add_skeleton_meta(outbuf, std::move(fit));
+
+  GST_OBJECT_LOCK(self);
+  Stats& t = self->impl->stats;
+  ++t.frames;
+  t.key_frames += f.key;
+  t.bytes += map.bytes().size();
+  t.points += f.cloud.size();
+  t.decode_ms += ms;
+  GST_OBJECT_UNLOCK(self);
+  if (s.post_messages) {
+    const GstClockTime running =
+        gst_segment_to_running_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf));
+    GstStructure* m = gst_structure_new(
+        "ti-skeldec", "timestamp", G_TYPE_UINT64, guint64(running), "frame-number", G_TYPE_UINT,
+        guint(f.frame_number), "key", G_TYPE_BOOLEAN, gboolean(f.key), "residual-level", G_TYPE_INT,
+        f.residual_level, "bytes", G_TYPE_UINT64, guint64(map.bytes().size()), "points",
+        G_TYPE_UINT64, guint64(f.cloud.size()), "decode-ms", G_TYPE_DOUBLE, ms, nullptr);
+    gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
+  }
+  return GST_FLOW_OK;
+}
+
+static void ti_skel_dec_set_property(GObject* object, guint id, const GValue* value,
+                                     GParamSpec* pspec) {
+  auto* self = TI_SKEL_DEC(object);
+  GST_OBJECT_LOCK(self);
+  switch (id) {
+    case PROP_MAX_ERRORS:
+      self->impl->settings.max_errors = g_value_get_int(value);
+      break;
+    case PROP_POST_MESSAGES:
+      self->impl->settings.post_messages = g_value_get_boolean(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_skel_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+  auto* self = TI_SKEL_DEC(object);
+  GST_OBJECT_LOCK(self);
+  const Stats& t = self->impl->stats;
+  switch (id) {
+    case PROP_MAX_ERRORS:
+      g_value_set_int(value, self->impl->settings.max_errors);
+      break;
+    case PROP_POST_MESSAGES:
+      g_value_set_boolean(value, self->impl->settings.post_messages);
+      break;
+    case PROP_STATS:
+      g_value_take_boxed(
+          value, gst_structure_new("application/x-ti-skeldec-stats", "frames", G_TYPE_UINT64,
+                                   t.frames, "key-frames", G_TYPE_UINT64, t.key_frames, "waiting",
+                                   G_TYPE_UINT64, t.waiting, "corrupt", G_TYPE_UINT64, t.corrupt,
+                                   "bytes", G_TYPE_UINT64, t.bytes, "points", G_TYPE_UINT64,
+                                   t.points, "mean-decode-ms", G_TYPE_DOUBLE,
+                                   t.frames ? t.decode_ms / double(t.frames) : 0.0, nullptr));
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_skel_dec_finalize(GObject* object) {
+  delete TI_SKEL_DEC(object)->impl;
+  G_OBJECT_CLASS(ti_skel_dec_parent_class)->finalize(object);
+}
+
+static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
+  gobject_class->set_property = ti_skel_dec_set_property;
+  gobject_class->get_property = ti_skel_dec_get_property;
+  gobject_class->finalize = ti_skel_dec_finalize;
+  trans_class->start = ti_skel_dec_start;
+  trans_class->stop = ti_skel_dec_stop;
+  trans_class->sink_event = ti_skel_dec_sink_event;
+  trans_class->transform_caps = ti_skel_dec_transform_caps;
+  trans_class->prepare_output_buffer = ti_skel_dec_prepare_output_buffer;
+  trans_class->transform = ti_skel_dec_transform;
+  trans_class->passthrough_on_same_caps = FALSE;
+
+  const auto playing = ti::plugin::kPlaying;
+  g_object_class_install_property(
+      gobject_class, PROP_MAX_ERRORS,
+      g_param_spec_int("max-errors", "Max errors",
+                       "Corrupt frames in a row that are dropped with a warning before the "
+                       "element stops with an error (-1: never)",
+                       -1, G_MAXINT, kDefaultMaxErrors, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_POST_MESSAGES,
+      g_param_spec_boolean("post-messages", "Post messages",
+                           "Post a ti-skeldec element message with every decoded frame's "
+                           "figures",
+                           FALSE, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last READY->PAUSED: frames (decoded), key-frames, waiting "
+                         "(delta frames dropped for want of their key frame), corrupt, bytes, "
+                         "points, mean-decode-ms (CPU time of the streaming thread)",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            ti::gst::kSkelTemplateCaps);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kCloudTemplateCaps);
+  gst_element_class_set_static_metadata(
+      element_class, "Skeleton codec decoder", "Codec/Decoder/Video",
+      "Rebuilds a performer's point cloud from the skeleton codec's motion and residual maps",
+      "The teleimmersion developers");
+  GST_DEBUG_CATEGORY_INIT(ti_skel_dec_debug, "tiskeldec", 0, "skeleton codec decoder");
+}
+
+static void ti_skel_dec_init(TiSkelDec* self) {
+  self->impl = new Impl();
+}

@@ -1,0 +1,571 @@
+/**
+ * SECTION:element-tiskelenc
+ * @title: tiskelenc
+ *
+ * The skeleton codec's encoder (lib/codec/skel_codec.h; the bitstream: docs/bitstream.md): a
+ * point cloud of a performer (application/x-ti-cloud) becomes the motion of an articulated
+ * skeleton plus per-link residual maps (application/x-ti-skel). A key frame carries the skeleton
+ * and every link's model as cylindrical grid maps (PNG radii, JPEG colours); a delta frame
+ * (GST_BUFFER_FLAG_DELTA_UNIT) carries the pose, predicted from the frames before, and at
+ * #tiskelenc:residual-level above 0 the new cloud minus the model on a grid of that share of
+ * the model's cells (PNG radius residuals, JPEG colour residuals, a deflated occupancy mask).
+ *
+ * The skeleton's pose comes from the buffer's TiSkeletonMeta when an upstream tiskeltrack put
+ * one there (its settings then rule the tracking); otherwise the element tracks the skeleton
+ * itself with the tracker's defaults, starting like tiskeltrack from #tiskelenc:skeleton and
+ * #tiskelenc:initial-pose or from the first buffer's TiPoseMeta (tistudiosrc's true pose).
+ *
+ * Key frames: the first, every #tiskelenc:key-frame-interval frames, and on request: a
+ * force-key-unit event from upstream (downstream event) or downstream (upstream event, as a
+ * depayloader sends on loss) makes the next frame a key frame, which is preceded by a downstream
+ * force-key-unit event.
+ *
+ * Points that no link explains (loose clothes, hair, noise off the body) are by default coded
+ * on the link whose cylinder surface is nearest, when within 15 cm (#tiskelenc:unexplained-points
+ * nearest-link): they are part of what the viewer sees, and a link's grid holds them at no cost
+ * where its own surface leaves cells empty. `drop` leaves them out.
+ *
+ * With #tiskelenc:post-messages (default on) every frame posts an element message "ti-skelenc"
+ * with timestamp (running time), frame-number, key (boolean), bytes, ratio (15 bytes per input
+ * point / bytes), bits-per-point, input-points, coded-points, pose-bytes, occupancy-bytes,
+ * depth-bytes, colour-bytes, track-ms, encode-ms (CPU time) and state (the tracking state).
+ *
+ * ## Example pipeline
+ * |[
+ * gst-launch-1.0 multifilesrc location=cloud-%04d.ply caps=application/x-ply ! tiplydec ! \
+ *     tiskelenc skeleton=actor.json initial-pose=first.json residual-level=25 ! \
+ *     tiskeldec ! tirender ! videoconvert ! autovideosink
+ * ]|
+ */
+#include <gst/base/gstbasetransform.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "codec/skel_codec.h"
+#include "core/cpu_time.h"
+#include "elements.h"
+#include "gst/caps.h"
+#include "gst/cloud_buffer.h"
+#include "gst/media_types.h"
+#include "gst/meta_copy.h"
+#include "gst/pad_template.h"
+#include "gst/skeleton_meta.h"
+#include "gst/skeleton_source.h"
+#include "param_flags.h"
+#include "ti-enums.h"
+#include "ticodecenums.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_skel_enc_debug);
+#define GST_CAT_DEFAULT ti_skel_enc_debug
+
+#define TI_TYPE_SKEL_ENC (ti_skel_enc_get_type())
+G_DECLARE_FINAL_TYPE(TiSkelEnc, ti_skel_enc, TI, SKEL_ENC, GstBaseTransform)
+
+namespace {
+
+const ti::codec::SkelEncoderOptions kDefaults{};
+constexpr guint kDefaultKeyInterval = 150;
+
+enum {
+  PROP_0,
+  PROP_RESIDUAL_LEVEL,
+  PROP_JPEG_QUALITY,
+  PROP_KEY_FRAME_INTERVAL,
+  PROP_DEPTH_STEP,
+  PROP_UNEXPLAINED,
+  PROP_SKELETON,
+  PROP_INITIAL_POSE,
+  PROP_POST_MESSAGES,
+  PROP_STATS,
+};
+
+struct Settings {
+  int residual_level = kDefaults.residual_level;
+  int jpeg_quality = kDefaults.jpeg_quality;
+  guint key_interval = kDefaultKeyInterval;
+  double depth_step_mm = kDefaults.depth_step_mm;
+  TiUnexplainedPoints unexplained = TI_UNEXPLAINED_NEAREST_LINK;
+  std::string skeleton_path, pose_path;
+  bool post_messages = true;
+};
+
+struct Stats {
+  guint64 frames = 0, key_frames = 0, bytes_in = 0, bytes_out = 0, points = 0;
+  double encode_ms = 0, track_ms = 0;  // totals
+};
+
+struct State {
+  ti::gst::SkeletonFiles files;
+  std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;  // when there is no meta
+  std::unique_ptr<ti::codec::SkelEncoder> encoder;
+  std::vector<std::uint8_t> frame;
+  guint64 frames = 0, since_key = 0;
+  // A force-key-unit request waiting for the next frame.
+  bool key_requested = false, all_headers = false;
+  guint key_count = 0;
+};
+
+struct Impl {
+  Settings settings;  // guarded by the object lock
+  Stats stats;        // guarded by the object lock
+  // A request arrives on either pad, from any thread: guarded by the object lock, moved into
+  // the state by the streaming thread.
+  bool key_requested = false, all_headers = false;
+  guint key_count = 0;
+  std::optional<State> state;  // streaming thread (and start / stop)
+};
+
+ti::codec::SkelEncoderOptions to_options(const Settings& s) {
+  ti::codec::SkelEncoderOptions o;
+  o.residual_level = s.residual_level;
+  o.jpeg_quality = s.jpeg_quality;
+  o.depth_step_mm = s.depth_step_mm;
+  o.unexplained = s.unexplained == TI_UNEXPLAINED_DROP ? ti::codec::UnexplainedPoints::kDrop
+                                                       : ti::codec::UnexplainedPoints::kNearestLink;
+  return o;
+}
+
+}  // namespace
+
+struct _TiSkelEnc {
+  GstBaseTransform parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiSkelEnc, ti_skel_enc, GST_TYPE_BASE_TRANSFORM)
+GST_ELEMENT_REGISTER_DEFINE(tiskelenc, "tiskelenc", GST_RANK_NONE, TI_TYPE_SKEL_ENC)
+
+static Settings copy_settings(TiSkelEnc* self) {
+  GST_OBJECT_LOCK(self);
+  Settings s = self->impl->settings;
+  GST_OBJECT_UNLOCK(self);
+  return s;
+}
+
+static gboolean ti_skel_enc_start(GstBaseTransform* trans) {
+  auto* self = TI_SKEL_ENC(trans);
+  const Settings s = copy_settings(self);
+  State st;
+  try {
+    st.files = ti::gst::load_skeleton_files(s.skeleton_path, s.pose_path);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, READ, ("%s", e.what()), (nullptr));
+    return FALSE;
+  }
+  self->impl->state = std::move(st);
+  GST_OBJECT_LOCK(self);
+  self->impl->stats = Stats{};
+  self->impl->key_requested = false;
+  GST_OBJECT_UNLOCK(self);
+  return TRUE;
+}
+
+static gboolean ti_skel_enc_stop(GstBaseTransform* trans) {
+  auto* self = TI_SKEL_ENC(trans);
+  GST_OBJECT_LOCK(self);
+  const Stats s = self->impl->stats;
+  GST_OBJECT_UNLOCK(self);
+  if (s.frames)
+    GST_INFO_OBJECT(self,
+                    "%" G_GUINT64_FORMAT " frames (%" G_GUINT64_FORMAT " key), %" G_GUINT64_FORMAT
+                    " -> %" G_GUINT64_FORMAT
+                    " bytes (ratio %.1f), %.2f ms tracking and %.2f ms "
+                    "coding per frame",
+                    s.frames, s.key_frames, s.bytes_in, s.bytes_out,
+                    s.bytes_out ? double(s.bytes_in) / double(s.bytes_out) : 0.0,
+                    s.track_ms / double(s.frames), s.encode_ms / double(s.frames));
+  self->impl->state.reset();
+  return TRUE;
+}
+
+static void request_key_unit(TiSkelEnc* self, bool all_headers, guint count, const char* from) {
+  GST_DEBUG_OBJECT(self, "key frame requested from %s", from);
+  GST_OBJECT_LOCK(self);
+  self->impl->key_requested = true;
+  self->impl->all_headers = self->impl->all_headers || all_headers;
+  self->impl->key_count = count;
+  GST_OBJECT_UNLOCK(self);
+}
+
+static gboolean ti_skel_enc_sink_event(GstBaseTransform* trans, GstEvent* event) {
+  auto* self = TI_SKEL_ENC(trans);
+  if (gst_video_event_is_force_key_unit(event) &&
+      GST_EVENT_TYPE(event) == GST_EVENT_CUSTOM_DOWNSTREAM) {
+    gboolean all_headers = FALSE;
+    guint count = 0;
+    gst_video_event_parse_downstream_force_key_unit(event, nullptr, nullptr, nullptr, &all_headers,
+                                                    &count);
+    request_key_unit(self, all_headers, count, "upstream");
+    gst_event_unref(event);  // a new one goes out with the key frame
+    return TRUE;
+  }
+  return GST_BASE_TRANSFORM_CLASS(ti_skel_enc_parent_class)->sink_event(trans, event);
+}
+
+static gboolean ti_skel_enc_src_event(GstBaseTransform* trans, GstEvent* event) {
+  auto* self = TI_SKEL_ENC(trans);
+  if (gst_video_event_is_force_key_unit(event) &&
+      GST_EVENT_TYPE(event) == GST_EVENT_CUSTOM_UPSTREAM) {
+    gboolean all_headers = FALSE;
+    guint count = 0;
+    gst_video_event_parse_upstream_force_key_unit(event, nullptr, &all_headers, &count);
+    request_key_unit(self, all_headers, count, "downstream");
+    gst_event_unref(event);
+    return TRUE;
+  }
+  return GST_BASE_TRANSFORM_CLASS(ti_skel_enc_parent_class)->src_event(trans, event);
+}
+
+static GstCaps* ti_skel_enc_transform_caps(GstBaseTransform*, GstPadDirection direction,
+                                           GstCaps* caps, GstCaps* filter) {
+  // Only the frame rate travels: the other media type with the same fields.
+  return ti::gst::cluster_caps_as(
+      caps, direction == GST_PAD_SINK ? ti::gst::kSkelMediaType : ti::gst::kCloudMediaType, filter);
+}
+
+static GstFlowReturn ti_skel_enc_prepare_output_buffer(GstBaseTransform*, GstBuffer* input,
+                                                       GstBuffer** outbuf) {
+  // The frame's memory is appended by transform(), once its size is known.
+  *outbuf = gst_buffer_new();
+  gst_buffer_copy_into(*outbuf, input,
+                       (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
+                       static_cast<gsize>(-1));
+  return GST_FLOW_OK;
+}
+
+// The pose of this frame: the upstream tracker's (meta) or our own tracker's.
+static bool frame_pose(TiSkelEnc* self, State& st, GstBuffer* buf,
+                       const ti::core::PointCloud& cloud, double t_s, ti::core::Pose& pose,
+                       std::shared_ptr<const ti::core::Skeleton>& skeleton, std::string& state) {
+  if (const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(buf);
+      fit && fit->skeleton && !st.tracker) {
+    pose = fit->pose;
+    skeleton = fit->skeleton;
+    state = fit->state;
+    return true;
+  }
+  if (!st.tracker) {
+    ti::gst::FirstPose first;
+    try {
+      first = ti::gst::first_pose(st.files, buf);
+    } catch (const std::exception& e) {
+      GST_ELEMENT_ERROR(self, STREAM, FAILED, ("%s", e.what()),
+                        ("no TiSkeletonMeta on the buffer either (tiskeltrack upstream)"));
+      return false;
+    }
+    st.tracker =
+        ti::gst::start_tracker(first, cloud, t_s, {}, ti::gst::RadiiSource::kAuto, st.files.bvh);
+    GST_INFO_OBJECT(self, "tracking %d links myself", first.skeleton->size());
+    pose = first.pose;
+    skeleton = first.skeleton;
+    state = "tracking";
+    return true;
+  }
+  const ti::skeleton::TrackResult r = st.tracker->track(cloud, t_s);
+  pose = r.pose;
+  skeleton = nullptr;
+  state = ti::skeleton::state_name(r.state);
+  return true;
+}
+
+static void post_stats(TiSkelEnc* self, const ti::codec::SkelEncodeStats& s, double track_ms,
+                       const std::string& state, GstClockTime running) {
+  const double raw = double(ti::codec::raw_cloud_bytes(s.input_points));
+  GstStructure* m = gst_structure_new(
+      "ti-skelenc", "timestamp", G_TYPE_UINT64, guint64(running), "frame-number", G_TYPE_UINT,
+      guint(s.frame_number), "key", G_TYPE_BOOLEAN, gboolean(s.key), "bytes", G_TYPE_UINT64,
+      guint64(s.bytes), "ratio", G_TYPE_DOUBLE, s.bytes ? raw / double(s.bytes) : 0.0,
+      "bits-per-point", G_TYPE_DOUBLE,
+      s.input_points ? 8.0 * double(s.bytes) / double(s.input_points) : 0.0, "input-points",
+      G_TYPE_UINT64, guint64(s.input_points), "coded-points", G_TYPE_UINT64,
+      guint64(s.coded_points), "pose-bytes", G_TYPE_UINT64, guint64(s.pose_bytes),
+      "occupancy-bytes", G_TYPE_UINT64, guint64(s.occupancy_bytes), "depth-bytes", G_TYPE_UINT64,
+      guint64(s.depth_bytes), "colour-bytes", G_TYPE_UINT64, guint64(s.colour_bytes), "track-ms",
+      G_TYPE_DOUBLE, track_ms, "encode-ms", G_TYPE_DOUBLE, s.cpu_ms, "state", G_TYPE_STRING,
+      state.c_str(), nullptr);
+  gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
+}
+
+static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* inbuf,
+                                           GstBuffer* outbuf) {
+  auto* self = TI_SKEL_ENC(trans);
+  State& st = *self->impl->state;
+  const Settings s = copy_settings(self);
+  GST_OBJECT_LOCK(self);
+  if (self->impl->key_requested) {
+    st.key_requested = true;
+    st.all_headers = st.all_headers || self->impl->all_headers;
+    st.key_count = self->impl->key_count;
+    self->impl->key_requested = false;
+    self->impl->all_headers = false;
+  }
+  GST_OBJECT_UNLOCK(self);
+
+  ti::core::PointCloud cloud;
+  try {
+    cloud = ti::gst::cloud_from_buffer(inbuf);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Bad cloud buffer: %s", e.what()), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  const GstClockTime pts = GST_BUFFER_PTS(inbuf);
+  const double t_s =
+      GST_CLOCK_TIME_IS_VALID(pts) ? double(pts) / GST_SECOND : double(st.frames) / 15.0;
+
+  ti::codec::SkelEncodeStats stats;
+  double track_ms = 0;
+  std::string state;
+  try {
+    ti::core::Pose pose;
+    std::shared_ptr<const ti::core::Skeleton> skeleton;
+    const double t0 = ti::core::thread_cpu_ms();
+    if (!frame_pose(self, st, inbuf, cloud, t_s, pose, skeleton, state))
+      return GST_FLOW_ERROR;
+    track_ms = ti::core::thread_cpu_ms() - t0;
+    const ti::codec::SkelEncoderOptions options = to_options(s);
+    if (!st.encoder) {
+      st.encoder = std::make_unique<ti::codec::SkelEncoder>(
+          skeleton ? *skeleton : st.tracker->skeleton(), options);
+    } else {
+      if (skeleton && skeleton->links.size() != st.encoder->skeleton().links.size()) {
+        GST_ELEMENT_ERROR(self, STREAM, FORMAT,
+                          ("The skeleton meta changed from %d to %d links within the stream",
+                           st.encoder->skeleton().size(), skeleton->size()),
+                          (nullptr));
+        return GST_FLOW_ERROR;
+      }
+      const auto& o = st.encoder->options();
+      if (o.residual_level != options.residual_level || o.jpeg_quality != options.jpeg_quality ||
+          o.depth_step_mm != options.depth_step_mm || o.unexplained != options.unexplained)
+        st.encoder->set_options(options);
+    }
+    const bool key = st.key_requested || (s.key_interval > 0 && st.since_key >= s.key_interval);
+    st.encoder->encode(cloud, pose, key, st.frame, &stats);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, ENCODE, ("Cannot encode the frame: %s", e.what()), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  ++st.frames;
+  st.since_key = stats.key ? 1 : st.since_key + 1;
+  const GstClockTime running =
+      gst_segment_to_running_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf));
+  if (stats.key && st.key_requested) {
+    // Tell downstream (a payloader, a muxer) that the requested key frame follows.
+    const GstClockTime stream_time =
+        gst_segment_to_stream_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf));
+    gst_pad_push_event(
+        GST_BASE_TRANSFORM_SRC_PAD(trans),
+        gst_video_event_new_downstream_force_key_unit(GST_BUFFER_PTS(inbuf), stream_time, running,
+                                                      st.all_headers, st.key_count));
+    st.key_requested = false;
+    st.all_headers = false;
+  }
+  const gsize size = st.frame.size();
+  void* data = g_memdup2(st.frame.data(), size);
+  gst_buffer_append_memory(
+      outbuf, gst_memory_new_wrapped(GstMemoryFlags(0), data, size, 0, size, data, g_free));
+  if (stats.key)
+    GST_BUFFER_FLAG_UNSET(outbuf, GST_BUFFER_FLAG_DELTA_UNIT);
+  else
+    GST_BUFFER_FLAG_SET(outbuf, GST_BUFFER_FLAG_DELTA_UNIT);
+
+  GST_OBJECT_LOCK(self);
+  Stats& t = self->impl->stats;
+  ++t.frames;
+  t.key_frames += stats.key;
+  t.bytes_in += ti::codec::raw_cloud_bytes(stats.input_points);
+  t.bytes_out += size;
+  t.points += stats.input_points;
+  t.encode_ms += stats.cpu_ms;
+  t.track_ms += track_ms;
+  GST_OBJECT_UNLOCK(self);
+  GST_LOG_OBJECT(self, "frame %u (%s): %" G_GSIZE_FORMAT " bytes, %zu points", stats.frame_number,
+                 stats.key ? "key" : "delta", size, stats.input_points);
+  if (s.post_messages)
+    post_stats(self, stats, track_ms, state, running);
+  return GST_FLOW_OK;
+}
+
+static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* value,
+                                     GParamSpec* pspec) {
+  auto* self = TI_SKEL_ENC(object);
+  GST_OBJECT_LOCK(self);
+  Settings& s = self->impl->settings;
+  switch (id) {
+    case PROP_RESIDUAL_LEVEL:
+      s.residual_level = g_value_get_int(value);
+      break;
+    case PROP_JPEG_QUALITY:
+      s.jpeg_quality = g_value_get_int(value);
+      break;
+    case PROP_KEY_FRAME_INTERVAL:
+      s.key_interval = g_value_get_uint(value);
+      break;
+    case PROP_DEPTH_STEP:
+      s.depth_step_mm = g_value_get_double(value);
+      break;
+    case PROP_UNEXPLAINED:
+      s.unexplained = TiUnexplainedPoints(g_value_get_enum(value));
+      break;
+    case PROP_SKELETON:
+      s.skeleton_path = g_value_get_string(value) ? g_value_get_string(value) : "";
+      break;
+    case PROP_INITIAL_POSE:
+      s.pose_path = g_value_get_string(value) ? g_value_get_string(value) : "";
+      break;
+    case PROP_POST_MESSAGES:
+      s.post_messages = g_value_get_boolean(value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+  auto* self = TI_SKEL_ENC(object);
+  GST_OBJECT_LOCK(self);
+  const Settings& s = self->impl->settings;
+  const Stats& t = self->impl->stats;
+  switch (id) {
+    case PROP_RESIDUAL_LEVEL:
+      g_value_set_int(value, s.residual_level);
+      break;
+    case PROP_JPEG_QUALITY:
+      g_value_set_int(value, s.jpeg_quality);
+      break;
+    case PROP_KEY_FRAME_INTERVAL:
+      g_value_set_uint(value, s.key_interval);
+      break;
+    case PROP_DEPTH_STEP:
+      g_value_set_double(value, s.depth_step_mm);
+      break;
+    case PROP_UNEXPLAINED:
+      g_value_set_enum(value, s.unexplained);
+      break;
+    case PROP_SKELETON:
+      g_value_set_string(value, s.skeleton_path.c_str());
+      break;
+    case PROP_INITIAL_POSE:
+      g_value_set_string(value, s.pose_path.c_str());
+      break;
+    case PROP_POST_MESSAGES:
+      g_value_set_boolean(value, s.post_messages);
+      break;
+    case PROP_STATS: {
+      const double k = t.frames ? 1.0 / double(t.frames) : 0.0;
+      g_value_take_boxed(
+          value, gst_structure_new(
+                     "application/x-ti-skelenc-stats", "frames", G_TYPE_UINT64, t.frames,
+                     "key-frames", G_TYPE_UINT64, t.key_frames, "bytes-in", G_TYPE_UINT64,
+                     t.bytes_in, "bytes-out", G_TYPE_UINT64, t.bytes_out, "ratio", G_TYPE_DOUBLE,
+                     t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0, "bits-per-point",
+                     G_TYPE_DOUBLE, t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0,
+                     "mean-track-ms", G_TYPE_DOUBLE, t.track_ms * k, "mean-encode-ms",
+                     G_TYPE_DOUBLE, t.encode_ms * k, nullptr));
+      break;
+    }
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_skel_enc_finalize(GObject* object) {
+  delete TI_SKEL_ENC(object)->impl;
+  G_OBJECT_CLASS(ti_skel_enc_parent_class)->finalize(object);
+}
+
+static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
+  gobject_class->set_property = ti_skel_enc_set_property;
+  gobject_class->get_property = ti_skel_enc_get_property;
+  gobject_class->finalize = ti_skel_enc_finalize;
+  trans_class->start = ti_skel_enc_start;
+  trans_class->stop = ti_skel_enc_stop;
+  trans_class->sink_event = ti_skel_enc_sink_event;
+  trans_class->src_event = ti_skel_enc_src_event;
+  trans_class->transform_caps = ti_skel_enc_transform_caps;
+  trans_class->prepare_output_buffer = ti_skel_enc_prepare_output_buffer;
+  trans_class->transform = ti_skel_enc_transform;
+  trans_class->passthrough_on_same_caps = FALSE;
+
+  const auto ready_only = ti::plugin::kReadyOnly;
+  const auto playing = ti::plugin::kPlaying;
+  g_object_class_install_property(
+      gobject_class, PROP_RESIDUAL_LEVEL,
+      g_param_spec_int("residual-level", "Residual level",
+                       "Share of the model grid's cells the residual maps of a delta frame have, "
+                       "percent: 100 every cell, 25 a quarter (half the columns and rows), 0 the "
+                       "motion alone",
+                       0, 100, kDefaults.residual_level, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_JPEG_QUALITY,
+      g_param_spec_int("jpeg-quality", "JPEG quality", "JPEG quality of the colour residuals", 1,
+                       100, kDefaults.jpeg_quality, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_KEY_FRAME_INTERVAL,
+      g_param_spec_uint("key-frame-interval", "Key frame interval",
+                        "Frames from one key frame to the next (the model is rebuilt from the "
+                        "cloud); 0: only the first and those requested by force-key-unit events",
+                        0, G_MAXINT, kDefaultKeyInterval, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_DEPTH_STEP,
+      g_param_spec_double("depth-step", "Depth step",
+                          "Quantisation step of the radius residuals, millimetres", 0.1, 25.5,
+                          kDefaults.depth_step_mm, playing));
+  gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
+  g_object_class_install_property(
+      gobject_class, PROP_UNEXPLAINED,
+      g_param_spec_enum("unexplained-points", "Unexplained points",
+                        "Points no link explains: nearest-link codes them on the link whose "
+                        "cylinder is nearest (within 15 cm), drop leaves them out",
+                        TI_TYPE_UNEXPLAINED_POINTS, TI_UNEXPLAINED_NEAREST_LINK, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_SKELETON,
+      g_param_spec_string("skeleton", "Skeleton",
+                          "When the buffers carry no skeleton meta: JSON skeleton file or BVH "
+                          "file (docs/skeleton-file.md); empty: the first buffer's pose meta",
+                          "", ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_INITIAL_POSE,
+      g_param_spec_string("initial-pose", "Initial pose",
+                          "JSON pose file with the skeleton's pose in the first frame (needs "
+                          "skeleton); empty: the first buffer's pose meta",
+                          "", ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_POST_MESSAGES,
+      g_param_spec_boolean("post-messages", "Post messages",
+                           "Post a ti-skelenc element message with the frame's figures", TRUE,
+                           playing));
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last READY->PAUSED: frames, key-frames, bytes-in (15 bytes "
+                         "per point), bytes-out, ratio, bits-per-point, mean-track-ms and "
+                         "mean-encode-ms (CPU time of the streaming thread per frame)",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            ti::gst::kCloudTemplateCaps);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kSkelTemplateCaps);
+  gst_element_class_set_static_metadata(
+      element_class, "Skeleton codec encoder", "Codec/Encoder/Video",
+      "Codes a performer's point cloud as the motion of a tracked skeleton plus per-link "
+      "residual maps (PNG, JPEG)",
+      "The teleimmersion developers");
+  GST_DEBUG_CATEGORY_INIT(ti_skel_enc_debug, "tiskelenc", 0, "skeleton codec encoder");
+}
+
+static void ti_skel_enc_init(TiSkelEnc* self) {
+  self->impl = new Impl();
+}
