@@ -106,6 +106,7 @@ test_elements = executable('test_elements',
   'elements/test_skel_track.cpp',
   'elements/test_render.cpp',
   'elements/test_compare.cpp',
+  'elements/test_skel_codec.cpp',
   include_directories: tests_inc,
   dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_skeleton_dep, ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep,
     gst_check_dep, gtest_dep])
@@ -120,7 +121,7 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
-    'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tirender', 'ticompare'],
+    'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tiskelenc', 'tiskeldec', 'tirender', 'ticompare'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

@@ -295,8 +295,8 @@ static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
   g_object_class_install_property(
       gobject_class, PROP_MAX_ERRORS,
       g_param_spec_int("max-errors", "Max errors",
-                       "Corrupt frames in a row that are dropped with a warning before the "
-                       "element stops with an error (-1: never)",
+                       "Corrupt frames in a row that are dropped (each posts a bus message "
+                       "naming the problem) before the element stops with an error (-1: never)",
                        -1, G_MAXINT, kDefaultMaxErrors, playing));
   g_object_class_install_property(
       gobject_class, PROP_POST_MESSAGES,

@@ -12,11 +12,14 @@
 #include "codec/link_grid.h"
 #include "codec/skel_bitstream.h"
 #include "codec/skel_codec.h"
+#include "common/cylinder_body.h"
 #include "core/error.h"
 
 using namespace ti::codec;
 using ti::core::Error;
 using Bytes = std::vector<std::uint8_t>;
+using ti::test::CylinderBody;
+using ti::test::moved_pose;
 
 namespace {
 
@@ -221,64 +224,6 @@ TEST(PoseCoding, QuantisesFinelyAndDeltasRoundTrip) {
   EXPECT_THROW(quantise_pose(bad), Error);
 }
 
-// A two-link body: a vertical trunk (radius 12 cm, 0.6 m) and an arm hanging from its top
-// (radius 5 cm, 0.5 m), sampled on a spiral lattice, coloured by height and angle.
-struct Body {
-  ti::core::Skeleton skeleton;
-  Body() {
-    ti::core::Link trunk;
-    trunk.name = "trunk";
-    trunk.joint_rest_m = {0, 1.0, 0};
-    trunk.tip_rest_m = {0, 1.6, 0};
-    trunk.radius_m = 0.12;
-    ti::core::Link arm;
-    arm.name = "arm";
-    arm.parent = 0;
-    arm.joint_rest_m = {0.3, 1.6, 0};
-    arm.tip_rest_m = {0.3, 1.1, 0};
-    arm.radius_m = 0.05;
-    skeleton.links = {trunk, arm};
-  }
-  // Surface points in the rest pose (the arm's radius grown by `bulge_m` on its front half).
-  ti::core::PointCloud rest(double bulge_m = 0, double spacing = 0.006) const {
-    ti::core::PointCloud c;
-    for (int l = 0; l < 2; ++l) {
-      const ti::core::Link& k = skeleton.links[std::size_t(l)];
-      const double len = k.length_m();
-      const int rows = int(len / spacing), cols = int(2 * M_PI * k.radius_m / spacing);
-      for (int j = 0; j < rows; ++j)
-        for (int i = 0; i < cols; ++i) {
-          const double t = 2 * M_PI * (i + 0.5 * (j % 2)) / cols, h = (j + 0.5) * len / rows;
-          double r = k.radius_m;
-          if (l == 1 && std::sin(t) > 0)
-            r += bulge_m;
-          const Eigen::Vector3d axis = k.axis_rest();
-          const Eigen::Vector3d p = k.joint_rest_m + h * axis +
-                                    r * (std::cos(t) * Eigen::Vector3d::UnitZ() +
-                                         std::sin(t) * axis.cross(Eigen::Vector3d::UnitZ()));
-          c.push_back(p.cast<float>(),
-                      {std::uint8_t(40 + 150 * h / len), std::uint8_t(128 + 100 * std::cos(t)),
-                       std::uint8_t(l ? 200 : 60)});
-        }
-    }
-    return c;
-  }
-  static ti::core::PointCloud move(const ti::core::PointCloud& rest,
-                                   const std::vector<Eigen::Isometry3d>& t,
-                                   std::size_t trunk_points) {
-    ti::core::PointCloud c = rest;
-    for (std::size_t i = 0; i < c.size(); ++i)
-      c.set_position(i,
-                     (t[i < trunk_points ? 0 : 1] * rest.position(i).cast<double>()).cast<float>());
-    return c;
-  }
-  std::size_t trunk_points(double spacing = 0.006) const {
-    const ti::core::Link& k = skeleton.links[0];
-    return std::size_t(int(k.length_m() / spacing)) *
-           std::size_t(int(2 * M_PI * k.radius_m / spacing));
-  }
-};
-
 // Mean distance from each point of `a` to the nearest of `b` (brute force; small clouds).
 double mean_nearest_mm(const ti::core::PointCloud& a, const ti::core::PointCloud& b) {
   double sum = 0;
@@ -291,17 +236,8 @@ double mean_nearest_mm(const ti::core::PointCloud& a, const ti::core::PointCloud
   return 1e3 * sum / double((a.size() + 2) / 3);
 }
 
-ti::core::Pose moved_pose(const ti::core::Skeleton& s, double angle) {
-  ti::core::Pose p = ti::core::Pose::rest(s);
-  p.root_position_m += Eigen::Vector3d(0.05, 0, 0.02);
-  p.local_rotations[0] =
-      Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * angle, Eigen::Vector3d::UnitY()));
-  p.local_rotations[1] = Eigen::Quaterniond(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
-  return p;
-}
-
 TEST(SkelCodec, KeyFrameRebuildsTheSurface) {
-  const Body body;
+  const CylinderBody body;
   const ti::core::PointCloud cloud = body.rest();
   SkelEncoder enc(body.skeleton);
   Bytes frame;
@@ -321,7 +257,7 @@ TEST(SkelCodec, KeyFrameRebuildsTheSurface) {
 }
 
 TEST(SkelCodec, MotionOnlyFollowsTheSkeleton) {
-  const Body body;
+  const CylinderBody body;
   const ti::core::PointCloud rest = body.rest();
   SkelEncoderOptions o;
   o.residual_level = 0;
@@ -334,7 +270,7 @@ TEST(SkelCodec, MotionOnlyFollowsTheSkeleton) {
   for (int k = 1; k <= 4; ++k) {
     const ti::core::Pose pose = moved_pose(body.skeleton, 0.2 * k);
     const auto t = ti::core::forward_kinematics(body.skeleton, pose);
-    const ti::core::PointCloud moved = Body::move(rest, t, body.trunk_points());
+    const ti::core::PointCloud moved = CylinderBody::move(rest, t, body.trunk_points());
     SkelEncodeStats st;
     enc.encode(moved, pose, false, frame, &st);
     EXPECT_FALSE(st.key);
@@ -351,7 +287,7 @@ TEST(SkelCodec, MotionOnlyFollowsTheSkeleton) {
 }
 
 TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
-  const Body body;
+  const CylinderBody body;
   SkelDecoder dec;
   Bytes frame;
   SkelDecodedFrame out;
@@ -359,7 +295,7 @@ TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
   std::size_t bytes[2];
   const ti::core::Pose pose = moved_pose(body.skeleton, 0.3);
   const auto t = ti::core::forward_kinematics(body.skeleton, pose);
-  const ti::core::PointCloud bulged = Body::move(body.rest(0.02), t, body.trunk_points());
+  const ti::core::PointCloud bulged = CylinderBody::move(body.rest(0.02), t, body.trunk_points());
   int k = 0;
   for (const int level : {0, 100}) {
     SkelEncoderOptions o;
@@ -383,10 +319,10 @@ TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
 }
 
 TEST(SkelCodec, LowerLevelsAreSmaller) {
-  const Body body;
+  const CylinderBody body;
   const ti::core::Pose pose = moved_pose(body.skeleton, 0.3);
   const auto t = ti::core::forward_kinematics(body.skeleton, pose);
-  const ti::core::PointCloud next = Body::move(body.rest(0.01), t, body.trunk_points());
+  const ti::core::PointCloud next = CylinderBody::move(body.rest(0.01), t, body.trunk_points());
   std::size_t last = 0;
   for (const int level : {100, 50, 25, 10}) {
     SkelEncoderOptions o;
@@ -408,7 +344,7 @@ TEST(SkelCodec, LowerLevelsAreSmaller) {
 
 // A stream of a key frame and five delta frames at level 50.
 std::vector<Bytes> stream(int frames = 6) {
-  const Body body;
+  const CylinderBody body;
   SkelEncoderOptions o;
   o.residual_level = 50;
   SkelEncoder enc(body.skeleton, o);
@@ -417,7 +353,7 @@ std::vector<Bytes> stream(int frames = 6) {
     const ti::core::Pose pose = moved_pose(body.skeleton, 0.1 * k);
     const auto t = ti::core::forward_kinematics(body.skeleton, pose);
     Bytes f;
-    enc.encode(Body::move(body.rest(0.002 * k), t, body.trunk_points()), pose, false, f);
+    enc.encode(CylinderBody::move(body.rest(0.002 * k), t, body.trunk_points()), pose, false, f);
     out.push_back(std::move(f));
   }
   return out;
@@ -507,7 +443,7 @@ TEST(SkelDecoderInput, ResealedGarbageNeverCrashes) {
 }
 
 TEST(SkelEncoderInput, RefusesBadOptionsAndPoses) {
-  const Body body;
+  const CylinderBody body;
   SkelEncoderOptions o;
   o.residual_level = 101;
   EXPECT_THROW(SkelEncoder(body.skeleton, o), Error);

@@ -1,0 +1,305 @@
+// tiskelenc / tiskeldec: key and delta frames, force-key-unit both ways, statistics, the decoded
+// skeleton, and a decoder fed frames that are missing, corrupt or out of order.
+#include <gst/check/gstharness.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/cylinder_body.h"
+#include "common/gst_helpers.h"
+#include "gst/cloud_buffer.h"
+#include "gst/media_types.h"
+#include "gst/skeleton_meta.h"
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+// Frame k of the synthetic body as a cloud buffer carrying its pose as a skeleton meta (what an
+// upstream tiskeltrack attaches), 15 frames/s.
+GstBuffer* body_frame(const ti::test::CylinderBody& body, int k) {
+  const ti::core::Pose pose = ti::test::moved_pose(body.skeleton, 0.05 * k);
+  const auto t = ti::core::forward_kinematics(body.skeleton, pose);
+  GstBuffer* b = ti::gst::cloud_to_buffer(
+      ti::test::CylinderBody::move(body.rest(0.001 * (k % 5)), t, body.trunk_points()));
+  ti::gst::SkeletonFit fit;
+  fit.skeleton = std::make_shared<const ti::core::Skeleton>(body.skeleton);
+  fit.pose = pose;
+  fit.link_transforms = t;
+  fit.joint_positions_m = ti::core::joint_positions(body.skeleton, t);
+  fit.state = "tracking";
+  ti::gst::add_skeleton_meta(b, std::move(fit));
+  GST_BUFFER_PTS(b) = GST_BUFFER_DTS(b) = guint64(k) * GST_SECOND / 15;
+  GST_BUFFER_DURATION(b) = GST_SECOND / 15;
+  return b;
+}
+
+// A harness around the element `factory` with `properties` ("name=value name=value").
+GstHarness* harness(const char* factory, const std::string& properties) {
+  GstHarness* h = gst_harness_new(factory);
+  std::istringstream in(properties);
+  std::string item;
+  while (in >> item) {
+    const std::size_t eq = item.find('=');
+    gst_util_set_object_arg(G_OBJECT(h->element), item.substr(0, eq).c_str(),
+                            item.substr(eq + 1).c_str());
+  }
+  return h;
+}
+
+GstHarness* encoder(const std::string& properties) {
+  GstHarness* h = harness("tiskelenc", properties);
+  gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=(fraction)15/1");
+  return h;
+}
+
+bool is_key(GstBuffer* b) {
+  return !GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_DELTA_UNIT);
+}
+
+// Encodes `n` frames of the body; returns each frame's bytes.
+std::vector<Bytes> encode(int n, const std::string& properties, std::vector<bool>* keys = nullptr) {
+  const ti::test::CylinderBody body;
+  GstHarness* h = encoder(properties);
+  std::vector<Bytes> frames;
+  for (int k = 0; k < n; ++k) {
+    EXPECT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h);
+    if (keys)
+      keys->push_back(is_key(out));
+    frames.push_back(ti::test::buffer_bytes(out));
+    gst_buffer_unref(out);
+  }
+  gst_harness_teardown(h);
+  return frames;
+}
+
+GstBuffer* frame_buffer(const Bytes& f, int k) {
+  GstBuffer* b = gst_buffer_new_memdup(f.data(), f.size());
+  GST_BUFFER_PTS(b) = guint64(k) * GST_SECOND / 15;
+  return b;
+}
+
+// The frame number of a buffer from its timestamp.
+int frame_of(GstBuffer* b) {
+  return int(std::lround(double(GST_BUFFER_PTS(b)) * 15 / GST_SECOND));
+}
+
+GstHarness* decoder(const std::string& properties = "") {
+  GstHarness* h = harness("tiskeldec", properties);
+  gst_harness_set_src_caps_str(h, "application/x-ti-skel, framerate=(fraction)15/1");
+  return h;
+}
+
+// Upstream force-key-unit events that reached the harness's source.
+int key_requests(GstHarness* h) {
+  int n = 0;
+  while (GstEvent* e = gst_harness_try_pull_upstream_event(h)) {
+    if (gst_video_event_is_force_key_unit(e))
+      ++n;
+    gst_event_unref(e);
+  }
+  return n;
+}
+
+TEST(SkelEnc, KeyFramesFirstAndEveryInterval) {
+  std::vector<bool> keys;
+  const std::vector<Bytes> frames = encode(12, "key-frame-interval=5 residual-level=25", &keys);
+  ASSERT_EQ(keys.size(), 12u);
+  for (int k = 0; k < 12; ++k)
+    EXPECT_EQ(keys[std::size_t(k)], k % 5 == 0) << k;
+  // A delta frame is much smaller than a key frame.
+  EXPECT_LT(frames[1].size() * 3, frames[0].size());
+}
+
+TEST(SkelEnc, PostsFigures) {
+  const ti::test::CylinderBody body;
+  GstHarness* h = encoder("residual-level=50");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
+    gst_buffer_unref(gst_harness_pull(h));
+  }
+  int messages = 0;
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT)) {
+    const GstStructure* s = gst_message_get_structure(m);
+    if (gst_structure_has_name(s, "ti-skelenc")) {
+      guint64 bytes = 0, points = 0;
+      double ratio = 0, bpp = 0;
+      gboolean key = FALSE;
+      EXPECT_TRUE(gst_structure_get_uint64(s, "bytes", &bytes));
+      EXPECT_TRUE(gst_structure_get_uint64(s, "input-points", &points));
+      EXPECT_TRUE(gst_structure_get_double(s, "ratio", &ratio));
+      EXPECT_TRUE(gst_structure_get_double(s, "bits-per-point", &bpp));
+      EXPECT_TRUE(gst_structure_get_boolean(s, "key", &key));
+      EXPECT_EQ(bool(key), messages == 0);
+      EXPECT_NEAR(ratio, 15.0 * double(points) / double(bytes), 1e-9);
+      EXPECT_NEAR(bpp, 8.0 * double(bytes) / double(points), 1e-9);
+      ++messages;
+    }
+    gst_message_unref(m);
+  }
+  EXPECT_EQ(messages, 3);
+  GstStructure* stats = nullptr;
+  g_object_get(h->element, "stats", &stats, nullptr);
+  guint64 frames = 0, keys = 0;
+  gst_structure_get_uint64(stats, "frames", &frames);
+  gst_structure_get_uint64(stats, "key-frames", &keys);
+  EXPECT_EQ(frames, 3u);
+  EXPECT_EQ(keys, 1u);
+  gst_structure_free(stats);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+TEST(SkelEnc, HonoursForceKeyUnitFromBothSides) {
+  const ti::test::CylinderBody body;
+  GstHarness* h = encoder("key-frame-interval=0");
+  std::vector<bool> keys;
+  auto frame = [&](int k) {
+    ASSERT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h);
+    keys.push_back(is_key(out));
+    gst_buffer_unref(out);
+  };
+  frame(0);
+  frame(1);
+  // From downstream (a depayloader that lost packets).
+  EXPECT_TRUE(gst_harness_push_upstream_event(
+      h, gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 1)));
+  frame(2);
+  frame(3);
+  // From upstream.
+  EXPECT_TRUE(gst_harness_push_event(
+      h, gst_video_event_new_downstream_force_key_unit(GST_CLOCK_TIME_NONE, GST_CLOCK_TIME_NONE,
+                                                       GST_CLOCK_TIME_NONE, FALSE, 2)));
+  frame(4);
+  frame(5);
+  EXPECT_EQ(keys, (std::vector<bool>{true, false, true, false, true, false}));
+  // Each requested key frame was announced downstream.
+  int announced = 0;
+  while (GstEvent* e = gst_harness_try_pull_event(h)) {
+    if (gst_video_event_is_force_key_unit(e))
+      ++announced;
+    gst_event_unref(e);
+  }
+  EXPECT_EQ(announced, 2);
+  gst_harness_teardown(h);
+}
+
+TEST(SkelEnc, WithoutSkeletonIsAnError) {
+  GstHarness* h = encoder("");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  const ti::test::CylinderBody body;
+  EXPECT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(body.rest())), GST_FLOW_ERROR);
+  EXPECT_NE(ti::test::bus_error(bus).find("No skeleton"), std::string::npos);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+TEST(SkelDec, DecodesCloudsWithTheSkeleton) {
+  const std::vector<Bytes> frames = encode(4, "residual-level=50");
+  GstHarness* h = decoder();
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_EQ(gst_harness_push(h, frame_buffer(frames[std::size_t(k)], k)), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h);
+    const ti::core::PointCloud cloud = ti::gst::cloud_from_buffer(out);
+    EXPECT_GT(cloud.size(), 1000u);
+    EXPECT_EQ(GST_BUFFER_PTS(out), guint64(k) * GST_SECOND / 15);
+    EXPECT_FALSE(GST_BUFFER_FLAG_IS_SET(out, GST_BUFFER_FLAG_DELTA_UNIT));
+    const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(out);
+    ASSERT_TRUE(fit);
+    EXPECT_EQ(fit->skeleton->size(), 2);
+    EXPECT_EQ(fit->state, "decoded");
+    const ti::core::Pose truth = ti::test::moved_pose(ti::test::CylinderBody().skeleton, 0.05 * k);
+    EXPECT_LT(fit->pose.local_rotations[1].angularDistance(truth.local_rotations[1]), 1e-3);
+    gst_buffer_unref(out);
+  }
+  EXPECT_EQ(key_requests(h), 0);
+  gst_harness_teardown(h);
+}
+
+TEST(SkelDec, WaitsForAKeyFrameAfterALoss) {
+  std::vector<bool> keys;
+  const std::vector<Bytes> frames = encode(9, "key-frame-interval=6", &keys);
+  GstHarness* h = decoder();
+  // Frame 1 before the key frame 0 is dropped, so are 2 (it needs 1), 4 and 5 (after the lost
+  // 3), up to the next key frame, 6.
+  const std::vector<int> order = {1, 0, 2, 4, 5, 6, 7, 8};
+  std::vector<int> decoded;
+  for (const int k : order) {
+    ASSERT_EQ(gst_harness_push(h, frame_buffer(frames[std::size_t(k)], k)), GST_FLOW_OK);
+    if (GstBuffer* out = gst_harness_try_pull(h)) {
+      decoded.push_back(frame_of(out));
+      gst_buffer_unref(out);
+    }
+  }
+  EXPECT_EQ(decoded, (std::vector<int>{0, 6, 7, 8}));
+  EXPECT_EQ(key_requests(h), 2);  // once before the first key frame, once after it
+  GstStructure* stats = nullptr;
+  g_object_get(h->element, "stats", &stats, nullptr);
+  guint64 waiting = 0;
+  gst_structure_get_uint64(stats, "waiting", &waiting);
+  EXPECT_EQ(waiting, 4u);
+  gst_structure_free(stats);
+  gst_harness_teardown(h);
+}
+
+TEST(SkelDec, DropsCorruptFramesWithAWarning) {
+  const std::vector<Bytes> frames = encode(6, "key-frame-interval=4");
+  GstHarness* h = decoder();
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  std::vector<int> decoded;
+  for (int k = 0; k < 6; ++k) {
+    Bytes f = frames[std::size_t(k)];
+    if (k == 1)
+      f[f.size() / 2] ^= 0x10;  // flipped bit
+    if (k == 2)
+      f.resize(f.size() / 3);  // truncated
+    ASSERT_EQ(gst_harness_push(h, frame_buffer(f, k)), GST_FLOW_OK);
+    if (GstBuffer* out = gst_harness_try_pull(h)) {
+      decoded.push_back(frame_of(out));
+      gst_buffer_unref(out);
+    }
+  }
+  EXPECT_EQ(decoded, (std::vector<int>{0, 4, 5}));
+  int warnings = 0;
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING)) {
+    GError* e = nullptr;
+    gst_message_parse_warning(m, &e, nullptr);
+    EXPECT_NE(std::string(e->message).find("corrupt frame"), std::string::npos) << e->message;
+    g_error_free(e);
+    gst_message_unref(m);
+    ++warnings;
+  }
+  EXPECT_EQ(warnings, 2);
+  EXPECT_GE(key_requests(h), 1);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+TEST(SkelDec, StopsAfterMaxErrors) {
+  GstHarness* h = decoder("max-errors=1");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  const Bytes junk(100, 0x5a);
+  EXPECT_EQ(gst_harness_push(h, frame_buffer(junk, 0)), GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_push(h, frame_buffer(junk, 1)), GST_FLOW_ERROR);
+  EXPECT_NE(ti::test::bus_error(bus).find("2 corrupt frames in a row"), std::string::npos);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+}  // namespace
