@@ -20,13 +20,24 @@ constexpr std::uint8_t kResidualZero = 128;
 // kRefreshPoints points becomes a key frame.
 constexpr std::size_t kMinGridPoints = 20;
 constexpr std::size_t kRefreshPoints = 100;
+// Neighbouring cells whose mean radii differ by more (a fold, an edge) say nothing of a cell's
+// slope.
+constexpr double kCentringLimit = 0.02;
 
 // Fine-to-coarse cell maps of the grids at one residual level, and the coarse grids' atlas.
 struct LevelMap {
   int level = 0;
   AtlasLayout atlas;
   std::vector<std::vector<int>> cols, rows;  // per link: fine column / row -> coarse
+  std::vector<std::size_t> block_start;      // per link: its first coarse cell in link order
+  std::vector<int> block_width;              // per link: coarse columns
   std::size_t blocks = 0;                    // coarse cells of all links
+
+  // Index in link order of the coarse cell holding fine cell (i, j) of link l.
+  std::size_t block(std::size_t l, int i, int j) const {
+    return block_start[l] + std::size_t(rows[l][std::size_t(j)]) * std::size_t(block_width[l]) +
+           std::size_t(cols[l][std::size_t(i)]);
+  }
 };
 
 LevelMap make_level_map(const SkelModel& m, int level) {
@@ -35,12 +46,16 @@ LevelMap make_level_map(const SkelModel& m, int level) {
   std::vector<Eigen::Vector2i> sizes(m.shapes.size(), Eigen::Vector2i::Zero());
   map.cols.resize(m.shapes.size());
   map.rows.resize(m.shapes.size());
+  map.block_start.assign(m.shapes.size(), 0);
+  map.block_width.assign(m.shapes.size(), 0);
   for (std::size_t l = 0; l < m.shapes.size(); ++l) {
     const GridShape& g = m.shapes[l];
+    map.block_start[l] = map.blocks;
     if (g.empty())
       continue;
     const int w = scaled_side(g.width, level), h = scaled_side(g.height, level);
     sizes[l] = {w, h};
+    map.block_width[l] = w;
     map.blocks += std::size_t(w) * std::size_t(h);
     map.cols[l].resize(std::size_t(g.width));
     for (int i = 0; i < g.width; ++i)
@@ -69,6 +84,69 @@ void finish_model(SkelModel& m) {
     }
   m.predicted_radius = m.radius;
   fill_empty_cells<std::uint16_t>(m.atlas, m.occupied, m.predicted_radius, 1, false);
+  m.state_radius = m.predicted_radius;
+  m.state_colour = m.colour;
+  m.on = m.occupied;
+  m.blocks_level = 0;
+  m.blocks.clear();
+}
+
+// Per occupancy block of `om`: whether any of its cells is filled in the model.
+std::vector<std::uint8_t> model_blocks(const SkelModel& m, const LevelMap& om) {
+  std::vector<std::uint8_t> any(om.blocks, 0);
+  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+    const GridShape& g = m.shapes[l];
+    for (int j = 0; j < g.height; ++j)
+      for (int i = 0; i < g.width; ++i)
+        any[om.block(l, i, j)] |= m.occupied[pixel(m.atlas.boxes[l], m.atlas.width, i, j)];
+  }
+  return any;
+}
+
+// The blocks the last delta frame said were filled, or the model's when it had none at `level`
+// (the prediction of this frame's blocks).
+std::vector<std::uint8_t> previous_blocks(const SkelModel& m, const LevelMap& om) {
+  return m.blocks_level == om.level ? m.blocks : model_blocks(m, om);
+}
+
+// A frame's occupancy: a cell is shown when its block is filled now and the cell is filled in
+// the model, or the model has nothing in that block (newly seen surface).
+void apply_occupancy(SkelModel& m, const LevelMap& om, std::vector<std::uint8_t> now) {
+  const std::vector<std::uint8_t> any = model_blocks(m, om);
+  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+    const GridShape& g = m.shapes[l];
+    for (int j = 0; j < g.height; ++j)
+      for (int i = 0; i < g.width; ++i) {
+        const std::size_t b = om.block(l, i, j);
+        const std::size_t k = pixel(m.atlas.boxes[l], m.atlas.width, i, j);
+        m.on[k] = now[b] && (m.occupied[k] || !any[b]);
+      }
+  }
+  m.blocks = std::move(now);
+  m.blocks_level = om.level;
+}
+
+// Adds a frame's residual maps (at `lm`'s grid, offset 128) to every cell of the state.
+void apply_residuals(SkelModel& m, const LevelMap& lm, std::span<const std::uint8_t> radius,
+                     std::span<const std::uint8_t> colour, int step_units) {
+  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+    const GridShape& g = m.shapes[l];
+    if (g.empty())
+      continue;
+    for (int j = 0; j < g.height; ++j) {
+      const std::size_t coarse_row =
+          pixel(lm.atlas.boxes[l], lm.atlas.width, 0, lm.rows[l][std::size_t(j)]);
+      for (int i = 0; i < g.width; ++i) {
+        const std::size_t k = pixel(m.atlas.boxes[l], m.atlas.width, i, j);
+        const std::size_t b = coarse_row + std::size_t(lm.cols[l][std::size_t(i)]);
+        m.state_radius[k] = std::uint16_t(
+            std::clamp(int(m.state_radius[k]) + (int(radius[b]) - 128) * step_units, 0, 65535));
+        for (std::size_t ch = 0; ch < 3; ++ch)
+          m.state_colour[3 * k + ch] = std::uint8_t(
+              std::clamp(int(m.state_colour[3 * k + ch]) + int(colour[3 * b + ch]) - 128, 0, 255));
+      }
+    }
+  }
 }
 
 void check_atlas(const AtlasLayout& a, ByteReader* r) {
@@ -114,6 +192,8 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("depth step " + std::to_string(o.depth_step_mm) + " mm is not in 0.1..25.5");
   if (o.occupancy_level < 1 || o.occupancy_level > 100)
     bad("occupancy level " + std::to_string(o.occupancy_level) + " is not in 1..100");
+  if (!(o.dead_zone >= 0 && o.dead_zone <= 4))
+    bad("dead zone " + std::to_string(o.dead_zone) + " steps is not in 0..4");
   if (!(o.nearest_reach_m >= 0))
     bad("the nearest-link reach must be >= 0");
   if (o.png.level < 0 || o.png.level > 9)
@@ -128,8 +208,10 @@ struct SkelEncoder::Scratch {
   std::vector<int> link;
   std::vector<float> h, theta, r;
   // Per fine atlas pixel: the frame's points.
-  std::vector<float> sum_r;
+  std::vector<float> sum_r, sum_u, sum_v;  // radius, position within the cell (0..1)
   std::vector<std::uint32_t> sum_rgb, count;
+  std::vector<float> cell_r, cell_u, cell_v, cell_rgb;  // the means
+  std::vector<float> centred_r, centred_rgb;            // at the cell's centre
   std::vector<LevelMap> levels;  // cached for the model, by level (index level - 1)
   std::vector<bool> have_level;
   std::vector<std::uint8_t> image8, rgb, bits, section, best, trial;
@@ -244,25 +326,14 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
   stats.dropped_points = n - stats.coded_points;
 }
 
-namespace {
-
-int cell_column(float theta, int width) {
-  return std::clamp(int(theta * float(width / (2 * M_PI))), 0, width - 1);
-}
-
-int cell_row(float h, const GridShape& g) {
-  const float span = g.h_max_m - g.h_min_m;
-  if (!(span > 0))
-    return 0;
-  return std::clamp(int((h - g.h_min_m) / span * float(g.height)), 0, g.height - 1);
-}
-
-}  // namespace
+namespace {}  // namespace
 
 void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) {
   Scratch& s = *scratch_;
   const std::size_t pixels = m.atlas.pixels();
   s.sum_r.assign(pixels, 0);
+  s.sum_u.assign(pixels, 0);
+  s.sum_v.assign(pixels, 0);
   s.sum_rgb.assign(3 * pixels, 0);
   s.count.assign(pixels, 0);
   const std::uint8_t* rgb = cloud.rgb().data();
@@ -273,13 +344,100 @@ void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) 
     const GridShape& g = m.shapes[std::size_t(l)];
     if (g.empty())
       continue;
-    const std::size_t k = pixel(m.atlas.boxes[std::size_t(l)], m.atlas.width,
-                                cell_column(s.theta[i], g.width), cell_row(s.h[i], g));
+    // Position within the grid in cells; the cell is its integer part.
+    const float x = s.theta[i] * float(g.width / (2 * M_PI));
+    const float span = g.h_max_m - g.h_min_m;
+    const float y = span > 0 ? (s.h[i] - g.h_min_m) / span * float(g.height) : 0.0f;
+    const int col = std::clamp(int(x), 0, g.width - 1), row = std::clamp(int(y), 0, g.height - 1);
+    const std::size_t k = pixel(m.atlas.boxes[std::size_t(l)], m.atlas.width, col, row);
     s.sum_r[k] += s.r[i];
+    s.sum_u[k] += std::clamp(x - float(col), 0.0f, 1.0f);
+    s.sum_v[k] += std::clamp(y - float(row), 0.0f, 1.0f);
     s.sum_rgb[3 * k] += rgb[3 * i];
     s.sum_rgb[3 * k + 1] += rgb[3 * i + 1];
     s.sum_rgb[3 * k + 2] += rgb[3 * i + 2];
     ++s.count[k];
+  }
+  // Each filled cell's radius and colour at its centre: the mean of its points moved from their
+  // mean position to the centre along the gradient that the neighbouring cells' means show
+  // (the points sample a cell at different places in every frame; without this, that shows as
+  // noise in the residuals).
+  s.cell_r.assign(pixels, 0);
+  s.cell_rgb.assign(3 * pixels, 0);
+  s.cell_u.assign(pixels, 0.5f);
+  s.cell_v.assign(pixels, 0.5f);
+  for (std::size_t k = 0; k < pixels; ++k)
+    if (const std::uint32_t c = s.count[k]) {
+      const float inv = 1.0f / float(c);
+      s.cell_r[k] = s.sum_r[k] * inv;
+      s.cell_u[k] = s.sum_u[k] * inv;
+      s.cell_v[k] = s.sum_v[k] * inv;
+      for (std::size_t ch = 0; ch < 3; ++ch)
+        s.cell_rgb[3 * k + ch] = float(s.sum_rgb[3 * k + ch]) * inv;
+    }
+  s.centred_r.assign(pixels, 0);
+  s.centred_rgb.assign(3 * pixels, 0);
+  const float limit = float(kCentringLimit);
+  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+    const GridShape& g = m.shapes[l];
+    if (g.empty())
+      continue;
+    const AtlasBox& box = m.atlas.boxes[l];
+    for (int j = 0; j < g.height; ++j)
+      for (int i = 0; i < g.width; ++i) {
+        const std::size_t k = pixel(box, m.atlas.width, i, j);
+        if (!s.count[k])
+          continue;
+        float r = s.cell_r[k];
+        float c[3] = {s.cell_rgb[3 * k], s.cell_rgb[3 * k + 1], s.cell_rgb[3 * k + 2]};
+        // Along each grid direction: the slope between the neighbours' means (their positions
+        // in cells), or between this cell and the one neighbour there is.
+        for (int axis = 0; axis < 2; ++axis) {
+          const float own = axis == 0 ? float(i) + s.cell_u[k] : float(j) + s.cell_v[k];
+          std::ptrdiff_t lo = -1, hi = -1;
+          float plo = 0, phi = 0;
+          for (int side = -1; side <= 1; side += 2) {
+            int ni = i, nj = j;
+            if (axis == 0)
+              ni = (i + side + g.width) % g.width;
+            else
+              nj = j + side;
+            if (nj < 0 || nj >= g.height || (axis == 0 && g.width < 3))
+              continue;
+            const std::size_t n = pixel(box, m.atlas.width, ni, nj);
+            if (!s.count[n] || std::abs(s.cell_r[n] - r) > limit)
+              continue;
+            const float pos = axis == 0 ? float(i + side) + s.cell_u[n] : float(nj) + s.cell_v[n];
+            if (side < 0) {
+              lo = std::ptrdiff_t(n);
+              plo = pos;
+            } else {
+              hi = std::ptrdiff_t(n);
+              phi = pos;
+            }
+          }
+          std::size_t a = k, b = k;
+          float pa = own, pb = own;
+          if (lo >= 0) {
+            a = std::size_t(lo);
+            pa = plo;
+          }
+          if (hi >= 0) {
+            b = std::size_t(hi);
+            pb = phi;
+          }
+          if (a == b || !(pb - pa > 0.25f))
+            continue;
+          const float shift = 0.5f - (axis == 0 ? s.cell_u[k] : s.cell_v[k]);
+          const float t = shift / (pb - pa);
+          r += t * (s.cell_r[b] - s.cell_r[a]);
+          for (std::size_t ch = 0; ch < 3; ++ch)
+            c[ch] += t * (s.cell_rgb[3 * b + ch] - s.cell_rgb[3 * a + ch]);
+        }
+        s.centred_r[k] = r;
+        for (std::size_t ch = 0; ch < 3; ++ch)
+          s.centred_rgb[3 * k + ch] = std::clamp(c[ch], 0.0f, 255.0f);
+      }
   }
 }
 
@@ -424,7 +582,7 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
 
 void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& stats) {
   Scratch& s = *scratch_;
-  const SkelModel& m = *model_;
+  SkelModel& m = *model_;
   const int level = options_.residual_level;
   stats.residual_level = level;
   begin_frame(out, SkelFrameType::kDelta, next_frame_);
@@ -453,42 +611,32 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
   w.u8(std::uint8_t(level));
   if (level > 0 && m.atlas.pixels() > 0) {
     const int occupancy_level = std::min(options_.occupancy_level, level);
-    const int step_units = int(std::lround(options_.depth_step_mm * 1e-3 / kRadiusStep));  // 0.1 mm
+    const int step_units = int(std::lround(options_.depth_step_mm * 1e-3 / kRadiusStep));
     w.u8(std::uint8_t(occupancy_level));
     w.u8(std::uint8_t(step_units));
     const std::size_t shapes = m.shapes.size();
-    // Occupancy: per block, whether it holds points now, against whether the model's does.
+    // Occupancy: per block, whether it holds points now, against the last frame's blocks.
     {
       const LevelMap& om = s.level(m, occupancy_level);
-      s.bits.assign((om.blocks + 7) / 8, 0);
-      std::size_t bit = 0;
-      std::vector<std::uint8_t> now, before;
+      std::vector<std::uint8_t> now(om.blocks, 0);
       for (std::size_t l = 0; l < shapes; ++l) {
         const GridShape& g = m.shapes[l];
-        if (g.empty())
-          continue;
-        const int cw = scaled_side(g.width, occupancy_level),
-                  ch = scaled_side(g.height, occupancy_level);
-        now.assign(std::size_t(cw) * std::size_t(ch), 0);
-        before.assign(now.size(), 0);
-        const AtlasBox& box = m.atlas.boxes[l];
         for (int j = 0; j < g.height; ++j)
-          for (int i = 0; i < g.width; ++i) {
-            const std::size_t k = pixel(box, m.atlas.width, i, j);
-            const std::size_t b = std::size_t(om.rows[l][std::size_t(j)]) * std::size_t(cw) +
-                                  std::size_t(om.cols[l][std::size_t(i)]);
-            now[b] |= s.count[k] > 0;
-            before[b] |= m.occupied[k];
-          }
-        for (std::size_t b = 0; b < now.size(); ++b, ++bit)
-          if (now[b] != before[b])
-            s.bits[bit / 8] |= std::uint8_t(1u << (bit % 8));
+          for (int i = 0; i < g.width; ++i)
+            now[om.block(l, i, j)] |= s.count[pixel(m.atlas.boxes[l], m.atlas.width, i, j)] > 0;
       }
+      const std::vector<std::uint8_t> before = previous_blocks(m, om);
+      s.bits.assign((om.blocks + 7) / 8, 0);
+      for (std::size_t b = 0; b < om.blocks; ++b)
+        if (now[b] != before[b])
+          s.bits[b / 8] |= std::uint8_t(1u << (b % 8));
       deflate_bits(s.bits, s.section);
       w.block(s.section);
       stats.occupancy_bytes = s.section.size() + 4;
+      apply_occupancy(m, om, std::move(now));
     }
-    // Residuals at the level's grid.
+    // Residuals at the level's grid: this frame minus the state, averaged over the fine cells
+    // that hold points now.
     const LevelMap& lm = s.level(m, level);
     const std::size_t coarse = lm.atlas.pixels();
     std::vector<float> sum_r(coarse, 0), sum_c(3 * coarse, 0);
@@ -502,33 +650,31 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
       for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
           const std::size_t k = pixel(box, m.atlas.width, i, j);
-          const std::uint32_t c = s.count[k];
-          if (!c)
+          if (!s.count[k])
             continue;
           const std::size_t b =
               pixel(cbox, lm.atlas.width, lm.cols[l][std::size_t(i)], lm.rows[l][std::size_t(j)]);
-          sum_r[b] += s.sum_r[k] / float(c) / float(kRadiusStep) - float(m.predicted_radius[k]);
+          sum_r[b] += s.centred_r[k] / float(kRadiusStep) - float(m.state_radius[k]);
           for (std::size_t ch = 0; ch < 3; ++ch)
-            sum_c[3 * b + ch] +=
-                float(s.sum_rgb[3 * k + ch]) / float(c) - float(m.colour[3 * k + ch]);
+            sum_c[3 * b + ch] += s.centred_rgb[3 * k + ch] - float(m.state_colour[3 * k + ch]);
           ++n[b];
         }
     }
     s.image8.assign(coarse, kResidualZero);
     s.rgb.assign(3 * coarse, kResidualZero);
-    std::vector<std::uint8_t> mask(coarse, 0);
     for (std::size_t b = 0; b < coarse; ++b) {
       if (!n[b])
         continue;
-      mask[b] = 1;
       const float inv = 1.0f / float(n[b]);
-      s.image8[b] = std::uint8_t(
-          std::clamp<long>(std::lround(sum_r[b] * inv / float(step_units)), -127, 127) + 128);
+      // Dead zone: a residual within dead_zone steps of 0 is 0 (the input's own noise).
+      const float v = sum_r[b] * inv / float(step_units);
+      const float dz = float(options_.dead_zone);
+      const long q = std::lround(std::copysign(std::max(std::abs(v) - dz, 0.0f), v));
+      s.image8[b] = std::uint8_t(std::clamp<long>(q, -127, 127) + 128);
       for (std::size_t ch = 0; ch < 3; ++ch)
         s.rgb[3 * b + ch] =
             std::uint8_t(std::clamp<long>(std::lround(sum_c[3 * b + ch] * inv), -128, 127) + 128);
     }
-    fill_empty_cells<std::uint8_t>(lm.atlas, mask, s.rgb, 3, true);
     s.section.clear();
     encode_png_gray8(s.image8, lm.atlas.width, lm.atlas.height, s.section, options_.png);
     w.block(s.section);
@@ -537,6 +683,9 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
     jpeg_.encode(s.rgb, lm.atlas.width, lm.atlas.height, options_.jpeg_quality, s.section);
     w.block(s.section);
     stats.colour_bytes = s.section.size() + 4;
+    // The decoder's colours, not ours.
+    jpeg_.decode(s.section, lm.atlas.width, lm.atlas.height, s.rgb);
+    apply_residuals(m, lm, s.image8, s.rgb, step_units);
   }
   end_frame(out);
 }
@@ -545,6 +694,8 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
 // Decoder
 
 struct SkelDecoder::Scratch {
+  std::vector<float> radius_m;    // per fine atlas pixel, of the frame
+  std::vector<std::uint8_t> rgb;  // ... and its colour
   std::vector<LevelMap> levels;
   std::vector<bool> have_level;
   std::vector<std::uint8_t> bits, radius_residual, colour_residual;
@@ -562,7 +713,19 @@ struct SkelDecoder::Scratch {
   }
 };
 
-SkelDecoder::SkelDecoder() : scratch_(std::make_unique<Scratch>()) {}
+SkelDecoder::SkelDecoder(const SkelDecoderOptions& options)
+    : scratch_(std::make_unique<Scratch>()) {
+  set_options(options);
+}
+
+void SkelDecoder::set_options(const SkelDecoderOptions& options) {
+  if (options.upsample < 1 || options.upsample > 4)
+    throw core::Error("tiskeldec: upsample " + std::to_string(options.upsample) +
+                      " is not in 1..4");
+  if (!(options.blend_limit_m >= 0))
+    throw core::Error("tiskeldec: the blend limit must be >= 0");
+  options_ = options;
+}
 SkelDecoder::~SkelDecoder() = default;
 
 void SkelDecoder::reset() {
@@ -663,14 +826,12 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   out.skeleton = skeleton;
   out.pose = dequantise_pose(pose);
   out.link_transforms = core::forward_kinematics(*skeleton, out.pose);
-  // A key frame shows the model as it is.
-  scratch_->on = model_->occupied;
-  reconstruct(out.link_transforms, 0, 0, out.cloud);
+  reconstruct(out.link_transforms, out.cloud);
 }
 
 void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& out) {
   Scratch& s = *scratch_;
-  const SkelModel& m = *model_;
+  SkelModel& m = *model_;
   const std::uint32_t key = r.u32("key frame number");
   if (key != m.key_frame)
     r.fail("the frame refers to key frame " + std::to_string(key) + ", the model is key frame " +
@@ -684,14 +845,15 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
   if (level > 100)
     r.fail("residual level " + std::to_string(level) + " is not in 0..100");
   const std::size_t pixels = m.atlas.pixels();
-  int step_units = 0;
+  int step_units = 0, occupancy_level = 0;
+  std::vector<std::uint8_t> now;
+  const LevelMap* lm = nullptr;
   if (level > 0 && pixels > 0) {
-    const int occupancy_level = r.u8("occupancy level");
+    occupancy_level = r.u8("occupancy level");
     step_units = r.u8("depth step");
     if (occupancy_level < 1 || occupancy_level > level || step_units < 1)
       r.fail("occupancy level " + std::to_string(occupancy_level) + " or depth step " +
              std::to_string(step_units) + " is out of range");
-    // Occupancy blocks.
     const LevelMap& om = s.level(m, occupancy_level);
     s.bits.assign((om.blocks + 7) / 8, 0);
     const auto packed = r.block("occupancy");
@@ -699,48 +861,28 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
     if (uncompress(s.bits.data(), &size, packed.data(), uLong(packed.size())) != Z_OK ||
         size != s.bits.size())
       r.fail("the occupancy mask does not inflate to " + std::to_string(s.bits.size()) + " bytes");
-    s.on.assign(pixels, 0);
-    std::size_t bit = 0;
-    std::vector<std::uint8_t> model_any, now;
-    for (std::size_t l = 0; l < m.shapes.size(); ++l) {
-      const GridShape& g = m.shapes[l];
-      if (g.empty())
-        continue;
-      const int cw = scaled_side(g.width, occupancy_level),
-                ch = scaled_side(g.height, occupancy_level);
-      model_any.assign(std::size_t(cw) * std::size_t(ch), 0);
-      const AtlasBox& box = m.atlas.boxes[l];
-      for (int j = 0; j < g.height; ++j)
-        for (int i = 0; i < g.width; ++i)
-          model_any[std::size_t(om.rows[l][std::size_t(j)]) * std::size_t(cw) +
-                    std::size_t(om.cols[l][std::size_t(i)])] |=
-              m.occupied[pixel(box, m.atlas.width, i, j)];
-      now.resize(model_any.size());
-      for (std::size_t b = 0; b < now.size(); ++b, ++bit)
-        now[b] = model_any[b] ^ ((s.bits[bit / 8] >> (bit % 8)) & 1);
-      for (int j = 0; j < g.height; ++j)
-        for (int i = 0; i < g.width; ++i) {
-          const std::size_t b = std::size_t(om.rows[l][std::size_t(j)]) * std::size_t(cw) +
-                                std::size_t(om.cols[l][std::size_t(i)]);
-          const std::size_t k = pixel(box, m.atlas.width, i, j);
-          s.on[k] = now[b] && (m.occupied[k] || !model_any[b]);
-        }
-    }
-    const LevelMap& lm = s.level(m, level);
-    s.radius_residual.resize(lm.atlas.pixels());
-    s.colour_residual.resize(3 * lm.atlas.pixels());
+    now = previous_blocks(m, om);
+    for (std::size_t b = 0; b < om.blocks; ++b)
+      now[b] ^= (s.bits[b / 8] >> (b % 8)) & 1;
+    lm = &s.level(m, level);
+    s.radius_residual.resize(lm->atlas.pixels());
+    s.colour_residual.resize(3 * lm->atlas.pixels());
     try {
-      decode_png_gray8(r.block("radius residual"), lm.atlas.width, lm.atlas.height,
+      decode_png_gray8(r.block("radius residual"), lm->atlas.width, lm->atlas.height,
                        s.radius_residual);
-      jpeg_.decode(r.block("colour residual"), lm.atlas.width, lm.atlas.height, s.colour_residual);
+      jpeg_.decode(r.block("colour residual"), lm->atlas.width, lm->atlas.height,
+                   s.colour_residual);
     } catch (const core::Error& e) {
       r.fail(std::string("residual maps: ") + e.what());
     }
-  } else {
-    s.on = m.occupied;
   }
   if (r.remaining() != 0)
     r.fail(std::to_string(r.remaining()) + " bytes left after the delta frame");
+  // Everything read and checked: now the state moves.
+  if (lm) {
+    apply_occupancy(m, s.level(m, occupancy_level), std::move(now));
+    apply_residuals(m, *lm, s.radius_residual, s.colour_residual, step_units);
+  }
   before_ = previous_;
   previous_ = pose;
   ++poses_since_key_;
@@ -749,22 +891,33 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
   out.skeleton = m.skeleton;
   out.pose = dequantise_pose(pose);
   out.link_transforms = core::forward_kinematics(*m.skeleton, out.pose);
-  reconstruct(out.link_transforms, pixels > 0 ? level : 0, step_units, out.cloud);
+  reconstruct(out.link_transforms, out.cloud);
 }
 
-void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms, int level,
-                              int step_units, core::PointCloud& cloud) {
+void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms,
+                              core::PointCloud& cloud) {
   Scratch& s = *scratch_;
   const SkelModel& m = *model_;
+  const int u = options_.upsample;
+  // Every shown cell's radius (metres) and colour: the state's.
+  const std::size_t pixels = m.atlas.pixels();
+  s.radius_m.resize(pixels);
   std::size_t n = 0;
-  for (const std::uint8_t v : s.on)
-    n += v;
+  for (std::size_t k = 0; k < pixels; ++k)
+    if (m.on[k]) {
+      ++n;
+      s.radius_m[k] = float(m.state_radius[k] * kRadiusStep);
+    }
+  const std::span<const std::uint8_t> colour = m.state_colour;
   cloud.set_has_cluster(false);
-  cloud.resize(n);
+  cloud.resize(n * std::size_t(u) * std::size_t(u));
   float* xyz = cloud.xyz().data();
   std::uint8_t* rgb = cloud.rgb().data();
-  const LevelMap* lm = level > 0 ? &s.level(m, level) : nullptr;
+  const float blend = float(options_.blend_limit_m);
   std::vector<Eigen::Vector3f> dirs;
+  std::vector<float> offsets(static_cast<std::size_t>(u));
+  for (int a = 0; a < u; ++a)
+    offsets[std::size_t(a)] = (float(a) + 0.5f) / float(u) - 0.5f;
   std::size_t out = 0;
   for (std::size_t l = 0; l < m.shapes.size(); ++l) {
     const GridShape& g = m.shapes[l];
@@ -774,42 +927,62 @@ void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms, 
     const Eigen::Matrix3f rot = transforms[l].linear().cast<float>();
     const Eigen::Vector3f origin = (transforms[l] * f.origin_m.cast<double>()).cast<float>();
     const Eigen::Vector3f axis = rot * f.axis, e1 = rot * f.e1, e2 = rot * f.e2;
-    dirs.resize(std::size_t(g.width));
-    for (int i = 0; i < g.width; ++i) {
-      const double t = 2 * M_PI * (i + 0.5) / g.width;
+    const int sub_columns = g.width * u;
+    dirs.resize(std::size_t(sub_columns));
+    for (int i = 0; i < sub_columns; ++i) {
+      const double t = 2 * M_PI * (i + 0.5) / sub_columns;
       dirs[std::size_t(i)] = float(std::cos(t)) * e1 + float(std::sin(t)) * e2;
     }
-    const float dh = (g.h_max_m - g.h_min_m) / float(g.height);
+    const float dh = (g.h_max_m - g.h_min_m) / float(g.height * u);
     const AtlasBox& box = m.atlas.boxes[l];
-    for (int j = 0; j < g.height; ++j) {
-      const Eigen::Vector3f base = origin + (g.h_min_m + (float(j) + 0.5f) * dh) * axis;
-      const std::size_t row = pixel(box, m.atlas.width, 0, j);
-      std::size_t coarse_row = 0;
-      if (lm)
-        coarse_row = pixel(lm->atlas.boxes[l], lm->atlas.width, 0, lm->rows[l][std::size_t(j)]);
+    const int aw = m.atlas.width;
+    // A neighbour cell blends in when it is filled and its surface is near this one's.
+    auto neighbour = [&](int i, int j, float r) -> std::ptrdiff_t {
+      if (j < 0 || j >= g.height)
+        return -1;
+      i = (i + g.width) % g.width;
+      const std::size_t k = pixel(box, aw, i, j);
+      return m.on[k] && std::abs(s.radius_m[k] - r) <= blend ? std::ptrdiff_t(k) : -1;
+    };
+    for (int j = 0; j < g.height; ++j)
       for (int i = 0; i < g.width; ++i) {
-        const std::size_t k = row + std::size_t(i);
-        if (!s.on[k])
+        const std::size_t k = pixel(box, aw, i, j);
+        if (!m.on[k])
           continue;
-        int radius = m.predicted_radius[k];
-        int c[3] = {m.colour[3 * k], m.colour[3 * k + 1], m.colour[3 * k + 2]};
-        if (lm) {
-          const std::size_t b = coarse_row + std::size_t(lm->cols[l][std::size_t(i)]);
-          radius += (int(s.radius_residual[b]) - 128) * step_units;
-          for (int ch = 0; ch < 3; ++ch)
-            c[ch] =
-                std::clamp(c[ch] + int(s.colour_residual[3 * b + std::size_t(ch)]) - 128, 0, 255);
-        }
-        const Eigen::Vector3f p =
-            base + float(std::max(radius, 0) * kRadiusStep) * dirs[std::size_t(i)];
-        xyz[3 * out] = p.x();
-        xyz[3 * out + 1] = p.y();
-        xyz[3 * out + 2] = p.z();
-        for (int ch = 0; ch < 3; ++ch)
-          rgb[3 * out + std::size_t(ch)] = std::uint8_t(c[ch]);
-        ++out;
+        const float r = s.radius_m[k];
+        for (int b = 0; b < u; ++b)
+          for (int a = 0; a < u; ++a) {
+            float radius = r;
+            float c[3] = {float(colour[3 * k]), float(colour[3 * k + 1]), float(colour[3 * k + 2])};
+            if (u > 1) {
+              // Bilinear between this cell and the three towards the sub-cell.
+              const float ox = offsets[std::size_t(a)], oy = offsets[std::size_t(b)];
+              const int sx = ox < 0 ? -1 : 1, sy = oy < 0 ? -1 : 1;
+              const float wx = std::abs(ox), wy = std::abs(oy);
+              const std::ptrdiff_t nb[3] = {neighbour(i + sx, j, r), neighbour(i, j + sy, r),
+                                            neighbour(i + sx, j + sy, r)};
+              const float w[3] = {wx * (1 - wy), (1 - wx) * wy, wx * wy};
+              float wsum = (1 - wx) * (1 - wy);
+              radius *= wsum;
+              for (float& v : c)
+                v *= wsum;
+              for (int q = 0; q < 3; ++q) {
+                const std::size_t kk = nb[q] >= 0 ? std::size_t(nb[q]) : k;
+                radius += w[q] * s.radius_m[kk];
+                for (int ch = 0; ch < 3; ++ch)
+                  c[ch] += w[q] * float(colour[3 * kk + std::size_t(ch)]);
+              }
+            }
+            const Eigen::Vector3f p = origin + (g.h_min_m + (float(j * u + b) + 0.5f) * dh) * axis +
+                                      radius * dirs[std::size_t(i * u + a)];
+            xyz[3 * out] = p.x();
+            xyz[3 * out + 1] = p.y();
+            xyz[3 * out + 2] = p.z();
+            for (int ch = 0; ch < 3; ++ch)
+              rgb[3 * out + std::size_t(ch)] = std::uint8_t(c[ch] + 0.5f);
+            ++out;
+          }
       }
-    }
   }
 }
 

@@ -52,11 +52,14 @@ enum class UnexplainedPoints : std::uint8_t {
 
 struct SkelEncoderOptions {
   int residual_level = 100;     // 0..100 % of the model grid's cells; 0: motion only
-  int jpeg_quality = 85;        // colour residuals, 1..100
+  int jpeg_quality = 40;        // colour residuals, 1..100
   int model_jpeg_quality = 90;  // the key frames' colour maps, 1..100
-  double depth_step_mm = 1.0;   // step of the radius residuals, 0.1..25.5
+  double depth_step_mm = 2.0;   // step of the radius residuals, 0.1..25.5
+  // A radius residual is shrunk towards 0 by this many steps before rounding (0..4): changes
+  // within the input's own noise cost nothing.
+  double dead_zone = 1.0;
   // Occupancy blocks are the cells of the grid at min(occupancy_level, residual_level) %.
-  int occupancy_level = 25;  // 1..100
+  int occupancy_level = 12;  // 1..100
   UnexplainedPoints unexplained = UnexplainedPoints::kNearestLink;
   double nearest_reach_m = 0.15;
   skeleton::SegmentationOptions segmentation;
@@ -91,6 +94,13 @@ struct SkelModel {
   std::vector<std::uint8_t> occupied;           // radius != 0
   std::vector<std::uint8_t> colour;             // RGB per atlas pixel, as decoded
   std::size_t cells = 0;                        // filled
+  // The running state (identical at both ends): the model after a key frame; each delta frame
+  // with residuals adds them to every cell and says which cells are shown.
+  std::vector<std::uint16_t> state_radius;  // per atlas pixel, kRadiusStep units
+  std::vector<std::uint8_t> state_colour;   // RGB per atlas pixel
+  std::vector<std::uint8_t> on;             // per atlas pixel: shown in the last frame
+  int blocks_level = 0;                     // the last delta frame's occupancy level (0: none)
+  std::vector<std::uint8_t> blocks;         // ... and its blocks, in link order
 };
 
 class SkelEncoder {
@@ -155,9 +165,21 @@ struct SkelDecodedFrame {
   core::PointCloud cloud;
 };
 
+struct SkelDecoderOptions {
+  // Points per cell side: each filled cell becomes upsample x upsample points, spread over the
+  // cell, their radius and colour interpolated (bilinearly) from the neighbouring filled cells
+  // whose radius is within blend_limit_m of this one's (a cell across a fold or an edge keeps
+  // its own). 1: one point per cell, at its centre.
+  int upsample = 2;  // 1..4
+  double blend_limit_m = 0.02;
+};
+
 class SkelDecoder {
  public:
-  SkelDecoder();
+  // Throws core::Error for options out of range.
+  explicit SkelDecoder(const SkelDecoderOptions& options = {});
+  const SkelDecoderOptions& options() const { return options_; }
+  void set_options(const SkelDecoderOptions& options);
   ~SkelDecoder();
   SkelDecoder(const SkelDecoder&) = delete;
   SkelDecoder& operator=(const SkelDecoder&) = delete;
@@ -179,9 +201,9 @@ class SkelDecoder {
   struct Scratch;
   void decode_key(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out);
   void decode_delta(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out);
-  void reconstruct(const std::vector<Eigen::Isometry3d>& transforms, int level, int step_units,
-                   core::PointCloud& cloud);
+  void reconstruct(const std::vector<Eigen::Isometry3d>& transforms, core::PointCloud& cloud);
 
+  SkelDecoderOptions options_;
   std::optional<SkelModel> model_;
   bool chain_ok_ = false;  // the next delta frame may follow
   std::uint32_t last_frame_ = 0;

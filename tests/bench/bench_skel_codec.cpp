@@ -32,6 +32,7 @@
 #include "common/tracking_sources.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
+#include "metrics/cloud_quality.h"
 #include "metrics/frame_quality.h"
 #include "skeleton/tracker.h"
 
@@ -45,6 +46,8 @@ struct Options {
   std::vector<int> levels = {0, 25, 50, 100};
   bool true_pose = false;
   int key_interval = 0;
+  ti::codec::SkelEncoderOptions encoder;
+  ti::codec::SkelDecoderOptions decoder;
 };
 
 double median(std::vector<double> v) {
@@ -76,6 +79,16 @@ int main(int argc, char** argv) {
       o.start_s = std::atof(argv[++i]);
     else if (a == "--key-interval" && v)
       o.key_interval = std::atoi(argv[++i]);
+    else if (a == "--jpeg-quality" && v)
+      o.encoder.jpeg_quality = std::atoi(argv[++i]);
+    else if (a == "--depth-step" && v)
+      o.encoder.depth_step_mm = std::atof(argv[++i]);
+    else if (a == "--dead-zone" && v)
+      o.encoder.dead_zone = std::atof(argv[++i]);
+    else if (a == "--occupancy-level" && v)
+      o.encoder.occupancy_level = std::atoi(argv[++i]);
+    else if (a == "--upsample" && v)
+      o.decoder.upsample = std::atoi(argv[++i]);
     else if (a == "--pose" && v) {
       const std::string_view p = argv[++i];
       o.true_pose = p == "true";
@@ -147,10 +160,10 @@ int main(int argc, char** argv) {
         "fg PSNR dB | D1 dB | points out/in | encode ms | decode ms |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const int level : o.levels) {
-      ti::codec::SkelEncoderOptions eo;
+      ti::codec::SkelEncoderOptions eo = o.encoder;
       eo.residual_level = level;
       ti::codec::SkelEncoder encoder(tracker.skeleton(), eo);
-      ti::codec::SkelDecoder decoder;
+      ti::codec::SkelDecoder decoder(o.decoder);
       std::vector<std::uint8_t> bytes;
       ti::codec::SkelDecodedFrame decoded;
       ti::metrics::QualitySummary quality;
@@ -176,6 +189,16 @@ int main(int argc, char** argv) {
         if (st.key) {
           key_bytes = double(bytes.size());
           key_quality.add(ti::metrics::compare_frame(f.cloud, decoded.cloud, {}));
+          const ti::metrics::CloudQuality q = ti::metrics::cloud_quality(f.cloud, decoded.cloud);
+          std::fprintf(
+              stderr,
+              "key frame %d: %zu points of %zu; reference to decoded mean %.2f, p95 "
+              "%.2f, max %.1f mm; decoded to reference mean %.2f, p95 %.2f mm; RGB "
+              "PSNR %.1f dB\n",
+              i, decoded.cloud.size(), f.cloud.size(), 1e3 * q.reference_to_test.mean_distance_m,
+              1e3 * q.reference_to_test.p95_distance_m, 1e3 * q.reference_to_test.max_distance_m,
+              1e3 * q.test_to_reference.mean_distance_m, 1e3 * q.test_to_reference.p95_distance_m,
+              q.rgb_psnr_db);
           continue;
         }
         occ += double(st.occupancy_bytes);
