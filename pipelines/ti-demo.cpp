@@ -3,17 +3,21 @@
 // It films the synthetic studio's performer with all 12 clusters of the virtual rig
 // (12 x tistudiosrc), computes every cluster's depth and registered colour (12 x titrinocular,
 // which first learn the empty studio from 10 frames), fuses the clusters into one point cloud
-// per frame (tifuse) and writes the clouds as PLY files (tiplyenc). It prints progress while it
-// runs and, at the end, what it made: clouds, points, time per stage, and how far the fused
-// points lie from the performer's true surface (the studio knows it). Then it reads the files
-// back to check them. Later stages (compression, rendering) join this job as they are built.
+// per frame (tifuse) and writes the clouds as PLY files (tiplyenc). The same clouds go through
+// the skeleton codec (tiskelenc tracks the skeleton from the studio's first pose and codes
+// motion plus residuals; tiskeldec decodes them) and ticompare measures the decoded clouds
+// against the fused ones. It prints, per second of stream, the coded size, the compression
+// ratio and the rendered PSNR and, at the end, what it made: clouds, points, time per stage,
+// how far the fused points lie from the performer's true surface (the studio knows it), and the
+// codec's figures over the whole stream. Then it reads the PLY files back to check them.
 //
 // Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--body B] [--seed S]
-//                [--truth]
+//                [--truth] [--residual-level L] [--key-frame-interval K]
 #include <gst/gst.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -46,6 +50,27 @@ struct Options {
   std::string body;
   unsigned long long seed = 0;
   bool truth = false;
+  int residual_level = 25;
+  int key_interval = 150;
+};
+
+// The codec's figures of one second of stream (15 frames), from the bus messages.
+struct Second {
+  int frames = 0, key_frames = 0;
+  double bytes = 0, raw_bytes = 0;
+  int measured = 0;
+  double psnr_db = 0, foreground_psnr_db = 0;  // sums over the measured frames
+
+  void print(int index) const {
+    std::printf("  second %d: %d frames (%d key), %.1f kB per frame, ratio %.0f:1, %.2f Mbit/s",
+                index, frames, key_frames, frames ? bytes / frames / 1e3 : 0.0,
+                bytes > 0 ? raw_bytes / bytes : 0.0, bytes * 8 / 1e6 * 15 / std::max(frames, 1));
+    if (measured)
+      std::printf(", PSNR %.2f dB (foreground %.2f dB)", psnr_db / measured,
+                  foreground_psnr_db / measured);
+    std::printf("\n");
+    std::fflush(stdout);
+  }
 };
 
 // What the probe on the fused clouds sees (streaming thread; read after the pipeline stopped).
@@ -110,15 +135,23 @@ bool parse(int argc, char** argv, Options& o) {
       o.seed = std::strtoull(v, nullptr, 10);
     } else if (a == "--truth") {
       o.truth = true;
+    } else if (a == "--residual-level" && (v = value())) {
+      o.residual_level = std::atoi(v);
+    } else if (a == "--key-frame-interval" && (v = value())) {
+      o.key_interval = std::atoi(v);
     } else {
       std::fprintf(stderr,
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
-                   "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth]\n");
+                   "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth] "
+                   "[--residual-level 0..100] [--key-frame-interval K]\n");
       return false;
     }
   }
-  if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4) {
-    std::fprintf(stderr, "ti-demo: need --frames >= 1 and --width a multiple of 4 in 64..1280\n");
+  if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
+      o.residual_level > 100 || o.key_interval < 0) {
+    std::fprintf(stderr,
+                 "ti-demo: need --frames >= 1, --width a multiple of 4 in 64..1280, "
+                 "--residual-level in 0..100 and --key-frame-interval >= 0\n");
     return false;
   }
   return true;
@@ -180,8 +213,15 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  std::string launch = "tifuse name=fuse ! tiplyenc name=ply ! multifilesink location=" +
-                       quote_arg((clouds / "cloud-%04d.ply").string());
+  // The fused clouds: to PLY files, through the codec, and as the reference of the comparison.
+  std::string launch =
+      "tifuse name=fuse ! tee name=t ! queue ! tiplyenc name=ply ! multifilesink location=" +
+      quote_arg((clouds / "cloud-%04d.ply").string()) +
+      " t. ! queue ! tiskelenc name=enc residual-level=" + std::to_string(o.residual_level) +
+      " key-frame-interval=" + std::to_string(o.key_interval) +
+      " ! tiskeldec name=dec ! cmp.test t. ! queue ! cmp.reference ticompare name=cmp "
+      "geometry=false"
+      " ! fakesink";
   for (int i = 0; i < kClusters; ++i) {
     const std::string n = std::to_string(i);
     launch += " tistudiosrc name=studio" + n + " cluster=" + n +
@@ -207,17 +247,58 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ti-demo: cannot build the pipeline: %s\n", err ? err->message : "?");
     return 1;
   }
-  GstElement* ply = gst_bin_get_by_name(GST_BIN(pipeline), "ply");
-  GstPad* pad = gst_element_get_static_pad(ply, "sink");
+  // On the fused clouds, before the tee: the learning frames stop there.
+  GstElement* fused = gst_bin_get_by_name(GST_BIN(pipeline), "fuse");
+  GstPad* pad = gst_element_get_static_pad(fused, "src");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, on_cloud, &progress, nullptr);
   gst_object_unref(pad);
-  gst_object_unref(ply);
+  gst_object_unref(fused);
 
   progress.start = std::chrono::steady_clock::now();
   gst_element_set_state(pipeline, GST_STATE_PLAYING);
   GstBus* bus = gst_element_get_bus(pipeline);
-  GstMessage* msg = gst_bus_timed_pop_filtered(
-      bus, GST_CLOCK_TIME_NONE, (GstMessageType)(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
+  // The codec's and the comparison's messages, one line per second of stream.
+  Second second, total;
+  int seconds_printed = 0, compared = 0;
+  GstMessage* msg = nullptr;
+  for (;;) {
+    msg = gst_bus_timed_pop_filtered(
+        bus, GST_CLOCK_TIME_NONE,
+        (GstMessageType)(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_ELEMENT));
+    if (GST_MESSAGE_TYPE(msg) != GST_MESSAGE_ELEMENT)
+      break;
+    const GstStructure* st = gst_message_get_structure(msg);
+    if (gst_structure_has_name(st, "ti-skelenc")) {
+      guint64 bytes = 0, points = 0;
+      gboolean key = FALSE;
+      gst_structure_get_uint64(st, "bytes", &bytes);
+      gst_structure_get_uint64(st, "input-points", &points);
+      gst_structure_get_boolean(st, "key", &key);
+      for (Second* s : {&second, &total}) {
+        ++s->frames;
+        s->key_frames += key;
+        s->bytes += double(bytes);
+        s->raw_bytes += 15.0 * double(points);
+      }
+    } else if (gst_structure_has_name(st, "ti-compare")) {
+      double psnr = 0, fg = 0;
+      if (gst_structure_get_double(st, "psnr-db", &psnr) &&
+          gst_structure_get_double(st, "foreground-psnr-db", &fg) && std::isfinite(psnr)) {
+        for (Second* s : {&second, &total}) {
+          ++s->measured;
+          s->psnr_db += psnr;
+          s->foreground_psnr_db += fg;
+        }
+      }
+      if (++compared % 15 == 0) {
+        second.print(++seconds_printed);
+        second = Second{};
+      }
+    }
+    gst_message_unref(msg);
+  }
+  if (second.frames)
+    second.print(++seconds_printed);
   bool ok = true;
   if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR) {
     GError* e = nullptr;
@@ -244,6 +325,13 @@ int main(int argc, char** argv) {
       gst_object_unref(d);
     }
   }
+  GstElement* enc = gst_bin_get_by_name(GST_BIN(pipeline), "enc");
+  const double track_ms = stat_double(enc, "mean-track-ms"),
+               encode_ms = stat_double(enc, "mean-encode-ms");
+  gst_object_unref(enc);
+  GstElement* dec = gst_bin_get_by_name(GST_BIN(pipeline), "dec");
+  const double decode_ms = stat_double(dec, "mean-decode-ms");
+  gst_object_unref(dec);
   GstElement* fuse = gst_bin_get_by_name(GST_BIN(pipeline), "fuse");
   const double fuse_ms = stat_double(fuse, "cpu-ms-mean");
   const double clusters_mean = stat_double(fuse, "clusters-mean");
@@ -303,6 +391,17 @@ int main(int argc, char** argv) {
         "%.2f ms for all clusters\n",
         render_ms, depth_ms, fuse_ms);
   std::printf(
+      "  skeleton codec (residual level %d, a key frame every %d): %.1f kB per frame, ratio "
+      "%.0f:1, %.2f Mbit/s at 15 frames/s, %d key frames; rendered PSNR %.2f dB (foreground "
+      "%.2f dB) over %d frames; CPU per frame: tracking %.2f ms, coding %.2f ms, decoding "
+      "%.2f ms\n",
+      o.residual_level, o.key_interval, total.frames ? total.bytes / total.frames / 1e3 : 0.0,
+      total.bytes > 0 ? total.raw_bytes / total.bytes : 0.0,
+      total.bytes * 8 / 1e6 * 15 / std::max(total.frames, 1), total.key_frames,
+      total.measured ? total.psnr_db / total.measured : 0.0,
+      total.measured ? total.foreground_psnr_db / total.measured : 0.0, total.measured, track_ms,
+      encode_ms, decode_ms);
+  std::printf(
       "  distance to the true surface (1 in %zu points): median %.1f mm, mean %.1f "
       "mm, 95th percentile %.1f mm; %.1f %% of the points within 1 cm\n",
       kDistanceStride, d.median_m * 1e3, d.mean_m * 1e3, d.p95_m * 1e3,
@@ -311,9 +410,9 @@ int main(int argc, char** argv) {
               clouds.string().c_str(), o.frames - 1, files, file_points);
   std::printf("  rig file: %s (%s)\n", rig.string().c_str(),
               fs::exists(rig) ? "written by the studio" : "MISSING");
-  const bool good = files == o.frames && progress.clouds == o.frames &&
-                    file_points == progress.points && per_cloud > 1000 &&
-                    min_clusters == std::size_t(kClusters) && fs::exists(rig);
+  const bool good = files == o.frames && progress.clouds == o.frames && total.frames == o.frames &&
+                    total.measured == o.frames && file_points == progress.points &&
+                    per_cloud > 1000 && min_clusters == std::size_t(kClusters) && fs::exists(rig);
   if (!good) {
     std::fprintf(stderr,
                  "ti-demo: the output is incomplete (%d of %d files, %zu of %zu points, at "
