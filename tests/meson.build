@@ -192,6 +192,12 @@ if benchmark_dep.found()
     include_directories: tests_inc,
     dependencies: [ti_codec_dep, ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep,
       ti_studio_dep])
+  bench_skel_speed = executable('bench_skel_speed', 'bench/bench_skel_speed.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_codec_dep, ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep,
+      ti_studio_dep, benchmark_dep])
+  benchmark('skel-speed', bench_skel_speed, env: test_env,
+    args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   bench_tracking = executable('bench_tracking', 'bench/bench_tracking.cpp',
     include_directories: tests_inc,
     dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep,

@@ -269,30 +269,10 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
       skeleton::segment_points(cloud, skel, transforms, options_.segmentation);
   const std::size_t n = cloud.size();
   s.link.assign(seg.link.begin(), seg.link.end());
-  if (options_.unexplained == UnexplainedPoints::kNearestLink && seg.unexplained > 0) {
-    std::vector<Eigen::Vector3d> joint(links), tip(links);
-    for (std::size_t l = 0; l < links; ++l) {
-      joint[l] = transforms[l] * skel.links[l].joint_rest_m;
-      tip[l] = transforms[l] * skel.links[l].tip_rest_m;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      if (s.link[i] >= 0)
-        continue;
-      const Eigen::Vector3d p = cloud.position(i).cast<double>();
-      if (!p.allFinite())
-        continue;
-      int best = -1;
-      double best_d = options_.nearest_reach_m;
-      for (std::size_t l = 0; l < links; ++l) {
-        const double d = skeleton::cylinder_outside(p, joint[l], tip[l], skel.links[l].radius_m);
-        if (d <= best_d) {
-          best_d = d;
-          best = int(l);
-        }
-      }
-      s.link[i] = best;
-    }
-  }
+  if (options_.unexplained == UnexplainedPoints::kNearestLink && seg.unexplained > 0)
+    for (std::size_t i = 0; i < n; ++i)
+      if (s.link[i] < 0 && seg.nearest[i] >= 0 && seg.outside_m[i] <= options_.nearest_reach_m)
+        s.link[i] = seg.nearest[i];
   // Every coded point in its link's cylindrical coordinates: q = B^T (T^-1 p - o), B = [e1 e2 a].
   std::vector<Eigen::Matrix<float, 3, 4>> to_link(links);
   for (std::size_t l = 0; l < links; ++l) {
@@ -454,10 +434,16 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
   pose_ = quantised;
   const core::Pose decoded = dequantise_pose(pose_);
   const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(*skeleton_, decoded);
-  assign(cloud, transforms, stats);
   if (!model_)
     key = true;
-  if (!key) {
+  // A motion-only delta frame needs nothing of the cloud.
+  const bool motion_only = !key && options_.residual_level == 0;
+  const double assign_start = core::thread_cpu_ms();
+  if (!motion_only)
+    assign(cloud, transforms, stats);
+  else
+    stats.coded_points = 0, stats.dropped_points = 0;
+  if (!key && !motion_only) {
     // A link that holds many points now but had too few in the key frame has no grid: refresh.
     std::vector<std::size_t> gridless(model_->shapes.size(), 0);
     for (const int l : scratch_->link)
@@ -467,10 +453,14 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
   }
   stats.key = key;
   stats.frame_number = next_frame_;
-  if (key)
+  stats.assign_ms = core::thread_cpu_ms() - assign_start;
+  if (key) {
     encode_key(cloud, out, stats);
-  else {
-    accumulate(cloud, *model_);
+  } else {
+    const double resample_start = core::thread_cpu_ms();
+    if (!motion_only)
+      accumulate(cloud, *model_);
+    stats.resample_ms = core::thread_cpu_ms() - resample_start;
     encode_delta(out, stats);
   }
   decoded_pose_ = decoded;
@@ -481,6 +471,7 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
   stats.bytes = out.size();
   stats.model_cells = model_->cells;
   stats.cpu_ms = core::thread_cpu_ms() - start_ms;
+  stats.code_ms = stats.cpu_ms - stats.assign_ms - stats.resample_ms;
   if (stats_out)
     *stats_out = stats;
 }

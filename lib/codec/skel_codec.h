@@ -80,6 +80,8 @@ struct SkelEncodeStats {
   std::size_t pose_bytes = 0, occupancy_bytes = 0, depth_bytes = 0, colour_bytes = 0;
   std::size_t model_cells = 0;  // filled cells of the model
   double cpu_ms = 0;            // of the calling thread
+  // Its parts: points to links and cylinder coordinates, resampling on the grids, coding.
+  double assign_ms = 0, resample_ms = 0, code_ms = 0;
 };
 
 // The model both ends hold after a key frame (built identically from the key frame's bytes).

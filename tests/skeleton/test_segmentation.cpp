@@ -2,12 +2,14 @@
 
 #include <cstdio>
 #include <map>
+#include <random>
 #include <tuple>
 
 #include "common/studio_views.h"
 #include "core/error.h"
 #include "fusion/fusion.h"
 #include "skeleton/segmentation.h"
+#include "studio/performer_skeleton.h"
 
 namespace {
 
@@ -142,3 +144,42 @@ TEST(Segmentation, CylinderDistanceByHand) {
 }
 
 }  // namespace
+
+// The grid of candidate links must not change the answer: every point gets the link whose
+// cylinder surface is nearest of all (a brute-force search), in a posed studio skeleton, with
+// points spread over and far around it.
+TEST(Segmentation, CandidateGridGivesTheNearestLink) {
+  const ti::core::Skeleton skeleton = ti::studio::performer_skeleton();
+  ti::core::Pose pose = ti::core::Pose::rest(skeleton);
+  pose.local_rotations[std::size_t(skeleton.find("upper_arm_l"))] =
+      Eigen::Quaterniond(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()));
+  const auto transforms = ti::core::forward_kinematics(skeleton, pose);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> x(-1.2f, 1.2f), y(-0.3f, 2.3f);
+  ti::core::PointCloud cloud;
+  for (int i = 0; i < 20000; ++i)
+    cloud.push_back({x(rng), y(rng), x(rng)}, {});
+  const ti::skeleton::SegmentationOptions options{2.0, 0.5};  // allow far points too
+  const auto seg = segment_points(cloud, skeleton, transforms, options);
+  std::size_t explained = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    int best = -1;
+    double best_outside = 1e9;
+    for (int l = 0; l < skeleton.size(); ++l) {
+      const auto& link = skeleton.links[std::size_t(l)];
+      const double d = ti::skeleton::cylinder_outside(
+          cloud.position(i).cast<double>(), transforms[std::size_t(l)] * link.joint_rest_m,
+          transforms[std::size_t(l)] * link.tip_rest_m, link.radius_m);
+      if (d < best_outside) {
+        best_outside = d;
+        best = l;
+      }
+    }
+    const auto& link = skeleton.links[std::size_t(best)];
+    const int want = best_outside <= 2.0 * link.radius_m + 0.5 ? best : -1;
+    ASSERT_EQ(seg.link[i], want) << "point " << i;
+    explained += want >= 0;
+  }
+  EXPECT_GT(explained, cloud.size() / 4);
+  EXPECT_LT(explained, cloud.size());
+}
