@@ -184,9 +184,11 @@ if benchmark_dep.found()
   bench_codecs = executable('bench_codecs', 'bench/bench_codecs.cpp',
     'bench/baselines/draco_codec.cpp', 'bench/baselines/pcl_octree_codec.cpp',
     'bench/baselines/rgbd_rlez_codec.cpp', 'bench/baselines/h264_codec.cpp',
+    'bench/skeleton_codec.cpp',
     include_directories: [tests_inc, include_directories('bench')],
-    dependencies: [ti_metrics_dep, ti_render_dep, ti_fusion_dep, ti_codec_dep, ti_stereo_dep,
-      ti_studio_dep, draco_dep, pcl_io_compression_dep, opencv_dep, gst_dep, gst_app_dep,
+    dependencies: [ti_metrics_dep, ti_render_dep, ti_fusion_dep, ti_codec_dep, ti_skeleton_dep,
+      ti_stereo_dep, ti_studio_dep, draco_dep, pcl_io_compression_dep, opencv_dep, gst_dep,
+      gst_app_dep,
       gst_video_dep])
   bench_skel_codec = executable('bench_skel_codec', 'bench/bench_skel_codec.cpp',
     include_directories: tests_inc,

@@ -1,12 +1,15 @@
 // The codec benchmark: one studio sequence through every codec at several settings, one table.
 // Run from the project root:
-//   build/tests/bench_codecs [--input truth|stereo] [--frames N] [--start S] [--out DIR]
+//   build/tests/bench_codecs [--input truth|stereo] [--motion FILE.bvh] [--frames N] [--start S]
+//       [--out DIR] [--only skeleton]
 // It prints the table and writes it to DIR (default docs/benchmarks) as codecs-<input>.csv and
-// codecs-<input>.md, with a rate-distortion plot codecs-<input>.png (rendered PSNR against bits
-// per point). docs/benchmarks.md explains the columns and quotes the table.
+// codecs-<input>.md (codecs-<input>-<motion>.* with a BVH file), with a rate-distortion plot
+// codecs-<input>.png (rendered PSNR against bits per point). docs/benchmarks.md explains the
+// columns and quotes the table.
 //
 // The sequence: N consecutive frames at 15 frames/s (default 10 from 2 s) of the studio's
-// tai-chi form, the 12 clusters' true depth (truth; colour blacked out where there is no depth,
+// tai-chi form (or a BVH file's motion), the 12 clusters' true depth (truth; colour blacked out
+// where there is no depth,
 // as a cluster that subtracted the background sends it) or titrinocular's depth (stereo), fused
 // with tifuse's defaults. That fused cloud is the reference every codec is measured against and the
 // raw size: 15 bytes per point (3 x float32 + 3 x uint8). Each codec is the real library, run
@@ -18,7 +21,10 @@
 // - PCL's octree compression, its low, medium and high resolution online profiles with colour;
 // - H.264 (x264enc, avdec_h264) on the 12 clusters' colour and depth maps tiled into two
 //   1280x720 videos, constant quantiser 18, 26, 34, depth as 8- or 10-bit inverse depth
-//   (baselines/h264_codec.cpp).
+//   (baselines/h264_codec.cpp);
+// - the project's skeleton codec at residual levels 0, 25, 50 and 100 % (skeleton_codec.cpp):
+//   the tracker starts from the true pose of the frame before the sequence, which is the key
+//   frame, so the measured frames are delta frames.
 //
 // Columns: bytes per frame, ratio (raw / compressed), bits per point (of the reference),
 // Mbit/s at 15 frames/s, rendered PSNR over six views (full image and foreground, docs/metrics.md),
@@ -56,11 +62,14 @@ using ti::bench::CloudCodec;
 
 struct Options {
   std::string input = "truth";
+  std::string motion;  // BVH file; empty: the tai-chi form
+  bool only_skeleton = false;
   int frames = 10;
   double start_s = 2;
   std::filesystem::path out = "docs/benchmarks";
 };
 
+// The frame before the sequence (the skeleton codec's key frame) first, then the sequence.
 std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options& o) {
   ti::fusion::Fuser fuser(ti::test::studio_fusion_settings());
   std::vector<BenchFrame> frames;
@@ -68,21 +77,26 @@ std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options&
   if (o.input == "stereo")
     stereo.emplace(views);
   std::uint64_t key = 1;
-  for (int i = 0; i < o.frames; ++i, ++key) {
+  for (int i = -1; i < o.frames; ++i, ++key) {
     const double t = o.start_s + i / 15.0;
     BenchFrame f;
+    f.t_s = t;
     if (stereo) {
-      f.clusters = stereo->frames(t);
+      ti::studio::PosedBody posed;
+      f.clusters = stereo->frames(t, &posed);
+      f.pose = posed.pose;
     } else {
       // A cluster sends its foreground only: the studio's ground truth has the room's colour
       // where there is no depth, which titrinocular (and a real cluster) leaves black.
-      f.clusters = views.truth(t, key).truth;
+      ti::test::StudioViews::Frame sf = views.truth(t, key);
+      f.clusters = std::move(sf.truth);
+      f.pose = sf.posed.pose;
       for (ti::core::RgbdFrame& c : f.clusters)
         c.colour.setTo(cv::Scalar::all(0), c.depth_mm == 0);
     }
     fuser.fuse(views.views(f.clusters), f.cloud);
     frames.push_back(std::move(f));
-    std::fprintf(stderr, "\rframe %d of %d: %zu points", i + 1, o.frames,
+    std::fprintf(stderr, "\rframe %d of %d: %zu points", i + 2, o.frames + 1,
                  frames.back().cloud.size());
   }
   std::fprintf(stderr, "\n");
@@ -164,7 +178,10 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
   }
   std::printf("%s", md.str().c_str());
   std::filesystem::create_directories(o.out);
-  const std::string base = (o.out / ("codecs-" + o.input)).string();
+  std::string name = "codecs-" + o.input;
+  if (!o.motion.empty())
+    name += "-" + std::filesystem::path(o.motion).stem().string();
+  const std::string base = (o.out / name).string();
   std::ofstream(base + ".md") << md.str();
   std::ofstream(base + ".csv") << csv.str();
 
@@ -251,10 +268,14 @@ int main(int argc, char** argv) {
       o.start_s = std::atof(argv[++i]);
     else if (a == "--out" && has_value)
       o.out = argv[++i];
+    else if (a == "--motion" && has_value)
+      o.motion = argv[++i];
+    else if (a == "--only" && has_value && std::string_view(argv[i + 1]) == "skeleton")
+      o.only_skeleton = true, ++i;
     else {
       std::fprintf(stderr,
-                   "usage: bench_codecs [--input truth|stereo] [--frames N] [--start S] "
-                   "[--out DIR]\n");
+                   "usage: bench_codecs [--input truth|stereo] [--motion FILE.bvh] [--frames N] "
+                   "[--start S] [--out DIR] [--only skeleton]\n");
       return 2;
     }
   }
@@ -263,8 +284,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    ti::test::StudioViews views;
-    const std::vector<BenchFrame> frames = make_frames(views, o);
+    ti::studio::StudioSettings settings;
+    settings.motion_path = o.motion;
+    ti::test::StudioViews views(settings);
+    std::vector<BenchFrame> frames = make_frames(views, o);
+    const BenchFrame warmup = std::move(frames.front());
+    frames.erase(frames.begin());
     std::vector<const ti::fusion::BackProjection*> projections;
     std::vector<std::uint8_t> ids;
     for (std::size_t c = 0; c < views.projections.size(); ++c) {
@@ -272,16 +297,21 @@ int main(int argc, char** argv) {
       ids.push_back(std::uint8_t(views.rig.clusters[c].id));
     }
     std::vector<std::unique_ptr<CloudCodec>> codecs;
-    codecs.push_back(
-        ti::bench::make_rgbd_rlez(projections, ids, ti::test::studio_fusion_settings()));
-    for (const int bits : {7, 8, 10, 12, 14})
-      codecs.push_back(ti::bench::make_draco(bits));
-    for (const char* r : {"low", "med", "high"})
-      codecs.push_back(ti::bench::make_pcl_octree(r));
-    for (const int bits : {8, 10})
-      for (const int q : {18, 26, 34})
-        codecs.push_back(
-            ti::bench::make_h264(projections, ids, ti::test::studio_fusion_settings(), q, bits));
+    const ti::core::Skeleton& skeleton = views.studios[0]->performer().skeleton();
+    for (const int level : {0, 25, 50, 100})
+      codecs.push_back(ti::bench::make_skeleton_codec(skeleton, warmup, level));
+    if (!o.only_skeleton) {
+      codecs.push_back(
+          ti::bench::make_rgbd_rlez(projections, ids, ti::test::studio_fusion_settings()));
+      for (const int bits : {7, 8, 10, 12, 14})
+        codecs.push_back(ti::bench::make_draco(bits));
+      for (const char* r : {"low", "med", "high"})
+        codecs.push_back(ti::bench::make_pcl_octree(r));
+      for (const int bits : {8, 10})
+        for (const int q : {18, 26, 34})
+          codecs.push_back(
+              ti::bench::make_h264(projections, ids, ti::test::studio_fusion_settings(), q, bits));
+    }
     std::vector<Row> rows;
     {
       Row raw;
@@ -299,8 +329,10 @@ int main(int argc, char** argv) {
       rows.push_back(run_codec(*c, frames));
     char header[256];
     std::snprintf(header, sizeof header,
-                  "Studio tai-chi form, %d frames from %.2f s, %s depth of 12 clusters fused "
+                  "Studio, %s, %d frames from %.2f s, %s depth of 12 clusters fused "
                   "(%.0f points per frame)",
+                  o.motion.empty() ? "tai-chi form"
+                                   : std::filesystem::path(o.motion).filename().string().c_str(),
                   o.frames, o.start_s, o.input == "stereo" ? "titrinocular" : "true",
                   rows[0].points);
     write_outputs(rows, o, header);

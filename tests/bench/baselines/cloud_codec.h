@@ -13,6 +13,7 @@
 
 #include "core/point_cloud.h"
 #include "core/rgbd_frame.h"
+#include "core/skeleton.h"
 #include "fusion/fusion.h"
 
 namespace ti::bench {
@@ -20,6 +21,8 @@ namespace ti::bench {
 struct BenchFrame {
   std::vector<core::RgbdFrame> clusters;  // one per cluster, the fused cloud's input
   core::PointCloud cloud;                 // fused with the benchmark's fusion settings
+  double t_s = 0;                         // performance time
+  core::Pose pose;                        // the performer's true pose
 };
 
 class CloudCodec {
@@ -81,5 +84,11 @@ std::unique_ptr<CloudCodec> make_h264(std::vector<const fusion::BackProjection*>
                                       std::vector<std::uint8_t> cluster_ids,
                                       fusion::FusionSettings settings, int quantiser,
                                       int depth_bits);
+
+// The project's skeleton codec (tests/bench/skeleton_codec.cpp) at residual level `level`: the
+// tracker starts from `warmup`'s true pose and the encoder sends it as the key frame, so every
+// measured frame is a delta frame (setting() says the key frame's size).
+std::unique_ptr<CloudCodec> make_skeleton_codec(const core::Skeleton& skeleton,
+                                                const BenchFrame& warmup, int level);
 
 }  // namespace ti::bench
