@@ -51,7 +51,7 @@ enum class UnexplainedPoints : std::uint8_t {
 };
 
 struct SkelEncoderOptions {
-  int residual_level = 100;     // 0..100 % of the model grid's cells; 0: motion only
+  int residual_level = 25;      // 0..100 % of the model grid's cells; 0: motion only
   int jpeg_quality = 40;        // colour residuals, 1..100
   int model_jpeg_quality = 90;  // the key frames' colour maps, 1..100
   double depth_step_mm = 2.0;   // step of the radius residuals, 0.1..25.5
