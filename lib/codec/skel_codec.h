@@ -52,14 +52,14 @@ enum class UnexplainedPoints : std::uint8_t {
 
 struct SkelEncoderOptions {
   int residual_level = 25;      // 0..100 % of the model grid's cells; 0: motion only
-  int jpeg_quality = 40;        // colour residuals, 1..100
+  int jpeg_quality = 25;        // colour residuals, 1..100
   int model_jpeg_quality = 90;  // the key frames' colour maps, 1..100
-  double depth_step_mm = 2.0;   // step of the radius residuals, 0.1..25.5
+  double depth_step_mm = 4.0;   // step of the radius residuals, 0.1..25.5
   // A radius residual is shrunk towards 0 by this many steps before rounding (0..4): changes
   // within the input's own noise cost nothing.
   double dead_zone = 1.0;
   // Occupancy blocks are the cells of the grid at min(occupancy_level, residual_level) %.
-  int occupancy_level = 12;  // 1..100
+  int occupancy_level = 6;  // 1..100
   UnexplainedPoints unexplained = UnexplainedPoints::kNearestLink;
   double nearest_reach_m = 0.15;
   skeleton::SegmentationOptions segmentation;
