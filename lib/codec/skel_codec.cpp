@@ -15,6 +15,9 @@ namespace {
 
 constexpr std::size_t kMaxAtlasPixels = 16u << 20;
 constexpr std::size_t kMaxNameBytes = 64;
+// Coordinates a key frame may hold, metres (a studio is a few metres across): beyond, the
+// reconstruction's arithmetic could overflow.
+constexpr double kMaxCoordinate = 1000;
 constexpr std::uint8_t kResidualZero = 128;
 // A link with fewer points in a key frame gets no grid; a delta frame in which such a link holds
 // kRefreshPoints points becomes a key frame.
@@ -772,6 +775,11 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   } catch (const core::Error& e) {
     r.fail(std::string("invalid skeleton: ") + e.what());
   }
+  for (const core::Link& l : skeleton->links)
+    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
+        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
+      r.fail("link '" + l.name + "' lies more than " + std::to_string(int(kMaxCoordinate)) +
+             " m from the origin");
   const QuantisedPose pose = read_pose(r, links);
   SkelModel m;
   m.skeleton = skeleton;
@@ -787,7 +795,8 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
     g.h_min_m = r.f32("grid h_min");
     g.h_max_m = r.f32("grid h_max");
     if ((g.width == 0) != (g.height == 0) || g.width > kMaxGridSide || g.height > kMaxGridSide ||
-        !std::isfinite(g.h_min_m) || !std::isfinite(g.h_max_m) || g.h_max_m < g.h_min_m)
+        !(std::abs(g.h_min_m) <= kMaxCoordinate) || !(std::abs(g.h_max_m) <= kMaxCoordinate) ||
+        g.h_max_m < g.h_min_m)
       r.fail("link " + std::to_string(l) + " has an invalid grid (" + std::to_string(g.width) +
              "x" + std::to_string(g.height) + ")");
     sizes[std::size_t(l)] = {g.width, g.height};

@@ -1,0 +1,45 @@
+// libFuzzer target for the skeleton codec's decoder (lib/codec/skel_codec.h). The input's bytes
+// are split into frames (a 2-byte length before each) and fed to one decoder in order; the CRC of
+// each frame is made again first when the first input byte is odd, so that the fuzzer reaches the
+// body parsers instead of stopping at the checksum. Every frame must decode or throw core::Error;
+// a decoded frame's cloud must have finite points and match its skeleton.
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "codec/skel_bitstream.h"
+#include "codec/skel_codec.h"
+#include "core/error.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1)
+    return 0;
+  const bool reseal = data[0] & 1;
+  ti::codec::SkelDecoder decoder;
+  ti::codec::SkelDecodedFrame out;
+  std::size_t at = 1;
+  while (at + 2 <= size) {
+    const std::size_t n = std::size_t(data[at]) | (std::size_t(data[at + 1]) << 8);
+    at += 2;
+    if (at + n > size)
+      break;
+    std::vector<std::uint8_t> frame(data + at, data + at + n);
+    at += n;
+    if (reseal && frame.size() >= ti::codec::kSkelHeaderBytes + ti::codec::kSkelTrailerBytes) {
+      frame.resize(frame.size() - ti::codec::kSkelTrailerBytes);
+      ti::codec::end_frame(frame);
+    }
+    try {
+      if (decoder.decode(frame, out) != ti::codec::SkelDecodeStatus::kDecoded)
+        continue;
+    } catch (const ti::core::Error&) {
+      continue;
+    }
+    if (!out.skeleton || out.link_transforms.size() != out.skeleton->links.size())
+      __builtin_trap();
+    for (const float v : out.cloud.xyz())
+      if (!std::isfinite(v))
+        __builtin_trap();
+  }
+  return 0;
+}
