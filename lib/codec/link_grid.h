@@ -45,6 +45,10 @@ struct LinkFrame {
 };
 LinkFrame link_frame(const core::Link& link);
 
+// atan2(y, x) taken into [0, 2 pi), within 2e-5 rad: a polynomial, as fast as the encoder needs
+// (the angle only picks a column, and a column is at least 1/4096 of a turn). 0 for (0, 0).
+float turn_angle(float x, float y);
+
 struct GridShape {
   int width = 0, height = 0;  // 0 x 0: the link has no grid
   float h_min_m = 0, h_max_m = 0;

@@ -23,9 +23,6 @@ constexpr std::uint8_t kResidualZero = 128;
 // kRefreshPoints points becomes a key frame.
 constexpr std::size_t kMinGridPoints = 20;
 constexpr std::size_t kRefreshPoints = 100;
-// Neighbouring cells whose mean radii differ by more (a fold, an edge) say nothing of a cell's
-// slope.
-constexpr double kCentringLimit = 0.02;
 
 // Fine-to-coarse cell maps of the grids at one residual level, and the coarse grids' atlas.
 struct LevelMap {
@@ -35,6 +32,7 @@ struct LevelMap {
   std::vector<std::size_t> block_start;      // per link: its first coarse cell in link order
   std::vector<int> block_width;              // per link: coarse columns
   std::size_t blocks = 0;                    // coarse cells of all links
+  std::vector<std::uint8_t> model_any;       // per block: some cell of it is filled in the model
 
   // Index in link order of the coarse cell holding fine cell (i, j) of link l.
   std::size_t block(std::size_t l, int i, int j) const {
@@ -42,6 +40,11 @@ struct LevelMap {
            std::size_t(cols[l][std::size_t(i)]);
   }
 };
+
+std::size_t pixel(const AtlasBox& b, int width, int i, int j) {
+  return (std::size_t(b.y) + std::size_t(j)) * std::size_t(width) + std::size_t(b.x) +
+         std::size_t(i);
+}
 
 LevelMap make_level_map(const SkelModel& m, int level) {
   LevelMap map;
@@ -68,12 +71,14 @@ LevelMap make_level_map(const SkelModel& m, int level) {
       map.rows[l][std::size_t(j)] = int((long long)j * h / g.height);
   }
   map.atlas = pack_atlas(sizes);
+  map.model_any.assign(map.blocks, 0);
+  if (!m.occupied.empty())
+    for (std::size_t l = 0; l < m.shapes.size(); ++l)
+      for (int j = 0; j < m.shapes[l].height; ++j)
+        for (int i = 0; i < m.shapes[l].width; ++i)
+          map.model_any[map.block(l, i, j)] |=
+              m.occupied[pixel(m.atlas.boxes[l], m.atlas.width, i, j)];
   return map;
-}
-
-std::size_t pixel(const AtlasBox& b, int width, int i, int j) {
-  return (std::size_t(b.y) + std::size_t(j)) * std::size_t(width) + std::size_t(b.x) +
-         std::size_t(i);
 }
 
 // The model's occupancy and predictions from its radius and colour maps (both ends).
@@ -94,28 +99,16 @@ void finish_model(SkelModel& m) {
   m.blocks.clear();
 }
 
-// Per occupancy block of `om`: whether any of its cells is filled in the model.
-std::vector<std::uint8_t> model_blocks(const SkelModel& m, const LevelMap& om) {
-  std::vector<std::uint8_t> any(om.blocks, 0);
-  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
-    const GridShape& g = m.shapes[l];
-    for (int j = 0; j < g.height; ++j)
-      for (int i = 0; i < g.width; ++i)
-        any[om.block(l, i, j)] |= m.occupied[pixel(m.atlas.boxes[l], m.atlas.width, i, j)];
-  }
-  return any;
-}
-
 // The blocks the last delta frame said were filled, or the model's when it had none at `level`
 // (the prediction of this frame's blocks).
 std::vector<std::uint8_t> previous_blocks(const SkelModel& m, const LevelMap& om) {
-  return m.blocks_level == om.level ? m.blocks : model_blocks(m, om);
+  return m.blocks_level == om.level ? m.blocks : om.model_any;
 }
 
 // A frame's occupancy: a cell is shown when its block is filled now and the cell is filled in
 // the model, or the model has nothing in that block (newly seen surface).
 void apply_occupancy(SkelModel& m, const LevelMap& om, std::vector<std::uint8_t> now) {
-  const std::vector<std::uint8_t> any = model_blocks(m, om);
+  const std::vector<std::uint8_t>& any = om.model_any;
   for (std::size_t l = 0; l < m.shapes.size(); ++l) {
     const GridShape& g = m.shapes[l];
     for (int j = 0; j < g.height; ++j)
@@ -211,11 +204,9 @@ struct SkelEncoder::Scratch {
   std::vector<int> link;
   std::vector<float> h, theta, r;
   // Per fine atlas pixel: the frame's points.
-  std::vector<float> sum_r, sum_u, sum_v;  // radius, position within the cell (0..1)
-  std::vector<std::uint32_t> sum_rgb, count;
-  std::vector<float> cell_r, cell_u, cell_v, cell_rgb;  // the means
-  std::vector<float> centred_r, centred_rgb;            // at the cell's centre
-  std::vector<LevelMap> levels;  // cached for the model, by level (index level - 1)
+  std::vector<std::uint32_t> count;
+  std::vector<float> cell_r, cell_rgb;  // the means
+  std::vector<LevelMap> levels;         // cached for the model, by level (index level - 1)
   std::vector<bool> have_level;
   std::vector<std::uint8_t> image8, rgb, bits, section, best, trial;
   std::vector<std::uint16_t> image16;
@@ -265,59 +256,84 @@ void SkelEncoder::set_options(const SkelEncoderOptions& options) {
 
 void SkelEncoder::assign(const core::PointCloud& cloud,
                          const std::vector<Eigen::Isometry3d>& transforms, SkelEncodeStats& stats) {
+  // Each point goes to the link whose cylinder surface is nearest, within the segmentation's
+  // allowance (skeleton/segmentation.h, the same rule in float, over the candidate links of a
+  // coarse grid), and gets its cylindrical coordinates from the same arithmetic.
   Scratch& s = *scratch_;
   const core::Skeleton& skel = *skeleton_;
-  const std::size_t links = std::size_t(skel.size());
-  const skeleton::Segmentation seg =
-      skeleton::segment_points(cloud, skel, transforms, options_.segmentation);
-  const std::size_t n = cloud.size();
-  s.link.assign(seg.link.begin(), seg.link.end());
-  if (options_.unexplained == UnexplainedPoints::kNearestLink && seg.unexplained > 0)
-    for (std::size_t i = 0; i < n; ++i)
-      if (s.link[i] < 0 && seg.nearest[i] >= 0 && seg.outside_m[i] <= options_.nearest_reach_m)
-        s.link[i] = seg.nearest[i];
-  // Every coded point in its link's cylindrical coordinates: q = B^T (T^-1 p - o), B = [e1 e2 a].
-  std::vector<Eigen::Matrix<float, 3, 4>> to_link(links);
+  const std::size_t links = skel.links.size();
+  const skeleton::PosedCylinders cylinders(skel, transforms);
+  skeleton::LinkCandidates grid(cylinders, cloud.bounds(), 0.035);
+  struct Cylinder {
+    Eigen::Vector3f joint, axis, e1, e2;
+    float length, radius, allowed;
+  };
+  std::vector<Cylinder> cyl(links);
   for (std::size_t l = 0; l < links; ++l) {
     const LinkFrame f = link_frame(skel.links[l]);
-    const Eigen::Isometry3f inv = transforms[l].inverse().cast<float>();
-    Eigen::Matrix3f basis;
-    basis.row(0) = f.e1.transpose();
-    basis.row(1) = f.e2.transpose();
-    basis.row(2) = f.axis.transpose();
-    to_link[l].leftCols<3>() = basis * inv.linear();
-    to_link[l].col(3) = basis * (inv.translation() - f.origin_m);
+    const Eigen::Matrix3f rot = transforms[l].linear().cast<float>();
+    Cylinder& c = cyl[l];
+    c.joint = cylinders.joint[l].cast<float>();
+    const Eigen::Vector3f d = (cylinders.tip[l] - cylinders.joint[l]).cast<float>();
+    c.length = d.norm();
+    c.axis = d / c.length;
+    c.e1 = rot * f.e1;
+    c.e2 = rot * f.e2;
+    c.radius = float(skel.links[l].radius_m);
+    c.allowed = float(options_.segmentation.max_outside * skel.links[l].radius_m +
+                      options_.segmentation.margin_m);
   }
+  const bool nearest = options_.unexplained == UnexplainedPoints::kNearestLink;
+  const float reach = float(options_.nearest_reach_m);
+  const std::size_t n = cloud.size();
+  s.link.assign(n, -1);
   s.h.resize(n);
   s.theta.resize(n);
   s.r.resize(n);
   stats.coded_points = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const int l = s.link[i];
-    if (l < 0)
+    const Eigen::Vector3f p = cloud.position(i);
+    if (!p.allFinite())
       continue;
-    const auto& m = to_link[std::size_t(l)];
-    const Eigen::Vector3f q = m.leftCols<3>() * cloud.position(i) + m.col(3);
-    s.h[i] = q.z();
-    float t = std::atan2(q.y(), q.x());
-    if (t < 0)
-      t += float(2 * M_PI);
-    s.theta[i] = t;
-    s.r[i] = std::sqrt(q.x() * q.x() + q.y() * q.y());
+    int best = -1;
+    float best_outside = std::numeric_limits<float>::infinity(), best_t = 0, best_r = 0;
+    Eigen::Vector3f best_d = Eigen::Vector3f::Zero();
+    for (const std::int16_t l : grid.candidates(p)) {
+      const Cylinder& c = cyl[std::size_t(l)];
+      const Eigen::Vector3f d = p - c.joint;
+      const float t = d.dot(c.axis);
+      const float rr = (d - t * c.axis).norm();
+      const float radial = rr - c.radius, beyond = std::max(-t, t - c.length);
+      const float outside =
+          beyond > 0 ? (radial > 0 ? std::sqrt(radial * radial + beyond * beyond) : beyond)
+                     : (radial > 0 ? radial : std::max(radial, beyond));
+      if (outside < best_outside) {
+        best_outside = outside;
+        best = l;
+        best_t = t;
+        best_r = rr;
+        best_d = d;
+      }
+    }
+    if (best < 0 ||
+        !(best_outside <= cyl[std::size_t(best)].allowed || (nearest && best_outside <= reach)))
+      continue;
+    const Cylinder& c = cyl[std::size_t(best)];
+    s.link[i] = best;
+    s.h[i] = best_t;
+    s.r[i] = best_r;
+    s.theta[i] = turn_angle(best_d.dot(c.e1), best_d.dot(c.e2));
     ++stats.coded_points;
   }
   stats.dropped_points = n - stats.coded_points;
 }
 
-namespace {}  // namespace
-
 void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) {
+  // Each cell's mean radius and colour over the frame's points in it.
   Scratch& s = *scratch_;
   const std::size_t pixels = m.atlas.pixels();
-  s.sum_r.assign(pixels, 0);
-  s.sum_u.assign(pixels, 0);
-  s.sum_v.assign(pixels, 0);
-  s.sum_rgb.assign(3 * pixels, 0);
+  s.cell_r.assign(pixels, 0);
+  s.cell_rgb.assign(3 * pixels, 0);
   s.count.assign(pixels, 0);
   const std::uint8_t* rgb = cloud.rgb().data();
   for (std::size_t i = 0; i < s.link.size(); ++i) {
@@ -327,101 +343,25 @@ void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) 
     const GridShape& g = m.shapes[std::size_t(l)];
     if (g.empty())
       continue;
-    // Position within the grid in cells; the cell is its integer part.
-    const float x = s.theta[i] * float(g.width / (2 * M_PI));
     const float span = g.h_max_m - g.h_min_m;
-    const float y = span > 0 ? (s.h[i] - g.h_min_m) / span * float(g.height) : 0.0f;
-    const int col = std::clamp(int(x), 0, g.width - 1), row = std::clamp(int(y), 0, g.height - 1);
+    const int col = std::clamp(int(s.theta[i] * float(g.width / (2 * M_PI))), 0, g.width - 1);
+    const int row =
+        span > 0 ? std::clamp(int((s.h[i] - g.h_min_m) / span * float(g.height)), 0, g.height - 1)
+                 : 0;
     const std::size_t k = pixel(m.atlas.boxes[std::size_t(l)], m.atlas.width, col, row);
-    s.sum_r[k] += s.r[i];
-    s.sum_u[k] += std::clamp(x - float(col), 0.0f, 1.0f);
-    s.sum_v[k] += std::clamp(y - float(row), 0.0f, 1.0f);
-    s.sum_rgb[3 * k] += rgb[3 * i];
-    s.sum_rgb[3 * k + 1] += rgb[3 * i + 1];
-    s.sum_rgb[3 * k + 2] += rgb[3 * i + 2];
+    s.cell_r[k] += s.r[i];
+    s.cell_rgb[3 * k] += rgb[3 * i];
+    s.cell_rgb[3 * k + 1] += rgb[3 * i + 1];
+    s.cell_rgb[3 * k + 2] += rgb[3 * i + 2];
     ++s.count[k];
   }
-  // Each filled cell's radius and colour at its centre: the mean of its points moved from their
-  // mean position to the centre along the gradient that the neighbouring cells' means show
-  // (the points sample a cell at different places in every frame; without this, that shows as
-  // noise in the residuals).
-  s.cell_r.assign(pixels, 0);
-  s.cell_rgb.assign(3 * pixels, 0);
-  s.cell_u.assign(pixels, 0.5f);
-  s.cell_v.assign(pixels, 0.5f);
   for (std::size_t k = 0; k < pixels; ++k)
     if (const std::uint32_t c = s.count[k]) {
       const float inv = 1.0f / float(c);
-      s.cell_r[k] = s.sum_r[k] * inv;
-      s.cell_u[k] = s.sum_u[k] * inv;
-      s.cell_v[k] = s.sum_v[k] * inv;
+      s.cell_r[k] *= inv;
       for (std::size_t ch = 0; ch < 3; ++ch)
-        s.cell_rgb[3 * k + ch] = float(s.sum_rgb[3 * k + ch]) * inv;
+        s.cell_rgb[3 * k + ch] *= inv;
     }
-  s.centred_r.assign(pixels, 0);
-  s.centred_rgb.assign(3 * pixels, 0);
-  const float limit = float(kCentringLimit);
-  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
-    const GridShape& g = m.shapes[l];
-    if (g.empty())
-      continue;
-    const AtlasBox& box = m.atlas.boxes[l];
-    for (int j = 0; j < g.height; ++j)
-      for (int i = 0; i < g.width; ++i) {
-        const std::size_t k = pixel(box, m.atlas.width, i, j);
-        if (!s.count[k])
-          continue;
-        float r = s.cell_r[k];
-        float c[3] = {s.cell_rgb[3 * k], s.cell_rgb[3 * k + 1], s.cell_rgb[3 * k + 2]};
-        // Along each grid direction: the slope between the neighbours' means (their positions
-        // in cells), or between this cell and the one neighbour there is.
-        for (int axis = 0; axis < 2; ++axis) {
-          const float own = axis == 0 ? float(i) + s.cell_u[k] : float(j) + s.cell_v[k];
-          std::ptrdiff_t lo = -1, hi = -1;
-          float plo = 0, phi = 0;
-          for (int side = -1; side <= 1; side += 2) {
-            int ni = i, nj = j;
-            if (axis == 0)
-              ni = (i + side + g.width) % g.width;
-            else
-              nj = j + side;
-            if (nj < 0 || nj >= g.height || (axis == 0 && g.width < 3))
-              continue;
-            const std::size_t n = pixel(box, m.atlas.width, ni, nj);
-            if (!s.count[n] || std::abs(s.cell_r[n] - r) > limit)
-              continue;
-            const float pos = axis == 0 ? float(i + side) + s.cell_u[n] : float(nj) + s.cell_v[n];
-            if (side < 0) {
-              lo = std::ptrdiff_t(n);
-              plo = pos;
-            } else {
-              hi = std::ptrdiff_t(n);
-              phi = pos;
-            }
-          }
-          std::size_t a = k, b = k;
-          float pa = own, pb = own;
-          if (lo >= 0) {
-            a = std::size_t(lo);
-            pa = plo;
-          }
-          if (hi >= 0) {
-            b = std::size_t(hi);
-            pb = phi;
-          }
-          if (a == b || !(pb - pa > 0.25f))
-            continue;
-          const float shift = 0.5f - (axis == 0 ? s.cell_u[k] : s.cell_v[k]);
-          const float t = shift / (pb - pa);
-          r += t * (s.cell_r[b] - s.cell_r[a]);
-          for (std::size_t ch = 0; ch < 3; ++ch)
-            c[ch] += t * (s.cell_rgb[3 * b + ch] - s.cell_rgb[3 * a + ch]);
-        }
-        s.centred_r[k] = r;
-        for (std::size_t ch = 0; ch < 3; ++ch)
-          s.centred_rgb[3 * k + ch] = std::clamp(c[ch], 0.0f, 255.0f);
-      }
-  }
 }
 
 void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, bool key,
@@ -524,12 +464,11 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
     const std::uint32_t c = s.count[k];
     if (!c)
       continue;
-    m.radius[k] =
-        std::uint16_t(std::clamp<long>(std::lround(s.sum_r[k] / float(c) / kRadiusStep), 1, 65535));
+    m.radius[k] = std::uint16_t(std::clamp<long>(std::lround(s.cell_r[k] / kRadiusStep), 1, 65535));
     mask[k] = 1;
     for (int ch = 0; ch < 3; ++ch)
       s.rgb[3 * k + std::size_t(ch)] =
-          std::uint8_t((s.sum_rgb[3 * k + std::size_t(ch)] + c / 2) / c);
+          std::uint8_t(std::lround(s.cell_rgb[3 * k + std::size_t(ch)]));
   }
   fill_empty_cells<std::uint8_t>(m.atlas, mask, s.rgb, 3, true);
 
@@ -648,9 +587,9 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
             continue;
           const std::size_t b =
               pixel(cbox, lm.atlas.width, lm.cols[l][std::size_t(i)], lm.rows[l][std::size_t(j)]);
-          sum_r[b] += s.centred_r[k] / float(kRadiusStep) - float(m.state_radius[k]);
+          sum_r[b] += s.cell_r[k] / float(kRadiusStep) - float(m.state_radius[k]);
           for (std::size_t ch = 0; ch < 3; ++ch)
-            sum_c[3 * b + ch] += s.centred_rgb[3 * k + ch] - float(m.state_colour[3 * k + ch]);
+            sum_c[3 * b + ch] += s.cell_rgb[3 * k + ch] - float(m.state_colour[3 * k + ch]);
           ++n[b];
         }
     }

@@ -42,68 +42,30 @@ Segmentation segment_points(const core::PointCloud& cloud, const core::Skeleton&
                       " link transforms for a skeleton of " +
                       std::to_string(skeleton.links.size()) + " links");
   const int links = skeleton.size();
-  std::vector<Eigen::Vector3d> joint(links), tip(links);
-  std::vector<double> radius(links), allowed(links);
-  for (int l = 0; l < links; ++l) {
-    const core::Link& link = skeleton.links[l];
-    joint[l] = transforms[l] * link.joint_rest_m;
-    tip[l] = transforms[l] * link.tip_rest_m;
-    radius[l] = link.radius_m;
-    allowed[l] = options.max_outside * link.radius_m + options.margin_m;
-  }
+  const PosedCylinders cyl(skeleton, transforms);
+  std::vector<double> allowed(static_cast<std::size_t>(links));
+  for (int l = 0; l < links; ++l)
+    allowed[std::size_t(l)] =
+        options.max_outside * skeleton.links[std::size_t(l)].radius_m + options.margin_m;
   Segmentation s;
   const std::size_t n = cloud.size();
   s.link.assign(n, -1);
   s.nearest.assign(n, -1);
   s.outside_m.assign(n, std::numeric_limits<float>::infinity());
   s.counts.assign(std::size_t(links), 0);
-  // Candidates per cell of a coarse grid over the cloud: cylinder_outside changes by at most
-  // the distance moved (it is 1-Lipschitz), so a link whose distance at a cell's centre, less
-  // the cell's half diagonal, exceeds another's plus the half diagonal is nearest to no point
-  // of the cell. Each point then tries its cell's few candidates, in link order (the same
-  // choice as trying them all).
-  const core::BoundingBox box = cloud.bounds();
-  const Eigen::Vector3d lo = box.min_m.cast<double>();
-  const Eigen::Vector3d extent = (box.max_m - box.min_m).cast<double>();
-  double cell = 0.08;
-  while (extent.maxCoeff() / cell > 128)
-    cell *= 2;
-  const Eigen::Vector3i dims = (extent / cell).cast<int>() + Eigen::Vector3i::Ones();
-  const double half_diagonal = cell * std::sqrt(3.0) / 2;
-  std::vector<std::int32_t> first(std::size_t(dims.prod()), -1);  // into candidates, or -1
-  std::vector<std::uint8_t> count(first.size(), 0);
-  std::vector<std::int16_t> candidates;
-  std::vector<double> centre_outside(static_cast<std::size_t>(links));
+  LinkCandidates grid(cyl, cloud.bounds());
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d p = cloud.position(i).cast<double>();
+    const Eigen::Vector3f pf = cloud.position(i);
+    const Eigen::Vector3d p = pf.cast<double>();
     if (!p.allFinite()) {
       ++s.unexplained;
       continue;
     }
-    const Eigen::Vector3i c =
-        ((p - lo) / cell).cast<int>().cwiseMax(0).cwiseMin(dims - Eigen::Vector3i::Ones());
-    const std::size_t k =
-        (std::size_t(c.z()) * std::size_t(dims.y()) + std::size_t(c.y())) * std::size_t(dims.x()) +
-        std::size_t(c.x());
-    if (first[k] < 0) {
-      const Eigen::Vector3d q = lo + (c.cast<double>() + Eigen::Vector3d::Constant(0.5)) * cell;
-      double best_upper = std::numeric_limits<double>::infinity();
-      for (int l = 0; l < links; ++l) {
-        centre_outside[std::size_t(l)] = cylinder_outside(q, joint[l], tip[l], radius[l]);
-        best_upper = std::min(best_upper, centre_outside[std::size_t(l)] + half_diagonal);
-      }
-      first[k] = std::int32_t(candidates.size());
-      for (int l = 0; l < links; ++l)
-        if (centre_outside[std::size_t(l)] - half_diagonal <= best_upper) {
-          candidates.push_back(std::int16_t(l));
-          ++count[k];
-        }
-    }
     int best = -1;
     double best_outside = std::numeric_limits<double>::infinity();
-    for (int m = 0; m < count[k]; ++m) {
-      const int l = candidates[std::size_t(first[k] + m)];
-      const double outside = cylinder_outside(p, joint[l], tip[l], radius[l]);
+    for (const std::int16_t l : grid.candidates(pf)) {
+      const double outside = cylinder_outside(p, cyl.joint[std::size_t(l)], cyl.tip[std::size_t(l)],
+                                              cyl.radius[std::size_t(l)]);
       if (outside < best_outside) {
         best_outside = outside;
         best = l;
@@ -119,6 +81,59 @@ Segmentation segment_points(const core::PointCloud& cloud, const core::Skeleton&
     }
   }
   return s;
+}
+
+PosedCylinders::PosedCylinders(const core::Skeleton& skeleton,
+                               const std::vector<Eigen::Isometry3d>& transforms) {
+  if (transforms.size() != skeleton.links.size())
+    throw core::Error("segmentation: " + std::to_string(transforms.size()) +
+                      " link transforms for a skeleton of " +
+                      std::to_string(skeleton.links.size()) + " links");
+  for (std::size_t l = 0; l < skeleton.links.size(); ++l) {
+    joint.push_back(transforms[l] * skeleton.links[l].joint_rest_m);
+    tip.push_back(transforms[l] * skeleton.links[l].tip_rest_m);
+    radius.push_back(skeleton.links[l].radius_m);
+  }
+}
+
+LinkCandidates::LinkCandidates(const PosedCylinders& cylinders, const core::BoundingBox& box,
+                               double cell_m)
+    : cylinders_(cylinders), lo_(box.min_m.cast<double>()), cell_(cell_m) {
+  const Eigen::Vector3d extent = (box.max_m - box.min_m).cast<double>();
+  while (extent.maxCoeff() / cell_ > 128)
+    cell_ *= 2;
+  dims_ = (extent / cell_).cast<int>() + Eigen::Vector3i::Ones();
+  first_.assign(std::size_t(dims_.prod()), -1);
+  count_.assign(first_.size(), 0);
+  centre_.resize(std::size_t(cylinders.size()));
+}
+
+std::span<const std::int16_t> LinkCandidates::candidates(const Eigen::Vector3f& p) {
+  const Eigen::Vector3f f = (p - lo_.cast<float>()) / float(cell_);
+  const Eigen::Vector3i c = Eigen::Vector3i(int(f.x()), int(f.y()), int(f.z()))
+                                .cwiseMax(0)
+                                .cwiseMin(dims_ - Eigen::Vector3i::Ones());
+  const std::size_t k =
+      (std::size_t(c.z()) * std::size_t(dims_.y()) + std::size_t(c.y())) * std::size_t(dims_.x()) +
+      std::size_t(c.x());
+  if (first_[k] < 0) {
+    const double half_diagonal = cell_ * std::sqrt(3.0) / 2;
+    const Eigen::Vector3d q = lo_ + (c.cast<double>() + Eigen::Vector3d::Constant(0.5)) * cell_;
+    double best_upper = std::numeric_limits<double>::infinity();
+    for (int l = 0; l < cylinders_.size(); ++l) {
+      centre_[std::size_t(l)] =
+          cylinder_outside(q, cylinders_.joint[std::size_t(l)], cylinders_.tip[std::size_t(l)],
+                           cylinders_.radius[std::size_t(l)]);
+      best_upper = std::min(best_upper, centre_[std::size_t(l)] + half_diagonal);
+    }
+    first_[k] = std::int32_t(list_.size());
+    for (int l = 0; l < cylinders_.size(); ++l)
+      if (centre_[std::size_t(l)] - half_diagonal <= best_upper) {
+        list_.push_back(std::int16_t(l));
+        ++count_[k];
+      }
+  }
+  return {list_.data() + first_[k], count_[k]};
 }
 
 std::vector<LinkModel> link_models(const core::PointCloud& cloud, const Segmentation& segmentation,

@@ -18,6 +18,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <cstdint>
+#include <span>
 #include <vector>
 
 #include "core/point_cloud.h"
@@ -47,6 +49,41 @@ Segmentation segment_points(const core::PointCloud& cloud, const core::Skeleton&
 struct LinkModel {
   std::vector<Eigen::Vector3f> rest_points;  // the link's points in the rest pose, metres
   std::vector<core::Rgb8> colours;
+};
+
+// Posed cylinders of a skeleton (joint, tip, radius per link, world frame).
+struct PosedCylinders {
+  std::vector<Eigen::Vector3d> joint, tip;
+  std::vector<double> radius;
+  PosedCylinders(const core::Skeleton& skeleton, const std::vector<Eigen::Isometry3d>& transforms);
+  int size() const { return int(joint.size()); }
+};
+
+// Which links can be nearest (by cylinder_outside) to the points of each cell of a coarse grid
+// over a bounding box: cylinder_outside changes by at most the distance moved (it is
+// 1-Lipschitz), so a link whose distance at a cell's centre, less the cell's half diagonal,
+// exceeds another's plus the half diagonal is nearest to no point of the cell. Trying a point's
+// candidates in the order given (link order) makes the same choice as trying every link. Cells
+// are filled when first asked for. Not thread-safe.
+class LinkCandidates {
+ public:
+  // The grid covers `box`, in cells of `cell_m` (doubled until there are at most 128 along each
+  // axis). The cylinders must outlive it.
+  LinkCandidates(const PosedCylinders& cylinders, const core::BoundingBox& box,
+                 double cell_m = 0.08);
+  // The candidate links of the cell holding p. For a point outside the box, the nearest cell's
+  // (which may then miss its nearest link).
+  std::span<const std::int16_t> candidates(const Eigen::Vector3f& p);
+
+ private:
+  const PosedCylinders& cylinders_;
+  Eigen::Vector3d lo_;
+  double cell_ = 0;
+  Eigen::Vector3i dims_;
+  std::vector<std::int32_t> first_;  // per cell: into list_, or -1 before it is built
+  std::vector<std::uint8_t> count_;
+  std::vector<std::int16_t> list_;
+  std::vector<double> centre_;  // scratch: per link, at the cell's centre
 };
 
 // Per link, its points carried back to the rest pose (see the file comment).

@@ -142,6 +142,26 @@ TEST(LinkGrid, FrameIsOrthonormalAndFollowsTheAxis) {
               1e-6);
 }
 
+TEST(LinkGrid, TurnAngleIsAtan2WithinTheTurn) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> v(-2, 2);
+  for (int k = 0; k < 100000; ++k) {
+    const float x = v(rng), y = v(rng);
+    double want = std::atan2(double(y), double(x));
+    if (want < 0)
+      want += 2 * M_PI;
+    const float got = turn_angle(x, y);
+    EXPECT_GE(got, 0.0f);
+    EXPECT_LT(got, float(2 * M_PI));
+    // Within 2e-5 rad, counting round the seam.
+    const double d = std::abs(double(got) - want);
+    ASSERT_LT(std::min(d, 2 * M_PI - d), 2e-5) << x << ", " << y;
+  }
+  EXPECT_EQ(turn_angle(0, 0), 0.0f);
+  EXPECT_NEAR(turn_angle(0, 1), M_PI / 2, 2e-5);
+  EXPECT_NEAR(turn_angle(-1, 0), M_PI, 2e-5);
+}
+
 TEST(LinkGrid, AtlasBoxesAreAlignedAndDisjoint) {
   const std::vector<Eigen::Vector2i> sizes = {{40, 70}, {0, 0},   {13, 5}, {100, 20},
                                               {17, 17}, {64, 64}, {1, 1}};
