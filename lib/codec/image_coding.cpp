@@ -3,6 +3,7 @@
 #include <png.h>
 #include <turbojpeg.h>
 
+#include <bit>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
@@ -12,6 +13,9 @@
 
 namespace ti::codec {
 namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "16-bit samples are swapped for PNG as little-endian");
 
 // libpng reports errors through these; the message is kept for the exception thrown after the
 // longjmp back into the calling function (which holds no object with a destructor across it).
@@ -32,7 +36,14 @@ void on_png_warning(png_structp, png_const_charp) {}
 
 void on_png_write(png_structp png, png_bytep data, png_size_t n) {
   auto* ctx = static_cast<PngContext*>(png_get_io_ptr(png));
-  ctx->out->insert(ctx->out->end(), data, data + n);
+  bool failed = false;
+  try {
+    ctx->out->insert(ctx->out->end(), data, data + n);
+  } catch (...) {  // no exception may cross libpng's C frames
+    failed = true;
+  }
+  if (failed)
+    png_error(png, "out of memory");
 }
 
 void on_png_flush(png_structp) {}
@@ -53,11 +64,12 @@ void check_size(int width, int height, std::size_t samples, const char* what) {
                       std::to_string(height) + " image");
 }
 
+// `ctx` belongs to the caller: it changes between setjmp and longjmp, so it must not be a local
+// of the function that calls setjmp.
 void encode_png(const std::uint8_t* samples, int width, int height, int bit_depth,
-                std::vector<std::uint8_t>& out, const PngOptions& options) {
+                std::vector<std::uint8_t>& out, const PngOptions& options, PngContext& ctx) {
   if (options.level < 0 || options.level > 9)
     throw core::Error("png: zlib level " + std::to_string(options.level) + " is not in 0..9");
-  PngContext ctx;
   ctx.out = &out;
   const std::size_t row_bytes = std::size_t(width) * std::size_t(bit_depth / 8);
   std::vector<png_bytep> rows(static_cast<std::size_t>(height));
@@ -91,8 +103,7 @@ void encode_png(const std::uint8_t* samples, int width, int height, int bit_dept
 }
 
 void decode_png(std::span<const std::uint8_t> bytes, int width, int height, int bit_depth,
-                std::uint8_t* out) {
-  PngContext ctx;
+                std::uint8_t* out, PngContext& ctx) {
   ctx.in = bytes;
   const std::size_t row_bytes = std::size_t(width) * std::size_t(bit_depth / 8);
   std::vector<png_bytep> rows(static_cast<std::size_t>(height));
@@ -139,26 +150,30 @@ void decode_png(std::span<const std::uint8_t> bytes, int width, int height, int 
 void encode_png_gray8(std::span<const std::uint8_t> samples, int width, int height,
                       std::vector<std::uint8_t>& out, const PngOptions& options) {
   check_size(width, height, samples.size(), "png");
-  encode_png(samples.data(), width, height, 8, out, options);
+  PngContext ctx;
+  encode_png(samples.data(), width, height, 8, out, options, ctx);
 }
 
 void encode_png_gray16(std::span<const std::uint16_t> samples, int width, int height,
                        std::vector<std::uint8_t>& out, const PngOptions& options) {
   check_size(width, height, samples.size(), "png");
-  encode_png(reinterpret_cast<const std::uint8_t*>(samples.data()), width, height, 16, out,
-             options);
+  PngContext ctx;
+  encode_png(reinterpret_cast<const std::uint8_t*>(samples.data()), width, height, 16, out, options,
+             ctx);
 }
 
 void decode_png_gray8(std::span<const std::uint8_t> png, int width, int height,
                       std::span<std::uint8_t> out) {
   check_size(width, height, out.size(), "png");
-  decode_png(png, width, height, 8, out.data());
+  PngContext ctx;
+  decode_png(png, width, height, 8, out.data(), ctx);
 }
 
 void decode_png_gray16(std::span<const std::uint8_t> png, int width, int height,
                        std::span<std::uint16_t> out) {
   check_size(width, height, out.size(), "png");
-  decode_png(png, width, height, 16, reinterpret_cast<std::uint8_t*>(out.data()));
+  PngContext ctx;
+  decode_png(png, width, height, 16, reinterpret_cast<std::uint8_t*>(out.data()), ctx);
 }
 
 JpegCoder::JpegCoder() {
@@ -210,7 +225,7 @@ void JpegCoder::decode(std::span<const std::uint8_t> jpeg, int width, int height
     throw core::Error("jpeg: the image is " + std::to_string(w) + "x" + std::to_string(h) +
                       "; expected " + std::to_string(width) + "x" + std::to_string(height));
   if (tjDecompress2(decompressor_, jpeg.data(), (unsigned long)jpeg.size(), rgb.data(), width,
-                    width * 3, height, TJPF_RGB, TJFLAG_STOPONWARNING) != 0)
+                    width * 3, height, TJPF_RGB, TJFLAG_STOPONWARNING | TJFLAG_LIMITSCANS) != 0)
     throw core::Error(std::string("jpeg: cannot decode: ") + tjGetErrorStr2(decompressor_));
 }
 

@@ -95,8 +95,10 @@ QuantisedPose quantise_pose(const core::Pose& pose) {
   QuantisedPose q;
   for (int k = 0; k < 3; ++k) {
     const double v = pose.root_position_m[k] / kPositionStep;
-    if (!std::isfinite(v) || std::abs(v) > 2e9)
-      throw core::Error("tiskel: the root position is not finite or too far from the origin");
+    if (!std::isfinite(v) || std::abs(v) > 1e9)
+      throw core::Error(
+          "tiskel: the root position is not finite or more than 100 km from the "
+          "origin");
     q.root[std::size_t(k)] = std::int32_t(std::lround(v));
   }
   q.rotations.reserve(pose.local_rotations.size());

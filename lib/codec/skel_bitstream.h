@@ -60,7 +60,8 @@ struct QuantisedPose {
   friend bool operator==(const QuantisedPose&, const QuantisedPose&) = default;
 };
 
-// Throws core::Error when a value is not finite or the root lies beyond +-200 km.
+// Throws core::Error when a value is not finite or the root lies beyond +-100 km (so that the
+// differences of two frames' integers fit an int32).
 QuantisedPose quantise_pose(const core::Pose& pose);
 // The pose a decoder reconstructs (quaternions normalised; a zero one becomes the identity).
 core::Pose dequantise_pose(const QuantisedPose& q);

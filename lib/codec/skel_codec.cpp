@@ -14,6 +14,9 @@ namespace ti::codec {
 namespace {
 
 constexpr std::size_t kMaxAtlasPixels = 16u << 20;
+// Cells of all grids together (a performer needs about 150,000): bounds what a frame can make the
+// decoder allocate.
+constexpr std::size_t kMaxGridCells = 1u << 20;
 constexpr std::size_t kMaxNameBytes = 64;
 // Coordinates a key frame may hold, metres (a studio is a few metres across): beyond, the
 // reconstruction's arithmetic could overflow.
@@ -190,8 +193,8 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("occupancy level " + std::to_string(o.occupancy_level) + " is not in 1..100");
   if (!(o.dead_zone >= 0 && o.dead_zone <= 4))
     bad("dead zone " + std::to_string(o.dead_zone) + " steps is not in 0..4");
-  if (!(o.nearest_reach_m >= 0))
-    bad("the nearest-link reach must be >= 0");
+  if (!(o.nearest_reach_m >= 0 && o.nearest_reach_m <= 1))
+    bad("the nearest-link reach must be in 0..1 m");
   if (o.png.level < 0 || o.png.level > 9)
     bad("PNG level " + std::to_string(o.png.level) + " is not in 0..9");
 }
@@ -233,6 +236,11 @@ SkelEncoder::SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOption
     if (l.name.size() > kMaxNameBytes)
       throw core::Error("tiskelenc: link name '" + l.name + "' is longer than " +
                         std::to_string(kMaxNameBytes) + " bytes");
+  for (const core::Link& l : skeleton.links)
+    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
+        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
+      throw core::Error("tiskelenc: link '" + l.name + "' lies more than " +
+                        std::to_string(int(kMaxCoordinate)) + " m from the origin");
   // The decoder sees float32 coordinates: use exactly those.
   auto s = std::make_shared<core::Skeleton>();
   for (const core::Link& in : skeleton.links) {
@@ -344,10 +352,11 @@ void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) 
     if (g.empty())
       continue;
     const float span = g.h_max_m - g.h_min_m;
-    const int col = std::clamp(int(s.theta[i] * float(g.width / (2 * M_PI))), 0, g.width - 1);
-    const int row =
-        span > 0 ? std::clamp(int((s.h[i] - g.h_min_m) / span * float(g.height)), 0, g.height - 1)
-                 : 0;
+    const int col =
+        int(std::clamp(s.theta[i] * float(g.width / (2 * M_PI)), 0.0f, float(g.width - 1)));
+    const int row = span > 0 ? int(std::clamp((s.h[i] - g.h_min_m) / span * float(g.height), 0.0f,
+                                              float(g.height - 1)))
+                             : 0;
     const std::size_t k = pixel(m.atlas.boxes[std::size_t(l)], m.atlas.width, col, row);
     s.cell_r[k] += s.r[i];
     s.cell_rgb[3 * k] += rgb[3 * i];
@@ -397,14 +406,20 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
   stats.key = key;
   stats.frame_number = next_frame_;
   stats.assign_ms = core::thread_cpu_ms() - assign_start;
-  if (key) {
-    encode_key(cloud, out, stats);
-  } else {
-    const double resample_start = core::thread_cpu_ms();
-    if (!motion_only)
-      accumulate(cloud, *model_);
-    stats.resample_ms = core::thread_cpu_ms() - resample_start;
-    encode_delta(out, stats);
+  try {
+    if (key) {
+      encode_key(cloud, out, stats);
+    } else {
+      const double resample_start = core::thread_cpu_ms();
+      if (!motion_only)
+        accumulate(cloud, *model_);
+      stats.resample_ms = core::thread_cpu_ms() - resample_start;
+      encode_delta(out, stats);
+    }
+  } catch (...) {
+    // The state may have moved for a frame that never went out: start again from a key frame.
+    model_.reset();
+    throw;
   }
   decoded_pose_ = decoded;
   ++next_frame_;
@@ -452,6 +467,12 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
     m.shapes[l] = grid_shape(r.size(), r[r.size() / 2], h_min[l], h_max[l]);
     sizes[l] = {m.shapes[l].width, m.shapes[l].height};
   }
+  std::size_t cells = 0;
+  for (const GridShape& g : m.shapes)
+    cells += g.cells();
+  if (cells > kMaxGridCells)
+    throw core::Error("tiskelenc: the link grids would have " + std::to_string(cells) +
+                      " cells, more than a frame may hold (" + std::to_string(kMaxGridCells) + ")");
   m.atlas = pack_atlas(sizes);
   check_atlas(m.atlas, nullptr);
   const std::size_t pixels = m.atlas.pixels();
@@ -740,6 +761,12 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
              "x" + std::to_string(g.height) + ")");
     sizes[std::size_t(l)] = {g.width, g.height};
   }
+  std::size_t cells = 0;
+  for (const GridShape& g : m.shapes)
+    cells += g.cells();
+  if (cells > kMaxGridCells)
+    r.fail("the link grids have " + std::to_string(cells) + " cells, more than the " +
+           std::to_string(kMaxGridCells) + " a frame may hold");
   m.atlas = pack_atlas(sizes);
   check_atlas(m.atlas, &r);
   const std::size_t pixels = m.atlas.pixels();
@@ -755,6 +782,15 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   }
   if (r.remaining() != 0)
     r.fail(std::to_string(r.remaining()) + " bytes left after the key frame");
+  // Only grid cells are cells: whatever the PNG holds in the padding is no surface.
+  std::vector<std::uint8_t> inside(pixels, 0);
+  for (std::size_t l = 0; l < m.shapes.size(); ++l)
+    for (int j = 0; j < m.shapes[l].height; ++j)
+      std::fill_n(inside.begin() + std::ptrdiff_t(pixel(m.atlas.boxes[l], m.atlas.width, 0, j)),
+                  m.shapes[l].width, std::uint8_t(1));
+  for (std::size_t k = 0; k < pixels; ++k)
+    if (!inside[k])
+      m.radius[k] = 0;
   finish_model(m);
   model_ = std::move(m);
   scratch_->have_level.clear();

@@ -99,7 +99,7 @@ PosedCylinders::PosedCylinders(const core::Skeleton& skeleton,
 LinkCandidates::LinkCandidates(const PosedCylinders& cylinders, const core::BoundingBox& box,
                                double cell_m)
     : cylinders_(cylinders), lo_(box.min_m.cast<double>()), cell_(cell_m) {
-  const Eigen::Vector3d extent = (box.max_m - box.min_m).cast<double>();
+  const Eigen::Vector3d extent = box.max_m.cast<double>() - lo_;  // finite even for huge boxes
   while (extent.maxCoeff() / cell_ > 128)
     cell_ *= 2;
   dims_ = (extent / cell_).cast<int>() + Eigen::Vector3i::Ones();
@@ -109,10 +109,11 @@ LinkCandidates::LinkCandidates(const PosedCylinders& cylinders, const core::Boun
 }
 
 std::span<const std::int16_t> LinkCandidates::candidates(const Eigen::Vector3f& p) {
-  const Eigen::Vector3f f = (p - lo_.cast<float>()) / float(cell_);
-  const Eigen::Vector3i c = Eigen::Vector3i(int(f.x()), int(f.y()), int(f.z()))
-                                .cwiseMax(0)
-                                .cwiseMin(dims_ - Eigen::Vector3i::Ones());
+  // In double and clamped before converting: any finite point has a cell.
+  const Eigen::Vector3d f = ((p.cast<double>() - lo_) / cell_)
+                                .cwiseMax(0.0)
+                                .cwiseMin((dims_ - Eigen::Vector3i::Ones()).cast<double>());
+  const Eigen::Vector3i c(int(f.x()), int(f.y()), int(f.z()));
   const std::size_t k =
       (std::size_t(c.z()) * std::size_t(dims_.y()) + std::size_t(c.y())) * std::size_t(dims_.x()) +
       std::size_t(c.x());

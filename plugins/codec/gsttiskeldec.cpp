@@ -53,6 +53,7 @@ G_DECLARE_FINAL_TYPE(TiSkelDec, ti_skel_dec, TI, SKEL_DEC, GstBaseTransform)
 namespace {
 
 constexpr int kDefaultMaxErrors = 10;
+constexpr int kAskAgain = 30;  // frames dropped before a key frame is requested again
 
 enum { PROP_0, PROP_MAX_ERRORS, PROP_POST_MESSAGES, PROP_STATS };
 
@@ -71,6 +72,8 @@ struct State {
   ti::codec::SkelDecodedFrame frame;
   int errors_in_row = 0;
   bool asked_for_key = false;  // since the last decoded frame
+  int dropped_since_ask = 0;   // frames dropped since the last request
+  bool discont = false;        // frames were dropped before the next output
 };
 
 struct Impl {
@@ -114,8 +117,13 @@ static gboolean ti_skel_dec_stop(GstBaseTransform* trans) {
 
 static gboolean ti_skel_dec_sink_event(GstBaseTransform* trans, GstEvent* event) {
   auto* self = TI_SKEL_DEC(trans);
-  if (GST_EVENT_TYPE(event) == GST_EVENT_FLUSH_STOP && self->impl->state)
-    self->impl->state->decoder.reset();  // after a seek, start again at a key frame
+  if (GST_EVENT_TYPE(event) == GST_EVENT_FLUSH_STOP && self->impl->state) {
+    State& st = *self->impl->state;
+    st.decoder.reset();  // after a seek, start again at a key frame
+    st.errors_in_row = 0;
+    st.asked_for_key = false;
+    st.dropped_since_ask = 0;
+  }
   return GST_BASE_TRANSFORM_CLASS(ti_skel_dec_parent_class)->sink_event(trans, event);
 }
 
@@ -128,18 +136,20 @@ static GstCaps* ti_skel_dec_transform_caps(GstBaseTransform*, GstPadDirection di
 static GstFlowReturn ti_skel_dec_prepare_output_buffer(GstBaseTransform*, GstBuffer* input,
                                                        GstBuffer** outbuf) {
   // The cloud's memory is appended by transform() (a dropped frame leaves this one unused).
+  // Timestamps only: every cloud stands alone, whatever the frame's flags.
   *outbuf = gst_buffer_new();
-  gst_buffer_copy_into(*outbuf, input,
-                       (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
-                       static_cast<gsize>(-1));
-  GST_BUFFER_FLAG_UNSET(*outbuf, GST_BUFFER_FLAG_DELTA_UNIT);  // every cloud stands alone
+  gst_buffer_copy_into(*outbuf, input, GST_BUFFER_COPY_TIMESTAMPS, 0, static_cast<gsize>(-1));
   return GST_FLOW_OK;
 }
 
+// Asks once per gap; again every kAskAgain dropped frames, in case the key frame that answered
+// was lost too.
 static void ask_for_key_frame(TiSkelDec* self, State& st, const char* why) {
-  if (st.asked_for_key)
+  st.discont = true;
+  if (st.asked_for_key && ++st.dropped_since_ask < kAskAgain)
     return;
   st.asked_for_key = true;
+  st.dropped_since_ask = 0;
   GST_DEBUG_OBJECT(self, "asking upstream for a key frame: %s", why);
   gst_pad_push_event(GST_BASE_TRANSFORM_SINK_PAD(self),
                      gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
@@ -177,7 +187,6 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
     ask_for_key_frame(self, st, "corrupt frame");
     return GST_BASE_TRANSFORM_FLOW_DROPPED;
   }
-  st.errors_in_row = 0;
   if (status == ti::codec::SkelDecodeStatus::kNeedKeyFrame) {
     GST_OBJECT_LOCK(self);
     ++self->impl->stats.waiting;
@@ -186,7 +195,13 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
     ask_for_key_frame(self, st, "delta frame without its reference");
     return GST_BASE_TRANSFORM_FLOW_DROPPED;
   }
+  st.errors_in_row = 0;
   st.asked_for_key = false;
+  st.dropped_since_ask = 0;
+  if (st.discont) {
+    GST_BUFFER_FLAG_SET(outbuf, GST_BUFFER_FLAG_DISCONT);
+    st.discont = false;
+  }
   const double ms = ti::core::thread_cpu_ms() - t0;
   const ti::codec::SkelDecodedFrame& f = st.frame;
   try {

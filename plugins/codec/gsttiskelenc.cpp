@@ -104,6 +104,7 @@ struct State {
   ti::gst::SkeletonFiles files;
   std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;  // when there is no meta
   std::unique_ptr<ti::codec::SkelEncoder> encoder;
+  std::shared_ptr<const ti::core::Skeleton> skeleton;  // the meta's the encoder was made for
   std::vector<std::uint8_t> frame;
   guint64 frames = 0, since_key = 0;
   // A force-key-unit request waiting for the next frame.
@@ -231,11 +232,13 @@ static GstCaps* ti_skel_enc_transform_caps(GstBaseTransform*, GstPadDirection di
 
 static GstFlowReturn ti_skel_enc_prepare_output_buffer(GstBaseTransform*, GstBuffer* input,
                                                        GstBuffer** outbuf) {
-  // The frame's memory is appended by transform(), once its size is known.
+  // The frame's memory is appended by transform(), once its size is known; of the input's
+  // flags only DISCONT carries over (a cloud's GAP or DROPPABLE would make a delta frame look
+  // skippable, which breaks the chain).
   *outbuf = gst_buffer_new();
-  gst_buffer_copy_into(*outbuf, input,
-                       (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
-                       static_cast<gsize>(-1));
+  gst_buffer_copy_into(*outbuf, input, GST_BUFFER_COPY_TIMESTAMPS, 0, static_cast<gsize>(-1));
+  if (GST_BUFFER_FLAG_IS_SET(input, GST_BUFFER_FLAG_DISCONT))
+    GST_BUFFER_FLAG_SET(*outbuf, GST_BUFFER_FLAG_DISCONT);
   return GST_FLOW_OK;
 }
 
@@ -329,17 +332,20 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
       return GST_FLOW_ERROR;
     track_ms = ti::core::thread_cpu_ms() - t0;
     const ti::codec::SkelEncoderOptions options = to_options(s);
+    if (skeleton && st.skeleton && skeleton != st.skeleton && *skeleton == *st.skeleton)
+      st.skeleton = skeleton;  // the same skeleton in a new shared copy
+    if (skeleton && st.encoder && skeleton != st.skeleton) {
+      // Another skeleton (say, re-measured radii): a new encoder, whose first frame is a key
+      // frame carrying it.
+      GST_INFO_OBJECT(self, "the skeleton changed: starting again with a key frame");
+      st.encoder.reset();
+    }
     if (!st.encoder) {
       st.encoder = std::make_unique<ti::codec::SkelEncoder>(
           skeleton ? *skeleton : st.tracker->skeleton(), options);
+      if (skeleton)
+        st.skeleton = skeleton;
     } else {
-      if (skeleton && skeleton->links.size() != st.encoder->skeleton().links.size()) {
-        GST_ELEMENT_ERROR(self, STREAM, FORMAT,
-                          ("The skeleton meta changed from %d to %d links within the stream",
-                           st.encoder->skeleton().size(), skeleton->size()),
-                          (nullptr));
-        return GST_FLOW_ERROR;
-      }
       const auto& o = st.encoder->options();
       if (o.residual_level != options.residual_level || o.jpeg_quality != options.jpeg_quality ||
           o.depth_step_mm != options.depth_step_mm || o.unexplained != options.unexplained)

@@ -1,7 +1,7 @@
 // The codec benchmark: one studio sequence through every codec at several settings, one table.
 // Run from the project root:
-//   build/tests/bench_codecs [--input truth|stereo] [--motion FILE.bvh] [--frames N] [--start S]
-//       [--out DIR] [--only skeleton]
+//   build/tests/bench_codecs [--input truth|stereo] [--motion FILE.bvh] [--body DIR] [--frames N]
+//       [--start S] [--out DIR] [--only skeleton]
 // It prints the table and writes it to DIR (default docs/benchmarks) as codecs-<input>.csv and
 // codecs-<input>.md (codecs-<input>-<motion>.* with a BVH file), with a rate-distortion plot
 // codecs-<input>.png (rendered PSNR against bits per point). docs/benchmarks.md explains the
@@ -63,6 +63,7 @@ using ti::bench::CloudCodec;
 struct Options {
   std::string input = "truth";
   std::string motion;  // BVH file; empty: the tai-chi form
+  std::string body;    // empty: the procedural body
   bool only_skeleton = false;
   int frames = 10;
   double start_s = 2;
@@ -181,6 +182,8 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
   std::string name = "codecs-" + o.input;
   if (!o.motion.empty())
     name += "-" + std::filesystem::path(o.motion).stem().string();
+  if (!o.body.empty())
+    name += "-" + std::filesystem::path(o.body).filename().string();
   const std::string base = (o.out / name).string();
   std::ofstream(base + ".md") << md.str();
   std::ofstream(base + ".csv") << csv.str();
@@ -270,12 +273,14 @@ int main(int argc, char** argv) {
       o.out = argv[++i];
     else if (a == "--motion" && has_value)
       o.motion = argv[++i];
+    else if (a == "--body" && has_value)
+      o.body = argv[++i];
     else if (a == "--only" && has_value && std::string_view(argv[i + 1]) == "skeleton")
       o.only_skeleton = true, ++i;
     else {
       std::fprintf(stderr,
-                   "usage: bench_codecs [--input truth|stereo] [--motion FILE.bvh] [--frames N] "
-                   "[--start S] [--out DIR] [--only skeleton]\n");
+                   "usage: bench_codecs [--input truth|stereo] [--motion FILE.bvh] [--body DIR] "
+                   "[--frames N] [--start S] [--out DIR] [--only skeleton]\n");
       return 2;
     }
   }
@@ -286,6 +291,8 @@ int main(int argc, char** argv) {
   try {
     ti::studio::StudioSettings settings;
     settings.motion_path = o.motion;
+    if (!o.body.empty())
+      settings.body = o.body;
     ti::test::StudioViews views(settings);
     std::vector<BenchFrame> frames = make_frames(views, o);
     const BenchFrame warmup = std::move(frames.front());
@@ -328,13 +335,14 @@ int main(int argc, char** argv) {
     for (auto& c : codecs)
       rows.push_back(run_codec(*c, frames));
     char header[256];
-    std::snprintf(header, sizeof header,
-                  "Studio, %s, %d frames from %.2f s, %s depth of 12 clusters fused "
-                  "(%.0f points per frame)",
-                  o.motion.empty() ? "tai-chi form"
-                                   : std::filesystem::path(o.motion).filename().string().c_str(),
-                  o.frames, o.start_s, o.input == "stereo" ? "titrinocular" : "true",
-                  rows[0].points);
+    std::snprintf(
+        header, sizeof header,
+        "Studio, %s, %s body, %d frames from %.2f s, %s depth of 12 clusters fused "
+        "(%.0f points per frame)",
+        o.motion.empty() ? "tai-chi form"
+                         : std::filesystem::path(o.motion).filename().string().c_str(),
+        o.body.empty() ? "procedural" : std::filesystem::path(o.body).filename().string().c_str(),
+        o.frames, o.start_s, o.input == "stereo" ? "titrinocular" : "true", rows[0].points);
     write_outputs(rows, o, header);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_codecs: %s\n", e.what());

@@ -240,6 +240,10 @@ TEST(SkelDec, WaitsForAKeyFrameAfterALoss) {
     ASSERT_EQ(gst_harness_push(h, frame_buffer(frames[std::size_t(k)], k)), GST_FLOW_OK);
     if (GstBuffer* out = gst_harness_try_pull(h)) {
       decoded.push_back(frame_of(out));
+      // The first cloud after dropped frames says so (frame 1 came before 0).
+      EXPECT_EQ(GST_BUFFER_FLAG_IS_SET(out, GST_BUFFER_FLAG_DISCONT),
+                frame_of(out) == 0 || frame_of(out) == 6)
+          << frame_of(out);
       gst_buffer_unref(out);
     }
   }
@@ -251,6 +255,17 @@ TEST(SkelDec, WaitsForAKeyFrameAfterALoss) {
   gst_structure_get_uint64(stats, "waiting", &waiting);
   EXPECT_EQ(waiting, 4u);
   gst_structure_free(stats);
+  gst_harness_teardown(h);
+}
+
+TEST(SkelDec, AsksAgainWhileNoKeyFrameComes) {
+  const std::vector<Bytes> frames = encode(2, "key-frame-interval=0");
+  GstHarness* h = decoder();
+  // Only the same delta frame, 61 times: a request at once and one every 30 frames after.
+  for (int k = 0; k < 61; ++k)
+    ASSERT_EQ(gst_harness_push(h, frame_buffer(frames[1], k)), GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_try_pull(h), nullptr);
+  EXPECT_EQ(key_requests(h), 3);
   gst_harness_teardown(h);
 }
 
