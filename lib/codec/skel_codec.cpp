@@ -199,6 +199,28 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("PNG level " + std::to_string(o.png.level) + " is not in 0..9");
 }
 
+namespace {
+
+// The level maps of one model, made when first needed (both ends; cleared with a new model).
+struct LevelCache {
+  std::vector<LevelMap> maps;  // by level - 1
+  std::vector<bool> made;
+  const LevelMap& get(const SkelModel& m, int level) {
+    if (made.size() != 100) {
+      maps.resize(100);
+      made.assign(100, false);
+    }
+    if (!made[std::size_t(level - 1)]) {
+      maps[std::size_t(level - 1)] = make_level_map(m, level);
+      made[std::size_t(level - 1)] = true;
+    }
+    return maps[std::size_t(level - 1)];
+  }
+  void clear() { made.clear(); }
+};
+
+}  // namespace
+
 // ---------------------------------------------------------------------------------------------
 // Encoder
 
@@ -209,21 +231,9 @@ struct SkelEncoder::Scratch {
   // Per fine atlas pixel: the frame's points.
   std::vector<std::uint32_t> count;
   std::vector<float> cell_r, cell_rgb;  // the means
-  std::vector<LevelMap> levels;         // cached for the model, by level (index level - 1)
-  std::vector<bool> have_level;
+  LevelCache levels;
   std::vector<std::uint8_t> image8, rgb, bits, section, best, trial;
   std::vector<std::uint16_t> image16;
-  const LevelMap& level(const SkelModel& m, int level) {
-    if (have_level.size() != 100) {
-      levels.resize(100);
-      have_level.assign(100, false);
-    }
-    if (!have_level[std::size_t(level - 1)]) {
-      levels[std::size_t(level - 1)] = make_level_map(m, level);
-      have_level[std::size_t(level - 1)] = true;
-    }
-    return levels[std::size_t(level - 1)];
-  }
 };
 
 SkelEncoder::SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOptions& options)
@@ -531,7 +541,7 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
   end_frame(out);
   finish_model(m);
   model_ = std::move(m);
-  s.have_level.clear();
+  s.levels.clear();
 }
 
 void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& stats) {
@@ -571,7 +581,7 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
     const std::size_t shapes = m.shapes.size();
     // Occupancy: per block, whether it holds points now, against the last frame's blocks.
     {
-      const LevelMap& om = s.level(m, occupancy_level);
+      const LevelMap& om = s.levels.get(m, occupancy_level);
       std::vector<std::uint8_t> now(om.blocks, 0);
       for (std::size_t l = 0; l < shapes; ++l) {
         const GridShape& g = m.shapes[l];
@@ -591,7 +601,7 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
     }
     // Residuals at the level's grid: this frame minus the state, averaged over the fine cells
     // that hold points now.
-    const LevelMap& lm = s.level(m, level);
+    const LevelMap& lm = s.levels.get(m, level);
     const std::size_t coarse = lm.atlas.pixels();
     std::vector<float> sum_r(coarse, 0), sum_c(3 * coarse, 0);
     std::vector<std::uint32_t> n(coarse, 0);
@@ -650,21 +660,8 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
 struct SkelDecoder::Scratch {
   std::vector<float> radius_m;    // per fine atlas pixel, of the frame
   std::vector<std::uint8_t> rgb;  // ... and its colour
-  std::vector<LevelMap> levels;
-  std::vector<bool> have_level;
+  LevelCache levels;
   std::vector<std::uint8_t> bits, radius_residual, colour_residual;
-  std::vector<std::uint8_t> on;  // per fine atlas pixel: output
-  const LevelMap& level(const SkelModel& m, int level) {
-    if (have_level.size() != 100) {
-      levels.resize(100);
-      have_level.assign(100, false);
-    }
-    if (!have_level[std::size_t(level - 1)]) {
-      levels[std::size_t(level - 1)] = make_level_map(m, level);
-      have_level[std::size_t(level - 1)] = true;
-    }
-    return levels[std::size_t(level - 1)];
-  }
 };
 
 SkelDecoder::SkelDecoder(const SkelDecoderOptions& options)
@@ -686,7 +683,7 @@ void SkelDecoder::reset() {
   model_.reset();
   chain_ok_ = false;
   poses_since_key_ = 0;
-  scratch_->have_level.clear();
+  scratch_->levels.clear();
 }
 
 SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDecodedFrame& out) {
@@ -793,7 +790,7 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
       m.radius[k] = 0;
   finish_model(m);
   model_ = std::move(m);
-  scratch_->have_level.clear();
+  scratch_->levels.clear();
   previous_ = pose;
   poses_since_key_ = 1;
   out.key = true;
@@ -829,7 +826,7 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
     if (occupancy_level < 1 || occupancy_level > level || step_units < 1)
       r.fail("occupancy level " + std::to_string(occupancy_level) + " or depth step " +
              std::to_string(step_units) + " is out of range");
-    const LevelMap& om = s.level(m, occupancy_level);
+    const LevelMap& om = s.levels.get(m, occupancy_level);
     s.bits.assign((om.blocks + 7) / 8, 0);
     const auto packed = r.block("occupancy");
     uLongf size = uLongf(s.bits.size());
@@ -839,7 +836,7 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
     now = previous_blocks(m, om);
     for (std::size_t b = 0; b < om.blocks; ++b)
       now[b] ^= (s.bits[b / 8] >> (b % 8)) & 1;
-    lm = &s.level(m, level);
+    lm = &s.levels.get(m, level);
     s.radius_residual.resize(lm->atlas.pixels());
     s.colour_residual.resize(3 * lm->atlas.pixels());
     try {
@@ -855,7 +852,7 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
     r.fail(std::to_string(r.remaining()) + " bytes left after the delta frame");
   // Everything read and checked: now the state moves.
   if (lm) {
-    apply_occupancy(m, s.level(m, occupancy_level), std::move(now));
+    apply_occupancy(m, s.levels.get(m, occupancy_level), std::move(now));
     apply_residuals(m, *lm, s.radius_residual, s.colour_residual, step_units);
   }
   before_ = previous_;
