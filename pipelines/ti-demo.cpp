@@ -258,8 +258,17 @@ int main(int argc, char** argv) {
   gst_element_set_state(pipeline, GST_STATE_PLAYING);
   GstBus* bus = gst_element_get_bus(pipeline);
   // The codec's and the comparison's messages, one line per second of stream.
-  Second second, total;
-  int seconds_printed = 0, compared = 0;
+  // Second k holds frames 15 k .. 15 k + 14 of both the encoder's and the comparison's
+  // messages (they see the same frames in order; the comparison comes last).
+  std::vector<Second> per_second;
+  Second total;
+  int encoded = 0, compared = 0, per_second_printed = 0;
+  auto at = [&](int frame) -> Second& {
+    const std::size_t k = std::size_t(frame / 15);
+    if (per_second.size() <= k)
+      per_second.resize(k + 1);
+    return per_second[k];
+  };
   GstMessage* msg = nullptr;
   for (;;) {
     msg = gst_bus_timed_pop_filtered(
@@ -274,7 +283,7 @@ int main(int argc, char** argv) {
       gst_structure_get_uint64(st, "bytes", &bytes);
       gst_structure_get_uint64(st, "input-points", &points);
       gst_structure_get_boolean(st, "key", &key);
-      for (Second* s : {&second, &total}) {
+      for (Second* s : {&at(encoded++), &total}) {
         ++s->frames;
         s->key_frames += key;
         s->bytes += double(bytes);
@@ -282,6 +291,7 @@ int main(int argc, char** argv) {
       }
     } else if (gst_structure_has_name(st, "ti-compare")) {
       double psnr = 0, fg = 0;
+      Second& second = at(compared);
       if (gst_structure_get_double(st, "psnr-db", &psnr) &&
           gst_structure_get_double(st, "foreground-psnr-db", &fg) && std::isfinite(psnr)) {
         for (Second* s : {&second, &total}) {
@@ -291,14 +301,15 @@ int main(int argc, char** argv) {
         }
       }
       if (++compared % 15 == 0) {
-        second.print(++seconds_printed);
-        second = Second{};
+        second.print(per_second_printed + 1);
+        ++per_second_printed;
       }
     }
     gst_message_unref(msg);
   }
-  if (second.frames)
-    second.print(++seconds_printed);
+  for (std::size_t k = std::size_t(per_second_printed); k < per_second.size(); ++k)
+    if (per_second[k].frames)
+      per_second[k].print(int(k) + 1);
   bool ok = true;
   if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR) {
     GError* e = nullptr;
