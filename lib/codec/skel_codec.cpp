@@ -908,21 +908,35 @@ void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms,
     const float dh = (g.h_max_m - g.h_min_m) / float(g.height * u);
     const AtlasBox& box = m.atlas.boxes[l];
     const int aw = m.atlas.width;
-    // A neighbour cell blends in when it is filled and its surface is near this one's.
-    auto neighbour = [&](int i, int j, float r) -> std::ptrdiff_t {
-      if (j < 0 || j >= g.height)
-        return -1;
-      i = (i + g.width) % g.width;
-      const std::size_t k = pixel(box, aw, i, j);
-      return m.on[k] && std::abs(s.radius_m[k] - r) <= blend ? std::ptrdiff_t(k) : -1;
-    };
-    for (int j = 0; j < g.height; ++j)
+    // A neighbour cell blends in when it is shown and its surface is near this one's; the 3 x 3
+    // neighbourhood of a cell is looked up once (index 4 is the cell itself, rows j - 1 .. j + 1,
+    // columns i - 1 .. i + 1 with the seam wrapped; a neighbour that does not blend is the cell).
+    for (int j = 0; j < g.height; ++j) {
+      const std::size_t row = pixel(box, aw, 0, j);
       for (int i = 0; i < g.width; ++i) {
-        const std::size_t k = pixel(box, aw, i, j);
+        const std::size_t k = row + std::size_t(i);
         if (!m.on[k])
           continue;
         const float r = s.radius_m[k];
-        for (int b = 0; b < u; ++b)
+        std::size_t nb[9];
+        if (u > 1) {
+          const int il = i > 0 ? i - 1 : g.width - 1, ir = i + 1 < g.width ? i + 1 : 0;
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int jj = j + dy;
+            for (int dx = -1; dx <= 1; ++dx) {
+              std::size_t kk = k;
+              if (jj >= 0 && jj < g.height) {
+                const std::size_t c = pixel(box, aw, dx < 0 ? il : dx > 0 ? ir : i, jj);
+                if (m.on[c] && std::abs(s.radius_m[c] - r) <= blend)
+                  kk = c;
+              }
+              nb[(dy + 1) * 3 + dx + 1] = kk;
+            }
+          }
+        }
+        for (int b = 0; b < u; ++b) {
+          const float h = g.h_min_m + (float(j * u + b) + 0.5f) * dh;
+          const Eigen::Vector3f base = origin + h * axis;
           for (int a = 0; a < u; ++a) {
             float radius = r;
             float c[3] = {float(colour[3 * k]), float(colour[3 * k + 1]), float(colour[3 * k + 2])};
@@ -931,22 +945,19 @@ void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms,
               const float ox = offsets[std::size_t(a)], oy = offsets[std::size_t(b)];
               const int sx = ox < 0 ? -1 : 1, sy = oy < 0 ? -1 : 1;
               const float wx = std::abs(ox), wy = std::abs(oy);
-              const std::ptrdiff_t nb[3] = {neighbour(i + sx, j, r), neighbour(i, j + sy, r),
-                                            neighbour(i + sx, j + sy, r)};
+              const std::size_t q[3] = {nb[4 + sx], nb[4 + 3 * sy], nb[4 + 3 * sy + sx]};
               const float w[3] = {wx * (1 - wy), (1 - wx) * wy, wx * wy};
-              float wsum = (1 - wx) * (1 - wy);
-              radius *= wsum;
+              const float w0 = (1 - wx) * (1 - wy);
+              radius = w0 * r;
               for (float& v : c)
-                v *= wsum;
-              for (int q = 0; q < 3; ++q) {
-                const std::size_t kk = nb[q] >= 0 ? std::size_t(nb[q]) : k;
-                radius += w[q] * s.radius_m[kk];
+                v *= w0;
+              for (int t = 0; t < 3; ++t) {
+                radius += w[t] * s.radius_m[q[t]];
                 for (int ch = 0; ch < 3; ++ch)
-                  c[ch] += w[q] * float(colour[3 * kk + std::size_t(ch)]);
+                  c[ch] += w[t] * float(colour[3 * q[t] + std::size_t(ch)]);
               }
             }
-            const Eigen::Vector3f p = origin + (g.h_min_m + (float(j * u + b) + 0.5f) * dh) * axis +
-                                      radius * dirs[std::size_t(i * u + a)];
+            const Eigen::Vector3f p = base + radius * dirs[std::size_t(i * u + a)];
             xyz[3 * out] = p.x();
             xyz[3 * out + 1] = p.y();
             xyz[3 * out + 2] = p.z();
@@ -954,7 +965,9 @@ void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms,
               rgb[3 * out + std::size_t(ch)] = std::uint8_t(c[ch] + 0.5f);
             ++out;
           }
+        }
       }
+    }
   }
 }
 
