@@ -18,7 +18,8 @@
  * Key frames: the first, every #tiskelenc:key-frame-interval frames, and on request: a
  * force-key-unit event from upstream (downstream event) or downstream (upstream event, as a
  * depayloader sends on loss) makes the next frame a key frame, which is preceded by a downstream
- * force-key-unit event.
+ * force-key-unit event. A new skeleton in the meta (say, with re-measured radii) starts again
+ * with a key frame too.
  *
  * Points that no link explains (loose clothes, hair, noise off the body) are by default coded
  * on the link whose cylinder surface is nearest, when within 15 cm (#tiskelenc:unexplained-points
