@@ -12,9 +12,9 @@
  * first key frame, or after a lost or refused frame (a gap in the frame numbers), are dropped,
  * and an upstream force-key-unit event asks the encoder (or, through a depayloader and RTCP, the
  * remote encoder) for a key frame, again every 30 dropped frames while none comes. The first
- * cloud after dropped frames carries GST_BUFFER_FLAG_DISCONT. A truncated or corrupt frame (its CRC, or anything it says
- * that does not hold) is dropped with a warning naming the problem; after #tiskeldec:max-errors
- * such frames in a row the element stops with an error.
+ * cloud after dropped frames carries GST_BUFFER_FLAG_DISCONT. A truncated or corrupt frame (its
+ * CRC, or anything it says that does not hold) is dropped with a warning naming the problem; after
+ * #tiskeldec:max-errors such frames in a row the element stops with an error.
  *
  * With #tiskeldec:post-messages every decoded frame posts an element message "ti-skeldec" with
  * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points and
