@@ -4,7 +4,8 @@
  *
  * The skeleton codec's decoder (lib/codec/skel_codec.h; the bitstream: docs/bitstream.md):
  * application/x-ti-skel frames from tiskelenc become point clouds (application/x-ti-cloud): each
- * link's model cells, at the model's radius plus the frame's residual, moved by the decoded pose.
+ * link's grid cells, at the radius and colour that the key frame and the residuals since give
+ * them, moved by the decoded pose.
  * Every cloud carries the decoded skeleton as a TiSkeletonMeta (skeleton, pose, link transforms,
  * joint positions; state "decoded"), so that tirender can draw it.
  *
@@ -21,9 +22,11 @@
  * decode-ms (CPU time).
  *
  * ## Example pipeline
+ * The studio's performer coded and decoded in one process (11 more tistudiosrc branches, one per
+ * cluster, as in pipelines/studio-views.sh):
  * |[
- * gst-launch-1.0 filesrc location=session.tiskel ! ... ! tiskeldec ! tirender show-skeleton=true !
- * \ videoconvert ! autovideosink
+ * gst-launch-1.0 tifuse name=f ! tiskelenc ! tiskeldec ! tirender show-skeleton=true ! \
+ *     videoconvert ! autovideosink  tistudiosrc cluster=0 output=rgbd ! queue ! f.sink_0  ...
  * ]|
  */
 #include <gst/base/gstbasetransform.h>
