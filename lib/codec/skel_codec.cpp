@@ -93,9 +93,8 @@ void finish_model(SkelModel& m) {
       m.occupied[k] = 1;
       ++m.cells;
     }
-  m.predicted_radius = m.radius;
-  fill_empty_cells<std::uint16_t>(m.atlas, m.occupied, m.predicted_radius, 1, false);
-  m.state_radius = m.predicted_radius;
+  m.state_radius = m.radius;
+  fill_empty_cells<std::uint16_t>(m.atlas, m.occupied, m.state_radius, 1, false);
   m.state_colour = m.colour;
   m.on = m.occupied;
   m.blocks_level = 0;
@@ -233,7 +232,6 @@ struct SkelEncoder::Scratch {
   std::vector<float> cell_r, cell_rgb;  // the means
   LevelCache levels;
   std::vector<std::uint8_t> image8, rgb, bits, section, best, trial;
-  std::vector<std::uint16_t> image16;
 };
 
 SkelEncoder::SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOptions& options)
@@ -431,7 +429,6 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
     model_.reset();
     throw;
   }
-  decoded_pose_ = decoded;
   ++next_frame_;
   before_ = previous_;
   previous_ = pose_;
@@ -658,8 +655,7 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
 // Decoder
 
 struct SkelDecoder::Scratch {
-  std::vector<float> radius_m;    // per fine atlas pixel, of the frame
-  std::vector<std::uint8_t> rgb;  // ... and its colour
+  std::vector<float> radius_m;  // per fine atlas pixel, of the frame
   LevelCache levels;
   std::vector<std::uint8_t> bits, radius_residual, colour_residual;
 };

@@ -7,20 +7,22 @@
 // link's cylindrical grid, each cell holding the mean radius (PNG, 16 bits, 0.1 mm, 0 = empty)
 // and mean colour (JPEG) of its points.
 //
+// Both ends keep a state per cell (SkelModel): after a key frame the model, its empty cells
+// predicted from their nearest filled neighbour (link_grid.h, fill_empty_cells), so newly seen
+// surface costs residuals only.
+//
 // Delta frame: the pose, predicted from the frames before; and at residual level x > 0, the new
-// cloud resampled on the same grids (after undoing each link's motion), minus the model, at x %
+// cloud resampled on the same grids (after undoing each link's motion), minus the state, at x %
 // of the cells: a coarse cell holds the mean radius residual (PNG, 8 bits, steps of depth_step,
 // offset 128) and mean colour residual (JPEG, offset 128) of the fine cells it covers that hold
-// new points, and a mask (deflated bits) says which occupancy blocks changed from the model's.
-// At level 0 a delta frame is the pose alone.
+// new points, which both ends then add to the state; a mask (deflated bits) says which occupancy
+// blocks changed from the last frame's. At level 0 a delta frame is the pose alone.
 //
-// The decoder's points are the cells it decides are filled, each placed at its centre angle and
-// height, at the model's radius plus the residual, and moved by its link's motion. The prediction
-// of an empty model cell is its nearest filled neighbour's (link_grid.h, fill_empty_cells), on
-// both sides, so newly seen surface costs residuals only.
+// The decoder's points are the cells shown, each placed at its centre angle and height at the
+// state's radius, and moved by its link's motion (spread over upsample x upsample points).
 //
 // The encoder works closed-loop: it resamples each frame with the pose the decoder will rebuild
-// (quantised) against the model the decoder holds (the decoded JPEG), so errors never accumulate.
+// (quantised) against the state the decoder holds (the decoded JPEG), so errors never accumulate.
 //
 // Thread-safety: one SkelEncoder / SkelDecoder per stream; not reentrant.
 #pragma once
@@ -91,14 +93,14 @@ struct SkelModel {
   std::vector<LinkFrame> frames;
   std::vector<GridShape> shapes;
   AtlasLayout atlas;
-  std::vector<std::uint16_t> radius;            // per atlas pixel, kRadiusStep units, 0 = empty
-  std::vector<std::uint16_t> predicted_radius;  // radius with the empty cells filled
-  std::vector<std::uint8_t> occupied;           // radius != 0
-  std::vector<std::uint8_t> colour;             // RGB per atlas pixel, as decoded
-  std::size_t cells = 0;                        // filled
+  std::vector<std::uint16_t> radius;   // per atlas pixel, kRadiusStep units, 0 = empty
+  std::vector<std::uint8_t> occupied;  // radius != 0
+  std::vector<std::uint8_t> colour;    // RGB per atlas pixel, as decoded
+  std::size_t cells = 0;               // filled
   // The running state (identical at both ends): the model after a key frame; each delta frame
   // with residuals adds them to every cell and says which cells are shown.
-  std::vector<std::uint16_t> state_radius;  // per atlas pixel, kRadiusStep units
+  std::vector<std::uint16_t> state_radius;  // per atlas pixel, kRadiusStep units (empty cells
+                                            // filled from the model's neighbours at first)
   std::vector<std::uint8_t> state_colour;   // RGB per atlas pixel
   std::vector<std::uint8_t> on;             // per atlas pixel: shown in the last frame
   int blocks_level = 0;                     // the last delta frame's occupancy level (0: none)
@@ -125,12 +127,9 @@ class SkelEncoder {
   void encode(const core::PointCloud& cloud, const core::Pose& pose, bool key,
               std::vector<std::uint8_t>& out, SkelEncodeStats* stats = nullptr);
 
-  // The pose the decoder rebuilds from the last frame (the quantised one).
-  const core::Pose& decoded_pose() const { return decoded_pose_; }
   const core::Skeleton& skeleton() const { return *skeleton_; }
   bool has_model() const { return model_.has_value(); }
   const SkelModel& model() const { return *model_; }
-  std::uint32_t frames() const { return next_frame_; }
 
  private:
   struct Scratch;
@@ -147,7 +146,6 @@ class SkelEncoder {
   std::uint32_t next_frame_ = 0;
   QuantisedPose pose_, previous_, before_;
   int poses_since_key_ = 0;  // previous_ / before_ valid when >= 1 / >= 2
-  core::Pose decoded_pose_;
   JpegCoder jpeg_;
   std::unique_ptr<Scratch> scratch_;
 };

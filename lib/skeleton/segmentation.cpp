@@ -50,7 +50,6 @@ Segmentation segment_points(const core::PointCloud& cloud, const core::Skeleton&
   Segmentation s;
   const std::size_t n = cloud.size();
   s.link.assign(n, -1);
-  s.nearest.assign(n, -1);
   s.outside_m.assign(n, std::numeric_limits<float>::infinity());
   s.counts.assign(std::size_t(links), 0);
   LinkCandidates grid(cyl, cloud.bounds());
@@ -71,10 +70,9 @@ Segmentation segment_points(const core::PointCloud& cloud, const core::Skeleton&
         best = l;
       }
     }
-    s.nearest[i] = best;
-    s.outside_m[i] = float(best_outside);
     if (best >= 0 && best_outside <= allowed[best]) {
       s.link[i] = best;
+      s.outside_m[i] = float(best_outside);
       ++s.counts[std::size_t(best)];
     } else {
       ++s.unexplained;

@@ -34,8 +34,7 @@ struct SegmentationOptions {
 
 struct Segmentation {
   std::vector<int> link;            // per point: link index, or -1
-  std::vector<int> nearest;         // per point: the link whose surface is nearest (-1: not finite)
-  std::vector<float> outside_m;     // per point: distance outside that link's cylinder (< 0 inside)
+  std::vector<float> outside_m;     // per point: distance outside its link's capsule (< 0 inside)
   std::vector<std::size_t> counts;  // per link: its points
   std::size_t unexplained = 0;      // points of no link
 };
