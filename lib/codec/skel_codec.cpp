@@ -95,7 +95,6 @@ void finish_model(SkelModel& m) {
     }
   m.state_radius = m.radius;
   fill_empty_cells<std::uint16_t>(m.atlas, m.occupied, m.state_radius, 1, false);
-  m.state_colour = m.colour;
   m.on = m.occupied;
   m.blocks_level = 0;
   m.blocks.clear();
@@ -532,8 +531,8 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
     w.block(s.section);
     stats.colour_bytes = s.section.size() + 4;
     // The decoder's colours, not ours.
-    m.colour.resize(3 * pixels);
-    jpeg_.decode(s.section, m.atlas.width, m.atlas.height, m.colour);
+    m.state_colour.resize(3 * pixels);
+    jpeg_.decode(s.section, m.atlas.width, m.atlas.height, m.state_colour);
   }
   end_frame(out);
   finish_model(m);
@@ -764,11 +763,11 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   check_atlas(m.atlas, &r);
   const std::size_t pixels = m.atlas.pixels();
   m.radius.assign(pixels, 0);
-  m.colour.assign(3 * pixels, kResidualZero);
+  m.state_colour.assign(3 * pixels, kResidualZero);
   if (pixels > 0) {
     try {
       decode_png_gray16(r.block("model radius"), m.atlas.width, m.atlas.height, m.radius);
-      jpeg_.decode(r.block("model colour"), m.atlas.width, m.atlas.height, m.colour);
+      jpeg_.decode(r.block("model colour"), m.atlas.width, m.atlas.height, m.state_colour);
     } catch (const core::Error& e) {
       r.fail(std::string("model maps: ") + e.what());
     }

@@ -95,16 +95,15 @@ struct SkelModel {
   AtlasLayout atlas;
   std::vector<std::uint16_t> radius;   // per atlas pixel, kRadiusStep units, 0 = empty
   std::vector<std::uint8_t> occupied;  // radius != 0
-  std::vector<std::uint8_t> colour;    // RGB per atlas pixel, as decoded
   std::size_t cells = 0;               // filled
   // The running state (identical at both ends): the model after a key frame; each delta frame
   // with residuals adds them to every cell and says which cells are shown.
   std::vector<std::uint16_t> state_radius;  // per atlas pixel, kRadiusStep units (empty cells
                                             // filled from the model's neighbours at first)
-  std::vector<std::uint8_t> state_colour;   // RGB per atlas pixel
-  std::vector<std::uint8_t> on;             // per atlas pixel: shown in the last frame
-  int blocks_level = 0;                     // the last delta frame's occupancy level (0: none)
-  std::vector<std::uint8_t> blocks;         // ... and its blocks, in link order
+  std::vector<std::uint8_t> state_colour;  // RGB per atlas pixel (the decoded key frame's at first)
+  std::vector<std::uint8_t> on;            // per atlas pixel: shown in the last frame
+  int blocks_level = 0;                    // the last delta frame's occupancy level (0: none)
+  std::vector<std::uint8_t> blocks;        // ... and its blocks, in link order
 };
 
 class SkelEncoder {
