@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -95,6 +96,13 @@ void finish_model(SkelModel& m) {
     }
   m.state_radius = m.radius;
   fill_empty_cells<std::uint16_t>(m.atlas, m.occupied, m.state_radius, 1, false);
+  // The colour state in planes, which the reconstruction reads row by row.
+  const std::size_t pixels = m.radius.size();
+  std::vector<std::uint8_t> planes(m.state_colour.size());
+  for (std::size_t k = 0; k < pixels; ++k)
+    for (std::size_t ch = 0; ch < 3; ++ch)
+      planes[ch * pixels + k] = m.state_colour[3 * k + ch];
+  m.state_colour = std::move(planes);
   m.on = m.occupied;
   m.blocks_level = 0;
   m.blocks.clear();
@@ -109,38 +117,73 @@ std::vector<std::uint8_t> previous_blocks(const SkelModel& m, const LevelMap& om
 // A frame's occupancy: a cell is shown when its block is filled now and the cell is filled in
 // the model, or the model has nothing in that block (newly seen surface).
 void apply_occupancy(SkelModel& m, const LevelMap& om, std::vector<std::uint8_t> now) {
-  const std::vector<std::uint8_t>& any = om.model_any;
+  // Through plain pointers: stores to bytes could alias the vectors' own members.
+  const std::uint8_t* __restrict any = om.model_any.data();
+  const std::uint8_t* __restrict filled = m.occupied.data();
+  const std::uint8_t* __restrict blocks = now.data();
+  std::uint8_t* __restrict on = m.on.data();
   for (std::size_t l = 0; l < m.shapes.size(); ++l) {
     const GridShape& g = m.shapes[l];
-    for (int j = 0; j < g.height; ++j)
+    const int* __restrict cols = om.cols[l].data();
+    for (int j = 0; j < g.height; ++j) {
+      const std::size_t block_row = om.block_start[l] + std::size_t(om.rows[l][std::size_t(j)]) *
+                                                            std::size_t(om.block_width[l]);
+      const std::size_t row = pixel(m.atlas.boxes[l], m.atlas.width, 0, j);
       for (int i = 0; i < g.width; ++i) {
-        const std::size_t b = om.block(l, i, j);
-        const std::size_t k = pixel(m.atlas.boxes[l], m.atlas.width, i, j);
-        m.on[k] = now[b] && (m.occupied[k] || !any[b]);
+        const std::size_t b = block_row + std::size_t(cols[i]), k = row + std::size_t(i);
+        on[k] = blocks[b] & (filled[k] | (any[b] ^ 1));
       }
+    }
   }
   m.blocks = std::move(now);
   m.blocks_level = om.level;
 }
 
-// Adds a frame's residual maps (at `lm`'s grid, offset 128) to every cell of the state.
+// Adds a frame's residual maps (at `lm`'s grid, offset 128) to every cell of the state. Each
+// coarse row is spread over a fine row once (fine rows of the same coarse row reuse it), and
+// the sums are plain loops over the row.
 void apply_residuals(SkelModel& m, const LevelMap& lm, std::span<const std::uint8_t> radius,
                      std::span<const std::uint8_t> colour, int step_units) {
+  const std::size_t pixels = m.state_radius.size();
+  std::uint16_t* __restrict state_radius = m.state_radius.data();
+  std::uint8_t* __restrict state_colour = m.state_colour.data();
+  const std::uint8_t* __restrict dr = radius.data();
+  const std::uint8_t* __restrict dc = colour.data();
+  std::vector<std::int32_t> spread_r;
+  std::vector<std::int16_t> spread_c;
   for (std::size_t l = 0; l < m.shapes.size(); ++l) {
     const GridShape& g = m.shapes[l];
     if (g.empty())
       continue;
+    const std::size_t w = std::size_t(g.width);
+    spread_r.resize(w);
+    spread_c.resize(3 * w);
+    std::int32_t* __restrict er = spread_r.data();
+    std::int16_t* __restrict ec = spread_c.data();
+    const int* __restrict cols = lm.cols[l].data();
+    int spread_row = -1;
     for (int j = 0; j < g.height; ++j) {
-      const std::size_t coarse_row =
-          pixel(lm.atlas.boxes[l], lm.atlas.width, 0, lm.rows[l][std::size_t(j)]);
-      for (int i = 0; i < g.width; ++i) {
-        const std::size_t k = pixel(m.atlas.boxes[l], m.atlas.width, i, j);
-        const std::size_t b = coarse_row + std::size_t(lm.cols[l][std::size_t(i)]);
-        m.state_radius[k] = std::uint16_t(
-            std::clamp(int(m.state_radius[k]) + (int(radius[b]) - 128) * step_units, 0, 65535));
-        for (std::size_t ch = 0; ch < 3; ++ch)
-          m.state_colour[3 * k + ch] = std::uint8_t(
-              std::clamp(int(m.state_colour[3 * k + ch]) + int(colour[3 * b + ch]) - 128, 0, 255));
+      const int coarse = lm.rows[l][std::size_t(j)];
+      if (coarse != spread_row) {
+        const std::size_t coarse_row = pixel(lm.atlas.boxes[l], lm.atlas.width, 0, coarse);
+        for (std::size_t i = 0; i < w; ++i) {
+          const std::size_t b = coarse_row + std::size_t(cols[i]);
+          er[i] = (int(dr[b]) - 128) * step_units;
+          for (std::size_t ch = 0; ch < 3; ++ch)
+            ec[ch * w + i] = std::int16_t(int(dc[3 * b + ch]) - 128);
+        }
+        spread_row = coarse;
+      }
+      const std::size_t row = pixel(m.atlas.boxes[l], m.atlas.width, 0, j);
+      std::uint16_t* __restrict sr = state_radius + row;
+      for (std::size_t i = 0; i < w; ++i)
+        sr[i] = std::uint16_t(std::clamp(std::int32_t(sr[i]) + er[i], 0, 65535));
+      for (std::size_t ch = 0; ch < 3; ++ch) {
+        std::uint8_t* __restrict sc = state_colour + ch * pixels + row;
+        const std::int16_t* __restrict e = ec + ch * w;
+        for (std::size_t i = 0; i < w; ++i)
+          sc[i] = std::uint8_t(std::clamp(std::int16_t(std::int16_t(sc[i]) + e[i]), std::int16_t(0),
+                                          std::int16_t(255)));
       }
     }
   }
@@ -616,7 +659,8 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
               pixel(cbox, lm.atlas.width, lm.cols[l][std::size_t(i)], lm.rows[l][std::size_t(j)]);
           sum_r[b] += s.cell_r[k] / float(kRadiusStep) - float(m.state_radius[k]);
           for (std::size_t ch = 0; ch < 3; ++ch)
-            sum_c[3 * b + ch] += s.cell_rgb[3 * k + ch] - float(m.state_colour[3 * k + ch]);
+            sum_c[3 * b + ch] +=
+                s.cell_rgb[3 * k + ch] - float(m.state_colour[ch * m.atlas.pixels() + k]);
           ++n[b];
         }
     }
@@ -655,6 +699,11 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
 
 struct SkelDecoder::Scratch {
   std::vector<float> radius_m;  // per fine atlas pixel, of the frame
+  // Reconstruction, per link or row: sub-column directions, the shown columns of a row, three
+  // rows of radius and colour, and each sub-cell's points for the row.
+  std::vector<float> dirs, rows, near, sub_radius;
+  std::vector<int> shown;
+  std::vector<std::int32_t> sub_rgb;
   LevelCache levels;
   std::vector<std::uint8_t> bits, radius_residual, colour_residual;
 };
@@ -687,6 +736,7 @@ SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDe
   if (header.type == SkelFrameType::kDelta &&
       (!model_ || !chain_ok_ || header.frame_number != last_frame_ + 1))
     return SkelDecodeStatus::kNeedKeyFrame;
+  const double start_ms = core::thread_cpu_ms();
   try {
     // A key frame that fails ends the old model's deltas too; a delta that fails breaks the
     // chain of poses.
@@ -701,6 +751,8 @@ SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDe
   last_frame_ = header.frame_number;
   chain_ok_ = true;
   out.frame_number = header.frame_number;
+  out.cpu_ms = core::thread_cpu_ms() - start_ms;
+  out.read_ms = out.cpu_ms - out.state_ms - out.reconstruct_ms;
   return SkelDecodeStatus::kDecoded;
 }
 
@@ -774,6 +826,7 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   }
   if (r.remaining() != 0)
     r.fail(std::to_string(r.remaining()) + " bytes left after the key frame");
+  const double state_start = core::thread_cpu_ms();
   // Only grid cells are cells: whatever the PNG holds in the padding is no surface.
   std::vector<std::uint8_t> inside(pixels, 0);
   for (std::size_t l = 0; l < m.shapes.size(); ++l)
@@ -793,7 +846,8 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   out.skeleton = skeleton;
   out.pose = dequantise_pose(pose);
   out.link_transforms = core::forward_kinematics(*skeleton, out.pose);
-  reconstruct(out.link_transforms, out.cloud);
+  out.state_ms = core::thread_cpu_ms() - state_start;
+  reconstruct(out.link_transforms, out.cloud, out.reconstruct_ms);
 }
 
 void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& out) {
@@ -846,6 +900,7 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
   if (r.remaining() != 0)
     r.fail(std::to_string(r.remaining()) + " bytes left after the delta frame");
   // Everything read and checked: now the state moves.
+  const double state_start = core::thread_cpu_ms();
   if (lm) {
     apply_occupancy(m, s.levels.get(m, occupancy_level), std::move(now));
     apply_residuals(m, *lm, s.radius_residual, s.colour_residual, step_units);
@@ -858,112 +913,260 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
   out.skeleton = m.skeleton;
   out.pose = dequantise_pose(pose);
   out.link_transforms = core::forward_kinematics(*m.skeleton, out.pose);
-  reconstruct(out.link_transforms, out.cloud);
+  out.state_ms = core::thread_cpu_ms() - state_start;
+  reconstruct(out.link_transforms, out.cloud, out.reconstruct_ms);
 }
 
+namespace {
+
+// The radius of a hidden cell in the reconstruction: no radius is near it.
+constexpr float kHidden = 1e30f;
+
+// One sub-cell of the u x u a cell becomes: bilinear between the cell and its three neighbours
+// towards the sub-cell's centre (horizontal at column offset dx, vertical at row offset dy,
+// diagonal at both), with weights w0 (the cell) and w[0..2].
+struct SubCell {
+  int a = 0, b = 0, dx = 0, dy = 0;
+  float w0 = 1, w[3] = {0, 0, 0};
+};
+
+// A sub-cell's neighbourhood for n cells: the cell (c), its horizontal (h), vertical (v) and
+// diagonal (d) neighbours; each a radius and three colour channels.
+struct Neighbourhood {
+  const float* radius[4];     // c, h, v, d
+  const float* colour[3][4];  // per channel: c, h, v, d
+};
+
+// One sub-cell's radius and colour for n cells: blended from the cell and its neighbours, each
+// where its radius is within `blend` of the cell's and replaced by the cell's where not. One
+// loop without branches over plain arrays, so that it runs four cells at a time.
+void blend_sub_cell(const SubCell& sc, const Neighbourhood& nb, float blend, std::size_t n,
+                    float* __restrict radius, std::int32_t* __restrict red,
+                    std::int32_t* __restrict green, std::int32_t* __restrict blue) {
+  const float w0 = sc.w0, w1 = sc.w[0], w2 = sc.w[1], w3 = sc.w[2];
+  const float* __restrict c = nb.radius[0];
+  const float* __restrict h = nb.radius[1];
+  const float* __restrict v = nb.radius[2];
+  const float* __restrict d = nb.radius[3];
+  const float* __restrict rc = nb.colour[0][0];
+  const float* __restrict rh = nb.colour[0][1];
+  const float* __restrict rv = nb.colour[0][2];
+  const float* __restrict rd = nb.colour[0][3];
+  const float* __restrict gc = nb.colour[1][0];
+  const float* __restrict gh = nb.colour[1][1];
+  const float* __restrict gv = nb.colour[1][2];
+  const float* __restrict gd = nb.colour[1][3];
+  const float* __restrict bc = nb.colour[2][0];
+  const float* __restrict bh = nb.colour[2][1];
+  const float* __restrict bv = nb.colour[2][2];
+  const float* __restrict bd = nb.colour[2][3];
+  for (std::size_t i = 0; i < n; ++i) {
+    const float r = c[i], r1 = h[i], r2 = v[i], r3 = d[i];
+    const bool m1 = std::abs(r1 - r) <= blend, m2 = std::abs(r2 - r) <= blend,
+               m3 = std::abs(r3 - r) <= blend;
+    radius[i] = w0 * r + w1 * (m1 ? r1 : r) + w2 * (m2 ? r2 : r) + w3 * (m3 ? r3 : r);
+    const float kr = rc[i], kr1 = rh[i], kr2 = rv[i], kr3 = rd[i];
+    const float kg = gc[i], kg1 = gh[i], kg2 = gv[i], kg3 = gd[i];
+    const float kb = bc[i], kb1 = bh[i], kb2 = bv[i], kb3 = bd[i];
+    // (in int32, four to a vector like the floats; the caller narrows them)
+    red[i] =
+        int(w0 * kr + w1 * (m1 ? kr1 : kr) + w2 * (m2 ? kr2 : kr) + w3 * (m3 ? kr3 : kr) + 0.5f);
+    green[i] =
+        int(w0 * kg + w1 * (m1 ? kg1 : kg) + w2 * (m2 ? kg2 : kg) + w3 * (m3 ? kg3 : kg) + 0.5f);
+    blue[i] =
+        int(w0 * kb + w1 * (m1 ? kb1 : kb) + w2 * (m2 ? kb2 : kb) + w3 * (m3 ? kb3 : kb) + 0.5f);
+  }
+}
+
+std::vector<SubCell> sub_cells(int u) {
+  std::vector<SubCell> sub;
+  for (int b = 0; b < u; ++b)
+    for (int a = 0; a < u; ++a) {
+      const float ox = (float(a) + 0.5f) / float(u) - 0.5f,
+                  oy = (float(b) + 0.5f) / float(u) - 0.5f;
+      const float wx = std::abs(ox), wy = std::abs(oy);
+      sub.push_back({a,
+                     b,
+                     ox < 0 ? -1 : 1,
+                     oy < 0 ? -1 : 1,
+                     (1 - wx) * (1 - wy),
+                     {wx * (1 - wy), (1 - wx) * wy, wx * wy}});
+    }
+  return sub;
+}
+
+}  // namespace
+
 void SkelDecoder::reconstruct(const std::vector<Eigen::Isometry3d>& transforms,
-                              core::PointCloud& cloud) {
+                              core::PointCloud& cloud, double& cpu_ms) {
+  const double start_ms = core::thread_cpu_ms();
   Scratch& s = *scratch_;
   const SkelModel& m = *model_;
   const int u = options_.upsample;
-  // Every shown cell's radius (metres) and colour: the state's.
+  const std::size_t uu = std::size_t(u) * std::size_t(u);
+  // Every atlas pixel's radius in metres where its cell is shown, kHidden elsewhere (so that it
+  // never blends); no branch, as about a third of the cells are shown in no particular pattern.
   const std::size_t pixels = m.atlas.pixels();
   s.radius_m.resize(pixels);
+  const float none = kHidden;
   std::size_t n = 0;
-  for (std::size_t k = 0; k < pixels; ++k)
-    if (m.on[k]) {
-      ++n;
-      s.radius_m[k] = float(m.state_radius[k] * kRadiusStep);
-    }
-  const std::span<const std::uint8_t> colour = m.state_colour;
+  for (std::size_t k = 0; k < pixels; ++k) {
+    const float shown = float(m.on[k]);
+    s.radius_m[k] = float(m.state_radius[k]) * float(kRadiusStep) * shown + (1 - shown) * none;
+    n += m.on[k];
+  }
+  const float* radius_m = s.radius_m.data();
+  const std::uint8_t* colour = m.state_colour.data();
   cloud.set_has_cluster(false);
-  cloud.resize(n * std::size_t(u) * std::size_t(u));
+  cloud.resize(n * uu);
   float* xyz = cloud.xyz().data();
   std::uint8_t* rgb = cloud.rgb().data();
   const float blend = float(options_.blend_limit_m);
-  std::vector<Eigen::Vector3f> dirs;
-  std::vector<float> offsets(static_cast<std::size_t>(u));
-  for (int a = 0; a < u; ++a)
-    offsets[std::size_t(a)] = (float(a) + 0.5f) / float(u) - 0.5f;
+  const std::vector<SubCell> sub = sub_cells(u);
   std::size_t out = 0;
   for (std::size_t l = 0; l < m.shapes.size(); ++l) {
     const GridShape& g = m.shapes[l];
     if (g.empty())
       continue;
+    const std::size_t w = std::size_t(g.width);
     const LinkFrame& f = m.frames[l];
     const Eigen::Matrix3f rot = transforms[l].linear().cast<float>();
     const Eigen::Vector3f origin = (transforms[l] * f.origin_m.cast<double>()).cast<float>();
     const Eigen::Vector3f axis = rot * f.axis, e1 = rot * f.e1, e2 = rot * f.e2;
-    const int sub_columns = g.width * u;
-    dirs.resize(std::size_t(sub_columns));
-    for (int i = 0; i < sub_columns; ++i) {
-      const double t = 2 * M_PI * (i + 0.5) / sub_columns;
-      dirs[std::size_t(i)] = float(std::cos(t)) * e1 + float(std::sin(t)) * e2;
+    // The direction of sub-column i (of w * u), per coordinate c: dirs[c * sub_w + i].
+    const std::size_t sub_w = w * std::size_t(u);
+    s.dirs.resize(3 * sub_w);
+    for (std::size_t i = 0; i < sub_w; ++i) {
+      const double t = 2 * M_PI * (double(i) + 0.5) / double(sub_w);
+      const Eigen::Vector3f d = float(std::cos(t)) * e1 + float(std::sin(t)) * e2;
+      for (std::size_t c = 0; c < 3; ++c)
+        s.dirs[c * sub_w + i] = d[Eigen::Index(c)];
     }
     const float dh = (g.h_max_m - g.h_min_m) / float(g.height * u);
     const AtlasBox& box = m.atlas.boxes[l];
     const int aw = m.atlas.width;
-    // A neighbour cell blends in when it is shown and its surface is near this one's; the 3 x 3
-    // neighbourhood of a cell is looked up once (index 4 is the cell itself, rows j - 1 .. j + 1,
-    // columns i - 1 .. i + 1 with the seam wrapped; a neighbour that does not blend is the cell).
+    s.shown.resize(w + 1);
+    if (u > 1) {
+      // Three slots of a row's radius and colour, padded by one column each side with the
+      // other end of the row (the seam wraps): rows[(4 * slot + c) * (w + 2) + 1 + i], c = 0
+      // radius, 1..3 colour.
+      s.rows.resize(12 * (w + 2));
+    }
+    int slot_row[3] = {INT_MIN, INT_MIN, INT_MIN};  // the row each slot of s.rows holds
     for (int j = 0; j < g.height; ++j) {
       const std::size_t row = pixel(box, aw, 0, j);
-      for (int i = 0; i < g.width; ++i) {
-        const std::size_t k = row + std::size_t(i);
-        if (!m.on[k])
-          continue;
-        const float r = s.radius_m[k];
-        std::size_t nb[9];
-        if (u > 1) {
-          const int il = i > 0 ? i - 1 : g.width - 1, ir = i + 1 < g.width ? i + 1 : 0;
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int jj = j + dy;
-            for (int dx = -1; dx <= 1; ++dx) {
-              std::size_t kk = k;
-              if (jj >= 0 && jj < g.height) {
-                const std::size_t c = pixel(box, aw, dx < 0 ? il : dx > 0 ? ir : i, jj);
-                if (m.on[c] && std::abs(s.radius_m[c] - r) <= blend)
-                  kk = c;
-              }
-              nb[(dy + 1) * 3 + dx + 1] = kk;
+      // The shown columns of the row, gathered without a branch.
+      std::size_t count = 0;
+      for (std::size_t i = 0; i < w; ++i) {
+        s.shown[count] = int(i);
+        count += m.on[row + i];
+      }
+      if (count == 0)
+        continue;
+      if (u == 1) {
+        const Eigen::Vector3f base = origin + (g.h_min_m + (float(j) + 0.5f) * dh) * axis;
+        for (std::size_t c = 0; c < count; ++c) {
+          const std::size_t i = std::size_t(s.shown[c]), k = row + i;
+          const float r = radius_m[k];
+          for (std::size_t d = 0; d < 3; ++d)
+            xyz[3 * out + d] = base[Eigen::Index(d)] + r * s.dirs[d * w + i];
+          for (std::size_t ch = 0; ch < 3; ++ch)
+            rgb[3 * out + ch] = colour[ch * pixels + k];
+          ++out;
+        }
+        continue;
+      }
+      // A neighbour blends in when it is shown and its surface is near this cell's (kHidden
+      // never is); one that does not, and one beyond the first or last row, is replaced by the
+      // cell itself. Rows j - 1, j, j + 1 are in three slots (a row stays in its slot while it
+      // is needed; a row beyond the grid is all kHidden).
+      const std::size_t stride = w + 2;
+      int slot_of[3];
+      for (int rr = 0; rr < 3; ++rr) {
+        const int jj = j + rr - 1;
+        int slot = -1;
+        for (int t = 0; t < 3; ++t)
+          if (slot_row[t] == jj)
+            slot = t;
+        if (slot < 0) {
+          for (int t = 0; t < 3 && slot < 0; ++t)
+            if (slot_row[t] < j - 1 || slot_row[t] > j + 1)
+              slot = t;
+          slot_row[slot] = jj;
+          float* __restrict dst = s.rows.data() + 4 * std::size_t(slot) * stride;
+          if (jj < 0 || jj >= g.height) {
+            std::fill_n(dst, stride, none);
+          } else {
+            const std::size_t src = pixel(box, aw, 0, jj);
+            for (std::size_t i = 0; i < w; ++i)
+              dst[1 + i] = radius_m[src + i];
+            for (std::size_t ch = 0; ch < 3; ++ch)
+              for (std::size_t i = 0; i < w; ++i)
+                dst[(1 + ch) * stride + 1 + i] = float(colour[ch * pixels + src + i]);
+            for (std::size_t c = 0; c < 4; ++c) {
+              dst[c * stride] = dst[c * stride + w];
+              dst[c * stride + w + 1] = dst[c * stride + 1];
             }
           }
         }
-        for (int b = 0; b < u; ++b) {
-          const float h = g.h_min_m + (float(j * u + b) + 0.5f) * dh;
-          const Eigen::Vector3f base = origin + h * axis;
-          for (int a = 0; a < u; ++a) {
-            float radius = r;
-            float c[3] = {float(colour[3 * k]), float(colour[3 * k + 1]), float(colour[3 * k + 2])};
-            if (u > 1) {
-              // Bilinear between this cell and the three towards the sub-cell.
-              const float ox = offsets[std::size_t(a)], oy = offsets[std::size_t(b)];
-              const int sx = ox < 0 ? -1 : 1, sy = oy < 0 ? -1 : 1;
-              const float wx = std::abs(ox), wy = std::abs(oy);
-              const std::size_t q[3] = {nb[4 + sx], nb[4 + 3 * sy], nb[4 + 3 * sy + sx]};
-              const float w[3] = {wx * (1 - wy), (1 - wx) * wy, wx * wy};
-              const float w0 = (1 - wx) * (1 - wy);
-              radius = w0 * r;
-              for (float& v : c)
-                v *= w0;
-              for (int t = 0; t < 3; ++t) {
-                radius += w[t] * s.radius_m[q[t]];
-                for (int ch = 0; ch < 3; ++ch)
-                  c[ch] += w[t] * float(colour[3 * q[t] + std::size_t(ch)]);
-              }
-            }
-            const Eigen::Vector3f p = base + radius * dirs[std::size_t(i * u + a)];
-            xyz[3 * out] = p.x();
-            xyz[3 * out + 1] = p.y();
-            xyz[3 * out + 2] = p.z();
-            for (int ch = 0; ch < 3; ++ch)
-              rgb[3 * out + std::size_t(ch)] = std::uint8_t(c[ch] + 0.5f);
-            ++out;
+        slot_of[rr] = slot;
+      }
+      // The 3 x 3 neighbourhood of each shown cell, gathered: value ch (0 radius, 1..3
+      // colour) of neighbour t (rows below to above, columns left to right; 4 is the cell) at
+      // near[(4 * t + ch) * count + c].
+      s.near.resize(36 * count);
+      const float* from[36];
+      for (std::size_t t = 0; t < 9; ++t)
+        for (std::size_t ch = 0; ch < 4; ++ch)
+          from[4 * t + ch] = s.rows.data() + (4 * std::size_t(slot_of[t / 3]) + ch) * stride +
+                             std::ptrdiff_t(t % 3);  // column i + dx at 1 + i + dx
+      float* __restrict gathered = s.near.data();
+      for (std::size_t c = 0; c < count; ++c) {
+        const int i = s.shown[c];
+#pragma GCC unroll 36
+        for (std::size_t v = 0; v < 36; ++v)
+          gathered[v * count + c] = from[v][i];
+      }
+      // Each sub-cell's radius and colour for the shown cells, four cells at a time.
+      s.sub_radius.resize(uu * count);
+      s.sub_rgb.resize(3 * uu * count);
+      for (std::size_t q = 0; q < uu; ++q) {
+        const SubCell& sc = sub[q];
+        const auto near = [&](int t, std::size_t ch) {
+          return s.near.data() + (4 * std::size_t(t) + ch) * count;
+        };
+        Neighbourhood nb;
+        for (std::size_t ch = 0; ch < 4; ++ch) {
+          const float** to = ch == 0 ? nb.radius : nb.colour[ch - 1];
+          to[0] = near(4, ch);
+          to[1] = near(4 + sc.dx, ch);
+          to[2] = near(4 + 3 * sc.dy, ch);
+          to[3] = near(4 + 3 * sc.dy + sc.dx, ch);
+        }
+        std::int32_t* rgb_q = s.sub_rgb.data() + 3 * q * count;
+        blend_sub_cell(sc, nb, blend, count, s.sub_radius.data() + q * count, rgb_q, rgb_q + count,
+                       rgb_q + 2 * count);
+      }
+      // Out in the cloud's order: shown cells, each cell's sub-cells row by row.
+      Eigen::Vector3f bases[4];
+      for (int b = 0; b < u; ++b)
+        bases[b] = origin + (g.h_min_m + (float(j * u + b) + 0.5f) * dh) * axis;
+      for (std::size_t c = 0; c < count; ++c) {
+        const std::size_t i = std::size_t(s.shown[c]);
+        for (std::size_t q = 0; q < uu; ++q) {
+          const SubCell& sc = sub[q];
+          const float r = s.sub_radius[q * count + c];
+          const std::size_t column = i * std::size_t(u) + std::size_t(sc.a);
+          for (std::size_t d = 0; d < 3; ++d) {
+            xyz[3 * out + d] = bases[sc.b][Eigen::Index(d)] + r * s.dirs[d * sub_w + column];
+            rgb[3 * out + d] = std::uint8_t(s.sub_rgb[(3 * q + d) * count + c]);
           }
+          ++out;
         }
       }
     }
   }
+  cpu_ms = core::thread_cpu_ms() - start_ms;
 }
 
 }  // namespace ti::codec

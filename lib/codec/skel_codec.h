@@ -100,10 +100,11 @@ struct SkelModel {
   // with residuals adds them to every cell and says which cells are shown.
   std::vector<std::uint16_t> state_radius;  // per atlas pixel, kRadiusStep units (empty cells
                                             // filled from the model's neighbours at first)
-  std::vector<std::uint8_t> state_colour;  // RGB per atlas pixel (the decoded key frame's at first)
-  std::vector<std::uint8_t> on;            // per atlas pixel: shown in the last frame
-  int blocks_level = 0;                    // the last delta frame's occupancy level (0: none)
-  std::vector<std::uint8_t> blocks;        // ... and its blocks, in link order
+  std::vector<std::uint8_t> state_colour;   // R, G and B planes of the atlas (the decoded key
+                                            // frame's at first)
+  std::vector<std::uint8_t> on;             // per atlas pixel: shown in the last frame
+  int blocks_level = 0;                     // the last delta frame's occupancy level (0: none)
+  std::vector<std::uint8_t> blocks;         // ... and its blocks, in link order
 };
 
 class SkelEncoder {
@@ -162,6 +163,9 @@ struct SkelDecodedFrame {
   core::Pose pose;
   std::vector<Eigen::Isometry3d> link_transforms;  // rest -> posed
   core::PointCloud cloud;
+  // CPU time of the calling thread: the whole frame, and its parts (reading the bytes with the
+  // images in them, moving the running state, building the points).
+  double cpu_ms = 0, read_ms = 0, state_ms = 0, reconstruct_ms = 0;
 };
 
 struct SkelDecoderOptions {
@@ -200,7 +204,8 @@ class SkelDecoder {
   struct Scratch;
   void decode_key(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out);
   void decode_delta(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out);
-  void reconstruct(const std::vector<Eigen::Isometry3d>& transforms, core::PointCloud& cloud);
+  void reconstruct(const std::vector<Eigen::Isometry3d>& transforms, core::PointCloud& cloud,
+                   double& cpu_ms);
 
   SkelDecoderOptions options_;
   std::optional<SkelModel> model_;

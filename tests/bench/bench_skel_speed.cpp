@@ -104,7 +104,7 @@ void BM_Decode(benchmark::State& state) {
   ti::codec::SkelDecoder decoder(o);
   ti::codec::SkelDecodedFrame out;
   std::size_t k = 0;
-  double points = 0;
+  double points = 0, read_ms = 0, state_ms = 0, reconstruct_ms = 0;
   for (auto _ : state) {
     if (k == stream.size()) {
       // Back to the key frame, outside the timing.
@@ -117,8 +117,15 @@ void BM_Decode(benchmark::State& state) {
       k = 1, state.PauseTiming(), decoder.decode(stream[0], out), state.ResumeTiming();
     decoder.decode(stream[k++], out);
     points += double(out.cloud.size());
+    read_ms += out.read_ms;
+    state_ms += out.state_ms;
+    reconstruct_ms += out.reconstruct_ms;
   }
-  state.counters["points"] = points / double(state.iterations());
+  const double per = 1.0 / double(state.iterations());
+  state.counters["points"] = points * per;
+  state.counters["read_ms"] = read_ms * per;
+  state.counters["state_ms"] = state_ms * per;
+  state.counters["reconstruct_ms"] = reconstruct_ms * per;
 }
 BENCHMARK(BM_Decode)->Args({0, 1})->Args({25, 1})->Args({25, 2})->Args({100, 2})->Unit(
     benchmark::kMillisecond);

@@ -338,6 +338,95 @@ TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
   EXPECT_GT(bytes[1], bytes[0]);
 }
 
+// The decoder's points written plainly from docs/bitstream.md, "Reconstruction": each shown
+// cell as u x u points at the sub-cell centres, radius and colour bilinear between the cell
+// and the neighbours towards the sub-cell, a neighbour counting when it is shown and its radius
+// within `blend` of the cell's (the cell itself otherwise, and beyond the first and last rows),
+// columns wrapping around.
+void reference_points(const SkelModel& m, const std::vector<Eigen::Isometry3d>& transforms, int u,
+                      double blend, std::vector<Eigen::Vector3d>& positions,
+                      std::vector<Eigen::Vector3d>& colours) {
+  const std::size_t pixels = m.atlas.pixels();
+  for (std::size_t l = 0; l < m.shapes.size(); ++l) {
+    const GridShape& g = m.shapes[l];
+    const AtlasBox& box = m.atlas.boxes[l];
+    const auto at = [&](int i, int j) {
+      return std::size_t(box.y + j) * std::size_t(m.atlas.width) + std::size_t(box.x + i);
+    };
+    const auto radius = [&](std::size_t k) { return m.state_radius[k] * 1e-4; };
+    const LinkFrame& f = m.frames[l];
+    for (int j = 0; j < g.height; ++j)
+      for (int i = 0; i < g.width; ++i) {
+        const std::size_t k = at(i, j);
+        if (!m.on[k])
+          continue;
+        const auto neighbour = [&](int di, int dj) {
+          if (j + dj < 0 || j + dj >= g.height)
+            return k;
+          const std::size_t n = at((i + di + g.width) % g.width, j + dj);
+          return m.on[n] && std::abs(radius(n) - radius(k)) <= blend ? n : k;
+        };
+        for (int b = 0; b < u; ++b)
+          for (int a = 0; a < u; ++a) {
+            const double ox = (a + 0.5) / u - 0.5, oy = (b + 0.5) / u - 0.5;
+            const int sx = ox < 0 ? -1 : 1, sy = oy < 0 ? -1 : 1;
+            const double wx = std::abs(ox), wy = std::abs(oy);
+            const std::size_t cell[4] = {k, neighbour(sx, 0), neighbour(0, sy), neighbour(sx, sy)};
+            const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
+            double r = 0;
+            Eigen::Vector3d c = Eigen::Vector3d::Zero();
+            for (int t = 0; t < 4; ++t) {
+              r += w[t] * radius(cell[t]);
+              for (int ch = 0; ch < 3; ++ch)
+                c[ch] += w[t] * m.state_colour[std::size_t(ch) * pixels + cell[t]];
+            }
+            const double theta = 2 * M_PI * (i * u + a + 0.5) / (g.width * u);
+            const double h =
+                g.h_min_m + (j * u + b + 0.5) * (g.h_max_m - g.h_min_m) / (g.height * u);
+            const Eigen::Vector3d rest =
+                f.origin_m.cast<double>() + h * f.axis.cast<double>() +
+                r * (std::cos(theta) * f.e1.cast<double>() + std::sin(theta) * f.e2.cast<double>());
+            positions.push_back(transforms[l] * rest);
+            colours.push_back(c);
+          }
+      }
+  }
+}
+
+TEST(SkelCodec, UpsamplingBlendsTheCellsOfOneSurface) {
+  const CylinderBody body;
+  SkelEncoder enc(body.skeleton);
+  std::vector<Bytes> stream(2);
+  enc.encode(body.rest(), ti::core::Pose::rest(body.skeleton), false, stream[0]);
+  const ti::core::Pose pose = moved_pose(body.skeleton, 0.3);
+  const auto t = ti::core::forward_kinematics(body.skeleton, pose);
+  enc.encode(CylinderBody::move(body.rest(0.02), t, body.trunk_points()), pose, false, stream[1]);
+  std::size_t one = 0;
+  for (int u = 1; u <= 4; ++u) {
+    SkelDecoderOptions o;
+    o.upsample = u;
+    SkelDecoder dec(o);
+    SkelDecodedFrame out;
+    for (const Bytes& frame : stream)
+      ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+    std::vector<Eigen::Vector3d> positions, colours;
+    reference_points(dec.model(), out.link_transforms, u, o.blend_limit_m, positions, colours);
+    ASSERT_EQ(out.cloud.size(), positions.size()) << u;
+    if (u == 1)
+      one = positions.size();
+    EXPECT_EQ(positions.size(), one * std::size_t(u * u));
+    double worst_m = 0, worst_colour = 0;
+    for (std::size_t p = 0; p < positions.size(); ++p) {
+      worst_m = std::max(worst_m, (out.cloud.position(p).cast<double>() - positions[p]).norm());
+      const ti::core::Rgb8 c = out.cloud.colour(p);
+      const Eigen::Vector3d got(c.r, c.g, c.b);
+      worst_colour = std::max(worst_colour, (got - colours[p]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst_m, 2e-5) << u;
+    EXPECT_LE(worst_colour, 0.5 + 1e-3) << u;
+  }
+}
+
 TEST(SkelCodec, LowerLevelsAreSmaller) {
   const CylinderBody body;
   const ti::core::Pose pose = moved_pose(body.skeleton, 0.3);
