@@ -13,27 +13,6 @@ int round_up(int v, int to) {
 
 }  // namespace
 
-float turn_angle(float x, float y) {
-  const float ax = std::abs(x), ay = std::abs(y);
-  const float hi = std::max(ax, ay), lo = std::min(ax, ay);
-  if (!(hi > 0))
-    return 0;
-  const float t = lo / hi, t2 = t * t;
-  // atan(t) on [0, 1]
-  float a = ((((-0.0117212f * t2 + 0.05265332f) * t2 - 0.11643287f) * t2 + 0.19354346f) * t2 -
-             0.33262347f) *
-                t2 +
-            0.99997726f;
-  a *= t;
-  if (ay > ax)
-    a = float(M_PI / 2) - a;
-  if (x < 0)
-    a = float(M_PI) - a;
-  if (y < 0)
-    a = float(2 * M_PI) - a;
-  return a >= float(2 * M_PI) ? 0.0f : a;
-}
-
 LinkFrame link_frame(const core::Link& link) {
   LinkFrame f;
   f.origin_m = link.joint_rest_m.cast<float>();

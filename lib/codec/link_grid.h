@@ -26,6 +26,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -47,7 +49,26 @@ LinkFrame link_frame(const core::Link& link);
 
 // atan2(y, x) taken into [0, 2 pi), within 2e-5 rad: a polynomial, as fast as the encoder needs
 // (the angle only picks a column, and a column is at least 1/4096 of a turn). 0 for (0, 0).
-float turn_angle(float x, float y);
+inline float turn_angle(float x, float y) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float hi = std::max(ax, ay), lo = std::min(ax, ay);
+  if (!(hi > 0))
+    return 0;
+  const float t = lo / hi, t2 = t * t;
+  // atan(t) on [0, 1]
+  float a = ((((-0.0117212f * t2 + 0.05265332f) * t2 - 0.11643287f) * t2 + 0.19354346f) * t2 -
+             0.33262347f) *
+                t2 +
+            0.99997726f;
+  a *= t;
+  if (ay > ax)
+    a = float(M_PI / 2) - a;
+  if (x < 0)
+    a = float(M_PI) - a;
+  if (y < 0)
+    a = float(2 * M_PI) - a;
+  return a >= float(2 * M_PI) ? 0.0f : a;
+}
 
 struct GridShape {
   int width = 0, height = 0;  // 0 x 0: the link has no grid

@@ -209,6 +209,11 @@ void deflate_bits(const std::vector<std::uint8_t>& bits, std::vector<std::uint8_
 
 // v rounded to float32 precision. Through a volatile: GCC 12.2 at -O3 with -fPIC vectorises
 // (double)(float) on pairs of doubles into nothing, leaving them unrounded.
+// std::lround for a float in int range, inline.
+int round_half_away(float v) {
+  return int(v + std::copysign(0.5f, v));
+}
+
 double as_float32(double v) {
   volatile float f = float(v);
   return double(f);
@@ -321,7 +326,22 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
   const core::Skeleton& skel = *skeleton_;
   const std::size_t links = skel.links.size();
   const skeleton::PosedCylinders cylinders(skel, transforms);
-  skeleton::LinkCandidates grid(cylinders, cloud.bounds(), 0.035);
+  // The grid covers every point that can be coded: those within the largest allowance (or the
+  // reach) of some cylinder. A point outside it is coded by no link, whichever it tries.
+  double widest =
+      options_.unexplained == UnexplainedPoints::kNearestLink ? options_.nearest_reach_m : 0;
+  for (std::size_t l = 0; l < links; ++l)
+    widest = std::max(widest, options_.segmentation.max_outside * skel.links[l].radius_m +
+                                  options_.segmentation.margin_m);
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (std::size_t l = 0; l < links; ++l) {
+    const double pad = skel.links[l].radius_m + widest + 1e-3;  // (a margin for rounding)
+    lo = lo.cwiseMin((cylinders.joint[l].cwiseMin(cylinders.tip[l]).array() - pad).matrix());
+    hi = hi.cwiseMax((cylinders.joint[l].cwiseMax(cylinders.tip[l]).array() + pad).matrix());
+  }
+  const core::BoundingBox box{lo.cast<float>(), hi.cast<float>()};
+  skeleton::LinkCandidates grid(cylinders, box, 0.035);
   struct Cylinder {
     Eigen::Vector3f joint, axis, e1, e2;
     float length, radius, allowed;
@@ -353,34 +373,36 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
     const Eigen::Vector3f p = cloud.position(i);
     if (!p.allFinite())
       continue;
-    int best = -1;
-    float best_outside = std::numeric_limits<float>::infinity(), best_t = 0, best_r = 0;
-    Eigen::Vector3f best_d = Eigen::Vector3f::Zero();
-    for (const std::int16_t l : grid.candidates(p)) {
-      const Cylinder& c = cyl[std::size_t(l)];
+    // The nearest surface, without branches in the loop (a point's candidates are usually one
+    // to three); its cylinder coordinates are computed again for the link chosen.
+    const auto outside_of = [&](const Cylinder& c) {
       const Eigen::Vector3f d = p - c.joint;
       const float t = d.dot(c.axis);
-      const float rr = (d - t * c.axis).norm();
-      const float radial = rr - c.radius, beyond = std::max(-t, t - c.length);
-      const float outside =
-          beyond > 0 ? (radial > 0 ? std::sqrt(radial * radial + beyond * beyond) : beyond)
-                     : (radial > 0 ? radial : std::max(radial, beyond));
-      if (outside < best_outside) {
-        best_outside = outside;
-        best = l;
-        best_t = t;
-        best_r = rr;
-        best_d = d;
-      }
+      const float radial = (d - t * c.axis).norm() - c.radius;
+      const float beyond = std::max(-t, t - c.length);
+      // The distance to the surface outside (sqrt(x * x) is x exactly), the depth inside.
+      const float rp = std::max(radial, 0.0f), bp = std::max(beyond, 0.0f);
+      const float out = std::sqrt(rp * rp + bp * bp);
+      return out > 0 ? out : std::max(radial, beyond);
+    };
+    int best = -1;
+    float best_outside = std::numeric_limits<float>::infinity();
+    for (const std::int16_t l : grid.candidates(p)) {
+      const float outside = outside_of(cyl[std::size_t(l)]);
+      const bool nearer = outside < best_outside;
+      best_outside = nearer ? outside : best_outside;
+      best = nearer ? l : best;
     }
     if (best < 0 ||
         !(best_outside <= cyl[std::size_t(best)].allowed || (nearest && best_outside <= reach)))
       continue;
     const Cylinder& c = cyl[std::size_t(best)];
+    const Eigen::Vector3f d = p - c.joint;
+    const float t = d.dot(c.axis);
     s.link[i] = best;
-    s.h[i] = best_t;
-    s.r[i] = best_r;
-    s.theta[i] = turn_angle(best_d.dot(c.e1), best_d.dot(c.e2));
+    s.h[i] = t;
+    s.r[i] = (d - t * c.axis).norm();
+    s.theta[i] = turn_angle(d.dot(c.e1), d.dot(c.e2));
     ++stats.coded_points;
   }
   stats.dropped_points = n - stats.coded_points;
@@ -673,11 +695,12 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
       // Dead zone: a residual within dead_zone steps of 0 is 0 (the input's own noise).
       const float v = sum_r[b] * inv / float(step_units);
       const float dz = float(options_.dead_zone);
-      const long q = std::lround(std::copysign(std::max(std::abs(v) - dz, 0.0f), v));
-      s.image8[b] = std::uint8_t(std::clamp<long>(q, -127, 127) + 128);
+      const float q =
+          std::clamp(std::copysign(std::max(std::abs(v) - dz, 0.0f), v), -127.0f, 127.0f);
+      s.image8[b] = std::uint8_t(round_half_away(q) + 128);
       for (std::size_t ch = 0; ch < 3; ++ch)
-        s.rgb[3 * b + ch] =
-            std::uint8_t(std::clamp<long>(std::lround(sum_c[3 * b + ch] * inv), -128, 127) + 128);
+        s.rgb[3 * b + ch] = std::uint8_t(
+            round_half_away(std::clamp(sum_c[3 * b + ch] * inv, -128.0f, 127.0f)) + 128);
     }
     s.section.clear();
     encode_png_gray8(s.image8, lm.atlas.width, lm.atlas.height, s.section, options_.png);

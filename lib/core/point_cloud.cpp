@@ -59,20 +59,25 @@ void PointCloud::set_colour(std::size_t i, Rgb8 c) {
 }
 
 BoundingBox PointCloud::bounds() const {
+  // Without branches (a point that is not finite counts as +inf for the minimum and -inf for
+  // the maximum), so that the loop runs several points at a time.
   constexpr float inf = std::numeric_limits<float>::infinity();
-  Eigen::Vector3f lo(inf, inf, inf), hi(-inf, -inf, -inf);
-  bool any = false;
+  float lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf};
+  const float* xyz = xyz_.data();
   for (std::size_t i = 0; i < size(); ++i) {
-    const Eigen::Vector3f p = position(i);
-    if (!p.allFinite())
-      continue;
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-    any = true;
+    const float x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
+    // x - x is 0 for a finite x, NaN for an infinite or NaN one.
+    const bool finite = (x - x) + (y - y) + (z - z) == 0;
+    lo[0] = std::min(lo[0], finite ? x : inf);
+    lo[1] = std::min(lo[1], finite ? y : inf);
+    lo[2] = std::min(lo[2], finite ? z : inf);
+    hi[0] = std::max(hi[0], finite ? x : -inf);
+    hi[1] = std::max(hi[1], finite ? y : -inf);
+    hi[2] = std::max(hi[2], finite ? z : -inf);
   }
-  if (!any)
+  if (!(lo[0] <= hi[0]))
     return {};
-  return {lo, hi};
+  return {Eigen::Vector3f(lo[0], lo[1], lo[2]), Eigen::Vector3f(hi[0], hi[1], hi[2])};
 }
 
 }  // namespace ti::core

@@ -101,38 +101,34 @@ LinkCandidates::LinkCandidates(const PosedCylinders& cylinders, const core::Boun
   while (extent.maxCoeff() / cell_ > 128)
     cell_ *= 2;
   dims_ = (extent / cell_).cast<int>() + Eigen::Vector3i::Ones();
+  lo_f_ = box.min_m;
+  top_ = (dims_ - Eigen::Vector3i::Ones()).cast<float>();
+  inv_cell_ = float(1 / cell_);
+  // A point's cell is found in float, so the point may lie this far outside it.
+  margin_ = 1e-6 * (1 + extent.maxCoeff());
   first_.assign(std::size_t(dims_.prod()), -1);
   count_.assign(first_.size(), 0);
   centre_.resize(std::size_t(cylinders.size()));
 }
 
-std::span<const std::int16_t> LinkCandidates::candidates(const Eigen::Vector3f& p) {
-  // In double and clamped before converting: any finite point has a cell.
-  const Eigen::Vector3d f = ((p.cast<double>() - lo_) / cell_)
-                                .cwiseMax(0.0)
-                                .cwiseMin((dims_ - Eigen::Vector3i::Ones()).cast<double>());
-  const Eigen::Vector3i c(int(f.x()), int(f.y()), int(f.z()));
-  const std::size_t k =
-      (std::size_t(c.z()) * std::size_t(dims_.y()) + std::size_t(c.y())) * std::size_t(dims_.x()) +
-      std::size_t(c.x());
-  if (first_[k] < 0) {
-    const double half_diagonal = cell_ * std::sqrt(3.0) / 2;
-    const Eigen::Vector3d q = lo_ + (c.cast<double>() + Eigen::Vector3d::Constant(0.5)) * cell_;
-    double best_upper = std::numeric_limits<double>::infinity();
-    for (int l = 0; l < cylinders_.size(); ++l) {
-      centre_[std::size_t(l)] =
-          cylinder_outside(q, cylinders_.joint[std::size_t(l)], cylinders_.tip[std::size_t(l)],
-                           cylinders_.radius[std::size_t(l)]);
-      best_upper = std::min(best_upper, centre_[std::size_t(l)] + half_diagonal);
-    }
-    first_[k] = std::int32_t(list_.size());
-    for (int l = 0; l < cylinders_.size(); ++l)
-      if (centre_[std::size_t(l)] - half_diagonal <= best_upper) {
-        list_.push_back(std::int16_t(l));
-        ++count_[k];
-      }
+void LinkCandidates::fill(std::size_t k) {
+  const std::size_t nx = std::size_t(dims_.x()), ny = std::size_t(dims_.y());
+  const Eigen::Vector3i c(int(k % nx), int(k / nx % ny), int(k / (nx * ny)));
+  const double half_diagonal = cell_ * std::sqrt(3.0) / 2 + margin_;
+  const Eigen::Vector3d q = lo_ + (c.cast<double>() + Eigen::Vector3d::Constant(0.5)) * cell_;
+  double best_upper = std::numeric_limits<double>::infinity();
+  for (int l = 0; l < cylinders_.size(); ++l) {
+    centre_[std::size_t(l)] =
+        cylinder_outside(q, cylinders_.joint[std::size_t(l)], cylinders_.tip[std::size_t(l)],
+                         cylinders_.radius[std::size_t(l)]);
+    best_upper = std::min(best_upper, centre_[std::size_t(l)] + half_diagonal);
   }
-  return {list_.data() + first_[k], count_[k]};
+  first_[k] = std::int32_t(list_.size());
+  for (int l = 0; l < cylinders_.size(); ++l)
+    if (centre_[std::size_t(l)] - half_diagonal <= best_upper) {
+      list_.push_back(std::int16_t(l));
+      ++count_[k];
+    }
 }
 
 std::vector<LinkModel> link_models(const core::PointCloud& cloud, const Segmentation& segmentation,

@@ -62,23 +62,37 @@ struct PosedCylinders {
 // over a bounding box: cylinder_outside changes by at most the distance moved (it is
 // 1-Lipschitz), so a link whose distance at a cell's centre, less the cell's half diagonal,
 // exceeds another's plus the half diagonal is nearest to no point of the cell. Trying a point's
-// candidates in the order given (link order) makes the same choice as trying every link. Cells
-// are filled when first asked for. Not thread-safe.
+// candidates in the order given (link order) makes the same choice as trying every link (the
+// bound has a margin for the rounding of the point's cell, found in float). Cells are
+// filled when first asked for. Not thread-safe.
 class LinkCandidates {
  public:
   // The grid covers `box`, in cells of `cell_m` (doubled until there are at most 128 along each
   // axis). The cylinders must outlive it.
   LinkCandidates(const PosedCylinders& cylinders, const core::BoundingBox& box,
                  double cell_m = 0.08);
-  // The candidate links of the cell holding p. For a point outside the box, the nearest cell's
-  // (which may then miss its nearest link).
-  std::span<const std::int16_t> candidates(const Eigen::Vector3f& p);
+  // The candidate links of the cell holding p, which must be finite. For a point outside the
+  // box, the nearest cell's (which may then miss its nearest link).
+  std::span<const std::int16_t> candidates(const Eigen::Vector3f& p) {
+    const Eigen::Vector3f f = ((p - lo_f_) * inv_cell_).cwiseMax(0.0f).cwiseMin(top_);
+    const std::size_t k = (std::size_t(f.z()) * std::size_t(dims_.y()) + std::size_t(f.y())) *
+                              std::size_t(dims_.x()) +
+                          std::size_t(f.x());
+    if (first_[k] < 0)
+      fill(k);
+    return {list_.data() + first_[k], count_[k]};
+  }
 
  private:
+  void fill(std::size_t k);
+
   const PosedCylinders& cylinders_;
   Eigen::Vector3d lo_;
   double cell_ = 0;
   Eigen::Vector3i dims_;
+  Eigen::Vector3f lo_f_, top_;  // the box's corner, the last cell's index (in float)
+  float inv_cell_ = 0;
+  double margin_ = 0;                // added to the half diagonal
   std::vector<std::int32_t> first_;  // per cell: into list_, or -1 before it is built
   std::vector<std::uint8_t> count_;
   std::vector<std::int16_t> list_;

@@ -42,10 +42,15 @@ TEST(PointCloud, BoundsIgnoreNonFinitePoints) {
   c.push_back({1, -2, 3}, {});
   c.push_back({NAN, 100, 100}, {});
   c.push_back({-1, 5, 0}, {});
+  c.push_back({0, -INFINITY, 0}, {});
+  c.push_back({0, 0, INFINITY}, {});
   const auto b = c.bounds();
   EXPECT_EQ(b.min_m, Eigen::Vector3f(-1, -2, 0));
   EXPECT_EQ(b.max_m, Eigen::Vector3f(1, 5, 3));
   EXPECT_EQ(PointCloud().bounds().max_m, Eigen::Vector3f::Zero());
+  PointCloud none;
+  none.push_back({NAN, 0, 0}, {});
+  EXPECT_EQ(none.bounds().min_m, Eigen::Vector3f::Zero());
 }
 
 TEST(PointCloud, EqualityComparesEveryArray) {
