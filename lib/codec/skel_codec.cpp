@@ -374,34 +374,33 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
     if (!p.allFinite())
       continue;
     // The nearest surface, without branches in the loop (a point's candidates are usually one
-    // to three); its cylinder coordinates are computed again for the link chosen.
-    const auto outside_of = [&](const Cylinder& c) {
+    // to three).
+    int best = -1;
+    float best_outside = std::numeric_limits<float>::infinity(), best_t = 0, best_r = 0;
+    for (const std::int16_t l : grid.candidates(p)) {
+      const Cylinder& c = cyl[std::size_t(l)];
       const Eigen::Vector3f d = p - c.joint;
       const float t = d.dot(c.axis);
-      const float radial = (d - t * c.axis).norm() - c.radius;
-      const float beyond = std::max(-t, t - c.length);
+      const float rr = (d - t * c.axis).norm();
+      const float radial = rr - c.radius, beyond = std::max(-t, t - c.length);
       // The distance to the surface outside (sqrt(x * x) is x exactly), the depth inside.
       const float rp = std::max(radial, 0.0f), bp = std::max(beyond, 0.0f);
       const float out = std::sqrt(rp * rp + bp * bp);
-      return out > 0 ? out : std::max(radial, beyond);
-    };
-    int best = -1;
-    float best_outside = std::numeric_limits<float>::infinity();
-    for (const std::int16_t l : grid.candidates(p)) {
-      const float outside = outside_of(cyl[std::size_t(l)]);
+      const float outside = out > 0 ? out : std::max(radial, beyond);
       const bool nearer = outside < best_outside;
       best_outside = nearer ? outside : best_outside;
       best = nearer ? l : best;
+      best_t = nearer ? t : best_t;
+      best_r = nearer ? rr : best_r;
     }
     if (best < 0 ||
         !(best_outside <= cyl[std::size_t(best)].allowed || (nearest && best_outside <= reach)))
       continue;
     const Cylinder& c = cyl[std::size_t(best)];
     const Eigen::Vector3f d = p - c.joint;
-    const float t = d.dot(c.axis);
     s.link[i] = best;
-    s.h[i] = t;
-    s.r[i] = (d - t * c.axis).norm();
+    s.h[i] = best_t;
+    s.r[i] = best_r;
     s.theta[i] = turn_angle(d.dot(c.e1), d.dot(c.e2));
     ++stats.coded_points;
   }
