@@ -47,7 +47,7 @@ SkelFrameHeader parse_frame_header(std::span<const std::uint8_t> frame) {
            std::to_string(kSkelVersion) + ")");
   SkelFrameHeader h;
   const std::uint8_t type = r.u8("type");
-  if (type > 1)
+  if (type > 2)
     r.fail("unknown frame type " + std::to_string(type));
   h.type = SkelFrameType(type);
   const std::uint16_t flags = r.u16("flags");
@@ -178,6 +178,95 @@ QuantisedPose read_pose_delta(ByteReader& r, const QuantisedPose& previous,
       q.rotations[l][k] = std::int32_t(v);
     }
   return q;
+}
+
+void write_skeleton(ByteWriter& w, const core::Skeleton& skeleton) {
+  skeleton.validate();
+  if (skeleton.size() > kMaxSkelLinks)
+    throw core::Error("tiskel: the skeleton has " + std::to_string(skeleton.size()) +
+                      " links; the bitstream holds at most " + std::to_string(kMaxSkelLinks));
+  for (const core::Link& l : skeleton.links) {
+    if (l.name.size() > kMaxNameBytes)
+      throw core::Error("tiskel: link name '" + l.name + "' is longer than " +
+                        std::to_string(kMaxNameBytes) + " bytes");
+    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
+        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
+      throw core::Error("tiskel: link '" + l.name + "' lies more than " +
+                        std::to_string(int(kMaxCoordinate)) + " m from the origin");
+  }
+  w.u8(std::uint8_t(skeleton.size()));
+  for (const core::Link& l : skeleton.links) {
+    w.u8(std::uint8_t(l.name.size()));
+    w.bytes({reinterpret_cast<const std::uint8_t*>(l.name.data()), l.name.size()});
+    w.u8(std::uint8_t(std::int8_t(l.parent)));
+    for (int k = 0; k < 3; ++k)
+      w.f32(float(l.joint_rest_m[k]));
+    for (int k = 0; k < 3; ++k)
+      w.f32(float(l.tip_rest_m[k]));
+    w.f32(float(l.radius_m));
+  }
+}
+
+core::Skeleton read_skeleton(ByteReader& r) {
+  const int links = r.u8("link count");
+  if (links < 1 || links > kMaxSkelLinks)
+    r.fail("link count " + std::to_string(links) + " is not in 1.." +
+           std::to_string(kMaxSkelLinks));
+  core::Skeleton skeleton;
+  skeleton.links.resize(std::size_t(links));
+  for (core::Link& l : skeleton.links) {
+    const std::size_t name = r.u8("link name length");
+    if (name > kMaxNameBytes)
+      r.fail("a link name of " + std::to_string(name) + " bytes, more than " +
+             std::to_string(kMaxNameBytes));
+    const auto bytes = r.bytes(name, "link name");
+    l.name.assign(bytes.begin(), bytes.end());
+    l.parent = std::int8_t(r.u8("link parent"));
+    for (int k = 0; k < 3; ++k)
+      l.joint_rest_m[k] = r.f32("joint");
+    for (int k = 0; k < 3; ++k)
+      l.tip_rest_m[k] = r.f32("tip");
+    l.radius_m = r.f32("radius");
+  }
+  try {
+    skeleton.validate();
+  } catch (const core::Error& e) {
+    r.fail(std::string("invalid skeleton: ") + e.what());
+  }
+  for (const core::Link& l : skeleton.links)
+    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
+        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
+      r.fail("link '" + l.name + "' lies more than " + std::to_string(int(kMaxCoordinate)) +
+             " m from the origin");
+  return skeleton;
+}
+
+std::vector<std::uint8_t> config_frame(const core::Skeleton& skeleton, std::uint32_t frame_number) {
+  std::vector<std::uint8_t> out;
+  begin_frame(out, SkelFrameType::kConfig, frame_number);
+  ByteWriter w(out);
+  write_skeleton(w, skeleton);
+  end_frame(out);
+  return out;
+}
+
+std::vector<std::uint8_t> config_of_key_frame(std::span<const std::uint8_t> key_frame) {
+  const SkelFrameHeader h = parse_frame_header(key_frame);
+  if (h.type != SkelFrameType::kKey)
+    throw core::Error("tiskel frame " + std::to_string(h.frame_number) + ": not a key frame");
+  ByteReader r(frame_body(key_frame), "tiskel frame " + std::to_string(h.frame_number));
+  return config_frame(read_skeleton(r), h.frame_number);
+}
+
+core::Skeleton read_config_frame(std::span<const std::uint8_t> frame) {
+  const SkelFrameHeader h = parse_frame_header(frame);
+  if (h.type != SkelFrameType::kConfig)
+    throw core::Error("tiskel frame " + std::to_string(h.frame_number) + ": not a config frame");
+  ByteReader r(frame_body(frame), "tiskel config frame " + std::to_string(h.frame_number));
+  core::Skeleton skeleton = read_skeleton(r);
+  if (r.remaining() != 0)
+    r.fail(std::to_string(r.remaining()) + " bytes left after the skeleton");
+  return skeleton;
 }
 
 }  // namespace ti::codec

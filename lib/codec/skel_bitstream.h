@@ -1,5 +1,6 @@
-// The frame header and the pose coding of application/x-ti-skel, the skeleton codec's bitstream
-// (byte-exact specification: docs/bitstream.md). The frame bodies are written and read by
+// The frame header, the skeleton section, config frames and the pose coding of
+// application/x-ti-skel, the skeleton codec's bitstream (byte-exact specification:
+// docs/bitstream.md). The rest of the key and delta frame bodies is written and read by
 // skel_codec.cpp.
 //
 // Every frame: a 16-byte header (magic "TISK", version, frame type, flags, frame number, body
@@ -34,8 +35,15 @@ inline constexpr std::size_t kSkelMaxFrameBytes = 64u << 20;  // 64 MiB
 inline constexpr double kPositionStep = 1e-4;                 // metres
 inline constexpr double kRotationScale = 16383;
 inline constexpr int kMaxSkelLinks = 127;
+inline constexpr std::size_t kMaxNameBytes = 64;  // of a link name
+// Coordinates a frame may hold, metres (a studio is a few metres across): beyond, the
+// reconstruction's arithmetic could overflow.
+inline constexpr double kMaxCoordinate = 1000;
 
-enum class SkelFrameType : std::uint8_t { kKey = 0, kDelta = 1 };
+// A key frame is self-contained; a delta frame needs the frames since its key frame; a config
+// frame holds the stream's skeleton alone (the key frames' first section), for a receiver to
+// know the topology before the next key frame (docs/rtp-payload.md sends it in-band).
+enum class SkelFrameType : std::uint8_t { kKey = 0, kDelta = 1, kConfig = 2 };
 
 struct SkelFrameHeader {
   SkelFrameType type = SkelFrameType::kKey;
@@ -53,6 +61,22 @@ std::span<const std::uint8_t> frame_body(std::span<const std::uint8_t> frame);
 void begin_frame(std::vector<std::uint8_t>& out, SkelFrameType type, std::uint32_t frame_number);
 // Writes the body size and appends the CRC.
 void end_frame(std::vector<std::uint8_t>& out);
+
+// The skeleton section of key and config frames: link count, then per link its name, parent,
+// rest joint and tip, and radius. read_skeleton() checks it (a valid skeleton of at most
+// kMaxSkelLinks links, names of at most kMaxNameBytes bytes, coordinates within
+// kMaxCoordinate) and throws core::Error through the reader otherwise; write_skeleton() throws
+// core::Error for a skeleton read_skeleton() would refuse.
+void write_skeleton(ByteWriter& w, const core::Skeleton& skeleton);
+core::Skeleton read_skeleton(ByteReader& r);
+
+// The config frame of `skeleton`, numbered `frame_number` (the frame it comes before).
+std::vector<std::uint8_t> config_frame(const core::Skeleton& skeleton, std::uint32_t frame_number);
+// The config frame for a key frame: its skeleton section, the same number. Throws core::Error
+// for a frame that is not a well-formed key frame.
+std::vector<std::uint8_t> config_of_key_frame(std::span<const std::uint8_t> key_frame);
+// The skeleton of a config frame; throws core::Error for anything else.
+core::Skeleton read_config_frame(std::span<const std::uint8_t> frame);
 
 struct QuantisedPose {
   std::array<std::int32_t, 3> root{};

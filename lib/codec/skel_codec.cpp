@@ -18,10 +18,6 @@ constexpr std::size_t kMaxAtlasPixels = 16u << 20;
 // Cells of all grids together (a performer needs about 150,000): bounds what a frame can make the
 // decoder allocate.
 constexpr std::size_t kMaxGridCells = 1u << 20;
-constexpr std::size_t kMaxNameBytes = 64;
-// Coordinates a key frame may hold, metres (a studio is a few metres across): beyond, the
-// reconstruction's arithmetic could overflow.
-constexpr double kMaxCoordinate = 1000;
 constexpr std::uint8_t kResidualZero = 128;
 // A link with fewer points in a key frame gets no grid; a delta frame in which such a link holds
 // kRefreshPoints points becomes a key frame.
@@ -283,19 +279,12 @@ struct SkelEncoder::Scratch {
 
 SkelEncoder::SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOptions& options)
     : scratch_(std::make_unique<Scratch>()) {
-  skeleton.validate();
-  if (skeleton.size() > kMaxSkelLinks)
-    throw core::Error("tiskelenc: the skeleton has " + std::to_string(skeleton.size()) +
-                      " links; the bitstream holds at most " + std::to_string(kMaxSkelLinks));
-  for (const core::Link& l : skeleton.links)
-    if (l.name.size() > kMaxNameBytes)
-      throw core::Error("tiskelenc: link name '" + l.name + "' is longer than " +
-                        std::to_string(kMaxNameBytes) + " bytes");
-  for (const core::Link& l : skeleton.links)
-    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
-        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
-      throw core::Error("tiskelenc: link '" + l.name + "' lies more than " +
-                        std::to_string(int(kMaxCoordinate)) + " m from the origin");
+  {
+    // Refused now rather than at the first key frame.
+    std::vector<std::uint8_t> section;
+    ByteWriter w(section);
+    write_skeleton(w, skeleton);
+  }
   // The decoder sees float32 coordinates: use exactly those.
   auto s = std::make_shared<core::Skeleton>();
   for (const core::Link& in : skeleton.links) {
@@ -565,17 +554,7 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
 
   begin_frame(out, SkelFrameType::kKey, next_frame_);
   ByteWriter w(out);
-  w.u8(std::uint8_t(links));
-  for (const core::Link& l : skel.links) {
-    w.u8(std::uint8_t(l.name.size()));
-    w.bytes({reinterpret_cast<const std::uint8_t*>(l.name.data()), l.name.size()});
-    w.u8(std::uint8_t(std::int8_t(l.parent)));
-    for (int k = 0; k < 3; ++k)
-      w.f32(float(l.joint_rest_m[k]));
-    for (int k = 0; k < 3; ++k)
-      w.f32(float(l.tip_rest_m[k]));
-    w.f32(float(l.radius_m));
-  }
+  write_skeleton(w, skel);
   std::size_t mark = w.size();
   write_pose(w, pose_);
   stats.pose_bytes = w.size() - mark;
@@ -754,6 +733,13 @@ void SkelDecoder::reset() {
 
 SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDecodedFrame& out) {
   const SkelFrameHeader header = parse_frame_header(frame);
+  if (header.type == SkelFrameType::kConfig) {
+    // The topology alone: neither the model nor the chain of frames changes.
+    out.skeleton = std::make_shared<const core::Skeleton>(read_config_frame(frame));
+    out.frame_number = header.frame_number;
+    out.cloud.resize(0);
+    return SkelDecodeStatus::kConfig;
+  }
   ByteReader r(frame_body(frame), "tiskel frame " + std::to_string(header.frame_number));
   if (header.type == SkelFrameType::kDelta &&
       (!model_ || !chain_ok_ || header.frame_number != last_frame_ + 1))
@@ -779,33 +765,8 @@ SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDe
 }
 
 void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDecodedFrame& out) {
-  const int links = r.u8("link count");
-  if (links < 1 || links > kMaxSkelLinks)
-    r.fail("link count " + std::to_string(links) + " is not in 1.." +
-           std::to_string(kMaxSkelLinks));
-  auto skeleton = std::make_shared<core::Skeleton>();
-  skeleton->links.resize(std::size_t(links));
-  for (core::Link& l : skeleton->links) {
-    const std::size_t name = r.u8("link name length");
-    const auto bytes = r.bytes(name, "link name");
-    l.name.assign(bytes.begin(), bytes.end());
-    l.parent = std::int8_t(r.u8("link parent"));
-    for (int k = 0; k < 3; ++k)
-      l.joint_rest_m[k] = r.f32("joint");
-    for (int k = 0; k < 3; ++k)
-      l.tip_rest_m[k] = r.f32("tip");
-    l.radius_m = r.f32("radius");
-  }
-  try {
-    skeleton->validate();
-  } catch (const core::Error& e) {
-    r.fail(std::string("invalid skeleton: ") + e.what());
-  }
-  for (const core::Link& l : skeleton->links)
-    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
-        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
-      r.fail("link '" + l.name + "' lies more than " + std::to_string(int(kMaxCoordinate)) +
-             " m from the origin");
+  const auto skeleton = std::make_shared<const core::Skeleton>(read_skeleton(r));
+  const int links = skeleton->size();
   const QuantisedPose pose = read_pose(r, links);
   SkelModel m;
   m.skeleton = skeleton;

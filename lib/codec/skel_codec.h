@@ -153,6 +153,7 @@ class SkelEncoder {
 enum class SkelDecodeStatus : std::uint8_t {
   kDecoded,
   kNeedKeyFrame,  // a delta frame without the frames it depends on: dropped
+  kConfig,        // a config frame: the stream's skeleton (out.skeleton), no cloud
 };
 
 struct SkelDecodedFrame {

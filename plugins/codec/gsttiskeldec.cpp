@@ -15,7 +15,8 @@
  * remote encoder) for a key frame, again every 30 dropped frames while none comes. The first
  * cloud after dropped frames carries GST_BUFFER_FLAG_DISCONT. A truncated or corrupt frame (its
  * CRC, or anything it says that does not hold) is dropped with a warning naming the problem; after
- * #tiskeldec:max-errors such frames in a row the element stops with an error.
+ * #tiskeldec:max-errors such frames in a row the element stops with an error. Config frames (the
+ * stream's skeleton alone, which rtptiskeldepay passes on) are checked and make no cloud.
  *
  * With #tiskeldec:post-messages every decoded frame posts an element message "ti-skeldec" with
  * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points and
@@ -67,7 +68,8 @@ struct Settings {
 };
 
 struct Stats {
-  guint64 frames = 0, key_frames = 0, waiting = 0, corrupt = 0, bytes = 0, points = 0;
+  guint64 frames = 0, key_frames = 0, config_frames = 0, waiting = 0, corrupt = 0, bytes = 0,
+          points = 0;
   double decode_ms = 0;
 };
 
@@ -191,6 +193,14 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
     ask_for_key_frame(self, st, "corrupt frame");
     return GST_BASE_TRANSFORM_FLOW_DROPPED;
   }
+  if (status == ti::codec::SkelDecodeStatus::kConfig) {
+    GST_OBJECT_LOCK(self);
+    ++self->impl->stats.config_frames;
+    GST_OBJECT_UNLOCK(self);
+    GST_DEBUG_OBJECT(self, "config frame %u: a skeleton of %d links", st.frame.frame_number,
+                     st.frame.skeleton->size());
+    return GST_BASE_TRANSFORM_FLOW_DROPPED;
+  }
   if (status == ti::codec::SkelDecodeStatus::kNeedKeyFrame) {
     GST_OBJECT_LOCK(self);
     ++self->impl->stats.waiting;
@@ -277,12 +287,13 @@ static void ti_skel_dec_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_STATS:
       g_value_take_boxed(
-          value, gst_structure_new("application/x-ti-skeldec-stats", "frames", G_TYPE_UINT64,
-                                   t.frames, "key-frames", G_TYPE_UINT64, t.key_frames, "waiting",
-                                   G_TYPE_UINT64, t.waiting, "corrupt", G_TYPE_UINT64, t.corrupt,
-                                   "bytes", G_TYPE_UINT64, t.bytes, "points", G_TYPE_UINT64,
-                                   t.points, "mean-decode-ms", G_TYPE_DOUBLE,
-                                   t.frames ? t.decode_ms / double(t.frames) : 0.0, nullptr));
+          value,
+          gst_structure_new("application/x-ti-skeldec-stats", "frames", G_TYPE_UINT64, t.frames,
+                            "key-frames", G_TYPE_UINT64, t.key_frames, "config-frames",
+                            G_TYPE_UINT64, t.config_frames, "waiting", G_TYPE_UINT64, t.waiting,
+                            "corrupt", G_TYPE_UINT64, t.corrupt, "bytes", G_TYPE_UINT64, t.bytes,
+                            "points", G_TYPE_UINT64, t.points, "mean-decode-ms", G_TYPE_DOUBLE,
+                            t.frames ? t.decode_ms / double(t.frames) : 0.0, nullptr));
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
@@ -326,8 +337,10 @@ static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",
-                         "Since the last READY->PAUSED: frames (decoded), key-frames, waiting "
-                         "(delta frames dropped for want of their key frame), corrupt, bytes, "
+                         "Since the last READY->PAUSED: frames (decoded), key-frames, "
+                         "config-frames (the stream's skeleton alone, which make no cloud), "
+                         "waiting (delta frames dropped for want of their key frame), corrupt, "
+                         "bytes, "
                          "points, mean-decode-ms (CPU time of the streaming thread)",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 

@@ -483,6 +483,45 @@ TEST(SkelDecoderInput, DeltaFramesWaitForTheirKeyFrame) {
   EXPECT_EQ(dec.decode(s[1], out), SkelDecodeStatus::kDecoded);
 }
 
+TEST(SkelDecoderInput, ConfigFramesCarryTheSkeletonAndLeaveTheChain) {
+  const std::vector<Bytes> s = stream();
+  const CylinderBody body;
+  const Bytes config = config_of_key_frame(s[0]);
+  EXPECT_EQ(parse_frame_header(config).type, SkelFrameType::kConfig);
+  EXPECT_EQ(parse_frame_header(config).frame_number, 0u);
+  const ti::core::Skeleton skeleton = read_config_frame(config);
+  ASSERT_EQ(skeleton.size(), body.skeleton.size());
+  for (int l = 0; l < skeleton.size(); ++l) {
+    EXPECT_EQ(skeleton.links[std::size_t(l)].name, body.skeleton.links[std::size_t(l)].name);
+    EXPECT_EQ(skeleton.links[std::size_t(l)].parent, body.skeleton.links[std::size_t(l)].parent);
+  }
+  EXPECT_EQ(config, config_frame(skeleton, 0));
+  EXPECT_THROW(config_of_key_frame(s[1]), Error);  // a delta frame
+  EXPECT_THROW(read_config_frame(s[0]), Error);    // a key frame
+  // The decoder takes a config frame anywhere, without a cloud and without breaking the chain.
+  SkelDecoder dec;
+  SkelDecodedFrame out;
+  EXPECT_EQ(dec.decode(config, out), SkelDecodeStatus::kConfig);
+  EXPECT_EQ(*out.skeleton, skeleton);
+  EXPECT_TRUE(out.cloud.empty());
+  EXPECT_FALSE(dec.has_model());
+  ASSERT_EQ(dec.decode(s[0], out), SkelDecodeStatus::kDecoded);
+  EXPECT_EQ(dec.decode(config, out), SkelDecodeStatus::kConfig);
+  EXPECT_EQ(dec.decode(s[1], out), SkelDecodeStatus::kDecoded);
+  EXPECT_FALSE(out.cloud.empty());
+  // Truncated or flipped, it is refused.
+  for (std::size_t n = 0; n < config.size(); ++n)
+    EXPECT_THROW(dec.decode(std::span(config).first(n), out), Error) << n;
+  Bytes flipped = config;
+  flipped[20] ^= 0x10;
+  EXPECT_THROW(dec.decode(flipped, out), Error);
+  // A skeleton the bitstream cannot hold is refused when written.
+  ti::core::Skeleton long_name = body.skeleton;
+  long_name.links[0].name = std::string(kMaxNameBytes + 1, 'x');
+  EXPECT_THROW(config_frame(long_name, 0), Error);
+  EXPECT_THROW(SkelEncoder{long_name}, Error);
+}
+
 TEST(SkelDecoderInput, TruncatedAndFlippedFramesAreRefused) {
   const std::vector<Bytes> s = stream(3);
   for (const std::size_t f : {0u, 2u}) {
