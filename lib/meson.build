@@ -149,6 +149,15 @@ ti_codec_lib = static_library('ti_codec',
 ti_codec_dep = declare_dependency(link_with: ti_codec_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep, ti_skeleton_dep])
 
+# The RTP payload format of the skeleton codec (docs/rtp-payload.md).
+ti_rtp_lib = static_library('ti_rtp',
+  'rtp/skel_rtp.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep],
+  pic: true)
+ti_rtp_dep = declare_dependency(link_with: ti_rtp_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
+
 ti_gst_lib = static_library('ti_gst',
   'gst/calibration_string.cpp',
   'gst/caps.cpp',

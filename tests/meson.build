@@ -77,6 +77,12 @@ test_codec = executable('test_codec',
   dependencies: [ti_codec_dep, ti_stereo_dep, ti_studio_dep, zlib_dep, gtest_main_dep])
 test('codec', test_codec, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
+test_rtp = executable('test_rtp',
+  'rtp/test_skel_rtp.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_rtp_dep, gtest_main_dep])
+test('rtp', test_rtp, env: test_env, suite: 'unit', protocol: 'gtest')
+
 test_capture = executable('test_capture',
   'capture/test_frame_matching.cpp',
   'capture/test_plane.cpp',
