@@ -113,8 +113,9 @@ test_elements = executable('test_elements',
   'elements/test_render.cpp',
   'elements/test_compare.cpp',
   'elements/test_skel_codec.cpp',
+  'elements/test_rtp_skel.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_skeleton_dep, ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep,
+  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_skeleton_dep, ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep, gst_rtp_dep,
     gst_check_dep, gtest_dep])
 test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion, timeout: 300)
@@ -127,7 +128,8 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
-    'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tiskelenc', 'tiskeldec', 'tirender', 'ticompare'],
+    'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tiskelenc', 'tiskeldec', 'tirender', 'ticompare',
+    'rtptiskelpay', 'rtptiskeldepay'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

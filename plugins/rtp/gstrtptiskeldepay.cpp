@@ -1,0 +1,212 @@
+/**
+ * SECTION:element-rtptiskeldepay
+ * @title: rtptiskeldepay
+ *
+ * Rebuilds application/x-ti-skel frames from RTP packets of the X-TI-SKEL payload format
+ * (docs/rtp-payload.md; the rules: lib/rtp/skel_rtp.h). Complete frames go downstream one per
+ * buffer (delta frames flagged DELTA_UNIT); config units become config frames flagged HEADER,
+ * which tiskeldec checks.
+ *
+ * On a lost packet (a gap in the sequence numbers, or DISCONT) the partial frame is dropped, and
+ * so is a frame whose number shows a frame missing before it; then delta frames are dropped until
+ * a key frame is complete, and an upstream force-key-unit event asks for one, again every second
+ * of stream time while none comes. Inside rtpbin with the AVPF profile and `rtcp-fb-nack-pli` in
+ * the caps, that event becomes an RTCP PLI that reaches the remote encoder. The first frame after
+ * dropped ones is flagged DISCONT. A malformed packet is dropped with a warning.
+ *
+ * ## Example pipeline
+ * |[
+ * gst-launch-1.0 udpsrc port=5000 caps="application/x-rtp, media=application, \
+ *     clock-rate=90000, encoding-name=X-TI-SKEL, payload=96" ! rtpjitterbuffer ! \
+ *     rtptiskeldepay ! tiskeldec ! tirender ! videoconvert ! autovideosink
+ * ]|
+ */
+#include <gst/gst.h>
+#include <gst/rtp/rtp.h>
+#include <gst/video/video.h>
+
+#include <optional>
+#include <string>
+
+#include "elements.h"
+#include "gst/media_types.h"
+#include "gst/pad_template.h"
+#include "param_flags.h"
+#include "rtp/skel_rtp.h"
+
+GST_DEBUG_CATEGORY_STATIC(ti_rtp_skel_depay_debug);
+#define GST_CAT_DEFAULT ti_rtp_skel_depay_debug
+
+#define TI_TYPE_RTP_SKEL_DEPAY (ti_rtp_skel_depay_get_type())
+G_DECLARE_FINAL_TYPE(TiRtpSkelDepay, ti_rtp_skel_depay, TI, RTP_SKEL_DEPAY, GstRTPBaseDepayload)
+
+namespace {
+
+enum { PROP_0, PROP_STATS };
+
+struct Impl {
+  // Streaming thread, except that `stats` is copied under the object lock.
+  ti::rtp::SkelReassembler reassembler;
+  ti::rtp::ReassemblyStats stats;  // guarded by the object lock
+  bool have_seq = false;
+  guint16 last_seq = 0;
+  guint requests = 0;
+};
+
+}  // namespace
+
+struct _TiRtpSkelDepay {
+  GstRTPBaseDepayload parent;
+  Impl* impl;
+};
+
+G_DEFINE_TYPE(TiRtpSkelDepay, ti_rtp_skel_depay, GST_TYPE_RTP_BASE_DEPAYLOAD)
+GST_ELEMENT_REGISTER_DEFINE(rtptiskeldepay, "rtptiskeldepay", GST_RANK_SECONDARY,
+                            TI_TYPE_RTP_SKEL_DEPAY)
+
+static gboolean ti_rtp_skel_depay_set_caps(GstRTPBaseDepayload* depay, GstCaps* caps) {
+  const GstStructure* s = gst_caps_get_structure(caps, 0);
+  gint rate = int(ti::rtp::kSkelClockRate);
+  if (gst_structure_get_int(s, "clock-rate", &rate) && rate != int(ti::rtp::kSkelClockRate)) {
+    GST_ELEMENT_ERROR(depay, STREAM, FORMAT,
+                      ("X-TI-SKEL needs a clock rate of 90000, the caps say %d", rate), (nullptr));
+    return FALSE;
+  }
+  depay->clock_rate = ti::rtp::kSkelClockRate;
+  GstCaps* out = gst_caps_new_empty_simple(ti::gst::kSkelMediaType);
+  const gboolean ok = gst_pad_set_caps(GST_RTP_BASE_DEPAYLOAD_SRCPAD(depay), out);
+  gst_caps_unref(out);
+  return ok;
+}
+
+static void ask_for_key_frame(TiRtpSkelDepay* self, const std::string& why) {
+  GST_INFO_OBJECT(self, "asking for a key frame: %s", why.c_str());
+  gst_pad_push_event(GST_RTP_BASE_DEPAYLOAD_SINKPAD(self),
+                     gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE,
+                                                                 self->impl->requests++));
+}
+
+static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBuffer* rtp) {
+  auto* self = TI_RTP_SKEL_DEPAY(depay);
+  Impl& impl = *self->impl;
+  // A gap in the sequence numbers, whether or not the base class saw it.
+  const guint16 seq = gst_rtp_buffer_get_seq(rtp);
+  const bool gap = impl.have_seq && seq != guint16(impl.last_seq + 1);
+  impl.have_seq = true;
+  impl.last_seq = seq;
+  const bool discont = gap || GST_BUFFER_IS_DISCONT(rtp->buffer);
+  const auto* payload = static_cast<const std::uint8_t*>(gst_rtp_buffer_get_payload(rtp));
+  const std::size_t size = gst_rtp_buffer_get_payload_len(rtp);
+  const std::uint64_t malformed = impl.reassembler.stats().malformed;
+  ti::rtp::ReassemblyResult result =
+      impl.reassembler.push({payload, size}, gst_rtp_buffer_get_timestamp(rtp), discont);
+  GST_OBJECT_LOCK(self);
+  impl.stats = impl.reassembler.stats();
+  GST_OBJECT_UNLOCK(self);
+  if (impl.reassembler.stats().malformed != malformed)
+    GST_ELEMENT_WARNING(self, STREAM, DECODE,
+                        ("Dropped a malformed packet: %s", result.problem.c_str()), (nullptr));
+  else if (result.dropped)
+    GST_DEBUG_OBJECT(self, "dropped %zu: %s", result.dropped, result.problem.c_str());
+  if (result.request_key_frame)
+    ask_for_key_frame(self, result.problem.empty() ? "no key frame yet" : result.problem);
+  for (ti::rtp::SkelUnit& u : result.units) {
+    GstBuffer* out = gst_buffer_new_allocate(nullptr, u.bytes.size(), nullptr);
+    gst_buffer_fill(out, 0, u.bytes.data(), u.bytes.size());
+    if (u.config)
+      GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_HEADER);
+    else if (!u.key)
+      GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_DELTA_UNIT);
+    if (u.discont)
+      GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_DISCONT);
+    gst_rtp_base_depayload_push(depay, out);
+  }
+  return nullptr;
+}
+
+static gboolean ti_rtp_skel_depay_handle_event(GstRTPBaseDepayload* depay, GstEvent* event) {
+  if (GST_EVENT_TYPE(event) == GST_EVENT_FLUSH_STOP) {
+    auto* self = TI_RTP_SKEL_DEPAY(depay);
+    self->impl->reassembler.reset();
+    self->impl->have_seq = false;
+  }
+  return GST_RTP_BASE_DEPAYLOAD_CLASS(ti_rtp_skel_depay_parent_class)->handle_event(depay, event);
+}
+
+static GstStateChangeReturn ti_rtp_skel_depay_change_state(GstElement* element,
+                                                           GstStateChange transition) {
+  auto* self = TI_RTP_SKEL_DEPAY(element);
+  if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
+    self->impl->reassembler = ti::rtp::SkelReassembler();
+    self->impl->have_seq = false;
+    self->impl->requests = 0;
+    GST_OBJECT_LOCK(self);
+    self->impl->stats = {};
+    GST_OBJECT_UNLOCK(self);
+  }
+  return GST_ELEMENT_CLASS(ti_rtp_skel_depay_parent_class)->change_state(element, transition);
+}
+
+static void ti_rtp_skel_depay_get_property(GObject* object, guint id, GValue* value,
+                                           GParamSpec* pspec) {
+  auto* self = TI_RTP_SKEL_DEPAY(object);
+  GST_OBJECT_LOCK(self);
+  const ti::rtp::ReassemblyStats& t = self->impl->stats;
+  switch (id) {
+    case PROP_STATS:
+      g_value_take_boxed(
+          value, gst_structure_new(
+                     "application/x-ti-rtpskeldepay-stats", "packets", G_TYPE_UINT64, t.packets,
+                     "frames", G_TYPE_UINT64, t.frames, "key-frames", G_TYPE_UINT64, t.key_frames,
+                     "configs", G_TYPE_UINT64, t.configs, "malformed", G_TYPE_UINT64, t.malformed,
+                     "lost-frames", G_TYPE_UINT64, t.lost_frames, "dropped", G_TYPE_UINT64,
+                     t.dropped, "key-requests", G_TYPE_UINT64, t.key_requests, nullptr));
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  }
+  GST_OBJECT_UNLOCK(self);
+}
+
+static void ti_rtp_skel_depay_finalize(GObject* object) {
+  delete TI_RTP_SKEL_DEPAY(object)->impl;
+  G_OBJECT_CLASS(ti_rtp_skel_depay_parent_class)->finalize(object);
+}
+
+static void ti_rtp_skel_depay_class_init(TiRtpSkelDepayClass* klass) {
+  GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
+  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
+  GstRTPBaseDepayloadClass* depay_class = GST_RTP_BASE_DEPAYLOAD_CLASS(klass);
+  gobject_class->get_property = ti_rtp_skel_depay_get_property;
+  gobject_class->finalize = ti_rtp_skel_depay_finalize;
+  element_class->change_state = ti_rtp_skel_depay_change_state;
+  depay_class->set_caps = ti_rtp_skel_depay_set_caps;
+  depay_class->process_rtp_packet = ti_rtp_skel_depay_process;
+  depay_class->handle_event = ti_rtp_skel_depay_handle_event;
+
+  g_object_class_install_property(
+      gobject_class, PROP_STATS,
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last READY->PAUSED: packets, frames (passed on), key-frames, "
+                         "configs, malformed (packets), lost-frames (gaps in the frame numbers), "
+                         "dropped (partial units and frames waiting for a key frame), "
+                         "key-requests",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+
+  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+                            "application/x-rtp, media=(string)application, "
+                            "clock-rate=(int)90000, encoding-name=(string)X-TI-SKEL");
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kSkelTemplateCaps);
+  gst_element_class_set_static_metadata(
+      element_class, "RTP X-TI-SKEL depayloader", "Codec/Depayloader/Network/RTP",
+      "Rebuilds skeleton codec frames from RTP packets, asking for a key frame after a loss "
+      "(docs/rtp-payload.md)",
+      "The teleimmersion developers");
+  GST_DEBUG_CATEGORY_INIT(ti_rtp_skel_depay_debug, "rtptiskeldepay", 0,
+                          "X-TI-SKEL RTP depayloader");
+}
+
+static void ti_rtp_skel_depay_init(TiRtpSkelDepay* self) {
+  self->impl = new Impl();
+}
