@@ -151,6 +151,11 @@ test('studio-views', find_program('pipelines/studio_views.sh'), args: [meson.pro
 test('depth-view', find_program('pipelines/depth_view.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
+# Two sites on 127.0.0.1 over RTP and RTCP: the receiver joins late, asks for a key frame, and
+# the request reaches the sender's encoder as an RTCP PLI. Alone: it runs live at 15 frames/s.
+test('rtp-sites', find_program('pipelines/rtp_sites.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 120, is_parallel: false)
+
 # 13 processes on 127.0.0.1: 12 cluster senders and the fusion receiver, one sender killed.
 test('distributed', find_program('pipelines/distributed.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
