@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/body_frame.h"
 #include "common/cylinder_body.h"
 #include "common/gst_helpers.h"
 #include "gst/cloud_buffer.h"
@@ -20,24 +21,7 @@ namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-// Frame k of the synthetic body as a cloud buffer carrying its pose as a skeleton meta (what an
-// upstream tiskeltrack attaches), 15 frames/s.
-GstBuffer* body_frame(const ti::test::CylinderBody& body, int k) {
-  const ti::core::Pose pose = ti::test::moved_pose(body.skeleton, 0.05 * k);
-  const auto t = ti::core::forward_kinematics(body.skeleton, pose);
-  GstBuffer* b = ti::gst::cloud_to_buffer(
-      ti::test::CylinderBody::move(body.rest(0.001 * (k % 5)), t, body.trunk_points()));
-  ti::gst::SkeletonFit fit;
-  fit.skeleton = std::make_shared<const ti::core::Skeleton>(body.skeleton);
-  fit.pose = pose;
-  fit.link_transforms = t;
-  fit.joint_positions_m = ti::core::joint_positions(body.skeleton, t);
-  fit.state = "tracking";
-  ti::gst::add_skeleton_meta(b, std::move(fit));
-  GST_BUFFER_PTS(b) = GST_BUFFER_DTS(b) = guint64(k) * GST_SECOND / 15;
-  GST_BUFFER_DURATION(b) = GST_SECOND / 15;
-  return b;
-}
+using ti::test::body_frame;
 
 // A harness around the element `factory` with `properties` ("name=value name=value").
 GstHarness* harness(const char* factory, const std::string& properties) {
