@@ -8,7 +8,8 @@
 #   PORT    RTP on local PORT, RTCP on PORT+1; RTCP to SENDER:PORT+5 (default 5000)
 # Environment: TI_SINK, what shows the decoded clouds (default: tirender ! videoconvert !
 # autovideosink); TI_LOSS, a fraction of RTP packets to drop on purpose (default 0), to see the
-# recovery. GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
+# recovery; TI_RECORD, a file to record the session's coded frames to (pipelines/replay-session.sh
+# plays it back). GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
 set -eu
 sender=${1:-127.0.0.1}
 port=${2:-5000}
@@ -17,9 +18,13 @@ sink=${TI_SINK:-tirender show-skeleton=true ! videoconvert ! autovideosink}
 # 4 MiB. Linux caps it at net.core.rmem_max; udpsrc warns when it gets less (raise the limit with
 # sysctl then).
 caps="application/x-rtp,media=application,clock-rate=90000,encoding-name=X-TI-SKEL,payload=96,rtcp-fb-nack-pli=(boolean)true"
-# shellcheck disable=SC2086 # the sink is meant to split into words
+record=""
+if [ -n "${TI_RECORD:-}" ]; then
+  record="tee name=rec ! queue ! gdppay ! filesink location=$TI_RECORD rec. ! queue !"
+fi
+# shellcheck disable=SC2086 # the sink and the recording are meant to split into words
 exec gst-launch-1.0 rtpbin name=rb rtp-profile=avpf latency=200 \
   udpsrc port="$port" caps="$caps" buffer-size=4194304 ! identity drop-probability="${TI_LOSS:-0}" ! rb.recv_rtp_sink_0 \
   udpsrc port=$((port + 1)) ! rb.recv_rtcp_sink_0 \
   rb.send_rtcp_src_0 ! udpsink host="$sender" port=$((port + 5)) sync=false async=false \
-  rb. ! rtptiskeldepay ! tiskeldec post-messages=true ! $sink
+  rb. ! rtptiskeldepay ! $record tiskeldec post-messages=true ! $sink

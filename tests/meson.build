@@ -156,6 +156,9 @@ test('depth-view', find_program('pipelines/depth_view.sh'), args: [meson.project
 test('rtp-sites', find_program('pipelines/rtp_sites.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 120, is_parallel: false)
 
+test('record-replay', find_program('pipelines/record_replay.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+
 # 13 processes on 127.0.0.1: 12 cluster senders and the fusion receiver, one sender killed.
 test('distributed', find_program('pipelines/distributed.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)

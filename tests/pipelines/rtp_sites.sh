@@ -3,7 +3,8 @@
 # started seconds later, so that it joins the stream between key frames. The receiver must ask
 # for a key frame (it has none), rtpbin must carry the request to the sender as an RTCP picture
 # loss indication, and the sender's encoder, whose own key frame interval (1000) leaves only the
-# first key frame, must make another, from which the receiver decodes.
+# first key frame, must make another, from which the receiver decodes. The receiver records the
+# session, and the recording must replay (pipelines/replay-session.sh) to as many frames.
 set -eu
 root=$1
 out=$(mktemp -d)
@@ -16,7 +17,7 @@ TI_KEY_INTERVAL=1000 GST_DEBUG=tiskelenc:4 \
 spid=$!
 # Well after the sender's first key frame (its start takes a second or two).
 sleep 4
-TI_SINK=fakesink GST_DEBUG=tiskeldec:4,rtptiskeldepay:4 \
+TI_SINK=fakesink TI_RECORD="$out/session.gdp" GST_DEBUG=tiskeldec:4,rtptiskeldepay:4 \
   "$root/pipelines/site-receiver.sh" 127.0.0.1 "$port" > "$out/recv.log" 2>&1 &
 rpid=$!
 wait "$spid" || { echo "the sender failed:"; cat "$out/send.log"; exit 1; }
@@ -33,3 +34,9 @@ echo "sender: ${keys:-?} key frames; receiver: ${decoded:-?} frames decoded, $re
 [ "$requests" -ge 1 ] || { echo "the receiver asked for no key frame"; exit 1; }
 [ "$keys" -ge 2 ] || { echo "no key frame request reached the sender"; cat "$out/send.log"; exit 1; }
 [ "$decoded" -ge 5 ] || { echo "too few frames decoded"; cat "$out/recv.log"; exit 1; }
+# The receiver's recording replays to as many decoded frames.
+TI_SINK=fakesink GST_DEBUG=tiskeldec:4 "$root/pipelines/replay-session.sh" "$out/session.gdp" \
+  > "$out/replay.log" 2>&1 || { cat "$out/replay.log"; exit 1; }
+replayed=$(sed -n 's/.* \([0-9]*\) frames decoded (.*/\1/p' "$out/replay.log")
+echo "replay of the receiver's recording: ${replayed:-?} frames decoded"
+[ "$replayed" = "$decoded" ] || { echo "the replay decoded ${replayed:-?} frames, not $decoded"; exit 1; }
