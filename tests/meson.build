@@ -156,6 +156,11 @@ test('depth-view', find_program('pipelines/depth_view.sh'), args: [meson.project
 test('rtp-sites', find_program('pipelines/rtp_sites.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 120, is_parallel: false)
 
+if gst_app_dep.found()
+  test('embed', find_program('pipelines/embed.sh'), args: [meson.project_source_root(), ti_receive],
+    env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 120, is_parallel: false)
+endif
+
 test('record-replay', find_program('pipelines/record_replay.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
