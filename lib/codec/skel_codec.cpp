@@ -203,13 +203,13 @@ void deflate_bits(const std::vector<std::uint8_t>& bits, std::vector<std::uint8_
   out.resize(size);
 }
 
-// v rounded to float32 precision. Through a volatile: GCC 12.2 at -O3 with -fPIC vectorises
-// (double)(float) on pairs of doubles into nothing, leaving them unrounded.
 // std::lround for a float in int range, inline.
 int round_half_away(float v) {
   return int(v + std::copysign(0.5f, v));
 }
 
+// v rounded to float32 precision. Through a volatile: GCC 12.2 at -O3 with -fPIC vectorises
+// (double)(float) on pairs of doubles into nothing, leaving them unrounded.
 double as_float32(double v) {
   volatile float f = float(v);
   return double(f);
@@ -315,22 +315,6 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
   const core::Skeleton& skel = *skeleton_;
   const std::size_t links = skel.links.size();
   const skeleton::PosedCylinders cylinders(skel, transforms);
-  // The grid covers every point that can be coded: those within the largest allowance (or the
-  // reach) of some cylinder. A point outside it is coded by no link, whichever it tries.
-  double widest =
-      options_.unexplained == UnexplainedPoints::kNearestLink ? options_.nearest_reach_m : 0;
-  for (std::size_t l = 0; l < links; ++l)
-    widest = std::max(widest, options_.segmentation.max_outside * skel.links[l].radius_m +
-                                  options_.segmentation.margin_m);
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  for (std::size_t l = 0; l < links; ++l) {
-    const double pad = skel.links[l].radius_m + widest + 1e-3;  // (a margin for rounding)
-    lo = lo.cwiseMin((cylinders.joint[l].cwiseMin(cylinders.tip[l]).array() - pad).matrix());
-    hi = hi.cwiseMax((cylinders.joint[l].cwiseMax(cylinders.tip[l]).array() + pad).matrix());
-  }
-  const core::BoundingBox box{lo.cast<float>(), hi.cast<float>()};
-  skeleton::LinkCandidates grid(cylinders, box, 0.035);
   struct Cylinder {
     Eigen::Vector3f joint, axis, e1, e2;
     float length, radius, allowed;
@@ -352,6 +336,18 @@ void SkelEncoder::assign(const core::PointCloud& cloud,
   }
   const bool nearest = options_.unexplained == UnexplainedPoints::kNearestLink;
   const float reach = float(options_.nearest_reach_m);
+  // The candidate grid covers every point that can be coded: a point goes to a link only within
+  // its allowance (or the reach) of its surface, so it lies in that link's box padded by both.
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+  Eigen::Vector3f hi = -lo;
+  for (const Cylinder& c : cyl) {
+    // (1 mm more for rounding)
+    const float pad = c.radius + std::max(c.allowed, nearest ? reach : 0.0f) + 1e-3f;
+    const Eigen::Vector3f tip = c.joint + c.length * c.axis;
+    lo = lo.cwiseMin((c.joint.cwiseMin(tip).array() - pad).matrix());
+    hi = hi.cwiseMax((c.joint.cwiseMax(tip).array() + pad).matrix());
+  }
+  skeleton::LinkCandidates grid(cylinders, {lo, hi}, 0.035);
   const std::size_t n = cloud.size();
   s.link.assign(n, -1);
   s.h.resize(n);
