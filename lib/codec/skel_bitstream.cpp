@@ -31,6 +31,20 @@ std::int32_t predict(std::int32_t previous, const std::int32_t* before, std::uin
   return previous;
 }
 
+// The first link beyond kMaxCoordinate, or nullptr.
+const core::Link* far_link(const core::Skeleton& skeleton) {
+  for (const core::Link& l : skeleton.links)
+    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
+        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
+      return &l;
+  return nullptr;
+}
+
+std::string too_far(const core::Link& l) {
+  return "link '" + l.name + "' lies more than " + std::to_string(int(kMaxCoordinate)) +
+         " m from the origin";
+}
+
 }  // namespace
 
 SkelFrameHeader parse_frame_header(std::span<const std::uint8_t> frame) {
@@ -185,15 +199,12 @@ void write_skeleton(ByteWriter& w, const core::Skeleton& skeleton) {
   if (skeleton.size() > kMaxSkelLinks)
     throw core::Error("tiskel: the skeleton has " + std::to_string(skeleton.size()) +
                       " links; the bitstream holds at most " + std::to_string(kMaxSkelLinks));
-  for (const core::Link& l : skeleton.links) {
+  for (const core::Link& l : skeleton.links)
     if (l.name.size() > kMaxNameBytes)
       throw core::Error("tiskel: link name '" + l.name + "' is longer than " +
                         std::to_string(kMaxNameBytes) + " bytes");
-    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
-        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
-      throw core::Error("tiskel: link '" + l.name + "' lies more than " +
-                        std::to_string(int(kMaxCoordinate)) + " m from the origin");
-  }
+  if (const core::Link* l = far_link(skeleton))
+    throw core::Error("tiskel: " + too_far(*l));
   w.u8(std::uint8_t(skeleton.size()));
   for (const core::Link& l : skeleton.links) {
     w.u8(std::uint8_t(l.name.size()));
@@ -233,11 +244,8 @@ core::Skeleton read_skeleton(ByteReader& r) {
   } catch (const core::Error& e) {
     r.fail(std::string("invalid skeleton: ") + e.what());
   }
-  for (const core::Link& l : skeleton.links)
-    if (l.joint_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate ||
-        l.tip_rest_m.cwiseAbs().maxCoeff() > kMaxCoordinate || l.radius_m > kMaxCoordinate)
-      r.fail("link '" + l.name + "' lies more than " + std::to_string(int(kMaxCoordinate)) +
-             " m from the origin");
+  if (const core::Link* l = far_link(skeleton))
+    r.fail(too_far(*l));
   return skeleton;
 }
 
