@@ -69,8 +69,9 @@ bool show(GstBuffer* buffer, long index) {
   bool ok = map.size >= 32 && std::memcmp(d, "TICL", 4) == 0 && u16(d + 4) == 1;
   if (ok) {
     const std::size_t header = u16(d + 6), n = u32(d + 12);
-    const bool clusters = u32(d + 8) & 1;
-    ok = header >= 32 && map.size == header + n * (clusters ? 16 : 15);
+    const std::uint32_t flags = u32(d + 8);
+    const bool clusters = flags & 1;
+    ok = header >= 32 && (flags & ~1u) == 0 && map.size == header + n * (clusters ? 16 : 15);
     if (ok) {
       // The mean position and colour (floats copied out: the array need not be aligned).
       double mean[3] = {0, 0, 0}, rgb[3] = {0, 0, 0};
@@ -87,8 +88,9 @@ bool show(GstBuffer* buffer, long index) {
           "(%.0f, %.0f, %.0f)",
           index, double(GST_BUFFER_PTS(buffer)) / GST_SECOND, n, mean[0] * k, mean[1] * k,
           mean[2] * k, rgb[0] * k, rgb[1] * k, rgb[2] * k);
-      if (const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(buffer)) {
-        const Eigen::Vector3d& root = fit->joint_positions_m.at(0);
+      const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(buffer);
+      if (fit && !fit->joint_positions_m.empty()) {
+        const Eigen::Vector3d& root = fit->joint_positions_m.front();
         std::printf("; skeleton of %d links (%s), root joint at (%.3f, %.3f, %.3f) m",
                     fit->skeleton->size(), fit->state.c_str(), root.x(), root.y(), root.z());
       }

@@ -113,6 +113,7 @@ ReassemblyResult SkelReassembler::push(std::span<const std::uint8_t> payload,
   } catch (const core::Error& e) {
     // It may have been part of a frame: whatever was being joined cannot be trusted.
     ++stats_.malformed;
+    out.malformed = true;
     drop_partial(out, e.what(), timestamp);
     out.problem = e.what();
     return out;
@@ -176,7 +177,8 @@ void SkelReassembler::finish(ReassemblyResult& out) {
     out.problem =
         std::to_string(missing) + " frames lost before frame " + std::to_string(u.frame_number);
     discont_ = true;
-    start_waiting(out, u.timestamp);
+    if (!u.key)  // a key frame mends the loss itself: nothing to ask for
+      start_waiting(out, u.timestamp);
   }
   have_last_ = true;
   last_frame_ = u.frame_number;

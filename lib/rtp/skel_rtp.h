@@ -67,6 +67,7 @@ struct ReassemblyResult {
   std::vector<SkelUnit> units;     // complete units to pass on, in order (at most one)
   bool request_key_frame = false;  // ask upstream for a key frame now
   std::size_t dropped = 0;         // units (partial or whole) dropped because of this packet
+  bool malformed = false;          // the packet itself was refused
   std::string problem;             // why, when something was dropped ("" otherwise)
 };
 
@@ -83,7 +84,7 @@ struct ReassemblyStats {
 // it, and then delta frames are dropped until a key frame is complete, with a key frame asked
 // for at once and every kKeyRequestInterval of RTP time while none comes. Config units pass
 // whenever they are complete. It starts waiting for a key frame (a receiver may join a stream
-// anywhere), and asks for one when the first complete frame is a delta frame.
+// anywhere), and asks for one as soon as it has to drop something.
 class SkelReassembler {
  public:
   static constexpr std::uint32_t kKeyRequestInterval = kSkelClockRate;  // 1 s

@@ -50,7 +50,6 @@ struct Impl {
   ti::rtp::ReassemblyStats stats;  // guarded by the object lock
   bool have_seq = false;
   guint16 last_seq = 0;
-  guint requests = 0;
 };
 
 }  // namespace
@@ -64,14 +63,8 @@ G_DEFINE_TYPE(TiRtpSkelDepay, ti_rtp_skel_depay, GST_TYPE_RTP_BASE_DEPAYLOAD)
 GST_ELEMENT_REGISTER_DEFINE(rtptiskeldepay, "rtptiskeldepay", GST_RANK_SECONDARY,
                             TI_TYPE_RTP_SKEL_DEPAY)
 
-static gboolean ti_rtp_skel_depay_set_caps(GstRTPBaseDepayload* depay, GstCaps* caps) {
-  const GstStructure* s = gst_caps_get_structure(caps, 0);
-  gint rate = int(ti::rtp::kSkelClockRate);
-  if (gst_structure_get_int(s, "clock-rate", &rate) && rate != int(ti::rtp::kSkelClockRate)) {
-    GST_ELEMENT_ERROR(depay, STREAM, FORMAT,
-                      ("X-TI-SKEL needs a clock rate of 90000, the caps say %d", rate), (nullptr));
-    return FALSE;
-  }
+static gboolean ti_rtp_skel_depay_set_caps(GstRTPBaseDepayload* depay, GstCaps*) {
+  // (The sink template fixes the clock rate.)
   depay->clock_rate = ti::rtp::kSkelClockRate;
   GstCaps* out = gst_caps_new_empty_simple(ti::gst::kSkelMediaType);
   const gboolean ok = gst_pad_set_caps(GST_RTP_BASE_DEPAYLOAD_SRCPAD(depay), out);
@@ -81,9 +74,10 @@ static gboolean ti_rtp_skel_depay_set_caps(GstRTPBaseDepayload* depay, GstCaps* 
 
 static void ask_for_key_frame(TiRtpSkelDepay* self, const std::string& why) {
   GST_INFO_OBJECT(self, "asking for a key frame: %s", why.c_str());
-  gst_pad_push_event(GST_RTP_BASE_DEPAYLOAD_SINKPAD(self),
-                     gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE,
-                                                                 self->impl->requests++));
+  gst_pad_push_event(
+      GST_RTP_BASE_DEPAYLOAD_SINKPAD(self),
+      gst_video_event_new_upstream_force_key_unit(
+          GST_CLOCK_TIME_NONE, TRUE, guint(self->impl->reassembler.stats().key_requests)));
 }
 
 static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBuffer* rtp) {
@@ -97,13 +91,12 @@ static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBu
   const bool discont = gap || GST_BUFFER_IS_DISCONT(rtp->buffer);
   const auto* payload = static_cast<const std::uint8_t*>(gst_rtp_buffer_get_payload(rtp));
   const std::size_t size = gst_rtp_buffer_get_payload_len(rtp);
-  const std::uint64_t malformed = impl.reassembler.stats().malformed;
   ti::rtp::ReassemblyResult result =
       impl.reassembler.push({payload, size}, gst_rtp_buffer_get_timestamp(rtp), discont);
   GST_OBJECT_LOCK(self);
   impl.stats = impl.reassembler.stats();
   GST_OBJECT_UNLOCK(self);
-  if (impl.reassembler.stats().malformed != malformed)
+  if (result.malformed)
     GST_ELEMENT_WARNING(self, STREAM, DECODE,
                         ("Dropped a malformed packet: %s", result.problem.c_str()), (nullptr));
   else if (result.dropped)
@@ -111,8 +104,11 @@ static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBu
   if (result.request_key_frame)
     ask_for_key_frame(self, result.problem.empty() ? "no key frame yet" : result.problem);
   for (ti::rtp::SkelUnit& u : result.units) {
-    GstBuffer* out = gst_buffer_new_allocate(nullptr, u.bytes.size(), nullptr);
-    gst_buffer_fill(out, 0, u.bytes.data(), u.bytes.size());
+    // The unit's bytes become the buffer's memory, without a copy.
+    auto* bytes = new std::vector<std::uint8_t>(std::move(u.bytes));
+    GstBuffer* out = gst_buffer_new_wrapped_full(
+        GstMemoryFlags(0), bytes->data(), bytes->size(), 0, bytes->size(), bytes,
+        [](gpointer p) { delete static_cast<std::vector<std::uint8_t>*>(p); });
     if (u.config)
       GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_HEADER);
     else if (!u.key)
@@ -139,7 +135,6 @@ static GstStateChangeReturn ti_rtp_skel_depay_change_state(GstElement* element,
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     self->impl->reassembler = ti::rtp::SkelReassembler();
     self->impl->have_seq = false;
-    self->impl->requests = 0;
     GST_OBJECT_LOCK(self);
     self->impl->stats = {};
     GST_OBJECT_UNLOCK(self);

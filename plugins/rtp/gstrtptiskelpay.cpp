@@ -20,13 +20,14 @@
  */
 #include <gst/gst.h>
 #include <gst/rtp/rtp.h>
-#include <gst/video/video.h>
 
+#include <algorithm>
 #include <exception>
-#include <optional>
+#include <span>
 #include <vector>
 
 #include "codec/skel_bitstream.h"
+#include "core/error.h"
 #include "elements.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
@@ -82,18 +83,28 @@ static gboolean ti_rtp_skel_pay_set_caps(GstRTPBasePayload* payload, GstCaps*) {
   return ok;
 }
 
-// Appends the packets of one unit to `list`.
+// Whether two config frames hold the same skeleton (their numbers may differ).
+static bool same_config(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) {
+  if (a.empty() || b.empty())
+    return a.empty() && b.empty();
+  const auto x = ti::codec::frame_body(a), y = ti::codec::frame_body(b);
+  return std::equal(x.begin(), x.end(), y.begin(), y.end());
+}
+
+// Appends the packets of one unit to `list`; throws core::Error when a packet cannot be made.
 static void add_unit(GstRTPBasePayload* payload, std::span<const std::uint8_t> unit, bool key,
                      bool config, std::uint16_t frame_number, GstBuffer* frame, GstBufferList* list,
                      Stats& stats) {
-  const std::size_t max_payload =
-      gst_rtp_buffer_calc_payload_len(GST_RTP_BASE_PAYLOAD_MTU(payload), 0, 0);
+  const std::size_t max_payload = ti::rtp::max_payload_for_mtu(GST_RTP_BASE_PAYLOAD_MTU(payload));
   for (const ti::rtp::Fragment& f :
        ti::rtp::plan_fragments(unit.size(), key, config, frame_number, max_payload)) {
     GstBuffer* out = gst_rtp_base_payload_allocate_output_buffer(
         payload, guint(ti::rtp::kSkelPayloadHeaderBytes + f.size), 0, 0);
     GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
-    gst_rtp_buffer_map(out, GST_MAP_WRITE, &rtp);
+    if (!gst_rtp_buffer_map(out, GST_MAP_WRITE, &rtp)) {
+      gst_buffer_unref(out);
+      throw ti::core::Error("cannot write an RTP packet");
+    }
     auto* p = static_cast<std::uint8_t*>(gst_rtp_buffer_get_payload(&rtp));
     ti::rtp::write_payload_header(f.header, {p, ti::rtp::kSkelPayloadHeaderBytes});
     std::copy_n(unit.data() + f.offset, f.size, p + ti::rtp::kSkelPayloadHeaderBytes);
@@ -129,25 +140,21 @@ static GstFlowReturn ti_rtp_skel_pay_handle_buffer(GstRTPBasePayload* payload, G
       if (h.type == ti::codec::SkelFrameType::kConfig) {
         // A config frame from upstream: it is the config from now on, sent as such.
         std::vector<std::uint8_t> config(map.bytes().begin(), map.bytes().end());
-        caps_changed = config != impl.config;
+        caps_changed = !same_config(config, impl.config);
         impl.config = std::move(config);
         impl.config_sent = GST_CLOCK_TIME_NONE;
       } else {
         key = h.type == ti::codec::SkelFrameType::kKey;
         if (key) {
           std::vector<std::uint8_t> config = ti::codec::config_of_key_frame(map.bytes());
-          // The same skeleton gives the same bytes but for the frame number.
-          caps_changed = config.size() != impl.config.size() ||
-                         !std::equal(config.begin() + ti::codec::kSkelHeaderBytes,
-                                     config.end() - ti::codec::kSkelTrailerBytes,
-                                     impl.config.begin() + ti::codec::kSkelHeaderBytes);
+          caps_changed = !same_config(config, impl.config);
           impl.config = std::move(config);
         }
+        // Without timestamps there is no interval to keep: the config goes with key frames.
         const GstClockTime pts = GST_BUFFER_PTS(buffer);
-        const bool due =
-            interval > 0 && !impl.config.empty() &&
-            (!GST_CLOCK_TIME_IS_VALID(impl.config_sent) || !GST_CLOCK_TIME_IS_VALID(pts) ||
-             pts >= impl.config_sent + GstClockTime(interval) * GST_SECOND);
+        const bool due = interval > 0 && !impl.config.empty() && GST_CLOCK_TIME_IS_VALID(pts) &&
+                         (!GST_CLOCK_TIME_IS_VALID(impl.config_sent) ||
+                          pts >= impl.config_sent + GstClockTime(interval) * GST_SECOND);
         if (key || due) {
           add_unit(payload, impl.config, key, true, impl.frame_number, buffer, list, added);
           impl.config_sent = pts;
@@ -182,12 +189,6 @@ static GstFlowReturn ti_rtp_skel_pay_handle_buffer(GstRTPBasePayload* payload, G
     return GST_FLOW_OK;
   }
   return gst_rtp_base_payload_push_list(payload, list);
-}
-
-static gboolean ti_rtp_skel_pay_src_event(GstRTPBasePayload* payload, GstEvent* event) {
-  if (gst_video_event_is_force_key_unit(event))
-    GST_INFO_OBJECT(payload, "a key frame is asked for downstream: passing it to the encoder");
-  return GST_RTP_BASE_PAYLOAD_CLASS(ti_rtp_skel_pay_parent_class)->src_event(payload, event);
 }
 
 static GstStateChangeReturn ti_rtp_skel_pay_change_state(GstElement* element,
@@ -255,7 +256,6 @@ static void ti_rtp_skel_pay_class_init(TiRtpSkelPayClass* klass) {
   element_class->change_state = ti_rtp_skel_pay_change_state;
   pay_class->set_caps = ti_rtp_skel_pay_set_caps;
   pay_class->handle_buffer = ti_rtp_skel_pay_handle_buffer;
-  pay_class->src_event = ti_rtp_skel_pay_src_event;
 
   g_object_class_install_property(
       gobject_class, PROP_CONFIG_INTERVAL,

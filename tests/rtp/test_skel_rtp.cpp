@@ -222,6 +222,26 @@ TEST(SkelReassembler, AWholeFrameLostBetweenFramesIsSeenByItsNumber) {
   EXPECT_TRUE(r.waiting_for_key_frame());
 }
 
+TEST(SkelReassembler, AKeyFrameAfterALostFrameAsksForNothing) {
+  const Sent s = make_stream(12, 1400);
+  SkelReassembler r;
+  std::size_t requests = 0;
+  std::vector<int> passed;
+  for (std::size_t i = 0; i < s.payloads.size(); ++i) {
+    if (s.frame_of[i] == 9)
+      continue;  // the whole of frame 9, the last before the key frame 10
+    const ReassemblyResult out = r.push(s.payloads[i], s.timestamps[i], false);
+    requests += out.request_key_frame;
+    for (const SkelUnit& u : out.units)
+      if (!u.config)
+        passed.push_back(u.frame_number);
+  }
+  EXPECT_EQ(passed, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11}));
+  EXPECT_EQ(requests, 0u);
+  EXPECT_EQ(r.stats().lost_frames, 1u);
+  EXPECT_FALSE(r.waiting_for_key_frame());
+}
+
 TEST(SkelReassembler, AsksAgainEverySecondAndConfigsPassWhileWaiting) {
   SkelReassembler r;
   const Bytes delta = random_bytes(3000, 9), config = random_bytes(200, 10);
@@ -261,6 +281,7 @@ TEST(SkelReassembler, AMalformedOrStrayPacketDropsThePartialFrame) {
   Bytes bad = p[1];
   bad[0] |= 0xc0;  // header version 3
   ReassemblyResult out = r.push(bad, 0, false);
+  EXPECT_TRUE(out.malformed);
   EXPECT_EQ(out.dropped, 1u);
   EXPECT_NE(out.problem.find("version"), std::string::npos) << out.problem;
   EXPECT_TRUE(out.request_key_frame);
