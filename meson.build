@@ -16,7 +16,7 @@ gst_dep = dependency('gstreamer-1.0', version: gst_req)
 gst_base_dep = dependency('gstreamer-base-1.0', version: gst_req)
 gst_video_dep = dependency('gstreamer-video-1.0', version: gst_req)
 gst_rtp_dep = dependency('gstreamer-rtp-1.0', version: gst_req)
-gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req, required: get_option('tests'))
+gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req)
 gst_check_dep = dependency('gstreamer-check-1.0', version: gst_req, required: get_option('tests'))
 # Third-party headers are included as system headers so that their own
 # warnings do not drown ours.

@@ -1,12 +1,11 @@
 # The main job (README's first command).
-ti_demo = executable('ti-demo', 'ti-demo.cpp',
-  dependencies: [gst_dep, ti_gst_dep, ti_studio_dep, ti_metrics_dep],
+# Two processes of one program: site B (ti-demo.cpp) starts site A (ti-demo-site-a.cpp).
+ti_demo = executable('ti-demo', 'ti-demo.cpp', 'ti-demo-site-a.cpp',
+  dependencies: [gst_dep, gst_app_dep, ti_gst_dep, ti_studio_dep, ti_metrics_dep],
   install: true)
 
 # The embedding example (docs/embedding.md): a receiving site inside an application, clouds and
 # skeletons from an appsink.
-if gst_app_dep.found()
-  ti_receive = executable('ti-receive', 'ti-receive.cpp',
-    dependencies: [gst_dep, gst_app_dep, ti_gst_dep],
-    install: true)
-endif
+ti_receive = executable('ti-receive', 'ti-receive.cpp',
+  dependencies: [gst_dep, gst_app_dep, ti_gst_dep],
+  install: true)

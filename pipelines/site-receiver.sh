@@ -1,7 +1,14 @@
 #!/bin/sh
-# Site B: receives site A's skeleton-coded performer over RTP with RTCP (rtpbin, AVPF profile,
-# picture loss indication on), decodes it and shows it in a window. A lost packet makes the
-# depayloader ask for a key frame, which rtpbin sends to the sender as an RTCP PLI.
+# Site B: receives site A's skeleton-coded performer over RTP with RTCP (AVPF profile, picture
+# loss indication on), decodes it and shows it in a window. The jitter buffer asks for a lost
+# packet again (RTCP NACK), rtprtxreceive turns the retransmission (RFC 4588, payload type 97)
+# back into the packet; a packet still missing when the jitter buffer must go on makes the
+# depayloader ask for a key frame, which goes to the sender as an RTCP PLI.
+#
+# These are the elements rtpbin would hold (rtpsession, rtpssrcdemux, rtpjitterbuffer,
+# rtpptdemux), spelled out so that rtprtxreceive can sit between the session and the jitter
+# buffer: rtpbin takes it only from code (its request-aux-receiver signal; ti-demo does that).
+# With TI_RTX=0 the receiver is a plain rtpbin without retransmission.
 #
 # Usage: pipelines/site-receiver.sh [SENDER] [PORT]
 #   SENDER  the sending site, for the RTCP reports (default 127.0.0.1)
@@ -9,7 +16,8 @@
 # Environment: TI_SINK, what shows the decoded clouds (default: tirender ! videoconvert !
 # autovideosink); TI_LOSS, a fraction of RTP packets to drop on purpose (default 0), to see the
 # recovery; TI_RECORD, a file to record the session's coded frames to (pipelines/replay-session.sh
-# plays it back). GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
+# plays it back); TI_LATENCY, the jitter buffer's latency in ms (default 200); TI_RTX=0, no
+# retransmission. GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
 set -eu
 sender=${1:-127.0.0.1}
 port=${2:-5000}
@@ -22,9 +30,23 @@ record=""
 if [ -n "${TI_RECORD:-}" ]; then
   record="tee name=rec ! queue ! gdppay ! filesink location=$TI_RECORD rec. ! queue !"
 fi
-# shellcheck disable=SC2086 # the sink and the recording are meant to split into words
-exec gst-launch-1.0 rtpbin name=rb rtp-profile=avpf latency=200 \
-  udpsrc port="$port" caps="$caps" buffer-size=4194304 ! identity drop-probability="${TI_LOSS:-0}" ! rb.recv_rtp_sink_0 \
-  udpsrc port=$((port + 1)) ! rb.recv_rtcp_sink_0 \
-  rb.send_rtcp_src_0 ! udpsink host="$sender" port=$((port + 5)) sync=false async=false \
-  rb. ! rtptiskeldepay ! $record tiskeldec post-messages=true ! $sink
+latency=${TI_LATENCY:-200}
+input="udpsrc port=$port caps=$caps buffer-size=4194304 ! identity drop-probability=${TI_LOSS:-0}"
+output="rtptiskeldepay ! $record tiskeldec post-messages=true ! $sink"
+rtcp_back="udpsink host=$sender port=$((port + 5)) sync=false async=false"
+if [ "${TI_RTX:-1}" = 0 ]; then
+  # shellcheck disable=SC2086 # the pipeline pieces are meant to split into words
+  exec gst-launch-1.0 rtpbin name=rb rtp-profile=avpf latency="$latency" \
+    $input ! rb.recv_rtp_sink_0 \
+    udpsrc port=$((port + 1)) ! rb.recv_rtcp_sink_0 \
+    rb.send_rtcp_src_0 ! $rtcp_back \
+    rb. ! $output
+fi
+# shellcheck disable=SC2086 # the pipeline pieces are meant to split into words
+exec gst-launch-1.0 rtpsession name=s rtp-profile=avpf \
+  $input ! s.recv_rtp_sink \
+  s.recv_rtp_src ! rtprtxreceive payload-type-map=application/x-rtp-pt-map,96=\(uint\)97 ! \
+  rtpssrcdemux ! rtpjitterbuffer latency="$latency" do-retransmission=true rtx-next-seqnum=false ! rtpptdemux ! \
+  $output \
+  udpsrc port=$((port + 1)) ! s.recv_rtcp_sink \
+  s.send_rtcp_src ! $rtcp_back

@@ -1,7 +1,9 @@
 #!/bin/sh
 # Site A: the studio performer captured (12 clusters' true depth), fused, tracked, coded by the
 # skeleton codec and sent over RTP with RTCP (rtpbin, AVPF profile), so that the receiver's
-# picture loss indications reach the encoder as key frame requests.
+# picture loss indications reach the encoder as key frame requests. rtprtxsend keeps the last
+# two seconds of packets and sends again, at once, those the receiver reports lost (RTCP NACK;
+# RFC 4588 retransmission, payload type 97, its own SSRC).
 #
 # Usage: pipelines/site-sender.sh [HOST] [PORT] [FRAMES]
 #   HOST    the receiving site (default 127.0.0.1)
@@ -9,7 +11,8 @@
 #           (default 5000)
 #   FRAMES  frames of the performance to send, at 15 frames/s (default 150: ten seconds)
 # Environment: TI_KEY_INTERVAL (tiskelenc's key-frame-interval, default 150), TI_LEVEL (its
-# residual-level, default 25). GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
+# residual-level, default 25), TI_RTX=0 to send nothing again. GST_PLUGIN_PATH must point at the
+# plugin (e.g. build/plugins).
 set -eu
 host=${1:-127.0.0.1}
 port=${2:-5000}
@@ -20,11 +23,13 @@ while [ $i -lt 12 ]; do
   sources="$sources tistudiosrc cluster=$i output=rgbd num-buffers=$frames is-live=true ! queue ! f.sink_$i"
   i=$((i + 1))
 done
+rtx="rtprtxsend max-size-time=2000 payload-type-map=application/x-rtp-pt-map,96=(uint)97 !"
+[ "${TI_RTX:-1}" = 0 ] && rtx=""
 # shellcheck disable=SC2086 # the source list is meant to split into words
 exec gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf \
   tifuse name=f ! tiskeltrack ! \
   tiskelenc key-frame-interval="${TI_KEY_INTERVAL:-150}" residual-level="${TI_LEVEL:-25}" ! \
-  rtptiskelpay ! rb.send_rtp_sink_0 \
+  rtptiskelpay ! $rtx rb.send_rtp_sink_0 \
   rb.send_rtp_src_0 ! udpsink host="$host" port="$port" \
   rb.send_rtcp_src_0 ! udpsink host="$host" port=$((port + 1)) sync=false async=false \
   udpsrc port=$((port + 5)) ! rb.recv_rtcp_sink_0 $sources

@@ -1,122 +1,58 @@
 // ti-demo: the project's main job, run by the README's first command.
 //
-// It films the synthetic studio's performer with all 12 clusters of the virtual rig
-// (12 x tistudiosrc), computes every cluster's depth and registered colour (12 x titrinocular,
-// which first learn the empty studio from 10 frames), fuses the clusters into one point cloud
-// per frame (tifuse) and writes the clouds as PLY files (tiplyenc). The same clouds go through
-// the skeleton codec (tiskelenc tracks the skeleton from the studio's first pose and codes
-// motion plus residuals; tiskeldec decodes them) and ticompare measures the decoded clouds
-// against the fused ones. It prints, per second of stream, the coded size, the compression
-// ratio and the rendered PSNR and, at the end, what it made: clouds, points, time per stage,
-// how far the fused points lie from the performer's true surface (the studio knows it), and the
-// codec's figures over the whole stream. Then it reads the PLY files back to check them.
+// Two sites on this machine, two processes, over UDP on 127.0.0.1 with RTCP:
+//
+// Site A (a second process of this program, pipelines/ti-demo-site-a.cpp) films the synthetic
+// studio's performer with all 12 clusters of the virtual rig (12 x tistudiosrc), computes every
+// cluster's depth and colour (12 x titrinocular, which first learn the empty studio from 10
+// frames; or the studio's true depth with --truth), fuses them into one point cloud per frame
+// (tifuse), writes the clouds as PLY files (tiplyenc), codes them with the skeleton codec
+// (tiskelenc tracks the skeleton from the studio's first pose) and sends them with rtptiskelpay
+// through rtpbin (AVPF, RTCP, and RFC 4588 retransmission with rtprtxsend).
+//
+// Site B (this process) receives them (rtpbin with a jitter buffer that asks for lost packets
+// again, rtprtxreceive, rtptiskeldepay), decodes them (tiskeldec) and renders them (tirender).
+// Only for the measurement, site A also sends its fused clouds over TCP: site B pairs each
+// decoded cloud with the original of the same frame number, measures the rendered PSNR
+// (ticompare) and writes a video with the original (left) and the decoded performer (right)
+// side by side, shown in a window too when a display exists. It prints, every second, the frames
+// decoded, the bit rate, the compression ratio, the PSNR and the latency from the encoder's input
+// at site A to the decoder's output at site B, and ends with a summary of both sites.
 //
 // Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--body B] [--seed S]
-//                [--truth] [--residual-level L] [--key-frame-interval K]
+//                [--truth] [--residual-level L] [--key-frame-interval K] [--port P] [--loss F]
+//                [--latency MS] [--no-rtx] [--window | --no-window]
+#include <gst/app/gstappsink.h>
+#include <gst/app/gstappsrc.h>
 #include <gst/gst.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
-#include <memory>
+#include <map>
+#include <mutex>
+#include <sstream>
 #include <string>
 #include <vector>
 
-#include "core/error.h"
-#include "core/file.h"
-#include "core/ply.h"
-#include "gst/cloud_buffer.h"
-#include "gst/pose_meta.h"
-#include "metrics/surface_distance.h"
-#include "studio/performer.h"
-#include "studio/studio.h"
+#include "ti-demo.h"
+
+extern char** environ;
 
 namespace fs = std::filesystem;
 
-namespace {
+namespace ti::demo {
 
-constexpr int kClusters = 12;
-constexpr int kEmptyFrames = 10;  // the empty studio, for the background model
-constexpr std::size_t kDistanceStride = 7;
-
-struct Options {
-  int frames = 30;
-  fs::path out = "demo-output";
-  int width = 320;
-  std::string motion;
-  std::string body;
-  unsigned long long seed = 0;
-  bool truth = false;
-  int residual_level = 25;
-  int key_interval = 150;
-};
-
-// The codec's figures of one second of stream (15 frames), from the bus messages.
-struct Second {
-  int frames = 0, key_frames = 0;
-  double bytes = 0, raw_bytes = 0;
-  int measured = 0;
-  double psnr_db = 0, foreground_psnr_db = 0;  // sums over the measured frames
-
-  void print(int index) const {
-    std::printf("  second %d: %d frames (%d key), %.1f kB per frame, ratio %.0f:1, %.2f Mbit/s",
-                index, frames, key_frames, frames ? bytes / frames / 1e3 : 0.0,
-                bytes > 0 ? raw_bytes / bytes : 0.0, bytes * 8 / 1e6 * 15 / std::max(frames, 1));
-    if (measured)
-      std::printf(", PSNR %.2f dB (foreground %.2f dB)", psnr_db / measured,
-                  foreground_psnr_db / measured);
-    std::printf("\n");
-    std::fflush(stdout);
-  }
-};
-
-// What the probe on the fused clouds sees (streaming thread; read after the pipeline stopped).
-struct Progress {
-  int total = 0;
-  int clouds = 0;
-  std::size_t points = 0;
-  std::chrono::steady_clock::time_point start;
-  std::unique_ptr<ti::studio::Performer> performer;
-  std::vector<double> distances_m;  // of every fused point to the true surface
-  std::string problem;
-};
-
-// Learning frames (the empty studio) carry no pose: they are not written. Every other cloud is
-// measured against the true surface of its pose.
-GstPadProbeReturn on_cloud(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  auto* p = static_cast<Progress*>(data);
-  GstBuffer* buffer = GST_PAD_PROBE_INFO_BUFFER(info);
-  const ti::gst::PoseSample* pose = ti::gst::get_pose_meta(buffer);
-  if (!pose)
-    return GST_PAD_PROBE_DROP;
-  try {
-    const ti::gst::MappedCloud cloud(buffer);
-    const ti::studio::PosedBody posed = p->performer->pose(pose->t_s);
-    const ti::metrics::SurfaceDistance surface(posed.positions, p->performer->body().triangles);
-    const ti::gst::CloudView& v = cloud.view();
-    // A sample of 1 in kDistanceStride points spread over the cloud is plenty for the
-    // distribution (the fusion tests and benchmark measure every point).
-    for (std::size_t i = 0; i < v.count; i += kDistanceStride)
-      p->distances_m.push_back(surface.distance(v.position(i), 0.05));
-    p->points += v.count;
-  } catch (const std::exception& e) {
-    p->problem = e.what();
-  }
-  ++p->clouds;
-  const double s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - p->start).count();
-  // One line per second of stream (every 15 frames) and at the end.
-  if (p->clouds % 15 == 0 || p->clouds == p->total) {
-    std::printf("  cloud %d/%d  %.1f s\n", p->clouds, p->total, s);
-    std::fflush(stdout);
-  }
-  return GST_PAD_PROBE_OK;
-}
-
-bool parse(int argc, char** argv, Options& o) {
+bool parse_options(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
@@ -139,298 +75,715 @@ bool parse(int argc, char** argv, Options& o) {
       o.residual_level = std::atoi(v);
     } else if (a == "--key-frame-interval" && (v = value())) {
       o.key_interval = std::atoi(v);
+    } else if (a == "--port" && (v = value())) {
+      o.port = std::atoi(v);
+    } else if (a == "--loss" && (v = value())) {
+      o.loss = std::atof(v);
+    } else if (a == "--latency" && (v = value())) {
+      o.latency_ms = std::atoi(v);
+    } else if (a == "--no-rtx") {
+      o.rtx = false;
+    } else if (a == "--window") {
+      o.window = 1;
+    } else if (a == "--no-window") {
+      o.window = 0;
+    } else if (a == "--site-a") {
+      o.site_a = true;
+    } else if (a == "--report-fd" && (v = value())) {
+      o.report_fd = std::atoi(v);
     } else {
       std::fprintf(stderr,
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
                    "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth] "
-                   "[--residual-level 0..100] [--key-frame-interval K]\n");
+                   "[--residual-level 0..100] [--key-frame-interval K] [--port P] [--loss F] "
+                   "[--latency MS] [--no-rtx] [--window|--no-window]\n");
       return false;
     }
   }
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
-      o.residual_level > 100 || o.key_interval < 0) {
+      o.residual_level > 100 || o.key_interval < 0 || o.port < 1024 || o.port > 65520 ||
+      !(o.loss >= 0 && o.loss < 1) || o.latency_ms < 0 || o.latency_ms > 10000) {
     std::fprintf(stderr,
                  "ti-demo: need --frames >= 1, --width a multiple of 4 in 64..1280, "
-                 "--residual-level in 0..100 and --key-frame-interval >= 0\n");
+                 "--residual-level in 0..100, --key-frame-interval >= 0, --port in 1024..65520, "
+                 "--loss in [0, 1) and --latency in 0..10000 ms\n");
     return false;
   }
   return true;
 }
 
-double stat_double(GstElement* e, const char* field) {
+std::vector<std::string> site_a_arguments(const Options& o) {
+  std::vector<std::string> a = {"--site-a",
+                                "--frames",
+                                std::to_string(o.frames),
+                                "--out",
+                                o.out.string(),
+                                "--width",
+                                std::to_string(o.width),
+                                "--seed",
+                                std::to_string(o.seed),
+                                "--residual-level",
+                                std::to_string(o.residual_level),
+                                "--key-frame-interval",
+                                std::to_string(o.key_interval),
+                                "--port",
+                                std::to_string(o.port)};
+  if (!o.motion.empty())
+    a.insert(a.end(), {"--motion", o.motion});
+  if (!o.body.empty())
+    a.insert(a.end(), {"--body", o.body});
+  if (o.truth)
+    a.push_back("--truth");
+  if (!o.rtx)
+    a.push_back("--no-rtx");
+  return a;
+}
+
+namespace {
+
+constexpr int kViewWidth = 320, kViewHeight = 240;  // each half of the side-by-side video
+// Site A's start (the body, the studio's first frames, the depth's background) takes seconds; after
+// that it reports a frame at least every second or so.
+constexpr std::int64_t kStallNs = 60'000'000'000;
+
+std::int64_t monotonic_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+double mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v)
+    sum += x;
+  return v.empty() ? 0 : sum / double(v.size());
+}
+
+double median(std::vector<double> v) {
+  if (v.empty())
+    return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty())
+    return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, std::size_t(q * double(v.size())))];
+}
+
+// What site A reported of one coded frame.
+struct Coded {
+  bool key = false;
+  std::uint64_t bytes = 0, points = 0;
+  std::int64_t in_ns = 0;
+};
+
+// One second of the run at site B.
+struct Second {
+  std::vector<std::uint64_t> decoded;  // frame numbers decoded in this second
+  std::vector<double> psnr_db;
+};
+
+// Site B's state. The appsink callbacks run on streaming threads, the rest on the main loop;
+// `lock` guards what both touch.
+struct SiteB {
+  Options options;
+  GMainLoop* loop = nullptr;
+  GstElement* receiver = nullptr;
+  GstElement* measure = nullptr;
+  GstAppSrc* original_src = nullptr;
+  GstAppSrc* decoded_src = nullptr;
+
+  std::mutex lock;
+  std::map<std::uint64_t, GstSample*> originals;  // waiting for their decoded frame
+  std::map<std::uint64_t, GstSample*> decoded;    // waiting for their original
+  std::map<std::uint64_t, std::int64_t> decoded_ns;
+  std::uint64_t originals_received = 0, decoded_received = 0, paired = 0, lost = 0;
+  bool original_caps_set = false, decoded_caps_set = false;
+  bool originals_ended = false;
+  Second second;
+
+  // Main loop only.
+  std::map<std::uint64_t, Coded> coded;  // from site A's reports
+  std::string report_buffer;
+  bool site_a_exited = false, finishing = false;
+  int site_a_status = -1;
+  std::int64_t coded_total = -1;  // from site A's "end" line
+  std::vector<double> latencies_ms, psnrs_db, foreground_psnrs_db;
+  int seconds = 0;
+  std::int64_t start_ns = 0, last_decoded_ns = 0;
+  std::int64_t finish_deadline_ns = 0, last_report_ns = 0;
+  bool measure_done = false, ok = true;
+  std::string error;
+  guint64 key_requests = 0;
+};
+
+void push_pair(SiteB* b, std::uint64_t n, GstSample* original, GstSample* decoded) {
+  const GstClockTime pts = gst_util_uint64_scale(n, GST_SECOND, kFrameRate);
+  const GstClockTime duration = GST_SECOND / kFrameRate;
+  struct Side {
+    GstAppSrc* src;
+    GstSample* sample;
+    bool* caps_set;
+  };
+  for (const Side& s : {Side{b->original_src, original, &b->original_caps_set},
+                        Side{b->decoded_src, decoded, &b->decoded_caps_set}}) {
+    if (!*s.caps_set) {
+      gst_app_src_set_caps(s.src, gst_sample_get_caps(s.sample));
+      *s.caps_set = true;
+    }
+    GstBuffer* buffer = gst_buffer_copy(gst_sample_get_buffer(s.sample));
+    GST_BUFFER_PTS(buffer) = pts;
+    GST_BUFFER_DTS(buffer) = GST_CLOCK_TIME_NONE;
+    GST_BUFFER_DURATION(buffer) = duration;
+    GST_BUFFER_FLAG_UNSET(buffer, GST_BUFFER_FLAG_DISCONT);
+    gst_app_src_push_buffer(s.src, buffer);
+    gst_sample_unref(s.sample);
+  }
+  ++b->paired;
+}
+
+// The original clouds arrive in order over TCP; the decoded ones in order over RTP, some of them
+// missing when packets were lost for good. A pair goes to the measurement pipeline on the
+// timeline of the frame numbers.
+GstFlowReturn on_original(GstAppSink* sink, gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  GstSample* sample = gst_app_sink_pull_sample(sink);
+  if (!sample)
+    return GST_FLOW_EOS;
+  const std::uint64_t n = GST_BUFFER_OFFSET(gst_sample_get_buffer(sample));
+  std::lock_guard<std::mutex> g(b->lock);
+  ++b->originals_received;
+  auto d = b->decoded.find(n);
+  if (d != b->decoded.end()) {
+    push_pair(b, n, sample, d->second);
+    b->decoded.erase(d);
+  } else {
+    b->originals.emplace(n, sample);
+  }
+  return GST_FLOW_OK;
+}
+
+GstFlowReturn on_decoded(GstAppSink* sink, gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  GstSample* sample = gst_app_sink_pull_sample(sink);
+  if (!sample)
+    return GST_FLOW_EOS;
+  const std::int64_t now = monotonic_ns();
+  const std::uint64_t n = GST_BUFFER_OFFSET(gst_sample_get_buffer(sample));
+  std::lock_guard<std::mutex> g(b->lock);
+  ++b->decoded_received;
+  b->decoded_ns[n] = now;
+  b->second.decoded.push_back(n);
+  // Frames before this one that were not decoded are lost.
+  while (!b->originals.empty() && b->originals.begin()->first < n) {
+    gst_sample_unref(b->originals.begin()->second);
+    b->originals.erase(b->originals.begin());
+    ++b->lost;
+  }
+  auto o = b->originals.find(n);
+  if (o != b->originals.end()) {
+    push_pair(b, n, o->second, sample);
+    b->originals.erase(o);
+  } else {
+    b->decoded.emplace(n, sample);
+  }
+  return GST_FLOW_OK;
+}
+
+void on_originals_eos(GstAppSink*, gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  std::lock_guard<std::mutex> g(b->lock);
+  b->originals_ended = true;
+}
+
+// The receiving rtpbin's auxiliary receiver: rtprtxreceive turns RFC 4588 retransmissions (payload
+// type 97) back into the packets they repeat (96).
+GstElement* make_rtx_receiver(GstElement*, guint session, gpointer) {
+  GstElement* bin = gst_bin_new(nullptr);
+  GstElement* rtx = gst_element_factory_make("rtprtxreceive", nullptr);
+  if (!rtx) {
+    gst_object_unref(bin);
+    return nullptr;
+  }
+  GstStructure* map =
+      gst_structure_new("application/x-rtp-pt-map", "96", G_TYPE_UINT, 97u, nullptr);
+  g_object_set(rtx, "payload-type-map", map, nullptr);
+  gst_structure_free(map);
+  gst_bin_add(GST_BIN(bin), rtx);
+  const std::string sink = "sink_" + std::to_string(session),
+                    src = "src_" + std::to_string(session);
+  GstPad* pad = gst_element_get_static_pad(rtx, "sink");
+  gst_element_add_pad(bin, gst_ghost_pad_new(sink.c_str(), pad));
+  gst_object_unref(pad);
+  pad = gst_element_get_static_pad(rtx, "src");
+  gst_element_add_pad(bin, gst_ghost_pad_new(src.c_str(), pad));
+  gst_object_unref(pad);
+  return bin;
+}
+
+// Site B's receiving pipeline. rtpbin asks for its auxiliary receiver (rtprtxreceive) when a
+// receiving pad is requested, so it is made here, its signal connected, before any pad is linked;
+// the rest comes from descriptions.
+GstElement* receiver_pipeline(const Options& o) {
+  const std::string caps =
+      "application/x-rtp,media=application,clock-rate=90000,encoding-name=X-TI-SKEL,payload=96,"
+      "rtcp-fb-nack-pli=(boolean)true";
+  std::ostringstream rtp_in, rtcp_in, rtcp_out, originals;
+  rtp_in << "udpsrc port=" << o.port << " caps=\"" << caps
+         << "\" buffer-size=4194304 ! identity name=loss drop-probability=" << o.loss;
+  rtcp_in << "udpsrc port=" << o.port + 1;
+  rtcp_out << "udpsink host=127.0.0.1 port=" << o.port + 5 << " sync=false async=false";
+  originals << "tcpserversrc host=127.0.0.1 port=" << o.port + 10
+            << " ! gdpdepay ! appsink name=originals sync=false";
+  const std::string decode =
+      "rtptiskeldepay name=depay ! tiskeldec name=dec ! appsink name=decoded sync=false";
+  GstElement* pipeline = gst_pipeline_new("site-b");
+  GstElement* rb = gst_element_factory_make("rtpbin", "rb");
+  if (!rb) {
+    std::fprintf(stderr, "ti-demo: no rtpbin (gstreamer1.0-plugins-good)\n");
+    gst_object_unref(pipeline);
+    return nullptr;
+  }
+  g_object_set(rb, "latency", guint(o.latency_ms), "do-retransmission", gboolean(o.rtx), nullptr);
+  gst_util_set_object_arg(G_OBJECT(rb), "rtp-profile", "avpf");
+  if (o.rtx)
+    g_signal_connect(rb, "request-aux-receiver", G_CALLBACK(make_rtx_receiver), nullptr);
+  // Ask again only for packets known to be missing (a gap), not for the next packet as soon as
+  // it is later than the stream's pace: site A is late now and then (its CPU is shared), and the
+  // jitter buffer would call such a packet lost and drop it when it comes.
+  g_signal_connect(rb, "new-jitterbuffer",
+                   G_CALLBACK(+[](GstElement*, GstElement* jb, guint, guint, gpointer) {
+                     g_object_set(jb, "rtx-next-seqnum", FALSE, nullptr);
+                   }),
+                   nullptr);
+  gst_bin_add(GST_BIN(pipeline), rb);
+  GstElement* parts[5] = {};
+  const std::string descriptions[5] = {rtp_in.str(), rtcp_in.str(), rtcp_out.str(), decode,
+                                       originals.str()};
+  for (int i = 0; i < 5; ++i) {
+    GError* err = nullptr;
+    parts[i] = gst_parse_bin_from_description(descriptions[i].c_str(), TRUE, &err);
+    if (!parts[i] || err) {
+      std::fprintf(stderr, "ti-demo: cannot build site B's '%s': %s\n", descriptions[i].c_str(),
+                   err ? err->message : "?");
+      if (err)
+        g_error_free(err);
+      gst_object_unref(pipeline);
+      return nullptr;
+    }
+    gst_bin_add(GST_BIN(pipeline), parts[i]);
+  }
+  const bool linked = gst_element_link_pads(parts[0], "src", rb, "recv_rtp_sink_0") &&
+                      gst_element_link_pads(parts[1], "src", rb, "recv_rtcp_sink_0") &&
+                      gst_element_link_pads(rb, "send_rtcp_src_0", parts[2], "sink");
+  if (!linked) {
+    std::fprintf(stderr, "ti-demo: cannot link site B's rtpbin\n");
+    gst_object_unref(pipeline);
+    return nullptr;
+  }
+  // The stream's pad appears with its first packet.
+  g_signal_connect(
+      rb, "pad-added", G_CALLBACK(+[](GstElement*, GstPad* pad, gpointer decode) {
+        GstPad* sink = gst_element_get_static_pad(GST_ELEMENT(decode), "sink");
+        if (g_str_has_prefix(GST_PAD_NAME(pad), "recv_rtp_src_") && !gst_pad_is_linked(sink))
+          gst_pad_link(pad, sink);
+        gst_object_unref(sink);
+      }),
+      parts[3]);
+  return pipeline;
+}
+
+std::string measure_line(const fs::path& video, bool window) {
+  std::ostringstream s;
+  s << "appsrc name=original format=time max-bytes=0 ! tee name=ot"
+    << " appsrc name=decoded format=time max-bytes=0 ! tee name=dt"
+    << " ticompare name=cmp geometry=false ! fakesink sync=false"
+    << " ot. ! queue ! cmp.reference dt. ! queue ! cmp.test"
+    << " compositor name=mix sink_1::xpos=" << kViewWidth
+    << " ! video/x-raw,width=" << 2 * kViewWidth << ",height=" << kViewHeight
+    << " ! videoconvert ! tee name=vt"
+    << " ot. ! queue ! tirender width=" << kViewWidth << " height=" << kViewHeight
+    << " ! mix.sink_0"
+    << " dt. ! queue ! tirender show-skeleton=true width=" << kViewWidth
+    << " height=" << kViewHeight << " ! mix.sink_1"
+    << " vt. ! queue ! x264enc speed-preset=ultrafast tune=zerolatency key-int-max=30 ! mp4mux !"
+    << " filesink location=\"" << video.string() << "\"";
+  if (window)
+    s << " vt. ! queue leaky=downstream max-size-buffers=2 ! videoconvert ! autovideosink "
+         "sync=false";
+  return s.str();
+}
+
+void fail(SiteB* b, const std::string& what) {
+  if (b->error.empty())
+    b->error = what;
+  b->ok = false;
+  g_main_loop_quit(b->loop);
+}
+
+gboolean on_bus(GstBus*, GstMessage* msg, gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  switch (GST_MESSAGE_TYPE(msg)) {
+    case GST_MESSAGE_ERROR: {
+      GError* e = nullptr;
+      gchar* debug = nullptr;
+      gst_message_parse_error(msg, &e, &debug);
+      fail(b, std::string("error from ") + GST_OBJECT_NAME(msg->src) + ": " + e->message +
+                  (debug ? std::string("\n  ") + debug : std::string()));
+      g_error_free(e);
+      g_free(debug);
+      break;
+    }
+    case GST_MESSAGE_WARNING: {
+      GError* e = nullptr;
+      gst_message_parse_warning(msg, &e, nullptr);
+      std::fprintf(stderr, "site B: warning from %s: %s\n", GST_OBJECT_NAME(msg->src), e->message);
+      g_error_free(e);
+      break;
+    }
+    case GST_MESSAGE_EOS:
+      if (GST_MESSAGE_SRC(msg) == GST_OBJECT(b->measure)) {
+        b->measure_done = true;
+        g_main_loop_quit(b->loop);
+      }
+      break;
+    case GST_MESSAGE_ELEMENT: {
+      const GstStructure* st = gst_message_get_structure(msg);
+      double psnr = 0, fg = 0;
+      if (gst_structure_has_name(st, "ti-compare") &&
+          gst_structure_get_double(st, "psnr-db", &psnr) &&
+          gst_structure_get_double(st, "foreground-psnr-db", &fg) && std::isfinite(psnr)) {
+        b->psnrs_db.push_back(psnr);
+        b->foreground_psnrs_db.push_back(fg);
+        std::lock_guard<std::mutex> g(b->lock);
+        b->second.psnr_db.push_back(psnr);
+      }
+      break;
+    }
+    default:
+      break;
+  }
+  return TRUE;
+}
+
+// Site A's report lines (ti-demo.h).
+gboolean on_report(GIOChannel* channel, GIOCondition, gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  char chunk[4096];
+  const ssize_t got = read(g_io_channel_unix_get_fd(channel), chunk, sizeof chunk);
+  if (got > 0)
+    b->report_buffer.append(chunk, std::size_t(got));
+  std::size_t eol;
+  while ((eol = b->report_buffer.find('\n')) != std::string::npos) {
+    std::istringstream line(b->report_buffer.substr(0, eol));
+    b->report_buffer.erase(0, eol + 1);
+    std::string what;
+    line >> what;
+    if (what == "frame") {
+      std::uint64_t n = 0;
+      int key = 0;
+      Coded c;
+      line >> n >> key >> c.bytes >> c.points >> c.in_ns;
+      c.key = key != 0;
+      b->coded[n] = c;
+    } else if (what == "end") {
+      line >> b->coded_total;
+    }
+    b->last_report_ns = monotonic_ns();
+  }
+  return got > 0 || (got < 0 && errno == EINTR) ? G_SOURCE_CONTINUE : G_SOURCE_REMOVE;
+}
+
+void on_site_a_exit(GPid, gint status, gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  b->site_a_exited = true;
+  b->site_a_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  // Whatever is still on its way gets two seconds.
+  b->finish_deadline_ns = monotonic_ns() + 2'000'000'000;
+  if (b->site_a_status != 0)
+    fail(b, "site A failed (exit status " + std::to_string(b->site_a_status) + ")");
+}
+
+void finish(SiteB* b) {
+  b->finishing = true;
+  gst_app_src_end_of_stream(b->original_src);
+  gst_app_src_end_of_stream(b->decoded_src);
+}
+
+// Once a second: the line of statistics, and whether the run is over.
+gboolean on_second(gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  Second s;
+  std::uint64_t decoded_total, lost, originals;
+  {
+    std::lock_guard<std::mutex> g(b->lock);
+    std::swap(s, b->second);
+    decoded_total = b->decoded_received;
+    lost = b->lost;
+    originals = b->originals_received;
+  }
+  ++b->seconds;
+  double bytes = 0, raw = 0;
+  int keys = 0;
+  std::vector<double> latency;
+  for (std::uint64_t n : s.decoded) {
+    auto c = b->coded.find(n);
+    if (c == b->coded.end())
+      continue;
+    bytes += double(c->second.bytes);
+    raw += 15.0 * double(c->second.points);
+    keys += c->second.key;
+    std::lock_guard<std::mutex> g(b->lock);
+    auto t = b->decoded_ns.find(n);
+    if (t != b->decoded_ns.end() && c->second.in_ns > 0) {
+      latency.push_back(double(t->second - c->second.in_ns) / 1e6);
+      b->latencies_ms.push_back(latency.back());
+    }
+  }
+  if (!s.decoded.empty() || !s.psnr_db.empty()) {
+    std::printf("  %3d s: %2zu frames/s (%d key), %6.0f kbit/s", b->seconds, s.decoded.size(), keys,
+                bytes * 8 / 1e3);
+    if (bytes > 0)
+      std::printf(", ratio %4.0f:1", raw / bytes);
+    if (!s.psnr_db.empty())
+      std::printf(", PSNR %.2f dB", mean(s.psnr_db));
+    if (!latency.empty())
+      std::printf(", latency %.0f ms (max %.0f)", median(latency),
+                  *std::max_element(latency.begin(), latency.end()));
+    std::printf("; frame %" G_GUINT64_FORMAT " of %d, %" G_GUINT64_FORMAT " lost\n",
+                s.decoded.empty() ? decoded_total : s.decoded.back() + 1, b->options.frames, lost);
+  } else {
+    std::printf("  %3d s: waiting (%" G_GUINT64_FORMAT " frames decoded, %" G_GUINT64_FORMAT
+                " originals)\n",
+                b->seconds, decoded_total, originals);
+  }
+  std::fflush(stdout);
+  // Site A reports every frame it codes: a long silence means that it, or the network, is stuck.
+  const std::int64_t now = monotonic_ns();
+  if (!b->site_a_exited && now - std::max(b->last_report_ns, b->start_ns) > kStallNs) {
+    fail(b, "site A has coded nothing for " + std::to_string(kStallNs / 1'000'000'000) + " s");
+    return G_SOURCE_REMOVE;
+  }
+  if (!b->finishing && b->site_a_exited) {
+    bool all_in;
+    {
+      std::lock_guard<std::mutex> g(b->lock);
+      all_in = b->originals_ended && b->coded_total >= 0 &&
+               std::int64_t(b->decoded_received + b->lost) >= b->coded_total;
+    }
+    if (all_in || now > b->finish_deadline_ns)
+      finish(b);
+  }
+  return G_SOURCE_CONTINUE;
+}
+
+bool has_display() {
+  const char* x = std::getenv("DISPLAY");
+  const char* w = std::getenv("WAYLAND_DISPLAY");
+  return (x && *x) || (w && *w);
+}
+
+bool start_site_a(SiteB* b, const char* self, GPid& pid, int& report_fd) {
+  int fds[2];
+  if (pipe(fds) != 0)
+    return false;
+  Options child = b->options;
+  child.report_fd = 3;
+  std::vector<std::string> args = site_a_arguments(child);
+  args.insert(args.begin(), self);
+  args.insert(args.end(), {"--report-fd", "3"});
+  std::vector<char*> argv;
+  for (std::string& a : args)
+    argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], 3);
+  posix_spawn_file_actions_addclose(&actions, fds[0]);
+  pid_t child_pid = 0;
+  const int r = posix_spawn(&child_pid, "/proc/self/exe", &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(fds[1]);
+  if (r != 0) {
+    close(fds[0]);
+    return false;
+  }
+  pid = child_pid;
+  report_fd = fds[0];
+  return true;
+}
+
+GstElement* launch(const std::string& line, const char* what) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(line.c_str(), &err);
+  if (!p || err) {
+    std::fprintf(stderr, "ti-demo: cannot build the %s pipeline: %s\n", what,
+                 err ? err->message : "?");
+    if (err)
+      g_error_free(err);
+    if (p)
+      gst_object_unref(p);
+    return nullptr;
+  }
+  return p;
+}
+
+int run_site_b(const Options& o, const char* self) {
+  SiteB b;
+  b.options = o;
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  const fs::path video = o.out / "side-by-side.mp4";
+  fs::remove(video, ec);
+  const bool window = o.window == 1 || (o.window < 0 && has_display());
+  std::printf(
+      "ti-demo: two sites on this machine over UDP on 127.0.0.1 (RTP port %d, RTCP %d and %d)%s; "
+      "site B's jitter buffer %d ms%s\n",
+      o.port, o.port + 1, o.port + 5, o.rtx ? ", lost packets sent again (RFC 4588)" : "",
+      o.latency_ms,
+      o.loss > 0 ? (", dropping " + std::to_string(int(std::lround(o.loss * 100))) +
+                    " % of the RTP packets on purpose")
+                       .c_str()
+                 : "");
+  b.receiver = receiver_pipeline(o);
+  b.measure = launch(measure_line(video, window), "measurement");
+  if (!b.receiver || !b.measure)
+    return 1;
+  b.loop = g_main_loop_new(nullptr, FALSE);
+  struct Sink {
+    const char* name;
+    GstFlowReturn (*sample)(GstAppSink*, gpointer);
+    void (*eos)(GstAppSink*, gpointer);
+  };
+  for (const Sink& s :
+       {Sink{"decoded", on_decoded, nullptr}, Sink{"originals", on_original, on_originals_eos}}) {
+    GstElement* sink = gst_bin_get_by_name(GST_BIN(b.receiver), s.name);
+    GstAppSinkCallbacks callbacks = {};
+    callbacks.new_sample = s.sample;
+    callbacks.eos = s.eos;
+    gst_app_sink_set_callbacks(GST_APP_SINK(sink), &callbacks, &b, nullptr);
+    gst_object_unref(sink);
+  }
+  b.original_src = GST_APP_SRC(gst_bin_get_by_name(GST_BIN(b.measure), "original"));
+  b.decoded_src = GST_APP_SRC(gst_bin_get_by_name(GST_BIN(b.measure), "decoded"));
+  for (GstElement* p : {b.receiver, b.measure}) {
+    GstBus* bus = gst_element_get_bus(p);
+    gst_bus_add_watch(bus, on_bus, &b);
+    gst_object_unref(bus);
+  }
+  gst_element_set_state(b.measure, GST_STATE_PLAYING);
+  // The receiver listens before site A starts sending.
+  if (gst_element_set_state(b.receiver, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE) {
+    std::fprintf(stderr, "ti-demo: site B cannot start receiving (ports %d..%d in use?)\n", o.port,
+                 o.port + 10);
+    return 1;
+  }
+  GPid pid = 0;
+  int report_fd = -1;
+  if (!start_site_a(&b, self, pid, report_fd)) {
+    std::fprintf(stderr, "ti-demo: cannot start site A: %s\n", std::strerror(errno));
+    return 1;
+  }
+  GIOChannel* reports = g_io_channel_unix_new(report_fd);
+  g_io_channel_set_encoding(reports, nullptr, nullptr);
+  g_io_channel_set_close_on_unref(reports, TRUE);
+  g_io_add_watch(reports, GIOCondition(G_IO_IN | G_IO_HUP | G_IO_ERR), on_report, &b);
+  g_child_watch_add(pid, on_site_a_exit, &b);
+  g_timeout_add(1000, on_second, &b);
+  b.start_ns = monotonic_ns();
+  std::printf("site B: receiving, decoding and measuring; site A started (process %d)%s\n",
+              int(pid), window ? "; the window shows original | decoded" : "");
+  std::fflush(stdout);
+  g_main_loop_run(b.loop);
+
+  if (!b.site_a_exited) {
+    kill(pid, SIGTERM);
+    int status = 0;
+    waitpid(pid, &status, 0);
+  }
+  const double seconds = double(monotonic_ns() - b.start_ns) / 1e9;
+  GstElement* depay = gst_bin_get_by_name(GST_BIN(b.receiver), "depay");
   GstStructure* stats = nullptr;
-  g_object_get(e, "stats", &stats, nullptr);
-  double v = 0;
+  g_object_get(depay, "stats", &stats, nullptr);
   if (stats) {
-    gst_structure_get_double(stats, field, &v);
+    gst_structure_get_uint64(stats, "key-frame-requests", &b.key_requests);
     gst_structure_free(stats);
   }
-  return v;
-}
+  gst_object_unref(depay);
+  gst_element_set_state(b.receiver, GST_STATE_NULL);
+  gst_element_set_state(b.measure, GST_STATE_NULL);
+  for (auto& m : {&b.originals, &b.decoded})
+    for (auto& [n, sample] : *m)
+      gst_sample_unref(sample);
+  gst_object_unref(b.original_src);
+  gst_object_unref(b.decoded_src);
+  gst_object_unref(b.receiver);
+  gst_object_unref(b.measure);
+  g_io_channel_unref(reports);
+  g_main_loop_unref(b.loop);
 
-std::string quote_arg(const std::string& s) {
-  return "\"" + s + "\"";
-}
-
-}  // namespace
-
-int main(int argc, char** argv) {
-  gst_init(&argc, &argv);
-  Options o;
-  if (!parse(argc, argv, o))
-    return 2;
-  const int w = o.width, h = o.width * 3 / 4;
-  const fs::path clouds = o.out / "clouds";
-  const fs::path rig = o.out / "rig.yaml";
-  std::error_code ec;
-  fs::create_directories(clouds, ec);
-  for (const auto& e : fs::directory_iterator(clouds, ec))
-    if (e.path().extension() == ".ply")
-      fs::remove(e.path(), ec);
-  fs::remove(rig, ec);  // the studio writes the rig it renders with
-
-  // The performer as the studio animates it, for the true surface of every frame.
-  Progress progress;
-  progress.total = o.frames;
-  try {
-    ti::studio::StudioSettings settings;
-    settings.motion_path = o.motion;
-    if (!o.body.empty())
-      settings.body = o.body;
-    const ti::studio::SharedBody body = ti::studio::shared_body(settings.body);
-    const ti::studio::Performance performance =
-        ti::studio::make_performance(settings, *body.skeleton);
-    progress.performer =
-        std::make_unique<ti::studio::Performer>(*body.skeleton, body.body, performance.motion);
+  double bytes = 0, raw = 0;
+  int keys = 0;
+  for (const auto& [n, c] : b.coded) {
+    bytes += double(c.bytes);
+    raw += 15.0 * double(c.points);
+    keys += c.key;
+  }
+  const std::size_t coded = b.coded.size();
+  std::printf("summary: site A coded %zu frames (%d key frames), site B decoded %" G_GUINT64_FORMAT
+              " (%" G_GUINT64_FORMAT " lost, %" G_GUINT64_FORMAT " key frame requests) in %.1f s\n",
+              coded, keys, b.decoded_received, b.lost, b.key_requests, seconds);
+  if (coded)
+    std::printf("  stream: %.1f kB per frame, ratio %.0f:1, %.0f kbit/s at %d frames/s\n",
+                bytes / double(coded) / 1e3, bytes > 0 ? raw / bytes : 0.0,
+                bytes * 8 / 1e3 * kFrameRate / double(coded), kFrameRate);
+  if (!b.psnrs_db.empty())
     std::printf(
-        "ti-demo: synthetic studio, %d clusters at %dx%d, %d frames at 15 fps after %d "
-        "of the empty studio\n  motion: %s\n  body: %s\n  depth: %s\n",
-        kClusters, w, h, o.frames, kEmptyFrames, performance.description.c_str(),
-        settings.body.c_str(),
-        o.truth ? "the studio's ground truth" : "titrinocular (trinocular stereo)");
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "ti-demo: %s\n", e.what());
-    return 1;
-  }
-
-  // The fused clouds: to PLY files, through the codec, and as the reference of the comparison.
-  std::string launch =
-      "tifuse name=fuse ! tee name=t ! queue ! tiplyenc name=ply ! multifilesink location=" +
-      quote_arg((clouds / "cloud-%04d.ply").string()) +
-      " t. ! queue ! tiskelenc name=enc residual-level=" + std::to_string(o.residual_level) +
-      " key-frame-interval=" + std::to_string(o.key_interval) +
-      " ! tiskeldec name=dec ! cmp.test t. ! queue ! cmp.reference ticompare name=cmp "
-      "geometry=false"
-      " ! fakesink";
-  for (int i = 0; i < kClusters; ++i) {
-    const std::string n = std::to_string(i);
-    launch += " tistudiosrc name=studio" + n + " cluster=" + n +
-              " empty-frames=" + std::to_string(kEmptyFrames) +
-              " num-buffers=" + std::to_string(o.frames + kEmptyFrames) +
-              " seed=" + std::to_string(o.seed) + " rig=" + quote_arg(rig.string());
-    if (!o.motion.empty())
-      launch += " motion=" + quote_arg(o.motion);
-    if (!o.body.empty())
-      launch += " body=" + quote_arg(o.body);
-    if (o.truth)
-      launch += " output=rgbd ! video/x-ti-rgbd";
-    else
-      launch += " ! video/x-ti-cluster";
-    launch += ",width=" + std::to_string(w) + ",height=" + std::to_string(h);
-    if (!o.truth)
-      launch += " ! titrinocular name=depth" + n + " learn-frames=" + std::to_string(kEmptyFrames);
-    launch += " ! queue ! fuse.sink_" + n;
-  }
-  GError* err = nullptr;
-  GstElement* pipeline = gst_parse_launch(launch.c_str(), &err);
-  if (!pipeline || err) {
-    std::fprintf(stderr, "ti-demo: cannot build the pipeline: %s\n", err ? err->message : "?");
-    return 1;
-  }
-  // On the fused clouds, before the tee: the learning frames stop there.
-  GstElement* fused = gst_bin_get_by_name(GST_BIN(pipeline), "fuse");
-  GstPad* pad = gst_element_get_static_pad(fused, "src");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, on_cloud, &progress, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(fused);
-
-  progress.start = std::chrono::steady_clock::now();
-  gst_element_set_state(pipeline, GST_STATE_PLAYING);
-  GstBus* bus = gst_element_get_bus(pipeline);
-  // The codec's and the comparison's messages, one line per second of stream.
-  // Second k holds frames 15 k .. 15 k + 14 of both the encoder's and the comparison's
-  // messages (they see the same frames in order; the comparison comes last).
-  std::vector<Second> per_second;
-  Second total;
-  int encoded = 0, compared = 0, per_second_printed = 0;
-  auto at = [&](int frame) -> Second& {
-    const std::size_t k = std::size_t(frame / 15);
-    if (per_second.size() <= k)
-      per_second.resize(k + 1);
-    return per_second[k];
-  };
-  GstMessage* msg = nullptr;
-  for (;;) {
-    msg = gst_bus_timed_pop_filtered(
-        bus, GST_CLOCK_TIME_NONE,
-        (GstMessageType)(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_ELEMENT));
-    if (GST_MESSAGE_TYPE(msg) != GST_MESSAGE_ELEMENT)
-      break;
-    const GstStructure* st = gst_message_get_structure(msg);
-    if (gst_structure_has_name(st, "ti-skelenc")) {
-      guint64 bytes = 0, points = 0;
-      gboolean key = FALSE;
-      gst_structure_get_uint64(st, "bytes", &bytes);
-      gst_structure_get_uint64(st, "input-points", &points);
-      gst_structure_get_boolean(st, "key", &key);
-      for (Second* s : {&at(encoded++), &total}) {
-        ++s->frames;
-        s->key_frames += key;
-        s->bytes += double(bytes);
-        s->raw_bytes += 15.0 * double(points);
-      }
-    } else if (gst_structure_has_name(st, "ti-compare")) {
-      double psnr = 0, fg = 0;
-      Second& second = at(compared);
-      if (gst_structure_get_double(st, "psnr-db", &psnr) &&
-          gst_structure_get_double(st, "foreground-psnr-db", &fg) && std::isfinite(psnr)) {
-        for (Second* s : {&second, &total}) {
-          ++s->measured;
-          s->psnr_db += psnr;
-          s->foreground_psnr_db += fg;
-        }
-      }
-      if (++compared % 15 == 0) {
-        second.print(per_second_printed + 1);
-        ++per_second_printed;
-      }
-    }
-    gst_message_unref(msg);
-  }
-  for (std::size_t k = std::size_t(per_second_printed); k < per_second.size(); ++k)
-    if (per_second[k].frames)
-      per_second[k].print(int(k) + 1);
-  bool ok = true;
-  if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR) {
-    GError* e = nullptr;
-    gchar* debug = nullptr;
-    gst_message_parse_error(msg, &e, &debug);
-    std::fprintf(stderr, "ti-demo: error from %s: %s\n  %s\n", GST_OBJECT_NAME(msg->src),
-                 e->message, debug ? debug : "");
-    g_error_free(e);
-    g_free(debug);
-    ok = false;
-  }
-  gst_message_unref(msg);
-  gst_object_unref(bus);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - progress.start).count();
-  double render_ms = 0, depth_ms = 0;
-  for (int i = 0; i < kClusters && ok; ++i) {
-    const std::string n = std::to_string(i);
-    GstElement* s = gst_bin_get_by_name(GST_BIN(pipeline), ("studio" + n).c_str());
-    render_ms += stat_double(s, "mean-render-ms") / kClusters;
-    gst_object_unref(s);
-    if (GstElement* d = gst_bin_get_by_name(GST_BIN(pipeline), ("depth" + n).c_str())) {
-      depth_ms += stat_double(d, "mean-ms") / kClusters;
-      gst_object_unref(d);
-    }
-  }
-  GstElement* enc = gst_bin_get_by_name(GST_BIN(pipeline), "enc");
-  const double track_ms = stat_double(enc, "mean-track-ms"),
-               encode_ms = stat_double(enc, "mean-encode-ms");
-  gst_object_unref(enc);
-  GstElement* dec = gst_bin_get_by_name(GST_BIN(pipeline), "dec");
-  const double decode_ms = stat_double(dec, "mean-decode-ms");
-  gst_object_unref(dec);
-  GstElement* fuse = gst_bin_get_by_name(GST_BIN(pipeline), "fuse");
-  const double fuse_ms = stat_double(fuse, "cpu-ms-mean");
-  const double clusters_mean = stat_double(fuse, "clusters-mean");
-  gst_object_unref(fuse);
-  gst_element_set_state(pipeline, GST_STATE_NULL);
-  gst_object_unref(pipeline);
-  if (!ok)
-    return 1;
-  if (!progress.problem.empty()) {
-    std::fprintf(stderr, "ti-demo: cannot measure a cloud: %s\n", progress.problem.c_str());
-    return 1;
-  }
-
-  // Read the files back: one per performer frame, each a valid PLY with the cluster of every
-  // point, as many points as were fused.
-  int files = 0;
-  std::size_t file_points = 0, min_clusters = kClusters;
-  for (int f = 0; f < o.frames; ++f) {
-    char name[32];
-    std::snprintf(name, sizeof name, "cloud-%04d.ply", f);
-    try {
-      const std::string bytes = ti::core::read_file(clouds / name, "cloud");
-      const ti::core::PlyReadResult r = ti::core::read_ply(
-          {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, true);
-      if (r.status != ti::core::PlyStatus::kComplete || !r.cloud.has_cluster())
-        continue;
-      ++files;
-      file_points += r.cloud.size();
-      std::vector<bool> seen(256);
-      std::size_t n = 0;
-      for (std::size_t i = 0; i < r.cloud.size(); ++i)
-        if (!seen[r.cloud.cluster(i)]) {
-          seen[r.cloud.cluster(i)] = true;
-          ++n;
-        }
-      min_clusters = std::min(min_clusters, n);
-    } catch (const ti::core::Error&) {
-    }
-  }
-  const ti::metrics::DistanceSummary d = ti::metrics::summarise_distances(progress.distances_m);
-  const double per_cloud = progress.clouds ? double(progress.points) / progress.clouds : 0.0;
-  std::printf(
-      "summary: %d clouds from %d clusters in %.2f s (%.1f frames/s including the %d "
-      "learning frames)\n",
-      progress.clouds, kClusters, seconds, (progress.clouds + kEmptyFrames) / seconds,
-      kEmptyFrames);
-  std::printf("  points per cloud: %.0f on average (%.1f clusters per fused frame)\n", per_cloud,
-              clusters_mean);
-  if (o.truth)
+        "  rendered PSNR, decoded against site A's fused clouds: %.2f dB (foreground %.2f "
+        "dB) over %zu frames\n",
+        mean(b.psnrs_db), mean(b.foreground_psnrs_db), b.psnrs_db.size());
+  if (!b.latencies_ms.empty())
     std::printf(
-        "  CPU per frame: render %.2f ms per cluster (true depth: no stereo), fusion %.2f "
-        "ms for all clusters\n",
-        render_ms, fuse_ms);
-  else
-    std::printf(
-        "  CPU per frame: render %.2f ms per cluster, depth %.2f ms per cluster, fusion "
-        "%.2f ms for all clusters\n",
-        render_ms, depth_ms, fuse_ms);
-  std::printf(
-      "  skeleton codec (residual level %d, a key frame every %d): %.1f kB per frame, ratio "
-      "%.0f:1, %.2f Mbit/s at 15 frames/s, %d key frames; rendered PSNR %.2f dB (foreground "
-      "%.2f dB) over %d frames; CPU per frame: tracking %.2f ms, coding %.2f ms, decoding "
-      "%.2f ms\n",
-      o.residual_level, o.key_interval, total.frames ? total.bytes / total.frames / 1e3 : 0.0,
-      total.bytes > 0 ? total.raw_bytes / total.bytes : 0.0,
-      total.bytes * 8 / 1e6 * 15 / std::max(total.frames, 1), total.key_frames,
-      total.measured ? total.psnr_db / total.measured : 0.0,
-      total.measured ? total.foreground_psnr_db / total.measured : 0.0, total.measured, track_ms,
-      encode_ms, decode_ms);
-  std::printf(
-      "  distance to the true surface (1 in %zu points): median %.1f mm, mean %.1f "
-      "mm, 95th percentile %.1f mm; %.1f %% of the points within 1 cm\n",
-      kDistanceStride, d.median_m * 1e3, d.mean_m * 1e3, d.p95_m * 1e3,
-      d.count ? 100.0 * double(d.count - d.above_1cm) / double(d.count) : 0.0);
-  std::printf("  point clouds: %s/cloud-0000.ply .. cloud-%04d.ply (%d files, %zu points)\n",
-              clouds.string().c_str(), o.frames - 1, files, file_points);
-  std::printf("  rig file: %s (%s)\n", rig.string().c_str(),
-              fs::exists(rig) ? "written by the studio" : "MISSING");
-  const bool good = files == o.frames && progress.clouds == o.frames && total.frames == o.frames &&
-                    total.measured == o.frames && file_points == progress.points &&
-                    per_cloud > 1000 && min_clusters == std::size_t(kClusters) && fs::exists(rig);
-  if (!good) {
+        "  latency, encoder input at site A to decoder output at site B: median %.1f ms, "
+        "95th percentile %.1f ms, max %.1f ms\n",
+        median(b.latencies_ms), percentile(b.latencies_ms, 0.95),
+        *std::max_element(b.latencies_ms.begin(), b.latencies_ms.end()));
+  const auto video_bytes = fs::exists(video) ? fs::file_size(video) : 0;
+  std::printf("  video: %s (original | decoded, %dx%d, %" G_GUINT64_FORMAT " frames, %ju bytes)\n",
+              video.string().c_str(), 2 * kViewWidth, kViewHeight, b.paired,
+              std::uintmax_t(video_bytes));
+  if (!b.ok) {
+    std::fprintf(stderr, "ti-demo: %s\n", b.error.c_str());
+    return 1;
+  }
+  // Without loss every frame must arrive; with loss, at least some.
+  const bool complete = o.loss > 0 ? b.decoded_received > 0
+                                   : b.decoded_received == coded && coded == std::size_t(o.frames);
+  if (!b.measure_done || !complete || b.psnrs_db.size() != b.paired || video_bytes == 0) {
     std::fprintf(stderr,
-                 "ti-demo: the output is incomplete (%d of %d files, %zu of %zu points, at "
-                 "least %zu clusters per cloud)\n",
-                 files, o.frames, file_points, progress.points, min_clusters);
+                 "ti-demo: the run is incomplete (%" G_GUINT64_FORMAT
+                 " of %zu frames decoded, "
+                 "%zu of %" G_GUINT64_FORMAT " measured, video %s)\n",
+                 b.decoded_received, coded, b.psnrs_db.size(), b.paired,
+                 video_bytes ? "written" : "missing");
     return 1;
   }
   std::printf("ok\n");
   return 0;
+}
+
+}  // namespace
+}  // namespace ti::demo
+
+int main(int argc, char** argv) {
+  gst_init(&argc, &argv);
+  ti::demo::Options o;
+  if (!ti::demo::parse_options(argc, argv, o))
+    return 2;
+  if (o.site_a)
+    return ti::demo::run_site_a(o);
+  return ti::demo::run_site_b(o, argv[0]);
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The README's first command: set up everything, build, and run the main job on the embedded
-# default input (the synthetic studio). Extra arguments go to ti-demo (--frames N, --width W,
+# default input (the synthetic studio): two sites, two processes, over RTP on 127.0.0.1. Extra
+# arguments go to ti-demo (--frames N, --width W, --truth, --loss F, --latency MS, --no-window,
 # --motion FILE.bvh, --body DIR, --seed S, --out DIR).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

@@ -233,7 +233,16 @@ if benchmark_dep.found()
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
 endif
 
-# The main job itself, small: studio -> depth -> fusion -> PLY files, read back and checked.
+# The main job itself, small: two sites (two processes) over RTP on 127.0.0.1; site A's studio ->
+# depth -> fusion -> PLY files (read back and checked) and -> encoder -> RTP; site B's RTP ->
+# decoder -> measurement and the side-by-side video. Every frame must arrive and be measured.
 test('demo', ti_demo,
-  args: ['--frames', '3', '--out', meson.current_build_dir() / 'demo-test'],
+  args: ['--frames', '8', '--port', '24400', '--no-window',
+    '--out', meson.current_build_dir() / 'demo-test'],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+# The same with the studio's true depth and 5 % of the RTP packets lost on purpose: the
+# retransmissions and key frames must bring the picture back.
+test('demo-loss', ti_demo,
+  args: ['--frames', '45', '--truth', '--loss', '0.05', '--port', '24420', '--no-window',
+    '--out', meson.current_build_dir() / 'demo-loss-test'],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)

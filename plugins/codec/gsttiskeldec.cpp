@@ -17,6 +17,8 @@
  * CRC, or anything it says that does not hold) is dropped with a warning naming the problem; after
  * #tiskeldec:max-errors such frames in a row the element stops with an error. Config frames (the
  * stream's skeleton alone, which rtptiskeldepay passes on) are checked and make no cloud.
+ * Each cloud's buffer offset (GST_BUFFER_OFFSET) is the frame number of the frame it was decoded
+ * from, so that a receiver can tell which of the sender's frames it shows.
  *
  * With #tiskeldec:post-messages every decoded frame posts an element message "ti-skeldec" with
  * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points and
@@ -218,6 +220,8 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
   }
   const double ms = ti::core::thread_cpu_ms() - t0;
   const ti::codec::SkelDecodedFrame& f = st.frame;
+  GST_BUFFER_OFFSET(outbuf) = f.frame_number;
+  GST_BUFFER_OFFSET_END(outbuf) = GST_BUFFER_OFFSET_NONE;
   try {
     GstBuffer* cloud = ti::gst::cloud_to_buffer(f.cloud);
     gst_buffer_append_memory(outbuf, gst_buffer_get_all_memory(cloud));

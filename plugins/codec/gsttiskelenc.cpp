@@ -377,6 +377,8 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
   void* data = g_memdup2(st.frame.data(), size);
   gst_buffer_append_memory(
       outbuf, gst_memory_new_wrapped(GstMemoryFlags(0), data, size, 0, size, data, g_free));
+  GST_BUFFER_OFFSET(outbuf) = stats.frame_number;
+  GST_BUFFER_OFFSET_END(outbuf) = GST_BUFFER_OFFSET_NONE;
   if (stats.key)
     GST_BUFFER_FLAG_UNSET(outbuf, GST_BUFFER_FLAG_DELTA_UNIT);
   else

@@ -1,0 +1,48 @@
+// The main job's two sites (pipelines/ti-demo.cpp runs site B and starts site A as a second
+// process of the same program, pipelines/ti-demo-site-a.cpp).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace ti::demo {
+
+constexpr int kClusters = 12;
+constexpr int kEmptyFrames = 10;  // the empty studio, for the background model
+constexpr int kFrameRate = 15;
+
+struct Options {
+  int frames = 30;
+  std::filesystem::path out = "demo-output";
+  int width = 320;
+  std::string motion;
+  std::string body;
+  unsigned long long seed = 0;
+  bool truth = false;
+  int residual_level = 25;
+  int key_interval = 150;
+  // The transport between the sites, all on 127.0.0.1: RTP to `port`, RTCP to port + 1, RTCP
+  // back to site A on port + 5, the original clouds (for the measurement only) on port + 10.
+  int port = 5400;
+  double loss = 0;      // fraction of RTP packets site B drops on purpose
+  int latency_ms = 40;  // site B's jitter buffer
+  bool rtx = true;      // retransmission (RFC 4588) of lost packets
+  int window = -1;      // -1: when a display exists; 0: never; 1: always
+  bool site_a = false;  // this process is site A (started by site B)
+  int report_fd = -1;   // site A writes its per-frame reports there
+};
+
+// Parses the command line; prints the usage and returns false when it does not hold.
+bool parse_options(int argc, char** argv, Options& o);
+
+// The command-line arguments that give site A the same options.
+std::vector<std::string> site_a_arguments(const Options& o);
+
+// Site A: the studio, depth, fusion, the encoder and RTP out; the fused clouds also go to site B
+// over TCP for the measurement. Writes one line per coded frame to o.report_fd:
+//   "frame N key BYTES POINTS IN_NS"  (IN_NS: CLOCK_MONOTONIC when the frame entered the encoder)
+// and "end FRAMES" when it is done. Returns the process's exit code.
+int run_site_a(const Options& o);
+
+}  // namespace ti::demo
