@@ -23,7 +23,7 @@ while [ $i -lt 12 ]; do
   sources="$sources tistudiosrc cluster=$i output=rgbd num-buffers=$frames is-live=true ! queue ! f.sink_$i"
   i=$((i + 1))
 done
-rtx="rtprtxsend max-size-time=2000 payload-type-map=application/x-rtp-pt-map,96=(uint)97 !"
+rtx="rtprtxsend max-size-packets=1000 max-size-time=2000 payload-type-map=application/x-rtp-pt-map,96=(uint)97 !"
 [ "${TI_RTX:-1}" = 0 ] && rtx=""
 # shellcheck disable=SC2086 # the source list is meant to split into words
 exec gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf \

@@ -150,7 +150,9 @@ std::string launch_line(const Options& o, const fs::path& clouds, const fs::path
       std::to_string(o.residual_level) + " key-frame-interval=" + std::to_string(o.key_interval) +
       " ! rtptiskelpay name=pay";
   if (o.rtx)
-    launch += " ! rtprtxsend payload-type-map=\"application/x-rtp-pt-map,96=(uint)97\"";
+    launch +=
+        " ! rtprtxsend max-size-packets=1000 max-size-time=2000 "
+        "payload-type-map=\"application/x-rtp-pt-map,96=(uint)97\"";
   launch +=
       " ! rb.send_rtp_sink_0 rtpbin name=rb rtp-profile=avpf"
       " rb.send_rtp_src_0 ! udpsink name=rtpsink host=127.0.0.1 sync=false port=" +
