@@ -709,7 +709,7 @@ int run_site_b(const Options& o, const char* self) {
   GstStructure* stats = nullptr;
   g_object_get(depay, "stats", &stats, nullptr);
   if (stats) {
-    gst_structure_get_uint64(stats, "key-frame-requests", &b.key_requests);
+    gst_structure_get_uint64(stats, "key-requests", &b.key_requests);
     gst_structure_free(stats);
   }
   gst_object_unref(depay);
