@@ -45,12 +45,6 @@ struct SiteA {
   GstClockTime next_pts = GST_CLOCK_TIME_NONE;
 };
 
-std::int64_t monotonic_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 // On the fused clouds, before the clock. Learning frames (the empty studio) carry no pose: they
 // stop here. Every other cloud is measured against the true surface of its pose and timestamped
 // as a live site would capture it: 1/15 s after the one before, or now when the site is late

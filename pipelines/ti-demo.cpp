@@ -146,12 +146,6 @@ constexpr int kViewWidth = 320, kViewHeight = 240;  // each half of the side-by-
 // that it reports a frame at least every second or so.
 constexpr std::int64_t kStallNs = 60'000'000'000;
 
-std::int64_t monotonic_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 double mean(const std::vector<double>& v) {
   double sum = 0;
   for (double x : v)
@@ -182,7 +176,11 @@ struct Coded {
 
 // One second of the run at site B.
 struct Second {
-  std::vector<std::uint64_t> decoded;  // frame numbers decoded in this second
+  struct Decoded {
+    std::uint64_t frame;
+    std::int64_t at_ns;  // when it left the decoder
+  };
+  std::vector<Decoded> decoded;
   std::vector<double> psnr_db;
 };
 
@@ -199,7 +197,6 @@ struct SiteB {
   std::mutex lock;
   std::map<std::uint64_t, GstSample*> originals;  // waiting for their decoded frame
   std::map<std::uint64_t, GstSample*> decoded;    // waiting for their original
-  std::map<std::uint64_t, std::int64_t> decoded_ns;
   std::uint64_t originals_received = 0, decoded_received = 0, paired = 0, lost = 0;
   bool original_caps_set = false, decoded_caps_set = false;
   bool originals_ended = false;
@@ -213,7 +210,7 @@ struct SiteB {
   std::int64_t coded_total = -1;  // from site A's "end" line
   std::vector<double> latencies_ms, psnrs_db, foreground_psnrs_db;
   int seconds = 0;
-  std::int64_t start_ns = 0, last_decoded_ns = 0;
+  std::int64_t start_ns = 0;
   std::int64_t finish_deadline_ns = 0, last_report_ns = 0;
   bool measure_done = false, ok = true;
   std::string error;
@@ -275,8 +272,7 @@ GstFlowReturn on_decoded(GstAppSink* sink, gpointer data) {
   const std::uint64_t n = GST_BUFFER_OFFSET(gst_sample_get_buffer(sample));
   std::lock_guard<std::mutex> g(b->lock);
   ++b->decoded_received;
-  b->decoded_ns[n] = now;
-  b->second.decoded.push_back(n);
+  b->second.decoded.push_back({n, now});
   // Frames before this one that were not decoded are lost.
   while (!b->originals.empty() && b->originals.begin()->first < n) {
     gst_sample_unref(b->originals.begin()->second);
@@ -529,17 +525,15 @@ gboolean on_second(gpointer data) {
   double bytes = 0, raw = 0;
   int keys = 0;
   std::vector<double> latency;
-  for (std::uint64_t n : s.decoded) {
-    auto c = b->coded.find(n);
+  for (const Second::Decoded& d : s.decoded) {
+    auto c = b->coded.find(d.frame);
     if (c == b->coded.end())
       continue;
     bytes += double(c->second.bytes);
     raw += 15.0 * double(c->second.points);
     keys += c->second.key;
-    std::lock_guard<std::mutex> g(b->lock);
-    auto t = b->decoded_ns.find(n);
-    if (t != b->decoded_ns.end() && c->second.in_ns > 0) {
-      latency.push_back(double(t->second - c->second.in_ns) / 1e6);
+    if (c->second.in_ns > 0) {
+      latency.push_back(double(d.at_ns - c->second.in_ns) / 1e6);
       b->latencies_ms.push_back(latency.back());
     }
   }
@@ -554,7 +548,8 @@ gboolean on_second(gpointer data) {
       std::printf(", latency %.0f ms (max %.0f)", median(latency),
                   *std::max_element(latency.begin(), latency.end()));
     std::printf("; frame %" G_GUINT64_FORMAT " of %d, %" G_GUINT64_FORMAT " lost\n",
-                s.decoded.empty() ? decoded_total : s.decoded.back() + 1, b->options.frames, lost);
+                s.decoded.empty() ? decoded_total : s.decoded.back().frame + 1, b->options.frames,
+                lost);
   } else {
     std::printf("  %3d s: waiting (%" G_GUINT64_FORMAT " frames decoded, %" G_GUINT64_FORMAT
                 " originals)\n",
@@ -590,9 +585,7 @@ bool start_site_a(SiteB* b, const char* self, GPid& pid, int& report_fd) {
   int fds[2];
   if (pipe(fds) != 0)
     return false;
-  Options child = b->options;
-  child.report_fd = 3;
-  std::vector<std::string> args = site_a_arguments(child);
+  std::vector<std::string> args = site_a_arguments(b->options);
   args.insert(args.begin(), self);
   args.insert(args.end(), {"--report-fd", "3"});
   std::vector<char*> argv;

@@ -2,6 +2,8 @@
 // process of the same program, pipelines/ti-demo-site-a.cpp).
 #pragma once
 
+#include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -32,6 +34,14 @@ struct Options {
   bool site_a = false;  // this process is site A (started by site B)
   int report_fd = -1;   // site A writes its per-frame reports there
 };
+
+// CLOCK_MONOTONIC in ns: one clock for both processes, so that site B can take site A's times
+// from its own.
+inline std::int64_t monotonic_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 // Parses the command line; prints the usage and returns false when it does not hold.
 bool parse_options(int argc, char** argv, Options& o);
