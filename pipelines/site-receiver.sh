@@ -8,7 +8,9 @@
 # These are the elements rtpbin would hold (rtpsession, rtpssrcdemux, rtpjitterbuffer,
 # rtpptdemux), spelled out so that rtprtxreceive can sit between the session and the jitter
 # buffer: rtpbin takes it only from code (its request-aux-receiver signal; ti-demo does that).
-# With TI_RTX=0 the receiver is a plain rtpbin without retransmission.
+# The session may spend up to 64 kB/s on RTCP (rtcp-fraction), so that it sends each request
+# for a lost packet at once instead of with its next report, 0.7 s later by default. With TI_RTX=0
+# the receiver is a plain rtpbin without retransmission.
 #
 # Usage: pipelines/site-receiver.sh [SENDER] [PORT]
 #   SENDER  the sending site, for the RTCP reports (default 127.0.0.1)
@@ -43,7 +45,7 @@ if [ "${TI_RTX:-1}" = 0 ]; then
     rb. ! $output
 fi
 # shellcheck disable=SC2086 # the pipeline pieces are meant to split into words
-exec gst-launch-1.0 rtpsession name=s rtp-profile=avpf \
+exec gst-launch-1.0 rtpsession name=s rtp-profile=avpf rtcp-fraction=64000 \
   $input ! s.recv_rtp_sink \
   s.recv_rtp_src ! rtprtxreceive payload-type-map=application/x-rtp-pt-map,96=\(uint\)97 ! \
   rtpssrcdemux ! rtpjitterbuffer latency="$latency" do-retransmission=true rtx-next-seqnum=false ! rtpptdemux ! \

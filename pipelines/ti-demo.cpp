@@ -21,7 +21,7 @@
 //
 // Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--body B] [--seed S]
 //                [--truth] [--residual-level L] [--key-frame-interval K] [--port P] [--loss F]
-//                [--latency MS] [--no-rtx] [--window | --no-window]
+//                [--latency MS] [--max-freeze MS] [--no-rtx] [--window | --no-window]
 #include <gst/app/gstappsink.h>
 #include <gst/app/gstappsrc.h>
 #include <gst/gst.h>
@@ -81,6 +81,8 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.loss = std::atof(v);
     } else if (a == "--latency" && (v = value())) {
       o.latency_ms = std::atoi(v);
+    } else if (a == "--max-freeze" && (v = value())) {
+      o.max_freeze_ms = std::atoi(v);
     } else if (a == "--no-rtx") {
       o.rtx = false;
     } else if (a == "--window") {
@@ -96,7 +98,7 @@ bool parse_options(int argc, char** argv, Options& o) {
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
                    "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth] "
                    "[--residual-level 0..100] [--key-frame-interval K] [--port P] [--loss F] "
-                   "[--latency MS] [--no-rtx] [--window|--no-window]\n");
+                   "[--latency MS] [--max-freeze MS] [--no-rtx] [--window|--no-window]\n");
       return false;
     }
   }
@@ -198,6 +200,10 @@ struct SiteB {
   std::map<std::uint64_t, GstSample*> originals;  // waiting for their decoded frame
   std::map<std::uint64_t, GstSample*> decoded;    // waiting for their original
   std::uint64_t originals_received = 0, decoded_received = 0, paired = 0, lost = 0;
+  // The longest run of frames that did not arrive between two that did (or before the first):
+  // how long the picture stood still.
+  std::int64_t last_decoded = -1;
+  std::uint64_t longest_gap = 0;
   bool original_caps_set = false, decoded_caps_set = false;
   bool originals_ended = false;
   Second second;
@@ -273,6 +279,9 @@ GstFlowReturn on_decoded(GstAppSink* sink, gpointer data) {
   std::lock_guard<std::mutex> g(b->lock);
   ++b->decoded_received;
   b->second.decoded.push_back({n, now});
+  if (std::int64_t(n) > b->last_decoded + 1)
+    b->longest_gap = std::max(b->longest_gap, n - std::uint64_t(b->last_decoded + 1));
+  b->last_decoded = std::max(b->last_decoded, std::int64_t(n));
   // Frames before this one that were not decoded are lost.
   while (!b->originals.empty() && b->originals.begin()->first < n) {
     gst_sample_unref(b->originals.begin()->second);
@@ -379,6 +388,16 @@ GstElement* receiver_pipeline(const Options& o) {
     std::fprintf(stderr, "ti-demo: cannot link site B's rtpbin\n");
     gst_object_unref(pipeline);
     return nullptr;
+  }
+  // Requests for lost packets (RTCP NACK) go out early only once per regular RTCP interval,
+  // which rtpsession derives from the RTCP bandwidth (a share of the RTP rate: about 0.7 s here).
+  // A request helps only within the jitter buffer's latency, so the receiver may report every
+  // 10 ms: 64 kB/s of RTCP at most, a few kbit/s in practice.
+  GstElement* session = nullptr;
+  g_signal_emit_by_name(rb, "get-session", 0u, &session);
+  if (session) {
+    g_object_set(session, "rtcp-fraction", 64000.0, nullptr);
+    gst_object_unref(session);
   }
   // The stream's pad appears with its first packet.
   g_signal_connect(
@@ -729,6 +748,13 @@ int run_site_b(const Options& o, const char* self) {
   std::printf("summary: site A coded %zu frames (%d key frames), site B decoded %" G_GUINT64_FORMAT
               " (%" G_GUINT64_FORMAT " lost, %" G_GUINT64_FORMAT " key frame requests) in %.1f s\n",
               coded, keys, b.decoded_received, b.lost, b.key_requests, seconds);
+  // The frames after the last one decoded count too (all of them when none was).
+  if (coded > std::size_t(b.last_decoded + 1))
+    b.longest_gap = std::max<std::uint64_t>(b.longest_gap, coded - std::size_t(b.last_decoded + 1));
+  const double freeze_ms = 1e3 * double(b.longest_gap) / kFrameRate;
+  std::printf("  longest run of frames that did not arrive: %" G_GUINT64_FORMAT
+              " (the picture stood still for %.0f ms)\n",
+              b.longest_gap, freeze_ms);
   if (coded)
     std::printf("  stream: %.1f kB per frame, ratio %.0f:1, %.0f kbit/s at %d frames/s\n",
                 bytes / double(coded) / 1e3, bytes > 0 ? raw / bytes : 0.0,
@@ -750,6 +776,11 @@ int run_site_b(const Options& o, const char* self) {
               std::uintmax_t(video_bytes));
   if (!b.ok) {
     std::fprintf(stderr, "ti-demo: %s\n", b.error.c_str());
+    return 1;
+  }
+  if (o.max_freeze_ms > 0 && freeze_ms > o.max_freeze_ms) {
+    std::fprintf(stderr, "ti-demo: the picture stood still for %.0f ms, more than %d ms\n",
+                 freeze_ms, o.max_freeze_ms);
     return 1;
   }
   // Without loss every frame must arrive; with loss, at least some.

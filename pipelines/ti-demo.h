@@ -27,12 +27,13 @@ struct Options {
   // The transport between the sites, all on 127.0.0.1: RTP to `port`, RTCP to port + 1, RTCP
   // back to site A on port + 5, the original clouds (for the measurement only) on port + 10.
   int port = 5400;
-  double loss = 0;      // fraction of RTP packets site B drops on purpose
-  int latency_ms = 40;  // site B's jitter buffer
-  bool rtx = true;      // retransmission (RFC 4588) of lost packets
-  int window = -1;      // -1: when a display exists; 0: never; 1: always
-  bool site_a = false;  // this process is site A (started by site B)
-  int report_fd = -1;   // site A writes its per-frame reports there
+  double loss = 0;        // fraction of RTP packets site B drops on purpose
+  int latency_ms = 150;   // site B's jitter buffer
+  bool rtx = true;        // retransmission (RFC 4588) of lost packets
+  int max_freeze_ms = 0;  // fail when the picture stands still longer (0: never)
+  int window = -1;        // -1: when a display exists; 0: never; 1: always
+  bool site_a = false;    // this process is site A (started by site B)
+  int report_fd = -1;     // site A writes its per-frame reports there
 };
 
 // CLOCK_MONOTONIC in ns: one clock for both processes, so that site B can take site A's times

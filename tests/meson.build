@@ -240,4 +240,10 @@ test('demo', ti_demo,
   args: ['--frames', '8', '--port', '24400', '--no-window',
     '--out', meson.current_build_dir() / 'demo-test'],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
-
+# The same with the studio's true depth and 5 % of the RTP packets dropped on purpose at site B:
+# retransmissions and key frames must bring the picture back (the target is 300 ms; the test
+# allows 1 s, for a loaded machine).
+test('demo-loss', ti_demo,
+  args: ['--frames', '45', '--truth', '--loss', '0.05', '--max-freeze', '1000', '--port', '24420',
+    '--no-window', '--out', meson.current_build_dir() / 'demo-loss-test'],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)

@@ -7,7 +7,9 @@
  * buffer (delta frames flagged DELTA_UNIT); config units become config frames flagged HEADER,
  * which tiskeldec checks.
  *
- * On a lost packet (a gap in the sequence numbers, or DISCONT) the partial frame is dropped, and
+ * On a lost packet (a gap in the sequence numbers; DISCONT alone is not one, since
+ * rtpjitterbuffer also sets it on a retransmitted packet that came after all) the partial frame
+ * is dropped, and
  * so is a frame whose number shows a frame missing before it; then delta frames are dropped until
  * a key frame is complete, and an upstream force-key-unit event asks for one, again every second
  * of stream time while none comes. Inside rtpbin with the AVPF profile and `rtcp-fb-nack-pli` in
@@ -83,12 +85,13 @@ static void ask_for_key_frame(TiRtpSkelDepay* self, const std::string& why) {
 static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBuffer* rtp) {
   auto* self = TI_RTP_SKEL_DEPAY(depay);
   Impl& impl = *self->impl;
-  // A gap in the sequence numbers, whether or not the base class saw it.
+  // Only a gap in the sequence numbers breaks a unit. DISCONT on a packet that follows the last
+  // one is no loss: rtpjitterbuffer sets it after a packet it gave up on and then, retransmitted,
+  // received after all.
   const guint16 seq = gst_rtp_buffer_get_seq(rtp);
-  const bool gap = impl.have_seq && seq != guint16(impl.last_seq + 1);
+  const bool discont = impl.have_seq && seq != guint16(impl.last_seq + 1);
   impl.have_seq = true;
   impl.last_seq = seq;
-  const bool discont = gap || GST_BUFFER_IS_DISCONT(rtp->buffer);
   const auto* payload = static_cast<const std::uint8_t*>(gst_rtp_buffer_get_payload(rtp));
   const std::size_t size = gst_rtp_buffer_get_payload_len(rtp);
   ti::rtp::ReassemblyResult result =
