@@ -167,6 +167,7 @@ ti_gst_lib = static_library('ti_gst',
   'gst/skeleton_meta.cpp',
   'gst/meta_copy.cpp',
   'gst/skeleton_source.cpp',
+  'gst/rtp_receiver.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep],
   pic: true)

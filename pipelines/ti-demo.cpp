@@ -44,6 +44,7 @@
 #include <string>
 #include <vector>
 
+#include "gst/rtp_receiver.h"
 #include "ti-demo.h"
 
 extern char** environ;
@@ -304,110 +305,46 @@ void on_originals_eos(GstAppSink*, gpointer data) {
   b->originals_ended = true;
 }
 
-// The receiving rtpbin's auxiliary receiver: rtprtxreceive turns RFC 4588 retransmissions (payload
-// type 97) back into the packets they repeat (96).
-GstElement* make_rtx_receiver(GstElement*, guint session, gpointer) {
-  GstElement* bin = gst_bin_new(nullptr);
-  GstElement* rtx = gst_element_factory_make("rtprtxreceive", nullptr);
-  if (!rtx) {
-    gst_object_unref(bin);
+// Site B's receiving pipeline: the RTP receiver (lib/gst/rtp_receiver.h), the depayloader and
+// the decoder, and the originals over TCP.
+GstElement* receiver_pipeline(const Options& o) {
+  ti::gst::RtpReceiverSettings settings;
+  settings.port = o.port;
+  settings.latency_ms = o.latency_ms;
+  settings.retransmission = o.rtx;
+  settings.drop_probability = o.loss;
+  std::string error;
+  GstElement* rtp = ti::gst::make_rtp_receiver(settings, error);
+  if (!rtp) {
+    std::fprintf(stderr, "ti-demo: site B cannot receive: %s\n", error.c_str());
     return nullptr;
   }
-  GstStructure* map =
-      gst_structure_new("application/x-rtp-pt-map", "96", G_TYPE_UINT, 97u, nullptr);
-  g_object_set(rtx, "payload-type-map", map, nullptr);
-  gst_structure_free(map);
-  gst_bin_add(GST_BIN(bin), rtx);
-  const std::string sink = "sink_" + std::to_string(session),
-                    src = "src_" + std::to_string(session);
-  GstPad* pad = gst_element_get_static_pad(rtx, "sink");
-  gst_element_add_pad(bin, gst_ghost_pad_new(sink.c_str(), pad));
-  gst_object_unref(pad);
-  pad = gst_element_get_static_pad(rtx, "src");
-  gst_element_add_pad(bin, gst_ghost_pad_new(src.c_str(), pad));
-  gst_object_unref(pad);
-  return bin;
-}
-
-// Site B's receiving pipeline. rtpbin asks for its auxiliary receiver (rtprtxreceive) when a
-// receiving pad is requested, so it is made here, its signal connected, before any pad is linked;
-// the rest comes from descriptions.
-GstElement* receiver_pipeline(const Options& o) {
-  const std::string caps =
-      "application/x-rtp,media=application,clock-rate=90000,encoding-name=X-TI-SKEL,payload=96,"
-      "rtcp-fb-nack-pli=(boolean)true";
-  std::ostringstream rtp_in, rtcp_in, rtcp_out, originals;
-  rtp_in << "udpsrc port=" << o.port << " caps=\"" << caps
-         << "\" buffer-size=4194304 ! identity name=loss drop-probability=" << o.loss;
-  rtcp_in << "udpsrc port=" << o.port + 1;
-  rtcp_out << "udpsink host=127.0.0.1 port=" << o.port + 5 << " sync=false async=false";
-  originals << "tcpserversrc host=127.0.0.1 port=" << o.port + 10
-            << " ! gdpdepay ! appsink name=originals sync=false";
+  GstElement* pipeline = gst_pipeline_new("site-b");
+  gst_bin_add(GST_BIN(pipeline), rtp);
   const std::string decode =
       "rtptiskeldepay name=depay ! tiskeldec name=dec ! appsink name=decoded sync=false";
-  GstElement* pipeline = gst_pipeline_new("site-b");
-  GstElement* rb = gst_element_factory_make("rtpbin", "rb");
-  if (!rb) {
-    std::fprintf(stderr, "ti-demo: no rtpbin (gstreamer1.0-plugins-good)\n");
-    gst_object_unref(pipeline);
-    return nullptr;
-  }
-  g_object_set(rb, "latency", guint(o.latency_ms), "do-retransmission", gboolean(o.rtx), nullptr);
-  gst_util_set_object_arg(G_OBJECT(rb), "rtp-profile", "avpf");
-  if (o.rtx)
-    g_signal_connect(rb, "request-aux-receiver", G_CALLBACK(make_rtx_receiver), nullptr);
-  // Ask again only for packets known to be missing (a gap), not for the next packet as soon as
-  // it is later than the stream's pace: site A is late now and then (its CPU is shared), and the
-  // jitter buffer would call such a packet lost and drop it when it comes.
-  g_signal_connect(rb, "new-jitterbuffer",
-                   G_CALLBACK(+[](GstElement*, GstElement* jb, guint, guint, gpointer) {
-                     g_object_set(jb, "rtx-next-seqnum", FALSE, nullptr);
-                   }),
-                   nullptr);
-  gst_bin_add(GST_BIN(pipeline), rb);
-  GstElement* parts[5] = {};
-  const std::string descriptions[5] = {rtp_in.str(), rtcp_in.str(), rtcp_out.str(), decode,
-                                       originals.str()};
-  for (int i = 0; i < 5; ++i) {
+  const std::string originals = "tcpserversrc host=127.0.0.1 port=" + std::to_string(o.port + 10) +
+                                " ! gdpdepay ! appsink name=originals sync=false";
+  GstElement* parts[2] = {};
+  int i = 0;
+  for (const std::string& d : {decode, originals}) {
     GError* err = nullptr;
-    parts[i] = gst_parse_bin_from_description(descriptions[i].c_str(), TRUE, &err);
+    parts[i] = gst_parse_bin_from_description(d.c_str(), TRUE, &err);
     if (!parts[i] || err) {
-      std::fprintf(stderr, "ti-demo: cannot build site B's '%s': %s\n", descriptions[i].c_str(),
+      std::fprintf(stderr, "ti-demo: cannot build site B's '%s': %s\n", d.c_str(),
                    err ? err->message : "?");
       if (err)
         g_error_free(err);
       gst_object_unref(pipeline);
       return nullptr;
     }
-    gst_bin_add(GST_BIN(pipeline), parts[i]);
+    gst_bin_add(GST_BIN(pipeline), parts[i++]);
   }
-  const bool linked = gst_element_link_pads(parts[0], "src", rb, "recv_rtp_sink_0") &&
-                      gst_element_link_pads(parts[1], "src", rb, "recv_rtcp_sink_0") &&
-                      gst_element_link_pads(rb, "send_rtcp_src_0", parts[2], "sink");
-  if (!linked) {
-    std::fprintf(stderr, "ti-demo: cannot link site B's rtpbin\n");
+  if (!gst_element_link(rtp, parts[0])) {
+    std::fprintf(stderr, "ti-demo: cannot link site B's receiver to the depayloader\n");
     gst_object_unref(pipeline);
     return nullptr;
   }
-  // Requests for lost packets (RTCP NACK) go out early only once per regular RTCP interval,
-  // which rtpsession derives from the RTCP bandwidth (a share of the RTP rate: about 0.7 s here).
-  // A request helps only within the jitter buffer's latency, so the receiver may report every
-  // 10 ms: 64 kB/s of RTCP at most, a few kbit/s in practice.
-  GstElement* session = nullptr;
-  g_signal_emit_by_name(rb, "get-session", 0u, &session);
-  if (session) {
-    g_object_set(session, "rtcp-fraction", 64000.0, nullptr);
-    gst_object_unref(session);
-  }
-  // The stream's pad appears with its first packet.
-  g_signal_connect(
-      rb, "pad-added", G_CALLBACK(+[](GstElement*, GstPad* pad, gpointer decode) {
-        GstPad* sink = gst_element_get_static_pad(GST_ELEMENT(decode), "sink");
-        if (g_str_has_prefix(GST_PAD_NAME(pad), "recv_rtp_src_") && !gst_pad_is_linked(sink))
-          gst_pad_link(pad, sink);
-        gst_object_unref(sink);
-      }),
-      parts[3]);
   return pipeline;
 }
 

@@ -123,6 +123,49 @@ TEST(RtpSkel, FramesRoundTripAtEveryMtuWithTheConfigBeforeKeyFrames) {
     gst_buffer_unref(f);
 }
 
+// rtpjitterbuffer flags DISCONT on a packet it had given up on and then received, retransmitted,
+// after all: with consecutive sequence numbers that is no loss, and the frame comes out whole. A
+// real gap (a packet missing) still drops it.
+TEST(RtpSkel, DiscontWithoutASequenceGapKeepsTheFrame) {
+  std::vector<GstBuffer*> frames = encoded(1, 1);
+  for (const bool skip_one : {false, true}) {
+    GstHarness* pay = gst_harness_new("rtptiskelpay");
+    gst_util_set_object_arg(G_OBJECT(pay->element), "mtu", "200");
+    gst_harness_set_src_caps_str(pay, "application/x-ti-skel, framerate=(fraction)15/1");
+    ASSERT_EQ(gst_harness_push(pay, gst_buffer_ref(frames[0])), GST_FLOW_OK);
+    std::vector<Packet> packets = pull_packets(pay);
+    ASSERT_GT(packets.size(), 6u);
+    GstHarness* depay = depayloader();
+    for (std::size_t i = 0; i < packets.size(); ++i) {
+      GstBuffer* b = packets[i].buffer;
+      if (i == packets.size() / 2) {
+        if (skip_one) {
+          gst_buffer_unref(b);
+          continue;
+        }
+        b = gst_buffer_make_writable(b);
+        GST_BUFFER_FLAG_SET(b, GST_BUFFER_FLAG_DISCONT);
+      }
+      ASSERT_EQ(gst_harness_push(depay, b), GST_FLOW_OK);
+    }
+    std::vector<Bytes> got;
+    while (GstBuffer* b = gst_harness_try_pull(depay)) {
+      if (!GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_HEADER))
+        got.push_back(ti::test::buffer_bytes(b));
+      gst_buffer_unref(b);
+    }
+    if (skip_one) {
+      EXPECT_TRUE(got.empty()) << "a frame with a packet missing came out";
+    } else {
+      ASSERT_EQ(got.size(), 1u);
+      EXPECT_EQ(got[0], ti::test::buffer_bytes(frames[0]));
+    }
+    gst_harness_teardown(pay);
+    gst_harness_teardown(depay);
+  }
+  gst_buffer_unref(frames[0]);
+}
+
 // Drops the packets numbered in `lose` (counted from the first packet the probe sees), whether
 // they come alone or in buffer lists (one per frame, from the payloader).
 struct Loss {
