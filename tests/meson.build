@@ -233,6 +233,12 @@ if benchmark_dep.found()
     args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
 endif
 
+# Codec and transport latency and loss recovery (the site-to-site targets); a plain program.
+bench_site_latency = executable('bench_site_latency', 'bench/bench_site_latency.cpp',
+  dependencies: [ti_gst_dep, gst_dep, gst_app_dep])
+benchmark('site-latency', bench_site_latency, env: test_env, depends: gstteleimmersion,
+  timeout: 900)
+
 # The main job itself, small: two sites (two processes) over RTP on 127.0.0.1; site A's studio ->
 # depth -> fusion -> PLY files (read back and checked) and -> encoder -> RTP; site B's RTP ->
 # decoder -> measurement and the side-by-side video. Every frame must arrive and be measured.
