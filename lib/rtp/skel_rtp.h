@@ -87,7 +87,8 @@ struct ReassemblyStats {
 // anywhere), and asks for one as soon as it has to drop something.
 class SkelReassembler {
  public:
-  static constexpr std::uint32_t kKeyRequestInterval = kSkelClockRate;  // 1 s
+  // A third of a second: a requested key frame has arrived, repaired, by then, or it will not.
+  static constexpr std::uint32_t kKeyRequestInterval = kSkelClockRate / 3;
 
   // One RTP packet's payload and timestamp; `discont` when packets may be missing just before it
   // (a gap in the sequence numbers, or a DISCONT buffer).

@@ -9,12 +9,12 @@
  *
  * On a lost packet (a gap in the sequence numbers; DISCONT alone is not one, since
  * rtpjitterbuffer also sets it on a retransmitted packet that came after all) the partial frame
- * is dropped, and
- * so is a frame whose number shows a frame missing before it; then delta frames are dropped until
- * a key frame is complete, and an upstream force-key-unit event asks for one, again every second
- * of stream time while none comes. Inside rtpbin with the AVPF profile and `rtcp-fb-nack-pli` in
- * the caps, that event becomes an RTCP PLI that reaches the remote encoder. The first frame after
- * dropped ones is flagged DISCONT. A malformed packet is dropped with a warning.
+ * is dropped, and so is a frame whose number shows a frame missing before it; then delta frames
+ * are dropped until a key frame is complete, and an upstream force-key-unit event asks for one,
+ * again every third of a second of stream time while none comes. Inside rtpbin with the AVPF
+ * profile and `rtcp-fb-nack-pli` in the caps, that event becomes an RTCP PLI that reaches the
+ * remote encoder. The first frame after dropped ones is flagged DISCONT. A malformed packet is
+ * dropped with a warning.
  *
  * ## Example pipeline
  * |[

@@ -242,7 +242,7 @@ TEST(SkelReassembler, AKeyFrameAfterALostFrameAsksForNothing) {
   EXPECT_FALSE(r.waiting_for_key_frame());
 }
 
-TEST(SkelReassembler, AsksAgainEverySecondAndConfigsPassWhileWaiting) {
+TEST(SkelReassembler, AsksAgainEveryThirdOfASecondAndConfigsPassWhileWaiting) {
   SkelReassembler r;
   const Bytes delta = random_bytes(3000, 9), config = random_bytes(200, 10);
   std::size_t requests = 0, configs = 0;
@@ -261,8 +261,8 @@ TEST(SkelReassembler, AsksAgainEverySecondAndConfigsPassWhileWaiting) {
   }
   EXPECT_EQ(configs, 40u);
   EXPECT_TRUE(r.waiting_for_key_frame());
-  // Frames 0, 15 and 30: at once, then each 90,000 ticks.
-  EXPECT_EQ(requests, 3u);
+  // Frames 0, 5, 10, ..., 35: at once, then each 30,000 ticks.
+  EXPECT_EQ(requests, 8u);
   // A key frame ends the wait.
   const Bytes key = random_bytes(4000, 11);
   std::size_t passed = 0;
