@@ -348,7 +348,29 @@ GstElement* receiver_pipeline(const Options& o) {
   return pipeline;
 }
 
-std::string measure_line(const fs::path& video, bool window) {
+bool have_element(const char* name) {
+  GstElementFactory* f = gst_element_factory_find(name);
+  if (f)
+    gst_object_unref(f);
+  return f != nullptr;
+}
+
+// The window's sink for the display there is: waylandsink on Wayland, ximagesink (or
+// glimagesink) on X11, named rather than left to autovideosink, which on some machines tries
+// DirectFB first and crashes in it. Empty without a display or a sink for it.
+std::string window_sink() {
+  const char* w = std::getenv("WAYLAND_DISPLAY");
+  if (w && *w && have_element("waylandsink"))
+    return "waylandsink";
+  const char* x = std::getenv("DISPLAY");
+  if (x && *x)
+    for (const char* sink : {"ximagesink", "glimagesink"})
+      if (have_element(sink))
+        return sink;
+  return "";
+}
+
+std::string measure_line(const fs::path& video, const std::string& window) {
   std::ostringstream s;
   s << "appsrc name=original format=time max-bytes=0 ! tee name=ot"
     << " appsrc name=decoded format=time max-bytes=0 ! tee name=dt"
@@ -363,9 +385,9 @@ std::string measure_line(const fs::path& video, bool window) {
     << " height=" << kViewHeight << " ! mix.sink_1"
     << " vt. ! queue ! x264enc speed-preset=ultrafast tune=zerolatency key-int-max=30 ! mp4mux !"
     << " filesink location=\"" << video.string() << "\"";
-  if (window)
-    s << " vt. ! queue leaky=downstream max-size-buffers=2 ! videoconvert ! autovideosink "
-         "sync=false";
+  if (!window.empty())
+    s << " vt. ! queue leaky=downstream max-size-buffers=2 ! videoconvert ! " << window
+      << " sync=false";
   return s.str();
 }
 
@@ -531,12 +553,6 @@ gboolean on_second(gpointer data) {
   return G_SOURCE_CONTINUE;
 }
 
-bool has_display() {
-  const char* x = std::getenv("DISPLAY");
-  const char* w = std::getenv("WAYLAND_DISPLAY");
-  return (x && *x) || (w && *w);
-}
-
 bool start_site_a(SiteB* b, const char* self, GPid& pid, int& report_fd) {
   int fds[2];
   if (pipe(fds) != 0)
@@ -587,7 +603,10 @@ int run_site_b(const Options& o, const char* self) {
   fs::create_directories(o.out, ec);
   const fs::path video = o.out / "side-by-side.mp4";
   fs::remove(video, ec);
-  const bool window = o.window == 1 || (o.window < 0 && has_display());
+  // --window without a display found: whatever autovideosink finds.
+  std::string window = o.window == 0 ? "" : window_sink();
+  if (window.empty() && o.window == 1)
+    window = "autovideosink";
   std::printf(
       "ti-demo: two sites on this machine over UDP on 127.0.0.1 (RTP port %d, RTCP %d and %d)%s; "
       "site B's jitter buffer %d ms%s\n",
@@ -644,7 +663,7 @@ int run_site_b(const Options& o, const char* self) {
   g_timeout_add(1000, on_second, &b);
   b.start_ns = monotonic_ns();
   std::printf("site B: receiving, decoding and measuring; site A started (process %d)%s\n",
-              int(pid), window ? "; the window shows original | decoded" : "");
+              int(pid), window.empty() ? "" : "; the window shows original | decoded");
   std::fflush(stdout);
   g_main_loop_run(b.loop);
 

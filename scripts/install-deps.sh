@@ -11,6 +11,8 @@ packages=(
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-bad gstreamer1.0-plugins-ugly gstreamer1.0-libav
+  # the main job's window on X11 (ximagesink)
+  gstreamer1.0-x
   # libraries used by lib/
   libeigen3-dev libopencv-dev libpcl-dev zlib1g-dev libturbojpeg0-dev libpng-dev
   # nearest-neighbour search (k-d tree) for the quality metrics
