@@ -110,4 +110,44 @@ Framerate parse_framerate(const GstCaps* caps) {
   return framerate_of(single_structure(caps));
 }
 
+void set_cloud_views(GstCaps* caps, const std::vector<core::Camera>& views) {
+  for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
+    GstStructure* s = gst_caps_get_structure(caps, i);
+    if (views.empty()) {
+      gst_structure_remove_field(s, "views");
+      continue;
+    }
+    GValue array = G_VALUE_INIT;
+    g_value_init(&array, GST_TYPE_ARRAY);
+    for (const core::Camera& c : views) {
+      GValue v = G_VALUE_INIT;
+      g_value_init(&v, G_TYPE_STRING);
+      g_value_set_string(&v, format_calibration(c).c_str());
+      gst_value_array_append_and_take_value(&array, &v);
+    }
+    gst_structure_take_value(s, "views", &array);
+  }
+}
+
+std::vector<core::Camera> parse_cloud_views(const GstCaps* caps) {
+  const GstStructure* s = single_structure(caps);
+  std::vector<core::Camera> views;
+  const GValue* value = gst_structure_get_value(s, "views");
+  if (!value)
+    return views;
+  if (!GST_VALUE_HOLDS_ARRAY(value))
+    throw core::Error("caps field 'views' is not an array of calibration strings");
+  for (guint i = 0; i < gst_value_array_get_size(value); ++i) {
+    const GValue* v = gst_value_array_get_value(value, i);
+    if (!G_VALUE_HOLDS_STRING(v) || !g_value_get_string(v))
+      throw core::Error("caps field 'views', element " + std::to_string(i) + ": not a string");
+    try {
+      views.push_back(parse_calibration(g_value_get_string(v)));
+    } catch (const core::Error& e) {
+      throw core::Error("caps field 'views', element " + std::to_string(i) + ": " + e.what());
+    }
+  }
+  return views;
+}
+
 }  // namespace ti::gst

@@ -11,6 +11,7 @@
 #include <gst/gst.h>
 
 #include <string>
+#include <vector>
 
 #include "core/rig.h"
 
@@ -42,6 +43,14 @@ GstCaps* cluster_caps_as(const GstCaps* caps, const char* media_type, GstCaps* f
 GstCaps* make_framed_caps(const char* media_type, Framerate framerate);
 // Framerate of fixed caps; 0/1 when the field is absent. Throws core::Error on a wrong type.
 Framerate parse_framerate(const GstCaps* caps);
+
+// The cameras that saw a cloud (each cluster's reference camera), in application/x-ti-cloud's
+// optional `views` field: an array of calibration strings (docs/media-types.md). The tracker's
+// free-space term needs them. Setting an empty list removes the field.
+void set_cloud_views(GstCaps* caps, const std::vector<core::Camera>& views);
+// The `views` of fixed caps; empty when the field is absent. Throws core::Error when it is not an
+// array of strings or a calibration does not parse (naming the element at fault).
+std::vector<core::Camera> parse_cloud_views(const GstCaps* caps);
 
 // Name of the calibration field of a role: "calib-reference", ...
 std::string calibration_field(core::CameraRole role);

@@ -10,7 +10,9 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "core/camera.h"
 #include "core/skeleton.h"
 #include "skeleton/tracker.h"
 
@@ -40,12 +42,11 @@ FirstPose first_pose(const SkeletonFiles& files, GstBuffer* buffer);
 enum class RadiiSource { kAuto, kSkeleton, kMeasure };
 
 // A tracker for `first`, initialised on `cloud` at t_s, measuring the radii when asked (kAuto:
-// for a BVH skeleton, which has none). `first.skeleton` becomes the tracker's (with the measured
-// radii). Throws core::Error.
-std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(FirstPose& first,
-                                                            const core::PointCloud& cloud,
-                                                            double t_s,
-                                                            skeleton::TrackerOptions options,
-                                                            RadiiSource radii, bool bvh);
+// for a BVH skeleton, which has none), with the cameras that saw the clouds (`views`, from the
+// caps: parse_cloud_views; none without them) for its free-space term. `first.skeleton` becomes
+// the tracker's (with the measured radii). Throws core::Error.
+std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
+    FirstPose& first, const core::PointCloud& cloud, double t_s, skeleton::TrackerOptions options,
+    RadiiSource radii, bool bvh, const std::vector<core::Camera>& views = {});
 
 }  // namespace ti::gst

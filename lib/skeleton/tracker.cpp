@@ -166,12 +166,13 @@ double charged(const Match& m, double r, double slack_m) {
 // (the Huber cost of the coarse reach); a sampled model point with nothing observed near it
 // costs `uncovered`, times its reliability.
 struct Costs {
-  double delta, unmatched, slack, uncovered;
+  double delta, unmatched, slack, uncovered, free;
   explicit Costs(const TrackerOptions& o)
       : delta(o.huber_m),
         unmatched(huber(o.model.coarse_reach_m, o.huber_m)),
         slack(o.slack_m),
-        uncovered(o.uncovered_fraction * unmatched) {}
+        uncovered(o.uncovered_fraction * unmatched),
+        free(o.free_space_fraction * unmatched) {}
 
   double charged_cost(const Match& m, const std::vector<PosedLink>& links, double rc) const {
     const double w = links[m.a].weight[m.k];
@@ -195,17 +196,24 @@ Vector6d plane_row(const Eigen::Vector3f& y, const Eigen::Vector3d& n) {
   return v;
 }
 
-// What the sampled model points of `links` that have no point of the cloud near them cost, each
-// `cost` times its reliability.
+// What the sampled model points of `links` cost where the frame says they should not be: each
+// where a view saw through it (`free_space`, when it has views) costs `costs.free`, else each with
+// no point of the cloud near it `costs.uncovered`, times its reliability. With `support`, only
+// points matched to the model point's own link count as near.
 double uncovered_cost(const std::vector<PosedLink>& links, const OccupancyGrid& occupied,
-                      double cost) {
-  if (!(cost > 0))
+                      const SupportGrid* support, FreeSpace& free_space, const Costs& costs) {
+  const bool use_free = costs.free > 0 && free_space.has_views();
+  if (!(costs.uncovered > 0) && !use_free)
     return 0;
   double e = 0;
   for (const PosedLink& pl : links)
-    for (const std::uint32_t k : pl.surface->sample)
-      if (!occupied.near(pl.r * pl.surface->points[k] + pl.t))
-        e += cost * double(pl.weight[k]);
+    for (const std::uint32_t k : pl.surface->sample) {
+      const Eigen::Vector3f p = pl.r * pl.surface->points[k] + pl.t;
+      if (use_free && free_space.free(p))
+        e += costs.free * double(pl.weight[k]);
+      else if (support ? !support->supported(p, pl.link) : !occupied.near(p))
+        e += costs.uncovered * double(pl.weight[k]);
+    }
   return e;
 }
 
@@ -231,13 +239,17 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
       !(options_.reliability_deadzone_m >= 0) || !(options_.reliability_scale_m > 0) ||
       !(options_.reliability_support >= 0) ||
       !(options_.torso_max_angle_deg >= 0 && options_.torso_max_angle_deg <= 180) ||
-      !(options_.uncovered_fraction >= 0 && options_.uncovered_fraction <= 1))
+      !(options_.uncovered_fraction >= 0 && options_.uncovered_fraction <= 1) ||
+      !(options_.free_space_fraction >= 0 && options_.free_space_fraction <= 1) ||
+      options_.refine_interval < 0 || !(options_.refine_voxel_m > 0) ||
+      !(options_.refine_radius_m > 0) || !(options_.refine_max_count >= 1))
     throw core::Error(
         "tracker: invalid options (voxel, Huber, RMS limits and reliability scale must be "
         "positive, slack, dead zone, iterations and counts not negative, the fractions and rates "
         "in [0, 1], the torso limit in [0, 180] degrees)");
   if (options_.measure_radii)
     check_radius_options(options_.radii);
+  check_free_space_options(options_.free_space);
   const int n = skeleton_.size();
   depth_.assign(std::size_t(n), 0);
   chain_.resize(std::size_t(n));
@@ -319,6 +331,8 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
                        pass.matched ? std::sqrt(pass.sum_r2 / double(pass.matched)) : 0);
   good_ = {pose, t_s};
   reference_ = pose;
+  observed_.assign(model_->links.size(), {});
+  good_frames_ = 0;
   have_previous_ = false;
   state_ = TrackState::kTracking;
   q_labels_.clear();
@@ -372,7 +386,15 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     out.S[ac.link].selfadjointView<Eigen::Upper>().rankUpdate(v, w);
     out.g[ac.link] += (w * r) * v;
   }
-  out.error += uncovered_cost(active, occupied_, costs.uncovered);
+  if (options_.exclusive_support) {
+    for (std::size_t i = 0; i < q.size(); ++i)
+      support_.mark(i, out.labels[i]);
+    out.error += uncovered_cost(active, occupied_, &support_, free_space_, costs);
+    for (std::size_t i = 0; i < q.size(); ++i)
+      support_.clear(i);
+  } else {
+    out.error += uncovered_cost(active, occupied_, nullptr, free_space_, costs);
+  }
   if (accumulate)
     for (Matrix6d& s : out.S)
       s.triangularView<Eigen::StrictlyLower>() = s.transpose();
@@ -539,6 +561,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
   const double t_start = core::thread_cpu_ms();
   const std::vector<Eigen::Vector3f>& q = q_;
   const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
+  const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
   const Costs costs(options_);
   std::vector<bool> searched(std::size_t(skeleton_.size()), false);
   for (int limb : limbs_) {
@@ -588,11 +611,19 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
       const std::vector<PosedLink> mine =
           pose_links(*model_, weights_, core::forward_kinematics(skeleton_, p), &which);
       double e = 0;
+      const bool exclusive = options_.exclusive_support;
       for (std::size_t j = 0; j < local.size(); ++j) {
         const Match m = match_point(q[local[j]], mine, reach2);
-        e += std::min(other_cost[j], costs.of(m, mine));
+        const double c = costs.of(m, mine);
+        e += std::min(other_cost[j], c);
+        if (exclusive && c < other_cost[j] && m.a >= 0 && m.d2 <= fine2)
+          support_.mark(local[j], mine[m.a].link);
       }
-      return e + uncovered_cost(mine, occupied_, costs.uncovered);
+      e += uncovered_cost(mine, occupied_, exclusive ? &support_ : nullptr, free_space_, costs);
+      if (exclusive)
+        for (const std::uint32_t i : local)
+          support_.clear(i);
+      return e;
     };
 
     const std::vector<Eigen::Quaterniond> global = core::global_rotations(skeleton_, pose);
@@ -760,6 +791,67 @@ void ArticulatedTracker::update_reliability(const Pass& pass) {
   }
 }
 
+void ArticulatedTracker::accumulate(const core::Pose& pose) {
+  const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(skeleton_, pose);
+  std::vector<Eigen::Isometry3f> inverse;
+  for (const Eigen::Isometry3d& tl : t)
+    inverse.push_back(tl.inverse().cast<float>());
+  const auto inv_voxel = float(1 / options_.refine_voxel_m);
+  const auto max_count = float(options_.refine_max_count);
+  for (std::size_t i = 0; i < q_.size(); ++i) {
+    const int l = q_labels_[i];
+    if (l < 0)
+      continue;
+    const Eigen::Vector3f rest = inverse[std::size_t(l)] * q_[i];
+    const Eigen::Vector3f c = (rest * inv_voxel).array().floor();
+    // 21 bits per axis, offset so that +-10 km fit; a rest frame is metres across.
+    const auto key = (std::uint64_t(std::int64_t(c.x()) + (1 << 20)) << 42) |
+                     (std::uint64_t(std::int64_t(c.y()) + (1 << 20)) << 21) |
+                     std::uint64_t(std::int64_t(c.z()) + (1 << 20));
+    Observed& o = observed_[std::size_t(l)][key];
+    o.sum += rest;
+    o.count += 1;
+    if (o.count > max_count) {
+      o.sum *= 0.5f;
+      o.count *= 0.5f;
+    }
+  }
+}
+
+void ArticulatedTracker::refine_model(const core::Pose& pose) {
+  std::vector<Eigen::Vector3f> points;
+  std::vector<float> counts;
+  bool changed = false;
+  for (std::size_t l = 0; l < observed_.size(); ++l) {
+    if (model_->links[l].points.empty())
+      continue;
+    points.clear();
+    counts.clear();
+    for (const auto& [key, o] : observed_[l]) {
+      points.push_back(o.sum / o.count);
+      counts.push_back(o.count);
+    }
+    if (!refine_link_surface(model_->links[l], points, counts, skeleton_.links[int(l)],
+                             options_.model, options_.refine_radius_m))
+      continue;
+    changed = true;
+    weights_[l].assign(model_->links[l].points.size(), 1.0f);
+    excess_[l].assign(model_->links[l].points.size(), 0.0f);
+  }
+  if (!changed)
+    return;
+  model_->points = 0;
+  for (const LinkSurface& s : model_->links)
+    model_->points += s.points.size();
+  // The new model fits this frame differently: the loss checks start again from its fit.
+  Pass pass;
+  run_pass(pose, pass, false);
+  if (!q_.empty() && pass.matched > 0) {
+    matched_mean_ = double(pass.matched) / double(q_.size());
+    rms_mean_ = std::max(options_.min_rms_m, std::sqrt(pass.sum_r2 / double(pass.matched)));
+  }
+}
+
 core::Pose ArticulatedTracker::predict(double t_s) const {
   if (!options_.predict || !have_previous_)
     return good_.pose;
@@ -800,6 +892,13 @@ void ArticulatedTracker::make_q(const core::PointCloud& cloud) {
     }
   q_order_ = morton_order(q_, options_.voxel_m);
   occupied_.build(q_, options_.voxel_m);
+  if (options_.exclusive_support)
+    support_.build(q_, options_.voxel_m);
+  free_space_.build(q_);
+}
+
+void ArticulatedTracker::set_views(std::vector<core::Camera> views) {
+  free_space_ = FreeSpace(std::move(views), options_.free_space);
 }
 
 TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s) {
@@ -891,6 +990,11 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
     if (options_.reliability_rate > 0)
       update_reliability(pass);
     q_labels_ = std::move(pass.labels);
+    if (options_.refine_interval > 0 && !recovered) {
+      accumulate(pose);
+      if (++good_frames_ % options_.refine_interval == 0)
+        refine_model(pose);
+    }
   } else {
     state_ = TrackState::kLost;
     have_previous_ = false;

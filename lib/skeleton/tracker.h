@@ -42,12 +42,15 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "core/point_cloud.h"
 #include "core/skeleton.h"
+#include "free_space.h"
 #include "occupancy_grid.h"
 #include "radii.h"
+#include "support_grid.h"
 #include "tracking_model.h"
 #include "voxel_subsample.h"
 
@@ -114,6 +117,25 @@ struct TrackerOptions {
   // voxel of Q's grid or the 26 around it costs this fraction of an unexplained point, times its
   // reliability: a limb placed where nothing was seen pays for it (0: free).
   double uncovered_fraction = 0.1;
+  // ... and only points of Q matched to the model point's own link count as near it
+  // (support_grid.h): a link lying on points another link explains pays as one lying on nothing.
+  bool exclusive_support = false;
+  // Free space (free_space.h), once set_views() gave the cameras: every sampled model point where
+  // a view saw through costs this fraction of an unexplained point instead, times its reliability:
+  // a limb placed in front of what a camera saw, or outside the performer's silhouette in a view,
+  // pays for it (0: off).
+  double free_space_fraction = 0;
+  FreeSpaceOptions free_space;
+  // A model refined over time: the points of Q matched to each link in good frames are kept in
+  // the link's rest frame (one mean per refine_voxel_m voxel, its count halved whenever it passes
+  // refine_max_count so that old frames fade), and every refine_interval good frames each link's
+  // model is rebuilt from them (refine_link_surface: every point onto the plane of its
+  // neighbours within refine_radius_m). The noise of many frames averages out, and the first
+  // frame's thick shell of stereo depth becomes a surface. 0: the first frame's model stays.
+  int refine_interval = 0;
+  double refine_voxel_m = 0.01;
+  double refine_radius_m = 0.03;
+  double refine_max_count = 30;
 };
 
 enum class TrackState : std::uint8_t {
@@ -164,6 +186,12 @@ class ArticulatedTracker {
   // Throws core::Error when the cloud gives no link a model.
   void initialise(const core::PointCloud& cloud, const core::Pose& pose, double t_s = 0);
 
+  // The cameras that saw the clouds (each cluster's reference camera, world frame), for the
+  // free-space term (TrackerOptions::free_space_fraction); none (the default): no such term.
+  // Throws core::Error for a camera without an image size.
+  void set_views(std::vector<core::Camera> views);
+  bool has_views() const { return free_space_.has_views(); }
+
   // Fits the skeleton to `cloud` taken at t_s (seconds, increasing; used for the prediction).
   // Needs initialise() first (throws core::Error otherwise).
   TrackResult track(const core::PointCloud& cloud, double t_s);
@@ -197,6 +225,8 @@ class ArticulatedTracker {
   void make_q(const core::PointCloud& cloud);  // cluster Q of a cloud into q_
   void search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats);
   void update_reliability(const Pass& pass);
+  void accumulate(const core::Pose& pose);  // Q's points of a good frame, per link, rest frame
+  void refine_model(const core::Pose& pose);
   // A fresh pass at `pose` and a fit from there; adds the passes, rejected steps and matching
   // time to `stats` and returns the fit's sequence of E.
   std::vector<double> fit_from(core::Pose& pose, Pass& pass, FrameStats& stats);
@@ -224,6 +254,8 @@ class ArticulatedTracker {
   TrackState state_ = TrackState::kTracking;
   VoxelSubsampler subsampler_;
   OccupancyGrid occupied_;              // where Q has points
+  FreeSpace free_space_;                // where the views saw through, from Q
+  SupportGrid support_;                 // which links Q's points were matched to, per pass
   std::vector<Eigen::Vector3f> q_;      // cluster Q of the last cloud
   std::vector<std::uint32_t> q_order_;  // Q's indices in the Morton order of its voxels
   std::vector<std::int32_t> q_index_;   // per voxel of the subsampler: its point in q_, or -1
@@ -231,6 +263,12 @@ class ArticulatedTracker {
   std::vector<std::int8_t> q_labels_;        // per point of Q, after the last pass with labels
   std::vector<std::vector<float>> weights_;  // per link, per model point: reliability weight
   std::vector<std::vector<float>> excess_;   // ... and its running mean excess squared residual
+  struct Observed {
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();  // rest frame
+    float count = 0;
+  };
+  std::vector<std::unordered_map<std::uint64_t, Observed>> observed_;  // per link, per voxel
+  int good_frames_ = 0;                                                // since initialise()
 };
 
 }  // namespace ti::skeleton

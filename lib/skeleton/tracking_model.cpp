@@ -47,6 +47,11 @@ class RadiusGrid {
   // Calls f(point) for every point within `radius` (<= the cell) of q.
   template <typename F>
   void for_each_near(const Eigen::Vector3f& q, float radius, F&& f) const {
+    for_each_index_near(q, radius, [&](std::uint32_t i) { f(points_[i]); });
+  }
+  // Calls f(index) for every point within `radius` (<= the cell) of q.
+  template <typename F>
+  void for_each_index_near(const Eigen::Vector3f& q, float radius, F&& f) const {
     const Eigen::Vector3i c = coords(q);
     for (int z = std::max(0, c.z() - 1); z <= std::min(n_[2] - 1, c.z() + 1); ++z)
       for (int y = std::max(0, c.y() - 1); y <= std::min(n_[1] - 1, c.y() + 1); ++y)
@@ -55,7 +60,7 @@ class RadiusGrid {
           for (std::size_t k = start_[cell]; k < start_[cell + 1]; ++k) {
             const Eigen::Vector3f& p = points_[order_[k]];
             if ((p - q).squaredNorm() <= radius * radius)
-              f(p);
+              f(order_[k]);
           }
         }
   }
@@ -90,7 +95,94 @@ Eigen::Vector3f away_from_axis(const Eigen::Vector3f& p, const Eigen::Vector3f& 
   return n > 1e-9f ? Eigen::Vector3f(r / n) : Eigen::Vector3f(d.normalized());
 }
 
+// The closest-point maps and the coarse sample of a surface whose points and normals are set.
+void make_maps(LinkSurface& s, const ModelOptions& options) {
+  s.map = ClosestPointMap(s.points, options.cell_m, options.reach_m);
+  // The coarse map: the first model point of every coarse voxel.
+  VoxelSubsampler subsample;
+  subsample.run(as_floats(s.points), options.coarse_voxel_m);
+  std::vector<std::uint32_t> subset;
+  std::vector<bool> taken(subsample.points().size(), false);
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    const std::uint32_t v = subsample.voxel_of_point()[i];
+    if (v != VoxelSubsampler::kNone && !taken[v]) {
+      taken[v] = true;
+      subset.push_back(std::uint32_t(i));
+    }
+  }
+  s.coarse = ClosestPointMap(s.points, subset, options.coarse_cell_m, options.coarse_reach_m);
+  s.sample = std::move(subset);
+}
+
 }  // namespace
+
+bool refine_link_surface(LinkSurface& surface, std::span<const Eigen::Vector3f> points,
+                         std::span<const float> weights, const core::Link& link,
+                         const ModelOptions& options, double radius_m) {
+  if (points.size() != weights.size() || !(radius_m > 0))
+    throw core::Error("tracking model: refine needs one weight per point and a positive radius");
+  const std::vector<Eigen::Vector3f> in(points.begin(), points.end());
+  if (in.size() < options.min_points)
+    return false;
+  const auto radius = float(radius_m);
+  const RadiusGrid grid(in, radius);
+  const Eigen::Vector3f a = link.joint_rest_m.cast<float>(), b = link.tip_rest_m.cast<float>();
+  // Each point onto the weighted plane of its neighbours (moving least squares, order one).
+  std::vector<Eigen::Vector3f> moved, normals;
+  moved.reserve(in.size());
+  normals.reserve(in.size());
+  for (const Eigen::Vector3f& p : in) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    double w = 0;
+    int count = 0;
+    grid.for_each_index_near(p, radius, [&](std::uint32_t j) {
+      const Eigen::Vector3d d = (in[j] - p).cast<double>();
+      const double wj = weights[j];
+      sum += wj * d;
+      outer += wj * d * d.transpose();
+      w += wj;
+      ++count;
+    });
+    if (count < 5 || !(w > 0))
+      continue;  // too lonely to place: a stray
+    const Eigen::Vector3d mean = sum / w;
+    const Eigen::Matrix3d cov = outer / w - mean * mean.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    Eigen::Vector3f n = eig.eigenvectors().col(0).cast<float>().normalized();
+    if (!n.allFinite())
+      continue;
+    const Eigen::Vector3f out = away_from_axis(p, a, b);
+    if (n.dot(out) < 0)
+      n = -n;
+    const Eigen::Vector3f centre = p + mean.cast<float>();
+    moved.push_back(p - n.dot(p - centre) * n);
+    normals.push_back(n);
+  }
+  if (moved.size() < options.min_points)
+    return false;
+  // One model point per model voxel: the mean of those in it, with their mean normal.
+  VoxelSubsampler subsample;
+  subsample.run(as_floats(moved), options.voxel_m);
+  const std::size_t voxels = subsample.points().size();
+  if (voxels < options.min_points)
+    return false;
+  std::vector<Eigen::Vector3f> normal_sum(voxels, Eigen::Vector3f::Zero());
+  for (std::size_t i = 0; i < moved.size(); ++i)
+    if (const std::uint32_t v = subsample.voxel_of_point()[i]; v != VoxelSubsampler::kNone)
+      normal_sum[v] += normals[i];
+  LinkSurface s;
+  s.points = subsample.points();
+  s.normals.resize(voxels);
+  for (std::size_t v = 0; v < voxels; ++v) {
+    const float n = normal_sum[v].norm();
+    s.normals[v] =
+        n > 1e-6f ? Eigen::Vector3f(normal_sum[v] / n) : away_from_axis(s.points[v], a, b);
+  }
+  make_maps(s, options);
+  surface = std::move(s);
+  return true;
+}
 
 TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Skeleton& skeleton,
                                    const std::vector<Eigen::Isometry3d>& transforms,
@@ -144,20 +236,7 @@ TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Sk
       }
       s.normals[i] = n.dot(out) < 0 ? Eigen::Vector3f(-n) : n;
     }
-    s.map = ClosestPointMap(s.points, options.cell_m, options.reach_m);
-    // The coarse map: the first model point of every coarse voxel.
-    subsample.run(as_floats(s.points), options.coarse_voxel_m);
-    std::vector<std::uint32_t> subset;
-    std::vector<bool> taken(subsample.points().size(), false);
-    for (std::size_t i = 0; i < s.points.size(); ++i) {
-      const std::uint32_t v = subsample.voxel_of_point()[i];
-      if (v != VoxelSubsampler::kNone && !taken[v]) {
-        taken[v] = true;
-        subset.push_back(std::uint32_t(i));
-      }
-    }
-    s.coarse = ClosestPointMap(s.points, subset, options.coarse_cell_m, options.coarse_reach_m);
-    s.sample = std::move(subset);
+    make_maps(s, options);
     model.points += s.points.size();
   }
   if (model.points == 0)

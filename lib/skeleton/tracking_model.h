@@ -8,12 +8,14 @@
 // `normal_radius_m` (the eigenvector of the smallest eigenvalue), turned to point away from the
 // link's axis.
 //
-// Thread-safety: build_tracking_model is a pure function; a TrackingModel is immutable.
+// Thread-safety: build_tracking_model and refine_link_surface are pure functions (the latter
+// changes only its argument).
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "closest_point_map.h"
@@ -56,5 +58,16 @@ struct TrackingModel {
 TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Skeleton& skeleton,
                                    const std::vector<Eigen::Isometry3d>& transforms,
                                    const ModelOptions& options = {});
+
+// Rebuilds one link's surface from `points` observed in its rest frame over many frames (each with
+// a weight: how many observations it stands for): every point is moved onto the weighted plane of
+// its neighbours within `radius_m` (moving least squares), so that the scatter of noisy depth
+// about the surface averages out; then one model point per ModelOptions::voxel_m, with the
+// planes' normals turned away from the link's axis, and new closest-point maps. Returns false,
+// leaving `surface` as it was, when fewer than ModelOptions::min_points would remain. Throws
+// core::Error when the weights do not match the points or the radius is not positive.
+bool refine_link_surface(LinkSurface& surface, std::span<const Eigen::Vector3f> points,
+                         std::span<const float> weights, const core::Link& link,
+                         const ModelOptions& options, double radius_m);
 
 }  // namespace ti::skeleton

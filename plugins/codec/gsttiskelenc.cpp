@@ -104,6 +104,7 @@ struct Stats {
 struct State {
   ti::gst::SkeletonFiles files;
   std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;  // when there is no meta
+  std::vector<ti::core::Camera> views;  // of the input caps (tifuse's), for the free-space term
   std::unique_ptr<ti::codec::SkelEncoder> encoder;
   std::shared_ptr<const ti::core::Skeleton> skeleton;  // the meta's the encoder was made for
   std::vector<std::uint8_t> frame;
@@ -243,6 +244,24 @@ static GstFlowReturn ti_skel_enc_prepare_output_buffer(GstBaseTransform*, GstBuf
   return GST_FLOW_OK;
 }
 
+// The cameras of the input's `views` (tifuse's caps), for our own tracker's free-space term.
+static gboolean ti_skel_enc_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {
+  auto* self = TI_SKEL_ENC(trans);
+  if (!self->impl->state)
+    return TRUE;
+  State& st = *self->impl->state;
+  try {
+    st.views = ti::gst::parse_cloud_views(incaps);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Bad input caps: %s", e.what()),
+                      ("%" GST_PTR_FORMAT, incaps));
+    return FALSE;
+  }
+  if (st.tracker)
+    st.tracker->set_views(st.views);
+  return TRUE;
+}
+
 // The pose of this frame: the upstream tracker's (meta) or our own tracker's.
 static bool frame_pose(TiSkelEnc* self, State& st, GstBuffer* buf,
                        const ti::core::PointCloud& cloud, double t_s, ti::core::Pose& pose,
@@ -263,8 +282,8 @@ static bool frame_pose(TiSkelEnc* self, State& st, GstBuffer* buf,
                         ("no TiSkeletonMeta on the buffer either (tiskeltrack upstream)"));
       return false;
     }
-    st.tracker =
-        ti::gst::start_tracker(first, cloud, t_s, {}, ti::gst::RadiiSource::kAuto, st.files.bvh);
+    st.tracker = ti::gst::start_tracker(first, cloud, t_s, {}, ti::gst::RadiiSource::kAuto,
+                                        st.files.bvh, st.views);
     GST_INFO_OBJECT(self, "tracking %d links myself", first.skeleton->size());
     pose = first.pose;
     skeleton = first.skeleton;
@@ -503,6 +522,7 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
   trans_class->sink_event = ti_skel_enc_sink_event;
   trans_class->src_event = ti_skel_enc_src_event;
   trans_class->transform_caps = ti_skel_enc_transform_caps;
+  trans_class->set_caps = ti_skel_enc_set_caps;
   trans_class->prepare_output_buffer = ti_skel_enc_prepare_output_buffer;
   trans_class->transform = ti_skel_enc_transform;
   trans_class->passthrough_on_same_caps = FALSE;

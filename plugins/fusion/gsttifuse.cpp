@@ -309,7 +309,9 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
                            : std::make_shared<const ti::fusion::BackProjection>(ref);
       }
       State& st = *self->impl->state;
-      bool reconfigure = !st.have_input_caps;
+      // A new or moved camera changes the output caps' views.
+      bool reconfigure = !st.have_input_caps || !p.info ||
+                         !(p.info->cluster.camera(ti::core::CameraRole::kReference) == ref);
       st.have_input_caps = true;
       if (st.fps_n == 0 && info.framerate.num > 0) {
         st.fps_n = info.framerate.num;
@@ -333,8 +335,18 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
   return GST_AGGREGATOR_CLASS(ti_fuse_parent_class)->sink_event(agg, pad, event);
 }
 
+// The sink pads, referenced, so that a pad released meanwhile stays valid.
+static std::vector<PadRef> sink_pads(TiFuse* self) {
+  std::vector<PadRef> pads;
+  GST_OBJECT_LOCK(self);
+  for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next)
+    pads.emplace_back(TI_FUSE_PAD(l->data));
+  GST_OBJECT_UNLOCK(self);
+  return pads;
+}
+
 // application/x-ti-cloud with the frame rate of the first input that has one, once some input
-// has given its caps.
+// has given its caps, and the inputs' reference cameras as `views` (ordered by cluster id).
 static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downstream,
                                              GstCaps** ret) {
   TiFuse* self = TI_FUSE(agg);
@@ -343,6 +355,24 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
   if (!st || !st->have_input_caps)
     return GST_AGGREGATOR_FLOW_NEED_DATA;
   GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {st->fps_n, st->fps_d});
+  std::vector<std::pair<int, ti::core::Camera>> cameras;
+  for (const PadRef& p : sink_pads(self))
+    if (const auto& info = p.state().info)
+      cameras.emplace_back(info->cluster.id,
+                           info->cluster.camera(ti::core::CameraRole::kReference));
+  std::stable_sort(cameras.begin(), cameras.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<ti::core::Camera> views;
+  for (auto& [id, camera] : cameras)
+    views.push_back(std::move(camera));
+  try {
+    ti::gst::set_cloud_views(caps, views);
+  } catch (const std::exception& e) {
+    gst_caps_unref(caps);
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
+                      ("Cannot describe the inputs' cameras: %s", e.what()), (nullptr));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
   GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
   gst_caps_unref(caps);
   if (gst_caps_is_empty(result)) {
@@ -355,16 +385,6 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
   }
   *ret = result;
   return GST_FLOW_OK;
-}
-
-// The sink pads, referenced, so that a pad released meanwhile stays valid.
-static std::vector<PadRef> sink_pads(TiFuse* self) {
-  std::vector<PadRef> pads;
-  GST_OBJECT_LOCK(self);
-  for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next)
-    pads.emplace_back(TI_FUSE_PAD(l->data));
-  GST_OBJECT_UNLOCK(self);
-  return pads;
 }
 
 struct Head {

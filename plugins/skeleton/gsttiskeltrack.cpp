@@ -37,6 +37,7 @@
 
 #include "core/error.h"
 #include "elements.h"
+#include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
@@ -96,6 +97,7 @@ struct State {
   ti::gst::SkeletonFiles files;  // read at start
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;
+  std::vector<ti::core::Camera> views;  // of the input caps (tifuse's), for the free-space term
   guint64 frames = 0;
 };
 
@@ -157,6 +159,25 @@ static gboolean ti_skel_track_stop(GstBaseTransform* trans) {
   return TRUE;
 }
 
+// The cameras of the input's `views` (tifuse's caps), for the tracker's free-space term.
+static gboolean ti_skel_track_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {
+  auto* self = TI_SKEL_TRACK(trans);
+  if (!self->impl->state)
+    return TRUE;
+  State& st = *self->impl->state;
+  try {
+    st.views = ti::gst::parse_cloud_views(incaps);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Bad input caps: %s", e.what()),
+                      ("%" GST_PTR_FORMAT, incaps));
+    return FALSE;
+  }
+  GST_INFO_OBJECT(self, "%zu views for the free-space term", st.views.size());
+  if (st.tracker)
+    st.tracker->set_views(st.views);
+  return TRUE;
+}
+
 // Builds the tracker on the first frame: the skeleton and pose from the files, or the buffer's
 // TiPoseMeta.
 static bool initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuffer* buf,
@@ -174,7 +195,7 @@ static bool initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuffe
     return false;
   }
   st.tracker = ti::gst::start_tracker(first, cloud, t_s, options, ti::gst::RadiiSource(s.radii),
-                                      st.files.bvh);
+                                      st.files.bvh, st.views);
   st.skeleton = first.skeleton;
   if (st.tracker->options().measure_radii)
     for (const ti::core::Link& link : st.skeleton->links)
@@ -400,6 +421,7 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
   trans_class->start = ti_skel_track_start;
   trans_class->stop = ti_skel_track_stop;
   trans_class->transform_ip = ti_skel_track_transform_ip;
+  trans_class->set_caps = ti_skel_track_set_caps;
   trans_class->passthrough_on_same_caps = FALSE;
 
   const auto ready_only = ti::plugin::kReadyOnly;

@@ -19,12 +19,16 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <cstdlib>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
 #include "common/shared_data.h"
+#include "common/stereo_clip.h"
 #include "common/tracking_sources.h"
 #include "skeleton/occupancy_grid.h"
 #include "skeleton/tracker.h"
@@ -51,10 +55,12 @@ void print_clip(const ti::studio::StudioSettings& settings, const std::string& l
       ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), frames, 15, 0));
   ti::test::StudioViews views(settings);
   ti::skeleton::ArticulatedTracker fused(performer->skeleton());
+  fused.set_views(ti::test::rig_views(views.rig));
   ti::test::print_summary(
       label + ", fused true depth",
       ti::test::run_tracking(fused, ti::test::fused_truth_source(views), frames, 15, 0));
   ti::skeleton::ArticulatedTracker stereo(performer->skeleton());
+  stereo.set_views(ti::test::rig_views(views.rig));
   ti::test::print_summary(
       label + ", fused titrinocular depth",
       ti::test::run_tracking(stereo, ti::test::fused_stereo_source(views), frames, 15, 0));
@@ -75,6 +81,7 @@ void print_accuracy() {
   {
     ti::test::StudioViews views;
     ti::skeleton::ArticulatedTracker tracker(tai_chi->skeleton());
+    tracker.set_views(ti::test::rig_views(views.rig));
     ti::test::print_summary(
         "tai chi, fused true depth (300 frames)",
         ti::test::run_tracking(tracker, ti::test::fused_truth_source(views), 300, 15, 0));
@@ -82,6 +89,7 @@ void print_accuracy() {
   {
     ti::test::StudioViews views;
     ti::skeleton::ArticulatedTracker tracker(tai_chi->skeleton());
+    tracker.set_views(ti::test::rig_views(views.rig));
     ti::test::print_summary(
         "tai chi, fused titrinocular depth (150 frames)",
         ti::test::run_tracking(tracker, ti::test::fused_stereo_source(views), 150, 15, 0));
@@ -123,6 +131,8 @@ void print_starts(bool fused) {
       std::printf("  %s, %s:", name, kind ? "fused true depth" : "body samples");
       for (const double t0 : {0.0, 0.7, 1.4, 2.1, 2.8, 3.5}) {
         ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+        if (kind)
+          tracker.set_views(ti::test::rig_views(views->rig));
         const auto source =
             kind ? ti::test::fused_truth_source(*views) : ti::test::body_source(*performer, 75000);
         const auto r = ti::test::run_tracking(tracker, source, int((duration - t0) * 15), 15, t0);
@@ -203,6 +213,177 @@ void print_stereo_noise() {
   }
 }
 
+// Options of the --stereo-starts table.
+struct StereoStarts {
+  std::filesystem::path cache;  // --cache DIR: keep the clips' stereo clouds there
+  int max_frames = 0;           // --frames N: track at most N frames from each start (0: all)
+  std::string body = "all";     // --body procedural|makehuman|all
+  bool views = true;            // --no-views: without the free-space term
+  bool per_joint = false;       // --per-joint: also each joint's mean error over the runs
+  ti::skeleton::TrackerOptions tracker;  // --option NAME=VALUE (see set_option)
+  bool trace = false;       // --trace: a line per frame (state, error, worst joint, fit)
+  bool true_model = false;  // --true-model: the model from fused true depth of the start frame
+};
+
+// --option NAME=VALUE: one of the tracker's options, for experiments. Returns false for an
+// unknown name.
+bool set_option(ti::skeleton::TrackerOptions& o, std::string_view text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string_view::npos)
+    return false;
+  const std::string name(text.substr(0, eq));
+  const double v = std::atof(std::string(text.substr(eq + 1)).c_str());
+  if (name == "free-space")
+    o.free_space_fraction = v;
+  else if (name == "free-margin")
+    o.free_space.margin_m = v;
+  else if (name == "free-dilation")
+    o.free_space.dilation = int(v);
+  else if (name == "exclusive-support")
+    o.exclusive_support = v != 0;
+  else if (name == "uncovered")
+    o.uncovered_fraction = v;
+  else if (name == "refine-interval")
+    o.refine_interval = int(v);
+  else if (name == "refine-radius")
+    o.refine_radius_m = v;
+  else if (name == "max-rms")
+    o.max_rms_m = v;
+  else if (name == "relative-rms")
+    o.relative_rms = v;
+  else if (name == "huber")
+    o.huber_m = v;
+  else if (name == "limb-support")
+    o.limb_support = v;
+  else
+    return false;
+  return true;
+}
+
+// The CMU clips from fused titrinocular depth, from 6 starts each (frames 0, 10, 21, 31, 42 and
+// 52: 0 to 3.5 s), on both bodies. Each clip's stereo is computed once (or read from the cache)
+// and every start tracks its frames.
+void print_stereo_starts(const StereoStarts& o) {
+  std::printf(
+      "CMU clips from several starts, fused titrinocular depth (mean / 95th joint error, "
+      "mm; longest run of frames off by more than %.0f mm)%s:\n",
+      1e3 * ti::test::kOffTrack_m, o.views ? "" : ", no free space");
+  const std::filesystem::path makehuman = ti::test::shared_data("body/makehuman");
+  const std::vector<ti::core::Camera> views = ti::test::rig_views(ti::studio::make_studio_rig());
+  for (const char* body : {"procedural", "makehuman"}) {
+    if (o.body != "all" && o.body != body)
+      continue;
+    std::vector<double> means, p95s;
+    std::vector<int> offs;
+    std::vector<double> joint_sum;
+    std::vector<std::string> joint_names;
+    double joint_frames = 0;
+    for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
+      auto settings = cmu(name);
+      if (!settings)
+        continue;
+      if (std::string_view(body) == "makehuman") {
+        if (!std::filesystem::exists(makehuman / "base.obj")) {
+          std::printf("%s: missing, skipped\n", makehuman.c_str());
+          continue;
+        }
+        settings->body = makehuman.string();
+      }
+      const auto performer = ti::test::make_performer(*settings);
+      const int frames = int(*performer->motion().duration_s() * 15);
+      const std::string label = std::string(name).substr(0, 6) + "-" + body;
+      const std::vector<ti::core::PointCloud> clip =
+          ti::test::stereo_clip(*settings, label, frames, 15, o.cache);
+      std::printf("  %s, %s body:", name, body);
+      for (const int start : {0, 10, 21, 31, 42, 52}) {
+        ti::skeleton::ArticulatedTracker tracker(performer->skeleton(), o.tracker);
+        if (o.views)
+          tracker.set_views(views);
+        std::unique_ptr<ti::test::StudioViews> tv;
+        ti::test::FrameSource truth_source;
+        if (o.true_model) {
+          tv = std::make_unique<ti::test::StudioViews>(*settings);
+          truth_source = ti::test::fused_truth_source(*tv);
+        }
+        const ti::test::FrameSource source = [&](int i, double t) {
+          ti::test::TrackingFrame f;
+          if (i == 0 && truth_source)
+            return truth_source(i, t);
+          f.cloud = clip[std::size_t(start + i)];
+          f.truth = performer->pose(t);
+          return f;
+        };
+        int n = frames - start;
+        if (o.max_frames > 0)
+          n = std::min(n, o.max_frames);
+        std::function<void(int, const ti::skeleton::TrackResult&, const ti::test::TrackingFrame&)>
+            per_joint;
+        if (o.per_joint || o.trace)
+          per_joint = [&](int, const ti::skeleton::TrackResult& r,
+                          const ti::test::TrackingFrame& f) {
+            joint_sum.resize(r.joint_positions_m.size(), 0);
+            for (std::size_t j = 0; j < r.joint_positions_m.size(); ++j)
+              joint_sum[j] += (r.joint_positions_m[j] - f.truth.joint_positions_m[j]).norm();
+            joint_frames += 1;
+            if (o.trace) {
+              double e = 0, worst = 0;
+              std::size_t wj = 0;
+              for (std::size_t j = 0; j < r.joint_positions_m.size(); ++j) {
+                const double d = (r.joint_positions_m[j] - f.truth.joint_positions_m[j]).norm();
+                e += d / double(r.joint_positions_m.size());
+                if (d > worst) {
+                  worst = d;
+                  wj = j;
+                }
+              }
+              std::printf(
+                  "\n    frame %3d %-9s err %5.1f worst %s %5.1f matched %.2f rms %.1f E "
+                  "%.1f->%.1f "
+                  "limbs %d/%d hyp %d",
+                  int(joint_frames), ti::skeleton::state_name(r.state), 1e3 * e,
+                  joint_names[wj].c_str(), 1e3 * worst, r.stats.matched_fraction,
+                  1e3 * r.stats.rms_m, r.stats.errors.front(), r.stats.errors.back(),
+                  r.stats.limbs_found, r.stats.limbs_searched, r.stats.hypotheses);
+            }
+          };
+        if (joint_names.empty())
+          for (const ti::core::Link& l : performer->skeleton().links)
+            joint_names.push_back(l.name);
+        const auto r = ti::test::run_tracking(tracker, source, n, 15, start / 15.0, {}, per_joint);
+        std::printf("  %.1f s: %.1f / %.1f (%d)", start / 15.0, 1e3 * r.mean_m, 1e3 * r.p95_m,
+                    r.longest_off);
+        std::fflush(stdout);
+        means.push_back(r.mean_m);
+        p95s.push_back(r.p95_m);
+        offs.push_back(r.longest_off);
+      }
+      std::printf("\n");
+    }
+    if (means.empty())
+      continue;
+    std::size_t within = 0, held = 0;
+    double mean_of_means = 0;
+    for (std::size_t i = 0; i < means.size(); ++i) {
+      within += means[i] <= 0.03 && p95s[i] <= 0.06;
+      held += offs[i] <= 5;
+      mean_of_means += means[i] / double(means.size());
+    }
+    std::printf(
+        "  %s body: median %.1f / %.1f, worst %.1f / %.1f, mean of means %.1f; %zu of %zu runs "
+        "within 30 / 60, %zu never off for more than 5 frames\n",
+        body, 1e3 * ti::test::percentile(means, 0.5), 1e3 * ti::test::percentile(p95s, 0.5),
+        1e3 * ti::test::percentile(means, 1), 1e3 * ti::test::percentile(p95s, 1),
+        1e3 * mean_of_means, within, means.size(), held);
+    if (o.per_joint && joint_frames > 0) {
+      std::printf("  mean error per joint:");
+      for (std::size_t j = 0; j < joint_sum.size(); ++j)
+        std::printf(" %s %.0f", joint_names[j].c_str(), 1e3 * joint_sum[j] / joint_frames);
+      std::printf("\n");
+    }
+    std::fflush(stdout);
+  }
+}
+
 constexpr int kFrames = 30;
 
 struct Recorded {
@@ -228,6 +409,8 @@ const Recorded& recorded() {
 void BM_Track(benchmark::State& state) {
   const auto& frames = state.range(0) == 0 ? recorded().body : recorded().stereo;
   ti::skeleton::ArticulatedTracker tracker(ti::studio::performer_skeleton());
+  if (state.range(0) == 1)
+    tracker.set_views(ti::test::rig_views(ti::studio::make_studio_rig()));
   tracker.initialise(frames[0].cloud, frames[0].truth.pose, 4.0);
   // Forwards then backwards through the recording, so the motion stays continuous.
   int i = 1, step = 1;
@@ -265,7 +448,26 @@ BENCHMARK(BM_Track)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   bool accuracy = true, starts = false, fused_starts = false, stereo_noise = false;
+  bool stereo_starts = false;
+  StereoStarts stereo;
   for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const bool has_value = i + 1 < argc;
+    stereo_starts = stereo_starts || a == "--stereo-starts";
+    stereo.views = stereo.views && a != "--no-views";
+    stereo.per_joint = stereo.per_joint || a == "--per-joint";
+    stereo.trace = stereo.trace || a == "--trace";
+    stereo.true_model = stereo.true_model || a == "--true-model";
+    if (a == "--cache" && has_value)
+      stereo.cache = argv[++i];
+    else if (a == "--frames" && has_value)
+      stereo.max_frames = std::atoi(argv[++i]);
+    else if (a == "--body" && has_value)
+      stereo.body = argv[++i];
+    else if (a == "--option" && has_value && !set_option(stereo.tracker, argv[++i])) {
+      std::fprintf(stderr, "unknown tracker option: %s\n", argv[i]);
+      return 2;
+    }
     accuracy = accuracy && std::string_view(argv[i]) != "--speed-only";
     starts = starts || std::string_view(argv[i]) == "--starts";
     fused_starts = fused_starts || std::string_view(argv[i]) == "--fused-starts";
@@ -273,10 +475,12 @@ int main(int argc, char** argv) {
   }
   if (accuracy && stereo_noise)
     print_stereo_noise();
-  else if (accuracy)
+  else if (accuracy && !stereo_starts)
     print_accuracy();
   if (accuracy && (starts || fused_starts))
     print_starts(fused_starts);
+  if (accuracy && stereo_starts)
+    print_stereo_starts(stereo);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

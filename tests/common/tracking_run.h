@@ -24,6 +24,9 @@ struct TrackingFrame {
 };
 using FrameSource = std::function<TrackingFrame(int frame, double t_s)>;
 
+// A frame whose mean joint error exceeds this is off track (the goal's 95th percentile).
+inline constexpr double kOffTrack_m = 0.06;
+
 struct TrackingSummary {
   int frames = 0;
   int lost = 0, recovered = 0;
@@ -31,7 +34,9 @@ struct TrackingSummary {
   std::vector<double> frame_errors_m;  // per frame: mean over its joints
   double mean_m = 0, p95_m = 0, max_m = 0;
   double last_second_mean_m = 0;  // mean over the last 15 frames (drift)
-  bool monotone = true;           // E never rose within a frame
+  // The longest run of consecutive frames whose mean joint error exceeds kOffTrack_m.
+  int longest_off = 0;
+  bool monotone = true;  // E never rose within a frame
   double points = 0, fit_points = 0;
   // Medians over frames, milliseconds of CPU time.
   double subsample_ms = 0, correspondence_ms = 0, hierarchical_ms = 0, global_ms = 0, total_ms = 0;
@@ -104,6 +109,10 @@ inline TrackingSummary run_tracking(
       frame_sum += e;
     }
     s.frame_errors_m.push_back(frame_sum / double(r.joint_positions_m.size()));
+  }
+  for (int k = 0, run = 0; k < int(s.frame_errors_m.size()); ++k) {
+    run = s.frame_errors_m[std::size_t(k)] > kOffTrack_m ? run + 1 : 0;
+    s.longest_off = std::max(s.longest_off, run);
   }
   const metrics::DistanceSummary e = metrics::summarise_distances(s.joint_errors_m);
   s.mean_m = e.mean_m;

@@ -47,10 +47,12 @@ ti::core::PointCloud cylinder(double bottom_m, double top_m) {
 }
 
 // How much the objective at the bar's rest pose rises from the cloud `first` (the model's) to
-// `second`, with options `o` and the reliability weights off.
+// `second`, with options `o`, the reliability weights off and every point of the cloud counting
+// as support of any model point near it (so that the rise is the matches' alone).
 double objective_rise(ti::skeleton::TrackerOptions o, const ti::core::PointCloud& first,
                       const ti::core::PointCloud& second) {
   o.reliability_rate = 0;
+  o.exclusive_support = false;
   const ti::core::Skeleton bar = bar_skeleton();
   const ti::core::Pose rest = ti::core::Pose::rest(bar);
   ArticulatedTracker tracker(bar, o);
@@ -331,6 +333,47 @@ TEST(Tracker, LabelsEveryPointWithItsLink) {
               labels.size(), 100.0 * double(agree) / double(labels.size()));
   EXPECT_GT(double(labelled), 0.85 * double(labels.size()));
   EXPECT_GT(double(agree), 0.8 * double(labels.size()));
+}
+
+// A link lying on points that another link explains is charged for its model as if nothing were
+// seen there: a horizontal bar swung down onto the vertical bar it hangs from (whose points the
+// vertical bar's model explains as well as the arm's: the nearer model wins each point, so the
+// two split them) raises the objective by a good part of the arm's samples' charge more than
+// when any point near counts as support.
+TEST(Tracker, ChargesALinkLyingOnAnotherLinksPoints) {
+  ti::core::Skeleton t;
+  t.links.push_back({"post", -1, {0, 0.5, 0}, {0, 0.8, 0}, 0.05});
+  t.links.push_back({"arm", 0, {0, 0.8, 0}, {0.3, 0.8, 0}, 0.05});
+  ti::core::PointCloud cloud = cylinder(0.5, 0.8);
+  for (double x = 0.06; x <= 0.3 + 1e-9; x += 0.004)
+    for (int k = 0; k < 80; ++k) {
+      const double a = 2 * M_PI * k / 80;
+      cloud.push_back(
+          Eigen::Vector3f(float(x), float(0.8 + 0.05 * std::cos(a)), float(0.05 * std::sin(a))),
+          {128, 128, 128});
+    }
+  const ti::core::Pose rest = ti::core::Pose::rest(t);
+  ti::core::Pose down = rest;  // the arm along the post
+  down.local_rotations[1] =
+      Eigen::Quaterniond(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitZ()));
+  double rise[2] = {0, 0};
+  std::size_t samples = 0;
+  for (int exclusive = 0; exclusive < 2; ++exclusive) {
+    ti::skeleton::TrackerOptions o;
+    o.reliability_rate = 0;
+    o.exclusive_support = exclusive == 1;
+    ArticulatedTracker tracker(t, o);
+    tracker.initialise(cloud, rest, 0);
+    tracker.track(cloud, 1 / 15.0);
+    rise[exclusive] = tracker.objective(down) - tracker.objective(rest);
+    samples = tracker.model().links[1].sample.size();
+  }
+  const double unexplained = 0.01 * (0.2 - 0.005);
+  std::printf(
+      "the arm on the post: E rises %.3f with any support, %.3f with its own (%zu samples)\n",
+      rise[0], rise[1], samples);
+  EXPECT_GT(rise[0], 0);  // the arm's own points are unexplained either way
+  EXPECT_GT(rise[1] - rise[0], 0.25 * double(samples) * 0.1 * unexplained);
 }
 
 // A model part with nothing observed near it costs a fraction of an unexplained point per
