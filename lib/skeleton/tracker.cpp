@@ -309,6 +309,20 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
   } else {
     model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
   }
+  if (options_.refine_first) {
+    for (std::size_t l = 0; l < model_->links.size(); ++l) {
+      LinkSurface& s = model_->links[l];
+      if (s.points.empty())
+        continue;
+      const std::vector<Eigen::Vector3f> points = s.points;
+      const std::vector<float> ones(points.size(), 1.0f);
+      refine_link_surface(s, points, ones, skeleton_.links[int(l)], options_.model,
+                          options_.refine_radius_m);
+    }
+    model_->points = 0;
+    for (const LinkSurface& s : model_->links)
+      model_->points += s.points.size();
+  }
   weights_.resize(model_->links.size());
   excess_.resize(model_->links.size());
   for (std::size_t l = 0; l < model_->links.size(); ++l) {
@@ -791,18 +805,21 @@ void ArticulatedTracker::update_reliability(const Pass& pass) {
   }
 }
 
-void ArticulatedTracker::accumulate(const core::Pose& pose) {
+void ArticulatedTracker::accumulate(const core::PointCloud& cloud, const core::Pose& pose) {
   const std::vector<Eigen::Isometry3d> t = core::forward_kinematics(skeleton_, pose);
   std::vector<Eigen::Isometry3f> inverse;
   for (const Eigen::Isometry3d& tl : t)
     inverse.push_back(tl.inverse().cast<float>());
   const auto inv_voxel = float(1 / options_.refine_voxel_m);
   const auto max_count = float(options_.refine_max_count);
-  for (std::size_t i = 0; i < q_.size(); ++i) {
-    const int l = q_labels_[i];
+  const std::vector<std::uint32_t>& voxel = subsampler_.voxel_of_point();
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (voxel[i] >= q_index_.size() || q_index_[voxel[i]] < 0)
+      continue;
+    const int l = q_labels_[std::size_t(q_index_[voxel[i]])];
     if (l < 0)
       continue;
-    const Eigen::Vector3f rest = inverse[std::size_t(l)] * q_[i];
+    const Eigen::Vector3f rest = inverse[std::size_t(l)] * cloud.position(i);
     const Eigen::Vector3f c = (rest * inv_voxel).array().floor();
     // 21 bits per axis, offset so that +-10 km fit; a rest frame is metres across.
     const auto key = (std::uint64_t(std::int64_t(c.x()) + (1 << 20)) << 42) |
@@ -894,7 +911,8 @@ void ArticulatedTracker::make_q(const core::PointCloud& cloud) {
   occupied_.build(q_, options_.voxel_m);
   if (options_.exclusive_support)
     support_.build(q_, options_.voxel_m);
-  free_space_.build(q_);
+  if (options_.free_space_fraction > 0)
+    free_space_.build(q_);
 }
 
 void ArticulatedTracker::set_views(std::vector<core::Camera> views) {
@@ -991,7 +1009,7 @@ TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s)
       update_reliability(pass);
     q_labels_ = std::move(pass.labels);
     if (options_.refine_interval > 0 && !recovered) {
-      accumulate(pose);
+      accumulate(cloud, pose);
       if (++good_frames_ % options_.refine_interval == 0)
         refine_model(pose);
     }

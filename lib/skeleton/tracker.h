@@ -133,6 +133,8 @@ struct TrackerOptions {
   // neighbours within refine_radius_m). The noise of many frames averages out, and the first
   // frame's thick shell of stereo depth becomes a surface. 0: the first frame's model stays.
   int refine_interval = 0;
+  // The same rebuild once at initialise(), from the first frame's model points alone.
+  bool refine_first = false;
   double refine_voxel_m = 0.01;
   double refine_radius_m = 0.03;
   double refine_max_count = 30;
@@ -225,7 +227,8 @@ class ArticulatedTracker {
   void make_q(const core::PointCloud& cloud);  // cluster Q of a cloud into q_
   void search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats);
   void update_reliability(const Pass& pass);
-  void accumulate(const core::Pose& pose);  // Q's points of a good frame, per link, rest frame
+  // The points of a good frame, per link (their voxel of Q's), in its rest frame.
+  void accumulate(const core::PointCloud& cloud, const core::Pose& pose);
   void refine_model(const core::Pose& pose);
   // A fresh pass at `pose` and a fit from there; adds the passes, rejected steps and matching
   // time to `stats` and returns the fit's sequence of E.

@@ -8,7 +8,8 @@
  * fusion machine of the original tele-immersion system did: every pixel with depth is
  * back-projected with its cluster's calibration, points outside #tifuse:crop-box are dropped,
  * points of overlapping clusters are merged on a voxel grid of #tifuse:voxel-size, and
- * optionally statistical outliers are removed (docs/fusion.md).
+ * optionally statistical outliers are removed (docs/fusion.md). The output caps carry the
+ * inputs' reference cameras as `views`, for the skeleton tracker's free-space term.
  *
  * Frames: a fused frame is the earliest queued cluster frame together with every other
  * cluster's frame within #tifuse:tolerance after it (running time); its PTS is that running

@@ -21,6 +21,10 @@
  * When a frame fits badly (too few points match, or badly) it is reported lost, the skeleton
  * keeps its last good pose, and the next frames search for the performer again.
  *
+ * The input caps' `views` (the clusters' reference cameras, which tifuse sets) go to the
+ * tracker for its free-space term (docs/tracking.md; off in the tracker's defaults); malformed
+ * views are a negotiation error.
+ *
  * ## Example pipeline
  * |[
  * gst-launch-1.0 multifilesrc location=cloud-%04d.ply caps=application/x-ply ! tiplydec ! \
@@ -91,6 +95,7 @@ struct Stats {
          limb_search_ms = 0, recovery_ms = 0, total_ms = 0;  // totals
   double matched_fraction = 0, rms_m = 0;                    // last frame
   std::string state = "none";
+  guint views = 0;  // cameras in the input caps, for the free-space term
 };
 
 struct State {
@@ -173,6 +178,9 @@ static gboolean ti_skel_track_set_caps(GstBaseTransform* trans, GstCaps* incaps,
     return FALSE;
   }
   GST_INFO_OBJECT(self, "%zu views for the free-space term", st.views.size());
+  GST_OBJECT_LOCK(self);
+  self->impl->stats.views = guint(st.views.size());
+  GST_OBJECT_UNLOCK(self);
   if (st.tracker)
     st.tracker->set_views(st.views);
   return TRUE;
@@ -386,18 +394,19 @@ static void ti_skel_track_get_property(GObject* object, guint id, GValue* value,
       // The first frame initialises; the means are over the tracked frames after it.
       const double k = st.frames > 1 ? 1.0 / double(st.frames - 1) : 0.0;
       g_value_take_boxed(
-          value, gst_structure_new(
-                     "application/x-ti-skeltrack-stats", "frames", G_TYPE_UINT64, st.frames,
-                     "tracked", G_TYPE_UINT64, st.tracked, "lost", G_TYPE_UINT64, st.lost,
-                     "recovered", G_TYPE_UINT64, st.recovered, "limbs-searched", G_TYPE_UINT64,
-                     st.limbs_searched, "state", G_TYPE_STRING, st.state.c_str(),
-                     "matched-fraction", G_TYPE_DOUBLE, st.matched_fraction, "rms-m", G_TYPE_DOUBLE,
-                     st.rms_m, "mean-ms", G_TYPE_DOUBLE, st.total_ms * k, "mean-subsample-ms",
-                     G_TYPE_DOUBLE, st.subsample_ms * k, "mean-correspondence-ms", G_TYPE_DOUBLE,
-                     st.correspondence_ms * k, "mean-hierarchical-ms", G_TYPE_DOUBLE,
-                     st.hierarchical_ms * k, "mean-global-ms", G_TYPE_DOUBLE, st.global_ms * k,
-                     "mean-limb-search-ms", G_TYPE_DOUBLE, st.limb_search_ms * k,
-                     "mean-recovery-ms", G_TYPE_DOUBLE, st.recovery_ms * k, nullptr));
+          value,
+          gst_structure_new(
+              "application/x-ti-skeltrack-stats", "frames", G_TYPE_UINT64, st.frames, "tracked",
+              G_TYPE_UINT64, st.tracked, "lost", G_TYPE_UINT64, st.lost, "recovered", G_TYPE_UINT64,
+              st.recovered, "limbs-searched", G_TYPE_UINT64, st.limbs_searched, "state",
+              G_TYPE_STRING, st.state.c_str(), "matched-fraction", G_TYPE_DOUBLE,
+              st.matched_fraction, "rms-m", G_TYPE_DOUBLE, st.rms_m, "mean-ms", G_TYPE_DOUBLE,
+              st.total_ms * k, "mean-subsample-ms", G_TYPE_DOUBLE, st.subsample_ms * k,
+              "mean-correspondence-ms", G_TYPE_DOUBLE, st.correspondence_ms * k,
+              "mean-hierarchical-ms", G_TYPE_DOUBLE, st.hierarchical_ms * k, "mean-global-ms",
+              G_TYPE_DOUBLE, st.global_ms * k, "mean-limb-search-ms", G_TYPE_DOUBLE,
+              st.limb_search_ms * k, "mean-recovery-ms", G_TYPE_DOUBLE, st.recovery_ms * k, "views",
+              G_TYPE_UINT, st.views, nullptr));
       break;
     }
     default:
@@ -491,7 +500,8 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
                          "matched-fraction and rms-m (last frame), mean-ms and per stage "
                          "mean-subsample-ms, mean-correspondence-ms (part of the others), "
                          "mean-hierarchical-ms, mean-global-ms, mean-limb-search-ms, "
-                         "mean-recovery-ms (CPU time of the streaming thread)",
+                         "mean-recovery-ms (CPU time of the streaming thread), views (cameras "
+                         "of the input caps for the free-space term)",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,

@@ -245,6 +245,8 @@ bool set_option(ti::skeleton::TrackerOptions& o, std::string_view text) {
     o.uncovered_fraction = v;
   else if (name == "refine-interval")
     o.refine_interval = int(v);
+  else if (name == "refine-first")
+    o.refine_first = v != 0;
   else if (name == "refine-radius")
     o.refine_radius_m = v;
   else if (name == "max-rms")
@@ -384,6 +386,74 @@ void print_stereo_starts(const StereoStarts& o) {
   }
 }
 
+// The project's own motions (tests/data/motion: a fast turn, a deep crouch, side steps with the
+// legs crossing, arm swings and kicks; a Mixamo-named skeleton in centimetres, unlike CMU's),
+// which the tracker was never tuned on, on both bodies, from body samples, fused true depth and
+// fused titrinocular depth.
+void print_motions(const StereoStarts& o) {
+  std::printf(
+      "The project's own motions (mean / 95th joint error, mm; longest run off by more "
+      "than %.0f mm):\n",
+      1e3 * ti::test::kOffTrack_m);
+  const std::filesystem::path dir = ti::test::source_root() / "tests/data/motion";
+  const std::filesystem::path makehuman = ti::test::shared_data("body/makehuman");
+  const std::vector<ti::core::Camera> views = ti::test::rig_views(ti::studio::make_studio_rig());
+  std::vector<double> means[3], p95s[3];
+  const char* inputs[3] = {"body samples", "fused true depth", "fused titrinocular depth"};
+  for (const char* body : {"procedural", "makehuman"}) {
+    if (o.body != "all" && o.body != body)
+      continue;
+    if (std::string_view(body) == "makehuman" && !std::filesystem::exists(makehuman / "base.obj"))
+      continue;
+    for (const char* name : {"spin", "crouch", "cross-step", "swing"}) {
+      ti::studio::StudioSettings settings;
+      settings.motion_path = (dir / (std::string(name) + ".bvh")).string();
+      if (std::string_view(body) == "makehuman")
+        settings.body = makehuman.string();
+      const auto performer = ti::test::make_performer(settings);
+      int frames = int(*performer->motion().duration_s() * 15);
+      if (o.max_frames > 0)
+        frames = std::min(frames, o.max_frames);
+      const std::string label = std::string(name) + "-" + body;
+      ti::test::StudioViews truth_views(settings);
+      const std::vector<ti::core::PointCloud> clip =
+          ti::test::stereo_clip(settings, label, frames, 15, o.cache);
+      const ti::test::FrameSource sources[3] = {ti::test::body_source(*performer, 75000),
+                                                ti::test::fused_truth_source(truth_views),
+                                                [&](int i, double t) {
+                                                  ti::test::TrackingFrame f;
+                                                  f.cloud = clip[std::size_t(i)];
+                                                  f.truth = performer->pose(t);
+                                                  return f;
+                                                }};
+      std::printf("  %-10s %-10s", name, body);
+      for (int k = 0; k < 3; ++k) {
+        ti::skeleton::ArticulatedTracker tracker(performer->skeleton(), o.tracker);
+        if (k > 0 && o.views)
+          tracker.set_views(views);
+        const auto r = ti::test::run_tracking(tracker, sources[k], frames, 15, 0);
+        std::printf("  %s %.1f / %.1f (%d)", inputs[k], 1e3 * r.mean_m, 1e3 * r.p95_m,
+                    r.longest_off);
+        std::fflush(stdout);
+        means[k].push_back(r.mean_m);
+        p95s[k].push_back(r.p95_m);
+      }
+      std::printf("\n");
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    std::size_t within = 0;
+    for (std::size_t i = 0; i < means[k].size(); ++i)
+      within += means[k][i] <= 0.03 && p95s[k][i] <= 0.06;
+    if (!means[k].empty())
+      std::printf("  %s: median %.1f / %.1f, worst %.1f / %.1f; %zu of %zu runs within 30 / 60\n",
+                  inputs[k], 1e3 * ti::test::percentile(means[k], 0.5),
+                  1e3 * ti::test::percentile(p95s[k], 0.5), 1e3 * ti::test::percentile(means[k], 1),
+                  1e3 * ti::test::percentile(p95s[k], 1), within, means[k].size());
+  }
+  std::fflush(stdout);
+}
+
 constexpr int kFrames = 30;
 
 struct Recorded {
@@ -448,12 +518,13 @@ BENCHMARK(BM_Track)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   bool accuracy = true, starts = false, fused_starts = false, stereo_noise = false;
-  bool stereo_starts = false;
+  bool stereo_starts = false, motions = false;
   StereoStarts stereo;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     const bool has_value = i + 1 < argc;
     stereo_starts = stereo_starts || a == "--stereo-starts";
+    motions = motions || a == "--motions";
     stereo.views = stereo.views && a != "--no-views";
     stereo.per_joint = stereo.per_joint || a == "--per-joint";
     stereo.trace = stereo.trace || a == "--trace";
@@ -475,12 +546,14 @@ int main(int argc, char** argv) {
   }
   if (accuracy && stereo_noise)
     print_stereo_noise();
-  else if (accuracy && !stereo_starts)
+  else if (accuracy && !stereo_starts && !motions)
     print_accuracy();
   if (accuracy && (starts || fused_starts))
     print_starts(fused_starts);
   if (accuracy && stereo_starts)
     print_stereo_starts(stereo);
+  if (accuracy && motions)
+    print_motions(stereo);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -203,9 +203,15 @@ TEST(Fuse, EveryClustersPixelsBecomePointsLabelledWithTheCluster) {
     EXPECT_EQ(points, 3u * kWidth * kHeight);
     gst_buffer_unref(out);
   }
+  // The output caps: the frame rate, and the three inputs' reference cameras as `views`, in
+  // cluster order.
   GstCaps* caps = gst_pad_get_current_caps(f.out()->sinkpad);
-  g_autofree char* text = gst_caps_to_string(caps);
-  EXPECT_STREQ(text, "application/x-ti-cloud, framerate=(fraction)15/1");
+  EXPECT_EQ(ti::gst::parse_framerate(caps), (ti::gst::Framerate{15, 1}));
+  const std::vector<ti::core::Camera> views = ti::gst::parse_cloud_views(caps);
+  ASSERT_EQ(views.size(), 3u);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_TRUE(views[std::size_t(c)] ==
+                small_rig().clusters[std::size_t(c)].camera(ti::core::CameraRole::kReference));
   gst_caps_unref(caps);
   EXPECT_EQ(f.stat("frames"), 3u);
   EXPECT_EQ(f.stat("missing"), 0u);

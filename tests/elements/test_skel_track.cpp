@@ -8,11 +8,14 @@
 
 #include "common/gst_helpers.h"
 #include "common/shared_data.h"
+#include "gst/caps.h"
 #include "gst/cloud_buffer.h"
+#include "gst/media_types.h"
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
 #include "skeleton/skeleton_file.h"
 #include "studio/performer_skeleton.h"
+#include "studio/studio_rig.h"
 
 namespace {
 
@@ -237,5 +240,47 @@ TEST(SkelTrack, ABadCloudBufferIsAnError) {
   GstBuffer* b = gst_buffer_new_allocate(nullptr, 7, nullptr);
   gst_buffer_memset(b, 0, 0xff, 7);
   EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
+  gst_harness_teardown(h);
+}
+
+// Caps whose `views` are not calibrations are refused with a message naming the field, for the
+// tracker and for the encoder that tracks by itself.
+TEST(SkelTrack, MalformedViewsInTheCapsAreAnError) {
+  for (const char* element : {"tiskeltrack", "tiskelenc"}) {
+    GstHarness* h = gst_harness_new(element);
+    GstBus* bus = gst_bus_new();
+    gst_element_set_bus(h->element, bus);
+    gst_harness_set_src_caps_str(h, "application/x-ti-cloud, views=(string)<\"K=1,2\">");
+    ti::core::PointCloud cloud;
+    cloud.push_back({0, 1, 0}, {1, 2, 3});
+    EXPECT_NE(gst_harness_push(h, ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK) << element;
+    GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+    ASSERT_TRUE(m) << element;
+    const std::string text = ti::test::error_text(m);
+    EXPECT_NE(text.find("'views', element 0"), std::string::npos) << element << ": " << text;
+    gst_object_unref(bus);
+    gst_harness_teardown(h);
+  }
+}
+
+// tifuse's `views` reach the tracker: the stats count the cameras of the input caps.
+TEST(SkelTrack, TakesTheViewsOfTheCaps) {
+  GstHarness* h = gst_harness_new("tiskeltrack");
+  GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {15, 1});
+  const ti::core::Rig rig = ti::studio::make_studio_rig();
+  ti::gst::set_cloud_views(caps, {rig.clusters[0].camera(ti::core::CameraRole::kReference),
+                                  rig.clusters[1].camera(ti::core::CameraRole::kReference)});
+  gst_harness_set_src_caps(h, caps);
+  // Caps reach the element with the first buffer; this one fails for want of a skeleton.
+  ti::core::PointCloud cloud;
+  cloud.push_back({0, 1, 0}, {1, 2, 3});
+  gst_harness_push(h, ti::gst::cloud_to_buffer(cloud));
+  GstStructure* stats = nullptr;
+  g_object_get(h->element, "stats", &stats, nullptr);
+  ASSERT_TRUE(stats);
+  guint views = 0;
+  EXPECT_TRUE(gst_structure_get_uint(stats, "views", &views));
+  EXPECT_EQ(views, 2u);
+  gst_structure_free(stats);
   gst_harness_teardown(h);
 }

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "core/error.h"
@@ -197,5 +198,42 @@ TEST(FramedCaps, FramerateIsOptional) {
   gst_caps_unref(caps);
   caps = gst_caps_from_string("application/x-ti-cloud, framerate=(string)fast");
   EXPECT_THROW(ti::gst::parse_framerate(caps), ti::core::Error);
+  gst_caps_unref(caps);
+}
+
+// The cloud's `views`: calibration strings in an array, read back exactly; absent means none; an
+// empty list removes the field; a malformed element is refused with its position.
+TEST(CloudViews, RoundTripAndErrors) {
+  GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {15, 1});
+  EXPECT_TRUE(ti::gst::parse_cloud_views(caps).empty());
+  const std::vector<ti::core::Camera> cameras = {awkward_camera(0), awkward_camera(1)};
+  ti::gst::set_cloud_views(caps, cameras);
+  const std::vector<ti::core::Camera> back = ti::gst::parse_cloud_views(caps);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_TRUE(same_bits(back[0], cameras[0]));
+  EXPECT_TRUE(same_bits(back[1], cameras[1]));
+  GstCaps* templ = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
+  EXPECT_TRUE(gst_caps_is_subset(caps, templ));
+  gst_caps_unref(templ);
+  // Through the caps' text form too (as gst-launch and the logs show them).
+  g_autofree char* text = gst_caps_to_string(caps);
+  GstCaps* parsed = gst_caps_from_string(text);
+  ASSERT_TRUE(parsed);
+  EXPECT_EQ(ti::gst::parse_cloud_views(parsed).size(), 2u);
+  gst_caps_unref(parsed);
+  ti::gst::set_cloud_views(caps, {});
+  EXPECT_FALSE(gst_structure_has_field(gst_caps_get_structure(caps, 0), "views"));
+  gst_caps_unref(caps);
+
+  caps = gst_caps_from_string("application/x-ti-cloud, views=(string)camera");
+  EXPECT_THROW(ti::gst::parse_cloud_views(caps), ti::core::Error);
+  gst_caps_unref(caps);
+  caps = gst_caps_from_string("application/x-ti-cloud, views=(string)<\"model=pinhole-radtan\">");
+  try {
+    ti::gst::parse_cloud_views(caps);
+    ADD_FAILURE() << "a truncated calibration was accepted";
+  } catch (const ti::core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'views', element 0"), std::string::npos) << e.what();
+  }
   gst_caps_unref(caps);
 }
