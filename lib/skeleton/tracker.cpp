@@ -309,20 +309,6 @@ void ArticulatedTracker::initialise(const core::PointCloud& cloud, const core::P
   } else {
     model_ = build_tracking_model(cloud, skeleton_, transforms, options_.model);
   }
-  if (options_.refine_first) {
-    for (std::size_t l = 0; l < model_->links.size(); ++l) {
-      LinkSurface& s = model_->links[l];
-      if (s.points.empty())
-        continue;
-      const std::vector<Eigen::Vector3f> points = s.points;
-      const std::vector<float> ones(points.size(), 1.0f);
-      refine_link_surface(s, points, ones, skeleton_.links[int(l)], options_.model,
-                          options_.refine_radius_m);
-    }
-    model_->points = 0;
-    for (const LinkSurface& s : model_->links)
-      model_->points += s.points.size();
-  }
   weights_.resize(model_->links.size());
   excess_.resize(model_->links.size());
   for (std::size_t l = 0; l < model_->links.size(); ++l) {
@@ -848,12 +834,9 @@ void ArticulatedTracker::refine_model(const core::Pose& pose) {
       points.push_back(o.sum / o.count);
       counts.push_back(o.count);
     }
-    if (!refine_link_surface(model_->links[l], points, counts, skeleton_.links[int(l)],
-                             options_.model, options_.refine_radius_m))
-      continue;
-    changed = true;
-    weights_[l].assign(model_->links[l].points.size(), 1.0f);
-    excess_[l].assign(model_->links[l].points.size(), 0.0f);
+    changed = refine_link_surface(model_->links[l], points, counts, options_.model,
+                                  options_.refine_radius_m, 3) ||
+              changed;
   }
   if (!changed)
     return;

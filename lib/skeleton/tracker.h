@@ -126,17 +126,15 @@ struct TrackerOptions {
   // pays for it (0: off).
   double free_space_fraction = 0;
   FreeSpaceOptions free_space;
-  // A model refined over time: the points of Q matched to each link in good frames are kept in
-  // the link's rest frame (one mean per refine_voxel_m voxel, its count halved whenever it passes
-  // refine_max_count so that old frames fade), and every refine_interval good frames each link's
-  // model is rebuilt from them (refine_link_surface: every point onto the plane of its
-  // neighbours within refine_radius_m). The noise of many frames averages out, and the first
-  // frame's thick shell of stereo depth becomes a surface. 0: the first frame's model stays.
+  // A model refined over time: the points matched to each link in good frames (the cloud's points
+  // whose voxel of Q was matched) are kept in the link's rest frame (one mean per refine_voxel_m
+  // voxel, its count halved whenever it passes refine_max_count so that old frames fade), and
+  // every refine_interval good frames each model point moves along its normal to the mean of
+  // those within refine_radius_m (refine_link_surface): the noise of many frames averages out
+  // and the first frame's thick shell of stereo depth thins. 0: the first frame's model stays.
   int refine_interval = 0;
-  // The same rebuild once at initialise(), from the first frame's model points alone.
-  bool refine_first = false;
   double refine_voxel_m = 0.01;
-  double refine_radius_m = 0.03;
+  double refine_radius_m = 0.025;
   double refine_max_count = 30;
 };
 

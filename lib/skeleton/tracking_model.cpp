@@ -117,71 +117,38 @@ void make_maps(LinkSurface& s, const ModelOptions& options) {
 }  // namespace
 
 bool refine_link_surface(LinkSurface& surface, std::span<const Eigen::Vector3f> points,
-                         std::span<const float> weights, const core::Link& link,
-                         const ModelOptions& options, double radius_m) {
+                         std::span<const float> weights, const ModelOptions& options,
+                         double radius_m, double min_weight) {
   if (points.size() != weights.size() || !(radius_m > 0))
     throw core::Error("tracking model: refine needs one weight per point and a positive radius");
+  if (points.empty() || surface.points.empty())
+    return false;
   const std::vector<Eigen::Vector3f> in(points.begin(), points.end());
-  if (in.size() < options.min_points)
-    return false;
-  const auto radius = float(radius_m);
-  const RadiusGrid grid(in, radius);
-  const Eigen::Vector3f a = link.joint_rest_m.cast<float>(), b = link.tip_rest_m.cast<float>();
-  // Each point onto the weighted plane of its neighbours (moving least squares, order one).
-  std::vector<Eigen::Vector3f> moved, normals;
-  moved.reserve(in.size());
-  normals.reserve(in.size());
-  for (const Eigen::Vector3f& p : in) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-    double w = 0;
-    int count = 0;
-    grid.for_each_index_near(p, radius, [&](std::uint32_t j) {
-      const Eigen::Vector3d d = (in[j] - p).cast<double>();
-      const double wj = weights[j];
-      sum += wj * d;
-      outer += wj * d * d.transpose();
-      w += wj;
-      ++count;
+  // A tube along the normal, not a ball: a ball smaller than the scatter would see only the
+  // side of it the model point is on, and move it there.
+  const auto radius = float(radius_m), reach = 2 * float(radius_m);
+  const RadiusGrid grid(in, reach);
+  bool moved = false;
+  for (std::size_t k = 0; k < surface.points.size(); ++k) {
+    Eigen::Vector3f& m = surface.points[k];
+    const Eigen::Vector3f& n = surface.normals[k];
+    double w = 0, offset = 0;
+    grid.for_each_index_near(m, reach, [&](std::uint32_t j) {
+      const Eigen::Vector3f d = in[j] - m;
+      const float along = n.dot(d);
+      if (d.squaredNorm() - along * along > radius * radius)
+        return;
+      w += weights[j];
+      offset += double(weights[j]) * double(along);
     });
-    if (count < 5 || !(w > 0))
-      continue;  // too lonely to place: a stray
-    const Eigen::Vector3d mean = sum / w;
-    const Eigen::Matrix3d cov = outer / w - mean * mean.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-    Eigen::Vector3f n = eig.eigenvectors().col(0).cast<float>().normalized();
-    if (!n.allFinite())
-      continue;
-    const Eigen::Vector3f out = away_from_axis(p, a, b);
-    if (n.dot(out) < 0)
-      n = -n;
-    const Eigen::Vector3f centre = p + mean.cast<float>();
-    moved.push_back(p - n.dot(p - centre) * n);
-    normals.push_back(n);
+    if (w < min_weight)
+      continue;  // too little seen near it: it stays
+    m += float(offset / w) * n;
+    moved = true;
   }
-  if (moved.size() < options.min_points)
-    return false;
-  // One model point per model voxel: the mean of those in it, with their mean normal.
-  VoxelSubsampler subsample;
-  subsample.run(as_floats(moved), options.voxel_m);
-  const std::size_t voxels = subsample.points().size();
-  if (voxels < options.min_points)
-    return false;
-  std::vector<Eigen::Vector3f> normal_sum(voxels, Eigen::Vector3f::Zero());
-  for (std::size_t i = 0; i < moved.size(); ++i)
-    if (const std::uint32_t v = subsample.voxel_of_point()[i]; v != VoxelSubsampler::kNone)
-      normal_sum[v] += normals[i];
-  LinkSurface s;
-  s.points = subsample.points();
-  s.normals.resize(voxels);
-  for (std::size_t v = 0; v < voxels; ++v) {
-    const float n = normal_sum[v].norm();
-    s.normals[v] =
-        n > 1e-6f ? Eigen::Vector3f(normal_sum[v] / n) : away_from_axis(s.points[v], a, b);
-  }
-  make_maps(s, options);
-  surface = std::move(s);
-  return true;
+  if (moved)
+    make_maps(surface, options);
+  return moved;
 }
 
 TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Skeleton& skeleton,

@@ -59,15 +59,15 @@ TrackingModel build_tracking_model(const core::PointCloud& cloud, const core::Sk
                                    const std::vector<Eigen::Isometry3d>& transforms,
                                    const ModelOptions& options = {});
 
-// Rebuilds one link's surface from `points` observed in its rest frame over many frames (each with
-// a weight: how many observations it stands for): every point is moved onto the weighted plane of
-// its neighbours within `radius_m` (moving least squares), so that the scatter of noisy depth
-// about the surface averages out; then one model point per ModelOptions::voxel_m, with the
-// planes' normals turned away from the link's axis, and new closest-point maps. Returns false,
-// leaving `surface` as it was, when fewer than ModelOptions::min_points would remain. Throws
-// core::Error when the weights do not match the points or the radius is not positive.
+// Moves each model point of `surface` along its normal to the weighted mean, along that normal,
+// of the `points` within `radius_m` of its normal line and 2 x `radius_m` of it (observations in
+// the link's rest frame, each weighted by how many it stands for), so that the scatter of noisy
+// depth about the surface averages out (a thick shell of points collapses onto its middle); a model
+// point with less than `min_weight` near it stays. The points keep their order, normals and number;
+// the closest-point maps are rebuilt. Returns whether any point moved. Throws core::Error when the
+// weights do not match the points or the radius is not positive.
 bool refine_link_surface(LinkSurface& surface, std::span<const Eigen::Vector3f> points,
-                         std::span<const float> weights, const core::Link& link,
-                         const ModelOptions& options, double radius_m);
+                         std::span<const float> weights, const ModelOptions& options,
+                         double radius_m, double min_weight);
 
 }  // namespace ti::skeleton

@@ -245,8 +245,6 @@ bool set_option(ti::skeleton::TrackerOptions& o, std::string_view text) {
     o.uncovered_fraction = v;
   else if (name == "refine-interval")
     o.refine_interval = int(v);
-  else if (name == "refine-first")
-    o.refine_first = v != 0;
   else if (name == "refine-radius")
     o.refine_radius_m = v;
   else if (name == "max-rms")
