@@ -6,6 +6,11 @@
 // starts each from body samples, --fused-starts from fused true depth too; the CMU clips also on
 // the MakeHuman body of ../shared/data; --stereo-noise prints instead what the titrinocular
 // depth's noise costs), then times one frame of tracking; docs/benchmarks.md quotes the medians.
+// Instead of the table, --stereo-starts tracks the CMU clips from fused titrinocular depth from 6
+// starts each on both bodies, and --motions the project's own motions (tests/data/motion) from
+// all three inputs; with them, --cache DIR keeps the stereo clouds, --frames N, --body NAME,
+// --no-views, --per-joint, --trace, --true-model and --option NAME=VALUE (set_option) shape
+// the runs.
 //
 // Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
 // more at 75,000 points on one core.
