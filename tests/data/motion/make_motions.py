@@ -113,7 +113,7 @@ def spin(t):
 
 
 def crouch(t):
-    """Two deep crouches, a slow one and a fast one, arms forward for balance."""
+    """Two deep crouches, a slow one and a fast one, the arms raised out to the sides."""
     d = ramp(t, 0.5, 1.7) - ramp(t, 2.3, 3.3) + ramp(t, 3.8, 4.3) - ramp(t, 4.6, 5.1)
     p = pose_base()
     hip, knee = 105 * d, 125 * d
