@@ -10,7 +10,8 @@
 // starts each on both bodies, and --motions the project's own motions (tests/data/motion) from
 // all three inputs; with them, --cache DIR keeps the stereo clouds, --frames N, --body NAME,
 // --no-views, --per-joint, --trace, --true-model and --option NAME=VALUE (set_option) shape
-// the runs.
+// the runs. --body NAME limits --starts and --fused-starts to one body too; --no-table leaves the
+// first table out.
 //
 // Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
 // more at 75,000 points on one core.
@@ -119,45 +120,55 @@ void print_accuracy() {
 // The CMU clips tracked from 6 starts each (0 to 3.5 s), a distribution rather than one run:
 // tracking is chaotic (a limb lost in one frame changes everything after it). `fused` adds the
 // 12 clusters' fused true depth (a few minutes).
-void print_starts(bool fused) {
+void print_starts(bool fused, const std::string& only_body) {
   std::printf("CMU clips from several starts (mean / 95th joint error, mm):\n");
-  for (int kind = 0; kind < (fused ? 2 : 1); ++kind) {
-    std::vector<double> means, p95s;
-    for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
-      const auto settings = cmu(name);
-      if (!settings)
+  const std::filesystem::path makehuman = ti::test::shared_data("body/makehuman");
+  for (const char* body : {"procedural", "makehuman"})
+    for (int kind = 0; kind < (fused ? 2 : 1); ++kind) {
+      if (only_body != "all" && only_body != body)
         continue;
-      const ti::studio::StudioSettings& s = *settings;
-      const auto performer = ti::test::make_performer(s);
-      std::unique_ptr<ti::test::StudioViews> views;
-      if (kind == 1)
-        views = std::make_unique<ti::test::StudioViews>(s);
-      const double duration = *performer->motion().duration_s();
-      std::printf("  %s, %s:", name, kind ? "fused true depth" : "body samples");
-      for (const double t0 : {0.0, 0.7, 1.4, 2.1, 2.8, 3.5}) {
-        ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
-        if (kind)
-          tracker.set_views(ti::test::rig_views(views->rig));
-        const auto source =
-            kind ? ti::test::fused_truth_source(*views) : ti::test::body_source(*performer, 75000);
-        const auto r = ti::test::run_tracking(tracker, source, int((duration - t0) * 15), 15, t0);
-        std::printf("  %.1f s: %.1f / %.1f", t0, 1e3 * r.mean_m, 1e3 * r.p95_m);
-        std::fflush(stdout);
-        means.push_back(r.mean_m);
-        p95s.push_back(r.p95_m);
+      if (std::string_view(body) == "makehuman" && !std::filesystem::exists(makehuman / "base.obj"))
+        continue;
+      std::vector<double> means, p95s;
+      for (const char* name : {"131_01.bvh", "131_02.bvh"}) {
+        auto settings = cmu(name);
+        if (!settings)
+          continue;
+        if (std::string_view(body) == "makehuman")
+          settings->body = makehuman.string();
+        const ti::studio::StudioSettings& s = *settings;
+        const auto performer = ti::test::make_performer(s);
+        std::unique_ptr<ti::test::StudioViews> views;
+        if (kind == 1)
+          views = std::make_unique<ti::test::StudioViews>(s);
+        const double duration = *performer->motion().duration_s();
+        std::printf("  %s, %s body, %s:", name, body, kind ? "fused true depth" : "body samples");
+        for (const double t0 : {0.0, 0.7, 1.4, 2.1, 2.8, 3.5}) {
+          ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+          if (kind)
+            tracker.set_views(ti::test::rig_views(views->rig));
+          const auto source = kind ? ti::test::fused_truth_source(*views)
+                                   : ti::test::body_source(*performer, 75000);
+          const auto r = ti::test::run_tracking(tracker, source, int((duration - t0) * 15), 15, t0);
+          std::printf("  %.1f s: %.1f / %.1f", t0, 1e3 * r.mean_m, 1e3 * r.p95_m);
+          std::fflush(stdout);
+          means.push_back(r.mean_m);
+          p95s.push_back(r.p95_m);
+        }
+        std::printf("\n");
       }
-      std::printf("\n");
+      if (means.empty())
+        continue;
+      std::size_t within = 0;
+      for (std::size_t i = 0; i < means.size(); ++i)
+        within += means[i] <= 0.03 && p95s[i] <= 0.06;
+      std::printf(
+          "  %s body, %s: median %.1f / %.1f, worst %.1f / %.1f; %zu of %zu runs within 30 / "
+          "60\n",
+          body, kind ? "fused true depth" : "body samples", 1e3 * ti::test::percentile(means, 0.5),
+          1e3 * ti::test::percentile(p95s, 0.5), 1e3 * ti::test::percentile(means, 1),
+          1e3 * ti::test::percentile(p95s, 1), within, means.size());
     }
-    if (means.empty())
-      continue;
-    std::size_t within = 0;
-    for (std::size_t i = 0; i < means.size(); ++i)
-      within += means[i] <= 0.03 && p95s[i] <= 0.06;
-    std::printf("  %s: median %.1f / %.1f, worst %.1f / %.1f; %zu of %zu runs within 30 / 60\n",
-                kind ? "fused true depth" : "body samples", 1e3 * ti::test::percentile(means, 0.5),
-                1e3 * ti::test::percentile(p95s, 0.5), 1e3 * ti::test::percentile(means, 1),
-                1e3 * ti::test::percentile(p95s, 1), within, means.size());
-  }
   std::fflush(stdout);
 }
 
@@ -521,13 +532,14 @@ BENCHMARK(BM_Track)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   bool accuracy = true, starts = false, fused_starts = false, stereo_noise = false;
-  bool stereo_starts = false, motions = false;
+  bool stereo_starts = false, motions = false, table = true;
   StereoStarts stereo;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     const bool has_value = i + 1 < argc;
     stereo_starts = stereo_starts || a == "--stereo-starts";
     motions = motions || a == "--motions";
+    table = table && a != "--no-table";
     stereo.views = stereo.views && a != "--no-views";
     stereo.per_joint = stereo.per_joint || a == "--per-joint";
     stereo.trace = stereo.trace || a == "--trace";
@@ -549,10 +561,10 @@ int main(int argc, char** argv) {
   }
   if (accuracy && stereo_noise)
     print_stereo_noise();
-  else if (accuracy && !stereo_starts && !motions)
+  else if (accuracy && table && !stereo_starts && !motions)
     print_accuracy();
   if (accuracy && (starts || fused_starts))
-    print_starts(fused_starts);
+    print_starts(fused_starts, stereo.body);
   if (accuracy && stereo_starts)
     print_stereo_starts(stereo);
   if (accuracy && motions)
