@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "caps.h"
 #include "core/bvh.h"
 #include "core/error.h"
 #include "pose_meta.h"
@@ -68,6 +69,21 @@ std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
   if (options.measure_radii)
     first.skeleton = std::make_shared<const core::Skeleton>(tracker->skeleton());
   return tracker;
+}
+
+bool take_cloud_views(GstElement* element, const GstCaps* caps, std::vector<core::Camera>& views,
+                      skeleton::ArticulatedTracker* tracker) {
+  try {
+    views = parse_cloud_views(caps);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(element, CORE, NEGOTIATION, ("Bad input caps: %s", e.what()),
+                      ("%" GST_PTR_FORMAT, caps));
+    return false;
+  }
+  GST_INFO_OBJECT(element, "%zu views for the free-space term", views.size());
+  if (tracker)
+    tracker->set_views(views);
+  return true;
 }
 
 }  // namespace ti::gst

@@ -49,4 +49,10 @@ std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
     FirstPose& first, const core::PointCloud& cloud, double t_s, skeleton::TrackerOptions options,
     RadiiSource radii, bool bvh, const std::vector<core::Camera>& views = {});
 
+// The cameras of a cloud stream's caps (`views`, parse_cloud_views) into `views`, and into
+// `tracker` when there is one already: what tiskeltrack and tiskelenc do with new input caps.
+// Malformed views post a GST_ELEMENT_ERROR on `element` naming the problem and return false.
+bool take_cloud_views(GstElement* element, const GstCaps* caps, std::vector<core::Camera>& views,
+                      skeleton::ArticulatedTracker* tracker);
+
 }  // namespace ti::gst

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "occupancy_grid.h"
 
 namespace ti::skeleton {
 
@@ -88,13 +89,8 @@ void FreeSpace::build(std::span<const Eigen::Vector3f> points) {
       }
   }
   // The cache's grid: the points' box and a margin for limbs placed beyond it.
-  Eigen::Vector3f lo = Eigen::Vector3f::Constant(kNone), hi = -lo;
-  for (const Eigen::Vector3f& p : points)
-    if (p.allFinite()) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-  if (!(lo.x() <= hi.x()))
+  Eigen::Vector3f lo, hi;
+  if (!finite_bounds(points, lo, hi))
     return;
   lo.array() -= kBoxMargin;
   hi.array() += kBoxMargin;

@@ -5,17 +5,24 @@
 
 namespace ti::skeleton {
 
-void OccupancyGrid::build(std::span<const Eigen::Vector3f> points, double cell_m,
-                          std::size_t max_cells) {
-  nx_ = ny_ = nz_ = 0;
-  bits_.clear();
-  Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY), hi = -lo;
+bool finite_bounds(std::span<const Eigen::Vector3f> points, Eigen::Vector3f& lo,
+                   Eigen::Vector3f& hi) {
+  lo = Eigen::Vector3f::Constant(INFINITY);
+  hi = -lo;
   for (const Eigen::Vector3f& p : points)
     if (p.allFinite()) {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-  if (!(lo.x() <= hi.x()) || !(cell_m > 0))
+  return lo.x() <= hi.x();
+}
+
+void OccupancyGrid::build(std::span<const Eigen::Vector3f> points, double cell_m,
+                          std::size_t max_cells) {
+  nx_ = ny_ = nz_ = 0;
+  bits_.clear();
+  Eigen::Vector3f lo, hi;
+  if (!finite_bounds(points, lo, hi) || !(cell_m > 0))
     return;
   // One cell of margin on every side, for the neighbours of the outermost points.
   double cell = cell_m;

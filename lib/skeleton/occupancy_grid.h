@@ -13,6 +13,11 @@
 
 namespace ti::skeleton {
 
+// The box of the finite points among `points` (NaN and infinities left out) into lo and hi;
+// false, leaving them unspecified, when there is none.
+bool finite_bounds(std::span<const Eigen::Vector3f> points, Eigen::Vector3f& lo,
+                   Eigen::Vector3f& hi);
+
 class OccupancyGrid {
  public:
   // Rebuilds the grid from `points` with cells of `cell_m`. A cloud whose box would need more

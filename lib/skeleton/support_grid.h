@@ -17,6 +17,8 @@
 #include <span>
 #include <vector>
 
+#include "occupancy_grid.h"
+
 namespace ti::skeleton {
 
 class SupportGrid {
@@ -27,13 +29,8 @@ class SupportGrid {
              std::size_t max_cells = std::size_t(1) << 23) {
     nx_ = ny_ = nz_ = 0;
     cell_of_.assign(points.size(), kNone);
-    Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY), hi = -lo;
-    for (const Eigen::Vector3f& p : points)
-      if (p.allFinite()) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-    if (!(lo.x() <= hi.x()) || !(cell_m > 0))
+    Eigen::Vector3f lo, hi;
+    if (!finite_bounds(points, lo, hi) || !(cell_m > 0))
       return false;
     inv_cell_ = float(1 / cell_m);
     origin_ = lo - Eigen::Vector3f::Constant(float(cell_m));  // a cell of margin on every side

@@ -190,7 +190,6 @@ class ArticulatedTracker {
   // free-space term (TrackerOptions::free_space_fraction); none (the default): no such term.
   // Throws core::Error for a camera without an image size.
   void set_views(std::vector<core::Camera> views);
-  bool has_views() const { return free_space_.has_views(); }
 
   // Fits the skeleton to `cloud` taken at t_s (seconds, increasing; used for the prediction).
   // Needs initialise() first (throws core::Error otherwise).

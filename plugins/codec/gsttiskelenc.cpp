@@ -250,16 +250,7 @@ static gboolean ti_skel_enc_set_caps(GstBaseTransform* trans, GstCaps* incaps, G
   if (!self->impl->state)
     return TRUE;
   State& st = *self->impl->state;
-  try {
-    st.views = ti::gst::parse_cloud_views(incaps);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Bad input caps: %s", e.what()),
-                      ("%" GST_PTR_FORMAT, incaps));
-    return FALSE;
-  }
-  if (st.tracker)
-    st.tracker->set_views(st.views);
-  return TRUE;
+  return ti::gst::take_cloud_views(GST_ELEMENT(self), incaps, st.views, st.tracker.get());
 }
 
 // The pose of this frame: the upstream tracker's (meta) or our own tracker's.

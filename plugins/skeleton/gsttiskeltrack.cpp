@@ -41,7 +41,6 @@
 
 #include "core/error.h"
 #include "elements.h"
-#include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
@@ -170,19 +169,11 @@ static gboolean ti_skel_track_set_caps(GstBaseTransform* trans, GstCaps* incaps,
   if (!self->impl->state)
     return TRUE;
   State& st = *self->impl->state;
-  try {
-    st.views = ti::gst::parse_cloud_views(incaps);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("Bad input caps: %s", e.what()),
-                      ("%" GST_PTR_FORMAT, incaps));
+  if (!ti::gst::take_cloud_views(GST_ELEMENT(self), incaps, st.views, st.tracker.get()))
     return FALSE;
-  }
-  GST_INFO_OBJECT(self, "%zu views for the free-space term", st.views.size());
   GST_OBJECT_LOCK(self);
   self->impl->stats.views = guint(st.views.size());
   GST_OBJECT_UNLOCK(self);
-  if (st.tracker)
-    st.tracker->set_views(st.views);
   return TRUE;
 }
 
