@@ -50,6 +50,7 @@ test_skeleton = executable('test_skeleton',
   'skeleton/test_occupancy_grid.cpp',
   'skeleton/test_free_space.cpp',
   'skeleton/test_refine.cpp',
+  'skeleton/test_voxel_subsample.cpp',
   'skeleton/test_closest_point_map.cpp',
   include_directories: tests_inc,
   dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, gtest_main_dep])

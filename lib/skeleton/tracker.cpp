@@ -40,23 +40,6 @@ struct Match {
 
 }  // namespace
 
-// One correspondence pass at a pose: the objective E and, per link, the point-to-plane normal
-// equations in world coordinates, S = sum w v v^T and g = sum w r v with v = (y x n, n) for the
-// observed point y and the posed model normal n (the Jacobian of any joint's rotation follows
-// from v, see block()).
-struct ArticulatedTracker::Pass {
-  double error = 0;
-  std::size_t matched = 0;
-  double sum_r2 = 0;
-  std::vector<Matrix6d> S;
-  std::vector<Vector6d> g;
-  std::vector<Eigen::Vector3d> joints;     // posed joint positions
-  std::vector<std::int8_t> labels;         // per point of Q
-  std::vector<std::uint16_t> model_point;  // per point of Q with a label: its model point
-  std::vector<float> residual;             // ... and its point-to-plane residual
-  std::vector<Match> matches;              // scratch: per point of Q
-};
-
 namespace {
 
 // Rows of the Jacobian block of one parameter, as a map from v: a rotation about the joint j
@@ -219,6 +202,24 @@ double uncovered_cost(const std::vector<PosedLink>& links, const OccupancyGrid& 
 
 }  // namespace
 
+// One correspondence pass at a pose: the objective E and, per link, the point-to-plane normal
+// equations in world coordinates, S = sum w v v^T and g = sum w r v with v = (y x n, n) for the
+// observed point y and the posed model normal n (the Jacobian of any joint's rotation follows
+// from v, see block()).
+struct ArticulatedTracker::Pass {
+  double error = 0;
+  std::size_t matched = 0;
+  double sum_r2 = 0;
+  std::vector<Matrix6d> S;
+  std::vector<Vector6d> g;
+  std::vector<Eigen::Vector3d> joints;     // posed joint positions
+  std::vector<std::int8_t> labels;         // per point of Q
+  std::vector<std::uint16_t> model_point;  // per point of Q with a label: its model point
+  std::vector<float> residual;             // ... and its point-to-plane residual
+  std::vector<Match> matches;              // per point of Q
+  std::vector<PosedLink> active;           // the links the matches refer to
+};
+
 ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions options)
     : skeleton_(std::move(skeleton)), options_(options) {
   skeleton_.validate();
@@ -226,8 +227,8 @@ ArticulatedTracker::ArticulatedTracker(core::Skeleton skeleton, TrackerOptions o
     throw core::Error("tracker: " + std::to_string(skeleton_.size()) +
                       " links; at most 127 are supported");
   if (!(options_.voxel_m > 0) || !(options_.huber_m > 0) || options_.hierarchical_iterations < 0 ||
-      options_.global_iterations < 0 || options_.recovery_turns < 1 ||
-      options_.limb_directions < 1 ||
+      options_.global_iterations < 0 || options_.global_max_rejections < 0 ||
+      options_.recovery_turns < 1 || options_.limb_directions < 1 ||
       !(options_.min_voxel_fraction >= 0 && options_.min_voxel_fraction < 1) ||
       !(options_.min_matched_fraction >= 0 && options_.min_matched_fraction <= 1) ||
       !(options_.relative_matched >= 0 && options_.relative_matched <= 1) ||
@@ -352,7 +353,8 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   out.model_point.resize(q.size());
   out.residual.resize(q.size());
 
-  const std::vector<PosedLink> active = pose_links(*model_, weights_, t);
+  out.active = pose_links(*model_, weights_, t);
+  const std::vector<PosedLink>& active = out.active;
   const auto fine2 = float(options_.model.reach_m * options_.model.reach_m);
   const auto reach2 = float(std::pow(options_.model.coarse_reach_m, 2));
   const Costs costs(options_);
@@ -362,29 +364,20 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
   for (const std::uint32_t i : q_order_)
     out.matches[i] = match_point(q[i], active, reach2);
   for (std::size_t i = 0; i < q.size(); ++i) {
-    const Eigen::Vector3f& y = q[i];
     const Match& m = out.matches[i];
     if (m.a < 0) {
       out.error += costs.unmatched;
       continue;
     }
-    const PosedLink& ac = active[m.a];
     const double r = residual(m, active);
-    const double rc = charged(m, r, costs.slack);
-    out.error += costs.charged_cost(m, active, rc);
+    out.error += costs.charged_cost(m, active, charged(m, r, costs.slack));
     if (m.d2 <= fine2) {
       out.sum_r2 += r * r;
       ++out.matched;
-      out.labels[i] = std::int8_t(ac.link);
+      out.labels[i] = std::int8_t(active[m.a].link);
       out.model_point[i] = std::uint16_t(m.k);
       out.residual[i] = float(r);
     }
-    if (!accumulate)
-      continue;
-    const double w = costs.weight(m, active, rc);
-    const Vector6d v = plane_row(y, (ac.r * ac.surface->normals[m.k]).cast<double>());
-    out.S[ac.link].selfadjointView<Eigen::Upper>().rankUpdate(v, w);
-    out.g[ac.link] += (w * r) * v;
   }
   if (options_.exclusive_support) {
     for (std::size_t i = 0; i < q.size(); ++i)
@@ -396,8 +389,28 @@ void ArticulatedTracker::run_pass(const core::Pose& pose, Pass& out, bool accumu
     out.error += uncovered_cost(active, occupied_, nullptr, free_space_, costs);
   }
   if (accumulate)
-    for (Matrix6d& s : out.S)
-      s.triangularView<Eigen::StrictlyLower>() = s.transpose();
+    sum_pass(out);
+}
+
+void ArticulatedTracker::sum_pass(Pass& out) const {
+  const std::vector<PosedLink>& active = out.active;
+  const Costs costs(options_);
+  const std::vector<Eigen::Vector3f>& q = q_;
+  out.S.assign(std::size_t(skeleton_.size()), Matrix6d::Zero());
+  out.g.assign(std::size_t(skeleton_.size()), Vector6d::Zero());
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const Match& m = out.matches[i];
+    if (m.a < 0)
+      continue;
+    const PosedLink& ac = active[m.a];
+    const double r = residual(m, active);
+    const double w = costs.weight(m, active, charged(m, r, costs.slack));
+    const Vector6d v = plane_row(q[i], (ac.r * ac.surface->normals[m.k]).cast<double>());
+    out.S[ac.link].selfadjointView<Eigen::Upper>().rankUpdate(v, w);
+    out.g[ac.link] += (w * r) * v;
+  }
+  for (Matrix6d& s : out.S)
+    s.triangularView<Eigen::StrictlyLower>() = s.transpose();
 }
 
 core::Pose ArticulatedTracker::apply_step(const core::Pose& pose,
@@ -442,13 +455,14 @@ void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, in
   auto try_step = [&](const Eigen::VectorXd& step) {
     const core::Pose candidate = apply_step(pose, step);
     const double t0 = core::thread_cpu_ms();
-    run_pass(candidate, trial, true);
+    run_pass(candidate, trial, false);  // summed only if kept
     stats.correspondence_ms += core::thread_cpu_ms() - t0;
     ++stats.passes;
     if (trial.error <= pass.error) {
       const bool better = trial.error < pass.error;
       pose = candidate;
       std::swap(pass, trial);
+      sum_pass(pass);
       stats.errors.push_back(pass.error);
       return better;
     }
@@ -503,6 +517,7 @@ void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, in
   Eigen::MatrixXd h(dims, dims);
   Eigen::VectorXd b(dims);
   bool stale = true;
+  int rejected = 0;  // in a row
   const Eigen::Matrix<double, 3, 6> at = block_of_translation();
   for (int it = 0; it < global_iterations; ++it) {
     if (stale) {
@@ -532,12 +547,13 @@ void ArticulatedTracker::fit(core::Pose& pose, Pass& pass, FrameStats& stats, in
     const double before = pass.error;
     if (try_step(step)) {
       stale = true;
+      rejected = 0;
       lambda = std::max(lambda / 3, 1e-7);
       if (before - pass.error < 1e-6 * before)
         break;
     } else {
       lambda *= 8;
-      if (lambda > 1e3)
+      if (lambda > 1e3 || ++rejected == options_.global_max_rejections)
         break;
     }
   }

@@ -72,7 +72,11 @@ struct TrackerOptions {
   double slack_m = 0.015;
   int hierarchical_iterations = 1;  // steps per level of the tree
   int global_iterations = 6;        // Levenberg-Marquardt steps (kept or not)
-  bool predict = true;              // constant-velocity prediction from the last two frames
+  // The Levenberg-Marquardt fit also ends after this many rejected steps in a row (0: never; it
+  // runs global_iterations steps). 2 makes a frame about 20 % faster, but the steps it leaves
+  // out are the ones that hold the hardest frames (docs/benchmarks.md), so it is off.
+  int global_max_rejections = 0;
+  bool predict = true;  // constant-velocity prediction from the last two frames
   // Loss of track: the fraction of Q matched falls below min_matched_fraction, or below
   // relative_matched x its running mean over the good frames (the first frame's fraction to
   // start with: so clutter that never matches does not count), or the matched points' RMS
@@ -219,7 +223,9 @@ class ArticulatedTracker {
     double t_s = 0;
   };
 
+  // Matches Q at `pose` and prices it (E); with `accumulate`, also sums the normal equations.
   void run_pass(const core::Pose& pose, Pass& out, bool accumulate);
+  void sum_pass(Pass& pass) const;  // the normal equations of a pass's matches
   core::Pose predict(double t_s) const;
   void make_q(const core::PointCloud& cloud);  // cluster Q of a cloud into q_
   void search_limbs(core::Pose& pose, Pass& pass, FrameStats& stats);

@@ -10,15 +10,16 @@
 // starts each on both bodies, and --motions the project's own motions (tests/data/motion) from
 // all three inputs; with them, --cache DIR keeps the stereo clouds, --frames N, --body NAME,
 // --no-views, --per-joint, --trace, --true-model and --option NAME=VALUE (set_option) shape
-// the runs. --body NAME limits --starts and --fused-starts to one body too; --no-table leaves the
-// first table out.
+// the runs. --body NAME and --option limit and shape --starts and --fused-starts too; --no-table
+// leaves the first table out.
 //
 // Goals: mean joint error at most 3 cm, 95th percentile at most 6 cm, no drift; 100 frames/s or
 // more at 75,000 points on one core.
 //
 // - BM_Track/0: the procedural form from 75,000 body samples per frame (frames cycled over a
 //   recorded 2 s, the tracker carried on from frame to frame). Counters: points, fit points, the
-//   CPU time per stage (subsample, correspondence, hierarchical, global) in ms.
+//   CPU time per stage (subsample, correspondence, hierarchical, global) in ms, and the
+//   correspondence passes per frame and how many of their steps were rejected.
 // - BM_Track/1: the same from the fused titrinocular depth of 12 clusters (about 113,000 points).
 #include <benchmark/benchmark.h>
 
@@ -119,8 +120,9 @@ void print_accuracy() {
 
 // The CMU clips tracked from 6 starts each (0 to 3.5 s), a distribution rather than one run:
 // tracking is chaotic (a limb lost in one frame changes everything after it). `fused` adds the
-// 12 clusters' fused true depth (a few minutes).
-void print_starts(bool fused, const std::string& only_body) {
+// 12 clusters' fused true depth (a few minutes). `options` are the --option settings.
+void print_starts(bool fused, const std::string& only_body,
+                  const ti::skeleton::TrackerOptions& options) {
   std::printf("CMU clips from several starts (mean / 95th joint error, mm):\n");
   const std::filesystem::path makehuman = ti::test::shared_data("body/makehuman");
   for (const char* body : {"procedural", "makehuman"})
@@ -144,7 +146,7 @@ void print_starts(bool fused, const std::string& only_body) {
         const double duration = *performer->motion().duration_s();
         std::printf("  %s, %s body, %s:", name, body, kind ? "fused true depth" : "body samples");
         for (const double t0 : {0.0, 0.7, 1.4, 2.1, 2.8, 3.5}) {
-          ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
+          ti::skeleton::ArticulatedTracker tracker(performer->skeleton(), options);
           if (kind)
             tracker.set_views(ti::test::rig_views(views->rig));
           const auto source = kind ? ti::test::fused_truth_source(*views)
@@ -271,6 +273,10 @@ bool set_option(ti::skeleton::TrackerOptions& o, std::string_view text) {
     o.huber_m = v;
   else if (name == "limb-support")
     o.limb_support = v;
+  else if (name == "max-rejections")
+    o.global_max_rejections = int(v);
+  else if (name == "global-iterations")
+    o.global_iterations = int(v);
   else
     return false;
   return true;
@@ -511,6 +517,8 @@ void BM_Track(benchmark::State& state) {
     sum.global_ms += r.stats.global_ms;
     sum.limb_search_ms += r.stats.limb_search_ms;
     sum.fit_points += r.stats.fit_points;
+    sum.passes += r.stats.passes;
+    sum.rejected_steps += r.stats.rejected_steps;
     ++n;
     if (i + step < 0 || i + step >= kFrames)
       step = -step;
@@ -519,6 +527,8 @@ void BM_Track(benchmark::State& state) {
   const double k = n ? 1.0 / double(n) : 0;
   state.counters["points"] = double(frames[0].cloud.size());
   state.counters["fit_points"] = double(sum.fit_points) * k;
+  state.counters["passes"] = double(sum.passes) * k;
+  state.counters["rejected"] = double(sum.rejected_steps) * k;
   state.counters["subsample_ms"] = sum.subsample_ms * k;
   state.counters["correspondence_ms"] = sum.correspondence_ms * k;
   state.counters["hierarchical_ms"] = sum.hierarchical_ms * k;
@@ -564,7 +574,7 @@ int main(int argc, char** argv) {
   else if (accuracy && table && !stereo_starts && !motions)
     print_accuracy();
   if (accuracy && (starts || fused_starts))
-    print_starts(fused_starts, stereo.body);
+    print_starts(fused_starts, stereo.body, stereo.tracker);
   if (accuracy && stereo_starts)
     print_stereo_starts(stereo);
   if (accuracy && motions)

@@ -78,6 +78,28 @@ TEST(Tracker, FollowsTheProceduralFormFor1000FramesWithoutDrift) {
   EXPECT_EQ(s.lost, 0);
 }
 
+// global_max_rejections ends the Levenberg-Marquardt fit early: fewer correspondence passes per
+// frame, the slow form still followed, E still never rising; a negative count is refused.
+TEST(Tracker, EndsTheGlobalFitAfterRejectedStepsInARow) {
+  const auto performer = ti::test::make_performer(tai_chi());
+  auto run = [&](int max_rejections) {
+    ti::skeleton::TrackerOptions o;
+    o.global_max_rejections = max_rejections;
+    ArticulatedTracker tracker(performer->skeleton(), o);
+    return ti::test::run_tracking(tracker, ti::test::body_source(*performer, 75000), 30, 15, 0.0);
+  };
+  const auto all = run(0), early = run(1);
+  ti::test::print_summary("tai chi, every global step", all);
+  ti::test::print_summary("tai chi, ending after a rejected step", early);
+  EXPECT_LT(early.passes, all.passes);
+  EXPECT_LE(early.mean_m, 0.03);
+  EXPECT_LE(early.p95_m, 0.06);
+  EXPECT_TRUE(early.monotone);
+  ti::skeleton::TrackerOptions bad;
+  bad.global_max_rejections = -1;
+  EXPECT_THROW(ArticulatedTracker(performer->skeleton(), bad), ti::core::Error);
+}
+
 // The CMU clips (subject 131 walking, starting and stopping, with fast leg swings and a deep
 // crouch: feet move up to 36 cm between frames at 15 frames/s).
 TEST(Tracker, FollowsCmuMotion) {
