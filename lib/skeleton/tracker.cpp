@@ -115,7 +115,10 @@ Match match_point(const Eigen::Vector3f& y, const std::vector<PosedLink>& links,
       if ((y - (coarse ? pl.coarse_centre : pl.centre)).squaredNorm() >
           (coarse ? pl.coarse_radius2 : pl.radius2))
         continue;
-      const Eigen::Vector3f rest = pl.r_inv * y + pl.t_inv;
+      // Written out (in the order of Eigen's product, so the sums round alike): the compiler does
+      // not inline Eigen's product here, and the call costs more than the product.
+      const Eigen::Vector3f rest =
+          pl.r_inv.col(0) * y.x() + (pl.r_inv.col(1) * y.y() + pl.r_inv.col(2) * y.z()) + pl.t_inv;
       const int k = (coarse ? pl.surface->coarse : pl.surface->map).nearest(rest);
       if (k < 0)
         continue;
@@ -128,7 +131,7 @@ Match match_point(const Eigen::Vector3f& y, const std::vector<PosedLink>& links,
 }
 
 // Point-to-plane residual of a match.
-double residual(const Match& m, const std::vector<PosedLink>& links) {
+[[gnu::always_inline]] inline double residual(const Match& m, const std::vector<PosedLink>& links) {
   const LinkSurface& s = *links[m.a].surface;
   return s.normals[m.k].dot(m.rest - s.points[m.k]);
 }
@@ -136,7 +139,7 @@ double residual(const Match& m, const std::vector<PosedLink>& links) {
 // The residual a match is charged for (a magnitude): the point-to-plane residual r, and the part of
 // the distance along the plane beyond `slack_m` (0: none), so that points past the edge of a model,
 // which a plane alone would explain for nothing, are not free.
-double charged(const Match& m, double r, double slack_m) {
+[[gnu::always_inline]] inline double charged(const Match& m, double r, double slack_m) {
   if (!(slack_m > 0) || double(m.d2) <= slack_m * slack_m)
     return std::abs(r);  // nothing along the plane beyond the slack
   const double along = std::sqrt(std::max(0.0, double(m.d2) - r * r));
