@@ -73,6 +73,14 @@ Eigen::VectorXd solve_damped(const Eigen::MatrixXd& h, const Eigen::VectorXd& b,
   return a.ldlt().solve(b);
 }
 
+// r v for a rotation r, written out in the order of Eigen's product (so that the sums round
+// alike): in the per-point loops the compiler leaves Eigen's product out of line, and the call
+// costs more than the product.
+[[gnu::always_inline]] inline Eigen::Vector3f rotate(const Eigen::Matrix3f& r,
+                                                     const Eigen::Vector3f& v) {
+  return r.col(0) * v.x() + (r.col(1) * v.y() + r.col(2) * v.z());
+}
+
 // A link's model placed at its pose, for matching world points to it.
 struct PosedLink {
   int link;
@@ -115,10 +123,7 @@ Match match_point(const Eigen::Vector3f& y, const std::vector<PosedLink>& links,
       if ((y - (coarse ? pl.coarse_centre : pl.centre)).squaredNorm() >
           (coarse ? pl.coarse_radius2 : pl.radius2))
         continue;
-      // Written out (in the order of Eigen's product, so the sums round alike): the compiler does
-      // not inline Eigen's product here, and the call costs more than the product.
-      const Eigen::Vector3f rest =
-          pl.r_inv.col(0) * y.x() + (pl.r_inv.col(1) * y.y() + pl.r_inv.col(2) * y.z()) + pl.t_inv;
+      const Eigen::Vector3f rest = rotate(pl.r_inv, y) + pl.t_inv;
       const int k = (coarse ? pl.surface->coarse : pl.surface->map).nearest(rest);
       if (k < 0)
         continue;
@@ -175,7 +180,8 @@ struct Costs {
 };
 
 // The row of a point-to-plane residual at world point y with world normal n: v = (y x n, n).
-Vector6d plane_row(const Eigen::Vector3f& y, const Eigen::Vector3d& n) {
+[[gnu::always_inline]] inline Vector6d plane_row(const Eigen::Vector3f& y,
+                                                 const Eigen::Vector3d& n) {
   Vector6d v;
   v.head<3>() = y.cast<double>().cross(n);
   v.tail<3>() = n;
@@ -194,7 +200,7 @@ double uncovered_cost(const std::vector<PosedLink>& links, const OccupancyGrid& 
   double e = 0;
   for (const PosedLink& pl : links)
     for (const std::uint32_t k : pl.surface->sample) {
-      const Eigen::Vector3f p = pl.r * pl.surface->points[k] + pl.t;
+      const Eigen::Vector3f p = rotate(pl.r, pl.surface->points[k]) + pl.t;
       if (use_free && free_space.free(p))
         e += costs.free * double(pl.weight[k]);
       else if (support ? !support->supported(p, pl.link) : !occupied.near(p))
@@ -408,7 +414,7 @@ void ArticulatedTracker::sum_pass(Pass& out) const {
     const PosedLink& ac = active[m.a];
     const double r = residual(m, active);
     const double w = costs.weight(m, active, charged(m, r, costs.slack));
-    const Vector6d v = plane_row(q[i], (ac.r * ac.surface->normals[m.k]).cast<double>());
+    const Vector6d v = plane_row(q[i], rotate(ac.r, ac.surface->normals[m.k]).cast<double>());
     out.S[ac.link].selfadjointView<Eigen::Upper>().rankUpdate(v, w);
     out.g[ac.link] += (w * r) * v;
   }
@@ -717,7 +723,7 @@ void ArticulatedTracker::search_limbs(core::Pose& pose, Pass& pass, FrameStats& 
             continue;
           const PosedLink& pl = mine[m.a];
           const double w = costs.weight(m, mine, rc);
-          const Vector6d v = plane_row(y, (pl.r * pl.surface->normals[m.k]).cast<double>());
+          const Vector6d v = plane_row(y, rotate(pl.r, pl.surface->normals[m.k]).cast<double>());
           S[slot[pl.link]] += w * v * v.transpose();
           g[slot[pl.link]] += (w * r) * v;
         }
