@@ -2,13 +2,16 @@
 // cases worked out by hand.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include "core/error.h"
 #include "metrics/cloud_quality.h"
+#include "metrics/fidelity.h"
 #include "metrics/frame_quality.h"
 #include "metrics/rendered_quality.h"
 
@@ -195,3 +198,105 @@ TEST(FrameQuality, AFrameAndASummary) {
 }
 
 }  // namespace
+
+namespace {
+
+// A 24-sided prism around the vertical axis (radius 0.25 m, from 0.1 to 1.7 m), its side as a
+// mesh, and points on its side: `per_face` x `rows` per face, pushed `out_m` outwards along the
+// face's normal, coloured by face (alternately red and white stripes).
+struct Prism {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<std::array<int, 3>> triangles;
+  static constexpr int kSides = 24;
+  Prism() {
+    for (int k = 0; k < kSides; ++k) {
+      const double a = 2 * std::numbers::pi * k / kSides;
+      for (const float y : {0.1f, 1.7f})
+        vertices.emplace_back(float(0.25 * std::cos(a)), y, float(0.25 * std::sin(a)));
+    }
+    for (int k = 0; k < kSides; ++k) {
+      const int a = 2 * k, b = 2 * ((k + 1) % kSides);
+      triangles.push_back({a, b, a + 1});
+      triangles.push_back({b, b + 1, a + 1});
+    }
+  }
+  PointCloud points(double out_m, int per_face = 20, int rows = 320) const {
+    PointCloud c;
+    for (int k = 0; k < kSides; ++k) {
+      const Eigen::Vector3f p0 = vertices[std::size_t(2 * k)];
+      const Eigen::Vector3f p1 = vertices[std::size_t(2 * ((k + 1) % kSides))];
+      Eigen::Vector3f n = 0.5f * (p0 + p1);
+      n.y() = 0;
+      n.normalize();
+      const Rgb8 colour = k % 2 ? Rgb8{230, 230, 230} : Rgb8{200, 30, 30};
+      for (int i = 0; i < per_face; ++i)
+        for (int j = 0; j < rows; ++j) {
+          Eigen::Vector3f p = p0 + (p1 - p0) * (float(i) + 0.5f) / float(per_face);
+          p.y() = 0.1f + 1.6f * (float(j) + 0.5f) / float(rows);
+          c.push_back(p + float(out_m) * n, colour);
+        }
+    }
+    return c;
+  }
+};
+
+ti::render::RenderSettings small_views() {
+  ti::render::RenderSettings s;
+  s.width = 160;
+  s.height = 120;
+  return s;
+}
+
+}  // namespace
+
+TEST(Fidelity, TheTrueSurfaceItselfIsPerfect) {
+  const Prism prism;
+  const TrueSurface truth(prism.points(0), prism.vertices, prism.triangles);
+  FidelityOptions o;
+  o.render = small_views();
+  const Fidelity f = measure_fidelity(truth, truth.cloud(), o);
+  EXPECT_EQ(f.rendered.psnr_db, kInf);
+  EXPECT_EQ(f.distance.count, 24u * 20 * 320 / 4);  // every 4th of 153,600 points
+  EXPECT_LT(f.distance.max_m, 1e-5);
+}
+
+TEST(Fidelity, DistancesToTheSurfaceAndTheRenderedErrorGrowWithAnOffset) {
+  const Prism prism;
+  const TrueSurface truth(prism.points(0), prism.vertices, prism.triangles);
+  FidelityOptions o;
+  o.render = small_views();
+  // Every point 1 cm outside the side: 1 cm from the surface (the prism is convex).
+  const Fidelity near = measure_fidelity(truth, prism.points(0.01, 10, 160), o);
+  EXPECT_NEAR(near.distance.mean_m, 0.01, 1e-5);
+  EXPECT_NEAR(near.distance.p95_m, 0.01, 1e-5);
+  EXPECT_EQ(near.distance.count, 24u * 10 * 160);
+  const Fidelity far = measure_fidelity(truth, prism.points(0.05, 10, 160), o);
+  EXPECT_NEAR(far.distance.mean_m, 0.05, 1e-5);
+  EXPECT_LT(far.rendered.psnr_db, near.rendered.psnr_db);
+  EXPECT_LT(near.rendered.psnr_db, kInf);
+  // Beyond the cap a point counts as the cap.
+  o.cap_m = 0.02;
+  EXPECT_NEAR(measure_fidelity(truth, prism.points(0.05, 10, 160), o).distance.mean_m, 0.02, 1e-9);
+  // At most max_points distances, from an even stride.
+  o.max_points = 1000;
+  const Fidelity few = measure_fidelity(truth, prism.points(0.01, 10, 160), o);
+  EXPECT_LE(few.distance.count, 1000u);
+  EXPECT_GE(few.distance.count, 900u);
+  EXPECT_NEAR(few.distance.mean_m, 0.01, 1e-5);
+}
+
+TEST(Fidelity, BadInputIsAnError) {
+  const Prism prism;
+  EXPECT_THROW(TrueSurface(PointCloud(), prism.vertices, prism.triangles), ti::core::Error);
+  std::vector<std::array<int, 3>> broken = prism.triangles;
+  broken[3][1] = 999;
+  EXPECT_THROW(TrueSurface(prism.points(0), prism.vertices, broken), ti::core::Error);
+  const TrueSurface truth(prism.points(0, 4, 40), prism.vertices, prism.triangles);
+  FidelityOptions o;
+  o.render = small_views();
+  o.cap_m = 0;
+  EXPECT_THROW(measure_fidelity(truth, truth.cloud(), o), ti::core::Error);
+  o.cap_m = 0.1;
+  o.max_points = 0;
+  EXPECT_THROW(measure_fidelity(truth, truth.cloud(), o), ti::core::Error);
+}
