@@ -28,9 +28,11 @@
 //
 // Columns: bytes per frame, ratio (raw / compressed), bits per point (of the reference),
 // Mbit/s at 15 frames/s, rendered PSNR over six views (full image and foreground, docs/metrics.md),
-// D1 PSNR (peak: the reference's largest bounding-box edge), encode and decode CPU ms per frame
-// (mean; CPU time of all the process's threads, as x264 uses several). PSNRs are means over the
-// frames; "inf" is lossless.
+// D1 PSNR (peak: the reference's largest bounding-box edge), fidelity to the person (rendered PSNR,
+// full and foreground, against the performer's true surface with its true lit colours, and the
+// points' distance to the true surface, mean and 95th percentile: metrics/fidelity.h; the raw row
+// is the captured cloud's own), encode and decode CPU ms per frame (mean; CPU time of all the
+// process's threads, as x264 uses several). PSNRs are means over the frames; "inf" is lossless.
 #include <gst/gst.h>
 
 #include <algorithm>
@@ -53,7 +55,9 @@
 #include "common/studio_stereo.h"
 #include "common/studio_views.h"
 #include "core/cpu_time.h"
+#include "metrics/fidelity.h"
 #include "metrics/frame_quality.h"
+#include "render/splat_renderer.h"
 
 namespace {
 
@@ -70,8 +74,10 @@ struct Options {
   std::filesystem::path out = "docs/benchmarks";
 };
 
-// The frame before the sequence (the skeleton codec's key frame) first, then the sequence.
-std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options& o) {
+// The frame before the sequence (the skeleton codec's key frame) first, then the sequence; and
+// each frame's true person, for fidelity.
+std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options& o,
+                                    std::vector<ti::metrics::TrueSurface>& truths) {
   ti::fusion::Fuser fuser(ti::test::studio_fusion_settings());
   std::vector<BenchFrame> frames;
   std::optional<ti::test::StudioStereo> stereo;
@@ -82,8 +88,8 @@ std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options&
     const double t = o.start_s + i / 15.0;
     BenchFrame f;
     f.t_s = t;
+    ti::studio::PosedBody posed;
     if (stereo) {
-      ti::studio::PosedBody posed;
       f.clusters = stereo->frames(t, &posed);
       f.pose = posed.pose;
     } else {
@@ -91,11 +97,13 @@ std::vector<BenchFrame> make_frames(ti::test::StudioViews& views, const Options&
       // where there is no depth, which titrinocular (and a real cluster) leaves black.
       ti::test::StudioViews::Frame sf = views.truth(t, key);
       f.clusters = std::move(sf.truth);
-      f.pose = sf.posed.pose;
+      posed = std::move(sf.posed);
+      f.pose = posed.pose;
       for (ti::core::RgbdFrame& c : f.clusters)
         c.colour.setTo(cv::Scalar::all(0), c.depth_mm == 0);
     }
     fuser.fuse(views.views(f.clusters), f.cloud);
+    truths.push_back(views.true_surface(posed));
     frames.push_back(std::move(f));
     std::fprintf(stderr, "\rframe %d of %d: %zu points", i + 2, o.frames + 1,
                  frames.back().cloud.size());
@@ -109,18 +117,39 @@ struct Row {
   double raw_bytes = 0, bytes = 0, points = 0;
   double encode_ms = 0, decode_ms = 0;
   ti::metrics::QualitySummary quality;
+  // Fidelity to the person (the true surface): rendered PSNR, full and foreground; the points'
+  // distance to the true surface, mean and 95th percentile.
+  ti::metrics::QualitySummary::Figure fidelity_db, fidelity_foreground_db, surface_mean_mm,
+      surface_p95_mm;
+  void add_fidelity(const ti::metrics::Fidelity& f) {
+    fidelity_db.add(f.rendered.psnr_db);
+    fidelity_foreground_db.add(f.rendered.foreground_psnr_db);
+    surface_mean_mm.add(1e3 * f.distance.mean_m);
+    surface_p95_mm.add(1e3 * f.distance.p95_m);
+  }
   double ratio() const { return raw_bytes / bytes; }
   double bits_per_point() const { return 8 * bytes / points; }
   double mbit_s() const { return 8 * bytes * 15 / 1e6; }
 };
 
-Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames) {
+// Fidelity of `cloud` to frame i's true person, drawn with the captured cloud's splat size (the
+// same for every codec).
+ti::metrics::Fidelity fidelity(const ti::metrics::TrueSurface& truth, const BenchFrame& f,
+                               const ti::core::PointCloud& cloud) {
+  ti::metrics::FidelityOptions o;
+  o.render.point_spacing_m = ti::render::estimate_point_spacing(f.cloud);
+  return ti::metrics::measure_fidelity(truth, cloud, o);
+}
+
+Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames,
+              const std::vector<ti::metrics::TrueSurface>& truths) {
   Row r;
   r.codec = codec.name();
   r.setting = codec.setting();
   ti::metrics::CompareOptions q;
   const double n = double(frames.size());
-  for (const BenchFrame& f : frames) {
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const BenchFrame& f = frames[i];
     // Process CPU time: x264 and avdec_h264 work in GStreamer's threads.
     const double t0 = ti::core::process_cpu_ms();
     const std::vector<std::uint8_t> bytes = codec.encode(f);
@@ -133,9 +162,10 @@ Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames) {
     r.raw_bytes += 15.0 * double(f.cloud.size()) / n;
     r.points += double(f.cloud.size()) / n;
     r.quality.add(ti::metrics::compare_frame(f.cloud, decoded, q));
+    r.add_fidelity(fidelity(truths[i], f, decoded));
   }
-  std::fprintf(stderr, "%s, %s: %.0f bytes, %.1f dB\n", r.codec.c_str(), r.setting.c_str(), r.bytes,
-               r.quality.psnr_db.mean);
+  std::fprintf(stderr, "%s, %s: %.0f bytes, %.1f dB, %.1f dB against the person\n", r.codec.c_str(),
+               r.setting.c_str(), r.bytes, r.quality.psnr_db.mean, r.fidelity_db.mean);
   return r;
 }
 
@@ -160,21 +190,27 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
   std::ostringstream md, csv;
   md << header << "\n\n"
      << "| codec | setting | bytes/frame | ratio | bits/point | Mbit/s at 15 fps | rendered PSNR "
-        "(dB) | foreground PSNR (dB) | D1 PSNR (dB) | encode ms | decode ms |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "(dB) | foreground PSNR (dB) | D1 PSNR (dB) | fidelity PSNR (dB) | fidelity foreground "
+        "PSNR (dB) | to the surface, mean / 95th (mm) | encode ms | decode ms |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   csv << "codec,setting,raw_bytes,bytes,ratio,bits_per_point,mbit_s,psnr_db,foreground_psnr_db,"
-         "d1_psnr_db,encode_ms,decode_ms\n";
+         "d1_psnr_db,fidelity_psnr_db,fidelity_foreground_psnr_db,surface_mean_mm,surface_p95_mm,"
+         "encode_ms,decode_ms\n";
   for (const Row& r : rows) {
     md << "| " << r.codec << " | " << r.setting << " | " << num(r.bytes, "%.0f") << " | "
        << num(r.ratio(), "%.1f") << " | " << num(r.bits_per_point(), "%.2f") << " | "
        << num(r.mbit_s(), "%.2f") << " | " << db(r.quality.psnr_db) << " | "
        << db(r.quality.foreground_psnr_db) << " | " << db(r.quality.d1_psnr_db) << " | "
-       << num(r.encode_ms, "%.1f") << " | " << num(r.decode_ms, "%.1f") << " |\n";
+       << db(r.fidelity_db) << " | " << db(r.fidelity_foreground_db) << " | "
+       << num(r.surface_mean_mm.mean, "%.1f") << " / " << num(r.surface_p95_mm.mean, "%.1f")
+       << " | " << num(r.encode_ms, "%.1f") << " | " << num(r.decode_ms, "%.1f") << " |\n";
     csv << '"' << r.codec << "\",\"" << r.setting << "\"," << num(r.raw_bytes, "%.0f") << ","
         << num(r.bytes, "%.0f") << "," << num(r.ratio(), "%.3f") << ","
         << num(r.bits_per_point(), "%.4f") << "," << num(r.mbit_s(), "%.4f") << ","
         << db(r.quality.psnr_db) << "," << db(r.quality.foreground_psnr_db) << ","
-        << db(r.quality.d1_psnr_db) << "," << num(r.encode_ms, "%.2f") << ","
+        << db(r.quality.d1_psnr_db) << "," << db(r.fidelity_db) << ","
+        << db(r.fidelity_foreground_db) << "," << num(r.surface_mean_mm.mean, "%.2f") << ","
+        << num(r.surface_p95_mm.mean, "%.2f") << "," << num(r.encode_ms, "%.2f") << ","
         << num(r.decode_ms, "%.2f") << "\n";
   }
   std::printf("%s", md.str().c_str());
@@ -294,9 +330,11 @@ int main(int argc, char** argv) {
     if (!o.body.empty())
       settings.body = o.body;
     ti::test::StudioViews views(settings);
-    std::vector<BenchFrame> frames = make_frames(views, o);
+    std::vector<ti::metrics::TrueSurface> truths;
+    std::vector<BenchFrame> frames = make_frames(views, o, truths);
     const BenchFrame warmup = std::move(frames.front());
     frames.erase(frames.begin());
+    truths.erase(truths.begin());
     std::vector<const ti::fusion::BackProjection*> projections;
     std::vector<std::uint8_t> ids;
     for (std::size_t c = 0; c < views.projections.size(); ++c) {
@@ -324,16 +362,18 @@ int main(int argc, char** argv) {
       Row raw;
       raw.codec = "raw";
       raw.setting = "15 bytes per point";
-      for (const BenchFrame& f : frames) {
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        const BenchFrame& f = frames[i];
         raw.raw_bytes += 15.0 * double(f.cloud.size()) / double(frames.size());
         raw.points += double(f.cloud.size()) / double(frames.size());
         raw.quality.add(ti::metrics::compare_frame(f.cloud, f.cloud, {}));
+        raw.add_fidelity(fidelity(truths[i], f, f.cloud));  // what the capture itself loses
       }
       raw.bytes = raw.raw_bytes;
       rows.push_back(raw);
     }
     for (auto& c : codecs)
-      rows.push_back(run_codec(*c, frames));
+      rows.push_back(run_codec(*c, frames, truths));
     char header[256];
     std::snprintf(
         header, sizeof header,

@@ -9,9 +9,13 @@
 #include "core/rig.h"
 #include "fusion/back_projection.h"
 #include "fusion/fusion.h"
+#include "metrics/fidelity.h"
 #include "metrics/surface_distance.h"
+#include "studio/cluster_renderer.h"
+#include "studio/room.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
+#include "studio/surface_samples.h"
 
 namespace ti::test {
 
@@ -54,6 +58,16 @@ struct StudioViews {
 
   metrics::SurfaceDistance surface(const studio::PosedBody& posed) const {
     return metrics::SurfaceDistance(posed.positions, studios[0]->performer().body().triangles);
+  }
+
+  // The true person at `posed` for fidelity (metrics/fidelity.h): `points` samples of the surface
+  // with the studio's lit colours (what a perfect camera would record), and the mesh.
+  metrics::TrueSurface true_surface(const studio::PosedBody& posed,
+                                    std::size_t points = 400000) const {
+    const studio::BodyMesh& body = studios[0]->performer().body();
+    const studio::LitBody lit = studio::light_body(body, posed, studio::Lighting::studio());
+    return metrics::TrueSurface(studio::sample_lit_surface(body, posed, lit, points, 77),
+                                posed.positions, body.triangles);
   }
 };
 
