@@ -12,6 +12,7 @@ ti_core_lib = static_library('ti_core',
   'core/bvh.cpp',
   'core/file.cpp',
   'core/number_list.cpp',
+  'core/mesh_samples.cpp',
   include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep],
   pic: true)
