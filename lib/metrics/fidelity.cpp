@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/mesh_samples.h"
 #include "render/splat_renderer.h"
 
 namespace ti::metrics {
@@ -21,6 +22,14 @@ core::PointCloud checked(core::PointCloud cloud) {
 TrueSurface::TrueSurface(core::PointCloud cloud, std::span<const Eigen::Vector3f> vertices,
                          std::span<const std::array<int, 3>> triangles)
     : cloud_(checked(std::move(cloud))), mesh_(vertices, triangles) {}
+
+TrueSurface TrueSurface::from_mesh(std::span<const Eigen::Vector3f> vertices,
+                                   std::span<const std::array<int, 3>> triangles,
+                                   std::span<const std::array<float, 3>> rgb, std::size_t points,
+                                   std::uint64_t seed) {
+  return TrueSurface(core::sample_mesh(vertices, triangles, rgb, points, seed), vertices,
+                     triangles);
+}
 
 Fidelity measure_fidelity(const TrueSurface& truth, const core::PointCloud& test,
                           const FidelityOptions& options) {

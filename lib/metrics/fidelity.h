@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <span>
 
 #include "core/point_cloud.h"
@@ -29,6 +30,14 @@ class TrueSurface {
   // surface as a mesh. Throws core::Error for an empty cloud or a malformed mesh.
   TrueSurface(core::PointCloud cloud, std::span<const Eigen::Vector3f> vertices,
               std::span<const std::array<int, 3>> triangles);
+
+  // The true surface from its mesh alone: `points` samples spread by area (core/mesh_samples.h,
+  // seeded) coloured with the vertex colours `rgb` (0..255, clamped). Throws core::Error for a
+  // malformed mesh or colours that do not match the vertices.
+  static TrueSurface from_mesh(std::span<const Eigen::Vector3f> vertices,
+                               std::span<const std::array<int, 3>> triangles,
+                               std::span<const std::array<float, 3>> rgb,
+                               std::size_t points = 400000, std::uint64_t seed = 77);
 
   const core::PointCloud& cloud() const { return cloud_; }
   const SurfaceDistance& mesh() const { return mesh_; }

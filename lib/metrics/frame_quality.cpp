@@ -52,6 +52,18 @@ void QualitySummary::add(const FrameQuality& f) {
     mean_distance_mm.add(1e3 * f.geometry->test_to_reference.mean_distance_m);
     p95_distance_mm.add(1e3 * f.geometry->test_to_reference.p95_distance_m);
   }
+  if (f.fidelity) {
+    fidelity_psnr_db.add(f.fidelity->rendered.psnr_db);
+    fidelity_foreground_psnr_db.add(f.fidelity->rendered.foreground_psnr_db);
+    surface_mean_mm.add(1e3 * f.fidelity->distance.mean_m);
+    surface_p95_mm.add(1e3 * f.fidelity->distance.p95_m);
+  }
+  if (f.reference_fidelity) {
+    reference_fidelity_psnr_db.add(f.reference_fidelity->rendered.psnr_db);
+    reference_fidelity_foreground_psnr_db.add(f.reference_fidelity->rendered.foreground_psnr_db);
+    reference_surface_mean_mm.add(1e3 * f.reference_fidelity->distance.mean_m);
+    reference_surface_p95_mm.add(1e3 * f.reference_fidelity->distance.p95_m);
+  }
 }
 
 }  // namespace ti::metrics

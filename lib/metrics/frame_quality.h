@@ -10,6 +10,7 @@
 
 #include "cloud_quality.h"
 #include "core/point_cloud.h"
+#include "fidelity.h"
 #include "rendered_quality.h"
 
 namespace ti::metrics {
@@ -27,6 +28,9 @@ struct FrameQuality {
   std::optional<RenderedQuality> rendered;
   // Left out when either cloud has no finite point (nothing to match).
   std::optional<CloudQuality> geometry;
+  // Fidelity to the person (fidelity.h) of the test cloud and of the reference itself: filled by
+  // the caller where the true surface is known (compare_frame leaves them out).
+  std::optional<Fidelity> fidelity, reference_fidelity;
 };
 
 // Throws core::Error for invalid render settings or camera, or a bad peak.
@@ -50,6 +54,11 @@ class QualitySummary {
   std::size_t frames = 0;
   Figure psnr_db, foreground_psnr_db, d1_psnr_db, luma_psnr_db, rgb_psnr_db;
   Figure mean_distance_mm, p95_distance_mm;  // test -> reference
+  // Fidelity to the person: rendered PSNR against the true surface (full, foreground) and the
+  // distance to it (mean, 95th percentile), of the test cloud and of the reference.
+  Figure fidelity_psnr_db, fidelity_foreground_psnr_db, surface_mean_mm, surface_p95_mm;
+  Figure reference_fidelity_psnr_db, reference_fidelity_foreground_psnr_db,
+      reference_surface_mean_mm, reference_surface_p95_mm;
   double reference_points_mean = 0, test_points_mean = 0;
 };
 

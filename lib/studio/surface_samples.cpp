@@ -28,14 +28,4 @@ core::PointCloud sample_surface(const BodyMesh& body, const PosedBody& posed, st
   return core::sample_mesh(posed.positions, body.triangles, albedo, points, seed);
 }
 
-core::PointCloud sample_lit_surface(const BodyMesh& body, const PosedBody& posed,
-                                    const LitBody& lit, std::size_t points, std::uint64_t seed) {
-  check(body, posed);
-  if (lit.rgb.size() != body.rest_positions.size())
-    throw core::Error("surface samples: " + std::to_string(lit.rgb.size()) +
-                      " lit colours for a mesh of " + std::to_string(body.rest_positions.size()) +
-                      " vertices");
-  return core::sample_mesh(posed.positions, body.triangles, lit.rgb, points, seed);
-}
-
 }  // namespace ti::studio

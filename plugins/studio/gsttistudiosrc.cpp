@@ -20,7 +20,8 @@
  * Image size and frame rate come from the caps (default 320x240 at 15/1) unless
  * #tistudiosrc:rig names an existing rig file, whose image size is then used. When the rig
  * file does not exist, the studio's rig is written there. Every buffer carries the true pose as
- * a TiPoseMeta (lib/gst/pose_meta.h).
+ * a TiPoseMeta (lib/gst/pose_meta.h); with #tistudiosrc:true-surface, also the performer's true
+ * surface (the posed mesh with its lit colours), for ticompare's fidelity to the person.
  *
  * ## Example pipelines
  * |[
@@ -49,6 +50,8 @@
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "param_flags.h"
+#include "studio/cluster_renderer.h"
+#include "studio/room.h"
 #include "studio/studio.h"
 #include "ti-enums.h"
 #include "tistudioenums.h"
@@ -69,6 +72,7 @@ constexpr guint64 kDefaultSeed = 0;
 constexpr gboolean kDefaultNoise = TRUE;
 constexpr int kDefaultEmptyFrames = 0;
 constexpr gboolean kDefaultIsLive = FALSE;
+constexpr gboolean kDefaultTrueSurface = FALSE;
 constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
 
 enum {
@@ -83,6 +87,7 @@ enum {
   PROP_EMPTY_FRAMES,
   PROP_OUTPUT,
   PROP_IS_LIVE,
+  PROP_TRUE_SURFACE,
   PROP_STATS,
 };
 
@@ -97,6 +102,7 @@ struct Settings {
   int empty_frames = kDefaultEmptyFrames;
   TiStudioOutput output = kDefaultOutput;
   bool is_live = kDefaultIsLive;
+  bool true_surface = kDefaultTrueSurface;
 };
 
 struct Stats {
@@ -112,6 +118,7 @@ struct State {
   ti::studio::Performance performance;    // the motion, made in start()
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
+  std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;  // with true-surface
   int width = 0, height = 0, fps_n = 0, fps_d = 1;
   GstVideoInfo video_info;  // output=colour: the RGB layout (rows padded to 4 bytes)
   // Frame n has PTS base_pts + (n - base_frame) / framerate: a frame-rate change mid-stream
@@ -409,6 +416,9 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     st.studio =
         std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig, st.performance);
     st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
+    if (st.settings.true_surface)
+      st.triangles = std::make_shared<const std::vector<std::array<int, 3>>>(
+          st.studio->performer().body().triangles);
     st.rig = std::move(rig);
     st.width = w;
     st.height = h;
@@ -503,6 +513,15 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     }
     if (!empty) {
       ti::gst::PoseSample pose;
+      if (st.triangles) {
+        auto surface = std::make_shared<ti::gst::TrueSurfaceSample>();
+        surface->rgb = ti::studio::light_body(st.studio->performer().body(), f.posed,
+                                              ti::studio::Lighting::studio())
+                           .rgb;
+        surface->positions = std::move(f.posed.positions);
+        surface->triangles = st.triangles;
+        pose.surface = std::move(surface);
+      }
       pose.t_s = performance_s;
       pose.skeleton = st.skeleton;
       pose.pose = std::move(f.posed.pose);
@@ -647,6 +666,9 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
     case PROP_IS_LIVE:
       s.is_live = g_value_get_boolean(value);
       break;
+    case PROP_TRUE_SURFACE:
+      s.true_surface = g_value_get_boolean(value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -691,6 +713,9 @@ static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_IS_LIVE:
       g_value_set_boolean(value, s.is_live);
+      break;
+    case PROP_TRUE_SURFACE:
+      g_value_set_boolean(value, s.true_surface);
       break;
     case PROP_STATS: {
       const Stats& st = self->impl->stats;
@@ -786,6 +811,14 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       g_param_spec_boolean("is-live", "Is live",
                            "Act as a live source: deliver each frame at its time on the clock",
                            kDefaultIsLive, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_TRUE_SURFACE,
+      g_param_spec_boolean(
+          "true-surface", "True surface",
+          "Also attach the performer's true surface to every frame's pose meta: the posed mesh and "
+          "each vertex's lit colour (about 0.6 MB a frame), for measuring fidelity to the person "
+          "(ticompare fidelity=true)",
+          kDefaultTrueSurface, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",

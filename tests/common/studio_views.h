@@ -15,7 +15,6 @@
 #include "studio/room.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
-#include "studio/surface_samples.h"
 
 namespace ti::test {
 
@@ -66,8 +65,7 @@ struct StudioViews {
                                     std::size_t points = 400000) const {
     const studio::BodyMesh& body = studios[0]->performer().body();
     const studio::LitBody lit = studio::light_body(body, posed, studio::Lighting::studio());
-    return metrics::TrueSurface(studio::sample_lit_surface(body, posed, lit, points, 77),
-                                posed.positions, body.triangles);
+    return metrics::TrueSurface::from_mesh(posed.positions, body.triangles, lit.rgb, points);
   }
 };
 

@@ -3,11 +3,13 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <numbers>
 
 #include "core/error.h"
+#include "core/mesh_samples.h"
 #include "core/rig.h"
 #include "studio/body.h"
 #include "studio/cluster_renderer.h"
@@ -420,45 +422,39 @@ TEST(Rasterizer, DoesNotProjectBeyondWhereTheLensModelFoldsBack) {
   EXPECT_NEAR(out.u[0], cam.project(Eigen::Vector3d(0.5, 0, 1))->x(), 1e-3);
 }
 
-// Samples of the true surface: the lit version has the albedo version's points, coloured with
-// the lit colours (rounded, clamped); the same seed gives the same points; a mismatched lighting
-// is an error.
-TEST(SurfaceSamples, LitAndAlbedoSamplesShareTheirPoints) {
+// Samples of the true surface (studio/surface_samples.h, core/mesh_samples.h): the same seed
+// gives the same points; blended vertex colours are rounded and clamped; the samples lie on the
+// mesh; malformed input is an error.
+TEST(SurfaceSamples, SeededAlbedoSamplesOnTheMesh) {
   const Performer p = tai_chi_performer();
   const PosedBody posed = p.pose(3.0);
   const ti::core::PointCloud albedo = sample_surface(p.body(), posed, 5000, 7);
   ASSERT_EQ(albedo.size(), 5000u);
   EXPECT_EQ(sample_surface(p.body(), posed, 5000, 7).xyz()[123], albedo.xyz()[123]);
   EXPECT_NE(sample_surface(p.body(), posed, 5000, 8).xyz()[123], albedo.xyz()[123]);
-  // The albedo as "lighting": the same cloud, colours too.
-  LitBody as_albedo;
-  for (const auto& a : p.body().albedo)
-    as_albedo.rgb.push_back({float(a[0]), float(a[1]), float(a[2])});
-  const ti::core::PointCloud same = sample_lit_surface(p.body(), posed, as_albedo, 5000, 7);
-  ASSERT_EQ(same.size(), albedo.size());
-  for (std::size_t i = 0; i < same.size(); i += 97) {
-    EXPECT_EQ(same.position(i), albedo.position(i));
-    EXPECT_EQ(same.colour(i).r, albedo.colour(i).r);
-    EXPECT_EQ(same.colour(i).g, albedo.colour(i).g);
-    EXPECT_EQ(same.colour(i).b, albedo.colour(i).b);
-  }
-  // Uniform light: every point that colour, rounded and clamped.
-  LitBody flat;
-  flat.rgb.assign(p.body().albedo.size(), {100.4f, 300.0f, -5.0f});
-  const ti::core::PointCloud lit = sample_lit_surface(p.body(), posed, flat, 1000, 7);
+  // Within the posed body's bounding box, and not all one colour.
+  Eigen::AlignedBox3f box;
+  for (const Eigen::Vector3f& v : posed.positions)
+    box.extend(v);
+  for (std::size_t i = 0; i < albedo.size(); i += 50)
+    EXPECT_TRUE(box.contains(albedo.position(i)));
+  EXPECT_NE(albedo.colour(0).r + albedo.colour(0).g, albedo.colour(500).r + albedo.colour(500).g);
+  // Uniform vertex colours beyond 0..255: every point that colour, rounded and clamped.
+  const std::vector<std::array<float, 3>> flat(posed.positions.size(), {100.4f, 300.0f, -5.0f});
+  const ti::core::PointCloud lit =
+      ti::core::sample_mesh(posed.positions, p.body().triangles, flat, 1000, 7);
   for (std::size_t i = 0; i < lit.size(); ++i) {
     EXPECT_EQ(lit.colour(i).r, 100);
     EXPECT_EQ(lit.colour(i).g, 255);
     EXPECT_EQ(lit.colour(i).b, 0);
   }
-  // The studio's own light: not one colour everywhere.
-  const LitBody studio_light = light_body(p.body(), posed, Lighting::studio());
-  const ti::core::PointCloud real = sample_lit_surface(p.body(), posed, studio_light, 1000, 7);
-  EXPECT_NE(real.colour(0).r + real.colour(0).g, real.colour(500).r + real.colour(500).g);
-  LitBody short_light;
-  short_light.rgb.resize(10);
-  EXPECT_THROW(sample_lit_surface(p.body(), posed, short_light, 100, 7), ti::core::Error);
-  PosedBody broken = posed;
-  broken.positions.resize(5);
-  EXPECT_THROW(sample_surface(p.body(), broken, 100, 7), ti::core::Error);
+  EXPECT_THROW(ti::core::sample_mesh(posed.positions, p.body().triangles,
+                                     std::vector<std::array<float, 3>>(10), 100, 7),
+               ti::core::Error);
+  std::vector<std::array<int, 3>> broken = p.body().triangles;
+  broken[5][2] = -1;
+  EXPECT_THROW(ti::core::sample_mesh(posed.positions, broken, flat, 100, 7), ti::core::Error);
+  PosedBody short_body = posed;
+  short_body.positions.resize(5);
+  EXPECT_THROW(sample_surface(p.body(), short_body, 100, 7), ti::core::Error);
 }
