@@ -21,9 +21,17 @@
  * rgb-psnr-db, peak-m (the D1 peak), mean-distance-mm and p95-distance-mm (test to reference)
  * and reference-mean-distance-mm (reference to test). Identical frames give +infinity.
  *
+ * With #ticompare:fidelity, both clouds are also measured against the person: the true surface
+ * that the reference frames' TiPoseMeta carries (tistudiosrc true-surface=true; docs/metrics.md,
+ * "Fidelity to the person"): fidelity-psnr-db, fidelity-foreground-psnr-db, surface-mean-mm and
+ * surface-p95-mm for the test cloud, and the same with the prefix reference- for the captured
+ * cloud itself. Frames without a true surface are compared without them (and a warning says so
+ * once).
+ *
  * "ti-compare-summary" fields: frames, unmatched-reference, unmatched-test, and for each PSNR
- * its mean over the frames where it is finite (`-mean`), its minimum (`-min`) and the number of
- * identical frames (`-identical`); mean-distance-mm-mean, p95-distance-mm-mean.
+ * (fidelity's too) its mean over the frames where it is finite (`-mean`), its minimum (`-min`)
+ * and the number of identical frames (`-identical`); mean-distance-mm-mean, p95-distance-mm-mean,
+ * and with fidelity surface-mean-mm-mean, surface-p95-mm-mean and their reference- pair.
  *
  * ## Example pipeline
  * |[
@@ -46,8 +54,11 @@
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
+#include "gst/pose_meta.h"
+#include "metrics/fidelity.h"
 #include "metrics/frame_quality.h"
 #include "param_flags.h"
+#include "render/splat_renderer.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_compare_debug);
 #define GST_CAT_DEFAULT ti_compare_debug
@@ -65,6 +76,7 @@ enum {
   PROP_RENDER_HEIGHT,
   PROP_PEAK,
   PROP_TOLERANCE,
+  PROP_FIDELITY,
   PROP_STATS,
 };
 
@@ -73,6 +85,7 @@ struct Settings {
   int width = 640, height = 480;
   double peak_m = 0;
   guint64 tolerance = 0;
+  bool fidelity = false;
 };
 
 struct Impl {
@@ -80,6 +93,7 @@ struct Impl {
   ti::metrics::QualitySummary summary;                  // guarded by the object lock
   guint64 unmatched_reference = 0, unmatched_test = 0;  // guarded by the object lock
   bool summary_posted = false;
+  bool warned_no_surface = false;         // streaming thread only
   GstAggregatorPad* reference = nullptr;  // owned by the element
   GstAggregatorPad* test = nullptr;
 };
@@ -141,9 +155,15 @@ static void post_summary(TiCompare* self) {
                                       guint64(sum.frames), "unmatched-reference", G_TYPE_UINT64, ur,
                                       "unmatched-test", G_TYPE_UINT64, ut, nullptr);
   const std::pair<const char*, const ti::metrics::QualitySummary::Figure*> figures[] = {
-      {"psnr-db", &sum.psnr_db},         {"foreground-psnr-db", &sum.foreground_psnr_db},
-      {"d1-psnr-db", &sum.d1_psnr_db},   {"luma-psnr-db", &sum.luma_psnr_db},
+      {"psnr-db", &sum.psnr_db},
+      {"foreground-psnr-db", &sum.foreground_psnr_db},
+      {"d1-psnr-db", &sum.d1_psnr_db},
+      {"luma-psnr-db", &sum.luma_psnr_db},
       {"rgb-psnr-db", &sum.rgb_psnr_db},
+      {"fidelity-psnr-db", &sum.fidelity_psnr_db},
+      {"fidelity-foreground-psnr-db", &sum.fidelity_foreground_psnr_db},
+      {"reference-fidelity-psnr-db", &sum.reference_fidelity_psnr_db},
+      {"reference-fidelity-foreground-psnr-db", &sum.reference_fidelity_foreground_psnr_db},
   };
   for (const auto& [name, f] : figures) {
     if (f->frames == 0)
@@ -158,6 +178,12 @@ static void post_summary(TiCompare* self) {
   if (sum.mean_distance_mm.frames > 0)
     gst_structure_set(s, "mean-distance-mm-mean", G_TYPE_DOUBLE, sum.mean_distance_mm.mean,
                       "p95-distance-mm-mean", G_TYPE_DOUBLE, sum.p95_distance_mm.mean, nullptr);
+  if (sum.surface_mean_mm.frames > 0)
+    gst_structure_set(s, "surface-mean-mm-mean", G_TYPE_DOUBLE, sum.surface_mean_mm.mean,
+                      "surface-p95-mm-mean", G_TYPE_DOUBLE, sum.surface_p95_mm.mean,
+                      "reference-surface-mean-mm-mean", G_TYPE_DOUBLE,
+                      sum.reference_surface_mean_mm.mean, "reference-surface-p95-mm-mean",
+                      G_TYPE_DOUBLE, sum.reference_surface_p95_mm.mean, nullptr);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
 }
 
@@ -172,8 +198,29 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
   o.render.width = st.width;
   o.render.height = st.height;
   o.peak_m = st.peak_m;
-  const ti::metrics::FrameQuality q = ti::metrics::compare_frame(
-      ti::gst::cloud_from_buffer(ref), ti::gst::cloud_from_buffer(test), o);
+  const ti::core::PointCloud ref_cloud = ti::gst::cloud_from_buffer(ref);
+  const ti::core::PointCloud test_cloud = ti::gst::cloud_from_buffer(test);
+  ti::metrics::FrameQuality q = ti::metrics::compare_frame(ref_cloud, test_cloud, o);
+  if (st.fidelity) {
+    const ti::gst::PoseSample* pose = ti::gst::get_pose_meta(ref);
+    if (pose && pose->surface && pose->surface->triangles) {
+      const ti::gst::TrueSurfaceSample& ts = *pose->surface;
+      const ti::metrics::TrueSurface truth =
+          ti::metrics::TrueSurface::from_mesh(ts.positions, *ts.triangles, ts.rgb);
+      // Both drawn with the captured cloud's splat size, so that they are drawn alike.
+      ti::metrics::FidelityOptions fo;
+      fo.render = o.render;
+      fo.render.point_spacing_m = ti::render::estimate_point_spacing(ref_cloud);
+      q.fidelity = ti::metrics::measure_fidelity(truth, test_cloud, fo);
+      q.reference_fidelity = ti::metrics::measure_fidelity(truth, ref_cloud, fo);
+    } else if (!self->impl->warned_no_surface) {
+      self->impl->warned_no_surface = true;
+      GST_ELEMENT_WARNING(self, STREAM, FAILED,
+                          ("fidelity=true, but the reference frames carry no true surface"),
+                          ("the studio attaches it with tistudiosrc true-surface=true; frames "
+                           "without it are compared without fidelity"));
+    }
+  }
   GstStructure* s = gst_structure_new(
       "ti-compare", "timestamp", G_TYPE_UINT64, guint64(rt), "reference-points", G_TYPE_UINT64,
       guint64(q.reference_points), "test-points", G_TYPE_UINT64, guint64(q.test_points), nullptr);
@@ -190,6 +237,18 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
                       1e3 * g.test_to_reference.mean_distance_m, "p95-distance-mm", G_TYPE_DOUBLE,
                       1e3 * g.test_to_reference.p95_distance_m, "reference-mean-distance-mm",
                       G_TYPE_DOUBLE, 1e3 * g.reference_to_test.mean_distance_m, nullptr);
+  }
+  const std::pair<const char*, const std::optional<ti::metrics::Fidelity>*> fidelities[] = {
+      {"", &q.fidelity}, {"reference-", &q.reference_fidelity}};
+  for (const auto& [prefix, f] : fidelities) {
+    if (!*f)
+      continue;
+    const std::string p = prefix;
+    set_psnr(s, (p + "fidelity-psnr-db").c_str(), (*f)->rendered.psnr_db);
+    set_psnr(s, (p + "fidelity-foreground-psnr-db").c_str(), (*f)->rendered.foreground_psnr_db);
+    gst_structure_set(s, (p + "surface-mean-mm").c_str(), G_TYPE_DOUBLE,
+                      1e3 * (*f)->distance.mean_m, (p + "surface-p95-mm").c_str(), G_TYPE_DOUBLE,
+                      1e3 * (*f)->distance.p95_m, nullptr);
   }
   GST_OBJECT_LOCK(self);
   self->impl->summary.add(q);
@@ -391,6 +450,9 @@ static void ti_compare_set_property(GObject* object, guint id, const GValue* val
     case PROP_TOLERANCE:
       s.tolerance = g_value_get_uint64(value);
       break;
+    case PROP_FIDELITY:
+      s.fidelity = g_value_get_boolean(value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -420,19 +482,26 @@ static void ti_compare_get_property(GObject* object, guint id, GValue* value, GP
     case PROP_TOLERANCE:
       g_value_set_uint64(value, s.tolerance);
       break;
+    case PROP_FIDELITY:
+      g_value_set_boolean(value, s.fidelity);
+      break;
     case PROP_STATS: {
       const ti::metrics::QualitySummary& q = self->impl->summary;
       auto mean = [](const ti::metrics::QualitySummary::Figure& f) {
         return f.frames > 0 && f.infinite == f.frames ? std::numeric_limits<double>::infinity()
                                                       : f.mean;
       };
-      g_value_take_boxed(
-          value,
-          gst_structure_new("stats", "frames", G_TYPE_UINT64, guint64(q.frames),
-                            "unmatched-reference", G_TYPE_UINT64, self->impl->unmatched_reference,
-                            "unmatched-test", G_TYPE_UINT64, self->impl->unmatched_test,
-                            "psnr-db-mean", G_TYPE_DOUBLE, mean(q.psnr_db), "d1-psnr-db-mean",
-                            G_TYPE_DOUBLE, mean(q.d1_psnr_db), nullptr));
+      GstStructure* st = gst_structure_new(
+          "stats", "frames", G_TYPE_UINT64, guint64(q.frames), "unmatched-reference", G_TYPE_UINT64,
+          self->impl->unmatched_reference, "unmatched-test", G_TYPE_UINT64,
+          self->impl->unmatched_test, "psnr-db-mean", G_TYPE_DOUBLE, mean(q.psnr_db),
+          "d1-psnr-db-mean", G_TYPE_DOUBLE, mean(q.d1_psnr_db), nullptr);
+      if (q.fidelity_psnr_db.frames > 0)
+        gst_structure_set(st, "fidelity-psnr-db-mean", G_TYPE_DOUBLE, mean(q.fidelity_psnr_db),
+                          "surface-mean-mm-mean", G_TYPE_DOUBLE, q.surface_mean_mm.mean,
+                          "reference-fidelity-psnr-db-mean", G_TYPE_DOUBLE,
+                          mean(q.reference_fidelity_psnr_db), nullptr);
+      g_value_take_boxed(value, st);
       break;
     }
     default:
@@ -501,10 +570,18 @@ static void ti_compare_class_init(TiCompareClass* klass) {
                           "frame of the test stream, 10 ms without a frame rate)",
                           0, G_MAXUINT64, 0, playing));
   g_object_class_install_property(
+      gobject_class, PROP_FIDELITY,
+      g_param_spec_boolean(
+          "fidelity", "Fidelity",
+          "Also measure both clouds against the person: the true surface that the reference "
+          "frames' pose meta carries (tistudiosrc true-surface=true); docs/metrics.md",
+          FALSE, playing));
+  g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",
                          "frames, unmatched-reference, unmatched-test, psnr-db-mean, "
-                         "d1-psnr-db-mean",
+                         "d1-psnr-db-mean, and with fidelity fidelity-psnr-db-mean, "
+                         "surface-mean-mm-mean and reference-fidelity-psnr-db-mean",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   gst_element_class_add_static_pad_template_with_gtype(element_class, &reference_template,

@@ -5,13 +5,16 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common/gst_helpers.h"
 #include "gst/cloud_buffer.h"
+#include "gst/pose_meta.h"
 #include "metrics/cloud_quality.h"
 
 namespace {
@@ -48,10 +51,12 @@ GstBuffer* stamped(GstBuffer* b, int frame) {
   return b;
 }
 
-// Runs reference frames `ref` (cloud, frame index) and test frames through ticompare.
+// Runs reference frames `ref` (cloud, frame index) and test frames through ticompare; `pose`,
+// when given, is attached to every reference frame.
 void run(const std::vector<std::pair<ti::core::PointCloud, int>>& ref,
          const std::vector<std::pair<GstBuffer*, int>>& test, Outcome& out,
-         const std::string& props = "render-width=160 render-height=120") {
+         const std::string& props = "render-width=160 render-height=120",
+         const ti::gst::PoseSample* pose = nullptr) {
   GstElement* p = ti::test::launch(
       "appsrc name=r format=time caps=application/x-ti-cloud,framerate=15/1 ! c.reference "
       "appsrc name=t format=time caps=application/x-ti-cloud,framerate=15/1 ! c.test "
@@ -62,8 +67,12 @@ void run(const std::vector<std::pair<ti::core::PointCloud, int>>& ref,
   GstElement* t = ti::test::by_name(p, "t");
   GstElement* sink = ti::test::by_name(p, "out");
   gst_element_set_state(p, GST_STATE_PLAYING);
-  for (const auto& [cloud, frame] : ref)
-    gst_app_src_push_buffer(GST_APP_SRC(r), stamped(ti::gst::cloud_to_buffer(cloud), frame));
+  for (const auto& [cloud, frame] : ref) {
+    GstBuffer* b = ti::gst::cloud_to_buffer(cloud);
+    if (pose)
+      ti::gst::add_pose_meta(b, *pose);
+    gst_app_src_push_buffer(GST_APP_SRC(r), stamped(b, frame));
+  }
   gst_app_src_end_of_stream(GST_APP_SRC(r));
   for (const auto& [buffer, frame] : test)
     gst_app_src_push_buffer(GST_APP_SRC(t), stamped(buffer, frame));
@@ -192,6 +201,65 @@ TEST(Compare, AGapIsAnUnmatchedFrameNotAnError) {
   EXPECT_EQ(count(r.summary, "unmatched-test"), 1u);
   EXPECT_EQ(count(r.summary, "unmatched-reference"), 1u);
   EXPECT_EQ(r.passed, 1);  // the gap is not passed on
+}
+
+// The box's two faces as a mesh, coloured as box() colours them at its corners (the blend inside is
+// linear in the same way): the true surface of box().
+ti::gst::PoseSample true_box() {
+  auto surface = std::make_shared<ti::gst::TrueSurfaceSample>();
+  auto triangles = std::make_shared<std::vector<std::array<int, 3>>>();
+  for (const float z : {0.15f, -0.15f}) {
+    const int base = int(surface->positions.size());
+    for (const auto& [i, j] : {std::pair{0, 0}, {50, 0}, {50, 120}, {0, 120}}) {
+      surface->positions.emplace_back(-0.25f + 0.01f * float(i), 0.3f + 0.01f * float(j), z);
+      surface->rgb.push_back({float(100 + i), float(j), 60});
+    }
+    triangles->push_back({base, base + 1, base + 2});
+    triangles->push_back({base, base + 2, base + 3});
+  }
+  surface->triangles = triangles;
+  ti::gst::PoseSample pose;
+  pose.surface = surface;
+  return pose;
+}
+
+// With fidelity, both clouds are measured against the true surface of the reference's meta: the
+// reference lies on it, the test cloud 1 cm off it (each face moved 1 cm in z).
+TEST(Compare, FidelityMeasuresBothCloudsAgainstTheTrueSurface) {
+  ti::core::PointCloud off = box();
+  for (std::size_t i = 0; i < off.size(); ++i)
+    off.set_position(i, off.position(i) + Eigen::Vector3f(0, 0, 0.01f));
+  const ti::gst::PoseSample pose = true_box();
+  Outcome r;
+  run({{box(), 0}, {box(), 1}},
+      {{ti::gst::cloud_to_buffer(off), 0}, {ti::gst::cloud_to_buffer(off), 1}}, r,
+      "render-width=160 render-height=120 fidelity=true", &pose);
+  ASSERT_EQ(r.error, "");
+  ASSERT_EQ(r.frames.size(), 2u);
+  for (const GstStructure* s : r.frames) {
+    EXPECT_NEAR(field(s, "surface-mean-mm"), 10, 0.01);
+    EXPECT_NEAR(field(s, "surface-p95-mm"), 10, 0.01);
+    EXPECT_LT(field(s, "reference-surface-mean-mm"), 0.01);
+    // The reference is drawn nearly as the true surface is (the same colours, another sampling);
+    // the test cloud, off the surface, worse.
+    EXPECT_GT(field(s, "reference-fidelity-psnr-db"), field(s, "fidelity-psnr-db"));
+    EXPECT_TRUE(std::isfinite(field(s, "fidelity-foreground-psnr-db")));
+  }
+  ASSERT_TRUE(r.summary);
+  EXPECT_NEAR(field(r.summary, "surface-mean-mm-mean"), 10, 0.01);
+  EXPECT_TRUE(std::isfinite(field(r.summary, "reference-fidelity-psnr-db-mean")));
+}
+
+// Without a true surface in the reference's meta, fidelity=true compares as before (a warning,
+// no error) and leaves the fidelity fields out.
+TEST(Compare, FidelityWithoutATrueSurfaceLeavesItOut) {
+  Outcome r;
+  run({{box(), 0}}, {{ti::gst::cloud_to_buffer(box()), 0}}, r,
+      "render-width=160 render-height=120 fidelity=true");
+  ASSERT_EQ(r.error, "");
+  ASSERT_EQ(r.frames.size(), 1u);
+  EXPECT_FALSE(gst_structure_has_field(r.frames[0], "fidelity-psnr-db"));
+  EXPECT_TRUE(std::isinf(field(r.frames[0], "psnr-db")));
 }
 
 TEST(Compare, ABadCloudBufferIsAnErrorNamingIt) {

@@ -4,6 +4,7 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -83,7 +84,37 @@ TEST(TiStudioSrc, DefaultsToFourImagesWithCalibrationInCapsAndThePoseMeta) {
   GstBuffer* copy = gst_buffer_copy(b1);
   ASSERT_NE(ti::gst::get_pose_meta(copy), nullptr);
   EXPECT_EQ(ti::gst::get_pose_meta(copy)->joint_positions_m, p1->joint_positions_m);
+  EXPECT_EQ(p0->surface, nullptr);  // only with true-surface
   gst_buffer_unref(copy);
+  gst_buffer_unref(b0);
+  gst_buffer_unref(b1);
+}
+
+// true-surface: the pose meta also carries the posed mesh with its lit colours, around the
+// joints of the same frame, the triangles shared between frames.
+TEST(TiStudioSrc, TheTrueSurfaceWhenAskedFor) {
+  Studio h("tistudiosrc cluster=2 output=rgbd true-surface=true");
+  GstBuffer* b0 = h.pull();
+  GstBuffer* b1 = gst_harness_pull(h.get());
+  ASSERT_TRUE(b0 && b1);
+  const ti::gst::PoseSample* p0 = ti::gst::get_pose_meta(b0);
+  const ti::gst::PoseSample* p1 = ti::gst::get_pose_meta(b1);
+  ASSERT_TRUE(p0 && p0->surface && p1 && p1->surface);
+  const ti::gst::TrueSurfaceSample& s = *p0->surface;
+  ASSERT_TRUE(s.triangles);
+  EXPECT_GT(s.positions.size(), 10000u);
+  EXPECT_EQ(s.rgb.size(), s.positions.size());
+  EXPECT_GT(s.triangles->size(), s.positions.size());
+  EXPECT_EQ(s.triangles, p1->surface->triangles);
+  Eigen::AlignedBox3f box;
+  for (const Eigen::Vector3f& v : s.positions)
+    box.extend(v);
+  for (const Eigen::Vector3d& j : p0->joint_positions_m)
+    EXPECT_TRUE(box.contains(j.cast<float>()));
+  float brightest = 0;
+  for (const auto& c : s.rgb)
+    brightest = std::max({brightest, c[0], c[1], c[2]});
+  EXPECT_GT(brightest, 50);
   gst_buffer_unref(b0);
   gst_buffer_unref(b1);
 }
