@@ -57,7 +57,6 @@
 #include "core/cpu_time.h"
 #include "metrics/fidelity.h"
 #include "metrics/frame_quality.h"
-#include "render/splat_renderer.h"
 
 namespace {
 
@@ -132,15 +131,6 @@ struct Row {
   double mbit_s() const { return 8 * bytes * 15 / 1e6; }
 };
 
-// Fidelity of `cloud` to frame i's true person, drawn with the captured cloud's splat size (the
-// same for every codec).
-ti::metrics::Fidelity fidelity(const ti::metrics::TrueSurface& truth, const BenchFrame& f,
-                               const ti::core::PointCloud& cloud) {
-  ti::metrics::FidelityOptions o;
-  o.render.point_spacing_m = ti::render::estimate_point_spacing(f.cloud);
-  return ti::metrics::measure_fidelity(truth, cloud, o);
-}
-
 Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames,
               const std::vector<ti::metrics::TrueSurface>& truths) {
   Row r;
@@ -162,7 +152,7 @@ Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames,
     r.raw_bytes += 15.0 * double(f.cloud.size()) / n;
     r.points += double(f.cloud.size()) / n;
     r.quality.add(ti::metrics::compare_frame(f.cloud, decoded, q));
-    r.add_fidelity(fidelity(truths[i], f, decoded));
+    r.add_fidelity(ti::test::fidelity_to(truths[i], f.cloud, decoded));
   }
   std::fprintf(stderr, "%s, %s: %.0f bytes, %.1f dB, %.1f dB against the person\n", r.codec.c_str(),
                r.setting.c_str(), r.bytes, r.quality.psnr_db.mean, r.fidelity_db.mean);
@@ -367,7 +357,8 @@ int main(int argc, char** argv) {
         raw.raw_bytes += 15.0 * double(f.cloud.size()) / double(frames.size());
         raw.points += double(f.cloud.size()) / double(frames.size());
         raw.quality.add(ti::metrics::compare_frame(f.cloud, f.cloud, {}));
-        raw.add_fidelity(fidelity(truths[i], f, f.cloud));  // what the capture itself loses
+        raw.add_fidelity(
+            ti::test::fidelity_to(truths[i], f.cloud, f.cloud));  // what the capture itself loses
       }
       raw.bytes = raw.raw_bytes;
       rows.push_back(raw);

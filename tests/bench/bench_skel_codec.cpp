@@ -13,7 +13,10 @@
 // Printed per level: the key frame's bytes, delta frames' mean bytes and ratio (raw 15 bytes per
 // input point / bytes), the stream's ratio with its key frames, rendered PSNR over six views
 // (full image and foreground) and D1 PSNR of the decoded clouds against the input clouds (means
-// over the delta frames), and CPU milliseconds per frame (medians): tracking, encoding, decoding.
+// over the delta frames), fidelity to the person (rendered PSNR against the true surface with its
+// lit colours, full and foreground, and the decoded points' distance to it, mean and 95th
+// percentile; metrics/fidelity.h; the input's own figure in the header), and CPU milliseconds
+// per frame (medians): tracking, encoding, decoding.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -30,6 +33,7 @@
 #include "common/shared_data.h"
 #include "common/tracking_run.h"
 #include "common/tracking_sources.h"
+#include "common/true_surface.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
 #include "metrics/cloud_quality.h"
@@ -130,6 +134,15 @@ int main(int argc, char** argv) {
                    frames.back().cloud.size());
     }
     std::fprintf(stderr, "\n");
+    // The true person of every frame, and what the input itself gives against it.
+    std::vector<ti::metrics::TrueSurface> truths;
+    ti::metrics::QualitySummary input_fidelity;
+    for (const ti::test::TrackingFrame& f : frames) {
+      truths.push_back(ti::test::true_surface(performer->body(), f.truth));
+      ti::metrics::FrameQuality q;
+      q.fidelity = ti::test::fidelity_to(truths.back(), f.cloud, f.cloud);
+      input_fidelity.add(q);
+    }
     // Poses: tracked once, shared by every level.
     Poses poses;
     ti::skeleton::ArticulatedTracker tracker(performer->skeleton());
@@ -155,10 +168,15 @@ int main(int argc, char** argv) {
     if (!o.true_pose)
       std::printf(" (mean joint error %.1f mm, tracking %.2f ms)", joint_error * 1e3,
                   median(poses.track_ms));
+    std::printf("; the input against the person: %.2f dB (foreground %.2f), %.1f / %.1f mm",
+                input_fidelity.fidelity_psnr_db.mean,
+                input_fidelity.fidelity_foreground_psnr_db.mean,
+                input_fidelity.surface_mean_mm.mean, input_fidelity.surface_p95_mm.mean);
     std::printf(
         "\n| level | key bytes | delta bytes | delta ratio | stream ratio | PSNR dB | "
-        "fg PSNR dB | D1 dB | points out/in | encode ms | decode ms |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "fg PSNR dB | D1 dB | fidelity dB | fg fidelity dB | to the surface mm | points out/in "
+        "| encode ms | decode ms |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const int level : o.levels) {
       ti::codec::SkelEncoderOptions eo = o.encoder;
       eo.residual_level = level;
@@ -210,13 +228,19 @@ int main(int argc, char** argv) {
         delta_bytes += double(bytes.size());
         out_points += double(decoded.cloud.size());
         in_points += double(f.cloud.size());
-        quality.add(ti::metrics::compare_frame(f.cloud, decoded.cloud, {}));
+        ti::metrics::FrameQuality q = ti::metrics::compare_frame(f.cloud, decoded.cloud, {});
+        q.fidelity = ti::test::fidelity_to(truths[std::size_t(i)], f.cloud, decoded.cloud);
+        quality.add(q);
       }
-      std::printf("| %d | %.0f | %.0f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
-                  level, key_bytes, deltas ? delta_bytes / deltas : 0,
-                  delta_bytes > 0 ? raw_delta / delta_bytes : 0, raw / all_bytes,
-                  quality.psnr_db.mean, quality.foreground_psnr_db.mean, quality.d1_psnr_db.mean,
-                  in_points > 0 ? out_points / in_points : 0, median(enc_ms), median(dec_ms));
+      std::printf(
+          "| %d | %.0f | %.0f | %.1f | %.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f | "
+          "%.2f | %.2f | %.2f |\n",
+          level, key_bytes, deltas ? delta_bytes / deltas : 0,
+          delta_bytes > 0 ? raw_delta / delta_bytes : 0, raw / all_bytes, quality.psnr_db.mean,
+          quality.foreground_psnr_db.mean, quality.d1_psnr_db.mean, quality.fidelity_psnr_db.mean,
+          quality.fidelity_foreground_psnr_db.mean, quality.surface_mean_mm.mean,
+          quality.surface_p95_mm.mean, in_points > 0 ? out_points / in_points : 0, median(enc_ms),
+          median(dec_ms));
       if (deltas)
         std::fprintf(stderr,
                      "level %d: delta frames' pose %.0f, occupancy %.0f, depth %.0f, colour %.0f "

@@ -9,12 +9,10 @@
 #include "core/rig.h"
 #include "fusion/back_projection.h"
 #include "fusion/fusion.h"
-#include "metrics/fidelity.h"
 #include "metrics/surface_distance.h"
-#include "studio/cluster_renderer.h"
-#include "studio/room.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
+#include "true_surface.h"
 
 namespace ti::test {
 
@@ -63,9 +61,7 @@ struct StudioViews {
   // with the studio's lit colours (what a perfect camera would record), and the mesh.
   metrics::TrueSurface true_surface(const studio::PosedBody& posed,
                                     std::size_t points = 400000) const {
-    const studio::BodyMesh& body = studios[0]->performer().body();
-    const studio::LitBody lit = studio::light_body(body, posed, studio::Lighting::studio());
-    return metrics::TrueSurface::from_mesh(posed.positions, body.triangles, lit.rgb, points);
+    return test::true_surface(studios[0]->performer().body(), posed, points);
   }
 };
 
