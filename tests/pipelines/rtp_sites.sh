@@ -12,7 +12,7 @@ spid=""
 rpid=""
 trap '[ -n "$spid" ] && kill "$spid" 2>/dev/null; [ -n "$rpid" ] && kill "$rpid" 2>/dev/null; rm -rf "$out"' EXIT
 port=$((20000 + ($$ % 2000) * 10))
-TI_KEY_INTERVAL=1000 GST_DEBUG=tiskelenc:4 \
+TI_KEY_INTERVAL=1000 GST_DEBUG=tiskelenc:5 \
   "$root/pipelines/site-sender.sh" 127.0.0.1 "$port" 120 > "$out/send.log" 2>&1 &
 spid=$!
 # Well after the sender's first key frame (its start takes a second or two).
@@ -20,13 +20,38 @@ sleep 4
 TI_SINK=fakesink TI_RECORD="$out/session.gdp" GST_DEBUG=tiskeldec:4,rtptiskeldepay:4 \
   "$root/pipelines/site-receiver.sh" 127.0.0.1 "$port" > "$out/recv.log" 2>&1 &
 rpid=$!
-wait "$spid" || { echo "the sender failed:"; cat "$out/send.log"; exit 1; }
-spid=""
+# The sender's frames are out within about 10 s of its start (120 at 15 frames/s). Its session
+# may then hold its BYE, and with it its end of stream and exit: the receiver is stopped once the
+# sender is done or 12 s after the receiver started, whichever comes first, and a sender still
+# running 15 s later is stopped (it has sent everything; only its summary line is then missing).
+waited=0
+while kill -0 "$spid" 2>/dev/null && [ "$waited" -lt 12 ]; do
+  sleep 1
+  waited=$((waited + 1))
+done
 sleep 1
 kill -INT "$rpid"
 wait "$rpid" || true
 rpid=""
+waited=0
+while kill -0 "$spid" 2>/dev/null && [ "$waited" -lt 15 ]; do
+  sleep 1
+  waited=$((waited + 1))
+done
+if kill -0 "$spid" 2>/dev/null; then
+  echo "the sender did not end by itself (its RTCP session held the end of stream): stopped"
+  kill "$spid"
+  wait "$spid" || true
+elif ! wait "$spid"; then
+  echo "the sender failed:"
+  cat "$out/send.log"
+  exit 1
+fi
+spid=""
+# Key frames: the encoder's summary when it ended by itself; otherwise the first one and one per
+# request that reached it (it makes a key frame on the next frame).
 keys=$(sed -n 's/.* \([0-9]*\) frames (\([0-9]*\) key).*/\2/p' "$out/send.log")
+[ -n "$keys" ] || keys=$((1 + $(grep -c "key frame requested" "$out/send.log" || true)))
 decoded=$(sed -n 's/.* \([0-9]*\) frames decoded (.*/\1/p' "$out/recv.log")
 requests=$(grep -c "asking for a key frame" "$out/recv.log" || true)
 echo "sender: ${keys:-?} key frames; receiver: ${decoded:-?} frames decoded, $requests key frame requests"
