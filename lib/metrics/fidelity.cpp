@@ -57,4 +57,10 @@ Fidelity measure_fidelity(const TrueSurface& truth, const core::PointCloud& test
   return f;
 }
 
+Fidelity measure_fidelity_as_captured(const TrueSurface& truth, const core::PointCloud& captured,
+                                      const core::PointCloud& test, FidelityOptions options) {
+  options.render.point_spacing_m = render::estimate_point_spacing(captured);
+  return measure_fidelity(truth, test, options);
+}
+
 }  // namespace ti::metrics

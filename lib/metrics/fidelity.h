@@ -66,4 +66,10 @@ struct Fidelity {
 Fidelity measure_fidelity(const TrueSurface& truth, const core::PointCloud& test,
                           const FidelityOptions& options = {});
 
+// The same, `test` drawn with the splat size of `captured` (the captured cloud of the frame,
+// estimated spacing), so that every cloud measured on a frame, the captured one too, is drawn
+// alike; options.render.point_spacing_m is ignored.
+Fidelity measure_fidelity_as_captured(const TrueSurface& truth, const core::PointCloud& captured,
+                                      const core::PointCloud& test, FidelityOptions options = {});
+
 }  // namespace ti::metrics

@@ -7,20 +7,13 @@
 #include "core/mesh_samples.h"
 
 namespace ti::studio {
-namespace {
 
-void check(const BodyMesh& body, const PosedBody& posed) {
+core::PointCloud sample_surface(const BodyMesh& body, const PosedBody& posed, std::size_t points,
+                                std::uint64_t seed) {
   if (posed.positions.size() != body.rest_positions.size())
     throw core::Error("surface samples: the posed body has " +
                       std::to_string(posed.positions.size()) + " vertices, the mesh " +
                       std::to_string(body.rest_positions.size()));
-}
-
-}  // namespace
-
-core::PointCloud sample_surface(const BodyMesh& body, const PosedBody& posed, std::size_t points,
-                                std::uint64_t seed) {
-  check(body, posed);
   std::vector<std::array<float, 3>> albedo;
   albedo.reserve(body.albedo.size());
   for (const auto& a : body.albedo)

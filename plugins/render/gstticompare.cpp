@@ -58,7 +58,6 @@
 #include "metrics/fidelity.h"
 #include "metrics/frame_quality.h"
 #include "param_flags.h"
-#include "render/splat_renderer.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_compare_debug);
 #define GST_CAT_DEFAULT ti_compare_debug
@@ -207,12 +206,11 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
       const ti::gst::TrueSurfaceSample& ts = *pose->surface;
       const ti::metrics::TrueSurface truth =
           ti::metrics::TrueSurface::from_mesh(ts.positions, *ts.triangles, ts.rgb);
-      // Both drawn with the captured cloud's splat size, so that they are drawn alike.
       ti::metrics::FidelityOptions fo;
       fo.render = o.render;
-      fo.render.point_spacing_m = ti::render::estimate_point_spacing(ref_cloud);
-      q.fidelity = ti::metrics::measure_fidelity(truth, test_cloud, fo);
-      q.reference_fidelity = ti::metrics::measure_fidelity(truth, ref_cloud, fo);
+      q.fidelity = ti::metrics::measure_fidelity_as_captured(truth, ref_cloud, test_cloud, fo);
+      q.reference_fidelity =
+          ti::metrics::measure_fidelity_as_captured(truth, ref_cloud, ref_cloud, fo);
     } else if (!self->impl->warned_no_surface) {
       self->impl->warned_no_surface = true;
       GST_ELEMENT_WARNING(self, STREAM, FAILED,

@@ -115,17 +115,7 @@ struct Row {
   std::string codec, setting;
   double raw_bytes = 0, bytes = 0, points = 0;
   double encode_ms = 0, decode_ms = 0;
-  ti::metrics::QualitySummary quality;
-  // Fidelity to the person (the true surface): rendered PSNR, full and foreground; the points'
-  // distance to the true surface, mean and 95th percentile.
-  ti::metrics::QualitySummary::Figure fidelity_db, fidelity_foreground_db, surface_mean_mm,
-      surface_p95_mm;
-  void add_fidelity(const ti::metrics::Fidelity& f) {
-    fidelity_db.add(f.rendered.psnr_db);
-    fidelity_foreground_db.add(f.rendered.foreground_psnr_db);
-    surface_mean_mm.add(1e3 * f.distance.mean_m);
-    surface_p95_mm.add(1e3 * f.distance.p95_m);
-  }
+  ti::metrics::QualitySummary quality;  // fidelity to the person too
   double ratio() const { return raw_bytes / bytes; }
   double bits_per_point() const { return 8 * bytes / points; }
   double mbit_s() const { return 8 * bytes * 15 / 1e6; }
@@ -151,11 +141,12 @@ Row run_codec(CloudCodec& codec, const std::vector<BenchFrame>& frames,
     r.bytes += double(bytes.size()) / n;
     r.raw_bytes += 15.0 * double(f.cloud.size()) / n;
     r.points += double(f.cloud.size()) / n;
-    r.quality.add(ti::metrics::compare_frame(f.cloud, decoded, q));
-    r.add_fidelity(ti::test::fidelity_to(truths[i], f.cloud, decoded));
+    ti::metrics::FrameQuality fq = ti::metrics::compare_frame(f.cloud, decoded, q);
+    fq.fidelity = ti::metrics::measure_fidelity_as_captured(truths[i], f.cloud, decoded);
+    r.quality.add(fq);
   }
   std::fprintf(stderr, "%s, %s: %.0f bytes, %.1f dB, %.1f dB against the person\n", r.codec.c_str(),
-               r.setting.c_str(), r.bytes, r.quality.psnr_db.mean, r.fidelity_db.mean);
+               r.setting.c_str(), r.bytes, r.quality.psnr_db.mean, r.quality.fidelity_psnr_db.mean);
   return r;
 }
 
@@ -191,16 +182,18 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
        << num(r.ratio(), "%.1f") << " | " << num(r.bits_per_point(), "%.2f") << " | "
        << num(r.mbit_s(), "%.2f") << " | " << db(r.quality.psnr_db) << " | "
        << db(r.quality.foreground_psnr_db) << " | " << db(r.quality.d1_psnr_db) << " | "
-       << db(r.fidelity_db) << " | " << db(r.fidelity_foreground_db) << " | "
-       << num(r.surface_mean_mm.mean, "%.1f") << " / " << num(r.surface_p95_mm.mean, "%.1f")
-       << " | " << num(r.encode_ms, "%.1f") << " | " << num(r.decode_ms, "%.1f") << " |\n";
+       << db(r.quality.fidelity_psnr_db) << " | " << db(r.quality.fidelity_foreground_psnr_db)
+       << " | " << num(r.quality.surface_mean_mm.mean, "%.1f") << " / "
+       << num(r.quality.surface_p95_mm.mean, "%.1f") << " | " << num(r.encode_ms, "%.1f") << " | "
+       << num(r.decode_ms, "%.1f") << " |\n";
     csv << '"' << r.codec << "\",\"" << r.setting << "\"," << num(r.raw_bytes, "%.0f") << ","
         << num(r.bytes, "%.0f") << "," << num(r.ratio(), "%.3f") << ","
         << num(r.bits_per_point(), "%.4f") << "," << num(r.mbit_s(), "%.4f") << ","
         << db(r.quality.psnr_db) << "," << db(r.quality.foreground_psnr_db) << ","
-        << db(r.quality.d1_psnr_db) << "," << db(r.fidelity_db) << ","
-        << db(r.fidelity_foreground_db) << "," << num(r.surface_mean_mm.mean, "%.2f") << ","
-        << num(r.surface_p95_mm.mean, "%.2f") << "," << num(r.encode_ms, "%.2f") << ","
+        << db(r.quality.d1_psnr_db) << "," << db(r.quality.fidelity_psnr_db) << ","
+        << db(r.quality.fidelity_foreground_psnr_db) << ","
+        << num(r.quality.surface_mean_mm.mean, "%.2f") << ","
+        << num(r.quality.surface_p95_mm.mean, "%.2f") << "," << num(r.encode_ms, "%.2f") << ","
         << num(r.decode_ms, "%.2f") << "\n";
   }
   std::printf("%s", md.str().c_str());
@@ -356,9 +349,10 @@ int main(int argc, char** argv) {
         const BenchFrame& f = frames[i];
         raw.raw_bytes += 15.0 * double(f.cloud.size()) / double(frames.size());
         raw.points += double(f.cloud.size()) / double(frames.size());
-        raw.quality.add(ti::metrics::compare_frame(f.cloud, f.cloud, {}));
-        raw.add_fidelity(
-            ti::test::fidelity_to(truths[i], f.cloud, f.cloud));  // what the capture itself loses
+        ti::metrics::FrameQuality fq = ti::metrics::compare_frame(f.cloud, f.cloud, {});
+        // What the capture itself loses against the person.
+        fq.fidelity = ti::metrics::measure_fidelity_as_captured(truths[i], f.cloud, f.cloud);
+        raw.quality.add(fq);
       }
       raw.bytes = raw.raw_bytes;
       rows.push_back(raw);

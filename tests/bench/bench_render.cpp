@@ -17,13 +17,13 @@
 
 #include <cstdio>
 
-#include "common/body_cloud.h"
 #include "metrics/cloud_quality.h"
 #include "metrics/rendered_quality.h"
 #include "render/splat_renderer.h"
 #include "studio/performer.h"
 #include "studio/performer_skeleton.h"
 #include "studio/studio.h"
+#include "studio/surface_samples.h"
 
 namespace {
 
@@ -32,7 +32,7 @@ const ti::core::PointCloud& body_cloud() {
     const ti::studio::SharedBody body = ti::studio::shared_body(ti::studio::StudioSettings{}.body);
     const ti::studio::Performance performance = ti::studio::make_performance({}, *body.skeleton);
     const ti::studio::Performer performer(*body.skeleton, body.body, performance.motion);
-    return ti::test::sample_body(performer.pose(4.0), performer.body(), 75000, 1);
+    return ti::studio::sample_surface(performer.body(), performer.pose(4.0), 75000, 1);
   }();
   return cloud;
 }

@@ -140,7 +140,7 @@ int main(int argc, char** argv) {
     for (const ti::test::TrackingFrame& f : frames) {
       truths.push_back(ti::test::true_surface(performer->body(), f.truth));
       ti::metrics::FrameQuality q;
-      q.fidelity = ti::test::fidelity_to(truths.back(), f.cloud, f.cloud);
+      q.fidelity = ti::metrics::measure_fidelity_as_captured(truths.back(), f.cloud, f.cloud);
       input_fidelity.add(q);
     }
     // Poses: tracked once, shared by every level.
@@ -229,7 +229,8 @@ int main(int argc, char** argv) {
         out_points += double(decoded.cloud.size());
         in_points += double(f.cloud.size());
         ti::metrics::FrameQuality q = ti::metrics::compare_frame(f.cloud, decoded.cloud, {});
-        q.fidelity = ti::test::fidelity_to(truths[std::size_t(i)], f.cloud, decoded.cloud);
+        q.fidelity = ti::metrics::measure_fidelity_as_captured(truths[std::size_t(i)], f.cloud,
+                                                               decoded.cloud);
         quality.add(q);
       }
       std::printf(

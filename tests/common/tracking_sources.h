@@ -6,7 +6,6 @@
 #include <memory>
 #include <vector>
 
-#include "common/body_cloud.h"
 #include "common/studio_fusion.h"
 #include "common/studio_stereo.h"
 #include "common/studio_views.h"
@@ -14,6 +13,7 @@
 #include "fusion/fusion.h"
 #include "studio/performer_skeleton.h"
 #include "studio/studio.h"
+#include "studio/surface_samples.h"
 #include "studio/tai_chi.h"
 
 namespace ti::test {
@@ -23,7 +23,8 @@ inline FrameSource body_source(const studio::Performer& performer, std::size_t p
   return [&performer, points](int frame, double t) {
     TrackingFrame f;
     f.truth = performer.pose(t);
-    f.cloud = sample_body(f.truth, performer.body(), points, 1000 + std::uint64_t(frame));
+    f.cloud =
+        studio::sample_surface(performer.body(), f.truth, points, 1000 + std::uint64_t(frame));
     return f;
   };
 }

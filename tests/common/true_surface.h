@@ -5,7 +5,6 @@
 #include <cstddef>
 
 #include "metrics/fidelity.h"
-#include "render/splat_renderer.h"
 #include "studio/body.h"
 #include "studio/cluster_renderer.h"
 #include "studio/performer.h"
@@ -18,16 +17,6 @@ inline metrics::TrueSurface true_surface(const studio::BodyMesh& body,
                                          std::size_t points = 400000) {
   const studio::LitBody lit = studio::light_body(body, posed, studio::Lighting::studio());
   return metrics::TrueSurface::from_mesh(posed.positions, body.triangles, lit.rgb, points);
-}
-
-// Fidelity of `cloud` to `truth`, drawn with the splat size of `captured` (the same for every
-// codec measured on the frame).
-inline metrics::Fidelity fidelity_to(const metrics::TrueSurface& truth,
-                                     const core::PointCloud& captured,
-                                     const core::PointCloud& cloud) {
-  metrics::FidelityOptions o;
-  o.render.point_spacing_m = render::estimate_point_spacing(captured);
-  return metrics::measure_fidelity(truth, cloud, o);
 }
 
 }  // namespace ti::test
