@@ -193,17 +193,20 @@ JpegCoder::~JpegCoder() {
   tjDestroy(decompressor_);
 }
 
-void JpegCoder::encode(std::span<const std::uint8_t> rgb, int width, int height, int quality,
-                       std::vector<std::uint8_t>& out) {
-  if (rgb.size() % 3 != 0)
-    throw core::Error("jpeg: " + std::to_string(rgb.size()) + " bytes are not RGB samples");
-  check_size(width, height, rgb.size() / 3, "jpeg");
+void JpegCoder::compress(std::span<const std::uint8_t> pixels, int channels, int width, int height,
+                         int quality, std::vector<std::uint8_t>& out) {
+  const char* what = channels == 3 ? "RGB" : "greyscale";
+  if (pixels.size() % std::size_t(channels) != 0)
+    throw core::Error("jpeg: " + std::to_string(pixels.size()) + " bytes are not " + what +
+                      " samples");
+  check_size(width, height, pixels.size() / std::size_t(channels), "jpeg");
   if (quality < 1 || quality > 100)
     throw core::Error("jpeg: quality " + std::to_string(quality) + " is not in 1..100");
   unsigned char* jpeg = nullptr;
   unsigned long size = 0;
-  if (tjCompress2(compressor_, rgb.data(), width, width * 3, height, TJPF_RGB, &jpeg, &size,
-                  TJSAMP_420, quality, 0) != 0) {
+  if (tjCompress2(compressor_, pixels.data(), width, width * channels, height,
+                  channels == 3 ? TJPF_RGB : TJPF_GRAY, &jpeg, &size,
+                  channels == 3 ? TJSAMP_420 : TJSAMP_GRAY, quality, 0) != 0) {
     const std::string message = tjGetErrorStr2(compressor_);
     tjFree(jpeg);
     throw core::Error("jpeg: cannot encode: " + message);
@@ -212,11 +215,12 @@ void JpegCoder::encode(std::span<const std::uint8_t> rgb, int width, int height,
   tjFree(jpeg);
 }
 
-void JpegCoder::decode(std::span<const std::uint8_t> jpeg, int width, int height,
-                       std::span<std::uint8_t> rgb) {
-  if (rgb.size() % 3 != 0)
-    throw core::Error("jpeg: " + std::to_string(rgb.size()) + " bytes are not RGB samples");
-  check_size(width, height, rgb.size() / 3, "jpeg");
+void JpegCoder::decompress(std::span<const std::uint8_t> jpeg, int channels, int width, int height,
+                           std::span<std::uint8_t> pixels) {
+  if (pixels.size() % std::size_t(channels) != 0)
+    throw core::Error("jpeg: " + std::to_string(pixels.size()) + " bytes are not " +
+                      (channels == 3 ? "RGB" : "greyscale") + " samples");
+  check_size(width, height, pixels.size() / std::size_t(channels), "jpeg");
   int w = 0, h = 0, subsampling = 0, colourspace = 0;
   if (jpeg.empty() || tjDecompressHeader3(decompressor_, jpeg.data(), (unsigned long)jpeg.size(),
                                           &w, &h, &subsampling, &colourspace) != 0)
@@ -224,9 +228,32 @@ void JpegCoder::decode(std::span<const std::uint8_t> jpeg, int width, int height
   if (w != width || h != height)
     throw core::Error("jpeg: the image is " + std::to_string(w) + "x" + std::to_string(h) +
                       "; expected " + std::to_string(width) + "x" + std::to_string(height));
-  if (tjDecompress2(decompressor_, jpeg.data(), (unsigned long)jpeg.size(), rgb.data(), width,
-                    width * 3, height, TJPF_RGB, TJFLAG_STOPONWARNING | TJFLAG_LIMITSCANS) != 0)
+  if (channels == 1 && subsampling != TJSAMP_GRAY)
+    throw core::Error("jpeg: a colour image where a greyscale one was expected");
+  if (tjDecompress2(decompressor_, jpeg.data(), (unsigned long)jpeg.size(), pixels.data(), width,
+                    width * channels, height, channels == 3 ? TJPF_RGB : TJPF_GRAY,
+                    TJFLAG_STOPONWARNING | TJFLAG_LIMITSCANS) != 0)
     throw core::Error(std::string("jpeg: cannot decode: ") + tjGetErrorStr2(decompressor_));
+}
+
+void JpegCoder::encode(std::span<const std::uint8_t> rgb, int width, int height, int quality,
+                       std::vector<std::uint8_t>& out) {
+  compress(rgb, 3, width, height, quality, out);
+}
+
+void JpegCoder::decode(std::span<const std::uint8_t> jpeg, int width, int height,
+                       std::span<std::uint8_t> rgb) {
+  decompress(jpeg, 3, width, height, rgb);
+}
+
+void JpegCoder::encode_gray(std::span<const std::uint8_t> grey, int width, int height, int quality,
+                            std::vector<std::uint8_t>& out) {
+  compress(grey, 1, width, height, quality, out);
+}
+
+void JpegCoder::decode_gray(std::span<const std::uint8_t> jpeg, int width, int height,
+                            std::span<std::uint8_t> grey) {
+  decompress(jpeg, 1, width, height, grey);
 }
 
 }  // namespace ti::codec

@@ -37,7 +37,7 @@ void decode_png_gray8(std::span<const std::uint8_t> png, int width, int height,
 void decode_png_gray16(std::span<const std::uint8_t> png, int width, int height,
                        std::span<std::uint16_t> out);
 
-// JPEG coding of RGB images, with 4:2:0 chroma subsampling.
+// JPEG coding of RGB images, with 4:2:0 chroma subsampling, and of greyscale images.
 class JpegCoder {
  public:
   JpegCoder();
@@ -53,8 +53,18 @@ class JpegCoder {
   // Throws core::Error.
   void decode(std::span<const std::uint8_t> jpeg, int width, int height,
               std::span<std::uint8_t> rgb);
+  // The same for one channel (width * height bytes); decode_gray refuses a colour JPEG.
+  void encode_gray(std::span<const std::uint8_t> grey, int width, int height, int quality,
+                   std::vector<std::uint8_t>& out);
+  void decode_gray(std::span<const std::uint8_t> jpeg, int width, int height,
+                   std::span<std::uint8_t> grey);
 
  private:
+  void compress(std::span<const std::uint8_t> pixels, int channels, int width, int height,
+                int quality, std::vector<std::uint8_t>& out);
+  void decompress(std::span<const std::uint8_t> jpeg, int channels, int width, int height,
+                  std::span<std::uint8_t> pixels);
+
   void* compressor_ = nullptr;    // tjhandle
   void* decompressor_ = nullptr;  // tjhandle
 };

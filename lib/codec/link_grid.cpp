@@ -27,13 +27,14 @@ LinkFrame link_frame(const core::Link& link) {
   return f;
 }
 
-GridShape grid_shape(std::size_t points, double radius_m, float h_min_m, float h_max_m) {
+GridShape grid_shape(std::size_t points, double radius_m, float h_min_m, float h_max_m,
+                     double cells_per_point) {
   GridShape g;
   if (points == 0)
     return g;
   const double r = std::max(radius_m, 1e-3);
   const double length = std::max(double(h_max_m) - double(h_min_m), 1e-3);
-  const double s = std::sqrt(double(points) / (M_PI * r * length));
+  const double s = std::sqrt(cells_per_point * double(points) / (2 * M_PI * r * length));
   g.width = std::clamp(int(std::lround(2 * M_PI * r * s)), 1, kMaxGridSide);
   g.height = std::clamp(int(std::lround(length * s)), 1, kMaxGridSide);
   g.h_min_m = h_min_m;
@@ -173,5 +174,98 @@ template void fill_empty_cells<std::uint8_t>(const AtlasLayout&, std::span<const
                                              std::span<std::uint8_t>, int, bool);
 template void fill_empty_cells<std::uint16_t>(const AtlasLayout&, std::span<const std::uint8_t>,
                                               std::span<std::uint16_t>, int, bool);
+
+void close_mask(const AtlasLayout& atlas, std::span<std::uint8_t> mask, int iterations) {
+  const std::size_t stride = std::size_t(atlas.width);
+  std::vector<std::uint8_t> box, across;
+  // One pass of a 3 x 3 maximum (dilate) or minimum (erode) over a box held in `box`.
+  const auto pass = [&](int w, int h, bool dilate) {
+    const auto pick = [dilate](std::uint8_t a, std::uint8_t b) {
+      return dilate ? std::max(a, b) : std::min(a, b);
+    };
+    across.resize(box.size());
+    for (int j = 0; j < h; ++j) {
+      const std::uint8_t* row = &box[std::size_t(j) * std::size_t(w)];
+      std::uint8_t* out = &across[std::size_t(j) * std::size_t(w)];
+      for (int i = 0; i < w; ++i)
+        out[i] = pick(pick(row[(i + w - 1) % w], row[i]), row[(i + 1) % w]);
+    }
+    for (int j = 0; j < h; ++j)
+      for (int i = 0; i < w; ++i) {
+        std::uint8_t v = across[std::size_t(j) * std::size_t(w) + std::size_t(i)];
+        if (j > 0)
+          v = pick(v, across[std::size_t(j - 1) * std::size_t(w) + std::size_t(i)]);
+        if (j + 1 < h)
+          v = pick(v, across[std::size_t(j + 1) * std::size_t(w) + std::size_t(i)]);
+        box[std::size_t(j) * std::size_t(w) + std::size_t(i)] = v;
+      }
+  };
+  for (const AtlasBox& b : atlas.boxes) {
+    if (b.width == 0 || b.height == 0 || iterations <= 0)
+      continue;
+    box.resize(std::size_t(b.width) * std::size_t(b.height));
+    for (int j = 0; j < b.height; ++j)
+      for (int i = 0; i < b.width; ++i)
+        box[std::size_t(j) * std::size_t(b.width) + std::size_t(i)] =
+            mask[std::size_t(b.y + j) * stride + std::size_t(b.x + i)] ? 1 : 0;
+    for (int k = 0; k < iterations; ++k)
+      pass(b.width, b.height, true);
+    for (int k = 0; k < iterations; ++k)
+      pass(b.width, b.height, false);
+    for (int j = 0; j < b.height; ++j)
+      for (int i = 0; i < b.width; ++i)
+        mask[std::size_t(b.y + j) * stride + std::size_t(b.x + i)] =
+            box[std::size_t(j) * std::size_t(b.width) + std::size_t(i)];
+  }
+}
+
+void smooth_cells(const AtlasLayout& atlas, std::span<const std::uint32_t> weight,
+                  std::span<float> values, int radius, float limit) {
+  if (radius <= 0)
+    return;
+  const std::size_t stride = std::size_t(atlas.width);
+  std::vector<float> kernel;
+  for (int dj = -radius; dj <= radius; ++dj)
+    for (int di = -radius; di <= radius; ++di)
+      kernel.push_back(std::exp(-float(di * di + dj * dj) / float(radius * radius)));
+  std::vector<float> out;
+  for (const AtlasBox& b : atlas.boxes) {
+    if (b.width == 0 || b.height == 0)
+      continue;
+    out.assign(std::size_t(b.width) * std::size_t(b.height), 0);
+    const auto at = [&](int i, int j) {
+      return std::size_t(b.y + j) * stride + std::size_t(b.x + i);
+    };
+    for (int j = 0; j < b.height; ++j)
+      for (int i = 0; i < b.width; ++i) {
+        const std::size_t k = at(i, j);
+        if (!weight[k])
+          continue;
+        const float v = values[k];
+        double sum = 0, total = 0;
+        std::size_t q = 0;
+        for (int dj = -radius; dj <= radius; ++dj) {
+          const int jj = j + dj;
+          if (jj < 0 || jj >= b.height) {
+            q += std::size_t(2 * radius + 1);
+            continue;
+          }
+          for (int di = -radius; di <= radius; ++di, ++q) {
+            const std::size_t n = at(((i + di) % b.width + b.width) % b.width, jj);
+            if (!weight[n] || std::abs(values[n] - v) > limit)
+              continue;
+            const double w = double(weight[n]) * double(kernel[q]);
+            sum += w * double(values[n]);
+            total += w;
+          }
+        }
+        out[std::size_t(j) * std::size_t(b.width) + std::size_t(i)] = float(sum / total);
+      }
+    for (int j = 0; j < b.height; ++j)
+      for (int i = 0; i < b.width; ++i)
+        if (weight[at(i, j)])
+          values[at(i, j)] = out[std::size_t(j) * std::size_t(b.width) + std::size_t(i)];
+  }
+}
 
 }  // namespace ti::codec

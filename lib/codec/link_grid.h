@@ -78,8 +78,10 @@ struct GridShape {
 };
 
 // The original method's grid for `points` points of median radius `radius_m` over heights
-// [h_min_m, h_max_m]; empty when points is 0. Sides are clamped to [1, kMaxGridSide].
-GridShape grid_shape(std::size_t points, double radius_m, float h_min_m, float h_max_m);
+// [h_min_m, h_max_m], with `cells_per_point` times as many cells as points (the original
+// method's 2 by default); empty when points is 0. Sides are clamped to [1, kMaxGridSide].
+GridShape grid_shape(std::size_t points, double radius_m, float h_min_m, float h_max_m,
+                     double cells_per_point = 2);
 
 // Columns and rows at residual level `level` (1..100) of a grid of `width` x `height`.
 int scaled_side(int side, int level);
@@ -106,5 +108,17 @@ AtlasLayout pack_atlas(std::span<const Eigen::Vector2i> sizes);
 template <typename T>
 void fill_empty_cells(const AtlasLayout& atlas, std::span<const std::uint8_t> mask,
                       std::span<T> image, int channels, bool pad);
+
+// Closes the holes of a mask of atlas cells (1 = filled), box by box: `iterations` dilations
+// by a 3 x 3 square (the columns wrapping round, rows not: a cell on the first or last row has
+// fewer neighbours) and then as many erosions. Cells outside the boxes are left as they are.
+void close_mask(const AtlasLayout& atlas, std::span<std::uint8_t> mask, int iterations);
+
+// Smooths the values of the weighted cells of each box (weight > 0; the others are left as they
+// are): each becomes the weighted mean over the cells within `radius` cells of it (a square of
+// side 2 radius + 1, the columns wrapping round) whose value lies within `limit` of its own,
+// weighted by weight x exp(-d^2 / radius^2), d the distance in cells. radius 0: no change.
+void smooth_cells(const AtlasLayout& atlas, std::span<const std::uint32_t> weight,
+                  std::span<float> values, int radius, float limit);
 
 }  // namespace ti::codec

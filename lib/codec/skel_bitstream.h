@@ -28,7 +28,7 @@
 namespace ti::codec {
 
 inline constexpr std::array<std::uint8_t, 4> kSkelMagic = {'T', 'I', 'S', 'K'};
-inline constexpr std::uint8_t kSkelVersion = 1;
+inline constexpr std::uint8_t kSkelVersion = 2;
 inline constexpr std::size_t kSkelHeaderBytes = 16;
 inline constexpr std::size_t kSkelTrailerBytes = 4;           // CRC-32
 inline constexpr std::size_t kSkelMaxFrameBytes = 64u << 20;  // 64 MiB

@@ -81,19 +81,12 @@ LevelMap make_level_map(const SkelModel& m, int level) {
   return map;
 }
 
-// The model's occupancy and predictions from its radius and colour maps (both ends).
+// The model's state once its occupancy (m.occupied), radius (m.state_radius) and interleaved
+// colour (m.state_colour) are decoded (both ends).
 void finish_model(SkelModel& m) {
-  m.occupied.assign(m.radius.size(), 0);
-  m.cells = 0;
-  for (std::size_t k = 0; k < m.radius.size(); ++k)
-    if (m.radius[k]) {
-      m.occupied[k] = 1;
-      ++m.cells;
-    }
-  m.state_radius = m.radius;
-  fill_empty_cells<std::uint16_t>(m.atlas, m.occupied, m.state_radius, 1, false);
+  m.cells = std::size_t(std::count(m.occupied.begin(), m.occupied.end(), std::uint8_t(1)));
   // The colour state in planes, which the reconstruction reads row by row.
-  const std::size_t pixels = m.radius.size();
+  const std::size_t pixels = m.occupied.size();
   std::vector<std::uint8_t> planes(m.state_colour.size());
   for (std::size_t k = 0; k < pixels; ++k)
     for (std::size_t ch = 0; ch < 3; ++ch)
@@ -102,6 +95,32 @@ void finish_model(SkelModel& m) {
   m.on = m.occupied;
   m.blocks_level = 0;
   m.blocks.clear();
+}
+
+// The atlas pixels that are grid cells (1) and those that are padding or no grid (0).
+std::vector<std::uint8_t> grid_cells(const SkelModel& m) {
+  std::vector<std::uint8_t> inside(m.atlas.pixels(), 0);
+  for (std::size_t l = 0; l < m.shapes.size(); ++l)
+    for (int j = 0; j < m.shapes[l].height; ++j)
+      std::fill_n(inside.begin() + std::ptrdiff_t(pixel(m.atlas.boxes[l], m.atlas.width, 0, j)),
+                  m.shapes[l].width, std::uint8_t(1));
+  return inside;
+}
+
+// The model radius of a cell from its code in the radius image: base + (code - 128) x step, in
+// kRadiusStep units, within 1..65535.
+std::uint16_t model_radius(int base, int code, int step) {
+  return std::uint16_t(std::clamp(base + (code - int(kResidualZero)) * step, 1, 65535));
+}
+
+// The state radius of every grid cell from the decoded radius image's codes (both ends).
+void set_model_radius(SkelModel& m, std::span<const std::uint8_t> codes, int step) {
+  for (std::size_t l = 0; l < m.shapes.size(); ++l)
+    for (int j = 0; j < m.shapes[l].height; ++j)
+      for (int i = 0; i < m.shapes[l].width; ++i) {
+        const std::size_t k = pixel(m.atlas.boxes[l], m.atlas.width, i, j);
+        m.state_radius[k] = model_radius(m.radius_base[l], codes[k], step);
+      }
 }
 
 // The blocks the last delta frame said were filled, or the model's when it had none at `level`
@@ -203,6 +222,23 @@ void deflate_bits(const std::vector<std::uint8_t>& bits, std::vector<std::uint8_
   out.resize(size);
 }
 
+// The atlas pixel of the cell of link l's grid (not empty) that holds height h and angle theta.
+inline std::size_t cell_of(const SkelModel& m, std::size_t l, float h, float theta) {
+  const GridShape& g = m.shapes[l];
+  const float span = g.h_max_m - g.h_min_m;
+  const int col = int(std::clamp(theta * float(g.width / (2 * M_PI)), 0.0f, float(g.width - 1)));
+  const int row =
+      span > 0
+          ? int(std::clamp((h - g.h_min_m) / span * float(g.height), 0.0f, float(g.height - 1)))
+          : 0;
+  return pixel(m.atlas.boxes[l], m.atlas.width, col, row);
+}
+
+// The key frames' radius step in kRadiusStep units.
+int model_step_units(const SkelEncoderOptions& o) {
+  return int(std::lround(o.model_depth_step_mm * 1e-3 / kRadiusStep));
+}
+
 // std::lround for a float in int range, inline.
 int round_half_away(float v) {
   return int(v + std::copysign(0.5f, v));
@@ -231,6 +267,14 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("model JPEG quality " + std::to_string(o.model_jpeg_quality) + " is not in 1..100");
   if (!(o.depth_step_mm >= 0.1 && o.depth_step_mm <= 25.5))
     bad("depth step " + std::to_string(o.depth_step_mm) + " mm is not in 0.1..25.5");
+  if (!(o.grid_density >= 0.25 && o.grid_density <= 4))
+    bad("grid density " + std::to_string(o.grid_density) + " cells per point is not in 0.25..4");
+  if (!(o.model_depth_step_mm >= 0.1 && o.model_depth_step_mm <= 25.5))
+    bad("model depth step " + std::to_string(o.model_depth_step_mm) + " mm is not in 0.1..25.5");
+  if (o.model_radius_quality < 1 || o.model_radius_quality > 100)
+    bad("model radius quality " + std::to_string(o.model_radius_quality) + " is not in 1..100");
+  if (o.model_closing < 0 || o.model_closing > 4)
+    bad("model closing " + std::to_string(o.model_closing) + " is not in 0..4");
   if (o.occupancy_level < 1 || o.occupancy_level > 100)
     bad("occupancy level " + std::to_string(o.occupancy_level) + " is not in 1..100");
   if (!(o.dead_zone >= 0 && o.dead_zone <= 4))
@@ -404,16 +448,9 @@ void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) 
     const int l = s.link[i];
     if (l < 0)
       continue;
-    const GridShape& g = m.shapes[std::size_t(l)];
-    if (g.empty())
+    if (m.shapes[std::size_t(l)].empty())
       continue;
-    const float span = g.h_max_m - g.h_min_m;
-    const int col =
-        int(std::clamp(s.theta[i] * float(g.width / (2 * M_PI)), 0.0f, float(g.width - 1)));
-    const int row = span > 0 ? int(std::clamp((s.h[i] - g.h_min_m) / span * float(g.height), 0.0f,
-                                              float(g.height - 1)))
-                             : 0;
-    const std::size_t k = pixel(m.atlas.boxes[std::size_t(l)], m.atlas.width, col, row);
+    const std::size_t k = cell_of(m, std::size_t(l), s.h[i], s.theta[i]);
     s.cell_r[k] += s.r[i];
     s.cell_rgb[3 * k] += rgb[3 * i];
     s.cell_rgb[3 * k + 1] += rgb[3 * i + 1];
@@ -513,13 +550,16 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
     h_max[std::size_t(l)] = std::max(h_max[std::size_t(l)], s.h[i]);
   }
   m.shapes.resize(links);
+  m.radius_base.assign(links, 0);
   std::vector<Eigen::Vector2i> sizes(links, Eigen::Vector2i::Zero());
   for (std::size_t l = 0; l < links; ++l) {
     auto& r = radii[l];
     if (r.size() < kMinGridPoints)
       continue;
     std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
-    m.shapes[l] = grid_shape(r.size(), r[r.size() / 2], h_min[l], h_max[l]);
+    const float median = r[r.size() / 2];
+    m.shapes[l] = grid_shape(r.size(), median, h_min[l], h_max[l], options_.grid_density);
+    m.radius_base[l] = std::uint16_t(std::clamp<long>(std::lround(median / kRadiusStep), 1, 65535));
     sizes[l] = {m.shapes[l].width, m.shapes[l].height};
   }
   std::size_t cells = 0;
@@ -532,21 +572,57 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
   check_atlas(m.atlas, nullptr);
   const std::size_t pixels = m.atlas.pixels();
   accumulate(cloud, m);
-  // Mean radius and colour per cell; the empty cells' colours filled for JPEG.
-  m.radius.assign(pixels, 0);
-  std::vector<std::uint8_t> mask(pixels, 0);
-  s.rgb.assign(3 * pixels, kResidualZero);
-  for (std::size_t k = 0; k < pixels; ++k) {
-    const std::uint32_t c = s.count[k];
-    if (!c)
-      continue;
-    m.radius[k] = std::uint16_t(std::clamp<long>(std::lround(s.cell_r[k] / kRadiusStep), 1, 65535));
-    mask[k] = 1;
-    for (int ch = 0; ch < 3; ++ch)
-      s.rgb[3 * k + std::size_t(ch)] =
-          std::uint8_t(std::lround(s.cell_rgb[3 * k + std::size_t(ch)]));
+  // The input's noise: the median spread of the radii within the cells that hold 3 points or
+  // more. The model's radii are smoothed over neighbours within a few times that of each other.
+  {
+    std::vector<float> spread(pixels, 0);
+    for (std::size_t i = 0; i < s.link.size(); ++i) {
+      const int l = s.link[i];
+      if (l < 0 || m.shapes[std::size_t(l)].empty())
+        continue;
+      const std::size_t k = cell_of(m, std::size_t(l), s.h[i], s.theta[i]);
+      const float d = s.r[i] - s.cell_r[k];
+      spread[k] += d * d;
+    }
+    std::vector<float> sd;
+    for (std::size_t k = 0; k < pixels; ++k)
+      if (s.count[k] >= 3)
+        sd.push_back(std::sqrt(spread[k] / float(s.count[k] - 1)));
+    float noise = 0;
+    if (!sd.empty()) {
+      std::nth_element(sd.begin(), sd.begin() + std::ptrdiff_t(sd.size() / 2), sd.end());
+      noise = sd[sd.size() / 2];
+    }
+    stats.model_noise_mm = 1e3 * noise;
+    smooth_cells(m.atlas, s.count, s.cell_r, options_.model_smoothing,
+                 float(options_.smoothing_range) * noise);
   }
-  fill_empty_cells<std::uint8_t>(m.atlas, mask, s.rgb, 3, true);
+  // Per observed cell: its mean radius as a code of the radius image and its mean colour; the
+  // other cells filled from them for JPEG.
+  const int step = model_step_units(options_);
+  std::vector<std::uint8_t> observed(pixels, 0);
+  s.image8.assign(pixels, kResidualZero);
+  s.rgb.assign(3 * pixels, kResidualZero);
+  for (std::size_t l = 0; l < links; ++l) {
+    const GridShape& g = m.shapes[l];
+    for (int j = 0; j < g.height; ++j)
+      for (int i = 0; i < g.width; ++i) {
+        const std::size_t k = pixel(m.atlas.boxes[l], m.atlas.width, i, j);
+        if (!s.count[k])
+          continue;
+        observed[k] = 1;
+        const float code =
+            (s.cell_r[k] / float(kRadiusStep) - float(m.radius_base[l])) / float(step);
+        s.image8[k] = std::uint8_t(std::clamp(round_half_away(code) + 128, 0, 255));
+        for (std::size_t ch = 0; ch < 3; ++ch)
+          s.rgb[3 * k + ch] = std::uint8_t(std::lround(s.cell_rgb[3 * k + ch]));
+      }
+  }
+  fill_empty_cells<std::uint8_t>(m.atlas, observed, s.image8, 1, true);
+  fill_empty_cells<std::uint8_t>(m.atlas, observed, s.rgb, 3, true);
+  // The model's surface: the observed cells with the holes between samples closed.
+  m.occupied = std::move(observed);
+  close_mask(m.atlas, m.occupied, options_.model_closing);
 
   begin_frame(out, SkelFrameType::kKey, next_frame_);
   ByteWriter w(out);
@@ -554,24 +630,38 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
   std::size_t mark = w.size();
   write_pose(w, pose_);
   stats.pose_bytes = w.size() - mark;
-  for (const GridShape& g : m.shapes) {
+  for (std::size_t l = 0; l < links; ++l) {
+    const GridShape& g = m.shapes[l];
     w.u16(std::uint16_t(g.width));
     w.u16(std::uint16_t(g.height));
     w.f32(g.h_min_m);
     w.f32(g.h_max_m);
+    w.u16(m.radius_base[l]);
   }
+  w.u8(std::uint8_t(step));
+  m.state_radius.assign(pixels, 0);
+  m.state_colour.assign(3 * pixels, kResidualZero);
   if (pixels > 0) {
+    s.bits.assign((pixels + 7) / 8, 0);
+    for (std::size_t k = 0; k < pixels; ++k)
+      if (m.occupied[k])
+        s.bits[k / 8] |= std::uint8_t(1u << (k % 8));
+    deflate_bits(s.bits, s.section);
+    w.block(s.section);
+    stats.occupancy_bytes = s.section.size() + 4;
     s.section.clear();
-    encode_png_gray16(m.radius, m.atlas.width, m.atlas.height, s.section, options_.png);
+    jpeg_.encode_gray(s.image8, m.atlas.width, m.atlas.height, options_.model_radius_quality,
+                      s.section);
     w.block(s.section);
     stats.depth_bytes = s.section.size() + 4;
+    // The decoder's radii and colours, not ours.
+    jpeg_.decode_gray(s.section, m.atlas.width, m.atlas.height, s.image8);
     s.section.clear();
     jpeg_.encode(s.rgb, m.atlas.width, m.atlas.height, options_.model_jpeg_quality, s.section);
     w.block(s.section);
     stats.colour_bytes = s.section.size() + 4;
-    // The decoder's colours, not ours.
-    m.state_colour.resize(3 * pixels);
     jpeg_.decode(s.section, m.atlas.width, m.atlas.height, m.state_colour);
+    set_model_radius(m, s.image8, step);
   }
   end_frame(out);
   finish_model(m);
@@ -769,6 +859,7 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   m.key_frame = frame_number;
   m.frames.resize(std::size_t(links));
   m.shapes.resize(std::size_t(links));
+  m.radius_base.assign(std::size_t(links), 0);
   std::vector<Eigen::Vector2i> sizes(std::size_t(links), Eigen::Vector2i::Zero());
   for (int l = 0; l < links; ++l) {
     m.frames[std::size_t(l)] = link_frame(skeleton->links[std::size_t(l)]);
@@ -782,8 +873,12 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
         g.h_max_m < g.h_min_m)
       r.fail("link " + std::to_string(l) + " has an invalid grid (" + std::to_string(g.width) +
              "x" + std::to_string(g.height) + ")");
+    m.radius_base[std::size_t(l)] = r.u16("radius base");
     sizes[std::size_t(l)] = {g.width, g.height};
   }
+  const int step = r.u8("model radius step");
+  if (step < 1)
+    r.fail("the model radius step is 0");
   std::size_t cells = 0;
   for (const GridShape& g : m.shapes)
     cells += g.cells();
@@ -793,11 +888,20 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   m.atlas = pack_atlas(sizes);
   check_atlas(m.atlas, &r);
   const std::size_t pixels = m.atlas.pixels();
-  m.radius.assign(pixels, 0);
+  Scratch& s = *scratch_;
+  m.occupied.assign(pixels, 0);
+  m.state_radius.assign(pixels, 0);
   m.state_colour.assign(3 * pixels, kResidualZero);
+  s.radius_residual.resize(pixels);
   if (pixels > 0) {
+    s.bits.assign((pixels + 7) / 8, 0);
+    const auto packed = r.block("model occupancy");
+    uLongf size = uLongf(s.bits.size());
+    if (uncompress(s.bits.data(), &size, packed.data(), uLong(packed.size())) != Z_OK ||
+        size != s.bits.size())
+      r.fail("the model occupancy does not inflate to " + std::to_string(s.bits.size()) + " bytes");
     try {
-      decode_png_gray16(r.block("model radius"), m.atlas.width, m.atlas.height, m.radius);
+      jpeg_.decode_gray(r.block("model radius"), m.atlas.width, m.atlas.height, s.radius_residual);
       jpeg_.decode(r.block("model colour"), m.atlas.width, m.atlas.height, m.state_colour);
     } catch (const core::Error& e) {
       r.fail(std::string("model maps: ") + e.what());
@@ -806,15 +910,13 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   if (r.remaining() != 0)
     r.fail(std::to_string(r.remaining()) + " bytes left after the key frame");
   const double state_start = core::thread_cpu_ms();
-  // Only grid cells are cells: whatever the PNG holds in the padding is no surface.
-  std::vector<std::uint8_t> inside(pixels, 0);
-  for (std::size_t l = 0; l < m.shapes.size(); ++l)
-    for (int j = 0; j < m.shapes[l].height; ++j)
-      std::fill_n(inside.begin() + std::ptrdiff_t(pixel(m.atlas.boxes[l], m.atlas.width, 0, j)),
-                  m.shapes[l].width, std::uint8_t(1));
-  for (std::size_t k = 0; k < pixels; ++k)
-    if (!inside[k])
-      m.radius[k] = 0;
+  if (pixels > 0) {
+    // Only grid cells are cells: a bit set in the padding is no surface.
+    const std::vector<std::uint8_t> inside = grid_cells(m);
+    for (std::size_t k = 0; k < pixels; ++k)
+      m.occupied[k] = std::uint8_t(inside[k] & ((s.bits[k / 8] >> (k % 8)) & 1));
+    set_model_radius(m, s.radius_residual, step);
+  }
   finish_model(m);
   model_ = std::move(m);
   scratch_->levels.clear();

@@ -53,10 +53,19 @@ enum class UnexplainedPoints : std::uint8_t {
 };
 
 struct SkelEncoderOptions {
-  int residual_level = 25;      // 0..100 % of the model grid's cells; 0: motion only
-  int jpeg_quality = 25;        // colour residuals, 1..100
-  int model_jpeg_quality = 90;  // the key frames' colour maps, 1..100
-  double depth_step_mm = 4.0;   // step of the radius residuals, 0.1..25.5
+  int residual_level = 25;  // 0..100 % of the model grid's cells; 0: motion only
+  int jpeg_quality = 25;    // colour residuals, 1..100
+  // Key frames (docs/bitstream.md, "Key frame body"): the link grids' cells per point; the
+  // model radius's step and the JPEG quality of its map, and of the colour map; and how many
+  // 3 x 3 dilations and erosions close the holes between samples in the model's surface.
+  double grid_density = 1.0;         // 0.25..4 (the original method: 2)
+  double model_depth_step_mm = 1.0;  // 0.1..25.5
+  int model_radius_quality = 75;     // 1..100
+  int model_jpeg_quality = 50;       // 1..100
+  int model_closing = 2;             // 0..4
+  int model_smoothing = 0;           // 0..4
+  double smoothing_range = 3;
+  double depth_step_mm = 4.0;  // step of the radius residuals, 0.1..25.5
   // A radius residual is shrunk towards 0 by this many steps before rounding (0..4): changes
   // within the input's own noise cost nothing.
   double dead_zone = 1.0;
@@ -81,6 +90,7 @@ struct SkelEncodeStats {
   std::size_t bytes = 0;           // the whole frame
   std::size_t pose_bytes = 0, occupancy_bytes = 0, depth_bytes = 0, colour_bytes = 0;
   std::size_t model_cells = 0;  // filled cells of the model
+  double model_noise_mm = 0;    // key frames: the input's noise, as the encoder measured it
   double cpu_ms = 0;            // of the calling thread
   // Its parts: points to links and cylinder coordinates, resampling on the grids, coding.
   double assign_ms = 0, resample_ms = 0, code_ms = 0;
@@ -93,13 +103,13 @@ struct SkelModel {
   std::vector<LinkFrame> frames;
   std::vector<GridShape> shapes;
   AtlasLayout atlas;
-  std::vector<std::uint16_t> radius;   // per atlas pixel, kRadiusStep units, 0 = empty
-  std::vector<std::uint8_t> occupied;  // radius != 0
-  std::size_t cells = 0;               // filled
+  std::vector<std::uint16_t> radius_base;  // per link, kRadiusStep units: radius code 128
+  std::vector<std::uint8_t> occupied;      // per atlas pixel: a cell of the model's surface
+  std::size_t cells = 0;                   // of the model's surface
   // The running state (identical at both ends): the model after a key frame; each delta frame
   // with residuals adds them to every cell and says which cells are shown.
-  std::vector<std::uint16_t> state_radius;  // per atlas pixel, kRadiusStep units (empty cells
-                                            // filled from the model's neighbours at first)
+  std::vector<std::uint16_t> state_radius;  // per atlas pixel, kRadiusStep units (the key
+                                            // frame's, empty cells included, at first)
   std::vector<std::uint8_t> state_colour;   // R, G and B planes of the atlas (the decoded key
                                             // frame's at first)
   std::vector<std::uint8_t> on;             // per atlas pixel: shown in the last frame

@@ -91,6 +91,20 @@ int main(int argc, char** argv) {
       o.encoder.dead_zone = std::atof(argv[++i]);
     else if (a == "--occupancy-level" && v)
       o.encoder.occupancy_level = std::atoi(argv[++i]);
+    else if (a == "--grid-density" && v)
+      o.encoder.grid_density = std::atof(argv[++i]);
+    else if (a == "--model-step" && v)
+      o.encoder.model_depth_step_mm = std::atof(argv[++i]);
+    else if (a == "--model-radius-quality" && v)
+      o.encoder.model_radius_quality = std::atoi(argv[++i]);
+    else if (a == "--model-quality" && v)
+      o.encoder.model_jpeg_quality = std::atoi(argv[++i]);
+    else if (a == "--model-smoothing" && v)
+      o.encoder.model_smoothing = std::atoi(argv[++i]);
+    else if (a == "--smoothing-range" && v)
+      o.encoder.smoothing_range = std::atof(argv[++i]);
+    else if (a == "--model-closing" && v)
+      o.encoder.model_closing = std::atoi(argv[++i]);
     else if (a == "--upsample" && v)
       o.decoder.upsample = std::atoi(argv[++i]);
     else if (a == "--pose" && v) {
@@ -106,7 +120,10 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: bench_skel_codec [--input body|truth|stereo] [--motion FILE.bvh] "
                    "[--frames N] [--start S] [--levels 0,25,50,100] [--pose tracked|true] "
-                   "[--key-interval K]\n");
+                   "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--dead-zone STEPS] "
+                   "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
+                   "[--model-radius-quality Q] [--model-quality Q] [--model-closing N] "
+                   "[--upsample N]\n");
       return 2;
     }
   }
@@ -212,11 +229,13 @@ int main(int argc, char** argv) {
               stderr,
               "key frame %d: %zu points of %zu; reference to decoded mean %.2f, p95 "
               "%.2f, max %.1f mm; decoded to reference mean %.2f, p95 %.2f mm; RGB "
-              "PSNR %.1f dB\n",
+              "PSNR %.1f dB; %zu bytes: skeleton and pose %zu, radius %zu, colour %zu, %zu "
+              "cells, noise %.2f mm\n",
               i, decoded.cloud.size(), f.cloud.size(), 1e3 * q.reference_to_test.mean_distance_m,
               1e3 * q.reference_to_test.p95_distance_m, 1e3 * q.reference_to_test.max_distance_m,
               1e3 * q.test_to_reference.mean_distance_m, 1e3 * q.test_to_reference.p95_distance_m,
-              q.rgb_psnr_db);
+              q.rgb_psnr_db, bytes.size(), bytes.size() - st.depth_bytes - st.colour_bytes,
+              st.depth_bytes, st.colour_bytes, st.model_cells, st.model_noise_mm);
           continue;
         }
         occ += double(st.occupancy_bytes);

@@ -311,7 +311,7 @@ TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
   SkelDecoder dec;
   Bytes frame;
   SkelDecodedFrame out;
-  double error[2];
+  double error[2], plain = 0;
   std::size_t bytes[2];
   const ti::core::Pose pose = moved_pose(body.skeleton, 0.3);
   const auto t = ti::core::forward_kinematics(body.skeleton, pose);
@@ -324,6 +324,7 @@ TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
     enc.encode(body.rest(), ti::core::Pose::rest(body.skeleton), false, frame);
     dec.reset();
     ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+    plain = mean_nearest_mm(body.rest(), out.cloud);
     enc.encode(bulged, pose, false, frame);
     ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
     EXPECT_EQ(out.residual_level, level);
@@ -332,9 +333,10 @@ TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
     ++k;
   }
   // The arm's front grew by 2 cm: without residuals that surface is missing (the mean is over
-  // the whole body, the arm's front a sixth of it).
-  EXPECT_GT(error[0], 3.0);
-  EXPECT_LT(error[1], 0.5 * error[0]);
+  // the whole body, the arm's front a sixth of it); with them the bulged body is about as near
+  // the decoded points as the plain body was to its key frame's.
+  EXPECT_GT(error[0], plain + 2.0) << "the plain body: " << plain << " mm";
+  EXPECT_LT(error[1], plain + 0.5) << "the plain body: " << plain << " mm";
   EXPECT_GT(bytes[1], bytes[0]);
 }
 

@@ -98,7 +98,7 @@ TEST(SkelEnc, KeyFramesFirstAndEveryInterval) {
   for (int k = 0; k < 12; ++k)
     EXPECT_EQ(keys[std::size_t(k)], k % 5 == 0) << k;
   // A delta frame is much smaller than a key frame.
-  EXPECT_LT(frames[1].size() * 3, frames[0].size());
+  EXPECT_LT(frames[1].size() * 2, frames[0].size());
 }
 
 TEST(SkelEnc, PostsFigures) {
