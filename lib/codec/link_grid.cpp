@@ -220,51 +220,57 @@ void close_mask(const AtlasLayout& atlas, std::span<std::uint8_t> mask, int iter
 }
 
 void smooth_cells(const AtlasLayout& atlas, std::span<const std::uint32_t> weight,
-                  std::span<float> values, int radius, float limit) {
+                  std::span<float> values, int radius) {
   if (radius <= 0)
     return;
   const std::size_t stride = std::size_t(atlas.width);
   std::vector<float> kernel;
-  for (int dj = -radius; dj <= radius; ++dj)
-    for (int di = -radius; di <= radius; ++di)
-      kernel.push_back(std::exp(-float(di * di + dj * dj) / float(radius * radius)));
-  std::vector<float> out;
+  for (int d = -radius; d <= radius; ++d)
+    kernel.push_back(std::exp(-float(d * d) / float(radius * radius)));
+  // Normalised convolution: the weighted values and the weights, each blurred along the rows
+  // (wrapping round) and then down the columns (cut at the first and last rows).
+  std::vector<float> wv, ww, tv, tw;
   for (const AtlasBox& b : atlas.boxes) {
     if (b.width == 0 || b.height == 0)
       continue;
-    out.assign(std::size_t(b.width) * std::size_t(b.height), 0);
-    const auto at = [&](int i, int j) {
-      return std::size_t(b.y + j) * stride + std::size_t(b.x + i);
-    };
+    const std::size_t w = std::size_t(b.width), n = w * std::size_t(b.height);
+    wv.assign(n, 0);
+    ww.assign(n, 0);
+    tv.assign(n, 0);
+    tw.assign(n, 0);
     for (int j = 0; j < b.height; ++j)
       for (int i = 0; i < b.width; ++i) {
-        const std::size_t k = at(i, j);
+        const std::size_t k = std::size_t(b.y + j) * stride + std::size_t(b.x + i);
+        const std::size_t q = std::size_t(j) * w + std::size_t(i);
+        ww[q] = float(weight[k]);
+        wv[q] = ww[q] * (weight[k] ? values[k] : 0.0f);
+      }
+    for (int j = 0; j < b.height; ++j) {
+      const std::size_t row = std::size_t(j) * w;
+      for (int i = 0; i < b.width; ++i) {
+        float sv = 0, sw = 0;
+        for (int d = -radius; d <= radius; ++d) {
+          const std::size_t q = row + std::size_t(((i + d) % b.width + b.width) % b.width);
+          sv += kernel[std::size_t(d + radius)] * wv[q];
+          sw += kernel[std::size_t(d + radius)] * ww[q];
+        }
+        tv[row + std::size_t(i)] = sv;
+        tw[row + std::size_t(i)] = sw;
+      }
+    }
+    for (int j = 0; j < b.height; ++j)
+      for (int i = 0; i < b.width; ++i) {
+        const std::size_t k = std::size_t(b.y + j) * stride + std::size_t(b.x + i);
         if (!weight[k])
           continue;
-        const float v = values[k];
-        double sum = 0, total = 0;
-        std::size_t q = 0;
-        for (int dj = -radius; dj <= radius; ++dj) {
-          const int jj = j + dj;
-          if (jj < 0 || jj >= b.height) {
-            q += std::size_t(2 * radius + 1);
-            continue;
-          }
-          for (int di = -radius; di <= radius; ++di, ++q) {
-            const std::size_t n = at(((i + di) % b.width + b.width) % b.width, jj);
-            if (!weight[n] || std::abs(values[n] - v) > limit)
-              continue;
-            const double w = double(weight[n]) * double(kernel[q]);
-            sum += w * double(values[n]);
-            total += w;
-          }
+        float sv = 0, sw = 0;
+        for (int d = std::max(-radius, -j); d <= std::min(radius, b.height - 1 - j); ++d) {
+          const std::size_t q = std::size_t(j + d) * w + std::size_t(i);
+          sv += kernel[std::size_t(d + radius)] * tv[q];
+          sw += kernel[std::size_t(d + radius)] * tw[q];
         }
-        out[std::size_t(j) * std::size_t(b.width) + std::size_t(i)] = float(sum / total);
+        values[k] = sv / sw;
       }
-    for (int j = 0; j < b.height; ++j)
-      for (int i = 0; i < b.width; ++i)
-        if (weight[at(i, j)])
-          values[at(i, j)] = out[std::size_t(j) * std::size_t(b.width) + std::size_t(i)];
   }
 }
 

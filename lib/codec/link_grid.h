@@ -115,10 +115,10 @@ void fill_empty_cells(const AtlasLayout& atlas, std::span<const std::uint8_t> ma
 void close_mask(const AtlasLayout& atlas, std::span<std::uint8_t> mask, int iterations);
 
 // Smooths the values of the weighted cells of each box (weight > 0; the others are left as they
-// are): each becomes the weighted mean over the cells within `radius` cells of it (a square of
-// side 2 radius + 1, the columns wrapping round) whose value lies within `limit` of its own,
-// weighted by weight x exp(-d^2 / radius^2), d the distance in cells. radius 0: no change.
+// are): each becomes the weighted mean over the cells within `radius` cells of it along its row
+// (wrapping round) and its column, weighted by weight x exp(-(di^2 + dj^2) / radius^2) (a
+// normalised convolution). radius 0: no change.
 void smooth_cells(const AtlasLayout& atlas, std::span<const std::uint32_t> weight,
-                  std::span<float> values, int radius, float limit);
+                  std::span<float> values, int radius);
 
 }  // namespace ti::codec

@@ -273,6 +273,12 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("model depth step " + std::to_string(o.model_depth_step_mm) + " mm is not in 0.1..25.5");
   if (o.model_radius_quality < 1 || o.model_radius_quality > 100)
     bad("model radius quality " + std::to_string(o.model_radius_quality) + " is not in 1..100");
+  if (o.smoothing < 0 || o.smoothing > 4)
+    bad("smoothing " + std::to_string(o.smoothing) + " cells is not in 0..4");
+  if (!(o.smoothing_noise_mm >= 0))
+    bad("the smoothing noise must be >= 0 mm");
+  if (!(o.residual_memory >= 0 && o.residual_memory <= 1000))
+    bad("residual memory " + std::to_string(o.residual_memory) + " points is not in 0..1000");
   if (o.model_closing < 0 || o.model_closing > 4)
     bad("model closing " + std::to_string(o.model_closing) + " is not in 0..4");
   if (o.occupancy_level < 1 || o.occupancy_level > 100)
@@ -317,6 +323,9 @@ struct SkelEncoder::Scratch {
   // Per fine atlas pixel: the frame's points.
   std::vector<std::uint32_t> count;
   std::vector<float> cell_r, cell_rgb;  // the means
+  // Per fine atlas pixel, since the key frame: the cells' radius and colour filtered over time,
+  // and the points that weigh in them.
+  std::vector<float> filter_r, filter_rgb, filter_w;
   LevelCache levels;
   std::vector<std::uint8_t> image8, rgb, bits, section, best, trial;
 };
@@ -466,6 +475,51 @@ void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) 
     }
 }
 
+bool SkelEncoder::smoothing() const {
+  return options_.smoothing > 0 && noise_m_ >= options_.smoothing_noise_mm * 1e-3;
+}
+
+void SkelEncoder::filter_cells(bool key) {
+  // Each cell's radius and colour since the key frame: the points' mean, the older points
+  // forgotten once residual_memory points weigh in (0: this frame's mean alone).
+  Scratch& s = *scratch_;
+  const std::size_t pixels = s.count.size();
+  if (key) {
+    s.filter_r = s.cell_r;
+    s.filter_rgb = s.cell_rgb;
+    s.filter_w.assign(pixels, 0);
+    for (std::size_t k = 0; k < pixels; ++k)
+      s.filter_w[k] = float(s.count[k]);
+    return;
+  }
+  if (smoothing())
+    smooth_cells(model_->atlas, s.count, s.cell_r, options_.smoothing);
+  const float memory = float(options_.residual_memory);
+  if (memory <= 0)
+    return;
+  // A change beyond three times what the noise explains is the surface moving (clothes,
+  // skin, a pose error): the cell starts again from this frame.
+  const float noise = std::max(noise_m_, 1e-4f);
+  for (std::size_t k = 0; k < pixels; ++k) {
+    const std::uint32_t c = s.count[k];
+    if (!c)
+      continue;
+    float w = s.filter_w[k];
+    const float d = s.cell_r[k] - s.filter_r[k];
+    if (d * d > 9 * noise * noise * (1 / float(c) + (w > 0 ? 1 / w : 1e9f)))
+      w = 0;
+    const float a = float(c) / (w + float(c));
+    s.filter_r[k] += a * (s.cell_r[k] - s.filter_r[k]);
+    s.cell_r[k] = s.filter_r[k];
+    for (std::size_t ch = 0; ch < 3; ++ch) {
+      float& f = s.filter_rgb[3 * k + ch];
+      f += a * (s.cell_rgb[3 * k + ch] - f);
+      s.cell_rgb[3 * k + ch] = f;
+    }
+    s.filter_w[k] = std::min(w + float(c), memory);
+  }
+}
+
 void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, bool key,
                          std::vector<std::uint8_t>& out, SkelEncodeStats* stats_out) {
   const double start_ms = core::thread_cpu_ms();
@@ -504,8 +558,10 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
       encode_key(cloud, out, stats);
     } else {
       const double resample_start = core::thread_cpu_ms();
-      if (!motion_only)
+      if (!motion_only) {
         accumulate(cloud, *model_);
+        filter_cells(false);
+      }
       stats.resample_ms = core::thread_cpu_ms() - resample_start;
       encode_delta(out, stats);
     }
@@ -594,9 +650,11 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
       noise = sd[sd.size() / 2];
     }
     stats.model_noise_mm = 1e3 * noise;
-    smooth_cells(m.atlas, s.count, s.cell_r, options_.model_smoothing,
-                 float(options_.smoothing_range) * noise);
+    noise_m_ = noise;
+    if (smoothing())
+      smooth_cells(m.atlas, s.count, s.cell_r, options_.smoothing);
   }
+  filter_cells(true);
   // Per observed cell: its mean radius as a code of the radius image and its mean colour; the
   // other cells filled from them for JPEG.
   const int step = model_step_units(options_);

@@ -99,10 +99,12 @@ int main(int argc, char** argv) {
       o.encoder.model_radius_quality = std::atoi(argv[++i]);
     else if (a == "--model-quality" && v)
       o.encoder.model_jpeg_quality = std::atoi(argv[++i]);
-    else if (a == "--model-smoothing" && v)
-      o.encoder.model_smoothing = std::atoi(argv[++i]);
-    else if (a == "--smoothing-range" && v)
-      o.encoder.smoothing_range = std::atof(argv[++i]);
+    else if (a == "--smoothing" && v)
+      o.encoder.smoothing = std::atoi(argv[++i]);
+    else if (a == "--smoothing-noise" && v)
+      o.encoder.smoothing_noise_mm = std::atof(argv[++i]);
+    else if (a == "--memory" && v)
+      o.encoder.residual_memory = std::atof(argv[++i]);
     else if (a == "--model-closing" && v)
       o.encoder.model_closing = std::atoi(argv[++i]);
     else if (a == "--upsample" && v)
@@ -117,13 +119,15 @@ int main(int argc, char** argv) {
       while (std::getline(ss, item, ','))
         o.levels.push_back(std::atoi(item.c_str()));
     } else {
-      std::fprintf(stderr,
-                   "usage: bench_skel_codec [--input body|truth|stereo] [--motion FILE.bvh] "
-                   "[--frames N] [--start S] [--levels 0,25,50,100] [--pose tracked|true] "
-                   "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--dead-zone STEPS] "
-                   "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
-                   "[--model-radius-quality Q] [--model-quality Q] [--model-closing N] "
-                   "[--upsample N]\n");
+      std::fprintf(
+          stderr,
+          "usage: bench_skel_codec [--input body|truth|stereo] [--motion FILE.bvh] "
+          "[--frames N] [--start S] [--levels 0,25,50,100] [--pose tracked|true] "
+          "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--dead-zone STEPS] "
+          "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
+          "[--model-radius-quality Q] [--model-quality Q] [--model-closing N] [--smoothing CELLS] "
+          "[--smoothing-noise MM] [--memory POINTS] "
+          "[--upsample N]\n");
       return 2;
     }
   }

@@ -566,7 +566,7 @@ TEST(SkelDecoderInput, ResealedGarbageNeverCrashes) {
     const std::size_t f = std::size_t(k % 3);
     Bytes b(s[f].begin(), s[f].end() - kSkelTrailerBytes);
     const int edits = 1 + int(rng() % 4);
-    for (int e = 0; e < edits; ++e) {
+    for (int e = 0; e < edits && b.size() > kSkelHeaderBytes; ++e) {
       const std::size_t at = kSkelHeaderBytes + rng() % (b.size() - kSkelHeaderBytes);
       if (rng() % 3 == 0)
         b.resize(at);
