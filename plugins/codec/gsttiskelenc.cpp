@@ -5,10 +5,19 @@
  * The skeleton codec's encoder (lib/codec/skel_codec.h; the bitstream: docs/bitstream.md): a
  * point cloud of a performer (application/x-ti-cloud) becomes the motion of an articulated
  * skeleton plus per-link residual maps (application/x-ti-skel). A key frame carries the skeleton
- * and every link's model as cylindrical grid maps (PNG radii, JPEG colours); a delta frame
+ * and every link's model as cylindrical grid maps (a deflated occupancy mask, JPEG radii and
+ * colours; #tiskelenc:grid-density, #tiskelenc:model-depth-step,
+ * #tiskelenc:model-radius-quality, #tiskelenc:model-jpeg-quality, #tiskelenc:model-closing); a
+ * delta frame
  * (GST_BUFFER_FLAG_DELTA_UNIT) carries the pose, predicted from the frames before, and at
  * #tiskelenc:residual-level above 0 the new cloud minus the model on a grid of that share of
  * the model's cells (PNG radius residuals, JPEG colour residuals, a deflated occupancy mask).
+ *
+ * So that the decoded person converges to the surface rather than follow the capture's noise,
+ * each cell's radius and colour are filtered over time (#tiskelenc:residual-memory), and on
+ * noisy input (a measured noise of #tiskelenc:smoothing-noise or more: titrinocular depth, not
+ * true depth) each frame's radii are smoothed over #tiskelenc:smoothing cells first
+ * (docs/bitstream.md, "What the encoder sends").
  *
  * The skeleton's pose comes from the buffer's TiSkeletonMeta when an upstream tiskeltrack put
  * one there (its settings then rule the tracking); otherwise the element tracks the skeleton
@@ -29,7 +38,9 @@
  * With #tiskelenc:post-messages (default on) every frame posts an element message "ti-skelenc"
  * with timestamp (running time), frame-number, key (boolean), bytes, ratio (15 bytes per input
  * point / bytes), bits-per-point, input-points, coded-points, pose-bytes, occupancy-bytes,
- * depth-bytes, colour-bytes, track-ms, encode-ms (CPU time) and state (the tracking state).
+ * depth-bytes, colour-bytes, track-ms, encode-ms (CPU time) and state (the tracking state);
+ * key frames also have model-noise-mm (the input's noise as the encoder measured it) and
+ * model-cells (the cells of the model's surface).
  *
  * ## Example pipeline
  * |[
@@ -84,13 +95,20 @@ enum {
   PROP_INITIAL_POSE,
   PROP_POST_MESSAGES,
   PROP_STATS,
+  PROP_DEAD_ZONE,
+  PROP_GRID_DENSITY,
+  PROP_MODEL_DEPTH_STEP,
+  PROP_MODEL_RADIUS_QUALITY,
+  PROP_MODEL_JPEG_QUALITY,
+  PROP_MODEL_CLOSING,
+  PROP_SMOOTHING,
+  PROP_SMOOTHING_NOISE,
+  PROP_RESIDUAL_MEMORY,
 };
 
 struct Settings {
-  int residual_level = kDefaults.residual_level;
-  int jpeg_quality = kDefaults.jpeg_quality;
+  ti::codec::SkelEncoderOptions options;  // but `unexplained`, which is the enum below
   guint key_interval = kDefaultKeyInterval;
-  double depth_step_mm = kDefaults.depth_step_mm;
   TiUnexplainedPoints unexplained = TI_UNEXPLAINED_NEAREST_LINK;
   std::string skeleton_path, pose_path;
   bool post_messages = true;
@@ -125,10 +143,7 @@ struct Impl {
 };
 
 ti::codec::SkelEncoderOptions to_options(const Settings& s) {
-  ti::codec::SkelEncoderOptions o;
-  o.residual_level = s.residual_level;
-  o.jpeg_quality = s.jpeg_quality;
-  o.depth_step_mm = s.depth_step_mm;
+  ti::codec::SkelEncoderOptions o = s.options;
   o.unexplained = s.unexplained == TI_UNEXPLAINED_DROP ? ti::codec::UnexplainedPoints::kDrop
                                                        : ti::codec::UnexplainedPoints::kNearestLink;
   return o;
@@ -303,6 +318,9 @@ static void post_stats(TiSkelEnc* self, const ti::codec::SkelEncodeStats& s, dou
       guint64(s.depth_bytes), "colour-bytes", G_TYPE_UINT64, guint64(s.colour_bytes), "track-ms",
       G_TYPE_DOUBLE, track_ms, "encode-ms", G_TYPE_DOUBLE, s.cpu_ms, "state", G_TYPE_STRING,
       state.c_str(), nullptr);
+  if (s.key)
+    gst_structure_set(m, "model-noise-mm", G_TYPE_DOUBLE, s.model_noise_mm, "model-cells",
+                      G_TYPE_UINT64, guint64(s.model_cells), nullptr);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
 }
 
@@ -357,10 +375,7 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
       if (skeleton)
         st.skeleton = skeleton;
     } else {
-      const auto& o = st.encoder->options();
-      if (o.residual_level != options.residual_level || o.jpeg_quality != options.jpeg_quality ||
-          o.depth_step_mm != options.depth_step_mm || o.unexplained != options.unexplained)
-        st.encoder->set_options(options);
+      st.encoder->set_options(options);
     }
     const bool key = st.key_requested || (s.key_interval > 0 && st.since_key >= s.key_interval);
     st.encoder->encode(cloud, pose, key, st.frame, &stats);
@@ -418,16 +433,43 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RESIDUAL_LEVEL:
-      s.residual_level = g_value_get_int(value);
+      s.options.residual_level = g_value_get_int(value);
       break;
     case PROP_JPEG_QUALITY:
-      s.jpeg_quality = g_value_get_int(value);
+      s.options.jpeg_quality = g_value_get_int(value);
+      break;
+    case PROP_DEAD_ZONE:
+      s.options.dead_zone = g_value_get_double(value);
+      break;
+    case PROP_GRID_DENSITY:
+      s.options.grid_density = g_value_get_double(value);
+      break;
+    case PROP_MODEL_DEPTH_STEP:
+      s.options.model_depth_step_mm = g_value_get_double(value);
+      break;
+    case PROP_MODEL_RADIUS_QUALITY:
+      s.options.model_radius_quality = g_value_get_int(value);
+      break;
+    case PROP_MODEL_JPEG_QUALITY:
+      s.options.model_jpeg_quality = g_value_get_int(value);
+      break;
+    case PROP_MODEL_CLOSING:
+      s.options.model_closing = g_value_get_int(value);
+      break;
+    case PROP_SMOOTHING:
+      s.options.smoothing = g_value_get_int(value);
+      break;
+    case PROP_SMOOTHING_NOISE:
+      s.options.smoothing_noise_mm = g_value_get_double(value);
+      break;
+    case PROP_RESIDUAL_MEMORY:
+      s.options.residual_memory = g_value_get_double(value);
       break;
     case PROP_KEY_FRAME_INTERVAL:
       s.key_interval = g_value_get_uint(value);
       break;
     case PROP_DEPTH_STEP:
-      s.depth_step_mm = g_value_get_double(value);
+      s.options.depth_step_mm = g_value_get_double(value);
       break;
     case PROP_UNEXPLAINED:
       s.unexplained = TiUnexplainedPoints(g_value_get_enum(value));
@@ -454,16 +496,43 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
   const Stats& t = self->impl->stats;
   switch (id) {
     case PROP_RESIDUAL_LEVEL:
-      g_value_set_int(value, s.residual_level);
+      g_value_set_int(value, s.options.residual_level);
       break;
     case PROP_JPEG_QUALITY:
-      g_value_set_int(value, s.jpeg_quality);
+      g_value_set_int(value, s.options.jpeg_quality);
+      break;
+    case PROP_DEAD_ZONE:
+      g_value_set_double(value, s.options.dead_zone);
+      break;
+    case PROP_GRID_DENSITY:
+      g_value_set_double(value, s.options.grid_density);
+      break;
+    case PROP_MODEL_DEPTH_STEP:
+      g_value_set_double(value, s.options.model_depth_step_mm);
+      break;
+    case PROP_MODEL_RADIUS_QUALITY:
+      g_value_set_int(value, s.options.model_radius_quality);
+      break;
+    case PROP_MODEL_JPEG_QUALITY:
+      g_value_set_int(value, s.options.model_jpeg_quality);
+      break;
+    case PROP_MODEL_CLOSING:
+      g_value_set_int(value, s.options.model_closing);
+      break;
+    case PROP_SMOOTHING:
+      g_value_set_int(value, s.options.smoothing);
+      break;
+    case PROP_SMOOTHING_NOISE:
+      g_value_set_double(value, s.options.smoothing_noise_mm);
+      break;
+    case PROP_RESIDUAL_MEMORY:
+      g_value_set_double(value, s.options.residual_memory);
       break;
     case PROP_KEY_FRAME_INTERVAL:
       g_value_set_uint(value, s.key_interval);
       break;
     case PROP_DEPTH_STEP:
-      g_value_set_double(value, s.depth_step_mm);
+      g_value_set_double(value, s.options.depth_step_mm);
       break;
     case PROP_UNEXPLAINED:
       g_value_set_enum(value, s.unexplained);
@@ -542,6 +611,58 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
       g_param_spec_double("depth-step", "Depth step",
                           "Quantisation step of the radius residuals, millimetres", 0.1, 25.5,
                           kDefaults.depth_step_mm, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_DEAD_ZONE,
+      g_param_spec_double("dead-zone", "Dead zone",
+                          "Radius residuals are shrunk towards 0 by this many depth steps before "
+                          "rounding (changes within the input's own noise cost nothing)",
+                          0, 4, kDefaults.dead_zone, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_GRID_DENSITY,
+      g_param_spec_double("grid-density", "Grid density",
+                          "Cells of the link grids per point of the key frame (the original "
+                          "method: 2); from the next key frame",
+                          0.25, 4, kDefaults.grid_density, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_MODEL_DEPTH_STEP,
+      g_param_spec_double("model-depth-step", "Model depth step",
+                          "Step of the key frames' radius codes, millimetres (the codes reach "
+                          "128 steps either side of each link's median radius)",
+                          0.1, 25.5, kDefaults.model_depth_step_mm, playing));
+  g_object_class_install_property(gobject_class, PROP_MODEL_RADIUS_QUALITY,
+                                  g_param_spec_int("model-radius-quality", "Model radius quality",
+                                                   "JPEG quality of the key frames' radius map", 1,
+                                                   100, kDefaults.model_radius_quality, playing));
+  g_object_class_install_property(gobject_class, PROP_MODEL_JPEG_QUALITY,
+                                  g_param_spec_int("model-jpeg-quality", "Model JPEG quality",
+                                                   "JPEG quality of the key frames' colour map", 1,
+                                                   100, kDefaults.model_jpeg_quality, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_MODEL_CLOSING,
+      g_param_spec_int("model-closing", "Model closing",
+                       "3x3 dilations, then as many erosions, that close the holes between "
+                       "samples in a key frame's surface",
+                       0, 4, kDefaults.model_closing, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_SMOOTHING,
+      g_param_spec_int("smoothing", "Smoothing",
+                       "On noisy input (see smoothing-noise): each frame's cell radii are "
+                       "smoothed over this many cells around them; 0: never",
+                       0, 4, kDefaults.smoothing, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_SMOOTHING_NOISE,
+      g_param_spec_double("smoothing-noise", "Smoothing noise",
+                          "Input noise from which the radii are smoothed, millimetres: the "
+                          "median spread of the radii within a cell, measured at key frames "
+                          "(fused true depth about 0.7, titrinocular depth about 11)",
+                          0, 1000, kDefaults.smoothing_noise_mm, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_RESIDUAL_MEMORY,
+      g_param_spec_double("residual-memory", "Residual memory",
+                          "Each cell's radius and colour are the mean of its last this many "
+                          "points (restarting when the surface moves beyond the noise); 0: "
+                          "each frame's own",
+                          0, 1000, kDefaults.residual_memory, playing));
   gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
   g_object_class_install_property(
       gobject_class, PROP_UNEXPLAINED,
