@@ -628,26 +628,36 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
   check_atlas(m.atlas, nullptr);
   const std::size_t pixels = m.atlas.pixels();
   accumulate(cloud, m);
-  // The input's noise: the median spread of the radii within the cells that hold 3 points or
-  // more. The model's radii are smoothed over neighbours within a few times that of each other.
+  // The input's noise: the spread of the radii within the cells, pooled over the cells that
+  // hold two points or more, leaving out those whose own spread is more than three times the
+  // median's (a cell across a fold or an edge). The model's radii are smoothed when it is large.
   {
-    std::vector<float> spread(pixels, 0);
+    std::vector<float> squares(pixels, 0);
     for (std::size_t i = 0; i < s.link.size(); ++i) {
       const int l = s.link[i];
       if (l < 0 || m.shapes[std::size_t(l)].empty())
         continue;
       const std::size_t k = cell_of(m, std::size_t(l), s.h[i], s.theta[i]);
       const float d = s.r[i] - s.cell_r[k];
-      spread[k] += d * d;
+      squares[k] += d * d;
     }
-    std::vector<float> sd;
+    std::vector<float> variance;
     for (std::size_t k = 0; k < pixels; ++k)
-      if (s.count[k] >= 3)
-        sd.push_back(std::sqrt(spread[k] / float(s.count[k] - 1)));
+      if (s.count[k] >= 2)
+        variance.push_back(squares[k] / float(s.count[k] - 1));
     float noise = 0;
-    if (!sd.empty()) {
-      std::nth_element(sd.begin(), sd.begin() + std::ptrdiff_t(sd.size() / 2), sd.end());
-      noise = sd[sd.size() / 2];
+    if (!variance.empty()) {
+      std::vector<float> sorted = variance;
+      std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
+                       sorted.end());
+      const float limit = 9 * sorted[sorted.size() / 2];
+      double sum = 0, dof = 0;
+      for (std::size_t k = 0; k < pixels; ++k)
+        if (s.count[k] >= 2 && squares[k] / float(s.count[k] - 1) <= limit) {
+          sum += squares[k];
+          dof += s.count[k] - 1;
+        }
+      noise = dof > 0 ? float(std::sqrt(sum / dof)) : 0.0f;
     }
     stats.model_noise_mm = 1e3 * noise;
     noise_m_ = noise;

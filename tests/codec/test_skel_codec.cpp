@@ -114,7 +114,32 @@ TEST(ImageCoding, JpegIsCloseAndRefusesBadData) {
   EXPECT_THROW(jpeg.encode(rgb, w, h, 0, j), Error);
 }
 
-TEST(LinkGrid, ShapeHasTwiceThePointsInCells) {
+TEST(ImageCoding, GreyJpegIsCloseAndIsNotColour) {
+  const int w = 48, h = 32;
+  std::vector<std::uint8_t> grey(std::size_t(w * h)), rgb(std::size_t(w * h * 3), 90);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      grey[std::size_t(y * w + x)] = std::uint8_t(40 + 3 * x + 2 * y);
+  JpegCoder jpeg;
+  Bytes g, c;
+  jpeg.encode_gray(grey, w, h, 90, g);
+  jpeg.encode(rgb, w, h, 90, c);
+  std::vector<std::uint8_t> back(grey.size());
+  jpeg.decode_gray(g, w, h, back);
+  double err = 0;
+  for (std::size_t k = 0; k < grey.size(); ++k)
+    err += std::abs(int(grey[k]) - int(back[k]));
+  EXPECT_LT(err / double(grey.size()), 1.5);
+  EXPECT_THROW(jpeg.decode_gray(c, w, h, back), Error) << "a colour JPEG is not a radius map";
+  EXPECT_THROW(jpeg.decode_gray(std::span(g).first(g.size() / 2), w, h, back), Error);
+}
+
+TEST(LinkGrid, ShapeHasAsManyCellsAsTheDensitySays) {
+  for (const double density : {1.0, 2.0})
+    for (const std::size_t points : {500u, 5000u, 20000u}) {
+      const GridShape g = grid_shape(points, 0.06, -0.05f, 0.35f, density);
+      EXPECT_NEAR(double(g.cells()) / (density * double(points)), 1.0, 0.08) << points;
+    }
   for (const std::size_t points : {500u, 5000u, 20000u}) {
     const GridShape g = grid_shape(points, 0.06, -0.05f, 0.35f);
     const double cells = double(g.cells());
@@ -188,6 +213,68 @@ TEST(LinkGrid, AtlasBoxesAreAlignedAndDisjoint) {
     }
   }
   EXPECT_EQ(pack_atlas(std::vector<Eigen::Vector2i>{}).pixels(), 0u);
+}
+
+TEST(LinkGrid, ClosingFillsHolesAndKeepsTheOutline) {
+  const std::vector<Eigen::Vector2i> sizes = {{20, 12}};
+  const AtlasLayout a = pack_atlas(sizes);
+  std::vector<std::uint8_t> mask(a.pixels(), 0);
+  const auto at = [&](int i, int j) -> std::uint8_t& {
+    return mask[std::size_t(a.boxes[0].y + j) * std::size_t(a.width) +
+                std::size_t(a.boxes[0].x + i)];
+  };
+  // A band over rows 3..8 and every column (round the seam), with single-cell holes.
+  for (int j = 3; j <= 8; ++j)
+    for (int i = 0; i < 20; ++i)
+      at(i, j) = (i + j) % 3 != 0;
+  close_mask(a, mask, 1);
+  for (int j = 0; j < 12; ++j)
+    for (int i = 0; i < 20; ++i)
+      EXPECT_EQ(at(i, j), j >= 3 && j <= 8) << i << "," << j;
+  // Nothing outside the box changes, and 0 iterations change nothing.
+  std::vector<std::uint8_t> copy = mask;
+  close_mask(a, mask, 0);
+  EXPECT_EQ(copy, mask);
+}
+
+TEST(LinkGrid, SmoothingAveragesNoiseAndLeavesEmptyCells) {
+  const std::vector<Eigen::Vector2i> sizes = {{30, 20}};
+  const AtlasLayout a = pack_atlas(sizes);
+  std::vector<std::uint32_t> weight(a.pixels(), 0);
+  std::vector<float> values(a.pixels(), -1);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0, 1);
+  double before = 0, after = 0;
+  int n = 0;
+  for (int j = 0; j < 20; ++j)
+    for (int i = 0; i < 30; ++i) {
+      const std::size_t k =
+          std::size_t(a.boxes[0].y + j) * std::size_t(a.width) + std::size_t(a.boxes[0].x + i);
+      if ((i * 7 + j) % 5 == 0)
+        continue;  // empty
+      weight[k] = 1 + std::uint32_t(i % 3);
+      values[k] = 10 + noise(rng);
+    }
+  std::vector<float> smoothed = values;
+  smooth_cells(a, weight, smoothed, 3);
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    if (!weight[k]) {
+      EXPECT_EQ(smoothed[k], values[k]);
+      continue;
+    }
+    before += (values[k] - 10) * (values[k] - 10);
+    after += (smoothed[k] - 10) * (smoothed[k] - 10);
+    ++n;
+  }
+  EXPECT_LT(std::sqrt(after / n), 0.3 * std::sqrt(before / n));
+  // A constant stays constant; radius 0 changes nothing.
+  std::vector<float> flat(a.pixels(), 5);
+  smooth_cells(a, weight, flat, 3);
+  for (std::size_t k = 0; k < flat.size(); ++k)
+    EXPECT_NEAR(flat[k], 5, 1e-5);
+  std::vector<float> same = values;
+  smooth_cells(a, weight, same, 0);
+  EXPECT_EQ(same, values);
 }
 
 TEST(LinkGrid, FillsEmptyCellsFromTheNearestAlongRowsThenRows) {
@@ -338,6 +425,76 @@ TEST(SkelCodec, ResidualsCarryWhatTheModelLacks) {
   EXPECT_GT(error[0], plain + 2.0) << "the plain body: " << plain << " mm";
   EXPECT_LT(error[1], plain + 0.5) << "the plain body: " << plain << " mm";
   EXPECT_GT(bytes[1], bytes[0]);
+}
+
+// The rest body with every point moved along its radius by Gaussian noise of `sigma_m`.
+ti::core::PointCloud noisy(const CylinderBody& body, double sigma_m, std::mt19937& rng) {
+  ti::core::PointCloud c = body.rest(0, 0.004);
+  std::normal_distribution<double> noise(0, sigma_m);
+  const std::size_t trunk = body.trunk_points(0.004);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const ti::core::Link& l = body.skeleton.links[i < trunk ? 0 : 1];
+    const Eigen::Vector3d p = c.position(i).cast<double>(), a = l.axis_rest();
+    Eigen::Vector3d radial = p - l.joint_rest_m;
+    radial -= radial.dot(a) * a;
+    c.set_position(i, (p + noise(rng) * radial.normalized()).cast<float>());
+  }
+  return c;
+}
+
+// Mean distance of points to the body's true surface (the nearer of its two cylinders).
+double surface_error_mm(const CylinderBody& body, const ti::core::PointCloud& c) {
+  double sum = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    double best = 1e9;
+    for (const ti::core::Link& l : body.skeleton.links) {
+      const Eigen::Vector3d d = c.position(i).cast<double>() - l.joint_rest_m, a = l.axis_rest();
+      best = std::min(best, std::abs((d - d.dot(a) * a).norm() - l.radius_m));
+    }
+    sum += best;
+  }
+  return 1e3 * sum / double(std::max<std::size_t>(c.size(), 1));
+}
+
+TEST(SkelCodec, NoisyInputConvergesToTheSurface) {
+  // Depth noise of 1 cm, as titrinocular depth has: the encoder measures it, smooths the radii
+  // and filters them over time, so that the decoded surface is nearer the truth than any one
+  // captured frame; without smoothing and filtering it follows the noise.
+  const CylinderBody body;
+  const ti::core::Pose rest = ti::core::Pose::rest(body.skeleton);
+  double error[2] = {0, 0}, input = 0;
+  for (int variant = 0; variant < 2; ++variant) {
+    SkelEncoderOptions o;
+    if (variant == 1)
+      o.smoothing = 0, o.residual_memory = 0;
+    SkelEncoder enc(body.skeleton, o);
+    SkelDecoder dec;
+    SkelDecodedFrame out;
+    std::mt19937 rng(5);
+    Bytes frame;
+    for (int k = 0; k < 8; ++k) {
+      const ti::core::PointCloud cloud = noisy(body, 0.01, rng);
+      SkelEncodeStats st;
+      enc.encode(cloud, rest, false, frame, &st);
+      if (k == 0) {
+        EXPECT_NEAR(st.model_noise_mm, 10, 3) << "the noise the encoder measures";
+      }
+      ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
+      if (k == 7) {
+        error[variant] = surface_error_mm(body, out.cloud);
+        input = surface_error_mm(body, cloud);
+      }
+    }
+  }
+  EXPECT_GT(input, 7.0);
+  EXPECT_LT(error[0], 0.5 * input) << "the captured frame: " << input << " mm";
+  EXPECT_GT(error[1], 1.3 * error[0]) << "without smoothing and filtering";
+  // Clean input is not smoothed: its noise is measured well below the threshold.
+  SkelEncoder clean(body.skeleton);
+  SkelEncodeStats st;
+  Bytes frame;
+  clean.encode(body.rest(0, 0.004), rest, false, frame, &st);
+  EXPECT_LT(st.model_noise_mm, 1.0);
 }
 
 // The decoder's points written plainly from docs/bitstream.md, "Reconstruction": each shown
