@@ -275,8 +275,8 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("model radius quality " + std::to_string(o.model_radius_quality) + " is not in 1..100");
   if (o.smoothing < 0 || o.smoothing > 4)
     bad("smoothing " + std::to_string(o.smoothing) + " cells is not in 0..4");
-  if (!(o.smoothing_noise_mm >= 0))
-    bad("the smoothing noise must be >= 0 mm");
+  if (!(o.noise_threshold_mm >= 0))
+    bad("the noise threshold must be >= 0 mm");
   if (!(o.residual_memory >= 0 && o.residual_memory <= 1000))
     bad("residual memory " + std::to_string(o.residual_memory) + " points is not in 0..1000");
   if (o.model_closing < 0 || o.model_closing > 4)
@@ -475,13 +475,13 @@ void SkelEncoder::accumulate(const core::PointCloud& cloud, const SkelModel& m) 
     }
 }
 
-bool SkelEncoder::smoothing() const {
-  return options_.smoothing > 0 && noise_m_ >= options_.smoothing_noise_mm * 1e-3;
+bool SkelEncoder::noisy() const {
+  return noise_m_ >= options_.noise_threshold_mm * 1e-3;
 }
 
 void SkelEncoder::filter_cells(bool key) {
-  // Each cell's radius and colour since the key frame: the points' mean, the older points
-  // forgotten once residual_memory points weigh in (0: this frame's mean alone).
+  // On noisy input, each cell's radius and colour since the key frame: the points' mean, the
+  // older points forgotten once residual_memory points weigh in (0: this frame's mean alone).
   Scratch& s = *scratch_;
   const std::size_t pixels = s.count.size();
   if (key) {
@@ -492,8 +492,9 @@ void SkelEncoder::filter_cells(bool key) {
       s.filter_w[k] = float(s.count[k]);
     return;
   }
-  if (smoothing())
-    smooth_cells(model_->atlas, s.count, s.cell_r, options_.smoothing);
+  if (!noisy())
+    return;
+  smooth_cells(model_->atlas, s.count, s.cell_r, options_.smoothing);
   const float memory = float(options_.residual_memory);
   if (memory <= 0)
     return;
@@ -661,7 +662,7 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
     }
     stats.model_noise_mm = 1e3 * noise;
     noise_m_ = noise;
-    if (smoothing())
+    if (noisy())
       smooth_cells(m.atlas, s.count, s.cell_r, options_.smoothing);
   }
   filter_cells(true);

@@ -63,15 +63,15 @@ struct SkelEncoderOptions {
   int model_radius_quality = 75;     // 1..100
   int model_jpeg_quality = 50;       // 1..100
   int model_closing = 2;             // 0..4
-  // Noisy input (the noise the encoder measures in a key frame, the median spread of the radii
-  // within a cell, at least smoothing_noise_mm): each frame's cell radii are smoothed over
-  // `smoothing` cells around them before they are coded (link_grid.h, smooth_cells).
+  // Noisy input: the noise the encoder measures in a key frame (the spread of the radii within
+  // a cell) is noise_threshold_mm or more. Then each frame's cell radii are smoothed over
+  // `smoothing` cells around them (link_grid.h, smooth_cells), and every cell's radius and
+  // colour are filtered over time: the mean of its points since the key frame, the older points
+  // forgotten once residual_memory points weigh in.
+  double noise_threshold_mm = 2.0;  // >= 0
   int smoothing = 3;                // 0..4 cells; 0: never
-  double smoothing_noise_mm = 2.0;  // >= 0
-  // The cells' radius and colour are filtered over time: each the mean of its points since the
-  // key frame, the older points forgotten once this many weigh in; 0: each frame's own.
-  double residual_memory = 8;  // 0..1000 points
-  double depth_step_mm = 4.0;  // step of the radius residuals, 0.1..25.5
+  double residual_memory = 8;       // 0..1000 points; 0: each frame's own
+  double depth_step_mm = 4.0;       // step of the radius residuals, 0.1..25.5
   // A radius residual is shrunk towards 0 by this many steps before rounding (0..4): changes
   // within the input's own noise cost nothing.
   double dead_zone = 1.0;
@@ -156,7 +156,7 @@ class SkelEncoder {
                   SkelEncodeStats& stats);
   void encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& stats);
   void filter_cells(bool key);
-  bool smoothing() const;
+  bool noisy() const;
 
   SkelEncoderOptions options_;
   std::shared_ptr<const core::Skeleton> skeleton_;  // coordinates rounded to float32

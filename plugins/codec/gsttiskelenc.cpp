@@ -14,10 +14,10 @@
  * the model's cells (PNG radius residuals, JPEG colour residuals, a deflated occupancy mask).
  *
  * So that the decoded person converges to the surface rather than follow the capture's noise,
- * each cell's radius and colour are filtered over time (#tiskelenc:residual-memory), and on
- * noisy input (a measured noise of #tiskelenc:smoothing-noise or more: titrinocular depth, not
- * true depth) each frame's radii are smoothed over #tiskelenc:smoothing cells first
- * (docs/bitstream.md, "What the encoder sends").
+ * on noisy input (a measured noise of #tiskelenc:noise-threshold or more: titrinocular depth,
+ * not true depth) each frame's radii are smoothed over #tiskelenc:smoothing cells and each
+ * cell's radius and colour are filtered over time (#tiskelenc:residual-memory;
+ * docs/bitstream.md, "What the encoder sends").
  *
  * The skeleton's pose comes from the buffer's TiSkeletonMeta when an upstream tiskeltrack put
  * one there (its settings then rule the tracking); otherwise the element tracks the skeleton
@@ -102,7 +102,7 @@ enum {
   PROP_MODEL_JPEG_QUALITY,
   PROP_MODEL_CLOSING,
   PROP_SMOOTHING,
-  PROP_SMOOTHING_NOISE,
+  PROP_NOISE_THRESHOLD,
   PROP_RESIDUAL_MEMORY,
 };
 
@@ -459,8 +459,8 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
     case PROP_SMOOTHING:
       s.options.smoothing = g_value_get_int(value);
       break;
-    case PROP_SMOOTHING_NOISE:
-      s.options.smoothing_noise_mm = g_value_get_double(value);
+    case PROP_NOISE_THRESHOLD:
+      s.options.noise_threshold_mm = g_value_get_double(value);
       break;
     case PROP_RESIDUAL_MEMORY:
       s.options.residual_memory = g_value_get_double(value);
@@ -522,8 +522,8 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
     case PROP_SMOOTHING:
       g_value_set_int(value, s.options.smoothing);
       break;
-    case PROP_SMOOTHING_NOISE:
-      g_value_set_double(value, s.options.smoothing_noise_mm);
+    case PROP_NOISE_THRESHOLD:
+      g_value_set_double(value, s.options.noise_threshold_mm);
       break;
     case PROP_RESIDUAL_MEMORY:
       g_value_set_double(value, s.options.residual_memory);
@@ -646,22 +646,23 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
   g_object_class_install_property(
       gobject_class, PROP_SMOOTHING,
       g_param_spec_int("smoothing", "Smoothing",
-                       "On noisy input (see smoothing-noise): each frame's cell radii are "
+                       "On noisy input (see noise-threshold): each frame's cell radii are "
                        "smoothed over this many cells around them; 0: never",
                        0, 4, kDefaults.smoothing, playing));
   g_object_class_install_property(
-      gobject_class, PROP_SMOOTHING_NOISE,
-      g_param_spec_double("smoothing-noise", "Smoothing noise",
-                          "Input noise from which the radii are smoothed, millimetres: the "
-                          "median spread of the radii within a cell, measured at key frames "
-                          "(fused true depth about 0.7, titrinocular depth about 11)",
-                          0, 1000, kDefaults.smoothing_noise_mm, playing));
+      gobject_class, PROP_NOISE_THRESHOLD,
+      g_param_spec_double("noise-threshold", "Noise threshold",
+                          "Input noise from which the input counts as noisy (smoothing, "
+                          "residual-memory), millimetres: the spread of the radii within a "
+                          "cell, measured at key frames (fused true depth about 0.6, "
+                          "titrinocular depth about 13)",
+                          0, 1000, kDefaults.noise_threshold_mm, playing));
   g_object_class_install_property(
       gobject_class, PROP_RESIDUAL_MEMORY,
       g_param_spec_double("residual-memory", "Residual memory",
-                          "Each cell's radius and colour are the mean of its last this many "
-                          "points (restarting when the surface moves beyond the noise); 0: "
-                          "each frame's own",
+                          "On noisy input: each cell's radius and colour are the mean of its "
+                          "last this many points (restarting when the surface moves beyond the "
+                          "noise); 0: each frame's own",
                           0, 1000, kDefaults.residual_memory, playing));
   gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
   g_object_class_install_property(

@@ -101,8 +101,8 @@ int main(int argc, char** argv) {
       o.encoder.model_jpeg_quality = std::atoi(argv[++i]);
     else if (a == "--smoothing" && v)
       o.encoder.smoothing = std::atoi(argv[++i]);
-    else if (a == "--smoothing-noise" && v)
-      o.encoder.smoothing_noise_mm = std::atof(argv[++i]);
+    else if (a == "--noise-threshold" && v)
+      o.encoder.noise_threshold_mm = std::atof(argv[++i]);
     else if (a == "--memory" && v)
       o.encoder.residual_memory = std::atof(argv[++i]);
     else if (a == "--model-closing" && v)
@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
           "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--dead-zone STEPS] "
           "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
           "[--model-radius-quality Q] [--model-quality Q] [--model-closing N] [--smoothing CELLS] "
-          "[--smoothing-noise MM] [--memory POINTS] "
+          "[--noise-threshold MM] [--memory POINTS] "
           "[--upsample N]\n");
       return 2;
     }
