@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -99,6 +100,9 @@ GstPadProbeReturn on_fused(GstPad* pad, GstPadProbeInfo* info, gpointer data) {
     a->next_pts = pts + GST_SECOND / kFrameRate;
   }
   GST_BUFFER_OFFSET(buffer) = guint64(a->clouds);
+  // The frame's performance time in microseconds, for site B's fidelity measure (the TCP link's
+  // GDP framing keeps the offsets but no metas).
+  GST_BUFFER_OFFSET_END(buffer) = guint64(std::llround(pose->t_s * 1e6));
   ++a->clouds;
   a->points += points;
   a->distances_m.insert(a->distances_m.end(), distances.begin(), distances.end());
@@ -207,6 +211,18 @@ void report(FILE* out, const std::string& line) {
 
 }  // namespace
 
+std::unique_ptr<studio::Performer> make_performer(const Options& o, std::string* description) {
+  studio::StudioSettings settings;
+  settings.motion_path = o.motion;
+  if (!o.body.empty())
+    settings.body = o.body;
+  const studio::SharedBody body = studio::shared_body(settings.body);
+  const studio::Performance performance = studio::make_performance(settings, *body.skeleton);
+  if (description)
+    *description = performance.description;
+  return std::make_unique<studio::Performer>(*body.skeleton, body.body, performance.motion);
+}
+
 int run_site_a(const Options& o) {
   FILE* out = o.report_fd >= 0 ? fdopen(o.report_fd, "w") : nullptr;
   const fs::path clouds = o.out / "clouds";
@@ -221,19 +237,13 @@ int run_site_a(const Options& o) {
   // The performer as the studio animates it, for the true surface of every frame.
   SiteA a;
   try {
-    studio::StudioSettings settings;
-    settings.motion_path = o.motion;
-    if (!o.body.empty())
-      settings.body = o.body;
-    const studio::SharedBody body = studio::shared_body(settings.body);
-    const studio::Performance performance = studio::make_performance(settings, *body.skeleton);
-    a.performer =
-        std::make_unique<studio::Performer>(*body.skeleton, body.body, performance.motion);
+    std::string motion;
+    a.performer = make_performer(o, &motion);
     std::printf(
         "site A: synthetic studio, %d clusters at %dx%d, %d frames at up to %d frames/s after "
         "%d of the empty studio\n  motion: %s\n  body: %s\n  depth: %s\n",
-        kClusters, o.width, o.width * 3 / 4, o.frames, kFrameRate, kEmptyFrames,
-        performance.description.c_str(), settings.body.c_str(),
+        kClusters, o.width, o.width * 3 / 4, o.frames, kFrameRate, kEmptyFrames, motion.c_str(),
+        o.body.empty() ? studio::StudioSettings().body.c_str() : o.body.c_str(),
         o.truth ? "the studio's ground truth" : "titrinocular (trinocular stereo)");
     std::fflush(stdout);
   } catch (const std::exception& e) {

@@ -30,6 +30,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -39,12 +40,16 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "gst/pose_meta.h"
 #include "gst/rtp_receiver.h"
+#include "studio/cluster_renderer.h"
+#include "studio/performer.h"
 #include "ti-demo.h"
 
 extern char** environ;
@@ -84,6 +89,8 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.latency_ms = std::atoi(v);
     } else if (a == "--max-freeze" && (v = value())) {
       o.max_freeze_ms = std::atoi(v);
+    } else if (a == "--fidelity-every" && (v = value())) {
+      o.fidelity_every = std::atoi(v);
     } else if (a == "--no-rtx") {
       o.rtx = false;
     } else if (a == "--window") {
@@ -99,17 +106,19 @@ bool parse_options(int argc, char** argv, Options& o) {
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
                    "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth] "
                    "[--residual-level 0..100] [--key-frame-interval K] [--port P] [--loss F] "
-                   "[--latency MS] [--max-freeze MS] [--no-rtx] [--window|--no-window]\n");
+                   "[--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N] "
+                   "[--window|--no-window]\n");
       return false;
     }
   }
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
       o.residual_level > 100 || o.key_interval < 0 || o.port < 1024 || o.port > 65520 ||
-      !(o.loss >= 0 && o.loss < 1) || o.latency_ms < 0 || o.latency_ms > 10000) {
+      !(o.loss >= 0 && o.loss < 1) || o.latency_ms < 0 || o.latency_ms > 10000 ||
+      o.fidelity_every < 0) {
     std::fprintf(stderr,
                  "ti-demo: need --frames >= 1, --width a multiple of 4 in 64..1280, "
                  "--residual-level in 0..100, --key-frame-interval >= 0, --port in 1024..65520, "
-                 "--loss in [0, 1) and --latency in 0..10000 ms\n");
+                 "--loss in [0, 1), --latency in 0..10000 ms and --fidelity-every >= 0\n");
     return false;
   }
   return true;
@@ -185,6 +194,27 @@ struct Second {
   };
   std::vector<Decoded> decoded;
   std::vector<double> psnr_db;
+  std::vector<double> fidelity_db, captured_fidelity_db;  // of the frames measured for it
+};
+
+// Fidelity to the person of the frames measured for it: the decoded cloud's and the original's
+// (fused at site A) rendered PSNR against the true surface, full and foreground, and their
+// points' distance to it.
+struct Fidelity {
+  std::vector<double> psnr_db, foreground_db, mean_mm, p95_mm;
+  void add(const GstStructure* s, const char* prefix) {
+    double v[4];
+    const char* fields[4] = {"fidelity-psnr-db", "fidelity-foreground-psnr-db", "surface-mean-mm",
+                             "surface-p95-mm"};
+    for (int k = 0; k < 4; ++k)
+      if (!gst_structure_get_double(s, (std::string(prefix) + fields[k]).c_str(), &v[k]) ||
+          !std::isfinite(v[k]))
+        return;
+    psnr_db.push_back(v[0]);
+    foreground_db.push_back(v[1]);
+    mean_mm.push_back(v[2]);
+    p95_mm.push_back(v[3]);
+  }
 };
 
 // Site B's state. The appsink callbacks run on streaming threads, the rest on the main loop;
@@ -216,6 +246,12 @@ struct SiteB {
   int site_a_status = -1;
   std::int64_t coded_total = -1;  // from site A's "end" line
   std::vector<double> latencies_ms, psnrs_db, foreground_psnrs_db;
+  Fidelity fidelity, captured_fidelity;
+  // The performer as site A's studio animates it, for the true surface (streaming threads,
+  // under `lock`), and the frames it was attached to.
+  std::unique_ptr<studio::Performer> performer;
+  std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;
+  std::uint64_t surfaces = 0;
   int seconds = 0;
   std::int64_t start_ns = 0;
   std::int64_t finish_deadline_ns = 0, last_report_ns = 0;
@@ -223,6 +259,30 @@ struct SiteB {
   std::string error;
   guint64 key_requests = 0;
 };
+
+// The original of frame n gets the performer's true surface at its time (site A put the time in
+// OFFSET_END, in microseconds) when frame n is one measured for fidelity: the first paired
+// frame and every fidelity_every-th frame after. Called under b->lock.
+void attach_true_surface(SiteB* b, std::uint64_t n, GstBuffer* buffer) {
+  const int every = b->options.fidelity_every;
+  if (!b->performer || every <= 0 || (b->surfaces > 0 && n % std::uint64_t(every) != 0) ||
+      GST_BUFFER_OFFSET_END(buffer) == GST_BUFFER_OFFSET_NONE)
+    return;
+  const double t_s = double(GST_BUFFER_OFFSET_END(buffer)) * 1e-6;
+  studio::PosedBody posed = b->performer->pose(t_s);
+  auto surface = std::make_shared<gst::TrueSurfaceSample>();
+  surface->rgb = studio::light_body(b->performer->body(), posed, studio::Lighting::studio()).rgb;
+  surface->positions = std::move(posed.positions);
+  surface->triangles = b->triangles;
+  gst::PoseSample pose;
+  pose.t_s = t_s;
+  pose.pose = std::move(posed.pose);
+  pose.link_transforms = std::move(posed.link_transforms);
+  pose.joint_positions_m = std::move(posed.joint_positions_m);
+  pose.surface = std::move(surface);
+  gst::add_pose_meta(buffer, std::move(pose));
+  ++b->surfaces;
+}
 
 void push_pair(SiteB* b, std::uint64_t n, GstSample* original, GstSample* decoded) {
   const GstClockTime pts = gst_util_uint64_scale(n, GST_SECOND, kFrameRate);
@@ -239,6 +299,8 @@ void push_pair(SiteB* b, std::uint64_t n, GstSample* original, GstSample* decode
       *s.caps_set = true;
     }
     GstBuffer* buffer = gst_buffer_copy(gst_sample_get_buffer(s.sample));
+    if (s.src == b->original_src)
+      attach_true_surface(b, n, buffer);
     GST_BUFFER_PTS(buffer) = pts;
     GST_BUFFER_DTS(buffer) = GST_CLOCK_TIME_NONE;
     GST_BUFFER_DURATION(buffer) = duration;
@@ -374,7 +436,7 @@ std::string measure_line(const fs::path& video, const std::string& window) {
   std::ostringstream s;
   s << "appsrc name=original format=time max-bytes=0 ! tee name=ot"
     << " appsrc name=decoded format=time max-bytes=0 ! tee name=dt"
-    << " ticompare name=cmp geometry=false ! fakesink sync=false"
+    << " ticompare name=cmp geometry=false fidelity=true ! fakesink sync=false"
     << " ot. ! queue ! cmp.reference dt. ! queue ! cmp.test"
     << " compositor name=mix sink_1::xpos=" << kViewWidth
     << " ! video/x-raw,width=" << 2 * kViewWidth << ",height=" << kViewHeight
@@ -432,8 +494,16 @@ gboolean on_bus(GstBus*, GstMessage* msg, gpointer data) {
           gst_structure_get_double(st, "foreground-psnr-db", &fg) && std::isfinite(psnr)) {
         b->psnrs_db.push_back(psnr);
         b->foreground_psnrs_db.push_back(fg);
+        const std::size_t measured = b->fidelity.psnr_db.size();
+        b->fidelity.add(st, "");
+        b->captured_fidelity.add(st, "reference-");
         std::lock_guard<std::mutex> g(b->lock);
         b->second.psnr_db.push_back(psnr);
+        if (b->fidelity.psnr_db.size() > measured &&
+            b->captured_fidelity.psnr_db.size() > measured) {
+          b->second.fidelity_db.push_back(b->fidelity.psnr_db.back());
+          b->second.captured_fidelity_db.push_back(b->captured_fidelity.psnr_db.back());
+        }
       }
       break;
     }
@@ -522,6 +592,9 @@ gboolean on_second(gpointer data) {
       std::printf(", ratio %4.0f:1", raw / bytes);
     if (!s.psnr_db.empty())
       std::printf(", PSNR %.2f dB", mean(s.psnr_db));
+    if (!s.fidelity_db.empty())
+      std::printf(", fidelity %.2f dB (captured %.2f)", mean(s.fidelity_db),
+                  mean(s.captured_fidelity_db));
     if (!latency.empty())
       std::printf(", latency %.0f ms (max %.0f)", median(latency),
                   *std::max_element(latency.begin(), latency.end()));
@@ -599,6 +672,16 @@ GstElement* launch(const std::string& line, const char* what) {
 int run_site_b(const Options& o, const char* self) {
   SiteB b;
   b.options = o;
+  if (o.fidelity_every > 0) {
+    try {
+      b.performer = make_performer(o, nullptr);
+      b.triangles =
+          std::make_shared<const std::vector<std::array<int, 3>>>(b.performer->body().triangles);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "ti-demo: %s\n", e.what());
+      return 1;
+    }
+  }
   std::error_code ec;
   fs::create_directories(o.out, ec);
   const fs::path video = o.out / "side-by-side.mp4";
@@ -720,6 +803,18 @@ int run_site_b(const Options& o, const char* self) {
         "  rendered PSNR, decoded against site A's fused clouds: %.2f dB (foreground %.2f "
         "dB) over %zu frames\n",
         mean(b.psnrs_db), mean(b.foreground_psnrs_db), b.psnrs_db.size());
+  const auto print_fidelity = [](const char* what, const Fidelity& f) {
+    std::printf(
+        "    %s: %.2f dB (foreground %.2f dB), %.1f / %.1f mm from the surface (mean / "
+        "95th percentile)\n",
+        what, mean(f.psnr_db), mean(f.foreground_db), mean(f.mean_mm), mean(f.p95_mm));
+  };
+  if (!b.fidelity.psnr_db.empty()) {
+    std::printf("  fidelity to the person (rendered against the true surface, %zu frames):\n",
+                b.fidelity.psnr_db.size());
+    print_fidelity("decoded", b.fidelity);
+    print_fidelity("captured (site A's fused clouds)", b.captured_fidelity);
+  }
   if (!b.latencies_ms.empty())
     std::printf(
         "  latency, encoder input at site A to decoder output at site B: median %.1f ms, "

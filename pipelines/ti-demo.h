@@ -5,8 +5,13 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
+
+namespace ti::studio {
+class Performer;
+}
 
 namespace ti::demo {
 
@@ -32,8 +37,12 @@ struct Options {
   bool rtx = true;        // retransmission (RFC 4588) of lost packets
   int max_freeze_ms = 0;  // fail when the picture stands still longer (0: never)
   int window = -1;        // -1: when a display exists; 0: never; 1: always
-  bool site_a = false;    // this process is site A (started by site B)
-  int report_fd = -1;     // site A writes its per-frame reports there
+  // Site B measures fidelity to the person (the decoded and the original cloud against the
+  // performer's true surface) on every this many frames, from the first (0: never): it costs
+  // about 0.4 s of CPU a frame.
+  int fidelity_every = 5;
+  bool site_a = false;  // this process is site A (started by site B)
+  int report_fd = -1;   // site A writes its per-frame reports there
 };
 
 // CLOCK_MONOTONIC in ns: one clock for both processes, so that site B can take site A's times
@@ -49,6 +58,10 @@ bool parse_options(int argc, char** argv, Options& o);
 
 // The command-line arguments that give site A the same options.
 std::vector<std::string> site_a_arguments(const Options& o);
+
+// The performer as the studio animates it from these options (motion, body); `description`
+// gets the motion's. Throws core::Error.
+std::unique_ptr<studio::Performer> make_performer(const Options& o, std::string* description);
 
 // Site A: the studio, depth, fusion, the encoder and RTP out; the fused clouds also go to site B
 // over TCP for the measurement. Writes one line per coded frame to o.report_fd:

@@ -25,8 +25,9 @@
  * that the reference frames' TiPoseMeta carries (tistudiosrc true-surface=true; docs/metrics.md,
  * "Fidelity to the person"): fidelity-psnr-db, fidelity-foreground-psnr-db, surface-mean-mm and
  * surface-p95-mm for the test cloud, and the same with the prefix reference- for the captured
- * cloud itself. Frames without a true surface are compared without them (and a warning says so
- * once).
+ * cloud itself. Frames without a true surface are compared without them: a source may carry it
+ * on some frames only, as it costs about 0.4 s of CPU a frame (a warning says so once when a
+ * frame without one comes before any frame with one).
  *
  * "ti-compare-summary" fields: frames, unmatched-reference, unmatched-test, and for each PSNR
  * (fidelity's too) its mean over the frames where it is finite (`-mean`), its minimum (`-min`)
@@ -93,6 +94,7 @@ struct Impl {
   guint64 unmatched_reference = 0, unmatched_test = 0;  // guarded by the object lock
   bool summary_posted = false;
   bool warned_no_surface = false;         // streaming thread only
+  bool seen_surface = false;              // streaming thread only
   GstAggregatorPad* reference = nullptr;  // owned by the element
   GstAggregatorPad* test = nullptr;
 };
@@ -203,6 +205,7 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
   if (st.fidelity) {
     const ti::gst::PoseSample* pose = ti::gst::get_pose_meta(ref);
     if (pose && pose->surface && pose->surface->triangles) {
+      self->impl->seen_surface = true;
       const ti::gst::TrueSurfaceSample& ts = *pose->surface;
       const ti::metrics::TrueSurface truth =
           ti::metrics::TrueSurface::from_mesh(ts.positions, *ts.triangles, ts.rgb);
@@ -211,7 +214,7 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
       q.fidelity = ti::metrics::measure_fidelity_as_captured(truth, ref_cloud, test_cloud, fo);
       q.reference_fidelity =
           ti::metrics::measure_fidelity_as_captured(truth, ref_cloud, ref_cloud, fo);
-    } else if (!self->impl->warned_no_surface) {
+    } else if (!self->impl->warned_no_surface && !self->impl->seen_surface) {
       self->impl->warned_no_surface = true;
       GST_ELEMENT_WARNING(self, STREAM, FAILED,
                           ("fidelity=true, but the reference frames carry no true surface"),
