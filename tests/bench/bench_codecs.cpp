@@ -20,7 +20,7 @@
 // - Draco (libdraco) at several position quantisations, colour 8-bit, speed 5;
 // - PCL's octree compression, its low, medium and high resolution online profiles with colour;
 // - H.264 (x264enc, avdec_h264) on the 12 clusters' colour and depth maps tiled into two
-//   1280x720 videos, constant quantiser 18, 26, 34, depth as 8- or 10-bit inverse depth
+//   1280x720 videos, constant quantiser 18, 26, 34, 42, depth as 8- or 10-bit inverse depth
 //   (baselines/h264_codec.cpp);
 // - the project's skeleton codec at residual levels 0, 25, 50 and 100 % (skeleton_codec.cpp):
 //   the tracker starts from the true pose of the frame before the sequence, which is the key
@@ -336,7 +336,7 @@ int main(int argc, char** argv) {
       for (const char* r : {"low", "med", "high"})
         codecs.push_back(ti::bench::make_pcl_octree(r));
       for (const int bits : {8, 10})
-        for (const int q : {18, 26, 34})
+        for (const int q : {18, 26, 34, 42})
           codecs.push_back(
               ti::bench::make_h264(projections, ids, ti::test::studio_fusion_settings(), q, bits));
     }
