@@ -229,7 +229,7 @@ void smooth_cells(const AtlasLayout& atlas, std::span<const std::uint32_t> weigh
     kernel.push_back(std::exp(-float(d * d) / float(radius * radius)));
   // Normalised convolution: the weighted values and the weights, each blurred along the rows
   // (wrapping round) and then down the columns (cut at the first and last rows).
-  std::vector<float> wv, ww, tv, tw;
+  std::vector<float> wv, ww, tv, tw, pv, pw, sv, sw;
   for (const AtlasBox& b : atlas.boxes) {
     if (b.width == 0 || b.height == 0)
       continue;
@@ -245,32 +245,50 @@ void smooth_cells(const AtlasLayout& atlas, std::span<const std::uint32_t> weigh
         ww[q] = float(weight[k]);
         wv[q] = ww[q] * (weight[k] ? values[k] : 0.0f);
       }
+    // Along the rows, through a copy of each row wrapped round by `radius` cells on both sides.
+    const std::size_t r = std::size_t(radius);
+    pv.resize(w + 2 * r);
+    pw.resize(w + 2 * r);
     for (int j = 0; j < b.height; ++j) {
       const std::size_t row = std::size_t(j) * w;
-      for (int i = 0; i < b.width; ++i) {
-        float sv = 0, sw = 0;
-        for (int d = -radius; d <= radius; ++d) {
-          const std::size_t q = row + std::size_t(((i + d) % b.width + b.width) % b.width);
-          sv += kernel[std::size_t(d + radius)] * wv[q];
-          sw += kernel[std::size_t(d + radius)] * ww[q];
+      for (std::size_t q = 0; q < w + 2 * r; ++q) {
+        const std::size_t from = row + (q + w * (r / w + 1) - r) % w;
+        pv[q] = wv[from];
+        pw[q] = ww[from];
+      }
+      // Tap after tap over the whole row, so that the loops run over contiguous cells.
+      float* __restrict ov = &tv[row];
+      float* __restrict ow = &tw[row];
+      for (std::size_t d = 0; d <= 2 * r; ++d) {
+        const float c = kernel[d];
+        const float* __restrict iv = &pv[d];
+        const float* __restrict iw = &pw[d];
+        for (std::size_t i = 0; i < w; ++i) {
+          ov[i] += c * iv[i];
+          ow[i] += c * iw[i];
         }
-        tv[row + std::size_t(i)] = sv;
-        tw[row + std::size_t(i)] = sw;
       }
     }
-    for (int j = 0; j < b.height; ++j)
-      for (int i = 0; i < b.width; ++i) {
-        const std::size_t k = std::size_t(b.y + j) * stride + std::size_t(b.x + i);
-        if (!weight[k])
-          continue;
-        float sv = 0, sw = 0;
-        for (int d = std::max(-radius, -j); d <= std::min(radius, b.height - 1 - j); ++d) {
-          const std::size_t q = std::size_t(j + d) * w + std::size_t(i);
-          sv += kernel[std::size_t(d + radius)] * tv[q];
-          sw += kernel[std::size_t(d + radius)] * tw[q];
+    // Down the columns, row after row.
+    sv.resize(w);
+    sw.resize(w);
+    for (int j = 0; j < b.height; ++j) {
+      std::fill(sv.begin(), sv.end(), 0.0f);
+      std::fill(sw.begin(), sw.end(), 0.0f);
+      for (int d = std::max(-radius, -j); d <= std::min(radius, b.height - 1 - j); ++d) {
+        const float c = kernel[std::size_t(d + radius)];
+        const float* __restrict iv = &tv[std::size_t(j + d) * w];
+        const float* __restrict iw = &tw[std::size_t(j + d) * w];
+        for (std::size_t i = 0; i < w; ++i) {
+          sv[i] += c * iv[i];
+          sw[i] += c * iw[i];
         }
-        values[k] = sv / sw;
       }
+      const std::size_t k0 = std::size_t(b.y + j) * stride + std::size_t(b.x);
+      for (std::size_t i = 0; i < w; ++i)
+        if (weight[k0 + i])
+          values[k0 + i] = sv[i] / sw[i];
+    }
   }
 }
 
