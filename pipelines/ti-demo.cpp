@@ -14,14 +14,17 @@
 // again, rtprtxreceive, rtptiskeldepay), decodes them (tiskeldec) and renders them (tirender).
 // Only for the measurement, site A also sends its fused clouds over TCP: site B pairs each
 // decoded cloud with the original of the same frame number, measures the rendered PSNR
-// (ticompare) and writes a video with the original (left) and the decoded performer (right)
-// side by side, shown in a window too when a display exists. It prints, every second, the frames
-// decoded, the bit rate, the compression ratio, the PSNR and the latency from the encoder's input
-// at site A to the decoder's output at site B, and ends with a summary of both sites.
+// (ticompare) and, on every --fidelity-every-th frame, the fidelity of both to the performer's
+// true surface (site B poses its own copy of the performer at the time site A sends), writes a
+// video with the original (left) and the decoded performer (right) side by side, shown in a window
+// too when a display exists. It prints, every second, the frames decoded, the bit rate, the
+// compression ratio, the PSNR, the fidelity and the latency from the encoder's input at site A to
+// the decoder's output at site B, and ends with a summary of both sites.
 //
 // Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--body B] [--seed S]
 //                [--truth] [--residual-level L] [--key-frame-interval K] [--port P] [--loss F]
-//                [--latency MS] [--max-freeze MS] [--no-rtx] [--window | --no-window]
+//                [--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N]
+//                [--window | --no-window]
 #include <gst/app/gstappsink.h>
 #include <gst/app/gstappsrc.h>
 #include <gst/gst.h>
