@@ -277,6 +277,8 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("smoothing " + std::to_string(o.smoothing) + " cells is not in 0..4");
   if (!(o.noise_threshold_mm >= 0))
     bad("the noise threshold must be >= 0 mm");
+  if (!(o.noisy_step >= 0 && o.noisy_step <= 2))
+    bad("noisy step " + std::to_string(o.noisy_step) + " is not in 0..2");
   if (!(o.residual_memory >= 0 && o.residual_memory <= 1000))
     bad("residual memory " + std::to_string(o.residual_memory) + " points is not in 0..1000");
   if (o.model_closing < 0 || o.model_closing > 4)
@@ -769,7 +771,11 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
   w.u8(std::uint8_t(level));
   if (level > 0 && m.atlas.pixels() > 0) {
     const int occupancy_level = std::min(options_.occupancy_level, level);
-    const int step_units = int(std::lround(options_.depth_step_mm * 1e-3 / kRadiusStep));
+    // On noisy input a step below half the noise would code the noise that smoothing leaves.
+    const double step_mm =
+        noisy() ? std::max(options_.depth_step_mm, options_.noisy_step * 1e3 * double(noise_m_))
+                : options_.depth_step_mm;
+    const int step_units = int(std::clamp<long>(std::lround(step_mm * 1e-3 / kRadiusStep), 1, 255));
     w.u8(std::uint8_t(occupancy_level));
     w.u8(std::uint8_t(step_units));
     const std::size_t shapes = m.shapes.size();

@@ -65,12 +65,14 @@ struct SkelEncoderOptions {
   int model_closing = 2;             // 0..4
   // Noisy input: the noise the encoder measures in a key frame (the spread of the radii within
   // a cell) is noise_threshold_mm or more. Then each frame's cell radii are smoothed over
-  // `smoothing` cells around them (link_grid.h, smooth_cells), and every cell's radius and
-  // colour are filtered over time: the mean of its points since the key frame, the older points
-  // forgotten once residual_memory points weigh in.
+  // `smoothing` cells around them (link_grid.h, smooth_cells), every cell's radius and colour
+  // are filtered over time (the mean of its points since the key frame, the older points
+  // forgotten once residual_memory points weigh in), and the radius residuals' step is at least
+  // noisy_step times the noise.
   double noise_threshold_mm = 2.0;  // >= 0
   int smoothing = 3;                // 0..4 cells; 0: never
   double residual_memory = 8;       // 0..1000 points; 0: each frame's own
+  double noisy_step = 0.5;          // 0..2
   double depth_step_mm = 4.0;       // step of the radius residuals, 0.1..25.5
   // A radius residual is shrunk towards 0 by this many steps before rounding (0..4): changes
   // within the input's own noise cost nothing.

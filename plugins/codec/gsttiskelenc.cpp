@@ -16,8 +16,9 @@
  * So that the decoded person converges to the surface rather than follow the capture's noise,
  * on noisy input (a measured noise of #tiskelenc:noise-threshold or more: titrinocular depth,
  * not true depth) each frame's radii are smoothed over #tiskelenc:smoothing cells and each
- * cell's radius and colour are filtered over time (#tiskelenc:residual-memory;
- * docs/bitstream.md, "What the encoder sends").
+ * cell's radius and colour are filtered over time (#tiskelenc:residual-memory), and the radius
+ * residuals' step is at least #tiskelenc:noisy-step times the noise (docs/bitstream.md, "What
+ * the encoder sends").
  *
  * The skeleton's pose comes from the buffer's TiSkeletonMeta when an upstream tiskeltrack put
  * one there (its settings then rule the tracking); otherwise the element tracks the skeleton
@@ -104,6 +105,7 @@ enum {
   PROP_SMOOTHING,
   PROP_NOISE_THRESHOLD,
   PROP_RESIDUAL_MEMORY,
+  PROP_NOISY_STEP,
 };
 
 struct Settings {
@@ -465,6 +467,9 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
     case PROP_RESIDUAL_MEMORY:
       s.options.residual_memory = g_value_get_double(value);
       break;
+    case PROP_NOISY_STEP:
+      s.options.noisy_step = g_value_get_double(value);
+      break;
     case PROP_KEY_FRAME_INTERVAL:
       s.key_interval = g_value_get_uint(value);
       break;
@@ -527,6 +532,9 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_RESIDUAL_MEMORY:
       g_value_set_double(value, s.options.residual_memory);
+      break;
+    case PROP_NOISY_STEP:
+      g_value_set_double(value, s.options.noisy_step);
       break;
     case PROP_KEY_FRAME_INTERVAL:
       g_value_set_uint(value, s.key_interval);
@@ -664,6 +672,12 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
                           "last this many points (restarting when the surface moves beyond the "
                           "noise); 0: each frame's own",
                           0, 1000, kDefaults.residual_memory, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_NOISY_STEP,
+      g_param_spec_double("noisy-step", "Noisy step",
+                          "On noisy input the radius residuals' step is at least this times the "
+                          "measured noise (a finer step codes the noise that smoothing leaves)",
+                          0, 2, kDefaults.noisy_step, playing));
   gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
   g_object_class_install_property(
       gobject_class, PROP_UNEXPLAINED,

@@ -103,6 +103,8 @@ int main(int argc, char** argv) {
       o.encoder.smoothing = std::atoi(argv[++i]);
     else if (a == "--noise-threshold" && v)
       o.encoder.noise_threshold_mm = std::atof(argv[++i]);
+    else if (a == "--noisy-step" && v)
+      o.encoder.noisy_step = std::atof(argv[++i]);
     else if (a == "--memory" && v)
       o.encoder.residual_memory = std::atof(argv[++i]);
     else if (a == "--model-closing" && v)
@@ -126,7 +128,7 @@ int main(int argc, char** argv) {
           "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--dead-zone STEPS] "
           "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
           "[--model-radius-quality Q] [--model-quality Q] [--model-closing N] [--smoothing CELLS] "
-          "[--noise-threshold MM] [--memory POINTS] "
+          "[--noise-threshold MM] [--noisy-step F] [--memory POINTS] "
           "[--upsample N]\n");
       return 2;
     }
