@@ -867,7 +867,7 @@ struct SkelDecoder::Scratch {
   std::vector<int> shown;
   std::vector<std::int32_t> sub_rgb;
   LevelCache levels;
-  std::vector<std::uint8_t> bits, radius_residual, colour_residual;
+  std::vector<std::uint8_t> bits, radius_residual, colour_residual, model_codes;
 };
 
 SkelDecoder::SkelDecoder(const SkelDecoderOptions& options)
@@ -967,7 +967,7 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   m.occupied.assign(pixels, 0);
   m.state_radius.assign(pixels, 0);
   m.state_colour.assign(3 * pixels, kResidualZero);
-  s.radius_residual.resize(pixels);
+  s.model_codes.resize(pixels);
   if (pixels > 0) {
     s.bits.assign((pixels + 7) / 8, 0);
     const auto packed = r.block("model occupancy");
@@ -976,7 +976,7 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
         size != s.bits.size())
       r.fail("the model occupancy does not inflate to " + std::to_string(s.bits.size()) + " bytes");
     try {
-      jpeg_.decode_gray(r.block("model radius"), m.atlas.width, m.atlas.height, s.radius_residual);
+      jpeg_.decode_gray(r.block("model radius"), m.atlas.width, m.atlas.height, s.model_codes);
       jpeg_.decode(r.block("model colour"), m.atlas.width, m.atlas.height, m.state_colour);
     } catch (const core::Error& e) {
       r.fail(std::string("model maps: ") + e.what());
@@ -990,7 +990,7 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
     const std::vector<std::uint8_t> inside = grid_cells(m);
     for (std::size_t k = 0; k < pixels; ++k)
       m.occupied[k] = std::uint8_t(inside[k] & ((s.bits[k / 8] >> (k % 8)) & 1));
-    set_model_radius(m, s.radius_residual, step);
+    set_model_radius(m, s.model_codes, step);
   }
   finish_model(m);
   model_ = std::move(m);

@@ -123,6 +123,16 @@ TEST(SkelEnc, PostsFigures) {
       EXPECT_TRUE(gst_structure_get_double(s, "bits-per-point", &bpp));
       EXPECT_TRUE(gst_structure_get_boolean(s, "key", &key));
       EXPECT_EQ(bool(key), messages == 0);
+      // Key frames say what the encoder measured of its input and model.
+      double noise = -1;
+      guint64 cells = 0;
+      EXPECT_EQ(bool(gst_structure_get_double(s, "model-noise-mm", &noise)), bool(key));
+      EXPECT_EQ(bool(gst_structure_get_uint64(s, "model-cells", &cells)), bool(key));
+      if (key) {
+        EXPECT_GE(noise, 0);
+        EXPECT_LT(noise, 2) << "the cylinder body is clean";
+        EXPECT_GT(cells, 100u);
+      }
       EXPECT_NEAR(ratio, 15.0 * double(points) / double(bytes), 1e-9);
       EXPECT_NEAR(bpp, 8.0 * double(bytes) / double(points), 1e-9);
       ++messages;
