@@ -109,6 +109,8 @@ int main(int argc, char** argv) {
       o.encoder.residual_memory = std::atof(argv[++i]);
     else if (a == "--model-closing" && v)
       o.encoder.model_closing = std::atoi(argv[++i]);
+    else if (a == "--blend-limit" && v)
+      o.decoder.blend_limit_m = std::atof(argv[++i]) * 1e-3;
     else if (a == "--upsample" && v)
       o.decoder.upsample = std::atoi(argv[++i]);
     else if (a == "--pose" && v) {
@@ -129,7 +131,7 @@ int main(int argc, char** argv) {
           "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
           "[--model-radius-quality Q] [--model-quality Q] [--model-closing N] [--smoothing CELLS] "
           "[--noise-threshold MM] [--noisy-step F] [--memory POINTS] "
-          "[--upsample N]\n");
+          "[--upsample N] [--blend-limit MM]\n");
       return 2;
     }
   }
