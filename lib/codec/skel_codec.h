@@ -77,8 +77,10 @@ struct SkelEncoderOptions {
   // A radius residual is shrunk towards 0 by this many steps before rounding (0..4): changes
   // within the input's own noise cost nothing.
   double dead_zone = 1.0;
-  // Occupancy blocks are the cells of the grid at min(occupancy_level, residual_level) %.
-  int occupancy_level = 6;  // 1..100
+  // Occupancy blocks are the cells of the grid at min(occupancy_level, residual_level) %: at the
+  // residuals' own cells up to level 25 (finer blocks cost a little and show the surface where
+  // the frame has it: on seven motions from both inputs the best use of the bytes).
+  int occupancy_level = 25;  // 1..100
   UnexplainedPoints unexplained = UnexplainedPoints::kNearestLink;
   double nearest_reach_m = 0.15;
   skeleton::SegmentationOptions segmentation;

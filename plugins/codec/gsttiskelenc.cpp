@@ -106,6 +106,7 @@ enum {
   PROP_NOISE_THRESHOLD,
   PROP_RESIDUAL_MEMORY,
   PROP_NOISY_STEP,
+  PROP_OCCUPANCY_LEVEL,
 };
 
 struct Settings {
@@ -470,6 +471,9 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
     case PROP_NOISY_STEP:
       s.options.noisy_step = g_value_get_double(value);
       break;
+    case PROP_OCCUPANCY_LEVEL:
+      s.options.occupancy_level = g_value_get_int(value);
+      break;
     case PROP_KEY_FRAME_INTERVAL:
       s.key_interval = g_value_get_uint(value);
       break;
@@ -535,6 +539,9 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_NOISY_STEP:
       g_value_set_double(value, s.options.noisy_step);
+      break;
+    case PROP_OCCUPANCY_LEVEL:
+      g_value_set_int(value, s.options.occupancy_level);
       break;
     case PROP_KEY_FRAME_INTERVAL:
       g_value_set_uint(value, s.key_interval);
@@ -678,6 +685,12 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
                           "On noisy input the radius residuals' step is at least this times the "
                           "measured noise (a finer step codes the noise that smoothing leaves)",
                           0, 2, kDefaults.noisy_step, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_OCCUPANCY_LEVEL,
+      g_param_spec_int("occupancy-level", "Occupancy level",
+                       "Share of the model grid's cells, percent, whose blocks say where a delta "
+                       "frame shows surface (at most residual-level)",
+                       1, 100, kDefaults.occupancy_level, playing));
   gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
   g_object_class_install_property(
       gobject_class, PROP_UNEXPLAINED,
