@@ -481,11 +481,47 @@ bool SkelEncoder::noisy() const {
   return noise_m_ >= options_.noise_threshold_mm * 1e-3;
 }
 
-void SkelEncoder::filter_cells(bool key) {
-  // On noisy input, each cell's radius and colour since the key frame: the points' mean, the
-  // older points forgotten once residual_memory points weigh in (0: this frame's mean alone).
+float SkelEncoder::measure_noise(const SkelModel& m) const {
+  // The spread of the radii within the cells, pooled over the cells that hold two points or
+  // more, leaving out those whose own spread is more than three times the median's (a cell
+  // across a fold or an edge).
+  const Scratch& s = *scratch_;
+  const std::size_t pixels = m.atlas.pixels();
+  std::vector<float> squares(pixels, 0);
+  for (std::size_t i = 0; i < s.link.size(); ++i) {
+    const int l = s.link[i];
+    if (l < 0 || m.shapes[std::size_t(l)].empty())
+      continue;
+    const std::size_t k = cell_of(m, std::size_t(l), s.h[i], s.theta[i]);
+    const float d = s.r[i] - s.cell_r[k];
+    squares[k] += d * d;
+  }
+  std::vector<float> variance;
+  for (std::size_t k = 0; k < pixels; ++k)
+    if (s.count[k] >= 2)
+      variance.push_back(squares[k] / float(s.count[k] - 1));
+  if (variance.empty())
+    return 0;
+  std::nth_element(variance.begin(), variance.begin() + std::ptrdiff_t(variance.size() / 2),
+                   variance.end());
+  const float limit = 9 * variance[variance.size() / 2];
+  double sum = 0, dof = 0;
+  for (std::size_t k = 0; k < pixels; ++k)
+    if (s.count[k] >= 2 && squares[k] / float(s.count[k] - 1) <= limit) {
+      sum += squares[k];
+      dof += s.count[k] - 1;
+    }
+  return dof > 0 ? float(std::sqrt(sum / dof)) : 0.0f;
+}
+
+void SkelEncoder::filter_cells(const AtlasLayout& atlas, bool key) {
+  // On noisy input the frame's cell radii smoothed, and each cell's radius and colour since the
+  // key frame: the points' mean, the older points forgotten once residual_memory points weigh
+  // in (0: this frame's mean alone).
   Scratch& s = *scratch_;
   const std::size_t pixels = s.count.size();
+  if (noisy())
+    smooth_cells(atlas, s.count, s.cell_r, options_.smoothing);
   if (key) {
     s.filter_r = s.cell_r;
     s.filter_rgb = s.cell_rgb;
@@ -494,11 +530,8 @@ void SkelEncoder::filter_cells(bool key) {
       s.filter_w[k] = float(s.count[k]);
     return;
   }
-  if (!noisy())
-    return;
-  smooth_cells(model_->atlas, s.count, s.cell_r, options_.smoothing);
   const float memory = float(options_.residual_memory);
-  if (memory <= 0)
+  if (!noisy() || memory <= 0)
     return;
   // A change beyond three times what the noise explains is the surface moving (clothes,
   // skin, a pose error): the cell starts again from this frame.
@@ -563,7 +596,7 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
       const double resample_start = core::thread_cpu_ms();
       if (!motion_only) {
         accumulate(cloud, *model_);
-        filter_cells(false);
+        filter_cells(model_->atlas, false);
       }
       stats.resample_ms = core::thread_cpu_ms() - resample_start;
       encode_delta(out, stats);
@@ -631,43 +664,9 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
   check_atlas(m.atlas, nullptr);
   const std::size_t pixels = m.atlas.pixels();
   accumulate(cloud, m);
-  // The input's noise: the spread of the radii within the cells, pooled over the cells that
-  // hold two points or more, leaving out those whose own spread is more than three times the
-  // median's (a cell across a fold or an edge). The model's radii are smoothed when it is large.
-  {
-    std::vector<float> squares(pixels, 0);
-    for (std::size_t i = 0; i < s.link.size(); ++i) {
-      const int l = s.link[i];
-      if (l < 0 || m.shapes[std::size_t(l)].empty())
-        continue;
-      const std::size_t k = cell_of(m, std::size_t(l), s.h[i], s.theta[i]);
-      const float d = s.r[i] - s.cell_r[k];
-      squares[k] += d * d;
-    }
-    std::vector<float> variance;
-    for (std::size_t k = 0; k < pixels; ++k)
-      if (s.count[k] >= 2)
-        variance.push_back(squares[k] / float(s.count[k] - 1));
-    float noise = 0;
-    if (!variance.empty()) {
-      std::vector<float> sorted = variance;
-      std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
-                       sorted.end());
-      const float limit = 9 * sorted[sorted.size() / 2];
-      double sum = 0, dof = 0;
-      for (std::size_t k = 0; k < pixels; ++k)
-        if (s.count[k] >= 2 && squares[k] / float(s.count[k] - 1) <= limit) {
-          sum += squares[k];
-          dof += s.count[k] - 1;
-        }
-      noise = dof > 0 ? float(std::sqrt(sum / dof)) : 0.0f;
-    }
-    stats.model_noise_mm = 1e3 * noise;
-    noise_m_ = noise;
-    if (noisy())
-      smooth_cells(m.atlas, s.count, s.cell_r, options_.smoothing);
-  }
-  filter_cells(true);
+  noise_m_ = measure_noise(m);
+  stats.model_noise_mm = 1e3 * double(noise_m_);
+  filter_cells(m.atlas, true);
   // Per observed cell: its mean radius as a code of the radius image and its mean colour; the
   // other cells filled from them for JPEG.
   const int step = model_step_units(options_);

@@ -159,7 +159,8 @@ class SkelEncoder {
   void encode_key(const core::PointCloud& cloud, std::vector<std::uint8_t>& out,
                   SkelEncodeStats& stats);
   void encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& stats);
-  void filter_cells(bool key);
+  float measure_noise(const SkelModel& m) const;  // metres
+  void filter_cells(const AtlasLayout& atlas, bool key);
   bool noisy() const;
 
   SkelEncoderOptions options_;
