@@ -13,6 +13,7 @@ ti_core_lib = static_library('ti_core',
   'core/file.cpp',
   'core/number_list.cpp',
   'core/mesh_samples.cpp',
+  'core/chess_board.cpp',
   include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep],
   pic: true)
@@ -33,6 +34,8 @@ ti_studio_lib = static_library('ti_studio',
   'studio/studio.cpp',
   'studio/makehuman.cpp',
   'studio/surface_samples.cpp',
+  'studio/board_motion.cpp',
+  'studio/board_capture.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)
@@ -58,6 +61,21 @@ ti_stereo_lib = static_library('ti_stereo',
   pic: true)
 ti_stereo_dep = declare_dependency(link_with: ti_stereo_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
+
+# Rig calibration from chessboard captures: board detection, single-camera calibration, the
+# bundle adjustment of the whole rig, comparison of rigs (docs/calibration.md).
+ti_calibration_lib = static_library('ti_calibration',
+  'calibration/projection.cpp',
+  'calibration/board_detection.cpp',
+  'calibration/bundle_adjustment.cpp',
+  'calibration/rig_calibration.cpp',
+  'calibration/rig_comparison.cpp',
+  'calibration/board_capture.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep],
+  pic: true)
+ti_calibration_dep = declare_dependency(link_with: ti_calibration_lib,
+  include_directories: lib_inc, dependencies: [ti_core_dep])
 
 # Cluster capture: frame matching by time, plane repacking, IIDC GUIDs/trigger and the 1394 bus.
 ti_capture_lib = static_library('ti_capture',

@@ -9,3 +9,8 @@ ti_demo = executable('ti-demo', 'ti-demo.cpp', 'ti-demo-site-a.cpp',
 ti_receive = executable('ti-receive', 'ti-receive.cpp',
   dependencies: [gst_dep, gst_app_dep, ti_gst_dep],
   install: true)
+
+# Rig calibration from a chessboard capture (docs/calibration.md).
+ti_calibrate = executable('ti-calibrate', 'ti-calibrate.cpp',
+  dependencies: [ti_calibration_dep, ti_studio_dep],
+  install: true)

@@ -50,7 +50,7 @@ ClusterRenderer::ClusterRenderer(const core::Cluster& cluster, Lighting lighting
   for (core::CameraRole role : core::kCameraRoles) {
     const core::Camera& cam = cluster_.camera(role);
     const int w = cam.width, h = cam.height;
-    CameraState s{Projector(cam), {}, {}, {}, {}};
+    CameraState s{Projector(cam), {}, {}, {}, {}, {}};
     // Ray directions of every pixel: undistort all pixel centres at once.
     std::vector<cv::Point2f> pixels;
     pixels.reserve(std::size_t(w) * h);
@@ -102,9 +102,124 @@ ClusterImages ClusterRenderer::render_empty(double t_s, std::uint64_t frame_key,
   return compose(nullptr, PosedBody{}, LitBody{}, t_s, frame_key, with_true_depth, false);
 }
 
+ClusterImages ClusterRenderer::render_board(const core::ChessBoard& board,
+                                            const Eigen::Isometry3d& board_to_world, double t_s,
+                                            std::uint64_t frame_key, bool with_true_depth) {
+  const BoardScene scene{board, board_to_world};
+  return compose(nullptr, PosedBody{}, LitBody{}, t_s, frame_key, with_true_depth, false, &scene);
+}
+
+template <int C>
+void ClusterRenderer::draw_board(CameraState& s, const BoardScene& scene, float drift,
+                                 RasterTarget<C>& target) {
+  const core::Camera& cam = s.projector.camera();
+  const int w = cam.width, h = cam.height;
+  const int stride = w + 1;
+  if (s.corner_rays.empty()) {
+    std::vector<cv::Point2f> corners;
+    corners.reserve(std::size_t(stride) * (h + 1));
+    for (int y = 0; y <= h; ++y)
+      for (int x = 0; x <= w; ++x)
+        corners.emplace_back(float(x) - 0.5f, float(y) - 0.5f);
+    const cv::Matx33d k(cam.intrinsics.fx, 0, cam.intrinsics.cx, 0, cam.intrinsics.fy,
+                        cam.intrinsics.cy, 0, 0, 1);
+    const auto d = cam.distortion.coefficients();
+    std::vector<cv::Point2f> normalised;
+    cv::undistortPoints(
+        corners, normalised, k, std::vector<double>(d.begin(), d.end()), cv::noArray(),
+        cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
+    const Eigen::Matrix3f r = cam.extrinsics.rotation.cast<float>();
+    s.corner_rays.resize(normalised.size());
+    for (std::size_t i = 0; i < normalised.size(); ++i)
+      s.corner_rays[i] = r * Eigen::Vector3f(normalised[i].x, normalised[i].y, 1.0f);
+  }
+  const Eigen::Matrix3d& rb = scene.board_to_world.linear();
+  const Eigen::Vector3f ex = rb.col(0).cast<float>(), ey = rb.col(1).cast<float>();
+  const Eigen::Vector3f n = rb.col(2).cast<float>();  // into the board
+  const Eigen::Vector3f origin =
+      (scene.board_to_world.translation() - cam.extrinsics.translation_m).cast<float>();
+  const float plane = n.dot(origin);
+  // Matte paper: black and white print on the face (which faces -n), grey card on the back.
+  const float front_e = lighting_.irradiance(-n) * drift, back_e = lighting_.irradiance(n) * drift;
+  const float value_of[3] = {22.0f * front_e, 215.0f * front_e, 120.0f * back_e};
+  struct Hit {
+    int cls;  // -1 nothing, 0 black, 1 white, 2 the back
+    float depth;
+  };
+  const auto cast = [&](const Eigen::Vector3f& dir) -> Hit {
+    const float dn = n.dot(dir);
+    if (std::abs(dn) < 1e-7f)
+      return {-1, 0};
+    const float t = plane / dn;  // camera z of the hit: dir has camera z = 1
+    if (t <= 0)
+      return {-1, 0};
+    const Eigen::Vector3f q = t * dir - origin;
+    const int c = scene.board.colour_at(q.dot(ex), q.dot(ey));
+    if (c < 0)
+      return {-1, 0};
+    return {dn > 0 ? c : 2, t};
+  };
+  std::vector<Hit> corner_hits(s.corner_rays.size());
+  for (std::size_t i = 0; i < corner_hits.size(); ++i)
+    corner_hits[i] = cast(s.corner_rays[i]);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t c00 = std::size_t(y) * stride + x, c10 = c00 + 1, c01 = c00 + stride,
+                        c11 = c01 + 1;
+      const int cls = corner_hits[c00].cls;
+      const bool uniform = corner_hits[c10].cls == cls && corner_hits[c01].cls == cls &&
+                           corner_hits[c11].cls == cls;
+      if (uniform && cls < 0)
+        continue;
+      const std::size_t i = std::size_t(y) * w + x;
+      std::array<float, C> background;
+      if constexpr (C == 1)
+        background = {s.background_gray[i] * drift};
+      else
+        background = {s.background_rgb[i][0] * drift, s.background_rgb[i][1] * drift,
+                      s.background_rgb[i][2] * drift};
+      float board_sum = 0, depth = 0;
+      int hits = 0;
+      if (uniform) {
+        board_sum = value_of[cls];
+        hits = 1;
+        depth = (corner_hits[c00].depth + corner_hits[c10].depth + corner_hits[c01].depth +
+                 corner_hits[c11].depth) /
+                4;
+      } else {
+        const Eigen::Vector3f &r00 = s.corner_rays[c00], &r10 = s.corner_rays[c10],
+                              &r01 = s.corner_rays[c01], &r11 = s.corner_rays[c11];
+        for (int sy = 0; sy < 4; ++sy)
+          for (int sx = 0; sx < 4; ++sx) {
+            const float fx = (sx + 0.5f) / 4, fy = (sy + 0.5f) / 4;
+            const Eigen::Vector3f dir =
+                (1 - fy) * ((1 - fx) * r00 + fx * r10) + fy * ((1 - fx) * r01 + fx * r11);
+            const Hit hit = cast(dir);
+            if (hit.cls < 0)
+              continue;
+            board_sum += value_of[hit.cls];
+            depth += hit.depth;
+            ++hits;
+          }
+        if (hits == 0)
+          continue;
+        depth /= hits;
+        const float coverage = hits / 16.0f;
+        board_sum /= hits;
+        for (int ch = 0; ch < C; ++ch)
+          background[ch] = coverage * board_sum + (1 - coverage) * background[ch];
+      }
+      if (uniform)
+        background.fill(board_sum);
+      target.inv_z[i] = 1.0f / depth;
+      target.attributes[i] = background;
+    }
+}
+
 ClusterImages ClusterRenderer::compose(const BodyMesh* body, const PosedBody& posed,
                                        const LitBody& lit, double t_s, std::uint64_t frame_key,
-                                       bool with_true_depth, bool colour_only) {
+                                       bool with_true_depth, bool colour_only,
+                                       const BoardScene* board) {
   ClusterImages out;
   // The light level drifts for the room as for the performer (whose lit colours include it).
   const float drift = Lighting::drift(t_s);
@@ -125,6 +240,8 @@ ClusterImages ClusterRenderer::compose(const BodyMesh* body, const PosedBody& po
       gray_target_.reset(w, h);
       if (body)
         rasterize<1>(projected_, body->triangles, lit.gray, gray_target_);
+      if (board)
+        draw_board<1>(s, *board, drift, gray_target_);
       cv::Mat img(h, w, CV_8UC1);
       std::uint8_t* dst = img.ptr<std::uint8_t>();
       const float sigma = float(noise_.gray_sigma);
@@ -151,6 +268,8 @@ ClusterImages ClusterRenderer::compose(const BodyMesh* body, const PosedBody& po
       rgb_target_.reset(w, h);
       if (body)
         rasterize<3>(projected_, body->triangles, lit.rgb, rgb_target_);
+      if (board)
+        draw_board<3>(s, *board, drift, rgb_target_);
       cv::Mat img(h, w, CV_8UC3);
       std::uint8_t* dst = img.ptr<std::uint8_t>();
       const float sigma = float(noise_.colour_sigma);

@@ -17,12 +17,14 @@
 // uses per-instance scratch buffers, so one instance must not render on two threads at once.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <vector>
 
 #include "body.h"
+#include "core/chess_board.h"
 #include "core/rgbd_frame.h"
 #include "core/rig.h"
 #include "performer.h"
@@ -68,6 +70,15 @@ class ClusterRenderer {
   // all 0.
   ClusterImages render_empty(double t_s, std::uint64_t frame_key, bool with_true_depth);
 
+  // The same cameras with a chessboard in the studio instead of the performer (a calibration
+  // capture, docs/calibration.md): the board at `board_to_world`, matte, lit by the studio
+  // lights, its back plain grey, over the room, with vignetting, gains and sensor noise as in
+  // render(). A pixel the board's edges cross is the mean of 4 x 4 samples, as a sensor
+  // integrates over its pixel. True depth, when asked for, is the board's.
+  ClusterImages render_board(const core::ChessBoard& board,
+                             const Eigen::Isometry3d& board_to_world, double t_s,
+                             std::uint64_t frame_key, bool with_true_depth);
+
   // Ground truth registered to the reference camera: true depth (performer only) and
   // noise-free colour.
   core::RgbdFrame render_truth(const BodyMesh& body, const PosedBody& posed, const LitBody& lit);
@@ -75,10 +86,15 @@ class ClusterRenderer {
   core::RgbdFrame render_truth_empty(double t_s);
 
  private:
-  // render() and render_empty(): `body` null = no performer.
+  struct BoardScene {
+    const core::ChessBoard& board;
+    Eigen::Isometry3d board_to_world;
+  };
+  // render(), render_empty() and render_board(): `body` null = no performer; `board` null = no
+  // board.
   ClusterImages compose(const BodyMesh* body, const PosedBody& posed, const LitBody& lit,
                         double t_s, std::uint64_t frame_key, bool with_true_depth,
-                        bool colour_only);
+                        bool colour_only, const BoardScene* board = nullptr);
 
   core::RgbdFrame compose_truth(const BodyMesh* body, const PosedBody& posed, const LitBody& lit,
                                 double t_s);
@@ -89,7 +105,14 @@ class ClusterRenderer {
     std::vector<float> background_gray;
     std::vector<float> vignette;
     std::array<float, 3> gain;  // per channel (monochrome: all equal)
+    // World directions (camera z = 1) of the rays through the pixel corners, (w + 1) x (h + 1),
+    // corner (x, y) at pixel position (x - 0.5, y - 0.5); filled on the first board render.
+    std::vector<Eigen::Vector3f> corner_rays;
   };
+  // Draws the board into `target` (inv_z > 0 where it covers the pixel, the attribute the
+  // pixel's value, background mixed in at the board's edges).
+  template <int C>
+  void draw_board(CameraState& s, const BoardScene& scene, float drift, RasterTarget<C>& target);
   core::Cluster cluster_;
   Lighting lighting_;
   std::uint64_t seed_;

@@ -128,4 +128,13 @@ StudioFrame Studio::render_empty_truth(double t_s) {
   return f;
 }
 
+StudioFrame Studio::render_board(double t_s, std::uint64_t frame_key, const core::ChessBoard& board,
+                                 const BoardMotionOptions& motion, bool with_true_depth) {
+  StudioFrame f;
+  f.posed.t_s = t_s;
+  const BoardPlacement place = board_placement(t_s, board, motion);
+  f.images = renderer_->render_board(board, place.board_to_world, t_s, frame_key, with_true_depth);
+  return f;
+}
+
 }  // namespace ti::studio

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 
+#include "board_motion.h"
 #include "body.h"
 #include "bvh.h"
 #include "cluster_renderer.h"
@@ -93,6 +94,10 @@ class Studio {
   StudioFrame render_empty(double t_s, std::uint64_t frame_key, bool with_true_depth = false);
   // Ground truth of the empty studio (only `truth` is filled: no depth, the noise-free room).
   StudioFrame render_empty_truth(double t_s);
+  // The cluster's cameras at time `t_s` with a calibration board carried through the studio
+  // (board_motion.h) instead of the performer; only `images` is filled.
+  StudioFrame render_board(double t_s, std::uint64_t frame_key, const core::ChessBoard& board,
+                           const BoardMotionOptions& motion = {}, bool with_true_depth = false);
 
  private:
   std::shared_ptr<const Performer> performer_;
