@@ -14,7 +14,10 @@
 //
 // Usage: ti-calibrate (--images DIR | --studio) --out RIG.yaml [--board 9x6@0.08+0.04]
 //                     [--floor-frames 20] [--truth RIG.yaml]
-//                     [--frames N] [--width W] [--seed S] [--save-images DIR] [--threads T]
+//                     [--frames N] [--width W] [--clusters C] [--seed S] [--save-images DIR]
+//                     [--threads T]
+// --frames, --width, --clusters (a studio rig of C clusters evenly around the room), --seed and
+// --save-images (write the rendered capture as a folder) are for --studio.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -45,8 +48,9 @@ struct Options {
   bool studio = false;
   std::string board = "9x6@0.08+0.04";
   int floor_frames = 20;
-  int frames = 320;
+  int frames = 620;
   int width = 320;
+  int clusters = 12;
   unsigned long long seed = 0;
   int threads = 2;
 };
@@ -55,8 +59,8 @@ void usage() {
   std::fprintf(stderr,
                "usage: ti-calibrate (--images DIR | --studio) --out RIG.yaml [--board 9x6@0.08+0.04]\n"
                "                    [--floor-frames 20] [--truth RIG.yaml]\n"
-               "                    [--frames N] [--width W] [--seed S] [--save-images DIR] "
-               "[--threads T]\n");
+               "                    [--frames N] [--width W] [--clusters C] [--seed S]\n"
+               "                    [--save-images DIR] [--threads T]\n");
 }
 
 bool parse(int argc, char** argv, Options& o) {
@@ -88,6 +92,8 @@ bool parse(int argc, char** argv, Options& o) {
       o.frames = std::atoi(take().c_str());
     } else if (a == "--width") {
       o.width = std::atoi(take().c_str());
+    } else if (a == "--clusters") {
+      o.clusters = std::atoi(take().c_str());
     } else if (a == "--seed") {
       o.seed = std::strtoull(take().c_str(), nullptr, 10);
     } else if (a == "--threads") {
@@ -105,10 +111,11 @@ bool parse(int argc, char** argv, Options& o) {
     std::fprintf(stderr, "ti-calibrate: --out RIG.yaml is required\n");
     return false;
   }
-  if (o.floor_frames < 1 || o.frames < 1 || o.threads < 1 || o.width < 64 || o.width % 4) {
+  if (o.floor_frames < 1 || o.frames < 1 || o.threads < 1 || o.width < 64 || o.width % 4 ||
+      o.clusters < 2 || o.clusters > 255) {
     std::fprintf(stderr,
                  "ti-calibrate: need --floor-frames >= 1, --frames >= 1, --threads >= 1, "
-                 "--width a multiple of 4 from 64\n");
+                 "--width a multiple of 4 from 64, --clusters 2..255\n");
     return false;
   }
   return true;
@@ -155,7 +162,8 @@ void collect_folder(const Options& o, ti::calibration::ViewCollector& collector)
 }
 
 ti::core::Rig studio_rig(const Options& o) {
-  return ti::studio::make_studio_rig({.width = o.width, .height = o.width * 3 / 4});
+  return ti::studio::make_studio_rig(
+      {.width = o.width, .height = o.width * 3 / 4, .clusters = o.clusters});
 }
 
 void collect_studio(const Options& o, const ti::core::ChessBoard& board,

@@ -35,6 +35,13 @@ test_studio = executable('test_studio',
   dependencies: [ti_studio_dep, gtest_main_dep])
 test('studio', test_studio, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
+test_calibration = executable('test_calibration',
+  'calibration/test_calibration.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_calibration_dep, ti_studio_dep, gtest_main_dep])
+test('calibration', test_calibration, env: test_env, suite: 'unit', protocol: 'gtest',
+  timeout: 300)
+
 test_stereo = executable('test_stereo',
   'stereo/test_stereo.cpp',
   include_directories: tests_inc,

@@ -67,7 +67,7 @@ bool parse_double(std::string_view s, double& out) {
 ChessBoard parse_chess_board(std::string_view text) {
   const auto fail = [&] {
     return Error("chessboard \"" + std::string(text) +
-                 "\": expected SQUARESxSQUARES@SIDE[+MARGIN], e.g. 10x7@0.1 (metres)");
+                 "\": expected SQUARESxSQUARES@SIDE[+MARGIN], e.g. 9x6@0.08+0.04 (metres)");
   };
   const std::size_t x = text.find('x'), at = text.find('@');
   if (x == std::string_view::npos || at == std::string_view::npos || at < x)

@@ -19,7 +19,7 @@ namespace ti::studio {
 struct BoardCaptureOptions {
   core::ChessBoard board;
   BoardMotionOptions motion;
-  int frames = 320;       // 64 s: 4 s on the floor and one turn
+  int frames = 620;       // 124 s: 4 s on the floor and two turns
   double frame_rate = 5;  // a calibration capture needs no more
   std::uint64_t seed = 0;
   int threads = 2;

@@ -17,6 +17,13 @@
  * With #tistudiosrc:empty-frames, the stream begins with that many frames of the empty studio
  * (no pose meta, no true depth), from which a depth element learns the background.
  *
+ * With #tistudiosrc:board, a calibration chessboard is carried through the room instead of the
+ * performer (stood on the floor at four places, then walked around facing every cluster in turn:
+ * docs/calibration.md), for ti-calibrate. With #tistudiosrc:calibration, the caps carry the
+ * calibration of that rig file (for example ti-calibrate's result) instead of the studio's true
+ * one, while the images are still rendered with the true rig: the studio used as a real rig is,
+ * through a calibration that is only as good as it is.
+ *
  * Image size and frame rate come from the caps (default 320x240 at 15/1) unless
  * #tistudiosrc:rig names an existing rig file, whose image size is then used. When the rig
  * file does not exist, the studio's rig is written there. Every buffer carries the true pose as
@@ -28,6 +35,9 @@
  * gst-launch-1.0 tistudiosrc cluster=3 output=colour num-buffers=30 ! videoconvert ! autovideosink
  * gst-launch-1.0 tistudiosrc rig=studio.yaml ! video/x-ti-cluster,width=640,height=480 ! fakesink
  * gst-launch-1.0 tistudiosrc output=rgbd motion=walk.bvh ! fakesink
+ * gst-launch-1.0 tistudiosrc board=9x6@0.08+0.04 num-buffers=320 ! \
+ *     video/x-ti-cluster,framerate=5/1 ! ticlusterdemux name=d  d.src_ref ! queue ! pngenc ! \
+ *     multifilesink location=cluster-0-reference-%06d.png
  * ]|
  */
 #include <gst/base/gstpushsrc.h>
@@ -88,6 +98,8 @@ enum {
   PROP_OUTPUT,
   PROP_IS_LIVE,
   PROP_TRUE_SURFACE,
+  PROP_BOARD,
+  PROP_CALIBRATION,
   PROP_STATS,
 };
 
@@ -103,6 +115,8 @@ struct Settings {
   TiStudioOutput output = kDefaultOutput;
   bool is_live = kDefaultIsLive;
   bool true_surface = kDefaultTrueSurface;
+  std::string board;        // empty: the performer
+  std::string calibration;  // empty: the caps carry the true rig's calibration
 };
 
 struct Stats {
@@ -115,6 +129,8 @@ struct State {
   Settings settings;
   std::optional<ti::core::Rig> file_rig;  // loaded from settings.rig
   std::optional<ti::core::Rig> rig;       // the rig in use, once the size is known
+  std::optional<ti::core::ChessBoard> board;         // from settings.board
+  std::optional<ti::core::Rig> calibration;          // from settings.calibration
   ti::studio::Performance performance;    // the motion, made in start()
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
@@ -235,6 +251,32 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
                       (nullptr));
     return FALSE;
   }
+  try {
+    if (!st.settings.calibration.empty()) {
+      st.calibration = ti::core::load_rig(st.settings.calibration);
+      if (!st.calibration->find(st.settings.cluster))
+        throw ti::core::Error(st.settings.calibration + ": cluster " +
+                              std::to_string(st.settings.cluster) + " is not in the rig");
+      GST_INFO_OBJECT(self, "the caps carry the calibration of %s",
+                      st.settings.calibration.c_str());
+    }
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the calibration file: %s", e.what()),
+                      (nullptr));
+    return FALSE;
+  }
+  try {
+    if (!st.settings.board.empty()) {
+      if (st.settings.output == TI_STUDIO_OUTPUT_RGBD)
+        throw ti::core::Error("a board capture has no ground-truth output: use output=cluster "
+                              "or output=colour");
+      st.board = ti::core::parse_chess_board(st.settings.board);
+    }
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot show the board: %s", e.what()),
+                      (nullptr));
+    return FALSE;
+  }
   // Build (or find) the body and the motion now: a broken MakeHuman directory or motion file
   // fails the state change with a clear message, and set_caps() reuses both.
   ti::studio::SharedBody body;
@@ -334,9 +376,11 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   gst_structure_get_fraction(s, "framerate", &fn, &fd);
   try {
     ti::core::Rig rig =
-        st->file_rig ? *st->file_rig : ti::studio::make_studio_rig({.width = w, .height = h});
+        st->calibration ? *st->calibration
+        : st->file_rig  ? *st->file_rig
+                        : ti::studio::make_studio_rig({.width = w, .height = h});
     const ti::core::Cluster* c = rig.find(st->settings.cluster);
-    if (!c)
+    if (!c || c->cameras[0].width != w || c->cameras[0].height != h)
       return caps;  // set_caps reports it
     ti::gst::ClusterStreamInfo info{w, h, {fn, fd}, *c};
     gst_caps_unref(caps);
@@ -413,6 +457,13 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
       ti::studio::write_rig_atomically(rig, st.settings.rig);
       GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
     }
+    if (st.calibration) {
+      const ti::core::Camera& cam = st.calibration->find(st.settings.cluster)->cameras[0];
+      if (cam.width != w || cam.height != h)
+        throw ti::core::Error(st.settings.calibration + " is for " + std::to_string(cam.width) +
+                              "x" + std::to_string(cam.height) + " images, the stream has " +
+                              std::to_string(w) + "x" + std::to_string(h));
+    }
     st.studio =
         std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig, st.performance);
     st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
@@ -485,7 +536,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   GstBuffer* buf = gst_buffer_new();
   try {
     ti::studio::StudioFrame f =
-        !empty ? st.studio->render(performance_s, pts, to_output(st.settings.output))
+        st.board ? st.studio->render_board(performance_s, pts, *st.board)
+        : !empty ? st.studio->render(performance_s, pts, to_output(st.settings.output))
         : st.settings.output == TI_STUDIO_OUTPUT_RGBD ? st.studio->render_empty_truth(t_s)
                                                       : st.studio->render_empty(t_s, pts);
     std::vector<const cv::Mat*> planes;
@@ -511,7 +563,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
     }
-    if (!empty) {
+    if (!empty && !st.board) {
       ti::gst::PoseSample pose;
       if (st.triangles) {
         auto surface = std::make_shared<ti::gst::TrueSurfaceSample>();
@@ -669,6 +721,12 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
     case PROP_TRUE_SURFACE:
       s.true_surface = g_value_get_boolean(value);
       break;
+    case PROP_BOARD:
+      s.board = g_value_get_string(value) ? g_value_get_string(value) : "";
+      break;
+    case PROP_CALIBRATION:
+      s.calibration = g_value_get_string(value) ? g_value_get_string(value) : "";
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -716,6 +774,12 @@ static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_TRUE_SURFACE:
       g_value_set_boolean(value, s.true_surface);
+      break;
+    case PROP_BOARD:
+      g_value_set_string(value, s.board.c_str());
+      break;
+    case PROP_CALIBRATION:
+      g_value_set_string(value, s.calibration.c_str());
       break;
     case PROP_STATS: {
       const Stats& st = self->impl->stats;
@@ -819,6 +883,22 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
           "each vertex's lit colour (about 0.6 MB a frame), for measuring fidelity to the person "
           "(ticompare fidelity=true)",
           kDefaultTrueSurface, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_BOARD,
+      g_param_spec_string(
+          "board", "Calibration board",
+          "Empty: the performer. Else a chessboard, SQUARESxSQUARES@SIDE[+MARGIN] in metres "
+          "(e.g. 9x6@0.08+0.04), carried through the room instead of the performer, for "
+          "ti-calibrate (docs/calibration.md); no pose meta",
+          "", ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_CALIBRATION,
+      g_param_spec_string(
+          "calibration", "Calibration file",
+          "Empty: the caps carry the true rig's calibration. Else a rig file (e.g. "
+          "ti-calibrate's) whose calibration the caps carry, as a real camera's source carries "
+          "its calibration; the images are still rendered with the true rig",
+          "", ready_only));
   g_object_class_install_property(
       gobject_class, PROP_STATS,
       g_param_spec_boxed("stats", "Statistics",

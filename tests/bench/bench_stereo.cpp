@@ -1,5 +1,8 @@
 // Accuracy and speed of trinocular depth (lib/stereo). Run from the project root:
 //   build/tests/bench_stereo --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// With --calibration RIG.yaml (e.g. ti-calibrate's result) it prints only the studio's accuracy
+// table twice: with the true calibration, and with RIG's (the images still rendered with the
+// true rig), as a real rig's depth depends on its calibration (docs/calibration.md).
 // It first prints the accuracy tables (studio against ground truth, Middlebury Tsukuba), then
 // times the depth computation, and quotes the medians in docs/benchmarks.md. OpenCV's own
 // threads are switched off, so that one benchmark thread is one core.
@@ -22,6 +25,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -60,9 +64,14 @@ const Recorded& recorded(int cluster, int width, int frames = 24) {
   return cache.emplace(key, std::move(r)).first->second;
 }
 
-std::unique_ptr<TrinocularDepth> learnt_depth(int cluster, int width) {
+// `calibration`: the rig whose calibration the depth uses (null: the true one).
+std::unique_ptr<TrinocularDepth> learnt_depth(int cluster, int width,
+                                              const ti::core::Rig* calibration = nullptr) {
   const ti::core::Rig rig = ti::studio::make_studio_rig({.width = width, .height = width * 3 / 4});
-  auto depth = std::make_unique<TrinocularDepth>(rig.clusters[cluster]);
+  const ti::core::Cluster* c = calibration ? calibration->find(cluster) : &rig.clusters[cluster];
+  if (!c)
+    throw std::runtime_error("cluster " + std::to_string(cluster) + " is not in the calibration");
+  auto depth = std::make_unique<TrinocularDepth>(*c);
   ti::core::RgbdFrame out;
   for (const auto& im : recorded(cluster, width).plate)
     depth->process({im.gray[0], im.gray[1], im.gray[2]}, im.colour, out);
@@ -149,13 +158,15 @@ void BM_TwelveClustersTwoCores(benchmark::State& state) {
 }
 BENCHMARK(BM_TwelveClustersTwoCores)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void print_accuracy() {
-  std::printf("Studio, 320x240, 24 frames per cluster (t = 1 to 8.7 s), against true depth:\n");
+// `studio_only`: the studio table alone (not the CMU motions and Tsukuba).
+void print_accuracy(const ti::core::Rig* calibration = nullptr, bool studio_only = false) {
+  std::printf("Studio, 320x240, 24 frames per cluster (t = 1 to 8.7 s), against true depth%s:\n",
+              calibration ? ", with the given calibration" : "");
   std::printf("%-8s %-5s %9s %10s %8s %10s %12s\n", "cluster", "hyp", "coverage", "median", "95th",
               "off >10%", "false depth");
   ti::stereo::DepthAccuracyPool all;
   for (int c = 0; c < 12; ++c) {
-    auto depth = learnt_depth(c, 320);
+    auto depth = learnt_depth(c, 320, calibration);
     ti::stereo::DepthAccuracyPool pool;
     ti::core::RgbdFrame out;
     for (const auto& im : recorded(c, 320).frames) {
@@ -173,6 +184,8 @@ void print_accuracy() {
       "%-8s %-5s %8.1f%% %9.2f%% %7.2f%% %9.2f%% %11.2f%%   (goals: >= 85, <= 2, -, <= 2)\n", "all",
       "", 100 * a.coverage, 100 * a.median_rel_error, 100 * a.p95_rel_error,
       100 * a.wrong_10_percent, 100 * a.false_depth_rate);
+  if (studio_only)
+    return;
   // The CMU motion files: the same, pooled over the 12 clusters, 12 frames each.
   const std::filesystem::path cmu = ti::test::shared_data("mocap/cmu");
   if (std::filesystem::is_directory(cmu)) {
@@ -247,6 +260,13 @@ void print_accuracy() {
 
 int main(int argc, char** argv) {
   cv::setNumThreads(0);
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--calibration") {
+      const ti::core::Rig calibration = ti::core::load_rig(argv[i + 1]);
+      print_accuracy(nullptr, true);
+      print_accuracy(&calibration, true);
+      return 0;
+    }
   print_accuracy();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv))
