@@ -236,6 +236,10 @@ if benchmark_dep.found()
     include_directories: tests_inc,
     dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep,
       benchmark_dep])
+  bench_calibration_start = executable('bench_calibration_start',
+    'bench/bench_calibration_start.cpp',
+    include_directories: tests_inc,
+    dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep])
   benchmark('tracking', bench_tracking, env: test_env,
     args: ['--benchmark_repetitions=3', '--benchmark_report_aggregates_only=true'])
   benchmark('stereo', bench_stereo, env: test_env,

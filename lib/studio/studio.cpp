@@ -77,6 +77,12 @@ Performance make_performance(const StudioSettings& settings, const core::Skeleto
     p.description = settings.motion_path + buf;
     p.motion = bvh;
   }
+  if (settings.start_pose != CalibrationPose::kNone) {
+    auto lead = std::make_shared<CalibrationLeadIn>(skeleton, settings.start_pose, p.motion);
+    p.description += ", after " + std::string(calibration_pose_name(settings.start_pose)) +
+                     " for " + std::to_string(int(lead->lead_s() * 10) / 10.0).substr(0, 3) + " s";
+    p.motion = lead;
+  }
   return p;
 }
 

@@ -18,6 +18,7 @@
 #include "board_motion.h"
 #include "body.h"
 #include "bvh.h"
+#include "calibration_pose.h"
 #include "cluster_renderer.h"
 #include "core/rgbd_frame.h"
 #include "core/rig.h"
@@ -36,6 +37,9 @@ struct StudioSettings {
   std::string body = "procedural";
   std::uint64_t seed = 0;
   NoiseOptions noise;
+  // The performer first holds this pose (1.5 s), then moves into the motion (1 s), as a
+  // performer does for a tracker that starts without a known pose (calibration_pose.h).
+  CalibrationPose start_pose = CalibrationPose::kNone;
 };
 
 enum class StudioOutput { kCluster, kRgbd, kColour };
