@@ -59,10 +59,46 @@ FirstPose first_pose(const SkeletonFiles& files, GstBuffer* buffer) {
   return first;
 }
 
+StartAttempt try_first_pose(const SkeletonFiles& files, GstBuffer* buffer,
+                            const core::PointCloud& cloud, StartMode mode,
+                            skeleton::StartPose expect) {
+  StartAttempt a;
+  if (files.skeleton && files.pose) {
+    a.first = first_pose(files, buffer);
+    return a;
+  }
+  if (mode == StartMode::kAuto) {
+    const PoseSample* truth = get_pose_meta(buffer);
+    if (truth && truth->skeleton) {
+      a.first = first_pose(files, buffer);
+      return a;
+    }
+  }
+  skeleton::CalibrationStartOptions options;
+  options.pose = expect;
+  a.fit = skeleton::fit_calibration_pose(cloud, options);
+  if (!a.fit.confident) {
+    a.reason = "waiting for the performer in " +
+               std::string(expect == skeleton::StartPose::kT   ? "a T-pose"
+                           : expect == skeleton::StartPose::kA ? "an A-pose"
+                                                               : "a T-pose or an A-pose") +
+               " (docs/tracking.md): " + a.fit.reason;
+    return a;
+  }
+  FirstPose f;
+  f.skeleton = std::make_shared<const core::Skeleton>(a.fit.skeleton);
+  f.pose = a.fit.pose;
+  f.measured = true;
+  a.first = std::move(f);
+  return a;
+}
+
 std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
     FirstPose& first, const core::PointCloud& cloud, double t_s, skeleton::TrackerOptions options,
     RadiiSource radii, bool bvh, const std::vector<core::Camera>& views) {
-  options.measure_radii = radii == RadiiSource::kMeasure || (radii == RadiiSource::kAuto && bvh);
+  options.measure_radii =
+      !first.measured &&
+      (radii == RadiiSource::kMeasure || (radii == RadiiSource::kAuto && bvh));
   auto tracker = std::make_unique<skeleton::ArticulatedTracker>(*first.skeleton, options);
   tracker->set_views(views);
   tracker->initialise(cloud, first.pose, t_s);

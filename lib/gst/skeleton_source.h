@@ -1,7 +1,9 @@
 // Where the skeleton elements (tiskeltrack, tiskelenc) get the skeleton and its pose in the first
 // frame: the skeleton and initial-pose files (docs/skeleton-file.md; the skeleton may be a BVH
-// file's hierarchy) or, when those are not set, the first buffer's TiPoseMeta (tistudiosrc's
-// true pose). Also the tracker they both build from that.
+// file's hierarchy); when those are not set, the first buffer's TiPoseMeta (tistudiosrc's true
+// pose); and when there is none (a real rig), or when asked to (StartMode::kCalibrationPose),
+// the performer's calibration pose measured from the cloud (skeleton/calibration_start.h),
+// frame after frame until the fit is confident. Also the tracker they both build from that.
 // Thread-safety: free functions without shared state.
 #pragma once
 
@@ -14,6 +16,7 @@
 
 #include "core/camera.h"
 #include "core/skeleton.h"
+#include "skeleton/calibration_start.h"
 #include "skeleton/tracker.h"
 
 namespace ti::gst {
@@ -31,7 +34,24 @@ SkeletonFiles load_skeleton_files(const std::string& skeleton_path, const std::s
 struct FirstPose {
   std::shared_ptr<const core::Skeleton> skeleton;
   core::Pose pose;
+  bool measured = false;  // from the calibration pose (its radii are measured already)
 };
+
+// auto: the files, else the pose meta, else the calibration pose; calibration-pose: the files,
+// else the calibration pose (the pose meta is not looked at: the studio used as a real rig).
+enum class StartMode { kAuto, kCalibrationPose };
+
+struct StartAttempt {
+  std::optional<FirstPose> first;  // nullopt: not yet
+  std::string reason;              // then why, for the user
+  skeleton::CalibrationStart fit;  // the calibration-pose fit, when one was tried
+};
+
+// This frame's try at the first pose. Throws core::Error as first_pose() does when the files
+// disagree with the pose meta.
+StartAttempt try_first_pose(const SkeletonFiles& files, GstBuffer* buffer,
+                            const core::PointCloud& cloud, StartMode mode,
+                            skeleton::StartPose expect);
 
 // The skeleton and its pose in `buffer`, the first frame: from the files when both are set,
 // otherwise from the buffer's TiPoseMeta (whose skeleton must then be the file's, if one is
@@ -48,6 +68,8 @@ enum class RadiiSource { kAuto, kSkeleton, kMeasure };
 std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
     FirstPose& first, const core::PointCloud& cloud, double t_s, skeleton::TrackerOptions options,
     RadiiSource radii, bool bvh, const std::vector<core::Camera>& views = {});
+// The same, with the radii measured when asked (kMeasure), or for a BVH skeleton (kAuto), unless
+// `first` came from the calibration pose (measured already).
 
 // The cameras of a cloud stream's caps (`views`, parse_cloud_views) into `views`, and into
 // `tracker` when there is one already: what tiskeltrack and tiskelenc do with new input caps.

@@ -23,7 +23,11 @@
  * The skeleton's pose comes from the buffer's TiSkeletonMeta when an upstream tiskeltrack put
  * one there (its settings then rule the tracking); otherwise the element tracks the skeleton
  * itself with the tracker's defaults, starting like tiskeltrack from #tiskelenc:skeleton and
- * #tiskelenc:initial-pose or from the first buffer's TiPoseMeta (tistudiosrc's true pose).
+ * #tiskelenc:initial-pose, or from the first buffer's TiPoseMeta (tistudiosrc's true pose), or,
+ * when there is neither (a real rig) or #tiskelenc:start is `calibration-pose`, from the performer
+ * standing in a T-pose or an A-pose (#tiskelenc:calibration-pose; docs/tracking.md): until the
+ * skeleton measured from the cloud fits, frames are dropped and a `ti-skelenc-waiting` message
+ * (`reason`, `frames` dropped so far) says why, once a second.
  *
  * Key frames: the first, every #tiskelenc:key-frame-interval frames, and on request: a
  * force-key-unit event from upstream (downstream event) or downstream (upstream event, as a
@@ -73,6 +77,7 @@
 #include "param_flags.h"
 #include "ti-enums.h"
 #include "ticodecenums.h"
+#include "tiskeletonenums.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_skel_enc_debug);
 #define GST_CAT_DEFAULT ti_skel_enc_debug
@@ -94,6 +99,8 @@ enum {
   PROP_UNEXPLAINED,
   PROP_SKELETON,
   PROP_INITIAL_POSE,
+  PROP_START,
+  PROP_CALIBRATION_POSE,
   PROP_POST_MESSAGES,
   PROP_STATS,
   PROP_DEAD_ZONE,
@@ -114,6 +121,8 @@ struct Settings {
   guint key_interval = kDefaultKeyInterval;
   TiUnexplainedPoints unexplained = TI_UNEXPLAINED_NEAREST_LINK;
   std::string skeleton_path, pose_path;
+  TiStartMode start = TI_START_AUTO;
+  TiCalibrationPose calibration_pose = TI_CALIBRATION_POSE_ANY;
   bool post_messages = true;
 };
 
@@ -130,6 +139,8 @@ struct State {
   std::shared_ptr<const ti::core::Skeleton> skeleton;  // the meta's the encoder was made for
   std::vector<std::uint8_t> frame;
   guint64 frames = 0, since_key = 0;
+  guint64 waited = 0;              // frames dropped waiting for the calibration pose
+  double last_wait_post_s = -1e9;  // stream time of the last waiting message
   // A force-key-unit request waiting for the next frame.
   bool key_requested = false, all_headers = false;
   guint key_count = 0;
@@ -271,39 +282,69 @@ static gboolean ti_skel_enc_set_caps(GstBaseTransform* trans, GstCaps* incaps, G
   return ti::gst::take_cloud_views(GST_ELEMENT(self), incaps, st.views, st.tracker.get());
 }
 
-// The pose of this frame: the upstream tracker's (meta) or our own tracker's.
-static bool frame_pose(TiSkelEnc* self, State& st, GstBuffer* buf,
-                       const ti::core::PointCloud& cloud, double t_s, ti::core::Pose& pose,
-                       std::shared_ptr<const ti::core::Skeleton>& skeleton, std::string& state) {
+enum class PoseOutcome { kPose, kWaiting, kError };
+
+// The pose of this frame: the upstream tracker's (meta) or our own tracker's; kWaiting while the
+// performer is not yet seen in the calibration pose.
+static PoseOutcome frame_pose(TiSkelEnc* self, State& st, const Settings& s, GstBuffer* buf,
+                              const ti::core::PointCloud& cloud, double t_s, ti::core::Pose& pose,
+                              std::shared_ptr<const ti::core::Skeleton>& skeleton,
+                              std::string& state) {
   if (const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(buf);
       fit && fit->skeleton && !st.tracker) {
     pose = fit->pose;
     skeleton = fit->skeleton;
     state = fit->state;
-    return true;
+    return PoseOutcome::kPose;
   }
   if (!st.tracker) {
-    ti::gst::FirstPose first;
+    ti::gst::StartAttempt attempt;
     try {
-      first = ti::gst::first_pose(st.files, buf);
+      attempt = ti::gst::try_first_pose(
+          st.files, buf, cloud,
+          s.start == TI_START_CALIBRATION_POSE ? ti::gst::StartMode::kCalibrationPose
+                                               : ti::gst::StartMode::kAuto,
+          ti::skeleton::StartPose(s.calibration_pose));
     } catch (const std::exception& e) {
       GST_ELEMENT_ERROR(self, STREAM, FAILED, ("%s", e.what()),
                         ("no TiSkeletonMeta on the buffer either (tiskeltrack upstream)"));
-      return false;
+      return PoseOutcome::kError;
     }
+    if (!attempt.first) {
+      ++st.waited;
+      if (t_s - st.last_wait_post_s >= 1.0 || t_s < st.last_wait_post_s) {
+        st.last_wait_post_s = t_s;
+        GST_INFO_OBJECT(self, "%s", attempt.reason.c_str());
+        gst_element_post_message(
+            GST_ELEMENT(self),
+            gst_message_new_element(
+                GST_OBJECT(self),
+                gst_structure_new("ti-skelenc-waiting", "reason", G_TYPE_STRING,
+                                  attempt.reason.c_str(), "frames", G_TYPE_UINT64, st.waited,
+                                  nullptr)));
+      }
+      return PoseOutcome::kWaiting;
+    }
+    ti::gst::FirstPose& first = *attempt.first;
     st.tracker = ti::gst::start_tracker(first, cloud, t_s, {}, ti::gst::RadiiSource::kAuto,
                                         st.files.bvh, st.views);
+    if (first.measured)
+      GST_INFO_OBJECT(self,
+                      "the performer in the %s after %" G_GUINT64_FORMAT
+                      " frames: %.2f m tall, facing %.0f degrees, %.0f %% of the points explained",
+                      ti::skeleton::start_pose_name(attempt.fit.seen), st.waited,
+                      attempt.fit.height_m, attempt.fit.heading_deg, 100 * attempt.fit.explained);
     GST_INFO_OBJECT(self, "tracking %d links myself", first.skeleton->size());
     pose = first.pose;
     skeleton = first.skeleton;
     state = "tracking";
-    return true;
+    return PoseOutcome::kPose;
   }
   const ti::skeleton::TrackResult r = st.tracker->track(cloud, t_s);
   pose = r.pose;
   skeleton = nullptr;
   state = ti::skeleton::state_name(r.state);
-  return true;
+  return PoseOutcome::kPose;
 }
 
 static void post_stats(TiSkelEnc* self, const ti::codec::SkelEncodeStats& s, double track_ms,
@@ -360,8 +401,14 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
     ti::core::Pose pose;
     std::shared_ptr<const ti::core::Skeleton> skeleton;
     const double t0 = ti::core::thread_cpu_ms();
-    if (!frame_pose(self, st, inbuf, cloud, t_s, pose, skeleton, state))
-      return GST_FLOW_ERROR;
+    switch (frame_pose(self, st, s, inbuf, cloud, t_s, pose, skeleton, state)) {
+      case PoseOutcome::kError:
+        return GST_FLOW_ERROR;
+      case PoseOutcome::kWaiting:
+        return GST_BASE_TRANSFORM_FLOW_DROPPED;
+      case PoseOutcome::kPose:
+        break;
+    }
     track_ms = ti::core::thread_cpu_ms() - t0;
     const ti::codec::SkelEncoderOptions options = to_options(s);
     if (skeleton && st.skeleton && skeleton != st.skeleton && *skeleton == *st.skeleton)
@@ -489,6 +536,12 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
     case PROP_INITIAL_POSE:
       s.pose_path = g_value_get_string(value) ? g_value_get_string(value) : "";
       break;
+    case PROP_START:
+      s.start = TiStartMode(g_value_get_enum(value));
+      break;
+    case PROP_CALIBRATION_POSE:
+      s.calibration_pose = TiCalibrationPose(g_value_get_enum(value));
+      break;
     case PROP_POST_MESSAGES:
       s.post_messages = g_value_get_boolean(value);
       break;
@@ -557,6 +610,12 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_INITIAL_POSE:
       g_value_set_string(value, s.pose_path.c_str());
+      break;
+    case PROP_START:
+      g_value_set_enum(value, s.start);
+      break;
+    case PROP_CALIBRATION_POSE:
+      g_value_set_enum(value, s.calibration_pose);
       break;
     case PROP_POST_MESSAGES:
       g_value_set_boolean(value, s.post_messages);
@@ -708,8 +767,22 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
       gobject_class, PROP_INITIAL_POSE,
       g_param_spec_string("initial-pose", "Initial pose",
                           "JSON pose file with the skeleton's pose in the first frame (needs "
-                          "skeleton); empty: the first buffer's pose meta",
+                          "skeleton); empty: the first buffer's pose meta, or the calibration pose",
                           "", ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_START,
+      g_param_spec_enum("start", "Start",
+                        "Where the first pose comes from without an upstream tiskeltrack: auto "
+                        "(the skeleton and initial-pose files, else the first buffer's pose meta, "
+                        "else the performer's calibration pose), calibration-pose (the files, else "
+                        "the calibration pose; pose metas are not looked at: a real rig)",
+                        TI_TYPE_START_MODE, TI_START_AUTO, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_CALIBRATION_POSE,
+      g_param_spec_enum("calibration-pose", "Calibration pose",
+                        "The pose the performer starts in when the skeleton is measured from the "
+                        "cloud: any (a T-pose or an A-pose), t-pose, a-pose (docs/tracking.md)",
+                        TI_TYPE_CALIBRATION_POSE, TI_CALIBRATION_POSE_ANY, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_POST_MESSAGES,
       g_param_spec_boolean("post-messages", "Post messages",

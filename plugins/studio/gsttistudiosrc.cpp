@@ -98,6 +98,7 @@ enum {
   PROP_OUTPUT,
   PROP_IS_LIVE,
   PROP_TRUE_SURFACE,
+  PROP_START_POSE,
   PROP_BOARD,
   PROP_CALIBRATION,
   PROP_STATS,
@@ -115,6 +116,7 @@ struct Settings {
   TiStudioOutput output = kDefaultOutput;
   bool is_live = kDefaultIsLive;
   bool true_surface = kDefaultTrueSurface;
+  TiStartPose start_pose = TI_START_POSE_NONE;
   std::string board;        // empty: the performer
   std::string calibration;  // empty: the caps carry the true rig's calibration
 };
@@ -205,6 +207,7 @@ ti::studio::StudioSettings studio_settings(const Settings& s) {
   ss.body = s.body;
   ss.seed = s.seed;
   ss.noise.enabled = s.noise;
+  ss.start_pose = ti::studio::CalibrationPose(s.start_pose);
   return ss;
 }
 
@@ -721,6 +724,9 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
     case PROP_TRUE_SURFACE:
       s.true_surface = g_value_get_boolean(value);
       break;
+    case PROP_START_POSE:
+      s.start_pose = TiStartPose(g_value_get_enum(value));
+      break;
     case PROP_BOARD:
       s.board = g_value_get_string(value) ? g_value_get_string(value) : "";
       break;
@@ -774,6 +780,9 @@ static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_TRUE_SURFACE:
       g_value_set_boolean(value, s.true_surface);
+      break;
+    case PROP_START_POSE:
+      g_value_set_enum(value, s.start_pose);
       break;
     case PROP_BOARD:
       g_value_set_string(value, s.board.c_str());
@@ -883,6 +892,13 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
           "each vertex's lit colour (about 0.6 MB a frame), for measuring fidelity to the person "
           "(ticompare fidelity=true)",
           kDefaultTrueSurface, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_START_POSE,
+      g_param_spec_enum("start-pose", "Start pose",
+                        "none: the motion from its first frame; t-pose, a-pose: the performer "
+                        "first holds that calibration pose for 1.5 s, then moves into the motion "
+                        "over 1 s (for tiskelenc and tiskeltrack starting without a known pose)",
+                        TI_TYPE_START_POSE, TI_START_POSE_NONE, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_BOARD,
       g_param_spec_string(

@@ -21,4 +21,11 @@ typedef enum {
   TI_BVH_UNIT_CMU,  /*< nick=cmu >*/
 } TiBvhUnit;
 
+// start-pose (the values of ti::studio::CalibrationPose)
+typedef enum {
+  TI_START_POSE_NONE, /*< nick=none >*/
+  TI_START_POSE_T,    /*< nick=t-pose >*/
+  TI_START_POSE_A,    /*< nick=a-pose >*/
+} TiStartPose;
+
 G_END_DECLS
