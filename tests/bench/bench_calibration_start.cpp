@@ -1,14 +1,19 @@
 // Starting without a known pose (lib/skeleton/calibration_start.h): the skeleton and first pose
 // measured from the performer standing in a T-pose or an A-pose, against the studio's truth.
 // Run from the project root:
-//   build/tests/bench_calibration_start [--stereo]
+//   build/tests/bench_calibration_start [--stereo] [--track]
 // For each body (procedural, MakeHuman) and calibration pose, and each input (body samples,
 // the 12 clusters' fused true depth, with --stereo also their fused titrinocular depth), at
 // t = 0.5 s of the lead-in (the performer holds the pose 1.5 s) and turned to four headings: whether
 // the fit is confident, the heading error, the mean and worst joint error and the worst link
 // length error (every link, by name, against the performer's).
 //
-// Targets (issue): first pose within 30 mm mean joint error, link lengths within 5 %.
+// With --track, it then tracks 150 frames (10 s at 15 frames/s: the rest of the hold, the move
+// into the tai-chi form, 7.5 s of it) from the fitted start and, for comparison, from the true
+// skeleton and first pose, on body samples and on fused true depth, heading 0.
+//
+// Targets (issue): first pose within 30 mm mean joint error, link lengths within 5 %; tracking
+// afterwards as good as from the true first pose.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +22,7 @@
 #include <vector>
 
 #include "common/shared_data.h"
+#include "common/tracking_run.h"
 #include "common/tracking_sources.h"
 #include "skeleton/calibration_start.h"
 #include "studio/calibration_pose.h"
@@ -129,8 +135,41 @@ Row compare(const ti::skeleton::CalibrationStart& fit, const ti::core::Skeleton&
 
 }  // namespace
 
+void track_from_start(const std::string& body, CalibrationPose pose) {
+  ti::studio::StudioSettings settings;
+  settings.body = body;
+  settings.start_pose = pose;
+  auto performer = ti::test::make_performer(settings);
+  ti::test::StudioViews views(settings);
+  const std::string body_name = body == "procedural" ? "procedural" : "makehuman";
+  const char* pose_name = pose == CalibrationPose::kT ? "t-pose" : "a-pose";
+  for (int input = 0; input < 2; ++input) {
+    const ti::test::FrameSource source = input == 0 ? ti::test::body_source(*performer, 75000)
+                                                    : ti::test::fused_truth_source(views);
+    const double t0 = 0.5;
+    const ti::skeleton::CalibrationStart fit =
+        ti::skeleton::fit_calibration_pose(source(0, t0).cloud);
+    if (!fit.confident) {
+      std::printf("%s %s: no start: %s\n", body_name.c_str(), pose_name, fit.reason.c_str());
+      continue;
+    }
+    for (int from_truth = 1; from_truth >= 0; --from_truth) {
+      ti::skeleton::ArticulatedTracker tracker(from_truth ? performer->skeleton() : fit.skeleton);
+      const ti::test::TrackingSummary s = ti::test::run_tracking(
+          tracker, source, 150, 15, t0, {}, {}, from_truth ? nullptr : &fit.pose);
+      ti::test::print_summary(body_name + " " + pose_name + (input ? " fused" : " samples") +
+                                  (from_truth ? ", true start" : ", fitted start"),
+                              s);
+    }
+  }
+}
+
 int main(int argc, char** argv) {
-  const bool stereo = argc > 1 && std::strcmp(argv[1], "--stereo") == 0;
+  bool stereo = false, track = false;
+  for (int i = 1; i < argc; ++i) {
+    stereo = stereo || std::strcmp(argv[i], "--stereo") == 0;
+    track = track || std::strcmp(argv[i], "--track") == 0;
+  }
   std::vector<std::string> bodies = {"procedural"};
   const auto mh = ti::test::shared_data("body/makehuman");
   if (std::filesystem::is_directory(mh))
@@ -173,5 +212,9 @@ int main(int argc, char** argv) {
       }
     }
   }
+  if (track)
+    for (const std::string& body : bodies)
+      for (CalibrationPose pose : {CalibrationPose::kT, CalibrationPose::kA})
+        track_from_start(body, pose);
   return 0;
 }

@@ -63,21 +63,24 @@ inline double joint_error_m(const std::vector<Eigen::Vector3d>& a,
   return s / double(a.size());
 }
 
-// Tracks `frames` frames at `fps` from t0_s: the tracker starts from frame 0's true pose.
-// `corrupt(frame, cloud)`, when set, may spoil a frame's cloud before tracking; when it returns
-// true the frame is left out of the error figures. `on_frame` sees every result.
+// Tracks `frames` frames at `fps` from t0_s: the tracker starts from frame 0's true pose, or
+// from `start` when given (a pose of the tracker's own skeleton, which must have the truth's
+// links in the truth's order: joint errors compare them link by link). `corrupt(frame, cloud)`,
+// when set, may spoil a frame's cloud before tracking; when it returns true the frame is left out
+// of the error figures. `on_frame` sees every result.
 inline TrackingSummary run_tracking(
     skeleton::ArticulatedTracker& tracker, const FrameSource& source, int frames, double fps,
     double t0_s, const std::function<bool(int, core::PointCloud&)>& corrupt = {},
     const std::function<void(int, const skeleton::TrackResult&, const TrackingFrame&)>& on_frame =
-        {}) {
+        {},
+    const core::Pose* start = nullptr) {
   TrackingSummary s;
   std::vector<double> sub, cor, hie, glo, tot, pas, pts, fit;
   for (int i = 0; i < frames; ++i) {
     const double t = t0_s + i / fps;
     TrackingFrame f = source(i, t);
     if (i == 0) {
-      tracker.initialise(f.cloud, f.truth.pose, t);
+      tracker.initialise(f.cloud, start ? *start : f.truth.pose, t);
       continue;
     }
     const bool corrupted = corrupt && corrupt(i, f.cloud);
