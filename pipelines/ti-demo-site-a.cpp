@@ -146,6 +146,7 @@ std::string launch_line(const Options& o, const fs::path& clouds, const fs::path
       quote_arg((clouds / "cloud-%04d.ply").string()) +
       " t. ! queue ! tiskelenc name=enc post-messages=true residual-level=" +
       std::to_string(o.residual_level) + " key-frame-interval=" + std::to_string(o.key_interval) +
+      (o.real ? " start=calibration-pose calibration-pose=" + o.start_pose : "") +
       " ! rtptiskelpay name=pay";
   if (o.rtx)
     launch +=
@@ -169,6 +170,9 @@ std::string launch_line(const Options& o, const fs::path& clouds, const fs::path
       launch += " motion=" + quote_arg(o.motion);
     if (!o.body.empty())
       launch += " body=" + quote_arg(o.body);
+    launch += " start-pose=" + o.start_pose;
+    if (o.real)
+      launch += " calibration=" + quote_arg(o.calibration.string());
     if (o.truth)
       launch += " output=rgbd ! video/x-ti-rgbd";
     else
@@ -216,6 +220,8 @@ std::unique_ptr<studio::Performer> make_performer(const Options& o, std::string*
   settings.motion_path = o.motion;
   if (!o.body.empty())
     settings.body = o.body;
+  settings.start_pose =
+      studio::calibration_pose_from_name(o.start_pose).value_or(studio::CalibrationPose::kNone);
   const studio::SharedBody body = studio::shared_body(settings.body);
   const studio::Performance performance = studio::make_performance(settings, *body.skeleton);
   if (description)
@@ -245,6 +251,10 @@ int run_site_a(const Options& o) {
         kClusters, o.width, o.width * 3 / 4, o.frames, kFrameRate, kEmptyFrames, motion.c_str(),
         o.body.empty() ? studio::StudioSettings().body.c_str() : o.body.c_str(),
         o.truth ? "the studio's ground truth" : "titrinocular (trinocular stereo)");
+    if (o.real)
+      std::printf("  as a real rig: the calibration of %s, the skeleton measured from the "
+                  "performer's %s\n",
+                  o.calibration.c_str(), o.start_pose.c_str());
     std::fflush(stdout);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "site A: %s\n", e.what());

@@ -51,6 +51,7 @@
 
 #include "gst/pose_meta.h"
 #include "gst/rtp_receiver.h"
+#include "studio/calibration_pose.h"
 #include "studio/cluster_renderer.h"
 #include "studio/performer.h"
 #include "ti-demo.h"
@@ -80,6 +81,12 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.seed = std::strtoull(v, nullptr, 10);
     } else if (a == "--truth") {
       o.truth = true;
+    } else if (a == "--real") {
+      o.real = true;
+    } else if (a == "--calibration" && (v = value())) {
+      o.calibration = v;
+    } else if (a == "--start-pose" && (v = value())) {
+      o.start_pose = v;
     } else if (a == "--residual-level" && (v = value())) {
       o.residual_level = std::atoi(v);
     } else if (a == "--key-frame-interval" && (v = value())) {
@@ -108,11 +115,19 @@ bool parse_options(int argc, char** argv, Options& o) {
       std::fprintf(stderr,
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
                    "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth] "
+                   "[--real [--calibration RIG.yaml]] [--start-pose none|t-pose|a-pose] "
                    "[--residual-level 0..100] [--key-frame-interval K] [--port P] [--loss F] "
                    "[--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N] "
                    "[--window|--no-window]\n");
       return false;
     }
+  }
+  if (o.start_pose.empty())
+    o.start_pose = o.real ? "t-pose" : "none";
+  if (!studio::calibration_pose_from_name(o.start_pose) ||
+      (o.real && o.start_pose == "none")) {
+    std::fprintf(stderr, "ti-demo: --start-pose is none, t-pose or a-pose (not none with --real)\n");
+    return false;
   }
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
       o.residual_level > 100 || o.key_interval < 0 || o.port < 1024 || o.port > 65520 ||
@@ -149,6 +164,9 @@ std::vector<std::string> site_a_arguments(const Options& o) {
     a.insert(a.end(), {"--body", o.body});
   if (o.truth)
     a.push_back("--truth");
+  if (o.real)
+    a.insert(a.end(), {"--real", "--calibration", o.calibration.string()});
+  a.insert(a.end(), {"--start-pose", o.start_pose});
   if (!o.rtx)
     a.push_back("--no-rtx");
   return a;
@@ -672,7 +690,44 @@ GstElement* launch(const std::string& line, const char* what) {
   return p;
 }
 
-int run_site_b(const Options& o, const char* self) {
+// --real: the calibration from the studio's rendered board capture, made once by ti-calibrate
+// (beside this program) into OUT/calibration/rig.yaml and reused afterwards.
+bool ensure_calibration(Options& o) {
+  if (!o.real)
+    return true;
+  std::error_code ec;
+  if (o.calibration.empty())
+    o.calibration = o.out / "calibration" / "rig.yaml";
+  if (fs::exists(o.calibration, ec)) {
+    std::printf("ti-demo: the studio as a real rig, calibrated by %s\n", o.calibration.c_str());
+    return true;
+  }
+  fs::create_directories(o.calibration.parent_path(), ec);
+  const fs::path tool = fs::read_symlink("/proc/self/exe", ec).parent_path() / "ti-calibrate";
+  std::printf("ti-demo: calibrating the studio from its rendered board capture (%s; a few "
+              "minutes, once)\n",
+              tool.c_str());
+  std::fflush(stdout);
+  std::vector<std::string> args = {tool.string(), "--studio", "--width", std::to_string(o.width),
+                                   "--seed", std::to_string(o.seed), "--out",
+                                   o.calibration.string()};
+  std::vector<char*> argv;
+  for (std::string& a : args)
+    argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  int status = 0;
+  if (posix_spawn(&pid, tool.c_str(), nullptr, nullptr, argv.data(), environ) != 0 ||
+      waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::fprintf(stderr, "ti-demo: the calibration failed (%s)\n", tool.c_str());
+    return false;
+  }
+  return true;
+}
+
+int run_site_b(Options o, const char* self) {
+  if (!ensure_calibration(o))
+    return 1;
   SiteB b;
   b.options = o;
   if (o.fidelity_every > 0) {

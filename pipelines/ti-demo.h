@@ -41,6 +41,15 @@ struct Options {
   // performer's true surface) on every this many frames, from the first (0: never): it costs
   // about 0.4 s of CPU a frame.
   int fidelity_every = 5;
+  // The studio used as a real rig: site A's sources carry a calibration made from the studio's
+  // rendered board capture (`calibration`, made by ti-calibrate when empty) instead of the true
+  // one, the performer starts in a T-pose and the encoder measures the skeleton from it; no
+  // truth is used but in the measurements.
+  bool real = false;
+  std::filesystem::path calibration;
+  // The performer first holds this calibration pose ("t-pose", "a-pose"; "none": the motion from
+  // its first frame); --real starts with a T-pose unless told otherwise.
+  std::string start_pose;
   bool site_a = false;  // this process is site A (started by site B)
   int report_fd = -1;   // site A writes its per-frame reports there
 };

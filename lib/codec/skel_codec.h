@@ -147,6 +147,11 @@ class SkelEncoder {
   void encode(const core::PointCloud& cloud, const core::Pose& pose, bool key,
               std::vector<std::uint8_t>& out, SkelEncodeStats* stats = nullptr);
 
+  // The number the next frame gets (frames count from 0 by default); for an encoder that starts
+  // after input frames it did not code (waiting for the performer's calibration pose), so that
+  // frame numbers still count the input's frames.
+  void set_next_frame_number(std::uint32_t n) { next_frame_ = n; }
+
   const core::Skeleton& skeleton() const { return *skeleton_; }
   bool has_model() const { return model_.has_value(); }
   const SkelModel& model() const { return *model_; }

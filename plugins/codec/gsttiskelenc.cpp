@@ -422,6 +422,8 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
     if (!st.encoder) {
       st.encoder = std::make_unique<ti::codec::SkelEncoder>(
           skeleton ? *skeleton : st.tracker->skeleton(), options);
+      if (st.frames == 0 && st.waited > 0)  // frame numbers count the input's frames
+        st.encoder->set_next_frame_number(std::uint32_t(st.waited));
       if (skeleton)
         st.skeleton = skeleton;
     } else {
