@@ -56,11 +56,12 @@ struct Options {
 };
 
 void usage() {
-  std::fprintf(stderr,
-               "usage: ti-calibrate (--images DIR | --studio) --out RIG.yaml [--board 9x6@0.08+0.04]\n"
-               "                    [--floor-frames 20] [--truth RIG.yaml]\n"
-               "                    [--frames N] [--width W] [--clusters C] [--seed S]\n"
-               "                    [--save-images DIR] [--threads T]\n");
+  std::fprintf(
+      stderr,
+      "usage: ti-calibrate (--images DIR | --studio) --out RIG.yaml [--board 9x6@0.08+0.04]\n"
+      "                    [--floor-frames 20] [--truth RIG.yaml]\n"
+      "                    [--frames N] [--width W] [--clusters C] [--seed S]\n"
+      "                    [--save-images DIR] [--threads T]\n");
 }
 
 bool parse(int argc, char** argv, Options& o) {
@@ -214,9 +215,10 @@ int run(const Options& o) {
   long found = 0;
   for (const auto& c : views)
     found += long(c.views.size());
-  std::printf("board %s found in %ld of %ld images (%.1f s); views per camera "
-              "(reference second third colour):\n",
-              board.to_string().c_str(), found, collector.images(), seconds_since(t0));
+  std::printf(
+      "board %s found in %ld of %ld images (%.1f s); views per camera "
+      "(reference second third colour):\n",
+      board.to_string().c_str(), found, collector.images(), seconds_since(t0));
   for (std::size_t i = 0; i < views.size(); ++i)
     std::printf("%s%s%4zu%s", views[i].role == ti::core::CameraRole::kReference ? "  cluster " : "",
                 views[i].role == ti::core::CameraRole::kReference
@@ -228,8 +230,9 @@ int run(const Options& o) {
   co.board = board;
   for (int f = 0; f < o.floor_frames; ++f)
     co.floor_frames.insert(f);
-  const auto result = ti::calibration::calibrate_rig(
-      views, co, [](const std::string& line) { std::printf("%s\n", line.c_str()), std::fflush(stdout); });
+  const auto result = ti::calibration::calibrate_rig(views, co, [](const std::string& line) {
+    std::printf("%s\n", line.c_str()), std::fflush(stdout);
+  });
   ti::core::save_rig(result.rig, o.out);
 
   std::printf("\n%-20s %6s %6s %8s %9s %9s\n", "camera", "views", "floor", "dropped", "rms px",
@@ -247,21 +250,21 @@ int run(const Options& o) {
               seconds_since(t0));
 
   if (o.studio || !o.truth.empty()) {
-    const ti::core::Rig truth =
-        o.truth.empty() ? studio_rig(o) : ti::core::load_rig(o.truth);
+    const ti::core::Rig truth = o.truth.empty() ? studio_rig(o) : ti::core::load_rig(o.truth);
     const auto d = ti::calibration::compare_rigs(result.rig, truth);
-    std::printf("\nagainst %s:\n%-20s %10s %9s %10s %9s %8s %8s\n", o.truth.empty() ? "the studio's true rig" : o.truth.c_str(), "camera",
-                "centre mm", "angle deg", "aligned mm", "aligned deg", "focal %", "pp px");
+    std::printf("\nagainst %s:\n%-20s %10s %9s %10s %9s %8s %8s\n",
+                o.truth.empty() ? "the studio's true rig" : o.truth.c_str(), "camera", "centre mm",
+                "angle deg", "aligned mm", "aligned deg", "focal %", "pp px");
     for (const auto& c : d.cameras)
       std::printf("%-20s %10.2f %9.3f %10.2f %11.3f %8.3f %8.2f\n",
-                  ti::calibration::camera_name(c.cluster, c.role).c_str(), c.centre_mm,
-                  c.angle_deg, c.aligned_centre_mm, c.aligned_angle_deg, c.focal_percent,
-                  c.principal_px);
-    std::printf("max: centre %.2f mm, angle %.3f deg; after alignment %.2f mm, %.3f deg "
-                "(median %.2f mm, %.3f deg); focal %.3f %%, principal point %.2f px\n",
-                d.max_centre_mm, d.max_angle_deg, d.max_aligned_centre_mm,
-                d.max_aligned_angle_deg, d.median_aligned_centre_mm, d.median_aligned_angle_deg,
-                d.max_focal_percent, d.max_principal_px);
+                  ti::calibration::camera_name(c.cluster, c.role).c_str(), c.centre_mm, c.angle_deg,
+                  c.aligned_centre_mm, c.aligned_angle_deg, c.focal_percent, c.principal_px);
+    std::printf(
+        "max: centre %.2f mm, angle %.3f deg; after alignment %.2f mm, %.3f deg "
+        "(median %.2f mm, %.3f deg); focal %.3f %%, principal point %.2f px\n",
+        d.max_centre_mm, d.max_angle_deg, d.max_aligned_centre_mm, d.max_aligned_angle_deg,
+        d.median_aligned_centre_mm, d.median_aligned_angle_deg, d.max_focal_percent,
+        d.max_principal_px);
   }
   return 0;
 }

@@ -252,9 +252,10 @@ int run_site_a(const Options& o) {
         o.body.empty() ? studio::StudioSettings().body.c_str() : o.body.c_str(),
         o.truth ? "the studio's ground truth" : "titrinocular (trinocular stereo)");
     if (o.real)
-      std::printf("  as a real rig: the calibration of %s, the skeleton measured from the "
-                  "performer's %s\n",
-                  o.calibration.c_str(), o.start_pose.c_str());
+      std::printf(
+          "  as a real rig: the calibration of %s, the skeleton measured from the "
+          "performer's %s\n",
+          o.calibration.c_str(), o.start_pose.c_str());
     std::fflush(stdout);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "site A: %s\n", e.what());

@@ -124,9 +124,9 @@ bool parse_options(int argc, char** argv, Options& o) {
   }
   if (o.start_pose.empty())
     o.start_pose = o.real ? "t-pose" : "none";
-  if (!studio::calibration_pose_from_name(o.start_pose) ||
-      (o.real && o.start_pose == "none")) {
-    std::fprintf(stderr, "ti-demo: --start-pose is none, t-pose or a-pose (not none with --real)\n");
+  if (!studio::calibration_pose_from_name(o.start_pose) || (o.real && o.start_pose == "none")) {
+    std::fprintf(stderr,
+                 "ti-demo: --start-pose is none, t-pose or a-pose (not none with --real)\n");
     return false;
   }
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
@@ -704,13 +704,15 @@ bool ensure_calibration(Options& o) {
   }
   fs::create_directories(o.calibration.parent_path(), ec);
   const fs::path tool = fs::read_symlink("/proc/self/exe", ec).parent_path() / "ti-calibrate";
-  std::printf("ti-demo: calibrating the studio from its rendered board capture (%s; a few "
-              "minutes, once)\n",
-              tool.c_str());
+  std::printf(
+      "ti-demo: calibrating the studio from its rendered board capture (%s; a few "
+      "minutes, once)\n",
+      tool.c_str());
   std::fflush(stdout);
-  std::vector<std::string> args = {tool.string(), "--studio", "--width", std::to_string(o.width),
-                                   "--seed", std::to_string(o.seed), "--out",
-                                   o.calibration.string()};
+  std::vector<std::string> args = {tool.string(), "--studio",
+                                   "--width",     std::to_string(o.width),
+                                   "--seed",      std::to_string(o.seed),
+                                   "--out",       o.calibration.string()};
   std::vector<char*> argv;
   for (std::string& a : args)
     argv.push_back(a.data());

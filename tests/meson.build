@@ -59,6 +59,7 @@ test_skeleton = executable('test_skeleton',
   'skeleton/test_refine.cpp',
   'skeleton/test_voxel_subsample.cpp',
   'skeleton/test_closest_point_map.cpp',
+  'skeleton/test_calibration_start.cpp',
   include_directories: tests_inc,
   dependencies: [ti_skeleton_dep, ti_fusion_dep, ti_metrics_dep, ti_stereo_dep, ti_studio_dep, gtest_main_dep])
 test('skeleton', test_skeleton, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)

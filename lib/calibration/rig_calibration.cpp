@@ -21,8 +21,12 @@ struct Pose {
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
 };
-Pose inverse(const Pose& p) { return {p.r.transpose(), -(p.r.transpose() * p.t)}; }
-Pose operator*(const Pose& a, const Pose& b) { return {a.r * b.r, a.r * b.t + a.t}; }
+Pose inverse(const Pose& p) {
+  return {p.r.transpose(), -(p.r.transpose() * p.t)};
+}
+Pose operator*(const Pose& a, const Pose& b) {
+  return {a.r * b.r, a.r * b.t + a.t};
+}
 
 struct SingleCamera {
   LensParameters lens;
@@ -60,8 +64,7 @@ SingleCamera calibrate_single(const CameraViews& cam, const std::vector<Eigen::V
   std::vector<cv::Mat> rvecs, tvecs;
   SingleCamera out;
   out.rms_px = cv::calibrateCamera(
-      objects, images, cv::Size(cam.width, cam.height), k, dist, rvecs, tvecs,
-      cv::CALIB_FIX_K3,
+      objects, images, cv::Size(cam.width, cam.height), k, dist, rvecs, tvecs, cv::CALIB_FIX_K3,
       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
   out.lens << k.at<double>(0, 0), k.at<double>(1, 1), k.at<double>(0, 2), k.at<double>(1, 2),
       dist.at<double>(0), dist.at<double>(1), dist.at<double>(2), dist.at<double>(3);
@@ -96,8 +99,7 @@ double rms_over_known(const LensParameters& lens, const Pose& world_to_camera,
     const Pose board_to_camera = world_to_camera * *b;
     for (std::size_t k = 0; k < object.size(); ++k) {
       const Eigen::Vector3d xc = board_to_camera.r * object[k] + board_to_camera.t;
-      const double e2 =
-          xc.z() < 1e-3 ? 1e6 : (project_point(lens, xc) - px[k]).squaredNorm();
+      const double e2 = xc.z() < 1e-3 ? 1e6 : (project_point(lens, xc) - px[k]).squaredNorm();
       sum += std::min(e2, 1e6);
       ++count;
     }
@@ -123,10 +125,10 @@ RigCalibration calibrate_rig(const std::vector<CameraViews>& cams, const Calibra
     throw core::Error("calibration: no cameras");
   for (const CameraViews& c : cams) {
     if (int(c.views.size()) < o.min_views)
-      throw core::Error(format("%s saw the whole board in %d frames; at least %d are needed: "
-                               "carry the board in front of it more (docs/calibration.md)",
-                               camera_name(c.cluster, c.role).c_str(), int(c.views.size()),
-                               o.min_views));
+      throw core::Error(
+          format("%s saw the whole board in %d frames; at least %d are needed: "
+                 "carry the board in front of it more (docs/calibration.md)",
+                 camera_name(c.cluster, c.role).c_str(), int(c.views.size()), o.min_views));
     for (const auto& [frame, px] : c.views)
       if (px.size() != object.size())
         throw core::Error(format("%s, frame %d: %d corners, the board has %d",
@@ -158,10 +160,11 @@ RigCalibration calibrate_rig(const std::vector<CameraViews>& cams, const Calibra
       break;
     }
   if (reference_frame < 0)
-    throw core::Error(format("no camera saw the board standing on the floor (frames %d to %d): "
-                             "it shows where the floor is (docs/calibration.md)",
-                             o.floor_frames.empty() ? 0 : *o.floor_frames.begin(),
-                             o.floor_frames.empty() ? -1 : *o.floor_frames.rbegin()));
+    throw core::Error(
+        format("no camera saw the board standing on the floor (frames %d to %d): "
+               "it shows where the floor is (docs/calibration.md)",
+               o.floor_frames.empty() ? 0 : *o.floor_frames.begin(),
+               o.floor_frames.empty() ? -1 : *o.floor_frames.rbegin()));
   std::map<int, int> board_of_frame;
   std::vector<int> frame_of_board = {reference_frame};
   board_of_frame[reference_frame] = 0;
@@ -185,8 +188,8 @@ RigCalibration calibrate_rig(const std::vector<CameraViews>& cams, const Calibra
         if (!b)
           continue;
         const Pose candidate = b2c * inverse(*b);
-        const double rms = rms_over_known(single[c].lens, candidate, cams[c].views,
-                                          board_of_frame, boards, object);
+        const double rms = rms_over_known(single[c].lens, candidate, cams[c].views, board_of_frame,
+                                          boards, object);
         if (rms < best_rms) {
           best_rms = rms;
           best = candidate;
@@ -297,10 +300,11 @@ RigCalibration calibrate_rig(const std::vector<CameraViews>& cams, const Calibra
   const Eigen::JacobiSVD<Eigen::Matrix3Xd> svd(spread, Eigen::ComputeFullU);
   const double width_m = svd.singularValues()[1] / std::sqrt(double(floor_points.size()));
   if (width_m < 0.1)
-    throw core::Error(format("the board stood on the floor at only one place, or along one line "
-                             "(%.2f m across): stand it at three places or more around the room "
-                             "(docs/calibration.md)",
-                             2 * width_m));
+    throw core::Error(
+        format("the board stood on the floor at only one place, or along one line "
+               "(%.2f m across): stand it at three places or more around the room "
+               "(docs/calibration.md)",
+               2 * width_m));
   Eigen::Vector3d up = svd.matrixU().col(2);
   Eigen::Vector3d camera_mean = Eigen::Vector3d::Zero();
   for (const AdjustedCamera& c : problem.cameras)

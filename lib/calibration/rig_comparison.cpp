@@ -60,7 +60,8 @@ RigDifference compare_rigs(const core::Rig& a, const core::Rig& b) {
         angle_deg(out.alignment.linear() * x.extrinsics.rotation, y.extrinsics.rotation);
     d.focal_percent = 100 * std::max(std::abs(x.intrinsics.fx - y.intrinsics.fx) / y.intrinsics.fx,
                                      std::abs(x.intrinsics.fy - y.intrinsics.fy) / y.intrinsics.fy);
-    d.principal_px = std::hypot(x.intrinsics.cx - y.intrinsics.cx, x.intrinsics.cy - y.intrinsics.cy);
+    d.principal_px =
+        std::hypot(x.intrinsics.cx - y.intrinsics.cx, x.intrinsics.cy - y.intrinsics.cy);
     out.max_centre_mm = std::max(out.max_centre_mm, d.centre_mm);
     out.max_angle_deg = std::max(out.max_angle_deg, d.angle_deg);
     out.max_aligned_centre_mm = std::max(out.max_aligned_centre_mm, d.aligned_centre_mm);

@@ -24,7 +24,7 @@ struct CameraDifference {
 };
 
 struct RigDifference {
-  std::vector<CameraDifference> cameras;  // cameras of `a` that `b` also has
+  std::vector<CameraDifference> cameras;                        // cameras of `a` that `b` also has
   Eigen::Isometry3d alignment = Eigen::Isometry3d::Identity();  // a's world -> b's world
   double max_centre_mm = 0, max_angle_deg = 0;
   double max_aligned_centre_mm = 0, max_aligned_angle_deg = 0;

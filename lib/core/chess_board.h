@@ -21,8 +21,8 @@
 namespace ti::core {
 
 struct ChessBoard {
-  int squares_x = 9;      // squares along a row
-  int squares_y = 6;      // squares down a column
+  int squares_x = 9;       // squares along a row
+  int squares_y = 6;       // squares down a column
   double square_m = 0.08;  // side of one square
   double margin_m = 0.04;  // white border around the squares
 

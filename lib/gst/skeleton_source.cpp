@@ -97,8 +97,7 @@ std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
     FirstPose& first, const core::PointCloud& cloud, double t_s, skeleton::TrackerOptions options,
     RadiiSource radii, bool bvh, const std::vector<core::Camera>& views) {
   options.measure_radii =
-      !first.measured &&
-      (radii == RadiiSource::kMeasure || (radii == RadiiSource::kAuto && bvh));
+      !first.measured && (radii == RadiiSource::kMeasure || (radii == RadiiSource::kAuto && bvh));
   auto tracker = std::make_unique<skeleton::ArticulatedTracker>(*first.skeleton, options);
   tracker->set_views(views);
   tracker->initialise(cloud, first.pose, t_s);

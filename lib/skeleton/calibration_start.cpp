@@ -105,9 +105,10 @@ CalibrationStart fit_calibration_pose(const core::PointCloud& cloud,
   const double h = percentile(ys, 0.998);
   out.height_m = h;
   if (h < o.min_height_m || h > o.max_height_m) {
-    out.reason = format("the cloud's top is %.2f m above the floor: nobody standing upright "
-                        "(expected %.1f to %.1f m)",
-                        h, o.min_height_m, o.max_height_m);
+    out.reason = format(
+        "the cloud's top is %.2f m above the floor: nobody standing upright "
+        "(expected %.1f to %.1f m)",
+        h, o.min_height_m, o.max_height_m);
     return out;
   }
   std::vector<double> hx, hz;
@@ -150,9 +151,10 @@ CalibrationStart fit_calibration_pose(const core::PointCloud& cloud,
   }
   const double toes = feet / nf - shins / ns;
   if (std::abs(toes) < 0.01 * h) {
-    out.reason = format("the feet reach %.0f mm beyond the shins: cannot tell the front from the "
-                        "back",
-                        1000 * std::abs(toes));
+    out.reason = format(
+        "the feet reach %.0f mm beyond the shins: cannot tell the front from the "
+        "back",
+        1000 * std::abs(toes));
     return out;
   }
   if (toes < 0)
@@ -187,9 +189,10 @@ CalibrationStart fit_calibration_pose(const core::PointCloud& cloud,
     }
     const char* name = side == 0 ? "left" : "right";
     if (arm.size() < 30) {
-      out.reason = format("no %s arm beside the body: stand with the arms out sideways (T-pose "
-                          "or A-pose)",
-                          name);
+      out.reason = format(
+          "no %s arm beside the body: stand with the arms out sideways (T-pose "
+          "or A-pose)",
+          name);
       return out;
     }
     if (leg.size() < 30) {
@@ -282,9 +285,10 @@ CalibrationStart fit_calibration_pose(const core::PointCloud& cloud,
     explained += l >= 0;
   out.explained = double(explained) / double(std::max<std::size_t>(1, seg.link.size()));
   if (out.explained < o.min_explained) {
-    out.reason = format("the links explain %.0f %% of the points (at least %.0f %% needed): not "
-                        "a clear view of one person in the pose",
-                        100 * out.explained, 100 * o.min_explained);
+    out.reason = format(
+        "the links explain %.0f %% of the points (at least %.0f %% needed): not "
+        "a clear view of one person in the pose",
+        100 * out.explained, 100 * o.min_explained);
     return out;
   }
   out.confident = true;

@@ -19,8 +19,8 @@
 //    scaled to the height, each arm's and leg's segments scaled to its measured length (the
 //    elbow, wrist and knee where the template puts them between the measured ends: a straight
 //    limb does not show them; the narrowest place of the arm as the wrist was tried and found
-//    it on one body, not on the other), in the measured posture; its rest pose is that posture facing +z at the origin, and the first
-//    pose places and turns it where the performer stands.
+//    it on one body, not on the other), in the measured posture; its rest pose is that posture
+//    facing +z at the origin, and the first pose places and turns it where the performer stands.
 // 5. The radii measured from the cloud (radii.h); the fit is confident when the share of points
 //    the links explain (segmentation.h) reaches min_explained and both sides agree.
 //
@@ -55,9 +55,9 @@ struct CalibrationStart {
   core::Pose pose;
   StartPose seen = StartPose::kAny;  // the pose recognised
   double height_m = 0;
-  double heading_deg = 0;          // the performer's facing, from +z towards +x
+  double heading_deg = 0;            // the performer's facing, from +z towards +x
   double arm_angle_deg[2] = {0, 0};  // below the horizontal, left and right
-  double explained = 0;            // share of points the links explain
+  double explained = 0;              // share of points the links explain
 };
 
 // Never throws for a cloud that shows no performer in a calibration pose: `confident` is false

@@ -26,7 +26,8 @@ void render_board_capture(
     try {
       // This worker's clusters, each with its own studio (the renderers keep scratch buffers).
       std::vector<std::unique_ptr<Studio>> studios;
-      for (std::size_t i = std::size_t(worker); i < rig.clusters.size(); i += std::size_t(threads)) {
+      for (std::size_t i = std::size_t(worker); i < rig.clusters.size();
+           i += std::size_t(threads)) {
         StudioSettings s;
         s.cluster = rig.clusters[i].id;
         s.seed = o.seed;

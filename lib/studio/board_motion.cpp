@@ -40,7 +40,8 @@ BoardPlacement board_placement(double t_s, const core::ChessBoard& board,
   const double t = t_s - o.floor_s;
   // The carrier wanders over the workspace (periods without a common multiple, so that the
   // positions do not repeat with the facing direction) and raises and lowers the board.
-  const Eigen::Vector3d centre(0.5 * std::sin(2 * pi * t / 11.3), 1.05 + 0.25 * std::sin(2 * pi * t / 6.7 + 0.5),
+  const Eigen::Vector3d centre(0.5 * std::sin(2 * pi * t / 11.3),
+                               1.05 + 0.25 * std::sin(2 * pi * t / 6.7 + 0.5),
                                0.5 * std::sin(2 * pi * t / 8.9 + 1.3));
   // The printed face turns towards azimuth a (the cluster at azimuth a sees it head on), with
   // tilts up and down, left and right, and a roll in its own plane.
@@ -54,11 +55,11 @@ BoardPlacement board_placement(double t_s, const core::ChessBoard& board,
   facing.col(0) = Eigen::Vector3d::UnitX();
   facing.col(1) = -Eigen::Vector3d::UnitY();
   facing.col(2) = -Eigen::Vector3d::UnitZ();
-  const Eigen::Matrix3d r =
-      (Eigen::AngleAxisd(azimuth + yaw, Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
-          .toRotationMatrix() *
-      facing * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d r = (Eigen::AngleAxisd(azimuth + yaw, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix() *
+                            facing *
+                            Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   p.board_to_world.linear() = r;
   p.board_to_world.translation() = centre;
   return p;

@@ -167,8 +167,8 @@ void ClusterRenderer::draw_board(CameraState& s, const BoardScene& scene, float 
       const std::size_t c00 = std::size_t(y) * stride + x, c10 = c00 + 1, c01 = c00 + stride,
                         c11 = c01 + 1;
       const int cls = corner_hits[c00].cls;
-      const bool uniform = corner_hits[c10].cls == cls && corner_hits[c01].cls == cls &&
-                           corner_hits[c11].cls == cls;
+      const bool uniform =
+          corner_hits[c10].cls == cls && corner_hits[c01].cls == cls && corner_hits[c11].cls == cls;
       if (uniform && cls < 0)
         continue;
       const std::size_t i = std::size_t(y) * w + x;

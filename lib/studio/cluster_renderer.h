@@ -75,9 +75,8 @@ class ClusterRenderer {
   // lights, its back plain grey, over the room, with vignetting, gains and sensor noise as in
   // render(). A pixel the board's edges cross is the mean of 4 x 4 samples, as a sensor
   // integrates over its pixel. True depth, when asked for, is the board's.
-  ClusterImages render_board(const core::ChessBoard& board,
-                             const Eigen::Isometry3d& board_to_world, double t_s,
-                             std::uint64_t frame_key, bool with_true_depth);
+  ClusterImages render_board(const core::ChessBoard& board, const Eigen::Isometry3d& board_to_world,
+                             double t_s, std::uint64_t frame_key, bool with_true_depth);
 
   // Ground truth registered to the reference camera: true depth (performer only) and
   // noise-free colour.
@@ -93,8 +92,8 @@ class ClusterRenderer {
   // render(), render_empty() and render_board(): `body` null = no performer; `board` null = no
   // board.
   ClusterImages compose(const BodyMesh* body, const PosedBody& posed, const LitBody& lit,
-                        double t_s, std::uint64_t frame_key, bool with_true_depth,
-                        bool colour_only, const BoardScene* board = nullptr);
+                        double t_s, std::uint64_t frame_key, bool with_true_depth, bool colour_only,
+                        const BoardScene* board = nullptr);
 
   core::RgbdFrame compose_truth(const BodyMesh* body, const PosedBody& posed, const LitBody& lit,
                                 double t_s);

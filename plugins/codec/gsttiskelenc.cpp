@@ -300,11 +300,11 @@ static PoseOutcome frame_pose(TiSkelEnc* self, State& st, const Settings& s, Gst
   if (!st.tracker) {
     ti::gst::StartAttempt attempt;
     try {
-      attempt = ti::gst::try_first_pose(
-          st.files, buf, cloud,
-          s.start == TI_START_CALIBRATION_POSE ? ti::gst::StartMode::kCalibrationPose
-                                               : ti::gst::StartMode::kAuto,
-          ti::skeleton::StartPose(s.calibration_pose));
+      attempt = ti::gst::try_first_pose(st.files, buf, cloud,
+                                        s.start == TI_START_CALIBRATION_POSE
+                                            ? ti::gst::StartMode::kCalibrationPose
+                                            : ti::gst::StartMode::kAuto,
+                                        ti::skeleton::StartPose(s.calibration_pose));
     } catch (const std::exception& e) {
       GST_ELEMENT_ERROR(self, STREAM, FAILED, ("%s", e.what()),
                         ("no TiSkeletonMeta on the buffer either (tiskeltrack upstream)"));
@@ -318,10 +318,9 @@ static PoseOutcome frame_pose(TiSkelEnc* self, State& st, const Settings& s, Gst
         gst_element_post_message(
             GST_ELEMENT(self),
             gst_message_new_element(
-                GST_OBJECT(self),
-                gst_structure_new("ti-skelenc-waiting", "reason", G_TYPE_STRING,
-                                  attempt.reason.c_str(), "frames", G_TYPE_UINT64, st.waited,
-                                  nullptr)));
+                GST_OBJECT(self), gst_structure_new("ti-skelenc-waiting", "reason", G_TYPE_STRING,
+                                                    attempt.reason.c_str(), "frames", G_TYPE_UINT64,
+                                                    st.waited, nullptr)));
       }
       return PoseOutcome::kWaiting;
     }

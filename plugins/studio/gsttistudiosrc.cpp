@@ -129,11 +129,11 @@ struct Stats {
 // Running state, from start() to stop().
 struct State {
   Settings settings;
-  std::optional<ti::core::Rig> file_rig;  // loaded from settings.rig
-  std::optional<ti::core::Rig> rig;       // the rig in use, once the size is known
-  std::optional<ti::core::ChessBoard> board;         // from settings.board
-  std::optional<ti::core::Rig> calibration;          // from settings.calibration
-  ti::studio::Performance performance;    // the motion, made in start()
+  std::optional<ti::core::Rig> file_rig;      // loaded from settings.rig
+  std::optional<ti::core::Rig> rig;           // the rig in use, once the size is known
+  std::optional<ti::core::ChessBoard> board;  // from settings.board
+  std::optional<ti::core::Rig> calibration;   // from settings.calibration
+  ti::studio::Performance performance;        // the motion, made in start()
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;  // with true-surface
@@ -271,13 +271,13 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   try {
     if (!st.settings.board.empty()) {
       if (st.settings.output == TI_STUDIO_OUTPUT_RGBD)
-        throw ti::core::Error("a board capture has no ground-truth output: use output=cluster "
-                              "or output=colour");
+        throw ti::core::Error(
+            "a board capture has no ground-truth output: use output=cluster "
+            "or output=colour");
       st.board = ti::core::parse_chess_board(st.settings.board);
     }
   } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot show the board: %s", e.what()),
-                      (nullptr));
+    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot show the board: %s", e.what()), (nullptr));
     return FALSE;
   }
   // Build (or find) the body and the motion now: a broken MakeHuman directory or motion file
@@ -378,10 +378,9 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   gst_structure_get_int(s, "height", &h);
   gst_structure_get_fraction(s, "framerate", &fn, &fd);
   try {
-    ti::core::Rig rig =
-        st->calibration ? *st->calibration
-        : st->file_rig  ? *st->file_rig
-                        : ti::studio::make_studio_rig({.width = w, .height = h});
+    ti::core::Rig rig = st->calibration ? *st->calibration
+                        : st->file_rig  ? *st->file_rig
+                                        : ti::studio::make_studio_rig({.width = w, .height = h});
     const ti::core::Cluster* c = rig.find(st->settings.cluster);
     if (!c || c->cameras[0].width != w || c->cameras[0].height != h)
       return caps;  // set_caps reports it

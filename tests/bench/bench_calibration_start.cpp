@@ -4,9 +4,9 @@
 //   build/tests/bench_calibration_start [--stereo] [--track]
 // For each body (procedural, MakeHuman) and calibration pose, and each input (body samples,
 // the 12 clusters' fused true depth, with --stereo also their fused titrinocular depth), at
-// t = 0.5 s of the lead-in (the performer holds the pose 1.5 s) and turned to four headings: whether
-// the fit is confident, the heading error, the mean and worst joint error and the worst link
-// length error (every link, by name, against the performer's).
+// t = 0.5 s of the lead-in (the performer holds the pose 1.5 s) and turned to four headings:
+// whether the fit is confident, the heading error, the mean and worst joint error and the worst
+// link length error (every link, by name, against the performer's).
 //
 // With --track, it then tracks 150 frames (10 s at 15 frames/s: the rest of the hold, the move
 // into the tai-chi form, 7.5 s of it) from the fitted start and, for comparison, from the true
@@ -25,8 +25,8 @@
 #include "common/tracking_run.h"
 #include "common/tracking_sources.h"
 #include "skeleton/calibration_start.h"
-#include "studio/calibration_pose.h"
 #include "stereo/trinocular.h"
+#include "studio/calibration_pose.h"
 #include "studio/studio_rig.h"
 #include "studio/surface_samples.h"
 
@@ -38,7 +38,8 @@ using ti::studio::CalibrationPose;
 class TurnedMotion : public ti::studio::Motion {
  public:
   TurnedMotion(std::shared_ptr<const ti::studio::Motion> m, double deg)
-      : m_(std::move(m)), turn_(Eigen::AngleAxisd(deg * std::numbers::pi / 180, Eigen::Vector3d::UnitY())) {}
+      : m_(std::move(m)),
+        turn_(Eigen::AngleAxisd(deg * std::numbers::pi / 180, Eigen::Vector3d::UnitY())) {}
   ti::core::Pose pose_at(double t) const override {
     ti::core::Pose p = m_->pose_at(t);
     p.local_rotations[0] = turn_ * p.local_rotations[0];
@@ -144,8 +145,8 @@ void track_from_start(const std::string& body, CalibrationPose pose) {
   const std::string body_name = body == "procedural" ? "procedural" : "makehuman";
   const char* pose_name = pose == CalibrationPose::kT ? "t-pose" : "a-pose";
   for (int input = 0; input < 2; ++input) {
-    const ti::test::FrameSource source = input == 0 ? ti::test::body_source(*performer, 75000)
-                                                    : ti::test::fused_truth_source(views);
+    const ti::test::FrameSource source =
+        input == 0 ? ti::test::body_source(*performer, 75000) : ti::test::fused_truth_source(views);
     const double t0 = 0.5;
     const ti::skeleton::CalibrationStart fit =
         ti::skeleton::fit_calibration_pose(source(0, t0).cloud);
@@ -176,8 +177,8 @@ int main(int argc, char** argv) {
     bodies.push_back(mh.string());
   else
     std::printf("(no %s: the MakeHuman body is left out)\n", mh.c_str());
-  std::printf("%-10s %-7s %-7s %4s %9s %8s %8s %8s  %s\n", "body", "pose", "input", "deg", "heading",
-              "mean mm", "max mm", "len %", "worst link / reason");
+  std::printf("%-10s %-7s %-7s %4s %9s %8s %8s %8s  %s\n", "body", "pose", "input", "deg",
+              "heading", "mean mm", "max mm", "len %", "worst link / reason");
   for (const std::string& body : bodies) {
     const std::string body_name = body == "procedural" ? "procedural" : "makehuman";
     for (CalibrationPose pose : {CalibrationPose::kT, CalibrationPose::kA}) {
@@ -196,7 +197,8 @@ int main(int argc, char** argv) {
         const double truth_heading = std::atan2(fwd.x(), fwd.z()) * 180 / std::numbers::pi;
         const char* pose_name = pose == CalibrationPose::kT ? "t-pose" : "a-pose";
         std::vector<std::pair<const char*, ti::core::PointCloud>> inputs;
-        inputs.emplace_back("samples", ti::studio::sample_surface(performer.body(), posed, 75000, 7));
+        inputs.emplace_back("samples",
+                            ti::studio::sample_surface(performer.body(), posed, 75000, 7));
         inputs.emplace_back("fused", fused(settings, performance, t, false));
         if (stereo)
           inputs.emplace_back("stereo", fused(settings, performance, t, true));
@@ -204,9 +206,8 @@ int main(int argc, char** argv) {
           const Row r = compare(ti::skeleton::fit_calibration_pose(cloud), performer.skeleton(),
                                 posed.pose, truth_heading);
           std::printf("%-10s %-7s %-7s %4.0f %9.1f %8.1f %8.1f %8.1f  %s\n", body_name.c_str(),
-                      pose_name, input, heading, r.heading_err_deg, r.joint_mean_mm,
-                      r.joint_max_mm, r.length_max_pct,
-                      r.confident ? r.worst_link.c_str() : r.reason.c_str());
+                      pose_name, input, heading, r.heading_err_deg, r.joint_mean_mm, r.joint_max_mm,
+                      r.length_max_pct, r.confident ? r.worst_link.c_str() : r.reason.c_str());
           std::fflush(stdout);
         }
       }

@@ -24,8 +24,8 @@
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
-#include <string>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 

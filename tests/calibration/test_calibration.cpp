@@ -72,9 +72,8 @@ TEST(Projection, DerivativesMatchDifferences) {
     Eigen::Vector3d a = x, b = x;
     a[k] += 1e-6;
     b[k] -= 1e-6;
-    const Eigen::Vector2d d = (ti::calibration::project_point(lens, a) -
-                               ti::calibration::project_point(lens, b)) /
-                              2e-6;
+    const Eigen::Vector2d d =
+        (ti::calibration::project_point(lens, a) - ti::calibration::project_point(lens, b)) / 2e-6;
     EXPECT_NEAR((d - j.point.col(k)).norm(), 0, 1e-4 * (1 + d.norm())) << k;
   }
   for (int k = 0; k < 8; ++k) {
@@ -139,23 +138,22 @@ TEST(BundleAdjustment, RecoversCamerasFromExactViews) {
   std::uniform_real_distribution<double> u(-1, 1);
   for (int b = 0; b < 40; ++b) {
     const double a = 2 * std::numbers::pi * b / 40;
-    const Eigen::Matrix3d r =
-        (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitX()) *
-         Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitY()))
-            .toRotationMatrix();
-    truth.boards.push_back({r, Eigen::Vector3d(0.3 * u(rng), 1.0 + 0.2 * u(rng), 0.3 * u(rng)),
-                            b == 0});
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitX()) *
+                               Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitY()))
+                                  .toRotationMatrix();
+    truth.boards.push_back(
+        {r, Eigen::Vector3d(0.3 * u(rng), 1.0 + 0.2 * u(rng), 0.3 * u(rng)), b == 0});
   }
   for (std::size_t c = 0; c < truth.cameras.size(); ++c)
     for (std::size_t b = 0; b < truth.boards.size(); ++b) {
       BoardView v{int(c), int(b), {}};
       bool ok = true;
       for (const auto& p : truth.points) {
-        const Eigen::Vector3d xc =
-            truth.cameras[c].world_to_camera * (truth.boards[b].board_to_world * p + truth.boards[b].t) +
-            truth.cameras[c].t;
+        const Eigen::Vector3d xc = truth.cameras[c].world_to_camera *
+                                       (truth.boards[b].board_to_world * p + truth.boards[b].t) +
+                                   truth.cameras[c].t;
         if (xc.z() < 0.5) {
           ok = false;
           break;
@@ -251,10 +249,11 @@ TEST(RigCalibration, SmallStudioRig) {
     EXPECT_LT(c.rms_px, 0.3) << ti::calibration::camera_name(c.cluster, c.role);
   EXPECT_GE(result.floor_points, 6);
   const auto d = ti::calibration::compare_rigs(result.rig, truth);
-  std::printf("6-cluster rig: rms %.3f px; centres within %.2f mm, orientations within %.3f deg "
-              "(after alignment %.2f mm, %.3f deg), focal lengths within %.3f %%\n",
-              result.rms_px, d.max_centre_mm, d.max_angle_deg, d.max_aligned_centre_mm,
-              d.max_aligned_angle_deg, d.max_focal_percent);
+  std::printf(
+      "6-cluster rig: rms %.3f px; centres within %.2f mm, orientations within %.3f deg "
+      "(after alignment %.2f mm, %.3f deg), focal lengths within %.3f %%\n",
+      result.rms_px, d.max_centre_mm, d.max_angle_deg, d.max_aligned_centre_mm,
+      d.max_aligned_angle_deg, d.max_focal_percent);
   // Measured: 3.7 mm, 0.38 deg, 0.17 % (the twelve-cluster rig from the default capture: 1 mm,
   // 0.08 deg). A corner put in the wrong order, a wrong derivative or a wrong world frame gives
   // centimetres and degrees.

@@ -68,12 +68,12 @@ inline double joint_error_m(const std::vector<Eigen::Vector3d>& a,
 // links in the truth's order: joint errors compare them link by link). `corrupt(frame, cloud)`,
 // when set, may spoil a frame's cloud before tracking; when it returns true the frame is left out
 // of the error figures. `on_frame` sees every result.
-inline TrackingSummary run_tracking(
-    skeleton::ArticulatedTracker& tracker, const FrameSource& source, int frames, double fps,
-    double t0_s, const std::function<bool(int, core::PointCloud&)>& corrupt = {},
-    const std::function<void(int, const skeleton::TrackResult&, const TrackingFrame&)>& on_frame =
-        {},
-    const core::Pose* start = nullptr) {
+inline TrackingSummary run_tracking(skeleton::ArticulatedTracker& tracker,
+                                    const FrameSource& source, int frames, double fps, double t0_s,
+                                    const std::function<bool(int, core::PointCloud&)>& corrupt = {},
+                                    const std::function<void(int, const skeleton::TrackResult&,
+                                                             const TrackingFrame&)>& on_frame = {},
+                                    const core::Pose* start = nullptr) {
   TrackingSummary s;
   std::vector<double> sub, cor, hie, glo, tot, pas, pts, fit;
   for (int i = 0; i < frames; ++i) {

@@ -13,9 +13,12 @@
 #include "common/body_frame.h"
 #include "common/cylinder_body.h"
 #include "common/gst_helpers.h"
+#include "common/tracking_sources.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/skeleton_meta.h"
+#include "studio/calibration_pose.h"
+#include "studio/surface_samples.h"
 
 namespace {
 
@@ -188,13 +191,71 @@ TEST(SkelEnc, HonoursForceKeyUnitFromBothSides) {
   gst_harness_teardown(h);
 }
 
-TEST(SkelEnc, WithoutSkeletonIsAnError) {
+// Without files or pose meta: frames are dropped, with a message saying why, until the performer
+// stands in a calibration pose; then the first frame out is a key frame numbered as the input's.
+TEST(SkelEnc, WithoutSkeletonWaitsForTheCalibrationPose) {
   GstHarness* h = encoder("");
   GstBus* bus = gst_bus_new();
   gst_element_set_bus(h->element, bus);
-  const ti::test::CylinderBody body;
-  EXPECT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(body.rest())), GST_FLOW_ERROR);
-  EXPECT_NE(ti::test::bus_error(bus).find("No skeleton"), std::string::npos);
+  const ti::test::CylinderBody body;  // a few cylinders: no person
+  for (int k = 0; k < 2; ++k) {
+    GstBuffer* in = ti::gst::cloud_to_buffer(body.rest());
+    GST_BUFFER_PTS(in) = GstClockTime(k) * GST_SECOND;  // a message a second
+    EXPECT_EQ(gst_harness_push(h, in), GST_FLOW_OK);
+  }
+  EXPECT_EQ(gst_harness_try_pull(h), nullptr);
+  int waiting = 0;
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT)) {
+    const GstStructure* st = gst_message_get_structure(m);
+    if (gst_structure_has_name(st, "ti-skelenc-waiting")) {
+      ++waiting;
+      EXPECT_NE(
+          std::string(gst_structure_get_string(st, "reason")).find("waiting for the performer"),
+          std::string::npos);
+    }
+    gst_message_unref(m);
+  }
+  EXPECT_EQ(waiting, 2);
+  // The studio's performer in its T-pose.
+  ti::studio::StudioSettings settings;
+  settings.start_pose = ti::studio::CalibrationPose::kT;
+  const auto performer = ti::test::make_performer(settings);
+  GstBuffer* in = ti::gst::cloud_to_buffer(
+      ti::studio::sample_surface(performer->body(), performer->pose(0.5), 40000, 1));
+  GST_BUFFER_PTS(in) = 2 * GST_SECOND;
+  ASSERT_EQ(gst_harness_push(h, in), GST_FLOW_OK);
+  GstBuffer* out = gst_harness_pull(h);
+  ASSERT_NE(out, nullptr);
+  EXPECT_FALSE(GST_BUFFER_FLAG_IS_SET(out, GST_BUFFER_FLAG_DELTA_UNIT));
+  EXPECT_EQ(GST_BUFFER_OFFSET(out), 2u);  // frames 0 and 1 were dropped
+  gst_buffer_unref(out);
+  EXPECT_TRUE(ti::test::bus_error(bus).empty());
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+// start=calibration-pose with only a T-pose accepted: an A-pose is refused, and it says so.
+TEST(SkelEnc, CalibrationPoseOnlyTheOneAskedFor) {
+  GstHarness* h = encoder("start=calibration-pose calibration-pose=t-pose");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  ti::studio::StudioSettings settings;
+  settings.start_pose = ti::studio::CalibrationPose::kA;
+  const auto performer = ti::test::make_performer(settings);
+  EXPECT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(ti::studio::sample_surface(
+                                    performer->body(), performer->pose(0.5), 40000, 1))),
+            GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_try_pull(h), nullptr);
+  bool said = false;
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT)) {
+    const GstStructure* st = gst_message_get_structure(m);
+    if (gst_structure_has_name(st, "ti-skelenc-waiting"))
+      said = std::string(gst_structure_get_string(st, "reason")).find("not a T-pose") !=
+             std::string::npos;
+    gst_message_unref(m);
+  }
+  EXPECT_TRUE(said);
   gst_element_set_bus(h->element, nullptr);
   gst_object_unref(bus);
   gst_harness_teardown(h);
