@@ -156,6 +156,10 @@ endif
 test('studio-tiles', find_program('pipelines/studio_tiles.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
+test('board-capture', find_program('pipelines/board_capture.sh'),
+  args: [meson.project_source_root(), ti_calibrate.full_path()],
+  env: test_env, suite: 'pipelines', depends: [gstteleimmersion, ti_calibrate], timeout: 300)
+
 test('studio-views', find_program('pipelines/studio_views.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
