@@ -538,8 +538,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   GstBuffer* buf = gst_buffer_new();
   try {
     ti::studio::StudioFrame f =
-        st.board ? st.studio->render_board(performance_s, pts, *st.board)
-        : !empty ? st.studio->render(performance_s, pts, to_output(st.settings.output))
+        !empty && st.board ? st.studio->render_board(performance_s, pts, *st.board)
+        : !empty           ? st.studio->render(performance_s, pts, to_output(st.settings.output))
         : st.settings.output == TI_STUDIO_OUTPUT_RGBD ? st.studio->render_empty_truth(t_s)
                                                       : st.studio->render_empty(t_s, pts);
     std::vector<const cv::Mat*> planes;
