@@ -11,7 +11,10 @@
  * #tiskeltrack:initial-pose (JSON files, docs/skeleton-file.md; the skeleton may also be a BVH
  * file's hierarchy) or, when those are not set,
  * from the first buffer's TiPoseMeta (tistudiosrc's true pose, carried through titrinocular and
- * tifuse). Without either the element fails with an error saying so.
+ * tifuse), or, when there is neither (a real rig) or #tiskeltrack:start is `calibration-pose`,
+ * from the performer standing in a T-pose or an A-pose (#tiskeltrack:calibration-pose;
+ * docs/tracking.md): until the skeleton measured from the cloud fits, frames are dropped and a
+ * `ti-skeltrack-waiting` message (`reason`, `frames` dropped so far) says why, once a second.
  *
  * With #tiskeltrack:post-messages, every frame posts an element message "ti-skeleton" with the
  * fields timestamp (guint64, running time), state (string: tracking, lost, recovered),
@@ -48,6 +51,8 @@
 #include "gst/skeleton_source.h"
 #include "param_flags.h"
 #include "skeleton/tracker.h"
+#include "ti-enums.h"
+#include "tiskeletonenums.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_skel_track_debug);
 #define GST_CAT_DEFAULT ti_skel_track_debug
@@ -72,6 +77,8 @@ enum {
   PROP_PREDICT,
   PROP_LIMB_SEARCH,
   PROP_RADII,
+  PROP_START,
+  PROP_CALIBRATION_POSE,
   PROP_SEGMENTATION,
   PROP_POST_MESSAGES,
   PROP_STATS,
@@ -84,6 +91,8 @@ struct Settings {
   bool predict = kDefaults.predict;
   bool limb_search = kDefaults.limb_search;
   int radii = kRadiiAuto;
+  TiStartMode start = TI_START_AUTO;
+  TiCalibrationPose calibration_pose = TI_CALIBRATION_POSE_ANY;
   bool segmentation = true;
   bool post_messages = false;
 };
@@ -103,6 +112,8 @@ struct State {
   std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;
   std::vector<ti::core::Camera> views;  // of the input caps (tifuse's), for the free-space term
   guint64 frames = 0;
+  guint64 waited = 0;              // frames dropped waiting for the calibration pose
+  double last_wait_post_s = -1e9;  // stream time of the last waiting message
 };
 
 struct Impl {
@@ -177,22 +188,49 @@ static gboolean ti_skel_track_set_caps(GstBaseTransform* trans, GstCaps* incaps,
   return TRUE;
 }
 
-// Builds the tracker on the first frame: the skeleton and pose from the files, or the buffer's
-// TiPoseMeta.
-static bool initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuffer* buf,
-                       const ti::core::PointCloud& cloud, double t_s) {
+enum class Start { kReady, kWaiting, kError };
+
+// Builds the tracker on the first frame: the skeleton and pose from the files, the buffer's
+// TiPoseMeta, or the performer's calibration pose (kWaiting while it is not seen).
+static Start initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuffer* buf,
+                        const ti::core::PointCloud& cloud, double t_s) {
   ti::skeleton::TrackerOptions options;
   options.voxel_m = s.voxel_m;
   options.global_iterations = s.iterations;
   options.predict = s.predict;
   options.limb_search = s.limb_search;
-  ti::gst::FirstPose first;
+  ti::gst::StartAttempt attempt;
   try {
-    first = ti::gst::first_pose(st.files, buf);
+    attempt = ti::gst::try_first_pose(st.files, buf, cloud,
+                                      s.start == TI_START_CALIBRATION_POSE
+                                          ? ti::gst::StartMode::kCalibrationPose
+                                          : ti::gst::StartMode::kAuto,
+                                      ti::skeleton::StartPose(s.calibration_pose));
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, STREAM, FAILED, ("%s", e.what()), (nullptr));
-    return false;
+    return Start::kError;
   }
+  if (!attempt.first) {
+    ++st.waited;
+    if (t_s - st.last_wait_post_s >= 1.0 || t_s < st.last_wait_post_s) {
+      st.last_wait_post_s = t_s;
+      GST_INFO_OBJECT(self, "%s", attempt.reason.c_str());
+      gst_element_post_message(
+          GST_ELEMENT(self),
+          gst_message_new_element(GST_OBJECT(self),
+                                  gst_structure_new("ti-skeltrack-waiting", "reason", G_TYPE_STRING,
+                                                    attempt.reason.c_str(), "frames", G_TYPE_UINT64,
+                                                    st.waited, nullptr)));
+    }
+    return Start::kWaiting;
+  }
+  ti::gst::FirstPose& first = *attempt.first;
+  if (first.measured)
+    GST_INFO_OBJECT(self,
+                    "the performer in the %s after %" G_GUINT64_FORMAT
+                    " frames: %.2f m tall, facing %.0f degrees, %.0f %% of the points explained",
+                    ti::skeleton::start_pose_name(attempt.fit.seen), st.waited,
+                    attempt.fit.height_m, attempt.fit.heading_deg, 100 * attempt.fit.explained);
   st.tracker = ti::gst::start_tracker(first, cloud, t_s, options, ti::gst::RadiiSource(s.radii),
                                       st.files.bvh, st.views);
   st.skeleton = first.skeleton;
@@ -202,7 +240,7 @@ static bool initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuffe
                       1e3 * link.radius_m);
   GST_INFO_OBJECT(self, "tracking %d links; model of %zu points from %zu", st.skeleton->size(),
                   st.tracker->model().points, cloud.size());
-  return true;
+  return Start::kReady;
 }
 
 static void post_fit(TiSkelTrack* self, const ti::gst::SkeletonFit& fit, GstClockTime running) {
@@ -249,8 +287,14 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
   auto state = ti::skeleton::TrackState::kTracking;  // the first frame defines the pose
   try {
     if (!st.tracker) {
-      if (!initialise(self, st, s, buf, cloud, t_s))
-        return GST_FLOW_ERROR;
+      switch (initialise(self, st, s, buf, cloud, t_s)) {
+        case Start::kError:
+          return GST_FLOW_ERROR;
+        case Start::kWaiting:
+          return GST_BASE_TRANSFORM_FLOW_DROPPED;
+        case Start::kReady:
+          break;
+      }
       const ti::core::Pose& pose = st.tracker->pose();
       fit.pose = pose;
       fit.link_transforms = ti::core::forward_kinematics(*st.skeleton, pose);
@@ -335,6 +379,12 @@ static void ti_skel_track_set_property(GObject* object, guint id, const GValue* 
     case PROP_RADII:
       s.radii = g_value_get_enum(value);
       break;
+    case PROP_START:
+      s.start = TiStartMode(g_value_get_enum(value));
+      break;
+    case PROP_CALIBRATION_POSE:
+      s.calibration_pose = TiCalibrationPose(g_value_get_enum(value));
+      break;
     case PROP_SEGMENTATION:
       s.segmentation = g_value_get_boolean(value);
       break;
@@ -374,6 +424,12 @@ static void ti_skel_track_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_RADII:
       g_value_set_enum(value, s.radii);
+      break;
+    case PROP_START:
+      g_value_set_enum(value, s.start);
+      break;
+    case PROP_CALIBRATION_POSE:
+      g_value_set_enum(value, s.calibration_pose);
       break;
     case PROP_SEGMENTATION:
       g_value_set_boolean(value, s.segmentation);
@@ -472,6 +528,20 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
                         "first frame's cloud in the initial pose (docs/tracking.md); auto "
                         "measures them for a BVH skeleton, which has none",
                         ti_skel_track_radii_get_type(), kRadiiAuto, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_START,
+      g_param_spec_enum("start", "Start",
+                        "Where the first pose comes from: auto (the skeleton and initial-pose "
+                        "files, else the first buffer's pose meta, else the performer's "
+                        "calibration pose), calibration-pose (the files, else the calibration "
+                        "pose; pose metas are not looked at: a real rig)",
+                        TI_TYPE_START_MODE, TI_START_AUTO, ready_only));
+  g_object_class_install_property(
+      gobject_class, PROP_CALIBRATION_POSE,
+      g_param_spec_enum("calibration-pose", "Calibration pose",
+                        "The pose the performer starts in when the skeleton is measured from the "
+                        "cloud: any (a T-pose or an A-pose), t-pose, a-pose (docs/tracking.md)",
+                        TI_TYPE_CALIBRATION_POSE, TI_CALIBRATION_POSE_ANY, ready_only));
   g_object_class_install_property(
       gobject_class, PROP_SEGMENTATION,
       g_param_spec_boolean("segmentation", "Segmentation",

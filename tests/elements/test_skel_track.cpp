@@ -8,14 +8,17 @@
 
 #include "common/gst_helpers.h"
 #include "common/shared_data.h"
+#include "common/tracking_sources.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
 #include "skeleton/skeleton_file.h"
+#include "studio/calibration_pose.h"
 #include "studio/performer_skeleton.h"
 #include "studio/studio_rig.h"
+#include "studio/surface_samples.h"
 
 namespace {
 
@@ -215,20 +218,41 @@ TEST(SkelTrack, APoseFileWithoutASkeletonFileIsRefused) {
   EXPECT_NE(e.find("needs its skeleton file"), std::string::npos) << e;
 }
 
-// Clouds without a pose meta and no files: an error that says what to set.
-TEST(SkelTrack, NoSkeletonIsAnErrorSayingWhatToSet) {
+// Clouds without a pose meta and no files: dropped, with a message a second saying why, until
+// the performer stands in a calibration pose; then the cloud passes with the measured skeleton.
+TEST(SkelTrack, WithoutSkeletonWaitsForTheCalibrationPose) {
   GstHarness* h = gst_harness_new("tiskeltrack");
   GstBus* bus = gst_bus_new();
   gst_element_set_bus(h->element, bus);
   gst_harness_set_src_caps_str(h, "application/x-ti-cloud");
   ti::core::PointCloud cloud;
   cloud.push_back({0, 1, 0}, {1, 2, 3});
-  GstBuffer* b = ti::gst::cloud_to_buffer(cloud);
-  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
-  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+  EXPECT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_try_pull(h), nullptr);
+  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT);
   ASSERT_TRUE(m);
-  const std::string text = ti::test::error_text(m);
-  EXPECT_NE(text.find("initial-pose"), std::string::npos) << text;
+  const GstStructure* st = gst_message_get_structure(m);
+  ASSERT_TRUE(gst_structure_has_name(st, "ti-skeltrack-waiting"));
+  EXPECT_NE(std::string(gst_structure_get_string(st, "reason")).find("nobody in view"),
+            std::string::npos);
+  gst_message_unref(m);
+  EXPECT_EQ(gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR), nullptr);
+
+  ti::studio::StudioSettings settings;
+  settings.start_pose = ti::studio::CalibrationPose::kA;
+  const auto performer = ti::test::make_performer(settings);
+  GstBuffer* in = ti::gst::cloud_to_buffer(
+      ti::studio::sample_surface(performer->body(), performer->pose(0.5), 40000, 2));
+  GST_BUFFER_PTS(in) = GST_SECOND;
+  ASSERT_EQ(gst_harness_push(h, in), GST_FLOW_OK);
+  GstBuffer* out = gst_harness_pull(h);
+  ASSERT_NE(out, nullptr);
+  const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(out);
+  ASSERT_NE(fit, nullptr);
+  EXPECT_EQ(fit->skeleton->size(), 17);
+  EXPECT_EQ(fit->state, "tracking");
+  gst_buffer_unref(out);
+  gst_element_set_bus(h->element, nullptr);
   gst_object_unref(bus);
   gst_harness_teardown(h);
 }
