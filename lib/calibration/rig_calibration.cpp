@@ -290,6 +290,10 @@ RigCalibration calibrate_rig(const std::vector<CameraViews>& cams, const Calibra
     for (double sx : {-1.0, 1.0})
       floor_points.push_back(b.board_to_world * Eigen::Vector3d(sx * edge_x, edge_y, 0) + b.t);
   }
+  if (floor_points.size() < 4)
+    throw core::Error(
+        "the views of the board standing on the floor were all left out as not "
+        "explained by the rest: capture the floor frames again (docs/calibration.md)");
   Eigen::Vector3d floor_centre = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& q : floor_points)
     floor_centre += q;
