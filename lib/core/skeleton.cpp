@@ -7,6 +7,17 @@
 
 namespace ti::core {
 
+Link make_link(std::string name, int parent, const Eigen::Vector3d& joint_rest_m,
+               const Eigen::Vector3d& tip_rest_m, double radius_m) {
+  Link l;
+  l.name = std::move(name);
+  l.parent = parent;
+  l.joint_rest_m = joint_rest_m;
+  l.tip_rest_m = tip_rest_m;
+  l.radius_m = radius_m;
+  return l;
+}
+
 int Skeleton::find(std::string_view name) const {
   for (int i = 0; i < size(); ++i)
     if (links[i].name == name)

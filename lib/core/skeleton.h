@@ -39,6 +39,10 @@ struct Link {
   friend bool operator==(const Link&, const Link&) = default;
 };
 
+// A link from its parts (rest positions in world coordinates).
+Link make_link(std::string name, int parent, const Eigen::Vector3d& joint_rest_m,
+               const Eigen::Vector3d& tip_rest_m, double radius_m);
+
 struct Skeleton {
   std::vector<Link> links;
 

@@ -93,6 +93,34 @@ StartAttempt try_first_pose(const SkeletonFiles& files, GstBuffer* buffer,
   return a;
 }
 
+std::optional<FirstPose> first_pose_or_wait(GstElement* element, const char* message_name,
+                                            StartWait& wait, const SkeletonFiles& files,
+                                            GstBuffer* buffer, const core::PointCloud& cloud,
+                                            double t_s, StartMode mode,
+                                            skeleton::StartPose expect) {
+  StartAttempt a = try_first_pose(files, buffer, cloud, mode, expect);
+  if (!a.first) {
+    ++wait.waited;
+    if (t_s - wait.last_post_s >= 1.0 || t_s < wait.last_post_s) {
+      wait.last_post_s = t_s;
+      GST_INFO_OBJECT(element, "%s", a.reason.c_str());
+      gst_element_post_message(
+          element, gst_message_new_element(
+                       GST_OBJECT(element),
+                       gst_structure_new(message_name, "reason", G_TYPE_STRING, a.reason.c_str(),
+                                         "frames", G_TYPE_UINT64, wait.waited, nullptr)));
+    }
+    return std::nullopt;
+  }
+  if (a.first->measured)
+    GST_INFO_OBJECT(element,
+                    "the performer in the %s after %" G_GUINT64_FORMAT
+                    " frames: %.2f m tall, facing %.0f degrees, %.0f %% of the points explained",
+                    skeleton::start_pose_name(a.fit.seen), wait.waited, a.fit.height_m,
+                    a.fit.heading_deg, 100 * a.fit.explained);
+  return a.first;
+}
+
 std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
     FirstPose& first, const core::PointCloud& cloud, double t_s, skeleton::TrackerOptions options,
     RadiiSource radii, bool bvh, const std::vector<core::Camera>& views) {

@@ -39,7 +39,7 @@ struct FirstPose {
 
 // auto: the files, else the pose meta, else the calibration pose; calibration-pose: the files,
 // else the calibration pose (the pose meta is not looked at: the studio used as a real rig).
-enum class StartMode { kAuto, kCalibrationPose };
+enum class StartMode { kAuto, kCalibrationPose };  // TiStartMode's values (the plugins)
 
 struct StartAttempt {
   std::optional<FirstPose> first;  // nullopt: not yet
@@ -65,6 +65,22 @@ enum class RadiiSource { kAuto, kSkeleton, kMeasure };
 // for a BVH skeleton, which has none), with the cameras that saw the clouds (`views`, from the
 // caps: parse_cloud_views; none without them) for its free-space term. `first.skeleton` becomes
 // the tracker's (with the measured radii). Throws core::Error.
+// A skeleton element's wait for its first pose: frames dropped so far, and the stream time of the
+// last waiting message.
+struct StartWait {
+  guint64 waited = 0;
+  double last_post_s = -1e9;
+};
+
+// try_first_pose() for a skeleton element (tiskeltrack, tiskelenc). While there is no first pose
+// it counts the frame as dropped and, at most once a second of stream time, posts an element
+// message `message_name` (fields `reason`, `frames`) on `element`; once there is one measured
+// from the calibration pose, it logs what was found. Throws core::Error as try_first_pose().
+std::optional<FirstPose> first_pose_or_wait(GstElement* element, const char* message_name,
+                                            StartWait& wait, const SkeletonFiles& files,
+                                            GstBuffer* buffer, const core::PointCloud& cloud,
+                                            double t_s, StartMode mode, skeleton::StartPose expect);
+
 std::unique_ptr<skeleton::ArticulatedTracker> start_tracker(
     FirstPose& first, const core::PointCloud& cloud, double t_s, skeleton::TrackerOptions options,
     RadiiSource radii, bool bvh, const std::vector<core::Camera>& views = {});

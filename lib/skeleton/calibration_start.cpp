@@ -61,17 +61,6 @@ Eigen::Vector3d axis_through(const std::vector<Eigen::Vector3d>& points,
   return d.dot(mean) < 0 ? Eigen::Vector3d(-d) : d;
 }
 
-core::Link make_link(const char* name, int parent, const Eigen::Vector3d& joint,
-                     const Eigen::Vector3d& tip, double radius) {
-  core::Link l;
-  l.name = name;
-  l.parent = parent;
-  l.joint_rest_m = joint;
-  l.tip_rest_m = tip;
-  l.radius_m = radius;
-  return l;
-}
-
 std::string format(const char* fmt, auto... args) {
   char buf[256];
   std::snprintf(buf, sizeof buf, fmt, args...);
@@ -239,6 +228,7 @@ CalibrationStart fit_calibration_pose(const core::PointCloud& cloud,
     }
 
   // 4. The skeleton in the measured posture (canonical frame), and its first pose.
+  using core::make_link;
   core::Skeleton& s = out.skeleton;
   using V = Eigen::Vector3d;
   s.links.push_back(make_link("pelvis", -1, V(0, kPelvis * h, 0), V(0, kSpine * h, 0), 0.085 * h));

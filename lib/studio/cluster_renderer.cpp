@@ -27,6 +27,19 @@ inline float gauss_from(std::uint32_t bits) {
   return float(s - 510) * (1.0f / 147.8f);
 }
 
+// The normalised (undistorted, z = 1) image coordinates of `pixels` of `cam`, all at once.
+std::vector<cv::Point2f> normalised_points(const core::Camera& cam,
+                                           const std::vector<cv::Point2f>& pixels) {
+  const cv::Matx33d k(cam.intrinsics.fx, 0, cam.intrinsics.cx, 0, cam.intrinsics.fy,
+                      cam.intrinsics.cy, 0, 0, 1);
+  const auto d = cam.distortion.coefficients();
+  std::vector<cv::Point2f> normalised;
+  cv::undistortPoints(pixels, normalised, k, std::vector<double>(d.begin(), d.end()), cv::noArray(),
+                      cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
+  return normalised;
+}
+
 }  // namespace
 
 LitBody light_body(const BodyMesh& body, const PosedBody& posed, const Lighting& lighting) {
@@ -57,13 +70,7 @@ ClusterRenderer::ClusterRenderer(const core::Cluster& cluster, Lighting lighting
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)
         pixels.emplace_back(float(x), float(y));
-    const cv::Matx33d k(cam.intrinsics.fx, 0, cam.intrinsics.cx, 0, cam.intrinsics.fy,
-                        cam.intrinsics.cy, 0, 0, 1);
-    const auto d = cam.distortion.coefficients();
-    std::vector<cv::Point2f> normalised;
-    cv::undistortPoints(
-        pixels, normalised, k, std::vector<double>(d.begin(), d.end()), cv::noArray(),
-        cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
+    const std::vector<cv::Point2f> normalised = normalised_points(cam, pixels);
     s.background_rgb.resize(pixels.size());
     s.background_gray.resize(pixels.size());
     s.vignette.resize(pixels.size());
@@ -121,13 +128,7 @@ void ClusterRenderer::draw_board(CameraState& s, const BoardScene& scene, float 
     for (int y = 0; y <= h; ++y)
       for (int x = 0; x <= w; ++x)
         corners.emplace_back(float(x) - 0.5f, float(y) - 0.5f);
-    const cv::Matx33d k(cam.intrinsics.fx, 0, cam.intrinsics.cx, 0, cam.intrinsics.fy,
-                        cam.intrinsics.cy, 0, 0, 1);
-    const auto d = cam.distortion.coefficients();
-    std::vector<cv::Point2f> normalised;
-    cv::undistortPoints(
-        corners, normalised, k, std::vector<double>(d.begin(), d.end()), cv::noArray(),
-        cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
+    const std::vector<cv::Point2f> normalised = normalised_points(cam, corners);
     const Eigen::Matrix3f r = cam.extrinsics.rotation.cast<float>();
     s.corner_rays.resize(normalised.size());
     for (std::size_t i = 0; i < normalised.size(); ++i)

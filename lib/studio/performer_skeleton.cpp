@@ -4,30 +4,17 @@
 
 namespace ti::studio {
 
-namespace {
-
-core::Link link(const char* name, int parent, Eigen::Vector3d joint, Eigen::Vector3d tip,
-                double radius) {
-  core::Link l;
-  l.name = name;
-  l.parent = parent;
-  l.joint_rest_m = joint;
-  l.tip_rest_m = tip;
-  l.radius_m = radius;
-  return l;
-}
-
-}  // namespace
+using core::make_link;
 
 core::Skeleton performer_skeleton() {
   using V = Eigen::Vector3d;
   core::Skeleton s;
   auto& L = s.links;
-  L.push_back(link("pelvis", -1, V(0, 0.95, 0), V(0, 1.05, 0), 0.15));
-  L.push_back(link("spine", 0, V(0, 1.05, 0), V(0, 1.22, 0), 0.13));
-  L.push_back(link("chest", 1, V(0, 1.22, 0), V(0, 1.45, 0), 0.15));
-  L.push_back(link("neck", 2, V(0, 1.45, 0), V(0, 1.55, 0), 0.055));
-  L.push_back(link("head", 3, V(0, 1.55, 0), V(0, 1.74, 0), 0.10));
+  L.push_back(make_link("pelvis", -1, V(0, 0.95, 0), V(0, 1.05, 0), 0.15));
+  L.push_back(make_link("spine", 0, V(0, 1.05, 0), V(0, 1.22, 0), 0.13));
+  L.push_back(make_link("chest", 1, V(0, 1.22, 0), V(0, 1.45, 0), 0.15));
+  L.push_back(make_link("neck", 2, V(0, 1.45, 0), V(0, 1.55, 0), 0.055));
+  L.push_back(make_link("head", 3, V(0, 1.55, 0), V(0, 1.74, 0), 0.10));
   const double c = std::sqrt(0.5);
   for (int side = 0; side < 2; ++side) {
     const double sx = side == 0 ? 1.0 : -1.0;  // left is +x
@@ -39,9 +26,9 @@ core::Skeleton performer_skeleton() {
     const V elbow = shoulder + 0.29 * dir;
     const V wrist = elbow + 0.26 * dir;
     const int ua_index = s.size();
-    L.push_back(link(ua, 2, shoulder, elbow, 0.048));
-    L.push_back(link(fa, ua_index, elbow, wrist, 0.040));
-    L.push_back(link(ha, ua_index + 1, wrist, wrist + 0.18 * dir, 0.035));
+    L.push_back(make_link(ua, 2, shoulder, elbow, 0.048));
+    L.push_back(make_link(fa, ua_index, elbow, wrist, 0.040));
+    L.push_back(make_link(ha, ua_index + 1, wrist, wrist + 0.18 * dir, 0.035));
   }
   for (int side = 0; side < 2; ++side) {
     const double sx = side == 0 ? 1.0 : -1.0;
@@ -52,9 +39,9 @@ core::Skeleton performer_skeleton() {
     const V knee(sx * 0.09, 0.49, 0);
     const V ankle(sx * 0.09, 0.08, 0);
     const int th_index = s.size();
-    L.push_back(link(th, 0, hip, knee, 0.08));
-    L.push_back(link(sh, th_index, knee, ankle, 0.055));
-    L.push_back(link(ft, th_index + 1, ankle, V(sx * 0.09, 0.035, 0.16), 0.04));
+    L.push_back(make_link(th, 0, hip, knee, 0.08));
+    L.push_back(make_link(sh, th_index, knee, ankle, 0.055));
+    L.push_back(make_link(ft, th_index + 1, ankle, V(sx * 0.09, 0.035, 0.16), 0.04));
   }
   return s;
 }

@@ -139,8 +139,7 @@ struct State {
   std::shared_ptr<const ti::core::Skeleton> skeleton;  // the meta's the encoder was made for
   std::vector<std::uint8_t> frame;
   guint64 frames = 0, since_key = 0;
-  guint64 waited = 0;              // frames dropped waiting for the calibration pose
-  double last_wait_post_s = -1e9;  // stream time of the last waiting message
+  ti::gst::StartWait wait;  // for the calibration pose
   // A force-key-unit request waiting for the next frame.
   bool key_requested = false, all_headers = false;
   guint key_count = 0;
@@ -298,41 +297,21 @@ static PoseOutcome frame_pose(TiSkelEnc* self, State& st, const Settings& s, Gst
     return PoseOutcome::kPose;
   }
   if (!st.tracker) {
-    ti::gst::StartAttempt attempt;
+    std::optional<ti::gst::FirstPose> start;
     try {
-      attempt = ti::gst::try_first_pose(st.files, buf, cloud,
-                                        s.start == TI_START_CALIBRATION_POSE
-                                            ? ti::gst::StartMode::kCalibrationPose
-                                            : ti::gst::StartMode::kAuto,
-                                        ti::skeleton::StartPose(s.calibration_pose));
+      start = ti::gst::first_pose_or_wait(GST_ELEMENT(self), "ti-skelenc-waiting", st.wait,
+                                          st.files, buf, cloud, t_s, ti::gst::StartMode(s.start),
+                                          ti::skeleton::StartPose(s.calibration_pose));
     } catch (const std::exception& e) {
       GST_ELEMENT_ERROR(self, STREAM, FAILED, ("%s", e.what()),
                         ("no TiSkeletonMeta on the buffer either (tiskeltrack upstream)"));
       return PoseOutcome::kError;
     }
-    if (!attempt.first) {
-      ++st.waited;
-      if (t_s - st.last_wait_post_s >= 1.0 || t_s < st.last_wait_post_s) {
-        st.last_wait_post_s = t_s;
-        GST_INFO_OBJECT(self, "%s", attempt.reason.c_str());
-        gst_element_post_message(
-            GST_ELEMENT(self),
-            gst_message_new_element(
-                GST_OBJECT(self), gst_structure_new("ti-skelenc-waiting", "reason", G_TYPE_STRING,
-                                                    attempt.reason.c_str(), "frames", G_TYPE_UINT64,
-                                                    st.waited, nullptr)));
-      }
+    if (!start)
       return PoseOutcome::kWaiting;
-    }
-    ti::gst::FirstPose& first = *attempt.first;
+    ti::gst::FirstPose& first = *start;
     st.tracker = ti::gst::start_tracker(first, cloud, t_s, {}, ti::gst::RadiiSource::kAuto,
                                         st.files.bvh, st.views);
-    if (first.measured)
-      GST_INFO_OBJECT(self,
-                      "the performer in the %s after %" G_GUINT64_FORMAT
-                      " frames: %.2f m tall, facing %.0f degrees, %.0f %% of the points explained",
-                      ti::skeleton::start_pose_name(attempt.fit.seen), st.waited,
-                      attempt.fit.height_m, attempt.fit.heading_deg, 100 * attempt.fit.explained);
     GST_INFO_OBJECT(self, "tracking %d links myself", first.skeleton->size());
     pose = first.pose;
     skeleton = first.skeleton;
@@ -421,8 +400,8 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
     if (!st.encoder) {
       st.encoder = std::make_unique<ti::codec::SkelEncoder>(
           skeleton ? *skeleton : st.tracker->skeleton(), options);
-      if (st.frames == 0 && st.waited > 0)  // frame numbers count the input's frames
-        st.encoder->set_next_frame_number(std::uint32_t(st.waited));
+      if (st.frames == 0 && st.wait.waited > 0)  // frame numbers count the input's frames
+        st.encoder->set_next_frame_number(std::uint32_t(st.wait.waited));
       if (skeleton)
         st.skeleton = skeleton;
     } else {

@@ -112,8 +112,7 @@ struct State {
   std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;
   std::vector<ti::core::Camera> views;  // of the input caps (tifuse's), for the free-space term
   guint64 frames = 0;
-  guint64 waited = 0;              // frames dropped waiting for the calibration pose
-  double last_wait_post_s = -1e9;  // stream time of the last waiting message
+  ti::gst::StartWait wait;  // for the calibration pose
 };
 
 struct Impl {
@@ -199,38 +198,18 @@ static Start initialise(TiSkelTrack* self, State& st, const Settings& s, GstBuff
   options.global_iterations = s.iterations;
   options.predict = s.predict;
   options.limb_search = s.limb_search;
-  ti::gst::StartAttempt attempt;
+  std::optional<ti::gst::FirstPose> start;
   try {
-    attempt = ti::gst::try_first_pose(st.files, buf, cloud,
-                                      s.start == TI_START_CALIBRATION_POSE
-                                          ? ti::gst::StartMode::kCalibrationPose
-                                          : ti::gst::StartMode::kAuto,
-                                      ti::skeleton::StartPose(s.calibration_pose));
+    start = ti::gst::first_pose_or_wait(GST_ELEMENT(self), "ti-skeltrack-waiting", st.wait,
+                                        st.files, buf, cloud, t_s, ti::gst::StartMode(s.start),
+                                        ti::skeleton::StartPose(s.calibration_pose));
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, STREAM, FAILED, ("%s", e.what()), (nullptr));
     return Start::kError;
   }
-  if (!attempt.first) {
-    ++st.waited;
-    if (t_s - st.last_wait_post_s >= 1.0 || t_s < st.last_wait_post_s) {
-      st.last_wait_post_s = t_s;
-      GST_INFO_OBJECT(self, "%s", attempt.reason.c_str());
-      gst_element_post_message(
-          GST_ELEMENT(self),
-          gst_message_new_element(GST_OBJECT(self),
-                                  gst_structure_new("ti-skeltrack-waiting", "reason", G_TYPE_STRING,
-                                                    attempt.reason.c_str(), "frames", G_TYPE_UINT64,
-                                                    st.waited, nullptr)));
-    }
+  if (!start)
     return Start::kWaiting;
-  }
-  ti::gst::FirstPose& first = *attempt.first;
-  if (first.measured)
-    GST_INFO_OBJECT(self,
-                    "the performer in the %s after %" G_GUINT64_FORMAT
-                    " frames: %.2f m tall, facing %.0f degrees, %.0f %% of the points explained",
-                    ti::skeleton::start_pose_name(attempt.fit.seen), st.waited,
-                    attempt.fit.height_m, attempt.fit.heading_deg, 100 * attempt.fit.explained);
+  ti::gst::FirstPose& first = *start;
   st.tracker = ti::gst::start_tracker(first, cloud, t_s, options, ti::gst::RadiiSource(s.radii),
                                       st.files.bvh, st.views);
   st.skeleton = first.skeleton;

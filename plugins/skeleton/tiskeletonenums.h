@@ -6,13 +6,13 @@
 
 G_BEGIN_DECLS
 
-// start: where the first pose comes from (ti::gst::StartMode)
+// start: where the first pose comes from (the values of ti::gst::StartMode)
 typedef enum {
   TI_START_AUTO,             /*< nick=auto >*/
   TI_START_CALIBRATION_POSE, /*< nick=calibration-pose >*/
 } TiStartMode;
 
-// calibration-pose: the pose the performer starts in (ti::skeleton::StartPose)
+// calibration-pose: the pose the performer starts in (the values of ti::skeleton::StartPose)
 typedef enum {
   TI_CALIBRATION_POSE_ANY, /*< nick=any >*/
   TI_CALIBRATION_POSE_T,   /*< nick=t-pose >*/
