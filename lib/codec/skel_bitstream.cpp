@@ -23,14 +23,6 @@ std::uint32_t crc32_of(std::span<const std::uint8_t> bytes) {
   return std::uint32_t(crc);
 }
 
-std::int32_t predict(std::int32_t previous, const std::int32_t* before, std::uint8_t mode) {
-  if (mode == 1 && before) {
-    const std::int64_t p = 2 * std::int64_t(previous) - *before;
-    return std::int32_t(std::clamp<std::int64_t>(p, INT32_MIN / 2, INT32_MAX / 2));
-  }
-  return previous;
-}
-
 // The first link beyond kMaxCoordinate, or nullptr.
 const core::Link* far_link(const core::Skeleton& skeleton) {
   for (const core::Link& l : skeleton.links)
@@ -47,8 +39,37 @@ std::string too_far(const core::Link& l) {
 
 }  // namespace
 
+namespace {
+
+void check_crc(std::span<const std::uint8_t> frame, ByteReader& r) {
+  const std::size_t end = frame.size() - kSkelTrailerBytes;
+  ByteReader t(frame.subspan(end), "tiskel frame");
+  if (t.u32("crc") != crc32_of(frame.first(end)))
+    r.fail("CRC mismatch (corrupt frame)");
+}
+
+}  // namespace
+
 SkelFrameHeader parse_frame_header(std::span<const std::uint8_t> frame) {
   ByteReader r(frame, "tiskel frame");
+  SkelFrameHeader h;
+  if (!frame.empty() && frame[0] == kSkelDeltaTag) {
+    // A delta frame: tag, frame number (16 bits), body (at least the residual level), CRC.
+    constexpr std::size_t least = kSkelDeltaHeaderBytes + 1 + kSkelTrailerBytes;
+    if (frame.size() < least)
+      r.fail("truncated (" + std::to_string(frame.size()) + " bytes, a delta frame has at least " +
+             std::to_string(least) + ")");
+    r.u8("tag");
+    h.type = SkelFrameType::kDelta;
+    h.frame_number = r.u16("frame number");
+    h.header_bytes = kSkelDeltaHeaderBytes;
+    h.body_bytes = frame.size() - kSkelDeltaHeaderBytes - kSkelTrailerBytes;
+    check_crc(frame, r);
+    return h;
+  }
+  if (!frame.empty() && frame[0] >= 0xd0 && frame[0] < 0xe0)
+    r.fail("a delta frame of version " + std::to_string(frame[0] - 0xd0) +
+           " is not supported (this decoder reads " + std::to_string(kSkelVersion) + ")");
   if (frame.size() < kSkelHeaderBytes + kSkelTrailerBytes)
     r.fail("truncated (" + std::to_string(frame.size()) + " bytes, a frame has at least " +
            std::to_string(kSkelHeaderBytes + kSkelTrailerBytes) + ")");
@@ -59,10 +80,10 @@ SkelFrameHeader parse_frame_header(std::span<const std::uint8_t> frame) {
   if (version != kSkelVersion)
     r.fail("version " + std::to_string(version) + " is not supported (this decoder reads " +
            std::to_string(kSkelVersion) + ")");
-  SkelFrameHeader h;
   const std::uint8_t type = r.u8("type");
-  if (type > 2)
-    r.fail("unknown frame type " + std::to_string(type));
+  if (type != std::uint8_t(SkelFrameType::kKey) && type != std::uint8_t(SkelFrameType::kConfig))
+    r.fail("unknown frame type " + std::to_string(type) +
+           (type == 1 ? " (delta frames have their own header)" : ""));
   h.type = SkelFrameType(type);
   const std::uint16_t flags = r.u16("flags");
   if (flags != 0)
@@ -73,20 +94,24 @@ SkelFrameHeader parse_frame_header(std::span<const std::uint8_t> frame) {
     r.fail("the header says " + std::to_string(h.body_bytes) + " body bytes, the frame has " +
            std::to_string(frame.size() - kSkelHeaderBytes - kSkelTrailerBytes) +
            " (truncated or joined frames)");
-  const std::size_t end = frame.size() - kSkelTrailerBytes;
-  ByteReader t(frame.subspan(end), "tiskel frame");
-  if (t.u32("crc") != crc32_of(frame.first(end)))
-    r.fail("CRC mismatch (corrupt frame)");
+  check_crc(frame, r);
   return h;
 }
 
 std::span<const std::uint8_t> frame_body(std::span<const std::uint8_t> frame) {
-  return frame.subspan(kSkelHeaderBytes, frame.size() - kSkelHeaderBytes - kSkelTrailerBytes);
+  const std::size_t header =
+      !frame.empty() && frame[0] == kSkelDeltaTag ? kSkelDeltaHeaderBytes : kSkelHeaderBytes;
+  return frame.subspan(header, frame.size() - header - kSkelTrailerBytes);
 }
 
 void begin_frame(std::vector<std::uint8_t>& out, SkelFrameType type, std::uint32_t frame_number) {
   out.clear();
   ByteWriter w(out);
+  if (type == SkelFrameType::kDelta) {
+    w.u8(kSkelDeltaTag);
+    w.u16(std::uint16_t(frame_number));
+    return;
+  }
   for (const std::uint8_t b : kSkelMagic)
     w.u8(b);
   w.u8(kSkelVersion);
@@ -97,11 +122,14 @@ void begin_frame(std::vector<std::uint8_t>& out, SkelFrameType type, std::uint32
 }
 
 void end_frame(std::vector<std::uint8_t>& out) {
-  if (out.size() < kSkelHeaderBytes || out.size() - kSkelHeaderBytes > kSkelMaxFrameBytes)
+  const bool delta = !out.empty() && out[0] == kSkelDeltaTag;
+  const std::size_t header = delta ? kSkelDeltaHeaderBytes : kSkelHeaderBytes;
+  if (out.size() < header || out.size() - header > kSkelMaxFrameBytes)
     throw core::Error("tiskel frame: " + std::to_string(out.size()) +
                       " bytes is more than a frame may hold");
   ByteWriter w(out);
-  w.patch_u32(12, std::uint32_t(out.size() - kSkelHeaderBytes));
+  if (!delta)
+    w.patch_u32(12, std::uint32_t(out.size() - kSkelHeaderBytes));
   w.u32(crc32_of(out));
 }
 
@@ -163,34 +191,6 @@ QuantisedPose read_pose(ByteReader& r, int links) {
   for (auto& rot : q.rotations)
     for (auto& v : rot)
       v = r.i16("rotation");
-  return q;
-}
-
-void write_pose_delta(ByteWriter& w, const QuantisedPose& pose, const QuantisedPose& previous,
-                      const QuantisedPose* before, std::uint8_t mode) {
-  for (std::size_t k = 0; k < 3; ++k)
-    w.svarint(pose.root[k] - predict(previous.root[k], before ? &before->root[k] : nullptr, mode));
-  for (std::size_t l = 0; l < pose.rotations.size(); ++l)
-    for (std::size_t k = 0; k < 4; ++k)
-      w.svarint(pose.rotations[l][k] - predict(previous.rotations[l][k],
-                                               before ? &before->rotations[l][k] : nullptr, mode));
-}
-
-QuantisedPose read_pose_delta(ByteReader& r, const QuantisedPose& previous,
-                              const QuantisedPose* before, std::uint8_t mode) {
-  QuantisedPose q = previous;
-  for (std::size_t k = 0; k < 3; ++k)
-    q.root[k] = std::int32_t(std::int64_t(r.svarint("root position")) +
-                             predict(previous.root[k], before ? &before->root[k] : nullptr, mode));
-  for (std::size_t l = 0; l < q.rotations.size(); ++l)
-    for (std::size_t k = 0; k < 4; ++k) {
-      const std::int64_t v =
-          std::int64_t(r.svarint("rotation")) +
-          predict(previous.rotations[l][k], before ? &before->rotations[l][k] : nullptr, mode);
-      if (v < -kRotationScale - 1 || v > kRotationScale + 1)
-        r.fail("a rotation component is out of range (corrupt pose)");
-      q.rotations[l][k] = std::int32_t(v);
-    }
   return q;
 }
 
@@ -275,6 +275,214 @@ core::Skeleton read_config_frame(std::span<const std::uint8_t> frame) {
   if (r.remaining() != 0)
     r.fail(std::to_string(r.remaining()) + " bytes left after the skeleton");
   return skeleton;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Delta poses
+
+namespace {
+
+constexpr std::int64_t kRotationLimit = 16384;        // a component's bound
+constexpr std::int64_t kPredictionLimit = 1ll << 30;  // the root's predictions are clamped here
+constexpr std::int64_t kRootLimit = 1100000000;       // a decoded root beyond: corrupt
+constexpr int kMaxRotationStep = 512;
+
+std::int64_t predict(std::int64_t previous, std::int64_t before, int predictor,
+                     std::int64_t limit) {
+  // By the last value, or extrapolated by half or all of the last change (rounded down).
+  const std::int64_t p = previous + (((previous - before) * predictor) >> 1);
+  return std::clamp(p, -limit, limit);
+}
+
+// d / s rounded to the nearest, halves away from zero (s >= 1).
+std::int64_t round_div(std::int64_t d, std::int64_t s) {
+  return d >= 0 ? (d + s / 2) / s : -((-d + s / 2) / s);
+}
+
+int best_predictor(const PoseCoder::Link& link) {
+  int best = 0;
+  for (int p = 1; p < 3; ++p)
+    if (link.cost[std::size_t(p)] < link.cost[std::size_t(best)])
+      best = p;
+  return best;
+}
+
+// After a pose: how far each predictor was from it (the decoder knows the same).
+template <std::size_t N>
+void update_costs(PoseCoder::Link& link, const std::array<std::int32_t, N>& previous,
+                  const std::array<std::int32_t, N>& before, const std::array<std::int32_t, N>& now,
+                  std::int64_t limit) {
+  for (int p = 0; p < 3; ++p) {
+    std::int64_t e = 0;
+    for (std::size_t k = 0; k < N; ++k)
+      e += std::abs(now[k] - predict(previous[k], before[k], p, limit));
+    std::uint32_t& c = link.cost[std::size_t(p)];
+    c = c - (c >> 2) + std::uint32_t(std::min<std::int64_t>(e, 1 << 16));
+  }
+}
+
+// How far a turn of link l moves the body it carries itself: the farthest of its tip and its
+// children's joints from its joint, plus its radius.
+std::vector<double> reaches(const core::Skeleton& skeleton) {
+  std::vector<double> reach(skeleton.links.size(), 0);
+  for (std::size_t l = 0; l < reach.size(); ++l) {
+    const core::Link& link = skeleton.links[l];
+    reach[l] = (link.tip_rest_m - link.joint_rest_m).norm();
+  }
+  for (const core::Link& c : skeleton.links)
+    if (c.parent >= 0) {
+      const core::Link& p = skeleton.links[std::size_t(c.parent)];
+      double& r = reach[std::size_t(c.parent)];
+      r = std::max(r, (c.joint_rest_m - p.joint_rest_m).norm());
+    }
+  for (std::size_t l = 0; l < reach.size(); ++l)
+    reach[l] += skeleton.links[l].radius_m;
+  return reach;
+}
+
+// The pose with global rotations, quantised.
+QuantisedPose global_pose(const core::Skeleton& skeleton, const core::Pose& pose) {
+  core::Pose g = pose;
+  g.local_rotations = core::global_rotations(skeleton, pose);
+  return quantise_pose(g);
+}
+
+struct EncodingCoder {
+  BinaryEncoder& e;
+  int bit(int b, AdaptiveBit& c) {
+    e.encode(b, c);
+    return b;
+  }
+  std::int32_t value(std::int32_t v, SignedContext& c) {
+    encode_signed(e, v, c);
+    return v;
+  }
+};
+
+struct DecodingCoder {
+  BinaryDecoder& d;
+  const ByteReader& r;
+  int bit(int, AdaptiveBit& c) { return d.decode(c); }
+  std::int32_t value(std::int32_t, SignedContext& c) {
+    std::int32_t v = 0;
+    if (!decode_signed(d, v, c))
+      r.fail("a pose difference is out of range (corrupt pose)");
+    return v;
+  }
+};
+
+}  // namespace
+
+void PoseCoder::reset(const core::Skeleton& skeleton, const QuantisedPose& pose,
+                      int tolerance_units) {
+  skeleton_ = skeleton;
+  tolerance_ = std::max(1, tolerance_units);
+  const std::vector<double> reach = reaches(skeleton);
+  steps_.resize(reach.size());
+  for (std::size_t l = 0; l < reach.size(); ++l) {
+    const double s = reach[l] > 0 ? kRotationScale * tolerance_ * kPositionStep / reach[l] : 1;
+    steps_[l] = int(std::clamp<double>(std::floor(s), 1, kMaxRotationStep));
+  }
+  previous_ = global_pose(skeleton, dequantise_pose(pose));
+  before_ = previous_;
+  poses_ = 1;
+  links_.assign(1 + reach.size(), Link{});
+}
+
+core::Pose PoseCoder::pose() const {
+  core::Pose p = dequantise_pose(previous_);
+  p.local_rotations = core::local_from_global(skeleton_, p.local_rotations);
+  return p;
+}
+
+template <class Coder>
+void PoseCoder::code(Coder& coder, const QuantisedPose* target, const ByteReader* r) {
+  QuantisedPose now = previous_;
+  const bool two = poses_ >= 2;
+  {
+    Link& root = links_[0];
+    const int p = two ? best_predictor(root) : 0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::int64_t pred = predict(previous_.root[k], before_.root[k], p, kPredictionLimit);
+      const std::int64_t d = target ? round_div(target->root[k] - pred, tolerance_) : 0;
+      const std::int64_t v =
+          pred + std::int64_t(coder.value(std::int32_t(d), root.values[k])) * tolerance_;
+      if (r && std::abs(v) > kRootLimit)
+        r->fail("the root position is out of range (corrupt pose)");
+      now.root[k] = std::int32_t(v);
+    }
+    if (two)
+      update_costs(root, previous_.root, before_.root, now.root, kPredictionLimit);
+  }
+  for (std::size_t l = 0; l < previous_.rotations.size(); ++l) {
+    Link& link = links_[1 + l];
+    const std::int64_t step = steps_[l];
+    const int p = two ? best_predictor(link) : 0;
+    std::array<std::int64_t, 4> pred{};
+    for (std::size_t k = 0; k < 4; ++k)
+      pred[k] = predict(previous_.rotations[l][k], before_.rotations[l][k], p, kRotationLimit);
+    // The target, as the one of q and -q nearer the prediction, and its largest component.
+    std::array<std::int64_t, 4> t{};
+    int dropped = link.dropped;
+    if (target) {
+      std::int64_t dot = 0;
+      for (std::size_t k = 0; k < 4; ++k)
+        dot += pred[k] * target->rotations[l][k];
+      for (std::size_t k = 0; k < 4; ++k)
+        t[k] = dot < 0 ? -target->rotations[l][k] : target->rotations[l][k];
+      dropped = 0;
+      for (int k = 1; k < 4; ++k)
+        if (std::abs(t[std::size_t(k)]) > std::abs(t[std::size_t(dropped)]))
+          dropped = k;
+    }
+    if (coder.bit(dropped != link.dropped, link.changed_index)) {
+      const int high = coder.bit(dropped >> 1, link.index[0]);
+      dropped = 2 * high + coder.bit(dropped & 1, link.index[std::size_t(1 + high)]);
+    }
+    link.dropped = dropped;
+    std::array<std::int32_t, 4>& q = now.rotations[l];
+    std::int64_t squares = 0;
+    std::size_t slot = 0;
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (int(k) == dropped)
+        continue;
+      const std::int64_t d = target ? round_div(t[k] - pred[k], step) : 0;
+      const std::int64_t v =
+          pred[k] + std::int64_t(coder.value(std::int32_t(d), link.values[slot++])) * step;
+      q[k] = std::int32_t(std::clamp(v, -kRotationLimit, kRotationLimit));
+      squares += std::int64_t(q[k]) * q[k];
+    }
+    const std::size_t dk = std::size_t(dropped);
+    const int negative = coder.bit(target ? t[dk] < 0 : 0, link.sign[pred[dk] < 0]);
+    const double rest = double(std::int64_t(kRotationScale * kRotationScale) - squares);
+    const std::int32_t magnitude = std::int32_t(std::lround(std::sqrt(std::max(0.0, rest))));
+    q[dk] = negative ? -magnitude : magnitude;
+    if (two)
+      update_costs(link, previous_.rotations[l], before_.rotations[l], q, kRotationLimit);
+  }
+  before_ = previous_;
+  previous_ = now;
+  ++poses_;
+}
+
+core::Pose PoseCoder::encode(const core::Pose& target, std::vector<std::uint8_t>& out) {
+  if (target.local_rotations.size() != previous_.rotations.size())
+    throw core::Error("tiskel: a pose of " + std::to_string(target.local_rotations.size()) +
+                      " rotations for a skeleton of " + std::to_string(previous_.rotations.size()) +
+                      " links");
+  const QuantisedPose global = global_pose(skeleton_, target);
+  BinaryEncoder e(out);
+  EncodingCoder c{e};
+  code(c, &global, nullptr);
+  e.finish();
+  return pose();
+}
+
+core::Pose PoseCoder::decode(std::span<const std::uint8_t> section, const ByteReader& r) {
+  BinaryDecoder d(section);
+  DecodingCoder c{d, r};
+  code(c, nullptr, &r);
+  return pose();
 }
 
 }  // namespace ti::codec

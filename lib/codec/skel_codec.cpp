@@ -235,6 +235,11 @@ inline std::size_t cell_of(const SkelModel& m, std::size_t l, float h, float the
 }
 
 // The key frames' radius step in kRadiusStep units.
+// The delta poses' tolerance, in kPositionStep.
+int pose_tolerance_units(const SkelEncoderOptions& o) {
+  return int(std::clamp<long>(std::lround(o.pose_tolerance_mm * 1e-3 / kPositionStep), 1, 255));
+}
+
 int model_step_units(const SkelEncoderOptions& o) {
   return int(std::lround(o.model_depth_step_mm * 1e-3 / kRadiusStep));
 }
@@ -289,6 +294,8 @@ void check_encoder_options(const SkelEncoderOptions& o) {
     bad("dead zone " + std::to_string(o.dead_zone) + " steps is not in 0..4");
   if (!(o.nearest_reach_m >= 0 && o.nearest_reach_m <= 1))
     bad("the nearest-link reach must be in 0..1 m");
+  if (!(o.pose_tolerance_mm >= 0.1 && o.pose_tolerance_mm <= 25.5))
+    bad("pose tolerance " + std::to_string(o.pose_tolerance_mm) + " mm is not in 0.1..25.5");
   if (o.png.level < 0 || o.png.level > 9)
     bad("PNG level " + std::to_string(o.png.level) + " is not in 0..9");
 }
@@ -329,7 +336,7 @@ struct SkelEncoder::Scratch {
   // and the points that weigh in them.
   std::vector<float> filter_r, filter_rgb, filter_w;
   LevelCache levels;
-  std::vector<std::uint8_t> image8, rgb, bits, section, best, trial;
+  std::vector<std::uint8_t> image8, rgb, bits, section, pose_section;
 };
 
 SkelEncoder::SkelEncoder(const core::Skeleton& skeleton, const SkelEncoderOptions& options)
@@ -565,12 +572,15 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
                       " links");
   SkelEncodeStats stats;
   stats.input_points = cloud.size();
-  const QuantisedPose quantised = quantise_pose(pose);
-  pose_ = quantised;
-  const core::Pose decoded = dequantise_pose(pose_);
-  const std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(*skeleton_, decoded);
   if (!model_)
     key = true;
+  // A delta frame's pose is the one the decoder rebuilds from the coded differences: the points
+  // are moved with it.
+  scratch_->pose_section.clear();
+  if (key)
+    pose_ = quantise_pose(pose);
+  std::vector<Eigen::Isometry3d> transforms = core::forward_kinematics(
+      *skeleton_, key ? dequantise_pose(pose_) : poses_.encode(pose, scratch_->pose_section));
   // A motion-only delta frame needs nothing of the cloud.
   const bool motion_only = !key && options_.residual_level == 0;
   const double assign_start = core::thread_cpu_ms();
@@ -585,6 +595,12 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
       if (l >= 0 && model_->shapes[std::size_t(l)].empty() &&
           ++gridless[std::size_t(l)] >= kRefreshPoints)
         key = true;
+    if (key) {
+      // A key frame after all: the exact pose (the pose coder starts again from it).
+      pose_ = quantise_pose(pose);
+      transforms = core::forward_kinematics(*skeleton_, dequantise_pose(pose_));
+      assign(cloud, transforms, stats);
+    }
   }
   stats.key = key;
   stats.frame_number = next_frame_;
@@ -607,9 +623,6 @@ void SkelEncoder::encode(const core::PointCloud& cloud, const core::Pose& pose, 
     throw;
   }
   ++next_frame_;
-  before_ = previous_;
-  previous_ = pose_;
-  poses_since_key_ = key ? 1 : poses_since_key_ + 1;
   stats.bytes = out.size();
   stats.model_cells = model_->cells;
   stats.cpu_ms = core::thread_cpu_ms() - start_ms;
@@ -699,6 +712,8 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
   write_skeleton(w, skel);
   std::size_t mark = w.size();
   write_pose(w, pose_);
+  const int tolerance = pose_tolerance_units(options_);
+  w.u8(std::uint8_t(tolerance));
   stats.pose_bytes = w.size() - mark;
   for (std::size_t l = 0; l < links; ++l) {
     const GridShape& g = m.shapes[l];
@@ -736,6 +751,7 @@ void SkelEncoder::encode_key(const core::PointCloud& cloud, std::vector<std::uin
   end_frame(out);
   finish_model(m);
   model_ = std::move(m);
+  poses_.reset(skel, pose_, tolerance);
   s.levels.clear();
 }
 
@@ -746,28 +762,14 @@ void SkelEncoder::encode_delta(std::vector<std::uint8_t>& out, SkelEncodeStats& 
   stats.residual_level = level;
   begin_frame(out, SkelFrameType::kDelta, next_frame_);
   ByteWriter w(out);
-  w.u32(m.key_frame);
-  // The pose: the prediction mode that costs fewer bytes.
-  std::uint8_t mode = 0;
-  s.best.clear();
-  {
-    ByteWriter b(s.best);
-    write_pose_delta(b, pose_, previous_, nullptr, 0);
-  }
-  if (poses_since_key_ >= 2) {
-    s.trial.clear();
-    ByteWriter t(s.trial);
-    write_pose_delta(t, pose_, previous_, &before_, 1);
-    if (s.trial.size() < s.best.size()) {
-      mode = 1;
-      s.best.swap(s.trial);
-    }
-  }
-  const std::size_t mark = w.size();
-  w.u8(mode);
-  w.bytes(s.best);
-  stats.pose_bytes = w.size() - mark;
+  // The level, then the pose (coded by encode()): to the end of a motion-only frame, else
+  // after its size.
   w.u8(std::uint8_t(level));
+  const std::size_t mark = w.size();
+  if (level > 0)
+    w.varint(std::uint32_t(s.pose_section.size()));
+  w.bytes(s.pose_section);
+  stats.pose_bytes = w.size() - mark;
   if (level > 0 && m.atlas.pixels() > 0) {
     const int occupancy_level = std::min(options_.occupancy_level, level);
     // On noisy input a step below half the noise would code the noise that smoothing leaves.
@@ -887,7 +889,6 @@ SkelDecoder::~SkelDecoder() = default;
 void SkelDecoder::reset() {
   model_.reset();
   chain_ok_ = false;
-  poses_since_key_ = 0;
   scratch_->levels.clear();
 }
 
@@ -901,24 +902,27 @@ SkelDecodeStatus SkelDecoder::decode(std::span<const std::uint8_t> frame, SkelDe
     return SkelDecodeStatus::kConfig;
   }
   ByteReader r(frame_body(frame), "tiskel frame " + std::to_string(header.frame_number));
+  // A delta frame has the low 16 bits of its number: it must follow the last frame.
   if (header.type == SkelFrameType::kDelta &&
-      (!model_ || !chain_ok_ || header.frame_number != last_frame_ + 1))
+      (!model_ || !chain_ok_ || header.frame_number != ((last_frame_ + 1) & 0xffffu)))
     return SkelDecodeStatus::kNeedKeyFrame;
+  const std::uint32_t number =
+      header.type == SkelFrameType::kDelta ? last_frame_ + 1 : header.frame_number;
   const double start_ms = core::thread_cpu_ms();
   try {
     // A key frame that fails ends the old model's deltas too; a delta that fails breaks the
     // chain of poses.
     if (header.type == SkelFrameType::kDelta)
-      decode_delta(r, header.frame_number, out);
+      decode_delta(r, number, out);
     else
-      decode_key(r, header.frame_number, out);
+      decode_key(r, number, out);
   } catch (...) {
     chain_ok_ = false;
     throw;
   }
-  last_frame_ = header.frame_number;
+  last_frame_ = number;
   chain_ok_ = true;
-  out.frame_number = header.frame_number;
+  out.frame_number = number;
   out.cpu_ms = core::thread_cpu_ms() - start_ms;
   out.read_ms = out.cpu_ms - out.state_ms - out.reconstruct_ms;
   return SkelDecodeStatus::kDecoded;
@@ -928,6 +932,9 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   const auto skeleton = std::make_shared<const core::Skeleton>(read_skeleton(r));
   const int links = skeleton->size();
   const QuantisedPose pose = read_pose(r, links);
+  const int tolerance = r.u8("pose tolerance");
+  if (tolerance < 1)
+    r.fail("the pose tolerance is 0");
   SkelModel m;
   m.skeleton = skeleton;
   m.key_frame = frame_number;
@@ -994,8 +1001,7 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
   finish_model(m);
   model_ = std::move(m);
   scratch_->levels.clear();
-  previous_ = pose;
-  poses_since_key_ = 1;
+  poses_.reset(*skeleton, pose, tolerance);
   out.key = true;
   out.residual_level = 0;
   out.skeleton = skeleton;
@@ -1008,18 +1014,11 @@ void SkelDecoder::decode_key(ByteReader& r, std::uint32_t frame_number, SkelDeco
 void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& out) {
   Scratch& s = *scratch_;
   SkelModel& m = *model_;
-  const std::uint32_t key = r.u32("key frame number");
-  if (key != m.key_frame)
-    r.fail("the frame refers to key frame " + std::to_string(key) + ", the model is key frame " +
-           std::to_string(m.key_frame));
-  const std::uint8_t mode = r.u8("pose prediction");
-  if (mode > 1 || (mode == 1 && poses_since_key_ < 2))
-    r.fail("pose prediction mode " + std::to_string(mode) + " is not possible here");
-  const QuantisedPose pose =
-      read_pose_delta(r, previous_, poses_since_key_ >= 2 ? &before_ : nullptr, mode);
   const int level = r.u8("residual level");
   if (level > 100)
     r.fail("residual level " + std::to_string(level) + " is not in 0..100");
+  core::Pose pose = poses_.decode(
+      level == 0 ? r.bytes(r.remaining(), "pose") : r.bytes(r.varint("pose size"), "pose"), r);
   const std::size_t pixels = m.atlas.pixels();
   int step_units = 0, occupancy_level = 0;
   std::vector<std::uint8_t> now;
@@ -1060,13 +1059,10 @@ void SkelDecoder::decode_delta(ByteReader& r, std::uint32_t, SkelDecodedFrame& o
     apply_occupancy(m, s.levels.get(m, occupancy_level), std::move(now));
     apply_residuals(m, *lm, s.radius_residual, s.colour_residual, step_units);
   }
-  before_ = previous_;
-  previous_ = pose;
-  ++poses_since_key_;
   out.key = false;
   out.residual_level = level;
   out.skeleton = m.skeleton;
-  out.pose = dequantise_pose(pose);
+  out.pose = std::move(pose);
   out.link_transforms = core::forward_kinematics(*m.skeleton, out.pose);
   out.state_ms = core::thread_cpu_ms() - state_start;
   reconstruct(out.link_transforms, out.cloud, out.reconstruct_ms);

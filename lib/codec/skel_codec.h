@@ -74,6 +74,9 @@ struct SkelEncoderOptions {
   double residual_memory = 8;       // 0..1000 points; 0: each frame's own
   double noisy_step = 0.5;          // 0..2
   double depth_step_mm = 4.0;       // step of the radius residuals, 0.1..25.5
+  // Delta frames' poses: each link's rotation is quantised so that it moves the farthest point
+  // of the body it carries by about this much (and the root position in steps of it).
+  double pose_tolerance_mm = 0.5;  // 0.1..25.5
   // A radius residual is shrunk towards 0 by this many steps before rounding (0..4): changes
   // within the input's own noise cost nothing.
   double dead_zone = 1.0;
@@ -172,8 +175,8 @@ class SkelEncoder {
   std::shared_ptr<const core::Skeleton> skeleton_;  // coordinates rounded to float32
   std::optional<SkelModel> model_;
   std::uint32_t next_frame_ = 0;
-  QuantisedPose pose_, previous_, before_;
-  int poses_since_key_ = 0;  // previous_ / before_ valid when >= 1 / >= 2
+  QuantisedPose pose_;  // of the last key frame
+  PoseCoder poses_;
   JpegCoder jpeg_;
   float noise_m_ = 0;  // the last key frame's input noise
   std::unique_ptr<Scratch> scratch_;
@@ -241,8 +244,7 @@ class SkelDecoder {
   std::optional<SkelModel> model_;
   bool chain_ok_ = false;  // the next delta frame may follow
   std::uint32_t last_frame_ = 0;
-  QuantisedPose previous_, before_;
-  int poses_since_key_ = 0;
+  PoseCoder poses_;
   JpegCoder jpeg_;
   std::unique_ptr<Scratch> scratch_;
 };

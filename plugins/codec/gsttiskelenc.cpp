@@ -114,6 +114,7 @@ enum {
   PROP_RESIDUAL_MEMORY,
   PROP_NOISY_STEP,
   PROP_OCCUPANCY_LEVEL,
+  PROP_POSE_TOLERANCE,
 };
 
 struct Settings {
@@ -501,6 +502,9 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
     case PROP_OCCUPANCY_LEVEL:
       s.options.occupancy_level = g_value_get_int(value);
       break;
+    case PROP_POSE_TOLERANCE:
+      s.options.pose_tolerance_mm = g_value_get_double(value);
+      break;
     case PROP_KEY_FRAME_INTERVAL:
       s.key_interval = g_value_get_uint(value);
       break;
@@ -575,6 +579,9 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_OCCUPANCY_LEVEL:
       g_value_set_int(value, s.options.occupancy_level);
+      break;
+    case PROP_POSE_TOLERANCE:
+      g_value_set_double(value, s.options.pose_tolerance_mm);
       break;
     case PROP_KEY_FRAME_INTERVAL:
       g_value_set_uint(value, s.key_interval);
@@ -730,6 +737,13 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
                        "Share of the model grid's cells, percent, whose blocks say where a delta "
                        "frame shows surface (at most residual-level)",
                        1, 100, kDefaults.occupancy_level, playing));
+  g_object_class_install_property(
+      gobject_class, PROP_POSE_TOLERANCE,
+      g_param_spec_double("pose-tolerance", "Pose tolerance",
+                          "How far a delta frame's coded pose may move the body from the "
+                          "tracked one, millimetres (each link's rotation and the root position "
+                          "are quantised to it); from the next key frame",
+                          0.1, 25.5, kDefaults.pose_tolerance_mm, playing));
   gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
   g_object_class_install_property(
       gobject_class, PROP_UNEXPLAINED,

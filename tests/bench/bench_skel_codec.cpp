@@ -87,6 +87,8 @@ int main(int argc, char** argv) {
       o.encoder.jpeg_quality = std::atoi(argv[++i]);
     else if (a == "--depth-step" && v)
       o.encoder.depth_step_mm = std::atof(argv[++i]);
+    else if (a == "--pose-tolerance" && v)
+      o.encoder.pose_tolerance_mm = std::atof(argv[++i]);
     else if (a == "--dead-zone" && v)
       o.encoder.dead_zone = std::atof(argv[++i]);
     else if (a == "--occupancy-level" && v)
@@ -127,7 +129,8 @@ int main(int argc, char** argv) {
           stderr,
           "usage: bench_skel_codec [--input body|truth|stereo] [--motion FILE.bvh] "
           "[--frames N] [--start S] [--levels 0,25,50,100] [--pose tracked|true] "
-          "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--dead-zone STEPS] "
+          "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--pose-tolerance MM] "
+          "[--dead-zone STEPS] "
           "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
           "[--model-radius-quality Q] [--model-quality Q] [--model-closing N] [--smoothing CELLS] "
           "[--noise-threshold MM] [--noisy-step F] [--memory POINTS] "
@@ -191,7 +194,7 @@ int main(int argc, char** argv) {
                 o.motion.empty() ? "tai-chi form" : o.motion.c_str(), o.frames, o.start_s,
                 o.true_pose ? "true" : "tracked");
     if (!o.true_pose)
-      std::printf(" (mean joint error %.1f mm, tracking %.2f ms)", joint_error * 1e3,
+      std::printf(" (mean joint error %.2f mm, tracking %.2f ms)", joint_error * 1e3,
                   median(poses.track_ms));
     std::printf("; the input against the person: %.2f dB (foreground %.2f), %.1f / %.1f mm",
                 input_fidelity.fidelity_psnr_db.mean,
@@ -213,7 +216,7 @@ int main(int argc, char** argv) {
       double key_bytes = 0, delta_bytes = 0, all_bytes = 0, raw = 0, raw_delta = 0, out_points = 0,
              in_points = 0;
       int deltas = 0;
-      double occ = 0, dep = 0, col = 0, pose_b = 0;
+      double occ = 0, dep = 0, col = 0, pose_b = 0, decoded_joint_error = 0;
       ti::metrics::QualitySummary key_quality;
       std::vector<double> enc_ms, dec_ms;
       for (int i = 0; i < o.frames; ++i) {
@@ -246,6 +249,9 @@ int main(int argc, char** argv) {
               st.depth_bytes, st.colour_bytes, st.model_cells, st.model_noise_mm);
           continue;
         }
+        decoded_joint_error += ti::test::joint_error_m(
+            ti::core::joint_positions(*decoded.skeleton, decoded.link_transforms),
+            f.truth.joint_positions_m);
         occ += double(st.occupancy_bytes);
         dep += double(st.depth_bytes);
         col += double(st.colour_bytes);
@@ -271,10 +277,10 @@ int main(int argc, char** argv) {
           median(dec_ms));
       if (deltas)
         std::fprintf(stderr,
-                     "level %d: delta frames' pose %.0f, occupancy %.0f, depth %.0f, colour %.0f "
-                     "bytes; key frames %.2f dB\n",
+                     "level %d: delta frames' pose %.1f, occupancy %.0f, depth %.0f, colour %.0f "
+                     "bytes; key frames %.2f dB; decoded joints %.2f mm from the true ones\n",
                      level, pose_b / deltas, occ / deltas, dep / deltas, col / deltas,
-                     key_quality.psnr_db.mean);
+                     key_quality.psnr_db.mean, 1e3 * decoded_joint_error / deltas);
       std::fflush(stdout);
     }
   } catch (const std::exception& e) {

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 #include <vector>
 
+#include "codec/binary_coder.h"
 #include "codec/byte_io.h"
 #include "codec/image_coding.h"
 #include "codec/link_grid.h"
@@ -317,18 +319,125 @@ TEST(PoseCoding, QuantisesFinelyAndDeltasRoundTrip) {
     EXPECT_LT(
         back.local_rotations[std::size_t(l)].angularDistance(a.local_rotations[std::size_t(l)]),
         3e-4);
-  const QuantisedPose q0 = quantise_pose(random_pose(5)), q1 = quantise_pose(random_pose(5)),
-                      q2 = quantise_pose(random_pose(5));
-  for (const std::uint8_t mode : {std::uint8_t(0), std::uint8_t(1)}) {
-    Bytes b;
-    ByteWriter w(b);
-    write_pose_delta(w, q2, q1, &q0, mode);
-    ByteReader r(b, "test");
-    EXPECT_EQ(read_pose_delta(r, q1, &q0, mode), q2);
-  }
   ti::core::Pose bad = a;
   bad.root_position_m.x() = NAN;
   EXPECT_THROW(quantise_pose(bad), Error);
+}
+
+// Delta poses: a random walk with velocity, coded and decoded by two PoseCoders. The decoder
+// rebuilds exactly what the encoder says, within the tolerance of the exact pose, in few bits.
+TEST(PoseCoding, DeltaPosesRoundTripWithinTheTolerance) {
+  const CylinderBody body;
+  const int links = body.skeleton.size();
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0, 1);
+  ti::core::Pose pose;
+  pose.root_position_m = {0.1, 1.0, -0.2};
+  pose.local_rotations.assign(std::size_t(links), Eigen::Quaterniond::Identity());
+  std::vector<Eigen::Vector3d> velocity(std::size_t(links), Eigen::Vector3d::Zero());
+  const int tolerance = 5;  // 0.5 mm
+  PoseCoder enc, dec;
+  enc.reset(body.skeleton, quantise_pose(pose), tolerance);
+  dec.reset(body.skeleton, quantise_pose(pose), tolerance);
+  std::size_t bytes = 0;
+  for (int f = 0; f < 200; ++f) {
+    pose.root_position_m +=
+        Eigen::Vector3d(0.01, 0, 0.005) + 0.002 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    for (int l = 0; l < links; ++l) {
+      Eigen::Vector3d& v = velocity[std::size_t(l)];
+      v = 0.9 * v + 0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      // A whole turn now and then: w changes sign and the largest component changes.
+      const Eigen::Vector3d step = l == 0 ? Eigen::Vector3d(0, 0.3, 0) : v;
+      pose.local_rotations[std::size_t(l)] =
+          (pose.local_rotations[std::size_t(l)] *
+           Eigen::Quaterniond(Eigen::AngleAxisd(step.norm(), step.normalized())))
+              .normalized();
+    }
+    Bytes section;
+    const ti::core::Pose back = enc.encode(pose, section);
+    bytes += section.size();
+    ByteReader r(section, "test");
+    const ti::core::Pose decoded = dec.decode(section, r);
+    ASSERT_EQ(decoded.root_position_m, back.root_position_m) << f;
+    for (int l = 0; l < links; ++l)
+      ASSERT_EQ(decoded.local_rotations[std::size_t(l)].coeffs(),
+                back.local_rotations[std::size_t(l)].coeffs())
+          << f << " " << l;
+    EXPECT_LE((back.root_position_m - pose.root_position_m).cwiseAbs().maxCoeff(),
+              (0.5 * tolerance + 0.5) * kPositionStep + 1e-12);
+    // Each global rotation within about a step (each component within half a step, the left-out
+    // one near): a local one within its own and its parent's.
+    const auto want = ti::core::global_rotations(body.skeleton, pose);
+    const auto got = ti::core::global_rotations(body.skeleton, back);
+    for (int l = 0; l < links; ++l)
+      EXPECT_LT(got[std::size_t(l)].angularDistance(want[std::size_t(l)]),
+                4.0 * enc.rotation_step(l) / kRotationScale + 1e-4)
+          << f << " " << l;
+  }
+  // Far below the 4 x 16-bit components of a key frame's pose.
+  EXPECT_LT(double(bytes) / 200, 2.0 * links + 6);
+  // A corrupt section gives a pose or an error, never a crash.
+  for (int k = 0; k < 200; ++k) {
+    Bytes junk(std::size_t(1 + rng() % 40));
+    for (auto& b : junk)
+      b = std::uint8_t(rng());
+    PoseCoder d = dec;
+    ByteReader r(junk, "test");
+    try {
+      d.decode(junk, r);
+    } catch (const Error&) {
+    }
+  }
+}
+
+TEST(BinaryCoder, RoundTripsSkewedBitsNearTheirEntropy) {
+  std::mt19937 rng(3);
+  std::vector<int> bits;
+  std::vector<std::int32_t> values;
+  for (int k = 0; k < 20000; ++k)
+    bits.push_back(std::bernoulli_distribution(0.05)(rng));
+  std::geometric_distribution<int> g(0.3);
+  for (int k = 0; k < 2000; ++k)
+    values.push_back((rng() & 1 ? -1 : 1) * g(rng));
+  values.push_back(INT32_MAX);
+  values.push_back(-INT32_MAX);
+  Bytes out = {0xaa};  // appends
+  {
+    BinaryEncoder e(out);
+    AdaptiveBit c;
+    for (const int b : bits)
+      e.encode(b, c);
+    SignedContext sc;
+    for (const std::int32_t v : values)
+      encode_signed(e, v, sc);
+    e.finish();
+  }
+  ASSERT_EQ(out[0], 0xaa);
+  EXPECT_NE(out.back(), 0);  // trailing zeros are left out
+  BinaryDecoder d(std::span<const std::uint8_t>(out).subspan(1));
+  AdaptiveBit c;
+  for (std::size_t k = 0; k < bits.size(); ++k)
+    ASSERT_EQ(d.decode(c), bits[k]) << k;
+  SignedContext sc;
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    std::int32_t v = 0;
+    ASSERT_TRUE(decode_signed(d, v, sc));
+    ASSERT_EQ(v, values[k]) << k;
+  }
+  // Against the order-0 entropy of what was coded (the bits', the values'; the two largest
+  // values cost about 64 bits more).
+  auto entropy_bits = [](const auto& xs) {
+    std::map<std::int64_t, double> count;
+    for (const auto x : xs)
+      count[std::int64_t(x)] += 1;
+    double h = 0;
+    for (const auto& [x, c] : count)
+      h -= c * std::log2(c / double(xs.size()));
+    return h;
+  };
+  const double entropy_bytes = (entropy_bits(bits) + entropy_bits(values)) / 8;
+  EXPECT_LT(double(out.size()), 1.08 * entropy_bytes + 8) << entropy_bytes;
+  EXPECT_GT(double(out.size()), 0.95 * entropy_bytes) << entropy_bytes;
 }
 
 // Mean distance from each point of `a` to the nearest of `b` (brute force; small clouds).
@@ -381,15 +490,16 @@ TEST(SkelCodec, MotionOnlyFollowsTheSkeleton) {
     SkelEncodeStats st;
     enc.encode(moved, pose, false, frame, &st);
     EXPECT_FALSE(st.key);
-    EXPECT_LT(frame.size(), 80u) << "a motion-only frame is the pose";
+    EXPECT_LT(frame.size(), 24u) << "a motion-only frame is the pose";
     ASSERT_EQ(dec.decode(frame, out), SkelDecodeStatus::kDecoded);
     EXPECT_FALSE(out.key);
     EXPECT_EQ(out.frame_number, std::uint32_t(k));
     EXPECT_LT(mean_nearest_mm(out.cloud, moved), 3.0) << k;
+    // Within the tolerance (0.5 mm at the farthest point, about 0.5 m from the joints).
     for (int l = 0; l < 2; ++l)
       EXPECT_LT(out.pose.local_rotations[std::size_t(l)].angularDistance(
                     pose.local_rotations[std::size_t(l)]),
-                3e-4);
+                2e-3);
   }
 }
 
