@@ -29,6 +29,7 @@
 #include <string_view>
 #include <vector>
 
+#include "codec/rate_control.h"
 #include "codec/skel_codec.h"
 #include "common/shared_data.h"
 #include "common/tracking_run.h"
@@ -48,6 +49,8 @@ struct Options {
   int frames = 30;
   double start_s = 2;
   std::vector<int> levels = {0, 25, 50, 100};
+  std::vector<double> bitrates;  // kbit/s: rate-controlled streams instead of levels
+  int quality_every = 5;         // of a rate-controlled stream, the frames measured
   bool true_pose = false;
   int key_interval = 0;
   ti::codec::SkelEncoderOptions encoder;
@@ -65,6 +68,90 @@ struct Poses {
   std::vector<ti::core::Pose> poses;
   std::vector<double> track_ms;
 };
+
+// Rate-controlled streams (codec/rate_control.h) over the frames, a key frame every
+// --key-interval frames (150 when 0): every sliding window of a second against the target, and
+// the quality of every --quality-every'th frame.
+void run_bitrates(const Options& o, const ti::core::Skeleton& skeleton,
+                  const std::vector<ti::test::TrackingFrame>& frames, const Poses& poses,
+                  const std::vector<ti::metrics::TrueSurface>& truths) {
+  const int interval = o.key_interval > 0 ? o.key_interval : 150;
+  std::printf(
+      "\n| target kbit/s | mean kbit/s | worst 1 s window | windows within 10 %% | 1 s blocks "
+      "within 10 %% | key frames kB | mean level | PSNR dB | fidelity dB | fg fidelity dB | to the "
+      "surface mm | encode ms |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const double kbps : o.bitrates) {
+    ti::codec::RateControlOptions ro;
+    ro.bitrate_kbps = kbps;
+    ro.fps = 15;
+    ti::codec::RateController rate(ro);
+    ti::codec::SkelEncoder encoder(skeleton, o.encoder);
+    ti::codec::SkelDecoder decoder(o.decoder);
+    std::vector<std::uint8_t> bytes;
+    ti::codec::SkelDecodedFrame decoded;
+    ti::metrics::QualitySummary quality;
+    std::vector<double> sizes, enc_ms;
+    double key_bytes = 0, levels = 0;
+    int keys = 0, deltas = 0;
+    for (int i = 0; i < int(frames.size()); ++i) {
+      const auto& f = frames[std::size_t(i)];
+      ti::codec::SkelEncodeStats st;
+      ti::codec::RateDecision d;
+      ti::codec::encode_at_rate(encoder, rate, o.encoder, f.cloud, poses.poses[std::size_t(i)],
+                                i % interval == 0, interval - i % interval, bytes, st, d);
+      if (decoder.decode(bytes, decoded) != ti::codec::SkelDecodeStatus::kDecoded)
+        throw ti::core::Error("the decoder refused frame " + std::to_string(i));
+      sizes.push_back(double(bytes.size()));
+      enc_ms.push_back(st.cpu_ms);
+      if (st.key) {
+        key_bytes += double(bytes.size());
+        ++keys;
+      } else {
+        levels += st.residual_level;
+        ++deltas;
+      }
+      if (i % o.quality_every == 0) {
+        ti::metrics::FrameQuality q = ti::metrics::compare_frame(f.cloud, decoded.cloud, {});
+        q.fidelity = ti::metrics::measure_fidelity_as_captured(truths[std::size_t(i)], f.cloud,
+                                                               decoded.cloud);
+        quality.add(q);
+      }
+      std::fprintf(stderr, "\r%.0f kbit/s: frame %d, %zu bytes, rung %d, window %.0f kbit/s   ",
+                   kbps, i, bytes.size(), d.rung, d.window_kbps);
+    }
+    std::fprintf(stderr, "\n");
+    // Sliding windows of 15 frames, and consecutive one-second blocks.
+    const double target = kbps * 1000 / 8;
+    double worst = 0, total = 0;
+    int windows = 0, inside = 0, blocks = 0, blocks_inside = 0;
+    for (std::size_t a = 0; a + 15 <= sizes.size(); ++a) {
+      double sum = 0;
+      for (std::size_t k = a; k < a + 15; ++k)
+        sum += sizes[k];
+      const double dev = sum / target - 1;
+      if (std::abs(dev) > std::abs(worst))
+        worst = dev;
+      ++windows;
+      inside += std::abs(dev) <= 0.1;
+      if (a % 15 == 0) {
+        ++blocks;
+        blocks_inside += std::abs(dev) <= 0.1;
+      }
+    }
+    for (const double b : sizes)
+      total += b;
+    std::printf(
+        "| %.0f | %.1f | %+.1f %% | %d of %d | %d of %d | %.1f | %.1f | %.2f | %.2f | %.2f | %.1f "
+        "/ "
+        "%.1f | %.2f |\n",
+        kbps, total * 8 / 1000 / (double(sizes.size()) / 15), 100 * worst, inside, windows,
+        blocks_inside, blocks, keys ? key_bytes / keys / 1000 : 0, deltas ? levels / deltas : 0,
+        quality.psnr_db.mean, quality.fidelity_psnr_db.mean,
+        quality.fidelity_foreground_psnr_db.mean, quality.surface_mean_mm.mean,
+        quality.surface_p95_mm.mean, median(enc_ms));
+    std::fflush(stdout);
+  }
+}
 
 }  // namespace
 
@@ -118,6 +205,13 @@ int main(int argc, char** argv) {
     else if (a == "--pose" && v) {
       const std::string_view p = argv[++i];
       o.true_pose = p == "true";
+    } else if (a == "--bitrate" && v) {
+      std::stringstream ss(argv[++i]);
+      std::string item;
+      while (std::getline(ss, item, ','))
+        o.bitrates.push_back(std::atof(item.c_str()));
+    } else if (a == "--quality-every" && v) {
+      o.quality_every = std::max(1, std::atoi(argv[++i]));
     } else if (a == "--levels" && v) {
       o.levels.clear();
       std::stringstream ss(argv[++i]);
@@ -128,7 +222,8 @@ int main(int argc, char** argv) {
       std::fprintf(
           stderr,
           "usage: bench_skel_codec [--input body|truth|stereo] [--motion FILE.bvh] "
-          "[--frames N] [--start S] [--levels 0,25,50,100] [--pose tracked|true] "
+          "[--frames N] [--start S] [--levels 0,25,50,100] [--bitrate KBPS,...] "
+          "[--quality-every N] [--pose tracked|true] "
           "[--key-interval K] [--jpeg-quality Q] [--depth-step MM] [--pose-tolerance MM] "
           "[--dead-zone STEPS] "
           "[--occupancy-level L] [--grid-density CELLS] [--model-step MM] "
@@ -205,6 +300,10 @@ int main(int argc, char** argv) {
         "fg PSNR dB | D1 dB | fidelity dB | fg fidelity dB | to the surface mm | points out/in "
         "| encode ms | decode ms |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    if (!o.bitrates.empty()) {
+      run_bitrates(o, tracker.skeleton(), frames, poses, truths);
+      return 0;
+    }
     for (const int level : o.levels) {
       ti::codec::SkelEncoderOptions eo = o.encoder;
       eo.residual_level = level;
