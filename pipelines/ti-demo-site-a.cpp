@@ -145,7 +145,8 @@ std::string launch_line(const Options& o, const fs::path& clouds, const fs::path
       " t. ! queue ! tiplyenc ! multifilesink name=plysink location=" +
       quote_arg((clouds / "cloud-%04d.ply").string()) +
       " t. ! queue ! tiskelenc name=enc post-messages=true residual-level=" +
-      std::to_string(o.residual_level) + " key-frame-interval=" + std::to_string(o.key_interval) +
+      std::to_string(o.residual_level) + " bitrate=" + std::to_string(o.bitrate_kbps) +
+      " key-frame-interval=" + std::to_string(o.key_interval) +
       (o.real ? " start=calibration-pose calibration-pose=" + o.start_pose : "") +
       " ! rtptiskelpay name=pay";
   if (o.rtx)

@@ -22,7 +22,8 @@
 // the decoder's output at site B, and ends with a summary of both sites.
 //
 // Usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] [--body B] [--seed S]
-//                [--truth] [--residual-level L] [--key-frame-interval K] [--port P] [--loss F]
+//                [--truth] [--residual-level L | --bitrate KBPS] [--key-frame-interval K]
+//                [--port P] [--loss F]
 //                [--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N]
 //                [--window | --no-window]
 #include <gst/app/gstappsink.h>
@@ -89,6 +90,8 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.start_pose = v;
     } else if (a == "--residual-level" && (v = value())) {
       o.residual_level = std::atoi(v);
+    } else if (a == "--bitrate" && (v = value())) {
+      o.bitrate_kbps = std::atoi(v);
     } else if (a == "--key-frame-interval" && (v = value())) {
       o.key_interval = std::atoi(v);
     } else if (a == "--port" && (v = value())) {
@@ -116,7 +119,8 @@ bool parse_options(int argc, char** argv, Options& o) {
                    "usage: ti-demo [--frames N] [--out DIR] [--width W] [--motion FILE.bvh] "
                    "[--body procedural|procedural-fine|MAKEHUMAN_DIR] [--seed S] [--truth] "
                    "[--real [--calibration RIG.yaml]] [--start-pose none|t-pose|a-pose] "
-                   "[--residual-level 0..100] [--key-frame-interval K] [--port P] [--loss F] "
+                   "[--residual-level 0..100 | --bitrate KBPS] [--key-frame-interval K] "
+                   "[--port P] [--loss F] "
                    "[--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N] "
                    "[--window|--no-window]\n");
       return false;
@@ -130,12 +134,13 @@ bool parse_options(int argc, char** argv, Options& o) {
     return false;
   }
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
-      o.residual_level > 100 || o.key_interval < 0 || o.port < 1024 || o.port > 65520 ||
-      !(o.loss >= 0 && o.loss < 1) || o.latency_ms < 0 || o.latency_ms > 10000 ||
-      o.fidelity_every < 0) {
+      o.residual_level > 100 || o.bitrate_kbps < 0 || o.bitrate_kbps > 1000000 ||
+      o.key_interval < 0 || o.port < 1024 || o.port > 65520 || !(o.loss >= 0 && o.loss < 1) ||
+      o.latency_ms < 0 || o.latency_ms > 10000 || o.fidelity_every < 0) {
     std::fprintf(stderr,
                  "ti-demo: need --frames >= 1, --width a multiple of 4 in 64..1280, "
-                 "--residual-level in 0..100, --key-frame-interval >= 0, --port in 1024..65520, "
+                 "--residual-level in 0..100, --bitrate in 0..1000000, --key-frame-interval >= 0, "
+                 "--port in 1024..65520, "
                  "--loss in [0, 1), --latency in 0..10000 ms and --fidelity-every >= 0\n");
     return false;
   }
@@ -154,6 +159,8 @@ std::vector<std::string> site_a_arguments(const Options& o) {
                                 std::to_string(o.seed),
                                 "--residual-level",
                                 std::to_string(o.residual_level),
+                                "--bitrate",
+                                std::to_string(o.bitrate_kbps),
                                 "--key-frame-interval",
                                 std::to_string(o.key_interval),
                                 "--port",

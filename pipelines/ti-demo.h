@@ -28,6 +28,7 @@ struct Options {
   unsigned long long seed = 0;
   bool truth = false;
   int residual_level = 25;
+  int bitrate_kbps = 0;  // > 0: tiskelenc holds this rate instead of a residual level
   int key_interval = 150;
   // The transport between the sites, all on 127.0.0.1: RTP to `port`, RTCP to port + 1, RTCP
   // back to site A on port + 5, the original clouds (for the measurement only) on port + 10.

@@ -40,18 +40,30 @@
  * nearest-link): they are part of what the viewer sees, and a link's grid holds them at no cost
  * where its own surface leaves cells empty. `drop` leaves them out.
  *
+ * With #tiskelenc:bitrate above 0 the encoder holds that rate (kbit/s): every 1 s window of the
+ * stream within 10 % of it, key frames included (lib/codec/rate_control.h). It chooses each delta
+ * frame's residual level, JPEG quality and depth step, and each key frame's grid density and
+ * model qualities (a key frame too large for its window is coded again at lower ones); the
+ * properties for those are then its own. The frame rate comes from the caps or the timestamps. A
+ * new bitrate while playing holds from the next second on.
+ *
  * With #tiskelenc:post-messages (default on) every frame posts an element message "ti-skelenc"
  * with timestamp (running time), frame-number, key (boolean), bytes, ratio (15 bytes per input
  * point / bytes), bits-per-point, input-points, coded-points, pose-bytes, occupancy-bytes,
  * depth-bytes, colour-bytes, track-ms, encode-ms (CPU time) and state (the tracking state);
- * key frames also have model-noise-mm (the input's noise as the encoder measured it) and
- * model-cells (the cells of the model's surface).
+ * delta frames also have residual-level, jpeg-quality and depth-step (the settings coded with);
+ * key frames model-noise-mm (the input's noise as the encoder measured it), model-cells (the
+ * cells of the model's surface), grid-density, model-radius-quality and model-jpeg-quality. With
+ * a bitrate: target-kbps, rate-kbps (the last second's, this frame included), budget-bytes (the
+ * frame's budget) and rung (of the controller's ladder).
  *
- * ## Example pipeline
+ * ## Example pipelines
  * |[
  * gst-launch-1.0 multifilesrc location=cloud-%04d.ply caps=application/x-ply ! tiplydec ! \
  *     tiskelenc skeleton=actor.json initial-pose=first.json residual-level=25 ! \
  *     tiskeldec ! tirender ! videoconvert ! autovideosink
+ * gst-launch-1.0 tistudiosrc num-buffers=900 ! tifuse ! tiskelenc bitrate=1000 ! \
+ *     rtptiskelpay ! udpsink host=127.0.0.1 port=5000
  * ]|
  */
 #include <gst/base/gstbasetransform.h>
@@ -64,6 +76,7 @@
 #include <string>
 #include <vector>
 
+#include "codec/rate_control.h"
 #include "codec/skel_codec.h"
 #include "core/cpu_time.h"
 #include "elements.h"
@@ -115,11 +128,13 @@ enum {
   PROP_NOISY_STEP,
   PROP_OCCUPANCY_LEVEL,
   PROP_POSE_TOLERANCE,
+  PROP_BITRATE,
 };
 
 struct Settings {
   ti::codec::SkelEncoderOptions options;  // but `unexplained`, which is the enum below
   guint key_interval = kDefaultKeyInterval;
+  guint bitrate_kbps = 0;  // 0: no rate control
   TiUnexplainedPoints unexplained = TI_UNEXPLAINED_NEAREST_LINK;
   std::string skeleton_path, pose_path;
   TiStartMode start = TI_START_AUTO;
@@ -129,6 +144,7 @@ struct Settings {
 
 struct Stats {
   guint64 frames = 0, key_frames = 0, bytes_in = 0, bytes_out = 0, points = 0;
+  GstClockTime first_pts = GST_CLOCK_TIME_NONE, last_pts = GST_CLOCK_TIME_NONE;
   double encode_ms = 0, track_ms = 0;  // totals
 };
 
@@ -137,6 +153,10 @@ struct State {
   std::unique_ptr<ti::skeleton::ArticulatedTracker> tracker;  // when there is no meta
   std::vector<ti::core::Camera> views;  // of the input caps (tifuse's), for the free-space term
   std::unique_ptr<ti::codec::SkelEncoder> encoder;
+  std::unique_ptr<ti::codec::RateController> rate;  // with a bitrate
+  double fps = 0;                                   // of the input caps (0: unknown)
+  GstClockTime last_pts = GST_CLOCK_TIME_NONE;
+  double interval_s = 0;                               // between the last two frames' PTS
   std::shared_ptr<const ti::core::Skeleton> skeleton;  // the meta's the encoder was made for
   std::vector<std::uint8_t> frame;
   guint64 frames = 0, since_key = 0;
@@ -279,6 +299,10 @@ static gboolean ti_skel_enc_set_caps(GstBaseTransform* trans, GstCaps* incaps, G
   if (!self->impl->state)
     return TRUE;
   State& st = *self->impl->state;
+  gint num = 0, den = 0;
+  if (gst_structure_get_fraction(gst_caps_get_structure(incaps, 0), "framerate", &num, &den) &&
+      num > 0 && den > 0)
+    st.fps = double(num) / den;
   return ti::gst::take_cloud_views(GST_ELEMENT(self), incaps, st.views, st.tracker.get());
 }
 
@@ -327,7 +351,9 @@ static PoseOutcome frame_pose(TiSkelEnc* self, State& st, const Settings& s, Gst
 }
 
 static void post_stats(TiSkelEnc* self, const ti::codec::SkelEncodeStats& s, double track_ms,
-                       const std::string& state, GstClockTime running) {
+                       const std::string& state, GstClockTime running,
+                       const ti::codec::SkelEncoderOptions& options,
+                       const ti::codec::RateDecision* rate) {
   const double raw = double(ti::codec::raw_cloud_bytes(s.input_points));
   GstStructure* m = gst_structure_new(
       "ti-skelenc", "timestamp", G_TYPE_UINT64, guint64(running), "frame-number", G_TYPE_UINT,
@@ -343,7 +369,18 @@ static void post_stats(TiSkelEnc* self, const ti::codec::SkelEncodeStats& s, dou
       state.c_str(), nullptr);
   if (s.key)
     gst_structure_set(m, "model-noise-mm", G_TYPE_DOUBLE, s.model_noise_mm, "model-cells",
-                      G_TYPE_UINT64, guint64(s.model_cells), nullptr);
+                      G_TYPE_UINT64, guint64(s.model_cells), "grid-density", G_TYPE_DOUBLE,
+                      options.grid_density, "model-radius-quality", G_TYPE_INT,
+                      options.model_radius_quality, "model-jpeg-quality", G_TYPE_INT,
+                      options.model_jpeg_quality, nullptr);
+  else
+    gst_structure_set(m, "residual-level", G_TYPE_INT, s.residual_level, "jpeg-quality", G_TYPE_INT,
+                      options.jpeg_quality, "depth-step", G_TYPE_DOUBLE, options.depth_step_mm,
+                      nullptr);
+  if (rate)
+    gst_structure_set(m, "target-kbps", G_TYPE_DOUBLE, rate->target_kbps, "rate-kbps",
+                      G_TYPE_DOUBLE, rate->window_kbps, "budget-bytes", G_TYPE_DOUBLE,
+                      rate->budget_bytes, "rung", G_TYPE_INT, rate->rung, nullptr);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
 }
 
@@ -374,8 +411,13 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
       GST_CLOCK_TIME_IS_VALID(pts) ? double(pts) / GST_SECOND : double(st.frames) / 15.0;
 
   ti::codec::SkelEncodeStats stats;
+  ti::codec::RateDecision decision;
+  bool rated = false;
   double track_ms = 0;
   std::string state;
+  if (GST_CLOCK_TIME_IS_VALID(pts) && GST_CLOCK_TIME_IS_VALID(st.last_pts) && pts > st.last_pts)
+    st.interval_s = double(pts - st.last_pts) / GST_SECOND;
+  st.last_pts = pts;
   try {
     ti::core::Pose pose;
     std::shared_ptr<const ti::core::Skeleton> skeleton;
@@ -405,11 +447,30 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
         st.encoder->set_next_frame_number(std::uint32_t(st.wait.waited));
       if (skeleton)
         st.skeleton = skeleton;
-    } else {
+    } else if (s.bitrate_kbps == 0) {
       st.encoder->set_options(options);
     }
     const bool key = st.key_requested || (s.key_interval > 0 && st.since_key >= s.key_interval);
-    st.encoder->encode(cloud, pose, key, st.frame, &stats);
+    if (s.bitrate_kbps > 0) {
+      // The frame rate: the caps', else the input's timestamps', else 15.
+      ti::codec::RateControlOptions ro;
+      ro.bitrate_kbps = s.bitrate_kbps;
+      ro.fps = st.fps > 0 ? st.fps : st.interval_s > 0 ? 1 / st.interval_s : 15;
+      if (!st.rate)
+        st.rate = std::make_unique<ti::codec::RateController>(ro);
+      else if (ro.bitrate_kbps != st.rate->options().bitrate_kbps ||
+               std::abs(ro.fps - st.rate->options().fps) > 1e-6 * ro.fps)
+        st.rate->set_options(ro);
+      const int to_key =
+          s.key_interval > 0
+              ? int(s.key_interval) - int(std::min<guint64>(st.since_key, s.key_interval))
+              : -1;
+      ti::codec::encode_at_rate(*st.encoder, *st.rate, options, cloud, pose, key, to_key, st.frame,
+                                stats, decision);
+      rated = true;
+    } else {
+      st.encoder->encode(cloud, pose, key, st.frame, &stats);
+    }
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, STREAM, ENCODE, ("Cannot encode the frame: %s", e.what()), (nullptr));
     return GST_FLOW_ERROR;
@@ -449,11 +510,17 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
   t.points += stats.input_points;
   t.encode_ms += stats.cpu_ms;
   t.track_ms += track_ms;
+  if (GST_CLOCK_TIME_IS_VALID(pts)) {
+    if (!GST_CLOCK_TIME_IS_VALID(t.first_pts))
+      t.first_pts = pts;
+    t.last_pts = pts;
+  }
   GST_OBJECT_UNLOCK(self);
   GST_LOG_OBJECT(self, "frame %u (%s): %" G_GSIZE_FORMAT " bytes, %zu points", stats.frame_number,
                  stats.key ? "key" : "delta", size, stats.input_points);
   if (s.post_messages)
-    post_stats(self, stats, track_ms, state, running);
+    post_stats(self, stats, track_ms, state, running, st.encoder->options(),
+               rated ? &decision : nullptr);
   return GST_FLOW_OK;
 }
 
@@ -504,6 +571,9 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
       break;
     case PROP_POSE_TOLERANCE:
       s.options.pose_tolerance_mm = g_value_get_double(value);
+      break;
+    case PROP_BITRATE:
+      s.bitrate_kbps = g_value_get_uint(value);
       break;
     case PROP_KEY_FRAME_INTERVAL:
       s.key_interval = g_value_get_uint(value);
@@ -583,6 +653,9 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
     case PROP_POSE_TOLERANCE:
       g_value_set_double(value, s.options.pose_tolerance_mm);
       break;
+    case PROP_BITRATE:
+      g_value_set_uint(value, s.bitrate_kbps);
+      break;
     case PROP_KEY_FRAME_INTERVAL:
       g_value_set_uint(value, s.key_interval);
       break;
@@ -609,6 +682,12 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_STATS: {
       const double k = t.frames ? 1.0 / double(t.frames) : 0.0;
+      // The mean rate over the stream's time (its frames' span plus one frame).
+      double kbps = 0;
+      if (t.frames > 1 && GST_CLOCK_TIME_IS_VALID(t.first_pts) && t.last_pts > t.first_pts) {
+        const double span = double(t.last_pts - t.first_pts) / GST_SECOND;
+        kbps = double(t.bytes_out) * 8 / 1000 / (span * double(t.frames) / double(t.frames - 1));
+      }
       g_value_take_boxed(
           value, gst_structure_new(
                      "application/x-ti-skelenc-stats", "frames", G_TYPE_UINT64, t.frames,
@@ -617,7 +696,7 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
                      t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0, "bits-per-point",
                      G_TYPE_DOUBLE, t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0,
                      "mean-track-ms", G_TYPE_DOUBLE, t.track_ms * k, "mean-encode-ms",
-                     G_TYPE_DOUBLE, t.encode_ms * k, nullptr));
+                     G_TYPE_DOUBLE, t.encode_ms * k, "bitrate-kbps", G_TYPE_DOUBLE, kbps, nullptr));
       break;
     }
     default:
@@ -738,6 +817,15 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
                        "frame shows surface (at most residual-level)",
                        1, 100, kDefaults.occupancy_level, playing));
   g_object_class_install_property(
+      gobject_class, PROP_BITRATE,
+      g_param_spec_uint("bitrate", "Bitrate",
+                        "Bitrate to hold, kbit/s: every 1 s window of the stream within 10 % of "
+                        "it, key frames included, by choosing each frame's residual level, JPEG "
+                        "quality and depth step and each key frame's grid density and model "
+                        "qualities (those properties are then the encoder's, not yours); 0: no "
+                        "rate control, residual-level rules",
+                        0, 1000000, 0, playing));
+  g_object_class_install_property(
       gobject_class, PROP_POSE_TOLERANCE,
       g_param_spec_double("pose-tolerance", "Pose tolerance",
                           "How far a delta frame's coded pose may move the body from the "
@@ -787,7 +875,8 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last READY->PAUSED: frames, key-frames, bytes-in (15 bytes "
                          "per point), bytes-out, ratio, bits-per-point, mean-track-ms and "
-                         "mean-encode-ms (CPU time of the streaming thread per frame)",
+                         "mean-encode-ms (CPU time of the streaming thread per frame), "
+                         "bitrate-kbps (bytes-out over the frames' time)",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,

@@ -156,6 +156,69 @@ TEST(SkelEnc, PostsFigures) {
   gst_harness_teardown(h);
 }
 
+// bitrate=: every sliding second of the stream (15 frames, sizes read from the buffers) within
+// 10 % of the target, key frames included, and a new target held from a second after it is set
+// (on the studio's frames the first second too: docs/benchmarks.md).
+TEST(SkelEnc, HoldsTheBitrate) {
+  const ti::test::CylinderBody body;
+  GstHarness* h = encoder("bitrate=120 key-frame-interval=30");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  std::vector<double> sizes;
+  for (int k = 0; k < 90; ++k) {
+    if (k == 45)
+      g_object_set(h->element, "bitrate", 240u, nullptr);
+    ASSERT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
+    GstBuffer* out = gst_harness_pull(h);
+    sizes.push_back(double(gst_buffer_get_size(out)));
+    gst_buffer_unref(out);
+  }
+  auto worst = [&](int from, int to, double kbps) {
+    double w = 0;
+    for (int a = from; a + 15 <= to; ++a) {
+      double sum = 0;
+      for (int k = a; k < a + 15; ++k)
+        sum += sizes[std::size_t(k)];
+      w = std::max(w, std::abs(sum * 8 / 1000 / kbps - 1));
+    }
+    return w;
+  };
+  // From the second second on: the first frames find how this small body's sizes follow the
+  // settings (mostly the images' headers).
+  EXPECT_LT(worst(15, 45, 120), 0.1);
+  EXPECT_LT(worst(45 + 15, 90, 240), 0.1);
+  // The messages say what was chosen and what came of it.
+  int messages = 0;
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT)) {
+    const GstStructure* st = gst_message_get_structure(m);
+    if (gst_structure_has_name(st, "ti-skelenc")) {
+      double target = 0, rate = 0, budget = 0;
+      int rung = -1;
+      EXPECT_TRUE(gst_structure_get_double(st, "target-kbps", &target));
+      EXPECT_TRUE(gst_structure_get_double(st, "rate-kbps", &rate));
+      EXPECT_TRUE(gst_structure_get_double(st, "budget-bytes", &budget));
+      EXPECT_TRUE(gst_structure_get_int(st, "rung", &rung));
+      EXPECT_EQ(target, messages < 45 ? 120 : 240) << messages;
+      gboolean key = FALSE;
+      gst_structure_get_boolean(st, "key", &key);
+      int level = -1;
+      EXPECT_EQ(bool(gst_structure_get_int(st, "residual-level", &level)), !key);
+      ++messages;
+    }
+    gst_message_unref(m);
+  }
+  EXPECT_EQ(messages, 90);
+  GstStructure* stats = nullptr;
+  g_object_get(h->element, "stats", &stats, nullptr);
+  double kbps = 0;
+  EXPECT_TRUE(gst_structure_get_double(stats, "bitrate-kbps", &kbps));
+  EXPECT_NEAR(kbps, 180, 20);
+  gst_structure_free(stats);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
 TEST(SkelEnc, HonoursForceKeyUnitFromBothSides) {
   const ti::test::CylinderBody body;
   GstHarness* h = encoder("key-frame-interval=0");
