@@ -5,7 +5,11 @@
 // It prints the table and writes it to DIR (default docs/benchmarks) as codecs-<input>.csv and
 // codecs-<input>.md (codecs-<input>-<motion>.* with a BVH file), with a rate-distortion plot
 // codecs-<input>.png (rendered PSNR against bits per point). docs/benchmarks.md explains the
-// columns and quotes the table.
+// columns and quotes the table. With --bitrates KBPS,... it runs instead the skeleton codec
+// holding each rate (codec/rate_control.h; the first frame the stream's key frame) and H.264 at
+// the same rates (x264's CBR, 10-bit depth, the rate split 50/50, 30/70 and 15/85 between colour
+// and depth), written as codecs-<input>-rate.*, with the fidelity plotted too
+// (codecs-<input>-rate-fidelity.png).
 //
 // The sequence: N consecutive frames at 15 frames/s (default 10 from 2 s) of the studio's
 // tai-chi form (or a BVH file's motion), the 12 clusters' true depth (truth; colour blacked out
@@ -68,6 +72,7 @@ struct Options {
   std::string motion;  // BVH file; empty: the tai-chi form
   std::string body;    // empty: the procedural body
   bool only_skeleton = false;
+  std::vector<int> bitrates;  // kbit/s: the skeleton codec and H.264 at these rates instead
   int frames = 10;
   double start_s = 2;
   std::filesystem::path out = "docs/benchmarks";
@@ -198,7 +203,7 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
   }
   std::printf("%s", md.str().c_str());
   std::filesystem::create_directories(o.out);
-  std::string name = "codecs-" + o.input;
+  std::string name = "codecs-" + o.input + (o.bitrates.empty() ? "" : "-rate");
   if (!o.motion.empty())
     name += "-" + std::filesystem::path(o.motion).stem().string();
   if (!o.body.empty())
@@ -207,70 +212,77 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
   std::ofstream(base + ".md") << md.str();
   std::ofstream(base + ".csv") << csv.str();
 
-  // The rate-distortion plot: rendered PSNR against bits per point (log scale).
-  const int w = 900, h = 560, left = 80, right = 230, top = 40, bottom = 60;
-  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
-  double x0 = 1e9, x1 = 0, y0 = 1e9, y1 = 0;
-  for (const Row& r : rows) {
-    x0 = std::min(x0, r.bits_per_point());
-    x1 = std::max(x1, r.bits_per_point());
-    if (r.quality.psnr_db.infinite < r.quality.psnr_db.frames) {
-      y0 = std::min(y0, r.quality.psnr_db.mean);
-      y1 = std::max(y1, r.quality.psnr_db.mean);
-    }
-  }
-  const double lx0 = std::floor(std::log10(x0)), lx1 = std::ceil(std::log10(x1));
-  y0 = std::floor(y0 / 5) * 5;
-  y1 = std::ceil(y1 / 5) * 5 + 5;  // room for the lossless row at the top
-  auto px = [&](double bpp, double psnr) {
-    const double fx = (std::log10(bpp) - lx0) / std::max(1e-9, lx1 - lx0);
-    const double fy = (psnr - y0) / std::max(1e-9, y1 - y0);
-    return cv::Point(int(left + fx * (w - left - right)),
-                     int(h - bottom - fy * (h - top - bottom)));
-  };
-  const cv::Scalar grey(200, 200, 200), black(0, 0, 0);
-  for (double e = lx0; e <= lx1; ++e) {
-    const cv::Point a = px(std::pow(10, e), y0), b = px(std::pow(10, e), y1);
-    cv::line(img, a, b, grey);
-    cv::putText(img, num(std::pow(10, e), "%g"), a + cv::Point(-12, 20), cv::FONT_HERSHEY_SIMPLEX,
-                0.45, black);
-  }
-  for (double y = y0; y <= y1; y += 5) {
-    const cv::Point a = px(std::pow(10, lx0), y), b = px(std::pow(10, lx1), y);
-    cv::line(img, a, b, grey);
-    cv::putText(img, num(y, "%.0f"), a + cv::Point(-35, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
-  }
-  cv::putText(img, "bits per point", cv::Point(left + (w - left - right) / 2 - 50, h - 15),
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
-  cv::putText(img, "rendered PSNR, dB (" + o.input + ")", cv::Point(10, 25),
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
-  const cv::Scalar colours[] = {{200, 60, 30},  {30, 130, 220}, {40, 160, 40},
-                                {150, 50, 160}, {20, 20, 200},  {120, 120, 0}};
-  std::vector<std::string> codecs;
-  for (const Row& r : rows)
-    if (std::find(codecs.begin(), codecs.end(), r.codec) == codecs.end())
-      codecs.push_back(r.codec);
-  for (std::size_t k = 0; k < codecs.size(); ++k) {
-    const cv::Scalar c = colours[k % 6];
-    std::vector<cv::Point> pts;
-    for (const Row& r : rows)
-      if (r.codec == codecs[k]) {
-        const bool lossless = r.quality.psnr_db.infinite == r.quality.psnr_db.frames;
-        pts.push_back(px(r.bits_per_point(), lossless ? y1 : r.quality.psnr_db.mean));
+  // The rate-distortion plots: a PSNR against bits per point (log scale).
+  auto plot = [&](auto figure, const std::string& label, const std::string& file) {
+    const int w = 900, h = 560, left = 80, right = 230, top = 40, bottom = 60;
+    cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+    double x0 = 1e9, x1 = 0, y0 = 1e9, y1 = 0;
+    for (const Row& r : rows) {
+      x0 = std::min(x0, r.bits_per_point());
+      x1 = std::max(x1, r.bits_per_point());
+      if (figure(r).infinite < figure(r).frames) {
+        y0 = std::min(y0, figure(r).mean);
+        y1 = std::max(y1, figure(r).mean);
       }
-    std::sort(pts.begin(), pts.end(), [](auto& a, auto& b) { return a.x < b.x; });
-    for (std::size_t i = 0; i + 1 < pts.size(); ++i)
-      cv::line(img, pts[i], pts[i + 1], c, 2, cv::LINE_AA);
-    for (const cv::Point& p : pts)
-      cv::circle(img, p, 4, c, cv::FILLED, cv::LINE_AA);
-    const cv::Point legend(w - right + 15, top + 20 + 22 * int(k));
-    cv::circle(img, legend, 5, c, cv::FILLED, cv::LINE_AA);
-    cv::putText(img, codecs[k], legend + cv::Point(12, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
-  }
-  cv::putText(img, "top row: lossless",
-              cv::Point(w - right + 15, top + 20 + 22 * int(codecs.size())),
-              cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
-  cv::imwrite(base + ".png", img);
+    }
+    const double lx0 = std::floor(std::log10(x0)), lx1 = std::ceil(std::log10(x1));
+    y0 = std::floor(y0 / 5) * 5;
+    y1 = std::ceil(y1 / 5) * 5 + 5;  // room for the lossless row at the top
+    auto px = [&](double bpp, double psnr) {
+      const double fx = (std::log10(bpp) - lx0) / std::max(1e-9, lx1 - lx0);
+      const double fy = (psnr - y0) / std::max(1e-9, y1 - y0);
+      return cv::Point(int(left + fx * (w - left - right)),
+                       int(h - bottom - fy * (h - top - bottom)));
+    };
+    const cv::Scalar grey(200, 200, 200), black(0, 0, 0);
+    for (double e = lx0; e <= lx1; ++e) {
+      const cv::Point a = px(std::pow(10, e), y0), b = px(std::pow(10, e), y1);
+      cv::line(img, a, b, grey);
+      cv::putText(img, num(std::pow(10, e), "%g"), a + cv::Point(-12, 20), cv::FONT_HERSHEY_SIMPLEX,
+                  0.45, black);
+    }
+    for (double y = y0; y <= y1; y += 5) {
+      const cv::Point a = px(std::pow(10, lx0), y), b = px(std::pow(10, lx1), y);
+      cv::line(img, a, b, grey);
+      cv::putText(img, num(y, "%.0f"), a + cv::Point(-35, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                  black);
+    }
+    cv::putText(img, "bits per point", cv::Point(left + (w - left - right) / 2 - 50, h - 15),
+                cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
+    cv::putText(img, label + ", dB (" + o.input + ")", cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX,
+                0.5, black);
+    const cv::Scalar colours[] = {{200, 60, 30},  {30, 130, 220}, {40, 160, 40},
+                                  {150, 50, 160}, {20, 20, 200},  {120, 120, 0}};
+    std::vector<std::string> codecs;
+    for (const Row& r : rows)
+      if (std::find(codecs.begin(), codecs.end(), r.codec) == codecs.end())
+        codecs.push_back(r.codec);
+    for (std::size_t k = 0; k < codecs.size(); ++k) {
+      const cv::Scalar c = colours[k % 6];
+      std::vector<cv::Point> pts;
+      for (const Row& r : rows)
+        if (r.codec == codecs[k]) {
+          const bool lossless = figure(r).infinite == figure(r).frames;
+          pts.push_back(px(r.bits_per_point(), lossless ? y1 : figure(r).mean));
+        }
+      std::sort(pts.begin(), pts.end(), [](auto& a, auto& b) { return a.x < b.x; });
+      for (std::size_t i = 0; i + 1 < pts.size(); ++i)
+        cv::line(img, pts[i], pts[i + 1], c, 2, cv::LINE_AA);
+      for (const cv::Point& p : pts)
+        cv::circle(img, p, 4, c, cv::FILLED, cv::LINE_AA);
+      const cv::Point legend(w - right + 15, top + 20 + 22 * int(k));
+      cv::circle(img, legend, 5, c, cv::FILLED, cv::LINE_AA);
+      cv::putText(img, codecs[k], legend + cv::Point(12, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black);
+    }
+    cv::putText(img, "top row: lossless",
+                cv::Point(w - right + 15, top + 20 + 22 * int(codecs.size())),
+                cv::FONT_HERSHEY_SIMPLEX, 0.4, black);
+    cv::imwrite(file, img);
+  };
+  plot([](const Row& r) { return r.quality.psnr_db; }, "rendered PSNR", base + ".png");
+  if (!o.bitrates.empty())
+    plot([](const Row& r) { return r.quality.fidelity_psnr_db; }, "fidelity PSNR",
+         base + "-fidelity.png");
   std::printf("\nwrote %s.md, %s.csv, %s.png\n", base.c_str(), base.c_str(), base.c_str());
 }
 
@@ -296,10 +308,16 @@ int main(int argc, char** argv) {
       o.body = argv[++i];
     else if (a == "--only" && has_value && std::string_view(argv[i + 1]) == "skeleton")
       o.only_skeleton = true, ++i;
-    else {
+    else if (a == "--bitrates" && has_value) {
+      std::stringstream ss(argv[++i]);
+      std::string item;
+      while (std::getline(ss, item, ','))
+        o.bitrates.push_back(std::atoi(item.c_str()));
+    } else {
       std::fprintf(stderr,
                    "usage: bench_codecs [--input truth|stereo] [--motion FILE.bvh] [--body DIR] "
-                   "[--frames N] [--start S] [--out DIR] [--only skeleton]\n");
+                   "[--frames N] [--start S] [--out DIR] [--only skeleton] "
+                   "[--bitrates KBPS,...]\n");
       return 2;
     }
   }
@@ -326,9 +344,22 @@ int main(int argc, char** argv) {
     }
     std::vector<std::unique_ptr<CloudCodec>> codecs;
     const ti::core::Skeleton& skeleton = views.studios[0]->performer().skeleton();
-    for (const int level : {0, 25, 50, 100})
-      codecs.push_back(ti::bench::make_skeleton_codec(skeleton, warmup, level));
-    if (!o.only_skeleton) {
+    if (!o.bitrates.empty()) {
+      // At each rate: the skeleton codec, and H.264 with 10-bit depth at three splits of the rate
+      // between colour and depth (the best of them is what it has to beat).
+      for (const int kbps : o.bitrates) {
+        codecs.push_back(ti::bench::make_skeleton_codec_at_rate(skeleton, warmup, kbps));
+        for (const double depth_share : {0.5, 0.7, 0.85}) {
+          const int depth = int(std::lround(kbps * depth_share));
+          codecs.push_back(ti::bench::make_h264_at_rate(
+              projections, ids, ti::test::studio_fusion_settings(), kbps - depth, depth));
+        }
+      }
+    } else {
+      for (const int level : {0, 25, 50, 100})
+        codecs.push_back(ti::bench::make_skeleton_codec(skeleton, warmup, level));
+    }
+    if (!o.only_skeleton && o.bitrates.empty()) {
       codecs.push_back(
           ti::bench::make_rgbd_rlez(projections, ids, ti::test::studio_fusion_settings()));
       for (const int bits : {7, 8, 10, 12, 14})

@@ -85,10 +85,22 @@ std::unique_ptr<CloudCodec> make_h264(std::vector<const fusion::BackProjection*>
                                       fusion::FusionSettings settings, int quantiser,
                                       int depth_bits);
 
+// The same at constant bitrates (x264's CBR), colour and depth each their own, 10-bit depth by
+// default.
+std::unique_ptr<CloudCodec> make_h264_at_rate(
+    std::vector<const fusion::BackProjection*> projections, std::vector<std::uint8_t> cluster_ids,
+    fusion::FusionSettings settings, int colour_kbps, int depth_kbps, int depth_bits = 10);
+
 // The project's skeleton codec (tests/bench/skeleton_codec.cpp) at residual level `level`: the
 // tracker starts from `warmup`'s true pose and the encoder sends it as the key frame, so every
 // measured frame is a delta frame (setting() says the key frame's size).
 std::unique_ptr<CloudCodec> make_skeleton_codec(const core::Skeleton& skeleton,
                                                 const BenchFrame& warmup, int level);
+
+// The skeleton codec holding `kbps` (codec/rate_control.h) at 15 frames/s: the tracker starts
+// from `warmup`'s true pose, and the first measured frame is the stream's key frame (a key frame
+// every 150 frames after it).
+std::unique_ptr<CloudCodec> make_skeleton_codec_at_rate(const core::Skeleton& skeleton,
+                                                        const BenchFrame& warmup, double kbps);
 
 }  // namespace ti::bench

@@ -96,25 +96,33 @@ class Pipe {
 
 class H264Codec : public CloudCodec {
  public:
+  // A constant quantiser, or (colour_kbps > 0) each video at its own constant bitrate.
   H264Codec(std::vector<const fusion::BackProjection*> projections, std::vector<std::uint8_t> ids,
-            fusion::FusionSettings settings, int quantiser, int depth_bits)
+            fusion::FusionSettings settings, int quantiser, int depth_bits, int colour_kbps = 0,
+            int depth_kbps = 0)
       : receiver_(std::move(projections), std::move(ids), settings),
         q_(quantiser),
-        bits_(depth_bits) {
+        bits_(depth_bits),
+        colour_kbps_(colour_kbps),
+        depth_kbps_(depth_kbps) {
     if (receiver_.projections().size() != std::size_t(kCols * kRows))
       throw std::invalid_argument("H.264 baseline: tiles 12 clusters");
     for (const auto* p : receiver_.projections())
       if (p->camera().width != kTileW || p->camera().height != kTileH)
         throw std::invalid_argument("H.264 baseline: tiles 320x240 maps");
-    const std::string x264 = "x264enc pass=quant quantizer=" + std::to_string(q_) +
-                             " speed-preset=faster tune=zerolatency key-int-max=30 ! "
-                             "video/x-h264,stream-format=byte-stream";
+    auto x264 = [&](int kbps) {
+      const std::string rate = kbps > 0 ? "pass=cbr bitrate=" + std::to_string(kbps)
+                                        : "pass=quant quantizer=" + std::to_string(q_);
+      return "x264enc " + rate +
+             " speed-preset=faster tune=zerolatency key-int-max=30 ! "
+             "video/x-h264,stream-format=byte-stream";
+    };
     const std::string fmt = bits_ == 10 ? "I420_10LE" : "I420";
     colour_enc_ =
         std::make_unique<Pipe>("video/x-raw,format=RGB,width=1280,height=720,framerate=15/1",
-                               "videoconvert ! video/x-raw,format=I420 ! " + x264);
+                               "videoconvert ! video/x-raw,format=I420 ! " + x264(colour_kbps_));
     depth_enc_ = std::make_unique<Pipe>(
-        "video/x-raw,format=" + fmt + ",width=1280,height=720,framerate=15/1", x264);
+        "video/x-raw,format=" + fmt + ",width=1280,height=720,framerate=15/1", x264(depth_kbps_));
     const std::string dec = "h264parse ! avdec_h264 max-threads=1";
     colour_dec_ = std::make_unique<Pipe>("video/x-h264,stream-format=byte-stream,alignment=au",
                                          dec + " ! videoconvert ! video/x-raw,format=RGB");
@@ -125,7 +133,12 @@ class H264Codec : public CloudCodec {
   std::string name() const override {
     return "H.264 (x264), " + std::to_string(bits_) + "-bit depth";
   }
-  std::string setting() const override { return "quantiser " + std::to_string(q_); }
+  std::string setting() const override {
+    if (colour_kbps_ > 0)
+      return std::to_string(colour_kbps_ + depth_kbps_) + " kbit/s (colour " +
+             std::to_string(colour_kbps_) + ", depth " + std::to_string(depth_kbps_) + ")";
+    return "quantiser " + std::to_string(q_);
+  }
 
   // The colour stream's bytes after a 4-byte length, then the depth stream's.
   std::vector<std::uint8_t> encode(const BenchFrame& frame) override {
@@ -234,7 +247,7 @@ class H264Codec : public CloudCodec {
 
  private:
   ReceiverFusion receiver_;
-  int q_, bits_;
+  int q_, bits_, colour_kbps_, depth_kbps_;
   std::unique_ptr<Pipe> colour_enc_, depth_enc_, colour_dec_, depth_dec_;
 };
 
@@ -246,6 +259,13 @@ std::unique_ptr<CloudCodec> make_h264(std::vector<const fusion::BackProjection*>
                                       int depth_bits) {
   return std::make_unique<H264Codec>(std::move(projections), std::move(cluster_ids),
                                      std::move(settings), quantiser, depth_bits);
+}
+
+std::unique_ptr<CloudCodec> make_h264_at_rate(
+    std::vector<const fusion::BackProjection*> projections, std::vector<std::uint8_t> cluster_ids,
+    fusion::FusionSettings settings, int colour_kbps, int depth_kbps, int depth_bits) {
+  return std::make_unique<H264Codec>(std::move(projections), std::move(cluster_ids),
+                                     std::move(settings), 0, depth_bits, colour_kbps, depth_kbps);
 }
 
 }  // namespace ti::bench
