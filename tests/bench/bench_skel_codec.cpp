@@ -295,15 +295,15 @@ int main(int argc, char** argv) {
                 input_fidelity.fidelity_psnr_db.mean,
                 input_fidelity.fidelity_foreground_psnr_db.mean,
                 input_fidelity.surface_mean_mm.mean, input_fidelity.surface_p95_mm.mean);
+    if (!o.bitrates.empty()) {
+      run_bitrates(o, tracker.skeleton(), frames, poses, truths);
+      return 0;
+    }
     std::printf(
         "\n| level | key bytes | delta bytes | delta ratio | stream ratio | PSNR dB | "
         "fg PSNR dB | D1 dB | fidelity dB | fg fidelity dB | to the surface mm | points out/in "
         "| encode ms | decode ms |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    if (!o.bitrates.empty()) {
-      run_bitrates(o, tracker.skeleton(), frames, poses, truths);
-      return 0;
-    }
     for (const int level : o.levels) {
       ti::codec::SkelEncoderOptions eo = o.encoder;
       eo.residual_level = level;
