@@ -25,7 +25,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       break;
     std::vector<std::uint8_t> frame(data + at, data + at + n);
     at += n;
-    if (reseal && frame.size() >= ti::codec::kSkelHeaderBytes + ti::codec::kSkelTrailerBytes) {
+    const std::size_t header = !frame.empty() && frame[0] == ti::codec::kSkelDeltaTag
+                                   ? ti::codec::kSkelDeltaHeaderBytes
+                                   : ti::codec::kSkelHeaderBytes;
+    if (reseal && frame.size() >= header + ti::codec::kSkelTrailerBytes) {
       frame.resize(frame.size() - ti::codec::kSkelTrailerBytes);
       ti::codec::end_frame(frame);
     }
