@@ -212,14 +212,18 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
   std::ofstream(base + ".md") << md.str();
   std::ofstream(base + ".csv") << csv.str();
 
-  // The rate-distortion plots: a PSNR against bits per point (log scale).
+  // The rate-distortion plots: a PSNR against bits per point, or against the measured bitrate
+  // for the rate-controlled runs (log scale).
+  const bool rated = !o.bitrates.empty();
+  auto xof = [&](const Row& r) { return rated ? r.mbit_s() : r.bits_per_point(); };
+  const std::string xlabel = rated ? "Mbit/s at 15 frames/s" : "bits per point";
   auto plot = [&](auto figure, const std::string& label, const std::string& file) {
     const int w = 900, h = 560, left = 80, right = 230, top = 40, bottom = 60;
     cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
     double x0 = 1e9, x1 = 0, y0 = 1e9, y1 = 0;
     for (const Row& r : rows) {
-      x0 = std::min(x0, r.bits_per_point());
-      x1 = std::max(x1, r.bits_per_point());
+      x0 = std::min(x0, xof(r));
+      x1 = std::max(x1, xof(r));
       if (figure(r).infinite < figure(r).frames) {
         y0 = std::min(y0, figure(r).mean);
         y1 = std::max(y1, figure(r).mean);
@@ -247,7 +251,7 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
       cv::putText(img, num(y, "%.0f"), a + cv::Point(-35, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                   black);
     }
-    cv::putText(img, "bits per point", cv::Point(left + (w - left - right) / 2 - 50, h - 15),
+    cv::putText(img, xlabel, cv::Point(left + (w - left - right) / 2 - 50, h - 15),
                 cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
     cv::putText(img, label + ", dB (" + o.input + ")", cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX,
                 0.5, black);
@@ -263,7 +267,7 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
       for (const Row& r : rows)
         if (r.codec == codecs[k]) {
           const bool lossless = figure(r).infinite == figure(r).frames;
-          pts.push_back(px(r.bits_per_point(), lossless ? y1 : figure(r).mean));
+          pts.push_back(px(xof(r), lossless ? y1 : figure(r).mean));
         }
       std::sort(pts.begin(), pts.end(), [](auto& a, auto& b) { return a.x < b.x; });
       for (std::size_t i = 0; i + 1 < pts.size(); ++i)
