@@ -176,6 +176,7 @@ ti_codec_dep = declare_dependency(link_with: ti_codec_lib, include_directories: 
 # The RTP payload format of the skeleton codec (docs/rtp-payload.md).
 ti_rtp_lib = static_library('ti_rtp',
   'rtp/skel_rtp.cpp',
+  'rtp/pacing.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)

@@ -126,7 +126,7 @@ test_elements = executable('test_elements',
   'elements/test_skel_codec.cpp',
   'elements/test_rtp_skel.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_skeleton_dep, ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep, gst_rtp_dep,
+  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_rtp_dep, ti_skeleton_dep, ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep, gst_rtp_dep,
     gst_check_dep, gtest_dep])
 test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
   depends: gstteleimmersion, timeout: 300)
@@ -170,6 +170,11 @@ test('depth-view', find_program('pipelines/depth_view.sh'), args: [meson.project
 # the request reaches the sender's encoder as an RTCP PLI. Alone: it runs live at 15 frames/s.
 test('rtp-sites', find_program('pipelines/rtp_sites.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 180, is_parallel: false)
+# A stream of large key frames to a receiver with the default socket buffer: rtptiskelpay's
+# pacing must bring every frame through. Alone: it runs in real time, and a busy machine would
+# make the receiver the bottleneck.
+test('rtp-pacing', find_program('pipelines/rtp_pacing.sh'),
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 120, is_parallel: false)
 # Both sites in one pipeline (pipelines/local-loop.sh).
 test('local-loop', find_program('pipelines/local_loop.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 180, is_parallel: false)

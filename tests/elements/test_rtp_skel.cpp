@@ -1,7 +1,9 @@
 // rtptiskelpay / rtptiskeldepay: encoded frames through RTP at MTUs from 200 to 9000 bytes, the
-// in-band config, lost packets dropping what depends on them until a key frame, and the key
-// frame request travelling back to the encoder.
+// in-band config, lost packets dropping what depends on them until a key frame, the key frame
+// request travelling back to the encoder, and the payloader's pacing on a test clock (waits
+// where lib/rtp/pacing.h plans them, ended by a flush, a pause or a stop).
 #include <gst/check/gstharness.h>
+#include <gst/check/gsttestclock.h>
 #include <gst/gst.h>
 #include <gst/rtp/rtp.h>
 #include <gst/video/video.h>
@@ -9,13 +11,17 @@
 
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "codec/skel_bitstream.h"
 #include "common/body_frame.h"
 #include "common/cylinder_body.h"
 #include "common/gst_helpers.h"
 #include "gst/cloud_buffer.h"
 #include "gst/skeleton_meta.h"
+#include "rtp/pacing.h"
+#include "rtp/skel_rtp.h"
 
 namespace {
 
@@ -73,6 +79,8 @@ TEST(RtpSkel, FramesRoundTripAtEveryMtuWithTheConfigBeforeKeyFrames) {
     GstHarness* pay = gst_harness_new("rtptiskelpay");
     gst_util_set_object_arg(G_OBJECT(pay->element), "mtu", std::to_string(mtu).c_str());
     gst_util_set_object_arg(G_OBJECT(pay->element), "config-interval", "0");
+    // The harness's test clock stands still: paced frames would wait for it.
+    gst_util_set_object_arg(G_OBJECT(pay->element), "pacing", "0");
     gst_harness_set_src_caps_str(pay, "application/x-ti-skel, framerate=(fraction)15/1");
     GstHarness* depay = depayloader();
     std::vector<Bytes> got;
@@ -131,6 +139,7 @@ TEST(RtpSkel, DiscontWithoutASequenceGapKeepsTheFrame) {
   for (const bool skip_one : {false, true}) {
     GstHarness* pay = gst_harness_new("rtptiskelpay");
     gst_util_set_object_arg(G_OBJECT(pay->element), "mtu", "200");
+    gst_util_set_object_arg(G_OBJECT(pay->element), "pacing", "0");
     gst_harness_set_src_caps_str(pay, "application/x-ti-skel, framerate=(fraction)15/1");
     ASSERT_EQ(gst_harness_push(pay, gst_buffer_ref(frames[0])), GST_FLOW_OK);
     std::vector<Packet> packets = pull_packets(pay);
@@ -194,7 +203,7 @@ std::vector<bool> run_with_loss(int mtu, guint64& encoder_keys, guint64& request
   const ti::test::CylinderBody body;
   GstHarness* h = gst_harness_new_parse(
       ("tiskelenc name=enc key-frame-interval=1000 ! rtptiskelpay mtu=" + std::to_string(mtu) +
-       " config-interval=0 ! rtptiskeldepay name=depay ! tiskeldec name=dec")
+       " config-interval=0 pacing=0 ! rtptiskeldepay name=depay ! tiskeldec name=dec")
           .c_str());
   gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=(fraction)15/1");
   GstElement* depay = gst_bin_get_by_name(GST_BIN(h->element), "depay");
@@ -276,6 +285,228 @@ TEST(RtpSkel, AMalformedPacketIsDroppedWithAWarning) {
   gst_element_set_bus(depay->element, nullptr);
   gst_object_unref(bus);
   gst_harness_teardown(depay);
+}
+
+GstClockTime pts(int k) {
+  return guint64(k) * GST_SECOND / 15;
+}
+
+// A delta frame of the bitstream with `body_bytes` of body (the payloader reads only its header),
+// frame k at 15 frames/s.
+GstBuffer* delta_frame(std::size_t body_bytes, int k) {
+  std::vector<std::uint8_t> f;
+  ti::codec::begin_frame(f, ti::codec::SkelFrameType::kDelta, std::uint32_t(k));
+  for (std::size_t i = 0; i < body_bytes; ++i)
+    f.push_back(std::uint8_t(i * 7 + k));
+  ti::codec::end_frame(f);
+  GstBuffer* b = gst_buffer_new_memdup(f.data(), f.size());
+  GST_BUFFER_PTS(b) = pts(k);
+  GST_BUFFER_DURATION(b) = GST_SECOND / 15;
+  return b;
+}
+
+// The sizes of the RTP packets of a frame unit at the default MTU.
+std::vector<std::size_t> packet_sizes(GstBuffer* frame) {
+  std::vector<std::size_t> out;
+  for (const ti::rtp::Fragment& f : ti::rtp::plan_fragments(
+           gst_buffer_get_size(frame), false, false, 0, ti::rtp::max_payload_for_mtu(1400)))
+    out.push_back(ti::rtp::kRtpHeaderBytes + ti::rtp::kSkelPayloadHeaderBytes + f.size);
+  return out;
+}
+
+GstHarness* paced_payloader() {
+  GstHarness* h = gst_harness_new("rtptiskelpay");
+  gst_harness_set_src_caps_str(h, "application/x-ti-skel, framerate=(fraction)15/1");
+  return h;
+}
+
+// Releases the waits for groups 1, 2, ... on the test clock, checking that each is for `start` +
+// the group's offset and that the groups before it, and only they, are out.
+void release_groups(GstHarness* h, GstClockTime start,
+                    const std::vector<ti::rtp::PacketGroup>& groups) {
+  GstTestClock* clock = gst_harness_get_testclock(h);
+  for (std::size_t g = 1; g < groups.size(); ++g) {
+    GstClockID id = nullptr;
+    gst_test_clock_wait_for_next_pending_id(clock, &id);
+    const GstClockTime at = gst_clock_id_get_time(id);
+    EXPECT_EQ(at, start + groups[g].offset_ns) << "group " << g;
+    EXPECT_EQ(gst_harness_buffers_in_queue(h), groups[g].first) << "group " << g;
+    gst_test_clock_set_time(clock, at);
+    GstClockID done = gst_test_clock_process_next_clock_id(clock);
+    EXPECT_EQ(done, id);
+    if (done)
+      gst_clock_id_unref(done);
+    gst_clock_id_unref(id);
+  }
+  gst_object_unref(clock);
+}
+
+// Pushes `frame` from another thread and releases its waits (release_groups). Returns the
+// packets pulled.
+std::vector<Packet> push_paced(GstHarness* h, GstBuffer* frame, GstClockTime start,
+                               const std::vector<ti::rtp::PacketGroup>& groups) {
+  GstFlowReturn ret = GST_FLOW_ERROR;
+  std::thread pusher([&] { ret = gst_harness_push(h, frame); });
+  release_groups(h, start, groups);
+  pusher.join();
+  EXPECT_EQ(ret, GST_FLOW_OK);
+  GstTestClock* clock = gst_harness_get_testclock(h);
+  EXPECT_FALSE(gst_test_clock_peek_next_pending_id(clock, nullptr)) << "a wait too many";
+  gst_object_unref(clock);
+  return pull_packets(h);
+}
+
+guint64 stat(GstHarness* h, const char* field) {
+  GstStructure* s = nullptr;
+  g_object_get(h->element, "stats", &s, nullptr);
+  guint64 v = 0;
+  EXPECT_TRUE(gst_structure_get_uint64(s, field, &v)) << field;
+  gst_structure_free(s);
+  return v;
+}
+
+TEST(RtpSkelPacing, AFrameIsSpreadOverHalfItsIntervalAndALateOneOverWhatIsLeft) {
+  GstHarness* h = paced_payloader();
+  GstTestClock* clock = gst_harness_get_testclock(h);
+  const GstClockTime base = gst_element_get_base_time(h->element), frame = GST_SECOND / 15;
+  ASSERT_EQ(base, 0u);
+  // 100 kB at PTS 0, the clock at 0: due now, 6 groups over 33.3 ms (at least 16 kB each).
+  GstBuffer* f0 = delta_frame(100'000, 0);
+  const std::vector<std::size_t> sizes = packet_sizes(f0);
+  const std::vector<ti::rtp::PacketGroup> whole = ti::rtp::plan_pacing(sizes, frame / 2);
+  ASSERT_EQ(whole.size(), 6u);
+  std::vector<Packet> packets = push_paced(h, f0, 0, whole);
+  ASSERT_EQ(packets.size(), sizes.size());
+  for (std::size_t i = 0; i < packets.size(); ++i) {
+    EXPECT_EQ(packets[i].size, sizes[i]);
+    EXPECT_EQ(packets[i].timestamp, packets[0].timestamp) << "one RTP timestamp per frame";
+    EXPECT_EQ(packets[i].marker, i + 1 == packets.size());
+    gst_buffer_unref(packets[i].buffer);
+  }
+  // Frame 1 comes 10 ms after it is due: its groups are spread over the 23.3 ms left.
+  const GstClockTime late = pts(1) + 10 * GST_MSECOND;
+  gst_test_clock_set_time(clock, late);
+  const std::vector<ti::rtp::PacketGroup> rest =
+      ti::rtp::plan_pacing(sizes, frame / 2 - 10 * GST_MSECOND);
+  ASSERT_GT(rest.size(), 1u);
+  packets = push_paced(h, delta_frame(100'000, 1), late, rest);
+  EXPECT_EQ(packets.size(), sizes.size());
+  for (const Packet& p : packets)
+    gst_buffer_unref(p.buffer);
+  // Frame 2 after its window: at once. Frame 3, 5 ms early, waits for its time.
+  gst_test_clock_set_time(clock, pts(2) + 40 * GST_MSECOND);
+  packets = push_paced(h, delta_frame(100'000, 2), 0, {{0, sizes.size(), 0}});
+  EXPECT_EQ(packets.size(), sizes.size());
+  for (const Packet& p : packets)
+    gst_buffer_unref(p.buffer);
+  gst_test_clock_set_time(clock, pts(3) - 5 * GST_MSECOND);
+  std::vector<ti::rtp::PacketGroup> early = whole;
+  early.insert(early.begin(), {0, 0, 0});  // the wait for the first group
+  packets = push_paced(h, delta_frame(100'000, 3), pts(3), early);
+  EXPECT_EQ(packets.size(), sizes.size());
+  for (const Packet& p : packets)
+    gst_buffer_unref(p.buffer);
+  // A small frame (one group) goes at once, unpaced.
+  gst_test_clock_set_time(clock, pts(4));
+  packets = push_paced(h, delta_frame(10'000, 4), 0, {{0, 8, 0}});
+  EXPECT_EQ(packets.size(), 8u);
+  for (const Packet& p : packets)
+    gst_buffer_unref(p.buffer);
+  EXPECT_EQ(stat(h, "frames"), 5u);
+  EXPECT_EQ(stat(h, "paced-frames"), 3u);
+  EXPECT_EQ(stat(h, "late-frames"), 1u);
+  GstStructure* s = nullptr;
+  g_object_get(h->element, "stats", &s, nullptr);
+  double wait_ms = 0;
+  EXPECT_TRUE(gst_structure_get_double(s, "wait-ms", &wait_ms));
+  gst_structure_free(s);
+  // The waits of frames 0 and 1 up to their last groups, and frame 3's 5 ms and its groups.
+  const double expected = double(whole.back().offset_ns + rest.back().offset_ns + 5 * GST_MSECOND +
+                                 whole.back().offset_ns) /
+                          double(GST_MSECOND);
+  EXPECT_NEAR(wait_ms, expected, 1e-6);
+  gst_object_unref(clock);
+  gst_harness_teardown(h);
+}
+
+// A wait that ends 3 ms late (a busy machine): that group goes, and the rest is spread over what
+// is left of the window instead of following at once.
+TEST(RtpSkelPacing, AWaitThatEndsLateSpreadsTheRestOverWhatIsLeft) {
+  GstHarness* h = paced_payloader();
+  GstTestClock* clock = gst_harness_get_testclock(h);
+  GstBuffer* f = delta_frame(100'000, 0);
+  const std::vector<std::size_t> sizes = packet_sizes(f);
+  const GstClockTime window = GST_SECOND / 30;
+  const std::vector<ti::rtp::PacketGroup> whole = ti::rtp::plan_pacing(sizes, window);
+  GstFlowReturn ret = GST_FLOW_ERROR;
+  std::thread pusher([&] { ret = gst_harness_push(h, f); });
+  GstClockID id = nullptr;
+  gst_test_clock_wait_for_next_pending_id(clock, &id);
+  EXPECT_EQ(gst_clock_id_get_time(id), whole[1].offset_ns);
+  const GstClockTime now = whole[1].offset_ns + 3 * GST_MSECOND;
+  gst_test_clock_set_time(clock, now);
+  GstClockID done = gst_test_clock_process_next_clock_id(clock);
+  EXPECT_EQ(done, id);
+  gst_clock_id_unref(done);
+  gst_clock_id_unref(id);
+  const std::vector<ti::rtp::PacketGroup> rest =
+      ti::rtp::plan_rest(sizes, whole[1].first, now, window);
+  ASSERT_GT(rest.size(), 1u);
+  ASSERT_LT(rest[1].offset_ns, window - now);
+  release_groups(h, now, rest);
+  pusher.join();
+  EXPECT_EQ(ret, GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_buffers_in_queue(h), sizes.size());
+  gst_object_unref(clock);
+  gst_harness_teardown(h);
+}
+
+// How a wait in progress ends: a flush drops the rest of the frame, a pause sends it at once, a
+// stop returns; none of them hangs.
+TEST(RtpSkelPacing, AWaitEndsOnAFlushAPauseAndAStop) {
+  for (const char* how : {"flush", "pause", "stop"}) {
+    GstHarness* h = paced_payloader();
+    GstTestClock* clock = gst_harness_get_testclock(h);
+    GstBuffer* f = delta_frame(100'000, 0);
+    const std::vector<ti::rtp::PacketGroup> groups =
+        ti::rtp::plan_pacing(packet_sizes(f), GST_SECOND / 30);
+    const std::size_t n = packet_sizes(f).size();
+    GstFlowReturn ret = GST_FLOW_ERROR;
+    std::thread pusher([&] { ret = gst_harness_push(h, f); });
+    gst_test_clock_wait_for_next_pending_id(clock, nullptr);  // group 1's
+    const std::string what = how;
+    if (what == "flush") {
+      EXPECT_TRUE(gst_harness_push_event(h, gst_event_new_flush_start()));
+    } else {
+      EXPECT_EQ(
+          gst_element_set_state(h->element, what == "pause" ? GST_STATE_PAUSED : GST_STATE_READY),
+          GST_STATE_CHANGE_SUCCESS);
+    }
+    pusher.join();
+    if (what == "flush") {
+      EXPECT_EQ(ret, GST_FLOW_FLUSHING);
+      EXPECT_EQ(gst_harness_buffers_in_queue(h), groups[1].first) << "the first group only";
+    } else if (what == "pause") {
+      EXPECT_EQ(ret, GST_FLOW_OK);
+      EXPECT_EQ(gst_harness_buffers_in_queue(h), n) << "the rest at once";
+    } else {
+      EXPECT_TRUE(ret == GST_FLOW_FLUSHING || ret == GST_FLOW_OK) << gst_flow_get_name(ret);
+    }
+    gst_object_unref(clock);
+    gst_harness_teardown(h);
+  }
+}
+
+// Outside PLAYING nothing waits: a sink prerolls the first group and the rest follows at once
+// when still not PLAYING.
+TEST(RtpSkelPacing, NotPlayingSendsAtOnce) {
+  GstHarness* h = paced_payloader();
+  ASSERT_EQ(gst_element_set_state(h->element, GST_STATE_PAUSED), GST_STATE_CHANGE_SUCCESS);
+  GstBuffer* f = delta_frame(100'000, 0);
+  const std::size_t n = packet_sizes(f).size();
+  EXPECT_EQ(gst_harness_push(h, f), GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_buffers_in_queue(h), n);
+  gst_harness_teardown(h);
 }
 
 }  // namespace

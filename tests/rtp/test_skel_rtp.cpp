@@ -1,5 +1,6 @@
 // lib/rtp: the X-TI-SKEL payload header, fragmentation for MTUs from 200 to 9000 bytes and frames
-// from 1 byte to 500 KB, and the receiver's rules under loss (docs/rtp-payload.md).
+// from 1 byte to 500 KB, the receiver's rules under loss, and the sender's pacing
+// (docs/rtp-payload.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "rtp/pacing.h"
 #include "rtp/skel_rtp.h"
 
 using namespace ti::rtp;
@@ -297,6 +299,160 @@ TEST(SkelReassembler, AMalformedOrStrayPacketDropsThePartialFrame) {
     out = r.push(q, 0, false);
   ASSERT_EQ(out.units.size(), 1u);
   EXPECT_EQ(out.units[0].bytes, key);
+}
+
+// The packets of a frame of `bytes` at the default MTU (1400: 1388 bytes of payload a packet).
+std::vector<std::size_t> packet_sizes(std::size_t bytes) {
+  std::vector<std::size_t> out;
+  for (; bytes > 1388; bytes -= 1388)
+    out.push_back(1400);
+  out.push_back(bytes + 12);
+  return out;
+}
+
+constexpr std::uint64_t kMs = 1'000'000;
+
+// Every packet once, in order, in groups at rising offsets within the window, at least the
+// minimum gap apart.
+void expect_valid(const std::vector<PacketGroup>& groups, std::size_t packets,
+                  std::uint64_t window_ns) {
+  std::size_t next = 0;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    EXPECT_EQ(groups[g].first, next);
+    EXPECT_GE(groups[g].count, 1u);
+    next += groups[g].count;
+    if (g == 0) {
+      EXPECT_EQ(groups[g].offset_ns, 0u);
+    } else {
+      EXPECT_GE(groups[g].offset_ns, groups[g - 1].offset_ns + kMinPacingGapNs);
+      EXPECT_LT(groups[g].offset_ns, window_ns);
+    }
+  }
+  EXPECT_EQ(next, packets);
+}
+
+TEST(Pacing, AKeyFrameIsSpreadOverTheWindowInEvenGroups) {
+  // A 385 kB key frame over half a frame at 15 frames/s: 33 ms allow 33 groups a millisecond
+  // apart, of 11.7 kB each; that is less than the least burst, so 23 groups of 16.7 kB.
+  const std::vector<std::size_t> sizes = packet_sizes(385'000);
+  ASSERT_EQ(sizes.size(), 278u);
+  const std::uint64_t window = 33'333'333;
+  const std::vector<PacketGroup> groups = plan_pacing(sizes, window);
+  expect_valid(groups, sizes.size(), window);
+  ASSERT_EQ(groups.size(), 23u);
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    EXPECT_EQ(groups[g].offset_ns, g * window / 23) << g;
+    EXPECT_GE(groups[g].count, 12u);
+    EXPECT_LE(groups[g].count, 13u);
+  }
+  // With smaller bursts allowed, the gap bounds the count: 33 groups of 8 or 9 packets.
+  const std::vector<PacketGroup> fine = plan_pacing(sizes, window, kMinPacingGapNs, 1);
+  expect_valid(fine, sizes.size(), window);
+  EXPECT_EQ(fine.size(), 33u);
+  // And at most a packet a group.
+  EXPECT_EQ(plan_pacing(sizes, 10'000 * kMs, kMinPacingGapNs, 1).size(), sizes.size());
+}
+
+TEST(Pacing, SmallFramesShortWindowsAndHugePacketsAreSentAtOnceOrAsTheyFit) {
+  EXPECT_TRUE(plan_pacing({}, 33 * kMs).empty());
+  // A delta frame of 15 kB (11 packets) is smaller than the least burst: at once.
+  EXPECT_EQ(plan_pacing(packet_sizes(15'000), 33 * kMs), (std::vector<PacketGroup>{{0, 11, 0}}));
+  // A window shorter than the least gap: at once, whatever the size.
+  EXPECT_EQ(plan_pacing(packet_sizes(385'000), kMinPacingGapNs - 1),
+            (std::vector<PacketGroup>{{0, 278, 0}}));
+  EXPECT_EQ(plan_pacing(packet_sizes(385'000), 0), (std::vector<PacketGroup>{{0, 278, 0}}));
+  // A packet larger than a group's share (an MTU of 64 kB): the second of three shares begins
+  // inside it, so that group stays empty and is skipped.
+  const std::vector<std::size_t> jumbo = {1'000, 60'000, 1'000};
+  EXPECT_EQ(plan_pacing(jumbo, 10 * kMs), (std::vector<PacketGroup>{{0, 2, 0}, {2, 1, 6'666'666}}));
+  // Groups hold whole packets: a group begins with the packet whose first byte lies in its share
+  // of the bytes (here two shares: 21 kB each).
+  const std::vector<std::size_t> uneven = {20'000, 1'000, 1'000, 20'000};
+  EXPECT_EQ(plan_pacing(uneven, 10 * kMs), (std::vector<PacketGroup>{{0, 2, 0}, {2, 2, 5 * kMs}}));
+}
+
+TEST(Pacing, ASenderThatFellBehindSpreadsTheRestOverWhatIsLeft) {
+  const std::vector<std::size_t> key = packet_sizes(385'000);
+  const std::vector<PacketGroup> whole = plan_pacing(key, 33 * kMs);
+  // Woken 6 ms late for group 3 (due at 4.3 ms): its packets and the rest over the 22.7 ms left,
+  // from now.
+  const std::uint64_t now = whole[3].offset_ns + 6 * kMs;
+  const std::vector<PacketGroup> rest = plan_rest(key, whole[3].first, now, 33 * kMs);
+  const std::vector<std::size_t> tail(key.begin() + std::ptrdiff_t(whole[3].first), key.end());
+  std::vector<PacketGroup> expected = plan_pacing(tail, 33 * kMs - now);
+  for (PacketGroup& g : expected)
+    g.first += whole[3].first;
+  EXPECT_EQ(rest, expected);
+  ASSERT_GT(rest.size(), 10u);
+  EXPECT_EQ(rest.front().first, whole[3].first);
+  EXPECT_EQ(rest.back().first + rest.back().count, key.size());
+  // Past the window's end: the rest at once; past the last packet: nothing.
+  EXPECT_EQ(plan_rest(key, 100, 40 * kMs, 33 * kMs),
+            (std::vector<PacketGroup>{{100, key.size() - 100, 0}}));
+  EXPECT_TRUE(plan_rest(key, key.size(), 0, 33 * kMs).empty());
+}
+
+TEST(Pacing, AnEarlyFrameWaitsForItsTimeAndALateOneIsCompressedWithoutCarryingDelay) {
+  const std::vector<std::size_t> key = packet_sizes(385'000);
+  const std::uint64_t window = 33 * kMs, frame = 66 * kMs, t0 = 1000 * kMs;
+  FramePacer pacer;
+  // Early (a sink that syncs holds it until then anyway): from when it is due.
+  FramePacer::Plan p = pacer.plan(key, t0, t0 - 5 * kMs, window);
+  EXPECT_EQ(p.start_ns, t0);
+  EXPECT_EQ(p.end_ns, t0 + window);
+  EXPECT_FALSE(p.compressed);
+  EXPECT_EQ(p.groups, plan_pacing(key, window));
+  // 10 ms late after an early frame: the 23 ms left of its window.
+  p = pacer.plan(key, t0 + frame, t0 + frame + 10 * kMs, window);
+  EXPECT_EQ(p.start_ns, t0 + frame + 10 * kMs);
+  EXPECT_EQ(p.end_ns, t0 + frame + window);
+  EXPECT_TRUE(p.compressed);
+  EXPECT_FALSE(p.late);
+  EXPECT_EQ(p.groups, plan_pacing(key, window - 10 * kMs));
+  // Later than its whole window: at once, and the next frame on time keeps its whole window.
+  p = pacer.plan(key, t0 + 2 * frame, t0 + 2 * frame + 40 * kMs, window);
+  EXPECT_TRUE(p.late);
+  EXPECT_EQ(p.groups.size(), 1u);
+  p = pacer.plan(key, t0 + 3 * frame, t0 + 3 * frame, window);
+  EXPECT_EQ(p.start_ns, t0 + 3 * frame);
+  EXPECT_FALSE(p.compressed);
+  EXPECT_EQ(p.groups.size(), 23u);
+}
+
+TEST(Pacing, FramesThatAlwaysComeLateArePacedFromWhenTheyUsuallyCome) {
+  // Sinks that do not sync: every frame reaches the payloader 50 ms after its running time
+  // (the time the pipeline took), give or take 3 ms.
+  const std::vector<std::size_t> key = packet_sizes(385'000);
+  const std::uint64_t window = 33 * kMs, frame = 66 * kMs;
+  FramePacer pacer;
+  const std::uint64_t late[] = {53, 50, 47, 52, 50};
+  std::vector<FramePacer::Plan> plans;
+  for (std::size_t k = 0; k < std::size(late); ++k)
+    plans.push_back(pacer.plan(key, k * frame, k * frame + late[k] * kMs, window));
+  // The first three, each earlier than any before it, from when they came; the fourth, 5 ms
+  // later than the earliest, is compressed by those 5 ms; the fifth by 3 ms.
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(plans[k].start_ns, k * frame + late[k] * kMs) << k;
+    EXPECT_FALSE(plans[k].compressed) << k;
+    EXPECT_EQ(plans[k].groups.size(), 23u) << k;
+  }
+  EXPECT_TRUE(plans[3].compressed);
+  EXPECT_EQ(plans[3].groups, plan_pacing(key, window - 5 * kMs));
+  EXPECT_EQ(plans[4].groups, plan_pacing(key, window - 3 * kMs));
+  // A frame 400 ms late (a stall upstream) is sent at once and does not move the floor: the
+  // next, at 50 ms again, is paced whole from its usual time.
+  EXPECT_TRUE(pacer.plan(key, 5 * frame, 5 * frame + 400 * kMs, window).late);
+  const FramePacer::Plan after = pacer.plan(key, 6 * frame, 6 * frame + 47 * kMs, window);
+  EXPECT_FALSE(after.compressed);
+  EXPECT_EQ(after.start_ns, 6 * frame + 47 * kMs);
+  // The floor is the least of the last frames only: after 32 frames at 60 ms, 60 ms is on time.
+  for (std::size_t k = 7; k < 7 + FramePacer::kLatenessFrames; ++k)
+    pacer.plan(key, k * frame, k * frame + 60 * kMs, window);
+  const std::uint64_t k = 7 + FramePacer::kLatenessFrames;
+  EXPECT_FALSE(pacer.plan(key, k * frame, k * frame + 60 * kMs, window).compressed);
+  // A reset forgets the floor: the same frame is then on time too.
+  pacer.reset();
+  EXPECT_FALSE(pacer.plan(key, (k + 1) * frame, (k + 1) * frame + 90 * kMs, window).compressed);
 }
 
 }  // namespace
