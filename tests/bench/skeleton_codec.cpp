@@ -12,6 +12,13 @@
 namespace ti::bench {
 namespace {
 
+core::PointCloud decode_frame(codec::SkelDecoder& decoder, std::span<const std::uint8_t> bytes) {
+  codec::SkelDecodedFrame out;
+  if (decoder.decode(bytes, out) != codec::SkelDecodeStatus::kDecoded)
+    throw core::Error("skeleton codec: the decoder refused a frame");
+  return std::move(out.cloud);
+}
+
 class SkeletonCodec : public CloudCodec {
  public:
   SkeletonCodec(const core::Skeleton& skeleton, const BenchFrame& warmup, int level)
@@ -39,10 +46,7 @@ class SkeletonCodec : public CloudCodec {
     return bytes;
   }
   core::PointCloud decode(std::span<const std::uint8_t> bytes) override {
-    codec::SkelDecodedFrame out;
-    if (decoder_.decode(bytes, out) != codec::SkelDecodeStatus::kDecoded)
-      throw core::Error("skeleton codec: the decoder refused a frame");
-    return std::move(out.cloud);
+    return decode_frame(decoder_, bytes);
   }
 
  private:
@@ -73,10 +77,7 @@ class RateSkeletonCodec : public CloudCodec {
     return bytes;
   }
   core::PointCloud decode(std::span<const std::uint8_t> bytes) override {
-    codec::SkelDecodedFrame out;
-    if (decoder_.decode(bytes, out) != codec::SkelDecodeStatus::kDecoded)
-      throw core::Error("skeleton codec: the decoder refused a frame");
-    return std::move(out.cloud);
+    return decode_frame(decoder_, bytes);
   }
 
  private:
