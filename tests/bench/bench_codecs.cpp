@@ -218,7 +218,9 @@ void write_outputs(const std::vector<Row>& rows, const Options& o, const std::st
   auto xof = [&](const Row& r) { return rated ? r.mbit_s() : r.bits_per_point(); };
   const std::string xlabel = rated ? "Mbit/s at 15 frames/s" : "bits per point";
   auto plot = [&](auto figure, const std::string& label, const std::string& file) {
-    const int w = 900, h = 560, left = 80, right = 230, top = 40, bottom = 60;
+    // The rate runs' series have longer names: a wider legend.
+    const int w = rated ? 1000 : 900, h = 560, left = 80, right = rated ? 330 : 230, top = 40,
+              bottom = 60;
     cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
     double x0 = 1e9, x1 = 0, y0 = 1e9, y1 = 0;
     for (const Row& r : rows) {

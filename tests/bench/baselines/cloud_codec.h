@@ -86,7 +86,7 @@ std::unique_ptr<CloudCodec> make_h264(std::vector<const fusion::BackProjection*>
                                       int depth_bits);
 
 // The same at constant bitrates (x264's CBR), colour and depth each their own, 10-bit depth by
-// default.
+// default; named by the share of the rate on depth.
 std::unique_ptr<CloudCodec> make_h264_at_rate(
     std::vector<const fusion::BackProjection*> projections, std::vector<std::uint8_t> cluster_ids,
     fusion::FusionSettings settings, int colour_kbps, int depth_kbps, int depth_bits = 10);

@@ -131,7 +131,11 @@ class H264Codec : public CloudCodec {
   }
   // One series per depth bit depth (the plot draws a line per name).
   std::string name() const override {
-    return "H.264 (x264), " + std::to_string(bits_) + "-bit depth";
+    if (colour_kbps_ == 0)
+      return "H.264 (x264), " + std::to_string(bits_) + "-bit depth";
+    // One series per split of the rate (short: the plot's legend).
+    const int share = int(std::lround(100.0 * depth_kbps_ / (colour_kbps_ + depth_kbps_)));
+    return "H.264 CBR, " + std::to_string(share) + " % on depth";
   }
   std::string setting() const override {
     if (colour_kbps_ > 0)
