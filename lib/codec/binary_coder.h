@@ -62,10 +62,6 @@ class BinaryDecoder {
   explicit BinaryDecoder(std::span<const std::uint8_t> data);
   int decode(AdaptiveBit& context);
   int decode_equiprobable();
-  // Bits read beyond the data (a well-formed section needs at most 32 of them).
-  std::size_t bits_beyond() const {
-    return position_ > 8 * data_.size() ? position_ - 8 * data_.size() : 0;
-  }
 
  private:
   int decode_with(std::uint32_t p0);
