@@ -244,7 +244,7 @@ void encode_at_rate(SkelEncoder& encoder, RateController& rate, const SkelEncode
     decision = RateDecision{};
     decision.key = true;
     decision.rung = rung;
-    decision.budget_bytes = rate.key_cap();
+    decision.budget_bytes = rate.key_room();  // what the frame had
   }
   rate.update(decision, out.size());
 }

@@ -67,7 +67,7 @@ const std::vector<KeyRung>& key_ladder();
 struct RateDecision {
   bool key = false;
   int rung = 0;             // of the frame's ladder
-  double budget_bytes = 0;  // the frame's budget
+  double budget_bytes = 0;  // the frame's budget (a key frame's: the room it had)
   double min_bytes = 0;     // what the window that ends with it needs at least
   std::size_t bytes = 0;    // what it took
   double window_kbps = 0;   // the last window's rate, this frame included

@@ -157,6 +157,7 @@ struct State {
   double fps = 0;                                   // of the input caps (0: unknown)
   GstClockTime last_pts = GST_CLOCK_TIME_NONE;
   double interval_s = 0;                               // between the last two frames' PTS
+  bool warned_rate = false;                            // a key frame did not fit the bitrate
   std::shared_ptr<const ti::core::Skeleton> skeleton;  // the meta's the encoder was made for
   std::vector<std::uint8_t> frame;
   guint64 frames = 0, since_key = 0;
@@ -468,6 +469,15 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
       ti::codec::encode_at_rate(*st.encoder, *st.rate, options, cloud, pose, key, to_key, st.frame,
                                 stats, decision);
       rated = true;
+      if (stats.key && double(st.frame.size()) > decision.budget_bytes && !st.warned_rate) {
+        // Even the smallest key frame settings overflow the second: the target is too low.
+        st.warned_rate = true;
+        GST_ELEMENT_WARNING(self, STREAM, ENCODE,
+                            ("bitrate %u kbit/s is too low: a key frame of %zu bytes at the "
+                             "lowest settings exceeds what a second may hold around it (%.0f)",
+                             s.bitrate_kbps, st.frame.size(), decision.budget_bytes),
+                            ("the stream runs above the bitrate around key frames"));
+      }
     } else {
       st.encoder->encode(cloud, pose, key, st.frame, &stats);
     }

@@ -219,6 +219,32 @@ TEST(SkelEnc, HoldsTheBitrate) {
   gst_harness_teardown(h);
 }
 
+// A bitrate no key frame can fit: a warning that says so, once, and the frames still go out.
+TEST(SkelEnc, WarnsWhenTheBitrateIsTooLow) {
+  const ti::test::CylinderBody body;
+  GstHarness* h = encoder("bitrate=5 key-frame-interval=2");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  for (int k = 0; k < 5; ++k) {
+    ASSERT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
+    gst_buffer_unref(gst_harness_pull(h));
+  }
+  int warnings = 0;
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING)) {
+    GError* e = nullptr;
+    gst_message_parse_warning(m, &e, nullptr);
+    EXPECT_NE(std::string(e->message).find("bitrate 5 kbit/s is too low"), std::string::npos)
+        << e->message;
+    g_error_free(e);
+    gst_message_unref(m);
+    ++warnings;
+  }
+  EXPECT_EQ(warnings, 1);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
 TEST(SkelEnc, HonoursForceKeyUnitFromBothSides) {
   const ti::test::CylinderBody body;
   GstHarness* h = encoder("key-frame-interval=0");
