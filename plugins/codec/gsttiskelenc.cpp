@@ -88,6 +88,7 @@
 #include "gst/skeleton_meta.h"
 #include "gst/skeleton_source.h"
 #include "param_flags.h"
+#include "start_properties.h"
 #include "ti-enums.h"
 #include "ticodecenums.h"
 #include "tiskeletonenums.h"
@@ -861,20 +862,9 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
                           "JSON pose file with the skeleton's pose in the first frame (needs "
                           "skeleton); empty: the first buffer's pose meta, or the calibration pose",
                           "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_START,
-      g_param_spec_enum("start", "Start",
-                        "Where the first pose comes from without an upstream tiskeltrack: auto "
-                        "(the skeleton and initial-pose files, else the first buffer's pose meta, "
-                        "else the performer's calibration pose), calibration-pose (the files, else "
-                        "the calibration pose; pose metas are not looked at: a real rig)",
-                        TI_TYPE_START_MODE, TI_START_AUTO, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CALIBRATION_POSE,
-      g_param_spec_enum("calibration-pose", "Calibration pose",
-                        "The pose the performer starts in when the skeleton is measured from the "
-                        "cloud: any (a T-pose or an A-pose), t-pose, a-pose (docs/tracking.md)",
-                        TI_TYPE_CALIBRATION_POSE, TI_CALIBRATION_POSE_ANY, ready_only));
+  ti::plugin::install_start_properties(
+      gobject_class, PROP_START, PROP_CALIBRATION_POSE,
+      "Where the first pose comes from without an upstream tiskeltrack");
   g_object_class_install_property(
       gobject_class, PROP_POST_MESSAGES,
       g_param_spec_boolean("post-messages", "Post messages",

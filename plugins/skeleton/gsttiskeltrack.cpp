@@ -51,6 +51,7 @@
 #include "gst/skeleton_source.h"
 #include "param_flags.h"
 #include "skeleton/tracker.h"
+#include "start_properties.h"
 #include "ti-enums.h"
 #include "tiskeletonenums.h"
 
@@ -507,20 +508,8 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
                         "first frame's cloud in the initial pose (docs/tracking.md); auto "
                         "measures them for a BVH skeleton, which has none",
                         ti_skel_track_radii_get_type(), kRadiiAuto, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_START,
-      g_param_spec_enum("start", "Start",
-                        "Where the first pose comes from: auto (the skeleton and initial-pose "
-                        "files, else the first buffer's pose meta, else the performer's "
-                        "calibration pose), calibration-pose (the files, else the calibration "
-                        "pose; pose metas are not looked at: a real rig)",
-                        TI_TYPE_START_MODE, TI_START_AUTO, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CALIBRATION_POSE,
-      g_param_spec_enum("calibration-pose", "Calibration pose",
-                        "The pose the performer starts in when the skeleton is measured from the "
-                        "cloud: any (a T-pose or an A-pose), t-pose, a-pose (docs/tracking.md)",
-                        TI_TYPE_CALIBRATION_POSE, TI_CALIBRATION_POSE_ANY, ready_only));
+  ti::plugin::install_start_properties(gobject_class, PROP_START, PROP_CALIBRATION_POSE,
+                                       "Where the first pose comes from");
   g_object_class_install_property(
       gobject_class, PROP_SEGMENTATION,
       g_param_spec_boolean("segmentation", "Segmentation",

@@ -45,6 +45,18 @@ GstHarness* encoder(const std::string& properties) {
   return h;
 }
 
+// A bus of our own on the harnessed element, to read its messages; unwatch() gives it back.
+GstBus* watch(GstHarness* h) {
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  return bus;
+}
+
+void unwatch(GstHarness* h, GstBus* bus) {
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+}
+
 bool is_key(GstBuffer* b) {
   return !GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_DELTA_UNIT);
 }
@@ -107,8 +119,7 @@ TEST(SkelEnc, KeyFramesFirstAndEveryInterval) {
 TEST(SkelEnc, PostsFigures) {
   const ti::test::CylinderBody body;
   GstHarness* h = encoder("residual-level=50");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  GstBus* bus = watch(h);
   for (int k = 0; k < 3; ++k) {
     ASSERT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
     gst_buffer_unref(gst_harness_pull(h));
@@ -151,8 +162,7 @@ TEST(SkelEnc, PostsFigures) {
   EXPECT_EQ(frames, 3u);
   EXPECT_EQ(keys, 1u);
   gst_structure_free(stats);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
+  unwatch(h, bus);
   gst_harness_teardown(h);
 }
 
@@ -162,8 +172,7 @@ TEST(SkelEnc, PostsFigures) {
 TEST(SkelEnc, HoldsTheBitrate) {
   const ti::test::CylinderBody body;
   GstHarness* h = encoder("bitrate=120 key-frame-interval=30");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  GstBus* bus = watch(h);
   std::vector<double> sizes;
   for (int k = 0; k < 90; ++k) {
     if (k == 45)
@@ -214,8 +223,7 @@ TEST(SkelEnc, HoldsTheBitrate) {
   EXPECT_TRUE(gst_structure_get_double(stats, "bitrate-kbps", &kbps));
   EXPECT_NEAR(kbps, 180, 20);
   gst_structure_free(stats);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
+  unwatch(h, bus);
   gst_harness_teardown(h);
 }
 
@@ -223,8 +231,7 @@ TEST(SkelEnc, HoldsTheBitrate) {
 TEST(SkelEnc, WarnsWhenTheBitrateIsTooLow) {
   const ti::test::CylinderBody body;
   GstHarness* h = encoder("bitrate=5 key-frame-interval=2");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  GstBus* bus = watch(h);
   for (int k = 0; k < 5; ++k) {
     ASSERT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
     gst_buffer_unref(gst_harness_pull(h));
@@ -240,8 +247,7 @@ TEST(SkelEnc, WarnsWhenTheBitrateIsTooLow) {
     ++warnings;
   }
   EXPECT_EQ(warnings, 1);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
+  unwatch(h, bus);
   gst_harness_teardown(h);
 }
 
@@ -284,8 +290,7 @@ TEST(SkelEnc, HonoursForceKeyUnitFromBothSides) {
 // stands in a calibration pose; then the first frame out is a key frame numbered as the input's.
 TEST(SkelEnc, WithoutSkeletonWaitsForTheCalibrationPose) {
   GstHarness* h = encoder("");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  GstBus* bus = watch(h);
   const ti::test::CylinderBody body;  // a few cylinders: no person
   for (int k = 0; k < 2; ++k) {
     GstBuffer* in = ti::gst::cloud_to_buffer(body.rest());
@@ -319,16 +324,14 @@ TEST(SkelEnc, WithoutSkeletonWaitsForTheCalibrationPose) {
   EXPECT_EQ(GST_BUFFER_OFFSET(out), 2u);  // frames 0 and 1 were dropped
   gst_buffer_unref(out);
   EXPECT_TRUE(ti::test::bus_error(bus).empty());
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
+  unwatch(h, bus);
   gst_harness_teardown(h);
 }
 
 // start=calibration-pose with only a T-pose accepted: an A-pose is refused, and it says so.
 TEST(SkelEnc, CalibrationPoseOnlyTheOneAskedFor) {
   GstHarness* h = encoder("start=calibration-pose calibration-pose=t-pose");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  GstBus* bus = watch(h);
   ti::studio::StudioSettings settings;
   settings.start_pose = ti::studio::CalibrationPose::kA;
   const auto performer = ti::test::make_performer(settings);
@@ -345,8 +348,7 @@ TEST(SkelEnc, CalibrationPoseOnlyTheOneAskedFor) {
     gst_message_unref(m);
   }
   EXPECT_TRUE(said);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
+  unwatch(h, bus);
   gst_harness_teardown(h);
 }
 
@@ -416,8 +418,7 @@ TEST(SkelDec, AsksAgainWhileNoKeyFrameComes) {
 TEST(SkelDec, DropsCorruptFramesWithAWarning) {
   const std::vector<Bytes> frames = encode(6, "key-frame-interval=4");
   GstHarness* h = decoder();
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  GstBus* bus = watch(h);
   std::vector<int> decoded;
   for (int k = 0; k < 6; ++k) {
     Bytes f = frames[std::size_t(k)];
@@ -443,21 +444,18 @@ TEST(SkelDec, DropsCorruptFramesWithAWarning) {
   }
   EXPECT_EQ(warnings, 2);
   EXPECT_GE(key_requests(h), 1);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
+  unwatch(h, bus);
   gst_harness_teardown(h);
 }
 
 TEST(SkelDec, StopsAfterMaxErrors) {
   GstHarness* h = decoder("max-errors=1");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  GstBus* bus = watch(h);
   const Bytes junk(100, 0x5a);
   EXPECT_EQ(gst_harness_push(h, frame_buffer(junk, 0)), GST_FLOW_OK);
   EXPECT_EQ(gst_harness_push(h, frame_buffer(junk, 1)), GST_FLOW_ERROR);
   EXPECT_NE(ti::test::bus_error(bus).find("2 corrupt frames in a row"), std::string::npos);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
+  unwatch(h, bus);
   gst_harness_teardown(h);
 }
 
