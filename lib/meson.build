@@ -195,8 +195,10 @@ ti_gst_lib = static_library('ti_gst',
   'gst/meta_copy.cpp',
   'gst/skeleton_source.cpp',
   'gst/rtp_receiver.cpp',
+  'gst/aggregator_time.cpp',
+  'gst/buffer_views.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep],
+  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep, gst_video_dep],
   pic: true)
 ti_gst_dep = declare_dependency(link_with: ti_gst_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep])
+  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep, gst_video_dep])

@@ -41,12 +41,13 @@
 #include <string>
 
 #include "capture/plane.h"
-#include "cluster_roles.h"
 #include "core/error.h"
 #include "elements.h"
 #include "gst/caps.h"
+#include "gst/cluster_roles.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/object_lock.h"
 #include "gst/scoped_map.h"
 #include "param_flags.h"
 
@@ -58,12 +59,12 @@ G_DECLARE_FINAL_TYPE(TiClusterDemux, ti_cluster_demux, TI, CLUSTER_DEMUX, GstEle
 
 namespace {
 
-using ti::capture_elements::bytes_per_pixel;
-using ti::capture_elements::kPadSuffix;
-using ti::capture_elements::kRoles;
-using ti::capture_elements::raw_format;
-using ti::capture_elements::raw_format_name;
-using ti::capture_elements::role_text;
+using ti::gst::bytes_per_pixel;
+using ti::gst::kPadSuffix;
+using ti::gst::kRoles;
+using ti::gst::raw_format;
+using ti::gst::raw_format_name;
+using ti::gst::role_text;
 
 enum {
   PROP_0,
@@ -229,9 +230,8 @@ static GstBuffer* output_buffer(TiClusterDemux* self, int role, Output& out, Gst
       gst_buffer_unref(buf);
       throw;
     }
-    GST_OBJECT_LOCK(self);
+    const ti::gst::ObjectLock lock(self);
     self->impl->stats.copies++;
-    GST_OBJECT_UNLOCK(self);
   }
   gst_buffer_copy_into(buf, in,
                        GstBufferCopyFlags(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
@@ -294,9 +294,10 @@ static GstFlowReturn ti_cluster_demux_chain(GstPad*, GstObject* parent, GstBuffe
     if (combined != GST_FLOW_OK && combined != GST_FLOW_NOT_LINKED)
       break;
   }
-  GST_OBJECT_LOCK(self);
-  self->impl->stats.frames++;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats.frames++;
+  }
   gst_buffer_unref(in);
   return combined;
 }
@@ -325,9 +326,8 @@ static GstStateChangeReturn ti_cluster_demux_change_state(GstElement* element,
   TiClusterDemux* self = TI_CLUSTER_DEMUX(element);
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     gst_flow_combiner_reset(self->impl->combiner);
-    GST_OBJECT_LOCK(self);
+    const ti::gst::ObjectLock lock(self);
     self->impl->stats = {};
-    GST_OBJECT_UNLOCK(self);
   }
   const GstStateChangeReturn ret =
       GST_ELEMENT_CLASS(ti_cluster_demux_parent_class)->change_state(element, transition);
@@ -343,9 +343,7 @@ static void ti_cluster_demux_get_property(GObject* object, guint id, GValue* val
   TiClusterDemux* self = TI_CLUSTER_DEMUX(object);
   switch (id) {
     case PROP_STATS: {
-      GST_OBJECT_LOCK(self);
-      const Stats st = self->impl->stats;
-      GST_OBJECT_UNLOCK(self);
+      const Stats st = ti::gst::locked_copy(self, self->impl->stats);
       g_value_take_boxed(
           value, gst_structure_new("application/x-ti-cluster-demux-stats", "frames", G_TYPE_UINT64,
                                    st.frames, "copies", G_TYPE_UINT64, st.copies, nullptr));

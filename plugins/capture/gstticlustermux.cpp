@@ -53,13 +53,15 @@
 
 #include "capture/frame_matching.h"
 #include "capture/plane.h"
-#include "cluster_roles.h"
 #include "core/error.h"
 #include "core/rig.h"
 #include "elements.h"
+#include "gst/aggregator_time.h"
 #include "gst/caps.h"
+#include "gst/cluster_roles.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/object_lock.h"
 #include "gst/scoped_map.h"
 #include "gst/timing.h"
 #include "param_flags.h"
@@ -76,12 +78,12 @@ using ti::gst::BufferPtr;
 using ti::gst::clock_text;
 using ti::gst::frame_period;
 
-using ti::capture_elements::bytes_per_pixel;
-using ti::capture_elements::kPadSuffix;
-using ti::capture_elements::kRoles;
-using ti::capture_elements::raw_format;
-using ti::capture_elements::raw_format_name;
-using ti::capture_elements::role_text;
+using ti::gst::bytes_per_pixel;
+using ti::gst::kPadSuffix;
+using ti::gst::kRoles;
+using ti::gst::raw_format;
+using ti::gst::raw_format_name;
+using ti::gst::role_text;
 
 constexpr int kRef = static_cast<int>(ti::core::CameraRole::kReference);
 constexpr int kDefaultCluster = 0;
@@ -110,12 +112,7 @@ struct Stats {
 };
 
 // A frame of an input (at its queue's head or in its slot), with its running time.
-struct Held {
-  BufferPtr buffer;
-  GstClockTime running_time = 0;
-  std::optional<GstClockTime> duration;  // in running time, when known
-  GstSegment segment;                    // the input's segment when the frame was taken
-};
+using Held = ti::gst::TimedFrame;
 
 struct PadState {
   GstVideoInfo info;
@@ -187,10 +184,11 @@ static int role_of(TiClusterMux* self, GstAggregatorPad* pad) {
 static gboolean ti_cluster_mux_start(GstAggregator* agg) {
   TiClusterMux* self = TI_CLUSTER_MUX(agg);
   State st;
-  GST_OBJECT_LOCK(self);
-  st.settings = self->impl->settings;
-  self->impl->stats = {};
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    st.settings = self->impl->settings;
+    self->impl->stats = {};
+  }
   if (st.settings.rig.empty()) {
     GST_ELEMENT_ERROR(self, RESOURCE, NOT_FOUND,
                       ("No rig file: set the rig property to the cluster's rig file (YAML)"),
@@ -249,9 +247,10 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
   self->impl->state = std::move(st);
   for (auto& f : self->impl->flushed)
     f = false;
-  GST_OBJECT_LOCK(self);
-  self->impl->snapshot = snap;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->snapshot = snap;
+  }
   // A frame may come up to the tolerance after its reference frame: that is latency.
   gst_aggregator_set_latency(agg, tolerance, tolerance);
   GST_INFO_OBJECT(self, "cluster %d of %s, %dx%d", snap.cluster, snap.rig.c_str(), snap.widths[0],
@@ -261,9 +260,10 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
 
 static gboolean ti_cluster_mux_stop(GstAggregator* agg) {
   TiClusterMux* self = TI_CLUSTER_MUX(agg);
-  GST_OBJECT_LOCK(self);
-  self->impl->snapshot = {};
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->snapshot = {};
+  }
   self->impl->state.reset();
   return TRUE;
 }
@@ -286,9 +286,7 @@ static std::string check_input_caps(TiClusterMux* self, int role, GstCaps* caps)
   GstVideoInfo info;
   if (!gst_video_info_from_caps(&info, caps) || GST_VIDEO_INFO_FORMAT(&info) != raw_format(role))
     return pad_name(role) + ": expected video/x-raw,format=" + raw_format_name(role);
-  GST_OBJECT_LOCK(self);
-  const Snapshot snap = self->impl->snapshot;
-  GST_OBJECT_UNLOCK(self);
+  const Snapshot snap = ti::gst::locked_copy(self, self->impl->snapshot);
   if (!snap.started)
     return pad_name(role) + ": caps before the element started";
   const int w = GST_VIDEO_INFO_WIDTH(&info), h = GST_VIDEO_INFO_HEIGHT(&info);
@@ -325,9 +323,10 @@ static void use_output_segment(TiClusterMux* self, State& st, const GstSegment& 
   if (st.output_segment && same_segment(*st.output_segment, segment))
     return;
   GstSegment s = segment;
-  GST_OBJECT_LOCK(self);
-  s.position = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment.position;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    s.position = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment.position;
+  }
   if (GST_CLOCK_TIME_IS_VALID(s.position) && s.position < s.start)
     s.position = s.start;
   gst_aggregator_update_segment(GST_AGGREGATOR(self), &s);
@@ -363,9 +362,10 @@ static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* 
       GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event(agg, pad, event);
   if (st && role == kRef && type == GST_EVENT_SEGMENT && !st->pads[kRef].held) {
     GstSegment segment;
-    GST_OBJECT_LOCK(pad);
-    segment = pad->segment;
-    GST_OBJECT_UNLOCK(pad);
+    {
+      const ti::gst::ObjectLock lock(pad);
+      segment = pad->segment;
+    }
     if (segment.format == GST_FORMAT_TIME)
       use_output_segment(self, *st, segment);
   }
@@ -382,9 +382,7 @@ static gboolean ti_cluster_mux_sink_query(GstAggregator* agg, GstAggregatorPad* 
     GstCaps* filter = nullptr;
     gst_query_parse_caps(query, &filter);
     GstCaps* caps = gst_pad_get_pad_template_caps(GST_PAD(pad));
-    GST_OBJECT_LOCK(self);
-    const Snapshot snap = self->impl->snapshot;
-    GST_OBJECT_UNLOCK(self);
+    const Snapshot snap = ti::gst::locked_copy(self, self->impl->snapshot);
     if (snap.started) {
       GstCaps* preferred = gst_caps_copy(caps);
       gst_caps_set_simple(preferred, "width", G_TYPE_INT, snap.widths[role], "height", G_TYPE_INT,
@@ -449,37 +447,6 @@ static gboolean ti_cluster_mux_negotiated_src_caps(GstAggregator* agg, GstCaps* 
   return TRUE;
 }
 
-// Running time and duration of `buffer` in `segment`. nullopt when it lies outside the segment.
-// Throws for a buffer that cannot be placed in time at all.
-static std::optional<std::pair<GstClockTime, std::optional<GstClockTime>>> timing(
-    int role, const GstSegment& segment, GstBuffer* buffer, int fps_n, int fps_d) {
-  if (segment.format != GST_FORMAT_TIME)
-    throw ti::core::Error(pad_name(role) + ": needs a TIME segment to match frames by time");
-  const GstClockTime pts = GST_BUFFER_PTS(buffer);
-  if (!GST_CLOCK_TIME_IS_VALID(pts))
-    throw ti::core::Error(pad_name(role) +
-                          ": a buffer without a timestamp (frames are matched by time)");
-  const GstClockTime rt = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts);
-  if (!GST_CLOCK_TIME_IS_VALID(rt))
-    return std::nullopt;
-  GstClockTime duration = GST_BUFFER_DURATION(buffer);
-  if (!GST_CLOCK_TIME_IS_VALID(duration))
-    duration = frame_period(fps_n, fps_d);
-  std::optional<GstClockTime> rt_duration;
-  if (GST_CLOCK_TIME_IS_VALID(duration)) {
-    const GstClockTime end = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts + duration);
-    rt_duration = GST_CLOCK_TIME_IS_VALID(end) && end >= rt ? end - rt : duration;
-  }
-  return std::make_pair(rt, rt_duration);
-}
-
-static GstSegment pad_segment(GstAggregatorPad* pad) {
-  GST_OBJECT_LOCK(pad);
-  GstSegment segment = pad->segment;
-  GST_OBJECT_UNLOCK(pad);
-  return segment;
-}
-
 static std::pair<int, int> pad_rate(const PadState& p) {
   return p.has_info ? std::make_pair(GST_VIDEO_INFO_FPS_N(&p.info), GST_VIDEO_INFO_FPS_D(&p.info))
                     : std::make_pair(0, 1);
@@ -488,21 +455,8 @@ static std::pair<int, int> pad_rate(const PadState& p) {
 // The frame at the head of the input's queue, left there (the Held owns one more reference).
 // GAP buffers and frames outside the segment are dropped on the way.
 static std::optional<Held> peek_head(TiClusterMux* self, State& st, int role) {
-  GstAggregatorPad* pad = self->impl->pads[role];
   const auto [fn, fd] = pad_rate(st.pads[role]);
-  for (;;) {
-    BufferPtr buffer(gst_aggregator_pad_peek_buffer(pad));
-    if (!buffer)
-      return std::nullopt;
-    if (!ti::gst::is_gap_buffer(
-            buffer.get())) {  // a GAP event: this camera has no frame for that time
-      const GstSegment segment = pad_segment(pad);
-      if (const auto t = timing(role, segment, buffer.get(), fn, fd))
-        return Held{std::move(buffer), t->first, t->second, segment};
-      GST_DEBUG_OBJECT(pad, "dropping a frame outside the segment");
-    }
-    gst_aggregator_pad_drop_buffer(pad);
-  }
+  return ti::gst::peek_timed(self->impl->pads[role], frame_period(fn, fd), "matched");
 }
 
 static ti::capture::TimedFrame timed(const Held& h) {
@@ -568,14 +522,6 @@ static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
   return mem;
 }
 
-static void advance_position(TiClusterMux* self, GstClockTime end) {
-  GST_OBJECT_LOCK(self);
-  GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
-  if (!GST_CLOCK_TIME_IS_VALID(seg.position) || end > seg.position)
-    seg.position = end;
-  GST_OBJECT_UNLOCK(self);
-}
-
 // Frames stay in the inputs' queues while they are looked at, so that the base class sees which
 // inputs have data. A frame moves to the input's slot only to look at the frame after it, or
 // while the element waits for another input (so that upstream can push on).
@@ -604,19 +550,15 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     if (!timeout)
       return GST_AGGREGATOR_FLOW_NEED_DATA;
     // Live, and no reference frame by the deadline: move the deadline on by a frame.
-    GstClockTime period = frame_period(st.fps_n, st.fps_d);
-    if (!GST_CLOCK_TIME_IS_VALID(period))
-      period = kFallbackPeriod;
-    GstClockTime position;
-    GST_OBJECT_LOCK(self);
-    const GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
-    position = GST_CLOCK_TIME_IS_VALID(seg.position) ? seg.position : seg.start;
-    if (st.seen_reference)
+    const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
+    const GstClockTime position = ti::gst::output_position(agg);
+    if (st.seen_reference) {
+      const ti::gst::ObjectLock lock(self);
       self->impl->stats.missing[kRef]++;
-    GST_OBJECT_UNLOCK(self);
+    }
     GST_DEBUG_OBJECT(self, "timeout without a reference frame at %" GST_TIME_FORMAT,
                      GST_TIME_ARGS(position));
-    advance_position(self, position + period);
+    ti::gst::advance_output_position(GST_AGGREGATOR(self), position + period);
     return GST_FLOW_OK;
   }
   st.seen_reference = true;
@@ -625,11 +567,12 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   if (timeout && ref_time > gst_aggregator_simple_get_next_time(agg)) {
     // The deadline that passed was for an earlier frame, which the reference camera skipped:
     // this frame gets its own deadline before its cameras are given up.
-    GST_OBJECT_LOCK(self);
-    self->impl->stats.missing[kRef]++;
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      self->impl->stats.missing[kRef]++;
+    }
     use_output_segment(self, st, reference.segment);
-    advance_position(self, GST_BUFFER_PTS(reference.buffer.get()));
+    ti::gst::advance_output_position(GST_AGGREGATOR(self), GST_BUFFER_PTS(reference.buffer.get()));
     return GST_FLOW_OK;
   }
 
@@ -744,21 +687,23 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
       return GST_FLOW_NOT_NEGOTIATED;
     }
     gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, duration, nullptr);
-    GST_OBJECT_LOCK(self);
-    self->impl->stats.frames_out++;
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      self->impl->stats.frames_out++;
+    }
     GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(pts));
     ret = gst_aggregator_finish_buffer(agg, out);
   } else {
     std::string missing;
-    GST_OBJECT_LOCK(self);
-    self->impl->stats.frames_dropped++;
-    for (int r = 0; r < kRoles; ++r)
-      if (where[r] == Where::kNone) {
-        self->impl->stats.missing[r]++;
-        missing += (missing.empty() ? "" : ", ") + role_text(r);
-      }
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      self->impl->stats.frames_dropped++;
+      for (int r = 0; r < kRoles; ++r)
+        if (where[r] == Where::kNone) {
+          self->impl->stats.missing[r]++;
+          missing += (missing.empty() ? "" : ", ") + role_text(r);
+        }
+    }
     // The reference frame and what matched it are used up.
     for (int r = 0; r < kRoles; ++r)
       consume(self, st, r, where[r]);
@@ -777,7 +722,8 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
                            "counts them"));
     }
   }
-  advance_position(self, GST_CLOCK_TIME_IS_VALID(duration) ? pts + duration : pts);
+  ti::gst::advance_output_position(GST_AGGREGATOR(self),
+                                   GST_CLOCK_TIME_IS_VALID(duration) ? pts + duration : pts);
   return ret;
 }
 
@@ -795,7 +741,7 @@ static GstFlowReturn ti_cluster_mux_aggregate(GstAggregator* agg, gboolean timeo
 static void ti_cluster_mux_set_property(GObject* object, guint id, const GValue* value,
                                         GParamSpec* pspec) {
   TiClusterMux* self = TI_CLUSTER_MUX(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RIG:
@@ -810,13 +756,12 @@ static void ti_cluster_mux_set_property(GObject* object, guint id, const GValue*
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_cluster_mux_get_property(GObject* object, guint id, GValue* value,
                                         GParamSpec* pspec) {
   TiClusterMux* self = TI_CLUSTER_MUX(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RIG:
@@ -843,7 +788,6 @@ static void ti_cluster_mux_get_property(GObject* object, guint id, GValue* value
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_cluster_mux_finalize(GObject* object) {

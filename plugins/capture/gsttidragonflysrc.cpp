@@ -48,11 +48,12 @@
 
 #include "capture/iidc_bus.h"
 #include "capture/iidc_config.h"
-#include "cluster_roles.h"
 #include "core/error.h"
 #include "core/rig.h"
 #include "elements.h"
+#include "gst/cluster_roles.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "param_flags.h"
 #include "ti-enums.h"
 #include "ticaptureenums.h"
@@ -65,11 +66,11 @@ G_DECLARE_FINAL_TYPE(TiDragonflySrc, ti_dragonfly_src, TI, DRAGONFLY_SRC, GstBin
 
 namespace {
 
-using ti::capture_elements::is_colour;
-using ti::capture_elements::kPadSuffix;
-using ti::capture_elements::kRoles;
-using ti::capture_elements::raw_format_name;
-using ti::capture_elements::role_text;
+using ti::gst::is_colour;
+using ti::gst::kPadSuffix;
+using ti::gst::kRoles;
+using ti::gst::raw_format_name;
+using ti::gst::role_text;
 
 constexpr int kDefaultCluster = 0;
 constexpr TiBayerPattern kDefaultBayer = TI_BAYER_PATTERN_RGGB;
@@ -179,9 +180,7 @@ static void teardown(TiDragonflySrc* self) {
 // Makes the children for the current settings (unless they are made already). Posts an error
 // and returns false when the rig or an element is missing.
 static bool build(TiDragonflySrc* self) {
-  GST_OBJECT_LOCK(self);
-  const Settings s = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
   if (self->impl->built && self->impl->built->settings == s)
     return true;
   teardown(self);
@@ -265,9 +264,10 @@ static bool build(TiDragonflySrc* self) {
     GstPad* mux_src = gst_element_get_static_pad(mux, "src");
     gst_ghost_pad_set_target(GST_GHOST_PAD(self->impl->ghost), mux_src);
     gst_object_unref(mux_src);
-    GST_OBJECT_LOCK(self);
-    self->impl->mux = GST_ELEMENT(gst_object_ref(mux));
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      self->impl->mux = GST_ELEMENT(gst_object_ref(mux));
+    }
   } catch (const MissingElement& m) {
     for (GstElement* e : made)
       gst_object_unref(gst_object_ref_sink(e));
@@ -360,7 +360,7 @@ static GstStateChangeReturn ti_dragonfly_src_change_state(GstElement* element,
 static void ti_dragonfly_src_set_property(GObject* object, guint id, const GValue* value,
                                           GParamSpec* pspec) {
   TiDragonflySrc* self = TI_DRAGONFLY_SRC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RIG:
@@ -391,16 +391,15 @@ static void ti_dragonfly_src_set_property(GObject* object, guint id, const GValu
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_dragonfly_src_get_property(GObject* object, guint id, GValue* value,
                                           GParamSpec* pspec) {
   TiDragonflySrc* self = TI_DRAGONFLY_SRC(object);
   if (id == PROP_STATS) {
-    GST_OBJECT_LOCK(self);
-    GstElement* mux = self->impl->mux ? GST_ELEMENT(gst_object_ref(self->impl->mux)) : nullptr;
-    GST_OBJECT_UNLOCK(self);
+    GstElement* mux = ti::gst::with_lock(self, [&] {
+      return self->impl->mux ? GST_ELEMENT(gst_object_ref(self->impl->mux)) : nullptr;
+    });
     GstStructure* stats = nullptr;
     if (mux) {
       g_object_get(mux, "stats", &stats, nullptr);
@@ -409,7 +408,7 @@ static void ti_dragonfly_src_get_property(GObject* object, guint id, GValue* val
     g_value_take_boxed(value, stats);
     return;
   }
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RIG:
@@ -439,7 +438,6 @@ static void ti_dragonfly_src_get_property(GObject* object, guint id, GValue* val
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_dragonfly_src_finalize(GObject* object) {

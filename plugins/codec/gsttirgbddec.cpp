@@ -33,6 +33,7 @@
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "param_flags.h"
@@ -82,9 +83,10 @@ GST_ELEMENT_REGISTER_DEFINE(tirgbddec, "tirgbddec", GST_RANK_NONE, TI_TYPE_RGBD_
 
 static gboolean ti_rgbd_dec_start(GstBaseTransform* trans) {
   TiRgbdDec* self = TI_RGBD_DEC(trans);
-  GST_OBJECT_LOCK(self);
-  self->impl->stats = {};
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats = {};
+  }
   self->impl->state.emplace();
   return TRUE;
 }
@@ -97,9 +99,7 @@ static gboolean ti_rgbd_dec_stop(GstBaseTransform* trans) {
 static gboolean ti_rgbd_dec_sink_event(GstBaseTransform* trans, GstEvent* event) {
   TiRgbdDec* self = TI_RGBD_DEC(trans);
   if (GST_EVENT_TYPE(event) == GST_EVENT_EOS) {
-    GST_OBJECT_LOCK(self);
-    const Stats s = self->impl->stats;
-    GST_OBJECT_UNLOCK(self);
+    const Stats s = ti::gst::locked_copy(self, self->impl->stats);
     GST_INFO_OBJECT(self,
                     "%" G_GUINT64_FORMAT " frames, %" G_GUINT64_FORMAT " -> %" G_GUINT64_FORMAT
                     " bytes, %.3f ms per frame",
@@ -128,9 +128,7 @@ static gboolean ti_rgbd_dec_set_caps(GstBaseTransform* trans, GstCaps* incaps, G
     st.negotiated = false;
     return FALSE;
   }
-  GST_OBJECT_LOCK(self);
-  const guint64 max_pixels = self->impl->max_pixels;
-  GST_OBJECT_UNLOCK(self);
+  const guint64 max_pixels = ti::gst::locked_copy(self, self->impl->max_pixels);
   const guint64 pixels = guint64(st.info.width) * guint64(st.info.height);
   if (max_pixels > 0 && pixels > max_pixels) {
     GST_ELEMENT_ERROR(self, STREAM, FORMAT,
@@ -222,11 +220,10 @@ static void ti_rgbd_dec_set_property(GObject* object, guint id, const GValue* va
                                      GParamSpec* pspec) {
   TiRgbdDec* self = TI_RGBD_DEC(object);
   switch (id) {
-    case PROP_MAX_PIXELS:
-      GST_OBJECT_LOCK(self);
+    case PROP_MAX_PIXELS: {
+      const ti::gst::ObjectLock lock(self);
       self->impl->max_pixels = g_value_get_uint64(value);
-      GST_OBJECT_UNLOCK(self);
-      break;
+    } break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
@@ -234,7 +231,7 @@ static void ti_rgbd_dec_set_property(GObject* object, guint id, const GValue* va
 
 static void ti_rgbd_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiRgbdDec* self = TI_RGBD_DEC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Stats& st = self->impl->stats;
   switch (id) {
     case PROP_MAX_PIXELS:
@@ -250,7 +247,6 @@ static void ti_rgbd_dec_get_property(GObject* object, guint id, GValue* value, G
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rgbd_dec_finalize(GObject* object) {

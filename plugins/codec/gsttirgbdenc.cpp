@@ -35,6 +35,7 @@
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "param_flags.h"
@@ -112,9 +113,7 @@ static gboolean ti_rgbd_enc_start(GstBaseTransform* trans) {
 }
 
 static void log_summary(TiRgbdEnc* self) {
-  GST_OBJECT_LOCK(self);
-  const Stats s = self->impl->stats;
-  GST_OBJECT_UNLOCK(self);
+  const Stats s = ti::gst::locked_copy(self, self->impl->stats);
   GST_INFO_OBJECT(self,
                   "%" G_GUINT64_FORMAT " frames, %" G_GUINT64_FORMAT " -> %" G_GUINT64_FORMAT
                   " bytes (ratio %.2f), %.3f ms per frame",
@@ -200,9 +199,8 @@ static GstFlowReturn ti_rgbd_enc_transform(GstBaseTransform* trans, GstBuffer* i
                       (nullptr));
     return GST_FLOW_ERROR;
   }
-  GST_OBJECT_LOCK(self);
-  const ti::codec::RgbdRlezOptions options = to_options(self->impl->settings);
-  GST_OBJECT_UNLOCK(self);
+  const ti::codec::RgbdRlezOptions options =
+      ti::gst::with_lock(self, [&] { return to_options(self->impl->settings); });
   const double t0 = ti::core::thread_cpu_ms();
   try {
     const ti::codec::RgbdRlezOptions& current = st.encoder.options();
@@ -238,7 +236,7 @@ static GstFlowReturn ti_rgbd_enc_transform(GstBaseTransform* trans, GstBuffer* i
 static void ti_rgbd_enc_set_property(GObject* object, guint id, const GValue* value,
                                      GParamSpec* pspec) {
   TiRgbdEnc* self = TI_RGBD_ENC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_COMPRESSION_LEVEL:
@@ -250,12 +248,11 @@ static void ti_rgbd_enc_set_property(GObject* object, guint id, const GValue* va
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rgbd_enc_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiRgbdEnc* self = TI_RGBD_ENC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   const Stats& st = self->impl->stats;
   switch (id) {
@@ -276,7 +273,6 @@ static void ti_rgbd_enc_get_property(GObject* object, guint id, GValue* value, G
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rgbd_enc_finalize(GObject* object) {

@@ -46,6 +46,7 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/skeleton_meta.h"
@@ -103,17 +104,16 @@ GST_ELEMENT_REGISTER_DEFINE(tiskeldec, "tiskeldec", GST_RANK_NONE, TI_TYPE_SKEL_
 static gboolean ti_skel_dec_start(GstBaseTransform* trans) {
   auto* self = TI_SKEL_DEC(trans);
   self->impl->state.emplace();
-  GST_OBJECT_LOCK(self);
-  self->impl->stats = Stats{};
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats = Stats{};
+  }
   return TRUE;
 }
 
 static gboolean ti_skel_dec_stop(GstBaseTransform* trans) {
   auto* self = TI_SKEL_DEC(trans);
-  GST_OBJECT_LOCK(self);
-  const Stats s = self->impl->stats;
-  GST_OBJECT_UNLOCK(self);
+  const Stats s = ti::gst::locked_copy(self, self->impl->stats);
   GST_INFO_OBJECT(self,
                   "%" G_GUINT64_FORMAT " frames decoded (%" G_GUINT64_FORMAT
                   " key), %" G_GUINT64_FORMAT " waiting for a key frame, %" G_GUINT64_FORMAT
@@ -167,9 +167,7 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
                                            GstBuffer* outbuf) {
   auto* self = TI_SKEL_DEC(trans);
   State& st = *self->impl->state;
-  GST_OBJECT_LOCK(self);
-  const Settings s = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
 
   const ti::gst::ScopedBufferMap map(inbuf);
   if (!map.ok()) {
@@ -182,9 +180,10 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
     status = st.decoder.decode(map.bytes(), st.frame);
   } catch (const std::exception& e) {
     ++st.errors_in_row;
-    GST_OBJECT_LOCK(self);
-    ++self->impl->stats.corrupt;
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      ++self->impl->stats.corrupt;
+    }
     if (s.max_errors >= 0 && st.errors_in_row > s.max_errors) {
       GST_ELEMENT_ERROR(self, STREAM, DECODE,
                         ("%d corrupt frames in a row; the last: %s", st.errors_in_row, e.what()),
@@ -196,17 +195,19 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
     return GST_BASE_TRANSFORM_FLOW_DROPPED;
   }
   if (status == ti::codec::SkelDecodeStatus::kConfig) {
-    GST_OBJECT_LOCK(self);
-    ++self->impl->stats.config_frames;
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      ++self->impl->stats.config_frames;
+    }
     GST_DEBUG_OBJECT(self, "config frame %u: a skeleton of %d links", st.frame.frame_number,
                      st.frame.skeleton->size());
     return GST_BASE_TRANSFORM_FLOW_DROPPED;
   }
   if (status == ti::codec::SkelDecodeStatus::kNeedKeyFrame) {
-    GST_OBJECT_LOCK(self);
-    ++self->impl->stats.waiting;
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      ++self->impl->stats.waiting;
+    }
     GST_DEBUG_OBJECT(self, "delta frame without its reference dropped");
     ask_for_key_frame(self, st, "delta frame without its reference");
     return GST_BASE_TRANSFORM_FLOW_DROPPED;
@@ -264,7 +265,7 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
 static void ti_skel_dec_set_property(GObject* object, guint id, const GValue* value,
                                      GParamSpec* pspec) {
   auto* self = TI_SKEL_DEC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   switch (id) {
     case PROP_MAX_ERRORS:
       self->impl->settings.max_errors = g_value_get_int(value);
@@ -275,12 +276,11 @@ static void ti_skel_dec_set_property(GObject* object, guint id, const GValue* va
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_skel_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   auto* self = TI_SKEL_DEC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Stats& t = self->impl->stats;
   switch (id) {
     case PROP_MAX_ERRORS:
@@ -302,7 +302,6 @@ static void ti_skel_dec_get_property(GObject* object, guint id, GValue* value, G
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_skel_dec_finalize(GObject* object) {

@@ -84,6 +84,7 @@
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/skeleton_meta.h"
 #include "gst/skeleton_source.h"
@@ -196,9 +197,7 @@ G_DEFINE_TYPE(TiSkelEnc, ti_skel_enc, GST_TYPE_BASE_TRANSFORM)
 GST_ELEMENT_REGISTER_DEFINE(tiskelenc, "tiskelenc", GST_RANK_NONE, TI_TYPE_SKEL_ENC)
 
 static Settings copy_settings(TiSkelEnc* self) {
-  GST_OBJECT_LOCK(self);
-  Settings s = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  Settings s = ti::gst::locked_copy(self, self->impl->settings);
   return s;
 }
 
@@ -213,18 +212,17 @@ static gboolean ti_skel_enc_start(GstBaseTransform* trans) {
     return FALSE;
   }
   self->impl->state = std::move(st);
-  GST_OBJECT_LOCK(self);
-  self->impl->stats = Stats{};
-  self->impl->key_requested = false;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats = Stats{};
+    self->impl->key_requested = false;
+  }
   return TRUE;
 }
 
 static gboolean ti_skel_enc_stop(GstBaseTransform* trans) {
   auto* self = TI_SKEL_ENC(trans);
-  GST_OBJECT_LOCK(self);
-  const Stats s = self->impl->stats;
-  GST_OBJECT_UNLOCK(self);
+  const Stats s = ti::gst::locked_copy(self, self->impl->stats);
   if (s.frames)
     GST_INFO_OBJECT(self,
                     "%" G_GUINT64_FORMAT " frames (%" G_GUINT64_FORMAT " key), %" G_GUINT64_FORMAT
@@ -240,11 +238,10 @@ static gboolean ti_skel_enc_stop(GstBaseTransform* trans) {
 
 static void request_key_unit(TiSkelEnc* self, bool all_headers, guint count, const char* from) {
   GST_DEBUG_OBJECT(self, "key frame requested from %s", from);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   self->impl->key_requested = true;
   self->impl->all_headers = self->impl->all_headers || all_headers;
   self->impl->key_count = count;
-  GST_OBJECT_UNLOCK(self);
 }
 
 static gboolean ti_skel_enc_sink_event(GstBaseTransform* trans, GstEvent* event) {
@@ -391,15 +388,16 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
   auto* self = TI_SKEL_ENC(trans);
   State& st = *self->impl->state;
   const Settings s = copy_settings(self);
-  GST_OBJECT_LOCK(self);
-  if (self->impl->key_requested) {
-    st.key_requested = true;
-    st.all_headers = st.all_headers || self->impl->all_headers;
-    st.key_count = self->impl->key_count;
-    self->impl->key_requested = false;
-    self->impl->all_headers = false;
+  {
+    const ti::gst::ObjectLock lock(self);
+    if (self->impl->key_requested) {
+      st.key_requested = true;
+      st.all_headers = st.all_headers || self->impl->all_headers;
+      st.key_count = self->impl->key_count;
+      self->impl->key_requested = false;
+      self->impl->all_headers = false;
+    }
   }
-  GST_OBJECT_UNLOCK(self);
 
   ti::core::PointCloud cloud;
   try {
@@ -538,7 +536,7 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
 static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* value,
                                      GParamSpec* pspec) {
   auto* self = TI_SKEL_ENC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RESIDUAL_LEVEL:
@@ -613,12 +611,11 @@ static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* va
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   auto* self = TI_SKEL_ENC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   const Stats& t = self->impl->stats;
   switch (id) {
@@ -713,7 +710,6 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_skel_enc_finalize(GObject* object) {

@@ -42,6 +42,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/error.h"
@@ -53,6 +54,7 @@
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
+#include "gst/object_lock.h"
 #include "gst/scoped_map.h"
 #include "gst/timing.h"
 #include "param_flags.h"
@@ -226,14 +228,15 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("%s", e.what()), (nullptr));
     return FALSE;
   }
-  GST_OBJECT_LOCK(self);
-  self->impl->started = true;
-  for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
-    PadState& p = *TI_FUSE_PAD(l->data)->state;
-    p.seen = p.warned = p.in_last = false;
-    p.frames = p.missing = p.late = 0;
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->started = true;
+    for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
+      PadState& p = *TI_FUSE_PAD(l->data)->state;
+      p.seen = p.warned = p.in_last = false;
+      p.frames = p.missing = p.late = 0;
+    }
   }
-  GST_OBJECT_UNLOCK(self);
   gst_aggregator_set_latency(agg, tolerance_of(*self->impl->state),
                              tolerance_of(*self->impl->state));
   return TRUE;
@@ -241,9 +244,10 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
 
 static gboolean ti_fuse_stop(GstAggregator* agg) {
   TiFuse* self = TI_FUSE(agg);
-  GST_OBJECT_LOCK(self);
-  self->impl->started = false;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->started = false;
+  }
   self->impl->state.reset();
   return TRUE;
 }
@@ -254,9 +258,10 @@ static GstFlowReturn ti_fuse_flush(GstAggregator* agg) {
     self->impl->state->last_out.reset();
     self->impl->state->discont = true;
   }
-  GST_OBJECT_LOCK(self);
-  GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment.position = GST_CLOCK_TIME_NONE;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment.position = GST_CLOCK_TIME_NONE;
+  }
   return GST_FLOW_OK;
 }
 
@@ -271,14 +276,12 @@ static GstFlowReturn ti_fuse_sink_event_pre_queue(GstAggregator* agg, GstAggrega
       const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
       PadState& p = *TI_FUSE_PAD(pad)->state;
-      GST_OBJECT_LOCK(pad);
-      const bool have = p.prepared && p.prepared->camera() == ref;
-      GST_OBJECT_UNLOCK(pad);
+      const bool have =
+          ti::gst::with_lock(pad, [&] { return p.prepared && p.prepared->camera() == ref; });
       if (!have) {
         auto projection = std::make_shared<const ti::fusion::BackProjection>(ref);
-        GST_OBJECT_LOCK(pad);
+        const ti::gst::ObjectLock lock(pad);
         p.prepared = std::move(projection);
-        GST_OBJECT_UNLOCK(pad);
       }
     } catch (const std::exception& e) {
       const std::string name = pad_text(pad);
@@ -302,9 +305,8 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
       ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
       if (!p.projection || !(p.projection->camera() == ref)) {
-        GST_OBJECT_LOCK(pad);
-        std::shared_ptr<const ti::fusion::BackProjection> prepared = p.prepared;
-        GST_OBJECT_UNLOCK(pad);
+        std::shared_ptr<const ti::fusion::BackProjection> prepared =
+            ti::gst::locked_copy(pad, p.prepared);
         p.projection = prepared && prepared->camera() == ref
                            ? std::move(prepared)
                            : std::make_shared<const ti::fusion::BackProjection>(ref);
@@ -339,10 +341,11 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
 // The sink pads, referenced, so that a pad released meanwhile stays valid.
 static std::vector<PadRef> sink_pads(TiFuse* self) {
   std::vector<PadRef> pads;
-  GST_OBJECT_LOCK(self);
-  for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next)
-    pads.emplace_back(TI_FUSE_PAD(l->data));
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next)
+      pads.emplace_back(TI_FUSE_PAD(l->data));
+  }
   return pads;
 }
 
@@ -403,9 +406,7 @@ static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockT
     if (!buffer)
       return std::nullopt;
     if (!ti::gst::is_gap_buffer(buffer.get())) {
-      GST_OBJECT_LOCK(pad);
-      const GstSegment segment = pad->segment;
-      GST_OBJECT_UNLOCK(pad);
+      const GstSegment segment = ti::gst::locked_copy(pad, pad->segment);
       if (segment.format != GST_FORMAT_TIME)
         throw ti::core::Error(pad_text(pad) + ": needs a TIME segment to fuse frames by time");
       const GstClockTime pts = GST_BUFFER_PTS(buffer.get());
@@ -418,9 +419,10 @@ static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockT
       } else if (st.last_out &&
                  (rt <= *st.last_out || (!p.state().in_last && rt <= *st.last_out + tolerance))) {
         GST_DEBUG_OBJECT(pad, "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
-        GST_OBJECT_LOCK(pad);
-        p.state().late++;
-        GST_OBJECT_UNLOCK(pad);
+        {
+          const ti::gst::ObjectLock lock(pad);
+          p.state().late++;
+        }
       } else {
         return Head{std::move(buffer), rt};
       }
@@ -432,14 +434,13 @@ static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockT
 // Frames are placed by running time; the output segment (the base class's, which a seek moves)
 // holds positions in its own time. These convert.
 static void advance_position(TiFuse* self, GstClockTime end_running_time) {
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
   const GstClockTime end =
       gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, end_running_time);
   if (GST_CLOCK_TIME_IS_VALID(end) &&
       (!GST_CLOCK_TIME_IS_VALID(seg.position) || end > seg.position))
     seg.position = end;
-  GST_OBJECT_UNLOCK(self);
 }
 
 // The running time the output has reached.
@@ -493,9 +494,10 @@ struct MappedRgbd {
 
 static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClockTime tolerance) {
   PadState& s = p.state();
-  GST_OBJECT_LOCK(p.pad);
-  s.missing++;
-  GST_OBJECT_UNLOCK(p.pad);
+  {
+    const ti::gst::ObjectLock lock(p.pad);
+    s.missing++;
+  }
   if (s.warned)
     return;
   s.warned = true;
@@ -577,9 +579,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
         period = d;
     }
   }
-  GST_OBJECT_LOCK(self);
-  const ti::fusion::FusionSettings settings = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  const ti::fusion::FusionSettings settings = ti::gst::locked_copy(self, self->impl->settings);
   if (!(settings == st.fuser.settings()))
     st.fuser.set_settings(settings);
   ti::fusion::FusionStats fs;
@@ -607,9 +607,10 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     if (sel->members[i]) {
       gst_aggregator_pad_drop_buffer(pads[i].agg());
       s.seen = true;
-      GST_OBJECT_LOCK(pads[i].pad);
-      s.frames++;
-      GST_OBJECT_UNLOCK(pads[i].pad);
+      {
+        const ti::gst::ObjectLock lock(pads[i].pad);
+        s.frames++;
+      }
     } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i].agg()) && !heads[i])) {
       count_missing(self, pads[i], sel->time_ns, tolerance);
     }
@@ -757,9 +758,10 @@ static void ti_fuse_get_property(GObject* object, guint id, GValue* value, GPara
           "cpu-ms-mean", G_TYPE_DOUBLE, st.cpu_ms / n, nullptr);
       guint64 missing = 0, late = 0;
       for (const PadRef& p : sink_pads(self)) {
-        GST_OBJECT_LOCK(p.pad);
-        const guint64 m = p.state().missing, l = p.state().late, f = p.state().frames;
-        GST_OBJECT_UNLOCK(p.pad);
+        const auto [m, l, f] = ti::gst::with_lock(p.pad, [&] {
+          const PadState& s = p.state();
+          return std::tuple(s.missing, s.late, s.frames);
+        });
         missing += m;
         late += l;
         const std::string name = pad_text(p.agg());

@@ -37,6 +37,7 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "param_flags.h"
@@ -167,11 +168,12 @@ static GstFlowReturn ti_ply_dec_push(TiPlyDec* self, ti::core::PointCloud&& clou
     st.discont = false;
   }
   st.files_out++;
-  GST_OBJECT_LOCK(self);
-  self->impl->stats.files++;
-  self->impl->stats.points += cloud.size();
-  self->impl->stats.bytes_in += bytes;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats.files++;
+    self->impl->stats.points += cloud.size();
+    self->impl->stats.bytes_in += bytes;
+  }
   GST_LOG_OBJECT(self,
                  "file %" G_GUINT64_FORMAT ": %zu points from %zu bytes, pts %" GST_TIME_FORMAT,
                  st.files_out - 1, cloud.size(), bytes, GST_TIME_ARGS(pts));
@@ -386,10 +388,9 @@ static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element,
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     gst_adapter_clear(self->impl->adapter);
     self->impl->stream = Stream();
-    GST_OBJECT_LOCK(self);
+    const ti::gst::ObjectLock lock(self);
     self->impl->stream.settings = self->impl->settings;
     self->impl->stats = {};
-    GST_OBJECT_UNLOCK(self);
   }
   const GstStateChangeReturn ret =
       GST_ELEMENT_CLASS(ti_ply_dec_parent_class)->change_state(element, transition);
@@ -401,7 +402,7 @@ static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element,
 static void ti_ply_dec_set_property(GObject* object, guint id, const GValue* value,
                                     GParamSpec* pspec) {
   TiPlyDec* self = TI_PLY_DEC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   switch (id) {
     case PROP_FRAME_PER_BUFFER:
       self->impl->settings.frame_per_buffer = g_value_get_boolean(value);
@@ -412,12 +413,11 @@ static void ti_ply_dec_set_property(GObject* object, guint id, const GValue* val
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_ply_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiPlyDec* self = TI_PLY_DEC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   switch (id) {
     case PROP_FRAME_PER_BUFFER:
       g_value_set_boolean(value, self->impl->settings.frame_per_buffer);
@@ -436,7 +436,6 @@ static void ti_ply_dec_get_property(GObject* object, guint id, GValue* value, GP
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_ply_dec_finalize(GObject* object) {

@@ -23,6 +23,7 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "param_flags.h"
 #include "ti-enums.h"
@@ -108,9 +109,10 @@ static void free_bytes(gpointer data) {
 static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuffer* in) {
   TiPlyEnc* self = TI_PLY_ENC(parent);
   Settings settings;
-  GST_OBJECT_LOCK(self);
-  settings = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    settings = self->impl->settings;
+  }
 
   GstBuffer* out = nullptr;
   std::size_t points = 0;
@@ -141,11 +143,12 @@ static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuf
       out, in, (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0, -1);
   gst_buffer_unref(in);
 
-  GST_OBJECT_LOCK(self);
-  self->impl->stats.frames++;
-  self->impl->stats.points += points;
-  self->impl->stats.bytes_out += gst_buffer_get_size(out);
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats.frames++;
+    self->impl->stats.points += points;
+    self->impl->stats.bytes_out += gst_buffer_get_size(out);
+  }
   GST_LOG_OBJECT(self, "%zu points -> %zu PLY bytes", points, gst_buffer_get_size(out));
   return gst_pad_push(self->srcpad, out);
 }
@@ -154,9 +157,8 @@ static GstStateChangeReturn ti_ply_enc_change_state(GstElement* element,
                                                     GstStateChange transition) {
   TiPlyEnc* self = TI_PLY_ENC(element);
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
-    GST_OBJECT_LOCK(self);
+    const ti::gst::ObjectLock lock(self);
     self->impl->stats = {};
-    GST_OBJECT_UNLOCK(self);
   }
   return GST_ELEMENT_CLASS(ti_ply_enc_parent_class)->change_state(element, transition);
 }
@@ -164,7 +166,7 @@ static GstStateChangeReturn ti_ply_enc_change_state(GstElement* element,
 static void ti_ply_enc_set_property(GObject* object, guint id, const GValue* value,
                                     GParamSpec* pspec) {
   TiPlyEnc* self = TI_PLY_ENC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   switch (id) {
     case PROP_FORMAT:
       self->impl->settings.format = static_cast<TiPlyFormat>(g_value_get_enum(value));
@@ -175,12 +177,11 @@ static void ti_ply_enc_set_property(GObject* object, guint id, const GValue* val
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_ply_enc_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiPlyEnc* self = TI_PLY_ENC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   switch (id) {
     case PROP_FORMAT:
       g_value_set_enum(value, self->impl->settings.format);
@@ -199,7 +200,6 @@ static void ti_ply_enc_get_property(GObject* object, guint id, GValue* value, GP
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_ply_enc_finalize(GObject* object) {

@@ -54,6 +54,7 @@
 #include "elements.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "metrics/fidelity.h"
@@ -190,9 +191,7 @@ static void post_summary(TiCompare* self) {
 
 // Compares one pair and posts its message. Throws core::Error for a bad cloud buffer.
 static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstClockTime rt) {
-  GST_OBJECT_LOCK(self);
-  const Settings st = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  const Settings st = ti::gst::locked_copy(self, self->impl->settings);
   ti::metrics::CompareOptions o;
   o.rendered = st.rendered;
   o.geometry = st.geometry;
@@ -251,9 +250,10 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
                       1e3 * (*f)->distance.mean_m, (p + "surface-p95-mm").c_str(), G_TYPE_DOUBLE,
                       1e3 * (*f)->distance.p95_m, nullptr);
   }
-  GST_OBJECT_LOCK(self);
-  self->impl->summary.add(q);
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->summary.add(q);
+  }
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
 }
 
@@ -290,7 +290,7 @@ static GstFlowReturn forward_test(TiCompare* self, GstBuffer* test) {
     const GstClockTime rt =
         gst_segment_to_running_time(&pad->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(out));
     out = gst_buffer_make_writable(out);
-    GST_OBJECT_LOCK(agg);
+    const ti::gst::ObjectLock lock(agg);
     GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment;
     GST_BUFFER_PTS(out) = GST_CLOCK_TIME_IS_VALID(rt)
                               ? gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, rt)
@@ -298,7 +298,6 @@ static GstFlowReturn forward_test(TiCompare* self, GstBuffer* test) {
     GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
     if (GST_BUFFER_PTS_IS_VALID(out))
       seg.position = GST_BUFFER_PTS(out);
-    GST_OBJECT_UNLOCK(agg);
   }
   return gst_aggregator_finish_buffer(agg, out);
 }
@@ -327,23 +326,23 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
       return GST_AGGREGATOR_FLOW_NEED_DATA;
     }
   }
-  GST_OBJECT_LOCK(self);
-  const guint64 tol_setting = impl.settings.tolerance;
-  GST_OBJECT_UNLOCK(self);
+  const guint64 tol_setting = ti::gst::locked_copy(self, impl.settings.tolerance);
   const GstClockTime tolerance = tolerance_of(self, tol_setting);
   const std::optional<GstClockTime> rt_ref = ref ? head_time(impl.reference, ref) : std::nullopt;
   const std::optional<GstClockTime> rt_test = test ? head_time(impl.test, test) : std::nullopt;
   auto drop_reference = [&] {
     gst_buffer_unref(ref);
     gst_aggregator_pad_drop_buffer(impl.reference);
-    GST_OBJECT_LOCK(self);
-    ++impl.unmatched_reference;
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      ++impl.unmatched_reference;
+    }
   };
   auto unmatched_test = [&] {
-    GST_OBJECT_LOCK(self);
-    ++impl.unmatched_test;
-    GST_OBJECT_UNLOCK(self);
+    {
+      const ti::gst::ObjectLock lock(self);
+      ++impl.unmatched_test;
+    }
     // A gap has no cloud for downstream: dropped.
     if (GST_BUFFER_FLAG_IS_SET(test, GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(test) == 0) {
       gst_buffer_unref(test);
@@ -389,11 +388,10 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
 
 // A new run of figures: at the start, and after a flushing seek.
 static void reset_figures(TiCompare* self) {
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   self->impl->summary = {};
   self->impl->unmatched_reference = self->impl->unmatched_test = 0;
   self->impl->summary_posted = false;
-  GST_OBJECT_UNLOCK(self);
 }
 
 static gboolean ti_compare_start(GstAggregator* agg) {
@@ -430,7 +428,7 @@ static gboolean ti_compare_stop(GstAggregator* agg) {
 static void ti_compare_set_property(GObject* object, guint id, const GValue* value,
                                     GParamSpec* pspec) {
   TiCompare* self = TI_COMPARE(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RENDERED:
@@ -457,12 +455,11 @@ static void ti_compare_set_property(GObject* object, guint id, const GValue* val
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_compare_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiCompare* self = TI_COMPARE(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   switch (id) {
     case PROP_RENDERED:
@@ -508,7 +505,6 @@ static void ti_compare_get_property(GObject* object, guint id, GValue* value, GP
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_compare_finalize(GObject* object) {

@@ -42,6 +42,7 @@
 #include "elements.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
@@ -115,9 +116,8 @@ GST_ELEMENT_REGISTER_DEFINE(tirender, "tirender", GST_RANK_NONE, TI_TYPE_RENDER)
 static GstCaps* ti_render_transform_caps(GstBaseTransform* trans, GstPadDirection direction,
                                          GstCaps* caps, GstCaps* filter) {
   TiRender* self = TI_RENDER(trans);
-  GST_OBJECT_LOCK(self);
-  const int width = self->impl->settings.width, height = self->impl->settings.height;
-  GST_OBJECT_UNLOCK(self);
+  const auto [width, height] = ti::gst::with_lock(
+      self, [&] { return std::pair(self->impl->settings.width, self->impl->settings.height); });
   GstCaps* out = gst_caps_new_empty();
   for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
     const GstStructure* in = gst_caps_get_structure(caps, i);
@@ -306,7 +306,21 @@ static GstFlowReturn ti_render_transform(GstBaseTransform* trans, GstBuffer* inb
 static void ti_render_set_property(GObject* object, guint id, const GValue* value,
                                    GParamSpec* pspec) {
   TiRender* self = TI_RENDER(object);
-  GST_OBJECT_LOCK(self);
+  // The target is parsed before the lock: a refused one posts a warning, which takes it.
+  std::string target_text;
+  decltype(ti::render::parse_point("")) target{};
+  if (id == PROP_TARGET) {
+    const char* text = g_value_get_string(value);
+    target_text = text ? text : kDefaultTarget;
+    try {
+      target = ti::render::parse_point(target_text);
+    } catch (const std::exception& e) {
+      GST_ELEMENT_WARNING(self, RESOURCE, SETTINGS, ("Ignoring the target: %s", e.what()),
+                          (nullptr));
+      return;
+    }
+  }
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_WIDTH:
@@ -327,20 +341,10 @@ static void ti_render_set_property(GObject* object, guint id, const GValue* valu
     case PROP_FOV:
       s.camera.fov_deg = g_value_get_double(value);
       break;
-    case PROP_TARGET: {
-      const char* text = g_value_get_string(value);
-      const std::string t = text ? text : kDefaultTarget;
-      try {
-        s.camera.target_m = ti::render::parse_point(t);
-        s.target = t;  // as given, for reading back
-      } catch (const std::exception& e) {
-        GST_OBJECT_UNLOCK(self);
-        GST_ELEMENT_WARNING(self, RESOURCE, SETTINGS, ("Ignoring the target: %s", e.what()),
-                            (nullptr));
-        return;
-      }
+    case PROP_TARGET:
+      s.camera.target_m = target;
+      s.target = target_text;  // as given, for reading back
       break;
-    }
     case PROP_BACKGROUND:
       s.background = g_value_get_uint(value);
       break;
@@ -365,12 +369,11 @@ static void ti_render_set_property(GObject* object, guint id, const GValue* valu
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_render_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiRender* self = TI_RENDER(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   switch (id) {
     case PROP_WIDTH:
@@ -427,7 +430,6 @@ static void ti_render_get_property(GObject* object, guint id, GValue* value, GPa
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_render_finalize(GObject* object) {

@@ -32,6 +32,7 @@
 
 #include "elements.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "param_flags.h"
 #include "rtp/skel_rtp.h"
@@ -96,9 +97,10 @@ static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBu
   const std::size_t size = gst_rtp_buffer_get_payload_len(rtp);
   ti::rtp::ReassemblyResult result =
       impl.reassembler.push({payload, size}, gst_rtp_buffer_get_timestamp(rtp), discont);
-  GST_OBJECT_LOCK(self);
-  impl.stats = impl.reassembler.stats();
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    impl.stats = impl.reassembler.stats();
+  }
   if (result.malformed)
     GST_ELEMENT_WARNING(self, STREAM, DECODE,
                         ("Dropped a malformed packet: %s", result.problem.c_str()), (nullptr));
@@ -138,9 +140,8 @@ static GstStateChangeReturn ti_rtp_skel_depay_change_state(GstElement* element,
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     self->impl->reassembler = ti::rtp::SkelReassembler();
     self->impl->have_seq = false;
-    GST_OBJECT_LOCK(self);
+    const ti::gst::ObjectLock lock(self);
     self->impl->stats = {};
-    GST_OBJECT_UNLOCK(self);
   }
   return GST_ELEMENT_CLASS(ti_rtp_skel_depay_parent_class)->change_state(element, transition);
 }
@@ -148,7 +149,7 @@ static GstStateChangeReturn ti_rtp_skel_depay_change_state(GstElement* element,
 static void ti_rtp_skel_depay_get_property(GObject* object, guint id, GValue* value,
                                            GParamSpec* pspec) {
   auto* self = TI_RTP_SKEL_DEPAY(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const ti::rtp::ReassemblyStats& t = self->impl->stats;
   switch (id) {
     case PROP_STATS:
@@ -163,7 +164,6 @@ static void ti_rtp_skel_depay_get_property(GObject* object, guint id, GValue* va
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rtp_skel_depay_finalize(GObject* object) {

@@ -49,6 +49,7 @@
 #include "core/error.h"
 #include "elements.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/timing.h"
@@ -193,12 +194,11 @@ static bool wait_until(TiRtpSkelPay* self, GstClock* clock, GstClockTime time, G
   Impl& impl = *self->impl;
   GstClockID id = nullptr;
   {
-    GST_OBJECT_LOCK(self);
+    const ti::gst::ObjectLock lock(self);
     if (impl.flushing)
       ret = GST_FLOW_FLUSHING;
     else if (impl.playing)
       id = impl.clock_id = gst_clock_new_single_shot_id(clock, time);
-    GST_OBJECT_UNLOCK(self);
   }
   if (!id)
     return false;
@@ -230,15 +230,16 @@ static GstFlowReturn push_unpaced(TiRtpSkelPay* self, Packets& packets, const ch
 static GstClock* playing_clock(TiRtpSkelPay* self, GstClockTime running, GstClockTime& due) {
   Impl& impl = *self->impl;
   GstClock* clock = nullptr;
-  GST_OBJECT_LOCK(self);
-  if (impl.playing && GST_ELEMENT_CLOCK(self)) {
-    clock = GST_CLOCK(gst_object_ref(GST_ELEMENT_CLOCK(self)));
-    due = GST_ELEMENT_CAST(self)->base_time + running + impl.latency;
+  {
+    const ti::gst::ObjectLock lock(self);
+    if (impl.playing && GST_ELEMENT_CLOCK(self)) {
+      clock = GST_CLOCK(gst_object_ref(GST_ELEMENT_CLOCK(self)));
+      due = GST_ELEMENT_CAST(self)->base_time + running + impl.latency;
+    }
+    if (impl.reset_pacer)
+      impl.pacer.reset();
+    impl.reset_pacer = false;
   }
-  if (impl.reset_pacer)
-    impl.pacer.reset();
-  impl.reset_pacer = false;
-  GST_OBJECT_UNLOCK(self);
   return clock;
 }
 
@@ -442,23 +443,22 @@ static GstStateChangeReturn ti_rtp_skel_pay_change_state(GstElement* element,
       impl.last_pts = GST_CLOCK_TIME_NONE;
       impl.said_unpaced = false;
       impl.pacer.reset();
-      GST_OBJECT_LOCK(self);
-      impl.stats = Stats{};
-      impl.flushing = false;
-      GST_OBJECT_UNLOCK(self);
+      {
+        const ti::gst::ObjectLock lock(self);
+        impl.stats = Stats{};
+        impl.flushing = false;
+      }
       break;
-    case GST_STATE_CHANGE_PAUSED_TO_PLAYING:
-      GST_OBJECT_LOCK(self);
+    case GST_STATE_CHANGE_PAUSED_TO_PLAYING: {
+      const ti::gst::ObjectLock lock(self);
       impl.playing = true;
       impl.reset_pacer = true;  // a new base time
-      GST_OBJECT_UNLOCK(self);
-      break;
-    case GST_STATE_CHANGE_PLAYING_TO_PAUSED:
-      GST_OBJECT_LOCK(self);
+    } break;
+    case GST_STATE_CHANGE_PLAYING_TO_PAUSED: {
+      const ti::gst::ObjectLock lock(self);
       impl.playing = false;
       unschedule_locked(impl);
-      GST_OBJECT_UNLOCK(self);
-      break;
+    } break;
     case GST_STATE_CHANGE_PAUSED_TO_READY: {
       // Before the base class deactivates the pads, which waits for the streaming thread.
       GST_OBJECT_LOCK(self);
@@ -484,18 +484,16 @@ static GstStateChangeReturn ti_rtp_skel_pay_change_state(GstElement* element,
 static gboolean ti_rtp_skel_pay_sink_event(GstRTPBasePayload* payload, GstEvent* event) {
   auto* self = TI_RTP_SKEL_PAY(payload);
   switch (GST_EVENT_TYPE(event)) {
-    case GST_EVENT_FLUSH_START:
-      GST_OBJECT_LOCK(self);
+    case GST_EVENT_FLUSH_START: {
+      const ti::gst::ObjectLock lock(self);
       self->impl->flushing = true;
       unschedule_locked(*self->impl);
-      GST_OBJECT_UNLOCK(self);
-      break;
-    case GST_EVENT_FLUSH_STOP:
-      GST_OBJECT_LOCK(self);
+    } break;
+    case GST_EVENT_FLUSH_STOP: {
+      const ti::gst::ObjectLock lock(self);
       self->impl->flushing = false;
       self->impl->reset_pacer = true;
-      GST_OBJECT_UNLOCK(self);
-      break;
+    } break;
     default:
       break;
   }
@@ -509,10 +507,9 @@ static gboolean ti_rtp_skel_pay_src_event(GstRTPBasePayload* payload, GstEvent* 
     gst_event_parse_latency(event, &latency);
     GST_DEBUG_OBJECT(self, "latency %" GST_TIME_FORMAT ": frames are due that much later",
                      GST_TIME_ARGS(latency));
-    GST_OBJECT_LOCK(self);
+    const ti::gst::ObjectLock lock(self);
     self->impl->latency = latency;
     self->impl->reset_pacer = true;
-    GST_OBJECT_UNLOCK(self);
   }
   return GST_RTP_BASE_PAYLOAD_CLASS(ti_rtp_skel_pay_parent_class)->src_event(payload, event);
 }
@@ -520,7 +517,7 @@ static gboolean ti_rtp_skel_pay_src_event(GstRTPBasePayload* payload, GstEvent* 
 static void ti_rtp_skel_pay_set_property(GObject* object, guint id, const GValue* value,
                                          GParamSpec* pspec) {
   auto* self = TI_RTP_SKEL_PAY(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   switch (id) {
     case PROP_CONFIG_INTERVAL:
       self->impl->config_interval = g_value_get_uint(value);
@@ -531,13 +528,12 @@ static void ti_rtp_skel_pay_set_property(GObject* object, guint id, const GValue
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rtp_skel_pay_get_property(GObject* object, guint id, GValue* value,
                                          GParamSpec* pspec) {
   auto* self = TI_RTP_SKEL_PAY(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Stats& t = self->impl->stats;
   switch (id) {
     case PROP_CONFIG_INTERVAL:
@@ -559,7 +555,6 @@ static void ti_rtp_skel_pay_get_property(GObject* object, guint id, GValue* valu
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rtp_skel_pay_finalize(GObject* object) {

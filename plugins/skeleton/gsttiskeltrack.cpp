@@ -46,6 +46,7 @@
 #include "elements.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/skeleton_meta.h"
 #include "gst/skeleton_source.h"
@@ -146,9 +147,7 @@ static GType ti_skel_track_radii_get_type() {
 GST_ELEMENT_REGISTER_DEFINE(tiskeltrack, "tiskeltrack", GST_RANK_NONE, TI_TYPE_SKEL_TRACK)
 
 static Settings copy_settings(TiSkelTrack* self) {
-  GST_OBJECT_LOCK(self);
-  Settings s = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  Settings s = ti::gst::locked_copy(self, self->impl->settings);
   return s;
 }
 
@@ -163,9 +162,10 @@ static gboolean ti_skel_track_start(GstBaseTransform* trans) {
     return FALSE;
   }
   self->impl->state = std::move(st);
-  GST_OBJECT_LOCK(self);
-  self->impl->stats = Stats{};
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats = Stats{};
+  }
   return TRUE;
 }
 
@@ -182,9 +182,10 @@ static gboolean ti_skel_track_set_caps(GstBaseTransform* trans, GstCaps* incaps,
   State& st = *self->impl->state;
   if (!ti::gst::take_cloud_views(GST_ELEMENT(self), incaps, st.views, st.tracker.get()))
     return FALSE;
-  GST_OBJECT_LOCK(self);
-  self->impl->stats.views = guint(st.views.size());
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats.views = guint(st.views.size());
+  }
   return TRUE;
 }
 
@@ -335,7 +336,7 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
 static void ti_skel_track_set_property(GObject* object, guint id, const GValue* value,
                                        GParamSpec* pspec) {
   auto* self = TI_SKEL_TRACK(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_SKELETON:
@@ -374,13 +375,12 @@ static void ti_skel_track_set_property(GObject* object, guint id, const GValue* 
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_skel_track_get_property(GObject* object, guint id, GValue* value,
                                        GParamSpec* pspec) {
   auto* self = TI_SKEL_TRACK(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   const Stats& st = self->impl->stats;
   switch (id) {
@@ -439,7 +439,6 @@ static void ti_skel_track_get_property(GObject* object, guint id, GValue* value,
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_skel_track_finalize(GObject* object) {

@@ -24,6 +24,7 @@
 
 #include "elements.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "param_flags.h"
@@ -85,9 +86,8 @@ GST_ELEMENT_REGISTER_DEFINE(tirgbdview, "tirgbdview", GST_RANK_NONE, TI_TYPE_RGB
 static GstCaps* ti_rgbd_view_transform_caps(GstBaseTransform* trans, GstPadDirection direction,
                                             GstCaps* caps, GstCaps* filter) {
   TiRgbdView* self = TI_RGBD_VIEW(trans);
-  GST_OBJECT_LOCK(self);
-  const ti::stereo::DepthViewMode mode = to_mode(self->impl->settings.mode);
-  GST_OBJECT_UNLOCK(self);
+  const ti::stereo::DepthViewMode mode =
+      ti::gst::with_lock(self, [&] { return to_mode(self->impl->settings.mode); });
   const int factor = ti::stereo::depth_view_width(1, mode);
   GstCaps* out = gst_caps_new_empty();
   for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
@@ -132,9 +132,10 @@ static gboolean ti_rgbd_view_set_caps(GstBaseTransform* trans, GstCaps* incaps, 
                       (nullptr));
     return FALSE;
   }
-  GST_OBJECT_LOCK(self);
-  st.mode = to_mode(self->impl->settings.mode);
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    st.mode = to_mode(self->impl->settings.mode);
+  }
   self->impl->state = st;
   return TRUE;
 }
@@ -211,7 +212,7 @@ static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* 
 static void ti_rgbd_view_set_property(GObject* object, guint id, const GValue* value,
                                       GParamSpec* pspec) {
   TiRgbdView* self = TI_RGBD_VIEW(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_MODE:
@@ -226,12 +227,11 @@ static void ti_rgbd_view_set_property(GObject* object, guint id, const GValue* v
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rgbd_view_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
   TiRgbdView* self = TI_RGBD_VIEW(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   switch (id) {
     case PROP_MODE:
@@ -246,7 +246,6 @@ static void ti_rgbd_view_get_property(GObject* object, guint id, GValue* value, 
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_rgbd_view_finalize(GObject* object) {

@@ -49,6 +49,7 @@
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "param_flags.h"
@@ -147,10 +148,11 @@ GST_ELEMENT_REGISTER_DEFINE(titrinocular, "titrinocular", GST_RANK_NONE, TI_TYPE
 static gboolean ti_trinocular_start(GstBaseTransform* trans) {
   TiTrinocular* self = TI_TRINOCULAR(trans);
   self->impl->state.emplace();
-  GST_OBJECT_LOCK(self);
-  self->impl->stats = {};
-  self->impl->state->plate_requests_seen = self->impl->settings.plate_requests;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats = {};
+    self->impl->state->plate_requests_seen = self->impl->settings.plate_requests;
+  }
   return TRUE;
 }
 
@@ -172,9 +174,7 @@ static gboolean ti_trinocular_set_caps(GstBaseTransform* trans, GstCaps* incaps,
   if (!self->impl->state)
     self->impl->state.emplace();
   State& st = *self->impl->state;
-  GST_OBJECT_LOCK(self);
-  const Settings s = self->impl->settings;
-  GST_OBJECT_UNLOCK(self);
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
   ti::gst::ClusterStreamInfo info;
   try {
     info = ti::gst::parse_cluster_caps(incaps);
@@ -219,9 +219,10 @@ static gboolean ti_trinocular_set_caps(GstBaseTransform* trans, GstCaps* incaps,
                   "%.2f m",
                   info.cluster.id, info.width, info.height, g.width, g.height, g.f,
                   st.depth->hypotheses(), s.matcher.min_depth_m, s.matcher.max_depth_m);
-  GST_OBJECT_LOCK(self);
-  self->impl->stats.hypotheses = st.depth->hypotheses();
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats.hypotheses = st.depth->hypotheses();
+  }
   return TRUE;
 }
 
@@ -353,7 +354,7 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
 static void ti_trinocular_set_property(GObject* object, guint id, const GValue* value,
                                        GParamSpec* pspec) {
   TiTrinocular* self = TI_TRINOCULAR(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   Settings& s = self->impl->settings;
   switch (id) {
     case PROP_BACKGROUND_MODE:
@@ -402,13 +403,12 @@ static void ti_trinocular_set_property(GObject* object, guint id, const GValue* 
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_trinocular_get_property(GObject* object, guint id, GValue* value,
                                        GParamSpec* pspec) {
   TiTrinocular* self = TI_TRINOCULAR(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   const Stats& st = self->impl->stats;
   switch (id) {
@@ -472,7 +472,6 @@ static void ti_trinocular_get_property(GObject* object, guint id, GValue* value,
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_trinocular_finalize(GObject* object) {

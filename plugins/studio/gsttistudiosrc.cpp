@@ -57,6 +57,7 @@
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
+#include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "param_flags.h"
@@ -229,10 +230,11 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   State st;
   double duration_s = -1;
-  GST_OBJECT_LOCK(self);
-  st.settings = self->impl->settings;
-  self->impl->stats = {};
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    st.settings = self->impl->settings;
+    self->impl->stats = {};
+  }
   try {
     if (!st.settings.rig.empty()) {
       st.file_rig = ti::studio::load_rig_if_present(st.settings.rig);
@@ -311,17 +313,19 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   snap.empty_frames = st.settings.empty_frames;
   gst_video_info_init(&st.video_info);
   self->impl->state = std::move(st);
-  GST_OBJECT_LOCK(self);
-  self->impl->snapshot = snap;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->snapshot = snap;
+  }
   return TRUE;
 }
 
 static gboolean ti_studio_src_stop(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
-  GST_OBJECT_LOCK(self);
-  self->impl->snapshot = {};
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->snapshot = {};
+  }
   self->impl->state.reset();
   return TRUE;
 }
@@ -445,10 +449,11 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     st.next_frame = gst_util_uint64_scale_ceil(st.pending_seek_start, fn, GST_SECOND * fd);
     st.pending_seek_start = GST_CLOCK_TIME_NONE;
   }
-  GST_OBJECT_LOCK(self);
-  self->impl->snapshot.fps_n = fn;
-  self->impl->snapshot.fps_d = fd;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->snapshot.fps_n = fn;
+    self->impl->snapshot.fps_d = fd;
+  }
   try {
     if (st.studio && st.width == w && st.height == h)
       return TRUE;
@@ -598,10 +603,11 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
   st.next_frame = n + 1;
   const double ms = ti::core::thread_cpu_ms() - c0;
-  GST_OBJECT_LOCK(self);
-  self->impl->stats.frames++;
-  self->impl->stats.render_ms_total += ms;
-  GST_OBJECT_UNLOCK(self);
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->stats.frames++;
+    self->impl->stats.render_ms_total += ms;
+  }
   GST_LOG_OBJECT(self, "frame %" G_GUINT64_FORMAT " at %.3f s rendered in %.2f ms", n, t_s, ms);
   *out = buf;
   return GST_FLOW_OK;
@@ -648,9 +654,7 @@ static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
 static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   // Any thread: answer from the snapshot.
-  GST_OBJECT_LOCK(self);
-  const Snapshot snap = self->impl->snapshot;
-  GST_OBJECT_UNLOCK(self);
+  const Snapshot snap = ti::gst::locked_copy(self, self->impl->snapshot);
   switch (GST_QUERY_TYPE(query)) {
     case GST_QUERY_LATENCY:
       if (snap.fps_n > 0) {
@@ -744,7 +748,7 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
 static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
                                        GParamSpec* pspec) {
   TiStudioSrc* self = TI_STUDIO_SRC(object);
-  GST_OBJECT_LOCK(self);
+  const ti::gst::ObjectLock lock(self);
   const Settings& s = self->impl->settings;
   switch (id) {
     case PROP_CLUSTER:
@@ -800,7 +804,6 @@ static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   }
-  GST_OBJECT_UNLOCK(self);
 }
 
 static void ti_studio_src_finalize(GObject* object) {

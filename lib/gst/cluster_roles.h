@@ -1,5 +1,6 @@
-// The four inputs/outputs of a cluster stream, shared by ticlustermux, ticlusterdemux and
-// tidragonflysrc: pad names, raw video formats and bytes per pixel, indexed by CameraRole.
+// The four images of a cluster stream (video/x-ti-cluster, docs/media-types.md), shared by the
+// cluster elements and ClusterBufferView: pad names, raw video formats and bytes per pixel,
+// indexed by CameraRole.
 #pragma once
 
 #include <gst/video/video.h>
@@ -8,7 +9,7 @@
 
 #include "core/rig.h"
 
-namespace ti::capture_elements {
+namespace ti::gst {
 
 inline constexpr int kRoles = core::kCamerasPerCluster;
 
@@ -31,4 +32,4 @@ inline std::string role_text(int role) {
   return std::string(core::role_name(core::kCameraRoles[role]));
 }
 
-}  // namespace ti::capture_elements
+}  // namespace ti::gst

@@ -1,0 +1,105 @@
+#include "gst/aggregator_time.h"
+
+#include "core/error.h"
+#include "gst/object_lock.h"
+
+namespace ti::gst {
+
+GstSegment pad_segment(GstAggregatorPad* pad) {
+  const ObjectLock lock(pad);
+  return pad->segment;
+}
+
+std::string pad_text(GstAggregatorPad* pad) {
+  g_autofree char* name = gst_pad_get_name(GST_PAD(pad));
+  return name ? name : "(unnamed pad)";
+}
+
+std::optional<TimedFrame> place_in_time(GstAggregatorPad* pad, const GstSegment& segment,
+                                        GstBuffer* buffer, GstClockTime default_duration,
+                                        const char* verb) {
+  if (segment.format != GST_FORMAT_TIME)
+    throw core::Error(pad_text(pad) + ": needs a TIME segment (frames are " + verb + " by time)");
+  const GstClockTime pts = GST_BUFFER_PTS(buffer);
+  if (!GST_CLOCK_TIME_IS_VALID(pts))
+    throw core::Error(pad_text(pad) + ": a buffer without a timestamp (frames are " + verb +
+                      " by time)");
+  const GstClockTime rt = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts);
+  if (!GST_CLOCK_TIME_IS_VALID(rt))
+    return std::nullopt;
+  GstClockTime duration = GST_BUFFER_DURATION(buffer);
+  if (!GST_CLOCK_TIME_IS_VALID(duration))
+    duration = default_duration;
+  TimedFrame f{BufferPtr(gst_buffer_ref(buffer)), rt, std::nullopt, segment};
+  if (GST_CLOCK_TIME_IS_VALID(duration)) {
+    const GstClockTime end = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts + duration);
+    f.duration = GST_CLOCK_TIME_IS_VALID(end) && end >= rt ? end - rt : duration;
+  }
+  return f;
+}
+
+std::optional<TimedFrame> peek_timed(GstAggregatorPad* pad, GstClockTime default_duration,
+                                     const char* verb,
+                                     const std::function<bool(const TimedFrame&)>& keep) {
+  for (;;) {
+    BufferPtr buffer(gst_aggregator_pad_peek_buffer(pad));
+    if (!buffer)
+      return std::nullopt;
+    if (!is_gap_buffer(buffer.get())) {  // a GAP event: this input has no frame for that time
+      std::optional<TimedFrame> f =
+          place_in_time(pad, pad_segment(pad), buffer.get(), default_duration, verb);
+      if (!f)
+        GST_DEBUG_OBJECT(pad, "dropping a frame outside the segment");
+      else if (!keep || keep(*f))
+        return f;
+    }
+    gst_aggregator_pad_drop_buffer(pad);
+  }
+}
+
+namespace {
+
+GstSegment& output_segment(GstAggregator* agg) {
+  return GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment;
+}
+
+void advance_locked(GstSegment& seg, GstClockTime position) {
+  if (GST_CLOCK_TIME_IS_VALID(position) &&
+      (!GST_CLOCK_TIME_IS_VALID(seg.position) || position > seg.position))
+    seg.position = position;
+}
+
+}  // namespace
+
+GstClockTime output_position(GstAggregator* agg) {
+  const ObjectLock lock(agg);
+  const GstSegment& seg = output_segment(agg);
+  return GST_CLOCK_TIME_IS_VALID(seg.position) ? seg.position : seg.start;
+}
+
+GstClockTime output_running_time(GstAggregator* agg) {
+  const ObjectLock lock(agg);
+  const GstSegment& seg = output_segment(agg);
+  const GstClockTime p = GST_CLOCK_TIME_IS_VALID(seg.position) ? seg.position : seg.start;
+  const GstClockTime rt = gst_segment_to_running_time(&seg, GST_FORMAT_TIME, p);
+  return GST_CLOCK_TIME_IS_VALID(rt) ? rt : 0;
+}
+
+GstClockTime output_position_of(GstAggregator* agg, GstClockTime running_time) {
+  const ObjectLock lock(agg);
+  return gst_segment_position_from_running_time(&output_segment(agg), GST_FORMAT_TIME,
+                                                running_time);
+}
+
+void advance_output_position(GstAggregator* agg, GstClockTime position) {
+  const ObjectLock lock(agg);
+  advance_locked(output_segment(agg), position);
+}
+
+void advance_output_running_time(GstAggregator* agg, GstClockTime running_time) {
+  const ObjectLock lock(agg);
+  GstSegment& seg = output_segment(agg);
+  advance_locked(seg, gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, running_time));
+}
+
+}  // namespace ti::gst
