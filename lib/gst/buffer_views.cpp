@@ -39,21 +39,30 @@ RgbdBufferView::RgbdBufferView(GstBuffer* buffer, int width, int height, GstMapF
   frame_.colour = cv::Mat(height, width, CV_8UC3, colour_.data());
 }
 
-ClusterBufferView::ClusterBufferView(GstBuffer* buffer, int width, int height) {
+void ClusterBufferView::check(GstBuffer* buffer, int width, int height) {
   const guint n = gst_buffer_n_memory(buffer);
   if (n != guint(kRoles))
     throw core::Error("Malformed cluster buffer: " + std::to_string(n) +
                       " memory blocks, expected 4 (reference, second, third, colour)");
   for (int r = 0; r < kRoles; ++r) {
-    memories_[r] = gst_buffer_peek_memory(buffer, r);
-    maps_[r] = std::make_unique<ScopedMemoryMap>(memories_[r], GST_MAP_READ);
+    const std::size_t size =
+        gst_memory_get_sizes(gst_buffer_peek_memory(buffer, r), nullptr, nullptr);
     const std::size_t want = std::size_t(bytes_per_pixel(r)) * width * height;
-    if (!maps_[r]->ok() || maps_[r]->size() != want)
+    if (size != want)
       throw core::Error("Malformed cluster buffer: memory " + std::to_string(r) + " (" +
-                        role_text(r) + ") has " +
-                        std::to_string(gst_memory_get_sizes(memories_[r], nullptr, nullptr)) +
-                        " bytes, expected " + std::to_string(want) + " for " +
-                        size_text(width, height) + " " + raw_format_name(r));
+                        role_text(r) + ") has " + std::to_string(size) + " bytes, expected " +
+                        std::to_string(want) + " for " + size_text(width, height) + " " +
+                        raw_format_name(r));
+  }
+}
+
+ClusterBufferView::ClusterBufferView(GstBuffer* buffer, int width, int height) {
+  check(buffer, width, height);
+  for (int r = 0; r < kRoles; ++r) {
+    maps_[r] = std::make_unique<ScopedMemoryMap>(gst_buffer_peek_memory(buffer, r), GST_MAP_READ);
+    if (!maps_[r]->ok())
+      throw core::Error("cannot read memory " + std::to_string(r) + " (" + role_text(r) +
+                        ") of a cluster buffer");
   }
 }
 

@@ -41,16 +41,16 @@ class RgbdBufferView {
 class ClusterBufferView {
  public:
   ClusterBufferView(GstBuffer* buffer, int width, int height);
+  // The layout check alone, without mapping: for an element that passes the memories on.
+  static void check(GstBuffer* buffer, int width, int height);
   ClusterBufferView(const ClusterBufferView&) = delete;
   ClusterBufferView& operator=(const ClusterBufferView&) = delete;
 
   // The tight image of camera `role` (width x height x bytes_per_pixel(role)).
   std::span<const std::uint8_t> image(int role) const { return maps_[role]->bytes(); }
-  GstMemory* memory(int role) const { return memories_[role]; }
 
  private:
   std::array<std::unique_ptr<ScopedMemoryMap>, kRoles> maps_;
-  std::array<GstMemory*, kRoles> memories_{};
 };
 
 class ScopedVideoFrame {

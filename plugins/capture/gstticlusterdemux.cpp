@@ -43,6 +43,7 @@
 #include "capture/plane.h"
 #include "core/error.h"
 #include "elements.h"
+#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/cluster_roles.h"
 #include "gst/media_types.h"
@@ -248,29 +249,12 @@ static GstFlowReturn ti_cluster_demux_chain(GstPad*, GstObject* parent, GstBuffe
     return GST_FLOW_NOT_NEGOTIATED;
   }
   State& st = *self->impl->state;
-  const guint n = gst_buffer_n_memory(in);
-  if (n != guint(kRoles)) {
+  try {
+    ti::gst::ClusterBufferView::check(in, st.stream.width, st.stream.height);
+  } catch (const std::exception& e) {
     gst_buffer_unref(in);
-    GST_ELEMENT_ERROR(self, STREAM, FORMAT,
-                      ("Malformed cluster buffer: %u memory blocks, expected 4 (reference, "
-                       "second, third, colour)",
-                       n),
-                      (nullptr));
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("%s", e.what()), (nullptr));
     return GST_FLOW_ERROR;
-  }
-  for (int r = 0; r < kRoles; ++r) {
-    const gsize size = gst_memory_get_sizes(gst_buffer_peek_memory(in, r), nullptr, nullptr);
-    const gsize want = st.outputs[r].row * st.stream.height;
-    if (size != want) {
-      gst_buffer_unref(in);
-      GST_ELEMENT_ERROR(self, STREAM, FORMAT,
-                        ("Malformed cluster buffer: memory %d (%s) has %" G_GSIZE_FORMAT
-                         " bytes, expected %" G_GSIZE_FORMAT " for %dx%d %s",
-                         r, role_text(r).c_str(), size, want, st.stream.width, st.stream.height,
-                         raw_format_name(r)),
-                        (nullptr));
-      return GST_FLOW_ERROR;
-    }
   }
   GstFlowReturn combined = GST_FLOW_OK;
   for (int r = 0; r < kRoles; ++r) {

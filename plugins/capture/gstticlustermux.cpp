@@ -57,6 +57,7 @@
 #include "core/rig.h"
 #include "elements.h"
 #include "gst/aggregator_time.h"
+#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/cluster_roles.h"
 #include "gst/media_types.h"
@@ -482,17 +483,19 @@ static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
     throw ti::core::Error(pad_name(role) + ": a frame before the caps");
   const gsize row = gsize(bytes_per_pixel(role)) * st.width;
   const gsize size = row * st.height;
-  GstVideoInfo info = p.info;
-  GstVideoFrame frame;
-  if (!gst_video_frame_map(&frame, &info, buffer, GST_MAP_READ))
-    throw ti::core::Error(pad_name(role) + ": cannot read a " + std::to_string(st.width) + "x" +
-                          std::to_string(st.height) + " " + raw_format_name(role) +
-                          " frame from a buffer of " + std::to_string(gst_buffer_get_size(buffer)) +
-                          " bytes");
-  const gsize stride = GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0);
-  const gsize offset = GST_VIDEO_INFO_PLANE_OFFSET(&frame.info, 0);
+  auto map_frame = [&] {
+    try {
+      return std::make_unique<ti::gst::ScopedVideoFrame>(p.info, buffer, GST_MAP_READ);
+    } catch (const ti::core::Error& e) {
+      throw ti::core::Error(pad_name(role) + ": " + e.what());
+    }
+  };
+  auto frame = map_frame();
+  const gsize stride = frame->stride(0);
   if (stride == row) {
-    gst_video_frame_unmap(&frame);
+    // Tight rows: share the input's memory.
+    const gsize offset = GST_VIDEO_INFO_PLANE_OFFSET(&frame->get()->info, 0);
+    frame.reset();
     GstBuffer* region = gst_buffer_copy_region(buffer, GST_BUFFER_COPY_MEMORY, offset, size);
     GstMemory* mem = region ? gst_buffer_get_all_memory(region) : nullptr;
     if (region)
@@ -501,24 +504,21 @@ static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
       return mem;
     if (mem)
       gst_memory_unref(mem);
-    if (!gst_video_frame_map(&frame, &info, buffer, GST_MAP_READ))
-      throw ti::core::Error(pad_name(role) + ": cannot read a frame");
+    frame = map_frame();
   }
   GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
   try {
     const ti::gst::ScopedMemoryMap map(mem, GST_MAP_WRITE);
     if (!map.ok())
       throw ti::core::Error("cannot allocate an output memory");
-    const auto* src = static_cast<const std::uint8_t*>(GST_VIDEO_FRAME_PLANE_DATA(&frame, 0));
-    ti::capture::copy_plane(std::span(src, ti::capture::plane_bytes(stride, row, st.height)),
+    ti::capture::copy_plane(std::span<const std::uint8_t>(
+                                frame->plane(0), ti::capture::plane_bytes(stride, row, st.height)),
                             stride, map.bytes(), row, row, st.height);
   } catch (...) {
     if (mem)
       gst_memory_unref(mem);
-    gst_video_frame_unmap(&frame);
     throw;
   }
-  gst_video_frame_unmap(&frame);
   return mem;
 }
 

@@ -30,6 +30,7 @@
 #include "codec/rgbd_rlez.h"
 #include "core/cpu_time.h"
 #include "elements.h"
+#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
@@ -182,19 +183,21 @@ static GstFlowReturn ti_rgbd_dec_transform(GstBaseTransform* trans, GstBuffer* i
   const int w = st.info.width, h = st.info.height;
   const guint64 frame_number = st.frame++;
   const ti::gst::ScopedBufferMap in(inbuf);
-  ti::gst::ScopedMemoryMap depth(gst_buffer_peek_memory(outbuf, 0), GST_MAP_WRITE);
-  ti::gst::ScopedMemoryMap colour(gst_buffer_peek_memory(outbuf, 1), GST_MAP_WRITE);
-  if (!in.ok() || !depth.ok() || !colour.ok()) {
-    GST_ELEMENT_ERROR(self, CORE, FAILED,
-                      ("Cannot map the %s buffer", in.ok() ? "output" : "input"), (nullptr));
+  std::optional<ti::gst::RgbdBufferView> out;
+  try {
+    out.emplace(outbuf, w, h, GST_MAP_WRITE);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output buffer: %s", e.what()),
+                      (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  if (!in.ok()) {
+    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the input buffer"), (nullptr));
     return GST_FLOW_ERROR;
   }
   const double t0 = ti::core::thread_cpu_ms();
   try {
-    ti::core::RgbdFrame frame;
-    frame.depth_mm = cv::Mat(h, w, CV_16UC1, depth.data());
-    frame.colour = cv::Mat(h, w, CV_8UC3, colour.data());
-    st.decoder.decode(in.bytes(), w, h, frame);
+    st.decoder.decode(in.bytes(), w, h, out->frame());
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(
         self, STREAM, DECODE,

@@ -32,6 +32,7 @@
 #include "codec/rgbd_rlez.h"
 #include "core/cpu_time.h"
 #include "elements.h"
+#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
@@ -180,23 +181,11 @@ static GstFlowReturn ti_rgbd_enc_transform(GstBaseTransform* trans, GstBuffer* i
   State& st = *self->impl->state;
   const int w = st.info.width, h = st.info.height;
   const gsize pixels = gsize(w) * h;
-  if (gst_buffer_n_memory(inbuf) != 2 ||
-      gst_memory_get_sizes(gst_buffer_peek_memory(inbuf, 0), nullptr, nullptr) != 2 * pixels ||
-      gst_memory_get_sizes(gst_buffer_peek_memory(inbuf, 1), nullptr, nullptr) != 3 * pixels) {
-    GST_ELEMENT_ERROR(
-        self, STREAM, FORMAT,
-        ("A %dx%d video/x-ti-rgbd buffer has 2 memories of %" G_GSIZE_FORMAT " and %" G_GSIZE_FORMAT
-         " bytes; this one has %u memories, %" G_GSIZE_FORMAT " bytes",
-         w, h, 2 * pixels, 3 * pixels, gst_buffer_n_memory(inbuf), gst_buffer_get_size(inbuf)),
-        (nullptr));
-    return GST_FLOW_ERROR;
-  }
-  const ti::gst::ScopedMemoryMap depth(gst_buffer_peek_memory(inbuf, 0), GST_MAP_READ);
-  const ti::gst::ScopedMemoryMap colour(gst_buffer_peek_memory(inbuf, 1), GST_MAP_READ);
-  if (!depth.ok() || !colour.ok()) {
-    GST_ELEMENT_ERROR(self, STREAM, FAILED,
-                      ("Cannot read the %s memory of the buffer", depth.ok() ? "colour" : "depth"),
-                      (nullptr));
+  std::optional<ti::gst::RgbdBufferView> view;
+  try {
+    view.emplace(inbuf, w, h);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("%s", e.what()), (nullptr));
     return GST_FLOW_ERROR;
   }
   const ti::codec::RgbdRlezOptions options =
@@ -206,10 +195,7 @@ static GstFlowReturn ti_rgbd_enc_transform(GstBaseTransform* trans, GstBuffer* i
     const ti::codec::RgbdRlezOptions& current = st.encoder.options();
     if (options.level != current.level || options.strategy != current.strategy)
       st.encoder.set_options(options);
-    ti::core::RgbdFrame frame;
-    frame.depth_mm = cv::Mat(h, w, CV_16UC1, depth.data());
-    frame.colour = cv::Mat(h, w, CV_8UC3, colour.data());
-    st.encoder.encode(frame, st.payload);
+    st.encoder.encode(view->frame(), st.payload);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, STREAM, ENCODE, ("Cannot encode the rgbd frame: %s", e.what()),
                       (nullptr));

@@ -50,6 +50,8 @@
 #include "elements.h"
 #include "fusion/frame_selection.h"
 #include "fusion/fusion.h"
+#include "gst/aggregator_time.h"
+#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
@@ -74,6 +76,7 @@ namespace {
 using ti::gst::BufferPtr;
 using ti::gst::clock_text;
 using ti::gst::frame_period;
+using ti::gst::pad_text;
 
 struct PadState {
   // Set on the aggregator's thread by the caps event (serialized: it applies to the buffers
@@ -187,11 +190,6 @@ struct Impl {
   Stats stats;  // guarded by the object lock
   std::optional<State> state;
 };
-
-std::string pad_text(GstAggregatorPad* pad) {
-  g_autofree char* name = gst_pad_get_name(GST_PAD(pad));
-  return name;
-}
 
 }  // namespace
 
@@ -391,106 +389,24 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
   return GST_FLOW_OK;
 }
 
-struct Head {
-  BufferPtr buffer;
-  GstClockTime running_time = 0;
-};
-
 // The frame at the head of the input's queue (left there). GAP buffers, frames outside the
 // segment and late frames are dropped: those at or before the last fused frame, and, from an
 // input that was not part of it, those within the tolerance after it (they belonged to it).
-static std::optional<Head> peek_head(const PadRef& p, const State& st, GstClockTime tolerance) {
-  GstAggregatorPad* pad = p.agg();
-  for (;;) {
-    BufferPtr buffer(gst_aggregator_pad_peek_buffer(pad));
-    if (!buffer)
-      return std::nullopt;
-    if (!ti::gst::is_gap_buffer(buffer.get())) {
-      const GstSegment segment = ti::gst::locked_copy(pad, pad->segment);
-      if (segment.format != GST_FORMAT_TIME)
-        throw ti::core::Error(pad_text(pad) + ": needs a TIME segment to fuse frames by time");
-      const GstClockTime pts = GST_BUFFER_PTS(buffer.get());
-      if (!GST_CLOCK_TIME_IS_VALID(pts))
-        throw ti::core::Error(pad_text(pad) +
-                              ": a buffer without a timestamp (frames are fused by time)");
-      const GstClockTime rt = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts);
-      if (!GST_CLOCK_TIME_IS_VALID(rt)) {
-        GST_DEBUG_OBJECT(pad, "dropping a frame outside the segment");
-      } else if (st.last_out &&
-                 (rt <= *st.last_out || (!p.state().in_last && rt <= *st.last_out + tolerance))) {
-        GST_DEBUG_OBJECT(pad, "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
-        {
-          const ti::gst::ObjectLock lock(pad);
-          p.state().late++;
-        }
-      } else {
-        return Head{std::move(buffer), rt};
-      }
+static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State& st,
+                                                    GstClockTime tolerance) {
+  auto in_time = [&](const ti::gst::TimedFrame& f) {
+    const GstClockTime rt = f.running_time;
+    if (st.last_out &&
+        (rt <= *st.last_out || (!p.state().in_last && rt <= *st.last_out + tolerance))) {
+      GST_DEBUG_OBJECT(p.pad, "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
+      const ti::gst::ObjectLock lock(p.pad);
+      p.state().late++;
+      return false;
     }
-    gst_aggregator_pad_drop_buffer(pad);
-  }
+    return true;
+  };
+  return ti::gst::peek_timed(p.agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
 }
-
-// Frames are placed by running time; the output segment (the base class's, which a seek moves)
-// holds positions in its own time. These convert.
-static void advance_position(TiFuse* self, GstClockTime end_running_time) {
-  const ti::gst::ObjectLock lock(self);
-  GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
-  const GstClockTime end =
-      gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, end_running_time);
-  if (GST_CLOCK_TIME_IS_VALID(end) &&
-      (!GST_CLOCK_TIME_IS_VALID(seg.position) || end > seg.position))
-    seg.position = end;
-}
-
-// The running time the output has reached.
-static GstClockTime position_of(TiFuse* self) {
-  GST_OBJECT_LOCK(self);
-  const GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
-  const GstClockTime p = GST_CLOCK_TIME_IS_VALID(seg.position) ? seg.position : seg.start;
-  const GstClockTime rt = gst_segment_to_running_time(&seg, GST_FORMAT_TIME, p);
-  GST_OBJECT_UNLOCK(self);
-  return GST_CLOCK_TIME_IS_VALID(rt) ? rt : 0;
-}
-
-// The output segment's time of a running time.
-static GstClockTime output_time(TiFuse* self, GstClockTime running_time) {
-  GST_OBJECT_LOCK(self);
-  const GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment;
-  const GstClockTime t =
-      gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, running_time);
-  GST_OBJECT_UNLOCK(self);
-  return t;
-}
-
-// A cluster frame's two memories as an RgbdFrame (no copy; valid while the maps are).
-struct MappedRgbd {
-  ti::gst::ScopedMemoryMap depth, colour;
-  ti::core::RgbdFrame frame;
-  MappedRgbd(GstAggregatorPad* pad, GstBuffer* buffer, const ti::gst::ClusterStreamInfo& info)
-      : depth(gst_buffer_n_memory(buffer) == 2 ? gst_buffer_peek_memory(buffer, 0) : nullptr,
-              GST_MAP_READ),
-        colour(gst_buffer_n_memory(buffer) == 2 ? gst_buffer_peek_memory(buffer, 1) : nullptr,
-               GST_MAP_READ) {
-    const std::size_t pixels = std::size_t(info.width) * std::size_t(info.height);
-    if (gst_buffer_n_memory(buffer) != 2 || !depth.ok() || !colour.ok() ||
-        depth.size() != 2 * pixels || colour.size() != 3 * pixels)
-      throw ti::core::Error(pad_text(pad) + ": a video/x-ti-rgbd buffer of " +
-                            std::to_string(info.width) + "x" + std::to_string(info.height) +
-                            " needs two memories of " + std::to_string(2 * pixels) + " and " +
-                            std::to_string(3 * pixels) + " bytes, not " +
-                            std::to_string(gst_buffer_n_memory(buffer)) + " memories of " +
-                            std::to_string(gst_buffer_get_size(buffer)) + " bytes in all");
-    frame.depth_mm = cv::Mat(info.height, info.width, CV_16UC1, depth.data());
-    // uint16 values need 2-byte alignment; a memory that does not have it is copied.
-    if (reinterpret_cast<std::uintptr_t>(depth.data()) % alignof(std::uint16_t) != 0) {
-      cv::Mat aligned(info.height, info.width, CV_16UC1);
-      std::memcpy(aligned.data, depth.data(), 2 * pixels);
-      frame.depth_mm = aligned;
-    }
-    frame.colour = cv::Mat(info.height, info.width, CV_8UC3, colour.data());
-  }
-};
 
 static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClockTime tolerance) {
   PadState& s = p.state();
@@ -519,7 +435,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   const GstClockTime tolerance = tolerance_of(st);
   const std::vector<PadRef> pads = sink_pads(self);
 
-  std::vector<std::optional<Head>> heads(pads.size());
+  std::vector<std::optional<ti::gst::TimedFrame>> heads(pads.size());
   std::vector<std::optional<std::uint64_t>> times(pads.size());
   bool all_eos = true, waiting = false;
   for (std::size_t i = 0; i < pads.size(); ++i) {
@@ -537,16 +453,14 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     if (!timeout)
       return GST_AGGREGATOR_FLOW_NEED_DATA;
     // Live, and no frame by the deadline: move the deadline on by a frame.
-    GstClockTime period = frame_period(st.fps_n, st.fps_d);
-    if (!GST_CLOCK_TIME_IS_VALID(period))
-      period = kFallbackPeriod;
-    const GstClockTime position = position_of(self);
+    const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
+    const GstClockTime position = ti::gst::output_running_time(agg);
     GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT,
                      GST_TIME_ARGS(position));
     for (const PadRef& p : pads)
       if (p.state().seen && !gst_aggregator_pad_is_eos(p.agg()))
         count_missing(self, p, position, tolerance);
-    advance_position(self, position + period);
+    ti::gst::advance_output_running_time(agg, position + period);
     return GST_FLOW_OK;
   }
   // Without a deadline, wait for every input that may still deliver this frame.
@@ -555,13 +469,13 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   if (timeout && sel->time_ns > gst_aggregator_simple_get_next_time(agg) + tolerance) {
     // The deadline that passed was for an earlier frame that no input had: this frame gets its
     // own deadline before any input is given up.
-    advance_position(self, sel->time_ns);
+    ti::gst::advance_output_running_time(agg, sel->time_ns);
     return GST_FLOW_OK;
   }
 
   GstClockTime period = frame_period(st.fps_n, st.fps_d);
   // Map the members' frames and fuse them.
-  std::vector<std::unique_ptr<MappedRgbd>> maps;
+  std::vector<std::unique_ptr<ti::gst::RgbdBufferView>> maps;
   std::vector<ti::fusion::ClusterView> views;
   std::vector<std::size_t> members;
   for (std::size_t i = 0; i < pads.size(); ++i) {
@@ -570,8 +484,13 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     const PadState& s = pads[i].state();
     if (!s.info || !s.projection)
       throw ti::core::Error(pad_text(pads[i].agg()) + ": a frame before caps");
-    maps.push_back(std::make_unique<MappedRgbd>(pads[i].agg(), heads[i]->buffer.get(), *s.info));
-    views.push_back({s.projection.get(), &maps.back()->frame, std::uint8_t(s.info->cluster.id)});
+    try {
+      maps.push_back(std::make_unique<ti::gst::RgbdBufferView>(heads[i]->buffer.get(),
+                                                               s.info->width, s.info->height));
+    } catch (const ti::core::Error& e) {
+      throw ti::core::Error(pad_text(pads[i].agg()) + ": " + e.what());
+    }
+    views.push_back({s.projection.get(), &maps.back()->frame(), std::uint8_t(s.info->cluster.id)});
     members.push_back(i);
     if (!GST_CLOCK_TIME_IS_VALID(period)) {
       const GstClockTime d = GST_BUFFER_DURATION(heads[i]->buffer.get());
@@ -588,7 +507,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   GstBuffer* out = ti::gst::cloud_to_buffer(st.cloud);
   GstBuffer* first = heads[members.front()]->buffer.get();
   ti::gst::copy_tagless_metas(first, out);
-  const GstClockTime pts = output_time(self, sel->time_ns);
+  const GstClockTime pts = ti::gst::output_position_of(agg, sel->time_ns);
   GST_BUFFER_PTS(out) = pts;
   GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
   GST_BUFFER_DURATION(out) = period;
@@ -638,8 +557,8 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT ": %zu clusters, %zu points",
                  GST_TIME_ARGS(sel->time_ns), fs.clusters, fs.points);
   gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, period, nullptr);
-  advance_position(
-      self, GST_CLOCK_TIME_IS_VALID(period) ? sel->time_ns + period : sel->time_ns + tolerance);
+  ti::gst::advance_output_running_time(
+      agg, GST_CLOCK_TIME_IS_VALID(period) ? sel->time_ns + period : sel->time_ns + tolerance);
   return gst_aggregator_finish_buffer(agg, out);
 }
 

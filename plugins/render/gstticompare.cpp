@@ -52,6 +52,7 @@
 #include <utility>
 
 #include "elements.h"
+#include "gst/aggregator_time.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
@@ -116,10 +117,11 @@ static std::optional<GstClockTime> head_time(GstAggregatorPad* pad, GstBuffer* b
   // A GAP (the base class turns GAP events into empty buffers flagged so) has no cloud.
   if (GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(buffer) == 0)
     return std::nullopt;
-  if (!GST_BUFFER_PTS_IS_VALID(buffer) || pad->segment.format != GST_FORMAT_TIME)
+  const GstSegment segment = ti::gst::pad_segment(pad);
+  if (!GST_BUFFER_PTS_IS_VALID(buffer) || segment.format != GST_FORMAT_TIME)
     return std::nullopt;
   const GstClockTime rt =
-      gst_segment_to_running_time(&pad->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(buffer));
+      gst_segment_to_running_time(&segment, GST_FORMAT_TIME, GST_BUFFER_PTS(buffer));
   if (!GST_CLOCK_TIME_IS_VALID(rt))
     return std::nullopt;
   return rt;
@@ -286,18 +288,15 @@ static GstFlowReturn forward_test(TiCompare* self, GstBuffer* test) {
   if (!out)
     return GST_FLOW_OK;
   // Keep the test stream's timestamps: convert its running time to the output segment's time.
-  if (GST_BUFFER_PTS_IS_VALID(out) && pad->segment.format == GST_FORMAT_TIME) {
+  const GstSegment segment = ti::gst::pad_segment(pad);
+  if (GST_BUFFER_PTS_IS_VALID(out) && segment.format == GST_FORMAT_TIME) {
     const GstClockTime rt =
-        gst_segment_to_running_time(&pad->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(out));
+        gst_segment_to_running_time(&segment, GST_FORMAT_TIME, GST_BUFFER_PTS(out));
     out = gst_buffer_make_writable(out);
-    const ti::gst::ObjectLock lock(agg);
-    GstSegment& seg = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment;
-    GST_BUFFER_PTS(out) = GST_CLOCK_TIME_IS_VALID(rt)
-                              ? gst_segment_position_from_running_time(&seg, GST_FORMAT_TIME, rt)
-                              : GST_CLOCK_TIME_NONE;
+    GST_BUFFER_PTS(out) =
+        GST_CLOCK_TIME_IS_VALID(rt) ? ti::gst::output_position_of(agg, rt) : GST_CLOCK_TIME_NONE;
     GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
-    if (GST_BUFFER_PTS_IS_VALID(out))
-      seg.position = GST_BUFFER_PTS(out);
+    ti::gst::advance_output_position(agg, GST_BUFFER_PTS(out));
   }
   return gst_aggregator_finish_buffer(agg, out);
 }

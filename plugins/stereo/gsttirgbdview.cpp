@@ -23,6 +23,7 @@
 #include <optional>
 
 #include "elements.h"
+#include "gst/buffer_views.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
@@ -158,55 +159,30 @@ static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* 
     return GST_FLOW_NOT_NEGOTIATED;
   }
   const State& st = *self->impl->state;
-  const gsize pixels = gsize(st.width) * st.height;
-  if (gst_buffer_n_memory(inbuf) != 2 ||
-      gst_memory_get_sizes(gst_buffer_peek_memory(inbuf, 0), nullptr, nullptr) != 2 * pixels ||
-      gst_memory_get_sizes(gst_buffer_peek_memory(inbuf, 1), nullptr, nullptr) != 3 * pixels) {
-    GST_ELEMENT_ERROR(
-        self, STREAM, FORMAT,
-        ("A %dx%d video/x-ti-rgbd buffer has 2 memories of %" G_GSIZE_FORMAT " and %" G_GSIZE_FORMAT
-         " bytes; this one has %u memories, %" G_GSIZE_FORMAT " bytes",
-         st.width, st.height, 2 * pixels, 3 * pixels, gst_buffer_n_memory(inbuf),
-         gst_buffer_get_size(inbuf)),
-        (nullptr));
-    return GST_FLOW_ERROR;
-  }
-  GST_OBJECT_LOCK(self);
   ti::stereo::DepthViewOptions options;
   options.mode = st.mode;
-  options.near_m = self->impl->settings.near_m;
-  options.far_m = self->impl->settings.far_m;
-  GST_OBJECT_UNLOCK(self);
-  const ti::gst::ScopedMemoryMap depth(gst_buffer_peek_memory(inbuf, 0), GST_MAP_READ);
-  const ti::gst::ScopedMemoryMap colour(gst_buffer_peek_memory(inbuf, 1), GST_MAP_READ);
-  if (!depth.ok() || !colour.ok()) {
-    GST_ELEMENT_ERROR(self, STREAM, FAILED,
-                      ("Cannot read the %s memory of the buffer", depth.ok() ? "colour" : "depth"),
-                      (nullptr));
-    return GST_FLOW_ERROR;
+  {
+    const ti::gst::ObjectLock lock(self);
+    options.near_m = self->impl->settings.near_m;
+    options.far_m = self->impl->settings.far_m;
   }
-  GstVideoFrame frame;
-  if (!gst_video_frame_map(&frame, const_cast<GstVideoInfo*>(&st.out_info), outbuf,
-                           GST_MAP_WRITE)) {
-    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output frame"), (nullptr));
-    return GST_FLOW_ERROR;
-  }
-  GstFlowReturn ret = GST_FLOW_OK;
+  std::optional<ti::gst::RgbdBufferView> in;
   try {
-    ti::core::RgbdFrame f;
-    f.depth_mm = cv::Mat(st.height, st.width, CV_16UC1, depth.data());
-    f.colour = cv::Mat(st.height, st.width, CV_8UC3, colour.data());
-    cv::Mat out(st.height, GST_VIDEO_FRAME_WIDTH(&frame), CV_8UC3,
-                GST_VIDEO_FRAME_PLANE_DATA(&frame, 0),
-                std::size_t(GST_VIDEO_FRAME_PLANE_STRIDE(&frame, 0)));
-    ti::stereo::draw_depth_view(f, options, out);
+    in.emplace(inbuf, st.width, st.height);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("%s", e.what()), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  try {
+    ti::gst::ScopedVideoFrame frame(st.out_info, outbuf, GST_MAP_WRITE);
+    cv::Mat out(st.height, frame.width(), CV_8UC3, frame.plane(0), frame.stride(0));
+    ti::stereo::draw_depth_view(in->frame(), options, out);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Cannot draw the depth view: %s", e.what()),
                       (nullptr));
-    ret = GST_FLOW_ERROR;
+    return GST_FLOW_ERROR;
   }
-  gst_video_frame_unmap(&frame);
-  return ret;
+  return GST_FLOW_OK;
 }
 
 static void ti_rgbd_view_set_property(GObject* object, guint id, const GValue* value,

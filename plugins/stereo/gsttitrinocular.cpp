@@ -47,6 +47,7 @@
 
 #include "core/error.h"
 #include "elements.h"
+#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
@@ -247,34 +248,19 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
   TiTrinocular* self = TI_TRINOCULAR(trans);
   State& st = *self->impl->state;
   const int w = st.info.width, h = st.info.height;
-  const gsize pixels = gsize(w) * h;
-  const guint n = gst_buffer_n_memory(inbuf);
-  if (n != 4) {
-    GST_ELEMENT_ERROR(self, STREAM, FORMAT,
-                      ("A video/x-ti-cluster buffer has 4 memories (3 x GRAY8, RGB); this one "
-                       "has %u",
-                       n),
-                      (nullptr));
+  std::optional<ti::gst::ClusterBufferView> in;
+  std::optional<ti::gst::RgbdBufferView> out;
+  try {
+    in.emplace(inbuf, w, h);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("%s", e.what()), (nullptr));
     return GST_FLOW_ERROR;
   }
-  std::array<std::unique_ptr<ti::gst::ScopedMemoryMap>, 4> in;
-  for (guint i = 0; i < 4; ++i) {
-    in[i] =
-        std::make_unique<ti::gst::ScopedMemoryMap>(gst_buffer_peek_memory(inbuf, i), GST_MAP_READ);
-    const gsize want = i < 3 ? pixels : 3 * pixels;
-    if (!in[i]->ok() || in[i]->size() != want) {
-      GST_ELEMENT_ERROR(self, STREAM, FORMAT,
-                        ("Memory %u of the cluster buffer has %" G_GSIZE_FORMAT
-                         " bytes; %dx%d %s needs %" G_GSIZE_FORMAT,
-                         i, in[i]->size(), w, h, i < 3 ? "GRAY8" : "RGB", want),
-                        (nullptr));
-      return GST_FLOW_ERROR;
-    }
-  }
-  ti::gst::ScopedMemoryMap out_depth(gst_buffer_peek_memory(outbuf, 0), GST_MAP_WRITE);
-  ti::gst::ScopedMemoryMap out_colour(gst_buffer_peek_memory(outbuf, 1), GST_MAP_WRITE);
-  if (!out_depth.ok() || !out_colour.ok()) {
-    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output buffer"), (nullptr));
+  try {
+    out.emplace(outbuf, w, h, GST_MAP_WRITE);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output buffer: %s", e.what()),
+                      (nullptr));
     return GST_FLOW_ERROR;
   }
 
@@ -299,17 +285,15 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
     GST_INFO_OBJECT(self, "taking a new background plate");
   }
 
-  ti::core::RgbdFrame frame;
   ti::stereo::TrinocularStats fs;
   try {
-    const std::array<cv::Mat, 3> gray = {cv::Mat(h, w, CV_8UC1, in[0]->data()),
-                                         cv::Mat(h, w, CV_8UC1, in[1]->data()),
-                                         cv::Mat(h, w, CV_8UC1, in[2]->data())};
-    const cv::Mat colour(h, w, CV_8UC3, in[3]->data());
+    auto image = [&](int role, int type) {
+      return cv::Mat(h, w, type, const_cast<std::uint8_t*>(in->image(role).data()));
+    };
+    const std::array<cv::Mat, 3> gray = {image(0, CV_8UC1), image(1, CV_8UC1), image(2, CV_8UC1)};
+    const cv::Mat colour = image(3, CV_8UC3);
     // The output memories, as images: process() writes into them.
-    frame.depth_mm = cv::Mat(h, w, CV_16UC1, out_depth.data());
-    frame.colour = cv::Mat(h, w, CV_8UC3, out_colour.data());
-    fs = st.depth->process(gray, colour, frame);
+    fs = st.depth->process(gray, colour, out->frame());
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Depth computation failed: %s", e.what()), (nullptr));
     return GST_FLOW_ERROR;

@@ -203,7 +203,7 @@ TEST(TiRgbdCodec, EncoderRefusesMalformedBuffers) {
   gst_buffer_append_memory(b, memory_of(depth.data(), depth.size()));
   EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
   const std::string text = bus_error(bus);
-  EXPECT_NE(text.find("has 2 memories"), std::string::npos) << text;
+  EXPECT_NE(text.find("needs two memories"), std::string::npos) << text;
   EXPECT_NE(text.find("this one has 1"), std::string::npos) << text;
   gst_element_set_bus(h->element, nullptr);
   gst_object_unref(bus);

@@ -188,7 +188,7 @@ TEST(TiTrinocular, MalformedBuffersAreStreamErrorsNamingTheProblem) {
   GstMessage* err = gst_bus_timed_pop_filtered(bus, 10 * GST_SECOND, GST_MESSAGE_ERROR);
   ASSERT_TRUE(err);
   const std::string text = ti::test::error_text(err);
-  EXPECT_NE(text.find("Memory 3"), std::string::npos) << text;
+  EXPECT_NE(text.find("memory 3"), std::string::npos) << text;
   EXPECT_NE(text.find("RGB"), std::string::npos) << text;
   gst_element_set_state(p, GST_STATE_NULL);
   gst_object_unref(bus);
