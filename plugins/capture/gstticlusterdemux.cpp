@@ -50,6 +50,7 @@
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_demux_debug);
@@ -328,9 +329,10 @@ static void ti_cluster_demux_get_property(GObject* object, guint id, GValue* val
   switch (id) {
     case PROP_STATS: {
       const Stats st = ti::gst::locked_copy(self, self->impl->stats);
-      g_value_take_boxed(
-          value, gst_structure_new("application/x-ti-cluster-demux-stats", "frames", G_TYPE_UINT64,
-                                   st.frames, "copies", G_TYPE_UINT64, st.copies, nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-cluster-demux-stats")
+                                    .set("frames", guint64(st.frames))
+                                    .set("copies", guint64(st.copies))
+                                    .take());
       break;
     }
     default:

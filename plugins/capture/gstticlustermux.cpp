@@ -64,6 +64,7 @@
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
 
@@ -775,12 +776,13 @@ static void ti_cluster_mux_get_property(GObject* object, guint id, GValue* value
       break;
     case PROP_STATS: {
       const Stats& st = self->impl->stats;
-      GstStructure* stats = gst_structure_new("application/x-ti-cluster-mux-stats", "frames-out",
-                                              G_TYPE_UINT64, st.frames_out, "frames-dropped",
-                                              G_TYPE_UINT64, st.frames_dropped, nullptr);
+      GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-cluster-mux-stats")
+                                .set("frames-out", guint64(st.frames_out))
+                                .set("frames-dropped", guint64(st.frames_dropped))
+                                .take();
       for (int r = 0; r < kRoles; ++r) {
         const std::string field = "missing-" + role_text(r);
-        gst_structure_set(stats, field.c_str(), G_TYPE_UINT64, st.missing[r], nullptr);
+        ti::gst::Fields(stats).set(field, guint64(st.missing[r]));
       }
       g_value_take_boxed(value, stats);
       break;

@@ -37,6 +37,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_rgbd_dec_debug);
@@ -242,10 +243,12 @@ static void ti_rgbd_dec_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_STATS:
       g_value_take_boxed(
-          value, gst_structure_new("application/x-ti-rgbd-dec-stats", "frames", G_TYPE_UINT64,
-                                   st.frames, "bytes-in", G_TYPE_UINT64, st.bytes_in, "bytes-out",
-                                   G_TYPE_UINT64, st.bytes_out, "mean-ms", G_TYPE_DOUBLE,
-                                   st.frames ? st.decode_ms / double(st.frames) : 0.0, nullptr));
+          value, ti::gst::StructureBuilder("application/x-ti-rgbd-dec-stats")
+                     .set("frames", guint64(st.frames))
+                     .set("bytes-in", guint64(st.bytes_in))
+                     .set("bytes-out", guint64(st.bytes_out))
+                     .set("mean-ms", double(st.frames ? st.decode_ms / double(st.frames) : 0.0))
+                     .take());
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);

@@ -39,6 +39,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "ti-enums.h"
 #include "ticodecenums.h"
@@ -250,11 +251,13 @@ static void ti_rgbd_enc_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_STATS:
       g_value_take_boxed(
-          value, gst_structure_new("application/x-ti-rgbd-enc-stats", "frames", G_TYPE_UINT64,
-                                   st.frames, "bytes-in", G_TYPE_UINT64, st.bytes_in, "bytes-out",
-                                   G_TYPE_UINT64, st.bytes_out, "ratio", G_TYPE_DOUBLE, ratio(st),
-                                   "mean-ms", G_TYPE_DOUBLE,
-                                   st.frames ? st.encode_ms / double(st.frames) : 0.0, nullptr));
+          value, ti::gst::StructureBuilder("application/x-ti-rgbd-enc-stats")
+                     .set("frames", guint64(st.frames))
+                     .set("bytes-in", guint64(st.bytes_in))
+                     .set("bytes-out", guint64(st.bytes_out))
+                     .set("ratio", double(ratio(st)))
+                     .set("mean-ms", double(st.frames ? st.encode_ms / double(st.frames) : 0.0))
+                     .take());
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);

@@ -50,6 +50,7 @@
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/skeleton_meta.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_skel_dec_debug);
@@ -252,11 +253,15 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
   if (s.post_messages) {
     const GstClockTime running =
         gst_segment_to_running_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf));
-    GstStructure* m = gst_structure_new(
-        "ti-skeldec", "timestamp", G_TYPE_UINT64, guint64(running), "frame-number", G_TYPE_UINT,
-        guint(f.frame_number), "key", G_TYPE_BOOLEAN, gboolean(f.key), "residual-level", G_TYPE_INT,
-        f.residual_level, "bytes", G_TYPE_UINT64, guint64(map.bytes().size()), "points",
-        G_TYPE_UINT64, guint64(f.cloud.size()), "decode-ms", G_TYPE_DOUBLE, ms, nullptr);
+    GstStructure* m = ti::gst::StructureBuilder("ti-skeldec")
+                          .set("timestamp", guint64(running))
+                          .set("frame-number", guint(f.frame_number))
+                          .set("key", bool(gboolean(f.key)))
+                          .set("residual-level", gint(f.residual_level))
+                          .set("bytes", guint64(map.bytes().size()))
+                          .set("points", guint64(f.cloud.size()))
+                          .set("decode-ms", double(ms))
+                          .take();
     gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
   }
   return GST_FLOW_OK;
@@ -291,13 +296,16 @@ static void ti_skel_dec_get_property(GObject* object, guint id, GValue* value, G
       break;
     case PROP_STATS:
       g_value_take_boxed(
-          value,
-          gst_structure_new("application/x-ti-skeldec-stats", "frames", G_TYPE_UINT64, t.frames,
-                            "key-frames", G_TYPE_UINT64, t.key_frames, "config-frames",
-                            G_TYPE_UINT64, t.config_frames, "waiting", G_TYPE_UINT64, t.waiting,
-                            "corrupt", G_TYPE_UINT64, t.corrupt, "bytes", G_TYPE_UINT64, t.bytes,
-                            "points", G_TYPE_UINT64, t.points, "mean-decode-ms", G_TYPE_DOUBLE,
-                            t.frames ? t.decode_ms / double(t.frames) : 0.0, nullptr));
+          value, ti::gst::StructureBuilder("application/x-ti-skeldec-stats")
+                     .set("frames", guint64(t.frames))
+                     .set("key-frames", guint64(t.key_frames))
+                     .set("config-frames", guint64(t.config_frames))
+                     .set("waiting", guint64(t.waiting))
+                     .set("corrupt", guint64(t.corrupt))
+                     .set("bytes", guint64(t.bytes))
+                     .set("points", guint64(t.points))
+                     .set("mean-decode-ms", double(t.frames ? t.decode_ms / double(t.frames) : 0.0))
+                     .take());
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);

@@ -88,6 +88,7 @@
 #include "gst/pad_template.h"
 #include "gst/skeleton_meta.h"
 #include "gst/skeleton_source.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "start_properties.h"
 #include "ti-enums.h"
@@ -354,32 +355,43 @@ static void post_stats(TiSkelEnc* self, const ti::codec::SkelEncodeStats& s, dou
                        const ti::codec::SkelEncoderOptions& options,
                        const ti::codec::RateDecision* rate) {
   const double raw = double(ti::codec::raw_cloud_bytes(s.input_points));
-  GstStructure* m = gst_structure_new(
-      "ti-skelenc", "timestamp", G_TYPE_UINT64, guint64(running), "frame-number", G_TYPE_UINT,
-      guint(s.frame_number), "key", G_TYPE_BOOLEAN, gboolean(s.key), "bytes", G_TYPE_UINT64,
-      guint64(s.bytes), "ratio", G_TYPE_DOUBLE, s.bytes ? raw / double(s.bytes) : 0.0,
-      "bits-per-point", G_TYPE_DOUBLE,
-      s.input_points ? 8.0 * double(s.bytes) / double(s.input_points) : 0.0, "input-points",
-      G_TYPE_UINT64, guint64(s.input_points), "coded-points", G_TYPE_UINT64,
-      guint64(s.coded_points), "pose-bytes", G_TYPE_UINT64, guint64(s.pose_bytes),
-      "occupancy-bytes", G_TYPE_UINT64, guint64(s.occupancy_bytes), "depth-bytes", G_TYPE_UINT64,
-      guint64(s.depth_bytes), "colour-bytes", G_TYPE_UINT64, guint64(s.colour_bytes), "track-ms",
-      G_TYPE_DOUBLE, track_ms, "encode-ms", G_TYPE_DOUBLE, s.cpu_ms, "state", G_TYPE_STRING,
-      state.c_str(), nullptr);
+  GstStructure* m =
+      ti::gst::StructureBuilder("ti-skelenc")
+          .set("timestamp", guint64(running))
+          .set("frame-number", guint(s.frame_number))
+          .set("key", bool(gboolean(s.key)))
+          .set("bytes", guint64(s.bytes))
+          .set("ratio", double(s.bytes ? raw / double(s.bytes) : 0.0))
+          .set("bits-per-point",
+               double(s.input_points ? 8.0 * double(s.bytes) / double(s.input_points) : 0.0))
+          .set("input-points", guint64(s.input_points))
+          .set("coded-points", guint64(s.coded_points))
+          .set("pose-bytes", guint64(s.pose_bytes))
+          .set("occupancy-bytes", guint64(s.occupancy_bytes))
+          .set("depth-bytes", guint64(s.depth_bytes))
+          .set("colour-bytes", guint64(s.colour_bytes))
+          .set("track-ms", double(track_ms))
+          .set("encode-ms", double(s.cpu_ms))
+          .set("state", state.c_str())
+          .take();
   if (s.key)
-    gst_structure_set(m, "model-noise-mm", G_TYPE_DOUBLE, s.model_noise_mm, "model-cells",
-                      G_TYPE_UINT64, guint64(s.model_cells), "grid-density", G_TYPE_DOUBLE,
-                      options.grid_density, "model-radius-quality", G_TYPE_INT,
-                      options.model_radius_quality, "model-jpeg-quality", G_TYPE_INT,
-                      options.model_jpeg_quality, nullptr);
+    ti::gst::Fields(m)
+        .set("model-noise-mm", double(s.model_noise_mm))
+        .set("model-cells", guint64(s.model_cells))
+        .set("grid-density", double(options.grid_density))
+        .set("model-radius-quality", gint(options.model_radius_quality))
+        .set("model-jpeg-quality", gint(options.model_jpeg_quality));
   else
-    gst_structure_set(m, "residual-level", G_TYPE_INT, s.residual_level, "jpeg-quality", G_TYPE_INT,
-                      options.jpeg_quality, "depth-step", G_TYPE_DOUBLE, options.depth_step_mm,
-                      nullptr);
+    ti::gst::Fields(m)
+        .set("residual-level", gint(s.residual_level))
+        .set("jpeg-quality", gint(options.jpeg_quality))
+        .set("depth-step", double(options.depth_step_mm));
   if (rate)
-    gst_structure_set(m, "target-kbps", G_TYPE_DOUBLE, rate->target_kbps, "rate-kbps",
-                      G_TYPE_DOUBLE, rate->window_kbps, "budget-bytes", G_TYPE_DOUBLE,
-                      rate->budget_bytes, "rung", G_TYPE_INT, rate->rung, nullptr);
+    ti::gst::Fields(m)
+        .set("target-kbps", double(rate->target_kbps))
+        .set("rate-kbps", double(rate->window_kbps))
+        .set("budget-bytes", double(rate->budget_bytes))
+        .set("rung", gint(rate->rung));
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
 }
 
@@ -697,14 +709,19 @@ static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, G
         kbps = double(t.bytes_out) * 8 / 1000 / (span * double(t.frames) / double(t.frames - 1));
       }
       g_value_take_boxed(
-          value, gst_structure_new(
-                     "application/x-ti-skelenc-stats", "frames", G_TYPE_UINT64, t.frames,
-                     "key-frames", G_TYPE_UINT64, t.key_frames, "bytes-in", G_TYPE_UINT64,
-                     t.bytes_in, "bytes-out", G_TYPE_UINT64, t.bytes_out, "ratio", G_TYPE_DOUBLE,
-                     t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0, "bits-per-point",
-                     G_TYPE_DOUBLE, t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0,
-                     "mean-track-ms", G_TYPE_DOUBLE, t.track_ms * k, "mean-encode-ms",
-                     G_TYPE_DOUBLE, t.encode_ms * k, "bitrate-kbps", G_TYPE_DOUBLE, kbps, nullptr));
+          value,
+          ti::gst::StructureBuilder("application/x-ti-skelenc-stats")
+              .set("frames", guint64(t.frames))
+              .set("key-frames", guint64(t.key_frames))
+              .set("bytes-in", guint64(t.bytes_in))
+              .set("bytes-out", guint64(t.bytes_out))
+              .set("ratio", double(t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0))
+              .set("bits-per-point",
+                   double(t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0))
+              .set("mean-track-ms", double(t.track_ms * k))
+              .set("mean-encode-ms", double(t.encode_ms * k))
+              .set("bitrate-kbps", double(kbps))
+              .take());
       break;
     }
     default:

@@ -58,6 +58,7 @@
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
 #include "studio/studio_rig.h"
@@ -668,13 +669,16 @@ static void ti_fuse_get_property(GObject* object, guint id, GValue* value, GPara
       break;
     case PROP_STATS: {
       const double n = st.frames ? double(st.frames) : 1.0;
-      GstStructure* stats = gst_structure_new(
-          "application/x-ti-fuse-stats", "frames", G_TYPE_UINT64, st.frames, "points-last",
-          G_TYPE_UINT64, st.last_points, "points-mean", G_TYPE_DOUBLE, double(st.points) / n,
-          "clusters-mean", G_TYPE_DOUBLE, double(st.clusters) / n, "depth-pixels-mean",
-          G_TYPE_DOUBLE, double(st.depth_pixels) / n, "cropped-mean", G_TYPE_DOUBLE,
-          double(st.cropped) / n, "outliers-mean", G_TYPE_DOUBLE, double(st.outliers) / n,
-          "cpu-ms-mean", G_TYPE_DOUBLE, st.cpu_ms / n, nullptr);
+      GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-fuse-stats")
+                                .set("frames", guint64(st.frames))
+                                .set("points-last", guint64(st.last_points))
+                                .set("points-mean", double(st.points) / n)
+                                .set("clusters-mean", double(st.clusters) / n)
+                                .set("depth-pixels-mean", double(st.depth_pixels) / n)
+                                .set("cropped-mean", double(st.cropped) / n)
+                                .set("outliers-mean", double(st.outliers) / n)
+                                .set("cpu-ms-mean", double(st.cpu_ms / n))
+                                .take();
       guint64 missing = 0, late = 0;
       for (const PadRef& p : sink_pads(self)) {
         const auto [m, l, f] = ti::gst::with_lock(p.pad, [&] {
@@ -684,12 +688,12 @@ static void ti_fuse_get_property(GObject* object, guint id, GValue* value, GPara
         missing += m;
         late += l;
         const std::string name = pad_text(p.agg());
-        gst_structure_set(stats, ("frames-" + name).c_str(), G_TYPE_UINT64, f,
-                          ("missing-" + name).c_str(), G_TYPE_UINT64, m, ("late-" + name).c_str(),
-                          G_TYPE_UINT64, l, nullptr);
+        ti::gst::Fields(stats)
+            .set("frames-" + name, guint64(f))
+            .set("missing-" + name, guint64(m))
+            .set("late-" + name, guint64(l));
       }
-      gst_structure_set(stats, "missing", G_TYPE_UINT64, missing, "late", G_TYPE_UINT64, late,
-                        nullptr);
+      ti::gst::Fields(stats).set("missing", guint64(missing)).set("late", guint64(late));
       g_value_take_boxed(value, stats);
       break;
     }

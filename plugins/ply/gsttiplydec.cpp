@@ -40,6 +40,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_ply_dec_debug);
@@ -427,10 +428,11 @@ static void ti_ply_dec_get_property(GObject* object, guint id, GValue* value, GP
       break;
     case PROP_STATS: {
       const Stats& s = self->impl->stats;
-      g_value_take_boxed(value,
-                         gst_structure_new("application/x-ti-ply-dec-stats", "files", G_TYPE_UINT64,
-                                           s.files, "points", G_TYPE_UINT64, s.points, "bytes-in",
-                                           G_TYPE_UINT64, s.bytes_in, nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-ply-dec-stats")
+                                    .set("files", guint64(s.files))
+                                    .set("points", guint64(s.points))
+                                    .set("bytes-in", guint64(s.bytes_in))
+                                    .take());
       break;
     }
     default:

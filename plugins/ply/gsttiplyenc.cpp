@@ -25,6 +25,7 @@
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "ti-enums.h"
 #include "tiplyformat.h"
@@ -191,10 +192,11 @@ static void ti_ply_enc_get_property(GObject* object, guint id, GValue* value, GP
       break;
     case PROP_STATS: {
       const Stats& s = self->impl->stats;
-      g_value_take_boxed(
-          value, gst_structure_new("application/x-ti-ply-enc-stats", "frames", G_TYPE_UINT64,
-                                   s.frames, "points", G_TYPE_UINT64, s.points, "bytes-out",
-                                   G_TYPE_UINT64, s.bytes_out, nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-ply-enc-stats")
+                                    .set("frames", guint64(s.frames))
+                                    .set("points", guint64(s.points))
+                                    .set("bytes-out", guint64(s.bytes_out))
+                                    .take());
       break;
     }
     default:

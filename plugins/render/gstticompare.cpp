@@ -58,6 +58,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
+#include "gst/structure_builder.h"
 #include "metrics/fidelity.h"
 #include "metrics/frame_quality.h"
 #include "param_flags.h"
@@ -142,7 +143,7 @@ static GstClockTime tolerance_of(TiCompare* self, guint64 tolerance) {
 }
 
 static void set_psnr(GstStructure* s, const char* name, double db) {
-  gst_structure_set(s, name, G_TYPE_DOUBLE, db, nullptr);
+  ti::gst::Fields(s).set(name, double(db));
 }
 
 static void post_summary(TiCompare* self) {
@@ -155,9 +156,11 @@ static void post_summary(TiCompare* self) {
   const ti::metrics::QualitySummary sum = self->impl->summary;
   const guint64 ur = self->impl->unmatched_reference, ut = self->impl->unmatched_test;
   GST_OBJECT_UNLOCK(self);
-  GstStructure* s = gst_structure_new("ti-compare-summary", "frames", G_TYPE_UINT64,
-                                      guint64(sum.frames), "unmatched-reference", G_TYPE_UINT64, ur,
-                                      "unmatched-test", G_TYPE_UINT64, ut, nullptr);
+  GstStructure* s = ti::gst::StructureBuilder("ti-compare-summary")
+                        .set("frames", guint64(sum.frames))
+                        .set("unmatched-reference", guint64(ur))
+                        .set("unmatched-test", guint64(ut))
+                        .take();
   const std::pair<const char*, const ti::metrics::QualitySummary::Figure*> figures[] = {
       {"psnr-db", &sum.psnr_db},
       {"foreground-psnr-db", &sum.foreground_psnr_db},
@@ -177,17 +180,18 @@ static void post_summary(TiCompare* self) {
     set_psnr(s, (n + "-mean").c_str(),
              all_identical ? std::numeric_limits<double>::infinity() : f->mean);
     set_psnr(s, (n + "-min").c_str(), f->min);
-    gst_structure_set(s, (n + "-identical").c_str(), G_TYPE_UINT64, guint64(f->infinite), nullptr);
+    ti::gst::Fields(s).set(n + "-identical", guint64(f->infinite));
   }
   if (sum.mean_distance_mm.frames > 0)
-    gst_structure_set(s, "mean-distance-mm-mean", G_TYPE_DOUBLE, sum.mean_distance_mm.mean,
-                      "p95-distance-mm-mean", G_TYPE_DOUBLE, sum.p95_distance_mm.mean, nullptr);
+    ti::gst::Fields(s)
+        .set("mean-distance-mm-mean", double(sum.mean_distance_mm.mean))
+        .set("p95-distance-mm-mean", double(sum.p95_distance_mm.mean));
   if (sum.surface_mean_mm.frames > 0)
-    gst_structure_set(s, "surface-mean-mm-mean", G_TYPE_DOUBLE, sum.surface_mean_mm.mean,
-                      "surface-p95-mm-mean", G_TYPE_DOUBLE, sum.surface_p95_mm.mean,
-                      "reference-surface-mean-mm-mean", G_TYPE_DOUBLE,
-                      sum.reference_surface_mean_mm.mean, "reference-surface-p95-mm-mean",
-                      G_TYPE_DOUBLE, sum.reference_surface_p95_mm.mean, nullptr);
+    ti::gst::Fields(s)
+        .set("surface-mean-mm-mean", double(sum.surface_mean_mm.mean))
+        .set("surface-p95-mm-mean", double(sum.surface_p95_mm.mean))
+        .set("reference-surface-mean-mm-mean", double(sum.reference_surface_mean_mm.mean))
+        .set("reference-surface-p95-mm-mean", double(sum.reference_surface_p95_mm.mean));
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
 }
 
@@ -223,9 +227,11 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
                            "without it are compared without fidelity"));
     }
   }
-  GstStructure* s = gst_structure_new(
-      "ti-compare", "timestamp", G_TYPE_UINT64, guint64(rt), "reference-points", G_TYPE_UINT64,
-      guint64(q.reference_points), "test-points", G_TYPE_UINT64, guint64(q.test_points), nullptr);
+  GstStructure* s = ti::gst::StructureBuilder("ti-compare")
+                        .set("timestamp", guint64(rt))
+                        .set("reference-points", guint64(q.reference_points))
+                        .set("test-points", guint64(q.test_points))
+                        .take();
   if (q.rendered) {
     set_psnr(s, "psnr-db", q.rendered->psnr_db);
     set_psnr(s, "foreground-psnr-db", q.rendered->foreground_psnr_db);
@@ -235,10 +241,11 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
     set_psnr(s, "d1-psnr-db", g.d1_psnr_db);
     set_psnr(s, "luma-psnr-db", g.luma_psnr_db);
     set_psnr(s, "rgb-psnr-db", g.rgb_psnr_db);
-    gst_structure_set(s, "peak-m", G_TYPE_DOUBLE, g.peak_m, "mean-distance-mm", G_TYPE_DOUBLE,
-                      1e3 * g.test_to_reference.mean_distance_m, "p95-distance-mm", G_TYPE_DOUBLE,
-                      1e3 * g.test_to_reference.p95_distance_m, "reference-mean-distance-mm",
-                      G_TYPE_DOUBLE, 1e3 * g.reference_to_test.mean_distance_m, nullptr);
+    ti::gst::Fields(s)
+        .set("peak-m", double(g.peak_m))
+        .set("mean-distance-mm", double(1e3 * g.test_to_reference.mean_distance_m))
+        .set("p95-distance-mm", double(1e3 * g.test_to_reference.p95_distance_m))
+        .set("reference-mean-distance-mm", double(1e3 * g.reference_to_test.mean_distance_m));
   }
   const std::pair<const char*, const std::optional<ti::metrics::Fidelity>*> fidelities[] = {
       {"", &q.fidelity}, {"reference-", &q.reference_fidelity}};
@@ -248,9 +255,9 @@ static void compare_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstCl
     const std::string p = prefix;
     set_psnr(s, (p + "fidelity-psnr-db").c_str(), (*f)->rendered.psnr_db);
     set_psnr(s, (p + "fidelity-foreground-psnr-db").c_str(), (*f)->rendered.foreground_psnr_db);
-    gst_structure_set(s, (p + "surface-mean-mm").c_str(), G_TYPE_DOUBLE,
-                      1e3 * (*f)->distance.mean_m, (p + "surface-p95-mm").c_str(), G_TYPE_DOUBLE,
-                      1e3 * (*f)->distance.p95_m, nullptr);
+    ti::gst::Fields(s)
+        .set(p + "surface-mean-mm", double(1e3 * (*f)->distance.mean_m))
+        .set(p + "surface-p95-mm", double(1e3 * (*f)->distance.p95_m));
   }
   {
     const ti::gst::ObjectLock lock(self);
@@ -488,16 +495,18 @@ static void ti_compare_get_property(GObject* object, guint id, GValue* value, GP
         return f.frames > 0 && f.infinite == f.frames ? std::numeric_limits<double>::infinity()
                                                       : f.mean;
       };
-      GstStructure* st = gst_structure_new(
-          "stats", "frames", G_TYPE_UINT64, guint64(q.frames), "unmatched-reference", G_TYPE_UINT64,
-          self->impl->unmatched_reference, "unmatched-test", G_TYPE_UINT64,
-          self->impl->unmatched_test, "psnr-db-mean", G_TYPE_DOUBLE, mean(q.psnr_db),
-          "d1-psnr-db-mean", G_TYPE_DOUBLE, mean(q.d1_psnr_db), nullptr);
+      GstStructure* st = ti::gst::StructureBuilder("stats")
+                             .set("frames", guint64(q.frames))
+                             .set("unmatched-reference", guint64(self->impl->unmatched_reference))
+                             .set("unmatched-test", guint64(self->impl->unmatched_test))
+                             .set("psnr-db-mean", double(mean(q.psnr_db)))
+                             .set("d1-psnr-db-mean", double(mean(q.d1_psnr_db)))
+                             .take();
       if (q.fidelity_psnr_db.frames > 0)
-        gst_structure_set(st, "fidelity-psnr-db-mean", G_TYPE_DOUBLE, mean(q.fidelity_psnr_db),
-                          "surface-mean-mm-mean", G_TYPE_DOUBLE, q.surface_mean_mm.mean,
-                          "reference-fidelity-psnr-db-mean", G_TYPE_DOUBLE,
-                          mean(q.reference_fidelity_psnr_db), nullptr);
+        ti::gst::Fields(st)
+            .set("fidelity-psnr-db-mean", double(mean(q.fidelity_psnr_db)))
+            .set("surface-mean-mm-mean", double(q.surface_mean_mm.mean))
+            .set("reference-fidelity-psnr-db-mean", double(mean(q.reference_fidelity_psnr_db)));
       g_value_take_boxed(value, st);
       break;
     }

@@ -46,6 +46,7 @@
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "render/splat_renderer.h"
 
@@ -123,8 +124,10 @@ static GstCaps* ti_render_transform_caps(GstBaseTransform* trans, GstPadDirectio
     const GstStructure* in = gst_caps_get_structure(caps, i);
     GstStructure* s;
     if (direction == GST_PAD_SINK) {
-      s = gst_structure_new("video/x-raw", "width", G_TYPE_INT, width, "height", G_TYPE_INT, height,
-                            nullptr);
+      s = ti::gst::StructureBuilder("video/x-raw")
+              .set("width", gint(width))
+              .set("height", gint(height))
+              .take();
       GValue formats = G_VALUE_INIT, v = G_VALUE_INIT;
       gst_value_list_init(&formats, 3);
       g_value_init(&v, G_TYPE_STRING);
@@ -420,11 +423,13 @@ static void ti_render_get_property(GObject* object, guint id, GValue* value, GPa
       break;
     case PROP_STATS: {
       const Stats& st = self->impl->stats;
-      g_value_take_boxed(
-          value, gst_structure_new("stats", "frames", G_TYPE_UINT64, st.frames, "points-mean",
-                                   G_TYPE_DOUBLE, st.points, "drawn-mean", G_TYPE_DOUBLE, st.drawn,
-                                   "cpu-ms-mean", G_TYPE_DOUBLE, st.cpu_ms, "point-size-last",
-                                   G_TYPE_DOUBLE, st.spacing_m, nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("stats")
+                                    .set("frames", guint64(st.frames))
+                                    .set("points-mean", double(st.points))
+                                    .set("drawn-mean", double(st.drawn))
+                                    .set("cpu-ms-mean", double(st.cpu_ms))
+                                    .set("point-size-last", double(st.spacing_m))
+                                    .take());
       break;
     }
     default:

@@ -34,6 +34,7 @@
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "rtp/skel_rtp.h"
 
@@ -153,13 +154,16 @@ static void ti_rtp_skel_depay_get_property(GObject* object, guint id, GValue* va
   const ti::rtp::ReassemblyStats& t = self->impl->stats;
   switch (id) {
     case PROP_STATS:
-      g_value_take_boxed(
-          value, gst_structure_new(
-                     "application/x-ti-rtpskeldepay-stats", "packets", G_TYPE_UINT64, t.packets,
-                     "frames", G_TYPE_UINT64, t.frames, "key-frames", G_TYPE_UINT64, t.key_frames,
-                     "configs", G_TYPE_UINT64, t.configs, "malformed", G_TYPE_UINT64, t.malformed,
-                     "lost-frames", G_TYPE_UINT64, t.lost_frames, "dropped", G_TYPE_UINT64,
-                     t.dropped, "key-requests", G_TYPE_UINT64, t.key_requests, nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-rtpskeldepay-stats")
+                                    .set("packets", guint64(t.packets))
+                                    .set("frames", guint64(t.frames))
+                                    .set("key-frames", guint64(t.key_frames))
+                                    .set("configs", guint64(t.configs))
+                                    .set("malformed", guint64(t.malformed))
+                                    .set("lost-frames", guint64(t.lost_frames))
+                                    .set("dropped", guint64(t.dropped))
+                                    .set("key-requests", guint64(t.key_requests))
+                                    .take());
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);

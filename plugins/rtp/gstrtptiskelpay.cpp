@@ -52,6 +52,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
 #include "rtp/pacing.h"
@@ -543,14 +544,16 @@ static void ti_rtp_skel_pay_get_property(GObject* object, guint id, GValue* valu
       g_value_set_double(value, self->impl->pacing);
       break;
     case PROP_STATS:
-      g_value_take_boxed(
-          value,
-          gst_structure_new("application/x-ti-rtpskelpay-stats", "frames", G_TYPE_UINT64, t.frames,
-                            "key-frames", G_TYPE_UINT64, t.key_frames, "configs", G_TYPE_UINT64,
-                            t.configs, "packets", G_TYPE_UINT64, t.packets, "bytes", G_TYPE_UINT64,
-                            t.bytes, "paced-frames", G_TYPE_UINT64, t.paced_frames, "late-frames",
-                            G_TYPE_UINT64, t.late_frames, "wait-ms", G_TYPE_DOUBLE,
-                            double(t.waited) / double(GST_MSECOND), nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-rtpskelpay-stats")
+                                    .set("frames", guint64(t.frames))
+                                    .set("key-frames", guint64(t.key_frames))
+                                    .set("configs", guint64(t.configs))
+                                    .set("packets", guint64(t.packets))
+                                    .set("bytes", guint64(t.bytes))
+                                    .set("paced-frames", guint64(t.paced_frames))
+                                    .set("late-frames", guint64(t.late_frames))
+                                    .set("wait-ms", double(t.waited) / double(GST_MSECOND))
+                                    .take());
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);

@@ -50,6 +50,7 @@
 #include "gst/pad_template.h"
 #include "gst/skeleton_meta.h"
 #include "gst/skeleton_source.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "skeleton/tracker.h"
 #include "start_properties.h"
@@ -238,10 +239,12 @@ static void post_fit(TiSkelTrack* self, const ti::gst::SkeletonFit& fit, GstCloc
       gst_value_array_append_and_take_value(&joints, &v);
     }
   }
-  GstStructure* s =
-      gst_structure_new("ti-skeleton", "timestamp", G_TYPE_UINT64, guint64(running), "state",
-                        G_TYPE_STRING, fit.state.c_str(), "matched-fraction", G_TYPE_DOUBLE,
-                        fit.matched_fraction, "rms-m", G_TYPE_DOUBLE, fit.rms_m, nullptr);
+  GstStructure* s = ti::gst::StructureBuilder("ti-skeleton")
+                        .set("timestamp", guint64(running))
+                        .set("state", fit.state.c_str())
+                        .set("matched-fraction", double(fit.matched_fraction))
+                        .set("rms-m", double(fit.rms_m))
+                        .take();
   gst_structure_take_value(s, "link-names", &names);
   gst_structure_take_value(s, "joint-positions", &joints);
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
@@ -420,20 +423,24 @@ static void ti_skel_track_get_property(GObject* object, guint id, GValue* value,
     case PROP_STATS: {
       // The first frame initialises; the means are over the tracked frames after it.
       const double k = st.frames > 1 ? 1.0 / double(st.frames - 1) : 0.0;
-      g_value_take_boxed(
-          value,
-          gst_structure_new(
-              "application/x-ti-skeltrack-stats", "frames", G_TYPE_UINT64, st.frames, "tracked",
-              G_TYPE_UINT64, st.tracked, "lost", G_TYPE_UINT64, st.lost, "recovered", G_TYPE_UINT64,
-              st.recovered, "limbs-searched", G_TYPE_UINT64, st.limbs_searched, "state",
-              G_TYPE_STRING, st.state.c_str(), "matched-fraction", G_TYPE_DOUBLE,
-              st.matched_fraction, "rms-m", G_TYPE_DOUBLE, st.rms_m, "mean-ms", G_TYPE_DOUBLE,
-              st.total_ms * k, "mean-subsample-ms", G_TYPE_DOUBLE, st.subsample_ms * k,
-              "mean-correspondence-ms", G_TYPE_DOUBLE, st.correspondence_ms * k,
-              "mean-hierarchical-ms", G_TYPE_DOUBLE, st.hierarchical_ms * k, "mean-global-ms",
-              G_TYPE_DOUBLE, st.global_ms * k, "mean-limb-search-ms", G_TYPE_DOUBLE,
-              st.limb_search_ms * k, "mean-recovery-ms", G_TYPE_DOUBLE, st.recovery_ms * k, "views",
-              G_TYPE_UINT, st.views, nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-skeltrack-stats")
+                                    .set("frames", guint64(st.frames))
+                                    .set("tracked", guint64(st.tracked))
+                                    .set("lost", guint64(st.lost))
+                                    .set("recovered", guint64(st.recovered))
+                                    .set("limbs-searched", guint64(st.limbs_searched))
+                                    .set("state", st.state.c_str())
+                                    .set("matched-fraction", double(st.matched_fraction))
+                                    .set("rms-m", double(st.rms_m))
+                                    .set("mean-ms", double(st.total_ms * k))
+                                    .set("mean-subsample-ms", double(st.subsample_ms * k))
+                                    .set("mean-correspondence-ms", double(st.correspondence_ms * k))
+                                    .set("mean-hierarchical-ms", double(st.hierarchical_ms * k))
+                                    .set("mean-global-ms", double(st.global_ms * k))
+                                    .set("mean-limb-search-ms", double(st.limb_search_ms * k))
+                                    .set("mean-recovery-ms", double(st.recovery_ms * k))
+                                    .set("views", guint(st.views))
+                                    .take());
       break;
     }
     default:

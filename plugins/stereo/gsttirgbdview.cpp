@@ -28,6 +28,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "stereo/depth_view.h"
 #include "ti-enums.h"
@@ -93,18 +94,18 @@ static GstCaps* ti_rgbd_view_transform_caps(GstBaseTransform* trans, GstPadDirec
   GstCaps* out = gst_caps_new_empty();
   for (guint i = 0; i < gst_caps_get_size(caps); ++i) {
     const GstStructure* in = gst_caps_get_structure(caps, i);
-    GstStructure* s = direction == GST_PAD_SINK ? gst_structure_new("video/x-raw", "format",
-                                                                    G_TYPE_STRING, "RGB", nullptr)
-                                                : gst_structure_new_empty(ti::gst::kRgbdMediaType);
+    GstStructure* s = direction == GST_PAD_SINK
+                          ? ti::gst::StructureBuilder("video/x-raw").set("format", "RGB").take()
+                          : gst_structure_new_empty(ti::gst::kRgbdMediaType);
     for (const char* field : {"height", "framerate"})
       if (const GValue* v = gst_structure_get_value(in, field))
         gst_structure_set_value(s, field, v);
     int w = 0;
     if (gst_structure_get_int(in, "width", &w)) {
       if (direction == GST_PAD_SINK)
-        gst_structure_set(s, "width", G_TYPE_INT, w * factor, nullptr);
+        ti::gst::Fields(s).set("width", gint(w * factor));
       else if (w % factor == 0)
-        gst_structure_set(s, "width", G_TYPE_INT, w / factor, nullptr);
+        ti::gst::Fields(s).set("width", gint(w / factor));
       else {
         gst_structure_free(s);
         continue;

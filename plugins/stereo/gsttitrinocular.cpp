@@ -53,6 +53,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "stereo/trinocular.h"
 #include "ti-enums.h"
@@ -327,9 +328,9 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
     GST_INFO_OBJECT(self, "background learnt from %" G_GUINT64_FORMAT " frames", st.learnt_frames);
     gst_element_post_message(
         GST_ELEMENT(self),
-        gst_message_new_element(GST_OBJECT(self),
-                                gst_structure_new("ti-background-learnt", "frames", G_TYPE_UINT64,
-                                                  st.learnt_frames, nullptr)));
+        gst_message_new_element(GST_OBJECT(self), ti::gst::StructureBuilder("ti-background-learnt")
+                                                      .set("frames", guint64(st.learnt_frames))
+                                                      .take()));
     st.learnt_frames = 0;
   }
   return GST_FLOW_OK;
@@ -442,15 +443,20 @@ static void ti_trinocular_get_property(GObject* object, guint id, GValue* value,
       const double k = st.frames ? 1.0 / double(st.frames) : 0.0;
       g_value_take_boxed(
           value,
-          gst_structure_new(
-              "application/x-ti-trinocular-stats", "frames", G_TYPE_UINT64, st.frames,
-              "learning-frames", G_TYPE_UINT64, st.learning_frames, "learning", G_TYPE_BOOLEAN,
-              st.learning, "hypotheses", G_TYPE_INT, st.hypotheses, "foreground-pixels", G_TYPE_INT,
-              st.foreground, "depth-pixels", G_TYPE_INT, st.depth_pixels, "mean-ms", G_TYPE_DOUBLE,
-              (st.rectify_ms + st.background_ms + st.match_ms + st.output_ms) * k,
-              "mean-rectify-ms", G_TYPE_DOUBLE, st.rectify_ms * k, "mean-background-ms",
-              G_TYPE_DOUBLE, st.background_ms * k, "mean-match-ms", G_TYPE_DOUBLE, st.match_ms * k,
-              "mean-output-ms", G_TYPE_DOUBLE, st.output_ms * k, nullptr));
+          ti::gst::StructureBuilder("application/x-ti-trinocular-stats")
+              .set("frames", guint64(st.frames))
+              .set("learning-frames", guint64(st.learning_frames))
+              .set("learning", bool(st.learning))
+              .set("hypotheses", gint(st.hypotheses))
+              .set("foreground-pixels", gint(st.foreground))
+              .set("depth-pixels", gint(st.depth_pixels))
+              .set("mean-ms",
+                   double((st.rectify_ms + st.background_ms + st.match_ms + st.output_ms) * k))
+              .set("mean-rectify-ms", double(st.rectify_ms * k))
+              .set("mean-background-ms", double(st.background_ms * k))
+              .set("mean-match-ms", double(st.match_ms * k))
+              .set("mean-output-ms", double(st.output_ms * k))
+              .take());
       break;
     }
     default:

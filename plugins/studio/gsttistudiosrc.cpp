@@ -60,6 +60,7 @@
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
+#include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "studio/cluster_renderer.h"
 #include "studio/room.h"
@@ -350,7 +351,7 @@ static GstCaps* ti_studio_src_get_caps(GstBaseSrc* src, GstCaps* filter) {
     caps = gst_caps_new_simple(media_type(s.output), "cluster", G_TYPE_INT, s.cluster, nullptr);
   GstStructure* st0 = gst_caps_get_structure(caps, 0);
   if (w > 0) {
-    gst_structure_set(st0, "width", G_TYPE_INT, w, "height", G_TYPE_INT, h, nullptr);
+    ti::gst::Fields(st0).set("width", gint(w)).set("height", gint(h));
   } else {
     gst_structure_set(st0, "width", GST_TYPE_INT_RANGE, 16, 4096, "height", GST_TYPE_INT_RANGE, 16,
                       4096, nullptr);
@@ -795,10 +796,11 @@ static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_STATS: {
       const Stats& st = self->impl->stats;
-      g_value_take_boxed(
-          value, gst_structure_new("application/x-ti-studio-stats", "frames", G_TYPE_UINT64,
-                                   st.frames, "mean-render-ms", G_TYPE_DOUBLE,
-                                   st.frames ? st.render_ms_total / st.frames : 0.0, nullptr));
+      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-studio-stats")
+                                    .set("frames", guint64(st.frames))
+                                    .set("mean-render-ms",
+                                         double(st.frames ? st.render_ms_total / st.frames : 0.0))
+                                    .take());
       break;
     }
     default:
