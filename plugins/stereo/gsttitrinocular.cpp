@@ -75,7 +75,6 @@ enum {
   PROP_LEARN_FRAMES,
   PROP_LEARNING_RATE,
   PROP_THRESHOLD,
-  PROP_TAKE_PLATE,
   PROP_MIN_DEPTH,
   PROP_MAX_DEPTH,
   PROP_P1,
@@ -92,7 +91,7 @@ struct Settings {
   TiBackgroundMode background_mode = TI_BACKGROUND_ADAPTIVE;
   ti::stereo::BackgroundOptions background = kDefaults.background;
   ti::stereo::MatcherOptions matcher = kDefaults.matcher;
-  unsigned plate_requests = 0;  // take-plate=TRUE counts up
+  unsigned plate_requests = 0;  // each take-plate action counts up
 };
 
 struct Stats {
@@ -354,10 +353,6 @@ static void ti_trinocular_set_property(GObject* object, guint id, const GValue* 
     case PROP_THRESHOLD:
       s.background.threshold = g_value_get_double(value);
       break;
-    case PROP_TAKE_PLATE:
-      if (g_value_get_boolean(value))
-        s.plate_requests++;
-      break;
     case PROP_MIN_DEPTH:
       s.matcher.min_depth_m = g_value_get_double(value);
       break;
@@ -408,9 +403,6 @@ static void ti_trinocular_get_property(GObject* object, guint id, GValue* value,
       break;
     case PROP_THRESHOLD:
       g_value_set_double(value, s.background.threshold);
-      break;
-    case PROP_TAKE_PLATE:
-      g_value_set_boolean(value, st.learning);
       break;
     case PROP_MIN_DEPTH:
       g_value_set_double(value, s.matcher.min_depth_m);
@@ -469,6 +461,12 @@ static void ti_trinocular_finalize(GObject* object) {
   G_OBJECT_CLASS(ti_trinocular_parent_class)->finalize(object);
 }
 
+// The take-plate action: learn a new plate from the next learn-frames frames.
+static void ti_trinocular_take_plate(TiTrinocular* self) {
+  const ti::gst::ObjectLock lock(self);
+  self->impl->settings.plate_requests++;
+}
+
 static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
@@ -514,13 +512,16 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
                           "A pixel is foreground when it differs from the background mean by "
                           "more than this many standard deviations",
                           0.5, 100.0, b.threshold, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_TAKE_PLATE,
-      g_param_spec_boolean("take-plate", "Take plate",
-                           "Set to TRUE to learn a new background plate from the next "
-                           "learn-frames frames (the scene must be empty); reads TRUE while a "
-                           "plate is being learnt",
-                           FALSE, playing));
+  /**
+   * titrinocular::take-plate:
+   *
+   * Action signal: learn a new background plate from the next #titrinocular:learn-frames
+   * frames (the scene must be empty). The stats' learning field says when it is learnt, and
+   * the "ti-background-learnt" message announces it.
+   */
+  g_signal_new_class_handler(
+      "take-plate", G_TYPE_FROM_CLASS(klass), (GSignalFlags)(G_SIGNAL_RUN_LAST | G_SIGNAL_ACTION),
+      G_CALLBACK(ti_trinocular_take_plate), nullptr, nullptr, nullptr, G_TYPE_NONE, 0);
   g_object_class_install_property(
       gobject_class, PROP_MIN_DEPTH,
       g_param_spec_double("min-depth", "Minimum depth",

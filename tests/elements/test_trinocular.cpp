@@ -139,7 +139,7 @@ TEST(TiTrinocular, TakePlateRelearnsTheBackground) {
     with_depth.push_back(cv::countNonZero(depth_of(gst_sample_get_buffer(s), 320, 240)));
     gst_sample_unref(s);
     if (i == 5)  // frames 6-8 (the performer) become the new plate
-      g_object_set(depth, "take-plate", TRUE, nullptr);
+      g_signal_emit_by_name(depth, "take-plate");
   }
   for (int i = 0; i < 3; ++i)
     EXPECT_EQ(with_depth[i], 0) << "frame " << i;
@@ -323,7 +323,7 @@ TEST(TiTrinocular, PropertiesChangeWhileStreaming) {
     ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, 0)), GST_FLOW_OK);
     gst_buffer_unref(gst_harness_pull(h));
   }
-  g_object_set(h->element, "take-plate", TRUE, nullptr);
+  g_signal_emit_by_name(h->element, "take-plate");
   for (int frame = 0; frame < 5; ++frame) {
     ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, 0)), GST_FLOW_OK);
     gst_buffer_unref(gst_harness_pull(h));
@@ -341,7 +341,7 @@ TEST(TiTrinocular, PropertiesChangeWhileStreaming) {
       g_object_set(h->element, "background-mode", i % 3, "threshold", 2.0 + i % 5, "learn-frames",
                    1 + i % 3, "learning-rate", 0.01 * (i % 7), nullptr);
       if (i % 4 == 0)
-        g_object_set(h->element, "take-plate", TRUE, nullptr);
+        g_signal_emit_by_name(h->element, "take-plate");
       GstStructure* stats = nullptr;
       g_object_get(h->element, "stats", &stats, nullptr);
       gst_structure_free(stats);
