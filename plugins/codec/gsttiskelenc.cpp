@@ -90,6 +90,7 @@
 #include "gst/skeleton_source.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "start_properties.h"
 #include "ti-enums.h"
 #include "ticodecenums.h"
@@ -105,34 +106,6 @@ namespace {
 
 const ti::codec::SkelEncoderOptions kDefaults{};
 constexpr guint kDefaultKeyInterval = 150;
-
-enum {
-  PROP_0,
-  PROP_RESIDUAL_LEVEL,
-  PROP_JPEG_QUALITY,
-  PROP_KEY_FRAME_INTERVAL,
-  PROP_DEPTH_STEP,
-  PROP_UNEXPLAINED,
-  PROP_SKELETON,
-  PROP_INITIAL_POSE,
-  PROP_START,
-  PROP_CALIBRATION_POSE,
-  PROP_POST_MESSAGES,
-  PROP_STATS,
-  PROP_DEAD_ZONE,
-  PROP_GRID_DENSITY,
-  PROP_MODEL_DEPTH_STEP,
-  PROP_MODEL_RADIUS_QUALITY,
-  PROP_MODEL_JPEG_QUALITY,
-  PROP_MODEL_CLOSING,
-  PROP_SMOOTHING,
-  PROP_NOISE_THRESHOLD,
-  PROP_RESIDUAL_MEMORY,
-  PROP_NOISY_STEP,
-  PROP_OCCUPANCY_LEVEL,
-  PROP_POSE_TOLERANCE,
-  PROP_BITRATE,
-};
 
 struct Settings {
   ti::codec::SkelEncoderOptions options;  // but `unexplained`, which is the enum below
@@ -179,6 +152,8 @@ struct Impl {
   guint key_count = 0;
   std::optional<State> state;  // streaming thread (and start / stop)
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 ti::codec::SkelEncoderOptions to_options(const Settings& s) {
   ti::codec::SkelEncoderOptions o = s.options;
@@ -545,190 +520,6 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_skel_enc_set_property(GObject* object, guint id, const GValue* value,
-                                     GParamSpec* pspec) {
-  auto* self = TI_SKEL_ENC(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_RESIDUAL_LEVEL:
-      s.options.residual_level = g_value_get_int(value);
-      break;
-    case PROP_JPEG_QUALITY:
-      s.options.jpeg_quality = g_value_get_int(value);
-      break;
-    case PROP_DEAD_ZONE:
-      s.options.dead_zone = g_value_get_double(value);
-      break;
-    case PROP_GRID_DENSITY:
-      s.options.grid_density = g_value_get_double(value);
-      break;
-    case PROP_MODEL_DEPTH_STEP:
-      s.options.model_depth_step_mm = g_value_get_double(value);
-      break;
-    case PROP_MODEL_RADIUS_QUALITY:
-      s.options.model_radius_quality = g_value_get_int(value);
-      break;
-    case PROP_MODEL_JPEG_QUALITY:
-      s.options.model_jpeg_quality = g_value_get_int(value);
-      break;
-    case PROP_MODEL_CLOSING:
-      s.options.model_closing = g_value_get_int(value);
-      break;
-    case PROP_SMOOTHING:
-      s.options.smoothing = g_value_get_int(value);
-      break;
-    case PROP_NOISE_THRESHOLD:
-      s.options.noise_threshold_mm = g_value_get_double(value);
-      break;
-    case PROP_RESIDUAL_MEMORY:
-      s.options.residual_memory = g_value_get_double(value);
-      break;
-    case PROP_NOISY_STEP:
-      s.options.noisy_step = g_value_get_double(value);
-      break;
-    case PROP_OCCUPANCY_LEVEL:
-      s.options.occupancy_level = g_value_get_int(value);
-      break;
-    case PROP_POSE_TOLERANCE:
-      s.options.pose_tolerance_mm = g_value_get_double(value);
-      break;
-    case PROP_BITRATE:
-      s.bitrate_kbps = g_value_get_uint(value);
-      break;
-    case PROP_KEY_FRAME_INTERVAL:
-      s.key_interval = g_value_get_uint(value);
-      break;
-    case PROP_DEPTH_STEP:
-      s.options.depth_step_mm = g_value_get_double(value);
-      break;
-    case PROP_UNEXPLAINED:
-      s.unexplained = TiUnexplainedPoints(g_value_get_enum(value));
-      break;
-    case PROP_SKELETON:
-      s.skeleton_path = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_INITIAL_POSE:
-      s.pose_path = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_START:
-      s.start = TiStartMode(g_value_get_enum(value));
-      break;
-    case PROP_CALIBRATION_POSE:
-      s.calibration_pose = TiCalibrationPose(g_value_get_enum(value));
-      break;
-    case PROP_POST_MESSAGES:
-      s.post_messages = g_value_get_boolean(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_skel_enc_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  auto* self = TI_SKEL_ENC(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  const Stats& t = self->impl->stats;
-  switch (id) {
-    case PROP_RESIDUAL_LEVEL:
-      g_value_set_int(value, s.options.residual_level);
-      break;
-    case PROP_JPEG_QUALITY:
-      g_value_set_int(value, s.options.jpeg_quality);
-      break;
-    case PROP_DEAD_ZONE:
-      g_value_set_double(value, s.options.dead_zone);
-      break;
-    case PROP_GRID_DENSITY:
-      g_value_set_double(value, s.options.grid_density);
-      break;
-    case PROP_MODEL_DEPTH_STEP:
-      g_value_set_double(value, s.options.model_depth_step_mm);
-      break;
-    case PROP_MODEL_RADIUS_QUALITY:
-      g_value_set_int(value, s.options.model_radius_quality);
-      break;
-    case PROP_MODEL_JPEG_QUALITY:
-      g_value_set_int(value, s.options.model_jpeg_quality);
-      break;
-    case PROP_MODEL_CLOSING:
-      g_value_set_int(value, s.options.model_closing);
-      break;
-    case PROP_SMOOTHING:
-      g_value_set_int(value, s.options.smoothing);
-      break;
-    case PROP_NOISE_THRESHOLD:
-      g_value_set_double(value, s.options.noise_threshold_mm);
-      break;
-    case PROP_RESIDUAL_MEMORY:
-      g_value_set_double(value, s.options.residual_memory);
-      break;
-    case PROP_NOISY_STEP:
-      g_value_set_double(value, s.options.noisy_step);
-      break;
-    case PROP_OCCUPANCY_LEVEL:
-      g_value_set_int(value, s.options.occupancy_level);
-      break;
-    case PROP_POSE_TOLERANCE:
-      g_value_set_double(value, s.options.pose_tolerance_mm);
-      break;
-    case PROP_BITRATE:
-      g_value_set_uint(value, s.bitrate_kbps);
-      break;
-    case PROP_KEY_FRAME_INTERVAL:
-      g_value_set_uint(value, s.key_interval);
-      break;
-    case PROP_DEPTH_STEP:
-      g_value_set_double(value, s.options.depth_step_mm);
-      break;
-    case PROP_UNEXPLAINED:
-      g_value_set_enum(value, s.unexplained);
-      break;
-    case PROP_SKELETON:
-      g_value_set_string(value, s.skeleton_path.c_str());
-      break;
-    case PROP_INITIAL_POSE:
-      g_value_set_string(value, s.pose_path.c_str());
-      break;
-    case PROP_START:
-      g_value_set_enum(value, s.start);
-      break;
-    case PROP_CALIBRATION_POSE:
-      g_value_set_enum(value, s.calibration_pose);
-      break;
-    case PROP_POST_MESSAGES:
-      g_value_set_boolean(value, s.post_messages);
-      break;
-    case PROP_STATS: {
-      const double k = t.frames ? 1.0 / double(t.frames) : 0.0;
-      // The mean rate over the stream's time (its frames' span plus one frame).
-      double kbps = 0;
-      if (t.frames > 1 && GST_CLOCK_TIME_IS_VALID(t.first_pts) && t.last_pts > t.first_pts) {
-        const double span = double(t.last_pts - t.first_pts) / GST_SECOND;
-        kbps = double(t.bytes_out) * 8 / 1000 / (span * double(t.frames) / double(t.frames - 1));
-      }
-      g_value_take_boxed(
-          value,
-          ti::gst::StructureBuilder("application/x-ti-skelenc-stats")
-              .set("frames", guint64(t.frames))
-              .set("key-frames", guint64(t.key_frames))
-              .set("bytes-in", guint64(t.bytes_in))
-              .set("bytes-out", guint64(t.bytes_out))
-              .set("ratio", double(t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0))
-              .set("bits-per-point",
-                   double(t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0))
-              .set("mean-track-ms", double(t.track_ms * k))
-              .set("mean-encode-ms", double(t.encode_ms * k))
-              .set("bitrate-kbps", double(kbps))
-              .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_skel_enc_finalize(GObject* object) {
   delete TI_SKEL_ENC(object)->impl;
   G_OBJECT_CLASS(ti_skel_enc_parent_class)->finalize(object);
@@ -738,8 +529,8 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
-  gobject_class->set_property = ti_skel_enc_set_property;
-  gobject_class->get_property = ti_skel_enc_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiSkelEnc, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiSkelEnc, properties>;
   gobject_class->finalize = ti_skel_enc_finalize;
   trans_class->start = ti_skel_enc_start;
   trans_class->stop = ti_skel_enc_stop;
@@ -753,144 +544,187 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
 
   const auto ready_only = ti::plugin::kReadyOnly;
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_RESIDUAL_LEVEL,
+  properties.add(
+      gobject_class,
       g_param_spec_int("residual-level", "Residual level",
                        "Share of the model grid's cells the residual maps of a delta frame have, "
                        "percent: 100 every cell, 25 a quarter (half the columns and rows), 0 the "
                        "motion alone",
-                       0, 100, kDefaults.residual_level, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_JPEG_QUALITY,
+                       0, 100, kDefaults.residual_level, playing),
+      &Settings::options, &decltype(Settings::options)::residual_level);
+  properties.add(
+      gobject_class,
       g_param_spec_int("jpeg-quality", "JPEG quality", "JPEG quality of the colour residuals", 1,
-                       100, kDefaults.jpeg_quality, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_KEY_FRAME_INTERVAL,
+                       100, kDefaults.jpeg_quality, playing),
+      &Settings::options, &decltype(Settings::options)::jpeg_quality);
+  properties.add(
+      gobject_class,
       g_param_spec_uint("key-frame-interval", "Key frame interval",
                         "Frames from one key frame to the next (the model is rebuilt from the "
                         "cloud); 0: only the first and those requested by force-key-unit events",
-                        0, G_MAXINT, kDefaultKeyInterval, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_DEPTH_STEP,
-      g_param_spec_double("depth-step", "Depth step",
-                          "Quantisation step of the radius residuals, millimetres", 0.1, 25.5,
-                          kDefaults.depth_step_mm, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_DEAD_ZONE,
+                        0, G_MAXINT, kDefaultKeyInterval, playing),
+      &Settings::key_interval);
+  properties.add(gobject_class,
+                 g_param_spec_double("depth-step", "Depth step",
+                                     "Quantisation step of the radius residuals, millimetres", 0.1,
+                                     25.5, kDefaults.depth_step_mm, playing),
+                 &Settings::options, &decltype(Settings::options)::depth_step_mm);
+  properties.add(
+      gobject_class,
       g_param_spec_double("dead-zone", "Dead zone",
                           "Radius residuals are shrunk towards 0 by this many depth steps before "
                           "rounding (changes within the input's own noise cost nothing)",
-                          0, 4, kDefaults.dead_zone, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_GRID_DENSITY,
+                          0, 4, kDefaults.dead_zone, playing),
+      &Settings::options, &decltype(Settings::options)::dead_zone);
+  properties.add(
+      gobject_class,
       g_param_spec_double("grid-density", "Grid density",
                           "Cells of the link grids per point of the key frame (the original "
                           "method: 2); from the next key frame",
-                          0.25, 4, kDefaults.grid_density, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_MODEL_DEPTH_STEP,
+                          0.25, 4, kDefaults.grid_density, playing),
+      &Settings::options, &decltype(Settings::options)::grid_density);
+  properties.add(
+      gobject_class,
       g_param_spec_double("model-depth-step", "Model depth step",
                           "Step of the key frames' radius codes, millimetres (the codes reach "
                           "128 steps either side of each link's median radius)",
-                          0.1, 25.5, kDefaults.model_depth_step_mm, playing));
-  g_object_class_install_property(gobject_class, PROP_MODEL_RADIUS_QUALITY,
-                                  g_param_spec_int("model-radius-quality", "Model radius quality",
-                                                   "JPEG quality of the key frames' radius map", 1,
-                                                   100, kDefaults.model_radius_quality, playing));
-  g_object_class_install_property(gobject_class, PROP_MODEL_JPEG_QUALITY,
-                                  g_param_spec_int("model-jpeg-quality", "Model JPEG quality",
-                                                   "JPEG quality of the key frames' colour map", 1,
-                                                   100, kDefaults.model_jpeg_quality, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_MODEL_CLOSING,
+                          0.1, 25.5, kDefaults.model_depth_step_mm, playing),
+      &Settings::options, &decltype(Settings::options)::model_depth_step_mm);
+  properties.add(gobject_class,
+                 g_param_spec_int("model-radius-quality", "Model radius quality",
+                                  "JPEG quality of the key frames' radius map", 1, 100,
+                                  kDefaults.model_radius_quality, playing),
+                 &Settings::options, &decltype(Settings::options)::model_radius_quality);
+  properties.add(gobject_class,
+                 g_param_spec_int("model-jpeg-quality", "Model JPEG quality",
+                                  "JPEG quality of the key frames' colour map", 1, 100,
+                                  kDefaults.model_jpeg_quality, playing),
+                 &Settings::options, &decltype(Settings::options)::model_jpeg_quality);
+  properties.add(
+      gobject_class,
       g_param_spec_int("model-closing", "Model closing",
                        "3x3 dilations, then as many erosions, that close the holes between "
                        "samples in a key frame's surface",
-                       0, 4, kDefaults.model_closing, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_SMOOTHING,
+                       0, 4, kDefaults.model_closing, playing),
+      &Settings::options, &decltype(Settings::options)::model_closing);
+  properties.add(
+      gobject_class,
       g_param_spec_int("smoothing", "Smoothing",
                        "On noisy input (see noise-threshold): each frame's cell radii are "
                        "smoothed over this many cells around them; 0: never",
-                       0, 4, kDefaults.smoothing, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_NOISE_THRESHOLD,
+                       0, 4, kDefaults.smoothing, playing),
+      &Settings::options, &decltype(Settings::options)::smoothing);
+  properties.add(
+      gobject_class,
       g_param_spec_double("noise-threshold", "Noise threshold",
                           "Input noise from which the input counts as noisy (smoothing, "
                           "residual-memory), millimetres: the spread of the radii within a "
                           "cell, measured at key frames (fused true depth about 0.6, "
                           "titrinocular depth about 13)",
-                          0, 1000, kDefaults.noise_threshold_mm, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_RESIDUAL_MEMORY,
+                          0, 1000, kDefaults.noise_threshold_mm, playing),
+      &Settings::options, &decltype(Settings::options)::noise_threshold_mm);
+  properties.add(
+      gobject_class,
       g_param_spec_double("residual-memory", "Residual memory",
                           "On noisy input: each cell's radius and colour are the mean of its "
                           "last this many points (restarting when the surface moves beyond the "
                           "noise); 0: each frame's own",
-                          0, 1000, kDefaults.residual_memory, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_NOISY_STEP,
+                          0, 1000, kDefaults.residual_memory, playing),
+      &Settings::options, &decltype(Settings::options)::residual_memory);
+  properties.add(
+      gobject_class,
       g_param_spec_double("noisy-step", "Noisy step",
                           "On noisy input the radius residuals' step is at least this times the "
                           "measured noise (a finer step codes the noise that smoothing leaves)",
-                          0, 2, kDefaults.noisy_step, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_OCCUPANCY_LEVEL,
+                          0, 2, kDefaults.noisy_step, playing),
+      &Settings::options, &decltype(Settings::options)::noisy_step);
+  properties.add(
+      gobject_class,
       g_param_spec_int("occupancy-level", "Occupancy level",
                        "Share of the model grid's cells, percent, whose blocks say where a delta "
                        "frame shows surface (at most residual-level)",
-                       1, 100, kDefaults.occupancy_level, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_BITRATE,
+                       1, 100, kDefaults.occupancy_level, playing),
+      &Settings::options, &decltype(Settings::options)::occupancy_level);
+  properties.add(
+      gobject_class,
       g_param_spec_uint("bitrate", "Bitrate",
                         "Bitrate to hold, kbit/s: every 1 s window of the stream within 10 % of "
                         "it, key frames included, by choosing each frame's residual level, JPEG "
                         "quality and depth step and each key frame's grid density and model "
                         "qualities (those properties are then the encoder's, not yours); 0: no "
                         "rate control, residual-level rules",
-                        0, 1000000, 0, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_POSE_TOLERANCE,
+                        0, 1000000, 0, playing),
+      &Settings::bitrate_kbps);
+  properties.add(
+      gobject_class,
       g_param_spec_double("pose-tolerance", "Pose tolerance",
                           "How far a delta frame's coded pose may move the body from the "
                           "tracked one, millimetres (each link's rotation and the root position "
                           "are quantised to it); from the next key frame",
-                          0.1, 25.5, kDefaults.pose_tolerance_mm, playing));
+                          0.1, 25.5, kDefaults.pose_tolerance_mm, playing),
+      &Settings::options, &decltype(Settings::options)::pose_tolerance_mm);
   gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
-  g_object_class_install_property(
-      gobject_class, PROP_UNEXPLAINED,
+  properties.add(
+      gobject_class,
       g_param_spec_enum("unexplained-points", "Unexplained points",
                         "Points no link explains: nearest-link codes them on the link whose "
                         "cylinder is nearest (within 15 cm), drop leaves them out",
-                        TI_TYPE_UNEXPLAINED_POINTS, TI_UNEXPLAINED_NEAREST_LINK, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_SKELETON,
+                        TI_TYPE_UNEXPLAINED_POINTS, TI_UNEXPLAINED_NEAREST_LINK, playing),
+      &Settings::unexplained);
+  properties.add(
+      gobject_class,
       g_param_spec_string("skeleton", "Skeleton",
                           "When the buffers carry no skeleton meta: JSON skeleton file or BVH "
                           "file (docs/skeleton-file.md); empty: the first buffer's pose meta",
-                          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_INITIAL_POSE,
+                          "", ready_only),
+      &Settings::skeleton_path, ti::plugin::EmptyString::kEmpty);
+  properties.add(
+      gobject_class,
       g_param_spec_string("initial-pose", "Initial pose",
                           "JSON pose file with the skeleton's pose in the first frame (needs "
                           "skeleton); empty: the first buffer's pose meta, or the calibration pose",
-                          "", ready_only));
+                          "", ready_only),
+      &Settings::pose_path, ti::plugin::EmptyString::kEmpty);
   ti::plugin::install_start_properties(
-      gobject_class, PROP_START, PROP_CALIBRATION_POSE,
+      properties, gobject_class, &Settings::start, &Settings::calibration_pose,
       "Where the first pose comes from without an upstream tiskeltrack");
-  g_object_class_install_property(
-      gobject_class, PROP_POST_MESSAGES,
-      g_param_spec_boolean("post-messages", "Post messages",
-                           "Post a ti-skelenc element message with the frame's figures", TRUE,
-                           playing));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+  properties.add(gobject_class,
+                 g_param_spec_boolean("post-messages", "Post messages",
+                                      "Post a ti-skelenc element message with the frame's figures",
+                                      TRUE, playing),
+                 &Settings::post_messages);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last READY->PAUSED: frames, key-frames, bytes-in (15 bytes "
                          "per point), bytes-out, ratio, bits-per-point, mean-track-ms and "
                          "mean-encode-ms (CPU time of the streaming thread per frame), "
                          "bitrate-kbps (bytes-out over the frames' time)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& t = impl.stats;
+        const double k = t.frames ? 1.0 / double(t.frames) : 0.0;
+        // The mean rate over the stream's time (its frames' span plus one frame).
+        double kbps = 0;
+        if (t.frames > 1 && GST_CLOCK_TIME_IS_VALID(t.first_pts) && t.last_pts > t.first_pts) {
+          const double span = double(t.last_pts - t.first_pts) / GST_SECOND;
+          kbps = double(t.bytes_out) * 8 / 1000 / (span * double(t.frames) / double(t.frames - 1));
+        }
+        g_value_take_boxed(
+            value,
+            ti::gst::StructureBuilder("application/x-ti-skelenc-stats")
+                .set("frames", guint64(t.frames))
+                .set("key-frames", guint64(t.key_frames))
+                .set("bytes-in", guint64(t.bytes_in))
+                .set("bytes-out", guint64(t.bytes_out))
+                .set("ratio", double(t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0))
+                .set("bits-per-point",
+                     double(t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0))
+                .set("mean-track-ms", double(t.track_ms * k))
+                .set("mean-encode-ms", double(t.encode_ms * k))
+                .set("bitrate-kbps", double(kbps))
+                .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kCloudTemplateCaps);

@@ -52,6 +52,7 @@
 #include "gst/skeleton_source.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "skeleton/tracker.h"
 #include "start_properties.h"
 #include "ti-enums.h"
@@ -70,22 +71,6 @@ const ti::skeleton::TrackerOptions kDefaults{};
 // Where the links' radii come from (property `radii`; the values of ti::gst::RadiiSource).
 enum Radii { kRadiiAuto, kRadiiSkeleton, kRadiiMeasure };
 static_assert(int(ti::gst::RadiiSource::kMeasure) == kRadiiMeasure);
-
-enum {
-  PROP_0,
-  PROP_SKELETON,
-  PROP_INITIAL_POSE,
-  PROP_VOXEL_SIZE,
-  PROP_ITERATIONS,
-  PROP_PREDICT,
-  PROP_LIMB_SEARCH,
-  PROP_RADII,
-  PROP_START,
-  PROP_CALIBRATION_POSE,
-  PROP_SEGMENTATION,
-  PROP_POST_MESSAGES,
-  PROP_STATS,
-};
 
 struct Settings {
   std::string skeleton_path, pose_path;
@@ -124,6 +109,8 @@ struct Impl {
   // Touched only with streaming stopped (start, stop) or from the streaming thread.
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 }  // namespace
 
@@ -336,118 +323,6 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
   return GST_FLOW_OK;
 }
 
-static void ti_skel_track_set_property(GObject* object, guint id, const GValue* value,
-                                       GParamSpec* pspec) {
-  auto* self = TI_SKEL_TRACK(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_SKELETON:
-      s.skeleton_path = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_INITIAL_POSE:
-      s.pose_path = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_VOXEL_SIZE:
-      s.voxel_m = g_value_get_double(value);
-      break;
-    case PROP_ITERATIONS:
-      s.iterations = g_value_get_int(value);
-      break;
-    case PROP_PREDICT:
-      s.predict = g_value_get_boolean(value);
-      break;
-    case PROP_LIMB_SEARCH:
-      s.limb_search = g_value_get_boolean(value);
-      break;
-    case PROP_RADII:
-      s.radii = g_value_get_enum(value);
-      break;
-    case PROP_START:
-      s.start = TiStartMode(g_value_get_enum(value));
-      break;
-    case PROP_CALIBRATION_POSE:
-      s.calibration_pose = TiCalibrationPose(g_value_get_enum(value));
-      break;
-    case PROP_SEGMENTATION:
-      s.segmentation = g_value_get_boolean(value);
-      break;
-    case PROP_POST_MESSAGES:
-      s.post_messages = g_value_get_boolean(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_skel_track_get_property(GObject* object, guint id, GValue* value,
-                                       GParamSpec* pspec) {
-  auto* self = TI_SKEL_TRACK(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  const Stats& st = self->impl->stats;
-  switch (id) {
-    case PROP_SKELETON:
-      g_value_set_string(value, s.skeleton_path.c_str());
-      break;
-    case PROP_INITIAL_POSE:
-      g_value_set_string(value, s.pose_path.c_str());
-      break;
-    case PROP_VOXEL_SIZE:
-      g_value_set_double(value, s.voxel_m);
-      break;
-    case PROP_ITERATIONS:
-      g_value_set_int(value, s.iterations);
-      break;
-    case PROP_PREDICT:
-      g_value_set_boolean(value, s.predict);
-      break;
-    case PROP_LIMB_SEARCH:
-      g_value_set_boolean(value, s.limb_search);
-      break;
-    case PROP_RADII:
-      g_value_set_enum(value, s.radii);
-      break;
-    case PROP_START:
-      g_value_set_enum(value, s.start);
-      break;
-    case PROP_CALIBRATION_POSE:
-      g_value_set_enum(value, s.calibration_pose);
-      break;
-    case PROP_SEGMENTATION:
-      g_value_set_boolean(value, s.segmentation);
-      break;
-    case PROP_POST_MESSAGES:
-      g_value_set_boolean(value, s.post_messages);
-      break;
-    case PROP_STATS: {
-      // The first frame initialises; the means are over the tracked frames after it.
-      const double k = st.frames > 1 ? 1.0 / double(st.frames - 1) : 0.0;
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-skeltrack-stats")
-                                    .set("frames", guint64(st.frames))
-                                    .set("tracked", guint64(st.tracked))
-                                    .set("lost", guint64(st.lost))
-                                    .set("recovered", guint64(st.recovered))
-                                    .set("limbs-searched", guint64(st.limbs_searched))
-                                    .set("state", st.state.c_str())
-                                    .set("matched-fraction", double(st.matched_fraction))
-                                    .set("rms-m", double(st.rms_m))
-                                    .set("mean-ms", double(st.total_ms * k))
-                                    .set("mean-subsample-ms", double(st.subsample_ms * k))
-                                    .set("mean-correspondence-ms", double(st.correspondence_ms * k))
-                                    .set("mean-hierarchical-ms", double(st.hierarchical_ms * k))
-                                    .set("mean-global-ms", double(st.global_ms * k))
-                                    .set("mean-limb-search-ms", double(st.limb_search_ms * k))
-                                    .set("mean-recovery-ms", double(st.recovery_ms * k))
-                                    .set("views", guint(st.views))
-                                    .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_skel_track_finalize(GObject* object) {
   delete TI_SKEL_TRACK(object)->impl;
   G_OBJECT_CLASS(ti_skel_track_parent_class)->finalize(object);
@@ -457,8 +332,8 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
-  gobject_class->set_property = ti_skel_track_set_property;
-  gobject_class->get_property = ti_skel_track_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiSkelTrack, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiSkelTrack, properties>;
   gobject_class->finalize = ti_skel_track_finalize;
   trans_class->start = ti_skel_track_start;
   trans_class->stop = ti_skel_track_stop;
@@ -468,68 +343,78 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
 
   const auto ready_only = ti::plugin::kReadyOnly;
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_SKELETON,
+  properties.add(
+      gobject_class,
       g_param_spec_string("skeleton", "Skeleton",
                           "JSON skeleton file, or a BVH file whose hierarchy becomes the "
                           "skeleton (docs/skeleton-file.md); empty: the skeleton of the first "
                           "buffer's pose meta",
-                          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_INITIAL_POSE,
+                          "", ready_only),
+      &Settings::skeleton_path, ti::plugin::EmptyString::kEmpty);
+  properties.add(
+      gobject_class,
       g_param_spec_string("initial-pose", "Initial pose",
                           "JSON pose file with the skeleton's pose in the first frame "
                           "(docs/skeleton-file.md; needs skeleton); empty: the first buffer's "
                           "pose meta",
-                          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_VOXEL_SIZE,
+                          "", ready_only),
+      &Settings::pose_path, ti::plugin::EmptyString::kEmpty);
+  properties.add(
+      gobject_class,
       g_param_spec_double("voxel-size", "Voxel size",
                           "Edge in metres of the voxels the cloud is reduced to for fitting "
                           "(one point each)",
-                          0.005, 0.2, kDefaults.voxel_m, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_ITERATIONS,
+                          0.005, 0.2, kDefaults.voxel_m, ready_only),
+      &Settings::voxel_m);
+  properties.add(
+      gobject_class,
       g_param_spec_int("iterations", "Iterations",
                        "Levenberg-Marquardt steps of the global fit per frame (after the "
                        "hierarchical fit)",
-                       0, 100, kDefaults.global_iterations, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_PREDICT,
+                       0, 100, kDefaults.global_iterations, ready_only),
+      &Settings::iterations);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("predict", "Predict",
                            "Start each frame from the pose extrapolated from the last two good "
                            "ones (constant velocity); off: from the last good pose",
-                           kDefaults.predict, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_LIMB_SEARCH,
+                           kDefaults.predict, ready_only),
+      &Settings::predict);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("limb-search", "Limb search",
                            "Search for a limb that lost its points (a fast movement) in 48 "
                            "directions about its joint",
-                           kDefaults.limb_search, ready_only));
+                           kDefaults.limb_search, ready_only),
+      &Settings::limb_search);
   gst_type_mark_as_plugin_api(ti_skel_track_radii_get_type(), GstPluginAPIFlags(0));
-  g_object_class_install_property(
-      gobject_class, PROP_RADII,
+  properties.add(
+      gobject_class,
       g_param_spec_enum("radii", "Radii",
                         "Where the links' radii come from: the skeleton's, or measured from the "
                         "first frame's cloud in the initial pose (docs/tracking.md); auto "
                         "measures them for a BVH skeleton, which has none",
-                        ti_skel_track_radii_get_type(), kRadiiAuto, ready_only));
-  ti::plugin::install_start_properties(gobject_class, PROP_START, PROP_CALIBRATION_POSE,
+                        ti_skel_track_radii_get_type(), kRadiiAuto, ready_only),
+      &Settings::radii);
+  ti::plugin::install_start_properties(properties, gobject_class, &Settings::start,
+                                       &Settings::calibration_pose,
                                        "Where the first pose comes from");
-  g_object_class_install_property(
-      gobject_class, PROP_SEGMENTATION,
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("segmentation", "Segmentation",
                            "Attach the link of every point to the skeleton meta (for the "
                            "encoder)",
-                           TRUE, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_POST_MESSAGES,
+                           TRUE, playing),
+      &Settings::segmentation);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("post-messages", "Post messages",
                            "Post a ti-skeleton element message with the joint positions every "
                            "frame",
-                           FALSE, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                           FALSE, playing),
+      &Settings::post_messages);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "frames, tracked, lost, recovered, limbs-searched, state, "
                          "matched-fraction and rms-m (last frame), mean-ms and per stage "
@@ -537,7 +422,31 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
                          "mean-hierarchical-ms, mean-global-ms, mean-limb-search-ms, "
                          "mean-recovery-ms (CPU time of the streaming thread), views (cameras "
                          "of the input caps for the free-space term)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        // The first frame initialises; the means are over the tracked frames after it.
+        const double k = st.frames > 1 ? 1.0 / double(st.frames - 1) : 0.0;
+        g_value_take_boxed(value,
+                           ti::gst::StructureBuilder("application/x-ti-skeltrack-stats")
+                               .set("frames", guint64(st.frames))
+                               .set("tracked", guint64(st.tracked))
+                               .set("lost", guint64(st.lost))
+                               .set("recovered", guint64(st.recovered))
+                               .set("limbs-searched", guint64(st.limbs_searched))
+                               .set("state", st.state.c_str())
+                               .set("matched-fraction", double(st.matched_fraction))
+                               .set("rms-m", double(st.rms_m))
+                               .set("mean-ms", double(st.total_ms * k))
+                               .set("mean-subsample-ms", double(st.subsample_ms * k))
+                               .set("mean-correspondence-ms", double(st.correspondence_ms * k))
+                               .set("mean-hierarchical-ms", double(st.hierarchical_ms * k))
+                               .set("mean-global-ms", double(st.global_ms * k))
+                               .set("mean-limb-search-ms", double(st.limb_search_ms * k))
+                               .set("mean-recovery-ms", double(st.recovery_ms * k))
+                               .set("views", guint(st.views))
+                               .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kCloudTemplateCaps);
