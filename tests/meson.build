@@ -113,6 +113,7 @@ test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req)
 test_elements = executable('test_elements',
   'gst_test_main.cpp',
+  'common/element_harness.cpp',
   'elements/test_ply_elements.cpp',
   'elements/test_studio_src.cpp',
   'elements/test_trinocular.cpp',

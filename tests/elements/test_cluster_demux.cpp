@@ -8,18 +8,22 @@
 
 #include <array>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "cluster_frames.h"
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "core/rig.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
 
+using ti::test::Harness;
 using ti::test::image;
 using ti::test::kRoleSuffix;
 using ti::test::memory_bytes;
+using ti::test::Pipeline;
 using ti::test::raw_caps;
 using ti::test::temp_path;
 using ti::test::tight_pixels;
@@ -53,49 +57,30 @@ GstBuffer* cluster_buffer(int width, int height, int n) {
 class DemuxHarness {
  public:
   DemuxHarness(bool downstream_reads_video_meta,
-               std::array<bool, 4> linked = {true, true, true, true}) {
-    element_ = gst_element_factory_make("ticlusterdemux", nullptr);
+               std::array<bool, 4> linked = {true, true, true, true})
+      : element_(gst_element_factory_make("ticlusterdemux", nullptr)), bus_(element_.get()) {
     EXPECT_TRUE(element_);
-    in_ = gst_harness_new_with_element(element_, "sink", nullptr);
+    in_ = std::make_unique<Harness>(element_.get(), "sink", nullptr);
     for (int r = 0; r < 4; ++r) {
       if (!linked[r])
         continue;
-      out_[r] = gst_harness_new_with_element(element_, nullptr,
-                                             (std::string("src_") + kRoleSuffix[r]).c_str());
+      out_[r] = std::make_unique<Harness>(element_.get(), nullptr,
+                                          (std::string("src_") + kRoleSuffix[r]).c_str());
       if (downstream_reads_video_meta)
-        gst_harness_add_propose_allocation_meta(out_[r], GST_VIDEO_META_API_TYPE, nullptr);
+        gst_harness_add_propose_allocation_meta(out(r), GST_VIDEO_META_API_TYPE, nullptr);
     }
-    bus_ = gst_bus_new();
-    gst_element_set_bus(element_, bus_);
-    gst_harness_play(in_);
+    in_->play();
   }
-  ~DemuxHarness() {
-    for (GstHarness* h : out_)
-      if (h)
-        gst_harness_teardown(h);
-    gst_harness_teardown(in_);
-    gst_element_set_bus(element_, nullptr);
-    gst_object_unref(bus_);
-    gst_object_unref(element_);
-  }
-  GstHarness* in() { return in_; }
-  GstHarness* out(int role) { return out_[role]; }
-  std::string error() { return ti::test::bus_error(bus_); }
-  guint64 stat(const char* field) {
-    GstStructure* s = nullptr;
-    g_object_get(element_, "stats", &s, nullptr);
-    guint64 v = G_MAXUINT64;
-    EXPECT_TRUE(s && gst_structure_get_uint64(s, field, &v)) << field;
-    if (s)
-      gst_structure_free(s);
-    return v;
-  }
+  GstHarness* in() { return in_->get(); }
+  GstHarness* out(int role) { return out_[role] ? out_[role]->get() : nullptr; }
+  std::string error() { return bus_.error(); }
+  guint64 stat(const char* field) { return ti::test::stat_uint(element_.get(), field); }
 
  private:
-  GstElement* element_ = nullptr;
-  GstHarness* in_ = nullptr;
-  std::array<GstHarness*, 4> out_{};
-  GstBus* bus_ = nullptr;
+  ti::test::ObjectPtr<GstElement> element_;
+  ti::test::ElementBus bus_;
+  std::unique_ptr<Harness> in_;
+  std::array<std::unique_ptr<Harness>, 4> out_;
 };
 
 class ClusterDemux : public ::testing::Test {
@@ -244,27 +229,20 @@ TEST_F(ClusterDemux, MuxThenDemuxGivesBackThePixelsOfEveryCamera) {
     desc += " appsrc name=in_" + s + " format=time caps=\"" + raw_caps(r, 321, 240) +
             "\" ! m.sink_" + s + " d.src_" + s + " ! queue ! appsink name=out_" + s + " sync=false";
   }
-  GstElement* p = gst_parse_launch(desc.c_str(), nullptr);
+  Pipeline p(desc);
   ASSERT_TRUE(p);
-  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+  ASSERT_NE(p.play(), GST_STATE_CHANGE_FAILURE);
   for (int r = 0; r < 4; ++r) {
-    GstElement* src =
-        gst_bin_get_by_name(GST_BIN(p), (std::string("in_") + kRoleSuffix[r]).c_str());
+    const std::string src = std::string("in_") + kRoleSuffix[r];
     for (int n = 0; n < 3; ++n) {
       GstBuffer* b = ti::test::raw_buffer(r, 321, 240, image(r, 321, 240, n), frame_time(n),
                                           frame_time(n + 1) - frame_time(n));
-      GstFlowReturn ret;
-      g_signal_emit_by_name(src, "push-buffer", b, &ret);
-      gst_buffer_unref(b);
-      ASSERT_EQ(ret, GST_FLOW_OK);
+      ASSERT_EQ(p.push(src, b), GST_FLOW_OK);
     }
-    GstFlowReturn ret;
-    g_signal_emit_by_name(src, "end-of-stream", &ret);
-    gst_object_unref(src);
+    p.end_of_stream(src);
   }
   for (int r = 0; r < 4; ++r) {
-    GstElement* sink =
-        gst_bin_get_by_name(GST_BIN(p), (std::string("out_") + kRoleSuffix[r]).c_str());
+    GstElement* sink = p.element(std::string("out_") + kRoleSuffix[r]);
     for (int n = 0; n < 3; ++n) {
       GstSample* s = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 10 * GST_SECOND);
       ASSERT_TRUE(s) << "camera " << r << " frame " << n;
@@ -278,10 +256,7 @@ TEST_F(ClusterDemux, MuxThenDemuxGivesBackThePixelsOfEveryCamera) {
     }
     EXPECT_TRUE(gst_app_sink_is_eos(GST_APP_SINK(sink)) ||
                 !gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 10 * GST_SECOND));
-    gst_object_unref(sink);
   }
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(p);
 }
 
 namespace {
@@ -314,32 +289,25 @@ std::string round_trip_pipeline(const std::filesystem::path& rig, int cluster, i
 
 TEST_F(ClusterDemux, TheStudiosStreamThroughDemuxAndMuxComesBackUnchanged) {
   const int frames = 4;
-  GstElement* p = gst_parse_launch(round_trip_pipeline(rig321_path_, 5, frames).c_str(), nullptr);
-  ASSERT_TRUE(p);
-  GstElement* direct = gst_bin_get_by_name(GST_BIN(p), "direct");
-  GstElement* round = gst_bin_get_by_name(GST_BIN(p), "round");
-  GstElement* mux = gst_bin_get_by_name(GST_BIN(p), "m");
-  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
   StudioRoundTrip rt;
-  for (int n = 0; n < frames; ++n) {
-    GstSample* a = gst_app_sink_try_pull_sample(GST_APP_SINK(direct), 60 * GST_SECOND);
-    GstSample* b = gst_app_sink_try_pull_sample(GST_APP_SINK(round), 60 * GST_SECOND);
-    ASSERT_TRUE(a && b) << "frame " << n;
-    rt.direct.push_back(a);
-    rt.round.push_back(b);
+  {
+    Pipeline p(round_trip_pipeline(rig321_path_, 5, frames));
+    ASSERT_TRUE(p);
+    ASSERT_NE(p.play(), GST_STATE_CHANGE_FAILURE);
+    for (int n = 0; n < frames; ++n) {
+      GstSample* a = p.pull_sample("direct", 60 * GST_SECOND);
+      GstSample* b = p.pull_sample("round", 60 * GST_SECOND);
+      ASSERT_TRUE(a && b) << "frame " << n;
+      rt.direct.push_back(a);
+      rt.round.push_back(b);
+    }
+    const Pipeline::Run run = p.run_until_eos(60 * GST_SECOND);
+    ASSERT_TRUE(run.eos || !run.error.empty());
+    EXPECT_TRUE(run.eos) << run.error;
+    GstElement* mux = p.element("m");
+    rt.dropped = ti::test::stat_uint(mux, "frames-dropped");
+    rt.out = ti::test::stat_uint(mux, "frames-out");
   }
-  GstMessage* eos = gst_bus_timed_pop_filtered(GST_ELEMENT_BUS(p), 60 * GST_SECOND,
-                                               GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
-  ASSERT_TRUE(eos);
-  EXPECT_EQ(GST_MESSAGE_TYPE(eos), GST_MESSAGE_EOS);
-  gst_message_unref(eos);
-  GstStructure* stats = nullptr;
-  g_object_get(mux, "stats", &stats, nullptr);
-  ASSERT_TRUE(stats);
-  gst_structure_get_uint64(stats, "frames-dropped", &rt.dropped);
-  gst_structure_get_uint64(stats, "frames-out", &rt.out);
-  gst_structure_free(stats);
-  gst_element_set_state(p, GST_STATE_NULL);
 
   EXPECT_EQ(rt.dropped, 0u);
   EXPECT_EQ(rt.out, guint64(frames));
@@ -362,10 +330,6 @@ TEST_F(ClusterDemux, TheStudiosStreamThroughDemuxAndMuxComesBackUnchanged) {
     for (guint m = 0; m < 4; ++m)
       EXPECT_EQ(memory_bytes(x, m), memory_bytes(y, m)) << "frame " << n << " memory " << m;
   }
-  gst_object_unref(mux);
-  gst_object_unref(round);
-  gst_object_unref(direct);
-  gst_object_unref(p);
 }
 
 TEST_F(ClusterDemux, AFlushingSeekGoesThroughDemuxAndMux) {
@@ -374,40 +338,30 @@ TEST_F(ClusterDemux, AFlushingSeekGoesThroughDemuxAndMux) {
                      " ! appsink name=round sync=false max-buffers=2";
   for (const char* s : kRoleSuffix)
     desc += std::string(" d.src_") + s + " ! queue ! m.sink_" + s;
-  GstElement* p = gst_parse_launch(desc.c_str(), nullptr);
+  Pipeline p(desc);
   ASSERT_TRUE(p);
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "round");
-  GstElement* mux = gst_bin_get_by_name(GST_BIN(p), "m");
-  ASSERT_NE(gst_element_set_state(p, GST_STATE_PAUSED), GST_STATE_CHANGE_FAILURE);
-  ASSERT_EQ(gst_element_get_state(p, nullptr, nullptr, 60 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
-  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+  ASSERT_NE(p.set_state(GST_STATE_PAUSED), GST_STATE_CHANGE_FAILURE);
+  ASSERT_EQ(gst_element_get_state(p.get(), nullptr, nullptr, 60 * GST_SECOND),
+            GST_STATE_CHANGE_SUCCESS);
+  ASSERT_NE(p.play(), GST_STATE_CHANGE_FAILURE);
   for (int n = 0; n < 3; ++n) {
-    GstSample* s = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 60 * GST_SECOND);
+    GstSample* s = p.pull_sample("round", 60 * GST_SECOND);
     ASSERT_TRUE(s);
     EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(s)), frame_time(n));
     gst_sample_unref(s);
   }
-  ASSERT_TRUE(gst_element_seek_simple(p, GST_FORMAT_TIME,
+  ASSERT_TRUE(gst_element_seek_simple(p.get(), GST_FORMAT_TIME,
                                       GstSeekFlags(GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_ACCURATE),
                                       2 * GST_SECOND));
-  GstSample* s = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 60 * GST_SECOND);
+  GstSample* s = p.pull_sample("round", 60 * GST_SECOND);
   ASSERT_TRUE(s);
   // The first frame after the flush is the frame at 2 s, in a segment that starts there.
   EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(s)), 2 * GST_SECOND);
   EXPECT_EQ(gst_sample_get_segment(s)->start, 2 * GST_SECOND);
   gst_sample_unref(s);
-  s = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 60 * GST_SECOND);
+  s = p.pull_sample("round", 60 * GST_SECOND);
   ASSERT_TRUE(s);
   EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(s)), frame_time(31));
   gst_sample_unref(s);
-  GstStructure* stats = nullptr;
-  g_object_get(mux, "stats", &stats, nullptr);
-  guint64 dropped = G_MAXUINT64;
-  ASSERT_TRUE(stats && gst_structure_get_uint64(stats, "frames-dropped", &dropped));
-  gst_structure_free(stats);
-  EXPECT_EQ(dropped, 0u);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(mux);
-  gst_object_unref(sink);
-  gst_object_unref(p);
+  EXPECT_EQ(ti::test::stat_uint(p.element("m"), "frames-dropped"), 0u);
 }

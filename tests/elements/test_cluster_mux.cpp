@@ -5,21 +5,23 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "cluster_frames.h"
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "core/rig.h"
 #include "gst/caps.h"
 
+using ti::test::Harness;
 using ti::test::image;
 using ti::test::kRoleSuffix;
 using ti::test::memory_bytes;
+using ti::test::Pipeline;
 using ti::test::pipeline_error;
 using ti::test::raw_buffer;
 using ti::test::raw_caps;
@@ -39,42 +41,35 @@ class MuxHarness {
  public:
   MuxHarness(const std::filesystem::path& rig, int cluster, int width, int height, bool live,
              const std::string& extra = "")
-      : width_(width), height_(height) {
-    const std::string desc =
-        "ticlustermux rig=" + rig.string() + " cluster=" + std::to_string(cluster) + " " + extra;
-    element_ = gst_parse_launch(desc.c_str(), nullptr);
+      : width_(width),
+        height_(height),
+        element_(gst_parse_launch(("ticlustermux rig=" + rig.string() +
+                                   " cluster=" + std::to_string(cluster) + " " + extra)
+                                      .c_str(),
+                                  nullptr)),
+        bus_(element_.get()) {
     EXPECT_TRUE(element_);
-    h_[0] = gst_harness_new_with_element(element_, "sink_ref", "src");
+    h_[0] = std::make_unique<Harness>(element_.get(), "sink_ref", "src");
     for (int r = 1; r < 4; ++r)
-      h_[r] = gst_harness_new_with_element(
-          element_, (std::string("sink_") + kRoleSuffix[r]).c_str(), nullptr);
+      h_[r] = std::make_unique<Harness>(element_.get(),
+                                        (std::string("sink_") + kRoleSuffix[r]).c_str(), nullptr);
     // One clock for the element: the first harness's test clock.
-    GstTestClock* clock = gst_harness_get_testclock(h_[0]);
-    gst_element_set_clock(element_, GST_CLOCK(clock));
+    GstTestClock* clock = gst_harness_get_testclock(in(0));
+    gst_element_set_clock(element_.get(), GST_CLOCK(clock));
     gst_object_unref(clock);
-    bus_ = gst_bus_new();
-    gst_element_set_bus(element_, bus_);
     for (int r = 0; r < 4; ++r) {
-      gst_harness_set_live(h_[r], live);
-      gst_harness_play(h_[r]);
-      gst_harness_set_src_caps_str(h_[r], raw_caps(r, width, height).c_str());
+      gst_harness_set_live(in(r), live);
+      h_[r]->play();
+      h_[r]->set_src_caps(raw_caps(r, width, height));
     }
   }
-  ~MuxHarness() {
-    for (GstHarness* h : h_)
-      gst_harness_teardown(h);
-    gst_element_set_bus(element_, nullptr);
-    gst_object_unref(bus_);
-    gst_object_unref(element_);
-  }
 
-  GstHarness* in(int role) { return h_[role]; }
-  GstElement* element() { return element_; }
+  GstHarness* in(int role) { return h_[role]->get(); }
+  GstElement* element() { return element_.get(); }
 
   // Pushes frame `n` of camera `role` at `pts`.
   GstFlowReturn push(int role, int n, GstClockTime pts) {
-    return gst_harness_push(
-        h_[role],
+    return h_[role]->push(
         raw_buffer(role, width_, height_, image(role, width_, height_, n), pts, frame_duration(n)));
   }
   void push_all(int n) {
@@ -82,42 +77,19 @@ class MuxHarness {
       ASSERT_EQ(push(r, n, frame_time(n)), GST_FLOW_OK);
   }
 
-  guint64 stat(const char* field) {
-    GstStructure* s = nullptr;
-    g_object_get(element_, "stats", &s, nullptr);
-    guint64 v = G_MAXUINT64;
-    EXPECT_TRUE(s && gst_structure_get_uint64(s, field, &v)) << field;
-    if (s)
-      gst_structure_free(s);
-    return v;
-  }
+  guint64 stat(const char* field) { return ti::test::stat_uint(element_.get(), field); }
   // Waits (up to 10 s) for a stats counter to reach `value`.
   bool wait_stat(const char* field, guint64 value) {
-    for (int i = 0; i < 1000; ++i) {
-      if (stat(field) == value)
-        return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return false;
+    return ti::test::wait_stat(element_.get(), field, value);
   }
+  // The texts of the warnings or of the errors the element posted.
   std::vector<std::string> messages(GstMessageType type) {
-    std::vector<std::string> v;
-    while (GstMessage* m = gst_bus_pop_filtered(bus_, type)) {
-      GError* e = nullptr;
-      if (type == GST_MESSAGE_WARNING)
-        gst_message_parse_warning(m, &e, nullptr);
-      else
-        gst_message_parse_error(m, &e, nullptr);
-      v.push_back(e->message);
-      g_error_free(e);
-      gst_message_unref(m);
-    }
-    return v;
+    return type == GST_MESSAGE_WARNING ? bus_.warnings() : bus_.errors();
   }
   // Whether an EOS event reaches the output within 10 s (other events are skipped).
   bool output_eos() {
     for (int i = 0; i < 20; ++i) {
-      GstEvent* e = gst_harness_pull_event(h_[0]);
+      GstEvent* e = gst_harness_pull_event(in(0));
       if (!e)
         return false;
       const bool eos = GST_EVENT_TYPE(e) == GST_EVENT_EOS;
@@ -130,9 +102,9 @@ class MuxHarness {
 
  private:
   int width_, height_;
-  GstElement* element_ = nullptr;
-  std::array<GstHarness*, 4> h_{};
-  GstBus* bus_ = nullptr;
+  ti::test::ObjectPtr<GstElement> element_;
+  ti::test::ElementBus bus_;
+  std::array<std::unique_ptr<Harness>, 4> h_;
 };
 
 class ClusterMux : public ::testing::Test {
@@ -392,29 +364,21 @@ TEST_F(ClusterMux, AnInputOfTheWrongSizeIsRefusedNamingThePadAndTheCalibration) 
 
 TEST_F(ClusterMux, UpstreamScalersAreOfferedTheRigsSize) {
   // No sizes in the pipeline: videoscale picks the calibrated size the mux prefers.
-  GstElement* p = gst_parse_launch(
-      ("ticlustermux name=m rig=" + rig_path_.string() +
-       " ! appsink name=out "
-       "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_ref "
-       "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_second "
-       "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_third "
-       "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=RGB ! m.sink_colour")
-          .c_str(),
-      nullptr);
+  Pipeline p("ticlustermux name=m rig=" + rig_path_.string() +
+             " ! appsink name=out "
+             "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_ref "
+             "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_second "
+             "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=GRAY8 ! m.sink_third "
+             "videotestsrc num-buffers=2 ! videoscale ! video/x-raw,format=RGB ! m.sink_colour");
   ASSERT_TRUE(p);
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "out");
-  gst_element_set_state(p, GST_STATE_PLAYING);
-  GstSample* s = nullptr;
-  g_signal_emit_by_name(sink, "pull-sample", &s);
+  p.play();
+  GstSample* s = p.pull_sample("out");
   ASSERT_TRUE(s);
   const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(gst_sample_get_caps(s));
   EXPECT_EQ(info.width, 321);
   EXPECT_EQ(info.height, 240);
   EXPECT_EQ(info.framerate, (ti::gst::Framerate{30, 1}));  // videotestsrc's default
   gst_sample_unref(s);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(sink);
-  gst_object_unref(p);
 }
 
 TEST_F(ClusterMux, AMissingOrBrokenRigFileOrAnUnknownClusterIsAnError) {

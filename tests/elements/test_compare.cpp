@@ -1,7 +1,5 @@
 // ticompare: frames matched by time, the figures posted per frame against lib/metrics, the
 // summary, unmatched frames, and bad input.
-#include <gst/app/gstappsink.h>
-#include <gst/app/gstappsrc.h>
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
@@ -12,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "common/gst_helpers.h"
+#include "common/element_harness.h"
 #include "gst/cloud_buffer.h"
 #include "gst/pose_meta.h"
 #include "metrics/cloud_quality.h"
@@ -33,16 +31,10 @@ ti::core::PointCloud box(float dx = 0) {
 }
 
 struct Outcome {
-  std::vector<GstStructure*> frames;  // ti-compare messages
-  GstStructure* summary = nullptr;
+  std::vector<ti::test::Structure> frames;  // ti-compare messages
+  ti::test::Structure summary;
   std::string error;
   int passed = 0;  // buffers out of the source pad
-  ~Outcome() {
-    for (GstStructure* s : frames)
-      gst_structure_free(s);
-    if (summary)
-      gst_structure_free(summary);
-  }
 };
 
 GstBuffer* stamped(GstBuffer* b, int frame) {
@@ -57,60 +49,37 @@ void run(const std::vector<std::pair<ti::core::PointCloud, int>>& ref,
          const std::vector<std::pair<GstBuffer*, int>>& test, Outcome& out,
          const std::string& props = "render-width=160 render-height=120",
          const ti::gst::PoseSample* pose = nullptr) {
-  GstElement* p = ti::test::launch(
+  ti::test::Pipeline p(
       "appsrc name=r format=time caps=application/x-ti-cloud,framerate=15/1 ! c.reference "
       "appsrc name=t format=time caps=application/x-ti-cloud,framerate=15/1 ! c.test "
       "ticompare name=c " +
       props + " ! appsink name=out sync=false emit-signals=false wait-on-eos=false");
   ASSERT_TRUE(p);
-  GstElement* r = ti::test::by_name(p, "r");
-  GstElement* t = ti::test::by_name(p, "t");
-  GstElement* sink = ti::test::by_name(p, "out");
-  gst_element_set_state(p, GST_STATE_PLAYING);
+  p.play();
   for (const auto& [cloud, frame] : ref) {
     GstBuffer* b = ti::gst::cloud_to_buffer(cloud);
     if (pose)
       ti::gst::add_pose_meta(b, *pose);
-    gst_app_src_push_buffer(GST_APP_SRC(r), stamped(b, frame));
+    p.push("r", stamped(b, frame));
   }
-  gst_app_src_end_of_stream(GST_APP_SRC(r));
+  p.end_of_stream("r");
   for (const auto& [buffer, frame] : test)
-    gst_app_src_push_buffer(GST_APP_SRC(t), stamped(buffer, frame));
-  gst_app_src_end_of_stream(GST_APP_SRC(t));
-  GstBus* bus = gst_element_get_bus(p);
-  for (;;) {
-    GstMessage* m = gst_bus_timed_pop_filtered(
-        bus, 60 * GST_SECOND,
-        GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_ELEMENT));
-    if (!m) {
-      ADD_FAILURE() << "no end of stream within 60 s";
-      break;
-    }
-    if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ERROR) {
-      out.error = ti::test::error_text(m);
-      break;
-    }
-    if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_EOS) {
-      gst_message_unref(m);
-      break;
-    }
-    const GstStructure* s = gst_message_get_structure(m);
-    if (gst_structure_has_name(s, "ti-compare"))
-      out.frames.push_back(gst_structure_copy(s));
-    else if (gst_structure_has_name(s, "ti-compare-summary"))
-      out.summary = gst_structure_copy(s);
-    gst_message_unref(m);
+    p.push("t", stamped(buffer, frame));
+  p.end_of_stream("t");
+  ti::test::Pipeline::Run run = p.run_until_eos(60 * GST_SECOND);
+  if (!run.eos && run.error.empty())
+    ADD_FAILURE() << "no end of stream within 60 s";
+  out.error = run.error;
+  for (ti::test::Structure& s : run.element_messages) {
+    if (gst_structure_has_name(s.get(), "ti-compare"))
+      out.frames.push_back(std::move(s));
+    else if (gst_structure_has_name(s.get(), "ti-compare-summary"))
+      out.summary = std::move(s);
   }
-  while (GstSample* s = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 0)) {
+  while (GstSample* s = p.pull_sample("out", 0)) {
     ++out.passed;
     gst_sample_unref(s);
   }
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(bus);
-  gst_object_unref(r);
-  gst_object_unref(t);
-  gst_object_unref(sink);
-  gst_object_unref(p);
 }
 
 double field(const GstStructure* s, const char* name) {
@@ -125,6 +94,14 @@ guint64 count(const GstStructure* s, const char* name) {
   return v;
 }
 
+double field(const ti::test::Structure& s, const char* name) {
+  return field(s.get(), name);
+}
+
+guint64 count(const ti::test::Structure& s, const char* name) {
+  return count(s.get(), name);
+}
+
 TEST(Compare, IdenticalStreamsAreInfinite) {
   Outcome r;
   run({{box(), 0}, {box(), 1}, {box(), 2}},
@@ -134,7 +111,8 @@ TEST(Compare, IdenticalStreamsAreInfinite) {
       r);
   ASSERT_EQ(r.error, "");
   ASSERT_EQ(r.frames.size(), 3u);
-  for (const GstStructure* s : r.frames) {
+  for (const ti::test::Structure& frame : r.frames) {
+    const GstStructure* s = frame.get();
     EXPECT_TRUE(std::isinf(field(s, "psnr-db")));
     EXPECT_TRUE(std::isinf(field(s, "d1-psnr-db")));
     EXPECT_EQ(field(s, "mean-distance-mm"), 0);
@@ -181,7 +159,7 @@ TEST(Compare, FramesWithoutAPartnerAreCountedAndTheTestStreamPassesOn) {
   ASSERT_EQ(r.frames.size(), 2u);
   EXPECT_EQ(count(r.frames[0], "timestamp"), 0u);
   EXPECT_EQ(count(r.frames[1], "timestamp"), gst_util_uint64_scale(GST_SECOND, 2, 15));
-  EXPECT_FALSE(gst_structure_has_field(r.frames[0], "psnr-db"));  // rendered=false
+  EXPECT_FALSE(gst_structure_has_field(r.frames[0].get(), "psnr-db"));  // rendered=false
   ASSERT_TRUE(r.summary);
   EXPECT_EQ(count(r.summary, "unmatched-reference"), 1u);
   EXPECT_EQ(count(r.summary, "unmatched-test"), 1u);
@@ -236,7 +214,8 @@ TEST(Compare, FidelityMeasuresBothCloudsAgainstTheTrueSurface) {
       "render-width=160 render-height=120 fidelity=true", &pose);
   ASSERT_EQ(r.error, "");
   ASSERT_EQ(r.frames.size(), 2u);
-  for (const GstStructure* s : r.frames) {
+  for (const ti::test::Structure& frame : r.frames) {
+    const GstStructure* s = frame.get();
     EXPECT_NEAR(field(s, "surface-mean-mm"), 10, 0.01);
     EXPECT_NEAR(field(s, "surface-p95-mm"), 10, 0.01);
     EXPECT_LT(field(s, "reference-surface-mean-mm"), 0.01);
@@ -258,7 +237,7 @@ TEST(Compare, FidelityWithoutATrueSurfaceLeavesItOut) {
       "render-width=160 render-height=120 fidelity=true");
   ASSERT_EQ(r.error, "");
   ASSERT_EQ(r.frames.size(), 1u);
-  EXPECT_FALSE(gst_structure_has_field(r.frames[0], "fidelity-psnr-db"));
+  EXPECT_FALSE(gst_structure_has_field(r.frames[0].get(), "fidelity-psnr-db"));
   EXPECT_TRUE(std::isinf(field(r.frames[0], "psnr-db")));
 }
 

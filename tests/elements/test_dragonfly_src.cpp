@@ -7,9 +7,11 @@
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "cluster_frames.h"
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "core/rig.h"
 #include "studio/studio_rig.h"
@@ -50,21 +52,19 @@ class DragonflySrc : public ::testing::Test {
  protected:
   void SetUp() override {
     ti::core::save_rig(rig_with_guids(), rig_path_);
-    src_ = gst_element_factory_make("tidragonflysrc", nullptr);
+    element_.reset(gst_element_factory_make("tidragonflysrc", nullptr));
+    src_ = element_.get();
     ASSERT_TRUE(src_);
-    bus_ = gst_bus_new();
-    gst_element_set_bus(src_, bus_);
+    bus_ = std::make_unique<ti::test::ElementBus>(src_);
   }
   void TearDown() override {
-    if (src_) {
+    if (src_)
       gst_element_set_state(src_, GST_STATE_NULL);
-      gst_element_set_bus(src_, nullptr);
-      gst_object_unref(src_);
-    }
-    if (bus_)
-      gst_object_unref(bus_);
+    bus_.reset();
+    element_.reset();
     std::filesystem::remove(rig_path_);
   }
+  std::string bus_error() { return bus_->error(); }
   GstElement* child(const std::string& name) {
     return gst_bin_get_by_name(GST_BIN(src_), name.c_str());
   }
@@ -80,16 +80,16 @@ class DragonflySrc : public ::testing::Test {
     return text;
   }
   std::filesystem::path rig_path_ = temp_path("dragonfly-rig.yaml");
-  GstElement* src_ = nullptr;
-  GstBus* bus_ = nullptr;
+  ti::test::ObjectPtr<GstElement> element_;
+  GstElement* src_ = nullptr;  // element_'s
+  std::unique_ptr<ti::test::ElementBus> bus_;
 };
 
 }  // namespace
 
 TEST_F(DragonflySrc, TheBinIsBuiltFromTheRigWithoutTouchingHardware) {
   g_object_set(src_, "rig", rig_path_.c_str(), "cluster", 2, nullptr);
-  ASSERT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_SUCCESS)
-      << ti::test::bus_error(bus_);
+  ASSERT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_SUCCESS) << bus_error();
   for (int r = 0; r < 4; ++r) {
     GstElement* cam = child(std::string("src_") + kRoles[r]);
     ASSERT_TRUE(cam) << kRoles[r];
@@ -154,7 +154,7 @@ TEST_F(DragonflySrc, WithoutTheCamerasPausedFailsNamingTheGuidsClusterAndRoles) 
   g_object_set(src_, "rig", rig_path_.c_str(), "cluster", 2, nullptr);
   ASSERT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_SUCCESS);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_PAUSED), GST_STATE_CHANGE_FAILURE);
-  const std::string e = ti::test::bus_error(bus_);
+  const std::string e = bus_error();
   EXPECT_EQ(e.rfind("cluster 2: IIDC cameras " + guid_of(2, 0) + " (reference), " + guid_of(2, 1) +
                         " (second), " + guid_of(2, 2) + " (third), " + guid_of(2, 3) +
                         " (colour) not found on the IEEE 1394 bus (",
@@ -182,11 +182,10 @@ TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   ti::core::save_rig(ti::studio::make_studio_rig(), studio);
   g_object_set(src_, "rig", studio.c_str(), "cluster", 4, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_EQ(ti::test::bus_error(bus_),
-            studio.string() +
-                ": cluster 4: no IEEE 1394 GUID for the reference, second, "
-                "third and colour cameras in the rig file (a real cluster "
-                "needs the GUID of every camera)");
+  EXPECT_EQ(bus_error(), studio.string() +
+                             ": cluster 4: no IEEE 1394 GUID for the reference, second, "
+                             "third and colour cameras in the rig file (a real cluster "
+                             "needs the GUID of every camera)");
 
   ti::core::Rig rig = rig_with_guids();
   rig.clusters[1].guids[3] = "";
@@ -194,17 +193,17 @@ TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   ti::core::save_rig(rig, studio);
   g_object_set(src_, "cluster", 1, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(ti::test::bus_error(bus_).find("cluster 1: no IEEE 1394 GUID for the colour camera"),
+  EXPECT_NE(bus_error().find("cluster 1: no IEEE 1394 GUID for the colour camera"),
             std::string::npos);
   g_object_set(src_, "cluster", 3, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(ti::test::bus_error(bus_).find("cluster 3: trigger mode 9 is not an IIDC trigger mode"),
+  EXPECT_NE(bus_error().find("cluster 3: trigger mode 9 is not an IIDC trigger mode"),
             std::string::npos);
   g_object_set(src_, "cluster", 12, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(ti::test::bus_error(bus_).find("cluster 12 is not in the rig"), std::string::npos);
+  EXPECT_NE(bus_error().find("cluster 12 is not in the rig"), std::string::npos);
   g_object_set(src_, "rig", "/nonexistent/lab.yaml", nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
-  EXPECT_NE(ti::test::bus_error(bus_).find("/nonexistent/lab.yaml"), std::string::npos);
+  EXPECT_NE(bus_error().find("/nonexistent/lab.yaml"), std::string::npos);
   std::filesystem::remove(studio);
 }

@@ -4,13 +4,13 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cstring>
+#include <memory>
 #include <set>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "core/rig.h"
 #include "gst/caps.h"
@@ -19,6 +19,12 @@
 #include "studio/studio_rig.h"
 
 namespace {
+
+using ti::test::ElementBus;
+using ti::test::Harness;
+using ti::test::ObjectPtr;
+using ti::test::Pipeline;
+using ti::test::stat_uint;
 
 constexpr int kWidth = 32, kHeight = 24;
 
@@ -66,53 +72,41 @@ GstBuffer* rgbd_buffer(int cluster, GstClockTime pts, int valid = kWidth * kHeig
 // A tifuse with a harness per input; input 0's harness also receives the output.
 class FuseHarness {
  public:
-  FuseHarness(int inputs, bool live, const std::string& extra = "voxel-size=0 crop-box=\"\"") {
-    const std::string desc = "tifuse " + extra;
-    element_ = gst_parse_launch(desc.c_str(), nullptr);
+  FuseHarness(int inputs, bool live, const std::string& extra = "voxel-size=0 crop-box=\"\"")
+      : element_(gst_parse_launch(("tifuse " + extra).c_str(), nullptr)), bus_(element_.get()) {
     EXPECT_TRUE(element_);
-    bus_ = gst_bus_new();
-    gst_element_set_bus(element_, bus_);
     for (int i = 0; i < inputs; ++i)
       add_input(i, live);
-  }
-  ~FuseHarness() {
-    for (GstHarness* h : h_)
-      if (h)
-        gst_harness_teardown(h);
-    gst_element_set_bus(element_, nullptr);
-    gst_object_unref(bus_);
-    gst_object_unref(element_);
   }
 
   // A new input (request pad) for `cluster`, playing.
   void add_input(int cluster, bool live) {
-    GstHarness* h = gst_harness_new_with_element(element_, "sink_%u", h_.empty() ? "src" : nullptr);
+    auto h = std::make_unique<Harness>(element_.get(), "sink_%u", h_.empty() ? "src" : nullptr);
     if (h_.empty()) {
-      GstTestClock* clock = gst_harness_get_testclock(h);
-      gst_element_set_clock(element_, GST_CLOCK(clock));
+      GstTestClock* clock = gst_harness_get_testclock(h->get());
+      gst_element_set_clock(element_.get(), GST_CLOCK(clock));
       gst_object_unref(clock);
     }
-    gst_harness_set_live(h, live);
-    gst_harness_play(h);
-    gst_harness_set_src_caps_str(h, rgbd_caps(cluster).c_str());
-    h_.push_back(h);
+    gst_harness_set_live(h->get(), live);
+    h->play();
+    h->set_src_caps(rgbd_caps(cluster));
+    h_.push_back(std::move(h));
     clusters_.push_back(cluster);
   }
   // Releases input i's pad (i > 0: input 0's harness receives the output). Tearing a harness
   // down releases the request pad it made.
   void release_input(std::size_t i) {
     ASSERT_GT(i, 0u);
-    const guint pads = GST_ELEMENT(element_)->numsinkpads;
-    gst_harness_teardown(h_[i]);
-    h_[i] = nullptr;
-    EXPECT_EQ(GST_ELEMENT(element_)->numsinkpads, pads - 1);
+    const guint pads = element_->numsinkpads;
+    h_[i].reset();
+    EXPECT_EQ(element_->numsinkpads, pads - 1);
   }
 
-  GstHarness* out() { return h_[0]; }
-  GstHarness* in(std::size_t i) { return h_[i]; }
-  GstElement* element() { return element_; }
+  GstHarness* out() { return h_[0]->get(); }
+  GstHarness* in(std::size_t i) { return h_[i]->get(); }
+  GstElement* element() { return element_.get(); }
   GstFlowReturn push(std::size_t i, int n, GstClockTime offset = 0) {
-    return gst_harness_push(h_[i], rgbd_buffer(clusters_[i], frame_time(n) + offset));
+    return h_[i]->push(rgbd_buffer(clusters_[i], frame_time(n) + offset));
   }
   void push_all(int n) {
     for (std::size_t i = 0; i < h_.size(); ++i) {
@@ -121,45 +115,19 @@ class FuseHarness {
       }
     }
   }
-  guint64 stat(const std::string& field) {
-    GstStructure* s = nullptr;
-    g_object_get(element_, "stats", &s, nullptr);
-    guint64 v = G_MAXUINT64;
-    EXPECT_TRUE(s && gst_structure_get_uint64(s, field.c_str(), &v)) << field;
-    if (s)
-      gst_structure_free(s);
-    return v;
-  }
+  guint64 stat(const std::string& field) { return stat_uint(element_.get(), field.c_str()); }
   bool wait_stat(const std::string& field, guint64 value) {
-    for (int i = 0; i < 1000; ++i) {
-      if (stat(field) == value)
-        return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return false;
+    return ti::test::wait_stat(element_.get(), field.c_str(), value);
   }
-  std::vector<std::string> warnings() {
-    std::vector<std::string> v;
-    while (GstMessage* m = gst_bus_pop_filtered(bus_, GST_MESSAGE_WARNING)) {
-      GError* e = nullptr;
-      gst_message_parse_warning(m, &e, nullptr);
-      v.push_back(e->message);
-      g_error_free(e);
-      gst_message_unref(m);
-    }
-    return v;
-  }
+  std::vector<std::string> warnings() { return bus_.warnings(); }
   // The first error (waits up to 10 s: the aggregator's thread posts it).
-  std::string error() {
-    GstMessage* m = gst_bus_timed_pop_filtered(bus_, 10 * GST_SECOND, GST_MESSAGE_ERROR);
-    return m ? ti::test::error_text(m) : std::string();
-  }
+  std::string error() { return bus_.error(10 * GST_SECOND); }
 
  private:
-  GstElement* element_ = nullptr;
-  std::vector<GstHarness*> h_;
+  ObjectPtr<GstElement> element_;
+  ElementBus bus_;
+  std::vector<std::unique_ptr<Harness>> h_;
   std::vector<int> clusters_;
-  GstBus* bus_ = nullptr;
 };
 
 // Clusters present in a fused cloud, and its point count.
@@ -174,16 +142,6 @@ std::multiset<int> clusters_of(GstBuffer* cloud, std::size_t* points = nullptr) 
   if (points)
     *points = c.size();
   return ids;
-}
-
-// Expects no error on the pipeline's bus, then stops it and drops both references.
-void stop_without_error(GstElement* pipeline, GstElement* sink) {
-  GstBus* bus = gst_element_get_bus(pipeline);
-  EXPECT_EQ(ti::test::bus_error(bus), "");
-  gst_object_unref(bus);
-  gst_element_set_state(pipeline, GST_STATE_NULL);
-  gst_object_unref(sink);
-  gst_object_unref(pipeline);
 }
 
 }  // namespace
@@ -424,22 +382,21 @@ TEST(Fuse, ABadCropBoxFailsTheStartNamingTheProblem) {
 // A flushing seek: the clouds after it carry the new positions and reach the sink (the output
 // segment starts at the seek position).
 TEST(Fuse, AFlushingSeekGoesOnFromTheNewPosition) {
-  GstElement* p = ti::test::launch(
+  Pipeline p(
       "tifuse name=f ! appsink name=out sync=false "
       "tistudiosrc cluster=0 output=rgbd num-buffers=60 ! queue ! f.sink_0 "
       "tistudiosrc cluster=6 output=rgbd num-buffers=60 ! queue ! f.sink_1");
   ASSERT_TRUE(p);
-  GstElement* sink = ti::test::by_name(p, "out");
-  gst_element_set_state(p, GST_STATE_PAUSED);
-  ASSERT_EQ(gst_element_get_state(p, nullptr, nullptr, 30 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
-  ASSERT_TRUE(gst_element_seek_simple(p, GST_FORMAT_TIME,
+  p.set_state(GST_STATE_PAUSED);
+  ASSERT_EQ(gst_element_get_state(p.get(), nullptr, nullptr, 30 * GST_SECOND),
+            GST_STATE_CHANGE_SUCCESS);
+  ASSERT_TRUE(gst_element_seek_simple(p.get(), GST_FORMAT_TIME,
                                       GstSeekFlags(GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_ACCURATE),
                                       2 * GST_SECOND));
-  gst_element_set_state(p, GST_STATE_PLAYING);
+  p.play();
   int n = 0;
   for (; n < 5; ++n) {
-    GstSample* sample = nullptr;
-    g_signal_emit_by_name(sink, "pull-sample", &sample);
+    GstSample* sample = p.pull_sample("out");
     ASSERT_TRUE(sample) << "sample " << n;
     GstBuffer* b = gst_sample_get_buffer(sample);
     const GstSegment* seg = gst_sample_get_segment(sample);
@@ -451,7 +408,7 @@ TEST(Fuse, AFlushingSeekGoesOnFromTheNewPosition) {
     EXPECT_EQ(clusters_of(b), (std::multiset<int>{0, 6}));
     gst_sample_unref(sample);
   }
-  stop_without_error(p, sink);
+  EXPECT_EQ(p.error(), "");
 }
 
 // Twelve studio sources of ground truth through tifuse's defaults: about 75,000 points from all
@@ -463,14 +420,12 @@ TEST(Fuse, TwelveStudioClustersOfGroundTruth) {
             " output=rgbd num-buffers=2 ! queue ! "
             "f.sink_" +
             std::to_string(i);
-  GstElement* p = ti::test::launch(desc);
+  Pipeline p(desc);
   ASSERT_TRUE(p);
-  GstElement* sink = ti::test::by_name(p, "out");
-  gst_element_set_state(p, GST_STATE_PLAYING);
+  p.play();
   int frames = 0;
   for (;;) {
-    GstSample* sample = nullptr;
-    g_signal_emit_by_name(sink, "pull-sample", &sample);
+    GstSample* sample = p.pull_sample("out");
     if (!sample)
       break;
     const ti::core::PointCloud c = ti::gst::cloud_from_buffer(gst_sample_get_buffer(sample));
@@ -488,5 +443,5 @@ TEST(Fuse, TwelveStudioClustersOfGroundTruth) {
     gst_sample_unref(sample);
   }
   EXPECT_EQ(frames, 2);
-  stop_without_error(p, sink);
+  EXPECT_EQ(p.error(), "");
 }

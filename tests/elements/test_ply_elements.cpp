@@ -9,6 +9,8 @@
 #include <random>
 #include <string>
 
+#include "common/element_harness.h"
+#include "common/gst_helpers.h"
 #include "common/random_cloud.h"
 #include "core/ply.h"
 #include "gst/cloud_buffer.h"
@@ -17,18 +19,14 @@ using ti::core::PointCloud;
 
 namespace {
 
+using ti::test::buffer_bytes;
+using ti::test::Harness;
 using ti::test::random_cloud;
 
 GstBuffer* bytes_buffer(const std::vector<std::uint8_t>& bytes, std::size_t from = 0,
                         std::size_t n = SIZE_MAX) {
   n = std::min(n, bytes.size() - from);
   return gst_buffer_new_memdup(bytes.data() + from, n);
-}
-
-std::vector<std::uint8_t> buffer_bytes(GstBuffer* b) {
-  std::vector<std::uint8_t> v(gst_buffer_get_size(b));
-  gst_buffer_extract(b, 0, v.data(), v.size());
-  return v;
 }
 
 // True when `caps` equals the caps described by `text`.
@@ -38,41 +36,6 @@ bool caps_is(GstCaps* caps, const char* text) {
   gst_caps_unref(want);
   return same;
 }
-
-// The text of the first error message on `bus`, or "" when there is none.
-std::string error_text(GstBus* bus) {
-  GstMessage* msg = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
-  if (!msg)
-    return "";
-  GError* err = nullptr;
-  gst_message_parse_error(msg, &err, nullptr);
-  std::string text = err->message;
-  g_error_free(err);
-  gst_message_unref(msg);
-  return text;
-}
-
-class Harness {
- public:
-  // `element` is an element name or, with spaces, a launch line such as
-  // "tiplydec frame-per-buffer=false" (properties read at start must be set this way).
-  explicit Harness(const char* element)
-      : h_(std::strchr(element, ' ') ? gst_harness_new_parse(element) : gst_harness_new(element)),
-        bus_(gst_bus_new()) {
-    gst_element_set_bus(h_->element, bus_);
-  }
-  ~Harness() {
-    gst_harness_teardown(h_);
-    gst_object_unref(bus_);
-  }
-  GstHarness* operator->() { return h_; }
-  GstHarness* get() { return h_; }
-  GstBus* bus() { return bus_; }
-
- private:
-  GstHarness* h_;
-  GstBus* bus_;
-};
 
 }  // namespace
 
@@ -125,7 +88,7 @@ TEST(TiPlyEnc, InvalidCloudBufferIsAStreamError) {
   gst_buffer_set_size(in, 100);
   EXPECT_EQ(gst_harness_push(h.get(), in), GST_FLOW_ERROR);
   EXPECT_EQ(
-      error_text(h.bus()),
+      h.error(),
       "Invalid point cloud buffer: cloud buffer of 100 bytes disagrees with its header (10 points "
       "with cluster index need 192 bytes)");
 }
@@ -178,7 +141,7 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
     Harness h("tiplydec");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
     EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(good, 0, good.size() - 7)), GST_FLOW_ERROR);
-    const std::string err = error_text(h.bus());
+    const std::string err = h.error();
     EXPECT_EQ(
         err.rfind("Cannot decode PLY file 0: truncated: the header declares 'element vertex 50'",
                   0),
@@ -194,7 +157,7 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
     EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())),
               GST_FLOW_ERROR);
     EXPECT_EQ(
-        error_text(h.bus()),
+        h.error(),
         "Cannot decode PLY file 0: 160 bytes follow the data the header declares (a wrong count?)");
   }
   {
@@ -203,8 +166,7 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
     const std::string junk = "this is not a point cloud";
     EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(junk.data(), junk.size())),
               GST_FLOW_ERROR);
-    EXPECT_EQ(error_text(h.bus()),
-              "Cannot decode PLY file 0: not a PLY file (it does not start with 'ply')");
+    EXPECT_EQ(h.error(), "Cannot decode PLY file 0: not a PLY file (it does not start with 'ply')");
   }
 }
 
@@ -222,7 +184,7 @@ TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
   // more data, here for the end of the stream.
   ASSERT_GE(gst_harness_buffers_in_queue(h.get()), 1u);
   EXPECT_TRUE(gst_harness_push_event(h.get(), gst_event_new_eos()));
-  EXPECT_EQ(error_text(h.bus()), "");
+  EXPECT_EQ(h.error(), "");
   ASSERT_EQ(gst_harness_buffers_in_queue(h.get()), 2u);
   GstBuffer* out = gst_harness_pull(h.get());
   EXPECT_EQ(ti::gst::cloud_from_buffer(out), a);
@@ -239,21 +201,20 @@ TEST(TiPlyDec, ByteStreamEndingMidFileIsAnError) {
   ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes, 0, bytes.size() / 2)), GST_FLOW_OK);
   EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
   EXPECT_FALSE(gst_harness_push_event(h.get(), gst_event_new_eos()));
-  const std::string err = error_text(h.bus());
+  const std::string err = h.error();
   EXPECT_EQ(err.rfind("Cannot decode PLY file 0: truncated", 0), 0u) << err;
 }
 
 TEST(TiPlyEncDec, ChainRoundTripsEveryFormat) {
   for (const char* format : {"ascii", "binary-little-endian", "binary-big-endian"}) {
     const std::string desc = std::string("tiplyenc format=") + format + " ! tiplydec";
-    GstHarness* h = gst_harness_new_parse(desc.c_str());
-    gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=30/1");
+    Harness h(desc);
+    h.set_src_caps("application/x-ti-cloud, framerate=30/1");
     const PointCloud cloud = random_cloud(1000, 9);
-    ASSERT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK);
-    GstBuffer* out = gst_harness_pull(h);
+    ASSERT_EQ(h.push(ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK);
+    GstBuffer* out = h.pull();
     EXPECT_EQ(ti::gst::cloud_from_buffer(out), cloud) << format;
     gst_buffer_unref(out);
-    gst_harness_teardown(h);
   }
 }
 
@@ -361,7 +322,7 @@ TEST(TiPlyDec, MaxFileSizeBoundsWhatIsBuffered) {
   text.replace(text.find("vertex 10"), 9, "vertex 100000");
   EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())),
             GST_FLOW_ERROR);
-  const std::string err = error_text(h.bus());
+  const std::string err = h.error();
   EXPECT_NE(err.find("bytes, more than max-file-size (10000)"), std::string::npos) << err;
 }
 
@@ -379,6 +340,6 @@ TEST(TiPlyDec, TruncationInFramePerBufferModeSaysHowToReadAStream) {
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   const auto ply = ti::core::write_ply(random_cloud(1000, 18), {});
   EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 4096)), GST_FLOW_ERROR);
-  const std::string err = error_text(h.bus());
+  const std::string err = h.error();
   EXPECT_NE(err.find("set frame-per-buffer=false"), std::string::npos) << err;
 }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "gst/cloud_buffer.h"
 #include "gst/skeleton_meta.h"
@@ -34,20 +35,18 @@ struct Frame {
 // Pushes `cloud` through a tirender harness with `props` and output caps `caps`.
 Frame render(const std::string& props, const std::string& caps, const ti::core::PointCloud& cloud,
              GstBuffer* with_meta = nullptr) {
-  GstHarness* h = gst_harness_new_parse(("tirender " + props).c_str());
-  gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=(fraction)15/1");
-  gst_harness_set_sink_caps_str(h, caps.c_str());
+  ti::test::Harness h("tirender " + props);
+  h.set_src_caps("application/x-ti-cloud, framerate=(fraction)15/1");
+  gst_harness_set_sink_caps_str(h.get(), caps.c_str());
   GstBuffer* in = with_meta ? with_meta : ti::gst::cloud_to_buffer(cloud);
   GST_BUFFER_PTS(in) = 0;
-  EXPECT_EQ(gst_harness_push(h, in), GST_FLOW_OK);
+  EXPECT_EQ(h.push(in), GST_FLOW_OK);
   Frame f;
-  GstBuffer* out = gst_harness_pull(h);
+  GstBuffer* out = h.pull();
   EXPECT_NE(out, nullptr);
-  if (!out) {
-    gst_harness_teardown(h);
+  if (!out)
     return f;
-  }
-  GstCaps* c = gst_pad_get_current_caps(h->sinkpad);
+  GstCaps* c = h.output_caps();
   GstVideoInfo info;
   EXPECT_TRUE(gst_video_info_from_caps(&info, c));
   gst_caps_unref(c);
@@ -58,7 +57,6 @@ Frame render(const std::string& props, const std::string& caps, const ti::core::
   f.bytes = ti::test::buffer_bytes(out);
   EXPECT_EQ(f.bytes.size(), GST_VIDEO_INFO_SIZE(&info));
   gst_buffer_unref(out);
-  gst_harness_teardown(h);
   return f;
 }
 
@@ -178,12 +176,11 @@ TEST(Render, AnEmptyCloudIsTheBackground) {
 }
 
 TEST(Render, ABadCloudBufferIsAnError) {
-  GstHarness* h = gst_harness_new("tirender");
-  gst_harness_set_src_caps_str(h, "application/x-ti-cloud");
+  ti::test::Harness h("tirender");
+  h.set_src_caps("application/x-ti-cloud");
   GstBuffer* b = gst_buffer_new_allocate(nullptr, 7, nullptr);
   gst_buffer_memset(b, 0, 0xff, 7);
-  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
-  gst_harness_teardown(h);
+  EXPECT_EQ(h.push(b), GST_FLOW_ERROR);
 }
 
 TEST(Render, TiledNeedsRoomForSixViews) {
@@ -194,26 +191,17 @@ TEST(Render, TiledNeedsRoomForSixViews) {
 }
 
 TEST(Render, ABadTargetIsRefused) {
-  GstElement* e = gst_element_factory_make("tirender", nullptr);
+  const ti::test::ObjectPtr<GstElement> e(gst_element_factory_make("tirender", nullptr));
   ASSERT_TRUE(e);
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(e, bus);
-  g_object_set(e, "target", "1,2", nullptr);
+  ti::test::ElementBus bus(e.get());
+  g_object_set(e.get(), "target", "1,2", nullptr);
   gchar* target = nullptr;
-  g_object_get(e, "target", &target, nullptr);
+  g_object_get(e.get(), "target", &target, nullptr);
   EXPECT_STREQ(target, "0,0.9,0");  // kept the default
   g_free(target);
-  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING);
-  ASSERT_TRUE(m);
-  GError* err = nullptr;
-  gst_message_parse_warning(m, &err, nullptr);
-  EXPECT_NE(std::string(err->message).find("three comma-separated numbers"), std::string::npos)
-      << err->message;
-  g_error_free(err);
-  gst_message_unref(m);
-  gst_element_set_bus(e, nullptr);
-  gst_object_unref(bus);
-  gst_object_unref(e);
+  const std::vector<std::string> warnings = bus.warnings();
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_NE(warnings[0].find("three comma-separated numbers"), std::string::npos) << warnings[0];
 }
 
 }  // namespace

@@ -1,6 +1,5 @@
 // tirgbdenc and tirgbddec: bit-exact round trips of the studio with caps, timestamps and metas,
 // the encoder's output and properties, RTP in between, and corrupt input to the decoder.
-#include <gst/app/gstappsink.h>
 #include <gst/check/gstharness.h>
 #include <gst/gst.h>
 #include <gtest/gtest.h>
@@ -12,6 +11,7 @@
 #include <vector>
 
 #include "codec/rgbd_rlez.h"
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
@@ -21,10 +21,11 @@
 namespace {
 
 using ti::test::buffer_bytes;
-using ti::test::bus_error;
-using ti::test::by_name;
-using ti::test::launch;
+using ti::test::Harness;
 using ti::test::memory_bytes;
+using ti::test::Pipeline;
+using ti::test::stat_double;
+using ti::test::stat_uint;
 
 GstMemory* memory_of(const void* data, gsize size) {
   void* copy = g_memdup2(data, size);
@@ -65,41 +66,20 @@ bool same(const ti::core::RgbdFrame& a, const ti::core::RgbdFrame& b) {
          cv::norm(a.colour, b.colour, cv::NORM_INF) == 0;
 }
 
-guint64 stats_uint(GstElement* e, const char* field) {
-  GstStructure* s = nullptr;
-  g_object_get(e, "stats", &s, nullptr);
-  guint64 v = 0;
-  EXPECT_TRUE(gst_structure_get_uint64(s, field, &v)) << field;
-  gst_structure_free(s);
-  return v;
-}
-
-double stats_double(GstElement* e, const char* field) {
-  GstStructure* s = nullptr;
-  g_object_get(e, "stats", &s, nullptr);
-  double v = 0;
-  EXPECT_TRUE(gst_structure_get_double(s, field, &v)) << field;
-  gst_structure_free(s);
-  return v;
-}
-
 // The studio's ground truth split by a tee: straight to `ref`, and through `middle` to `out`.
 // Every frame must come back bit for bit, with the caps, timestamps, flags and the pose meta.
 void expect_round_trip(const std::string& middle, int frames, double min_ratio) {
-  GstElement* p =
-      launch("tistudiosrc output=rgbd cluster=4 num-buffers=" + std::to_string(frames) +
+  Pipeline p("tistudiosrc output=rgbd cluster=4 num-buffers=" + std::to_string(frames) +
              " ! tee name=t t. ! queue ! appsink name=ref sync=false t. ! queue ! tirgbdenc "
              "name=enc ! " +
              middle + " ! tirgbddec name=dec ! appsink name=out sync=false");
   ASSERT_TRUE(p);
-  GstElement* ref = by_name(p, "ref");
-  GstElement* out = by_name(p, "out");
-  GstElement* enc = by_name(p, "enc");
-  GstElement* dec = by_name(p, "dec");
-  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+  GstElement* enc = p.element("enc");
+  GstElement* dec = p.element("dec");
+  ASSERT_NE(p.play(), GST_STATE_CHANGE_FAILURE);
   for (int i = 0; i < frames; ++i) {
-    GstSample* a = gst_app_sink_pull_sample(GST_APP_SINK(ref));
-    GstSample* b = gst_app_sink_pull_sample(GST_APP_SINK(out));
+    GstSample* a = p.pull_sample("ref");
+    GstSample* b = p.pull_sample("out");
     ASSERT_TRUE(a && b) << "frame " << i;
     EXPECT_TRUE(gst_caps_is_equal(gst_sample_get_caps(a), gst_sample_get_caps(b))) << "frame " << i;
     GstBuffer* ba = gst_sample_get_buffer(a);
@@ -119,14 +99,11 @@ void expect_round_trip(const std::string& middle, int frames, double min_ratio) 
     gst_sample_unref(a);
     gst_sample_unref(b);
   }
-  EXPECT_EQ(stats_uint(enc, "frames"), guint64(frames));
-  EXPECT_EQ(stats_uint(enc, "bytes-in"), guint64(frames) * 5 * 320 * 240);
-  EXPECT_GT(stats_double(enc, "ratio"), min_ratio);
-  EXPECT_EQ(stats_uint(dec, "frames"), guint64(frames));
-  EXPECT_EQ(stats_uint(dec, "bytes-in"), stats_uint(enc, "bytes-out"));
-  gst_element_set_state(p, GST_STATE_NULL);
-  for (GstElement* e : {ref, out, enc, dec, p})
-    gst_object_unref(e);
+  EXPECT_EQ(stat_uint(enc, "frames"), guint64(frames));
+  EXPECT_EQ(stat_uint(enc, "bytes-in"), guint64(frames) * 5 * 320 * 240);
+  EXPECT_GT(stat_double(enc, "ratio"), min_ratio);
+  EXPECT_EQ(stat_uint(dec, "frames"), guint64(frames));
+  EXPECT_EQ(stat_uint(dec, "bytes-in"), stat_uint(enc, "bytes-out"));
 }
 
 }  // namespace
@@ -146,17 +123,17 @@ TEST(TiRgbdCodec, StudioRoundTripThroughRtp) {
 
 TEST(TiRgbdCodec, EncoderOutputCapsPayloadAndProperties) {
   constexpr int kW = 64, kH = 48;
-  GstHarness* h = gst_harness_new("tirgbdenc");
+  Harness h("tirgbdenc");
   const ti::gst::ClusterStreamInfo info = studio_info(kW, kH, 2);
-  gst_harness_set_src_caps(h, ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, info));
+  h.set_src_caps(ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, info));
   const ti::core::RgbdFrame f = blob_frame(kW, kH, 1);
   GstBuffer* in = rgbd_buffer(f, 5 * GST_SECOND);
   GST_BUFFER_FLAG_SET(in, GST_BUFFER_FLAG_DELTA_UNIT);
-  ASSERT_EQ(gst_harness_push(h, in), GST_FLOW_OK);
-  GstBuffer* out = gst_harness_pull(h);
+  ASSERT_EQ(h.push(in), GST_FLOW_OK);
+  GstBuffer* out = h.pull();
   ASSERT_TRUE(out);
   // The same fields under the other name.
-  g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+  g_autoptr(GstCaps) caps = h.output_caps();
   EXPECT_STREQ(gst_structure_get_name(gst_caps_get_structure(caps, 0)),
                ti::gst::kRgbdRlezMediaType);
   const ti::gst::ClusterStreamInfo got = ti::gst::parse_cluster_caps(caps);
@@ -176,38 +153,31 @@ TEST(TiRgbdCodec, EncoderOutputCapsPayloadAndProperties) {
   gst_buffer_unref(out);
 
   // Stored (level 0) is larger; lz77 at level 9 set while streaming still decodes.
-  g_object_set(h->element, "compression-level", 0, nullptr);
-  ASSERT_EQ(gst_harness_push(h, rgbd_buffer(f, 6 * GST_SECOND)), GST_FLOW_OK);
-  out = gst_harness_pull(h);
+  g_object_set(h.element(), "compression-level", 0, nullptr);
+  ASSERT_EQ(h.push(rgbd_buffer(f, 6 * GST_SECOND)), GST_FLOW_OK);
+  out = h.pull();
   const std::vector<std::uint8_t> stored = buffer_bytes(out);
   EXPECT_GT(stored.size(), 3 * payload.size() / 2);
   EXPECT_TRUE(same(ti::codec::decode_rgbd_rlez(stored, kW, kH), f));
   gst_buffer_unref(out);
-  g_object_set(h->element, "compression-level", 9, "strategy", 1 /* lz77 */, nullptr);
-  ASSERT_EQ(gst_harness_push(h, rgbd_buffer(f, 7 * GST_SECOND)), GST_FLOW_OK);
-  out = gst_harness_pull(h);
+  g_object_set(h.element(), "compression-level", 9, "strategy", 1 /* lz77 */, nullptr);
+  ASSERT_EQ(h.push(rgbd_buffer(f, 7 * GST_SECOND)), GST_FLOW_OK);
+  out = h.pull();
   EXPECT_TRUE(same(ti::codec::decode_rgbd_rlez(buffer_bytes(out), kW, kH), f));
   gst_buffer_unref(out);
-  EXPECT_EQ(stats_uint(h->element, "frames"), 3u);
-  gst_harness_teardown(h);
+  EXPECT_EQ(h.stat("frames"), 3u);
 }
 
 TEST(TiRgbdCodec, EncoderRefusesMalformedBuffers) {
-  GstHarness* h = gst_harness_new("tirgbdenc");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps(
-      h, ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, studio_info(32, 24, 0)));
+  Harness h("tirgbdenc");
+  h.set_src_caps(ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, studio_info(32, 24, 0)));
   GstBuffer* b = gst_buffer_new();
   const std::vector<std::uint8_t> depth(2 * 32 * 24);
   gst_buffer_append_memory(b, memory_of(depth.data(), depth.size()));
-  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
-  const std::string text = bus_error(bus);
+  EXPECT_EQ(h.push(b), GST_FLOW_ERROR);
+  const std::string text = h.error();
   EXPECT_NE(text.find("has 2 memories"), std::string::npos) << text;
   EXPECT_NE(text.find("this one has 1"), std::string::npos) << text;
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 // Corrupt, truncated and wrongly sized payloads are stream errors that say what is wrong.
@@ -225,20 +195,17 @@ TEST(TiRgbdCodec, CorruptInputToTheDecoderIsAnErrorNamingTheProblem) {
       {other_size, "holds a 8x6 frame, the stream is 32x24"},
   };
   for (const auto& [bytes, expected] : cases) {
-    GstHarness* h = gst_harness_new("tirgbddec");
-    GstBus* bus = gst_bus_new();
-    gst_element_set_bus(h->element, bus);
-    gst_harness_set_src_caps(
-        h, ti::gst::make_cluster_caps(ti::gst::kRgbdRlezMediaType, studio_info(kW, kH, 0)));
+    Harness h("tirgbddec");
+    h.set_src_caps(ti::gst::make_cluster_caps(ti::gst::kRgbdRlezMediaType, studio_info(kW, kH, 0)));
     // A good frame first: the error names the frame that is broken.
     GstBuffer* ok = gst_buffer_new();
     gst_buffer_append_memory(ok, memory_of(good.data(), good.size()));
-    ASSERT_EQ(gst_harness_push(h, ok), GST_FLOW_OK);
-    gst_buffer_unref(gst_harness_pull(h));
+    ASSERT_EQ(h.push(ok), GST_FLOW_OK);
+    gst_buffer_unref(h.pull());
     GstBuffer* bad = gst_buffer_new();
     gst_buffer_append_memory(bad, memory_of(bytes.data(), bytes.size()));
-    EXPECT_EQ(gst_harness_push(h, bad), GST_FLOW_ERROR) << expected;
-    GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+    EXPECT_EQ(h.push(bad), GST_FLOW_ERROR) << expected;
+    GstMessage* m = gst_bus_pop_filtered(h.bus().bus(), GST_MESSAGE_ERROR);
     ASSERT_TRUE(m) << expected;
     GError* e = nullptr;
     gst_message_parse_error(m, &e, nullptr);
@@ -248,9 +215,6 @@ TEST(TiRgbdCodec, CorruptInputToTheDecoderIsAnErrorNamingTheProblem) {
     EXPECT_NE(text.find(expected), std::string::npos) << text;
     g_error_free(e);
     gst_message_unref(m);
-    gst_element_set_bus(h->element, nullptr);
-    gst_object_unref(bus);
-    gst_harness_teardown(h);
   }
 }
 
@@ -258,32 +222,24 @@ TEST(TiRgbdCodec, CorruptInputToTheDecoderIsAnErrorNamingTheProblem) {
 // lying stream must not make the decoder allocate gigabytes).
 TEST(TiRgbdCodec, TheDecoderRefusesCapsBeyondMaxPixels) {
   for (const guint64 limit : {guint64(32 * 24 - 1), guint64(0), guint64(32 * 24)}) {
-    GstHarness* h = gst_harness_new("tirgbddec");
-    g_object_set(h->element, "max-pixels", limit, nullptr);
-    GstBus* bus = gst_bus_new();
-    gst_element_set_bus(h->element, bus);
-    gst_harness_set_src_caps(
-        h, ti::gst::make_cluster_caps(ti::gst::kRgbdRlezMediaType, studio_info(32, 24, 0)));
+    Harness h("tirgbddec");
+    g_object_set(h.element(), "max-pixels", limit, nullptr);
+    h.set_src_caps(ti::gst::make_cluster_caps(ti::gst::kRgbdRlezMediaType, studio_info(32, 24, 0)));
     const std::vector<std::uint8_t> good = ti::codec::encode_rgbd_rlez(blob_frame(32, 24, 3));
     GstBuffer* b = gst_buffer_new();
     gst_buffer_append_memory(b, memory_of(good.data(), good.size()));
-    const GstFlowReturn ret = gst_harness_push(h, b);
-    GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+    const GstFlowReturn ret = h.push(b);
+    const std::vector<std::string> errors = h.bus().errors();
     if (limit == 32 * 24 - 1) {
       EXPECT_NE(ret, GST_FLOW_OK);
-      ASSERT_TRUE(m);
-      const std::string text = ti::test::error_text(m);
+      ASSERT_FALSE(errors.empty());
+      const std::string& text = errors[0];
       EXPECT_NE(text.find("32x24 is 768 pixels, more than max-pixels (767)"), std::string::npos)
           << text;
     } else {  // 0 = no limit; or exactly the limit
       EXPECT_EQ(ret, GST_FLOW_OK) << limit;
-      EXPECT_FALSE(m) << limit;
-      if (m)
-        gst_message_unref(m);
-      gst_buffer_unref(gst_harness_pull(h));
+      EXPECT_TRUE(errors.empty()) << limit;
+      gst_buffer_unref(h.pull());
     }
-    gst_element_set_bus(h->element, nullptr);
-    gst_object_unref(bus);
-    gst_harness_teardown(h);
   }
 }

@@ -17,6 +17,7 @@
 #include "codec/skel_bitstream.h"
 #include "common/body_frame.h"
 #include "common/cylinder_body.h"
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "gst/cloud_buffer.h"
 #include "gst/skeleton_meta.h"
@@ -28,20 +29,18 @@ namespace {
 using Bytes = std::vector<std::uint8_t>;
 
 using ti::test::body_frame;
+using ti::test::Harness;
 
 // `n` frames from tiskelenc (a key frame every `interval`), as buffers.
 std::vector<GstBuffer*> encoded(int n, int interval) {
   const ti::test::CylinderBody body;
-  GstHarness* h = gst_harness_new("tiskelenc");
-  gst_util_set_object_arg(G_OBJECT(h->element), "key-frame-interval",
-                          std::to_string(interval).c_str());
-  gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=(fraction)15/1");
+  Harness h("tiskelenc", "key-frame-interval=" + std::to_string(interval));
+  h.set_src_caps("application/x-ti-cloud, framerate=(fraction)15/1");
   std::vector<GstBuffer*> out;
   for (int k = 0; k < n; ++k) {
-    EXPECT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
-    out.push_back(gst_harness_pull(h));
+    EXPECT_EQ(h.push(body_frame(body, k)), GST_FLOW_OK);
+    out.push_back(h.pull());
   }
-  gst_harness_teardown(h);
   return out;
 }
 
@@ -64,41 +63,37 @@ std::vector<Packet> pull_packets(GstHarness* h) {
   return out;
 }
 
-GstHarness* depayloader() {
-  GstHarness* h = gst_harness_new("rtptiskeldepay");
-  gst_harness_set_src_caps_str(h,
-                               "application/x-rtp, media=(string)application, "
-                               "clock-rate=(int)90000, encoding-name=(string)X-TI-SKEL, "
-                               "payload=(int)96");
-  return h;
-}
+struct Depayloader : Harness {
+  Depayloader() : Harness("rtptiskeldepay") {
+    set_src_caps(
+        "application/x-rtp, media=(string)application, clock-rate=(int)90000, "
+        "encoding-name=(string)X-TI-SKEL, payload=(int)96");
+  }
+};
 
 TEST(RtpSkel, FramesRoundTripAtEveryMtuWithTheConfigBeforeKeyFrames) {
   std::vector<GstBuffer*> frames = encoded(12, 5);
   for (const int mtu : {200, 576, 1400, 9000}) {
-    GstHarness* pay = gst_harness_new("rtptiskelpay");
-    gst_util_set_object_arg(G_OBJECT(pay->element), "mtu", std::to_string(mtu).c_str());
-    gst_util_set_object_arg(G_OBJECT(pay->element), "config-interval", "0");
     // The harness's test clock stands still: paced frames would wait for it.
-    gst_util_set_object_arg(G_OBJECT(pay->element), "pacing", "0");
-    gst_harness_set_src_caps_str(pay, "application/x-ti-skel, framerate=(fraction)15/1");
-    GstHarness* depay = depayloader();
+    Harness pay("rtptiskelpay", "mtu=" + std::to_string(mtu) + " config-interval=0 pacing=0");
+    pay.set_src_caps("application/x-ti-skel, framerate=(fraction)15/1");
+    Depayloader depay;
     std::vector<Bytes> got;
     std::vector<bool> header;
     for (GstBuffer* f : frames) {
-      ASSERT_EQ(gst_harness_push(pay, gst_buffer_ref(f)), GST_FLOW_OK);
-      const std::vector<Packet> packets = pull_packets(pay);
+      ASSERT_EQ(pay.push(gst_buffer_ref(f)), GST_FLOW_OK);
+      const std::vector<Packet> packets = pull_packets(pay.get());
       ASSERT_FALSE(packets.empty());
       std::size_t markers = 0;
       for (const Packet& p : packets) {
         EXPECT_LE(p.size, std::size_t(mtu));
         EXPECT_EQ(p.timestamp, packets[0].timestamp);
         markers += p.marker;
-        ASSERT_EQ(gst_harness_push(depay, p.buffer), GST_FLOW_OK);
+        ASSERT_EQ(depay.push(p.buffer), GST_FLOW_OK);
       }
       EXPECT_EQ(markers, 1u);
       EXPECT_TRUE(packets.back().marker);
-      while (GstBuffer* b = gst_harness_try_pull(depay)) {
+      while (GstBuffer* b = depay.try_pull()) {
         got.push_back(ti::test::buffer_bytes(b));
         header.push_back(GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_HEADER));
         EXPECT_EQ(GST_BUFFER_PTS(b), GST_BUFFER_PTS(f));
@@ -120,12 +115,10 @@ TEST(RtpSkel, FramesRoundTripAtEveryMtuWithTheConfigBeforeKeyFrames) {
       ++g;
     }
     // The caps carry the config for SDP.
-    GstCaps* caps = gst_pad_get_current_caps(pay->sinkpad);
+    GstCaps* caps = pay.output_caps();
     ASSERT_NE(caps, nullptr);
     EXPECT_NE(gst_structure_get_string(gst_caps_get_structure(caps, 0), "config"), nullptr);
     gst_caps_unref(caps);
-    gst_harness_teardown(pay);
-    gst_harness_teardown(depay);
   }
   for (GstBuffer* f : frames)
     gst_buffer_unref(f);
@@ -137,14 +130,12 @@ TEST(RtpSkel, FramesRoundTripAtEveryMtuWithTheConfigBeforeKeyFrames) {
 TEST(RtpSkel, DiscontWithoutASequenceGapKeepsTheFrame) {
   std::vector<GstBuffer*> frames = encoded(1, 1);
   for (const bool skip_one : {false, true}) {
-    GstHarness* pay = gst_harness_new("rtptiskelpay");
-    gst_util_set_object_arg(G_OBJECT(pay->element), "mtu", "200");
-    gst_util_set_object_arg(G_OBJECT(pay->element), "pacing", "0");
-    gst_harness_set_src_caps_str(pay, "application/x-ti-skel, framerate=(fraction)15/1");
-    ASSERT_EQ(gst_harness_push(pay, gst_buffer_ref(frames[0])), GST_FLOW_OK);
-    std::vector<Packet> packets = pull_packets(pay);
+    Harness pay("rtptiskelpay", "mtu=200 pacing=0");
+    pay.set_src_caps("application/x-ti-skel, framerate=(fraction)15/1");
+    ASSERT_EQ(pay.push(gst_buffer_ref(frames[0])), GST_FLOW_OK);
+    std::vector<Packet> packets = pull_packets(pay.get());
     ASSERT_GT(packets.size(), 6u);
-    GstHarness* depay = depayloader();
+    Depayloader depay;
     for (std::size_t i = 0; i < packets.size(); ++i) {
       GstBuffer* b = packets[i].buffer;
       if (i == packets.size() / 2) {
@@ -155,10 +146,10 @@ TEST(RtpSkel, DiscontWithoutASequenceGapKeepsTheFrame) {
         b = gst_buffer_make_writable(b);
         GST_BUFFER_FLAG_SET(b, GST_BUFFER_FLAG_DISCONT);
       }
-      ASSERT_EQ(gst_harness_push(depay, b), GST_FLOW_OK);
+      ASSERT_EQ(depay.push(b), GST_FLOW_OK);
     }
     std::vector<Bytes> got;
-    while (GstBuffer* b = gst_harness_try_pull(depay)) {
+    while (GstBuffer* b = depay.try_pull()) {
       if (!GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_HEADER))
         got.push_back(ti::test::buffer_bytes(b));
       gst_buffer_unref(b);
@@ -169,8 +160,6 @@ TEST(RtpSkel, DiscontWithoutASequenceGapKeepsTheFrame) {
       ASSERT_EQ(got.size(), 1u);
       EXPECT_EQ(got[0], ti::test::buffer_bytes(frames[0]));
     }
-    gst_harness_teardown(pay);
-    gst_harness_teardown(depay);
   }
   gst_buffer_unref(frames[0]);
 }
@@ -201,41 +190,29 @@ GstPadProbeReturn drop_packets(GstPad*, GstPadProbeInfo* info, gpointer data) {
 std::vector<bool> run_with_loss(int mtu, guint64& encoder_keys, guint64& requests,
                                 guint64& dropped) {
   const ti::test::CylinderBody body;
-  GstHarness* h = gst_harness_new_parse(
-      ("tiskelenc name=enc key-frame-interval=1000 ! rtptiskelpay mtu=" + std::to_string(mtu) +
-       " config-interval=0 pacing=0 ! rtptiskeldepay name=depay ! tiskeldec name=dec")
-          .c_str());
-  gst_harness_set_src_caps_str(h, "application/x-ti-cloud, framerate=(fraction)15/1");
-  GstElement* depay = gst_bin_get_by_name(GST_BIN(h->element), "depay");
-  GstElement* enc = gst_bin_get_by_name(GST_BIN(h->element), "enc");
-  GstPad* sink = gst_element_get_static_pad(depay, "sink");
-  Loss loss;
+  Loss loss;  // before the harness: its probe reads it until the harness is torn down
   loss.lose = {0};
+  Harness h("tiskelenc name=enc key-frame-interval=1000 ! rtptiskelpay mtu=" + std::to_string(mtu) +
+            " config-interval=0 pacing=0 ! rtptiskeldepay name=depay ! tiskeldec name=dec");
+  h.set_src_caps("application/x-ti-cloud, framerate=(fraction)15/1");
+  const ti::test::ObjectPtr<GstElement> depay(gst_bin_get_by_name(GST_BIN(h.element()), "depay"));
+  const ti::test::ObjectPtr<GstElement> enc(gst_bin_get_by_name(GST_BIN(h.element()), "enc"));
+  const ti::test::ObjectPtr<GstPad> sink(gst_element_get_static_pad(depay.get(), "sink"));
   std::vector<bool> decoded;
   for (int k = 0; k < 12; ++k) {
     if (k == 4)
-      gst_pad_add_probe(sink,
+      gst_pad_add_probe(sink.get(),
                         GstPadProbeType(GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_BUFFER_LIST),
                         drop_packets, &loss, nullptr);
-    EXPECT_EQ(gst_harness_push(h, body_frame(body, k)), GST_FLOW_OK);
-    GstBuffer* out = gst_harness_try_pull(h);
+    EXPECT_EQ(h.push(body_frame(body, k)), GST_FLOW_OK);
+    GstBuffer* out = h.try_pull();
     decoded.push_back(out != nullptr);
     if (out)
       gst_buffer_unref(out);
   }
-  GstStructure* es = nullptr;
-  g_object_get(enc, "stats", &es, nullptr);
-  EXPECT_TRUE(gst_structure_get_uint64(es, "key-frames", &encoder_keys));
-  gst_structure_free(es);
-  GstStructure* ds = nullptr;
-  g_object_get(depay, "stats", &ds, nullptr);
-  EXPECT_TRUE(gst_structure_get_uint64(ds, "key-requests", &requests));
-  EXPECT_TRUE(gst_structure_get_uint64(ds, "dropped", &dropped));
-  gst_structure_free(ds);
-  gst_object_unref(sink);
-  gst_object_unref(enc);
-  gst_object_unref(depay);
-  gst_harness_teardown(h);
+  encoder_keys = ti::test::stat_uint(enc.get(), "key-frames");
+  requests = ti::test::stat_uint(depay.get(), "key-requests");
+  dropped = ti::test::stat_uint(depay.get(), "dropped");
   return decoded;
 }
 
@@ -260,9 +237,7 @@ TEST(RtpSkel, ALostPacketBringsAKeyFrameFromTheEncoder) {
 }
 
 TEST(RtpSkel, AMalformedPacketIsDroppedWithAWarning) {
-  GstHarness* depay = depayloader();
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(depay->element, bus);
+  Depayloader depay;
   // An RTP packet whose payload header says version 3.
   GstBuffer* b = gst_rtp_buffer_new_allocate(20, 0, 0);
   GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
@@ -272,19 +247,12 @@ TEST(RtpSkel, AMalformedPacketIsDroppedWithAWarning) {
   std::fill_n(p, 20, 0);
   p[0] = 0xc8;
   gst_rtp_buffer_unmap(&rtp);
-  EXPECT_EQ(gst_harness_push(depay, b), GST_FLOW_OK);
-  EXPECT_EQ(gst_harness_try_pull(depay), nullptr);
-  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING);
-  ASSERT_NE(m, nullptr);
-  GError* e = nullptr;
-  gst_message_parse_warning(m, &e, nullptr);
-  const std::string text = e->message;
-  g_error_free(e);
-  gst_message_unref(m);
+  EXPECT_EQ(depay.push(b), GST_FLOW_OK);
+  EXPECT_EQ(depay.try_pull(), nullptr);
+  const std::vector<std::string> warnings = depay.warnings();
+  ASSERT_FALSE(warnings.empty());
+  const std::string& text = warnings[0];
   EXPECT_NE(text.find("version"), std::string::npos) << text;
-  gst_element_set_bus(depay->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(depay);
 }
 
 GstClockTime pts(int k) {
@@ -314,11 +282,12 @@ std::vector<std::size_t> packet_sizes(GstBuffer* frame) {
   return out;
 }
 
-GstHarness* paced_payloader() {
-  GstHarness* h = gst_harness_new("rtptiskelpay");
-  gst_harness_set_src_caps_str(h, "application/x-ti-skel, framerate=(fraction)15/1");
-  return h;
-}
+// rtptiskelpay at its default pacing.
+struct PacedPayloader : Harness {
+  PacedPayloader() : Harness("rtptiskelpay") {
+    set_src_caps("application/x-ti-skel, framerate=(fraction)15/1");
+  }
+};
 
 // Releases the waits for groups 1, 2, ... on the test clock, checking that each is for `start` +
 // the group's offset and that the groups before it, and only they, are out.
@@ -356,26 +325,17 @@ std::vector<Packet> push_paced(GstHarness* h, GstBuffer* frame, GstClockTime sta
   return pull_packets(h);
 }
 
-guint64 stat(GstHarness* h, const char* field) {
-  GstStructure* s = nullptr;
-  g_object_get(h->element, "stats", &s, nullptr);
-  guint64 v = 0;
-  EXPECT_TRUE(gst_structure_get_uint64(s, field, &v)) << field;
-  gst_structure_free(s);
-  return v;
-}
-
 TEST(RtpSkelPacing, AFrameIsSpreadOverHalfItsIntervalAndALateOneOverWhatIsLeft) {
-  GstHarness* h = paced_payloader();
-  GstTestClock* clock = gst_harness_get_testclock(h);
-  const GstClockTime base = gst_element_get_base_time(h->element), frame = GST_SECOND / 15;
+  PacedPayloader h;
+  GstTestClock* clock = gst_harness_get_testclock(h.get());
+  const GstClockTime base = gst_element_get_base_time(h.element()), frame = GST_SECOND / 15;
   ASSERT_EQ(base, 0u);
   // 100 kB at PTS 0, the clock at 0: due now, 6 groups over 33.3 ms (at least 16 kB each).
   GstBuffer* f0 = delta_frame(100'000, 0);
   const std::vector<std::size_t> sizes = packet_sizes(f0);
   const std::vector<ti::rtp::PacketGroup> whole = ti::rtp::plan_pacing(sizes, frame / 2);
   ASSERT_EQ(whole.size(), 6u);
-  std::vector<Packet> packets = push_paced(h, f0, 0, whole);
+  std::vector<Packet> packets = push_paced(h.get(), f0, 0, whole);
   ASSERT_EQ(packets.size(), sizes.size());
   for (std::size_t i = 0; i < packets.size(); ++i) {
     EXPECT_EQ(packets[i].size, sizes[i]);
@@ -389,57 +349,52 @@ TEST(RtpSkelPacing, AFrameIsSpreadOverHalfItsIntervalAndALateOneOverWhatIsLeft) 
   const std::vector<ti::rtp::PacketGroup> rest =
       ti::rtp::plan_pacing(sizes, frame / 2 - 10 * GST_MSECOND);
   ASSERT_GT(rest.size(), 1u);
-  packets = push_paced(h, delta_frame(100'000, 1), late, rest);
+  packets = push_paced(h.get(), delta_frame(100'000, 1), late, rest);
   EXPECT_EQ(packets.size(), sizes.size());
   for (const Packet& p : packets)
     gst_buffer_unref(p.buffer);
   // Frame 2 after its window: at once. Frame 3, 5 ms early, waits for its time.
   gst_test_clock_set_time(clock, pts(2) + 40 * GST_MSECOND);
-  packets = push_paced(h, delta_frame(100'000, 2), 0, {{0, sizes.size(), 0}});
+  packets = push_paced(h.get(), delta_frame(100'000, 2), 0, {{0, sizes.size(), 0}});
   EXPECT_EQ(packets.size(), sizes.size());
   for (const Packet& p : packets)
     gst_buffer_unref(p.buffer);
   gst_test_clock_set_time(clock, pts(3) - 5 * GST_MSECOND);
   std::vector<ti::rtp::PacketGroup> early = whole;
   early.insert(early.begin(), {0, 0, 0});  // the wait for the first group
-  packets = push_paced(h, delta_frame(100'000, 3), pts(3), early);
+  packets = push_paced(h.get(), delta_frame(100'000, 3), pts(3), early);
   EXPECT_EQ(packets.size(), sizes.size());
   for (const Packet& p : packets)
     gst_buffer_unref(p.buffer);
   // A small frame (one group) goes at once, unpaced.
   gst_test_clock_set_time(clock, pts(4));
-  packets = push_paced(h, delta_frame(10'000, 4), 0, {{0, 8, 0}});
+  packets = push_paced(h.get(), delta_frame(10'000, 4), 0, {{0, 8, 0}});
   EXPECT_EQ(packets.size(), 8u);
   for (const Packet& p : packets)
     gst_buffer_unref(p.buffer);
-  EXPECT_EQ(stat(h, "frames"), 5u);
-  EXPECT_EQ(stat(h, "paced-frames"), 3u);
-  EXPECT_EQ(stat(h, "late-frames"), 1u);
-  GstStructure* s = nullptr;
-  g_object_get(h->element, "stats", &s, nullptr);
-  double wait_ms = 0;
-  EXPECT_TRUE(gst_structure_get_double(s, "wait-ms", &wait_ms));
-  gst_structure_free(s);
+  EXPECT_EQ(h.stat("frames"), 5u);
+  EXPECT_EQ(h.stat("paced-frames"), 3u);
+  EXPECT_EQ(h.stat("late-frames"), 1u);
+  const double wait_ms = ti::test::stat_double(h.element(), "wait-ms");
   // The waits of frames 0 and 1 up to their last groups, and frame 3's 5 ms and its groups.
   const double expected = double(whole.back().offset_ns + rest.back().offset_ns + 5 * GST_MSECOND +
                                  whole.back().offset_ns) /
                           double(GST_MSECOND);
   EXPECT_NEAR(wait_ms, expected, 1e-6);
   gst_object_unref(clock);
-  gst_harness_teardown(h);
 }
 
 // A wait that ends 3 ms late (a busy machine): that group goes, and the rest is spread over what
 // is left of the window instead of following at once.
 TEST(RtpSkelPacing, AWaitThatEndsLateSpreadsTheRestOverWhatIsLeft) {
-  GstHarness* h = paced_payloader();
-  GstTestClock* clock = gst_harness_get_testclock(h);
+  PacedPayloader h;
+  GstTestClock* clock = gst_harness_get_testclock(h.get());
   GstBuffer* f = delta_frame(100'000, 0);
   const std::vector<std::size_t> sizes = packet_sizes(f);
   const GstClockTime window = GST_SECOND / 30;
   const std::vector<ti::rtp::PacketGroup> whole = ti::rtp::plan_pacing(sizes, window);
   GstFlowReturn ret = GST_FLOW_ERROR;
-  std::thread pusher([&] { ret = gst_harness_push(h, f); });
+  std::thread pusher([&] { ret = h.push(f); });
   GstClockID id = nullptr;
   gst_test_clock_wait_for_next_pending_id(clock, &id);
   EXPECT_EQ(gst_clock_id_get_time(id), whole[1].offset_ns);
@@ -453,60 +408,57 @@ TEST(RtpSkelPacing, AWaitThatEndsLateSpreadsTheRestOverWhatIsLeft) {
       ti::rtp::plan_rest(sizes, whole[1].first, now, window);
   ASSERT_GT(rest.size(), 1u);
   ASSERT_LT(rest[1].offset_ns, window - now);
-  release_groups(h, now, rest);
+  release_groups(h.get(), now, rest);
   pusher.join();
   EXPECT_EQ(ret, GST_FLOW_OK);
-  EXPECT_EQ(gst_harness_buffers_in_queue(h), sizes.size());
+  EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), sizes.size());
   gst_object_unref(clock);
-  gst_harness_teardown(h);
 }
 
 // How a wait in progress ends: a flush drops the rest of the frame, a pause sends it at once, a
 // stop returns; none of them hangs.
 TEST(RtpSkelPacing, AWaitEndsOnAFlushAPauseAndAStop) {
   for (const char* how : {"flush", "pause", "stop"}) {
-    GstHarness* h = paced_payloader();
-    GstTestClock* clock = gst_harness_get_testclock(h);
+    PacedPayloader h;
+    GstTestClock* clock = gst_harness_get_testclock(h.get());
     GstBuffer* f = delta_frame(100'000, 0);
     const std::vector<ti::rtp::PacketGroup> groups =
         ti::rtp::plan_pacing(packet_sizes(f), GST_SECOND / 30);
     const std::size_t n = packet_sizes(f).size();
     GstFlowReturn ret = GST_FLOW_ERROR;
-    std::thread pusher([&] { ret = gst_harness_push(h, f); });
+    std::thread pusher([&] { ret = h.push(f); });
     gst_test_clock_wait_for_next_pending_id(clock, nullptr);  // group 1's
     const std::string what = how;
     if (what == "flush") {
-      EXPECT_TRUE(gst_harness_push_event(h, gst_event_new_flush_start()));
+      EXPECT_TRUE(h.push_event(gst_event_new_flush_start()));
     } else {
       EXPECT_EQ(
-          gst_element_set_state(h->element, what == "pause" ? GST_STATE_PAUSED : GST_STATE_READY),
+          gst_element_set_state(h.element(), what == "pause" ? GST_STATE_PAUSED : GST_STATE_READY),
           GST_STATE_CHANGE_SUCCESS);
     }
     pusher.join();
     if (what == "flush") {
       EXPECT_EQ(ret, GST_FLOW_FLUSHING);
-      EXPECT_EQ(gst_harness_buffers_in_queue(h), groups[1].first) << "the first group only";
+      EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), groups[1].first) << "the first group only";
     } else if (what == "pause") {
       EXPECT_EQ(ret, GST_FLOW_OK);
-      EXPECT_EQ(gst_harness_buffers_in_queue(h), n) << "the rest at once";
+      EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), n) << "the rest at once";
     } else {
       EXPECT_TRUE(ret == GST_FLOW_FLUSHING || ret == GST_FLOW_OK) << gst_flow_get_name(ret);
     }
     gst_object_unref(clock);
-    gst_harness_teardown(h);
   }
 }
 
 // Outside PLAYING nothing waits: a sink prerolls the first group and the rest follows at once
 // when still not PLAYING.
 TEST(RtpSkelPacing, NotPlayingSendsAtOnce) {
-  GstHarness* h = paced_payloader();
-  ASSERT_EQ(gst_element_set_state(h->element, GST_STATE_PAUSED), GST_STATE_CHANGE_SUCCESS);
+  PacedPayloader h;
+  ASSERT_EQ(gst_element_set_state(h.element(), GST_STATE_PAUSED), GST_STATE_CHANGE_SUCCESS);
   GstBuffer* f = delta_frame(100'000, 0);
   const std::size_t n = packet_sizes(f).size();
-  EXPECT_EQ(gst_harness_push(h, f), GST_FLOW_OK);
-  EXPECT_EQ(gst_harness_buffers_in_queue(h), n);
-  gst_harness_teardown(h);
+  EXPECT_EQ(h.push(f), GST_FLOW_OK);
+  EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), n);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "common/shared_data.h"
 #include "common/tracking_sources.h"
@@ -42,15 +43,12 @@ struct TrackRun {
 // Runs `desc` to the end: per buffer, the fitted joints against the studio's true ones.
 TrackRun run(const std::string& desc) {
   TrackRun r;
-  GstElement* p = ti::test::launch(desc);
+  ti::test::Pipeline p(desc);
   if (!p)
     return r;
-  GstElement* sink = ti::test::by_name(p, "out");
-  GstBus* bus = gst_element_get_bus(p);
-  gst_element_set_state(p, GST_STATE_PLAYING);
+  p.play();
   for (;;) {
-    GstSample* sample = nullptr;
-    g_signal_emit_by_name(sink, "pull-sample", &sample);
+    GstSample* sample = p.pull_sample("out");
     if (!sample)
       break;
     GstBuffer* b = gst_sample_get_buffer(sample);
@@ -76,25 +74,18 @@ TrackRun run(const std::string& desc) {
     ++r.frames;
     gst_sample_unref(sample);
   }
-  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT)) {
-    const GstStructure* s = gst_message_get_structure(m);
-    if (gst_structure_has_name(s, "ti-skeleton")) {
-      ++r.messages;
-      const GValue* joints = gst_structure_get_value(s, "joint-positions");
-      const GValue* names = gst_structure_get_value(s, "link-names");
-      EXPECT_TRUE(joints && names);
-      if (joints && names) {
-        EXPECT_EQ(gst_value_array_get_size(joints), 3 * gst_value_array_get_size(names));
-      }
-      EXPECT_TRUE(gst_structure_has_field(s, "state"));
+  for (const ti::test::Structure& m : p.bus().element_messages("ti-skeleton")) {
+    const GstStructure* s = m.get();
+    ++r.messages;
+    const GValue* joints = gst_structure_get_value(s, "joint-positions");
+    const GValue* names = gst_structure_get_value(s, "link-names");
+    EXPECT_TRUE(joints && names);
+    if (joints && names) {
+      EXPECT_EQ(gst_value_array_get_size(joints), 3 * gst_value_array_get_size(names));
     }
-    gst_message_unref(m);
+    EXPECT_TRUE(gst_structure_has_field(s, "state"));
   }
-  r.error = ti::test::bus_error(bus);
-  gst_object_unref(bus);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(sink);
-  gst_object_unref(p);
+  r.error = p.error();
   return r;
 }
 
@@ -117,21 +108,16 @@ TEST(SkelTrack, TracksFusedStudioCloudsFromThePoseMeta) {
 // Writes `skeleton` and the studio's first pose (t = 0, the tai-chi form's) to files.
 void write_files(const ti::core::Skeleton& skeleton, const std::filesystem::path& skel_path,
                  const std::filesystem::path& pose_path) {
-  GstElement* probe = ti::test::launch("tistudiosrc output=rgbd num-buffers=1 ! appsink name=out");
+  ti::test::Pipeline probe("tistudiosrc output=rgbd num-buffers=1 ! appsink name=out");
   ASSERT_TRUE(probe);
-  GstElement* sink = ti::test::by_name(probe, "out");
-  gst_element_set_state(probe, GST_STATE_PLAYING);
-  GstSample* sample = nullptr;
-  g_signal_emit_by_name(sink, "pull-sample", &sample);
+  probe.play();
+  GstSample* sample = probe.pull_sample("out");
   ASSERT_TRUE(sample);
   const ti::gst::PoseSample* truth = ti::gst::get_pose_meta(gst_sample_get_buffer(sample));
   ASSERT_TRUE(truth);
   std::ofstream(skel_path) << ti::skeleton::write_skeleton_json(skeleton);
   std::ofstream(pose_path) << ti::skeleton::write_pose_json(skeleton, truth->pose);
   gst_sample_unref(sample);
-  gst_element_set_state(probe, GST_STATE_NULL);
-  gst_object_unref(sink);
-  gst_object_unref(probe);
 }
 
 // From a skeleton file and a pose file instead (a real capture has no pose meta).
@@ -221,22 +207,18 @@ TEST(SkelTrack, APoseFileWithoutASkeletonFileIsRefused) {
 // Clouds without a pose meta and no files: dropped, with a message a second saying why, until
 // the performer stands in a calibration pose; then the cloud passes with the measured skeleton.
 TEST(SkelTrack, WithoutSkeletonWaitsForTheCalibrationPose) {
-  GstHarness* h = gst_harness_new("tiskeltrack");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "application/x-ti-cloud");
+  ti::test::Harness h("tiskeltrack");
+  h.set_src_caps("application/x-ti-cloud");
   ti::core::PointCloud cloud;
   cloud.push_back({0, 1, 0}, {1, 2, 3});
-  EXPECT_EQ(gst_harness_push(h, ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK);
-  EXPECT_EQ(gst_harness_try_pull(h), nullptr);
-  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT);
-  ASSERT_TRUE(m);
-  const GstStructure* st = gst_message_get_structure(m);
-  ASSERT_TRUE(gst_structure_has_name(st, "ti-skeltrack-waiting"));
-  EXPECT_NE(std::string(gst_structure_get_string(st, "reason")).find("nobody in view"),
+  EXPECT_EQ(h.push(ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK);
+  EXPECT_EQ(h.try_pull(), nullptr);
+  const ti::test::Structure st = h.bus().element_message();
+  ASSERT_TRUE(st);
+  ASSERT_TRUE(gst_structure_has_name(st.get(), "ti-skeltrack-waiting"));
+  EXPECT_NE(std::string(gst_structure_get_string(st.get(), "reason")).find("nobody in view"),
             std::string::npos);
-  gst_message_unref(m);
-  EXPECT_EQ(gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR), nullptr);
+  EXPECT_TRUE(h.bus().errors().empty());
 
   ti::studio::StudioSettings settings;
   settings.start_pose = ti::studio::CalibrationPose::kA;
@@ -244,67 +226,58 @@ TEST(SkelTrack, WithoutSkeletonWaitsForTheCalibrationPose) {
   GstBuffer* in = ti::gst::cloud_to_buffer(
       ti::studio::sample_surface(performer->body(), performer->pose(0.5), 40000, 2));
   GST_BUFFER_PTS(in) = GST_SECOND;
-  ASSERT_EQ(gst_harness_push(h, in), GST_FLOW_OK);
-  GstBuffer* out = gst_harness_pull(h);
+  ASSERT_EQ(h.push(in), GST_FLOW_OK);
+  GstBuffer* out = h.pull();
   ASSERT_NE(out, nullptr);
   const ti::gst::SkeletonFit* fit = ti::gst::get_skeleton_meta(out);
   ASSERT_NE(fit, nullptr);
   EXPECT_EQ(fit->skeleton->size(), 17);
   EXPECT_EQ(fit->state, "tracking");
   gst_buffer_unref(out);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 // A buffer that is not a cloud is an error, not a crash.
 TEST(SkelTrack, ABadCloudBufferIsAnError) {
-  GstHarness* h = gst_harness_new("tiskeltrack");
-  gst_harness_set_src_caps_str(h, "application/x-ti-cloud");
+  ti::test::Harness h("tiskeltrack");
+  h.set_src_caps("application/x-ti-cloud");
   GstBuffer* b = gst_buffer_new_allocate(nullptr, 7, nullptr);
   gst_buffer_memset(b, 0, 0xff, 7);
-  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
-  gst_harness_teardown(h);
+  EXPECT_EQ(h.push(b), GST_FLOW_ERROR);
 }
 
 // Caps whose `views` are not calibrations are refused with a message naming the field, for the
 // tracker and for the encoder that tracks by itself.
 TEST(SkelTrack, MalformedViewsInTheCapsAreAnError) {
   for (const char* element : {"tiskeltrack", "tiskelenc"}) {
-    GstHarness* h = gst_harness_new(element);
-    GstBus* bus = gst_bus_new();
-    gst_element_set_bus(h->element, bus);
-    gst_harness_set_src_caps_str(h, "application/x-ti-cloud, views=(string)<\"K=1,2\">");
+    ti::test::Harness h(element);
+    h.set_src_caps("application/x-ti-cloud, views=(string)<\"K=1,2\">");
     ti::core::PointCloud cloud;
     cloud.push_back({0, 1, 0}, {1, 2, 3});
-    EXPECT_NE(gst_harness_push(h, ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK) << element;
-    GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
-    ASSERT_TRUE(m) << element;
-    const std::string text = ti::test::error_text(m);
+    EXPECT_NE(h.push(ti::gst::cloud_to_buffer(cloud)), GST_FLOW_OK) << element;
+    const std::vector<std::string> errors = h.bus().errors();
+    ASSERT_FALSE(errors.empty()) << element;
+    const std::string& text = errors[0];
     EXPECT_NE(text.find("'views', element 0"), std::string::npos) << element << ": " << text;
-    gst_object_unref(bus);
-    gst_harness_teardown(h);
   }
 }
 
 // tifuse's `views` reach the tracker: the stats count the cameras of the input caps.
 TEST(SkelTrack, TakesTheViewsOfTheCaps) {
-  GstHarness* h = gst_harness_new("tiskeltrack");
+  ti::test::Harness h("tiskeltrack");
   GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {15, 1});
   const ti::core::Rig rig = ti::studio::make_studio_rig();
   ti::gst::set_cloud_views(caps, {rig.clusters[0].camera(ti::core::CameraRole::kReference),
                                   rig.clusters[1].camera(ti::core::CameraRole::kReference)});
-  gst_harness_set_src_caps(h, caps);
+  h.set_src_caps(caps);
   // Caps reach the element with the first buffer; this one fails for want of a skeleton.
   ti::core::PointCloud cloud;
   cloud.push_back({0, 1, 0}, {1, 2, 3});
-  gst_harness_push(h, ti::gst::cloud_to_buffer(cloud));
+  h.push(ti::gst::cloud_to_buffer(cloud));
   GstStructure* stats = nullptr;
-  g_object_get(h->element, "stats", &stats, nullptr);
+  g_object_get(h.element(), "stats", &stats, nullptr);
   ASSERT_TRUE(stats);
   guint views = 0;
   EXPECT_TRUE(gst_structure_get_uint(stats, "views", &views));
   EXPECT_EQ(views, 2u);
   gst_structure_free(stats);
-  gst_harness_teardown(h);
 }

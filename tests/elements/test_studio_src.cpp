@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "core/rig.h"
 #include "gst/caps.h"
@@ -21,29 +22,16 @@
 namespace {
 
 using ti::test::buffer_bytes;
+using ti::test::Harness;
 using ti::test::memory_bytes;
 using ti::test::pipeline_error;
 using ti::test::temp_path;
 
-class Studio {
- public:
-  explicit Studio(const std::string& launch) : h_(gst_harness_new_parse(launch.c_str())) {}
-  ~Studio() { gst_harness_teardown(h_); }
-  GstHarness* get() { return h_; }
-  GstHarness* operator->() { return h_; }
-  GstBuffer* pull() {
-    gst_harness_play(h_);
-    return gst_harness_pull(h_);
-  }
-
- private:
-  GstHarness* h_;
-};
-
 }  // namespace
 
 TEST(TiStudioSrc, DefaultsToFourImagesWithCalibrationInCapsAndThePoseMeta) {
-  Studio h("tistudiosrc cluster=5");
+  Harness h("tistudiosrc cluster=5");
+  h.play();
   GstBuffer* b0 = h.pull();
   GstBuffer* b1 = gst_harness_pull(h.get());
   ASSERT_TRUE(b0 && b1);
@@ -93,7 +81,8 @@ TEST(TiStudioSrc, DefaultsToFourImagesWithCalibrationInCapsAndThePoseMeta) {
 // true-surface: the pose meta also carries the posed mesh with its lit colours, around the
 // joints of the same frame, the triangles shared between frames.
 TEST(TiStudioSrc, TheTrueSurfaceWhenAskedFor) {
-  Studio h("tistudiosrc cluster=2 output=rgbd true-surface=true");
+  Harness h("tistudiosrc cluster=2 output=rgbd true-surface=true");
+  h.play();
   GstBuffer* b0 = h.pull();
   GstBuffer* b1 = gst_harness_pull(h.get());
   ASSERT_TRUE(b0 && b1);
@@ -123,8 +112,9 @@ TEST(TiStudioSrc, SizeFromCapsAndTheRigIsWrittenWhenAbsent) {
   const auto rig_path = temp_path("rig.yaml");
   std::filesystem::remove(rig_path);
   {
-    Studio h("tistudiosrc rig=" + rig_path.string() +
-             " ! capsfilter caps=video/x-ti-cluster,width=640,height=480,framerate=30/1");
+    Harness h("tistudiosrc rig=" + rig_path.string() +
+              " ! capsfilter caps=video/x-ti-cluster,width=640,height=480,framerate=30/1");
+    h.play();
     GstBuffer* b = h.pull();
     ASSERT_TRUE(b);
     EXPECT_EQ(gst_buffer_peek_memory(b, 0)->size, 640u * 480);
@@ -136,7 +126,8 @@ TEST(TiStudioSrc, SizeFromCapsAndTheRigIsWrittenWhenAbsent) {
             ti::studio::make_studio_rig({.width = 640, .height = 480}));
   // Read back: the file's size is used without any caps filter.
   {
-    Studio h("tistudiosrc cluster=11 rig=" + rig_path.string());
+    Harness h("tistudiosrc cluster=11 rig=" + rig_path.string());
+    h.play();
     GstBuffer* b = h.pull();
     ASSERT_TRUE(b);
     g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
@@ -152,7 +143,8 @@ TEST(TiStudioSrc, SizeFromCapsAndTheRigIsWrittenWhenAbsent) {
 
 TEST(TiStudioSrc, GroundTruthRgbdAndPlainColourOutputs) {
   {
-    Studio h("tistudiosrc output=rgbd cluster=2");
+    Harness h("tistudiosrc output=rgbd cluster=2");
+    h.play();
     GstBuffer* b = h.pull();
     ASSERT_TRUE(b);
     g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
@@ -177,7 +169,8 @@ TEST(TiStudioSrc, GroundTruthRgbdAndPlainColourOutputs) {
     gst_buffer_unref(b);
   }
   {
-    Studio h("tistudiosrc output=colour");
+    Harness h("tistudiosrc output=colour");
+    h.play();
     GstBuffer* b = h.pull();
     ASSERT_TRUE(b);
     g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
@@ -190,7 +183,7 @@ TEST(TiStudioSrc, GroundTruthRgbdAndPlainColourOutputs) {
 }
 
 TEST(TiStudioSrc, SameSeedSameBytesAndEveryClusterRendersTheSamePose) {
-  Studio a("tistudiosrc cluster=2 seed=5"), b("tistudiosrc cluster=2 seed=5"),
+  Harness a("tistudiosrc cluster=2 seed=5"), b("tistudiosrc cluster=2 seed=5"),
       c("tistudiosrc cluster=9 seed=5"), d("tistudiosrc cluster=2 seed=6");
   gst_harness_play(a.get());
   gst_harness_play(b.get());
@@ -212,7 +205,8 @@ TEST(TiStudioSrc, SameSeedSameBytesAndEveryClusterRendersTheSamePose) {
 }
 
 TEST(TiStudioSrc, SeekingRendersThePoseOfTheNewTime) {
-  Studio h("tistudiosrc");
+  Harness h("tistudiosrc");
+  h.play();
   GstBuffer* first = h.pull();
   gst_buffer_unref(first);
   ASSERT_TRUE(gst_harness_push_upstream_event(
@@ -301,7 +295,7 @@ TEST(TiStudioSrc, PlaysABvhFileAtTheStreamRateAndEndsWithIt) {
       f << "\n";
     }
   }
-  Studio h("tistudiosrc output=rgbd motion=" + bvh.string());
+  Harness h("tistudiosrc output=rgbd motion=" + bvh.string());
   gst_harness_play(h.get());
   gint64 duration = 0;
   ASSERT_TRUE(gst_element_query_duration(h->element, GST_FORMAT_TIME, &duration));
@@ -330,7 +324,7 @@ TEST(TiStudioSrc, PlaysABvhFileAtTheStreamRateAndEndsWithIt) {
 }
 
 TEST(TiStudioSrc, LiveModeDeliversFramesOnTheClockWithOneFrameOfLatency) {
-  Studio h("tistudiosrc is-live=true");
+  Harness h("tistudiosrc is-live=true");
   gst_harness_use_testclock(h.get());
   gst_harness_play(h.get());
   for (guint64 n = 0; n < 3; ++n) {
@@ -346,7 +340,8 @@ TEST(TiStudioSrc, LiveModeDeliversFramesOnTheClockWithOneFrameOfLatency) {
 
 TEST(TiStudioSrc, ColourRowsFollowTheRawVideoStride) {
   // 322 x 3 = 966 bytes of pixels per row, padded to 968.
-  Studio h("tistudiosrc output=colour ! capsfilter caps=video/x-raw,width=322,height=240");
+  Harness h("tistudiosrc output=colour ! capsfilter caps=video/x-raw,width=322,height=240");
+  h.play();
   GstBuffer* b = h.pull();
   ASSERT_TRUE(b);
   EXPECT_EQ(gst_buffer_get_size(b), 968u * 240);
@@ -355,15 +350,14 @@ TEST(TiStudioSrc, ColourRowsFollowTheRawVideoStride) {
 
 TEST(TiStudioSrc, IsLiveIsKnownBeforeTheFirstStateChange) {
   // A live source does not preroll: READY -> PAUSED must say NO_PREROLL, or a sink would wait.
-  GstElement* p = gst_parse_launch("tistudiosrc is-live=true num-buffers=3 ! fakesink", nullptr);
+  ti::test::Pipeline p("tistudiosrc is-live=true num-buffers=3 ! fakesink");
   ASSERT_TRUE(p);
-  EXPECT_EQ(gst_element_set_state(p, GST_STATE_PAUSED), GST_STATE_CHANGE_NO_PREROLL);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(p);
+  EXPECT_EQ(p.set_state(GST_STATE_PAUSED), GST_STATE_CHANGE_NO_PREROLL);
 }
 
 TEST(TiStudioSrc, ANewFrameRateMidStreamKeepsTimeGoingForwards) {
-  Studio h("tistudiosrc ! capsfilter name=f caps=video/x-ti-cluster,framerate=10/1");
+  Harness h("tistudiosrc ! capsfilter name=f caps=video/x-ti-cluster,framerate=10/1");
+  h.play();
   GstBuffer* b = h.pull();
   GstClockTime last = GST_BUFFER_PTS(b);
   gst_buffer_unref(b);
@@ -392,7 +386,8 @@ TEST(TiStudioSrc, ANewFrameRateMidStreamKeepsTimeGoingForwards) {
 }
 
 TEST(TiStudioSrc, DurationOfABvhMotionAndNoReversePlayback) {
-  Studio endless("tistudiosrc");
+  Harness endless("tistudiosrc");
+  endless.play();
   gst_buffer_unref(endless.pull());
   gint64 d = 0;
   ASSERT_TRUE(gst_element_query_duration(endless->element, GST_FORMAT_TIME, &d));
@@ -412,7 +407,7 @@ TEST(TiStudioSrc, DurationOfABvhMotionAndNoReversePlayback) {
 }
 
 TEST(TiStudioSrc, ASeekThatOnlySetsTheStopContinuesFromThePosition) {
-  Studio h("tistudiosrc");
+  Harness h("tistudiosrc");
   gst_harness_play(h.get());
   GstClockTime last = 0;
   for (int i = 0; i < 10; ++i) {
@@ -435,11 +430,13 @@ TEST(TiStudioSrc, ASeekThatOnlySetsTheStopContinuesFromThePosition) {
 TEST(TiStudioSrc, EmptyFramesShowTheRoomThenThePerformanceStarts) {
   // Ground truth: no depth and the noise-free room while empty; the performer afterwards, at the
   // pose of t = 0 (the performance starts after the empty frames).
-  Studio rgbd("tistudiosrc output=rgbd empty-frames=2");
-  Studio plain("tistudiosrc output=rgbd");
+  Harness rgbd("tistudiosrc output=rgbd empty-frames=2");
+  Harness plain("tistudiosrc output=rgbd");
+  rgbd.play();
   GstBuffer* e0 = rgbd.pull();
   GstBuffer* e1 = gst_harness_pull(rgbd.get());
   GstBuffer* p0 = gst_harness_pull(rgbd.get());
+  plain.play();
   GstBuffer* reference = plain.pull();
   ASSERT_TRUE(e0 && e1 && p0 && reference);
   for (GstBuffer* e : {e0, e1}) {

@@ -1,7 +1,5 @@
 // titrinocular and tirgbdview in pipelines: the studio through depth against the studio's own
 // ground truth, the background plate, property changes, and malformed input.
-#include <gst/app/gstappsink.h>
-#include <gst/app/gstappsrc.h>
 #include <gst/check/gstharness.h>
 #include <gst/gst.h>
 #include <gst/video/video.h>
@@ -14,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "common/middlebury.h"
 #include "core/rig.h"
@@ -25,10 +24,9 @@
 
 namespace {
 
-using ti::test::bus_error;
-using ti::test::by_name;
-using ti::test::launch;
+using ti::test::Harness;
 using ti::test::memory_bytes;
+using ti::test::Pipeline;
 using ti::test::pipeline_error;
 
 cv::Mat depth_of(GstBuffer* b, int w, int h) {
@@ -47,18 +45,15 @@ TEST(TiTrinocular, StudioThroughDepthMeetsTheAccuracyTargets) {
   constexpr int kEmpty = 10, kFrames = 18;
   const std::string src = "tistudiosrc cluster=1 empty-frames=" + std::to_string(kEmpty) +
                           " num-buffers=" + std::to_string(kFrames);
-  GstElement* p = launch(src + " ! titrinocular name=depth ! appsink name=measured sync=false " +
-                         src + " output=rgbd ! appsink name=truth sync=false");
+  Pipeline p(src + " ! titrinocular name=depth ! appsink name=measured sync=false " + src +
+             " output=rgbd ! appsink name=truth sync=false");
   ASSERT_TRUE(p);
-  GstElement* measured = by_name(p, "measured");
-  GstElement* truth = by_name(p, "truth");
-  GstBus* bus = gst_element_get_bus(p);
-  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+  ASSERT_NE(p.play(), GST_STATE_CHANGE_FAILURE);
   ti::stereo::DepthAccuracyPool pool;
   int learning_outputs_with_depth = 0;
   for (int i = 0; i < kFrames; ++i) {
-    GstSample* a = gst_app_sink_pull_sample(GST_APP_SINK(measured));
-    GstSample* b = gst_app_sink_pull_sample(GST_APP_SINK(truth));
+    GstSample* a = p.pull_sample("measured");
+    GstSample* b = p.pull_sample("truth");
     ASSERT_TRUE(a && b) << "frame " << i;
     GstBuffer* ba = gst_sample_get_buffer(a);
     GstBuffer* bb = gst_sample_get_buffer(b);
@@ -92,15 +87,13 @@ TEST(TiTrinocular, StudioThroughDepthMeetsTheAccuracyTargets) {
   EXPECT_LE(acc.wrong_10_percent, 0.02);
 
   // The element said when the plate was learnt, and counts its frames.
-  GstMessage* m = gst_bus_timed_pop_filtered(bus, 5 * GST_SECOND, GST_MESSAGE_ELEMENT);
-  ASSERT_TRUE(m);
-  const GstStructure* ms = gst_message_get_structure(m);
-  EXPECT_TRUE(gst_structure_has_name(ms, "ti-background-learnt"));
+  const ti::test::Structure ms = p.bus().element_message(5 * GST_SECOND);
+  ASSERT_TRUE(ms);
+  EXPECT_TRUE(gst_structure_has_name(ms.get(), "ti-background-learnt"));
   guint64 frames = 0;
-  EXPECT_TRUE(gst_structure_get_uint64(ms, "frames", &frames));
+  EXPECT_TRUE(gst_structure_get_uint64(ms.get(), "frames", &frames));
   EXPECT_EQ(frames, guint64(kEmpty));
-  gst_message_unref(m);
-  GstElement* depth = by_name(p, "depth");
+  GstElement* depth = p.element("depth");
   GstStructure* stats = nullptr;
   g_object_get(depth, "stats", &stats, nullptr);
   ASSERT_TRUE(stats);
@@ -113,28 +106,20 @@ TEST(TiTrinocular, StudioThroughDepthMeetsTheAccuracyTargets) {
   EXPECT_EQ(learning, guint64(kEmpty));
   EXPECT_GT(mean_ms, 0);
   gst_structure_free(stats);
-  gst_object_unref(depth);
-
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(bus);
-  gst_object_unref(measured);
-  gst_object_unref(truth);
-  gst_object_unref(p);
 }
 
 // take-plate while running: the next learn-frames frames become the plate again (no depth), and
 // with the performer in view the learnt "background" hides most of them right afterwards.
 TEST(TiTrinocular, TakePlateRelearnsTheBackground) {
-  GstElement* p = launch(
+  Pipeline p(
       "tistudiosrc cluster=0 empty-frames=3 num-buffers=14 ! titrinocular name=depth "
       "learn-frames=3 background-mode=plate ! appsink name=out sync=false");
   ASSERT_TRUE(p);
-  GstElement* out = by_name(p, "out");
-  GstElement* depth = by_name(p, "depth");
-  ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+  GstElement* depth = p.element("depth");
+  ASSERT_NE(p.play(), GST_STATE_CHANGE_FAILURE);
   std::vector<int> with_depth;
   for (int i = 0; i < 14; ++i) {
-    GstSample* s = gst_app_sink_pull_sample(GST_APP_SINK(out));
+    GstSample* s = p.pull_sample("out");
     ASSERT_TRUE(s);
     with_depth.push_back(cv::countNonZero(depth_of(gst_sample_get_buffer(s), 320, 240)));
     gst_sample_unref(s);
@@ -153,47 +138,38 @@ TEST(TiTrinocular, TakePlateRelearnsTheBackground) {
   // Right after the new plate the performer has hardly moved (a fifth of a second): most of
   // them is now part of the background.
   EXPECT_LT(with_depth[9], with_depth[5] / 2);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(out);
-  gst_object_unref(depth);
-  gst_object_unref(p);
 }
 
 TEST(TiTrinocular, MalformedBuffersAreStreamErrorsNamingTheProblem) {
   const ti::core::Cluster cluster =
       ti::studio::make_studio_rig({.width = 64, .height = 48}).clusters[0];
-  GstHarness* h = gst_harness_new("titrinocular");
   g_autoptr(GstCaps) caps =
       ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, {64, 48, {15, 1}, cluster});
-  gst_harness_set_src_caps(h, gst_caps_ref(caps));
-  // Three memories instead of four.
-  GstBuffer* b = gst_buffer_new();
-  for (int i = 0; i < 3; ++i)
-    gst_buffer_append_memory(b, gst_allocator_alloc(nullptr, 64 * 48, nullptr));
-  EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_ERROR);
-  gst_harness_teardown(h);
+  {
+    Harness h("titrinocular");
+    h.set_src_caps(gst_caps_ref(caps));
+    // Three memories instead of four.
+    GstBuffer* b = gst_buffer_new();
+    for (int i = 0; i < 3; ++i)
+      gst_buffer_append_memory(b, gst_allocator_alloc(nullptr, 64 * 48, nullptr));
+    EXPECT_EQ(h.push(b), GST_FLOW_ERROR);
+  }
 
   // A short colour memory, via a pipeline to read the message.
-  GstElement* p = launch("appsrc name=src ! titrinocular ! fakesink");
-  GstElement* src = by_name(p, "src");
-  g_object_set(src, "caps", caps, "format", GST_FORMAT_TIME, nullptr);
-  GstBus* bus = gst_element_get_bus(p);
-  gst_element_set_state(p, GST_STATE_PLAYING);
+  Pipeline p("appsrc name=src ! titrinocular ! fakesink");
+  ASSERT_TRUE(p);
+  g_object_set(p.element("src"), "caps", caps, "format", GST_FORMAT_TIME, nullptr);
+  p.play();
   GstBuffer* bad = gst_buffer_new();
   for (int i = 0; i < 3; ++i)
     gst_buffer_append_memory(bad, gst_allocator_alloc(nullptr, 64 * 48, nullptr));
   gst_buffer_append_memory(bad, gst_allocator_alloc(nullptr, 64 * 48, nullptr));  // not x3
   GST_BUFFER_PTS(bad) = 0;
-  gst_app_src_push_buffer(GST_APP_SRC(src), bad);
-  GstMessage* err = gst_bus_timed_pop_filtered(bus, 10 * GST_SECOND, GST_MESSAGE_ERROR);
-  ASSERT_TRUE(err);
-  const std::string text = ti::test::error_text(err);
+  p.push("src", bad);
+  const std::string text = p.error(10 * GST_SECOND);
+  ASSERT_FALSE(text.empty());
   EXPECT_NE(text.find("Memory 3"), std::string::npos) << text;
   EXPECT_NE(text.find("RGB"), std::string::npos) << text;
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(bus);
-  gst_object_unref(src);
-  gst_object_unref(p);
 }
 
 TEST(TiTrinocular, UnusableCalibrationOrDepthRangeIsAnError) {
@@ -254,19 +230,19 @@ ti::core::Cluster tsukuba_cluster_of_size(int w, int h) {
 // The caps allow any size from 1x1, and the size may change mid-stream: every output has the
 // size of the caps in force, and depth comes back for the plane once the size allows it.
 TEST(TiTrinocular, TinyFramesAndANewSizeMidStream) {
-  GstHarness* h = gst_harness_new("titrinocular");
-  g_object_set(h->element, "background-mode", 2 /* none */, "min-depth", 3.0, "max-depth", 20.0,
+  Harness h("titrinocular");
+  g_object_set(h.element(), "background-mode", 2 /* none */, "min-depth", 3.0, "max-depth", 20.0,
                nullptr);
   for (auto [w, hh] : {std::pair{1, 1}, std::pair{8, 6}, std::pair{3, 2}, std::pair{64, 48}}) {
-    gst_harness_set_src_caps(h, tsukuba_caps(w, hh, tsukuba_cluster_of_size(w, hh)));
+    h.set_src_caps(tsukuba_caps(w, hh, tsukuba_cluster_of_size(w, hh)));
     for (int frame = 0; frame < 2; ++frame) {
-      ASSERT_EQ(gst_harness_push(h, plane_buffer(w, hh, frame)), GST_FLOW_OK) << w << "x" << hh;
-      GstBuffer* out = gst_harness_pull(h);
+      ASSERT_EQ(h.push(plane_buffer(w, hh, frame)), GST_FLOW_OK) << w << "x" << hh;
+      GstBuffer* out = h.pull();
       ASSERT_TRUE(out);
       ASSERT_EQ(gst_buffer_n_memory(out), 2u);
       const cv::Mat d = depth_of(out, w, hh);
       EXPECT_EQ(memory_bytes(out, 1).size(), std::size_t(3 * w * hh));
-      g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+      g_autoptr(GstCaps) caps = h.output_caps();
       const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       EXPECT_EQ(info.width, w);
       EXPECT_EQ(info.height, hh);
@@ -283,90 +259,74 @@ TEST(TiTrinocular, TinyFramesAndANewSizeMidStream) {
     }
   }
   // A buffer of the old size after the new caps is an error, not a read past its end.
-  gst_harness_set_src_caps(h, tsukuba_caps(80, 60, tsukuba_cluster_of_size(80, 60)));
-  EXPECT_EQ(gst_harness_push(h, plane_buffer(64, 48, 0)), GST_FLOW_ERROR);
-  gst_harness_teardown(h);
+  h.set_src_caps(tsukuba_caps(80, 60, tsukuba_cluster_of_size(80, 60)));
+  EXPECT_EQ(h.push(plane_buffer(64, 48, 0)), GST_FLOW_ERROR);
 }
 
 // A calibration the caps parser accepts but that cannot be rectified (the third camera at the
 // reference camera's centre) refuses the caps with an error that says why.
 TEST(TiTrinocular, CapsThatCannotBeRectifiedAreRefused) {
-  GstHarness* h = gst_harness_new("titrinocular");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  Harness h("titrinocular");
   ti::core::Cluster cl = tsukuba_cluster_of_size(16, 12);
   cl.id = 3;
   cl.camera(ti::core::CameraRole::kThird).extrinsics.translation_m = Eigen::Vector3d::Zero();
-  gst_harness_set_src_caps(h, tsukuba_caps(16, 12, cl));
-  EXPECT_EQ(gst_harness_push(h, plane_buffer(16, 12, 0)), GST_FLOW_NOT_NEGOTIATED);
-  const std::string text = bus_error(bus);
+  h.set_src_caps(tsukuba_caps(16, 12, cl));
+  EXPECT_EQ(h.push(plane_buffer(16, 12, 0)), GST_FLOW_NOT_NEGOTIATED);
+  const std::string text = h.error();
   EXPECT_NE(text.find("cluster 3"), std::string::npos) << text;
   EXPECT_NE(text.find("centre"), std::string::npos) << text;
   // Usable caps afterwards work.
-  gst_harness_set_src_caps(h, tsukuba_caps(16, 12, tsukuba_cluster_of_size(16, 12)));
-  EXPECT_EQ(gst_harness_push(h, plane_buffer(16, 12, 0)), GST_FLOW_OK);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
+  h.set_src_caps(tsukuba_caps(16, 12, tsukuba_cluster_of_size(16, 12)));
+  EXPECT_EQ(h.push(plane_buffer(16, 12, 0)), GST_FLOW_OK);
 }
 
 // Background properties changed and the stats read from another thread while frames stream.
 // take-plate during learning starts the count of plate frames again.
 TEST(TiTrinocular, PropertiesChangeWhileStreaming) {
   constexpr int kW = 24, kH = 18, kFrames = 40;
-  GstHarness* h = gst_harness_new("titrinocular");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  g_object_set(h->element, "learn-frames", 4, "min-depth", 3.0, "max-depth", 20.0, nullptr);
-  gst_harness_set_src_caps(h, tsukuba_caps(kW, kH, tsukuba_cluster_of_size(kW, kH)));
+  Harness h("titrinocular");
+  GstElement* e = h.element();
+  g_object_set(e, "learn-frames", 4, "min-depth", 3.0, "max-depth", 20.0, nullptr);
+  h.set_src_caps(tsukuba_caps(kW, kH, tsukuba_cluster_of_size(kW, kH)));
   for (int frame = 0; frame < 2; ++frame) {
-    ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, 0)), GST_FLOW_OK);
-    gst_buffer_unref(gst_harness_pull(h));
+    ASSERT_EQ(h.push(plane_buffer(kW, kH, 0)), GST_FLOW_OK);
+    gst_buffer_unref(h.pull());
   }
-  g_object_set(h->element, "take-plate", TRUE, nullptr);
+  g_object_set(e, "take-plate", TRUE, nullptr);
   for (int frame = 0; frame < 5; ++frame) {
-    ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, 0)), GST_FLOW_OK);
-    gst_buffer_unref(gst_harness_pull(h));
+    ASSERT_EQ(h.push(plane_buffer(kW, kH, 0)), GST_FLOW_OK);
+    gst_buffer_unref(h.pull());
   }
-  GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT);
+  const ti::test::Structure m = h.bus().element_message();
   ASSERT_TRUE(m);
   guint64 learnt = 0;
-  EXPECT_TRUE(gst_structure_get_uint64(gst_message_get_structure(m), "frames", &learnt));
+  EXPECT_TRUE(gst_structure_get_uint64(m.get(), "frames", &learnt));
   EXPECT_EQ(learnt, 4u);  // the plate requested, not the frames before the request
-  gst_message_unref(m);
 
   std::atomic<bool> done{false};
   std::thread changer([&] {
     for (int i = 0; !done; ++i) {
-      g_object_set(h->element, "background-mode", i % 3, "threshold", 2.0 + i % 5, "learn-frames",
-                   1 + i % 3, "learning-rate", 0.01 * (i % 7), nullptr);
+      g_object_set(e, "background-mode", i % 3, "threshold", 2.0 + i % 5, "learn-frames", 1 + i % 3,
+                   "learning-rate", 0.01 * (i % 7), nullptr);
       if (i % 4 == 0)
-        g_object_set(h->element, "take-plate", TRUE, nullptr);
+        g_object_set(e, "take-plate", TRUE, nullptr);
       GstStructure* stats = nullptr;
-      g_object_get(h->element, "stats", &stats, nullptr);
+      g_object_get(e, "stats", &stats, nullptr);
       gst_structure_free(stats);
       g_usleep(100);
     }
   });
   for (int frame = 0; frame < kFrames; ++frame) {
-    ASSERT_EQ(gst_harness_push(h, plane_buffer(kW, kH, frame)), GST_FLOW_OK);
-    GstBuffer* out = gst_harness_pull(h);
+    ASSERT_EQ(h.push(plane_buffer(kW, kH, frame)), GST_FLOW_OK);
+    GstBuffer* out = h.pull();
     ASSERT_TRUE(out);
     EXPECT_EQ(memory_bytes(out, 0).size(), std::size_t(2 * kW * kH));
     gst_buffer_unref(out);
   }
   done = true;
   changer.join();
-  GstStructure* stats = nullptr;
-  g_object_get(h->element, "stats", &stats, nullptr);
-  guint64 frames = 0;
-  EXPECT_TRUE(gst_structure_get_uint64(stats, "frames", &frames));
-  EXPECT_EQ(frames, guint64(2 + 5 + kFrames));
-  gst_structure_free(stats);
-  EXPECT_EQ(bus_error(bus), "");
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
+  EXPECT_EQ(h.stat("frames"), guint64(2 + 5 + kFrames));
+  EXPECT_EQ(h.error(), "");
 }
 
 // Real images through the capture path: Middlebury's Tsukuba views as four image files into
@@ -383,16 +343,14 @@ TEST(TiTrinocular, TsukubaThroughClusterMux) {
              " ! pnmdec ! videoconvert ! video/x-raw,format=" + format +
              " ! imagefreeze num-buffers=1 ! m." + pad + " ";
     };
-    GstElement* p =
-        launch("ticlustermux name=m cluster=7 rig=" + rig_path.string() +
+    Pipeline p("ticlustermux name=m cluster=7 rig=" + rig_path.string() +
                " ! titrinocular background-mode=none min-depth=3 max-depth=20 fill-holes=true "
                "! appsink name=out sync=false " +
                view(3, "GRAY8", "sink_ref") + view(second, "GRAY8", "sink_second") +
                view(third, "GRAY8", "sink_third") + view(3, "RGB", "sink_colour"));
     ASSERT_TRUE(p);
-    GstElement* out = by_name(p, "out");
-    ASSERT_NE(gst_element_set_state(p, GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
-    GstSample* sample = gst_app_sink_pull_sample(GST_APP_SINK(out));
+    ASSERT_NE(p.play(), GST_STATE_CHANGE_FAILURE);
+    GstSample* sample = p.pull_sample("out");
     ASSERT_TRUE(sample);
     const ti::gst::ClusterStreamInfo info =
         ti::gst::parse_cluster_caps(gst_sample_get_caps(sample));
@@ -405,21 +363,18 @@ TEST(TiTrinocular, TsukubaThroughClusterMux) {
         second, third, 100 * score.bad_rate(), score.known);
     EXPECT_LE(score.bad_rate(), 0.05);
     gst_sample_unref(sample);
-    gst_element_set_state(p, GST_STATE_NULL);
-    gst_object_unref(out);
-    gst_object_unref(p);
     std::filesystem::remove(rig_path);
   }
 }
 
 TEST(TiRgbdView, DrawsDepthAndColourSideBySide) {
-  GstHarness* h = gst_harness_new_parse(
+  Harness h(
       "tistudiosrc output=rgbd cluster=2 ! tirgbdview near=1 far=3.5 ! "
       "capsfilter caps=video/x-raw,format=RGB");
-  gst_harness_play(h);
-  GstBuffer* b = gst_harness_pull(h);
+  h.play();
+  GstBuffer* b = h.pull();
   ASSERT_TRUE(b);
-  g_autoptr(GstCaps) caps = gst_pad_get_current_caps(h->sinkpad);
+  g_autoptr(GstCaps) caps = h.output_caps();
   GstVideoInfo info;
   ASSERT_TRUE(gst_video_info_from_caps(&info, caps));
   EXPECT_EQ(GST_VIDEO_INFO_WIDTH(&info), 640);
@@ -437,5 +392,4 @@ TEST(TiRgbdView, DrawsDepthAndColourSideBySide) {
         px[y * stride + 3 * x] + px[y * stride + 3 * x + 1] + px[y * stride + 3 * x + 2] > 0;
   EXPECT_GT(coloured, 10);
   gst_buffer_unref(b);
-  gst_harness_teardown(h);
 }
