@@ -202,12 +202,14 @@ Pipeline::~Pipeline() {
 }
 
 GstElement* Pipeline::element(const std::string& name) {
+  if (const auto found = named_.find(name); found != named_.end())
+    return found->second.get();
   GstElement* e = pipeline_ ? gst_bin_get_by_name(GST_BIN(pipeline_), name.c_str()) : nullptr;
   if (!e) {
     ADD_FAILURE() << "no element called " << name;
     return nullptr;
   }
-  named_.emplace_back(e);
+  named_.emplace(name, e);
   return e;
 }
 

@@ -11,6 +11,7 @@
 #include <gst/check/gstharness.h>
 #include <gst/gst.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -147,7 +148,7 @@ class Pipeline {
  private:
   GstElement* pipeline_ = nullptr;
   std::unique_ptr<BusReader> bus_;
-  std::vector<ObjectPtr<GstElement>> named_;
+  std::map<std::string, ObjectPtr<GstElement>> named_;
 };
 
 // Sets `description` to PAUSED and returns the first error message on its bus ("" when none comes
