@@ -111,27 +111,37 @@ test_gst = executable('test_gst',
 test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 
 gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req)
-test_elements = executable('test_elements',
+# The element tests: one executable and one test per area (as tests/check/elements/*.c), so that
+# one crash does not hide the rest. GStreamer's main and the harness (common/element_harness.h)
+# are built once.
+element_test_lib = static_library('element_test',
   'gst_test_main.cpp',
   'common/element_harness.cpp',
-  'elements/test_ply_elements.cpp',
-  'elements/test_studio_src.cpp',
-  'elements/test_trinocular.cpp',
-  'elements/test_cluster_mux.cpp',
-  'elements/test_cluster_demux.cpp',
-  'elements/test_dragonfly_src.cpp',
-  'elements/test_fuse.cpp',
-  'elements/test_rgbd_codec.cpp',
-  'elements/test_skel_track.cpp',
-  'elements/test_render.cpp',
-  'elements/test_compare.cpp',
-  'elements/test_skel_codec.cpp',
-  'elements/test_rtp_skel.cpp',
   include_directories: tests_inc,
-  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_rtp_dep, ti_skeleton_dep, ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep, gst_rtp_dep,
-    gst_check_dep, gtest_dep])
-test('elements', test_elements, env: test_env, suite: 'elements', protocol: 'gtest',
-  depends: gstteleimmersion, timeout: 300)
+  dependencies: [gst_dep, gst_app_dep, gst_check_dep, gtest_dep])
+element_test_dep = declare_dependency(link_with: element_test_lib,
+  include_directories: tests_inc,
+  dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_rtp_dep, ti_skeleton_dep,
+    ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep, gst_rtp_dep, gst_check_dep, gtest_dep])
+element_tests = {
+  'ply': {'sources': ['elements/test_ply_elements.cpp']},
+  'studio': {'sources': ['elements/test_studio_src.cpp'], 'timeout': 300},
+  'stereo': {'sources': ['elements/test_trinocular.cpp'], 'timeout': 120},
+  'capture': {'sources': ['elements/test_cluster_mux.cpp', 'elements/test_cluster_demux.cpp',
+    'elements/test_dragonfly_src.cpp']},
+  'fusion': {'sources': ['elements/test_fuse.cpp'], 'timeout': 120},
+  'rgbd-codec': {'sources': ['elements/test_rgbd_codec.cpp']},
+  'skeleton': {'sources': ['elements/test_skel_track.cpp'], 'timeout': 300},
+  'render': {'sources': ['elements/test_render.cpp', 'elements/test_compare.cpp']},
+  'skel-codec': {'sources': ['elements/test_skel_codec.cpp']},
+  'rtp': {'sources': ['elements/test_rtp_skel.cpp']},
+}
+foreach area, t : element_tests
+  exe = executable('test_elements_' + area.underscorify(), t['sources'],
+    dependencies: element_test_dep)
+  test('elements-' + area, exe, env: test_env, suite: 'elements', protocol: 'gtest',
+    depends: gstteleimmersion, timeout: t.get('timeout', 60))
+endforeach
 
 test_pcl_interop = executable('test_pcl_interop',
   'elements/test_pcl_interop.cpp',
