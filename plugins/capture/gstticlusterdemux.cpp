@@ -2,11 +2,12 @@
  * SECTION:element-ticlusterdemux
  * @title: ticlusterdemux
  *
- * Splits a camera cluster's stream (`video/x-ti-cluster`, docs/media-types.md) into its four
- * images as raw video: `src_ref`, `src_second` and `src_third` (`video/x-raw,format=GRAY8`) and
- * `src_colour` (`video/x-raw,format=RGB`), with the stream's size and frame rate. Timestamps,
- * flags and layout-independent metadata (such as the studio's TiPoseMeta) are copied to every
- * output.
+ * Splits a camera cluster's stream into its four images as raw video.
+ *
+ * The input is `video/x-ti-cluster` (docs/media-types.md); the outputs are `src_ref`,
+ * `src_second` and `src_third` (`video/x-raw,format=GRAY8`) and `src_colour`
+ * (`video/x-raw,format=RGB`), with the stream's size and frame rate. Timestamps, flags and
+ * layout-independent metadata (such as the studio's TiPoseMeta) are copied to every output.
  *
  * The outputs share the input's memory, without copying, wherever raw video allows it. Raw video
  * rows are 4-byte aligned by default, while the cluster stream's rows are tightly packed: for
@@ -20,14 +21,22 @@
  * `queue` when several sinks preroll in a non-live pipeline. A buffer that is not four memories of
  * the sizes the caps announce is an error naming the memory at fault.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * The studio's cluster 0: the colour camera on screen, the reference camera into PNG files:
  * |[
  * gst-launch-1.0 tistudiosrc num-buffers=30 ! ticlusterdemux name=d \
  *   d.src_colour ! queue ! videoconvert ! autovideosink \
  *   d.src_ref ! queue ! videoconvert ! pngenc ! multifilesink location=ref-%04d.png
+ * ]|
+ *
+ * A real cluster's colour camera on screen (docs/cluster-capture.md):
+ * |[
  * gst-launch-1.0 tidragonflysrc rig=rig.yaml cluster=0 ! ticlusterdemux name=d \
  *   d.src_colour ! queue ! videoconvert ! autovideosink
  * ]|
+ *
+ * See also: #ticlustermux, #tidragonflysrc, #tistudiosrc
  */
 #include <gst/base/gstflowcombiner.h>
 #include <gst/gst.h>

@@ -2,13 +2,15 @@
  * SECTION:element-ticlustermux
  * @title: ticlustermux
  *
- * Assembles one camera cluster's stream from four raw video streams: the reference, second and
- * third monochrome cameras (`sink_ref`, `sink_second`, `sink_third`, `video/x-raw,format=GRAY8`)
- * and the colour camera (`sink_colour`, `video/x-raw,format=RGB`). The output is
- * `video/x-ti-cluster` (docs/media-types.md): one buffer per reference frame holding four
- * tightly packed memories (reference, second, third, colour), with the calibration of cluster
- * #ticlustermux:cluster of the rig file #ticlustermux:rig in the caps. Every input must have the
- * size its camera is calibrated for in the rig; the frame rate is the reference input's.
+ * Assembles one camera cluster's stream from four raw video streams, matched by time.
+ *
+ * The inputs are the reference, second and third monochrome cameras (`sink_ref`, `sink_second`,
+ * `sink_third`, `video/x-raw,format=GRAY8`) and the colour camera (`sink_colour`,
+ * `video/x-raw,format=RGB`). The output is `video/x-ti-cluster` (docs/media-types.md): one buffer
+ * per reference frame holding four tightly packed memories (reference, second, third, colour),
+ * with the calibration of cluster #ticlustermux:cluster of the rig file #ticlustermux:rig in the
+ * caps. Every input must have the size its camera is calibrated for in the rig; the frame rate is
+ * the reference input's.
  *
  * Matching: for every reference frame, each other camera contributes the frame whose running
  * time (in that input's segment) is nearest to the reference frame's, if it lies within
@@ -21,7 +23,9 @@
  * so a stalled camera never stalls the cluster. Without live sources it waits for every input,
  * and drops nothing when the inputs are complete. The stream ends when the reference input does.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * Four V4L2 cameras as cluster 0 of rig.yaml, its colour camera on screen:
  * |[
  * gst-launch-1.0 ticlustermux name=m rig=rig.yaml cluster=0 ! ticlusterdemux name=d \
  *   d.src_colour ! queue ! videoconvert ! autovideosink \
@@ -33,11 +37,17 @@
  *     video/x-raw,format=GRAY8 ! m.sink_third \
  *   v4l2src device=/dev/video3 ! videoconvert ! videoscale ! \
  *     video/x-raw,format=RGB ! m.sink_colour
+ * ]|
+ *
+ * The studio's cluster 0 taken apart and put together again:
+ * |[
  * gst-launch-1.0 tistudiosrc rig=rig.yaml num-buffers=30 ! ticlusterdemux name=d \
  *   ticlustermux name=m rig=rig.yaml ! fakesink \
  *   d.src_ref ! queue ! m.sink_ref  d.src_second ! queue ! m.sink_second \
  *   d.src_third ! queue ! m.sink_third  d.src_colour ! queue ! m.sink_colour
  * ]|
+ *
+ * See also: #ticlusterdemux, #tidragonflysrc, #titrinocular
  */
 #include <gst/base/gstaggregator.h>
 #include <gst/gst.h>

@@ -2,9 +2,10 @@
  * SECTION:element-tidragonflysrc
  * @title: tidragonflysrc
  *
- * A real camera cluster: four Point Grey Dragonfly cameras, or any IIDC (IEEE 1394) cameras,
- * described by cluster #tidragonflysrc:cluster of the rig file #tidragonflysrc:rig (each
- * camera's GUID, the trigger, the calibration). The element is a bin:
+ * A real camera cluster of four Point Grey Dragonfly cameras, or any IIDC (IEEE 1394) cameras.
+ *
+ * The cluster is cluster #tidragonflysrc:cluster of the rig file #tidragonflysrc:rig, which gives
+ * each camera's GUID, the trigger and the calibration. The element is a bin:
  *
  * - for each camera a `dc1394src` (named `src_reference`, `src_second`, `src_third`,
  *   `src_colour`) whose `guid` is the camera's GUID from the rig, asked for
@@ -29,14 +30,22 @@
  * cluster: its frames are missing, and ticlustermux drops them (see #tidragonflysrc:stats).
  * docs/cluster-capture.md explains the set-up (GUIDs, /dev/fw* permissions).
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * Cluster 0 of lab.yaml: the colour and the reference camera on screen:
  * |[
  * gst-launch-1.0 tidragonflysrc rig=lab.yaml cluster=0 ! ticlusterdemux name=d \
  *   d.src_colour ! queue ! videoconvert ! autovideosink \
  *   d.src_ref ! queue ! videoconvert ! autovideosink
+ * ]|
+ *
+ * Cluster 2, whose colour camera has a GBRG Bayer pattern, at up to 30 frames/s:
+ * |[
  * gst-launch-1.0 tidragonflysrc rig=lab.yaml cluster=2 bayer-pattern=gbrg framerate=30/1 ! \
  *   fakesink
  * ]|
+ *
+ * See also: #ticlustermux, #ticlusterdemux, #titrinocular
  */
 #include <gst/gst.h>
 

@@ -2,10 +2,12 @@
  * SECTION:element-tirgbddec
  * @title: tirgbddec
  *
- * Decodes `video/x-ti-rgbd-rlez` (from #tirgbdenc; payload: docs/rgbd-rlez.md) back into
- * `video/x-ti-rgbd`, bit for bit: depth in millimetres and registered colour of one cluster,
- * with the caps fields (size, frame rate, cluster, calibration), timestamps, flags and metas
- * without tags of the input. Every buffer is decoded on its own.
+ * Decodes a cluster's losslessly coded depth and colour, bit for bit.
+ *
+ * The input is `video/x-ti-rgbd-rlez` (from #tirgbdenc; payload: docs/rgbd-rlez.md), the output
+ * `video/x-ti-rgbd`: depth in millimetres and registered colour of one cluster, with the caps
+ * fields (size, frame rate, cluster, calibration), timestamps, flags and metas without tags of
+ * the input. Every buffer is decoded on its own.
  *
  * A payload that is truncated, corrupt, of another frame size than the caps or whose header
  * lies is a stream error (`GST_STREAM_ERROR_DECODE`) naming the problem, for example
@@ -13,13 +15,22 @@
  * 320x240`; the decoder never reads outside the payload and allocates no more than the
  * caps' frame size allows. #tirgbddec:stats counts frames, bytes and time.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * The studio's true depth coded and decoded, on screen:
  * |[
  * gst-launch-1.0 tistudiosrc output=rgbd num-buffers=30 ! tirgbdenc ! tirgbddec ! \
  *     tirgbdview ! videoconvert ! autovideosink
- * gst-launch-1.0 udpsrc port=5003 caps=application/x-rtp,media=application,clock-rate=90000,\
- *     encoding-name=X-GST ! rtpgstdepay ! tirgbddec ! tirgbdview ! videoconvert ! autovideosink
  * ]|
+ *
+ * The fusion machine's end of a cluster link over RTP (the sender: #tirgbdenc):
+ * |[
+ * gst-launch-1.0 udpsrc port=5003 \
+ *     caps="application/x-rtp,media=application,clock-rate=90000,encoding-name=X-GST" ! \
+ *     rtpgstdepay ! tirgbddec ! tirgbdview ! videoconvert ! autovideosink
+ * ]|
+ *
+ * See also: #tirgbdenc, #rtpgstdepay, #tirgbdview, #tifuse
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

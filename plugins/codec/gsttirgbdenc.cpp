@@ -2,11 +2,13 @@
  * SECTION:element-tirgbdenc
  * @title: tirgbdenc
  *
- * Lossless coding of one cluster's depth and colour (`video/x-ti-rgbd`) for the link to the
- * fusion machine, as the original system sent it: `video/x-ti-rgbd-rlez`, run lengths of the
- * pixels with and without depth, predicted depth and colour, zlib (lib/codec/rgbd_rlez.h; the
- * payload byte by byte: docs/rgbd-rlez.md). Titrinocular's output shrinks about 15 times; the
- * studio's ground truth, whose no-depth pixels keep the room's colour, about 3.6 times.
+ * Lossless coding of one cluster's depth and colour for the link to the fusion machine.
+ *
+ * The input is `video/x-ti-rgbd`, the output `video/x-ti-rgbd-rlez`, as the original system sent
+ * it: run lengths of the pixels with and without depth, predicted depth and colour, zlib
+ * (lib/codec/rgbd_rlez.h; the payload byte by byte: docs/rgbd-rlez.md). Titrinocular's output
+ * shrinks about 15 times; the studio's ground truth, whose no-depth pixels keep the room's
+ * colour, about 3.6 times.
  *
  * Every buffer is a key frame (no state between frames): the decoder can start anywhere and a
  * lost buffer costs one frame. Caps fields (size, frame rate, cluster, calibration), timestamps,
@@ -14,13 +16,21 @@
  * #tirgbdenc:stats counts bytes and time; the element logs the compression ratio at EOS
  * (`GST_DEBUG=tirgbdenc:4`).
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * Titrinocular's depth of the studio coded and decoded, on screen:
  * |[
  * gst-launch-1.0 tistudiosrc empty-frames=10 num-buffers=40 ! titrinocular ! tirgbdenc ! \
  *     tirgbddec ! tirgbdview ! videoconvert ! autovideosink
+ * ]|
+ *
+ * A cluster machine sending cluster 3 to the fusion machine over RTP (the receiver: #tirgbddec):
+ * |[
  * gst-launch-1.0 tistudiosrc cluster=3 empty-frames=10 is-live=true ! titrinocular ! \
  *     tirgbdenc ! rtpgstpay config-interval=1 ! udpsink host=fusion.local port=5003
  * ]|
+ *
+ * See also: #tirgbddec, #rtpgstpay, #titrinocular, #tifuse
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

@@ -2,12 +2,13 @@
  * SECTION:element-tiskeldec
  * @title: tiskeldec
  *
- * The skeleton codec's decoder (lib/codec/skel_codec.h; the bitstream: docs/bitstream.md):
- * application/x-ti-skel frames from tiskelenc become point clouds (application/x-ti-cloud): each
- * link's grid cells, at the radius and colour that the key frame and the residuals since give
- * them, moved by the decoded pose.
- * Every cloud carries the decoded skeleton as a TiSkeletonMeta (skeleton, pose, link transforms,
- * joint positions; state "decoded"), so that tirender can draw it.
+ * The skeleton codec's decoder: application/x-ti-skel frames from tiskelenc become point clouds.
+ *
+ * The output is application/x-ti-cloud (lib/codec/skel_codec.h; the bitstream:
+ * docs/bitstream.md): each link's grid cells, at the radius and colour that the key frame and the
+ * residuals since give them, moved by the decoded pose. Every cloud carries the decoded skeleton
+ * as a TiSkeletonMeta (skeleton, pose, link transforms, joint positions; state "decoded"), so
+ * that tirender can draw it.
  *
  * The decoder needs nothing but the stream, and it starts at a key frame: delta frames before the
  * first key frame, or after a lost or refused frame (a gap in the frame numbers), are dropped,
@@ -24,13 +25,21 @@
  * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points and
  * decode-ms (CPU time).
  *
- * ## Example pipeline
- * The studio's performer coded and decoded in one process (11 more tistudiosrc branches, one per
- * cluster, as in pipelines/studio-views.sh):
+ * ## Example launch lines
+ *
+ * The studio's performer (one of the twelve clusters) coded, decoded and shown with its skeleton:
  * |[
  * gst-launch-1.0 tifuse name=f ! tiskelenc ! tiskeldec ! tirender show-skeleton=true ! \
- *     videoconvert ! autovideosink  tistudiosrc cluster=0 output=rgbd ! queue ! f.sink_0  ...
+ *     videoconvert ! autovideosink  tistudiosrc cluster=0 output=rgbd ! queue ! f.sink_0
  * ]|
+ *
+ * A coded recording (pipelines/replay-session.sh) decoded into PLY files:
+ * |[
+ * gst-launch-1.0 filesrc location=session.gdp ! gdpdepay ! tiskeldec ! tiplyenc ! \
+ *     multifilesink location=cloud-%04d.ply
+ * ]|
+ *
+ * See also: #tiskelenc, #rtptiskeldepay, #tirender, #ticompare
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

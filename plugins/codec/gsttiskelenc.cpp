@@ -2,13 +2,14 @@
  * SECTION:element-tiskelenc
  * @title: tiskelenc
  *
- * The skeleton codec's encoder (lib/codec/skel_codec.h; the bitstream: docs/bitstream.md): a
- * point cloud of a performer (application/x-ti-cloud) becomes the motion of an articulated
- * skeleton plus per-link residual maps (application/x-ti-skel). A key frame carries the skeleton
- * and every link's model as cylindrical grid maps (a deflated occupancy mask, JPEG radii and
- * colours; #tiskelenc:grid-density, #tiskelenc:model-depth-step,
- * #tiskelenc:model-radius-quality, #tiskelenc:model-jpeg-quality, #tiskelenc:model-closing); a
- * delta frame
+ * The skeleton codec's encoder: a performer's point cloud becomes the motion of a skeleton.
+ *
+ * A point cloud of a performer (application/x-ti-cloud) becomes the motion of an articulated
+ * skeleton plus per-link residual maps (application/x-ti-skel; lib/codec/skel_codec.h, the
+ * bitstream: docs/bitstream.md). A key frame carries the skeleton and every link's model as
+ * cylindrical grid maps (a deflated occupancy mask, JPEG radii and colours;
+ * #tiskelenc:grid-density, #tiskelenc:model-depth-step, #tiskelenc:model-radius-quality,
+ * #tiskelenc:model-jpeg-quality, #tiskelenc:model-closing); a delta frame
  * (GST_BUFFER_FLAG_DELTA_UNIT) carries the pose, predicted from the frames before, and at
  * #tiskelenc:residual-level above 0 the new cloud minus the model on a grid of that share of
  * the model's cells (PNG radius residuals, JPEG colour residuals, a deflated occupancy mask).
@@ -57,14 +58,23 @@
  * a bitrate: target-kbps, rate-kbps (the last second's, this frame included), budget-bytes (the
  * frame's budget) and rung (of the controller's ladder).
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * PLY clouds of a real capture coded at residual level 25 %, decoded and shown:
  * |[
  * gst-launch-1.0 multifilesrc location=cloud-%04d.ply caps=application/x-ply ! tiplydec ! \
  *     tiskelenc skeleton=actor.json initial-pose=first.json residual-level=25 ! \
  *     tiskeldec ! tirender ! videoconvert ! autovideosink
- * gst-launch-1.0 tistudiosrc num-buffers=900 ! tifuse ! tiskelenc bitrate=1000 ! \
+ * ]|
+ *
+ * The same clouds at 15 frames/s held at 1000 kbit/s and sent over RTP:
+ * |[
+ * gst-launch-1.0 multifilesrc location=cloud-%04d.ply caps="application/x-ply,framerate=15/1" ! \
+ *     tiplydec ! tiskelenc skeleton=actor.json initial-pose=first.json bitrate=1000 ! \
  *     rtptiskelpay ! udpsink host=127.0.0.1 port=5000
  * ]|
+ *
+ * See also: #tiskeldec, #tiskeltrack, #rtptiskelpay, #tifuse
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

@@ -2,14 +2,16 @@
  * SECTION:element-tifuse
  * @title: tifuse
  *
- * Fuses the depth and colour maps of camera clusters (`video/x-ti-rgbd`, one cluster per
- * request pad `sink_%u`, calibration in the caps) into one coloured point cloud per frame
- * (`application/x-ti-cloud` with the cluster index of every point, docs/media-types.md), as the
- * fusion machine of the original tele-immersion system did: every pixel with depth is
- * back-projected with its cluster's calibration, points outside #tifuse:crop-box are dropped,
- * points of overlapping clusters are merged on a voxel grid of #tifuse:voxel-size, and
- * optionally statistical outliers are removed (docs/fusion.md). The output caps carry the
- * inputs' reference cameras as `views`, for the skeleton tracker's free-space term.
+ * Fuses the depth and colour maps of camera clusters into one coloured point cloud per frame.
+ *
+ * The inputs are `video/x-ti-rgbd`, one cluster per request pad `sink_%u`, calibration in the
+ * caps; the output is `application/x-ti-cloud` with the cluster index of every point
+ * (docs/media-types.md), as the fusion machine of the original tele-immersion system made it:
+ * every pixel with depth is back-projected with its cluster's calibration, points outside
+ * #tifuse:crop-box are dropped, points of overlapping clusters are merged on a voxel grid of
+ * #tifuse:voxel-size, and optionally statistical outliers are removed (docs/fusion.md). The
+ * output caps carry the inputs' reference cameras as `views`, for the skeleton tracker's
+ * free-space term.
  *
  * Frames: a fused frame is the earliest queued cluster frame together with every other
  * cluster's frame within #tifuse:tolerance after it (running time); its PTS is that running
@@ -21,16 +23,24 @@
  * in #tifuse:stats and the first one of each input posts a warning. Pads may be requested and
  * released while playing. Without live sources it waits for every input.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * Three clusters of the studio's true depth fused into one PLY file per frame:
  * |[
  * gst-launch-1.0 tifuse name=f ! tiplyenc ! multifilesink location=cloud-%04d.ply \
  *   tistudiosrc cluster=0 output=rgbd num-buffers=30 ! f.sink_0 \
  *   tistudiosrc cluster=1 output=rgbd num-buffers=30 ! f.sink_1 \
  *   tistudiosrc cluster=2 output=rgbd num-buffers=30 ! f.sink_2
+ * ]|
+ *
+ * Two opposite clusters' titrinocular depth, on a 6 mm grid with outliers removed:
+ * |[
  * gst-launch-1.0 tifuse name=f voxel-size=0.006 outlier-removal=true ! fakesink \
  *   tistudiosrc cluster=0 empty-frames=10 ! titrinocular ! queue ! f.sink_0 \
  *   tistudiosrc cluster=6 empty-frames=10 ! titrinocular ! queue ! f.sink_1
  * ]|
+ *
+ * See also: #titrinocular, #tirgbddec, #tistudiosrc, #tiskeltrack, #tiskelenc, #tiplyenc
  */
 #include <gst/base/gstaggregator.h>
 #include <gst/gst.h>

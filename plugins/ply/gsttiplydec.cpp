@@ -2,11 +2,12 @@
  * SECTION:element-tiplydec
  * @title: tiplydec
  *
- * Reads PLY files (application/x-ply) into point clouds (application/x-ti-cloud). Accepts ASCII,
- * binary little- and big-endian PLY; x, y, z of any numeric type; colour as red/green/blue (or
- * r/g/b) uchar, ushort or float in [0, 1], or PCL's packed rgb; an optional integer `cluster`
- * property. Other properties and elements (faces, PCL's camera element) are skipped. Points
- * without colour are white. The accepted dialect in full: docs/ply.md.
+ * Reads PLY files (application/x-ply) into point clouds (application/x-ti-cloud).
+ *
+ * Accepts ASCII, binary little- and big-endian PLY; x, y, z of any numeric type; colour as
+ * red/green/blue (or r/g/b) uchar, ushort or float in [0, 1], or PCL's packed rgb; an optional
+ * integer `cluster` property. Other properties and elements (faces, PCL's camera element) are
+ * skipped. Points without colour are white. The accepted dialect in full: docs/ply.md.
  *
  * By default every input buffer is one whole file, as multifilesrc delivers them; with
  * #tiplydec:frame-per-buffer=false the input is a byte stream (for example from filesrc) holding
@@ -18,12 +19,20 @@
  * rate, timestamps are counted from 0 at that rate and every buffer lasts one frame. The first
  * buffer after start or a flush is marked DISCONT.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * A numbered sequence of PLY files, one file a buffer at 15 frames/s, copied:
  * |[
  * gst-launch-1.0 multifilesrc location=frame%05d.ply caps="application/x-ply,framerate=15/1" ! \
  *     tiplydec ! tiplyenc ! multifilesink location=copy%05d.ply
+ * ]|
+ *
+ * One PLY file read as a byte stream:
+ * |[
  * gst-launch-1.0 filesrc location=cloud.ply ! tiplydec frame-per-buffer=false ! fakesink
  * ]|
+ *
+ * See also: #tiplyenc, #tirender, #ticompare
  */
 #include <gst/base/gstadapter.h>
 #include <gst/gst.h>

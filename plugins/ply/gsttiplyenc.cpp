@@ -2,15 +2,21 @@
  * SECTION:element-tiplyenc
  * @title: tiplyenc
  *
- * Writes each point cloud (application/x-ti-cloud) as one PLY file (application/x-ply): float
- * x, y, z, uchar red, green, blue and, when the cloud has cluster indices and
- * #tiplyenc:write-cluster is set, uchar cluster. ASCII output reads back to the same floats.
+ * Writes each point cloud (application/x-ti-cloud) as one PLY file (application/x-ply).
  *
- * ## Example pipeline
+ * The file holds float x, y, z, uchar red, green, blue and, when the cloud has cluster indices
+ * and #tiplyenc:write-cluster is set, uchar cluster (docs/ply.md). ASCII output reads back to the
+ * same floats.
+ *
+ * ## Example launch line
+ *
+ * A sequence of PLY files of any dialect converted to ASCII PLY:
  * |[
  * gst-launch-1.0 multifilesrc location=in%05d.ply caps=application/x-ply ! tiplydec ! \
  *     tiplyenc format=ascii ! multifilesink location=out%05d.ply
  * ]|
+ *
+ * See also: #tiplydec, #tifuse, #multifilesink
  */
 #include <gst/gst.h>
 

@@ -2,12 +2,13 @@
  * SECTION:element-ticompare
  * @title: ticompare
  *
- * Measures a test cloud stream against a reference (docs/metrics.md): two sink pads,
- * `reference` and `test` (application/x-ti-cloud), matched by running time. For every matched
- * pair it posts an element message "ti-compare" with the quality figures, and at the end of the
- * stream (or when the element stops) a "ti-compare-summary" message with their means. The test
- * stream passes on through the source pad, so the element can sit in front of a renderer or a
- * fakesink.
+ * Measures a test cloud stream against a reference cloud stream.
+ *
+ * The element has two sink pads, `reference` and `test` (application/x-ti-cloud), matched by
+ * running time (docs/metrics.md). For every matched pair it posts an element message
+ * "ti-compare" with the quality figures, and at the end of the stream (or when the element stops)
+ * a "ti-compare-summary" message with their means. The test stream passes on through the source
+ * pad, so the element can sit in front of a renderer or a fakesink.
  *
  * A frame is matched when both pads' running times lie within #ticompare:tolerance of each other
  * (0: half a frame at the test stream's frame rate, 10 ms without one); otherwise the earlier one
@@ -34,12 +35,23 @@
  * and the number of identical frames (`-identical`); mean-distance-mm-mean, p95-distance-mm-mean,
  * and with fidelity surface-mean-mm-mean, surface-p95-mm-mean and their reference- pair.
  *
- * ## Example pipeline
+ * ## Example launch lines
+ *
+ * Decoded clouds against the originals, both as PLY files, with the figures on the bus:
  * |[
  * gst-launch-1.0 -m ticompare name=c ! fakesink \
  *     multifilesrc location=ref-%05d.ply caps=application/x-ply ! tiplydec ! c.reference \
  *     multifilesrc location=dec-%05d.ply caps=application/x-ply ! tiplydec ! c.test
  * ]|
+ *
+ * The skeleton codec's fidelity to the person (one of the twelve clusters; docs/metrics.md):
+ * |[
+ * gst-launch-1.0 -m tifuse name=f ! tee name=t ! queue ! c.reference \
+ *     t. ! queue ! tiskelenc ! tiskeldec ! c.test ticompare name=c fidelity=true ! fakesink \
+ *     tistudiosrc cluster=0 output=rgbd true-surface=true num-buffers=4 ! queue ! f.sink_0
+ * ]|
+ *
+ * See also: #tirender, #tiskeldec, #tistudiosrc
  */
 #include <gst/base/gstaggregator.h>
 #include <gst/gst.h>

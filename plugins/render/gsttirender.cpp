@@ -3,11 +3,12 @@
  * @title: tirender
  *
  * Renders point clouds (application/x-ti-cloud) as video, the way a remote site shows the
- * performer: every point splatted with a z-buffer (lib/render/splat_renderer.h,
- * docs/rendering.md), seen by a virtual camera that orbits #tirender:target at
- * #tirender:distance, #tirender:azimuth and #tirender:elevation, with a vertical field of view
- * #tirender:fov. The splat's size follows the cloud's point spacing (#tirender:point-size, or
- * estimated per frame) and the distance.
+ * performer.
+ *
+ * Every point is splatted with a z-buffer (lib/render/splat_renderer.h, docs/rendering.md), seen
+ * by a virtual camera that orbits #tirender:target at #tirender:distance, #tirender:azimuth and
+ * #tirender:elevation, with a vertical field of view #tirender:fov. The splat's size follows the
+ * cloud's point spacing (#tirender:point-size, or estimated per frame) and the distance.
  *
  * #tirender:orbit turns the camera by that many degrees per second of stream time (the buffer's
  * PTS) for a slow turn around the performer. #tirender:tiled draws the six views 60 degrees
@@ -19,13 +20,22 @@
  * rate (0/1 when the input has none). In RGBA, pixels that no point and no overlay covers have
  * alpha 0 (and the background colour), covered ones 255, for compositing.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * PLY clouds on screen, the camera turning 20 degrees a second around the performer:
  * |[
  * gst-launch-1.0 multifilesrc location=cloud-%05d.ply caps=application/x-ply ! tiplydec ! \
  *     tirender orbit=20 ! videoconvert ! autovideosink
- * gst-launch-1.0 filesrc location=cloud.ply ! tiplydec ! tirender tiled=true width=960 \
- *     height=480 ! pngenc ! filesink location=six-views.png
  * ]|
+ *
+ * The six views of the quality measure of one PLY file, into one PNG picture:
+ * |[
+ * gst-launch-1.0 filesrc location=cloud.ply ! tiplydec frame-per-buffer=false ! \
+ *     tirender tiled=true width=960 height=480 ! videoconvert ! pngenc ! \
+ *     filesink location=six-views.png
+ * ]|
+ *
+ * See also: #ticompare, #tiskeldec, #tiskeltrack, #tiplydec
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

@@ -2,10 +2,11 @@
  * SECTION:element-rtptiskeldepay
  * @title: rtptiskeldepay
  *
- * Rebuilds application/x-ti-skel frames from RTP packets of the X-TI-SKEL payload format
- * (docs/rtp-payload.md; the rules: lib/rtp/skel_rtp.h). Complete frames go downstream one per
- * buffer (delta frames flagged DELTA_UNIT); config units become config frames flagged HEADER,
- * which tiskeldec checks.
+ * Rebuilds application/x-ti-skel frames from RTP packets of the X-TI-SKEL payload format.
+ *
+ * The format is in docs/rtp-payload.md, its rules in lib/rtp/skel_rtp.h. Complete frames go
+ * downstream one per buffer (delta frames flagged DELTA_UNIT); config units become config frames
+ * flagged HEADER, which tiskeldec checks.
  *
  * On a lost packet (a gap in the sequence numbers; DISCONT alone is not one, since
  * rtpjitterbuffer also sets it on a retransmitted packet that came after all) the partial frame
@@ -16,12 +17,19 @@
  * remote encoder. The first frame after dropped ones is flagged DISCONT. A malformed packet is
  * dropped with a warning.
  *
- * ## Example pipeline
+ * ## Example launch line
+ *
+ * The coded performer received on port 5000 (without RTCP), decoded and shown:
  * |[
  * gst-launch-1.0 udpsrc port=5000 caps="application/x-rtp, media=application, \
  *     clock-rate=90000, encoding-name=X-TI-SKEL, payload=96" ! rtpjitterbuffer ! \
  *     rtptiskeldepay ! tiskeldec ! tirender ! videoconvert ! autovideosink
  * ]|
+ *
+ * A receiver with RTCP, key frame requests and retransmission is pipelines/site-receiver.sh
+ * (docs/rtp-payload.md).
+ *
+ * See also: #rtptiskelpay, #tiskeldec, #rtpbin
  */
 #include <gst/gst.h>
 #include <gst/rtp/rtp.h>

@@ -3,7 +3,9 @@
  * @title: rtptiskelpay
  *
  * Payloads application/x-ti-skel frames (tiskelenc's output) as RTP packets of the X-TI-SKEL
- * payload format (docs/rtp-payload.md; the code: lib/rtp/skel_rtp.h). Each frame is cut to the
+ * payload format.
+ *
+ * The format is in docs/rtp-payload.md, the code in lib/rtp/skel_rtp.h. Each frame is cut to the
  * MTU, every packet with the frame's timestamp (90 kHz) and the marker bit on its last; one
  * buffer list per frame, or per group of packets when paced. The stream's skeleton goes in-band as
  * a config unit (a config frame of the bitstream) before every key frame and again every
@@ -27,14 +29,23 @@
  * or a state change down from PLAYING interrupts the wait. The RTP timestamp of every packet
  * stays its frame's.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * The studio's coded performer (one cluster) to this machine, paced over half a frame interval:
  * |[
- * gst-launch-1.0 ... ! tiskelenc ! rtptiskelpay ! udpsink host=127.0.0.1 port=5000
- * ]| Frames from tiskelenc as RTP packets to a receiver on this machine, each frame's packets
- * spread over half its interval.
+ * gst-launch-1.0 tistudiosrc output=rgbd is-live=true ! tifuse ! tiskelenc ! rtptiskelpay ! \
+ *     udpsink host=127.0.0.1 port=5000
+ * ]|
+ *
+ * Every frame as one burst, for the least latency to a receiver with a large socket buffer:
  * |[
- * gst-launch-1.0 ... ! tiskelenc ! rtptiskelpay pacing=0 ! udpsink host=127.0.0.1 port=5000
- * ]| Every frame as one burst (a receiver with a large socket buffer, for the least latency).
+ * gst-launch-1.0 tistudiosrc output=rgbd is-live=true ! tifuse ! tiskelenc ! \
+ *     rtptiskelpay pacing=0 ! udpsink host=127.0.0.1 port=5000
+ * ]|
+ *
+ * A sender with RTCP and retransmission is pipelines/site-sender.sh (docs/rtp-payload.md).
+ *
+ * See also: #rtptiskeldepay, #tiskelenc, #rtpbin
  */
 #include <gst/gst.h>
 #include <gst/rtp/rtp.h>

@@ -2,19 +2,20 @@
  * SECTION:element-tiskeltrack
  * @title: tiskeltrack
  *
- * Fits an articulated skeleton to every point cloud (application/x-ti-cloud) by articulated ICP
- * (lib/skeleton/tracker.h, docs/tracking.md) and attaches the fit to the buffer as a
- * TiSkeletonMeta: the pose, each link's transform, the joint positions, the tracking state and,
- * with #tiskeltrack:segmentation, the link of every point. The cloud passes unchanged.
+ * Fits an articulated skeleton to every point cloud (application/x-ti-cloud) by articulated ICP.
+ *
+ * The tracker is lib/skeleton/tracker.h (docs/tracking.md); the element attaches the fit to the
+ * buffer as a TiSkeletonMeta: the pose, each link's transform, the joint positions, the tracking
+ * state and, with #tiskeltrack:segmentation, the link of every point. The cloud passes unchanged.
  *
  * The skeleton and its pose in the first frame come from #tiskeltrack:skeleton and
  * #tiskeltrack:initial-pose (JSON files, docs/skeleton-file.md; the skeleton may also be a BVH
- * file's hierarchy) or, when those are not set,
- * from the first buffer's TiPoseMeta (tistudiosrc's true pose, carried through titrinocular and
- * tifuse), or, when there is neither (a real rig) or #tiskeltrack:start is `calibration-pose`,
- * from the performer standing in a T-pose or an A-pose (#tiskeltrack:calibration-pose;
- * docs/tracking.md): until the skeleton measured from the cloud fits, frames are dropped and a
- * `ti-skeltrack-waiting` message (`reason`, `frames` dropped so far) says why, once a second.
+ * file's hierarchy) or, when those are not set, from the first buffer's TiPoseMeta (tistudiosrc's
+ * true pose, carried through titrinocular and tifuse), or, when there is neither (a real rig) or
+ * #tiskeltrack:start is `calibration-pose`, from the performer standing in a T-pose or an A-pose
+ * (#tiskeltrack:calibration-pose; docs/tracking.md): until the skeleton measured from the cloud
+ * fits, frames are dropped and a `ti-skeltrack-waiting` message (`reason`, `frames` dropped so
+ * far) says why, once a second.
  *
  * With #tiskeltrack:post-messages, every frame posts an element message "ti-skeleton" with the
  * fields timestamp (guint64, running time), state (string: tracking, lost, recovered),
@@ -28,11 +29,21 @@
  * tracker for its free-space term (docs/tracking.md; off in the tracker's defaults); malformed
  * views are a negotiation error.
  *
- * ## Example pipeline
+ * ## Example launch lines
+ *
+ * PLY clouds of a real capture tracked from a skeleton file and a first pose, joints on the bus:
  * |[
- * gst-launch-1.0 multifilesrc location=cloud-%04d.ply caps=application/x-ply ! tiplydec ! \
+ * gst-launch-1.0 -m multifilesrc location=cloud-%04d.ply caps=application/x-ply ! tiplydec ! \
  *     tiskeltrack skeleton=actor.json initial-pose=first.json post-messages=true ! fakesink
  * ]|
+ *
+ * The studio's performer (one of the twelve clusters) tracked and shown with its skeleton:
+ * |[
+ * gst-launch-1.0 tifuse name=f ! tiskeltrack ! tirender show-skeleton=true ! videoconvert ! \
+ *     autovideosink  tistudiosrc cluster=0 output=rgbd ! queue ! f.sink_0
+ * ]|
+ *
+ * See also: #tiskelenc, #tifuse, #tirender
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

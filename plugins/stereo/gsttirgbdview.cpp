@@ -3,17 +3,27 @@
  * @title: tirgbdview
  *
  * Makes a `video/x-ti-rgbd` stream (depth + registered colour of one cluster) viewable as plain
- * RGB video: the depth through a colour map (red near, blue far, black where there is no depth,
+ * RGB video.
+ *
+ * It shows the depth through a colour map (red near, blue far, black where there is no depth,
  * scaled between #tirgbdview:near and #tirgbdview:far), the registered colour, or both side by
  * side (#tirgbdview:mode).
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * Titrinocular's depth of the studio beside the registered colour, on screen:
  * |[
  * gst-launch-1.0 tistudiosrc empty-frames=10 num-buffers=40 ! titrinocular ! tirgbdview ! \
  *     videoconvert ! autovideosink
+ * ]|
+ *
+ * The studio's true depth of one frame as a PNG picture:
+ * |[
  * gst-launch-1.0 tistudiosrc output=rgbd num-buffers=1 ! tirgbdview mode=depth ! pngenc ! \
  *     filesink location=true-depth.png
  * ]|
+ *
+ * See also: #titrinocular, #tirgbddec, #tistudiosrc
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

@@ -2,10 +2,12 @@
  * SECTION:element-titrinocular
  * @title: titrinocular
  *
- * Depth and registered colour from one camera cluster (`video/x-ti-cluster`: three monochrome
- * images and a colour image, the calibration in the caps) to `video/x-ti-rgbd`: depth in
- * millimetres along the reference camera's axis (0 = no data) and colour from the colour
- * camera, both on the reference camera's pixel grid. The output caps carry the same calibration.
+ * Depth and registered colour from one camera cluster by trinocular stereo matching.
+ *
+ * The input is `video/x-ti-cluster` (three monochrome images and a colour image, the calibration
+ * in the caps), the output `video/x-ti-rgbd`: depth in millimetres along the reference camera's
+ * axis (0 = no data) and colour from the colour camera, both on the reference camera's pixel
+ * grid. The output caps carry the same calibration.
  *
  * Per frame (lib/stereo, docs/stereo.md): undistortion and common rectification of the triplet;
  * background subtraction per camera (running Gaussian average per pixel, learnt from the first
@@ -18,11 +20,21 @@
  * message `ti-background-learnt` (field `frames`) when learning ends, and #titrinocular:stats
  * reports the time per stage.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * The studio's cluster 0 after ten frames of the empty studio to learn the background from:
  * |[
  * gst-launch-1.0 tistudiosrc empty-frames=10 num-buffers=40 ! titrinocular ! fakesink
+ * ]|
+ *
+ * Cluster 1's depth beside its colour, one PNG file per frame:
+ * |[
  * gst-launch-1.0 tistudiosrc cluster=1 empty-frames=10 num-buffers=40 ! titrinocular ! \
  *     tirgbdview ! videoconvert ! pngenc ! multifilesink location=depth-%04d.png
+ * ]|
+ *
+ * Middlebury's Tsukuba images as a cluster (rig: docs/examples/tsukuba.yaml; docs/stereo.md):
+ * |[
  * gst-launch-1.0 ticlustermux name=m rig=tsukuba.yaml cluster=0 ! \
  *     titrinocular background-mode=none min-depth=3 max-depth=20 fill-holes=true ! \
  *     tirgbdview mode=depth near=3 far=12 ! videoconvert ! pngenc ! filesink location=d.png \
@@ -35,6 +47,8 @@
  *   filesrc location=col3.ppm ! pnmdec ! videoconvert ! video/x-raw,format=RGB ! \
  *     imagefreeze num-buffers=1 ! m.sink_colour
  * ]|
+ *
+ * See also: #tistudiosrc, #ticlustermux, #tirgbdview, #tirgbdenc, #tifuse
  */
 #include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>

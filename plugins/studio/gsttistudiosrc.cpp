@@ -3,9 +3,11 @@
  * @title: tistudiosrc
  *
  * The synthetic studio: renders what one camera cluster of a virtual 12-cluster rig sees of a
- * moving, textured performer in a furnished room. One instance per cluster (#tistudiosrc:cluster),
- * so the whole rig is twelve sources in one pipeline; every instance renders the same pose for the
- * same timestamp, and the same bytes for the same #tistudiosrc:seed.
+ * moving, textured performer in a furnished room.
+ *
+ * There is one instance per cluster (#tistudiosrc:cluster), so the whole rig is twelve sources in
+ * one pipeline; every instance renders the same pose for the same timestamp, and the same bytes
+ * for the same #tistudiosrc:seed.
  *
  * Outputs (#tistudiosrc:output):
  * - `cluster`: `video/x-ti-cluster`, the reference, second and third monochrome images and the
@@ -30,15 +32,31 @@
  * a TiPoseMeta (lib/gst/pose_meta.h); with #tistudiosrc:true-surface, also the performer's true
  * surface (the posed mesh with its lit colours), for ticompare's fidelity to the person.
  *
- * ## Example pipelines
+ * ## Example launch lines
+ *
+ * The colour camera of cluster 3 on screen:
  * |[
  * gst-launch-1.0 tistudiosrc cluster=3 output=colour num-buffers=30 ! videoconvert ! autovideosink
+ * ]|
+ *
+ * Cluster 0's four images at 640x480, with the studio's rig written to studio.yaml:
+ * |[
  * gst-launch-1.0 tistudiosrc rig=studio.yaml ! video/x-ti-cluster,width=640,height=480 ! fakesink
+ * ]|
+ *
+ * Ground truth (true depth and colour) of a performer driven by a BVH file:
+ * |[
  * gst-launch-1.0 tistudiosrc output=rgbd motion=walk.bvh ! fakesink
+ * ]|
+ *
+ * A chessboard carried through the room for calibration, cluster 0's reference camera as PNG files:
+ * |[
  * gst-launch-1.0 tistudiosrc board=9x6@0.08+0.04 num-buffers=320 ! \
  *     video/x-ti-cluster,framerate=5/1 ! ticlusterdemux name=d  d.src_ref ! queue ! pngenc ! \
  *     multifilesink location=cluster-0-reference-%06d.png
  * ]|
+ *
+ * See also: #titrinocular, #tifuse, #ticlusterdemux, #tirgbdview, #ticompare
  */
 #include <gst/base/gstpushsrc.h>
 #include <gst/gst.h>
