@@ -193,6 +193,13 @@ test('distributed', find_program('pipelines/distributed.sh'), args: [meson.proje
 test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion)
 
+# Every gst-launch-1.0 line of the element docs, README.md and docs/ parsed (not played), so that a
+# renamed element or property cannot leave a stale example.
+parse_launch = executable('parse_launch', 'docs/parse_launch.cpp', dependencies: [gst_dep])
+test('launch-lines', find_program('docs/launch_lines.py'),
+  args: [meson.project_source_root(), parse_launch.full_path()],
+  env: test_env, suite: 'docs', depends: [gstteleimmersion, parse_launch])
+
 # Benchmarks time things, so they are not tests: run them with `meson test -C build --benchmark`
 # or directly (tests/bench/*.cpp say how).
 if benchmark_dep.found()
