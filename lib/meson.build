@@ -22,7 +22,7 @@ ti_core_dep = declare_dependency(link_with: ti_core_lib, include_directories: li
 
 ti_studio_lib = static_library('ti_studio',
   'studio/performer_skeleton.cpp',
-  'studio/bvh.cpp',
+  'studio/bvh_motion.cpp',
   'studio/surface_nets.cpp',
   'studio/body.cpp',
   'studio/tai_chi.cpp',

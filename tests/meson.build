@@ -18,19 +18,15 @@ test_core = executable('test_core',
   'core/test_camera.cpp',
   'core/test_rig.cpp',
   'core/test_ply.cpp',
+  'core/test_bvh.cpp',
   include_directories: tests_inc,
   dependencies: [ti_core_dep, gtest_main_dep])
 test('core', test_core, env: test_env, suite: 'unit', protocol: 'gtest')
 
-test_bvh = executable('test_bvh',
-  'studio/test_bvh.cpp',
-  include_directories: tests_inc,
-  dependencies: [ti_studio_dep, gtest_main_dep])
-test('bvh', test_bvh, env: test_env, suite: 'unit', protocol: 'gtest')
-
 test_studio = executable('test_studio',
   'studio/test_studio.cpp',
   'studio/test_makehuman.cpp',
+  'studio/test_bvh_motion.cpp',
   include_directories: tests_inc,
   dependencies: [ti_studio_dep, gtest_main_dep])
 test('studio', test_studio, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)

@@ -14,8 +14,8 @@
 // Lengths are in the file's unit, which the file does not state: detect_unit() guesses it from
 // the height of the rest pose (docs/bvh.md, "Units").
 //
-// Users: the studio plays a clip on its performer (studio/bvh.h, BvhMotion); the tracker builds a
-// skeleton from a clip's hierarchy (skeleton/bvh_skeleton.h).
+// Users: the studio plays a clip on its performer (studio/bvh_motion.h, BvhMotion); the tracker
+// builds a skeleton from a clip's hierarchy (skeleton/bvh_skeleton.h).
 //
 // Thread-safety: BvhClip is a value type; the functions have no shared state.
 #pragma once

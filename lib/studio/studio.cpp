@@ -64,7 +64,7 @@ Performance make_performance(const StudioSettings& settings, const core::Skeleto
   } else {
     BvhOptions options;
     options.unit = settings.bvh_unit;
-    auto bvh = std::make_shared<BvhMotion>(load_bvh(settings.motion_path), skeleton, options);
+    auto bvh = std::make_shared<BvhMotion>(core::load_bvh(settings.motion_path), skeleton, options);
     char buf[256];
     char scaled[64] = "";
     if (bvh->path_scale() < 1)
@@ -72,7 +72,7 @@ Performance make_performance(const StudioSettings& settings, const core::Skeleto
                     100 * bvh->path_scale());
     std::snprintf(buf, sizeof buf, ": %d frames at %.4g fps, naming scheme %s, unit %s%s%s",
                   bvh->clip().frame_count, 1.0 / bvh->clip().frame_time_s, bvh->scheme().c_str(),
-                  std::string(unit_name(bvh->unit())).c_str(),
+                  std::string(core::unit_name(bvh->unit())).c_str(),
                   bvh->skipped_t_pose() ? ", T-pose frame 0 skipped" : "", scaled);
     p.description = settings.motion_path + buf;
     p.motion = bvh;

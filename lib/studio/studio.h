@@ -17,9 +17,10 @@
 
 #include "board_motion.h"
 #include "body.h"
-#include "bvh.h"
+#include "bvh_motion.h"
 #include "calibration_pose.h"
 #include "cluster_renderer.h"
+#include "core/bvh.h"
 #include "core/rgbd_frame.h"
 #include "core/rig.h"
 #include "makehuman.h"
@@ -31,7 +32,7 @@ namespace ti::studio {
 struct StudioSettings {
   int cluster = 0;
   std::string motion_path;  // empty: the procedural tai-chi form; else a BVH file
-  BvhUnit bvh_unit = BvhUnit::kAuto;
+  core::BvhUnit bvh_unit = core::BvhUnit::kAuto;
   // "procedural" (11 mm mesh), "procedural-fine" (6 mm), or a MakeHuman asset directory
   // (makehuman.h), e.g. ../shared/data/body/makehuman.
   std::string body = "procedural";

@@ -52,6 +52,7 @@
 #include <optional>
 #include <string>
 
+#include "core/bvh.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
 #include "elements.h"
@@ -166,8 +167,8 @@ struct Impl {
   std::optional<State> state;
 };
 
-ti::studio::BvhUnit to_unit(TiBvhUnit u) {
-  using ti::studio::BvhUnit;
+ti::core::BvhUnit to_unit(TiBvhUnit u) {
+  using ti::core::BvhUnit;
   switch (u) {
     case TI_BVH_UNIT_M:
       return BvhUnit::kMetre;

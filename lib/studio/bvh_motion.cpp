@@ -1,4 +1,4 @@
-#include "bvh.h"
+#include "bvh_motion.h"
 
 #include <algorithm>
 #include <cmath>
@@ -208,7 +208,7 @@ Matrix3d gram_schmidt(const Vector3d& primary, const Vector3d& secondary) {
   return f;
 }
 
-bool is_descendant(const BvhClip& clip, int k, int j) {
+bool is_descendant(const core::BvhClip& clip, int k, int j) {
   for (; k >= 0; k = clip.joints[k].parent)
     if (k == j)
       return true;
@@ -217,7 +217,7 @@ bool is_descendant(const BvhClip& clip, int k, int j) {
 
 }  // namespace
 
-BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
+BvhMotion::BvhMotion(core::BvhClip clip, core::Skeleton target, BvhOptions options)
     : clip_(std::move(clip)), target_(std::move(target)), options_(std::move(options)) {
   target_.validate();
   core::check_clip(clip_);
@@ -226,8 +226,8 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
     throw Error(what + ": the clip has no frames");
   if (!(clip_.frame_time_s > 0) || !std::isfinite(clip_.frame_time_s))
     throw Error(what + ": the frame time is not positive");
-  unit_ = options_.unit == BvhUnit::kAuto ? detect_unit(clip_) : options_.unit;
-  const double metres = metres_per_unit(unit_);
+  unit_ = options_.unit == core::BvhUnit::kAuto ? core::detect_unit(clip_) : options_.unit;
+  const double metres = core::metres_per_unit(unit_);
   const int nj = static_cast<int>(clip_.joints.size());
   const int nl = target_.size();
 
@@ -320,7 +320,7 @@ BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
   struct Tip {
     int joint = -1;
     bool end_site = false;
-    Vector3d at(const BvhClip& c, const std::vector<Eigen::Isometry3d>& g) const {
+    Vector3d at(const core::BvhClip& c, const std::vector<Eigen::Isometry3d>& g) const {
       return end_site ? Vector3d(g[joint] * *c.joints[joint].end_site) : g[joint].translation();
     }
   };
