@@ -36,7 +36,7 @@
 #include "calibration/rig_comparison.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
-#include "studio/board_capture.h"
+#include "studio/board_renderer.h"
 #include "studio/studio_rig.h"
 
 namespace fs = std::filesystem;

@@ -19,7 +19,7 @@
 #include "calibration/rig_comparison.h"
 #include "core/chess_board.h"
 #include "core/error.h"
-#include "studio/board_capture.h"
+#include "studio/board_renderer.h"
 #include "studio/cluster_renderer.h"
 #include "studio/room.h"
 #include "studio/studio_rig.h"

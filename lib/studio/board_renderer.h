@@ -1,6 +1,7 @@
 // A whole rig's calibration capture rendered by the studio: every cluster's four cameras, frame
 // by frame, with the calibration board carried through the room (board_motion.h) instead of the
-// performer; what a triggered rig records while someone walks the board around.
+// performer; what a triggered rig records while someone walks the board around. The images
+// are handed to a sink; calibration/board_capture.h reads such a capture back from a folder.
 //
 // Thread-safety: render_board_capture() runs `threads` workers, each with its own studio
 // instances; `sink` is called from all of them (it must be thread-safe).

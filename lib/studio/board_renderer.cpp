@@ -1,4 +1,4 @@
-#include "board_capture.h"
+#include "board_renderer.h"
 
 #include <atomic>
 #include <exception>
