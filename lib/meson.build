@@ -5,12 +5,8 @@ ti_core_lib = static_library('ti_core',
   'core/point_cloud.cpp',
   'core/rgbd_frame.cpp',
   'core/camera.cpp',
-  'core/field_reader.cpp',
   'core/rig.cpp',
-  'core/ply.cpp',
   'core/skeleton.cpp',
-  'core/bvh.cpp',
-  'core/file.cpp',
   'core/number_list.cpp',
   'core/mesh_samples.cpp',
   'core/chess_board.cpp',
@@ -19,6 +15,21 @@ ti_core_lib = static_library('ti_core',
   pic: true)
 ti_core_dep = declare_dependency(link_with: ti_core_lib, include_directories: lib_inc,
   dependencies: [eigen_dep, opencv_dep])
+
+# The file formats (as PCL's and Open3D's io modules): PLY point clouds, BVH motion files, the YAML
+# rig file, the JSON skeleton and pose files, and the typed-field reader they share.
+ti_io_lib = static_library('ti_io',
+  'io/file.cpp',
+  'io/field_reader.cpp',
+  'io/ply.cpp',
+  'io/bvh.cpp',
+  'io/rig_file.cpp',
+  'io/skeleton_file.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_core_dep],
+  pic: true)
+ti_io_dep = declare_dependency(link_with: ti_io_lib, include_directories: lib_inc,
+  dependencies: [ti_core_dep])
 
 ti_studio_lib = static_library('ti_studio',
   'studio/performer_skeleton.cpp',
@@ -38,10 +49,10 @@ ti_studio_lib = static_library('ti_studio',
   'studio/board_renderer.cpp',
   'studio/calibration_pose.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep],
+  dependencies: [ti_core_dep, ti_io_dep],
   pic: true)
 ti_studio_dep = declare_dependency(link_with: ti_studio_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep])
+  dependencies: [ti_core_dep, ti_io_dep])
 
 # Stereo matching is the hot loop of every cluster: optimise it fully even in debug builds, and
 # use the popcount instruction (every x86-64 processor since 2008 has it) for census costs.
@@ -73,10 +84,10 @@ ti_calibration_lib = static_library('ti_calibration',
   'calibration/rig_comparison.cpp',
   'calibration/board_capture.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep],
+  dependencies: [ti_core_dep, ti_io_dep],
   pic: true)
 ti_calibration_dep = declare_dependency(link_with: ti_calibration_lib,
-  include_directories: lib_inc, dependencies: [ti_core_dep])
+  include_directories: lib_inc, dependencies: [ti_core_dep, ti_io_dep])
 
 # Cluster capture: frame matching by time, plane repacking, IIDC GUIDs/trigger and the 1394 bus.
 ti_capture_lib = static_library('ti_capture',
@@ -90,10 +101,9 @@ ti_capture_lib = static_library('ti_capture',
 ti_capture_dep = declare_dependency(link_with: ti_capture_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep])
 
-# Articulated skeletons for tracking: the JSON skeleton and pose files, skeletons from BVH
-# hierarchies (docs/skeleton-file.md).
+# Articulated skeletons for tracking: skeletons from BVH hierarchies (docs/skeleton-file.md),
+# segmentation, the tracker.
 ti_skeleton_lib = static_library('ti_skeleton',
-  'skeleton/skeleton_file.cpp',
   'skeleton/bvh_skeleton.cpp',
   'skeleton/segmentation.cpp',
   'skeleton/radii.cpp',
@@ -105,10 +115,10 @@ ti_skeleton_lib = static_library('ti_skeleton',
   'skeleton/tracking_model.cpp',
   'skeleton/tracker.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep],
+  dependencies: [ti_core_dep, ti_io_dep],
   pic: true)
 ti_skeleton_dep = declare_dependency(link_with: ti_skeleton_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep])
+  dependencies: [ti_core_dep, ti_io_dep])
 
 # Fusion of the clusters' depth maps into one cloud. PCL (the reference statistical outlier removal)
 # is used in outliers_pcl.cpp only. Optimised fully even in debug builds: it runs on every fused frame.
@@ -196,7 +206,7 @@ ti_gst_lib = static_library('ti_gst',
   'gst/skeleton_source.cpp',
   'gst/rtp_receiver.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep],
+  dependencies: [ti_core_dep, ti_io_dep, ti_skeleton_dep, gst_dep, gst_base_dep],
   pic: true)
 ti_gst_dep = declare_dependency(link_with: ti_gst_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep, ti_skeleton_dep, gst_dep, gst_base_dep])
+  dependencies: [ti_core_dep, ti_io_dep, ti_skeleton_dep, gst_dep, gst_base_dep])

@@ -36,6 +36,7 @@
 #include "calibration/rig_comparison.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
+#include "io/rig_file.h"
 #include "studio/board_renderer.h"
 #include "studio/studio_rig.h"
 
@@ -233,7 +234,7 @@ int run(const Options& o) {
   const auto result = ti::calibration::calibrate_rig(views, co, [](const std::string& line) {
     std::printf("%s\n", line.c_str()), std::fflush(stdout);
   });
-  ti::core::save_rig(result.rig, o.out);
+  ti::io::save_rig(result.rig, o.out);
 
   std::printf("\n%-20s %6s %6s %8s %9s %9s\n", "camera", "views", "floor", "dropped", "rms px",
               "max px");
@@ -250,7 +251,7 @@ int run(const Options& o) {
               seconds_since(t0));
 
   if (o.studio || !o.truth.empty()) {
-    const ti::core::Rig truth = o.truth.empty() ? studio_rig(o) : ti::core::load_rig(o.truth);
+    const ti::core::Rig truth = o.truth.empty() ? studio_rig(o) : ti::io::load_rig(o.truth);
     const auto d = ti::calibration::compare_rigs(result.rig, truth);
     std::printf("\nagainst %s:\n%-20s %10s %9s %10s %9s %8s %8s\n",
                 o.truth.empty() ? "the studio's true rig" : o.truth.c_str(), "camera", "centre mm",

@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "core/error.h"
-#include "core/file.h"
-#include "core/ply.h"
 #include "gst/cloud_buffer.h"
 #include "gst/pose_meta.h"
+#include "io/file.h"
+#include "io/ply.h"
 #include "metrics/surface_distance.h"
 #include "studio/performer.h"
 #include "studio/studio.h"
@@ -379,10 +379,10 @@ int run_site_a(const Options& o) {
     char name[32];
     std::snprintf(name, sizeof name, "cloud-%04d.ply", f);
     try {
-      const std::string bytes = core::read_file(clouds / name, "cloud");
-      const core::PlyReadResult r =
-          core::read_ply({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, true);
-      if (r.status != core::PlyStatus::kComplete || !r.cloud.has_cluster())
+      const std::string bytes = io::read_file(clouds / name, "cloud");
+      const io::PlyReadResult r =
+          io::read_ply({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, true);
+      if (r.status != io::PlyStatus::kComplete || !r.cloud.has_cluster())
         continue;
       ++files;
       file_points += r.cloud.size();

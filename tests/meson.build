@@ -17,11 +17,18 @@ test_core = executable('test_core',
   'core/test_point_cloud.cpp',
   'core/test_camera.cpp',
   'core/test_rig.cpp',
-  'core/test_ply.cpp',
-  'core/test_bvh.cpp',
   include_directories: tests_inc,
   dependencies: [ti_core_dep, gtest_main_dep])
 test('core', test_core, env: test_env, suite: 'unit', protocol: 'gtest')
+
+test_io = executable('test_io',
+  'io/test_ply.cpp',
+  'io/test_bvh.cpp',
+  'io/test_rig_file.cpp',
+  'io/test_skeleton_file.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_io_dep, ti_studio_dep, gtest_main_dep])
+test('io', test_io, env: test_env, suite: 'unit', protocol: 'gtest')
 
 test_studio = executable('test_studio',
   'studio/test_studio.cpp',
@@ -45,7 +52,6 @@ test_stereo = executable('test_stereo',
 test('stereo', test_stereo, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
 
 test_skeleton = executable('test_skeleton',
-  'skeleton/test_skeleton_file.cpp',
   'skeleton/test_segmentation.cpp',
   'skeleton/test_radii.cpp',
   'skeleton/test_bvh_skeleton.cpp',

@@ -10,6 +10,7 @@
 
 #include "bundle_adjustment.h"
 #include "core/error.h"
+#include "io/rig_file.h"
 #include "projection.h"
 
 namespace ti::calibration {
@@ -403,7 +404,7 @@ RigCalibration calibrate_rig(const std::vector<CameraViews>& cams, const Calibra
       for (const CameraReport& r : reports)
         if (r.cluster == cl.id && r.role == role)
           out.cameras.push_back(r);
-  core::validate_rig(out.rig, "calibrated rig");
+  io::validate_rig(out.rig, "calibrated rig");
   return out;
 }
 

@@ -1,15 +1,11 @@
-// The camera rig: clusters of three monochrome cameras (a stereo triplet) and one colour camera,
-// and its YAML file (read and written with cv::FileStorage; format in docs/rig-file.md).
-//
-// load_rig() refuses a broken file (missing field, wrong type or size, a rotation that is not a
-// rotation, duplicate cluster id or camera role) with an Error naming the file and the field,
-// e.g. "studio.yaml: clusters[2].cameras[1].rotation: not a rotation (...)".
+// The camera rig: clusters of three monochrome cameras (a stereo triplet) and one colour camera.
+// Its YAML file is read and written by io/rig_file.h, whose validate_rig() checks a rig against
+// the file's rules.
 //
 // Thread-safety: value types and free functions without shared state.
 #pragma once
 
 #include <array>
-#include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -53,20 +49,5 @@ struct Rig {
   const Cluster* find(int id) const;
   friend bool operator==(const Rig&, const Rig&) = default;
 };
-
-inline constexpr int kRigFileVersion = 1;
-
-// Reads and validates a rig file. Throws Error naming `path` and the field.
-Rig load_rig(const std::filesystem::path& path);
-// Writes `rig` (validated first). Throws Error when the rig is invalid or the file cannot be
-// written.
-void save_rig(const Rig& rig, const std::filesystem::path& path);
-
-// The same from and to text; `name` stands for the file name in error messages.
-Rig parse_rig(const std::string& yaml_text, std::string_view name);
-std::string rig_to_yaml(const Rig& rig);
-
-// Throws Error naming `name` and the field when the rig breaks a rule of the file format.
-void validate_rig(const Rig& rig, std::string_view name);
 
 }  // namespace ti::core

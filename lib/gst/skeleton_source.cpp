@@ -3,11 +3,11 @@
 #include <filesystem>
 
 #include "caps.h"
-#include "core/bvh.h"
 #include "core/error.h"
+#include "io/bvh.h"
+#include "io/skeleton_file.h"
 #include "pose_meta.h"
 #include "skeleton/bvh_skeleton.h"
-#include "skeleton/skeleton_file.h"
 
 namespace ti::gst {
 namespace {
@@ -30,10 +30,10 @@ SkeletonFiles load_skeleton_files(const std::string& skeleton_path, const std::s
   }
   f.bvh = is_bvh(skeleton_path);
   auto skeleton = std::make_shared<core::Skeleton>(
-      f.bvh ? skeleton::skeleton_from_bvh(core::load_bvh(skeleton_path))
-            : skeleton::load_skeleton(skeleton_path));
+      f.bvh ? skeleton::skeleton_from_bvh(io::load_bvh(skeleton_path))
+            : io::load_skeleton(skeleton_path));
   if (!pose_path.empty())
-    f.pose = skeleton::load_pose(pose_path, *skeleton);
+    f.pose = io::load_pose(pose_path, *skeleton);
   f.skeleton = std::move(skeleton);
   return f;
 }

@@ -12,9 +12,9 @@ namespace ti::skeleton {
 
 using Eigen::Vector3d;
 
-core::Skeleton skeleton_from_bvh(const core::BvhClip& clip, const BvhSkeletonOptions& options) {
+core::Skeleton skeleton_from_bvh(const io::BvhClip& clip, const BvhSkeletonOptions& options) {
   const std::string what = "skeleton from BVH clip '" + clip.name + "'";
-  core::check_clip(clip);
+  io::check_clip(clip);
   if (!(options.default_radius_ratio > 0) || !std::isfinite(options.default_radius_ratio))
     throw core::Error(what + ": default_radius_ratio " +
                       std::to_string(options.default_radius_ratio) + " must be positive");
@@ -22,9 +22,9 @@ core::Skeleton skeleton_from_bvh(const core::BvhClip& clip, const BvhSkeletonOpt
       !std::isfinite(options.max_radius_m))
     throw core::Error(what + ": the radius range [" + std::to_string(options.min_radius_m) + ", " +
                       std::to_string(options.max_radius_m) + "] m must be positive and not empty");
-  const core::BvhUnit unit =
-      options.unit == core::BvhUnit::kAuto ? core::detect_unit(clip) : options.unit;
-  const double metres = core::metres_per_unit(unit);
+  const io::BvhUnit unit =
+      options.unit == io::BvhUnit::kAuto ? io::detect_unit(clip) : options.unit;
+  const double metres = io::metres_per_unit(unit);
   const std::vector<Eigen::Isometry3d> rest = clip.rest_transforms();
   const int n = static_cast<int>(clip.joints.size());
 

@@ -1,4 +1,4 @@
-// A tracking skeleton (core/skeleton.h) from the hierarchy of a BVH file (core/bvh.h), in its
+// A tracking skeleton (core/skeleton.h) from the hierarchy of a BVH file (io/bvh.h), in its
 // rest pose (every channel zero, BvhClip::rest_transforms()), in metres: a performer recorded
 // with motion capture can be tracked with the skeleton of the capture (docs/skeleton-file.md,
 // "From a BVH hierarchy").
@@ -19,7 +19,7 @@
 //   The root link comes first, then the other links in the order of the file, which is parents
 //   first, so the result is one tree with the root (parent -1) at index 0.
 // - Positions: the rest positions of the file (no translation or rotation), times the unit's
-//   metres per file unit (BvhSkeletonOptions::unit; kAuto: core::detect_unit()).
+//   metres per file unit (BvhSkeletonOptions::unit; kAuto: io::detect_unit()).
 // - Radius: default_radius_ratio x the link's length, clamped to [min_radius_m, max_radius_m]. A
 //   BVH file has no flesh: radii measured from a cloud of the performer fit better.
 //
@@ -29,8 +29,8 @@
 // Thread-safety: a free function without shared state.
 #pragma once
 
-#include "core/bvh.h"
 #include "core/skeleton.h"
+#include "io/bvh.h"
 
 namespace ti::skeleton {
 
@@ -38,14 +38,14 @@ namespace ti::skeleton {
 inline constexpr double kBvhMinLinkLengthM = 0.001;
 
 struct BvhSkeletonOptions {
-  core::BvhUnit unit = core::BvhUnit::kAuto;  // of the file; kAuto: core::detect_unit()
-  double default_radius_ratio = 0.25;         // radius / length, > 0
-  double min_radius_m = 0.03;                 // > 0
-  double max_radius_m = 0.15;                 // >= min_radius_m
+  io::BvhUnit unit = io::BvhUnit::kAuto;  // of the file; kAuto: io::detect_unit()
+  double default_radius_ratio = 0.25;     // radius / length, > 0
+  double min_radius_m = 0.03;             // > 0
+  double max_radius_m = 0.15;             // >= min_radius_m
 };
 
-// Throws core::Error when the clip is inconsistent (core::check_clip()), its unit cannot be
+// Throws core::Error when the clip is inconsistent (io::check_clip()), its unit cannot be
 // detected, the options are out of range, or no joint gives a link of non-zero length.
-core::Skeleton skeleton_from_bvh(const core::BvhClip& clip, const BvhSkeletonOptions& options = {});
+core::Skeleton skeleton_from_bvh(const io::BvhClip& clip, const BvhSkeletonOptions& options = {});
 
 }  // namespace ti::skeleton

@@ -176,7 +176,7 @@ std::string normalize_joint_name(std::string_view raw) {
     raw.remove_prefix(colon + 1);
   std::string s;
   for (char c : raw)
-    s += core::ascii_lower(c);
+    s += io::ascii_lower(c);
   if (s.starts_with("mixamorig") && s.size() > 9)
     s.erase(0, 9);
   if (s.starts_with("bip")) {
@@ -188,7 +188,7 @@ std::string normalize_joint_name(std::string_view raw) {
   }
   std::string out;
   for (char c : s)
-    if (c != ' ' && c != '_' && c != '-' && c != ':' && c != '.' && !core::is_bvh_space(c))
+    if (c != ' ' && c != '_' && c != '-' && c != ':' && c != '.' && !io::is_bvh_space(c))
       out += c;
   return out;
 }
@@ -208,7 +208,7 @@ Matrix3d gram_schmidt(const Vector3d& primary, const Vector3d& secondary) {
   return f;
 }
 
-bool is_descendant(const core::BvhClip& clip, int k, int j) {
+bool is_descendant(const io::BvhClip& clip, int k, int j) {
   for (; k >= 0; k = clip.joints[k].parent)
     if (k == j)
       return true;
@@ -217,17 +217,17 @@ bool is_descendant(const core::BvhClip& clip, int k, int j) {
 
 }  // namespace
 
-BvhMotion::BvhMotion(core::BvhClip clip, core::Skeleton target, BvhOptions options)
+BvhMotion::BvhMotion(io::BvhClip clip, core::Skeleton target, BvhOptions options)
     : clip_(std::move(clip)), target_(std::move(target)), options_(std::move(options)) {
   target_.validate();
-  core::check_clip(clip_);
+  io::check_clip(clip_);
   const std::string what = clip_.name.empty() ? std::string("BVH") : clip_.name;
   if (clip_.frame_count < 1)
     throw Error(what + ": the clip has no frames");
   if (!(clip_.frame_time_s > 0) || !std::isfinite(clip_.frame_time_s))
     throw Error(what + ": the frame time is not positive");
-  unit_ = options_.unit == core::BvhUnit::kAuto ? core::detect_unit(clip_) : options_.unit;
-  const double metres = core::metres_per_unit(unit_);
+  unit_ = options_.unit == io::BvhUnit::kAuto ? io::detect_unit(clip_) : options_.unit;
+  const double metres = io::metres_per_unit(unit_);
   const int nj = static_cast<int>(clip_.joints.size());
   const int nl = target_.size();
 
@@ -309,8 +309,8 @@ BvhMotion::BvhMotion(core::BvhClip clip, core::Skeleton target, BvhOptions optio
   }
 
   // --- Rest pose of the BVH skeleton (rest global rotations are the identity)
-  const std::vector<Eigen::Isometry3d> rest = core::bvh_transforms(clip_, nullptr);
-  const double rest_height = core::rest_height_and_lowest(clip_).first;
+  const std::vector<Eigen::Isometry3d> rest = io::bvh_transforms(clip_, nullptr);
+  const double rest_height = io::rest_height_and_lowest(clip_).first;
   const double eps = 1e-4 * std::max(rest_height, 1e-12);
   std::vector<int> first_child(nj, -1);
   for (int j = nj - 1; j > 0; --j)
@@ -320,7 +320,7 @@ BvhMotion::BvhMotion(core::BvhClip clip, core::Skeleton target, BvhOptions optio
   struct Tip {
     int joint = -1;
     bool end_site = false;
-    Vector3d at(const core::BvhClip& c, const std::vector<Eigen::Isometry3d>& g) const {
+    Vector3d at(const io::BvhClip& c, const std::vector<Eigen::Isometry3d>& g) const {
       return end_site ? Vector3d(g[joint] * *c.joints[joint].end_site) : g[joint].translation();
     }
   };
@@ -392,7 +392,7 @@ BvhMotion::BvhMotion(core::BvhClip clip, core::Skeleton target, BvhOptions optio
     std::vector<int> rotation_channels;
     for (int j = 1; j < nj; ++j)
       for (size_t k = 0; k < clip_.joints[j].channels.size(); ++k)
-        if (core::is_rotation(clip_.joints[j].channels[k]))
+        if (io::is_rotation(clip_.joints[j].channels[k]))
           rotation_channels.push_back(clip_.joints[j].first_channel + static_cast<int>(k));
     const double* f0 = clip_.values.data();
     const bool zero = std::all_of(rotation_channels.begin(), rotation_channels.end(), [&](int c) {
@@ -431,7 +431,7 @@ BvhMotion::BvhMotion(core::BvhClip clip, core::Skeleton target, BvhOptions optio
   };
   std::vector<double> bvh_low(nf);
   for (int f = 0; f < nf; ++f) {
-    const std::vector<Eigen::Isometry3d> g = core::bvh_transforms(
+    const std::vector<Eigen::Isometry3d> g = io::bvh_transforms(
         clip_, clip_.values.data() + static_cast<size_t>(f) * clip_.channel_count);
     Quaterniond* out = frame_globals_.data() + static_cast<size_t>(f) * nl;
     for (int l = 0; l < nl; ++l) {

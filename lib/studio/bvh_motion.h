@@ -1,7 +1,7 @@
 // BVH motion files played on the studio performer: retargeting onto another skeleton.
 //
-// The file format (core::parse_bvh(), core::BvhClip, forward kinematics, units) lives in
-// core/bvh.h.
+// The file format (io::parse_bvh(), io::BvhClip, forward kinematics, units) lives in
+// io/bvh.h.
 //
 // BvhMotion retargets a clip onto a target skeleton (normally performer_skeleton()): every target
 // link is mapped by name to a BVH joint (known naming schemes: docs/bvh.md), the link takes the
@@ -13,7 +13,7 @@
 //
 // Errors throw core::Error naming the clip, e.g. when the target's links have no matching joints.
 //
-// Thread-safety: core::BvhClip and BvhOptions are value types; BvhMotion is immutable after
+// Thread-safety: io::BvhClip and BvhOptions are value types; BvhMotion is immutable after
 // construction.
 #pragma once
 
@@ -24,14 +24,14 @@
 #include <string_view>
 #include <vector>
 
-#include "core/bvh.h"
 #include "core/skeleton.h"
+#include "io/bvh.h"
 #include "motion.h"
 
 namespace ti::studio {
 
 struct BvhOptions {
-  core::BvhUnit unit = core::BvhUnit::kAuto;
+  io::BvhUnit unit = io::BvhUnit::kAuto;
   // Skip frame 0 when it is a calibration T-pose (every non-root rotation channel near zero while
   // later frames are not).
   bool skip_t_pose = true;
@@ -57,13 +57,13 @@ class BvhMotion final : public Motion {
   // Throws core::Error when a target link required for the body (pelvis, thighs, shins, upper
   // arms, forearms, and a head or neck) has no matching BVH joint; the message lists the names
   // tried.
-  BvhMotion(core::BvhClip clip, core::Skeleton target, BvhOptions options = {});
+  BvhMotion(io::BvhClip clip, core::Skeleton target, BvhOptions options = {});
 
   core::Pose pose_at(double t_s) const override;
   std::optional<double> duration_s() const override;
 
-  const core::BvhClip& clip() const { return clip_; }
-  core::BvhUnit unit() const { return unit_; }
+  const io::BvhClip& clip() const { return clip_; }
+  io::BvhUnit unit() const { return unit_; }
   bool skipped_t_pose() const { return first_frame_ > 0; }
   // The factor the root's horizontal path was shortened by (BvhOptions::max_path_m); 1 = not.
   double path_scale() const { return path_scale_; }
@@ -73,10 +73,10 @@ class BvhMotion final : public Motion {
   const std::string& scheme() const { return scheme_; }
 
  private:
-  core::BvhClip clip_;
+  io::BvhClip clip_;
   core::Skeleton target_;
   BvhOptions options_;
-  core::BvhUnit unit_ = core::BvhUnit::kMetre;
+  io::BvhUnit unit_ = io::BvhUnit::kMetre;
   int first_frame_ = 0;
   std::string scheme_;
   std::vector<int> mapping_;

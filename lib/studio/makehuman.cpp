@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
-#include "core/file.h"
+#include "io/file.h"
 
 namespace ti::studio {
 
@@ -20,7 +20,7 @@ namespace {
 using V3 = Eigen::Vector3d;
 
 std::string read_text(const std::filesystem::path& path) {
-  return core::read_file(path, "MakeHuman file");
+  return io::read_file(path, "MakeHuman file");
 }
 
 void append_utf8(std::string& out, unsigned cp) {

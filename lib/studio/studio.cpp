@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "io/rig_file.h"
 #include "performer_skeleton.h"
 #include "tai_chi.h"
 
@@ -16,7 +17,7 @@ std::optional<core::Rig> load_rig_if_present(const std::filesystem::path& path) 
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
     return std::nullopt;
-  return core::load_rig(path);
+  return io::load_rig(path);
 }
 
 SharedBody shared_body(const std::string& body) {
@@ -47,7 +48,7 @@ void write_rig_atomically(const core::Rig& rig, const std::filesystem::path& pat
   std::filesystem::path tmp = path;
   tmp += ".tmp-" + std::to_string(::getpid()) + "-" +
          std::to_string(reinterpret_cast<std::uintptr_t>(&rig));
-  core::save_rig(rig, tmp);
+  io::save_rig(rig, tmp);
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
@@ -64,7 +65,7 @@ Performance make_performance(const StudioSettings& settings, const core::Skeleto
   } else {
     BvhOptions options;
     options.unit = settings.bvh_unit;
-    auto bvh = std::make_shared<BvhMotion>(core::load_bvh(settings.motion_path), skeleton, options);
+    auto bvh = std::make_shared<BvhMotion>(io::load_bvh(settings.motion_path), skeleton, options);
     char buf[256];
     char scaled[64] = "";
     if (bvh->path_scale() < 1)
@@ -72,7 +73,7 @@ Performance make_performance(const StudioSettings& settings, const core::Skeleto
                     100 * bvh->path_scale());
     std::snprintf(buf, sizeof buf, ": %d frames at %.4g fps, naming scheme %s, unit %s%s%s",
                   bvh->clip().frame_count, 1.0 / bvh->clip().frame_time_s, bvh->scheme().c_str(),
-                  std::string(core::unit_name(bvh->unit())).c_str(),
+                  std::string(io::unit_name(bvh->unit())).c_str(),
                   bvh->skipped_t_pose() ? ", T-pose frame 0 skipped" : "", scaled);
     p.description = settings.motion_path + buf;
     p.motion = bvh;

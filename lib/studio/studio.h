@@ -20,9 +20,9 @@
 #include "bvh_motion.h"
 #include "calibration_pose.h"
 #include "cluster_renderer.h"
-#include "core/bvh.h"
 #include "core/rgbd_frame.h"
 #include "core/rig.h"
+#include "io/bvh.h"
 #include "makehuman.h"
 #include "performer.h"
 #include "studio_rig.h"
@@ -32,7 +32,7 @@ namespace ti::studio {
 struct StudioSettings {
   int cluster = 0;
   std::string motion_path;  // empty: the procedural tai-chi form; else a BVH file
-  core::BvhUnit bvh_unit = core::BvhUnit::kAuto;
+  io::BvhUnit bvh_unit = io::BvhUnit::kAuto;
   // "procedural" (11 mm mesh), "procedural-fine" (6 mm), or a MakeHuman asset directory
   // (makehuman.h), e.g. ../shared/data/body/makehuman.
   std::string body = "procedural";

@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "core/error.h"
+#include "io/rig_file.h"
 
 namespace ti::studio {
 
@@ -75,7 +76,7 @@ core::Rig make_studio_rig(const StudioRigOptions& o) {
     }
     rig.clusters.push_back(c);
   }
-  core::validate_rig(rig, "studio rig");
+  io::validate_rig(rig, "studio rig");
   return rig;
 }
 

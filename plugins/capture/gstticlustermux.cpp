@@ -62,6 +62,7 @@
 #include "gst/meta_copy.h"
 #include "gst/scoped_map.h"
 #include "gst/timing.h"
+#include "io/rig_file.h"
 #include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
@@ -199,7 +200,7 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
   }
   ti::core::Rig rig;
   try {
-    rig = ti::core::load_rig(st.settings.rig);
+    rig = ti::io::load_rig(st.settings.rig);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
                       (nullptr));

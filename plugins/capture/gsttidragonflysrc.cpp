@@ -53,6 +53,7 @@
 #include "core/rig.h"
 #include "elements.h"
 #include "gst/media_types.h"
+#include "io/rig_file.h"
 #include "param_flags.h"
 #include "ti-enums.h"
 #include "ticaptureenums.h"
@@ -194,7 +195,7 @@ static bool build(TiDragonflySrc* self) {
   }
   ti::core::Rig rig;
   try {
-    rig = ti::core::load_rig(s.rig);
+    rig = ti::io::load_rig(s.rig);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
                       (nullptr));

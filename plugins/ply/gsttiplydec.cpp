@@ -32,13 +32,13 @@
 #include <exception>
 #include <string>
 
-#include "core/ply.h"
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
 #include "gst/scoped_map.h"
+#include "io/ply.h"
 #include "param_flags.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_ply_dec_debug);
@@ -187,7 +187,7 @@ static void ti_ply_dec_post_error(TiPlyDec* self, const std::string& what) {
 
 // One buffer = one file.
 static GstFlowReturn ti_ply_dec_decode_buffer(TiPlyDec* self, GstBuffer* in) {
-  ti::core::PlyReadResult r;
+  ti::io::PlyReadResult r;
   std::size_t size = 0;
   bool trailing = false;
   {
@@ -198,11 +198,11 @@ static GstFlowReturn ti_ply_dec_decode_buffer(TiPlyDec* self, GstBuffer* in) {
     }
     const auto bytes = map.bytes();
     size = bytes.size();
-    r = ti::core::read_ply(bytes, true);
-    if (r.status == ti::core::PlyStatus::kComplete)
+    r = ti::io::read_ply(bytes, true);
+    if (r.status == ti::io::PlyStatus::kComplete)
       trailing = !std::all_of(bytes.begin() + r.consumed, bytes.end(), is_blank);
   }
-  if (r.status != ti::core::PlyStatus::kComplete) {
+  if (r.status != ti::io::PlyStatus::kComplete) {
     if (r.error.rfind("truncated", 0) == 0)
       r.error +=
           " (each input buffer must hold one whole file, as from multifilesrc; for a byte "
@@ -259,15 +259,15 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
     GstClockTime pts = gst_adapter_prev_pts(impl->adapter, &distance);
     if (distance != 0)
       pts = GST_CLOCK_TIME_NONE;  // the file starts inside an input buffer
-    ti::core::PlyReadResult r;
+    ti::io::PlyReadResult r;
     {
       const ti::gst::ScopedAdapterMap map(impl->adapter, avail);
-      r = ti::core::read_ply(map.bytes(), end_of_stream);
+      r = ti::io::read_ply(map.bytes(), end_of_stream);
     }
     GST_DEBUG_OBJECT(self, "parsed %zu buffered bytes: status %d, consumed %zu, at least %zu",
                      avail, static_cast<int>(r.status), r.consumed, r.min_bytes);
     switch (r.status) {
-      case ti::core::PlyStatus::kNeedMore:
+      case ti::io::PlyStatus::kNeedMore:
         if (max_size > 0 && r.min_bytes > max_size) {
           ti_ply_dec_post_error(
               self, "the header declares at least " + std::to_string(r.min_bytes) +
@@ -284,10 +284,10 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
         // elements); otherwise grow geometrically, which keeps re-parsing linear overall.
         st.next_attempt = r.min_bytes > avail ? r.min_bytes : 2 * avail;
         return GST_FLOW_OK;
-      case ti::core::PlyStatus::kError:
+      case ti::io::PlyStatus::kError:
         ti_ply_dec_post_error(self, r.error);
         return GST_FLOW_ERROR;
-      case ti::core::PlyStatus::kComplete: {
+      case ti::io::PlyStatus::kComplete: {
         gst_adapter_flush(impl->adapter, r.consumed);
         st.next_attempt = 0;
         const GstFlowReturn ret =

@@ -18,12 +18,12 @@
 #include <vector>
 
 #include "core/error.h"
-#include "core/ply.h"
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
+#include "io/ply.h"
 #include "param_flags.h"
 #include "ti-enums.h"
 #include "tiplyformat.h"
@@ -56,15 +56,15 @@ struct Impl {
   Stats stats;        // guarded by the object lock
 };
 
-ti::core::PlyFormat to_core(TiPlyFormat f) {
+ti::io::PlyFormat to_core(TiPlyFormat f) {
   switch (f) {
     case TI_PLY_FORMAT_ASCII:
-      return ti::core::PlyFormat::kAscii;
+      return ti::io::PlyFormat::kAscii;
     case TI_PLY_FORMAT_BINARY_BIG_ENDIAN:
-      return ti::core::PlyFormat::kBinaryBigEndian;
+      return ti::io::PlyFormat::kBinaryBigEndian;
     case TI_PLY_FORMAT_BINARY_LITTLE_ENDIAN:
     default:
-      return ti::core::PlyFormat::kBinaryLittleEndian;
+      return ti::io::PlyFormat::kBinaryLittleEndian;
   }
 }
 
@@ -115,7 +115,7 @@ static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuf
   GstBuffer* out = nullptr;
   std::size_t points = 0;
   try {
-    ti::core::PlyWriteOptions opts;
+    ti::io::PlyWriteOptions opts;
     opts.format = to_core(settings.format);
     opts.write_cluster = settings.write_cluster;
     opts.comment = "teleimmersion tiplyenc";
@@ -123,7 +123,7 @@ static GstFlowReturn ti_ply_enc_chain(GstPad* /*pad*/, GstObject* parent, GstBuf
     {
       ti::gst::MappedCloud cloud(in);
       points = cloud.view().count;
-      bytes = new std::vector<std::uint8_t>(ti::core::write_ply(cloud.view().to_cloud(), opts));
+      bytes = new std::vector<std::uint8_t>(ti::io::write_ply(cloud.view().to_cloud(), opts));
     }
     out = gst_buffer_new_wrapped_full(GST_MEMORY_FLAG_READONLY, bytes->data(), bytes->size(), 0,
                                       bytes->size(), bytes, free_bytes);

@@ -52,7 +52,6 @@
 #include <optional>
 #include <string>
 
-#include "core/bvh.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
 #include "elements.h"
@@ -60,6 +59,8 @@
 #include "gst/media_types.h"
 #include "gst/pad_template.h"
 #include "gst/pose_meta.h"
+#include "io/bvh.h"
+#include "io/rig_file.h"
 #include "param_flags.h"
 #include "studio/cluster_renderer.h"
 #include "studio/room.h"
@@ -167,8 +168,8 @@ struct Impl {
   std::optional<State> state;
 };
 
-ti::core::BvhUnit to_unit(TiBvhUnit u) {
-  using ti::core::BvhUnit;
+ti::io::BvhUnit to_unit(TiBvhUnit u) {
+  using ti::io::BvhUnit;
   switch (u) {
     case TI_BVH_UNIT_M:
       return BvhUnit::kMetre;
@@ -257,7 +258,7 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   }
   try {
     if (!st.settings.calibration.empty()) {
-      st.calibration = ti::core::load_rig(st.settings.calibration);
+      st.calibration = ti::io::load_rig(st.settings.calibration);
       if (!st.calibration->find(st.settings.cluster))
         throw ti::core::Error(st.settings.calibration + ": cluster " +
                               std::to_string(st.settings.cluster) + " is not in the rig");

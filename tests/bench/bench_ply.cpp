@@ -5,8 +5,8 @@
 #include <benchmark/benchmark.h>
 
 #include "common/random_cloud.h"
-#include "core/ply.h"
 #include "gst/cloud_layout.h"
+#include "io/ply.h"
 
 namespace {
 
@@ -18,10 +18,10 @@ const ti::core::PointCloud& frame() {
 }
 
 void BM_WritePly(benchmark::State& state) {
-  const auto format = static_cast<ti::core::PlyFormat>(state.range(0));
+  const auto format = static_cast<ti::io::PlyFormat>(state.range(0));
   std::size_t bytes = 0;
   for (auto _ : state) {
-    const auto out = ti::core::write_ply(frame(), {format, true, ""});
+    const auto out = ti::io::write_ply(frame(), {format, true, ""});
     bytes = out.size();
     benchmark::DoNotOptimize(out.data());
   }
@@ -30,11 +30,11 @@ void BM_WritePly(benchmark::State& state) {
 }
 
 void BM_ReadPly(benchmark::State& state) {
-  const auto format = static_cast<ti::core::PlyFormat>(state.range(0));
-  const auto bytes = ti::core::write_ply(frame(), {format, true, ""});
+  const auto format = static_cast<ti::io::PlyFormat>(state.range(0));
+  const auto bytes = ti::io::write_ply(frame(), {format, true, ""});
   for (auto _ : state) {
-    auto r = ti::core::read_ply(bytes, true);
-    if (r.status != ti::core::PlyStatus::kComplete) {
+    auto r = ti::io::read_ply(bytes, true);
+    if (r.status != ti::io::PlyStatus::kComplete) {
       state.SkipWithError(r.error.c_str());
     }
     benchmark::DoNotOptimize(r.cloud.xyz().data());
@@ -56,7 +56,7 @@ void BM_CloudLayoutWriteAndParse(benchmark::State& state) {
 
 }  // namespace
 
-// 0 = ASCII, 1 = binary little-endian, 2 = binary big-endian (ti::core::PlyFormat).
+// 0 = ASCII, 1 = binary little-endian, 2 = binary big-endian (ti::io::PlyFormat).
 BENCHMARK(BM_WritePly)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReadPly)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CloudLayoutWriteAndParse)->Unit(benchmark::kMillisecond);

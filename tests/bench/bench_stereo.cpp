@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "common/middlebury.h"
+#include "io/rig_file.h"
 #include "stereo/depth_accuracy.h"
 #include "stereo/trinocular.h"
 #include "studio/studio.h"
@@ -262,7 +263,7 @@ int main(int argc, char** argv) {
   cv::setNumThreads(0);
   for (int i = 1; i + 1 < argc; ++i)
     if (std::string(argv[i]) == "--calibration") {
-      const ti::core::Rig calibration = ti::core::load_rig(argv[i + 1]);
+      const ti::core::Rig calibration = ti::io::load_rig(argv[i + 1]);
       print_accuracy(nullptr, true);
       print_accuracy(&calibration, true);
       return 0;

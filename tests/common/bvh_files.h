@@ -1,4 +1,4 @@
-// BVH test files shared by the parser's tests (tests/core/test_bvh.cpp) and the retargeting's
+// BVH test files shared by the parser's tests (tests/io/test_bvh.cpp) and the retargeting's
 // (tests/studio/test_bvh_motion.cpp): the CMU clips in the shared data, and synthetic files (a
 // Daz-style one in centimetres, a CMU-scheme one in inches, a tiny one) written from a hierarchy
 // and per-frame rotations.
@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "common/shared_data.h"
-#include "core/bvh.h"
+#include "io/bvh.h"
 
 namespace ti::test {
 
@@ -54,14 +54,14 @@ struct Frame {
 // position channels (if any) first, then its rotation channels.
 inline std::string with_motion(const std::string& hierarchy, const std::vector<Frame>& frames,
                                double frame_time) {
-  const core::BvhClip layout =
-      core::parse_bvh(hierarchy + "MOTION\nFrames: 0\nFrame Time: 1\n", "layout");
+  const io::BvhClip layout =
+      io::parse_bvh(hierarchy + "MOTION\nFrames: 0\nFrame Time: 1\n", "layout");
   std::ostringstream out;
   out.precision(17);
   out << hierarchy << "MOTION\nFrames: " << frames.size() << "\nFrame Time: " << frame_time << "\n";
   for (const Frame& f : frames) {
     std::vector<double> v(layout.channel_count, 0.0);
-    for (const core::BvhJoint& j : layout.joints) {
+    for (const io::BvhJoint& j : layout.joints) {
       int rot = 0;
       for (size_t k = 0; k < j.channels.size(); ++k) {
         const int c = static_cast<int>(j.channels[k]);

@@ -15,7 +15,7 @@
 #include "common/studio_views.h"
 #include "common/tracking_sources.h"
 #include "core/error.h"
-#include "core/ply.h"
+#include "io/ply.h"
 
 namespace ti::test {
 
@@ -41,8 +41,8 @@ inline std::vector<core::PointCloud> stereo_clip(const studio::StudioSettings& s
     for (int i = 0; i < frames; ++i) {
       std::ifstream in(path(i), std::ios::binary);
       const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in), {}};
-      core::PlyReadResult r = core::read_ply(bytes, true);
-      if (r.status != core::PlyStatus::kComplete)
+      io::PlyReadResult r = io::read_ply(bytes, true);
+      if (r.status != io::PlyStatus::kComplete)
         throw core::Error(path(i).string() + ": " + r.error + " (delete the cache)");
       out[std::size_t(i)] = std::move(r.cloud);
     }
@@ -55,7 +55,7 @@ inline std::vector<core::PointCloud> stereo_clip(const studio::StudioSettings& s
   for (int i = 0; i < frames; ++i) {
     out[std::size_t(i)] = source(i, i / fps).cloud;
     if (!cache.empty()) {
-      const std::vector<std::uint8_t> bytes = core::write_ply(out[std::size_t(i)]);
+      const std::vector<std::uint8_t> bytes = io::write_ply(out[std::size_t(i)]);
       std::ofstream(path(i), std::ios::binary)
           .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
     }

@@ -14,6 +14,7 @@
 
 #include "common/gst_helpers.h"
 #include "core/rig.h"
+#include "io/rig_file.h"
 #include "studio/studio_rig.h"
 
 namespace ti::test {
@@ -82,7 +83,7 @@ inline std::vector<std::uint8_t> tight_pixels(GstBuffer* buffer, GstCaps* caps) 
 // The studio's rig at this size, written to `path`.
 inline core::Rig write_rig(const std::filesystem::path& path, int width, int height) {
   core::Rig rig = studio::make_studio_rig({.width = width, .height = height});
-  core::save_rig(rig, path);
+  io::save_rig(rig, path);
   return rig;
 }
 

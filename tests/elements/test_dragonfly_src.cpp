@@ -12,6 +12,7 @@
 #include "cluster_frames.h"
 #include "common/gst_helpers.h"
 #include "core/rig.h"
+#include "io/rig_file.h"
 #include "studio/studio_rig.h"
 
 using ti::test::temp_path;
@@ -49,7 +50,7 @@ std::string guid_of(int cluster, int role) {
 class DragonflySrc : public ::testing::Test {
  protected:
   void SetUp() override {
-    ti::core::save_rig(rig_with_guids(), rig_path_);
+    ti::io::save_rig(rig_with_guids(), rig_path_);
     src_ = gst_element_factory_make("tidragonflysrc", nullptr);
     ASSERT_TRUE(src_);
     bus_ = gst_bus_new();
@@ -179,7 +180,7 @@ TEST_F(DragonflySrc, InAPipelineTheErrorReachesTheApplication) {
 
 TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   const auto studio = temp_path("dragonfly-studio-rig.yaml");
-  ti::core::save_rig(ti::studio::make_studio_rig(), studio);
+  ti::io::save_rig(ti::studio::make_studio_rig(), studio);
   g_object_set(src_, "rig", studio.c_str(), "cluster", 4, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
   EXPECT_EQ(ti::test::bus_error(bus_),
@@ -191,7 +192,7 @@ TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   ti::core::Rig rig = rig_with_guids();
   rig.clusters[1].guids[3] = "";
   rig.clusters[3].trigger = ti::core::Trigger{9, 0};
-  ti::core::save_rig(rig, studio);
+  ti::io::save_rig(rig, studio);
   g_object_set(src_, "cluster", 1, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
   EXPECT_NE(ti::test::bus_error(bus_).find("cluster 1: no IEEE 1394 GUID for the colour camera"),

@@ -10,8 +10,8 @@
 #include <string>
 
 #include "common/random_cloud.h"
-#include "core/ply.h"
 #include "gst/cloud_buffer.h"
+#include "io/ply.h"
 
 using ti::core::PointCloud;
 
@@ -89,8 +89,8 @@ TEST(TiPlyEnc, WritesEveryFormatReadableBackExactly) {
     ASSERT_NE(out, nullptr);
     EXPECT_EQ(GST_BUFFER_PTS(out), 5 * GST_SECOND);
     const auto bytes = buffer_bytes(out);
-    const auto r = ti::core::read_ply(bytes, true);
-    ASSERT_EQ(r.status, ti::core::PlyStatus::kComplete) << r.error;
+    const auto r = ti::io::read_ply(bytes, true);
+    ASSERT_EQ(r.status, ti::io::PlyStatus::kComplete) << r.error;
     EXPECT_EQ(r.cloud, cloud) << format;
     const std::string head(bytes.begin(), bytes.begin() + 40);
     EXPECT_NE(head.find(std::string("format ") + (format[0] == 'a'   ? "ascii"
@@ -112,9 +112,9 @@ TEST(TiPlyEnc, WriteClusterFalseDropsTheProperty) {
   gst_harness_set_src_caps_str(h.get(), "application/x-ti-cloud");
   ASSERT_EQ(gst_harness_push(h.get(), ti::gst::cloud_to_buffer(random_cloud(10, 2))), GST_FLOW_OK);
   GstBuffer* out = gst_harness_pull(h.get());
-  const auto r = ti::core::read_ply(buffer_bytes(out), true);
+  const auto r = ti::io::read_ply(buffer_bytes(out), true);
   gst_buffer_unref(out);
-  ASSERT_EQ(r.status, ti::core::PlyStatus::kComplete);
+  ASSERT_EQ(r.status, ti::io::PlyStatus::kComplete);
   EXPECT_FALSE(r.cloud.has_cluster());
 }
 
@@ -135,8 +135,7 @@ TEST(TiPlyDec, DecodesOneFilePerBufferKeepingTimestamps) {
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   for (int i = 0; i < 3; ++i) {
     const PointCloud cloud = random_cloud(100 + i, 10 + i, i != 1);
-    GstBuffer* in =
-        bytes_buffer(ti::core::write_ply(cloud, {ti::core::PlyFormat::kAscii, true, ""}));
+    GstBuffer* in = bytes_buffer(ti::io::write_ply(cloud, {ti::io::PlyFormat::kAscii, true, ""}));
     GST_BUFFER_PTS(in) = i * 100 * GST_MSECOND;
     GST_BUFFER_DURATION(in) = 100 * GST_MSECOND;
     ASSERT_EQ(gst_harness_push(h.get(), in), GST_FLOW_OK);
@@ -159,7 +158,7 @@ TEST(TiPlyDec, DecodesOneFilePerBufferKeepingTimestamps) {
 TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
   Harness h("tiplydec");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply, framerate=(fraction)25/1");
-  const auto bytes = ti::core::write_ply(random_cloud(5, 4), {});
+  const auto bytes = ti::io::write_ply(random_cloud(5, 4), {});
   for (int i = 0; i < 3; ++i) {
     ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes)), GST_FLOW_OK);
     GstBuffer* out = gst_harness_pull(h.get());
@@ -173,7 +172,7 @@ TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
 }
 
 TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
-  const auto good = ti::core::write_ply(random_cloud(50, 5), {});
+  const auto good = ti::io::write_ply(random_cloud(50, 5), {});
   {
     Harness h("tiplydec");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
@@ -213,8 +212,8 @@ TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   const PointCloud a = random_cloud(250, 7, false), b = random_cloud(400, 6);
   std::vector<std::uint8_t> stream =
-      ti::core::write_ply(a, {ti::core::PlyFormat::kBinaryBigEndian, true, ""});
-  const auto text = ti::core::write_ply(b, {ti::core::PlyFormat::kAscii, true, ""});
+      ti::io::write_ply(a, {ti::io::PlyFormat::kBinaryBigEndian, true, ""});
+  const auto text = ti::io::write_ply(b, {ti::io::PlyFormat::kAscii, true, ""});
   stream.insert(stream.end(), text.begin(), text.end());
   for (std::size_t off = 0; off < stream.size(); off += 1000)
     ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(stream, off, 1000)), GST_FLOW_OK);
@@ -235,7 +234,7 @@ TEST(TiPlyDec, ByteStreamModeSplitsConcatenatedFiles) {
 TEST(TiPlyDec, ByteStreamEndingMidFileIsAnError) {
   Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto bytes = ti::core::write_ply(random_cloud(100, 8), {});
+  const auto bytes = ti::io::write_ply(random_cloud(100, 8), {});
   ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(bytes, 0, bytes.size() / 2)), GST_FLOW_OK);
   EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
   EXPECT_FALSE(gst_harness_push_event(h.get(), gst_event_new_eos()));
@@ -258,7 +257,7 @@ TEST(TiPlyEncDec, ChainRoundTripsEveryFormat) {
 }
 
 TEST(PlyTypeFind, RecognisesPlyAndNothingElse) {
-  const auto bytes = ti::core::write_ply(random_cloud(3, 11), {});
+  const auto bytes = ti::io::write_ply(random_cloud(3, 11), {});
   GstTypeFindProbability prob = GST_TYPE_FIND_NONE;
   GstCaps* caps = gst_type_find_helper_for_data(nullptr, bytes.data(), bytes.size(), &prob);
   ASSERT_NE(caps, nullptr);
@@ -289,7 +288,7 @@ TEST(TiPlyDec, ByteSegmentsBecomeTimeAndTheFirstBufferIsDiscont) {
   GstEvent* seg = gst_event_new_segment(&bytes);
   const guint32 seqnum = gst_event_get_seqnum(seg);
   ASSERT_TRUE(gst_harness_push_event(h.get(), seg));
-  const auto ply = ti::core::write_ply(random_cloud(4, 12), {});
+  const auto ply = ti::io::write_ply(random_cloud(4, 12), {});
   for (int i = 0; i < 2; ++i)
     ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(ply)), GST_FLOW_OK);
   GstEvent* ev;
@@ -317,8 +316,8 @@ TEST(TiPlyDec, ByteSegmentsBecomeTimeAndTheFirstBufferIsDiscont) {
 TEST(TiPlyDec, ByteStreamTimestampsFilesThatStartInsideABuffer) {
   Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply, framerate=4/1");
-  std::vector<std::uint8_t> two = ti::core::write_ply(random_cloud(3, 13), {});
-  const auto second = ti::core::write_ply(random_cloud(5, 14), {});
+  std::vector<std::uint8_t> two = ti::io::write_ply(random_cloud(3, 13), {});
+  const auto second = ti::io::write_ply(random_cloud(5, 14), {});
   two.insert(two.end(), second.begin(), second.end());
   GstBuffer* in = bytes_buffer(two);
   GST_BUFFER_PTS(in) = 2 * GST_SECOND;
@@ -338,7 +337,7 @@ TEST(TiPlyDec, ByteStreamTimestampsFilesThatStartInsideABuffer) {
 TEST(TiPlyDec, FlushDropsAPartialFile) {
   Harness h("tiplydec frame-per-buffer=false");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto ply = ti::core::write_ply(random_cloud(50, 15), {});
+  const auto ply = ti::io::write_ply(random_cloud(50, 15), {});
   ASSERT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 300)), GST_FLOW_OK);
   ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_flush_start()));
   ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_flush_stop(TRUE)));
@@ -356,7 +355,7 @@ TEST(TiPlyDec, FlushDropsAPartialFile) {
 TEST(TiPlyDec, MaxFileSizeBoundsWhatIsBuffered) {
   Harness h("tiplydec frame-per-buffer=false max-file-size=10000");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  auto ply = ti::core::write_ply(random_cloud(10, 16), {});
+  auto ply = ti::io::write_ply(random_cloud(10, 16), {});
   std::string text(ply.begin(), ply.end());
   text.replace(text.find("vertex 10"), 9, "vertex 100000");
   EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())),
@@ -369,7 +368,7 @@ TEST(TiPlyDec, RefusedCapsMeanNotNegotiated) {
   Harness h("tiplydec");
   gst_harness_set_sink_caps_str(h.get(), "application/x-something-else");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto ply = ti::core::write_ply(random_cloud(3, 17), {});
+  const auto ply = ti::io::write_ply(random_cloud(3, 17), {});
   EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply)), GST_FLOW_NOT_NEGOTIATED);
   EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
 }
@@ -377,7 +376,7 @@ TEST(TiPlyDec, RefusedCapsMeanNotNegotiated) {
 TEST(TiPlyDec, TruncationInFramePerBufferModeSaysHowToReadAStream) {
   Harness h("tiplydec");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
-  const auto ply = ti::core::write_ply(random_cloud(1000, 18), {});
+  const auto ply = ti::io::write_ply(random_cloud(1000, 18), {});
   EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 4096)), GST_FLOW_ERROR);
   const std::string err = error_text(h.bus());
   EXPECT_NE(err.find("set frame-per-buffer=false"), std::string::npos) << err;

@@ -14,7 +14,7 @@
 #include "gst/media_types.h"
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
-#include "skeleton/skeleton_file.h"
+#include "io/skeleton_file.h"
 #include "studio/calibration_pose.h"
 #include "studio/performer_skeleton.h"
 #include "studio/studio_rig.h"
@@ -126,8 +126,8 @@ void write_files(const ti::core::Skeleton& skeleton, const std::filesystem::path
   ASSERT_TRUE(sample);
   const ti::gst::PoseSample* truth = ti::gst::get_pose_meta(gst_sample_get_buffer(sample));
   ASSERT_TRUE(truth);
-  std::ofstream(skel_path) << ti::skeleton::write_skeleton_json(skeleton);
-  std::ofstream(pose_path) << ti::skeleton::write_pose_json(skeleton, truth->pose);
+  std::ofstream(skel_path) << ti::io::write_skeleton_json(skeleton);
+  std::ofstream(pose_path) << ti::io::write_pose_json(skeleton, truth->pose);
   gst_sample_unref(sample);
   gst_element_set_state(probe, GST_STATE_NULL);
   gst_object_unref(sink);

@@ -16,6 +16,7 @@
 #include "core/rig.h"
 #include "gst/caps.h"
 #include "gst/pose_meta.h"
+#include "io/rig_file.h"
 #include "studio/studio_rig.h"
 
 namespace {
@@ -132,8 +133,7 @@ TEST(TiStudioSrc, SizeFromCapsAndTheRigIsWrittenWhenAbsent) {
     gst_buffer_unref(b);
   }
   ASSERT_TRUE(std::filesystem::exists(rig_path));
-  EXPECT_EQ(ti::core::load_rig(rig_path),
-            ti::studio::make_studio_rig({.width = 640, .height = 480}));
+  EXPECT_EQ(ti::io::load_rig(rig_path), ti::studio::make_studio_rig({.width = 640, .height = 480}));
   // Read back: the file's size is used without any caps filter.
   {
     Studio h("tistudiosrc cluster=11 rig=" + rig_path.string());

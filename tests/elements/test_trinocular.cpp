@@ -20,6 +20,7 @@
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/pose_meta.h"
+#include "io/rig_file.h"
 #include "stereo/depth_accuracy.h"
 #include "studio/studio_rig.h"
 
@@ -377,7 +378,7 @@ TEST(TiTrinocular, TsukubaThroughClusterMux) {
   ASSERT_FALSE(truth.empty());
   for (auto [second, third] : {std::pair{4, 2}, std::pair{5, 1}}) {
     const std::filesystem::path rig_path = ti::test::temp_path("tsukuba-rig.yaml");
-    ti::core::save_rig({{ti::test::tsukuba_cluster(second, third, 7)}}, rig_path);
+    ti::io::save_rig({{ti::test::tsukuba_cluster(second, third, 7)}}, rig_path);
     auto view = [](int column, const char* format, const char* pad) {
       return "filesrc location=" + ti::test::tsukuba_view(column).string() +
              " ! pnmdec ! videoconvert ! video/x-raw,format=" + format +

@@ -6,16 +6,16 @@
 #include <cstdint>
 #include <string_view>
 
-#include "core/bvh.h"
 #include "core/error.h"
+#include "io/bvh.h"
 #include "studio/bvh_motion.h"
 #include "studio/performer_skeleton.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  ti::core::BvhClip clip;
+  ti::io::BvhClip clip;
   try {
-    clip = ti::core::parse_bvh(text, "fuzz.bvh");
+    clip = ti::io::parse_bvh(text, "fuzz.bvh");
   } catch (const ti::core::Error&) {
     return 0;
   }

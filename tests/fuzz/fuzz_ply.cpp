@@ -5,21 +5,20 @@
 #include <cstdint>
 #include <cstring>
 
-#include "core/ply.h"
+#include "io/ply.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   for (bool end_of_data : {true, false}) {
-    const auto r = ti::core::read_ply({data, size}, end_of_data);
-    if (r.status != ti::core::PlyStatus::kComplete)
+    const auto r = ti::io::read_ply({data, size}, end_of_data);
+    if (r.status != ti::io::PlyStatus::kComplete)
       continue;
     if (r.consumed > size)
       __builtin_trap();
     if (r.cloud.empty())
       continue;
-    const auto bytes =
-        ti::core::write_ply(r.cloud, {ti::core::PlyFormat::kBinaryBigEndian, true, ""});
-    const auto back = ti::core::read_ply(bytes, true);
-    if (back.status != ti::core::PlyStatus::kComplete || back.cloud.size() != r.cloud.size() ||
+    const auto bytes = ti::io::write_ply(r.cloud, {ti::io::PlyFormat::kBinaryBigEndian, true, ""});
+    const auto back = ti::io::read_ply(bytes, true);
+    if (back.status != ti::io::PlyStatus::kComplete || back.cloud.size() != r.cloud.size() ||
         back.cloud.has_cluster() != r.cloud.has_cluster() ||
         std::memcmp(back.cloud.xyz().data(), r.cloud.xyz().data(), r.cloud.xyz().size_bytes()) !=
             0 ||

@@ -9,16 +9,16 @@
 
 #include "common/error_of.h"
 #include "common/shared_data.h"
-#include "core/bvh.h"
 #include "core/error.h"
+#include "io/bvh.h"
+#include "io/skeleton_file.h"
 #include "skeleton/bvh_skeleton.h"
-#include "skeleton/skeleton_file.h"
 
 namespace ti::skeleton {
 namespace {
 
-using core::BvhUnit;
 using Eigen::Vector3d;
+using io::BvhUnit;
 
 // A small body in cm: a root with three children (the spine has the most descendants), a wrist
 // 0.5 mm from its main child (zero length), a hand whose two fingers tie, End Sites, and a tail
@@ -136,8 +136,8 @@ double height_m(const core::Skeleton& s) {
 }
 
 TEST(BvhSkeleton, AHandWrittenBodyLinkByLink) {
-  const core::BvhClip clip = core::parse_bvh(kBody, "body.bvh");
-  ASSERT_EQ(core::detect_unit(clip), BvhUnit::kCentimetre);  // 165 units tall
+  const io::BvhClip clip = io::parse_bvh(kBody, "body.bvh");
+  ASSERT_EQ(io::detect_unit(clip), BvhUnit::kCentimetre);  // 165 units tall
   const core::Skeleton s = skeleton_from_bvh(clip);
   s.validate();
   // The radius is a quarter of the length, at least 3 cm. Absent: LeftWrist (0.5 mm from Hand,
@@ -162,7 +162,7 @@ TEST(BvhSkeleton, AHandWrittenBodyLinkByLink) {
 }
 
 TEST(BvhSkeleton, TheUnitScalesPositionsAndTheZeroLengthTest) {
-  const core::BvhClip clip = core::parse_bvh(kBody, "body.bvh");
+  const io::BvhClip clip = io::parse_bvh(kBody, "body.bvh");
   const core::Skeleton cm = skeleton_from_bvh(clip);
   // In mm: a tenth of the positions, the same links (the wrist is now 0.05 mm from Hand).
   const core::Skeleton mm = skeleton_from_bvh(clip, {.unit = BvhUnit::kMillimetre});
@@ -190,7 +190,7 @@ TEST(BvhSkeleton, TheUnitScalesPositionsAndTheZeroLengthTest) {
 }
 
 TEST(BvhSkeleton, RadiusOptions) {
-  const core::BvhClip clip = core::parse_bvh(kBody, "body.bvh");
+  const io::BvhClip clip = io::parse_bvh(kBody, "body.bvh");
   const core::Skeleton s = skeleton_from_bvh(
       clip, {.default_radius_ratio = 0.5, .min_radius_m = 0.01, .max_radius_m = 0.12});
   EXPECT_NEAR(s.links[s.find("Pelvis")].radius_m, 0.10, 1e-12);     // 0.5 x 20 cm
@@ -201,7 +201,7 @@ TEST(BvhSkeleton, RadiusOptions) {
 
 // A zero-length root (Hips: its main child Back starts where it does), as in the CMU files.
 TEST(BvhSkeleton, AZeroLengthRootGivesWayToTheFirstLinkDownItsMainChildren) {
-  const core::BvhClip clip = core::parse_bvh(R"(HIERARCHY
+  const io::BvhClip clip = io::parse_bvh(R"(HIERARCHY
 ROOT Hips
 {
   OFFSET 0 95 0
@@ -239,7 +239,7 @@ MOTION
 Frames: 0
 Frame Time: 0.01
 )",
-                                             "hips.bvh");
+                                         "hips.bvh");
   const core::Skeleton s = skeleton_from_bvh(clip);
   s.validate();
   // Back is the root link, first; LHip, which has no ancestor that is a link, hangs from it.
@@ -254,7 +254,7 @@ Frame Time: 0.01
 
 TEST(BvhSkeleton, WithoutALinkDownTheMainChildrenTheFirstLinkIsTheRoot) {
   // Root's main child A (one descendant) and A's A2 are zero-length, and so is A2's End Site.
-  const core::BvhClip clip = core::parse_bvh(R"(HIERARCHY
+  const io::BvhClip clip = io::parse_bvh(R"(HIERARCHY
 ROOT Root
 {
   OFFSET 0 0 0
@@ -284,14 +284,14 @@ MOTION
 Frames: 0
 Frame Time: 0.01
 )",
-                                             "stick.bvh");
+                                         "stick.bvh");
   expect_links(skeleton_from_bvh(clip), {{"B", -1, {0, 0, 0}, {0, 1.7, 0}, 0.15}});
 }
 
 TEST(BvhSkeleton, Errors) {
   // Nothing of non-zero length in cm: the root 0.5 mm from its main child Stub (tied with Leaf),
   // Stub's End Site where it is, Leaf without one.
-  const core::BvhClip dot = core::parse_bvh(R"(HIERARCHY
+  const io::BvhClip dot = io::parse_bvh(R"(HIERARCHY
 ROOT Dot
 {
   OFFSET 0 100 0
@@ -312,7 +312,7 @@ MOTION
 Frames: 0
 Frame Time: 0.01
 )",
-                                            "dot.bvh");
+                                        "dot.bvh");
   EXPECT_ERROR_HAS(skeleton_from_bvh(dot, {.unit = BvhUnit::kCentimetre}),
                    "skeleton from BVH clip 'dot.bvh': no link of non-zero length");
   EXPECT_EQ(skeleton_from_bvh(dot, {.unit = BvhUnit::kMetre}).size(), 1);  // Dot, 5 cm in m
@@ -320,17 +320,17 @@ Frame Time: 0.01
   EXPECT_ERROR_HAS(skeleton_from_bvh(dot), "dot.bvh");
   EXPECT_ERROR_HAS(skeleton_from_bvh(dot), "not an adult's height");
 
-  const core::BvhClip body = core::parse_bvh(kBody, "body.bvh");
+  const io::BvhClip body = io::parse_bvh(kBody, "body.bvh");
   EXPECT_ERROR_HAS(skeleton_from_bvh(body, {.default_radius_ratio = 0}),
                    "skeleton from BVH clip 'body.bvh': default_radius_ratio");
   EXPECT_ERROR_HAS(skeleton_from_bvh(body, {.min_radius_m = 0}), "radius range");
   EXPECT_ERROR_HAS(skeleton_from_bvh(body, {.min_radius_m = 0.2}), "radius range");
 
   // An inconsistent hand-built clip, and one whose names repeat (the parser refuses both).
-  core::BvhClip broken = body;
+  io::BvhClip broken = body;
   broken.joints[1].parent = 5;
   EXPECT_ERROR_HAS(skeleton_from_bvh(broken), "BVH clip 'body.bvh'");
-  core::BvhClip twins = body;
+  io::BvhClip twins = body;
   twins.joints[2].name = twins.joints[1].name;
   EXPECT_ERROR_HAS(skeleton_from_bvh(twins),
                    "skeleton from BVH clip 'body.bvh': skeleton: link 2 'LeftThigh': the name "
@@ -346,9 +346,9 @@ TEST(BvhSkeleton, TheCmuFiles) {
     SCOPED_TRACE(file);
     const std::filesystem::path path = test::shared_data("mocap/cmu") / file;
     TI_REQUIRE_SHARED_DATA(path);
-    const core::BvhClip clip = core::load_bvh(path);
+    const io::BvhClip clip = io::load_bvh(path);
     ASSERT_EQ(clip.joints.size(), 31u);
-    ASSERT_EQ(core::detect_unit(clip), BvhUnit::kCmu);
+    ASSERT_EQ(io::detect_unit(clip), BvhUnit::kCmu);
     const core::Skeleton s = skeleton_from_bvh(clip);
     EXPECT_NO_THROW(s.validate());
     EXPECT_EQ(s.size(), 27);
@@ -370,7 +370,7 @@ TEST(BvhSkeleton, TheCmuFiles) {
     const double height = height_m(s);
     EXPECT_GT(height, 1.2);
     EXPECT_LT(height, 2.2);
-    EXPECT_EQ(parse_skeleton_json(write_skeleton_json(s), file), s);
+    EXPECT_EQ(io::parse_skeleton_json(io::write_skeleton_json(s), file), s);
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include "common/middlebury.h"
 #include "core/error.h"
+#include "io/rig_file.h"
 #include "stereo/background.h"
 #include "stereo/depth_accuracy.h"
 #include "stereo/rectification.h"
@@ -524,7 +525,7 @@ TEST(Trinocular, ExtremeCalibrationsAreErrors) {
 // The rig file of docs/stereo.md's example pipeline is the calibration the Tsukuba tests use.
 TEST(Trinocular, TsukubaExampleRigFileDescribesTheImages) {
   const ti::core::Rig rig =
-      ti::core::load_rig(ti::test::source_root() / "docs/examples/tsukuba.yaml");
+      ti::io::load_rig(ti::test::source_root() / "docs/examples/tsukuba.yaml");
   ASSERT_EQ(rig.clusters.size(), 1u);
   EXPECT_EQ(rig.clusters[0], ti::test::tsukuba_cluster(4, 2, 0));
 }

@@ -1,6 +1,6 @@
 // The retargeting of BVH clips onto the performer (studio/bvh_motion.h): naming schemes, units,
 // T-pose frames, interpolation, the feet on the floor, facing. The reader itself is tested in
-// tests/core/test_bvh.cpp.
+// tests/io/test_bvh.cpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,21 +15,21 @@
 
 #include "common/bvh_files.h"
 #include "common/error_of.h"
-#include "core/bvh.h"
 #include "core/error.h"
+#include "io/bvh.h"
 #include "studio/bvh_motion.h"
 #include "studio/performer_skeleton.h"
 
 namespace ti::studio {
 namespace {
 
-using core::BvhClip;
-using core::BvhUnit;
-using core::detect_unit;
-using core::load_bvh;
-using core::parse_bvh;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
+using io::BvhClip;
+using io::BvhUnit;
+using io::detect_unit;
+using io::load_bvh;
+using io::parse_bvh;
 using test::cmu_dir;
 using test::cmu_inch_file;
 using test::CmuCase;
@@ -499,7 +499,7 @@ TEST(BvhMotionNames, NormalizeJointName) {
   EXPECT_EQ(normalize_joint_name("thigh_l"), "thighl");
 }
 
-// Clips the reader accepts from damaged files (the damage of tests/core/test_bvh.cpp,
+// Clips the reader accepts from damaged files (the damage of tests/io/test_bvh.cpp,
 // BvhParse.NeverCrashesOnDamagedInput) make a motion or a core::Error, never a crash.
 TEST(BvhMotionErrors, NeverCrashesOnDamagedClips) {
   const std::string inch = cmu_inch_file();
@@ -511,7 +511,7 @@ TEST(BvhMotionErrors, NeverCrashesOnDamagedClips) {
     for (int k = 0; k < 3; ++k)
       s[next() % s.size()] = bytes[next() % sizeof(bytes)];
     try {
-      const core::BvhClip clip = core::parse_bvh(s, "damaged.bvh");
+      const io::BvhClip clip = io::parse_bvh(s, "damaged.bvh");
       try {
         const BvhMotion m(clip, performer_skeleton());
         (void)m.pose_at(0.01);

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/mesh_samples.h"
 #include "core/rig.h"
+#include "io/rig_file.h"
 #include "studio/body.h"
 #include "studio/cluster_renderer.h"
 #include "studio/performer.h"
@@ -112,7 +113,7 @@ TEST(StudioRig, LShapedTripletAndColourCameraAsDesigned) {
 
 TEST(StudioRig, WrittenAndReadBackExactly) {
   const ti::core::Rig rig = make_studio_rig();
-  EXPECT_EQ(ti::core::parse_rig(ti::core::rig_to_yaml(rig), "studio.yaml"), rig);
+  EXPECT_EQ(ti::io::parse_rig(ti::io::rig_to_yaml(rig), "studio.yaml"), rig);
   const auto path = std::filesystem::temp_directory_path() / "ti-test-studio-rig.yaml";
   write_rig_atomically(rig, path);
   EXPECT_EQ(*load_rig_if_present(path), rig);

@@ -14,7 +14,7 @@
 
 #include "core/skeleton.h"
 
-namespace ti::skeleton {
+namespace ti::io {
 
 inline constexpr int kSkeletonFileVersion = 1;
 inline constexpr int kPoseFileVersion = 1;
@@ -32,4 +32,4 @@ core::Pose parse_pose_json(const std::string& text, std::string_view name,
 core::Pose load_pose(const std::filesystem::path& path, const core::Skeleton& skeleton);
 std::string write_pose_json(const core::Skeleton& skeleton, const core::Pose& pose);
 
-}  // namespace ti::skeleton
+}  // namespace ti::io

@@ -5,10 +5,10 @@
 #include <set>
 
 #include "core/error.h"
-#include "core/field_reader.h"
-#include "core/file.h"
+#include "field_reader.h"
+#include "file.h"
 
-namespace ti::skeleton {
+namespace ti::io {
 
 namespace {
 
@@ -26,15 +26,14 @@ cv::FileStorage open_json(const std::string& text, std::string_view name) {
   return fs;
 }
 
-void check_version(const core::FieldReader& rd, const cv::FileNode& root, const char* key,
-                   int version) {
+void check_version(const FieldReader& rd, const cv::FileNode& root, const char* key, int version) {
   const int v = rd.integer(root, key, key, 0, 1 << 20);
   if (v != version)
     rd.fail(key, "unsupported version " + std::to_string(v) + " (this build reads " +
                      std::to_string(version) + ")");
 }
 
-Eigen::Vector3d vector3(const core::FieldReader& rd, const cv::FileNode& node, const char* key,
+Eigen::Vector3d vector3(const FieldReader& rd, const cv::FileNode& node, const char* key,
                         const std::string& path) {
   const std::vector<double> v = rd.numbers(node, key, path, 3, "x, y, z in metres");
   return {v[0], v[1], v[2]};
@@ -55,21 +54,21 @@ void write_numbers(cv::FileStorage& fs, const char* key, std::initializer_list<d
 }  // namespace
 
 core::Skeleton parse_skeleton_json(const std::string& text, std::string_view name) {
-  const core::FieldReader rd(name);
+  const FieldReader rd(name);
   cv::FileStorage fs = open_json(text, name);
   const cv::FileNode root = fs.root();
-  core::check_keys(rd, root, "", {"skeleton_version", "links"});
+  check_keys(rd, root, "", {"skeleton_version", "links"});
   check_version(rd, root, "skeleton_version", kSkeletonFileVersion);
   const cv::FileNode links = rd.require(root, "links", "links");
   if (!links.isSeq() || links.size() == 0)
-    rd.fail("links", "expected a non-empty sequence of links, found " + core::type_name(links));
+    rd.fail("links", "expected a non-empty sequence of links, found " + type_name(links));
   core::Skeleton skeleton;
   for (int i = 0; i < int(links.size()); ++i) {
     const std::string path = "links[" + std::to_string(i) + "]";
     const cv::FileNode n = links[i];
     if (!n.isMap())
-      rd.fail(path, "expected an object, found " + core::type_name(n));
-    core::check_keys(rd, n, path, {"name", "parent", "joint", "tip", "radius"});
+      rd.fail(path, "expected an object, found " + type_name(n));
+    check_keys(rd, n, path, {"name", "parent", "joint", "tip", "radius"});
     core::Link link;
     link.name = rd.string(n, "name", path + ".name");
     if (link.name.empty())
@@ -108,7 +107,7 @@ core::Skeleton parse_skeleton_json(const std::string& text, std::string_view nam
 }
 
 core::Skeleton load_skeleton(const std::filesystem::path& path) {
-  return parse_skeleton_json(core::read_file(path, "skeleton file"), path.string());
+  return parse_skeleton_json(read_file(path, "skeleton file"), path.string());
 }
 
 std::string write_skeleton_json(const core::Skeleton& skeleton) {
@@ -132,17 +131,17 @@ std::string write_skeleton_json(const core::Skeleton& skeleton) {
 
 core::Pose parse_pose_json(const std::string& text, std::string_view name,
                            const core::Skeleton& skeleton) {
-  const core::FieldReader rd(name);
+  const FieldReader rd(name);
   cv::FileStorage fs = open_json(text, name);
   const cv::FileNode root = fs.root();
-  core::check_keys(rd, root, "", {"pose_version", "root_position", "rotations"});
+  check_keys(rd, root, "", {"pose_version", "root_position", "rotations"});
   check_version(rd, root, "pose_version", kPoseFileVersion);
   core::Pose pose = core::Pose::rest(skeleton);
   pose.root_position_m = vector3(rd, root, "root_position", "root_position");
   const cv::FileNode rotations = root["rotations"];
   if (!rotations.empty() && !rotations.isNone()) {
     if (!rotations.isMap())
-      rd.fail("rotations", "expected an object of link names, found " + core::type_name(rotations));
+      rd.fail("rotations", "expected an object of link names, found " + type_name(rotations));
     std::set<std::string> seen;
     for (const std::string& link : rotations.keys()) {
       const std::string path = "rotations." + link;
@@ -163,7 +162,7 @@ core::Pose parse_pose_json(const std::string& text, std::string_view name,
 }
 
 core::Pose load_pose(const std::filesystem::path& path, const core::Skeleton& skeleton) {
-  return parse_pose_json(core::read_file(path, "pose file"), path.string(), skeleton);
+  return parse_pose_json(read_file(path, "pose file"), path.string(), skeleton);
 }
 
 std::string write_pose_json(const core::Skeleton& skeleton, const core::Pose& pose) {
@@ -185,4 +184,4 @@ std::string write_pose_json(const core::Skeleton& skeleton, const core::Pose& po
   return fs.releaseAndGetString();
 }
 
-}  // namespace ti::skeleton
+}  // namespace ti::io

@@ -10,12 +10,12 @@
 #include <string_view>
 #include <vector>
 
-namespace ti::core {
+namespace ti::io {
 
 // "an integer", "a number", "a string", "a sequence", "a map" or "empty".
 std::string type_name(const cv::FileNode& n);
 
-// Reads typed fields and throws Error("<file>: <path>: <problem>").
+// Reads typed fields and throws core::Error("<file>: <path>: <problem>").
 class FieldReader {
  public:
   explicit FieldReader(std::string_view file) : file_(file) {}
@@ -41,4 +41,4 @@ class FieldReader {
 void check_keys(const FieldReader& rd, const cv::FileNode& map, const std::string& path,
                 std::initializer_list<std::string_view> allowed);
 
-}  // namespace ti::core
+}  // namespace ti::io

@@ -1,4 +1,4 @@
-// The BVH reader (core/bvh.h): the CMU files against an independent reader, synthetic files in
+// The BVH reader (io/bvh.h): the CMU files against an independent reader, synthetic files in
 // other layouts, units, and broken input. The retargeting is tested in
 // tests/studio/test_bvh_motion.cpp.
 #include <gtest/gtest.h>
@@ -16,10 +16,10 @@
 
 #include "common/bvh_files.h"
 #include "common/error_of.h"
-#include "core/bvh.h"
 #include "core/error.h"
+#include "io/bvh.h"
 
-namespace ti::core {
+namespace ti::io {
 namespace {
 
 using Eigen::Vector3d;
@@ -389,4 +389,4 @@ TEST(BvhParse, NeverCrashesOnDamagedInput) {
 }
 
 }  // namespace
-}  // namespace ti::core
+}  // namespace ti::io

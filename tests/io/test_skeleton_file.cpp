@@ -1,20 +1,21 @@
+// The JSON skeleton and pose files (io/skeleton_file.h).
 #include <gtest/gtest.h>
 
 #include <random>
 #include <string>
 
 #include "core/error.h"
-#include "skeleton/skeleton_file.h"
+#include "io/skeleton_file.h"
 #include "studio/performer_skeleton.h"
 
 namespace {
 
-using ti::skeleton::parse_pose_json;
-using ti::skeleton::parse_skeleton_json;
+using ti::io::parse_pose_json;
+using ti::io::parse_skeleton_json;
 
 TEST(SkeletonFile, TheStudioSkeletonRoundTripsExactly) {
   const ti::core::Skeleton s = ti::studio::performer_skeleton();
-  const std::string text = ti::skeleton::write_skeleton_json(s);
+  const std::string text = ti::io::write_skeleton_json(s);
   EXPECT_NE(text.find("\"skeleton_version\": 1"), std::string::npos) << text.substr(0, 200);
   EXPECT_EQ(parse_skeleton_json(text, "studio.json"), s);
 }
@@ -27,8 +28,7 @@ TEST(SkeletonFile, APoseRoundTrips) {
   for (auto& q : pose.local_rotations)
     q = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
   pose.root_position_m = {0.1, 0.95, -0.2};
-  const ti::core::Pose back =
-      parse_pose_json(ti::skeleton::write_pose_json(s, pose), "pose.json", s);
+  const ti::core::Pose back = parse_pose_json(ti::io::write_pose_json(s, pose), "pose.json", s);
   EXPECT_EQ(back.root_position_m, pose.root_position_m);
   ASSERT_EQ(back.local_rotations.size(), pose.local_rotations.size());
   for (std::size_t i = 0; i < pose.local_rotations.size(); ++i)

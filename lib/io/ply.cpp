@@ -8,7 +8,7 @@
 #include <limits>
 #include <string_view>
 
-namespace ti::core {
+namespace ti::io {
 
 namespace {
 
@@ -345,7 +345,7 @@ std::uint8_t colour_byte(double v, Scalar type) {
   }
 }
 
-Rgb8 unpack_rgb(double v, Scalar type) {
+core::Rgb8 unpack_rgb(double v, Scalar type) {
   std::uint32_t bits;
   if (type == Scalar::kFloat32) {
     bits = std::bit_cast<std::uint32_t>(static_cast<float>(v));
@@ -565,7 +565,7 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
   }
 
   BodyReader rd(data, h.size, h.format, end_of_data);
-  PointCloud cloud;
+  core::PointCloud cloud;
   cloud.set_has_cluster(m.cluster >= 0);
   std::vector<double> values;
   for (const Element& e : h.elements) {
@@ -622,7 +622,7 @@ PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
         continue;
       const Eigen::Vector3f pos(static_cast<float>(values[m.x]), static_cast<float>(values[m.y]),
                                 static_cast<float>(values[m.z]));
-      Rgb8 c{255, 255, 255};
+      core::Rgb8 c{255, 255, 255};
       if (m.r >= 0) {
         c = {colour_byte(values[m.r], vertex->props[m.r].type),
              colour_byte(values[m.g], vertex->props[m.g].type),
@@ -667,7 +667,7 @@ void put_text(std::vector<std::uint8_t>& out, std::string_view s) {
 
 }  // namespace
 
-std::vector<std::uint8_t> write_ply(const PointCloud& cloud, const PlyWriteOptions& options) {
+std::vector<std::uint8_t> write_ply(const core::PointCloud& cloud, const PlyWriteOptions& options) {
   const bool with_cluster = options.write_cluster && cloud.has_cluster();
   std::string header = "ply\nformat " + format_name(options.format) + " 1.0\n";
   if (!options.comment.empty()) {
@@ -724,4 +724,4 @@ std::vector<std::uint8_t> write_ply(const PointCloud& cloud, const PlyWriteOptio
   return out;
 }
 
-}  // namespace ti::core
+}  // namespace ti::io

@@ -1,3 +1,4 @@
+// The PLY reader and writer (io/ply.h).
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -6,11 +7,11 @@
 #include <string>
 
 #include "common/random_cloud.h"
-#include "core/ply.h"
+#include "io/ply.h"
 
-using ti::core::PlyFormat;
-using ti::core::PlyStatus;
 using ti::core::PointCloud;
+using ti::io::PlyFormat;
+using ti::io::PlyStatus;
 
 namespace {
 
@@ -43,8 +44,8 @@ class PlyRoundTrip : public ::testing::TestWithParam<std::tuple<PlyFormat, bool>
 TEST_P(PlyRoundTrip, IsExact) {
   const auto [format, with_cluster] = GetParam();
   const PointCloud cloud = awkward_cloud(500, with_cluster);
-  const auto bytes = ti::core::write_ply(cloud, {format, true, "round trip"});
-  const auto r = ti::core::read_ply(bytes, true);
+  const auto bytes = ti::io::write_ply(cloud, {format, true, "round trip"});
+  const auto r = ti::io::read_ply(bytes, true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
   EXPECT_EQ(r.consumed, bytes.size());
   EXPECT_EQ(r.format, format);
@@ -61,8 +62,7 @@ INSTANTIATE_TEST_SUITE_P(AllFormats, PlyRoundTrip,
 
 TEST(Ply, ClusterCanBeLeftOut) {
   const PointCloud cloud = awkward_cloud(10, true);
-  const auto r =
-      ti::core::read_ply(ti::core::write_ply(cloud, {PlyFormat::kAscii, false, ""}), true);
+  const auto r = ti::io::read_ply(ti::io::write_ply(cloud, {PlyFormat::kAscii, false, ""}), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete);
   EXPECT_FALSE(r.cloud.has_cluster());
   EXPECT_EQ(r.cloud.rgb().size(), cloud.rgb().size());
@@ -76,7 +76,7 @@ TEST(Ply, ReadsAsciiWithDoublesShortNamesExtrasAndFaces) {
       "property float confidence\r\n"
       "element face 1\r\nproperty list uchar int vertex_indices\r\nend_header\r\n"
       "0.5 -1.25 +2 0 255 128 0 0.9\r\n1e-3 2 3 1 1 2 3 1\r\n-0 0 0 0 0 0 0 0\r\n3 0 1 2\r\n";
-  const auto r = ti::core::read_ply(bytes_of(text), true);
+  const auto r = ti::io::read_ply(bytes_of(text), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
   ASSERT_EQ(r.cloud.size(), 3u);
   EXPECT_EQ(r.cloud.position(0), Eigen::Vector3f(0.5f, -1.25f, 2.0f));
@@ -104,7 +104,7 @@ TEST(Ply, ReadsBigEndianDoublesWithListsInTheVertexElement) {
     put_be<std::uint16_t>(s, 0x00ff);
   }
   put_be<float>(s, 1.0f);
-  const auto r = ti::core::read_ply(bytes_of(s), true);
+  const auto r = ti::io::read_ply(bytes_of(s), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
   ASSERT_EQ(r.cloud.size(), 2u);
   EXPECT_EQ(r.cloud.position(1), Eigen::Vector3f(2.5f, -2.0f, 0.25f));
@@ -120,7 +120,7 @@ TEST(Ply, ReadsPclPackedRgbAndFloatColours) {
   const float rgb = std::bit_cast<float>(std::uint32_t{0x00102030});
   packed.append(reinterpret_cast<const char*>(xyz), 12);
   packed.append(reinterpret_cast<const char*>(&rgb), 4);
-  auto r = ti::core::read_ply(bytes_of(packed), true);
+  auto r = ti::io::read_ply(bytes_of(packed), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
   EXPECT_EQ(r.cloud.colour(0), (ti::core::Rgb8{0x10, 0x20, 0x30}));
 
@@ -128,7 +128,7 @@ TEST(Ply, ReadsPclPackedRgbAndFloatColours) {
       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float "
       "z\n"
       "property float red\nproperty float green\nproperty float blue\nend_header\n0 0 0 1 0.5 -3\n";
-  r = ti::core::read_ply(bytes_of(floats), true);
+  r = ti::io::read_ply(bytes_of(floats), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
   EXPECT_EQ(r.cloud.colour(0), (ti::core::Rgb8{255, 128, 0}));
 }
@@ -138,7 +138,7 @@ TEST(Ply, PointsWithoutColourAreWhite) {
       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float "
       "z\n"
       "end_header\n1 2 3";  // no final newline
-  const auto r = ti::core::read_ply(bytes_of(s), true);
+  const auto r = ti::io::read_ply(bytes_of(s), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
   EXPECT_EQ(r.cloud.colour(0), (ti::core::Rgb8{255, 255, 255}));
 }
@@ -146,10 +146,10 @@ TEST(Ply, PointsWithoutColourAreWhite) {
 TEST(Ply, EveryPrefixIsNeedMoreOrTruncated) {
   for (PlyFormat format :
        {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
-    const auto bytes = ti::core::write_ply(awkward_cloud(20, true), {format, true, ""});
+    const auto bytes = ti::io::write_ply(awkward_cloud(20, true), {format, true, ""});
     for (std::size_t n = 0; n < bytes.size(); ++n) {
       const std::span<const std::uint8_t> prefix(bytes.data(), n);
-      const auto partial = ti::core::read_ply(prefix, false);
+      const auto partial = ti::io::read_ply(prefix, false);
       // An ASCII prefix that ends after a complete last line is itself a whole file.
       if (partial.status == PlyStatus::kComplete) {
         EXPECT_EQ(format, PlyFormat::kAscii);
@@ -157,7 +157,7 @@ TEST(Ply, EveryPrefixIsNeedMoreOrTruncated) {
         continue;
       }
       ASSERT_EQ(partial.status, PlyStatus::kNeedMore) << "prefix " << n << ": " << partial.error;
-      const auto eod = ti::core::read_ply(prefix, true);
+      const auto eod = ti::io::read_ply(prefix, true);
       if (eod.status == PlyStatus::kComplete) {
         EXPECT_EQ(format, PlyFormat::kAscii);
         EXPECT_GE(n, bytes.size() - 2);
@@ -176,7 +176,7 @@ TEST(Ply, AbsurdCountIsRefusedWithoutAllocating) {
       "property float y\nproperty float z\nend_header\n0123456789ab";
   // More than any file can hold: an error at once, even for a stream that may grow.
   for (bool end_of_data : {true, false}) {
-    const auto r = ti::core::read_ply(bytes_of(s), end_of_data);
+    const auto r = ti::io::read_ply(bytes_of(s), end_of_data);
     ASSERT_EQ(r.status, PlyStatus::kError);
     EXPECT_EQ(r.error,
               "the header declares 'element vertex 18446744073709551615', more data than any file "
@@ -185,14 +185,14 @@ TEST(Ply, AbsurdCountIsRefusedWithoutAllocating) {
   // Large but possible: truncated at the end of the data, otherwise wait for it.
   std::string big = s;
   big.replace(big.find("18446744073709551615"), 20, "4000000000");
-  const auto r = ti::core::read_ply(bytes_of(big), true);
+  const auto r = ti::io::read_ply(bytes_of(big), true);
   ASSERT_EQ(r.status, PlyStatus::kError);
   EXPECT_EQ(r.error.rfind("truncated: the header declares 'element vertex 4000000000' (at least "
                           "48000000000 bytes",
                           0),
             0u)
       << r.error;
-  const auto streaming = ti::core::read_ply(bytes_of(big), false);
+  const auto streaming = ti::io::read_ply(bytes_of(big), false);
   EXPECT_EQ(streaming.status, PlyStatus::kNeedMore);
   EXPECT_EQ(streaming.min_bytes, 48000000000u + big.find("0123"));
 
@@ -201,20 +201,20 @@ TEST(Ply, AbsurdCountIsRefusedWithoutAllocating) {
       "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
       "property float z\nproperty list uint float junk\nend_header\n"
       "\0\0\0\0\0\0\0\0\0\0\0\0\xff\xff\xff\x7f"s;
-  const auto l = ti::core::read_ply(bytes_of(lying_list + std::string(16, '\0')), true);
+  const auto l = ti::io::read_ply(bytes_of(lying_list + std::string(16, '\0')), true);
   EXPECT_EQ(l.status, PlyStatus::kError);
 }
 
 TEST(Ply, MinBytesBoundsTheWholeFile) {
   const auto bytes =
-      ti::core::write_ply(awkward_cloud(100, false), {PlyFormat::kBinaryLittleEndian, true, ""});
-  const auto r = ti::core::read_ply(std::span<const std::uint8_t>(bytes.data(), 300), false);
+      ti::io::write_ply(awkward_cloud(100, false), {PlyFormat::kBinaryLittleEndian, true, ""});
+  const auto r = ti::io::read_ply(std::span<const std::uint8_t>(bytes.data(), 300), false);
   ASSERT_EQ(r.status, PlyStatus::kNeedMore);
   EXPECT_EQ(r.min_bytes, bytes.size());  // fixed-size binary: exact
 }
 
 TEST(Ply, MalformedHeadersAreNamed) {
-  auto err = [](const std::string& s) { return ti::core::read_ply(bytes_of(s), true).error; };
+  auto err = [](const std::string& s) { return ti::io::read_ply(bytes_of(s), true).error; };
   EXPECT_EQ(err("PLY\nformat ascii 1.0\n"), "not a PLY file (it does not start with 'ply')");
   EXPECT_EQ(err("ply\nelement vertex 1\nproperty float x\nend_header\n1\n"),
             "the PLY header has no 'format' line");
@@ -247,7 +247,7 @@ TEST(Ply, BadAsciiValuesAreNamed) {
       "z\n"
       "property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n";
   auto err = [&](const std::string& body) {
-    return ti::core::read_ply(bytes_of(head + body), true).error;
+    return ti::io::read_ply(bytes_of(head + body), true).error;
   };
   EXPECT_EQ(err("0 0 0 1 2 3\n0 0 zero 1 2 3\n"),
             "element 'vertex' item 1, property 'z': bad value 'zero'");
@@ -259,17 +259,16 @@ TEST(Ply, BadAsciiValuesAreNamed) {
 }
 
 TEST(Ply, ConcatenatedFilesAreReadOneByOne) {
-  const auto a = ti::core::write_ply(awkward_cloud(7, false, 1), {PlyFormat::kAscii, true, ""});
+  const auto a = ti::io::write_ply(awkward_cloud(7, false, 1), {PlyFormat::kAscii, true, ""});
   const auto b =
-      ti::core::write_ply(awkward_cloud(9, false, 2), {PlyFormat::kBinaryLittleEndian, true, ""});
+      ti::io::write_ply(awkward_cloud(9, false, 2), {PlyFormat::kBinaryLittleEndian, true, ""});
   std::vector<std::uint8_t> both(a);
   both.insert(both.end(), b.begin(), b.end());
-  const auto r1 = ti::core::read_ply(both, false);
+  const auto r1 = ti::io::read_ply(both, false);
   ASSERT_EQ(r1.status, PlyStatus::kComplete);
   EXPECT_EQ(r1.consumed, a.size());
   EXPECT_EQ(r1.cloud.size(), 7u);
-  const auto r2 =
-      ti::core::read_ply(std::span<const std::uint8_t>(both).subspan(r1.consumed), false);
+  const auto r2 = ti::io::read_ply(std::span<const std::uint8_t>(both).subspan(r1.consumed), false);
   ASSERT_EQ(r2.status, PlyStatus::kComplete);
   EXPECT_EQ(r2.cloud.size(), 9u);
 }
@@ -278,7 +277,7 @@ TEST(Ply, RandomCorruptionNeverCrashes) {
   std::mt19937 rng(42);
   for (PlyFormat format :
        {PlyFormat::kAscii, PlyFormat::kBinaryLittleEndian, PlyFormat::kBinaryBigEndian}) {
-    const auto good = ti::core::write_ply(awkward_cloud(30, true), {format, true, ""});
+    const auto good = ti::io::write_ply(awkward_cloud(30, true), {format, true, ""});
     for (int trial = 0; trial < 1500; ++trial) {
       auto bad = good;
       const int edits = 1 + trial % 4;
@@ -289,12 +288,12 @@ TEST(Ply, RandomCorruptionNeverCrashes) {
       }
       if (trial % 5 == 0)
         bad.resize(rng() % bad.size());
-      const auto r = ti::core::read_ply(bad, trial % 3 != 0);
+      const auto r = ti::io::read_ply(bad, trial % 3 != 0);
       if (r.status == PlyStatus::kComplete) {
         EXPECT_LE(r.consumed, bad.size());
         EXPECT_LE(r.cloud.size(), bad.size());
         // Whatever was accepted survives a write/read round trip (bytes, so NaN compares).
-        const auto again = ti::core::read_ply(ti::core::write_ply(r.cloud, {}), true);
+        const auto again = ti::io::read_ply(ti::io::write_ply(r.cloud, {}), true);
         ASSERT_EQ(again.status, PlyStatus::kComplete);
         ASSERT_EQ(again.cloud.size(), r.cloud.size());
         if (!r.cloud.empty()) {
@@ -310,7 +309,7 @@ TEST(Ply, RandomCorruptionNeverCrashes) {
 }
 
 TEST(Ply, StrictAboutTheHeaderLines) {
-  auto err = [](const std::string& s) { return ti::core::read_ply(bytes_of(s), true).error; };
+  auto err = [](const std::string& s) { return ti::io::read_ply(bytes_of(s), true).error; };
   const std::string body =
       "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n";
   EXPECT_EQ(err("ply\rformat ascii 1.0\r" + body),
@@ -331,7 +330,7 @@ TEST(Ply, IntegerColourTypesOtherThanUcharAndUshortAreClamped) {
       "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
       "property float z\nproperty char red\nproperty int green\nproperty uint blue\n"
       "end_header\n0 0 0 -1 300 7\n0 0 0 100 -5 4000000000\n";
-  const auto r = ti::core::read_ply(bytes_of(s), true);
+  const auto r = ti::io::read_ply(bytes_of(s), true);
   ASSERT_EQ(r.status, PlyStatus::kComplete) << r.error;
   EXPECT_EQ(r.cloud.colour(0), (ti::core::Rgb8{0, 255, 7}));
   EXPECT_EQ(r.cloud.colour(1), (ti::core::Rgb8{100, 0, 255}));

@@ -8,10 +8,10 @@
 #include <numbers>
 #include <unordered_map>
 
-#include "error.h"
+#include "core/error.h"
 #include "file.h"
 
-namespace ti::core {
+namespace ti::io {
 
 bool is_bvh_space(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
@@ -272,7 +272,7 @@ class Parser {
 
  private:
   [[noreturn]] void fail(int line, const std::string& message) const {
-    throw Error(std::string(name_) + ":" + std::to_string(line) + ": " + message);
+    throw core::Error(std::string(name_) + ":" + std::to_string(line) + ": " + message);
   }
 
   // The '{' opening a block, unless it ended the header line.
@@ -600,24 +600,24 @@ Matrix3d axis_rotation(int axis, double degrees) {
 void check_clip(const BvhClip& clip) {
   const std::string what = "BVH clip " + quote(clip.name) + ": ";
   if (clip.joints.empty())
-    throw Error(what + "no joints");
+    throw core::Error(what + "no joints");
   if (clip.channel_count < 0 || clip.frame_count < 0)
-    throw Error(what + "negative channel or frame count");
+    throw core::Error(what + "negative channel or frame count");
   for (size_t i = 0; i < clip.joints.size(); ++i) {
     const BvhJoint& j = clip.joints[i];
     const int parent = j.parent;
     if (i == 0 ? parent != -1 : (parent < 0 || parent >= static_cast<int>(i)))
-      throw Error(what + "joint " + quote(j.name) + " has parent " + std::to_string(parent) +
-                  " (parents must precede children, the root being first)");
+      throw core::Error(what + "joint " + quote(j.name) + " has parent " + std::to_string(parent) +
+                        " (parents must precede children, the root being first)");
     if (j.first_channel < 0 ||
         j.first_channel + static_cast<long long>(j.channels.size()) > clip.channel_count)
-      throw Error(what + "the channels of joint " + quote(j.name) + " are out of range");
+      throw core::Error(what + "the channels of joint " + quote(j.name) + " are out of range");
   }
   if (clip.values.size() !=
       static_cast<size_t>(clip.frame_count) * static_cast<size_t>(clip.channel_count))
-    throw Error(what + std::to_string(clip.values.size()) + " values for " +
-                std::to_string(clip.frame_count) + " frames of " +
-                std::to_string(clip.channel_count) + " channels");
+    throw core::Error(what + std::to_string(clip.values.size()) + " values for " +
+                      std::to_string(clip.frame_count) + " frames of " +
+                      std::to_string(clip.channel_count) + " channels");
 }
 
 std::vector<Eigen::Isometry3d> bvh_transforms(const BvhClip& clip, const double* values) {
@@ -677,8 +677,8 @@ int BvhClip::find(std::string_view joint_name) const {
 std::vector<Eigen::Isometry3d> BvhClip::global_transforms(int frame) const {
   check_clip(*this);
   if (frame < 0 || frame >= frame_count)
-    throw Error("BVH clip " + quote(name) + ": frame " + std::to_string(frame) +
-                " out of range [0, " + std::to_string(frame_count) + ")");
+    throw core::Error("BVH clip " + quote(name) + ": frame " + std::to_string(frame) +
+                      " out of range [0, " + std::to_string(frame_count) + ")");
   return bvh_transforms(*this, values.data() + static_cast<size_t>(frame) * channel_count);
 }
 
@@ -715,7 +715,7 @@ double metres_per_unit(BvhUnit unit) {
     case BvhUnit::kAuto:
       break;
   }
-  throw Error("metres_per_unit: BvhUnit::kAuto has no size (call detect_unit first)");
+  throw core::Error("metres_per_unit: BvhUnit::kAuto has no size (call detect_unit first)");
 }
 
 std::string_view unit_name(BvhUnit unit) {
@@ -748,9 +748,10 @@ BvhUnit detect_unit(const BvhClip& clip) {
     if (m >= 1.2 && m <= 2.2)
       return u;
   }
-  throw Error("BVH clip " + quote(clip.name) + ": the rest pose is " + std::to_string(height) +
-              " file units tall, which is not an adult's height (1.2 to 2.2 m) in m, cm, mm, "
-              "inch, cmu or foot; set the unit (BvhOptions::unit)");
+  throw core::Error("BVH clip " + quote(clip.name) + ": the rest pose is " +
+                    std::to_string(height) +
+                    " file units tall, which is not an adult's height (1.2 to 2.2 m) in m, cm, mm, "
+                    "inch, cmu or foot; set the unit (BvhOptions::unit)");
 }
 
-}  // namespace ti::core
+}  // namespace ti::io

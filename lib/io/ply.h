@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "point_cloud.h"
+#include "core/point_cloud.h"
 
-namespace ti::core {
+namespace ti::io {
 
 enum class PlyFormat { kAscii, kBinaryLittleEndian, kBinaryBigEndian };
 
@@ -30,7 +30,8 @@ struct PlyWriteOptions {
 
 // Serialises `cloud` as a PLY file. ASCII output prints the shortest decimal that reads back to
 // the same float, so every format round-trips exactly.
-std::vector<std::uint8_t> write_ply(const PointCloud& cloud, const PlyWriteOptions& options = {});
+std::vector<std::uint8_t> write_ply(const core::PointCloud& cloud,
+                                    const PlyWriteOptions& options = {});
 
 enum class PlyStatus {
   kComplete,  // a whole file was read; `consumed` bytes belong to it
@@ -40,7 +41,7 @@ enum class PlyStatus {
 
 struct PlyReadResult {
   PlyStatus status = PlyStatus::kError;
-  PointCloud cloud;           // valid when kComplete
+  core::PointCloud cloud;     // valid when kComplete
   std::size_t consumed = 0;   // bytes of the file, when kComplete
   std::size_t min_bytes = 0;  // kNeedMore: a lower bound of the whole file's size, once known
   PlyFormat format = PlyFormat::kBinaryLittleEndian;
@@ -53,4 +54,4 @@ struct PlyReadResult {
 // Bytes after the file (in `data`) are left alone; see `consumed`.
 PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data);
 
-}  // namespace ti::core
+}  // namespace ti::io

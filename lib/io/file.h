@@ -7,10 +7,10 @@
 #include <string>
 #include <string_view>
 
-namespace ti::core {
+namespace ti::io {
 
-// The bytes of `path`. Throws Error "<path>: not a regular file", "<path>: cannot open the
+// The bytes of `path`. Throws core::Error "<path>: not a regular file", "<path>: cannot open the
 // <what>" or "<path>: cannot read the <what>", `what` naming the kind of file ("rig file").
 std::string read_file(const std::filesystem::path& path, std::string_view what);
 
-}  // namespace ti::core
+}  // namespace ti::io

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <set>
 
-#include "error.h"
+#include "core/error.h"
 
-namespace ti::core {
+namespace ti::io {
 
 std::string type_name(const cv::FileNode& n) {
   if (n.isInt())
@@ -23,7 +23,7 @@ std::string type_name(const cv::FileNode& n) {
 }
 
 void FieldReader::fail(const std::string& path, const std::string& what) const {
-  throw Error(file_ + ": " + path + ": " + what);
+  throw core::Error(file_ + ": " + path + ": " + what);
 }
 
 cv::FileNode FieldReader::require(const cv::FileNode& parent, const char* key,
@@ -95,4 +95,4 @@ void check_keys(const FieldReader& rd, const cv::FileNode& map, const std::strin
   }
 }
 
-}  // namespace ti::core
+}  // namespace ti::io

@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-namespace ti::core {
+namespace ti::io {
 
 enum class BvhChannel { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
 
@@ -92,4 +92,4 @@ std::pair<double, double> rest_height_and_lowest(const BvhClip& clip);
 bool is_bvh_space(char c);
 char ascii_lower(char c);
 
-}  // namespace ti::core
+}  // namespace ti::io
