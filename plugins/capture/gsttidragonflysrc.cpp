@@ -63,6 +63,7 @@
 #include "gst/cluster_roles.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
+#include "io/rig_file.h"
 #include "param_flags.h"
 #include "ti-enums.h"
 #include "ticaptureenums.h"
@@ -202,7 +203,7 @@ static bool build(TiDragonflySrc* self) {
   }
   ti::core::Rig rig;
   try {
-    rig = ti::core::load_rig(s.rig);
+    rig = ti::io::load_rig(s.rig);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
                       (nullptr));

@@ -14,6 +14,7 @@
 #include "common/element_harness.h"
 #include "common/gst_helpers.h"
 #include "core/rig.h"
+#include "io/rig_file.h"
 #include "studio/studio_rig.h"
 
 using ti::test::temp_path;
@@ -51,7 +52,7 @@ std::string guid_of(int cluster, int role) {
 class DragonflySrc : public ::testing::Test {
  protected:
   void SetUp() override {
-    ti::core::save_rig(rig_with_guids(), rig_path_);
+    ti::io::save_rig(rig_with_guids(), rig_path_);
     element_.reset(gst_element_factory_make("tidragonflysrc", nullptr));
     src_ = element_.get();
     ASSERT_TRUE(src_);
@@ -179,7 +180,7 @@ TEST_F(DragonflySrc, InAPipelineTheErrorReachesTheApplication) {
 
 TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   const auto studio = temp_path("dragonfly-studio-rig.yaml");
-  ti::core::save_rig(ti::studio::make_studio_rig(), studio);
+  ti::io::save_rig(ti::studio::make_studio_rig(), studio);
   g_object_set(src_, "rig", studio.c_str(), "cluster", 4, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
   EXPECT_EQ(bus_error(), studio.string() +
@@ -190,7 +191,7 @@ TEST_F(DragonflySrc, ARigWithoutGuidsOrWithABadTriggerIsAConfigurationError) {
   ti::core::Rig rig = rig_with_guids();
   rig.clusters[1].guids[3] = "";
   rig.clusters[3].trigger = ti::core::Trigger{9, 0};
-  ti::core::save_rig(rig, studio);
+  ti::io::save_rig(rig, studio);
   g_object_set(src_, "cluster", 1, nullptr);
   EXPECT_EQ(gst_element_set_state(src_, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
   EXPECT_NE(bus_error().find("cluster 1: no IEEE 1394 GUID for the colour camera"),
