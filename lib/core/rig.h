@@ -42,8 +42,16 @@ struct Cluster {
   friend bool operator==(const Cluster&, const Cluster&) = default;
 };
 
+// The box the person is captured in (world frame, metres): fusion crops every cloud to it.
+// A property of the room, not of a cluster, so it lives in the rig.
+struct Workspace {
+  Eigen::Vector3d min_m = Eigen::Vector3d::Zero(), max_m = Eigen::Vector3d::Zero();
+  friend bool operator==(const Workspace&, const Workspace&) = default;
+};
+
 struct Rig {
   std::vector<Cluster> clusters;
+  std::optional<Workspace> workspace = std::nullopt;  // none: the rig file names no capture volume
 
   // nullptr when no cluster has this id.
   const Cluster* find(int id) const;

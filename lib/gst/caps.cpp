@@ -1,7 +1,10 @@
 #include "caps.h"
 
+#include <cstdio>
+
 #include "calibration_string.h"
 #include "core/error.h"
+#include "core/number_list.h"
 #include "media_types.h"
 
 namespace ti::gst {
@@ -50,7 +53,30 @@ GstCaps* make_cluster_caps(const char* media_type, const ClusterStreamInfo& info
     const std::string text = format_calibration(info.cluster.camera(role));
     gst_structure_set(s, calibration_field(role).c_str(), G_TYPE_STRING, text.c_str(), nullptr);
   }
+  if (info.workspace)
+    gst_structure_set(s, kFieldWorkspace, G_TYPE_STRING, format_workspace(*info.workspace).c_str(),
+                      nullptr);
   return caps;
+}
+
+std::string format_workspace(const core::Workspace& w) {
+  std::string text;
+  for (const double v :
+       {w.min_m.x(), w.min_m.y(), w.min_m.z(), w.max_m.x(), w.max_m.y(), w.max_m.z()}) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", v);
+    text += (text.empty() ? "" : ",") + std::string(buf);
+  }
+  return text;
+}
+
+core::Workspace parse_workspace(const std::string& text) {
+  const std::vector<double> v =
+      core::parse_number_list(text, 6, "workspace", "xmin,ymin,zmin,xmax,ymax,zmax");
+  core::Workspace w{Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5])};
+  if (!(w.min_m.array() < w.max_m.array()).all())
+    throw core::Error("workspace '" + text + "': min must be below max on every axis");
+  return w;
 }
 
 ClusterStreamInfo parse_cluster_caps(const GstCaps* caps) {
@@ -81,6 +107,16 @@ ClusterStreamInfo parse_cluster_caps(const GstCaps* caps) {
       info.cluster.camera(role) = cam;
     } catch (const core::Error& e) {
       throw core::Error("caps field '" + field + "': " + e.what());
+    }
+  }
+  if (gst_structure_has_field(s, kFieldWorkspace)) {
+    const char* text = gst_structure_get_string(s, kFieldWorkspace);
+    if (!text)
+      throw core::Error(std::string("caps field '") + kFieldWorkspace + "': expected a string");
+    try {
+      info.workspace = parse_workspace(text);
+    } catch (const core::Error& e) {
+      throw core::Error(std::string("caps field '") + kFieldWorkspace + "': " + e.what());
     }
   }
   return info;

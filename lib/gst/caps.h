@@ -10,6 +10,7 @@
 
 #include <gst/gst.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,9 @@ struct ClusterStreamInfo {
   Framerate framerate;
   // Cluster id and the four cameras' calibration. GUIDs and trigger settings stay in the rig file.
   core::Cluster cluster;
+  // The rig's capture volume, when its rig file gives one (optional caps field `workspace`,
+  // "xmin,ymin,zmin,xmax,ymax,zmax" in metres): tifuse crops to it by default.
+  std::optional<core::Workspace> workspace = std::nullopt;
 };
 
 // `media_type` is kClusterMediaType, kRgbdMediaType or kRgbdRlezMediaType.
@@ -34,6 +38,11 @@ GstCaps* make_cluster_caps(const char* media_type, const ClusterStreamInfo& info
 // Throws core::Error when a field is missing, has the wrong type, or when a camera's calibrated
 // image size disagrees with width x height.
 ClusterStreamInfo parse_cluster_caps(const GstCaps* caps);
+
+// The `workspace` field's text and back ("xmin,ymin,zmin,xmax,ymax,zmax", metres); parsing
+// throws core::Error for anything else or a box that is empty on an axis.
+std::string format_workspace(const core::Workspace& workspace);
+core::Workspace parse_workspace(const std::string& text);
 
 // `caps` with every structure renamed to `media_type` and all fields kept, intersected with
 // `filter` when given: the transform_caps of an element between two cluster-shaped types.

@@ -13,6 +13,8 @@ inline constexpr const char* kSkelRtpEncodingName = "X-TI-SKEL";
 
 // Caps field names shared by the cluster-shaped types (cluster, rgbd, rgbd-rlez).
 inline constexpr const char* kFieldCluster = "cluster";
+// The rig's capture volume (optional): "xmin,ymin,zmin,xmax,ymax,zmax" in metres.
+inline constexpr const char* kFieldWorkspace = "workspace";
 inline constexpr const char* kFieldCalibPrefix = "calib-";  // + role name, e.g. "calib-reference"
 
 // Pad-template caps.

@@ -135,6 +135,18 @@ Cluster read_cluster(const FieldReader& rd, const cv::FileNode& node, const std:
   return cl;
 }
 
+core::Workspace read_workspace(const FieldReader& rd, const cv::FileNode& node) {
+  if (!node.isMap())
+    rd.fail("workspace", "expected a map of min and max, found " + type_name(node));
+  check_keys(rd, node, "workspace", {"min", "max"});
+  const auto lo = rd.numbers(node, "min", "workspace.min", 3, "x y z metres");
+  const auto hi = rd.numbers(node, "max", "workspace.max", 3, "x y z metres");
+  core::Workspace w{Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])};
+  if (!(w.min_m.array() < w.max_m.array()).all())
+    rd.fail("workspace", "min must be below max on every axis");
+  return w;
+}
+
 void write_numbers(cv::FileStorage& fs, const char* key, const double* v, int n) {
   fs << key << "[:";
   for (int i = 0; i < n; ++i)
@@ -159,7 +171,7 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
     const cv::FileNode root = fs.root();
     if (!root.isMap())
       throw Error(std::string(name) + ": the rig file must be a map of rig_version and clusters");
-    check_keys(rd, root, "", {"rig_version", "clusters"});
+    check_keys(rd, root, "", {"rig_version", "clusters", "workspace"});
     const int version = rd.integer(root, "rig_version", "rig_version", 0, 1 << 20);
     if (version != kRigFileVersion)
       rd.fail("rig_version", "unsupported version " + std::to_string(version) +
@@ -178,6 +190,9 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
         rd.fail(path + ".id", "duplicate cluster id " + std::to_string(cl.id));
       rig.clusters.push_back(std::move(cl));
     }
+    const cv::FileNode ws = root["workspace"];
+    if (!ws.empty() && !ws.isNone())
+      rig.workspace = read_workspace(rd, ws);
     return rig;
   } catch (const cv::Exception& e) {
     throw Error(std::string(name) + ": not a valid YAML rig file: " + e.msg);
@@ -227,6 +242,13 @@ std::string write_yaml(const Rig& rig) {
        << "}";
   }
   fs << "]";
+  if (rig.workspace) {
+    fs << "workspace"
+       << "{";
+    write_numbers(fs, "min", rig.workspace->min_m.data(), 3);
+    write_numbers(fs, "max", rig.workspace->max_m.data(), 3);
+    fs << "}";
+  }
   return fs.releaseAndGetString();
 }
 

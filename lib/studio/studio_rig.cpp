@@ -77,6 +77,7 @@ core::Rig make_studio_rig(const StudioRigOptions& o) {
     rig.clusters.push_back(c);
   }
   io::validate_rig(rig, "studio rig");
+  rig.workspace = core::Workspace{kWorkspaceMin, kWorkspaceMax};
   return rig;
 }
 

@@ -137,7 +137,8 @@ struct PadState {
 // stop() and flush(), which run while that thread is stopped.
 struct State {
   Settings settings;
-  ti::core::Cluster cluster;  // calibration only (no GUIDs or trigger)
+  ti::core::Cluster cluster;                     // calibration only (no GUIDs or trigger)
+  std::optional<ti::core::Workspace> workspace;  // the rig's, for the caps
   int width = 0, height = 0;
   std::array<PadState, kRoles> pads;
   GstClockTime tolerance = kDefaultTolerance;
@@ -241,6 +242,7 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
     }
   }
   st.cluster = *c;
+  st.workspace = rig.workspace;
   st.cluster.guids = {};
   st.cluster.trigger.reset();
   st.width = ref.width;
@@ -431,7 +433,7 @@ static GstFlowReturn ti_cluster_mux_update_src_caps(GstAggregator* agg, GstCaps*
   GstCaps* caps = nullptr;
   try {
     const ti::gst::ClusterStreamInfo info{
-        st->width, st->height, {st->fps_n, st->fps_d}, st->cluster};
+        st->width, st->height, {st->fps_n, st->fps_d}, st->cluster, st->workspace};
     caps = ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, info);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,

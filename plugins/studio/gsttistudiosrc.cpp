@@ -85,6 +85,7 @@
 #include "studio/cluster_renderer.h"
 #include "studio/room.h"
 #include "studio/studio.h"
+#include "studio/studio_rig.h"
 #include "ti-enums.h"
 #include "tistudioenums.h"
 
@@ -409,7 +410,10 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
     const ti::core::Cluster* c = rig.find(st->settings.cluster);
     if (!c || c->cameras[0].width != w || c->cameras[0].height != h)
       return caps;  // set_caps reports it
-    ti::gst::ClusterStreamInfo info{w, h, {fn, fd}, *c};
+    // The studio's room is the capture volume whichever calibration describes its cameras.
+    const ti::core::Workspace workspace = rig.workspace.value_or(
+        ti::core::Workspace{ti::studio::kWorkspaceMin, ti::studio::kWorkspaceMax});
+    ti::gst::ClusterStreamInfo info{w, h, {fn, fd}, *c, workspace};
     gst_caps_unref(caps);
     return ti::gst::make_cluster_caps(media_type(st->settings.output), info);
   } catch (const std::exception& e) {

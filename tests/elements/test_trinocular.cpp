@@ -144,8 +144,8 @@ TEST(TiTrinocular, TakePlateRelearnsTheBackground) {
 TEST(TiTrinocular, MalformedBuffersAreStreamErrorsNamingTheProblem) {
   const ti::core::Cluster cluster =
       ti::studio::make_studio_rig({.width = 64, .height = 48}).clusters[0];
-  g_autoptr(GstCaps) caps =
-      ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, {64, 48, {15, 1}, cluster});
+  g_autoptr(GstCaps) caps = ti::gst::make_cluster_caps(ti::gst::kClusterMediaType,
+                                                       {64, 48, {15, 1}, cluster, std::nullopt});
   {
     Harness h("titrinocular");
     h.set_src_caps(gst_caps_ref(caps));
@@ -214,7 +214,8 @@ GstBuffer* plane_buffer(int w, int h, int frame) {
 }
 
 GstCaps* tsukuba_caps(int w, int h, const ti::core::Cluster& cluster) {
-  return ti::gst::make_cluster_caps(ti::gst::kClusterMediaType, {w, h, {15, 1}, cluster});
+  return ti::gst::make_cluster_caps(ti::gst::kClusterMediaType,
+                                    {w, h, {15, 1}, cluster, std::nullopt});
 }
 
 ti::core::Cluster tsukuba_cluster_of_size(int w, int h) {
@@ -338,7 +339,7 @@ TEST(TiTrinocular, TsukubaThroughClusterMux) {
   ASSERT_FALSE(truth.empty());
   for (auto [second, third] : {std::pair{4, 2}, std::pair{5, 1}}) {
     const std::filesystem::path rig_path = ti::test::temp_path("tsukuba-rig.yaml");
-    ti::io::save_rig({{ti::test::tsukuba_cluster(second, third, 7)}}, rig_path);
+    ti::io::save_rig({{ti::test::tsukuba_cluster(second, third, 7)}, std::nullopt}, rig_path);
     auto view = [](int column, const char* format, const char* pad) {
       return "filesrc location=" + ti::test::tsukuba_view(column).string() +
              " ! pnmdec ! videoconvert ! video/x-raw,format=" + format +
