@@ -1,6 +1,8 @@
 # The main job (README's first command).
-# Two processes of one program: site B (ti-demo.cpp) starts site A (ti-demo-site-a.cpp).
-ti_demo = executable('ti-demo', 'ti-demo.cpp', 'ti-demo-site-a.cpp',
+# Two processes of one program: site B (ti-demo-site-b.cpp, its report in ti-demo-report.cpp)
+# starts site A (ti-demo-site-a.cpp); the command line in ti-demo-options.cpp.
+ti_demo = executable('ti-demo', 'ti-demo.cpp', 'ti-demo-options.cpp', 'ti-demo-site-b.cpp',
+  'ti-demo-report.cpp', 'ti-demo-site-a.cpp',
   dependencies: [gst_dep, gst_app_dep, ti_gst_dep, ti_studio_dep, ti_metrics_dep],
   install: true)
 

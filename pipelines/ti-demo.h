@@ -1,5 +1,6 @@
-// The main job's two sites (pipelines/ti-demo.cpp runs site B and starts site A as a second
-// process of the same program, pipelines/ti-demo-site-a.cpp).
+// The main job's two sites (pipelines/ti-demo.cpp runs site B, pipelines/ti-demo-site-b.cpp, which
+// starts site A as a second process of the same program, pipelines/ti-demo-site-a.cpp); the
+// command line in pipelines/ti-demo-options.cpp.
 #pragma once
 
 #include <chrono>
@@ -78,5 +79,9 @@ std::unique_ptr<studio::Performer> make_performer(const Options& o, std::string*
 //   "frame N key BYTES POINTS IN_NS"  (IN_NS: CLOCK_MONOTONIC when the frame entered the encoder)
 // and "end FRAMES" when it is done. Returns the process's exit code.
 int run_site_a(const Options& o);
+
+// Site B: receives, decodes, measures and shows site A's stream, started by it (`self`: this
+// program), prints a line every second and a summary at the end. Returns the process's exit code.
+int run_site_b(Options o, const char* self);
 
 }  // namespace ti::demo

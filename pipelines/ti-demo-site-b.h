@@ -1,0 +1,105 @@
+// Site B of the main job (pipelines/ti-demo.cpp): its state, which its pipelines' callbacks
+// (ti-demo-site-b.cpp) and its report (ti-demo-report.h) share.
+#pragma once
+
+#include <gst/app/gstappsrc.h>
+#include <gst/gst.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "studio/performer.h"
+#include "ti-demo.h"
+
+namespace ti::demo {
+
+constexpr int kViewWidth = 320, kViewHeight = 240;  // each half of the side-by-side video
+
+// What site A reported of one coded frame.
+struct Coded {
+  bool key = false;
+  std::uint64_t bytes = 0, points = 0;
+  std::int64_t in_ns = 0;
+};
+
+// One second of the run at site B.
+struct Second {
+  struct Decoded {
+    std::uint64_t frame;
+    std::int64_t at_ns;  // when it left the decoder
+  };
+  std::vector<Decoded> decoded;
+  std::vector<double> psnr_db;
+  std::vector<double> fidelity_db, captured_fidelity_db;  // of the frames measured for it
+};
+
+// Fidelity to the person of the frames measured for it: the decoded cloud's and the original's
+// (fused at site A) rendered PSNR against the true surface, full and foreground, and their
+// points' distance to it.
+struct Fidelity {
+  std::vector<double> psnr_db, foreground_db, mean_mm, p95_mm;
+  void add(const GstStructure* s, const char* prefix) {
+    double v[4];
+    const char* fields[4] = {"fidelity-psnr-db", "fidelity-foreground-psnr-db", "surface-mean-mm",
+                             "surface-p95-mm"};
+    for (int k = 0; k < 4; ++k)
+      if (!gst_structure_get_double(s, (std::string(prefix) + fields[k]).c_str(), &v[k]) ||
+          !std::isfinite(v[k]))
+        return;
+    psnr_db.push_back(v[0]);
+    foreground_db.push_back(v[1]);
+    mean_mm.push_back(v[2]);
+    p95_mm.push_back(v[3]);
+  }
+};
+
+// Site B's state. The appsink callbacks run on streaming threads, the rest on the main loop;
+// `lock` guards what both touch.
+struct SiteB {
+  Options options;
+  GMainLoop* loop = nullptr;
+  GstElement* receiver = nullptr;
+  GstElement* measure = nullptr;
+  GstAppSrc* original_src = nullptr;
+  GstAppSrc* decoded_src = nullptr;
+
+  std::mutex lock;
+  std::map<std::uint64_t, GstSample*> originals;  // waiting for their decoded frame
+  std::map<std::uint64_t, GstSample*> decoded;    // waiting for their original
+  std::uint64_t originals_received = 0, decoded_received = 0, paired = 0, lost = 0;
+  // The longest run of frames that did not arrive between two that did (or before the first):
+  // how long the picture stood still.
+  std::int64_t last_decoded = -1;
+  std::uint64_t longest_gap = 0;
+  bool original_caps_set = false, decoded_caps_set = false;
+  bool originals_ended = false;
+  Second second;
+
+  // Main loop only.
+  std::map<std::uint64_t, Coded> coded;  // from site A's reports
+  std::string report_buffer;
+  bool site_a_exited = false, finishing = false;
+  int site_a_status = -1;
+  std::int64_t coded_total = -1;  // from site A's "end" line
+  std::vector<double> latencies_ms, psnrs_db, foreground_psnrs_db;
+  Fidelity fidelity, captured_fidelity;
+  // The performer as site A's studio animates it, for the true surface (streaming threads,
+  // under `lock`), and the frames it was attached to.
+  std::unique_ptr<studio::Performer> performer;
+  std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;
+  std::uint64_t surfaces = 0;
+  int seconds = 0;
+  std::int64_t start_ns = 0;
+  std::int64_t finish_deadline_ns = 0, last_report_ns = 0;
+  bool measure_done = false, ok = true;
+  std::string error;
+  guint64 key_requests = 0;
+};
+
+}  // namespace ti::demo
