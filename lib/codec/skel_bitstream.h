@@ -1,7 +1,7 @@
 // The frame header, the skeleton section, config frames and the pose coding of
 // application/x-ti-skel, the skeleton codec's bitstream (byte-exact specification:
 // docs/bitstream.md). The rest of the key and delta frame bodies is written and read by
-// skel_codec.cpp.
+// skel_encoder.cpp and skel_decoder.cpp.
 //
 // Key and config frames: a 16-byte header (magic "TISK", version, frame type, flags, frame
 // number, body size), the body, and a CRC-32 (zlib's) of header and body. Delta frames, which
