@@ -230,6 +230,7 @@ std::unique_ptr<studio::Performer> make_performer(const Options& o, std::string*
   return std::make_unique<studio::Performer>(*body.skeleton, body.body, performance.motion);
 }
 
+// Long as one piece: site A's run in order (studio, pipeline, run, the files read back).
 int run_site_a(const Options& o) {
   FILE* out = o.report_fd >= 0 ? fdopen(o.report_fd, "w") : nullptr;
   const fs::path clouds = o.out / "clouds";

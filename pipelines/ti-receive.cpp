@@ -104,6 +104,7 @@ bool show(GstBuffer* buffer, long index) {
 
 }  // namespace
 
+// Long as one piece: the embedding example (docs/embedding.md) reads top to bottom.
 int main(int argc, char** argv) {
   gst_init(&argc, &argv);
   Options o;

@@ -122,6 +122,7 @@ std::vector<double> reprojection_errors(const BundleProblem& p, const BoardView&
   return out;
 }
 
+// Long as one piece: one Levenberg-Marquardt loop whose steps share the damping and the blocks.
 BundleReport bundle_adjust(BundleProblem& p, const BundleOptions& o) {
   for (const BoardView& v : p.views)
     if (v.camera < 0 || v.camera >= int(p.cameras.size()) || v.board < 0 ||

@@ -113,6 +113,7 @@ std::string camera_name(int cluster, core::CameraRole role) {
   return "cluster " + std::to_string(cluster) + " " + std::string(core::role_name(role));
 }
 
+// Long as one piece: steps 1-3, the floor and the world frame hand on their intermediate results.
 RigCalibration calibrate_rig(const std::vector<CameraViews>& cams, const CalibrationOptions& o,
                              const std::function<void(const std::string&)>& progress) {
   o.board.validate();

@@ -87,6 +87,7 @@ AtlasLayout pack_atlas(std::span<const Eigen::Vector2i> sizes) {
   return a;
 }
 
+// Long as one piece: per box the rows, then the empty rows, then the padding, on shared buffers.
 template <typename T>
 void fill_empty_cells(const AtlasLayout& atlas, std::span<const std::uint8_t> mask,
                       std::span<T> image, int channels, bool pad) {

@@ -209,6 +209,7 @@ void RgbdRlezEncoder::set_options(const RgbdRlezOptions& options) {
   options_ = options;
 }
 
+// Long as one piece: the format's two passes and its zlib sections, in the order they are written.
 void RgbdRlezEncoder::encode(const core::RgbdFrame& frame, std::vector<std::uint8_t>& out) {
   frame.validate();
   const int w = frame.width(), h = frame.height();
@@ -354,6 +355,7 @@ RgbdRlezDecoder::RgbdRlezDecoder() : zlib_(std::make_unique<Zlib>()) {
 
 RgbdRlezDecoder::~RgbdRlezDecoder() = default;
 
+// Long as one piece: the payload's sections in their order, each checked before the next.
 void RgbdRlezDecoder::decode(std::span<const std::uint8_t> payload, int width, int height,
                              core::RgbdFrame& out) {
   const RgbdRlezHeader hd = parse_rgbd_rlez_header(payload);

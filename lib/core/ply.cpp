@@ -142,6 +142,7 @@ PlyReadResult need_more(std::size_t min_bytes = 0) {
 }
 
 // Parses the header. Returns nullopt in `header` with `result` set when it cannot (yet).
+// Long as one piece: one pass over the header's lines, in the order PLY gives them.
 std::optional<Header> parse_header(std::string_view text, bool end_of_data, PlyReadResult& result) {
   constexpr std::string_view kMagic = "ply";
   if (text.size() < 4) {
@@ -502,6 +503,7 @@ std::string format_name(PlyFormat f) {
 
 }  // namespace
 
+// Long as one piece: the checks in the order the bytes come, each bounding the next.
 PlyReadResult read_ply(std::span<const std::uint8_t> data, bool end_of_data) {
   PlyReadResult result;
   const std::string_view text(reinterpret_cast<const char*>(data.data()),

@@ -97,6 +97,7 @@ std::array<std::int64_t, 3> unpack(std::uint64_t key) {
 
 }  // namespace
 
+// Long as one piece: PCL's steps in PCL's order, so that the inliers match its point for point.
 std::vector<std::uint32_t> statistical_inliers(const core::PointCloud& cloud,
                                                const OutlierOptions& options) {
   check(options);

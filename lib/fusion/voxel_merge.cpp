@@ -23,6 +23,7 @@ int bits_for(std::int64_t range) {
 
 }  // namespace
 
+// Long as one piece: keys, sort and runs over the same buffers, hot on every fused frame.
 void VoxelMerger::merge(const core::PointCloud& in, double voxel_m, core::PointCloud& out) {
   if (!(voxel_m > 0) || !std::isfinite(voxel_m))
     throw core::Error("voxel merge: the voxel size must be a positive number of metres, not " +

@@ -57,6 +57,7 @@ double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& 
   return (p - (a + v * ab + w * ac)).norm();
 }
 
+// Long as one piece: the triangle grid's two passes (count, fill) over the same bounds.
 SurfaceDistance::SurfaceDistance(std::span<const Eigen::Vector3f> vertices,
                                  std::span<const std::array<int, 3>> triangles, double cell_m)
     : triangles_(triangles.begin(), triangles.end()), cell_m_(cell_m) {

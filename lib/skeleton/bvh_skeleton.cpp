@@ -12,6 +12,7 @@ namespace ti::skeleton {
 
 using Eigen::Vector3d;
 
+// Long as one piece: counts, joints, root, links and parents, each from the ones before.
 core::Skeleton skeleton_from_bvh(const core::BvhClip& clip, const BvhSkeletonOptions& options) {
   const std::string what = "skeleton from BVH clip '" + clip.name + "'";
   core::check_clip(clip);

@@ -69,6 +69,7 @@ std::string format(const char* fmt, auto... args) {
 
 }  // namespace
 
+// Long as one piece: steps 1-5 measure the posture in order, each in the frame of the one before.
 CalibrationStart fit_calibration_pose(const core::PointCloud& cloud,
                                       const CalibrationStartOptions& o) {
   check_radius_options(o.radii);

@@ -531,8 +531,7 @@ void ArticulatedTracker::set_views(std::vector<core::Camera> views) {
   free_space_ = FreeSpace(std::move(views), options_.free_space);
 }
 
-// Long as one piece: the frame's sequence of the file comment (predict, fit, limb search, check,
-// search, book-keeping), step for step in one place.
+// Long as one piece: the frame's sequence of the file comment (steps 1-6), in order in one place.
 TrackResult ArticulatedTracker::track(const core::PointCloud& cloud, double t_s) {
   if (!model_)
     throw core::Error("tracker: track() before initialise()");

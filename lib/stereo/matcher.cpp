@@ -140,6 +140,7 @@ TrinocularMatcher::TrinocularMatcher(const RectifiedGeometry& geometry,
   }
 }
 
+// Long as one piece: the packed words and the cost loop that reads them, hot on every frame.
 void TrinocularMatcher::compute_costs(const std::array<cv::Mat, kTripletSize>& foreground,
                                       const std::array<cv::Mat, kTripletSize>& valid) {
   const int n = hypotheses(), np = padded_;
@@ -293,6 +294,7 @@ void TrinocularMatcher::aggregate(const cv::Mat& reference) {
   }
 }
 
+// Long as one piece: the matcher's stages over the same maps and buffers, in one hot pass.
 MatchStats TrinocularMatcher::match(const std::array<cv::Mat, kTripletSize>& images,
                                     const std::array<cv::Mat, kTripletSize>& foreground,
                                     const std::array<cv::Mat, kTripletSize>& valid,

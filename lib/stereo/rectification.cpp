@@ -43,6 +43,7 @@ double RectifiedGeometry::max_baseline_px_m() const {
   return f * b;
 }
 
+// Long as one piece: the rectified frame, the border and the sizes, each from the one before.
 RectifiedGeometry make_rectified_geometry(const core::Cluster& cluster) {
   const core::Camera& ref = triplet_camera(cluster, 0);
   const Eigen::Vector3d c0 = ref.extrinsics.translation_m;

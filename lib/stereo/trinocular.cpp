@@ -92,6 +92,7 @@ TrinocularStats TrinocularDepth::process(const std::array<cv::Mat, kTripletSize>
   return stats;
 }
 
+// Long as one piece: depth, then colour, into the caller's images from the same geometry.
 void TrinocularDepth::make_output(const cv::Mat& colour, core::RgbdFrame& out,
                                   TrinocularStats& stats) {
   const core::Camera& ref = cluster_.camera(core::CameraRole::kReference);

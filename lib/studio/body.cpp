@@ -365,6 +365,7 @@ double body_distance(const core::Skeleton& skeleton, const Eigen::Vector3d& p) {
   return evaluate_all(primitives(skeleton), p).distance;
 }
 
+// Long as one piece: primitives, grid, field, surface and skin weights, each from the last.
 BodyMesh make_procedural_body(const core::Skeleton& skeleton, const BodyOptions& options) {
   skeleton.validate();
   if (!(options.voxel_m >= 0.003 && options.voxel_m <= 0.05))

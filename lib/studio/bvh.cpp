@@ -32,6 +32,7 @@ struct Scheme {
   std::vector<SchemeLink> links;
 };
 
+// Long as one piece: a table of the naming schemes, not code.
 const std::vector<Scheme>& schemes() {
   static const std::vector<Scheme> kSchemes = {
       {"cmu-cgspeed",
@@ -217,6 +218,7 @@ bool is_descendant(const BvhClip& clip, int k, int j) {
 
 }  // namespace
 
+// Long as one piece: its sections (---) fill the members in order, each from the ones before.
 BvhMotion::BvhMotion(BvhClip clip, core::Skeleton target, BvhOptions options)
     : clip_(std::move(clip)), target_(std::move(target)), options_(std::move(options)) {
   target_.validate();

@@ -116,6 +116,7 @@ ClusterImages ClusterRenderer::render_board(const core::ChessBoard& board,
   return compose(nullptr, PosedBody{}, LitBody{}, t_s, frame_key, with_true_depth, false, &scene);
 }
 
+// Long as one piece: one rasterisation of the board (corner rays, their hits, every pixel).
 template <int C>
 void ClusterRenderer::draw_board(CameraState& s, const BoardScene& scene, float drift,
                                  RasterTarget<C>& target) {

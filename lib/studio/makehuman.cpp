@@ -220,6 +220,7 @@ const std::map<std::string, std::string>& bone_links() {
 
 }  // namespace
 
+// Long as one piece: one pass from the files to the body, each stage feeding the next.
 LoadedBody load_makehuman(const std::filesystem::path& dir) {
   const auto obj_path = dir / "base.obj", skel_path = dir / "default.mhskel",
              weights_path = dir / "default_weights.mhw";

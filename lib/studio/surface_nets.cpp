@@ -4,6 +4,7 @@
 
 namespace ti::studio {
 
+// Long as one piece: the algorithm's two passes (vertices per cell, quads per edge).
 TriangleMesh surface_nets(const Grid& g, const std::vector<float>& f) {
   TriangleMesh mesh;
   const int nx = g.nx, ny = g.ny, nz = g.nz;

@@ -72,6 +72,7 @@ TaiChiMotion::TaiChiMotion(core::Skeleton skeleton, TaiChiOptions options)
   }
 }
 
+// Long as one piece: the form's phases blended into one pose, body, arms, head, then legs.
 core::Pose TaiChiMotion::pose_at(double t_s) const {
   const double t = std::max(0.0, t_s) * options_.speed;
   // The form is laid out on a 24-unit timeline played over 30 s.
