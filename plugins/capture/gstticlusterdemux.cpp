@@ -52,6 +52,7 @@
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_demux_debug);
 #define GST_CAT_DEFAULT ti_cluster_demux_debug
@@ -67,11 +68,6 @@ using ti::gst::kRoles;
 using ti::gst::raw_format;
 using ti::gst::raw_format_name;
 using ti::gst::role_text;
-
-enum {
-  PROP_0,
-  PROP_STATS,
-};
 
 struct Stats {
   guint64 frames = 0;
@@ -103,6 +99,8 @@ struct Impl {
   // A muxer downstream sends the same seek through all four outputs: it goes upstream once.
   std::atomic<guint32> last_seek_seqnum{GST_SEQNUM_INVALID};
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 std::string src_name(int role) {
   return std::string("src_") + kPadSuffix[role];
@@ -323,23 +321,6 @@ static GstStateChangeReturn ti_cluster_demux_change_state(GstElement* element,
   return ret;
 }
 
-static void ti_cluster_demux_get_property(GObject* object, guint id, GValue* value,
-                                          GParamSpec* pspec) {
-  TiClusterDemux* self = TI_CLUSTER_DEMUX(object);
-  switch (id) {
-    case PROP_STATS: {
-      const Stats st = ti::gst::locked_copy(self, self->impl->stats);
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-cluster-demux-stats")
-                                    .set("frames", guint64(st.frames))
-                                    .set("copies", guint64(st.copies))
-                                    .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_cluster_demux_finalize(GObject* object) {
   TiClusterDemux* self = TI_CLUSTER_DEMUX(object);
   gst_flow_combiner_free(self->impl->combiner);
@@ -350,16 +331,22 @@ static void ti_cluster_demux_finalize(GObject* object) {
 static void ti_cluster_demux_class_init(TiClusterDemuxClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
-  gobject_class->get_property = ti_cluster_demux_get_property;
+  gobject_class->get_property = ti::plugin::get_table_property<TiClusterDemux, properties>;
   gobject_class->finalize = ti_cluster_demux_finalize;
   element_class->change_state = ti_cluster_demux_change_state;
 
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames split, and copies (output buffers whose "
                          "rows were repacked because downstream does not read GstVideoMeta)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-cluster-demux-stats")
+                                      .set("frames", guint64(impl.stats.frames))
+                                      .set("copies", guint64(impl.stats.copies))
+                                      .take());
+      });
 
   g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
   gst_element_class_add_pad_template(
