@@ -39,6 +39,7 @@
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_rgbd_dec_debug);
 #define GST_CAT_DEFAULT ti_rgbd_dec_debug
@@ -47,8 +48,6 @@ GST_DEBUG_CATEGORY_STATIC(ti_rgbd_dec_debug);
 G_DECLARE_FINAL_TYPE(TiRgbdDec, ti_rgbd_dec, TI, RGBD_DEC, GstBaseTransform)
 
 namespace {
-
-enum { PROP_0, PROP_MAX_PIXELS, PROP_STATS };
 
 // 4096 x 4096: far beyond any cluster camera, far below what a lying stream could make the
 // decoder allocate (65535 x 65535 x 5 bytes, 21 GB).
@@ -66,12 +65,18 @@ struct State {
   ti::codec::RgbdRlezDecoder decoder;
 };
 
+struct Settings {
+  guint64 max_pixels = kDefaultMaxPixels;
+};
+
 struct Impl {
-  guint64 max_pixels = kDefaultMaxPixels;  // guarded by the object lock
-  Stats stats;                             // guarded by the object lock
+  Settings settings;  // guarded by the object lock
+  Stats stats;        // guarded by the object lock
   // Touched only with streaming stopped (start, stop) or from the streaming thread.
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 }  // namespace
 
@@ -130,7 +135,7 @@ static gboolean ti_rgbd_dec_set_caps(GstBaseTransform* trans, GstCaps* incaps, G
     st.negotiated = false;
     return FALSE;
   }
-  const guint64 max_pixels = ti::gst::locked_copy(self, self->impl->max_pixels);
+  const guint64 max_pixels = ti::gst::locked_copy(self, self->impl->settings.max_pixels);
   const guint64 pixels = guint64(st.info.width) * guint64(st.info.height);
   if (max_pixels > 0 && pixels > max_pixels) {
     GST_ELEMENT_ERROR(self, STREAM, FORMAT,
@@ -220,41 +225,6 @@ static GstFlowReturn ti_rgbd_dec_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_rgbd_dec_set_property(GObject* object, guint id, const GValue* value,
-                                     GParamSpec* pspec) {
-  TiRgbdDec* self = TI_RGBD_DEC(object);
-  switch (id) {
-    case PROP_MAX_PIXELS: {
-      const ti::gst::ObjectLock lock(self);
-      self->impl->max_pixels = g_value_get_uint64(value);
-    } break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_rgbd_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  TiRgbdDec* self = TI_RGBD_DEC(object);
-  const ti::gst::ObjectLock lock(self);
-  const Stats& st = self->impl->stats;
-  switch (id) {
-    case PROP_MAX_PIXELS:
-      g_value_set_uint64(value, self->impl->max_pixels);
-      break;
-    case PROP_STATS:
-      g_value_take_boxed(
-          value, ti::gst::StructureBuilder("application/x-ti-rgbd-dec-stats")
-                     .set("frames", guint64(st.frames))
-                     .set("bytes-in", guint64(st.bytes_in))
-                     .set("bytes-out", guint64(st.bytes_out))
-                     .set("mean-ms", double(st.frames ? st.decode_ms / double(st.frames) : 0.0))
-                     .take());
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_rgbd_dec_finalize(GObject* object) {
   delete TI_RGBD_DEC(object)->impl;
   G_OBJECT_CLASS(ti_rgbd_dec_parent_class)->finalize(object);
@@ -264,8 +234,8 @@ static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
-  gobject_class->set_property = ti_rgbd_dec_set_property;
-  gobject_class->get_property = ti_rgbd_dec_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiRgbdDec, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiRgbdDec, properties>;
   gobject_class->finalize = ti_rgbd_dec_finalize;
   trans_class->start = ti_rgbd_dec_start;
   trans_class->stop = ti_rgbd_dec_stop;
@@ -276,18 +246,29 @@ static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
   trans_class->transform = ti_rgbd_dec_transform;
   trans_class->passthrough_on_same_caps = FALSE;
 
-  g_object_class_install_property(
-      gobject_class, PROP_MAX_PIXELS,
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("max-pixels", "Maximum pixels",
                           "Largest frame (width x height) the caps may announce; larger caps are "
                           "refused before anything is allocated. 0 = no limit",
-                          0, G_MAXUINT64, kDefaultMaxPixels, ti::plugin::kReadyOnly));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                          0, G_MAXUINT64, kDefaultMaxPixels, ti::plugin::kReadyOnly),
+      &Settings::max_pixels);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last READY->PAUSED: frames, bytes-in, bytes-out (5 bytes per "
                          "pixel), mean-ms (CPU time of the streaming thread per frame)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        g_value_take_boxed(
+            value, ti::gst::StructureBuilder("application/x-ti-rgbd-dec-stats")
+                       .set("frames", guint64(st.frames))
+                       .set("bytes-in", guint64(st.bytes_in))
+                       .set("bytes-out", guint64(st.bytes_out))
+                       .set("mean-ms", double(st.frames ? st.decode_ms / double(st.frames) : 0.0))
+                       .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kRgbdRlezTemplateCaps);
