@@ -41,6 +41,7 @@
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "ti-enums.h"
 #include "ticodecenums.h"
 
@@ -54,8 +55,6 @@ namespace {
 
 const ti::codec::RgbdRlezOptions kDefaults{};
 constexpr TiRlezStrategy kDefaultStrategy = TI_RLEZ_STRATEGY_RLE;
-
-enum { PROP_0, PROP_COMPRESSION_LEVEL, PROP_STRATEGY, PROP_STATS };
 
 struct Settings {
   int level = kDefaults.level;
@@ -81,6 +80,8 @@ struct Impl {
   // Touched only with streaming stopped (start, stop) or from the streaming thread.
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 ti::codec::RgbdRlezOptions to_options(const Settings& s) {
   ti::codec::RgbdRlezOptions o;
@@ -220,50 +221,6 @@ static GstFlowReturn ti_rgbd_enc_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_rgbd_enc_set_property(GObject* object, guint id, const GValue* value,
-                                     GParamSpec* pspec) {
-  TiRgbdEnc* self = TI_RGBD_ENC(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_COMPRESSION_LEVEL:
-      s.level = g_value_get_int(value);
-      break;
-    case PROP_STRATEGY:
-      s.strategy = static_cast<TiRlezStrategy>(g_value_get_enum(value));
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_rgbd_enc_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  TiRgbdEnc* self = TI_RGBD_ENC(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  const Stats& st = self->impl->stats;
-  switch (id) {
-    case PROP_COMPRESSION_LEVEL:
-      g_value_set_int(value, s.level);
-      break;
-    case PROP_STRATEGY:
-      g_value_set_enum(value, s.strategy);
-      break;
-    case PROP_STATS:
-      g_value_take_boxed(
-          value, ti::gst::StructureBuilder("application/x-ti-rgbd-enc-stats")
-                     .set("frames", guint64(st.frames))
-                     .set("bytes-in", guint64(st.bytes_in))
-                     .set("bytes-out", guint64(st.bytes_out))
-                     .set("ratio", double(ratio(st)))
-                     .set("mean-ms", double(st.frames ? st.encode_ms / double(st.frames) : 0.0))
-                     .take());
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_rgbd_enc_finalize(GObject* object) {
   delete TI_RGBD_ENC(object)->impl;
   G_OBJECT_CLASS(ti_rgbd_enc_parent_class)->finalize(object);
@@ -273,8 +230,8 @@ static void ti_rgbd_enc_class_init(TiRgbdEncClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
-  gobject_class->set_property = ti_rgbd_enc_set_property;
-  gobject_class->get_property = ti_rgbd_enc_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiRgbdEnc, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiRgbdEnc, properties>;
   gobject_class->finalize = ti_rgbd_enc_finalize;
   trans_class->start = ti_rgbd_enc_start;
   trans_class->stop = ti_rgbd_enc_stop;
@@ -286,27 +243,40 @@ static void ti_rgbd_enc_class_init(TiRgbdEncClass* klass) {
   trans_class->passthrough_on_same_caps = FALSE;
 
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_COMPRESSION_LEVEL,
+  properties.add(
+      gobject_class,
       g_param_spec_int("compression-level", "Compression level",
                        "zlib level: 0 stores the body uncompressed; with strategy=lz77, 1 (fast) "
                        "to 9 (small, slow); strategy=rle codes the same at any level above 0",
-                       0, 9, kDefaults.level, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_STRATEGY,
+                       0, 9, kDefaults.level, playing),
+      &Settings::level);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("strategy", "Strategy",
                         "rle: zlib looks for repeats of the previous byte only (the fastest, and "
                         "on depth maps and camera colour also the smallest); lz77: zlib's full "
                         "string matching at compression-level (slower; on the studio's frames "
                         "no smaller)",
-                        TI_TYPE_RLEZ_STRATEGY, kDefaultStrategy, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                        TI_TYPE_RLEZ_STRATEGY, kDefaultStrategy, playing),
+      &Settings::strategy);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last READY->PAUSED: frames, bytes-in (5 bytes per pixel), "
                          "bytes-out, ratio (bytes-in / bytes-out), mean-ms (CPU time of the "
                          "streaming thread per frame)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        g_value_take_boxed(
+            value, ti::gst::StructureBuilder("application/x-ti-rgbd-enc-stats")
+                       .set("frames", guint64(st.frames))
+                       .set("bytes-in", guint64(st.bytes_in))
+                       .set("bytes-out", guint64(st.bytes_out))
+                       .set("ratio", double(ratio(st)))
+                       .set("mean-ms", double(st.frames ? st.encode_ms / double(st.frames) : 0.0))
+                       .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kRgbdTemplateCaps);
