@@ -52,6 +52,7 @@
 #include "gst/skeleton_meta.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_skel_dec_debug);
 #define GST_CAT_DEFAULT ti_skel_dec_debug
@@ -63,8 +64,6 @@ namespace {
 
 constexpr int kDefaultMaxErrors = 10;
 constexpr int kAskAgain = 30;  // frames dropped before a key frame is requested again
-
-enum { PROP_0, PROP_MAX_ERRORS, PROP_POST_MESSAGES, PROP_STATS };
 
 struct Settings {
   int max_errors = kDefaultMaxErrors;
@@ -91,6 +90,8 @@ struct Impl {
   Stats stats;        // guarded by the object lock
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 }  // namespace
 
@@ -267,51 +268,6 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_skel_dec_set_property(GObject* object, guint id, const GValue* value,
-                                     GParamSpec* pspec) {
-  auto* self = TI_SKEL_DEC(object);
-  const ti::gst::ObjectLock lock(self);
-  switch (id) {
-    case PROP_MAX_ERRORS:
-      self->impl->settings.max_errors = g_value_get_int(value);
-      break;
-    case PROP_POST_MESSAGES:
-      self->impl->settings.post_messages = g_value_get_boolean(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_skel_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  auto* self = TI_SKEL_DEC(object);
-  const ti::gst::ObjectLock lock(self);
-  const Stats& t = self->impl->stats;
-  switch (id) {
-    case PROP_MAX_ERRORS:
-      g_value_set_int(value, self->impl->settings.max_errors);
-      break;
-    case PROP_POST_MESSAGES:
-      g_value_set_boolean(value, self->impl->settings.post_messages);
-      break;
-    case PROP_STATS:
-      g_value_take_boxed(
-          value, ti::gst::StructureBuilder("application/x-ti-skeldec-stats")
-                     .set("frames", guint64(t.frames))
-                     .set("key-frames", guint64(t.key_frames))
-                     .set("config-frames", guint64(t.config_frames))
-                     .set("waiting", guint64(t.waiting))
-                     .set("corrupt", guint64(t.corrupt))
-                     .set("bytes", guint64(t.bytes))
-                     .set("points", guint64(t.points))
-                     .set("mean-decode-ms", double(t.frames ? t.decode_ms / double(t.frames) : 0.0))
-                     .take());
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_skel_dec_finalize(GObject* object) {
   delete TI_SKEL_DEC(object)->impl;
   G_OBJECT_CLASS(ti_skel_dec_parent_class)->finalize(object);
@@ -321,8 +277,8 @@ static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
-  gobject_class->set_property = ti_skel_dec_set_property;
-  gobject_class->get_property = ti_skel_dec_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiSkelDec, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiSkelDec, properties>;
   gobject_class->finalize = ti_skel_dec_finalize;
   trans_class->start = ti_skel_dec_start;
   trans_class->stop = ti_skel_dec_stop;
@@ -333,27 +289,43 @@ static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
   trans_class->passthrough_on_same_caps = FALSE;
 
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_MAX_ERRORS,
+  properties.add(
+      gobject_class,
       g_param_spec_int("max-errors", "Max errors",
                        "Corrupt frames in a row that are dropped (each posts a bus message "
                        "naming the problem) before the element stops with an error (-1: never)",
-                       -1, G_MAXINT, kDefaultMaxErrors, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_POST_MESSAGES,
+                       -1, G_MAXINT, kDefaultMaxErrors, playing),
+      &Settings::max_errors);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("post-messages", "Post messages",
                            "Post a ti-skeldec element message with every decoded frame's "
                            "figures",
-                           FALSE, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                           FALSE, playing),
+      &Settings::post_messages);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last READY->PAUSED: frames (decoded), key-frames, "
                          "config-frames (the stream's skeleton alone, which make no cloud), "
                          "waiting (delta frames dropped for want of their key frame), corrupt, "
                          "bytes, "
                          "points, mean-decode-ms (CPU time of the streaming thread)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& t = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-skeldec-stats")
+                                      .set("frames", guint64(t.frames))
+                                      .set("key-frames", guint64(t.key_frames))
+                                      .set("config-frames", guint64(t.config_frames))
+                                      .set("waiting", guint64(t.waiting))
+                                      .set("corrupt", guint64(t.corrupt))
+                                      .set("bytes", guint64(t.bytes))
+                                      .set("points", guint64(t.points))
+                                      .set("mean-decode-ms",
+                                           double(t.frames ? t.decode_ms / double(t.frames) : 0.0))
+                                      .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kSkelTemplateCaps);
