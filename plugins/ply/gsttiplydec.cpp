@@ -42,6 +42,7 @@
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_ply_dec_debug);
 #define GST_CAT_DEFAULT ti_ply_dec_debug
@@ -53,8 +54,6 @@ namespace {
 
 constexpr gboolean kDefaultFramePerBuffer = TRUE;
 constexpr guint64 kDefaultMaxFileSize = guint64{1} << 30;
-
-enum { PROP_0, PROP_FRAME_PER_BUFFER, PROP_MAX_FILE_SIZE, PROP_STATS };
 
 struct Settings {
   bool frame_per_buffer = kDefaultFramePerBuffer;
@@ -87,6 +86,8 @@ struct Impl {
   GstAdapter* adapter = gst_adapter_new();
   ~Impl() { g_object_unref(adapter); }
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 bool is_blank(std::uint8_t c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\n';
@@ -400,46 +401,6 @@ static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element,
   return ret;
 }
 
-static void ti_ply_dec_set_property(GObject* object, guint id, const GValue* value,
-                                    GParamSpec* pspec) {
-  TiPlyDec* self = TI_PLY_DEC(object);
-  const ti::gst::ObjectLock lock(self);
-  switch (id) {
-    case PROP_FRAME_PER_BUFFER:
-      self->impl->settings.frame_per_buffer = g_value_get_boolean(value);
-      break;
-    case PROP_MAX_FILE_SIZE:
-      self->impl->settings.max_file_size = g_value_get_uint64(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_ply_dec_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  TiPlyDec* self = TI_PLY_DEC(object);
-  const ti::gst::ObjectLock lock(self);
-  switch (id) {
-    case PROP_FRAME_PER_BUFFER:
-      g_value_set_boolean(value, self->impl->settings.frame_per_buffer);
-      break;
-    case PROP_MAX_FILE_SIZE:
-      g_value_set_uint64(value, self->impl->settings.max_file_size);
-      break;
-    case PROP_STATS: {
-      const Stats& s = self->impl->stats;
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-ply-dec-stats")
-                                    .set("files", guint64(s.files))
-                                    .set("points", guint64(s.points))
-                                    .set("bytes-in", guint64(s.bytes_in))
-                                    .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_ply_dec_finalize(GObject* object) {
   delete TI_PLY_DEC(object)->impl;
   G_OBJECT_CLASS(ti_ply_dec_parent_class)->finalize(object);
@@ -448,30 +409,40 @@ static void ti_ply_dec_finalize(GObject* object) {
 static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
-  gobject_class->set_property = ti_ply_dec_set_property;
-  gobject_class->get_property = ti_ply_dec_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiPlyDec, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiPlyDec, properties>;
   gobject_class->finalize = ti_ply_dec_finalize;
   element_class->change_state = ti_ply_dec_change_state;
 
-  g_object_class_install_property(
-      gobject_class, PROP_FRAME_PER_BUFFER,
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("frame-per-buffer", "Frame per buffer",
                            "Each input buffer is one whole PLY file (as from multifilesrc); "
                            "false: the input is a byte stream of files (as from filesrc). "
                            "Read when streaming starts",
-                           kDefaultFramePerBuffer, ti::plugin::kReadyOnly));
-  g_object_class_install_property(
-      gobject_class, PROP_MAX_FILE_SIZE,
+                           kDefaultFramePerBuffer, ti::plugin::kReadyOnly),
+      &Settings::frame_per_buffer);
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("max-file-size", "Maximum file size",
                           "Byte-stream mode: the most bytes buffered for one file; a larger file "
                           "or a header declaring more is an error (0 = no limit). Read when "
                           "streaming starts",
-                          0, G_MAXUINT64, kDefaultMaxFileSize, ti::plugin::kReadyOnly));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                          0, G_MAXUINT64, kDefaultMaxFileSize, ti::plugin::kReadyOnly),
+      &Settings::max_file_size);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Counters since the last READY->PAUSED: files, points, bytes-in",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& s = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-ply-dec-stats")
+                                      .set("files", guint64(s.files))
+                                      .set("points", guint64(s.points))
+                                      .set("bytes-in", guint64(s.bytes_in))
+                                      .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kPlyTemplateCaps);
