@@ -27,6 +27,7 @@
 #include "gst/pad_template.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "ti-enums.h"
 #include "tiplyformat.h"
 
@@ -40,8 +41,6 @@ namespace {
 
 constexpr TiPlyFormat kDefaultFormat = TI_PLY_FORMAT_BINARY_LITTLE_ENDIAN;
 constexpr gboolean kDefaultWriteCluster = TRUE;
-
-enum { PROP_0, PROP_FORMAT, PROP_WRITE_CLUSTER, PROP_STATS };
 
 struct Settings {
   TiPlyFormat format = kDefaultFormat;
@@ -57,6 +56,8 @@ struct Impl {
   Settings settings;  // guarded by the object lock
   Stats stats;        // guarded by the object lock
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 ti::core::PlyFormat to_core(TiPlyFormat f) {
   switch (f) {
@@ -164,46 +165,6 @@ static GstStateChangeReturn ti_ply_enc_change_state(GstElement* element,
   return GST_ELEMENT_CLASS(ti_ply_enc_parent_class)->change_state(element, transition);
 }
 
-static void ti_ply_enc_set_property(GObject* object, guint id, const GValue* value,
-                                    GParamSpec* pspec) {
-  TiPlyEnc* self = TI_PLY_ENC(object);
-  const ti::gst::ObjectLock lock(self);
-  switch (id) {
-    case PROP_FORMAT:
-      self->impl->settings.format = static_cast<TiPlyFormat>(g_value_get_enum(value));
-      break;
-    case PROP_WRITE_CLUSTER:
-      self->impl->settings.write_cluster = g_value_get_boolean(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_ply_enc_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  TiPlyEnc* self = TI_PLY_ENC(object);
-  const ti::gst::ObjectLock lock(self);
-  switch (id) {
-    case PROP_FORMAT:
-      g_value_set_enum(value, self->impl->settings.format);
-      break;
-    case PROP_WRITE_CLUSTER:
-      g_value_set_boolean(value, self->impl->settings.write_cluster);
-      break;
-    case PROP_STATS: {
-      const Stats& s = self->impl->stats;
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-ply-enc-stats")
-                                    .set("frames", guint64(s.frames))
-                                    .set("points", guint64(s.points))
-                                    .set("bytes-out", guint64(s.bytes_out))
-                                    .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_ply_enc_finalize(GObject* object) {
   delete TI_PLY_ENC(object)->impl;
   G_OBJECT_CLASS(ti_ply_enc_parent_class)->finalize(object);
@@ -212,27 +173,37 @@ static void ti_ply_enc_finalize(GObject* object) {
 static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
-  gobject_class->set_property = ti_ply_enc_set_property;
-  gobject_class->get_property = ti_ply_enc_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiPlyEnc, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiPlyEnc, properties>;
   gobject_class->finalize = ti_ply_enc_finalize;
   element_class->change_state = ti_ply_enc_change_state;
 
-  g_object_class_install_property(
-      gobject_class, PROP_FORMAT,
+  properties.add(
+      gobject_class,
       g_param_spec_enum("format", "Format",
                         "PLY encoding: ascii (text), binary-little-endian or binary-big-endian",
-                        TI_TYPE_PLY_FORMAT, kDefaultFormat, ti::plugin::kPlaying));
-  g_object_class_install_property(
-      gobject_class, PROP_WRITE_CLUSTER,
+                        TI_TYPE_PLY_FORMAT, kDefaultFormat, ti::plugin::kPlaying),
+      &Settings::format);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("write-cluster", "Write cluster",
                            "Write each point's camera-cluster index as 'property uchar cluster' "
                            "when the cloud carries one",
-                           kDefaultWriteCluster, ti::plugin::kPlaying));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                           kDefaultWriteCluster, ti::plugin::kPlaying),
+      &Settings::write_cluster);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Counters since the last READY->PAUSED: frames, points, bytes-out",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& s = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-ply-enc-stats")
+                                      .set("frames", guint64(s.frames))
+                                      .set("points", guint64(s.points))
+                                      .set("bytes-out", guint64(s.bytes_out))
+                                      .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kCloudTemplateCaps);
