@@ -36,6 +36,7 @@
 #include "gst/pad_template.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "rtp/skel_rtp.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_rtp_skel_depay_debug);
@@ -46,8 +47,6 @@ G_DECLARE_FINAL_TYPE(TiRtpSkelDepay, ti_rtp_skel_depay, TI, RTP_SKEL_DEPAY, GstR
 
 namespace {
 
-enum { PROP_0, PROP_STATS };
-
 struct Impl {
   // Streaming thread, except that `stats` is copied under the object lock.
   ti::rtp::SkelReassembler reassembler;
@@ -55,6 +54,8 @@ struct Impl {
   bool have_seq = false;
   guint16 last_seq = 0;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 }  // namespace
 
@@ -147,29 +148,6 @@ static GstStateChangeReturn ti_rtp_skel_depay_change_state(GstElement* element,
   return GST_ELEMENT_CLASS(ti_rtp_skel_depay_parent_class)->change_state(element, transition);
 }
 
-static void ti_rtp_skel_depay_get_property(GObject* object, guint id, GValue* value,
-                                           GParamSpec* pspec) {
-  auto* self = TI_RTP_SKEL_DEPAY(object);
-  const ti::gst::ObjectLock lock(self);
-  const ti::rtp::ReassemblyStats& t = self->impl->stats;
-  switch (id) {
-    case PROP_STATS:
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-rtpskeldepay-stats")
-                                    .set("packets", guint64(t.packets))
-                                    .set("frames", guint64(t.frames))
-                                    .set("key-frames", guint64(t.key_frames))
-                                    .set("configs", guint64(t.configs))
-                                    .set("malformed", guint64(t.malformed))
-                                    .set("lost-frames", guint64(t.lost_frames))
-                                    .set("dropped", guint64(t.dropped))
-                                    .set("key-requests", guint64(t.key_requests))
-                                    .take());
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_rtp_skel_depay_finalize(GObject* object) {
   delete TI_RTP_SKEL_DEPAY(object)->impl;
   G_OBJECT_CLASS(ti_rtp_skel_depay_parent_class)->finalize(object);
@@ -179,21 +157,34 @@ static void ti_rtp_skel_depay_class_init(TiRtpSkelDepayClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstRTPBaseDepayloadClass* depay_class = GST_RTP_BASE_DEPAYLOAD_CLASS(klass);
-  gobject_class->get_property = ti_rtp_skel_depay_get_property;
+  gobject_class->get_property = ti::plugin::get_table_property<TiRtpSkelDepay, properties>;
   gobject_class->finalize = ti_rtp_skel_depay_finalize;
   element_class->change_state = ti_rtp_skel_depay_change_state;
   depay_class->set_caps = ti_rtp_skel_depay_set_caps;
   depay_class->process_rtp_packet = ti_rtp_skel_depay_process;
   depay_class->handle_event = ti_rtp_skel_depay_handle_event;
 
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last READY->PAUSED: packets, frames (passed on), key-frames, "
                          "configs, malformed (packets), lost-frames (gaps in the frame numbers), "
                          "dropped (partial units and frames waiting for a key frame), "
                          "key-requests",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const ti::rtp::ReassemblyStats& t = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-rtpskeldepay-stats")
+                                      .set("packets", guint64(t.packets))
+                                      .set("frames", guint64(t.frames))
+                                      .set("key-frames", guint64(t.key_frames))
+                                      .set("configs", guint64(t.configs))
+                                      .set("malformed", guint64(t.malformed))
+                                      .set("lost-frames", guint64(t.lost_frames))
+                                      .set("dropped", guint64(t.dropped))
+                                      .set("key-requests", guint64(t.key_requests))
+                                      .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             "application/x-rtp, media=(string)application, "
