@@ -30,6 +30,7 @@
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "stereo/depth_view.h"
 #include "ti-enums.h"
 #include "titrinocularenums.h"
@@ -44,8 +45,6 @@ namespace {
 
 constexpr TiDepthViewMode kDefaultMode = TI_DEPTH_VIEW_SIDE_BY_SIDE;
 const ti::stereo::DepthViewOptions kDefaults{};
-
-enum { PROP_0, PROP_MODE, PROP_NEAR, PROP_FAR };
 
 struct Settings {
   TiDepthViewMode mode = kDefaultMode;
@@ -74,6 +73,8 @@ struct Impl {
   Settings settings;  // guarded by the object lock
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 }  // namespace
 
@@ -186,45 +187,6 @@ static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* 
   return GST_FLOW_OK;
 }
 
-static void ti_rgbd_view_set_property(GObject* object, guint id, const GValue* value,
-                                      GParamSpec* pspec) {
-  TiRgbdView* self = TI_RGBD_VIEW(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_MODE:
-      s.mode = static_cast<TiDepthViewMode>(g_value_get_enum(value));
-      break;
-    case PROP_NEAR:
-      s.near_m = g_value_get_double(value);
-      break;
-    case PROP_FAR:
-      s.far_m = g_value_get_double(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_rgbd_view_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  TiRgbdView* self = TI_RGBD_VIEW(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_MODE:
-      g_value_set_enum(value, s.mode);
-      break;
-    case PROP_NEAR:
-      g_value_set_double(value, s.near_m);
-      break;
-    case PROP_FAR:
-      g_value_set_double(value, s.far_m);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_rgbd_view_finalize(GObject* object) {
   delete TI_RGBD_VIEW(object)->impl;
   G_OBJECT_CLASS(ti_rgbd_view_parent_class)->finalize(object);
@@ -234,8 +196,8 @@ static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
-  gobject_class->set_property = ti_rgbd_view_set_property;
-  gobject_class->get_property = ti_rgbd_view_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiRgbdView, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiRgbdView, properties>;
   gobject_class->finalize = ti_rgbd_view_finalize;
   trans_class->transform_caps = ti_rgbd_view_transform_caps;
   trans_class->set_caps = ti_rgbd_view_set_caps;
@@ -245,19 +207,20 @@ static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
 
   const auto ready_only = ti::plugin::kReadyOnly;
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_MODE,
-      g_param_spec_enum("mode", "Mode",
-                        "depth: the depth colour-mapped; colour: the registered colour; "
-                        "side-by-side: both, twice as wide",
-                        TI_TYPE_DEPTH_VIEW_MODE, kDefaultMode, ready_only));
-  g_object_class_install_property(gobject_class, PROP_NEAR,
-                                  g_param_spec_double("near", "Near", "Depth drawn red, metres",
-                                                      0.0, 1000.0, kDefaults.near_m, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_FAR,
-      g_param_spec_double("far", "Far", "Depth drawn blue, metres (more than near)", 0.001, 10000.0,
-                          kDefaults.far_m, playing));
+  properties.add(gobject_class,
+                 g_param_spec_enum("mode", "Mode",
+                                   "depth: the depth colour-mapped; colour: the registered colour; "
+                                   "side-by-side: both, twice as wide",
+                                   TI_TYPE_DEPTH_VIEW_MODE, kDefaultMode, ready_only),
+                 &Settings::mode);
+  properties.add(gobject_class,
+                 g_param_spec_double("near", "Near", "Depth drawn red, metres", 0.0, 1000.0,
+                                     kDefaults.near_m, playing),
+                 &Settings::near_m);
+  properties.add(gobject_class,
+                 g_param_spec_double("far", "Far", "Depth drawn blue, metres (more than near)",
+                                     0.001, 10000.0, kDefaults.far_m, playing),
+                 &Settings::far_m);
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kRgbdTemplateCaps);
