@@ -55,6 +55,7 @@
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "rtp/pacing.h"
 #include "rtp/skel_rtp.h"
 
@@ -69,8 +70,6 @@ namespace {
 constexpr guint kDefaultConfigInterval = 1;  // seconds
 constexpr double kDefaultPacing = 0.5;       // of the frame interval
 
-enum { PROP_0, PROP_CONFIG_INTERVAL, PROP_PACING, PROP_STATS };
-
 struct Stats {
   guint64 frames = 0, key_frames = 0, configs = 0, packets = 0, bytes = 0;
   guint64 paced_frames = 0;  // sent in more than one group
@@ -78,10 +77,14 @@ struct Stats {
   GstClockTime waited = 0;   // in the pacing waits
 };
 
-struct Impl {
-  // Guarded by the object lock:
+struct Settings {
   guint config_interval = kDefaultConfigInterval;
   double pacing = kDefaultPacing;
+};
+
+struct Impl {
+  // Guarded by the object lock:
+  Settings settings;
   Stats stats;
   GstClockTime latency = 0;       // the pipeline's, from the LATENCY event
   bool playing = false;           // PLAYING: waits are allowed
@@ -97,6 +100,8 @@ struct Impl {
   bool said_unpaced = false;                         // the debug log said why frames are not paced
   ti::rtp::FramePacer pacer;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 using Packets = std::vector<ti::gst::BufferPtr>;
 
@@ -354,10 +359,9 @@ static GstFlowReturn send_frame(TiRtpSkelPay* self, Packets& packets, GstBuffer*
 static GstFlowReturn ti_rtp_skel_pay_handle_buffer(GstRTPBasePayload* payload, GstBuffer* buffer) {
   auto* self = TI_RTP_SKEL_PAY(payload);
   Impl& impl = *self->impl;
-  GST_OBJECT_LOCK(self);
-  const guint interval = impl.config_interval;
-  const double pacing = impl.pacing;
-  GST_OBJECT_UNLOCK(self);
+  const Settings settings = ti::gst::locked_copy(self, impl.settings);
+  const guint interval = settings.config_interval;
+  const double pacing = settings.pacing;
   const ti::gst::BufferPtr frame(buffer);
   Packets packets;
   Stats added;
@@ -515,51 +519,6 @@ static gboolean ti_rtp_skel_pay_src_event(GstRTPBasePayload* payload, GstEvent* 
   return GST_RTP_BASE_PAYLOAD_CLASS(ti_rtp_skel_pay_parent_class)->src_event(payload, event);
 }
 
-static void ti_rtp_skel_pay_set_property(GObject* object, guint id, const GValue* value,
-                                         GParamSpec* pspec) {
-  auto* self = TI_RTP_SKEL_PAY(object);
-  const ti::gst::ObjectLock lock(self);
-  switch (id) {
-    case PROP_CONFIG_INTERVAL:
-      self->impl->config_interval = g_value_get_uint(value);
-      break;
-    case PROP_PACING:
-      self->impl->pacing = g_value_get_double(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_rtp_skel_pay_get_property(GObject* object, guint id, GValue* value,
-                                         GParamSpec* pspec) {
-  auto* self = TI_RTP_SKEL_PAY(object);
-  const ti::gst::ObjectLock lock(self);
-  const Stats& t = self->impl->stats;
-  switch (id) {
-    case PROP_CONFIG_INTERVAL:
-      g_value_set_uint(value, self->impl->config_interval);
-      break;
-    case PROP_PACING:
-      g_value_set_double(value, self->impl->pacing);
-      break;
-    case PROP_STATS:
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-rtpskelpay-stats")
-                                    .set("frames", guint64(t.frames))
-                                    .set("key-frames", guint64(t.key_frames))
-                                    .set("configs", guint64(t.configs))
-                                    .set("packets", guint64(t.packets))
-                                    .set("bytes", guint64(t.bytes))
-                                    .set("paced-frames", guint64(t.paced_frames))
-                                    .set("late-frames", guint64(t.late_frames))
-                                    .set("wait-ms", double(t.waited) / double(GST_MSECOND))
-                                    .take());
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_rtp_skel_pay_finalize(GObject* object) {
   delete TI_RTP_SKEL_PAY(object)->impl;
   G_OBJECT_CLASS(ti_rtp_skel_pay_parent_class)->finalize(object);
@@ -569,8 +528,8 @@ static void ti_rtp_skel_pay_class_init(TiRtpSkelPayClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstRTPBasePayloadClass* pay_class = GST_RTP_BASE_PAYLOAD_CLASS(klass);
-  gobject_class->set_property = ti_rtp_skel_pay_set_property;
-  gobject_class->get_property = ti_rtp_skel_pay_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiRtpSkelPay, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiRtpSkelPay, properties>;
   gobject_class->finalize = ti_rtp_skel_pay_finalize;
   element_class->change_state = ti_rtp_skel_pay_change_state;
   pay_class->set_caps = ti_rtp_skel_pay_set_caps;
@@ -578,26 +537,41 @@ static void ti_rtp_skel_pay_class_init(TiRtpSkelPayClass* klass) {
   pay_class->sink_event = ti_rtp_skel_pay_sink_event;
   pay_class->src_event = ti_rtp_skel_pay_src_event;
 
-  g_object_class_install_property(
-      gobject_class, PROP_CONFIG_INTERVAL,
+  properties.add(
+      gobject_class,
       g_param_spec_uint("config-interval", "Config interval",
                         "Seconds of stream time between config units (the stream's skeleton) "
                         "besides the one before every key frame (0: only before key frames)",
-                        0, 3600, kDefaultConfigInterval, ti::plugin::kPlaying));
-  g_object_class_install_property(
-      gobject_class, PROP_PACING,
+                        0, 3600, kDefaultConfigInterval, ti::plugin::kPlaying),
+      &Settings::config_interval);
+  properties.add(
+      gobject_class,
       g_param_spec_double("pacing", "Pacing",
                           "Share of the frame interval over which a frame's packets are spread, "
                           "from when the frame is due (0: each frame as one burst)",
-                          0, 1, kDefaultPacing, ti::plugin::kPlaying));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                          0, 1, kDefaultPacing, ti::plugin::kPlaying),
+      &Settings::pacing);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last READY->PAUSED: frames, key-frames, configs (config units "
                          "sent), packets, bytes (of units, without headers), paced-frames (sent "
                          "in more than one group), late-frames (after their pacing window: at "
                          "once), wait-ms (the time the pacing waited)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& t = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-rtpskelpay-stats")
+                                      .set("frames", guint64(t.frames))
+                                      .set("key-frames", guint64(t.key_frames))
+                                      .set("configs", guint64(t.configs))
+                                      .set("packets", guint64(t.packets))
+                                      .set("bytes", guint64(t.bytes))
+                                      .set("paced-frames", guint64(t.paced_frames))
+                                      .set("late-frames", guint64(t.late_frames))
+                                      .set("wait-ms", double(t.waited) / double(GST_MSECOND))
+                                      .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kSkelTemplateCaps);
