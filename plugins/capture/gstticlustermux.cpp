@@ -67,6 +67,7 @@
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
+#include "property_table.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
 #define GST_CAT_DEFAULT ti_cluster_mux_debug
@@ -93,14 +94,6 @@ constexpr guint64 kDefaultTolerance = 10 * GST_MSECOND;
 // Until the reference input's frame rate is known, a live timeout without a reference frame
 // moves the deadline on by this much.
 constexpr GstClockTime kFallbackPeriod = 100 * GST_MSECOND;
-
-enum {
-  PROP_0,
-  PROP_RIG,
-  PROP_CLUSTER,
-  PROP_TOLERANCE,
-  PROP_STATS,
-};
 
 struct Settings {
   std::string rig;
@@ -155,6 +148,8 @@ struct Impl {
   // Set by a FLUSH_STOP on one input; the aggregator's thread then drops what it holds of it.
   std::array<std::atomic<bool>, kRoles> flushed{};
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 std::string pad_name(int role) {
   return std::string("sink_") + kPadSuffix[role];
@@ -739,59 +734,6 @@ static GstFlowReturn ti_cluster_mux_aggregate(GstAggregator* agg, gboolean timeo
   }
 }
 
-static void ti_cluster_mux_set_property(GObject* object, guint id, const GValue* value,
-                                        GParamSpec* pspec) {
-  TiClusterMux* self = TI_CLUSTER_MUX(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_RIG:
-      s.rig = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_CLUSTER:
-      s.cluster = g_value_get_int(value);
-      break;
-    case PROP_TOLERANCE:
-      s.tolerance = g_value_get_uint64(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_cluster_mux_get_property(GObject* object, guint id, GValue* value,
-                                        GParamSpec* pspec) {
-  TiClusterMux* self = TI_CLUSTER_MUX(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_RIG:
-      g_value_set_string(value, s.rig.empty() ? nullptr : s.rig.c_str());
-      break;
-    case PROP_CLUSTER:
-      g_value_set_int(value, s.cluster);
-      break;
-    case PROP_TOLERANCE:
-      g_value_set_uint64(value, s.tolerance);
-      break;
-    case PROP_STATS: {
-      const Stats& st = self->impl->stats;
-      GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-cluster-mux-stats")
-                                .set("frames-out", guint64(st.frames_out))
-                                .set("frames-dropped", guint64(st.frames_dropped))
-                                .take();
-      for (int r = 0; r < kRoles; ++r) {
-        const std::string field = "missing-" + role_text(r);
-        ti::gst::Fields(stats).set(field, guint64(st.missing[r]));
-      }
-      g_value_take_boxed(value, stats);
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_cluster_mux_finalize(GObject* object) {
   delete TI_CLUSTER_MUX(object)->impl;
   G_OBJECT_CLASS(ti_cluster_mux_parent_class)->finalize(object);
@@ -801,8 +743,8 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
-  gobject_class->set_property = ti_cluster_mux_set_property;
-  gobject_class->get_property = ti_cluster_mux_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiClusterMux, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiClusterMux, properties>;
   gobject_class->finalize = ti_cluster_mux_finalize;
   agg_class->start = ti_cluster_mux_start;
   agg_class->stop = ti_cluster_mux_stop;
@@ -817,31 +759,45 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
   const auto ready_only = ti::plugin::kReadyOnly;
-  g_object_class_install_property(
-      gobject_class, PROP_RIG,
+  properties.add(
+      gobject_class,
       g_param_spec_string("rig", "Rig file",
                           "Rig file (YAML, docs/rig-file.md) with the cluster's calibration; read "
                           "when the element starts",
-                          nullptr, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CLUSTER,
-      g_param_spec_int("cluster", "Cluster", "Id of the cluster in the rig file", 0, 255,
-                       kDefaultCluster, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_TOLERANCE,
+                          nullptr, ready_only),
+      &Settings::rig);
+  properties.add(gobject_class,
+                 g_param_spec_int("cluster", "Cluster", "Id of the cluster in the rig file", 0, 255,
+                                  kDefaultCluster, ready_only),
+                 &Settings::cluster);
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",
                           "Largest difference in running time (ns) between a reference frame and "
                           "the frames matched with it; 0 = half a frame of the reference input. "
                           "Added to the latency; at most 10 s",
-                          0, 10 * GST_SECOND, kDefaultTolerance, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                          0, 10 * GST_SECOND, kDefaultTolerance, ready_only),
+      &Settings::tolerance);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames-out, frames-dropped (reference frames not "
                          "output), and per camera missing-reference (live timeouts without a "
                          "reference frame), missing-second, missing-third, missing-colour "
                          "(reference frames without a frame of that camera)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-cluster-mux-stats")
+                                  .set("frames-out", guint64(st.frames_out))
+                                  .set("frames-dropped", guint64(st.frames_dropped))
+                                  .take();
+        for (int r = 0; r < kRoles; ++r) {
+          const std::string field = "missing-" + role_text(r);
+          ti::gst::Fields(stats).set(field, guint64(st.missing[r]));
+        }
+        g_value_take_boxed(value, stats);
+      });
 
   for (int r = 0; r < kRoles; ++r) {
     g_autofree char* caps_text = g_strdup_printf(
