@@ -44,6 +44,7 @@
 #include <exception>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "capture/iidc_bus.h"
@@ -55,6 +56,7 @@
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "ti-enums.h"
 #include "ticaptureenums.h"
 
@@ -78,19 +80,6 @@ constexpr int kDefaultFpsN = 15, kDefaultFpsD = 1;
 constexpr int kDefaultCaptureWidth = 640, kDefaultCaptureHeight = 480;
 constexpr guint64 kDefaultTolerance = 10 * GST_MSECOND;
 constexpr guint64 kDefaultLatency = 50 * GST_MSECOND;
-
-enum {
-  PROP_0,
-  PROP_RIG,
-  PROP_CLUSTER,
-  PROP_BAYER_PATTERN,
-  PROP_FRAMERATE,
-  PROP_CAPTURE_WIDTH,
-  PROP_CAPTURE_HEIGHT,
-  PROP_TOLERANCE,
-  PROP_LATENCY,
-  PROP_STATS,
-};
 
 struct Settings {
   std::string rig;
@@ -116,6 +105,9 @@ struct Impl {
   std::optional<Built> built;  // state changes only
   GstPad* ghost = nullptr;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
+guint prop_stats = 0;  // read by ti_dragonfly_src_get_property itself
 
 const char* bayer_name(TiBayerPattern p) {
   switch (p) {
@@ -168,10 +160,8 @@ static void teardown(TiDragonflySrc* self) {
     gst_element_set_state(child, GST_STATE_NULL);
     gst_bin_remove(GST_BIN(self), child);
   }
-  GST_OBJECT_LOCK(self);
-  GstElement* mux = self->impl->mux;
-  self->impl->mux = nullptr;
-  GST_OBJECT_UNLOCK(self);
+  GstElement* mux =
+      ti::gst::with_lock(self, [&] { return std::exchange(self->impl->mux, nullptr); });
   if (mux)
     gst_object_unref(mux);
   self->impl->built.reset();
@@ -357,87 +347,23 @@ static GstStateChangeReturn ti_dragonfly_src_change_state(GstElement* element,
   return GST_ELEMENT_CLASS(ti_dragonfly_src_parent_class)->change_state(element, transition);
 }
 
-static void ti_dragonfly_src_set_property(GObject* object, guint id, const GValue* value,
-                                          GParamSpec* pspec) {
-  TiDragonflySrc* self = TI_DRAGONFLY_SRC(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_RIG:
-      s.rig = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_CLUSTER:
-      s.cluster = g_value_get_int(value);
-      break;
-    case PROP_BAYER_PATTERN:
-      s.bayer = static_cast<TiBayerPattern>(g_value_get_enum(value));
-      break;
-    case PROP_FRAMERATE:
-      s.fps_n = gst_value_get_fraction_numerator(value);
-      s.fps_d = gst_value_get_fraction_denominator(value);
-      break;
-    case PROP_CAPTURE_WIDTH:
-      s.capture_width = g_value_get_int(value);
-      break;
-    case PROP_CAPTURE_HEIGHT:
-      s.capture_height = g_value_get_int(value);
-      break;
-    case PROP_TOLERANCE:
-      s.tolerance = g_value_get_uint64(value);
-      break;
-    case PROP_LATENCY:
-      s.latency = g_value_get_uint64(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
+// The stats are the internal ticlustermux's, asked without this element's lock held.
 static void ti_dragonfly_src_get_property(GObject* object, guint id, GValue* value,
                                           GParamSpec* pspec) {
   TiDragonflySrc* self = TI_DRAGONFLY_SRC(object);
-  if (id == PROP_STATS) {
-    GstElement* mux = ti::gst::with_lock(self, [&] {
-      return self->impl->mux ? GST_ELEMENT(gst_object_ref(self->impl->mux)) : nullptr;
-    });
-    GstStructure* stats = nullptr;
-    if (mux) {
-      g_object_get(mux, "stats", &stats, nullptr);
-      gst_object_unref(mux);
-    }
-    g_value_take_boxed(value, stats);
+  if (id != prop_stats) {
+    ti::plugin::get_table_property<TiDragonflySrc, properties>(object, id, value, pspec);
     return;
   }
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_RIG:
-      g_value_set_string(value, s.rig.empty() ? nullptr : s.rig.c_str());
-      break;
-    case PROP_CLUSTER:
-      g_value_set_int(value, s.cluster);
-      break;
-    case PROP_BAYER_PATTERN:
-      g_value_set_enum(value, s.bayer);
-      break;
-    case PROP_FRAMERATE:
-      gst_value_set_fraction(value, s.fps_n, s.fps_d);
-      break;
-    case PROP_CAPTURE_WIDTH:
-      g_value_set_int(value, s.capture_width);
-      break;
-    case PROP_CAPTURE_HEIGHT:
-      g_value_set_int(value, s.capture_height);
-      break;
-    case PROP_TOLERANCE:
-      g_value_set_uint64(value, s.tolerance);
-      break;
-    case PROP_LATENCY:
-      g_value_set_uint64(value, s.latency);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  GstElement* mux = ti::gst::with_lock(self, [&] {
+    return self->impl->mux ? GST_ELEMENT(gst_object_ref(self->impl->mux)) : nullptr;
+  });
+  GstStructure* stats = nullptr;
+  if (mux) {
+    g_object_get(mux, "stats", &stats, nullptr);
+    gst_object_unref(mux);
   }
+  g_value_take_boxed(value, stats);
 }
 
 static void ti_dragonfly_src_finalize(GObject* object) {
@@ -451,65 +377,78 @@ static void ti_dragonfly_src_finalize(GObject* object) {
 static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
-  gobject_class->set_property = ti_dragonfly_src_set_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiDragonflySrc, properties>;
   gobject_class->get_property = ti_dragonfly_src_get_property;
   gobject_class->finalize = ti_dragonfly_src_finalize;
   element_class->change_state = ti_dragonfly_src_change_state;
 
   const auto ready_only = ti::plugin::kReadyOnly;
-  g_object_class_install_property(
-      gobject_class, PROP_RIG,
+  properties.add(
+      gobject_class,
       g_param_spec_string("rig", "Rig file",
                           "Rig file (YAML, docs/rig-file.md) with the cluster's camera GUIDs, "
                           "trigger and calibration",
-                          nullptr, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CLUSTER,
-      g_param_spec_int("cluster", "Cluster", "Id of the cluster in the rig file", 0, 255,
-                       kDefaultCluster, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_BAYER_PATTERN,
+                          nullptr, ready_only),
+      &Settings::rig);
+  properties.add(gobject_class,
+                 g_param_spec_int("cluster", "Cluster", "Id of the cluster in the rig file", 0, 255,
+                                  kDefaultCluster, ready_only),
+                 &Settings::cluster);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("bayer-pattern", "Bayer pattern",
                         "Colour filter order of the colour camera's raw Bayer frames (the colour "
                         "Dragonfly sends rggb)",
-                        TI_TYPE_BAYER_PATTERN, kDefaultBayer, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_FRAMERATE,
+                        TI_TYPE_BAYER_PATTERN, kDefaultBayer, ready_only),
+      &Settings::bayer);
+  properties.add(
+      gobject_class,
       gst_param_spec_fraction("framerate", "Frame rate",
                               "IIDC frame rate asked of the cameras; with an external trigger "
                               "the trigger sets the rate and this is its upper bound",
-                              1, 8, 240, 1, kDefaultFpsN, kDefaultFpsD, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CAPTURE_WIDTH,
+                              1, 8, 240, 1, kDefaultFpsN, kDefaultFpsD, ready_only),
+      [](Impl& impl, const GValue* v) {
+        impl.settings.fps_n = gst_value_get_fraction_numerator(v);
+        impl.settings.fps_d = gst_value_get_fraction_denominator(v);
+      },
+      [](const Impl& impl, GValue* v) {
+        gst_value_set_fraction(v, impl.settings.fps_n, impl.settings.fps_d);
+      });
+  properties.add(
+      gobject_class,
       g_param_spec_int("capture-width", "Capture width",
                        "Image width asked of the cameras (their IIDC video mode), before scaling "
                        "to the rig's calibrated size",
-                       1, 65535, kDefaultCaptureWidth, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CAPTURE_HEIGHT,
+                       1, 65535, kDefaultCaptureWidth, ready_only),
+      &Settings::capture_width);
+  properties.add(
+      gobject_class,
       g_param_spec_int("capture-height", "Capture height",
                        "Image height asked of the cameras (their IIDC video mode), before "
                        "scaling to the rig's calibrated size",
-                       1, 65535, kDefaultCaptureHeight, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_TOLERANCE,
+                       1, 65535, kDefaultCaptureHeight, ready_only),
+      &Settings::capture_height);
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",
                           "ticlustermux's tolerance: largest difference in capture time (ns) "
                           "between the frames of one cluster frame; at most 10 s",
-                          0, 10 * GST_SECOND, kDefaultTolerance, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_LATENCY,
-      g_param_spec_uint64(
-          "latency", "Latency",
-          "ticlustermux's latency: how much longer (ns) than the tolerance it "
-          "waits for a camera's frame, for the time the conversions take; at most 10 s",
-          0, 10 * GST_SECOND, kDefaultLatency, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                          0, 10 * GST_SECOND, kDefaultTolerance, ready_only),
+      &Settings::tolerance);
+  properties.add(gobject_class,
+                 g_param_spec_uint64(
+                     "latency", "Latency",
+                     "ticlustermux's latency: how much longer (ns) than the tolerance it "
+                     "waits for a camera's frame, for the time the conversions take; at most 10 s",
+                     0, 10 * GST_SECOND, kDefaultLatency, ready_only),
+                 &Settings::latency);
+  prop_stats = properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "The internal ticlustermux's stats (frames-out, frames-dropped, "
                          "missing-<camera>); unset before the element was first made READY",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      {});
 
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
   gst_element_class_add_pad_template(
