@@ -9,7 +9,9 @@
 //
 // Values are read and written under the element's object lock. Properties whose setter must do
 // more (parse, warn, refuse) use add() with their own functions, or stay in the element's own
-// set_property, which calls set() / get() for the rest.
+// set_property, which calls set() / get() for the rest. A read-only property that must take
+// other locks (its pads', a child's) is added with add_read_only_unlocked: it is read without
+// the object lock, and given the element.
 // Thread-safety: the table is filled in class_init and only read afterwards.
 #pragma once
 
@@ -32,10 +34,11 @@ class PropertyTable {
  public:
   using Set = std::function<void(Impl&, const GValue*)>;
   using Get = std::function<void(const Impl&, GValue*)>;
+  using UnlockedGet = std::function<void(GObject*, GValue*)>;
 
   // Installs `pspec` with its own functions; returns the property id.
   guint add(GObjectClass* klass, GParamSpec* pspec, Set set, Get get) {
-    entries_.push_back({std::move(set), std::move(get)});
+    entries_.push_back({std::move(set), std::move(get), {}});
     const guint id = guint(entries_.size());
     g_object_class_install_property(klass, id, pspec);
     return id;
@@ -67,11 +70,25 @@ class PropertyTable {
     return add(klass, pspec, Set(), std::move(get));
   }
 
+  // A read-only property read without the object lock held; `get` takes the locks it needs.
+  guint add_read_only_unlocked(GObjectClass* klass, GParamSpec* pspec, UnlockedGet get) {
+    const guint id = add(klass, pspec, Set(), Get());
+    entries_.back().unlocked_get = std::move(get);
+    return id;
+  }
+
   // false when `id` is not in the table (or has no setter).
   bool set(Impl& impl, guint id, const GValue* value) const {
     if (id == 0 || id > entries_.size() || !entries_[id - 1].set)
       return false;
     entries_[id - 1].set(impl, value);
+    return true;
+  }
+  // false when `id` is not a property added with add_read_only_unlocked.
+  bool get_unlocked(GObject* object, guint id, GValue* value) const {
+    if (id == 0 || id > entries_.size() || !entries_[id - 1].unlocked_get)
+      return false;
+    entries_[id - 1].unlocked_get(object, value);
     return true;
   }
   bool get(const Impl& impl, guint id, GValue* value) const {
@@ -85,6 +102,7 @@ class PropertyTable {
   struct Entry {
     Set set;
     Get get;
+    UnlockedGet unlocked_get;
   };
 
   template <class M>
@@ -140,6 +158,8 @@ void set_table_property(GObject* object, guint id, const GValue* value, GParamSp
 
 template <class Element, auto& table>
 void get_table_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+  if (table.get_unlocked(object, id, value))
+    return;
   auto* self = reinterpret_cast<Element*>(object);
   const ti::gst::ObjectLock lock(self);
   if (!table.get(*self->impl, id, value))

@@ -107,7 +107,6 @@ struct Impl {
 };
 
 ti::plugin::PropertyTable<Impl> properties;
-guint prop_stats = 0;  // read by ti_dragonfly_src_get_property itself
 
 const char* bayer_name(TiBayerPattern p) {
   switch (p) {
@@ -347,25 +346,6 @@ static GstStateChangeReturn ti_dragonfly_src_change_state(GstElement* element,
   return GST_ELEMENT_CLASS(ti_dragonfly_src_parent_class)->change_state(element, transition);
 }
 
-// The stats are the internal ticlustermux's, asked without this element's lock held.
-static void ti_dragonfly_src_get_property(GObject* object, guint id, GValue* value,
-                                          GParamSpec* pspec) {
-  TiDragonflySrc* self = TI_DRAGONFLY_SRC(object);
-  if (id != prop_stats) {
-    ti::plugin::get_table_property<TiDragonflySrc, properties>(object, id, value, pspec);
-    return;
-  }
-  GstElement* mux = ti::gst::with_lock(self, [&] {
-    return self->impl->mux ? GST_ELEMENT(gst_object_ref(self->impl->mux)) : nullptr;
-  });
-  GstStructure* stats = nullptr;
-  if (mux) {
-    g_object_get(mux, "stats", &stats, nullptr);
-    gst_object_unref(mux);
-  }
-  g_value_take_boxed(value, stats);
-}
-
 static void ti_dragonfly_src_finalize(GObject* object) {
   TiDragonflySrc* self = TI_DRAGONFLY_SRC(object);
   if (self->impl->mux)
@@ -378,7 +358,7 @@ static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiDragonflySrc, properties>;
-  gobject_class->get_property = ti_dragonfly_src_get_property;
+  gobject_class->get_property = ti::plugin::get_table_property<TiDragonflySrc, properties>;
   gobject_class->finalize = ti_dragonfly_src_finalize;
   element_class->change_state = ti_dragonfly_src_change_state;
 
@@ -442,13 +422,25 @@ static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
                      "waits for a camera's frame, for the time the conversions take; at most 10 s",
                      0, 10 * GST_SECOND, kDefaultLatency, ready_only),
                  &Settings::latency);
-  prop_stats = properties.add_read_only(
+  properties.add_read_only_unlocked(
       gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "The internal ticlustermux's stats (frames-out, frames-dropped, "
                          "missing-<camera>); unset before the element was first made READY",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
-      {});
+      [](GObject* object, GValue* value) {
+        // The internal ticlustermux's, asked without this element's lock held.
+        TiDragonflySrc* self = TI_DRAGONFLY_SRC(object);
+        GstElement* mux = ti::gst::with_lock(self, [&] {
+          return self->impl->mux ? GST_ELEMENT(gst_object_ref(self->impl->mux)) : nullptr;
+        });
+        GstStructure* stats = nullptr;
+        if (mux) {
+          g_object_get(mux, "stats", &stats, nullptr);
+          gst_object_unref(mux);
+        }
+        g_value_take_boxed(value, stats);
+      });
 
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
   gst_element_class_add_pad_template(
