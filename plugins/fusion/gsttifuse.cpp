@@ -61,6 +61,7 @@
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "studio/studio_rig.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_fuse_debug);
@@ -135,17 +136,6 @@ constexpr guint64 kDefaultTolerance = 0;  // half a frame
 constexpr GstClockTime kFallbackTolerance = 10 * GST_MSECOND;
 constexpr GstClockTime kFallbackPeriod = 100 * GST_MSECOND;
 
-enum {
-  PROP_0,
-  PROP_VOXEL_SIZE,
-  PROP_CROP_BOX,
-  PROP_OUTLIER_REMOVAL,
-  PROP_OUTLIER_NEIGHBOURS,
-  PROP_OUTLIER_STDDEV,
-  PROP_TOLERANCE,
-  PROP_STATS,
-};
-
 // The studio's workspace (studio_rig.h), the embedded default.
 std::optional<ti::fusion::CropBox> default_crop_box() {
   return ti::fusion::CropBox{ti::studio::kWorkspaceMin.cast<float>(),
@@ -191,6 +181,9 @@ struct Impl {
   Stats stats;  // guarded by the object lock
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
+guint prop_crop_box = 0;  // parsed by ti_fuse_set_property before it takes the lock
 
 }  // namespace
 
@@ -574,13 +567,15 @@ static GstFlowReturn ti_fuse_aggregate(GstAggregator* agg, gboolean timeout) {
   }
 }
 
+// Every change is checked with the other settings (ti::fusion::validate): a refused one keeps
+// the settings as they were and warns, outside the lock. The crop box is parsed before the lock.
 static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
                                  GParamSpec* pspec) {
   TiFuse* self = TI_FUSE(object);
-  // Parsed outside the lock; the settings are read, changed and stored under one lock.
+  Impl& impl = *self->impl;
   std::optional<ti::fusion::CropBox> crop;
-  std::string crop_error;
-  if (id == PROP_CROP_BOX) {
+  std::string crop_error, refused;
+  if (id == prop_crop_box) {
     const char* text = g_value_get_string(value);
     try {
       crop = ti::fusion::parse_crop_box(text ? text : "");
@@ -588,118 +583,67 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
       crop_error = e.what();
     }
   }
-  std::string refused;
-  GST_OBJECT_LOCK(self);
-  ti::fusion::FusionSettings s = self->impl->settings;
-  const bool running = self->impl->started;
-  switch (id) {
-    case PROP_VOXEL_SIZE:
-      s.voxel_m = g_value_get_double(value);
-      break;
-    case PROP_CROP_BOX:
-      // Refused before the start: the start fails with the reason. While running: a warning,
-      // and the old box stays.
-      if (!crop_error.empty()) {
-        if (running)
-          refused = crop_error + "; keeping the crop box as it was";
-        else
-          self->impl->crop_error = crop_error;
-        GST_OBJECT_UNLOCK(self);
-        if (!refused.empty())
-          GST_ELEMENT_WARNING(self, LIBRARY, SETTINGS, ("%s", refused.c_str()), (nullptr));
-        return;
+  bool known = true;
+  {
+    const ti::gst::ObjectLock lock(self);
+    const ti::fusion::FusionSettings before = impl.settings;
+    if (id != prop_crop_box) {
+      known = properties.set(impl, id, value);
+    } else if (crop_error.empty()) {
+      impl.crop_error.clear();
+      impl.settings.crop = crop;
+    } else if (impl.started) {
+      // While running: a warning, and the old box stays. Before the start: the start fails.
+      refused = crop_error + "; keeping the crop box as it was";
+    } else {
+      impl.crop_error = crop_error;
+    }
+    if (known && crop_error.empty()) {
+      try {
+        ti::fusion::validate(impl.settings);
+      } catch (const std::exception& e) {
+        impl.settings = before;
+        refused = std::string(e.what()) + "; keeping the settings as they were";
       }
-      self->impl->crop_error.clear();
-      s.crop = crop;
-      break;
-    case PROP_OUTLIER_REMOVAL:
-      s.remove_outliers = g_value_get_boolean(value);
-      break;
-    case PROP_OUTLIER_NEIGHBOURS:
-      s.outliers.neighbours = g_value_get_int(value);
-      break;
-    case PROP_OUTLIER_STDDEV:
-      s.outliers.stddev_mult = g_value_get_double(value);
-      break;
-    case PROP_TOLERANCE:
-      self->impl->tolerance = g_value_get_uint64(value);
-      GST_OBJECT_UNLOCK(self);
-      return;
-    default:
-      GST_OBJECT_UNLOCK(self);
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-      return;
+    }
   }
-  try {
-    ti::fusion::validate(s);
-    self->impl->settings = s;
-  } catch (const std::exception& e) {
-    refused = std::string(e.what()) + "; keeping the settings as they were";
-  }
-  GST_OBJECT_UNLOCK(self);
+  if (!known)
+    G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
   if (!refused.empty())
     GST_ELEMENT_WARNING(self, LIBRARY, SETTINGS, ("%s", refused.c_str()), (nullptr));
 }
 
-static void ti_fuse_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
+// The stats: the element's, then every input's (under the pad's lock).
+static void get_stats(GObject* object, GValue* value) {
   TiFuse* self = TI_FUSE(object);
-  GST_OBJECT_LOCK(self);
-  const ti::fusion::FusionSettings s = self->impl->settings;
-  const guint64 tolerance = self->impl->tolerance;
-  const Stats st = self->impl->stats;
-  GST_OBJECT_UNLOCK(self);
-  switch (id) {
-    case PROP_VOXEL_SIZE:
-      g_value_set_double(value, s.voxel_m);
-      break;
-    case PROP_CROP_BOX:
-      g_value_set_string(value, ti::fusion::format_crop_box(s.crop).c_str());
-      break;
-    case PROP_OUTLIER_REMOVAL:
-      g_value_set_boolean(value, s.remove_outliers);
-      break;
-    case PROP_OUTLIER_NEIGHBOURS:
-      g_value_set_int(value, s.outliers.neighbours);
-      break;
-    case PROP_OUTLIER_STDDEV:
-      g_value_set_double(value, s.outliers.stddev_mult);
-      break;
-    case PROP_TOLERANCE:
-      g_value_set_uint64(value, tolerance);
-      break;
-    case PROP_STATS: {
-      const double n = st.frames ? double(st.frames) : 1.0;
-      GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-fuse-stats")
-                                .set("frames", guint64(st.frames))
-                                .set("points-last", guint64(st.last_points))
-                                .set("points-mean", double(st.points) / n)
-                                .set("clusters-mean", double(st.clusters) / n)
-                                .set("depth-pixels-mean", double(st.depth_pixels) / n)
-                                .set("cropped-mean", double(st.cropped) / n)
-                                .set("outliers-mean", double(st.outliers) / n)
-                                .set("cpu-ms-mean", double(st.cpu_ms / n))
-                                .take();
-      guint64 missing = 0, late = 0;
-      for (const PadRef& p : sink_pads(self)) {
-        const auto [m, l, f] = ti::gst::with_lock(p.pad, [&] {
-          const PadState& s = p.state();
-          return std::tuple(s.missing, s.late, s.frames);
-        });
-        missing += m;
-        late += l;
-        const std::string name = pad_text(p.agg());
-        ti::gst::Fields(stats)
-            .set("frames-" + name, guint64(f))
-            .set("missing-" + name, guint64(m))
-            .set("late-" + name, guint64(l));
-      }
-      ti::gst::Fields(stats).set("missing", guint64(missing)).set("late", guint64(late));
-      g_value_take_boxed(value, stats);
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
+  const Stats st = ti::gst::locked_copy(self, self->impl->stats);
+  const double n = st.frames ? double(st.frames) : 1.0;
+  GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-fuse-stats")
+                            .set("frames", guint64(st.frames))
+                            .set("points-last", guint64(st.last_points))
+                            .set("points-mean", double(st.points) / n)
+                            .set("clusters-mean", double(st.clusters) / n)
+                            .set("depth-pixels-mean", double(st.depth_pixels) / n)
+                            .set("cropped-mean", double(st.cropped) / n)
+                            .set("outliers-mean", double(st.outliers) / n)
+                            .set("cpu-ms-mean", double(st.cpu_ms / n))
+                            .take();
+  guint64 missing = 0, late = 0;
+  for (const PadRef& p : sink_pads(self)) {
+    const auto [m, l, f] = ti::gst::with_lock(p.pad, [&] {
+      const PadState& s = p.state();
+      return std::tuple(s.missing, s.late, s.frames);
+    });
+    missing += m;
+    late += l;
+    const std::string name = pad_text(p.agg());
+    ti::gst::Fields(stats)
+        .set("frames-" + name, guint64(f))
+        .set("missing-" + name, guint64(m))
+        .set("late-" + name, guint64(l));
   }
+  ti::gst::Fields(stats).set("missing", guint64(missing)).set("late", guint64(late));
+  g_value_take_boxed(value, stats);
 }
 
 static void ti_fuse_finalize(GObject* object) {
@@ -712,7 +656,7 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
   gobject_class->set_property = ti_fuse_set_property;
-  gobject_class->get_property = ti_fuse_get_property;
+  gobject_class->get_property = ti::plugin::get_table_property<TiFuse, properties>;
   gobject_class->finalize = ti_fuse_finalize;
   agg_class->start = ti_fuse_start;
   agg_class->stop = ti_fuse_stop;
@@ -724,52 +668,60 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_VOXEL_SIZE,
+  properties.add(
+      gobject_class,
       g_param_spec_double("voxel-size", "Voxel size",
                           "Edge of the merge voxel in metres: the points of all clusters in one "
                           "voxel become one point (mean position and colour); 0 keeps every point",
-                          0.0, 1.0, kDefaultVoxel, playing));
+                          0.0, 1.0, kDefaultVoxel, playing),
+      &ti::fusion::FusionSettings::voxel_m);
   const std::string crop = ti::fusion::format_crop_box(default_crop_box());
-  g_object_class_install_property(
-      gobject_class, PROP_CROP_BOX,
+  prop_crop_box = properties.add(
+      gobject_class,
       g_param_spec_string("crop-box", "Crop box",
                           "Workspace box in the world frame, metres: "
                           "\"xmin,ymin,zmin,xmax,ymax,zmax\"; points outside it are dropped; "
                           "\"\" keeps everything. Default: the synthetic studio's workspace",
-                          crop.c_str(), playing));
-  g_object_class_install_property(
-      gobject_class, PROP_OUTLIER_REMOVAL,
-      g_param_spec_boolean("outlier-removal", "Outlier removal",
-                           "Remove statistical outliers after the merge (PCL's "
-                           "StatisticalOutlierRemoval; costs several ms per frame)",
-                           kDefaultOutlierRemoval, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_OUTLIER_NEIGHBOURS,
-      g_param_spec_int("outlier-neighbours", "Outlier neighbours",
-                       "Neighbours whose mean distance is compared (outlier-removal)", 1, 100,
-                       kDefaultOutlierNeighbours, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_OUTLIER_STDDEV,
+                          crop.c_str(), playing),
+      ti::plugin::PropertyTable<Impl>::Set(), [](const Impl& impl, GValue* value) {
+        g_value_set_string(value, ti::fusion::format_crop_box(impl.settings.crop).c_str());
+      });
+  properties.add(gobject_class,
+                 g_param_spec_boolean("outlier-removal", "Outlier removal",
+                                      "Remove statistical outliers after the merge (PCL's "
+                                      "StatisticalOutlierRemoval; costs several ms per frame)",
+                                      kDefaultOutlierRemoval, playing),
+                 &ti::fusion::FusionSettings::remove_outliers);
+  properties.add(gobject_class,
+                 g_param_spec_int("outlier-neighbours", "Outlier neighbours",
+                                  "Neighbours whose mean distance is compared (outlier-removal)", 1,
+                                  100, kDefaultOutlierNeighbours, playing),
+                 &ti::fusion::FusionSettings::outliers, &ti::fusion::OutlierOptions::neighbours);
+  properties.add(
+      gobject_class,
       g_param_spec_double("outlier-stddev", "Outlier threshold",
                           "A point is an outlier when its mean neighbour distance exceeds the "
                           "cloud's mean by this many standard deviations (outlier-removal)",
-                          0.01, 100.0, kDefaultOutlierStddev, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_TOLERANCE,
+                          0.01, 100.0, kDefaultOutlierStddev, playing),
+      &ti::fusion::FusionSettings::outliers, &ti::fusion::OutlierOptions::stddev_mult);
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",
                           "Largest difference in running time (ns) between the earliest cluster "
                           "frame of a fused frame and the others; 0 = half a frame (10 ms while "
                           "the frame rate is unknown). Added to the latency; at most 10 s",
-                          0, 10 * GST_SECOND, kDefaultTolerance, ti::plugin::kReadyOnly));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                          0, 10 * GST_SECOND, kDefaultTolerance, ti::plugin::kReadyOnly),
+      [](Impl& impl, const GValue* value) { impl.tolerance = g_value_get_uint64(value); },
+      [](const Impl& impl, GValue* value) { g_value_set_uint64(value, impl.tolerance); });
+  properties.add_read_only_unlocked(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames, points-last, points-mean, clusters-mean, "
                          "depth-pixels-mean, cropped-mean, outliers-mean, cpu-ms-mean (fusion "
                          "CPU time per frame), missing and late (cluster frames, all inputs), "
                          "and per input frames-sink_N, missing-sink_N, late-sink_N",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      get_stats);
 
   g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kRgbdTemplateCaps);
   gst_element_class_add_pad_template(
