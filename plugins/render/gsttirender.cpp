@@ -48,6 +48,7 @@
 #include "gst/skeleton_meta.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "render/splat_renderer.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_render_debug);
@@ -61,25 +62,6 @@ namespace {
 const ti::render::ViewCamera kCamera{};
 const ti::render::RenderSettings kRender{};
 constexpr const char* kDefaultTarget = "0,0.9,0";
-
-enum {
-  PROP_0,
-  PROP_WIDTH,
-  PROP_HEIGHT,
-  PROP_AZIMUTH,
-  PROP_ELEVATION,
-  PROP_DISTANCE,
-  PROP_FOV,
-  PROP_TARGET,
-  PROP_BACKGROUND,
-  PROP_ORBIT,
-  PROP_TILED,
-  PROP_POINT_SIZE,
-  PROP_SPLAT_SCALE,
-  PROP_SHOW_SKELETON,
-  PROP_SHOW_TRUTH,
-  PROP_STATS,
-};
 
 struct Settings {
   int width = kRender.width, height = kRender.height;
@@ -103,6 +85,9 @@ struct Impl {
   std::optional<GstVideoInfo> out_info;
   ti::render::Image image;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
+guint prop_target = 0;  // parsed by ti_render_set_property before it takes the lock
 
 }  // namespace
 
@@ -306,135 +291,26 @@ static GstFlowReturn ti_render_transform(GstBaseTransform* trans, GstBuffer* inb
   return ret;
 }
 
+// The target is parsed before the lock: a refused one posts a warning, which takes it.
 static void ti_render_set_property(GObject* object, guint id, const GValue* value,
                                    GParamSpec* pspec) {
   TiRender* self = TI_RENDER(object);
-  // The target is parsed before the lock: a refused one posts a warning, which takes it.
-  std::string target_text;
+  if (id != prop_target) {
+    ti::plugin::set_table_property<TiRender, properties>(object, id, value, pspec);
+    return;
+  }
+  const char* text = g_value_get_string(value);
+  const std::string target_text = text ? text : kDefaultTarget;
   decltype(ti::render::parse_point("")) target{};
-  if (id == PROP_TARGET) {
-    const char* text = g_value_get_string(value);
-    target_text = text ? text : kDefaultTarget;
-    try {
-      target = ti::render::parse_point(target_text);
-    } catch (const std::exception& e) {
-      GST_ELEMENT_WARNING(self, RESOURCE, SETTINGS, ("Ignoring the target: %s", e.what()),
-                          (nullptr));
-      return;
-    }
+  try {
+    target = ti::render::parse_point(target_text);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_WARNING(self, RESOURCE, SETTINGS, ("Ignoring the target: %s", e.what()), (nullptr));
+    return;
   }
   const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_WIDTH:
-      s.width = g_value_get_int(value);
-      break;
-    case PROP_HEIGHT:
-      s.height = g_value_get_int(value);
-      break;
-    case PROP_AZIMUTH:
-      s.camera.azimuth_deg = g_value_get_double(value);
-      break;
-    case PROP_ELEVATION:
-      s.camera.elevation_deg = g_value_get_double(value);
-      break;
-    case PROP_DISTANCE:
-      s.camera.distance_m = g_value_get_double(value);
-      break;
-    case PROP_FOV:
-      s.camera.fov_deg = g_value_get_double(value);
-      break;
-    case PROP_TARGET:
-      s.camera.target_m = target;
-      s.target = target_text;  // as given, for reading back
-      break;
-    case PROP_BACKGROUND:
-      s.background = g_value_get_uint(value);
-      break;
-    case PROP_ORBIT:
-      s.orbit_deg_s = g_value_get_double(value);
-      break;
-    case PROP_TILED:
-      s.tiled = g_value_get_boolean(value);
-      break;
-    case PROP_POINT_SIZE:
-      s.point_size_m = g_value_get_double(value);
-      break;
-    case PROP_SPLAT_SCALE:
-      s.splat_scale = g_value_get_double(value);
-      break;
-    case PROP_SHOW_SKELETON:
-      s.show_skeleton = g_value_get_boolean(value);
-      break;
-    case PROP_SHOW_TRUTH:
-      s.show_truth = g_value_get_boolean(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_render_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  TiRender* self = TI_RENDER(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_WIDTH:
-      g_value_set_int(value, s.width);
-      break;
-    case PROP_HEIGHT:
-      g_value_set_int(value, s.height);
-      break;
-    case PROP_AZIMUTH:
-      g_value_set_double(value, s.camera.azimuth_deg);
-      break;
-    case PROP_ELEVATION:
-      g_value_set_double(value, s.camera.elevation_deg);
-      break;
-    case PROP_DISTANCE:
-      g_value_set_double(value, s.camera.distance_m);
-      break;
-    case PROP_FOV:
-      g_value_set_double(value, s.camera.fov_deg);
-      break;
-    case PROP_TARGET:
-      g_value_set_string(value, s.target.c_str());
-      break;
-    case PROP_BACKGROUND:
-      g_value_set_uint(value, s.background);
-      break;
-    case PROP_ORBIT:
-      g_value_set_double(value, s.orbit_deg_s);
-      break;
-    case PROP_TILED:
-      g_value_set_boolean(value, s.tiled);
-      break;
-    case PROP_POINT_SIZE:
-      g_value_set_double(value, s.point_size_m);
-      break;
-    case PROP_SPLAT_SCALE:
-      g_value_set_double(value, s.splat_scale);
-      break;
-    case PROP_SHOW_SKELETON:
-      g_value_set_boolean(value, s.show_skeleton);
-      break;
-    case PROP_SHOW_TRUTH:
-      g_value_set_boolean(value, s.show_truth);
-      break;
-    case PROP_STATS: {
-      const Stats& st = self->impl->stats;
-      g_value_take_boxed(value, ti::gst::StructureBuilder("stats")
-                                    .set("frames", guint64(st.frames))
-                                    .set("points-mean", double(st.points))
-                                    .set("drawn-mean", double(st.drawn))
-                                    .set("cpu-ms-mean", double(st.cpu_ms))
-                                    .set("point-size-last", double(st.spacing_m))
-                                    .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
+  self->impl->settings.camera.target_m = target;
+  self->impl->settings.target = target_text;  // as given, for reading back
 }
 
 static void ti_render_finalize(GObject* object) {
@@ -447,7 +323,7 @@ static void ti_render_class_init(TiRenderClass* klass) {
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti_render_set_property;
-  gobject_class->get_property = ti_render_get_property;
+  gobject_class->get_property = ti::plugin::get_table_property<TiRender, properties>;
   gobject_class->finalize = ti_render_finalize;
   trans_class->transform_caps = ti_render_transform_caps;
   trans_class->set_caps = ti_render_set_caps;
@@ -458,80 +334,102 @@ static void ti_render_class_init(TiRenderClass* klass) {
 
   const auto ready_only = ti::plugin::kReadyOnly;
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_WIDTH,
+  properties.add(
+      gobject_class,
       g_param_spec_int("width", "Width", "Width of the video, pixels (at least 3 when tiled)", 1,
-                       16384, kRender.width, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_HEIGHT,
+                       16384, kRender.width, ready_only),
+      &Settings::width);
+  properties.add(
+      gobject_class,
       g_param_spec_int("height", "Height", "Height of the video, pixels (at least 2 when tiled)", 1,
-                       16384, kRender.height, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_AZIMUTH,
+                       16384, kRender.height, ready_only),
+      &Settings::height);
+  properties.add(
+      gobject_class,
       g_param_spec_double("azimuth", "Azimuth",
                           "Camera angle about the vertical axis, degrees (0: from +z, 90: from +x)",
-                          -36000, 36000, kCamera.azimuth_deg, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_ELEVATION,
+                          -36000, 36000, kCamera.azimuth_deg, playing),
+      &Settings::camera, &ti::render::ViewCamera::azimuth_deg);
+  properties.add(
+      gobject_class,
       g_param_spec_double("elevation", "Elevation", "Camera angle above the horizontal, degrees",
-                          -90, 90, kCamera.elevation_deg, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_DISTANCE,
+                          -90, 90, kCamera.elevation_deg, playing),
+      &Settings::camera, &ti::render::ViewCamera::elevation_deg);
+  properties.add(
+      gobject_class,
       g_param_spec_double("distance", "Distance", "From the camera to the target, metres", 0.01,
-                          1000, kCamera.distance_m, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_FOV,
-      g_param_spec_double("fov", "Field of view", "Vertical field of view, degrees", 1, 170,
-                          kCamera.fov_deg, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_TARGET,
+                          1000, kCamera.distance_m, playing),
+      &Settings::camera, &ti::render::ViewCamera::distance_m);
+  properties.add(gobject_class,
+                 g_param_spec_double("fov", "Field of view", "Vertical field of view, degrees", 1,
+                                     170, kCamera.fov_deg, playing),
+                 &Settings::camera, &ti::render::ViewCamera::fov_deg);
+  prop_target = properties.add(
+      gobject_class,
       g_param_spec_string("target", "Target",
                           "The point the camera looks at and orbits, \"x,y,z\" in metres (world "
                           "frame, y up; the default is the studio performer's middle)",
-                          kDefaultTarget, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_BACKGROUND,
-      g_param_spec_uint("background", "Background", "Background colour, 0xRRGGBB", 0, 0xffffff,
-                        0x000000, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_ORBIT,
+                          kDefaultTarget, playing),
+      ti::plugin::PropertyTable<Impl>::Set(),  // ti_render_set_property
+      [](const Impl& impl, GValue* value) {
+        g_value_set_string(value, impl.settings.target.c_str());
+      });
+  properties.add(gobject_class,
+                 g_param_spec_uint("background", "Background", "Background colour, 0xRRGGBB", 0,
+                                   0xffffff, 0x000000, playing),
+                 &Settings::background);
+  properties.add(
+      gobject_class,
       g_param_spec_double("orbit", "Orbit",
                           "Turn the camera by this many degrees per second of stream time "
                           "(0: still)",
-                          -3600, 3600, 0, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_TILED,
-      g_param_spec_boolean(
-          "tiled", "Tiled",
-          "Six views 60 degrees apart from the azimuth on, in 3 columns and 2 rows", FALSE,
-          playing));
-  g_object_class_install_property(
-      gobject_class, PROP_POINT_SIZE,
+                          -3600, 3600, 0, playing),
+      &Settings::orbit_deg_s);
+  properties.add(gobject_class,
+                 g_param_spec_boolean(
+                     "tiled", "Tiled",
+                     "Six views 60 degrees apart from the azimuth on, in 3 columns and 2 rows",
+                     FALSE, playing),
+                 &Settings::tiled);
+  properties.add(
+      gobject_class,
       g_param_spec_double("point-size", "Point size",
                           "Spacing of the cloud's points, metres, which sets the splat size (0: "
                           "estimated from each frame)",
-                          0, 1, kRender.point_spacing_m, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_SPLAT_SCALE,
-      g_param_spec_double("splat-scale", "Splat scale",
-                          "Splat edge as a multiple of the projected point spacing", 0.01, 100,
-                          kRender.splat_scale, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_SHOW_SKELETON,
+                          0, 1, kRender.point_spacing_m, playing),
+      &Settings::point_size_m);
+  properties.add(gobject_class,
+                 g_param_spec_double("splat-scale", "Splat scale",
+                                     "Splat edge as a multiple of the projected point spacing",
+                                     0.01, 100, kRender.splat_scale, playing),
+                 &Settings::splat_scale);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("show-skeleton", "Show skeleton",
                            "Draw the skeleton fitted by tiskeltrack (green), when a buffer has one",
-                           FALSE, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_SHOW_TRUTH,
-      g_param_spec_boolean("show-truth", "Show truth",
-                           "Draw the studio's true pose (yellow), when a buffer has one", FALSE,
-                           playing));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                           FALSE, playing),
+      &Settings::show_skeleton);
+  properties.add(gobject_class,
+                 g_param_spec_boolean("show-truth", "Show truth",
+                                      "Draw the studio's true pose (yellow), when a buffer has one",
+                                      FALSE, playing),
+                 &Settings::show_truth);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "frames, points-mean, drawn-mean (points in view), cpu-ms-mean (per "
                          "frame), point-size-last (metres)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("stats")
+                                      .set("frames", guint64(st.frames))
+                                      .set("points-mean", double(st.points))
+                                      .set("drawn-mean", double(st.drawn))
+                                      .set("cpu-ms-mean", double(st.cpu_ms))
+                                      .set("point-size-last", double(st.spacing_m))
+                                      .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kCloudTemplateCaps);
