@@ -62,6 +62,7 @@
 #include "metrics/fidelity.h"
 #include "metrics/frame_quality.h"
 #include "param_flags.h"
+#include "property_table.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_compare_debug);
 #define GST_CAT_DEFAULT ti_compare_debug
@@ -70,18 +71,6 @@ GST_DEBUG_CATEGORY_STATIC(ti_compare_debug);
 G_DECLARE_FINAL_TYPE(TiCompare, ti_compare, TI, COMPARE, GstAggregator)
 
 namespace {
-
-enum {
-  PROP_0,
-  PROP_RENDERED,
-  PROP_GEOMETRY,
-  PROP_RENDER_WIDTH,
-  PROP_RENDER_HEIGHT,
-  PROP_PEAK,
-  PROP_TOLERANCE,
-  PROP_FIDELITY,
-  PROP_STATS,
-};
 
 struct Settings {
   bool rendered = true, geometry = true;
@@ -101,6 +90,8 @@ struct Impl {
   GstAggregatorPad* reference = nullptr;  // owned by the element
   GstAggregatorPad* test = nullptr;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 }  // namespace
 
@@ -431,90 +422,6 @@ static gboolean ti_compare_stop(GstAggregator* agg) {
   return TRUE;
 }
 
-static void ti_compare_set_property(GObject* object, guint id, const GValue* value,
-                                    GParamSpec* pspec) {
-  TiCompare* self = TI_COMPARE(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_RENDERED:
-      s.rendered = g_value_get_boolean(value);
-      break;
-    case PROP_GEOMETRY:
-      s.geometry = g_value_get_boolean(value);
-      break;
-    case PROP_RENDER_WIDTH:
-      s.width = g_value_get_int(value);
-      break;
-    case PROP_RENDER_HEIGHT:
-      s.height = g_value_get_int(value);
-      break;
-    case PROP_PEAK:
-      s.peak_m = g_value_get_double(value);
-      break;
-    case PROP_TOLERANCE:
-      s.tolerance = g_value_get_uint64(value);
-      break;
-    case PROP_FIDELITY:
-      s.fidelity = g_value_get_boolean(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_compare_get_property(GObject* object, guint id, GValue* value, GParamSpec* pspec) {
-  TiCompare* self = TI_COMPARE(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_RENDERED:
-      g_value_set_boolean(value, s.rendered);
-      break;
-    case PROP_GEOMETRY:
-      g_value_set_boolean(value, s.geometry);
-      break;
-    case PROP_RENDER_WIDTH:
-      g_value_set_int(value, s.width);
-      break;
-    case PROP_RENDER_HEIGHT:
-      g_value_set_int(value, s.height);
-      break;
-    case PROP_PEAK:
-      g_value_set_double(value, s.peak_m);
-      break;
-    case PROP_TOLERANCE:
-      g_value_set_uint64(value, s.tolerance);
-      break;
-    case PROP_FIDELITY:
-      g_value_set_boolean(value, s.fidelity);
-      break;
-    case PROP_STATS: {
-      const ti::metrics::QualitySummary& q = self->impl->summary;
-      auto mean = [](const ti::metrics::QualitySummary::Figure& f) {
-        return f.frames > 0 && f.infinite == f.frames ? std::numeric_limits<double>::infinity()
-                                                      : f.mean;
-      };
-      GstStructure* st = ti::gst::StructureBuilder("stats")
-                             .set("frames", guint64(q.frames))
-                             .set("unmatched-reference", guint64(self->impl->unmatched_reference))
-                             .set("unmatched-test", guint64(self->impl->unmatched_test))
-                             .set("psnr-db-mean", double(mean(q.psnr_db)))
-                             .set("d1-psnr-db-mean", double(mean(q.d1_psnr_db)))
-                             .take();
-      if (q.fidelity_psnr_db.frames > 0)
-        ti::gst::Fields(st)
-            .set("fidelity-psnr-db-mean", double(mean(q.fidelity_psnr_db)))
-            .set("surface-mean-mm-mean", double(q.surface_mean_mm.mean))
-            .set("reference-fidelity-psnr-db-mean", double(mean(q.reference_fidelity_psnr_db)));
-      g_value_take_boxed(value, st);
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_compare_finalize(GObject* object) {
   delete TI_COMPARE(object)->impl;
   G_OBJECT_CLASS(ti_compare_parent_class)->finalize(object);
@@ -531,8 +438,8 @@ static void ti_compare_class_init(TiCompareClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
-  gobject_class->set_property = ti_compare_set_property;
-  gobject_class->get_property = ti_compare_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiCompare, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiCompare, properties>;
   gobject_class->finalize = ti_compare_finalize;
   agg_class->aggregate = ti_compare_aggregate;
   agg_class->update_src_caps = ti_compare_update_src_caps;
@@ -544,50 +451,74 @@ static void ti_compare_class_init(TiCompareClass* klass) {
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
   const auto playing = ti::plugin::kPlaying;
-  g_object_class_install_property(
-      gobject_class, PROP_RENDERED,
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("rendered", "Rendered PSNR",
                            "Measure the rendered PSNR over six views (the original method's "
                            "measure)",
-                           TRUE, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_GEOMETRY,
+                           TRUE, playing),
+      &Settings::rendered);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("geometry", "Geometry",
-                           "Measure D1 and colour PSNR and the neighbour distances", TRUE,
-                           playing));
-  g_object_class_install_property(
-      gobject_class, PROP_RENDER_WIDTH,
-      g_param_spec_int("render-width", "Render width", "Width of the six views, pixels", 16, 16384,
-                       640, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_RENDER_HEIGHT,
-      g_param_spec_int("render-height", "Render height", "Height of the six views, pixels", 16,
-                       16384, 480, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_PEAK,
+                           "Measure D1 and colour PSNR and the neighbour distances", TRUE, playing),
+      &Settings::geometry);
+  properties.add(gobject_class,
+                 g_param_spec_int("render-width", "Render width", "Width of the six views, pixels",
+                                  16, 16384, 640, playing),
+                 &Settings::width);
+  properties.add(gobject_class,
+                 g_param_spec_int("render-height", "Render height",
+                                  "Height of the six views, pixels", 16, 16384, 480, playing),
+                 &Settings::height);
+  properties.add(
+      gobject_class,
       g_param_spec_double("peak", "Peak",
                           "D1 PSNR peak, metres (0: the reference's largest bounding-box edge)", 0,
-                          1e6, 0, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_TOLERANCE,
+                          1e6, 0, playing),
+      &Settings::peak_m);
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",
                           "Largest difference of running time of a matched pair, ns (0: half a "
                           "frame of the test stream, 10 ms without a frame rate)",
-                          0, G_MAXUINT64, 0, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_FIDELITY,
+                          0, G_MAXUINT64, 0, playing),
+      &Settings::tolerance);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean(
           "fidelity", "Fidelity",
           "Also measure both clouds against the person: the true surface that the reference "
           "frames' pose meta carries (tistudiosrc true-surface=true); docs/metrics.md",
-          FALSE, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+          FALSE, playing),
+      &Settings::fidelity);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "frames, unmatched-reference, unmatched-test, psnr-db-mean, "
                          "d1-psnr-db-mean, and with fidelity fidelity-psnr-db-mean, "
                          "surface-mean-mm-mean and reference-fidelity-psnr-db-mean",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const ti::metrics::QualitySummary& q = impl.summary;
+        auto mean = [](const ti::metrics::QualitySummary::Figure& f) {
+          return f.frames > 0 && f.infinite == f.frames ? std::numeric_limits<double>::infinity()
+                                                        : f.mean;
+        };
+        GstStructure* st = ti::gst::StructureBuilder("stats")
+                               .set("frames", guint64(q.frames))
+                               .set("unmatched-reference", guint64(impl.unmatched_reference))
+                               .set("unmatched-test", guint64(impl.unmatched_test))
+                               .set("psnr-db-mean", double(mean(q.psnr_db)))
+                               .set("d1-psnr-db-mean", double(mean(q.d1_psnr_db)))
+                               .take();
+        if (q.fidelity_psnr_db.frames > 0)
+          ti::gst::Fields(st)
+              .set("fidelity-psnr-db-mean", double(mean(q.fidelity_psnr_db)))
+              .set("surface-mean-mm-mean", double(q.surface_mean_mm.mean))
+              .set("reference-fidelity-psnr-db-mean", double(mean(q.reference_fidelity_psnr_db)));
+        g_value_take_boxed(value, st);
+      });
 
   gst_element_class_add_static_pad_template_with_gtype(element_class, &reference_template,
                                                        GST_TYPE_AGGREGATOR_PAD);
