@@ -55,6 +55,7 @@
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "stereo/trinocular.h"
 #include "ti-enums.h"
 #include "titrinocularenums.h"
@@ -68,24 +69,6 @@ G_DECLARE_FINAL_TYPE(TiTrinocular, ti_trinocular, TI, TRINOCULAR, GstBaseTransfo
 namespace {
 
 const ti::stereo::TrinocularOptions kDefaults{};
-
-enum {
-  PROP_0,
-  PROP_BACKGROUND_MODE,
-  PROP_LEARN_FRAMES,
-  PROP_LEARNING_RATE,
-  PROP_THRESHOLD,
-  PROP_MIN_DEPTH,
-  PROP_MAX_DEPTH,
-  PROP_P1,
-  PROP_P2,
-  PROP_PATHS,
-  PROP_UNIQUENESS,
-  PROP_CROSS_CHECK,
-  PROP_SPECKLE_SIZE,
-  PROP_FILL_HOLES,
-  PROP_STATS,
-};
 
 struct Settings {
   TiBackgroundMode background_mode = TI_BACKGROUND_ADAPTIVE;
@@ -116,6 +99,8 @@ struct Impl {
   // Touched only with streaming stopped (start, stop) or from the streaming thread.
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
 
 ti::stereo::BackgroundMode to_mode(TiBackgroundMode m) {
   switch (m) {
@@ -335,127 +320,6 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
   return GST_FLOW_OK;
 }
 
-static void ti_trinocular_set_property(GObject* object, guint id, const GValue* value,
-                                       GParamSpec* pspec) {
-  TiTrinocular* self = TI_TRINOCULAR(object);
-  const ti::gst::ObjectLock lock(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_BACKGROUND_MODE:
-      s.background_mode = static_cast<TiBackgroundMode>(g_value_get_enum(value));
-      break;
-    case PROP_LEARN_FRAMES:
-      s.background.learn_frames = g_value_get_int(value);
-      break;
-    case PROP_LEARNING_RATE:
-      s.background.learning_rate = g_value_get_double(value);
-      break;
-    case PROP_THRESHOLD:
-      s.background.threshold = g_value_get_double(value);
-      break;
-    case PROP_MIN_DEPTH:
-      s.matcher.min_depth_m = g_value_get_double(value);
-      break;
-    case PROP_MAX_DEPTH:
-      s.matcher.max_depth_m = g_value_get_double(value);
-      break;
-    case PROP_P1:
-      s.matcher.p1 = g_value_get_int(value);
-      break;
-    case PROP_P2:
-      s.matcher.p2 = g_value_get_int(value);
-      break;
-    case PROP_PATHS:
-      s.matcher.paths = g_value_get_int(value) >= 8 ? 8 : 4;
-      break;
-    case PROP_UNIQUENESS:
-      s.matcher.uniqueness_percent = g_value_get_int(value);
-      break;
-    case PROP_CROSS_CHECK:
-      s.matcher.cross_check = g_value_get_boolean(value);
-      break;
-    case PROP_SPECKLE_SIZE:
-      s.matcher.speckle_size = g_value_get_int(value);
-      break;
-    case PROP_FILL_HOLES:
-      s.matcher.fill_holes = g_value_get_boolean(value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
-static void ti_trinocular_get_property(GObject* object, guint id, GValue* value,
-                                       GParamSpec* pspec) {
-  TiTrinocular* self = TI_TRINOCULAR(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  const Stats& st = self->impl->stats;
-  switch (id) {
-    case PROP_BACKGROUND_MODE:
-      g_value_set_enum(value, s.background_mode);
-      break;
-    case PROP_LEARN_FRAMES:
-      g_value_set_int(value, s.background.learn_frames);
-      break;
-    case PROP_LEARNING_RATE:
-      g_value_set_double(value, s.background.learning_rate);
-      break;
-    case PROP_THRESHOLD:
-      g_value_set_double(value, s.background.threshold);
-      break;
-    case PROP_MIN_DEPTH:
-      g_value_set_double(value, s.matcher.min_depth_m);
-      break;
-    case PROP_MAX_DEPTH:
-      g_value_set_double(value, s.matcher.max_depth_m);
-      break;
-    case PROP_P1:
-      g_value_set_int(value, s.matcher.p1);
-      break;
-    case PROP_P2:
-      g_value_set_int(value, s.matcher.p2);
-      break;
-    case PROP_PATHS:
-      g_value_set_int(value, s.matcher.paths);
-      break;
-    case PROP_UNIQUENESS:
-      g_value_set_int(value, s.matcher.uniqueness_percent);
-      break;
-    case PROP_CROSS_CHECK:
-      g_value_set_boolean(value, s.matcher.cross_check);
-      break;
-    case PROP_SPECKLE_SIZE:
-      g_value_set_int(value, s.matcher.speckle_size);
-      break;
-    case PROP_FILL_HOLES:
-      g_value_set_boolean(value, s.matcher.fill_holes);
-      break;
-    case PROP_STATS: {
-      const double k = st.frames ? 1.0 / double(st.frames) : 0.0;
-      g_value_take_boxed(
-          value,
-          ti::gst::StructureBuilder("application/x-ti-trinocular-stats")
-              .set("frames", guint64(st.frames))
-              .set("learning-frames", guint64(st.learning_frames))
-              .set("learning", bool(st.learning))
-              .set("hypotheses", gint(st.hypotheses))
-              .set("foreground-pixels", gint(st.foreground))
-              .set("depth-pixels", gint(st.depth_pixels))
-              .set("mean-ms",
-                   double((st.rectify_ms + st.background_ms + st.match_ms + st.output_ms) * k))
-              .set("mean-rectify-ms", double(st.rectify_ms * k))
-              .set("mean-background-ms", double(st.background_ms * k))
-              .set("mean-match-ms", double(st.match_ms * k))
-              .set("mean-output-ms", double(st.output_ms * k))
-              .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-}
-
 static void ti_trinocular_finalize(GObject* object) {
   delete TI_TRINOCULAR(object)->impl;
   G_OBJECT_CLASS(ti_trinocular_parent_class)->finalize(object);
@@ -471,8 +335,8 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
-  gobject_class->set_property = ti_trinocular_set_property;
-  gobject_class->get_property = ti_trinocular_get_property;
+  gobject_class->set_property = ti::plugin::set_table_property<TiTrinocular, properties>;
+  gobject_class->get_property = ti::plugin::get_table_property<TiTrinocular, properties>;
   gobject_class->finalize = ti_trinocular_finalize;
   trans_class->start = ti_trinocular_start;
   trans_class->stop = ti_trinocular_stop;
@@ -486,32 +350,36 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   const auto ready_only = ti::plugin::kReadyOnly;
   const ti::stereo::BackgroundOptions& b = kDefaults.background;
   const ti::stereo::MatcherOptions& m = kDefaults.matcher;
-  g_object_class_install_property(
-      gobject_class, PROP_BACKGROUND_MODE,
+  properties.add(
+      gobject_class,
       g_param_spec_enum("background-mode", "Background mode",
                         "adaptive: learn the first frames as the background plate, then keep "
                         "learning from background pixels; plate: learn, then keep the plate "
                         "fixed; none: no subtraction, match every pixel (changing it restarts "
                         "learning)",
-                        TI_TYPE_BACKGROUND_MODE, TI_BACKGROUND_ADAPTIVE, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_LEARN_FRAMES,
+                        TI_TYPE_BACKGROUND_MODE, TI_BACKGROUND_ADAPTIVE, playing),
+      &Settings::background_mode);
+  properties.add(
+      gobject_class,
       g_param_spec_int("learn-frames", "Learn frames",
                        "Frames averaged into the background plate before depth is computed "
                        "(they show the empty scene; changing it restarts learning)",
-                       1, 100000, b.learn_frames, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_LEARNING_RATE,
+                       1, 100000, b.learn_frames, playing),
+      &Settings::background, &ti::stereo::BackgroundOptions::learn_frames);
+  properties.add(
+      gobject_class,
       g_param_spec_double("learning-rate", "Learning rate",
                           "Adaptive mode: weight of a new frame in each background pixel's "
                           "running mean and variance (0 = never update)",
-                          0.0, 1.0, b.learning_rate, playing));
-  g_object_class_install_property(
-      gobject_class, PROP_THRESHOLD,
+                          0.0, 1.0, b.learning_rate, playing),
+      &Settings::background, &ti::stereo::BackgroundOptions::learning_rate);
+  properties.add(
+      gobject_class,
       g_param_spec_double("threshold", "Threshold",
                           "A pixel is foreground when it differs from the background mean by "
                           "more than this many standard deviations",
-                          0.5, 100.0, b.threshold, playing));
+                          0.5, 100.0, b.threshold, playing),
+      &Settings::background, &ti::stereo::BackgroundOptions::threshold);
   /**
    * titrinocular::take-plate:
    *
@@ -522,66 +390,97 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   g_signal_new_class_handler(
       "take-plate", G_TYPE_FROM_CLASS(klass), (GSignalFlags)(G_SIGNAL_RUN_LAST | G_SIGNAL_ACTION),
       G_CALLBACK(ti_trinocular_take_plate), nullptr, nullptr, nullptr, G_TYPE_NONE, 0);
-  g_object_class_install_property(
-      gobject_class, PROP_MIN_DEPTH,
+  properties.add(
+      gobject_class,
       g_param_spec_double("min-depth", "Minimum depth",
                           "Nearest depth searched, metres along the rectified reference axis", 0.05,
-                          1000.0, m.min_depth_m, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_MAX_DEPTH,
+                          1000.0, m.min_depth_m, ready_only),
+      &Settings::matcher, &ti::stereo::MatcherOptions::min_depth_m);
+  properties.add(
+      gobject_class,
       g_param_spec_double("max-depth", "Maximum depth", "Farthest depth searched, metres", 0.1,
-                          10000.0, m.max_depth_m, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_P1,
+                          10000.0, m.max_depth_m, ready_only),
+      &Settings::matcher, &ti::stereo::MatcherOptions::max_depth_m);
+  properties.add(
+      gobject_class,
       g_param_spec_int("p1", "P1",
                        "Semi-global matching penalty for a change of one depth step between "
                        "neighbours (cost units: census bits)",
-                       0, 2000, m.p1, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_P2,
+                       0, 2000, m.p1, ready_only),
+      &Settings::matcher, &ti::stereo::MatcherOptions::p1);
+  properties.add(
+      gobject_class,
       g_param_spec_int("p2", "P2",
                        "Semi-global matching penalty for a larger depth jump (at least p1; "
                        "lowered across intensity edges)",
-                       0, 2000, m.p2, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_PATHS,
+                       0, 2000, m.p2, ready_only),
+      &Settings::matcher, &ti::stereo::MatcherOptions::p2);
+  properties.add(
+      gobject_class,
       g_param_spec_int("paths", "Paths",
                        "Semi-global matching paths: 4 (rows and columns) or 8 (and the "
                        "diagonals: a little more robust on cluttered scenes, 1.4 times the "
                        "matching time); other values are rounded to one of them",
-                       4, 8, m.paths, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_UNIQUENESS,
+                       4, 8, m.paths, ready_only),
+      [](Impl& impl, const GValue* value) {
+        impl.settings.matcher.paths = g_value_get_int(value) >= 8 ? 8 : 4;
+      },
+      [](const Impl& impl, GValue* value) { g_value_set_int(value, impl.settings.matcher.paths); });
+  properties.add(
+      gobject_class,
       g_param_spec_int("uniqueness", "Uniqueness",
                        "Percent by which the best depth's cost must beat every depth more than "
                        "one step away; 0 = only ties are rejected",
-                       0, 100, m.uniqueness_percent, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CROSS_CHECK,
+                       0, 100, m.uniqueness_percent, ready_only),
+      &Settings::matcher, &ti::stereo::MatcherOptions::uniqueness_percent);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean("cross-check", "Cross check",
                            "Keep a depth only when matching back from the second or the third "
                            "camera agrees to within one step",
-                           m.cross_check, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_SPECKLE_SIZE,
+                           m.cross_check, ready_only),
+      &Settings::matcher, &ti::stereo::MatcherOptions::cross_check);
+  properties.add(
+      gobject_class,
       g_param_spec_int("speckle-size", "Speckle size",
                        "Remove connected depth regions smaller than this many pixels (at "
                        "320x240; scaled with the image area); 0 = keep all",
-                       0, 1000000, m.speckle_size, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_FILL_HOLES,
-      g_param_spec_boolean("fill-holes", "Fill holes",
-                           "Give rejected foreground pixels the farther of their row "
-                           "neighbours' depths (dense output, e.g. for evaluations)",
-                           m.fill_holes, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+                       0, 1000000, m.speckle_size, ready_only),
+      &Settings::matcher, &ti::stereo::MatcherOptions::speckle_size);
+  properties.add(gobject_class,
+                 g_param_spec_boolean("fill-holes", "Fill holes",
+                                      "Give rejected foreground pixels the farther of their row "
+                                      "neighbours' depths (dense output, e.g. for evaluations)",
+                                      m.fill_holes, ready_only),
+                 &Settings::matcher, &ti::stereo::MatcherOptions::fill_holes);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "frames, learning-frames, learning, hypotheses, foreground-pixels and "
                          "depth-pixels (last frame), mean-ms and per stage mean-rectify-ms, "
                          "mean-background-ms, mean-match-ms, mean-output-ms (CPU time of the "
                          "streaming thread)",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        const double k = st.frames ? 1.0 / double(st.frames) : 0.0;
+        g_value_take_boxed(
+            value,
+            ti::gst::StructureBuilder("application/x-ti-trinocular-stats")
+                .set("frames", guint64(st.frames))
+                .set("learning-frames", guint64(st.learning_frames))
+                .set("learning", bool(st.learning))
+                .set("hypotheses", gint(st.hypotheses))
+                .set("foreground-pixels", gint(st.foreground))
+                .set("depth-pixels", gint(st.depth_pixels))
+                .set("mean-ms",
+                     double((st.rectify_ms + st.background_ms + st.match_ms + st.output_ms) * k))
+                .set("mean-rectify-ms", double(st.rectify_ms * k))
+                .set("mean-background-ms", double(st.background_ms * k))
+                .set("mean-match-ms", double(st.match_ms * k))
+                .set("mean-output-ms", double(st.output_ms * k))
+                .take());
+      });
 
   ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
                             ti::gst::kClusterTemplateCaps);
