@@ -62,6 +62,7 @@
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "studio/cluster_renderer.h"
 #include "studio/room.h"
 #include "studio/studio.h"
@@ -86,25 +87,6 @@ constexpr int kDefaultEmptyFrames = 0;
 constexpr gboolean kDefaultIsLive = FALSE;
 constexpr gboolean kDefaultTrueSurface = FALSE;
 constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
-
-enum {
-  PROP_0,
-  PROP_CLUSTER,
-  PROP_RIG,
-  PROP_MOTION,
-  PROP_BVH_UNIT,
-  PROP_BODY,
-  PROP_SEED,
-  PROP_NOISE,
-  PROP_EMPTY_FRAMES,
-  PROP_OUTPUT,
-  PROP_IS_LIVE,
-  PROP_TRUE_SURFACE,
-  PROP_START_POSE,
-  PROP_BOARD,
-  PROP_CALIBRATION,
-  PROP_STATS,
-};
 
 struct Settings {
   int cluster = kDefaultCluster;
@@ -167,6 +149,9 @@ struct Impl {
   // Touched only with streaming stopped (start, stop, seeks) or from the streaming thread.
   std::optional<State> state;
 };
+
+ti::plugin::PropertyTable<Impl> properties;
+guint prop_is_live = 0;  // also told to GstBaseSrc by ti_studio_src_set_property
 
 ti::studio::BvhUnit to_unit(TiBvhUnit u) {
   using ti::studio::BvhUnit;
@@ -690,122 +675,10 @@ static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
 
 static void ti_studio_src_set_property(GObject* object, guint id, const GValue* value,
                                        GParamSpec* pspec) {
-  TiStudioSrc* self = TI_STUDIO_SRC(object);
-  GST_OBJECT_LOCK(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_CLUSTER:
-      s.cluster = g_value_get_int(value);
-      break;
-    case PROP_RIG:
-      s.rig = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_MOTION:
-      s.motion = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_BVH_UNIT:
-      s.bvh_unit = static_cast<TiBvhUnit>(g_value_get_enum(value));
-      break;
-    case PROP_BODY:
-      s.body = g_value_get_string(value) && *g_value_get_string(value) ? g_value_get_string(value)
-                                                                       : kDefaultBody;
-      break;
-    case PROP_SEED:
-      s.seed = g_value_get_uint64(value);
-      break;
-    case PROP_NOISE:
-      s.noise = g_value_get_boolean(value);
-      break;
-    case PROP_EMPTY_FRAMES:
-      s.empty_frames = g_value_get_int(value);
-      break;
-    case PROP_OUTPUT:
-      s.output = static_cast<TiStudioOutput>(g_value_get_enum(value));
-      break;
-    case PROP_IS_LIVE:
-      s.is_live = g_value_get_boolean(value);
-      break;
-    case PROP_TRUE_SURFACE:
-      s.true_surface = g_value_get_boolean(value);
-      break;
-    case PROP_START_POSE:
-      s.start_pose = TiStartPose(g_value_get_enum(value));
-      break;
-    case PROP_BOARD:
-      s.board = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_CALIBRATION:
-      s.calibration = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-  GST_OBJECT_UNLOCK(self);
+  ti::plugin::set_table_property<TiStudioSrc, properties>(object, id, value, pspec);
   // GstBaseSrc decides about prerolling before start(): tell it now (it takes the lock itself).
-  if (id == PROP_IS_LIVE)
-    gst_base_src_set_live(GST_BASE_SRC(self), g_value_get_boolean(value));
-}
-
-static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
-                                       GParamSpec* pspec) {
-  TiStudioSrc* self = TI_STUDIO_SRC(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_CLUSTER:
-      g_value_set_int(value, s.cluster);
-      break;
-    case PROP_RIG:
-      g_value_set_string(value, s.rig.empty() ? nullptr : s.rig.c_str());
-      break;
-    case PROP_MOTION:
-      g_value_set_string(value, s.motion.c_str());
-      break;
-    case PROP_BVH_UNIT:
-      g_value_set_enum(value, s.bvh_unit);
-      break;
-    case PROP_BODY:
-      g_value_set_string(value, s.body.c_str());
-      break;
-    case PROP_SEED:
-      g_value_set_uint64(value, s.seed);
-      break;
-    case PROP_NOISE:
-      g_value_set_boolean(value, s.noise);
-      break;
-    case PROP_EMPTY_FRAMES:
-      g_value_set_int(value, s.empty_frames);
-      break;
-    case PROP_OUTPUT:
-      g_value_set_enum(value, s.output);
-      break;
-    case PROP_IS_LIVE:
-      g_value_set_boolean(value, s.is_live);
-      break;
-    case PROP_TRUE_SURFACE:
-      g_value_set_boolean(value, s.true_surface);
-      break;
-    case PROP_START_POSE:
-      g_value_set_enum(value, s.start_pose);
-      break;
-    case PROP_BOARD:
-      g_value_set_string(value, s.board.c_str());
-      break;
-    case PROP_CALIBRATION:
-      g_value_set_string(value, s.calibration.c_str());
-      break;
-    case PROP_STATS: {
-      const Stats& st = self->impl->stats;
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-studio-stats")
-                                    .set("frames", guint64(st.frames))
-                                    .set("mean-render-ms",
-                                         double(st.frames ? st.render_ms_total / st.frames : 0.0))
-                                    .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
+  if (id == prop_is_live)
+    gst_base_src_set_live(GST_BASE_SRC(object), g_value_get_boolean(value));
 }
 
 static void ti_studio_src_finalize(GObject* object) {
@@ -819,7 +692,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   GstBaseSrcClass* base_class = GST_BASE_SRC_CLASS(klass);
   GstPushSrcClass* push_class = GST_PUSH_SRC_CLASS(klass);
   gobject_class->set_property = ti_studio_src_set_property;
-  gobject_class->get_property = ti_studio_src_get_property;
+  gobject_class->get_property = ti::plugin::get_table_property<TiStudioSrc, properties>;
   gobject_class->finalize = ti_studio_src_finalize;
   base_class->start = ti_studio_src_start;
   base_class->stop = ti_studio_src_stop;
@@ -834,97 +707,124 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   push_class->create = ti_studio_src_create;
 
   const auto ready_only = ti::plugin::kReadyOnly;
-  g_object_class_install_property(
-      gobject_class, PROP_CLUSTER,
+  properties.add(
+      gobject_class,
       g_param_spec_int("cluster", "Cluster", "Which cluster of the rig to render (its id)", 0, 255,
-                       kDefaultCluster, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_RIG,
+                       kDefaultCluster, ready_only),
+      &Settings::cluster);
+  properties.add(
+      gobject_class,
       g_param_spec_string("rig", "Rig file",
                           "Rig file (YAML) to render with; when it does not exist, the studio's "
                           "own rig is written there. Unset: the studio's rig, not written",
-                          nullptr, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_MOTION,
+                          nullptr, ready_only),
+      &Settings::rig);
+  properties.add(
+      gobject_class,
       g_param_spec_string("motion", "Motion",
                           "Empty: the procedural tai-chi form (endless); else a BVH file, played "
                           "at the stream's frame rate, EOS at its end",
-                          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_BVH_UNIT,
+                          "", ready_only),
+      &Settings::motion, ti::plugin::EmptyString::kEmpty);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("bvh-unit", "BVH unit",
                         "Length unit of the BVH file (auto: guessed from the skeleton's height)",
-                        TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_BODY,
+                        TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only),
+      &Settings::bvh_unit);
+  properties.add(
+      gobject_class,
       g_param_spec_string("body", "Body",
                           "The performer's body: procedural (about 46,000 triangles), "
                           "procedural-fine (about 157,000, slower), or the path of a MakeHuman "
                           "asset directory (base.obj, default.mhskel, default_weights.mhw)",
-                          kDefaultBody, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_SEED,
+                          kDefaultBody, ready_only),
+      [](Impl& impl, const GValue* value) {  // unset or empty: the default
+        const char* text = g_value_get_string(value);
+        impl.settings.body = text && *text ? text : kDefaultBody;
+      },
+      [](const Impl& impl, GValue* value) {
+        g_value_set_string(value, impl.settings.body.c_str());
+      });
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("seed", "Seed", "Seed of the sensor noise (same seed, same bytes)", 0,
-                          G_MAXUINT64, kDefaultSeed, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_NOISE,
-      g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images", kDefaultNoise,
-                           ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_EMPTY_FRAMES,
+                          G_MAXUINT64, kDefaultSeed, ready_only),
+      &Settings::seed);
+  properties.add(gobject_class,
+                 g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images",
+                                      kDefaultNoise, ready_only),
+                 &Settings::noise);
+  properties.add(
+      gobject_class,
       g_param_spec_int("empty-frames", "Empty frames",
                        "Frames of the empty studio before the performer appears (a background "
                        "plate for background subtraction, as a real session records the room "
                        "before the person steps in); the performance starts after them",
-                       0, G_MAXINT, kDefaultEmptyFrames, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_OUTPUT,
+                       0, G_MAXINT, kDefaultEmptyFrames, ready_only),
+      &Settings::empty_frames);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("output", "Output",
                         "cluster: the four images (video/x-ti-cluster); rgbd: ground-truth depth "
                         "and colour (video/x-ti-rgbd); colour: the colour camera (video/x-raw)",
-                        TI_TYPE_STUDIO_OUTPUT, kDefaultOutput, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_IS_LIVE,
+                        TI_TYPE_STUDIO_OUTPUT, kDefaultOutput, ready_only),
+      &Settings::output);
+  prop_is_live = properties.add(
+      gobject_class,
       g_param_spec_boolean("is-live", "Is live",
                            "Act as a live source: deliver each frame at its time on the clock",
-                           kDefaultIsLive, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_TRUE_SURFACE,
+                           kDefaultIsLive, ready_only),
+      &Settings::is_live);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean(
           "true-surface", "True surface",
           "Also attach the performer's true surface to every frame's pose meta: the posed mesh and "
           "each vertex's lit colour (about 0.6 MB a frame), for measuring fidelity to the person "
           "(ticompare fidelity=true)",
-          kDefaultTrueSurface, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_START_POSE,
+          kDefaultTrueSurface, ready_only),
+      &Settings::true_surface);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("start-pose", "Start pose",
                         "none: the motion from its first frame; t-pose, a-pose: the performer "
                         "first holds that calibration pose for 1.5 s, then moves into the motion "
                         "over 1 s (for tiskelenc and tiskeltrack starting without a known pose)",
-                        TI_TYPE_START_POSE, TI_START_POSE_NONE, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_BOARD,
+                        TI_TYPE_START_POSE, TI_START_POSE_NONE, ready_only),
+      &Settings::start_pose);
+  properties.add(
+      gobject_class,
       g_param_spec_string(
           "board", "Calibration board",
           "Empty: the performer. Else a chessboard, SQUARESxSQUARES@SIDE[+MARGIN] in metres "
           "(e.g. 9x6@0.08+0.04), carried through the room instead of the performer, for "
           "ti-calibrate (docs/calibration.md); no pose meta",
-          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CALIBRATION,
+          "", ready_only),
+      &Settings::board, ti::plugin::EmptyString::kEmpty);
+  properties.add(
+      gobject_class,
       g_param_spec_string(
           "calibration", "Calibration file",
           "Empty: the caps carry the true rig's calibration. Else a rig file (e.g. "
           "ti-calibrate's) whose calibration the caps carry, as a real camera's source carries "
           "its calibration; the images are still rendered with the true rig",
-          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+          "", ready_only),
+      &Settings::calibration, ti::plugin::EmptyString::kEmpty);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames rendered and mean-render-ms, the mean CPU "
                          "time to render one frame",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-studio-stats")
+                                      .set("frames", guint64(st.frames))
+                                      .set("mean-render-ms",
+                                           double(st.frames ? st.render_ms_total / st.frames : 0.0))
+                                      .take());
+      });
 
   static const char* kSrcCaps =
       "video/x-ti-cluster, width=(int)[16, 4096], height=(int)[16, 4096], "
