@@ -21,4 +21,11 @@ void copy_tagless_metas(GstBuffer* from, GstBuffer* to) {
   gst_buffer_foreach_meta(from, copy_one, to);
 }
 
+void copy_frame_info(GstBuffer* from, GstBuffer* to) {
+  gst_buffer_copy_into(to, from,
+                       GstBufferCopyFlags(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
+                       static_cast<gsize>(-1));
+  copy_tagless_metas(from, to);
+}
+
 }  // namespace ti::gst

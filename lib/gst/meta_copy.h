@@ -1,4 +1,5 @@
-// Copying a buffer's metadata to a buffer with other contents.
+// Copying a buffer's metadata to a buffer with other contents (the decoders, encoders and
+// demuxers that make a new buffer per input buffer: tirgbdenc, tirgbddec, ticlusterdemux).
 //
 // Only metas whose API has no tags are copied: GStreamer's convention for metadata that does not
 // depend on the buffer's layout (such as TiPoseMeta). Tagged metas (GstVideoMeta describes a
@@ -11,5 +12,8 @@
 namespace ti::gst {
 
 void copy_tagless_metas(GstBuffer* from, GstBuffer* to);
+
+// The flags, the timestamps and the tagless metas.
+void copy_frame_info(GstBuffer* from, GstBuffer* to);
 
 }  // namespace ti::gst

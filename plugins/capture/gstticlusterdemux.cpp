@@ -233,10 +233,7 @@ static GstBuffer* output_buffer(TiClusterDemux* self, int role, Output& out, Gst
     const ti::gst::ObjectLock lock(self);
     self->impl->stats.copies++;
   }
-  gst_buffer_copy_into(buf, in,
-                       GstBufferCopyFlags(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
-                       static_cast<gsize>(-1));
-  ti::gst::copy_tagless_metas(in, buf);
+  ti::gst::copy_frame_info(in, buf);
   return buf;
 }
 

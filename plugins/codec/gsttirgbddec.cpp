@@ -174,10 +174,7 @@ static GstFlowReturn ti_rgbd_dec_prepare_output_buffer(GstBaseTransform* trans, 
   *outbuf = gst_buffer_new();
   gst_buffer_append_memory(*outbuf, depth);
   gst_buffer_append_memory(*outbuf, colour);
-  gst_buffer_copy_into(*outbuf, input,
-                       (GstBufferCopyFlags)(GST_BUFFER_COPY_FLAGS | GST_BUFFER_COPY_TIMESTAMPS), 0,
-                       static_cast<gsize>(-1));
-  ti::gst::copy_tagless_metas(input, *outbuf);
+  ti::gst::copy_frame_info(input, *outbuf);
   GST_BUFFER_FLAG_UNSET(*outbuf, GST_BUFFER_FLAG_DELTA_UNIT);
   return GST_FLOW_OK;
 }
