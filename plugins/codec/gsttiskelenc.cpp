@@ -172,21 +172,12 @@ struct _TiSkelEnc {
 G_DEFINE_TYPE(TiSkelEnc, ti_skel_enc, GST_TYPE_BASE_TRANSFORM)
 GST_ELEMENT_REGISTER_DEFINE(tiskelenc, "tiskelenc", GST_RANK_NONE, TI_TYPE_SKEL_ENC)
 
-static Settings copy_settings(TiSkelEnc* self) {
-  Settings s = ti::gst::locked_copy(self, self->impl->settings);
-  return s;
-}
-
 static gboolean ti_skel_enc_start(GstBaseTransform* trans) {
   auto* self = TI_SKEL_ENC(trans);
-  const Settings s = copy_settings(self);
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
   State st;
-  try {
-    st.files = ti::gst::load_skeleton_files(s.skeleton_path, s.pose_path);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, READ, ("%s", e.what()), (nullptr));
+  if (!ti::plugin::load_start_files(GST_ELEMENT(self), s.skeleton_path, s.pose_path, st.files))
     return FALSE;
-  }
   self->impl->state = std::move(st);
   {
     const ti::gst::ObjectLock lock(self);
@@ -374,7 +365,7 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
                                            GstBuffer* outbuf) {
   auto* self = TI_SKEL_ENC(trans);
   State& st = *self->impl->state;
-  const Settings s = copy_settings(self);
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
   {
     const ti::gst::ObjectLock lock(self);
     if (self->impl->key_requested) {

@@ -134,21 +134,12 @@ static GType ti_skel_track_radii_get_type() {
 }
 GST_ELEMENT_REGISTER_DEFINE(tiskeltrack, "tiskeltrack", GST_RANK_NONE, TI_TYPE_SKEL_TRACK)
 
-static Settings copy_settings(TiSkelTrack* self) {
-  Settings s = ti::gst::locked_copy(self, self->impl->settings);
-  return s;
-}
-
 static gboolean ti_skel_track_start(GstBaseTransform* trans) {
   auto* self = TI_SKEL_TRACK(trans);
-  const Settings s = copy_settings(self);
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
   State st;
-  try {
-    st.files = ti::gst::load_skeleton_files(s.skeleton_path, s.pose_path);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, READ, ("%s", e.what()), (nullptr));
+  if (!ti::plugin::load_start_files(GST_ELEMENT(self), s.skeleton_path, s.pose_path, st.files))
     return FALSE;
-  }
   self->impl->state = std::move(st);
   {
     const ti::gst::ObjectLock lock(self);
@@ -240,7 +231,7 @@ static void post_fit(TiSkelTrack* self, const ti::gst::SkeletonFit& fit, GstCloc
 static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuffer* buf) {
   auto* self = TI_SKEL_TRACK(trans);
   State& st = *self->impl->state;
-  const Settings s = copy_settings(self);
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
   ti::core::PointCloud cloud;
   try {
     cloud = ti::gst::cloud_from_buffer(buf);

@@ -1,11 +1,14 @@
 // The "start" and "calibration-pose" properties of the elements that start a tracker themselves
-// (tiskeltrack, and tiskelenc without an upstream tiskeltrack): one definition for both.
+// (tiskeltrack, and tiskelenc without an upstream tiskeltrack), and the reading of their
+// skeleton and initial-pose files at start: one definition for both.
 #pragma once
 
 #include <gst/gst.h>
 
+#include <exception>
 #include <string>
 
+#include "gst/skeleton_source.h"
 #include "param_flags.h"
 #include "property_table.h"
 #include "ti-enums.h"
@@ -36,6 +39,19 @@ void install_start_properties(PropertyTable<Impl>& table, GObjectClass* klass,
                               "(docs/tracking.md)",
                               TI_TYPE_CALIBRATION_POSE, TI_CALIBRATION_POSE_ANY, kReadyOnly),
             calibration);
+}
+
+// Reads the skeleton and initial-pose files (either may be empty) into `files`; posts a
+// RESOURCE READ error naming the problem and returns false when one cannot be used.
+inline bool load_start_files(GstElement* element, const std::string& skeleton_path,
+                             const std::string& pose_path, ti::gst::SkeletonFiles& files) {
+  try {
+    files = ti::gst::load_skeleton_files(skeleton_path, pose_path);
+    return true;
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(element, RESOURCE, READ, ("%s", e.what()), (nullptr));
+    return false;
+  }
 }
 
 }  // namespace ti::plugin
