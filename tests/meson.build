@@ -31,6 +31,7 @@ test('bvh', test_bvh, env: test_env, suite: 'unit', protocol: 'gtest')
 test_studio = executable('test_studio',
   'studio/test_studio.cpp',
   'studio/test_makehuman.cpp',
+  'studio/test_frame_clock.cpp',
   include_directories: tests_inc,
   dependencies: [ti_studio_dep, gtest_main_dep])
 test('studio', test_studio, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)

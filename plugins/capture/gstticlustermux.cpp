@@ -63,7 +63,7 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
-#include "gst/scoped_map.h"
+#include "gst/plane_memory.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
@@ -502,19 +502,10 @@ static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
       gst_memory_unref(mem);
     frame = map_frame();
   }
-  GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
-  try {
-    const ti::gst::ScopedMemoryMap map(mem, GST_MAP_WRITE);
-    if (!map.ok())
-      throw ti::core::Error("cannot allocate an output memory");
-    ti::capture::copy_plane(std::span<const std::uint8_t>(
-                                frame->plane(0), ti::capture::plane_bytes(stride, row, st.height)),
-                            stride, map.bytes(), row, row, st.height);
-  } catch (...) {
-    if (mem)
-      gst_memory_unref(mem);
-    throw;
-  }
+  GstMemory* mem = ti::gst::copy_plane_to_memory(
+      {frame->plane(0), ti::capture::plane_bytes(stride, row, st.height)}, stride, row, st.height);
+  if (!mem)
+    throw ti::core::Error("cannot allocate an output memory");
   return mem;
 }
 

@@ -46,12 +46,12 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <exception>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "capture/plane.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
 #include "elements.h"
@@ -59,12 +59,15 @@
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
+#include "gst/plane_memory.h"
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "property_table.h"
 #include "studio/cluster_renderer.h"
+#include "studio/frame_clock.h"
 #include "studio/room.h"
+#include "studio/source_files.h"
 #include "studio/studio.h"
 #include "ti-enums.h"
 #include "tistudioenums.h"
@@ -121,13 +124,9 @@ struct State {
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;  // with true-surface
-  int width = 0, height = 0, fps_n = 0, fps_d = 1;
-  GstVideoInfo video_info;  // output=colour: the RGB layout (rows padded to 4 bytes)
-  // Frame n has PTS base_pts + (n - base_frame) / framerate: a frame-rate change mid-stream
-  // rebases the count so that time keeps going forwards.
-  guint64 next_frame = 0, base_frame = 0;
-  GstClockTime base_pts = 0;
-  GstClockTime pending_seek_start = GST_CLOCK_TIME_NONE;  // a seek before the rate was known
+  int width = 0, height = 0;
+  GstVideoInfo video_info;       // output=colour: the RGB layout (rows padded to 4 bytes)
+  ti::studio::FrameClock clock;  // the frames' PTS, at the negotiated frame rate
 };
 
 // What caps and latency/duration queries (from any thread) need to know about the running
@@ -153,44 +152,23 @@ struct Impl {
 ti::plugin::PropertyTable<Impl> properties;
 guint prop_is_live = 0;  // also told to GstBaseSrc by ti_studio_src_set_property
 
-ti::studio::BvhUnit to_unit(TiBvhUnit u) {
-  using ti::studio::BvhUnit;
-  switch (u) {
-    case TI_BVH_UNIT_M:
-      return BvhUnit::kMetre;
-    case TI_BVH_UNIT_CM:
-      return BvhUnit::kCentimetre;
-    case TI_BVH_UNIT_MM:
-      return BvhUnit::kMillimetre;
-    case TI_BVH_UNIT_INCH:
-      return BvhUnit::kInch;
-    case TI_BVH_UNIT_FOOT:
-      return BvhUnit::kFoot;
-    case TI_BVH_UNIT_CMU:
-      return BvhUnit::kCmu;
-    case TI_BVH_UNIT_AUTO:
-    default:
-      return BvhUnit::kAuto;
-  }
-}
-
-ti::studio::StudioOutput to_output(TiStudioOutput o) {
-  switch (o) {
-    case TI_STUDIO_OUTPUT_RGBD:
-      return ti::studio::StudioOutput::kRgbd;
-    case TI_STUDIO_OUTPUT_COLOUR:
-      return ti::studio::StudioOutput::kColour;
-    case TI_STUDIO_OUTPUT_CLUSTER:
-    default:
-      return ti::studio::StudioOutput::kCluster;
-  }
-}
+// The GObject enumerations name the library's values in the library's order.
+using ti::studio::BvhUnit;
+static_assert(int(BvhUnit::kAuto) == TI_BVH_UNIT_AUTO && int(BvhUnit::kMetre) == TI_BVH_UNIT_M &&
+              int(BvhUnit::kCentimetre) == TI_BVH_UNIT_CM &&
+              int(BvhUnit::kMillimetre) == TI_BVH_UNIT_MM &&
+              int(BvhUnit::kInch) == TI_BVH_UNIT_INCH && int(BvhUnit::kFoot) == TI_BVH_UNIT_FOOT &&
+              int(BvhUnit::kCmu) == TI_BVH_UNIT_CMU);
+using ti::studio::StudioOutput;
+static_assert(int(StudioOutput::kCluster) == TI_STUDIO_OUTPUT_CLUSTER &&
+              int(StudioOutput::kRgbd) == TI_STUDIO_OUTPUT_RGBD &&
+              int(StudioOutput::kColour) == TI_STUDIO_OUTPUT_COLOUR);
 
 ti::studio::StudioSettings studio_settings(const Settings& s) {
   ti::studio::StudioSettings ss;
   ss.cluster = s.cluster;
   ss.motion_path = s.motion;
-  ss.bvh_unit = to_unit(s.bvh_unit);
+  ss.bvh_unit = ti::studio::BvhUnit(s.bvh_unit);
   ss.body = s.body;
   ss.seed = s.seed;
   ss.noise.enabled = s.noise;
@@ -223,19 +201,9 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   }
   try {
     if (!st.settings.rig.empty()) {
-      st.file_rig = ti::studio::load_rig_if_present(st.settings.rig);
-      if (st.file_rig) {
-        const ti::core::Cluster* c = st.file_rig->find(st.settings.cluster);
-        if (!c)
-          throw ti::core::Error(st.settings.rig + ": cluster " +
-                                std::to_string(st.settings.cluster) + " is not in the rig");
-        for (const ti::core::Camera& cam : c->cameras)
-          if (cam.width != c->cameras[0].width || cam.height != c->cameras[0].height)
-            throw ti::core::Error(st.settings.rig + ": cluster " +
-                                  std::to_string(st.settings.cluster) +
-                                  ": the studio needs one image size for all four cameras");
+      st.file_rig = ti::studio::load_render_rig(st.settings.rig, st.settings.cluster);
+      if (st.file_rig)
         GST_INFO_OBJECT(self, "using rig file %s", st.settings.rig.c_str());
-      }
     }
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
@@ -244,10 +212,8 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   }
   try {
     if (!st.settings.calibration.empty()) {
-      st.calibration = ti::core::load_rig(st.settings.calibration);
-      if (!st.calibration->find(st.settings.cluster))
-        throw ti::core::Error(st.settings.calibration + ": cluster " +
-                              std::to_string(st.settings.cluster) + " is not in the rig");
+      st.calibration =
+          ti::studio::load_calibration_rig(st.settings.calibration, st.settings.cluster);
       GST_INFO_OBJECT(self, "the caps carry the calibration of %s",
                       st.settings.calibration.c_str());
     }
@@ -383,11 +349,6 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   }
 }
 
-// PTS of frame n (see State).
-static GstClockTime frame_time(const State& st, guint64 n) {
-  return st.base_pts + gst_util_uint64_scale(n - st.base_frame, GST_SECOND * st.fps_d, st.fps_n);
-}
-
 static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->negotiate(src))
@@ -425,16 +386,7 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     return FALSE;
   }
   // A new frame rate mid-stream: the next frame keeps the time it would have had.
-  if (st.fps_n > 0 && (st.fps_n != fn || st.fps_d != fd)) {
-    st.base_pts = frame_time(st, st.next_frame);
-    st.base_frame = st.next_frame;
-  }
-  st.fps_n = fn;
-  st.fps_d = fd;
-  if (GST_CLOCK_TIME_IS_VALID(st.pending_seek_start)) {
-    st.next_frame = gst_util_uint64_scale_ceil(st.pending_seek_start, fn, GST_SECOND * fd);
-    st.pending_seek_start = GST_CLOCK_TIME_NONE;
-  }
+  st.clock.set_rate(fn, fd);
   {
     const ti::gst::ObjectLock lock(self);
     self->impl->snapshot.fps_n = fn;
@@ -450,13 +402,9 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
       ti::studio::write_rig_atomically(rig, st.settings.rig);
       GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
     }
-    if (st.calibration) {
-      const ti::core::Camera& cam = st.calibration->find(st.settings.cluster)->cameras[0];
-      if (cam.width != w || cam.height != h)
-        throw ti::core::Error(st.settings.calibration + " is for " + std::to_string(cam.width) +
-                              "x" + std::to_string(cam.height) + " images, the stream has " +
-                              std::to_string(w) + "x" + std::to_string(h));
-    }
+    if (st.calibration)
+      ti::studio::check_calibration_size(*st.calibration, st.settings.calibration,
+                                         st.settings.cluster, w, h);
     st.studio =
         std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig, st.performance);
     st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
@@ -479,30 +427,6 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
   return TRUE;
 }
 
-// Copies `m` into a new memory whose rows are `stride` bytes apart (0: tightly packed).
-static GstMemory* memory_from(const cv::Mat& m, gsize stride = 0) {
-  const gsize row = m.cols * m.elemSize();
-  if (stride == 0)
-    stride = row;
-  const gsize size = stride * m.rows;
-  GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
-  GstMapInfo map;
-  if (!gst_memory_map(mem, &map, GST_MAP_WRITE)) {
-    gst_memory_unref(mem);
-    return nullptr;
-  }
-  if (m.isContinuous() && stride == row) {
-    std::memcpy(map.data, m.data, size);
-  } else {
-    for (int y = 0; y < m.rows; ++y) {
-      std::memcpy(map.data + y * stride, m.ptr(y), row);
-      std::memset(map.data + y * stride + row, 0, stride - row);
-    }
-  }
-  gst_memory_unmap(mem, &map);
-  return mem;
-}
-
 static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (!self->impl->state || !self->impl->state->studio) {
@@ -510,12 +434,12 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     return GST_FLOW_NOT_NEGOTIATED;
   }
   State& st = *self->impl->state;
-  const guint64 n = st.next_frame;
-  const GstClockTime pts = frame_time(st, n);
-  const GstClockTime next = frame_time(st, n + 1);
+  const guint64 n = st.clock.next_frame();
+  const GstClockTime pts = st.clock.time_ns(n);
+  const GstClockTime next = st.clock.time_ns(n + 1);
   // The first empty-frames frames show the empty studio; the performance starts after them.
-  const GstClockTime empty_ns =
-      gst_util_uint64_scale(guint64(st.settings.empty_frames), GST_SECOND * st.fps_d, st.fps_n);
+  const GstClockTime empty_ns = ti::studio::frames_duration_ns(guint64(st.settings.empty_frames),
+                                                               st.clock.fps_n(), st.clock.fps_d());
   const bool empty = pts < empty_ns;
   const double t_s = double(pts) / GST_SECOND;
   const double performance_s = double(pts - std::min(pts, empty_ns)) / GST_SECOND;
@@ -530,7 +454,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   try {
     ti::studio::StudioFrame f =
         !empty && st.board ? st.studio->render_board(performance_s, pts, *st.board)
-        : !empty           ? st.studio->render(performance_s, pts, to_output(st.settings.output))
+        : !empty
+            ? st.studio->render(performance_s, pts, ti::studio::StudioOutput(st.settings.output))
         : st.settings.output == TI_STUDIO_OUTPUT_RGBD ? st.studio->render_empty_truth(t_s)
                                                       : st.studio->render_empty(t_s, pts);
     std::vector<const cv::Mat*> planes;
@@ -551,7 +476,10 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
       const gsize stride = st.settings.output == TI_STUDIO_OUTPUT_COLOUR
                                ? GST_VIDEO_INFO_PLANE_STRIDE(&st.video_info, 0)
                                : 0;
-      GstMemory* mem = memory_from(*m, stride);
+      const gsize row = m->cols * m->elemSize();
+      GstMemory* mem =
+          ti::gst::copy_plane_to_memory({m->data, ti::capture::plane_bytes(m->step, row, m->rows)},
+                                        m->step, row, m->rows, stride);
       if (!mem)
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
@@ -587,7 +515,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   GST_BUFFER_OFFSET_END(buf) = n + 1;
   if (n == 0)
     GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
-  st.next_frame = n + 1;
+  st.clock.advance();
   const double ms = ti::core::thread_cpu_ms() - c0;
   {
     const ti::gst::ObjectLock lock(self);
@@ -627,13 +555,9 @@ static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
   // current position after a seek that only changes the stop.
   segment->time = segment->start;
   const GstClockTime from = segment->position;
-  st.base_frame = 0;
-  st.base_pts = 0;
   // First frame whose timestamp is at or after `from` (counted once the frame rate is known
   // when the seek comes before negotiation).
-  st.next_frame =
-      st.fps_n > 0 ? gst_util_uint64_scale_ceil(from, st.fps_n, GST_SECOND * st.fps_d) : 0;
-  st.pending_seek_start = st.fps_n > 0 ? GST_CLOCK_TIME_NONE : from;
+  st.clock.seek(from);
   return TRUE;
 }
 
@@ -655,9 +579,7 @@ static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
       if (format == GST_FORMAT_TIME && snap.started) {
         // A BVH motion ends; the procedural form does not (-1).
         const GstClockTime empty_ns =
-            snap.fps_n > 0 ? gst_util_uint64_scale(guint64(snap.empty_frames),
-                                                   GST_SECOND * snap.fps_d, snap.fps_n)
-                           : 0;
+            ti::studio::frames_duration_ns(guint64(snap.empty_frames), snap.fps_n, snap.fps_d);
         gst_query_set_duration(
             query, GST_FORMAT_TIME,
             snap.duration_s >= 0

@@ -1,0 +1,46 @@
+#include "studio/source_files.h"
+
+#include "core/error.h"
+#include "studio/studio.h"
+
+namespace ti::studio {
+
+namespace {
+
+std::string not_in_rig(const std::string& path, int cluster) {
+  return path + ": cluster " + std::to_string(cluster) + " is not in the rig";
+}
+
+}  // namespace
+
+std::optional<core::Rig> load_render_rig(const std::string& path, int cluster) {
+  std::optional<core::Rig> rig = load_rig_if_present(path);
+  if (!rig)
+    return rig;
+  const core::Cluster* c = rig->find(cluster);
+  if (!c)
+    throw core::Error(not_in_rig(path, cluster));
+  for (const core::Camera& cam : c->cameras)
+    if (cam.width != c->cameras[0].width || cam.height != c->cameras[0].height)
+      throw core::Error(path + ": cluster " + std::to_string(cluster) +
+                        ": the studio needs one image size for all four cameras");
+  return rig;
+}
+
+core::Rig load_calibration_rig(const std::string& path, int cluster) {
+  core::Rig rig = core::load_rig(path);
+  if (!rig.find(cluster))
+    throw core::Error(not_in_rig(path, cluster));
+  return rig;
+}
+
+void check_calibration_size(const core::Rig& calibration, const std::string& path, int cluster,
+                            int width, int height) {
+  const core::Camera& cam = calibration.find(cluster)->cameras[0];
+  if (cam.width != width || cam.height != height)
+    throw core::Error(path + " is for " + std::to_string(cam.width) + "x" +
+                      std::to_string(cam.height) + " images, the stream has " +
+                      std::to_string(width) + "x" + std::to_string(height));
+}
+
+}  // namespace ti::studio
