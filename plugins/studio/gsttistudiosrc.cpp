@@ -64,12 +64,12 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <exception>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "capture/plane.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
 #include "elements.h"
@@ -77,13 +77,17 @@
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
 #include "gst/pad_template.h"
+#include "gst/plane_memory.h"
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
 #include "io/bvh.h"
 #include "io/rig_file.h"
 #include "param_flags.h"
+#include "property_table.h"
 #include "studio/cluster_renderer.h"
+#include "studio/frame_clock.h"
 #include "studio/room.h"
+#include "studio/source_files.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
 #include "ti-enums.h"
@@ -107,25 +111,6 @@ constexpr int kDefaultEmptyFrames = 0;
 constexpr gboolean kDefaultIsLive = FALSE;
 constexpr gboolean kDefaultTrueSurface = FALSE;
 constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
-
-enum {
-  PROP_0,
-  PROP_CLUSTER,
-  PROP_RIG,
-  PROP_MOTION,
-  PROP_BVH_UNIT,
-  PROP_BODY,
-  PROP_SEED,
-  PROP_NOISE,
-  PROP_EMPTY_FRAMES,
-  PROP_OUTPUT,
-  PROP_IS_LIVE,
-  PROP_TRUE_SURFACE,
-  PROP_START_POSE,
-  PROP_BOARD,
-  PROP_CALIBRATION,
-  PROP_STATS,
-};
 
 struct Settings {
   int cluster = kDefaultCluster;
@@ -160,13 +145,9 @@ struct State {
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;  // with true-surface
-  int width = 0, height = 0, fps_n = 0, fps_d = 1;
-  GstVideoInfo video_info;  // output=colour: the RGB layout (rows padded to 4 bytes)
-  // Frame n has PTS base_pts + (n - base_frame) / framerate: a frame-rate change mid-stream
-  // rebases the count so that time keeps going forwards.
-  guint64 next_frame = 0, base_frame = 0;
-  GstClockTime base_pts = 0;
-  GstClockTime pending_seek_start = GST_CLOCK_TIME_NONE;  // a seek before the rate was known
+  int width = 0, height = 0;
+  GstVideoInfo video_info;       // output=colour: the RGB layout (rows padded to 4 bytes)
+  ti::studio::FrameClock clock;  // the frames' PTS, at the negotiated frame rate
 };
 
 // What caps and latency/duration queries (from any thread) need to know about the running
@@ -189,44 +170,26 @@ struct Impl {
   std::optional<State> state;
 };
 
-ti::io::BvhUnit to_unit(TiBvhUnit u) {
-  using ti::io::BvhUnit;
-  switch (u) {
-    case TI_BVH_UNIT_M:
-      return BvhUnit::kMetre;
-    case TI_BVH_UNIT_CM:
-      return BvhUnit::kCentimetre;
-    case TI_BVH_UNIT_MM:
-      return BvhUnit::kMillimetre;
-    case TI_BVH_UNIT_INCH:
-      return BvhUnit::kInch;
-    case TI_BVH_UNIT_FOOT:
-      return BvhUnit::kFoot;
-    case TI_BVH_UNIT_CMU:
-      return BvhUnit::kCmu;
-    case TI_BVH_UNIT_AUTO:
-    default:
-      return BvhUnit::kAuto;
-  }
-}
+ti::plugin::PropertyTable<Impl> properties;
+guint prop_is_live = 0;  // also told to GstBaseSrc by ti_studio_src_set_property
 
-ti::studio::StudioOutput to_output(TiStudioOutput o) {
-  switch (o) {
-    case TI_STUDIO_OUTPUT_RGBD:
-      return ti::studio::StudioOutput::kRgbd;
-    case TI_STUDIO_OUTPUT_COLOUR:
-      return ti::studio::StudioOutput::kColour;
-    case TI_STUDIO_OUTPUT_CLUSTER:
-    default:
-      return ti::studio::StudioOutput::kCluster;
-  }
-}
+// The GObject enumerations name the library's values in the library's order.
+using ti::io::BvhUnit;
+static_assert(int(BvhUnit::kAuto) == TI_BVH_UNIT_AUTO && int(BvhUnit::kMetre) == TI_BVH_UNIT_M &&
+              int(BvhUnit::kCentimetre) == TI_BVH_UNIT_CM &&
+              int(BvhUnit::kMillimetre) == TI_BVH_UNIT_MM &&
+              int(BvhUnit::kInch) == TI_BVH_UNIT_INCH && int(BvhUnit::kFoot) == TI_BVH_UNIT_FOOT &&
+              int(BvhUnit::kCmu) == TI_BVH_UNIT_CMU);
+using ti::studio::StudioOutput;
+static_assert(int(StudioOutput::kCluster) == TI_STUDIO_OUTPUT_CLUSTER &&
+              int(StudioOutput::kRgbd) == TI_STUDIO_OUTPUT_RGBD &&
+              int(StudioOutput::kColour) == TI_STUDIO_OUTPUT_COLOUR);
 
 ti::studio::StudioSettings studio_settings(const Settings& s) {
   ti::studio::StudioSettings ss;
   ss.cluster = s.cluster;
   ss.motion_path = s.motion;
-  ss.bvh_unit = to_unit(s.bvh_unit);
+  ss.bvh_unit = ti::io::BvhUnit(s.bvh_unit);
   ss.body = s.body;
   ss.seed = s.seed;
   ss.noise.enabled = s.noise;
@@ -259,19 +222,9 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   }
   try {
     if (!st.settings.rig.empty()) {
-      st.file_rig = ti::studio::load_rig_if_present(st.settings.rig);
-      if (st.file_rig) {
-        const ti::core::Cluster* c = st.file_rig->find(st.settings.cluster);
-        if (!c)
-          throw ti::core::Error(st.settings.rig + ": cluster " +
-                                std::to_string(st.settings.cluster) + " is not in the rig");
-        for (const ti::core::Camera& cam : c->cameras)
-          if (cam.width != c->cameras[0].width || cam.height != c->cameras[0].height)
-            throw ti::core::Error(st.settings.rig + ": cluster " +
-                                  std::to_string(st.settings.cluster) +
-                                  ": the studio needs one image size for all four cameras");
+      st.file_rig = ti::studio::load_render_rig(st.settings.rig, st.settings.cluster);
+      if (st.file_rig)
         GST_INFO_OBJECT(self, "using rig file %s", st.settings.rig.c_str());
-      }
     }
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
@@ -280,10 +233,8 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   }
   try {
     if (!st.settings.calibration.empty()) {
-      st.calibration = ti::io::load_rig(st.settings.calibration);
-      if (!st.calibration->find(st.settings.cluster))
-        throw ti::core::Error(st.settings.calibration + ": cluster " +
-                              std::to_string(st.settings.cluster) + " is not in the rig");
+      st.calibration =
+          ti::studio::load_calibration_rig(st.settings.calibration, st.settings.cluster);
       GST_INFO_OBJECT(self, "the caps carry the calibration of %s",
                       st.settings.calibration.c_str());
     }
@@ -422,11 +373,6 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   }
 }
 
-// PTS of frame n (see State).
-static GstClockTime frame_time(const State& st, guint64 n) {
-  return st.base_pts + gst_util_uint64_scale(n - st.base_frame, GST_SECOND * st.fps_d, st.fps_n);
-}
-
 static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (GST_BASE_SRC_CLASS(ti_studio_src_parent_class)->negotiate(src))
@@ -464,16 +410,7 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     return FALSE;
   }
   // A new frame rate mid-stream: the next frame keeps the time it would have had.
-  if (st.fps_n > 0 && (st.fps_n != fn || st.fps_d != fd)) {
-    st.base_pts = frame_time(st, st.next_frame);
-    st.base_frame = st.next_frame;
-  }
-  st.fps_n = fn;
-  st.fps_d = fd;
-  if (GST_CLOCK_TIME_IS_VALID(st.pending_seek_start)) {
-    st.next_frame = gst_util_uint64_scale_ceil(st.pending_seek_start, fn, GST_SECOND * fd);
-    st.pending_seek_start = GST_CLOCK_TIME_NONE;
-  }
+  st.clock.set_rate(fn, fd);
   {
     const ti::gst::ObjectLock lock(self);
     self->impl->snapshot.fps_n = fn;
@@ -489,13 +426,9 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
       ti::studio::write_rig_atomically(rig, st.settings.rig);
       GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
     }
-    if (st.calibration) {
-      const ti::core::Camera& cam = st.calibration->find(st.settings.cluster)->cameras[0];
-      if (cam.width != w || cam.height != h)
-        throw ti::core::Error(st.settings.calibration + " is for " + std::to_string(cam.width) +
-                              "x" + std::to_string(cam.height) + " images, the stream has " +
-                              std::to_string(w) + "x" + std::to_string(h));
-    }
+    if (st.calibration)
+      ti::studio::check_calibration_size(*st.calibration, st.settings.calibration,
+                                         st.settings.cluster, w, h);
     st.studio =
         std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig, st.performance);
     st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
@@ -518,30 +451,6 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
   return TRUE;
 }
 
-// Copies `m` into a new memory whose rows are `stride` bytes apart (0: tightly packed).
-static GstMemory* memory_from(const cv::Mat& m, gsize stride = 0) {
-  const gsize row = m.cols * m.elemSize();
-  if (stride == 0)
-    stride = row;
-  const gsize size = stride * m.rows;
-  GstMemory* mem = gst_allocator_alloc(nullptr, size, nullptr);
-  GstMapInfo map;
-  if (!gst_memory_map(mem, &map, GST_MAP_WRITE)) {
-    gst_memory_unref(mem);
-    return nullptr;
-  }
-  if (m.isContinuous() && stride == row) {
-    std::memcpy(map.data, m.data, size);
-  } else {
-    for (int y = 0; y < m.rows; ++y) {
-      std::memcpy(map.data + y * stride, m.ptr(y), row);
-      std::memset(map.data + y * stride + row, 0, stride - row);
-    }
-  }
-  gst_memory_unmap(mem, &map);
-  return mem;
-}
-
 static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (!self->impl->state || !self->impl->state->studio) {
@@ -549,12 +458,12 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     return GST_FLOW_NOT_NEGOTIATED;
   }
   State& st = *self->impl->state;
-  const guint64 n = st.next_frame;
-  const GstClockTime pts = frame_time(st, n);
-  const GstClockTime next = frame_time(st, n + 1);
+  const guint64 n = st.clock.next_frame();
+  const GstClockTime pts = st.clock.time_ns(n);
+  const GstClockTime next = st.clock.time_ns(n + 1);
   // The first empty-frames frames show the empty studio; the performance starts after them.
-  const GstClockTime empty_ns =
-      gst_util_uint64_scale(guint64(st.settings.empty_frames), GST_SECOND * st.fps_d, st.fps_n);
+  const GstClockTime empty_ns = ti::studio::frames_duration_ns(guint64(st.settings.empty_frames),
+                                                               st.clock.fps_n(), st.clock.fps_d());
   const bool empty = pts < empty_ns;
   const double t_s = double(pts) / GST_SECOND;
   const double performance_s = double(pts - std::min(pts, empty_ns)) / GST_SECOND;
@@ -569,7 +478,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   try {
     ti::studio::StudioFrame f =
         !empty && st.board ? st.studio->render_board(performance_s, pts, *st.board)
-        : !empty           ? st.studio->render(performance_s, pts, to_output(st.settings.output))
+        : !empty
+            ? st.studio->render(performance_s, pts, ti::studio::StudioOutput(st.settings.output))
         : st.settings.output == TI_STUDIO_OUTPUT_RGBD ? st.studio->render_empty_truth(t_s)
                                                       : st.studio->render_empty(t_s, pts);
     std::vector<const cv::Mat*> planes;
@@ -590,7 +500,10 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
       const gsize stride = st.settings.output == TI_STUDIO_OUTPUT_COLOUR
                                ? GST_VIDEO_INFO_PLANE_STRIDE(&st.video_info, 0)
                                : 0;
-      GstMemory* mem = memory_from(*m, stride);
+      const gsize row = m->cols * m->elemSize();
+      GstMemory* mem =
+          ti::gst::copy_plane_to_memory({m->data, ti::capture::plane_bytes(m->step, row, m->rows)},
+                                        m->step, row, m->rows, stride);
       if (!mem)
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
@@ -626,7 +539,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   GST_BUFFER_OFFSET_END(buf) = n + 1;
   if (n == 0)
     GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
-  st.next_frame = n + 1;
+  st.clock.advance();
   const double ms = ti::core::thread_cpu_ms() - c0;
   {
     const ti::gst::ObjectLock lock(self);
@@ -666,13 +579,9 @@ static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
   // current position after a seek that only changes the stop.
   segment->time = segment->start;
   const GstClockTime from = segment->position;
-  st.base_frame = 0;
-  st.base_pts = 0;
   // First frame whose timestamp is at or after `from` (counted once the frame rate is known
   // when the seek comes before negotiation).
-  st.next_frame =
-      st.fps_n > 0 ? gst_util_uint64_scale_ceil(from, st.fps_n, GST_SECOND * st.fps_d) : 0;
-  st.pending_seek_start = st.fps_n > 0 ? GST_CLOCK_TIME_NONE : from;
+  st.clock.seek(from);
   return TRUE;
 }
 
@@ -694,9 +603,7 @@ static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
       if (format == GST_FORMAT_TIME && snap.started) {
         // A BVH motion ends; the procedural form does not (-1).
         const GstClockTime empty_ns =
-            snap.fps_n > 0 ? gst_util_uint64_scale(guint64(snap.empty_frames),
-                                                   GST_SECOND * snap.fps_d, snap.fps_n)
-                           : 0;
+            ti::studio::frames_duration_ns(guint64(snap.empty_frames), snap.fps_n, snap.fps_d);
         gst_query_set_duration(
             query, GST_FORMAT_TIME,
             snap.duration_s >= 0
@@ -714,122 +621,10 @@ static gboolean ti_studio_src_query(GstBaseSrc* src, GstQuery* query) {
 
 static void ti_studio_src_set_property(GObject* object, guint id, const GValue* value,
                                        GParamSpec* pspec) {
-  TiStudioSrc* self = TI_STUDIO_SRC(object);
-  GST_OBJECT_LOCK(self);
-  Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_CLUSTER:
-      s.cluster = g_value_get_int(value);
-      break;
-    case PROP_RIG:
-      s.rig = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_MOTION:
-      s.motion = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_BVH_UNIT:
-      s.bvh_unit = static_cast<TiBvhUnit>(g_value_get_enum(value));
-      break;
-    case PROP_BODY:
-      s.body = g_value_get_string(value) && *g_value_get_string(value) ? g_value_get_string(value)
-                                                                       : kDefaultBody;
-      break;
-    case PROP_SEED:
-      s.seed = g_value_get_uint64(value);
-      break;
-    case PROP_NOISE:
-      s.noise = g_value_get_boolean(value);
-      break;
-    case PROP_EMPTY_FRAMES:
-      s.empty_frames = g_value_get_int(value);
-      break;
-    case PROP_OUTPUT:
-      s.output = static_cast<TiStudioOutput>(g_value_get_enum(value));
-      break;
-    case PROP_IS_LIVE:
-      s.is_live = g_value_get_boolean(value);
-      break;
-    case PROP_TRUE_SURFACE:
-      s.true_surface = g_value_get_boolean(value);
-      break;
-    case PROP_START_POSE:
-      s.start_pose = TiStartPose(g_value_get_enum(value));
-      break;
-    case PROP_BOARD:
-      s.board = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    case PROP_CALIBRATION:
-      s.calibration = g_value_get_string(value) ? g_value_get_string(value) : "";
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
-  GST_OBJECT_UNLOCK(self);
+  ti::plugin::set_table_property<TiStudioSrc, properties>(object, id, value, pspec);
   // GstBaseSrc decides about prerolling before start(): tell it now (it takes the lock itself).
-  if (id == PROP_IS_LIVE)
-    gst_base_src_set_live(GST_BASE_SRC(self), g_value_get_boolean(value));
-}
-
-static void ti_studio_src_get_property(GObject* object, guint id, GValue* value,
-                                       GParamSpec* pspec) {
-  TiStudioSrc* self = TI_STUDIO_SRC(object);
-  const ti::gst::ObjectLock lock(self);
-  const Settings& s = self->impl->settings;
-  switch (id) {
-    case PROP_CLUSTER:
-      g_value_set_int(value, s.cluster);
-      break;
-    case PROP_RIG:
-      g_value_set_string(value, s.rig.empty() ? nullptr : s.rig.c_str());
-      break;
-    case PROP_MOTION:
-      g_value_set_string(value, s.motion.c_str());
-      break;
-    case PROP_BVH_UNIT:
-      g_value_set_enum(value, s.bvh_unit);
-      break;
-    case PROP_BODY:
-      g_value_set_string(value, s.body.c_str());
-      break;
-    case PROP_SEED:
-      g_value_set_uint64(value, s.seed);
-      break;
-    case PROP_NOISE:
-      g_value_set_boolean(value, s.noise);
-      break;
-    case PROP_EMPTY_FRAMES:
-      g_value_set_int(value, s.empty_frames);
-      break;
-    case PROP_OUTPUT:
-      g_value_set_enum(value, s.output);
-      break;
-    case PROP_IS_LIVE:
-      g_value_set_boolean(value, s.is_live);
-      break;
-    case PROP_TRUE_SURFACE:
-      g_value_set_boolean(value, s.true_surface);
-      break;
-    case PROP_START_POSE:
-      g_value_set_enum(value, s.start_pose);
-      break;
-    case PROP_BOARD:
-      g_value_set_string(value, s.board.c_str());
-      break;
-    case PROP_CALIBRATION:
-      g_value_set_string(value, s.calibration.c_str());
-      break;
-    case PROP_STATS: {
-      const Stats& st = self->impl->stats;
-      g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-studio-stats")
-                                    .set("frames", guint64(st.frames))
-                                    .set("mean-render-ms",
-                                         double(st.frames ? st.render_ms_total / st.frames : 0.0))
-                                    .take());
-      break;
-    }
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID(object, id, pspec);
-  }
+  if (id == prop_is_live)
+    gst_base_src_set_live(GST_BASE_SRC(object), g_value_get_boolean(value));
 }
 
 static void ti_studio_src_finalize(GObject* object) {
@@ -843,7 +638,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   GstBaseSrcClass* base_class = GST_BASE_SRC_CLASS(klass);
   GstPushSrcClass* push_class = GST_PUSH_SRC_CLASS(klass);
   gobject_class->set_property = ti_studio_src_set_property;
-  gobject_class->get_property = ti_studio_src_get_property;
+  gobject_class->get_property = ti::plugin::get_table_property<TiStudioSrc, properties>;
   gobject_class->finalize = ti_studio_src_finalize;
   base_class->start = ti_studio_src_start;
   base_class->stop = ti_studio_src_stop;
@@ -858,97 +653,124 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   push_class->create = ti_studio_src_create;
 
   const auto ready_only = ti::plugin::kReadyOnly;
-  g_object_class_install_property(
-      gobject_class, PROP_CLUSTER,
+  properties.add(
+      gobject_class,
       g_param_spec_int("cluster", "Cluster", "Which cluster of the rig to render (its id)", 0, 255,
-                       kDefaultCluster, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_RIG,
+                       kDefaultCluster, ready_only),
+      &Settings::cluster);
+  properties.add(
+      gobject_class,
       g_param_spec_string("rig", "Rig file",
                           "Rig file (YAML) to render with; when it does not exist, the studio's "
                           "own rig is written there. Unset: the studio's rig, not written",
-                          nullptr, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_MOTION,
+                          nullptr, ready_only),
+      &Settings::rig);
+  properties.add(
+      gobject_class,
       g_param_spec_string("motion", "Motion",
                           "Empty: the procedural tai-chi form (endless); else a BVH file, played "
                           "at the stream's frame rate, EOS at its end",
-                          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_BVH_UNIT,
+                          "", ready_only),
+      &Settings::motion, ti::plugin::EmptyString::kEmpty);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("bvh-unit", "BVH unit",
                         "Length unit of the BVH file (auto: guessed from the skeleton's height)",
-                        TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_BODY,
+                        TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only),
+      &Settings::bvh_unit);
+  properties.add(
+      gobject_class,
       g_param_spec_string("body", "Body",
                           "The performer's body: procedural (about 46,000 triangles), "
                           "procedural-fine (about 157,000, slower), or the path of a MakeHuman "
                           "asset directory (base.obj, default.mhskel, default_weights.mhw)",
-                          kDefaultBody, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_SEED,
+                          kDefaultBody, ready_only),
+      [](Impl& impl, const GValue* value) {  // unset or empty: the default
+        const char* text = g_value_get_string(value);
+        impl.settings.body = text && *text ? text : kDefaultBody;
+      },
+      [](const Impl& impl, GValue* value) {
+        g_value_set_string(value, impl.settings.body.c_str());
+      });
+  properties.add(
+      gobject_class,
       g_param_spec_uint64("seed", "Seed", "Seed of the sensor noise (same seed, same bytes)", 0,
-                          G_MAXUINT64, kDefaultSeed, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_NOISE,
-      g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images", kDefaultNoise,
-                           ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_EMPTY_FRAMES,
+                          G_MAXUINT64, kDefaultSeed, ready_only),
+      &Settings::seed);
+  properties.add(gobject_class,
+                 g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images",
+                                      kDefaultNoise, ready_only),
+                 &Settings::noise);
+  properties.add(
+      gobject_class,
       g_param_spec_int("empty-frames", "Empty frames",
                        "Frames of the empty studio before the performer appears (a background "
                        "plate for background subtraction, as a real session records the room "
                        "before the person steps in); the performance starts after them",
-                       0, G_MAXINT, kDefaultEmptyFrames, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_OUTPUT,
+                       0, G_MAXINT, kDefaultEmptyFrames, ready_only),
+      &Settings::empty_frames);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("output", "Output",
                         "cluster: the four images (video/x-ti-cluster); rgbd: ground-truth depth "
                         "and colour (video/x-ti-rgbd); colour: the colour camera (video/x-raw)",
-                        TI_TYPE_STUDIO_OUTPUT, kDefaultOutput, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_IS_LIVE,
+                        TI_TYPE_STUDIO_OUTPUT, kDefaultOutput, ready_only),
+      &Settings::output);
+  prop_is_live = properties.add(
+      gobject_class,
       g_param_spec_boolean("is-live", "Is live",
                            "Act as a live source: deliver each frame at its time on the clock",
-                           kDefaultIsLive, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_TRUE_SURFACE,
+                           kDefaultIsLive, ready_only),
+      &Settings::is_live);
+  properties.add(
+      gobject_class,
       g_param_spec_boolean(
           "true-surface", "True surface",
           "Also attach the performer's true surface to every frame's pose meta: the posed mesh and "
           "each vertex's lit colour (about 0.6 MB a frame), for measuring fidelity to the person "
           "(ticompare fidelity=true)",
-          kDefaultTrueSurface, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_START_POSE,
+          kDefaultTrueSurface, ready_only),
+      &Settings::true_surface);
+  properties.add(
+      gobject_class,
       g_param_spec_enum("start-pose", "Start pose",
                         "none: the motion from its first frame; t-pose, a-pose: the performer "
                         "first holds that calibration pose for 1.5 s, then moves into the motion "
                         "over 1 s (for tiskelenc and tiskeltrack starting without a known pose)",
-                        TI_TYPE_START_POSE, TI_START_POSE_NONE, ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_BOARD,
+                        TI_TYPE_START_POSE, TI_START_POSE_NONE, ready_only),
+      &Settings::start_pose);
+  properties.add(
+      gobject_class,
       g_param_spec_string(
           "board", "Calibration board",
           "Empty: the performer. Else a chessboard, SQUARESxSQUARES@SIDE[+MARGIN] in metres "
           "(e.g. 9x6@0.08+0.04), carried through the room instead of the performer, for "
           "ti-calibrate (docs/calibration.md); no pose meta",
-          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_CALIBRATION,
+          "", ready_only),
+      &Settings::board, ti::plugin::EmptyString::kEmpty);
+  properties.add(
+      gobject_class,
       g_param_spec_string(
           "calibration", "Calibration file",
           "Empty: the caps carry the true rig's calibration. Else a rig file (e.g. "
           "ti-calibrate's) whose calibration the caps carry, as a real camera's source carries "
           "its calibration; the images are still rendered with the true rig",
-          "", ready_only));
-  g_object_class_install_property(
-      gobject_class, PROP_STATS,
+          "", ready_only),
+      &Settings::calibration, ti::plugin::EmptyString::kEmpty);
+  properties.add_read_only(
+      gobject_class,
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames rendered and mean-render-ms, the mean CPU "
                          "time to render one frame",
-                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly));
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      [](const Impl& impl, GValue* value) {
+        const Stats& st = impl.stats;
+        g_value_take_boxed(value, ti::gst::StructureBuilder("application/x-ti-studio-stats")
+                                      .set("frames", guint64(st.frames))
+                                      .set("mean-render-ms",
+                                           double(st.frames ? st.render_ms_total / st.frames : 0.0))
+                                      .take());
+      });
 
   static const char* kSrcCaps =
       "video/x-ti-cluster, width=(int)[16, 4096], height=(int)[16, 4096], "
