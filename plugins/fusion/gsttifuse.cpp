@@ -8,7 +8,8 @@
  * caps; the output is `application/x-ti-cloud` with the cluster index of every point
  * (docs/media-types.md), as the fusion machine of the original tele-immersion system made it:
  * every pixel with depth is back-projected with its cluster's calibration, points outside
- * #tifuse:crop-box are dropped, points of overlapping clusters are merged on a voxel grid of
+ * #tifuse:crop-box (by default the workspace of the inputs' rig file, which their caps carry) are
+ * dropped, points of overlapping clusters are merged on a voxel grid of
  * #tifuse:voxel-size, and optionally statistical outliers are removed (docs/fusion.md). The
  * output caps carry the inputs' reference cameras as `views`, for the skeleton tracker's
  * free-space term.
@@ -72,7 +73,6 @@
 #include "gst/timing.h"
 #include "param_flags.h"
 #include "property_table.h"
-#include "studio/studio_rig.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_fuse_debug);
 #define GST_CAT_DEFAULT ti_fuse_debug
@@ -146,11 +146,8 @@ constexpr guint64 kDefaultTolerance = 0;  // half a frame
 constexpr GstClockTime kFallbackTolerance = 10 * GST_MSECOND;
 constexpr GstClockTime kFallbackPeriod = 100 * GST_MSECOND;
 
-// The studio's workspace (studio_rig.h), the embedded default.
-std::optional<ti::fusion::CropBox> default_crop_box() {
-  return ti::fusion::CropBox{ti::studio::kWorkspaceMin.cast<float>(),
-                             ti::studio::kWorkspaceMax.cast<float>()};
-}
+// The crop-box value that means "the capture volume of the inputs' rig" (the default).
+constexpr const char* kCropFromRig = "rig";
 
 struct Stats {
   guint64 frames = 0;
@@ -174,10 +171,11 @@ struct State {
   State(const ti::fusion::FusionSettings& settings, guint64 tolerance)
       : fuser(settings), tolerance_setting(tolerance) {}
   ti::fusion::Fuser fuser;
-  guint64 tolerance_setting;             // the property when the element started
-  bool have_input_caps = false;          // some input has given its caps
-  int fps_n = 0, fps_d = 1;              // of the first input that has a frame rate
-  std::optional<GstClockTime> last_out;  // running time of the last fused frame
+  guint64 tolerance_setting;                         // the property when the element started
+  bool have_input_caps = false;                      // some input has given its caps
+  int fps_n = 0, fps_d = 1;                          // of the first input that has a frame rate
+  std::optional<GstClockTime> last_out;              // running time of the last fused frame
+  std::optional<ti::fusion::CropBox> rig_workspace;  // the first input's caps workspace
   bool discont = true;
   ti::core::PointCloud cloud;
 };
@@ -186,6 +184,9 @@ struct Impl {
   ti::fusion::FusionSettings settings;  // guarded by the object lock
   // Why the last crop-box value was refused ("" when it was not); guarded by the object lock.
   std::string crop_error;
+  // crop-box=rig: crop to the workspace the inputs' caps carry (none without one); guarded by
+  // the object lock.
+  bool crop_from_rig = true;
   bool started = false;  // between start() and stop(); guarded by the object lock
   guint64 tolerance = kDefaultTolerance;
   Stats stats;  // guarded by the object lock
@@ -329,6 +330,12 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
       if (reconfigure)
         gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
       GST_DEBUG_OBJECT(pad, "cluster %d, %dx%d", info.cluster.id, info.width, info.height);
+      if (!st.rig_workspace && info.workspace) {
+        st.rig_workspace = ti::fusion::CropBox{info.workspace->min_m.cast<float>(),
+                                               info.workspace->max_m.cast<float>()};
+        GST_INFO_OBJECT(pad, "cropping to the rig's workspace %s",
+                        ti::gst::format_workspace(*info.workspace).c_str());
+      }
       p.info = std::move(info);
     } catch (const std::exception& e) {
       GST_ELEMENT_ERROR(self, CORE, NEGOTIATION, ("%s: %s", pad_text(pad).c_str(), e.what()),
@@ -502,7 +509,15 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
         period = d;
     }
   }
-  const ti::fusion::FusionSettings settings = ti::gst::locked_copy(self, self->impl->settings);
+  ti::fusion::FusionSettings settings;
+  bool crop_from_rig = false;
+  {
+    const ti::gst::ObjectLock lock(self);
+    settings = self->impl->settings;
+    crop_from_rig = self->impl->crop_from_rig;
+  }
+  if (crop_from_rig)
+    settings.crop = st.rig_workspace;
   if (!(settings == st.fuser.settings()))
     st.fuser.set_settings(settings);
   ti::fusion::FusionStats fs;
@@ -588,7 +603,8 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
   if (id == prop_crop_box) {
     const char* text = g_value_get_string(value);
     try {
-      crop = ti::fusion::parse_crop_box(text ? text : "");
+      if (!text || std::string(text) != kCropFromRig)
+        crop = ti::fusion::parse_crop_box(text ? text : "");
     } catch (const std::exception& e) {
       crop_error = e.what();
     }
@@ -601,6 +617,8 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
       known = properties.set(impl, id, value);
     } else if (crop_error.empty()) {
       impl.crop_error.clear();
+      const char* text = g_value_get_string(value);
+      impl.crop_from_rig = text && std::string(text) == kCropFromRig;
       impl.settings.crop = crop;
     } else if (impl.started) {
       // While running: a warning, and the old box stays. Before the start: the start fails.
@@ -685,16 +703,18 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
                           "voxel become one point (mean position and colour); 0 keeps every point",
                           0.0, 1.0, kDefaultVoxel, playing),
       &ti::fusion::FusionSettings::voxel_m);
-  const std::string crop = ti::fusion::format_crop_box(default_crop_box());
   prop_crop_box = properties.add(
       gobject_class,
       g_param_spec_string("crop-box", "Crop box",
                           "Workspace box in the world frame, metres: "
                           "\"xmin,ymin,zmin,xmax,ymax,zmax\"; points outside it are dropped; "
-                          "\"\" keeps everything. Default: the synthetic studio's workspace",
-                          crop.c_str(), playing),
+                          "\"\" keeps everything; \"rig\": the workspace of the inputs' rig file, "
+                          "which their caps carry (docs/rig-file.md), nothing cropped without one",
+                          kCropFromRig, playing),
       ti::plugin::PropertyTable<Impl>::Set(), [](const Impl& impl, GValue* value) {
-        g_value_set_string(value, ti::fusion::format_crop_box(impl.settings.crop).c_str());
+        g_value_set_string(value, impl.crop_from_rig
+                                      ? kCropFromRig
+                                      : ti::fusion::format_crop_box(impl.settings.crop).c_str());
       });
   properties.add(gobject_class,
                  g_param_spec_boolean("outlier-removal", "Outlier removal",
@@ -753,7 +773,6 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
 static void ti_fuse_init(TiFuse* self) {
   self->impl = new Impl();
   self->impl->settings.voxel_m = kDefaultVoxel;
-  self->impl->settings.crop = default_crop_box();
   self->impl->settings.remove_outliers = kDefaultOutlierRemoval;
   self->impl->settings.outliers = {kDefaultOutlierNeighbours, kDefaultOutlierStddev};
 }

@@ -16,6 +16,7 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "io/rig_file.h"
 #include "studio/studio_rig.h"
 
 namespace {
@@ -377,6 +378,53 @@ TEST(Fuse, ABadCropBoxFailsTheStartNamingTheProblem) {
   EXPECT_EQ(gst_element_set_state(f, GST_STATE_PAUSED), GST_STATE_CHANGE_SUCCESS);
   gst_element_set_state(f, GST_STATE_NULL);
   gst_object_unref(f);
+}
+
+// By default the crop box is the workspace of the inputs' rig, which their caps carry: a rig
+// file whose workspace holds only the performer's middle crops the rest away; crop-box="" keeps
+// everything.
+TEST(Fuse, TheDefaultCropBoxIsTheRigsWorkspace) {
+  ti::core::Rig rig = ti::studio::make_studio_rig({});
+  rig.workspace = ti::core::Workspace{{-0.1, 0.8, -0.1}, {0.1, 1.2, 0.1}};
+  const std::string rig_path = ti::test::temp_path("fuse-workspace-rig.yaml");
+  ti::io::save_rig(rig, rig_path);
+  auto cropped_mean = [&](const std::string& fuse) {
+    GError* err = nullptr;
+    GstElement* p =
+        gst_parse_launch(("tistudiosrc output=rgbd num-buffers=2 calibration=" + rig_path + " ! " +
+                          fuse + " ! fakesink")
+                             .c_str(),
+                         &err);
+    EXPECT_TRUE(p && !err);
+    gst_element_set_state(p, GST_STATE_PLAYING);
+    GstBus* bus = gst_element_get_bus(p);
+    GstMessage* m = gst_bus_timed_pop_filtered(bus, 60 * GST_SECOND,
+                                               GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
+    EXPECT_TRUE(m && GST_MESSAGE_TYPE(m) == GST_MESSAGE_EOS);
+    if (m)
+      gst_message_unref(m);
+    GstElement* f = gst_bin_get_by_name(GST_BIN(p), "f");
+    GstStructure* stats = nullptr;
+    g_object_get(f, "stats", &stats, nullptr);
+    double v = -1;
+    gst_structure_get_double(stats, "cropped-mean", &v);
+    gst_structure_free(stats);
+    gchar* crop = nullptr;
+    g_object_get(f, "crop-box", &crop, nullptr);
+    const std::string text = crop ? crop : "(null)";
+    g_free(crop);
+    gst_object_unref(f);
+    gst_element_set_state(p, GST_STATE_NULL);
+    gst_object_unref(bus);
+    gst_object_unref(p);
+    return std::make_pair(v, text);
+  };
+  const auto [by_rig, rig_text] = cropped_mean("tifuse name=f");
+  EXPECT_EQ(rig_text, "rig");
+  EXPECT_GT(by_rig, 1000);  // all of the performer but the middle
+  const auto [none, none_text] = cropped_mean("tifuse name=f crop-box=\"\"");
+  EXPECT_EQ(none_text, "");
+  EXPECT_EQ(none, 0);
 }
 
 // A flushing seek: the clouds after it carry the new positions and reach the sink (the output

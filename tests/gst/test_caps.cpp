@@ -114,6 +114,29 @@ TEST(CalibrationString, RejectsBrokenText) {
   EXPECT_EQ(err(s), "calibration field 't': 'nan' is not a finite number");
 }
 
+TEST(ClusterCaps, TheWorkspaceIsOptionalAndRoundTrips) {
+  auto info = cluster_info();
+  GstCaps* plain = ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, info);
+  EXPECT_FALSE(ti::gst::parse_cluster_caps(plain).workspace);
+  gst_caps_unref(plain);
+  info.workspace = ti::core::Workspace{{-1, 0, -1}, {1, 2.5, 1}};
+  GstCaps* caps = ti::gst::make_cluster_caps(ti::gst::kRgbdMediaType, info);
+  EXPECT_STREQ(gst_structure_get_string(gst_caps_get_structure(caps, 0), "workspace"),
+               "-1,0,-1,1,2.5,1");
+  EXPECT_EQ(ti::gst::parse_cluster_caps(caps).workspace, info.workspace);
+  gst_structure_set(gst_caps_get_structure(caps, 0), "workspace", G_TYPE_STRING, "1,1,1,0,2,2",
+                    nullptr);
+  try {
+    ti::gst::parse_cluster_caps(caps);
+    ADD_FAILURE() << "an empty workspace was accepted";
+  } catch (const ti::core::Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "caps field 'workspace': workspace '1,1,1,0,2,2': min must be below max on "
+                 "every axis");
+  }
+  gst_caps_unref(caps);
+}
+
 TEST(ClusterCaps, RoundTripThroughCapsStringIsExact) {
   const auto info = cluster_info();
   for (const char* type :

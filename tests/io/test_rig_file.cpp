@@ -75,6 +75,18 @@ TEST(Rig, RoundTripsExactlyThroughAFile) {
   EXPECT_EQ(back.find(5), nullptr);
 }
 
+TEST(Rig, TheWorkspaceRoundTripsAndIsChecked) {
+  Rig rig = two_cluster_rig();
+  EXPECT_EQ(ti::io::rig_to_yaml(rig).find("workspace"), std::string::npos);  // optional
+  rig.workspace = ti::core::Workspace{{-1, 0, -1.5}, {1, 2.5, 1.25}};
+  const std::string yaml = ti::io::rig_to_yaml(rig);
+  EXPECT_EQ(ti::io::parse_rig(yaml, "rig.yaml"), rig);
+  EXPECT_EQ(error_of(replace_once(yaml, "max: [ 1., 2.5", "max: [ -2., 2.5", "workspace")),
+            "bad.yaml: workspace: min must be below max on every axis");
+  EXPECT_EQ(error_of(replace_once(yaml, "max:", "maximum:", "workspace")),
+            "bad.yaml: workspace.maximum: unknown field");
+}
+
 TEST(Rig, TextNamesRolesAndFields) {
   const std::string yaml = ti::io::rig_to_yaml(two_cluster_rig());
   for (const char* key : {"rig_version", "clusters", "role: reference", "role: colour",
