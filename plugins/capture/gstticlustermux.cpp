@@ -79,6 +79,7 @@
 #include "io/rig_file.h"
 #include "param_flags.h"
 #include "property_table.h"
+#include "rig_properties.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_cluster_mux_debug);
 #define GST_CAT_DEFAULT ti_cluster_mux_debug
@@ -763,17 +764,11 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
   const auto ready_only = ti::plugin::kReadyOnly;
-  properties.add(
-      gobject_class,
-      g_param_spec_string("rig", "Rig file",
-                          "Rig file (YAML, docs/rig-file.md) with the cluster's calibration; read "
-                          "when the element starts",
-                          nullptr, ready_only),
-      &Settings::rig);
-  properties.add(gobject_class,
-                 g_param_spec_int("cluster", "Cluster", "Id of the cluster in the rig file", 0, 255,
-                                  kDefaultCluster, ready_only),
-                 &Settings::cluster);
+  ti::plugin::install_rig_properties(
+      properties, gobject_class,
+      "Rig file (YAML, docs/rig-file.md) with the cluster's calibration; read "
+      "when the element starts",
+      &Settings::rig, &Settings::cluster, kDefaultCluster);
   properties.add(
       gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",

@@ -67,6 +67,7 @@
 #include "io/rig_file.h"
 #include "param_flags.h"
 #include "property_table.h"
+#include "rig_properties.h"
 #include "ti-enums.h"
 #include "ticaptureenums.h"
 
@@ -373,17 +374,11 @@ static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
   element_class->change_state = ti_dragonfly_src_change_state;
 
   const auto ready_only = ti::plugin::kReadyOnly;
-  properties.add(
-      gobject_class,
-      g_param_spec_string("rig", "Rig file",
-                          "Rig file (YAML, docs/rig-file.md) with the cluster's camera GUIDs, "
-                          "trigger and calibration",
-                          nullptr, ready_only),
-      &Settings::rig);
-  properties.add(gobject_class,
-                 g_param_spec_int("cluster", "Cluster", "Id of the cluster in the rig file", 0, 255,
-                                  kDefaultCluster, ready_only),
-                 &Settings::cluster);
+  ti::plugin::install_rig_properties(
+      properties, gobject_class,
+      "Rig file (YAML, docs/rig-file.md) with the cluster's camera GUIDs, "
+      "trigger and calibration",
+      &Settings::rig, &Settings::cluster, kDefaultCluster);
   properties.add(
       gobject_class,
       g_param_spec_enum("bayer-pattern", "Bayer pattern",

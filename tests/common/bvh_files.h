@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -31,6 +32,21 @@ inline std::string read_text(const std::filesystem::path& path) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// `text` with three bytes replaced, `count` times, by the same deterministic sequence each run:
+// f(damaged text) for every one.
+template <class F>
+void for_each_damaged(const std::string& text, int count, F f) {
+  std::uint32_t state = 12345;
+  auto next = [&] { return state = state * 1664525u + 1013904223u; };
+  const char bytes[] = {'{', '}', ' ', '\n', '\r', '\t', '0', '-', '.', 'e', 'x', '\0', '9'};
+  for (int i = 0; i < count; ++i) {
+    std::string s = text;
+    for (int k = 0; k < 3; ++k)
+      s[next() % s.size()] = bytes[next() % sizeof(bytes)];
+    f(s);
+  }
 }
 
 inline std::string crlf(const std::string& s) {

@@ -372,20 +372,14 @@ TEST(BvhParse, NeverCrashesOnDamagedInput) {
   }
   EXPECT_GT(errors, 100);
   // Deterministic byte damage.
-  uint32_t state = 12345;
-  auto next = [&] { return state = state * 1664525u + 1013904223u; };
-  const char bytes[] = {'{', '}', ' ', '\n', '\r', '\t', '0', '-', '.', 'e', 'x', '\0', '9'};
-  for (int i = 0; i < 3000; ++i) {
-    std::string s = inch;
-    for (int k = 0; k < 3; ++k)
-      s[next() % s.size()] = bytes[next() % sizeof(bytes)];
+  ti::test::for_each_damaged(inch, 3000, [](const std::string& s) {
     try {
       const BvhClip clip = parse_bvh(s, "damaged.bvh");
       EXPECT_EQ(clip.values.size(),
                 static_cast<size_t>(clip.frame_count) * static_cast<size_t>(clip.channel_count));
     } catch (const core::Error&) {
     }
-  }
+  });
 }
 
 }  // namespace

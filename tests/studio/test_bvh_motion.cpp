@@ -503,13 +503,7 @@ TEST(BvhMotionNames, NormalizeJointName) {
 // BvhParse.NeverCrashesOnDamagedInput) make a motion or a core::Error, never a crash.
 TEST(BvhMotionErrors, NeverCrashesOnDamagedClips) {
   const std::string inch = cmu_inch_file();
-  uint32_t state = 12345;
-  auto next = [&] { return state = state * 1664525u + 1013904223u; };
-  const char bytes[] = {'{', '}', ' ', '\n', '\r', '\t', '0', '-', '.', 'e', 'x', '\0', '9'};
-  for (int i = 0; i < 3000; ++i) {
-    std::string s = inch;
-    for (int k = 0; k < 3; ++k)
-      s[next() % s.size()] = bytes[next() % sizeof(bytes)];
+  ti::test::for_each_damaged(inch, 3000, [](const std::string& s) {
     try {
       const io::BvhClip clip = io::parse_bvh(s, "damaged.bvh");
       try {
@@ -519,7 +513,7 @@ TEST(BvhMotionErrors, NeverCrashesOnDamagedClips) {
       }
     } catch (const core::Error&) {
     }
-  }
+  });
 }
 
 TEST(BvhMotionErrors, UnknownSkeletonNamesTheMissingLink) {
