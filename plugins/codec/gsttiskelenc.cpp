@@ -90,6 +90,7 @@
 #include "codec/skel_codec.h"
 #include "core/cpu_time.h"
 #include "elements.h"
+#include "encoder_properties.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
@@ -545,133 +546,9 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
 
   const auto ready_only = ti::plugin::kReadyOnly;
   const auto playing = ti::plugin::kPlaying;
-  properties.add(
-      gobject_class,
-      g_param_spec_int("residual-level", "Residual level",
-                       "Share of the model grid's cells the residual maps of a delta frame have, "
-                       "percent: 100 every cell, 25 a quarter (half the columns and rows), 0 the "
-                       "motion alone",
-                       0, 100, kDefaults.residual_level, playing),
-      &Settings::options, &decltype(Settings::options)::residual_level);
-  properties.add(
-      gobject_class,
-      g_param_spec_int("jpeg-quality", "JPEG quality", "JPEG quality of the colour residuals", 1,
-                       100, kDefaults.jpeg_quality, playing),
-      &Settings::options, &decltype(Settings::options)::jpeg_quality);
-  properties.add(
-      gobject_class,
-      g_param_spec_uint("key-frame-interval", "Key frame interval",
-                        "Frames from one key frame to the next (the model is rebuilt from the "
-                        "cloud); 0: only the first and those requested by force-key-unit events",
-                        0, G_MAXINT, kDefaultKeyInterval, playing),
-      &Settings::key_interval);
-  properties.add(gobject_class,
-                 g_param_spec_double("depth-step", "Depth step",
-                                     "Quantisation step of the radius residuals, millimetres", 0.1,
-                                     25.5, kDefaults.depth_step_mm, playing),
-                 &Settings::options, &decltype(Settings::options)::depth_step_mm);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("dead-zone", "Dead zone",
-                          "Radius residuals are shrunk towards 0 by this many depth steps before "
-                          "rounding (changes within the input's own noise cost nothing)",
-                          0, 4, kDefaults.dead_zone, playing),
-      &Settings::options, &decltype(Settings::options)::dead_zone);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("grid-density", "Grid density",
-                          "Cells of the link grids per point of the key frame (the original "
-                          "method: 2); from the next key frame",
-                          0.25, 4, kDefaults.grid_density, playing),
-      &Settings::options, &decltype(Settings::options)::grid_density);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("model-depth-step", "Model depth step",
-                          "Step of the key frames' radius codes, millimetres (the codes reach "
-                          "128 steps either side of each link's median radius)",
-                          0.1, 25.5, kDefaults.model_depth_step_mm, playing),
-      &Settings::options, &decltype(Settings::options)::model_depth_step_mm);
-  properties.add(gobject_class,
-                 g_param_spec_int("model-radius-quality", "Model radius quality",
-                                  "JPEG quality of the key frames' radius map", 1, 100,
-                                  kDefaults.model_radius_quality, playing),
-                 &Settings::options, &decltype(Settings::options)::model_radius_quality);
-  properties.add(gobject_class,
-                 g_param_spec_int("model-jpeg-quality", "Model JPEG quality",
-                                  "JPEG quality of the key frames' colour map", 1, 100,
-                                  kDefaults.model_jpeg_quality, playing),
-                 &Settings::options, &decltype(Settings::options)::model_jpeg_quality);
-  properties.add(
-      gobject_class,
-      g_param_spec_int("model-closing", "Model closing",
-                       "3x3 dilations, then as many erosions, that close the holes between "
-                       "samples in a key frame's surface",
-                       0, 4, kDefaults.model_closing, playing),
-      &Settings::options, &decltype(Settings::options)::model_closing);
-  properties.add(
-      gobject_class,
-      g_param_spec_int("smoothing", "Smoothing",
-                       "On noisy input (see noise-threshold): each frame's cell radii are "
-                       "smoothed over this many cells around them; 0: never",
-                       0, 4, kDefaults.smoothing, playing),
-      &Settings::options, &decltype(Settings::options)::smoothing);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("noise-threshold", "Noise threshold",
-                          "Input noise from which the input counts as noisy (smoothing, "
-                          "residual-memory), millimetres: the spread of the radii within a "
-                          "cell, measured at key frames (fused true depth about 0.6, "
-                          "titrinocular depth about 13)",
-                          0, 1000, kDefaults.noise_threshold_mm, playing),
-      &Settings::options, &decltype(Settings::options)::noise_threshold_mm);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("residual-memory", "Residual memory",
-                          "On noisy input: each cell's radius and colour are the mean of its "
-                          "last this many points (restarting when the surface moves beyond the "
-                          "noise); 0: each frame's own",
-                          0, 1000, kDefaults.residual_memory, playing),
-      &Settings::options, &decltype(Settings::options)::residual_memory);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("noisy-step", "Noisy step",
-                          "On noisy input the radius residuals' step is at least this times the "
-                          "measured noise (a finer step codes the noise that smoothing leaves)",
-                          0, 2, kDefaults.noisy_step, playing),
-      &Settings::options, &decltype(Settings::options)::noisy_step);
-  properties.add(
-      gobject_class,
-      g_param_spec_int("occupancy-level", "Occupancy level",
-                       "Share of the model grid's cells, percent, whose blocks say where a delta "
-                       "frame shows surface (at most residual-level)",
-                       1, 100, kDefaults.occupancy_level, playing),
-      &Settings::options, &decltype(Settings::options)::occupancy_level);
-  properties.add(
-      gobject_class,
-      g_param_spec_uint("bitrate", "Bitrate",
-                        "Bitrate to hold, kbit/s: every 1 s window of the stream within 10 % of "
-                        "it, key frames included, by choosing each frame's residual level, JPEG "
-                        "quality and depth step and each key frame's grid density and model "
-                        "qualities (those properties are then the encoder's, not yours); 0: no "
-                        "rate control, residual-level rules",
-                        0, 1000000, 0, playing),
-      &Settings::bitrate_kbps);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("pose-tolerance", "Pose tolerance",
-                          "How far a delta frame's coded pose may move the body from the "
-                          "tracked one, millimetres (each link's rotation and the root position "
-                          "are quantised to it); from the next key frame",
-                          0.1, 25.5, kDefaults.pose_tolerance_mm, playing),
-      &Settings::options, &decltype(Settings::options)::pose_tolerance_mm);
-  gst_type_mark_as_plugin_api(TI_TYPE_UNEXPLAINED_POINTS, GstPluginAPIFlags(0));
-  properties.add(
-      gobject_class,
-      g_param_spec_enum("unexplained-points", "Unexplained points",
-                        "Points no link explains: nearest-link codes them on the link whose "
-                        "cylinder is nearest (within 15 cm), drop leaves them out",
-                        TI_TYPE_UNEXPLAINED_POINTS, TI_UNEXPLAINED_NEAREST_LINK, playing),
-      &Settings::unexplained);
+  ti::plugin::install_encoder_properties(properties, gobject_class, &Settings::options,
+                                         &Settings::key_interval, &Settings::bitrate_kbps,
+                                         &Settings::unexplained, kDefaultKeyInterval);
   properties.add(
       gobject_class,
       g_param_spec_string("skeleton", "Skeleton",
