@@ -57,6 +57,20 @@ std::optional<TimedFrame> peek_timed(GstAggregatorPad* pad, GstClockTime default
   }
 }
 
+GstFlowReturn offer_src_caps(GstAggregator* agg, GstCaps* caps, GstCaps* downstream, GstCaps** ret,
+                             const std::string& what) {
+  GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
+  gst_caps_unref(caps);
+  if (gst_caps_is_empty(result)) {
+    gst_caps_unref(result);
+    GST_ELEMENT_ERROR(agg, CORE, NEGOTIATION, ("Downstream does not accept %s", what.c_str()),
+                      ("downstream accepts %" GST_PTR_FORMAT, downstream));
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+  *ret = result;
+  return GST_FLOW_OK;
+}
+
 namespace {
 
 GstSegment& output_segment(GstAggregator* agg) {

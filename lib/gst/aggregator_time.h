@@ -63,6 +63,11 @@ void advance_output_position(GstAggregator* agg, GstClockTime position);
 // Moves the output position on to where `running_time` is (never back).
 void advance_output_running_time(GstAggregator* agg, GstClockTime running_time);
 
+// The end of an update_src_caps: *ret = `caps` (taken) intersected with `downstream`; when that
+// is empty, a NEGOTIATION error "Downstream does not accept <what>" and GST_FLOW_NOT_NEGOTIATED.
+GstFlowReturn offer_src_caps(GstAggregator* agg, GstCaps* caps, GstCaps* downstream, GstCaps** ret,
+                             const std::string& what);
+
 // One frame period at fps_n / fps_d, or `fallback` while the rate is unknown: how far a live
 // timeout without a frame moves the deadline on.
 inline GstClockTime period_or(int fps_n, int fps_d, GstClockTime fallback) {

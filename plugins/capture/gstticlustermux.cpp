@@ -436,18 +436,11 @@ static GstFlowReturn ti_cluster_mux_update_src_caps(GstAggregator* agg, GstCaps*
                       ("Cannot describe cluster %d: %s", st->cluster.id, e.what()), (nullptr));
     return GST_FLOW_NOT_NEGOTIATED;
   }
-  GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
-  gst_caps_unref(caps);
-  if (gst_caps_is_empty(result)) {
-    gst_caps_unref(result);
-    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
-                      ("Downstream does not accept cluster %d's stream (%dx%d at %d/%d)",
-                       st->cluster.id, st->width, st->height, st->fps_n, st->fps_d),
-                      ("downstream accepts %" GST_PTR_FORMAT, downstream));
-    return GST_FLOW_NOT_NEGOTIATED;
-  }
-  *ret = result;
-  return GST_FLOW_OK;
+  return ti::gst::offer_src_caps(agg, caps, downstream, ret,
+                                 "cluster " + std::to_string(st->cluster.id) + "'s stream (" +
+                                     std::to_string(st->width) + "x" + std::to_string(st->height) +
+                                     " at " + std::to_string(st->fps_n) + "/" +
+                                     std::to_string(st->fps_d) + ")");
 }
 
 static gboolean ti_cluster_mux_negotiated_src_caps(GstAggregator* agg, GstCaps* caps) {

@@ -386,18 +386,9 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
                       ("Cannot describe the inputs' cameras: %s", e.what()), (nullptr));
     return GST_FLOW_NOT_NEGOTIATED;
   }
-  GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
-  gst_caps_unref(caps);
-  if (gst_caps_is_empty(result)) {
-    gst_caps_unref(result);
-    GST_ELEMENT_ERROR(
-        self, CORE, NEGOTIATION,
-        ("Downstream does not accept application/x-ti-cloud at %d/%d", st->fps_n, st->fps_d),
-        ("downstream accepts %" GST_PTR_FORMAT, downstream));
-    return GST_FLOW_NOT_NEGOTIATED;
-  }
-  *ret = result;
-  return GST_FLOW_OK;
+  return ti::gst::offer_src_caps(agg, caps, downstream, ret,
+                                 std::string(ti::gst::kCloudMediaType) + " at " +
+                                     std::to_string(st->fps_n) + "/" + std::to_string(st->fps_d));
 }
 
 // The frame at the head of the input's queue (left there). GAP buffers, frames outside the

@@ -276,17 +276,7 @@ static GstFlowReturn ti_compare_update_src_caps(GstAggregator* agg, GstCaps* dow
   GstCaps* caps = gst_pad_get_current_caps(GST_PAD(self->impl->test));
   if (!caps)
     return GST_AGGREGATOR_FLOW_NEED_DATA;
-  GstCaps* result = gst_caps_intersect_full(caps, downstream, GST_CAPS_INTERSECT_FIRST);
-  gst_caps_unref(caps);
-  if (gst_caps_is_empty(result)) {
-    gst_caps_unref(result);
-    GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
-                      ("Downstream does not accept the test stream's caps"),
-                      ("downstream accepts %" GST_PTR_FORMAT, downstream));
-    return GST_FLOW_NOT_NEGOTIATED;
-  }
-  *ret = result;
-  return GST_FLOW_OK;
+  return ti::gst::offer_src_caps(agg, caps, downstream, ret, "the test stream's caps");
 }
 
 // Passes the test stream's head buffer on (taking it).
