@@ -100,10 +100,10 @@ struct PadState {
   // object lock.
   std::shared_ptr<const ti::fusion::BackProjection> prepared;
   bool seen = false;     // has given a frame since the start
-  bool warned = false;   // has posted its missing-frame warning
   bool in_last = false;  // took part in the last fused frame
   // Guarded by the pad's object lock (read by the stats property).
-  guint64 frames = 0, missing = 0, late = 0;
+  guint64 frames = 0, late = 0;
+  ti::gst::MissingFrames missing;  // the first one posts a warning
 };
 
 }  // namespace
@@ -236,8 +236,9 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     self->impl->started = true;
     for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
       PadState& p = *TI_FUSE_PAD(l->data)->state;
-      p.seen = p.warned = p.in_last = false;
-      p.frames = p.missing = p.late = 0;
+      p.seen = p.in_last = false;
+      p.frames = p.late = 0;
+      p.missing = {};
     }
   }
   gst_aggregator_set_latency(agg, tolerance_of(*self->impl->state),
@@ -412,13 +413,8 @@ static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State
 
 static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClockTime tolerance) {
   PadState& s = p.state();
-  {
-    const ti::gst::ObjectLock lock(p.pad);
-    s.missing++;
-  }
-  if (s.warned)
+  if (!ti::gst::with_lock(p.pad, [&] { return s.missing.count(); }))
     return;
-  s.warned = true;
   const std::string name = pad_text(p.agg());
   const int cluster = s.info ? s.info->cluster.id : -1;
   GST_ELEMENT_WARNING(
@@ -651,7 +647,7 @@ static void get_stats(GObject* object, GValue* value) {
   for (const PadRef& p : sink_pads(self)) {
     const auto [m, l, f] = ti::gst::with_lock(p.pad, [&] {
       const PadState& s = p.state();
-      return std::tuple(s.missing, s.late, s.frames);
+      return std::tuple(s.missing.frames, s.late, s.frames);
     });
     missing += m;
     late += l;
