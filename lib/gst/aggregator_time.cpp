@@ -15,6 +15,19 @@ std::string pad_text(GstAggregatorPad* pad) {
   return name ? name : "(unnamed pad)";
 }
 
+std::optional<GstClockTime> running_time_of(const GstSegment& segment, GstBuffer* buffer) {
+  if (!GST_BUFFER_PTS_IS_VALID(buffer) || segment.format != GST_FORMAT_TIME)
+    return std::nullopt;
+  const GstClockTime rt =
+      gst_segment_to_running_time(&segment, GST_FORMAT_TIME, GST_BUFFER_PTS(buffer));
+  if (!GST_CLOCK_TIME_IS_VALID(rt))
+    return std::nullopt;
+  return rt;
+}
+
+namespace {
+
+// Places `buffer` in `segment`'s running time (see peek_timed); nullopt outside the segment.
 std::optional<TimedFrame> place_in_time(GstAggregatorPad* pad, const GstSegment& segment,
                                         GstBuffer* buffer, GstClockTime default_duration,
                                         const char* verb) {
@@ -24,9 +37,10 @@ std::optional<TimedFrame> place_in_time(GstAggregatorPad* pad, const GstSegment&
   if (!GST_CLOCK_TIME_IS_VALID(pts))
     throw core::Error(pad_text(pad) + ": a buffer without a timestamp (frames are " + verb +
                       " by time)");
-  const GstClockTime rt = gst_segment_to_running_time(&segment, GST_FORMAT_TIME, pts);
-  if (!GST_CLOCK_TIME_IS_VALID(rt))
+  const std::optional<GstClockTime> start = running_time_of(segment, buffer);
+  if (!start)
     return std::nullopt;
+  const GstClockTime rt = *start;
   GstClockTime duration = GST_BUFFER_DURATION(buffer);
   if (!GST_CLOCK_TIME_IS_VALID(duration))
     duration = default_duration;
@@ -37,6 +51,8 @@ std::optional<TimedFrame> place_in_time(GstAggregatorPad* pad, const GstSegment&
   }
   return f;
 }
+
+}  // namespace
 
 std::optional<TimedFrame> peek_timed(GstAggregatorPad* pad, GstClockTime default_duration,
                                      const char* verb,

@@ -36,17 +36,16 @@ GstSegment pad_segment(GstAggregatorPad* pad);
 // The pad's name, for messages.
 std::string pad_text(GstAggregatorPad* pad);
 
-// Places `buffer` in `segment`'s running time. nullopt when it lies outside the segment.
-// `default_duration` (GST_CLOCK_TIME_NONE if unknown) stands in for a buffer without one.
-// Throws core::Error naming `pad` for a segment not in TIME or a buffer without a PTS: such a
-// frame cannot be matched at all ("frames are <verb> by time", e.g. "matched", "fused").
-std::optional<TimedFrame> place_in_time(GstAggregatorPad* pad, const GstSegment& segment,
-                                        GstBuffer* buffer, GstClockTime default_duration,
-                                        const char* verb);
+// The running time of `buffer`'s PTS in `segment`; nullopt without a PTS, in a segment not in
+// TIME, or outside the segment.
+std::optional<GstClockTime> running_time_of(const GstSegment& segment, GstBuffer* buffer);
 
 // The first frame of `pad`'s queue that `keep` accepts (left at the head), or nullopt when the
 // queue is empty. GAP buffers, frames outside the segment and frames `keep` refuses are dropped.
-// `keep` may be empty (keep every frame in the segment).
+// `keep` may be empty (keep every frame in the segment). `default_duration`
+// (GST_CLOCK_TIME_NONE if unknown) stands in for a buffer without one. Throws core::Error naming
+// `pad` for a segment not in TIME or a buffer without a PTS: such a frame cannot be matched at
+// all ("frames are <verb> by time", e.g. "matched", "fused").
 std::optional<TimedFrame> peek_timed(GstAggregatorPad* pad, GstClockTime default_duration,
                                      const char* verb,
                                      const std::function<bool(const TimedFrame&)>& keep = {});

@@ -32,10 +32,9 @@ class Fields {
 
   GstStructure* get() const { return s_; }
 
- protected:
+ private:
   GstStructure* s_;
 
- private:
   template <class V>
   Fields& put(const std::string& field, GType type, V v) {
     gst_structure_set(s_, field.c_str(), type, v, nullptr);
@@ -59,7 +58,6 @@ class StructureBuilder {
     fields_.set(field, std::forward<T>(v));
     return *this;
   }
-  GstStructure* get() const { return fields_.get(); }
   // The structure; the builder is empty afterwards.
   GstStructure* take() {
     GstStructure* s = fields_.get();

@@ -1,4 +1,5 @@
-// Small helpers of the elements that match frames by time (ticlustermux, tifuse): frame periods,
+// Small helpers of the elements that match frames by time (ticlustermux, tifuse, ticompare; see
+// also aggregator_time.h): frame periods,
 // readable clock times, the GAP buffers GstAggregator makes of GAP events, and an owning
 // GstBuffer pointer.
 // Thread-safety: free functions and a value type; no shared state.

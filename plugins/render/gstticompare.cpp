@@ -121,14 +121,7 @@ static std::optional<GstClockTime> head_time(GstAggregatorPad* pad, GstBuffer* b
   // A GAP (the base class turns GAP events into empty buffers flagged so) has no cloud.
   if (GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(buffer) == 0)
     return std::nullopt;
-  const GstSegment segment = ti::gst::pad_segment(pad);
-  if (!GST_BUFFER_PTS_IS_VALID(buffer) || segment.format != GST_FORMAT_TIME)
-    return std::nullopt;
-  const GstClockTime rt =
-      gst_segment_to_running_time(&segment, GST_FORMAT_TIME, GST_BUFFER_PTS(buffer));
-  if (!GST_CLOCK_TIME_IS_VALID(rt))
-    return std::nullopt;
-  return rt;
+  return ti::gst::running_time_of(ti::gst::pad_segment(pad), buffer);
 }
 
 static GstClockTime tolerance_of(TiCompare* self, guint64 tolerance) {
