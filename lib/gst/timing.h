@@ -1,8 +1,7 @@
 // Small helpers of the elements that match frames by time (ticlustermux, tifuse, ticompare; see
 // also aggregator_time.h): frame periods,
-// readable clock times, the GAP buffers GstAggregator makes of GAP events, and an owning
-// GstBuffer pointer.
-// Thread-safety: free functions and a value type; no shared state.
+// readable clock times, output frames' times, the GAP buffers GstAggregator makes of GAP events,
+// and an owning GstBuffer pointer. Thread-safety: free functions and a value type; no shared state.
 #pragma once
 
 #include <gst/gst.h>
@@ -29,6 +28,16 @@ inline std::string clock_text(GstClockTime t) {
 // GstAggregator turns a GAP event on an input into an empty buffer flagged GAP.
 inline bool is_gap_buffer(GstBuffer* buffer) {
   return GST_BUFFER_FLAG_IS_SET(buffer, GST_BUFFER_FLAG_GAP) && gst_buffer_get_size(buffer) == 0;
+}
+
+// An output frame's times: its PTS and duration, no DTS (raw frames are presented in order), and
+// DISCONT when `discont` (the first frame, or one after a gap or a drop).
+inline void stamp_frame(GstBuffer* buffer, GstClockTime pts, GstClockTime duration, bool discont) {
+  GST_BUFFER_PTS(buffer) = pts;
+  GST_BUFFER_DTS(buffer) = GST_CLOCK_TIME_NONE;
+  GST_BUFFER_DURATION(buffer) = duration;
+  if (discont)
+    GST_BUFFER_FLAG_SET(buffer, GST_BUFFER_FLAG_DISCONT);
 }
 
 struct BufferUnref {

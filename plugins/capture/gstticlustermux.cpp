@@ -668,11 +668,9 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
       throw;
     }
     ti::gst::copy_tagless_metas(ref_buffer.get(), out);
-    GST_BUFFER_PTS(out) = pts;
-    GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
-    GST_BUFFER_DURATION(out) = duration;
-    if (st.discont || GST_BUFFER_FLAG_IS_SET(ref_buffer.get(), GST_BUFFER_FLAG_DISCONT))
-      GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_DISCONT);
+    ti::gst::stamp_frame(
+        out, pts, duration,
+        st.discont || GST_BUFFER_FLAG_IS_SET(ref_buffer.get(), GST_BUFFER_FLAG_DISCONT));
     st.discont = false;
     for (int r = 0; r < kRoles; ++r)
       consume(self, st, r, where[r]);

@@ -514,14 +514,10 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   GstBuffer* first = heads[members.front()]->buffer.get();
   ti::gst::copy_tagless_metas(first, out);
   const GstClockTime pts = ti::gst::output_position_of(agg, sel->time_ns);
-  GST_BUFFER_PTS(out) = pts;
-  GST_BUFFER_DTS(out) = GST_CLOCK_TIME_NONE;
-  GST_BUFFER_DURATION(out) = period;
   bool discont = st.discont;
   for (const std::size_t i : members)
     discont = discont || GST_BUFFER_FLAG_IS_SET(heads[i]->buffer.get(), GST_BUFFER_FLAG_DISCONT);
-  if (discont)
-    GST_BUFFER_FLAG_SET(out, GST_BUFFER_FLAG_DISCONT);
+  ti::gst::stamp_frame(out, pts, period, discont);
   st.discont = false;
   maps.clear();
 

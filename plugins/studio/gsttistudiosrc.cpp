@@ -80,6 +80,7 @@
 #include "gst/plane_memory.h"
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
+#include "gst/timing.h"
 #include "io/bvh.h"
 #include "io/rig_file.h"
 #include "param_flags.h"
@@ -532,13 +533,9 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
                       ("Cannot render frame %" G_GUINT64_FORMAT ": %s", n, e.what()), (nullptr));
     return GST_FLOW_ERROR;
   }
-  GST_BUFFER_PTS(buf) = pts;
-  GST_BUFFER_DTS(buf) = GST_CLOCK_TIME_NONE;
-  GST_BUFFER_DURATION(buf) = next - pts;
+  ti::gst::stamp_frame(buf, pts, next - pts, n == 0);
   GST_BUFFER_OFFSET(buf) = n;
   GST_BUFFER_OFFSET_END(buf) = n + 1;
-  if (n == 0)
-    GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
   st.clock.advance();
   const double ms = ti::core::thread_cpu_ms() - c0;
   {
