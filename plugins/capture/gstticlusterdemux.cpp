@@ -51,6 +51,7 @@
 
 #include "capture/plane.h"
 #include "core/error.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/buffer_views.h"
 #include "gst/caps.h"
@@ -367,11 +368,10 @@ static void ti_cluster_demux_class_init(TiClusterDemuxClass* klass) {
         element_class,
         gst_pad_template_new(src_name(r).c_str(), GST_PAD_SRC, GST_PAD_ALWAYS, caps));
   }
-  gst_element_class_set_static_metadata(
+  ti::plugin::set_metadata(
       element_class, "Camera cluster demuxer", "Codec/Demuxer/Video",
       "Splits a video/x-ti-cluster stream into the raw video of its three monochrome and its "
-      "colour camera",
-      "The teleimmersion developers");
+      "colour camera");
   GST_DEBUG_CATEGORY_INIT(ti_cluster_demux_debug, "ticlusterdemux", 0, "Camera cluster demuxer");
 }
 

@@ -60,6 +60,7 @@
 #include "capture/iidc_config.h"
 #include "core/error.h"
 #include "core/rig.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/cluster_roles.h"
 #include "gst/media_types.h"
@@ -450,11 +451,10 @@ static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
   gst_element_class_add_pad_template(
       element_class, gst_pad_template_new("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps));
-  gst_element_class_set_static_metadata(
+  ti::plugin::set_metadata(
       element_class, "IIDC camera cluster source", "Source/Video",
       "A cluster of Point Grey Dragonfly (or any IIDC 1394) cameras from the rig file: four "
-      "dc1394src, conversion to the calibrated size, and ticlustermux",
-      "The teleimmersion developers");
+      "dc1394src, conversion to the calibrated size, and ticlustermux");
   gst_type_mark_as_plugin_api(TI_TYPE_BAYER_PATTERN, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_dragonfly_src_debug, "tidragonflysrc", 0,
                           "IIDC camera cluster source");

@@ -40,13 +40,13 @@
 
 #include "codec/rgbd_rlez.h"
 #include "core/cpu_time.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
@@ -233,18 +233,13 @@ static GstFlowReturn ti_rgbd_dec_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_rgbd_dec_finalize(GObject* object) {
-  delete TI_RGBD_DEC(object)->impl;
-  G_OBJECT_CLASS(ti_rgbd_dec_parent_class)->finalize(object);
-}
-
 static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiRgbdDec, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiRgbdDec, properties>;
-  gobject_class->finalize = ti_rgbd_dec_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiRgbdDec, &ti_rgbd_dec_parent_class>;
   trans_class->start = ti_rgbd_dec_start;
   trans_class->stop = ti_rgbd_dec_stop;
   trans_class->sink_event = ti_rgbd_dec_sink_event;
@@ -278,13 +273,10 @@ static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
                        .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kRgbdRlezTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kRgbdTemplateCaps);
-  gst_element_class_set_static_metadata(
-      element_class, "RGBD RLE + zlib decoder", "Codec/Decoder/Video",
-      "Decodes a cluster's losslessly coded depth and colour", "The teleimmersion developers");
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kRgbdRlezTemplateCaps,
+                               ti::gst::kRgbdTemplateCaps);
+  ti::plugin::set_metadata(element_class, "RGBD RLE + zlib decoder", "Codec/Decoder/Video",
+                           "Decodes a cluster's losslessly coded depth and colour");
   GST_DEBUG_CATEGORY_INIT(ti_rgbd_dec_debug, "tirgbddec", 0, "RGBD RLE + zlib decoder");
 }
 

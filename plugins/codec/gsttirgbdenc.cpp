@@ -41,13 +41,13 @@
 
 #include "codec/rgbd_rlez.h"
 #include "core/cpu_time.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
@@ -228,18 +228,13 @@ static GstFlowReturn ti_rgbd_enc_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_rgbd_enc_finalize(GObject* object) {
-  delete TI_RGBD_ENC(object)->impl;
-  G_OBJECT_CLASS(ti_rgbd_enc_parent_class)->finalize(object);
-}
-
 static void ti_rgbd_enc_class_init(TiRgbdEncClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiRgbdEnc, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiRgbdEnc, properties>;
-  gobject_class->finalize = ti_rgbd_enc_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiRgbdEnc, &ti_rgbd_enc_parent_class>;
   trans_class->start = ti_rgbd_enc_start;
   trans_class->stop = ti_rgbd_enc_stop;
   trans_class->sink_event = ti_rgbd_enc_sink_event;
@@ -285,14 +280,11 @@ static void ti_rgbd_enc_class_init(TiRgbdEncClass* klass) {
                        .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kRgbdTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kRgbdRlezTemplateCaps);
-  gst_element_class_set_static_metadata(
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kRgbdTemplateCaps,
+                               ti::gst::kRgbdRlezTemplateCaps);
+  ti::plugin::set_metadata(
       element_class, "RGBD RLE + zlib encoder", "Codec/Encoder/Video",
-      "Lossless coding of a cluster's depth and colour: run lengths, prediction, zlib",
-      "The teleimmersion developers");
+      "Lossless coding of a cluster's depth and colour: run lengths, prediction, zlib");
   gst_type_mark_as_plugin_api(TI_TYPE_RLEZ_STRATEGY, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_rgbd_enc_debug, "tirgbdenc", 0, "RGBD RLE + zlib encoder");
 }

@@ -51,12 +51,12 @@
 
 #include "codec/skel_codec.h"
 #include "core/cpu_time.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/skeleton_meta.h"
 #include "gst/structure_builder.h"
@@ -277,18 +277,13 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_skel_dec_finalize(GObject* object) {
-  delete TI_SKEL_DEC(object)->impl;
-  G_OBJECT_CLASS(ti_skel_dec_parent_class)->finalize(object);
-}
-
 static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiSkelDec, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiSkelDec, properties>;
-  gobject_class->finalize = ti_skel_dec_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiSkelDec, &ti_skel_dec_parent_class>;
   trans_class->start = ti_skel_dec_start;
   trans_class->stop = ti_skel_dec_stop;
   trans_class->sink_event = ti_skel_dec_sink_event;
@@ -336,14 +331,11 @@ static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
                                       .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kSkelTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kCloudTemplateCaps);
-  gst_element_class_set_static_metadata(
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kSkelTemplateCaps,
+                               ti::gst::kCloudTemplateCaps);
+  ti::plugin::set_metadata(
       element_class, "Skeleton codec decoder", "Codec/Decoder/Video",
-      "Rebuilds a performer's point cloud from the skeleton codec's motion and residual maps",
-      "The teleimmersion developers");
+      "Rebuilds a performer's point cloud from the skeleton codec's motion and residual maps");
   GST_DEBUG_CATEGORY_INIT(ti_skel_dec_debug, "tiskeldec", 0, "skeleton codec decoder");
 }
 

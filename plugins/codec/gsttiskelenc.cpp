@@ -89,6 +89,7 @@
 #include "codec/rate_control.h"
 #include "codec/skel_codec.h"
 #include "core/cpu_time.h"
+#include "element_class.h"
 #include "elements.h"
 #include "encoder_properties.h"
 #include "gst/caps.h"
@@ -96,7 +97,6 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/skeleton_meta.h"
 #include "gst/skeleton_source.h"
 #include "gst/structure_builder.h"
@@ -522,18 +522,13 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
-static void ti_skel_enc_finalize(GObject* object) {
-  delete TI_SKEL_ENC(object)->impl;
-  G_OBJECT_CLASS(ti_skel_enc_parent_class)->finalize(object);
-}
-
 static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiSkelEnc, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiSkelEnc, properties>;
-  gobject_class->finalize = ti_skel_enc_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiSkelEnc, &ti_skel_enc_parent_class>;
   trans_class->start = ti_skel_enc_start;
   trans_class->stop = ti_skel_enc_stop;
   trans_class->sink_event = ti_skel_enc_sink_event;
@@ -604,15 +599,12 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
                 .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kCloudTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kSkelTemplateCaps);
-  gst_element_class_set_static_metadata(
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kCloudTemplateCaps,
+                               ti::gst::kSkelTemplateCaps);
+  ti::plugin::set_metadata(
       element_class, "Skeleton codec encoder", "Codec/Encoder/Video",
       "Codes a performer's point cloud as the motion of a tracked skeleton plus per-link "
-      "residual maps (PNG, JPEG)",
-      "The teleimmersion developers");
+      "residual maps (PNG, JPEG)");
   GST_DEBUG_CATEGORY_INIT(ti_skel_enc_debug, "tiskelenc", 0, "skeleton codec encoder");
 }
 

@@ -41,12 +41,12 @@
 #include <exception>
 #include <string>
 
+#include "element_class.h"
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "io/ply.h"
@@ -410,17 +410,12 @@ static GstStateChangeReturn ti_ply_dec_change_state(GstElement* element,
   return ret;
 }
 
-static void ti_ply_dec_finalize(GObject* object) {
-  delete TI_PLY_DEC(object)->impl;
-  G_OBJECT_CLASS(ti_ply_dec_parent_class)->finalize(object);
-}
-
 static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiPlyDec, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiPlyDec, properties>;
-  gobject_class->finalize = ti_ply_dec_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiPlyDec, &ti_ply_dec_parent_class>;
   element_class->change_state = ti_ply_dec_change_state;
 
   properties.add(
@@ -453,13 +448,10 @@ static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
                                       .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kPlyTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kCloudTemplateCaps);
-  gst_element_class_set_static_metadata(element_class, "PLY point cloud decoder", "Codec/Decoder",
-                                        "Reads PLY files (ASCII or binary) into point clouds",
-                                        "The teleimmersion developers");
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kPlyTemplateCaps,
+                               ti::gst::kCloudTemplateCaps);
+  ti::plugin::set_metadata(element_class, "PLY point cloud decoder", "Codec/Decoder",
+                           "Reads PLY files (ASCII or binary) into point clouds");
   GST_DEBUG_CATEGORY_INIT(ti_ply_dec_debug, "tiplydec", 0, "PLY point cloud decoder");
 }
 

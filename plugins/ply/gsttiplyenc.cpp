@@ -24,12 +24,12 @@
 #include <vector>
 
 #include "core/error.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/structure_builder.h"
 #include "io/ply.h"
 #include "param_flags.h"
@@ -171,17 +171,12 @@ static GstStateChangeReturn ti_ply_enc_change_state(GstElement* element,
   return GST_ELEMENT_CLASS(ti_ply_enc_parent_class)->change_state(element, transition);
 }
 
-static void ti_ply_enc_finalize(GObject* object) {
-  delete TI_PLY_ENC(object)->impl;
-  G_OBJECT_CLASS(ti_ply_enc_parent_class)->finalize(object);
-}
-
 static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiPlyEnc, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiPlyEnc, properties>;
-  gobject_class->finalize = ti_ply_enc_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiPlyEnc, &ti_ply_enc_parent_class>;
   element_class->change_state = ti_ply_enc_change_state;
 
   properties.add(
@@ -211,13 +206,10 @@ static void ti_ply_enc_class_init(TiPlyEncClass* klass) {
                                       .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kCloudTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kPlyTemplateCaps);
-  gst_element_class_set_static_metadata(element_class, "PLY point cloud encoder", "Codec/Encoder",
-                                        "Writes each point cloud as a PLY file (ASCII or binary)",
-                                        "The teleimmersion developers");
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kCloudTemplateCaps,
+                               ti::gst::kPlyTemplateCaps);
+  ti::plugin::set_metadata(element_class, "PLY point cloud encoder", "Codec/Encoder",
+                           "Writes each point cloud as a PLY file (ASCII or binary)");
   gst_type_mark_as_plugin_api(TI_TYPE_PLY_FORMAT, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_ply_enc_debug, "tiplyenc", 0, "PLY point cloud encoder");
 }

@@ -63,12 +63,12 @@
 #include <string>
 #include <utility>
 
+#include "element_class.h"
 #include "elements.h"
 #include "gst/aggregator_time.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
 #include "metrics/fidelity.h"
@@ -417,11 +417,6 @@ static gboolean ti_compare_stop(GstAggregator* agg) {
   return TRUE;
 }
 
-static void ti_compare_finalize(GObject* object) {
-  delete TI_COMPARE(object)->impl;
-  G_OBJECT_CLASS(ti_compare_parent_class)->finalize(object);
-}
-
 static GstStaticPadTemplate reference_template = GST_STATIC_PAD_TEMPLATE(
     "reference", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
 static GstStaticPadTemplate test_template = GST_STATIC_PAD_TEMPLATE(
@@ -435,7 +430,7 @@ static void ti_compare_class_init(TiCompareClass* klass) {
   GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiCompare, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiCompare, properties>;
-  gobject_class->finalize = ti_compare_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiCompare, &ti_compare_parent_class>;
   agg_class->aggregate = ti_compare_aggregate;
   agg_class->update_src_caps = ti_compare_update_src_caps;
   agg_class->start = ti_compare_start;
@@ -521,10 +516,9 @@ static void ti_compare_class_init(TiCompareClass* klass) {
                                                        GST_TYPE_AGGREGATOR_PAD);
   gst_element_class_add_static_pad_template_with_gtype(element_class, &src_template,
                                                        GST_TYPE_AGGREGATOR_PAD);
-  gst_element_class_set_static_metadata(element_class, "Point cloud comparison", "Filter/Analyzer",
-                                        "Measures a cloud stream against a reference: rendered "
-                                        "PSNR, D1 and colour PSNR, neighbour distances",
-                                        "The teleimmersion developers");
+  ti::plugin::set_metadata(element_class, "Point cloud comparison", "Filter/Analyzer",
+                           "Measures a cloud stream against a reference: rendered "
+                           "PSNR, D1 and colour PSNR, neighbour distances");
   GST_DEBUG_CATEGORY_INIT(ti_compare_debug, "ticompare", 0, "point cloud comparison");
 }
 

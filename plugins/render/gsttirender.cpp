@@ -49,11 +49,11 @@
 
 #include "core/cpu_time.h"
 #include "core/error.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "gst/skeleton_meta.h"
 #include "gst/structure_builder.h"
@@ -323,18 +323,13 @@ static void ti_render_set_property(GObject* object, guint id, const GValue* valu
   self->impl->settings.target = target_text;  // as given, for reading back
 }
 
-static void ti_render_finalize(GObject* object) {
-  delete TI_RENDER(object)->impl;
-  G_OBJECT_CLASS(ti_render_parent_class)->finalize(object);
-}
-
 static void ti_render_class_init(TiRenderClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti_render_set_property;
   gobject_class->get_property = ti::plugin::get_table_property<TiRender, properties>;
-  gobject_class->finalize = ti_render_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiRender, &ti_render_parent_class>;
   trans_class->transform_caps = ti_render_transform_caps;
   trans_class->set_caps = ti_render_set_caps;
   trans_class->transform_size = ti_render_transform_size;
@@ -441,15 +436,12 @@ static void ti_render_class_init(TiRenderClass* klass) {
                                       .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kCloudTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            "video/x-raw, format=(string){ RGB, RGBA, BGRx }, width=(int)[1, "
-                            "16384], height=(int)[1, 16384], framerate=(fraction)[0/1, "
-                            "2147483647/1]");
-  gst_element_class_set_static_metadata(
-      element_class, "Point cloud renderer", "Filter/Converter/Video",
-      "Renders point clouds by splatting, from a virtual camera", "The teleimmersion developers");
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kCloudTemplateCaps,
+                               "video/x-raw, format=(string){ RGB, RGBA, BGRx }, width=(int)[1, "
+                               "16384], height=(int)[1, 16384], framerate=(fraction)[0/1, "
+                               "2147483647/1]");
+  ti::plugin::set_metadata(element_class, "Point cloud renderer", "Filter/Converter/Video",
+                           "Renders point clouds by splatting, from a virtual camera");
   GST_DEBUG_CATEGORY_INIT(ti_render_debug, "tirender", 0, "point cloud renderer");
 }
 

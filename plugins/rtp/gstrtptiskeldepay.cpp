@@ -38,10 +38,10 @@
 #include <optional>
 #include <string>
 
+#include "element_class.h"
 #include "elements.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
 #include "property_table.h"
@@ -156,17 +156,13 @@ static GstStateChangeReturn ti_rtp_skel_depay_change_state(GstElement* element,
   return GST_ELEMENT_CLASS(ti_rtp_skel_depay_parent_class)->change_state(element, transition);
 }
 
-static void ti_rtp_skel_depay_finalize(GObject* object) {
-  delete TI_RTP_SKEL_DEPAY(object)->impl;
-  G_OBJECT_CLASS(ti_rtp_skel_depay_parent_class)->finalize(object);
-}
-
 static void ti_rtp_skel_depay_class_init(TiRtpSkelDepayClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstRTPBaseDepayloadClass* depay_class = GST_RTP_BASE_DEPAYLOAD_CLASS(klass);
   gobject_class->get_property = ti::plugin::get_table_property<TiRtpSkelDepay, properties>;
-  gobject_class->finalize = ti_rtp_skel_depay_finalize;
+  gobject_class->finalize =
+      ti::plugin::finalize_impl<TiRtpSkelDepay, &ti_rtp_skel_depay_parent_class>;
   element_class->change_state = ti_rtp_skel_depay_change_state;
   depay_class->set_caps = ti_rtp_skel_depay_set_caps;
   depay_class->process_rtp_packet = ti_rtp_skel_depay_process;
@@ -194,16 +190,14 @@ static void ti_rtp_skel_depay_class_init(TiRtpSkelDepayClass* klass) {
                                       .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            "application/x-rtp, media=(string)application, "
-                            "clock-rate=(int)90000, encoding-name=(string)X-TI-SKEL");
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kSkelTemplateCaps);
-  gst_element_class_set_static_metadata(
+  ti::plugin::add_sink_and_src(element_class,
+                               "application/x-rtp, media=(string)application, "
+                               "clock-rate=(int)90000, encoding-name=(string)X-TI-SKEL",
+                               ti::gst::kSkelTemplateCaps);
+  ti::plugin::set_metadata(
       element_class, "RTP X-TI-SKEL depayloader", "Codec/Depayloader/Network/RTP",
       "Rebuilds skeleton codec frames from RTP packets, asking for a key frame after a loss "
-      "(docs/rtp-payload.md)",
-      "The teleimmersion developers");
+      "(docs/rtp-payload.md)");
   GST_DEBUG_CATEGORY_INIT(ti_rtp_skel_depay_debug, "rtptiskeldepay", 0,
                           "X-TI-SKEL RTP depayloader");
 }

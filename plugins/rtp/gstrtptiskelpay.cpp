@@ -58,10 +58,10 @@
 
 #include "codec/skel_bitstream.h"
 #include "core/error.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
@@ -530,18 +530,13 @@ static gboolean ti_rtp_skel_pay_src_event(GstRTPBasePayload* payload, GstEvent* 
   return GST_RTP_BASE_PAYLOAD_CLASS(ti_rtp_skel_pay_parent_class)->src_event(payload, event);
 }
 
-static void ti_rtp_skel_pay_finalize(GObject* object) {
-  delete TI_RTP_SKEL_PAY(object)->impl;
-  G_OBJECT_CLASS(ti_rtp_skel_pay_parent_class)->finalize(object);
-}
-
 static void ti_rtp_skel_pay_class_init(TiRtpSkelPayClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstRTPBasePayloadClass* pay_class = GST_RTP_BASE_PAYLOAD_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiRtpSkelPay, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiRtpSkelPay, properties>;
-  gobject_class->finalize = ti_rtp_skel_pay_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiRtpSkelPay, &ti_rtp_skel_pay_parent_class>;
   element_class->change_state = ti_rtp_skel_pay_change_state;
   pay_class->set_caps = ti_rtp_skel_pay_set_caps;
   pay_class->handle_buffer = ti_rtp_skel_pay_handle_buffer;
@@ -584,15 +579,11 @@ static void ti_rtp_skel_pay_class_init(TiRtpSkelPayClass* klass) {
                                       .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kSkelTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            "application/x-rtp, media=(string)application, "
-                            "clock-rate=(int)90000, encoding-name=(string)X-TI-SKEL");
-  gst_element_class_set_static_metadata(
-      element_class, "RTP X-TI-SKEL payloader", "Codec/Payloader/Network/RTP",
-      "Payloads skeleton codec frames as RTP packets (docs/rtp-payload.md)",
-      "The teleimmersion developers");
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kSkelTemplateCaps,
+                               "application/x-rtp, media=(string)application, "
+                               "clock-rate=(int)90000, encoding-name=(string)X-TI-SKEL");
+  ti::plugin::set_metadata(element_class, "RTP X-TI-SKEL payloader", "Codec/Payloader/Network/RTP",
+                           "Payloads skeleton codec frames as RTP packets (docs/rtp-payload.md)");
   GST_DEBUG_CATEGORY_INIT(ti_rtp_skel_pay_debug, "rtptiskelpay", 0, "X-TI-SKEL RTP payloader");
 }
 

@@ -54,11 +54,11 @@
 #include <string>
 
 #include "core/error.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/skeleton_meta.h"
 #include "gst/skeleton_source.h"
 #include "gst/structure_builder.h"
@@ -325,18 +325,13 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
   return GST_FLOW_OK;
 }
 
-static void ti_skel_track_finalize(GObject* object) {
-  delete TI_SKEL_TRACK(object)->impl;
-  G_OBJECT_CLASS(ti_skel_track_parent_class)->finalize(object);
-}
-
 static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiSkelTrack, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiSkelTrack, properties>;
-  gobject_class->finalize = ti_skel_track_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiSkelTrack, &ti_skel_track_parent_class>;
   trans_class->start = ti_skel_track_start;
   trans_class->stop = ti_skel_track_stop;
   trans_class->transform_ip = ti_skel_track_transform_ip;
@@ -450,15 +445,12 @@ static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
                                .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kCloudTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kCloudTemplateCaps);
-  gst_element_class_set_static_metadata(
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kCloudTemplateCaps,
+                               ti::gst::kCloudTemplateCaps);
+  ti::plugin::set_metadata(
       element_class, "Skeleton tracker", "Filter/Analyzer/Video",
       "Fits an articulated skeleton to every point cloud (articulated ICP) and attaches it "
-      "as metadata",
-      "The teleimmersion developers");
+      "as metadata");
   GST_DEBUG_CATEGORY_INIT(ti_skel_track_debug, "tiskeltrack", 0, "skeleton tracking");
 }
 

@@ -32,11 +32,11 @@
 #include <exception>
 #include <optional>
 
+#include "element_class.h"
 #include "elements.h"
 #include "gst/buffer_views.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
@@ -197,18 +197,13 @@ static GstFlowReturn ti_rgbd_view_transform(GstBaseTransform* trans, GstBuffer* 
   return GST_FLOW_OK;
 }
 
-static void ti_rgbd_view_finalize(GObject* object) {
-  delete TI_RGBD_VIEW(object)->impl;
-  G_OBJECT_CLASS(ti_rgbd_view_parent_class)->finalize(object);
-}
-
 static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiRgbdView, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiRgbdView, properties>;
-  gobject_class->finalize = ti_rgbd_view_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiRgbdView, &ti_rgbd_view_parent_class>;
   trans_class->transform_caps = ti_rgbd_view_transform_caps;
   trans_class->set_caps = ti_rgbd_view_set_caps;
   trans_class->transform_size = ti_rgbd_view_transform_size;
@@ -232,14 +227,11 @@ static void ti_rgbd_view_class_init(TiRgbdViewClass* klass) {
                                      0.001, 10000.0, kDefaults.far_m, playing),
                  &Settings::far_m);
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kRgbdTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            "video/x-raw, format=(string)RGB, width=(int)[1, 131070], "
-                            "height=(int)[1, 65535], framerate=(fraction)[0/1, 2147483647/1]");
-  gst_element_class_set_static_metadata(element_class, "Depth view", "Filter/Converter/Video",
-                                        "Draws depth and registered colour as RGB video",
-                                        "The teleimmersion developers");
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kRgbdTemplateCaps,
+                               "video/x-raw, format=(string)RGB, width=(int)[1, 131070], "
+                               "height=(int)[1, 65535], framerate=(fraction)[0/1, 2147483647/1]");
+  ti::plugin::set_metadata(element_class, "Depth view", "Filter/Converter/Video",
+                           "Draws depth and registered colour as RGB video");
   gst_type_mark_as_plugin_api(TI_TYPE_DEPTH_VIEW_MODE, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_rgbd_view_debug, "tirgbdview", 0, "depth view");
 }

@@ -60,12 +60,12 @@
 #include <string>
 
 #include "core/error.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
-#include "gst/pad_template.h"
 #include "gst/scoped_map.h"
 #include "gst/structure_builder.h"
 #include "param_flags.h"
@@ -334,11 +334,6 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
   return GST_FLOW_OK;
 }
 
-static void ti_trinocular_finalize(GObject* object) {
-  delete TI_TRINOCULAR(object)->impl;
-  G_OBJECT_CLASS(ti_trinocular_parent_class)->finalize(object);
-}
-
 // The take-plate action: learn a new plate from the next learn-frames frames.
 static void ti_trinocular_take_plate(TiTrinocular* self) {
   const ti::gst::ObjectLock lock(self);
@@ -351,7 +346,7 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   GstBaseTransformClass* trans_class = GST_BASE_TRANSFORM_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiTrinocular, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiTrinocular, properties>;
-  gobject_class->finalize = ti_trinocular_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiTrinocular, &ti_trinocular_parent_class>;
   trans_class->start = ti_trinocular_start;
   trans_class->stop = ti_trinocular_stop;
   trans_class->transform_caps = ti_trinocular_transform_caps;
@@ -496,15 +491,12 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
                 .take());
       });
 
-  ti::gst::add_pad_template(element_class, "sink", GST_PAD_SINK, GST_PAD_ALWAYS,
-                            ti::gst::kClusterTemplateCaps);
-  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
-                            ti::gst::kRgbdTemplateCaps);
-  gst_element_class_set_static_metadata(
+  ti::plugin::add_sink_and_src(element_class, ti::gst::kClusterTemplateCaps,
+                               ti::gst::kRgbdTemplateCaps);
+  ti::plugin::set_metadata(
       element_class, "Trinocular depth", "Filter/Converter/Video/Depth",
       "Depth and registered colour from a camera cluster: rectification, background "
-      "subtraction and multi-baseline trinocular matching",
-      "The teleimmersion developers");
+      "subtraction and multi-baseline trinocular matching");
   gst_type_mark_as_plugin_api(TI_TYPE_BACKGROUND_MODE, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_trinocular_debug, "titrinocular", 0, "trinocular depth");
 }
