@@ -214,41 +214,38 @@ static gboolean ti_skel_enc_stop(GstBaseTransform* trans) {
   return TRUE;
 }
 
-static void request_key_unit(TiSkelEnc* self, bool all_headers, guint count, const char* from) {
-  GST_DEBUG_OBJECT(self, "key frame requested from %s", from);
-  const ti::gst::ObjectLock lock(self);
-  self->impl->key_requested = true;
-  self->impl->all_headers = self->impl->all_headers || all_headers;
-  self->impl->key_count = count;
+// A force-key-unit event, downstream on the sink pad or upstream on the src pad: the next
+// frame becomes a key frame, and the event is used up (a new one goes out with the key frame).
+static bool take_key_unit_request(TiSkelEnc* self, GstEvent* event) {
+  if (!gst_video_event_is_force_key_unit(event))
+    return false;
+  gboolean all_headers = FALSE;
+  guint count = 0;
+  const bool from_upstream = GST_EVENT_TYPE(event) == GST_EVENT_CUSTOM_DOWNSTREAM;
+  if (from_upstream)
+    gst_video_event_parse_downstream_force_key_unit(event, nullptr, nullptr, nullptr, &all_headers,
+                                                    &count);
+  else
+    gst_video_event_parse_upstream_force_key_unit(event, nullptr, &all_headers, &count);
+  GST_DEBUG_OBJECT(self, "key frame requested from %s", from_upstream ? "upstream" : "downstream");
+  {
+    const ti::gst::ObjectLock lock(self);
+    self->impl->key_requested = true;
+    self->impl->all_headers = self->impl->all_headers || all_headers;
+    self->impl->key_count = count;
+  }
+  gst_event_unref(event);
+  return true;
 }
 
 static gboolean ti_skel_enc_sink_event(GstBaseTransform* trans, GstEvent* event) {
-  auto* self = TI_SKEL_ENC(trans);
-  if (gst_video_event_is_force_key_unit(event) &&
-      GST_EVENT_TYPE(event) == GST_EVENT_CUSTOM_DOWNSTREAM) {
-    gboolean all_headers = FALSE;
-    guint count = 0;
-    gst_video_event_parse_downstream_force_key_unit(event, nullptr, nullptr, nullptr, &all_headers,
-                                                    &count);
-    request_key_unit(self, all_headers, count, "upstream");
-    gst_event_unref(event);  // a new one goes out with the key frame
-    return TRUE;
-  }
-  return GST_BASE_TRANSFORM_CLASS(ti_skel_enc_parent_class)->sink_event(trans, event);
+  return take_key_unit_request(TI_SKEL_ENC(trans), event) ||
+         GST_BASE_TRANSFORM_CLASS(ti_skel_enc_parent_class)->sink_event(trans, event);
 }
 
 static gboolean ti_skel_enc_src_event(GstBaseTransform* trans, GstEvent* event) {
-  auto* self = TI_SKEL_ENC(trans);
-  if (gst_video_event_is_force_key_unit(event) &&
-      GST_EVENT_TYPE(event) == GST_EVENT_CUSTOM_UPSTREAM) {
-    gboolean all_headers = FALSE;
-    guint count = 0;
-    gst_video_event_parse_upstream_force_key_unit(event, nullptr, &all_headers, &count);
-    request_key_unit(self, all_headers, count, "downstream");
-    gst_event_unref(event);
-    return TRUE;
-  }
-  return GST_BASE_TRANSFORM_CLASS(ti_skel_enc_parent_class)->src_event(trans, event);
+  return take_key_unit_request(TI_SKEL_ENC(trans), event) ||
+         GST_BASE_TRANSFORM_CLASS(ti_skel_enc_parent_class)->src_event(trans, event);
 }
 
 static GstCaps* ti_skel_enc_transform_caps(GstBaseTransform*, GstPadDirection direction,
