@@ -68,7 +68,9 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
+#include "gst/pad_list.h"
 #include "gst/scoped_map.h"
+#include "gst/state_pad.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
@@ -80,9 +82,6 @@ GST_DEBUG_CATEGORY_STATIC(ti_fuse_debug);
 // ---------------------------------------------------------------------------------------------
 // The input pad: one cluster's stream.
 
-#define TI_TYPE_FUSE_PAD (ti_fuse_pad_get_type())
-G_DECLARE_FINAL_TYPE(TiFusePad, ti_fuse_pad, TI, FUSE_PAD, GstAggregatorPad)
-
 namespace {
 
 using ti::gst::BufferPtr;
@@ -91,6 +90,7 @@ using ti::gst::frame_period;
 using ti::gst::pad_text;
 
 struct PadState {
+  static constexpr const char* kPadTypeName = "TiFusePad";
   // Set on the aggregator's thread by the caps event (serialized: it applies to the buffers
   // queued after it).
   std::optional<ti::gst::ClusterStreamInfo> info;
@@ -106,27 +106,10 @@ struct PadState {
   ti::gst::MissingFrames missing;  // the first one posts a warning
 };
 
+using FusePad = ti::gst::StatePad<PadState>;
+using PadRef = ti::gst::PadRef<FusePad>;
+
 }  // namespace
-
-struct _TiFusePad {
-  GstAggregatorPad parent;
-  PadState* state;
-};
-
-G_DEFINE_TYPE(TiFusePad, ti_fuse_pad, GST_TYPE_AGGREGATOR_PAD)
-
-static void ti_fuse_pad_finalize(GObject* object) {
-  delete TI_FUSE_PAD(object)->state;
-  G_OBJECT_CLASS(ti_fuse_pad_parent_class)->finalize(object);
-}
-
-static void ti_fuse_pad_class_init(TiFusePadClass* klass) {
-  G_OBJECT_CLASS(klass)->finalize = ti_fuse_pad_finalize;
-}
-
-static void ti_fuse_pad_init(TiFusePad* pad) {
-  pad->state = new PadState();
-}
 
 // ---------------------------------------------------------------------------------------------
 // The element.
@@ -154,16 +137,6 @@ struct Stats {
   guint64 points = 0, depth_pixels = 0, cropped = 0, outliers = 0, clusters = 0;
   guint64 last_points = 0;
   double cpu_ms = 0;  // fusion only (back-projection, merge, outliers)
-};
-
-struct PadRef {
-  TiFusePad* pad;
-  explicit PadRef(TiFusePad* p) : pad(TI_FUSE_PAD(gst_object_ref(p))) {}
-  PadRef(const PadRef& o) : pad(TI_FUSE_PAD(gst_object_ref(o.pad))) {}
-  PadRef& operator=(const PadRef&) = delete;
-  ~PadRef() { gst_object_unref(pad); }
-  GstAggregatorPad* agg() const { return GST_AGGREGATOR_PAD(pad); }
-  PadState& state() const { return *pad->state; }
 };
 
 // Running state from start() to stop(), used by the aggregator's thread only.
@@ -231,15 +204,13 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("%s", e.what()), (nullptr));
     return FALSE;
   }
-  {
-    const ti::gst::ObjectLock lock(self);
-    self->impl->started = true;
-    for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
-      PadState& p = *TI_FUSE_PAD(l->data)->state;
-      p.seen = p.in_last = false;
-      p.frames = p.late = 0;
-      p.missing = {};
-    }
+  ti::gst::with_lock(self, [&] { self->impl->started = true; });
+  for (const PadRef& pad : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self))) {
+    const ti::gst::ObjectLock lock(pad.get());
+    PadState& p = pad->state();
+    p.seen = p.in_last = false;
+    p.frames = p.late = 0;
+    p.missing = {};
   }
   gst_aggregator_set_latency(agg, tolerance_of(*self->impl->state),
                              tolerance_of(*self->impl->state));
@@ -279,7 +250,7 @@ static GstFlowReturn ti_fuse_sink_event_pre_queue(GstAggregator* agg, GstAggrega
     try {
       const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
-      PadState& p = *TI_FUSE_PAD(pad)->state;
+      PadState& p = FusePad::of(pad)->state();
       const bool have =
           ti::gst::with_lock(pad, [&] { return p.prepared && p.prepared->camera() == ref; });
       if (!have) {
@@ -304,7 +275,7 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
   if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS && self->impl->state) {
     GstCaps* caps = nullptr;
     gst_event_parse_caps(event, &caps);
-    PadState& p = *TI_FUSE_PAD(pad)->state;
+    PadState& p = FusePad::of(pad)->state();
     try {
       ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
@@ -348,17 +319,6 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
   return GST_AGGREGATOR_CLASS(ti_fuse_parent_class)->sink_event(agg, pad, event);
 }
 
-// The sink pads, referenced, so that a pad released meanwhile stays valid.
-static std::vector<PadRef> sink_pads(TiFuse* self) {
-  std::vector<PadRef> pads;
-  {
-    const ti::gst::ObjectLock lock(self);
-    for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next)
-      pads.emplace_back(TI_FUSE_PAD(l->data));
-  }
-  return pads;
-}
-
 // application/x-ti-cloud with the frame rate of the first input that has one, once some input
 // has given its caps, and the inputs' reference cameras as `views` (ordered by cluster id).
 static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downstream,
@@ -370,8 +330,8 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
     return GST_AGGREGATOR_FLOW_NEED_DATA;
   GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {st->fps_n, st->fps_d});
   std::vector<std::pair<int, ti::core::Camera>> cameras;
-  for (const PadRef& p : sink_pads(self))
-    if (const auto& info = p.state().info)
+  for (const PadRef& p : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self)))
+    if (const auto& info = p->state().info)
       cameras.emplace_back(info->cluster.id,
                            info->cluster.camera(ti::core::CameraRole::kReference));
   std::stable_sort(cameras.begin(), cameras.end(),
@@ -400,22 +360,22 @@ static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State
   auto in_time = [&](const ti::gst::TimedFrame& f) {
     const GstClockTime rt = f.running_time;
     if (st.last_out &&
-        (rt <= *st.last_out || (!p.state().in_last && rt <= *st.last_out + tolerance))) {
-      GST_DEBUG_OBJECT(p.pad, "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
-      const ti::gst::ObjectLock lock(p.pad);
-      p.state().late++;
+        (rt <= *st.last_out || (!p->state().in_last && rt <= *st.last_out + tolerance))) {
+      GST_DEBUG_OBJECT(p.get(), "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
+      const ti::gst::ObjectLock lock(p.get());
+      p->state().late++;
       return false;
     }
     return true;
   };
-  return ti::gst::peek_timed(p.agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
+  return ti::gst::peek_timed(p->agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
 }
 
 static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClockTime tolerance) {
-  PadState& s = p.state();
-  if (!ti::gst::with_lock(p.pad, [&] { return s.missing.count(); }))
+  PadState& s = p->state();
+  if (!ti::gst::with_lock(p.get(), [&] { return s.missing.count(); }))
     return;
-  const std::string name = pad_text(p.agg());
+  const std::string name = pad_text(p->agg());
   const int cluster = s.info ? s.info->cluster.id : -1;
   GST_ELEMENT_WARNING(
       self, STREAM, FAILED,
@@ -431,7 +391,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     return GST_FLOW_FLUSHING;
   State& st = *self->impl->state;
   const GstClockTime tolerance = tolerance_of(st);
-  const std::vector<PadRef> pads = sink_pads(self);
+  const std::vector<PadRef> pads = ti::gst::sink_pads<FusePad>(GST_ELEMENT(self));
 
   std::vector<std::optional<ti::gst::TimedFrame>> heads(pads.size());
   std::vector<std::optional<std::uint64_t>> times(pads.size());
@@ -440,7 +400,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     heads[i] = peek_head(pads[i], st, tolerance);
     if (heads[i])
       times[i] = heads[i]->running_time;
-    const bool eos = !heads[i] && gst_aggregator_pad_is_eos(pads[i].agg());
+    const bool eos = !heads[i] && gst_aggregator_pad_is_eos(pads[i]->agg());
     all_eos = all_eos && eos;
     waiting = waiting || (!heads[i] && !eos);
   }
@@ -456,7 +416,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT,
                      GST_TIME_ARGS(position));
     for (const PadRef& p : pads)
-      if (p.state().seen && !gst_aggregator_pad_is_eos(p.agg()))
+      if (p->state().seen && !gst_aggregator_pad_is_eos(p->agg()))
         count_missing(self, p, position, tolerance);
     ti::gst::advance_output_running_time(agg, position + period);
     return GST_FLOW_OK;
@@ -479,14 +439,14 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   for (std::size_t i = 0; i < pads.size(); ++i) {
     if (!sel->members[i])
       continue;
-    const PadState& s = pads[i].state();
+    const PadState& s = pads[i]->state();
     if (!s.info || !s.projection)
-      throw ti::core::Error(pad_text(pads[i].agg()) + ": a frame before caps");
+      throw ti::core::Error(pad_text(pads[i]->agg()) + ": a frame before caps");
     try {
       maps.push_back(std::make_unique<ti::gst::RgbdBufferView>(heads[i]->buffer.get(),
                                                                s.info->width, s.info->height));
     } catch (const ti::core::Error& e) {
-      throw ti::core::Error(pad_text(pads[i].agg()) + ": " + e.what());
+      throw ti::core::Error(pad_text(pads[i]->agg()) + ": " + e.what());
     }
     views.push_back({s.projection.get(), &maps.back()->frame(), std::uint8_t(s.info->cluster.id)});
     members.push_back(i);
@@ -523,16 +483,16 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
 
   // Use up the members' frames; count the inputs that had none.
   for (std::size_t i = 0; i < pads.size(); ++i) {
-    PadState& s = pads[i].state();
+    PadState& s = pads[i]->state();
     s.in_last = sel->members[i];
     if (sel->members[i]) {
-      gst_aggregator_pad_drop_buffer(pads[i].agg());
+      gst_aggregator_pad_drop_buffer(pads[i]->agg());
       s.seen = true;
       {
-        const ti::gst::ObjectLock lock(pads[i].pad);
+        const ti::gst::ObjectLock lock(pads[i].get());
         s.frames++;
       }
-    } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i].agg()) && !heads[i])) {
+    } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i]->agg()) && !heads[i])) {
       count_missing(self, pads[i], sel->time_ns, tolerance);
     }
   }
@@ -640,14 +600,14 @@ static void get_stats(GObject* object, GValue* value) {
                             .set("cpu-ms-mean", double(st.cpu_ms / n))
                             .take();
   guint64 missing = 0, late = 0;
-  for (const PadRef& p : sink_pads(self)) {
-    const auto [m, l, f] = ti::gst::with_lock(p.pad, [&] {
-      const PadState& s = p.state();
+  for (const PadRef& p : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self))) {
+    const auto [m, l, f] = ti::gst::with_lock(p.get(), [&] {
+      const PadState& s = p->state();
       return std::tuple(s.missing.frames, s.late, s.frames);
     });
     missing += m;
     late += l;
-    const std::string name = pad_text(p.agg());
+    const std::string name = pad_text(p->agg());
     ti::gst::Fields(stats)
         .set("frames-" + name, guint64(f))
         .set("missing-" + name, guint64(m))
@@ -739,7 +699,7 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kRgbdTemplateCaps);
   gst_element_class_add_pad_template(
       element_class, gst_pad_template_new_with_gtype("sink_%u", GST_PAD_SINK, GST_PAD_REQUEST,
-                                                     sink_caps, TI_TYPE_FUSE_PAD));
+                                                     sink_caps, FusePad::type()));
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
   gst_element_class_add_pad_template(
       element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
