@@ -1,5 +1,6 @@
 #include "caps.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "calibration_string.h"
@@ -163,6 +164,15 @@ void set_cloud_views(GstCaps* caps, const std::vector<core::Camera>& views) {
     }
     gst_structure_take_value(s, "views", &array);
   }
+}
+
+void set_cluster_views(GstCaps* caps, std::vector<core::Cluster> clusters) {
+  std::stable_sort(clusters.begin(), clusters.end(),
+                   [](const core::Cluster& a, const core::Cluster& b) { return a.id < b.id; });
+  std::vector<core::Camera> views;
+  for (const core::Cluster& c : clusters)
+    views.push_back(c.camera(core::CameraRole::kReference));
+  set_cloud_views(caps, views);
 }
 
 std::vector<core::Camera> parse_cloud_views(const GstCaps* caps) {

@@ -57,6 +57,9 @@ Framerate parse_framerate(const GstCaps* caps);
 // optional `views` field: an array of calibration strings (docs/media-types.md). The tracker's
 // free-space term needs them. Setting an empty list removes the field.
 void set_cloud_views(GstCaps* caps, const std::vector<core::Camera>& views);
+// The `views` of a cloud fused from `clusters`: their reference cameras, ordered by cluster id as
+// the field has them (clusters of the same id in the order given).
+void set_cluster_views(GstCaps* caps, std::vector<core::Cluster> clusters);
 // The `views` of fixed caps; empty when the field is absent. Throws core::Error when it is not an
 // array of strings or a calibration does not parse (naming the element at fault).
 std::vector<core::Camera> parse_cloud_views(const GstCaps* caps);

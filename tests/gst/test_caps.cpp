@@ -260,3 +260,24 @@ TEST(CloudViews, RoundTripAndErrors) {
   }
   gst_caps_unref(caps);
 }
+
+// A fused cloud's `views`: each cluster's reference camera, by cluster id, equal ids as given.
+TEST(CloudViews, ClustersGiveTheirReferenceCamerasById) {
+  std::vector<ti::core::Cluster> clusters(3);
+  const int ids[] = {7, 2, 7};
+  for (int i = 0; i < 3; ++i) {
+    clusters[i].id = ids[i];
+    for (CameraRole role : ti::core::kCameraRoles)
+      clusters[i].camera(role) = awkward_camera(10 * i + static_cast<int>(role));
+  }
+  GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {15, 1});
+  ti::gst::set_cluster_views(caps, clusters);
+  const std::vector<ti::core::Camera> views = ti::gst::parse_cloud_views(caps);
+  ASSERT_EQ(views.size(), 3u);
+  EXPECT_TRUE(same_bits(views[0], clusters[1].camera(CameraRole::kReference)));
+  EXPECT_TRUE(same_bits(views[1], clusters[0].camera(CameraRole::kReference)));
+  EXPECT_TRUE(same_bits(views[2], clusters[2].camera(CameraRole::kReference)));
+  ti::gst::set_cluster_views(caps, {});
+  EXPECT_FALSE(gst_structure_has_field(gst_caps_get_structure(caps, 0), "views"));
+  gst_caps_unref(caps);
+}
