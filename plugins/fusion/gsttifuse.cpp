@@ -46,7 +46,6 @@
 #include <gst/base/gstaggregator.h>
 #include <gst/gst.h>
 
-#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <exception>
@@ -329,18 +328,12 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
   if (!st || !st->have_input_caps)
     return GST_AGGREGATOR_FLOW_NEED_DATA;
   GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {st->fps_n, st->fps_d});
-  std::vector<std::pair<int, ti::core::Camera>> cameras;
+  std::vector<ti::core::Cluster> clusters;
   for (const PadRef& p : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self)))
     if (const auto& info = p->state().info)
-      cameras.emplace_back(info->cluster.id,
-                           info->cluster.camera(ti::core::CameraRole::kReference));
-  std::stable_sort(cameras.begin(), cameras.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<ti::core::Camera> views;
-  for (auto& [id, camera] : cameras)
-    views.push_back(std::move(camera));
+      clusters.push_back(info->cluster);
   try {
-    ti::gst::set_cloud_views(caps, views);
+    ti::gst::set_cluster_views(caps, clusters);
   } catch (const std::exception& e) {
     gst_caps_unref(caps);
     GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
