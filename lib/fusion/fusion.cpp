@@ -55,6 +55,32 @@ std::string format_crop_box(const std::optional<CropBox>& box) {
   return s;
 }
 
+CropSetting parse_crop_setting(const std::string& text) {
+  if (text == kCropBoxRig)
+    return {true, std::nullopt};
+  return {false, parse_crop_box(text)};
+}
+
+std::string format_crop_setting(const CropSetting& setting) {
+  return setting.from_rig ? kCropBoxRig : format_crop_box(setting.box);
+}
+
+CropBox crop_box_of(const core::Workspace& workspace) {
+  return {workspace.min_m.cast<float>(), workspace.max_m.cast<float>()};
+}
+
+FusionTotals& FusionTotals::operator+=(const FusionStats& frame) {
+  frames++;
+  clusters += frame.clusters;
+  depth_pixels += frame.depth_pixels;
+  cropped += frame.cropped;
+  outliers += frame.outliers;
+  points += frame.points;
+  last_points = frame.points;
+  cpu_ms += frame.back_projection_ms + frame.merge_ms + frame.outlier_ms;
+  return *this;
+}
+
 Fuser::Fuser(FusionSettings settings) : settings_(std::move(settings)) {
   validate(settings_);
 }

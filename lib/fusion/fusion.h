@@ -16,6 +16,7 @@
 #include "back_projection.h"
 #include "core/point_cloud.h"
 #include "core/rgbd_frame.h"
+#include "core/rig.h"
 #include "outliers.h"
 #include "voxel_merge.h"
 
@@ -47,6 +48,17 @@ struct FusionStats {
   double back_projection_ms = 0, merge_ms = 0, outlier_ms = 0;
 };
 
+// FusionStats summed over frames (an element's statistics since its start).
+struct FusionTotals {
+  std::uint64_t frames = 0;
+  std::uint64_t clusters = 0, depth_pixels = 0, cropped = 0, outliers = 0, points = 0;
+  std::uint64_t last_points = 0;  // of the last frame
+  double cpu_ms = 0;              // all stages
+  FusionTotals& operator+=(const FusionStats& frame);
+  // `total` per frame (the total itself before the first frame).
+  double mean(double total) const { return total / (frames ? double(frames) : 1.0); }
+};
+
 // Throws core::Error naming the problem when settings are unusable (negative voxel, an empty or
 // inverted crop box, bad outlier options).
 void validate(const FusionSettings& settings);
@@ -56,6 +68,20 @@ void validate(const FusionSettings& settings);
 std::optional<CropBox> parse_crop_box(const std::string& text);
 // The inverse ("" for nullopt); numbers read back exactly.
 std::string format_crop_box(const std::optional<CropBox>& box);
+
+// The crop box as it is set: a box (or none), or kCropBoxRig, the workspace of the rig the
+// clusters come from, known only once their calibration arrives.
+inline constexpr const char* kCropBoxRig = "rig";
+struct CropSetting {
+  bool from_rig = false;
+  std::optional<CropBox> box;  // without from_rig
+};
+// kCropBoxRig, or parse_crop_box's text (and its errors).
+CropSetting parse_crop_setting(const std::string& text);
+// The inverse.
+std::string format_crop_setting(const CropSetting& setting);
+// A rig's workspace as a crop box.
+CropBox crop_box_of(const core::Workspace& workspace);
 
 class Fuser {
  public:

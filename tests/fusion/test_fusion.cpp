@@ -201,6 +201,56 @@ TEST(CropBoxText, RoundTripAndErrors) {
     EXPECT_THROW(ti::fusion::parse_crop_box(bad), ti::core::Error) << bad;
 }
 
+TEST(CropBoxText, RigOrABox) {
+  const ti::fusion::CropSetting rig = ti::fusion::parse_crop_setting("rig");
+  EXPECT_TRUE(rig.from_rig);
+  EXPECT_FALSE(rig.box);
+  EXPECT_EQ(ti::fusion::format_crop_setting(rig), "rig");
+  const ti::fusion::CropSetting none = ti::fusion::parse_crop_setting("");
+  EXPECT_FALSE(none.from_rig);
+  EXPECT_FALSE(none.box);
+  EXPECT_EQ(ti::fusion::format_crop_setting(none), "");
+  const ti::fusion::CropSetting box = ti::fusion::parse_crop_setting("0,0,0,1,2,3");
+  EXPECT_FALSE(box.from_rig);
+  EXPECT_EQ(box.box, (CropBox{{0, 0, 0}, {1, 2, 3}}));
+  EXPECT_EQ(ti::fusion::format_crop_setting(box), "0,0,0,1,2,3");
+  EXPECT_THROW(ti::fusion::parse_crop_setting("Rig"), ti::core::Error);
+  EXPECT_THROW(ti::fusion::parse_crop_setting(" rig"), ti::core::Error);
+  const ti::core::Workspace room{{-1.5, 0, -0.25}, {1.5, 2.5, 0.75}};
+  EXPECT_EQ(ti::fusion::crop_box_of(room), (CropBox{{-1.5f, 0, -0.25f}, {1.5f, 2.5f, 0.75f}}));
+}
+
+TEST(FusionTotals, SumsTheFramesAndGivesMeans) {
+  ti::fusion::FusionTotals totals;
+  EXPECT_EQ(totals.mean(double(totals.points)), 0.0);
+  FusionStats a;
+  a.clusters = 2;
+  a.depth_pixels = 100;
+  a.cropped = 10;
+  a.merged = 80;
+  a.outliers = 4;
+  a.points = 76;
+  a.back_projection_ms = 1.0;
+  a.merge_ms = 2.0;
+  a.outlier_ms = 0.5;
+  FusionStats b = a;
+  b.clusters = 3;
+  b.points = 30;
+  b.outlier_ms = 0.25;
+  totals += a;
+  totals += b;
+  EXPECT_EQ(totals.frames, 2u);
+  EXPECT_EQ(totals.clusters, 5u);
+  EXPECT_EQ(totals.depth_pixels, 200u);
+  EXPECT_EQ(totals.cropped, 20u);
+  EXPECT_EQ(totals.outliers, 8u);
+  EXPECT_EQ(totals.points, 106u);
+  EXPECT_EQ(totals.last_points, 30u);
+  EXPECT_EQ(totals.cpu_ms, 6.75);
+  EXPECT_EQ(totals.mean(double(totals.points)), 53.0);
+  EXPECT_EQ(totals.mean(totals.cpu_ms), 3.375);
+}
+
 TEST(FusionSettingsCheck, RefusesUnusableSettings) {
   FusionSettings s;
   s.voxel_m = -0.001;
