@@ -128,16 +128,6 @@ constexpr guint64 kDefaultTolerance = 0;  // half a frame
 constexpr GstClockTime kFallbackTolerance = 10 * GST_MSECOND;
 constexpr GstClockTime kFallbackPeriod = 100 * GST_MSECOND;
 
-// The crop-box value that means "the capture volume of the inputs' rig" (the default).
-constexpr const char* kCropFromRig = "rig";
-
-struct Stats {
-  guint64 frames = 0;
-  guint64 points = 0, depth_pixels = 0, cropped = 0, outliers = 0, clusters = 0;
-  guint64 last_points = 0;
-  double cpu_ms = 0;  // fusion only (back-projection, merge, outliers)
-};
-
 // Running state from start() to stop(), used by the aggregator's thread only.
 struct State {
   State(const ti::fusion::FusionSettings& settings, guint64 tolerance)
@@ -161,7 +151,7 @@ struct Impl {
   bool crop_from_rig = true;
   bool started = false;  // between start() and stop(); guarded by the object lock
   guint64 tolerance = kDefaultTolerance;
-  Stats stats;  // guarded by the object lock
+  ti::fusion::FusionTotals stats;  // guarded by the object lock
   std::optional<State> state;
 };
 
@@ -302,8 +292,7 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
         gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
       GST_DEBUG_OBJECT(pad, "cluster %d, %dx%d", info.cluster.id, info.width, info.height);
       if (!st.rig_workspace && info.workspace) {
-        st.rig_workspace = ti::fusion::CropBox{info.workspace->min_m.cast<float>(),
-                                               info.workspace->max_m.cast<float>()};
+        st.rig_workspace = ti::fusion::crop_box_of(*info.workspace);
         GST_INFO_OBJECT(pad, "cropping to the rig's workspace %s",
                         ti::gst::format_workspace(*info.workspace).c_str());
       }
@@ -498,17 +487,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
       return GST_FLOW_NOT_NEGOTIATED;
     }
   }
-  GST_OBJECT_LOCK(self);
-  Stats& stats = self->impl->stats;
-  stats.frames++;
-  stats.points += fs.points;
-  stats.last_points = fs.points;
-  stats.depth_pixels += fs.depth_pixels;
-  stats.cropped += fs.cropped;
-  stats.outliers += fs.outliers;
-  stats.clusters += fs.clusters;
-  stats.cpu_ms += fs.back_projection_ms + fs.merge_ms + fs.outlier_ms;
-  GST_OBJECT_UNLOCK(self);
+  ti::gst::with_lock(self, [&] { self->impl->stats += fs; });
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT ": %zu clusters, %zu points",
                  GST_TIME_ARGS(sel->time_ns), fs.clusters, fs.points);
   gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, period, nullptr);
@@ -534,13 +513,12 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
                                  GParamSpec* pspec) {
   TiFuse* self = TI_FUSE(object);
   Impl& impl = *self->impl;
-  std::optional<ti::fusion::CropBox> crop;
+  ti::fusion::CropSetting crop;
   std::string crop_error, refused;
   if (id == prop_crop_box) {
     const char* text = g_value_get_string(value);
     try {
-      if (!text || std::string(text) != kCropFromRig)
-        crop = ti::fusion::parse_crop_box(text ? text : "");
+      crop = ti::fusion::parse_crop_setting(text ? text : "");
     } catch (const std::exception& e) {
       crop_error = e.what();
     }
@@ -553,9 +531,8 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
       known = properties.set(impl, id, value);
     } else if (crop_error.empty()) {
       impl.crop_error.clear();
-      const char* text = g_value_get_string(value);
-      impl.crop_from_rig = text && std::string(text) == kCropFromRig;
-      impl.settings.crop = crop;
+      impl.crop_from_rig = crop.from_rig;
+      impl.settings.crop = crop.box;
     } else if (impl.started) {
       // While running: a warning, and the old box stays. Before the start: the start fails.
       refused = crop_error + "; keeping the crop box as it was";
@@ -580,17 +557,16 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
 // The stats: the element's, then every input's (under the pad's lock).
 static void get_stats(GObject* object, GValue* value) {
   TiFuse* self = TI_FUSE(object);
-  const Stats st = ti::gst::locked_copy(self, self->impl->stats);
-  const double n = st.frames ? double(st.frames) : 1.0;
+  const ti::fusion::FusionTotals st = ti::gst::locked_copy(self, self->impl->stats);
   GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-fuse-stats")
                             .set("frames", guint64(st.frames))
                             .set("points-last", guint64(st.last_points))
-                            .set("points-mean", double(st.points) / n)
-                            .set("clusters-mean", double(st.clusters) / n)
-                            .set("depth-pixels-mean", double(st.depth_pixels) / n)
-                            .set("cropped-mean", double(st.cropped) / n)
-                            .set("outliers-mean", double(st.outliers) / n)
-                            .set("cpu-ms-mean", double(st.cpu_ms / n))
+                            .set("points-mean", st.mean(double(st.points)))
+                            .set("clusters-mean", st.mean(double(st.clusters)))
+                            .set("depth-pixels-mean", st.mean(double(st.depth_pixels)))
+                            .set("cropped-mean", st.mean(double(st.cropped)))
+                            .set("outliers-mean", st.mean(double(st.outliers)))
+                            .set("cpu-ms-mean", st.mean(st.cpu_ms))
                             .take();
   guint64 missing = 0, late = 0;
   for (const PadRef& p : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self))) {
@@ -646,11 +622,10 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
                           "\"xmin,ymin,zmin,xmax,ymax,zmax\"; points outside it are dropped; "
                           "\"\" keeps everything; \"rig\": the workspace of the inputs' rig file, "
                           "which their caps carry (docs/rig-file.md), nothing cropped without one",
-                          kCropFromRig, playing),
+                          ti::fusion::kCropBoxRig, playing),
       ti::plugin::PropertyTable<Impl>::Set(), [](const Impl& impl, GValue* value) {
-        g_value_set_string(value, impl.crop_from_rig
-                                      ? kCropFromRig
-                                      : ti::fusion::format_crop_box(impl.settings.crop).c_str());
+        const ti::fusion::CropSetting crop{impl.crop_from_rig, impl.settings.crop};
+        g_value_set_string(value, ti::fusion::format_crop_setting(crop).c_str());
       });
   properties.add(gobject_class,
                  g_param_spec_boolean("outlier-removal", "Outlier removal",
