@@ -58,6 +58,7 @@
 #include "core/error.h"
 #include "core/rgbd_frame.h"
 #include "elements.h"
+#include "fuse_properties.h"
 #include "fusion/frame_selection.h"
 #include "fusion/fusion.h"
 #include "gst/aggregator_time.h"
@@ -118,10 +119,6 @@ G_DECLARE_FINAL_TYPE(TiFuse, ti_fuse, TI, FUSE, GstAggregator)
 
 namespace {
 
-constexpr double kDefaultVoxel = 0.004;
-constexpr gboolean kDefaultOutlierRemoval = FALSE;
-constexpr int kDefaultOutlierNeighbours = 8;
-constexpr double kDefaultOutlierStddev = 2.0;
 constexpr guint64 kDefaultTolerance = 0;  // half a frame
 // Without a known frame rate: the tolerance, and how far a live timeout without any frame moves
 // the deadline on.
@@ -607,44 +604,8 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   agg_class->aggregate = ti_fuse_aggregate;
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
-  const auto playing = ti::plugin::kPlaying;
-  properties.add(
-      gobject_class,
-      g_param_spec_double("voxel-size", "Voxel size",
-                          "Edge of the merge voxel in metres: the points of all clusters in one "
-                          "voxel become one point (mean position and colour); 0 keeps every point",
-                          0.0, 1.0, kDefaultVoxel, playing),
-      &ti::fusion::FusionSettings::voxel_m);
-  prop_crop_box = properties.add(
-      gobject_class,
-      g_param_spec_string("crop-box", "Crop box",
-                          "Workspace box in the world frame, metres: "
-                          "\"xmin,ymin,zmin,xmax,ymax,zmax\"; points outside it are dropped; "
-                          "\"\" keeps everything; \"rig\": the workspace of the inputs' rig file, "
-                          "which their caps carry (docs/rig-file.md), nothing cropped without one",
-                          ti::fusion::kCropBoxRig, playing),
-      ti::plugin::PropertyTable<Impl>::Set(), [](const Impl& impl, GValue* value) {
-        const ti::fusion::CropSetting crop{impl.crop_from_rig, impl.settings.crop};
-        g_value_set_string(value, ti::fusion::format_crop_setting(crop).c_str());
-      });
-  properties.add(gobject_class,
-                 g_param_spec_boolean("outlier-removal", "Outlier removal",
-                                      "Remove statistical outliers after the merge (PCL's "
-                                      "StatisticalOutlierRemoval; costs several ms per frame)",
-                                      kDefaultOutlierRemoval, playing),
-                 &ti::fusion::FusionSettings::remove_outliers);
-  properties.add(gobject_class,
-                 g_param_spec_int("outlier-neighbours", "Outlier neighbours",
-                                  "Neighbours whose mean distance is compared (outlier-removal)", 1,
-                                  100, kDefaultOutlierNeighbours, playing),
-                 &ti::fusion::FusionSettings::outliers, &ti::fusion::OutlierOptions::neighbours);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("outlier-stddev", "Outlier threshold",
-                          "A point is an outlier when its mean neighbour distance exceeds the "
-                          "cloud's mean by this many standard deviations (outlier-removal)",
-                          0.01, 100.0, kDefaultOutlierStddev, playing),
-      &ti::fusion::FusionSettings::outliers, &ti::fusion::OutlierOptions::stddev_mult);
+  prop_crop_box =
+      ti::plugin::install_fusion_properties(properties, gobject_class, &Impl::crop_from_rig);
   properties.add(
       gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",
@@ -683,7 +644,5 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
 
 static void ti_fuse_init(TiFuse* self) {
   self->impl = new Impl();
-  self->impl->settings.voxel_m = kDefaultVoxel;
-  self->impl->settings.remove_outliers = kDefaultOutlierRemoval;
-  self->impl->settings.outliers = {kDefaultOutlierNeighbours, kDefaultOutlierStddev};
+  self->impl->settings = ti::plugin::fuse_default_settings();
 }
