@@ -46,7 +46,6 @@
 #include <gst/base/gstaggregator.h>
 #include <gst/gst.h>
 
-#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <exception>
@@ -59,6 +58,7 @@
 #include "core/error.h"
 #include "core/rgbd_frame.h"
 #include "elements.h"
+#include "fuse_properties.h"
 #include "fusion/frame_selection.h"
 #include "fusion/fusion.h"
 #include "gst/aggregator_time.h"
@@ -68,7 +68,9 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
+#include "gst/pad_list.h"
 #include "gst/scoped_map.h"
+#include "gst/state_pad.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
 #include "param_flags.h"
@@ -80,9 +82,6 @@ GST_DEBUG_CATEGORY_STATIC(ti_fuse_debug);
 // ---------------------------------------------------------------------------------------------
 // The input pad: one cluster's stream.
 
-#define TI_TYPE_FUSE_PAD (ti_fuse_pad_get_type())
-G_DECLARE_FINAL_TYPE(TiFusePad, ti_fuse_pad, TI, FUSE_PAD, GstAggregatorPad)
-
 namespace {
 
 using ti::gst::BufferPtr;
@@ -91,6 +90,7 @@ using ti::gst::frame_period;
 using ti::gst::pad_text;
 
 struct PadState {
+  static constexpr const char* kPadTypeName = "TiFusePad";
   // Set on the aggregator's thread by the caps event (serialized: it applies to the buffers
   // queued after it).
   std::optional<ti::gst::ClusterStreamInfo> info;
@@ -106,27 +106,10 @@ struct PadState {
   ti::gst::MissingFrames missing;  // the first one posts a warning
 };
 
+using FusePad = ti::gst::StatePad<PadState>;
+using PadRef = ti::gst::PadRef<FusePad>;
+
 }  // namespace
-
-struct _TiFusePad {
-  GstAggregatorPad parent;
-  PadState* state;
-};
-
-G_DEFINE_TYPE(TiFusePad, ti_fuse_pad, GST_TYPE_AGGREGATOR_PAD)
-
-static void ti_fuse_pad_finalize(GObject* object) {
-  delete TI_FUSE_PAD(object)->state;
-  G_OBJECT_CLASS(ti_fuse_pad_parent_class)->finalize(object);
-}
-
-static void ti_fuse_pad_class_init(TiFusePadClass* klass) {
-  G_OBJECT_CLASS(klass)->finalize = ti_fuse_pad_finalize;
-}
-
-static void ti_fuse_pad_init(TiFusePad* pad) {
-  pad->state = new PadState();
-}
 
 // ---------------------------------------------------------------------------------------------
 // The element.
@@ -136,35 +119,11 @@ G_DECLARE_FINAL_TYPE(TiFuse, ti_fuse, TI, FUSE, GstAggregator)
 
 namespace {
 
-constexpr double kDefaultVoxel = 0.004;
-constexpr gboolean kDefaultOutlierRemoval = FALSE;
-constexpr int kDefaultOutlierNeighbours = 8;
-constexpr double kDefaultOutlierStddev = 2.0;
 constexpr guint64 kDefaultTolerance = 0;  // half a frame
 // Without a known frame rate: the tolerance, and how far a live timeout without any frame moves
 // the deadline on.
 constexpr GstClockTime kFallbackTolerance = 10 * GST_MSECOND;
 constexpr GstClockTime kFallbackPeriod = 100 * GST_MSECOND;
-
-// The crop-box value that means "the capture volume of the inputs' rig" (the default).
-constexpr const char* kCropFromRig = "rig";
-
-struct Stats {
-  guint64 frames = 0;
-  guint64 points = 0, depth_pixels = 0, cropped = 0, outliers = 0, clusters = 0;
-  guint64 last_points = 0;
-  double cpu_ms = 0;  // fusion only (back-projection, merge, outliers)
-};
-
-struct PadRef {
-  TiFusePad* pad;
-  explicit PadRef(TiFusePad* p) : pad(TI_FUSE_PAD(gst_object_ref(p))) {}
-  PadRef(const PadRef& o) : pad(TI_FUSE_PAD(gst_object_ref(o.pad))) {}
-  PadRef& operator=(const PadRef&) = delete;
-  ~PadRef() { gst_object_unref(pad); }
-  GstAggregatorPad* agg() const { return GST_AGGREGATOR_PAD(pad); }
-  PadState& state() const { return *pad->state; }
-};
 
 // Running state from start() to stop(), used by the aggregator's thread only.
 struct State {
@@ -189,7 +148,7 @@ struct Impl {
   bool crop_from_rig = true;
   bool started = false;  // between start() and stop(); guarded by the object lock
   guint64 tolerance = kDefaultTolerance;
-  Stats stats;  // guarded by the object lock
+  ti::fusion::FusionTotals stats;  // guarded by the object lock
   std::optional<State> state;
 };
 
@@ -231,15 +190,13 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("%s", e.what()), (nullptr));
     return FALSE;
   }
-  {
-    const ti::gst::ObjectLock lock(self);
-    self->impl->started = true;
-    for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next) {
-      PadState& p = *TI_FUSE_PAD(l->data)->state;
-      p.seen = p.in_last = false;
-      p.frames = p.late = 0;
-      p.missing = {};
-    }
+  ti::gst::with_lock(self, [&] { self->impl->started = true; });
+  for (const PadRef& pad : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self))) {
+    const ti::gst::ObjectLock lock(pad.get());
+    PadState& p = pad->state();
+    p.seen = p.in_last = false;
+    p.frames = p.late = 0;
+    p.missing = {};
   }
   gst_aggregator_set_latency(agg, tolerance_of(*self->impl->state),
                              tolerance_of(*self->impl->state));
@@ -279,7 +236,7 @@ static GstFlowReturn ti_fuse_sink_event_pre_queue(GstAggregator* agg, GstAggrega
     try {
       const ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
-      PadState& p = *TI_FUSE_PAD(pad)->state;
+      PadState& p = FusePad::of(pad)->state();
       const bool have =
           ti::gst::with_lock(pad, [&] { return p.prepared && p.prepared->camera() == ref; });
       if (!have) {
@@ -304,7 +261,7 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
   if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS && self->impl->state) {
     GstCaps* caps = nullptr;
     gst_event_parse_caps(event, &caps);
-    PadState& p = *TI_FUSE_PAD(pad)->state;
+    PadState& p = FusePad::of(pad)->state();
     try {
       ti::gst::ClusterStreamInfo info = ti::gst::parse_cluster_caps(caps);
       const ti::core::Camera& ref = info.cluster.camera(ti::core::CameraRole::kReference);
@@ -332,8 +289,7 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
         gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
       GST_DEBUG_OBJECT(pad, "cluster %d, %dx%d", info.cluster.id, info.width, info.height);
       if (!st.rig_workspace && info.workspace) {
-        st.rig_workspace = ti::fusion::CropBox{info.workspace->min_m.cast<float>(),
-                                               info.workspace->max_m.cast<float>()};
+        st.rig_workspace = ti::fusion::crop_box_of(*info.workspace);
         GST_INFO_OBJECT(pad, "cropping to the rig's workspace %s",
                         ti::gst::format_workspace(*info.workspace).c_str());
       }
@@ -348,17 +304,6 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
   return GST_AGGREGATOR_CLASS(ti_fuse_parent_class)->sink_event(agg, pad, event);
 }
 
-// The sink pads, referenced, so that a pad released meanwhile stays valid.
-static std::vector<PadRef> sink_pads(TiFuse* self) {
-  std::vector<PadRef> pads;
-  {
-    const ti::gst::ObjectLock lock(self);
-    for (GList* l = GST_ELEMENT(self)->sinkpads; l; l = l->next)
-      pads.emplace_back(TI_FUSE_PAD(l->data));
-  }
-  return pads;
-}
-
 // application/x-ti-cloud with the frame rate of the first input that has one, once some input
 // has given its caps, and the inputs' reference cameras as `views` (ordered by cluster id).
 static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downstream,
@@ -369,18 +314,12 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
   if (!st || !st->have_input_caps)
     return GST_AGGREGATOR_FLOW_NEED_DATA;
   GstCaps* caps = ti::gst::make_framed_caps(ti::gst::kCloudMediaType, {st->fps_n, st->fps_d});
-  std::vector<std::pair<int, ti::core::Camera>> cameras;
-  for (const PadRef& p : sink_pads(self))
-    if (const auto& info = p.state().info)
-      cameras.emplace_back(info->cluster.id,
-                           info->cluster.camera(ti::core::CameraRole::kReference));
-  std::stable_sort(cameras.begin(), cameras.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<ti::core::Camera> views;
-  for (auto& [id, camera] : cameras)
-    views.push_back(std::move(camera));
+  std::vector<ti::core::Cluster> clusters;
+  for (const PadRef& p : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self)))
+    if (const auto& info = p->state().info)
+      clusters.push_back(info->cluster);
   try {
-    ti::gst::set_cloud_views(caps, views);
+    ti::gst::set_cluster_views(caps, clusters);
   } catch (const std::exception& e) {
     gst_caps_unref(caps);
     GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
@@ -400,22 +339,22 @@ static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State
   auto in_time = [&](const ti::gst::TimedFrame& f) {
     const GstClockTime rt = f.running_time;
     if (st.last_out &&
-        (rt <= *st.last_out || (!p.state().in_last && rt <= *st.last_out + tolerance))) {
-      GST_DEBUG_OBJECT(p.pad, "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
-      const ti::gst::ObjectLock lock(p.pad);
-      p.state().late++;
+        (rt <= *st.last_out || (!p->state().in_last && rt <= *st.last_out + tolerance))) {
+      GST_DEBUG_OBJECT(p.get(), "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
+      const ti::gst::ObjectLock lock(p.get());
+      p->state().late++;
       return false;
     }
     return true;
   };
-  return ti::gst::peek_timed(p.agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
+  return ti::gst::peek_timed(p->agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
 }
 
 static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClockTime tolerance) {
-  PadState& s = p.state();
-  if (!ti::gst::with_lock(p.pad, [&] { return s.missing.count(); }))
+  PadState& s = p->state();
+  if (!ti::gst::with_lock(p.get(), [&] { return s.missing.count(); }))
     return;
-  const std::string name = pad_text(p.agg());
+  const std::string name = pad_text(p->agg());
   const int cluster = s.info ? s.info->cluster.id : -1;
   GST_ELEMENT_WARNING(
       self, STREAM, FAILED,
@@ -431,7 +370,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     return GST_FLOW_FLUSHING;
   State& st = *self->impl->state;
   const GstClockTime tolerance = tolerance_of(st);
-  const std::vector<PadRef> pads = sink_pads(self);
+  const std::vector<PadRef> pads = ti::gst::sink_pads<FusePad>(GST_ELEMENT(self));
 
   std::vector<std::optional<ti::gst::TimedFrame>> heads(pads.size());
   std::vector<std::optional<std::uint64_t>> times(pads.size());
@@ -440,7 +379,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     heads[i] = peek_head(pads[i], st, tolerance);
     if (heads[i])
       times[i] = heads[i]->running_time;
-    const bool eos = !heads[i] && gst_aggregator_pad_is_eos(pads[i].agg());
+    const bool eos = !heads[i] && gst_aggregator_pad_is_eos(pads[i]->agg());
     all_eos = all_eos && eos;
     waiting = waiting || (!heads[i] && !eos);
   }
@@ -456,7 +395,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
     GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT,
                      GST_TIME_ARGS(position));
     for (const PadRef& p : pads)
-      if (p.state().seen && !gst_aggregator_pad_is_eos(p.agg()))
+      if (p->state().seen && !gst_aggregator_pad_is_eos(p->agg()))
         count_missing(self, p, position, tolerance);
     ti::gst::advance_output_running_time(agg, position + period);
     return GST_FLOW_OK;
@@ -479,14 +418,14 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   for (std::size_t i = 0; i < pads.size(); ++i) {
     if (!sel->members[i])
       continue;
-    const PadState& s = pads[i].state();
+    const PadState& s = pads[i]->state();
     if (!s.info || !s.projection)
-      throw ti::core::Error(pad_text(pads[i].agg()) + ": a frame before caps");
+      throw ti::core::Error(pad_text(pads[i]->agg()) + ": a frame before caps");
     try {
       maps.push_back(std::make_unique<ti::gst::RgbdBufferView>(heads[i]->buffer.get(),
                                                                s.info->width, s.info->height));
     } catch (const ti::core::Error& e) {
-      throw ti::core::Error(pad_text(pads[i].agg()) + ": " + e.what());
+      throw ti::core::Error(pad_text(pads[i]->agg()) + ": " + e.what());
     }
     views.push_back({s.projection.get(), &maps.back()->frame(), std::uint8_t(s.info->cluster.id)});
     members.push_back(i);
@@ -523,16 +462,16 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
 
   // Use up the members' frames; count the inputs that had none.
   for (std::size_t i = 0; i < pads.size(); ++i) {
-    PadState& s = pads[i].state();
+    PadState& s = pads[i]->state();
     s.in_last = sel->members[i];
     if (sel->members[i]) {
-      gst_aggregator_pad_drop_buffer(pads[i].agg());
+      gst_aggregator_pad_drop_buffer(pads[i]->agg());
       s.seen = true;
       {
-        const ti::gst::ObjectLock lock(pads[i].pad);
+        const ti::gst::ObjectLock lock(pads[i].get());
         s.frames++;
       }
-    } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i].agg()) && !heads[i])) {
+    } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i]->agg()) && !heads[i])) {
       count_missing(self, pads[i], sel->time_ns, tolerance);
     }
   }
@@ -545,17 +484,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
       return GST_FLOW_NOT_NEGOTIATED;
     }
   }
-  GST_OBJECT_LOCK(self);
-  Stats& stats = self->impl->stats;
-  stats.frames++;
-  stats.points += fs.points;
-  stats.last_points = fs.points;
-  stats.depth_pixels += fs.depth_pixels;
-  stats.cropped += fs.cropped;
-  stats.outliers += fs.outliers;
-  stats.clusters += fs.clusters;
-  stats.cpu_ms += fs.back_projection_ms + fs.merge_ms + fs.outlier_ms;
-  GST_OBJECT_UNLOCK(self);
+  ti::gst::with_lock(self, [&] { self->impl->stats += fs; });
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT ": %zu clusters, %zu points",
                  GST_TIME_ARGS(sel->time_ns), fs.clusters, fs.points);
   gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, period, nullptr);
@@ -581,13 +510,12 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
                                  GParamSpec* pspec) {
   TiFuse* self = TI_FUSE(object);
   Impl& impl = *self->impl;
-  std::optional<ti::fusion::CropBox> crop;
+  ti::fusion::CropSetting crop;
   std::string crop_error, refused;
   if (id == prop_crop_box) {
     const char* text = g_value_get_string(value);
     try {
-      if (!text || std::string(text) != kCropFromRig)
-        crop = ti::fusion::parse_crop_box(text ? text : "");
+      crop = ti::fusion::parse_crop_setting(text ? text : "");
     } catch (const std::exception& e) {
       crop_error = e.what();
     }
@@ -600,9 +528,8 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
       known = properties.set(impl, id, value);
     } else if (crop_error.empty()) {
       impl.crop_error.clear();
-      const char* text = g_value_get_string(value);
-      impl.crop_from_rig = text && std::string(text) == kCropFromRig;
-      impl.settings.crop = crop;
+      impl.crop_from_rig = crop.from_rig;
+      impl.settings.crop = crop.box;
     } else if (impl.started) {
       // While running: a warning, and the old box stays. Before the start: the start fails.
       refused = crop_error + "; keeping the crop box as it was";
@@ -627,27 +554,26 @@ static void ti_fuse_set_property(GObject* object, guint id, const GValue* value,
 // The stats: the element's, then every input's (under the pad's lock).
 static void get_stats(GObject* object, GValue* value) {
   TiFuse* self = TI_FUSE(object);
-  const Stats st = ti::gst::locked_copy(self, self->impl->stats);
-  const double n = st.frames ? double(st.frames) : 1.0;
+  const ti::fusion::FusionTotals st = ti::gst::locked_copy(self, self->impl->stats);
   GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-fuse-stats")
                             .set("frames", guint64(st.frames))
                             .set("points-last", guint64(st.last_points))
-                            .set("points-mean", double(st.points) / n)
-                            .set("clusters-mean", double(st.clusters) / n)
-                            .set("depth-pixels-mean", double(st.depth_pixels) / n)
-                            .set("cropped-mean", double(st.cropped) / n)
-                            .set("outliers-mean", double(st.outliers) / n)
-                            .set("cpu-ms-mean", double(st.cpu_ms / n))
+                            .set("points-mean", st.mean(double(st.points)))
+                            .set("clusters-mean", st.mean(double(st.clusters)))
+                            .set("depth-pixels-mean", st.mean(double(st.depth_pixels)))
+                            .set("cropped-mean", st.mean(double(st.cropped)))
+                            .set("outliers-mean", st.mean(double(st.outliers)))
+                            .set("cpu-ms-mean", st.mean(st.cpu_ms))
                             .take();
   guint64 missing = 0, late = 0;
-  for (const PadRef& p : sink_pads(self)) {
-    const auto [m, l, f] = ti::gst::with_lock(p.pad, [&] {
-      const PadState& s = p.state();
+  for (const PadRef& p : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self))) {
+    const auto [m, l, f] = ti::gst::with_lock(p.get(), [&] {
+      const PadState& s = p->state();
       return std::tuple(s.missing.frames, s.late, s.frames);
     });
     missing += m;
     late += l;
-    const std::string name = pad_text(p.agg());
+    const std::string name = pad_text(p->agg());
     ti::gst::Fields(stats)
         .set("frames-" + name, guint64(f))
         .set("missing-" + name, guint64(m))
@@ -678,45 +604,8 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   agg_class->aggregate = ti_fuse_aggregate;
   agg_class->get_next_time = gst_aggregator_simple_get_next_time;
 
-  const auto playing = ti::plugin::kPlaying;
-  properties.add(
-      gobject_class,
-      g_param_spec_double("voxel-size", "Voxel size",
-                          "Edge of the merge voxel in metres: the points of all clusters in one "
-                          "voxel become one point (mean position and colour); 0 keeps every point",
-                          0.0, 1.0, kDefaultVoxel, playing),
-      &ti::fusion::FusionSettings::voxel_m);
-  prop_crop_box = properties.add(
-      gobject_class,
-      g_param_spec_string("crop-box", "Crop box",
-                          "Workspace box in the world frame, metres: "
-                          "\"xmin,ymin,zmin,xmax,ymax,zmax\"; points outside it are dropped; "
-                          "\"\" keeps everything; \"rig\": the workspace of the inputs' rig file, "
-                          "which their caps carry (docs/rig-file.md), nothing cropped without one",
-                          kCropFromRig, playing),
-      ti::plugin::PropertyTable<Impl>::Set(), [](const Impl& impl, GValue* value) {
-        g_value_set_string(value, impl.crop_from_rig
-                                      ? kCropFromRig
-                                      : ti::fusion::format_crop_box(impl.settings.crop).c_str());
-      });
-  properties.add(gobject_class,
-                 g_param_spec_boolean("outlier-removal", "Outlier removal",
-                                      "Remove statistical outliers after the merge (PCL's "
-                                      "StatisticalOutlierRemoval; costs several ms per frame)",
-                                      kDefaultOutlierRemoval, playing),
-                 &ti::fusion::FusionSettings::remove_outliers);
-  properties.add(gobject_class,
-                 g_param_spec_int("outlier-neighbours", "Outlier neighbours",
-                                  "Neighbours whose mean distance is compared (outlier-removal)", 1,
-                                  100, kDefaultOutlierNeighbours, playing),
-                 &ti::fusion::FusionSettings::outliers, &ti::fusion::OutlierOptions::neighbours);
-  properties.add(
-      gobject_class,
-      g_param_spec_double("outlier-stddev", "Outlier threshold",
-                          "A point is an outlier when its mean neighbour distance exceeds the "
-                          "cloud's mean by this many standard deviations (outlier-removal)",
-                          0.01, 100.0, kDefaultOutlierStddev, playing),
-      &ti::fusion::FusionSettings::outliers, &ti::fusion::OutlierOptions::stddev_mult);
+  prop_crop_box =
+      ti::plugin::install_fusion_properties(properties, gobject_class, &Impl::crop_from_rig);
   properties.add(
       gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",
@@ -739,7 +628,7 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kRgbdTemplateCaps);
   gst_element_class_add_pad_template(
       element_class, gst_pad_template_new_with_gtype("sink_%u", GST_PAD_SINK, GST_PAD_REQUEST,
-                                                     sink_caps, TI_TYPE_FUSE_PAD));
+                                                     sink_caps, FusePad::type()));
   g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
   gst_element_class_add_pad_template(
       element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
@@ -755,7 +644,5 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
 
 static void ti_fuse_init(TiFuse* self) {
   self->impl = new Impl();
-  self->impl->settings.voxel_m = kDefaultVoxel;
-  self->impl->settings.remove_outliers = kDefaultOutlierRemoval;
-  self->impl->settings.outliers = {kDefaultOutlierNeighbours, kDefaultOutlierStddev};
+  self->impl->settings = ti::plugin::fuse_default_settings();
 }
