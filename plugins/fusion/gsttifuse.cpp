@@ -47,7 +47,6 @@
 #include <gst/gst.h>
 
 #include <cstdint>
-#include <cstring>
 #include <exception>
 #include <memory>
 #include <optional>
@@ -57,6 +56,7 @@
 
 #include "core/error.h"
 #include "core/rgbd_frame.h"
+#include "element_class.h"
 #include "elements.h"
 #include "fuse_properties.h"
 #include "fusion/frame_selection.h"
@@ -69,7 +69,6 @@
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
 #include "gst/pad_list.h"
-#include "gst/scoped_map.h"
 #include "gst/state_pad.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
@@ -583,18 +582,13 @@ static void get_stats(GObject* object, GValue* value) {
   g_value_take_boxed(value, stats);
 }
 
-static void ti_fuse_finalize(GObject* object) {
-  delete TI_FUSE(object)->impl;
-  G_OBJECT_CLASS(ti_fuse_parent_class)->finalize(object);
-}
-
 static void ti_fuse_class_init(TiFuseClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
   gobject_class->set_property = ti_fuse_set_property;
   gobject_class->get_property = ti::plugin::get_table_property<TiFuse, properties>;
-  gobject_class->finalize = ti_fuse_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiFuse, &ti_fuse_parent_class>;
   agg_class->start = ti_fuse_start;
   agg_class->stop = ti_fuse_stop;
   agg_class->flush = ti_fuse_flush;
@@ -633,12 +627,11 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   gst_element_class_add_pad_template(
       element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
                                                      GST_TYPE_AGGREGATOR_PAD));
-  gst_element_class_set_static_metadata(
+  ti::plugin::set_metadata(
       element_class, "Point cloud fusion", "Filter/Converter/Video",
       "Fuses the depth and colour maps of camera clusters into one coloured point cloud: "
       "back-projection with the calibration in the caps, workspace crop, voxel merge of "
-      "overlapping clusters and optional outlier removal",
-      "The teleimmersion developers");
+      "overlapping clusters and optional outlier removal");
   GST_DEBUG_CATEGORY_INIT(ti_fuse_debug, "tifuse", 0, "Point cloud fusion");
 }
 
