@@ -111,7 +111,8 @@ test_gst = executable('test_gst',
   'gst/test_caps.cpp',
   'gst/test_cloud_layout.cpp',
   'gst/test_element_helpers.cpp',
-  dependencies: [ti_gst_dep, gtest_dep])
+  'gst/test_input_matching.cpp',
+  dependencies: [ti_gst_dep, gst_check_dep, gtest_dep])
 test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 
 gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req)

@@ -3,10 +3,10 @@
 //
 // The rule: the frame whose running time is nearest to the reference frame's, if it lies within
 // the tolerance; frames older than the reference frame minus the tolerance can never match a
-// later reference frame either and are dropped. The caller (ticlustermux) keeps, per camera, one
-// "held" frame taken from the camera's queue and can look at the next queued one; choose_step()
-// says what to do with them. Calling it until it returns kMatch, kNoMatch or kWait visits each
-// frame at most once, because frame times only grow.
+// later reference frame either and are dropped. The caller (ti::gst::SlottedInput, for
+// ticlustermux) keeps, per camera, one "held" frame taken from the camera's queue and can look at
+// the next queued one; choose_step() says what to do with them. Calling it until it returns
+// kMatch, kNoMatch or kWait visits each frame at most once, because frame times only grow.
 //
 // Times are running times in nanoseconds (GstClockTime values; no GStreamer types here).
 // Thread-safety: pure functions.

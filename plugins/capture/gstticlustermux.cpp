@@ -70,6 +70,7 @@
 #include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/cluster_roles.h"
+#include "gst/input_matching.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
@@ -90,6 +91,7 @@ G_DECLARE_FINAL_TYPE(TiClusterMux, ti_cluster_mux, TI, CLUSTER_MUX, GstAggregato
 namespace {
 
 using ti::gst::BufferPtr;
+using ti::gst::Chosen;
 using ti::gst::clock_text;
 using ti::gst::frame_period;
 
@@ -118,13 +120,10 @@ struct Stats {
   std::array<guint64, kRoles> missing{};
 };
 
-// A frame of an input (at its queue's head or in its slot), with its running time.
-using Held = ti::gst::TimedFrame;
-
 struct PadState {
   GstVideoInfo info;
   bool has_info = false;
-  std::optional<Held> held;  // the slot: a frame taken out of the queue (see aggregate_frames)
+  ti::gst::SlottedInput input;  // the input's queue and its one-frame slot
 };
 
 // Running state, from start() to stop(). Touched by the aggregator's thread, and by start(),
@@ -244,8 +243,10 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
   st.width = ref.width;
   st.height = ref.height;
   st.tolerance = st.settings.tolerance > 0 ? st.settings.tolerance : kDefaultTolerance;
-  for (PadState& p : st.pads)
-    gst_video_info_init(&p.info);
+  for (int r = 0; r < kRoles; ++r) {
+    gst_video_info_init(&st.pads[r].info);
+    st.pads[r].input = ti::gst::SlottedInput(self->impl->pads[r], "matched");
+  }
   Snapshot snap;
   snap.started = true;
   snap.rig = st.settings.rig;
@@ -283,7 +284,7 @@ static GstFlowReturn ti_cluster_mux_flush(GstAggregator* agg) {
   TiClusterMux* self = TI_CLUSTER_MUX(agg);
   if (State* st = self->impl->state ? &*self->impl->state : nullptr) {
     for (PadState& p : st->pads)
-      p.held.reset();
+      p.input.clear();
     st->output_segment.reset();
     st->discont = true;
   }
@@ -356,6 +357,9 @@ static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* 
     gst_event_parse_caps(event, &caps);
     PadState& p = st->pads[role];
     p.has_info = gst_video_info_from_caps(&p.info, caps);
+    p.input.set_frame_period(
+        p.has_info ? frame_period(GST_VIDEO_INFO_FPS_N(&p.info), GST_VIDEO_INFO_FPS_D(&p.info))
+                   : GST_CLOCK_TIME_NONE);
     if (role == kRef && p.has_info) {
       st->fps_n = GST_VIDEO_INFO_FPS_N(&p.info);
       st->fps_d = GST_VIDEO_INFO_FPS_D(&p.info);
@@ -371,7 +375,7 @@ static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* 
   }
   const gboolean ret =
       GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event(agg, pad, event);
-  if (st && role == kRef && type == GST_EVENT_SEGMENT && !st->pads[kRef].held) {
+  if (st && role == kRef && type == GST_EVENT_SEGMENT && !st->pads[kRef].input.holds_frame()) {
     GstSegment segment;
     {
       const ti::gst::ObjectLock lock(pad);
@@ -451,33 +455,6 @@ static gboolean ti_cluster_mux_negotiated_src_caps(GstAggregator* agg, GstCaps* 
   return TRUE;
 }
 
-static std::pair<int, int> pad_rate(const PadState& p) {
-  return p.has_info ? std::make_pair(GST_VIDEO_INFO_FPS_N(&p.info), GST_VIDEO_INFO_FPS_D(&p.info))
-                    : std::make_pair(0, 1);
-}
-
-// The frame at the head of the input's queue, left there (the Held owns one more reference).
-// GAP buffers and frames outside the segment are dropped on the way.
-static std::optional<Held> peek_head(TiClusterMux* self, State& st, int role) {
-  const auto [fn, fd] = pad_rate(st.pads[role]);
-  return ti::gst::peek_timed(self->impl->pads[role], frame_period(fn, fd), "matched");
-}
-
-static ti::capture::TimedFrame timed(const Held& h) {
-  return {h.running_time, h.duration};
-}
-
-// Where the frame chosen for a reference frame is: the input's slot or its queue's head.
-enum class Where { kNone, kSlot, kHead };
-
-// Uses up the chosen frame of input `role`.
-static void consume(TiClusterMux* self, State& st, int role, Where where) {
-  if (where == Where::kSlot)
-    st.pads[role].held.reset();
-  else if (where == Where::kHead)
-    gst_aggregator_pad_drop_buffer(self->impl->pads[role]);
-}
-
 // One tightly packed memory holding the frame of input `role`: the input's own memory when its
 // rows are already tight, else a repacked copy.
 static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
@@ -516,9 +493,8 @@ static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
   return mem;
 }
 
-// Frames stay in the inputs' queues while they are looked at, so that the base class sees which
-// inputs have data. A frame moves to the input's slot only to look at the frame after it, or
-// while the element waits for another input (so that upstream can push on).
+// One reference frame: output with a frame of every camera matched to it, or dropped; each
+// input's frames are chosen by its SlottedInput (lib/gst/input_matching.h).
 static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   GstAggregator* agg = GST_AGGREGATOR(self);
   if (!self->impl->state)
@@ -526,18 +502,13 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   State& st = *self->impl->state;
   for (int r = 0; r < kRoles; ++r)
     if (self->impl->flushed[r].exchange(false))
-      st.pads[r].held.reset();
+      st.pads[r].input.clear();
 
   // The reference frame.
-  std::array<std::optional<Held>, kRoles> heads;
-  std::array<Where, kRoles> where{};
-  PadState& ref = st.pads[kRef];
-  if (ref.held) {
-    where[kRef] = Where::kSlot;
-  } else if ((heads[kRef] = peek_head(self, st, kRef))) {
-    where[kRef] = Where::kHead;
-  } else {
-    if (gst_aggregator_pad_is_eos(self->impl->pads[kRef])) {
+  std::array<ti::gst::InputChoice, kRoles> choice;
+  ti::gst::SlottedInput& ref = st.pads[kRef].input;
+  if ((choice[kRef] = ref.first()).where == Chosen::kNone) {
+    if (gst_aggregator_pad_is_eos(ref.pad())) {
       GST_INFO_OBJECT(self, "the reference input ended");
       return GST_FLOW_EOS;
     }
@@ -556,7 +527,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     return GST_FLOW_OK;
   }
   st.seen_reference = true;
-  const Held& reference = where[kRef] == Where::kSlot ? *ref.held : *heads[kRef];
+  const ti::gst::TimedFrame& reference = ref.frame(choice[kRef]);
   const GstClockTime ref_time = reference.running_time;
   if (timeout && ref_time > gst_aggregator_simple_get_next_time(agg)) {
     // The deadline that passed was for an earlier frame, which the reference camera skipped:
@@ -575,77 +546,18 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   for (int r = 0; r < kRoles; ++r) {
     if (r == kRef)
       continue;
-    PadState& p = st.pads[r];
     const bool more = !timeout && !gst_aggregator_pad_is_eos(self->impl->pads[r]);
-    for (bool decided = false; !decided;) {
-      std::optional<Held> head = peek_head(self, st, r);
-      using ti::capture::MatchStep;
-      if (p.held) {
-        std::optional<ti::capture::TimedFrame> next;
-        if (head)
-          next = timed(*head);
-        switch (ti::capture::choose_step(ref_time, st.tolerance, timed(*p.held), next, more)) {
-          case MatchStep::kDropHeld:
-            GST_LOG_OBJECT(self->impl->pads[r], "dropping the frame at %" GST_TIME_FORMAT,
-                           GST_TIME_ARGS(p.held->running_time));
-            p.held.reset();
-            break;
-          case MatchStep::kMatch:
-            where[r] = Where::kSlot;
-            decided = true;
-            break;
-          case MatchStep::kWait:
-            wait = true;
-            decided = true;
-            break;
-          case MatchStep::kTakeNext:
-          case MatchStep::kNoMatch:
-            decided = true;
-            break;
-        }
-        continue;
-      }
-      if (!head) {
-        wait = wait || more;
-        break;
-      }
-      switch (ti::capture::choose_step(ref_time, st.tolerance, timed(*head), std::nullopt, more)) {
-        case MatchStep::kDropHeld:
-          GST_LOG_OBJECT(self->impl->pads[r], "dropping the frame at %" GST_TIME_FORMAT,
-                         GST_TIME_ARGS(head->running_time));
-          gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
-          break;
-        case MatchStep::kMatch:
-          heads[r] = std::move(head);
-          where[r] = Where::kHead;
-          decided = true;
-          break;
-        case MatchStep::kWait:
-          // Earlier than the reference frame: the camera's next frame may be nearer. Look at it.
-          p.held = std::move(head);
-          gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
-          break;
-        case MatchStep::kTakeNext:
-        case MatchStep::kNoMatch:
-          decided = true;
-          break;
-      }
-    }
+    choice[r] = st.pads[r].input.match(ref_time, st.tolerance, more);
+    wait = wait || choice[r].wait;
   }
   if (wait) {
-    // Free the queues of what is decided, so that upstream can push the frames still needed
-    // (several inputs may be fed by one thread).
+    // Free the queues of what is decided, so that upstream can push the frames still needed.
     for (int r = 0; r < kRoles; ++r)
-      if (where[r] == Where::kHead) {
-        st.pads[r].held = std::move(heads[r]);
-        gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
-      }
+      st.pads[r].input.park(choice[r]);
     return GST_AGGREGATOR_FLOW_NEED_DATA;
   }
 
-  auto chosen = [&](int r) -> GstBuffer* {
-    return (where[r] == Where::kSlot ? *st.pads[r].held : *heads[r]).buffer.get();
-  };
+  auto chosen = [&](int r) { return st.pads[r].input.frame(choice[r]).buffer.get(); };
   BufferPtr ref_buffer(gst_buffer_ref(chosen(kRef)));
   const GstSegment ref_segment = reference.segment;
   const GstClockTime pts = GST_BUFFER_PTS(ref_buffer.get());
@@ -656,7 +568,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
 
   bool complete = true;
   for (int r = 0; r < kRoles; ++r)
-    complete = complete && where[r] != Where::kNone;
+    complete = complete && choice[r].where != Chosen::kNone;
   GstFlowReturn ret = GST_FLOW_OK;
   if (complete) {
     GstBuffer* out = gst_buffer_new();
@@ -673,7 +585,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
         st.discont || GST_BUFFER_FLAG_IS_SET(ref_buffer.get(), GST_BUFFER_FLAG_DISCONT));
     st.discont = false;
     for (int r = 0; r < kRoles; ++r)
-      consume(self, st, r, where[r]);
+      st.pads[r].input.consume(choice[r]);
     if (!st.negotiated && !gst_aggregator_negotiate(agg)) {
       gst_buffer_unref(out);
       return GST_FLOW_NOT_NEGOTIATED;
@@ -691,14 +603,14 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
       const ti::gst::ObjectLock lock(self);
       self->impl->stats.frames_dropped++;
       for (int r = 0; r < kRoles; ++r)
-        if (where[r] == Where::kNone) {
+        if (choice[r].where == Chosen::kNone) {
           self->impl->stats.missing[r]++;
           missing += (missing.empty() ? "" : ", ") + role_text(r);
         }
     }
     // The reference frame and what matched it are used up.
     for (int r = 0; r < kRoles; ++r)
-      consume(self, st, r, where[r]);
+      st.pads[r].input.consume(choice[r]);
     st.discont = true;
     GST_DEBUG_OBJECT(self, "dropping the frame at %" GST_TIME_FORMAT " (no %s frame)",
                      GST_TIME_ARGS(pts), missing.c_str());
