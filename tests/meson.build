@@ -112,6 +112,7 @@ test_gst = executable('test_gst',
   'gst/test_cloud_layout.cpp',
   'gst/test_element_helpers.cpp',
   'gst/test_input_matching.cpp',
+  'gst/test_plane_memory.cpp',
   dependencies: [ti_gst_dep, gst_check_dep, gtest_dep])
 test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 

@@ -56,18 +56,13 @@
 #include <array>
 #include <atomic>
 #include <exception>
-#include <memory>
 #include <optional>
-#include <span>
 #include <string>
 
-#include "capture/frame_matching.h"
-#include "capture/plane.h"
 #include "core/error.h"
 #include "core/rig.h"
 #include "elements.h"
 #include "gst/aggregator_time.h"
-#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/cluster_roles.h"
 #include "gst/input_matching.h"
@@ -95,7 +90,6 @@ using ti::gst::Chosen;
 using ti::gst::clock_text;
 using ti::gst::frame_period;
 
-using ti::gst::bytes_per_pixel;
 using ti::gst::kPadSuffix;
 using ti::gst::kRoles;
 using ti::gst::raw_format;
@@ -455,39 +449,17 @@ static gboolean ti_cluster_mux_negotiated_src_caps(GstAggregator* agg, GstCaps* 
   return TRUE;
 }
 
-// One tightly packed memory holding the frame of input `role`: the input's own memory when its
-// rows are already tight, else a repacked copy.
+// The frame of input `role` in one tightly packed memory (shared when its rows are tight).
 static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
   const PadState& p = st.pads[role];
   if (!p.has_info)
     throw ti::core::Error(pad_name(role) + ": a frame before the caps");
-  const gsize row = gsize(bytes_per_pixel(role)) * st.width;
-  const gsize size = row * st.height;
-  auto map_frame = [&] {
-    try {
-      return std::make_unique<ti::gst::ScopedVideoFrame>(p.info, buffer, GST_MAP_READ);
-    } catch (const ti::core::Error& e) {
-      throw ti::core::Error(pad_name(role) + ": " + e.what());
-    }
-  };
-  auto frame = map_frame();
-  const gsize stride = frame->stride(0);
-  if (stride == row) {
-    // Tight rows: share the input's memory.
-    const gsize offset = GST_VIDEO_INFO_PLANE_OFFSET(&frame->get()->info, 0);
-    frame.reset();
-    GstBuffer* region = gst_buffer_copy_region(buffer, GST_BUFFER_COPY_MEMORY, offset, size);
-    GstMemory* mem = region ? gst_buffer_get_all_memory(region) : nullptr;
-    if (region)
-      gst_buffer_unref(region);
-    if (mem && gst_memory_get_sizes(mem, nullptr, nullptr) == size)
-      return mem;
-    if (mem)
-      gst_memory_unref(mem);
-    frame = map_frame();
+  GstMemory* mem = nullptr;
+  try {
+    mem = ti::gst::packed_plane_memory(p.info, buffer);
+  } catch (const ti::core::Error& e) {
+    throw ti::core::Error(pad_name(role) + ": " + e.what());
   }
-  GstMemory* mem = ti::gst::copy_plane_to_memory(
-      {frame->plane(0), ti::capture::plane_bytes(stride, row, st.height)}, stride, row, st.height);
   if (!mem)
     throw ti::core::Error("cannot allocate an output memory");
   return mem;
