@@ -110,7 +110,8 @@ struct Settings {
 };
 
 struct Stats {
-  guint64 frames_out = 0, frames_dropped = 0;
+  guint64 frames_out = 0;
+  ti::gst::MissingFrames dropped;  // reference frames not output; the first posts a warning
   std::array<guint64, kRoles> missing{};
 };
 
@@ -132,7 +133,6 @@ struct State {
   int fps_n = 0, fps_d = 1;  // of the reference input
   bool negotiated = false;
   bool seen_reference = false;
-  bool warned = false;
   bool discont = true;
   std::optional<GstSegment> output_segment;  // the last segment given to the base class
 };
@@ -489,10 +489,8 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     // Live, and no reference frame by the deadline: move the deadline on by a frame.
     const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
     const GstClockTime position = ti::gst::output_position(agg);
-    if (st.seen_reference) {
-      const ti::gst::ObjectLock lock(self);
-      self->impl->stats.missing[kRef]++;
-    }
+    if (st.seen_reference)
+      ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
     GST_DEBUG_OBJECT(self, "timeout without a reference frame at %" GST_TIME_FORMAT,
                      GST_TIME_ARGS(position));
     ti::gst::advance_output_position(GST_AGGREGATOR(self), position + period);
@@ -504,10 +502,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   if (timeout && ref_time > gst_aggregator_simple_get_next_time(agg)) {
     // The deadline that passed was for an earlier frame, which the reference camera skipped:
     // this frame gets its own deadline before its cameras are given up.
-    {
-      const ti::gst::ObjectLock lock(self);
-      self->impl->stats.missing[kRef]++;
-    }
+    ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
     use_output_segment(self, st, reference.segment);
     ti::gst::advance_output_position(GST_AGGREGATOR(self), GST_BUFFER_PTS(reference.buffer.get()));
     return GST_FLOW_OK;
@@ -563,17 +558,15 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
       return GST_FLOW_NOT_NEGOTIATED;
     }
     gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, duration, nullptr);
-    {
-      const ti::gst::ObjectLock lock(self);
-      self->impl->stats.frames_out++;
-    }
+    ti::gst::with_lock(self, [&] { self->impl->stats.frames_out++; });
     GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(pts));
     ret = gst_aggregator_finish_buffer(agg, out);
   } else {
     std::string missing;
+    bool first = false;
     {
       const ti::gst::ObjectLock lock(self);
-      self->impl->stats.frames_dropped++;
+      first = self->impl->stats.dropped.count();
       for (int r = 0; r < kRoles; ++r)
         if (choice[r].where == Chosen::kNone) {
           self->impl->stats.missing[r]++;
@@ -586,8 +579,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     st.discont = true;
     GST_DEBUG_OBJECT(self, "dropping the frame at %" GST_TIME_FORMAT " (no %s frame)",
                      GST_TIME_ARGS(pts), missing.c_str());
-    if (!st.warned) {
-      st.warned = true;
+    if (first) {
       const std::string tolerance = clock_text(st.tolerance);
       const std::string at = clock_text(pts);
       GST_ELEMENT_WARNING(self, STREAM, FAILED,
@@ -664,7 +656,7 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
         const Stats& st = impl.stats;
         GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-cluster-mux-stats")
                                   .set("frames-out", guint64(st.frames_out))
-                                  .set("frames-dropped", guint64(st.frames_dropped))
+                                  .set("frames-dropped", guint64(st.dropped.frames))
                                   .take();
         for (int r = 0; r < kRoles; ++r) {
           const std::string field = "missing-" + role_text(r);
