@@ -111,6 +111,7 @@ test_gst = executable('test_gst',
   'gst/test_caps.cpp',
   'gst/test_cloud_layout.cpp',
   'gst/test_element_helpers.cpp',
+  'gst/test_aggregator.cpp',
   'gst/test_input_matching.cpp',
   'gst/test_plane_memory.cpp',
   dependencies: [ti_gst_dep, gst_check_dep, gtest_dep])

@@ -99,7 +99,24 @@ void advance_locked(GstSegment& seg, GstClockTime position) {
     seg.position = position;
 }
 
+bool same_segment(const GstSegment& a, const GstSegment& b) {
+  return a.format == b.format && a.flags == b.flags && a.rate == b.rate &&
+         a.applied_rate == b.applied_rate && a.base == b.base && a.offset == b.offset &&
+         a.start == b.start && a.stop == b.stop && a.time == b.time;
+}
+
 }  // namespace
+
+void OutputSegment::follow(GstAggregator* agg, const GstSegment& segment) {
+  if (last_ && same_segment(*last_, segment))
+    return;
+  GstSegment s = segment;
+  s.position = with_lock(agg, [&] { return output_segment(agg).position; });
+  if (GST_CLOCK_TIME_IS_VALID(s.position) && s.position < s.start)
+    s.position = s.start;
+  gst_aggregator_update_segment(agg, &s);
+  last_ = segment;
+}
 
 GstClockTime output_position(GstAggregator* agg) {
   const ObjectLock lock(agg);

@@ -62,6 +62,19 @@ void advance_output_position(GstAggregator* agg, GstClockTime position);
 // Moves the output position on to where `running_time` is (never back).
 void advance_output_running_time(GstAggregator* agg, GstClockTime running_time);
 
+// The output segment of an element that follows one input's (ticlustermux: the reference
+// input's): follow() gives the base class `segment` when it differs from the last one given, with
+// the output position kept (brought up to the segment's start); reset() after a flush, so that
+// the next segment is given again.
+class OutputSegment {
+ public:
+  void follow(GstAggregator* agg, const GstSegment& segment);
+  void reset() { last_.reset(); }
+
+ private:
+  std::optional<GstSegment> last_;
+};
+
 // The end of an update_src_caps: *ret = `caps` (taken) intersected with `downstream`; when that
 // is empty, a NEGOTIATION error "Downstream does not accept <what>" and GST_FLOW_NOT_NEGOTIATED.
 GstFlowReturn offer_src_caps(GstAggregator* agg, GstCaps* caps, GstCaps* downstream, GstCaps** ret,

@@ -134,7 +134,7 @@ struct State {
   bool negotiated = false;
   bool seen_reference = false;
   bool discont = true;
-  std::optional<GstSegment> output_segment;  // the last segment given to the base class
+  ti::gst::OutputSegment output_segment;  // the reference input's
 };
 
 // What the inputs' streaming threads need (caps checks and queries), set by start().
@@ -159,12 +159,6 @@ ti::plugin::PropertyTable<Impl> properties;
 
 std::string pad_name(int role) {
   return std::string("sink_") + kPadSuffix[role];
-}
-
-bool same_segment(const GstSegment& a, const GstSegment& b) {
-  return a.format == b.format && a.flags == b.flags && a.rate == b.rate &&
-         a.applied_rate == b.applied_rate && a.base == b.base && a.offset == b.offset &&
-         a.start == b.start && a.stop == b.stop && a.time == b.time;
 }
 
 }  // namespace
@@ -324,21 +318,6 @@ static GstFlowReturn ti_cluster_mux_sink_event_pre_queue(GstAggregator* agg, Gst
   return GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event_pre_queue(agg, pad, event);
 }
 
-// Tells the base class about the output segment (the reference input's).
-static void use_output_segment(TiClusterMux* self, State& st, const GstSegment& segment) {
-  if (st.output_segment && same_segment(*st.output_segment, segment))
-    return;
-  GstSegment s = segment;
-  {
-    const ti::gst::ObjectLock lock(self);
-    s.position = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment.position;
-  }
-  if (GST_CLOCK_TIME_IS_VALID(s.position) && s.position < s.start)
-    s.position = s.start;
-  gst_aggregator_update_segment(GST_AGGREGATOR(self), &s);
-  st.output_segment = segment;
-}
-
 // Serialized events, on the aggregator's thread.
 static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* pad,
                                           GstEvent* event) {
@@ -376,7 +355,7 @@ static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* 
       segment = pad->segment;
     }
     if (segment.format == GST_FORMAT_TIME)
-      use_output_segment(self, *st, segment);
+      st->output_segment.follow(agg, segment);
   }
   return ret;
 }
@@ -503,7 +482,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     // The deadline that passed was for an earlier frame, which the reference camera skipped:
     // this frame gets its own deadline before its cameras are given up.
     ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
-    use_output_segment(self, st, reference.segment);
+    st.output_segment.follow(agg, reference.segment);
     ti::gst::advance_output_position(GST_AGGREGATOR(self), GST_BUFFER_PTS(reference.buffer.get()));
     return GST_FLOW_OK;
   }
@@ -531,7 +510,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   GstClockTime duration = GST_BUFFER_DURATION(ref_buffer.get());
   if (!GST_CLOCK_TIME_IS_VALID(duration))
     duration = frame_period(st.fps_n, st.fps_d);
-  use_output_segment(self, st, ref_segment);
+  st.output_segment.follow(agg, ref_segment);
 
   bool complete = true;
   for (int r = 0; r < kRoles; ++r)

@@ -1,5 +1,5 @@
-// The helpers elements are made of (lib/gst): the structure builder, the buffer views and the
-// running time of a buffer.
+// The helpers elements are made of (lib/gst): the structure builder, the buffer views, the
+// running time of a buffer and the output segment an aggregator follows.
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
@@ -9,6 +9,7 @@
 #include "gst/aggregator_time.h"
 #include "gst/buffer_views.h"
 #include "gst/structure_builder.h"
+#include "test_aggregator.h"
 
 namespace {
 
@@ -97,4 +98,44 @@ TEST(AggregatorTime, RunningTimeOfABufferInItsSegment) {
   gst_segment_init(&bytes, GST_FORMAT_BYTES);
   EXPECT_FALSE(ti::gst::running_time_of(bytes, b));
   gst_buffer_unref(b);
+}
+
+TEST(AggregatorTime, TheOutputSegmentFollowsAnInputsWhenItChangesWithTheOutputsPosition) {
+  GstElement* element = GST_ELEMENT(gst_object_ref_sink(ti::test::make_test_aggregator()));
+  GstAggregator* agg = GST_AGGREGATOR(element);
+  auto out = [&] { return GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(agg))->segment; };
+  GstSegment a;
+  gst_segment_init(&a, GST_FORMAT_TIME);
+  a.start = 5 * GST_SECOND;
+  a.base = GST_SECOND;
+  a.position = 9 * GST_SECOND;  // the input's position is not the output's
+  ti::gst::OutputSegment output;
+  output.follow(agg, a);
+  EXPECT_EQ(out().start, 5 * GST_SECOND);
+  EXPECT_EQ(out().base, GST_SECOND);
+  EXPECT_EQ(out().position, GST_CLOCK_TIME_NONE);  // the output's: none yet
+  // The base class's segment set otherwise: the same input segment is not given again...
+  GstSegment other = a;
+  other.rate = 2;
+  other.position = GST_CLOCK_TIME_NONE;
+  gst_aggregator_update_segment(agg, &other);
+  output.follow(agg, a);
+  EXPECT_EQ(out().rate, 2);
+  // ...until a flush forgets it.
+  output.reset();
+  output.follow(agg, a);
+  EXPECT_EQ(out().rate, 1);
+  // A new input segment keeps the output's position when it is past the start.
+  ti::gst::advance_output_position(agg, 7 * GST_SECOND);
+  GstSegment earlier = a;
+  earlier.start = 3 * GST_SECOND;
+  output.follow(agg, earlier);
+  EXPECT_EQ(out().start, 3 * GST_SECOND);
+  EXPECT_EQ(out().position, 7 * GST_SECOND);
+  // ...and brings it up to the start when it is before.
+  GstSegment later = a;
+  later.start = 8 * GST_SECOND;
+  output.follow(agg, later);
+  EXPECT_EQ(out().position, 8 * GST_SECOND);
+  gst_object_unref(element);
 }

@@ -1,5 +1,5 @@
-// SlottedInput (lib/gst/input_matching.h) on the pad of a real GstAggregator: a test aggregator
-// with one input whose aggregate() runs the test's step, fed and read through GstHarness.
+// SlottedInput (lib/gst/input_matching.h) on the input of a real GstAggregator (test_aggregator.h)
+// whose aggregate() runs the test's step, fed and read through GstHarness.
 #include <gst/base/gstaggregator.h>
 #include <gst/check/gstharness.h>
 #include <gst/gst.h>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "gst/input_matching.h"
+#include "test_aggregator.h"
 
 using ti::gst::Chosen;
 using ti::gst::InputChoice;
@@ -38,65 +39,19 @@ struct Matcher {
   }
 };
 
-}  // namespace
-
-#define TI_TYPE_TEST_MATCHER (ti_test_matcher_get_type())
-G_DECLARE_FINAL_TYPE(TiTestMatcher, ti_test_matcher, TI, TEST_MATCHER, GstAggregator)
-
-struct _TiTestMatcher {
-  GstAggregator parent;
-  Matcher* matcher;
-};
-
-G_DEFINE_TYPE(TiTestMatcher, ti_test_matcher, GST_TYPE_AGGREGATOR)
-
-static GstFlowReturn ti_test_matcher_aggregate(GstAggregator* agg, gboolean timeout) {
-  Matcher& m = *TI_TEST_MATCHER(agg)->matcher;
-  const bool more = !timeout && !gst_aggregator_pad_is_eos(m.input.pad());
-  return m.step ? m.step(m, more) : GST_FLOW_EOS;
-}
-
-static void ti_test_matcher_finalize(GObject* object) {
-  delete TI_TEST_MATCHER(object)->matcher;
-  G_OBJECT_CLASS(ti_test_matcher_parent_class)->finalize(object);
-}
-
-static void ti_test_matcher_class_init(TiTestMatcherClass* klass) {
-  G_OBJECT_CLASS(klass)->finalize = ti_test_matcher_finalize;
-  GST_AGGREGATOR_CLASS(klass)->aggregate = ti_test_matcher_aggregate;
-  GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
-  g_autoptr(GstCaps) any = gst_caps_new_any();
-  g_autoptr(GstCaps) out = gst_caps_from_string("test/x-choice");
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new_with_gtype("sink", GST_PAD_SINK, GST_PAD_ALWAYS, any,
-                                                     GST_TYPE_AGGREGATOR_PAD));
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, out,
-                                                     GST_TYPE_AGGREGATOR_PAD));
-  gst_element_class_set_static_metadata(element_class, "Test matcher", "Test", "SlottedInput",
-                                        "The teleimmersion developers");
-}
-
-static void ti_test_matcher_init(TiTestMatcher* self) {
-  self->matcher = new Matcher();
-  GstPadTemplate* templ = gst_element_class_get_pad_template(GST_ELEMENT_GET_CLASS(self), "sink");
-  auto* pad = GST_AGGREGATOR_PAD(g_object_new(GST_TYPE_AGGREGATOR_PAD, "name", "sink", "direction",
-                                              GST_PAD_SINK, "template", templ, nullptr));
-  gst_element_add_pad(GST_ELEMENT(self), GST_PAD(pad));
-  self->matcher->agg = GST_AGGREGATOR(self);
-  self->matcher->input = SlottedInput(pad, "matched");
-}
-
-namespace {
-
-// A test matcher in a harness; `step` runs on the aggregator's thread.
+// A test aggregator whose input is a SlottedInput, in a harness; `step` runs on the aggregator's
+// thread.
 class MatcherHarness {
  public:
   explicit MatcherHarness(Step step, GstClockTime frame_period = GST_CLOCK_TIME_NONE) {
-    auto* element = GST_ELEMENT(g_object_new(TI_TYPE_TEST_MATCHER, nullptr));
-    Matcher& m = *TI_TEST_MATCHER(element)->matcher;
-    m.step = std::move(step);
-    m.input.set_frame_period(frame_period);
+    GstElement* element = ti::test::make_test_aggregator([this](GstAggregator*, bool timeout) {
+      const bool more = !timeout && !gst_aggregator_pad_is_eos(m_.input.pad());
+      return m_.step(m_, more);
+    });
+    m_.agg = GST_AGGREGATOR(element);
+    m_.input = SlottedInput(ti::test::test_aggregator_input(element), "matched");
+    m_.input.set_frame_period(frame_period);
+    m_.step = std::move(step);
     h_ = gst_harness_new_with_element(element, "sink", "src");
     gst_object_unref(element);
     gst_harness_set_src_caps_str(h_, "test/x-frame");
@@ -127,6 +82,7 @@ class MatcherHarness {
   }
 
  private:
+  Matcher m_;
   GstHarness* h_;
 };
 
