@@ -94,6 +94,7 @@ ti_calibration_dep = declare_dependency(link_with: ti_calibration_lib,
 # Cluster capture: frame matching by time, plane repacking, IIDC GUIDs/trigger and the 1394 bus.
 ti_capture_lib = static_library('ti_capture',
   'capture/frame_matching.cpp',
+  'capture/cluster_stream.cpp',
   'capture/plane.cpp',
   'capture/iidc_config.cpp',
   'capture/iidc_bus.cpp',

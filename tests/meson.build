@@ -100,6 +100,7 @@ test('rtp', test_rtp, env: test_env, suite: 'unit', protocol: 'gtest')
 
 test_capture = executable('test_capture',
   'capture/test_frame_matching.cpp',
+  'capture/test_cluster_stream.cpp',
   'capture/test_plane.cpp',
   'capture/test_iidc_config.cpp',
   include_directories: tests_inc,

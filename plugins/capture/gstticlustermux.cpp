@@ -59,6 +59,7 @@
 #include <optional>
 #include <string>
 
+#include "capture/cluster_stream.h"
 #include "core/error.h"
 #include "core/rig.h"
 #include "elements.h"
@@ -200,34 +201,14 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
                       (nullptr));
     return FALSE;
   }
-  const ti::core::Cluster* c = rig.find(st.settings.cluster);
-  if (!c) {
-    std::string ids;
-    for (const ti::core::Cluster& k : rig.clusters)
-      ids += (ids.empty() ? "" : ", ") + std::to_string(k.id);
-    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS,
-                      ("%s: cluster %d is not in the rig (its clusters: %s)",
-                       st.settings.rig.c_str(), st.settings.cluster, ids.c_str()),
-                      (nullptr));
+  try {
+    st.cluster = ti::capture::stream_cluster(rig, st.settings.cluster, st.settings.rig);
+  } catch (const ti::core::Error& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s", e.what()), (nullptr));
     return FALSE;
   }
-  const ti::core::Camera& ref = c->camera(ti::core::CameraRole::kReference);
-  for (int r = 0; r < kRoles; ++r) {
-    const ti::core::Camera& cam = c->cameras[r];
-    if (cam.width != ref.width || cam.height != ref.height) {
-      GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS,
-                        ("%s: cluster %d: a cluster stream has one image size, but the reference "
-                         "camera is calibrated for %dx%d and the %s camera for %dx%d",
-                         st.settings.rig.c_str(), c->id, ref.width, ref.height,
-                         role_text(r).c_str(), cam.width, cam.height),
-                        (nullptr));
-      return FALSE;
-    }
-  }
-  st.cluster = *c;
   st.workspace = rig.workspace;
-  st.cluster.guids = {};
-  st.cluster.trigger.reset();
+  const ti::core::Camera& ref = st.cluster.camera(ti::core::CameraRole::kReference);
   st.width = ref.width;
   st.height = ref.height;
   st.tolerance = st.settings.tolerance > 0 ? st.settings.tolerance : kDefaultTolerance;
@@ -238,10 +219,10 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
   Snapshot snap;
   snap.started = true;
   snap.rig = st.settings.rig;
-  snap.cluster = c->id;
+  snap.cluster = st.cluster.id;
   for (int r = 0; r < kRoles; ++r) {
-    snap.widths[r] = c->cameras[r].width;
-    snap.heights[r] = c->cameras[r].height;
+    snap.widths[r] = st.cluster.cameras[r].width;
+    snap.heights[r] = st.cluster.cameras[r].height;
   }
   const GstClockTime tolerance = st.tolerance;
   self->impl->state = std::move(st);
