@@ -70,6 +70,7 @@
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
+#include "gst/pad_template.h"
 #include "gst/plane_memory.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
@@ -330,11 +331,7 @@ static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* 
   const gboolean ret =
       GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event(agg, pad, event);
   if (st && role == kRef && type == GST_EVENT_SEGMENT && !st->pads[kRef].input.holds_frame()) {
-    GstSegment segment;
-    {
-      const ti::gst::ObjectLock lock(pad);
-      segment = pad->segment;
-    }
+    const GstSegment segment = ti::gst::pad_segment(pad);
     if (segment.format == GST_FORMAT_TIME)
       st->output_segment.follow(agg, segment);
   }
@@ -626,20 +623,15 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
       });
 
   for (int r = 0; r < kRoles; ++r) {
-    g_autofree char* caps_text = g_strdup_printf(
+    g_autofree char* caps = g_strdup_printf(
         "video/x-raw, format=(string)%s, width=(int)[1, 65535], height=(int)[1, 65535], "
         "framerate=(fraction)[0/1, 2147483647/1]",
         raw_format_name(r));
-    g_autoptr(GstCaps) caps = gst_caps_from_string(caps_text);
-    const std::string name = pad_name(r);
-    gst_element_class_add_pad_template(
-        element_class, gst_pad_template_new_with_gtype(name.c_str(), GST_PAD_SINK, GST_PAD_ALWAYS,
-                                                       caps, GST_TYPE_AGGREGATOR_PAD));
+    ti::gst::add_pad_template(element_class, pad_name(r).c_str(), GST_PAD_SINK, GST_PAD_ALWAYS,
+                              caps, GST_TYPE_AGGREGATOR_PAD);
   }
-  g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
-                                                     GST_TYPE_AGGREGATOR_PAD));
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kClusterTemplateCaps, GST_TYPE_AGGREGATOR_PAD);
   gst_element_class_set_static_metadata(
       element_class, "Camera cluster muxer", "Codec/Muxer/Video",
       "Assembles the three monochrome and the colour camera of a cluster into one "
