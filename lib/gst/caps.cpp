@@ -129,12 +129,21 @@ GstCaps* cluster_caps_as(const GstCaps* caps, const char* media_type, GstCaps* f
     gst_structure_set_name(s, media_type);
     gst_caps_append_structure(out, s);
   }
-  if (filter) {
-    GstCaps* tmp = gst_caps_intersect_full(filter, out, GST_CAPS_INTERSECT_FIRST);
-    gst_caps_unref(out);
-    out = tmp;
-  }
+  return filtered(out, filter);
+}
+
+GstCaps* filtered(GstCaps* caps, GstCaps* filter) {
+  if (!filter)
+    return caps;
+  GstCaps* out = gst_caps_intersect_full(filter, caps, GST_CAPS_INTERSECT_FIRST);
+  gst_caps_unref(caps);
   return out;
+}
+
+GstCaps* prefer_size(GstCaps* caps, int width, int height) {
+  GstCaps* preferred = gst_caps_copy(caps);
+  gst_caps_set_simple(preferred, "width", G_TYPE_INT, width, "height", G_TYPE_INT, height, nullptr);
+  return gst_caps_merge(preferred, caps);
 }
 
 GstCaps* make_framed_caps(const char* media_type, Framerate framerate) {

@@ -48,6 +48,15 @@ core::Workspace parse_workspace(const std::string& text);
 // `filter` when given: the transform_caps of an element between two cluster-shaped types.
 GstCaps* cluster_caps_as(const GstCaps* caps, const char* media_type, GstCaps* filter);
 
+// `caps` (taken) intersected with `filter` in the filter's order, as a caps query asks; `caps`
+// themselves when `filter` is null.
+GstCaps* filtered(GstCaps* caps, GstCaps* filter);
+
+// `caps` (taken) with a copy of them at `width` x `height` first: what an input that prefers one
+// image size answers a caps query with, so that an upstream scaler picks that size while any
+// other still reaches the caps event (and the input's clear error).
+GstCaps* prefer_size(GstCaps* caps, int width, int height);
+
 // Caps that carry only a frame rate: application/x-ti-cloud, application/x-ti-skel.
 GstCaps* make_framed_caps(const char* media_type, Framerate framerate);
 // Framerate of fixed caps; 0/1 when the field is absent. Throws core::Error on a wrong type.

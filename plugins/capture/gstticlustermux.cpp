@@ -349,17 +349,9 @@ static gboolean ti_cluster_mux_sink_query(GstAggregator* agg, GstAggregatorPad* 
     gst_query_parse_caps(query, &filter);
     GstCaps* caps = gst_pad_get_pad_template_caps(GST_PAD(pad));
     const Snapshot snap = ti::gst::locked_copy(self, self->impl->snapshot);
-    if (snap.started) {
-      GstCaps* preferred = gst_caps_copy(caps);
-      gst_caps_set_simple(preferred, "width", G_TYPE_INT, snap.widths[role], "height", G_TYPE_INT,
-                          snap.heights[role], nullptr);
-      caps = gst_caps_merge(preferred, caps);
-    }
-    if (filter) {
-      GstCaps* tmp = gst_caps_intersect_full(filter, caps, GST_CAPS_INTERSECT_FIRST);
-      gst_caps_unref(caps);
-      caps = tmp;
-    }
+    if (snap.started)
+      caps = ti::gst::prefer_size(caps, snap.widths[role], snap.heights[role]);
+    caps = ti::gst::filtered(caps, filter);
     gst_query_set_caps_result(query, caps);
     gst_caps_unref(caps);
     return TRUE;

@@ -260,3 +260,30 @@ TEST(CloudViews, RoundTripAndErrors) {
   }
   gst_caps_unref(caps);
 }
+
+TEST(QueryCaps, APreferredSizeComesFirstThenAnyAndTheFilterOrderRules) {
+  GstCaps* caps = ti::gst::prefer_size(
+      gst_caps_from_string(
+          "video/x-raw, format=(string)GRAY8, width=(int)[1, 65535], height=(int)[1, 65535]"),
+      320, 240);
+  ASSERT_EQ(gst_caps_get_size(caps), 2u);
+  int w = 0, h = 0;
+  const GstStructure* first = gst_caps_get_structure(caps, 0);
+  EXPECT_TRUE(gst_structure_get_int(first, "width", &w) &&
+              gst_structure_get_int(first, "height", &h));
+  EXPECT_EQ(w, 320);
+  EXPECT_EQ(h, 240);
+  EXPECT_STREQ(gst_structure_get_string(first, "format"), "GRAY8");
+  EXPECT_EQ(gst_structure_get_field_type(gst_caps_get_structure(caps, 1), "width"),
+            GST_TYPE_INT_RANGE);
+  // Without a filter, the caps themselves; with one, in the filter's order.
+  EXPECT_EQ(ti::gst::filtered(caps, nullptr), caps);
+  GstCaps* filter = gst_caps_from_string(
+      "video/x-raw, width=(int)640, height=(int)480; video/x-raw, width=(int)320, height=(int)240");
+  GstCaps* result = ti::gst::filtered(caps, filter);
+  ASSERT_EQ(gst_caps_get_size(result), 2u);
+  EXPECT_TRUE(gst_structure_get_int(gst_caps_get_structure(result, 0), "width", &w));
+  EXPECT_EQ(w, 640);
+  gst_caps_unref(result);
+  gst_caps_unref(filter);
+}
