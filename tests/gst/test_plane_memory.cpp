@@ -56,45 +56,48 @@ bool shares(GstMemory* mem, GstBuffer* buffer, gsize offset) {
   return same;
 }
 
+// What packed_plane_memory makes of `buffer` (taken): the memory's bytes, and whether it reads
+// them from the buffer's own memory at `offset`.
+struct Packed {
+  std::vector<std::uint8_t> bytes;
+  bool shared = false;
+};
+Packed packed(const GstVideoInfo& info, GstBuffer* buffer, gsize offset = 0) {
+  Packed p;
+  if (GstMemory* mem = ti::gst::packed_plane_memory(info, buffer)) {
+    p = {bytes_of(mem), shares(mem, buffer, offset)};
+    gst_memory_unref(mem);
+  }
+  gst_buffer_unref(buffer);
+  return p;
+}
+
 }  // namespace
 
 TEST(PackedPlaneMemory, TightRowsAreSharedFromTheFramesOffset) {
   const GstVideoInfo info = video_info(GST_VIDEO_FORMAT_GRAY8, 4, 2);
-  GstBuffer* tight = frame_buffer({1, 2, 3, 4, 5, 6, 7, 8}, info);
-  GstMemory* mem = ti::gst::packed_plane_memory(info, tight);
-  ASSERT_TRUE(mem);
-  EXPECT_TRUE(shares(mem, tight, 0));
-  EXPECT_EQ(bytes_of(mem), (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8}));
-  gst_memory_unref(mem);
-  gst_buffer_unref(tight);
+  const Packed tight = packed(info, frame_buffer({1, 2, 3, 4, 5, 6, 7, 8}, info));
+  EXPECT_TRUE(tight.shared);
+  EXPECT_EQ(tight.bytes, (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8}));
   // The frame 3 bytes into its buffer (a video meta says where): that part is shared.
-  GstBuffer* inside = frame_buffer({9, 9, 9, 1, 2, 3, 4, 5, 6, 7, 8, 9}, info, 4, 3);
-  mem = ti::gst::packed_plane_memory(info, inside);
-  ASSERT_TRUE(mem);
-  EXPECT_TRUE(shares(mem, inside, 3));
-  EXPECT_EQ(bytes_of(mem), (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8}));
-  gst_memory_unref(mem);
-  gst_buffer_unref(inside);
+  const Packed inside =
+      packed(info, frame_buffer({9, 9, 9, 1, 2, 3, 4, 5, 6, 7, 8, 9}, info, 4, 3), 3);
+  EXPECT_TRUE(inside.shared);
+  EXPECT_EQ(inside.bytes, (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8}));
 }
 
 TEST(PackedPlaneMemory, PaddedRowsAreRepacked) {
   // GRAY8 3 wide: GStreamer's rows are 4 bytes apart.
   const GstVideoInfo gray = video_info(GST_VIDEO_FORMAT_GRAY8, 3, 2);
-  GstBuffer* padded = frame_buffer({1, 2, 3, 0, 4, 5, 6, 0}, gray);
-  GstMemory* mem = ti::gst::packed_plane_memory(gray, padded);
-  ASSERT_TRUE(mem);
-  EXPECT_FALSE(shares(mem, padded, 0));
-  EXPECT_EQ(bytes_of(mem), (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6}));
-  gst_memory_unref(mem);
-  gst_buffer_unref(padded);
+  const Packed padded = packed(gray, frame_buffer({1, 2, 3, 0, 4, 5, 6, 0}, gray));
+  EXPECT_FALSE(padded.shared);
+  EXPECT_EQ(padded.bytes, (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6}));
   // RGB 2 wide, rows 8 bytes apart: 6 bytes of each kept.
   const GstVideoInfo rgb = video_info(GST_VIDEO_FORMAT_RGB, 2, 2);
-  GstBuffer* rgb_padded = frame_buffer({1, 2, 3, 4, 5, 6, 0, 0, 7, 8, 9, 10, 11, 12, 0, 0}, rgb);
-  mem = ti::gst::packed_plane_memory(rgb, rgb_padded);
-  ASSERT_TRUE(mem);
-  EXPECT_EQ(bytes_of(mem), (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}));
-  gst_memory_unref(mem);
-  gst_buffer_unref(rgb_padded);
+  const Packed rgb_padded =
+      packed(rgb, frame_buffer({1, 2, 3, 4, 5, 6, 0, 0, 7, 8, 9, 10, 11, 12, 0, 0}, rgb));
+  EXPECT_FALSE(rgb_padded.shared);
+  EXPECT_EQ(rgb_padded.bytes, (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}));
 }
 
 TEST(PackedPlaneMemory, ABufferTooSmallForTheFrameIsAnError) {
