@@ -1,8 +1,10 @@
 // What the elements that match their inputs by running time share (ticlustermux, tifuse,
 // ticompare: GstAggregator subclasses): reading an input's head frame placed in running time,
 // with GAP buffers, frames outside the segment and frames the element calls late dropped on the
-// way; and moving the output on (its segment's position) when a frame is out, or by one frame
-// period when a live deadline passes without one. Each element keeps only its selection rule.
+// way; moving the output on (its segment's position) when a frame is out, or by one frame period
+// when a live deadline passes without one; and the output segment followed from one input's.
+// Each element keeps only its selection rule (input_matching.h applies one over a queue and a
+// slot).
 //
 // Two clocks are involved, and the names say which: an input's *running time* (where its frames
 // are matched), and the output segment's *position* (the base class's, in the output's stream
