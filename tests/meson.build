@@ -100,6 +100,7 @@ test('rtp', test_rtp, env: test_env, suite: 'unit', protocol: 'gtest')
 
 test_capture = executable('test_capture',
   'capture/test_frame_matching.cpp',
+  'capture/test_cluster_stream.cpp',
   'capture/test_plane.cpp',
   'capture/test_iidc_config.cpp',
   include_directories: tests_inc,
@@ -112,7 +113,10 @@ test_gst = executable('test_gst',
   'gst/test_cloud_layout.cpp',
   'gst/test_element_helpers.cpp',
   'gst/test_pads.cpp',
-  dependencies: [ti_gst_dep, gtest_dep])
+  'gst/test_aggregator.cpp',
+  'gst/test_input_matching.cpp',
+  'gst/test_plane_memory.cpp',
+  dependencies: [ti_gst_dep, gst_check_dep, gtest_dep])
 test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 
 gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req)

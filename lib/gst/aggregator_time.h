@@ -1,8 +1,10 @@
 // What the elements that match their inputs by running time share (ticlustermux, tifuse,
 // ticompare: GstAggregator subclasses): reading an input's head frame placed in running time,
 // with GAP buffers, frames outside the segment and frames the element calls late dropped on the
-// way; and moving the output on (its segment's position) when a frame is out, or by one frame
-// period when a live deadline passes without one. Each element keeps only its selection rule.
+// way; moving the output on (its segment's position) when a frame is out, or by one frame period
+// when a live deadline passes without one; and the output segment followed from one input's.
+// Each element keeps only its selection rule (input_matching.h applies one over a queue and a
+// slot).
 //
 // Two clocks are involved, and the names say which: an input's *running time* (where its frames
 // are matched), and the output segment's *position* (the base class's, in the output's stream
@@ -61,6 +63,19 @@ GstClockTime output_position_of(GstAggregator* agg, GstClockTime running_time);
 void advance_output_position(GstAggregator* agg, GstClockTime position);
 // Moves the output position on to where `running_time` is (never back).
 void advance_output_running_time(GstAggregator* agg, GstClockTime running_time);
+
+// The output segment of an element that follows one input's (ticlustermux: the reference
+// input's): follow() gives the base class `segment` when it differs from the last one given, with
+// the output position kept (brought up to the segment's start); reset() after a flush, so that
+// the next segment is given again.
+class OutputSegment {
+ public:
+  void follow(GstAggregator* agg, const GstSegment& segment);
+  void reset() { last_.reset(); }
+
+ private:
+  std::optional<GstSegment> last_;
+};
 
 // The end of an update_src_caps: *ret = `caps` (taken) intersected with `downstream`; when that
 // is empty, a NEGOTIATION error "Downstream does not accept <what>" and GST_FLOW_NOT_NEGOTIATED.

@@ -56,23 +56,21 @@
 #include <array>
 #include <atomic>
 #include <exception>
-#include <memory>
 #include <optional>
-#include <span>
 #include <string>
 
-#include "capture/frame_matching.h"
-#include "capture/plane.h"
+#include "capture/cluster_stream.h"
 #include "core/error.h"
 #include "core/rig.h"
 #include "elements.h"
 #include "gst/aggregator_time.h"
-#include "gst/buffer_views.h"
 #include "gst/caps.h"
 #include "gst/cluster_roles.h"
+#include "gst/input_matching.h"
 #include "gst/media_types.h"
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
+#include "gst/pad_template.h"
 #include "gst/plane_memory.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
@@ -90,10 +88,10 @@ G_DECLARE_FINAL_TYPE(TiClusterMux, ti_cluster_mux, TI, CLUSTER_MUX, GstAggregato
 namespace {
 
 using ti::gst::BufferPtr;
+using ti::gst::Chosen;
 using ti::gst::clock_text;
 using ti::gst::frame_period;
 
-using ti::gst::bytes_per_pixel;
 using ti::gst::kPadSuffix;
 using ti::gst::kRoles;
 using ti::gst::raw_format;
@@ -114,17 +112,15 @@ struct Settings {
 };
 
 struct Stats {
-  guint64 frames_out = 0, frames_dropped = 0;
+  guint64 frames_out = 0;
+  ti::gst::MissingFrames dropped;  // reference frames not output; the first posts a warning
   std::array<guint64, kRoles> missing{};
 };
-
-// A frame of an input (at its queue's head or in its slot), with its running time.
-using Held = ti::gst::TimedFrame;
 
 struct PadState {
   GstVideoInfo info;
   bool has_info = false;
-  std::optional<Held> held;  // the slot: a frame taken out of the queue (see aggregate_frames)
+  ti::gst::SlottedInput input;  // the input's queue and its one-frame slot
 };
 
 // Running state, from start() to stop(). Touched by the aggregator's thread, and by start(),
@@ -139,9 +135,8 @@ struct State {
   int fps_n = 0, fps_d = 1;  // of the reference input
   bool negotiated = false;
   bool seen_reference = false;
-  bool warned = false;
   bool discont = true;
-  std::optional<GstSegment> output_segment;  // the last segment given to the base class
+  ti::gst::OutputSegment output_segment;  // the reference input's
 };
 
 // What the inputs' streaming threads need (caps checks and queries), set by start().
@@ -166,12 +161,6 @@ ti::plugin::PropertyTable<Impl> properties;
 
 std::string pad_name(int role) {
   return std::string("sink_") + kPadSuffix[role];
-}
-
-bool same_segment(const GstSegment& a, const GstSegment& b) {
-  return a.format == b.format && a.flags == b.flags && a.rate == b.rate &&
-         a.applied_rate == b.applied_rate && a.base == b.base && a.offset == b.offset &&
-         a.start == b.start && a.stop == b.stop && a.time == b.time;
 }
 
 }  // namespace
@@ -213,46 +202,28 @@ static gboolean ti_cluster_mux_start(GstAggregator* agg) {
                       (nullptr));
     return FALSE;
   }
-  const ti::core::Cluster* c = rig.find(st.settings.cluster);
-  if (!c) {
-    std::string ids;
-    for (const ti::core::Cluster& k : rig.clusters)
-      ids += (ids.empty() ? "" : ", ") + std::to_string(k.id);
-    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS,
-                      ("%s: cluster %d is not in the rig (its clusters: %s)",
-                       st.settings.rig.c_str(), st.settings.cluster, ids.c_str()),
-                      (nullptr));
+  try {
+    st.cluster = ti::capture::stream_cluster(rig, st.settings.cluster, st.settings.rig);
+  } catch (const ti::core::Error& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s", e.what()), (nullptr));
     return FALSE;
   }
-  const ti::core::Camera& ref = c->camera(ti::core::CameraRole::kReference);
-  for (int r = 0; r < kRoles; ++r) {
-    const ti::core::Camera& cam = c->cameras[r];
-    if (cam.width != ref.width || cam.height != ref.height) {
-      GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS,
-                        ("%s: cluster %d: a cluster stream has one image size, but the reference "
-                         "camera is calibrated for %dx%d and the %s camera for %dx%d",
-                         st.settings.rig.c_str(), c->id, ref.width, ref.height,
-                         role_text(r).c_str(), cam.width, cam.height),
-                        (nullptr));
-      return FALSE;
-    }
-  }
-  st.cluster = *c;
   st.workspace = rig.workspace;
-  st.cluster.guids = {};
-  st.cluster.trigger.reset();
+  const ti::core::Camera& ref = st.cluster.camera(ti::core::CameraRole::kReference);
   st.width = ref.width;
   st.height = ref.height;
   st.tolerance = st.settings.tolerance > 0 ? st.settings.tolerance : kDefaultTolerance;
-  for (PadState& p : st.pads)
-    gst_video_info_init(&p.info);
+  for (int r = 0; r < kRoles; ++r) {
+    gst_video_info_init(&st.pads[r].info);
+    st.pads[r].input = ti::gst::SlottedInput(self->impl->pads[r], "matched");
+  }
   Snapshot snap;
   snap.started = true;
   snap.rig = st.settings.rig;
-  snap.cluster = c->id;
+  snap.cluster = st.cluster.id;
   for (int r = 0; r < kRoles; ++r) {
-    snap.widths[r] = c->cameras[r].width;
-    snap.heights[r] = c->cameras[r].height;
+    snap.widths[r] = st.cluster.cameras[r].width;
+    snap.heights[r] = st.cluster.cameras[r].height;
   }
   const GstClockTime tolerance = st.tolerance;
   self->impl->state = std::move(st);
@@ -283,7 +254,7 @@ static GstFlowReturn ti_cluster_mux_flush(GstAggregator* agg) {
   TiClusterMux* self = TI_CLUSTER_MUX(agg);
   if (State* st = self->impl->state ? &*self->impl->state : nullptr) {
     for (PadState& p : st->pads)
-      p.held.reset();
+      p.input.clear();
     st->output_segment.reset();
     st->discont = true;
   }
@@ -329,21 +300,6 @@ static GstFlowReturn ti_cluster_mux_sink_event_pre_queue(GstAggregator* agg, Gst
   return GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event_pre_queue(agg, pad, event);
 }
 
-// Tells the base class about the output segment (the reference input's).
-static void use_output_segment(TiClusterMux* self, State& st, const GstSegment& segment) {
-  if (st.output_segment && same_segment(*st.output_segment, segment))
-    return;
-  GstSegment s = segment;
-  {
-    const ti::gst::ObjectLock lock(self);
-    s.position = GST_AGGREGATOR_PAD(GST_AGGREGATOR_SRC_PAD(self))->segment.position;
-  }
-  if (GST_CLOCK_TIME_IS_VALID(s.position) && s.position < s.start)
-    s.position = s.start;
-  gst_aggregator_update_segment(GST_AGGREGATOR(self), &s);
-  st.output_segment = segment;
-}
-
 // Serialized events, on the aggregator's thread.
 static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* pad,
                                           GstEvent* event) {
@@ -356,6 +312,9 @@ static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* 
     gst_event_parse_caps(event, &caps);
     PadState& p = st->pads[role];
     p.has_info = gst_video_info_from_caps(&p.info, caps);
+    p.input.set_frame_period(
+        p.has_info ? frame_period(GST_VIDEO_INFO_FPS_N(&p.info), GST_VIDEO_INFO_FPS_D(&p.info))
+                   : GST_CLOCK_TIME_NONE);
     if (role == kRef && p.has_info) {
       st->fps_n = GST_VIDEO_INFO_FPS_N(&p.info);
       st->fps_d = GST_VIDEO_INFO_FPS_D(&p.info);
@@ -371,14 +330,10 @@ static gboolean ti_cluster_mux_sink_event(GstAggregator* agg, GstAggregatorPad* 
   }
   const gboolean ret =
       GST_AGGREGATOR_CLASS(ti_cluster_mux_parent_class)->sink_event(agg, pad, event);
-  if (st && role == kRef && type == GST_EVENT_SEGMENT && !st->pads[kRef].held) {
-    GstSegment segment;
-    {
-      const ti::gst::ObjectLock lock(pad);
-      segment = pad->segment;
-    }
+  if (st && role == kRef && type == GST_EVENT_SEGMENT && !st->pads[kRef].input.holds_frame()) {
+    const GstSegment segment = ti::gst::pad_segment(pad);
     if (segment.format == GST_FORMAT_TIME)
-      use_output_segment(self, *st, segment);
+      st->output_segment.follow(agg, segment);
   }
   return ret;
 }
@@ -394,17 +349,9 @@ static gboolean ti_cluster_mux_sink_query(GstAggregator* agg, GstAggregatorPad* 
     gst_query_parse_caps(query, &filter);
     GstCaps* caps = gst_pad_get_pad_template_caps(GST_PAD(pad));
     const Snapshot snap = ti::gst::locked_copy(self, self->impl->snapshot);
-    if (snap.started) {
-      GstCaps* preferred = gst_caps_copy(caps);
-      gst_caps_set_simple(preferred, "width", G_TYPE_INT, snap.widths[role], "height", G_TYPE_INT,
-                          snap.heights[role], nullptr);
-      caps = gst_caps_merge(preferred, caps);
-    }
-    if (filter) {
-      GstCaps* tmp = gst_caps_intersect_full(filter, caps, GST_CAPS_INTERSECT_FIRST);
-      gst_caps_unref(caps);
-      caps = tmp;
-    }
+    if (snap.started)
+      caps = ti::gst::prefer_size(caps, snap.widths[role], snap.heights[role]);
+    caps = ti::gst::filtered(caps, filter);
     gst_query_set_caps_result(query, caps);
     gst_caps_unref(caps);
     return TRUE;
@@ -451,74 +398,24 @@ static gboolean ti_cluster_mux_negotiated_src_caps(GstAggregator* agg, GstCaps* 
   return TRUE;
 }
 
-static std::pair<int, int> pad_rate(const PadState& p) {
-  return p.has_info ? std::make_pair(GST_VIDEO_INFO_FPS_N(&p.info), GST_VIDEO_INFO_FPS_D(&p.info))
-                    : std::make_pair(0, 1);
-}
-
-// The frame at the head of the input's queue, left there (the Held owns one more reference).
-// GAP buffers and frames outside the segment are dropped on the way.
-static std::optional<Held> peek_head(TiClusterMux* self, State& st, int role) {
-  const auto [fn, fd] = pad_rate(st.pads[role]);
-  return ti::gst::peek_timed(self->impl->pads[role], frame_period(fn, fd), "matched");
-}
-
-static ti::capture::TimedFrame timed(const Held& h) {
-  return {h.running_time, h.duration};
-}
-
-// Where the frame chosen for a reference frame is: the input's slot or its queue's head.
-enum class Where { kNone, kSlot, kHead };
-
-// Uses up the chosen frame of input `role`.
-static void consume(TiClusterMux* self, State& st, int role, Where where) {
-  if (where == Where::kSlot)
-    st.pads[role].held.reset();
-  else if (where == Where::kHead)
-    gst_aggregator_pad_drop_buffer(self->impl->pads[role]);
-}
-
-// One tightly packed memory holding the frame of input `role`: the input's own memory when its
-// rows are already tight, else a repacked copy.
+// The frame of input `role` in one tightly packed memory (shared when its rows are tight).
 static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
   const PadState& p = st.pads[role];
   if (!p.has_info)
     throw ti::core::Error(pad_name(role) + ": a frame before the caps");
-  const gsize row = gsize(bytes_per_pixel(role)) * st.width;
-  const gsize size = row * st.height;
-  auto map_frame = [&] {
-    try {
-      return std::make_unique<ti::gst::ScopedVideoFrame>(p.info, buffer, GST_MAP_READ);
-    } catch (const ti::core::Error& e) {
-      throw ti::core::Error(pad_name(role) + ": " + e.what());
-    }
-  };
-  auto frame = map_frame();
-  const gsize stride = frame->stride(0);
-  if (stride == row) {
-    // Tight rows: share the input's memory.
-    const gsize offset = GST_VIDEO_INFO_PLANE_OFFSET(&frame->get()->info, 0);
-    frame.reset();
-    GstBuffer* region = gst_buffer_copy_region(buffer, GST_BUFFER_COPY_MEMORY, offset, size);
-    GstMemory* mem = region ? gst_buffer_get_all_memory(region) : nullptr;
-    if (region)
-      gst_buffer_unref(region);
-    if (mem && gst_memory_get_sizes(mem, nullptr, nullptr) == size)
-      return mem;
-    if (mem)
-      gst_memory_unref(mem);
-    frame = map_frame();
+  GstMemory* mem = nullptr;
+  try {
+    mem = ti::gst::packed_plane_memory(p.info, buffer);
+  } catch (const ti::core::Error& e) {
+    throw ti::core::Error(pad_name(role) + ": " + e.what());
   }
-  GstMemory* mem = ti::gst::copy_plane_to_memory(
-      {frame->plane(0), ti::capture::plane_bytes(stride, row, st.height)}, stride, row, st.height);
   if (!mem)
     throw ti::core::Error("cannot allocate an output memory");
   return mem;
 }
 
-// Frames stay in the inputs' queues while they are looked at, so that the base class sees which
-// inputs have data. A frame moves to the input's slot only to look at the frame after it, or
-// while the element waits for another input (so that upstream can push on).
+// One reference frame: output with a frame of every camera matched to it, or dropped; each
+// input's frames are chosen by its SlottedInput (lib/gst/input_matching.h).
 static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   GstAggregator* agg = GST_AGGREGATOR(self);
   if (!self->impl->state)
@@ -526,18 +423,13 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   State& st = *self->impl->state;
   for (int r = 0; r < kRoles; ++r)
     if (self->impl->flushed[r].exchange(false))
-      st.pads[r].held.reset();
+      st.pads[r].input.clear();
 
   // The reference frame.
-  std::array<std::optional<Held>, kRoles> heads;
-  std::array<Where, kRoles> where{};
-  PadState& ref = st.pads[kRef];
-  if (ref.held) {
-    where[kRef] = Where::kSlot;
-  } else if ((heads[kRef] = peek_head(self, st, kRef))) {
-    where[kRef] = Where::kHead;
-  } else {
-    if (gst_aggregator_pad_is_eos(self->impl->pads[kRef])) {
+  std::array<ti::gst::InputChoice, kRoles> choice;
+  ti::gst::SlottedInput& ref = st.pads[kRef].input;
+  if ((choice[kRef] = ref.first()).where == Chosen::kNone) {
+    if (gst_aggregator_pad_is_eos(ref.pad())) {
       GST_INFO_OBJECT(self, "the reference input ended");
       return GST_FLOW_EOS;
     }
@@ -546,26 +438,21 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     // Live, and no reference frame by the deadline: move the deadline on by a frame.
     const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
     const GstClockTime position = ti::gst::output_position(agg);
-    if (st.seen_reference) {
-      const ti::gst::ObjectLock lock(self);
-      self->impl->stats.missing[kRef]++;
-    }
+    if (st.seen_reference)
+      ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
     GST_DEBUG_OBJECT(self, "timeout without a reference frame at %" GST_TIME_FORMAT,
                      GST_TIME_ARGS(position));
     ti::gst::advance_output_position(GST_AGGREGATOR(self), position + period);
     return GST_FLOW_OK;
   }
   st.seen_reference = true;
-  const Held& reference = where[kRef] == Where::kSlot ? *ref.held : *heads[kRef];
+  const ti::gst::TimedFrame& reference = ref.frame(choice[kRef]);
   const GstClockTime ref_time = reference.running_time;
   if (timeout && ref_time > gst_aggregator_simple_get_next_time(agg)) {
     // The deadline that passed was for an earlier frame, which the reference camera skipped:
     // this frame gets its own deadline before its cameras are given up.
-    {
-      const ti::gst::ObjectLock lock(self);
-      self->impl->stats.missing[kRef]++;
-    }
-    use_output_segment(self, st, reference.segment);
+    ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
+    st.output_segment.follow(agg, reference.segment);
     ti::gst::advance_output_position(GST_AGGREGATOR(self), GST_BUFFER_PTS(reference.buffer.get()));
     return GST_FLOW_OK;
   }
@@ -575,88 +462,29 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
   for (int r = 0; r < kRoles; ++r) {
     if (r == kRef)
       continue;
-    PadState& p = st.pads[r];
     const bool more = !timeout && !gst_aggregator_pad_is_eos(self->impl->pads[r]);
-    for (bool decided = false; !decided;) {
-      std::optional<Held> head = peek_head(self, st, r);
-      using ti::capture::MatchStep;
-      if (p.held) {
-        std::optional<ti::capture::TimedFrame> next;
-        if (head)
-          next = timed(*head);
-        switch (ti::capture::choose_step(ref_time, st.tolerance, timed(*p.held), next, more)) {
-          case MatchStep::kDropHeld:
-            GST_LOG_OBJECT(self->impl->pads[r], "dropping the frame at %" GST_TIME_FORMAT,
-                           GST_TIME_ARGS(p.held->running_time));
-            p.held.reset();
-            break;
-          case MatchStep::kMatch:
-            where[r] = Where::kSlot;
-            decided = true;
-            break;
-          case MatchStep::kWait:
-            wait = true;
-            decided = true;
-            break;
-          case MatchStep::kTakeNext:
-          case MatchStep::kNoMatch:
-            decided = true;
-            break;
-        }
-        continue;
-      }
-      if (!head) {
-        wait = wait || more;
-        break;
-      }
-      switch (ti::capture::choose_step(ref_time, st.tolerance, timed(*head), std::nullopt, more)) {
-        case MatchStep::kDropHeld:
-          GST_LOG_OBJECT(self->impl->pads[r], "dropping the frame at %" GST_TIME_FORMAT,
-                         GST_TIME_ARGS(head->running_time));
-          gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
-          break;
-        case MatchStep::kMatch:
-          heads[r] = std::move(head);
-          where[r] = Where::kHead;
-          decided = true;
-          break;
-        case MatchStep::kWait:
-          // Earlier than the reference frame: the camera's next frame may be nearer. Look at it.
-          p.held = std::move(head);
-          gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
-          break;
-        case MatchStep::kTakeNext:
-        case MatchStep::kNoMatch:
-          decided = true;
-          break;
-      }
-    }
+    choice[r] = st.pads[r].input.match(ref_time, st.tolerance, more);
+    wait = wait || choice[r].wait;
   }
   if (wait) {
-    // Free the queues of what is decided, so that upstream can push the frames still needed
-    // (several inputs may be fed by one thread).
+    // Free the queues of what is decided, so that upstream can push the frames still needed.
     for (int r = 0; r < kRoles; ++r)
-      if (where[r] == Where::kHead) {
-        st.pads[r].held = std::move(heads[r]);
-        gst_aggregator_pad_drop_buffer(self->impl->pads[r]);
-      }
+      st.pads[r].input.park(choice[r]);
     return GST_AGGREGATOR_FLOW_NEED_DATA;
   }
 
-  auto chosen = [&](int r) -> GstBuffer* {
-    return (where[r] == Where::kSlot ? *st.pads[r].held : *heads[r]).buffer.get();
-  };
+  auto chosen = [&](int r) { return st.pads[r].input.frame(choice[r]).buffer.get(); };
   BufferPtr ref_buffer(gst_buffer_ref(chosen(kRef)));
   const GstSegment ref_segment = reference.segment;
   const GstClockTime pts = GST_BUFFER_PTS(ref_buffer.get());
   GstClockTime duration = GST_BUFFER_DURATION(ref_buffer.get());
   if (!GST_CLOCK_TIME_IS_VALID(duration))
     duration = frame_period(st.fps_n, st.fps_d);
-  use_output_segment(self, st, ref_segment);
+  st.output_segment.follow(agg, ref_segment);
 
   bool complete = true;
   for (int r = 0; r < kRoles; ++r)
-    complete = complete && where[r] != Where::kNone;
+    complete = complete && choice[r].where != Chosen::kNone;
   GstFlowReturn ret = GST_FLOW_OK;
   if (complete) {
     GstBuffer* out = gst_buffer_new();
@@ -673,37 +501,34 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
         st.discont || GST_BUFFER_FLAG_IS_SET(ref_buffer.get(), GST_BUFFER_FLAG_DISCONT));
     st.discont = false;
     for (int r = 0; r < kRoles; ++r)
-      consume(self, st, r, where[r]);
+      st.pads[r].input.consume(choice[r]);
     if (!st.negotiated && !gst_aggregator_negotiate(agg)) {
       gst_buffer_unref(out);
       return GST_FLOW_NOT_NEGOTIATED;
     }
     gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, duration, nullptr);
-    {
-      const ti::gst::ObjectLock lock(self);
-      self->impl->stats.frames_out++;
-    }
+    ti::gst::with_lock(self, [&] { self->impl->stats.frames_out++; });
     GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(pts));
     ret = gst_aggregator_finish_buffer(agg, out);
   } else {
     std::string missing;
+    bool first = false;
     {
       const ti::gst::ObjectLock lock(self);
-      self->impl->stats.frames_dropped++;
+      first = self->impl->stats.dropped.count();
       for (int r = 0; r < kRoles; ++r)
-        if (where[r] == Where::kNone) {
+        if (choice[r].where == Chosen::kNone) {
           self->impl->stats.missing[r]++;
           missing += (missing.empty() ? "" : ", ") + role_text(r);
         }
     }
     // The reference frame and what matched it are used up.
     for (int r = 0; r < kRoles; ++r)
-      consume(self, st, r, where[r]);
+      st.pads[r].input.consume(choice[r]);
     st.discont = true;
     GST_DEBUG_OBJECT(self, "dropping the frame at %" GST_TIME_FORMAT " (no %s frame)",
                      GST_TIME_ARGS(pts), missing.c_str());
-    if (!st.warned) {
-      st.warned = true;
+    if (first) {
       const std::string tolerance = clock_text(st.tolerance);
       const std::string at = clock_text(pts);
       GST_ELEMENT_WARNING(self, STREAM, FAILED,
@@ -780,7 +605,7 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
         const Stats& st = impl.stats;
         GstStructure* stats = ti::gst::StructureBuilder("application/x-ti-cluster-mux-stats")
                                   .set("frames-out", guint64(st.frames_out))
-                                  .set("frames-dropped", guint64(st.frames_dropped))
+                                  .set("frames-dropped", guint64(st.dropped.frames))
                                   .take();
         for (int r = 0; r < kRoles; ++r) {
           const std::string field = "missing-" + role_text(r);
@@ -790,20 +615,15 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
       });
 
   for (int r = 0; r < kRoles; ++r) {
-    g_autofree char* caps_text = g_strdup_printf(
+    g_autofree char* caps = g_strdup_printf(
         "video/x-raw, format=(string)%s, width=(int)[1, 65535], height=(int)[1, 65535], "
         "framerate=(fraction)[0/1, 2147483647/1]",
         raw_format_name(r));
-    g_autoptr(GstCaps) caps = gst_caps_from_string(caps_text);
-    const std::string name = pad_name(r);
-    gst_element_class_add_pad_template(
-        element_class, gst_pad_template_new_with_gtype(name.c_str(), GST_PAD_SINK, GST_PAD_ALWAYS,
-                                                       caps, GST_TYPE_AGGREGATOR_PAD));
+    ti::gst::add_pad_template(element_class, pad_name(r).c_str(), GST_PAD_SINK, GST_PAD_ALWAYS,
+                              caps, GST_TYPE_AGGREGATOR_PAD);
   }
-  g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kClusterTemplateCaps);
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
-                                                     GST_TYPE_AGGREGATOR_PAD));
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kClusterTemplateCaps, GST_TYPE_AGGREGATOR_PAD);
   gst_element_class_set_static_metadata(
       element_class, "Camera cluster muxer", "Codec/Muxer/Video",
       "Assembles the three monochrome and the colour camera of a cluster into one "
