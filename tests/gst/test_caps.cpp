@@ -261,7 +261,6 @@ TEST(CloudViews, RoundTripAndErrors) {
   gst_caps_unref(caps);
 }
 
-<<<<<<< HEAD
 // A fused cloud's `views`: each cluster's reference camera, by cluster id, equal ids as given.
 TEST(CloudViews, ClustersGiveTheirReferenceCamerasById) {
   std::vector<ti::core::Cluster> clusters(3);
@@ -281,7 +280,8 @@ TEST(CloudViews, ClustersGiveTheirReferenceCamerasById) {
   ti::gst::set_cluster_views(caps, {});
   EXPECT_FALSE(gst_structure_has_field(gst_caps_get_structure(caps, 0), "views"));
   gst_caps_unref(caps);
-=======
+}
+
 TEST(QueryCaps, APreferredSizeComesFirstThenAnyAndTheFilterOrderRules) {
   GstCaps* caps = ti::gst::prefer_size(
       gst_caps_from_string(
@@ -307,5 +307,4 @@ TEST(QueryCaps, APreferredSizeComesFirstThenAnyAndTheFilterOrderRules) {
   EXPECT_EQ(w, 640);
   gst_caps_unref(result);
   gst_caps_unref(filter);
->>>>>>> mux
 }
