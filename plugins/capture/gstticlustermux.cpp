@@ -62,6 +62,7 @@
 #include "capture/cluster_stream.h"
 #include "core/error.h"
 #include "core/rig.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/aggregator_time.h"
 #include "gst/caps.h"
@@ -555,18 +556,13 @@ static GstFlowReturn ti_cluster_mux_aggregate(GstAggregator* agg, gboolean timeo
   }
 }
 
-static void ti_cluster_mux_finalize(GObject* object) {
-  delete TI_CLUSTER_MUX(object)->impl;
-  G_OBJECT_CLASS(ti_cluster_mux_parent_class)->finalize(object);
-}
-
 static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstAggregatorClass* agg_class = GST_AGGREGATOR_CLASS(klass);
   gobject_class->set_property = ti::plugin::set_table_property<TiClusterMux, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiClusterMux, properties>;
-  gobject_class->finalize = ti_cluster_mux_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiClusterMux, &ti_cluster_mux_parent_class>;
   agg_class->start = ti_cluster_mux_start;
   agg_class->stop = ti_cluster_mux_stop;
   agg_class->flush = ti_cluster_mux_flush;
@@ -624,11 +620,10 @@ static void ti_cluster_mux_class_init(TiClusterMuxClass* klass) {
   }
   ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
                             ti::gst::kClusterTemplateCaps, GST_TYPE_AGGREGATOR_PAD);
-  gst_element_class_set_static_metadata(
+  ti::plugin::set_metadata(
       element_class, "Camera cluster muxer", "Codec/Muxer/Video",
       "Assembles the three monochrome and the colour camera of a cluster into one "
-      "video/x-ti-cluster stream, matching frames by time, with the rig's calibration in the caps",
-      "The teleimmersion developers");
+      "video/x-ti-cluster stream, matching frames by time, with the rig's calibration in the caps");
   GST_DEBUG_CATEGORY_INIT(ti_cluster_mux_debug, "ticlustermux", 0, "Camera cluster muxer");
 }
 

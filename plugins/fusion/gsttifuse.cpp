@@ -69,6 +69,7 @@
 #include "gst/meta_copy.h"
 #include "gst/object_lock.h"
 #include "gst/pad_list.h"
+#include "gst/pad_template.h"
 #include "gst/state_pad.h"
 #include "gst/structure_builder.h"
 #include "gst/timing.h"
@@ -619,14 +620,10 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
       get_stats);
 
-  g_autoptr(GstCaps) sink_caps = gst_caps_from_string(ti::gst::kRgbdTemplateCaps);
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new_with_gtype("sink_%u", GST_PAD_SINK, GST_PAD_REQUEST,
-                                                     sink_caps, FusePad::type()));
-  g_autoptr(GstCaps) src_caps = gst_caps_from_string(ti::gst::kCloudTemplateCaps);
-  gst_element_class_add_pad_template(
-      element_class, gst_pad_template_new_with_gtype("src", GST_PAD_SRC, GST_PAD_ALWAYS, src_caps,
-                                                     GST_TYPE_AGGREGATOR_PAD));
+  ti::gst::add_pad_template(element_class, "sink_%u", GST_PAD_SINK, GST_PAD_REQUEST,
+                            ti::gst::kRgbdTemplateCaps, FusePad::type());
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kCloudTemplateCaps, GST_TYPE_AGGREGATOR_PAD);
   ti::plugin::set_metadata(
       element_class, "Point cloud fusion", "Filter/Converter/Video",
       "Fuses the depth and colour maps of camera clusters into one coloured point cloud: "
