@@ -51,6 +51,7 @@
 #include "core/error.h"
 #include "element_class.h"
 #include "elements.h"
+#include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
@@ -147,12 +148,7 @@ static GstCaps* ti_render_transform_caps(GstBaseTransform* trans, GstPadDirectio
     // The cloud's frame rate is optional: caps without one are accepted too.
     gst_caps_append_structure(out, gst_structure_new_empty(ti::gst::kCloudMediaType));
   }
-  if (filter) {
-    GstCaps* tmp = gst_caps_intersect_full(filter, out, GST_CAPS_INTERSECT_FIRST);
-    gst_caps_unref(out);
-    out = tmp;
-  }
-  return out;
+  return ti::gst::filtered(out, filter);
 }
 
 static gboolean ti_render_set_caps(GstBaseTransform* trans, GstCaps*, GstCaps* outcaps) {

@@ -35,6 +35,7 @@
 #include "element_class.h"
 #include "elements.h"
 #include "gst/buffer_views.h"
+#include "gst/caps.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
 #include "gst/scoped_map.h"
@@ -126,12 +127,7 @@ static GstCaps* ti_rgbd_view_transform_caps(GstBaseTransform* trans, GstPadDirec
     }
     gst_caps_append_structure(out, s);
   }
-  if (filter) {
-    GstCaps* tmp = gst_caps_intersect_full(filter, out, GST_CAPS_INTERSECT_FIRST);
-    gst_caps_unref(out);
-    out = tmp;
-  }
-  return out;
+  return ti::gst::filtered(out, filter);
 }
 
 static gboolean ti_rgbd_view_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps* outcaps) {
