@@ -35,6 +35,7 @@ test_studio = executable('test_studio',
   'studio/test_makehuman.cpp',
   'studio/test_bvh_motion.cpp',
   'studio/test_frame_clock.cpp',
+  'studio/test_studio_source.cpp',
   include_directories: tests_inc,
   dependencies: [ti_studio_dep, gtest_main_dep])
 test('studio', test_studio, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)

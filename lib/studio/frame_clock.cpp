@@ -1,5 +1,7 @@
 #include "studio/frame_clock.h"
 
+#include <algorithm>
+
 namespace ti::studio {
 
 namespace {
@@ -16,6 +18,13 @@ std::uint64_t scale(std::uint64_t v, std::uint64_t num, std::uint64_t den, bool 
 std::uint64_t frames_duration_ns(std::uint64_t frames, int fps_n, int fps_d) {
   return fps_n > 0 ? scale(frames, kSecondNs * std::uint64_t(fps_d), std::uint64_t(fps_n), false)
                    : 0;
+}
+
+SourceTime source_time(std::uint64_t time_ns, std::uint64_t performance_start_ns) {
+  const double second = double(kSecondNs);
+  return {.t_s = double(time_ns) / second,
+          .performance_s = double(time_ns - std::min(time_ns, performance_start_ns)) / second,
+          .empty = time_ns < performance_start_ns};
 }
 
 void FrameClock::set_rate(int fps_n, int fps_d) {

@@ -14,6 +14,16 @@ namespace ti::studio {
 // rate).
 std::uint64_t frames_duration_ns(std::uint64_t frames, int fps_n, int fps_d);
 
+// A source's frame in the two times it shows: the stream's, and the performance's, which begins
+// after the empty studio's first frames (tistudiosrc empty-frames).
+struct SourceTime {
+  double t_s = 0;            // stream time
+  double performance_s = 0;  // since the performance began; 0 before
+  bool empty = false;        // before the performance: nobody in the studio
+};
+// The frame at `time_ns` when the performance begins at `performance_start_ns`.
+SourceTime source_time(std::uint64_t time_ns, std::uint64_t performance_start_ns);
+
 class FrameClock {
  public:
   // A new frame rate (> 0): the next frame keeps the time it would have had; a pending seek is

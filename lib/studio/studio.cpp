@@ -144,4 +144,29 @@ StudioFrame Studio::render_board(double t_s, std::uint64_t frame_key, const core
   return f;
 }
 
+StudioFrame Studio::render_output(StudioOutput output, const SourceTime& time,
+                                  std::uint64_t frame_key, const core::ChessBoard* board) {
+  if (time.empty)
+    return output == StudioOutput::kRgbd ? render_empty_truth(time.t_s)
+                                         : render_empty(time.t_s, frame_key);
+  if (!board)
+    return render(time.performance_s, frame_key, output);
+  if (output == StudioOutput::kRgbd)
+    throw core::Error("a board capture has no ground-truth output");
+  return render_board(time.performance_s, frame_key, *board);
+}
+
+std::vector<const cv::Mat*> output_planes(const StudioFrame& frame, StudioOutput output) {
+  switch (output) {
+    case StudioOutput::kCluster:
+      return {&frame.images.gray[0], &frame.images.gray[1], &frame.images.gray[2],
+              &frame.images.colour};
+    case StudioOutput::kRgbd:
+      return {&frame.truth.depth_mm, &frame.truth.colour};
+    case StudioOutput::kColour:
+      return {&frame.images.colour};
+  }
+  return {};
+}
+
 }  // namespace ti::studio

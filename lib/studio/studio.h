@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "board_motion.h"
 #include "body.h"
@@ -22,6 +23,7 @@
 #include "cluster_renderer.h"
 #include "core/rgbd_frame.h"
 #include "core/rig.h"
+#include "frame_clock.h"
 #include "io/bvh.h"
 #include "makehuman.h"
 #include "performer.h"
@@ -50,6 +52,11 @@ struct StudioFrame {
   ClusterImages images;   // kCluster (with true depth) and kColour (colour only is used)
   core::RgbdFrame truth;  // kRgbd
 };
+
+// The images of `frame` that form `output`'s stream, in order: kCluster the reference, second and
+// third grey images and the colour; kRgbd the true depth (millimetres) and colour; kColour the
+// colour. They point into `frame`.
+std::vector<const cv::Mat*> output_planes(const StudioFrame& frame, StudioOutput output);
 
 // The rig from `path` when the file exists, otherwise nullopt. Throws core::Error for a file
 // that exists but is broken.
@@ -103,6 +110,11 @@ class Studio {
   // (board_motion.h) instead of the performer; only `images` is filled.
   StudioFrame render_board(double t_s, std::uint64_t frame_key, const core::ChessBoard& board,
                            const BoardMotionOptions& motion = {}, bool with_true_depth = false);
+  // The frame a studio source (tistudiosrc) sends for `output` at `time`: before the performance
+  // the empty studio (its ground truth for kRgbd); then, at the performance's time, `board` when
+  // given (not for kRgbd: the board has no ground truth), else the performer.
+  StudioFrame render_output(StudioOutput output, const SourceTime& time, std::uint64_t frame_key,
+                            const core::ChessBoard* board = nullptr);
 
  private:
   std::shared_ptr<const Performer> performer_;

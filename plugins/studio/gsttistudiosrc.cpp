@@ -463,12 +463,10 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   const GstClockTime pts = st.clock.time_ns(n);
   const GstClockTime next = st.clock.time_ns(n + 1);
   // The first empty-frames frames show the empty studio; the performance starts after them.
-  const GstClockTime empty_ns = ti::studio::frames_duration_ns(guint64(st.settings.empty_frames),
-                                                               st.clock.fps_n(), st.clock.fps_d());
-  const bool empty = pts < empty_ns;
-  const double t_s = double(pts) / GST_SECOND;
-  const double performance_s = double(pts - std::min(pts, empty_ns)) / GST_SECOND;
-  if (const auto d = st.studio->duration_s(); d && performance_s > *d + 1e-9) {
+  const ti::studio::SourceTime time = ti::studio::source_time(
+      pts, ti::studio::frames_duration_ns(guint64(st.settings.empty_frames), st.clock.fps_n(),
+                                          st.clock.fps_d()));
+  if (const auto d = st.studio->duration_s(); d && time.performance_s > *d + 1e-9) {
     GST_INFO_OBJECT(self, "the motion ended at %.3f s", *d);
     return GST_FLOW_EOS;
   }
@@ -477,25 +475,10 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   const double c0 = ti::core::thread_cpu_ms();
   GstBuffer* buf = gst_buffer_new();
   try {
+    const StudioOutput output = StudioOutput(st.settings.output);
     ti::studio::StudioFrame f =
-        !empty && st.board ? st.studio->render_board(performance_s, pts, *st.board)
-        : !empty
-            ? st.studio->render(performance_s, pts, ti::studio::StudioOutput(st.settings.output))
-        : st.settings.output == TI_STUDIO_OUTPUT_RGBD ? st.studio->render_empty_truth(t_s)
-                                                      : st.studio->render_empty(t_s, pts);
-    std::vector<const cv::Mat*> planes;
-    switch (st.settings.output) {
-      case TI_STUDIO_OUTPUT_CLUSTER:
-        planes = {&f.images.gray[0], &f.images.gray[1], &f.images.gray[2], &f.images.colour};
-        break;
-      case TI_STUDIO_OUTPUT_RGBD:
-        planes = {&f.truth.depth_mm, &f.truth.colour};
-        break;
-      case TI_STUDIO_OUTPUT_COLOUR:
-        planes = {&f.images.colour};
-        break;
-    }
-    for (const cv::Mat* m : planes) {
+        st.studio->render_output(output, time, pts, st.board ? &*st.board : nullptr);
+    for (const cv::Mat* m : ti::studio::output_planes(f, output)) {
       // Raw video rows follow GStreamer's default strides (RGB rows padded to 4 bytes); the
       // project's own cluster types are tightly packed (docs/media-types.md).
       const gsize stride = st.settings.output == TI_STUDIO_OUTPUT_COLOUR
@@ -509,7 +492,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
     }
-    if (!empty && !st.board) {
+    if (!time.empty && !st.board) {
       ti::gst::PoseSample pose;
       if (st.triangles) {
         auto surface = std::make_shared<ti::gst::TrueSurfaceSample>();
@@ -520,7 +503,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         surface->triangles = st.triangles;
         pose.surface = std::move(surface);
       }
-      pose.t_s = performance_s;
+      pose.t_s = time.performance_s;
       pose.skeleton = st.skeleton;
       pose.pose = std::move(f.posed.pose);
       pose.link_transforms = std::move(f.posed.link_transforms);
@@ -543,7 +526,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     self->impl->stats.frames++;
     self->impl->stats.render_ms_total += ms;
   }
-  GST_LOG_OBJECT(self, "frame %" G_GUINT64_FORMAT " at %.3f s rendered in %.2f ms", n, t_s, ms);
+  GST_LOG_OBJECT(self, "frame %" G_GUINT64_FORMAT " at %.3f s rendered in %.2f ms", n, time.t_s,
+                 ms);
   *out = buf;
   return GST_FLOW_OK;
 }

@@ -43,5 +43,24 @@ TEST(FrameClock, ASeekBeforeTheRateWaitsForIt) {
   EXPECT_EQ(c.next_frame(), 15u);
 }
 
+// The empty studio until the performance begins, whose time then starts at 0.
+TEST(SourceTime, TheEmptyStudioThenThePerformance) {
+  const SourceTime before = source_time(500000000, 1000000000);
+  EXPECT_TRUE(before.empty);
+  EXPECT_EQ(before.t_s, 0.5);
+  EXPECT_EQ(before.performance_s, 0);
+  const SourceTime first = source_time(1000000000, 1000000000);
+  EXPECT_FALSE(first.empty);
+  EXPECT_EQ(first.t_s, 1.0);
+  EXPECT_EQ(first.performance_s, 0);
+  const SourceTime later = source_time(1750000000, 1000000000);
+  EXPECT_FALSE(later.empty);
+  EXPECT_EQ(later.t_s, 1.75);
+  EXPECT_EQ(later.performance_s, 0.75);
+  // Without empty frames the performance is the stream.
+  EXPECT_FALSE(source_time(0, 0).empty);
+  EXPECT_EQ(source_time(66666666, 0).performance_s, 0.066666666);
+}
+
 }  // namespace
 }  // namespace ti::studio
