@@ -215,8 +215,9 @@ ti_gst_lib = static_library('ti_gst',
   'gst/aggregator_time.cpp',
   'gst/buffer_views.cpp',
   'gst/plane_memory.cpp',
+  'gst/studio_pose.cpp',
   include_directories: lib_inc,
-  dependencies: [ti_core_dep, ti_io_dep, ti_capture_dep, ti_skeleton_dep, gst_dep, gst_base_dep, gst_video_dep],
+  dependencies: [ti_core_dep, ti_io_dep, ti_capture_dep, ti_skeleton_dep, ti_studio_dep, gst_dep, gst_base_dep, gst_video_dep],
   pic: true)
 ti_gst_dep = declare_dependency(link_with: ti_gst_lib, include_directories: lib_inc,
-  dependencies: [ti_core_dep, ti_io_dep, ti_skeleton_dep, gst_dep, gst_base_dep, gst_video_dep])
+  dependencies: [ti_core_dep, ti_io_dep, ti_skeleton_dep, ti_studio_dep, gst_dep, gst_base_dep, gst_video_dep])

@@ -112,6 +112,7 @@ test_gst = executable('test_gst',
   'gst/test_caps.cpp',
   'gst/test_cloud_layout.cpp',
   'gst/test_element_helpers.cpp',
+  'gst/test_studio_pose.cpp',
   dependencies: [ti_gst_dep, gtest_dep])
 test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 

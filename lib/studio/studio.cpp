@@ -111,11 +111,11 @@ StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput out
                            bool with_true_depth) {
   StudioFrame f;
   f.posed = performer_->pose(t_s);
-  const LitBody lit = light_body(performer_->body(), f.posed, Lighting::studio());
+  f.lit = light_body(performer_->body(), f.posed, Lighting::studio());
   if (output == StudioOutput::kRgbd)
-    f.truth = renderer_->render_truth(performer_->body(), f.posed, lit);
+    f.truth = renderer_->render_truth(performer_->body(), f.posed, f.lit);
   else
-    f.images = renderer_->render(performer_->body(), f.posed, lit, frame_key,
+    f.images = renderer_->render(performer_->body(), f.posed, f.lit, frame_key,
                                  with_true_depth && output == StudioOutput::kCluster,
                                  output == StudioOutput::kColour);
   return f;

@@ -49,6 +49,7 @@ enum class StudioOutput { kCluster, kRgbd, kColour };
 
 struct StudioFrame {
   PosedBody posed;        // the true pose (and posed mesh)
+  LitBody lit;            // render(): the posed mesh's colours under the studio's lights
   ClusterImages images;   // kCluster (with true depth) and kColour (colour only is used)
   core::RgbdFrame truth;  // kRgbd
 };

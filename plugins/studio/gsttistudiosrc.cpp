@@ -80,14 +80,13 @@
 #include "gst/plane_memory.h"
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
+#include "gst/studio_pose.h"
 #include "gst/timing.h"
 #include "io/bvh.h"
 #include "io/rig_file.h"
 #include "param_flags.h"
 #include "property_table.h"
-#include "studio/cluster_renderer.h"
 #include "studio/frame_clock.h"
-#include "studio/room.h"
 #include "studio/source_files.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
@@ -492,24 +491,9 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
     }
-    if (!time.empty && !st.board) {
-      ti::gst::PoseSample pose;
-      if (st.triangles) {
-        auto surface = std::make_shared<ti::gst::TrueSurfaceSample>();
-        surface->rgb = ti::studio::light_body(st.studio->performer().body(), f.posed,
-                                              ti::studio::Lighting::studio())
-                           .rgb;
-        surface->positions = std::move(f.posed.positions);
-        surface->triangles = st.triangles;
-        pose.surface = std::move(surface);
-      }
-      pose.t_s = time.performance_s;
-      pose.skeleton = st.skeleton;
-      pose.pose = std::move(f.posed.pose);
-      pose.link_transforms = std::move(f.posed.link_transforms);
-      pose.joint_positions_m = std::move(f.posed.joint_positions_m);
-      ti::gst::add_pose_meta(buf, std::move(pose));
-    }
+    if (!time.empty && !st.board)
+      ti::gst::add_pose_meta(buf,
+                             ti::gst::studio_pose_sample(std::move(f), st.skeleton, st.triangles));
   } catch (const std::exception& e) {
     gst_buffer_unref(buf);
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED,

@@ -63,6 +63,14 @@ TEST(StudioSource, EachOutputAndMomentRendersItsFrame) {
   EXPECT_THROW(studio.render_output(StudioOutput::kRgbd, on, key, &board), ti::core::Error);
 }
 
+TEST(StudioSource, ThePerformersFrameCarriesItsLitColours) {
+  Studio& studio = small_studio();
+  const StudioFrame f = studio.render(1.0, 1, StudioOutput::kColour);
+  const LitBody lit = light_body(studio.performer().body(), f.posed, Lighting::studio());
+  EXPECT_EQ(f.lit.rgb.size(), studio.performer().body().rest_positions.size());
+  EXPECT_EQ(f.lit.rgb, lit.rgb);
+}
+
 TEST(StudioSource, EachOutputsPlanesInOrder) {
   StudioFrame f;
   const auto& g = f.images.gray;
