@@ -137,11 +137,8 @@ struct Stats {
 // Running state, from start() to stop().
 struct State {
   Settings settings;
-  std::optional<ti::core::Rig> file_rig;      // loaded from settings.rig
-  std::optional<ti::core::Rig> rig;           // the rig in use, once the size is known
-  std::optional<ti::core::ChessBoard> board;  // from settings.board
-  std::optional<ti::core::Rig> calibration;   // from settings.calibration
-  ti::studio::Performance performance;        // the motion, made in start()
+  ti::studio::SourceStart loaded;    // the rig file's rig, calibration, board and motion
+  std::optional<ti::core::Rig> rig;  // the rig in use, once the size is known
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;  // with true-surface
@@ -214,75 +211,39 @@ GST_ELEMENT_REGISTER_DEFINE(tistudiosrc, "tistudiosrc", GST_RANK_NONE, TI_TYPE_S
 static gboolean ti_studio_src_start(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   State st;
-  double duration_s = -1;
   {
     const ti::gst::ObjectLock lock(self);
     st.settings = self->impl->settings;
     self->impl->stats = {};
   }
+  // All that can fail on a setting fails the state change, with a message naming it; set_caps()
+  // reuses the performance.
   try {
-    if (!st.settings.rig.empty()) {
-      st.file_rig = ti::studio::load_render_rig(st.settings.rig, st.settings.cluster);
-      if (st.file_rig)
-        GST_INFO_OBJECT(self, "using rig file %s", st.settings.rig.c_str());
-    }
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
-                      (nullptr));
+    st.loaded = ti::studio::load_source_start(
+        studio_settings(st.settings), {st.settings.rig, st.settings.calibration, st.settings.board,
+                                       StudioOutput(st.settings.output)});
+  } catch (const ti::studio::SourceError& e) {
+    if (e.part() == ti::studio::SourcePart::kBoard)
+      GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s", e.what()), (nullptr));
+    else
+      GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("%s", e.what()), (nullptr));
     return FALSE;
   }
-  try {
-    if (!st.settings.calibration.empty()) {
-      st.calibration =
-          ti::studio::load_calibration_rig(st.settings.calibration, st.settings.cluster);
-      GST_INFO_OBJECT(self, "the caps carry the calibration of %s",
-                      st.settings.calibration.c_str());
-    }
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the calibration file: %s", e.what()),
-                      (nullptr));
-    return FALSE;
-  }
-  try {
-    if (!st.settings.board.empty()) {
-      if (st.settings.output == TI_STUDIO_OUTPUT_RGBD)
-        throw ti::core::Error(
-            "a board capture has no ground-truth output: use output=cluster "
-            "or output=colour");
-      st.board = ti::core::parse_chess_board(st.settings.board);
-    }
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot show the board: %s", e.what()), (nullptr));
-    return FALSE;
-  }
-  // Build (or find) the body and the motion now: a broken MakeHuman directory or motion file
-  // fails the state change with a clear message, and set_caps() reuses both.
-  ti::studio::SharedBody body;
-  try {
-    body = ti::studio::shared_body(st.settings.body);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the body: %s", e.what()), (nullptr));
-    return FALSE;
-  }
-  try {
-    st.performance = ti::studio::make_performance(studio_settings(st.settings), *body.skeleton);
-    duration_s = st.performance.motion->duration_s().value_or(-1);
-    GST_INFO_OBJECT(self, "motion: %s", st.performance.description.c_str());
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the motion file: %s", e.what()),
-                      (nullptr));
-    return FALSE;
-  }
+  if (st.loaded.rig)
+    GST_INFO_OBJECT(self, "using rig file %s", st.settings.rig.c_str());
+  if (st.loaded.calibration)
+    GST_INFO_OBJECT(self, "the caps carry the calibration of %s", st.settings.calibration.c_str());
+  GST_INFO_OBJECT(self, "motion: %s", st.loaded.performance.description.c_str());
   Snapshot snap;
   snap.started = true;
   snap.output = st.settings.output;
   snap.cluster = st.settings.cluster;
-  if (st.file_rig) {
-    const ti::core::Camera& cam = st.file_rig->find(st.settings.cluster)->cameras[0];
+  if (st.loaded.rig) {
+    const ti::core::Camera& cam = st.loaded.rig->find(st.settings.cluster)->cameras[0];
     snap.fixed_width = cam.width;
     snap.fixed_height = cam.height;
   }
-  snap.duration_s = duration_s;
+  snap.duration_s = st.loaded.performance.motion->duration_s().value_or(-1);
   snap.empty_frames = st.settings.empty_frames;
   gst_video_info_init(&st.video_info);
   self->impl->state = std::move(st);
@@ -355,9 +316,9 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   gst_structure_get_int(s, "height", &h);
   gst_structure_get_fraction(s, "framerate", &fn, &fd);
   try {
-    ti::core::Rig rig = st->calibration ? *st->calibration
-                        : st->file_rig  ? *st->file_rig
-                                        : ti::studio::make_studio_rig({.width = w, .height = h});
+    ti::core::Rig rig = st->loaded.calibration ? *st->loaded.calibration
+                        : st->loaded.rig       ? *st->loaded.rig
+                                         : ti::studio::make_studio_rig({.width = w, .height = h});
     const ti::core::Cluster* c = rig.find(st->settings.cluster);
     if (!c || c->cameras[0].width != w || c->cameras[0].height != h)
       return caps;  // set_caps reports it
@@ -379,8 +340,8 @@ static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
     return TRUE;
   // Say why, when the rig file fixes the size and downstream wants another one.
   const State* st = self->impl->state ? &*self->impl->state : nullptr;
-  if (st && st->file_rig && !st->studio) {
-    const ti::core::Camera& cam = st->file_rig->find(st->settings.cluster)->cameras[0];
+  if (st && st->loaded.rig && !st->studio) {
+    const ti::core::Camera& cam = st->loaded.rig->find(st->settings.cluster)->cameras[0];
     g_autoptr(GstCaps) peer = gst_pad_peer_query_caps(GST_BASE_SRC_PAD(src), nullptr);
     GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
                       ("The rig file %s has %dx%d images, which downstream does not accept",
@@ -421,16 +382,16 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
       return TRUE;
     auto t0 = std::chrono::steady_clock::now();
     ti::core::Rig rig =
-        st.file_rig ? *st.file_rig : ti::studio::make_studio_rig({.width = w, .height = h});
-    if (!st.file_rig && !st.settings.rig.empty()) {
+        st.loaded.rig ? *st.loaded.rig : ti::studio::make_studio_rig({.width = w, .height = h});
+    if (!st.loaded.rig && !st.settings.rig.empty()) {
       ti::studio::write_rig_atomically(rig, st.settings.rig);
       GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
     }
-    if (st.calibration)
-      ti::studio::check_calibration_size(*st.calibration, st.settings.calibration,
+    if (st.loaded.calibration)
+      ti::studio::check_calibration_size(*st.loaded.calibration, st.settings.calibration,
                                          st.settings.cluster, w, h);
-    st.studio =
-        std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig, st.performance);
+    st.studio = std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig,
+                                                     st.loaded.performance);
     st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
     if (st.settings.true_surface)
       st.triangles = std::make_shared<const std::vector<std::array<int, 3>>>(
@@ -476,7 +437,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   try {
     const StudioOutput output = StudioOutput(st.settings.output);
     ti::studio::StudioFrame f =
-        st.studio->render_output(output, time, pts, st.board ? &*st.board : nullptr);
+        st.studio->render_output(output, time, pts, st.loaded.board ? &*st.loaded.board : nullptr);
     for (const cv::Mat* m : ti::studio::output_planes(f, output)) {
       // Raw video rows follow GStreamer's default strides (RGB rows padded to 4 bytes); the
       // project's own cluster types are tightly packed (docs/media-types.md).
@@ -491,7 +452,7 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
     }
-    if (!time.empty && !st.board)
+    if (!time.empty && !st.loaded.board)
       ti::gst::add_pose_meta(buf,
                              ti::gst::studio_pose_sample(std::move(f), st.skeleton, st.triangles));
   } catch (const std::exception& e) {
