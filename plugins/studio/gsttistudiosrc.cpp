@@ -82,7 +82,6 @@
 #include "gst/structure_builder.h"
 #include "gst/studio_pose.h"
 #include "gst/timing.h"
-#include "io/bvh.h"
 #include "io/rig_file.h"
 #include "param_flags.h"
 #include "property_table.h"
@@ -90,7 +89,7 @@
 #include "studio/source_files.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
-#include "ti-enums.h"
+#include "studio_properties.h"
 #include "tistudioenums.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_studio_src_debug);
@@ -101,33 +100,14 @@ G_DECLARE_FINAL_TYPE(TiStudioSrc, ti_studio_src, TI, STUDIO_SRC, GstPushSrc)
 
 namespace {
 
-constexpr int kDefaultCluster = 0;
-constexpr TiStudioOutput kDefaultOutput = TI_STUDIO_OUTPUT_CLUSTER;
-constexpr const char* kDefaultBody = "procedural";
-constexpr TiBvhUnit kDefaultUnit = TI_BVH_UNIT_AUTO;
-constexpr guint64 kDefaultSeed = 0;
-constexpr gboolean kDefaultNoise = TRUE;
-constexpr int kDefaultEmptyFrames = 0;
-constexpr gboolean kDefaultIsLive = FALSE;
-constexpr gboolean kDefaultTrueSurface = FALSE;
-constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
+using ti::plugin::studio_src::kDefaultCluster;
+using ti::plugin::studio_src::kDefaultIsLive;
+using ti::plugin::studio_src::kDefaultOutput;
+using ti::plugin::studio_src::Settings;
+using ti::plugin::studio_src::studio_settings;
+using ti::studio::StudioOutput;
 
-struct Settings {
-  int cluster = kDefaultCluster;
-  std::string rig;
-  std::string motion;
-  TiBvhUnit bvh_unit = kDefaultUnit;
-  std::string body = kDefaultBody;
-  guint64 seed = kDefaultSeed;
-  bool noise = kDefaultNoise;
-  int empty_frames = kDefaultEmptyFrames;
-  TiStudioOutput output = kDefaultOutput;
-  bool is_live = kDefaultIsLive;
-  bool true_surface = kDefaultTrueSurface;
-  TiStartPose start_pose = TI_START_POSE_NONE;
-  std::string board;        // empty: the performer
-  std::string calibration;  // empty: the caps carry the true rig's calibration
-};
+constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
 
 struct Stats {
   guint64 frames = 0;
@@ -169,30 +149,6 @@ struct Impl {
 
 ti::plugin::PropertyTable<Impl> properties;
 guint prop_is_live = 0;  // also told to GstBaseSrc by ti_studio_src_set_property
-
-// The GObject enumerations name the library's values in the library's order.
-using ti::io::BvhUnit;
-static_assert(int(BvhUnit::kAuto) == TI_BVH_UNIT_AUTO && int(BvhUnit::kMetre) == TI_BVH_UNIT_M &&
-              int(BvhUnit::kCentimetre) == TI_BVH_UNIT_CM &&
-              int(BvhUnit::kMillimetre) == TI_BVH_UNIT_MM &&
-              int(BvhUnit::kInch) == TI_BVH_UNIT_INCH && int(BvhUnit::kFoot) == TI_BVH_UNIT_FOOT &&
-              int(BvhUnit::kCmu) == TI_BVH_UNIT_CMU);
-using ti::studio::StudioOutput;
-static_assert(int(StudioOutput::kCluster) == TI_STUDIO_OUTPUT_CLUSTER &&
-              int(StudioOutput::kRgbd) == TI_STUDIO_OUTPUT_RGBD &&
-              int(StudioOutput::kColour) == TI_STUDIO_OUTPUT_COLOUR);
-
-ti::studio::StudioSettings studio_settings(const Settings& s) {
-  ti::studio::StudioSettings ss;
-  ss.cluster = s.cluster;
-  ss.motion_path = s.motion;
-  ss.bvh_unit = ti::io::BvhUnit(s.bvh_unit);
-  ss.body = s.body;
-  ss.seed = s.seed;
-  ss.noise.enabled = s.noise;
-  ss.start_pose = ti::studio::CalibrationPose(s.start_pose);
-  return ss;
-}
 
 const char* media_type(TiStudioOutput o) {
   return o == TI_STUDIO_OUTPUT_RGBD ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType;
@@ -578,111 +534,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   base_class->query = ti_studio_src_query;
   push_class->create = ti_studio_src_create;
 
-  const auto ready_only = ti::plugin::kReadyOnly;
-  properties.add(
-      gobject_class,
-      g_param_spec_int("cluster", "Cluster", "Which cluster of the rig to render (its id)", 0, 255,
-                       kDefaultCluster, ready_only),
-      &Settings::cluster);
-  properties.add(
-      gobject_class,
-      g_param_spec_string("rig", "Rig file",
-                          "Rig file (YAML) to render with; when it does not exist, the studio's "
-                          "own rig is written there. Unset: the studio's rig, not written",
-                          nullptr, ready_only),
-      &Settings::rig);
-  properties.add(
-      gobject_class,
-      g_param_spec_string("motion", "Motion",
-                          "Empty: the procedural tai-chi form (endless); else a BVH file, played "
-                          "at the stream's frame rate, EOS at its end",
-                          "", ready_only),
-      &Settings::motion, ti::plugin::EmptyString::kEmpty);
-  properties.add(
-      gobject_class,
-      g_param_spec_enum("bvh-unit", "BVH unit",
-                        "Length unit of the BVH file (auto: guessed from the skeleton's height)",
-                        TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only),
-      &Settings::bvh_unit);
-  properties.add(
-      gobject_class,
-      g_param_spec_string("body", "Body",
-                          "The performer's body: procedural (about 46,000 triangles), "
-                          "procedural-fine (about 157,000, slower), or the path of a MakeHuman "
-                          "asset directory (base.obj, default.mhskel, default_weights.mhw)",
-                          kDefaultBody, ready_only),
-      [](Impl& impl, const GValue* value) {  // unset or empty: the default
-        const char* text = g_value_get_string(value);
-        impl.settings.body = text && *text ? text : kDefaultBody;
-      },
-      [](const Impl& impl, GValue* value) {
-        g_value_set_string(value, impl.settings.body.c_str());
-      });
-  properties.add(
-      gobject_class,
-      g_param_spec_uint64("seed", "Seed", "Seed of the sensor noise (same seed, same bytes)", 0,
-                          G_MAXUINT64, kDefaultSeed, ready_only),
-      &Settings::seed);
-  properties.add(gobject_class,
-                 g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images",
-                                      kDefaultNoise, ready_only),
-                 &Settings::noise);
-  properties.add(
-      gobject_class,
-      g_param_spec_int("empty-frames", "Empty frames",
-                       "Frames of the empty studio before the performer appears (a background "
-                       "plate for background subtraction, as a real session records the room "
-                       "before the person steps in); the performance starts after them",
-                       0, G_MAXINT, kDefaultEmptyFrames, ready_only),
-      &Settings::empty_frames);
-  properties.add(
-      gobject_class,
-      g_param_spec_enum("output", "Output",
-                        "cluster: the four images (video/x-ti-cluster); rgbd: ground-truth depth "
-                        "and colour (video/x-ti-rgbd); colour: the colour camera (video/x-raw)",
-                        TI_TYPE_STUDIO_OUTPUT, kDefaultOutput, ready_only),
-      &Settings::output);
-  prop_is_live = properties.add(
-      gobject_class,
-      g_param_spec_boolean("is-live", "Is live",
-                           "Act as a live source: deliver each frame at its time on the clock",
-                           kDefaultIsLive, ready_only),
-      &Settings::is_live);
-  properties.add(
-      gobject_class,
-      g_param_spec_boolean(
-          "true-surface", "True surface",
-          "Also attach the performer's true surface to every frame's pose meta: the posed mesh and "
-          "each vertex's lit colour (about 0.6 MB a frame), for measuring fidelity to the person "
-          "(ticompare fidelity=true)",
-          kDefaultTrueSurface, ready_only),
-      &Settings::true_surface);
-  properties.add(
-      gobject_class,
-      g_param_spec_enum("start-pose", "Start pose",
-                        "none: the motion from its first frame; t-pose, a-pose: the performer "
-                        "first holds that calibration pose for 1.5 s, then moves into the motion "
-                        "over 1 s (for tiskelenc and tiskeltrack starting without a known pose)",
-                        TI_TYPE_START_POSE, TI_START_POSE_NONE, ready_only),
-      &Settings::start_pose);
-  properties.add(
-      gobject_class,
-      g_param_spec_string(
-          "board", "Calibration board",
-          "Empty: the performer. Else a chessboard, SQUARESxSQUARES@SIDE[+MARGIN] in metres "
-          "(e.g. 9x6@0.08+0.04), carried through the room instead of the performer, for "
-          "ti-calibrate (docs/calibration.md); no pose meta",
-          "", ready_only),
-      &Settings::board, ti::plugin::EmptyString::kEmpty);
-  properties.add(
-      gobject_class,
-      g_param_spec_string(
-          "calibration", "Calibration file",
-          "Empty: the caps carry the true rig's calibration. Else a rig file (e.g. "
-          "ti-calibrate's) whose calibration the caps carry, as a real camera's source carries "
-          "its calibration; the images are still rendered with the true rig",
-          "", ready_only),
-      &Settings::calibration, ti::plugin::EmptyString::kEmpty);
+  prop_is_live = ti::plugin::studio_src::install_properties(properties, gobject_class);
   properties.add_read_only(
       gobject_class,
       g_param_spec_boxed("stats", "Statistics",
@@ -710,8 +562,6 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       element_class, "Synthetic tele-immersion studio", "Source/Video",
       "Renders one camera cluster's view of a moving, textured performer, with ground truth",
       "The teleimmersion developers");
-  gst_type_mark_as_plugin_api(TI_TYPE_STUDIO_OUTPUT, (GstPluginAPIFlags)0);
-  gst_type_mark_as_plugin_api(TI_TYPE_BVH_UNIT, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_studio_src_debug, "tistudiosrc", 0, "Synthetic studio source");
 }
 
