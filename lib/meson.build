@@ -222,3 +222,13 @@ ti_gst_lib = static_library('ti_gst',
   pic: true)
 ti_gst_dep = declare_dependency(link_with: ti_gst_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep, ti_io_dep, ti_skeleton_dep, gst_dep, gst_base_dep, gst_video_dep])
+
+# The synthetic studio's frames as GStreamer metadata (tistudiosrc): apart from ti_gst, so that
+# what a real rig runs does not link the studio.
+ti_gst_studio_lib = static_library('ti_gst_studio',
+  'gst/studio_pose.cpp',
+  include_directories: lib_inc,
+  dependencies: [ti_gst_dep, ti_studio_dep],
+  pic: true)
+ti_gst_studio_dep = declare_dependency(link_with: ti_gst_studio_lib, include_directories: lib_inc,
+  dependencies: [ti_gst_dep, ti_studio_dep])

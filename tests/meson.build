@@ -35,6 +35,7 @@ test_studio = executable('test_studio',
   'studio/test_makehuman.cpp',
   'studio/test_bvh_motion.cpp',
   'studio/test_frame_clock.cpp',
+  'studio/test_studio_source.cpp',
   include_directories: tests_inc,
   dependencies: [ti_studio_dep, gtest_main_dep])
 test('studio', test_studio, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)
@@ -116,7 +117,8 @@ test_gst = executable('test_gst',
   'gst/test_aggregator.cpp',
   'gst/test_input_matching.cpp',
   'gst/test_plane_memory.cpp',
-  dependencies: [ti_gst_dep, gst_check_dep, gtest_dep])
+  'gst/test_studio_pose.cpp',
+  dependencies: [ti_gst_dep, ti_gst_studio_dep, gst_check_dep, gtest_dep])
 test('gst', test_gst, env: test_env, suite: 'unit', protocol: 'gtest')
 
 gst_app_dep = dependency('gstreamer-app-1.0', version: gst_req)

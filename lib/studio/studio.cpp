@@ -111,11 +111,11 @@ StudioFrame Studio::render(double t_s, std::uint64_t frame_key, StudioOutput out
                            bool with_true_depth) {
   StudioFrame f;
   f.posed = performer_->pose(t_s);
-  const LitBody lit = light_body(performer_->body(), f.posed, Lighting::studio());
+  f.lit = light_body(performer_->body(), f.posed, Lighting::studio());
   if (output == StudioOutput::kRgbd)
-    f.truth = renderer_->render_truth(performer_->body(), f.posed, lit);
+    f.truth = renderer_->render_truth(performer_->body(), f.posed, f.lit);
   else
-    f.images = renderer_->render(performer_->body(), f.posed, lit, frame_key,
+    f.images = renderer_->render(performer_->body(), f.posed, f.lit, frame_key,
                                  with_true_depth && output == StudioOutput::kCluster,
                                  output == StudioOutput::kColour);
   return f;
@@ -142,6 +142,31 @@ StudioFrame Studio::render_board(double t_s, std::uint64_t frame_key, const core
   const BoardPlacement place = board_placement(t_s, board, motion);
   f.images = renderer_->render_board(board, place.board_to_world, t_s, frame_key, with_true_depth);
   return f;
+}
+
+StudioFrame Studio::render_output(StudioOutput output, const SourceTime& time,
+                                  std::uint64_t frame_key, const core::ChessBoard* board) {
+  if (time.empty)
+    return output == StudioOutput::kRgbd ? render_empty_truth(time.t_s)
+                                         : render_empty(time.t_s, frame_key);
+  if (!board)
+    return render(time.performance_s, frame_key, output);
+  if (output == StudioOutput::kRgbd)
+    throw core::Error("a board capture has no ground-truth output");
+  return render_board(time.performance_s, frame_key, *board);
+}
+
+std::vector<const cv::Mat*> output_planes(const StudioFrame& frame, StudioOutput output) {
+  switch (output) {
+    case StudioOutput::kCluster:
+      return {&frame.images.gray[0], &frame.images.gray[1], &frame.images.gray[2],
+              &frame.images.colour};
+    case StudioOutput::kRgbd:
+      return {&frame.truth.depth_mm, &frame.truth.colour};
+    case StudioOutput::kColour:
+      return {&frame.images.colour};
+  }
+  return {};
 }
 
 }  // namespace ti::studio

@@ -80,18 +80,16 @@
 #include "gst/plane_memory.h"
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
+#include "gst/studio_pose.h"
 #include "gst/timing.h"
-#include "io/bvh.h"
 #include "io/rig_file.h"
 #include "param_flags.h"
 #include "property_table.h"
-#include "studio/cluster_renderer.h"
 #include "studio/frame_clock.h"
-#include "studio/room.h"
 #include "studio/source_files.h"
 #include "studio/studio.h"
 #include "studio/studio_rig.h"
-#include "ti-enums.h"
+#include "studio_properties.h"
 #include "tistudioenums.h"
 
 GST_DEBUG_CATEGORY_STATIC(ti_studio_src_debug);
@@ -102,33 +100,14 @@ G_DECLARE_FINAL_TYPE(TiStudioSrc, ti_studio_src, TI, STUDIO_SRC, GstPushSrc)
 
 namespace {
 
-constexpr int kDefaultCluster = 0;
-constexpr TiStudioOutput kDefaultOutput = TI_STUDIO_OUTPUT_CLUSTER;
-constexpr const char* kDefaultBody = "procedural";
-constexpr TiBvhUnit kDefaultUnit = TI_BVH_UNIT_AUTO;
-constexpr guint64 kDefaultSeed = 0;
-constexpr gboolean kDefaultNoise = TRUE;
-constexpr int kDefaultEmptyFrames = 0;
-constexpr gboolean kDefaultIsLive = FALSE;
-constexpr gboolean kDefaultTrueSurface = FALSE;
-constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
+using ti::plugin::studio_src::kDefaultCluster;
+using ti::plugin::studio_src::kDefaultIsLive;
+using ti::plugin::studio_src::kDefaultOutput;
+using ti::plugin::studio_src::Settings;
+using ti::plugin::studio_src::studio_settings;
+using ti::studio::StudioOutput;
 
-struct Settings {
-  int cluster = kDefaultCluster;
-  std::string rig;
-  std::string motion;
-  TiBvhUnit bvh_unit = kDefaultUnit;
-  std::string body = kDefaultBody;
-  guint64 seed = kDefaultSeed;
-  bool noise = kDefaultNoise;
-  int empty_frames = kDefaultEmptyFrames;
-  TiStudioOutput output = kDefaultOutput;
-  bool is_live = kDefaultIsLive;
-  bool true_surface = kDefaultTrueSurface;
-  TiStartPose start_pose = TI_START_POSE_NONE;
-  std::string board;        // empty: the performer
-  std::string calibration;  // empty: the caps carry the true rig's calibration
-};
+constexpr int kDefaultWidth = 320, kDefaultHeight = 240, kDefaultFpsN = 15, kDefaultFpsD = 1;
 
 struct Stats {
   guint64 frames = 0;
@@ -138,11 +117,8 @@ struct Stats {
 // Running state, from start() to stop().
 struct State {
   Settings settings;
-  std::optional<ti::core::Rig> file_rig;      // loaded from settings.rig
-  std::optional<ti::core::Rig> rig;           // the rig in use, once the size is known
-  std::optional<ti::core::ChessBoard> board;  // from settings.board
-  std::optional<ti::core::Rig> calibration;   // from settings.calibration
-  ti::studio::Performance performance;        // the motion, made in start()
+  ti::studio::SourceStart loaded;    // the rig file's rig, calibration, board and motion
+  std::optional<ti::core::Rig> rig;  // the rig in use, once the size is known
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;  // with true-surface
@@ -174,30 +150,6 @@ struct Impl {
 ti::plugin::PropertyTable<Impl> properties;
 guint prop_is_live = 0;  // also told to GstBaseSrc by ti_studio_src_set_property
 
-// The GObject enumerations name the library's values in the library's order.
-using ti::io::BvhUnit;
-static_assert(int(BvhUnit::kAuto) == TI_BVH_UNIT_AUTO && int(BvhUnit::kMetre) == TI_BVH_UNIT_M &&
-              int(BvhUnit::kCentimetre) == TI_BVH_UNIT_CM &&
-              int(BvhUnit::kMillimetre) == TI_BVH_UNIT_MM &&
-              int(BvhUnit::kInch) == TI_BVH_UNIT_INCH && int(BvhUnit::kFoot) == TI_BVH_UNIT_FOOT &&
-              int(BvhUnit::kCmu) == TI_BVH_UNIT_CMU);
-using ti::studio::StudioOutput;
-static_assert(int(StudioOutput::kCluster) == TI_STUDIO_OUTPUT_CLUSTER &&
-              int(StudioOutput::kRgbd) == TI_STUDIO_OUTPUT_RGBD &&
-              int(StudioOutput::kColour) == TI_STUDIO_OUTPUT_COLOUR);
-
-ti::studio::StudioSettings studio_settings(const Settings& s) {
-  ti::studio::StudioSettings ss;
-  ss.cluster = s.cluster;
-  ss.motion_path = s.motion;
-  ss.bvh_unit = ti::io::BvhUnit(s.bvh_unit);
-  ss.body = s.body;
-  ss.seed = s.seed;
-  ss.noise.enabled = s.noise;
-  ss.start_pose = ti::studio::CalibrationPose(s.start_pose);
-  return ss;
-}
-
 const char* media_type(TiStudioOutput o) {
   return o == TI_STUDIO_OUTPUT_RGBD ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType;
 }
@@ -215,75 +167,39 @@ GST_ELEMENT_REGISTER_DEFINE(tistudiosrc, "tistudiosrc", GST_RANK_NONE, TI_TYPE_S
 static gboolean ti_studio_src_start(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   State st;
-  double duration_s = -1;
   {
     const ti::gst::ObjectLock lock(self);
     st.settings = self->impl->settings;
     self->impl->stats = {};
   }
+  // All that can fail on a setting fails the state change, with a message naming it; set_caps()
+  // reuses the performance.
   try {
-    if (!st.settings.rig.empty()) {
-      st.file_rig = ti::studio::load_render_rig(st.settings.rig, st.settings.cluster);
-      if (st.file_rig)
-        GST_INFO_OBJECT(self, "using rig file %s", st.settings.rig.c_str());
-    }
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
-                      (nullptr));
+    st.loaded = ti::studio::load_source_start(
+        studio_settings(st.settings), {st.settings.rig, st.settings.calibration, st.settings.board,
+                                       StudioOutput(st.settings.output)});
+  } catch (const ti::studio::SourceError& e) {
+    if (e.part() == ti::studio::SourcePart::kBoard)
+      GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s", e.what()), (nullptr));
+    else
+      GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("%s", e.what()), (nullptr));
     return FALSE;
   }
-  try {
-    if (!st.settings.calibration.empty()) {
-      st.calibration =
-          ti::studio::load_calibration_rig(st.settings.calibration, st.settings.cluster);
-      GST_INFO_OBJECT(self, "the caps carry the calibration of %s",
-                      st.settings.calibration.c_str());
-    }
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the calibration file: %s", e.what()),
-                      (nullptr));
-    return FALSE;
-  }
-  try {
-    if (!st.settings.board.empty()) {
-      if (st.settings.output == TI_STUDIO_OUTPUT_RGBD)
-        throw ti::core::Error(
-            "a board capture has no ground-truth output: use output=cluster "
-            "or output=colour");
-      st.board = ti::core::parse_chess_board(st.settings.board);
-    }
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot show the board: %s", e.what()), (nullptr));
-    return FALSE;
-  }
-  // Build (or find) the body and the motion now: a broken MakeHuman directory or motion file
-  // fails the state change with a clear message, and set_caps() reuses both.
-  ti::studio::SharedBody body;
-  try {
-    body = ti::studio::shared_body(st.settings.body);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the body: %s", e.what()), (nullptr));
-    return FALSE;
-  }
-  try {
-    st.performance = ti::studio::make_performance(studio_settings(st.settings), *body.skeleton);
-    duration_s = st.performance.motion->duration_s().value_or(-1);
-    GST_INFO_OBJECT(self, "motion: %s", st.performance.description.c_str());
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the motion file: %s", e.what()),
-                      (nullptr));
-    return FALSE;
-  }
+  if (st.loaded.rig)
+    GST_INFO_OBJECT(self, "using rig file %s", st.settings.rig.c_str());
+  if (st.loaded.calibration)
+    GST_INFO_OBJECT(self, "the caps carry the calibration of %s", st.settings.calibration.c_str());
+  GST_INFO_OBJECT(self, "motion: %s", st.loaded.performance.description.c_str());
   Snapshot snap;
   snap.started = true;
   snap.output = st.settings.output;
   snap.cluster = st.settings.cluster;
-  if (st.file_rig) {
-    const ti::core::Camera& cam = st.file_rig->find(st.settings.cluster)->cameras[0];
+  if (st.loaded.rig) {
+    const ti::core::Camera& cam = st.loaded.rig->find(st.settings.cluster)->cameras[0];
     snap.fixed_width = cam.width;
     snap.fixed_height = cam.height;
   }
-  snap.duration_s = duration_s;
+  snap.duration_s = st.loaded.performance.motion->duration_s().value_or(-1);
   snap.empty_frames = st.settings.empty_frames;
   gst_video_info_init(&st.video_info);
   self->impl->state = std::move(st);
@@ -356,9 +272,9 @@ static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
   gst_structure_get_int(s, "height", &h);
   gst_structure_get_fraction(s, "framerate", &fn, &fd);
   try {
-    ti::core::Rig rig = st->calibration ? *st->calibration
-                        : st->file_rig  ? *st->file_rig
-                                        : ti::studio::make_studio_rig({.width = w, .height = h});
+    ti::core::Rig rig = st->loaded.calibration ? *st->loaded.calibration
+                        : st->loaded.rig       ? *st->loaded.rig
+                                         : ti::studio::make_studio_rig({.width = w, .height = h});
     const ti::core::Cluster* c = rig.find(st->settings.cluster);
     if (!c || c->cameras[0].width != w || c->cameras[0].height != h)
       return caps;  // set_caps reports it
@@ -380,8 +296,8 @@ static gboolean ti_studio_src_negotiate(GstBaseSrc* src) {
     return TRUE;
   // Say why, when the rig file fixes the size and downstream wants another one.
   const State* st = self->impl->state ? &*self->impl->state : nullptr;
-  if (st && st->file_rig && !st->studio) {
-    const ti::core::Camera& cam = st->file_rig->find(st->settings.cluster)->cameras[0];
+  if (st && st->loaded.rig && !st->studio) {
+    const ti::core::Camera& cam = st->loaded.rig->find(st->settings.cluster)->cameras[0];
     g_autoptr(GstCaps) peer = gst_pad_peer_query_caps(GST_BASE_SRC_PAD(src), nullptr);
     GST_ELEMENT_ERROR(self, CORE, NEGOTIATION,
                       ("The rig file %s has %dx%d images, which downstream does not accept",
@@ -422,16 +338,16 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
       return TRUE;
     auto t0 = std::chrono::steady_clock::now();
     ti::core::Rig rig =
-        st.file_rig ? *st.file_rig : ti::studio::make_studio_rig({.width = w, .height = h});
-    if (!st.file_rig && !st.settings.rig.empty()) {
+        st.loaded.rig ? *st.loaded.rig : ti::studio::make_studio_rig({.width = w, .height = h});
+    if (!st.loaded.rig && !st.settings.rig.empty()) {
       ti::studio::write_rig_atomically(rig, st.settings.rig);
       GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
     }
-    if (st.calibration)
-      ti::studio::check_calibration_size(*st.calibration, st.settings.calibration,
+    if (st.loaded.calibration)
+      ti::studio::check_calibration_size(*st.loaded.calibration, st.settings.calibration,
                                          st.settings.cluster, w, h);
-    st.studio =
-        std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig, st.performance);
+    st.studio = std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig,
+                                                     st.loaded.performance);
     st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
     if (st.settings.true_surface)
       st.triangles = std::make_shared<const std::vector<std::array<int, 3>>>(
@@ -463,12 +379,10 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   const GstClockTime pts = st.clock.time_ns(n);
   const GstClockTime next = st.clock.time_ns(n + 1);
   // The first empty-frames frames show the empty studio; the performance starts after them.
-  const GstClockTime empty_ns = ti::studio::frames_duration_ns(guint64(st.settings.empty_frames),
-                                                               st.clock.fps_n(), st.clock.fps_d());
-  const bool empty = pts < empty_ns;
-  const double t_s = double(pts) / GST_SECOND;
-  const double performance_s = double(pts - std::min(pts, empty_ns)) / GST_SECOND;
-  if (const auto d = st.studio->duration_s(); d && performance_s > *d + 1e-9) {
+  const ti::studio::SourceTime time = ti::studio::source_time(
+      pts, ti::studio::frames_duration_ns(guint64(st.settings.empty_frames), st.clock.fps_n(),
+                                          st.clock.fps_d()));
+  if (const auto d = st.studio->duration_s(); d && time.performance_s > *d + 1e-9) {
     GST_INFO_OBJECT(self, "the motion ended at %.3f s", *d);
     return GST_FLOW_EOS;
   }
@@ -477,25 +391,10 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   const double c0 = ti::core::thread_cpu_ms();
   GstBuffer* buf = gst_buffer_new();
   try {
+    const StudioOutput output = StudioOutput(st.settings.output);
     ti::studio::StudioFrame f =
-        !empty && st.board ? st.studio->render_board(performance_s, pts, *st.board)
-        : !empty
-            ? st.studio->render(performance_s, pts, ti::studio::StudioOutput(st.settings.output))
-        : st.settings.output == TI_STUDIO_OUTPUT_RGBD ? st.studio->render_empty_truth(t_s)
-                                                      : st.studio->render_empty(t_s, pts);
-    std::vector<const cv::Mat*> planes;
-    switch (st.settings.output) {
-      case TI_STUDIO_OUTPUT_CLUSTER:
-        planes = {&f.images.gray[0], &f.images.gray[1], &f.images.gray[2], &f.images.colour};
-        break;
-      case TI_STUDIO_OUTPUT_RGBD:
-        planes = {&f.truth.depth_mm, &f.truth.colour};
-        break;
-      case TI_STUDIO_OUTPUT_COLOUR:
-        planes = {&f.images.colour};
-        break;
-    }
-    for (const cv::Mat* m : planes) {
+        st.studio->render_output(output, time, pts, st.loaded.board ? &*st.loaded.board : nullptr);
+    for (const cv::Mat* m : ti::studio::output_planes(f, output)) {
       // Raw video rows follow GStreamer's default strides (RGB rows padded to 4 bytes); the
       // project's own cluster types are tightly packed (docs/media-types.md).
       const gsize stride = st.settings.output == TI_STUDIO_OUTPUT_COLOUR
@@ -509,24 +408,9 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
         throw ti::core::Error("cannot map an output memory");
       gst_buffer_append_memory(buf, mem);
     }
-    if (!empty && !st.board) {
-      ti::gst::PoseSample pose;
-      if (st.triangles) {
-        auto surface = std::make_shared<ti::gst::TrueSurfaceSample>();
-        surface->rgb = ti::studio::light_body(st.studio->performer().body(), f.posed,
-                                              ti::studio::Lighting::studio())
-                           .rgb;
-        surface->positions = std::move(f.posed.positions);
-        surface->triangles = st.triangles;
-        pose.surface = std::move(surface);
-      }
-      pose.t_s = performance_s;
-      pose.skeleton = st.skeleton;
-      pose.pose = std::move(f.posed.pose);
-      pose.link_transforms = std::move(f.posed.link_transforms);
-      pose.joint_positions_m = std::move(f.posed.joint_positions_m);
-      ti::gst::add_pose_meta(buf, std::move(pose));
-    }
+    if (!time.empty && !st.loaded.board)
+      ti::gst::add_pose_meta(buf,
+                             ti::gst::studio_pose_sample(std::move(f), st.skeleton, st.triangles));
   } catch (const std::exception& e) {
     gst_buffer_unref(buf);
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED,
@@ -543,7 +427,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     self->impl->stats.frames++;
     self->impl->stats.render_ms_total += ms;
   }
-  GST_LOG_OBJECT(self, "frame %" G_GUINT64_FORMAT " at %.3f s rendered in %.2f ms", n, t_s, ms);
+  GST_LOG_OBJECT(self, "frame %" G_GUINT64_FORMAT " at %.3f s rendered in %.2f ms", n, time.t_s,
+                 ms);
   *out = buf;
   return GST_FLOW_OK;
 }
@@ -649,111 +534,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   base_class->query = ti_studio_src_query;
   push_class->create = ti_studio_src_create;
 
-  const auto ready_only = ti::plugin::kReadyOnly;
-  properties.add(
-      gobject_class,
-      g_param_spec_int("cluster", "Cluster", "Which cluster of the rig to render (its id)", 0, 255,
-                       kDefaultCluster, ready_only),
-      &Settings::cluster);
-  properties.add(
-      gobject_class,
-      g_param_spec_string("rig", "Rig file",
-                          "Rig file (YAML) to render with; when it does not exist, the studio's "
-                          "own rig is written there. Unset: the studio's rig, not written",
-                          nullptr, ready_only),
-      &Settings::rig);
-  properties.add(
-      gobject_class,
-      g_param_spec_string("motion", "Motion",
-                          "Empty: the procedural tai-chi form (endless); else a BVH file, played "
-                          "at the stream's frame rate, EOS at its end",
-                          "", ready_only),
-      &Settings::motion, ti::plugin::EmptyString::kEmpty);
-  properties.add(
-      gobject_class,
-      g_param_spec_enum("bvh-unit", "BVH unit",
-                        "Length unit of the BVH file (auto: guessed from the skeleton's height)",
-                        TI_TYPE_BVH_UNIT, kDefaultUnit, ready_only),
-      &Settings::bvh_unit);
-  properties.add(
-      gobject_class,
-      g_param_spec_string("body", "Body",
-                          "The performer's body: procedural (about 46,000 triangles), "
-                          "procedural-fine (about 157,000, slower), or the path of a MakeHuman "
-                          "asset directory (base.obj, default.mhskel, default_weights.mhw)",
-                          kDefaultBody, ready_only),
-      [](Impl& impl, const GValue* value) {  // unset or empty: the default
-        const char* text = g_value_get_string(value);
-        impl.settings.body = text && *text ? text : kDefaultBody;
-      },
-      [](const Impl& impl, GValue* value) {
-        g_value_set_string(value, impl.settings.body.c_str());
-      });
-  properties.add(
-      gobject_class,
-      g_param_spec_uint64("seed", "Seed", "Seed of the sensor noise (same seed, same bytes)", 0,
-                          G_MAXUINT64, kDefaultSeed, ready_only),
-      &Settings::seed);
-  properties.add(gobject_class,
-                 g_param_spec_boolean("noise", "Noise", "Add sensor noise to the camera images",
-                                      kDefaultNoise, ready_only),
-                 &Settings::noise);
-  properties.add(
-      gobject_class,
-      g_param_spec_int("empty-frames", "Empty frames",
-                       "Frames of the empty studio before the performer appears (a background "
-                       "plate for background subtraction, as a real session records the room "
-                       "before the person steps in); the performance starts after them",
-                       0, G_MAXINT, kDefaultEmptyFrames, ready_only),
-      &Settings::empty_frames);
-  properties.add(
-      gobject_class,
-      g_param_spec_enum("output", "Output",
-                        "cluster: the four images (video/x-ti-cluster); rgbd: ground-truth depth "
-                        "and colour (video/x-ti-rgbd); colour: the colour camera (video/x-raw)",
-                        TI_TYPE_STUDIO_OUTPUT, kDefaultOutput, ready_only),
-      &Settings::output);
-  prop_is_live = properties.add(
-      gobject_class,
-      g_param_spec_boolean("is-live", "Is live",
-                           "Act as a live source: deliver each frame at its time on the clock",
-                           kDefaultIsLive, ready_only),
-      &Settings::is_live);
-  properties.add(
-      gobject_class,
-      g_param_spec_boolean(
-          "true-surface", "True surface",
-          "Also attach the performer's true surface to every frame's pose meta: the posed mesh and "
-          "each vertex's lit colour (about 0.6 MB a frame), for measuring fidelity to the person "
-          "(ticompare fidelity=true)",
-          kDefaultTrueSurface, ready_only),
-      &Settings::true_surface);
-  properties.add(
-      gobject_class,
-      g_param_spec_enum("start-pose", "Start pose",
-                        "none: the motion from its first frame; t-pose, a-pose: the performer "
-                        "first holds that calibration pose for 1.5 s, then moves into the motion "
-                        "over 1 s (for tiskelenc and tiskeltrack starting without a known pose)",
-                        TI_TYPE_START_POSE, TI_START_POSE_NONE, ready_only),
-      &Settings::start_pose);
-  properties.add(
-      gobject_class,
-      g_param_spec_string(
-          "board", "Calibration board",
-          "Empty: the performer. Else a chessboard, SQUARESxSQUARES@SIDE[+MARGIN] in metres "
-          "(e.g. 9x6@0.08+0.04), carried through the room instead of the performer, for "
-          "ti-calibrate (docs/calibration.md); no pose meta",
-          "", ready_only),
-      &Settings::board, ti::plugin::EmptyString::kEmpty);
-  properties.add(
-      gobject_class,
-      g_param_spec_string(
-          "calibration", "Calibration file",
-          "Empty: the caps carry the true rig's calibration. Else a rig file (e.g. "
-          "ti-calibrate's) whose calibration the caps carry, as a real camera's source carries "
-          "its calibration; the images are still rendered with the true rig",
-          "", ready_only),
-      &Settings::calibration, ti::plugin::EmptyString::kEmpty);
+  prop_is_live = ti::plugin::studio_src::install_properties(properties, gobject_class);
   properties.add_read_only(
       gobject_class,
       g_param_spec_boxed("stats", "Statistics",
@@ -781,8 +562,6 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       element_class, "Synthetic tele-immersion studio", "Source/Video",
       "Renders one camera cluster's view of a moving, textured performer, with ground truth",
       "The teleimmersion developers");
-  gst_type_mark_as_plugin_api(TI_TYPE_STUDIO_OUTPUT, (GstPluginAPIFlags)0);
-  gst_type_mark_as_plugin_api(TI_TYPE_BVH_UNIT, (GstPluginAPIFlags)0);
   GST_DEBUG_CATEGORY_INIT(ti_studio_src_debug, "tistudiosrc", 0, "Synthetic studio source");
 }
 
