@@ -72,6 +72,7 @@
 #include "capture/plane.h"
 #include "core/cpu_time.h"
 #include "core/error.h"
+#include "element_class.h"
 #include "elements.h"
 #include "gst/caps.h"
 #include "gst/media_types.h"
@@ -82,7 +83,6 @@
 #include "gst/structure_builder.h"
 #include "gst/studio_pose.h"
 #include "gst/timing.h"
-#include "io/rig_file.h"
 #include "param_flags.h"
 #include "property_table.h"
 #include "studio/frame_clock.h"
@@ -117,8 +117,7 @@ struct Stats {
 // Running state, from start() to stop().
 struct State {
   Settings settings;
-  ti::studio::SourceStart loaded;    // the rig file's rig, calibration, board and motion
-  std::optional<ti::core::Rig> rig;  // the rig in use, once the size is known
+  ti::studio::SourceStart loaded;  // the rig file's rig, calibration, board and motion
   std::unique_ptr<ti::studio::Studio> studio;
   std::shared_ptr<const ti::core::Skeleton> skeleton;
   std::shared_ptr<const std::vector<std::array<int, 3>>> triangles;  // with true-surface
@@ -246,12 +245,7 @@ static GstCaps* ti_studio_src_get_caps(GstBaseSrc* src, GstCaps* filter) {
                       4096, nullptr);
   }
   gst_structure_set(st0, "framerate", GST_TYPE_FRACTION_RANGE, 1, 1000, 1000, 1, nullptr);
-  if (filter) {
-    GstCaps* tmp = gst_caps_intersect_full(filter, caps, GST_CAPS_INTERSECT_FIRST);
-    gst_caps_unref(caps);
-    caps = tmp;
-  }
-  return caps;
+  return ti::gst::filtered(caps, filter);
 }
 
 static GstCaps* ti_studio_src_fixate(GstBaseSrc* src, GstCaps* caps) {
@@ -352,7 +346,6 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     if (st.settings.true_surface)
       st.triangles = std::make_shared<const std::vector<std::array<int, 3>>>(
           st.studio->performer().body().triangles);
-    st.rig = std::move(rig);
     st.width = w;
     st.height = h;
     GST_INFO_OBJECT(
@@ -509,11 +502,6 @@ static void ti_studio_src_set_property(GObject* object, guint id, const GValue* 
     gst_base_src_set_live(GST_BASE_SRC(object), g_value_get_boolean(value));
 }
 
-static void ti_studio_src_finalize(GObject* object) {
-  delete TI_STUDIO_SRC(object)->impl;
-  G_OBJECT_CLASS(ti_studio_src_parent_class)->finalize(object);
-}
-
 static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
@@ -521,7 +509,7 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   GstPushSrcClass* push_class = GST_PUSH_SRC_CLASS(klass);
   gobject_class->set_property = ti_studio_src_set_property;
   gobject_class->get_property = ti::plugin::get_table_property<TiStudioSrc, properties>;
-  gobject_class->finalize = ti_studio_src_finalize;
+  gobject_class->finalize = ti::plugin::finalize_impl<TiStudioSrc, &ti_studio_src_parent_class>;
   base_class->start = ti_studio_src_start;
   base_class->stop = ti_studio_src_stop;
   base_class->get_caps = ti_studio_src_get_caps;
@@ -558,10 +546,9 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
       "video/x-raw, format=(string)RGB, width=(int)[16, 4096], height=(int)[16, 4096], "
       "framerate=(fraction)[1/1000, 1000/1]";
   ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS, kSrcCaps);
-  gst_element_class_set_static_metadata(
+  ti::plugin::set_metadata(
       element_class, "Synthetic tele-immersion studio", "Source/Video",
-      "Renders one camera cluster's view of a moving, textured performer, with ground truth",
-      "The teleimmersion developers");
+      "Renders one camera cluster's view of a moving, textured performer, with ground truth");
   GST_DEBUG_CATEGORY_INIT(ti_studio_src_debug, "tistudiosrc", 0, "Synthetic studio source");
 }
 
