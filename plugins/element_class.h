@@ -1,11 +1,13 @@
 // What every element's class_init and finalize write the same way: the "sink" and "src" pads of
-// a one-in, one-out element, the metadata with the project as author, and a finalize that frees
-// the element's Impl.
+// a one-in, one-out element, the metadata with the project as author, a finalize that frees the
+// element's Impl, and the transform_caps of a transform between two media types.
 // Thread-safety: class_init and finalize only, as GObject calls them.
 #pragma once
 
+#include <gst/base/gstbasetransform.h>
 #include <gst/gst.h>
 
+#include "gst/caps.h"
 #include "gst/pad_template.h"
 
 namespace ti::plugin {
@@ -31,6 +33,17 @@ template <class Element, gpointer* parent_class>
 void finalize_impl(GObject* object) {
   delete reinterpret_cast<Element*>(object)->impl;
   G_OBJECT_CLASS(*parent_class)->finalize(object);
+}
+
+// The transform_caps of a GstBaseTransform whose sink pad carries `sink_type` and src pad
+// `src_type`, both with the same fields (size, rate, cluster, calibration: whichever the caps
+// have): the caps on one pad are the other pad's media type with every field kept.
+//   trans_class->transform_caps =
+//       ti::plugin::transform_media_type<ti::gst::kRgbdMediaType, ti::gst::kRgbdRlezMediaType>;
+template <const char* const& sink_type, const char* const& src_type>
+GstCaps* transform_media_type(GstBaseTransform*, GstPadDirection direction, GstCaps* caps,
+                              GstCaps* filter) {
+  return ti::gst::cluster_caps_as(caps, direction == GST_PAD_SINK ? src_type : sink_type, filter);
 }
 
 }  // namespace ti::plugin

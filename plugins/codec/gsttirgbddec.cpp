@@ -127,13 +127,6 @@ static gboolean ti_rgbd_dec_sink_event(GstBaseTransform* trans, GstEvent* event)
   return GST_BASE_TRANSFORM_CLASS(ti_rgbd_dec_parent_class)->sink_event(trans, event);
 }
 
-static GstCaps* ti_rgbd_dec_transform_caps(GstBaseTransform*, GstPadDirection direction,
-                                           GstCaps* caps, GstCaps* filter) {
-  return ti::gst::cluster_caps_as(
-      caps, direction == GST_PAD_SINK ? ti::gst::kRgbdMediaType : ti::gst::kRgbdRlezMediaType,
-      filter);
-}
-
 static gboolean ti_rgbd_dec_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {
   TiRgbdDec* self = TI_RGBD_DEC(trans);
   if (!self->impl->state)
@@ -243,7 +236,8 @@ static void ti_rgbd_dec_class_init(TiRgbdDecClass* klass) {
   trans_class->start = ti_rgbd_dec_start;
   trans_class->stop = ti_rgbd_dec_stop;
   trans_class->sink_event = ti_rgbd_dec_sink_event;
-  trans_class->transform_caps = ti_rgbd_dec_transform_caps;
+  trans_class->transform_caps =
+      ti::plugin::transform_media_type<ti::gst::kRgbdRlezMediaType, ti::gst::kRgbdMediaType>;
   trans_class->set_caps = ti_rgbd_dec_set_caps;
   trans_class->prepare_output_buffer = ti_rgbd_dec_prepare_output_buffer;
   trans_class->transform = ti_rgbd_dec_transform;

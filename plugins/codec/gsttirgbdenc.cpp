@@ -145,14 +145,6 @@ static gboolean ti_rgbd_enc_sink_event(GstBaseTransform* trans, GstEvent* event)
   return GST_BASE_TRANSFORM_CLASS(ti_rgbd_enc_parent_class)->sink_event(trans, event);
 }
 
-static GstCaps* ti_rgbd_enc_transform_caps(GstBaseTransform*, GstPadDirection direction,
-                                           GstCaps* caps, GstCaps* filter) {
-  // Same fields (size, rate, cluster, calibration), the other media type.
-  return ti::gst::cluster_caps_as(
-      caps, direction == GST_PAD_SINK ? ti::gst::kRgbdRlezMediaType : ti::gst::kRgbdMediaType,
-      filter);
-}
-
 static gboolean ti_rgbd_enc_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {
   TiRgbdEnc* self = TI_RGBD_ENC(trans);
   if (!self->impl->state)
@@ -238,7 +230,8 @@ static void ti_rgbd_enc_class_init(TiRgbdEncClass* klass) {
   trans_class->start = ti_rgbd_enc_start;
   trans_class->stop = ti_rgbd_enc_stop;
   trans_class->sink_event = ti_rgbd_enc_sink_event;
-  trans_class->transform_caps = ti_rgbd_enc_transform_caps;
+  trans_class->transform_caps =
+      ti::plugin::transform_media_type<ti::gst::kRgbdMediaType, ti::gst::kRgbdRlezMediaType>;
   trans_class->set_caps = ti_rgbd_enc_set_caps;
   trans_class->prepare_output_buffer = ti_rgbd_enc_prepare_output_buffer;
   trans_class->transform = ti_rgbd_enc_transform;

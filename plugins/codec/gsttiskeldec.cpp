@@ -146,12 +146,6 @@ static gboolean ti_skel_dec_sink_event(GstBaseTransform* trans, GstEvent* event)
   return GST_BASE_TRANSFORM_CLASS(ti_skel_dec_parent_class)->sink_event(trans, event);
 }
 
-static GstCaps* ti_skel_dec_transform_caps(GstBaseTransform*, GstPadDirection direction,
-                                           GstCaps* caps, GstCaps* filter) {
-  return ti::gst::cluster_caps_as(
-      caps, direction == GST_PAD_SINK ? ti::gst::kCloudMediaType : ti::gst::kSkelMediaType, filter);
-}
-
 static GstFlowReturn ti_skel_dec_prepare_output_buffer(GstBaseTransform*, GstBuffer* input,
                                                        GstBuffer** outbuf) {
   // The cloud's memory is appended by transform() (a dropped frame leaves this one unused).
@@ -287,7 +281,8 @@ static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
   trans_class->start = ti_skel_dec_start;
   trans_class->stop = ti_skel_dec_stop;
   trans_class->sink_event = ti_skel_dec_sink_event;
-  trans_class->transform_caps = ti_skel_dec_transform_caps;
+  trans_class->transform_caps =
+      ti::plugin::transform_media_type<ti::gst::kSkelMediaType, ti::gst::kCloudMediaType>;
   trans_class->prepare_output_buffer = ti_skel_dec_prepare_output_buffer;
   trans_class->transform = ti_skel_dec_transform;
   trans_class->passthrough_on_same_caps = FALSE;

@@ -248,13 +248,6 @@ static gboolean ti_skel_enc_src_event(GstBaseTransform* trans, GstEvent* event) 
          GST_BASE_TRANSFORM_CLASS(ti_skel_enc_parent_class)->src_event(trans, event);
 }
 
-static GstCaps* ti_skel_enc_transform_caps(GstBaseTransform*, GstPadDirection direction,
-                                           GstCaps* caps, GstCaps* filter) {
-  // Only the frame rate travels: the other media type with the same fields.
-  return ti::gst::cluster_caps_as(
-      caps, direction == GST_PAD_SINK ? ti::gst::kSkelMediaType : ti::gst::kCloudMediaType, filter);
-}
-
 static GstFlowReturn ti_skel_enc_prepare_output_buffer(GstBaseTransform*, GstBuffer* input,
                                                        GstBuffer** outbuf) {
   // The frame's memory is appended by transform(), once its size is known; of the input's
@@ -530,7 +523,8 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
   trans_class->stop = ti_skel_enc_stop;
   trans_class->sink_event = ti_skel_enc_sink_event;
   trans_class->src_event = ti_skel_enc_src_event;
-  trans_class->transform_caps = ti_skel_enc_transform_caps;
+  trans_class->transform_caps =
+      ti::plugin::transform_media_type<ti::gst::kCloudMediaType, ti::gst::kSkelMediaType>;
   trans_class->set_caps = ti_skel_enc_set_caps;
   trans_class->prepare_output_buffer = ti_skel_enc_prepare_output_buffer;
   trans_class->transform = ti_skel_enc_transform;

@@ -161,14 +161,6 @@ static gboolean ti_trinocular_stop(GstBaseTransform* trans) {
   return TRUE;
 }
 
-static GstCaps* ti_trinocular_transform_caps(GstBaseTransform*, GstPadDirection direction,
-                                             GstCaps* caps, GstCaps* filter) {
-  // Same fields (size, rate, cluster, calibration), the other media type.
-  return ti::gst::cluster_caps_as(
-      caps, direction == GST_PAD_SINK ? ti::gst::kRgbdMediaType : ti::gst::kClusterMediaType,
-      filter);
-}
-
 static gboolean ti_trinocular_set_caps(GstBaseTransform* trans, GstCaps* incaps, GstCaps*) {
   TiTrinocular* self = TI_TRINOCULAR(trans);
   if (!self->impl->state)
@@ -349,7 +341,8 @@ static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   gobject_class->finalize = ti::plugin::finalize_impl<TiTrinocular, &ti_trinocular_parent_class>;
   trans_class->start = ti_trinocular_start;
   trans_class->stop = ti_trinocular_stop;
-  trans_class->transform_caps = ti_trinocular_transform_caps;
+  trans_class->transform_caps =
+      ti::plugin::transform_media_type<ti::gst::kClusterMediaType, ti::gst::kRgbdMediaType>;
   trans_class->set_caps = ti_trinocular_set_caps;
   trans_class->prepare_output_buffer = ti_trinocular_prepare_output_buffer;
   trans_class->transform = ti_trinocular_transform;
