@@ -239,6 +239,55 @@ static void post_fit(TiSkelTrack* self, const ti::gst::SkeletonFit& fit, GstCloc
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), s));
 }
 
+// The fit of the first frame: the pose the tracker started from, every point matched.
+static ti::gst::SkeletonFit start_fit(const State& st) {
+  ti::gst::SkeletonFit fit;
+  fit.pose = st.tracker->pose();
+  fit.link_transforms = ti::core::forward_kinematics(*st.skeleton, fit.pose);
+  fit.joint_positions_m = ti::core::joint_positions(*st.skeleton, fit.link_transforms);
+  fit.matched_fraction = 1;
+  return fit;
+}
+
+// The fit of a later frame: the tracker's result, with the per-point labels when asked for.
+static ti::gst::SkeletonFit track_fit(State& st, const Settings& s, ti::skeleton::TrackResult r) {
+  ti::gst::SkeletonFit fit;
+  fit.pose = std::move(r.pose);
+  fit.link_transforms = std::move(r.link_transforms);
+  fit.joint_positions_m = std::move(r.joint_positions_m);
+  fit.matched_fraction = r.stats.matched_fraction;
+  fit.rms_m = r.stats.rms_m;
+  if (s.segmentation) {
+    auto labels = std::make_shared<std::vector<std::int8_t>>();
+    st.tracker->last_labels(*labels);
+    fit.labels = std::move(labels);
+  }
+  return fit;
+}
+
+// One frame in the statistics, under the object lock (the stats property reads them so).
+static void count_frame(TiSkelTrack* self, ti::skeleton::TrackState state,
+                        const ti::skeleton::FrameStats& frame, const ti::gst::SkeletonFit& fit) {
+  const bool lost = state == ti::skeleton::TrackState::kLost;
+  const ti::gst::ObjectLock lock(self);
+  Stats& stats = self->impl->stats;
+  ++stats.frames;
+  stats.tracked += !lost;
+  stats.lost += lost;
+  stats.recovered += state == ti::skeleton::TrackState::kRecovered;
+  stats.limbs_searched += guint64(frame.limbs_searched);
+  stats.subsample_ms += frame.subsample_ms;
+  stats.correspondence_ms += frame.correspondence_ms;
+  stats.hierarchical_ms += frame.hierarchical_ms;
+  stats.global_ms += frame.global_ms;
+  stats.limb_search_ms += frame.limb_search_ms;
+  stats.recovery_ms += frame.recovery_ms;
+  stats.total_ms += frame.total_ms;
+  stats.matched_fraction = fit.matched_fraction;
+  stats.rms_m = fit.rms_m;
+  stats.state = fit.state;
+}
+
 static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuffer* buf) {
   auto* self = TI_SKEL_TRACK(trans);
   State& st = *self->impl->state;
@@ -268,25 +317,12 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
         case Start::kReady:
           break;
       }
-      const ti::core::Pose& pose = st.tracker->pose();
-      fit.pose = pose;
-      fit.link_transforms = ti::core::forward_kinematics(*st.skeleton, pose);
-      fit.joint_positions_m = ti::core::joint_positions(*st.skeleton, fit.link_transforms);
-      fit.matched_fraction = 1;
+      fit = start_fit(st);
     } else {
       ti::skeleton::TrackResult r = st.tracker->track(cloud, t_s);
-      fit.pose = std::move(r.pose);
-      fit.link_transforms = std::move(r.link_transforms);
-      fit.joint_positions_m = std::move(r.joint_positions_m);
       state = r.state;
-      fit.matched_fraction = r.stats.matched_fraction;
-      fit.rms_m = r.stats.rms_m;
       frame = r.stats;
-      if (s.segmentation) {
-        auto labels = std::make_shared<std::vector<std::int8_t>>();
-        st.tracker->last_labels(*labels);
-        fit.labels = std::move(labels);
-      }
+      fit = track_fit(st, s, std::move(r));
     }
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, LIBRARY, FAILED, ("Tracking failed: %s", e.what()), (nullptr));
@@ -294,29 +330,10 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
   }
   fit.skeleton = st.skeleton;
   fit.state = ti::skeleton::state_name(state);
-  const bool lost = state == ti::skeleton::TrackState::kLost;
-  if (lost)
+  if (state == ti::skeleton::TrackState::kLost)
     GST_DEBUG_OBJECT(self, "frame %" G_GUINT64_FORMAT " lost (%.0f %% matched, rms %.1f mm)",
                      st.frames, 100 * fit.matched_fraction, 1e3 * fit.rms_m);
-
-  GST_OBJECT_LOCK(self);
-  Stats& stats = self->impl->stats;
-  ++stats.frames;
-  stats.tracked += !lost;
-  stats.lost += lost;
-  stats.recovered += state == ti::skeleton::TrackState::kRecovered;
-  stats.limbs_searched += guint64(frame.limbs_searched);
-  stats.subsample_ms += frame.subsample_ms;
-  stats.correspondence_ms += frame.correspondence_ms;
-  stats.hierarchical_ms += frame.hierarchical_ms;
-  stats.global_ms += frame.global_ms;
-  stats.limb_search_ms += frame.limb_search_ms;
-  stats.recovery_ms += frame.recovery_ms;
-  stats.total_ms += frame.total_ms;
-  stats.matched_fraction = fit.matched_fraction;
-  stats.rms_m = fit.rms_m;
-  stats.state = fit.state;
-  GST_OBJECT_UNLOCK(self);
+  count_frame(self, state, frame, fit);
 
   if (s.post_messages)
     post_fit(self, fit,

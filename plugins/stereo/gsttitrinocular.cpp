@@ -234,6 +234,49 @@ static GstFlowReturn ti_trinocular_prepare_output_buffer(GstBaseTransform* trans
   return GST_FLOW_OK;
 }
 
+// The property changes that apply between frames: the background options (a new mode or
+// learning length starts learning again) and a take-plate request. Returns the options in use.
+static ti::stereo::BackgroundOptions apply_settings(TiTrinocular* self, State& st) {
+  ti::stereo::BackgroundOptions background;
+  unsigned plate_requests = 0;
+  {
+    const ti::gst::ObjectLock lock(self);
+    background = self->impl->settings.background;
+    background.mode = to_mode(self->impl->settings.background_mode);
+    plate_requests = self->impl->settings.plate_requests;
+  }
+  if (!same_background(background, st.background)) {
+    // A new mode or learning length starts learning again (BackgroundModel::set_options).
+    if (background.mode != st.background.mode ||
+        background.learn_frames != st.background.learn_frames)
+      st.learnt_frames = 0;
+    st.depth->set_background_options(background);
+    st.background = background;
+  }
+  if (plate_requests != st.plate_requests_seen) {
+    st.plate_requests_seen = plate_requests;
+    st.depth->restart_background();
+    st.learnt_frames = 0;  // the plate counts from here, also when it was being learnt
+    GST_INFO_OBJECT(self, "taking a new background plate");
+  }
+  return background;
+}
+
+// One frame in the statistics, under the object lock (the stats property reads them so).
+static void count_frame(TiTrinocular* self, const ti::stereo::TrinocularStats& fs) {
+  const ti::gst::ObjectLock lock(self);
+  Stats& s = self->impl->stats;
+  s.frames++;
+  s.learning_frames += fs.learning;
+  s.rectify_ms += fs.rectify_ms;
+  s.background_ms += fs.background_ms;
+  s.match_ms += fs.match_ms;
+  s.output_ms += fs.output_ms;
+  s.foreground = fs.match.foreground;
+  s.depth_pixels = fs.depth_pixels;
+  s.learning = fs.learning;
+}
+
 static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer* inbuf,
                                              GstBuffer* outbuf) {
   TiTrinocular* self = TI_TRINOCULAR(trans);
@@ -255,26 +298,7 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
     return GST_FLOW_ERROR;
   }
 
-  // Property changes that apply between frames.
-  GST_OBJECT_LOCK(self);
-  ti::stereo::BackgroundOptions background = self->impl->settings.background;
-  background.mode = to_mode(self->impl->settings.background_mode);
-  const unsigned plate_requests = self->impl->settings.plate_requests;
-  GST_OBJECT_UNLOCK(self);
-  if (!same_background(background, st.background)) {
-    // A new mode or learning length starts learning again (BackgroundModel::set_options).
-    if (background.mode != st.background.mode ||
-        background.learn_frames != st.background.learn_frames)
-      st.learnt_frames = 0;
-    st.depth->set_background_options(background);
-    st.background = background;
-  }
-  if (plate_requests != st.plate_requests_seen) {
-    st.plate_requests_seen = plate_requests;
-    st.depth->restart_background();
-    st.learnt_frames = 0;  // the plate counts from here, also when it was being learnt
-    GST_INFO_OBJECT(self, "taking a new background plate");
-  }
+  const ti::stereo::BackgroundOptions background = apply_settings(self, st);
 
   ti::stereo::TrinocularStats fs;
   try {
@@ -296,18 +320,7 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
   const bool learnt_now =
       st.was_learning && !fs.learning && background.mode != ti::stereo::BackgroundMode::kNone;
   st.was_learning = fs.learning;
-  GST_OBJECT_LOCK(self);
-  Stats& s = self->impl->stats;
-  s.frames++;
-  s.learning_frames += fs.learning;
-  s.rectify_ms += fs.rectify_ms;
-  s.background_ms += fs.background_ms;
-  s.match_ms += fs.match_ms;
-  s.output_ms += fs.output_ms;
-  s.foreground = fs.match.foreground;
-  s.depth_pixels = fs.depth_pixels;
-  s.learning = fs.learning;
-  GST_OBJECT_UNLOCK(self);
+  count_frame(self, fs);
   GST_LOG_OBJECT(self,
                  "frame %" GST_TIME_FORMAT
                  ": %d foreground px, %d with depth, %.2f ms (match "
