@@ -178,19 +178,16 @@ static void teardown(TiDragonflySrc* self) {
   self->impl->built.reset();
 }
 
-// Makes the children for the current settings (unless they are made already). Posts an error
-// and returns false when the rig or an element is missing.
-static bool build(TiDragonflySrc* self) {
-  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
-  if (self->impl->built && self->impl->built->settings == s)
-    return true;
-  teardown(self);
+// The cluster of the settings' rig file, with its IIDC settings in `built`. Posts an error and
+// returns nullopt when the rig file or the cluster cannot be used.
+static std::optional<ti::core::Cluster> find_cluster(TiDragonflySrc* self, const Settings& s,
+                                                     Built& built) {
   if (s.rig.empty()) {
     GST_ELEMENT_ERROR(self, RESOURCE, NOT_FOUND,
                       ("No rig file: set the rig property to the rig file (YAML) with the "
                        "cluster's camera GUIDs and calibration"),
                       (nullptr));
-    return false;
+    return std::nullopt;
   }
   ti::core::Rig rig;
   try {
@@ -198,22 +195,84 @@ static bool build(TiDragonflySrc* self) {
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, OPEN_READ, ("Cannot use the rig file: %s", e.what()),
                       (nullptr));
-    return false;
+    return std::nullopt;
   }
   const ti::core::Cluster* cluster = rig.find(s.cluster);
   if (!cluster) {
     GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS,
                       ("%s: cluster %d is not in the rig", s.rig.c_str(), s.cluster), (nullptr));
-    return false;
+    return std::nullopt;
   }
-  Built built;
-  built.settings = s;
   try {
     built.iidc = ti::capture::iidc_cluster(*cluster);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s: %s", s.rig.c_str(), e.what()), (nullptr));
-    return false;
+    return std::nullopt;
   }
+  return *cluster;
+}
+
+// Camera `r`'s chain, in link order: dc1394src, the capture caps, debayering for the colour
+// camera, then scaling and conversion to the size and format the rig calibrates it for. Throws
+// MissingElement (the chain's elements made so far are freed).
+static std::vector<GstElement*> camera_chain(int r, const Settings& s, const ti::core::Camera& cam,
+                                             std::uint64_t guid) {
+  const std::string role = role_text(r);
+  std::vector<GstElement*> chain;
+  try {
+    GstElement* src = make("dc1394src", "src_" + role, "gstreamer1.0-plugins-bad");
+    g_object_set(src, "guid", ti::capture::format_guid(guid).c_str(), nullptr);
+    chain.push_back(src);
+    GstCaps* capture = is_colour(r) ? gst_caps_new_simple("video/x-bayer", "format", G_TYPE_STRING,
+                                                          bayer_name(s.bayer), nullptr)
+                                    : gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING,
+                                                          "GRAY8", nullptr);
+    gst_caps_set_simple(capture, "width", G_TYPE_INT, s.capture_width, "height", G_TYPE_INT,
+                        s.capture_height, "framerate", GST_TYPE_FRACTION, s.fps_n, s.fps_d,
+                        nullptr);
+    chain.push_back(capsfilter("capture_" + role, capture));
+    if (is_colour(r))
+      chain.push_back(make("bayer2rgb", "debayer", "gstreamer1.0-plugins-bad"));
+    chain.push_back(make("videoscale", "scale_" + role, "gstreamer1.0-plugins-base"));
+    chain.push_back(make("videoconvert", "convert_" + role, "gstreamer1.0-plugins-base"));
+    chain.push_back(capsfilter(
+        "size_" + role,
+        gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING, raw_format_name(r), "width",
+                            G_TYPE_INT, cam.width, "height", G_TYPE_INT, cam.height, nullptr)));
+  } catch (...) {
+    for (GstElement* e : chain)
+      gst_object_unref(gst_object_ref_sink(e));
+    throw;
+  }
+  return chain;
+}
+
+// Links each camera's chain and its end to the muxer's input for the camera.
+static void link_chains(const std::array<std::vector<GstElement*>, kRoles>& chains,
+                        GstElement* mux) {
+  for (int r = 0; r < kRoles; ++r) {
+    bool linked = true;
+    for (std::size_t i = 0; i + 1 < chains[r].size(); ++i)
+      linked = linked && gst_element_link(chains[r][i], chains[r][i + 1]);
+    const std::string sink = std::string("sink_") + kPadSuffix[r];
+    linked = linked && gst_element_link_pads(chains[r].back(), "src", mux, sink.c_str());
+    if (!linked)
+      throw ti::core::Error("cannot link the " + role_text(r) + " camera's elements");
+  }
+}
+
+// Makes the children for the current settings (unless they are made already). Posts an error
+// and returns false when the rig or an element is missing.
+static bool build(TiDragonflySrc* self) {
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
+  if (self->impl->built && self->impl->built->settings == s)
+    return true;
+  teardown(self);
+  Built built;
+  built.settings = s;
+  const std::optional<ti::core::Cluster> cluster = find_cluster(self, s, built);
+  if (!cluster)
+    return false;
 
   std::vector<GstElement*> made;
   try {
@@ -223,45 +282,14 @@ static bool build(TiDragonflySrc* self) {
                  "latency", s.latency, nullptr);
     std::array<std::vector<GstElement*>, kRoles> chains;
     for (int r = 0; r < kRoles; ++r) {
-      const std::string role = role_text(r);
-      const ti::core::Camera& cam = cluster->cameras[r];
-      std::vector<GstElement*>& chain = chains[r];
-      GstElement* src = make("dc1394src", "src_" + role, "gstreamer1.0-plugins-bad");
-      const std::string guid = ti::capture::format_guid(built.iidc.guids[r]);
-      g_object_set(src, "guid", guid.c_str(), nullptr);
-      chain.push_back(src);
-      GstCaps* capture =
-          is_colour(r)
-              ? gst_caps_new_simple("video/x-bayer", "format", G_TYPE_STRING, bayer_name(s.bayer),
-                                    nullptr)
-              : gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING, "GRAY8", nullptr);
-      gst_caps_set_simple(capture, "width", G_TYPE_INT, s.capture_width, "height", G_TYPE_INT,
-                          s.capture_height, "framerate", GST_TYPE_FRACTION, s.fps_n, s.fps_d,
-                          nullptr);
-      chain.push_back(capsfilter("capture_" + role, capture));
-      if (is_colour(r))
-        chain.push_back(make("bayer2rgb", "debayer", "gstreamer1.0-plugins-bad"));
-      chain.push_back(make("videoscale", "scale_" + role, "gstreamer1.0-plugins-base"));
-      chain.push_back(make("videoconvert", "convert_" + role, "gstreamer1.0-plugins-base"));
-      chain.push_back(capsfilter(
-          "size_" + role,
-          gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING, raw_format_name(r), "width",
-                              G_TYPE_INT, cam.width, "height", G_TYPE_INT, cam.height, nullptr)));
-      made.insert(made.end(), chain.begin(), chain.end());
+      chains[r] = camera_chain(r, s, cluster->cameras[r], built.iidc.guids[r]);
+      made.insert(made.end(), chains[r].begin(), chains[r].end());
     }
     for (GstElement* e : made)
       gst_bin_add(GST_BIN(self), e);
     built.children = made;
     made.clear();  // the bin owns them now
-    for (int r = 0; r < kRoles; ++r) {
-      bool linked = true;
-      for (std::size_t i = 0; i + 1 < chains[r].size(); ++i)
-        linked = linked && gst_element_link(chains[r][i], chains[r][i + 1]);
-      const std::string sink = std::string("sink_") + kPadSuffix[r];
-      linked = linked && gst_element_link_pads(chains[r].back(), "src", mux, sink.c_str());
-      if (!linked)
-        throw ti::core::Error("cannot link the " + role_text(r) + " camera's elements");
-    }
+    link_chains(chains, mux);
     GstPad* mux_src = gst_element_get_static_pad(mux, "src");
     gst_ghost_pad_set_target(GST_GHOST_PAD(self->impl->ghost), mux_src);
     gst_object_unref(mux_src);
