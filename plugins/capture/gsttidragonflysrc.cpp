@@ -394,6 +394,7 @@ static void ti_dragonfly_src_finalize(GObject* object) {
   G_OBJECT_CLASS(ti_dragonfly_src_parent_class)->finalize(object);
 }
 
+// Long as one piece: the vfunc table, then one spec per property, in the order gst-inspect lists.
 static void ti_dragonfly_src_class_init(TiDragonflySrcClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);

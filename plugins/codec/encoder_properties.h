@@ -14,6 +14,7 @@
 
 namespace ti::plugin {
 
+// Long as one piece: one spec per property, in the order gst-inspect lists.
 template <class Impl, class Settings, class Unexplained>
 void install_encoder_properties(PropertyTable<Impl>& table, GObjectClass* klass,
                                 ti::codec::SkelEncoderOptions Settings::*options,

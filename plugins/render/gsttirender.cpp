@@ -319,6 +319,7 @@ static void ti_render_set_property(GObject* object, guint id, const GValue* valu
   self->impl->settings.target = target_text;  // as given, for reading back
 }
 
+// Long as one piece: the vfunc table, then one spec per property, in the order gst-inspect lists.
 static void ti_render_class_init(TiRenderClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);

@@ -342,6 +342,7 @@ static GstFlowReturn ti_skel_track_transform_ip(GstBaseTransform* trans, GstBuff
   return GST_FLOW_OK;
 }
 
+// Long as one piece: the vfunc table, then one spec per property, in the order gst-inspect lists.
 static void ti_skel_track_class_init(TiSkelTrackClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);

@@ -345,6 +345,7 @@ static void ti_trinocular_take_plate(TiTrinocular* self) {
   self->impl->settings.plate_requests++;
 }
 
+// Long as one piece: the vfunc table, then one spec per property, in the order gst-inspect lists.
 static void ti_trinocular_class_init(TiTrinocularClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);

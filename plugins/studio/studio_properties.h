@@ -70,6 +70,7 @@ inline ti::studio::StudioSettings studio_settings(const Settings& s) {
 
 // Installs the properties into `table`, for an Impl with `Settings settings`; returns the id of
 // is-live (which the element also tells GstBaseSrc).
+// Long as one piece: one spec per property, in the order gst-inspect lists.
 template <class Impl>
 guint install_properties(PropertyTable<Impl>& table, GObjectClass* klass) {
   const auto ready_only = kReadyOnly;
