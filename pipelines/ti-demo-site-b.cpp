@@ -25,6 +25,7 @@
 
 #include "gst/pose_meta.h"
 #include "gst/rtp_receiver.h"
+#include "gst/studio_pose.h"
 #include "studio/cluster_renderer.h"
 #include "studio/performer.h"
 #include "ti-demo-report.h"
@@ -52,17 +53,9 @@ void attach_true_surface(SiteB* b, std::uint64_t n, GstBuffer* buffer) {
     return;
   const double t_s = double(GST_BUFFER_OFFSET_END(buffer)) * 1e-6;
   studio::PosedBody posed = b->performer->pose(t_s);
-  auto surface = std::make_shared<gst::TrueSurfaceSample>();
-  surface->rgb = studio::light_body(b->performer->body(), posed, studio::Lighting::studio()).rgb;
-  surface->positions = std::move(posed.positions);
-  surface->triangles = b->triangles;
-  gst::PoseSample pose;
-  pose.t_s = t_s;
-  pose.pose = std::move(posed.pose);
-  pose.link_transforms = std::move(posed.link_transforms);
-  pose.joint_positions_m = std::move(posed.joint_positions_m);
-  pose.surface = std::move(surface);
-  gst::add_pose_meta(buffer, std::move(pose));
+  auto rgb = studio::light_body(b->performer->body(), posed, studio::Lighting::studio()).rgb;
+  gst::add_pose_meta(buffer,
+                     gst::pose_sample(std::move(posed), std::move(rgb), nullptr, b->triangles));
   ++b->surfaces;
 }
 
