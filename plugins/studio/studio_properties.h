@@ -55,6 +55,9 @@ static_assert(int(ti::io::BvhUnit::kAuto) == TI_BVH_UNIT_AUTO &&
 static_assert(int(ti::studio::StudioOutput::kCluster) == TI_STUDIO_OUTPUT_CLUSTER &&
               int(ti::studio::StudioOutput::kRgbd) == TI_STUDIO_OUTPUT_RGBD &&
               int(ti::studio::StudioOutput::kColour) == TI_STUDIO_OUTPUT_COLOUR);
+static_assert(int(ti::studio::CalibrationPose::kNone) == TI_START_POSE_NONE &&
+              int(ti::studio::CalibrationPose::kT) == TI_START_POSE_T &&
+              int(ti::studio::CalibrationPose::kA) == TI_START_POSE_A);
 
 inline ti::studio::StudioSettings studio_settings(const Settings& s) {
   ti::studio::StudioSettings ss;
