@@ -124,6 +124,8 @@ struct PadState {
   ti::gst::SlottedInput input;  // the input's queue and its one-frame slot
 };
 
+using Choices = std::array<ti::gst::InputChoice, kRoles>;  // each input's frame for one output
+
 // Running state, from start() to stop(). Touched by the aggregator's thread, and by start(),
 // stop() and flush(), which run while that thread is stopped.
 struct State {
@@ -415,50 +417,41 @@ static GstMemory* packed_memory(const State& st, int role, GstBuffer* buffer) {
   return mem;
 }
 
-// One reference frame: output with a frame of every camera matched to it, or dropped; each
-// input's frames are chosen by its SlottedInput (lib/gst/input_matching.h).
-static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
+// No reference frame: the end of the stream, more data needed, or (live, and none by the
+// deadline) the deadline moved on by a frame.
+static GstFlowReturn without_reference(TiClusterMux* self, State& st, bool timeout) {
   GstAggregator* agg = GST_AGGREGATOR(self);
-  if (!self->impl->state)
-    return GST_FLOW_FLUSHING;
-  State& st = *self->impl->state;
-  for (int r = 0; r < kRoles; ++r)
-    if (self->impl->flushed[r].exchange(false))
-      st.pads[r].input.clear();
-
-  // The reference frame.
-  std::array<ti::gst::InputChoice, kRoles> choice;
-  ti::gst::SlottedInput& ref = st.pads[kRef].input;
-  if ((choice[kRef] = ref.first()).where == Chosen::kNone) {
-    if (gst_aggregator_pad_is_eos(ref.pad())) {
-      GST_INFO_OBJECT(self, "the reference input ended");
-      return GST_FLOW_EOS;
-    }
-    if (!timeout)
-      return GST_AGGREGATOR_FLOW_NEED_DATA;
-    // Live, and no reference frame by the deadline: move the deadline on by a frame.
-    const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
-    const GstClockTime position = ti::gst::output_position(agg);
-    if (st.seen_reference)
-      ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
-    GST_DEBUG_OBJECT(self, "timeout without a reference frame at %" GST_TIME_FORMAT,
-                     GST_TIME_ARGS(position));
-    ti::gst::advance_output_position(GST_AGGREGATOR(self), position + period);
-    return GST_FLOW_OK;
+  if (gst_aggregator_pad_is_eos(st.pads[kRef].input.pad())) {
+    GST_INFO_OBJECT(self, "the reference input ended");
+    return GST_FLOW_EOS;
   }
-  st.seen_reference = true;
-  const ti::gst::TimedFrame& reference = ref.frame(choice[kRef]);
-  const GstClockTime ref_time = reference.running_time;
-  if (timeout && ref_time > gst_aggregator_simple_get_next_time(agg)) {
-    // The deadline that passed was for an earlier frame, which the reference camera skipped:
-    // this frame gets its own deadline before its cameras are given up.
+  if (!timeout)
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  // Live, and no reference frame by the deadline: move the deadline on by a frame.
+  const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
+  const GstClockTime position = ti::gst::output_position(agg);
+  if (st.seen_reference)
     ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
-    st.output_segment.follow(agg, reference.segment);
-    ti::gst::advance_output_position(GST_AGGREGATOR(self), GST_BUFFER_PTS(reference.buffer.get()));
-    return GST_FLOW_OK;
-  }
+  GST_DEBUG_OBJECT(self, "timeout without a reference frame at %" GST_TIME_FORMAT,
+                   GST_TIME_ARGS(position));
+  ti::gst::advance_output_position(GST_AGGREGATOR(self), position + period);
+  return GST_FLOW_OK;
+}
 
-  // The other cameras.
+// Live: the deadline that passed was for an earlier frame, which the reference camera skipped:
+// this frame gets its own deadline before its cameras are given up.
+static GstFlowReturn own_deadline(TiClusterMux* self, State& st,
+                                  const ti::gst::TimedFrame& reference) {
+  ti::gst::with_lock(self, [&] { self->impl->stats.missing[kRef]++; });
+  st.output_segment.follow(GST_AGGREGATOR(self), reference.segment);
+  ti::gst::advance_output_position(GST_AGGREGATOR(self), GST_BUFFER_PTS(reference.buffer.get()));
+  return GST_FLOW_OK;
+}
+
+// The other cameras' frames matched to the reference frame at `ref_time`; true when one of them
+// waits for more data (the queues then freed of what is decided).
+static bool match_cameras(TiClusterMux* self, State& st, GstClockTime ref_time, bool timeout,
+                          Choices& choice) {
   bool wait = false;
   for (int r = 0; r < kRoles; ++r) {
     if (r == kRef)
@@ -471,11 +464,90 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     // Free the queues of what is decided, so that upstream can push the frames still needed.
     for (int r = 0; r < kRoles; ++r)
       st.pads[r].input.park(choice[r]);
-    return GST_AGGREGATOR_FLOW_NEED_DATA;
   }
+  return wait;
+}
 
+// The output buffer of a complete frame: every camera's frame, the reference frame's metas, PTS
+// and duration; the frames are used up.
+static GstBuffer* pack_frame(State& st, const Choices& choice, GstBuffer* ref_buffer,
+                             GstClockTime pts, GstClockTime duration) {
   auto chosen = [&](int r) { return st.pads[r].input.frame(choice[r]).buffer.get(); };
-  BufferPtr ref_buffer(gst_buffer_ref(chosen(kRef)));
+  GstBuffer* out = gst_buffer_new();
+  try {
+    for (int r = 0; r < kRoles; ++r)
+      gst_buffer_append_memory(out, packed_memory(st, r, chosen(r)));
+  } catch (...) {
+    gst_buffer_unref(out);
+    throw;
+  }
+  ti::gst::copy_tagless_metas(ref_buffer, out);
+  ti::gst::stamp_frame(out, pts, duration,
+                       st.discont || GST_BUFFER_FLAG_IS_SET(ref_buffer, GST_BUFFER_FLAG_DISCONT));
+  st.discont = false;
+  for (int r = 0; r < kRoles; ++r)
+    st.pads[r].input.consume(choice[r]);
+  return out;
+}
+
+// An incomplete frame: dropped and counted per missing camera; the first drop warns.
+static void drop_frame(TiClusterMux* self, State& st, const Choices& choice, GstClockTime pts) {
+  std::string missing;
+  bool first = false;
+  {
+    const ti::gst::ObjectLock lock(self);
+    first = self->impl->stats.dropped.count();
+    for (int r = 0; r < kRoles; ++r)
+      if (choice[r].where == Chosen::kNone) {
+        self->impl->stats.missing[r]++;
+        missing += (missing.empty() ? "" : ", ") + role_text(r);
+      }
+  }
+  // The reference frame and what matched it are used up.
+  for (int r = 0; r < kRoles; ++r)
+    st.pads[r].input.consume(choice[r]);
+  st.discont = true;
+  GST_DEBUG_OBJECT(self, "dropping the frame at %" GST_TIME_FORMAT " (no %s frame)",
+                   GST_TIME_ARGS(pts), missing.c_str());
+  if (first) {
+    const std::string tolerance = clock_text(st.tolerance);
+    const std::string at = clock_text(pts);
+    GST_ELEMENT_WARNING(self, STREAM, FAILED,
+                        ("Dropping cluster frames: no frame from the %s camera within %s of the "
+                         "reference frame at %s",
+                         missing.c_str(), tolerance.c_str(), at.c_str()),
+                        ("frames are dropped whenever a camera misses one; the stats property "
+                         "counts them"));
+  }
+}
+
+// One reference frame: output with a frame of every camera matched to it, or dropped; each
+// input's frames are chosen by its SlottedInput (lib/gst/input_matching.h).
+static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
+  GstAggregator* agg = GST_AGGREGATOR(self);
+  if (!self->impl->state)
+    return GST_FLOW_FLUSHING;
+  State& st = *self->impl->state;
+  for (int r = 0; r < kRoles; ++r)
+    if (self->impl->flushed[r].exchange(false))
+      st.pads[r].input.clear();
+
+  // The reference frame.
+  Choices choice;
+  ti::gst::SlottedInput& ref = st.pads[kRef].input;
+  if ((choice[kRef] = ref.first()).where == Chosen::kNone)
+    return without_reference(self, st, timeout);
+  st.seen_reference = true;
+  const ti::gst::TimedFrame& reference = ref.frame(choice[kRef]);
+  const GstClockTime ref_time = reference.running_time;
+  if (timeout && ref_time > gst_aggregator_simple_get_next_time(agg))
+    return own_deadline(self, st, reference);
+
+  // The other cameras.
+  if (match_cameras(self, st, ref_time, timeout, choice))
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+
+  BufferPtr ref_buffer(gst_buffer_ref(reference.buffer.get()));
   const GstSegment ref_segment = reference.segment;
   const GstClockTime pts = GST_BUFFER_PTS(ref_buffer.get());
   GstClockTime duration = GST_BUFFER_DURATION(ref_buffer.get());
@@ -488,21 +560,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     complete = complete && choice[r].where != Chosen::kNone;
   GstFlowReturn ret = GST_FLOW_OK;
   if (complete) {
-    GstBuffer* out = gst_buffer_new();
-    try {
-      for (int r = 0; r < kRoles; ++r)
-        gst_buffer_append_memory(out, packed_memory(st, r, chosen(r)));
-    } catch (...) {
-      gst_buffer_unref(out);
-      throw;
-    }
-    ti::gst::copy_tagless_metas(ref_buffer.get(), out);
-    ti::gst::stamp_frame(
-        out, pts, duration,
-        st.discont || GST_BUFFER_FLAG_IS_SET(ref_buffer.get(), GST_BUFFER_FLAG_DISCONT));
-    st.discont = false;
-    for (int r = 0; r < kRoles; ++r)
-      st.pads[r].input.consume(choice[r]);
+    GstBuffer* out = pack_frame(st, choice, ref_buffer.get(), pts, duration);
     if (!st.negotiated && !gst_aggregator_negotiate(agg)) {
       gst_buffer_unref(out);
       return GST_FLOW_NOT_NEGOTIATED;
@@ -512,33 +570,7 @@ static GstFlowReturn aggregate_frames(TiClusterMux* self, bool timeout) {
     GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(pts));
     ret = gst_aggregator_finish_buffer(agg, out);
   } else {
-    std::string missing;
-    bool first = false;
-    {
-      const ti::gst::ObjectLock lock(self);
-      first = self->impl->stats.dropped.count();
-      for (int r = 0; r < kRoles; ++r)
-        if (choice[r].where == Chosen::kNone) {
-          self->impl->stats.missing[r]++;
-          missing += (missing.empty() ? "" : ", ") + role_text(r);
-        }
-    }
-    // The reference frame and what matched it are used up.
-    for (int r = 0; r < kRoles; ++r)
-      st.pads[r].input.consume(choice[r]);
-    st.discont = true;
-    GST_DEBUG_OBJECT(self, "dropping the frame at %" GST_TIME_FORMAT " (no %s frame)",
-                     GST_TIME_ARGS(pts), missing.c_str());
-    if (first) {
-      const std::string tolerance = clock_text(st.tolerance);
-      const std::string at = clock_text(pts);
-      GST_ELEMENT_WARNING(self, STREAM, FAILED,
-                          ("Dropping cluster frames: no frame from the %s camera within %s of the "
-                           "reference frame at %s",
-                           missing.c_str(), tolerance.c_str(), at.c_str()),
-                          ("frames are dropped whenever a camera misses one; the stats property "
-                           "counts them"));
-    }
+    drop_frame(self, st, choice, pts);
   }
   ti::gst::advance_output_position(GST_AGGREGATOR(self),
                                    GST_CLOCK_TIME_IS_VALID(duration) ? pts + duration : pts);
