@@ -52,6 +52,7 @@
 #include <optional>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "core/error.h"
@@ -364,77 +365,89 @@ static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClo
        "property counts them per input"));
 }
 
-static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
-  GstAggregator* agg = GST_AGGREGATOR(self);
-  if (!self->impl->state)
-    return GST_FLOW_FLUSHING;
-  State& st = *self->impl->state;
-  const GstClockTime tolerance = tolerance_of(st);
-  const std::vector<PadRef> pads = ti::gst::sink_pads<FusePad>(GST_ELEMENT(self));
+// The inputs' head frames (left queued) and the fused frame they make, if any.
+struct Selection {
+  std::vector<std::optional<ti::gst::TimedFrame>> heads;
+  std::optional<ti::fusion::FrameSelection> frame;
+  bool all_eos = true;   // every input has ended
+  bool waiting = false;  // some input has no frame yet, but may still deliver one
+};
 
-  std::vector<std::optional<ti::gst::TimedFrame>> heads(pads.size());
+// Peeks at every input's head frame and selects the fused frame.
+static Selection select_heads(const std::vector<PadRef>& pads, const State& st,
+                              GstClockTime tolerance) {
+  Selection sel;
+  sel.heads.resize(pads.size());
   std::vector<std::optional<std::uint64_t>> times(pads.size());
-  bool all_eos = true, waiting = false;
   for (std::size_t i = 0; i < pads.size(); ++i) {
-    heads[i] = peek_head(pads[i], st, tolerance);
-    if (heads[i])
-      times[i] = heads[i]->running_time;
-    const bool eos = !heads[i] && gst_aggregator_pad_is_eos(pads[i]->agg());
-    all_eos = all_eos && eos;
-    waiting = waiting || (!heads[i] && !eos);
+    sel.heads[i] = peek_head(pads[i], st, tolerance);
+    if (sel.heads[i])
+      times[i] = sel.heads[i]->running_time;
+    const bool eos = !sel.heads[i] && gst_aggregator_pad_is_eos(pads[i]->agg());
+    sel.all_eos = sel.all_eos && eos;
+    sel.waiting = sel.waiting || (!sel.heads[i] && !eos);
   }
-  const std::optional<ti::fusion::FrameSelection> sel = ti::fusion::select_frame(times, tolerance);
-  if (!sel) {
-    if (!pads.empty() && all_eos)
-      return GST_FLOW_EOS;
-    if (!timeout)
-      return GST_AGGREGATOR_FLOW_NEED_DATA;
-    // Live, and no frame by the deadline: move the deadline on by a frame.
-    const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
-    const GstClockTime position = ti::gst::output_running_time(agg);
-    GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT,
-                     GST_TIME_ARGS(position));
-    for (const PadRef& p : pads)
-      if (p->state().seen && !gst_aggregator_pad_is_eos(p->agg()))
-        count_missing(self, p, position, tolerance);
-    ti::gst::advance_output_running_time(agg, position + period);
-    return GST_FLOW_OK;
-  }
-  // Without a deadline, wait for every input that may still deliver this frame.
-  if (!timeout && waiting)
-    return GST_AGGREGATOR_FLOW_NEED_DATA;
-  if (timeout && sel->time_ns > gst_aggregator_simple_get_next_time(agg) + tolerance) {
-    // The deadline that passed was for an earlier frame that no input had: this frame gets its
-    // own deadline before any input is given up.
-    ti::gst::advance_output_running_time(agg, sel->time_ns);
-    return GST_FLOW_OK;
-  }
+  sel.frame = ti::fusion::select_frame(times, tolerance);
+  return sel;
+}
 
-  GstClockTime period = frame_period(st.fps_n, st.fps_d);
-  // Map the members' frames and fuse them.
+// No frame to fuse: the end of the stream, more data needed, or (live, and none by the
+// deadline) the deadline moved on by a frame.
+static GstFlowReturn without_frame(TiFuse* self, const State& st, const std::vector<PadRef>& pads,
+                                   const Selection& sel, bool timeout, GstClockTime tolerance) {
+  GstAggregator* agg = GST_AGGREGATOR(self);
+  if (!pads.empty() && sel.all_eos)
+    return GST_FLOW_EOS;
+  if (!timeout)
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  // Live, and no frame by the deadline: move the deadline on by a frame.
+  const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
+  const GstClockTime position = ti::gst::output_running_time(agg);
+  GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(position));
+  for (const PadRef& p : pads)
+    if (p->state().seen && !gst_aggregator_pad_is_eos(p->agg()))
+      count_missing(self, p, position, tolerance);
+  ti::gst::advance_output_running_time(agg, position + period);
+  return GST_FLOW_OK;
+}
+
+// The members' frames, mapped for the fuser.
+struct Members {
   std::vector<std::unique_ptr<ti::gst::RgbdBufferView>> maps;
   std::vector<ti::fusion::ClusterView> views;
-  std::vector<std::size_t> members;
+  std::vector<std::size_t> index;  // each member's input in the pads
+};
+
+// Maps the members' frames; without a frame rate, `period` becomes a member's frame duration.
+static Members map_members(const std::vector<PadRef>& pads, const Selection& sel,
+                           GstClockTime& period) {
+  Members m;
   for (std::size_t i = 0; i < pads.size(); ++i) {
-    if (!sel->members[i])
+    if (!sel.frame->members[i])
       continue;
     const PadState& s = pads[i]->state();
     if (!s.info || !s.projection)
       throw ti::core::Error(pad_text(pads[i]->agg()) + ": a frame before caps");
     try {
-      maps.push_back(std::make_unique<ti::gst::RgbdBufferView>(heads[i]->buffer.get(),
-                                                               s.info->width, s.info->height));
+      m.maps.push_back(std::make_unique<ti::gst::RgbdBufferView>(sel.heads[i]->buffer.get(),
+                                                                 s.info->width, s.info->height));
     } catch (const ti::core::Error& e) {
       throw ti::core::Error(pad_text(pads[i]->agg()) + ": " + e.what());
     }
-    views.push_back({s.projection.get(), &maps.back()->frame(), std::uint8_t(s.info->cluster.id)});
-    members.push_back(i);
+    m.views.push_back(
+        {s.projection.get(), &m.maps.back()->frame(), std::uint8_t(s.info->cluster.id)});
+    m.index.push_back(i);
     if (!GST_CLOCK_TIME_IS_VALID(period)) {
-      const GstClockTime d = GST_BUFFER_DURATION(heads[i]->buffer.get());
+      const GstClockTime d = GST_BUFFER_DURATION(sel.heads[i]->buffer.get());
       if (GST_CLOCK_TIME_IS_VALID(d) && d > 0)
         period = d;
     }
   }
+  return m;
+}
+
+// Fuses the members into the state's cloud with the element's current settings.
+static ti::fusion::FusionStats fuse_members(TiFuse* self, State& st, const Members& m) {
   ti::fusion::FusionSettings settings;
   bool crop_from_rig = false;
   {
@@ -447,35 +460,76 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   if (!(settings == st.fuser.settings()))
     st.fuser.set_settings(settings);
   ti::fusion::FusionStats fs;
-  st.fuser.fuse(views, st.cloud, &fs);
+  st.fuser.fuse(m.views, st.cloud, &fs);
+  return fs;
+}
 
+// The fused cloud's buffer, with the first member's metas, and its PTS.
+static std::pair<GstBuffer*, GstClockTime> output_buffer(GstAggregator* agg, State& st,
+                                                         const Selection& sel, const Members& m,
+                                                         GstClockTime period) {
   GstBuffer* out = ti::gst::cloud_to_buffer(st.cloud);
-  GstBuffer* first = heads[members.front()]->buffer.get();
+  GstBuffer* first = sel.heads[m.index.front()]->buffer.get();
   ti::gst::copy_tagless_metas(first, out);
-  const GstClockTime pts = ti::gst::output_position_of(agg, sel->time_ns);
+  const GstClockTime pts = ti::gst::output_position_of(agg, sel.frame->time_ns);
   bool discont = st.discont;
-  for (const std::size_t i : members)
-    discont = discont || GST_BUFFER_FLAG_IS_SET(heads[i]->buffer.get(), GST_BUFFER_FLAG_DISCONT);
+  for (const std::size_t i : m.index)
+    discont =
+        discont || GST_BUFFER_FLAG_IS_SET(sel.heads[i]->buffer.get(), GST_BUFFER_FLAG_DISCONT);
   ti::gst::stamp_frame(out, pts, period, discont);
   st.discont = false;
-  maps.clear();
+  return {out, pts};
+}
 
-  // Use up the members' frames; count the inputs that had none.
+// Uses up the members' frames; counts the inputs that had none.
+static void use_up_members(TiFuse* self, const std::vector<PadRef>& pads, const Selection& sel,
+                           GstClockTime tolerance) {
   for (std::size_t i = 0; i < pads.size(); ++i) {
     PadState& s = pads[i]->state();
-    s.in_last = sel->members[i];
-    if (sel->members[i]) {
+    s.in_last = sel.frame->members[i];
+    if (sel.frame->members[i]) {
       gst_aggregator_pad_drop_buffer(pads[i]->agg());
       s.seen = true;
       {
         const ti::gst::ObjectLock lock(pads[i].get());
         s.frames++;
       }
-    } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i]->agg()) && !heads[i])) {
-      count_missing(self, pads[i], sel->time_ns, tolerance);
+    } else if (s.seen && !(gst_aggregator_pad_is_eos(pads[i]->agg()) && !sel.heads[i])) {
+      count_missing(self, pads[i], sel.frame->time_ns, tolerance);
     }
   }
-  st.last_out = sel->time_ns;
+}
+
+static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
+  GstAggregator* agg = GST_AGGREGATOR(self);
+  if (!self->impl->state)
+    return GST_FLOW_FLUSHING;
+  State& st = *self->impl->state;
+  const GstClockTime tolerance = tolerance_of(st);
+  const std::vector<PadRef> pads = ti::gst::sink_pads<FusePad>(GST_ELEMENT(self));
+
+  const Selection sel = select_heads(pads, st, tolerance);
+  if (!sel.frame)
+    return without_frame(self, st, pads, sel, timeout, tolerance);
+  const GstClockTime time_ns = sel.frame->time_ns;
+  // Without a deadline, wait for every input that may still deliver this frame.
+  if (!timeout && sel.waiting)
+    return GST_AGGREGATOR_FLOW_NEED_DATA;
+  if (timeout && time_ns > gst_aggregator_simple_get_next_time(agg) + tolerance) {
+    // The deadline that passed was for an earlier frame that no input had: this frame gets its
+    // own deadline before any input is given up.
+    ti::gst::advance_output_running_time(agg, time_ns);
+    return GST_FLOW_OK;
+  }
+
+  GstClockTime period = frame_period(st.fps_n, st.fps_d);
+  // Map the members' frames and fuse them.
+  Members members = map_members(pads, sel, period);
+  const ti::fusion::FusionStats fs = fuse_members(self, st, members);
+  const auto [out, pts] = output_buffer(agg, st, sel, members, period);
+  members.maps.clear();
+  use_up_members(self, pads, sel, tolerance);
+  st.last_out = time_ns;
 
   if (gst_pad_check_reconfigure(GST_AGGREGATOR_SRC_PAD(agg))) {
     gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
@@ -486,10 +540,10 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   }
   ti::gst::with_lock(self, [&] { self->impl->stats += fs; });
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT ": %zu clusters, %zu points",
-                 GST_TIME_ARGS(sel->time_ns), fs.clusters, fs.points);
+                 GST_TIME_ARGS(time_ns), fs.clusters, fs.points);
   gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, period, nullptr);
   ti::gst::advance_output_running_time(
-      agg, GST_CLOCK_TIME_IS_VALID(period) ? sel->time_ns + period : sel->time_ns + tolerance);
+      agg, GST_CLOCK_TIME_IS_VALID(period) ? time_ns + period : time_ns + tolerance);
   return gst_aggregator_finish_buffer(agg, out);
 }
 
