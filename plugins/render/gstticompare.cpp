@@ -294,6 +294,57 @@ static GstFlowReturn forward_test(TiCompare* self, GstBuffer* test) {
   return gst_aggregator_finish_buffer(agg, out);
 }
 
+// The reference head frame left unmatched (taking `ref`): dropped and counted.
+static void drop_reference(TiCompare* self, GstBuffer* ref) {
+  gst_buffer_unref(ref);
+  gst_aggregator_pad_drop_buffer(self->impl->reference);
+  {
+    const ti::gst::ObjectLock lock(self);
+    ++self->impl->unmatched_reference;
+  }
+}
+
+// The test head frame left unmatched (taking `test`): counted, and passed on unless it is a gap.
+static GstFlowReturn pass_unmatched_test(TiCompare* self, GstBuffer* test) {
+  {
+    const ti::gst::ObjectLock lock(self);
+    ++self->impl->unmatched_test;
+  }
+  // A gap has no cloud for downstream: dropped.
+  if (GST_BUFFER_FLAG_IS_SET(test, GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(test) == 0) {
+    gst_buffer_unref(test);
+    gst_aggregator_pad_drop_buffer(self->impl->test);
+    return GST_FLOW_OK;
+  }
+  return forward_test(self, test);
+}
+
+// Both head frames, at running times `a` (reference) and `b` (test), taking both: compared when
+// they lie within the tolerance of each other, else the earlier one is left unmatched.
+static GstFlowReturn match_pair(TiCompare* self, GstBuffer* ref, GstBuffer* test, GstClockTime a,
+                                GstClockTime b, GstClockTime tolerance) {
+  if (b > a && b - a > tolerance) {
+    drop_reference(self, ref);
+    gst_buffer_unref(test);
+    return GST_FLOW_OK;
+  }
+  if (a > b && a - b > tolerance) {
+    gst_buffer_unref(ref);
+    return pass_unmatched_test(self, test);
+  }
+  try {
+    compare_pair(self, ref, test, b);
+  } catch (const std::exception& e) {
+    gst_buffer_unref(ref);
+    gst_buffer_unref(test);
+    GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Cannot compare the clouds: %s", e.what()), (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  gst_buffer_unref(ref);
+  gst_aggregator_pad_drop_buffer(self->impl->reference);
+  return forward_test(self, test);
+}
+
 static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) {
   TiCompare* self = TI_COMPARE(agg);
   Impl& impl = *self->impl;
@@ -322,29 +373,8 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
   const GstClockTime tolerance = tolerance_of(self, tol_setting);
   const std::optional<GstClockTime> rt_ref = ref ? head_time(impl.reference, ref) : std::nullopt;
   const std::optional<GstClockTime> rt_test = test ? head_time(impl.test, test) : std::nullopt;
-  auto drop_reference = [&] {
-    gst_buffer_unref(ref);
-    gst_aggregator_pad_drop_buffer(impl.reference);
-    {
-      const ti::gst::ObjectLock lock(self);
-      ++impl.unmatched_reference;
-    }
-  };
-  auto unmatched_test = [&] {
-    {
-      const ti::gst::ObjectLock lock(self);
-      ++impl.unmatched_test;
-    }
-    // A gap has no cloud for downstream: dropped.
-    if (GST_BUFFER_FLAG_IS_SET(test, GST_BUFFER_FLAG_GAP) || gst_buffer_get_size(test) == 0) {
-      gst_buffer_unref(test);
-      gst_aggregator_pad_drop_buffer(impl.test);
-      return GST_FLOW_OK;
-    }
-    return forward_test(self, test);
-  };
   if (ref && (!test || !rt_ref)) {
-    drop_reference();
+    drop_reference(self, ref);
     if (test)
       gst_buffer_unref(test);
     return GST_FLOW_OK;
@@ -352,30 +382,10 @@ static GstFlowReturn ti_compare_aggregate(GstAggregator* agg, gboolean timeout) 
   if (test && (!ref || !rt_test)) {
     if (ref)
       gst_buffer_unref(ref);
-    return unmatched_test();
+    return pass_unmatched_test(self, test);
   }
   // Both present with running times.
-  const GstClockTime a = *rt_ref, b = *rt_test;
-  if (b > a && b - a > tolerance) {
-    drop_reference();
-    gst_buffer_unref(test);
-    return GST_FLOW_OK;
-  }
-  if (a > b && a - b > tolerance) {
-    gst_buffer_unref(ref);
-    return unmatched_test();
-  }
-  try {
-    compare_pair(self, ref, test, b);
-  } catch (const std::exception& e) {
-    gst_buffer_unref(ref);
-    gst_buffer_unref(test);
-    GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Cannot compare the clouds: %s", e.what()), (nullptr));
-    return GST_FLOW_ERROR;
-  }
-  gst_buffer_unref(ref);
-  gst_aggregator_pad_drop_buffer(impl.reference);
-  return forward_test(self, test);
+  return match_pair(self, ref, test, *rt_ref, *rt_test, tolerance);
 }
 
 // A new run of figures: at the start, and after a flushing seek.
@@ -423,6 +433,28 @@ static GstStaticPadTemplate test_template = GST_STATIC_PAD_TEMPLATE(
     "test", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE(
     "src", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
+
+// The stats property (under the object lock).
+static void get_stats(const Impl& impl, GValue* value) {
+  const ti::metrics::QualitySummary& q = impl.summary;
+  auto mean = [](const ti::metrics::QualitySummary::Figure& f) {
+    return f.frames > 0 && f.infinite == f.frames ? std::numeric_limits<double>::infinity()
+                                                  : f.mean;
+  };
+  GstStructure* st = ti::gst::StructureBuilder("stats")
+                         .set("frames", guint64(q.frames))
+                         .set("unmatched-reference", guint64(impl.unmatched_reference))
+                         .set("unmatched-test", guint64(impl.unmatched_test))
+                         .set("psnr-db-mean", double(mean(q.psnr_db)))
+                         .set("d1-psnr-db-mean", double(mean(q.d1_psnr_db)))
+                         .take();
+  if (q.fidelity_psnr_db.frames > 0)
+    ti::gst::Fields(st)
+        .set("fidelity-psnr-db-mean", double(mean(q.fidelity_psnr_db)))
+        .set("surface-mean-mm-mean", double(q.surface_mean_mm.mean))
+        .set("reference-fidelity-psnr-db-mean", double(mean(q.reference_fidelity_psnr_db)));
+  g_value_take_boxed(value, st);
+}
 
 static void ti_compare_class_init(TiCompareClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
@@ -489,26 +521,7 @@ static void ti_compare_class_init(TiCompareClass* klass) {
                          "d1-psnr-db-mean, and with fidelity fidelity-psnr-db-mean, "
                          "surface-mean-mm-mean and reference-fidelity-psnr-db-mean",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
-      [](const Impl& impl, GValue* value) {
-        const ti::metrics::QualitySummary& q = impl.summary;
-        auto mean = [](const ti::metrics::QualitySummary::Figure& f) {
-          return f.frames > 0 && f.infinite == f.frames ? std::numeric_limits<double>::infinity()
-                                                        : f.mean;
-        };
-        GstStructure* st = ti::gst::StructureBuilder("stats")
-                               .set("frames", guint64(q.frames))
-                               .set("unmatched-reference", guint64(impl.unmatched_reference))
-                               .set("unmatched-test", guint64(impl.unmatched_test))
-                               .set("psnr-db-mean", double(mean(q.psnr_db)))
-                               .set("d1-psnr-db-mean", double(mean(q.d1_psnr_db)))
-                               .take();
-        if (q.fidelity_psnr_db.frames > 0)
-          ti::gst::Fields(st)
-              .set("fidelity-psnr-db-mean", double(mean(q.fidelity_psnr_db)))
-              .set("surface-mean-mm-mean", double(q.surface_mean_mm.mean))
-              .set("reference-fidelity-psnr-db-mean", double(mean(q.reference_fidelity_psnr_db)));
-        g_value_take_boxed(value, st);
-      });
+      get_stats);
 
   gst_element_class_add_static_pad_template_with_gtype(element_class, &reference_template,
                                                        GST_TYPE_AGGREGATOR_PAD);
