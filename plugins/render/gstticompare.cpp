@@ -69,6 +69,7 @@
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
 #include "gst/object_lock.h"
+#include "gst/pad_template.h"
 #include "gst/pose_meta.h"
 #include "gst/structure_builder.h"
 #include "metrics/fidelity.h"
@@ -427,13 +428,6 @@ static gboolean ti_compare_stop(GstAggregator* agg) {
   return TRUE;
 }
 
-static GstStaticPadTemplate reference_template = GST_STATIC_PAD_TEMPLATE(
-    "reference", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
-static GstStaticPadTemplate test_template = GST_STATIC_PAD_TEMPLATE(
-    "test", GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE(
-    "src", GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS("application/x-ti-cloud"));
-
 // The stats property (under the object lock).
 static void get_stats(const Impl& impl, GValue* value) {
   const ti::metrics::QualitySummary& q = impl.summary;
@@ -523,12 +517,12 @@ static void ti_compare_class_init(TiCompareClass* klass) {
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
       get_stats);
 
-  gst_element_class_add_static_pad_template_with_gtype(element_class, &reference_template,
-                                                       GST_TYPE_AGGREGATOR_PAD);
-  gst_element_class_add_static_pad_template_with_gtype(element_class, &test_template,
-                                                       GST_TYPE_AGGREGATOR_PAD);
-  gst_element_class_add_static_pad_template_with_gtype(element_class, &src_template,
-                                                       GST_TYPE_AGGREGATOR_PAD);
+  // Any cloud on either input; the output is the test stream.
+  for (const char* name : {"reference", "test"})
+    ti::gst::add_pad_template(element_class, name, GST_PAD_SINK, GST_PAD_ALWAYS,
+                              ti::gst::kCloudMediaType, GST_TYPE_AGGREGATOR_PAD);
+  ti::gst::add_pad_template(element_class, "src", GST_PAD_SRC, GST_PAD_ALWAYS,
+                            ti::gst::kCloudMediaType, GST_TYPE_AGGREGATOR_PAD);
   ti::plugin::set_metadata(element_class, "Point cloud comparison", "Filter/Analyzer",
                            "Measures a cloud stream against a reference: rendered "
                            "PSNR, D1 and colour PSNR, neighbour distances");
