@@ -362,46 +362,110 @@ static void post_stats(TiSkelEnc* self, const ti::codec::SkelEncodeStats& s, dou
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
 }
 
-static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* inbuf,
-                                           GstBuffer* outbuf) {
-  auto* self = TI_SKEL_ENC(trans);
-  State& st = *self->impl->state;
-  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
-  {
-    const ti::gst::ObjectLock lock(self);
-    if (self->impl->key_requested) {
-      st.key_requested = true;
-      st.all_headers = st.all_headers || self->impl->all_headers;
-      st.key_count = self->impl->key_count;
-      self->impl->key_requested = false;
-      self->impl->all_headers = false;
-    }
+// A force-key-unit request from either pad, moved into the state for this frame (the events
+// come from any thread, under the object lock).
+static void take_pending_key_request(TiSkelEnc* self, State& st) {
+  const ti::gst::ObjectLock lock(self);
+  if (self->impl->key_requested) {
+    st.key_requested = true;
+    st.all_headers = st.all_headers || self->impl->all_headers;
+    st.key_count = self->impl->key_count;
+    self->impl->key_requested = false;
+    self->impl->all_headers = false;
   }
+}
 
-  ti::core::PointCloud cloud;
+// The input's cloud; false, with an error posted, when the buffer holds none.
+static bool read_cloud(TiSkelEnc* self, GstBuffer* inbuf, ti::core::PointCloud& cloud) {
   try {
     cloud = ti::gst::cloud_from_buffer(inbuf);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, STREAM, DECODE, ("Bad cloud buffer: %s", e.what()), (nullptr));
-    return GST_FLOW_ERROR;
+    return false;
   }
-  const GstClockTime pts = GST_BUFFER_PTS(inbuf);
-  const double t_s =
-      GST_CLOCK_TIME_IS_VALID(pts) ? double(pts) / GST_SECOND : double(st.frames) / 15.0;
+  return true;
+}
 
+// The encoder for this frame's skeleton (the meta's, or our own tracker's when there is none):
+// the one before, with the properties' options unless a bitrate rules them, or a new one.
+static void use_encoder_for(TiSkelEnc* self, State& st, const Settings& s,
+                            const std::shared_ptr<const ti::core::Skeleton>& skeleton,
+                            const ti::codec::SkelEncoderOptions& options) {
+  if (skeleton && st.skeleton && skeleton != st.skeleton && *skeleton == *st.skeleton)
+    st.skeleton = skeleton;  // the same skeleton in a new shared copy
+  if (skeleton && st.encoder && skeleton != st.skeleton) {
+    // Another skeleton (say, re-measured radii): a new encoder, whose first frame is a key
+    // frame carrying it.
+    GST_INFO_OBJECT(self, "the skeleton changed: starting again with a key frame");
+    st.encoder.reset();
+  }
+  if (!st.encoder) {
+    st.encoder = std::make_unique<ti::codec::SkelEncoder>(
+        skeleton ? *skeleton : st.tracker->skeleton(), options);
+    if (st.frames == 0 && st.wait.waited > 0)  // frame numbers count the input's frames
+      st.encoder->set_next_frame_number(std::uint32_t(st.wait.waited));
+    if (skeleton)
+      st.skeleton = skeleton;
+  } else if (s.bitrate_kbps == 0) {
+    st.encoder->set_options(options);
+  }
+}
+
+namespace {
+
+// What encode_frame made of a frame besides its bytes (State::frame).
+struct CodedFrame {
   ti::codec::SkelEncodeStats stats;
-  ti::codec::RateDecision decision;
+  ti::codec::RateDecision decision;  // with a bitrate (rated)
   bool rated = false;
   double track_ms = 0;
-  std::string state;
-  if (GST_CLOCK_TIME_IS_VALID(pts) && GST_CLOCK_TIME_IS_VALID(st.last_pts) && pts > st.last_pts)
-    st.interval_s = double(pts - st.last_pts) / GST_SECOND;
-  st.last_pts = pts;
+  std::string state;  // the tracking state
+};
+
+}  // namespace
+
+// The frame coded at the bitrate: the rate controller (made, or told a new bitrate or frame
+// rate) chooses the settings; a warning, once, when even a key frame's lowest overflow it.
+static void encode_at_bitrate(TiSkelEnc* self, State& st, const Settings& s,
+                              const ti::codec::SkelEncoderOptions& options,
+                              const ti::core::PointCloud& cloud, const ti::core::Pose& pose,
+                              bool key, CodedFrame& coded) {
+  // The frame rate: the caps', else the input's timestamps', else 15.
+  ti::codec::RateControlOptions ro;
+  ro.bitrate_kbps = s.bitrate_kbps;
+  ro.fps = st.fps > 0 ? st.fps : st.interval_s > 0 ? 1 / st.interval_s : 15;
+  if (!st.rate)
+    st.rate = std::make_unique<ti::codec::RateController>(ro);
+  else if (ro.bitrate_kbps != st.rate->options().bitrate_kbps ||
+           std::abs(ro.fps - st.rate->options().fps) > 1e-6 * ro.fps)
+    st.rate->set_options(ro);
+  const int to_key = s.key_interval > 0 ? int(s.key_interval) -
+                                              int(std::min<guint64>(st.since_key, s.key_interval))
+                                        : -1;
+  ti::codec::encode_at_rate(*st.encoder, *st.rate, options, cloud, pose, key, to_key, st.frame,
+                            coded.stats, coded.decision);
+  coded.rated = true;
+  if (coded.stats.key && double(st.frame.size()) > coded.decision.budget_bytes && !st.warned_rate) {
+    // Even the smallest key frame settings overflow the second: the target is too low.
+    st.warned_rate = true;
+    GST_ELEMENT_WARNING(self, STREAM, ENCODE,
+                        ("bitrate %u kbit/s is too low: a key frame of %zu bytes at the "
+                         "lowest settings exceeds what a second may hold around it (%.0f)",
+                         s.bitrate_kbps, st.frame.size(), coded.decision.budget_bytes),
+                        ("the stream runs above the bitrate around key frames"));
+  }
+}
+
+// The frame's pose, then the frame coded into State::frame, at the bitrate or at the properties'
+// settings. GST_BASE_TRANSFORM_FLOW_DROPPED while waiting for the calibration pose.
+static GstFlowReturn encode_frame(TiSkelEnc* self, State& st, const Settings& s, GstBuffer* inbuf,
+                                  const ti::core::PointCloud& cloud, double t_s,
+                                  CodedFrame& coded) {
   try {
     ti::core::Pose pose;
     std::shared_ptr<const ti::core::Skeleton> skeleton;
     const double t0 = ti::core::thread_cpu_ms();
-    switch (frame_pose(self, st, s, inbuf, cloud, t_s, pose, skeleton, state)) {
+    switch (frame_pose(self, st, s, inbuf, cloud, t_s, pose, skeleton, coded.state)) {
       case PoseOutcome::kError:
         return GST_FLOW_ERROR;
       case PoseOutcome::kWaiting:
@@ -409,77 +473,40 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
       case PoseOutcome::kPose:
         break;
     }
-    track_ms = ti::core::thread_cpu_ms() - t0;
+    coded.track_ms = ti::core::thread_cpu_ms() - t0;
     const ti::codec::SkelEncoderOptions options = to_options(s);
-    if (skeleton && st.skeleton && skeleton != st.skeleton && *skeleton == *st.skeleton)
-      st.skeleton = skeleton;  // the same skeleton in a new shared copy
-    if (skeleton && st.encoder && skeleton != st.skeleton) {
-      // Another skeleton (say, re-measured radii): a new encoder, whose first frame is a key
-      // frame carrying it.
-      GST_INFO_OBJECT(self, "the skeleton changed: starting again with a key frame");
-      st.encoder.reset();
-    }
-    if (!st.encoder) {
-      st.encoder = std::make_unique<ti::codec::SkelEncoder>(
-          skeleton ? *skeleton : st.tracker->skeleton(), options);
-      if (st.frames == 0 && st.wait.waited > 0)  // frame numbers count the input's frames
-        st.encoder->set_next_frame_number(std::uint32_t(st.wait.waited));
-      if (skeleton)
-        st.skeleton = skeleton;
-    } else if (s.bitrate_kbps == 0) {
-      st.encoder->set_options(options);
-    }
+    use_encoder_for(self, st, s, skeleton, options);
     const bool key = st.key_requested || (s.key_interval > 0 && st.since_key >= s.key_interval);
-    if (s.bitrate_kbps > 0) {
-      // The frame rate: the caps', else the input's timestamps', else 15.
-      ti::codec::RateControlOptions ro;
-      ro.bitrate_kbps = s.bitrate_kbps;
-      ro.fps = st.fps > 0 ? st.fps : st.interval_s > 0 ? 1 / st.interval_s : 15;
-      if (!st.rate)
-        st.rate = std::make_unique<ti::codec::RateController>(ro);
-      else if (ro.bitrate_kbps != st.rate->options().bitrate_kbps ||
-               std::abs(ro.fps - st.rate->options().fps) > 1e-6 * ro.fps)
-        st.rate->set_options(ro);
-      const int to_key =
-          s.key_interval > 0
-              ? int(s.key_interval) - int(std::min<guint64>(st.since_key, s.key_interval))
-              : -1;
-      ti::codec::encode_at_rate(*st.encoder, *st.rate, options, cloud, pose, key, to_key, st.frame,
-                                stats, decision);
-      rated = true;
-      if (stats.key && double(st.frame.size()) > decision.budget_bytes && !st.warned_rate) {
-        // Even the smallest key frame settings overflow the second: the target is too low.
-        st.warned_rate = true;
-        GST_ELEMENT_WARNING(self, STREAM, ENCODE,
-                            ("bitrate %u kbit/s is too low: a key frame of %zu bytes at the "
-                             "lowest settings exceeds what a second may hold around it (%.0f)",
-                             s.bitrate_kbps, st.frame.size(), decision.budget_bytes),
-                            ("the stream runs above the bitrate around key frames"));
-      }
-    } else {
-      st.encoder->encode(cloud, pose, key, st.frame, &stats);
-    }
+    if (s.bitrate_kbps > 0)
+      encode_at_bitrate(self, st, s, options, cloud, pose, key, coded);
+    else
+      st.encoder->encode(cloud, pose, key, st.frame, &coded.stats);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, STREAM, ENCODE, ("Cannot encode the frame: %s", e.what()), (nullptr));
     return GST_FLOW_ERROR;
   }
-  ++st.frames;
-  st.since_key = stats.key ? 1 : st.since_key + 1;
-  const GstClockTime running =
-      gst_segment_to_running_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf));
-  if (stats.key && st.key_requested) {
-    // Tell downstream (a payloader, a muxer) that the requested key frame follows.
-    const GstClockTime stream_time =
-        gst_segment_to_stream_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf));
-    gst_pad_push_event(
-        GST_BASE_TRANSFORM_SRC_PAD(trans),
-        gst_video_event_new_downstream_force_key_unit(GST_BUFFER_PTS(inbuf), stream_time, running,
-                                                      st.all_headers, st.key_count));
-    st.key_requested = false;
-    st.all_headers = false;
-  }
-  const gsize size = st.frame.size();
-  void* data = g_memdup2(st.frame.data(), size);
+  return GST_FLOW_OK;
+}
+
+// Tells downstream (a payloader, a muxer) that the requested key frame follows; the request is
+// answered.
+static void announce_key_frame(GstBaseTransform* trans, State& st, GstClockTime pts,
+                               GstClockTime running) {
+  const GstClockTime stream_time =
+      gst_segment_to_stream_time(&trans->segment, GST_FORMAT_TIME, pts);
+  gst_pad_push_event(GST_BASE_TRANSFORM_SRC_PAD(trans),
+                     gst_video_event_new_downstream_force_key_unit(pts, stream_time, running,
+                                                                   st.all_headers, st.key_count));
+  st.key_requested = false;
+  st.all_headers = false;
+}
+
+// The coded frame into the output buffer: a copy of its bytes, its frame number as the offset,
+// DELTA_UNIT on delta frames.
+static void fill_output(GstBuffer* outbuf, const std::vector<std::uint8_t>& frame,
+                        const ti::codec::SkelEncodeStats& stats) {
+  const gsize size = frame.size();
+  void* data = g_memdup2(frame.data(), size);
   gst_buffer_append_memory(
       outbuf, gst_memory_new_wrapped(GstMemoryFlags(0), data, size, 0, size, data, g_free));
   GST_BUFFER_OFFSET(outbuf) = stats.frame_number;
@@ -488,8 +515,12 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
     GST_BUFFER_FLAG_UNSET(outbuf, GST_BUFFER_FLAG_DELTA_UNIT);
   else
     GST_BUFFER_FLAG_SET(outbuf, GST_BUFFER_FLAG_DELTA_UNIT);
+}
 
-  GST_OBJECT_LOCK(self);
+// One frame in the statistics, under the object lock (the stats property reads them so).
+static void count_frame(TiSkelEnc* self, const ti::codec::SkelEncodeStats& stats, gsize size,
+                        double track_ms, GstClockTime pts) {
+  const ti::gst::ObjectLock lock(self);
   Stats& t = self->impl->stats;
   ++t.frames;
   t.key_frames += stats.key;
@@ -503,12 +534,42 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
       t.first_pts = pts;
     t.last_pts = pts;
   }
-  GST_OBJECT_UNLOCK(self);
+}
+
+static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* inbuf,
+                                           GstBuffer* outbuf) {
+  auto* self = TI_SKEL_ENC(trans);
+  State& st = *self->impl->state;
+  const Settings s = ti::gst::locked_copy(self, self->impl->settings);
+  take_pending_key_request(self, st);
+
+  ti::core::PointCloud cloud;
+  if (!read_cloud(self, inbuf, cloud))
+    return GST_FLOW_ERROR;
+  const GstClockTime pts = GST_BUFFER_PTS(inbuf);
+  const double t_s =
+      GST_CLOCK_TIME_IS_VALID(pts) ? double(pts) / GST_SECOND : double(st.frames) / 15.0;
+  if (GST_CLOCK_TIME_IS_VALID(pts) && GST_CLOCK_TIME_IS_VALID(st.last_pts) && pts > st.last_pts)
+    st.interval_s = double(pts - st.last_pts) / GST_SECOND;
+  st.last_pts = pts;
+
+  CodedFrame coded;
+  if (const GstFlowReturn ret = encode_frame(self, st, s, inbuf, cloud, t_s, coded);
+      ret != GST_FLOW_OK)
+    return ret;
+  const ti::codec::SkelEncodeStats& stats = coded.stats;
+  ++st.frames;
+  st.since_key = stats.key ? 1 : st.since_key + 1;
+  const GstClockTime running = gst_segment_to_running_time(&trans->segment, GST_FORMAT_TIME, pts);
+  if (stats.key && st.key_requested)
+    announce_key_frame(trans, st, pts, running);
+  fill_output(outbuf, st.frame, stats);
+  count_frame(self, stats, st.frame.size(), coded.track_ms, pts);
   GST_LOG_OBJECT(self, "frame %u (%s): %" G_GSIZE_FORMAT " bytes, %zu points", stats.frame_number,
-                 stats.key ? "key" : "delta", size, stats.input_points);
+                 stats.key ? "key" : "delta", st.frame.size(), stats.input_points);
   if (s.post_messages)
-    post_stats(self, stats, track_ms, state, running, st.encoder->options(),
-               rated ? &decision : nullptr);
+    post_stats(self, stats, coded.track_ms, coded.state, running, st.encoder->options(),
+               coded.rated ? &coded.decision : nullptr);
   return GST_FLOW_OK;
 }
 
