@@ -573,6 +573,31 @@ static GstFlowReturn ti_skel_enc_transform(GstBaseTransform* trans, GstBuffer* i
   return GST_FLOW_OK;
 }
 
+// The stats property's value (read under the object lock): the totals, their ratios and means.
+static void stats_value(const Impl& impl, GValue* value) {
+  const Stats& t = impl.stats;
+  const double k = t.frames ? 1.0 / double(t.frames) : 0.0;
+  // The mean rate over the stream's time (its frames' span plus one frame).
+  double kbps = 0;
+  if (t.frames > 1 && GST_CLOCK_TIME_IS_VALID(t.first_pts) && t.last_pts > t.first_pts) {
+    const double span = double(t.last_pts - t.first_pts) / GST_SECOND;
+    kbps = double(t.bytes_out) * 8 / 1000 / (span * double(t.frames) / double(t.frames - 1));
+  }
+  g_value_take_boxed(
+      value, ti::gst::StructureBuilder("application/x-ti-skelenc-stats")
+                 .set("frames", guint64(t.frames))
+                 .set("key-frames", guint64(t.key_frames))
+                 .set("bytes-in", guint64(t.bytes_in))
+                 .set("bytes-out", guint64(t.bytes_out))
+                 .set("ratio", double(t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0))
+                 .set("bits-per-point",
+                      double(t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0))
+                 .set("mean-track-ms", double(t.track_ms * k))
+                 .set("mean-encode-ms", double(t.encode_ms * k))
+                 .set("bitrate-kbps", double(kbps))
+                 .take());
+}
+
 static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
@@ -626,30 +651,7 @@ static void ti_skel_enc_class_init(TiSkelEncClass* klass) {
                          "mean-encode-ms (CPU time of the streaming thread per frame), "
                          "bitrate-kbps (bytes-out over the frames' time)",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
-      [](const Impl& impl, GValue* value) {
-        const Stats& t = impl.stats;
-        const double k = t.frames ? 1.0 / double(t.frames) : 0.0;
-        // The mean rate over the stream's time (its frames' span plus one frame).
-        double kbps = 0;
-        if (t.frames > 1 && GST_CLOCK_TIME_IS_VALID(t.first_pts) && t.last_pts > t.first_pts) {
-          const double span = double(t.last_pts - t.first_pts) / GST_SECOND;
-          kbps = double(t.bytes_out) * 8 / 1000 / (span * double(t.frames) / double(t.frames - 1));
-        }
-        g_value_take_boxed(
-            value,
-            ti::gst::StructureBuilder("application/x-ti-skelenc-stats")
-                .set("frames", guint64(t.frames))
-                .set("key-frames", guint64(t.key_frames))
-                .set("bytes-in", guint64(t.bytes_in))
-                .set("bytes-out", guint64(t.bytes_out))
-                .set("ratio", double(t.bytes_out ? double(t.bytes_in) / double(t.bytes_out) : 0.0))
-                .set("bits-per-point",
-                     double(t.points ? 8.0 * double(t.bytes_out) / double(t.points) : 0.0))
-                .set("mean-track-ms", double(t.track_ms * k))
-                .set("mean-encode-ms", double(t.encode_ms * k))
-                .set("bitrate-kbps", double(kbps))
-                .take());
-      });
+      stats_value);
 
   ti::plugin::add_sink_and_src(element_class, ti::gst::kCloudTemplateCaps,
                                ti::gst::kSkelTemplateCaps);
