@@ -168,6 +168,114 @@ static void ask_for_key_frame(TiSkelDec* self, State& st, const char* why) {
                      gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
 }
 
+// A frame the decoder refused (truncated, corrupt): dropped with a warning naming the problem,
+// and a key frame asked for; after max-errors such frames in a row, the error that stops the
+// element.
+static GstFlowReturn drop_corrupt_frame(TiSkelDec* self, State& st, const Settings& s,
+                                        const char* problem) {
+  ++st.errors_in_row;
+  {
+    const ti::gst::ObjectLock lock(self);
+    ++self->impl->stats.corrupt;
+  }
+  if (s.max_errors >= 0 && st.errors_in_row > s.max_errors) {
+    GST_ELEMENT_ERROR(self, STREAM, DECODE,
+                      ("%d corrupt frames in a row; the last: %s", st.errors_in_row, problem),
+                      (nullptr));
+    return GST_FLOW_ERROR;
+  }
+  GST_ELEMENT_WARNING(self, STREAM, DECODE, ("Dropped a corrupt frame: %s", problem), (nullptr));
+  ask_for_key_frame(self, st, "corrupt frame");
+  return GST_BASE_TRANSFORM_FLOW_DROPPED;
+}
+
+// A config frame (the stream's skeleton alone, checked): counted, and no cloud.
+static GstFlowReturn drop_config_frame(TiSkelDec* self, const State& st) {
+  {
+    const ti::gst::ObjectLock lock(self);
+    ++self->impl->stats.config_frames;
+  }
+  GST_DEBUG_OBJECT(self, "config frame %u: a skeleton of %d links", st.frame.frame_number,
+                   st.frame.skeleton->size());
+  return GST_BASE_TRANSFORM_FLOW_DROPPED;
+}
+
+// A delta frame without its reference: counted as waiting, dropped, and a key frame asked for.
+static GstFlowReturn drop_unreferenced_delta(TiSkelDec* self, State& st) {
+  {
+    const ti::gst::ObjectLock lock(self);
+    ++self->impl->stats.waiting;
+  }
+  GST_DEBUG_OBJECT(self, "delta frame without its reference dropped");
+  ask_for_key_frame(self, st, "delta frame without its reference");
+  return GST_BASE_TRANSFORM_FLOW_DROPPED;
+}
+
+// A frame decoded, the stream resumes: the run of errors and the key-frame requests end, and the
+// first cloud after dropped frames carries DISCONT.
+static void resume_after_drops(State& st, GstBuffer* outbuf) {
+  st.errors_in_row = 0;
+  st.asked_for_key = false;
+  st.dropped_since_ask = 0;
+  if (st.discont) {
+    GST_BUFFER_FLAG_SET(outbuf, GST_BUFFER_FLAG_DISCONT);
+    st.discont = false;
+  }
+}
+
+// The decoded frame into the output buffer: its frame number as the offset, the cloud's memory
+// and the skeleton as a TiSkeletonMeta. false, with an error posted, when the cloud makes no
+// buffer.
+static bool fill_output(TiSkelDec* self, GstBuffer* outbuf, const ti::codec::SkelDecodedFrame& f) {
+  GST_BUFFER_OFFSET(outbuf) = f.frame_number;
+  GST_BUFFER_OFFSET_END(outbuf) = GST_BUFFER_OFFSET_NONE;
+  try {
+    GstBuffer* cloud = ti::gst::cloud_to_buffer(f.cloud);
+    gst_buffer_append_memory(outbuf, gst_buffer_get_all_memory(cloud));
+    gst_buffer_unref(cloud);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot make the cloud buffer: %s", e.what()),
+                      (nullptr));
+    return false;
+  }
+  ti::gst::SkeletonFit fit;
+  fit.skeleton = f.skeleton;
+  fit.pose = f.pose;
+  fit.link_transforms = f.link_transforms;
+  fit.joint_positions_m = ti::core::joint_positions(*f.skeleton, f.link_transforms);
+  fit.state = "decoded";
+  fit.matched_fraction = 1;
+  ti::gst::add_skeleton_meta(outbuf, std::move(fit));
+  return true;
+}
+
+// One frame in the statistics, under the object lock (the stats property reads them so).
+static void count_frame(TiSkelDec* self, const ti::codec::SkelDecodedFrame& f, gsize bytes,
+                        double ms) {
+  const ti::gst::ObjectLock lock(self);
+  Stats& t = self->impl->stats;
+  ++t.frames;
+  t.key_frames += f.key;
+  t.bytes += bytes;
+  t.points += f.cloud.size();
+  t.decode_ms += ms;
+}
+
+// The ti-skeldec element message with the decoded frame's figures (post-messages).
+static void post_frame(TiSkelDec* self, GstClockTime running, const ti::codec::SkelDecodedFrame& f,
+                       gsize bytes, double ms) {
+  GstStructure* m = ti::gst::StructureBuilder("ti-skeldec")
+                        .set("timestamp", guint64(running))
+                        .set("frame-number", guint(f.frame_number))
+                        .set("key", bool(gboolean(f.key)))
+                        .set("residual-level", gint(f.residual_level))
+                        .set("bytes", guint64(bytes))
+                        .set("points", guint64(f.cloud.size()))
+                        .set("decode-ms", double(ms))
+                        .take();
+  gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
+}
+
 static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* inbuf,
                                            GstBuffer* outbuf) {
   auto* self = TI_SKEL_DEC(trans);
@@ -184,90 +292,22 @@ static GstFlowReturn ti_skel_dec_transform(GstBaseTransform* trans, GstBuffer* i
   try {
     status = st.decoder.decode(map.bytes(), st.frame);
   } catch (const std::exception& e) {
-    ++st.errors_in_row;
-    {
-      const ti::gst::ObjectLock lock(self);
-      ++self->impl->stats.corrupt;
-    }
-    if (s.max_errors >= 0 && st.errors_in_row > s.max_errors) {
-      GST_ELEMENT_ERROR(self, STREAM, DECODE,
-                        ("%d corrupt frames in a row; the last: %s", st.errors_in_row, e.what()),
-                        (nullptr));
-      return GST_FLOW_ERROR;
-    }
-    GST_ELEMENT_WARNING(self, STREAM, DECODE, ("Dropped a corrupt frame: %s", e.what()), (nullptr));
-    ask_for_key_frame(self, st, "corrupt frame");
-    return GST_BASE_TRANSFORM_FLOW_DROPPED;
+    return drop_corrupt_frame(self, st, s, e.what());
   }
-  if (status == ti::codec::SkelDecodeStatus::kConfig) {
-    {
-      const ti::gst::ObjectLock lock(self);
-      ++self->impl->stats.config_frames;
-    }
-    GST_DEBUG_OBJECT(self, "config frame %u: a skeleton of %d links", st.frame.frame_number,
-                     st.frame.skeleton->size());
-    return GST_BASE_TRANSFORM_FLOW_DROPPED;
-  }
-  if (status == ti::codec::SkelDecodeStatus::kNeedKeyFrame) {
-    {
-      const ti::gst::ObjectLock lock(self);
-      ++self->impl->stats.waiting;
-    }
-    GST_DEBUG_OBJECT(self, "delta frame without its reference dropped");
-    ask_for_key_frame(self, st, "delta frame without its reference");
-    return GST_BASE_TRANSFORM_FLOW_DROPPED;
-  }
-  st.errors_in_row = 0;
-  st.asked_for_key = false;
-  st.dropped_since_ask = 0;
-  if (st.discont) {
-    GST_BUFFER_FLAG_SET(outbuf, GST_BUFFER_FLAG_DISCONT);
-    st.discont = false;
-  }
+  if (status == ti::codec::SkelDecodeStatus::kConfig)
+    return drop_config_frame(self, st);
+  if (status == ti::codec::SkelDecodeStatus::kNeedKeyFrame)
+    return drop_unreferenced_delta(self, st);
+  resume_after_drops(st, outbuf);
   const double ms = ti::core::thread_cpu_ms() - t0;
   const ti::codec::SkelDecodedFrame& f = st.frame;
-  GST_BUFFER_OFFSET(outbuf) = f.frame_number;
-  GST_BUFFER_OFFSET_END(outbuf) = GST_BUFFER_OFFSET_NONE;
-  try {
-    GstBuffer* cloud = ti::gst::cloud_to_buffer(f.cloud);
-    gst_buffer_append_memory(outbuf, gst_buffer_get_all_memory(cloud));
-    gst_buffer_unref(cloud);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, STREAM, FAILED, ("Cannot make the cloud buffer: %s", e.what()),
-                      (nullptr));
+  if (!fill_output(self, outbuf, f))
     return GST_FLOW_ERROR;
-  }
-  ti::gst::SkeletonFit fit;
-  fit.skeleton = f.skeleton;
-  fit.pose = f.pose;
-  fit.link_transforms = f.link_transforms;
-  fit.joint_positions_m = ti::core::joint_positions(*f.skeleton, f.link_transforms);
-  fit.state = "decoded";
-  fit.matched_fraction = 1;
-  ti::gst::add_skeleton_meta(outbuf, std::move(fit));
-
-  GST_OBJECT_LOCK(self);
-  Stats& t = self->impl->stats;
-  ++t.frames;
-  t.key_frames += f.key;
-  t.bytes += map.bytes().size();
-  t.points += f.cloud.size();
-  t.decode_ms += ms;
-  GST_OBJECT_UNLOCK(self);
-  if (s.post_messages) {
-    const GstClockTime running =
-        gst_segment_to_running_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf));
-    GstStructure* m = ti::gst::StructureBuilder("ti-skeldec")
-                          .set("timestamp", guint64(running))
-                          .set("frame-number", guint(f.frame_number))
-                          .set("key", bool(gboolean(f.key)))
-                          .set("residual-level", gint(f.residual_level))
-                          .set("bytes", guint64(map.bytes().size()))
-                          .set("points", guint64(f.cloud.size()))
-                          .set("decode-ms", double(ms))
-                          .take();
-    gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
-  }
+  count_frame(self, f, map.bytes().size(), ms);
+  if (s.post_messages)
+    post_frame(self,
+               gst_segment_to_running_time(&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS(inbuf)),
+               f, map.bytes().size(), ms);
   return GST_FLOW_OK;
 }
 
