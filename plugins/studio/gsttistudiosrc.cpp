@@ -26,6 +26,12 @@
  * one, while the images are still rendered with the true rig: the studio used as a real rig is,
  * through a calibration that is only as good as it is.
  *
+ * With #tistudiosrc:is-live, the source acts as a triggered camera: frame n is captured at
+ * n / rate of the pipeline's running time, the same instant in every live source whatever its
+ * start-up, and is delivered as soon as it is rendered; its PTS is that instant. A source more
+ * than five seconds behind its instants (one that joined a running pipeline, or a stalled
+ * machine) skips to the current instant instead of rendering the backlog.
+ *
  * Image size and frame rate come from the caps (default 320x240 at 15/1) unless
  * #tistudiosrc:rig names an existing rig file, whose image size is then used. When the rig
  * file does not exist, the studio's rig is written there. Every buffer carries the true pose as
@@ -124,6 +130,7 @@ struct State {
   int width = 0, height = 0;
   GstVideoInfo video_info;       // output=colour: the RGB layout (rows padded to 4 bytes)
   ti::studio::FrameClock clock;  // the frames' PTS, at the negotiated frame rate
+  bool first = true;             // the next frame is the stream's first (DISCONT)
 };
 
 // What caps and latency/duration queries (from any thread) need to know about the running
@@ -144,6 +151,10 @@ struct Impl {
   Snapshot snapshot;  // guarded by the object lock
   // Touched only with streaming stopped (start, stop, seeks) or from the streaming thread.
   std::optional<State> state;
+  // Live: the wait for a capture instant in progress, and whether unlock() ended waiting;
+  // guarded by the object lock.
+  GstClockID clock_id = nullptr;
+  bool unlocked = false;
 };
 
 ti::plugin::PropertyTable<Impl> properties;
@@ -361,6 +372,85 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
   return TRUE;
 }
 
+// Live frames wait for their capture instant in create(), so the base class does not sync: its
+// sync would also shift every timestamp by the first frame's lateness, a different shift in each
+// source (GstBaseSrc's ts_offset), and one capture instant would arrive as several.
+static void ti_studio_src_get_times(GstBaseSrc*, GstBuffer*, GstClockTime* start,
+                                    GstClockTime* end) {
+  *start = *end = GST_CLOCK_TIME_NONE;
+}
+
+// The pipeline's running time now; GST_CLOCK_TIME_NONE without a clock.
+static GstClockTime running_time_now(TiStudioSrc* self) {
+  GstClock* clock = gst_element_get_clock(GST_ELEMENT(self));
+  if (!clock)
+    return GST_CLOCK_TIME_NONE;
+  const GstClockTime now = gst_clock_get_time(clock);
+  gst_object_unref(clock);
+  const GstClockTime base = gst_element_get_base_time(GST_ELEMENT(self));
+  return now >= base ? now - base : 0;
+}
+
+// Live: waits until the clock reaches `instant` (running time), as a triggered camera exposes at
+// its trigger. False when unlock() ended the wait (a flush or a stop).
+static bool wait_for_instant(TiStudioSrc* self, GstClockTime instant) {
+  GstClock* clock = gst_element_get_clock(GST_ELEMENT(self));
+  if (!clock)
+    return true;
+  GstClockID id =
+      gst_clock_new_single_shot_id(clock, gst_element_get_base_time(GST_ELEMENT(self)) + instant);
+  gst_object_unref(clock);
+  {
+    const ti::gst::ObjectLock lock(self);
+    if (self->impl->unlocked) {
+      gst_clock_id_unref(id);
+      return false;
+    }
+    self->impl->clock_id = id;
+  }
+  const GstClockReturn r = gst_clock_id_wait(id, nullptr);
+  ti::gst::with_lock(self, [&] { self->impl->clock_id = nullptr; });
+  gst_clock_id_unref(id);
+  return r != GST_CLOCK_UNSCHEDULED;
+}
+
+static gboolean ti_studio_src_unlock(GstBaseSrc* src) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  const ti::gst::ObjectLock lock(self);
+  self->impl->unlocked = true;
+  if (self->impl->clock_id)
+    gst_clock_id_unschedule(self->impl->clock_id);
+  return TRUE;
+}
+
+static gboolean ti_studio_src_unlock_stop(GstBaseSrc* src) {
+  TiStudioSrc* self = TI_STUDIO_SRC(src);
+  ti::gst::with_lock(self, [&] { self->impl->unlocked = false; });
+  return TRUE;
+}
+
+// Live: how far behind its capture instants a source may fall before it skips frames.
+constexpr GstClockTime kLiveBacklog = 5 * GST_SECOND;
+
+// Live: the frame to capture next, and the wait for its instant. Frame n is captured at n / rate
+// of the pipeline's running time, the instant every live source shares, as triggered cameras
+// do; a source that starts up slowly delivers its first frames late but at their instants, so
+// that every source's frame n is the same instant. A source more than kLiveBacklog behind (it
+// joined a running pipeline, or the machine stalled) skips to the instant that passed less than
+// a frame ago instead of rendering the backlog. False when unlocked.
+static bool next_live_frame(TiStudioSrc* self, State& st) {
+  const GstClockTime instant = st.clock.time_ns(st.clock.next_frame());
+  const GstClockTime now = running_time_now(self);
+  if (GST_CLOCK_TIME_IS_VALID(now) && now > instant + kLiveBacklog) {
+    const GstClockTime period = st.clock.time_ns(st.clock.next_frame() + 1) - instant;
+    st.clock.seek(now - period);
+    GST_DEBUG_OBJECT(self, "%s behind: frames skipped to %" GST_TIME_FORMAT,
+                     ti::gst::clock_text(now - instant).c_str(),
+                     GST_TIME_ARGS(st.clock.time_ns(st.clock.next_frame())));
+  }
+  return wait_for_instant(self, st.clock.time_ns(st.clock.next_frame()));
+}
+
 static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   if (!self->impl->state || !self->impl->state->studio) {
@@ -368,6 +458,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     return GST_FLOW_NOT_NEGOTIATED;
   }
   State& st = *self->impl->state;
+  if (gst_base_src_is_live(GST_BASE_SRC(self)) && !next_live_frame(self, st))
+    return GST_FLOW_FLUSHING;
   const guint64 n = st.clock.next_frame();
   const GstClockTime pts = st.clock.time_ns(n);
   const GstClockTime next = st.clock.time_ns(n + 1);
@@ -410,7 +502,8 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
                       ("Cannot render frame %" G_GUINT64_FORMAT ": %s", n, e.what()), (nullptr));
     return GST_FLOW_ERROR;
   }
-  ti::gst::stamp_frame(buf, pts, next - pts, n == 0);
+  ti::gst::stamp_frame(buf, pts, next - pts, st.first);
+  st.first = false;
   GST_BUFFER_OFFSET(buf) = n;
   GST_BUFFER_OFFSET_END(buf) = n + 1;
   st.clock.advance();
@@ -424,17 +517,6 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
                  ms);
   *out = buf;
   return GST_FLOW_OK;
-}
-
-static void ti_studio_src_get_times(GstBaseSrc* src, GstBuffer* buffer, GstClockTime* start,
-                                    GstClockTime* end) {
-  // Live: wait until the frame's time on the clock (as a real camera would deliver it).
-  if (gst_base_src_is_live(src)) {
-    *start = GST_BUFFER_PTS(buffer);
-    *end = *start + GST_BUFFER_DURATION(buffer);
-  } else {
-    *start = *end = GST_CLOCK_TIME_NONE;
-  }
 }
 
 static gboolean ti_studio_src_is_seekable(GstBaseSrc*) {
@@ -457,6 +539,7 @@ static gboolean ti_studio_src_do_seek(GstBaseSrc* src, GstSegment* segment) {
   // First frame whose timestamp is at or after `from` (counted once the frame rate is known
   // when the seek comes before negotiation).
   st.clock.seek(from);
+  st.first = true;
   return TRUE;
 }
 
@@ -517,6 +600,8 @@ static void ti_studio_src_class_init(TiStudioSrcClass* klass) {
   base_class->set_caps = ti_studio_src_set_caps;
   base_class->negotiate = ti_studio_src_negotiate;
   base_class->get_times = ti_studio_src_get_times;
+  base_class->unlock = ti_studio_src_unlock;
+  base_class->unlock_stop = ti_studio_src_unlock_stop;
   base_class->is_seekable = ti_studio_src_is_seekable;
   base_class->do_seek = ti_studio_src_do_seek;
   base_class->query = ti_studio_src_query;

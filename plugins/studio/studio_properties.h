@@ -141,7 +141,9 @@ guint install_properties(PropertyTable<Impl>& table, GObjectClass* klass) {
   const guint is_live = table.add(
       klass,
       g_param_spec_boolean("is-live", "Is live",
-                           "Act as a live source: deliver each frame at its time on the clock",
+                           "Act as a live source: frame n is captured at n / rate of the "
+                           "pipeline's running time, the instant all live sources share (as "
+                           "triggered cameras), and delivered when it is rendered",
                            kDefaultIsLive, ready_only),
       &Settings::is_live);
   table.add(

@@ -493,3 +493,34 @@ TEST(Fuse, TwelveStudioClustersOfGroundTruth) {
   EXPECT_EQ(frames, 2);
   EXPECT_EQ(p.error(), "");
 }
+
+// Twelve live studio sources, as a triggered rig: every source stamps frame n at n / rate of the
+// running time whatever its start-up, so tifuse gives each capture instant once (a source slow
+// to start is fused without while it is late, then with), never twice, and on the frame grid.
+TEST(Fuse, TwelveLiveSourcesGiveEachCaptureInstantOnce) {
+  constexpr int kFrames = 30;
+  std::string desc = "tifuse name=f ! appsink name=out sync=false";
+  for (int i = 0; i < 12; ++i)
+    desc += " tistudiosrc cluster=" + std::to_string(i) +
+            " output=rgbd is-live=true num-buffers=" + std::to_string(kFrames) +
+            " ! queue ! f.sink_" + std::to_string(i);
+  Pipeline p(desc);
+  ASSERT_TRUE(p);
+  p.play();
+  std::set<GstClockTime> instants;
+  int clouds = 0;
+  while (GstSample* sample = p.pull_sample("out", 30 * GST_SECOND)) {
+    GstBuffer* b = gst_sample_get_buffer(sample);
+    const GstClockTime pts = GST_BUFFER_PTS(b);
+    EXPECT_TRUE(instants.insert(pts).second) << "instant " << pts << " twice";
+    const guint64 n = gst_util_uint64_scale_round(pts, 15, GST_SECOND);
+    EXPECT_EQ(pts, gst_util_uint64_scale(n, GST_SECOND, 15)) << "not a capture instant";
+    ++clouds;
+    gst_sample_unref(sample);
+  }
+  // How many of them have every cluster depends on how long the sources take to start (the
+  // machine's load): docs/fusion.md quotes it, this checks that none comes twice or off the grid.
+  EXPECT_GT(clouds, 0);
+  EXPECT_LE(clouds, kFrames);
+  EXPECT_EQ(p.error(), "");
+}

@@ -338,6 +338,27 @@ TEST(TiStudioSrc, LiveModeDeliversFramesOnTheClockWithOneFrameOfLatency) {
   EXPECT_EQ(gst_harness_query_latency(h.get()), GST_SECOND / 15);
 }
 
+// Live sources on the pipeline's clock share the capture instants: frame n at n / rate of the
+// running time in each, whatever the time each took to start (the base class's sync would shift
+// every timestamp by the first frame's lateness, differently in each source).
+TEST(TiStudioSrc, LiveSourcesStampFrameNAtNOverRateOfTheRunningTime) {
+  ti::test::Pipeline p(
+      "tistudiosrc cluster=0 output=rgbd is-live=true num-buffers=4 ! appsink name=a sync=false "
+      "tistudiosrc cluster=5 output=rgbd is-live=true num-buffers=4 ! appsink name=b sync=false");
+  ASSERT_TRUE(p);
+  p.play();
+  for (const char* sink : {"a", "b"})
+    for (guint64 n = 0; n < 4; ++n) {
+      GstSample* sample = p.pull_sample(sink, 30 * GST_SECOND);
+      ASSERT_TRUE(sample) << sink << " frame " << n;
+      EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(sample)),
+                gst_util_uint64_scale(n, GST_SECOND, 15))
+          << sink << " frame " << n;
+      gst_sample_unref(sample);
+    }
+  EXPECT_EQ(p.error(), "");
+}
+
 TEST(TiStudioSrc, ColourRowsFollowTheRawVideoStride) {
   // 322 x 3 = 966 bytes of pixels per row, padded to 968.
   Harness h("tistudiosrc output=colour ! capsfilter caps=video/x-raw,width=322,height=240");
