@@ -28,7 +28,9 @@
  *
  * With #tistudiosrc:is-live, the source acts as a triggered camera: frame n is captured at
  * n / rate of the pipeline's running time, the same instant in every live source whatever its
- * start-up, and is delivered as soon as it is rendered; its PTS is that instant. A source more
+ * start-up, and is delivered as soon as it is rendered; its PTS is that instant. It builds its
+ * studio while it starts (READY to PAUSED), at the rig file's or the default size, so that the
+ * first instant finds it ready. A source more
  * than five seconds behind its instants (one that joined a running pipeline, or a stalled
  * machine) skips to the current instant instead of rendering the backlog.
  *
@@ -174,6 +176,51 @@ struct _TiStudioSrc {
 G_DEFINE_TYPE(TiStudioSrc, ti_studio_src, GST_TYPE_PUSH_SRC)
 GST_ELEMENT_REGISTER_DEFINE(tistudiosrc, "tistudiosrc", GST_RANK_NONE, TI_TYPE_STUDIO_SRC)
 
+// The studio for images of w x h: the rig (the rig file's, else the studio's own at that size,
+// written to the rig file when one is named and does not exist), its renderer and the performer.
+// Throws core::Error.
+static void build_studio(TiStudioSrc* self, State& st, int w, int h) {
+  auto t0 = std::chrono::steady_clock::now();
+  ti::core::Rig rig =
+      st.loaded.rig ? *st.loaded.rig : ti::studio::make_studio_rig({.width = w, .height = h});
+  if (!st.loaded.rig && !st.settings.rig.empty()) {
+    ti::studio::write_rig_atomically(rig, st.settings.rig);
+    GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
+  }
+  if (st.loaded.calibration)
+    ti::studio::check_calibration_size(*st.loaded.calibration, st.settings.calibration,
+                                       st.settings.cluster, w, h);
+  st.studio = std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig,
+                                                   st.loaded.performance);
+  st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
+  if (st.settings.true_surface)
+    st.triangles = std::make_shared<const std::vector<std::array<int, 3>>>(
+        st.studio->performer().body().triangles);
+  st.width = w;
+  st.height = h;
+  GST_INFO_OBJECT(
+      self, "cluster %d at %dx%d, %s, body of %zu triangles, ready in %.0f ms", st.settings.cluster,
+      w, h, st.studio->motion_description().c_str(), st.studio->performer().body().triangles.size(),
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+}
+
+// A live source builds its studio while it starts, at the rig file's size or the default one, as
+// a triggered camera is armed before the first trigger: built once the stream runs, twelve
+// studios take a second or more, and the first instants' frames would all come late. set_caps()
+// builds it again for another size. Not when a rig file is still to be written (set_caps()
+// writes it for the size it gets); a failure here is left for set_caps() to report.
+static void arm_live_source(TiStudioSrc* self, State& st, const Snapshot& snap) {
+  if (!st.settings.is_live || (!st.loaded.rig && !st.settings.rig.empty()))
+    return;
+  try {
+    build_studio(self, st, snap.fixed_width > 0 ? snap.fixed_width : kDefaultWidth,
+                 snap.fixed_height > 0 ? snap.fixed_height : kDefaultHeight);
+  } catch (const std::exception& e) {
+    st.studio.reset();
+    GST_DEBUG_OBJECT(self, "not armed before the caps: %s", e.what());
+  }
+}
+
 static gboolean ti_studio_src_start(GstBaseSrc* src) {
   TiStudioSrc* self = TI_STUDIO_SRC(src);
   State st;
@@ -212,6 +259,7 @@ static gboolean ti_studio_src_start(GstBaseSrc* src) {
   snap.duration_s = st.loaded.performance.motion->duration_s().value_or(-1);
   snap.empty_frames = st.settings.empty_frames;
   gst_video_info_init(&st.video_info);
+  arm_live_source(self, st, snap);
   self->impl->state = std::move(st);
   {
     const ti::gst::ObjectLock lock(self);
@@ -338,32 +386,10 @@ static gboolean ti_studio_src_set_caps(GstBaseSrc* src, GstCaps* caps) {
     self->impl->snapshot.fps_n = fn;
     self->impl->snapshot.fps_d = fd;
   }
+  if (st.studio && st.width == w && st.height == h)
+    return TRUE;
   try {
-    if (st.studio && st.width == w && st.height == h)
-      return TRUE;
-    auto t0 = std::chrono::steady_clock::now();
-    ti::core::Rig rig =
-        st.loaded.rig ? *st.loaded.rig : ti::studio::make_studio_rig({.width = w, .height = h});
-    if (!st.loaded.rig && !st.settings.rig.empty()) {
-      ti::studio::write_rig_atomically(rig, st.settings.rig);
-      GST_INFO_OBJECT(self, "wrote the studio rig to %s", st.settings.rig.c_str());
-    }
-    if (st.loaded.calibration)
-      ti::studio::check_calibration_size(*st.loaded.calibration, st.settings.calibration,
-                                         st.settings.cluster, w, h);
-    st.studio = std::make_unique<ti::studio::Studio>(studio_settings(st.settings), rig,
-                                                     st.loaded.performance);
-    st.skeleton = std::make_shared<const ti::core::Skeleton>(st.studio->performer().skeleton());
-    if (st.settings.true_surface)
-      st.triangles = std::make_shared<const std::vector<std::array<int, 3>>>(
-          st.studio->performer().body().triangles);
-    st.width = w;
-    st.height = h;
-    GST_INFO_OBJECT(
-        self, "cluster %d at %dx%d, %d/%d fps, %s, body of %zu triangles, ready in %.0f ms",
-        st.settings.cluster, w, h, fn, fd, st.studio->motion_description().c_str(),
-        st.studio->performer().body().triangles.size(),
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    build_studio(self, st, w, h);
   } catch (const std::exception& e) {
     GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("Cannot set up the studio: %s", e.what()),
                       (nullptr));
