@@ -21,6 +21,7 @@ ti_core_dep = declare_dependency(link_with: ti_core_lib, include_directories: li
 ti_io_lib = static_library('ti_io',
   'io/file.cpp',
   'io/field_reader.cpp',
+  'io/document.cpp',
   'io/ply.cpp',
   'io/bvh.cpp',
   'io/rig_file.cpp',

@@ -26,6 +26,7 @@ test_io = executable('test_io',
   'io/test_bvh.cpp',
   'io/test_rig_file.cpp',
   'io/test_skeleton_file.cpp',
+  'io/test_document.cpp',
   include_directories: tests_inc,
   dependencies: [ti_io_dep, ti_studio_dep, gtest_main_dep])
 test('io', test_io, env: test_env, suite: 'unit', protocol: 'gtest')
