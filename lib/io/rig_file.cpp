@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "document.h"
 #include "field_reader.h"
 #include "file.h"
 
@@ -162,8 +163,10 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
   if (const int line = find_oversized_integer(yaml_text, &key))
     throw Error(std::string(name) + ": line " + std::to_string(line) + ": " + key +
                 ": integer out of range");
+  std::string text = prepare_document(yaml_text, name, Syntax::kYaml);
   // OpenCV recognises YAML text in memory only by its directive; hand-written files may lack it.
-  const std::string text = yaml_text.rfind("%YAML", 0) == 0 ? yaml_text : "%YAML:1.0\n" + yaml_text;
+  if (text.rfind("%YAML", 0) != 0)
+    text.insert(0, "%YAML:1.0\n");
   try {
     cv::FileStorage fs;
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))

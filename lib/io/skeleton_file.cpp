@@ -5,6 +5,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "document.h"
 #include "field_reader.h"
 #include "file.h"
 
@@ -13,9 +14,10 @@ namespace ti::io {
 namespace {
 
 cv::FileStorage open_json(const std::string& text, std::string_view name) {
+  const std::string prepared = prepare_document(text, name, Syntax::kJson);
   cv::FileStorage fs;
   try {
-    if (!fs.open(text,
+    if (!fs.open(prepared,
                  cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON))
       throw core::Error(std::string(name) + ": cannot parse the file as JSON");
   } catch (const cv::Exception& e) {

@@ -205,6 +205,42 @@ TEST(Rig, IntegersBeyond32BitsAreRefusedNotWrapped) {
             "bad.yaml: clusters[0].cameras[0].width: 65536 is out of range [1, 65535]");
 }
 
+TEST(Rig, DeepNestingIsAnErrorNotACrash) {
+  auto repeat = [](const std::string& s, int n) {
+    std::string out;
+    for (int i = 0; i < n; ++i)
+      out += s;
+    return out;
+  };
+  // About 140 kB each: deep enough to overflow the stack of OpenCV's recursive parser.
+  EXPECT_EQ(error_of("rig_version: " + repeat("[", 70000) + repeat("]", 70000) + "\n"),
+            "bad.yaml: line 1: nested 70001 levels deep (the limit is 64)");
+  EXPECT_EQ(error_of("rig_version: 1\nclusters:\n  " + repeat("- ", 70000) + "1\n"),
+            "bad.yaml: line 3: nested 70001 levels deep (the limit is 64)");
+  EXPECT_EQ(error_of(R"({"rig_version": )" + repeat("[", 70000) + repeat("]", 70000) + "}"),
+            "bad.yaml: line 1: nested 70001 levels deep (the limit is 64)");
+  // 64 levels are read, and fail for what they are.
+  EXPECT_EQ(error_of("rig_version: " + repeat("[", 63) + repeat("]", 63) + "\n"),
+            "bad.yaml: rig_version: expected an integer, found a sequence");
+  EXPECT_EQ(error_of("rig_version: " + repeat("[", 64) + repeat("]", 64) + "\n"),
+            "bad.yaml: line 1: nested 65 levels deep (the limit is 64)");
+  // Brackets in comments and strings do not count.
+  Rig rig = two_cluster_rig();
+  rig.clusters[1].guids[2] = "g" + repeat("[{", 100);
+  const std::string yaml = "# " + repeat("[", 100) + "\n" + ti::io::rig_to_yaml(rig);
+  EXPECT_EQ(ti::io::parse_rig(yaml, "brackets.yaml"), rig);
+}
+
+TEST(Rig, TextAfterTheEndOfTheDocumentIsAnErrorNotAHang) {
+  // OpenCV would read a second document after "...", and loop for ever on its '-'.
+  EXPECT_EQ(error_of("rig_version: 1\nclusters: []\n...\n- 1\n"),
+            "bad.yaml: line 4: text after the end of the document");
+  EXPECT_EQ(error_of("  rig_version: 1\n  clusters: []\n- 1\n"),
+            "bad.yaml: line 3: text after the end of the document");
+  EXPECT_EQ(error_of("rig_version: 1\nclusters: []\n...\n# the end\n"),
+            "bad.yaml: clusters: the rig has no cluster");
+}
+
 TEST(Rig, TopLevelThatIsNotAMapIsAnError) {
   EXPECT_EQ(error_of("- 1\n- 2\n"),
             "bad.yaml: the rig file must be a map of rig_version and clusters");

@@ -125,4 +125,50 @@ TEST(SkeletonFile, BrokenFilesNameTheFieldAtFault) {
       std::string::npos);
 }
 
+std::string repeat(const std::string& s, int n) {
+  std::string out;
+  for (int i = 0; i < n; ++i)
+    out += s;
+  return out;
+}
+
+std::string skeleton_error(const std::string& text) {
+  try {
+    parse_skeleton_json(text, "a.json");
+  } catch (const ti::core::Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+const char* const kPelvis =
+    R"({"name": "pelvis", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15})";
+
+TEST(SkeletonFile, DeepNestingIsAnErrorNotACrash) {
+  // About 140 kB: deep enough to overflow the stack of OpenCV's recursive parser.
+  const std::string deep = repeat("[", 70000) + repeat("]", 70000);
+  EXPECT_EQ(skeleton_error(R"({"skeleton_version": )" + deep + "}"),
+            "a.json: line 1: nested 70001 levels deep (the limit is 64)");
+  const ti::core::Skeleton s = parse_skeleton_json(
+      R"({"skeleton_version": 1, "links": [)" + std::string(kPelvis) + "]}", "ok.json");
+  try {
+    parse_pose_json(R"({"pose_version": 1, "root_position": )" + deep + "}", "p.json", s);
+    FAIL() << "accepted";
+  } catch (const ti::core::Error& e) {
+    EXPECT_STREQ(e.what(), "p.json: line 1: nested 70001 levels deep (the limit is 64)");
+  }
+  // 64 levels are read, and fail for what they are.
+  EXPECT_EQ(skeleton_error(R"({"skeleton_version": )" + repeat("[", 63) + repeat("]", 63) + "}"),
+            "a.json: skeleton_version: expected an integer, found a sequence");
+  EXPECT_EQ(skeleton_error(R"({"skeleton_version": )" + repeat("[", 64) + repeat("]", 64) + "}"),
+            "a.json: line 1: nested 65 levels deep (the limit is 64)");
+  // Brackets in strings do not count.
+  const std::string name = repeat("[{", 100);
+  const ti::core::Skeleton named =
+      parse_skeleton_json(R"({"skeleton_version": 1, "links": [{"name": ")" + name +
+                              R"(", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15}]})",
+                          "named.json");
+  EXPECT_EQ(named.links[0].name, name);
+}
+
 }  // namespace
