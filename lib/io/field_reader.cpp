@@ -1,12 +1,24 @@
 #include "field_reader.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <set>
 
 #include "core/error.h"
 
 namespace ti::io {
+
+namespace {
+
+// The shortest text that reads back as `v`: "1.5", "4294967297", "1e+20".
+std::string real_text(double v) {
+  char buf[64];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, end);
+}
+
+}  // namespace
 
 std::string type_name(const cv::FileNode& n) {
   if (n.isInt())
@@ -37,12 +49,20 @@ cv::FileNode FieldReader::require(const cv::FileNode& parent, const char* key,
 int FieldReader::integer(const cv::FileNode& parent, const char* key, const std::string& path,
                          int min, int max) const {
   cv::FileNode n = require(parent, key, path);
+  const std::string range = "[" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  if (n.isReal()) {
+    // Integers beyond 32 bits arrive as reals (prepare_document), where OpenCV would have wrapped
+    // them (4294967297 read as 1).
+    const double v = n.real();
+    if (v != std::floor(v) || (v >= min && v <= max))
+      fail(path, "expected an integer, found a number (" + real_text(v) + ")");
+    fail(path, real_text(v) + " is out of range " + range);
+  }
   if (!n.isInt())
     fail(path, "expected an integer, found " + type_name(n));
   const int v = static_cast<int>(n);
   if (v < min || v > max)
-    fail(path, std::to_string(v) + " is out of range [" + std::to_string(min) + ", " +
-                   std::to_string(max) + "]");
+    fail(path, std::to_string(v) + " is out of range " + range);
   return v;
 }
 

@@ -22,6 +22,9 @@ class FieldReader {
 
   [[noreturn]] void fail(const std::string& path, const std::string& what) const;
   cv::FileNode require(const cv::FileNode& parent, const char* key, const std::string& path) const;
+  // An integer in [min, max]. A real is refused, and so is an integer beyond 32 bits, which
+  // reaches it as a real when the text went through prepare_document (document.h):
+  // "4294967297 is out of range [0, 1048576]", "expected an integer, found a number (1.5)".
   int integer(const cv::FileNode& parent, const char* key, const std::string& path, int min,
               int max) const;
   double number(const cv::FileNode& n, const std::string& path) const;

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <fstream>
 #include <opencv2/core.hpp>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -26,39 +25,6 @@ using core::Rig;
 using core::Trigger;
 
 namespace {
-
-// OpenCV's parser silently wraps integers that do not fit 32 bits (4294967616 reads as 320);
-// find such values in the text first, in block (`width: 1`) and flow (`{ mode: 1 }`) style,
-// outside comments. Returns the first offending line, or 0.
-int find_oversized_integer(const std::string& text, std::string* key) {
-  static const std::regex value_re(
-      R"(([A-Za-z_][A-Za-z0-9_]*)\s*:\s*([-+]?\d+)(?=\s*(?:[,}\]]|$)))");
-  std::istringstream in(text);
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (const std::size_t hash = line.find(" #"); hash != std::string::npos)
-      line.erase(hash);
-    if (!line.empty() && line[0] == '#')
-      continue;
-    if (!line.empty() && line.back() == '\r')
-      line.pop_back();
-    for (auto it = std::sregex_iterator(line.begin(), line.end(), value_re);
-         it != std::sregex_iterator(); ++it) {
-      const std::string digits = (*it)[2].str();
-      const std::size_t first = digits.find_first_not_of("+-0");
-      if (first == std::string::npos || digits.size() - first <= 9)
-        continue;
-      const long double v = std::stold(digits);
-      if (v > 2147483647.0L || v < -2147483648.0L) {
-        *key = (*it)[1].str();
-        return line_no;
-      }
-    }
-  }
-  return 0;
-}
 
 Camera read_camera(const FieldReader& rd, const cv::FileNode& node, const std::string& path) {
   Camera cam;
@@ -159,10 +125,6 @@ void write_numbers(cv::FileStorage& fs, const char* key, const double* v, int n)
 
 Rig parse_rig(const std::string& yaml_text, std::string_view name) {
   const FieldReader rd(name);
-  std::string key;
-  if (const int line = find_oversized_integer(yaml_text, &key))
-    throw Error(std::string(name) + ": line " + std::to_string(line) + ": " + key +
-                ": integer out of range");
   std::string text = prepare_document(yaml_text, name, Syntax::kYaml);
   // OpenCV recognises YAML text in memory only by its directive; hand-written files may lack it.
   if (text.rfind("%YAML", 0) != 0)

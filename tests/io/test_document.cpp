@@ -2,12 +2,14 @@
 // OpenCV's readers nest, and its integers beyond 32 bits handed on as reals.
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
 #include "io/document.h"
+#include "io/field_reader.h"
 
 namespace {
 
@@ -128,6 +130,36 @@ TEST(Document, IntegersBeyond32BitsBecomeReals) {
                                      "doc", Syntax::kYaml),
             "a: 4294967297.0 # 4294967297\nb: '4294967297'\nc: x4294967297\n"
             "d:\n  - 4294967297.0\n  - [1, 4294967297.0]\n");
+}
+
+// What FieldReader::integer makes of `value`, for a field of any int.
+std::string int_field(const std::string& value, Syntax syntax) {
+  const std::string text = syntax == Syntax::kJson ? R"({"v": )" + value + "}" : "v: " + value;
+  try {
+    const std::string prepared = ti::io::prepare_document(text, "f", syntax);
+    cv::FileStorage fs(syntax == Syntax::kJson ? prepared : "%YAML:1.0\n" + prepared,
+                       cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                           (syntax == Syntax::kJson ? cv::FileStorage::FORMAT_JSON : 0));
+    return std::to_string(ti::io::FieldReader("f").integer(fs.root(), "v", "v", INT_MIN, INT_MAX));
+  } catch (const ti::core::Error& e) {
+    return e.what();
+  }
+}
+
+TEST(Document, AnIntFieldTakesExactlyTheInts) {
+  for (Syntax syntax : {Syntax::kJson, Syntax::kYaml}) {
+    EXPECT_EQ(int_field("2147483647", syntax), "2147483647");
+    EXPECT_EQ(int_field("-2147483648", syntax), "-2147483648");
+    EXPECT_EQ(int_field("2147483648", syntax),
+              "f: v: 2147483648 is out of range [-2147483648, 2147483647]");
+    EXPECT_EQ(int_field("-2147483649", syntax),
+              "f: v: -2147483649 is out of range [-2147483648, 2147483647]");
+    EXPECT_EQ(int_field("4294967297", syntax),
+              "f: v: 4294967297 is out of range [-2147483648, 2147483647]");
+    EXPECT_EQ(int_field("1e10", syntax), "f: v: 1e+10 is out of range [-2147483648, 2147483647]");
+    EXPECT_EQ(int_field("1.5", syntax), "f: v: expected an integer, found a number (1.5)");
+    EXPECT_EQ(int_field("2.0", syntax), "f: v: expected an integer, found a number (2)");
+  }
 }
 
 }  // namespace

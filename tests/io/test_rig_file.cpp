@@ -190,19 +190,32 @@ TEST(Rig, UnknownAndRepeatedFieldsAreRefused) {
 }
 
 TEST(Rig, IntegersBeyond32BitsAreRefusedNotWrapped) {
-  const std::string yaml =
-      replace_once(ti::io::rig_to_yaml(two_cluster_rig()), "width: 320", "width: 4294967616");
-  EXPECT_EQ(error_of(yaml), "bad.yaml: line 11: width: integer out of range");
-  const std::string wide =
-      replace_once(ti::io::rig_to_yaml(two_cluster_rig()), "width: 320", "width: 65536");
+  const std::string yaml = ti::io::rig_to_yaml(two_cluster_rig());
+  auto width = [&](const std::string& value) {
+    return error_of(replace_once(yaml, "width: 320", "width: " + value));
+  };
+  // 4294967616 would wrap to 320, 2147483648 to -2147483648, -2147483649 to 2147483647.
+  for (const char* value : {"2147483647", "2147483648", "-2147483648", "-2147483649", "4294967297",
+                            "4294967616", "-4294967295"})
+    EXPECT_EQ(width(value), "bad.yaml: clusters[0].cameras[0].width: " + std::string(value) +
+                                " is out of range [1, 65535]");
+  EXPECT_EQ(width("1e10"),
+            "bad.yaml: clusters[0].cameras[0].width: 1e+10 is out of range [1, 65535]");
+  EXPECT_EQ(width("1.5"),
+            "bad.yaml: clusters[0].cameras[0].width: expected an integer, found a number (1.5)");
+  EXPECT_EQ(width("65536"),
+            "bad.yaml: clusters[0].cameras[0].width: 65536 is out of range [1, 65535]");
   EXPECT_EQ(
       error_of(
           "rig_version: 1\nclusters:\n  - { id: 0, trigger: { mode: 0, source: 4294967296 } }\n"),
-      "bad.yaml: line 3: source: integer out of range");
+      "bad.yaml: clusters[0].trigger.source: 4294967296 is out of range [0, 3]");
+  EXPECT_EQ(error_of("rig_version: 4294967297\nclusters: []\n"),
+            "bad.yaml: rig_version: 4294967297 is out of range [0, 1048576]");
   EXPECT_EQ(error_of("# width: 99999999999 in a comment is fine\nrig_version: 1\nclusters: []\n"),
             "bad.yaml: clusters: the rig has no cluster");
-  EXPECT_EQ(error_of(wide),
-            "bad.yaml: clusters[0].cameras[0].width: 65536 is out of range [1, 65535]");
+  // A number field reads such an integer as the number it is, not wrapped to 1.
+  const Rig rig = ti::io::parse_rig(replace_once(yaml, "fx: ", "fx: 4294967297 #"), "big.yaml");
+  EXPECT_EQ(rig.clusters[0].cameras[0].intrinsics.fx, 4294967297.0);
 }
 
 TEST(Rig, DeepNestingIsAnErrorNotACrash) {

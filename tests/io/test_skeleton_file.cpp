@@ -171,4 +171,21 @@ TEST(SkeletonFile, DeepNestingIsAnErrorNotACrash) {
   EXPECT_EQ(named.links[0].name, name);
 }
 
+TEST(SkeletonFile, TheVersionDoesNotWrapAt32Bits) {
+  auto version_error = [](const std::string& version) {
+    return skeleton_error(R"({"skeleton_version": )" + version + R"(, "links": [)" +
+                          std::string(kPelvis) + "]}");
+  };
+  EXPECT_EQ(version_error("1"), "(no error)");
+  // 4294967297 would wrap to 1, 2147483648 to -2147483648, -2147483649 to 2147483647.
+  for (const char* v : {"2147483647", "2147483648", "-2147483648", "-2147483649", "4294967297"})
+    EXPECT_EQ(version_error(v),
+              "a.json: skeleton_version: " + std::string(v) + " is out of range [0, 1048576]");
+  EXPECT_EQ(version_error("1e10"), "a.json: skeleton_version: 1e+10 is out of range [0, 1048576]");
+  EXPECT_EQ(version_error("1.5"),
+            "a.json: skeleton_version: expected an integer, found a number (1.5)");
+  EXPECT_EQ(version_error("2"),
+            "a.json: skeleton_version: unsupported version 2 (this build reads 1)");
+}
+
 }  // namespace
