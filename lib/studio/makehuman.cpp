@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "io/document.h"
 #include "io/file.h"
 
 namespace ti::studio {
@@ -36,15 +37,14 @@ void append_utf8(std::string& out, unsigned cp) {
   }
 }
 
-// Prepares JSON text for OpenCV's reader, which has no `null`, no \uXXXX escapes, recurses once
-// per nesting level and reads integers into 32 bits: bare nulls become "", \u escapes become
-// UTF-8 (surrogate halves '?'), and nesting deeper than 32 or integers of more than 9 digits
-// are refused.
+// Prepares JSON text for OpenCV's reader, which has no `null`, no \uXXXX escapes and reads
+// integers into 32 bits: bare nulls become "", \u escapes become UTF-8 (surrogate halves '?'),
+// and integers of more than 9 digits are refused. (Its nesting is checked apart, as that of
+// every file the project reads with OpenCV: io/document.h.)
 std::string prepare_json(const std::string& json, const std::filesystem::path& path) {
   std::string out;
   out.reserve(json.size());
   bool in_string = false;
-  int depth = 0;
   for (std::size_t i = 0; i < json.size(); ++i) {
     const char c = json[i];
     if (in_string) {
@@ -69,12 +69,7 @@ std::string prepare_json(const std::string& json, const std::filesystem::path& p
     }
     if (c == '"')
       in_string = true;
-    if (c == '[' || c == '{') {
-      if (++depth > 32)
-        throw core::Error(path.string() + ": JSON nested deeper than 32 levels");
-    } else if (c == ']' || c == '}') {
-      --depth;
-    } else if (c >= '0' && c <= '9') {
+    if (c >= '0' && c <= '9') {
       std::size_t j = i;
       while (j < json.size() && json[j] >= '0' && json[j] <= '9')
         ++j;
@@ -97,10 +92,11 @@ std::string prepare_json(const std::string& json, const std::filesystem::path& p
 }
 
 cv::FileStorage open_json(const std::filesystem::path& path) {
+  const std::string json = prepare_json(read_text(path), path);
+  io::check_nesting(json, path.string(), io::Syntax::kJson);
   try {
-    return cv::FileStorage(prepare_json(read_text(path), path), cv::FileStorage::READ |
-                                                                    cv::FileStorage::MEMORY |
-                                                                    cv::FileStorage::FORMAT_JSON);
+    return cv::FileStorage(
+        json, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON);
   } catch (const cv::Exception& e) {
     throw core::Error(path.string() + ": not valid JSON: " + e.err);
   }

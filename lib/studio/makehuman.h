@@ -16,9 +16,9 @@
 //
 // Errors (missing file, broken JSON or OBJ, a bone or joint the mapping needs, a weight that is
 // not a number in 0..1) throw core::Error naming the file. The JSON files are read with OpenCV's
-// reader after a pass that turns `null` into "" and \uXXXX escapes into UTF-8, and refuses
-// nesting deeper than 32 levels and integers of more than 9 digits (which that reader cannot
-// handle safely).
+// reader after a pass that turns `null` into "" and \uXXXX escapes into UTF-8 and refuses
+// integers of more than 9 digits, and the check of every file read with it (io/document.h),
+// which refuses nesting deeper than 64 levels (which that reader cannot handle safely).
 //
 // Thread-safety: pure functions.
 #pragma once

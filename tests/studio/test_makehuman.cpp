@@ -146,7 +146,8 @@ TEST(MakeHuman, BrokenDirectoriesAreClearErrors) {
   // What OpenCV's JSON reader cannot take is refused before it, with the file's name.
   std::ofstream(dir / "default.mhskel")
       << "{ \"joints\": " << std::string(100000, '[') << std::string(100000, ']') << " }";
-  EXPECT_NE(error_of().find("default.mhskel: JSON nested deeper than 32 levels"), std::string::npos)
+  EXPECT_NE(error_of().find("default.mhskel: line 1: nested 100001 levels deep (the limit is 64)"),
+            std::string::npos)
       << error_of();
   std::ofstream(dir / "default.mhskel") << "{ \"joints\": { \"a\": [4294968695] } }";
   EXPECT_NE(error_of().find("the integer 4294968695 is too large"), std::string::npos)
