@@ -125,4 +125,67 @@ TEST(SkeletonFile, BrokenFilesNameTheFieldAtFault) {
       std::string::npos);
 }
 
+std::string repeat(const std::string& s, int n) {
+  std::string out;
+  for (int i = 0; i < n; ++i)
+    out += s;
+  return out;
+}
+
+std::string skeleton_error(const std::string& text) {
+  try {
+    parse_skeleton_json(text, "a.json");
+  } catch (const ti::core::Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+const char* const kPelvis =
+    R"({"name": "pelvis", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15})";
+
+TEST(SkeletonFile, DeepNestingIsAnErrorNotACrash) {
+  // About 140 kB: deep enough to overflow the stack of OpenCV's recursive parser.
+  const std::string deep = repeat("[", 70000) + repeat("]", 70000);
+  EXPECT_EQ(skeleton_error(R"({"skeleton_version": )" + deep + "}"),
+            "a.json: line 1: nested 70001 levels deep (the limit is 64)");
+  const ti::core::Skeleton s = parse_skeleton_json(
+      R"({"skeleton_version": 1, "links": [)" + std::string(kPelvis) + "]}", "ok.json");
+  try {
+    parse_pose_json(R"({"pose_version": 1, "root_position": )" + deep + "}", "p.json", s);
+    FAIL() << "accepted";
+  } catch (const ti::core::Error& e) {
+    EXPECT_STREQ(e.what(), "p.json: line 1: nested 70001 levels deep (the limit is 64)");
+  }
+  // 64 levels are read, and fail for what they are.
+  EXPECT_EQ(skeleton_error(R"({"skeleton_version": )" + repeat("[", 63) + repeat("]", 63) + "}"),
+            "a.json: skeleton_version: expected an integer, found a sequence");
+  EXPECT_EQ(skeleton_error(R"({"skeleton_version": )" + repeat("[", 64) + repeat("]", 64) + "}"),
+            "a.json: line 1: nested 65 levels deep (the limit is 64)");
+  // Brackets in strings do not count.
+  const std::string name = repeat("[{", 100);
+  const ti::core::Skeleton named =
+      parse_skeleton_json(R"({"skeleton_version": 1, "links": [{"name": ")" + name +
+                              R"(", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15}]})",
+                          "named.json");
+  EXPECT_EQ(named.links[0].name, name);
+}
+
+TEST(SkeletonFile, TheVersionDoesNotWrapAt32Bits) {
+  auto version_error = [](const std::string& version) {
+    return skeleton_error(R"({"skeleton_version": )" + version + R"(, "links": [)" +
+                          std::string(kPelvis) + "]}");
+  };
+  EXPECT_EQ(version_error("1"), "(no error)");
+  // 4294967297 would wrap to 1, 2147483648 to -2147483648, -2147483649 to 2147483647.
+  for (const char* v : {"2147483647", "2147483648", "-2147483648", "-2147483649", "4294967297"})
+    EXPECT_EQ(version_error(v),
+              "a.json: skeleton_version: " + std::string(v) + " is out of range [0, 1048576]");
+  EXPECT_EQ(version_error("1e10"), "a.json: skeleton_version: 1e+10 is out of range [0, 1048576]");
+  EXPECT_EQ(version_error("1.5"),
+            "a.json: skeleton_version: expected an integer, found a number (1.5)");
+  EXPECT_EQ(version_error("2"),
+            "a.json: skeleton_version: unsupported version 2 (this build reads 1)");
+}
+
 }  // namespace
