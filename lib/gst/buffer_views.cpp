@@ -1,6 +1,7 @@
 #include "gst/buffer_views.h"
 
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include "core/error.h"
@@ -72,6 +73,18 @@ ScopedVideoFrame::ScopedVideoFrame(const GstVideoInfo& info, GstBuffer* buffer, 
         std::string("cannot map a ") + gst_video_format_to_string(GST_VIDEO_INFO_FORMAT(&info)) +
         " frame of " + size_text(GST_VIDEO_INFO_WIDTH(&info), GST_VIDEO_INFO_HEIGHT(&info)) +
         " from a buffer of " + std::to_string(gst_buffer_get_size(buffer)) + " bytes");
+}
+
+bool map_rgbd_output(GstElement* element, GstBuffer* buffer, int width, int height,
+                     std::optional<RgbdBufferView>& view) {
+  try {
+    view.emplace(buffer, width, height, GST_MAP_WRITE);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(element, CORE, FAILED, ("Cannot map the output buffer: %s", e.what()),
+                      (nullptr));
+    return false;
+  }
+  return true;
 }
 
 }  // namespace ti::gst

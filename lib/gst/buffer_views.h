@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 
 #include "core/rgbd_frame.h"
@@ -37,6 +38,11 @@ class RgbdBufferView {
   ScopedMemoryMap depth_, colour_;
   core::RgbdFrame frame_;
 };
+
+// Maps `buffer` into `view` for writing, for an element that fills an rgbd output; on failure
+// posts the element error "Cannot map the output buffer: ..." on `element` and returns false.
+bool map_rgbd_output(GstElement* element, GstBuffer* buffer, int width, int height,
+                     std::optional<RgbdBufferView>& view);
 
 class ClusterBufferView {
  public:

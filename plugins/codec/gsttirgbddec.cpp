@@ -191,13 +191,8 @@ static GstFlowReturn ti_rgbd_dec_transform(GstBaseTransform* trans, GstBuffer* i
   const guint64 frame_number = st.frame++;
   const ti::gst::ScopedBufferMap in(inbuf);
   std::optional<ti::gst::RgbdBufferView> out;
-  try {
-    out.emplace(outbuf, w, h, GST_MAP_WRITE);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output buffer: %s", e.what()),
-                      (nullptr));
+  if (!ti::gst::map_rgbd_output(GST_ELEMENT(self), outbuf, w, h, out))
     return GST_FLOW_ERROR;
-  }
   if (!in.ok()) {
     GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the input buffer"), (nullptr));
     return GST_FLOW_ERROR;

@@ -290,13 +290,8 @@ static GstFlowReturn ti_trinocular_transform(GstBaseTransform* trans, GstBuffer*
     GST_ELEMENT_ERROR(self, STREAM, FORMAT, ("%s", e.what()), (nullptr));
     return GST_FLOW_ERROR;
   }
-  try {
-    out.emplace(outbuf, w, h, GST_MAP_WRITE);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, CORE, FAILED, ("Cannot map the output buffer: %s", e.what()),
-                      (nullptr));
+  if (!ti::gst::map_rgbd_output(GST_ELEMENT(self), outbuf, w, h, out))
     return GST_FLOW_ERROR;
-  }
 
   const ti::stereo::BackgroundOptions background = apply_settings(self, st);
 
