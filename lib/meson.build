@@ -198,6 +198,7 @@ ti_codec_dep = declare_dependency(link_with: ti_codec_lib, include_directories: 
 ti_rtp_lib = static_library('ti_rtp',
   'rtp/skel_rtp.cpp',
   'rtp/pacing.cpp',
+  'rtp/source_guard.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)

@@ -96,6 +96,7 @@ test('codec', test_codec, env: test_env, suite: 'unit', protocol: 'gtest', timeo
 
 test_rtp = executable('test_rtp',
   'rtp/test_skel_rtp.cpp',
+  'rtp/test_source_guard.cpp',
   include_directories: tests_inc,
   dependencies: [ti_rtp_dep, gtest_main_dep])
 test('rtp', test_rtp, env: test_env, suite: 'unit', protocol: 'gtest')

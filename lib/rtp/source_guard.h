@@ -1,0 +1,123 @@
+// Which RTP packets a site receiver lets in (docs/reliability.md, "A hostile sender"): packets
+// that are RTP, of the stream's payload type, carrying a well-formed X-TI-SKEL payload header,
+// from one sender at a time. Anyone who can reach a UDP port can send to it; without this, every
+// new SSRC became a source (and a new pad) inside the RTP session, and a stream's restart or two
+// stray packets ended the receiver.
+//
+// The sender: the first SSRC to send `probation` packets in sequence is taken; another SSRC is
+// taken only after the current one has been silent for `source_timeout_ns` (a sender restarted
+// comes back with a new SSRC), by the same probation. Until then its packets are dropped.
+// Candidates are kept in a bounded table, so that a flood of one-packet SSRCs costs nothing and
+// cannot push out a real sender on its way through probation.
+//
+// Retransmissions (RFC 4588, their own payload type and SSRC) are let in only when they repair a
+// packet the current sender's sequence numbers show missing, so that they too open no source.
+//
+// Authentication is not this: a sender who copies the current SSRC and sequence numbers gets
+// in. Against that the link must be authenticated (SRTP).
+//
+// Thread-safety: one thread at a time.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace ti::rtp {
+
+// The fixed part of an RTP header (RFC 3550, 5.1) and where the payload is.
+struct RtpPacketView {
+  std::uint8_t payload_type = 0;
+  bool marker = false;
+  std::uint16_t seq = 0;
+  std::uint32_t timestamp = 0, ssrc = 0;
+  std::span<const std::uint8_t> payload;
+};
+
+// The packet's header, or nullopt with `problem` set ("not RTP version 2", "its CSRC list runs
+// past its end", ...).
+std::optional<RtpPacketView> parse_rtp_packet(std::span<const std::uint8_t> packet,
+                                              std::string& problem);
+
+enum class GuardDrop : std::size_t {
+  kNotRtp,             // not an RTP packet (too short, another version, lengths that do not hold)
+  kPayloadType,        // neither the stream's payload type nor its retransmissions'
+  kMalformedPayload,   // no well-formed X-TI-SKEL payload header
+  kOtherSender,        // another SSRC while the current sender sends, or still in probation
+  kUnrequestedRepair,  // a retransmission of nothing known missing
+};
+inline constexpr std::size_t kGuardDropKinds = 5;
+// "not-rtp", "payload-type", "malformed", "other-sender", "unrequested-repair".
+const char* drop_name(GuardDrop kind);
+
+struct GuardSettings {
+  std::uint8_t payload_type = 96;
+  int rtx_payload_type = -1;  // -1: no retransmissions expected
+  int probation = 3;          // packets in sequence before a new SSRC is taken
+  std::uint64_t source_timeout_ns = 500'000'000;
+  std::size_t max_candidates = 64;
+};
+
+struct GuardStats {
+  std::uint64_t packets = 0, passed = 0, repairs = 0;
+  std::array<std::uint64_t, kGuardDropKinds> dropped{};
+  std::uint64_t senders = 0;  // SSRCs taken (the first sender, then one per change)
+  bool have_sender = false;
+  std::uint32_t sender_ssrc = 0;
+};
+
+struct GuardVerdict {
+  std::optional<GuardDrop> drop;  // nullopt: the packet passes
+  bool new_sender = false;        // it passes as the first packet of a sender just taken
+  std::string problem;            // why it was dropped
+};
+
+class SourceGuard {
+ public:
+  explicit SourceGuard(GuardSettings settings = {});
+
+  // One packet (the whole RTP packet) arriving at `now_ns` on a monotonic clock.
+  GuardVerdict push(std::span<const std::uint8_t> packet, std::uint64_t now_ns);
+  // Forgets the sender and the candidates (statistics stay).
+  void reset();
+
+  const GuardStats& stats() const { return stats_; }
+  const GuardSettings& settings() const { return settings_; }
+
+ private:
+  struct Candidate {
+    std::uint32_t ssrc = 0;
+    std::uint16_t next_seq = 0;
+    int run = 0;
+    std::uint64_t last_ns = 0;
+  };
+
+  GuardVerdict from_sender(const RtpPacketView& p, std::uint64_t now_ns);
+  GuardVerdict from_other(const RtpPacketView& p, std::uint64_t now_ns);
+  GuardVerdict repair(const RtpPacketView& p, std::uint64_t now_ns);
+  GuardVerdict dropped(GuardDrop kind, std::string problem);
+  Candidate& candidate_for(std::uint32_t ssrc);
+  void take(const Candidate& c, std::uint64_t now_ns);
+  void note_missing(std::uint16_t from, std::uint16_t to, std::uint64_t now_ns);
+  bool fill_missing(std::uint16_t seq);
+
+  GuardSettings settings_;
+  GuardStats stats_;
+  bool have_sender_ = false;
+  std::uint32_t sender_ = 0;
+  std::uint64_t sender_last_ns_ = 0;
+  std::uint16_t highest_seq_ = 0;
+  struct Missing {
+    std::uint16_t seq;
+    std::uint64_t since_ns;
+  };
+  std::deque<Missing> missing_;  // the sender's sequence numbers known lost, oldest first
+  std::vector<Candidate> candidates_;
+};
+
+}  // namespace ti::rtp

@@ -1,0 +1,206 @@
+// lib/rtp/source_guard: which packets a site receiver lets in. One sender at a time, taken after
+// its probation; another only once the first has gone silent; floods of SSRCs, garbage and
+// retransmissions of nothing dropped and counted; the RTP header's lengths checked.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "core/error.h"
+#include "core/rate_limit.h"
+#include "rtp/skel_rtp.h"
+#include "rtp/source_guard.h"
+
+using namespace ti::rtp;
+using Bytes = std::vector<std::uint8_t>;
+
+namespace {
+
+constexpr std::uint64_t kMs = 1'000'000;
+
+// An RTP packet of payload type `pt` with an X-TI-SKEL payload (a whole one-fragment unit).
+Bytes packet(std::uint32_t ssrc, std::uint16_t seq, std::uint8_t pt = 96) {
+  Bytes b(kRtpHeaderBytes + kSkelPayloadHeaderBytes + 4, 0);
+  b[0] = 0x80;
+  b[1] = pt;
+  b[2] = std::uint8_t(seq >> 8);
+  b[3] = std::uint8_t(seq);
+  for (int i = 0; i < 4; ++i)
+    b[8 + i] = std::uint8_t(ssrc >> (24 - 8 * i));
+  write_payload_header({false, false, true, true, seq, 0},
+                       std::span(b).subspan(kRtpHeaderBytes, kSkelPayloadHeaderBytes));
+  return b;
+}
+
+// A retransmission (RFC 4588) of packet `original`: its sequence number, then its payload.
+Bytes repair(std::uint32_t ssrc, std::uint16_t seq, std::uint16_t original) {
+  Bytes b = packet(ssrc, seq, 97);
+  b.insert(b.begin() + kRtpHeaderBytes, {std::uint8_t(original >> 8), std::uint8_t(original)});
+  return b;
+}
+
+GuardSettings with_repairs() {
+  GuardSettings s;
+  s.rtx_payload_type = 97;
+  return s;
+}
+
+bool passes(SourceGuard& g, const Bytes& p, std::uint64_t now) {
+  return !g.push(p, now).drop;
+}
+
+}  // namespace
+
+TEST(RtpHeader, LengthsThatDoNotHoldAreRefused) {
+  std::string problem;
+  Bytes p = packet(1, 1);
+  ASSERT_TRUE(parse_rtp_packet(p, problem));
+  EXPECT_EQ(parse_rtp_packet(p, problem)->payload.size(), kSkelPayloadHeaderBytes + 4);
+  EXPECT_FALSE(parse_rtp_packet(std::span(p).first(11), problem));
+  Bytes v1 = p;
+  v1[0] = 0x40;
+  EXPECT_FALSE(parse_rtp_packet(v1, problem));
+  EXPECT_EQ(problem, "not RTP version 2");
+  Bytes csrc = p;
+  csrc[0] = 0x8f;  // 15 CSRCs: 60 bytes that are not there
+  EXPECT_FALSE(parse_rtp_packet(csrc, problem));
+  Bytes ext = p;
+  ext[0] = 0x90;
+  ext[14] = 0xff;  // an extension of 65535 words
+  EXPECT_FALSE(parse_rtp_packet(ext, problem));
+  Bytes pad = p;
+  pad[0] = 0xa0;
+  pad.back() = 200;
+  EXPECT_FALSE(parse_rtp_packet(pad, problem));
+  pad.back() = 4;  // the last four bytes are padding
+  ASSERT_TRUE(parse_rtp_packet(pad, problem));
+  EXPECT_EQ(parse_rtp_packet(pad, problem)->payload.size(), kSkelPayloadHeaderBytes);
+}
+
+TEST(SourceGuard, TakesTheFirstSenderAfterItsProbation) {
+  SourceGuard g;
+  EXPECT_FALSE(passes(g, packet(7, 100), 0));
+  EXPECT_FALSE(passes(g, packet(7, 101), 1 * kMs));
+  const GuardVerdict third = g.push(packet(7, 102), 2 * kMs);
+  EXPECT_FALSE(third.drop);
+  EXPECT_TRUE(third.new_sender);
+  EXPECT_TRUE(passes(g, packet(7, 103), 3 * kMs));
+  EXPECT_EQ(g.stats().senders, 1u);
+  EXPECT_EQ(g.stats().sender_ssrc, 7u);
+  EXPECT_EQ(g.stats().dropped[std::size_t(GuardDrop::kOtherSender)], 2u);
+}
+
+TEST(SourceGuard, ProbationNeedsPacketsInSequence) {
+  SourceGuard g;
+  for (std::uint16_t s : {10, 12, 14, 16, 18})
+    EXPECT_FALSE(passes(g, packet(7, s), s * kMs));
+  EXPECT_EQ(g.stats().senders, 0u);
+}
+
+TEST(SourceGuard, AnotherSenderWaitsUntilTheCurrentOneIsSilent) {
+  SourceGuard g;
+  std::uint64_t now = 0;
+  std::uint16_t seq = 0;
+  for (; seq < 3; ++seq)
+    passes(g, packet(1, seq), now += kMs);
+  // A second sender, interleaved with the first: nothing of it passes, however long it sends.
+  std::uint16_t other = 5000;
+  for (int i = 0; i < 100; ++i) {
+    EXPECT_TRUE(passes(g, packet(1, seq++), now += 10 * kMs));
+    EXPECT_FALSE(passes(g, packet(2, other++), now += kMs));
+  }
+  // The first one stops (site A restarted): after the timeout the new one is taken.
+  now += 400 * kMs;
+  EXPECT_FALSE(passes(g, packet(2, other++), now));
+  now += 200 * kMs;
+  EXPECT_FALSE(passes(g, packet(2, other++), now));
+  EXPECT_FALSE(passes(g, packet(2, other++), now += kMs));
+  EXPECT_TRUE(passes(g, packet(2, other++), now += kMs));
+  EXPECT_EQ(g.stats().sender_ssrc, 2u);
+  EXPECT_EQ(g.stats().senders, 2u);
+  // and the old one, coming back, is now the other sender.
+  EXPECT_FALSE(passes(g, packet(1, seq++), now += kMs));
+}
+
+TEST(SourceGuard, AFloodOfNewSsrcsNeitherGetsInNorKeepsARealSenderOut) {
+  SourceGuard g;
+  std::mt19937 rng(3);
+  std::uint64_t now = 0;
+  std::uint16_t seq = 40000;
+  // 2000 one-packet SSRCs a second, a real sender at 200 packets a second among them.
+  for (int i = 0; i < 4000; ++i) {
+    now += kMs / 2;
+    passes(g, packet(std::uint32_t(rng()), std::uint16_t(rng())), now);
+    if (i % 10 == 9)
+      passes(g, packet(0xabc, seq++), now);
+  }
+  EXPECT_EQ(g.stats().senders, 1u);
+  EXPECT_EQ(g.stats().sender_ssrc, 0xabcu);
+  EXPECT_EQ(g.stats().passed, 400u - 2);  // all but its probation
+}
+
+TEST(SourceGuard, GarbageAndOtherPayloadTypesAreDroppedByKind) {
+  SourceGuard g;
+  std::mt19937 rng(5);
+  for (int i = 0; i < 1000; ++i) {
+    Bytes b(std::size_t(rng() % 1500));
+    for (auto& v : b)
+      v = std::uint8_t(rng());
+    EXPECT_FALSE(passes(g, b, std::uint64_t(i) * kMs));
+  }
+  EXPECT_FALSE(passes(g, packet(1, 1, 33), 0));
+  Bytes bad = packet(1, 1);
+  bad[kRtpHeaderBytes] = 0xff;  // another payload header version
+  EXPECT_EQ(g.push(bad, 0).drop, GuardDrop::kMalformedPayload);
+  EXPECT_EQ(g.stats().senders, 0u);
+  EXPECT_EQ(g.stats().passed, 0u);
+  std::uint64_t total = 0;
+  for (std::uint64_t n : g.stats().dropped)
+    total += n;
+  EXPECT_EQ(total, g.stats().packets);
+  EXPECT_GT(g.stats().dropped[std::size_t(GuardDrop::kNotRtp)], 0u);
+}
+
+TEST(SourceGuard, RetransmissionsPassOnlyForPacketsKnownMissing) {
+  SourceGuard g(with_repairs());
+  std::uint64_t now = 0;
+  for (std::uint16_t s = 0; s < 3; ++s)
+    passes(g, packet(1, s), now += kMs);
+  EXPECT_EQ(g.push(repair(9, 0, 1), now).drop, GuardDrop::kUnrequestedRepair);
+  passes(g, packet(1, 6), now += kMs);  // 3, 4 and 5 lost
+  EXPECT_TRUE(passes(g, repair(9, 1, 4), now += kMs));
+  EXPECT_FALSE(passes(g, repair(9, 2, 4), now += kMs));  // repaired already
+  EXPECT_TRUE(passes(g, packet(1, 3), now += kMs));      // late, not lost
+  EXPECT_FALSE(passes(g, repair(9, 3, 3), now += kMs));
+  EXPECT_TRUE(passes(g, repair(9, 4, 5), now += kMs));
+  EXPECT_EQ(g.stats().repairs, 2u);
+  // Too late to be of use: the loss is forgotten.
+  passes(g, packet(1, 8), now += kMs);
+  EXPECT_FALSE(passes(g, repair(9, 5, 7), now += 3000 * kMs));
+  // Without a retransmission payload type, 97 is just another payload type.
+  SourceGuard plain;
+  EXPECT_EQ(plain.push(repair(9, 0, 1), 0).drop, GuardDrop::kPayloadType);
+}
+
+TEST(SourceGuard, RefusesSettingsThatLetNothingIn) {
+  GuardSettings s;
+  s.probation = 0;
+  EXPECT_THROW(SourceGuard{s}, ti::core::Error);
+  s = {};
+  s.max_candidates = 0;
+  EXPECT_THROW(SourceGuard{s}, ti::core::Error);
+}
+
+TEST(RateLimiter, ReportsOncePerIntervalPerKindWithTheCountHeldBack) {
+  ti::core::RateLimiter<2> limit;
+  std::uint64_t n = 0;
+  EXPECT_TRUE(limit.event(0, 0, n));
+  EXPECT_EQ(n, 1u);
+  for (int i = 1; i < 100; ++i)
+    EXPECT_FALSE(limit.event(0, std::uint64_t(i) * kMs, n));
+  EXPECT_TRUE(limit.event(1, 100 * kMs, n));  // another kind has its own second
+  EXPECT_EQ(n, 1u);
+  EXPECT_TRUE(limit.event(0, 1000 * kMs, n));
+  EXPECT_EQ(n, 100u);
+}
