@@ -5,12 +5,13 @@
 # back into the packet; a packet still missing when the jitter buffer must go on makes the
 # depayloader ask for a key frame, which goes to the sender as an RTCP PLI.
 #
-# These are the elements rtpbin would hold (rtpsession, rtpssrcdemux, rtpjitterbuffer,
-# rtpptdemux), spelled out so that rtprtxreceive can sit between the session and the jitter
-# buffer: rtpbin takes it only from code (its request-aux-receiver signal; ti-demo does that).
+# These are the elements rtpbin would hold (rtpsession, rtpjitterbuffer), spelled out so that
+# rtprtxreceive can sit between the session and the jitter buffer, and rtptiskelguard before the
+# session (rtpbin would also add an rtpssrcdemux, whose new pad for a restarted sender nothing in
+# a gst-launch line links).
 # The session may spend up to 64 kB/s on RTCP (rtcp-fraction), so that it sends each request
 # for a lost packet at once instead of with its next report, 0.7 s later by default. With TI_RTX=0
-# the receiver is a plain rtpbin without retransmission.
+# there is no retransmission.
 #
 # Usage: pipelines/site-receiver.sh [SENDER] [PORT]
 #   SENDER  the sending site, for the RTCP reports (default 127.0.0.1)
@@ -33,22 +34,28 @@ if [ -n "${TI_RECORD:-}" ]; then
   record="tee name=rec ! queue ! gdppay ! filesink location=$TI_RECORD rec. ! queue !"
 fi
 latency=${TI_LATENCY:-200}
-input="udpsrc port=$port caps=$caps buffer-size=4194304 ! identity drop-probability=${TI_LOSS:-0}"
-output="rtptiskeldepay ! $record tiskeldec post-messages=true ! $sink"
-rtcp_back="udpsink host=$sender port=$((port + 5)) sync=false async=false"
+# rtptiskelguard lets in only well-formed X-TI-SKEL packets of one sender at a time, before the
+# session keeps any state about them (docs/reliability.md): stray or hostile packets open no
+# source, and a sender restarted (a new SSRC) is taken once the old one has been silent for half
+# a second. There is no rtpssrcdemux: one sender's packets reach one jitter buffer, and the
+# depayloader names the SSRC in its key frame requests.
+guard="rtptiskelguard rtx-payload-type=97"
+rtx="rtprtxreceive payload-type-map=application/x-rtp-pt-map,96=\(uint\)97 !"
+retransmission=true
 if [ "${TI_RTX:-1}" = 0 ]; then
-  # shellcheck disable=SC2086 # the pipeline pieces are meant to split into words
-  exec gst-launch-1.0 rtpbin name=rb rtp-profile=avpf latency="$latency" \
-    $input ! rb.recv_rtp_sink_0 \
-    udpsrc port=$((port + 1)) ! rb.recv_rtcp_sink_0 \
-    rb.send_rtcp_src_0 ! $rtcp_back \
-    rb. ! $output
+  guard="rtptiskelguard"
+  rtx=""
+  retransmission=false
 fi
+input="udpsrc port=$port caps=$caps buffer-size=4194304 ! identity drop-probability=${TI_LOSS:-0} ! $guard"
+# A network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them.
+output="rtptiskeldepay ! $record tiskeldec max-errors=-1 post-messages=true ! $sink"
+rtcp_back="udpsink host=$sender port=$((port + 5)) sync=false async=false"
 # shellcheck disable=SC2086 # the pipeline pieces are meant to split into words
 exec gst-launch-1.0 rtpsession name=s rtp-profile=avpf rtcp-fraction=64000 \
   $input ! s.recv_rtp_sink \
-  s.recv_rtp_src ! rtprtxreceive payload-type-map=application/x-rtp-pt-map,96=\(uint\)97 ! \
-  rtpssrcdemux ! rtpjitterbuffer latency="$latency" do-retransmission=true rtx-next-seqnum=false ! rtpptdemux ! \
+  s.recv_rtp_src ! $rtx \
+  rtpjitterbuffer latency="$latency" do-retransmission=$retransmission rtx-next-seqnum=false ! \
   $output \
   udpsrc port=$((port + 1)) ! s.recv_rtcp_sink \
   s.send_rtcp_src ! $rtcp_back

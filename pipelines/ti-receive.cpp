@@ -20,6 +20,7 @@
 #include <cstring>
 #include <string>
 
+#include "gst/rtp_receiver.h"
 #include "gst/skeleton_meta.h"
 
 namespace {
@@ -113,21 +114,17 @@ int main(int argc, char** argv) {
                  "usage: ti-receive [--port P] [--sender HOST] [--frames N] [--timeout SECONDS]\n");
     return 2;
   }
-  const std::string caps =
-      "application/x-rtp,media=application,clock-rate=90000,encoding-name=X-TI-SKEL,payload=96,"
-      "rtcp-fb-nack-pli=(boolean)true";
+  // The site receiver of lib/gst/rtp_receiver.h (rtptiskelguard, rtpsession, rtprtxreceive,
+  // rtpjitterbuffer; docs/embedding.md writes it out), then the depayloader and the decoder. A
+  // network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them.
+  ti::gst::RtpReceiverSettings settings;
+  settings.port = o.port;
+  settings.sender = o.sender;
+  settings.latency_ms = 200;
   const std::string description =
-      "rtpbin name=rb rtp-profile=avpf latency=200 "
-      "udpsrc port=" +
-      std::to_string(o.port) + " caps=\"" + caps +
-      "\" buffer-size=4194304 ! rb.recv_rtp_sink_0 "
-      "udpsrc port=" +
-      std::to_string(o.port + 1) +
-      " ! rb.recv_rtcp_sink_0 "
-      "rb.send_rtcp_src_0 ! udpsink host=" +
-      o.sender + " port=" + std::to_string(o.port + 5) +
-      " sync=false async=false "
-      "rb. ! rtptiskeldepay ! tiskeldec ! appsink name=clouds sync=false max-buffers=8";
+      ti::gst::rtp_receiver_description(settings) +
+      " ! rtptiskeldepay ! tiskeldec max-errors=-1 ! appsink name=clouds sync=false "
+      "max-buffers=8";
   GError* error = nullptr;
   GstElement* pipeline = gst_parse_launch(description.c_str(), &error);
   if (!pipeline) {

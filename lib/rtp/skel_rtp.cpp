@@ -66,9 +66,16 @@ std::vector<Fragment> plan_fragments(std::size_t unit_bytes, bool key, bool conf
   return out;
 }
 
+SkelReassembler::SkelReassembler(std::size_t max_unit_bytes) : max_unit_bytes_(max_unit_bytes) {
+  if (max_unit_bytes_ < 1 || max_unit_bytes_ > kMaxUnitBytes)
+    throw core::Error("X-TI-SKEL receiver: a maximum unit size of " +
+                      std::to_string(max_unit_bytes) + " bytes is outside 1.." +
+                      std::to_string(kMaxUnitBytes));
+}
+
 void SkelReassembler::reset() {
   active_ = false;
-  bytes_.clear();
+  bytes_ = {};
   have_last_ = false;
   waiting_ = true;
   asked_ = false;
@@ -93,7 +100,7 @@ void SkelReassembler::drop_partial(ReassemblyResult& out, const std::string& why
   if (!active_)
     return;
   active_ = false;
-  bytes_.clear();
+  bytes_ = {};  // its memory too: a unit refused for its size may have been large
   ++out.dropped;
   ++stats_.dropped;
   out.problem = why;
@@ -147,8 +154,9 @@ ReassemblyResult SkelReassembler::push(std::span<const std::uint8_t> payload,
     timestamp_ = timestamp;
     bytes_.clear();
   }
-  if (bytes_.size() + data.size() > kMaxUnitBytes) {
-    drop_partial(out, "a unit larger than " + std::to_string(kMaxUnitBytes) + " bytes", timestamp);
+  if (bytes_.size() + data.size() > max_unit_bytes_) {
+    drop_partial(out, "a unit larger than " + std::to_string(max_unit_bytes_) + " bytes",
+                 timestamp);
     return out;
   }
   bytes_.insert(bytes_.end(), data.begin(), data.end());

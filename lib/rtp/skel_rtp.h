@@ -17,9 +17,12 @@ namespace ti::rtp {
 inline constexpr std::size_t kSkelPayloadHeaderBytes = 8;
 inline constexpr std::size_t kRtpHeaderBytes = 12;  // without CSRCs or extensions
 inline constexpr std::uint32_t kSkelClockRate = 90000;
-// The largest unit a receiver reassembles: the bitstream's largest frame (64 MiB of body, header
-// and CRC).
+// The largest unit the format carries: the bitstream's largest frame (64 MiB of body, header and
+// CRC).
 inline constexpr std::size_t kMaxUnitBytes = (64u << 20) + 20;
+// The largest unit a receiver reassembles unless told otherwise: about fifteen times a studio
+// key frame (200-300 kB), and a bound on what a unit that never ends can cost.
+inline constexpr std::size_t kDefaultMaxUnitBytes = 4u << 20;
 
 struct SkelPayloadHeader {
   bool key = false;     // K: a key frame, or the config unit before one
@@ -90,6 +93,9 @@ class SkelReassembler {
   // A third of a second: a requested key frame has arrived, repaired, by then, or it will not.
   static constexpr std::uint32_t kKeyRequestInterval = kSkelClockRate / 3;
 
+  // Units longer than `max_unit_bytes` (at most kMaxUnitBytes) are dropped, their memory freed.
+  explicit SkelReassembler(std::size_t max_unit_bytes = kDefaultMaxUnitBytes);
+
   // One RTP packet's payload and timestamp; `discont` when packets may be missing just before it
   // (a gap in the sequence numbers, or a DISCONT buffer).
   ReassemblyResult push(std::span<const std::uint8_t> payload, std::uint32_t timestamp,
@@ -105,6 +111,7 @@ class SkelReassembler {
   void start_waiting(ReassemblyResult& out, std::uint32_t timestamp);
   void finish(ReassemblyResult& out);
 
+  std::size_t max_unit_bytes_;
   // The unit being reassembled.
   bool active_ = false;
   SkelPayloadHeader first_;

@@ -109,7 +109,10 @@ void SourceGuard::reset() {
 
 GuardVerdict SourceGuard::dropped(GuardDrop kind, std::string problem) {
   ++stats_.dropped[std::size_t(kind)];
-  return {kind, false, std::move(problem)};
+  GuardVerdict v;
+  v.drop = kind;
+  v.problem = std::move(problem);
+  return v;
 }
 
 GuardVerdict SourceGuard::push(std::span<const std::uint8_t> packet, std::uint64_t now_ns) {
@@ -126,8 +129,9 @@ GuardVerdict SourceGuard::push(std::span<const std::uint8_t> packet, std::uint64
     return dropped(GuardDrop::kMalformedPayload, problem);
   GuardVerdict v =
       have_sender_ && p->ssrc == sender_ ? from_sender(*p, now_ns) : from_other(*p, now_ns);
-  if (!v.drop)
+  if (!v.drop && !v.held)
     ++stats_.passed;
+  v.ssrc = p->ssrc;
   return v;
 }
 
@@ -168,12 +172,16 @@ GuardVerdict SourceGuard::from_other(const RtpPacketView& p, std::uint64_t now_n
   c.run = c.run > 0 && p.seq == c.next_seq ? c.run + 1 : 1;
   c.next_seq = std::uint16_t(p.seq + 1);
   c.last_ns = now_ns;
-  if (c.run < settings_.probation)
-    return dropped(GuardDrop::kOtherSender, "SSRC " + std::to_string(p.ssrc) + " in probation (" +
-                                                std::to_string(c.run) + " of " +
-                                                std::to_string(settings_.probation) + " packets)");
+  if (c.run < settings_.probation) {
+    ++stats_.probation;
+    GuardVerdict v;
+    v.held = true;
+    v.first_held = c.run == 1;
+    return v;
+  }
   take(c, now_ns);
   highest_seq_ = p.seq;
+  stats_.passed += std::uint64_t(settings_.probation - 1);  // what was held of it
   GuardVerdict v;
   v.new_sender = true;
   return v;

@@ -6,7 +6,9 @@
 //
 // The sender: the first SSRC to send `probation` packets in sequence is taken; another SSRC is
 // taken only after the current one has been silent for `source_timeout_ns` (a sender restarted
-// comes back with a new SSRC), by the same probation. Until then its packets are dropped.
+// comes back with a new SSRC), by the same probation. While a sender sends, other SSRCs' packets
+// are dropped; a candidate's packets in probation are held (HeldPackets) and pass, in order,
+// when it is taken, so that a stream loses nothing to its probation.
 // Candidates are kept in a bounded table, so that a flood of one-packet SSRCs costs nothing and
 // cannot push out a real sender on its way through probation.
 //
@@ -19,13 +21,16 @@
 // Thread-safety: one thread at a time.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <iterator>
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ti::rtp {
@@ -48,7 +53,7 @@ enum class GuardDrop : std::size_t {
   kNotRtp,             // not an RTP packet (too short, another version, lengths that do not hold)
   kPayloadType,        // neither the stream's payload type nor its retransmissions'
   kMalformedPayload,   // no well-formed X-TI-SKEL payload header
-  kOtherSender,        // another SSRC while the current sender sends, or still in probation
+  kOtherSender,        // another SSRC while the current sender sends
   kUnrequestedRepair,  // a retransmission of nothing known missing
 };
 inline constexpr std::size_t kGuardDropKinds = 5;
@@ -65,6 +70,7 @@ struct GuardSettings {
 
 struct GuardStats {
   std::uint64_t packets = 0, passed = 0, repairs = 0;
+  std::uint64_t probation = 0;  // packets held in a candidate's probation (passed if it is taken)
   std::array<std::uint64_t, kGuardDropKinds> dropped{};
   std::uint64_t senders = 0;  // SSRCs taken (the first sender, then one per change)
   bool have_sender = false;
@@ -72,9 +78,57 @@ struct GuardStats {
 };
 
 struct GuardVerdict {
-  std::optional<GuardDrop> drop;  // nullopt: the packet passes
-  bool new_sender = false;        // it passes as the first packet of a sender just taken
-  std::string problem;            // why it was dropped
+  std::optional<GuardDrop> drop;  // nullopt: the packet passes (or is held)
+  std::uint32_t ssrc = 0;         // the packet's, when it is RTP
+  bool held = false;              // in its SSRC's probation: hold it
+  bool first_held = false;        // held, and its SSRC's run starts again with it
+  bool new_sender = false;  // it passes as the first packet of a sender just taken, after what
+                            // was held of that SSRC
+  std::string problem;      // why it was dropped
+};
+
+// The packets a guard holds in probation: per SSRC, the current run of at most `per_source`
+// packets, for at most `sources` SSRCs (the oldest forgotten first, as the guard's candidates).
+template <class Packet>
+class HeldPackets {
+ public:
+  HeldPackets(std::size_t sources, std::size_t per_source)
+      : sources_(sources), per_source_(per_source) {}
+
+  void hold(std::uint32_t ssrc, bool first, Packet p) {
+    auto it =
+        std::find_if(held_.begin(), held_.end(), [&](const auto& h) { return h.first == ssrc; });
+    if (it == held_.end()) {
+      if (held_.size() >= sources_)
+        held_.pop_front();
+      held_.emplace_back(ssrc, std::vector<Packet>());
+      it = std::prev(held_.end());
+    }
+    if (first)
+      it->second.clear();
+    if (it->second.size() < per_source_)
+      it->second.push_back(std::move(p));
+  }
+  // What was held of `ssrc`, oldest first; every other SSRC's packets are forgotten.
+  std::vector<Packet> release(std::uint32_t ssrc) {
+    std::vector<Packet> out;
+    for (auto& h : held_)
+      if (h.first == ssrc)
+        out = std::move(h.second);
+    held_.clear();
+    return out;
+  }
+  void clear() { held_.clear(); }
+  std::size_t size() const {
+    std::size_t n = 0;
+    for (const auto& h : held_)
+      n += h.second.size();
+    return n;
+  }
+
+ private:
+  std::size_t sources_, per_source_;
+  std::deque<std::pair<std::uint32_t, std::vector<Packet>>> held_;
 };
 
 class SourceGuard {

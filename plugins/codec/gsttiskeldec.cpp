@@ -15,8 +15,10 @@
  * and an upstream force-key-unit event asks the encoder (or, through a depayloader and RTCP, the
  * remote encoder) for a key frame, again every 30 dropped frames while none comes. The first
  * cloud after dropped frames carries GST_BUFFER_FLAG_DISCONT. A truncated or corrupt frame (its
- * CRC, or anything it says that does not hold) is dropped with a warning naming the problem; after
- * #tiskeldec:max-errors such frames in a row the element stops with an error. Config frames (the
+ * CRC, or anything it says that does not hold) is dropped with a warning naming the problem (at
+ * most one a second, with the count of those it stands for); after #tiskeldec:max-errors such
+ * frames in a row the element stops with an error. A network receiver sets max-errors=-1: anyone
+ * can send it corrupt frames, and it must not give up on its sender for them. Config frames (the
  * stream's skeleton alone, which rtptiskeldepay passes on) are checked and make no cloud.
  * Each cloud's buffer offset (GST_BUFFER_OFFSET) is the frame number of the frame it was decoded
  * from, so that a receiver can tell which of the sender's frames it shows.
@@ -51,6 +53,7 @@
 
 #include "codec/skel_codec.h"
 #include "core/cpu_time.h"
+#include "core/rate_limit.h"
 #include "element_class.h"
 #include "elements.h"
 #include "gst/caps.h"
@@ -92,6 +95,7 @@ struct State {
   bool asked_for_key = false;  // since the last decoded frame
   int dropped_since_ask = 0;   // frames dropped since the last request
   bool discont = false;        // frames were dropped before the next output
+  ti::core::RateLimiter<1> warnings;
 };
 
 struct Impl {
@@ -168,9 +172,9 @@ static void ask_for_key_frame(TiSkelDec* self, State& st, const char* why) {
                      gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
 }
 
-// A frame the decoder refused (truncated, corrupt): dropped with a warning naming the problem,
-// and a key frame asked for; after max-errors such frames in a row, the error that stops the
-// element.
+// A frame the decoder refused (truncated, corrupt): dropped with a warning naming the problem (at
+// most one a second, counting the others), and a key frame asked for; after max-errors such frames
+// in a row, the error that stops the element.
 static GstFlowReturn drop_corrupt_frame(TiSkelDec* self, State& st, const Settings& s,
                                         const char* problem) {
   ++st.errors_in_row;
@@ -184,7 +188,13 @@ static GstFlowReturn drop_corrupt_frame(TiSkelDec* self, State& st, const Settin
                       (nullptr));
     return GST_FLOW_ERROR;
   }
-  GST_ELEMENT_WARNING(self, STREAM, DECODE, ("Dropped a corrupt frame: %s", problem), (nullptr));
+  std::uint64_t frames = 0;
+  if (st.warnings.event(0, std::uint64_t(g_get_monotonic_time()) * GST_USECOND, frames))
+    GST_ELEMENT_WARNING(self, STREAM, DECODE,
+                        ("Dropped %" G_GUINT64_FORMAT " corrupt frame(s) since the last warning; "
+                         "the last: %s",
+                         frames, problem),
+                        (nullptr));
   ask_for_key_frame(self, st, "corrupt frame");
   return GST_BASE_TRANSFORM_FLOW_DROPPED;
 }

@@ -15,7 +15,12 @@
  * again every third of a second of stream time while none comes. Inside rtpbin with the AVPF
  * profile and `rtcp-fb-nack-pli` in the caps, that event becomes an RTCP PLI that reaches the
  * remote encoder. The first frame after dropped ones is flagged DISCONT. A malformed packet is
- * dropped with a warning.
+ * dropped and counted, with at most one warning a second (anyone can send a receiver packets). A
+ * unit longer than #rtptiskeldepay:max-unit-size is dropped and its memory freed, so that a unit
+ * that never ends costs no more than that. A packet of another SSRC than the last (a sender
+ * restarted, behind #rtptiskelguard) starts the stream again: what was partial is dropped and a
+ * key frame awaited. The key frame request carries the SSRC and payload type, which #rtpsession
+ * needs for its PLI.
  *
  * ## Example launch line
  *
@@ -38,6 +43,7 @@
 #include <optional>
 #include <string>
 
+#include "core/rate_limit.h"
 #include "element_class.h"
 #include "elements.h"
 #include "gst/media_types.h"
@@ -55,12 +61,20 @@ G_DECLARE_FINAL_TYPE(TiRtpSkelDepay, ti_rtp_skel_depay, TI, RTP_SKEL_DEPAY, GstR
 
 namespace {
 
+struct Settings {
+  guint max_unit_size = guint(ti::rtp::kDefaultMaxUnitBytes);
+};
+
 struct Impl {
+  Settings settings;  // guarded by the object lock
   // Streaming thread, except that `stats` is copied under the object lock.
   ti::rtp::SkelReassembler reassembler;
   ti::rtp::ReassemblyStats stats;  // guarded by the object lock
   bool have_seq = false;
   guint16 last_seq = 0;
+  guint32 ssrc = 0;  // of the packets seen since have_seq
+  guint payload_type = 0;
+  ti::core::RateLimiter<1> warnings;
 };
 
 ti::plugin::PropertyTable<Impl> properties;
@@ -85,12 +99,42 @@ static gboolean ti_rtp_skel_depay_set_caps(GstRTPBaseDepayload* depay, GstCaps*)
   return ok;
 }
 
+// The request names the sender's SSRC and payload type: rtpsession turns it into a PLI only then
+// (inside rtpbin, rtpssrcdemux and rtpptdemux add them; a receiver without them does not).
 static void ask_for_key_frame(TiRtpSkelDepay* self, const std::string& why) {
   GST_INFO_OBJECT(self, "asking for a key frame: %s", why.c_str());
-  gst_pad_push_event(
-      GST_RTP_BASE_DEPAYLOAD_SINKPAD(self),
-      gst_video_event_new_upstream_force_key_unit(
-          GST_CLOCK_TIME_NONE, TRUE, guint(self->impl->reassembler.stats().key_requests)));
+  GstEvent* event = gst_video_event_new_upstream_force_key_unit(
+      GST_CLOCK_TIME_NONE, TRUE, guint(self->impl->reassembler.stats().key_requests));
+  gst_structure_set(gst_event_writable_structure(event), "ssrc", G_TYPE_UINT, self->impl->ssrc,
+                    "payload", G_TYPE_UINT, self->impl->payload_type, nullptr);
+  gst_pad_push_event(GST_RTP_BASE_DEPAYLOAD_SINKPAD(self), event);
+}
+
+static void warn_malformed(TiRtpSkelDepay* self, const std::string& problem) {
+  std::uint64_t packets = 0;
+  if (!self->impl->warnings.event(0, std::uint64_t(g_get_monotonic_time()) * GST_USECOND, packets))
+    return;
+  GST_ELEMENT_WARNING(self, STREAM, DECODE,
+                      ("Dropped %" G_GUINT64_FORMAT " malformed packet(s) since the last warning; "
+                       "the last: %s",
+                       packets, problem.c_str()),
+                      (nullptr));
+}
+
+// A new sender (its restart gives it a new SSRC): nothing of the old stream continues into it.
+static void follow_ssrc(TiRtpSkelDepay* self, guint32 ssrc) {
+  Impl& impl = *self->impl;
+  if (impl.have_seq && ssrc != impl.ssrc) {
+    GST_INFO_OBJECT(self, "SSRC %u follows %u: waiting for its key frame", ssrc, impl.ssrc);
+    impl.reassembler.reset();
+    impl.have_seq = false;
+  }
+  impl.ssrc = ssrc;
+}
+
+static guint max_unit_size(TiRtpSkelDepay* self) {
+  const ti::gst::ObjectLock lock(self);
+  return self->impl->settings.max_unit_size;
 }
 
 static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBuffer* rtp) {
@@ -99,6 +143,8 @@ static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBu
   // Only a gap in the sequence numbers breaks a unit. DISCONT on a packet that follows the last
   // one is no loss: rtpjitterbuffer sets it after a packet it gave up on and then, retransmitted,
   // received after all.
+  follow_ssrc(self, gst_rtp_buffer_get_ssrc(rtp));
+  impl.payload_type = gst_rtp_buffer_get_payload_type(rtp);
   const guint16 seq = gst_rtp_buffer_get_seq(rtp);
   const bool discont = impl.have_seq && seq != guint16(impl.last_seq + 1);
   impl.have_seq = true;
@@ -112,8 +158,7 @@ static GstBuffer* ti_rtp_skel_depay_process(GstRTPBaseDepayload* depay, GstRTPBu
     impl.stats = impl.reassembler.stats();
   }
   if (result.malformed)
-    GST_ELEMENT_WARNING(self, STREAM, DECODE,
-                        ("Dropped a malformed packet: %s", result.problem.c_str()), (nullptr));
+    warn_malformed(self, result.problem);
   else if (result.dropped)
     GST_DEBUG_OBJECT(self, "dropped %zu: %s", result.dropped, result.problem.c_str());
   if (result.request_key_frame)
@@ -148,8 +193,9 @@ static GstStateChangeReturn ti_rtp_skel_depay_change_state(GstElement* element,
                                                            GstStateChange transition) {
   auto* self = TI_RTP_SKEL_DEPAY(element);
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
-    self->impl->reassembler = ti::rtp::SkelReassembler();
+    self->impl->reassembler = ti::rtp::SkelReassembler(max_unit_size(self));
     self->impl->have_seq = false;
+    self->impl->warnings.reset();
     const ti::gst::ObjectLock lock(self);
     self->impl->stats = {};
   }
@@ -160,6 +206,7 @@ static void ti_rtp_skel_depay_class_init(TiRtpSkelDepayClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
   GstRTPBaseDepayloadClass* depay_class = GST_RTP_BASE_DEPAYLOAD_CLASS(klass);
+  gobject_class->set_property = ti::plugin::set_table_property<TiRtpSkelDepay, properties>;
   gobject_class->get_property = ti::plugin::get_table_property<TiRtpSkelDepay, properties>;
   gobject_class->finalize =
       ti::plugin::finalize_impl<TiRtpSkelDepay, &ti_rtp_skel_depay_parent_class>;
@@ -168,6 +215,13 @@ static void ti_rtp_skel_depay_class_init(TiRtpSkelDepayClass* klass) {
   depay_class->process_rtp_packet = ti_rtp_skel_depay_process;
   depay_class->handle_event = ti_rtp_skel_depay_handle_event;
 
+  properties.add(gobject_class,
+                 g_param_spec_uint("max-unit-size", "Maximum unit size",
+                                   "Bytes of the largest frame reassembled; a longer one is "
+                                   "dropped (a bound on what a unit that never ends costs)",
+                                   1, guint(ti::rtp::kMaxUnitBytes),
+                                   guint(ti::rtp::kDefaultMaxUnitBytes), ti::plugin::kReadyOnly),
+                 &Settings::max_unit_size);
   properties.add_read_only(
       gobject_class,
       g_param_spec_boxed("stats", "Statistics",

@@ -301,6 +301,29 @@ TEST(SkelReassembler, AMalformedOrStrayPacketDropsThePartialFrame) {
   EXPECT_EQ(out.units[0].bytes, key);
 }
 
+TEST(SkelReassembler, AUnitLongerThanTheMaximumIsDroppedAndTheNextOnePasses) {
+  // A unit that never ends (continuation fragments without an end, as a hostile sender sends).
+  SkelReassembler r(10000);
+  Bytes fragment(kSkelPayloadHeaderBytes + 1000);
+  std::uint32_t offset = 0;
+  std::size_t dropped = 0;
+  for (int i = 0; i < 50; ++i, offset += 1000) {
+    write_payload_header({true, false, i == 0, false, 7, offset}, fragment);
+    dropped += r.push(fragment, 0, false).dropped;
+  }
+  EXPECT_GE(dropped, 1u);
+  EXPECT_EQ(r.stats().frames, 0u);
+  // A key frame just within the maximum is whole.
+  const Bytes key = random_bytes(9000, 4);
+  ReassemblyResult out;
+  for (const Bytes& q : packets(key, true, false, 8, 1400))
+    out = r.push(q, 90, false);
+  ASSERT_EQ(out.units.size(), 1u);
+  EXPECT_EQ(out.units[0].bytes, key);
+  EXPECT_THROW(SkelReassembler(0), ti::core::Error);
+  EXPECT_THROW(SkelReassembler(kMaxUnitBytes + 1), ti::core::Error);
+}
+
 // The packets of a frame of `bytes` at the default MTU (1400: 1388 bytes of payload a packet).
 std::vector<std::size_t> packet_sizes(std::size_t bytes) {
   std::vector<std::size_t> out;

@@ -46,8 +46,10 @@ GuardSettings with_repairs() {
   return s;
 }
 
+// Passes now (neither dropped nor held).
 bool passes(SourceGuard& g, const Bytes& p, std::uint64_t now) {
-  return !g.push(p, now).drop;
+  const GuardVerdict v = g.push(p, now);
+  return !v.drop && !v.held;
 }
 
 }  // namespace
@@ -80,21 +82,35 @@ TEST(RtpHeader, LengthsThatDoNotHoldAreRefused) {
 
 TEST(SourceGuard, TakesTheFirstSenderAfterItsProbation) {
   SourceGuard g;
-  EXPECT_FALSE(passes(g, packet(7, 100), 0));
-  EXPECT_FALSE(passes(g, packet(7, 101), 1 * kMs));
-  const GuardVerdict third = g.push(packet(7, 102), 2 * kMs);
+  HeldPackets<int> held(64, 2);
+  for (int seq : {100, 101}) {
+    const GuardVerdict v = g.push(packet(7, std::uint16_t(seq)), std::uint64_t(seq) * kMs);
+    EXPECT_FALSE(v.drop);
+    ASSERT_TRUE(v.held);
+    EXPECT_EQ(v.first_held, seq == 100);
+    held.hold(7, v.first_held, seq);
+  }
+  const GuardVerdict third = g.push(packet(7, 102), 102 * kMs);
   EXPECT_FALSE(third.drop);
+  EXPECT_FALSE(third.held);
   EXPECT_TRUE(third.new_sender);
-  EXPECT_TRUE(passes(g, packet(7, 103), 3 * kMs));
+  EXPECT_EQ(held.release(7), (std::vector<int>{100, 101}));  // then 102: nothing lost
+  EXPECT_TRUE(passes(g, packet(7, 103), 103 * kMs));
   EXPECT_EQ(g.stats().senders, 1u);
   EXPECT_EQ(g.stats().sender_ssrc, 7u);
-  EXPECT_EQ(g.stats().dropped[std::size_t(GuardDrop::kOtherSender)], 2u);
+  EXPECT_EQ(g.stats().passed, 4u);
+  EXPECT_EQ(g.stats().probation, 2u);
+  for (std::uint64_t n : g.stats().dropped)
+    EXPECT_EQ(n, 0u);
 }
 
 TEST(SourceGuard, ProbationNeedsPacketsInSequence) {
   SourceGuard g;
-  for (std::uint16_t s : {10, 12, 14, 16, 18})
-    EXPECT_FALSE(passes(g, packet(7, s), s * kMs));
+  for (std::uint16_t s : {10, 12, 14, 16, 18}) {
+    const GuardVerdict v = g.push(packet(7, s), s * kMs);
+    EXPECT_TRUE(v.held);
+    EXPECT_TRUE(v.first_held);  // each one starts the run again
+  }
   EXPECT_EQ(g.stats().senders, 0u);
 }
 
@@ -137,7 +153,7 @@ TEST(SourceGuard, AFloodOfNewSsrcsNeitherGetsInNorKeepsARealSenderOut) {
   }
   EXPECT_EQ(g.stats().senders, 1u);
   EXPECT_EQ(g.stats().sender_ssrc, 0xabcu);
-  EXPECT_EQ(g.stats().passed, 400u - 2);  // all but its probation
+  EXPECT_EQ(g.stats().passed, 400u);  // its probation's two held, then passed
 }
 
 TEST(SourceGuard, GarbageAndOtherPayloadTypesAreDroppedByKind) {
@@ -158,7 +174,7 @@ TEST(SourceGuard, GarbageAndOtherPayloadTypesAreDroppedByKind) {
   std::uint64_t total = 0;
   for (std::uint64_t n : g.stats().dropped)
     total += n;
-  EXPECT_EQ(total, g.stats().packets);
+  EXPECT_EQ(total + g.stats().probation, g.stats().packets);
   EXPECT_GT(g.stats().dropped[std::size_t(GuardDrop::kNotRtp)], 0u);
 }
 
@@ -181,6 +197,22 @@ TEST(SourceGuard, RetransmissionsPassOnlyForPacketsKnownMissing) {
   // Without a retransmission payload type, 97 is just another payload type.
   SourceGuard plain;
   EXPECT_EQ(plain.push(repair(9, 0, 1), 0).drop, GuardDrop::kPayloadType);
+}
+
+TEST(HeldPackets, KeepsTheCurrentRunOfBoundedlyManySources) {
+  HeldPackets<int> held(2, 2);
+  held.hold(1, true, 10);
+  held.hold(1, false, 11);
+  held.hold(1, false, 12);  // beyond the probation's length: not kept
+  held.hold(2, true, 20);
+  held.hold(2, true, 21);  // a new run
+  held.hold(3, true, 30);  // room for two sources: 1 is forgotten
+  EXPECT_EQ(held.size(), 2u);
+  EXPECT_TRUE(held.release(1).empty());
+  held.hold(2, true, 22);
+  held.hold(3, true, 31);
+  EXPECT_EQ(held.release(2), std::vector<int>{22});
+  EXPECT_EQ(held.size(), 0u);  // release forgets the others
 }
 
 TEST(SourceGuard, RefusesSettingsThatLetNothingIn) {
