@@ -11,7 +11,8 @@
 #           (default 5000)
 #   FRAMES  frames of the performance to send, at 15 frames/s (default 150: ten seconds)
 # Environment: TI_KEY_INTERVAL (tiskelenc's key-frame-interval, default 150), TI_LEVEL (its
-# residual-level, default 25), TI_RTX=0 to send nothing again. GST_PLUGIN_PATH must point at the
+# residual-level, default 25), TI_RTX=0 to send nothing again, TI_RECORD a file to record the
+# coded frames sent to (gdppay, as site-receiver.sh records what it receives). GST_PLUGIN_PATH must point at the
 # plugin (e.g. build/plugins).
 set -eu
 host=${1:-127.0.0.1}
@@ -25,11 +26,15 @@ while [ $i -lt 12 ]; do
 done
 rtx="rtprtxsend max-size-packets=1000 max-size-time=2000 payload-type-map=application/x-rtp-pt-map,96=(uint)97 !"
 [ "${TI_RTX:-1}" = 0 ] && rtx=""
+record=""
+if [ -n "${TI_RECORD:-}" ]; then
+  record="tee name=rec ! queue ! gdppay ! filesink location=$TI_RECORD rec. ! queue !"
+fi
 # shellcheck disable=SC2086 # the source list is meant to split into words
 exec gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf \
   tifuse name=f ! tiskeltrack ! \
   tiskelenc key-frame-interval="${TI_KEY_INTERVAL:-150}" residual-level="${TI_LEVEL:-25}" ! \
-  rtptiskelpay ! $rtx rb.send_rtp_sink_0 \
+  $record rtptiskelpay ! $rtx rb.send_rtp_sink_0 \
   rb.send_rtp_src_0 ! udpsink host="$host" port="$port" \
   rb.send_rtcp_src_0 ! udpsink host="$host" port=$((port + 1)) sync=false async=false \
   udpsrc port=$((port + 5)) ! rb.recv_rtcp_sink_0 $sources

@@ -256,6 +256,8 @@ static bool fill_output(TiSkelDec* self, GstBuffer* outbuf, const ti::codec::Ske
   fit.state = "decoded";
   fit.matched_fraction = 1;
   ti::gst::add_skeleton_meta(outbuf, std::move(fit));
+  GST_DEBUG_OBJECT(self, "decoded frame %u (%s), %zu points", f.frame_number,
+                   f.key ? "key" : "delta", f.cloud.size());
   return true;
 }
 

@@ -1,0 +1,111 @@
+#!/bin/sh
+# Faults on the site link, on 127.0.0.1 (docs/reliability.md): pipelines/site-receiver.sh keeps
+# running while
+#   1. pipelines/site-sender.sh sends, and a hostile sender (tests/faults/hostile_sender.py) sends
+#      each of its kinds of bad traffic at RATE packets/s for SECONDS;
+#   2. the sender is killed and started again (a new SSRC, a new stream);
+#   3. a hostile sender holds the port (well-formed packets of its own SSRC) when the real sender
+#      starts.
+# Checked: the receiver never exits; it decodes during every attack, or again soon after it; it
+# decodes the restarted sender; its resident memory grows by at most 10 MB over an attack. The
+# figures (seconds to decode again, memory growth, frames decoded during each attack) are printed.
+#
+# Usage: tests/faults/site_faults.sh ROOT [SECONDS] [RATE]   (defaults 3 and 2000)
+set -eu
+root=$1
+seconds=${2:-3}
+rate=${3:-2000}
+out=$(mktemp -d)
+port=$((30000 + ($$ % 1000) * 10))
+spid=""
+rpid=""
+trap '[ -n "$spid" ] && kill "$spid" 2>/dev/null; [ -n "$rpid" ] && kill "$rpid" 2>/dev/null; rm -rf "$out"' EXIT
+hostile="$root/tests/faults/hostile_sender.py"
+fail=0
+
+rss_kb() { sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$1/status"; }
+decoded() { grep -c "decoded frame" "$out/recv.log" || true; }
+# Seconds (from the receiver's start) of the debug lines matching $1.
+times_of() { sed 's/\x1b\[[0-9;]*m//g' "$out/recv.log" | grep "$1" | awk '{split($1, t, ":"); print t[1] * 3600 + t[2] * 60 + t[3]}'; }
+now_s() { awk '{print $1}' /proc/uptime; }
+alive() {
+  if ! kill -0 "$rpid" 2>/dev/null; then
+    echo "FAIL: the receiver exited ($1)"
+    tail -20 "$out/recv.log"
+    exit 1
+  fi
+}
+start_sender() {
+  "$root/pipelines/site-sender.sh" 127.0.0.1 "$port" 100000 > "$out/send.log" 2>&1 &
+  spid=$!
+}
+stop_sender() {
+  kill "$spid" 2>/dev/null || true
+  wait "$spid" 2>/dev/null || true
+  spid=""
+}
+# Waits up to $1 s for the decoded count to pass $2; prints the seconds it took, or "never".
+wait_decoding() {
+  t0=$(now_s)
+  while :; do
+    [ "$(decoded)" -gt "$2" ] && { awk -v a="$t0" -v b="$(now_s)" 'BEGIN {printf "%.2f\n", b - a}'; return; }
+    awk -v a="$t0" -v b="$(now_s)" -v m="$1" 'BEGIN {exit !(b - a > m)}' && { echo never; return; }
+    sleep 0.05
+  done
+}
+
+TI_SINK=fakesink GST_DEBUG=rtptiskelguard:4,rtptiskeldepay:4,tiskeldec:5 \
+  "$root/pipelines/site-receiver.sh" 127.0.0.1 "$port" > "$out/recv.log" 2>&1 &
+rpid=$!
+start_sender
+[ "$(wait_decoding 30 0)" != never ] || { echo "FAIL: nothing decoded"; tail -20 "$out/send.log" "$out/recv.log"; exit 1; }
+rss0=$(rss_kb "$rpid")
+echo "receiver decoding; resident memory ${rss0} kB"
+
+# 1. Each attack while the sender sends.
+for mode in random random-payload fragments endless corrupt-key new-ssrc; do
+  before=$(decoded)
+  rss_before=$(rss_kb "$rpid")
+  python3 "$hostile" "$mode" "$port" --rate "$rate" --seconds "$seconds" > /dev/null
+  alive "$mode"
+  during=$(($(decoded) - before))
+  again=0
+  [ "$during" -gt 0 ] || again=$(wait_decoding 5 "$(decoded)")
+  growth=$(($(rss_kb "$rpid") - rss_before))
+  echo "attack $mode ($rate packets/s, $seconds s): $during frames decoded during it, resident memory +${growth} kB"
+  [ "$during" -gt 0 ] || { echo "  decoding again after it: ${again} s"; [ "$again" != never ] || fail=1; }
+  [ "$growth" -le 10240 ] || { echo "FAIL: memory grew by more than 10 MB"; fail=1; }
+done
+echo "receiver resident memory: ${rss0} kB before the attacks, $(rss_kb "$rpid") kB after"
+
+# 2. The sender restarts.
+stop_sender
+sleep 1
+before=$(decoded)
+start_sender
+took=$(wait_decoding 30 "$before")
+alive restart
+taken=$(times_of "Receiving from SSRC" | tail -1)
+first=$(times_of "decoded frame" | tail -n +"$((before + 1))" | head -1)
+echo "sender restarted: decoding again $(awk -v a="$taken" -v b="$first" 'BEGIN {printf "%.3f", b - a}') s after its stream's first packets (${took} s after it was started)"
+[ "$took" != never ] || fail=1
+
+# 3. A hostile sender holds the port when the sender starts: the sender is taken after it.
+stop_sender
+sleep 1
+python3 "$hostile" fragments "$port" --rate "$rate" --seconds "$seconds" > /dev/null &
+hpid=$!
+sleep 0.5
+before=$(decoded)
+start_sender
+wait "$hpid"
+ended=$(now_s)
+took=$(wait_decoding 30 "$before")
+alive "port held"
+echo "sender started while the port was held: decoding $took s after the attack ended"
+[ "$took" != never ] || fail=1
+stop_sender
+
+guard=$(sed 's/\x1b\[[0-9;]*m//g' "$out/recv.log" | grep -c "WARNING: from element.*rtptiskelguard" || true)
+echo "guard warnings on the bus: $guard over the run"
+exit $fail
