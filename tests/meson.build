@@ -214,6 +214,15 @@ test('record-replay', find_program('pipelines/record_replay.sh'), args: [meson.p
 test('distributed', find_program('pipelines/distributed.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
+# Faults on the site link (docs/reliability.md): a hostile sender in each of its modes while a
+# real one sends, site A restarted, the port held when it starts; loss bursts, reordering and
+# duplication through a relay, site B restarted. Short attacks here; the half-minute ones and the
+# figures are tests/faults/site_faults.sh ROOT 30.
+test('site-faults', find_program('faults/site_faults.sh'), args: [meson.project_source_root(), '3'],
+  env: test_env, suite: 'faults', depends: gstteleimmersion, timeout: 300)
+test('link-faults', find_program('faults/link_faults.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'faults', depends: gstteleimmersion, timeout: 300)
+
 test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion)
 

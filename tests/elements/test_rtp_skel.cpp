@@ -462,3 +462,140 @@ TEST(RtpSkelPacing, NotPlayingSendsAtOnce) {
 }
 
 }  // namespace
+
+namespace {
+
+// An RTP packet of SSRC `ssrc` carrying a one-fragment X-TI-SKEL unit.
+GstBuffer* skel_packet(guint32 ssrc, guint16 seq, guint8 pt = 96) {
+  GstBuffer* b = gst_rtp_buffer_new_allocate(ti::rtp::kSkelPayloadHeaderBytes + 4, 0, 0);
+  GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+  gst_rtp_buffer_map(b, GST_MAP_WRITE, &rtp);
+  gst_rtp_buffer_set_payload_type(&rtp, pt);
+  gst_rtp_buffer_set_ssrc(&rtp, ssrc);
+  gst_rtp_buffer_set_seq(&rtp, seq);
+  auto* p = static_cast<std::uint8_t*>(gst_rtp_buffer_get_payload(&rtp));
+  std::fill_n(p, ti::rtp::kSkelPayloadHeaderBytes + 4, 0);
+  ti::rtp::write_payload_header({false, false, true, true, seq, 0},
+                                {p, ti::rtp::kSkelPayloadHeaderBytes});
+  gst_rtp_buffer_unmap(&rtp);
+  return b;
+}
+
+guint32 ssrc_of(GstBuffer* b) {
+  GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+  EXPECT_TRUE(gst_rtp_buffer_map(b, GST_MAP_READ, &rtp));
+  const guint32 ssrc = gst_rtp_buffer_get_ssrc(&rtp);
+  gst_rtp_buffer_unmap(&rtp);
+  return ssrc;
+}
+
+}  // namespace
+
+TEST(RtpSkelGuard, OneSenderPassesWholeAndEverythingElseIsDroppedCountedAndWarnedOnce) {
+  Harness guard("rtptiskelguard");
+  guard.set_src_caps(
+      "application/x-rtp, media=(string)application, clock-rate=(int)90000, "
+      "encoding-name=(string)X-TI-SKEL, payload=(int)96");
+  // The sender's probation: held, then passed with the packet that ends it, in order.
+  for (guint16 seq = 10; seq < 13; ++seq)
+    EXPECT_EQ(guard.push(skel_packet(0x5eed, seq)), GST_FLOW_OK);
+  for (guint16 seq = 10; seq < 13; ++seq) {
+    GstBuffer* b = guard.try_pull();
+    ASSERT_NE(b, nullptr) << seq;
+    GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+    ASSERT_TRUE(gst_rtp_buffer_map(b, GST_MAP_READ, &rtp));
+    EXPECT_EQ(gst_rtp_buffer_get_seq(&rtp), seq);
+    gst_rtp_buffer_unmap(&rtp);
+    gst_buffer_unref(b);
+  }
+  // A thousand packets of other SSRCs, of garbage and of another payload type, among the
+  // sender's own: only the sender's pass.
+  guint16 seq = 13;
+  for (int i = 0; i < 1000; ++i) {
+    guard.push(skel_packet(guint32(1000 + i), guint16(i)));
+    guard.push(gst_buffer_new_memdup("garbage!", 8));
+    guard.push(skel_packet(0x5eed, guint16(i), 33));
+    if (i % 10 == 0)
+      guard.push(skel_packet(0x5eed, seq++));
+  }
+  int passed = 0;
+  while (GstBuffer* b = guard.try_pull()) {
+    EXPECT_EQ(ssrc_of(b), 0x5eedu);
+    gst_buffer_unref(b);
+    ++passed;
+  }
+  EXPECT_EQ(passed, 100);
+  GstStructure* stats = nullptr;
+  g_object_get(guard.element(), "stats", &stats, nullptr);
+  guint64 other = 0, not_rtp = 0, payload_type = 0, senders = 0;
+  gst_structure_get_uint64(stats, "other-sender", &other);
+  gst_structure_get_uint64(stats, "not-rtp", &not_rtp);
+  gst_structure_get_uint64(stats, "payload-type", &payload_type);
+  gst_structure_get_uint64(stats, "senders", &senders);
+  gst_structure_free(stats);
+  EXPECT_EQ(other, 1000u);
+  EXPECT_EQ(not_rtp, 1000u);
+  EXPECT_EQ(payload_type, 1000u);
+  EXPECT_EQ(senders, 1u);
+  // At most one warning a second per kind: three kinds, in well under a second.
+  const std::vector<std::string> warnings = guard.warnings();
+  EXPECT_GE(warnings.size(), 1u);
+  EXPECT_LE(warnings.size(), 3u);
+}
+
+TEST(RtpSkel, ANewSsrcStartsTheStreamAgainAndTheKeyFrameRequestNamesIt) {
+  Depayloader depay;
+  const std::vector<GstBuffer*> frames = encoded(4, 2);  // key, delta, key, delta
+  Harness pay("rtptiskelpay", "config-interval=0 pacing=0");
+  pay.set_src_caps("application/x-ti-skel, framerate=(fraction)15/1");
+  std::vector<std::vector<GstBuffer*>> packets;  // per frame
+  for (GstBuffer* f : frames) {
+    EXPECT_EQ(pay.push(gst_buffer_ref(f)), GST_FLOW_OK);
+    packets.emplace_back();
+    for (const Packet& p : pull_packets(pay.get()))
+      packets.back().push_back(p.buffer);
+  }
+  // Frame 0 from the first sender, then frames 1-3 from a restarted one: another SSRC.
+  for (GstBuffer* b : packets[0])
+    depay.push(b);
+  while (GstBuffer* b = depay.try_pull())
+    gst_buffer_unref(b);
+  GstHarness* h = depay.get();
+  while (GstEvent* e = gst_harness_try_pull_upstream_event(h))
+    gst_event_unref(e);
+  for (std::size_t f = 1; f < packets.size(); ++f)
+    for (GstBuffer* b : packets[f]) {
+      b = gst_buffer_make_writable(b);
+      GstRTPBuffer rtp = GST_RTP_BUFFER_INIT;
+      gst_rtp_buffer_map(b, GST_MAP_WRITE, &rtp);
+      gst_rtp_buffer_set_ssrc(&rtp, 0xbeef);
+      gst_rtp_buffer_unmap(&rtp);
+      depay.push(b);
+      if (f == 1) {  // the delta frame of the new sender waits; the request names it
+        EXPECT_EQ(depay.try_pull(), nullptr);
+      }
+    }
+  GstEvent* request = nullptr;
+  while (GstEvent* e = gst_harness_try_pull_upstream_event(h)) {
+    if (!request && gst_video_event_is_force_key_unit(e))
+      request = gst_event_ref(e);
+    gst_event_unref(e);
+  }
+  ASSERT_NE(request, nullptr);
+  guint ssrc = 0, payload = 0;
+  EXPECT_TRUE(gst_structure_get_uint(gst_event_get_structure(request), "ssrc", &ssrc));
+  EXPECT_TRUE(gst_structure_get_uint(gst_event_get_structure(request), "payload", &payload));
+  EXPECT_EQ(ssrc, 0xbeefu);
+  EXPECT_EQ(payload, 96u);
+  gst_event_unref(request);
+  // From its key frame on, its frames pass (and the config before the key frame).
+  std::vector<guint64> out;
+  while (GstBuffer* b = depay.try_pull()) {
+    if (!GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_HEADER))
+      out.push_back(ti::codec::parse_frame_header(ti::test::buffer_bytes(b)).frame_number);
+    gst_buffer_unref(b);
+  }
+  EXPECT_EQ(out, (std::vector<guint64>{2, 3}));
+  for (GstBuffer* f : frames)
+    gst_buffer_unref(f);
+}

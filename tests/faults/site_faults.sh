@@ -106,6 +106,6 @@ echo "sender started while the port was held: decoding $took s after the attack 
 [ "$took" != never ] || fail=1
 stop_sender
 
-guard=$(sed 's/\x1b\[[0-9;]*m//g' "$out/recv.log" | grep -c "WARNING: from element.*rtptiskelguard" || true)
+guard=$(sed 's/\x1b\[[0-9;]*m//g' "$out/recv.log" | grep -c "WARNING: from element.*TiRtpSkelGuard" || true)
 echo "guard warnings on the bus: $guard over the run"
 exit $fail
