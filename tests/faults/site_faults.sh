@@ -62,6 +62,12 @@ start_sender
 rss0=$(rss_kb "$rpid")
 echo "receiver decoding; resident memory ${rss0} kB"
 
+# 0. No attack, for comparison: what the receiver grows by on its own.
+before=$(decoded)
+rss_before=$(rss_kb "$rpid")
+sleep "$seconds"
+echo "no attack ($seconds s): $(($(decoded) - before)) frames decoded, resident memory +$(($(rss_kb "$rpid") - rss_before)) kB"
+
 # 1. Each attack while the sender sends.
 for mode in random random-payload fragments endless corrupt-key new-ssrc; do
   before=$(decoded)
