@@ -1,6 +1,7 @@
 #include "source_guard.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "skel_rtp.h"
@@ -14,6 +15,9 @@ constexpr std::uint64_t kRepairWindowNs = 2'000'000'000;
 constexpr std::size_t kMaxMissing = 1024;
 // A forward jump of more than this many sequence numbers is no loss to repair.
 constexpr std::uint16_t kMaxGap = 1024;
+// How fast the sender's clock offset may move, seconds per second: far beyond a real clock's
+// drift (10^-4), and beyond a real sender's changes of latency.
+constexpr double kClockFollow = 0.01;
 
 std::uint16_t be16(const std::uint8_t* p) {
   return std::uint16_t(p[0] << 8 | p[1]);
@@ -89,6 +93,8 @@ const char* drop_name(GuardDrop kind) {
       return "other-sender";
     case GuardDrop::kUnrequestedRepair:
       return "unrequested-repair";
+    case GuardDrop::kOffClock:
+      return "off-clock";
   }
   return "?";
 }
@@ -96,6 +102,8 @@ const char* drop_name(GuardDrop kind) {
 SourceGuard::SourceGuard(GuardSettings settings) : settings_(settings) {
   if (settings_.probation < 1)
     throw core::Error("source guard: the probation must be at least one packet");
+  if (settings_.clock_rate < 1 || settings_.max_clock_offset_s <= 0)
+    throw core::Error("source guard: the clock rate and the clock tolerance must be positive");
   if (settings_.max_candidates < 1)
     throw core::Error("source guard: room for at least one candidate is needed");
 }
@@ -136,6 +144,22 @@ GuardVerdict SourceGuard::push(std::span<const std::uint8_t> packet, std::uint64
 }
 
 GuardVerdict SourceGuard::from_sender(const RtpPacketView& p, std::uint64_t now_ns) {
+  // A sender silent for the timeout (or whose packets were all refused) is taken again only as
+  // any other SSRC would be, by a probation that sets its clock anew.
+  if (now_ns - sender_last_ns_ >= settings_.source_timeout_ns)
+    return from_other(p, now_ns);
+  // Its RTP clock must keep to real time: a stream whose timestamps run ahead or stand still
+  // would fill the jitter buffer with packets it holds for their time.
+  const std::int64_t ts = ts_ext_ + std::int32_t(p.timestamp - ts_last_);
+  const double offset = double(ts) / settings_.clock_rate - double(now_ns) * 1e-9;
+  const double off_clock = offset - clock_offset_;
+  if (std::abs(off_clock) > settings_.max_clock_offset_s)
+    return dropped(GuardDrop::kOffClock, "SSRC " + std::to_string(p.ssrc) + ": its RTP time is " +
+                                             std::to_string(off_clock) + " s off real time");
+  const double follow = double(now_ns - sender_last_ns_) * 1e-9 * kClockFollow;
+  clock_offset_ += std::clamp(off_clock, -follow, follow);
+  ts_ext_ = ts;
+  ts_last_ = p.timestamp;
   sender_last_ns_ = now_ns;
   const std::uint16_t ahead = std::uint16_t(p.seq - highest_seq_);
   if (ahead != 0 && ahead < 0x8000) {
@@ -181,6 +205,9 @@ GuardVerdict SourceGuard::from_other(const RtpPacketView& p, std::uint64_t now_n
   }
   take(c, now_ns);
   highest_seq_ = p.seq;
+  ts_ext_ = p.timestamp;
+  ts_last_ = p.timestamp;
+  clock_offset_ = double(p.timestamp) / settings_.clock_rate - double(now_ns) * 1e-9;
   stats_.passed += std::uint64_t(settings_.probation - 1);  // what was held of it
   GuardVerdict v;
   v.new_sender = true;

@@ -20,12 +20,14 @@ namespace {
 constexpr std::uint64_t kMs = 1'000'000;
 
 // An RTP packet of payload type `pt` with an X-TI-SKEL payload (a whole one-fragment unit).
-Bytes packet(std::uint32_t ssrc, std::uint16_t seq, std::uint8_t pt = 96) {
+Bytes packet(std::uint32_t ssrc, std::uint16_t seq, std::uint8_t pt = 96, std::uint32_t ts = 0) {
   Bytes b(kRtpHeaderBytes + kSkelPayloadHeaderBytes + 4, 0);
   b[0] = 0x80;
   b[1] = pt;
   b[2] = std::uint8_t(seq >> 8);
   b[3] = std::uint8_t(seq);
+  for (int i = 0; i < 4; ++i)
+    b[4 + i] = std::uint8_t(ts >> (24 - 8 * i));
   for (int i = 0; i < 4; ++i)
     b[8 + i] = std::uint8_t(ssrc >> (24 - 8 * i));
   write_payload_header({false, false, true, true, seq, 0},
@@ -149,11 +151,50 @@ TEST(SourceGuard, AFloodOfNewSsrcsNeitherGetsInNorKeepsARealSenderOut) {
     now += kMs / 2;
     passes(g, packet(std::uint32_t(rng()), std::uint16_t(rng())), now);
     if (i % 10 == 9)
-      passes(g, packet(0xabc, seq++), now);
+      passes(g, packet(0xabc, seq++, 96, std::uint32_t(now / 1000 * 90 / 1000)), now);
   }
   EXPECT_EQ(g.stats().senders, 1u);
   EXPECT_EQ(g.stats().sender_ssrc, 0xabcu);
   EXPECT_EQ(g.stats().passed, 400u);  // its probation's two held, then passed
+}
+
+TEST(SourceGuard, ASenderOffRealTimeIsDroppedAndTakenAgainByProbation) {
+  SourceGuard g;
+  std::uint64_t now = 0;
+  std::uint16_t seq = 0;
+  std::uint32_t ts = 4000000000u;  // it wraps on the way
+  const auto send = [&](std::uint32_t ssrc, std::uint32_t step) {
+    now += 10 * kMs;
+    ts += step;
+    return g.push(packet(ssrc, seq++, 96, ts), now);
+  };
+  // 100 s at 90 kHz, with a clock 0.1 % fast: all of it passes.
+  for (int i = 0; i < 10000; ++i)
+    EXPECT_FALSE(send(1, 901).drop) << i;
+  // Its timestamps run at twice the rate: within two seconds they are refused, and do not keep
+  // it alive.
+  int passed = 0;
+  GuardVerdict v;
+  for (int i = 0; i < 300 && !v.drop; ++i, ++passed)
+    v = send(1, 1800);
+  EXPECT_EQ(v.drop, GuardDrop::kOffClock);
+  EXPECT_GT(passed, 150);
+  EXPECT_LT(passed, 250);
+  for (int i = 0; i < 48; ++i)  // up to half a second after the last packet it took
+    EXPECT_EQ(send(1, 1800).drop, GuardDrop::kOffClock);
+  // Half a second of it refused: it is taken again, by probation, at its new offset.
+  EXPECT_TRUE(send(1, 1800).held);
+  EXPECT_TRUE(send(1, 900).held);
+  EXPECT_TRUE(send(1, 900).new_sender);
+  EXPECT_FALSE(send(1, 900).drop);
+  // Timestamps that stand still: refused after two seconds.
+  passed = 0;
+  v = {};
+  for (int i = 0; i < 300 && !v.drop; ++i, ++passed)
+    v = send(1, 0);
+  EXPECT_EQ(v.drop, GuardDrop::kOffClock);
+  EXPECT_GT(passed, 190);
+  EXPECT_EQ(g.stats().senders, 2u);
 }
 
 TEST(SourceGuard, GarbageAndOtherPayloadTypesAreDroppedByKind) {
