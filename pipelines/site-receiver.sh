@@ -48,8 +48,10 @@ if [ "${TI_RTX:-1}" = 0 ]; then
   retransmission=false
 fi
 input="udpsrc port=$port caps=$caps buffer-size=4194304 ! identity drop-probability=${TI_LOSS:-0} ! $guard"
-# A network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them.
-output="rtptiskeldepay ! $record tiskeldec max-errors=-1 post-messages=true ! $sink"
+# A network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them. The
+# frames wait for the decoder in a bounded queue that drops the oldest when full: a sender (or a
+# hostile one) faster than the decoder costs frames, never memory.
+output="rtptiskeldepay ! $record queue leaky=downstream max-size-buffers=30 max-size-bytes=4194304 max-size-time=0 ! tiskeldec max-errors=-1 post-messages=true ! $sink"
 rtcp_back="udpsink host=$sender port=$((port + 5)) sync=false async=false"
 # shellcheck disable=SC2086 # the pipeline pieces are meant to split into words
 exec gst-launch-1.0 rtpsession name=s rtp-profile=avpf rtcp-fraction=64000 \

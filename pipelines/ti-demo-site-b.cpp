@@ -159,7 +159,9 @@ GstElement* receiver_pipeline(const Options& o) {
   GstElement* pipeline = gst_pipeline_new("site-b");
   gst_bin_add(GST_BIN(pipeline), rtp);
   const std::string decode =
-      "rtptiskeldepay name=depay ! tiskeldec name=dec max-errors=-1 ! appsink name=decoded "
+      "rtptiskeldepay name=depay ! queue leaky=downstream max-size-buffers=30 "
+      "max-size-bytes=4194304 max-size-time=0 ! tiskeldec name=dec max-errors=-1 ! "
+      "appsink name=decoded "
       "sync=false";
   const std::string originals = "tcpserversrc host=127.0.0.1 port=" + std::to_string(o.port + 10) +
                                 " ! gdpdepay ! appsink name=originals sync=false";

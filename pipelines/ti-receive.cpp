@@ -116,15 +116,16 @@ int main(int argc, char** argv) {
   }
   // The site receiver of lib/gst/rtp_receiver.h (rtptiskelguard, rtpsession, rtprtxreceive,
   // rtpjitterbuffer; docs/embedding.md writes it out), then the depayloader and the decoder. A
-  // network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them.
+  // network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them. The
+  // frames wait for the decoder in a bounded queue that drops the oldest when full.
   ti::gst::RtpReceiverSettings settings;
   settings.port = o.port;
   settings.sender = o.sender;
   settings.latency_ms = 200;
   const std::string description =
       ti::gst::rtp_receiver_description(settings) +
-      " ! rtptiskeldepay ! tiskeldec max-errors=-1 ! appsink name=clouds sync=false "
-      "max-buffers=8";
+      " ! rtptiskeldepay ! queue leaky=downstream max-size-buffers=30 max-size-bytes=4194304 "
+      "max-size-time=0 ! tiskeldec max-errors=-1 ! appsink name=clouds sync=false max-buffers=8";
   GError* error = nullptr;
   GstElement* pipeline = gst_parse_launch(description.c_str(), &error);
   if (!pipeline) {
