@@ -23,6 +23,8 @@ trap '[ -n "$spid" ] && kill "$spid" 2>/dev/null; [ -n "$rpid" ] && kill "$rpid"
 hostile="$root/tests/faults/hostile_sender.py"
 fail=0
 
+cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }
+warnings() { grep -c "^WARNING: from element" "$out/recv.log" || true; }
 rss_kb() { sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$1/status"; }
 decoded() { grep -c "decoded frame" "$out/recv.log" || true; }
 # Seconds (from the receiver's start) of the debug lines matching $1.
@@ -72,14 +74,16 @@ echo "no attack ($seconds s): $(($(decoded) - before)) frames decoded, resident 
 for mode in random random-payload fragments endless corrupt-key new-ssrc; do
   before=$(decoded)
   rss_before=$(rss_kb "$rpid")
+  cpu_before=$(cpu_ticks "$rpid")
+  warned=$(warnings)
   python3 "$hostile" "$mode" "$port" --rate "$rate" --seconds "$seconds" > /dev/null
   alive "$mode"
   during=$(($(decoded) - before))
-  again=0
-  [ "$during" -gt 0 ] || again=$(wait_decoding 5 "$(decoded)")
+  again=$(wait_decoding 5 "$(decoded)")
   growth=$(($(rss_kb "$rpid") - rss_before))
-  echo "attack $mode ($rate packets/s, $seconds s): $during frames decoded during it, resident memory +${growth} kB"
-  [ "$during" -gt 0 ] || { echo "  decoding again after it: ${again} s"; [ "$again" != never ] || fail=1; }
+  cpu=$(awk -v a="$cpu_before" -v b="$(cpu_ticks "$rpid")" -v t="$(getconf CLK_TCK)" -v s="$seconds" 'BEGIN {printf "%.0f", 100 * (b - a) / t / s}')
+  echo "attack $mode ($rate packets/s, $seconds s): $during frames decoded during it, the next ${again} s after it, resident memory +${growth} kB, receiver CPU ${cpu} %, $(($(warnings) - warned)) bus warnings"
+  [ "$during" -gt 0 ] || [ "$again" != never ] || { echo "FAIL: no frame decoded during or after it"; fail=1; }
   [ "$growth" -le 10240 ] || { echo "FAIL: memory grew by more than 10 MB"; fail=1; }
 done
 echo "receiver resident memory: ${rss0} kB before the attacks, $(rss_kb "$rpid") kB after"
