@@ -34,6 +34,10 @@ if [ -n "${TI_RECORD:-}" ]; then
   record="tee name=rec ! queue ! gdppay ! filesink location=$TI_RECORD rec. ! queue !"
 fi
 latency=${TI_LATENCY:-200}
+# Blocks of 256 kB and more (clouds, key frames) straight from the system and back to it when
+# freed: glibc otherwise raises this threshold as such blocks are freed, and a long run's heaps
+# fragment (as ti-demo sets it with mallopt).
+export MALLOC_MMAP_THRESHOLD_="${MALLOC_MMAP_THRESHOLD_:-262144}"
 # rtptiskelguard lets in only well-formed X-TI-SKEL packets of one sender at a time, before the
 # session keeps any state about them (docs/reliability.md): stray or hostile packets open no
 # source, and a sender restarted (a new SSRC) is taken once the old one has been silent for half

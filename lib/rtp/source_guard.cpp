@@ -102,7 +102,7 @@ const char* drop_name(GuardDrop kind) {
 SourceGuard::SourceGuard(GuardSettings settings) : settings_(settings) {
   if (settings_.probation < 1)
     throw core::Error("source guard: the probation must be at least one packet");
-  if (settings_.clock_rate < 1 || settings_.max_clock_offset_s <= 0)
+  if (settings_.clock_rate < 1 || settings_.max_clock_lead_s <= 0 || settings_.max_clock_lag_s <= 0)
     throw core::Error("source guard: the clock rate and the clock tolerance must be positive");
   if (settings_.max_candidates < 1)
     throw core::Error("source guard: room for at least one candidate is needed");
@@ -153,7 +153,7 @@ GuardVerdict SourceGuard::from_sender(const RtpPacketView& p, std::uint64_t now_
   const std::int64_t ts = ts_ext_ + std::int32_t(p.timestamp - ts_last_);
   const double offset = double(ts) / settings_.clock_rate - double(now_ns) * 1e-9;
   const double off_clock = offset - clock_offset_;
-  if (std::abs(off_clock) > settings_.max_clock_offset_s)
+  if (off_clock > settings_.max_clock_lead_s || -off_clock > settings_.max_clock_lag_s)
     return dropped(GuardDrop::kOffClock, "SSRC " + std::to_string(p.ssrc) + ": its RTP time is " +
                                              std::to_string(off_clock) + " s off real time");
   const double follow = double(now_ns - sender_last_ns_) * 1e-9 * kClockFollow;

@@ -15,10 +15,11 @@
 // Retransmissions (RFC 4588, their own payload type and SSRC) are let in only when they repair a
 // packet the current sender's sequence numbers show missing, so that they too open no source.
 //
-// The sender's RTP clock must keep to real time, within `max_clock_offset_s` of the offset it had
-// when taken: a stream whose timestamps run ahead would fill the jitter buffer with packets held
-// for their time, one whose timestamps stand still is no stream. Such packets are dropped, and do
-// not keep the sender alive: after the timeout it, or another SSRC, is taken again by probation.
+// The sender's RTP clock must keep to real time, within `max_clock_lead_s` ahead of and
+// `max_clock_lag_s` behind the offset it had when taken: a stream whose timestamps run ahead would
+// fill the jitter buffer with packets held for their time, one whose timestamps stand still is no
+// stream. Such packets are dropped, and do not keep the sender alive: after the timeout it, or
+// another SSRC, is taken again by probation.
 //
 // Authentication is not this: a sender who copies the current SSRC and sequence numbers gets
 // in. Against that the link must be authenticated (SRTP).
@@ -72,9 +73,12 @@ struct GuardSettings {
   int probation = 3;          // packets in sequence before a new SSRC is taken
   std::uint64_t source_timeout_ns = 500'000'000;
   std::uint32_t clock_rate = 90000;  // of the RTP timestamps
-  // How far the sender's RTP time may be from real time, against the offset it had when taken
-  // (that offset follows slowly, at 1 %, for clock drift and changes of latency).
-  double max_clock_offset_s = 2;
+  // How far the sender's RTP time may run ahead of real time, and fall behind it, against the
+  // offset it had when taken (that offset follows slowly, at 1 %, for clock drift and changes of
+  // latency). What runs ahead the jitter buffer holds for its time: at 2000 packets/s, half a
+  // second of it is about 1.5 MB. What falls behind by more than 2 s is too late to show.
+  double max_clock_lead_s = 0.5;
+  double max_clock_lag_s = 2;
   std::size_t max_candidates = 64;
 };
 

@@ -13,7 +13,8 @@
  * milliseconds (a restarted sender comes back with a new SSRC), by the same probation; until then
  * its packets are dropped. What a new sender sends in its probation is held and passes, in order,
  * when it is taken: a stream loses nothing to it. The sender's RTP clock must keep to real time
- * (within 2 s of the offset it had when taken, following drift slowly): packets whose timestamps
+ * (at most half a second ahead of, and 2 s behind, the offset it had when taken, which follows
+ * drift slowly): packets whose timestamps
  * run ahead would fill the jitter buffer, and timestamps that stand still are no stream. Such
  * packets are dropped and do not keep the sender alive, so that it, or another SSRC, is taken
  * again by probation after the timeout. Retransmissions (RFC 4588,

@@ -171,15 +171,15 @@ TEST(SourceGuard, ASenderOffRealTimeIsDroppedAndTakenAgainByProbation) {
   // 100 s at 90 kHz, with a clock 0.1 % fast: all of it passes.
   for (int i = 0; i < 10000; ++i)
     EXPECT_FALSE(send(1, 901).drop) << i;
-  // Its timestamps run at twice the rate: within two seconds they are refused, and do not keep
-  // it alive.
+  // Its timestamps run at twice the rate: within half a second they are refused, and do not
+  // keep it alive.
   int passed = 0;
   GuardVerdict v;
   for (int i = 0; i < 300 && !v.drop; ++i, ++passed)
     v = send(1, 1800);
   EXPECT_EQ(v.drop, GuardDrop::kOffClock);
-  EXPECT_GT(passed, 150);
-  EXPECT_LT(passed, 250);
+  EXPECT_GT(passed, 40);
+  EXPECT_LT(passed, 60);
   for (int i = 0; i < 48; ++i)  // up to half a second after the last packet it took
     EXPECT_EQ(send(1, 1800).drop, GuardDrop::kOffClock);
   // Half a second of it refused: it is taken again, by probation, at its new offset.
