@@ -15,8 +15,8 @@ constexpr std::uint64_t kRepairWindowNs = 2'000'000'000;
 constexpr std::size_t kMaxMissing = 1024;
 // A forward jump of more than this many sequence numbers is no loss to repair.
 constexpr std::uint16_t kMaxGap = 1024;
-// How fast the sender's clock offset may move, seconds per second: far beyond a real clock's
-// drift (10^-4), and beyond a real sender's changes of latency.
+// How fast the sender's clock offset may move ahead, seconds per second: far beyond a real
+// clock's drift (10^-4).
 constexpr double kClockFollow = 0.01;
 
 std::uint16_t be16(const std::uint8_t* p) {
@@ -102,7 +102,7 @@ const char* drop_name(GuardDrop kind) {
 SourceGuard::SourceGuard(GuardSettings settings) : settings_(settings) {
   if (settings_.probation < 1)
     throw core::Error("source guard: the probation must be at least one packet");
-  if (settings_.clock_rate < 1 || settings_.max_clock_lead_s <= 0 || settings_.max_clock_lag_s <= 0)
+  if (settings_.clock_rate < 1 || settings_.max_clock_lead_s <= 0)
     throw core::Error("source guard: the clock rate and the clock tolerance must be positive");
   if (settings_.max_candidates < 1)
     throw core::Error("source guard: room for at least one candidate is needed");
@@ -148,16 +148,16 @@ GuardVerdict SourceGuard::from_sender(const RtpPacketView& p, std::uint64_t now_
   // any other SSRC would be, by a probation that sets its clock anew.
   if (now_ns - sender_last_ns_ >= settings_.source_timeout_ns)
     return from_other(p, now_ns);
-  // Its RTP clock must keep to real time: a stream whose timestamps run ahead or stand still
-  // would fill the jitter buffer with packets it holds for their time.
+  // Its RTP clock must not run ahead of real time: the jitter buffer would hold such packets for
+  // their time.
   const std::int64_t ts = ts_ext_ + std::int32_t(p.timestamp - ts_last_);
   const double offset = double(ts) / settings_.clock_rate - double(now_ns) * 1e-9;
   const double off_clock = offset - clock_offset_;
-  if (off_clock > settings_.max_clock_lead_s || -off_clock > settings_.max_clock_lag_s)
-    return dropped(GuardDrop::kOffClock, "SSRC " + std::to_string(p.ssrc) + ": its RTP time is " +
-                                             std::to_string(off_clock) + " s off real time");
-  const double follow = double(now_ns - sender_last_ns_) * 1e-9 * kClockFollow;
-  clock_offset_ += std::clamp(off_clock, -follow, follow);
+  if (off_clock > settings_.max_clock_lead_s)
+    return dropped(GuardDrop::kOffClock, "SSRC " + std::to_string(p.ssrc) + ": its RTP time runs " +
+                                             std::to_string(off_clock) + " s ahead of real time");
+  // Late at once; ahead only as fast as a clock drifts.
+  clock_offset_ += std::min(off_clock, double(now_ns - sender_last_ns_) * 1e-9 * kClockFollow);
   ts_ext_ = ts;
   ts_last_ = p.timestamp;
   sender_last_ns_ = now_ns;

@@ -15,11 +15,11 @@
 // Retransmissions (RFC 4588, their own payload type and SSRC) are let in only when they repair a
 // packet the current sender's sequence numbers show missing, so that they too open no source.
 //
-// The sender's RTP clock must keep to real time, within `max_clock_lead_s` ahead of and
-// `max_clock_lag_s` behind the offset it had when taken: a stream whose timestamps run ahead would
-// fill the jitter buffer with packets held for their time, one whose timestamps stand still is no
-// stream. Such packets are dropped, and do not keep the sender alive: after the timeout it, or
-// another SSRC, is taken again by probation.
+// The sender's RTP clock must not run ahead of real time, by more than `max_clock_lead_s` beyond
+// its offset so far: such a stream would fill the jitter buffer with packets held for their time.
+// Its packets are dropped, and do not keep the sender alive: after the timeout it, or another
+// SSRC, is taken again by probation, at its new offset. (A sender that falls behind real time,
+// as a machine too slow for its rate does, is only late.)
 //
 // Authentication is not this: a sender who copies the current SSRC and sequence numbers gets
 // in. Against that the link must be authenticated (SRTP).
@@ -61,7 +61,7 @@ enum class GuardDrop : std::size_t {
   kMalformedPayload,   // no well-formed X-TI-SKEL payload header
   kOtherSender,        // another SSRC while the current sender sends
   kUnrequestedRepair,  // a retransmission of nothing known missing
-  kOffClock,           // the sender's RTP time too far from real time (ahead, or standing still)
+  kOffClock,           // the sender's RTP time running ahead of real time
 };
 inline constexpr std::size_t kGuardDropKinds = 6;
 // "not-rtp", "payload-type", "malformed", "other-sender", "unrequested-repair", "off-clock".
@@ -73,12 +73,11 @@ struct GuardSettings {
   int probation = 3;          // packets in sequence before a new SSRC is taken
   std::uint64_t source_timeout_ns = 500'000'000;
   std::uint32_t clock_rate = 90000;  // of the RTP timestamps
-  // How far the sender's RTP time may run ahead of real time, and fall behind it, against the
-  // offset it had when taken (that offset follows slowly, at 1 %, for clock drift and changes of
-  // latency). What runs ahead the jitter buffer holds for its time: at 2000 packets/s, half a
-  // second of it is about 1.5 MB. What falls behind by more than 2 s is too late to show.
-  double max_clock_lead_s = 0.5;
-  double max_clock_lag_s = 2;
+  // How far the sender's RTP time may run ahead of real time, against its offset so far: the
+  // offset follows the sender's RTP time at once when it falls behind (a sender that is late),
+  // and at 1 % when it runs ahead (clock drift). What runs ahead the jitter buffer would hold
+  // for its time.
+  double max_clock_lead_s = 1;
   std::size_t max_candidates = 64;
 };
 

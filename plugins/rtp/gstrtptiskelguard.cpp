@@ -12,12 +12,11 @@
  * SSRC is taken only after the sender has been silent for #rtptiskelguard:source-timeout
  * milliseconds (a restarted sender comes back with a new SSRC), by the same probation; until then
  * its packets are dropped. What a new sender sends in its probation is held and passes, in order,
- * when it is taken: a stream loses nothing to it. The sender's RTP clock must keep to real time
- * (at most half a second ahead of, and 2 s behind, the offset it had when taken, which follows
- * drift slowly): packets whose timestamps
- * run ahead would fill the jitter buffer, and timestamps that stand still are no stream. Such
- * packets are dropped and do not keep the sender alive, so that it, or another SSRC, is taken
- * again by probation after the timeout. Retransmissions (RFC 4588,
+ * when it is taken: a stream loses nothing to it. The sender's RTP clock must not run ahead of
+ * real time (by more than a second beyond its offset so far, which follows a late sender at once
+ * and drift slowly): the jitter buffer would hold such packets for their time. They are dropped
+ * and do not keep the sender alive, so that it, or another SSRC, is taken again by probation
+ * after the timeout. Retransmissions (RFC 4588,
  * #rtptiskelguard:rtx-payload-type) pass only when they repair a packet that the sender's sequence
  * numbers show missing.
  *

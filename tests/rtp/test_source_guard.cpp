@@ -171,15 +171,15 @@ TEST(SourceGuard, ASenderOffRealTimeIsDroppedAndTakenAgainByProbation) {
   // 100 s at 90 kHz, with a clock 0.1 % fast: all of it passes.
   for (int i = 0; i < 10000; ++i)
     EXPECT_FALSE(send(1, 901).drop) << i;
-  // Its timestamps run at twice the rate: within half a second they are refused, and do not
-  // keep it alive.
+  // Its timestamps run at twice the rate: within a second they are refused, and do not keep it
+  // alive.
   int passed = 0;
   GuardVerdict v;
   for (int i = 0; i < 300 && !v.drop; ++i, ++passed)
     v = send(1, 1800);
   EXPECT_EQ(v.drop, GuardDrop::kOffClock);
-  EXPECT_GT(passed, 40);
-  EXPECT_LT(passed, 60);
+  EXPECT_GT(passed, 90);
+  EXPECT_LT(passed, 110);
   for (int i = 0; i < 48; ++i)  // up to half a second after the last packet it took
     EXPECT_EQ(send(1, 1800).drop, GuardDrop::kOffClock);
   // Half a second of it refused: it is taken again, by probation, at its new offset.
@@ -187,13 +187,10 @@ TEST(SourceGuard, ASenderOffRealTimeIsDroppedAndTakenAgainByProbation) {
   EXPECT_TRUE(send(1, 900).held);
   EXPECT_TRUE(send(1, 900).new_sender);
   EXPECT_FALSE(send(1, 900).drop);
-  // Timestamps that stand still: refused after two seconds.
-  passed = 0;
-  v = {};
-  for (int i = 0; i < 300 && !v.drop; ++i, ++passed)
-    v = send(1, 0);
-  EXPECT_EQ(v.drop, GuardDrop::kOffClock);
-  EXPECT_GT(passed, 190);
+  // A sender that falls behind (its machine too slow) is only late, however far; coming back
+  // to its pace is no running ahead.
+  for (int i = 0; i < 500; ++i)
+    EXPECT_FALSE(send(1, i < 400 ? 300 : 900).drop) << i;
   EXPECT_EQ(g.stats().senders, 2u);
 }
 
