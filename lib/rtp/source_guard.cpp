@@ -1,7 +1,6 @@
 #include "source_guard.h"
 
 #include <algorithm>
-#include <cmath>
 
 #include "core/error.h"
 #include "skel_rtp.h"
@@ -15,10 +14,6 @@ constexpr std::uint64_t kRepairWindowNs = 2'000'000'000;
 constexpr std::size_t kMaxMissing = 1024;
 // A forward jump of more than this many sequence numbers is no loss to repair.
 constexpr std::uint16_t kMaxGap = 1024;
-// How fast the sender's clock offset may move ahead, seconds per second: far beyond a real
-// clock's drift (10^-4).
-constexpr double kClockFollow = 0.01;
-
 std::uint16_t be16(const std::uint8_t* p) {
   return std::uint16_t(p[0] << 8 | p[1]);
 }
@@ -93,8 +88,6 @@ const char* drop_name(GuardDrop kind) {
       return "other-sender";
     case GuardDrop::kUnrequestedRepair:
       return "unrequested-repair";
-    case GuardDrop::kOffClock:
-      return "off-clock";
   }
   return "?";
 }
@@ -102,8 +95,6 @@ const char* drop_name(GuardDrop kind) {
 SourceGuard::SourceGuard(GuardSettings settings) : settings_(settings) {
   if (settings_.probation < 1)
     throw core::Error("source guard: the probation must be at least one packet");
-  if (settings_.clock_rate < 1 || settings_.max_clock_lead_s <= 0)
-    throw core::Error("source guard: the clock rate and the clock tolerance must be positive");
   if (settings_.max_candidates < 1)
     throw core::Error("source guard: room for at least one candidate is needed");
 }
@@ -144,22 +135,10 @@ GuardVerdict SourceGuard::push(std::span<const std::uint8_t> packet, std::uint64
 }
 
 GuardVerdict SourceGuard::from_sender(const RtpPacketView& p, std::uint64_t now_ns) {
-  // A sender silent for the timeout (or whose packets were all refused) is taken again only as
-  // any other SSRC would be, by a probation that sets its clock anew.
+  // A sender silent for the timeout is taken again only as any other SSRC would be, by
+  // probation.
   if (now_ns - sender_last_ns_ >= settings_.source_timeout_ns)
     return from_other(p, now_ns);
-  // Its RTP clock must not run ahead of real time: the jitter buffer would hold such packets for
-  // their time.
-  const std::int64_t ts = ts_ext_ + std::int32_t(p.timestamp - ts_last_);
-  const double offset = double(ts) / settings_.clock_rate - double(now_ns) * 1e-9;
-  const double off_clock = offset - clock_offset_;
-  if (off_clock > settings_.max_clock_lead_s)
-    return dropped(GuardDrop::kOffClock, "SSRC " + std::to_string(p.ssrc) + ": its RTP time runs " +
-                                             std::to_string(off_clock) + " s ahead of real time");
-  // Late at once; ahead only as fast as a clock drifts.
-  clock_offset_ += std::min(off_clock, double(now_ns - sender_last_ns_) * 1e-9 * kClockFollow);
-  ts_ext_ = ts;
-  ts_last_ = p.timestamp;
   sender_last_ns_ = now_ns;
   const std::uint16_t ahead = std::uint16_t(p.seq - highest_seq_);
   if (ahead != 0 && ahead < 0x8000) {
@@ -205,9 +184,6 @@ GuardVerdict SourceGuard::from_other(const RtpPacketView& p, std::uint64_t now_n
   }
   take(c, now_ns);
   highest_seq_ = p.seq;
-  ts_ext_ = p.timestamp;
-  ts_last_ = p.timestamp;
-  clock_offset_ = double(p.timestamp) / settings_.clock_rate - double(now_ns) * 1e-9;
   stats_.passed += std::uint64_t(settings_.probation - 1);  // what was held of it
   GuardVerdict v;
   v.new_sender = true;

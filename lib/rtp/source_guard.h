@@ -15,12 +15,6 @@
 // Retransmissions (RFC 4588, their own payload type and SSRC) are let in only when they repair a
 // packet the current sender's sequence numbers show missing, so that they too open no source.
 //
-// The sender's RTP clock must not run ahead of real time, by more than `max_clock_lead_s` beyond
-// its offset so far: such a stream would fill the jitter buffer with packets held for their time.
-// Its packets are dropped, and do not keep the sender alive: after the timeout it, or another
-// SSRC, is taken again by probation, at its new offset. (A sender that falls behind real time,
-// as a machine too slow for its rate does, is only late.)
-//
 // Authentication is not this: a sender who copies the current SSRC and sequence numbers gets
 // in. Against that the link must be authenticated (SRTP).
 //
@@ -61,10 +55,9 @@ enum class GuardDrop : std::size_t {
   kMalformedPayload,   // no well-formed X-TI-SKEL payload header
   kOtherSender,        // another SSRC while the current sender sends
   kUnrequestedRepair,  // a retransmission of nothing known missing
-  kOffClock,           // the sender's RTP time running ahead of real time
 };
-inline constexpr std::size_t kGuardDropKinds = 6;
-// "not-rtp", "payload-type", "malformed", "other-sender", "unrequested-repair", "off-clock".
+inline constexpr std::size_t kGuardDropKinds = 5;
+// "not-rtp", "payload-type", "malformed", "other-sender", "unrequested-repair".
 const char* drop_name(GuardDrop kind);
 
 struct GuardSettings {
@@ -72,12 +65,6 @@ struct GuardSettings {
   int rtx_payload_type = -1;  // -1: no retransmissions expected
   int probation = 3;          // packets in sequence before a new SSRC is taken
   std::uint64_t source_timeout_ns = 500'000'000;
-  std::uint32_t clock_rate = 90000;  // of the RTP timestamps
-  // How far the sender's RTP time may run ahead of real time, against its offset so far: the
-  // offset follows the sender's RTP time at once when it falls behind (a sender that is late),
-  // and at 1 % when it runs ahead (clock drift). What runs ahead the jitter buffer would hold
-  // for its time.
-  double max_clock_lead_s = 1;
   std::size_t max_candidates = 64;
 };
 
@@ -179,9 +166,6 @@ class SourceGuard {
   std::uint32_t sender_ = 0;
   std::uint64_t sender_last_ns_ = 0;
   std::uint16_t highest_seq_ = 0;
-  std::int64_t ts_ext_ = 0;  // the sender's RTP timestamp, unwrapped
-  std::uint32_t ts_last_ = 0;
-  double clock_offset_ = 0;  // its RTP time less real time, seconds
   struct Missing {
     std::uint16_t seq;
     std::uint64_t since_ns;

@@ -12,11 +12,7 @@
  * SSRC is taken only after the sender has been silent for #rtptiskelguard:source-timeout
  * milliseconds (a restarted sender comes back with a new SSRC), by the same probation; until then
  * its packets are dropped. What a new sender sends in its probation is held and passes, in order,
- * when it is taken: a stream loses nothing to it. The sender's RTP clock must not run ahead of
- * real time (by more than a second beyond its offset so far, which follows a late sender at once
- * and drift slowly): the jitter buffer would hold such packets for their time. They are dropped
- * and do not keep the sender alive, so that it, or another SSRC, is taken again by probation
- * after the timeout. Retransmissions (RFC 4588,
+ * when it is taken: a stream loses nothing to it. Retransmissions (RFC 4588,
  * #rtptiskelguard:rtx-payload-type) pass only when they repair a packet that the sender's sequence
  * numbers show missing.
  *
@@ -216,13 +212,12 @@ static void ti_rtp_skel_guard_class_init(TiRtpSkelGuardClass* klass) {
   add_settings(gobject_class);
   properties.add_read_only(
       gobject_class,
-      g_param_spec_boxed(
-          "stats", "Statistics",
-          "Since the last READY->PAUSED: packets, passed, repairs (retransmissions "
-          "passed), not-rtp, payload-type, malformed, other-sender, "
-          "unrequested-repair, off-clock (packets dropped, by kind), senders (SSRCs taken), "
-          "sender-ssrc (0 before the first)",
-          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
+      g_param_spec_boxed("stats", "Statistics",
+                         "Since the last READY->PAUSED: packets, passed, repairs (retransmissions "
+                         "passed), not-rtp, payload-type, malformed, other-sender, "
+                         "unrequested-repair (packets dropped, by kind), senders (SSRCs taken), "
+                         "sender-ssrc (0 before the first)",
+                         GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
       [](const Impl& impl, GValue* value) {
         const ti::rtp::GuardStats& t = impl.stats;
         ti::gst::StructureBuilder b("application/x-ti-rtpskelguard-stats");

@@ -158,39 +158,18 @@ TEST(SourceGuard, AFloodOfNewSsrcsNeitherGetsInNorKeepsARealSenderOut) {
   EXPECT_EQ(g.stats().passed, 400u);  // its probation's two held, then passed
 }
 
-TEST(SourceGuard, ASenderOffRealTimeIsDroppedAndTakenAgainByProbation) {
+TEST(SourceGuard, ASilentSenderIsTakenAgainByProbation) {
   SourceGuard g;
   std::uint64_t now = 0;
   std::uint16_t seq = 0;
-  std::uint32_t ts = 4000000000u;  // it wraps on the way
-  const auto send = [&](std::uint32_t ssrc, std::uint32_t step) {
-    now += 10 * kMs;
-    ts += step;
-    return g.push(packet(ssrc, seq++, 96, ts), now);
-  };
-  // 100 s at 90 kHz, with a clock 0.1 % fast: all of it passes.
-  for (int i = 0; i < 10000; ++i)
-    EXPECT_FALSE(send(1, 901).drop) << i;
-  // Its timestamps run at twice the rate: within a second they are refused, and do not keep it
-  // alive.
-  int passed = 0;
-  GuardVerdict v;
-  for (int i = 0; i < 300 && !v.drop; ++i, ++passed)
-    v = send(1, 1800);
-  EXPECT_EQ(v.drop, GuardDrop::kOffClock);
-  EXPECT_GT(passed, 90);
-  EXPECT_LT(passed, 110);
-  for (int i = 0; i < 48; ++i)  // up to half a second after the last packet it took
-    EXPECT_EQ(send(1, 1800).drop, GuardDrop::kOffClock);
-  // Half a second of it refused: it is taken again, by probation, at its new offset.
-  EXPECT_TRUE(send(1, 1800).held);
-  EXPECT_TRUE(send(1, 900).held);
-  EXPECT_TRUE(send(1, 900).new_sender);
-  EXPECT_FALSE(send(1, 900).drop);
-  // A sender that falls behind (its machine too slow) is only late, however far; coming back
-  // to its pace is no running ahead.
-  for (int i = 0; i < 500; ++i)
-    EXPECT_FALSE(send(1, i < 400 ? 300 : 900).drop) << i;
+  for (int i = 0; i < 3; ++i)
+    g.push(packet(1, seq++), now += 10 * kMs);
+  EXPECT_TRUE(passes(g, packet(1, seq++), now += 10 * kMs));
+  // Silent for the timeout: it comes back as any SSRC would, held through its probation.
+  now += 600 * kMs;
+  EXPECT_TRUE(g.push(packet(1, seq++), now).held);
+  EXPECT_TRUE(g.push(packet(1, seq++), now += kMs).held);
+  EXPECT_TRUE(g.push(packet(1, seq++), now += kMs).new_sender);
   EXPECT_EQ(g.stats().senders, 2u);
 }
 
