@@ -12,11 +12,16 @@ spid=""
 rpid=""
 trap '[ -n "$spid" ] && kill "$spid" 2>/dev/null; [ -n "$rpid" ] && kill "$rpid" 2>/dev/null; rm -rf "$out"' EXIT
 port=$((20000 + ($$ % 2000) * 10))
-TI_KEY_INTERVAL=1000 GST_DEBUG=tiskelenc:5 \
+TI_KEY_INTERVAL=1000 GST_DEBUG=tiskelenc:6 \
   "$root/pipelines/site-sender.sh" 127.0.0.1 "$port" 120 > "$out/send.log" 2>&1 &
 spid=$!
-# Well after the sender's first key frame (its start takes a second or two).
-sleep 4
+# Well after the sender's first key frame: once it has coded 15 frames (its start takes a few
+# seconds, more on a loaded machine), or after a minute.
+waited=0
+while ! grep -q "frame 15 (" "$out/send.log" && [ "$waited" -lt 600 ]; do
+  sleep 0.1
+  waited=$((waited + 1))
+done
 TI_SINK=fakesink TI_RECORD="$out/session.gdp" GST_DEBUG=tiskeldec:4,rtptiskeldepay:4 \
   "$root/pipelines/site-receiver.sh" 127.0.0.1 "$port" > "$out/recv.log" 2>&1 &
 rpid=$!
