@@ -129,7 +129,7 @@ TEST(SourceGuard, AnotherSenderWaitsUntilTheCurrentOneIsSilent) {
     EXPECT_FALSE(passes(g, packet(2, other++), now += kMs));
   }
   // The first one stops (site A restarted): after the timeout the new one is taken.
-  now += 400 * kMs;
+  now += 900 * kMs;
   EXPECT_FALSE(passes(g, packet(2, other++), now));
   now += 200 * kMs;
   EXPECT_FALSE(passes(g, packet(2, other++), now));
@@ -166,7 +166,7 @@ TEST(SourceGuard, ASilentSenderIsTakenAgainByProbation) {
     g.push(packet(1, seq++), now += 10 * kMs);
   EXPECT_TRUE(passes(g, packet(1, seq++), now += 10 * kMs));
   // Silent for the timeout: it comes back as any SSRC would, held through its probation.
-  now += 600 * kMs;
+  now += 1100 * kMs;
   EXPECT_TRUE(g.push(packet(1, seq++), now).held);
   EXPECT_TRUE(g.push(packet(1, seq++), now += kMs).held);
   EXPECT_TRUE(g.push(packet(1, seq++), now += kMs).new_sender);
