@@ -2,9 +2,9 @@
 # The local loop: both sites in one gst-launch-1.0 pipeline on this machine, over UDP on
 # 127.0.0.1 with RTCP, to see the whole path at once. Site A's half is site-sender.sh's (the
 # studio performer's true depth from 12 clusters, fused, tracked, coded, RTP with retransmission);
-# site B's half is site-receiver.sh's (rtpsession, rtprtxreceive, jitter buffer, depayloader,
-# decoder) and shows the decoded performer in a window. The receiving half never sees the end
-# of the stream (RTP has none): stop it with Ctrl-C.
+# site B's half is site-receiver.sh's (rtptiskelguard, rtpsession, rtprtxreceive, jitter buffer,
+# depayloader, a bounded queue, decoder) and shows the decoded performer in a window. The
+# receiving half never sees the end of the stream (RTP has none): stop it with Ctrl-C.
 #
 # Usage: pipelines/local-loop.sh [FRAMES] [PORT]
 #   FRAMES  frames of the performance to send, at 15 frames/s (default 150: ten seconds)
@@ -35,10 +35,12 @@ exec gst-launch-1.0 rtpbin name=rb rtp-profile=avpf \
   rb.send_rtcp_src_0 ! udpsink host=127.0.0.1 port=$((port + 1)) sync=false async=false \
   udpsrc port=$((port + 5)) ! rb.recv_rtcp_sink_0 \
   rtpsession name=s rtp-profile=avpf rtcp-fraction=64000 \
-  udpsrc port="$port" caps="$caps" buffer-size=4194304 ! identity drop-probability="${TI_LOSS:-0}" ! s.recv_rtp_sink \
+  udpsrc port="$port" caps="$caps" buffer-size=4194304 ! identity drop-probability="${TI_LOSS:-0}" ! \
+  rtptiskelguard rtx-payload-type=97 ! s.recv_rtp_sink \
   s.recv_rtp_src ! rtprtxreceive payload-type-map=application/x-rtp-pt-map,96=\(uint\)97 ! \
-  rtpssrcdemux ! rtpjitterbuffer latency="${TI_LATENCY:-150}" do-retransmission=true rtx-next-seqnum=false ! \
-  rtpptdemux ! rtptiskeldepay ! tiskeldec post-messages=true ! $sink \
+  rtpjitterbuffer latency="${TI_LATENCY:-150}" do-retransmission=true rtx-next-seqnum=false ! \
+  rtptiskeldepay ! queue leaky=downstream max-size-buffers=30 max-size-bytes=4194304 max-size-time=0 ! \
+  tiskeldec max-errors=-1 post-messages=true ! $sink \
   udpsrc port=$((port + 1)) ! s.recv_rtcp_sink \
   s.send_rtcp_src ! udpsink host=127.0.0.1 port=$((port + 5)) sync=false async=false \
   $sources
