@@ -199,6 +199,7 @@ ti_rtp_lib = static_library('ti_rtp',
   'rtp/skel_rtp.cpp',
   'rtp/pacing.cpp',
   'rtp/source_guard.cpp',
+  'rtp/rtcp_guard.cpp',
   include_directories: lib_inc,
   dependencies: [ti_core_dep],
   pic: true)

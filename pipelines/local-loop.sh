@@ -41,6 +41,6 @@ exec gst-launch-1.0 rtpbin name=rb rtp-profile=avpf \
   rtpjitterbuffer latency="${TI_LATENCY:-150}" do-retransmission=true rtx-next-seqnum=false ! \
   rtptiskeldepay ! queue leaky=downstream max-size-buffers=30 max-size-bytes=4194304 max-size-time=0 ! \
   tiskeldec max-errors=-1 post-messages=true ! $sink \
-  udpsrc port=$((port + 1)) ! s.recv_rtcp_sink \
+  udpsrc port=$((port + 1)) ! rtptiskelrtcpguard ! s.recv_rtcp_sink \
   s.send_rtcp_src ! udpsink host=127.0.0.1 port=$((port + 5)) sync=false async=false \
   $sources

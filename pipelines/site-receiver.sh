@@ -42,7 +42,8 @@ export MALLOC_MMAP_THRESHOLD_="${MALLOC_MMAP_THRESHOLD_:-262144}"
 # session keeps any state about them (docs/reliability.md): stray or hostile packets open no
 # source, and a sender restarted (a new SSRC) is taken once the old one has been silent for a
 # second. There is no rtpssrcdemux: one sender's packets reach one jitter buffer, and the
-# depayloader names the SSRC in its key frame requests.
+# depayloader names the SSRC in its key frame requests. rtptiskelrtcpguard does the same for the
+# RTCP port: reports of a bounded set of SSRCs.
 guard="rtptiskelguard rtx-payload-type=97"
 rtx="rtprtxreceive payload-type-map=application/x-rtp-pt-map,96=\(uint\)97 !"
 retransmission=true
@@ -63,5 +64,5 @@ exec gst-launch-1.0 rtpsession name=s rtp-profile=avpf rtcp-fraction=64000 \
   s.recv_rtp_src ! $rtx \
   rtpjitterbuffer latency="$latency" do-retransmission=$retransmission rtx-next-seqnum=false ! \
   $output \
-  udpsrc port=$((port + 1)) ! s.recv_rtcp_sink \
+  udpsrc port=$((port + 1)) ! rtptiskelrtcpguard ! s.recv_rtcp_sink \
   s.send_rtcp_src ! $rtcp_back

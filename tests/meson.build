@@ -165,7 +165,7 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
     'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tiskelenc', 'tiskeldec', 'tirender', 'ticompare',
-    'rtptiskelpay', 'rtptiskeldepay', 'rtptiskelguard'],
+    'rtptiskelpay', 'rtptiskeldepay', 'rtptiskelguard', 'rtptiskelrtcpguard'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

@@ -10,7 +10,7 @@ std::string rtp_receiver_description(const RtpReceiverSettings& s) {
   // request for a lost packet (RTCP NACK) at once instead of with its next regular report, about
   // 0.7 s later: it helps only within the jitter buffer's latency.
   d << "rtpsession name=session rtp-profile=avpf rtcp-fraction=64000 "
-    << "udpsrc port=" << s.port + 1 << " ! session.recv_rtcp_sink "
+    << "udpsrc port=" << s.port + 1 << " ! rtptiskelrtcpguard ! session.recv_rtcp_sink "
     << "session.send_rtcp_src ! udpsink host=" << s.sender << " port=" << s.port + 5
     << " sync=false async=false "
     << "udpsrc port=" << s.port

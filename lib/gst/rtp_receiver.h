@@ -1,5 +1,6 @@
 // The receiving end of a site's RTP stream (docs/rtp-payload.md) as one bin: rtptiskelguard (one
-// well-formed sender at a time; docs/reliability.md), rtpsession with the AVPF profile and
+// well-formed sender at a time; docs/reliability.md) and rtptiskelrtcpguard (reports of a bounded
+// set of SSRCs), rtpsession with the AVPF profile and
 // picture loss indication, RFC 4588 retransmission (rtprtxreceive, the jitter buffer asking for
 // lost packets), RTCP back to the sender. Its "src" pad gives the stream's RTP packets in order,
 // for rtptiskeldepay, which names the sender's SSRC in its key frame requests.

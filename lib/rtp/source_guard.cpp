@@ -14,6 +14,11 @@ constexpr std::uint64_t kRepairWindowNs = 2'000'000'000;
 constexpr std::size_t kMaxMissing = 1024;
 // A forward jump of more than this many sequence numbers is no loss to repair.
 constexpr std::uint16_t kMaxGap = 1024;
+// Time since `then`; 0 for a `now` before it (the caller's clock need not be strictly monotonic).
+std::uint64_t since(std::uint64_t now, std::uint64_t then) {
+  return now > then ? now - then : 0;
+}
+
 std::uint16_t be16(const std::uint8_t* p) {
   return std::uint16_t(p[0] << 8 | p[1]);
 }
@@ -137,7 +142,7 @@ GuardVerdict SourceGuard::push(std::span<const std::uint8_t> packet, std::uint64
 GuardVerdict SourceGuard::from_sender(const RtpPacketView& p, std::uint64_t now_ns) {
   // A sender silent for the timeout is taken again only as any other SSRC would be, by
   // probation.
-  if (now_ns - sender_last_ns_ >= settings_.source_timeout_ns)
+  if (since(now_ns, sender_last_ns_) >= settings_.source_timeout_ns)
     return from_other(p, now_ns);
   sender_last_ns_ = now_ns;
   const std::uint16_t ahead = std::uint16_t(p.seq - highest_seq_);
@@ -168,7 +173,7 @@ SourceGuard::Candidate& SourceGuard::candidate_for(std::uint32_t ssrc) {
 }
 
 GuardVerdict SourceGuard::from_other(const RtpPacketView& p, std::uint64_t now_ns) {
-  if (have_sender_ && now_ns - sender_last_ns_ < settings_.source_timeout_ns)
+  if (have_sender_ && since(now_ns, sender_last_ns_) < settings_.source_timeout_ns)
     return dropped(GuardDrop::kOtherSender, "SSRC " + std::to_string(p.ssrc) + " while SSRC " +
                                                 std::to_string(sender_) + " sends");
   Candidate& c = candidate_for(p.ssrc);
@@ -210,7 +215,7 @@ GuardVerdict SourceGuard::repair(const RtpPacketView& p, std::uint64_t now_ns) {
   if (!skel_header_ok(p.payload.subspan(2), problem))
     return dropped(GuardDrop::kMalformedPayload, problem);
   const std::uint16_t original = be16(p.payload.data());
-  while (!missing_.empty() && now_ns - missing_.front().since_ns > kRepairWindowNs)
+  while (!missing_.empty() && since(now_ns, missing_.front().since_ns) > kRepairWindowNs)
     missing_.pop_front();
   if (!fill_missing(original))
     return dropped(GuardDrop::kUnrequestedRepair,

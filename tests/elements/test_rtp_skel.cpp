@@ -599,3 +599,33 @@ TEST(RtpSkel, ANewSsrcStartsTheStreamAgainAndTheKeyFrameRequestNamesIt) {
   for (GstBuffer* f : frames)
     gst_buffer_unref(f);
 }
+
+TEST(RtpSkelGuard, TheRtcpGuardLetsInReportsOfABoundedSetOfSsrcs) {
+  Harness guard("rtptiskelrtcpguard");
+  guard.set_src_caps("application/x-rtcp");
+  const auto report = [](guint32 ssrc) {
+    GstBuffer* b = gst_rtcp_buffer_new(1400);
+    GstRTCPBuffer rtcp = GST_RTCP_BUFFER_INIT;
+    gst_rtcp_buffer_map(b, GST_MAP_READWRITE, &rtcp);
+    GstRTCPPacket packet;
+    gst_rtcp_buffer_add_packet(&rtcp, GST_RTCP_TYPE_SR, &packet);
+    gst_rtcp_packet_sr_set_sender_info(&packet, ssrc, 0, 0, 0, 0);
+    gst_rtcp_buffer_unmap(&rtcp);
+    return b;
+  };
+  guard.push(report(1));
+  EXPECT_EQ(guard.try_pull(), nullptr);  // its probation
+  guard.push(report(1));
+  GstBuffer* b = guard.try_pull();
+  EXPECT_NE(b, nullptr);
+  if (b)
+    gst_buffer_unref(b);
+  for (guint32 i = 0; i < 1000; ++i)
+    guard.push(report(100 + i));
+  guard.push(gst_buffer_new_memdup("not rtcp", 8));
+  EXPECT_EQ(guard.try_pull(), nullptr);
+  EXPECT_EQ(guard.stat("unknown"), 1001u);
+  EXPECT_EQ(guard.stat("malformed"), 1u);
+  EXPECT_EQ(guard.stat("sources"), 1u);
+  EXPECT_LE(guard.warnings().size(), 1u);
+}

@@ -9,6 +9,7 @@ Sends one kind of bad traffic at a fixed rate to 127.0.0.1 (loopback only), for 
   endless         a unit's first fragment, then continuation fragments that never end
   corrupt-key     one-packet key frames whose bytes (and so their CRC) are wrong
   new-ssrc        well-formed packets, each under a new SSRC
+  rtcp-flood      RTCP sender reports, each under a new SSRC, to PORT + 1 (the RTCP port)
 
 Usage: hostile_sender.py MODE PORT [--rate PACKETS_PER_S] [--seconds S] [--seed N]
 Prints the packets sent. Python's standard library only.
@@ -20,7 +21,7 @@ import struct
 import sys
 import time
 
-MODES = ("random", "random-payload", "fragments", "endless", "corrupt-key", "new-ssrc")
+MODES = ("random", "random-payload", "fragments", "endless", "corrupt-key", "new-ssrc", "rtcp-flood")
 
 
 def rtp(pt, seq, ts, ssrc, payload):
@@ -72,6 +73,9 @@ class Attack:
             self.frame += 1
             return rtp(96, r.getrandbits(16), self.ts, r.getrandbits(32),
                        skel(False, False, True, True, self.frame, 0) + r.randbytes(100))
+        if m == "rtcp-flood":
+            return struct.pack("!BBHIIIIII", 0x80, 200, 6, r.getrandbits(32), r.getrandbits(32),
+                               r.getrandbits(32), self.ts, 1, 100)
         raise ValueError(m)
 
 
@@ -84,6 +88,7 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     a = ap.parse_args()
     attack = Attack(a.mode, random.Random(a.seed))
+    port = a.port + 1 if a.mode == "rtcp-flood" else a.port
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     start = time.monotonic()
     sent = 0
@@ -94,12 +99,12 @@ def main():
         due = int(now * a.rate) + 1
         while sent < due:
             try:
-                sock.sendto(attack.packet(), ("127.0.0.1", a.port))
+                sock.sendto(attack.packet(), ("127.0.0.1", port))
             except OSError:
                 pass  # nothing listening (ICMP port unreachable): go on
             sent += 1
         time.sleep(0.002)
-    print(f"{a.mode}: {sent} packets to 127.0.0.1:{a.port} in {a.seconds:g} s")
+    print(f"{a.mode}: {sent} packets to 127.0.0.1:{port} in {a.seconds:g} s")
     return 0
 
 

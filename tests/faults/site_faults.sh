@@ -71,7 +71,7 @@ sleep "$seconds"
 echo "no attack ($seconds s): $(($(decoded) - before)) frames decoded, resident memory +$(($(rss_kb "$rpid") - rss_before)) kB"
 
 # 1. Each attack while the sender sends.
-for mode in random random-payload fragments endless corrupt-key new-ssrc; do
+for mode in random random-payload fragments endless corrupt-key new-ssrc rtcp-flood; do
   before=$(decoded)
   rss_before=$(rss_kb "$rpid")
   cpu_before=$(cpu_ticks "$rpid")

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/rate_limit.h"
+#include "rtp/rtcp_guard.h"
 #include "rtp/skel_rtp.h"
 #include "rtp/source_guard.h"
 
@@ -252,4 +253,56 @@ TEST(RateLimiter, ReportsOncePerIntervalPerKindWithTheCountHeldBack) {
   EXPECT_EQ(n, 1u);
   EXPECT_TRUE(limit.event(0, 1000 * kMs, n));
   EXPECT_EQ(n, 100u);
+}
+
+namespace {
+
+// A compound RTCP packet: a sender report of `ssrc`, then an SDES chunk header's worth.
+Bytes report(std::uint32_t ssrc) {
+  Bytes b(28 + 8, 0);
+  b[0] = 0x80;
+  b[1] = 200;
+  b[3] = 6;  // 7 words
+  for (int i = 0; i < 4; ++i)
+    b[4 + i] = std::uint8_t(ssrc >> (24 - 8 * i));
+  b[28] = 0x81;
+  b[29] = 202;
+  b[31] = 1;  // 2 words
+  return b;
+}
+
+}  // namespace
+
+TEST(RtcpGuard, LetsInBoundedlyManyReportingSendersAndNoFlood) {
+  ti::rtp::RtcpGuard g;
+  std::string problem;
+  const std::uint64_t s = 1'000'000'000;
+  EXPECT_FALSE(g.push(report(1), 0, problem));  // its probation
+  EXPECT_TRUE(g.push(report(1), 1 * s, problem));
+  // 10,000 one-report SSRCs: none gets in, and the sender's reports still pass.
+  std::mt19937 rng(7);
+  for (int i = 0; i < 10000; ++i)
+    EXPECT_FALSE(g.push(report(std::uint32_t(rng()) | 0x100), 2 * s + std::uint64_t(i), problem));
+  EXPECT_TRUE(g.push(report(1), 3 * s, problem));
+  EXPECT_EQ(g.stats().sources, 1u);
+  // A restarted sender reports under a new SSRC: in after its probation.
+  EXPECT_FALSE(g.push(report(2), 4 * s, problem));
+  EXPECT_TRUE(g.push(report(2), 5 * s, problem));
+  // At most four at once; one silent for the window makes room.
+  for (std::uint32_t ssrc : {3u, 4u, 5u})
+    for (int k = 0; k < 2; ++k)
+      g.push(report(ssrc), 6 * s + std::uint64_t(k), problem);
+  EXPECT_EQ(g.stats().sources, 4u);
+  EXPECT_FALSE(g.push(report(5), 7 * s, problem));
+  EXPECT_TRUE(g.push(report(5), 35 * s, problem));  // 1 and 2 silent for 30 s make room
+  // Not compound RTCP: an RTP packet, a bad length, another first type.
+  EXPECT_FALSE(g.push(packet(1, 1), 37 * s, problem));
+  Bytes bad = report(1);
+  bad[3] = 60;
+  EXPECT_FALSE(g.push(bad, 37 * s, problem));
+  EXPECT_NE(problem.find("runs past"), std::string::npos) << problem;
+  bad = report(1);
+  bad[1] = 206;
+  EXPECT_FALSE(g.push(bad, 37 * s, problem));
+  EXPECT_EQ(g.stats().malformed, 3u);
 }
