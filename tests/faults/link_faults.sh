@@ -5,6 +5,7 @@
 #   1. a loss burst: 20 % of the RTP packets dropped for 1 s, then none;
 #   2. 5 % of the packets reordered and 5 % duplicated;
 #   3. site B restarted while site A sends (key frames only on request).
+# Each begins once site B decodes (however long a loaded machine takes to start the sender).
 # Checked: every frame the receiver decodes is byte for byte the sender's frame of that number
 # (tests/faults/same_frames.py), decoding resumes after the burst and after the restart. Printed:
 # the seconds from the burst's end to the next decoded frame, the longest pause, the frames lost,
@@ -24,30 +25,67 @@ fail=0
 # Seconds (from the process's start) of the receiver log $1's debug lines matching $2.
 times_of() { sed 's/\x1b\[[0-9;]*m//g' "$1" | grep "$2" | awk '{split($1, t, ":"); printf "%.3f\n", t[1] * 3600 + t[2] * 60 + t[3]}'; }
 field() { tr ' ' '\n' < "$1" | sed -n "s/^$2=//p"; }
+decoded() { grep -c "decoded frame" "$1" 2>/dev/null || true; }
+# Waits until the log $1 shows more than $2 decoded frames, for at most $3 s.
+wait_decoded() {
+  i=0
+  while [ "$(decoded "$1")" -le "$2" ] && [ "$i" -lt $(($3 * 10)) ]; do
+    sleep 0.1
+    i=$((i + 1))
+  done
+  [ "$(decoded "$1")" -gt "$2" ]
+}
 
+relay() {  # OUTPUT OPTIONS...
+  o=$1
+  shift
+  python3 "$faults/lossy_relay.py" "$relay_port" "$port" --seconds 600 "$@" > "$o" &
+  lpid=$!
+  pids="$pids $lpid"
+}
 receiver() {  # LOG RECORD
   TI_SINK=fakesink TI_RECORD=$2 GST_DEBUG=rtptiskelguard:4,rtptiskeldepay:4,tiskeldec:5 \
     "$root/pipelines/site-receiver.sh" 127.0.0.1 "$port" > "$1" 2>&1 &
   rpid=$!
   pids="$pids $rpid"
 }
-sender() {  # FRAMES RECORD [KEY_INTERVAL]
-  TI_RECORD=$2 TI_KEY_INTERVAL=${3:-150} \
-    "$root/pipelines/site-sender.sh" 127.0.0.1 "$relay_port" "$1" > "$out/send.log" 2>&1 &
+sender() {  # RECORD [KEY_INTERVAL]
+  TI_RECORD=$1 TI_KEY_INTERVAL=${2:-150} \
+    "$root/pipelines/site-sender.sh" 127.0.0.1 "$relay_port" 100000 > "$out/send.log" 2>&1 &
   spid=$!
   pids="$pids $spid"
 }
-stop() { for p in "$@"; do kill -INT "$p" 2>/dev/null || true; done; sleep 1; for p in "$@"; do kill "$p" 2>/dev/null || true; wait "$p" 2>/dev/null || true; done; }
+# Ends a gst-launch process as Ctrl-C would (its recording complete), killing it after 20 s.
+stop() {
+  for p in "$@"; do kill -INT "$p" 2>/dev/null || true; done
+  for p in "$@"; do
+    i=0
+    while kill -0 "$p" 2>/dev/null && [ "$i" -lt 200 ]; do
+      sleep 0.1
+      i=$((i + 1))
+    done
+    kill "$p" 2>/dev/null || true
+    wait "$p" 2>/dev/null || true
+  done
+}
+stop_relay() {
+  kill -TERM "$lpid" 2>/dev/null || true
+  wait "$lpid" || true
+}
+started() { wait_decoded "$1" 5 120 || { echo "FAIL: nothing decoded"; tail -n 5 "$out/send.log" "$1"; exit 1; }; }
 
-# 1. A loss burst, 8 s into the relay's run (the sender is streaming by then).
-python3 "$faults/lossy_relay.py" "$relay_port" "$port" --burst 8,1,0.2 --seconds 16 > "$out/relay1" &
-lpid=$!
-pids="$pids $lpid"
+# 1. A loss burst.
+relay "$out/relay1" --burst=-1,1,0.2
 receiver "$out/recv1.log" "$out/recv1.gdp"
-sender 180 "$out/sent1.gdp"
-wait "$lpid"
-stop "$spid" "$rpid"
-if ! python3 "$faults/same_frames.py" "$out/sent1.gdp" "$out/recv1.gdp" > "$out/same1"; then fail=1; fi
+sender "$out/sent1.gdp"
+started "$out/recv1.log"
+kill -USR1 "$lpid"
+sleep 6
+stop "$spid"
+sleep 1
+stop "$rpid"
+stop_relay
+python3 "$faults/same_frames.py" "$out/sent1.gdp" "$out/recv1.gdp" > "$out/same1" || fail=1
 # The receiver's clock against the relay's: it takes the sender with the relay's first packets.
 offset=$(awk -v f="$(field "$out/relay1" first)" -v t="$(times_of "$out/recv1.log" "Receiving from SSRC" | head -1)" 'BEGIN {print f - t}')
 end=$(field "$out/relay1" burst-end)
@@ -58,31 +96,38 @@ times_of "$out/recv1.log" "decoded frame" | awk -v o="$offset" -v b="$begin" -v 
   END { printf "loss burst (20 %% for 1 s): %d frames decoded during it, the next frame %.3f s after it, the longest pause %.3f s\n", during, after, gap }'
 sed 's/^/  /' "$out/same1"
 echo "  relay: $(sed 's/ first=.*//' "$out/relay1")"
-grep -q "decoded frame" "$out/recv1.log" || { echo "FAIL: nothing decoded"; fail=1; }
 
 # 2. Reordering and duplication.
-python3 "$faults/lossy_relay.py" "$relay_port" "$port" --reorder 0.05 --duplicate 0.05 --seconds 14 > "$out/relay2" &
-lpid=$!
-pids="$pids $lpid"
+relay "$out/relay2" --reorder 0.05 --duplicate 0.05
 receiver "$out/recv2.log" "$out/recv2.gdp"
-sender 150 "$out/sent2.gdp"
-wait "$lpid"
-stop "$spid" "$rpid"
-echo "reordering and duplication (5 % each): $(python3 "$faults/same_frames.py" "$out/sent2.gdp" "$out/recv2.gdp" || echo FAIL)"
-python3 "$faults/same_frames.py" "$out/sent2.gdp" "$out/recv2.gdp" > /dev/null || fail=1
+sender "$out/sent2.gdp"
+started "$out/recv2.log"
+sleep 8
+stop "$spid"
+sleep 1
+stop "$rpid"
+stop_relay
+if python3 "$faults/same_frames.py" "$out/sent2.gdp" "$out/recv2.gdp" > "$out/same2"; then
+  echo "reordering and duplication (5 % each): $(cat "$out/same2")"
+else
+  echo "FAIL: reordering and duplication (5 % each): $(cat "$out/same2")"
+  fail=1
+fi
 echo "  relay: $(sed 's/ first=.*//' "$out/relay2")"
 
 # 3. Site B restarts; site A makes key frames only when asked (a key frame interval of 1000).
-python3 "$faults/lossy_relay.py" "$relay_port" "$port" --seconds 24 > "$out/relay3" &
-lpid=$!
-pids="$pids $lpid"
+relay "$out/relay3"
 receiver "$out/recv3a.log" "$out/recv3a.gdp"
-sender 330 "$out/sent3.gdp" 1000
-sleep 10
+sender "$out/sent3.gdp" 1000
+started "$out/recv3a.log"
+sleep 2
 stop "$rpid"
 receiver "$out/recv3b.log" "$out/recv3b.gdp"
-wait "$lpid"
-stop "$spid" "$rpid"
+wait_decoded "$out/recv3b.log" 5 60 || true
+stop "$spid"
+sleep 1
+stop "$rpid"
+stop_relay
 asked=$(times_of "$out/recv3b.log" "asking for a key frame" | head -1)
 first=$(times_of "$out/recv3b.log" "decoded frame" | head -1)
 if [ -n "$asked" ] && [ -n "$first" ]; then
@@ -91,5 +136,6 @@ else
   echo "FAIL: the restarted site B decoded nothing (request at ${asked:-none})"
   fail=1
 fi
-python3 "$faults/same_frames.py" "$out/sent3.gdp" "$out/recv3b.gdp" | sed 's/^/  /' || fail=1
+python3 "$faults/same_frames.py" "$out/sent3.gdp" "$out/recv3b.gdp" > "$out/same3" || fail=1
+sed 's/^/  /' "$out/same3"
 exit $fail

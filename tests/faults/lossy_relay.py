@@ -6,11 +6,12 @@ from OUT+5 back to IN+5, as pipelines/site-sender.sh and site-receiver.sh use th
 RTP path it can drop, reorder and duplicate packets:
 
   --burst START,SECONDS,FRACTION  drop FRACTION of the packets from START s for SECONDS
-                                  (0 before and after), e.g. 5,1,0.2
+                                  (0 before and after), e.g. 5,1,0.2; START -1: from when the
+                                  relay gets SIGUSR1
   --reorder FRACTION              hold that fraction of packets back behind the next 1-3 packets
   --duplicate FRACTION            send that fraction of packets twice
 
-Runs for --seconds (default 60) and prints what it did: packets relayed, dropped, reordered and
+Runs for --seconds (default 60), or until SIGTERM, and prints what it did: packets relayed, dropped, reordered and
 duplicated, and on CLOCK_MONOTONIC (seconds) when it relayed its first RTP packet and when the
 burst began and ended.
 Python's standard library only.
@@ -18,6 +19,7 @@ Python's standard library only.
 import argparse
 import random
 import select
+import signal
 import socket
 import sys
 import time
@@ -49,8 +51,18 @@ def main():
     held = []  # [packets still to pass, bytes]
     start = time.monotonic()
     first = None
-    while time.monotonic() - start < a.seconds:
-        ready, _, _ = select.select(list(routes), [], [], 0.05)
+    stop = []
+
+    def begin_burst(*_):
+        burst[0] = time.monotonic() - start
+
+    signal.signal(signal.SIGUSR1, begin_burst)
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
+    while time.monotonic() - start < a.seconds and not stop:
+        try:
+            ready, _, _ = select.select(list(routes), [], [], 0.05)
+        except InterruptedError:
+            continue
         for s in ready:
             data = s.recv(65536)
             port = routes[s]
@@ -63,7 +75,7 @@ def main():
             if first is None:
                 first = time.monotonic()
             t = time.monotonic() - start
-            if burst and burst[0] <= t < burst[0] + burst[1] and rng.random() < burst[2]:
+            if burst and 0 <= burst[0] <= t < burst[0] + burst[1] and rng.random() < burst[2]:
                 counts["dropped"] += 1
                 continue
             sends = [data]
@@ -84,7 +96,7 @@ def main():
                     counts["relayed"] += 1
                     held.remove(h)
     times = {"first": first}
-    if burst:
+    if burst and burst[0] >= 0:
         times.update({"burst-start": start + burst[0], "burst-end": start + burst[0] + burst[1]})
     print(" ".join(f"{k}={v}" for k, v in counts.items()),
           " ".join(f"{k}={v:.3f}" for k, v in times.items() if v is not None))

@@ -61,32 +61,47 @@ TI_SINK=fakesink GST_DEBUG=rtptiskelguard:4,rtptiskeldepay:4,tiskeldec:5 \
 rpid=$!
 start_sender
 [ "$(wait_decoding 30 0)" != never ] || { echo "FAIL: nothing decoded"; tail -20 "$out/send.log" "$out/recv.log"; exit 1; }
-rss0=$(rss_kb "$rpid")
-echo "receiver decoding; resident memory ${rss0} kB"
+echo "receiver decoding; resident memory $(rss_kb "$rpid") kB"
 
-# 0. No attack, for comparison: what the receiver grows by on its own.
+# Resident memory is sampled every second; the decoded clouds make it swing by several MB on its
+# own, so each attack's figure is its highest sample less the highest of a time without attack.
+sample_max() {  # SECONDS: the highest resident memory over that time, sampled every second
+  m=0
+  i=0
+  while [ "$i" -lt "$1" ]; do
+    sleep 1
+    v=$(rss_kb "$rpid")
+    [ "$v" -gt "$m" ] && m=$v
+    i=$((i + 1))
+  done
+  echo "$m"
+}
+
+# 0. Warming up (twice SECONDS), then no attack for SECONDS: the receiver's own peak.
+sleep $((2 * seconds))
 before=$(decoded)
-rss_before=$(rss_kb "$rpid")
-sleep "$seconds"
-echo "no attack ($seconds s): $(($(decoded) - before)) frames decoded, resident memory +$(($(rss_kb "$rpid") - rss_before)) kB"
+control=$(sample_max "$seconds")
+echo "no attack ($seconds s, after $((2 * seconds)) s of warming up): $(($(decoded) - before)) frames decoded, resident memory at most ${control} kB"
 
 # 1. Each attack while the sender sends.
 for mode in random random-payload fragments endless corrupt-key new-ssrc rtcp-flood; do
   before=$(decoded)
-  rss_before=$(rss_kb "$rpid")
   cpu_before=$(cpu_ticks "$rpid")
   warned=$(warnings)
-  python3 "$hostile" "$mode" "$port" --rate "$rate" --seconds "$seconds" > /dev/null
+  python3 "$hostile" "$mode" "$port" --rate "$rate" --seconds "$seconds" > /dev/null &
+  hpid=$!
+  peak=$(sample_max "$seconds")
+  wait "$hpid"
   alive "$mode"
   during=$(($(decoded) - before))
   again=$(wait_decoding 5 "$(decoded)")
-  growth=$(($(rss_kb "$rpid") - rss_before))
+  growth=$((peak - control))
   cpu=$(awk -v a="$cpu_before" -v b="$(cpu_ticks "$rpid")" -v t="$(getconf CLK_TCK)" -v s="$seconds" 'BEGIN {printf "%.0f", 100 * (b - a) / t / s}')
-  echo "attack $mode ($rate packets/s, $seconds s): $during frames decoded during it, the next ${again} s after it, resident memory +${growth} kB, receiver CPU ${cpu} %, $(($(warnings) - warned)) bus warnings"
+  echo "attack $mode ($rate packets/s, $seconds s): $during frames decoded during it, the next ${again} s after it, resident memory at most ${peak} kB (${growth} kB over the peak without attack), receiver CPU ${cpu} %, $(($(warnings) - warned)) bus warnings"
   [ "$during" -gt 0 ] || [ "$again" != never ] || { echo "FAIL: no frame decoded during or after it"; fail=1; }
   [ "$growth" -le 10240 ] || { echo "FAIL: memory grew by more than 10 MB"; fail=1; }
 done
-echo "receiver resident memory: ${rss0} kB before the attacks, $(rss_kb "$rpid") kB after"
+echo "receiver resident memory: at most ${control} kB without attack, $(rss_kb "$rpid") kB after the attacks"
 
 # 2. The sender restarts.
 stop_sender
