@@ -12,9 +12,9 @@
  * rtpjitterbuffer also sets it on a retransmitted packet that came after all) the partial frame
  * is dropped, and so is a frame whose number shows a frame missing before it; then delta frames
  * are dropped until a key frame is complete, and an upstream force-key-unit event asks for one,
- * again every third of a second of stream time while none comes. Inside rtpbin with the AVPF
- * profile and `rtcp-fb-nack-pli` in the caps, that event becomes an RTCP PLI that reaches the
- * remote encoder. The first frame after dropped ones is flagged DISCONT. A malformed packet is
+ * again every third of a second of stream time while none comes. Inside an RTP session
+ * (rtpsession, or rtpbin) with the AVPF profile and `rtcp-fb-nack-pli` in the caps, that event
+ * becomes an RTCP PLI that reaches the remote encoder. The first frame after dropped ones is flagged DISCONT. A malformed packet is
  * dropped and counted, with at most one warning a second (anyone can send a receiver packets). A
  * unit longer than #rtptiskeldepay:max-unit-size is dropped and its memory freed, so that a unit
  * that never ends costs no more than that. A packet of another SSRC than the last (a sender
