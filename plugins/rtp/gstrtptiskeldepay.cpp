@@ -14,13 +14,13 @@
  * are dropped until a key frame is complete, and an upstream force-key-unit event asks for one,
  * again every third of a second of stream time while none comes. Inside an RTP session
  * (rtpsession, or rtpbin) with the AVPF profile and `rtcp-fb-nack-pli` in the caps, that event
- * becomes an RTCP PLI that reaches the remote encoder. The first frame after dropped ones is flagged DISCONT. A malformed packet is
- * dropped and counted, with at most one warning a second (anyone can send a receiver packets). A
- * unit longer than #rtptiskeldepay:max-unit-size is dropped and its memory freed, so that a unit
- * that never ends costs no more than that. A packet of another SSRC than the last (a sender
- * restarted, behind #rtptiskelguard) starts the stream again: what was partial is dropped and a
- * key frame awaited. The key frame request carries the SSRC and payload type, which #rtpsession
- * needs for its PLI.
+ * becomes an RTCP PLI that reaches the remote encoder. The first frame after dropped ones is
+ * flagged DISCONT. A malformed packet is dropped and counted, with at most one warning a second
+ * (anyone can send a receiver packets). A unit longer than #rtptiskeldepay:max-unit-size is dropped
+ * and its memory freed, so that a unit that never ends costs no more than that. A packet of another
+ * SSRC than the last (a sender restarted, behind #rtptiskelguard) starts the stream again: what was
+ * partial is dropped and a key frame awaited. The key frame request carries the SSRC and payload
+ * type, which #rtpsession needs for its PLI.
  *
  * ## Example launch line
  *
