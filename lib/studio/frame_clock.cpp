@@ -1,6 +1,7 @@
 #include "studio/frame_clock.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace ti::studio {
 
@@ -25,6 +26,18 @@ SourceTime source_time(std::uint64_t time_ns, std::uint64_t performance_start_ns
   return {.t_s = double(time_ns) / second,
           .performance_s = double(time_ns - std::min(time_ns, performance_start_ns)) / second,
           .empty = time_ns < performance_start_ns};
+}
+
+std::optional<std::uint64_t> ClockSkew::of(std::uint64_t ns) const {
+  if (none())
+    return ns;
+  // ns x ppm / 10^6 in long double: exact to the nanosecond for a day of stream at 10^5 ppm.
+  const long double t =
+      static_cast<long double>(ns) * (1.0L + static_cast<long double>(ppm) / 1e6L) +
+      static_cast<long double>(offset_ns);
+  if (t < 0)
+    return std::nullopt;
+  return static_cast<std::uint64_t>(std::llround(t));
 }
 
 void FrameClock::set_rate(int fps_n, int fps_d) {

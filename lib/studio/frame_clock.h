@@ -24,6 +24,18 @@ struct SourceTime {
 // The frame at `time_ns` when the performance begins at `performance_start_ns`.
 SourceTime source_time(std::uint64_t time_ns, std::uint64_t performance_start_ns);
 
+// A source's clock that runs off the pipeline's (tistudiosrc clock-skew and clock-offset, a test
+// setting for the fusion's matching by capture instant): a time its own clock reads as `ns` is
+// offset + ns x (1 + ppm / 10^6) of the pipeline's running time, as a free-running camera whose
+// oscillator is fast or slow and whose clock was set off. of() is nullopt before 0 (a frame the
+// pipeline never sees).
+struct ClockSkew {
+  double ppm = 0;
+  std::int64_t offset_ns = 0;
+  bool none() const { return ppm == 0 && offset_ns == 0; }
+  std::optional<std::uint64_t> of(std::uint64_t ns) const;
+};
+
 class FrameClock {
  public:
   // A new frame rate (> 0): the next frame keeps the time it would have had; a pending seek is

@@ -34,6 +34,12 @@
  * than five seconds behind its instants (one that joined a running pipeline, or a stalled
  * machine) skips to the current instant instead of rendering the backlog.
  *
+ * #tistudiosrc:clock-skew and #tistudiosrc:clock-offset are test settings: the source's clock runs
+ * that many parts per million fast or slow and is set that far off, so that its frame n is at
+ * clock-offset + n / rate x (1 + clock-skew / 10^6) of the running time, as a free-running camera
+ * with its own clock would stamp it; for testing how #tifuse matches drifting clusters to the
+ * rig's capture instants.
+ *
  * Image size and frame rate come from the caps (default 320x240 at 15/1) unless
  * #tistudiosrc:rig names an existing rig file, whose image size is then used. When the rig
  * file does not exist, the studio's rig is written there. Every buffer carries the true pose as
@@ -62,6 +68,14 @@
  * gst-launch-1.0 tistudiosrc board=9x6@0.08+0.04 num-buffers=320 ! \
  *     video/x-ti-cluster,framerate=5/1 ! ticlusterdemux name=d  d.src_ref ! queue ! pngenc ! \
  *     multifilesink location=cluster-0-reference-%06d.png
+ * ]|
+ *
+ * Two live clusters fused, the first with a clock 20 ms ahead that runs 0.1 % fast:
+ * |[
+ * gst-launch-1.0 tifuse name=f ! fakesink \
+ *   tistudiosrc cluster=0 output=rgbd is-live=true num-buffers=90 clock-offset=20000000 \
+ *     clock-skew=1000 ! queue ! f.sink_0 \
+ *   tistudiosrc cluster=1 output=rgbd is-live=true num-buffers=90 ! queue ! f.sink_1
  * ]|
  *
  * See also: #titrinocular, #tifuse, #ticlusterdemux, #tirgbdview, #ticompare
@@ -455,6 +469,23 @@ static gboolean ti_studio_src_unlock_stop(GstBaseSrc* src) {
   return TRUE;
 }
 
+static ti::studio::ClockSkew clock_skew(const Settings& s) {
+  return {.ppm = s.clock_skew_ppm, .offset_ns = s.clock_offset_ns};
+}
+
+// Frames that the source's clock-offset puts before the running time 0 are not produced.
+static void skip_frames_before_zero(State& st) {
+  const ti::studio::ClockSkew skew = clock_skew(st.settings);
+  while (!skew.of(st.clock.time_ns(st.clock.next_frame())))
+    st.clock.advance();
+}
+
+// The running time of frame n: the frame clock's time through the source's clock skew (a frame
+// before 0 is skipped first, by skip_frames_before_zero).
+static GstClockTime frame_time(const State& st, guint64 n) {
+  return clock_skew(st.settings).of(st.clock.time_ns(n)).value_or(0);
+}
+
 // Live: how far behind its capture instants a source may fall before it skips frames.
 constexpr GstClockTime kLiveBacklog = 5 * GST_SECOND;
 
@@ -465,16 +496,21 @@ constexpr GstClockTime kLiveBacklog = 5 * GST_SECOND;
 // joined a running pipeline, or the machine stalled) skips to the instant that passed less than
 // a frame ago instead of rendering the backlog. False when unlocked.
 static bool next_live_frame(TiStudioSrc* self, State& st) {
-  const GstClockTime instant = st.clock.time_ns(st.clock.next_frame());
+  const GstClockTime instant = frame_time(st, st.clock.next_frame());
   const GstClockTime now = running_time_now(self);
   if (GST_CLOCK_TIME_IS_VALID(now) && now > instant + kLiveBacklog) {
-    const GstClockTime period = st.clock.time_ns(st.clock.next_frame() + 1) - instant;
-    st.clock.seek(now - period);
+    const GstClockTime period = frame_time(st, st.clock.next_frame() + 1) - instant;
+    // The source's own clock's reading of a frame ago (the inverse of its skew).
+    const ti::studio::ClockSkew skew = clock_skew(st.settings);
+    const double own =
+        (double(now) - double(period) - double(skew.offset_ns)) / (1.0 + skew.ppm / 1e6);
+    st.clock.seek(own > 0 ? GstClockTime(own) : 0);
+    skip_frames_before_zero(st);
     GST_DEBUG_OBJECT(self, "%s behind: frames skipped to %" GST_TIME_FORMAT,
                      ti::gst::clock_text(now - instant).c_str(),
-                     GST_TIME_ARGS(st.clock.time_ns(st.clock.next_frame())));
+                     GST_TIME_ARGS(frame_time(st, st.clock.next_frame())));
   }
-  return wait_for_instant(self, st.clock.time_ns(st.clock.next_frame()));
+  return wait_for_instant(self, frame_time(st, st.clock.next_frame()));
 }
 
 static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
@@ -484,11 +520,12 @@ static GstFlowReturn ti_studio_src_create(GstPushSrc* src, GstBuffer** out) {
     return GST_FLOW_NOT_NEGOTIATED;
   }
   State& st = *self->impl->state;
+  skip_frames_before_zero(st);
   if (gst_base_src_is_live(GST_BASE_SRC(self)) && !next_live_frame(self, st))
     return GST_FLOW_FLUSHING;
   const guint64 n = st.clock.next_frame();
-  const GstClockTime pts = st.clock.time_ns(n);
-  const GstClockTime next = st.clock.time_ns(n + 1);
+  const GstClockTime pts = frame_time(st, n);
+  const GstClockTime next = frame_time(st, n + 1);
   // The first empty-frames frames show the empty studio; the performance starts after them.
   const ti::studio::SourceTime time = ti::studio::source_time(
       pts, ti::studio::frames_duration_ns(guint64(st.settings.empty_frames), st.clock.fps_n(),

@@ -26,6 +26,10 @@ constexpr gboolean kDefaultNoise = TRUE;
 constexpr int kDefaultEmptyFrames = 0;
 constexpr gboolean kDefaultIsLive = FALSE;
 constexpr gboolean kDefaultTrueSurface = FALSE;
+constexpr double kDefaultClockSkew = 0;    // ppm
+constexpr gint64 kDefaultClockOffset = 0;  // ns
+constexpr double kMaxClockSkew = 100000;   // ppm: 10 %
+constexpr gint64 kMaxClockOffset = 10 * GST_SECOND;
 
 struct Settings {
   int cluster = kDefaultCluster;
@@ -42,6 +46,8 @@ struct Settings {
   TiStartPose start_pose = TI_START_POSE_NONE;
   std::string board;        // empty: the performer
   std::string calibration;  // empty: the caps carry the true rig's calibration
+  double clock_skew_ppm = kDefaultClockSkew;
+  gint64 clock_offset_ns = kDefaultClockOffset;
 };
 
 // The GObject enumerations name the library's values in the library's order.
@@ -180,6 +186,29 @@ guint install_properties(PropertyTable<Impl>& table, GObjectClass* klass) {
           "its calibration; the images are still rendered with the true rig",
           "", ready_only),
       &Settings::calibration, EmptyString::kEmpty);
+  table.add(klass,
+            g_param_spec_double(
+                "clock-skew", "Clock skew",
+                "A test setting: the source's clock runs this many parts per million fast "
+                "(negative: slow), so that frame n is captured, rendered and stamped at "
+                "clock-offset + n / rate x (1 + clock-skew / 10^6) of the running time instead "
+                "of n / rate, as a free-running camera's; for testing the fusion's matching by "
+                "capture instant",
+                -kMaxClockSkew, kMaxClockSkew, kDefaultClockSkew, ready_only),
+            &Settings::clock_skew_ppm);
+  table.add(
+      klass,
+      g_param_spec_int64("clock-offset", "Clock offset",
+                         "A test setting: the source's clock is this many nanoseconds ahead "
+                         "(negative: behind) of the pipeline's, added to every frame's time "
+                         "(see clock-skew); frames that would fall before 0 are not produced",
+                         -kMaxClockOffset, kMaxClockOffset, kDefaultClockOffset, ready_only),
+      [](Impl& impl, const GValue* value) {
+        impl.settings.clock_offset_ns = g_value_get_int64(value);
+      },
+      [](const Impl& impl, GValue* value) {
+        g_value_set_int64(value, impl.settings.clock_offset_ns);
+      });
   gst_type_mark_as_plugin_api(TI_TYPE_STUDIO_OUTPUT, (GstPluginAPIFlags)0);
   gst_type_mark_as_plugin_api(TI_TYPE_BVH_UNIT, (GstPluginAPIFlags)0);
   return is_live;

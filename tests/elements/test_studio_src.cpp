@@ -6,10 +6,12 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/element_harness.h"
@@ -354,6 +356,35 @@ TEST(TiStudioSrc, LiveSourcesStampFrameNAtNOverRateOfTheRunningTime) {
       EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(sample)),
                 gst_util_uint64_scale(n, GST_SECOND, 15))
           << sink << " frame " << n;
+      gst_sample_unref(sample);
+    }
+  EXPECT_EQ(p.error(), "");
+}
+
+// The test settings clock-skew and clock-offset: frame n at offset + n / rate x (1 + ppm / 10^6),
+// frames before 0 not produced; live, the frames are captured at those times too.
+TEST(TiStudioSrc, AClockSkewAndOffsetMoveTheFramesOffNOverRate) {
+  ti::test::Pipeline p(
+      "tistudiosrc output=rgbd num-buffers=3 clock-offset=-20000000 ! appsink name=a sync=false "
+      "tistudiosrc output=rgbd num-buffers=3 clock-skew=1000 clock-offset=5000000 ! "
+      "appsink name=b sync=false "
+      "tistudiosrc output=rgbd is-live=true num-buffers=2 clock-skew=-1000 ! "
+      "appsink name=c sync=false");
+  ASSERT_TRUE(p);
+  p.play();
+  auto frame = [](guint64 n, double ppm, gint64 offset) {
+    return GstClockTime(std::llround(
+        double(gst_util_uint64_scale(n, GST_SECOND, 15)) * (1 + ppm / 1e6) + double(offset)));
+  };
+  const std::vector<std::pair<const char*, std::vector<GstClockTime>>> expected{
+      {"a", {frame(1, 0, -20000000), frame(2, 0, -20000000), frame(3, 0, -20000000)}},
+      {"b", {frame(0, 1000, 5000000), frame(1, 1000, 5000000), frame(2, 1000, 5000000)}},
+      {"c", {frame(0, -1000, 0), frame(1, -1000, 0)}}};
+  for (const auto& [sink, times] : expected)
+    for (std::size_t i = 0; i < times.size(); ++i) {
+      GstSample* sample = p.pull_sample(sink, 30 * GST_SECOND);
+      ASSERT_TRUE(sample) << sink << " frame " << i;
+      EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(sample)), times[i]) << sink << " " << i;
       gst_sample_unref(sample);
     }
   EXPECT_EQ(p.error(), "");

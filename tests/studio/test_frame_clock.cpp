@@ -15,6 +15,18 @@ TEST(FrameClock, FramesAtTheRate) {
   EXPECT_EQ(frames_duration_ns(10, 0, 1), 0u);
 }
 
+TEST(ClockSkew, RateAndOffsetOffThePipelinesClock) {
+  EXPECT_EQ(ClockSkew{}.of(66666666u), 66666666u);
+  const ClockSkew fast{.ppm = 1000, .offset_ns = 0};  // 1 ms a second fast
+  EXPECT_EQ(fast.of(1000000000u), 1001000000u);
+  EXPECT_EQ(fast.of(0), 0u);
+  const ClockSkew slow_late{.ppm = -500, .offset_ns = 20000000};
+  EXPECT_EQ(slow_late.of(2000000000u), 2019000000u);
+  const ClockSkew early{.ppm = 0, .offset_ns = -20000000};
+  EXPECT_FALSE(early.of(0));  // before the pipeline's time 0
+  EXPECT_EQ(early.of(66666666u), 46666666u);
+}
+
 TEST(FrameClock, ARateChangeKeepsTimeGoingForwards) {
   FrameClock c;
   c.set_rate(10, 1);
