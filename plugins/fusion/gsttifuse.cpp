@@ -14,9 +14,14 @@
  * output caps carry the inputs' reference cameras as `views`, for the skeleton tracker's
  * free-space term.
  *
- * Frames: a fused frame is the earliest queued cluster frame together with every other
- * cluster's frame within #tifuse:tolerance after it (running time); its PTS is that running
- * time. A cluster frame that comes after its fused frame was output is late and dropped.
+ * Frames: the clusters of a triggered rig capture at shared instants, one frame period apart,
+ * and a fused frame is one capture instant with every cluster's frame that lies within
+ * #tifuse:tolerance of it (running time); its PTS is the instant. The instants are followed from
+ * the frames: the first is the earliest frame, each next one a period later, moved to the median
+ * of the clusters' frames when most took part, so that a few drifting clusters are matched to
+ * the nearest instant and the rig's own drift is followed. Each instant is given once: a cluster
+ * frame that comes after its instant was output is late, one beyond the tolerance of every
+ * instant is unmatched; both are dropped and counted in #tifuse:stats.
  *
  * Live pipelines: the element outputs at the frame rate with whatever clusters arrived by the
  * deadline (the frame's running time plus the upstream latency, the tolerance and
@@ -103,7 +108,7 @@ struct PadState {
   bool seen = false;     // has given a frame since the start
   bool in_last = false;  // took part in the last fused frame
   // Guarded by the pad's object lock (read by the stats property).
-  guint64 frames = 0, late = 0;
+  guint64 frames = 0, late = 0, unmatched = 0;
   ti::gst::MissingFrames missing;  // the first one posts a warning
 };
 
@@ -134,7 +139,7 @@ struct State {
   guint64 tolerance_setting;                         // the property when the element started
   bool have_input_caps = false;                      // some input has given its caps
   int fps_n = 0, fps_d = 1;                          // of the first input that has a frame rate
-  std::optional<GstClockTime> last_out;              // running time of the last fused frame
+  ti::fusion::CaptureInstants instants;              // the rig's capture instants
   std::optional<ti::fusion::CropBox> rig_workspace;  // the first input's caps workspace
   bool discont = true;
   ti::core::PointCloud cloud;
@@ -196,7 +201,7 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
     const ti::gst::ObjectLock lock(pad.get());
     PadState& p = pad->state();
     p.seen = p.in_last = false;
-    p.frames = p.late = 0;
+    p.frames = p.late = p.unmatched = 0;
     p.missing = {};
   }
   gst_aggregator_set_latency(agg, tolerance_of(*self->impl->state),
@@ -217,7 +222,7 @@ static gboolean ti_fuse_stop(GstAggregator* agg) {
 static GstFlowReturn ti_fuse_flush(GstAggregator* agg) {
   TiFuse* self = TI_FUSE(agg);
   if (self->impl->state) {
-    self->impl->state->last_out.reset();
+    self->impl->state->instants.reset();
     self->impl->state->discont = true;
   }
   {
@@ -281,6 +286,7 @@ static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, Gs
       if (st.fps_n == 0 && info.framerate.num > 0) {
         st.fps_n = info.framerate.num;
         st.fps_d = info.framerate.den;
+        st.instants.set_rate(st.fps_n, st.fps_d);
         const GstClockTime tol = tolerance_of(st);
         gst_aggregator_set_latency(agg, tol, tol);
         reconfigure = true;
@@ -333,20 +339,21 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
 }
 
 // The frame at the head of the input's queue (left there). GAP buffers, frames outside the
-// segment and late frames are dropped: those at or before the last fused frame, and, from an
-// input that was not part of it, those within the tolerance after it (they belonged to it).
+// segment, late frames (for an instant already given) and frames of no instant (between two,
+// beyond the tolerance of both) are dropped and counted (ti::fusion::CaptureInstants::fate).
 static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State& st,
                                                     GstClockTime tolerance) {
   auto in_time = [&](const ti::gst::TimedFrame& f) {
     const GstClockTime rt = f.running_time;
-    if (st.last_out &&
-        (rt <= *st.last_out || (!p->state().in_last && rt <= *st.last_out + tolerance))) {
-      GST_DEBUG_OBJECT(p.get(), "dropping a late frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(rt));
-      const ti::gst::ObjectLock lock(p.get());
-      p->state().late++;
-      return false;
-    }
-    return true;
+    const ti::fusion::FrameFate fate = st.instants.fate(rt, tolerance, p->state().in_last);
+    if (fate == ti::fusion::FrameFate::kKeep)
+      return true;
+    const bool late = fate == ti::fusion::FrameFate::kLate;
+    GST_DEBUG_OBJECT(p.get(), "dropping a frame at %" GST_TIME_FORMAT ": %s", GST_TIME_ARGS(rt),
+                     late ? "late" : "no capture instant within the tolerance");
+    const ti::gst::ObjectLock lock(p.get());
+    (late ? p->state().late : p->state().unmatched)++;
+    return false;
   };
   return ti::gst::peek_timed(p->agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
 }
@@ -368,9 +375,11 @@ static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClo
 // The inputs' head frames (left queued) and the fused frame they make, if any.
 struct Selection {
   std::vector<std::optional<ti::gst::TimedFrame>> heads;
+  std::vector<std::optional<std::uint64_t>> times;  // the heads' running times
   std::optional<ti::fusion::FrameSelection> frame;
-  bool all_eos = true;   // every input has ended
-  bool waiting = false;  // some input has no frame yet, but may still deliver one
+  std::size_t inputs = 0;  // inputs that have a frame or may still deliver one
+  bool all_eos = true;     // every input has ended
+  bool waiting = false;    // some input has no frame yet, but may still deliver one
 };
 
 // Peeks at every input's head frame and selects the fused frame.
@@ -378,36 +387,40 @@ static Selection select_heads(const std::vector<PadRef>& pads, const State& st,
                               GstClockTime tolerance) {
   Selection sel;
   sel.heads.resize(pads.size());
-  std::vector<std::optional<std::uint64_t>> times(pads.size());
+  sel.times.resize(pads.size());
   for (std::size_t i = 0; i < pads.size(); ++i) {
     sel.heads[i] = peek_head(pads[i], st, tolerance);
     if (sel.heads[i])
-      times[i] = sel.heads[i]->running_time;
+      sel.times[i] = sel.heads[i]->running_time;
     const bool eos = !sel.heads[i] && gst_aggregator_pad_is_eos(pads[i]->agg());
     sel.all_eos = sel.all_eos && eos;
     sel.waiting = sel.waiting || (!sel.heads[i] && !eos);
+    sel.inputs += eos ? 0 : 1;
   }
-  sel.frame = ti::fusion::select_frame(times, tolerance);
+  sel.frame = st.instants.select(sel.times, tolerance);
   return sel;
 }
 
 // No frame to fuse: the end of the stream, more data needed, or (live, and none by the
 // deadline) the deadline moved on by a frame.
-static GstFlowReturn without_frame(TiFuse* self, const State& st, const std::vector<PadRef>& pads,
+static GstFlowReturn without_frame(TiFuse* self, State& st, const std::vector<PadRef>& pads,
                                    const Selection& sel, bool timeout, GstClockTime tolerance) {
   GstAggregator* agg = GST_AGGREGATOR(self);
   if (!pads.empty() && sel.all_eos)
     return GST_FLOW_EOS;
   if (!timeout)
     return GST_AGGREGATOR_FLOW_NEED_DATA;
-  // Live, and no frame by the deadline: move the deadline on by a frame.
+  // Live, and no frame by the deadline: the instant is given up and the deadline moves on by a
+  // frame.
   const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
   const GstClockTime position = ti::gst::output_running_time(agg);
   GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(position));
   for (const PadRef& p : pads)
     if (p->state().seen && !gst_aggregator_pad_is_eos(p->agg()))
       count_missing(self, p, position, tolerance);
-  ti::gst::advance_output_running_time(agg, position + period);
+  st.instants.give_up();
+  const std::optional<std::uint64_t> next = st.instants.next_ns();
+  ti::gst::advance_output_running_time(agg, next && *next > position ? *next : position + period);
   return GST_FLOW_OK;
 }
 
@@ -516,8 +529,9 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   if (!timeout && sel.waiting)
     return GST_AGGREGATOR_FLOW_NEED_DATA;
   if (timeout && time_ns > gst_aggregator_simple_get_next_time(agg) + tolerance) {
-    // The deadline that passed was for an earlier frame that no input had: this frame gets its
+    // The deadline that passed was for an earlier instant that no input had: this one gets its
     // own deadline before any input is given up.
+    st.instants.skip_to(time_ns);
     ti::gst::advance_output_running_time(agg, time_ns);
     return GST_FLOW_OK;
   }
@@ -529,7 +543,7 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   const auto [out, pts] = output_buffer(agg, st, sel, members, period);
   members.maps.clear();
   use_up_members(self, pads, sel, tolerance);
-  st.last_out = time_ns;
+  st.instants.given(*sel.frame, sel.times, sel.inputs);
 
   if (gst_pad_check_reconfigure(GST_AGGREGATOR_SRC_PAD(agg))) {
     gst_pad_mark_reconfigure(GST_AGGREGATOR_SRC_PAD(agg));
@@ -542,8 +556,11 @@ static GstFlowReturn fuse_frame(TiFuse* self, bool timeout) {
   GST_LOG_OBJECT(self, "frame at %" GST_TIME_FORMAT ": %zu clusters, %zu points",
                  GST_TIME_ARGS(time_ns), fs.clusters, fs.points);
   gst_aggregator_selected_samples(agg, pts, GST_CLOCK_TIME_NONE, period, nullptr);
-  ti::gst::advance_output_running_time(
-      agg, GST_CLOCK_TIME_IS_VALID(period) ? time_ns + period : time_ns + tolerance);
+  const std::optional<std::uint64_t> next = st.instants.next_ns();
+  ti::gst::advance_output_running_time(agg, next ? *next
+                                            : GST_CLOCK_TIME_IS_VALID(period)
+                                                ? time_ns + period
+                                                : time_ns + tolerance);
   return gst_aggregator_finish_buffer(agg, out);
 }
 
@@ -619,21 +636,26 @@ static void get_stats(GObject* object, GValue* value) {
                             .set("outliers-mean", st.mean(double(st.outliers)))
                             .set("cpu-ms-mean", st.mean(st.cpu_ms))
                             .take();
-  guint64 missing = 0, late = 0;
+  guint64 missing = 0, late = 0, unmatched = 0;
   for (const PadRef& p : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self))) {
-    const auto [m, l, f] = ti::gst::with_lock(p.get(), [&] {
+    const auto [m, l, u, f] = ti::gst::with_lock(p.get(), [&] {
       const PadState& s = p->state();
-      return std::tuple(s.missing.frames, s.late, s.frames);
+      return std::tuple(s.missing.frames, s.late, s.unmatched, s.frames);
     });
     missing += m;
     late += l;
+    unmatched += u;
     const std::string name = pad_text(p->agg());
     ti::gst::Fields(stats)
         .set("frames-" + name, guint64(f))
         .set("missing-" + name, guint64(m))
-        .set("late-" + name, guint64(l));
+        .set("late-" + name, guint64(l))
+        .set("unmatched-" + name, guint64(u));
   }
-  ti::gst::Fields(stats).set("missing", guint64(missing)).set("late", guint64(late));
+  ti::gst::Fields(stats)
+      .set("missing", guint64(missing))
+      .set("late", guint64(late))
+      .set("unmatched", guint64(unmatched));
   g_value_take_boxed(value, stats);
 }
 
@@ -658,8 +680,9 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
   properties.add(
       gobject_class,
       g_param_spec_uint64("tolerance", "Tolerance",
-                          "Largest difference in running time (ns) between the earliest cluster "
-                          "frame of a fused frame and the others; 0 = half a frame (10 ms while "
+                          "Largest difference in running time (ns) between a cluster frame and "
+                          "the capture instant it is fused at (the nearest); farther frames are "
+                          "dropped and counted (stats: unmatched); 0 = half a frame (10 ms while "
                           "the frame rate is unknown). Added to the latency; at most 10 s",
                           0, 10 * GST_SECOND, kDefaultTolerance, ti::plugin::kReadyOnly),
       [](Impl& impl, const GValue* value) { impl.tolerance = g_value_get_uint64(value); },
@@ -669,8 +692,10 @@ static void ti_fuse_class_init(TiFuseClass* klass) {
       g_param_spec_boxed("stats", "Statistics",
                          "Since the last start: frames, points-last, points-mean, clusters-mean, "
                          "depth-pixels-mean, cropped-mean, outliers-mean, cpu-ms-mean (fusion "
-                         "CPU time per frame), missing and late (cluster frames, all inputs), "
-                         "and per input frames-sink_N, missing-sink_N, late-sink_N",
+                         "CPU time per frame), missing, late and unmatched (cluster frames "
+                         "dropped for lying beyond the tolerance of every capture instant; all "
+                         "inputs), and per input frames-sink_N, missing-sink_N, late-sink_N, "
+                         "unmatched-sink_N",
                          GST_TYPE_STRUCTURE, ti::plugin::kReadOnly),
       get_stats);
 

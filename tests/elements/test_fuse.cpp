@@ -16,11 +16,13 @@
 #include "gst/caps.h"
 #include "gst/cloud_buffer.h"
 #include "gst/media_types.h"
+#include "gst/timing.h"
 #include "io/rig_file.h"
 #include "studio/studio_rig.h"
 
 namespace {
 
+using ti::gst::BufferPtr;
 using ti::test::ElementBus;
 using ti::test::Harness;
 using ti::test::ObjectPtr;
@@ -106,8 +108,27 @@ class FuseHarness {
   GstHarness* out() { return h_[0]->get(); }
   GstHarness* in(std::size_t i) { return h_[i]->get(); }
   GstElement* element() { return element_.get(); }
-  GstFlowReturn push(std::size_t i, int n, GstClockTime offset = 0) {
-    return h_[i]->push(rgbd_buffer(clusters_[i], frame_time(n) + offset));
+  GstFlowReturn push(std::size_t i, int n, GstClockTimeDiff offset = 0) {
+    return push_at(i, GstClockTime(GstClockTimeDiff(frame_time(n)) + offset));
+  }
+  GstFlowReturn push_at(std::size_t i, GstClockTime pts) {
+    return h_[i]->push(rgbd_buffer(clusters_[i], pts));
+  }
+  // Every output buffer until the EOS (the inputs have ended).
+  std::vector<BufferPtr> pull_until_eos() {
+    std::vector<BufferPtr> out;
+    for (;;) {
+      GstEvent* e = gst_harness_pull_event(this->out());
+      if (!e)
+        return out;
+      const bool eos = GST_EVENT_TYPE(e) == GST_EVENT_EOS;
+      gst_event_unref(e);
+      if (eos)
+        break;
+    }
+    while (GstBuffer* b = gst_harness_try_pull(this->out()))
+      out.emplace_back(b);
+    return out;
   }
   void push_all(int n) {
     for (std::size_t i = 0; i < h_.size(); ++i) {
@@ -208,19 +229,20 @@ TEST(Fuse, TheVoxelMergeAndTheCropBoxApply) {
   EXPECT_EQ(away.stat("frames"), 1u);
 }
 
-TEST(Fuse, FramesMatchWithinTheToleranceOthersMakeTheirOwnFrame) {
+TEST(Fuse, FramesGoToTheNearestCaptureInstantWithinTheTolerance) {
   // The tolerance is half a frame at 15 fps: 33 ms.
   FuseHarness f(2, false);
   f.push_all(0);
   ASSERT_EQ(f.push(0, 1), GST_FLOW_OK);
-  ASSERT_EQ(f.push(1, 1, 20 * GST_MSECOND), GST_FLOW_OK);  // 20 ms late: the same frame
+  ASSERT_EQ(f.push(1, 1, 20 * GST_MSECOND), GST_FLOW_OK);  // 20 ms late: the same instant
   for (int n = 0; n < 2; ++n) {
     GstBuffer* out = gst_harness_pull(f.out());
     EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(n));
     EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1}));
     gst_buffer_unref(out);
   }
-  // 40 ms late: input 1 misses frame 2 and its frame is fused on its own.
+  // 40 ms late: input 1 misses instant 2, and its frame is nearest to instant 3 (27 ms before
+  // it), where it is fused alone (input 0 has ended).
   ASSERT_EQ(f.push(0, 2), GST_FLOW_OK);
   ASSERT_EQ(f.push(1, 2, 40 * GST_MSECOND), GST_FLOW_OK);
   ASSERT_TRUE(gst_harness_push_event(f.in(0), gst_event_new_eos()));
@@ -229,11 +251,75 @@ TEST(Fuse, FramesMatchWithinTheToleranceOthersMakeTheirOwnFrame) {
   EXPECT_EQ(clusters_of(out), (std::multiset<int>{0}));
   gst_buffer_unref(out);
   out = gst_harness_pull(f.out());
-  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(2) + 40 * GST_MSECOND);
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(3));
   EXPECT_EQ(clusters_of(out), (std::multiset<int>{1}));
   gst_buffer_unref(out);
   EXPECT_EQ(f.stat("missing-sink_1"), 1u);
   EXPECT_EQ(f.stat("missing-sink_0"), 0u);  // it had ended
+}
+
+// Clusters whose clocks are off by more than the tolerance from each other (one 25 ms ahead,
+// one 25 ms behind: 50 ms apart) are each within the tolerance of the instant, and are fused
+// there: one cloud per instant, every cluster in it, the PTS on the instants.
+TEST(Fuse, ClustersOffTheirInstantsInBothDirectionsGiveOneCloudPerInstant) {
+  FuseHarness f(3, false);
+  constexpr int kFrames = 8;
+  for (int n = 1; n <= kFrames; ++n) {
+    ASSERT_EQ(f.push(0, n), GST_FLOW_OK);
+    ASSERT_EQ(f.push(1, n, 25 * GST_MSECOND), GST_FLOW_OK);
+    ASSERT_EQ(f.push(2, n, -25 * GST_MSECOND), GST_FLOW_OK);
+  }
+  for (std::size_t i = 0; i < 3; ++i)
+    ASSERT_TRUE(gst_harness_push_event(f.in(i), gst_event_new_eos()));
+  for (int n = 1; n <= kFrames; ++n) {
+    GstBuffer* out = gst_harness_pull(f.out());
+    ASSERT_TRUE(out);
+    // The instants follow the median cluster, which is on time.
+    EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(n)) << n;
+    EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1, 2})) << n;
+    gst_buffer_unref(out);
+  }
+  EXPECT_EQ(f.stat("frames"), guint64(kFrames));
+  EXPECT_EQ(f.stat("late") + f.stat("unmatched") + f.stat("missing"), 0u);
+}
+
+// A cluster whose clock runs 10 % slow drifts off the instants: while within the tolerance it
+// is fused at the nearest instant; its frames that fall between two instants, or come a second
+// time for one, are dropped and counted, never fused on their own: every instant once.
+TEST(Fuse, ADriftingClusterNeverGivesAnInstantTwice) {
+  // The latency lets the inputs' queues hold half a second, so that this one thread can push
+  // every input (cluster 2 gets up to 0.2 s ahead of the others).
+  FuseHarness f(3, false, "voxel-size=0 crop-box=\"\" tolerance=20000000 latency=500000000");
+  constexpr int kFrames = 30;
+  guint64 drifting = 0;  // cluster 2's frames (those within the others' time span)
+  for (int n = 0; n < kFrames; ++n) {
+    ASSERT_EQ(f.push(0, n), GST_FLOW_OK);
+    ASSERT_EQ(f.push(1, n), GST_FLOW_OK);
+    const GstClockTime t = frame_time(n) + frame_time(n) / 10;
+    if (t < frame_time(kFrames - 1)) {
+      ASSERT_EQ(f.push_at(2, t), GST_FLOW_OK);
+      ++drifting;
+    }
+  }
+  for (std::size_t i = 0; i < 3; ++i)
+    ASSERT_TRUE(gst_harness_push_event(f.in(i), gst_event_new_eos()));
+  // Cluster 2's frame n is at 1.1 n / 15 s: within 20 ms of the instant nearest to it, or
+  // between two.
+  std::set<GstClockTime> instants;
+  guint64 with_drifting = 0;
+  for (const BufferPtr& out : f.pull_until_eos()) {
+    const GstClockTime pts = GST_BUFFER_PTS(out.get());
+    EXPECT_TRUE(instants.insert(pts).second) << "instant " << pts << " twice";
+    const guint64 n = gst_util_uint64_scale_round(pts, 15, GST_SECOND);
+    EXPECT_EQ(pts, frame_time(int(n))) << "not a capture instant";
+    const std::multiset<int> ids = clusters_of(out.get());
+    EXPECT_EQ(ids.count(0) + ids.count(1), 2u) << n;
+    with_drifting += ids.count(2);
+  }
+  EXPECT_EQ(instants.size(), std::size_t(kFrames));
+  EXPECT_EQ(f.stat("frames-sink_2"), with_drifting);
+  EXPECT_EQ(with_drifting + f.stat("late-sink_2") + f.stat("unmatched-sink_2"), drifting);
+  EXPECT_GT(f.stat("unmatched-sink_2"), 0u);
 }
 
 TEST(Fuse, LiveAStalledClusterNeverStallsTheOthers) {
@@ -273,6 +359,34 @@ TEST(Fuse, LiveAStalledClusterNeverStallsTheOthers) {
   EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1, 2}));
   gst_buffer_unref(out);
   EXPECT_EQ(f.stat("late-sink_2"), 1u);
+}
+
+// A cluster late past the deadline: its instant goes out once without it (counted missing),
+// and its frame, when it comes, is dropped (counted late) instead of making a second cloud.
+TEST(Fuse, LiveALateClustersInstantGoesOutOnceWithoutIt) {
+  FuseHarness f(3, true);
+  f.push_all(0);
+  gst_buffer_unref(gst_harness_pull(f.out()));
+  ASSERT_EQ(f.push(0, 1), GST_FLOW_OK);
+  ASSERT_EQ(f.push(1, 1), GST_FLOW_OK);
+  ASSERT_TRUE(gst_harness_crank_single_clock_wait(f.out()));
+  GstBuffer* out = gst_harness_pull(f.out());
+  ASSERT_TRUE(out);
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(1));
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1}));
+  gst_buffer_unref(out);
+  ASSERT_EQ(f.push(2, 1), GST_FLOW_OK);  // past its deadline
+  f.push_all(2);
+  out = gst_harness_pull(f.out());
+  ASSERT_TRUE(out);
+  EXPECT_EQ(GST_BUFFER_PTS(out), frame_time(2));
+  EXPECT_EQ(clusters_of(out), (std::multiset<int>{0, 1, 2}));
+  gst_buffer_unref(out);
+  EXPECT_EQ(gst_harness_buffers_in_queue(f.out()), 0u);
+  EXPECT_EQ(f.stat("frames"), 3u);
+  EXPECT_EQ(f.stat("missing-sink_2"), 1u);
+  EXPECT_EQ(f.stat("late-sink_2"), 1u);
+  EXPECT_EQ(f.stat("missing-sink_0") + f.stat("late-sink_0") + f.stat("unmatched"), 0u);
 }
 
 TEST(Fuse, LiveNoFrameAtAllMovesTheDeadlineOn) {
@@ -522,5 +636,46 @@ TEST(Fuse, TwelveLiveSourcesGiveEachCaptureInstantOnce) {
   // machine's load): docs/fusion.md quotes it, this checks that none comes twice or off the grid.
   EXPECT_GT(clouds, 0);
   EXPECT_LE(clouds, kFrames);
+  EXPECT_EQ(p.error(), "");
+}
+
+// Live sources whose clocks are off (one 25 ms ahead, one 20 ms behind and 0.2 % slow, one
+// 2 % fast, 40 ms off by the end): each instant still once, on the instants of the sources on time
+// (the median), and every skewed source's frames fused or counted, none making a cloud of its own.
+TEST(Fuse, LiveSkewedSourcesStillGiveEachInstantOnce) {
+  constexpr int kFrames = 30;
+  const char* skews[] = {"",
+                         "clock-offset=25000000",
+                         "clock-offset=-20000000 clock-skew=-2000",
+                         "clock-skew=20000",
+                         "",
+                         ""};
+  std::string desc = "tifuse name=f ! appsink name=out sync=false";
+  for (int i = 0; i < 6; ++i)
+    desc += " tistudiosrc cluster=" + std::to_string(2 * i) +
+            " output=rgbd is-live=true num-buffers=" + std::to_string(kFrames) + " " + skews[i] +
+            " ! queue ! f.sink_" + std::to_string(i);
+  Pipeline p(desc);
+  ASSERT_TRUE(p);
+  p.play();
+  std::set<GstClockTime> instants;
+  while (GstSample* sample = p.pull_sample("out", 30 * GST_SECOND)) {
+    const GstClockTime pts = GST_BUFFER_PTS(gst_sample_get_buffer(sample));
+    EXPECT_TRUE(instants.insert(pts).second) << "instant " << pts << " twice";
+    const guint64 n = gst_util_uint64_scale_round(pts, 15, GST_SECOND);
+    EXPECT_EQ(pts, gst_util_uint64_scale(n, GST_SECOND, 15)) << "not a capture instant";
+    gst_sample_unref(sample);
+  }
+  EXPECT_GT(instants.size(), 0u);
+  EXPECT_LE(instants.size(), std::size_t(kFrames + 1));
+  ObjectPtr<GstElement> f(gst_bin_get_by_name(GST_BIN(p.get()), "f"));
+  for (int i = 0; i < 6; ++i) {
+    const std::string pad = "sink_" + std::to_string(i);
+    EXPECT_EQ(stat_uint(f.get(), ("frames-" + pad).c_str()) +
+                  stat_uint(f.get(), ("late-" + pad).c_str()) +
+                  stat_uint(f.get(), ("unmatched-" + pad).c_str()),
+              guint64(kFrames))
+        << pad;
+  }
   EXPECT_EQ(p.error(), "");
 }

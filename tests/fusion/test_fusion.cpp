@@ -184,6 +184,67 @@ TEST(FrameSelection, EarliestAndThoseWithinTolerance) {
   EXPECT_EQ(z->members, (std::vector<bool>{false, false, true, false, false}));
 }
 
+TEST(CaptureInstants, TheNearestInstantWithinTheToleranceOnceEach) {
+  using T = std::optional<std::uint64_t>;
+  using ti::fusion::FrameFate;
+  constexpr std::uint64_t kMs = 1000000, kTol = 20 * kMs;
+  ti::fusion::CaptureInstants c;
+  c.set_rate(10, 1);  // instants 100 ms apart
+  // The first instant: the median of the frames up to twice the tolerance after the earliest.
+  std::vector<T> heads{T{100 * kMs}, T{85 * kMs}, T{115 * kMs}, T{160 * kMs}};
+  auto s = c.select(heads, kTol);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->time_ns, 100 * kMs);
+  EXPECT_EQ(s->members, (std::vector<bool>{true, true, true, false}));
+  c.given(*s, heads, 4);
+  EXPECT_EQ(c.next_ns(), T{200 * kMs});
+  // A frame for the instant given is late; one between two instants belongs to none.
+  EXPECT_EQ(c.fate(118 * kMs, kTol, false), FrameFate::kLate);
+  EXPECT_EQ(c.fate(160 * kMs, kTol, false), FrameFate::kUnmatched);
+  EXPECT_EQ(c.fate(181 * kMs, kTol, false), FrameFate::kKeep);
+  // Frames on both sides of the instant, and one a period on.
+  heads = {T{205 * kMs}, T{181 * kMs}, T{219 * kMs}, T{300 * kMs}};
+  s = c.select(heads, kTol);
+  EXPECT_EQ(s->time_ns, 200 * kMs);
+  EXPECT_EQ(s->members, (std::vector<bool>{true, true, true, false}));
+  // Most took part: the next instant moves to their median (5 ms late).
+  c.given(*s, heads, 4);
+  EXPECT_EQ(c.next_ns(), T{305 * kMs});
+  // A gap (no frame for 305 or 405 ms): the grid's instant nearest to the earliest frame.
+  heads = {T{498 * kMs}, T{510 * kMs}, T{}, T{}};
+  s = c.select(heads, kTol);
+  EXPECT_EQ(s->time_ns, 505 * kMs);
+  EXPECT_EQ(s->members, (std::vector<bool>{true, true, false, false}));
+  // Two of four: the instants keep their place.
+  c.given(*s, heads, 4);
+  EXPECT_EQ(c.next_ns(), T{605 * kMs});
+  // Off the grid after a gap (a restart): the instants start again at the earliest frame.
+  heads = {T{1250 * kMs}, T{1262 * kMs}, T{}, T{}};
+  s = c.select(heads, kTol);
+  EXPECT_EQ(s->time_ns, 1250 * kMs);
+  EXPECT_EQ(s->members, (std::vector<bool>{true, true, false, false}));
+  // Given up by a deadline: later frames for it are late.
+  c.skip_to(1250 * kMs);
+  c.give_up();
+  EXPECT_EQ(c.fate(1255 * kMs, kTol, false), FrameFate::kLate);
+  EXPECT_EQ(c.next_ns(), T{1350 * kMs});
+}
+
+TEST(CaptureInstants, AGridInPhaseWithTheRateKeepsItsRounding) {
+  using T = std::optional<std::uint64_t>;
+  ti::fusion::CaptureInstants c;
+  c.set_rate(15, 1);
+  const std::uint64_t period_tol = 33333333;
+  for (std::uint64_t n = 1; n < 100; ++n) {
+    const std::uint64_t t = n * 1000000000 / 15;  // a source's n / rate, rounded down
+    const std::vector<T> heads{T{t}, T{t}};
+    const auto s = c.select(heads, period_tol);
+    ASSERT_TRUE(s);
+    ASSERT_EQ(s->time_ns, t) << n;
+    c.given(*s, heads, 2);
+  }
+}
+
 TEST(CropBoxText, RoundTripAndErrors) {
   EXPECT_FALSE(ti::fusion::parse_crop_box(""));
   EXPECT_FALSE(ti::fusion::parse_crop_box("  "));
