@@ -168,14 +168,6 @@ void CaptureInstants::given(const FrameSelection& s,
   place_next(std::uint64_t(std::max(std::int64_t(following) + shift, std::int64_t(s.time_ns) + 1)));
 }
 
-void CaptureInstants::give_up() {
-  const std::optional<std::uint64_t> next = next_ns();
-  if (!next)
-    return;
-  last_ = *next;
-  ++index_;
-}
-
 void CaptureInstants::skip_to(std::uint64_t time_ns) {
   if (fps_n_ == 0)
     return;

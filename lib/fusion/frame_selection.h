@@ -76,9 +76,6 @@ class CaptureInstants {
   // `inputs` counts the inputs that could have taken part.
   void given(const FrameSelection& s, std::span<const std::optional<std::uint64_t>> next_ns,
              std::size_t inputs);
-  // No input had a frame for the next instant by its deadline: it is given up and the next one
-  // comes a period later. Needs a rate and a known next instant.
-  void give_up();
   // The instants before `time_ns` (an instant that select() returned) are given up.
   void skip_to(std::uint64_t time_ns);
 

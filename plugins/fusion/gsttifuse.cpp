@@ -403,24 +403,23 @@ static Selection select_heads(const std::vector<PadRef>& pads, const State& st,
 
 // No frame to fuse: the end of the stream, more data needed, or (live, and none by the
 // deadline) the deadline moved on by a frame.
-static GstFlowReturn without_frame(TiFuse* self, State& st, const std::vector<PadRef>& pads,
+static GstFlowReturn without_frame(TiFuse* self, const State& st, const std::vector<PadRef>& pads,
                                    const Selection& sel, bool timeout, GstClockTime tolerance) {
   GstAggregator* agg = GST_AGGREGATOR(self);
   if (!pads.empty() && sel.all_eos)
     return GST_FLOW_EOS;
   if (!timeout)
     return GST_AGGREGATOR_FLOW_NEED_DATA;
-  // Live, and no frame by the deadline: the instant is given up and the deadline moves on by a
-  // frame.
+  // Live, and no frame by the deadline: the deadline moves on by a frame. The instant stays
+  // the next one to give (nothing was given for it): frames of it that come later, on a machine
+  // too slow to keep up with the sources, are still fused, once.
   const GstClockTime period = ti::gst::period_or(st.fps_n, st.fps_d, kFallbackPeriod);
   const GstClockTime position = ti::gst::output_running_time(agg);
   GST_DEBUG_OBJECT(self, "timeout without any frame at %" GST_TIME_FORMAT, GST_TIME_ARGS(position));
   for (const PadRef& p : pads)
     if (p->state().seen && !gst_aggregator_pad_is_eos(p->agg()))
       count_missing(self, p, position, tolerance);
-  st.instants.give_up();
-  const std::optional<std::uint64_t> next = st.instants.next_ns();
-  ti::gst::advance_output_running_time(agg, next && *next > position ? *next : position + period);
+  ti::gst::advance_output_running_time(agg, position + period);
   return GST_FLOW_OK;
 }
 

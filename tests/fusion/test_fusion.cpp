@@ -223,11 +223,10 @@ TEST(CaptureInstants, TheNearestInstantWithinTheToleranceOnceEach) {
   s = c.select(heads, kTol);
   EXPECT_EQ(s->time_ns, 1250 * kMs);
   EXPECT_EQ(s->members, (std::vector<bool>{true, true, false, false}));
-  // Given up by a deadline: later frames for it are late.
+  // Skipped to (a live deadline passed for an earlier instant): those before it are late.
   c.skip_to(1250 * kMs);
-  c.give_up();
-  EXPECT_EQ(c.fate(1255 * kMs, kTol, false), FrameFate::kLate);
-  EXPECT_EQ(c.next_ns(), T{1350 * kMs});
+  EXPECT_EQ(c.fate(1150 * kMs, kTol, false), FrameFate::kLate);
+  EXPECT_EQ(c.next_ns(), T{1250 * kMs});
 }
 
 TEST(CaptureInstants, AGridInPhaseWithTheRateKeepsItsRounding) {
