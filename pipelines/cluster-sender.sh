@@ -8,6 +8,8 @@
 #   --base-port P   the receiver's first port (default 5100); this cluster sends to P + CLUSTER
 #   --frames N      performer frames (default 150, 10 s at 15 frames/s); before them come 10
 #                   frames of the empty studio, from which titrinocular learns the background
+#   --empty-frames E  frames of the empty studio before the performer (default 10); with
+#                   --truth, 0 makes a restarted sender's first frames count at once
 #   --truth         send the studio's ground-truth depth instead of titrinocular's
 #   --live          a live source, as cameras are: frames stamped with their capture time in
 #                   this pipeline (the receiver can only fuse live senders whose pipelines share
@@ -21,13 +23,14 @@
 # keep each frame's timestamp, by which the receiver fuses the frames of one instant; gdppay
 # carries caps (with the calibration), timestamps and events. docs/fusion.md has the details.
 set -eu
-usage() { sed -n '6,18p' "$0" >&2; exit 2; }
+usage() { sed -n '6,20p' "$0" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 cluster=$1
 shift
 host=127.0.0.1
 base=5100
 frames=150
+empty=10
 truth=false
 live=false
 rig=
@@ -36,6 +39,7 @@ while [ $# -gt 0 ]; do
     --host) host=$2; shift 2 ;;
     --base-port) base=$2; shift 2 ;;
     --frames) frames=$2; shift 2 ;;
+    --empty-frames) empty=$2; shift 2 ;;
     --truth) truth=true; shift ;;
     --live) live=true; shift ;;
     --rig) case $2 in *' '*) echo "cluster-sender: no spaces in the rig path, please" >&2; exit 2 ;; esac
@@ -44,8 +48,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 case $cluster in ''|*[!0-9]*) echo "cluster-sender: CLUSTER must be a number, not '$cluster'" >&2; exit 2 ;; esac
+case $empty in ''|*[!0-9]*) echo "cluster-sender: --empty-frames must be a number, not '$empty'" >&2; exit 2 ;; esac
 cluster=$(echo "$cluster" | sed 's/^0*\([0-9]\)/\1/')  # 08 is 8, not an octal error
-empty=10
 port=$((base + cluster))
 src="tistudiosrc cluster=$cluster empty-frames=$empty num-buffers=$((frames + empty)) is-live=$live $rig"
 if [ "$truth" = true ]; then

@@ -40,7 +40,7 @@ rm -f "$out"/cloud-*.ply
 inputs=
 i=0
 while [ "$i" -lt "$clusters" ]; do
-  inputs="$inputs tcpserversrc host=$host port=$((base + i)) ! gdpdepay ! tirgbddec ! queue max-size-buffers=4 ! f.sink_$i"
+  inputs="$inputs ticlusterlinksrc host=$host port=$((base + i)) ! tirgbddec ! queue max-size-buffers=4 ! f.sink_$i"
   i=$((i + 1))
 done
 start=$(date +%s)

@@ -163,7 +163,7 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
-    'tidragonflysrc', 'tifuse', 'tiskeltrack', 'tiskelenc', 'tiskeldec', 'tirender', 'ticompare',
+    'tidragonflysrc', 'tifuse', 'ticlusterlinksrc', 'tiskeltrack', 'tiskelenc', 'tiskeldec', 'tirender', 'ticompare',
     'rtptiskelpay', 'rtptiskeldepay'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
@@ -211,6 +211,10 @@ test('record-replay', find_program('pipelines/record_replay.sh'), args: [meson.p
 
 # 13 processes on 127.0.0.1: 12 cluster senders and the fusion receiver, one sender killed.
 test('distributed', find_program('pipelines/distributed.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+
+# The same, one sender killed and started again: fusion goes on without it and takes it back.
+test('sender-restart', find_program('faults/sender_restart.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
 test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project_source_root()],

@@ -179,4 +179,13 @@ void CaptureInstants::skip_to(std::uint64_t time_ns) {
   }
 }
 
+std::uint64_t CaptureInstants::rejoin_offset(std::uint64_t first_ns,
+                                             std::uint64_t tolerance_ns) const {
+  const std::optional<std::uint64_t> next = next_ns();
+  const std::optional<std::uint64_t> after = next ? next : last_;
+  if (!after || first_ns + tolerance_ns >= *after)
+    return 0;
+  return *after - first_ns;
+}
+
 }  // namespace ti::fusion

@@ -79,6 +79,12 @@ class CaptureInstants {
   // The instants before `time_ns` (an instant that select() returned) are given up.
   void skip_to(std::uint64_t time_ns);
 
+  // An input that starts a new stream (a cluster's sender restarted, counting its frames from 0
+  // again) has its first frame at `first_ns`: what to add to its running times so that it joins
+  // at the next instant. 0 when that frame would not be late (a sender on the rig's shared
+  // clock stamps the current instants itself) or no instant is known yet.
+  std::uint64_t rejoin_offset(std::uint64_t first_ns, std::uint64_t tolerance_ns) const;
+
  private:
   std::uint64_t frames_ns(std::uint64_t index) const;  // index / rate, rounded down
   std::uint64_t time_of(std::uint64_t index) const;    // the grid's instant `index`

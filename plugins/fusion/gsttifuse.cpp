@@ -107,6 +107,10 @@ struct PadState {
   std::shared_ptr<const ti::fusion::BackProjection> prepared;
   bool seen = false;     // has given a frame since the start
   bool in_last = false;  // took part in the last fused frame
+  // A new stream after frames (a restarted sender): its first frame decides `offset`, added to
+  // its running times so that it joins at the next instant.
+  bool rejoining = false;
+  GstClockTime offset = 0;
   // Guarded by the pad's object lock (read by the stats property).
   guint64 frames = 0, late = 0, unmatched = 0;
   ti::gst::MissingFrames missing;  // the first one posts a warning
@@ -200,7 +204,8 @@ static gboolean ti_fuse_start(GstAggregator* agg) {
   for (const PadRef& pad : ti::gst::sink_pads<FusePad>(GST_ELEMENT(self))) {
     const ti::gst::ObjectLock lock(pad.get());
     PadState& p = pad->state();
-    p.seen = p.in_last = false;
+    p.seen = p.in_last = p.rejoining = false;
+    p.offset = 0;
     p.frames = p.late = p.unmatched = 0;
     p.missing = {};
   }
@@ -264,6 +269,12 @@ static GstFlowReturn ti_fuse_sink_event_pre_queue(GstAggregator* agg, GstAggrega
 // Serialized events, on the aggregator's thread, in order with the buffers.
 static gboolean ti_fuse_sink_event(GstAggregator* agg, GstAggregatorPad* pad, GstEvent* event) {
   TiFuse* self = TI_FUSE(agg);
+  if (GST_EVENT_TYPE(event) == GST_EVENT_STREAM_START) {
+    // A new stream on an input that gave frames: a restarted sender rejoins (peek_head).
+    PadState& p = FusePad::of(pad)->state();
+    p.rejoining = p.seen;
+    p.offset = 0;
+  }
   if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS && self->impl->state) {
     GstCaps* caps = nullptr;
     gst_event_parse_caps(event, &caps);
@@ -343,8 +354,18 @@ static GstFlowReturn ti_fuse_update_src_caps(GstAggregator* agg, GstCaps* downst
 // beyond the tolerance of both) are dropped and counted (ti::fusion::CaptureInstants::fate).
 static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State& st,
                                                     GstClockTime tolerance) {
+  PadState& s = p->state();
   auto in_time = [&](const ti::gst::TimedFrame& f) {
-    const GstClockTime rt = f.running_time;
+    if (s.rejoining) {
+      s.rejoining = false;
+      s.offset = st.instants.rejoin_offset(f.running_time, tolerance);
+      if (s.offset > 0)
+        GST_INFO_OBJECT(p.get(),
+                        "a new stream: its running times move on by %" GST_TIME_FORMAT
+                        " to join at the next instant",
+                        GST_TIME_ARGS(s.offset));
+    }
+    const GstClockTime rt = f.running_time + s.offset;
     const ti::fusion::FrameFate fate = st.instants.fate(rt, tolerance, p->state().in_last);
     if (fate == ti::fusion::FrameFate::kKeep)
       return true;
@@ -355,7 +376,11 @@ static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State
     (late ? p->state().late : p->state().unmatched)++;
     return false;
   };
-  return ti::gst::peek_timed(p->agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
+  std::optional<ti::gst::TimedFrame> head =
+      ti::gst::peek_timed(p->agg(), GST_CLOCK_TIME_NONE, "fused", in_time);
+  if (head)
+    head->running_time += s.offset;
+  return head;
 }
 
 static void count_missing(TiFuse* self, const PadRef& p, GstClockTime at, GstClockTime tolerance) {
