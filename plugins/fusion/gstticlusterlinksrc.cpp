@@ -12,7 +12,9 @@
  * The next sender's stream is preceded by a flush, so that the elements downstream (a queue,
  * #tirgbddec, #tifuse's input) take the new stream after the end of the old one; #tifuse moves
  * the new stream's timestamps, which start again at 0, to the instant it joins at. Statistics:
- * #ticlusterlinksrc:connections counts the senders' streams so far.
+ * #ticlusterlinksrc:connections counts the senders' streams so far. With #ticlusterlinksrc:port 0
+ * it listens on a free port (#ticlusterlinksrc:current-port), the same one again after a sender
+ * left.
  *
  * ## Example launch lines
  *
@@ -26,9 +28,6 @@
  * See also: #tifuse, #tirgbddec, #tirgbdenc
  */
 #include <gst/gst.h>
-
-#include <mutex>
-#include <string>
 
 #include "element_class.h"
 #include "elements.h"
@@ -46,7 +45,7 @@ namespace {
 constexpr const char* kDefaultHost = "127.0.0.1";
 constexpr int kDefaultPort = 4953;
 
-enum { PROP_0, PROP_HOST, PROP_PORT, PROP_CONNECTIONS };
+enum { PROP_0, PROP_HOST, PROP_PORT, PROP_CURRENT_PORT, PROP_CONNECTIONS };
 
 struct Impl {
   GstElement* server = nullptr;  // tcpserversrc, owned by the bin
@@ -76,7 +75,12 @@ static void restart_link(GstElement* element, gpointer) {
   if (ti::gst::with_lock(self, [&] { return impl.stopping; }))
     return;
   GST_INFO_OBJECT(self, "the sender left: listening again");
+  // The same port again, also when the first one was any free port (port=0).
+  int port = 0;
+  g_object_get(impl.server, "current-port", &port, nullptr);
   gst_element_set_state(impl.server, GST_STATE_NULL);
+  if (port > 0)
+    g_object_set(impl.server, "port", port, nullptr);
   gst_element_set_state(impl.depay, GST_STATE_NULL);
   if (!gst_element_sync_state_with_parent(impl.depay) ||
       !gst_element_sync_state_with_parent(impl.server))
@@ -112,6 +116,13 @@ static GstPadProbeReturn on_depay_event(GstPad* pad, GstPadProbeInfo* info, gpoi
 static GstStateChangeReturn ti_cluster_link_src_change_state(GstElement* element,
                                                              GstStateChange transition) {
   TiClusterLinkSrc* self = TI_CLUSTER_LINK_SRC(element);
+  if (transition == GST_STATE_CHANGE_NULL_TO_READY && !self->impl->server) {
+    GST_ELEMENT_ERROR(self, CORE, MISSING_PLUGIN,
+                      ("tcpserversrc or gdpdepay is missing: the cluster link needs the tcp "
+                       "plugin of gst-plugins-base and the gdp plugin of gst-plugins-bad"),
+                      (nullptr));
+    return GST_STATE_CHANGE_FAILURE;
+  }
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED)
     ti::gst::with_lock(self, [&] {
       self->impl->stopping = false;
@@ -126,6 +137,8 @@ static GstStateChangeReturn ti_cluster_link_src_change_state(GstElement* element
 static void ti_cluster_link_src_set_property(GObject* object, guint id, const GValue* value,
                                              GParamSpec* pspec) {
   TiClusterLinkSrc* self = TI_CLUSTER_LINK_SRC(object);
+  if (!self->impl->server)
+    return;  // the start fails and says why
   switch (id) {
     case PROP_HOST:
       g_object_set_property(G_OBJECT(self->impl->server), "host", value);
@@ -141,12 +154,19 @@ static void ti_cluster_link_src_set_property(GObject* object, guint id, const GV
 static void ti_cluster_link_src_get_property(GObject* object, guint id, GValue* value,
                                              GParamSpec* pspec) {
   TiClusterLinkSrc* self = TI_CLUSTER_LINK_SRC(object);
+  GObject* server = G_OBJECT(self->impl->server);
   switch (id) {
     case PROP_HOST:
-      g_object_get_property(G_OBJECT(self->impl->server), "host", value);
+      if (server)
+        g_object_get_property(server, "host", value);
       break;
     case PROP_PORT:
-      g_object_get_property(G_OBJECT(self->impl->server), "port", value);
+      if (server)
+        g_object_get_property(server, "port", value);
+      break;
+    case PROP_CURRENT_PORT:
+      if (server)
+        g_object_get_property(server, "current-port", value);
       break;
     case PROP_CONNECTIONS:
       g_value_set_uint64(value, ti::gst::with_lock(self, [&] { return self->impl->connections; }));
@@ -182,6 +202,11 @@ static void ti_cluster_link_src_class_init(TiClusterLinkSrcClass* klass) {
                        "sender leaves (tcpserversrc's port; 0: any free port)",
                        0, 65535, kDefaultPort, ti::plugin::kReadyOnly));
   g_object_class_install_property(
+      gobject_class, PROP_CURRENT_PORT,
+      g_param_spec_int("current-port", "Current port",
+                       "The port listened on (the chosen one with port=0), 0 before the start", 0,
+                       65535, 0, ti::plugin::kReadOnly));
+  g_object_class_install_property(
       gobject_class, PROP_CONNECTIONS,
       g_param_spec_uint64("connections", "Connections",
                           "Senders' streams started since the start (a restarted sender's "
@@ -204,8 +229,7 @@ static void ti_cluster_link_src_init(TiClusterLinkSrc* self) {
   impl.server = gst_element_factory_make("tcpserversrc", "server");
   impl.depay = gst_element_factory_make("gdpdepay", "depay");
   if (!impl.server || !impl.depay) {
-    // The element stays without a source pad: linking it fails and says why below.
-    GST_ERROR_OBJECT(self, "tcpserversrc or gdpdepay is missing (gst-plugins-base, -bad)");
+    // Without its children the element fails its start, saying why (change_state).
     if (impl.server)
       gst_object_unref(impl.server);
     if (impl.depay)

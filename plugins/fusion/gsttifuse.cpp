@@ -17,11 +17,13 @@
  * Frames: the clusters of a triggered rig capture at shared instants, one frame period apart,
  * and a fused frame is one capture instant with every cluster's frame that lies within
  * #tifuse:tolerance of it (running time); its PTS is the instant. The instants are followed from
- * the frames: the first is the earliest frame, each next one a period later, moved to the median
- * of the clusters' frames when most took part, so that a few drifting clusters are matched to
- * the nearest instant and the rig's own drift is followed. Each instant is given once: a cluster
- * frame that comes after its instant was output is late, one beyond the tolerance of every
- * instant is unmatched; both are dropped and counted in #tifuse:stats.
+ * the frames: the first is the median of the first frames, each next one a period later, moved
+ * to the median of the clusters' frames when most took part, so that a few drifting clusters are
+ * matched to the nearest instant and the rig's own drift is followed. An input whose stream
+ * starts again (a restarted sender, its timestamps from 0 again) joins at the next instant. Each
+ * instant is given once: a cluster frame that comes after its instant was output is late, one
+ * beyond the tolerance of every instant is unmatched; both are dropped and counted in
+ * #tifuse:stats.
  *
  * Live pipelines: the element outputs at the frame rate with whatever clusters arrived by the
  * deadline (the frame's running time plus the upstream latency, the tolerance and
@@ -366,14 +368,14 @@ static std::optional<ti::gst::TimedFrame> peek_head(const PadRef& p, const State
                         GST_TIME_ARGS(s.offset));
     }
     const GstClockTime rt = f.running_time + s.offset;
-    const ti::fusion::FrameFate fate = st.instants.fate(rt, tolerance, p->state().in_last);
+    const ti::fusion::FrameFate fate = st.instants.fate(rt, tolerance, s.in_last);
     if (fate == ti::fusion::FrameFate::kKeep)
       return true;
     const bool late = fate == ti::fusion::FrameFate::kLate;
     GST_DEBUG_OBJECT(p.get(), "dropping a frame at %" GST_TIME_FORMAT ": %s", GST_TIME_ARGS(rt),
                      late ? "late" : "no capture instant within the tolerance");
     const ti::gst::ObjectLock lock(p.get());
-    (late ? p->state().late : p->state().unmatched)++;
+    (late ? s.late : s.unmatched)++;
     return false;
   };
   std::optional<ti::gst::TimedFrame> head =

@@ -679,3 +679,50 @@ TEST(Fuse, LiveSkewedSourcesStillGiveEachInstantOnce) {
   }
   EXPECT_EQ(p.error(), "");
 }
+
+// ticlusterlinksrc: a sender's stream, its end, then a second sender's stream on the same port
+// (port=0: a free one, kept), preceded by a flush so that the appsink takes it after the EOS.
+TEST(ClusterLinkSrc, ListensAgainWhenItsSenderLeaves) {
+  Pipeline rx("ticlusterlinksrc name=l port=0 ! appsink name=out sync=false");
+  ASSERT_TRUE(rx);
+  rx.play();
+  GstElement* link = rx.element("l");
+  int port = 0;
+  for (int i = 0; i < 1000 && port == 0; ++i) {
+    g_object_get(link, "current-port", &port, nullptr);
+    if (port == 0)
+      g_usleep(10000);
+  }
+  ASSERT_GT(port, 0);
+  for (int frames : {3, 2}) {
+    Pipeline tx("videotestsrc num-buffers=" + std::to_string(frames) +
+                " ! video/x-raw,width=16,height=16 ! gdppay ! tcpclientsink host=127.0.0.1 port=" +
+                std::to_string(port));
+    ASSERT_TRUE(tx);
+    // The second sender may come before the link listens again: it is refused, and retries.
+    Pipeline::Run run;
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      tx.play();
+      run = tx.run_until_eos(30 * GST_SECOND);
+      if (run.eos)
+        break;
+      tx.set_state(GST_STATE_NULL);
+      g_usleep(50000);
+    }
+    ASSERT_TRUE(run.eos) << run.error;
+    for (int n = 0; n < frames; ++n) {
+      GstSample* sample = rx.pull_sample("out", 30 * GST_SECOND);
+      ASSERT_TRUE(sample) << frames << " frames, frame " << n;
+      EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(sample)),
+                gst_util_uint64_scale(n, GST_SECOND, 30));
+      gst_sample_unref(sample);
+    }
+  }
+  guint64 connections = 0;
+  g_object_get(link, "connections", &connections, nullptr);
+  EXPECT_EQ(connections, 2u);
+  int again = 0;
+  g_object_get(link, "current-port", &again, nullptr);
+  EXPECT_EQ(again, port);
+  EXPECT_EQ(rx.error(), "");
+}
