@@ -213,9 +213,10 @@ test('record-replay', find_program('pipelines/record_replay.sh'), args: [meson.p
 test('distributed', find_program('pipelines/distributed.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
-# The same, one sender killed and started again: fusion goes on without it and takes it back.
+# The same, one sender killed and started again: fusion goes on without it and takes it back
+# (docs/reliability.md, the script prints the time it took).
 test('sender-restart', find_program('faults/sender_restart.sh'), args: [meson.project_source_root()],
-  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+  env: test_env, suite: 'faults', depends: gstteleimmersion, timeout: 300)
 
 test('doc-reader', find_program('pipelines/doc_reader.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion)
