@@ -15,7 +15,7 @@ groups=
 # Every process runs in a session (and process group) of its own (setsid), so that cleanup can
 # kill the receiver's gst-launch-1.0 child along with it.
 cleanup() {
-  for g in $groups; do kill -9 -- "-$g" 2>/dev/null || true; done
+  for g in $groups; do kill -9 "-$g" 2>/dev/null || true; done
   rm -rf "$out"
 }
 trap cleanup EXIT
