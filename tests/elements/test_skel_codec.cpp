@@ -360,7 +360,9 @@ TEST(SkelDec, DropsCorruptFramesWithAWarning) {
     EXPECT_NE(w.find("corrupt frame"), std::string::npos) << w;
     ++warnings;
   }
-  EXPECT_EQ(warnings, 2);
+  // Both within a second: one warning (at most one a second), the second counted.
+  EXPECT_EQ(warnings, 1);
+  EXPECT_EQ(h.stat("corrupt"), 2u);
   EXPECT_GE(key_requests(h), 1);
 }
 
