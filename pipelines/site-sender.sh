@@ -10,6 +10,12 @@
 #   PORT    RTP to HOST:PORT, RTCP to HOST:PORT+1; RTCP from the receiver on local PORT+5
 #           (default 5000)
 #   FRAMES  frames of the performance to send, at 15 frames/s (default 150: ten seconds)
+# It ends by itself once its last frame is out, with or without a receiver listening. rtpbin's
+# session ends its RTCP output (and the pipeline waits for that end) only if its RTP input already
+# shows the end of the stream when it sends its BYE; but it sends the BYE the moment the end
+# arrives, often before the input shows it, and never again. So the coded stream also goes to the
+# session's receiving side with every packet dropped (identity): the end arriving there always
+# ends the RTCP output, a moment after the BYE.
 # Environment: TI_KEY_INTERVAL (tiskelenc's key-frame-interval, default 150), TI_LEVEL (its
 # residual-level, default 25), TI_RTX=0 to send nothing again, TI_RECORD a file to record the
 # coded frames sent to (gdppay, as site-receiver.sh records what it receives). GST_PLUGIN_PATH must point at the
@@ -34,7 +40,8 @@ fi
 exec gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf \
   tifuse name=f ! tiskeltrack ! \
   tiskelenc key-frame-interval="${TI_KEY_INTERVAL:-150}" residual-level="${TI_LEVEL:-25}" ! \
-  $record rtptiskelpay ! $rtx rb.send_rtp_sink_0 \
+  $record rtptiskelpay ! tee name=coded ! $rtx rb.send_rtp_sink_0 \
+  coded. ! identity drop-probability=1 ! rb.recv_rtp_sink_0 \
   rb.send_rtp_src_0 ! udpsink host="$host" port="$port" \
   rb.send_rtcp_src_0 ! udpsink host="$host" port=$((port + 1)) sync=false async=false \
   udpsrc port=$((port + 5)) ! rb.recv_rtcp_sink_0 $sources
