@@ -51,6 +51,8 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.max_freeze_ms = std::atoi(v);
     } else if (a == "--fidelity-every" && (v = value())) {
       o.fidelity_every = std::atoi(v);
+    } else if (a == "--keep-clouds" && (v = value())) {
+      o.keep_clouds = std::atoi(v);
     } else if (a == "--no-rtx") {
       o.rtx = false;
     } else if (a == "--window") {
@@ -69,7 +71,7 @@ bool parse_options(int argc, char** argv, Options& o) {
                    "[--residual-level 0..100 | --bitrate KBPS] [--key-frame-interval K] "
                    "[--port P] [--loss F] "
                    "[--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N] "
-                   "[--window|--no-window]\n");
+                   "[--keep-clouds N] [--window|--no-window]\n");
       return false;
     }
   }
@@ -83,12 +85,13 @@ bool parse_options(int argc, char** argv, Options& o) {
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
       o.residual_level > 100 || o.bitrate_kbps < 0 || o.bitrate_kbps > 1000000 ||
       o.key_interval < 0 || o.port < 1024 || o.port > 65520 || !(o.loss >= 0 && o.loss < 1) ||
-      o.latency_ms < 0 || o.latency_ms > 10000 || o.fidelity_every < 0) {
+      o.latency_ms < 0 || o.latency_ms > 10000 || o.fidelity_every < 0 || o.keep_clouds < 0) {
     std::fprintf(stderr,
                  "ti-demo: need --frames >= 1, --width a multiple of 4 in 64..1280, "
                  "--residual-level in 0..100, --bitrate in 0..1000000, --key-frame-interval >= 0, "
                  "--port in 1024..65520, "
-                 "--loss in [0, 1), --latency in 0..10000 ms and --fidelity-every >= 0\n");
+                 "--loss in [0, 1), --latency in 0..10000 ms, --fidelity-every >= 0 and "
+                 "--keep-clouds >= 0\n");
     return false;
   }
   return true;
@@ -111,7 +114,9 @@ std::vector<std::string> site_a_arguments(const Options& o) {
                                 "--key-frame-interval",
                                 std::to_string(o.key_interval),
                                 "--port",
-                                std::to_string(o.port)};
+                                std::to_string(o.port),
+                                "--keep-clouds",
+                                std::to_string(o.keep_clouds)};
   if (!o.motion.empty())
     a.insert(a.end(), {"--motion", o.motion});
   if (!o.body.empty())

@@ -30,8 +30,7 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, std::size_t(q * double(v.size())))];
 }
 
-void print_second(SiteB& b, const Second& s, std::uint64_t decoded_total, std::uint64_t lost,
-                  std::uint64_t originals) {
+void print_second(SiteB& b, const Second& s, const Totals& totals) {
   double bytes = 0, raw = 0;
   int keys = 0;
   std::vector<double> latency;
@@ -47,6 +46,8 @@ void print_second(SiteB& b, const Second& s, std::uint64_t decoded_total, std::u
       b.latencies_ms.push_back(latency.back());
     }
   }
+  if (!s.decoded.empty())
+    b.coded.erase(b.coded.begin(), b.coded.upper_bound(s.decoded.back().frame));
   if (!s.decoded.empty() || !s.psnr_db.empty()) {
     std::printf("  %3d s: %2zu frames/s (%d key), %6.0f kbit/s", b.seconds, s.decoded.size(), keys,
                 bytes * 8 / 1e3);
@@ -60,26 +61,27 @@ void print_second(SiteB& b, const Second& s, std::uint64_t decoded_total, std::u
     if (!latency.empty())
       std::printf(", latency %.0f ms (max %.0f)", median(latency),
                   *std::max_element(latency.begin(), latency.end()));
-    std::printf("; frame %" G_GUINT64_FORMAT " of %d, %" G_GUINT64_FORMAT " lost\n",
-                s.decoded.empty() ? decoded_total : s.decoded.back().frame + 1, b.options.frames,
-                lost);
+    std::printf("; frame %" G_GUINT64_FORMAT " of %d, %" G_GUINT64_FORMAT " lost",
+                s.decoded.empty() ? totals.decoded : s.decoded.back().frame + 1, b.options.frames,
+                totals.lost);
+    if (totals.not_measured > 0)
+      std::printf(", %" G_GUINT64_FORMAT " not measured", totals.not_measured);
+    std::printf("\n");
   } else {
     std::printf("  %3d s: waiting (%" G_GUINT64_FORMAT " frames decoded, %" G_GUINT64_FORMAT
                 " originals)\n",
-                b.seconds, decoded_total, originals);
+                b.seconds, totals.decoded, totals.originals);
   }
   std::fflush(stdout);
 }
 
 Summary print_summary(SiteB& b, double seconds, const fs::path& video) {
-  double bytes = 0, raw = 0;
-  int keys = 0;
-  for (const auto& [n, c] : b.coded) {
-    bytes += double(c.bytes);
-    raw += 15.0 * double(c.points);
-    keys += c.key;
-  }
-  const std::size_t coded = b.coded.size();
+  const double bytes = b.coded_totals.bytes, raw = b.coded_totals.raw_bytes;
+  const int keys = b.coded_totals.keys;
+  const std::size_t coded = b.coded_totals.frames;
+  // The frames after the last one decoded are lost too.
+  if (coded > std::size_t(b.last_decoded + 1))
+    b.lost += coded - std::size_t(b.last_decoded + 1);
   std::printf("summary: site A coded %zu frames (%d key frames), site B decoded %" G_GUINT64_FORMAT
               " (%" G_GUINT64_FORMAT " lost, %" G_GUINT64_FORMAT " key frame requests) in %.1f s\n",
               coded, keys, b.decoded_received, b.lost, b.key_requests, seconds);
@@ -94,6 +96,12 @@ Summary print_summary(SiteB& b, double seconds, const fs::path& video) {
     std::printf("  stream: %.1f kB per frame, ratio %.0f:1, %.0f kbit/s at %d frames/s\n",
                 bytes / double(coded) / 1e3, bytes > 0 ? raw / bytes : 0.0,
                 bytes * 8 / 1e3 * kFrameRate / double(coded), kFrameRate);
+  if (b.not_measured > 0)
+    std::printf("  measured: %" G_GUINT64_FORMAT " of the %" G_GUINT64_FORMAT
+                " frames decoded; %" G_GUINT64_FORMAT
+                " left out, the machine being too slow for the measurement (its queues are "
+                "bounded)\n",
+                b.paired, b.decoded_received, b.not_measured);
   if (!b.psnrs_db.empty())
     std::printf(
         "  rendered PSNR, decoded against site A's fused clouds: %.2f dB (foreground %.2f "
@@ -121,6 +129,13 @@ Summary print_summary(SiteB& b, double seconds, const fs::path& video) {
   std::printf("  video: %s (original | decoded, %dx%d, %" G_GUINT64_FORMAT " frames, %ju bytes)\n",
               video.string().c_str(), 2 * kViewWidth, kViewHeight, b.paired,
               std::uintmax_t(video_bytes));
+  const std::int64_t now = monotonic_ns();
+  if (b.last_decoded_ns > 0)
+    std::printf(
+        "  end: this summary %.1f s after the last frame left the decoder (%.1f s after site A "
+        "coded it)\n",
+        double(now - b.last_decoded_ns) / 1e9,
+        b.coded_totals.last_in_ns > 0 ? double(now - b.coded_totals.last_in_ns) / 1e9 : 0.0);
   return {coded, freeze_ms, std::uintmax_t(video_bytes)};
 }
 

@@ -15,10 +15,14 @@ double mean(const std::vector<double>& v);
 double median(std::vector<double> v);
 double percentile(std::vector<double> v, double q);
 
-// The line of one second `s` of the run (the totals so far: frames decoded, lost, and originals
-// received); adds the second's latencies to b.latencies_ms.
-void print_second(SiteB& b, const Second& s, std::uint64_t decoded_total, std::uint64_t lost,
-                  std::uint64_t originals);
+// The run's counts so far.
+struct Totals {
+  std::uint64_t decoded = 0, lost = 0, originals = 0, not_measured = 0;
+};
+
+// The line of one second `s` of the run; adds the second's latencies to b.latencies_ms and
+// forgets site A's reports of the frames decoded (or lost) by then.
+void print_second(SiteB& b, const Second& s, const Totals& totals);
 
 // What the summary found.
 struct Summary {

@@ -10,10 +10,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -33,14 +35,40 @@ namespace ti::demo {
 namespace {
 
 constexpr std::size_t kDistanceStride = 7;
+constexpr std::size_t kDistanceSample = 1 << 18;
+
+// The fused points' distances to the true surface over a run of any length in bounded memory:
+// count, mean and the share within 1 cm of all of them, the median and the 95th percentile from
+// a uniform sample of at most kDistanceSample (reservoir sampling, a fixed seed).
+struct DistanceSample {
+  std::vector<double> kept_m;
+  std::size_t seen = 0, above_1cm = 0;
+  double sum_m = 0;
+  std::mt19937_64 random{1};
+  void add(double d_m) {
+    ++seen;
+    sum_m += d_m;
+    above_1cm += d_m > 0.01;
+    if (kept_m.size() < kDistanceSample) {
+      kept_m.push_back(d_m);
+    } else {
+      const std::size_t slot = std::uniform_int_distribution<std::size_t>(0, seen - 1)(random);
+      if (slot < kDistanceSample)
+        kept_m[slot] = d_m;
+    }
+  }
+};
 
 // What the probes see (streaming threads; `lock` guards it).
 struct SiteA {
   std::mutex lock;
   int clouds = 0;
   std::size_t points = 0;
+  // The points of the last clouds, as many as there are PLY files on disk (--keep-clouds).
+  std::deque<std::size_t> kept_points;
+  std::size_t keep_clouds = 0;  // 0: all
   std::unique_ptr<studio::Performer> performer;
-  std::vector<double> distances_m;  // of every fused point to the true surface
+  DistanceSample distances;  // of the fused points (1 in kDistanceStride) to the true surface
   std::string problem;
   std::map<guint64, std::int64_t> encoder_in_ns;  // by running time
   GstClockTime next_pts = GST_CLOCK_TIME_NONE;
@@ -105,7 +133,11 @@ GstPadProbeReturn on_fused(GstPad* pad, GstPadProbeInfo* info, gpointer data) {
   GST_BUFFER_OFFSET_END(buffer) = guint64(std::llround(pose->t_s * 1e6));
   ++a->clouds;
   a->points += points;
-  a->distances_m.insert(a->distances_m.end(), distances.begin(), distances.end());
+  a->kept_points.push_back(points);
+  if (a->keep_clouds > 0 && a->kept_points.size() > a->keep_clouds)
+    a->kept_points.pop_front();
+  for (double d : distances)
+    a->distances.add(d);
   if (a->problem.empty())
     a->problem = problem;
   return GST_PAD_PROBE_OK;
@@ -142,8 +174,9 @@ std::string launch_line(const Options& o, const fs::path& clouds, const fs::path
   // every frame has all 12 clusters however long the depth takes).
   std::string launch =
       "tifuse name=fuse ! clocksync name=pace ! tee name=t"
-      " t. ! queue ! tiplyenc ! multifilesink name=plysink location=" +
-      quote_arg((clouds / "cloud-%04d.ply").string()) +
+      " t. ! queue ! tiplyenc ! multifilesink name=plysink max-files=" +
+      std::to_string(o.keep_clouds) +
+      " location=" + quote_arg((clouds / "cloud-%04d.ply").string()) +
       " t. ! queue ! tiskelenc name=enc post-messages=true residual-level=" +
       std::to_string(o.residual_level) + " bitrate=" + std::to_string(o.bitrate_kbps) +
       " key-frame-interval=" + std::to_string(o.key_interval) +
@@ -244,6 +277,7 @@ int run_site_a(const Options& o) {
 
   // The performer as the studio animates it, for the true surface of every frame.
   SiteA a;
+  a.keep_clouds = std::size_t(o.keep_clouds);
   try {
     std::string motion;
     a.performer = make_performer(o, &motion);
@@ -372,11 +406,16 @@ int run_site_a(const Options& o) {
     return 1;
   }
 
-  // Read the files back: one per performer frame, each a valid PLY with the cluster of every
-  // point, as many points as were fused.
+  // Read the files back: one per performer frame (the last --keep-clouds of them), each a valid
+  // PLY with the cluster of every point, as many points as were fused.
+  const int first_file = o.keep_clouds > 0 ? std::max(0, o.frames - o.keep_clouds) : 0;
+  const int expected_files = o.frames - first_file;
+  std::size_t kept_points = 0;
+  for (std::size_t p : a.kept_points)
+    kept_points += p;
   int files = 0;
   std::size_t file_points = 0, min_clusters = kClusters;
-  for (int f = 0; f < o.frames; ++f) {
+  for (int f = first_file; f < o.frames; ++f) {
     char name[32];
     std::snprintf(name, sizeof name, "cloud-%04d.ply", f);
     try {
@@ -398,7 +437,10 @@ int run_site_a(const Options& o) {
     } catch (const core::Error&) {
     }
   }
-  const metrics::DistanceSummary d = metrics::summarise_distances(a.distances_m);
+  metrics::DistanceSummary d = metrics::summarise_distances(a.distances.kept_m);
+  d.count = a.distances.seen;
+  d.above_1cm = a.distances.above_1cm;
+  d.mean_m = d.count ? a.distances.sum_m / double(d.count) : 0.0;
   const double per_cloud = a.clouds ? double(a.points) / a.clouds : 0.0;
   std::printf(
       "site A: %d clouds from %d clusters in %.2f s (%.1f frames/s including the %d learning "
@@ -422,19 +464,19 @@ int run_site_a(const Options& o) {
       "percentile %.1f mm; %.1f %% of the points within 1 cm\n",
       kDistanceStride, d.median_m * 1e3, d.mean_m * 1e3, d.p95_m * 1e3,
       d.count ? 100.0 * double(d.count - d.above_1cm) / double(d.count) : 0.0);
-  std::printf("  point clouds: %s/cloud-0000.ply .. cloud-%04d.ply (%d files, %zu points)\n",
-              clouds.string().c_str(), o.frames - 1, files, file_points);
+  std::printf("  point clouds: %s/cloud-%04d.ply .. cloud-%04d.ply (%d files, %zu points)\n",
+              clouds.string().c_str(), first_file, o.frames - 1, files, file_points);
   std::printf("  rig file: %s (%s)\n", rig.string().c_str(),
               fs::exists(rig) ? "written by the studio" : "MISSING");
   std::fflush(stdout);
-  const bool good = files == o.frames && a.clouds == o.frames && coded == o.frames &&
-                    file_points == a.points && per_cloud > 1000 &&
+  const bool good = files == expected_files && a.clouds == o.frames && coded == o.frames &&
+                    file_points == kept_points && per_cloud > 1000 &&
                     min_clusters == std::size_t(kClusters) && fs::exists(rig);
   if (!good) {
     std::fprintf(stderr,
                  "site A: the output is incomplete (%d of %d files, %d coded, %zu of %zu points, "
                  "at least %zu clusters per cloud)\n",
-                 files, o.frames, coded, file_points, a.points, min_clusters);
+                 files, expected_files, coded, file_points, kept_points, min_clusters);
     return 1;
   }
   return 0;

@@ -59,7 +59,27 @@ void attach_true_surface(SiteB* b, std::uint64_t n, GstBuffer* buffer) {
   ++b->surfaces;
 }
 
+// Whether the measurement takes another pair: fewer than kMeasureBacklog wait at its inputs.
+bool measurement_has_room(SiteB* b) {
+  return gst_app_src_get_current_level_buffers(b->original_src) < kMeasureBacklog &&
+         gst_app_src_get_current_level_buffers(b->decoded_src) < kMeasureBacklog;
+}
+
+// A decoded frame (and its original, if any) left out of the measurement. Called under b->lock.
+void leave_out(SiteB* b, GstSample* decoded, GstSample* original = nullptr) {
+  gst_sample_unref(decoded);
+  if (original)
+    gst_sample_unref(original);
+  ++b->not_measured;
+}
+
+// Frame n's pair to the measurement, or left out when the measurement is behind. Called under
+// b->lock.
 void push_pair(SiteB* b, std::uint64_t n, GstSample* original, GstSample* decoded) {
+  if (!measurement_has_room(b)) {
+    leave_out(b, decoded, original);
+    return;
+  }
   const GstClockTime pts = gst_util_uint64_scale(n, GST_SECOND, kFrameRate);
   const GstClockTime duration = GST_SECOND / kFrameRate;
   struct Side {
@@ -88,7 +108,7 @@ void push_pair(SiteB* b, std::uint64_t n, GstSample* original, GstSample* decode
 
 // The original clouds arrive in order over TCP; the decoded ones in order over RTP, some of them
 // missing when packets were lost for good. A pair goes to the measurement pipeline on the
-// timeline of the frame numbers.
+// timeline of the frame numbers. Either half waits at most kPairWindow frames for the other.
 GstFlowReturn on_original(GstAppSink* sink, gpointer data) {
   auto* b = static_cast<SiteB*>(data);
   GstSample* sample = gst_app_sink_pull_sample(sink);
@@ -97,12 +117,22 @@ GstFlowReturn on_original(GstAppSink* sink, gpointer data) {
   const std::uint64_t n = GST_BUFFER_OFFSET(gst_sample_get_buffer(sample));
   std::lock_guard<std::mutex> g(b->lock);
   ++b->originals_received;
+  // Decoded frames before this one wait for originals that will not come.
+  while (!b->decoded.empty() && b->decoded.begin()->first < n) {
+    leave_out(b, b->decoded.begin()->second);
+    b->decoded.erase(b->decoded.begin());
+  }
   auto d = b->decoded.find(n);
   if (d != b->decoded.end()) {
     push_pair(b, n, sample, d->second);
     b->decoded.erase(d);
   } else {
     b->originals.emplace(n, sample);
+    // Its decoded frame, should it still come, is then left out.
+    if (b->originals.size() > kPairWindow) {
+      gst_sample_unref(b->originals.begin()->second);
+      b->originals.erase(b->originals.begin());
+    }
   }
   return GST_FLOW_OK;
 }
@@ -116,15 +146,19 @@ GstFlowReturn on_decoded(GstAppSink* sink, gpointer data) {
   const std::uint64_t n = GST_BUFFER_OFFSET(gst_sample_get_buffer(sample));
   std::lock_guard<std::mutex> g(b->lock);
   ++b->decoded_received;
+  b->last_decoded_ns = now;
   b->second.decoded.push_back({n, now});
-  if (std::int64_t(n) > b->last_decoded + 1)
-    b->longest_gap = std::max(b->longest_gap, n - std::uint64_t(b->last_decoded + 1));
+  // Frames between the last one decoded and this one are lost (the decoder's output is in order).
+  if (std::int64_t(n) > b->last_decoded + 1) {
+    const std::uint64_t gap = n - std::uint64_t(b->last_decoded + 1);
+    b->longest_gap = std::max(b->longest_gap, gap);
+    b->lost += gap;
+  }
   b->last_decoded = std::max(b->last_decoded, std::int64_t(n));
-  // Frames before this one that were not decoded are lost.
+  // The originals of frames before this one are not needed any more.
   while (!b->originals.empty() && b->originals.begin()->first < n) {
     gst_sample_unref(b->originals.begin()->second);
     b->originals.erase(b->originals.begin());
-    ++b->lost;
   }
   auto o = b->originals.find(n);
   if (o != b->originals.end()) {
@@ -132,6 +166,10 @@ GstFlowReturn on_decoded(GstAppSink* sink, gpointer data) {
     b->originals.erase(o);
   } else {
     b->decoded.emplace(n, sample);
+    if (b->decoded.size() > kPairWindow) {
+      leave_out(b, b->decoded.begin()->second);
+      b->decoded.erase(b->decoded.begin());
+    }
   }
   return GST_FLOW_OK;
 }
@@ -210,20 +248,26 @@ std::string window_sink() {
   return "";
 }
 
+// The measurement: its inputs unbounded in themselves but kept short by push_pair, its queues
+// bounded to kMeasureQueue frames, so that a slow measurement holds up its input, and push_pair
+// leaves frames out.
 std::string measure_line(const fs::path& video, const std::string& window) {
+  const std::string queue = "queue max-size-buffers=" + std::to_string(kMeasureQueue) +
+                            " max-size-bytes=0 max-size-time=0";
   std::ostringstream s;
   s << "appsrc name=original format=time max-bytes=0 ! tee name=ot"
     << " appsrc name=decoded format=time max-bytes=0 ! tee name=dt"
     << " ticompare name=cmp geometry=false fidelity=true ! fakesink sync=false"
-    << " ot. ! queue ! cmp.reference dt. ! queue ! cmp.test"
+    << " ot. ! " << queue << " ! cmp.reference dt. ! " << queue << " ! cmp.test"
     << " compositor name=mix sink_1::xpos=" << kViewWidth
     << " ! video/x-raw,width=" << 2 * kViewWidth << ",height=" << kViewHeight
     << " ! videoconvert ! tee name=vt"
-    << " ot. ! queue ! tirender width=" << kViewWidth << " height=" << kViewHeight
+    << " ot. ! " << queue << " ! tirender width=" << kViewWidth << " height=" << kViewHeight
     << " ! mix.sink_0"
-    << " dt. ! queue ! tirender show-skeleton=true width=" << kViewWidth
+    << " dt. ! " << queue << " ! tirender show-skeleton=true width=" << kViewWidth
     << " height=" << kViewHeight << " ! mix.sink_1"
-    << " vt. ! queue ! x264enc speed-preset=ultrafast tune=zerolatency key-int-max=30 ! mp4mux !"
+    << " vt. ! " << queue
+    << " ! x264enc speed-preset=ultrafast tune=zerolatency key-int-max=30 ! mp4mux !"
     << " filesink location=\"" << video.string() << "\"";
   if (!window.empty())
     s << " vt. ! queue leaky=downstream max-size-buffers=2 ! videoconvert ! " << window
@@ -311,6 +355,12 @@ gboolean on_report(GIOChannel* channel, GIOCondition, gpointer data) {
       line >> n >> key >> c.bytes >> c.points >> c.in_ns;
       c.key = key != 0;
       b->coded[n] = c;
+      CodedTotals& t = b->coded_totals;
+      ++t.frames;
+      t.keys += c.key;
+      t.bytes += double(c.bytes);
+      t.raw_bytes += 15.0 * double(c.points);
+      t.last_in_ns = c.in_ns;
     } else if (what == "end") {
       line >> b->coded_total;
     }
@@ -319,52 +369,59 @@ gboolean on_report(GIOChannel* channel, GIOCondition, gpointer data) {
   return got > 0 || (got < 0 && errno == EINTR) ? G_SOURCE_CONTINUE : G_SOURCE_REMOVE;
 }
 
-void on_site_a_exit(GPid, gint status, gpointer data) {
-  auto* b = static_cast<SiteB*>(data);
-  b->site_a_exited = true;
-  b->site_a_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  // Whatever is still on its way gets two seconds.
-  b->finish_deadline_ns = monotonic_ns() + 2'000'000'000;
-  if (b->site_a_status != 0)
-    fail(b, "site A failed (exit status " + std::to_string(b->site_a_status) + ")");
-}
-
 void finish(SiteB* b) {
   b->finishing = true;
   gst_app_src_end_of_stream(b->original_src);
   gst_app_src_end_of_stream(b->decoded_src);
 }
 
+// Once site A has exited: the measurement ends when every frame it coded has been decoded or is
+// known lost, or at the deadline.
+void finish_when_all_in(SiteB* b, std::int64_t now) {
+  if (b->finishing || !b->site_a_exited)
+    return;
+  bool all_in;
+  {
+    std::lock_guard<std::mutex> g(b->lock);
+    all_in = b->originals_ended && b->coded_total >= 0 &&
+             std::int64_t(b->decoded_received + b->lost) >= b->coded_total;
+  }
+  if (all_in || now > b->finish_deadline_ns)
+    finish(b);
+}
+
+void on_site_a_exit(GPid, gint status, gpointer data) {
+  auto* b = static_cast<SiteB*>(data);
+  b->site_a_exited = true;
+  b->site_a_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  // Whatever is still on its way gets two seconds.
+  const std::int64_t now = monotonic_ns();
+  b->finish_deadline_ns = now + 2'000'000'000;
+  if (b->site_a_status != 0)
+    fail(b, "site A failed (exit status " + std::to_string(b->site_a_status) + ")");
+  else
+    finish_when_all_in(b, now);
+}
+
 // Once a second: the line of statistics, and whether the run is over.
 gboolean on_second(gpointer data) {
   auto* b = static_cast<SiteB*>(data);
   Second s;
-  std::uint64_t decoded_total, lost, originals;
+  Totals totals;
   {
     std::lock_guard<std::mutex> g(b->lock);
     std::swap(s, b->second);
-    decoded_total = b->decoded_received;
-    lost = b->lost;
-    originals = b->originals_received;
+    totals = {b->decoded_received, b->lost, b->originals_received, b->not_measured};
   }
   ++b->seconds;
-  print_second(*b, s, decoded_total, lost, originals);
+  print_second(*b, s, totals);
   // Site A reports every frame it codes: a long silence means that it, or the network, is stuck.
   const std::int64_t now = monotonic_ns();
   if (!b->site_a_exited && now - std::max(b->last_report_ns, b->start_ns) > kStallNs) {
     fail(b, "site A has coded nothing for " + std::to_string(kStallNs / 1'000'000'000) + " s");
     return G_SOURCE_REMOVE;
   }
-  if (!b->finishing && b->site_a_exited) {
-    bool all_in;
-    {
-      std::lock_guard<std::mutex> g(b->lock);
-      all_in = b->originals_ended && b->coded_total >= 0 &&
-               std::int64_t(b->decoded_received + b->lost) >= b->coded_total;
-    }
-    if (all_in || now > b->finish_deadline_ns)
-      finish(b);
-  }
+  finish_when_all_in(b, now);
   return G_SOURCE_CONTINUE;
 }
 
@@ -544,9 +601,12 @@ void stop_site_b(SiteB& b, GIOChannel* reports) {
   gst_object_unref(depay);
   gst_element_set_state(b.receiver, GST_STATE_NULL);
   gst_element_set_state(b.measure, GST_STATE_NULL);
-  for (auto& m : {&b.originals, &b.decoded})
-    for (auto& [n, sample] : *m)
-      gst_sample_unref(sample);
+  for (auto& [n, sample] : b.originals)
+    gst_sample_unref(sample);
+  for (auto& [n, sample] : b.decoded)
+    leave_out(&b, sample);
+  b.originals.clear();
+  b.decoded.clear();
   gst_object_unref(b.original_src);
   gst_object_unref(b.decoded_src);
   gst_object_unref(b.receiver);

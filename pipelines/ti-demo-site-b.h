@@ -21,11 +21,29 @@ namespace ti::demo {
 
 constexpr int kViewWidth = 320, kViewHeight = 240;  // each half of the side-by-side video
 
+// Every queue of site B is bounded, so that a machine too slow for the measurement drops frames
+// from it (counted) instead of piling them up: a cloud waits at most kPairWindow frames for its
+// other half (decoded or original), and a pair goes to the measurement only while fewer than
+// kMeasureBacklog pairs wait at its input; inside the measurement each queue holds
+// kMeasureQueue frames.
+constexpr std::size_t kPairWindow = 45;
+constexpr std::uint64_t kMeasureBacklog = 2;
+constexpr int kMeasureQueue = 3;
+
 // What site A reported of one coded frame.
 struct Coded {
   bool key = false;
   std::uint64_t bytes = 0, points = 0;
   std::int64_t in_ns = 0;
+};
+
+// The sums over all the frames site A reported, kept as the reports come (the reports themselves
+// only until their frame is decoded or known lost).
+struct CodedTotals {
+  std::size_t frames = 0;
+  int keys = 0;
+  double bytes = 0, raw_bytes = 0;
+  std::int64_t last_in_ns = 0;  // when the last frame entered the encoder
 };
 
 // One second of the run at site B.
@@ -73,6 +91,10 @@ struct SiteB {
   std::map<std::uint64_t, GstSample*> originals;  // waiting for their decoded frame
   std::map<std::uint64_t, GstSample*> decoded;    // waiting for their original
   std::uint64_t originals_received = 0, decoded_received = 0, paired = 0, lost = 0;
+  // Decoded frames left out of the measurement: the machine was too slow for it (its input
+  // backlog was full, or the frame's other half came too late).
+  std::uint64_t not_measured = 0;
+  std::int64_t last_decoded_ns = 0;  // when the last frame left the decoder
   // The longest run of frames that did not arrive between two that did (or before the first):
   // how long the picture stood still.
   std::int64_t last_decoded = -1;
@@ -82,7 +104,8 @@ struct SiteB {
   Second second;
 
   // Main loop only.
-  std::map<std::uint64_t, Coded> coded;  // from site A's reports
+  std::map<std::uint64_t, Coded> coded;  // from site A's reports, until decoded or lost
+  CodedTotals coded_totals;
   std::string report_buffer;
   bool site_a_exited = false, finishing = false;
   int site_a_status = -1;

@@ -43,6 +43,9 @@ struct Options {
   // performer's true surface) on every this many frames, from the first (0: never): it costs
   // about 0.4 s of CPU a frame.
   int fidelity_every = 5;
+  // Site A keeps only the last this many PLY files of the fused clouds (0: all of them), so that
+  // a long run does not fill the disk (1.8 MB a cloud at 320x240).
+  int keep_clouds = 0;
   // The studio used as a real rig: site A's sources carry a calibration made from the studio's
   // rendered board capture (`calibration`, made by ti-calibrate when empty) instead of the true
   // one, the performer starts in a T-pose and the encoder measures the skeleton from it; no
