@@ -200,6 +200,10 @@ test('rtp-sites', find_program('pipelines/rtp_sites.sh'), args: [meson.project_s
 # make the receiver the bottleneck.
 test('rtp-pacing', find_program('pipelines/rtp_pacing.sh'),
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 120, is_parallel: false)
+# The sender scripts end by themselves within 30 s of their last frame, with and without a
+# receiver (scripts/ending-times.sh measures the figure). Alone: the senders run live.
+test('sender-ending', find_program('pipelines/sender_ending.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300, is_parallel: false)
 # Both sites in one pipeline (pipelines/local-loop.sh).
 test('local-loop', find_program('pipelines/local_loop.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 180, is_parallel: false)
