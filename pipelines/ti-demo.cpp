@@ -26,10 +26,20 @@
 //                [--port P] [--loss F]
 //                [--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N]
 #include <gst/gst.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "ti-demo.h"
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // Blocks of 256 kB and more (clouds, images, pose samples) straight from the system and back
+  // to it when freed. glibc raises this threshold whenever such a block is freed, and from then
+  // on they come from its heaps, which a long run fragments: resident memory grew by about 2 MB
+  // a minute at both sites without this, and stays flat with it (scripts/soak.sh).
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+#endif
   gst_init(&argc, &argv);
   ti::demo::Options o;
   if (!ti::demo::parse_options(argc, argv, o))
