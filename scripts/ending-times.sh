@@ -47,7 +47,8 @@ cleanup() {
   for p in $watchdog $sender $receiver; do kill "$p" 2>/dev/null || true; done
   rm -rf "$tmp"
 }
-trap cleanup EXIT INT TERM
+trap cleanup EXIT
+trap 'exit 130' INT TERM
 
 now() { date +%s.%N; }
 # The debug clock's time (s) of the last line of the log matching PATTERN; empty when none.

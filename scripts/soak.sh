@@ -65,7 +65,8 @@ cleanup() {
   for p in $spinners; do kill "$p" 2>/dev/null || true; done
   if [ -n "$demo_pid" ]; then kill "$demo_pid" 2>/dev/null || true; fi
 }
-trap cleanup EXIT INT TERM
+trap cleanup EXIT
+trap 'exit 130' INT TERM
 i=0
 while [ "$i" -lt "$load" ]; do
   sh -c 'while :; do :; done' &
@@ -103,6 +104,7 @@ printf 'frames=%s\nstatus=%s\nseconds=%s\nload=%s\n' "$frames" "$status" "$secon
 fi
 
 # The verdicts, from the run's files.
+# shellcheck disable=SC1091 # written above, or by the run being reported
 . "$out/run.info"
 echo "soak: ti-demo --truth --frames $frames with $load busy loops exited with status $status after $seconds s"
 grep -E '^(summary|  (measured|latency|end|stream):)|^site A: [0-9]+ clouds' "$log" || true
