@@ -25,8 +25,10 @@
 #   --report DIR  no run: the verdicts of the run whose files are in DIR
 #   after --       more ti-demo options (e.g. --width 640); --truth --no-window --keep-clouds 150
 #                 are always given
-# Run from the repository root after ./scripts/build.sh. Exit status 0 when every target holds.
+# Run after ./scripts/build.sh (from anywhere: it works in the repository's root, DIR relative
+# to it). Exit status 0 when every target holds.
 set -eu
+cd "$(dirname "$0")/.."
 minutes=30
 frames=""
 load=0
