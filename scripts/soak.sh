@@ -36,7 +36,7 @@ interval=10
 port=25400
 out=build/soak-output
 report=""
-usage() { sed -n '/^# Usage/,/^# Run from/p' "$0" >&2; exit 2; }
+usage() { sed -n '/^# Usage/,/^# Run after/p' "$0" >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case $1 in
     --minutes) minutes=$2; shift 2 ;;
