@@ -36,6 +36,9 @@ namespace {
 
 constexpr std::size_t kDistanceStride = 7;
 constexpr std::size_t kDistanceSample = 1 << 18;
+// The PLY files read back at the end: the last this many (all are checked to be there), so that
+// the run ends within seconds however long it was.
+constexpr std::size_t kReadBack = 10;
 
 // The fused points' distances to the true surface over a run of any length in bounded memory:
 // count, mean and the share within 1 cm of all of them, the median and the 95th percentile from
@@ -64,9 +67,9 @@ struct SiteA {
   std::mutex lock;
   int clouds = 0;
   std::size_t points = 0;
-  // The points of the last clouds, as many as there are PLY files on disk (--keep-clouds).
-  std::deque<std::size_t> kept_points;
-  std::size_t keep_clouds = 0;  // 0: all
+  // The points of the last clouds, as many as will be read back.
+  std::deque<std::size_t> recent_points;
+  std::size_t read_back = kReadBack;
   std::unique_ptr<studio::Performer> performer;
   DistanceSample distances;  // of the fused points (1 in kDistanceStride) to the true surface
   std::string problem;
@@ -133,9 +136,9 @@ GstPadProbeReturn on_fused(GstPad* pad, GstPadProbeInfo* info, gpointer data) {
   GST_BUFFER_OFFSET_END(buffer) = guint64(std::llround(pose->t_s * 1e6));
   ++a->clouds;
   a->points += points;
-  a->kept_points.push_back(points);
-  if (a->keep_clouds > 0 && a->kept_points.size() > a->keep_clouds)
-    a->kept_points.pop_front();
+  a->recent_points.push_back(points);
+  if (a->recent_points.size() > a->read_back)
+    a->recent_points.pop_front();
   for (double d : distances)
     a->distances.add(d);
   if (a->problem.empty())
@@ -277,7 +280,8 @@ int run_site_a(const Options& o) {
 
   // The performer as the studio animates it, for the true surface of every frame.
   SiteA a;
-  a.keep_clouds = std::size_t(o.keep_clouds);
+  if (o.keep_clouds > 0)
+    a.read_back = std::min(kReadBack, std::size_t(o.keep_clouds));
   try {
     std::string motion;
     a.performer = make_performer(o, &motion);
@@ -406,18 +410,24 @@ int run_site_a(const Options& o) {
     return 1;
   }
 
-  // Read the files back: one per performer frame (the last --keep-clouds of them), each a valid
-  // PLY with the cluster of every point, as many points as were fused.
+  // The files: one per performer frame (the last --keep-clouds of them), each there; the last
+  // kReadBack read back, each a valid PLY with the cluster of every point, as many points as were
+  // fused.
   const int first_file = o.keep_clouds > 0 ? std::max(0, o.frames - o.keep_clouds) : 0;
   const int expected_files = o.frames - first_file;
-  std::size_t kept_points = 0;
-  for (std::size_t p : a.kept_points)
-    kept_points += p;
-  int files = 0;
+  const int expected_read = std::min(expected_files, int(a.read_back));
+  std::size_t recent_points = 0;
+  for (std::size_t p : a.recent_points)
+    recent_points += p;
+  int files = 0, read = 0;
   std::size_t file_points = 0, min_clusters = kClusters;
   for (int f = first_file; f < o.frames; ++f) {
     char name[32];
     std::snprintf(name, sizeof name, "cloud-%04d.ply", f);
+    if (f < o.frames - expected_read) {
+      files += fs::file_size(clouds / name, ec) > 0 && !ec;
+      continue;
+    }
     try {
       const std::string bytes = io::read_file(clouds / name, "cloud");
       const io::PlyReadResult r =
@@ -425,6 +435,7 @@ int run_site_a(const Options& o) {
       if (r.status != io::PlyStatus::kComplete || !r.cloud.has_cluster())
         continue;
       ++files;
+      ++read;
       file_points += r.cloud.size();
       std::vector<bool> seen(256);
       std::size_t n = 0;
@@ -464,19 +475,22 @@ int run_site_a(const Options& o) {
       "percentile %.1f mm; %.1f %% of the points within 1 cm\n",
       kDistanceStride, d.median_m * 1e3, d.mean_m * 1e3, d.p95_m * 1e3,
       d.count ? 100.0 * double(d.count - d.above_1cm) / double(d.count) : 0.0);
-  std::printf("  point clouds: %s/cloud-%04d.ply .. cloud-%04d.ply (%d files, %zu points)\n",
-              clouds.string().c_str(), first_file, o.frames - 1, files, file_points);
+  std::printf(
+      "  point clouds: %s/cloud-%04d.ply .. cloud-%04d.ply (%d files; the last %d read back, %zu "
+      "points)\n",
+      clouds.string().c_str(), first_file, o.frames - 1, files, read, file_points);
   std::printf("  rig file: %s (%s)\n", rig.string().c_str(),
               fs::exists(rig) ? "written by the studio" : "MISSING");
   std::fflush(stdout);
-  const bool good = files == expected_files && a.clouds == o.frames && coded == o.frames &&
-                    file_points == kept_points && per_cloud > 1000 &&
+  const bool good = files == expected_files && read == expected_read && a.clouds == o.frames &&
+                    coded == o.frames && file_points == recent_points && per_cloud > 1000 &&
                     min_clusters == std::size_t(kClusters) && fs::exists(rig);
   if (!good) {
     std::fprintf(stderr,
-                 "site A: the output is incomplete (%d of %d files, %d coded, %zu of %zu points, "
-                 "at least %zu clusters per cloud)\n",
-                 files, expected_files, coded, file_points, kept_points, min_clusters);
+                 "site A: the output is incomplete (%d of %d files, %d of %d read back, %d coded, "
+                 "%zu of %zu points, at least %zu clusters per cloud)\n",
+                 files, expected_files, read, expected_read, coded, file_points, recent_points,
+                 min_clusters);
     return 1;
   }
   return 0;

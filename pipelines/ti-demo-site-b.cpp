@@ -303,9 +303,11 @@ gboolean on_bus(GstBus*, GstMessage* msg, gpointer data) {
       break;
     }
     case GST_MESSAGE_EOS:
+      // The run is over when the measurement has ended and site A has exited.
       if (GST_MESSAGE_SRC(msg) == GST_OBJECT(b->measure)) {
         b->measure_done = true;
-        g_main_loop_quit(b->loop);
+        if (b->site_a_exited)
+          g_main_loop_quit(b->loop);
       }
       break;
     case GST_MESSAGE_ELEMENT: {
@@ -335,6 +337,8 @@ gboolean on_bus(GstBus*, GstMessage* msg, gpointer data) {
   return TRUE;
 }
 
+void finish_when_all_in(SiteB* b, std::int64_t now);
+
 // Site A's report lines (ti-demo.h).
 gboolean on_report(GIOChannel* channel, GIOCondition, gpointer data) {
   auto* b = static_cast<SiteB*>(data);
@@ -363,6 +367,9 @@ gboolean on_report(GIOChannel* channel, GIOCondition, gpointer data) {
       t.last_in_ns = c.in_ns;
     } else if (what == "end") {
       line >> b->coded_total;
+      // Site A has sent everything; what is still on its way gets two seconds.
+      b->finish_deadline_ns = monotonic_ns() + 2'000'000'000;
+      finish_when_all_in(b, monotonic_ns());
     }
     b->last_report_ns = monotonic_ns();
   }
@@ -375,10 +382,11 @@ void finish(SiteB* b) {
   gst_app_src_end_of_stream(b->decoded_src);
 }
 
-// Once site A has exited: the measurement ends when every frame it coded has been decoded or is
-// known lost, or at the deadline.
+// Once site A has sent everything (its "end" line) or exited: the measurement ends when every
+// frame it coded has been decoded or is known lost, or at the deadline. It drains while site A
+// still reads back its files.
 void finish_when_all_in(SiteB* b, std::int64_t now) {
-  if (b->finishing || !b->site_a_exited)
+  if (b->finishing || (!b->site_a_exited && b->coded_total < 0))
     return;
   bool all_in;
   {
@@ -396,9 +404,12 @@ void on_site_a_exit(GPid, gint status, gpointer data) {
   b->site_a_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   // Whatever is still on its way gets two seconds.
   const std::int64_t now = monotonic_ns();
-  b->finish_deadline_ns = now + 2'000'000'000;
+  if (b->coded_total < 0)
+    b->finish_deadline_ns = now + 2'000'000'000;
   if (b->site_a_status != 0)
     fail(b, "site A failed (exit status " + std::to_string(b->site_a_status) + ")");
+  else if (b->measure_done)
+    g_main_loop_quit(b->loop);
   else
     finish_when_all_in(b, now);
 }

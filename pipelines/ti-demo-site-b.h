@@ -27,8 +27,8 @@ constexpr int kViewWidth = 320, kViewHeight = 240;  // each half of the side-by-
 // kMeasureBacklog pairs wait at its input; inside the measurement each queue holds
 // kMeasureQueue frames.
 constexpr std::size_t kPairWindow = 45;
-constexpr std::uint64_t kMeasureBacklog = 2;
-constexpr int kMeasureQueue = 3;
+constexpr std::uint64_t kMeasureBacklog = 1;
+constexpr int kMeasureQueue = 2;
 
 // What site A reported of one coded frame.
 struct Coded {
