@@ -3,8 +3,8 @@
 # A's resident memory sampled from /proc every INTERVAL seconds, and a verdict on each target
 # (docs/reliability.md, "Ending and long runs"):
 #   - resident memory grows by less than 5 MB after the first minute (every queue bounded): the
-#     growth of a straight line fitted to the samples from 60 s on, over their span (the frames
-#     in flight make single samples swing by tens of MB),
+#     growth of a straight line fitted to the samples from 60 s to the last frame, over their span
+#     (the frames in flight make single samples swing by tens of MB),
 #   - no frame lost (the link is loss-free),
 #   - latency at the end within 10 % of the start (medians of the per-second medians over the
 #     minute after the first 10 s of frames and over the last minute),
@@ -115,10 +115,13 @@ verdict() {  # NAME OK(0/1) TEXT
   if [ "$2" = 1 ]; then echo "  PASS $1: $3"; else echo "  FAIL $1: $3"; verdicts=1; fi
 }
 echo "soak: verdicts"
-# Memory: the growth of the straight line fitted to the samples from 60 s on, over their span.
+# Memory: the growth of the straight line fitted to the samples from 60 s to the last frame (the
+# last per-second line with a latency; site A then stops its pipeline), over their span.
+sed -n 's/^ *\([0-9]*\) s: .* latency \([0-9]*\) ms (max.*/\1 \2/p' "$log" > "$out/latency.txt"
+last_t=$(awk 'END { print $1 + 0 }' "$out/latency.txt")
 for col in 2 3; do
   name=$([ "$col" = 2 ] && echo "site B" || echo "site A")
-  line=$(awk -F '\t' -v c="$col" 'NR > 1 && $1 >= 60 && $c != "-" {
+  line=$(awk -F '\t' -v c="$col" -v tmax="$last_t" 'NR > 1 && $1 >= 60 && $1 <= tmax && $c != "-" {
       n++; x = $1; y = $c / 1024; sx += x; sy += y; sxx += x * x; sxy += x * y
       if (n == 1) { t0 = x; y0 = y; lo = y; hi = y }
       if (y < lo) lo = y
@@ -146,10 +149,8 @@ not_measured=$(sed -n 's/^  measured: .*; \([0-9]*\) left out.*/\1/p' "$log")
 echo "  (left out of the measurement, the machine being too slow for it: ${not_measured:-0} frames)"
 # Latency: the per-second lines' medians, the minute after the first 10 s of frames against the
 # last minute.
-sed -n 's/^ *\([0-9]*\) s: .* latency \([0-9]*\) ms (max.*/\1 \2/p' "$log" > "$out/latency.txt"
 median() { sort -n | awk '{ v[NR] = $1 } END { if (NR) print v[int((NR + 1) / 2)]; else print "" }'; }
 first_t=$(awk 'NR == 1 { print $1 }' "$out/latency.txt")
-last_t=$(awk 'END { print $1 }' "$out/latency.txt")
 lat_start=""
 lat_end=""
 if [ -n "$first_t" ]; then
