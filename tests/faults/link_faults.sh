@@ -18,7 +18,7 @@ out=$(mktemp -d)
 port=$((40000 + ($$ % 1000) * 10))
 relay_port=$((port + 100))
 pids=""
-trap 'for p in $pids; do kill "$p" 2>/dev/null; done; rm -rf "$out"' EXIT
+trap 'for p in $pids; do kill "$p" 2>/dev/null || true; done; rm -rf "$out"' EXIT
 faults="$root/tests/faults"
 fail=0
 
