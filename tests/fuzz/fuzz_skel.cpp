@@ -1,8 +1,12 @@
 // libFuzzer target for the skeleton codec's decoder (lib/codec/skel_codec.h). The input's bytes
-// are split into frames (a 2-byte length before each) and fed to one decoder in order; the CRC of
-// each frame is made again first when the first input byte is odd, so that the fuzzer reaches the
-// body parsers instead of stopping at the checksum. Every frame must decode or throw core::Error;
-// a decoded frame's cloud must have finite points and match its skeleton.
+// are split into frames (a 4-byte little-endian length before each, so that a real key frame of
+// some hundreds of kB fits; a length beyond the input takes what is left) and fed to one decoder
+// in order; the CRC of each frame is made again first when the first input byte is odd, so that
+// the fuzzer reaches the body parsers instead of stopping at the checksum. Every frame must decode
+// or throw core::Error; a decoded frame's cloud must have finite points and match its skeleton.
+// Seeds: tests/fuzz/corpus/fuzz_skel (frames from `tiskelenc ! multifilesink`, made by
+// tests/fuzz/make_corpus.sh).
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -18,11 +22,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   ti::codec::SkelDecoder decoder;
   ti::codec::SkelDecodedFrame out;
   std::size_t at = 1;
-  while (at + 2 <= size) {
-    const std::size_t n = std::size_t(data[at]) | (std::size_t(data[at + 1]) << 8);
-    at += 2;
-    if (at + n > size)
-      break;
+  while (at + 4 <= size) {
+    std::size_t n = 0;
+    for (int i = 0; i < 4; ++i)
+      n |= std::size_t(data[at + std::size_t(i)]) << (8 * i);
+    at += 4;
+    n = std::min(n, size - at);
     std::vector<std::uint8_t> frame(data + at, data + at + n);
     at += n;
     const std::size_t header = !frame.empty() && frame[0] == ti::codec::kSkelDeltaTag
