@@ -7,6 +7,8 @@ set -euo pipefail
 packages=(
   # build tools
   build-essential pkg-config meson ninja-build ccache clang-format
+  # the fuzz targets (scripts/fuzz.sh): clang with libFuzzer and the sanitizers
+  clang libclang-rt-14-dev
   # GStreamer: development files, tools and the plugin sets used by pipelines
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
