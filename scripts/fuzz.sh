@@ -21,7 +21,12 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
 
 configure() {
   if [ ! -f "$build/build.ninja" ]; then
-    CC=clang CXX=clang++ CFLAGS="-fsanitize=fuzzer-no-link $sanitize" \
+    # Meson takes CC and CXX as they are: ccache must be named.
+    local ccache=""
+    if command -v ccache >/dev/null; then
+      ccache="ccache "
+    fi
+    CC="${ccache}clang" CXX="${ccache}clang++" CFLAGS="-fsanitize=fuzzer-no-link $sanitize" \
       CXXFLAGS="-fsanitize=fuzzer-no-link $sanitize" LDFLAGS="$sanitize" \
       meson setup "$build" "$root" --werror -Dfuzzing=true -Dtests=disabled \
       -Dbenchmarks=disabled >/dev/null
