@@ -1,7 +1,7 @@
 #include "caps.h"
 
 #include <algorithm>
-#include <cstdio>
+#include <charconv>
 
 #include "calibration_string.h"
 #include "core/error.h"
@@ -61,12 +61,14 @@ GstCaps* make_cluster_caps(const char* media_type, const ClusterStreamInfo& info
 }
 
 std::string format_workspace(const core::Workspace& w) {
+  // The shortest decimal that reads back to the same double, as for the calibration: with fewer
+  // digits a box read from the rig file changes on its way, and a thin one reads back empty.
   std::string text;
   for (const double v :
        {w.min_m.x(), w.min_m.y(), w.min_m.z(), w.max_m.x(), w.max_m.y(), w.max_m.z()}) {
     char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", v);
-    text += (text.empty() ? "" : ",") + std::string(buf);
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+    text += (text.empty() ? "" : ",") + std::string(buf, end);
   }
   return text;
 }

@@ -137,6 +137,16 @@ TEST(ClusterCaps, TheWorkspaceIsOptionalAndRoundTrips) {
   gst_caps_unref(caps);
 }
 
+// Found by fuzz_calibration: the field had 9 significant digits, so a workspace changed on its
+// way through the caps, and one thinner than that read back empty and was refused.
+TEST(ClusterCaps, TheWorkspaceRoundTripsBitExactly) {
+  const ti::core::Workspace thin{{-13333333333333336.0, 0.1, 1.0},
+                                 {-13333333333333334.0, 0.1 + 1e-15, 1.0000000001}};
+  const std::string text = ti::gst::format_workspace(thin);
+  EXPECT_EQ(text, "-13333333333333336,0.1,1,-13333333333333334,0.100000000000001,1.0000000001");
+  EXPECT_EQ(ti::gst::parse_workspace(text), thin);
+}
+
 TEST(ClusterCaps, RoundTripThroughCapsStringIsExact) {
   const auto info = cluster_info();
   for (const char* type :
