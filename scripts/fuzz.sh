@@ -57,7 +57,8 @@ case ${1:-} in
         echo "fuzz.sh: $t failed on its seeds" >&2
         exit 1
       fi
-      echo "$t: $(echo "$out" | grep -o 'cov: [0-9]*' | tail -1) over $(ls "$root/tests/fuzz/corpus/$t" | wc -l) seeds"
+      seeds=$(find "$root/tests/fuzz/corpus/$t" -type f | wc -l)
+      echo "$t: $(echo "$out" | grep -o 'cov: [0-9]*' | tail -1) over $seeds seeds"
     done
     ;;
   run)
