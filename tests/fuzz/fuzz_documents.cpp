@@ -6,7 +6,7 @@
 // - 1: the skeleton file. An accepted skeleton must be valid and read back equal from what
 //   write_skeleton_json makes of it, and so must its rest pose through the pose file;
 // - 2: the pose file, of the performer's skeleton (lib/studio/performer_skeleton.h). An accepted
-//   pose has one unit quaternion per link and reads back equal;
+//   pose has one unit quaternion per link and reads back equal (rotations to the last bits);
 // - 3: the nesting check and the integer rewriting alone, in JSON or YAML (bit 2 of the first
 //   byte): a prepared document must have the depth the check measured, at most kMaxNesting.
 // Every reader must accept the document or throw core::Error; nothing else may escape.
@@ -30,12 +30,16 @@ void check(bool ok) {
     __builtin_trap();
 }
 
+// The reader normalises each quaternion it reads, and normalising a unit quaternion again may
+// change its last bits: rotations compare within 1e-15 (a few units in the last place of 1),
+// positions exactly.
 bool same_pose(const ti::core::Pose& a, const ti::core::Pose& b) {
   if (a.root_position_m != b.root_position_m ||
       a.local_rotations.size() != b.local_rotations.size())
     return false;
   for (std::size_t i = 0; i < a.local_rotations.size(); ++i)
-    if (a.local_rotations[i].coeffs() != b.local_rotations[i].coeffs())
+    if ((a.local_rotations[i].coeffs() - b.local_rotations[i].coeffs()).cwiseAbs().maxCoeff() >
+        1e-15)
       return false;
   return true;
 }
