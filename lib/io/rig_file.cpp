@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <set>
@@ -161,6 +162,12 @@ Rig parse_rig(const std::string& yaml_text, std::string_view name) {
     return rig;
   } catch (const cv::Exception& e) {
     throw Error(std::string(name) + ": not a valid YAML rig file: " + e.msg);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    // OpenCV's YAML parser lets the standard library's exceptions through (a key with no name
+    // after an indented one throws std::length_error).
+    throw Error(std::string(name) + ": not a valid YAML rig file (" + e.what() + ")");
   }
 }
 

@@ -259,6 +259,11 @@ TEST(Rig, TopLevelThatIsNotAMapIsAnError) {
             "bad.yaml: the rig file must be a map of rig_version and clusters");
 }
 
+// Found by fuzz_documents: OpenCV's parser threw std::length_error here, which left parse_rig.
+TEST(Rig, AKeyWithoutANameIsAnErrorNotAnEscapedException) {
+  EXPECT_EQ(error_of("    r:4\n    :::").rfind("bad.yaml: not a valid YAML rig file (", 0), 0u);
+}
+
 TEST(Rig, WhatSaveAcceptsLoadAccepts) {
   auto save_error = [](const Rig& rig) {
     try {
