@@ -40,8 +40,8 @@ latency=${TI_LATENCY:-200}
 export MALLOC_MMAP_THRESHOLD_="${MALLOC_MMAP_THRESHOLD_:-262144}"
 # rtptiskelguard lets in only well-formed X-TI-SKEL packets of one sender at a time, before the
 # session keeps any state about them (docs/reliability.md): stray or hostile packets open no
-# source, and a sender restarted (a new SSRC) is taken once the old one has been silent for a
-# second. There is no rtpssrcdemux: one sender's packets reach one jitter buffer, and the
+# source, and a sender restarted (a new SSRC) is taken once the old one has been silent for half
+# a second. There is no rtpssrcdemux: one sender's packets reach one jitter buffer, and the
 # depayloader names the SSRC in its key frame requests. rtptiskelrtcpguard does the same for the
 # RTCP port: reports of a bounded set of SSRCs.
 guard="rtptiskelguard rtx-payload-type=97"

@@ -64,7 +64,7 @@ struct GuardSettings {
   std::uint8_t payload_type = 96;
   int rtx_payload_type = -1;  // -1: no retransmissions expected
   int probation = 3;          // packets in sequence before a new SSRC is taken
-  std::uint64_t source_timeout_ns = 1'000'000'000;
+  std::uint64_t source_timeout_ns = 500'000'000;
   std::size_t max_candidates = 64;
 };
 

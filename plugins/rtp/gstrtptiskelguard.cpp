@@ -63,7 +63,7 @@ struct Settings {
   int payload_type = 96;
   int rtx_payload_type = -1;
   int probation = 3;
-  guint source_timeout_ms = 1000;
+  guint source_timeout_ms = 500;
 };
 
 struct Unref {
@@ -193,7 +193,7 @@ static void add_settings(GObjectClass* gobject_class) {
                  g_param_spec_uint("source-timeout", "Source timeout",
                                    "Milliseconds of silence of the sender after which another "
                                    "SSRC may be taken",
-                                   1, 60000, 1000, kReadyOnly),
+                                   1, 60000, 500, kReadyOnly),
                  &Settings::source_timeout_ms);
 }
 

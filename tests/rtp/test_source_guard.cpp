@@ -130,7 +130,7 @@ TEST(SourceGuard, AnotherSenderWaitsUntilTheCurrentOneIsSilent) {
     EXPECT_FALSE(passes(g, packet(2, other++), now += kMs));
   }
   // The first one stops (site A restarted): after the timeout the new one is taken.
-  now += 900 * kMs;
+  now += 400 * kMs;
   EXPECT_FALSE(passes(g, packet(2, other++), now));
   now += 200 * kMs;
   EXPECT_FALSE(passes(g, packet(2, other++), now));
@@ -167,7 +167,7 @@ TEST(SourceGuard, ASilentSenderIsTakenAgainByProbation) {
     g.push(packet(1, seq++), now += 10 * kMs);
   EXPECT_TRUE(passes(g, packet(1, seq++), now += 10 * kMs));
   // Silent for the timeout: it comes back as any SSRC would, held through its probation.
-  now += 1100 * kMs;
+  now += 600 * kMs;
   EXPECT_TRUE(g.push(packet(1, seq++), now).held);
   EXPECT_TRUE(g.push(packet(1, seq++), now += kMs).held);
   EXPECT_TRUE(g.push(packet(1, seq++), now += kMs).new_sender);
