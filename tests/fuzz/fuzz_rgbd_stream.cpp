@@ -25,20 +25,13 @@
 
 #include "codec/rgbd_rlez.h"
 #include "core/error.h"
+#include "same_rgbd.h"
 
 namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-bool same(const ti::core::RgbdFrame& a, const ti::core::RgbdFrame& b) {
-  if (a.width() != b.width() || a.height() != b.height())
-    return false;
-  for (int y = 0; y < a.height(); ++y)
-    if (std::memcmp(a.depth_mm.ptr(y), b.depth_mm.ptr(y), 2 * std::size_t(a.width())) != 0 ||
-        std::memcmp(a.colour.ptr(y), b.colour.ptr(y), 3 * std::size_t(a.width())) != 0)
-      return false;
-  return true;
-}
+using ti::fuzz::same;
 
 // A payload around `body`: the header's depth pixel count from the body's first two bytes.
 Bytes wrap_body(const std::uint8_t* body, std::size_t n, int w, int h, std::uint8_t flags) {
