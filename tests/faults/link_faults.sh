@@ -25,7 +25,11 @@ fail=0
 # Seconds (from the process's start) of the receiver log $1's debug lines matching $2.
 times_of() { sed 's/\x1b\[[0-9;]*m//g' "$1" | grep "$2" | awk '{split($1, t, ":"); printf "%.3f\n", t[1] * 3600 + t[2] * 60 + t[3]}'; }
 field() { tr ' ' '\n' < "$1" | sed -n "s/^$2=//p"; }
-decoded() { grep -c "decoded frame" "$1" 2>/dev/null || true; }
+# Frames decoded so far by the receiver that logs to $1 (0 before its log exists).
+decoded() {
+  n=$(grep -c "decoded frame" "$1" 2>/dev/null) || true
+  echo "${n:-0}"
+}
 # Waits until the log $1 shows more than $2 decoded frames, for at most $3 s.
 wait_decoded() {
   i=0

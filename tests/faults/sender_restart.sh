@@ -40,35 +40,10 @@ wait_clouds() {
   done
 }
 
-setsid "$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" \
-  >"$out/receiver.log" 2>&1 &
-receiver=$!
-groups="$receiver"
-# Whether the receiver listens on the port of cluster $1 (/proc/net/tcp: state 0A).
-listens() {
-  hex=$(printf '%04X' $((base + $1)))
-  grep -q ":$hex 00000000:0000 0A" /proc/net/tcp
-}
-listening() {
-  for c in $(seq 0 11); do listens "$c" || return 1; done
-}
-i=0
-until listening; do
-  i=$((i + 1))
-  [ "$i" -lt 300 ] || { echo "the receiver does not listen on ports $base.."; cat "$out/receiver.log"; exit 1; }
-  sleep 0.1
-done
-for c in $(seq 0 11); do
-  if [ "$c" -eq "$victim" ]; then
-    setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames 100000 \
-      --base-port "$base" >"$out/sender-$c.log" 2>&1 &
-    first=$!
-  else
-    setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames "$frames" --base-port "$base" \
-      >"$out/sender-$c.log" 2>&1 &
-  fi
-  groups="$groups $!"
-done
+. "$root/tests/pipelines/cluster_rig.sh"
+start_receiver
+start_senders "$victim"
+first=$endless
 
 wait_clouds 30
 kill -9 "-$first"

@@ -24,9 +24,15 @@ hostile="$root/tests/faults/hostile_sender.py"
 fail=0
 
 cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }
-warnings() { grep -c "^WARNING: from element" "$out/recv.log" || true; }
+warnings() {
+  n=$(grep -c "^WARNING: from element" "$out/recv.log" 2>/dev/null) || true
+  echo "${n:-0}"
+}
 rss_kb() { sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$1/status"; }
-decoded() { grep -c "decoded frame" "$out/recv.log" || true; }
+decoded() {
+  n=$(grep -c "decoded frame" "$out/recv.log" 2>/dev/null) || true
+  echo "${n:-0}"
+}
 # Seconds (from the receiver's start) of the debug lines matching $1.
 times_of() { sed 's/\x1b\[[0-9;]*m//g' "$out/recv.log" | grep "$1" | awk '{split($1, t, ":"); print t[1] * 3600 + t[2] * 60 + t[3]}'; }
 now_s() { awk '{print $1}' /proc/uptime; }

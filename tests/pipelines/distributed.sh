@@ -30,37 +30,13 @@ mkdir -p "$out/ref"
 # shellcheck disable=SC2086
 gst-launch-1.0 -q $ref
 
-# The receiver, then the senders once it listens on every port (/proc/net/tcp: state 0A).
-setsid "$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" \
-  >"$out/receiver.log" 2>&1 &
-receiver=$!
-groups="$receiver"
-listening() {
-  n=0
-  for c in $(seq 0 11); do
-    hex=$(printf '%04X' $((base + c)))
-    grep -q ":$hex 00000000:0000 0A" /proc/net/tcp && n=$((n + 1))
-  done
-  [ "$n" -eq 12 ]
-}
-i=0
-until listening; do
-  i=$((i + 1))
-  [ "$i" -lt 300 ] || { echo "the receiver does not listen on ports $base.."; cat "$out/receiver.log"; exit 1; }
-  sleep 0.1
-done
-for c in $(seq 0 11); do
-  if [ "$c" -eq "$killed" ]; then
-    # Endless: it dies mid-stream.
-    setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames 100000 \
-      --base-port "$base" >"$out/sender-$c.log" 2>&1 &
-    victim=$!
-  else
-    setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames "$frames" --base-port "$base" \
-      >"$out/sender-$c.log" 2>&1 &
-  fi
-  groups="$groups $!"
-done
+# The receiver, then the senders once it listens on every port; sender $killed endless: it dies
+# mid-stream.
+. "$root/tests/pipelines/cluster_rig.sh"
+start_receiver
+start_senders "$killed"
+victim=$endless
+
 # Kill the victim mid-stream: once the receiver has fused its first performer frame, so that it
 # has sent at least that much. It cannot be far ahead of the receiver: its sink paces it to the
 # frames' timestamps (15 frames/s) and the receiver's queues are short, so what it has sent by

@@ -1,0 +1,46 @@
+# Sourced by the distributed-capture tests (tests/pipelines/distributed.sh,
+# tests/faults/sender_restart.sh): the fusion receiver and the 12 cluster senders on 127.0.0.1,
+# each in a session of its own (setsid), so that cleanup can kill a gst-launch-1.0 child along
+# with its script. Needs root, out, base (the run's port range), frames and groups (the process
+# groups to kill) set; defines:
+#   listens C          whether the receiver listens on cluster C's port (/proc/net/tcp: state 0A)
+#   start_receiver     the receiver, writing clouds to $out/dist; waits until it listens on every
+#                      port (30 s at most); sets receiver
+#   start_senders V    the 12 senders, cluster V endless (100000 frames), the others $frames
+#                      frames; sets endless to V's pid
+
+listens() {
+  hex=$(printf '%04X' $((base + $1)))
+  grep -q ":$hex 00000000:0000 0A" /proc/net/tcp
+}
+
+start_receiver() {
+  setsid "$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" \
+    >"$out/receiver.log" 2>&1 &
+  receiver=$!
+  groups="$groups $receiver"
+  i=0
+  until listening_all; do
+    i=$((i + 1))
+    [ "$i" -lt 300 ] || { echo "the receiver does not listen on ports $base.."; cat "$out/receiver.log"; exit 1; }
+    sleep 0.1
+  done
+}
+
+listening_all() {
+  for c in $(seq 0 11); do listens "$c" || return 1; done
+}
+
+start_senders() {
+  for c in $(seq 0 11); do
+    if [ "$c" -eq "$1" ]; then
+      setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames 100000 \
+        --base-port "$base" >"$out/sender-$c.log" 2>&1 &
+      endless=$!
+    else
+      setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames "$frames" --base-port "$base" \
+        >"$out/sender-$c.log" 2>&1 &
+    fi
+    groups="$groups $!"
+  done
+}
