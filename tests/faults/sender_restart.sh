@@ -17,17 +17,10 @@ set -eu
 root=$1
 frames=${2:-150}
 victim=5
-base=$((20000 + $$ % 20000))  # a port range of this run
+base=$((20000 + ($$ % 600) * 20))  # 12 TCP ports of this run: below the ephemeral range, 20 apart per run
 out=$(mktemp -d)
 groups=
-# Every process runs in a session (and process group) of its own (setsid), so that cleanup can
-# kill the receiver's gst-launch-1.0 child along with it.
-cleanup() {
-  for g in $groups; do kill -9 "-$g" 2>/dev/null || true; done
-  rm -rf "$out"
-}
-trap cleanup EXIT
-trap 'exit 1' INT TERM HUP
+. "$root/tests/pipelines/cluster_rig.sh"
 
 clouds() { ls "$out/dist" 2>/dev/null | wc -l; }
 # Waits (up to 120 s) until the receiver has written $1 clouds.
@@ -40,7 +33,6 @@ wait_clouds() {
   done
 }
 
-. "$root/tests/pipelines/cluster_rig.sh"
 start_receiver
 start_senders "$victim"
 first=$endless

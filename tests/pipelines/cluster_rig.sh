@@ -2,12 +2,19 @@
 # tests/faults/sender_restart.sh): the fusion receiver and the 12 cluster senders on 127.0.0.1,
 # each in a session of its own (setsid), so that cleanup can kill a gst-launch-1.0 child along
 # with its script. Needs root, out, base (the run's port range), frames and groups (the process
-# groups to kill) set; defines:
+# groups to kill) set; kills those groups and removes $out on exit; defines:
 #   listens C          whether the receiver listens on cluster C's port (/proc/net/tcp: state 0A)
 #   start_receiver     the receiver, writing clouds to $out/dist; waits until it listens on every
 #                      port (30 s at most); sets receiver
 #   start_senders V    the 12 senders, cluster V endless (100000 frames), the others $frames
 #                      frames; sets endless to V's pid
+
+cleanup() {
+  for g in $groups; do kill -9 "-$g" 2>/dev/null || true; done
+  rm -rf "$out"
+}
+trap cleanup EXIT
+trap 'exit 1' INT TERM HUP
 
 listens() {
   hex=$(printf '%04X' $((base + $1)))

@@ -9,17 +9,10 @@ set -eu
 root=$1
 frames=${2:-100}
 killed=5
-base=$((20000 + $$ % 20000))  # a port range of this run
+base=$((20000 + ($$ % 600) * 20))  # 12 TCP ports of this run: below the ephemeral range, 20 apart per run
 out=$(mktemp -d)
 groups=
-# Every process runs in a session (and process group) of its own (setsid), so that cleanup can
-# kill the receiver's gst-launch-1.0 child along with it.
-cleanup() {
-  for g in $groups; do kill -9 "-$g" 2>/dev/null || true; done
-  rm -rf "$out"
-}
-trap cleanup EXIT
-trap 'exit 1' INT TERM HUP
+. "$root/tests/pipelines/cluster_rig.sh"
 
 # The reference: the same 12 sources and fusion in one process.
 ref="tifuse name=f ! tiplyenc ! multifilesink location=$out/ref/cloud-%05d.ply"
@@ -32,7 +25,6 @@ gst-launch-1.0 -q $ref
 
 # The receiver, then the senders once it listens on every port; sender $killed endless: it dies
 # mid-stream.
-. "$root/tests/pipelines/cluster_rig.sh"
 start_receiver
 start_senders "$killed"
 victim=$endless
