@@ -41,7 +41,7 @@ inline constexpr std::size_t kSkelMaxFrameBytes = 64u << 20;  // 64 MiB
 inline constexpr double kPositionStep = 1e-4;                 // metres
 inline constexpr double kRotationScale = 16383;
 inline constexpr int kMaxSkelLinks = 127;
-inline constexpr std::size_t kMaxNameBytes = 64;  // of a link name
+inline constexpr std::size_t kMaxNameBytes = core::kMaxLinkNameBytes;  // of a link name
 // Coordinates a frame may hold, metres (a studio is a few metres across): beyond, the
 // reconstruction's arithmetic could overflow.
 inline constexpr double kMaxCoordinate = 1000;

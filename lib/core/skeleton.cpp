@@ -18,6 +18,20 @@ Link make_link(std::string name, int parent, const Eigen::Vector3d& joint_rest_m
   return l;
 }
 
+std::string link_name_problem(std::string_view name) {
+  if (name.empty())
+    return "empty";
+  if (name.size() > kMaxLinkNameBytes)
+    return std::to_string(name.size()) + " bytes, more than " + std::to_string(kMaxLinkNameBytes);
+  const auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
+  if (!letter(name[0]) && name[0] != '_')
+    return "does not start with a letter or '_'";
+  for (const char c : name)
+    if (!letter(c) && !(c >= '0' && c <= '9') && c != '_' && c != '-' && c != ' ')
+      return "has a character other than letters, digits, '_', '-' and ' '";
+  return "";
+}
+
 int Skeleton::find(std::string_view name) const {
   for (int i = 0; i < size(); ++i)
     if (links[i].name == name)
@@ -41,6 +55,8 @@ void Skeleton::validate() const {
     const std::string what = "skeleton: link " + std::to_string(i) + " '" + l.name + "'";
     if (l.name.empty())
       throw Error("skeleton: link " + std::to_string(i) + " has no name");
+    if (const std::string problem = link_name_problem(l.name); !problem.empty())
+      throw Error(what + ": the name " + problem);
     if (!names.insert(l.name).second)
       throw Error(what + ": the name repeats");
     if (i == 0 ? l.parent != -1 : (l.parent < 0 || l.parent >= i))

@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -43,6 +44,12 @@ struct Link {
 Link make_link(std::string name, int parent, const Eigen::Vector3d& joint_rest_m,
                const Eigen::Vector3d& tip_rest_m, double radius_m);
 
+// Why `name` cannot be a link's name, or "" when it can. A name is 1 to 64 bytes of letters,
+// digits, '_', '-' and ' ' (ASCII), starting with a letter or '_': it is a key of the pose file
+// (docs/skeleton-file.md) and is sent in key frames (docs/bitstream.md).
+inline constexpr std::size_t kMaxLinkNameBytes = 64;
+std::string link_name_problem(std::string_view name);
+
 struct Skeleton {
   std::vector<Link> links;
 
@@ -51,8 +58,8 @@ struct Skeleton {
   int find(std::string_view name) const;
   // Index of the link called `name`; throws Error "<who>: the skeleton has no link '<name>'".
   int require(std::string_view name, std::string_view who) const;
-  // Throws Error when the links are not a tree stored parents first, a name repeats or is empty,
-  // a length is zero or a value is not finite.
+  // Throws Error when the links are not a tree stored parents first, a name repeats or is not a
+  // link name (link_name_problem()), a length is zero or a value is not finite.
   void validate() const;
   friend bool operator==(const Skeleton&, const Skeleton&) = default;
 };

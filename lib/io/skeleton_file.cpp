@@ -73,8 +73,9 @@ core::Skeleton parse_skeleton_json(const std::string& text, std::string_view nam
     check_keys(rd, n, path, {"name", "parent", "joint", "tip", "radius"});
     core::Link link;
     link.name = rd.string(n, "name", path + ".name");
-    if (link.name.empty())
-      rd.fail(path + ".name", "empty");
+    if (const std::string problem = core::link_name_problem(link.name); !problem.empty())
+      rd.fail(path + ".name",
+              "'" + link.name + "' " + problem + " (a link's name is a key of the pose file)");
     if (skeleton.find(link.name) >= 0)
       rd.fail(path + ".name", "'" + link.name + "' names an earlier link too");
     const cv::FileNode parent = n["parent"];

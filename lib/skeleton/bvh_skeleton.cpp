@@ -12,6 +12,27 @@ namespace ti::skeleton {
 
 using Eigen::Vector3d;
 
+namespace {
+
+// A link name for a BVH joint's (core::link_name_problem()): each character other than a letter,
+// a digit, '_', '-' or ' ' becomes '_' ("mixamorig:Hips" is "mixamorig_Hips"), '_' goes before
+// one that does not start with a letter or '_', and it is cut at 64 bytes. Two joints whose names
+// become one are an error (the name repeats).
+std::string link_name(const std::string& joint) {
+  std::string name;
+  for (const char c : joint) {
+    const bool keep = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                      c == '_' || c == '-' || c == ' ';
+    name += keep ? c : '_';
+  }
+  if (name.empty() || !core::link_name_problem(name.substr(0, 1)).empty())
+    name = "_" + name;
+  name.resize(std::min(name.size(), core::kMaxLinkNameBytes));
+  return name;
+}
+
+}  // namespace
+
 // Long as one piece: counts, joints, root, links and parents, each from the ones before.
 core::Skeleton skeleton_from_bvh(const io::BvhClip& clip, const BvhSkeletonOptions& options) {
   const std::string what = "skeleton from BVH clip '" + clip.name + "'";
@@ -82,7 +103,7 @@ core::Skeleton skeleton_from_bvh(const io::BvhClip& clip, const BvhSkeletonOptio
   core::Skeleton skeleton;
   for (const int j : order) {
     core::Link l;
-    l.name = clip.joints[j].name;
+    l.name = link_name(clip.joints[j].name);
     if (j != root) {
       l.parent = 0;
       for (int a = clip.joints[j].parent; a >= 0; a = clip.joints[a].parent)

@@ -35,6 +35,19 @@ TEST(SkeletonFile, APoseRoundTrips) {
     EXPECT_LT((back.local_rotations[i].coeffs() - pose.local_rotations[i].coeffs()).norm(), 1e-15);
 }
 
+// Every skeleton a file gives has a pose file: its link names are keys the writer can write.
+TEST(SkeletonFile, EveryLinkNameAllowedHasAPoseFile) {
+  ti::core::Skeleton s;
+  s.links = {ti::core::make_link("_Bip01 L-Thigh 2", -1, {0, 1, 0}, {0, 0.5, 0}, 0.1),
+             ti::core::make_link(std::string(64, 'z'), 0, {0, 0.5, 0}, {0, 0, 0}, 0.1)};
+  const ti::core::Skeleton back = parse_skeleton_json(ti::io::write_skeleton_json(s), "s.json");
+  ASSERT_EQ(back, s);
+  ti::core::Pose pose = ti::core::Pose::rest(s);
+  pose.local_rotations[1] = Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()));
+  const ti::core::Pose again = parse_pose_json(ti::io::write_pose_json(back, pose), "p.json", back);
+  EXPECT_TRUE(again.local_rotations[1].isApprox(pose.local_rotations[1], 1e-15));
+}
+
 TEST(SkeletonFile, AHandWrittenFile) {
   const std::string text = R"({
     "skeleton_version": 1,
@@ -94,6 +107,20 @@ TEST(SkeletonFile, BrokenFilesNameTheFieldAtFault) {
        "a.json: links[0].colour: unknown field"},
       {skeleton_error(""), "a.json: links: expected a non-empty sequence"},
       {skeleton_error(pelvis, R"("units": "m", )"), "a.json: units: unknown field"},
+      // A pose file names links as keys, which OpenCV's writer allows only of these characters.
+      {skeleton_error(R"({"name": "hips:1", "joint": [0, 1, 0], "tip": [0, 2, 0], "radius": 1})"),
+       "a.json: links[0].name: 'hips:1' has a character other than letters, digits, '_', '-' "
+       "and ' '"},
+      {skeleton_error(R"({"name": "1st", "joint": [0, 1, 0], "tip": [0, 2, 0], "radius": 1})"),
+       "a.json: links[0].name: '1st' does not start with a letter or '_'"},
+      {skeleton_error(std::string(R"({"name": ")") + "\xc3\xa9" +
+                      R"(", "joint": [0, 1, 0], "tip": [0, 2, 0], "radius": 1})"),
+       "does not start with a letter or '_'"},
+      {skeleton_error(R"({"name": ")" + std::string(65, 'a') +
+                      R"(", "joint": [0, 1, 0], "tip": [0, 2, 0], "radius": 1})"),
+       "a.json: links[0].name: '" + std::string(65, 'a') + "' 65 bytes, more than 64"},
+      {skeleton_error(R"({"name": "", "joint": [0, 1, 0], "tip": [0, 2, 0], "radius": 1})"),
+       "a.json: links[0].name: '' empty"},
   };
   for (const auto& [got, want] : cases)
     EXPECT_NE(got.find(want), std::string::npos) << got << "\n  wanted: " << want;
@@ -162,13 +189,12 @@ TEST(SkeletonFile, DeepNestingIsAnErrorNotACrash) {
             "a.json: skeleton_version: expected an integer, found a sequence");
   EXPECT_EQ(skeleton_error(R"({"skeleton_version": )" + repeat("[", 64) + repeat("]", 64) + "}"),
             "a.json: line 1: nested 65 levels deep (the limit is 64)");
-  // Brackets in strings do not count.
+  // Brackets in strings do not count: the name is read (and refused for what it is).
   const std::string name = repeat("[{", 100);
-  const ti::core::Skeleton named =
-      parse_skeleton_json(R"({"skeleton_version": 1, "links": [{"name": ")" + name +
-                              R"(", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15}]})",
-                          "named.json");
-  EXPECT_EQ(named.links[0].name, name);
+  EXPECT_EQ(skeleton_error(R"({"skeleton_version": 1, "links": [{"name": ")" + name +
+                           R"(", "joint": [0, 1, 0], "tip": [0, 1.2, 0], "radius": 0.15}]})"),
+            "a.json: links[0].name: '" + name +
+                "' 200 bytes, more than 64 (a link's name is a key of the pose file)");
 }
 
 TEST(SkeletonFile, TheVersionDoesNotWrapAt32Bits) {

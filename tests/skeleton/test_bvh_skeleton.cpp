@@ -337,6 +337,23 @@ Frame Time: 0.01
                    "repeats");
 }
 
+// A link's name is a key of the pose file: a joint name with other characters is changed.
+TEST(BvhSkeleton, JointNamesBecomeLinkNames) {
+  io::BvhClip clip = io::parse_bvh(kBody, "body.bvh");
+  clip.joints[0].name = "mixamorig:Hips";
+  clip.joints[1].name = "2nd thigh";
+  clip.joints[2].name = "Shin\xc3\xa9" + std::string(80, 'x');
+  const core::Skeleton s = skeleton_from_bvh(clip);
+  EXPECT_EQ(s.links[0].name, "mixamorig_Hips");
+  EXPECT_EQ(s.links[1].name, "_2nd thigh");
+  EXPECT_EQ(s.links[2].name, "Shin__" + std::string(58, 'x'));
+  const core::Pose rest = core::Pose::rest(s);
+  EXPECT_EQ(io::parse_pose_json(io::write_pose_json(s, rest), "p.json", s).root_position_m,
+            rest.root_position_m);
+  clip.joints[1].name = "mixamorig_Hips";
+  EXPECT_ERROR_HAS(skeleton_from_bvh(clip), "'mixamorig_Hips': the name repeats");
+}
+
 // The CMU hierarchy (131_01 and 131_02 share it) has 31 joints; 4 are zero-length (Hips, whose
 // main child lowerback has offset 0; Chest2, whose main child LeftCollar (6 descendants, tied with
 // RightCollar) has offset 0; LeftWrist and RightWrist, whose main children lhand and rhand have
