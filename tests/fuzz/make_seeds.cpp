@@ -238,7 +238,7 @@ void rgbd(const fs::path& dir) {
 }
 
 void skel(const fs::path& dir) {
-  // The stream as encoded (resealing off and on), and the key frame alone.
+  // The stream as encoded (resealing off and on; upsample 1).
   const std::vector<fs::path> files = files_in(dir);
   for (std::uint8_t reseal : {0, 1}) {
     Bytes seed{reseal};
@@ -249,11 +249,16 @@ void skel(const fs::path& dir) {
     }
     write_seed("fuzz_skel", reseal ? "studio-stream-resealed.bin" : "studio-stream.bin", seed);
   }
+  // The key frame alone, resealed, decoded with upsample 1 and with the default 2 (the first
+  // byte's bits 1-2).
   const Bytes key = read_bytes(files.front());
-  Bytes seed{1};
-  put_le(seed, std::uint32_t(key.size()), 4);
-  seed.insert(seed.end(), key.begin(), key.end());
-  write_seed("fuzz_skel", "studio-key-frame.bin", seed);
+  for (std::uint8_t first : {1, 3}) {
+    Bytes seed{first};
+    put_le(seed, std::uint32_t(key.size()), 4);
+    seed.insert(seed.end(), key.begin(), key.end());
+    write_seed("fuzz_skel", first == 1 ? "studio-key-frame.bin" : "studio-key-frame-upsample-2.bin",
+               seed);
+  }
 }
 
 void rtp(const fs::path& file) {
