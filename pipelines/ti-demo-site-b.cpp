@@ -21,6 +21,7 @@
 #include <mutex>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "gst/pose_meta.h"
@@ -282,6 +283,8 @@ void fail(SiteB* b, const std::string& what) {
   g_main_loop_quit(b->loop);
 }
 
+void count_discarded(SiteB* b);
+
 gboolean on_bus(GstBus*, GstMessage* msg, gpointer data) {
   auto* b = static_cast<SiteB*>(data);
   switch (GST_MESSAGE_TYPE(msg)) {
@@ -306,6 +309,7 @@ gboolean on_bus(GstBus*, GstMessage* msg, gpointer data) {
       // The run is over when the measurement has ended and site A has exited.
       if (GST_MESSAGE_SRC(msg) == GST_OBJECT(b->measure)) {
         b->measure_done = true;
+        count_discarded(b);
         if (b->site_a_exited)
           g_main_loop_quit(b->loop);
       }
@@ -376,15 +380,39 @@ gboolean on_report(GIOChannel* channel, GIOCondition, gpointer data) {
   return got > 0 || (got < 0 && errno == EINTR) ? G_SOURCE_CONTINUE : G_SOURCE_REMOVE;
 }
 
+// Once the measurement's input has ended and site A has exited, nothing waits for the pairs
+// still queued in the measurement: they are dropped as they leave its queues.
+void discard_backlog(SiteB* b) {
+  if (b->finishing && b->site_a_exited && !b->measure_done)
+    b->discarding = true;
+}
+
 void finish(SiteB* b) {
   b->finishing = true;
   gst_app_src_end_of_stream(b->original_src);
   gst_app_src_end_of_stream(b->decoded_src);
+  discard_backlog(b);
+}
+
+// A buffer leaving one of the measurement's queues: dropped once the backlog is discarded.
+GstPadProbeReturn on_measure_queue(GstPad*, GstPadProbeInfo*, gpointer data) {
+  return static_cast<SiteB*>(data)->discarding ? GST_PAD_PROBE_DROP : GST_PAD_PROBE_OK;
+}
+
+// The measurement has ended: the pairs dropped from its backlog (pushed, never measured) are
+// left out like the others.
+void count_discarded(SiteB* b) {
+  std::lock_guard<std::mutex> g(b->lock);
+  if (!b->discarding || b->paired <= b->psnrs_db.size())
+    return;
+  const std::uint64_t dropped = b->paired - b->psnrs_db.size();
+  b->paired -= dropped;
+  b->not_measured += dropped;
 }
 
 // Once site A has sent everything (its "end" line) or exited: the measurement ends when every
 // frame it coded has been decoded or is known lost, or at the deadline. It drains while site A
-// still reads back its files.
+// still reads back its files; what is left when site A has exited is dropped (discard_backlog).
 void finish_when_all_in(SiteB* b, std::int64_t now) {
   if (b->finishing || (!b->site_a_exited && b->coded_total < 0))
     return;
@@ -410,8 +438,10 @@ void on_site_a_exit(GPid, gint status, gpointer data) {
     fail(b, "site A failed (exit status " + std::to_string(b->site_a_status) + ")");
   else if (b->measure_done)
     g_main_loop_quit(b->loop);
-  else
+  else {
     finish_when_all_in(b, now);
+    discard_backlog(b);
+  }
 }
 
 // Once a second: the line of statistics, and whether the run is over.
@@ -516,6 +546,24 @@ bool ensure_calibration(Options& o) {
   return true;
 }
 
+// A probe on every queue's output in the measurement (on_measure_queue).
+void watch_measure_queues(SiteB& b) {
+  GstIterator* it = gst_bin_iterate_recurse(GST_BIN(b.measure));
+  GValue item = G_VALUE_INIT;
+  while (gst_iterator_next(it, &item) == GST_ITERATOR_OK) {
+    auto* e = GST_ELEMENT(g_value_get_object(&item));
+    GstElementFactory* f = gst_element_get_factory(e);
+    if (f && std::string_view(GST_OBJECT_NAME(f)) == "queue") {
+      GstPad* src = gst_element_get_static_pad(e, "src");
+      gst_pad_add_probe(src, GST_PAD_PROBE_TYPE_BUFFER, on_measure_queue, &b, nullptr);
+      gst_object_unref(src);
+    }
+    g_value_reset(&item);
+  }
+  g_value_unset(&item);
+  gst_iterator_free(it);
+}
+
 // Site B's pipelines: the receiver and the measurement (writing `video`, and showing `window`,
 // which it chooses), their sinks' callbacks, their bus watches and the main loop.
 bool build_site_b(SiteB& b, const fs::path& video, std::string& window) {
@@ -537,6 +585,7 @@ bool build_site_b(SiteB& b, const fs::path& video, std::string& window) {
   b.measure = launch(measure_line(video, window), "measurement");
   if (!b.receiver || !b.measure)
     return false;
+  watch_measure_queues(b);
   b.loop = g_main_loop_new(nullptr, FALSE);
   struct Sink {
     const char* name;

@@ -6,6 +6,7 @@
 #include <gst/gst.h>
 
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -121,6 +122,10 @@ struct SiteB {
   std::int64_t start_ns = 0;
   std::int64_t finish_deadline_ns = 0, last_report_ns = 0;
   bool measure_done = false, ok = true;
+  // Set once site A has exited and the measurement is ending: the pairs still queued in the
+  // measurement are dropped (counted as not measured), so that the run ends within a pair's
+  // time of its last frame however far behind the measurement is. Read by pad probes.
+  std::atomic<bool> discarding{false};
   std::string error;
   guint64 key_requests = 0;
 };
