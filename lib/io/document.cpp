@@ -1,5 +1,7 @@
 #include "document.h"
 
+#include <opencv2/core.hpp>
+
 #include <algorithm>
 #include <charconv>
 #include <climits>
@@ -472,6 +474,29 @@ std::string prepare_document(std::string_view text, std::string_view name, Synta
   }
   out.append(text, copied);
   return out;
+}
+
+cv::FileStorage open_document(std::string_view text, std::string_view name, Syntax syntax,
+                              std::string_view refusal) {
+  std::string prepared = prepare_document(text, name, syntax);
+  const bool json = syntax == Syntax::kJson;
+  if (!json && prepared.rfind("%YAML", 0) != 0)
+    prepared.insert(0, "%YAML:1.0\n");
+  const std::string what = std::string(name) + ": " + std::string(refusal);
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(prepared,
+                 cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                     (json ? cv::FileStorage::FORMAT_JSON : cv::FileStorage::FORMAT_YAML)))
+      throw core::Error(what);
+  } catch (const cv::Exception& e) {
+    throw core::Error(what + ": " + e.msg);
+  } catch (const core::Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw core::Error(what + " (" + e.what() + ")");
+  }
+  return fs;
 }
 
 }  // namespace ti::io

@@ -13,6 +13,7 @@
 // Thread-safety: free functions without shared state.
 #pragma once
 
+#include <opencv2/core/persistence.hpp>
 #include <string>
 #include <string_view>
 
@@ -40,5 +41,13 @@ void check_nesting(std::string_view text, std::string_view name, Syntax syntax);
 
 // `text` checked as check_nesting() does, with its integers beyond 32 bits written as reals.
 std::string prepare_document(std::string_view text, std::string_view name, Syntax syntax);
+
+// `text`, prepared (prepare_document(); YAML gets the `%YAML:1.0` directive OpenCV needs when it
+// lacks one), open for reading. Throws as prepare_document() does, and core::Error "<name>:
+// <refusal>: <why>" (e.g. "a.json: not valid JSON: ...") for what OpenCV's parser refuses, also
+// when the parser lets a standard library exception through (std::length_error for some
+// malformed keys), which would otherwise leave every reader's contract of core::Error only.
+cv::FileStorage open_document(std::string_view text, std::string_view name, Syntax syntax,
+                              std::string_view refusal);
 
 }  // namespace ti::io

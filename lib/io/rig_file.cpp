@@ -126,14 +126,10 @@ void write_numbers(cv::FileStorage& fs, const char* key, const double* v, int n)
 
 Rig parse_rig(const std::string& yaml_text, std::string_view name) {
   const FieldReader rd(name);
-  std::string text = prepare_document(yaml_text, name, Syntax::kYaml);
-  // OpenCV recognises YAML text in memory only by its directive; hand-written files may lack it.
-  if (text.rfind("%YAML", 0) != 0)
-    text.insert(0, "%YAML:1.0\n");
+  // (OpenCV recognises YAML text in memory only by its directive: open_document() adds it when
+  // a hand-written file lacks it.)
+  cv::FileStorage fs = open_document(yaml_text, name, Syntax::kYaml, "not a valid YAML rig file");
   try {
-    cv::FileStorage fs;
-    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
-      throw Error(std::string(name) + ": cannot parse the rig file");
     const cv::FileNode root = fs.root();
     if (!root.isMap())
       throw Error(std::string(name) + ": the rig file must be a map of rig_version and clusters");

@@ -14,15 +14,7 @@ namespace ti::io {
 namespace {
 
 cv::FileStorage open_json(const std::string& text, std::string_view name) {
-  const std::string prepared = prepare_document(text, name, Syntax::kJson);
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(prepared,
-                 cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON))
-      throw core::Error(std::string(name) + ": cannot parse the file as JSON");
-  } catch (const cv::Exception& e) {
-    throw core::Error(std::string(name) + ": not valid JSON: " + e.msg);
-  }
+  cv::FileStorage fs = open_document(text, name, Syntax::kJson, "not valid JSON");
   if (!fs.root().isMap())
     throw core::Error(std::string(name) + ": the file must be a JSON object");
   return fs;

@@ -92,14 +92,8 @@ std::string prepare_json(const std::string& json, const std::filesystem::path& p
 }
 
 cv::FileStorage open_json(const std::filesystem::path& path) {
-  const std::string json = prepare_json(read_text(path), path);
-  io::check_nesting(json, path.string(), io::Syntax::kJson);
-  try {
-    return cv::FileStorage(
-        json, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON);
-  } catch (const cv::Exception& e) {
-    throw core::Error(path.string() + ": not valid JSON: " + e.err);
-  }
+  return io::open_document(prepare_json(read_text(path), path), path.string(), io::Syntax::kJson,
+                           "not valid JSON");
 }
 
 // Throws core::Error naming `path` unless `n` is an integer node in [0, size).

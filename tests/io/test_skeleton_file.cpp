@@ -197,6 +197,21 @@ TEST(SkeletonFile, DeepNestingIsAnErrorNotACrash) {
                 "' 200 bytes, more than 64 (a link's name is a key of the pose file)");
 }
 
+// OpenCV reads a text with a YAML directive as YAML whatever format it was asked for, and its
+// YAML parser throws std::length_error for a key without a name after an indented one.
+TEST(SkeletonFile, AYamlKeyWithoutANameIsAnErrorNotAnEscapedException) {
+  const std::string text = "%YAML:1.0\n---\na:\n    -\n        r: 4\n        : 64\n";
+  EXPECT_EQ(skeleton_error(text).rfind("a.json: not valid JSON (", 0), 0u) << skeleton_error(text);
+  const ti::core::Skeleton s = parse_skeleton_json(
+      R"({"skeleton_version": 1, "links": [)" + std::string(kPelvis) + "]}", "ok.json");
+  try {
+    parse_pose_json(text, "p.json", s);
+    FAIL() << "accepted";
+  } catch (const ti::core::Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("p.json: not valid JSON (", 0), 0u) << e.what();
+  }
+}
+
 TEST(SkeletonFile, TheVersionDoesNotWrapAt32Bits) {
   auto version_error = [](const std::string& version) {
     return skeleton_error(R"({"skeleton_version": )" + version + R"(, "links": [)" +
