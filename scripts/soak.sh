@@ -14,8 +14,10 @@
 # Usage: scripts/soak.sh [--minutes M | --frames N] [--load K] [--interval S] [--port P]
 #                        [--out DIR] [-- TI-DEMO-OPTIONS...]
 #        scripts/soak.sh --report DIR
-#   --minutes M   the performance's length: M minutes at 15 frames/s (default 30)
-#   --frames N    or N frames
+#   --minutes M   about M minutes of running (default 30): as many frames as the machine makes in
+#                 that time, at most 15 a second; a first short run (60 frames, with the same load
+#                 and options) measures its rate
+#   --frames N    or exactly N frames, however long they take
 #   --load K      K busy loops beside it for the whole run, to make the machine too slow for
 #                 15 frames/s (default 0)
 #   --interval S  seconds between memory samples (default 10)
@@ -50,7 +52,6 @@ while [ $# -gt 0 ]; do
     *) usage ;;
   esac
 done
-[ -n "$frames" ] || frames=$((minutes * 60 * 15))
 [ -n "$report" ] && out=$report
 log=$out/ti-demo.log
 rss=$out/rss.tsv
@@ -76,6 +77,17 @@ while [ "$i" -lt "$load" ]; do
   i=$((i + 1))
 done
 
+if [ -z "$frames" ]; then
+  # The machine's rate, with the load and options of the run: site A's frames a second over a
+  # first short run ("site A: 60 clouds from 12 clusters in 41.2 s (1.7 frames/s ...").
+  echo "soak: measuring this machine's rate (ti-demo --truth --frames 60, $load busy loops)"
+  "$demo" --truth --frames 60 --no-window --keep-clouds 10 --port "$port" --out "$out/probe" "$@" \
+    > "$out/probe.log" 2>&1 || { cat "$out/probe.log" >&2; echo "soak: the first short run failed" >&2; exit 1; }
+  rate=$(sed -n 's/^site A: [0-9]* clouds from [0-9]* clusters in [0-9.]* s (\([0-9.]*\) frames\/s.*/\1/p' "$out/probe.log")
+  [ -n "$rate" ] || { echo "soak: no rate in $out/probe.log" >&2; exit 1; }
+  frames=$(awk -v m="$minutes" -v r="$rate" 'BEGIN { r = r > 15 ? 15 : r; f = int(m * 60 * r + 0.5); print f > 150 ? f : 150 }')
+  echo "soak: $rate frames/s: $frames frames for about $minutes minutes"
+fi
 echo "soak: ti-demo --truth --frames $frames ($(awk -v f="$frames" 'BEGIN { printf "%.1f", f / 900 }') min at 15 frames/s), $load busy loops, memory every $interval s; files in $out"
 start=$(date +%s.%N)
 "$demo" --truth --frames "$frames" --no-window --keep-clouds 150 --port "$port" \
