@@ -85,7 +85,7 @@ if [ -z "$frames" ]; then
     > "$out/probe.log" 2>&1 || { cat "$out/probe.log" >&2; echo "soak: the first short run failed" >&2; exit 1; }
   rate=$(sed -n 's/^site A: [0-9]* clouds from [0-9]* clusters in [0-9.]* s (\([0-9.]*\) frames\/s.*/\1/p' "$out/probe.log")
   [ -n "$rate" ] || { echo "soak: no rate in $out/probe.log" >&2; exit 1; }
-  frames=$(awk -v m="$minutes" -v r="$rate" 'BEGIN { r = r > 15 ? 15 : r; f = int(m * 60 * r + 0.5); print f > 150 ? f : 150 }')
+  frames=$(awk -v m="$minutes" -v r="$rate" 'BEGIN { r = r > 15 ? 15 : r; f = int(m * 60 * r + 0.5); print (f > 150 ? f : 150) }')
   echo "soak: $rate frames/s: $frames frames for about $minutes minutes"
 fi
 echo "soak: ti-demo --truth --frames $frames ($(awk -v f="$frames" 'BEGIN { printf "%.1f", f / 900 }') min at 15 frames/s), $load busy loops, memory every $interval s; files in $out"
