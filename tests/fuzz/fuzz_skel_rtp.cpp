@@ -4,7 +4,9 @@
 // The input is a sequence of packets: a control byte, a 2-byte little-endian timestamp step, a
 // 2-byte little-endian length (a length beyond the input takes what is left) and that many bytes
 // of RTP payload. Control bit 0: the packet is DISCONT; bit 1: the timestamp steps back instead
-// of forward; bit 2: the reassembler is reset (a flush) before it. Seeds: rtptiskelpay's packets
+// of forward; bit 2: the reassembler is reset (a flush) before it. Bits 3-5 of the first
+// packet's control byte set the reassembler's largest unit: 0 the default (4 MiB), k a small one,
+// 2^(8 + k) bytes (512 B to 32 kB), so that units beyond it are met. Seeds: rtptiskelpay's packets
 // (tests/fuzz/make_corpus.sh).
 //
 // Besides "no crash" it checks the reassembler's promises on every packet: at most one unit out,
@@ -28,7 +30,10 @@ void check(bool ok) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  ti::rtp::SkelReassembler reassembler;
+  const unsigned largest = size ? (data[0] >> 3) & 7 : 0;
+  const std::size_t max_unit =
+      largest ? std::size_t(1) << (8 + largest) : ti::rtp::kDefaultMaxUnitBytes;
+  ti::rtp::SkelReassembler reassembler(max_unit);
   ti::rtp::ReassemblyStats expected;  // the sums of the results
   std::uint32_t timestamp = 0;
   bool have_passed = false;  // a frame (not a config unit) was passed on since the last reset
@@ -60,7 +65,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     expected.dropped += r.dropped;
     expected.key_requests += r.request_key_frame;
     for (const ti::rtp::SkelUnit& u : r.units) {
-      check(!u.bytes.empty() && u.bytes.size() <= ti::rtp::kMaxUnitBytes);
+      check(!u.bytes.empty() && u.bytes.size() <= max_unit);
       check(u.timestamp == timestamp);  // a unit ends with the packet that completes it
       if (u.config) {
         ++expected.configs;

@@ -296,6 +296,12 @@ void rtp(const fs::path& file) {
       last = pk.timestamp;
     }
     write_seed("fuzz_skel_rtp", lose ? "studio-packets-lost.bin" : "studio-packets.bin", seed);
+    if (!lose) {
+      // The stream again through a reassembler whose largest unit is 2 kB (the first control
+      // byte's bits 3-5): the key frame is dropped as too large.
+      seed[0] |= 3 << 3;
+      write_seed("fuzz_skel_rtp", "studio-packets-2k-units.bin", seed);
+    }
   }
 }
 
