@@ -23,11 +23,11 @@ std::string link_name_problem(std::string_view name) {
     return "empty";
   if (name.size() > kMaxLinkNameBytes)
     return std::to_string(name.size()) + " bytes, more than " + std::to_string(kMaxLinkNameBytes);
-  const auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
-  if (!letter(name[0]) && name[0] != '_')
+  const char first = name[0];
+  if (!is_link_name_char(first) || (first >= '0' && first <= '9') || first == '-' || first == ' ')
     return "does not start with a letter or '_'";
   for (const char c : name)
-    if (!letter(c) && !(c >= '0' && c <= '9') && c != '_' && c != '-' && c != ' ')
+    if (!is_link_name_char(c))
       return "has a character other than letters, digits, '_', '-' and ' '";
   return "";
 }

@@ -49,6 +49,12 @@ Link make_link(std::string name, int parent, const Eigen::Vector3d& joint_rest_m
 // (docs/skeleton-file.md) and is sent in key frames (docs/bitstream.md).
 inline constexpr std::size_t kMaxLinkNameBytes = 64;
 std::string link_name_problem(std::string_view name);
+// Whether a link name may have `c` (a letter, a digit, '_', '-' or ' '); the first character
+// must also not be a digit, '-' or ' '.
+constexpr bool is_link_name_char(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '-' || c == ' ';
+}
 
 struct Skeleton {
   std::vector<Link> links;

@@ -469,6 +469,10 @@ std::string prepare_document(std::string_view text, std::string_view name, Synta
   std::size_t copied = 0;
   for (const WideInteger& w : s.wide) {
     out.append(text, copied, w.begin - copied);
+    // A '+' stays: in YAML's "-+4294967297" the '-' opens a sequence, in "-4294967297.0" it
+    // would be the number's sign.
+    if (text[w.begin] == '+')
+      out += '+';
     out += real_text(w.value);
     copied = w.end;
   }

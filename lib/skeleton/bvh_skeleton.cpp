@@ -20,11 +20,8 @@ namespace {
 // become one are an error (the name repeats).
 std::string link_name(const std::string& joint) {
   std::string name;
-  for (const char c : joint) {
-    const bool keep = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                      c == '_' || c == '-' || c == ' ';
-    name += keep ? c : '_';
-  }
+  for (const char c : joint)
+    name += core::is_link_name_char(c) ? c : '_';
   if (name.empty() || !core::link_name_problem(name.substr(0, 1)).empty())
     name = "_" + name;
   name.resize(std::min(name.size(), core::kMaxLinkNameBytes));

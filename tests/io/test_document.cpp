@@ -130,6 +130,15 @@ TEST(Document, IntegersBeyond32BitsBecomeReals) {
                                      "doc", Syntax::kYaml),
             "a: 4294967297.0 # 4294967297\nb: '4294967297'\nc: x4294967297\n"
             "d:\n  - 4294967297.0\n  - [1, 4294967297.0]\n");
+  // A sign stays as it was, so that the structure does too: "--+4294967297" is two sequences
+  // and a number, and "--4294967297.0" would be one sequence and a negative number.
+  const std::string signs = "--+4294967297\n";
+  const std::string prepared = ti::io::prepare_document(signs, "doc", Syntax::kYaml);
+  EXPECT_EQ(prepared, "--+4294967297.0\n");
+  EXPECT_EQ(ti::io::nesting_depth(prepared, "doc", Syntax::kYaml),
+            ti::io::nesting_depth(signs, "doc", Syntax::kYaml));
+  EXPECT_EQ(ti::io::prepare_document("[+4294967297, -4294967297]", "doc", Syntax::kJson),
+            "[+4294967297.0, -4294967297.0]");
 }
 
 // What FieldReader::integer makes of `value`, for a field of any int.
