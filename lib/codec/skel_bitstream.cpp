@@ -195,14 +195,10 @@ QuantisedPose read_pose(ByteReader& r, int links) {
 }
 
 void write_skeleton(ByteWriter& w, const core::Skeleton& skeleton) {
-  skeleton.validate();
+  skeleton.validate();  // also names of at most kMaxNameBytes
   if (skeleton.size() > kMaxSkelLinks)
     throw core::Error("tiskel: the skeleton has " + std::to_string(skeleton.size()) +
                       " links; the bitstream holds at most " + std::to_string(kMaxSkelLinks));
-  for (const core::Link& l : skeleton.links)
-    if (l.name.size() > kMaxNameBytes)
-      throw core::Error("tiskel: link name '" + l.name + "' is longer than " +
-                        std::to_string(kMaxNameBytes) + " bytes");
   if (const core::Link* l = far_link(skeleton))
     throw core::Error("tiskel: " + too_far(*l));
   w.u8(std::uint8_t(skeleton.size()));
