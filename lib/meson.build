@@ -194,6 +194,17 @@ ti_codec_lib = static_library('ti_codec',
 ti_codec_dep = declare_dependency(link_with: ti_codec_lib, include_directories: lib_inc,
   dependencies: [ti_core_dep, ti_skeleton_dep])
 
+# The site link's protection: SRTP master keys and key files, SRTP and SRTCP over libsrtp
+# (docs/security.md).
+srtp_dep = dependency('libsrtp2')
+ti_secure_lib = static_library('ti_secure',
+  'secure/master_key.cpp',
+  'secure/srtp_session.cpp',
+  include_directories: lib_inc,
+  dependencies: [srtp_dep],
+  pic: true)
+ti_secure_dep = declare_dependency(link_with: ti_secure_lib, include_directories: lib_inc)
+
 # The RTP payload format of the skeleton codec (docs/rtp-payload.md).
 ti_rtp_lib = static_library('ti_rtp',
   'rtp/skel_rtp.cpp',

@@ -17,6 +17,8 @@ packages=(
   gstreamer1.0-x
   # libraries used by lib/
   libeigen3-dev libopencv-dev libpcl-dev zlib1g-dev libturbojpeg0-dev libpng-dev
+  # SRTP and SRTCP on the site link (lib/secure)
+  libsrtp2-dev
   # nearest-neighbour search (k-d tree) for the quality metrics
   libnanoflann-dev
   # IIDC (IEEE 1394) cameras: tidragonflysrc's bus check and trigger set-up

@@ -101,6 +101,13 @@ test_rtp = executable('test_rtp',
   dependencies: [ti_rtp_dep, gtest_main_dep])
 test('rtp', test_rtp, env: test_env, suite: 'unit', protocol: 'gtest')
 
+test_secure = executable('test_secure',
+  'secure/test_master_key.cpp',
+  'secure/test_srtp_session.cpp',
+  include_directories: tests_inc,
+  dependencies: [ti_secure_dep, gtest_main_dep])
+test('secure', test_secure, env: test_env, suite: 'unit', protocol: 'gtest')
+
 test_capture = executable('test_capture',
   'capture/test_frame_matching.cpp',
   'capture/test_cluster_stream.cpp',
