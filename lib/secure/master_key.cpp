@@ -213,52 +213,87 @@ MasterKey parse_key(std::string_view text, SrtpSuite suite, std::string_view nam
   return key;
 }
 
-MasterKey read_key_file(const std::filesystem::path& path, SrtpSuite suite) {
+std::string read_secret_file(const std::filesystem::path& path, std::string_view what) {
   const std::string name = path.string();
+  const std::string kind(what);
   Fd file;
   file.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
   if (file.fd < 0)
-    throw core::Error(name + ": cannot open the key file: " + errno_text());
+    throw core::Error(name + ": cannot open the " + kind + ": " + errno_text());
   struct stat st {};
   if (::fstat(file.fd, &st) != 0)
-    throw core::Error(name + ": cannot read the key file: " + errno_text());
+    throw core::Error(name + ": cannot read the " + kind + ": " + errno_text());
   if (!S_ISREG(st.st_mode))
-    throw core::Error(name + ": the key file is not a regular file");
+    throw core::Error(name + ": the " + kind + " is not a regular file");
   if (st.st_uid != ::geteuid() && st.st_uid != 0)
-    throw core::Error(name + ": the key file belongs to user " + std::to_string(st.st_uid) +
+    throw core::Error(name + ": the " + kind + " belongs to user " + std::to_string(st.st_uid) +
                       ", not to this user (" + std::to_string(::geteuid()) + ") or root");
   if ((st.st_mode & 077) != 0)
-    throw core::Error(name + ": the key file is open to others (mode " + octal_mode(st.st_mode) +
-                      "); only its owner may read it: chmod 600 " + name);
+    throw core::Error(name + ": the " + kind + " is open to others (mode " +
+                      octal_mode(st.st_mode) + "); only its owner may read it: chmod 600 " + name);
   if (st.st_size > off_t(kMaxKeyFileBytes))
-    throw core::Error(name + ": " + std::to_string(st.st_size) +
-                      " bytes is too large for a key file (at most " +
-                      std::to_string(kMaxKeyFileBytes) + ")");
-  std::array<char, kMaxKeyFileBytes + 1> text{};
+    throw core::Error(name + ": " + std::to_string(st.st_size) + " bytes is too large for a " +
+                      kind + " (at most " + std::to_string(kMaxKeyFileBytes) + ")");
+  std::string text(kMaxKeyFileBytes + 1, '\0');
   std::size_t size = 0;
   while (size < text.size()) {
     const ssize_t n = ::read(file.fd, text.data() + size, text.size() - size);
     if (n < 0 && errno == EINTR)
       continue;
-    if (n < 0)
-      throw core::Error(name + ": cannot read the key file: " + errno_text());
+    if (n < 0) {
+      wipe_bytes(text.data(), text.size());
+      throw core::Error(name + ": cannot read the " + kind + ": " + errno_text());
+    }
     if (n == 0)
       break;
     size += std::size_t(n);
   }
   if (size > kMaxKeyFileBytes) {
     wipe_bytes(text.data(), text.size());
-    throw core::Error(name + ": the key file grew beyond " + std::to_string(kMaxKeyFileBytes) +
+    throw core::Error(name + ": the " + kind + " grew beyond " + std::to_string(kMaxKeyFileBytes) +
                       " bytes while it was read");
   }
+  text.resize(size);  // shrinking keeps the buffer: nothing is copied
+  return text;
+}
+
+MasterKey read_key_file(const std::filesystem::path& path, SrtpSuite suite) {
+  std::string text = read_secret_file(path, "key file");
   try {
-    MasterKey key = parse_key(std::string_view(text.data(), size), suite, name);
+    MasterKey key = parse_key(text, suite, path.string());
     wipe_bytes(text.data(), text.size());
     return key;
   } catch (...) {
     wipe_bytes(text.data(), text.size());
     throw;
   }
+}
+
+std::string read_passphrase_file(const std::filesystem::path& path) {
+  std::string text = read_secret_file(path, "passphrase file");
+  std::string phrase;
+  std::size_t start = 0;
+  while (start < text.size() && phrase.empty()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos)
+      end = text.size();
+    const std::string_view line(text.data() + start, end - start);
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first != std::string_view::npos && line[first] != '#') {
+      const std::size_t last = line.find_last_not_of(" \t\r");
+      phrase.assign(line.substr(first, last - first + 1));
+    }
+    start = end + 1;
+  }
+  wipe_bytes(text.data(), text.size());
+  if (phrase.size() < 10 || phrase.size() > 79) {
+    const std::size_t n = phrase.size();
+    wipe_bytes(phrase.data(), phrase.size());
+    throw core::Error(path.string() + ": holds a passphrase of " + std::to_string(n) +
+                      " characters; it needs 10 to 79: make one with (umask 077; head -c 30 " +
+                      "/dev/urandom | base64 > FILE)");
+  }
+  return phrase;
 }
 
 MasterKey random_key(SrtpSuite suite) {

@@ -70,6 +70,15 @@ MasterKey parse_key(std::string_view text, SrtpSuite suite, std::string_view nam
 // its content does not parse. The checks are made on the file opened, not on its name.
 MasterKey read_key_file(const std::filesystem::path& path, SrtpSuite suite);
 
+// The text of the secret file at `path` (a key or passphrase file), checked as read_key_file
+// checks it; `what` names the kind of file in errors ("key file"). The caller wipes it after use.
+std::string read_secret_file(const std::filesystem::path& path, std::string_view what);
+
+// The passphrase in the passphrase file at `path`: its first line that is not a comment, without
+// the white space around it, of 10 to 79 characters (SRT's limits). Checked as read_key_file
+// checks a key file; throws core::Error naming the path.
+std::string read_passphrase_file(const std::filesystem::path& path);
+
 // A fresh random key for `suite` from the system's random source (getrandom). Throws core::Error
 // when that fails.
 MasterKey random_key(SrtpSuite suite);

@@ -139,5 +139,16 @@ TEST_F(KeyFileTest, WhatIsNotAKeyFileIsRefused) {
                "not a regular file");
 }
 
+TEST_F(KeyFileTest, PassphraseFiles) {
+  const fs::path p =
+      write("link.pass", "# the capture room's link\n  correct horse battery  \n", 0600);
+  EXPECT_EQ(read_passphrase_file(p), "correct horse battery");
+  const fs::path short_phrase = write("short.pass", "short\n", 0600);
+  expect_error([&] { read_passphrase_file(short_phrase); },
+               "short.pass: holds a passphrase of 5 characters; it needs 10 to 79");
+  const fs::path open = write("open.pass", "correct horse battery\n", 0640);
+  expect_error([&] { read_passphrase_file(open); }, "the passphrase file is open to others");
+}
+
 }  // namespace
 }  // namespace ti::secure
