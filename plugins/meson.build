@@ -1,7 +1,7 @@
 # The teleimmersion GStreamer plugin: thin elements around lib/.
 ti_enums = gnome.mkenums_simple('ti-enums', sources: ['ply/tiplyformat.h', 'studio/tistudioenums.h',
   'stereo/titrinocularenums.h', 'capture/ticaptureenums.h', 'codec/ticodecenums.h',
-  'skeleton/tiskeletonenums.h'])
+  'skeleton/tiskeletonenums.h', 'secure/tisecureenums.h'])
 
 plugin_args = [
   '-DTI_VERSION="@0@"'.format(meson.project_version()),
@@ -33,12 +33,14 @@ gstteleimmersion = shared_module('gstteleimmersion',
   'rtp/gstrtptiskeldepay.cpp',
   'rtp/gstrtptiskelguard.cpp',
   'rtp/gstrtptiskelrtcpguard.cpp',
+  'secure/gsttisrtpenc.cpp',
+  'secure/gsttisrtpdec.cpp',
   ti_enums,
   cpp_args: plugin_args,
   include_directories: include_directories('.', 'ply', 'studio', 'stereo', 'capture', 'codec',
-    'skeleton'),
+    'skeleton', 'secure'),
   dependencies: [ti_gst_dep, ti_gst_studio_dep, ti_studio_dep, ti_stereo_dep, ti_capture_dep, ti_fusion_dep, ti_codec_dep, ti_skeleton_dep,
-    ti_render_dep, ti_metrics_dep, ti_rtp_dep,
+    ti_render_dep, ti_metrics_dep, ti_rtp_dep, ti_secure_dep,
     gst_dep, gst_base_dep, gst_video_dep, gst_rtp_dep],
   install: true,
   install_dir: plugin_install_dir)

@@ -26,6 +26,8 @@ static gboolean plugin_init(GstPlugin* plugin) {
   ok |= GST_ELEMENT_REGISTER(rtptiskeldepay, plugin);
   ok |= GST_ELEMENT_REGISTER(rtptiskelguard, plugin);
   ok |= GST_ELEMENT_REGISTER(rtptiskelrtcpguard, plugin);
+  ok |= GST_ELEMENT_REGISTER(tisrtpenc, plugin);
+  ok |= GST_ELEMENT_REGISTER(tisrtpdec, plugin);
   ok |= GST_TYPE_FIND_REGISTER(ply, plugin);
   return ok;
 }

@@ -173,7 +173,7 @@ test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplyde
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
     'tidragonflysrc', 'tifuse', 'ticlusterlinksrc', 'tiskeltrack', 'tiskelenc', 'tiskeldec',
     'tirender', 'ticompare', 'rtptiskelpay', 'rtptiskeldepay', 'rtptiskelguard',
-    'rtptiskelrtcpguard'],
+    'rtptiskelrtcpguard', 'tisrtpenc', 'tisrtpdec'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
 # Alone, so that a loaded machine does not provoke gst-launch-1.0's quit-before-run race
 # (see the script).

@@ -14,8 +14,9 @@ namespace ti::gst {
 
 class ScopedBufferMap {
  public:
-  explicit ScopedBufferMap(GstBuffer* buffer) : buffer_(buffer) {
-    ok_ = gst_buffer_map(buffer_, &map_, GST_MAP_READ);
+  // GST_MAP_WRITE (or READWRITE) for a writable buffer's bytes through data().
+  explicit ScopedBufferMap(GstBuffer* buffer, GstMapFlags flags = GST_MAP_READ) : buffer_(buffer) {
+    ok_ = gst_buffer_map(buffer_, &map_, flags);
   }
   ~ScopedBufferMap() {
     if (ok_)
@@ -29,6 +30,9 @@ class ScopedBufferMap {
     return ok_ ? std::span<const std::uint8_t>(map_.data, map_.size)
                : std::span<const std::uint8_t>();
   }
+  // Writable only when mapped with GST_MAP_WRITE.
+  std::uint8_t* data() const { return ok_ ? map_.data : nullptr; }
+  std::size_t size() const { return ok_ ? map_.size : 0; }
 
  private:
   GstBuffer* buffer_;
