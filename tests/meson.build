@@ -318,7 +318,7 @@ endif
 
 # Codec and transport latency and loss recovery (the site-to-site targets); a plain program.
 bench_site_latency = executable('bench_site_latency', 'bench/bench_site_latency.cpp',
-  dependencies: [ti_gst_dep, gst_dep, gst_app_dep])
+  dependencies: [ti_gst_dep, ti_secure_dep, gst_dep, gst_app_dep])
 benchmark('site-latency', bench_site_latency, env: test_env, depends: gstteleimmersion,
   timeout: 900)
 

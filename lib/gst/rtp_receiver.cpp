@@ -2,6 +2,8 @@
 
 #include <sstream>
 
+#include "core/error.h"
+
 namespace ti::gst {
 
 std::string rtp_receiver_description(const RtpReceiverSettings& s) {
@@ -9,16 +11,19 @@ std::string rtp_receiver_description(const RtpReceiverSettings& s) {
   // The session may spend up to 64 kB/s on RTCP (a few kbit/s in practice), so that it sends a
   // request for a lost packet (RTCP NACK) at once instead of with its next regular report, about
   // 0.7 s later: it helps only within the jitter buffer's latency.
+  // With SRTP, tisrtpdec comes first: nothing without the key reaches the guards (the packets
+  // dropped on purpose are dropped before it, as the network would).
   d << "rtpsession name=session rtp-profile=avpf rtcp-fraction=64000 "
-    << "udpsrc port=" << s.port + 1 << " ! rtptiskelrtcpguard ! session.recv_rtcp_sink "
-    << "session.send_rtcp_src ! udpsink host=" << s.sender << " port=" << s.port + 5
-    << " sync=false async=false "
-    << "udpsrc port=" << s.port
-    << " buffer-size=4194304 caps=\"application/x-rtp,media=application,clock-rate=90000,"
+    << "udpsrc port=" << s.port + 1 << " caps=" << rtp_media_type(s.link, true) << " ! "
+    << srtp_unprotect_step(s.link, "srtcp") << "rtptiskelrtcpguard ! session.recv_rtcp_sink "
+    << "session.send_rtcp_src ! " << srtp_protect_step(s.link, "srtcp-out")
+    << "udpsink host=" << s.sender << " port=" << s.port + 5 << " sync=false async=false "
+    << "udpsrc port=" << s.port << " buffer-size=4194304 caps=\"" << rtp_media_type(s.link, false)
+    << ",media=application,clock-rate=90000,"
        "encoding-name=X-TI-SKEL,payload=96,rtcp-fb-nack-pli=(boolean)true\" ! identity "
        "drop-probability="
-    << s.drop_probability << " ! rtptiskelguard" << (s.retransmission ? " rtx-payload-type=97" : "")
-    << " ! session.recv_rtp_sink "
+    << s.drop_probability << " ! " << srtp_unprotect_step(s.link, "srtp") << "rtptiskelguard"
+    << (s.retransmission ? " rtx-payload-type=97" : "") << " ! session.recv_rtp_sink "
     << "session.recv_rtp_src ! ";
   // rtprtxreceive turns retransmissions (payload type 97) back into the packets they repeat (96).
   if (s.retransmission)
@@ -32,7 +37,13 @@ std::string rtp_receiver_description(const RtpReceiverSettings& s) {
 }
 
 GstElement* make_rtp_receiver(const RtpReceiverSettings& s, std::string& error) {
-  const std::string description = rtp_receiver_description(s);
+  std::string description;
+  try {
+    description = rtp_receiver_description(s);
+  } catch (const core::Error& e) {
+    error = e.what();
+    return nullptr;
+  }
   GError* err = nullptr;
   GstElement* bin = gst_parse_bin_from_description(description.c_str(), TRUE, &err);
   if (!bin || err) {

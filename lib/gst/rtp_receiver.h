@@ -16,6 +16,8 @@
 
 #include <string>
 
+#include "gst/srtp_link.h"
+
 namespace ti::gst {
 
 struct RtpReceiverSettings {
@@ -24,13 +26,18 @@ struct RtpReceiverSettings {
   int latency_ms = 150;              // the jitter buffer's; must hold a retransmission's round trip
   bool retransmission = true;
   double drop_probability = 0;  // of RTP packets dropped on purpose before the guard (tests, demos)
+  // SRTP and SRTCP (tisrtpdec after both udpsrcs, named "srtp" and "srtcp"; tisrtpenc, named
+  // "srtcp-out", before the RTCP back), or the clear when link.key_file is empty.
+  SrtpLink link;
 };
 
 // The receiver as a gst-launch description that ends with the jitter buffer, whose src is its one
-// unlinked pad: append " ! rtptiskeldepay ! ..." to go on.
+// unlinked pad: append " ! rtptiskeldepay ! ..." to go on. Throws core::Error as
+// srtp_protect_step.
 std::string rtp_receiver_description(const RtpReceiverSettings& settings);
 
-// A new floating bin; nullptr with `error` set when an element is missing or will not link.
+// A new floating bin; nullptr with `error` set when an element is missing or will not link, or
+// the key file path cannot be used.
 GstElement* make_rtp_receiver(const RtpReceiverSettings& settings, std::string& error);
 
 }  // namespace ti::gst

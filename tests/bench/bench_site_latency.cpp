@@ -10,9 +10,13 @@
 // tiskelenc's sink pad (tracking and coding included) to its departure from tiskeldec; a freeze is
 // the longest run of frames that never came out, in time at 15 frames/s.
 //
+// Each case runs on the link in the clear and protected with SRTP and SRTCP (tisrtpenc and
+// tisrtpdec with a fresh key, AES_CM_128_HMAC_SHA1_80 unless --suite says otherwise), the runs of
+// the two alternating, so that the machine's changing load falls on both alike.
+//
 // Run from the build directory's parent and quote the medians over the runs:
 //   GST_PLUGIN_PATH=build/plugins build/tests/bench_site_latency [--frames 90] [--runs 3]
-//       [--latency 10,40,150] [--loss 0,0.05]
+//       [--latency 10,40,150] [--loss 0,0.05] [--links clear,srtp] [--suite SUITE]
 #include <gst/app/gstappsink.h>
 #include <gst/app/gstappsrc.h>
 #include <gst/gst.h>
@@ -28,7 +32,13 @@
 #include <thread>
 #include <vector>
 
+#include <stdlib.h>
+#include <unistd.h>
+
+#include "core/error.h"
 #include "gst/rtp_receiver.h"
+#include "gst/srtp_link.h"
+#include "secure/master_key.h"
 
 namespace {
 
@@ -112,26 +122,30 @@ GstFlowReturn on_decoded(GstAppSink* sink, gpointer data) {
   return GST_FLOW_OK;
 }
 
-Run run_once(const std::vector<GstSample*>& clouds, int latency_ms, double loss, int port) {
+Run run_once(const std::vector<GstSample*>& clouds, int latency_ms, double loss, int port,
+             const ti::gst::SrtpLink& link) {
   const std::string p = std::to_string(port);
+  using ti::gst::srtp_protect_step;
   const std::string launch =
       "appsrc name=src is-live=true format=time ! tiskelenc name=enc ! rtptiskelpay ! "
       "rtprtxsend max-size-packets=1000 max-size-time=2000 "
       "payload-type-map=\"application/x-rtp-pt-map,96=(uint)97\" ! rbs.send_rtp_sink_0 "
-      "rtpbin name=rbs rtp-profile=avpf rbs.send_rtp_src_0 ! udpsink host=127.0.0.1 sync=false "
-      "async=false "
-      "port=" +
-      p + " rbs.send_rtcp_src_0 ! udpsink host=127.0.0.1 sync=false async=false port=" +
-      std::to_string(port + 1) + " udpsrc port=" + std::to_string(port + 5) +
-      " ! rbs.recv_rtcp_sink_0 rtptiskeldepay name=depay ! tiskeldec ! appsink name=out "
-      "async=false "
-      "sync=false";
+      "rtpbin name=rbs rtp-profile=avpf rbs.send_rtp_src_0 ! " +
+      srtp_protect_step(link, "srtp-out") +
+      "udpsink host=127.0.0.1 sync=false async=false port=" + p + " rbs.send_rtcp_src_0 ! " +
+      srtp_protect_step(link, "srtcp-out") +
+      "udpsink host=127.0.0.1 sync=false async=false port=" + std::to_string(port + 1) +
+      " udpsrc port=" + std::to_string(port + 5) + " caps=" + ti::gst::rtp_media_type(link, true) +
+      " ! " + ti::gst::srtp_unprotect_step(link, "srtcp-in") +
+      "rbs.recv_rtcp_sink_0 rtptiskeldepay name=depay ! tiskeldec ! appsink name=out "
+      "async=false sync=false";
   GError* err = nullptr;
   GstElement* pipeline = gst_parse_launch(launch.c_str(), &err);
   ti::gst::RtpReceiverSettings settings;
   settings.port = port;
   settings.latency_ms = latency_ms;
   settings.drop_probability = loss;
+  settings.link = link;
   std::string error;
   GstElement* receiver = ti::gst::make_rtp_receiver(settings, error);
   if (!pipeline || err || !receiver) {
@@ -222,6 +236,7 @@ int main(int argc, char** argv) {
   gst_init(&argc, &argv);
   int frames = 90, runs = 3;
   std::vector<double> latencies = {10, 40, 150}, losses = {0, 0.05};
+  std::string links = "clear,srtp", suite = "aes-cm-128-hmac-sha1-80";
   bool bad = argc % 2 == 0;
   for (int i = 1; i + 1 < argc && !bad; i += 2) {
     const std::string a = argv[i];
@@ -233,14 +248,42 @@ int main(int argc, char** argv) {
       latencies = numbers(argv[i + 1]);
     else if (a == "--loss")
       losses = numbers(argv[i + 1]);
+    else if (a == "--links")
+      links = argv[i + 1];
+    else if (a == "--suite")
+      suite = argv[i + 1];
     else
       bad = true;
   }
-  if (bad || frames < 2 || runs < 1 || latencies.empty() || losses.empty()) {
+  const bool clear = links.find("clear") != std::string::npos;
+  const bool srtp = links.find("srtp") != std::string::npos;
+  const auto srtp_suite = ti::secure::suite_from_name(suite);
+  if (bad || frames < 2 || runs < 1 || latencies.empty() || losses.empty() || !(clear || srtp) ||
+      !srtp_suite) {
     std::fprintf(stderr,
                  "usage: bench_site_latency [--frames N] [--runs R] [--latency MS,MS,...] "
-                 "[--loss F,F,...]\n");
+                 "[--loss F,F,...] [--links clear,srtp] [--suite aes-cm-128-hmac-sha1-80|"
+                 "aes-256-cm-hmac-sha1-80|aead-aes-128-gcm|aead-aes-256-gcm]\n");
     return 2;
+  }
+  // The SRTP runs' key: a fresh one in a directory of this process's own.
+  std::vector<ti::gst::SrtpLink> modes;
+  if (clear)
+    modes.push_back({});
+  char dir_template[] = "/tmp/ti-bench-key-XXXXXX";
+  std::string key_file;
+  if (srtp) {
+    const char* dir = mkdtemp(dir_template);
+    key_file = std::string(dir ? dir : "") + "/site.key";
+    try {
+      if (!dir)
+        throw ti::core::Error("cannot make a directory for the key");
+      ti::secure::write_key_file(key_file, ti::secure::random_key(*srtp_suite), *srtp_suite);
+    } catch (const ti::core::Error& e) {
+      std::fprintf(stderr, "bench_site_latency: %s\n", e.what());
+      return 1;
+    }
+    modes.push_back({key_file, suite});
   }
   const std::vector<GstSample*> clouds = studio_clouds(frames);
   if (clouds.size() != std::size_t(frames)) {
@@ -255,24 +298,37 @@ int main(int argc, char** argv) {
   int port = 25000;
   for (double loss : losses)
     for (double latency : latencies) {
-      std::vector<double> median, p95, max, freeze, decoded;
-      for (int r = 0; r < runs; ++r, port += 20) {
-        const Run run = run_once(clouds, int(latency), loss, port);
-        median.push_back(quantile(run.latency_ms, 0.5));
-        p95.push_back(quantile(run.latency_ms, 0.95));
-        max.push_back(quantile(run.latency_ms, 1.0));
-        freeze.push_back(run.freeze_ms);
-        decoded.push_back(run.decoded);
+      struct Figures {
+        std::vector<double> median, p95, max, freeze, decoded;
+      };
+      std::vector<Figures> figures(modes.size());
+      for (int r = 0; r < runs; ++r)
+        for (std::size_t m = 0; m < modes.size(); ++m, port += 20) {
+          const Run run = run_once(clouds, int(latency), loss, port, modes[m]);
+          Figures& f = figures[m];
+          f.median.push_back(quantile(run.latency_ms, 0.5));
+          f.p95.push_back(quantile(run.latency_ms, 0.95));
+          f.max.push_back(quantile(run.latency_ms, 1.0));
+          f.freeze.push_back(run.freeze_ms);
+          f.decoded.push_back(run.decoded);
+        }
+      for (std::size_t m = 0; m < modes.size(); ++m) {
+        const Figures& f = figures[m];
+        std::printf(
+            "  %-5s jitter buffer %4.0f ms, loss %4.1f %%: decoded %3.0f of %d, latency median "
+            "%5.1f ms, 95th percentile %5.1f ms, max %5.1f ms; longest freeze %4.0f ms "
+            "(worst run %4.0f ms)\n",
+            modes[m].secure() ? "srtp" : "clear", latency, loss * 100, quantile(f.decoded, 0.5),
+            frames, quantile(f.median, 0.5), quantile(f.p95, 0.5), quantile(f.max, 0.5),
+            quantile(f.freeze, 0.5), quantile(f.freeze, 1.0));
       }
-      std::printf(
-          "  jitter buffer %4.0f ms, loss %4.1f %%: decoded %3.0f of %d, latency median "
-          "%5.1f ms, 95th percentile %5.1f ms, max %5.1f ms; longest freeze %4.0f ms "
-          "(worst run %4.0f ms)\n",
-          latency, loss * 100, quantile(decoded, 0.5), frames, quantile(median, 0.5),
-          quantile(p95, 0.5), quantile(max, 0.5), quantile(freeze, 0.5), quantile(freeze, 1.0));
       std::fflush(stdout);
     }
   for (GstSample* s : clouds)
     gst_sample_unref(s);
+  if (!key_file.empty()) {
+    std::remove(key_file.c_str());
+    rmdir(dir_template);
+  }
   return 0;
 }
