@@ -21,14 +21,21 @@
 # recovery; TI_RECORD, a file to record the session's coded frames to (pipelines/replay-session.sh
 # plays it back); TI_LATENCY, the jitter buffer's latency in ms (default 200); TI_RTX=0, no
 # retransmission. GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
+# The link is SRTP and SRTCP with the key in TI_KEY_FILE (the sender's file); without it the
+# script refuses to start unless TI_INSECURE=1 (pipelines/site-key.sh, docs/security.md).
+# tisrtpdec comes right after each udpsrc: a packet that does not authenticate (no key, a wrong
+# key, altered) or a replay is dropped and counted there, with a warning a second at most.
+#   TI_KEY_FILE=site.key pipelines/site-receiver.sh 127.0.0.1 5000
 set -eu
+. "$(dirname "$0")/site-key.sh"
+site_link site-receiver
 sender=${1:-127.0.0.1}
 port=${2:-5000}
 sink=${TI_SINK:-tirender show-skeleton=true ! videoconvert ! autovideosink}
 # The socket buffer must hold a key frame's burst (about 150 packets) while the receiver is busy:
 # 4 MiB. Linux caps it at net.core.rmem_max; udpsrc warns when it gets less (raise the limit with
 # sysctl then).
-caps="application/x-rtp,media=application,clock-rate=90000,encoding-name=X-TI-SKEL,payload=96,rtcp-fb-nack-pli=(boolean)true"
+caps="$rtp_type,media=application,clock-rate=90000,encoding-name=X-TI-SKEL,payload=96,rtcp-fb-nack-pli=(boolean)true"
 record=""
 if [ -n "${TI_RECORD:-}" ]; then
   record="tee name=rec ! queue ! gdppay ! filesink location=$TI_RECORD rec. ! queue !"
@@ -52,17 +59,17 @@ if [ "${TI_RTX:-1}" = 0 ]; then
   rtx=""
   retransmission=false
 fi
-input="udpsrc port=$port caps=$caps buffer-size=4194304 ! identity drop-probability=${TI_LOSS:-0} ! $guard"
+input="udpsrc port=$port caps=$caps buffer-size=4194304 ! identity drop-probability=${TI_LOSS:-0} ! $unprotect_rtp $guard"
 # A network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them. The
 # frames wait for the decoder in a bounded queue that drops the oldest when full: a sender (or a
 # hostile one) faster than the decoder costs frames, never memory.
 output="rtptiskeldepay ! $record queue leaky=downstream max-size-buffers=30 max-size-bytes=4194304 max-size-time=0 ! tiskeldec max-errors=-1 post-messages=true ! $sink"
-rtcp_back="udpsink host=$sender port=$((port + 5)) sync=false async=false"
+rtcp_back="$protect_rtcp udpsink host=$sender port=$((port + 5)) sync=false async=false"
 # shellcheck disable=SC2086 # the pipeline pieces are meant to split into words
 exec gst-launch-1.0 rtpsession name=s rtp-profile=avpf rtcp-fraction=64000 \
   $input ! s.recv_rtp_sink \
   s.recv_rtp_src ! $rtx \
   rtpjitterbuffer latency="$latency" do-retransmission=$retransmission rtx-next-seqnum=false ! \
   $output \
-  udpsrc port=$((port + 1)) ! rtptiskelrtcpguard ! s.recv_rtcp_sink \
+  udpsrc port=$((port + 1)) caps=$rtcp_type ! $unprotect_rtcp rtptiskelrtcpguard ! s.recv_rtcp_sink \
   s.send_rtcp_src ! $rtcp_back

@@ -20,7 +20,12 @@
 # residual-level, default 25), TI_RTX=0 to send nothing again, TI_RECORD a file to record the
 # coded frames sent to (gdppay, as site-receiver.sh records what it receives). GST_PLUGIN_PATH must point at the
 # plugin (e.g. build/plugins).
+# The link is SRTP and SRTCP with the key in TI_KEY_FILE (the receiver's file); without it the
+# script refuses to start unless TI_INSECURE=1 (pipelines/site-key.sh, docs/security.md):
+#   TI_KEY_FILE=site.key pipelines/site-sender.sh 127.0.0.1 5000
 set -eu
+. "$(dirname "$0")/site-key.sh"
+site_link site-sender
 host=${1:-127.0.0.1}
 port=${2:-5000}
 frames=${3:-150}
@@ -42,6 +47,6 @@ exec gst-launch-1.0 -e rtpbin name=rb rtp-profile=avpf \
   tiskelenc key-frame-interval="${TI_KEY_INTERVAL:-150}" residual-level="${TI_LEVEL:-25}" ! \
   $record rtptiskelpay ! tee name=coded ! $rtx rb.send_rtp_sink_0 \
   coded. ! identity drop-probability=1 ! rb.recv_rtp_sink_0 \
-  rb.send_rtp_src_0 ! udpsink host="$host" port="$port" \
-  rb.send_rtcp_src_0 ! udpsink host="$host" port=$((port + 1)) sync=false async=false \
-  udpsrc port=$((port + 5)) ! rb.recv_rtcp_sink_0 $sources
+  rb.send_rtp_src_0 ! $protect_rtp udpsink host="$host" port="$port" \
+  rb.send_rtcp_src_0 ! $protect_rtcp udpsink host="$host" port=$((port + 1)) sync=false async=false \
+  udpsrc port=$((port + 5)) caps=$rtcp_type ! $unprotect_rtcp rb.recv_rtcp_sink_0 $sources

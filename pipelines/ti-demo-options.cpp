@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "secure/master_key.h"
 #include "studio/calibration_pose.h"
 #include "ti-demo.h"
 
@@ -53,6 +54,12 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.fidelity_every = std::atoi(v);
     } else if (a == "--keep-clouds" && (v = value())) {
       o.keep_clouds = std::atoi(v);
+    } else if (a == "--key-file" && (v = value())) {
+      o.key_file = v;
+    } else if (a == "--suite" && (v = value())) {
+      o.suite = v;
+    } else if (a == "--insecure") {
+      o.insecure = true;
     } else if (a == "--no-rtx") {
       o.rtx = false;
     } else if (a == "--window") {
@@ -71,7 +78,8 @@ bool parse_options(int argc, char** argv, Options& o) {
                    "[--residual-level 0..100 | --bitrate KBPS] [--key-frame-interval K] "
                    "[--port P] [--loss F] "
                    "[--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N] "
-                   "[--keep-clouds N] [--window|--no-window]\n");
+                   "[--keep-clouds N] [--window|--no-window] "
+                   "[--key-file FILE [--suite SUITE] | --insecure]\n");
       return false;
     }
   }
@@ -80,6 +88,12 @@ bool parse_options(int argc, char** argv, Options& o) {
   if (!studio::calibration_pose_from_name(o.start_pose) || (o.real && o.start_pose == "none")) {
     std::fprintf(stderr,
                  "ti-demo: --start-pose is none, t-pose or a-pose (not none with --real)\n");
+    return false;
+  }
+  if (!secure::suite_from_name(o.suite) || (o.insecure && !o.key_file.empty())) {
+    std::fprintf(stderr,
+                 "ti-demo: --suite is aes-cm-128-hmac-sha1-80, aes-256-cm-hmac-sha1-80, "
+                 "aead-aes-128-gcm or aead-aes-256-gcm, and --insecure goes without --key-file\n");
     return false;
   }
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
@@ -128,6 +142,10 @@ std::vector<std::string> site_a_arguments(const Options& o) {
   a.insert(a.end(), {"--start-pose", o.start_pose});
   if (!o.rtx)
     a.push_back("--no-rtx");
+  if (o.insecure)
+    a.push_back("--insecure");
+  else
+    a.insert(a.end(), {"--key-file", o.key_file, "--suite", o.suite});
   return a;
 }
 

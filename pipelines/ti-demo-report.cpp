@@ -125,6 +125,8 @@ Summary print_summary(SiteB& b, double seconds, const fs::path& video) {
         "95th percentile %.1f ms, max %.1f ms\n",
         median(b.latencies_ms), percentile(b.latencies_ms, 0.95),
         *std::max_element(b.latencies_ms.begin(), b.latencies_ms.end()));
+  std::printf("  site link: %s%s%s\n", b.link_description.c_str(),
+              b.link_statistics.empty() ? "" : "; ", b.link_statistics.c_str());
   const auto video_bytes = fs::exists(video) ? fs::file_size(video) : 0;
   std::printf("  video: %s (original | decoded, %dx%d, %" G_GUINT64_FORMAT " frames, %ju bytes)\n",
               video.string().c_str(), 2 * kViewWidth, kViewHeight, b.paired,

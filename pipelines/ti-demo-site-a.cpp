@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +28,7 @@
 #include "metrics/surface_distance.h"
 #include "studio/performer.h"
 #include "studio/studio.h"
+#include "ti-demo-key.h"
 #include "ti-demo.h"
 
 namespace fs = std::filesystem;
@@ -170,8 +172,10 @@ std::string quote_arg(const std::string& s) {
   return "\"" + s + "\"";
 }
 
+// Throws core::Error for a key file path a description cannot hold.
 std::string launch_line(const Options& o, const fs::path& clouds, const fs::path& rig) {
   const int w = o.width, h = o.width * 3 / 4;
+  const gst::SrtpLink link = site_link(o);
   const std::string p = std::to_string(o.port);
   // The clock paces the fused clouds at 15 frames/s at most (the sources are not live, so that
   // every frame has all 12 clusters however long the depth takes).
@@ -191,10 +195,14 @@ std::string launch_line(const Options& o, const fs::path& clouds, const fs::path
         "payload-type-map=\"application/x-rtp-pt-map,96=(uint)97\"";
   launch +=
       " ! rb.send_rtp_sink_0 rtpbin name=rb rtp-profile=avpf"
-      " rb.send_rtp_src_0 ! udpsink name=rtpsink host=127.0.0.1 sync=false port=" +
-      p + " rb.send_rtcp_src_0 ! udpsink host=127.0.0.1 sync=false async=false port=" +
-      std::to_string(o.port + 1) + " udpsrc port=" + std::to_string(o.port + 5) +
-      " ! rb.recv_rtcp_sink_0"
+      " rb.send_rtp_src_0 ! " +
+      gst::srtp_protect_step(link, "srtp-out") +
+      "udpsink name=rtpsink host=127.0.0.1 sync=false port=" + p + " rb.send_rtcp_src_0 ! " +
+      gst::srtp_protect_step(link, "srtcp-out") +
+      "udpsink host=127.0.0.1 sync=false async=false port=" + std::to_string(o.port + 1) +
+      " udpsrc port=" + std::to_string(o.port + 5) + " caps=" + gst::rtp_media_type(link, true) +
+      " ! " + gst::srtp_unprotect_step(link, "srtcp-in") +
+      "rb.recv_rtcp_sink_0"
       " t. ! queue ! gdppay ! tcpclientsink name=tcpsink host=127.0.0.1 sync=false port=" +
       std::to_string(o.port + 10);
   for (int i = 0; i < kClusters; ++i) {
@@ -302,12 +310,28 @@ int run_site_a(const Options& o) {
     return 1;
   }
 
+  std::string line;
+  try {
+    line = launch_line(o, clouds, rig);
+  } catch (const core::Error& e) {
+    std::fprintf(stderr, "site A: %s\n", e.what());
+    return 1;
+  }
   GError* err = nullptr;
-  GstElement* pipeline = gst_parse_launch(launch_line(o, clouds, rig).c_str(), &err);
+  GstElement* pipeline = gst_parse_launch(line.c_str(), &err);
   if (!pipeline || err) {
     std::fprintf(stderr, "site A: cannot build the pipeline: %s\n", err ? err->message : "?");
     return 1;
   }
+  // SIGHUP (site B passes its own on): the key file read again, a roll-over.
+  std::atomic<GstElement*> running{pipeline};
+  const HangupWatcher hangup([&running] {
+    if (GstElement* p = running.load()) {
+      std::printf("site A: SIGHUP: reading the key file again\n");
+      std::fflush(stdout);
+      reload_keys(p);
+    }
+  });
   GstElement* fuse = gst_bin_get_by_name(GST_BIN(pipeline), "fuse");
   GstPad* pad = gst_element_get_static_pad(fuse, "src");
   gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, on_fused, &a, nullptr);
@@ -399,6 +423,8 @@ int run_site_a(const Options& o) {
   const double fuse_ms = stat_double(fuse, "cpu-ms-mean");
   const double clusters_mean = stat_double(fuse, "clusters-mean");
   gst_object_unref(fuse);
+  const std::string link_line = link_statistics(pipeline);
+  running = nullptr;
   gst_element_set_state(pipeline, GST_STATE_NULL);
   gst_object_unref(pipeline);
   if (out)
@@ -481,6 +507,8 @@ int run_site_a(const Options& o) {
       clouds.string().c_str(), first_file, o.frames - 1, files, read, file_points);
   std::printf("  rig file: %s (%s)\n", rig.string().c_str(),
               fs::exists(rig) ? "written by the studio" : "MISSING");
+  if (!link_line.empty())
+    std::printf("  site link, site B's RTCP: %s\n", link_line.c_str());
   std::fflush(stdout);
   const bool good = files == expected_files && read == expected_read && a.clouds == o.frames &&
                     coded == o.frames && file_points == recent_points && per_cloud > 1000 &&

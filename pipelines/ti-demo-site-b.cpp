@@ -29,6 +29,7 @@
 #include "gst/studio_pose.h"
 #include "studio/cluster_renderer.h"
 #include "studio/performer.h"
+#include "ti-demo-key.h"
 #include "ti-demo-report.h"
 #include "ti-demo-site-b.h"
 #include "ti-demo.h"
@@ -189,6 +190,7 @@ GstElement* receiver_pipeline(const Options& o) {
   settings.latency_ms = o.latency_ms;
   settings.retransmission = o.rtx;
   settings.drop_probability = o.loss;
+  settings.link = site_link(o);
   std::string error;
   GstElement* rtp = ti::gst::make_rtp_receiver(settings, error);
   if (!rtp) {
@@ -428,6 +430,7 @@ void finish_when_all_in(SiteB* b, std::int64_t now) {
 
 void on_site_a_exit(GPid, gint status, gpointer data) {
   auto* b = static_cast<SiteB*>(data);
+  b->site_a_pid = 0;  // no SIGHUP to a process that may reuse its number
   b->site_a_exited = true;
   b->site_a_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   // Whatever is still on its way gets two seconds.
@@ -490,6 +493,7 @@ bool start_site_a(SiteB* b, const char* self, GPid& pid, int& report_fd) {
     return false;
   }
   pid = child_pid;
+  b->site_a_pid = child_pid;
   report_fd = fds[0];
   return true;
 }
@@ -581,6 +585,7 @@ bool build_site_b(SiteB& b, const fs::path& video, std::string& window) {
                     " % of the RTP packets on purpose")
                        .c_str()
                  : "");
+  std::printf("ti-demo: the site link is %s\n", b.link_description.c_str());
   b.receiver = receiver_pipeline(o);
   b.measure = launch(measure_line(video, window), "measurement");
   if (!b.receiver || !b.measure)
@@ -641,6 +646,7 @@ bool run_loop(SiteB& b, const char* self, const std::string& window, GPid& pid,
   g_main_loop_run(b.loop);
 
   if (!b.site_a_exited) {
+    b.site_a_pid = 0;
     kill(pid, SIGTERM);
     int status = 0;
     waitpid(pid, &status, 0);
@@ -659,6 +665,7 @@ void stop_site_b(SiteB& b, GIOChannel* reports) {
     gst_structure_free(stats);
   }
   gst_object_unref(depay);
+  b.link_statistics = link_statistics(b.receiver);
   gst_element_set_state(b.receiver, GST_STATE_NULL);
   gst_element_set_state(b.measure, GST_STATE_NULL);
   for (auto& [n, sample] : b.originals)
@@ -711,8 +718,12 @@ int verdict(const SiteB& b, const Summary& summary) {
 int run_site_b(Options o, const char* self) {
   if (!ensure_calibration(o))
     return 1;
+  RunKey key;
+  if (!key.prepare(o))
+    return 1;
   SiteB b;
   b.options = o;
+  b.link_description = describe_link(o, key);
   if (o.fidelity_every > 0) {
     try {
       b.performer = make_performer(o, nullptr);
@@ -730,6 +741,18 @@ int run_site_b(Options o, const char* self) {
   std::string window;
   if (!build_site_b(b, video, window))
     return 1;
+  // SIGHUP: a key roll-over at both sites (a fresh key renewed first); site B accepts the new
+  // key before site A can send with it.
+  const HangupWatcher hangup([&b, &key] {
+    std::printf("ti-demo: SIGHUP: %s\n",
+                key.fresh() ? "a new key for both sites" : "both sites read the key file again");
+    std::fflush(stdout);
+    if (key.fresh() && !key.renew(b.options))
+      return;
+    reload_keys(b.receiver);
+    if (const int pid = b.site_a_pid; pid > 0)
+      kill(pid, SIGHUP);
+  });
   GPid pid = 0;
   GIOChannel* reports = nullptr;
   if (!run_loop(b, self, window, pid, reports))

@@ -82,6 +82,8 @@ struct Fidelity {
 // `lock` guards what both touch.
 struct SiteB {
   Options options;
+  std::atomic<int> site_a_pid{0};                 // for passing SIGHUP on
+  std::string link_description, link_statistics;  // for the summary
   GMainLoop* loop = nullptr;
   GstElement* receiver = nullptr;
   GstElement* measure = nullptr;

@@ -25,7 +25,14 @@
 //                [--truth] [--residual-level L | --bitrate KBPS] [--key-frame-interval K]
 //                [--port P] [--loss F]
 //                [--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N]
+//                [--key-file FILE [--suite SUITE] | --insecure]
+//
+// The site link is SRTP and SRTCP (docs/security.md): by default with a fresh random key that
+// site B makes for the run and site A reads from a file of the run's own; --key-file FILE for a
+// key the user manages; --insecure sends in the clear. SIGHUP makes both sites read the key file
+// again (a fresh key is renewed first): a key roll-over that loses no frame.
 #include <gst/gst.h>
+#include <signal.h>
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
@@ -40,6 +47,12 @@ int main(int argc, char** argv) {
   // a minute at both sites without this, and stays flat with it (scripts/soak.sh).
   mallopt(M_MMAP_THRESHOLD, 256 * 1024);
 #endif
+  // SIGHUP is for the key roll-over (ti-demo-key.h), taken by a thread of its own: blocked in
+  // every other thread, which inherit this mask.
+  sigset_t hangup;
+  sigemptyset(&hangup);
+  sigaddset(&hangup, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &hangup, nullptr);
   gst_init(&argc, &argv);
   ti::demo::Options o;
   if (!ti::demo::parse_options(argc, argv, o))

@@ -55,6 +55,11 @@ struct Options {
   // The performer first holds this calibration pose ("t-pose", "a-pose"; "none": the motion from
   // its first frame); --real starts with a T-pose unless told otherwise.
   std::string start_pose;
+  // The site link (docs/security.md): SRTP and SRTCP with the key in `key_file` (by default a
+  // fresh random key that site B makes for the run and gives site A), or the clear.
+  std::string key_file;
+  std::string suite = "aes-cm-128-hmac-sha1-80";
+  bool insecure = false;
   bool site_a = false;  // this process is site A (started by site B)
   int report_fd = -1;   // site A writes its per-frame reports there
 };
