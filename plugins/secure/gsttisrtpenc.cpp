@@ -77,8 +77,11 @@ struct Stats {
 };
 
 struct Impl {
-  Settings settings;                               // guarded by the object lock
-  std::optional<Pending> pending;                  // guarded by the object lock
+  Settings settings;               // guarded by the object lock
+  std::optional<Pending> pending;  // guarded by the object lock
+  // The key sent with, guarded by the object lock: a key file read again with the same key
+  // changes nothing (a new session under the same key would use its keystream twice).
+  ti::secure::MasterKey current;
   Stats stats;                                     // guarded by the object lock
   bool started = false;                            // guarded by the object lock
   std::unique_ptr<ti::secure::SrtpSender> sender;  // the streaming thread's, made in start
@@ -114,6 +117,7 @@ static gboolean ti_srtp_enc_start(GstBaseTransform* trans) {
     return FALSE;
   }
   const ti::gst::ObjectLock lock(self);
+  self->impl->current = *key;
   self->impl->stats = {};
   self->impl->stats.keys_read = 1;
   self->impl->pending.reset();
@@ -136,8 +140,16 @@ static gboolean ti_srtp_enc_reload_key(GstElement* element) {
   if (!key)
     return FALSE;
   const ti::gst::ObjectLock lock(self);
-  self->impl->pending = Pending{std::move(*key), now_ns() + s.rekey_delay_ms * GST_MSECOND};
   self->impl->stats.keys_read++;
+  Impl& impl = *self->impl;
+  if (impl.current == *key) {  // back to the key in use: no roll-over after all
+    GST_INFO_OBJECT(self, "%s holds the key in use", s.key_file.c_str());
+    impl.pending.reset();
+    return TRUE;
+  }
+  if (impl.pending && impl.pending->key == *key)
+    return TRUE;
+  impl.pending = Pending{std::move(*key), now_ns() + s.rekey_delay_ms * GST_MSECOND};
   GST_INFO_OBJECT(self, "a new key from %s, sent with in %u ms", s.key_file.c_str(),
                   s.rekey_delay_ms);
   return TRUE;
@@ -158,6 +170,7 @@ static std::optional<ti::secure::MasterKey> due_key(TiSrtpEnc* self) {
     return std::nullopt;
   std::optional<ti::secure::MasterKey> key = std::move(pending->key);
   pending.reset();
+  self->impl->current = *key;
   return key;
 }
 
