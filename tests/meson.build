@@ -142,7 +142,7 @@ element_test_lib = static_library('element_test',
 element_test_dep = declare_dependency(link_with: element_test_lib,
   include_directories: tests_inc,
   dependencies: [ti_gst_dep, ti_studio_dep, ti_stereo_dep, ti_codec_dep, ti_rtp_dep, ti_skeleton_dep,
-    ti_metrics_dep, gst_base_dep, gst_video_dep, gst_app_dep, gst_rtp_dep, gst_check_dep, gtest_dep])
+    ti_metrics_dep, ti_secure_dep, gst_base_dep, gst_video_dep, gst_app_dep, gst_rtp_dep, gst_check_dep, gtest_dep])
 element_tests = {
   'ply': {'sources': ['elements/test_ply_elements.cpp']},
   'studio': {'sources': ['elements/test_studio_src.cpp'], 'timeout': 300},
@@ -155,6 +155,7 @@ element_tests = {
   'render': {'sources': ['elements/test_render.cpp', 'elements/test_compare.cpp']},
   'skel-codec': {'sources': ['elements/test_skel_codec.cpp']},
   'rtp': {'sources': ['elements/test_rtp_skel.cpp']},
+  'srtp': {'sources': ['elements/test_srtp.cpp']},
 }
 foreach area, t : element_tests
   exe = executable('test_elements_' + area.underscorify(), t['sources'],

@@ -274,7 +274,7 @@ static void ti_srtp_dec_class_init(TiSrtpDecClass* klass) {
           b.set(ti::secure::drop_name(ti::secure::SrtpDrop(k)), guint64(t.dropped[k]));
         b.set("senders", guint64(t.senders))
             .set("keys-read", impl.keys_read)
-            .set("keys-accepted", guint(t.keys_accepted))
+            .set("keys-accepted", guint64(t.keys_accepted))
             .set("rollovers", guint64(t.rollovers));
         g_value_take_boxed(value, b.take());
       });

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "common/error_of.h"
 #include "core/error.h"
 #include "secure/master_key.h"
 
@@ -17,17 +18,6 @@ namespace fs = std::filesystem;
 
 std::vector<std::uint8_t> bytes_of(std::string_view s) {
   return {s.begin(), s.end()};
-}
-
-// Expects `f` to throw core::Error whose message contains `part`.
-template <typename F>
-void expect_error(F&& f, const std::string& part) {
-  try {
-    f();
-    ADD_FAILURE() << "no error; expected one with \"" << part << "\"";
-  } catch (const core::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
 }
 
 class KeyFileTest : public ::testing::Test {
@@ -65,10 +55,10 @@ TEST(Base64, Rfc4648Vectors) {
 }
 
 TEST(Base64, RefusesWhatIsNotBase64) {
-  expect_error([] { decode_base64("Zm9v!mFy"); }, "character 5 is not base64");
-  expect_error([] { decode_base64("Zm9vY"); }, "not a whole number of bytes");
-  expect_error([] { decode_base64("Zg==Zg=="); }, "after its '=' padding");
-  expect_error([] { decode_base64("Zm9vYmFy===="); }, "not a whole number");
+  EXPECT_ERROR_HAS(decode_base64("Zm9v!mFy"), "character 5 is not base64");
+  EXPECT_ERROR_HAS(decode_base64("Zm9vY"), "not a whole number of bytes");
+  EXPECT_ERROR_HAS(decode_base64("Zg==Zg=="), "after its '=' padding");
+  EXPECT_ERROR_HAS(decode_base64("Zm9vYmFy===="), "not a whole number");
 }
 
 TEST(SrtpSuites, NamesAndLengths) {
@@ -88,15 +78,14 @@ TEST(MasterKeyText, TheSuiteDecidesTheLength) {
                 .bytes()
                 .size(),
             30u);
-  expect_error([&] { parse_key(thirty, SrtpSuite::aead_aes_128_gcm, "site.key"); },
-               "site.key: holds a key of 30 bytes; AEAD_AES_128_GCM needs 28");
-  expect_error([] { parse_key("", SrtpSuite::aes_cm_128_hmac_sha1_80, "k"); },
-               "holds a key of 0 bytes");
+  EXPECT_ERROR_HAS(parse_key(thirty, SrtpSuite::aead_aes_128_gcm, "site.key"),
+                   "site.key: holds a key of 30 bytes; AEAD_AES_128_GCM needs 28");
+  EXPECT_ERROR_HAS(parse_key("", SrtpSuite::aes_cm_128_hmac_sha1_80, "k"),
+                   "holds a key of 0 bytes");
   const std::string zeros = encode_base64(std::vector<std::uint8_t>(30, 0));
-  expect_error([&] { parse_key(zeros, SrtpSuite::aes_cm_128_hmac_sha1_80, "k"); },
-               "one byte repeated");
-  expect_error([] { parse_key("not a key: at all", SrtpSuite::aes_cm_128_hmac_sha1_80, "k"); },
-               "k: the key is not base64");
+  EXPECT_ERROR_HAS(parse_key(zeros, SrtpSuite::aes_cm_128_hmac_sha1_80, "k"), "one byte repeated");
+  EXPECT_ERROR_HAS(parse_key("not a key: at all", SrtpSuite::aes_cm_128_hmac_sha1_80, "k"),
+                   "k: the key is not base64");
 }
 
 TEST_F(KeyFileTest, WrittenKeysReadBack) {
@@ -106,8 +95,8 @@ TEST_F(KeyFileTest, WrittenKeysReadBack) {
   EXPECT_EQ(fs::status(p).permissions() & fs::perms::all,
             fs::perms::owner_read | fs::perms::owner_write);
   EXPECT_TRUE(read_key_file(p, SrtpSuite::aes_cm_128_hmac_sha1_80) == key);
-  expect_error([&] { write_key_file(p, key, SrtpSuite::aes_cm_128_hmac_sha1_80); },
-               "cannot make the key file");
+  EXPECT_ERROR_HAS(write_key_file(p, key, SrtpSuite::aes_cm_128_hmac_sha1_80),
+                   "cannot make the key file");
   EXPECT_FALSE(random_key(SrtpSuite::aes_cm_128_hmac_sha1_80) == key);
 }
 
@@ -115,28 +104,27 @@ TEST_F(KeyFileTest, AFileOthersCanReadIsRefused) {
   const std::string text =
       encode_base64(random_key(SrtpSuite::aes_cm_128_hmac_sha1_80).bytes()) + "\n";
   const fs::path open = write("open.key", text, 0644);
-  expect_error([&] { read_key_file(open, SrtpSuite::aes_cm_128_hmac_sha1_80); },
-               "open to others (mode 0644); only its owner may read it: chmod 600");
+  EXPECT_ERROR_HAS(read_key_file(open, SrtpSuite::aes_cm_128_hmac_sha1_80),
+                   "open to others (mode 0644); only its owner may read it: chmod 600");
   const fs::path group = write("group.key", text, 0620);
-  expect_error([&] { read_key_file(group, SrtpSuite::aes_cm_128_hmac_sha1_80); }, "mode 0620");
+  EXPECT_ERROR_HAS(read_key_file(group, SrtpSuite::aes_cm_128_hmac_sha1_80), "mode 0620");
   const fs::path mine = write("mine.key", text, 0400);
   EXPECT_EQ(read_key_file(mine, SrtpSuite::aes_cm_128_hmac_sha1_80).bytes().size(), 30u);
 }
 
 TEST_F(KeyFileTest, WhatIsNotAKeyFileIsRefused) {
-  expect_error([&] { read_key_file(dir_ / "missing.key", SrtpSuite::aes_cm_128_hmac_sha1_80); },
-               "missing.key: cannot open the key file: No such file");
+  EXPECT_ERROR_HAS(read_key_file(dir_ / "missing.key", SrtpSuite::aes_cm_128_hmac_sha1_80),
+                   "missing.key: cannot open the key file: No such file");
   ::chmod(dir_.c_str(), 0700);
-  expect_error([&] { read_key_file(dir_, SrtpSuite::aes_cm_128_hmac_sha1_80); },
-               "not a regular file");
+  EXPECT_ERROR_HAS(read_key_file(dir_, SrtpSuite::aes_cm_128_hmac_sha1_80), "not a regular file");
   const fs::path big = write("big.key", std::string(5000, 'A'), 0600);
-  expect_error([&] { read_key_file(big, SrtpSuite::aes_cm_128_hmac_sha1_80); },
-               "5000 bytes is too large for a key file");
+  EXPECT_ERROR_HAS(read_key_file(big, SrtpSuite::aes_cm_128_hmac_sha1_80),
+                   "5000 bytes is too large for a key file");
   const fs::path short_key = write("short.key", "c2hvcnQ=\n", 0600);
-  expect_error([&] { read_key_file(short_key, SrtpSuite::aes_cm_128_hmac_sha1_80); },
-               "short.key: holds a key of 5 bytes; AES_CM_128_HMAC_SHA1_80 needs 30");
-  expect_error([] { read_key_file("/dev/null", SrtpSuite::aes_cm_128_hmac_sha1_80); },
-               "not a regular file");
+  EXPECT_ERROR_HAS(read_key_file(short_key, SrtpSuite::aes_cm_128_hmac_sha1_80),
+                   "short.key: holds a key of 5 bytes; AES_CM_128_HMAC_SHA1_80 needs 30");
+  EXPECT_ERROR_HAS(read_key_file("/dev/null", SrtpSuite::aes_cm_128_hmac_sha1_80),
+                   "not a regular file");
 }
 
 TEST_F(KeyFileTest, PassphraseFiles) {
@@ -144,10 +132,10 @@ TEST_F(KeyFileTest, PassphraseFiles) {
       write("link.pass", "# the capture room's link\n  correct horse battery  \n", 0600);
   EXPECT_EQ(read_passphrase_file(p), "correct horse battery");
   const fs::path short_phrase = write("short.pass", "short\n", 0600);
-  expect_error([&] { read_passphrase_file(short_phrase); },
-               "short.pass: holds a passphrase of 5 characters; it needs 10 to 79");
+  EXPECT_ERROR_HAS(read_passphrase_file(short_phrase),
+                   "short.pass: holds a passphrase of 5 characters; it needs 10 to 79");
   const fs::path open = write("open.pass", "correct horse battery\n", 0640);
-  expect_error([&] { read_passphrase_file(open); }, "the passphrase file is open to others");
+  EXPECT_ERROR_HAS(read_passphrase_file(open), "the passphrase file is open to others");
 }
 
 }  // namespace
