@@ -5,7 +5,11 @@
 // prints what it got. The cloud is read from the buffer's bytes by the layout in
 // docs/media-types.md; the skeleton from the TiSkeletonMeta tiskeldec attaches.
 //
-// Usage: ti-receive [--port P] [--sender HOST] [--frames N] [--timeout SECONDS]
+// Usage: ti-receive (--key-file FILE [--suite SUITE] | --insecure) [--port P] [--sender HOST]
+//                   [--frames N] [--timeout SECONDS]
+//   --key-file the site link's SRTP key file, the sender's (docs/security.md); --suite its suite
+//              (default aes-cm-128-hmac-sha1-80)
+//   --insecure receive in the clear instead (the sender sends with TI_INSECURE=1)
 //   --port     RTP on P, RTCP on P + 1, RTCP reports to HOST:P + 5 (default 5000)
 //   --sender   the sending site (default 127.0.0.1)
 //   --frames   stop after N clouds (default 0: run until the stream ends or stalls)
@@ -20,6 +24,7 @@
 #include <cstring>
 #include <string>
 
+#include "core/error.h"
 #include "gst/rtp_receiver.h"
 #include "gst/skeleton_meta.h"
 
@@ -30,15 +35,25 @@ struct Options {
   std::string sender = "127.0.0.1";
   long frames = 0;
   double timeout_s = 10;
+  ti::gst::SrtpLink link;  // no key file: in the clear, with --insecure only
+  bool insecure = false;
 };
 
 bool parse(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--insecure") {
+      o.insecure = true;
+      continue;
+    }
     if (i + 1 >= argc)
       return false;
     const char* v = argv[++i];
-    if (a == "--port")
+    if (a == "--key-file")
+      o.link.key_file = v;
+    else if (a == "--suite")
+      o.link.suite = v;
+    else if (a == "--port")
       o.port = std::atoi(v);
     else if (a == "--sender")
       o.sender = v;
@@ -49,7 +64,8 @@ bool parse(int argc, char** argv, Options& o) {
     else
       return false;
   }
-  return o.port > 0 && o.port < 65530 && o.frames >= 0 && o.timeout_s > 0;
+  return o.port > 0 && o.port < 65530 && o.frames >= 0 && o.timeout_s > 0 &&
+         o.insecure != o.link.secure();
 }
 
 // Little-endian fields of the cloud layout (docs/media-types.md, application/x-ti-cloud).
@@ -111,9 +127,14 @@ int main(int argc, char** argv) {
   Options o;
   if (!parse(argc, argv, o)) {
     std::fprintf(stderr,
-                 "usage: ti-receive [--port P] [--sender HOST] [--frames N] [--timeout SECONDS]\n");
+                 "usage: ti-receive (--key-file FILE [--suite SUITE] | --insecure) [--port P] "
+                 "[--sender HOST] [--frames N] [--timeout SECONDS]\n"
+                 "  the site link is SRTP with the sender's key file (docs/security.md); "
+                 "--insecure receives in the clear\n");
     return 2;
   }
+  if (o.insecure)
+    std::fprintf(stderr, "ti-receive: --insecure: receiving IN THE CLEAR, unauthenticated\n");
   // The site receiver of lib/gst/rtp_receiver.h (rtptiskelguard, rtpsession, rtprtxreceive,
   // rtpjitterbuffer; docs/embedding.md writes it out), then the depayloader and the decoder. A
   // network receiver never gives up on corrupt frames (max-errors=-1): anyone can send them. The
@@ -122,10 +143,17 @@ int main(int argc, char** argv) {
   settings.port = o.port;
   settings.sender = o.sender;
   settings.latency_ms = 200;
-  const std::string description =
-      ti::gst::rtp_receiver_description(settings) +
-      " ! rtptiskeldepay ! queue leaky=downstream max-size-buffers=30 max-size-bytes=4194304 "
-      "max-size-time=0 ! tiskeldec max-errors=-1 ! appsink name=clouds sync=false max-buffers=8";
+  settings.link = o.link;
+  std::string description;
+  try {
+    description =
+        ti::gst::rtp_receiver_description(settings) +
+        " ! rtptiskeldepay ! queue leaky=downstream max-size-buffers=30 max-size-bytes=4194304 "
+        "max-size-time=0 ! tiskeldec max-errors=-1 ! appsink name=clouds sync=false max-buffers=8";
+  } catch (const ti::core::Error& e) {
+    std::fprintf(stderr, "ti-receive: %s\n", e.what());
+    return 2;
+  }
   GError* error = nullptr;
   GstElement* pipeline = gst_parse_launch(description.c_str(), &error);
   if (!pipeline) {

@@ -39,6 +39,11 @@ cases=${*:-site-alone site-received cluster-received cluster-alone}
 export GST_PLUGIN_PATH="${GST_PLUGIN_PATH:-$root/build/plugins}"
 export GST_DEBUG_NO_COLOR=1
 tmp=$(mktemp -d)
+# The site link's key (pipelines/site-key.sh): the caller's TI_KEY_FILE, or a fresh one here.
+if [ -z "${TI_KEY_FILE:-}" ] && [ "${TI_INSECURE:-0}" != 1 ]; then
+  (umask 077; head -c 30 /dev/urandom | base64 > "$tmp/site.key")
+  export TI_KEY_FILE="$tmp/site.key"
+fi
 sender=""
 receiver=""
 watchdog=""

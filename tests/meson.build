@@ -238,6 +238,10 @@ test('sender-restart', find_program('faults/sender_restart.sh'), args: [meson.pr
 # figures are tests/faults/site_faults.sh ROOT 30.
 test('site-faults', find_program('faults/site_faults.sh'), args: [meson.project_source_root(), '3'],
   env: test_env, suite: 'faults', depends: gstteleimmersion, timeout: 300)
+# The same attacks on a link in the clear: the guard alone keeps them out.
+test('site-faults-clear', find_program('faults/site_faults.sh'),
+  args: [meson.project_source_root(), '3', '2000', 'clear'],
+  env: test_env, suite: 'faults', depends: gstteleimmersion, timeout: 300)
 test('link-faults', find_program('faults/link_faults.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'faults', depends: gstteleimmersion, timeout: 300)
 

@@ -15,6 +15,7 @@
 set -eu
 root=$1
 out=$(mktemp -d)
+. "$root/tests/common/site_key.sh"
 port=$((40000 + ($$ % 1000) * 10))
 relay_port=$((port + 100))
 pids=""

@@ -10,12 +10,22 @@
 # decodes the restarted sender; its resident memory grows by at most 10 MB over an attack. The
 # figures (seconds to decode again, memory growth, frames decoded during each attack) are printed.
 #
-# Usage: tests/faults/site_faults.sh ROOT [SECONDS] [RATE]   (defaults 3 and 2000)
+# LINK is srtp (the default: the link protected with SRTP, so that tisrtpdec drops the hostile
+# traffic before the guard sees it) or clear (TI_INSECURE=1: the guard alone).
+#
+# Usage: tests/faults/site_faults.sh ROOT [SECONDS] [RATE] [LINK]   (defaults 3, 2000 and srtp)
 set -eu
 root=$1
 seconds=${2:-3}
 rate=${3:-2000}
+link=${4:-srtp}
+case $link in
+  srtp) ;;
+  clear) TI_INSECURE=1; export TI_INSECURE ;;
+  *) echo "LINK is srtp or clear, not $link"; exit 2 ;;
+esac
 out=$(mktemp -d)
+. "$root/tests/common/site_key.sh"
 port=$((30000 + ($$ % 1000) * 10))
 spid=""
 rpid=""
@@ -138,5 +148,10 @@ echo "sender started while the port was held: decoding $took s after the attack 
 stop_sender
 
 guard=$(sed 's/\x1b\[[0-9;]*m//g' "$out/recv.log" | grep -c "WARNING: from element.*TiRtpSkelGuard" || true)
-echo "guard warnings on the bus: $guard over the run"
+srtp=$(sed 's/\x1b\[[0-9;]*m//g' "$out/recv.log" | grep -c "WARNING: from element.*TiSrtpDec" || true)
+echo "$link link: guard warnings on the bus: $guard, SRTP receiver warnings: $srtp over the run"
+if [ "$link" = srtp ] && [ "$srtp" -eq 0 ]; then
+  echo "FAIL: the SRTP receiver reported no dropped packet under attack"
+  fail=1
+fi
 exit $fail

@@ -6,10 +6,11 @@ set -eu
 root=$1
 receive=$2
 out=$(mktemp -d)
+. "$root/tests/common/site_key.sh"
 spid=""
 trap '[ -n "$spid" ] && kill "$spid" 2>/dev/null; rm -rf "$out"' EXIT
 port=$((30000 + ($$ % 2000) * 10))
-"$receive" --port "$port" --frames 5 --timeout 30 > "$out/receive.log" 2>&1 &
+"$receive" --key-file "$TI_KEY_FILE" --port "$port" --frames 5 --timeout 30 > "$out/receive.log" 2>&1 &
 rpid=$!
 sleep 1
 TI_KEY_INTERVAL=30 "$root/pipelines/site-sender.sh" 127.0.0.1 "$port" 90 > "$out/send.log" 2>&1 &

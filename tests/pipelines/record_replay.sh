@@ -6,6 +6,7 @@
 set -eu
 root=$1
 out=$(mktemp -d)
+. "$root/tests/common/site_key.sh"
 trap 'rm -rf "$out"' EXIT
 sources=""
 i=0

@@ -8,6 +8,7 @@
 set -eu
 root=$1
 out=$(mktemp -d)
+. "$root/tests/common/site_key.sh"
 spid=""
 rpid=""
 trap '[ -n "$spid" ] && kill "$spid" 2>/dev/null; [ -n "$rpid" ] && kill "$rpid" 2>/dev/null; rm -rf "$out"' EXIT
