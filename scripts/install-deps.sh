@@ -25,6 +25,8 @@ packages=(
   libdc1394-dev
   # tests and benchmarks; Google Draco is a baseline of the codec benchmark
   libgtest-dev libgmock-dev libbenchmark-dev libdraco-dev
+  # the site link's tests: what is on the wire
+  tcpdump
 )
 
 missing=()

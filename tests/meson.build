@@ -217,6 +217,11 @@ test('sender-ending', find_program('pipelines/sender_ending.sh'), args: [meson.p
 test('local-loop', find_program('pipelines/local_loop.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 180, is_parallel: false)
 
+# The site link protected with SRTP as a new user runs it: the main job under a forging sender,
+# with what is on the wire captured (tcpdump), against a capture of the link in the clear.
+test('srtp-link', find_program('pipelines/srtp_link.sh'), args: [meson.project_source_root(), ti_demo],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300, is_parallel: false)
+
 test('embed', find_program('pipelines/embed.sh'), args: [meson.project_source_root(), ti_receive],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 120, is_parallel: false)
 
