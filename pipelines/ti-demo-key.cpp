@@ -92,7 +92,7 @@ bool RunKey::renew(const Options& o) {
 gst::SrtpLink site_link(const Options& o) {
   if (o.insecure)
     return {};
-  return {o.key_file, o.suite};
+  return {o.key_file, o.suite, o.rekey_delay_ms};
 }
 
 std::string describe_link(const Options& o, const RunKey& key) {

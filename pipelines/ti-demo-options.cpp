@@ -58,6 +58,8 @@ bool parse_options(int argc, char** argv, Options& o) {
       o.key_file = v;
     } else if (a == "--suite" && (v = value())) {
       o.suite = v;
+    } else if (a == "--rekey-delay" && (v = value())) {
+      o.rekey_delay_ms = std::atoi(v);
     } else if (a == "--insecure") {
       o.insecure = true;
     } else if (a == "--no-rtx") {
@@ -79,7 +81,7 @@ bool parse_options(int argc, char** argv, Options& o) {
                    "[--port P] [--loss F] "
                    "[--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N] "
                    "[--keep-clouds N] [--window|--no-window] "
-                   "[--key-file FILE [--suite SUITE] | --insecure]\n");
+                   "[--key-file FILE [--suite SUITE] | --insecure] [--rekey-delay MS]\n");
       return false;
     }
   }
@@ -90,10 +92,12 @@ bool parse_options(int argc, char** argv, Options& o) {
                  "ti-demo: --start-pose is none, t-pose or a-pose (not none with --real)\n");
     return false;
   }
-  if (!secure::suite_from_name(o.suite) || (o.insecure && !o.key_file.empty())) {
+  if (!secure::suite_from_name(o.suite) || (o.insecure && !o.key_file.empty()) ||
+      o.rekey_delay_ms < 0 || o.rekey_delay_ms > 600000) {
     std::fprintf(stderr,
                  "ti-demo: --suite is aes-cm-128-hmac-sha1-80, aes-256-cm-hmac-sha1-80, "
-                 "aead-aes-128-gcm or aead-aes-256-gcm, and --insecure goes without --key-file\n");
+                 "aead-aes-128-gcm or aead-aes-256-gcm, --insecure goes without --key-file, and "
+                 "--rekey-delay is 0..600000 ms\n");
     return false;
   }
   if (o.frames < 1 || o.width < 64 || o.width > 1280 || o.width % 4 || o.residual_level < 0 ||
@@ -145,7 +149,8 @@ std::vector<std::string> site_a_arguments(const Options& o) {
   if (o.insecure)
     a.push_back("--insecure");
   else
-    a.insert(a.end(), {"--key-file", o.key_file, "--suite", o.suite});
+    a.insert(a.end(), {"--key-file", o.key_file, "--suite", o.suite, "--rekey-delay",
+                       std::to_string(o.rekey_delay_ms)});
   return a;
 }
 

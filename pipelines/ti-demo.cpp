@@ -25,12 +25,13 @@
 //                [--truth] [--residual-level L | --bitrate KBPS] [--key-frame-interval K]
 //                [--port P] [--loss F]
 //                [--latency MS] [--max-freeze MS] [--no-rtx] [--fidelity-every N]
-//                [--key-file FILE [--suite SUITE] | --insecure]
+//                [--key-file FILE [--suite SUITE] | --insecure] [--rekey-delay MS]
 //
 // The site link is SRTP and SRTCP (docs/security.md): by default with a fresh random key that
 // site B makes for the run and site A reads from a file of the run's own; --key-file FILE for a
 // key the user manages; --insecure sends in the clear. SIGHUP makes both sites read the key file
-// again (a fresh key is renewed first): a key roll-over that loses no frame.
+// again (a fresh key is renewed first): a key roll-over that loses no frame, each site sending
+// with the new key --rekey-delay ms (default 5000) after reading it.
 #include <gst/gst.h>
 #include <signal.h>
 #if defined(__GLIBC__)

@@ -60,8 +60,9 @@ struct Options {
   std::string key_file;
   std::string suite = "aes-cm-128-hmac-sha1-80";
   bool insecure = false;
-  bool site_a = false;  // this process is site A (started by site B)
-  int report_fd = -1;   // site A writes its per-frame reports there
+  int rekey_delay_ms = 5000;  // from a key read on SIGHUP to sending with it
+  bool site_a = false;        // this process is site A (started by site B)
+  int report_fd = -1;         // site A writes its per-frame reports there
 };
 
 // CLOCK_MONOTONIC in ns: one clock for both processes, so that site B can take site A's times

@@ -6,7 +6,8 @@ namespace ti::gst {
 
 namespace {
 
-std::string step(const SrtpLink& link, const char* element, const std::string& name) {
+std::string step(const SrtpLink& link, const char* element, const std::string& name,
+                 const std::string& extra = "") {
   if (!link.secure())
     return "";
   if (link.key_file.find_first_of("\"\\") != std::string::npos)
@@ -14,13 +15,15 @@ std::string step(const SrtpLink& link, const char* element, const std::string& n
                       ": a key file path with a '\"' or '\\' in it, which a "
                       "pipeline description cannot hold; move the file");
   return std::string(element) + " name=" + name + " key-file=\"" + link.key_file +
-         "\" suite=" + link.suite + " ! ";
+         "\" suite=" + link.suite + extra + " ! ";
 }
 
 }  // namespace
 
 std::string srtp_protect_step(const SrtpLink& link, const std::string& name) {
-  return step(link, "tisrtpenc", name);
+  return step(
+      link, "tisrtpenc", name,
+      link.rekey_delay_ms >= 0 ? " rekey-delay=" + std::to_string(link.rekey_delay_ms) : "");
 }
 
 std::string srtp_unprotect_step(const SrtpLink& link, const std::string& name) {

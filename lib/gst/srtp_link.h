@@ -11,6 +11,7 @@ namespace ti::gst {
 struct SrtpLink {
   std::string key_file;                           // empty: in the clear
   std::string suite = "aes-cm-128-hmac-sha1-80";  // a tisrtpenc / tisrtpdec suite nick
+  int rekey_delay_ms = -1;                        // tisrtpenc's rekey-delay (-1: its default)
   bool secure() const { return !key_file.empty(); }
 };
 

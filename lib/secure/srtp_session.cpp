@@ -214,10 +214,16 @@ SrtpVerdict SrtpReceiver::unprotect(std::span<std::uint8_t> packet, std::uint64_
   const auto failed_auth = [](srtp_err_status_t s) {
     return s == srtp_err_status_auth_fail || s == srtp_err_status_cipher_fail;
   };
-  if (failed_auth(status) && second >= 0) {
+  // Any failure under one key may be a good packet under the other: also a "replay", which
+  // libsrtp finds before it authenticates (a sender's new session under the new key counts its
+  // SRTCP index from 0 again, below what the old key's session has seen).
+  if (status != srtp_err_status_ok && second >= 0) {
     std::copy(copy.begin(), copy.end(), packet.begin());
-    used = second;
-    status = attempt(second, length);
+    const srtp_err_status_t other = attempt(second, length);
+    if (other == srtp_err_status_ok || failed_auth(status)) {
+      status = other;
+      used = second;
+    }
   }
   const bool known = senders_->ssrcs.count(v.ssrc) > 0;
   if (status == srtp_err_status_replay_fail || status == srtp_err_status_replay_old) {

@@ -42,7 +42,9 @@ enum class SrtpDrop : int {
   malformed = 0,       // too short or not RTP version 2 (nothing to authenticate)
   unknown_sender = 1,  // failed authentication, from an SSRC that has never authenticated
   forged = 2,          // failed authentication, under the SSRC of a sender that has
-  replayed = 3,        // authentic, but a copy of one already received (or older than the window)
+  // The index of a packet already received, or older than the window: a copy (libsrtp checks
+  // the index before it authenticates, so a forgery under an old index counts here too).
+  replayed = 3,
 };
 constexpr std::size_t kSrtpDropKinds = 4;
 // "malformed", "unknown-sender", "forged", "replayed": the names in the elements' statistics.

@@ -7,7 +7,8 @@
 #    another key file), and the real sender's first packets again. Checked: every frame site A
 #    coded is decoded at site B; the clear, forged and replayed packets are all counted, each by
 #    its kind, so none reached the decoder; no packet of the real stream on the wire holds the key
-#    frame's magic (TISK) or a link name of the skeleton (pelvis);
+#    frame's magic (TISK) or a link name of the skeleton (pelvis). Then a SIGHUP: both sites roll
+#    over to a new key (--rekey-delay 300), and no frame is lost to it;
 # 2. the control: site-sender.sh with TI_INSECURE=1 on the wire holds both, so the check can fail;
 # 3. a key file that others can read: ti-demo refuses it at once, naming the file.
 # Needs tcpdump allowed to capture on lo (root, or CAP_NET_RAW); skipped otherwise, but for CI.
@@ -49,6 +50,7 @@ pids="$pids $!"
 
 # 1. The main job, as a new user runs it, and the attacks once site B decodes.
 "$demo" --frames 90 --truth --no-window --fidelity-every 0 --port "$port" --out "$out/demo" \
+  --rekey-delay 300 \
   > "$out/demo.log" 2>&1 &
 dpid=$!
 pids="$pids $dpid"
@@ -61,6 +63,7 @@ grep -q "frames/s (" "$out/demo.log" || { cat "$out/demo.log"; fail "the main jo
 python3 "$root/tests/faults/forging_sender.py" "$out/wire.pcap" "$port" $((port + 8)) \
   --clear 40 --forge 40 --replay 40 > "$out/forger.log"
 cat "$out/forger.log"
+kill -HUP "$dpid"
 status=0
 wait "$dpid" || status=$?
 pids="$tpid"
@@ -78,6 +81,8 @@ echo "counted: $(count unknown-sender) unknown-sender (40 sent), $(count forged)
 [ "$(count unknown-sender)" = 40 ] || fail "the clear packets were not all counted as unknown-sender"
 [ "$(count forged)" = 40 ] || fail "the wrong key's packets were not all counted as forged"
 [ "$(count replayed)" = "$replays" ] && [ "$replays" -gt 0 ] || fail "the replays were not all counted"
+grep -q "ti-demo: SIGHUP: a new key for both sites" "$out/demo.log" || fail "no SIGHUP seen"
+[ "$(count "key roll-over")" = 1 ] || fail "no key roll-over after the SIGHUP"
 
 # 2. The control: the same stream in the clear.
 TI_INSECURE=1 "$root/pipelines/site-sender.sh" 127.0.0.1 "$cport" 15 > "$out/clear.log" 2>&1 ||

@@ -191,6 +191,24 @@ TEST(Srtp, ARolloverLosesNoPacket) {
   EXPECT_EQ(receiver.stats().passed, 10u);
 }
 
+// A sender's new session under the new key counts its SRTCP index from 0 again: below what the
+// old key's session has seen, which must not make its reports replays.
+TEST(Srtp, RtcpUnderTheNewKeyIsNoReplayOfTheOldOnes) {
+  const MasterKey old_key = random_key(kSuite), new_key = random_key(kSuite);
+  SrtpSender sender(kSuite, old_key);
+  SrtpReceiver receiver(kSuite, old_key);
+  for (int i = 0; i < 5; ++i)
+    EXPECT_FALSE(receive(receiver, protect(sender, rtcp_packet(77)), 0).drop);
+  receiver.add_key(new_key);
+  sender.rekey(new_key);
+  for (int i = 0; i < 5; ++i) {
+    const SrtpVerdict v = receive(receiver, protect(sender, rtcp_packet(77)), 0);
+    EXPECT_FALSE(v.drop) << "report " << i << ": " << drop_name(*v.drop);
+    EXPECT_EQ(v.rollover, i == 0);
+  }
+  EXPECT_EQ(receiver.stats().dropped[std::size_t(SrtpDrop::replayed)], 0u);
+}
+
 TEST(Srtp, AThirdKeyReplacesTheOneNotYetUsed) {
   const MasterKey a = random_key(kSuite), b = random_key(kSuite), c = random_key(kSuite);
   SrtpSender sender(kSuite, a);
