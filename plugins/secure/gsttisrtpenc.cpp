@@ -20,11 +20,12 @@
  *
  * ## Example launch line
  *
- * A site sender's RTP and RTCP protected with the key in site.key (made with
+ * A recorded session (the coded frames a site recorded with TI_RECORD) sent again, RTP and RTCP
+ * protected with the key in site.key (made with
  * `(umask 077; head -c 30 /dev/urandom | base64 > site.key)`):
  * |[
  * gst-launch-1.0 rtpbin name=rb rtp-profile=avpf \
- *   tistudiosrc num-buffers=30 ! tiskelenc ! rtptiskelpay ! rb.send_rtp_sink_0 \
+ *   filesrc location=session.gdp ! gdpdepay ! rtptiskelpay ! rb.send_rtp_sink_0 \
  *   rb.send_rtp_src_0 ! tisrtpenc key-file=site.key ! udpsink host=127.0.0.1 port=5000 \
  *   rb.send_rtcp_src_0 ! tisrtpenc key-file=site.key ! udpsink host=127.0.0.1 port=5001 \
  *     sync=false async=false
