@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -324,13 +324,11 @@ int run_site_a(const Options& o) {
     return 1;
   }
   // SIGHUP (site B passes its own on): the key file read again, a roll-over.
-  std::atomic<GstElement*> running{pipeline};
-  const HangupWatcher hangup([&running] {
-    if (GstElement* p = running.load()) {
-      std::printf("site A: SIGHUP: reading the key file again\n");
-      std::fflush(stdout);
-      reload_keys(p);
-    }
+  std::optional<HangupWatcher> hangup;
+  hangup.emplace([pipeline] {
+    std::printf("site A: SIGHUP: reading the key file again\n");
+    std::fflush(stdout);
+    reload_keys(pipeline);
   });
   GstElement* fuse = gst_bin_get_by_name(GST_BIN(pipeline), "fuse");
   GstPad* pad = gst_element_get_static_pad(fuse, "src");
@@ -424,7 +422,7 @@ int run_site_a(const Options& o) {
   const double clusters_mean = stat_double(fuse, "clusters-mean");
   gst_object_unref(fuse);
   const std::string link_line = link_statistics(pipeline);
-  running = nullptr;
+  hangup.reset();  // no roll-over while the pipeline goes
   gst_element_set_state(pipeline, GST_STATE_NULL);
   gst_object_unref(pipeline);
   if (out)

@@ -19,6 +19,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -743,7 +744,8 @@ int run_site_b(Options o, const char* self) {
     return 1;
   // SIGHUP: a key roll-over at both sites (a fresh key renewed first); site B accepts the new
   // key before site A can send with it.
-  const HangupWatcher hangup([&b, &key] {
+  std::optional<HangupWatcher> hangup;
+  hangup.emplace([&b, &key] {
     std::printf("ti-demo: SIGHUP: %s\n",
                 key.fresh() ? "a new key for both sites" : "both sites read the key file again");
     std::fflush(stdout);
@@ -758,6 +760,7 @@ int run_site_b(Options o, const char* self) {
   if (!run_loop(b, self, window, pid, reports))
     return 1;
   const double seconds = double(monotonic_ns() - b.start_ns) / 1e9;
+  hangup.reset();  // no roll-over while the pipelines go
   stop_site_b(b, reports);
   return verdict(b, print_summary(b, seconds, video));
 }

@@ -14,7 +14,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${FUZZ_BUILD:-"$root/build-fuzz"}
 targets=(fuzz_ply fuzz_cloud_layout fuzz_bvh fuzz_documents fuzz_calibration fuzz_rgbd_rlez
-  fuzz_rgbd_stream fuzz_skel fuzz_skel_rtp fuzz_guard)
+  fuzz_rgbd_stream fuzz_skel fuzz_skel_rtp fuzz_guard fuzz_srtp)
 # UBSan stops the run at its first report, as ASan does.
 sanitize="-fsanitize=address,undefined -fno-sanitize-recover=all"
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}

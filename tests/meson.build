@@ -267,6 +267,9 @@ if benchmark_dep.found()
     include_directories: tests_inc,
     dependencies: [ti_gst_dep, benchmark_dep])
   benchmark('ply', bench_ply, args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
+  bench_srtp = executable('bench_srtp', 'bench/bench_srtp.cpp',
+    dependencies: [ti_secure_dep, benchmark_dep])
+  benchmark('srtp', bench_srtp, args: ['--benchmark_repetitions=5', '--benchmark_report_aggregates_only=true'])
   bench_studio = executable('bench_studio', 'bench/bench_studio.cpp',
     dependencies: [ti_studio_dep, gst_dep, benchmark_dep])
   bench_stereo = executable('bench_stereo', 'bench/bench_stereo.cpp',

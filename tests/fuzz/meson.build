@@ -12,6 +12,7 @@ fuzz_targets = {
   'fuzz_skel': [ti_codec_dep],
   'fuzz_skel_rtp': [ti_rtp_dep],
   'fuzz_guard': [ti_rtp_dep],
+  'fuzz_srtp': [ti_secure_dep],
 }
 foreach name, deps : fuzz_targets
   executable(name, name + '.cpp', dependencies: deps, cpp_args: fuzz_args, link_args: fuzz_args)
