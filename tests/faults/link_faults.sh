@@ -77,7 +77,15 @@ stop_relay() {
   kill -TERM "$lpid" 2>/dev/null || true
   wait "$lpid" || true
 }
-started() { wait_decoded "$1" 5 120 || { echo "FAIL: nothing decoded"; tail -n 5 "$out/send.log" "$1"; exit 1; }; }
+started() {
+  wait_decoded "$1" 5 120 && return
+  echo "FAIL: nothing decoded"
+  tail -n 5 "$out/send.log"
+  echo "the receiver's warnings, errors and last lines ($1):"
+  grep -a "WARNING\|ERROR\|Receiving from\|asking for" "$1" | sort | uniq -c | sort -rn | head -n 20
+  tail -n 10 "$1"
+  exit 1
+}
 
 # 1. A loss burst.
 relay "$out/relay1" --burst=-1,1,0.2
