@@ -125,7 +125,14 @@ SrtpSender::SrtpSender(SrtpSuite suite, const MasterKey& key)
 SrtpSender::~SrtpSender() = default;
 
 void SrtpSender::rekey(const MasterKey& key) {
-  session_ = std::make_unique<detail::SrtpContext>(suite_, key, false, 0);
+  for (const MasterKey& k : used_)
+    if (k == key)
+      throw core::Error("a key this sender has used before: a key is used once");
+  if (session_->key == key)
+    return;
+  auto next = std::make_unique<detail::SrtpContext>(suite_, key, false, 0);
+  used_.push_back(session_->key);
+  session_ = std::move(next);
   ++rekeys_;
 }
 
@@ -165,11 +172,19 @@ bool SrtpReceiver::add_key(const MasterKey& key) {
   detail::SrtpContext* newest = keys_[1] ? keys_[1].get() : keys_[0].get();
   if (newest->key == key)
     return false;
+  bool before = keys_[1] && keys_[0]->key == key;  // the older of two: going back
+  for (const MasterKey& k : retired_)
+    before = before || k == key;
+  if (before)
+    throw core::Error("a key accepted before and since replaced: a key is used once");
   auto session = std::make_unique<detail::SrtpContext>(suite_, key, true, window_);
   if (keys_[1] && retire_at_ns_) {
     // The newer key is in use: the older goes now, the new one waits beside it.
+    retired_.push_back(keys_[0]->key);
     keys_[0] = std::move(keys_[1]);
     retire_at_ns_.reset();
+  } else if (keys_[1]) {
+    retired_.push_back(keys_[1]->key);  // never used, but read: not to come back either
   }
   keys_[1] = std::move(session);
   ++stats_.keys_added;
@@ -180,6 +195,7 @@ bool SrtpReceiver::add_key(const MasterKey& key) {
 void SrtpReceiver::retire_old_key(std::uint64_t now_ns) {
   if (!retire_at_ns_ || now_ns < *retire_at_ns_)
     return;
+  retired_.push_back(keys_[0]->key);
   keys_[0] = std::move(keys_[1]);
   retire_at_ns_.reset();
   stats_.keys_accepted = 1;

@@ -22,6 +22,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "secure/master_key.h"
 
@@ -77,7 +78,9 @@ class SrtpSender {
   SrtpSender(const SrtpSender&) = delete;
   SrtpSender& operator=(const SrtpSender&) = delete;
 
-  // Protects every packet from the next one on with `key`. Throws core::Error as the constructor.
+  // Protects every packet from the next one on with `key`. Throws core::Error as the constructor,
+  // and for a key this sender has used before: a new session under it would count the packets'
+  // indexes from the start again and use its keystream twice.
   void rekey(const MasterKey& key);
 
   // Protects `packet` (RTP or RTCP), whose `size` bytes are followed by room for at least
@@ -93,6 +96,7 @@ class SrtpSender {
   std::unique_ptr<detail::SrtpContext> session_;
   std::uint64_t packets_ = 0;
   std::uint64_t rekeys_ = 0;
+  std::vector<MasterKey> used_;  // the keys before the one in use
 };
 
 class SrtpReceiver {
@@ -107,7 +111,9 @@ class SrtpReceiver {
   SrtpReceiver& operator=(const SrtpReceiver&) = delete;
 
   // Accepts `key` beside the newest key until packets come under it; a third key replaces the
-  // older of the two. False (and nothing changes) when it is the newest key already.
+  // older of the two. False (and nothing changes) when it is the newest key already. Throws
+  // core::Error for a key accepted before and since replaced or retired: what was sent under it
+  // could be replayed to a new session.
   bool add_key(const MasterKey& key);
 
   // Checks and decrypts `packet` in place at `now_ns` (a monotonic clock); when it passes, its
@@ -126,6 +132,7 @@ class SrtpReceiver {
   std::optional<std::uint64_t> retire_at_ns_;  // when keys_[0] goes, once keys_[1] is in use
   struct Senders;
   std::unique_ptr<Senders> senders_;
+  std::vector<MasterKey> retired_;
   SrtpReceiverStats stats_;
 };
 

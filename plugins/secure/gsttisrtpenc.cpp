@@ -41,6 +41,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "element_class.h"
 #include "elements.h"
@@ -80,9 +81,11 @@ struct Stats {
 struct Impl {
   Settings settings;               // guarded by the object lock
   std::optional<Pending> pending;  // guarded by the object lock
-  // The key sent with, guarded by the object lock: a key file read again with the same key
-  // changes nothing (a new session under the same key would use its keystream twice).
+  // The key sent with, and those before it, guarded by the object lock: a key file read again
+  // with the key in use changes nothing, and one with a key used before is refused (a new
+  // session under it would use its keystream twice).
   ti::secure::MasterKey current;
+  std::vector<ti::secure::MasterKey> used;
   Stats stats;                                     // guarded by the object lock
   bool started = false;                            // guarded by the object lock
   std::unique_ptr<ti::secure::SrtpSender> sender;  // the streaming thread's, made in start
@@ -140,17 +143,31 @@ static gboolean ti_srtp_enc_reload_key(GstElement* element) {
   auto key = ti::plugin::read_srtp_key(element, s.key_file, s.suite, false);
   if (!key)
     return FALSE;
-  const ti::gst::ObjectLock lock(self);
-  self->impl->stats.keys_read++;
-  Impl& impl = *self->impl;
-  if (impl.current == *key) {  // back to the key in use: no roll-over after all
-    GST_INFO_OBJECT(self, "%s holds the key in use", s.key_file.c_str());
-    impl.pending.reset();
-    return TRUE;
+  bool used_before = false;
+  {
+    const ti::gst::ObjectLock lock(self);
+    Impl& impl = *self->impl;
+    impl.stats.keys_read++;
+    if (impl.current == *key) {  // back to the key in use: no roll-over after all
+      GST_INFO_OBJECT(self, "%s holds the key in use", s.key_file.c_str());
+      impl.pending.reset();
+      return TRUE;
+    }
+    if (impl.pending && impl.pending->key == *key)
+      return TRUE;
+    for (const ti::secure::MasterKey& k : impl.used)
+      used_before = used_before || k == *key;
+    if (!used_before)
+      impl.pending = Pending{std::move(*key), now_ns() + s.rekey_delay_ms * GST_MSECOND};
   }
-  if (impl.pending && impl.pending->key == *key)
-    return TRUE;
-  impl.pending = Pending{std::move(*key), now_ns() + s.rekey_delay_ms * GST_MSECOND};
+  if (used_before) {  // posted without the lock, which posting takes
+    GST_ELEMENT_WARNING(self, RESOURCE, SETTINGS,
+                        ("%s holds a key sent with before; a key is used once "
+                         "(docs/security.md): the key in use stays",
+                         s.key_file.c_str()),
+                        (nullptr));
+    return FALSE;
+  }
   GST_INFO_OBJECT(self, "a new key from %s, sent with in %u ms", s.key_file.c_str(),
                   s.rekey_delay_ms);
   return TRUE;
@@ -171,6 +188,7 @@ static std::optional<ti::secure::MasterKey> due_key(TiSrtpEnc* self) {
     return std::nullopt;
   std::optional<ti::secure::MasterKey> key = std::move(pending->key);
   pending.reset();
+  self->impl->used.push_back(std::move(self->impl->current));
   self->impl->current = *key;
   return key;
 }
@@ -181,12 +199,12 @@ static GstFlowReturn ti_srtp_enc_transform(GstBaseTransform* trans, GstBuffer* i
   if (auto key = due_key(self)) {
     try {
       impl.sender->rekey(*key);
-    } catch (const ti::core::Error& e) {
-      GST_ELEMENT_ERROR(self, LIBRARY, SETTINGS, ("%s", e.what()), (nullptr));
-      return GST_FLOW_ERROR;
+      ti::gst::with_lock(self, [&] { impl.stats.rekeys++; });
+      GST_ELEMENT_INFO(self, RESOURCE, SETTINGS, ("Sending with the new key"), (nullptr));
+    } catch (const ti::core::Error& e) {  // refused: the stream goes on under the key in use
+      GST_ELEMENT_WARNING(self, LIBRARY, SETTINGS, ("%s; the key in use stays", e.what()),
+                          (nullptr));
     }
-    ti::gst::with_lock(self, [&] { impl.stats.rekeys++; });
-    GST_ELEMENT_INFO(self, RESOURCE, SETTINGS, ("Sending with the new key"), (nullptr));
   }
   const ti::gst::ScopedBufferMap source(in);
   const ti::gst::ScopedBufferMap target(out, GST_MAP_WRITE);

@@ -352,6 +352,43 @@ TEST_F(SrtpTest, ARolloverLosesNoPacket) {
   EXPECT_EQ(passed, 51);
 }
 
+TEST_F(SrtpTest, AKeyUsedBeforeIsRefusedAndTheStreamGoesOn) {
+  const std::string key = key_file("site.key");
+  const std::string first = fs::path(key).parent_path() / "first.key";
+  fs::copy_file(key, first);
+  Link link(key, key, "rekey-delay=0");
+  auto passes = [&](guint16 seq) {
+    GstBuffer* back = link.receive(link.protect(rtp_packet(1234, seq)));
+    if (back)
+      gst_buffer_unref(back);
+    return back != nullptr;
+  };
+  EXPECT_TRUE(passes(1));
+  ti::secure::write_key_file(dir_ / "next.key",
+                             ti::secure::random_key(SrtpSuite::aes_cm_128_hmac_sha1_80),
+                             SrtpSuite::aes_cm_128_hmac_sha1_80);
+  fs::rename(dir_ / "next.key", key);
+  EXPECT_TRUE(link.dec.reload_key());
+  EXPECT_TRUE(link.enc.reload_key());
+  EXPECT_TRUE(passes(2));
+  EXPECT_EQ(link.enc.stat("rekeys"), 1u);
+  // Back to the first key: refused by both, with a warning; the second key stays in use.
+  fs::rename(first, key);
+  EXPECT_FALSE(link.enc.reload_key());
+  EXPECT_TRUE(link.dec.reload_key());  // read; refused when the next packet comes
+  EXPECT_TRUE(passes(3));
+  EXPECT_EQ(link.enc.stat("rekeys"), 1u);
+  const std::vector<std::string> enc_warnings = link.enc.bus.warnings();
+  ASSERT_EQ(enc_warnings.size(), 1u);
+  EXPECT_NE(enc_warnings[0].find("holds a key sent with before; a key is used once"),
+            std::string::npos)
+      << enc_warnings[0];
+  const std::vector<std::string> dec_warnings = link.dec.bus.warnings();
+  ASSERT_EQ(dec_warnings.size(), 1u);
+  EXPECT_NE(dec_warnings[0].find("a key accepted before and since replaced"), std::string::npos)
+      << dec_warnings[0];
+}
+
 TEST_F(SrtpTest, ABadKeyFileOnReloadKeepsTheKeyInUse) {
   const std::string key = key_file("site.key");
   Link link(key, key, "rekey-delay=0");

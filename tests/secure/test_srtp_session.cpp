@@ -222,6 +222,21 @@ TEST(Srtp, AThirdKeyReplacesTheOneNotYetUsed) {
   EXPECT_EQ(receive(receiver, protect(with_b, rtp_packet(1, 3)), 0).drop, SrtpDrop::forged);
 }
 
+TEST(Srtp, AKeyIsUsedOnce) {
+  const MasterKey a = random_key(kSuite), b = random_key(kSuite);
+  SrtpSender sender(kSuite, a);
+  sender.rekey(a);  // the key in use: nothing changes
+  EXPECT_EQ(sender.rekeys(), 0u);
+  sender.rekey(b);
+  EXPECT_THROW(sender.rekey(a), core::Error);  // back to a: its keystream again
+  SrtpReceiver receiver(kSuite, a, 0);
+  EXPECT_TRUE(receiver.add_key(b));
+  EXPECT_THROW(receiver.add_key(a), core::Error);  // going back while b waits
+  EXPECT_FALSE(receive(receiver, protect(sender, rtp_packet(1, 1)), 0).drop);  // b in use
+  EXPECT_FALSE(receive(receiver, protect(sender, rtp_packet(1, 2)), 1).drop);  // a retired
+  EXPECT_THROW(receiver.add_key(a), core::Error);  // replays of what a protected
+}
+
 TEST(Srtp, TheSenderRefusesWhatIsNotRtp) {
   SrtpSender sender(kSuite, random_key(kSuite));
   std::vector<std::uint8_t> p(40 + kSrtpMaxOverhead, 0);
