@@ -17,6 +17,7 @@ static gboolean plugin_init(GstPlugin* plugin) {
   ok |= GST_ELEMENT_REGISTER(tidragonflysrc, plugin);
   ok |= GST_ELEMENT_REGISTER(tifuse, plugin);
   ok |= GST_ELEMENT_REGISTER(ticlusterlinksrc, plugin);
+  ok |= GST_ELEMENT_REGISTER(ticlusterlinksink, plugin);
   ok |= GST_ELEMENT_REGISTER(tiskeltrack, plugin);
   ok |= GST_ELEMENT_REGISTER(tiskelenc, plugin);
   ok |= GST_ELEMENT_REGISTER(tiskeldec, plugin);

@@ -171,7 +171,7 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
-    'tidragonflysrc', 'tifuse', 'ticlusterlinksrc', 'tiskeltrack', 'tiskelenc', 'tiskeldec',
+    'tidragonflysrc', 'tifuse', 'ticlusterlinksrc', 'ticlusterlinksink', 'tiskeltrack', 'tiskelenc', 'tiskeldec',
     'tirender', 'ticompare', 'rtptiskelpay', 'rtptiskeldepay', 'rtptiskelguard',
     'rtptiskelrtcpguard'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
