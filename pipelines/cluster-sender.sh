@@ -1,7 +1,8 @@
 #!/bin/sh
 # One cluster computer of the distributed capture: the synthetic studio's cluster CLUSTER ->
-# titrinocular (depth and registered colour) -> tirgbdenc (lossless RLE + zlib) -> gdppay ->
-# TCP to the fusion receiver (pipelines/fusion-receiver.sh), which listens on BASE_PORT + CLUSTER.
+# titrinocular (depth and registered colour) -> tirgbdenc (lossless RLE + zlib) ->
+# ticlusterlinksink (gdppay, then TCP, or SRT with --passphrase-file) to the fusion receiver
+# (pipelines/fusion-receiver.sh), which listens on BASE_PORT + CLUSTER.
 #
 # Usage: pipelines/cluster-sender.sh CLUSTER [options]
 #   --host H        the receiver (default 127.0.0.1)
@@ -17,13 +18,17 @@
 #                   the same in every sender, paced to 15 frames/s by the sink
 #   --rig FILE      the studio's rig (calibration): read from FILE when it exists, else
 #                   written to it (no spaces in the path)
+#   --passphrase-file FILE  send over SRT (UDP) encrypted with the passphrase in FILE, for a link
+#                   that leaves the capture room; the receiver needs the same file. Make it with
+#                   (umask 077; head -c 30 /dev/urandom | base64 > link.pass); it must be
+#                   readable by its owner only (no spaces in the path). Default: plain TCP
 # GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
 #
 # Why GDP over TCP: the link must be lossless (a zlib frame cannot be decoded in part) and must
 # keep each frame's timestamp, by which the receiver fuses the frames of one instant; gdppay
 # carries caps (with the calibration), timestamps and events. docs/fusion.md has the details.
 set -eu
-usage() { sed -n '6,20p' "$0" >&2; exit 2; }
+usage() { sed -n '7,25p' "$0" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 cluster=$1
 shift
@@ -34,6 +39,7 @@ empty=10
 truth=false
 live=false
 rig=
+link=
 while [ $# -gt 0 ]; do
   case $1 in
     --host) host=$2; shift 2 ;;
@@ -44,6 +50,8 @@ while [ $# -gt 0 ]; do
     --live) live=true; shift ;;
     --rig) case $2 in *' '*) echo "cluster-sender: no spaces in the rig path, please" >&2; exit 2 ;; esac
            rig="rig=$2"; shift 2 ;;
+    --passphrase-file) case $2 in *' '*|'') echo "cluster-sender: no spaces in the passphrase file's path, please" >&2; exit 2 ;; esac
+           link="transport=srt passphrase-file=$2"; shift 2 ;;
     *) usage ;;
   esac
 done
@@ -57,5 +65,5 @@ if [ "$truth" = true ]; then
 else
   depth="$src ! titrinocular learn-frames=$empty"
 fi
-# shellcheck disable=SC2086  # $depth is a list of words
-exec gst-launch-1.0 -q $depth ! tirgbdenc ! gdppay ! tcpclientsink host="$host" port="$port"
+# shellcheck disable=SC2086  # $depth and $link are lists of words
+exec gst-launch-1.0 -q $depth ! tirgbdenc ! ticlusterlinksink host="$host" port="$port" $link

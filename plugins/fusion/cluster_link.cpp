@@ -89,6 +89,20 @@ void configure_srt(GstElement* self, GstElement* srt, const LinkSettings& settin
                   settings.key_length * 8);
 }
 
+namespace {
+constexpr const char* kLinkEndName = "ti-cluster-link-end";
+}
+
+GstEvent* link_end_event() {
+  return gst_event_new_custom(GST_EVENT_CUSTOM_DOWNSTREAM, gst_structure_new_empty(kLinkEndName));
+}
+
+bool is_link_end_event(GstEvent* event) {
+  // By its name only: GDP codes an event's type in 16 bits, which a custom event's type does
+  // not fit (gdpdepay gives it as an unknown type), while its structure arrives whole.
+  return gst_event_has_name(event, kLinkEndName);
+}
+
 std::string socket_address_text(GSocketAddress* address) {
   if (!address || !G_IS_INET_SOCKET_ADDRESS(address))
     return "an unknown address";

@@ -45,6 +45,11 @@ std::string link_settings_problem(const LinkSettings& settings);
 // writes the passphrase into the log (GStreamer 1.22), and says so once on `self`'s category.
 void configure_srt(GstElement* self, GstElement* srt, const LinkSettings& settings, bool listener);
 
+// The mark a sender puts after its stream's last frame over SRT (a custom downstream event, which
+// gdppay carries; the receiver takes it as the end of the stream and closes the connection).
+GstEvent* link_end_event();
+bool is_link_end_event(GstEvent* event);
+
 // "127.0.0.1:5100" for a GInetSocketAddress, "an unknown address" otherwise.
 std::string socket_address_text(GSocketAddress* address);
 

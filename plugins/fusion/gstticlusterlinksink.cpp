@@ -76,10 +76,11 @@ struct Impl {
   GstElement* sink = nullptr;  // tcpclientsink or srtsink, owned by the bin
   TiLinkTransport sink_transport = TI_LINK_TRANSPORT_TCP;
   GstPad* ghost = nullptr;  // the bin's sink pad, owned by the bin
-  // The end of an SRT stream: bytes handed to srtsink, and whether the element is going down.
+  // The end of an SRT stream: whether it is being finished (srtsink's errors are then the
+  // receiver's close), and whether the element is going down.
   std::mutex mutex;
   std::condition_variable stopped;
-  guint64 bytes_in = 0;
+  bool finishing = false;
   bool stopping = false;
 };
 
@@ -98,109 +99,69 @@ static ti::plugin::PropertyTable<Impl> properties;
 
 namespace {
 
-guint64 stat_u64(const GstStructure* s, const char* field) {
-  guint64 v = 0;
-  if (s && gst_structure_get_uint64(s, field, &v))
-    return v;
-  gint64 i = 0;
-  if (s && gst_structure_get_int64(s, field, &i) && i > 0)
-    return guint64(i);
-  return 0;
-}
-
-// Whether SRT has sent every byte handed to srtsink and retransmitted nothing for a while (the
-// receiver acknowledges every 10 ms and asks for what it lacks; srtsink's stats do not say what
-// is acknowledged). bytes-sent counts each packet's payload and its 44 bytes of IPv4, UDP and SRT
-// headers, retransmissions included.
-struct SendProgress {
-  guint64 payload = 0;  // bytes of payload sent once
-  guint64 retransmitted = 0;
-};
-
-SendProgress send_progress(GstElement* sink) {
-  GstStructure* stats = nullptr;
-  g_object_get(sink, "stats", &stats, nullptr);
-  const guint64 bytes = stat_u64(stats, "bytes-sent");
-  const guint64 packets = stat_u64(stats, "packets-sent");
-  const guint64 re_bytes = stat_u64(stats, "bytes-retransmitted");
-  const guint64 re_packets = stat_u64(stats, "packets-retransmitted");
-  if (stats)
-    gst_structure_free(stats);
-  SendProgress p;
-  constexpr guint64 kHeaderBytes = 44;
-  const guint64 once_bytes = bytes > re_bytes ? bytes - re_bytes : 0;
-  const guint64 once_packets = packets > re_packets ? packets - re_packets : 0;
-  p.payload =
-      once_bytes > kHeaderBytes * once_packets ? once_bytes - kHeaderBytes * once_packets : 0;
-  p.retransmitted = re_packets;
-  return p;
-}
-
-// Holds the end of the stream until SRT has sent what it was given (srtsink closes its socket
-// without lingering), at most the linger timeout; a state change down ends the wait.
-void drain_srt(TiClusterLinkSink* self) {
+// The end of an SRT stream. srtsink closes its socket at once at the end, and srtsrc ends its
+// stream as soon as it sees the connection closed, dropping what SRT still held for it. So the
+// sender marks the end in the stream (ti::plugin::kLinkEndEvent, after the last frame) and
+// keeps the connection until the receiver, having read everything up to the mark, closes it:
+// the mark is sent again every 100 ms until srtsink can no longer send it, at most the linger
+// timeout (then a warning). A state change down ends the wait.
+void finish_srt_stream(TiClusterLinkSink* self) {
   Impl& impl = *self->impl;
   const guint timeout_ms =
       ti::gst::with_lock(self, [&] { return impl.settings.linger_timeout_ms; });
   using clock = std::chrono::steady_clock;
   const auto deadline = clock::now() + std::chrono::milliseconds(timeout_ms);
-  constexpr auto kQuiet = std::chrono::milliseconds(300);  // no retransmission for this long
-  auto quiet_since = clock::now();
-  guint64 last_retransmitted = 0;
-  std::unique_lock lock(impl.mutex);
-  while (!impl.stopping) {
-    const guint64 in = impl.bytes_in;
-    lock.unlock();
-    const SendProgress p = send_progress(impl.sink);
-    lock.lock();
-    const auto now = clock::now();
-    if (p.retransmitted != last_retransmitted) {
-      last_retransmitted = p.retransmitted;
-      quiet_since = now;
-    }
-    if (p.payload >= in && now - quiet_since >= kQuiet) {
-      GST_INFO_OBJECT(self, "end of stream: SRT sent all %" G_GUINT64_FORMAT " bytes", in);
-      return;
-    }
-    if (now >= deadline) {
-      GST_ELEMENT_WARNING(self, RESOURCE, WRITE,
-                          ("The cluster link's last data may not have reached the receiver"),
-                          ("SRT sent %" G_GUINT64_FORMAT " of %" G_GUINT64_FORMAT
-                           " bytes within linger-timeout (%u ms)",
-                           p.payload, in, timeout_ms));
-      return;
-    }
-    impl.stopped.wait_for(lock, std::chrono::milliseconds(20));
+  GstPad* pay_sink = gst_element_get_static_pad(impl.pay, "sink");
+  {
+    const std::lock_guard lock(impl.mutex);
+    impl.finishing = true;
   }
+  bool closed = false;
+  while (!closed) {
+    // FALSE once srtsink cannot send: the receiver closed the connection.
+    closed = !gst_pad_send_event(pay_sink, ti::plugin::link_end_event());
+    std::unique_lock lock(impl.mutex);
+    if (closed || impl.stopping)
+      break;
+    if (clock::now() >= deadline) {
+      GST_ELEMENT_WARNING(self, RESOURCE, WRITE,
+                          ("The cluster link's last frames may not have reached the receiver"),
+                          ("the receiver did not close the SRT connection within "
+                           "linger-timeout (%u ms) after the end of the stream",
+                           timeout_ms));
+      break;
+    }
+    impl.stopped.wait_for(lock, std::chrono::milliseconds(100));
+  }
+  gst_object_unref(pay_sink);
+  if (closed)
+    GST_INFO_OBJECT(self, "end of stream: the receiver took it and closed the connection");
 }
 
-GstPadProbeReturn on_srt_sink_data(GstPad*, GstPadProbeInfo* info, gpointer data) {
+// gdppay's input: the end of an SRT stream is finished before gdppay takes it.
+GstPadProbeReturn on_pay_event(GstPad*, GstPadProbeInfo* info, gpointer data) {
   TiClusterLinkSink* self = TI_CLUSTER_LINK_SINK(data);
-  Impl& impl = *self->impl;
-  if (info->type & GST_PAD_PROBE_TYPE_BUFFER) {
-    const std::lock_guard lock(impl.mutex);
-    impl.bytes_in += gst_buffer_get_size(GST_PAD_PROBE_INFO_BUFFER(info));
-  } else if (info->type & GST_PAD_PROBE_TYPE_BUFFER_LIST) {
-    const std::lock_guard lock(impl.mutex);
-    impl.bytes_in += gst_buffer_list_calculate_size(GST_PAD_PROBE_INFO_BUFFER_LIST(info));
-  } else if (info->type & GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) {
-    GstEvent* event = GST_PAD_PROBE_INFO_EVENT(info);
-    if (GST_EVENT_TYPE(event) == GST_EVENT_EOS) {
-      drain_srt(self);
-    } else if (GST_EVENT_TYPE(event) == GST_EVENT_CAPS) {
-      // gdppay's caps carry its header packets as a streamheader, which srtsink would send
-      // whole, as single SRT messages, too large for SRT's live mode (1316 bytes). Without it,
-      // srtsink sends the header buffers as it sends any other, cut to the message size.
-      GstCaps* caps = nullptr;
-      gst_event_parse_caps(event, &caps);
-      GstCaps* plain = gst_caps_copy(caps);
-      for (guint i = 0; i < gst_caps_get_size(plain); ++i)
-        gst_structure_remove_field(gst_caps_get_structure(plain, i), "streamheader");
-      gst_event_unref(event);
-      GST_PAD_PROBE_INFO_DATA(info) = gst_event_new_caps(plain);
-      gst_caps_unref(plain);
-    }
-  }
+  if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) == GST_EVENT_EOS && self->impl->sink &&
+      self->impl->sink_transport == TI_LINK_TRANSPORT_SRT)
+    finish_srt_stream(self);
+  return GST_PAD_PROBE_OK;
+}
+
+// srtsink's input: gdppay's caps carry its header packets as a streamheader, which srtsink would
+// send whole, as single SRT messages, too large for SRT's live mode (1316 bytes). Without it,
+// srtsink sends the header buffers as it sends any other, cut to the message size.
+GstPadProbeReturn on_srt_sink_event(GstPad*, GstPadProbeInfo* info, gpointer) {
+  GstEvent* event = GST_PAD_PROBE_INFO_EVENT(info);
+  if (GST_EVENT_TYPE(event) != GST_EVENT_CAPS)
+    return GST_PAD_PROBE_OK;
+  GstCaps* caps = nullptr;
+  gst_event_parse_caps(event, &caps);
+  GstCaps* plain = gst_caps_copy(caps);
+  for (guint i = 0; i < gst_caps_get_size(plain); ++i)
+    gst_structure_remove_field(gst_caps_get_structure(plain, i), "streamheader");
+  gst_event_unref(event);
+  GST_PAD_PROBE_INFO_DATA(info) = gst_event_new_caps(plain);
+  gst_caps_unref(plain);
   return GST_PAD_PROBE_OK;
 }
 
@@ -230,11 +191,8 @@ bool build_sink(TiClusterLinkSink* self, const Settings& settings) {
     gst_element_link(impl.pay, sink);
     if (srt) {
       GstPad* pad = gst_element_get_static_pad(sink, "sink");
-      gst_pad_add_probe(
-          pad,
-          (GstPadProbeType)(GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_BUFFER_LIST |
-                            GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM),
-          on_srt_sink_data, self, nullptr);
+      gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_srt_sink_event, nullptr,
+                        nullptr);
       gst_object_unref(pad);
     }
   }
@@ -276,7 +234,7 @@ static GstStateChangeReturn ti_cluster_link_sink_change_state(GstElement* elemen
   }
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED) {
     const std::lock_guard lock(impl.mutex);
-    impl.bytes_in = 0;
+    impl.finishing = false;
     impl.stopping = false;
   }
   if (transition == GST_STATE_CHANGE_PAUSED_TO_READY) {
@@ -287,6 +245,27 @@ static GstStateChangeReturn ti_cluster_link_sink_change_state(GstElement* elemen
   return GST_ELEMENT_CLASS(ti_cluster_link_sink_parent_class)->change_state(element, transition);
 }
 
+// srtsink's error once the receiver closed the connection at the end of the stream is the end,
+// not an error.
+static void ti_cluster_link_sink_handle_message(GstBin* bin, GstMessage* message) {
+  TiClusterLinkSink* self = TI_CLUSTER_LINK_SINK(bin);
+  Impl& impl = *self->impl;
+  if (GST_MESSAGE_TYPE(message) == GST_MESSAGE_ERROR &&
+      GST_MESSAGE_SRC(message) == GST_OBJECT(impl.sink)) {
+    bool finishing = false;
+    {
+      const std::lock_guard lock(impl.mutex);
+      finishing = impl.finishing;
+    }
+    if (finishing) {
+      GST_DEBUG_OBJECT(self, "srtsink's error after the end of the stream: the receiver closed");
+      gst_message_unref(message);
+      return;
+    }
+  }
+  GST_BIN_CLASS(ti_cluster_link_sink_parent_class)->handle_message(bin, message);
+}
+
 static void ti_cluster_link_sink_class_init(TiClusterLinkSinkClass* klass) {
   GObjectClass* gobject_class = G_OBJECT_CLASS(klass);
   GstElementClass* element_class = GST_ELEMENT_CLASS(klass);
@@ -295,6 +274,7 @@ static void ti_cluster_link_sink_class_init(TiClusterLinkSinkClass* klass) {
   gobject_class->finalize =
       ti::plugin::finalize_impl<TiClusterLinkSink, &ti_cluster_link_sink_parent_class>;
   element_class->change_state = ti_cluster_link_sink_change_state;
+  GST_BIN_CLASS(klass)->handle_message = ti_cluster_link_sink_handle_message;
 
   ti::plugin::add_link_properties(properties, gobject_class, &Settings::link,
                                   "The fusion machine's address (the receiver's host)",
@@ -330,5 +310,6 @@ static void ti_cluster_link_sink_init(TiClusterLinkSink* self) {
   gst_bin_add(GST_BIN(self), impl.pay);
   GstPad* pay_sink = gst_element_get_static_pad(impl.pay, "sink");
   gst_ghost_pad_set_target(GST_GHOST_PAD(impl.ghost), pay_sink);
+  gst_pad_add_probe(pay_sink, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_pay_event, self, nullptr);
   gst_object_unref(pay_sink);
 }

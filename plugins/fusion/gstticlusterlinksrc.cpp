@@ -54,6 +54,7 @@
 #include <gst/gst.h>
 
 #include <exception>
+#include <utility>
 
 #include "cluster_link.h"
 #include "element_class.h"
@@ -140,8 +141,22 @@ static GstPadProbeReturn on_depay_event(GstPad* pad, GstPadProbeInfo* info, gpoi
   TiClusterLinkSrc* self = TI_CLUSTER_LINK_SRC(data);
   Impl& impl = *self->impl;
   GstEvent* event = GST_PAD_PROBE_INFO_EVENT(info);
-  if (GST_EVENT_TYPE(event) == GST_EVENT_EOS) {
-    ti::gst::with_lock(self, [&] { impl.ended = true; });
+  // A sender's end mark (over SRT): the end of its stream; closing the connection (listening
+  // again) tells the sender that everything arrived.
+  const bool end_mark = ti::plugin::is_link_end_event(event);
+  if (GST_EVENT_TYPE(event) == GST_EVENT_EOS || end_mark) {
+    // Only the first end of a stream counts: the sender repeats its mark until the connection
+    // closes, and srtsrc may end the stream again when it sees it closed.
+    const bool first = ti::gst::with_lock(self, [&] { return !std::exchange(impl.ended, true); });
+    if (!first)
+      return GST_PAD_PROBE_DROP;
+    if (end_mark) {
+      GST_INFO_OBJECT(self, "the sender marked the end of its stream");
+      // The end passed on before the restart stops the depayloader.
+      gst_pad_push_event(pad, gst_event_new_eos());
+      gst_element_call_async(GST_ELEMENT(self), restart_link, nullptr, nullptr);
+      return GST_PAD_PROBE_DROP;
+    }
     gst_element_call_async(GST_ELEMENT(self), restart_link, nullptr, nullptr);
   } else if (GST_EVENT_TYPE(event) == GST_EVENT_STREAM_START) {
     bool flush = false;
@@ -271,6 +286,9 @@ bool build_server(TiClusterLinkSrc* self, const Settings& settings) {
     impl.server = server;
     impl.server_transport = link.transport;
     if (srt) {
+      // srtsrc emits caller-connecting only once authentication is set (its default, TRUE, is
+      // not what it starts with).
+      g_object_set(server, "authentication", TRUE, nullptr);
       g_signal_connect(server, "caller-connecting", G_CALLBACK(on_caller_connecting), self);
       g_signal_connect(server, "caller-added", G_CALLBACK(on_caller_added), self);
     }

@@ -2,8 +2,10 @@
 # tests/faults/sender_restart.sh): the fusion receiver and the 12 cluster senders on 127.0.0.1,
 # each in a session of its own (setsid), so that cleanup can kill a gst-launch-1.0 child along
 # with its script. Needs root, out, base (the run's port range), frames and groups (the process
-# groups to kill) set; kills those groups and removes $out on exit; defines:
-#   listens C          whether the receiver listens on cluster C's port (/proc/net/tcp: state 0A)
+# groups to kill) set, and optionally link (options of both scripts, e.g. --passphrase-file FILE
+# for SRT); kills those groups and removes $out on exit; defines:
+#   listens C          whether the receiver listens on cluster C's port (/proc/net/tcp: state 0A;
+#                      with SRT, whether its UDP port is bound: /proc/net/udp)
 #   start_receiver     the receiver, writing clouds to $out/dist; waits until it listens on every
 #                      port (30 s at most); sets receiver
 #   start_senders V    the 12 senders, cluster V endless (100000 frames), the others $frames
@@ -18,11 +20,15 @@ trap 'exit 1' INT TERM HUP
 
 listens() {
   hex=$(printf '%04X' $((base + $1)))
-  grep -q ":$hex 00000000:0000 0A" /proc/net/tcp
+  case ${link:-} in
+    *--passphrase-file*) grep -q ":$hex 00000000:0000 07" /proc/net/udp ;;
+    *) grep -q ":$hex 00000000:0000 0A" /proc/net/tcp ;;
+  esac
 }
 
 start_receiver() {
-  setsid "$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" \
+  # shellcheck disable=SC2086  # $link is a list of words
+  setsid "$root/pipelines/fusion-receiver.sh" --base-port "$base" --out "$out/dist" ${link:-} \
     >"$out/receiver.log" 2>&1 &
   receiver=$!
   groups="$groups $receiver"
@@ -41,12 +47,14 @@ listening_all() {
 start_senders() {
   for c in $(seq 0 11); do
     if [ "$c" -eq "$1" ]; then
+      # shellcheck disable=SC2086
       setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames 100000 \
-        --base-port "$base" >"$out/sender-$c.log" 2>&1 &
+        --base-port "$base" ${link:-} >"$out/sender-$c.log" 2>&1 &
       endless=$!
     else
+      # shellcheck disable=SC2086
       setsid "$root/pipelines/cluster-sender.sh" "$c" --truth --frames "$frames" --base-port "$base" \
-        >"$out/sender-$c.log" 2>&1 &
+        ${link:-} >"$out/sender-$c.log" 2>&1 &
     fi
     groups="$groups $!"
   done
