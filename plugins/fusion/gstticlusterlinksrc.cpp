@@ -133,6 +133,8 @@ static void restart_link(GstElement* element, gpointer) {
     GST_ELEMENT_ERROR(
         self, RESOURCE, OPEN_READ, ("Cannot listen again for the cluster's sender"),
         ("restarting %s failed", GST_OBJECT_NAME(gst_element_get_factory(impl.server))));
+  else
+    GST_INFO_OBJECT(self, "listening again for the next sender");
 }
 
 // The depayloader's events: an EOS ends the sender's stream (passed on) and starts listening
@@ -141,22 +143,20 @@ static GstPadProbeReturn on_depay_event(GstPad* pad, GstPadProbeInfo* info, gpoi
   TiClusterLinkSrc* self = TI_CLUSTER_LINK_SRC(data);
   Impl& impl = *self->impl;
   GstEvent* event = GST_PAD_PROBE_INFO_EVENT(info);
-  // A sender's end mark (over SRT): the end of its stream; closing the connection (listening
-  // again) tells the sender that everything arrived.
-  const bool end_mark = ti::plugin::is_link_end_event(event);
-  if (GST_EVENT_TYPE(event) == GST_EVENT_EOS || end_mark) {
-    // Only the first end of a stream counts: the sender repeats its mark until the connection
-    // closes, and srtsrc may end the stream again when it sees it closed.
-    const bool first = ti::gst::with_lock(self, [&] { return !std::exchange(impl.ended, true); });
-    if (!first)
-      return GST_PAD_PROBE_DROP;
-    if (end_mark) {
+  // A sender's end mark (over SRT) ends its stream: an EOS in its place, which the branch below
+  // takes; closing the connection (listening again) tells the sender that everything arrived.
+  if (ti::plugin::is_link_end_event(event)) {
+    if (!ti::gst::with_lock(self, [&] { return impl.ended; })) {
       GST_INFO_OBJECT(self, "the sender marked the end of its stream");
-      // The end passed on before the restart stops the depayloader.
       gst_pad_push_event(pad, gst_event_new_eos());
-      gst_element_call_async(GST_ELEMENT(self), restart_link, nullptr, nullptr);
-      return GST_PAD_PROBE_DROP;
     }
+    return GST_PAD_PROBE_DROP;
+  }
+  if (GST_EVENT_TYPE(event) == GST_EVENT_EOS) {
+    // Only the first end of a stream counts: srtsrc ends the stream again when it sees the
+    // connection closed after the mark.
+    if (ti::gst::with_lock(self, [&] { return std::exchange(impl.ended, true); }))
+      return GST_PAD_PROBE_DROP;
     gst_element_call_async(GST_ELEMENT(self), restart_link, nullptr, nullptr);
   } else if (GST_EVENT_TYPE(event) == GST_EVENT_STREAM_START) {
     bool flush = false;

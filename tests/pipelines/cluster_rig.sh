@@ -13,7 +13,7 @@
 
 cleanup() {
   for g in $groups; do kill -9 "-$g" 2>/dev/null || true; done
-  rm -rf "$out"
+  [ -n "${KEEP_OUT:-}" ] || rm -rf "$out"
 }
 trap cleanup EXIT
 trap 'exit 1' INT TERM HUP

@@ -59,7 +59,7 @@ gst-launch-1.0 -q $ref
 
 # The receiver over SRT, with srtobject's debug log on (it would print the passphrase).
 link="--passphrase-file $out/link.pass"
-export GST_DEBUG=srtobject:6
+export GST_DEBUG=srtobject:6,ticlusterlinksrc:4
 start_receiver
 unset GST_DEBUG
 
@@ -95,18 +95,12 @@ wait_clouds() {
     sleep 0.1
   done
 }
-# The inode of the receiver's UDP socket for the victim's port: a new one once it listens again.
-inode() {
-  hex=$(printf '%04X' $((base + victim)))
-  awk -v p=":$hex" '$2 ~ p"$" && $4 == "07" { print $10 }' /proc/net/udp | head -n 1
-}
 wait_clouds 30
-before=$(inode)
 kill -9 "-$first"
 # SRT notices the silent sender after its peer idle timeout (5 s); its stream then ends and the
-# receiver listens on a new socket.
+# receiver listens again (its log at INFO says when).
 i=0
-until [ -n "$(inode)" ] && [ "$(inode)" != "$before" ]; do
+until grep -q "ticlusterlinksrc$victim.*listening again for the next sender" "$out/receiver.log"; do
   i=$((i + 1))
   [ "$i" -lt 600 ] || { cat "$out/receiver.log"; fail "the receiver does not listen for cluster $victim again"; }
   sleep 0.1
@@ -142,6 +136,8 @@ def clusters(path):
     return set(body[15::16]), data
 
 names = sorted(os.listdir(os.path.join(out, 'dist')))
+print('clusters per cloud:', ' '.join(str(len(clusters(os.path.join(out, 'dist', n))[0]))
+                                      for n in names))
 assert len(names) == frames + 10, 'the receiver wrote %d clouds, not %d' % (len(names), frames + 10)
 every = set(range(12))
 state = 'before'
