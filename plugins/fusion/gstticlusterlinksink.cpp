@@ -283,7 +283,7 @@ static void ti_cluster_link_sink_class_init(TiClusterLinkSinkClass* klass) {
                  g_param_spec_uint("linger-timeout", "Linger timeout",
                                    "With transport=srt: how long the end of the stream waits, "
                                    "in ms, for SRT to send what it still holds before the "
-                                   "socket closes (a warning when that is not enough)",
+                                   "socket closes (the element warns when that is not enough)",
                                    0, G_MAXUINT, kDefaultLingerMs, ti::plugin::kReadyOnly),
                  &Settings::linger_timeout_ms);
   gst_type_mark_as_plugin_api(TI_TYPE_LINK_TRANSPORT, (GstPluginAPIFlags)0);
