@@ -10,8 +10,8 @@
 # - clouds with all 12 clusters before the kill below equal, byte for byte, those of the same
 #   fusion in one process (as tests/pipelines/distributed.sh checks over TCP);
 # - sender 5, killed (SIGKILL) once the receiver has written 30 clouds, is taken back when it is
-#   started again: clouds without cluster 5, then with all 12 again; every frame of the others is
-#   fused once;
+#   started again (45 frames): clouds without cluster 5, then with all 12 again; every frame of
+#   the others is fused once;
 # - the passphrase is on no command line and in no log (the receiver runs with srtobject's debug
 #   log at DEBUG, which would print it).
 #
@@ -160,8 +160,9 @@ for name in names:
             assert got == every - {victim}, (name, sorted(got))
             without += 1
     if state == 'back':
-        assert got == every, (name, sorted(got))
-        back += 1
+        # All 12 until the restarted sender's 45 frames end, then the 11 others.
+        assert got in (every, every - {victim}), (name, sorted(got))
+        back += got == every
 assert same > 0, 'no cloud with all 12 clusters before the kill'
 assert without > 0, 'no cloud without cluster %d after its sender was killed' % victim
 assert back > 0, 'cluster %d never came back after its sender was started again' % victim
