@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include <atomic>
+#include <exception>
 
 #include "secure/master_key.h"
 
@@ -49,6 +50,62 @@ std::string link_settings_problem(const LinkSettings& settings) {
   if (settings.host.empty())
     return "transport=srt needs a host";
   return "";
+}
+
+bool check_link_start(GstElement* self, GstElement* gdp, const char* gdp_factory,
+                      const LinkSettings& settings) {
+  if (!gdp) {
+    GST_ELEMENT_ERROR(
+        self, CORE, MISSING_PLUGIN,
+        ("%s is missing: the cluster link needs the gdp plugin of gst-plugins-bad", gdp_factory),
+        (nullptr));
+    return false;
+  }
+  const std::string problem = link_settings_problem(settings);
+  if (!problem.empty()) {
+    GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s", problem.c_str()), (nullptr));
+    return false;
+  }
+  return true;
+}
+
+GstElement* transport_element(GstElement* self, GstElement* current, TiLinkTransport current_kind,
+                              const LinkSettings& settings, bool listener, bool* made) {
+  *made = false;
+  if (current && current_kind == settings.transport)
+    return current;
+  if (current)
+    gst_bin_remove(GST_BIN(self), current);
+  const bool srt = settings.transport == TI_LINK_TRANSPORT_SRT;
+  const char* factory =
+      srt ? (listener ? "srtsrc" : "srtsink") : (listener ? "tcpserversrc" : "tcpclientsink");
+  GstElement* element = gst_element_factory_make(factory, listener ? "server" : "sink");
+  if (!element) {
+    GST_ELEMENT_ERROR(
+        self, CORE, MISSING_PLUGIN,
+        ("%s is missing: transport=%s needs %s", factory, srt ? "srt" : "tcp",
+         srt ? "the srt plugin of gst-plugins-bad" : "the tcp plugin of gst-plugins-base"),
+        (nullptr));
+    return nullptr;
+  }
+  gst_bin_add(GST_BIN(self), element);
+  *made = true;
+  return element;
+}
+
+bool configure_transport(GstElement* self, GstElement* transport, const LinkSettings& settings,
+                         bool listener) {
+  if (settings.transport == TI_LINK_TRANSPORT_TCP) {
+    g_object_set(transport, "host", settings.host.c_str(), "port", settings.port, nullptr);
+    return true;
+  }
+  try {
+    configure_srt(self, transport, settings, listener);
+  } catch (const std::exception& e) {
+    GST_ELEMENT_ERROR(self, RESOURCE, NOT_AUTHORIZED, ("%s", e.what()), (nullptr));
+    return false;
+  }
+  return true;
 }
 
 void configure_srt(GstElement* self, GstElement* srt, const LinkSettings& settings, bool listener) {

@@ -36,6 +36,24 @@ struct LinkSettings {
 // key length that is not 16, 24 or 32, srt with port 0.
 std::string link_settings_problem(const LinkSettings& settings);
 
+// The checks before a link element starts: its GDP element `gdp` exists (else a
+// missing-plugin error naming `gdp_factory`) and `settings` go together (else a settings error
+// saying why). False, with the error posted on `self`, when not.
+bool check_link_start(GstElement* self, GstElement* gdp, const char* gdp_factory,
+                      const LinkSettings& settings);
+
+// The transport's element of a link element `self` (a bin): `current` when it is of
+// settings.transport, else a new one named `name` (tcpserversrc or srtsrc when `listener`,
+// tcpclientsink or srtsink otherwise) added to the bin in place of `current` (removed). Null,
+// with a missing-plugin error posted, when GStreamer lacks it; `made` says whether it is new.
+GstElement* transport_element(GstElement* self, GstElement* current, TiLinkTransport current_kind,
+                              const LinkSettings& settings, bool listener, bool* made);
+
+// Sets host and port on a TCP element, or sets up an SRT one (configure_srt). False, with the
+// error posted on `self`, when the passphrase file is refused.
+bool configure_transport(GstElement* self, GstElement* transport, const LinkSettings& settings,
+                         bool listener);
+
 // Sets up `srt` (srtsrc as listener on host:port when `listener`, else srtsink as caller to
 // host:port) for the cluster link: SRT's file mode (reliable, in order, nothing dropped), no
 // reconnection of a caller mid-stream, and the passphrase of settings.passphrase_file (read with

@@ -168,45 +168,23 @@ GstPadProbeReturn on_srt_sink_event(GstPad*, GstPadProbeInfo* info, gpointer) {
 // The sink for the settings' transport, in place of the one there (NULL -> READY).
 bool build_sink(TiClusterLinkSink* self, const Settings& settings) {
   Impl& impl = *self->impl;
-  const ti::plugin::LinkSettings& link = settings.link;
-  if (impl.sink && impl.sink_transport != link.transport) {
-    gst_bin_remove(GST_BIN(self), impl.sink);
-    impl.sink = nullptr;
-  }
-  if (!impl.sink) {
-    const bool srt = link.transport == TI_LINK_TRANSPORT_SRT;
-    const char* factory = srt ? "srtsink" : "tcpclientsink";
-    GstElement* sink = gst_element_factory_make(factory, "sink");
-    if (!sink) {
-      GST_ELEMENT_ERROR(
-          self, CORE, MISSING_PLUGIN,
-          ("%s is missing: transport=%s needs %s", factory, srt ? "srt" : "tcp",
-           srt ? "the srt plugin of gst-plugins-bad" : "the tcp plugin of gst-plugins-base"),
-          (nullptr));
-      return false;
-    }
-    impl.sink = sink;
-    impl.sink_transport = link.transport;
-    gst_bin_add(GST_BIN(self), sink);
+  bool made = false;
+  GstElement* sink = ti::plugin::transport_element(
+      GST_ELEMENT(self), impl.sink, impl.sink_transport, settings.link, false, &made);
+  impl.sink = sink;
+  if (!sink)
+    return false;
+  impl.sink_transport = settings.link.transport;
+  if (made) {
     gst_element_link(impl.pay, sink);
-    if (srt) {
+    if (settings.link.transport == TI_LINK_TRANSPORT_SRT) {
       GstPad* pad = gst_element_get_static_pad(sink, "sink");
       gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_srt_sink_event, nullptr,
                         nullptr);
       gst_object_unref(pad);
     }
   }
-  if (link.transport == TI_LINK_TRANSPORT_TCP) {
-    g_object_set(impl.sink, "host", link.host.c_str(), "port", link.port, nullptr);
-    return true;
-  }
-  try {
-    ti::plugin::configure_srt(GST_ELEMENT(self), impl.sink, link, false);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, NOT_AUTHORIZED, ("%s", e.what()), (nullptr));
-    return false;
-  }
-  return true;
+  return ti::plugin::configure_transport(GST_ELEMENT(self), sink, settings.link, false);
 }
 
 }  // namespace
@@ -216,19 +194,9 @@ static GstStateChangeReturn ti_cluster_link_sink_change_state(GstElement* elemen
   TiClusterLinkSink* self = TI_CLUSTER_LINK_SINK(element);
   Impl& impl = *self->impl;
   if (transition == GST_STATE_CHANGE_NULL_TO_READY) {
-    if (!impl.pay) {
-      GST_ELEMENT_ERROR(self, CORE, MISSING_PLUGIN,
-                        ("gdppay is missing: the cluster link needs the gdp plugin of "
-                         "gst-plugins-bad"),
-                        (nullptr));
-      return GST_STATE_CHANGE_FAILURE;
-    }
     const Settings settings = ti::gst::locked_copy(self, impl.settings);
-    const std::string problem = ti::plugin::link_settings_problem(settings.link);
-    if (!problem.empty()) {
-      GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s", problem.c_str()), (nullptr));
+    if (!ti::plugin::check_link_start(GST_ELEMENT(self), impl.pay, "gdppay", settings.link))
       return GST_STATE_CHANGE_FAILURE;
-    }
     if (!build_sink(self, settings))
       return GST_STATE_CHANGE_FAILURE;
   }

@@ -88,10 +88,12 @@ struct Impl {
   GstElement* depay = nullptr;  // gdpdepay, owned by the bin
   GstPad* ghost = nullptr;      // the bin's src pad, owned by the bin
   // Guarded by the object lock.
-  guint64 connections = 0;  // streams started (stream-start events seen)
-  bool ended = false;       // a stream ended: the next one is preceded by a flush
-  bool stopping = false;    // going down: no restart
-  int listened_port = 0;    // the SRT port listened on
+  guint64 connections = 0;      // streams started (stream-start events seen)
+  bool ended = false;           // a stream ended: the next one is preceded by a flush
+  bool stopping = false;        // going down: no restart
+  bool marked = false;          // the stream ended with the sender's mark (SRT)
+  bool forwarding_end = false;  // the EOS in place of the mark is on its way
+  int listened_port = 0;        // the SRT port listened on
   // SRT handshakes: requests seen, and the number of requests when a caller was last added.
   guint64 requests = 0;
   guint64 requests_when_added = 0;
@@ -135,6 +137,8 @@ static void restart_link(GstElement* element, gpointer) {
         ("restarting %s failed", GST_OBJECT_NAME(gst_element_get_factory(impl.server))));
   else
     GST_INFO_OBJECT(self, "listening again for the next sender");
+  // The old connection's srtsrc is gone: an end from now on is a new connection's.
+  ti::gst::with_lock(self, [&] { impl.marked = false; });
 }
 
 // The depayloader's events: an EOS ends the sender's stream (passed on) and starts listening
@@ -143,26 +147,44 @@ static GstPadProbeReturn on_depay_event(GstPad* pad, GstPadProbeInfo* info, gpoi
   TiClusterLinkSrc* self = TI_CLUSTER_LINK_SRC(data);
   Impl& impl = *self->impl;
   GstEvent* event = GST_PAD_PROBE_INFO_EVENT(info);
-  // A sender's end mark (over SRT) ends its stream: an EOS in its place, which the branch below
-  // takes; closing the connection (listening again) tells the sender that everything arrived.
+  // A sender's end mark (over SRT) ends its stream: an EOS in its place, and listening again,
+  // whose close of the connection tells the sender that everything arrived. The sender repeats
+  // its mark until then, and srtsrc ends the stream once more when it sees the connection
+  // closed: both are dropped.
   if (ti::plugin::is_link_end_event(event)) {
-    if (!ti::gst::with_lock(self, [&] { return impl.ended; })) {
+    const bool first = ti::gst::with_lock(self, [&] {
+      if (impl.marked)
+        return false;
+      impl.marked = impl.ended = impl.forwarding_end = true;
+      return true;
+    });
+    if (first) {
       GST_INFO_OBJECT(self, "the sender marked the end of its stream");
       gst_pad_push_event(pad, gst_event_new_eos());
+      ti::gst::with_lock(self, [&] { impl.forwarding_end = false; });
+      gst_element_call_async(GST_ELEMENT(self), restart_link, nullptr, nullptr);
     }
     return GST_PAD_PROBE_DROP;
   }
   if (GST_EVENT_TYPE(event) == GST_EVENT_EOS) {
-    // Only the first end of a stream counts: srtsrc ends the stream again when it sees the
-    // connection closed after the mark.
-    if (ti::gst::with_lock(self, [&] { return std::exchange(impl.ended, true); }))
+    enum { kPass, kDrop, kRestart };
+    const int what = ti::gst::with_lock(self, [&] {
+      if (impl.forwarding_end)
+        return kPass;  // the mark's own EOS
+      if (impl.marked)
+        return kDrop;  // srtsrc's end after the mark
+      impl.ended = true;
+      return kRestart;
+    });
+    if (what == kDrop)
       return GST_PAD_PROBE_DROP;
-    gst_element_call_async(GST_ELEMENT(self), restart_link, nullptr, nullptr);
+    if (what == kRestart)
+      gst_element_call_async(GST_ELEMENT(self), restart_link, nullptr, nullptr);
   } else if (GST_EVENT_TYPE(event) == GST_EVENT_STREAM_START) {
     bool flush = false;
     ti::gst::with_lock(self, [&] {
       flush = impl.ended;
-      impl.ended = false;
+      impl.ended = impl.marked = false;
       impl.connections++;
     });
     if (flush) {
@@ -265,27 +287,16 @@ gboolean on_src_query(GstPad* pad, GstObject* parent, GstQuery* query) {
 bool build_server(TiClusterLinkSrc* self, const Settings& settings) {
   Impl& impl = *self->impl;
   const ti::plugin::LinkSettings& link = settings.link;
-  const bool srt = link.transport == TI_LINK_TRANSPORT_SRT;
-  if (impl.server && impl.server_transport != link.transport) {
-    gst_bin_remove(GST_BIN(self), impl.server);
-    impl.server = nullptr;
-  }
-  if (!impl.server) {
-    const char* factory = srt ? "srtsrc" : "tcpserversrc";
-    GstElement* server = gst_element_factory_make(factory, "server");
-    if (!server) {
-      GST_ELEMENT_ERROR(
-          self, CORE, MISSING_PLUGIN,
-          ("%s is missing: transport=%s needs %s", factory, srt ? "srt" : "tcp",
-           srt ? "the srt plugin of gst-plugins-bad" : "the tcp plugin of gst-plugins-base"),
-          (nullptr));
-      return false;
-    }
-    gst_bin_add(GST_BIN(self), server);
+  bool made = false;
+  GstElement* server = ti::plugin::transport_element(GST_ELEMENT(self), impl.server,
+                                                     impl.server_transport, link, true, &made);
+  impl.server = server;
+  if (!server)
+    return false;
+  impl.server_transport = link.transport;
+  if (made) {
     gst_element_link(server, impl.depay);
-    impl.server = server;
-    impl.server_transport = link.transport;
-    if (srt) {
+    if (link.transport == TI_LINK_TRANSPORT_SRT) {
       // srtsrc emits caller-connecting only once authentication is set (its default, TRUE, is
       // not what it starts with).
       g_object_set(server, "authentication", TRUE, nullptr);
@@ -293,16 +304,8 @@ bool build_server(TiClusterLinkSrc* self, const Settings& settings) {
       g_signal_connect(server, "caller-added", G_CALLBACK(on_caller_added), self);
     }
   }
-  if (!srt) {
-    g_object_set(impl.server, "host", link.host.c_str(), "port", link.port, nullptr);
-    return true;
-  }
-  try {
-    ti::plugin::configure_srt(GST_ELEMENT(self), impl.server, link, true);
-  } catch (const std::exception& e) {
-    GST_ELEMENT_ERROR(self, RESOURCE, NOT_AUTHORIZED, ("%s", e.what()), (nullptr));
+  if (!ti::plugin::configure_transport(GST_ELEMENT(self), server, link, true))
     return false;
-  }
   ti::gst::with_lock(self, [&] {
     impl.listened_port = link.port;
     impl.passphrase_file = link.passphrase_file;
@@ -317,26 +320,16 @@ static GstStateChangeReturn ti_cluster_link_src_change_state(GstElement* element
   TiClusterLinkSrc* self = TI_CLUSTER_LINK_SRC(element);
   Impl& impl = *self->impl;
   if (transition == GST_STATE_CHANGE_NULL_TO_READY) {
-    if (!impl.depay) {
-      GST_ELEMENT_ERROR(self, CORE, MISSING_PLUGIN,
-                        ("gdpdepay is missing: the cluster link needs the gdp plugin of "
-                         "gst-plugins-bad"),
-                        (nullptr));
-      return GST_STATE_CHANGE_FAILURE;
-    }
     const Settings settings = ti::gst::locked_copy(self, impl.settings);
-    const std::string problem = ti::plugin::link_settings_problem(settings.link);
-    if (!problem.empty()) {
-      GST_ELEMENT_ERROR(self, RESOURCE, SETTINGS, ("%s", problem.c_str()), (nullptr));
+    if (!ti::plugin::check_link_start(GST_ELEMENT(self), impl.depay, "gdpdepay", settings.link))
       return GST_STATE_CHANGE_FAILURE;
-    }
     if (!build_server(self, settings))
       return GST_STATE_CHANGE_FAILURE;
   }
   if (transition == GST_STATE_CHANGE_READY_TO_PAUSED)
     ti::gst::with_lock(self, [&] {
       impl.stopping = false;
-      impl.ended = false;
+      impl.ended = impl.marked = impl.forwarding_end = false;
       impl.connections = 0;
       impl.requests = impl.requests_when_added = 0;
       impl.last_warning = GST_CLOCK_TIME_NONE;

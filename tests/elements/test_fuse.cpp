@@ -4,6 +4,11 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <set>
@@ -727,5 +732,129 @@ TEST(ClusterLinkSrc, ListensAgainWhenItsSenderLeaves) {
   int again = 0;
   g_object_get(link, "current-port", &again, nullptr);
   EXPECT_EQ(again, port);
+  EXPECT_EQ(rx.error(), "");
+}
+
+namespace {
+
+// A passphrase file with `mode` in a fresh directory; removed with it.
+class PassphraseFile {
+ public:
+  explicit PassphraseFile(const char* phrase, mode_t mode) {
+    char dir[] = "/tmp/ti-link-XXXXXX";
+    dir_ = mkdtemp(dir);
+    path_ = dir_ + "/link.pass";
+    FILE* f = fopen(path_.c_str(), "w");
+    fprintf(f, "%s\n", phrase);
+    fclose(f);
+    chmod(path_.c_str(), mode);
+  }
+  ~PassphraseFile() {
+    unlink(path_.c_str());
+    rmdir(dir_.c_str());
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string dir_, path_;
+};
+
+// A UDP port for this process's SRT tests (below the ephemeral range).
+int srt_test_port(int i) {
+  return 30000 + int(getpid() % 1000) * 4 + i;
+}
+
+}  // namespace
+
+// transport=srt needs a passphrase file (or insecure=true); a passphrase file needs srt.
+TEST(ClusterLink, SettingsThatDoNotGoTogetherFailTheStart) {
+  {
+    Pipeline rx("ticlusterlinksrc transport=srt port=5100 ! fakesink");
+    ASSERT_TRUE(rx);
+    EXPECT_EQ(rx.play(), GST_STATE_CHANGE_FAILURE);
+    EXPECT_NE(rx.error().find("transport=srt needs passphrase-file"), std::string::npos);
+  }
+  {
+    Pipeline tx("fakesrc num-buffers=1 ! ticlusterlinksink passphrase-file=/nonexistent");
+    ASSERT_TRUE(tx);
+    EXPECT_EQ(tx.play(), GST_STATE_CHANGE_FAILURE);
+    EXPECT_NE(tx.error().find("transport=tcp is not encrypted"), std::string::npos);
+  }
+}
+
+// A passphrase file others may read is refused, naming the file; the passphrase is not in the
+// error.
+TEST(ClusterLink, APassphraseFileOpenToOthersIsRefused) {
+  const PassphraseFile file("open-to-others-0123456789", 0644);
+  for (const std::string element : {"ticlusterlinksrc", "ticlusterlinksink"}) {
+    const std::string description =
+        element == "ticlusterlinksrc"
+            ? "ticlusterlinksrc transport=srt port=5100 passphrase-file=" + file.path() +
+                  " ! fakesink"
+            : "fakesrc num-buffers=1 ! ticlusterlinksink transport=srt port=5100 "
+              "passphrase-file=" +
+                  file.path();
+    Pipeline p(description);
+    ASSERT_TRUE(p);
+    EXPECT_EQ(p.play(), GST_STATE_CHANGE_FAILURE) << element;
+    const std::string error = p.error();
+    EXPECT_NE(error.find(file.path() + ": the passphrase file is open to others"),
+              std::string::npos)
+        << element << ": " << error;
+    EXPECT_EQ(error.find("open-to-others-0123456789"), std::string::npos) << error;
+  }
+}
+
+// Over SRT with a passphrase, in one process: every buffer arrives with its timestamp, the
+// sender's end mark ends the receiver's stream, and the receiver's close lets the sender end.
+// With another passphrase, nothing arrives: the sender fails saying why, the receiver warns.
+TEST(ClusterLink, SrtCarriesTheStreamAndRefusesAnotherPassphrase) {
+  const PassphraseFile good("the-right-passphrase-42", 0600);
+  const PassphraseFile wrong("another-passphrase-0000", 0600);
+  const std::string port = std::to_string(srt_test_port(0));
+  Pipeline rx("ticlusterlinksrc name=l transport=srt port=" + port +
+              " passphrase-file=" + good.path() + " ! appsink name=out sync=false");
+  ASSERT_TRUE(rx);
+  rx.play();
+  g_usleep(300000);  // until it listens
+  {
+    Pipeline tx(
+        "videotestsrc num-buffers=2 ! video/x-raw,width=16,height=16 ! "
+        "ticlusterlinksink transport=srt port=" +
+        port + " passphrase-file=" + wrong.path());
+    ASSERT_TRUE(tx);
+    tx.play();
+    const Pipeline::Run run = tx.run_until_eos(30 * GST_SECOND);
+    EXPECT_FALSE(run.eos);
+    EXPECT_NE(run.error.find("Incorrect passphrase"), std::string::npos) << run.error;
+  }
+  bool warned = false;
+  for (int i = 0; i < 100 && !warned; ++i) {
+    for (const std::string& w : rx.bus().warnings())
+      warned |= w.find("most likely because its passphrase is not the one in " + good.path()) !=
+                std::string::npos;
+    if (!warned)
+      g_usleep(50000);
+  }
+  EXPECT_TRUE(warned);
+  Pipeline tx(
+      "videotestsrc num-buffers=3 ! video/x-raw,width=16,height=16 ! "
+      "ticlusterlinksink transport=srt port=" +
+      port + " passphrase-file=" + good.path());
+  ASSERT_TRUE(tx);
+  tx.play();
+  for (int n = 0; n < 3; ++n) {
+    GstSample* sample = rx.pull_sample("out", 30 * GST_SECOND);
+    ASSERT_TRUE(sample) << "frame " << n;
+    EXPECT_EQ(GST_BUFFER_PTS(gst_sample_get_buffer(sample)),
+              gst_util_uint64_scale(n, GST_SECOND, 30));
+    gst_sample_unref(sample);
+  }
+  EXPECT_EQ(rx.pull_sample("out", 30 * GST_SECOND), nullptr);  // the end mark: EOS
+  const Pipeline::Run run = tx.run_until_eos(30 * GST_SECOND);
+  EXPECT_TRUE(run.eos) << run.error;
+  guint64 connections = 0;
+  g_object_get(rx.element("l"), "connections", &connections, nullptr);
+  EXPECT_EQ(connections, 1u);
   EXPECT_EQ(rx.error(), "");
 }

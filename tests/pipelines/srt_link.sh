@@ -33,19 +33,20 @@ fail() { echo "FAIL: $*"; exit 1; }
 cp "$out/link.pass" "$out/open.pass"
 chmod 644 "$out/open.pass"
 
-# A file others can read: refused at the start, naming the file.
-status=0
-timeout 60 "$root/pipelines/fusion-receiver.sh" --clusters 1 --base-port "$base" \
-  --out "$out/refused" --passphrase-file "$out/open.pass" >"$out/open-receiver.log" 2>&1 || status=$?
-[ "$status" -ne 0 ] && [ "$status" -ne 124 ] || fail "the receiver ran with an open passphrase file ($status)"
-grep -q "$out/open.pass: the passphrase file is open to others" "$out/open-receiver.log" ||
-  { cat "$out/open-receiver.log"; fail "the receiver's error does not name the open file"; }
-status=0
-timeout 60 "$root/pipelines/cluster-sender.sh" 0 --truth --frames 1 --base-port "$base" \
-  --passphrase-file "$out/open.pass" >"$out/open-sender.log" 2>&1 || status=$?
-[ "$status" -ne 0 ] && [ "$status" -ne 124 ] || fail "the sender ran with an open passphrase file ($status)"
-grep -q "$out/open.pass: the passphrase file is open to others" "$out/open-sender.log" ||
-  { cat "$out/open-sender.log"; fail "the sender's error does not name the open file"; }
+# A file others can read: refused at the start, naming the file. refused NAME COMMAND...
+refused() {
+  name=$1
+  shift
+  status=0
+  timeout 60 "$@" >"$out/open-$name.log" 2>&1 || status=$?
+  [ "$status" -ne 0 ] && [ "$status" -ne 124 ] || fail "the $name ran with an open passphrase file ($status)"
+  grep -q "$out/open.pass: the passphrase file is open to others" "$out/open-$name.log" ||
+    { cat "$out/open-$name.log"; fail "the $name's error does not name the open file"; }
+}
+refused receiver "$root/pipelines/fusion-receiver.sh" --clusters 1 --base-port "$base" \
+  --out "$out/refused" --passphrase-file "$out/open.pass"
+refused sender "$root/pipelines/cluster-sender.sh" 0 --truth --frames 1 --base-port "$base" \
+  --passphrase-file "$out/open.pass"
 echo "ok: a passphrase file others can read is refused by both ends, naming it"
 
 # The reference: the same 12 sources and fusion in one process.
@@ -102,7 +103,8 @@ kill -9 "-$first"
 i=0
 until grep -q "ticlusterlinksrc$victim.*listening again for the next sender" "$out/receiver.log"; do
   i=$((i + 1))
-  [ "$i" -lt 600 ] || { cat "$out/receiver.log"; fail "the receiver does not listen for cluster $victim again"; }
+  # (The killed sender may have been up to SRT's buffers ahead, which a loaded machine fuses first.)
+  [ "$i" -lt 1800 ] || { cat "$out/receiver.log"; fail "the receiver does not listen for cluster $victim again"; }
   sleep 0.1
 done
 # shellcheck disable=SC2086
