@@ -227,9 +227,10 @@ test('distributed', find_program('pipelines/distributed.sh'), args: [meson.proje
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
 
 # The same over SRT with a passphrase file: an open passphrase file and a wrong passphrase refused,
-# the clouds identical to one-process fusion, a killed sender taken back.
+# the clouds identical to one-process fusion, a killed sender taken back. Alone: beside another
+# test of this size on two cores, senders have ended their streams early (not yet understood).
 test('srt-link', find_program('pipelines/srt_link.sh'), args: [meson.project_source_root()],
-  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 480)
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 480, is_parallel: false)
 
 # The same, one sender killed and started again: fusion goes on without it and takes it back
 # (docs/reliability.md, the script prints the time it took).
