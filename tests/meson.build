@@ -172,7 +172,7 @@ test('pcl-interop', test_pcl_interop, env: test_env, suite: 'elements', protocol
 
 test('inspect', find_program('inspect_elements.sh'), args: ['tiplyenc', 'tiplydec', 'tistudiosrc',
     'titrinocular', 'tirgbdview', 'tirgbdenc', 'tirgbddec', 'ticlustermux', 'ticlusterdemux',
-    'tidragonflysrc', 'tifuse', 'ticlusterlinksrc', 'tiskeltrack', 'tiskelenc', 'tiskeldec',
+    'tidragonflysrc', 'tifuse', 'ticlusterlinksrc', 'ticlusterlinksink', 'tiskeltrack', 'tiskelenc', 'tiskeldec',
     'tirender', 'ticompare', 'rtptiskelpay', 'rtptiskeldepay', 'rtptiskelguard',
     'rtptiskelrtcpguard', 'tisrtpenc', 'tisrtpdec'],
   env: test_env, suite: 'elements', depends: gstteleimmersion)
@@ -231,6 +231,12 @@ test('record-replay', find_program('pipelines/record_replay.sh'), args: [meson.p
 # 13 processes on 127.0.0.1: 12 cluster senders and the fusion receiver, one sender killed.
 test('distributed', find_program('pipelines/distributed.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+
+# The same over SRT with a passphrase file: an open passphrase file and a wrong passphrase refused,
+# the clouds identical to one-process fusion, a killed sender taken back. Alone: beside another
+# test of this size on two cores, senders have ended their streams early (not yet understood).
+test('srt-link', find_program('pipelines/srt_link.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 480, is_parallel: false)
 
 # The same, one sender killed and started again: fusion goes on without it and takes it back
 # (docs/reliability.md, the script prints the time it took).
