@@ -140,7 +140,14 @@ def clusters(path):
 names = sorted(os.listdir(os.path.join(out, 'dist')))
 print('clusters per cloud:', ' '.join(str(len(clusters(os.path.join(out, 'dist', n))[0]))
                                       for n in names))
-assert len(names) == frames + 10, 'the receiver wrote %d clouds, not %d' % (len(names), frames + 10)
+# The restarted sender, late on a loaded machine, may go on alone after the 11 others ended: its
+# last frames are then clouds of its cluster only, after the run's frames + 10.
+tail = 0
+while tail < len(names) and clusters(os.path.join(out, 'dist', names[-1 - tail]))[0] == {victim}:
+    tail += 1
+assert len(names) - tail == frames + 10, 'the receiver wrote %d clouds (%d of cluster %d alone at the end), not %d' % (
+    len(names), tail, victim, frames + 10)
+names = names[:len(names) - tail]
 every = set(range(12))
 state = 'before'
 same = without = back = 0
