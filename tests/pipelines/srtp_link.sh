@@ -46,7 +46,8 @@ fi
 gst-launch-1.0 -q udpsrc port=$((port + 8)) caps=application/x-rtp ! \
   tisrtpenc key-file="$out/wrong.key" rekey-delay=0 ! udpsink host=127.0.0.1 port="$port" \
   > "$out/wrong.log" 2>&1 &
-pids="$pids $!"
+wpid=$!
+pids="$pids $wpid"
 
 # 1. The main job, as a new user runs it, and the attacks once site B decodes.
 "$demo" --frames 90 --truth --no-window --fidelity-every 0 --port "$port" --out "$out/demo" \
@@ -66,6 +67,8 @@ cat "$out/forger.log"
 kill -HUP "$dpid"
 status=0
 wait "$dpid" || status=$?
+kill "$wpid" 2> /dev/null || true  # the sender with the wrong key has sent its share
+wait "$wpid" 2> /dev/null || true
 pids="$tpid"
 sed -n '/^summary/,$p' "$out/demo.log"
 [ "$status" -eq 0 ] || { cat "$out/demo.log"; fail "the main job failed ($status)"; }
