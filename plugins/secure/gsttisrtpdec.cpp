@@ -77,7 +77,6 @@ struct Impl {
   std::optional<ti::secure::MasterKey> pending;                // guarded by the object lock
   ti::secure::SrtpReceiverStats stats;                         // guarded by the object lock
   guint64 keys_read = 0;                                       // guarded by the object lock
-  bool started = false;                                        // guarded by the object lock
   std::unique_ptr<ti::secure::SrtpReceiver> receiver;          // the streaming thread's
   ti::core::RateLimiter<ti::secure::kSrtpDropKinds> warnings;  // the streaming thread's
 };
@@ -114,12 +113,12 @@ static gboolean ti_srtp_dec_start(GstBaseTransform* trans) {
   self->impl->keys_read = 1;
   self->impl->pending.reset();
   self->impl->settings.reread = false;
-  self->impl->started = true;
+  self->impl->settings.streaming = true;
   return TRUE;
 }
 
 static gboolean ti_srtp_dec_stop(GstBaseTransform* trans) {
-  ti::gst::with_lock(trans, [&] { TI_SRTP_DEC(trans)->impl->started = false; });
+  ti::gst::with_lock(trans, [&] { TI_SRTP_DEC(trans)->impl->settings.streaming = false; });
   TI_SRTP_DEC(trans)->impl->receiver.reset();
   return TRUE;
 }
@@ -139,12 +138,7 @@ static gboolean ti_srtp_dec_reload_key(GstElement* element) {
 
 // A key read since the last packet, to accept beside the one in use.
 static void take_new_key(TiSrtpDec* self) {
-  const bool reread = ti::gst::with_lock(self, [&] {
-    const bool r = self->impl->settings.reread;
-    self->impl->settings.reread = false;
-    return r;
-  });
-  if (reread)
+  if (ti::plugin::take_reread(self, self->impl->settings))
     ti_srtp_dec_reload_key(GST_ELEMENT(self));
   std::optional<ti::secure::MasterKey> key;
   ti::gst::with_lock(self, [&] { key.swap(self->impl->pending); });
@@ -212,25 +206,11 @@ static GstCaps* ti_srtp_dec_transform_caps(GstBaseTransform*, GstPadDirection di
 
 static void add_settings(GObjectClass* gobject_class) {
   using ti::plugin::kReadyOnly;
-  properties.add(
-      gobject_class,
-      g_param_spec_string("key-file", "Key file",
-                          "The file with the SRTP master key and salt (base64, readable by its "
-                          "owner only); set while playing, its key is accepted beside the old one",
-                          nullptr, ti::plugin::kPlaying),
-      [](Impl& impl, const GValue* v) {
-        impl.settings.key_file = g_value_get_string(v) ? g_value_get_string(v) : "";
-        impl.settings.reread = impl.started;
-      },
-      [](const Impl& impl, GValue* v) {
-        g_value_set_string(
-            v, impl.settings.key_file.empty() ? nullptr : impl.settings.key_file.c_str());
-      });
-  properties.add(gobject_class,
-                 g_param_spec_enum(
-                     "suite", "Suite", "The SRTP protection suite (the sender's must be the same)",
-                     ti_srtp_suite_get_type(), TI_SRTP_SUITE_AES_CM_128_HMAC_SHA1_80, kReadyOnly),
-                 &Settings::suite);
+  ti::plugin::add_key_properties(
+      properties, gobject_class,
+      "The file with the SRTP master key and salt (base64, readable by its owner only); set while "
+      "playing, its key is accepted beside the old one",
+      "The SRTP protection suite (the sender's must be the same)");
   properties.add(gobject_class,
                  g_param_spec_uint("key-grace", "Key grace",
                                    "Milliseconds the old key is still accepted after the first "

@@ -87,7 +87,6 @@ struct Impl {
   ti::secure::MasterKey current;
   std::vector<ti::secure::MasterKey> used;
   Stats stats;                                     // guarded by the object lock
-  bool started = false;                            // guarded by the object lock
   std::unique_ptr<ti::secure::SrtpSender> sender;  // the streaming thread's, made in start
 };
 
@@ -126,12 +125,12 @@ static gboolean ti_srtp_enc_start(GstBaseTransform* trans) {
   self->impl->stats.keys_read = 1;
   self->impl->pending.reset();
   self->impl->settings.reread = false;
-  self->impl->started = true;
+  self->impl->settings.streaming = true;
   return TRUE;
 }
 
 static gboolean ti_srtp_enc_stop(GstBaseTransform* trans) {
-  ti::gst::with_lock(trans, [&] { TI_SRTP_ENC(trans)->impl->started = false; });
+  ti::gst::with_lock(trans, [&] { TI_SRTP_ENC(trans)->impl->settings.streaming = false; });
   TI_SRTP_ENC(trans)->impl->sender.reset();
   return TRUE;
 }
@@ -175,12 +174,7 @@ static gboolean ti_srtp_enc_reload_key(GstElement* element) {
 
 // The key to switch to now, if one is due; a key-file set while streaming is read first.
 static std::optional<ti::secure::MasterKey> due_key(TiSrtpEnc* self) {
-  const bool reread = ti::gst::with_lock(self, [&] {
-    const bool r = self->impl->settings.reread;
-    self->impl->settings.reread = false;
-    return r;
-  });
-  if (reread)
+  if (ti::plugin::take_reread(self, self->impl->settings))
     ti_srtp_enc_reload_key(GST_ELEMENT(self));
   const ti::gst::ObjectLock lock(self);
   auto& pending = self->impl->pending;
@@ -239,26 +233,11 @@ static GstCaps* ti_srtp_enc_transform_caps(GstBaseTransform*, GstPadDirection di
 }
 
 static void add_settings(GObjectClass* gobject_class) {
-  properties.add(
-      gobject_class,
-      g_param_spec_string("key-file", "Key file",
-                          "The file with the SRTP master key and salt (base64, readable by its "
-                          "owner only); set while playing, it is read again for a roll-over",
-                          nullptr, ti::plugin::kPlaying),
-      [](Impl& impl, const GValue* v) {
-        impl.settings.key_file = g_value_get_string(v) ? g_value_get_string(v) : "";
-        impl.settings.reread = impl.started;
-      },
-      [](const Impl& impl, GValue* v) {
-        g_value_set_string(
-            v, impl.settings.key_file.empty() ? nullptr : impl.settings.key_file.c_str());
-      });
-  properties.add(gobject_class,
-                 g_param_spec_enum("suite", "Suite",
-                                   "The SRTP protection suite (the receiver's must be the same)",
-                                   ti_srtp_suite_get_type(), TI_SRTP_SUITE_AES_CM_128_HMAC_SHA1_80,
-                                   ti::plugin::kReadyOnly),
-                 &Settings::suite);
+  ti::plugin::add_key_properties(
+      properties, gobject_class,
+      "The file with the SRTP master key and salt (base64, readable by its owner only); set while "
+      "playing, it is read again for a roll-over",
+      "The SRTP protection suite (the receiver's must be the same)");
   properties.add(gobject_class,
                  g_param_spec_uint("rekey-delay", "Rekey delay",
                                    "Milliseconds from reading a new key to sending with it: the "

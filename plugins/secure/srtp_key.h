@@ -10,7 +10,11 @@
 #include <string>
 
 #include "core/error.h"
+#include "gst/object_lock.h"
+#include "param_flags.h"
+#include "property_table.h"
 #include "secure/master_key.h"
+#include "ti-enums.h"
 #include "tisecureenums.h"
 
 namespace ti::plugin {
@@ -18,8 +22,41 @@ namespace ti::plugin {
 struct SrtpKeySettings {
   std::string key_file;
   TiSrtpSuite suite = TI_SRTP_SUITE_AES_CM_128_HMAC_SHA1_80;
-  bool reread = false;  // key-file was set while streaming: read it at the next packet
+  bool streaming = false;  // between start and stop
+  bool reread = false;     // key-file was set while streaming: read it at the next packet
 };
+
+// Installs "key-file" and "suite" on `klass`, stored in `impl.settings` (an SrtpKeySettings):
+// key-file set while streaming marks the file to be read again.
+template <class Impl>
+void add_key_properties(PropertyTable<Impl>& table, GObjectClass* klass, const char* key_file_blurb,
+                        const char* suite_blurb) {
+  table.add(
+      klass, g_param_spec_string("key-file", "Key file", key_file_blurb, nullptr, kPlaying),
+      [](Impl& impl, const GValue* v) {
+        impl.settings.key_file = g_value_get_string(v) ? g_value_get_string(v) : "";
+        impl.settings.reread = impl.settings.streaming;
+      },
+      [](const Impl& impl, GValue* v) {
+        g_value_set_string(
+            v, impl.settings.key_file.empty() ? nullptr : impl.settings.key_file.c_str());
+      });
+  table.add(
+      klass,
+      g_param_spec_enum("suite", "Suite", suite_blurb, ti_srtp_suite_get_type(),
+                        TI_SRTP_SUITE_AES_CM_128_HMAC_SHA1_80, kReadyOnly),
+      [](Impl& impl, const GValue* v) { impl.settings.suite = TiSrtpSuite(g_value_get_enum(v)); },
+      [](const Impl& impl, GValue* v) { g_value_set_enum(v, impl.settings.suite); });
+}
+
+// Whether key-file was set while streaming (and so is to be read now), the mark taken under
+// `element`'s lock.
+inline bool take_reread(gpointer element, SrtpKeySettings& settings) {
+  const ti::gst::ObjectLock lock(element);
+  const bool reread = settings.reread;
+  settings.reread = false;
+  return reread;
+}
 
 inline ti::secure::SrtpSuite srtp_suite(TiSrtpSuite s) {
   return ti::secure::SrtpSuite(int(s));
