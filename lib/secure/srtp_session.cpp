@@ -115,10 +115,6 @@ struct detail::SrtpContext {
   srtp_t session = nullptr;
 };
 
-struct SrtpReceiver::Senders {
-  std::unordered_set<std::uint32_t> ssrcs;
-};
-
 SrtpSender::SrtpSender(SrtpSuite suite, const MasterKey& key)
     : suite_(suite), session_(std::make_unique<detail::SrtpContext>(suite, key, false, 0)) {}
 
@@ -158,10 +154,7 @@ std::size_t SrtpSender::protect(std::uint8_t* packet, std::size_t size) {
 
 SrtpReceiver::SrtpReceiver(SrtpSuite suite, const MasterKey& key, std::uint64_t key_grace_ns,
                            unsigned window)
-    : suite_(suite),
-      grace_ns_(key_grace_ns),
-      window_(std::clamp(window, 64u, 32767u)),
-      senders_(std::make_unique<Senders>()) {
+    : suite_(suite), grace_ns_(key_grace_ns), window_(std::clamp(window, 64u, 32767u)) {
   keys_[0] = std::make_unique<detail::SrtpContext>(suite, key, true, window_);
   stats_.keys_accepted = 1;
 }
@@ -241,7 +234,7 @@ SrtpVerdict SrtpReceiver::unprotect(std::span<std::uint8_t> packet, std::uint64_
       used = second;
     }
   }
-  const bool known = senders_->ssrcs.count(v.ssrc) > 0;
+  const bool known = senders_.count(v.ssrc) > 0;
   if (status == srtp_err_status_replay_fail || status == srtp_err_status_replay_old) {
     v.drop = SrtpDrop::replayed;
   } else if (failed_auth(status)) {
@@ -263,8 +256,8 @@ SrtpVerdict SrtpReceiver::unprotect(std::span<std::uint8_t> packet, std::uint64_
   if (!known) {
     v.new_sender = true;
     ++stats_.senders;
-    if (senders_->ssrcs.size() < kMaxKnownSenders)
-      senders_->ssrcs.insert(v.ssrc);
+    if (senders_.size() < kMaxKnownSenders)
+      senders_.insert(v.ssrc);
   }
   return v;
 }

@@ -22,6 +22,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "secure/master_key.h"
@@ -130,8 +131,7 @@ class SrtpReceiver {
   // keys_[0] the older (or only) key, keys_[1] the newer one during a roll-over.
   std::unique_ptr<detail::SrtpContext> keys_[2];
   std::optional<std::uint64_t> retire_at_ns_;  // when keys_[0] goes, once keys_[1] is in use
-  struct Senders;
-  std::unique_ptr<Senders> senders_;
+  std::unordered_set<std::uint32_t> senders_;  // SSRCs that have authenticated
   std::vector<MasterKey> retired_;
   SrtpReceiverStats stats_;
 };

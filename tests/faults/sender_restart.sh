@@ -22,16 +22,6 @@ out=$(mktemp -d)
 groups=
 . "$root/tests/pipelines/cluster_rig.sh"
 
-clouds() { ls "$out/dist" 2>/dev/null | wc -l; }
-# Waits (up to 120 s) until the receiver has written $1 clouds.
-wait_clouds() {
-  i=0
-  while [ "$(clouds)" -lt "$1" ]; do
-    i=$((i + 1))
-    [ "$i" -lt 1200 ] || { echo "the receiver wrote $(clouds) clouds, not $1"; cat "$out/receiver.log"; exit 1; }
-    sleep 0.1
-  done
-}
 
 start_receiver
 start_senders "$victim"

@@ -10,6 +10,9 @@
 #                      port (30 s at most); sets receiver
 #   start_senders V    the 12 senders, cluster V endless (100000 frames), the others $frames
 #                      frames; sets endless to V's pid
+#   fuse_reference     the same 12 sources fused in one process, into $out/ref (to compare with)
+#   clouds             how many clouds the receiver has written
+#   wait_clouds N      waits (120 s at most) until it has written N; fails the test otherwise
 
 cleanup() {
   for g in $groups; do kill -9 "-$g" 2>/dev/null || true; done
@@ -57,5 +60,25 @@ start_senders() {
         ${link:-} >"$out/sender-$c.log" 2>&1 &
     fi
     groups="$groups $!"
+  done
+}
+
+fuse_reference() {
+  ref="tifuse name=f ! tiplyenc ! multifilesink location=$out/ref/cloud-%05d.ply"
+  for c in $(seq 0 11); do
+    ref="$ref tistudiosrc cluster=$c output=rgbd empty-frames=10 num-buffers=$((frames + 10)) ! queue ! f.sink_$c"
+  done
+  mkdir -p "$out/ref"
+  # shellcheck disable=SC2086
+  gst-launch-1.0 -q $ref
+}
+
+clouds() { ls "$out/dist" 2>/dev/null | wc -l; }
+wait_clouds() {
+  i=0
+  while [ "$(clouds)" -lt "$1" ]; do
+    i=$((i + 1))
+    [ "$i" -lt 1200 ] || { echo "the receiver wrote $(clouds) clouds, not $1"; cat "$out/receiver.log"; exit 1; }
+    sleep 0.1
   done
 }

@@ -15,13 +15,7 @@ groups=
 . "$root/tests/pipelines/cluster_rig.sh"
 
 # The reference: the same 12 sources and fusion in one process.
-ref="tifuse name=f ! tiplyenc ! multifilesink location=$out/ref/cloud-%05d.ply"
-for c in $(seq 0 11); do
-  ref="$ref tistudiosrc cluster=$c output=rgbd empty-frames=10 num-buffers=$((frames + 10)) ! queue ! f.sink_$c"
-done
-mkdir -p "$out/ref"
-# shellcheck disable=SC2086
-gst-launch-1.0 -q $ref
+fuse_reference
 
 # The receiver, then the senders once it listens on every port; sender $killed endless: it dies
 # mid-stream.

@@ -50,13 +50,7 @@ refused sender "$root/pipelines/cluster-sender.sh" 0 --truth --frames 1 --base-p
 echo "ok: a passphrase file others can read is refused by both ends, naming it"
 
 # The reference: the same 12 sources and fusion in one process.
-ref="tifuse name=f ! tiplyenc ! multifilesink location=$out/ref/cloud-%05d.ply"
-for c in $(seq 0 11); do
-  ref="$ref tistudiosrc cluster=$c output=rgbd empty-frames=10 num-buffers=$((frames + 10)) ! queue ! f.sink_$c"
-done
-mkdir -p "$out/ref"
-# shellcheck disable=SC2086
-gst-launch-1.0 -q $ref
+fuse_reference
 
 # The receiver over SRT, with srtobject's debug log on (it would print the passphrase).
 link="--passphrase-file $out/link.pass"
@@ -87,15 +81,6 @@ if grep -l -a -F -f "$out/link.pass" /proc/[0-9]*/cmdline 2>/dev/null; then
   fail "the passphrase is on a command line"
 fi
 
-clouds() { ls "$out/dist" 2>/dev/null | wc -l; }
-wait_clouds() {
-  i=0
-  while [ "$(clouds)" -lt "$1" ]; do
-    i=$((i + 1))
-    [ "$i" -lt 1200 ] || { echo "the receiver wrote $(clouds) clouds, not $1"; cat "$out/receiver.log"; exit 1; }
-    sleep 0.1
-  done
-}
 wait_clouds 30
 kill -9 "-$first"
 # SRT notices the silent sender after its peer idle timeout (5 s); its stream then ends and the

@@ -24,18 +24,23 @@ port=$((31000 + ($$ % 400) * 25))
 cport=$((port + 12))  # the control's RTP port (RTCP + 1, back + 5), below port + 20
 pcap="$root/tests/faults/pcap_udp.py"
 fail() { echo "FAIL: $*"; exit 1; }
+# Waits until FILE has a line matching TEXT, while process PID runs, SECONDS at most; then
+# whether it has.
+wait_line() {  # FILE TEXT PID SECONDS
+  i=0
+  while ! grep -q "$2" "$1" && kill -0 "$3" 2>/dev/null && [ $i -lt $(($4 * 10)) ]; do
+    sleep 0.1
+    i=$((i + 1))
+  done
+  grep -q "$2" "$1"
+}
 
 command -v tcpdump > /dev/null || fail "tcpdump is missing (scripts/install-deps.sh installs it)"
 tcpdump -i lo -U -n -w "$out/wire.pcap" "udp and portrange $port-$((port + 19))" \
   2> "$out/tcpdump.log" &
 tpid=$!
 pids="$pids $tpid"
-i=0
-while ! grep -q "listening on" "$out/tcpdump.log" && kill -0 "$tpid" 2>/dev/null && [ $i -lt 100 ]; do
-  sleep 0.1
-  i=$((i + 1))
-done
-if ! grep -q "listening on" "$out/tcpdump.log"; then
+if ! wait_line "$out/tcpdump.log" "listening on" "$tpid" 10; then
   echo "tcpdump cannot capture on lo: $(cat "$out/tcpdump.log")"
   [ "${CI:-}" = true ] && exit 1
   exit 77
@@ -55,12 +60,8 @@ pids="$pids $wpid"
   > "$out/demo.log" 2>&1 &
 dpid=$!
 pids="$pids $dpid"
-i=0
-while ! grep -q "frames/s (" "$out/demo.log" && kill -0 "$dpid" 2>/dev/null && [ $i -lt 1200 ]; do
-  sleep 0.1
-  i=$((i + 1))
-done
-grep -q "frames/s (" "$out/demo.log" || { cat "$out/demo.log"; fail "the main job decodes nothing"; }
+wait_line "$out/demo.log" "frames/s (" "$dpid" 120 ||
+  { cat "$out/demo.log"; fail "the main job decodes nothing"; }
 python3 "$root/tests/faults/forging_sender.py" "$out/wire.pcap" "$port" $((port + 8)) \
   --clear 40 --forge 40 --replay 40 > "$out/forger.log"
 cat "$out/forger.log"
