@@ -9,15 +9,17 @@
  * integer `cluster` property. Other properties and elements (faces, PCL's camera element) are
  * skipped. Points without colour are white. The accepted dialect in full: docs/ply.md.
  *
- * By default every input buffer is one whole file, as multifilesrc delivers them; with
- * #tiplydec:frame-per-buffer=false the input is a byte stream (for example from filesrc) holding
- * one or more files back to back, and #tiplydec:max-file-size bounds what is buffered. A
- * truncated file, a count that the data cannot hold, missing x/y/z or bytes after the declared
- * data are a stream error naming the problem.
+ * By default the input is a byte stream cut anywhere, as filesrc, a socket or multifilesrc
+ * deliver it: one or more files back to back, each decoded as soon as its last byte arrives, of
+ * any size up to #tiplydec:max-file-size. With #tiplydec:frame-per-buffer=true every input
+ * buffer must be one whole file, and a buffer that is not is an error of its own (nothing is
+ * carried over to the next). A truncated file, a count that the data cannot hold, missing x/y/z
+ * or bytes after the declared data are a stream error naming the problem.
  *
- * Output buffers keep the input timestamps. When the input has none and the caps carry a frame
- * rate, timestamps are counted from 0 at that rate and every buffer lasts one frame. The first
- * buffer after start or a flush is marked DISCONT.
+ * Output buffers keep the timestamps of the input buffer their file starts at (and its duration
+ * when the file is that whole buffer, as from multifilesrc). When the input has none and the caps
+ * carry a frame rate, timestamps are counted from 0 at that rate and every buffer lasts one
+ * frame. The first buffer after start or a flush is marked DISCONT.
  *
  * ## Example launch lines
  *
@@ -27,9 +29,9 @@
  *     tiplydec ! tiplyenc ! multifilesink location=copy%05d.ply
  * ]|
  *
- * One PLY file read as a byte stream:
+ * One PLY file, of any size:
  * |[
- * gst-launch-1.0 filesrc location=cloud.ply ! tiplydec frame-per-buffer=false ! fakesink
+ * gst-launch-1.0 filesrc location=cloud.ply ! tiplydec ! fakesink
  * ]|
  *
  * See also: #tiplyenc, #tirender, #ticompare
@@ -61,7 +63,7 @@ G_DECLARE_FINAL_TYPE(TiPlyDec, ti_ply_dec, TI, PLY_DEC, GstElement)
 
 namespace {
 
-constexpr gboolean kDefaultFramePerBuffer = TRUE;
+constexpr gboolean kDefaultFramePerBuffer = FALSE;
 constexpr guint64 kDefaultMaxFileSize = guint64{1} << 30;
 
 struct Settings {
@@ -86,6 +88,10 @@ struct Stream {
   guint64 files_out = 0;
   // Byte-stream mode: do not parse again before the adapter holds this many bytes.
   std::size_t next_attempt = 0;
+  // Byte-stream mode: the size and duration of the last input buffer when it started a file
+  // (the adapter was empty), so that a file that is exactly that buffer keeps its duration.
+  std::size_t whole_buffer_size = 0;
+  GstClockTime whole_buffer_duration = GST_CLOCK_TIME_NONE;
 };
 
 struct Impl {
@@ -112,14 +118,15 @@ struct _TiPlyDec {
 };
 
 G_DEFINE_TYPE(TiPlyDec, ti_ply_dec, GST_TYPE_ELEMENT)
-// Rank NONE: the decoder needs whole files per buffer unless told otherwise, so it must not be
-// auto-plugged after sources that cut files into blocks.
+// Rank NONE: decodebin would plug it and then find no decoder for its output (clouds are no
+// raw format that decodebin exposes), so it is only ever named in a pipeline.
 GST_ELEMENT_REGISTER_DEFINE(tiplydec, "tiplydec", GST_RANK_NONE, TI_TYPE_PLY_DEC)
 
 static void ti_ply_dec_flush(TiPlyDec* self) {
   Stream& st = self->impl->stream;
   gst_adapter_clear(self->impl->adapter);
   st.next_attempt = 0;
+  st.whole_buffer_size = 0;
   st.next_pts = 0;
   st.discont = true;
 }
@@ -218,8 +225,8 @@ static GstFlowReturn ti_ply_dec_decode_buffer(TiPlyDec* self, GstBuffer* in) {
   if (r.status != ti::io::PlyStatus::kComplete) {
     if (r.error.rfind("truncated", 0) == 0)
       r.error +=
-          " (each input buffer must hold one whole file, as from multifilesrc; for a byte "
-          "stream, as from filesrc, set frame-per-buffer=false)";
+          " (with frame-per-buffer=true each input buffer must hold one whole file; the "
+          "default, frame-per-buffer=false, reads files cut anywhere, as from filesrc)";
     ti_ply_dec_post_error(self, r.error);
     return GST_FLOW_ERROR;
   }
@@ -298,13 +305,24 @@ static GstFlowReturn ti_ply_dec_drain_adapter(TiPlyDec* self, bool end_of_stream
         st.next_attempt = r.min_bytes > avail ? r.min_bytes : 2 * avail;
         return GST_FLOW_OK;
       case ti::io::PlyStatus::kError:
+        // After a file, bytes that start no other file are most likely the first file's own:
+        // its header declared too few.
+        if (st.files_out > 0 && r.error.rfind("not a PLY file", 0) == 0)
+          r.error = std::to_string(avail) + " bytes follow the data the header declares (of file " +
+                    std::to_string(st.files_out - 1) +
+                    ") and do not start another PLY file (a wrong count?)";
         ti_ply_dec_post_error(self, r.error);
         return GST_FLOW_ERROR;
       case ti::io::PlyStatus::kComplete: {
         gst_adapter_flush(impl->adapter, r.consumed);
         st.next_attempt = 0;
+        // A file that is exactly one input buffer (multifilesrc) lasts as long as it.
+        const GstClockTime duration = distance == 0 && r.consumed == st.whole_buffer_size
+                                          ? st.whole_buffer_duration
+                                          : GST_CLOCK_TIME_NONE;
+        st.whole_buffer_size = 0;
         const GstFlowReturn ret =
-            ti_ply_dec_push(self, std::move(r.cloud), pts, GST_CLOCK_TIME_NONE, r.consumed);
+            ti_ply_dec_push(self, std::move(r.cloud), pts, duration, r.consumed);
         if (ret != GST_FLOW_OK)
           return ret;
         break;
@@ -324,8 +342,12 @@ static GstFlowReturn ti_ply_dec_chain(GstPad* /*pad*/, GstObject* parent, GstBuf
     ti_ply_dec_flush(self);
   }
   // In byte-stream mode the adapter owns the buffer from here on.
-  if (!frame_per_buffer)
+  if (!frame_per_buffer) {
+    const bool starts_file = gst_adapter_available(self->impl->adapter) == 0;
+    st.whole_buffer_size = starts_file ? gst_buffer_get_size(in) : 0;
+    st.whole_buffer_duration = GST_BUFFER_DURATION(in);
     gst_adapter_push(self->impl->adapter, in);
+  }
   GstFlowReturn ret;
   try {
     ret = frame_per_buffer ? ti_ply_dec_decode_buffer(self, in)
@@ -421,9 +443,9 @@ static void ti_ply_dec_class_init(TiPlyDecClass* klass) {
   properties.add(
       gobject_class,
       g_param_spec_boolean("frame-per-buffer", "Frame per buffer",
-                           "Each input buffer is one whole PLY file (as from multifilesrc); "
-                           "false: the input is a byte stream of files (as from filesrc). "
-                           "Read when streaming starts",
+                           "Each input buffer must be one whole PLY file; false (the "
+                           "default): the input is a byte stream of files cut anywhere (filesrc, "
+                           "a socket, multifilesrc). Read when streaming starts",
                            kDefaultFramePerBuffer, ti::plugin::kReadyOnly),
       &Settings::frame_per_buffer);
   properties.add(

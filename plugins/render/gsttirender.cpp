@@ -30,7 +30,7 @@
  *
  * The six views of the quality measure of one PLY file, into one PNG picture:
  * |[
- * gst-launch-1.0 filesrc location=cloud.ply ! tiplydec frame-per-buffer=false ! \
+ * gst-launch-1.0 filesrc location=cloud.ply ! tiplydec ! \
  *     tirender tiled=true width=960 height=480 ! videoconvert ! pngenc ! \
  *     filesink location=six-views.png
  * ]|

@@ -137,7 +137,7 @@ TEST(TiPlyDec, CountsTimestampsFromTheFramerateWhenInputHasNone) {
 TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
   const auto good = ti::io::write_ply(random_cloud(50, 5), {});
   {
-    Harness h("tiplydec");
+    Harness h("tiplydec frame-per-buffer=true");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
     EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(good, 0, good.size() - 7)), GST_FLOW_ERROR);
     const std::string err = h.error();
@@ -151,7 +151,7 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
     // Declares fewer points than the file holds.
     std::string text(good.begin(), good.end());
     text.replace(text.find("vertex 50"), 9, "vertex 40");
-    Harness h("tiplydec");
+    Harness h("tiplydec frame-per-buffer=true");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
     EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(text.data(), text.size())),
               GST_FLOW_ERROR);
@@ -160,7 +160,7 @@ TEST(TiPlyDec, TruncatedOrLyingFilesAreStreamErrors) {
         "Cannot decode PLY file 0: 160 bytes follow the data the header declares (a wrong count?)");
   }
   {
-    Harness h("tiplydec");
+    Harness h("tiplydec frame-per-buffer=true");
     gst_harness_set_src_caps_str(h.get(), "application/x-ply");
     const std::string junk = "this is not a point cloud";
     EXPECT_EQ(gst_harness_push(h.get(), gst_buffer_new_memdup(junk.data(), junk.size())),
@@ -334,11 +334,34 @@ TEST(TiPlyDec, RefusedCapsMeanNotNegotiated) {
   EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 0u);
 }
 
-TEST(TiPlyDec, TruncationInFramePerBufferModeSaysHowToReadAStream) {
-  Harness h("tiplydec");
+TEST(TiPlyDec, TruncationInFramePerBufferModeSaysTheDefaultReadsAStream) {
+  Harness h("tiplydec frame-per-buffer=true");
   gst_harness_set_src_caps_str(h.get(), "application/x-ply");
   const auto ply = ti::io::write_ply(random_cloud(1000, 18), {});
   EXPECT_EQ(gst_harness_push(h.get(), bytes_buffer(ply, 0, 4096)), GST_FLOW_ERROR);
   const std::string err = h.error();
-  EXPECT_NE(err.find("set frame-per-buffer=false"), std::string::npos) << err;
+  EXPECT_NE(err.find("the default, frame-per-buffer=false, reads files cut anywhere"),
+            std::string::npos)
+      << err;
+}
+
+// The filesrc case: by default a file larger than a block is read whole, whatever its format.
+TEST(TiPlyDec, DefaultReadsAFileCutIntoBlocks) {
+  for (const auto format : {ti::io::PlyFormat::kAscii, ti::io::PlyFormat::kBinaryLittleEndian}) {
+    Harness h("tiplydec");
+    gst_harness_set_src_caps_str(h.get(), "application/x-ply");
+    const PointCloud cloud = random_cloud(3000, 19);
+    const auto ply = ti::io::write_ply(cloud, {format, true, ""});
+    ASSERT_GT(ply.size(), 3 * 4096u);
+    for (std::size_t at = 0; at < ply.size(); at += 4096)
+      ASSERT_EQ(gst_harness_push(
+                    h.get(), bytes_buffer(ply, at, std::min<std::size_t>(4096, ply.size() - at))),
+                GST_FLOW_OK);
+    // An ASCII file is known complete only at the end of the stream (or of more data).
+    ASSERT_TRUE(gst_harness_push_event(h.get(), gst_event_new_eos()));
+    EXPECT_EQ(gst_harness_buffers_in_queue(h.get()), 1u);
+    GstBuffer* out = gst_harness_pull(h.get());
+    EXPECT_EQ(ti::gst::cloud_from_buffer(out), cloud);
+    gst_buffer_unref(out);
+  }
 }

@@ -61,7 +61,7 @@ check short-count "bytes follow the data the header declares" $(files short-coun
 check no-z "lacks a scalar 'z' property" $(files no-z.ply) ! tiplydec ! fakesink
 check garbage "not a PLY file" $(files garbage.ply) ! tiplydec ! fakesink
 check bad-value "property 'green': bad value '999'" $(files bad-value.ply) ! tiplydec ! fakesink
-check stream-truncated "truncated" filesrc location="$tmp/truncated-bin.ply" ! tiplydec frame-per-buffer=false ! fakesink
+check stream-truncated "truncated" filesrc location="$tmp/truncated-bin.ply" ! tiplydec ! fakesink
 }
 
 # The good files still decode, so the failures above are about the input.
