@@ -27,6 +27,14 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libdraco-dev
   # the site link's tests: what is on the wire
   tcpdump
+  # ti-serve: many viewers over RTSP (gst-rtsp-server) and the browser viewer's page and
+  # stream (libsoup's HTTP and WebSocket server)
+  libgstrtspserver-1.0-dev libsoup-3.0-dev
+  # the browser viewer's tests (headless Chromium, driven by playwright-core from npm) and the
+  # page's libraries (three.js, fflate: npm, web/package.json)
+  chromium
+  # the Python example (docs/examples/receive.py): PyGObject, GStreamer's bindings and numpy
+  python3-gi python3-gst-1.0 python3-numpy
 )
 
 missing=()
@@ -35,6 +43,11 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+
+# Node.js with npm: Debian's packages, unless a Node.js that brings its own npm is installed.
+if ! command -v npm >/dev/null 2>&1; then
+  missing+=(nodejs npm)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages are present"
