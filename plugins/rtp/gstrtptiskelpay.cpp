@@ -10,7 +10,8 @@
  * buffer list per frame, or per group of packets when paced. The stream's skeleton goes in-band as
  * a config unit (a config frame of the bitstream) before every key frame and again every
  * #rtptiskelpay:config-interval seconds, so that a receiver that joins learns the topology; once
- * known it is also in the source caps as `config` (base64), for SDP.
+ * known it is also in the source caps as `config` (base64), for SDP, with `rtcp-fb-nack-pli`
+ * (a picture loss indication brings a key frame).
  *
  * A force-key-unit event from downstream (an RTCP PLI or FIR through rtpbin) goes on upstream to
  * the encoder.
@@ -137,11 +138,15 @@ static gboolean ti_rtp_skel_pay_set_caps(GstRTPBasePayload* payload, GstCaps* ca
                                     ? ti::gst::frame_period(fps_n, fps_d)
                                     : GST_CLOCK_TIME_NONE;
   }
+  // rtcp-fb-nack-pli: the encoder answers a picture loss indication (which rtpsession turns
+  // into an upstream force-key-unit event) with a key frame; an SDP made from these caps (as
+  // gst-rtsp-server makes one) says so with a=rtcp-fb:PT nack pli.
   if (self->impl->config.empty())
-    return gst_rtp_base_payload_set_outcaps(payload, nullptr);
+    return gst_rtp_base_payload_set_outcaps(payload, "rtcp-fb-nack-pli", G_TYPE_BOOLEAN, TRUE,
+                                            nullptr);
   gchar* b64 = g_base64_encode(self->impl->config.data(), self->impl->config.size());
-  const gboolean ok =
-      gst_rtp_base_payload_set_outcaps(payload, "config", G_TYPE_STRING, b64, nullptr);
+  const gboolean ok = gst_rtp_base_payload_set_outcaps(
+      payload, "config", G_TYPE_STRING, b64, "rtcp-fb-nack-pli", G_TYPE_BOOLEAN, TRUE, nullptr);
   g_free(b64);
   return ok;
 }
