@@ -38,9 +38,9 @@ void usage(FILE* f) {
       "  --address A         where both listen (default 127.0.0.1; 0.0.0.0 for every interface:\n"
       "                      viewers are served in the clear, docs/security.md)\n"
       "  --frames N          stop after N frames (default 0: until interrupted)\n"
-      "  --replay FILE       serve a recording (TI_RECORD of site-receiver.sh: gdppay of the "
-      "coded\n"
-      "                      frames) at its own pace, from its first key frame, looping\n"
+      "  --replay FILE       serve a recording (TI_RECORD of site-receiver.sh: gdppay of\n"
+      "                      the coded frames) at its own pace from its first key frame,\n"
+      "                      looping; it starts when the first viewer joins\n"
       "  --web-root DIR      the page's files (default " TI_WEB_ROOT
       ")\n"
       "  --stereo            the live site computes depth with titrinocular (slow) instead of\n"
@@ -333,6 +333,16 @@ class ReplaySource {
 
   void play() {
     using Clock = std::chrono::steady_clock;
+    // A recording starts for its first viewer, who thus sees it from its beginning.
+    while (true) {
+      const HubStats st = hub_->stats();
+      if (st.rtsp_viewers + st.web_viewers > 0)
+        break;
+      std::unique_lock<std::mutex> g(lock_);
+      if (wake_.wait_for(g, std::chrono::milliseconds(20), [this] { return stop_; }))
+        return;
+    }
+    std::fprintf(stderr, "ti-serve: playing the recording\n");
     const auto frame_gap = std::chrono::nanoseconds(GST_SECOND / 15);
     auto due = Clock::now();
     long sent = 0;
@@ -415,16 +425,12 @@ int run(int argc, char** argv) {
   std::unique_ptr<LiveSource> live;
   std::unique_ptr<ReplaySource> replay;
   std::string error;
-  bool started;
-  if (o.replay.empty()) {
+  // The servers first: a live site takes seconds to build its studio.
+  if (o.replay.empty())
     live = std::make_unique<LiveSource>(o, hub, loop);
-    started = live->start(error);
-  } else {
+  else
     replay = std::make_unique<ReplaySource>(o, hub, loop);
-    started = replay->start(error);
-  }
-  if (started && !start_rtsp(o, hub, error))
-    started = false;
+  bool started = start_rtsp(o, hub, error);
   if (started && o.http_port > 0) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(std::filesystem::path(o.web_root) / "index.html", ec))
@@ -435,9 +441,10 @@ int run(int argc, char** argv) {
                    "ti-serve: warning: %s/node_modules is missing (npm ci --prefix %s): the page "
                    "will not load three.js\n",
                    o.web_root.c_str(), o.web_root.c_str());
-    if (!start_web(o, hub, error))
-      started = false;
+    started = start_web(o, hub, error);
   }
+  if (started)
+    started = live ? live->start(error) : replay->start(error);
   if (!started) {
     std::fprintf(stderr, "ti-serve: %s\n", error.c_str());
     hub->end();

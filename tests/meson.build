@@ -267,6 +267,15 @@ test('launch-lines', find_program('docs/launch_lines.py'),
   args: [meson.project_source_root(), parse_launch.full_path()],
   env: test_env, suite: 'docs', depends: [gstteleimmersion, parse_launch])
 
+# The Python example (docs/examples/receive.py) against live senders, its arrays checked against
+# the C++ reader's (cloud_digest).
+cloud_digest = executable('cloud_digest', 'docs/cloud_digest.cpp',
+  dependencies: [ti_gst_dep, gst_app_dep, zlib_dep])
+test('receive-example', find_program('docs/receive_example.sh'),
+  args: [meson.project_source_root(), cloud_digest.full_path(), ti_serve.full_path()],
+  env: test_env, suite: 'docs', depends: [gstteleimmersion, cloud_digest, ti_serve],
+  timeout: 300)
+
 # Benchmarks time things, so they are not tests: run them with `meson test -C build --benchmark`
 # or directly (tests/bench/*.cpp say how).
 if benchmark_dep.found()

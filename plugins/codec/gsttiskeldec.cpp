@@ -24,8 +24,9 @@
  * from, so that a receiver can tell which of the sender's frames it shows.
  *
  * With #tiskeldec:post-messages every decoded frame posts an element message "ti-skeldec" with
- * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points and
- * decode-ms (CPU time).
+ * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points,
+ * decode-ms (CPU time), and the posed skeleton: links (an array of the link names) and joints
+ * (an array of 3 doubles per link, its joint's x, y, z in metres, world frame).
  *
  * ## Example launch lines
  *
@@ -285,6 +286,26 @@ static void post_frame(TiSkelDec* self, GstClockTime running, const ti::codec::S
                         .set("points", guint64(f.cloud.size()))
                         .set("decode-ms", double(ms))
                         .take();
+  // The posed skeleton: each link's name and its joint's position (x, y, z in metres, world).
+  if (f.skeleton && f.link_transforms.size() == f.skeleton->links.size()) {
+    GValue names = G_VALUE_INIT, joints = G_VALUE_INIT, v = G_VALUE_INIT;
+    g_value_init(&names, GST_TYPE_ARRAY);
+    g_value_init(&joints, GST_TYPE_ARRAY);
+    for (std::size_t l = 0; l < f.skeleton->links.size(); ++l) {
+      const ti::core::Link& link = f.skeleton->links[l];
+      g_value_init(&v, G_TYPE_STRING);
+      g_value_set_string(&v, link.name.c_str());
+      gst_value_array_append_and_take_value(&names, &v);
+      const Eigen::Vector3d joint = f.link_transforms[l] * link.joint_rest_m;
+      for (int k = 0; k < 3; ++k) {
+        g_value_init(&v, G_TYPE_DOUBLE);
+        g_value_set_double(&v, joint[k]);
+        gst_value_array_append_and_take_value(&joints, &v);
+      }
+    }
+    gst_structure_take_value(m, "links", &names);
+    gst_structure_take_value(m, "joints", &joints);
+  }
   gst_element_post_message(GST_ELEMENT(self), gst_message_new_element(GST_OBJECT(self), m));
 }
 
