@@ -276,6 +276,10 @@ test('receive-example', find_program('docs/receive_example.sh'),
   env: test_env, suite: 'docs', depends: [gstteleimmersion, cloud_digest, ti_serve],
   timeout: 300)
 
+test('serve-viewers', find_program('pipelines/serve_viewers.sh'),
+  args: [meson.project_source_root(), ti_serve.full_path()],
+  env: test_env, suite: 'pipelines', depends: [gstteleimmersion, ti_serve], timeout: 300)
+
 # Benchmarks time things, so they are not tests: run them with `meson test -C build --benchmark`
 # or directly (tests/bench/*.cpp say how).
 if benchmark_dep.found()
