@@ -357,3 +357,10 @@ test('demo-loss', ti_demo,
   args: ['--frames', '90', '--truth', '--loss', '0.05', '--max-freeze', '3000', '--port', '24420',
     '--no-window', '--out', meson.current_build_dir() / 'demo-loss-test'],
   env: test_env, suite: 'pipelines', depends: gstteleimmersion, timeout: 300)
+
+# The browser viewer's JavaScript decoder (web/skel-decoder.js) against tiskeldec, point by point,
+# on two recordings of the synthetic studio (true depth at level 25; titrinocular depth under
+# bitrate=300, the rate controller choosing the levels), and its refusal of malformed frames.
+# Skipped without node or web/node_modules (npm install in web/), a failure when CI=true.
+test('web-decoder', find_program('web/decoder_agrees.sh'), args: [meson.project_source_root()],
+  env: test_env, suite: 'web', depends: gstteleimmersion, timeout: 180)

@@ -250,9 +250,11 @@ function main() {
     console.log(`decoder_agrees: the reference is at upsample ${upsample} (${first.count} points for ${n} cells)`);
   }
   const decoder = new SkelDecoder({ upsample });
-  let compared = 0, keyMs = [], deltaMs = [];
+  let compared = 0;
+  const keyMs = [], deltaMs = [];
   let worst = { maxPos: 0, meanCol: 0, maxCol: 0 };
-  let statuses = { decoded: 0, 'need-key-frame': 0, config: 0 };
+  const statuses = { decoded: 0, 'need-key-frame': 0, config: 0 };
+  const levels = new Map();
   frames.forEach((frame, index) => {
     const t0 = performance.now();
     let out;
@@ -265,6 +267,8 @@ function main() {
     statuses[out.status]++;
     if (out.status !== 'decoded') return;
     (out.key ? keyMs : deltaMs).push(ms);
+    const kind = out.key ? 'key' : `level ${out.residualLevel}`;
+    levels.set(kind, (levels.get(kind) ?? 0) + 1);
     if (compared >= refs.length) die(`the JS decoder decoded more frames than the ${refs.length} clouds in ${refDir}`);
     const name = refs[compared];
     const ref = compared === 0 ? first : readPly(new Uint8Array(readFileSync(join(refDir, name))), name);
@@ -281,7 +285,8 @@ function main() {
   if (compared !== refs.length) die(`the JS decoder decoded ${compared} frames, the C++ one ${refs.length}`);
   const mean = (a) => (a.length ? a.reduce((x, y) => x + y, 0) / a.length : 0);
   console.log(`decoder_agrees: ${compared} frames compared (${statuses.decoded} decoded, ${statuses.config} config, ` +
-    `${statuses['need-key-frame']} waiting for a key frame), upsample ${upsample}`);
+    `${statuses['need-key-frame']} waiting for a key frame), upsample ${upsample}; ` +
+    [...levels].map(([k, n]) => `${n} ${k}`).join(', '));
   console.log(`decoder_agrees: worst: max position difference ${(worst.maxPos * 1000).toFixed(4)} mm, ` +
     `max colour difference ${worst.maxCol}, worst mean colour difference ${worst.meanCol.toFixed(4)}`);
   console.log(`decoder_agrees: JS decode ${mean(keyMs).toFixed(1)} ms per key frame (${keyMs.length}), ` +
