@@ -183,15 +183,18 @@ function malformedTests(frames) {
     const bad = delta.slice();
     bad[bad.length - 5] ^= 0x10;
     expectThrow('a byte flipped in a delta frame', () => d.decode(bad));
-    // A delta frame whose body is cut (its CRC made right) is refused by the body's checks, and
-    // breaks the chain: the next delta frame waits for a key frame.
-    const cut = reseal(delta.subarray(0, Math.max(4, delta.length - 6)));
-    expectThrow('a delta frame whose body is cut (CRC resealed)', () => d.decode(cut));
+    // A delta frame whose residual level is out of range (its CRC made right) is refused by the
+    // body's checks, and breaks the chain: the next delta frame waits for a key frame.
+    const body = delta.slice(0, delta.length - 4);
+    body[3] = 101;
+    expectThrow('a delta frame of residual level 101 (CRC resealed)', () => d.decode(reseal(body)));
     const after = d.decode(delta);
     if (after.status !== 'need-key-frame') die(`a delta frame after a corrupt one: ${after.status}, not need-key-frame`);
     if (d.decode(key).status !== 'decoded') die('the key frame after a broken chain was not decoded');
     if (d.decode(delta).status !== 'decoded') die('the delta frame after the key frame was not decoded');
   }
+  configFrameTests(key, frames[keyAt + 1]);
+  corruptionTests(key, frames[keyAt + 1]);
   // A delta frame that skips one waits for a key frame.
   const skip = frames.findIndex((f, i) => i > keyAt + 1 && f[0] === 0xd3);
   if (skip === keyAt + 2 && frames[keyAt + 1][0] === 0xd3) {
@@ -199,6 +202,57 @@ function malformedTests(frames) {
     e.decode(key);
     if (e.decode(frames[skip]).status !== 'need-key-frame') die('a delta frame after a lost one was decoded');
   }
+}
+
+// A config frame made of the key frame's skeleton section: decoded as the topology alone, it
+// changes neither the model nor the chain of frames.
+function configFrameTests(key, next) {
+  let pos = 17;
+  for (let l = 0; l < key[16]; l++) pos += 1 + key[pos] + 1 + 28;
+  const config = key.slice(0, pos);
+  config[5] = 2;
+  const d = new SkelDecoder();
+  const k = d.decode(key);
+  const names = k.links.join(',');
+  const c = d.decode(reseal(config));
+  if (c.status !== 'config') die(`a config frame: status ${c.status}`);
+  if (c.links.join(',') !== names) die(`a config frame: links ${c.links.join(',')}, the key frame's ${names}`);
+  if (next[0] === 0xd3 && d.decode(next).status !== 'decoded') die('the delta frame after a config frame was not decoded');
+  const longer = new Uint8Array(pos + 1);
+  longer.set(config);
+  expectThrow('a config frame with a byte after the skeleton', () => d.decode(reseal(longer)));
+  console.log(`  config frame: ${key[16]} links, the chain kept`);
+}
+
+// Random bytes of key and delta frames changed, their CRC made right: each frame must be
+// decoded or refused with an Error that has a message (never another exception or a hang).
+function corruptionTests(key, next) {
+  let seed = 12345;
+  const random = (n) => {
+    seed ^= seed << 13;
+    seed ^= seed >>> 17;
+    seed ^= seed << 5;
+    return (seed >>> 0) % n;
+  };
+  let accepted = 0, refused = 0;
+  const t0 = performance.now();
+  for (let trial = 0; trial < 200; trial++) {
+    const delta = next[0] === 0xd3 && trial % 2 === 1;
+    const frame = (delta ? next : key).slice(0, -4);
+    const header = delta ? 3 : 16;
+    for (let k = 1 + random(3); k > 0; k--) frame[header + random(frame.length - header)] ^= 1 << random(8);
+    const d = new SkelDecoder();
+    if (delta) d.decode(key);
+    try {
+      d.decode(reseal(frame));
+      accepted++;
+    } catch (e) {
+      if (!(e instanceof Error) || !e.message) die(`a corrupt frame (trial ${trial}) threw ${e}`);
+      refused++;
+    }
+  }
+  console.log(`  corrupt frames (CRC resealed): ${refused} refused with a message, ${accepted} decoded ` +
+    `(bits the format cannot check), ${(performance.now() - t0).toFixed(0)} ms`);
 }
 
 // A frame's bytes with its body size (key and config frames) and CRC made right again.

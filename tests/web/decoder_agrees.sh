@@ -8,6 +8,7 @@
 # RECORDING names one of the recordings below (default: true-25 trinocular-bitrate):
 #   true-25             true depth, residual level 25, a key frame every 15 frames
 #   true-100            true depth, residual level 100
+#   true-0              true depth, residual level 0 (delta frames: the pose alone)
 #   trinocular-25       titrinocular depth (noisy input: the encoder smooths and filters), level 25
 #   trinocular-bitrate  titrinocular depth, bitrate=300 (the rate controller picks the levels)
 #
@@ -38,6 +39,7 @@ for name in "$@"; do
   case "$name" in
     true-25) depth=true; frames=30; enc="residual-level=25 key-frame-interval=15" ;;
     true-100) depth=true; frames=20; enc="residual-level=100 key-frame-interval=10" ;;
+    true-0) depth=true; frames=20; enc="residual-level=0 key-frame-interval=10" ;;
     trinocular-25) depth=trinocular; frames=30; enc="residual-level=25 key-frame-interval=15" ;;
     trinocular-bitrate) depth=trinocular; frames=30; enc="bitrate=300 key-frame-interval=15" ;;
     *) echo "decoder_agrees: unknown recording '$name'" >&2; exit 2 ;;
