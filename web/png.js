@@ -98,7 +98,7 @@ export function decodePngGray8(png, width, height, out) {
       total += data.length;
     } else if (type === 'IEND') {
       ended = true;
-    } else if (!(png[pos - 12 - length + 4] & 0x20)) {
+    } else if (!(type.charCodeAt(0) & 0x20)) {  // an unknown chunk that is not ancillary
       throw new Error(`png: cannot decode: unknown critical chunk ${type}`);
     }
   }

@@ -88,7 +88,10 @@ export function parseFrameHeader(frame) {
     fail(what, `the header says ${body} body bytes, the frame has ${actual} (truncated or joined frames)`);
   }
   checkCrc(frame);
-  return { type: type === 0 ? 'key' : 'config', frameNumber, bodyStart: HEADER_BYTES, bodyEnd: frame.length - TRAILER_BYTES };
+  return {
+    type: type === 0 ? 'key' : 'config', frameNumber,
+    bodyStart: HEADER_BYTES, bodyEnd: frame.length - TRAILER_BYTES,
+  };
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -577,8 +580,12 @@ export class SkelDecoder {
           const r1 = rm[kh];
           const r2 = vRow < 0 ? HIDDEN : rm[vRow + i];
           const r3 = vRow < 0 ? HIDDEN : rm[vRow + ii];
-          const m1 = Math.abs(f(r1 - r)) <= blend, m2 = Math.abs(f(r2 - r)) <= blend, m3 = Math.abs(f(r3 - r)) <= blend;
-          const rr = f(f(f(f(s.w0 * r) + f(s.w1 * (m1 ? r1 : r))) + f(s.w2 * (m2 ? r2 : r))) + f(s.w3 * (m3 ? r3 : r)));
+          // A neighbour blends in when shown and within the blend limit; else the cell counts.
+          const m1 = Math.abs(f(r1 - r)) <= blend;
+          const m2 = Math.abs(f(r2 - r)) <= blend;
+          const m3 = Math.abs(f(r3 - r)) <= blend;
+          const rr = f(f(f(f(s.w0 * r) + f(s.w1 * (m1 ? r1 : r))) + f(s.w2 * (m2 ? r2 : r))) +
+            f(s.w3 * (m3 ? r3 : r)));
           const kv = vRow + i, kd = vRow + ii;
           const p = 3 * out;
           const column = i * u + s.a;

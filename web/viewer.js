@@ -10,7 +10,8 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { SkelDecoder } from './skel-decoder.js';
 
 const params = new URLSearchParams(location.search);
-const streamUrl = params.get('stream') || `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/stream`;
+const streamUrl = params.get('stream') ||
+  `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/stream`;
 const upsample = Number(params.get('upsample') || 1);
 const pointSize = Number(params.get('point-size') || 0.008);
 const RECONNECT_MS = 2000;
@@ -79,7 +80,8 @@ points.frustumCulled = false;
 scene.add(points);
 
 const boneGeometry = new THREE.BufferGeometry();
-const bones = new THREE.LineSegments(boneGeometry, new THREE.LineBasicMaterial({ color: 0xff5030, depthTest: false }));
+const boneMaterial = new THREE.LineBasicMaterial({ color: 0xff5030, depthTest: false });
+const bones = new THREE.LineSegments(boneGeometry, boneMaterial);
 bones.frustumCulled = false;
 bones.renderOrder = 1;
 bones.visible = false;
@@ -90,8 +92,10 @@ scene.add(bones);
 function ensureCapacity(n) {
   if (n <= capacity) return;
   capacity = Math.ceil(n * 1.25);
-  geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(3 * capacity), 3).setUsage(THREE.DynamicDrawUsage));
-  geometry.setAttribute('color', new THREE.BufferAttribute(new Uint8Array(3 * capacity), 3, true).setUsage(THREE.DynamicDrawUsage));
+  const position = new THREE.BufferAttribute(new Float32Array(3 * capacity), 3);
+  const color = new THREE.BufferAttribute(new Uint8Array(3 * capacity), 3, true);
+  geometry.setAttribute('position', position.setUsage(THREE.DynamicDrawUsage));
+  geometry.setAttribute('color', color.setUsage(THREE.DynamicDrawUsage));
 }
 
 function upload(attribute, values) {

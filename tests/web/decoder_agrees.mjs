@@ -76,7 +76,9 @@ export function readPly(bytes, name) {
   const xyz = new Float32Array(3 * count), rgb = new Uint8Array(3 * count).fill(255);
   const slot = { x: [xyz, 0], y: [xyz, 1], z: [xyz, 2], red: [rgb, 0], green: [rgb, 1], blue: [rgb, 2] };
   if (format === 'binary_little_endian') {
-    if (bytes.length - headerEnd !== stride * count) die(`${name}: ${bytes.length - headerEnd} data bytes for ${count} points`);
+    if (bytes.length - headerEnd !== stride * count) {
+      die(`${name}: ${bytes.length - headerEnd} data bytes for ${count} points`);
+    }
     const view = new DataView(bytes.buffer, bytes.byteOffset + headerEnd, stride * count);
     let at = 0;
     for (let i = 0; i < count; i++) {
@@ -130,13 +132,16 @@ function compare(js, ref, label) {
   const where = (i) => `point ${Math.floor(i / 3)} channel ${i % 3}`;
   if (!(maxPos <= MAX_POSITION_M)) {
     const i = maxPosAt;
-    die(`${label}: position ${where(i)} is ${p[i]} m in JS, ${ref.xyz[i]} m in C++ (${(maxPos * 1000).toFixed(3)} mm apart, more than ${MAX_POSITION_M * 1000} mm)`);
+    die(`${label}: position ${where(i)} is ${p[i]} m in JS, ${ref.xyz[i]} m in C++ ` +
+      `(${(maxPos * 1000).toFixed(3)} mm apart, more than ${MAX_POSITION_M * 1000} mm)`);
   }
   if (maxCol > MAX_COLOUR) {
     const i = maxColAt;
     die(`${label}: colour ${where(i)} is ${c[i]} in JS, ${ref.rgb[i]} in C++ (more than ${MAX_COLOUR} apart)`);
   }
-  if (!(meanCol < MAX_MEAN_COLOUR)) die(`${label}: the mean colour difference is ${meanCol.toFixed(3)}, not below ${MAX_MEAN_COLOUR}`);
+  if (!(meanCol < MAX_MEAN_COLOUR)) {
+    die(`${label}: the mean colour difference is ${meanCol.toFixed(3)}, not below ${MAX_MEAN_COLOUR}`);
+  }
   return stats;
 }
 
@@ -189,7 +194,9 @@ function malformedTests(frames) {
     body[3] = 101;
     expectThrow('a delta frame of residual level 101 (CRC resealed)', () => d.decode(reseal(body)));
     const after = d.decode(delta);
-    if (after.status !== 'need-key-frame') die(`a delta frame after a corrupt one: ${after.status}, not need-key-frame`);
+    if (after.status !== 'need-key-frame') {
+      die(`a delta frame after a corrupt one: ${after.status}, not need-key-frame`);
+    }
     if (d.decode(key).status !== 'decoded') die('the key frame after a broken chain was not decoded');
     if (d.decode(delta).status !== 'decoded') die('the delta frame after the key frame was not decoded');
   }
@@ -217,7 +224,9 @@ function configFrameTests(key, next) {
   const c = d.decode(reseal(config));
   if (c.status !== 'config') die(`a config frame: status ${c.status}`);
   if (c.links.join(',') !== names) die(`a config frame: links ${c.links.join(',')}, the key frame's ${names}`);
-  if (next[0] === 0xd3 && d.decode(next).status !== 'decoded') die('the delta frame after a config frame was not decoded');
+  if (next[0] === 0xd3 && d.decode(next).status !== 'decoded') {
+    die('the delta frame after a config frame was not decoded');
+  }
   const longer = new Uint8Array(pos + 1);
   longer.set(config);
   expectThrow('a config frame with a byte after the skeleton', () => d.decode(reseal(longer)));
@@ -300,7 +309,9 @@ function main() {
       }
     }
     for (let k = 1; k <= 4; k++) if (n > 0 && first.count === n * k * k) upsample = k;
-    if (!upsample) die(`the first cloud has ${first.count} points; the JS decoder shows ${n} cells (no upsample 1..4 fits)`);
+    if (!upsample) {
+      die(`the first cloud has ${first.count} points; the JS decoder shows ${n} cells (no upsample 1..4 fits)`);
+    }
     console.log(`decoder_agrees: the reference is at upsample ${upsample} (${first.count} points for ${n} cells)`);
   }
   const decoder = new SkelDecoder({ upsample });
@@ -323,7 +334,9 @@ function main() {
     (out.key ? keyMs : deltaMs).push(ms);
     const kind = out.key ? 'key' : `level ${out.residualLevel}`;
     levels.set(kind, (levels.get(kind) ?? 0) + 1);
-    if (compared >= refs.length) die(`the JS decoder decoded more frames than the ${refs.length} clouds in ${refDir}`);
+    if (compared >= refs.length) {
+      die(`the JS decoder decoded more frames than the ${refs.length} clouds in ${refDir}`);
+    }
     const name = refs[compared];
     const ref = compared === 0 ? first : readPly(new Uint8Array(readFileSync(join(refDir, name))), name);
     const label = `frame ${out.frameNumber} (${out.key ? 'key' : `delta, level ${out.residualLevel}`}) vs ${name}`;
@@ -338,7 +351,8 @@ function main() {
   });
   if (compared !== refs.length) die(`the JS decoder decoded ${compared} frames, the C++ one ${refs.length}`);
   const mean = (a) => (a.length ? a.reduce((x, y) => x + y, 0) / a.length : 0);
-  console.log(`decoder_agrees: ${compared} frames compared (${statuses.decoded} decoded, ${statuses.config} config, ` +
+  console.log(`decoder_agrees: ${compared} frames compared (${statuses.decoded} decoded, ` +
+    `${statuses.config} config, ` +
     `${statuses['need-key-frame']} waiting for a key frame), upsample ${upsample}; ` +
     [...levels].map(([k, n]) => `${n} ${k}`).join(', '));
   console.log(`decoder_agrees: worst: max position difference ${(worst.maxPos * 1000).toFixed(4)} mm, ` +

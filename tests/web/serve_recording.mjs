@@ -15,7 +15,10 @@ import { dirname, extname, join, normalize, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '../../web');
-const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.json': 'application/json', '.css': 'text/css' };
+const types = {
+  '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript',
+  '.json': 'application/json', '.css': 'text/css',
+};
 
 function usage() {
   console.error('usage: node tests/web/serve_recording.mjs RECORDING.gdp [--port 8080] [--fps 15] [--once]');
@@ -89,7 +92,8 @@ server.on('upgrade', (req, socket) => {
     return;
   }
   const accept = createHash('sha1').update(`${key}258EAFA5-E914-47DA-95CA-C5AB0DC85B11`).digest('base64');
-  socket.write(`HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Accept: ${accept}\r\n\r\n`);
+  socket.write('HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n' +
+    `Sec-WebSocket-Accept: ${accept}\r\n\r\n`);
   socket.write(wsFrame(1, Buffer.from(JSON.stringify({ type: 'info', frames: frames.length, fps }))));
   let next = 0;
   const timer = setInterval(() => {
@@ -116,5 +120,6 @@ server.on('upgrade', (req, socket) => {
 });
 
 server.listen(port, () => {
-  console.log(`serve_recording: http://localhost:${port}/ (${frames.length} frames at ${fps} frames/s${once ? ', once' : ', looping'})`);
+  const mode = once ? 'once' : 'looping';
+  console.log(`serve_recording: http://localhost:${port}/ (${frames.length} frames at ${fps} frames/s, ${mode})`);
 });
