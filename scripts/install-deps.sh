@@ -35,6 +35,8 @@ packages=(
   chromium
   # the Python example (docs/examples/receive.py): PyGObject, GStreamer's bindings and numpy
   python3-gi python3-gst-1.0 python3-numpy
+  # the browser viewer's JavaScript decoder and its test (web/, tests/web)
+  nodejs
 )
 
 missing=()
@@ -44,22 +46,31 @@ for p in "${packages[@]}"; do
   fi
 done
 
-# Node.js with npm: Debian's packages, unless a Node.js that brings its own npm is installed.
-if ! command -v npm >/dev/null 2>&1; then
-  missing+=(nodejs npm)
-fi
-
-if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: all ${#packages[@]} packages are present"
-  exit 0
-fi
-
 sudo=()
 if [ "$(id -u)" -ne 0 ]; then
   sudo=(sudo)
 fi
 
-echo "install-deps: installing ${#missing[@]} missing package(s): ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-"${sudo[@]}" apt-get update -q
-"${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages are present"
+else
+  echo "install-deps: installing ${#missing[@]} missing package(s): ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo[@]}" apt-get update -q
+  "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# The web page's packages (web/package-lock.json: three, fflate, playwright-core) from the npm
+# registry; Debian's nodejs comes without npm, some node builds bring their own.
+root=$(cd "$(dirname "$0")/.." && pwd)
+if ! command -v npm >/dev/null 2>&1; then
+  echo "install-deps: installing npm"
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo[@]}" apt-get update -q
+  "${sudo[@]}" apt-get install -y -q --no-install-recommends npm
+fi
+if [ ! -f "$root/web/node_modules/.package-lock.json" ] ||
+   [ "$root/web/package-lock.json" -nt "$root/web/node_modules/.package-lock.json" ]; then
+  echo "install-deps: npm ci in web/"
+  (cd "$root/web" && npm ci --no-audit --no-fund)
+fi
