@@ -378,3 +378,10 @@ test('demo-loss', ti_demo,
 # Skipped without node or web/node_modules (npm install in web/), a failure when CI=true.
 test('web-decoder', find_program('web/decoder_agrees.sh'), args: [meson.project_source_root()],
   env: test_env, suite: 'web', depends: gstteleimmersion, timeout: 180)
+
+# The viewer page in headless Chromium from a live ti-serve: its statistics, a screenshot that
+# shows the person, pause, orbit and zoom with the mouse.
+test('web-viewer', find_program('web/web_viewer.sh'),
+  args: [meson.project_source_root(), ti_serve.full_path(), meson.current_build_dir() / 'web-viewer'],
+  env: test_env, suite: 'web', depends: [gstteleimmersion, ti_serve], timeout: 300,
+  is_parallel: false)

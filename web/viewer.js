@@ -22,7 +22,7 @@ const RECONNECT_MS = 2000;
 const stats = {
   framesDecoded: 0, keyFrames: 0, configFrames: 0, dropped: 0, bytesReceived: 0, messages: 0,
   fps: 0, kbps: 0, points: 0, decodeMs: 0, errors: 0, lastError: '', connected: false,
-  paused: false, frameNumber: -1,
+  paused: false, frameNumber: -1, keyRequests: 0,
 };
 window.tiStats = stats;
 const second = { start: performance.now(), frames: 0, bytes: 0, decodeMs: 0, decodes: 0 };
@@ -171,6 +171,7 @@ window.addEventListener('keydown', (e) => {
 
 const decoder = new SkelDecoder({ upsample });
 
+// Decodes one frame; returns false when the decoder needs a key frame (a lost or refused frame).
 function onFrame(data) {
   stats.messages++;
   stats.bytesReceived += data.byteLength;
@@ -182,18 +183,18 @@ function onFrame(data) {
   } catch (e) {
     stats.errors++;
     stats.lastError = e.message;
-    return;
+    return false;
   } finally {
     second.decodeMs += performance.now() - t0;
     second.decodes++;
   }
   if (frame.status === 'need-key-frame') {
     stats.dropped++;
-    return;
+    return false;
   }
   if (frame.status === 'config') {
     stats.configFrames++;
-    return;
+    return true;
   }
   stats.framesDecoded++;
   second.frames++;
@@ -201,7 +202,14 @@ function onFrame(data) {
   stats.points = frame.positions.length / 3;
   stats.frameNumber = frame.frameNumber;
   if (!stats.paused) draw(frame);
+  return true;
 }
+
+// What the page tells the server (docs/serving.md): "ack N" after each frame taken (N the
+// binary messages of this connection so far), so that the server stops sending to a page that
+// falls behind; "key" when the decoder lost the chain, at most once a second, so that a key
+// frame (or the join cache again) comes at once.
+const KEY_REQUEST_MS = 1000;
 
 function connect() {
   let ws;
@@ -213,6 +221,8 @@ function connect() {
     return;
   }
   ws.binaryType = 'arraybuffer';
+  let received = 0;
+  let lastKeyRequest = -Infinity;
   ws.onopen = () => {
     stats.connected = true;
     decoder.reset();  // a new connection: the stream starts again at a key frame
@@ -228,7 +238,16 @@ function connect() {
       }
       return;
     }
-    onFrame(e.data);
+    const ok = onFrame(e.data);
+    received++;
+    if (ws.readyState !== WebSocket.OPEN) return;
+    ws.send(`ack ${received}`);
+    const now = performance.now();
+    if (!ok && now - lastKeyRequest >= KEY_REQUEST_MS) {
+      lastKeyRequest = now;
+      stats.keyRequests++;
+      ws.send('key');
+    }
   };
   ws.onclose = () => {
     stats.connected = false;
