@@ -23,6 +23,10 @@
  * Each cloud's buffer offset (GST_BUFFER_OFFSET) is the frame number of the frame it was decoded
  * from, so that a receiver can tell which of the sender's frames it shows.
  *
+ * Each shown grid cell becomes #tiskeldec:upsample x #tiskeldec:upsample points (default 2 x 2),
+ * so that the surface has no gaps where the grid is coarser than the capture; 1 gives one point
+ * per cell, as the browser viewer draws by default (docs/viewer.md).
+ *
  * With #tiskeldec:post-messages every decoded frame posts an element message "ti-skeldec" with
  * timestamp (running time), frame-number, key (boolean), residual-level, bytes, points,
  * decode-ms (CPU time), and the posed skeleton: links (an array of the link names) and joints
@@ -78,9 +82,12 @@ namespace {
 constexpr int kDefaultMaxErrors = 10;
 constexpr int kAskAgain = 30;  // frames dropped before a key frame is requested again
 
+constexpr int kDefaultUpsample = 2;
+
 struct Settings {
   int max_errors = kDefaultMaxErrors;
   bool post_messages = false;
+  int upsample = kDefaultUpsample;
 };
 
 struct Stats {
@@ -120,10 +127,15 @@ GST_ELEMENT_REGISTER_DEFINE(tiskeldec, "tiskeldec", GST_RANK_NONE, TI_TYPE_SKEL_
 static gboolean ti_skel_dec_start(GstBaseTransform* trans) {
   auto* self = TI_SKEL_DEC(trans);
   self->impl->state.emplace();
+  int upsample;
   {
     const ti::gst::ObjectLock lock(self);
     self->impl->stats = Stats{};
+    upsample = self->impl->settings.upsample;
   }
+  ti::codec::SkelDecoderOptions options = self->impl->state->decoder.options();
+  options.upsample = upsample;
+  self->impl->state->decoder.set_options(options);
   return TRUE;
 }
 
@@ -375,6 +387,15 @@ static void ti_skel_dec_class_init(TiSkelDecClass* klass) {
                            "figures",
                            FALSE, playing),
       &Settings::post_messages);
+  properties.add(
+      gobject_class,
+      g_param_spec_int("upsample", "Upsample",
+                       "Points per grid cell side: each shown cell becomes upsample x upsample "
+                       "points, their radius and colour interpolated from the neighbouring cells "
+                       "(docs/bitstream.md, \"Reconstruction\"); 1: one point per cell, at its "
+                       "centre. Read when streaming starts",
+                       1, 4, kDefaultUpsample, ti::plugin::kReadyOnly),
+      &Settings::upsample);
   properties.add_read_only(
       gobject_class,
       g_param_spec_boxed("stats", "Statistics",

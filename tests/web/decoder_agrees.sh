@@ -61,4 +61,9 @@ for name in "$@"; do
   gst-launch-1.0 -q filesrc location="$dir/rec.gdp" ! gdpdepay ! tiskeldec ! tiplyenc ! \
     multifilesink location="$dir/ref/cloud-%04d.ply"
   node "$root/tests/web/decoder_agrees.mjs" "$dir/rec.gdp" "$dir/ref"
+  # Also at one point per cell, as the page draws by default (tiskeldec upsample=1).
+  mkdir -p "$dir/ref1"
+  gst-launch-1.0 -q filesrc location="$dir/rec.gdp" ! gdpdepay ! tiskeldec upsample=1 ! tiplyenc ! \
+    multifilesink location="$dir/ref1/cloud-%04d.ply"
+  node "$root/tests/web/decoder_agrees.mjs" "$dir/rec.gdp" "$dir/ref1" --upsample 1
 done
