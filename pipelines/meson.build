@@ -19,7 +19,8 @@ gst_rtsp_server_dep = dependency('gstreamer-rtsp-server-1.0', version: gst_req)
 soup_dep = dependency('libsoup-3.0')
 ti_serve = executable('ti-serve', 'ti-serve.cpp', 'ti-serve-hub.cpp', 'ti-serve-rtsp.cpp',
   'ti-serve-web.cpp',
-  cpp_args: ['-DTI_WEB_ROOT="' + (meson.project_source_root() / 'web') + '"'],
+  cpp_args: ['-DTI_WEB_ROOT="' + (meson.project_source_root() / 'web') + '"',
+    '-DTI_PLUGIN_DIR="' + (meson.project_build_root() / 'plugins') + '"'],
   dependencies: [gst_dep, gst_app_dep, gst_video_dep, gst_rtsp_server_dep, soup_dep,
     ti_codec_dep],
   install: true)

@@ -4,7 +4,7 @@
 //                 [--replay FILE] [--web-root DIR] [--stereo] [--width W] [--residual-level L]
 //                 [--key-interval K] [--bitrate KBPS] [--quiet]
 // The stream is at rtsp://ADDRESS:RTSP-PORT/site and the viewer page at http://ADDRESS:HTTP-PORT/.
-// GST_PLUGIN_PATH must point at the plugin (e.g. build/plugins).
+// It finds the build's plugin by itself when GST_PLUGIN_PATH does not name it.
 #include <gio/gio.h>
 #include <glib-unix.h>
 #include <gst/app/gstappsink.h>
@@ -23,6 +23,9 @@
 
 #ifndef TI_WEB_ROOT
 #define TI_WEB_ROOT "web"
+#endif
+#ifndef TI_PLUGIN_DIR
+#define TI_PLUGIN_DIR "plugins"
 #endif
 
 namespace ti::serve {
@@ -481,5 +484,19 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   gst_init(&argc, &argv);
+  // Without GST_PLUGIN_PATH, the build's own plugin.
+  if (GstElementFactory* f = gst_element_factory_find("rtptiskelpay"))
+    gst_object_unref(f);
+  else
+    gst_registry_scan_path(gst_registry_get(), TI_PLUGIN_DIR);
+  GstElementFactory* f = gst_element_factory_find("rtptiskelpay");
+  if (!f) {
+    std::fprintf(stderr,
+                 "ti-serve: the teleimmersion plugin is not found (not in %s either): set "
+                 "GST_PLUGIN_PATH to its directory, e.g. build/plugins\n",
+                 TI_PLUGIN_DIR);
+    return 1;
+  }
+  gst_object_unref(f);
   return ti::serve::run(argc, argv);
 }
