@@ -17,8 +17,7 @@ ti_receive = executable('ti-receive', 'ti-receive.cpp',
 # viewer page (web/) and its WebSocket stream with libsoup.
 gst_rtsp_server_dep = dependency('gstreamer-rtsp-server-1.0', version: gst_req)
 soup_dep = dependency('libsoup-3.0')
-ti_serve = executable('ti-serve', 'ti-serve.cpp', 'ti-serve-hub.cpp', 'ti-serve-rtsp.cpp',
-  'ti-serve-web.cpp',
+ti_serve = executable('ti-serve', 'ti-serve.cpp', 'ti-serve-rtsp.cpp', 'ti-serve-web.cpp',
   cpp_args: ['-DTI_WEB_ROOT="' + (meson.project_source_root() / 'web') + '"',
     '-DTI_PLUGIN_DIR="' + (meson.project_build_root() / 'plugins') + '"'],
   dependencies: [gst_dep, gst_app_dep, gst_video_dep, gst_rtsp_server_dep, soup_dep,

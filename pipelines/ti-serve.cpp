@@ -204,8 +204,10 @@ class LiveSource {
     GstSample* sample = gst_app_sink_pull_sample(sink);
     if (!sample)
       return GST_FLOW_EOS;
+    std::string error;
     if (codec::SharedFrame f = frame_of(gst_sample_get_buffer(sample)))
-      self->hub_->publish(std::move(f));
+      if (!self->hub_->publish(std::move(f), &error))
+        std::fprintf(stderr, "ti-serve: the encoder's output is dropped: %s\n", error.c_str());
     gst_sample_unref(sample);
     return GST_FLOW_OK;
   }
@@ -337,10 +339,7 @@ class ReplaySource {
   void play() {
     using Clock = std::chrono::steady_clock;
     // A recording starts for its first viewer, who thus sees it from its beginning.
-    while (true) {
-      const HubStats st = hub_->stats();
-      if (st.rtsp_viewers + st.web_viewers > 0)
-        break;
+    while (hub_->viewers() == 0) {
       std::unique_lock<std::mutex> g(lock_);
       if (wake_.wait_for(g, std::chrono::milliseconds(20), [this] { return stop_; }))
         return;
@@ -398,21 +397,21 @@ class ReplaySource {
 
 struct Report {
   std::shared_ptr<FrameHub> hub;
-  HubStats last;
+  codec::FrameHubStats last;
   gint64 last_us = g_get_monotonic_time();
 };
 
 gboolean print_stats(gpointer data) {
   auto* r = static_cast<Report*>(data);
-  const HubStats s = r->hub->stats();
+  const codec::FrameHubStats s = r->hub->stats();
   const gint64 now = g_get_monotonic_time();
   const double dt = std::max<double>(1e-3, double(now - r->last_us) / 1e6);
   std::printf(
       "ti-serve: %.1f frames/s, %.0f kbit/s, %llu frames (%llu key); viewers: %d RTSP, %d web; "
       "joins %llu, key frame requests %llu\n",
       double(s.frames - r->last.frames) / dt, double(s.bytes - r->last.bytes) * 8 / 1000 / dt,
-      (unsigned long long)s.frames, (unsigned long long)s.key_frames, s.rtsp_viewers, s.web_viewers,
-      (unsigned long long)s.joins, (unsigned long long)s.key_requests);
+      (unsigned long long)s.frames, (unsigned long long)s.key_frames, s.viewers_of("rtsp"),
+      s.viewers_of("web"), (unsigned long long)s.joins, (unsigned long long)s.key_requests);
   std::fflush(stdout);
   r->last = s;
   r->last_us = now;

@@ -91,6 +91,7 @@ test_codec = executable('test_codec',
   'codec/test_skel_codec.cpp',
   'codec/test_rate_control.cpp',
   'codec/test_join_cache.cpp',
+  'codec/test_frame_hub.cpp',
   include_directories: tests_inc,
   dependencies: [ti_codec_dep, ti_stereo_dep, ti_studio_dep, zlib_dep, gtest_main_dep])
 test('codec', test_codec, env: test_env, suite: 'unit', protocol: 'gtest', timeout: 300)

@@ -9,24 +9,8 @@
 # Usage: receive_example.sh SOURCE_ROOT CLOUD_DIGEST TI_SERVE
 set -u
 root=$1 digest=$2 serve=$3
-out=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  wait 2>/dev/null
-  rm -rf "$out"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-# Waits for ti-serve's "serving" line in its log $1 (its servers listen; up to 30 s).
-wait_serving() {
-  for _ in $(seq 300); do
-    grep -q '^ti-serve: serving' "$1" 2>/dev/null && return 0
-    sleep 0.1
-  done
-  cat "$1"
-  fail "ti-serve did not start"
-}
+# shellcheck source=tests/common/serve.sh
+. "$root/tests/common/serve.sh"
 
 # Debian's python3 has the bindings; another python3 first on the PATH may not.
 py=""
@@ -43,11 +27,7 @@ if [ -z "$py" ]; then
   echo "SKIP: no python3 with gi and numpy"; exit 77
 fi
 
-src=""
-for i in $(seq 0 11); do src="$src tistudiosrc cluster=$i output=rgbd num-buffers=30 ! queue ! f.sink_$i"; done
-# shellcheck disable=SC2086 # the sources split into words
-timeout 120 gst-launch-1.0 -q tifuse name=f ! tiskelenc residual-level=25 key-frame-interval=15 ! \
-  gdppay ! filesink location="$out/rec.gdp" $src || fail "recording"
+record_studio "$out/rec.gdp" 30 "residual-level=25 key-frame-interval=15"
 "$digest" "$out/rec.gdp" >"$out/want.txt" || fail "cloud_digest"
 [ "$(wc -l <"$out/want.txt")" -eq 30 ] || fail "the C++ reader decoded $(wc -l <"$out/want.txt") clouds, not 30"
 

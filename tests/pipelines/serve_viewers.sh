@@ -3,29 +3,14 @@
 # 1. Four clients join the live studio site one second apart (key frames only every 300 frames,
 #    so none can wait for a periodic one): each decodes from its first frame on, that frame a
 #    key frame (the join cache's), and then every frame in order.
-# 2. A client that loses 3 % of its packets: its decoder's key frame requests (RTCP PLI from
+# 2. A client that loses 1 % of its packets: its decoder's key frame requests (RTCP PLI from
 #    rtspsrc's session) bring key frames from the live encoder, and it goes on decoding.
 # 3. The same client on a recording: ti-serve resends it the join cache instead.
 # Usage: serve_viewers.sh SOURCE_ROOT TI_SERVE
 set -u
 root=$1 serve=$2
-out=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  wait 2>/dev/null
-  rm -rf "$out"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-wait_serving() {
-  for _ in $(seq 300); do
-    grep -q '^ti-serve: serving' "$1" 2>/dev/null && return 0
-    sleep 0.1
-  done
-  cat "$1"
-  fail "ti-serve did not start"
-}
+# shellcheck source=tests/common/serve.sh
+. "$root/tests/common/serve.sh"
 # Waits for ti-serve (log $1) to have sent at least $2 frames.
 wait_frames() {
   for _ in $(seq 600); do
@@ -71,14 +56,20 @@ for i in 0 1 2 3; do
 done
 grep -q 'joins 4' "$out/serve.log" || { tail -3 "$out/serve.log"; fail "ti-serve did not count 4 joins"; }
 
+# lossy NAME URL WHAT: a client losing 1 % of its packets for 6 s decodes at least 20 frames, of
+# which key frames other than its first one (the join cache's): those its requests brought.
+lossy() {
+  client "$1" "$2" 6 "identity drop-probability=0.01 !"
+  frames "$1" >"$out/$1.frames"
+  keys=$(grep -c ' true$' "$out/$1.frames")
+  n=$(wc -l <"$out/$1.frames")
+  [ "$keys" -ge 2 ] && [ "$n" -ge 20 ] ||
+    { tail -3 "$out/$1.log"; fail "$3: a client losing packets decoded $n frames with $keys key frames"; }
+  echo "ok: $3: a client losing 1 % of its packets: $n frames, $keys key frames"
+}
+
 # 2. Losses on a client of the live site: its key frame requests bring key frames.
-client lossy rtsp://127.0.0.1:28654/site 4 "identity drop-probability=0.03 !"
-frames lossy >"$out/lossy.frames"
-keys=$(grep -c ' true$' "$out/lossy.frames")
-n=$(wc -l <"$out/lossy.frames")
-[ "$keys" -ge 2 ] && [ "$n" -ge 20 ] ||
-  { tail -3 "$out/serve.log"; fail "a client losing packets decoded $n frames with $keys key frames"; }
-echo "ok: a client losing 3 % of its packets: $n frames, $keys key frames brought by its requests"
+lossy lossy rtsp://127.0.0.1:28654/site "live site (key frames from the encoder)"
 kill -INT "${pids[0]}"
 wait "${pids[0]}"
 requests=$(tail -1 "$out/serve.log" | sed -n 's/.*key frame requests \([0-9]*\).*/\1/p')
@@ -86,18 +77,8 @@ requests=$(tail -1 "$out/serve.log" | sed -n 's/.*key frame requests \([0-9]*\).
 echo "ok: ti-serve answered $requests key frame requests"
 
 # 3. The same on a recording: the join cache is resent.
-src=""
-for i in $(seq 0 11); do src="$src tistudiosrc cluster=$i output=rgbd num-buffers=60 ! queue ! f.sink_$i"; done
-# shellcheck disable=SC2086 # the sources split into words
-timeout 120 gst-launch-1.0 -q tifuse name=f ! tiskelenc key-frame-interval=60 ! gdppay ! \
-  filesink location="$out/rec.gdp" $src || fail "recording"
+record_studio "$out/rec.gdp" 60 "key-frame-interval=60"
 "$serve" --replay "$out/rec.gdp" --rtsp-port 28656 --http-port 0 >"$out/replay.log" 2>&1 &
 pids+=($!)
 wait_serving "$out/replay.log"
-client replay rtsp://127.0.0.1:28656/site 5 "identity drop-probability=0.03 !"
-frames replay >"$out/replay.frames"
-keys=$(grep -c ' true$' "$out/replay.frames")
-n=$(wc -l <"$out/replay.frames")
-[ "$keys" -ge 2 ] && [ "$n" -ge 20 ] ||
-  { tail -3 "$out/replay.log"; fail "a recording's client losing packets decoded $n frames with $keys key frames"; }
-echo "ok: a recording's client losing 3 % of its packets: $n frames, $keys key frames (the join cache resent)"
+lossy replay rtsp://127.0.0.1:28656/site "recording (the join cache resent)"

@@ -1,0 +1,136 @@
+#include "frame_hub.h"
+
+#include <algorithm>
+#include <exception>
+
+namespace ti::codec {
+
+int FrameHubStats::viewers_of(const std::string& kind) const {
+  for (const auto& [k, n] : viewers)
+    if (k == kind)
+      return n;
+  return 0;
+}
+
+FrameHub::FrameHub(std::function<void()> ask_key_frame, std::chrono::milliseconds key_ask_interval,
+                   const JoinCacheLimits& limits)
+    : ask_key_frame_(std::move(ask_key_frame)),
+      key_ask_interval_(key_ask_interval),
+      cache_(limits) {}
+
+void FrameHub::ask_key_frame_locked() {
+  if (!ask_key_frame_)
+    return;
+  const auto now = std::chrono::steady_clock::now();
+  if (asked_ && now - last_ask_ < key_ask_interval_)
+    return;
+  asked_ = true;
+  last_ask_ = now;
+  stats_.source_key_requests++;
+  ask_key_frame_();
+}
+
+bool FrameHub::send_cache(Entry& e) {
+  for (const SharedFrame& f : cache_.joining())
+    if (!e.viewer->deliver(f, parse_frame_header(*f).type))
+      return e.synced = false;
+  return e.synced = true;
+}
+
+bool FrameHub::publish(SharedFrame frame, std::string* error) {
+  const std::lock_guard<std::mutex> g(lock_);
+  SkelFrameType type;
+  try {
+    type = cache_.add(frame);
+  } catch (const std::exception& ex) {
+    stats_.refused++;
+    if (error)
+      *error = ex.what();
+    return false;
+  }
+  if (type != SkelFrameType::kConfig) {
+    stats_.frames++;
+    stats_.key_frames += type == SkelFrameType::kKey;
+  }
+  stats_.bytes += frame->size();
+  for (Entry& e : viewers_) {
+    // A viewer that waits joins at a key frame (and takes the config frame before it).
+    if (!e.synced && type == SkelFrameType::kDelta)
+      continue;
+    if (!e.synced && type == SkelFrameType::kKey)
+      stats_.resyncs++;
+    const bool ok = e.viewer->deliver(frame, type);
+    if (type == SkelFrameType::kKey)
+      e.synced = ok;
+    else if (!ok)
+      e.synced = false;
+  }
+  return true;
+}
+
+void FrameHub::add(const std::shared_ptr<StreamViewer>& viewer) {
+  const std::lock_guard<std::mutex> g(lock_);
+  if (ended_) {
+    viewer->end();
+    return;
+  }
+  stats_.joins++;
+  viewers_.push_back({viewer, false});
+  if (!cache_.ready() || !send_cache(viewers_.back()))
+    ask_key_frame_locked();
+}
+
+void FrameHub::remove(const StreamViewer* viewer) {
+  const std::lock_guard<std::mutex> g(lock_);
+  std::erase_if(viewers_, [&](const Entry& e) { return e.viewer.get() == viewer; });
+}
+
+void FrameHub::key_request(const StreamViewer* viewer) {
+  const std::lock_guard<std::mutex> g(lock_);
+  stats_.key_requests++;
+  if (ask_key_frame_) {
+    ask_key_frame_locked();
+    return;
+  }
+  for (Entry& e : viewers_)
+    if (e.viewer.get() == viewer && cache_.ready()) {
+      stats_.resyncs++;
+      send_cache(e);
+    }
+}
+
+void FrameHub::end() {
+  const std::lock_guard<std::mutex> g(lock_);
+  if (ended_)
+    return;
+  ended_ = true;
+  for (Entry& e : viewers_)
+    e.viewer->end();
+}
+
+bool FrameHub::ended() const {
+  const std::lock_guard<std::mutex> g(lock_);
+  return ended_;
+}
+
+int FrameHub::viewers() const {
+  const std::lock_guard<std::mutex> g(lock_);
+  return int(viewers_.size());
+}
+
+FrameHubStats FrameHub::stats() const {
+  const std::lock_guard<std::mutex> g(lock_);
+  FrameHubStats s = stats_;
+  for (const Entry& e : viewers_) {
+    const std::string kind = e.viewer->kind();
+    auto it = std::find_if(s.viewers.begin(), s.viewers.end(),
+                           [&](const auto& p) { return p.first == kind; });
+    if (it == s.viewers.end())
+      s.viewers.emplace_back(kind, 1);
+    else
+      it->second++;
+  }
+  return s;
+}
+
+}  // namespace ti::codec
