@@ -22,17 +22,30 @@ when it got --frames clouds (or, without --frames, when the stream ended after a
 on an error or after --timeout seconds without a cloud, 2 on bad arguments.
 """
 import argparse
+import os
 import queue
 import struct
 import sys
 import zlib
 
-import numpy as np
+DEBIAN_PYTHON = "/usr/bin/python3"
+try:
+    import numpy as np
 
-import gi
+    import gi
 
-gi.require_version("Gst", "1.0")
-from gi.repository import GLib, Gst  # noqa: E402
+    gi.require_version("Gst", "1.0")
+    from gi.repository import GLib, Gst  # noqa: E402
+except (ImportError, ValueError) as missing:
+    # Another python3 first on the PATH (a virtual environment, pyenv) may lack Debian's
+    # bindings: run again with Debian's own, once.
+    if (os.path.exists(DEBIAN_PYTHON) and not os.environ.get("TI_RECEIVE_REEXEC")
+            and os.path.realpath(sys.executable) != os.path.realpath(DEBIAN_PYTHON)):
+        os.environ["TI_RECEIVE_REEXEC"] = "1"
+        os.execv(DEBIAN_PYTHON, [DEBIAN_PYTHON, os.path.abspath(__file__)] + sys.argv[1:])
+    sys.exit(f"receive.py: {missing}: it needs PyGObject with GStreamer's bindings and numpy "
+             "(Debian: python3-gi python3-gst-1.0 python3-numpy, which scripts/install-deps.sh "
+             "installs)")
 
 CLOUD_HEADER = struct.Struct("<4sHHII16x")  # magic, version, header size, flags, point count
 FLAG_CLUSTER = 1
@@ -73,7 +86,6 @@ class Receiver:
         self.loop = GLib.MainLoop()
         self.samples = queue.Queue()  # (frame number, bytes) from the streaming thread
         self.joints = {}  # frame number -> [(link name, (x, y, z))], from the messages
-        self.pending = []  # clouds waiting for their frame's message
         self.clouds = 0
         self.status = 0
         self.idle_ms = 0
@@ -81,9 +93,7 @@ class Receiver:
         sink = self.pipeline.get_by_name("clouds")
         sink.set_property("emit-signals", True)
         sink.connect("new-sample", self.on_sample)
-        bus = self.pipeline.get_bus()
-        bus.add_signal_watch()
-        bus.connect("message", self.on_message)
+        self.bus = self.pipeline.get_bus()
 
     def on_sample(self, sink):  # the streaming thread
         sample = sink.emit("pull-sample")
@@ -94,7 +104,7 @@ class Receiver:
             buf.unmap(info)
         return Gst.FlowReturn.OK
 
-    def on_message(self, bus, msg):
+    def on_message(self, msg):
         t = msg.type
         if t == Gst.MessageType.ELEMENT and msg.get_structure().get_name() == "ti-skeldec":
             s = msg.get_structure()
@@ -109,7 +119,7 @@ class Receiver:
             self.status = 1
             self.loop.quit()
         elif t == Gst.MessageType.EOS:
-            self.drain(final=True)
+            self.drain()
             if self.args.frames and self.clouds < self.args.frames:
                 print(f"receive.py: the stream ended after {self.clouds} of {self.args.frames} "
                       "clouds", file=sys.stderr)
@@ -141,26 +151,33 @@ class Receiver:
             return False
         return True
 
-    def drain(self, final=False):
-        """Prints the clouds whose message has come (or all, at the end)."""
+    def drain(self, count=None):
+        """Prints the clouds that have come (at most `count` of them)."""
         got = False
-        while True:
+        while self.loop.is_running() and (count is None or count > 0):
             try:
-                self.pending.append(self.samples.get_nowait())
-                got = True
+                frame, data = self.samples.get_nowait()
             except queue.Empty:
                 break
-        while self.pending:
-            frame, data = self.pending[0]
-            if frame not in self.joints and not final and len(self.pending) < 3:
-                break  # its message is on its way (messages reach the main loop after the buffer)
-            self.pending.pop(0)
+            if count is not None:
+                count -= 1
+            got = True
             if not self.report(frame, data):
-                return False
+                break
         return got
 
     def tick(self):
-        if self.drain():
+        # The clouds queued by now, then the bus: tiskeldec posts a frame's message before it
+        # pushes the frame's cloud, so each of those clouds has its message among these.
+        ready = self.samples.qsize()
+        while self.loop.is_running():
+            msg = self.bus.pop()
+            if msg is None:
+                break
+            self.on_message(msg)
+        if not self.loop.is_running():
+            return False
+        if self.drain(ready):
             self.idle_ms = 0
         else:
             self.idle_ms += 20

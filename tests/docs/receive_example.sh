@@ -12,7 +12,8 @@ root=$1 digest=$2 serve=$3
 # shellcheck source=tests/common/serve.sh
 . "$root/tests/common/serve.sh"
 
-# Debian's python3 has the bindings; another python3 first on the PATH may not.
+# The example is run as the docs write it, with the python3 on the PATH (it runs itself again
+# with Debian's when that one lacks the bindings); skipped when neither has them.
 py=""
 for cand in python3 /usr/bin/python3; do
   if "$cand" -c 'import gi, numpy; gi.require_version("Gst", "1.0")' 2>/dev/null; then
@@ -20,6 +21,7 @@ for cand in python3 /usr/bin/python3; do
     break
   fi
 done
+[ -n "$py" ] && py=python3
 if [ -z "$py" ]; then
   if [ "${CI:-}" = true ]; then
     fail "no python3 with PyGObject, GStreamer's bindings and numpy (scripts/install-deps.sh installs python3-gi python3-gst-1.0 python3-numpy)"
