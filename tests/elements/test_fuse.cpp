@@ -703,18 +703,20 @@ TEST(ClusterLinkSrc, ListensAgainWhenItsSenderLeaves) {
   }
   ASSERT_GT(port, 0);
   for (int frames : {3, 2}) {
-    Pipeline tx("videotestsrc num-buffers=" + std::to_string(frames) +
-                " ! video/x-raw,width=16,height=16 ! gdppay ! tcpclientsink host=127.0.0.1 port=" +
-                std::to_string(port));
-    ASSERT_TRUE(tx);
-    // The second sender may come before the link listens again: it is refused, and retries.
+    const std::string sender =
+        "videotestsrc num-buffers=" + std::to_string(frames) +
+        " ! video/x-raw,width=16,height=16 ! gdppay ! tcpclientsink host=127.0.0.1 port=" +
+        std::to_string(port);
+    // The second sender may come before the link listens again: it is refused, and tries again
+    // as a new pipeline (a refused one's error would stay on its bus and end the next try too).
     Pipeline::Run run;
     for (int attempt = 0; attempt < 100; ++attempt) {
+      Pipeline tx(sender);
+      ASSERT_TRUE(tx);
       tx.play();
       run = tx.run_until_eos(30 * GST_SECOND);
       if (run.eos)
         break;
-      tx.set_state(GST_STATE_NULL);
       g_usleep(50000);
     }
     ASSERT_TRUE(run.eos) << run.error;
@@ -729,8 +731,13 @@ TEST(ClusterLinkSrc, ListensAgainWhenItsSenderLeaves) {
   guint64 connections = 0;
   g_object_get(link, "connections", &connections, nullptr);
   EXPECT_EQ(connections, 2u);
+  // It listens again on the same port (once the last sender's connection is closed).
   int again = 0;
-  g_object_get(link, "current-port", &again, nullptr);
+  for (int i = 0; i < 500 && again == 0; ++i) {
+    g_object_get(link, "current-port", &again, nullptr);
+    if (again == 0)
+      g_usleep(10000);
+  }
   EXPECT_EQ(again, port);
   EXPECT_EQ(rx.error(), "");
 }
