@@ -52,7 +52,7 @@ GstPadProbeReturn on_upstream_event(GstPad*, GstPadProbeInfo* info, gpointer dat
   auto* m = static_cast<MediaViewer*>(data);
   if (gst_video_event_is_force_key_unit(GST_PAD_PROBE_INFO_EVENT(info))) {
     m->hub->key_request(m->viewer.get());
-    return GST_PAD_PROBE_HANDLED;  // the hub answers it
+    return GST_PAD_PROBE_DROP;  // the hub answers it
   }
   return GST_PAD_PROBE_OK;
 }

@@ -30,10 +30,12 @@ class WebViewer final : public Viewer, public std::enable_shared_from_this<WebVi
     if (closed_.load() || queued_.load() - acked_.load() > kMaxUnacked)
       return false;
     queued_++;
-    // libsoup is used from the main context only.
+    // libsoup is used from the main context only, and the frames go in their order: always
+    // queued there (g_main_context_invoke would run a call from the main thread at once, ahead
+    // of the frames queued before it).
     auto* job = new Job{shared_from_this(), frame};
-    g_main_context_invoke_full(
-        nullptr, G_PRIORITY_DEFAULT,
+    g_idle_add_full(
+        G_PRIORITY_DEFAULT,
         [](gpointer p) -> gboolean {
           auto* j = static_cast<Job*>(p);
           j->viewer->send(*j->frame);
@@ -44,8 +46,8 @@ class WebViewer final : public Viewer, public std::enable_shared_from_this<WebVi
   }
   void end() override {
     auto* job = new Job{shared_from_this(), nullptr};
-    g_main_context_invoke_full(
-        nullptr, G_PRIORITY_DEFAULT,
+    g_idle_add_full(
+        G_PRIORITY_DEFAULT,
         [](gpointer p) -> gboolean {
           static_cast<Job*>(p)->viewer->close();
           return G_SOURCE_REMOVE;
@@ -122,9 +124,13 @@ void on_http(SoupServer*, SoupServerMessage* msg, const char* path, GHashTable*,
   }
   if (rel.back() == '/')
     rel += "index.html";
-  const std::filesystem::path file = ctx->root / rel.substr(1);
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) {
+  // Nothing outside the root, through a symbolic link either.
+  const std::filesystem::path file =
+      std::filesystem::weakly_canonical(ctx->root / rel.substr(1), ec);
+  const std::string under = file.string(), root = ctx->root.string() + "/";
+  if (ec || under.compare(0, root.size(), root) != 0 ||
+      !std::filesystem::is_regular_file(file, ec)) {
     soup_server_message_set_status(msg, SOUP_STATUS_NOT_FOUND, nullptr);
     return;
   }
@@ -154,10 +160,30 @@ void on_ws_message(SoupWebsocketConnection*, gint type, GBytes* message, gpointe
     c->hub->key_request(c->viewer.get());
 }
 
-void on_ws_closed(SoupWebsocketConnection*, gpointer data) {
+void on_ws_closed(SoupWebsocketConnection* conn, gpointer data) {
   auto* c = static_cast<Connection*>(data);
   c->viewer->mark_closed();
   c->hub->remove(c->viewer.get());
+  // Frees the Connection (the viewer lives on while frames queued for it still hold it, and
+  // holds the connection until then).
+  g_signal_handlers_disconnect_by_data(conn, c);
+  g_object_set_data(G_OBJECT(conn), "ti-serve-viewer", nullptr);
+}
+
+// Whether a WebSocket's page comes from this server (or from no page: a program): a page of
+// another site open in the viewer's browser must not read the stream.
+bool same_origin(SoupServerMessage* msg) {
+  SoupMessageHeaders* h = soup_server_message_get_request_headers(msg);
+  const char* origin = soup_message_headers_get_one(h, "Origin");
+  const char* host = soup_message_headers_get_one(h, "Host");
+  return !origin || (host && std::string(origin) == std::string("http://") + host);
+}
+
+// Before the WebSocket handshake: a page of another origin is refused (403), so that its
+// socket never opens.
+void on_stream_request(SoupServer*, SoupServerMessage* msg, const char*, GHashTable*, gpointer) {
+  if (!same_origin(msg))
+    soup_server_message_set_status(msg, SOUP_STATUS_FORBIDDEN, nullptr);
 }
 
 void on_websocket(SoupServer*, SoupServerMessage*, const char*, SoupWebsocketConnection* conn,
@@ -179,7 +205,10 @@ bool start_web(const Options& o, const std::shared_ptr<FrameHub>& hub, std::stri
   SoupServer* server = soup_server_new("server-header", "ti-serve", nullptr);
   // The frames are JPEG, PNG and deflate already: compressing them again costs CPU for nothing.
   soup_server_remove_websocket_extension(server, SOUP_TYPE_WEBSOCKET_EXTENSION_DEFLATE);
-  auto* ctx = new WebContext{hub, o.web_root};  // lives as long as the program
+  std::error_code ec;
+  auto* ctx = new WebContext{hub, std::filesystem::weakly_canonical(o.web_root, ec)};
+  // ctx lives as long as the program.
+  soup_server_add_early_handler(server, "/stream", on_stream_request, nullptr, nullptr);
   soup_server_add_websocket_handler(server, "/stream", nullptr, nullptr, on_websocket, ctx,
                                     nullptr);
   soup_server_add_handler(server, nullptr, on_http, ctx, nullptr);

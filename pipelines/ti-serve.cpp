@@ -139,10 +139,12 @@ class LiveSource {
  public:
   LiveSource(const Options& o, std::shared_ptr<FrameHub>& hub, GMainLoop* loop)
       : options_(o), loop_(loop) {
-    hub = std::make_shared<FrameHub>([this] { ask_key_frame(); });
+    hub = std::make_shared<FrameHub>(nullptr);  // asks the encoder once there is one
     hub_ = hub;
   }
   ~LiveSource() {
+    // The servers' threads may still ask for key frames (the hub outlives the source).
+    hub_->set_key_frame_asker(nullptr);
     if (pipeline_) {
       gst_element_set_state(pipeline_, GST_STATE_NULL);
       gst_object_unref(enc_);
@@ -178,6 +180,14 @@ class LiveSource {
       return false;
     }
     enc_ = gst_bin_get_by_name(GST_BIN(pipeline_), "enc");
+    // An upstream force-key-unit event at the encoder's source pad, as a depayloader sends; the
+    // request holds its own reference to the pad.
+    std::shared_ptr<GstPad> pad(gst_element_get_static_pad(enc_, "src"),
+                                [](GstPad* p) { gst_object_unref(p); });
+    hub_->set_key_frame_asker([pad] {
+      gst_pad_send_event(pad.get(),
+                         gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
+    });
     GstElement* sink = gst_bin_get_by_name(GST_BIN(pipeline_), "frames");
     g_signal_connect(sink, "new-sample", G_CALLBACK(on_sample), this);
     gst_object_unref(sink);
@@ -192,13 +202,6 @@ class LiveSource {
   }
 
  private:
-  void ask_key_frame() {
-    // An upstream force-key-unit event at the encoder's source pad, as a depayloader sends.
-    GstPad* pad = gst_element_get_static_pad(enc_, "src");
-    gst_pad_send_event(pad,
-                       gst_video_event_new_upstream_force_key_unit(GST_CLOCK_TIME_NONE, TRUE, 0));
-    gst_object_unref(pad);
-  }
   static GstFlowReturn on_sample(GstAppSink* sink, gpointer data) {
     auto* self = static_cast<LiveSource*>(data);
     GstSample* sample = gst_app_sink_pull_sample(sink);
@@ -290,8 +293,15 @@ class ReplaySource {
       error = "no recording at " + file;
       return false;
     }
+    GError* perr = nullptr;
     GstElement* p =
-        gst_parse_launch("filesrc name=src ! gdpdepay ! appsink name=frames sync=false", nullptr);
+        gst_parse_launch("filesrc name=src ! gdpdepay ! appsink name=frames sync=false", &perr);
+    if (!p) {
+      error = std::string("cannot read recordings: ") + (perr ? perr->message : "?");
+      g_clear_error(&perr);
+      return false;
+    }
+    g_clear_error(&perr);
     GstElement* src = gst_bin_get_by_name(GST_BIN(p), "src");
     g_object_set(src, "location", file.c_str(), nullptr);
     gst_object_unref(src);
@@ -299,7 +309,11 @@ class ReplaySource {
     gst_element_set_state(p, GST_STATE_PLAYING);
     while (GstSample* sample = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), 10 * GST_SECOND)) {
       GstBuffer* b = gst_sample_get_buffer(sample);
-      codec::SharedFrame f = frame_of(b);
+      codec::SharedFrame f = b ? frame_of(b) : nullptr;
+      if (!f) {
+        gst_sample_unref(sample);
+        continue;
+      }
       try {
         const auto type = codec::parse_frame_header(*f).type;
         frames_.push_back({std::move(f), GST_BUFFER_PTS(b), type});
@@ -309,6 +323,7 @@ class ReplaySource {
       }
       gst_sample_unref(sample);
     }
+    const bool whole = gst_app_sink_is_eos(GST_APP_SINK(sink));
     GstBus* bus = gst_element_get_bus(p);
     GstMessage* msg = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
     if (msg) {
@@ -322,6 +337,8 @@ class ReplaySource {
     gst_element_set_state(p, GST_STATE_NULL);
     gst_object_unref(sink);
     gst_object_unref(p);
+    if (error.empty() && !whole)
+      error = file + ": reading it stalled after " + std::to_string(frames_.size()) + " frames";
     if (!error.empty())
       return false;
     for (std::size_t i = 0; i < frames_.size(); ++i)
@@ -348,6 +365,7 @@ class ReplaySource {
     const auto frame_gap = std::chrono::nanoseconds(GST_SECOND / 15);
     auto due = Clock::now();
     long sent = 0;
+    bool started = false;  // a frame went out: the next one is a gap later, over loops too
     while (true) {
       GstClockTime prev = GST_CLOCK_TIME_NONE;
       for (std::size_t i = first_; i < frames_.size(); ++i) {
@@ -358,8 +376,9 @@ class ReplaySource {
           if (GST_CLOCK_TIME_IS_VALID(prev) && GST_CLOCK_TIME_IS_VALID(r.pts) && r.pts > prev &&
               r.pts - prev < 2 * GST_SECOND)
             gap = std::chrono::nanoseconds(r.pts - prev);
-          if (GST_CLOCK_TIME_IS_VALID(prev) || i > first_)
+          if (started)
             due += gap;
+          started = true;
           prev = r.pts;
           std::unique_lock<std::mutex> g(lock_);
           if (wake_.wait_until(g, due, [this] { return stop_; }))
@@ -458,13 +477,24 @@ int run(int argc, char** argv) {
     std::printf(" and http://%s:%d/", o.address.c_str(), o.http_port);
   std::printf(" (%s)\n", o.replay.empty() ? "the live studio site" : o.replay.c_str());
   std::fflush(stdout);
-  auto quit = [](gpointer l) -> gboolean {
+  // Interrupted: the viewers are told the stream ended (RTSP EOS, WebSocket close), and the main
+  // loop runs half a second more to send them that.
+  struct Stop {
+    GMainLoop* loop;
+    std::shared_ptr<FrameHub> hub;
+  } stop{loop, hub};
+  auto quit = [](gpointer data) -> gboolean {
+    auto* st = static_cast<Stop*>(data);
     std::fprintf(stderr, "ti-serve: interrupted\n");
-    g_main_loop_quit(static_cast<GMainLoop*>(l));
+    st->hub->end();
+    g_timeout_add(
+        500,
+        [](gpointer l) { return g_main_loop_quit(static_cast<GMainLoop*>(l)), G_SOURCE_REMOVE; },
+        st->loop);
     return G_SOURCE_REMOVE;
   };
-  g_unix_signal_add(SIGINT, quit, loop);
-  g_unix_signal_add(SIGTERM, quit, loop);
+  g_unix_signal_add(SIGINT, quit, &stop);
+  g_unix_signal_add(SIGTERM, quit, &stop);
   Report report{hub, {}};
   if (!o.quiet)
     g_timeout_add_seconds(1, print_stats, &report);

@@ -97,6 +97,8 @@ class Receiver:
 
     def on_sample(self, sink):  # the streaming thread
         sample = sink.emit("pull-sample")
+        if sample is None:  # the end of the stream, or a flush
+            return Gst.FlowReturn.EOS
         buf = sample.get_buffer()
         ok, info = buf.map(Gst.MapFlags.READ)
         if ok:

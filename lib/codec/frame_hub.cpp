@@ -18,12 +18,20 @@ FrameHub::FrameHub(std::function<void()> ask_key_frame, std::chrono::millisecond
       key_ask_interval_(key_ask_interval),
       cache_(limits) {}
 
+void FrameHub::set_key_frame_asker(std::function<void()> ask_key_frame) {
+  const std::lock_guard<std::mutex> g(lock_);
+  ask_key_frame_ = std::move(ask_key_frame);
+}
+
 void FrameHub::ask_key_frame_locked() {
   if (!ask_key_frame_)
     return;
   const auto now = std::chrono::steady_clock::now();
-  if (asked_ && now - last_ask_ < key_ask_interval_)
+  if (asked_ && now - last_ask_ < key_ask_interval_) {
+    ask_pending_ = true;
     return;
+  }
+  ask_pending_ = false;
   asked_ = true;
   last_ask_ = now;
   stats_.source_key_requests++;
@@ -32,13 +40,25 @@ void FrameHub::ask_key_frame_locked() {
 
 bool FrameHub::send_cache(Entry& e) {
   for (const SharedFrame& f : cache_.joining())
-    if (!e.viewer->deliver(f, parse_frame_header(*f).type))
-      return e.synced = false;
+    if (!e.viewer->deliver(f, parse_frame_header(*f).type)) {
+      fell_behind(e);
+      return false;
+    }
   return e.synced = true;
+}
+
+// A viewer that could not take a frame waits for a key frame: ask for one.
+void FrameHub::fell_behind(Entry& e) {
+  if (!e.synced)
+    return;
+  e.synced = false;
+  ask_key_frame_locked();
 }
 
 bool FrameHub::publish(SharedFrame frame, std::string* error) {
   const std::lock_guard<std::mutex> g(lock_);
+  if (ended_)
+    return true;
   SkelFrameType type;
   try {
     type = cache_.add(frame);
@@ -53,6 +73,10 @@ bool FrameHub::publish(SharedFrame frame, std::string* error) {
     stats_.key_frames += type == SkelFrameType::kKey;
   }
   stats_.bytes += frame->size();
+  if (type == SkelFrameType::kKey)
+    ask_pending_ = false;  // answered
+  else if (ask_pending_)
+    ask_key_frame_locked();
   for (Entry& e : viewers_) {
     // A viewer that waits joins at a key frame (and takes the config frame before it).
     if (!e.synced && type == SkelFrameType::kDelta)
@@ -60,10 +84,10 @@ bool FrameHub::publish(SharedFrame frame, std::string* error) {
     if (!e.synced && type == SkelFrameType::kKey)
       stats_.resyncs++;
     const bool ok = e.viewer->deliver(frame, type);
-    if (type == SkelFrameType::kKey)
-      e.synced = ok;
+    if (type == SkelFrameType::kKey && ok)
+      e.synced = true;
     else if (!ok)
-      e.synced = false;
+      fell_behind(e);
   }
   return true;
 }
@@ -75,9 +99,11 @@ void FrameHub::add(const std::shared_ptr<StreamViewer>& viewer) {
     return;
   }
   stats_.joins++;
-  viewers_.push_back({viewer, false});
-  if (!cache_.ready() || !send_cache(viewers_.back()))
+  viewers_.push_back({viewer, false, {}});
+  if (!cache_.ready())
     ask_key_frame_locked();
+  else
+    send_cache(viewers_.back());
 }
 
 void FrameHub::remove(const StreamViewer* viewer) {
@@ -87,14 +113,21 @@ void FrameHub::remove(const StreamViewer* viewer) {
 
 void FrameHub::key_request(const StreamViewer* viewer) {
   const std::lock_guard<std::mutex> g(lock_);
+  if (ended_)
+    return;
   stats_.key_requests++;
   if (ask_key_frame_) {
     ask_key_frame_locked();
     return;
   }
+  const auto now = std::chrono::steady_clock::now();
   for (Entry& e : viewers_)
-    if (e.viewer.get() == viewer && cache_.ready()) {
+    if (e.viewer.get() == viewer && cache_.ready() &&
+        (e.last_resend == std::chrono::steady_clock::time_point{} ||
+         now - e.last_resend >= key_ask_interval_)) {
+      e.last_resend = now;
       stats_.resyncs++;
+      e.synced = false;
       send_cache(e);
     }
 }

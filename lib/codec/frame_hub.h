@@ -46,6 +46,9 @@ class FrameHub {
   explicit FrameHub(std::function<void()> ask_key_frame,
                     std::chrono::milliseconds key_ask_interval = std::chrono::milliseconds(500),
                     const JoinCacheLimits& limits = {});
+  // Replaces the source's key frame request (null: none, as for a recording); once it returns,
+  // the old one is not called any more, so a source clears it before it goes.
+  void set_key_frame_asker(std::function<void()> ask_key_frame);
 
   // The source's next frame. Returns false, with the reason, for bytes that are no frame (they
   // are dropped).
@@ -54,7 +57,10 @@ class FrameHub {
   // key frame (which is then asked for). After end() it is told at once.
   void add(const std::shared_ptr<StreamViewer>& viewer);
   void remove(const StreamViewer* viewer);
-  // A viewer lost the chain (its decoder asks for a key frame).
+  // A viewer lost the chain (its decoder asks for a key frame). A live source is asked (at most
+  // every key_ask_interval: a request within it is kept and made once the interval is over, at
+  // the next frame); a recording's viewer is resent the join cache, at most every
+  // key_ask_interval.
   void key_request(const StreamViewer* viewer);
   // The stream ended: every viewer is told, and later ones are too.
   void end();
@@ -66,7 +72,9 @@ class FrameHub {
   struct Entry {
     std::shared_ptr<StreamViewer> viewer;
     bool synced = false;  // has every frame since its key frame
+    std::chrono::steady_clock::time_point last_resend{};
   };
+  void fell_behind(Entry& e);
   bool send_cache(Entry& e);
   void ask_key_frame_locked();
 
@@ -78,6 +86,7 @@ class FrameHub {
   FrameHubStats stats_;
   bool ended_ = false;
   bool asked_ = false;
+  bool ask_pending_ = false;  // a request within the interval, made when it is over
   std::chrono::steady_clock::time_point last_ask_;
 };
 

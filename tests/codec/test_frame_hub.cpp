@@ -113,6 +113,30 @@ TEST(FrameHub, KeyRequestsAskALiveSourceAtMostEveryIntervalAndResendARecordingsC
   recording.publish(frame(SkelFrameType::kDelta, 12));
   recording.key_request(w.get());
   EXPECT_EQ(w->numbers(), (std::vector<std::uint32_t>{10, 11, 12, 10, 11, 12}));
+  recording.key_request(w.get());  // again at once: not resent within the interval
+  EXPECT_EQ(w->got.size(), 6u);
+}
+
+TEST(FrameHub, ALiveSourceIsAskedWhenAViewerFallsBehindAndARequestWithinTheIntervalIsKept) {
+  int asked = 0;
+  FrameHub hub([&] { ++asked; }, 50ms);
+  auto v = std::make_shared<Recorder>();
+  hub.publish(frame(SkelFrameType::kKey, 0));
+  hub.add(v);
+  v->full = true;
+  hub.publish(frame(SkelFrameType::kDelta, 1));  // it falls behind: a key frame is asked for
+  EXPECT_EQ(asked, 1);
+  v->full = false;
+  hub.key_request(v.get());  // within the interval: kept
+  EXPECT_EQ(asked, 1);
+  std::this_thread::sleep_for(60ms);
+  hub.publish(frame(SkelFrameType::kDelta, 2));  // the kept request is made now
+  EXPECT_EQ(asked, 2);
+  hub.publish(frame(SkelFrameType::kKey, 3));
+  EXPECT_EQ(v->numbers(), (std::vector<std::uint32_t>{0, 3}));
+  hub.set_key_frame_asker(nullptr);  // the source goes: never called again
+  hub.key_request(v.get());
+  EXPECT_EQ(asked, 2);
 }
 
 TEST(FrameHub, TheEndReachesEveryViewerAndLaterOnesAndBadBytesAreRefused) {
@@ -125,6 +149,8 @@ TEST(FrameHub, TheEndReachesEveryViewerAndLaterOnesAndBadBytesAreRefused) {
   EXPECT_EQ(hub.stats().refused, 1u);
   hub.end();
   EXPECT_TRUE(v->ended);
+  hub.publish(frame(SkelFrameType::kKey, 0));  // after the end: nothing more
+  EXPECT_TRUE(v->got.empty());
   auto late = std::make_shared<Recorder>();
   hub.add(late);
   EXPECT_TRUE(late->ended);

@@ -91,6 +91,27 @@ try {
   check(dZoom.pixels > 0.01 * area, `the wheel zooms (${dZoom.pixels} pixels changed)`);
   await page.keyboard.press('Space');
   check(!(await stats(page)).paused, 'space resumes');
+
+  // The web server: files of the web root only, GET and HEAD only, and the stream only for its
+  // own pages (a page of another origin is refused before its socket opens).
+  const status = async (p, init) => (await fetch(`${base.slice(0, -1)}${p}`, init)).status;
+  check(await status('/viewer.js') === 200, 'a file of the web root is served');
+  check(await status('/%2e%2e/README.md') !== 200 && await status('/../README.md') !== 200,
+    'no file outside the web root');
+  check(await status('/', { method: 'POST' }) === 405, 'POST is refused');
+  const other = await browser.newPage();
+  await other.goto('about:blank');
+  const refused = await other.evaluate((url) => new Promise((resolve) => {
+    const ws = new WebSocket(url);
+    let opened = false, messages = 0;
+    ws.onopen = () => { opened = true; };
+    ws.onmessage = () => { messages++; };
+    ws.onclose = () => resolve({ opened, messages });
+    setTimeout(() => resolve({ opened, messages, open: true }), 5000);
+  }), `ws://127.0.0.1:${httpPort}/stream`);
+  check(!refused.opened && !refused.open && refused.messages === 0,
+    `a page of another origin is refused the stream (${JSON.stringify(refused)})`);
+  await other.close();
 } finally {
   await browser.close();
   await stopServe(serve);
