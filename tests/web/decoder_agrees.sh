@@ -20,17 +20,9 @@ root=${1:?usage: decoder_agrees.sh SOURCE_ROOT [RECORDING...]}
 shift
 [ $# -gt 0 ] || set -- true-25 trinocular-bitrate
 
-missing=""
-command -v node >/dev/null 2>&1 || missing="node"
-[ -d "$root/web/node_modules/fflate" ] || missing="${missing:+$missing and }web/node_modules (run npm install in web/)"
-if [ -n "$missing" ]; then
-  if [ "${CI:-}" = "true" ]; then
-    echo "decoder_agrees: FAIL: $missing missing (CI=true: not skipped)" >&2
-    exit 1
-  fi
-  echo "decoder_agrees: SKIP: $missing missing" >&2
-  exit 77
-fi
+needs="node modules" test_name=decoder_agrees
+# shellcheck source=tests/web/need_web.sh
+. "$root/tests/web/need_web.sh"
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/decoder-agrees.XXXXXX")
 trap 'rm -rf "$work"' EXIT INT TERM

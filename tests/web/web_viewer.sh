@@ -7,18 +7,9 @@
 set -eu
 root=${1:?usage: web_viewer.sh SOURCE_ROOT TI_SERVE OUT_DIR}
 serve=${2:?} out=${3:?}
-missing=""
-command -v node >/dev/null 2>&1 || missing="node"
-[ -d "$root/web/node_modules/playwright-core" ] || missing="${missing:+$missing, }web/node_modules (npm ci in web/)"
-[ -x "${TI_CHROMIUM:-/usr/bin/chromium}" ] || missing="${missing:+$missing, }chromium"
-if [ -n "$missing" ]; then
-  if [ "${CI:-}" = "true" ]; then
-    echo "web_viewer: FAIL: $missing missing (CI=true: not skipped)" >&2
-    exit 1
-  fi
-  echo "web_viewer: SKIP: $missing missing" >&2
-  exit 77
-fi
+needs="node modules chromium" test_name=web_viewer
+# shellcheck source=tests/web/need_web.sh
+. "$root/tests/web/need_web.sh"
 mkdir -p "$out"
 # Chromium writes its profile under HOME; keep it out of the user's.
 HOME=$(mktemp -d "${TMPDIR:-/tmp}/web-viewer.XXXXXX")
