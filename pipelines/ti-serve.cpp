@@ -19,6 +19,7 @@
 #include <string>
 #include <thread>
 
+#include "gst/scoped_map.h"
 #include "ti-serve.h"
 
 #ifndef TI_WEB_ROOT
@@ -126,12 +127,10 @@ int parse(int argc, char** argv, Options& o) {
 }
 
 codec::SharedFrame frame_of(GstBuffer* buffer) {
-  GstMapInfo map;
-  if (!gst_buffer_map(buffer, &map, GST_MAP_READ))
+  const gst::ScopedBufferMap map(buffer);
+  if (!map.ok())
     return nullptr;
-  auto f = std::make_shared<const std::vector<std::uint8_t>>(map.data, map.data + map.size);
-  gst_buffer_unmap(buffer, &map);
-  return f;
+  return std::make_shared<const std::vector<std::uint8_t>>(map.bytes().begin(), map.bytes().end());
 }
 
 // The live site: the studio's twelve clusters fused and coded, each frame to the hub.

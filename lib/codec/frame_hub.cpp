@@ -39,8 +39,8 @@ void FrameHub::ask_key_frame_locked() {
 }
 
 bool FrameHub::send_cache(Entry& e) {
-  for (const SharedFrame& f : cache_.joining())
-    if (!e.viewer->deliver(f, parse_frame_header(*f).type)) {
+  for (const JoinCache::Typed& f : cache_.joining_typed())
+    if (!e.viewer->deliver(f.frame, f.type)) {
       fell_behind(e);
       return false;
     }

@@ -39,14 +39,22 @@ SkelFrameType JoinCache::add(SharedFrame frame) {
   return header.type;
 }
 
-std::vector<SharedFrame> JoinCache::joining() const {
-  std::vector<SharedFrame> out;
+std::vector<JoinCache::Typed> JoinCache::joining_typed() const {
+  std::vector<Typed> out;
   if (frames_.empty())
     return out;
   out.reserve(frames_.size() + 1);
   if (key_config_)
-    out.push_back(key_config_);
-  out.insert(out.end(), frames_.begin(), frames_.end());
+    out.push_back({key_config_, SkelFrameType::kConfig});
+  for (std::size_t i = 0; i < frames_.size(); ++i)
+    out.push_back({frames_[i], i == 0 ? SkelFrameType::kKey : SkelFrameType::kDelta});
+  return out;
+}
+
+std::vector<SharedFrame> JoinCache::joining() const {
+  std::vector<SharedFrame> out;
+  for (Typed& t : joining_typed())
+    out.push_back(std::move(t.frame));
   return out;
 }
 

@@ -36,6 +36,12 @@ class JoinCache {
   // The frames a joining viewer gets, in order: the config frame before the key frame (when
   // the stream sent one), the key frame and the delta frames since. Empty when not ready().
   std::vector<SharedFrame> joining() const;
+  // The same with each frame's type.
+  struct Typed {
+    SharedFrame frame;
+    SkelFrameType type;
+  };
+  std::vector<Typed> joining_typed() const;
   // The delta frames held after the key frame.
   std::size_t deltas() const { return frames_.empty() ? 0 : frames_.size() - 1; }
   std::size_t bytes() const { return bytes_; }
